@@ -1,0 +1,347 @@
+//! Surface elements: one oriented disk per mesh vertex (Bunnell 2005; Wassenius, section 2).
+//!
+//! Element of vertex v:
+//! - position: the vertex;
+//! - normal: normalize(Σ cross(b − a, c − a)) over the triangles (a, b, c) that use v, in file
+//!   winding, no welding (coincident duplicates keep their own normals);
+//! - area: ⅓ of the summed areas of those triangles.
+//!
+//! A vertex used by no triangle, or whose summed normal is exactly zero, has no element; its
+//! result is NaN.
+//!
+//! Elements live in a *normalized frame*: positions are `(p − c) / L` with `c` the centre of the
+//! bounding box and `L` the scene length, areas are divided by `L²`. The form factor is invariant
+//! under this change (A/r² is dimensionless), so results do not depend on the mesh's scale, and
+//! meshes at 1e30 or 1e-30 scale compute as well as at 1.
+
+use crate::mesh::Mesh;
+
+/// Surface elements as structure-of-arrays, in the normalized frame.
+///
+/// All arrays have the same length (the number of elements). `vertex[k]` is the input vertex of
+/// element `k`. Stages that reorder elements (the octree sorts them in Morton order) carry
+/// `vertex` along, so results can always be scattered back to input order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Elements {
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub z: Vec<f32>,
+    pub nx: Vec<f32>,
+    pub ny: Vec<f32>,
+    pub nz: Vec<f32>,
+    pub area: Vec<f32>,
+    pub vertex: Vec<u32>,
+    /// The frame: an input point `p` is at `(p − center) / scale`.
+    pub center: [f64; 3],
+    /// The scene length L (1 for an empty or single-point mesh).
+    pub scale: f64,
+    /// Number of input vertices (the length of per-vertex outputs).
+    pub vertex_count: usize,
+}
+
+/// A single element, for code that handles one at a time (tests, the scalar oracle).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Element {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub area: f32,
+}
+
+impl Elements {
+    /// Builds the elements of a mesh (see the module docs for the definitions).
+    pub fn from_mesh(mesh: &Mesh) -> Elements {
+        let (lo, hi) = mesh.bounds();
+        let n = mesh.positions.len();
+        let (center, scale) = if n == 0 {
+            ([0.0; 3], 1.0)
+        } else {
+            let c = [
+                0.5 * (lo[0] + hi[0]),
+                0.5 * (lo[1] + hi[1]),
+                0.5 * (lo[2] + hi[2]),
+            ];
+            let l = diagonal_length(lo, hi);
+            (c, if l > 0.0 && l.is_finite() { l } else { 1.0 })
+        };
+        let inv = 1.0 / scale;
+        let local: Vec<[f64; 3]> = mesh
+            .positions
+            .iter()
+            .map(|p| {
+                [
+                    (p[0] - center[0]) * inv,
+                    (p[1] - center[1]) * inv,
+                    (p[2] - center[2]) * inv,
+                ]
+            })
+            .collect();
+
+        let mut normal_sum = vec![[0.0f64; 3]; n];
+        let mut area_sum = vec![0.0f64; n];
+        let mut used = vec![false; n];
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| local[i as usize]);
+            let e1 = sub(b, a);
+            let e2 = sub(c, a);
+            let cr = cross(e1, e2);
+            let twice_area = norm(cr);
+            for &v in t {
+                let v = v as usize;
+                used[v] = true;
+                for axis in 0..3 {
+                    normal_sum[v][axis] += cr[axis];
+                }
+                area_sum[v] += twice_area / 6.0; // ⅓ of the triangle's area (|cr| / 2)
+            }
+        }
+
+        let mut e = Elements {
+            center,
+            scale,
+            vertex_count: n,
+            ..Elements::default()
+        };
+        for v in 0..n {
+            let len = norm(normal_sum[v]);
+            if !used[v] || len == 0.0 || !len.is_finite() {
+                continue;
+            }
+            let p = local[v];
+            e.x.push(p[0] as f32);
+            e.y.push(p[1] as f32);
+            e.z.push(p[2] as f32);
+            e.nx.push((normal_sum[v][0] / len) as f32);
+            e.ny.push((normal_sum[v][1] / len) as f32);
+            e.nz.push((normal_sum[v][2] / len) as f32);
+            e.area.push(area_sum[v] as f32);
+            e.vertex.push(v as u32);
+        }
+        debug_assert!(e.validate().is_ok());
+        e
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Element `k` as a value.
+    pub fn get(&self, k: usize) -> Element {
+        Element {
+            position: [self.x[k], self.y[k], self.z[k]],
+            normal: [self.nx[k], self.ny[k], self.nz[k]],
+            area: self.area[k],
+        }
+    }
+
+    /// Appends an element (normalized frame) that stands for input vertex `vertex`.
+    pub fn push(&mut self, e: Element, vertex: u32) {
+        self.x.push(e.position[0]);
+        self.y.push(e.position[1]);
+        self.z.push(e.position[2]);
+        self.nx.push(e.normal[0]);
+        self.ny.push(e.normal[1]);
+        self.nz.push(e.normal[2]);
+        self.area.push(e.area);
+        self.vertex.push(vertex);
+    }
+
+    /// The elements reordered so that new element `k` is old element `order[k]`.
+    pub fn permuted(&self, order: &[u32]) -> Elements {
+        let pick = |v: &Vec<f32>| order.iter().map(|&k| v[k as usize]).collect::<Vec<f32>>();
+        Elements {
+            x: pick(&self.x),
+            y: pick(&self.y),
+            z: pick(&self.z),
+            nx: pick(&self.nx),
+            ny: pick(&self.ny),
+            nz: pick(&self.nz),
+            area: pick(&self.area),
+            vertex: order.iter().map(|&k| self.vertex[k as usize]).collect(),
+            center: self.center,
+            scale: self.scale,
+            vertex_count: self.vertex_count,
+        }
+    }
+
+    /// Scatters per-element values back to a per-vertex array (NaN where no element).
+    pub fn scatter(&self, values: &[f32]) -> Vec<f32> {
+        debug_assert_eq!(values.len(), self.len());
+        let mut out = vec![f32::NAN; self.vertex_count];
+        for (k, &v) in self.vertex.iter().enumerate() {
+            out[v as usize] = values[k];
+        }
+        out
+    }
+
+    /// Checks the invariants: equal lengths, finite values, unit normals, areas ≥ 0, vertex
+    /// indices in range and distinct.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.len();
+        for (name, v) in [
+            ("y", &self.y),
+            ("z", &self.z),
+            ("nx", &self.nx),
+            ("ny", &self.ny),
+            ("nz", &self.nz),
+            ("area", &self.area),
+        ] {
+            if v.len() != n {
+                return Err(format!("{name} has {} entries, x has {n}", v.len()));
+            }
+        }
+        if self.vertex.len() != n {
+            return Err("vertex has the wrong length".into());
+        }
+        let mut seen = vec![false; self.vertex_count];
+        for k in 0..n {
+            let e = self.get(k);
+            if !e.position.iter().chain(&e.normal).all(|c| c.is_finite()) {
+                return Err(format!("element {k} is not finite"));
+            }
+            let len2: f32 = e.normal.iter().map(|c| c * c).sum();
+            if (len2 - 1.0).abs() > 1e-4 {
+                return Err(format!("element {k} normal has length² {len2}"));
+            }
+            if !(e.area >= 0.0 && e.area.is_finite()) {
+                return Err(format!("element {k} has area {}", e.area));
+            }
+            let v = self.vertex[k] as usize;
+            if v >= self.vertex_count || seen[v] {
+                return Err(format!("element {k} has a bad or repeated vertex {v}"));
+            }
+            seen[v] = true;
+        }
+        Ok(())
+    }
+}
+
+/// Length of the diagonal of the box `lo..hi`, without overflow for huge coordinates.
+pub fn diagonal_length(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    let d = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    let m = d[0].abs().max(d[1].abs()).max(d[2].abs());
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * ((d[0] / m).powi(2) + (d[1] / m).powi(2) + (d[2] / m).powi(2)).sqrt()
+}
+
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_elements_have_known_areas_and_normals() {
+        // A 2×2 square split into two triangles along the 0–2 diagonal: total area 4.
+        let mesh = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 2.0, 0.0],
+                [0.0, 2.0, 0.0],
+            ],
+            [[0u32, 1, 2], [0, 2, 3]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        let l2 = 8.0f32; // L = 2√2
+        assert_eq!(e.len(), 4);
+        // Vertices 0 and 2 touch both triangles (area 2 each): ⅓·4; vertices 1 and 3 touch one.
+        let expect = [4.0 / 3.0, 2.0 / 3.0, 4.0 / 3.0, 2.0 / 3.0];
+        for k in 0..4 {
+            assert!(
+                (e.area[k] * l2 - expect[k]).abs() < 1e-6,
+                "{k}: {}",
+                e.area[k] * l2
+            );
+            assert_eq!([e.nx[k], e.ny[k], e.nz[k]], [0.0, 0.0, 1.0]);
+        }
+        let total: f32 = e.area.iter().sum::<f32>() * l2;
+        assert!((total - 4.0).abs() < 1e-5);
+        assert!((e.scale - 8f64.sqrt()).abs() < 1e-12);
+        assert_eq!(
+            [e.x[0], e.y[0], e.z[0]],
+            [-1.0 / l2.sqrt(), -1.0 / l2.sqrt(), 0.0]
+        );
+    }
+
+    #[test]
+    fn normal_is_area_weighted_sum() {
+        // Vertex 0 shared by a triangle in z=0 (area 0.5) and one in x=0 (area 2).
+        let mesh = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 2.0, 0.0],
+                [0.0, 0.0, 2.0],
+            ],
+            [[0u32, 1, 2], [0, 3, 4]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        let n = [e.nx[0], e.ny[0], e.nz[0]];
+        // cross sums: (0,0,1) and (4,0,0) → normalize(4,0,1)
+        let s = 17f32.sqrt();
+        assert!(
+            (n[0] - 4.0 / s).abs() < 1e-6 && n[1].abs() < 1e-7 && (n[2] - 1.0 / s).abs() < 1e-6
+        );
+    }
+
+    #[test]
+    fn unused_and_zero_normal_vertices_have_no_element() {
+        // Vertex 3 unused; vertex 0 is shared by two opposite-facing copies of a triangle.
+        let mesh = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [5.0, 5.0, 5.0],
+            ],
+            [[0u32, 1, 2], [0, 2, 1]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        assert_eq!(e.len(), 0);
+        let out = e.scatter(&[]);
+        assert_eq!(out.len(), 4);
+        assert!(out.iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn scale_does_not_change_elements() {
+        let base = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.3],
+            [0.0, 1.0, 0.0],
+        ];
+        let a = Elements::from_mesh(&Mesh::from_polygons(base.clone(), [[0u32, 1, 2, 3]]));
+        for s in [1e-30, 1e30] {
+            let scaled = base.iter().map(|p| p.map(|c| c * s)).collect();
+            let b = Elements::from_mesh(&Mesh::from_polygons(scaled, [[0u32, 1, 2, 3]]));
+            for k in 0..4 {
+                assert!((a.x[k] - b.x[k]).abs() < 1e-6);
+                assert!((a.area[k] - b.area[k]).abs() < 1e-6 * a.area[k]);
+                assert!((a.nz[k] - b.nz[k]).abs() < 1e-6);
+            }
+        }
+    }
+}

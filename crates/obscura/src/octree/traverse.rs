@@ -1,0 +1,151 @@
+//! Traversal: which emitters a group of receivers must evaluate (Wassenius, section 3).
+//!
+//! Two tests skip a node and its whole subtree, and both are exact — they only skip emitters
+//! whose form factor is 0 for every receiver of the group:
+//! - **range test**: the squared distance between the group's bounds and the node's bounds is
+//!   more than R²: every emitter in the node is beyond the cutoff from every receiver;
+//! - **hemisphere test** (eq. 2): for every receiver, all eight corners `c` of the node's box have
+//!   `n·(c − p) ≤ 0`; since every element of the node is a convex combination of the corners,
+//!   each has `cosθR ≤ 0` and is clamped to 0. The test on eight corners equals one test on the
+//!   box's farthest corner along `n`: `n·(centre − p) + Σ|n_a|·half_a ≤ 0`.
+//!
+//! Both tests keep a small margin so that rounding can only make them keep a node, never cull a
+//! contributing one. The form-factor kernel still applies the exact per-pair cutoff and clamps.
+
+use super::Octree;
+use crate::element::Elements;
+
+/// Counts that explain a solve's speed independently of the machine.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct TraversalStats {
+    /// Form factors evaluated (receiver × emitter pairs handed to the kernel).
+    pub pairs_evaluated: u64,
+    /// Node tests made (each visit tests range and hemisphere).
+    pub nodes_visited: u64,
+    /// Nodes skipped (with their subtrees) by the range test.
+    pub nodes_culled_range: u64,
+    /// Nodes skipped (with their subtrees) by the hemisphere test.
+    pub nodes_culled_hemisphere: u64,
+}
+
+impl std::ops::AddAssign for TraversalStats {
+    fn add_assign(&mut self, o: Self) {
+        self.pairs_evaluated += o.pairs_evaluated;
+        self.nodes_visited += o.nodes_visited;
+        self.nodes_culled_range += o.nodes_culled_range;
+        self.nodes_culled_hemisphere += o.nodes_culled_hemisphere;
+    }
+}
+
+/// Relative margin of the culling tests (normalized frame, coordinates of order 1).
+const MARGIN: f32 = 1e-6;
+
+/// A set of receivers that share one traversal: elements `first..end` of the octree's order.
+#[derive(Clone, Copy, Debug)]
+pub struct ReceiverGroup {
+    pub first: usize,
+    pub end: usize,
+    pub lo: [f32; 3],
+    pub hi: [f32; 3],
+}
+
+impl ReceiverGroup {
+    /// The group of elements `first..end` with their bounds.
+    pub fn new(e: &Elements, first: usize, end: usize) -> ReceiverGroup {
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for k in first..end {
+            for (a, v) in [e.x[k], e.y[k], e.z[k]].into_iter().enumerate() {
+                lo[a] = lo[a].min(v);
+                hi[a] = hi[a].max(v);
+            }
+        }
+        ReceiverGroup { first, end, lo, hi }
+    }
+}
+
+/// Tests on or off, and the squared range in the normalized frame (`f32::INFINITY` for none).
+#[derive(Clone, Copy, Debug)]
+pub struct Culling {
+    pub range2: f32,
+    pub hemisphere_test: bool,
+}
+
+impl Octree {
+    /// Appends to `spans` the emitter ranges (`first..end`, merged where contiguous) that the
+    /// receivers of `group` must evaluate, and counts the node tests in `stats`.
+    pub fn gather_spans(
+        &self,
+        group: &ReceiverGroup,
+        culling: Culling,
+        spans: &mut Vec<(u32, u32)>,
+        stats: &mut TraversalStats,
+    ) {
+        spans.clear();
+        let e = &self.elements;
+        let range_limit = if culling.range2.is_finite() {
+            culling.range2 * (1.0 + 4.0 * MARGIN) + MARGIN
+        } else {
+            f32::INFINITY
+        };
+        let mut i = 0usize;
+        while i < self.nodes.len() {
+            let node = &self.nodes[i];
+            stats.nodes_visited += 1;
+            if box_distance2(group.lo, group.hi, node.lo, node.hi) > range_limit {
+                stats.nodes_culled_range += 1;
+                i = node.skip as usize;
+                continue;
+            }
+            if culling.hemisphere_test {
+                let c = [
+                    0.5 * (node.lo[0] + node.hi[0]),
+                    0.5 * (node.lo[1] + node.hi[1]),
+                    0.5 * (node.lo[2] + node.hi[2]),
+                ];
+                let h = [
+                    0.5 * (node.hi[0] - node.lo[0]),
+                    0.5 * (node.hi[1] - node.lo[1]),
+                    0.5 * (node.hi[2] - node.lo[2]),
+                ];
+                let all_reject = (group.first..group.end).all(|k| {
+                    let n = [e.nx[k], e.ny[k], e.nz[k]];
+                    let reach = n[0] * (c[0] - e.x[k])
+                        + n[1] * (c[1] - e.y[k])
+                        + n[2] * (c[2] - e.z[k])
+                        + n[0].abs() * h[0]
+                        + n[1].abs() * h[1]
+                        + n[2].abs() * h[2];
+                    reach < -MARGIN
+                });
+                if all_reject {
+                    stats.nodes_culled_hemisphere += 1;
+                    i = node.skip as usize;
+                    continue;
+                }
+            }
+            if node.is_leaf() {
+                let (first, end) = (node.first, node.first + node.count);
+                match spans.last_mut() {
+                    Some(last) if last.1 == first => last.1 = end,
+                    _ => spans.push((first, end)),
+                }
+                stats.pairs_evaluated += (group.end - group.first) as u64 * node.count as u64;
+                i = node.skip as usize;
+            } else {
+                i += 1;
+            }
+        }
+    }
+}
+
+/// Squared distance between two boxes (0 if they overlap).
+#[inline]
+pub fn box_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32; 3]) -> f32 {
+    let mut d2 = 0.0;
+    for a in 0..3 {
+        let gap = (blo[a] - ahi[a]).max(alo[a] - bhi[a]).max(0.0);
+        d2 += gap * gap;
+    }
+    d2
+}

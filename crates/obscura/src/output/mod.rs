@@ -1,0 +1,204 @@
+//! Writing results: per-vertex AO as PLY, OBJ or raw f32, and the JSON report.
+//!
+//! Every file is written atomically: into a temporary file in the target's folder, flushed and
+//! fsynced, then renamed over the target. A failed write leaves no file behind, and a reader
+//! never sees half a file.
+//!
+//! Values are accessibility in [0, 1] in input vertex order; NaN (vertices without an element)
+//! is written as NaN in raw and `ao` outputs, and as gray 255 (open) in vertex colours.
+
+use crate::mesh::Mesh;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Writes `path` atomically: `write` fills a buffered temporary file in the same folder, which
+/// is fsynced and renamed over `path` only if everything succeeded.
+pub fn write_atomic<F>(path: &Path, write: F) -> io::Result<()>
+where
+    F: FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+{
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path.file_name().ok_or_else(|| {
+        io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
+    })?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp{}", std::process::id()));
+    let tmp = dir.join(tmp_name);
+    let result = (|| {
+        let file = File::create(&tmp)?;
+        let mut w = BufWriter::new(file);
+        write(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The output formats, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    Ply,
+    Obj,
+    Raw,
+}
+
+impl OutputFormat {
+    pub fn from_path(path: &Path) -> Option<OutputFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "ply" => Some(OutputFormat::Ply),
+            "obj" => Some(OutputFormat::Obj),
+            "f32" | "raw" => Some(OutputFormat::Raw),
+            _ => None,
+        }
+    }
+}
+
+/// The 8-bit gray of an accessibility value (NaN → 255, fully open).
+pub fn gray(a: f32) -> u8 {
+    if a.is_nan() {
+        255
+    } else {
+        (a.clamp(0.0, 1.0) * 255.0).round() as u8
+    }
+}
+
+/// Raw output: one little-endian f32 per input vertex.
+pub fn write_raw(w: &mut impl Write, values: &[f32]) -> io::Result<()> {
+    for v in values {
+        w.write_all(&v.to_le_bytes())?;
+    }
+    Ok(())
+}
+
+/// Binary little-endian PLY with the original vertices and faces, `uchar red, green, blue` (gray
+/// AO) and `float ao` per vertex. Corner counts are `uchar` unless a face has more than 255.
+pub fn write_ply(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
+    debug_assert_eq!(values.len(), mesh.positions.len());
+    let faces = mesh.face_count();
+    // The common `uchar` corner count, unless a face has more than 255 corners.
+    let wide = (0..faces).any(|k| mesh.face(k).len() > 255);
+    let count_type = if wide { "int" } else { "uchar" };
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\ncomment ambient occlusion by obscura (ao = accessibility, 1 = open)\n\
+         element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
+         property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float ao\n\
+         element face {faces}\nproperty list {count_type} int vertex_indices\nend_header\n",
+        mesh.positions.len()
+    )?;
+    for (p, &a) in mesh.positions.iter().zip(values) {
+        for c in p {
+            w.write_all(&(*c as f32).to_le_bytes())?;
+        }
+        let g = gray(a);
+        w.write_all(&[g, g, g])?;
+        w.write_all(&a.to_le_bytes())?;
+    }
+    for k in 0..faces {
+        let f = mesh.face(k);
+        if wide {
+            w.write_all(&(f.len() as i32).to_le_bytes())?;
+        } else {
+            w.write_all(&[f.len() as u8])?;
+        }
+        for &i in f {
+            w.write_all(&(i as i32).to_le_bytes())?;
+        }
+    }
+    Ok(())
+}
+
+/// OBJ with `v x y z r g b` (gray AO in [0, 1]) and the original faces.
+pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
+    writeln!(
+        w,
+        "# ambient occlusion by obscura: vertex colour = accessibility (1 = open)"
+    )?;
+    for (p, &a) in mesh.positions.iter().zip(values) {
+        let g = if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) };
+        writeln!(w, "v {} {} {} {g:.6} {g:.6} {g:.6}", p[0], p[1], p[2])?;
+    }
+    for k in 0..mesh.face_count() {
+        w.write_all(b"f")?;
+        for &i in mesh.face(k) {
+            write!(w, " {}", i + 1)?;
+        }
+        w.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+/// Writes `values` for `mesh` to `path` in the format its extension names.
+pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
+    let format = OutputFormat::from_path(path).ok_or_else(|| {
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "unknown output extension (expected .ply, .obj or .f32)",
+        )
+    })?;
+    write_atomic(path, |w| match format {
+        OutputFormat::Ply => write_ply(w, mesh, values),
+        OutputFormat::Obj => write_obj(w, mesh, values),
+        OutputFormat::Raw => write_raw(w, values),
+    })
+}
+
+/// Reads a raw f32 file (as written by [`write_raw`]).
+pub fn read_raw(path: &Path) -> io::Result<Vec<f32>> {
+    let bytes = std::fs::read(path)?;
+    if bytes.len() % 4 != 0 {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "{}: size {} is not a multiple of 4",
+                path.display(),
+                bytes.len()
+            ),
+        ));
+    }
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_nothing_on_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.f32");
+        let r = write_atomic(&path, |w| {
+            w.write_all(b"partial")?;
+            Err(io::Error::other("boom"))
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        write_atomic(&path, |w| write_raw(w, &[1.0, f32::NAN])).unwrap();
+        let back = read_raw(&path).unwrap();
+        assert_eq!(back[0], 1.0);
+        assert!(back[1].is_nan());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn gray_maps_nan_to_open() {
+        assert_eq!(gray(f32::NAN), 255);
+        assert_eq!(gray(0.0), 0);
+        assert_eq!(gray(1.0), 255);
+        assert_eq!(gray(0.5), 128);
+    }
+}

@@ -1,0 +1,53 @@
+//! The group kernel: occlusion of a block of receivers from spans of emitters.
+//!
+//! This is the hot loop of every disk-sum method. [`accumulate_scalar`] is the reference: it
+//! evaluates [`form_factor_weighted`](super::form_factor::form_factor_weighted) pair by pair.
+//! Faster kernels take the same arguments and must agree with it (tests compare them).
+//!
+//! Summation order is fixed: for each receiver, spans in the given order, emitters in index
+//! order within a span; each span's partial sum is accumulated in f32 and added to an f64 total.
+//! The result therefore depends only on the inputs, never on threads or scheduling.
+
+use crate::element::{Element, Elements};
+
+/// Emitter data the kernel reads: the elements and each emitter's weighted area (area × weight;
+/// equal to the area in a single pass).
+#[derive(Clone, Copy)]
+pub struct Emitters<'a> {
+    pub elements: &'a Elements,
+    pub weighted_area: &'a [f32],
+}
+
+/// Adds to `out[i]` the occlusion of receiver `receivers.start + i` (an index into `receiver_set`)
+/// from every emitter of `spans`, with squared cutoff `range2`.
+pub fn accumulate_scalar(
+    receiver_set: &Elements,
+    receivers: std::ops::Range<usize>,
+    emitters: Emitters<'_>,
+    spans: &[(u32, u32)],
+    range2: f32,
+    out: &mut [f64],
+) {
+    debug_assert_eq!(out.len(), receivers.len());
+    let e = emitters.elements;
+    for (slot, r) in out.iter_mut().zip(receivers) {
+        let receiver = receiver_set.get(r);
+        for &(first, end) in spans {
+            let mut partial = 0.0f32;
+            for k in first as usize..end as usize {
+                let emitter = Element {
+                    position: [e.x[k], e.y[k], e.z[k]],
+                    normal: [e.nx[k], e.ny[k], e.nz[k]],
+                    area: e.area[k],
+                };
+                partial += super::form_factor::form_factor_weighted(
+                    &receiver,
+                    &emitter,
+                    emitters.weighted_area[k],
+                    range2,
+                );
+            }
+            *slot += partial as f64;
+        }
+    }
+}
