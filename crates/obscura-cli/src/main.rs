@@ -1,1 +1,66 @@
-fn main() {}
+//! The `obscura` command: parses flags, turns them into library options, runs, and maps errors
+//! to exit codes (2 = bad input or usage, 1 = failure while working, 0 = success).
+//! All the work is in the `obscura` library.
+
+mod bake;
+mod bench;
+mod cli;
+mod progress;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+/// An error with the exit code it deserves.
+#[derive(Debug)]
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    /// Bad input or bad usage: exit code 2.
+    pub fn input(message: impl Into<String>) -> Failure {
+        Failure {
+            code: 2,
+            message: message.into(),
+        }
+    }
+
+    /// Something failed while working (e.g. the output cannot be written): exit code 1.
+    pub fn runtime(message: impl Into<String>) -> Failure {
+        Failure {
+            code: 1,
+            message: message.into(),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    match run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("obscura: error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn run(args: cli::Cli) -> Result<(), Failure> {
+    match args.command {
+        cli::Command::Bake(a) => bake::run(a),
+        cli::Command::Compare(a) => bake::compare(a),
+        cli::Command::Bench(a) => bench::run(a),
+    }
+}
+
+/// Writes a line to stdout; a closed pipe (e.g. `| head`) is not an error.
+pub fn out(line: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    match writeln!(stdout, "{line}").and_then(|_| stdout.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(Failure::runtime(format!("cannot write to stdout: {e}"))),
+    }
+}

@@ -251,6 +251,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn square_elements_have_known_areas_and_normals() {
         // A 2×2 square split into two triangles along the 0–2 diagonal: total area 4.
         let mesh = Mesh::from_polygons(

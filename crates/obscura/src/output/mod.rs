@@ -7,6 +7,8 @@
 //! Values are accessibility in [0, 1] in input vertex order; NaN (vertices without an element)
 //! is written as NaN in raw and `ao` outputs, and as gray 255 (open) in vertex colours.
 
+pub mod report;
+
 use crate::mesh::Mesh;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -170,6 +172,103 @@ pub fn read_raw(path: &Path) -> io::Result<Vec<f32>> {
     Ok(bytes
         .chunks_exact(4)
         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
+/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property) or
+/// `.obj` (`v x y z r g b`: the red channel) outputs.
+pub fn read_values(path: &Path) -> io::Result<Vec<f32>> {
+    let bad = |m: String| {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{}: {m}", path.display()),
+        )
+    };
+    match OutputFormat::from_path(path) {
+        Some(OutputFormat::Raw) => read_raw(path),
+        Some(OutputFormat::Obj) => {
+            let text = std::fs::read(path)?;
+            let mut out = Vec::new();
+            for (n, line) in text.split(|&b| b == b'\n').enumerate() {
+                let line = String::from_utf8_lossy(line);
+                let mut t = line.split_whitespace();
+                if t.next() != Some("v") {
+                    continue;
+                }
+                let fields: Vec<&str> = t.collect();
+                let v = fields
+                    .get(3)
+                    .and_then(|s| s.parse::<f32>().ok())
+                    .ok_or_else(|| bad(format!("line {}: vertex has no colour", n + 1)))?;
+                out.push(v);
+            }
+            Ok(out)
+        }
+        Some(OutputFormat::Ply) => read_ply_ao(&std::fs::read(path)?).map_err(bad),
+        None => Err(bad("unknown extension (expected .f32, .ply or .obj)".into())),
+    }
+}
+
+/// The `ao` vertex property of a binary little-endian PLY whose vertex properties are scalars.
+fn read_ply_ao(bytes: &[u8]) -> Result<Vec<f32>, String> {
+    let end = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .ok_or("no end_header")?;
+    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| "header is not text")?;
+    let mut lines = header.lines();
+    if lines.next() != Some("ply") {
+        return Err("not a PLY file".into());
+    }
+    let mut vertices = None;
+    let mut in_vertex = false;
+    let (mut offset, mut stride, mut ao_at) = (0usize, 0usize, None);
+    for line in lines {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.as_slice() {
+            ["format", f, ..] if *f != "binary_little_endian" => {
+                return Err(format!(
+                    "format {f} is not supported here; compare .f32 files"
+                ))
+            }
+            ["element", name, n] => {
+                in_vertex = *name == "vertex";
+                if in_vertex {
+                    vertices = Some(n.parse::<usize>().map_err(|_| "bad vertex count")?);
+                }
+            }
+            ["property", "list", ..] if in_vertex => return Err("list vertex property".into()),
+            ["property", ty, name] if in_vertex => {
+                let size = match *ty {
+                    "char" | "uchar" | "int8" | "uint8" => 1,
+                    "short" | "ushort" | "int16" | "uint16" => 2,
+                    "int" | "uint" | "float" | "int32" | "uint32" | "float32" => 4,
+                    "double" | "float64" => 8,
+                    _ => return Err(format!("unknown property type {ty}")),
+                };
+                if *name == "ao" {
+                    if size != 4 || !matches!(*ty, "float" | "float32") {
+                        return Err("ao is not a float".into());
+                    }
+                    ao_at = Some(offset);
+                }
+                offset += size;
+                stride = offset;
+            }
+            _ => {}
+        }
+    }
+    let n = vertices.ok_or("no vertex element")?;
+    let at = ao_at.ok_or("no ao property")?;
+    let data = &bytes[end + 11..];
+    if n.checked_mul(stride).is_none_or(|need| need > data.len()) {
+        return Err("truncated vertex data".into());
+    }
+    Ok((0..n)
+        .map(|i| {
+            let o = i * stride + at;
+            f32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]])
+        })
         .collect())
 }
 

@@ -1,0 +1,241 @@
+//! `obscura bake` and `obscura compare`: flags → library calls → files.
+
+use crate::cli::{BakeArgs, CompareArgs};
+use crate::progress::Bar;
+use crate::{out, Failure};
+use obscura::mesh::{self, LoadOptions};
+use obscura::output::report::{Report, Seconds};
+use obscura::output::{self, OutputFormat};
+use obscura::solver::{self, BakeError, BakeOptions, Grouping};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub fn run(args: BakeArgs) -> Result<(), Failure> {
+    let t_total = Instant::now();
+    check_outputs(&args)?;
+    let pool = thread_pool(args.threads)?;
+
+    let t = Instant::now();
+    let load_options = LoadOptions {
+        max_vertices: args.max_elements,
+        ..LoadOptions::default()
+    };
+    let mesh = mesh::load(&args.input, &load_options).map_err(|e| Failure::input(e.to_string()))?;
+    let load_seconds = t.elapsed().as_secs_f64();
+    warn_about_load(&mesh.info, &args);
+
+    let options = BakeOptions {
+        method: args.method,
+        range: args.range,
+        leaf_size: args.leaf_size as usize,
+        hemisphere_test: !args.no_hemisphere_test,
+        grouping: if args.per_receiver {
+            Grouping::PerReceiver
+        } else {
+            Grouping::PerLeaf
+        },
+        passes: 1,
+    };
+    let bar = Bar::new("baking", args.quiet);
+    let result = pool
+        .install(|| solver::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
+        .map_err(|e| match e {
+            BakeError::NoElements => Failure::input(format!("{}: {e}", args.input.display())),
+            BakeError::InvalidOption(_) => Failure::input(e.to_string()),
+        })?;
+    bar.finish();
+
+    let t = Instant::now();
+    let values = &result.accessibility;
+    let mut written: Vec<PathBuf> = Vec::new();
+    let write_result = (|| {
+        if let Some(path) = &args.output {
+            output::write_mesh_file(path, &mesh, values)
+                .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
+            written.push(path.clone());
+        }
+        if let Some(path) = &args.raw {
+            output::write_atomic(path, |w| output::write_raw(w, values))
+                .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
+            written.push(path.clone());
+        }
+        Ok::<(), Failure>(())
+    })();
+    if let Err(e) = write_result {
+        // All or nothing: remove what this run already wrote.
+        for p in &written {
+            let _ = std::fs::remove_file(p);
+        }
+        return Err(e);
+    }
+    let write_seconds = t.elapsed().as_secs_f64();
+
+    let finite: Vec<f64> = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|&v| v as f64)
+        .collect();
+    let s = &result.stats;
+    let report = Report {
+        input: args.input.display().to_string(),
+        format: mesh.info.format.clone(),
+        vertices: mesh.positions.len(),
+        elements: s.elements,
+        triangles: mesh.triangles.len(),
+        faces: mesh.face_count(),
+        dropped_degenerate_triangles: mesh.info.dropped_degenerate_triangles,
+        welded_vertices: mesh.info.welded_vertices,
+        method: args.method.to_string(),
+        range_spec: args.range.to_string(),
+        range: s.range,
+        scene_length: s.scene_length,
+        leaf_size: args.leaf_size as usize,
+        hemisphere_test: options.hemisphere_test,
+        passes: options.passes,
+        threads: pool.current_num_threads(),
+        pairs_evaluated: s.traversal.pairs_evaluated,
+        nodes_visited: s.traversal.nodes_visited,
+        nodes_culled_range: s.traversal.nodes_culled_range,
+        nodes_culled_hemisphere: s.traversal.nodes_culled_hemisphere,
+        mean_accessibility: finite.iter().sum::<f64>() / finite.len().max(1) as f64,
+        nan_vertices: values.len() - finite.len(),
+        seconds: Seconds {
+            load: load_seconds,
+            build: s.build_seconds,
+            solve: s.solve_seconds,
+            write: write_seconds,
+            total: t_total.elapsed().as_secs_f64(),
+        },
+        extra: Default::default(),
+    };
+    if let Some(path) = &args.report {
+        let json =
+            serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
+        if let Err(e) = output::write_atomic(path, |w| {
+            use std::io::Write;
+            w.write_all(json.as_bytes())?;
+            w.write_all(b"\n")
+        }) {
+            for p in &written {
+                let _ = std::fs::remove_file(p);
+            }
+            return Err(Failure::runtime(format!(
+                "{}: cannot write: {e}",
+                path.display()
+            )));
+        }
+    }
+    if !args.quiet {
+        eprintln!(
+            "obscura: {} — {} vertices, {} elements, {} {} (range {}), {} pairs, mean AO {:.4}, \
+             solve {:.3} s, total {:.3} s",
+            args.input.display(),
+            report.vertices,
+            report.elements,
+            report.method,
+            report.range_spec,
+            s.range.map_or("none".to_string(), |r| format!("{r:.6}")),
+            report.pairs_evaluated,
+            report.mean_accessibility,
+            report.seconds.solve,
+            report.seconds.total,
+        );
+        if args.output.is_none() && args.raw.is_none() && args.report.is_none() {
+            eprintln!("obscura: note: no output requested (use -o, --raw or --report)");
+        }
+    }
+    Ok(())
+}
+
+/// Output paths must have a known extension and must not be the input.
+fn check_outputs(args: &BakeArgs) -> Result<(), Failure> {
+    if let Some(o) = &args.output {
+        match OutputFormat::from_path(o) {
+            Some(OutputFormat::Ply) | Some(OutputFormat::Obj) => {}
+            _ => {
+                return Err(Failure::input(format!(
+                    "{}: unknown output extension (expected .ply or .obj; use --raw for .f32)",
+                    o.display()
+                )))
+            }
+        }
+    }
+    let outputs = [&args.output, &args.raw, &args.report];
+    for (i, p) in outputs.iter().enumerate() {
+        let Some(p) = p else { continue };
+        if same_file(p, &args.input) {
+            return Err(Failure::input(format!(
+                "{}: refusing to overwrite the input",
+                p.display()
+            )));
+        }
+        for q in outputs.iter().skip(i + 1).filter_map(|q| q.as_ref()) {
+            if p == q || same_file(p, q) {
+                return Err(Failure::input(format!(
+                    "{}: given for two outputs",
+                    p.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// True if both paths name the same existing file (or are textually the same path).
+fn same_file(a: &Path, b: &Path) -> bool {
+    if a == b {
+        return true;
+    }
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+fn warn_about_load(info: &obscura::mesh::LoadInfo, args: &BakeArgs) {
+    if args.quiet {
+        return;
+    }
+    if info.dropped_degenerate_triangles > 0 {
+        eprintln!(
+            "obscura: warning: {}: dropped {} degenerate triangles (repeated vertex index)",
+            args.input.display(),
+            info.dropped_degenerate_triangles
+        );
+    }
+    if info.welded_vertices > 0 {
+        eprintln!(
+            "obscura: note: {}: welded {} coincident STL corners into shared vertices",
+            args.input.display(),
+            info.welded_vertices
+        );
+    }
+}
+
+pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n as usize);
+    }
+    b.build()
+        .map_err(|e| Failure::runtime(format!("cannot start threads: {e}")))
+}
+
+pub fn compare(args: CompareArgs) -> Result<(), Failure> {
+    let read = |p: &Path| output::read_values(p).map_err(|e| Failure::input(e.to_string()));
+    let truth = read(&args.truth)?;
+    let cand = read(&args.candidate)?;
+    let c = obscura::compare::compare(&truth, &cand).map_err(|e| {
+        Failure::input(format!(
+            "{} vs {}: {e}",
+            args.truth.display(),
+            args.candidate.display()
+        ))
+    })?;
+    if args.json {
+        let json = serde_json::to_string_pretty(&c).map_err(|e| Failure::runtime(e.to_string()))?;
+        out(&json)
+    } else {
+        out(&c.to_string())
+    }
+}

@@ -1,0 +1,126 @@
+//! Command-line flags. The flags of `bake` named in the issues (`--method`, `--range`, `--raw`,
+//! `--report`, `--leaf-size`, `--no-hemisphere-test`, `--threads`, `--quiet`, `-o`) are a
+//! contract with scripts and graders: extend, never rename or drop.
+
+use clap::{Args, Parser, Subcommand};
+use obscura::solver::Range;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "obscura",
+    version,
+    about = "Bake ambient occlusion for triangle meshes (OBJ, PLY, STL, glTF/GLB).",
+    long_about = "Bake ambient occlusion (AO) for triangle meshes.\n\n\
+        AO values are accessibility in [0, 1] (1 = fully open), one per input vertex, in the \
+        input's vertex order. The default method is the paper's (Wassenius): one disk element \
+        per vertex, eq. 1 form factors, an octree with a range cutoff of L/12 (L = bounding-box \
+        diagonal) and the hemisphere test.\n\n\
+        Exit codes: 0 success, 2 bad input or usage (nothing is written), 1 failure while \
+        working (e.g. the output folder is not writable).",
+    after_help = "Examples:\n  \
+        obscura bake ../shared/data/meshes/teapot.obj -o teapot-ao.ply\n  \
+        obscura bake bunny.obj --range inf --raw bunny.f32 --report bunny.json\n  \
+        obscura compare ../shared/data/reference/teapot.r12.f32 teapot.f32"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Bake per-vertex AO for a mesh and write it as a mesh with vertex colours, raw floats and/or a JSON report.
+    Bake(BakeArgs),
+    /// Compare two per-vertex AO files (raw .f32, or our .ply/.obj outputs): RMSE, MAE, bias, max, p99, correlation.
+    Compare(CompareArgs),
+    /// Time the methods on meshes: seconds, pairs evaluated and nodes visited per configuration.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct BakeArgs {
+    /// Input mesh: .obj, .ply (ascii or binary), .stl (ascii or binary), .gltf or .glb.
+    pub input: PathBuf,
+
+    /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float
+    /// `ao` property) or .obj (`v x y z r g b`). Written atomically; never the input.
+    #[arg(short = 'o', long = "output", value_name = "OUTPUT")]
+    pub output: Option<PathBuf>,
+
+    /// Also write raw AO: little-endian f32, one per input vertex (NaN for unused vertices).
+    #[arg(long, value_name = "FILE.f32")]
+    pub raw: Option<PathBuf>,
+
+    /// Also write a JSON report: counts (vertices, elements, pairs evaluated, nodes visited and
+    /// culled), options and timings in seconds.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+
+    /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs) or `brute`
+    /// (all pairs; the reference for octree).
+    #[arg(long, default_value = "octree", value_name = "METHOD")]
+    pub method: obscura::solver::Method,
+
+    /// Occlusion range: emitters farther than this do not occlude. `inf` (no cutoff), `L/12` or
+    /// `0.0833L` (a fraction of L, the bounding-box diagonal), or a distance in mesh units.
+    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
+    pub range: Range,
+
+    /// Octree leaf capacity in elements (the paper uses 10).
+    #[arg(long, default_value_t = 10, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub leaf_size: u32,
+
+    /// Turn off the hemisphere test on octree nodes (eq. 2). Results do not change, only time.
+    #[arg(long)]
+    pub no_hemisphere_test: bool,
+
+    /// One octree traversal per receiver, as in the paper (default: receivers of a leaf share one).
+    #[arg(long)]
+    pub per_receiver: bool,
+
+    /// Worker threads (default: all cores). Results are bit-identical for any value.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+
+    /// Refuse meshes with more vertices than this (protects against huge or hostile files).
+    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    pub max_elements: usize,
+
+    /// No progress bar and no summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct CompareArgs {
+    /// Ground truth: raw .f32, or our .ply/.obj output.
+    pub truth: PathBuf,
+    /// The values to judge, same formats.
+    pub candidate: PathBuf,
+    /// Print the metrics as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Meshes to time (default: teapot, bunny and nefertiti from ../shared/data/meshes).
+    pub meshes: Vec<PathBuf>,
+    /// Timed runs per configuration (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: u32,
+    /// Include brute force (all pairs) at range inf (slow on big meshes).
+    #[arg(long)]
+    pub brute: bool,
+    /// Write the table as JSON too.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<u32>,
+}
+
+fn parse_range(s: &str) -> Result<Range, String> {
+    s.parse()
+}

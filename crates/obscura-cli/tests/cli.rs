@@ -1,0 +1,261 @@
+//! The command-line contract, run through the real binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn obscura(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_obscura"))
+        .args(args)
+        .output()
+        .expect("cannot run the obscura binary")
+}
+
+fn teapot() -> PathBuf {
+    let p = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/meshes/teapot.obj"
+    ));
+    assert!(p.is_file(), "shared test data missing: {}", p.display());
+    p
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn bake_writes_every_output_and_a_report_with_the_contract_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ply, obj, raw, rep) = (
+        dir.path().join("o.ply"),
+        dir.path().join("o.obj"),
+        dir.path().join("o.f32"),
+        dir.path().join("r.json"),
+    );
+    let o = obscura(&[
+        "bake",
+        s(&teapot()),
+        "-o",
+        s(&ply),
+        "--raw",
+        s(&raw),
+        "--report",
+        s(&rep),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.stderr.is_empty(),
+        "--quiet printed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let values = obscura::output::read_raw(&raw).unwrap();
+    assert_eq!(values.len(), 3644);
+    assert!(values.iter().all(|v| (0.0..=1.0).contains(v)));
+    assert_eq!(obscura::output::read_values(&ply).unwrap(), values);
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+    for key in [
+        "vertices",
+        "elements",
+        "triangles",
+        "method",
+        "range",
+        "scene_length",
+        "leaf_size",
+        "hemisphere_test",
+        "threads",
+        "pairs_evaluated",
+        "nodes_visited",
+        "nodes_culled_range",
+        "nodes_culled_hemisphere",
+        "seconds",
+    ] {
+        assert!(report.get(key).is_some(), "report lacks {key}");
+    }
+    for key in ["load", "build", "solve", "write", "total"] {
+        assert!(
+            report["seconds"][key].is_number(),
+            "report lacks seconds.{key}"
+        );
+    }
+    assert_eq!(report["vertices"], 3644);
+    assert_eq!(report["method"], "octree");
+    let l = report["scene_length"].as_f64().unwrap();
+    assert!((report["range"].as_f64().unwrap() - l / 12.0).abs() < 1e-9);
+
+    let o = obscura(&[
+        "bake",
+        s(&teapot()),
+        "-o",
+        s(&obj),
+        "--range",
+        "inf",
+        "--report",
+        s(&rep),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+    assert!(report["range"].is_null());
+    assert_eq!(obscura::output::read_values(&obj).unwrap().len(), 3644);
+}
+
+#[test]
+fn brute_and_octree_agree_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.f32"), dir.path().join("b.f32"));
+    for (method, out) in [("brute", &a), ("octree", &b)] {
+        let o = obscura(&[
+            "bake",
+            s(&teapot()),
+            "--method",
+            method,
+            "--raw",
+            s(out),
+            "--threads",
+            "2",
+            "--quiet",
+        ]);
+        assert!(o.status.success());
+    }
+    let o = obscura(&["compare", s(&a), s(&b), "--json"]);
+    assert!(o.status.success());
+    let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(c["max_abs_error"].as_f64().unwrap() <= 1e-5, "{c}");
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (
+            write(
+                dir.path(),
+                "bad-index.obj",
+                b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n",
+            ),
+            "line 4",
+        ),
+        (write(dir.path(), "empty.obj", b""), "empty"),
+        (write(dir.path(), "nan.obj", b"v 0 0 nan\n"), "NaN"),
+        (write(dir.path(), "mesh.xyz", b"v 0 0 0\n"), "extension"),
+        (
+            write(
+                dir.path(),
+                "flat.obj",
+                b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+            ),
+            "no surface elements",
+        ),
+        (dir.path().join("missing.obj"), "cannot read"),
+    ];
+    for (input, needle) in cases {
+        let before = files_in(dir.path());
+        let out = dir.path().join("out.ply");
+        let raw = dir.path().join("out.f32");
+        let o = obscura(&["bake", s(&input), "-o", s(&out), "--raw", s(&raw)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}: {err}", input.display());
+        assert_eq!(
+            err.lines().count(),
+            1,
+            "{}: expected one line, got {err}",
+            input.display()
+        );
+        assert!(
+            err.contains(needle),
+            "{}: {err:?} lacks {needle:?}",
+            input.display()
+        );
+        assert!(
+            err.contains(input.file_name().unwrap().to_str().unwrap()),
+            "error does not name the file: {err}"
+        );
+        assert_eq!(
+            files_in(dir.path()),
+            before,
+            "{} left files behind",
+            input.display()
+        );
+    }
+}
+
+#[test]
+fn refuses_to_overwrite_the_input_and_unknown_output_formats() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "m.obj", &std::fs::read(teapot()).unwrap());
+    let original = std::fs::read(&input).unwrap();
+    for args in [
+        vec!["bake", s(&input), "-o", s(&input)],
+        vec!["bake", s(&input), "--raw", s(&input)],
+        vec!["bake", s(&input), "-o", "out.stl"],
+        vec!["bake", s(&input), "--range", "L/0"],
+        vec!["bake", s(&input), "--method", "magic"],
+    ] {
+        let o = obscura(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert_eq!(std::fs::read(&input).unwrap(), original);
+    assert_eq!(files_in(dir.path()), vec!["m.obj".to_string()]);
+}
+
+#[test]
+fn help_explains_the_contract_flags() {
+    let o = obscura(&["bake", "--help"]);
+    let h = String::from_utf8_lossy(&o.stdout);
+    for f in [
+        "--method",
+        "--range",
+        "--raw",
+        "--report",
+        "--threads",
+        "--quiet",
+        "--leaf-size",
+        "--no-hemisphere-test",
+        "-o",
+    ] {
+        assert!(h.contains(f), "bake --help lacks {f}");
+    }
+    assert!(h.contains("L/12"), "the default range is not documented");
+}
+
+#[test]
+fn a_closed_stdout_pipe_is_not_an_error() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("a.f32");
+    assert!(
+        obscura(&["bake", s(&teapot()), "--raw", s(&raw), "--quiet"])
+            .status
+            .success()
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_obscura"))
+        .args(["compare", s(&raw), s(&raw)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away before anything is written
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

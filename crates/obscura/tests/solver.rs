@@ -1,0 +1,182 @@
+//! The solver against known answers, and the octree against brute force.
+
+mod common;
+
+use common::*;
+use obscura::element::Elements;
+use obscura::octree::Octree;
+use obscura::solver::{bake, BakeOptions, Grouping, Method, Range};
+
+fn opts(method: Method, range: Range, hemisphere_test: bool) -> BakeOptions {
+    BakeOptions {
+        method,
+        range,
+        hemisphere_test,
+        ..BakeOptions::default()
+    }
+}
+
+fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| {
+            assert_eq!(x.is_nan(), y.is_nan(), "NaN pattern differs");
+            if x.is_nan() {
+                0.0
+            } else {
+                (x - y).abs()
+            }
+        })
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn a_single_plane_is_fully_open() {
+    let mesh = grid(20, 3.0);
+    for method in [Method::Brute, Method::Octree] {
+        let r = bake(&mesh, &opts(method, Range::Infinite, true)).unwrap();
+        assert!(r.accessibility.iter().all(|&a| a == 1.0), "{method}");
+    }
+}
+
+#[test]
+fn the_inside_of_a_closed_sphere_is_fully_occluded() {
+    let mesh = uv_sphere(1.0, 24, 48, true);
+    let r = bake(&mesh, &opts(Method::Octree, Range::Infinite, true)).unwrap();
+    let max = r.accessibility.iter().cloned().fold(0.0f32, f32::max);
+    // The disk sum only approximates the exact answer 0: near neighbours are underestimated by the
+    // +A in eq. 1's denominator. Measured: max 0.0.
+    assert!(max < 0.05, "max accessibility inside a sphere {max}");
+    // And from outside, a convex sphere is fully open.
+    let out = bake(
+        &uv_sphere(1.0, 24, 48, false),
+        &opts(Method::Octree, Range::Infinite, true),
+    )
+    .unwrap();
+    assert!(out.accessibility.iter().all(|&a| a == 1.0));
+}
+
+#[test]
+fn octree_equals_brute_on_random_scenes() {
+    for seed in 0..6 {
+        let mesh = random_soup(400, seed);
+        for range in [
+            Range::Infinite,
+            Range::PAPER,
+            Range::Relative(0.3),
+            Range::Absolute(0.05),
+        ] {
+            let brute = bake(&mesh, &opts(Method::Brute, range, true)).unwrap();
+            for hemi in [false, true] {
+                for grouping in [Grouping::PerLeaf, Grouping::PerReceiver] {
+                    for leaf_size in [1, 3, 10, 64] {
+                        let o = BakeOptions {
+                            grouping,
+                            leaf_size,
+                            ..opts(Method::Octree, range, hemi)
+                        };
+                        let oct = bake(&mesh, &o).unwrap();
+                        let d = max_abs_diff(&brute.accessibility, &oct.accessibility);
+                        assert!(
+                            d <= 1e-5,
+                            "seed {seed} {range} hemi {hemi} {grouping:?} leaf {leaf_size}: {d}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn octree_equals_brute_on_shared_meshes() {
+    for name in ["teapot", "suzanne", "spot", "cow", "fandisk", "rocker-arm"] {
+        let mesh = shared_mesh(name);
+        for range in [Range::Infinite, Range::PAPER] {
+            let brute = bake(&mesh, &opts(Method::Brute, range, true)).unwrap();
+            let oct = bake(&mesh, &opts(Method::Octree, range, true)).unwrap();
+            let d = max_abs_diff(&brute.accessibility, &oct.accessibility);
+            assert!(d <= 1e-5, "{name} {range}: max |octree − brute| = {d}");
+            assert!(oct.stats.traversal.pairs_evaluated < brute.stats.traversal.pairs_evaluated);
+        }
+    }
+}
+
+#[test]
+fn hemisphere_test_changes_counts_not_values() {
+    let mesh = shared_mesh("teapot");
+    for range in [Range::Infinite, Range::PAPER] {
+        let off = bake(&mesh, &opts(Method::Octree, range, false)).unwrap();
+        let on = bake(&mesh, &opts(Method::Octree, range, true)).unwrap();
+        // Culled emitters contribute exactly 0, but spans split differently: summation order only.
+        assert!(max_abs_diff(&off.accessibility, &on.accessibility) <= 1e-5);
+        assert!(on.stats.traversal.nodes_culled_hemisphere > 0);
+        assert_eq!(off.stats.traversal.nodes_culled_hemisphere, 0);
+        assert!(on.stats.traversal.pairs_evaluated < off.stats.traversal.pairs_evaluated);
+    }
+}
+
+#[test]
+fn results_are_bit_identical_for_any_thread_count() {
+    let mesh = shared_mesh("cow");
+    let run = |threads: usize, method: Method| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            bake(&mesh, &opts(method, Range::PAPER, true))
+                .unwrap()
+                .accessibility
+        })
+    };
+    for method in [Method::Brute, Method::Octree] {
+        let one = run(1, method);
+        for threads in [2, 3] {
+            let many = run(threads, method);
+            assert!(
+                one.iter()
+                    .zip(&many)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{method} differs between 1 and {threads} threads"
+            );
+        }
+    }
+}
+
+#[test]
+fn octree_is_valid_on_shared_meshes_and_degenerate_inputs() {
+    for name in ["teapot", "suzanne"] {
+        let e = Elements::from_mesh(&shared_mesh(name));
+        for leaf in [1, 10, 100] {
+            Octree::build(&e, leaf).validate().unwrap();
+        }
+    }
+    // Many coincident elements: the deepest level holds them all in one leaf.
+    let mut mesh = random_soup(50, 7);
+    let p = mesh.positions[0];
+    for q in mesh.positions.iter_mut().skip(1).step_by(2) {
+        *q = p;
+    }
+    let e = Elements::from_mesh(&mesh);
+    Octree::build(&e, 2).validate().unwrap();
+}
+
+#[test]
+fn vertices_without_elements_are_nan_and_keep_their_place() {
+    // Vertex 1 is unused; output keeps four values in input order.
+    let mesh = obscura::mesh::Mesh::from_polygons(
+        vec![
+            [0.0, 0.0, 0.0],
+            [9.0, 9.0, 9.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
+        [[0u32, 2, 3]],
+    );
+    let r = bake(&mesh, &BakeOptions::default()).unwrap();
+    assert_eq!(r.accessibility.len(), 4);
+    assert!(r.accessibility[1].is_nan());
+    assert_eq!(r.accessibility[0], 1.0);
+}
