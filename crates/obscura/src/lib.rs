@@ -21,6 +21,7 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
+pub mod bench;
 pub mod compare;
 pub mod element;
 pub mod mesh;
