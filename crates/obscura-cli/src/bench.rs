@@ -35,13 +35,17 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     out("| mesh | elements | method | range | hemisphere | solve s | pairs evaluated | nodes visited | culled range | culled hemisphere | pairs/s | max abs vs brute |")?;
     out("|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
     for path in &meshes {
-        let m = mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
-        let name = path.file_stem().map_or("?".into(), |s| s.to_string_lossy().into_owned());
+        let m =
+            mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
+        let name = path
+            .file_stem()
+            .map_or("?".into(), |s| s.to_string_lossy().into_owned());
         let elements = Elements::from_mesh(&m);
         for range in [Range::Infinite, Range::PAPER] {
             let mut group: Vec<Measurement> = Vec::new();
             let include_brute = args.brute || range != Range::Infinite;
-            let mut configs: Vec<(Method, bool)> = vec![(Method::Octree, false), (Method::Octree, true)];
+            let mut configs: Vec<(Method, bool)> =
+                vec![(Method::Octree, false), (Method::Octree, true)];
             if include_brute {
                 configs.insert(0, (Method::Brute, false));
             }

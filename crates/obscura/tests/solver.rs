@@ -180,3 +180,121 @@ fn vertices_without_elements_are_nan_and_keep_their_place() {
     assert!(r.accessibility[1].is_nan());
     assert_eq!(r.accessibility[0], 1.0);
 }
+
+#[test]
+fn passes_and_emitter_sides_equal_brute_force() {
+    use obscura::solver::{EmitterSide, PassCombine};
+    let mesh = random_soup(300, 11);
+    for side in [EmitterSide::Front, EmitterSide::Back, EmitterSide::Both] {
+        for (passes, combine) in [
+            (1, PassCombine::Last),
+            (2, PassCombine::Last),
+            (3, PassCombine::MeanOfLastTwo),
+        ] {
+            for range in [Range::Infinite, Range::PAPER] {
+                let o = BakeOptions {
+                    passes,
+                    combine,
+                    emitter_side: side,
+                    ..opts(Method::Brute, range, true)
+                };
+                let brute = bake(&mesh, &o).unwrap();
+                let oct = bake(
+                    &mesh,
+                    &BakeOptions {
+                        method: Method::Octree,
+                        ..o
+                    },
+                )
+                .unwrap();
+                let d = max_abs_diff(&brute.accessibility, &oct.accessibility);
+                assert!(d <= 1e-5, "{side} passes {passes} {range}: {d}");
+            }
+        }
+    }
+}
+
+/// Two parallel facing squares: with the front convention each shadows the other; with the
+/// back convention neither does (each sees the other's front); `both` equals `front` here.
+#[test]
+fn emitter_side_conventions_on_facing_squares() {
+    use obscura::solver::EmitterSide;
+    let mut top = grid(6, 1.0);
+    for p in &mut top.positions {
+        p[2] = 0.5;
+    }
+    for t in &mut top.triangles {
+        t.swap(1, 2); // faces down, towards the bottom square
+    }
+    let bottom = grid(6, 1.0);
+    let n = bottom.positions.len() as u32;
+    let mut positions = bottom.positions.clone();
+    positions.extend(top.positions.iter());
+    let mut tris = bottom.triangles.clone();
+    tris.extend(top.triangles.iter().map(|t| t.map(|i| i + n)));
+    let mesh = obscura::mesh::Mesh::from_polygons(positions, tris);
+    let run = |side| {
+        bake(
+            &mesh,
+            &BakeOptions {
+                emitter_side: side,
+                ..opts(Method::Brute, Range::Infinite, true)
+            },
+        )
+        .unwrap()
+        .accessibility
+    };
+    let front = run(EmitterSide::Front);
+    let back = run(EmitterSide::Back);
+    let both = run(EmitterSide::Both);
+    assert!(
+        front.iter().all(|&a| a < 0.9),
+        "front: facing squares must shadow each other"
+    );
+    assert!(
+        back.iter().all(|&a| a == 1.0),
+        "back: a facing front face casts nothing"
+    );
+    assert_eq!(max_abs_diff(&front, &both), 0.0);
+}
+
+/// A second pass weights each emitter by its first-pass accessibility, so it can only lighten.
+#[test]
+fn a_second_pass_lightens() {
+    use obscura::solver::PassCombine;
+    let mesh = shared_mesh("suzanne");
+    let one = bake(&mesh, &opts(Method::Octree, Range::Infinite, true))
+        .unwrap()
+        .accessibility;
+    let two = bake(
+        &mesh,
+        &BakeOptions {
+            passes: 2,
+            combine: PassCombine::Last,
+            ..opts(Method::Octree, Range::Infinite, true)
+        },
+    )
+    .unwrap()
+    .accessibility;
+    let mean = bake(
+        &mesh,
+        &BakeOptions {
+            passes: 2,
+            ..opts(Method::Octree, Range::Infinite, true)
+        },
+    )
+    .unwrap()
+    .accessibility;
+    for k in 0..one.len() {
+        if one[k].is_nan() {
+            continue;
+        }
+        assert!(
+            two[k] >= one[k] - 1e-6,
+            "vertex {k}: {} < {}",
+            two[k],
+            one[k]
+        );
+        assert!((mean[k] - 0.5 * (one[k] + two[k])).abs() < 1e-6);
+    }
+}

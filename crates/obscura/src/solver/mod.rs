@@ -139,6 +139,54 @@ pub enum Grouping {
     PerLeaf,
 }
 
+/// Which side of an emitter disk casts shadow (the emitter cosine of eq. 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EmitterSide {
+    /// cosθE = max(0, n_e·(p_r − p_e)): only an emitter's front face shadows (eq. 1 as written).
+    Front,
+    /// cosθE = max(0, n_e·(p_e − p_r)): only the back face shadows (Bunnell's shader code). From
+    /// outside a closed mesh lines of sight cross front and back faces in pairs, so each occluder
+    /// counts once; a single-sided sheet facing the receiver casts nothing.
+    Back,
+    /// cosθE = |n_e·(p_r − p_e)|/r: both faces shadow.
+    Both,
+}
+
+impl FromStr for EmitterSide {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "front" => Ok(EmitterSide::Front),
+            "back" => Ok(EmitterSide::Back),
+            "both" | "abs" => Ok(EmitterSide::Both),
+            _ => Err(format!(
+                "unknown emitter side {s:?} (expected front, back or both)"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for EmitterSide {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            EmitterSide::Front => "front",
+            EmitterSide::Back => "back",
+            EmitterSide::Both => "both",
+        })
+    }
+}
+
+/// What a multi-pass bake returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PassCombine {
+    /// The last pass's accessibility.
+    Last,
+    /// The mean of the last two passes (Bunnell: pass 1 over-shadows, pass 2 under-shadows).
+    MeanOfLastTwo,
+}
+
 /// Everything that decides a bake's result and cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BakeOptions {
@@ -151,6 +199,10 @@ pub struct BakeOptions {
     pub grouping: Grouping,
     /// Number of passes (1 = the paper; ≥ 2 = Bunnell's multi-pass correction).
     pub passes: u32,
+    /// With ≥ 2 passes: what the result is.
+    pub combine: PassCombine,
+    /// Which face of an emitter shadows.
+    pub emitter_side: EmitterSide,
 }
 
 impl Default for BakeOptions {
@@ -162,6 +214,8 @@ impl Default for BakeOptions {
             hemisphere_test: true,
             grouping: Grouping::PerLeaf,
             passes: 1,
+            combine: PassCombine::MeanOfLastTwo,
+            emitter_side: EmitterSide::Front,
         }
     }
 }
@@ -263,33 +317,59 @@ pub fn bake_elements(
     let set = tree.as_ref().map_or(elements, |t| &t.elements);
     let total = set.len() as u64 * options.passes as u64;
     let done = AtomicU64::new(0);
+    let tick = |n: usize| {
+        let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+        progress(d, total);
+    };
+    // The back-face convention is the front-face kernel with emitter normals reversed; `Both`
+    // adds the two.
+    let flipped = match options.emitter_side {
+        EmitterSide::Front => None,
+        EmitterSide::Back | EmitterSide::Both => Some(with_reversed_normals(set)),
+    };
+    let sides: Vec<&Elements> = match options.emitter_side {
+        EmitterSide::Front => vec![set],
+        EmitterSide::Back => vec![flipped.as_ref().unwrap_or(set)],
+        EmitterSide::Both => vec![set, flipped.as_ref().unwrap_or(set)],
+    };
     let mut weighted_area = set.area.clone();
     let mut access = vec![0.0f32; set.len()];
+    let mut previous: Option<Vec<f32>> = None;
     for pass in 0..options.passes {
-        let emitters = kernel::Emitters {
-            elements: set,
-            weighted_area: &weighted_area,
-        };
-        let tick = |n: usize| {
-            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
-            progress(d, total);
-        };
-        let (occlusion, pass_stats) = match &tree {
-            Some(tree) => solve_octree(tree, emitters, culling, options.grouping, &tick),
-            None => solve_brute(set, emitters, range2, &tick),
-        };
-        if pass == 0 {
-            stats.traversal = pass_stats;
-        } else {
+        let mut occlusion = vec![0.0f64; set.len()];
+        for side in &sides {
+            let emitters = kernel::Emitters {
+                elements: side,
+                weighted_area: &weighted_area,
+            };
+            let pass_stats = match &tree {
+                Some(tree) => solve_octree(
+                    tree,
+                    emitters,
+                    culling,
+                    options.grouping,
+                    &mut occlusion,
+                    &tick,
+                ),
+                None => solve_brute(set, emitters, range2, &mut occlusion, &tick),
+            };
             stats.traversal += pass_stats;
         }
-        access = occlusion
+        let this: Vec<f32> = occlusion
             .iter()
             .map(|&o| (1.0 - o).max(0.0) as f32)
             .collect();
         if pass + 1 < options.passes {
-            for (w, (&a, &acc)) in weighted_area.iter_mut().zip(set.area.iter().zip(&access)) {
+            for (w, (&a, &acc)) in weighted_area.iter_mut().zip(set.area.iter().zip(&this)) {
                 *w = a * acc;
+            }
+        }
+        previous = Some(std::mem::replace(&mut access, this));
+    }
+    if options.passes >= 2 && options.combine == PassCombine::MeanOfLastTwo {
+        if let Some(prev) = previous {
+            for (a, p) in access.iter_mut().zip(prev) {
+                *a = 0.5 * (*a + p);
             }
         }
     }
@@ -305,8 +385,9 @@ fn solve_brute(
     set: &Elements,
     emitters: kernel::Emitters<'_>,
     range2: f32,
+    occlusion: &mut [f64],
     tick: &(dyn Fn(usize) + Sync),
-) -> (Vec<f64>, TraversalStats) {
+) -> TraversalStats {
     const BLOCK: usize = 16;
     const CHUNK: usize = 256;
     let n = set.len();
@@ -314,7 +395,6 @@ fn solve_brute(
         .step_by(CHUNK)
         .map(|s| (s as u32, (s + CHUNK).min(n) as u32))
         .collect();
-    let mut occlusion = vec![0.0f64; n];
     occlusion
         .par_chunks_mut(BLOCK)
         .enumerate()
@@ -323,11 +403,10 @@ fn solve_brute(
             kernel::accumulate_scalar(set, first..first + out.len(), emitters, &spans, range2, out);
             tick(out.len());
         });
-    let stats = TraversalStats {
+    TraversalStats {
         pairs_evaluated: n as u64 * n as u64,
         ..TraversalStats::default()
-    };
-    (occlusion, stats)
+    }
 }
 
 /// The octree: each receiver group gathers its emitter spans once, then runs the kernel.
@@ -336,8 +415,9 @@ fn solve_octree(
     emitters: kernel::Emitters<'_>,
     culling: Culling,
     grouping: Grouping,
+    occlusion: &mut [f64],
     tick: &(dyn Fn(usize) + Sync),
-) -> (Vec<f64>, TraversalStats) {
+) -> TraversalStats {
     let set = &tree.elements;
     let n = set.len();
     let groups: Vec<(usize, usize)> = match grouping {
@@ -351,15 +431,14 @@ fn solve_octree(
         Grouping::PerReceiver => (0..n).map(|k| (k, k + 1)).collect(),
     };
     // Split the output into one disjoint slice per group (groups partition 0..n in order).
-    let mut occlusion = vec![0.0f64; n];
     let mut slices: Vec<&mut [f64]> = Vec::with_capacity(groups.len());
-    let mut rest: &mut [f64] = &mut occlusion;
+    let mut rest: &mut [f64] = occlusion;
     for &(first, end) in &groups {
         let (head, tail) = rest.split_at_mut(end - first);
         slices.push(head);
         rest = tail;
     }
-    let stats = groups
+    groups
         .par_iter()
         .zip(slices.into_par_iter())
         .map_init(Vec::new, |spans, (&(first, end), out)| {
@@ -373,8 +452,18 @@ fn solve_octree(
         .reduce(TraversalStats::default, |mut a, b| {
             a += b;
             a
-        });
-    (occlusion, stats)
+        })
+}
+
+/// A copy of `e` with every normal reversed (for the back-face emitter convention).
+fn with_reversed_normals(e: &Elements) -> Elements {
+    let mut f = e.clone();
+    for v in [&mut f.nx, &mut f.ny, &mut f.nz] {
+        for c in v.iter_mut() {
+            *c = -*c;
+        }
+    }
+    f
 }
 
 #[cfg(test)]
