@@ -11,6 +11,8 @@
 //!   vertex for the computation; triangles with a repeated index are dropped and counted.
 
 pub mod obj;
+pub mod ply;
+pub mod stl;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -223,7 +225,9 @@ pub fn load_bytes(
 ) -> Result<Mesh, LoadError> {
     let mesh = match format {
         Format::Obj => obj::parse(bytes, path, options)?,
-        Format::Ply | Format::Stl | Format::Gltf | Format::Glb => {
+        Format::Ply => ply::parse(bytes, path, options)?,
+        Format::Stl => stl::parse(bytes, path, options)?,
+        Format::Gltf | Format::Glb => {
             return Err(LoadError::new(
                 path,
                 None,

@@ -1,0 +1,1774 @@
+//! Stanford PLY reader: the header, then every element's records, in ascii or binary.
+//!
+//! Implements version 1.0 of the format as described by Greg Turk, "The PLY Polygon File Format"
+//! (1994), and the `tristrips` element written by the Stanford scanning tools.
+//!
+//! Written by hand rather than with a crate (`ply-rs`) because this reader must never panic or
+//! allocate from a count it has not checked: every count is checked against the bytes the file
+//! actually holds before anything is allocated from it, and every error names the header line,
+//! the byte offset or the element at fault.
+//!
+//! Accepted:
+//! - `format ascii 1.0`, `format binary_little_endian 1.0`, `format binary_big_endian 1.0`;
+//!   `comment` and `obj_info` lines; LF or CRLF header lines;
+//! - any elements in any order, each with scalar properties of types `char uchar short ushort int
+//!   uint float double` (or `int8 uint8 int16 uint16 int32 uint32 float32 float64`) and
+//!   `list <count type> <item type>` properties. Elements and properties we do not use are skipped,
+//!   their size computed from their declared types;
+//! - `vertex` with `x y z` of any scalar type among other properties;
+//! - `face` with a `vertex_indices` (or `vertex_index`) list of any integer types; n-gons are
+//!   fan-triangulated by [`Mesh::push_polygon`];
+//! - `tristrips` with a `vertex_indices` list: strips separated by `-1`, triangle `k` of a strip
+//!   taken as `(a, b, c)` for even `k` and `(b, a, c)` for odd `k`, so that all keep the strip's
+//!   winding. Each one becomes a 3-gon face; the degenerate ones that join strips are dropped and
+//!   counted in [`LoadInfo::dropped_degenerate_triangles`](super::LoadInfo).
+//!
+//! Ascii records are one per line (blank lines are skipped); extra or missing values on a line
+//! are errors. Bytes after the last element are ignored.
+
+use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
+use std::collections::HashSet;
+use std::path::Path;
+
+/// Parses PLY bytes. See the module docs for what is accepted.
+///
+/// Errors: [`LoadErrorKind::Empty`] for no bytes, [`LoadErrorKind::WrongFormat`] without the `ply`
+/// magic line, [`LoadErrorKind::Syntax`] (with the header line) for a bad header or (with the
+/// line or byte) a bad value, [`LoadErrorKind::Truncated`] when the data is shorter than the header
+/// announces, [`LoadErrorKind::TooLarge`] past `options`, and, per face or strip (as
+/// `Location::Element`), [`LoadErrorKind::IndexOutOfRange`] and [`LoadErrorKind::FaceTooSmall`].
+/// A file without faces parses; [`super::load_bytes`] then reports it as having none.
+pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, LoadError> {
+    let header = parse_header(bytes, path)?;
+    let data = bytes.get(header.data_start..).unwrap_or(&[]);
+    let roles = header
+        .elements
+        .iter()
+        .map(|el| Role::of(el).map_err(|m| header_error(path, el.line, m)))
+        .collect::<Result<Vec<_>, _>>()?;
+    check_counts(&header, &roles, data.len(), path, options)?;
+
+    let nv = header
+        .elements
+        .iter()
+        .zip(&roles)
+        .find(|(_, r)| matches!(r, Role::Vertex { .. }))
+        .map_or(0, |(el, _)| el.count as usize);
+    let mut mesh = Mesh {
+        // Bounded by `check_counts`: the file holds at least one byte per vertex and the count
+        // is within `options.max_vertices`.
+        positions: vec![[0.0; 3]; nv],
+        polygon_starts: vec![0],
+        ..Mesh::default()
+    };
+    mesh.info.format = format!("ply ({})", header.encoding.name());
+    match header.encoding {
+        Encoding::Ascii => {
+            let mut r = Ascii {
+                rest: data,
+                line: &[],
+                line_no: header.lines,
+                path,
+            };
+            read_elements(&mut r, &header, &roles, &mut mesh, path, options)?;
+        }
+        Encoding::BinaryLe | Encoding::BinaryBe => {
+            let mut r = Binary {
+                data,
+                pos: 0,
+                base: header.data_start,
+                record_start: 0,
+                big_endian: header.encoding == Encoding::BinaryBe,
+                path,
+            };
+            read_elements(&mut r, &header, &roles, &mut mesh, path, options)?;
+        }
+    }
+    Ok(mesh)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Ascii,
+    BinaryLe,
+    BinaryBe,
+}
+
+impl Encoding {
+    fn name(self) -> &'static str {
+        match self {
+            Encoding::Ascii => "ascii",
+            Encoding::BinaryLe => "binary_little_endian",
+            Encoding::BinaryBe => "binary_big_endian",
+        }
+    }
+}
+
+/// A PLY scalar type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn from_name(name: &[u8]) -> Option<Scalar> {
+        Some(match name {
+            b"char" | b"int8" => Scalar::I8,
+            b"uchar" | b"uint8" => Scalar::U8,
+            b"short" | b"int16" => Scalar::I16,
+            b"ushort" | b"uint16" => Scalar::U16,
+            b"int" | b"int32" => Scalar::I32,
+            b"uint" | b"uint32" => Scalar::U32,
+            b"float" | b"float32" => Scalar::F32,
+            b"double" | b"float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    /// Size in bytes in a binary file.
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PropertyType {
+    Scalar(Scalar),
+    /// A list: a `count`, then that many `item`s. `count` is an integer type (checked).
+    List {
+        count: Scalar,
+        item: Scalar,
+    },
+}
+
+#[derive(Clone, Debug)]
+struct Property {
+    name: Vec<u8>,
+    ty: PropertyType,
+}
+
+#[derive(Clone, Debug)]
+struct Element {
+    name: Vec<u8>,
+    count: u64,
+    properties: Vec<Property>,
+    /// 1-based header line of the `element` statement.
+    line: usize,
+}
+
+impl Element {
+    /// The fewest bytes one record can take: binary, every scalar and every list count (lists
+    /// may be empty); ascii, one character and one separator per value.
+    fn min_record_size(&self, encoding: Encoding) -> u64 {
+        self.properties
+            .iter()
+            .map(|p| match (encoding, p.ty) {
+                (Encoding::Ascii, _) => 2,
+                (_, PropertyType::Scalar(s)) => s.size() as u64,
+                (_, PropertyType::List { count, .. }) => count.size() as u64,
+            })
+            .sum()
+    }
+}
+
+#[derive(Debug)]
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    /// Offset of the first data byte (just after the `end_header` line).
+    data_start: usize,
+    /// Number of header lines, `ply` and `end_header` included.
+    lines: usize,
+}
+
+/// What we do with an element's records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    /// Positions; the indices of the `x`, `y`, `z` properties.
+    Vertex([usize; 3]),
+    /// Polygons; the index of the `vertex_indices` list.
+    Face(usize),
+    /// Triangle strips; the index of the `vertex_indices` list.
+    Strips(usize),
+    Skip,
+}
+
+impl Role {
+    fn of(el: &Element) -> Result<Role, String> {
+        let find = |names: &[&[u8]]| {
+            el.properties
+                .iter()
+                .position(|p| names.contains(&p.name.as_slice()))
+        };
+        let index_list = |what: &str| -> Result<usize, String> {
+            let i = find(&[b"vertex_indices", b"vertex_index"])
+                .ok_or_else(|| format!("element {what} has no vertex_indices list"))?;
+            match el.properties.get(i).map(|p| p.ty) {
+                Some(PropertyType::List { item, .. }) if item.is_integer() => Ok(i),
+                _ => Err(format!(
+                    "{what} vertex_indices must be a list of an integer type"
+                )),
+            }
+        };
+        match el.name.as_slice() {
+            b"vertex" => {
+                let mut xyz = [0usize; 3];
+                for (slot, name) in xyz.iter_mut().zip([b"x".as_slice(), b"y", b"z"]) {
+                    let i = find(&[name]).ok_or_else(|| {
+                        format!(
+                            "element vertex has no property {}",
+                            String::from_utf8_lossy(name)
+                        )
+                    })?;
+                    if !matches!(
+                        el.properties.get(i).map(|p| p.ty),
+                        Some(PropertyType::Scalar(_))
+                    ) {
+                        return Err(format!(
+                            "vertex property {} must be a scalar",
+                            String::from_utf8_lossy(name)
+                        ));
+                    }
+                    *slot = i;
+                }
+                Ok(Role::Vertex(xyz))
+            }
+            b"face" => index_list("face").map(Role::Face),
+            b"tristrips" => index_list("tristrips").map(Role::Strips),
+            _ => Ok(Role::Skip),
+        }
+    }
+}
+
+fn header_error(path: &Path, line: usize, message: String) -> LoadError {
+    LoadError::new(
+        path,
+        Some(Location::Line(line)),
+        LoadErrorKind::Syntax(message),
+    )
+}
+
+/// Reads the header up to and including `end_header`.
+fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, LoadError> {
+    if bytes.is_empty() {
+        return Err(LoadError::new(path, None, LoadErrorKind::Empty));
+    }
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    // Names seen, to reject duplicates without a quadratic scan of a long hostile header.
+    let mut names: HashSet<Vec<u8>> = HashSet::new();
+    let mut pos = 0usize;
+    let mut line_no = 0usize;
+    while pos < bytes.len() {
+        let rest = bytes.get(pos..).unwrap_or(&[]);
+        let (raw, next) = match rest.iter().position(|&b| b == b'\n') {
+            Some(n) => (rest.get(..n).unwrap_or(&[]), pos + n + 1),
+            None => (rest, bytes.len()),
+        };
+        pos = next;
+        line_no += 1;
+        let mut tokens = raw
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|t| !t.is_empty());
+        let first = tokens.next();
+        if line_no == 1 {
+            if first != Some(b"ply".as_slice()) || tokens.next().is_some() {
+                return Err(LoadError::new(
+                    path,
+                    Some(Location::Line(1)),
+                    LoadErrorKind::WrongFormat("the file does not start with a `ply` line".into()),
+                ));
+            }
+            continue;
+        }
+        let err = |m: String| header_error(path, line_no, m);
+        let Some(keyword) = first else {
+            continue;
+        };
+        let args: Vec<&[u8]> = tokens.collect();
+        let lossy = |t: &[u8]| String::from_utf8_lossy(t).into_owned();
+        match keyword {
+            b"comment" | b"obj_info" => {}
+            b"format" => {
+                if encoding.is_some() {
+                    return Err(err("a second format line".into()));
+                }
+                let [name, version] = args.as_slice() else {
+                    return Err(err("expected `format <encoding> 1.0`".into()));
+                };
+                encoding = Some(match *name {
+                    b"ascii" => Encoding::Ascii,
+                    b"binary_little_endian" => Encoding::BinaryLe,
+                    b"binary_big_endian" => Encoding::BinaryBe,
+                    other => return Err(err(format!("unknown PLY format {:?}", lossy(other)))),
+                });
+                if !matches!(*version, b"1.0" | b"1") {
+                    return Err(err(format!(
+                        "unsupported PLY version {:?} (only 1.0 is read)",
+                        lossy(version)
+                    )));
+                }
+            }
+            b"element" => {
+                let [name, count] = args.as_slice() else {
+                    return Err(err("expected `element <name> <count>`".into()));
+                };
+                let count = std::str::from_utf8(count)
+                    .ok()
+                    .and_then(|c| c.parse::<u64>().ok())
+                    .ok_or_else(|| err(format!("bad element count {:?}", lossy(count))))?;
+                if !names.insert(name.to_vec()) {
+                    return Err(err(format!("a second element {:?}", lossy(name))));
+                }
+                elements.push(Element {
+                    name: name.to_vec(),
+                    count,
+                    properties: Vec::new(),
+                    line: line_no,
+                });
+            }
+            b"property" => {
+                let scalar = |t: &[u8]| {
+                    Scalar::from_name(t)
+                        .ok_or_else(|| err(format!("unknown property type {:?}", lossy(t))))
+                };
+                let (ty, name) = match args.as_slice() {
+                    [b"list", count, item, name] => {
+                        let count = scalar(count)?;
+                        if !count.is_integer() {
+                            return Err(err("a list count must have an integer type".into()));
+                        }
+                        (
+                            PropertyType::List {
+                                count,
+                                item: scalar(item)?,
+                            },
+                            name,
+                        )
+                    }
+                    [ty, name] if *ty != b"list" => (PropertyType::Scalar(scalar(ty)?), name),
+                    _ => {
+                        return Err(err("expected `property <type> <name>` or \
+                             `property list <count type> <item type> <name>`"
+                            .into()))
+                    }
+                };
+                let Some(el) = elements.last_mut() else {
+                    return Err(err("a property before any element".into()));
+                };
+                el.properties.push(Property {
+                    name: name.to_vec(),
+                    ty,
+                });
+            }
+            b"end_header" => {
+                if !args.is_empty() {
+                    return Err(err("unexpected text after end_header".into()));
+                }
+                let encoding = encoding.ok_or_else(|| err("no format line".into()))?;
+                return Ok(Header {
+                    encoding,
+                    elements,
+                    data_start: pos,
+                    lines: line_no,
+                });
+            }
+            other => {
+                return Err(err(format!(
+                    "unknown header statement {:?}",
+                    String::from_utf8_lossy(other)
+                )))
+            }
+        }
+    }
+    Err(header_error(
+        path,
+        line_no,
+        "the header has no end_header line".into(),
+    ))
+}
+
+/// Checks every element count against the data bytes and the limits, before anything is
+/// allocated from them.
+fn check_counts(
+    header: &Header,
+    roles: &[Role],
+    data_len: usize,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<(), LoadError> {
+    // Ascii: the last value of the file needs no separator after it.
+    let slack = u128::from(header.encoding == Encoding::Ascii);
+    let mut needed: u128 = 0;
+    for (el, role) in header.elements.iter().zip(roles) {
+        let at = Some(Location::Line(el.line));
+        needed += u128::from(el.count) * u128::from(el.min_record_size(header.encoding));
+        if needed > data_len as u128 + slack {
+            return Err(LoadError::new(path, at, LoadErrorKind::Truncated));
+        }
+        let too_large = |what, limit: usize| {
+            LoadError::new(
+                path,
+                at.clone(),
+                LoadErrorKind::TooLarge {
+                    what,
+                    count: el.count,
+                    limit: limit as u64,
+                },
+            )
+        };
+        match role {
+            Role::Vertex(_) => {
+                // Indices are u32: more vertices could not all be referenced.
+                let limit = options.max_vertices.min(u32::MAX as usize);
+                if el.count > limit as u64 {
+                    return Err(too_large("vertices", limit));
+                }
+            }
+            // Every face yields at least one triangle: more faces than triangles cannot fit.
+            Role::Face(_) if el.count > options.max_triangles as u64 => {
+                return Err(too_large("faces", options.max_triangles));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// A source of property values: ascii tokens or binary numbers. Errors carry the reader's
+/// location (line or byte).
+trait Values {
+    /// Moves to the next record (ascii: the next non-blank line).
+    fn begin_record(&mut self) -> Result<(), LoadError>;
+    /// Checks the record has no values left (ascii).
+    fn end_record(&mut self) -> Result<(), LoadError>;
+    /// Reads one value of type `t` as a float.
+    fn float(&mut self, t: Scalar) -> Result<f64, LoadError>;
+    /// Reads one value of integer type `t`.
+    fn int(&mut self, t: Scalar) -> Result<i64, LoadError>;
+    /// Skips `n` values of type `t`.
+    fn skip(&mut self, t: Scalar, n: u64) -> Result<(), LoadError>;
+    /// Where the current record starts.
+    fn record_location(&self) -> Location;
+    /// An error at the reader's current position.
+    fn error(&self, kind: LoadErrorKind) -> LoadError;
+
+    /// Reads a list count: an integer that must not be negative.
+    fn list_len(&mut self, t: Scalar) -> Result<u64, LoadError> {
+        let n = self.int(t)?;
+        u64::try_from(n)
+            .map_err(|_| self.error(LoadErrorKind::Syntax(format!("negative list length {n}"))))
+    }
+
+    /// Skips one property value (a scalar or a whole list).
+    fn skip_property(&mut self, ty: PropertyType) -> Result<(), LoadError> {
+        match ty {
+            PropertyType::Scalar(s) => self.skip(s, 1),
+            PropertyType::List { count, item } => {
+                let n = self.list_len(count)?;
+                self.skip(item, n)
+            }
+        }
+    }
+}
+
+/// Reads every element's records into `mesh` (whose positions are already sized).
+fn read_elements<R: Values>(
+    r: &mut R,
+    header: &Header,
+    roles: &[Role],
+    mesh: &mut Mesh,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<(), LoadError> {
+    let nv = mesh.positions.len();
+    let mut poly: Vec<u32> = Vec::new();
+    for (el, &role) in header.elements.iter().zip(roles) {
+        if el.properties.is_empty() {
+            // Records without properties occupy no bytes: nothing to read, however many.
+            continue;
+        }
+        for k in 0..el.count {
+            let k = k as usize;
+            r.begin_record()?;
+            match role {
+                Role::Vertex(xyz) => {
+                    let mut p = [0.0f64; 3];
+                    for (i, prop) in el.properties.iter().enumerate() {
+                        match (xyz.iter().position(|&a| a == i), prop.ty) {
+                            (Some(axis), PropertyType::Scalar(s)) => {
+                                let v = r.float(s)?;
+                                if !v.is_finite() {
+                                    return Err(LoadError::new(
+                                        path,
+                                        Some(r.record_location()),
+                                        LoadErrorKind::NonFinite,
+                                    ));
+                                }
+                                if let Some(c) = p.get_mut(axis) {
+                                    *c = v;
+                                }
+                            }
+                            (_, ty) => r.skip_property(ty)?,
+                        }
+                    }
+                    if let Some(slot) = mesh.positions.get_mut(k) {
+                        *slot = p;
+                    }
+                }
+                Role::Face(list) | Role::Strips(list) => {
+                    let what = if matches!(role, Role::Face(_)) {
+                        "face"
+                    } else {
+                        "tristrips"
+                    };
+                    let at = || Some(Location::Element(what, k));
+                    poly.clear();
+                    for (i, prop) in el.properties.iter().enumerate() {
+                        match prop.ty {
+                            PropertyType::List { count, item } if i == list => {
+                                let n = r.list_len(count)?;
+                                for _ in 0..n {
+                                    let v = r.int(item)?;
+                                    if v == -1 && what == "tristrips" {
+                                        poly.push(u32::MAX);
+                                    } else if v < 0 || v as u64 >= nv as u64 {
+                                        return Err(LoadError::new(
+                                            path,
+                                            at(),
+                                            LoadErrorKind::IndexOutOfRange {
+                                                index: v,
+                                                vertices: nv,
+                                            },
+                                        ));
+                                    } else {
+                                        poly.push(v as u32);
+                                    }
+                                }
+                            }
+                            ty => r.skip_property(ty)?,
+                        }
+                    }
+                    let too_many = |count: usize| {
+                        LoadError::new(
+                            path,
+                            at(),
+                            LoadErrorKind::TooLarge {
+                                what: "triangles",
+                                count: count as u64,
+                                limit: options.max_triangles as u64,
+                            },
+                        )
+                    };
+                    if what == "face" {
+                        if poly.len() < 3 {
+                            return Err(LoadError::new(
+                                path,
+                                at(),
+                                LoadErrorKind::FaceTooSmall(poly.len()),
+                            ));
+                        }
+                        let count = mesh.triangles.len() + poly.len() - 2;
+                        if count > options.max_triangles {
+                            return Err(too_many(count));
+                        }
+                        mesh.push_polygon(&poly);
+                    } else {
+                        push_strips(mesh, &poly, options.max_triangles).map_err(too_many)?;
+                    }
+                }
+                Role::Skip => {
+                    for prop in &el.properties {
+                        r.skip_property(prop.ty)?;
+                    }
+                }
+            }
+            r.end_record()?;
+        }
+    }
+    Ok(())
+}
+
+/// Appends the triangles of `strips` (vertex indices, `u32::MAX` = restart) as 3-gon faces.
+/// Triangle `k` of a strip `(a, b, c)` is `(a, b, c)` for even `k`, `(b, a, c)` for odd `k`;
+/// degenerate ones are counted, not kept. Fails with the triangle count past `max_triangles`.
+fn push_strips(mesh: &mut Mesh, strips: &[u32], max_triangles: usize) -> Result<(), usize> {
+    for strip in strips.split(|&i| i == u32::MAX) {
+        for (k, w) in strip.windows(3).enumerate() {
+            let &[a, b, c] = w else {
+                continue;
+            };
+            let t = if k % 2 == 0 { [a, b, c] } else { [b, a, c] };
+            if a == b || b == c || a == c {
+                mesh.info.dropped_degenerate_triangles += 1;
+            } else {
+                if mesh.triangles.len() + 1 > max_triangles {
+                    return Err(mesh.triangles.len() + 1);
+                }
+                mesh.push_polygon(&t);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Binary values, little- or big-endian.
+struct Binary<'a> {
+    data: &'a [u8],
+    pos: usize,
+    /// File offset of `data[0]`, for error locations.
+    base: usize,
+    record_start: usize,
+    big_endian: bool,
+    path: &'a Path,
+}
+
+impl Binary<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
+        let s = self
+            .data
+            .get(self.pos..self.pos.saturating_add(N))
+            .ok_or_else(|| self.error(LoadErrorKind::Truncated))?;
+        let mut a = [0u8; N];
+        a.copy_from_slice(s);
+        self.pos += N;
+        Ok(a)
+    }
+
+    fn u16(&mut self) -> Result<u16, LoadError> {
+        let b = self.take::<2>()?;
+        Ok(if self.big_endian {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
+        })
+    }
+
+    fn u32(&mut self) -> Result<u32, LoadError> {
+        let b = self.take::<4>()?;
+        Ok(if self.big_endian {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        })
+    }
+
+    fn u64(&mut self) -> Result<u64, LoadError> {
+        let b = self.take::<8>()?;
+        Ok(if self.big_endian {
+            u64::from_be_bytes(b)
+        } else {
+            u64::from_le_bytes(b)
+        })
+    }
+}
+
+impl Values for Binary<'_> {
+    fn begin_record(&mut self) -> Result<(), LoadError> {
+        self.record_start = self.pos;
+        Ok(())
+    }
+
+    fn end_record(&mut self) -> Result<(), LoadError> {
+        Ok(())
+    }
+
+    fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
+        Ok(match t {
+            Scalar::F32 => f64::from(f32::from_bits(self.u32()?)),
+            Scalar::F64 => f64::from_bits(self.u64()?),
+            _ => self.int(t)? as f64,
+        })
+    }
+
+    fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
+        Ok(match t {
+            Scalar::I8 => i64::from(self.take::<1>()?[0] as i8),
+            Scalar::U8 => i64::from(self.take::<1>()?[0]),
+            Scalar::I16 => i64::from(self.u16()? as i16),
+            Scalar::U16 => i64::from(self.u16()?),
+            Scalar::I32 => i64::from(self.u32()? as i32),
+            Scalar::U32 => i64::from(self.u32()?),
+            Scalar::F32 | Scalar::F64 => {
+                // The header check makes every list count and index an integer type.
+                debug_assert!(false, "int() of a float type");
+                self.float(t)? as i64
+            }
+        })
+    }
+
+    fn skip(&mut self, t: Scalar, n: u64) -> Result<(), LoadError> {
+        let len = n.saturating_mul(t.size() as u64);
+        if len > (self.data.len() - self.pos) as u64 {
+            return Err(self.error(LoadErrorKind::Truncated));
+        }
+        self.pos += len as usize;
+        Ok(())
+    }
+
+    fn record_location(&self) -> Location {
+        Location::Byte((self.base + self.record_start) as u64)
+    }
+
+    fn error(&self, kind: LoadErrorKind) -> LoadError {
+        LoadError::new(
+            self.path,
+            Some(Location::Byte((self.base + self.pos) as u64)),
+            kind,
+        )
+    }
+}
+
+/// Ascii values: whitespace-separated tokens, one record per line.
+struct Ascii<'a> {
+    /// The bytes after the current line.
+    rest: &'a [u8],
+    /// What is left of the current line.
+    line: &'a [u8],
+    /// 1-based number of the current line in the file.
+    line_no: usize,
+    path: &'a Path,
+}
+
+impl<'a> Ascii<'a> {
+    fn token(&mut self) -> Result<&'a [u8], LoadError> {
+        let line = self.line;
+        let start = line
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+            .ok_or_else(|| {
+                self.error(LoadErrorKind::Syntax(
+                    "fewer values on the line than the header declares".into(),
+                ))
+            })?;
+        let rest = line.get(start..).unwrap_or(&[]);
+        let end = rest
+            .iter()
+            .position(|b| b.is_ascii_whitespace())
+            .unwrap_or(rest.len());
+        let (tok, after) = rest.split_at(end);
+        self.line = after;
+        Ok(tok)
+    }
+
+    fn bad_value(&self, tok: &[u8], t: Scalar) -> LoadError {
+        self.error(LoadErrorKind::Syntax(format!(
+            "cannot parse {:?} as a {t:?} value",
+            String::from_utf8_lossy(tok)
+        )))
+    }
+}
+
+impl Values for Ascii<'_> {
+    fn begin_record(&mut self) -> Result<(), LoadError> {
+        loop {
+            if self.rest.is_empty() {
+                return Err(LoadError::new(
+                    self.path,
+                    Some(Location::Line(self.line_no + 1)),
+                    LoadErrorKind::Truncated,
+                ));
+            }
+            let (line, rest) = match self.rest.iter().position(|&b| b == b'\n') {
+                Some(n) => self.rest.split_at(n + 1),
+                None => (self.rest, &[][..]),
+            };
+            self.rest = rest;
+            self.line = line;
+            self.line_no += 1;
+            if line.iter().any(|b| !b.is_ascii_whitespace()) {
+                return Ok(());
+            }
+        }
+    }
+
+    fn end_record(&mut self) -> Result<(), LoadError> {
+        if self.line.iter().any(|b| !b.is_ascii_whitespace()) {
+            return Err(self.error(LoadErrorKind::Syntax(
+                "more values on the line than the header declares".into(),
+            )));
+        }
+        Ok(())
+    }
+
+    fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
+        let tok = self.token()?;
+        std::str::from_utf8(tok)
+            .ok()
+            .and_then(|s| s.parse::<f64>().ok())
+            .ok_or_else(|| self.bad_value(tok, t))
+    }
+
+    fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
+        let tok = self.token()?;
+        std::str::from_utf8(tok)
+            .ok()
+            .and_then(|s| s.parse::<i64>().ok())
+            .ok_or_else(|| self.bad_value(tok, t))
+    }
+
+    fn skip(&mut self, _t: Scalar, n: u64) -> Result<(), LoadError> {
+        // Each iteration consumes a token or fails, so a huge `n` ends at the line's end.
+        for _ in 0..n {
+            self.token()?;
+        }
+        Ok(())
+    }
+
+    fn record_location(&self) -> Location {
+        Location::Line(self.line_no)
+    }
+
+    fn error(&self, kind: LoadErrorKind) -> LoadError {
+        LoadError::new(self.path, Some(Location::Line(self.line_no)), kind)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{load_bytes, Format};
+    use proptest::prelude::*;
+
+    const FORMATS: [&str; 3] = ["ascii", "binary_little_endian", "binary_big_endian"];
+
+    /// One property value, typed as the header declares it.
+    #[derive(Clone, Copy, Debug)]
+    enum V {
+        I8(i8),
+        U8(u8),
+        I16(i16),
+        U16(u16),
+        I32(i32),
+        U32(u32),
+        F32(f32),
+        F64(f64),
+    }
+
+    /// A PLY file: `ply`, the format line, `header` (element and property lines), `end_header`,
+    /// then `records` (one per element record, in file order) in the given encoding.
+    fn ply(format: &str, header: &str, records: &[Vec<V>]) -> Vec<u8> {
+        let mut out = format!("ply\nformat {format} 1.0\n{header}end_header\n").into_bytes();
+        for rec in records {
+            if format == "ascii" {
+                let words: Vec<String> = rec
+                    .iter()
+                    .map(|v| match *v {
+                        V::I8(x) => x.to_string(),
+                        V::U8(x) => x.to_string(),
+                        V::I16(x) => x.to_string(),
+                        V::U16(x) => x.to_string(),
+                        V::I32(x) => x.to_string(),
+                        V::U32(x) => x.to_string(),
+                        V::F32(x) => x.to_string(),
+                        V::F64(x) => x.to_string(),
+                    })
+                    .collect();
+                out.extend_from_slice(words.join(" ").as_bytes());
+                out.push(b'\n');
+                continue;
+            }
+            let be = format == "binary_big_endian";
+            for v in rec {
+                macro_rules! put {
+                    ($x:expr) => {
+                        if be {
+                            out.extend_from_slice(&$x.to_be_bytes())
+                        } else {
+                            out.extend_from_slice(&$x.to_le_bytes())
+                        }
+                    };
+                }
+                match *v {
+                    V::I8(x) => put!(x),
+                    V::U8(x) => put!(x),
+                    V::I16(x) => put!(x),
+                    V::U16(x) => put!(x),
+                    V::I32(x) => put!(x),
+                    V::U32(x) => put!(x),
+                    V::F32(x) => put!(x),
+                    V::F64(x) => put!(x),
+                }
+            }
+        }
+        out
+    }
+
+    fn load(bytes: &[u8]) -> Result<Mesh, LoadError> {
+        parse(bytes, Path::new("t.ply"), &LoadOptions::default())
+    }
+
+    fn load_err(bytes: &[u8]) -> (LoadErrorKind, Option<Location>) {
+        let e = load(bytes).expect_err("the file should be rejected");
+        assert_eq!(e.path, Path::new("t.ply"));
+        (e.kind, e.location)
+    }
+
+    fn vf(p: [f32; 3]) -> Vec<V> {
+        p.iter().map(|&c| V::F32(c)).collect()
+    }
+
+    fn face_i32(idx: &[i32]) -> Vec<V> {
+        let mut r = vec![V::U8(idx.len() as u8)];
+        r.extend(idx.iter().map(|&i| V::I32(i)));
+        r
+    }
+
+    const XYZ: &str = "property float x\nproperty float y\nproperty float z\n";
+    const FACE: &str = "property list uchar int vertex_indices\n";
+
+    /// A unit square (4 vertices, one quad) plus a triangle on it, in `format`.
+    fn square(format: &str) -> Vec<u8> {
+        ply(
+            format,
+            &format!("element vertex 4\n{XYZ}element face 2\n{FACE}"),
+            &[
+                vf([0.0, 0.0, 0.0]),
+                vf([1.0, 0.0, 0.0]),
+                vf([1.0, 1.0, 0.0]),
+                vf([0.0, 1.0, 0.0]),
+                face_i32(&[0, 1, 2, 3]),
+                face_i32(&[3, 2, 1]),
+            ],
+        )
+    }
+
+    const SQUARE: [[f64; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+
+    #[test]
+    fn reads_the_same_mesh_in_all_three_formats() {
+        for format in FORMATS {
+            let m = load(&square(format)).unwrap();
+            assert_eq!(m.positions, SQUARE, "{format}");
+            assert_eq!(
+                m.triangles,
+                vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]],
+                "{format}"
+            );
+            assert_eq!(m.face_count(), 2);
+            assert_eq!(m.face(0), &[0, 1, 2, 3]);
+            assert_eq!(m.info.format, format!("ply ({format})"));
+            assert_eq!(m.info.dropped_degenerate_triangles, 0);
+        }
+    }
+
+    #[test]
+    fn load_bytes_dispatches_ply() {
+        let m = load_bytes(
+            &square("ascii"),
+            Format::Ply,
+            Path::new("t.ply"),
+            &LoadOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(m.triangles.len(), 3);
+    }
+
+    #[test]
+    fn double_coordinates_among_other_properties_including_lists() {
+        // x, y, z as doubles at positions 1, 3 and 5, around a uchar, a float and a float list.
+        let header = "element vertex 3\nproperty uchar red\nproperty double x\nproperty float nx\n\
+                      property double y\nproperty list uchar float extra\nproperty double z\n\
+                      element face 1\nproperty list uchar int vertex_indices\n";
+        let p = [
+            [0.1, -2.5e-7, 3.0],
+            [1.0 / 3.0, 7.0, -0.2],
+            [12345.678901234, 0.0, 1e-300],
+        ];
+        let rec = |p: [f64; 3], n: u8| {
+            let mut r = vec![
+                V::U8(200),
+                V::F64(p[0]),
+                V::F32(-1.5),
+                V::F64(p[1]),
+                V::U8(n),
+            ];
+            r.extend((0..n).map(|i| V::F32(i as f32)));
+            r.push(V::F64(p[2]));
+            r
+        };
+        for format in FORMATS {
+            let bytes = ply(
+                format,
+                header,
+                &[
+                    rec(p[0], 0),
+                    rec(p[1], 2),
+                    rec(p[2], 5),
+                    face_i32(&[0, 1, 2]),
+                ],
+            );
+            let m = load(&bytes).unwrap();
+            // Rust prints the shortest round-tripping decimal, so ascii is exact too.
+            assert_eq!(m.positions, p, "{format}");
+            assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        }
+    }
+
+    #[test]
+    fn integer_coordinates_are_accepted() {
+        let bytes = ply(
+            "binary_little_endian",
+            "element vertex 3\nproperty short x\nproperty uchar y\nproperty int z\n\
+             element face 1\nproperty list uchar int vertex_indices\n",
+            &[
+                vec![V::I16(-3), V::U8(250), V::I32(-70000)],
+                vec![V::I16(1), V::U8(0), V::I32(0)],
+                vec![V::I16(0), V::U8(1), V::I32(0)],
+                face_i32(&[0, 1, 2]),
+            ],
+        );
+        let m = load(&bytes).unwrap();
+        assert_eq!(m.positions[0], [-3.0, 250.0, -70000.0]);
+    }
+
+    #[test]
+    fn unknown_elements_before_between_and_after_are_skipped() {
+        let header = format!(
+            "element material 2\nproperty list int uchar name\nproperty double shininess\n\
+             property list ushort double weights\n\
+             element nothing 1000000\n\
+             element vertex 3\n{XYZ}\
+             element camera 1\nproperty float fov\nproperty list char short ids\n\
+             element face 1\nproperty float quality\nproperty list uchar uint vertex_indices\n\
+             property list uchar float texcoord\n\
+             element edge 2\nproperty int vertex1\nproperty int vertex2\nproperty uchar red\n"
+        );
+        let records = vec![
+            vec![
+                V::I32(3),
+                V::U8(1),
+                V::U8(2),
+                V::U8(3),
+                V::F64(0.5),
+                V::U16(0),
+            ],
+            vec![V::I32(0), V::F64(0.5), V::U16(2), V::F64(1.0), V::F64(2.0)],
+            vf([0.0, 0.0, 0.0]),
+            vf([1.0, 0.0, 0.0]),
+            vf([0.0, 1.0, 0.0]),
+            vec![V::F32(60.0), V::I8(2), V::I16(-7), V::I16(9)],
+            vec![
+                V::F32(0.9),
+                V::U8(3),
+                V::U32(2),
+                V::U32(1),
+                V::U32(0),
+                V::U8(6),
+                V::F32(0.0),
+                V::F32(0.0),
+                V::F32(1.0),
+                V::F32(0.0),
+                V::F32(0.0),
+                V::F32(1.0),
+            ],
+            vec![V::I32(0), V::I32(1), V::U8(5)],
+            vec![V::I32(1), V::I32(2), V::U8(5)],
+        ];
+        for format in FORMATS {
+            let m = load(&ply(format, &header, &records)).unwrap();
+            assert_eq!(
+                m.positions,
+                [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+            );
+            assert_eq!(m.triangles, vec![[2, 1, 0]], "{format}");
+        }
+    }
+
+    #[test]
+    fn face_lists_of_every_integer_type() {
+        let types = [
+            ("char", V::I8 as fn(i8) -> V),
+            ("uchar", |x| V::U8(x as u8)),
+            ("short", |x| V::I16(x.into())),
+            ("ushort", |x| V::U16(x as u16)),
+            ("int", |x| V::I32(x.into())),
+            ("uint", |x| V::U32(x as u32)),
+            ("int8", V::I8),
+            ("uint8", |x| V::U8(x as u8)),
+            ("int16", |x| V::I16(x.into())),
+            ("uint16", |x| V::U16(x as u16)),
+            ("int32", |x| V::I32(x.into())),
+            ("uint32", |x| V::U32(x as u32)),
+        ];
+        for format in FORMATS {
+            for (count_name, count) in types {
+                for (item_name, item) in types {
+                    let header = format!(
+                        "element vertex 4\n{XYZ}element face 1\n\
+                         property list {count_name} {item_name} vertex_indices\n"
+                    );
+                    let mut face = vec![count(4)];
+                    face.extend([0, 1, 2, 3].map(item));
+                    let records: Vec<Vec<V>> = SQUARE
+                        .iter()
+                        .map(|p| vf(p.map(|c| c as f32)))
+                        .chain([face])
+                        .collect();
+                    let m = load(&ply(format, &header, &records)).unwrap();
+                    assert_eq!(
+                        m.triangles,
+                        vec![[0, 1, 2], [0, 2, 3]],
+                        "{format} {count_name} {item_name}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn float_coordinate_aliases_are_accepted() {
+        let header =
+            "element vertex 3\nproperty float32 x\nproperty float32 y\nproperty float64 z\n\
+                      element face 1\nproperty list uint8 int32 vertex_index\n";
+        let rec = |x: f32, y: f32, z: f64| vec![V::F32(x), V::F32(y), V::F64(z)];
+        for format in FORMATS {
+            let m = load(&ply(
+                format,
+                header,
+                &[
+                    rec(0.0, 0.0, 0.0),
+                    rec(1.0, 0.0, 0.0),
+                    rec(0.0, 1.0, 0.5),
+                    face_i32(&[0, 1, 2]),
+                ],
+            ))
+            .unwrap();
+            assert_eq!(m.positions[2], [0.0, 1.0, 0.5]);
+            assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        }
+    }
+
+    #[test]
+    fn faces_may_come_before_vertices() {
+        for format in FORMATS {
+            let bytes = ply(
+                format,
+                &format!("element face 1\n{FACE}element vertex 3\n{XYZ}"),
+                &[
+                    face_i32(&[0, 1, 2]),
+                    vf([0.0, 0.0, 0.0]),
+                    vf([1.0, 0.0, 0.0]),
+                    vf([0.0, 1.0, 0.0]),
+                ],
+            );
+            let m = load(&bytes).unwrap();
+            assert_eq!(m.triangles, vec![[0, 1, 2]]);
+            assert_eq!(m.positions[1], [1.0, 0.0, 0.0]);
+        }
+    }
+
+    #[test]
+    fn crlf_header_comments_obj_info_and_blank_ascii_lines() {
+        let text = "ply\r\nformat ascii 1.0\r\ncomment made by hand\r\nobj_info a b c\r\n\
+                    element vertex 3\r\nproperty float x\r\nproperty float y\r\n\
+                    property float z\r\nelement face 1\r\nproperty list uchar int vertex_indices\r\n\
+                    end_header\r\n0 0 0\r\n\r\n1 0 0\r\n  0 1 0  \r\n3 0 1 2\r\n";
+        let m = load(text.as_bytes()).unwrap();
+        assert_eq!(m.positions[2], [0.0, 1.0, 0.0]);
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn crlf_header_before_binary_data() {
+        let mut bytes = square("binary_little_endian");
+        let text = String::from_utf8_lossy(&bytes[..bytes.len() - 64 - 22]).replace('\n', "\r\n");
+        let data = bytes.split_off(bytes.len() - 64 - 22);
+        let mut crlf = text.into_bytes();
+        crlf.extend(data);
+        let m = load(&crlf).unwrap();
+        assert_eq!(m.positions, SQUARE);
+        assert_eq!(m.triangles.len(), 3);
+    }
+
+    #[test]
+    fn degenerate_face_triangles_are_dropped_and_counted() {
+        let bytes = ply(
+            "ascii",
+            &format!("element vertex 4\n{XYZ}element face 2\n{FACE}"),
+            &[
+                vf([0.0, 0.0, 0.0]),
+                vf([1.0, 0.0, 0.0]),
+                vf([1.0, 1.0, 0.0]),
+                vf([0.0, 1.0, 0.0]),
+                face_i32(&[0, 1, 1, 2]),
+                face_i32(&[2, 3, 0]),
+            ],
+        );
+        let m = load(&bytes).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [2, 3, 0]]);
+        assert_eq!(m.info.dropped_degenerate_triangles, 1);
+        assert_eq!(m.face_count(), 2);
+    }
+
+    /// Nine vertices on a line (positions do not matter to the strip order).
+    fn strips(format: &str, lists: &[&[i32]]) -> Vec<u8> {
+        let mut records: Vec<Vec<V>> = (0..9)
+            .map(|i| vf([i as f32, (i % 2) as f32, 0.0]))
+            .collect();
+        for l in lists {
+            let mut r = vec![V::I32(l.len() as i32)];
+            r.extend(l.iter().map(|&i| V::I32(i)));
+            records.push(r);
+        }
+        ply(
+            format,
+            &format!(
+                "element vertex 9\n{XYZ}element tristrips {}\n\
+                 property list int int vertex_indices\n",
+                lists.len()
+            ),
+            &records,
+        )
+    }
+
+    #[test]
+    fn tristrips_alternate_winding_and_restart_at_minus_one() {
+        // Strip 0 1 2 3: (0,1,2), then odd (1,2,3) -> (2,1,3).
+        // Strip 4 5 6 6 7 8: (4,5,6); (5,6,6) and (6,6,7) are degenerate joins; odd k = 3:
+        // (6,7,8) -> (7,6,8).
+        for format in FORMATS {
+            let m = load(&strips(format, &[&[0, 1, 2, 3, -1, 4, 5, 6, 6, 7, 8]])).unwrap();
+            assert_eq!(
+                m.triangles,
+                vec![[0, 1, 2], [2, 1, 3], [4, 5, 6], [7, 6, 8]],
+                "{format}"
+            );
+            assert_eq!(m.info.dropped_degenerate_triangles, 2);
+            // Each kept strip triangle is a 3-gon face, so output can write it.
+            assert_eq!(m.face_count(), 4);
+            assert_eq!(m.face(1), &[2, 1, 3]);
+        }
+    }
+
+    #[test]
+    fn tristrips_short_strips_and_several_records() {
+        // A strip of two vertices yields nothing; a trailing -1 is harmless; a second record
+        // starts a new strip (parity resets).
+        let m = load(&strips(
+            "binary_big_endian",
+            &[&[0, 1, -1, 2, 3, 4, 5, -1], &[5, 6, 7, 8]],
+        ))
+        .unwrap();
+        assert_eq!(
+            m.triangles,
+            vec![[2, 3, 4], [4, 3, 5], [5, 6, 7], [7, 6, 8]]
+        );
+        assert_eq!(m.info.dropped_degenerate_triangles, 0);
+    }
+
+    #[test]
+    fn tristrips_and_faces_together() {
+        let mut records: Vec<Vec<V>> = (0..4)
+            .map(|i| vf([i as f32, (i / 2) as f32, 0.0]))
+            .collect();
+        records.push(face_i32(&[0, 1, 2]));
+        records.push(vec![V::I32(3), V::I32(1), V::I32(2), V::I32(3)]);
+        let bytes = ply(
+            "ascii",
+            &format!(
+                "element vertex 4\n{XYZ}element face 1\n{FACE}element tristrips 1\n\
+                 property list int int vertex_indices\n"
+            ),
+            &records,
+        );
+        let m = load(&bytes).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [1, 2, 3]]);
+    }
+
+    #[test]
+    fn rejects_files_that_are_not_ply() {
+        assert_eq!(load_err(b"").0, LoadErrorKind::Empty);
+        for bad in [
+            &b"plx\nformat ascii 1.0\n"[..],
+            b"solid x\n",
+            b"ply format ascii\n",
+            b"\0\0\0",
+        ] {
+            let (kind, loc) = load_err(bad);
+            assert!(matches!(kind, LoadErrorKind::WrongFormat(_)), "{kind:?}");
+            assert_eq!(loc, Some(Location::Line(1)));
+        }
+    }
+
+    fn assert_syntax_at(text: &str, line: usize) {
+        let (kind, loc) = load_err(text.as_bytes());
+        assert!(
+            matches!(kind, LoadErrorKind::Syntax(_)),
+            "{text:?}: {kind:?}"
+        );
+        assert_eq!(loc, Some(Location::Line(line)), "{text:?}");
+    }
+
+    #[test]
+    fn rejects_bad_header_lines_with_their_line() {
+        assert_syntax_at("ply\nformat utf16 1.0\nend_header\n", 2);
+        assert_syntax_at("ply\nformat ascii 2.0\nend_header\n", 2);
+        assert_syntax_at("ply\nformat ascii\nend_header\n", 2);
+        assert_syntax_at("ply\nformat ascii 1.0\nformat ascii 1.0\nend_header\n", 3);
+        assert_syntax_at("ply\nend_header\n", 2);
+        assert_syntax_at("ply\nformat ascii 1.0\nelement vertex -3\nend_header\n", 3);
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement vertex 99999999999999999999\n",
+            3,
+        );
+        assert_syntax_at("ply\nformat ascii 1.0\nelement vertex\nend_header\n", 3);
+        assert_syntax_at("ply\nformat ascii 1.0\nproperty float x\nend_header\n", 3);
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement vertex 0\nproperty quad x\nend_header\n",
+            4,
+        );
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float\nend_header\n",
+            4,
+        );
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement face 0\nproperty list float int vertex_indices\n",
+            4,
+        );
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int\nend_header\n",
+            4,
+        );
+        assert_syntax_at("ply\nformat ascii 1.0\nelements vertex 3\nend_header\n", 3);
+        assert_syntax_at("ply\nformat ascii 1.0\nend_header now\n", 3);
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement vertex 0\nelement vertex 0\nend_header\n",
+            4,
+        );
+    }
+
+    #[test]
+    fn rejects_a_header_without_end_header() {
+        assert_syntax_at("ply\nformat ascii 1.0\nelement vertex 3\n", 3);
+        assert_syntax_at("ply", 1);
+    }
+
+    #[test]
+    fn rejects_elements_we_need_without_their_properties() {
+        // The error names the element's header line.
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\ncomment\nelement vertex 1\nproperty float x\n\
+             property float y\nend_header\n0 0\n",
+            4,
+        );
+        assert_syntax_at(
+            "ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar float x\n\
+             property float y\nproperty float z\nend_header\n",
+            3,
+        );
+        assert_syntax_at(
+            &format!("ply\nformat ascii 1.0\nelement vertex 0\n{XYZ}element face 0\nproperty list uchar int corners\nend_header\n"),
+            7,
+        );
+        assert_syntax_at(
+            &format!("ply\nformat ascii 1.0\nelement vertex 0\n{XYZ}element face 0\nproperty list uchar float vertex_indices\nend_header\n"),
+            7,
+        );
+        assert_syntax_at(
+            &format!("ply\nformat ascii 1.0\nelement vertex 0\n{XYZ}element face 0\nproperty int vertex_indices\nend_header\n"),
+            7,
+        );
+    }
+
+    #[test]
+    fn rejects_counts_the_file_cannot_hold_before_allocating() {
+        for format in FORMATS {
+            // Four billion vertices of 12 bytes in a file of a few hundred bytes.
+            let bytes = ply(
+                format,
+                &format!("element vertex 4000000000\n{XYZ}element face 1\n{FACE}"),
+                &[vf([0.0; 3]), face_i32(&[0, 0, 0])],
+            );
+            let (kind, loc) = load_err(&bytes);
+            assert_eq!(kind, LoadErrorKind::Truncated, "{format}");
+            assert_eq!(loc, Some(Location::Line(3)));
+            // A huge count on a later element, and on one we skip.
+            for el in ["face 18446744073709551615", "junk 1000000000"] {
+                let header = format!("element vertex 3\n{XYZ}element {el}\n{FACE}");
+                let verts = [vf([0.0; 3]), vf([1.0, 0.0, 0.0]), vf([0.0, 1.0, 0.0])];
+                let (kind, loc) = load_err(&ply(format, &header, &verts));
+                assert_eq!(kind, LoadErrorKind::Truncated, "{format} {el}");
+                assert_eq!(loc, Some(Location::Line(7)));
+            }
+        }
+    }
+
+    #[test]
+    fn enforces_vertex_and_triangle_limits() {
+        let bytes = square("binary_little_endian");
+        let opts = |v, t| LoadOptions {
+            max_vertices: v,
+            max_triangles: t,
+        };
+        let e = parse(&bytes, Path::new("t.ply"), &opts(3, 100)).unwrap_err();
+        assert_eq!(
+            e.kind,
+            LoadErrorKind::TooLarge {
+                what: "vertices",
+                count: 4,
+                limit: 3
+            }
+        );
+        assert_eq!(e.location, Some(Location::Line(3)));
+        let e = parse(&bytes, Path::new("t.ply"), &opts(100, 1)).unwrap_err();
+        assert_eq!(
+            e.kind,
+            LoadErrorKind::TooLarge {
+                what: "faces",
+                count: 2,
+                limit: 1
+            }
+        );
+        // Two faces but three triangles: the quad and the triangle do not both fit in 2.
+        let e = parse(&bytes, Path::new("t.ply"), &opts(100, 2)).unwrap_err();
+        assert_eq!(
+            e.kind,
+            LoadErrorKind::TooLarge {
+                what: "triangles",
+                count: 3,
+                limit: 2
+            }
+        );
+        assert_eq!(e.location, Some(Location::Element("face", 1)));
+        assert!(parse(&bytes, Path::new("t.ply"), &opts(4, 3)).is_ok());
+        // Strip triangles count too.
+        let e = parse(
+            &strips("ascii", &[&[0, 1, 2, 3, 4]]),
+            Path::new("t.ply"),
+            &opts(100, 2),
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e.kind,
+            LoadErrorKind::TooLarge {
+                what: "triangles",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn truncated_binary_data_names_the_byte() {
+        for format in ["binary_little_endian", "binary_big_endian"] {
+            let full = square(format);
+            // Cut into the last int of the last face: the read starts 4 bytes before the end.
+            let cut = &full[..full.len() - 2];
+            let (kind, loc) = load_err(cut);
+            assert_eq!(kind, LoadErrorKind::Truncated, "{format}");
+            assert_eq!(loc, Some(Location::Byte(full.len() as u64 - 4)));
+            // Cut inside the vertex data: the up-front size check names the vertex element.
+            let header_len = full.len() - 4 * 12 - (1 + 16) - (1 + 12);
+            let (kind, loc) = load_err(&full[..header_len + 3 * 12 + 4]);
+            assert_eq!(kind, LoadErrorKind::Truncated);
+            assert_eq!(loc, Some(Location::Line(3)));
+        }
+    }
+
+    #[test]
+    fn truncated_ascii_data_names_the_line() {
+        let full = square("ascii");
+        let text = String::from_utf8(full).unwrap();
+        // Nine header lines, four vertex lines, two face lines. Drop the last face (line 15):
+        // the reader runs out looking for it.
+        let cut = text.trim_end().rsplit_once('\n').unwrap().0.to_string() + "\n";
+        let (kind, loc) = load_err(cut.as_bytes());
+        assert_eq!(kind, LoadErrorKind::Truncated);
+        assert_eq!(loc, Some(Location::Line(15)));
+    }
+
+    #[test]
+    fn rejects_out_of_range_indices_naming_the_face() {
+        for format in FORMATS {
+            for (bad, index) in [(4, 4i64), (-1, -1), (i32::MAX, i32::MAX as i64)] {
+                let bytes = ply(
+                    format,
+                    &format!("element vertex 4\n{XYZ}element face 2\n{FACE}"),
+                    &[
+                        vf([0.0; 3]),
+                        vf([1.0, 0.0, 0.0]),
+                        vf([0.0, 1.0, 0.0]),
+                        vf([1.0, 1.0, 0.0]),
+                        face_i32(&[0, 1, 2]),
+                        face_i32(&[1, bad, 2]),
+                    ],
+                );
+                let (kind, loc) = load_err(&bytes);
+                assert_eq!(
+                    kind,
+                    LoadErrorKind::IndexOutOfRange { index, vertices: 4 },
+                    "{format}"
+                );
+                assert_eq!(loc, Some(Location::Element("face", 1)));
+            }
+        }
+        // In strips, -1 is a restart but other negatives are errors.
+        let (kind, loc) = load_err(&strips("ascii", &[&[0, 1, 2], &[0, 1, -2]]));
+        assert_eq!(
+            kind,
+            LoadErrorKind::IndexOutOfRange {
+                index: -2,
+                vertices: 9
+            }
+        );
+        assert_eq!(loc, Some(Location::Element("tristrips", 1)));
+        let (_, loc) = load_err(&strips("binary_little_endian", &[&[0, 1, 9]]));
+        assert_eq!(loc, Some(Location::Element("tristrips", 0)));
+    }
+
+    #[test]
+    fn rejects_faces_with_fewer_than_three_vertices() {
+        for format in FORMATS {
+            for n in [0usize, 1, 2] {
+                let idx: Vec<i32> = (0..n as i32).collect();
+                let bytes = ply(
+                    format,
+                    &format!("element vertex 3\n{XYZ}element face 2\n{FACE}"),
+                    &[
+                        vf([0.0; 3]),
+                        vf([1.0, 0.0, 0.0]),
+                        vf([0.0, 1.0, 0.0]),
+                        face_i32(&[0, 1, 2]),
+                        face_i32(&idx),
+                    ],
+                );
+                let (kind, loc) = load_err(&bytes);
+                assert_eq!(kind, LoadErrorKind::FaceTooSmall(n), "{format}");
+                assert_eq!(loc, Some(Location::Element("face", 1)));
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_non_finite_coordinates() {
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for format in ["binary_little_endian", "binary_big_endian"] {
+                let bytes = ply(
+                    format,
+                    &format!("element vertex 3\n{XYZ}element face 1\n{FACE}"),
+                    &[
+                        vf([0.0; 3]),
+                        vf([1.0, bad, 0.0]),
+                        vf([0.0, 1.0, 0.0]),
+                        face_i32(&[0, 1, 2]),
+                    ],
+                );
+                let header_len = bytes.len() - 3 * 12 - 13;
+                let (kind, loc) = load_err(&bytes);
+                assert_eq!(kind, LoadErrorKind::NonFinite);
+                // The vertex's record starts after the first 12 bytes.
+                assert_eq!(loc, Some(Location::Byte(header_len as u64 + 12)));
+            }
+        }
+        for bad in ["nan", "inf", "-infinity", "1e999"] {
+            let text =
+                format!("ply\nformat ascii 1.0\nelement vertex 1\n{XYZ}end_header\n0 {bad} 0\n");
+            let (kind, loc) = load_err(text.as_bytes());
+            assert_eq!(kind, LoadErrorKind::NonFinite, "{bad}");
+            assert_eq!(loc, Some(Location::Line(8)));
+        }
+        // A NaN in a property we skip is not our business.
+        let bytes = ply(
+            "binary_little_endian",
+            &format!("element vertex 3\n{XYZ}property float confidence\nelement face 1\n{FACE}"),
+            &[
+                vec![V::F32(0.0), V::F32(0.0), V::F32(0.0), V::F32(f32::NAN)],
+                vec![V::F32(1.0), V::F32(0.0), V::F32(0.0), V::F32(f32::NAN)],
+                vec![V::F32(0.0), V::F32(1.0), V::F32(0.0), V::F32(f32::NAN)],
+                face_i32(&[0, 1, 2]),
+            ],
+        );
+        assert!(load(&bytes).is_ok());
+    }
+
+    #[test]
+    fn rejects_malformed_ascii_values_with_their_line() {
+        let head = format!(
+            "ply\nformat ascii 1.0\nelement vertex 3\n{XYZ}element face 1\n{FACE}end_header\n"
+        );
+        let cases = [
+            (&b"0 0 0\n1 0 0 7\n0 1 0\n3 0 1 2\n"[..], 11), // an extra value
+            (&b"0 0 0\n1 0\n0 1 0\n3 0 1 2\n"[..], 11),     // a missing value
+            (&b"0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n"[..], 11),   // not a number
+            (&b"0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n"[..], 13), // a fractional index
+            (&b"0 0 0\n1 0 0\n0 1 0\n3 0 1\n"[..], 13),     // fewer indices than the count
+            (&b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2 0\n"[..], 13), // more indices than the count
+            (&b"0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n"[..], 13),  // a negative count
+            (&b"0 0 0\n1 0 0\n0 1 0\n\xff 0 1 2\n"[..], 13), // not UTF-8
+        ];
+        for (body, line) in cases {
+            let text = [head.as_bytes(), body].concat();
+            let body = String::from_utf8_lossy(body);
+            let (kind, loc) = load_err(&text);
+            assert!(
+                matches!(kind, LoadErrorKind::Syntax(_)),
+                "{body:?}: {kind:?}"
+            );
+            assert_eq!(loc, Some(Location::Line(line)), "{body:?}");
+        }
+    }
+
+    #[test]
+    fn rejects_negative_binary_list_counts() {
+        let bytes = ply(
+            "binary_little_endian",
+            &format!(
+                "element vertex 3\n{XYZ}element face 1\nproperty list int int vertex_indices\n"
+            ),
+            &[
+                vf([0.0; 3]),
+                vf([1.0, 0.0, 0.0]),
+                vf([0.0, 1.0, 0.0]),
+                vec![V::I32(-3)],
+            ],
+        );
+        let (kind, _) = load_err(&bytes);
+        assert!(matches!(kind, LoadErrorKind::Syntax(_)), "{kind:?}");
+    }
+
+    #[test]
+    fn a_file_without_faces_parses_and_load_bytes_reports_no_faces() {
+        let bytes = ply(
+            "ascii",
+            &format!("element vertex 1\n{XYZ}"),
+            &[vf([0.0; 3])],
+        );
+        assert_eq!(load(&bytes).unwrap().positions.len(), 1);
+        let e = load_bytes(
+            &bytes,
+            Format::Ply,
+            Path::new("t.ply"),
+            &LoadOptions::default(),
+        )
+        .unwrap_err();
+        assert_eq!(e.kind, LoadErrorKind::NoFaces);
+    }
+
+    /// The shared test meshes: beside the repository checkout, or two levels up from a worktree.
+    fn shared_mesh(name: &str) -> std::path::PathBuf {
+        let manifest = env!("CARGO_MANIFEST_DIR");
+        for up in [
+            "/../../../shared/data/meshes/",
+            "/../../../../shared/data/meshes/",
+        ] {
+            let p = std::path::PathBuf::from(format!("{manifest}{up}{name}"));
+            if p.is_file() {
+                return p;
+            }
+        }
+        panic!("shared test mesh {name} not found under {manifest}/../../../shared/data/meshes/");
+    }
+
+    #[test]
+    fn teapot_round_trips_through_binary_ply() {
+        let path = shared_mesh("teapot.obj");
+        let bytes = std::fs::read(&path).unwrap();
+        let obj = crate::mesh::obj::parse(&bytes, &path, &LoadOptions::default()).unwrap();
+        assert_eq!(obj.positions.len(), 3644);
+
+        // Our own output writer: little-endian floats, extra colour and ao properties.
+        let mut le = Vec::new();
+        crate::output::write_ply(&mut le, &obj, &vec![0.5; obj.positions.len()]).unwrap();
+        let m = load(&le).unwrap();
+        assert_eq!(m.info.format, "ply (binary_little_endian)");
+        let rounded: Vec<[f64; 3]> = obj
+            .positions
+            .iter()
+            .map(|p| p.map(|c| c as f32 as f64))
+            .collect();
+        assert_eq!(m.positions, rounded);
+        assert_eq!(m.triangles, obj.triangles);
+        assert_eq!(m.polygons, obj.polygons);
+        assert_eq!(m.polygon_starts, obj.polygon_starts);
+
+        // Big-endian doubles: exact.
+        let mut records: Vec<Vec<V>> = obj
+            .positions
+            .iter()
+            .map(|p| p.iter().map(|&c| V::F64(c)).collect())
+            .collect();
+        for k in 0..obj.face_count() {
+            let f = obj.face(k);
+            let mut r = vec![V::U16(f.len() as u16)];
+            r.extend(f.iter().map(|&i| V::U32(i)));
+            records.push(r);
+        }
+        let header = format!(
+            "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n\
+             element face {}\nproperty list ushort uint vertex_indices\n",
+            obj.positions.len(),
+            obj.face_count()
+        );
+        let m = load(&ply("binary_big_endian", &header, &records)).unwrap();
+        assert_eq!(m.positions, obj.positions);
+        assert_eq!(m.triangles, obj.triangles);
+    }
+
+    fn valid_files() -> Vec<Vec<u8>> {
+        let mut v: Vec<Vec<u8>> = FORMATS.iter().map(|f| square(f)).collect();
+        v.push(strips(
+            "binary_little_endian",
+            &[&[0, 1, 2, 3, -1, 4, 5, 6, 6, 7, 8]],
+        ));
+        v.push(strips("ascii", &[&[0, 1, 2, 3, -1, 4, 5, 6, 6, 7, 8]]));
+        v
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        #[test]
+        fn arbitrary_bytes_never_panic(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            prefix in 0usize..3,
+        ) {
+            let head: &[u8] = [&b""[..], b"ply\n", b"ply\nformat binary_little_endian 1.0\n"][prefix];
+            let input = [head, &bytes].concat();
+            if let Ok(m) = load(&input) {
+                prop_assert!(m.validate().is_ok());
+            }
+        }
+
+        #[test]
+        fn mutated_valid_files_never_panic(
+            which in 0usize..5,
+            edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6),
+            cut in any::<usize>(),
+        ) {
+            let mut bytes = valid_files().swap_remove(which);
+            for (at, b) in edits {
+                let i = at % bytes.len();
+                // Half the edits are digits, which make plausible (and huge) counts.
+                bytes[i] = if b % 2 == 0 { b'0' + b % 10 } else { b };
+            }
+            if cut % 3 == 0 {
+                bytes.truncate(cut % (bytes.len() + 1));
+            }
+            match load_bytes(&bytes, Format::Ply, Path::new("t.ply"), &LoadOptions::default()) {
+                Ok(m) => prop_assert!(m.validate().is_ok()),
+                Err(e) => prop_assert_eq!(e.path, Path::new("t.ply")),
+            }
+        }
+    }
+}
