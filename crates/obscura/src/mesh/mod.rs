@@ -10,6 +10,7 @@
 //! - polygons are kept as they are in the file (for output) and fan-triangulated from their first
 //!   vertex for the computation; triangles with a repeated index are dropped and counted.
 
+pub mod gltf;
 pub mod obj;
 
 use std::fmt;
@@ -223,7 +224,9 @@ pub fn load_bytes(
 ) -> Result<Mesh, LoadError> {
     let mesh = match format {
         Format::Obj => obj::parse(bytes, path, options)?,
-        Format::Ply | Format::Stl | Format::Gltf | Format::Glb => {
+        Format::Gltf => gltf::parse(bytes, path, false, options)?,
+        Format::Glb => gltf::parse(bytes, path, true, options)?,
+        Format::Ply | Format::Stl => {
             return Err(LoadError::new(
                 path,
                 None,
