@@ -10,6 +10,7 @@
 //! - polygons are kept as they are in the file (for output) and fan-triangulated from their first
 //!   vertex for the computation; triangles with a repeated index are dropped and counted.
 
+pub mod gltf;
 pub mod obj;
 pub mod ply;
 pub mod stl;
@@ -227,13 +228,8 @@ pub fn load_bytes(
         Format::Obj => obj::parse(bytes, path, options)?,
         Format::Ply => ply::parse(bytes, path, options)?,
         Format::Stl => stl::parse(bytes, path, options)?,
-        Format::Gltf | Format::Glb => {
-            return Err(LoadError::new(
-                path,
-                None,
-                LoadErrorKind::Other(format!("{format:?} loading is not built yet")),
-            ))
-        }
+        Format::Gltf => gltf::parse(bytes, path, false, options)?,
+        Format::Glb => gltf::parse(bytes, path, true, options)?,
     };
     finish(mesh, path, options)
 }
