@@ -20,7 +20,9 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         max_vertices: args.max_elements,
         ..LoadOptions::default()
     };
-    let mesh = mesh::load(&args.input, &load_options).map_err(|e| Failure::input(e.to_string()))?;
+    let mut mesh =
+        mesh::load(&args.input, &load_options).map_err(|e| Failure::input(e.to_string()))?;
+    let orientation = fix_orientation(&mut mesh, &args);
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &args);
 
@@ -34,7 +36,9 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         } else {
             Grouping::PerLeaf
         },
-        passes: 1,
+        passes: args.passes,
+        combine: args.combine,
+        emitter_side: args.emitter_side,
     };
     let bar = Bar::new("baking", args.quiet);
     let result = pool
@@ -108,6 +112,14 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         },
         extra: Default::default(),
     };
+    let mut report = report;
+    report.extra.insert(
+        "orientation".into(),
+        serde_json::to_value(orientation.0).unwrap_or_default(),
+    );
+    report
+        .extra
+        .insert("flipped".into(), serde_json::Value::Bool(orientation.1));
     if let Some(path) = &args.report {
         let json =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
@@ -145,6 +157,41 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// Applies `--flip-normals` and `--orientation`; returns the analysis and whether it flipped.
+fn fix_orientation(
+    mesh: &mut obscura::mesh::Mesh,
+    args: &BakeArgs,
+) -> (obscura::orientation::Orientation, bool) {
+    use obscura::orientation::{analyze, flip, Verdict};
+    if args.flip_normals {
+        flip(mesh);
+    }
+    let o = analyze(mesh);
+    let inward = o.verdict == Verdict::Inward;
+    match args.orientation.as_str() {
+        "auto" if inward => {
+            flip(mesh);
+            if !args.quiet {
+                eprintln!(
+                    "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); \
+                     flipped its normals (--orientation auto)",
+                    args.input.display()
+                );
+            }
+            (o, true)
+        }
+        "warn" if inward && !args.quiet => {
+            eprintln!(
+                "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
+                 its AO is baked from inside; use --flip-normals or --orientation auto",
+                args.input.display()
+            );
+            (o, args.flip_normals)
+        }
+        _ => (o, args.flip_normals),
+    }
 }
 
 /// Output paths must have a known extension and must not be the input.

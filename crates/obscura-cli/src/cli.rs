@@ -83,6 +83,29 @@ pub struct BakeArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
 
+    /// Bunnell's multi-pass correction for over-shadowing: pass k weights each emitter by its
+    /// accessibility from pass k − 1 (1 = the paper's single pass).
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub passes: u32,
+
+    /// With --passes ≥ 2, the result: `mean` of the last two passes, or the `last` pass.
+    #[arg(long, default_value = "mean", value_name = "HOW", value_parser = parse_combine)]
+    pub combine: obscura::solver::PassCombine,
+
+    /// Which face of an emitter disk shadows: `front` (eq. 1 as written), `back` (Bunnell's
+    /// shader) or `both`.
+    #[arg(long, default_value = "front", value_name = "SIDE")]
+    pub emitter_side: obscura::solver::EmitterSide,
+
+    /// Reverse every face's winding before baking (for meshes whose normals point inwards).
+    #[arg(long)]
+    pub flip_normals: bool,
+
+    /// Inside-out meshes: `warn` (say so and suggest --flip-normals), `auto` (flip when the
+    /// evidence is clear: a closed, consistently wound mesh with negative volume) or `keep`.
+    #[arg(long, default_value = "warn", value_name = "MODE", value_parser = ["warn", "auto", "keep"])]
+    pub orientation: String,
+
     /// Refuse meshes with more vertices than this (protects against huge or hostile files).
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
@@ -119,6 +142,14 @@ pub struct BenchArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<u32>,
+}
+
+fn parse_combine(s: &str) -> Result<obscura::solver::PassCombine, String> {
+    match s {
+        "mean" => Ok(obscura::solver::PassCombine::MeanOfLastTwo),
+        "last" => Ok(obscura::solver::PassCombine::Last),
+        _ => Err(format!("unknown value {s:?} (expected mean or last)")),
+    }
 }
 
 fn parse_range(s: &str) -> Result<Range, String> {

@@ -259,3 +259,77 @@ fn a_closed_stdout_pipe_is_not_an_error() {
     let o = child.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A closed sphere written inside-out: dark as given, open after `--orientation auto`.
+#[test]
+fn an_inside_out_sphere_bakes_open_after_orientation_auto() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rings, segs) = (12usize, 24usize);
+    let mut text = String::from("v 0 0 1\n");
+    for i in 1..rings {
+        let t = std::f64::consts::PI * i as f64 / rings as f64;
+        for j in 0..segs {
+            let p = 2.0 * std::f64::consts::PI * j as f64 / segs as f64;
+            text += &format!(
+                "v {} {} {}\n",
+                t.sin() * p.cos(),
+                t.sin() * p.sin(),
+                t.cos()
+            );
+        }
+    }
+    text += "v 0 0 -1\n";
+    let south = 1 + (rings - 1) * segs + 1;
+    let ring = |i: usize, j: usize| 2 + (i - 1) * segs + j % segs;
+    // Outward winding would be (0, ring(1,j), ring(1,j+1)); write every face reversed.
+    for j in 0..segs {
+        text += &format!("f 1 {} {}\n", ring(1, j + 1), ring(1, j));
+        text += &format!(
+            "f {south} {} {}\n",
+            ring(rings - 1, j),
+            ring(rings - 1, j + 1)
+        );
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segs {
+            text += &format!(
+                "f {} {} {} {}\n",
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j + 1),
+                ring(i + 1, j)
+            );
+        }
+    }
+    let input = write(dir.path(), "inside-out.obj", text.as_bytes());
+    let raw = dir.path().join("a.f32");
+    let o = obscura(&["bake", s(&input), "--range", "inf", "--raw", s(&raw)]);
+    assert!(o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--flip-normals"),
+        "no orientation warning"
+    );
+    let dark = obscura::output::read_raw(&raw).unwrap();
+    assert!(
+        dark.iter().all(|&a| a < 0.1),
+        "inside-out sphere should bake dark as given"
+    );
+    for flag in [&["--orientation", "auto"][..], &["--flip-normals"][..]] {
+        let mut args = vec![
+            "bake",
+            s(&input),
+            "--range",
+            "inf",
+            "--raw",
+            s(&raw),
+            "--quiet",
+        ];
+        args.extend_from_slice(flag);
+        assert!(obscura(&args).status.success());
+        let open = obscura::output::read_raw(&raw).unwrap();
+        assert!(
+            open.iter().all(|&a| a == 1.0),
+            "{flag:?}: a convex sphere seen from outside is open"
+        );
+    }
+}

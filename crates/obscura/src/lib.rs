@@ -26,5 +26,6 @@ pub mod compare;
 pub mod element;
 pub mod mesh;
 pub mod octree;
+pub mod orientation;
 pub mod output;
 pub mod solver;

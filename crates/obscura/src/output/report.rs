@@ -49,6 +49,6 @@ pub struct Report {
     pub nan_vertices: usize,
     pub seconds: Seconds,
     /// Method-specific extras (e.g. rays traced).
-    #[serde(skip_serializing_if = "serde_json::Map::is_empty")]
+    #[serde(flatten)]
     pub extra: serde_json::Map<String, serde_json::Value>,
 }
