@@ -39,6 +39,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         passes: args.passes,
         combine: args.combine,
         emitter_side: args.emitter_side,
+        theta: args.theta,
     };
     let bar = Bar::new("baking", args.quiet);
     let result = pool

@@ -57,8 +57,9 @@ pub struct BakeArgs {
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
 
-    /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs) or `brute`
-    /// (all pairs; the reference for octree).
+    /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs), `brute`
+    /// (all pairs; the reference for octree) or `hierarchy` (octree with a representative disk
+    /// per node: O(n log n) at unlimited range, approximate, see --theta).
     #[arg(long, default_value = "octree", value_name = "METHOD")]
     pub method: obscura::solver::Method,
 
@@ -66,6 +67,12 @@ pub struct BakeArgs {
     /// `0.0833L` (a fraction of L, the bounding-box diagonal), or a distance in mesh units.
     #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
     pub range: Range,
+
+    /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance
+    /// from the receivers is replaced by one representative disk. Smaller is more accurate and
+    /// slower; 0 is exact (equals octree).
+    #[arg(long, default_value_t = 0.3, value_name = "THETA")]
+    pub theta: f32,
 
     /// Octree leaf capacity in elements (the paper uses 10).
     #[arg(long, default_value_t = 10, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]

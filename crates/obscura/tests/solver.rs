@@ -298,3 +298,86 @@ fn a_second_pass_lightens() {
         assert!((mean[k] - 0.5 * (one[k] + two[k])).abs() < 1e-6);
     }
 }
+
+#[test]
+fn hierarchy_with_theta_zero_equals_brute() {
+    let mesh = random_soup(300, 5);
+    for range in [Range::Infinite, Range::PAPER] {
+        let brute = bake(&mesh, &opts(Method::Brute, range, true)).unwrap();
+        let h = bake(
+            &mesh,
+            &BakeOptions {
+                theta: 0.0,
+                ..opts(Method::Hierarchy, range, true)
+            },
+        )
+        .unwrap();
+        assert_eq!(h.stats.traversal.nodes_aggregated, 0);
+        assert!(max_abs_diff(&brute.accessibility, &h.accessibility) <= 1e-5);
+    }
+}
+
+#[test]
+fn hierarchy_error_shrinks_with_theta_and_work_drops() {
+    let mesh = shared_mesh("rocker-arm");
+    let brute = bake(&mesh, &opts(Method::Brute, Range::Infinite, true)).unwrap();
+    let mut last_rmse = f64::INFINITY;
+    let mut last_pairs = 0;
+    for theta in [0.6f32, 0.3, 0.1] {
+        let h = bake(
+            &mesh,
+            &BakeOptions {
+                theta,
+                ..opts(Method::Hierarchy, Range::Infinite, true)
+            },
+        )
+        .unwrap();
+        let c = obscura::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
+        assert!(
+            c.rmse < last_rmse,
+            "theta {theta}: rmse {} not below {last_rmse}",
+            c.rmse
+        );
+        assert!(h.stats.traversal.pairs_evaluated > last_pairs);
+        assert!(h.stats.traversal.pairs_evaluated < brute.stats.traversal.pairs_evaluated / 4);
+        last_rmse = c.rmse;
+        last_pairs = h.stats.traversal.pairs_evaluated;
+    }
+    // Measured on rocker-arm: rmse vs brute 0.0006 at theta 0.1.
+    assert!(last_rmse < 0.003, "theta 0.1: rmse {last_rmse}");
+}
+
+/// For every receiver group, the accepted leaves and aggregated nodes never cover an element
+/// twice (no emitter counted twice) and everything not covered was culled.
+#[test]
+fn hierarchy_never_opens_an_element_twice() {
+    use obscura::octree::traverse::{Culling, ReceiverGroup, TraversalStats};
+    let e = Elements::from_mesh(&shared_mesh("suzanne"));
+    let tree = Octree::build(&e, 4);
+    for theta in [0.2f32, 0.5, 1.0] {
+        for leaf in tree.leaves() {
+            let r = tree.nodes[leaf].elements();
+            let g = ReceiverGroup::new(&tree.elements, r.start, r.end);
+            let (mut spans, mut nodes, mut stats) =
+                (Vec::new(), Vec::new(), TraversalStats::default());
+            let culling = Culling {
+                range2: f32::INFINITY,
+                hemisphere_test: false,
+            };
+            tree.gather_hierarchy(&g, culling, theta, &mut spans, &mut nodes, &mut stats);
+            let mut cover = vec![0u8; tree.elements.len()];
+            for &(a, b) in &spans {
+                for k in a..b {
+                    cover[k as usize] += 1;
+                }
+            }
+            for &n in &nodes {
+                for k in tree.nodes[n as usize].elements() {
+                    cover[k] += 1;
+                }
+            }
+            // Without culling tests every element is covered exactly once.
+            assert!(cover.iter().all(|&c| c == 1), "theta {theta} leaf {leaf}");
+        }
+    }
+}

@@ -13,6 +13,7 @@
 //! every node's elements are the contiguous range `first..first + count`, and consecutive leaves
 //! hold consecutive ranges, so accepted leaves merge into long emitter spans.
 
+pub mod aggregate;
 pub mod build;
 pub mod traverse;
 pub mod validate;

@@ -26,6 +26,8 @@ pub struct TraversalStats {
     pub nodes_culled_range: u64,
     /// Nodes skipped (with their subtrees) by the hemisphere test.
     pub nodes_culled_hemisphere: u64,
+    /// Hierarchy only: nodes whose representative disk stood in for their subtree.
+    pub nodes_aggregated: u64,
 }
 
 impl std::ops::AddAssign for TraversalStats {
@@ -34,6 +36,7 @@ impl std::ops::AddAssign for TraversalStats {
         self.nodes_visited += o.nodes_visited;
         self.nodes_culled_range += o.nodes_culled_range;
         self.nodes_culled_hemisphere += o.nodes_culled_hemisphere;
+        self.nodes_aggregated += o.nodes_aggregated;
     }
 }
 
@@ -81,18 +84,52 @@ impl Octree {
         spans: &mut Vec<(u32, u32)>,
         stats: &mut TraversalStats,
     ) {
+        let mut no_aggregates = Vec::new();
+        self.gather(group, culling, None, spans, &mut no_aggregates, stats);
+        debug_assert!(no_aggregates.is_empty());
+    }
+
+    /// As [`gather_spans`](Self::gather_spans), but a node that is small as seen from the whole
+    /// group — its box diagonal below `theta` times the distance between the group's box and the
+    /// node's box — and entirely within the range is not opened: its index goes to `aggregates`
+    /// and its representative disk stands in for its subtree.
+    pub fn gather_hierarchy(
+        &self,
+        group: &ReceiverGroup,
+        culling: Culling,
+        theta: f32,
+        spans: &mut Vec<(u32, u32)>,
+        aggregates: &mut Vec<u32>,
+        stats: &mut TraversalStats,
+    ) {
+        self.gather(group, culling, Some(theta), spans, aggregates, stats);
+    }
+
+    fn gather(
+        &self,
+        group: &ReceiverGroup,
+        culling: Culling,
+        theta: Option<f32>,
+        spans: &mut Vec<(u32, u32)>,
+        aggregates: &mut Vec<u32>,
+        stats: &mut TraversalStats,
+    ) {
         spans.clear();
+        aggregates.clear();
         let e = &self.elements;
         let range_limit = if culling.range2.is_finite() {
             culling.range2 * (1.0 + 4.0 * MARGIN) + MARGIN
         } else {
             f32::INFINITY
         };
+        let theta2 = theta.map(|t| t * t);
+        let receivers = (group.end - group.first) as u64;
         let mut i = 0usize;
         while i < self.nodes.len() {
             let node = &self.nodes[i];
             stats.nodes_visited += 1;
-            if box_distance2(group.lo, group.hi, node.lo, node.hi) > range_limit {
+            let d2 = box_distance2(group.lo, group.hi, node.lo, node.hi);
+            if d2 > range_limit {
                 stats.nodes_culled_range += 1;
                 i = node.skip as usize;
                 continue;
@@ -124,19 +161,47 @@ impl Octree {
                     continue;
                 }
             }
+            if let Some(theta2) = theta2 {
+                if node.count > 1 {
+                    let s2 = (0..3)
+                        .map(|a| (node.hi[a] - node.lo[a]).powi(2))
+                        .sum::<f32>();
+                    let inside_range = !culling.range2.is_finite()
+                        || box_max_distance2(group.lo, group.hi, node.lo, node.hi)
+                            <= culling.range2;
+                    if s2 < theta2 * d2 && inside_range {
+                        aggregates.push(i as u32);
+                        stats.nodes_aggregated += 1;
+                        stats.pairs_evaluated += receivers;
+                        i = node.skip as usize;
+                        continue;
+                    }
+                }
+            }
             if node.is_leaf() {
                 let (first, end) = (node.first, node.first + node.count);
                 match spans.last_mut() {
                     Some(last) if last.1 == first => last.1 = end,
                     _ => spans.push((first, end)),
                 }
-                stats.pairs_evaluated += (group.end - group.first) as u64 * node.count as u64;
+                stats.pairs_evaluated += receivers * node.count as u64;
                 i = node.skip as usize;
             } else {
                 i += 1;
             }
         }
     }
+}
+
+/// Squared largest distance between a point of one box and a point of the other.
+#[inline]
+pub fn box_max_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32; 3]) -> f32 {
+    let mut d2 = 0.0;
+    for a in 0..3 {
+        let far = (bhi[a] - alo[a]).abs().max((ahi[a] - blo[a]).abs());
+        d2 += far * far;
+    }
+    d2
 }
 
 /// Squared distance between two boxes (0 if they overlap).

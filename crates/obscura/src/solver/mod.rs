@@ -16,6 +16,7 @@ pub mod kernel;
 
 use crate::element::Elements;
 use crate::mesh::Mesh;
+use crate::octree::aggregate::Aggregates;
 use crate::octree::traverse::{Culling, ReceiverGroup, TraversalStats};
 use crate::octree::Octree;
 use rayon::prelude::*;
@@ -32,6 +33,10 @@ pub enum Method {
     Brute,
     /// The paper's octree with range and hemisphere tests.
     Octree,
+    /// The octree with a representative disk in every node, used instead of opening the node
+    /// when it is small as seen from the receivers (see [`BakeOptions::theta`]): O(n log n)
+    /// at unlimited range, approximate.
+    Hierarchy,
 }
 
 impl FromStr for Method {
@@ -40,7 +45,10 @@ impl FromStr for Method {
         match s.to_ascii_lowercase().as_str() {
             "brute" => Ok(Method::Brute),
             "octree" => Ok(Method::Octree),
-            _ => Err(format!("unknown method {s:?} (expected octree or brute)")),
+            "hierarchy" => Ok(Method::Hierarchy),
+            _ => Err(format!(
+                "unknown method {s:?} (expected octree, brute or hierarchy)"
+            )),
         }
     }
 }
@@ -50,6 +58,7 @@ impl fmt::Display for Method {
         f.write_str(match self {
             Method::Brute => "brute",
             Method::Octree => "octree",
+            Method::Hierarchy => "hierarchy",
         })
     }
 }
@@ -203,6 +212,9 @@ pub struct BakeOptions {
     pub combine: PassCombine,
     /// Which face of an emitter shadows.
     pub emitter_side: EmitterSide,
+    /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
+    /// distance from the receivers is replaced by its representative disk (0 = exact).
+    pub theta: f32,
 }
 
 impl Default for BakeOptions {
@@ -216,6 +228,7 @@ impl Default for BakeOptions {
             passes: 1,
             combine: PassCombine::MeanOfLastTwo,
             emitter_side: EmitterSide::Front,
+            theta: 0.3,
         }
     }
 }
@@ -281,6 +294,11 @@ pub fn bake_elements(
     if options.passes == 0 {
         return Err(BakeError::InvalidOption("passes must be at least 1".into()));
     }
+    if !(options.theta >= 0.0 && options.theta.is_finite()) {
+        return Err(BakeError::InvalidOption(
+            "theta must be a finite number ≥ 0".into(),
+        ));
+    }
     if elements.is_empty() {
         return Err(BakeError::NoElements);
     }
@@ -308,7 +326,7 @@ pub fn bake_elements(
     };
     let t = Instant::now();
     let tree = match options.method {
-        Method::Octree => Some(Octree::build(elements, options.leaf_size)),
+        Method::Octree | Method::Hierarchy => Some(Octree::build(elements, options.leaf_size)),
         Method::Brute => None,
     };
     stats.build_seconds = t.elapsed().as_secs_f64();
@@ -337,15 +355,39 @@ pub fn bake_elements(
     let mut previous: Option<Vec<f32>> = None;
     for pass in 0..options.passes {
         let mut occlusion = vec![0.0f64; set.len()];
-        for side in &sides {
+        let aggregates = match (&tree, options.method) {
+            (Some(tree), Method::Hierarchy) => {
+                let weights: Vec<f32> = weighted_area
+                    .iter()
+                    .zip(&set.area)
+                    .map(|(&w, &a)| if a > 0.0 { w / a } else { 1.0 })
+                    .collect();
+                Some(Aggregates::build(tree, Some(&weights)))
+            }
+            _ => None,
+        };
+        for (s, side) in sides.iter().enumerate() {
             let emitters = kernel::Emitters {
                 elements: side,
                 weighted_area: &weighted_area,
             };
+            let reversed = s > 0 || options.emitter_side == EmitterSide::Back;
+            let flipped_aggregates = match (&aggregates, reversed) {
+                (Some(a), true) => Some(a.reversed()),
+                _ => None,
+            };
+            let hierarchy = flipped_aggregates
+                .as_ref()
+                .or(aggregates.as_ref())
+                .map(|aggregates| Hierarchy {
+                    aggregates,
+                    theta: options.theta,
+                });
             let pass_stats = match &tree {
                 Some(tree) => solve_octree(
                     tree,
                     emitters,
+                    hierarchy,
                     culling,
                     options.grouping,
                     &mut occlusion,
@@ -409,10 +451,29 @@ fn solve_brute(
     }
 }
 
+/// The hierarchy's extra inputs: node aggregates and the opening angle.
+#[derive(Clone, Copy)]
+struct Hierarchy<'a> {
+    aggregates: &'a Aggregates,
+    theta: f32,
+}
+
+/// Per-thread scratch: emitter spans, accepted aggregates and their gathered disks.
+#[derive(Default)]
+struct Scratch {
+    spans: Vec<(u32, u32)>,
+    nodes: Vec<u32>,
+    disks: Elements,
+    disk_weighted_area: Vec<f32>,
+}
+
 /// The octree: each receiver group gathers its emitter spans once, then runs the kernel.
+/// With a hierarchy, accepted node aggregates are gathered into a small disk list and run
+/// through the same kernel.
 fn solve_octree(
     tree: &Octree,
     emitters: kernel::Emitters<'_>,
+    hierarchy: Option<Hierarchy<'_>>,
     culling: Culling,
     grouping: Grouping,
     occlusion: &mut [f64],
@@ -441,11 +502,41 @@ fn solve_octree(
     groups
         .par_iter()
         .zip(slices.into_par_iter())
-        .map_init(Vec::new, |spans, (&(first, end), out)| {
+        .map_init(Scratch::default, |scratch, (&(first, end), out)| {
             let mut stats = TraversalStats::default();
             let group = ReceiverGroup::new(set, first, end);
-            tree.gather_spans(&group, culling, spans, &mut stats);
-            kernel::accumulate_scalar(set, first..end, emitters, spans, culling.range2, out);
+            match hierarchy {
+                None => tree.gather_spans(&group, culling, &mut scratch.spans, &mut stats),
+                Some(h) => {
+                    tree.gather_hierarchy(
+                        &group,
+                        culling,
+                        h.theta,
+                        &mut scratch.spans,
+                        &mut scratch.nodes,
+                        &mut stats,
+                    );
+                    h.aggregates.gather(
+                        &scratch.nodes,
+                        &mut scratch.disks,
+                        &mut scratch.disk_weighted_area,
+                    );
+                    let disks = kernel::Emitters {
+                        elements: &scratch.disks,
+                        weighted_area: &scratch.disk_weighted_area,
+                    };
+                    let all = [(0u32, scratch.nodes.len() as u32)];
+                    kernel::accumulate_scalar(set, first..end, disks, &all, culling.range2, out);
+                }
+            }
+            kernel::accumulate_scalar(
+                set,
+                first..end,
+                emitters,
+                &scratch.spans,
+                culling.range2,
+                out,
+            );
             tick(end - first);
             stats
         })
