@@ -28,4 +28,5 @@ pub mod mesh;
 pub mod octree;
 pub mod orientation;
 pub mod output;
+pub mod paper;
 pub mod solver;

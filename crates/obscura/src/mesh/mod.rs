@@ -14,6 +14,7 @@ pub mod gltf;
 pub mod obj;
 pub mod ply;
 pub mod stl;
+pub mod subdivide;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

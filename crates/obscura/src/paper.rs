@@ -1,0 +1,188 @@
+//! Reproducing Wassenius' results tables (figures five and six): for each mesh, the four
+//! configurations — no range limit / limit L/12, each without and with the hemisphere test —
+//! plus brute force with the same cutoff, so the table shows that the octree changes time and
+//! not values.
+//!
+//! The paper's numbers (Pentium 4, 2.8 GHz, per-receiver traversal) are kept here as data so the
+//! table can put them beside ours with the speed-up ratios of both.
+
+use crate::bench::{measure, Measurement};
+use crate::element::Elements;
+use crate::solver::{BakeError, BakeOptions, Grouping, Method, Range};
+
+/// One row of the paper's tables.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct PaperRow {
+    pub scene: &'static str,
+    pub elements: usize,
+    pub limited_range: bool,
+    pub hemisphere_test: bool,
+    pub seconds: f64,
+}
+
+/// Figures five and six of the paper.
+pub const PAPER_ROWS: [PaperRow; 8] = [
+    PaperRow {
+        scene: "teapot",
+        elements: 19_200,
+        limited_range: false,
+        hemisphere_test: false,
+        seconds: 531.21,
+    },
+    PaperRow {
+        scene: "teapot",
+        elements: 19_200,
+        limited_range: false,
+        hemisphere_test: true,
+        seconds: 178.8,
+    },
+    PaperRow {
+        scene: "teapot",
+        elements: 19_200,
+        limited_range: true,
+        hemisphere_test: false,
+        seconds: 8.328,
+    },
+    PaperRow {
+        scene: "teapot",
+        elements: 19_200,
+        limited_range: true,
+        hemisphere_test: true,
+        seconds: 7.832,
+    },
+    PaperRow {
+        scene: "head model",
+        elements: 94_860,
+        limited_range: false,
+        hemisphere_test: false,
+        seconds: 8521.0,
+    },
+    PaperRow {
+        scene: "head model",
+        elements: 94_860,
+        limited_range: false,
+        hemisphere_test: true,
+        seconds: 4030.0,
+    },
+    PaperRow {
+        scene: "head model",
+        elements: 94_860,
+        limited_range: true,
+        hemisphere_test: false,
+        seconds: 130.9,
+    },
+    PaperRow {
+        scene: "head model",
+        elements: 94_860,
+        limited_range: true,
+        hemisphere_test: true,
+        seconds: 113.53,
+    },
+];
+
+/// One of our rows, with the paper's row it reproduces.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TableRow {
+    pub ours: Measurement,
+    /// Our speed-up against our unaccelerated configuration (no range, no hemisphere test).
+    pub speedup: f64,
+    /// Max |octree − brute| at the same cutoff (the octree changes time, not values).
+    pub max_abs_vs_brute: f32,
+    pub brute_seconds: f64,
+    pub paper: Option<PaperRow>,
+    /// The paper's speed-up against its unaccelerated row.
+    pub paper_speedup: Option<f64>,
+}
+
+/// Measures the four configurations (and brute force at each cutoff) on `elements`.
+/// `paper_scene` names the paper's scene these rows compare with (`"teapot"`, `"head model"`).
+pub fn reproduce(
+    mesh: &str,
+    elements: &Elements,
+    paper_scene: Option<&str>,
+    grouping: Grouping,
+    runs: u32,
+) -> Result<Vec<TableRow>, BakeError> {
+    let mut rows = Vec::new();
+    let mut base_seconds = None;
+    for (limited, range) in [(false, Range::Infinite), (true, Range::PAPER)] {
+        let brute = measure(
+            mesh,
+            elements,
+            &BakeOptions {
+                method: Method::Brute,
+                range,
+                ..BakeOptions::default()
+            },
+            1,
+        )?;
+        for hemi in [false, true] {
+            let o = BakeOptions {
+                method: Method::Octree,
+                range,
+                hemisphere_test: hemi,
+                grouping,
+                ..BakeOptions::default()
+            };
+            let m = measure(mesh, elements, &o, runs)?;
+            let base = *base_seconds.get_or_insert(m.solve_seconds);
+            let paper = paper_scene.and_then(|s| {
+                PAPER_ROWS
+                    .iter()
+                    .find(|r| {
+                        r.scene == s && r.limited_range == limited && r.hemisphere_test == hemi
+                    })
+                    .copied()
+            });
+            let paper_base = paper_scene
+                .and_then(|s| PAPER_ROWS.iter().find(|r| r.scene == s))
+                .map(|r| r.seconds);
+            let diff = brute
+                .accessibility
+                .iter()
+                .zip(&m.accessibility)
+                .filter(|(a, b)| a.is_finite() && b.is_finite())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            rows.push(TableRow {
+                speedup: base / m.solve_seconds.max(1e-12),
+                max_abs_vs_brute: diff,
+                brute_seconds: brute.solve_seconds,
+                paper_speedup: paper.zip(paper_base).map(|(p, b)| b / p.seconds),
+                paper,
+                ours: m,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The rows as a Markdown table.
+pub fn markdown(rows: &[TableRow]) -> String {
+    let mut s = String::from(
+        "| mesh | elements (paper) | range | hemisphere test | solve s (paper s) | speed-up (paper) | pairs evaluated | nodes visited | culled range / hemisphere | brute s, same cutoff | max abs vs brute |\n\
+         |---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let m = &r.ours;
+        s += &format!(
+            "| {} | {} ({}) | {} | {} | {:.4} ({}) | {:.1}x ({}) | {} | {} | {} / {} | {:.4} | {:.1e} |\n",
+            m.mesh,
+            m.elements,
+            r.paper.map_or("–".into(), |p| p.elements.to_string()),
+            if m.range == "inf" { "none".to_string() } else { m.range.clone() },
+            if m.hemisphere_test { "yes" } else { "no" },
+            m.solve_seconds,
+            r.paper.map_or("–".into(), |p| format!("{}", p.seconds)),
+            r.speedup,
+            r.paper_speedup.map_or("–".into(), |x| format!("{x:.1}x")),
+            m.counts.pairs_evaluated,
+            m.counts.nodes_visited,
+            m.counts.nodes_culled_range,
+            m.counts.nodes_culled_hemisphere,
+            r.brute_seconds,
+            r.max_abs_vs_brute,
+        );
+    }
+    s
+}
