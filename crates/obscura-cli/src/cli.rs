@@ -36,6 +36,54 @@ pub enum Command {
     Compare(CompareArgs),
     /// Time the methods on meshes: seconds, pairs evaluated and nodes visited per configuration.
     Bench(BenchArgs),
+    /// Reproduce the paper (Wassenius): its timing tables (four configurations on the teapot and
+    /// the head model, beside the paper's numbers) and its figures, into a folder.
+    Paper(PaperArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct PaperArgs {
+    /// Output folder (created if missing; files in it are replaced).
+    #[arg(
+        short = 'o',
+        long = "output",
+        default_value = "paper-results",
+        value_name = "DIR"
+    )]
+    pub output: PathBuf,
+    /// The teapot mesh (the paper's first scene).
+    #[arg(
+        long,
+        default_value = "../shared/data/meshes/teapot.obj",
+        value_name = "FILE"
+    )]
+    pub teapot: PathBuf,
+    /// The head model (the paper's second scene).
+    #[arg(
+        long,
+        default_value = "../shared/data/meshes/nefertiti.obj",
+        value_name = "FILE"
+    )]
+    pub head: PathBuf,
+    /// Reference AO folder for the error heat maps (`<mesh>.inf.f32`, `<mesh>.r12.f32`).
+    #[arg(long, default_value = "../shared/data/reference", value_name = "DIR")]
+    pub reference: PathBuf,
+    /// Also time the teapot midpoint-subdivided N times (1 → 13k elements, towards the
+    /// paper's 19,200).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=3))]
+    pub subdivide: Option<u32>,
+    /// Timed runs per configuration (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: u32,
+    /// Traverse once per receiver as the paper does (default), or once per leaf (`leaf`).
+    #[arg(long, default_value = "receiver", value_parser = ["receiver", "leaf"])]
+    pub traversal: String,
+    /// A fast variant for tests: one run, the teapot only at full size, smaller figures.
+    #[arg(long)]
+    pub quick: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<u32>,
 }
 
 #[derive(Args, Debug, Clone)]

@@ -5,6 +5,7 @@
 mod bake;
 mod bench;
 mod cli;
+mod paper;
 mod progress;
 
 use clap::Parser;
@@ -51,6 +52,7 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Bake(a) => bake::run(a),
         cli::Command::Compare(a) => bake::compare(a),
         cli::Command::Bench(a) => bench::run(a),
+        cli::Command::Paper(a) => paper::run(a),
     }
 }
 
