@@ -120,6 +120,37 @@ impl Elements {
         e
     }
 
+    /// Receiver points (e.g. texel samples) in this set's normalized frame: positions in mesh
+    /// units, normals of any length (normalized here; a zero normal gives a receiver that sees
+    /// nothing, accessibility 1). Their areas are 0 and `vertex[k] = k`.
+    pub fn receivers_at(&self, points: &[[f64; 3]], normals: &[[f64; 3]]) -> Elements {
+        debug_assert_eq!(points.len(), normals.len());
+        let inv = 1.0 / self.scale;
+        let mut r = Elements {
+            center: self.center,
+            scale: self.scale,
+            vertex_count: points.len(),
+            ..Elements::default()
+        };
+        for (k, (p, n)) in points.iter().zip(normals).enumerate() {
+            let len = norm(*n);
+            let n = if len > 0.0 && len.is_finite() {
+                n.map(|c| c / len)
+            } else {
+                [0.0; 3]
+            };
+            r.push(
+                Element {
+                    position: std::array::from_fn(|a| ((p[a] - self.center[a]) * inv) as f32),
+                    normal: n.map(|c| c as f32),
+                    area: 0.0,
+                },
+                k as u32,
+            );
+        }
+        r
+    }
+
     /// Number of elements.
     pub fn len(&self) -> usize {
         self.x.len()

@@ -381,3 +381,41 @@ fn hierarchy_never_opens_an_element_twice() {
         }
     }
 }
+
+/// Baking the element positions as free receivers gives the vertex bake, for every method and
+/// with several passes.
+#[test]
+fn receivers_at_the_vertices_equal_the_vertex_bake() {
+    use obscura::solver::bake_receivers;
+    let mesh = shared_mesh("suzanne");
+    let e = Elements::from_mesh(&mesh);
+    let points: Vec<[f64; 3]> = e
+        .vertex
+        .iter()
+        .map(|&v| mesh.positions[v as usize])
+        .collect();
+    let normals: Vec<[f64; 3]> = (0..e.len())
+        .map(|k| [e.nx[k] as f64, e.ny[k] as f64, e.nz[k] as f64])
+        .collect();
+    let receivers = e.receivers_at(&points, &normals);
+    for method in [Method::Brute, Method::Octree, Method::Hierarchy] {
+        for passes in [1, 2] {
+            let o = BakeOptions {
+                passes,
+                ..opts(method, Range::PAPER, true)
+            };
+            let vertex = bake(&mesh, &o).unwrap().accessibility;
+            let (free, _) = bake_receivers(&e, &receivers, &o, &|_, _| {}).unwrap();
+            let by_vertex: Vec<f32> = e.vertex.iter().map(|&v| vertex[v as usize]).collect();
+            let d = max_abs_diff(&by_vertex, &free);
+            // Hierarchy groups differ (16 Morton neighbours vs octree leaves), so its
+            // aggregates open differently; the exact methods differ only in summation order.
+            let tol = if method == Method::Hierarchy {
+                0.02
+            } else {
+                2e-5
+            };
+            assert!(d <= tol, "{method} passes {passes}: {d}");
+        }
+    }
+}

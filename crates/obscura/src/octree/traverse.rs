@@ -43,18 +43,20 @@ impl std::ops::AddAssign for TraversalStats {
 /// Relative margin of the culling tests (normalized frame, coordinates of order 1).
 const MARGIN: f32 = 1e-6;
 
-/// A set of receivers that share one traversal: elements `first..end` of the octree's order.
+/// A set of receivers that share one traversal: elements `first..end` of `receivers` (the
+/// octree's own elements, or any receiver points in the same normalized frame).
 #[derive(Clone, Copy, Debug)]
-pub struct ReceiverGroup {
+pub struct ReceiverGroup<'a> {
+    pub receivers: &'a Elements,
     pub first: usize,
     pub end: usize,
     pub lo: [f32; 3],
     pub hi: [f32; 3],
 }
 
-impl ReceiverGroup {
-    /// The group of elements `first..end` with their bounds.
-    pub fn new(e: &Elements, first: usize, end: usize) -> ReceiverGroup {
+impl<'a> ReceiverGroup<'a> {
+    /// The group of elements `first..end` of `e` with their bounds.
+    pub fn new(e: &'a Elements, first: usize, end: usize) -> ReceiverGroup<'a> {
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
         for k in first..end {
@@ -63,7 +65,13 @@ impl ReceiverGroup {
                 hi[a] = hi[a].max(v);
             }
         }
-        ReceiverGroup { first, end, lo, hi }
+        ReceiverGroup {
+            receivers: e,
+            first,
+            end,
+            lo,
+            hi,
+        }
     }
 }
 
@@ -79,7 +87,7 @@ impl Octree {
     /// receivers of `group` must evaluate, and counts the node tests in `stats`.
     pub fn gather_spans(
         &self,
-        group: &ReceiverGroup,
+        group: &ReceiverGroup<'_>,
         culling: Culling,
         spans: &mut Vec<(u32, u32)>,
         stats: &mut TraversalStats,
@@ -95,7 +103,7 @@ impl Octree {
     /// and its representative disk stands in for its subtree.
     pub fn gather_hierarchy(
         &self,
-        group: &ReceiverGroup,
+        group: &ReceiverGroup<'_>,
         culling: Culling,
         theta: f32,
         spans: &mut Vec<(u32, u32)>,
@@ -107,7 +115,7 @@ impl Octree {
 
     fn gather(
         &self,
-        group: &ReceiverGroup,
+        group: &ReceiverGroup<'_>,
         culling: Culling,
         theta: Option<f32>,
         spans: &mut Vec<(u32, u32)>,
@@ -116,7 +124,7 @@ impl Octree {
     ) {
         spans.clear();
         aggregates.clear();
-        let e = &self.elements;
+        let e = group.receivers;
         let range_limit = if culling.range2.is_finite() {
             culling.range2 * (1.0 + 4.0 * MARGIN) + MARGIN
         } else {

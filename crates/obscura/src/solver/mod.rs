@@ -286,76 +286,247 @@ pub fn bake_elements(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
-    if options.leaf_size == 0 {
-        return Err(BakeError::InvalidOption(
-            "leaf size must be at least 1".into(),
-        ));
-    }
-    if options.passes == 0 {
-        return Err(BakeError::InvalidOption("passes must be at least 1".into()));
-    }
-    if !(options.theta >= 0.0 && options.theta.is_finite()) {
-        return Err(BakeError::InvalidOption(
-            "theta must be a finite number ≥ 0".into(),
-        ));
-    }
-    if elements.is_empty() {
-        return Err(BakeError::NoElements);
-    }
-    let scene_length = elements.scale;
-    let range = options.range.distance(scene_length);
-    if let Some(r) = range {
-        if !(r > 0.0 && r.is_finite()) {
-            return Err(BakeError::InvalidOption(format!(
-                "range {r} must be a positive distance"
-            )));
-        }
-    }
-    // The cutoff in the normalized frame (positions divided by L).
-    let range2 = range.map_or(f32::INFINITY, |r| ((r / scene_length) as f32).powi(2));
-    let culling = Culling {
-        range2,
-        hemisphere_test: options.hemisphere_test,
-    };
-
-    let mut stats = BakeStats {
-        elements: elements.len(),
-        range,
-        scene_length,
-        ..BakeStats::default()
-    };
+    let prepared = Prepared::new(elements, options)?;
+    let set = prepared.set();
     let t = Instant::now();
-    let tree = match options.method {
-        Method::Octree | Method::Hierarchy => Some(Octree::build(elements, options.leaf_size)),
-        Method::Brute => None,
-    };
-    stats.build_seconds = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let set = tree.as_ref().map_or(elements, |t| &t.elements);
+    let groups = prepared.element_groups();
     let total = set.len() as u64 * options.passes as u64;
     let done = AtomicU64::new(0);
     let tick = |n: usize| {
         let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
         progress(d, total);
     };
-    // The back-face convention is the front-face kernel with emitter normals reversed; `Both`
-    // adds the two.
-    let flipped = match options.emitter_side {
-        EmitterSide::Front => None,
-        EmitterSide::Back | EmitterSide::Both => Some(with_reversed_normals(set)),
+    let mut stats = prepared.stats;
+    let history = prepared.element_passes(options.passes, &groups, &mut stats.traversal, &tick);
+    let access = combine(&history, options);
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    Ok(BakeResult {
+        accessibility: set.scatter(&access),
+        stats,
+    })
+}
+
+/// Bakes arbitrary receiver points (e.g. texels) against the elements of a mesh.
+///
+/// `receivers` must be in the same normalized frame as `elements` (use
+/// [`Elements::receivers_at`]); their `area` is ignored. With several passes, the elements
+/// themselves are baked for passes 1..N−1 and pass N weights each emitter by its accessibility
+/// from pass N−1, exactly as for vertices. Returns one value per receiver, in their order.
+pub fn bake_receivers(
+    elements: &Elements,
+    receivers: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<(Vec<f32>, BakeStats), BakeError> {
+    let prepared = Prepared::new(elements, options)?;
+    let t = Instant::now();
+    let mut stats = prepared.stats;
+    let total =
+        (prepared.set().len() as u64) * (options.passes as u64 - 1) + receivers.len() as u64;
+    let done = AtomicU64::new(0);
+    let tick = |n: usize| {
+        let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+        progress(d, total);
     };
-    let sides: Vec<&Elements> = match options.emitter_side {
-        EmitterSide::Front => vec![set],
-        EmitterSide::Back => vec![flipped.as_ref().unwrap_or(set)],
-        EmitterSide::Both => vec![set, flipped.as_ref().unwrap_or(set)],
+    // Passes 1..N−1 on the elements give the emitter weights of the last passes.
+    let groups = prepared.element_groups();
+    let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
+    // Receivers in Morton order, in groups of 16 neighbours that share a traversal.
+    let codes = crate::octree::build::morton_codes(receivers);
+    let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
+    order.sort_unstable_by_key(|&k| (codes[k as usize], k));
+    let sorted = receivers.permuted(&order);
+    let rgroups: Vec<(usize, usize)> = (0..sorted.len())
+        .step_by(16)
+        .map(|a| (a, (a + 16).min(sorted.len())))
+        .collect();
+    let set = prepared.set();
+    let weights_after = |pass: usize| -> Vec<f32> {
+        match pass {
+            0 => set.area.clone(),
+            p => set
+                .area
+                .iter()
+                .zip(&history[p - 1])
+                .map(|(a, w)| a * w)
+                .collect(),
+        }
     };
-    let mut weighted_area = set.area.clone();
-    let mut access = vec![0.0f32; set.len()];
-    let mut previous: Option<Vec<f32>> = None;
-    for pass in 0..options.passes {
-        let mut occlusion = vec![0.0f64; set.len()];
-        let aggregates = match (&tree, options.method) {
+    let last = history.len();
+    let mut finals: Vec<Vec<f32>> = Vec::new();
+    let passes_needed = if options.passes >= 2 && options.combine == PassCombine::MeanOfLastTwo {
+        vec![last - 1, last]
+    } else {
+        vec![last]
+    };
+    for p in passes_needed {
+        let mut occ = vec![0.0f64; sorted.len()];
+        stats.traversal +=
+            prepared.occlusion(&sorted, &rgroups, &weights_after(p), &mut occ, &tick);
+        finals.push(occ.iter().map(|&o| (1.0 - o).max(0.0) as f32).collect());
+    }
+    let mut sorted_access = finals.pop().unwrap_or_default();
+    if let Some(prev) = finals.pop() {
+        for (a, p) in sorted_access.iter_mut().zip(prev) {
+            *a = 0.5 * (*a + p);
+        }
+    }
+    let mut out = vec![0.0f32; receivers.len()];
+    for (k, &r) in order.iter().enumerate() {
+        out[r as usize] = sorted_access[k];
+    }
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    Ok((out, stats))
+}
+
+/// The result of a multi-pass history (see [`PassCombine`]).
+fn combine(history: &[Vec<f32>], options: &BakeOptions) -> Vec<f32> {
+    let n = history.len();
+    let last = history[n - 1].clone();
+    if n >= 2 && options.combine == PassCombine::MeanOfLastTwo {
+        last.iter()
+            .zip(&history[n - 2])
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect()
+    } else {
+        last
+    }
+}
+
+/// Validated options, the octree (if any) and the emitter sets, ready to solve.
+struct Prepared<'a> {
+    elements: &'a Elements,
+    tree: Option<Octree>,
+    /// Emitters with reversed normals (back-face and two-sided conventions).
+    reversed: Option<Elements>,
+    options: BakeOptions,
+    culling: Culling,
+    stats: BakeStats,
+}
+
+impl<'a> Prepared<'a> {
+    fn new(elements: &'a Elements, options: &BakeOptions) -> Result<Prepared<'a>, BakeError> {
+        if options.leaf_size == 0 {
+            return Err(BakeError::InvalidOption(
+                "leaf size must be at least 1".into(),
+            ));
+        }
+        if options.passes == 0 {
+            return Err(BakeError::InvalidOption("passes must be at least 1".into()));
+        }
+        if !(options.theta >= 0.0 && options.theta.is_finite()) {
+            return Err(BakeError::InvalidOption(
+                "theta must be a finite number ≥ 0".into(),
+            ));
+        }
+        if elements.is_empty() {
+            return Err(BakeError::NoElements);
+        }
+        let scene_length = elements.scale;
+        let range = options.range.distance(scene_length);
+        if let Some(r) = range {
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(BakeError::InvalidOption(format!(
+                    "range {r} must be a positive distance"
+                )));
+            }
+        }
+        // The cutoff in the normalized frame (positions divided by L).
+        let range2 = range.map_or(f32::INFINITY, |r| ((r / scene_length) as f32).powi(2));
+        let t = Instant::now();
+        let tree = match options.method {
+            Method::Octree | Method::Hierarchy => Some(Octree::build(elements, options.leaf_size)),
+            Method::Brute => None,
+        };
+        let build_seconds = t.elapsed().as_secs_f64();
+        let set = tree.as_ref().map_or(elements, |t| &t.elements);
+        let reversed = match options.emitter_side {
+            EmitterSide::Front => None,
+            EmitterSide::Back | EmitterSide::Both => Some(with_reversed_normals(set)),
+        };
+        Ok(Prepared {
+            elements,
+            tree,
+            reversed,
+            options: *options,
+            culling: Culling {
+                range2,
+                hemisphere_test: options.hemisphere_test,
+            },
+            stats: BakeStats {
+                elements: elements.len(),
+                range,
+                scene_length,
+                build_seconds,
+                ..BakeStats::default()
+            },
+        })
+    }
+
+    /// The emitters in solve order (the octree's Morton order, or input order for brute).
+    fn set(&self) -> &Elements {
+        self.tree.as_ref().map_or(self.elements, |t| &t.elements)
+    }
+
+    /// Receiver groups when the elements themselves are the receivers.
+    fn element_groups(&self) -> Vec<(usize, usize)> {
+        let n = self.set().len();
+        match (&self.tree, self.options.grouping) {
+            (Some(tree), Grouping::PerLeaf) => tree
+                .leaves()
+                .map(|i| {
+                    let r = tree.nodes[i].elements();
+                    (r.start, r.end)
+                })
+                .collect(),
+            (Some(_), Grouping::PerReceiver) => (0..n).map(|k| (k, k + 1)).collect(),
+            (None, _) => (0..n).step_by(16).map(|a| (a, (a + 16).min(n))).collect(),
+        }
+    }
+
+    /// `passes` passes over the elements; the accessibility after each, in solve order.
+    fn element_passes(
+        &self,
+        passes: u32,
+        groups: &[(usize, usize)],
+        stats: &mut TraversalStats,
+        tick: &(dyn Fn(usize) + Sync),
+    ) -> Vec<Vec<f32>> {
+        let set = self.set();
+        let mut history: Vec<Vec<f32>> = Vec::new();
+        let mut weighted_area = set.area.clone();
+        for _ in 0..passes {
+            let mut occlusion = vec![0.0f64; set.len()];
+            *stats += self.occlusion(set, groups, &weighted_area, &mut occlusion, tick);
+            let access: Vec<f32> = occlusion
+                .iter()
+                .map(|&o| (1.0 - o).max(0.0) as f32)
+                .collect();
+            for (w, (&a, &acc)) in weighted_area.iter_mut().zip(set.area.iter().zip(&access)) {
+                *w = a * acc;
+            }
+            history.push(access);
+        }
+        history
+    }
+
+    /// Occlusion of `receivers` (partitioned into `groups` of neighbours, in order) from all
+    /// emitters with the given weighted areas, added into `out`.
+    fn occlusion(
+        &self,
+        receivers: &Elements,
+        groups: &[(usize, usize)],
+        weighted_area: &[f32],
+        out: &mut [f64],
+        tick: &(dyn Fn(usize) + Sync),
+    ) -> TraversalStats {
+        let set = self.set();
+        let sides: Vec<(&Elements, bool)> = match (self.options.emitter_side, &self.reversed) {
+            (EmitterSide::Back, Some(r)) => vec![(r, true)],
+            (EmitterSide::Both, Some(r)) => vec![(set, false), (r, true)],
+            _ => vec![(set, false)],
+        };
+        let aggregates = match (&self.tree, self.options.method) {
             (Some(tree), Method::Hierarchy) => {
                 let weights: Vec<f32> = weighted_area
                     .iter()
@@ -366,87 +537,79 @@ pub fn bake_elements(
             }
             _ => None,
         };
-        for (s, side) in sides.iter().enumerate() {
+        let mut stats = TraversalStats::default();
+        for (side, reversed) in sides {
             let emitters = kernel::Emitters {
                 elements: side,
-                weighted_area: &weighted_area,
+                weighted_area,
             };
-            let reversed = s > 0 || options.emitter_side == EmitterSide::Back;
-            let flipped_aggregates = match (&aggregates, reversed) {
-                (Some(a), true) => Some(a.reversed()),
-                _ => None,
-            };
-            let hierarchy = flipped_aggregates
+            let flipped = aggregates
+                .as_ref()
+                .filter(|_| reversed)
+                .map(|a| a.reversed());
+            let hierarchy = flipped
                 .as_ref()
                 .or(aggregates.as_ref())
                 .map(|aggregates| Hierarchy {
                     aggregates,
-                    theta: options.theta,
+                    theta: self.options.theta,
                 });
-            let pass_stats = match &tree {
+            stats += match &self.tree {
                 Some(tree) => solve_octree(
                     tree,
+                    receivers,
+                    groups,
                     emitters,
                     hierarchy,
-                    culling,
-                    options.grouping,
-                    &mut occlusion,
-                    &tick,
+                    self.culling,
+                    out,
+                    tick,
                 ),
-                None => solve_brute(set, emitters, range2, &mut occlusion, &tick),
+                None => solve_brute(receivers, groups, emitters, self.culling.range2, out, tick),
             };
-            stats.traversal += pass_stats;
         }
-        let this: Vec<f32> = occlusion
-            .iter()
-            .map(|&o| (1.0 - o).max(0.0) as f32)
-            .collect();
-        if pass + 1 < options.passes {
-            for (w, (&a, &acc)) in weighted_area.iter_mut().zip(set.area.iter().zip(&this)) {
-                *w = a * acc;
-            }
-        }
-        previous = Some(std::mem::replace(&mut access, this));
+        stats
     }
-    if options.passes >= 2 && options.combine == PassCombine::MeanOfLastTwo {
-        if let Some(prev) = previous {
-            for (a, p) in access.iter_mut().zip(prev) {
-                *a = 0.5 * (*a + p);
-            }
-        }
-    }
-    stats.solve_seconds = t.elapsed().as_secs_f64();
-    Ok(BakeResult {
-        accessibility: set.scatter(&access),
-        stats,
-    })
 }
 
-/// Brute force: blocks of receivers against all emitters, in chunks.
+/// Splits `out` into one disjoint slice per group (groups partition `0..out.len()` in order).
+fn split_by_groups<'o>(out: &'o mut [f64], groups: &[(usize, usize)]) -> Vec<&'o mut [f64]> {
+    let mut slices = Vec::with_capacity(groups.len());
+    let mut rest = out;
+    for &(first, end) in groups {
+        debug_assert!(end >= first);
+        let (head, tail) = rest.split_at_mut(end - first);
+        slices.push(head);
+        rest = tail;
+    }
+    slices
+}
+
+/// Brute force: each group of receivers against all emitters, in chunks.
 fn solve_brute(
-    set: &Elements,
+    receivers: &Elements,
+    groups: &[(usize, usize)],
     emitters: kernel::Emitters<'_>,
     range2: f32,
-    occlusion: &mut [f64],
+    out: &mut [f64],
     tick: &(dyn Fn(usize) + Sync),
 ) -> TraversalStats {
-    const BLOCK: usize = 16;
     const CHUNK: usize = 256;
-    let n = set.len();
+    let n = emitters.elements.len();
     let spans: Vec<(u32, u32)> = (0..n)
         .step_by(CHUNK)
         .map(|s| (s as u32, (s + CHUNK).min(n) as u32))
         .collect();
-    occlusion
-        .par_chunks_mut(BLOCK)
-        .enumerate()
-        .for_each(|(b, out)| {
-            let first = b * BLOCK;
-            kernel::accumulate_scalar(set, first..first + out.len(), emitters, &spans, range2, out);
-            tick(out.len());
+    let slices = split_by_groups(out, groups);
+    groups
+        .par_iter()
+        .zip(slices.into_par_iter())
+        .for_each(|(&(first, end), out)| {
+            kernel::accumulate_scalar(receivers, first..end, emitters, &spans, range2, out);
+            tick(end - first);
         });
     TraversalStats {
-        pairs_evaluated: n as u64 * n as u64,
+        pairs_evaluated: receivers.len() as u64 * n as u64,
         ..TraversalStats::default()
     }
 }
@@ -470,41 +633,24 @@ struct Scratch {
 /// The octree: each receiver group gathers its emitter spans once, then runs the kernel.
 /// With a hierarchy, accepted node aggregates are gathered into a small disk list and run
 /// through the same kernel.
+#[allow(clippy::too_many_arguments)]
 fn solve_octree(
     tree: &Octree,
+    receivers: &Elements,
+    groups: &[(usize, usize)],
     emitters: kernel::Emitters<'_>,
     hierarchy: Option<Hierarchy<'_>>,
     culling: Culling,
-    grouping: Grouping,
-    occlusion: &mut [f64],
+    out: &mut [f64],
     tick: &(dyn Fn(usize) + Sync),
 ) -> TraversalStats {
-    let set = &tree.elements;
-    let n = set.len();
-    let groups: Vec<(usize, usize)> = match grouping {
-        Grouping::PerLeaf => tree
-            .leaves()
-            .map(|i| {
-                let r = tree.nodes[i].elements();
-                (r.start, r.end)
-            })
-            .collect(),
-        Grouping::PerReceiver => (0..n).map(|k| (k, k + 1)).collect(),
-    };
-    // Split the output into one disjoint slice per group (groups partition 0..n in order).
-    let mut slices: Vec<&mut [f64]> = Vec::with_capacity(groups.len());
-    let mut rest: &mut [f64] = occlusion;
-    for &(first, end) in &groups {
-        let (head, tail) = rest.split_at_mut(end - first);
-        slices.push(head);
-        rest = tail;
-    }
+    let slices = split_by_groups(out, groups);
     groups
         .par_iter()
         .zip(slices.into_par_iter())
         .map_init(Scratch::default, |scratch, (&(first, end), out)| {
             let mut stats = TraversalStats::default();
-            let group = ReceiverGroup::new(set, first, end);
+            let group = ReceiverGroup::new(receivers, first, end);
             match hierarchy {
                 None => tree.gather_spans(&group, culling, &mut scratch.spans, &mut stats),
                 Some(h) => {
@@ -526,11 +672,18 @@ fn solve_octree(
                         weighted_area: &scratch.disk_weighted_area,
                     };
                     let all = [(0u32, scratch.nodes.len() as u32)];
-                    kernel::accumulate_scalar(set, first..end, disks, &all, culling.range2, out);
+                    kernel::accumulate_scalar(
+                        receivers,
+                        first..end,
+                        disks,
+                        &all,
+                        culling.range2,
+                        out,
+                    );
                 }
             }
             kernel::accumulate_scalar(
-                set,
+                receivers,
                 first..end,
                 emitters,
                 &scratch.spans,
