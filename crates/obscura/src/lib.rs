@@ -21,12 +21,15 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
+
 pub mod bench;
 pub mod compare;
+pub mod demo;
 pub mod element;
 pub mod mesh;
 pub mod octree;
 pub mod orientation;
 pub mod output;
 pub mod paper;
+pub mod render;
 pub mod solver;
