@@ -36,9 +36,53 @@ pub enum Command {
     Compare(CompareArgs),
     /// Time the methods on meshes: seconds, pairs evaluated and nodes visited per configuration.
     Bench(BenchArgs),
+    /// Bake the built-in demo scene (a trefoil-knot tube and boxes on a ground plane, made by our
+    /// own code) and write demo.png (a software-rendered picture shaded by the AO) and demo.ply.
+    Demo(DemoArgs),
+    /// Render a mesh, optionally with per-vertex AO (from our .ply/.obj output or a raw .f32), to PNG.
+    Render(RenderArgs),
     /// Reproduce the paper (Wassenius): its timing tables (four configurations on the teapot and
     /// the head model, beside the paper's numbers) and its figures, into a folder.
     Paper(PaperArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct DemoArgs {
+    /// Folder for demo.png and demo.ply.
+    #[arg(short = 'o', long = "output", default_value = ".", value_name = "DIR")]
+    pub output: PathBuf,
+    /// Picture width in pixels (height = 3/4 of it).
+    #[arg(long, default_value_t = 1200, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub width: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<u32>,
+    /// No progress bar and no summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// The mesh to draw (any input format; our .ply output carries its AO along).
+    pub input: PathBuf,
+    /// Output PNG.
+    #[arg(short = 'o', long = "output", value_name = "FILE.png")]
+    pub output: PathBuf,
+    /// Per-vertex AO to shade with: raw .f32, or our .ply/.obj output. Default: the input's own
+    /// `ao` values when it is our .ply/.obj output.
+    #[arg(long, value_name = "FILE")]
+    pub ao: Option<PathBuf>,
+    /// `ao` (gray = accessibility), `diffuse` (Lambert), or `ao-diffuse` (their product).
+    #[arg(long, default_value = "ao", value_parser = ["ao", "diffuse", "ao-diffuse"])]
+    pub shading: String,
+    /// The mesh's up axis, for the default three-quarter view.
+    #[arg(long, default_value = "y", value_parser = ["y", "z"])]
+    pub up: String,
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub width: u32,
+    #[arg(long, default_value_t = 768, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub height: u32,
 }
 
 #[derive(Args, Debug, Clone)]

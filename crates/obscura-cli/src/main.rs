@@ -5,6 +5,7 @@
 mod bake;
 mod bench;
 mod cli;
+mod demo;
 mod paper;
 mod progress;
 
@@ -53,6 +54,8 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Compare(a) => bake::compare(a),
         cli::Command::Bench(a) => bench::run(a),
         cli::Command::Paper(a) => paper::run(a),
+        cli::Command::Demo(a) => demo::run(a),
+        cli::Command::Render(a) => demo::render(a),
     }
 }
 
