@@ -60,20 +60,25 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
 }
 
 pub fn render(args: RenderArgs) -> Result<(), Failure> {
-    let m = mesh::load(&args.input, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
+    let m = mesh::load(&args.input, &LoadOptions::default())
+        .map_err(|e| Failure::input(e.to_string()))?;
     let shading = match args.shading.as_str() {
         "diffuse" => Shading::Diffuse,
         "ao-diffuse" => Shading::AoTimesDiffuse,
         _ => Shading::Ao,
     };
     let values = match &args.ao {
-        Some(p) => Some(obscura::output::read_values(p).map_err(|e| Failure::input(e.to_string()))?),
-        None if shading != Shading::Diffuse => Some(obscura::output::read_values(&args.input).map_err(|_| {
-            Failure::input(format!(
-                "{}: has no per-vertex AO; pass --ao FILE or --shading diffuse",
-                args.input.display()
-            ))
-        })?),
+        Some(p) => {
+            Some(obscura::output::read_values(p).map_err(|e| Failure::input(e.to_string()))?)
+        }
+        None if shading != Shading::Diffuse => {
+            Some(obscura::output::read_values(&args.input).map_err(|_| {
+                Failure::input(format!(
+                    "{}: has no per-vertex AO; pass --ao FILE or --shading diffuse",
+                    args.input.display()
+                ))
+            })?)
+        }
         None => None,
     };
     if let Some(v) = &values {

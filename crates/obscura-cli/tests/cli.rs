@@ -333,3 +333,53 @@ fn an_inside_out_sphere_bakes_open_after_orientation_auto() {
         );
     }
 }
+
+/// `obscura paper --quick` end to end: the tables have the four configurations, every figure
+/// decodes as a PNG of the expected size, and the folder has its README.
+#[test]
+fn paper_quick_writes_tables_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper");
+    let shared = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"));
+    let o = obscura(&[
+        "paper",
+        "--quick",
+        "-o",
+        s(&out),
+        "--teapot",
+        s(&teapot()),
+        "--reference",
+        s(&shared.join("reference")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("tables.md")).unwrap();
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| teapot")).collect();
+    assert_eq!(rows.len(), 4, "{md}");
+    assert!(
+        rows[0].contains("531.21") && rows[3].contains("7.832"),
+        "paper numbers missing: {md}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("tables.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), 4);
+    for r in json["rows"].as_array().unwrap() {
+        assert!(r["max_abs_vs_brute"].as_f64().unwrap() <= 1e-5);
+    }
+    for f in [
+        "diffuse",
+        "ao-inf",
+        "ao-L12",
+        "ao-diffuse",
+        "error-inf",
+        "error-r12",
+    ] {
+        let bytes = std::fs::read(out.join(format!("teapot-{f}.png"))).unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let reader = decoder.read_info().unwrap();
+        let info = reader.info();
+        assert_eq!((info.width, info.height), (240, 180), "{f}");
+    }
+    assert!(std::fs::read_to_string(out.join("README.md"))
+        .unwrap()
+        .contains("tables.md"));
+}

@@ -21,7 +21,6 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
-
 pub mod bench;
 pub mod compare;
 pub mod demo;
