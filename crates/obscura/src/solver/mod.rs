@@ -146,6 +146,9 @@ pub enum Grouping {
     /// The receivers of one octree leaf share one traversal (fewer node tests; the kernel then
     /// evaluates every receiver of the leaf against every accepted emitter).
     PerLeaf,
+    /// The receivers of the largest subtrees with at most this many elements share one
+    /// traversal (fills the SIMD lanes: 16–32 receivers per group).
+    PerNode(u32),
 }
 
 /// Which side of an emitter disk casts shadow (the emitter cosine of eq. 1).
@@ -480,6 +483,20 @@ impl<'a> Prepared<'a> {
                 })
                 .collect(),
             (Some(_), Grouping::PerReceiver) => (0..n).map(|k| (k, k + 1)).collect(),
+            (Some(tree), Grouping::PerNode(max)) => {
+                let mut groups = Vec::new();
+                let mut i = 0;
+                while i < tree.nodes.len() {
+                    let node = &tree.nodes[i];
+                    if node.count <= max.max(1) || node.is_leaf() {
+                        groups.push((node.first as usize, (node.first + node.count) as usize));
+                        i = node.skip as usize;
+                    } else {
+                        i += 1;
+                    }
+                }
+                groups
+            }
             (None, _) => (0..n).step_by(16).map(|a| (a, (a + 16).min(n))).collect(),
         }
     }
