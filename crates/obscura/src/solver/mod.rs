@@ -13,6 +13,7 @@
 
 pub mod form_factor;
 pub mod kernel;
+pub mod simd;
 
 use crate::element::Elements;
 use crate::mesh::Mesh;

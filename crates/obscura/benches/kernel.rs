@@ -1,0 +1,212 @@
+//! Throughput of the group kernel (`solver::kernel` and `solver::simd`) in pairs per second on
+//! the nefertiti bust (49,971 elements), no range cutoff:
+//! - `kernel/slice-4096/<level>[-fused]`: one thread, 4096 receivers × all emitters in spans of
+//!   256, at every available level, exact and (where it differs) fused;
+//! - `all-pairs-2-threads/<level>[-fused]`: all n² pairs on a 2-thread rayon pool over blocks of
+//!   64 receivers, at the best level, as `solver::solve_brute` does.
+//!
+//! Run: `cargo bench -p obscura --bench kernel` (about a minute and a half). Besides criterion's
+//! report it prints, best of 3, G pairs/s per wall-clock second and per CPU-second of this
+//! process's threads (Linux `/proc/self/task/*/schedstat`; on a machine shared with other jobs
+//! the second is the steadier number), and for all pairs the fraction of 10.7 G pairs/s, the
+//! 2-core FMA-throughput limit quoted in the issue.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use obscura::element::Elements;
+use obscura::solver::kernel::Emitters;
+use obscura::solver::simd::{self, Level};
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+const SPAN: usize = 256;
+const SLICE: usize = 4096;
+/// Receivers per rayon task in the all-pairs run.
+const TASK: usize = 64;
+const FMA_LIMIT: f64 = 10.7e9;
+
+fn nefertiti() -> Elements {
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = here
+        .ancestors()
+        .map(|a| a.join("shared/data/meshes/nefertiti.obj"))
+        .find(|p| p.exists())
+        .unwrap_or_else(|| {
+            panic!(
+                "nefertiti.obj not found in shared/data/meshes above {}",
+                here.display()
+            )
+        });
+    let mesh = obscura::mesh::load(&path, &Default::default())
+        .unwrap_or_else(|e| panic!("loading {}: {e}", path.display()));
+    Elements::from_mesh(&mesh)
+}
+
+/// CPU time of all of this process's threads so far, where Linux tells it.
+fn cpu_seconds() -> Option<f64> {
+    let mut ns = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
+}
+
+/// Runs `f` 3 times; prints the best wall-clock and CPU-time throughputs for `pairs` pairs.
+fn report(what: &str, pairs: f64, limit: Option<f64>, mut f: impl FnMut()) {
+    let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        let c = cpu_seconds();
+        let t = Instant::now();
+        f();
+        wall = wall.min(t.elapsed().as_secs_f64());
+        if let (Some(c0), Some(c1)) = (c, cpu_seconds()) {
+            cpu = cpu.min(c1 - c0);
+        }
+    }
+    let fraction = limit.map_or(String::new(), |l| {
+        format!(
+            " = {:.0}% of the 10.7 G/s FMA limit",
+            100.0 * pairs / wall / l
+        )
+    });
+    eprintln!(
+        "{what}: {:.3} s, {:.2} G pairs/s{fraction}; {:.3} CPU-s, {:.2} G pairs per CPU-s",
+        wall,
+        pairs / wall / 1e9,
+        cpu,
+        pairs / cpu / 1e9
+    );
+}
+
+fn spans(n: usize) -> Vec<(u32, u32)> {
+    (0..n)
+        .step_by(SPAN)
+        .map(|s| (s as u32, (s + SPAN).min(n) as u32))
+        .collect()
+}
+
+/// The kernel at `level`, exact or fused.
+type Kernel =
+    fn(Level, &Elements, std::ops::Range<usize>, Emitters<'_>, &[(u32, u32)], f32, &mut [f64]);
+
+fn kernel_for(fused: bool) -> Kernel {
+    if fused {
+        simd::accumulate_fused_with
+    } else {
+        simd::accumulate_with
+    }
+}
+
+/// The variants worth timing: every level exact, and fused where fusing changes the code.
+fn variants() -> Vec<(Level, bool, String)> {
+    let mut v = Vec::new();
+    for level in Level::available() {
+        v.push((level, false, level.name().to_string()));
+        if !matches!(level, Level::Scalar | Level::Sse2) {
+            v.push((level, true, format!("{}-fused", level.name())));
+        }
+    }
+    v
+}
+
+fn all_pairs(kernel: Kernel, level: Level, set: &Elements, spans: &[(u32, u32)], out: &mut [f64]) {
+    let emitters = Emitters {
+        elements: set,
+        weighted_area: &set.area,
+    };
+    out.par_chunks_mut(TASK).enumerate().for_each(|(b, out)| {
+        out.fill(0.0);
+        let first = b * TASK;
+        let receivers = first..first + out.len();
+        kernel(level, set, receivers, emitters, spans, f32::INFINITY, out);
+    });
+}
+
+fn kernel(c: &mut Criterion) {
+    let set = nefertiti();
+    let n = set.len();
+    let spans = spans(n);
+    let emitters = Emitters {
+        elements: &set,
+        weighted_area: &set.area,
+    };
+    let first = n / 2 - SLICE / 2;
+    eprintln!("nefertiti: {n} elements; best level {}", simd::simd_level());
+
+    let mut group = c.benchmark_group("kernel");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .throughput(Throughput::Elements((SLICE * n) as u64));
+    let mut out = vec![0.0f64; SLICE];
+    for (level, fused, name) in variants() {
+        let kernel = kernel_for(fused);
+        let receivers = first..first + SLICE;
+        report(
+            &format!("slice 4096 × {n}, 1 thread, {name}"),
+            (SLICE * n) as f64,
+            None,
+            || {
+                out.fill(0.0);
+                kernel(
+                    level,
+                    &set,
+                    receivers.clone(),
+                    emitters,
+                    &spans,
+                    f32::INFINITY,
+                    &mut out,
+                );
+            },
+        );
+    }
+    for (level, fused, name) in variants() {
+        let kernel = kernel_for(fused);
+        group.bench_function(BenchmarkId::new("slice-4096", name), |b| {
+            b.iter(|| {
+                out.fill(0.0);
+                let receivers = first..first + SLICE;
+                kernel(
+                    level,
+                    &set,
+                    receivers,
+                    emitters,
+                    &spans,
+                    f32::INFINITY,
+                    &mut out,
+                );
+            })
+        });
+    }
+    group.finish();
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("a 2-thread pool");
+    let mut out = vec![0.0f64; n];
+    let best = Level::best();
+    let pairs = (n * n) as f64;
+    let mut group = c.benchmark_group("all-pairs-2-threads");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(3))
+        .throughput(Throughput::Elements((n * n) as u64));
+    for fused in [false, true] {
+        let kernel = kernel_for(fused);
+        let name = format!("{}{}", best.name(), if fused { "-fused" } else { "" });
+        let what = format!("all {n}² pairs, 2 threads, {name}");
+        report(&what, pairs, Some(FMA_LIMIT), || {
+            pool.install(|| all_pairs(kernel, best, &set, &spans, &mut out))
+        });
+        group.bench_function(name, |b| {
+            b.iter(|| pool.install(|| all_pairs(kernel, best, &set, &spans, &mut out)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, kernel);
+criterion_main!(benches);
