@@ -34,7 +34,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         grouping: if args.per_receiver {
             Grouping::PerReceiver
         } else {
-            Grouping::PerLeaf
+            Grouping::PerNode(args.group)
         },
         passes: args.passes,
         combine: args.combine,

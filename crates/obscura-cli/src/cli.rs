@@ -174,9 +174,14 @@ pub struct BakeArgs {
     #[arg(long)]
     pub no_hemisphere_test: bool,
 
-    /// One octree traversal per receiver, as in the paper (default: receivers of a leaf share one).
+    /// One octree traversal per receiver, as in the paper (default: receivers of a subtree of
+    /// at most --group elements share one).
     #[arg(long)]
     pub per_receiver: bool,
+
+    /// Receivers per shared octree traversal: the largest subtrees with at most N elements.
+    #[arg(long, default_value_t = 32, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub group: u32,
 
     /// Worker threads (default: all cores). Results are bit-identical for any value.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]

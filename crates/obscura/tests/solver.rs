@@ -69,7 +69,11 @@ fn octree_equals_brute_on_random_scenes() {
         ] {
             let brute = bake(&mesh, &opts(Method::Brute, range, true)).unwrap();
             for hemi in [false, true] {
-                for grouping in [Grouping::PerLeaf, Grouping::PerReceiver, Grouping::PerNode(32)] {
+                for grouping in [
+                    Grouping::PerLeaf,
+                    Grouping::PerReceiver,
+                    Grouping::PerNode(32),
+                ] {
                     for leaf_size in [1, 3, 10, 64] {
                         let o = BakeOptions {
                             grouping,

@@ -132,6 +132,7 @@ impl Octree {
         };
         let theta2 = theta.map(|t| t * t);
         let receivers = (group.end - group.first) as u64;
+        let lanes = HemisphereLanes::new(e, group.first, group.end);
         let mut i = 0usize;
         while i < self.nodes.len() {
             let node = &self.nodes[i];
@@ -153,17 +154,7 @@ impl Octree {
                     0.5 * (node.hi[1] - node.lo[1]),
                     0.5 * (node.hi[2] - node.lo[2]),
                 ];
-                let all_reject = (group.first..group.end).all(|k| {
-                    let n = [e.nx[k], e.ny[k], e.nz[k]];
-                    let reach = n[0] * (c[0] - e.x[k])
-                        + n[1] * (c[1] - e.y[k])
-                        + n[2] * (c[2] - e.z[k])
-                        + n[0].abs() * h[0]
-                        + n[1].abs() * h[1]
-                        + n[2].abs() * h[2];
-                    reach < -MARGIN
-                });
-                if all_reject {
+                if !lanes.any_reaches(c, h) {
                     stats.nodes_culled_hemisphere += 1;
                     i = node.skip as usize;
                     continue;
@@ -198,6 +189,135 @@ impl Octree {
                 i += 1;
             }
         }
+    }
+}
+
+/// The receivers of a group laid out for the hemisphere test of many nodes: for receiver k,
+/// `reach_k(c, h) = n_k·c − n_k·p_k + |n_k|·h` is the largest `n_k·(x − p_k)` over the box with
+/// centre `c` and half-size `h` (its farthest corner along `n_k`). Padding lanes have n = 0 and
+/// n·p = +∞, so they never reach.
+struct HemisphereLanes {
+    len: usize,
+    n: [Vec<f32>; 3],
+    abs_n: [Vec<f32>; 3],
+    n_dot_p: Vec<f32>,
+}
+
+impl HemisphereLanes {
+    fn new(e: &Elements, first: usize, end: usize) -> HemisphereLanes {
+        let len = (end - first).div_ceil(16) * 16;
+        let mut l = HemisphereLanes {
+            len,
+            n: std::array::from_fn(|_| vec![0.0; len]),
+            abs_n: std::array::from_fn(|_| vec![0.0; len]),
+            n_dot_p: vec![f32::INFINITY; len],
+        };
+        for (j, k) in (first..end).enumerate() {
+            let n = [e.nx[k], e.ny[k], e.nz[k]];
+            for (a, &c) in n.iter().enumerate() {
+                l.n[a][j] = c;
+                l.abs_n[a][j] = c.abs();
+            }
+            l.n_dot_p[j] = n[0] * e.x[k] + n[1] * e.y[k] + n[2] * e.z[k];
+        }
+        l
+    }
+
+    /// True if some receiver's tangent half-space (with the margin) reaches the box.
+    #[inline]
+    fn any_reaches(&self, c: [f32; 3], h: [f32; 3]) -> bool {
+        // Most boxes that are kept are reached by the first receiver: test it alone first.
+        if self.reach(0, c, h) >= -MARGIN {
+            return true;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if crate::solver::simd::Level::best() == crate::solver::simd::Level::Avx512 {
+                // SAFETY: AVX-512F was detected at run time.
+                return unsafe { self.any_reaches_avx512(c, h) };
+            }
+        }
+        self.any_reaches_lanes(c, h)
+    }
+
+    #[inline(always)]
+    fn reach(&self, j: usize, c: [f32; 3], h: [f32; 3]) -> f32 {
+        let n = &self.n;
+        let a = &self.abs_n;
+        n[0][j] * c[0] + n[1][j] * c[1] + n[2][j] * c[2] - self.n_dot_p[j]
+            + (a[0][j] * h[0] + a[1][j] * h[1] + a[2][j] * h[2])
+    }
+
+    /// Branch-free over all lanes in blocks of 16, so the compiler vectorizes it.
+    #[inline(always)]
+    fn any_reaches_lanes(&self, c: [f32; 3], h: [f32; 3]) -> bool {
+        let len = self.len;
+        let (nx, ny, nz) = (&self.n[0][..len], &self.n[1][..len], &self.n[2][..len]);
+        let (ax, ay, az) = (
+            &self.abs_n[0][..len],
+            &self.abs_n[1][..len],
+            &self.abs_n[2][..len],
+        );
+        let q = &self.n_dot_p[..len];
+        let mut j = 0;
+        while j < len {
+            let mut any = 0u32;
+            for l in j..j + 16 {
+                let reach = nx[l] * c[0] + ny[l] * c[1] + nz[l] * c[2] - q[l]
+                    + (ax[l] * h[0] + ay[l] * h[1] + az[l] * h[2]);
+                any |= (reach >= -MARGIN) as u32;
+            }
+            if any != 0 {
+                return true;
+            }
+            j += 16;
+        }
+        false
+    }
+
+    /// 16 receivers per instruction. Fused multiply-adds round differently from the scalar
+    /// form by far less than the margin.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn any_reaches_avx512(&self, c: [f32; 3], h: [f32; 3]) -> bool {
+        use std::arch::x86_64::*;
+        let len = self.len;
+        debug_assert!(len.is_multiple_of(16));
+        let arrays = [
+            &self.n[0][..len],
+            &self.n[1][..len],
+            &self.n[2][..len],
+            &self.abs_n[0][..len],
+            &self.abs_n[1][..len],
+            &self.abs_n[2][..len],
+            &self.n_dot_p[..len],
+        ];
+        let (cx, cy, cz) = (
+            _mm512_set1_ps(c[0]),
+            _mm512_set1_ps(c[1]),
+            _mm512_set1_ps(c[2]),
+        );
+        let (hx, hy, hz) = (
+            _mm512_set1_ps(h[0]),
+            _mm512_set1_ps(h[1]),
+            _mm512_set1_ps(h[2]),
+        );
+        let limit = _mm512_set1_ps(-MARGIN);
+        let mut j = 0;
+        while j < len {
+            // SAFETY: every array has `len` elements and `j + 16 <= len` (len is a multiple
+            // of 16); unaligned loads.
+            let [nx, ny, nz, ax, ay, az, q] =
+                arrays.map(|a| unsafe { _mm512_loadu_ps(a.as_ptr().add(j)) });
+            let d = _mm512_fmadd_ps(nz, cz, _mm512_fmadd_ps(ny, cy, _mm512_mul_ps(nx, cx)));
+            let e = _mm512_fmadd_ps(az, hz, _mm512_fmadd_ps(ay, hy, _mm512_mul_ps(ax, hx)));
+            let reach = _mm512_add_ps(_mm512_sub_ps(d, q), e);
+            if _mm512_cmp_ps_mask::<_CMP_GE_OQ>(reach, limit) != 0 {
+                return true;
+            }
+            j += 16;
+        }
+        false
     }
 }
 

@@ -335,14 +335,14 @@ pub fn bake_receivers(
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
     let groups = prepared.element_groups();
     let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
-    // Receivers in Morton order, in groups of 16 neighbours that share a traversal.
+    // Receivers in Morton order, in groups of 32 neighbours that share a traversal.
     let codes = crate::octree::build::morton_codes(receivers);
     let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
     order.sort_unstable_by_key(|&k| (codes[k as usize], k));
     let sorted = receivers.permuted(&order);
     let rgroups: Vec<(usize, usize)> = (0..sorted.len())
-        .step_by(16)
-        .map(|a| (a, (a + 16).min(sorted.len())))
+        .step_by(32)
+        .map(|a| (a, (a + 32).min(sorted.len())))
         .collect();
     let set = prepared.set();
     let weights_after = |pass: usize| -> Vec<f32> {
@@ -498,7 +498,7 @@ impl<'a> Prepared<'a> {
                 }
                 groups
             }
-            (None, _) => (0..n).step_by(16).map(|a| (a, (a + 16).min(n))).collect(),
+            (None, _) => (0..n).step_by(64).map(|a| (a, (a + 64).min(n))).collect(),
         }
     }
 
@@ -623,7 +623,7 @@ fn solve_brute(
         .par_iter()
         .zip(slices.into_par_iter())
         .for_each(|(&(first, end), out)| {
-            kernel::accumulate_scalar(receivers, first..end, emitters, &spans, range2, out);
+            simd::accumulate(receivers, first..end, emitters, &spans, range2, out);
             tick(end - first);
         });
     TraversalStats {
@@ -690,17 +690,10 @@ fn solve_octree(
                         weighted_area: &scratch.disk_weighted_area,
                     };
                     let all = [(0u32, scratch.nodes.len() as u32)];
-                    kernel::accumulate_scalar(
-                        receivers,
-                        first..end,
-                        disks,
-                        &all,
-                        culling.range2,
-                        out,
-                    );
+                    simd::accumulate(receivers, first..end, disks, &all, culling.range2, out);
                 }
             }
-            kernel::accumulate_scalar(
+            simd::accumulate(
                 receivers,
                 first..end,
                 emitters,
