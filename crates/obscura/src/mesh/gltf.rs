@@ -1171,7 +1171,7 @@ mod tests {
     impl Doc {
         /// Appends bytes as a new buffer view (4-byte aligned); returns its index.
         fn view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
-            while self.bin.len() % 4 != 0 {
+            while !self.bin.len().is_multiple_of(4) {
                 self.bin.push(0);
             }
             let mut v =
@@ -1281,11 +1281,11 @@ mod tests {
 
     fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
         let mut text = serde_json::to_vec(json).unwrap();
-        while text.len() % 4 != 0 {
+        while !text.len().is_multiple_of(4) {
             text.push(b' ');
         }
         let mut bin = bin.to_vec();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let total = 12 + 8 + text.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
@@ -1453,7 +1453,7 @@ mod tests {
     fn glb_with_unknown_chunk_before_bin_and_zero_padded_json_loads() {
         let d = quad_doc();
         let mut text = serde_json::to_vec(&d.json(None)).unwrap();
-        while text.len() % 4 != 0 {
+        while !text.len().is_multiple_of(4) {
             text.push(0);
         }
         let mut out = Vec::new();
