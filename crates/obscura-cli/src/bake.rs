@@ -20,8 +20,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         max_vertices: args.max_elements,
         ..LoadOptions::default()
     };
-    let mut mesh =
-        mesh::load(&args.input, &load_options).map_err(|e| Failure::input(e.to_string()))?;
+    let mut mesh = load_input(&args.input, &load_options)?;
     let orientation = fix_orientation(&mut mesh, &args);
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &args);
@@ -40,6 +39,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         combine: args.combine,
         emitter_side: args.emitter_side,
         theta: args.theta,
+        kernel: obscura::solver::Kernel::Simd,
     };
     let bar = Bar::new("baking", args.quiet);
     let result = pool
@@ -121,6 +121,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     report
         .extra
         .insert("flipped".into(), serde_json::Value::Bool(orientation.1));
+    report
+        .extra
+        .insert("simd".into(), obscura::solver::simd::simd_level().into());
+    if let Some(rss) = obscura::bench::peak_rss_bytes() {
+        report.extra.insert("peak_rss_bytes".into(), rss.into());
+    }
     if let Some(path) = &args.report {
         let json =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
@@ -158,6 +164,28 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// Loads INPUT: a mesh file, or `synthetic:N` (a generated terrain of about N vertices, for
+/// scaling benchmarks).
+pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::Mesh, Failure> {
+    if let Some(n) = input.to_str().and_then(|s| s.strip_prefix("synthetic:")) {
+        let n: usize = n.parse().map_err(|_| {
+            Failure::input(format!(
+                "{}: expected synthetic:<vertices>",
+                input.display()
+            ))
+        })?;
+        if n > options.max_vertices {
+            return Err(Failure::input(format!(
+                "{}: {n} vertices is more than the limit of {} (see --max-elements)",
+                input.display(),
+                options.max_vertices
+            )));
+        }
+        return Ok(obscura::synthetic::terrain(n));
+    }
+    mesh::load(input, options).map_err(|e| Failure::input(e.to_string()))
 }
 
 /// Applies `--flip-normals` and `--orientation`; returns the analysis and whether it flipped.

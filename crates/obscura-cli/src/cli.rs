@@ -132,7 +132,8 @@ pub struct PaperArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct BakeArgs {
-    /// Input mesh: .obj, .ply (ascii or binary), .stl (ascii or binary), .gltf or .glb.
+    /// Input mesh: .obj, .ply (ascii or binary), .stl (ascii or binary), .gltf or .glb; or
+    /// `synthetic:N`, a generated bumpy terrain of about N vertices (for scaling benchmarks).
     pub input: PathBuf,
 
     /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float

@@ -4,8 +4,10 @@
 //! from inside (nearly black). The evidence used is the signed volume Σ (a · (b × c)) / 6 over
 //! the triangles, which is positive for an outward-wound closed surface and does not depend on
 //! the origin for a closed one. It is trusted only when the surface is (nearly) closed and
-//! consistently wound: at most 5% boundary edges and at most 1% edges used twice in the same
-//! direction. Otherwise the verdict is [`Verdict::Unclear`] and nothing is changed automatically.
+//! consistently wound: at most 5% boundary edges, at most 1% edges used twice in the same
+//! direction, and a vector area (Σ of the triangles' area vectors: zero for a closed surface,
+//! the projected area for a sheet) at most 5% of the total area — a large open sheet has few
+//! boundary edges but a large vector area. Otherwise the verdict is [`Verdict::Unclear`] and nothing is changed automatically.
 
 use crate::mesh::Mesh;
 use std::collections::HashMap;
@@ -29,6 +31,8 @@ pub struct Orientation {
     pub boundary_edge_fraction: f64,
     /// Fraction of edges used twice in the same direction (inconsistent winding).
     pub inconsistent_edge_fraction: f64,
+    /// |Σ area vectors| / Σ areas: 0 for a closed surface, near 1 for a flat sheet.
+    pub openness: f64,
 }
 
 /// Inspects the winding of `mesh` (see the module docs for the rule).
@@ -54,6 +58,9 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
         ]
     };
     let mut volume = 0.0f64;
+    // Σ cross products: zero for a closed surface; about the projected area for a sheet.
+    let mut vector_area = [0.0f64; 3];
+    let mut total_area = 0.0f64;
     // Undirected edge → (uses a→b with a<b, uses b→a).
     let mut edges: HashMap<(u32, u32), (u32, u32)> =
         HashMap::with_capacity(mesh.triangles.len() * 2);
@@ -61,6 +68,11 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
         let (a, b, cc) = (p(t[0]), p(t[1]), p(t[2]));
         let cr = crate::element::cross(b, cc);
         volume += (a[0] * cr[0] + a[1] * cr[1] + a[2] * cr[2]) / 6.0;
+        let n = crate::element::cross(crate::element::sub(b, a), crate::element::sub(cc, a));
+        for k in 0..3 {
+            vector_area[k] += n[k];
+        }
+        total_area += crate::element::norm(n);
         for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
             let e = edges.entry((u.min(v), u.max(v))).or_insert((0, 0));
             if u < v {
@@ -73,19 +85,23 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
     let total = edges.len().max(1) as f64;
     let boundary = edges.values().filter(|(f, b)| f + b == 1).count() as f64 / total;
     let inconsistent = edges.values().filter(|(f, b)| *f >= 2 || *b >= 2).count() as f64 / total;
-    // A sliver of volume is no evidence either way.
-    let verdict = if boundary > 0.05 || inconsistent > 0.01 || volume.abs() < 1e-6 {
-        Verdict::Unclear
-    } else if volume > 0.0 {
-        Verdict::Outward
-    } else {
-        Verdict::Inward
-    };
+    // An open surface's volume depends on the origin (by the vector area); a sliver of volume
+    // is no evidence either way.
+    let openness = crate::element::norm(vector_area) / total_area.max(f64::MIN_POSITIVE);
+    let verdict =
+        if boundary > 0.05 || inconsistent > 0.01 || openness > 0.05 || volume.abs() < 1e-6 {
+            Verdict::Unclear
+        } else if volume > 0.0 {
+            Verdict::Outward
+        } else {
+            Verdict::Inward
+        };
     Orientation {
         verdict,
         relative_volume: volume,
         boundary_edge_fraction: boundary,
         inconsistent_edge_fraction: inconsistent,
+        openness,
     }
 }
 
@@ -145,6 +161,14 @@ mod tests {
         assert_eq!(analyze(&m).verdict, Verdict::Outward);
         assert_eq!(m.face_count(), faces);
         m.validate().unwrap();
+    }
+
+    #[test]
+    fn a_large_open_terrain_is_unclear_despite_few_boundary_edges() {
+        let o = analyze(&crate::synthetic::terrain(40_000));
+        assert!(o.boundary_edge_fraction < 0.05);
+        assert!(o.openness > 0.5, "{}", o.openness);
+        assert_eq!(o.verdict, Verdict::Unclear);
     }
 
     #[test]

@@ -219,6 +219,36 @@ pub struct BakeOptions {
     /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
     /// distance from the receivers is replaced by its representative disk (0 = exact).
     pub theta: f32,
+    /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
+    /// and checks; results are bit-identical).
+    pub kernel: Kernel,
+}
+
+/// Which implementation of the group kernel runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kernel {
+    /// The best SIMD level of this CPU, chosen at run time ([`simd::simd_level`]).
+    Simd,
+    /// [`kernel::accumulate_scalar`], the oracle.
+    Scalar,
+}
+
+/// Runs the chosen kernel.
+#[inline]
+fn accumulate(
+    kernel: Kernel,
+    receivers: &Elements,
+    range: std::ops::Range<usize>,
+    emitters: kernel::Emitters<'_>,
+    spans: &[(u32, u32)],
+    range2: f32,
+    out: &mut [f64],
+) {
+    match kernel {
+        Kernel::Simd => simd::accumulate(receivers, range, emitters, spans, range2, out),
+        Kernel::Scalar => kernel::accumulate_scalar(receivers, range, emitters, spans, range2, out),
+    }
 }
 
 impl Default for BakeOptions {
@@ -233,6 +263,7 @@ impl Default for BakeOptions {
             combine: PassCombine::MeanOfLastTwo,
             emitter_side: EmitterSide::Front,
             theta: 0.3,
+            kernel: Kernel::Simd,
         }
     }
 }
@@ -580,10 +611,19 @@ impl<'a> Prepared<'a> {
                     emitters,
                     hierarchy,
                     self.culling,
+                    self.options.kernel,
                     out,
                     tick,
                 ),
-                None => solve_brute(receivers, groups, emitters, self.culling.range2, out, tick),
+                None => solve_brute(
+                    receivers,
+                    groups,
+                    emitters,
+                    self.culling.range2,
+                    self.options.kernel,
+                    out,
+                    tick,
+                ),
             };
         }
         stats
@@ -604,11 +644,13 @@ fn split_by_groups<'o>(out: &'o mut [f64], groups: &[(usize, usize)]) -> Vec<&'o
 }
 
 /// Brute force: each group of receivers against all emitters, in chunks.
+#[allow(clippy::too_many_arguments)]
 fn solve_brute(
     receivers: &Elements,
     groups: &[(usize, usize)],
     emitters: kernel::Emitters<'_>,
     range2: f32,
+    kernel: Kernel,
     out: &mut [f64],
     tick: &(dyn Fn(usize) + Sync),
 ) -> TraversalStats {
@@ -623,7 +665,7 @@ fn solve_brute(
         .par_iter()
         .zip(slices.into_par_iter())
         .for_each(|(&(first, end), out)| {
-            simd::accumulate(receivers, first..end, emitters, &spans, range2, out);
+            accumulate(kernel, receivers, first..end, emitters, &spans, range2, out);
             tick(end - first);
         });
     TraversalStats {
@@ -659,6 +701,7 @@ fn solve_octree(
     emitters: kernel::Emitters<'_>,
     hierarchy: Option<Hierarchy<'_>>,
     culling: Culling,
+    kernel: Kernel,
     out: &mut [f64],
     tick: &(dyn Fn(usize) + Sync),
 ) -> TraversalStats {
@@ -690,10 +733,19 @@ fn solve_octree(
                         weighted_area: &scratch.disk_weighted_area,
                     };
                     let all = [(0u32, scratch.nodes.len() as u32)];
-                    simd::accumulate(receivers, first..end, disks, &all, culling.range2, out);
+                    accumulate(
+                        kernel,
+                        receivers,
+                        first..end,
+                        disks,
+                        &all,
+                        culling.range2,
+                        out,
+                    );
                 }
             }
-            simd::accumulate(
+            accumulate(
+                kernel,
                 receivers,
                 first..end,
                 emitters,
