@@ -166,10 +166,27 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Loads INPUT: a mesh file, or `synthetic:N` (a generated terrain of about N vertices, for
-/// scaling benchmarks).
+/// Loads INPUT: a mesh file, or `synthetic:N` / `terrain:N` (generated scenes of about N
+/// vertices, for scaling benchmarks: 512 spheres, or a bumpy height field).
 pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::Mesh, Failure> {
-    if let Some(n) = input.to_str().and_then(|s| s.strip_prefix("synthetic:")) {
+    let text = input.to_str().unwrap_or("");
+    let generated = text
+        .strip_prefix("synthetic:")
+        .map(|n| {
+            (
+                n,
+                obscura::synthetic::spheres as fn(usize) -> obscura::mesh::Mesh,
+            )
+        })
+        .or_else(|| {
+            text.strip_prefix("terrain:").map(|n| {
+                (
+                    n,
+                    obscura::synthetic::terrain as fn(usize) -> obscura::mesh::Mesh,
+                )
+            })
+        });
+    if let Some((n, make)) = generated {
         let n: usize = n.parse().map_err(|_| {
             Failure::input(format!(
                 "{}: expected synthetic:<vertices>",
@@ -183,7 +200,7 @@ pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::
                 options.max_vertices
             )));
         }
-        return Ok(obscura::synthetic::terrain(n));
+        return Ok(make(n));
     }
     mesh::load(input, options).map_err(|e| Failure::input(e.to_string()))
 }

@@ -1,4 +1,6 @@
-//! `obscura bench`: timings and counts per method × range × hemisphere test.
+//! `obscura bench`: the kernel's throughput, every method × range × hemisphere test on the
+//! shared meshes, thread scaling, and (with `--scaling`) cost and memory against n on
+//! generated scenes. Prints Markdown tables; `--json` keeps everything.
 
 use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
@@ -6,49 +8,106 @@ use crate::{out, Failure};
 use obscura::bench::{cpu_name, measure, Measurement};
 use obscura::element::Elements;
 use obscura::mesh::{self, LoadOptions};
-use obscura::solver::{BakeOptions, Method, Range};
+use obscura::solver::{simd, BakeOptions, Kernel, Method, Range};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// The shared meshes benchmarked by default.
 pub const DEFAULT_MESHES: [&str; 3] = ["teapot", "stanford-bunny", "nefertiti"];
+
+/// The machine's peak: 2 cores × 2 FMA units × 16 lanes × 2.6 GHz ÷ ~20 vector ops per pair
+/// (the estimate for this 2-core Xeon): about 10.7 G pairs/s.
+const PEAK_PAIRS_PER_SECOND: f64 = 10.7e9;
 
 /// `../shared/data/meshes/<name>.obj` relative to the working directory.
 pub fn shared_mesh_path(name: &str) -> PathBuf {
     PathBuf::from(format!("../shared/data/meshes/{name}.obj"))
 }
 
+fn load(path: &PathBuf) -> Result<(String, Elements), Failure> {
+    let m = mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
+    let name = path
+        .file_stem()
+        .map_or("?".into(), |s| s.to_string_lossy().into_owned());
+    Ok((name, Elements::from_mesh(&m)))
+}
+
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
+    let threads = pool.current_num_threads();
     let meshes: Vec<PathBuf> = if args.meshes.is_empty() {
         DEFAULT_MESHES.iter().map(|n| shared_mesh_path(n)).collect()
     } else {
         args.meshes.clone()
     };
-    let mut rows: Vec<Measurement> = Vec::new();
+    let mut report = serde_json::Map::new();
     out(&format!(
-        "obscura bench — CPU: {}, threads: {}, runs: {} (median)",
+        "obscura bench — CPU: {}, SIMD: {}, threads: {threads}, runs: {} (median), command: `{}`",
         cpu_name(),
-        pool.current_num_threads(),
-        args.runs
+        simd::simd_level(),
+        args.runs,
+        std::env::args().collect::<Vec<_>>().join(" ")
     ))?;
+    report.insert("cpu".into(), cpu_name().into());
+    report.insert("simd".into(), simd::simd_level().into());
+    report.insert("threads".into(), threads.into());
+
+    // 1. The kernel: all pairs on the largest mesh, SIMD against the scalar oracle.
+    let (kname, kel) = load(meshes.last().expect("at least one mesh"))?;
+    let brute = |kernel| BakeOptions {
+        method: Method::Brute,
+        range: Range::Infinite,
+        kernel,
+        ..BakeOptions::default()
+    };
+    let fast = pool
+        .install(|| measure(&kname, &kel, &brute(Kernel::Simd), args.runs))
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let slow = pool
+        .install(|| measure(&kname, &kel, &brute(Kernel::Scalar), 1))
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let kernel_rate = fast.pairs_per_second;
     out("")?;
-    out("| mesh | elements | method | range | hemisphere | solve s | pairs evaluated | nodes visited | culled range | culled hemisphere | pairs/s | max abs vs brute |")?;
-    out("|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
+    out("## Kernel: all pairs (brute force, range inf)")?;
+    out("")?;
+    out("| mesh | elements | kernel | solve s | G pairs/s | of ~10.7 G/s | vs scalar |")?;
+    out("|---|---:|---|---:|---:|---:|---:|")?;
+    for (label, m) in [(simd::simd_level(), &fast), ("scalar", &slow)] {
+        out(&format!(
+            "| {} | {} | {} | {:.3} | {:.2} | {:.0}% | {:.1}x |",
+            m.mesh,
+            m.elements,
+            label,
+            m.solve_seconds,
+            m.pairs_per_second / 1e9,
+            100.0 * m.pairs_per_second / PEAK_PAIRS_PER_SECOND,
+            m.pairs_per_second / slow.pairs_per_second
+        ))?;
+    }
+    report.insert(
+        "kernel".into(),
+        json!({"simd": fast, "scalar": slow, "ratio": fast.pairs_per_second / slow.pairs_per_second}),
+    );
+
+    // 2. Methods on the shared meshes.
+    out("")?;
+    out("## Methods")?;
+    out("")?;
+    out("| mesh | elements | method | range | hemisphere | solve s | pairs evaluated | nodes visited | culled range | culled hemisphere | G pairs/s | of kernel rate | max abs vs brute |")?;
+    out("|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")?;
+    let mut rows: Vec<Measurement> = Vec::new();
     for path in &meshes {
-        let m =
-            mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
-        let name = path
-            .file_stem()
-            .map_or("?".into(), |s| s.to_string_lossy().into_owned());
-        let elements = Elements::from_mesh(&m);
+        let (name, elements) = load(path)?;
         for range in [Range::Infinite, Range::PAPER] {
-            let mut group: Vec<Measurement> = Vec::new();
-            let include_brute = args.brute || range != Range::Infinite;
-            let mut configs: Vec<(Method, bool)> =
-                vec![(Method::Octree, false), (Method::Octree, true)];
-            if include_brute {
-                configs.insert(0, (Method::Brute, false));
+            let mut configs = vec![
+                (Method::Octree, false),
+                (Method::Octree, true),
+                (Method::Hierarchy, true),
+            ];
+            if args.brute || range != Range::Infinite {
+                configs.insert(0, (Method::Brute, true));
             }
+            let mut group: Vec<Measurement> = Vec::new();
             for (method, hemi) in configs {
                 let options = BakeOptions {
                     method,
@@ -64,7 +123,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                     .find(|g| g.method == "brute")
                     .map(|b| max_abs(&b.accessibility, &r.accessibility));
                 out(&format!(
-                    "| {} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.3e} | {} |",
+                    "| {} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.2} | {:.0}% | {} |",
                     r.mesh,
                     r.elements,
                     r.method,
@@ -75,7 +134,8 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                     r.counts.nodes_visited,
                     r.counts.nodes_culled_range,
                     r.counts.nodes_culled_hemisphere,
-                    r.pairs_per_second,
+                    r.pairs_per_second / 1e9,
+                    100.0 * r.pairs_per_second / kernel_rate,
                     diff.map_or("–".into(), |d| format!("{d:.1e}")),
                 ))?;
                 group.push(r);
@@ -83,14 +143,109 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             rows.extend(group);
         }
     }
+    report.insert(
+        "methods".into(),
+        serde_json::to_value(&rows).unwrap_or_default(),
+    );
+
+    // 3. Threads: the same solve on 1 thread and on all.
+    out("")?;
+    out("## Threads")?;
+    out("")?;
+    out("| mesh | method | range | threads | solve s | speed-up |")?;
+    out("|---|---|---|---:|---:|---:|")?;
+    let mut thread_rows = Vec::new();
+    for (method, range) in [
+        (Method::Octree, Range::PAPER),
+        (Method::Brute, Range::Infinite),
+    ] {
+        let o = BakeOptions {
+            method,
+            range,
+            ..BakeOptions::default()
+        };
+        let one = thread_pool(Some(1))?
+            .install(|| measure(&kname, &kel, &o, args.runs))
+            .map_err(|e| Failure::input(e.to_string()))?;
+        let all = pool
+            .install(|| measure(&kname, &kel, &o, args.runs))
+            .map_err(|e| Failure::input(e.to_string()))?;
+        for m in [&one, &all] {
+            out(&format!(
+                "| {} | {} | {} | {} | {:.4} | {:.2}x |",
+                m.mesh,
+                m.method,
+                m.range,
+                m.threads,
+                m.solve_seconds,
+                one.solve_seconds / m.solve_seconds
+            ))?;
+        }
+        thread_rows.push(json!({"one": one, "all": all}));
+    }
+    report.insert("threads_scaling".into(), thread_rows.into());
+
+    // 4. Cost and memory against n, each in a fresh process so peak memory is its own.
+    if !args.scaling.is_empty() {
+        out("")?;
+        out("## Scaling on generated scenes (512 spheres; each run in its own process)")?;
+        out("")?;
+        out("| scene | elements | method | range | solve s | pairs evaluated | nodes visited | peak RSS MiB | bytes/element |")?;
+        out("|---|---:|---|---|---:|---:|---:|---:|---:|")?;
+        let exe = std::env::current_exe().map_err(|e| Failure::runtime(e.to_string()))?;
+        let mut scale_rows = Vec::new();
+        for &n in &args.scaling {
+            for (method, range) in [("octree", "L/12"), ("hierarchy", "inf")] {
+                let dir =
+                    std::env::temp_dir().join(format!("obscura-bench-{}", std::process::id()));
+                std::fs::create_dir_all(&dir).map_err(|e| Failure::runtime(e.to_string()))?;
+                let rep = dir.join("report.json");
+                let mut cmd = std::process::Command::new(&exe);
+                cmd.args([
+                    "bake",
+                    &format!("synthetic:{n}"),
+                    "--method",
+                    method,
+                    "--range",
+                    range,
+                    "--quiet",
+                ])
+                .arg("--report")
+                .arg(&rep);
+                if let Some(t) = args.threads {
+                    cmd.args(["--threads", &t.to_string()]);
+                }
+                let status = cmd.status().map_err(|e| Failure::runtime(e.to_string()))?;
+                if !status.success() {
+                    return Err(Failure::runtime(format!(
+                        "scaling run synthetic:{n} failed"
+                    )));
+                }
+                let r: serde_json::Value = serde_json::from_slice(
+                    &std::fs::read(&rep).map_err(|e| Failure::runtime(e.to_string()))?,
+                )
+                .map_err(|e| Failure::runtime(e.to_string()))?;
+                let _ = std::fs::remove_dir_all(&dir);
+                let elements = r["elements"].as_u64().unwrap_or(0);
+                let rss = r["peak_rss_bytes"].as_u64().unwrap_or(0);
+                out(&format!(
+                    "| synthetic:{n} | {elements} | {method} | {range} | {:.3} | {} | {} | {:.0} | {:.0} |",
+                    r["seconds"]["solve"].as_f64().unwrap_or(f64::NAN),
+                    r["pairs_evaluated"],
+                    r["nodes_visited"],
+                    rss as f64 / (1u64 << 20) as f64,
+                    rss as f64 / elements.max(1) as f64,
+                ))?;
+                scale_rows.push(r);
+            }
+        }
+        report.insert("scaling".into(), scale_rows.into());
+    }
+
     if let Some(path) = &args.json {
-        let json = serde_json::to_string_pretty(&serde_json::json!({
-            "cpu": cpu_name(),
-            "threads": pool.current_num_threads(),
-            "rows": rows,
-        }))
-        .map_err(|e| Failure::runtime(e.to_string()))?;
-        obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, json.as_bytes()))
+        let text =
+            serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
+        obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
             .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
     }
     Ok(())

@@ -133,7 +133,8 @@ pub struct PaperArgs {
 #[derive(Args, Debug, Clone)]
 pub struct BakeArgs {
     /// Input mesh: .obj, .ply (ascii or binary), .stl (ascii or binary), .gltf or .glb; or
-    /// `synthetic:N`, a generated bumpy terrain of about N vertices (for scaling benchmarks).
+    /// a generated scene of about N vertices for scaling benchmarks: `synthetic:N` (512
+    /// spheres) or `terrain:N` (a bumpy height field).
     pub input: PathBuf,
 
     /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float
@@ -238,9 +239,14 @@ pub struct BenchArgs {
     /// Timed runs per configuration (the median is reported).
     #[arg(long, default_value_t = 3)]
     pub runs: u32,
-    /// Include brute force (all pairs) at range inf (slow on big meshes).
+    /// Include brute force (all pairs) at range inf in the methods table.
     #[arg(long)]
     pub brute: bool,
+    /// Also time generated scenes of these sizes (vertices, comma-separated, e.g.
+    /// 100000,1000000,4000000), octree at L/12 and hierarchy at inf, each in its own process
+    /// so its peak memory is measured alone.
+    #[arg(long, value_delimiter = ',', value_name = "N,N,…")]
+    pub scaling: Vec<usize>,
     /// Write the table as JSON too.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,

@@ -1,6 +1,8 @@
 //! Large synthetic meshes generated in code, for scaling benchmarks (cost against n).
 //!
-//! [`terrain`] is a height field over the unit square with bumps at several scales (so AO varies
+//! [`spheres`] is a lattice of 8 × 8 × 8 UV spheres (radius 1, centres 3 apart): a scene of
+//! many objects, where the paper's L/12 range reaches a receiver's own sphere and its
+//! neighbours'. [`terrain`] is a height field over the unit square with bumps at several scales (so AO varies
 //! at every scale, like a scanned surface), triangulated as a regular grid: about `vertices`
 //! vertices and twice as many triangles, built in O(n) without randomness (deterministic).
 
@@ -35,6 +37,58 @@ pub fn terrain(vertices: usize) -> Mesh {
     mesh
 }
 
+/// 512 UV spheres with about `vertices` vertices in all (outward winding, closed).
+pub fn spheres(vertices: usize) -> Mesh {
+    const K: usize = 8;
+    let per = (vertices / (K * K * K)).max(8);
+    // A UV sphere with r rings and 2r segments has 2r(r − 1) + 2 vertices.
+    let rings = (((per as f64) / 2.0).sqrt().round() as usize).max(3);
+    let segs = 2 * rings;
+    let mut mesh = Mesh {
+        polygon_starts: vec![0],
+        ..Mesh::default()
+    };
+    for c in 0..K * K * K {
+        let centre = [
+            (c % K) as f64 * 3.0,
+            (c / K % K) as f64 * 3.0,
+            (c / (K * K)) as f64 * 3.0,
+        ];
+        let base = mesh.positions.len() as u32;
+        mesh.positions.push([centre[0], centre[1], centre[2] + 1.0]);
+        for i in 1..rings {
+            let t = std::f64::consts::PI * i as f64 / rings as f64;
+            for j in 0..segs {
+                let p = std::f64::consts::TAU * j as f64 / segs as f64;
+                mesh.positions.push([
+                    centre[0] + t.sin() * p.cos(),
+                    centre[1] + t.sin() * p.sin(),
+                    centre[2] + t.cos(),
+                ]);
+            }
+        }
+        mesh.positions.push([centre[0], centre[1], centre[2] - 1.0]);
+        let south = mesh.positions.len() as u32 - 1;
+        let ring = |i: usize, j: usize| base + (1 + (i - 1) * segs + j % segs) as u32;
+        for j in 0..segs {
+            mesh.push_polygon(&[base, ring(1, j), ring(1, j + 1)]);
+            mesh.push_polygon(&[south, ring(rings - 1, j + 1), ring(rings - 1, j)]);
+        }
+        for i in 1..rings - 1 {
+            for j in 0..segs {
+                mesh.push_polygon(&[
+                    ring(i, j),
+                    ring(i + 1, j),
+                    ring(i + 1, j + 1),
+                    ring(i, j + 1),
+                ]);
+            }
+        }
+    }
+    mesh.info.format = "synthetic spheres".into();
+    mesh
+}
+
 /// Sum of sinusoidal bumps at three scales (amplitudes 0.08, 0.02, 0.004).
 fn height(u: f64, v: f64) -> f64 {
     use std::f64::consts::TAU;
@@ -46,6 +100,17 @@ fn height(u: f64, v: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spheres_are_closed_outward_and_about_the_requested_size() {
+        let m = spheres(100_000);
+        let n = m.positions.len();
+        assert!((80_000..=120_000).contains(&n), "{n}");
+        m.validate().unwrap();
+        let o = crate::orientation::analyze(&m);
+        assert_eq!(o.verdict, crate::orientation::Verdict::Outward);
+        assert_eq!(o.boundary_edge_fraction, 0.0);
+    }
 
     #[test]
     fn terrain_has_the_requested_size_and_upward_normals() {
