@@ -24,7 +24,7 @@ pub fn shared_mesh_path(name: &str) -> PathBuf {
     PathBuf::from(format!("../shared/data/meshes/{name}.obj"))
 }
 
-fn load(path: &PathBuf) -> Result<(String, Elements), Failure> {
+fn load(path: &std::path::Path) -> Result<(String, Elements), Failure> {
     let m = mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
     let name = path
         .file_stem()
