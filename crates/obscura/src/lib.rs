@@ -21,8 +21,10 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
+pub mod bvh;
 pub mod element;
 pub mod mesh;
 pub mod octree;
 pub mod output;
+pub mod rays;
 pub mod solver;

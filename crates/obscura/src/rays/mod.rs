@@ -1,0 +1,691 @@
+//! The ray-traced mode: per-vertex accessibility by Monte Carlo (quasi-Monte Carlo) ray casting,
+//! the ground-truth definition of the reference (`shared/data/reference/README.md`).
+//!
+//! Value of a vertex with position `p` and normal `n` = the fraction of its rays that hit no
+//! triangle (either side) within the range, the rays starting at `p + 1e-4·L·n` with
+//! cosine-weighted directions about `n` ([`sampler`]). Vertices with no element (unused, or a
+//! summed normal of exactly zero) are NaN, as everywhere in obscura.
+//!
+//! - [`sampler`]: shifted Hammersley points → Malley's cosine hemisphere;
+//! - [`trace`]: one vertex: the fully-open test, then its rays through the [`crate::bvh`].
+//!
+//! Everything runs in the normalized frame of [`Elements`] (positions `(p − c)/L`), so the offset
+//! and the range are scale-free. Each vertex is computed independently, with its own sample
+//! shift from a hash of (seed, input vertex index): results are bit-identical for any number of
+//! threads.
+//!
+//! ```
+//! use obscura::{mesh::Mesh, rays::{bake_rays, RayOptions}};
+//! // A unit square: nothing occludes anything, every vertex is fully open.
+//! let mesh = Mesh::from_polygons(
+//!     vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+//!     [[0u32, 1, 2, 3]],
+//! );
+//! let (values, stats) = bake_rays(&mesh, &RayOptions::default(), &|_, _| {});
+//! assert!(values.iter().all(|&a| a == 1.0));
+//! assert_eq!(stats.rays_traced, 4 * 64);
+//! ```
+
+pub mod sampler;
+pub mod trace;
+
+use crate::bvh::{BuildOptions, Bvh};
+use crate::element::Elements;
+use crate::mesh::Mesh;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+use trace::Tracer;
+
+/// What decides a ray bake's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayOptions {
+    /// Rays per vertex (default 64; 0 is taken as 1). Any count works; powers of two stratify
+    /// best.
+    pub rays: u32,
+    /// Hits count only within this distance, in mesh units; `None` = no cutoff. A range that is
+    /// not a positive number counts no hit (every value is 1).
+    pub range: Option<f64>,
+    /// Seed of the per-vertex sample shifts.
+    pub seed: u64,
+}
+
+impl Default for RayOptions {
+    fn default() -> Self {
+        RayOptions {
+            rays: 64,
+            range: None,
+            seed: 0x006f_6273_6375_7261, // "obscura"
+        }
+    }
+}
+
+/// Counts and timings of a ray bake.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RayStats {
+    /// Rays cast (a vertex proved open casts only its probe rays).
+    pub rays_traced: u64,
+    /// Vertices the fully-open test proved open (value exactly 1, the rest of their rays not
+    /// cast); 0 when the test did not run (see [`bake_rays`]).
+    pub vertices_skipped_open: u64,
+    /// Nodes of the 4-wide BVH.
+    pub bvh_nodes: usize,
+    pub build_seconds: f64,
+    pub trace_seconds: f64,
+}
+
+/// Vertices per parallel task (the progress callback fires once per task).
+const CHUNK: usize = 32;
+
+/// Per-vertex accessibility of `mesh` by ray casting (input order and count; NaN where a vertex
+/// has no element) and stats. Runs on the current rayon pool; `progress(done, total)` counts
+/// vertices with an element and is called from worker threads. Deterministic: the same mesh and
+/// options give the same bits on any number of threads.
+///
+/// The fully-open test ([`trace`]) runs with a finite range and at least 128 rays per vertex,
+/// where it was measured to save time; it never changes a value.
+pub fn bake_rays(
+    mesh: &Mesh,
+    opts: &RayOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, RayStats) {
+    bake_rays_with(mesh, opts, OpenTest::Auto, progress)
+}
+
+/// When to try the fully-open test ([`trace`]). It never changes results (tests check), only
+/// time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(not(test), allow(dead_code))] // `bake_rays` only uses `Auto`
+pub(crate) enum OpenTest {
+    Off,
+    /// With a finite range and at least [`OPEN_TEST_MIN_RAYS`] rays: where it was measured to
+    /// pay (see the constant).
+    Auto,
+    Always,
+}
+
+/// Fewest rays per vertex for which [`OpenTest::Auto`] tries the open test.
+///
+/// Measured (one thread, CPU seconds, `r12` = L/12, 2026-07, this 2-core Xeon VM, the temporary
+/// bench that became `examples/rays_accuracy.rs`): at 256 rays the test took fandisk from 0.15
+/// to 0.12 s, stanford-bunny from 1.37 to 1.26 s and nefertiti from 2.15 to 1.82 s, proving 52%,
+/// 20% and 32% of their vertices open; at 64 rays it cost more than it saved on the finer meshes
+/// (nefertiti 0.67 → 0.79 s, bunny 0.43 → 0.44 s), since 64 rays that miss are cheaper than
+/// the proof. With no range it lost at both counts (nefertiti 256 rays: 2.25 → 2.51 s).
+pub(crate) const OPEN_TEST_MIN_RAYS: u32 = 128;
+
+/// [`bake_rays`], with the fully-open test chosen.
+pub(crate) fn bake_rays_with(
+    mesh: &Mesh,
+    opts: &RayOptions,
+    open_test: OpenTest,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, RayStats) {
+    let open_test = match open_test {
+        OpenTest::Off => false,
+        OpenTest::Always => true,
+        OpenTest::Auto => opts.range.is_some() && opts.rays >= OPEN_TEST_MIN_RAYS,
+    };
+    let elements = Elements::from_mesh(mesh);
+    let mut stats = RayStats::default();
+
+    let t = Instant::now();
+    let bvh = Bvh::build(
+        &normalized_triangles(mesh, &elements),
+        &BuildOptions::default(),
+    );
+    stats.build_seconds = t.elapsed().as_secs_f64();
+    stats.bvh_nodes = bvh.nodes.len();
+
+    let tmax = match opts.range {
+        None => f32::INFINITY,
+        Some(r) if r > 0.0 => (r / elements.scale) as f32,
+        Some(_) => 0.0,
+    };
+    let set = sampler::HammersleySet::new(opts.rays);
+    let tracer = Tracer {
+        bvh: &bvh,
+        set: &set,
+        seed: opts.seed,
+        tmax,
+        open_test,
+    };
+
+    let t = Instant::now();
+    let total = elements.len() as u64;
+    let done = AtomicU64::new(0);
+    let mut values = vec![0.0f32; elements.len()];
+    let (rays_traced, skipped) = values
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, out)| {
+            let (mut rays, mut skipped) = (0u64, 0u64);
+            let mut dirs = Vec::with_capacity(set.len());
+            for (j, v) in out.iter_mut().enumerate() {
+                let k = c * CHUNK + j;
+                let e = elements.get(k);
+                let r = tracer.vertex(elements.vertex[k], e.position, e.normal, &mut dirs);
+                *v = r.accessibility;
+                rays += r.rays_traced as u64;
+                skipped += r.proved_open as u64;
+            }
+            let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
+            progress(d, total);
+            (rays, skipped)
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    stats.trace_seconds = t.elapsed().as_secs_f64();
+    stats.rays_traced = rays_traced;
+    stats.vertices_skipped_open = skipped;
+    (elements.scatter(&values), stats)
+}
+
+/// The mesh's triangles in the elements' normalized frame, rounded exactly as the element
+/// positions are (so a vertex lies exactly on the corners of its triangles). Triangles with an
+/// out-of-range index (impossible for a valid [`Mesh`]) are left out.
+fn normalized_triangles(mesh: &Mesh, e: &Elements) -> Vec<[[f32; 3]; 3]> {
+    let inv = 1.0 / e.scale;
+    let c = e.center;
+    let local = |p: &[f64; 3]| -> [f32; 3] {
+        [
+            ((p[0] - c[0]) * inv) as f32,
+            ((p[1] - c[1]) * inv) as f32,
+            ((p[2] - c[2]) * inv) as f32,
+        ]
+    };
+    mesh.triangles
+        .iter()
+        .filter_map(|t| {
+            let a = mesh.positions.get(t[0] as usize)?;
+            let b = mesh.positions.get(t[1] as usize)?;
+            let d = mesh.positions.get(t[2] as usize)?;
+            Some([local(a), local(b), local(d)])
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    /// A bake with the open test always tried (it never changes results; the tests that lock
+    /// this in are below), so that every scene exercises it.
+    fn bake(mesh: &Mesh, rays: u32, range: Option<f64>) -> (Vec<f32>, RayStats) {
+        let opts = RayOptions {
+            rays,
+            range,
+            ..RayOptions::default()
+        };
+        bake_rays_with(mesh, &opts, OpenTest::Always, &|_, _| {})
+    }
+
+    /// An `n × n` grid of quads in z = 0 over `[-1, 1]²`, facing +z.
+    fn plane(n: u32) -> Mesh {
+        let mut positions = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                let s = 2.0 / n as f64;
+                positions.push([i as f64 * s - 1.0, j as f64 * s - 1.0, 0.0]);
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let quads: Vec<[u32; 4]> = (0..n)
+            .flat_map(|j| {
+                (0..n).map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)])
+            })
+            .collect();
+        Mesh::from_polygons(positions, quads)
+    }
+
+    /// An icosphere of radius 1 (`levels` subdivisions); `inward` reverses the winding so that
+    /// the vertex normals point to the centre.
+    fn icosphere(levels: u32, inward: bool) -> Mesh {
+        let t = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut pos: Vec<[f64; 3]> = vec![
+            [-1.0, t, 0.0],
+            [1.0, t, 0.0],
+            [-1.0, -t, 0.0],
+            [1.0, -t, 0.0],
+            [0.0, -1.0, t],
+            [0.0, 1.0, t],
+            [0.0, -1.0, -t],
+            [0.0, 1.0, -t],
+            [t, 0.0, -1.0],
+            [t, 0.0, 1.0],
+            [-t, 0.0, -1.0],
+            [-t, 0.0, 1.0],
+        ];
+        let mut faces: Vec<[u32; 3]> = vec![
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        for _ in 0..levels {
+            let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut next = Vec::new();
+            for f in &faces {
+                let mut m = [0u32; 3];
+                for k in 0..3 {
+                    let (a, b) = (f[k], f[(k + 1) % 3]);
+                    m[k] = *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                        let (p, q) = (pos[a as usize], pos[b as usize]);
+                        pos.push([0, 1, 2].map(|i| 0.5 * (p[i] + q[i])));
+                        pos.len() as u32 - 1
+                    });
+                }
+                next.extend([
+                    [f[0], m[0], m[2]],
+                    [f[1], m[1], m[0]],
+                    [f[2], m[2], m[1]],
+                    m,
+                ]);
+            }
+            faces = next;
+        }
+        for p in &mut pos {
+            let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            *p = p.map(|c| c / l);
+        }
+        if inward {
+            for f in &mut faces {
+                f.swap(1, 2);
+            }
+        }
+        Mesh::from_polygons(pos, faces)
+    }
+
+    /// A receiver: a tiny triangle in z = 0 with vertex 0 at the origin, facing +z.
+    fn receiver(mesh: &mut Mesh) -> u32 {
+        let base = mesh.positions.len() as u32;
+        mesh.positions
+            .extend([[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0]]);
+        mesh.push_polygon(&[base, base + 1, base + 2]);
+        base
+    }
+
+    /// A disk of radius `r` at height `h` over the origin, as a fan of `segments` triangles.
+    fn disk(r: f64, h: f64, segments: u32) -> Mesh {
+        let mut positions = vec![[0.0, 0.0, h]];
+        for k in 0..segments {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / segments as f64;
+            positions.push([r * a.cos(), r * a.sin(), h]);
+        }
+        let fan: Vec<[u32; 3]> = (0..segments)
+            .map(|k| [0, 1 + k, 1 + (k + 1) % segments])
+            .collect();
+        Mesh::from_polygons(positions, fan)
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn open_plane_is_exactly_one() {
+        let mesh = plane(8);
+        for range in [None, Some(0.3)] {
+            let (v, stats) = bake(&mesh, 64, range);
+            assert!(v.iter().all(|&a| a == 1.0), "{range:?}: {v:?}");
+            assert_eq!(stats.vertices_skipped_open, 81);
+            assert_eq!(stats.rays_traced, 81 * 4); // the probe rays only
+        }
+        // Without the open test every ray is traced, and still none hits.
+        let opts = RayOptions::default();
+        let (v, stats) = bake_rays_with(&mesh, &opts, OpenTest::Off, &|_, _| {});
+        assert!(v.iter().all(|&a| a == 1.0));
+        assert_eq!(stats.rays_traced, 81 * 64);
+    }
+
+    #[test]
+    fn open_test_runs_by_default_only_with_a_range_and_many_rays() {
+        let mesh = plane(4);
+        let run = |rays, range| {
+            let opts = RayOptions {
+                rays,
+                range,
+                ..RayOptions::default()
+            };
+            bake_rays(&mesh, &opts, &|_, _| {}).1.vertices_skipped_open
+        };
+        assert_eq!(run(OPEN_TEST_MIN_RAYS, Some(0.5)), 25);
+        assert_eq!(run(OPEN_TEST_MIN_RAYS - 1, Some(0.5)), 0);
+        assert_eq!(run(OPEN_TEST_MIN_RAYS, None), 0);
+    }
+
+    #[test]
+    fn inside_of_a_closed_sphere_is_zero() {
+        let mesh = icosphere(2, true);
+        for range in [None, Some(2.5)] {
+            let (v, stats) = bake(&mesh, 64, range);
+            assert_eq!(v.len(), 162);
+            assert!(v.iter().all(|&a| a == 0.0), "{range:?}: {v:?}");
+            assert_eq!(stats.vertices_skipped_open, 0);
+        }
+    }
+
+    #[test]
+    fn outside_of_a_sphere_is_open_and_proved_open() {
+        // Convex: every vertex has the whole mesh below its tangent plane.
+        let (v, stats) = bake(&icosphere(2, false), 64, None);
+        assert!(v.iter().all(|&a| a == 1.0));
+        assert_eq!(stats.vertices_skipped_open, 162);
+    }
+
+    #[test]
+    fn facing_disk_blocks_its_analytic_fraction() {
+        // On-axis disk of radius R at height h blocks R²/(h² + R²) of the cosine hemisphere.
+        for (r, h) in [(1.0, 1.0), (0.5, 1.5), (2.0, 0.7)] {
+            let mut mesh = disk(r, h, 512);
+            let v0 = receiver(&mut mesh);
+            let (v, _) = bake(&mesh, 4096, None);
+            // The ray origin is 1e-4·L above the receiver.
+            let he = h - 1e-4 * mesh.scene_length();
+            // The 512-gon's area is (1 − 2.5e-5) of the circle's: far below the tolerance.
+            let want = 1.0 - r * r / (he * he + r * r);
+            let got = v[v0 as usize] as f64;
+            assert!((got - want).abs() < 4e-3, "R {r}, h {h}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn range_cutoff_counts_only_hits_within_range() {
+        // A wide square at height 1 over a receiver; the origin sits 1e-4·L higher.
+        let mut mesh = Mesh::from_polygons(
+            vec![
+                [-10.0, -10.0, 1.0],
+                [10.0, -10.0, 1.0],
+                [10.0, 10.0, 1.0],
+                [-10.0, 10.0, 1.0],
+            ],
+            [[0u32, 1, 2, 3]],
+        );
+        let v0 = receiver(&mut mesh) as usize;
+        let he = 1.0 - 1e-4 * mesh.scene_length();
+        // Just beyond: nothing counts (proved open without a ray).
+        let (v, stats) = bake(&mesh, 1024, Some(0.99 * he));
+        assert_eq!(v[v0], 1.0);
+        assert!(stats.vertices_skipped_open >= 3);
+        // Just inside, and well inside: the rays with cos θ ≥ h/R hit, a cosine-weighted
+        // fraction 1 − (h/R)².
+        for r in [1.01 * he, 2.0 * he] {
+            let (v, _) = bake(&mesh, 4096, Some(r));
+            let want = (he / r).powi(2);
+            let got = v[v0] as f64;
+            assert!(
+                got < 1.0 && (got - want).abs() < 3e-3,
+                "R {r}: {got} vs {want}"
+            );
+        }
+        // No cutoff: only rays leaving past the square's edge escape, between those past its
+        // circumscribed disk (radius √200) and its inscribed one (radius 10).
+        let (v, _) = bake(&mesh, 4096, None);
+        let (lo, hi) = (he * he / (he * he + 200.0), he * he / (he * he + 100.0));
+        let got = v[v0] as f64;
+        assert!(
+            lo - 2e-3 <= got && got <= hi + 2e-3,
+            "{got} not in [{lo}, {hi}]"
+        );
+    }
+
+    /// A ground grid with random small triangles floating over part of it.
+    fn random_scene() -> Mesh {
+        let mut mesh = plane(16);
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..60 {
+            let c = [rnd() * 1.2 - 1.0, rnd() * 1.2 - 1.0, 0.05 + 0.3 * rnd()];
+            let base = mesh.positions.len() as u32;
+            for _ in 0..3 {
+                let p = [0, 1, 2].map(|a| c[a] + (rnd() - 0.5) * 0.3);
+                mesh.positions.push(p);
+            }
+            mesh.push_polygon(&[base, base + 1, base + 2]);
+        }
+        mesh
+    }
+
+    #[test]
+    fn open_test_never_changes_results() {
+        let mesh = random_scene();
+        for range in [None, Some(0.2), Some(0.05)] {
+            let opts = RayOptions {
+                rays: 32,
+                range,
+                seed: 9,
+            };
+            let (with, stats) = bake_rays_with(&mesh, &opts, OpenTest::Always, &|_, _| {});
+            let (without, _) = bake_rays_with(&mesh, &opts, OpenTest::Off, &|_, _| {});
+            assert_eq!(bits(&with), bits(&without), "{range:?}");
+            // Not vacuous: some vertices are skipped and some are occluded.
+            if range.is_some() {
+                assert!(stats.vertices_skipped_open > 20, "{range:?}: {stats:?}");
+            }
+            assert!(with.iter().any(|&a| a < 1.0));
+        }
+    }
+
+    #[test]
+    fn results_do_not_depend_on_thread_count() {
+        let mesh = random_scene();
+        let opts = RayOptions {
+            rays: 16,
+            range: Some(0.3),
+            seed: 4,
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| bake_rays(&mesh, &opts, &|_, _| {}).0)
+        };
+        let one = run(1);
+        assert_eq!(bits(&one), bits(&run(2)));
+        assert_eq!(bits(&one), bits(&run(3)));
+    }
+
+    /// A receiver at distance 5 from a wall of height 5 and half-width 200 (the receiver's
+    /// ray origin sits 1e-4·L higher) and the known answer for an infinitely wide wall,
+    /// `1 − ½(1 − 1/√(1 + (H/d)²))` (the part of the wall beyond ±200 blocks under 1e-3).
+    fn wall() -> (Mesh, usize, f64) {
+        let mut mesh = Mesh::from_polygons(
+            vec![
+                [5.0, -200.0, 0.0],
+                [5.0, 200.0, 0.0],
+                [5.0, 200.0, 5.0],
+                [5.0, -200.0, 5.0],
+            ],
+            [[0u32, 1, 2, 3]],
+        );
+        let v0 = receiver(&mut mesh) as usize;
+        let h = 5.0 - 1e-4 * mesh.scene_length();
+        let open = 1.0 - 0.5 * (1.0 - 1.0 / (1.0 + (h / 5.0f64).powi(2)).sqrt());
+        (mesh, v0, open)
+    }
+
+    #[test]
+    fn point_beside_a_wall_is_open_by_the_known_fraction() {
+        let (mesh, v0, want) = wall();
+        let (v, _) = bake(&mesh, 4096, None);
+        let got = v[v0] as f64;
+        assert!((got - want).abs() < 2e-3, "{got} vs {want}");
+    }
+
+    #[test]
+    fn seed_changes_samples_but_not_their_distribution() {
+        let (mesh, v0, want) = wall();
+        let run = |seed| {
+            let opts = RayOptions {
+                rays: 256,
+                range: None,
+                seed,
+            };
+            bake_rays(&mesh, &opts, &|_, _| {}).0[v0] as f64
+        };
+        let (a, b) = (run(1), run(2));
+        assert_ne!(a, b);
+        assert!(
+            (a - want).abs() < 0.02 && (b - want).abs() < 0.02,
+            "{a}, {b} vs {want}"
+        );
+    }
+
+    #[test]
+    fn vertices_without_element_are_nan_and_order_is_kept() {
+        // Vertex 3 unused; vertex 0 sits on two opposite copies of a triangle (zero normal).
+        let mesh = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [5.0, 5.0, 5.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 1.0, 0.0],
+                [3.0, 0.0, 0.0],
+            ],
+            [[0u32, 1, 2], [0, 2, 1], [4, 6, 5]],
+        );
+        let (v, _) = bake(&mesh, 8, None);
+        assert_eq!(v.len(), 7);
+        assert!(v[0].is_nan() && v[3].is_nan());
+        assert!(v[4..].iter().all(|&a| a == 1.0), "{v:?}");
+    }
+
+    #[test]
+    fn progress_reaches_the_total() {
+        let mesh = plane(10);
+        let last = AtomicU64::new(0);
+        let (_, _) = bake_rays(&mesh, &RayOptions::default(), &|done, total| {
+            assert!(done <= total && total == 121);
+            last.fetch_max(done, Ordering::Relaxed);
+        });
+        assert_eq!(last.load(Ordering::Relaxed), 121);
+    }
+
+    #[test]
+    fn scale_does_not_change_results() {
+        let mesh = random_scene();
+        let opts = RayOptions {
+            rays: 16,
+            range: Some(0.2),
+            seed: 3,
+        };
+        let (a, _) = bake_rays(&mesh, &opts, &|_, _| {});
+        for s in [1e-20, 1e20] {
+            let mut scaled = mesh.clone();
+            scaled
+                .positions
+                .iter_mut()
+                .for_each(|p| *p = p.map(|c| c * s));
+            let o = RayOptions {
+                range: Some(0.2 * s),
+                ..opts
+            };
+            let (b, _) = bake_rays(&scaled, &o, &|_, _| {});
+            let differ = a
+                .iter()
+                .zip(&b)
+                .filter(|(x, y)| (**x - **y).abs() > 0.1)
+                .count();
+            // Rounding of the frame may flip a grazing ray or two, nothing more.
+            assert!(differ == 0, "{differ} vertices differ at scale {s}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod shared_mesh_tests {
+    use super::*;
+    use crate::mesh::{load, LoadOptions};
+    use std::path::PathBuf;
+
+    fn shared(rel: &str) -> PathBuf {
+        let p = PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/data/"
+        ))
+        .join(rel);
+        assert!(
+            p.exists(),
+            "shared test data missing: {} (the tests need /work/shared/data)",
+            p.display()
+        );
+        p
+    }
+
+    fn mesh(name: &str) -> Mesh {
+        load(
+            &shared(&format!("meshes/{name}.obj")),
+            &LoadOptions::default(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn check_open_test(names: &[&str]) {
+        for name in names {
+            let m = mesh(name);
+            let l = m.scene_length();
+            for range in [None, Some(l / 12.0)] {
+                let opts = RayOptions {
+                    rays: 64,
+                    range,
+                    seed: 1,
+                };
+                let (with, stats) = bake_rays_with(&m, &opts, OpenTest::Always, &|_, _| {});
+                let (without, _) = bake_rays_with(&m, &opts, OpenTest::Off, &|_, _| {});
+                let differ = with
+                    .iter()
+                    .zip(&without)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(
+                    differ, 0,
+                    "{name} {range:?}: {differ} vertices differ ({stats:?})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn open_test_never_changes_results_on_small_shared_meshes() {
+        check_open_test(&["suzanne", "teapot"]);
+    }
+
+    #[test]
+    #[ignore = "slow: every shared mesh without the open test (~30 s)"]
+    fn open_test_never_changes_results_on_every_shared_mesh() {
+        check_open_test(&[
+            "cow",
+            "fandisk",
+            "nefertiti",
+            "rocker-arm",
+            "spot",
+            "stanford-bunny",
+            "suzanne",
+            "teapot",
+        ]);
+    }
+}

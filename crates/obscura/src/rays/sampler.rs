@@ -1,0 +1,297 @@
+//! Ray directions of one vertex: a randomly shifted Hammersley set mapped to the
+//! cosine-weighted hemisphere about the vertex normal (the sampler of the reference README).
+//!
+//! - Points: the Hammersley set of `n` points, `(i/n, φ₂(i))` with φ₂ the base-2 radical
+//!   inverse, as 32-bit binary fractions, each coordinate XORed with a random 32-bit *digital
+//!   shift* (Owen 2003, "Quasi-Monte Carlo sampling", §3: a random digital shift keeps the
+//!   point set's stratification and makes the estimator unbiased). The shift of a vertex is a
+//!   hash of (seed, input vertex index), so each vertex is independent of every other and of
+//!   the thread that computes it.
+//! - Disk: the polar map, radius `√u₀` and angle `2πu₁`. The first coordinate, `i/n` shifted,
+//!   then stratifies `sin²θ` (the elevation, which occlusion depends on most) into `n` equal
+//!   strata of the cosine-weighted measure. Shirley & Chiu's concentric map ("A Low Distortion
+//!   Map Between Disk and Square", 1997), which keeps 2-D strata compact, was tried first and
+//!   measured worse against the reference: RMSE of cow `inf` over seeds 1–6, 0.0157 (64 rays)
+//!   and 0.00561 (256) with it, 0.0150 and 0.00548 with the polar map, which matches what the
+//!   issue measured for the reference's own sampler (0.0150, 0.0054); the polar map was 1–7%
+//!   better on spot, teapot, fandisk, suzanne and rocker-arm too.
+//! - Hemisphere: Malley's method — lift the uniform disk point to `z = √(1 − x² − y²)`, which
+//!   gives directions with density cos θ / π (pbrt-v4, §A.5.3).
+//! - Frame: the branchless orthonormal basis of Duff et al., "Building an Orthonormal Basis,
+//!   Revisited" (JCGT 2017).
+//!
+//! Everything is computed in f64 and rounded to f32 once, at the end. The unshifted point set
+//! is shared by all vertices ([`HammersleySet`]); a vertex only XORs its shift in.
+
+/// The shift of one vertex: two 32-bit masks from a hash of (seed, vertex).
+pub fn vertex_shift(seed: u64, vertex: u32) -> [u32; 2] {
+    let h = splitmix64(seed ^ splitmix64(vertex as u64));
+    [h as u32, (h >> 32) as u32]
+}
+
+/// SplitMix64's finalizer (Steele, Lea & Flood 2014): a bijective 64-bit mix.
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Point `i` (`i < n`) of the `n`-point Hammersley set, digitally shifted, in `[0, 1)²`.
+pub fn hammersley(i: u32, n: u32, shift: [u32; 2]) -> [f64; 2] {
+    debug_assert!(i < n);
+    // floor(i / n · 2³²): exact for every n (i < n < 2³²).
+    let a = (((i as u64) << 32) / n.max(1) as u64) as u32;
+    let b = i.reverse_bits();
+    const SCALE: f64 = 1.0 / 4_294_967_296.0;
+    [(a ^ shift[0]) as f64 * SCALE, (b ^ shift[1]) as f64 * SCALE]
+}
+
+/// The polar map from `[0, 1)²` to the unit disk (area-preserving): radius `√u₀`, angle
+/// `2π·u₁`. The sine and cosine come from [`sin_cos_quarter`] after reducing the angle to the
+/// nearest quarter turn, exactly in `u₁` (`4u₁ = k + f`, `|f| ≤ ½`).
+pub fn polar_disk(u: [f64; 2]) -> [f64; 2] {
+    let r = u[0].sqrt();
+    let turns = 4.0 * u[1];
+    let k = turns.round();
+    let (s, c) = sin_cos_quarter((turns - k) * std::f64::consts::FRAC_PI_2);
+    let (cos, sin) = match k as i64 & 3 {
+        0 => (c, s),
+        1 => (-s, c),
+        2 => (-c, -s),
+        _ => (s, -c),
+    };
+    [r * cos, r * sin]
+}
+
+/// `(sin φ, cos φ)` for `|φ| ≤ π/4` by Taylor polynomials (error below 1e-11, far under f32's
+/// resolution), about five times faster than the library's general `sin_cos`.
+pub fn sin_cos_quarter(phi: f64) -> (f64, f64) {
+    debug_assert!(phi.abs() <= std::f64::consts::FRAC_PI_4 * (1.0 + 1e-12));
+    let p2 = phi * phi;
+    let s = phi
+        * (1.0
+            - p2 / 6.0
+                * (1.0 - p2 / 20.0 * (1.0 - p2 / 42.0 * (1.0 - p2 / 72.0 * (1.0 - p2 / 110.0)))));
+    let c = 1.0
+        - p2 / 2.0
+            * (1.0
+                - p2 / 12.0
+                    * (1.0
+                        - p2 / 30.0 * (1.0 - p2 / 56.0 * (1.0 - p2 / 90.0 * (1.0 - p2 / 132.0)))));
+    (s, c)
+}
+
+/// Malley's method: a cosine-weighted direction about +z from a point of `[0, 1)²`: the
+/// uniform disk point of [`polar_disk`] lifted to the hemisphere, `z = √(1 − r²) = √(1 − u₀)`.
+pub fn cosine_hemisphere(u: [f64; 2]) -> [f64; 3] {
+    let [x, y] = polar_disk(u);
+    [x, y, (1.0 - u[0]).max(0.0).sqrt()]
+}
+
+/// Two unit vectors `t`, `b` with `(t, b, n)` orthonormal and right-handed (`n` unit length).
+pub fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let sign = 1.0f64.copysign(n[2]);
+    let a = -1.0 / (sign + n[2]);
+    let b = n[0] * n[1] * a;
+    (
+        [1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]],
+        [b, sign + n[1] * n[1] * a, -n[1]],
+    )
+}
+
+/// The unshifted `n`-point Hammersley set as 32-bit fractions, computed once per bake and
+/// shared by every vertex (`points[i]` XOR a vertex's shift is [`hammersley`]`(i, n, shift)`).
+#[derive(Clone, Debug)]
+pub struct HammersleySet {
+    points: Vec<[u32; 2]>,
+}
+
+impl HammersleySet {
+    /// The set of `n` points (`n` = 0 is taken as 1).
+    pub fn new(n: u32) -> HammersleySet {
+        let n = n.max(1);
+        let points = (0..n)
+            .map(|i| [(((i as u64) << 32) / n as u64) as u32, i.reverse_bits()])
+            .collect();
+        HammersleySet { points }
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// The ray directions of one vertex: cosine-weighted unit directions about its normal.
+#[derive(Clone, Copy, Debug)]
+pub struct VertexSampler<'a> {
+    set: &'a HammersleySet,
+    n: [f64; 3],
+    t: [f64; 3],
+    b: [f64; 3],
+    shift: [u32; 2],
+}
+
+impl<'a> VertexSampler<'a> {
+    /// The sampler of input vertex `vertex` with (unit, up to f32 rounding) `normal`.
+    pub fn new(set: &'a HammersleySet, normal: [f32; 3], seed: u64, vertex: u32) -> Self {
+        let n = normal.map(|c| c as f64);
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let n = n.map(|c| c / len);
+        let (t, b) = frame(n);
+        VertexSampler {
+            set,
+            n,
+            t,
+            b,
+            shift: vertex_shift(seed, vertex),
+        }
+    }
+
+    /// The unit normal (normalized in f64) the directions are about.
+    pub fn normal(&self) -> [f64; 3] {
+        self.n
+    }
+
+    /// Number of directions.
+    pub fn len(&self) -> usize {
+        self.set.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.set.is_empty()
+    }
+
+    /// Direction `i` (`i < len()`): unit length and `normal · dir ≥ 0`, up to rounding to f32
+    /// (the frame is orthonormal in f64, so no normalization is needed).
+    pub fn direction(&self, i: usize) -> [f32; 3] {
+        const SCALE: f64 = 1.0 / 4_294_967_296.0;
+        let [a, b] = self.set.points[i];
+        let u = [
+            (a ^ self.shift[0]) as f64 * SCALE,
+            (b ^ self.shift[1]) as f64 * SCALE,
+        ];
+        let [x, y, z] = cosine_hemisphere(u);
+        std::array::from_fn(|k| (x * self.t[k] + y * self.b[k] + z * self.n[k]) as f32)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hammersley_without_shift_is_the_classic_set() {
+        let pts: Vec<[f64; 2]> = (0..4).map(|i| hammersley(i, 4, [0, 0])).collect();
+        assert_eq!(
+            pts,
+            vec![[0.0, 0.0], [0.25, 0.5], [0.5, 0.25], [0.75, 0.75]]
+        );
+    }
+
+    #[test]
+    fn shifted_hammersley_keeps_one_point_per_stratum() {
+        // A digital shift permutes the n elementary intervals of each coordinate.
+        let n = 64;
+        let shift = vertex_shift(7, 3);
+        let mut rows = vec![0; n as usize];
+        let mut cols = vec![0; n as usize];
+        for i in 0..n {
+            let [u, v] = hammersley(i, n, shift);
+            assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
+            rows[(u * n as f64) as usize] += 1;
+            cols[(v * n as f64) as usize] += 1;
+        }
+        assert!(rows.iter().all(|&c| c == 1) && cols.iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn shifts_differ_between_vertices_and_seeds() {
+        assert_ne!(vertex_shift(1, 0), vertex_shift(1, 1));
+        assert_ne!(vertex_shift(1, 0), vertex_shift(2, 0));
+        assert_eq!(vertex_shift(5, 9), vertex_shift(5, 9));
+    }
+
+    #[test]
+    fn polar_map_matches_the_library_and_lands_in_the_disk() {
+        for i in 0..=64 {
+            for &r2 in &[0.0, 0.3, 0.999] {
+                let v = i as f64 / 64.0 * 0.999_999;
+                let [x, y] = polar_disk([r2, v]);
+                let phi = 2.0 * std::f64::consts::PI * v;
+                let r = f64::sqrt(r2);
+                assert!((x - r * phi.cos()).abs() < 1e-11 && (y - r * phi.sin()).abs() < 1e-11);
+                assert!(x * x + y * y <= 1.0);
+            }
+        }
+    }
+
+    #[test]
+    fn cosine_directions_have_mean_cosine_two_thirds() {
+        // E[cos θ] under density cos θ / π is 2/3; a 4096-point stratified set gets it closely.
+        let n = 4096;
+        let set = HammersleySet::new(n);
+        let s = VertexSampler::new(&set, [0.0, 0.6, 0.8], 1, 0);
+        let mean: f64 = (0..n as usize)
+            .map(|i| {
+                let d = s.direction(i);
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64;
+                assert!((len - 1.0).abs() < 1e-6);
+                (0.6 * d[1] + 0.8 * d[2]) as f64
+            })
+            .sum::<f64>()
+            / n as f64;
+        assert!((mean - 2.0 / 3.0).abs() < 1e-3, "{mean}");
+    }
+
+    #[test]
+    fn shared_set_with_shift_is_the_shifted_hammersley_set() {
+        let set = HammersleySet::new(48);
+        let shift = vertex_shift(3, 17);
+        let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], 3, 17);
+        for i in 0..48 {
+            let [x, y, z] = cosine_hemisphere(hammersley(i, 48, shift));
+            assert_eq!(s.direction(i as usize), [x as f32, y as f32, z as f32]);
+        }
+    }
+
+    #[test]
+    fn quarter_sin_cos_matches_the_library() {
+        for k in -1000..=1000 {
+            let phi = std::f64::consts::FRAC_PI_4 * k as f64 / 1000.0;
+            let (s, c) = sin_cos_quarter(phi);
+            assert!(
+                (s - phi.sin()).abs() < 1e-11 && (c - phi.cos()).abs() < 1e-11,
+                "{phi}"
+            );
+        }
+    }
+
+    #[test]
+    fn frame_is_orthonormal_for_every_normal() {
+        for n in [
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.48, -0.6, 0.64],
+            [0.6, 0.0, -0.8],
+        ] {
+            let (t, b) = frame(n);
+            let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+            for (x, y, want) in [
+                (t, t, 1.0),
+                (b, b, 1.0),
+                (t, b, 0.0),
+                (t, n, 0.0),
+                (b, n, 0.0),
+            ] {
+                assert!((d(x, y) - want).abs() < 1e-12, "{n:?}");
+            }
+        }
+    }
+}
