@@ -22,6 +22,7 @@
 //! ```
 
 pub mod bench;
+pub mod bvh;
 pub mod compare;
 pub mod demo;
 pub mod element;
@@ -30,6 +31,7 @@ pub mod octree;
 pub mod orientation;
 pub mod output;
 pub mod paper;
+pub mod rays;
 pub mod render;
 pub mod solver;
 pub mod synthetic;
