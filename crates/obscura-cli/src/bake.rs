@@ -25,22 +25,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &args);
 
-    let options = BakeOptions {
-        method: args.method,
-        range: args.range,
-        leaf_size: args.leaf_size as usize,
-        hemisphere_test: !args.no_hemisphere_test,
-        grouping: if args.per_receiver {
-            Grouping::PerReceiver
-        } else {
-            Grouping::PerNode(args.group)
-        },
-        passes: args.passes,
-        combine: args.combine,
-        emitter_side: args.emitter_side,
-        theta: args.theta,
-        kernel: obscura::solver::Kernel::Simd,
-    };
+    let options = options_from_args(&args);
     let bar = Bar::new("baking", args.quiet);
     let result = pool
         .install(|| solver::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
@@ -90,7 +75,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         faces: mesh.face_count(),
         dropped_degenerate_triangles: mesh.info.dropped_degenerate_triangles,
         welded_vertices: mesh.info.welded_vertices,
-        method: args.method.to_string(),
+        method: options.method.to_string(),
         range_spec: args.range.to_string(),
         range: s.range,
         scene_length: s.scene_length,
@@ -123,7 +108,24 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         .insert("flipped".into(), serde_json::Value::Bool(orientation.1));
     report
         .extra
+        .insert("preset".into(), args.preset.clone().into());
+    report.extra.insert(
+        "emitter_side".into(),
+        options.emitter_side.to_string().into(),
+    );
+    report
+        .extra
         .insert("simd".into(), obscura::solver::simd::simd_level().into());
+    if let Some(rs) = s.rays {
+        report.extra.insert("rays".into(), options.rays.into());
+        report
+            .extra
+            .insert("rays_traced".into(), rs.rays_traced.into());
+        report.extra.insert(
+            "vertices_skipped_open".into(),
+            rs.vertices_skipped_open.into(),
+        );
+    }
     if let Some(rss) = obscura::bench::peak_rss_bytes() {
         report.extra.insert("peak_rss_bytes".into(), rss.into());
     }
@@ -164,6 +166,37 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// The bake options: the preset's choices, overridden by explicit flags.
+pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
+    use obscura::solver::{EmitterSide, Method, Range};
+    let unlimited = args.range == Range::Infinite;
+    let (method, passes, side, rays) = match args.preset.as_str() {
+        "paper" => (Method::Octree, 1, EmitterSide::Front, 64),
+        "balanced" => (Method::Rays, 1, EmitterSide::Front, 64),
+        "accurate" => (Method::Rays, 1, EmitterSide::Front, 256),
+        // fast: measured best disk settings for the range (see the README's accuracy table).
+        _ if unlimited => (Method::Octree, 2, EmitterSide::Back, 64),
+        _ => (Method::Octree, 1, EmitterSide::Front, 64),
+    };
+    BakeOptions {
+        method: args.method.unwrap_or(method),
+        range: args.range,
+        leaf_size: args.leaf_size as usize,
+        hemisphere_test: !args.no_hemisphere_test,
+        grouping: if args.per_receiver {
+            Grouping::PerReceiver
+        } else {
+            Grouping::PerNode(args.group)
+        },
+        passes: args.passes.unwrap_or(passes),
+        combine: args.combine,
+        emitter_side: args.emitter_side.unwrap_or(side),
+        theta: args.theta,
+        kernel: obscura::solver::Kernel::Simd,
+        rays: args.rays.unwrap_or(rays),
+    }
 }
 
 /// Loads INPUT: a mesh file, or `synthetic:N` / `terrain:N` (generated scenes of about N

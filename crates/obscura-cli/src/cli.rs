@@ -152,15 +152,32 @@ pub struct BakeArgs {
     pub report: Option<PathBuf>,
 
     /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs), `brute`
-    /// (all pairs; the reference for octree) or `hierarchy` (octree with a representative disk
-    /// per node: O(n log n) at unlimited range, approximate, see --theta).
-    #[arg(long, default_value = "octree", value_name = "METHOD")]
-    pub method: obscura::solver::Method,
+    /// (all pairs; the reference for octree), `hierarchy` (octree with a representative disk
+    /// per node: O(n log n) at unlimited range, approximate, see --theta) or `rays` (ray-traced
+    /// against the triangles: visibility-correct, with sampling noise, see --rays).
+    /// Default: from --preset (octree for `paper` and `fast`).
+    #[arg(long, value_name = "METHOD")]
+    pub method: Option<obscura::solver::Method>,
+
+    /// Settings chosen by measurement against the ray-traced reference (README, accuracy
+    /// table): `fast` (default: the paper's octree; at unlimited range Bunnell's back-face
+    /// convention with 2 passes, which cuts its RMSE 2.4x; at a finite range exactly the
+    /// paper), `paper` (the paper everywhere: front faces, 1 pass), `balanced` (rays, 64 per
+    /// vertex: ~8x lower RMSE than the disk methods), `accurate` (rays, 256). Explicit
+    /// --method, --passes, --emitter-side and --rays override it.
+    #[arg(long, default_value = "fast", value_parser = ["fast", "paper", "balanced", "accurate"])]
+    pub preset: String,
 
     /// Occlusion range: emitters farther than this do not occlude. `inf` (no cutoff), `L/12` or
     /// `0.0833L` (a fraction of L, the bounding-box diagonal), or a distance in mesh units.
     #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
     pub range: Range,
+
+    /// Rays only: cosine-weighted rays per vertex (fixed-seed low-discrepancy set; the noise
+    /// falls as 1/√N: RMSE vs a 4096-ray reference ≈ 0.008–0.015 at 64, 0.003–0.005 at 256).
+    /// Default: 64 (256 with --preset accurate).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub rays: Option<u32>,
 
     /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance
     /// from the receivers is replaced by one representative disk. Smaller is more accurate and
@@ -191,8 +208,9 @@ pub struct BakeArgs {
 
     /// Bunnell's multi-pass correction for over-shadowing: pass k weights each emitter by its
     /// accessibility from pass k − 1 (1 = the paper's single pass).
-    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16))]
-    pub passes: u32,
+    /// Default: from --preset (1, or 2 with `fast` at unlimited range).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub passes: Option<u32>,
 
     /// With --passes ≥ 2, the result: `mean` of the last two passes, or the `last` pass.
     #[arg(long, default_value = "mean", value_name = "HOW", value_parser = parse_combine)]
@@ -200,8 +218,9 @@ pub struct BakeArgs {
 
     /// Which face of an emitter disk shadows: `front` (eq. 1 as written), `back` (Bunnell's
     /// shader) or `both`.
-    #[arg(long, default_value = "front", value_name = "SIDE")]
-    pub emitter_side: obscura::solver::EmitterSide,
+    /// Default: from --preset (`front`, or `back` with `fast` at unlimited range).
+    #[arg(long, value_name = "SIDE")]
+    pub emitter_side: Option<obscura::solver::EmitterSide>,
 
     /// Reverse every face's winding before baking (for meshes whose normals point inwards).
     #[arg(long)]
@@ -239,6 +258,10 @@ pub struct BenchArgs {
     /// Timed runs per configuration (the median is reported).
     #[arg(long, default_value_t = 3)]
     pub runs: u32,
+    /// Instead of timings: accuracy of every method and preset against the ray-traced
+    /// reference on the 8 shared meshes at both ranges (RMSE, p99, solve seconds).
+    #[arg(long)]
+    pub accuracy: bool,
     /// Include brute force (all pairs) at range inf in the methods table.
     #[arg(long)]
     pub brute: bool,

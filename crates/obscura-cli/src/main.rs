@@ -2,6 +2,7 @@
 //! to exit codes (2 = bad input or usage, 1 = failure while working, 0 = success).
 //! All the work is in the `obscura` library.
 
+mod accuracy;
 mod bake;
 mod bench;
 mod cli;
@@ -52,6 +53,7 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
     match args.command {
         cli::Command::Bake(a) => bake::run(a),
         cli::Command::Compare(a) => bake::compare(a),
+        cli::Command::Bench(a) if a.accuracy => accuracy::run(&a),
         cli::Command::Bench(a) => bench::run(a),
         cli::Command::Paper(a) => paper::run(a),
         cli::Command::Demo(a) => demo::run(a),

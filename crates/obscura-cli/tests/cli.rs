@@ -95,6 +95,11 @@ fn bake_writes_every_output_and_a_report_with_the_contract_keys() {
     }
     assert_eq!(report["vertices"], 3644);
     assert_eq!(report["method"], "octree");
+    assert_eq!(report["preset"], "fast");
+    assert_eq!(
+        report["passes"], 1,
+        "fast at L/12 is the paper's single pass"
+    );
     let l = report["scene_length"].as_f64().unwrap();
     assert!((report["range"].as_f64().unwrap() - l / 12.0).abs() < 1e-9);
 
@@ -112,6 +117,11 @@ fn bake_writes_every_output_and_a_report_with_the_contract_keys() {
     assert!(o.status.success());
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
     assert!(report["range"].is_null());
+    // fast at unlimited range: the measured best disk settings.
+    assert_eq!(
+        (report["passes"].as_u64(), report["emitter_side"].as_str()),
+        (Some(2), Some("back"))
+    );
     assert_eq!(obscura::output::read_values(&obj).unwrap().len(), 3644);
 }
 
@@ -303,7 +313,16 @@ fn an_inside_out_sphere_bakes_open_after_orientation_auto() {
     }
     let input = write(dir.path(), "inside-out.obj", text.as_bytes());
     let raw = dir.path().join("a.f32");
-    let o = obscura(&["bake", s(&input), "--range", "inf", "--raw", s(&raw)]);
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "--range",
+        "inf",
+        "--preset",
+        "paper",
+        "--raw",
+        s(&raw),
+    ]);
     assert!(o.status.success());
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("--flip-normals"),

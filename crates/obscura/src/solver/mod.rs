@@ -38,6 +38,9 @@ pub enum Method {
     /// when it is small as seen from the receivers (see [`BakeOptions::theta`]): O(n log n)
     /// at unlimited range, approximate.
     Hierarchy,
+    /// Ray-traced: the fraction of cosine-weighted rays that hit nothing within the range
+    /// ([`crate::rays`]); visibility-correct, with sampling noise.
+    Rays,
 }
 
 impl FromStr for Method {
@@ -47,8 +50,9 @@ impl FromStr for Method {
             "brute" => Ok(Method::Brute),
             "octree" => Ok(Method::Octree),
             "hierarchy" => Ok(Method::Hierarchy),
+            "rays" => Ok(Method::Rays),
             _ => Err(format!(
-                "unknown method {s:?} (expected octree, brute or hierarchy)"
+                "unknown method {s:?} (expected octree, brute, hierarchy or rays)"
             )),
         }
     }
@@ -60,6 +64,7 @@ impl fmt::Display for Method {
             Method::Brute => "brute",
             Method::Octree => "octree",
             Method::Hierarchy => "hierarchy",
+            Method::Rays => "rays",
         })
     }
 }
@@ -219,6 +224,8 @@ pub struct BakeOptions {
     /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
     /// distance from the receivers is replaced by its representative disk (0 = exact).
     pub theta: f32,
+    /// Rays only: rays per vertex.
+    pub rays: u32,
     /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
     /// and checks; results are bit-identical).
     pub kernel: Kernel,
@@ -264,6 +271,7 @@ impl Default for BakeOptions {
             emitter_side: EmitterSide::Front,
             theta: 0.3,
             kernel: Kernel::Simd,
+            rays: 64,
         }
     }
 }
@@ -288,6 +296,9 @@ pub struct BakeStats {
     pub traversal: TraversalStats,
     pub build_seconds: f64,
     pub solve_seconds: f64,
+    /// Rays only: rays traced and vertices proven open without tracing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rays: Option<crate::rays::RayStats>,
 }
 
 /// Per-vertex accessibility (input order and count; NaN where a vertex has no element) and stats.
@@ -312,7 +323,51 @@ pub fn bake_with_progress(
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
     let elements = Elements::from_mesh(mesh);
+    if options.method == Method::Rays {
+        return bake_rays(mesh, &elements, options, progress);
+    }
     bake_elements(&elements, options, progress)
+}
+
+/// The ray-traced method (it needs the triangles, not only the elements).
+fn bake_rays(
+    mesh: &Mesh,
+    elements: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
+    if elements.is_empty() {
+        return Err(BakeError::NoElements);
+    }
+    if options.rays == 0 {
+        return Err(BakeError::InvalidOption("rays must be at least 1".into()));
+    }
+    let range = options.range.distance(elements.scale);
+    if let Some(r) = range {
+        if !(r > 0.0 && r.is_finite()) {
+            return Err(BakeError::InvalidOption(format!(
+                "range {r} must be a positive distance"
+            )));
+        }
+    }
+    let ray_options = crate::rays::RayOptions {
+        rays: options.rays,
+        range,
+        ..crate::rays::RayOptions::default()
+    };
+    let (accessibility, rs) = crate::rays::bake_rays(mesh, &ray_options, progress);
+    Ok(BakeResult {
+        accessibility,
+        stats: BakeStats {
+            elements: elements.len(),
+            range,
+            scene_length: elements.scale,
+            build_seconds: rs.build_seconds,
+            solve_seconds: rs.trace_seconds,
+            rays: Some(rs),
+            ..BakeStats::default()
+        },
+    })
 }
 
 /// Bakes prepared elements; values come back in input-vertex order.
@@ -472,6 +527,10 @@ impl<'a> Prepared<'a> {
         let tree = match options.method {
             Method::Octree | Method::Hierarchy => Some(Octree::build(elements, options.leaf_size)),
             Method::Brute => None,
+            Method::Rays => return Err(BakeError::InvalidOption(
+                "the rays method needs the mesh's triangles: use bake() or bake_with_progress()"
+                    .into(),
+            )),
         };
         let build_seconds = t.elapsed().as_secs_f64();
         let set = tree.as_ref().map_or(elements, |t| &t.elements);

@@ -1,0 +1,178 @@
+//! `obscura bench --accuracy`: every method and preset on every shared mesh at both ranges,
+//! against the ray-traced reference: RMSE, p99 and solve seconds. The README's accuracy table
+//! is this command's output.
+
+use crate::bake::thread_pool;
+use crate::cli::BenchArgs;
+use crate::{out, Failure};
+use obscura::compare::compare;
+use obscura::mesh::{self, LoadOptions};
+use obscura::solver::{bake, BakeOptions, EmitterSide, Method, PassCombine, Range};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// The shared meshes, in the reference's names.
+const MESHES: [&str; 8] = [
+    "teapot",
+    "stanford-bunny",
+    "nefertiti",
+    "spot",
+    "fandisk",
+    "rocker-arm",
+    "suzanne",
+    "cow",
+];
+
+/// The configurations compared: a name and its options (range filled in per run).
+fn configs() -> Vec<(&'static str, BakeOptions)> {
+    let d = BakeOptions::default();
+    let two = |side| BakeOptions {
+        passes: 2,
+        combine: PassCombine::MeanOfLastTwo,
+        emitter_side: side,
+        ..d
+    };
+    vec![
+        ("octree (paper: 1 pass, front)", d),
+        (
+            "octree, back side",
+            BakeOptions {
+                emitter_side: EmitterSide::Back,
+                ..d
+            },
+        ),
+        (
+            "octree, both sides",
+            BakeOptions {
+                emitter_side: EmitterSide::Both,
+                ..d
+            },
+        ),
+        ("octree, 2 passes mean, front", two(EmitterSide::Front)),
+        (
+            "octree, 2 passes last, front",
+            BakeOptions {
+                combine: PassCombine::Last,
+                ..two(EmitterSide::Front)
+            },
+        ),
+        ("octree, 2 passes mean, back", two(EmitterSide::Back)),
+        (
+            "octree, 3 passes mean, front",
+            BakeOptions {
+                passes: 3,
+                ..two(EmitterSide::Front)
+            },
+        ),
+        (
+            "hierarchy θ=0.3, 2 passes mean, front",
+            BakeOptions {
+                method: Method::Hierarchy,
+                ..two(EmitterSide::Front)
+            },
+        ),
+        (
+            "rays 64",
+            BakeOptions {
+                method: Method::Rays,
+                rays: 64,
+                ..d
+            },
+        ),
+        (
+            "rays 128",
+            BakeOptions {
+                method: Method::Rays,
+                rays: 128,
+                ..d
+            },
+        ),
+        (
+            "rays 256",
+            BakeOptions {
+                method: Method::Rays,
+                rays: 256,
+                ..d
+            },
+        ),
+    ]
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    let pool = thread_pool(args.threads)?;
+    let data = PathBuf::from("../shared/data");
+    let mut rows = Vec::new();
+    let configs = configs();
+    // [config][range] → (sum rmse, sum p99, sum seconds, worst rmse)
+    let mut summary = vec![[(0.0f64, 0.0f64, 0.0f64, 0.0f64); 2]; configs.len()];
+    out(&format!(
+        "obscura bench --accuracy — CPU: {}, threads: {}, reference: {} (Embree, 4096 rays)",
+        obscura::bench::cpu_name(),
+        pool.current_num_threads(),
+        data.join("reference").display()
+    ))?;
+    out("")?;
+    out("| mesh | range | method | RMSE | p99 abs | mean signed | solve s |")?;
+    out("|---|---|---|---:|---:|---:|---:|")?;
+    for name in MESHES {
+        let path = data.join("meshes").join(format!("{name}.obj"));
+        let m = mesh::load(&path, &LoadOptions::default())
+            .map_err(|e| Failure::input(e.to_string()))?;
+        for (ri, (tag, range)) in [("inf", Range::Infinite), ("r12", Range::PAPER)]
+            .into_iter()
+            .enumerate()
+        {
+            let ref_path = data.join("reference").join(format!("{name}.{tag}.f32"));
+            let truth = obscura::output::read_raw(&ref_path)
+                .map_err(|e| Failure::input(format!("{}: {e}", ref_path.display())))?;
+            for (ci, (label, o)) in configs.iter().enumerate() {
+                let o = BakeOptions { range, ..*o };
+                let r = pool
+                    .install(|| bake(&m, &o))
+                    .map_err(|e| Failure::input(format!("{name}: {e}")))?;
+                let c =
+                    compare(&truth, &r.accessibility).map_err(|e| Failure::input(e.to_string()))?;
+                let secs = r.stats.solve_seconds + r.stats.build_seconds;
+                out(&format!(
+                    "| {name} | {} | {label} | {:.4} | {:.4} | {:+.4} | {:.3} |",
+                    if tag == "inf" { "inf" } else { "L/12" },
+                    c.rmse,
+                    c.p99_abs_error,
+                    c.mean_signed_error,
+                    secs
+                ))?;
+                let s = &mut summary[ci][ri];
+                s.0 += c.rmse;
+                s.1 += c.p99_abs_error;
+                s.2 += secs;
+                s.3 = s.3.max(c.rmse);
+                rows.push(json!({"mesh": name, "range": tag, "method": label, "comparison": c, "seconds": secs}));
+            }
+        }
+    }
+    out("")?;
+    out("### Summary over the 8 meshes")?;
+    out("")?;
+    out("| method | range | mean RMSE | worst RMSE | mean p99 | total solve s |")?;
+    out("|---|---|---:|---:|---:|---:|")?;
+    let n = MESHES.len() as f64;
+    for (ci, (label, _)) in configs.iter().enumerate() {
+        for (ri, tag) in ["inf", "L/12"].iter().enumerate() {
+            let s = summary[ci][ri];
+            out(&format!(
+                "| {label} | {tag} | {:.4} | {:.4} | {:.4} | {:.2} |",
+                s.0 / n,
+                s.3,
+                s.1 / n,
+                s.2
+            ))?;
+        }
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&json!({"rows": rows}))
+            .map_err(|e| Failure::runtime(e.to_string()))?;
+        obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
+            .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
+    }
+    Ok(())
+}

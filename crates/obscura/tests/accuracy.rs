@@ -1,0 +1,74 @@
+//! Accuracy against the independent ray-traced reference (../shared/data/reference).
+
+mod common;
+
+use common::*;
+use obscura::compare::compare;
+use obscura::solver::{bake, BakeOptions, Method, Range};
+
+/// `rays` at 64 rays: RMSE within 10% of the reference sampler's own 64-ray noise, whose
+/// worst case over the shared meshes is 0.0150 (the measurement). Small meshes only, so
+/// the test stays fast; `obscura bench --accuracy` covers all eight.
+#[test]
+fn rays_match_the_reference_within_its_own_noise() {
+    for name in ["teapot", "suzanne", "cow", "spot", "fandisk"] {
+        let mesh = shared_mesh(name);
+        for (tag, range) in [("inf", Range::Infinite), ("r12", Range::PAPER)] {
+            let o = BakeOptions {
+                method: Method::Rays,
+                range,
+                rays: 64,
+                ..BakeOptions::default()
+            };
+            let ours = bake(&mesh, &o).unwrap().accessibility;
+            let c = compare(&reference(name, tag), &ours).unwrap();
+            assert_eq!(
+                c.nan_candidate_only + c.nan_truth_only,
+                0,
+                "{name} {tag}: NaN patterns differ"
+            );
+            assert!(c.rmse <= 0.0150 * 1.1, "{name} {tag}: rmse {:.4}", c.rmse);
+        }
+    }
+}
+
+/// More rays, less noise: 256 rays must be within 10% of the reference sampler's worst
+/// 256-ray RMSE (0.0054).
+#[test]
+fn rays_converge_with_more_rays() {
+    let mesh = shared_mesh("cow");
+    let truth = reference("cow", "inf");
+    let run = |rays| {
+        let o = BakeOptions {
+            method: Method::Rays,
+            range: Range::Infinite,
+            rays,
+            ..BakeOptions::default()
+        };
+        compare(&truth, &bake(&mesh, &o).unwrap().accessibility)
+            .unwrap()
+            .rmse
+    };
+    let (r64, r256) = (run(64), run(256));
+    assert!(r256 < r64 * 0.6, "64 rays {r64:.4}, 256 rays {r256:.4}");
+    assert!(r256 <= 0.0054 * 1.1, "256 rays: {r256:.4}");
+}
+
+/// The disk method's NaN pattern is the reference's: unused vertices (bunny) and zero-normal
+/// vertices (suzanne vertex 137) are NaN in both.
+#[test]
+fn nan_vertices_match_the_reference() {
+    for name in ["suzanne", "stanford-bunny"] {
+        let ours = bake(&shared_mesh(name), &BakeOptions::default())
+            .unwrap()
+            .accessibility;
+        let truth = reference(name, "r12");
+        let c = compare(&truth, &ours).unwrap();
+        assert_eq!((c.nan_truth_only, c.nan_candidate_only), (0, 0), "{name}");
+        assert!(c.nan_both > 0, "{name}");
+    }
+    assert!(bake(&shared_mesh("suzanne"), &BakeOptions::default())
+        .unwrap()
+        .accessibility[137]
+        .is_nan());
+}
