@@ -7,12 +7,14 @@ use obscura::mesh::{self, LoadOptions};
 use obscura::output::report::{Report, Seconds};
 use obscura::output::{self, OutputFormat};
 use obscura::solver::{self, BakeError, BakeOptions, Grouping};
+use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
     check_outputs(&args)?;
+    let texture_path = texture_path(&args)?;
     let pool = thread_pool(args.threads)?;
 
     let t = Instant::now();
@@ -25,6 +27,13 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let orientation = fix_orientation(&mut mesh, &args);
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &args);
+    if args.texture.is_some() && mesh.corner_uvs.is_none() {
+        return Err(Failure::input(format!(
+            "{}: {}",
+            args.input.display(),
+            TextureError::NoTextureCoordinates
+        )));
+    }
 
     let options = BakeOptions {
         method: args.method,
@@ -49,14 +58,38 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             BakeError::InvalidOption(_) => Failure::input(e.to_string()),
         })?;
     bar.finish();
+    let texture = match (args.texture, &texture_path) {
+        (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &args, &pool)?),
+        _ => None,
+    };
 
     let t = Instant::now();
     let values = &result.accessibility;
     let mut written: Vec<PathBuf> = Vec::new();
     let write_result = (|| {
-        if let Some(path) = &args.output {
-            output::write_mesh_file(path, &mesh, values)
+        let mut png = None;
+        if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+            let bytes = bake.texture.encode_png(PngDepth::Eight);
+            output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
                 .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
+            written.push(path.clone());
+            png = Some(bytes);
+        }
+        if let Some(path) = &args.output {
+            let gltf = matches!(
+                OutputFormat::from_path(path),
+                Some(OutputFormat::Glb | OutputFormat::Gltf)
+            );
+            if gltf {
+                let options = output::gltf::GltfOptions {
+                    occlusion_png: png.as_deref(),
+                    name: args.input.file_stem().and_then(|s| s.to_str()),
+                };
+                output::gltf::write_file(path, &mesh, values, &options)
+            } else {
+                output::write_mesh_file(path, &mesh, values)
+            }
+            .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
             written.push(path.clone());
         }
         if let Some(path) = &args.raw {
@@ -121,6 +154,20 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     report
         .extra
         .insert("flipped".into(), serde_json::Value::Bool(orientation.1));
+    if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+        report.extra.insert(
+            "texture".into(),
+            serde_json::json!({
+                "png": path.display().to_string(),
+                "width": bake.texture.width(),
+                "height": bake.texture.height(),
+                "dilate": args.dilate.unwrap_or(TextureOptions::default().dilate),
+                "counts": bake.counts,
+                "pairs_evaluated": bake.stats.traversal.pairs_evaluated,
+                "solve_seconds": bake.stats.solve_seconds,
+            }),
+        );
+    }
     if let Some(path) = &args.report {
         let json =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
@@ -153,6 +200,20 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             report.seconds.solve,
             report.seconds.total,
         );
+        if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+            let c = &bake.counts;
+            eprintln!(
+                "obscura: texture {} ({}×{}): {} texels baked ({} on island borders), {} \
+                 dilated, solve {:.3} s",
+                path.display(),
+                bake.texture.width(),
+                bake.texture.height(),
+                c.texels_inside + c.texels_edge,
+                c.texels_edge,
+                c.texels_dilated,
+                bake.stats.solve_seconds,
+            );
+        }
         if args.output.is_none() && args.raw.is_none() && args.report.is_none() {
             eprintln!("obscura: note: no output requested (use -o, --raw or --report)");
         }
@@ -195,20 +256,90 @@ fn fix_orientation(
     }
 }
 
+/// Bakes the `--texture` over the mesh's UVs with the bake's own options.
+fn bake_texture(
+    mesh: &obscura::mesh::Mesh,
+    options: &BakeOptions,
+    size: u32,
+    args: &BakeArgs,
+    pool: &rayon::ThreadPool,
+) -> Result<obscura::texture::TextureBake, Failure> {
+    let texture_options = TextureOptions {
+        width: size,
+        height: size,
+        dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
+    };
+    let bar = Bar::new("texture", args.quiet);
+    let bake = pool
+        .install(|| {
+            obscura::texture::bake_texture(mesh, options, &texture_options, &|d, n| {
+                bar.update(d, n)
+            })
+        })
+        .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
+    bar.finish();
+    let outside = bake.counts.corners_outside_unit_square;
+    if outside > 0 && !args.quiet {
+        eprintln!(
+            "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
+             [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
+             stand in there)",
+            args.input.display()
+        );
+    }
+    Ok(bake)
+}
+
+/// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
+fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
+    if args.texture.is_none() {
+        return Ok(None);
+    }
+    if let Some(p) = &args.texture_out {
+        return Ok(Some(p.clone()));
+    }
+    let stem = args
+        .output
+        .as_ref()
+        .and_then(|o| o.file_stem().map(|s| (o, s.to_string_lossy().into_owned())));
+    match stem {
+        Some((o, stem)) => Ok(Some(o.with_file_name(format!("{stem}_ao.png")))),
+        None => Err(Failure::input(
+            "--texture needs --texture-out FILE.png or -o (the PNG is then written beside it)",
+        )),
+    }
+}
+
 /// Output paths must have a known extension and must not be the input.
 fn check_outputs(args: &BakeArgs) -> Result<(), Failure> {
     if let Some(o) = &args.output {
         match OutputFormat::from_path(o) {
-            Some(OutputFormat::Ply) | Some(OutputFormat::Obj) => {}
+            Some(
+                OutputFormat::Ply | OutputFormat::Obj | OutputFormat::Glb | OutputFormat::Gltf,
+            ) => {}
             _ => {
                 return Err(Failure::input(format!(
-                    "{}: unknown output extension (expected .ply or .obj; use --raw for .f32)",
+                    "{}: unknown output extension (expected .ply, .obj, .glb or .gltf; use \
+                     --raw for .f32)",
                     o.display()
                 )))
             }
         }
     }
-    let outputs = [&args.output, &args.raw, &args.report];
+    let texture = texture_path(args)?;
+    if let Some(t) = &texture {
+        let png = t
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        if !png {
+            return Err(Failure::input(format!(
+                "{}: the texture is written as PNG; give it the extension .png",
+                t.display()
+            )));
+        }
+    }
+    let outputs = [&args.output, &args.raw, &args.report, &texture];
     for (i, p) in outputs.iter().enumerate() {
         let Some(p) = p else { continue };
         if same_file(p, &args.input) {

@@ -69,10 +69,14 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(short = 'o', long = "output", value_name = "FILE.png")]
     pub output: PathBuf,
-    /// Per-vertex AO to shade with: raw .f32, or our .ply/.obj output. Default: the input's own
-    /// `ao` values when it is our .ply/.obj output.
+    /// Per-vertex AO to shade with: raw .f32, or our .ply/.obj/.glb/.gltf output. Default: the
+    /// input's own `ao` values when it is our .ply/.obj/.glb/.gltf output.
     #[arg(long, value_name = "FILE")]
     pub ao: Option<PathBuf>,
+    /// An AO texture (PNG, e.g. from `bake --texture`) to shade with instead, over the mesh's
+    /// texture coordinates (read bilinearly at each pixel's UV).
+    #[arg(long, value_name = "FILE.png", conflicts_with = "ao")]
+    pub texture: Option<PathBuf>,
     /// `ao` (gray = accessibility), `diffuse` (Lambert), or `ao-diffuse` (their product).
     #[arg(long, default_value = "ao", value_parser = ["ao", "diffuse", "ao-diffuse"])]
     pub shading: String,
@@ -136,7 +140,9 @@ pub struct BakeArgs {
     pub input: PathBuf,
 
     /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float
-    /// `ao` property) or .obj (`v x y z r g b`). Written atomically; never the input.
+    /// `ao` property), .obj (`v x y z r g b`), or .glb / .gltf (COLOR_0 gray and a float `_AO`
+    /// attribute; with --texture the PNG as the material's occlusionTexture instead of
+    /// COLOR_0). Written atomically; never the input.
     #[arg(short = 'o', long = "output", value_name = "OUTPUT")]
     pub output: Option<PathBuf>,
 
@@ -208,6 +214,21 @@ pub struct BakeArgs {
     /// Refuse meshes with more vertices than this (protects against huge or hostile files).
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
+
+    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's own texture
+    /// coordinates (OBJ vt / glTF TEXCOORD_0; no UV atlas is generated), with the same method,
+    /// range and passes, and write it as an 8-bit gray PNG (see --texture-out).
+    #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub texture: Option<u32>,
+
+    /// The texture's PNG. Default: beside -o, named <-o's stem>_ao.png.
+    #[arg(long, value_name = "FILE.png", requires = "texture")]
+    pub texture_out: Option<PathBuf>,
+
+    /// Texels to grow the texture past the UV islands' borders (a bake margin, so filtering
+    /// and mipmaps do not pull in the background). Default 16.
+    #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
+    pub dilate: Option<u32>,
 
     /// No progress bar and no summary line.
     #[arg(short, long)]

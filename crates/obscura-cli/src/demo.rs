@@ -67,7 +67,23 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
         "ao-diffuse" => Shading::AoTimesDiffuse,
         _ => Shading::Ao,
     };
+    let texture = match &args.texture {
+        Some(p) => Some(
+            obscura::texture::Texture::read_png(p).map_err(|e| Failure::input(e.to_string()))?,
+        ),
+        None => None,
+    };
+    let uv_triangles = match &texture {
+        Some(_) => Some(obscura::texture::uv_triangles(&m).ok_or_else(|| {
+            Failure::input(format!(
+                "{}: --texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0)",
+                args.input.display()
+            ))
+        })?),
+        None => None,
+    };
     let values = match &args.ao {
+        _ if texture.is_some() => None,
         Some(p) => {
             Some(obscura::output::read_values(p).map_err(|e| Failure::input(e.to_string()))?)
         }
@@ -96,17 +112,17 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
     } else {
         Camera::default_fit(&m.positions, aspect)
     };
-    let image = draw::render(
-        &m,
-        values.as_deref(),
-        &RenderOptions {
-            shading,
-            width: args.width,
-            height: args.height,
-            camera: Some(camera),
-            ..RenderOptions::default()
-        },
-    );
+    let options = RenderOptions {
+        shading,
+        width: args.width,
+        height: args.height,
+        camera: Some(camera),
+        ..RenderOptions::default()
+    };
+    let image = match (&texture, &uv_triangles) {
+        (Some(texture), Some(triangles)) => draw::render_textured(&m, texture, triangles, &options),
+        _ => draw::render(&m, values.as_deref(), &options),
+    };
     image
         .write_png(&args.output)
         .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", args.output.display())))

@@ -32,3 +32,4 @@ pub mod output;
 pub mod paper;
 pub mod render;
 pub mod solver;
+pub mod texture;

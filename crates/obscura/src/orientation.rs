@@ -101,6 +101,9 @@ pub fn flip(mesh: &mut Mesh) {
         );
         // Keep the first corner first (the fan's apex) and reverse the rest.
         mesh.polygons[a + 1..b].reverse();
+        if let Some(uvs) = mesh.corner_uvs.as_mut().and_then(|u| u.get_mut(a + 1..b)) {
+            uvs.reverse(); // the UVs stay with their corners
+        }
     }
 }
 
@@ -145,6 +148,18 @@ mod tests {
         assert_eq!(analyze(&m).verdict, Verdict::Outward);
         assert_eq!(m.face_count(), faces);
         m.validate().unwrap();
+    }
+
+    #[test]
+    fn flipping_keeps_each_texture_coordinate_with_its_corner() {
+        let mut m = cube(false);
+        // UV of a corner = a code of its vertex, so the pairing is easy to check.
+        m.corner_uvs = Some(m.polygons.iter().map(|&v| [v as f32, 0.5]).collect());
+        flip(&mut m);
+        m.validate().unwrap();
+        for (&v, uv) in m.polygons.iter().zip(m.corner_uvs.as_ref().unwrap()) {
+            assert_eq!(uv[0], v as f32);
+        }
     }
 
     #[test]

@@ -32,6 +32,12 @@
 //! specification says, so that the faces keep their front sides. Triangles with a repeated
 //! index are counted in `info.dropped_degenerate_triangles` and not added.
 //!
+//! Texture coordinates: when every triangle primitive read has a `TEXCOORD_0` (`VEC2` of
+//! `FLOAT`, or of normalized `UNSIGNED_BYTE` / `UNSIGNED_SHORT`) with one value per vertex,
+//! they become [`Mesh::corner_uvs`] (per corner, as they are: glTF's convention is the
+//! mesh's). Otherwise, or when one cannot be read, `corner_uvs` is `None`; this never fails a
+//! load, since vertex AO does not need them.
+//!
 //! Refused: buffer URIs that could leave the input's folder (absolute paths, `..`, any scheme
 //! but `data:`, drive letters, backslashes, and, after resolving symbolic links, anything not
 //! under the folder); sparse accessors and accessors without a buffer view; a node hierarchy
@@ -78,10 +84,20 @@ pub fn parse(
             loaded: doc.buffers.iter().map(|_| None).collect(),
         },
         doc: &doc,
+        uvs: Some(Vec::new()),
     };
     for (mesh_index, world) in instances(&doc, path)? {
         reader.append_mesh(&mut mesh, mesh_index, &world)?;
     }
+    mesh.corner_uvs = reader
+        .uvs
+        .filter(|uvs| uvs.len() == mesh.positions.len() && !mesh.polygons.is_empty())
+        .and_then(|uvs| {
+            mesh.polygons
+                .iter()
+                .map(|&i| uvs.get(i as usize).copied())
+                .collect()
+        });
     Ok(mesh)
 }
 
@@ -825,6 +841,8 @@ struct Reader<'a> {
     options: &'a LoadOptions,
     doc: &'a Root,
     buffers: Buffers<'a>,
+    /// `TEXCOORD_0` of every vertex read so far, or `None` once a primitive had none.
+    uvs: Option<Vec<[f32; 2]>>,
 }
 
 impl<'a> Reader<'a> {
@@ -889,6 +907,11 @@ impl<'a> Reader<'a> {
         }
         let vertex_count = self.read_positions(position_accessor, world, &mut mesh.positions)?;
         debug_assert_eq!(mesh.positions.len(), base + vertex_count);
+        if let Some(mut uvs) = self.uvs.take() {
+            if self.read_uvs(primitive, vertex_count, &mut uvs).is_some() {
+                self.uvs = Some(uvs);
+            }
+        }
 
         let indices: Vec<u32> = match primitive.indices {
             Some(a) => self.read_indices(a, vertex_count)?,
@@ -1096,6 +1119,42 @@ impl<'a> Reader<'a> {
             out.push(p);
         }
         Ok(elements.count)
+    }
+
+    /// Appends the primitive's `TEXCOORD_0` (one per vertex) to `out`; `None` if it has none or
+    /// it cannot be read (`out` is then abandoned by the caller).
+    fn read_uvs(
+        &mut self,
+        primitive: &Primitive,
+        vertex_count: usize,
+        out: &mut Vec<[f32; 2]>,
+    ) -> Option<()> {
+        let &i = primitive.attributes.get("TEXCOORD_0")?;
+        let accessor = self.accessor(i).ok()?;
+        let readable = match accessor.component_type {
+            FLOAT => true,
+            UNSIGNED_BYTE | UNSIGNED_SHORT => accessor.normalized,
+            _ => false,
+        };
+        if accessor.kind != "VEC2" || !readable || accessor.count != vertex_count as u64 {
+            return None;
+        }
+        let elements = self.elements(i).ok()?;
+        let component = elements.size / 2;
+        out.reserve(elements.count);
+        for k in 0..elements.count {
+            let e = elements.element(k)?;
+            let c = |axis: usize| {
+                let b = e.get(axis * component..).unwrap_or_default();
+                read_component(b, elements.component_type, elements.normalized) as f32
+            };
+            let uv = [c(0), c(1)];
+            if !uv.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            out.push(uv);
+        }
+        Some(())
     }
 
     /// Reads index accessor `i`, checking every index against `vertex_count`.
@@ -2068,6 +2127,109 @@ mod tests {
         // Non-normalized bytes are plain integers.
         assert_close(mesh.positions[3], [-127.0, 0.0, 0.0]);
         assert_close(mesh.positions[5], [0.0, 2.0, 0.0]);
+    }
+
+    /// The quad of [`quad_doc`] with a `TEXCOORD_0` accessor of the given component type.
+    fn quad_with_uvs(component_type: u32, normalized: bool) -> Doc {
+        let uv = [[0.0f32, 0.0], [1.0, 0.0], [1.0, 0.5], [0.0, 0.25]];
+        let mut d = Doc::default();
+        let bytes: Vec<u8> = match component_type {
+            FLOAT => uv.iter().flatten().flat_map(|c| c.to_le_bytes()).collect(),
+            UNSIGNED_SHORT => uv
+                .iter()
+                .flatten()
+                .flat_map(|&c| ((c * 65535.0).round() as u16).to_le_bytes())
+                .collect(),
+            // Bytes: each VEC2 padded to 4 (vertex attributes are 4-byte aligned).
+            _ => uv
+                .iter()
+                .flat_map(|c| {
+                    [
+                        (c[0] * 255.0).round() as u8,
+                        (c[1] * 255.0).round() as u8,
+                        0,
+                        0,
+                    ]
+                })
+                .collect(),
+        };
+        let stride = (component_type == UNSIGNED_BYTE).then_some(4);
+        let v = d.view(&bytes, stride);
+        let t = d.accessor(v, component_type, "VEC2", 4);
+        if normalized {
+            d.accessors[t]["normalized"] = json!(true);
+        }
+        let p = d.positions(&QUAD);
+        let i = d.indices(&[0, 1, 2, 0, 2, 3], UNSIGNED_SHORT);
+        d.mesh(json!([{"attributes": {"POSITION": p, "TEXCOORD_0": t}, "indices": i}]));
+        let n = d.node(json!({"mesh": 0}));
+        d.scenes.push(json!({"nodes": [n]}));
+        d
+    }
+
+    #[test]
+    fn texcoord_0_becomes_corner_uvs_for_float_and_normalized_integers() {
+        for (ct, tol) in [(FLOAT, 0.0), (UNSIGNED_SHORT, 1e-4), (UNSIGNED_BYTE, 3e-3)] {
+            let mesh = parse_doc(&quad_with_uvs(ct, true)).unwrap();
+            let uvs = mesh.corner_uvs.clone().expect("corner uvs");
+            mesh.validate().unwrap();
+            let expect = [
+                [0.0f32, 0.0],
+                [1.0, 0.0],
+                [1.0, 0.5],
+                [0.0, 0.0],
+                [1.0, 0.5],
+                [0.0, 0.25],
+            ];
+            assert_eq!(uvs.len(), 6);
+            for (a, b) in uvs.iter().zip(expect) {
+                assert!(
+                    (a[0] - b[0]).abs() <= tol && (a[1] - b[1]).abs() <= tol,
+                    "{ct}: {a:?} vs {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn uvs_follow_their_vertices_when_a_mirror_reverses_the_winding() {
+        let mut d = quad_with_uvs(FLOAT, false);
+        d.nodes[0]["scale"] = json!([-1.0, 1.0, 1.0]);
+        let mesh = parse_doc(&d).unwrap();
+        let uvs = mesh.corner_uvs.unwrap();
+        let per_vertex = [[0.0f32, 0.0], [1.0, 0.0], [1.0, 0.5], [0.0, 0.25]];
+        for (&v, uv) in mesh.polygons.iter().zip(&uvs) {
+            assert_eq!(*uv, per_vertex[v as usize]);
+        }
+    }
+
+    #[test]
+    fn unusable_or_partial_texcoords_give_none_and_still_load() {
+        // Non-normalized integers, a wrong type, a wrong count, a range past the view.
+        let mut cases = vec![quad_with_uvs(UNSIGNED_SHORT, false)];
+        let mut d = quad_with_uvs(FLOAT, false);
+        d.accessors[0]["type"] = json!("VEC3");
+        cases.push(d);
+        let mut d = quad_with_uvs(FLOAT, false);
+        d.accessors[0]["count"] = json!(3);
+        cases.push(d);
+        let mut d = quad_with_uvs(FLOAT, false);
+        d.accessors[0]["byteOffset"] = json!(16);
+        cases.push(d);
+        // A second primitive without TEXCOORD_0.
+        let mut d = quad_with_uvs(FLOAT, false);
+        d.meshes[0]["primitives"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"attributes": {"POSITION": 1}, "indices": 2}));
+        cases.push(d);
+        for (k, d) in cases.iter().enumerate() {
+            let mesh = parse_doc(d).unwrap_or_else(|e| panic!("case {k}: {e}"));
+            assert_eq!(mesh.corner_uvs, None, "case {k}");
+            assert!(mesh.triangles.len() >= 2);
+        }
+        // Without any TEXCOORD_0 at all.
+        assert_eq!(parse_doc(&quad_doc()).unwrap().corner_uvs, None);
     }
 
     #[test]

@@ -30,6 +30,20 @@ pub struct Mesh {
     pub polygons: Vec<u32>,
     pub polygon_starts: Vec<u32>,
     pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates per face corner, parallel to `polygons` (`corner_uvs[i]` belongs to
+    /// corner `polygons[i]`), so a vertex may have different UVs in different faces (a seam).
+    ///
+    /// Convention: glTF's: `u` to the right, `v` downwards, `(0, 0)` the top-left corner of the
+    /// image (the first row of a PNG). The OBJ loader converts `vt` (whose `v` points up) with
+    /// `v = 1 − vt_v`; glTF's `TEXCOORD_0` is kept as it is.
+    ///
+    /// `Some` only when *every* face corner has a usable coordinate: in OBJ every corner names
+    /// an existing, finite `vt` (the `t` of `i/t` or `i/t/n`); in glTF every triangle
+    /// primitive has a readable `TEXCOORD_0`. Otherwise `None`: texture coordinates are not
+    /// needed for vertex AO, so their absence or their problems never fail a load.
+    /// [`Mesh::from_polygons`] and [`Mesh::push_polygon`] leave it alone (`None` for a new
+    /// mesh); code that adds faces to a mesh with UVs must extend it too.
+    pub corner_uvs: Option<Vec<[f32; 2]>>,
     /// What the loader noticed on the way (format, dropped triangles, welded vertices).
     pub info: LoadInfo,
 }
@@ -334,6 +348,18 @@ impl Mesh {
             }
             if self.polygons.iter().any(|&i| i as usize >= n) {
                 return Err("a polygon has an index out of range".into());
+            }
+        }
+        if let Some(uvs) = &self.corner_uvs {
+            if uvs.len() != self.polygons.len() {
+                return Err(format!(
+                    "corner_uvs has {} entries for {} face corners",
+                    uvs.len(),
+                    self.polygons.len()
+                ));
+            }
+            if !uvs.iter().flatten().all(|c| c.is_finite()) {
+                return Err("a texture coordinate is not finite".into());
             }
         }
         Ok(())

@@ -1,4 +1,4 @@
-//! Wavefront OBJ reader: `v` and `f` statements, everything else ignored.
+//! Wavefront OBJ reader: `v`, `vt` and `f` statements, everything else ignored.
 //!
 //! Written by hand rather than with `tobj` because we need exactly the file's vertex order (tobj
 //! re-indexes per material and model unless told otherwise), errors with line numbers, and
@@ -8,6 +8,12 @@
 //! read so far); n-gons (fan-triangulated from the first corner); CRLF line ends; `#` comments;
 //! an optional `w` and vertex colours after `x y z`. Positive indices may refer to vertices that
 //! appear later in the file (some exporters do this); they are checked once the file is read.
+//!
+//! Texture coordinates: `vt u [v [w]]` (v defaults to 0) and the `t` of `i/t` and `i/t/n`
+//! corners (negative `t` counts back from the `vt` read so far) become [`Mesh::corner_uvs`],
+//! with `v` flipped to glTF's downward convention. They are optional data: a face without `t`,
+//! a `t` naming no `vt`, or a `vt` that does not parse leaves `corner_uvs` `None` instead of
+//! failing the load.
 
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
 use std::path::Path;
@@ -21,6 +27,10 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
     // that may still be out of range (checked at the end for forward references).
     let mut corners: Vec<i64> = Vec::new();
     let mut faces: Vec<(usize, usize)> = Vec::new();
+    // Texture coordinates as read (NaN for a `vt` that does not parse) and, per corner, its
+    // resolved 0-based `vt` index (`None`: no usable `t`).
+    let mut texcoords: Vec<[f32; 2]> = Vec::new();
+    let mut corner_texcoords: Vec<Option<i64>> = Vec::new();
     let mut saw_statement = false;
 
     for (line_no, raw) in bytes.split(|&b| b == b'\n').enumerate() {
@@ -70,10 +80,26 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
                 }
                 positions.push(p);
             }
+            b"vt" => {
+                let mut coordinate = |default: f64| match tokens.next() {
+                    None => default,
+                    Some(t) => parse_f64(t).unwrap_or(f64::NAN),
+                };
+                let u = coordinate(f64::NAN);
+                let v = coordinate(0.0);
+                texcoords.push([u as f32, (1.0 - v) as f32]);
+            }
             b"f" | b"fo" => {
                 let start = corners.len();
                 for tok in tokens {
-                    let index_part = tok.split(|&b| b == b'/').next().unwrap_or(tok);
+                    let mut parts = tok.split(|&b| b == b'/');
+                    let index_part = parts.next().unwrap_or(tok);
+                    corner_texcoords.push(
+                        parts
+                            .next()
+                            .and_then(parse_i64)
+                            .and_then(|t| resolve_texcoord(t, texcoords.len())),
+                    );
                     let idx = parse_i64(index_part).ok_or_else(|| {
                         err(
                             line_no,
@@ -158,7 +184,26 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
         }
         mesh.push_polygon(&poly);
     }
+    debug_assert_eq!(corner_texcoords.len(), mesh.polygons.len());
+    mesh.corner_uvs = corner_texcoords
+        .iter()
+        .map(|t| {
+            let uv = *texcoords.get(usize::try_from((*t)?).ok()?)?;
+            uv.iter().all(|c| c.is_finite()).then_some(uv)
+        })
+        .collect::<Option<Vec<_>>>()
+        .filter(|uvs| !uvs.is_empty());
     Ok(mesh)
+}
+
+/// A `vt` reference as a 0-based index: positive from the start, negative back from the
+/// `vt_so_far` read so far (possibly out of range, checked at the end); `None` for 0.
+fn resolve_texcoord(t: i64, vt_so_far: usize) -> Option<i64> {
+    match t {
+        0 => None,
+        t if t > 0 => Some(t - 1),
+        t => Some(vt_so_far as i64 + t).filter(|&r| r >= 0),
+    }
 }
 
 /// The statement part of a line: without `#...` and without a trailing `\r`.
@@ -193,6 +238,70 @@ mod tests {
         assert_eq!(m.positions.len(), 4);
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(m.face_count(), 2);
+    }
+
+    #[test]
+    fn texture_coordinates_follow_the_corners_with_v_flipped() {
+        let m = load(
+            b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0.25\n\
+              f 1/1 2/2 3/3\nf 1/1/1 3/3/1 4/4/1\n",
+        )
+        .unwrap();
+        assert_eq!(
+            m.corner_uvs,
+            Some(vec![
+                [0.0, 1.0],
+                [1.0, 1.0],
+                [1.0, 0.0],
+                [0.0, 1.0],
+                [1.0, 0.0],
+                [0.25, 1.0]
+            ])
+        );
+        m.validate().unwrap();
+    }
+
+    #[test]
+    fn negative_texture_indices_count_back_from_the_vt_read_so_far() {
+        let m =
+            load(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 0.5 0\nf 1/-2 2/-1 3/-1\nvt 0.75 0.5\n")
+                .unwrap();
+        assert_eq!(m.corner_uvs, Some(vec![[0.0, 1.0], [0.5, 1.0], [0.5, 1.0]]));
+    }
+
+    #[test]
+    fn a_seam_vertex_keeps_one_uv_per_corner() {
+        // Vertex 1 is used with vt 2 in the first face and vt 3 in the second.
+        let m = load(
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\n\
+              f 1/1 2/2 3/3\nf 2/4 4/4 3/3\n",
+        )
+        .unwrap();
+        let uvs = m.corner_uvs.unwrap();
+        assert_eq!(m.polygons[1], 1);
+        assert_eq!(uvs[1], [1.0, 1.0]);
+        assert_eq!(m.polygons[3], 1);
+        assert_eq!(uvs[3], [0.5, 0.5]);
+    }
+
+    #[test]
+    fn missing_or_bad_texture_coordinates_give_none_not_an_error() {
+        for text in [
+            &b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"[..],
+            // One face without t.
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 2 3\n",
+            // A t past the vt list, t = 0, a t too negative, an unparsable t and vt.
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/5\n",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/0\n",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/-2\n",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/x\n",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 nan\nvt q\nf 1/1 2/1 3/2\n",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt\nf 1/1 2/1 3/1\n",
+        ] {
+            let m = load(text).unwrap();
+            assert_eq!(m.corner_uvs, None, "{}", String::from_utf8_lossy(text));
+            assert_eq!(m.triangles.len(), m.face_count());
+        }
     }
 
     #[test]

@@ -1,4 +1,5 @@
-//! Writing results: per-vertex AO as PLY, OBJ or raw f32, and the JSON report.
+//! Writing results: per-vertex AO as PLY, OBJ, glTF/GLB ([`gltf`]) or raw f32, and the JSON
+//! report.
 //!
 //! Every file is written atomically: into a temporary file in the target's folder, flushed and
 //! fsynced, then renamed over the target. A failed write leaves no file behind, and a reader
@@ -7,6 +8,7 @@
 //! Values are accessibility in [0, 1] in input vertex order; NaN (vertices without an element)
 //! is written as NaN in raw and `ao` outputs, and as gray 255 (open) in vertex colours.
 
+pub mod gltf;
 pub mod report;
 
 use crate::mesh::Mesh;
@@ -52,6 +54,10 @@ pub enum OutputFormat {
     Ply,
     Obj,
     Raw,
+    /// `.glb`: binary glTF (see [`gltf`]).
+    Glb,
+    /// `.gltf`: self-contained glTF JSON (see [`gltf`]).
+    Gltf,
 }
 
 impl OutputFormat {
@@ -61,6 +67,8 @@ impl OutputFormat {
             "ply" => Some(OutputFormat::Ply),
             "obj" => Some(OutputFormat::Obj),
             "f32" | "raw" => Some(OutputFormat::Raw),
+            "glb" => Some(OutputFormat::Glb),
+            "gltf" => Some(OutputFormat::Gltf),
             _ => None,
         }
     }
@@ -141,18 +149,31 @@ pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<
     Ok(())
 }
 
-/// Writes `values` for `mesh` to `path` in the format its extension names.
+/// Writes `values` for `mesh` to `path` in the format its extension names (glTF with
+/// per-vertex AO only; for a texture see [`gltf::write_file`]).
 pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
     let format = OutputFormat::from_path(path).ok_or_else(|| {
         io::Error::new(
             io::ErrorKind::InvalidInput,
-            "unknown output extension (expected .ply, .obj or .f32)",
+            "unknown output extension (expected .ply, .obj, .glb, .gltf or .f32)",
         )
     })?;
     write_atomic(path, |w| match format {
         OutputFormat::Ply => write_ply(w, mesh, values),
         OutputFormat::Obj => write_obj(w, mesh, values),
         OutputFormat::Raw => write_raw(w, values),
+        OutputFormat::Glb | OutputFormat::Gltf => {
+            let container = match format {
+                OutputFormat::Glb => gltf::Container::Glb,
+                _ => gltf::Container::Embedded,
+            };
+            let name = path.file_stem().and_then(|s| s.to_str());
+            let options = gltf::GltfOptions {
+                name,
+                ..gltf::GltfOptions::default()
+            };
+            w.write_all(&gltf::encode(mesh, values, container, &options)?)
+        }
     })
 }
 
@@ -175,8 +196,9 @@ pub fn read_raw(path: &Path) -> io::Result<Vec<f32>> {
         .collect())
 }
 
-/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property) or
-/// `.obj` (`v x y z r g b`: the red channel) outputs.
+/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property),
+/// `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO` attribute; this includes
+/// the vertex copies at UV seams after the input's vertices) outputs.
 pub fn read_values(path: &Path) -> io::Result<Vec<f32>> {
     let bad = |m: String| {
         io::Error::new(
@@ -205,7 +227,12 @@ pub fn read_values(path: &Path) -> io::Result<Vec<f32>> {
             Ok(out)
         }
         Some(OutputFormat::Ply) => read_ply_ao(&std::fs::read(path)?).map_err(bad),
-        None => Err(bad("unknown extension (expected .f32, .ply or .obj)".into())),
+        Some(OutputFormat::Glb | OutputFormat::Gltf) => {
+            gltf::read_ao(&std::fs::read(path)?).map_err(bad)
+        }
+        None => Err(bad(
+            "unknown extension (expected .f32, .ply, .obj, .glb or .gltf)".into(),
+        )),
     }
 }
 

@@ -4,7 +4,9 @@
 //! One file per stage, in pipeline order:
 //! - [`camera`]: where the picture is taken from ([`Camera::framing`], [`Camera::default_view`]);
 //! - [`raster`]: triangles → visibility buffer (z-buffer, top-left fill rule, near clipping);
-//! - [`shade`]: visible samples → colours ([`Shading`]: AO, diffuse, AO × diffuse, heat map);
+//! - [`shade`]: visible samples → colours ([`Shading`]: AO, diffuse, AO × diffuse, heat map),
+//!   the value coming from per-vertex values ([`render`]) or from an AO texture over the mesh's
+//!   UVs ([`render_textured`]);
 //! - [`colormap`]: values → colours (diverging for signed errors, sequential for magnitudes);
 //! - [`image`]: the RGB8 [`Image`] and PNG output;
 //! - [`overlay`]: text labels and colour bars drawn on a finished image.
@@ -38,6 +40,7 @@ pub use image::Image;
 pub use shade::Shading;
 
 use crate::mesh::Mesh;
+use crate::texture::{Texture, UvTriangle};
 use rayon::prelude::*;
 
 /// What is behind the mesh.
@@ -143,6 +146,33 @@ pub fn render_mesh(
 
 /// Renders `mesh` as `options` say (see [`render_mesh`]).
 pub fn render(mesh: &Mesh, values: Option<&[f32]>, options: &RenderOptions) -> Image {
+    let surface = shade::Surface::new(&mesh.positions, &mesh.triangles, values);
+    render_surface(&mesh.positions, &surface, options)
+}
+
+/// Renders `mesh` shaded by an AO `texture` instead of per-vertex values: every visible sample
+/// reads the texture bilinearly (clamped to the edge) at its UV, interpolated
+/// perspective-correctly across its triangle. The triangles drawn are `triangles` (usually
+/// [`crate::texture::uv_triangles`] of `mesh`; the same set as `mesh.triangles`). The value
+/// modes ([`Shading::Ao`], [`Shading::AoTimesDiffuse`], [`Shading::Scalar`]) use the texture;
+/// [`Shading::Diffuse`] ignores it. Never panics: bad triangles are skipped.
+pub fn render_textured(
+    mesh: &Mesh,
+    texture: &Texture,
+    triangles: &[UvTriangle],
+    options: &RenderOptions,
+) -> Image {
+    let indices: Vec<[u32; 3]> = triangles.iter().map(|t| t.vertices).collect();
+    let mut surface = shade::Surface::new(&mesh.positions, &indices, None);
+    surface.texture = Some((texture, triangles.iter().map(|t| t.uvs).collect()));
+    render_surface(&mesh.positions, &surface, options)
+}
+
+fn render_surface(
+    positions: &[[f64; 3]],
+    surface: &shade::Surface<'_>,
+    options: &RenderOptions,
+) -> Image {
     let image = Image::new(options.width, options.height, [0; 3]);
     let (width, height) = (image.width(), image.height());
     let mut ss = options.supersampling.clamp(1, 4);
@@ -152,16 +182,15 @@ pub fn render(mesh: &Mesh, values: Option<&[f32]>, options: &RenderOptions) -> I
     let aspect = width as f64 / height as f64;
     let camera = match options.camera {
         Some(c) => c.with_aspect(aspect),
-        None => Camera::default_fit(&mesh.positions, aspect),
+        None => Camera::default_fit(positions, aspect),
     };
     let vis = raster::rasterize(
-        &mesh.positions,
-        &mesh.triangles,
+        positions,
+        surface.triangles,
         &camera,
         width * ss,
         height * ss,
     );
-    let surface = shade::Surface::new(&mesh.positions, &mesh.triangles, values);
     let view = camera.view();
     let light = shade::Light::for_view(&view);
 
@@ -187,14 +216,7 @@ pub fn render(mesh: &Mesh, values: Option<&[f32]>, options: &RenderOptions) -> I
                         let c = if tri == raster::NO_TRIANGLE {
                             bg
                         } else {
-                            shade::shade(
-                                &surface,
-                                &options.shading,
-                                &view,
-                                &light,
-                                tri,
-                                vis.bary[i],
-                            )
+                            shade::shade(surface, &options.shading, &view, &light, tri, vis.bary[i])
                         };
                         for k in 0..3 {
                             acc[k] += c[k];
@@ -304,6 +326,33 @@ mod tests {
         assert_eq!(short.get(20, 20), Some(colormap::NAN_COLOR));
         let none = render(&mesh, None, &options(Shading::Ao, cam, 1));
         assert_eq!(none.get(20, 20), Some(colormap::NAN_COLOR));
+    }
+
+    #[test]
+    fn textured_ao_reads_the_texture_at_the_interpolated_uv() {
+        // The square's UVs map it onto the whole 2 × 1 texture [0.2 | 0.8]; the camera shows
+        // the left half of the square dark and the right half light (x right, v down = y up).
+        let (mesh, cam) = square_scene();
+        let tris = [[0u32, 1, 2], [0, 2, 3]];
+        let uv = [[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+        let triangles: Vec<UvTriangle> = tris
+            .iter()
+            .map(|t| UvTriangle {
+                vertices: *t,
+                uvs: t.map(|i| uv[i as usize]),
+            })
+            .collect();
+        let texture = Texture::from_values(2, 1, vec![0.2, 0.8]).unwrap();
+        let img = render_textured(&mesh, &texture, &triangles, &options(Shading::Ao, cam, 1));
+        // Pixel columns 10..30 cover u ∈ [0, 1]: u < ¼ reads 0.2, u > ¾ reads 0.8, linear between.
+        assert_eq!(img.get(11, 20), Some([51; 3]));
+        assert_eq!(img.get(28, 20), Some([204; 3]));
+        // Column 20's centre is at u = 0.525: 0.2 + 0.6 · (2 · 0.525 − ½) = 0.53 → 135.
+        assert_eq!(img.get(20, 20), Some([135; 3]));
+        assert_eq!(img.get(5, 20), Some([0; 3]));
+        // The per-vertex path is unchanged: without values it draws the NaN gray.
+        let plain = render(&mesh, None, &options(Shading::Ao, cam, 1));
+        assert_eq!(plain.get(20, 20), Some(colormap::NAN_COLOR));
     }
 
     #[test]

@@ -12,10 +12,13 @@
 //! - Per-vertex values are interpolated with the same barycentrics. A triangle touching a NaN
 //!   value (or a vertex beyond the end of `values`) is drawn in [`NAN_COLOR`]: exactly that in
 //!   [`Shading::Ao`], under the mode's light in the lit modes.
+//! - With a texture instead (see [`super::render_textured`]), the value is the texture read
+//!   bilinearly at the UV interpolated with the same (perspective-correct) barycentrics.
 
 use super::camera::View;
 use super::colormap::{Colormap, NAN_COLOR};
 use super::vector::{cross, dot, normalize, sub, V3};
+use crate::texture::Texture;
 
 /// How a visible surface is coloured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +48,9 @@ pub(crate) struct Surface<'a> {
     pub triangles: &'a [[u32; 3]],
     pub normals: Vec<V3>,
     pub values: Option<&'a [f32]>,
+    /// A texture and each triangle's corner UVs (parallel to `triangles`); when set, values
+    /// come from it instead of `values`.
+    pub texture: Option<(&'a Texture, Vec<[[f32; 2]; 3]>)>,
 }
 
 impl<'a> Surface<'a> {
@@ -58,6 +64,7 @@ impl<'a> Surface<'a> {
             triangles,
             normals: vertex_normals(positions, triangles),
             values,
+            texture: None,
         }
     }
 }
@@ -148,6 +155,15 @@ pub(crate) fn shade(
     let radiance = AMBIENT + (1.0 - AMBIENT) * lambert;
 
     let value = || -> f32 {
+        if let Some((texture, uvs)) = &surface.texture {
+            let Some(uv) = uvs.get(tri as usize) else {
+                return f32::NAN;
+            };
+            let at = |a: usize| {
+                (w[0] * uv[0][a] as f64 + w[1] * uv[1][a] as f64 + w[2] * uv[2][a] as f64) as f32
+            };
+            return texture.sample_bilinear([at(0), at(1)]);
+        }
         let Some(values) = surface.values else {
             return f32::NAN;
         };

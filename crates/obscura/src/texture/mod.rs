@@ -1,0 +1,640 @@
+//! Texture (lightmap) baking: accessibility per texel of a mesh's UV layout instead of per vertex.
+//!
+//! The pipeline, one file per stage:
+//! 1. [`uv_triangles`]: the faces' fan triangles with their corner UVs ([`Mesh::corner_uvs`]);
+//! 2. [`raster`]: which texels each UV triangle covers (conservatively) and where on the
+//!    triangle each texel samples the surface;
+//! 3. here: texel samples → surface points (barycentric on the 3D triangle) and normals
+//!    (barycentric mix of obscura's vertex normals, see [`crate::element`]; the face normal
+//!    where a vertex has none), evaluated as free receivers by [`solver::bake_receivers`] with
+//!    the bake's own options (method, range, passes: the same sums as a vertex bake);
+//! 4. [`dilate`]: the values grown past the island borders (a "bake margin"), the texels that
+//!    remain empty set to the mean of the baked ones;
+//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white).
+//!
+//! Texture coordinates must come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`); no atlas is
+//! generated. UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
+//! `(u·W, v·H)` in a `W × H` texture whose texel `(x, y)` is the square `[x, x+1] × [y, y+1]`,
+//! row 0 at the top. Parts of the layout outside `[0, 1]²` are not baked (the glTF sampler we
+//! write clamps to the edge, see [`crate::output::gltf`]).
+
+pub mod dilate;
+pub mod raster;
+
+use crate::element::Elements;
+use crate::mesh::Mesh;
+use crate::output::write_atomic;
+use crate::solver::{self, BakeError, BakeOptions, BakeStats, Progress};
+use std::io;
+use std::path::Path;
+
+/// One computation triangle with the texture coordinates of its corners.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTriangle {
+    /// Vertex indices, in the face's winding.
+    pub vertices: [u32; 3],
+    /// `uvs[k]` belongs to `vertices[k]` (glTF convention, v down).
+    pub uvs: [[f32; 2]; 3],
+}
+
+/// The fan triangles of every face with their corner UVs, or `None` when the mesh has no
+/// [`Mesh::corner_uvs`]. Faces are fanned from their first corner and triangles with a repeated
+/// index dropped, exactly as [`Mesh::push_polygon`] does, so the triangles are those of
+/// `mesh.triangles` (as a set: their order can differ, e.g. after
+/// [`crate::orientation::flip`]).
+pub fn uv_triangles(mesh: &Mesh) -> Option<Vec<UvTriangle>> {
+    let uvs = mesh.corner_uvs.as_ref()?;
+    if uvs.len() != mesh.polygons.len() {
+        debug_assert!(false, "corner_uvs is not parallel to polygons");
+        return None;
+    }
+    let mut out = Vec::with_capacity(mesh.triangles.len());
+    for w in mesh.polygon_starts.windows(2) {
+        let (a, b) = (w[0] as usize, w[1] as usize);
+        let (Some(face), Some(face_uvs)) = (mesh.polygons.get(a..b), uvs.get(a..b)) else {
+            continue;
+        };
+        for k in 1..face.len().saturating_sub(1) {
+            let v = [face[0], face[k], face[k + 1]];
+            if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
+                continue;
+            }
+            out.push(UvTriangle {
+                vertices: v,
+                uvs: [face_uvs[0], face_uvs[k], face_uvs[k + 1]],
+            });
+        }
+    }
+    Some(out)
+}
+
+/// What a texel holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Texel {
+    /// Nothing baked or dilated reached it: it holds the background value.
+    Background,
+    /// Its centre lies in a UV triangle: baked at the centre.
+    Inside,
+    /// A UV triangle overlaps it but not its centre: baked at the triangle's closest point.
+    Edge,
+    /// Filled by dilation from its neighbours.
+    Dilated,
+}
+
+impl Texel {
+    /// Baked from the surface (inside or on the edge of an island).
+    pub fn is_baked(self) -> bool {
+        matches!(self, Texel::Inside | Texel::Edge)
+    }
+}
+
+/// A single-channel texture of accessibility values, row-major, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    width: u32,
+    height: u32,
+    values: Vec<f32>,
+    texels: Vec<Texel>,
+}
+
+/// The sample depth of a written PNG.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PngDepth {
+    #[default]
+    Eight,
+    Sixteen,
+}
+
+impl Texture {
+    /// The largest side a texture may have (a 16384² texture is 1 GiB of working memory).
+    pub const MAX_SIDE: u32 = 16_384;
+
+    /// A `width × height` texture of `value`, every texel [`Texel::Background`]; `None` if a
+    /// side is 0 or above [`Texture::MAX_SIDE`].
+    pub fn new(width: u32, height: u32, value: f32) -> Option<Texture> {
+        let ok = (1..=Self::MAX_SIDE).contains(&width) && (1..=Self::MAX_SIDE).contains(&height);
+        let n = width as usize * height as usize;
+        ok.then(|| Texture {
+            width,
+            height,
+            values: vec![value; n],
+            texels: vec![Texel::Background; n],
+        })
+    }
+
+    /// A texture from values (row-major, top row first), every texel marked
+    /// [`Texel::Inside`]; `None` if the sizes disagree or are out of range.
+    pub fn from_values(width: u32, height: u32, values: Vec<f32>) -> Option<Texture> {
+        let mut t = Texture::new(width, height, 0.0)?;
+        if values.len() != t.values.len() {
+            return None;
+        }
+        t.values = values;
+        t.texels.fill(Texel::Inside);
+        Some(t)
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The values, row-major, top row first.
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// What each texel holds, parallel to [`Texture::values`].
+    pub fn texels(&self) -> &[Texel] {
+        &self.texels
+    }
+
+    /// Texel `(x, y)`'s value, or `None` outside the texture.
+    pub fn get(&self, x: u32, y: u32) -> Option<f32> {
+        (x < self.width && y < self.height)
+            .then(|| self.values[y as usize * self.width as usize + x as usize])
+    }
+
+    /// The value at `uv` (glTF convention) by bilinear interpolation between texel centres,
+    /// which sit at `((x + ½)/W, (y + ½)/H)`; beyond the outer centres the edge texels are
+    /// repeated (clamp to edge, as the sampler we write into glTF files). A NaN coordinate
+    /// reads column (or row) 0.
+    pub fn sample_bilinear(&self, uv: [f32; 2]) -> f32 {
+        let axis = |t: f32, n: u32| -> (usize, usize, f32) {
+            let x = (t as f64 * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+            let x = if x.is_finite() { x } else { 0.0 };
+            let i = (x.floor() as usize).min(n as usize - 1);
+            let j = (i + 1).min(n as usize - 1);
+            (i, j, (x - i as f64) as f32)
+        };
+        let (x0, x1, fx) = axis(uv[0], self.width);
+        let (y0, y1, fy) = axis(uv[1], self.height);
+        let w = self.width as usize;
+        let at = |x: usize, y: usize| self.values[y * w + x];
+        let top = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
+        let bottom = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
+        top + fy * (bottom - top)
+    }
+
+    /// The texture as a gray PNG: value `a` → `round(clamp(a, 0, 1) · 255)` (or `· 65535`),
+    /// NaN → white (open), as [`crate::output::gray`] does for vertex colours. Values are
+    /// linear (no sRGB curve), which is what glTF's occlusionTexture expects.
+    pub fn encode_png(&self, depth: PngDepth) -> Vec<u8> {
+        let mut out = Vec::new();
+        // Writing into memory can fail only on invalid parameters, which Texture rules out.
+        if let Err(e) = self.write_png_to(&mut out, depth) {
+            debug_assert!(false, "PNG encoding failed: {e}");
+        }
+        out
+    }
+
+    fn write_png_to(&self, w: &mut impl io::Write, depth: PngDepth) -> io::Result<()> {
+        let mut encoder = png::Encoder::new(w, self.width, self.height);
+        encoder.set_color(png::ColorType::Grayscale);
+        let data: Vec<u8> = match depth {
+            PngDepth::Eight => {
+                encoder.set_depth(png::BitDepth::Eight);
+                self.values
+                    .iter()
+                    .map(|&a| crate::output::gray(a))
+                    .collect()
+            }
+            PngDepth::Sixteen => {
+                encoder.set_depth(png::BitDepth::Sixteen);
+                self.values
+                    .iter()
+                    .flat_map(|&a| {
+                        let g = if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) };
+                        ((g * 65535.0).round() as u16).to_be_bytes()
+                    })
+                    .collect()
+            }
+        };
+        let mut writer = encoder.write_header().map_err(io::Error::other)?;
+        writer.write_image_data(&data).map_err(io::Error::other)?;
+        writer.finish().map_err(io::Error::other)
+    }
+
+    /// Writes [`Texture::encode_png`] to `path` atomically.
+    pub fn write_png(&self, path: &Path, depth: PngDepth) -> io::Result<()> {
+        let bytes = self.encode_png(depth);
+        write_atomic(path, |w| io::Write::write_all(w, &bytes))
+    }
+
+    /// Reads a PNG as a texture: the first channel (gray, or red of RGB/RGBA), scaled to
+    /// [0, 1]; palette images are expanded first. Every texel is marked [`Texel::Inside`].
+    /// Images larger than [`Texture::MAX_SIDE`] are refused before they are decoded.
+    pub fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
+        // The decoder's own limit on its allocations (its default is 64 MiB).
+        let mut decoder = png::Decoder::new_with_limits(bytes, png::Limits { bytes: 1 << 30 });
+        decoder.set_transformations(png::Transformations::EXPAND);
+        let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+        let (w, h) = (reader.info().width, reader.info().height);
+        if !(1..=Self::MAX_SIDE).contains(&w) || !(1..=Self::MAX_SIDE).contains(&h) {
+            return Err(format!(
+                "the image is {w} × {h}; at most {} a side is read",
+                Self::MAX_SIDE
+            ));
+        }
+        let size = reader.output_buffer_size();
+        if size > 1 << 30 {
+            return Err(format!(
+                "the decoded image would take {size} bytes; at most 1 GiB is read"
+            ));
+        }
+        let mut buf = vec![0u8; size];
+        let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+        let channels = frame.color_type.samples();
+        let sixteen = frame.bit_depth == png::BitDepth::Sixteen;
+        let bytes_per_sample = if sixteen { 2 } else { 1 };
+        let mut values = Vec::with_capacity(w as usize * h as usize);
+        for y in 0..h as usize {
+            let row = buf
+                .get(y * frame.line_size..(y + 1) * frame.line_size)
+                .ok_or("truncated image data")?;
+            for x in 0..w as usize {
+                let at = x * channels * bytes_per_sample;
+                let v = if sixteen {
+                    let b = row.get(at..at + 2).ok_or("truncated image data")?;
+                    u16::from_be_bytes([b[0], b[1]]) as f32 / 65535.0
+                } else {
+                    // EXPAND has turned palettes and gray below 8 bits into 8-bit samples.
+                    *row.get(at).ok_or("truncated image data")? as f32 / 255.0
+                };
+                values.push(v);
+            }
+        }
+        Texture::from_values(w, h, values).ok_or_else(|| "inconsistent image size".into())
+    }
+
+    /// Reads a PNG file (see [`Texture::decode_png`]).
+    pub fn read_png(path: &Path) -> io::Result<Texture> {
+        let bytes = std::fs::read(path)?;
+        Texture::decode_png(&bytes).map_err(|m| {
+            io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{}: {m}", path.display()),
+            )
+        })
+    }
+}
+
+/// The size of a texture bake and its margin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TextureOptions {
+    pub width: u32,
+    pub height: u32,
+    /// Dilation passes: how many texels the values are grown past island borders (Blender's
+    /// default bake margin is 16).
+    pub dilate: u32,
+}
+
+impl Default for TextureOptions {
+    fn default() -> Self {
+        TextureOptions {
+            width: 1024,
+            height: 1024,
+            dilate: 16,
+        }
+    }
+}
+
+/// Counts of a texture bake, for reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct TextureCounts {
+    pub texels_inside: usize,
+    pub texels_edge: usize,
+    pub texels_dilated: usize,
+    pub texels_background: usize,
+    /// UV triangles of zero area (they cover no texel).
+    pub degenerate_uv_triangles: usize,
+    /// Triangle corners whose UV lies outside [0, 1]² (the parts of the layout outside the
+    /// texture are not baked).
+    pub corners_outside_unit_square: usize,
+}
+
+/// The result of [`bake_texture`].
+#[derive(Clone, Debug)]
+pub struct TextureBake {
+    pub texture: Texture,
+    /// Of the receiver bake (summed over its chunks).
+    pub stats: BakeStats,
+    pub counts: TextureCounts,
+}
+
+/// Why a texture bake could not run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TextureError {
+    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face (no UV atlas is generated)")]
+    NoTextureCoordinates,
+    #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
+    InvalidSize(u32, u32),
+    #[error(transparent)]
+    Bake(#[from] BakeError),
+}
+
+/// Receivers per call of [`solver::bake_receivers`]: bounds the working memory (≈ 100 bytes a
+/// receiver) for large textures. Fixed, so results do not depend on anything but the inputs.
+const RECEIVER_CHUNK: usize = 1 << 22;
+
+/// Bakes the accessibility of `mesh` into a texture over its UV layout (see the module docs).
+///
+/// `bake` is used as for a vertex bake (method, range, passes, emitter side …): the emitters
+/// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
+/// receiver evaluations, as in [`solver::bake_receivers`]. Errors: no UVs, a bad size, or the
+/// bake's own errors (e.g. a mesh without elements).
+pub fn bake_texture(
+    mesh: &Mesh,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    progress: Progress<'_>,
+) -> Result<TextureBake, TextureError> {
+    let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
+    let mut texture = Texture::new(options.width, options.height, 1.0)
+        .ok_or(TextureError::InvalidSize(options.width, options.height))?;
+    let elements = Elements::from_mesh(mesh);
+    if elements.is_empty() {
+        return Err(BakeError::NoElements.into());
+    }
+    let coverage = raster::rasterize(&triangles, options.width, options.height);
+    let mut counts = TextureCounts {
+        degenerate_uv_triangles: coverage.degenerate_triangles,
+        corners_outside_unit_square: triangles
+            .iter()
+            .flat_map(|t| t.uvs)
+            .filter(|uv| !uv.iter().all(|c| (0.0..=1.0).contains(c)))
+            .count(),
+        ..TextureCounts::default()
+    };
+
+    // The surface point and normal of every covered texel.
+    let normals = crate::render::shade::vertex_normals(&mesh.positions, &mesh.triangles);
+    let covered: Vec<usize> = (0..coverage.triangle.len())
+        .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
+        .collect();
+    let sample = |i: usize| -> ([f64; 3], [f64; 3]) {
+        let t = &triangles[coverage.triangle[i] as usize];
+        let b = coverage.bary[i];
+        let w = [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64];
+        let p = t.vertices.map(|v| mesh.positions[v as usize]);
+        let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
+        let face = crate::element::cross(
+            crate::element::sub(p[1], p[0]),
+            crate::element::sub(p[2], p[0]),
+        );
+        let n = t.vertices.map(|v| {
+            let n = normals[v as usize];
+            if n == [0.0; 3] {
+                face
+            } else {
+                n
+            }
+        });
+        let mut normal: [f64; 3] =
+            std::array::from_fn(|a| w[0] * n[0][a] + w[1] * n[1][a] + w[2] * n[2][a]);
+        if crate::element::norm(normal) == 0.0 {
+            normal = face; // receivers_at normalizes; a zero normal sees nothing
+        }
+        (point, normal)
+    };
+
+    let passes_before = bake.passes.saturating_sub(1) as u64;
+    let chunks = covered.len().div_ceil(RECEIVER_CHUNK) as u64;
+    let total = chunks * elements.len() as u64 * passes_before + covered.len() as u64;
+    let mut stats = BakeStats::default();
+    let mut done_before = 0u64;
+    for chunk in covered.chunks(RECEIVER_CHUNK) {
+        let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+            chunk.iter().map(|&i| sample(i)).unzip();
+        let receivers = elements.receivers_at(&points, &normals);
+        drop((points, normals));
+        let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
+        let (values, s) = solver::bake_receivers(&elements, &receivers, bake, &|d, _| {
+            progress(done_before + d, total)
+        })?;
+        done_before += chunk_total;
+        for (&i, v) in chunk.iter().zip(values) {
+            texture.values[i] = v;
+            texture.texels[i] = if coverage.distance[i] == 0.0 {
+                Texel::Inside
+            } else {
+                Texel::Edge
+            };
+        }
+        let mut traversal = stats.traversal;
+        traversal += s.traversal;
+        stats = BakeStats {
+            traversal,
+            build_seconds: stats.build_seconds + s.build_seconds,
+            solve_seconds: stats.solve_seconds + s.solve_seconds,
+            ..s
+        };
+    }
+
+    let (w, h) = (options.width as usize, options.height as usize);
+    counts.texels_dilated = dilate::dilate(
+        &mut texture.values,
+        &mut texture.texels,
+        w,
+        h,
+        options.dilate,
+    );
+    // The rest: the mean of the baked texels, so mipmaps and filtering fade to a neutral value.
+    let baked: Vec<f64> = (0..texture.values.len())
+        .filter(|&i| texture.texels[i].is_baked())
+        .map(|i| texture.values[i] as f64)
+        .collect();
+    let background = if baked.is_empty() {
+        1.0
+    } else {
+        (baked.iter().sum::<f64>() / baked.len() as f64) as f32
+    };
+    for (v, t) in texture.values.iter_mut().zip(&texture.texels) {
+        match t {
+            Texel::Background => {
+                *v = background;
+                counts.texels_background += 1;
+            }
+            Texel::Inside => counts.texels_inside += 1,
+            Texel::Edge => counts.texels_edge += 1,
+            Texel::Dilated => {}
+        }
+    }
+    Ok(TextureBake {
+        texture,
+        stats,
+        counts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::{Method, Range};
+
+    /// A unit square in z = 0 with UVs equal to its (x, y), v flipped (so y up is v down).
+    fn square_with_uvs() -> Mesh {
+        let mut m = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            [[0u32, 1, 2, 3]],
+        );
+        m.corner_uvs = Some(vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]);
+        m
+    }
+
+    #[test]
+    fn uv_triangles_fan_faces_and_drop_repeated_indices_like_the_mesh() {
+        let mut m = Mesh::from_polygons(
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+            [&[0u32, 1, 2, 3][..], &[0, 0, 1]],
+        );
+        m.corner_uvs = Some((0..7).map(|k| [k as f32, 0.0]).collect());
+        let t = uv_triangles(&m).unwrap();
+        assert_eq!(t.len(), m.triangles.len());
+        assert_eq!(t[0].vertices, [0, 1, 2]);
+        assert_eq!(t[1].vertices, [0, 2, 3]);
+        assert_eq!(t[1].uvs, [[0.0, 0.0], [2.0, 0.0], [3.0, 0.0]]);
+        assert!(uv_triangles(&Mesh::from_polygons(m.positions.clone(), [[0u32, 1, 2]])).is_none());
+    }
+
+    #[test]
+    fn a_lone_plane_bakes_fully_open_everywhere() {
+        let bake = bake_texture(
+            &square_with_uvs(),
+            &BakeOptions::default(),
+            &TextureOptions {
+                width: 8,
+                height: 8,
+                dilate: 2,
+            },
+            &|_, _| {},
+        )
+        .unwrap();
+        assert!(bake.texture.values().iter().all(|&v| v == 1.0));
+        // The square fills the texture exactly: every texel centre is inside.
+        assert_eq!(bake.counts.texels_inside, 64);
+        assert_eq!(bake.counts.texels_edge + bake.counts.texels_dilated, 0);
+    }
+
+    #[test]
+    fn missing_uvs_and_bad_sizes_are_errors() {
+        let mut m = square_with_uvs();
+        let opts = TextureOptions::default();
+        let none = &|_: u64, _: u64| {};
+        m.corner_uvs = None;
+        assert_eq!(
+            bake_texture(&m, &BakeOptions::default(), &opts, none).unwrap_err(),
+            TextureError::NoTextureCoordinates
+        );
+        let m = square_with_uvs();
+        let bad = TextureOptions { width: 0, ..opts };
+        assert_eq!(
+            bake_texture(&m, &BakeOptions::default(), &bad, none).unwrap_err(),
+            TextureError::InvalidSize(0, 1024)
+        );
+    }
+
+    /// A floor (UV island on the left half) beside a wall (right half): the floor's texels
+    /// equal free receivers placed by hand at their surface points, with the face normal.
+    #[test]
+    fn texels_equal_free_receivers_at_their_surface_points() {
+        let mut m = Mesh::from_polygons(
+            vec![
+                // floor z = 0, x, y ∈ [0, 1]
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+                // wall x = 1, facing −x, height 1
+                [1.0, 0.0, 0.0],
+                [1.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [1.0, 1.0, 0.0],
+            ],
+            [[0u32, 1, 2, 3], [4, 5, 6, 7]],
+        );
+        m.corner_uvs = Some(vec![
+            [0.0, 1.0],
+            [0.5, 1.0],
+            [0.5, 0.0],
+            [0.0, 0.0],
+            [0.5, 1.0],
+            [1.0, 1.0],
+            [1.0, 0.0],
+            [0.5, 0.0],
+        ]);
+        let o = BakeOptions {
+            method: Method::Brute,
+            range: Range::Infinite,
+            ..BakeOptions::default()
+        };
+        let tex = TextureOptions {
+            width: 16,
+            height: 8,
+            dilate: 0,
+        };
+        let bake = bake_texture(&m, &o, &tex, &|_, _| {}).unwrap();
+        let t = &bake.texture;
+        // Floor texel (x, 4): surface point ((x + ½)/8, 1 − 4.5/8, 0).
+        let e = Elements::from_mesh(&m);
+        let points: Vec<[f64; 3]> = (0..8)
+            .map(|x| [(x as f64 + 0.5) / 8.0, 1.0 - 4.5 / 8.0, 0.0])
+            .collect();
+        let r = e.receivers_at(&points, &[[0.0, 0.0, 1.0]; 8]);
+        let (free, _) = solver::bake_receivers(&e, &r, &o, &|_, _| {}).unwrap();
+        for x in 0..8 {
+            let v = t.get(x, 4).unwrap();
+            assert!(
+                (v - free[x as usize]).abs() < 1e-6,
+                "{x}: {v} vs {}",
+                free[x as usize]
+            );
+        }
+        // The wall occludes the floor (its four corner disks are a coarse stand-in for it, so
+        // the exact profile along x is not a wall's; the sums are what is checked above).
+        let row: Vec<f32> = (0..8).map(|x| t.get(x, 4).unwrap()).collect();
+        assert!(row.iter().all(|&v| v < 1.0), "{row:?}");
+    }
+
+    #[test]
+    fn bilinear_sampling_hits_texel_centres_and_clamps_at_the_edges() {
+        let t = Texture::from_values(2, 2, vec![0.0, 1.0, 0.5, 0.25]).unwrap();
+        assert_eq!(t.sample_bilinear([0.25, 0.25]), 0.0);
+        assert_eq!(t.sample_bilinear([0.75, 0.25]), 1.0);
+        assert_eq!(t.sample_bilinear([0.25, 0.75]), 0.5);
+        assert_eq!(t.sample_bilinear([0.5, 0.25]), 0.5);
+        assert!((t.sample_bilinear([0.5, 0.5]) - 0.4375).abs() < 1e-7);
+        // Clamp to edge outside the centres and outside [0, 1].
+        assert_eq!(t.sample_bilinear([0.0, 0.0]), 0.0);
+        assert_eq!(t.sample_bilinear([-3.0, 0.25]), 0.0);
+        assert_eq!(t.sample_bilinear([7.0, 0.25]), 1.0);
+        assert_eq!(t.sample_bilinear([f32::NAN, f32::INFINITY]), 0.5);
+    }
+
+    #[test]
+    fn png_round_trips_at_8_and_16_bits() {
+        let values: Vec<f32> = (0..12).map(|k| k as f32 / 11.0).collect();
+        let t = Texture::from_values(4, 3, values.clone()).unwrap();
+        for (depth, tol) in [
+            (PngDepth::Eight, 0.5 / 255.0),
+            (PngDepth::Sixteen, 0.5 / 65535.0),
+        ] {
+            let png = t.encode_png(depth);
+            assert_eq!(&png[1..4], b"PNG");
+            let back = Texture::decode_png(&png).unwrap();
+            assert_eq!((back.width(), back.height()), (4, 3));
+            for (a, b) in back.values().iter().zip(&values) {
+                assert!((a - b).abs() <= tol + 1e-7, "{depth:?}: {a} vs {b}");
+            }
+        }
+        assert!(Texture::decode_png(b"not a png").is_err());
+    }
+}

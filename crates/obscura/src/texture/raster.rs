@@ -1,0 +1,317 @@
+//! UV-space rasterization with conservative coverage: which texels the UV triangles cover, and
+//! where on its triangle each covered texel samples the surface.
+//!
+//! Texel `(x, y)` of a `W × H` texture is the square `[x, x+1] × [y, y+1]` in texel space, in
+//! which UV `(u, v)` lies at `(u·W, v·H)`; its centre is `(x + ½, y + ½)`.
+//!
+//! - Coverage is conservative: a texel is covered by a triangle when the two overlap with
+//!   positive area. The test is the separating-axis theorem on the square's two axes and the
+//!   triangle's three edge normals (Akenine-Möller, "Fast 3D Triangle-Box Overlap Testing",
+//!   2001, reduced to 2D). Touching along a border only is not an overlap.
+//! - The sample point is the texel centre when the centre lies in the triangle (borders
+//!   included), else the point of the triangle closest to the centre (Ericson, *Real-Time
+//!   Collision Detection*, §5.1.5). So texels that an island border cuts still sample the
+//!   island's own surface instead of waiting for dilation, as lightmap bakers do.
+//! - Several triangles may claim one texel: conservatively, neighbours across a shared edge
+//!   both do, and overlapping UV islands do. The claim whose sample lies nearest the centre wins
+//!   (0 for a centre inside), ties going to the earlier triangle: a centre inside some triangle
+//!   always samples a triangle that contains it, and the result is deterministic.
+//! - Texels outside the texture are not stored (parts of the layout outside `[0, 1]²` are not
+//!   baked). Triangles with a non-finite UV or zero UV area cover nothing and are counted.
+
+use super::UvTriangle;
+
+/// The triangle id of a texel that no triangle covers.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// Per texel of a `width × height` texture (row-major, top row first): its sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coverage {
+    pub width: u32,
+    pub height: u32,
+    /// Index into the triangle list, or [`NO_TRIANGLE`].
+    pub triangle: Vec<u32>,
+    /// Barycentric weights of the sample point for the triangle's 2nd and 3rd corner (the 1st
+    /// weighs `1 − b[0] − b[1]`).
+    pub bary: Vec<[f32; 2]>,
+    /// Distance in texels from the texel centre to the sample point: 0 when the centre is in
+    /// the triangle, infinite where nothing covers the texel.
+    pub distance: Vec<f32>,
+    /// Triangles skipped for a non-finite UV or zero UV area.
+    pub degenerate_triangles: usize,
+}
+
+/// Rasterizes `triangles` into a `width × height` texture (see the module docs).
+pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage {
+    let n = width as usize * height as usize;
+    let mut c = Coverage {
+        width,
+        height,
+        triangle: vec![NO_TRIANGLE; n],
+        bary: vec![[0.0; 2]; n],
+        distance: vec![f32::INFINITY; n],
+        degenerate_triangles: 0,
+    };
+    if n == 0 {
+        return c;
+    }
+    let (w, h) = (width as f64, height as f64);
+    for (id, t) in triangles.iter().enumerate() {
+        let p = t.uvs.map(|uv| [uv[0] as f64 * w, uv[1] as f64 * h]);
+        let area2 = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        if !(p.iter().flatten().all(|x| x.is_finite()) && area2 != 0.0 && area2.is_finite()) {
+            c.degenerate_triangles += 1;
+            continue;
+        }
+        // Texels whose squares overlap the bounding box with positive area.
+        let lo = [0, 1].map(|a| p[0][a].min(p[1][a]).min(p[2][a]));
+        let hi = [0, 1].map(|a| p[0][a].max(p[1][a]).max(p[2][a]));
+        let x0 = lo[0].floor().max(0.0);
+        let x1 = (hi[0].ceil() - 1.0).min(w - 1.0);
+        let y0 = lo[1].floor().max(0.0);
+        let y1 = (hi[1].ceil() - 1.0).min(h - 1.0);
+        if x1 < x0 || y1 < y0 {
+            continue;
+        }
+        // The triangle's extent along each edge normal.
+        let axes: [([f64; 2], f64, f64); 3] = std::array::from_fn(|e| {
+            let (a, b, other) = (p[e], p[(e + 1) % 3], p[(e + 2) % 3]);
+            let normal = [a[1] - b[1], b[0] - a[0]];
+            let (da, dc): (f64, f64) = (dot(normal, a), dot(normal, other));
+            (normal, da.min(dc), da.max(dc))
+        });
+        for y in y0 as usize..=y1 as usize {
+            for x in x0 as usize..=x1 as usize {
+                let centre = [x as f64 + 0.5, y as f64 + 0.5];
+                let separated = axes.iter().any(|&(normal, tlo, thi)| {
+                    let mid = dot(normal, centre);
+                    let half = 0.5 * (normal[0].abs() + normal[1].abs());
+                    mid + half <= tlo || mid - half >= thi
+                });
+                if separated {
+                    continue;
+                }
+                let (bary, distance) = sample_point(centre, &p, area2);
+                let (i, distance) = (y * width as usize + x, distance as f32);
+                if distance < c.distance[i] {
+                    c.triangle[i] = id as u32;
+                    c.bary[i] = [bary[0] as f32, bary[1] as f32];
+                    c.distance[i] = distance;
+                }
+            }
+        }
+    }
+    c
+}
+
+/// The sample of `q` on triangle `p` (twice-signed area `area2`): barycentric weights of the 2nd
+/// and 3rd corner and the distance from `q`. `q` itself (distance 0) when inside.
+fn sample_point(q: [f64; 2], p: &[[f64; 2]; 3], area2: f64) -> ([f64; 2], f64) {
+    let (ab, ac, aq) = (sub(p[1], p[0]), sub(p[2], p[0]), sub(q, p[0]));
+    let s = cross(aq, ac) / area2;
+    let t = cross(ab, aq) / area2;
+    if s >= 0.0 && t >= 0.0 && s + t <= 1.0 {
+        return ([s, t], 0.0);
+    }
+    let [_, s, t] = closest_point(q, p);
+    let point = [
+        p[0][0] + s * ab[0] + t * ac[0],
+        p[0][1] + s * ab[1] + t * ac[1],
+    ];
+    let d = sub(point, q);
+    ([s, t], dot(d, d).sqrt())
+}
+
+/// Barycentric weights of the point of triangle `p` closest to `q` (Ericson §5.1.5: the
+/// Voronoi regions of the corners, then of the edges, then the interior).
+fn closest_point(q: [f64; 2], p: &[[f64; 2]; 3]) -> [f64; 3] {
+    let (a, b, c) = (p[0], p[1], p[2]);
+    let (ab, ac) = (sub(b, a), sub(c, a));
+    let aq = sub(q, a);
+    let (d1, d2) = (dot(ab, aq), dot(ac, aq));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let bq = sub(q, b);
+    let (d3, d4) = (dot(ab, bq), dot(ac, bq));
+    if d3 >= 0.0 && d4 <= d3 {
+        return [0.0, 1.0, 0.0];
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [1.0 - v, v, 0.0];
+    }
+    let cq = sub(q, c);
+    let (d5, d6) = (dot(ab, cq), dot(ac, cq));
+    if d6 >= 0.0 && d5 <= d6 {
+        return [0.0, 0.0, 1.0];
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [1.0 - w, 0.0, w];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0.0, 1.0 - w, w];
+    }
+    // Inside (reached only through rounding: the caller tests inside first).
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    [1.0 - v - w, v, w]
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri(uvs: [[f32; 2]; 3]) -> UvTriangle {
+        UvTriangle {
+            vertices: [0, 1, 2],
+            uvs,
+        }
+    }
+
+    fn covered(c: &Coverage) -> usize {
+        c.triangle.iter().filter(|&&t| t != NO_TRIANGLE).count()
+    }
+
+    #[test]
+    fn a_square_on_texel_borders_covers_exactly_its_texels() {
+        // [0.25, 0.75]² of an 8 × 8 texture: texels 2..6 in each axis, all centres inside.
+        let q = [[0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75]];
+        let t = [tri([q[0], q[1], q[2]]), tri([q[0], q[2], q[3]])];
+        let c = rasterize(&t, 8, 8);
+        assert_eq!(covered(&c), 16);
+        for y in 0..8 {
+            for x in 0..8 {
+                let i = y * 8 + x;
+                let inside = (2..6).contains(&x) && (2..6).contains(&y);
+                assert_eq!(c.triangle[i] != NO_TRIANGLE, inside, "{x} {y}");
+                if inside {
+                    assert_eq!(c.distance[i], 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn conservative_coverage_takes_every_texel_the_triangle_touches() {
+        // A small triangle inside texel (3, 3) of 8 × 8, away from its centre (3.5, 3.5).
+        let s = 1.0 / 8.0;
+        let t = [tri([
+            [3.05 * s, 3.05 * s],
+            [3.3 * s, 3.05 * s],
+            [3.05 * s, 3.3 * s],
+        ])];
+        let c = rasterize(&t, 8, 8);
+        assert_eq!(covered(&c), 1);
+        let i = 3 * 8 + 3;
+        // The closest point is on the hypotenuse x + y = 6.35, nearest (3.5, 3.5): (3.175, 3.175).
+        let expect = ((3.5f64 - 3.175).powi(2) * 2.0).sqrt();
+        assert!(
+            (c.distance[i] as f64 - expect).abs() < 1e-5,
+            "{}",
+            c.distance[i]
+        );
+        let [b1, b2] = c.bary[i];
+        assert!(
+            (b1 - 0.5).abs() < 1e-5 && (b2 - 0.5).abs() < 1e-5,
+            "{b1} {b2}"
+        );
+    }
+
+    #[test]
+    fn a_thin_sliver_covers_the_texels_it_crosses_not_their_neighbours() {
+        // A sliver along y = 2.5 (texel row 2 of 8) from x = 0.5 to 6.5: it crosses texels
+        // (0..=6, 2) and no other row, although no texel centre is strictly inside it.
+        let s = 1.0 / 8.0;
+        let t = [tri([
+            [0.5 * s, 2.49 * s],
+            [6.5 * s, 2.49 * s],
+            [6.5 * s, 2.51 * s],
+        ])];
+        let c = rasterize(&t, 8, 8);
+        let rows: Vec<usize> = (0..64)
+            .filter(|&i| c.triangle[i] != NO_TRIANGLE)
+            .map(|i| i / 8)
+            .collect();
+        assert_eq!(rows, vec![2; 7]);
+    }
+
+    #[test]
+    fn an_inside_centre_beats_a_conservative_claim_whatever_the_order() {
+        // Texel (1, 1) of 4 × 4 has its centre on the border of `big`; `graze` only clips its
+        // left side: the texel keeps the inside sample, whichever triangle comes first.
+        let s = 0.25;
+        let big = tri([[1.0 * s, 1.0 * s], [2.0 * s, 1.0 * s], [1.0 * s, 2.0 * s]]);
+        let graze = tri([[0.5 * s, 1.2 * s], [1.1 * s, 1.4 * s], [0.5 * s, 1.6 * s]]);
+        for order in [[graze, big], [big, graze]] {
+            let c = rasterize(&order, 4, 4);
+            let i = 4 + 1;
+            assert_eq!(c.distance[i], 0.0);
+            assert_eq!(order[c.triangle[i] as usize], big);
+        }
+    }
+
+    #[test]
+    fn shared_edges_through_centres_are_claimed_by_the_first_triangle() {
+        // The diagonal of a 4 × 4 square passes through the texel centres (k + ½, k + ½).
+        let q = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let t = [tri([q[0], q[1], q[2]]), tri([q[0], q[2], q[3]])];
+        let c = rasterize(&t, 4, 4);
+        assert_eq!(covered(&c), 16);
+        for k in 0..4 {
+            assert_eq!(c.triangle[k * 4 + k], 0);
+            assert_eq!(c.distance[k * 4 + k], 0.0);
+        }
+        assert!(c.distance.iter().all(|&d| d == 0.0));
+    }
+
+    #[test]
+    fn triangles_outside_the_texture_or_without_area_draw_nothing() {
+        let t = [
+            tri([[1.5, 0.0], [2.5, 0.0], [2.0, 1.0]]),
+            tri([[0.0, 0.0], [0.5, 0.5], [1.0, 1.0]]),
+            tri([[f32::NAN, 0.0], [0.5, 0.0], [0.0, 0.5]]),
+            tri([[-1e30, -1e30], [1e30, -1e30], [0.0, -1e29]]),
+        ];
+        let c = rasterize(&t, 8, 8);
+        assert_eq!(covered(&c), 0);
+        assert_eq!(c.degenerate_triangles, 2);
+        assert_eq!(rasterize(&t, 0, 0).triangle.len(), 0);
+    }
+
+    #[test]
+    fn a_triangle_larger_than_the_texture_is_clipped_and_covers_it_all() {
+        let t = [tri([[-1.0, -1.0], [3.0, -1.0], [-1.0, 3.0]])];
+        let c = rasterize(&t, 5, 3);
+        assert_eq!(covered(&c), 15);
+        assert!(c.distance.iter().all(|&d| d == 0.0));
+    }
+
+    #[test]
+    fn closest_point_handles_every_voronoi_region() {
+        let p = [[0.0, 0.0], [4.0, 0.0], [0.0, 4.0]];
+        assert_eq!(closest_point([-1.0, -1.0], &p), [1.0, 0.0, 0.0]);
+        assert_eq!(closest_point([5.0, -1.0], &p), [0.0, 1.0, 0.0]);
+        assert_eq!(closest_point([-1.0, 5.0], &p), [0.0, 0.0, 1.0]);
+        assert_eq!(closest_point([2.0, -3.0], &p), [0.5, 0.5, 0.0]);
+        assert_eq!(closest_point([-3.0, 1.0], &p), [0.75, 0.0, 0.25]);
+        assert_eq!(closest_point([3.0, 3.0], &p), [0.0, 0.5, 0.5]);
+    }
+}
