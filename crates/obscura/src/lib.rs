@@ -35,3 +35,4 @@ pub mod rays;
 pub mod render;
 pub mod solver;
 pub mod synthetic;
+pub mod texture;
