@@ -25,7 +25,10 @@ const MESHES: [&str; 8] = [
 
 /// The configurations compared: a name and its options (range filled in per run).
 fn configs() -> Vec<(&'static str, BakeOptions)> {
-    let d = BakeOptions::default();
+    let d = BakeOptions {
+        grouping: obscura::solver::Grouping::PerNode(32),
+        ..BakeOptions::default()
+    };
     let two = |side| BakeOptions {
         passes: 2,
         combine: PassCombine::MeanOfLastTwo,
@@ -65,10 +68,12 @@ fn configs() -> Vec<(&'static str, BakeOptions)> {
             },
         ),
         (
-            "hierarchy θ=0.3, 2 passes mean, front",
+            "hierarchy θ=0.4, 2 passes mean, back",
             BakeOptions {
                 method: Method::Hierarchy,
-                ..two(EmitterSide::Front)
+                theta: 0.4,
+                grouping: obscura::solver::Grouping::PerNode(256),
+                ..two(EmitterSide::Back)
             },
         ),
         (

@@ -241,15 +241,19 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
         _ if unlimited => (Method::Octree, 2, EmitterSide::Back, 64),
         _ => (Method::Octree, 1, EmitterSide::Front, 64),
     };
+    let method = args.method.unwrap_or(method);
+    let group = args
+        .group
+        .unwrap_or(if method == Method::Hierarchy { 256 } else { 32 });
     BakeOptions {
-        method: args.method.unwrap_or(method),
+        method,
         range: args.range,
         leaf_size: args.leaf_size as usize,
         hemisphere_test: !args.no_hemisphere_test,
         grouping: if args.per_receiver {
             Grouping::PerReceiver
         } else {
-            Grouping::PerNode(args.group)
+            Grouping::PerNode(group)
         },
         passes: args.passes.unwrap_or(passes),
         combine: args.combine,

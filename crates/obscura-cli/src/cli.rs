@@ -188,7 +188,7 @@ pub struct BakeArgs {
     /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance
     /// from the receivers is replaced by one representative disk. Smaller is more accurate and
     /// slower; 0 is exact (equals octree).
-    #[arg(long, default_value_t = 0.3, value_name = "THETA")]
+    #[arg(long, default_value_t = 0.4, value_name = "THETA")]
     pub theta: f32,
 
     /// Octree leaf capacity in elements (the paper uses 10).
@@ -205,8 +205,10 @@ pub struct BakeArgs {
     pub per_receiver: bool,
 
     /// Receivers per shared octree traversal: the largest subtrees with at most N elements.
-    #[arg(long, default_value_t = 32, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
-    pub group: u32,
+    /// Default 32 (two AVX-512 vectors); 256 for the hierarchy, whose opening test is then
+    /// made once for more receivers (measured on nefertiti at inf: 5x faster than 32).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub group: Option<u32>,
 
     /// Worker threads (default: all cores). Results are bit-identical for any value.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]

@@ -423,3 +423,23 @@ fn receivers_at_the_vertices_equal_the_vertex_bake() {
         }
     }
 }
+
+/// The hierarchy's accuracy target on the head model at unlimited range: RMSE vs the exact
+/// disk sum ≤ 0.005, with more than 20x fewer form factors than brute force (speed itself is
+/// measured in `obscura bench`, not here).
+#[test]
+fn hierarchy_meets_its_accuracy_target_on_nefertiti() {
+    let mesh = shared_mesh("nefertiti");
+    let brute = bake(&mesh, &opts(Method::Brute, Range::Infinite, true)).unwrap();
+    let o = BakeOptions {
+        theta: 0.4,
+        grouping: Grouping::PerNode(256),
+        ..opts(Method::Hierarchy, Range::Infinite, true)
+    };
+    let h = bake(&mesh, &o).unwrap();
+    let c = obscura::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
+    assert!(c.rmse <= 0.005, "rmse {}", c.rmse);
+    let ratio =
+        brute.stats.traversal.pairs_evaluated as f64 / h.stats.traversal.pairs_evaluated as f64;
+    assert!(ratio > 20.0, "only {ratio:.1}x fewer pairs");
+}

@@ -265,11 +265,11 @@ impl Default for BakeOptions {
             range: Range::PAPER,
             leaf_size: 10,
             hemisphere_test: true,
-            grouping: Grouping::PerLeaf,
+            grouping: Grouping::PerNode(32),
             passes: 1,
             combine: PassCombine::MeanOfLastTwo,
             emitter_side: EmitterSide::Front,
-            theta: 0.3,
+            theta: 0.4,
             kernel: Kernel::Simd,
             rays: 64,
         }
