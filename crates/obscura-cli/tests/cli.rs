@@ -402,3 +402,41 @@ fn paper_quick_writes_tables_and_figures() {
         .unwrap()
         .contains("tables.md"));
 }
+
+/// Same input and options → the same bytes, across runs and thread counts, for every output.
+#[test]
+fn outputs_are_bit_identical_across_runs_and_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs: Vec<(Vec<u8>, Vec<u8>)> = Vec::new();
+    for (run, threads) in [(0, "1"), (1, "2"), (2, "2"), (3, "3")] {
+        let (ply, raw) = (
+            dir.path().join(format!("{run}.ply")),
+            dir.path().join(format!("{run}.f32")),
+        );
+        for method in ["octree", "rays"] {
+            let o = obscura(&[
+                "bake",
+                s(&teapot()),
+                "-o",
+                s(&ply),
+                "--raw",
+                s(&raw),
+                "--threads",
+                threads,
+                "--method",
+                method,
+                "--range",
+                "inf",
+                "--quiet",
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            outputs.push((std::fs::read(&ply).unwrap(), std::fs::read(&raw).unwrap()));
+        }
+    }
+    for (k, o) in outputs.iter().enumerate() {
+        assert!(
+            *o == outputs[k % 2],
+            "output {k} differs from the first run of its method"
+        );
+    }
+}
