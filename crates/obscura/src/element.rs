@@ -33,7 +33,8 @@ pub struct Elements {
     pub vertex: Vec<u32>,
     /// The frame: an input point `p` is at `(p − center) / scale`.
     pub center: [f64; 3],
-    /// The scene length L (1 for an empty or single-point mesh).
+    /// The scene length L (1 for an empty or single-point mesh; infinite when the coordinates
+    /// span more than an f64 can hold).
     pub scale: f64,
     /// Number of input vertices (the length of per-vertex outputs).
     pub vertex_count: usize,
@@ -52,26 +53,32 @@ impl Elements {
     pub fn from_mesh(mesh: &Mesh) -> Elements {
         let (lo, hi) = mesh.bounds();
         let n = mesh.positions.len();
-        let (center, scale) = if n == 0 {
-            ([0.0; 3], 1.0)
+        // Halved coordinates cannot overflow: the centre and half the diagonal are finite for
+        // any finite positions (0.5 · (lo + hi) is not: it is infinite for lo = hi = 1e308), and
+        // dividing by `half` rather than multiplying by 1/L keeps a subnormal L usable (its
+        // inverse overflows). Positions in the frame are then within [−0.5, 0.5] whatever the
+        // input's scale (fuzz finding, see the tests).
+        let (center, half) = if n == 0 {
+            ([0.0; 3], 0.0)
         } else {
             let c = [
-                0.5 * (lo[0] + hi[0]),
-                0.5 * (lo[1] + hi[1]),
-                0.5 * (lo[2] + hi[2]),
+                0.5 * lo[0] + 0.5 * hi[0],
+                0.5 * lo[1] + 0.5 * hi[1],
+                0.5 * lo[2] + 0.5 * hi[2],
             ];
-            let l = diagonal_length(lo, hi);
-            (c, if l > 0.0 && l.is_finite() { l } else { 1.0 })
+            (c, diagonal_length(lo.map(|x| 0.5 * x), hi.map(|x| 0.5 * x)))
         };
-        let inv = 1.0 / scale;
+        // L itself overflows to infinity when the coordinates span more than f64 can hold.
+        let scale = if half > 0.0 { 2.0 * half } else { 1.0 };
+        let divisor = if half > 0.0 { half } else { 0.5 };
         let local: Vec<[f64; 3]> = mesh
             .positions
             .iter()
             .map(|p| {
                 [
-                    (p[0] - center[0]) * inv,
-                    (p[1] - center[1]) * inv,
-                    (p[2] - center[2]) * inv,
+                    (p[0] - center[0]) * 0.5 / divisor,
+                    (p[1] - center[1]) * 0.5 / divisor,
+                    (p[2] - center[2]) * 0.5 / divisor,
                 ]
             })
             .collect();
@@ -102,17 +109,23 @@ impl Elements {
             ..Elements::default()
         };
         for v in 0..n {
-            let len = norm(normal_sum[v]);
-            if !used[v] || len == 0.0 || !len.is_finite() {
+            // Divide by the largest component before normalizing: a sum of tiny cross products
+            // can be subnormal, and dividing a subnormal vector by its (inexact) subnormal
+            // length gives a normal visibly shorter than 1 (fuzz input ply/crash-1952c3cc).
+            let s = normal_sum[v];
+            let m = s[0].abs().max(s[1].abs()).max(s[2].abs());
+            if !used[v] || m == 0.0 || !s.iter().all(|c| c.is_finite()) {
                 continue;
             }
+            let s = [s[0] / m, s[1] / m, s[2] / m];
+            let len = norm(s);
             let p = local[v];
             e.x.push(p[0] as f32);
             e.y.push(p[1] as f32);
             e.z.push(p[2] as f32);
-            e.nx.push((normal_sum[v][0] / len) as f32);
-            e.ny.push((normal_sum[v][1] / len) as f32);
-            e.nz.push((normal_sum[v][2] / len) as f32);
+            e.nx.push((s[0] / len) as f32);
+            e.ny.push((s[1] / len) as f32);
+            e.nz.push((s[2] / len) as f32);
             e.area.push(area_sum[v] as f32);
             e.vertex.push(v as u32);
         }
@@ -324,6 +337,82 @@ mod tests {
         let out = e.scatter(&[]);
         assert_eq!(out.len(), 4);
         assert!(out.iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn fuzz_ply_crash_1952c3cc_subnormal_normal_sums_still_give_unit_normals() {
+        // The fuzz input's shape: a triangle whose edges are ~1e-159 of the scene length L
+        // (one vertex sits 4e159 away), so its cross product in the normalized frame is a
+        // subnormal ~1e-318. Its normal must still be a unit vector.
+        let mesh = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 4.3e159],
+            ],
+            [[0u32, 1, 2]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        assert_eq!(e.validate(), Ok(()));
+        assert_eq!(e.len(), 3);
+        for k in 0..3 {
+            let n = [e.nx[k], e.ny[k], e.nz[k]];
+            assert!(
+                n[0] == 0.0 && n[1] == 0.0 && (n[2] - 1.0).abs() < 1e-6,
+                "{n:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn fuzz_coordinates_spanning_more_than_f64_stay_finite_in_the_frame() {
+        // The span 2e308 overflows: L is infinite, yet positions in the frame must be finite.
+        let mesh = Mesh::from_polygons(
+            vec![
+                [1e308, 0.0, 0.0],
+                [1e308, 1e300, 0.0],
+                [1e308, 0.0, 1e300],
+                [-1e308, 0.0, 0.0],
+            ],
+            [[0u32, 1, 2]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        assert_eq!(e.validate(), Ok(()));
+        assert_eq!(e.len(), 3);
+        assert!(e.x.iter().all(|&x| (x - 0.5).abs() < 1e-6), "{:?}", e.x);
+        assert_eq!(e.scale, f64::INFINITY);
+    }
+
+    #[test]
+    fn fuzz_coordinates_near_f64_max_have_a_finite_centre() {
+        // 0.5 · (lo + hi) overflows here; the centre must not.
+        let mesh = Mesh::from_polygons(
+            vec![
+                [1.7e308, 0.0, 0.0],
+                [1.7e308, 1.0, 0.0],
+                [1.7e308, 0.0, 1.0],
+            ],
+            [[0u32, 1, 2]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        assert_eq!(e.validate(), Ok(()));
+        assert_eq!(e.len(), 3);
+        assert_eq!(e.center, [1.7e308, 0.5, 0.5]);
+        assert!((e.nx[0] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn fuzz_subnormal_scene_length_still_gives_elements() {
+        // L = 1.4e-310 is subnormal and 1/L overflows; the triangle must still have elements.
+        let mesh = Mesh::from_polygons(
+            vec![[0.0, 0.0, 0.0], [1e-310, 0.0, 0.0], [0.0, 1e-310, 0.0]],
+            [[0u32, 1, 2]],
+        );
+        let e = Elements::from_mesh(&mesh);
+        assert_eq!(e.validate(), Ok(()));
+        assert_eq!(e.len(), 3);
+        assert!((e.nz[0] - 1.0).abs() < 1e-6);
     }
 
     #[test]
