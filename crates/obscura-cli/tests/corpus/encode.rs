@@ -1,0 +1,395 @@
+//! Encoders for the corpus: one small scene written in every format the loaders read (OBJ, PLY
+//! ascii / binary little- and big-endian / double, STL ascii / binary, glTF with a data URI or an
+//! external buffer, GLB), so that valid files of different formats can be checked against each
+//! other, and malformed files can be made by breaking a known-good one in exactly one place.
+//!
+//! Formats as specified by: Wavefront OBJ (Appendix B1 of the Advanced Visualizer manual), Greg
+//! Turk's "The PLY Polygon File Format" (1994), 3D Systems' "StereoLithography Interface
+//! Specification" (1989), and Khronos glTF 2.0 (§3.6 buffers and accessors, §4.4 GLB).
+
+use serde_json::{json, Value};
+
+/// A triangle mesh to encode. Coordinates are multiples of 1/4 of small magnitude, so they are
+/// exact in `f32` (binary PLY, STL, glTF) and print exactly in decimal (OBJ, ascii PLY/STL): every
+/// encoding of a scene loads to bitwise the same positions.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub positions: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The reference scene: a 4 × 4 ground grid (25 vertices, 32 triangles) with an open-bottomed
+/// box (8 vertices, 10 triangles) standing on it and a low roof (15 vertices, 16 triangles) over
+/// one side, so that ground vertices under the roof are strongly occluded, those near the box
+/// a little, and those in the open not at all: 48 vertices, 58 triangles. No two vertices coincide (STL welds
+/// coincident corners), and vertices are numbered in the order the triangles first use them,
+/// so STL's first-seen welding order is the file's order too.
+pub fn reference() -> Scene {
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    let n = 4u32;
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push([i as f64, j as f64, 0.0]);
+        }
+    }
+    let g = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            triangles.push([g(i, j), g(i + 1, j), g(i + 1, j + 1)]);
+            triangles.push([g(i, j), g(i + 1, j + 1), g(i, j + 1)]);
+        }
+    }
+    // Box corners: x, y in {1.25, 2.75}, z in {0, 1.5}; outward winding.
+    let b = positions.len() as u32;
+    for &z in &[0.0, 1.5] {
+        for &(x, y) in &[(1.25, 1.25), (2.75, 1.25), (2.75, 2.75), (1.25, 2.75)] {
+            positions.push([x, y, z]);
+        }
+    }
+    let quads = [
+        [0, 1, 5, 4], // y = 1.25
+        [1, 2, 6, 5], // x = 2.75
+        [2, 3, 7, 6], // y = 2.75
+        [3, 0, 4, 7], // x = 1.25
+        [4, 5, 6, 7], // top
+    ];
+    for q in quads {
+        triangles.push([b + q[0], b + q[1], b + q[2]]);
+        triangles.push([b + q[0], b + q[2], b + q[3]]);
+    }
+    // A roof facing down: 3 × 5 vertices at z = 0.5 over x in [0.25, 1], y in [0.25, 3.75];
+    // the ground vertices under it are strongly occluded.
+    let r0 = positions.len() as u32;
+    for j in 0..5 {
+        for i in 0..3 {
+            positions.push([0.25 + 0.375 * i as f64, 0.25 + 0.875 * j as f64, 0.5]);
+        }
+    }
+    let roof = |i: u32, j: u32| r0 + j * 3 + i;
+    for j in 0..4 {
+        for i in 0..2 {
+            // Clockwise seen from above: the normal points down.
+            triangles.push([roof(i, j), roof(i + 1, j + 1), roof(i + 1, j)]);
+            triangles.push([roof(i, j), roof(i, j + 1), roof(i + 1, j + 1)]);
+        }
+    }
+    first_use_order(Scene {
+        positions,
+        triangles,
+    })
+}
+
+/// Renumbers vertices in the order the triangles first use them (unused ones last).
+fn first_use_order(s: Scene) -> Scene {
+    let mut new_of = vec![u32::MAX; s.positions.len()];
+    let mut order = Vec::new();
+    for t in &s.triangles {
+        for &v in t {
+            if new_of[v as usize] == u32::MAX {
+                new_of[v as usize] = order.len() as u32;
+                order.push(v);
+            }
+        }
+    }
+    for v in 0..s.positions.len() as u32 {
+        if new_of[v as usize] == u32::MAX {
+            new_of[v as usize] = order.len() as u32;
+            order.push(v);
+        }
+    }
+    Scene {
+        positions: order.iter().map(|&v| s.positions[v as usize]).collect(),
+        triangles: s
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| new_of[v as usize]))
+            .collect(),
+    }
+}
+
+/// A regular `n`-gon of radius 1 in the z = 0 plane, as one polygon.
+pub fn ngon(n: usize) -> (Vec<[f64; 3]>, Vec<u32>) {
+    let positions = (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [a.cos(), a.sin(), 0.0]
+        })
+        .collect();
+    (positions, (0..n as u32).collect())
+}
+
+/// The scene as OBJ text with 1-based `f a b c` lines, lines ending in `eol`, coordinates
+/// printed as `{x}{exponent}` (e.g. exponent `"e30"` scales the scene by 10³⁰ exactly as decimal
+/// text does).
+pub fn obj_with(scene: &Scene, eol: &str, exponent: &str) -> Vec<u8> {
+    let mut s = String::from("# obscura corpus\n").replace('\n', eol);
+    for p in &scene.positions {
+        s += &format!(
+            "v {}{exponent} {}{exponent} {}{exponent}{eol}",
+            p[0], p[1], p[2]
+        );
+    }
+    for t in &scene.triangles {
+        s += &format!("f {} {} {}{eol}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s.into_bytes()
+}
+
+pub fn obj(scene: &Scene) -> Vec<u8> {
+    obj_with(scene, "\n", "")
+}
+
+/// A value in a PLY data section, in the encoding of the file.
+#[derive(Clone, Copy, Debug)]
+pub enum PlyValue {
+    U8(u8),
+    I32(i32),
+    F32(f32),
+    F64(f64),
+}
+
+/// The PLY encodings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlyFormat {
+    Ascii,
+    BinaryLe,
+    BinaryBe,
+}
+
+impl PlyFormat {
+    fn name(self) -> &'static str {
+        match self {
+            PlyFormat::Ascii => "ascii",
+            PlyFormat::BinaryLe => "binary_little_endian",
+            PlyFormat::BinaryBe => "binary_big_endian",
+        }
+    }
+}
+
+/// `ply`, the format line, `header` (element and property lines), `end_header`, then the
+/// records, one per element record.
+pub fn ply_raw(format: PlyFormat, header: &str, records: &[Vec<PlyValue>]) -> Vec<u8> {
+    let mut out = format!("ply\nformat {} 1.0\n{header}end_header\n", format.name()).into_bytes();
+    for rec in records {
+        if format == PlyFormat::Ascii {
+            let words: Vec<String> = rec
+                .iter()
+                .map(|v| match *v {
+                    PlyValue::U8(x) => x.to_string(),
+                    PlyValue::I32(x) => x.to_string(),
+                    PlyValue::F32(x) => x.to_string(),
+                    PlyValue::F64(x) => x.to_string(),
+                })
+                .collect();
+            out.extend_from_slice(words.join(" ").as_bytes());
+            out.push(b'\n');
+            continue;
+        }
+        let be = format == PlyFormat::BinaryBe;
+        for v in rec {
+            macro_rules! put {
+                ($x:expr) => {
+                    if be {
+                        out.extend_from_slice(&$x.to_be_bytes())
+                    } else {
+                        out.extend_from_slice(&$x.to_le_bytes())
+                    }
+                };
+            }
+            match *v {
+                PlyValue::U8(x) => put!(x),
+                PlyValue::I32(x) => put!(x),
+                PlyValue::F32(x) => put!(x),
+                PlyValue::F64(x) => put!(x),
+            }
+        }
+    }
+    out
+}
+
+/// The scene as PLY: `x y z` as `float` (or `double`), an extra `uchar` property (`quality`) after
+/// them unless `plain`, and faces as `list uchar int vertex_indices`.
+pub fn ply(scene: &Scene, format: PlyFormat, double: bool, plain: bool) -> Vec<u8> {
+    let ty = if double { "double" } else { "float" };
+    let mut header = format!(
+        "comment obscura corpus\nelement vertex {}\nproperty {ty} x\nproperty {ty} y\nproperty {ty} z\n",
+        scene.positions.len()
+    );
+    if !plain {
+        header += "property uchar quality\n";
+    }
+    header += &format!(
+        "element face {}\nproperty list uchar int vertex_indices\n",
+        scene.triangles.len()
+    );
+    let mut records = Vec::new();
+    for p in &scene.positions {
+        let mut r: Vec<PlyValue> = p
+            .iter()
+            .map(|&c| {
+                if double {
+                    PlyValue::F64(c)
+                } else {
+                    PlyValue::F32(c as f32)
+                }
+            })
+            .collect();
+        if !plain {
+            r.push(PlyValue::U8(7));
+        }
+        records.push(r);
+    }
+    for t in &scene.triangles {
+        let mut r = vec![PlyValue::U8(3)];
+        r.extend(t.iter().map(|&i| PlyValue::I32(i as i32)));
+        records.push(r);
+    }
+    ply_raw(format, &header, &records)
+}
+
+/// The scene as binary STL with the given 80-byte header text (padded with spaces).
+pub fn stl_binary(scene: &Scene, header: &str) -> Vec<u8> {
+    let mut out = header.as_bytes().to_vec();
+    out.resize(80, b' ');
+    out.extend_from_slice(&(scene.triangles.len() as u32).to_le_bytes());
+    for t in &scene.triangles {
+        out.extend_from_slice(&[0u8; 12]); // normal: ignored by the reader
+        for &v in t {
+            for c in scene.positions[v as usize] {
+                out.extend_from_slice(&(c as f32).to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&0u16.to_le_bytes());
+    }
+    out
+}
+
+/// The scene as ascii STL.
+pub fn stl_ascii(scene: &Scene) -> Vec<u8> {
+    let mut s = String::from("solid corpus\n");
+    for t in &scene.triangles {
+        s += "  facet normal 0 0 1\n    outer loop\n";
+        for &v in t {
+            let p = scene.positions[v as usize];
+            s += &format!("      vertex {} {} {}\n", p[0], p[1], p[2]);
+        }
+        s += "    endloop\n  endfacet\n";
+    }
+    s += "endsolid corpus\n";
+    s.into_bytes()
+}
+
+/// The scene as a glTF document and its one buffer: positions (`FLOAT VEC3`, bufferView 0,
+/// accessor 0) then indices (`UNSIGNED_INT SCALAR`, bufferView 1, accessor 1). The buffer has no
+/// `uri`: set one with [`with_uri`] or pack both with [`glb`].
+pub fn gltf(scene: &Scene) -> (Value, Vec<u8>) {
+    let mut bin = Vec::new();
+    for p in &scene.positions {
+        for &c in p {
+            bin.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+    }
+    let positions_len = bin.len();
+    for t in &scene.triangles {
+        for &i in t {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    let indices_len = bin.len() - positions_len;
+    let (lo, hi) = bounds(&scene.positions);
+    let doc = json!({
+        "asset": { "version": "2.0", "generator": "obscura corpus" },
+        "scene": 0,
+        "scenes": [ { "nodes": [0] } ],
+        "nodes": [ { "mesh": 0 } ],
+        "meshes": [ { "primitives": [ { "attributes": { "POSITION": 0 }, "indices": 1, "mode": 4 } ] } ],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": scene.positions.len(), "type": "VEC3",
+              "min": lo, "max": hi },
+            { "bufferView": 1, "componentType": 5125, "count": scene.triangles.len() * 3, "type": "SCALAR" }
+        ],
+        "bufferViews": [
+            { "buffer": 0, "byteOffset": 0, "byteLength": positions_len },
+            { "buffer": 0, "byteOffset": positions_len, "byteLength": indices_len }
+        ],
+        "buffers": [ { "byteLength": bin.len() } ]
+    });
+    (doc, bin)
+}
+
+fn bounds(p: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for q in p {
+        for a in 0..3 {
+            lo[a] = lo[a].min(q[a]);
+            hi[a] = hi[a].max(q[a]);
+        }
+    }
+    (lo, hi)
+}
+
+/// `doc` with buffer 0's `uri` set.
+pub fn with_uri(mut doc: Value, uri: &str) -> Value {
+    doc["buffers"][0]["uri"] = Value::String(uri.to_string());
+    doc
+}
+
+/// A base64 `data:` URI of `bytes`.
+pub fn data_uri(bytes: &[u8]) -> String {
+    format!("data:application/octet-stream;base64,{}", base64(bytes))
+}
+
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            chunk.get(1).copied().unwrap_or(0),
+            chunk.get(2).copied().unwrap_or(0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(ALPHABET[((n >> (18 - 6 * k)) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// A GLB container: the JSON chunk (padded with spaces) and, if non-empty, the BIN chunk
+/// (padded with zeros).
+pub fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut json = serde_json::to_vec(doc).expect("serializable");
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+    }
+    out
+}
+
+/// A `.gltf` file's bytes: the document as pretty JSON.
+pub fn gltf_text(doc: &Value) -> Vec<u8> {
+    serde_json::to_vec_pretty(doc).expect("serializable")
+}
