@@ -71,23 +71,21 @@ impl Elements {
         // L itself overflows to infinity when the coordinates span more than f64 can hold.
         let scale = if half > 0.0 { 2.0 * half } else { 1.0 };
         let divisor = if half > 0.0 { half } else { 0.5 };
-        let local: Vec<[f64; 3]> = mesh
-            .positions
-            .iter()
-            .map(|p| {
-                [
-                    (p[0] - center[0]) * 0.5 / divisor,
-                    (p[1] - center[1]) * 0.5 / divisor,
-                    (p[2] - center[2]) * 0.5 / divisor,
-                ]
-            })
-            .collect();
+        // Positions in the frame, computed where needed (no second copy of the mesh).
+        let local = |i: usize| {
+            let p = mesh.positions[i];
+            [
+                (p[0] - center[0]) * 0.5 / divisor,
+                (p[1] - center[1]) * 0.5 / divisor,
+                (p[2] - center[2]) * 0.5 / divisor,
+            ]
+        };
 
         let mut normal_sum = vec![[0.0f64; 3]; n];
         let mut area_sum = vec![0.0f64; n];
         let mut used = vec![false; n];
         for t in &mesh.triangles {
-            let [a, b, c] = t.map(|i| local[i as usize]);
+            let [a, b, c] = t.map(|i| local(i as usize));
             let e1 = sub(b, a);
             let e2 = sub(c, a);
             let cr = cross(e1, e2);
@@ -119,7 +117,7 @@ impl Elements {
             }
             let s = [s[0] / m, s[1] / m, s[2] / m];
             let len = norm(s);
-            let p = local[v];
+            let p = local(v);
             e.x.push(p[0] as f32);
             e.y.push(p[1] as f32);
             e.z.push(p[2] as f32);
@@ -210,6 +208,24 @@ impl Elements {
             scale: self.scale,
             vertex_count: self.vertex_count,
         }
+    }
+
+    /// Reorders in place so that new element `k` is old element `order[k]`, one array at a time
+    /// (the peak extra memory is one array, not a second copy of everything).
+    pub fn permute_in_place(&mut self, order: &[u32]) {
+        debug_assert_eq!(order.len(), self.len());
+        for v in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.z,
+            &mut self.nx,
+            &mut self.ny,
+            &mut self.nz,
+            &mut self.area,
+        ] {
+            *v = order.iter().map(|&k| v[k as usize]).collect();
+        }
+        self.vertex = order.iter().map(|&k| self.vertex[k as usize]).collect();
     }
 
     /// Scatters per-element values back to a per-vertex array (NaN where no element).

@@ -17,21 +17,29 @@ impl Octree {
     /// Builds the octree of `elements` with at most `leaf_size` elements per leaf (a leaf at the
     /// deepest level may hold more: elements closer than 2⁻²¹ of the scene, e.g. duplicates).
     pub fn build(elements: &Elements, leaf_size: usize) -> Octree {
+        let (order, sorted_codes) = morton_order(elements);
+        Octree::from_sorted(elements.permuted(&order), &sorted_codes, leaf_size)
+    }
+
+    /// As [`build`](Self::build), reordering `elements` in place (one array at a time), so the
+    /// build never holds two copies of the elements: the memory-lean path for large meshes.
+    pub fn build_owned(mut elements: Elements, leaf_size: usize) -> Octree {
+        let (order, sorted_codes) = morton_order(&elements);
+        elements.permute_in_place(&order);
+        drop(order);
+        Octree::from_sorted(elements, &sorted_codes, leaf_size)
+    }
+
+    fn from_sorted(elements: Elements, sorted_codes: &[u64], leaf_size: usize) -> Octree {
         let leaf_size = leaf_size.max(1);
         let n = elements.len();
-        let codes = morton_codes(elements);
-        let mut order: Vec<u32> = (0..n as u32).collect();
-        // Ties (equal codes) keep input order, so the build is deterministic.
-        order.sort_unstable_by_key(|&k| (codes[k as usize], k));
-        let sorted_codes: Vec<u64> = order.iter().map(|&k| codes[k as usize]).collect();
-        let elements = elements.permuted(&order);
         let mut tree = Octree {
             nodes: Vec::with_capacity(2 * n / leaf_size.max(1) + 1),
             elements,
             leaf_size,
         };
         if n > 0 {
-            tree.build_node(&sorted_codes, 0, n, 0);
+            tree.build_node(sorted_codes, 0, n, 0);
         }
         debug_assert!(tree.validate().is_ok(), "{:?}", tree.validate());
         tree
@@ -98,6 +106,16 @@ impl Octree {
         }
         (lo, hi)
     }
+}
+
+/// The Morton order of the elements (ties keep input order, so the build is deterministic) and
+/// the codes in that order.
+fn morton_order(elements: &Elements) -> (Vec<u32>, Vec<u64>) {
+    let codes = morton_codes(elements);
+    let mut order: Vec<u32> = (0..elements.len() as u32).collect();
+    order.sort_unstable_by_key(|&k| (codes[k as usize], k));
+    let sorted_codes = order.iter().map(|&k| codes[k as usize]).collect();
+    (order, sorted_codes)
 }
 
 /// The 3-bit octant digit of a Morton code at `level` (0 = the root's children).

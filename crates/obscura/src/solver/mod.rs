@@ -326,7 +326,7 @@ pub fn bake_with_progress(
     if options.method == Method::Rays {
         return bake_rays(mesh, &elements, options, progress);
     }
-    bake_elements(&elements, options, progress)
+    bake_owned(elements, options, progress)
 }
 
 /// The ray-traced method (it needs the triangles, not only the elements).
@@ -376,7 +376,16 @@ pub fn bake_elements(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
-    let prepared = Prepared::new(elements, options)?;
+    let prepared = Prepared::new(std::borrow::Cow::Borrowed(elements), options)?;
+    solve_prepared(prepared, options, progress)
+}
+
+/// The vertex bake on prepared elements.
+fn solve_prepared(
+    prepared: Prepared<'_>,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
     let set = prepared.set();
     let t = Instant::now();
     let groups = prepared.element_groups();
@@ -396,6 +405,16 @@ pub fn bake_elements(
     })
 }
 
+/// As [`bake_elements`], consuming the elements so the octree can reorder them in place.
+fn bake_owned(
+    elements: Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
+    let prepared = Prepared::new(std::borrow::Cow::Owned(elements), options)?;
+    solve_prepared(prepared, options, progress)
+}
+
 /// Bakes arbitrary receiver points (e.g. texels) against the elements of a mesh.
 ///
 /// `receivers` must be in the same normalized frame as `elements` (use
@@ -408,7 +427,7 @@ pub fn bake_receivers(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<(Vec<f32>, BakeStats), BakeError> {
-    let prepared = Prepared::new(elements, options)?;
+    let prepared = Prepared::new(std::borrow::Cow::Borrowed(elements), options)?;
     let t = Instant::now();
     let mut stats = prepared.stats;
     let total =
@@ -485,7 +504,8 @@ fn combine(history: &[Vec<f32>], options: &BakeOptions) -> Vec<f32> {
 
 /// Validated options, the octree (if any) and the emitter sets, ready to solve.
 struct Prepared<'a> {
-    elements: &'a Elements,
+    /// The input elements, kept only for brute force (the octree holds its own reordered copy).
+    elements: std::borrow::Cow<'a, Elements>,
     tree: Option<Octree>,
     /// Emitters with reversed normals (back-face and two-sided conventions).
     reversed: Option<Elements>,
@@ -495,7 +515,10 @@ struct Prepared<'a> {
 }
 
 impl<'a> Prepared<'a> {
-    fn new(elements: &'a Elements, options: &BakeOptions) -> Result<Prepared<'a>, BakeError> {
+    fn new(
+        elements: std::borrow::Cow<'a, Elements>,
+        options: &BakeOptions,
+    ) -> Result<Prepared<'a>, BakeError> {
         if options.leaf_size == 0 {
             return Err(BakeError::InvalidOption(
                 "leaf size must be at least 1".into(),
@@ -525,15 +548,27 @@ impl<'a> Prepared<'a> {
         let range2 = range.map_or(f32::INFINITY, |r| ((r / scene_length) as f32).powi(2));
         let t = Instant::now();
         let tree = match options.method {
-            Method::Octree | Method::Hierarchy => Some(Octree::build(elements, options.leaf_size)),
+            Method::Octree | Method::Hierarchy => None,
             Method::Brute => None,
             Method::Rays => return Err(BakeError::InvalidOption(
                 "the rays method needs the mesh's triangles: use bake() or bake_with_progress()"
                     .into(),
             )),
         };
+        let element_count = elements.len();
+        let (elements, tree) = match (options.method, elements) {
+            (Method::Octree | Method::Hierarchy, std::borrow::Cow::Owned(e)) => (
+                std::borrow::Cow::Owned(Elements::default()),
+                Some(Octree::build_owned(e, options.leaf_size)),
+            ),
+            (Method::Octree | Method::Hierarchy, std::borrow::Cow::Borrowed(e)) => (
+                std::borrow::Cow::Borrowed(e),
+                Some(Octree::build(e, options.leaf_size)),
+            ),
+            (_, e) => (e, tree),
+        };
         let build_seconds = t.elapsed().as_secs_f64();
-        let set = tree.as_ref().map_or(elements, |t| &t.elements);
+        let set: &Elements = tree.as_ref().map_or(&elements, |t| &t.elements);
         let reversed = match options.emitter_side {
             EmitterSide::Front => None,
             EmitterSide::Back | EmitterSide::Both => Some(with_reversed_normals(set)),
@@ -548,7 +583,7 @@ impl<'a> Prepared<'a> {
                 hemisphere_test: options.hemisphere_test,
             },
             stats: BakeStats {
-                elements: elements.len(),
+                elements: element_count,
                 range,
                 scene_length,
                 build_seconds,
@@ -559,7 +594,7 @@ impl<'a> Prepared<'a> {
 
     /// The emitters in solve order (the octree's Morton order, or input order for brute).
     fn set(&self) -> &Elements {
-        self.tree.as_ref().map_or(self.elements, |t| &t.elements)
+        self.tree.as_ref().map_or(&self.elements, |t| &t.elements)
     }
 
     /// Receiver groups when the elements themselves are the receivers.
