@@ -31,21 +31,23 @@ done
 # One fuzzing process at a time: the machine is shared.
 cargo fuzz build
 status=0
-printf '%-6s %10s %14s %10s %8s %s\n' target seconds executions "exec/s" corpus result
+printf '%-6s %10s %14s %10s %8s %s\n' target "wall s" executions "exec/s" corpus result
 for t in "${targets[@]}"; do
     log="logs/$t.log"
+    start=$(date +%s)
     set +e
     cargo fuzz run "$t" "corpus/$t" -- \
         -max_total_time="$seconds" -dict="dicts/$t.dict" -max_len=65536 -timeout=10 \
         -rss_limit_mb=2048 -print_final_stats=1 -close_fd_mask=1 >"$log" 2>&1
     rc=$?
     set -e
+    wall=$(( $(date +%s) - start ))
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     files=$(ls "corpus/$t" | wc -l)
     result=clean
     if [ $rc -ne 0 ]; then result="CRASH (exit $rc, see $log and artifacts/$t/)"; status=1; fi
-    printf '%-6s %10s %14s %10s %8s %s\n' "$t" "$seconds" "${execs:-?}" "${rate:-?}" "$files" "$result"
+    printf '%-6s %10s %14s %10s %8s %s\n' "$t" "$wall" "${execs:-?}" "${rate:-?}" "$files" "$result"
 done
 # The targets' private input folders (obscura-fuzz-<pid>, made by obscura_fuzz::input_folder).
 find "${TMPDIR:-/tmp}" -maxdepth 1 -name 'obscura-fuzz-*' -user "$(id -u)" -exec rm -rf {} + 2>/dev/null || true

@@ -728,6 +728,12 @@ fn gltf_cases() -> Vec<Case> {
         )
         .with_file("secret.bin", secret.clone()),
         Case::new(
+            "gltf_buffer_uri_with_a_newline",
+            "newline.gltf",
+            external("two\nlines.bin"),
+            bad("buffer URI \"two\\nlines.bin\" contains a control character"),
+        ),
+        Case::new(
             "gltf_buffer_uri_file_scheme",
             "scheme.gltf",
             external("file:///etc/hostname"),

@@ -692,6 +692,13 @@ fn resolve_uri(input: &Path, uri: &str) -> Result<PathBuf, LoadErrorKind> {
     if looks_unsafe(&decoded) {
         return Err(unsafe_uri());
     }
+    // No URI holds control characters (RFC 3986), and a newline in the file name would break
+    // the one-line error that names it (fuzz input gltf/crash-0f421266).
+    if decoded.chars().any(char::is_control) {
+        return Err(LoadErrorKind::Syntax(format!(
+            "buffer URI {uri:?} contains a control character"
+        )));
+    }
     if decoded.split('/').all(|s| s.is_empty() || s == ".") {
         return Err(LoadErrorKind::Syntax(format!(
             "buffer URI {uri:?} names no file"
@@ -1071,7 +1078,7 @@ impl<'a> Reader<'a> {
                 path,
                 at("accessor", i),
                 format!(
-                    "POSITION accessor {i} is {} of componentType {}; expected VEC3 of FLOAT \
+                    "POSITION accessor {i} is {:?} of componentType {}; expected VEC3 of FLOAT \
                      (or of integers, per KHR_mesh_quantization)",
                     accessor.kind, accessor.component_type
                 ),
@@ -1112,7 +1119,7 @@ impl<'a> Reader<'a> {
                 path,
                 at("accessor", i),
                 format!(
-                    "index accessor {i} is {} of componentType {}; expected SCALAR of \
+                    "index accessor {i} is {:?} of componentType {}; expected SCALAR of \
                      UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
                     accessor.kind, accessor.component_type
                 ),
@@ -1573,6 +1580,47 @@ mod tests {
             assert_eq!(e.kind, LoadErrorKind::UnsafeUri(uri.to_string()), "{uri}");
             assert_eq!(e.location, Some(Location::Element("buffer", 0)));
         }
+    }
+
+    #[test]
+    fn fuzz_gltf_crash_0f421266_control_characters_in_a_buffer_uri_give_a_one_line_error() {
+        // The fuzz input named an external buffer whose URI held a JSON-escaped newline; the
+        // "cannot read" error then printed the file name, newline and all, on two lines.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.gltf");
+        let d = quad_doc();
+        for uri in [
+            "AA\nAA.bin",
+            "a%0Ab.bin",
+            "tab\there.bin",
+            "bell%07.bin",
+            "del\u{7f}.bin",
+        ] {
+            let text = serde_json::to_vec(&d.json(Some(uri))).unwrap();
+            let e = parse(&text, &path, false, &LoadOptions::default()).unwrap_err();
+            assert_eq!(
+                e.kind,
+                LoadErrorKind::Syntax(format!("buffer URI {uri:?} contains a control character")),
+                "{uri:?}"
+            );
+            assert_eq!(e.location, Some(Location::Element("buffer", 0)));
+            let line = e.to_string();
+            assert!(!line.contains('\n') && !line.contains('\t'), "{line:?}");
+        }
+    }
+
+    #[test]
+    fn fuzz_accessor_type_with_a_newline_is_quoted_in_the_error() {
+        // Accessor types are file text: the errors that name them must stay on one line.
+        let mut d = quad_doc();
+        d.accessors[0]["type"] = json!("VEC3\nX");
+        let e = parse_json_value(&d.data_uri_json()).unwrap_err();
+        assert!(e.to_string().contains("\"VEC3\\nX\""), "{e}");
+        assert!(!e.to_string().contains('\n'));
+        let mut d = quad_doc();
+        d.accessors[1]["type"] = json!("SCALAR\n");
+        let e = parse_json_value(&d.data_uri_json()).unwrap_err();
+        assert!(!e.to_string().contains('\n'), "{e}");
     }
 
     #[cfg(unix)]
