@@ -65,7 +65,14 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 OutputFormat::from_path(path),
                 Some(OutputFormat::Glb | OutputFormat::Gltf)
             );
-            if gltf {
+            let preserved = if gltf {
+                preserve_gltf(&args, &load_options, path, values, png.is_some())
+            } else {
+                None
+            };
+            if let Some(bytes) = preserved {
+                output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+            } else if gltf {
                 let options = output::gltf::GltfOptions {
                     occlusion_png: png.as_deref(),
                     name: args.input.file_stem().and_then(|s| s.to_str()),
@@ -301,6 +308,56 @@ pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::
         return Ok(make(n));
     }
     mesh::load(input, options).map_err(|e| Failure::input(e.to_string()))
+}
+
+/// For a glTF input written as glTF: the input rebuilt around the AO, its nodes, meshes,
+/// materials and attributes kept (see `obscura::output::gltf::encode_preserving`). `None`,
+/// with a warning on stderr, when the input is glTF but cannot be rebuilt (the caller then
+/// writes the single-node file); `None` silently for other inputs.
+fn preserve_gltf(
+    args: &BakeArgs,
+    load_options: &LoadOptions,
+    path: &Path,
+    values: &[f32],
+    texture: bool,
+) -> Option<Vec<u8>> {
+    let format = mesh::Format::from_path(&args.input)?;
+    if !matches!(format, mesh::Format::Gltf | mesh::Format::Glb) {
+        return None;
+    }
+    let container = output::gltf::Container::from_path(path)?;
+    let rebuilt = if texture {
+        Err("--texture writes its own AO material".to_string())
+    } else {
+        std::fs::read(&args.input)
+            .map_err(|e| e.to_string())
+            .and_then(|bytes| {
+                let binary = format == mesh::Format::Glb;
+                mesh::gltf::parse_with_source(&bytes, &args.input, binary, load_options)
+                    .map_err(|e| e.to_string())
+            })
+            .and_then(|(_, source)| output::gltf::encode_preserving(&source, values, container))
+    };
+    match rebuilt {
+        Ok(preserved) => {
+            if !args.quiet {
+                for note in &preserved.notes {
+                    eprintln!("obscura: note: {}: {note}", path.display());
+                }
+            }
+            Some(preserved.bytes)
+        }
+        Err(why) => {
+            if !args.quiet {
+                eprintln!(
+                    "obscura: warning: {}: the input's glTF scene is not preserved ({why}); \
+                     writing one node with one mesh instead",
+                    path.display()
+                );
+            }
+            None
+        }
+    }
 }
 
 /// Applies `--flip-normals` and `--orientation`; returns the analysis and whether it flipped.

@@ -44,6 +44,10 @@
 //! that is not a forest of trees (a cycle, a node with two parents, a root listed twice);
 //! files that require Draco, meshopt or GPU-instancing extensions. Ignored: morph targets,
 //! skins (the bind pose is read), and every other extension.
+//!
+//! [`parse_with_source`] also returns a [`GltfSource`]: which node, mesh and primitive each
+//! range of vertices came from, the JSON document, and the buffers' and external images' bytes,
+//! so that the file can be written back around per-vertex results.
 
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
 use serde::Deserialize;
@@ -64,6 +68,64 @@ pub fn parse(
     binary: bool,
     options: &LoadOptions,
 ) -> Result<Mesh, LoadError> {
+    read(bytes, path, binary, options, false).map(|(mesh, _)| mesh)
+}
+
+/// Where each vertex of a loaded glTF [`Mesh`] came from, and the file's document and data,
+/// so that a writer can rebuild the file around per-vertex results (see
+/// [`crate::output::gltf::encode_preserving`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GltfSource {
+    /// The whole JSON document, as it is in the file.
+    pub document: serde_json::Value,
+    /// Each buffer's bytes (exactly `byteLength` of them), `None` where it cannot be read.
+    pub buffers: Vec<Option<Vec<u8>>>,
+    /// Each image's bytes when it is an external file inside the input's folder (at most
+    /// [`MAX_IMAGE_BYTES`]); `None` for images in a buffer view or a `data:` URI, and for
+    /// those that cannot be read.
+    pub image_files: Vec<Option<Vec<u8>>>,
+    /// The triangle primitive instances read, in the order their vertices were appended.
+    pub instances: Vec<PrimitiveInstance>,
+}
+
+/// One triangle primitive instance of a loaded glTF [`Mesh`]: its vertices are
+/// `first_vertex..first_vertex + vertex_count` of the mesh, in the primitive's `POSITION`
+/// order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PrimitiveInstance {
+    /// The node that placed it; `None` when the file has no nodes (every mesh once).
+    pub node: Option<usize>,
+    /// Index into the document's `meshes`.
+    pub mesh: usize,
+    /// Index into that mesh's `primitives`.
+    pub primitive: usize,
+    pub first_vertex: usize,
+    pub vertex_count: usize,
+}
+
+/// External image files larger than this are not read into a [`GltfSource`].
+pub const MAX_IMAGE_BYTES: u64 = 256 << 20;
+
+/// [`parse`], plus the provenance of every vertex and the file's document and data. The
+/// [`Mesh`] is the one [`parse`] returns. Buffers and images that cannot be read are `None`
+/// in the source; they fail the load only when the geometry needs them.
+pub fn parse_with_source(
+    bytes: &[u8],
+    path: &Path,
+    binary: bool,
+    options: &LoadOptions,
+) -> Result<(Mesh, GltfSource), LoadError> {
+    read(bytes, path, binary, options, true)
+        .map(|(mesh, source)| (mesh, source.unwrap_or_default()))
+}
+
+fn read(
+    bytes: &[u8],
+    path: &Path,
+    binary: bool,
+    options: &LoadOptions,
+    record: bool,
+) -> Result<(Mesh, Option<GltfSource>), LoadError> {
     let glb = binary || bytes.starts_with(GLB_MAGIC);
     let (json, bin) = if glb {
         split_glb(bytes, path)?
@@ -85,12 +147,14 @@ pub fn parse(
         },
         doc: &doc,
         uvs: Some(Vec::new()),
+        instances: Vec::new(),
     };
-    for (mesh_index, world) in instances(&doc, path)? {
-        reader.append_mesh(&mut mesh, mesh_index, &world)?;
+    for (node, mesh_index, world) in instances(&doc, path)? {
+        reader.append_mesh(&mut mesh, node, mesh_index, &world)?;
     }
     mesh.corner_uvs = reader
         .uvs
+        .take()
         .filter(|uvs| uvs.len() == mesh.positions.len() && !mesh.polygons.is_empty())
         .and_then(|uvs| {
             mesh.polygons
@@ -98,7 +162,48 @@ pub fn parse(
                 .map(|&i| uvs.get(i as usize).copied())
                 .collect()
         });
-    Ok(mesh)
+    if !record {
+        return Ok((mesh, None));
+    }
+    let document = parse_document(json);
+    let buffers = (0..doc.buffers.len())
+        .map(|b| reader.buffers.get(&doc.buffers, b).ok().map(<[u8]>::to_vec))
+        .collect();
+    let image_files = array_of(&document, "images")
+        .iter()
+        .map(|image| {
+            let uri = image.get("uri")?.as_str()?;
+            if has_prefix_ignore_case(uri, "data:") {
+                return None;
+            }
+            read_external(path, uri, MAX_IMAGE_BYTES + 1)
+                .ok()
+                .filter(|data| data.len() as u64 <= MAX_IMAGE_BYTES)
+        })
+        .collect();
+    let source = GltfSource {
+        document,
+        buffers,
+        image_files,
+        instances: reader.instances,
+    };
+    Ok((mesh, Some(source)))
+}
+
+/// The JSON chunk as a generic value (it parsed as a [`Root`] already, so this succeeds).
+fn parse_document(json: &[u8]) -> serde_json::Value {
+    let json = json.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json);
+    let end = json
+        .iter()
+        .rposition(|&b| !(b.is_ascii_whitespace() || b == 0))
+        .map_or(0, |p| p + 1);
+    serde_json::from_slice(json.get(..end).unwrap_or_default()).unwrap_or_default()
+}
+
+fn array_of<'v>(doc: &'v serde_json::Value, key: &str) -> &'v [serde_json::Value] {
+    doc.get(key)
+        .and_then(serde_json::Value::as_array)
+        .map_or(&[], Vec::as_slice)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -469,7 +574,7 @@ fn determinant3(m: &Matrix) -> f64 {
 }
 
 /// The mesh instances of the default scene in traversal order, with their world matrices.
-fn instances(doc: &Root, path: &Path) -> Result<Vec<(usize, Matrix)>, LoadError> {
+fn instances(doc: &Root, path: &Path) -> Result<Vec<(Option<usize>, usize, Matrix)>, LoadError> {
     let roots: Vec<usize> = if let Some(s) = doc.scene {
         match doc.scenes.get(s) {
             Some(scene) => scene.nodes.clone(),
@@ -498,7 +603,7 @@ fn instances(doc: &Root, path: &Path) -> Result<Vec<(usize, Matrix)>, LoadError>
         (0..doc.nodes.len()).filter(|&n| !has_parent[n]).collect()
     } else {
         // No scene graph at all: every mesh once, where it stands.
-        return Ok((0..doc.meshes.len()).map(|m| (m, IDENTITY)).collect());
+        return Ok((0..doc.meshes.len()).map(|m| (None, m, IDENTITY)).collect());
     };
 
     // Iterative depth-first walk. Marking nodes as visited bounds the work by the number of
@@ -551,7 +656,7 @@ fn instances(doc: &Root, path: &Path) -> Result<Vec<(usize, Matrix)>, LoadError>
                     ),
                 ));
             }
-            out.push((m, world));
+            out.push((Some(n), m, world));
         }
         stack.extend(node.children.iter().rev().map(|&c| (c, world, depth + 1)));
     }
@@ -843,10 +948,18 @@ struct Reader<'a> {
     buffers: Buffers<'a>,
     /// `TEXCOORD_0` of every vertex read so far, or `None` once a primitive had none.
     uvs: Option<Vec<[f32; 2]>>,
+    /// The triangle primitive instances read so far.
+    instances: Vec<PrimitiveInstance>,
 }
 
 impl<'a> Reader<'a> {
-    fn append_mesh(&mut self, mesh: &mut Mesh, m: usize, world: &Matrix) -> Result<(), LoadError> {
+    fn append_mesh(
+        &mut self,
+        mesh: &mut Mesh,
+        node: Option<usize>,
+        m: usize,
+        world: &Matrix,
+    ) -> Result<(), LoadError> {
         let Some(def) = self.doc.meshes.get(m) else {
             debug_assert!(false, "mesh index was checked in the walk");
             return Err(syntax(
@@ -856,7 +969,16 @@ impl<'a> Reader<'a> {
             ));
         };
         for (p, primitive) in def.primitives.iter().enumerate() {
-            self.append_primitive(mesh, m, p, primitive, world)?;
+            let first_vertex = mesh.positions.len();
+            if self.append_primitive(mesh, m, p, primitive, world)? {
+                self.instances.push(PrimitiveInstance {
+                    node,
+                    mesh: m,
+                    primitive: p,
+                    first_vertex,
+                    vertex_count: mesh.positions.len() - first_vertex,
+                });
+            }
         }
         Ok(())
     }
@@ -868,11 +990,11 @@ impl<'a> Reader<'a> {
         p: usize,
         primitive: &Primitive,
         world: &Matrix,
-    ) -> Result<(), LoadError> {
+    ) -> Result<bool, LoadError> {
         let path = self.path;
         let mode = primitive.mode.unwrap_or(4);
         match mode {
-            0..=3 => return Ok(()), // points, lines, line loops, line strips
+            0..=3 => return Ok(false), // points, lines, line loops, line strips
             4..=6 => {}
             _ => {
                 return Err(syntax(
@@ -883,7 +1005,7 @@ impl<'a> Reader<'a> {
             }
         }
         let Some(&position_accessor) = primitive.attributes.get("POSITION") else {
-            return Ok(());
+            return Ok(false);
         };
 
         // Positions: check the limits, then read and transform.
@@ -953,7 +1075,7 @@ impl<'a> Reader<'a> {
             let (b, c) = if flip { (c, b) } else { (b, c) };
             mesh.push_polygon(&[base + a, base + b, base + c]);
         }
-        Ok(())
+        Ok(true)
     }
 
     fn accessor(&self, i: usize) -> Result<&'a Accessor, LoadError> {
@@ -1396,6 +1518,69 @@ mod tests {
     fn parse_json_value(json: &Value) -> Result<Mesh, LoadError> {
         let text = serde_json::to_vec(json).unwrap();
         parse(&text, Path::new("mem.gltf"), false, &LoadOptions::default())
+    }
+
+    fn source_of(d: &Doc) -> (Mesh, GltfSource) {
+        parse_with_source(
+            &d.glb(),
+            Path::new("mem.glb"),
+            true,
+            &LoadOptions::default(),
+        )
+        .expect("the document loads")
+    }
+
+    #[test]
+    fn source_lists_each_instance_of_a_shared_mesh_with_its_node_and_vertex_range() {
+        let mut d = Doc::default();
+        let m = d.indexed_mesh(&QUAD, &[0, 1, 2, 0, 2, 3], 4);
+        let a = d.node(json!({"mesh": m}));
+        let b = d.node(json!({"mesh": m, "translation": [0.0, 0.0, 2.0]}));
+        let root = d.node(json!({"children": [b, a]}));
+        d.scenes.push(json!({"nodes": [root]}));
+        let (mesh, source) = source_of(&d);
+        let instance = |node, first_vertex| PrimitiveInstance {
+            node: Some(node),
+            mesh: m,
+            primitive: 0,
+            first_vertex,
+            vertex_count: 4,
+        };
+        // Traversal order: root's children as listed, b then a.
+        assert_eq!(source.instances, vec![instance(b, 0), instance(a, 4)]);
+        assert_eq!(mesh.positions.len(), 8);
+        assert_eq!(mesh.positions[0][2], 2.0);
+    }
+
+    #[test]
+    fn source_does_not_change_the_loaded_mesh() {
+        let d = quad_doc();
+        let (mesh, source) = source_of(&d);
+        assert_eq!(mesh, parse_doc(&d).unwrap());
+        assert_eq!(source.buffers, vec![Some(d.bin.clone())]);
+        assert_eq!(source.document["meshes"], d.json(None)["meshes"]);
+    }
+
+    #[test]
+    fn source_skips_line_primitives_and_has_no_node_without_a_scene_graph() {
+        let mut d = Doc::default();
+        let p = d.positions(&QUAD);
+        let i = d.indices(&[0, 1, 2, 0, 2, 3], UNSIGNED_SHORT);
+        d.mesh(json!([
+            {"attributes": {"POSITION": p}, "mode": 1},
+            {"attributes": {"POSITION": p}, "indices": i}
+        ]));
+        let (_, source) = source_of(&d);
+        assert_eq!(
+            source.instances,
+            vec![PrimitiveInstance {
+                node: None,
+                mesh: 0,
+                primitive: 1,
+                first_vertex: 0,
+                vertex_count: 4
+            }]
+        );
     }
 
     fn kind(r: Result<Mesh, LoadError>) -> LoadErrorKind {

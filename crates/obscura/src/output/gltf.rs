@@ -31,12 +31,12 @@
 //! Faces are fan-triangulated (glTF has triangles only); triangles with a repeated index are
 //! left out, as for the computation.
 //!
-//! Not preserved from a glTF input (the loader flattens the default scene into one mesh, see
-//! [`crate::mesh::gltf`]): the node hierarchy and transforms (positions are written in the
-//! scene's world space), the split into meshes and primitives, materials and their textures,
-//! other vertex attributes, skins, morph targets, animations, cameras, lights, extensions and
-//! extras. Points and lines are not written.
+//! From a glTF input, [`encode_preserving`] writes instead the input's own nodes, meshes (one
+//! copy per node), materials, textures, images and vertex attributes with the AO added per
+//! primitive instance; see its docs for what it keeps and when it refuses (the caller then
+//! falls back to [`encode`], which flattens the default scene into one mesh).
 
+use crate::mesh::gltf::{GltfSource, PrimitiveInstance};
 use crate::mesh::Mesh;
 use crate::output::{gray, write_atomic};
 use crate::texture::uv_triangles;
@@ -396,6 +396,466 @@ fn glb(mut json: Vec<u8>, mut bin: Vec<u8>) -> io::Result<Vec<u8>> {
         out.extend_from_slice(&bin);
     }
     Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rebuilding a glTF input around the AO.
+
+/// A glTF input rebuilt with per-vertex AO (see [`encode_preserving`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Preserved {
+    /// The file's bytes; they pass [`validate`].
+    pub bytes: Vec<u8>,
+    /// What the user should know about what was changed or left out, one line each.
+    pub notes: Vec<String>,
+}
+
+/// How an accessor is used, which decides its buffer view's target and layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Usage {
+    Vertex,
+    Index,
+}
+
+/// Rebuilds the glTF file that `source` describes with the AO of each triangle primitive
+/// instance added, as `.glb` or `.gltf` (self-contained either way).
+///
+/// `values` are per vertex of the mesh the loader returned with `source` (its order: the
+/// instances' vertices back to back). What is kept:
+/// - every node with its index, name, transform (`matrix` or TRS), children and extras, and
+///   the scenes and default scene as they are;
+/// - meshes, one copy per node that uses one (a mesh used by `k` nodes is written `k` times,
+///   since each instance has its own AO); meshes no node uses are left out. Each copy keeps
+///   its name, `weights`, extras and primitives with their `mode`, `material`, morph
+///   `targets`, indices and every attribute (the accessor data is copied element by element,
+///   each vertex element padded to 4 bytes as glTF requires);
+/// - materials, textures and samplers as they are; images with their bytes (from a buffer
+///   view, a `data:` URI, or an external file the loader read) put into the output;
+/// - `extensionsUsed` entries still used by what is copied.
+///
+/// Added to each triangle primitive instance the loader read: `_AO` (float accessibility,
+/// NaN written as 1 = open) and `COLOR_0` (gray, as [`encode`] writes it) unless the
+/// primitive has a `COLOR_0` already (a note says so); an existing `_AO` is replaced.
+/// Points and lines are copied without AO.
+///
+/// Left out (a note names those present): skins (nodes lose `skin`), cameras, animations,
+/// and the extensions of the document, nodes, meshes and primitives.
+///
+/// Errors (the caller falls back to [`encode`]): a file that requires an extension, a file
+/// without nodes, sparse accessors or accessors without a buffer view, buffers or images that
+/// cannot be read, data out of range, values of the wrong length, or a result that fails
+/// [`validate`] (the message lists the first problems).
+pub fn encode_preserving(
+    source: &GltfSource,
+    values: &[f32],
+    container: Container,
+) -> Result<Preserved, String> {
+    let doc = &source.document;
+    if let Some(e) = array(doc, "extensionsRequired").first() {
+        return Err(format!("the input requires the glTF extension {e}"));
+    }
+    let total: usize = source.instances.iter().map(|i| i.vertex_count).sum();
+    if total != values.len() {
+        return Err(format!(
+            "{} AO values for {total} vertices of primitive instances",
+            values.len()
+        ));
+    }
+    let mut by_node: HashMap<(usize, usize), &PrimitiveInstance> = HashMap::new();
+    for instance in &source.instances {
+        let node = instance
+            .node
+            .ok_or("the input has no nodes (its meshes were read as they stand)")?;
+        by_node.insert((node, instance.primitive), instance);
+    }
+
+    let mut w = Rebuild {
+        source,
+        b: Builder::default(),
+        copied: HashMap::new(),
+        notes: Vec::new(),
+    };
+    let mut meshes = Vec::new();
+    let mut nodes = Vec::new();
+    let mut color_kept = 0usize;
+    for (n, node) in array(doc, "nodes").iter().enumerate() {
+        let mut out = Map::new();
+        for key in [
+            "name",
+            "children",
+            "matrix",
+            "translation",
+            "rotation",
+            "scale",
+            "weights",
+            "extras",
+        ] {
+            if let Some(v) = node.get(key) {
+                out.insert(key.into(), v.clone());
+            }
+        }
+        if let Some(m) = node.get("mesh") {
+            let def = m
+                .as_u64()
+                .and_then(|m| array(doc, "meshes").get(m as usize))
+                .ok_or(format!("node {n}: mesh {m} does not exist"))?;
+            let mut mesh = Map::new();
+            for key in ["name", "weights", "extras"] {
+                if let Some(v) = def.get(key) {
+                    mesh.insert(key.into(), v.clone());
+                }
+            }
+            mesh.entry("extras").or_insert_with(|| {
+                json!({"obscura": "_AO (and COLOR_0 when obscura added it) = ambient occlusion as accessibility, 1 = open"})
+            });
+            let mut primitives = Vec::new();
+            for (p, primitive) in array(def, "primitives").iter().enumerate() {
+                let instance = by_node.get(&(n, p)).copied();
+                let (primitive, kept) = w.primitive(primitive, instance, values)?;
+                color_kept += usize::from(kept);
+                primitives.push(primitive);
+            }
+            mesh.insert("primitives".into(), Value::Array(primitives));
+            out.insert("mesh".into(), json!(meshes.len()));
+            meshes.push(Value::Object(mesh));
+        }
+        nodes.push(Value::Object(out));
+    }
+    if color_kept > 0 {
+        w.notes.push(format!(
+            "{color_kept} primitive instances have a COLOR_0 of their own, kept as it is; \
+             their AO is in _AO only"
+        ));
+    }
+    let images = array(doc, "images")
+        .iter()
+        .enumerate()
+        .map(|(i, image)| w.image(i, image, container))
+        .collect::<Result<Vec<_>, String>>()?;
+    for key in ["skins", "cameras", "animations", "extensions"] {
+        if doc.get(key).is_some_and(|v| !v.is_null()) {
+            let what = if key == "extensions" {
+                "the document's extensions"
+            } else {
+                key
+            };
+            w.notes.push(format!("not preserved: {what}"));
+        }
+    }
+    pad(&mut w.b.bin, 0);
+
+    let mut out = Map::new();
+    let mut asset =
+        json!({"version": "2.0", "generator": concat!("obscura ", env!("CARGO_PKG_VERSION"))});
+    if let Some(c) = doc.pointer("/asset/copyright") {
+        asset["copyright"] = c.clone();
+    }
+    out.insert("asset".into(), asset);
+    for key in ["scene", "scenes", "materials", "textures", "samplers"] {
+        if let Some(v) = doc.get(key) {
+            out.insert(key.into(), v.clone());
+        }
+    }
+    out.insert("nodes".into(), Value::Array(nodes));
+    out.insert("meshes".into(), Value::Array(meshes));
+    if !images.is_empty() {
+        out.insert("images".into(), Value::Array(images));
+    }
+    let mut used = std::collections::BTreeSet::new();
+    for key in ["materials", "textures", "samplers", "images"] {
+        if let Some(v) = out.get(key) {
+            extension_names(v, &mut used);
+        }
+    }
+    let kept: Vec<&Value> = array(doc, "extensionsUsed")
+        .iter()
+        .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
+        .collect();
+    if !kept.is_empty() {
+        out.insert("extensionsUsed".into(), json!(kept));
+    }
+    let mut buffer = json!({"byteLength": w.b.bin.len()});
+    if container == Container::Embedded {
+        buffer["uri"] = json!(format!(
+            "data:application/octet-stream;base64,{}",
+            encode_base64(&w.b.bin)
+        ));
+    }
+    out.insert("accessors".into(), Value::Array(w.b.accessors));
+    out.insert("bufferViews".into(), Value::Array(w.b.views));
+    out.insert("buffers".into(), json!([buffer]));
+    let json = serde_json::to_vec(&Value::Object(out)).map_err(|e| e.to_string())?;
+    let bytes = match container {
+        Container::Embedded => json,
+        Container::Glb => glb(json, w.b.bin).map_err(|e| e.to_string())?,
+    };
+    if let Err(errors) = validate(&bytes) {
+        let first: Vec<&str> = errors.iter().take(3).map(String::as_str).collect();
+        return Err(format!(
+            "the rebuilt file would not be valid glTF ({} problems: {})",
+            errors.len(),
+            first.join("; ")
+        ));
+    }
+    Ok(Preserved {
+        bytes,
+        notes: w.notes,
+    })
+}
+
+/// Every key of every `extensions` object inside `v`.
+fn extension_names(v: &Value, out: &mut std::collections::BTreeSet<String>) {
+    match v {
+        Value::Object(map) => {
+            for (k, child) in map {
+                if k == "extensions" {
+                    if let Some(e) = child.as_object() {
+                        out.extend(e.keys().cloned());
+                    }
+                }
+                extension_names(child, out);
+            }
+        }
+        Value::Array(items) => items.iter().for_each(|c| extension_names(c, out)),
+        _ => {}
+    }
+}
+
+struct Rebuild<'s> {
+    source: &'s GltfSource,
+    b: Builder,
+    /// Input accessor (and use) → output accessor, so shared data is written once.
+    copied: HashMap<(usize, Usage), usize>,
+    notes: Vec<String>,
+}
+
+impl Rebuild<'_> {
+    /// The bytes of buffer view `v` of the input, checked against its buffer.
+    fn view_bytes(&self, v: usize) -> Result<(&[u8], &Value), String> {
+        let view = array(&self.source.document, "bufferViews")
+            .get(v)
+            .ok_or(format!("bufferView {v} does not exist"))?;
+        let b = index(view, "buffer").ok_or(format!("bufferView {v} has no buffer"))?;
+        let data = self
+            .source
+            .buffers
+            .get(b)
+            .and_then(Option::as_ref)
+            .ok_or(format!("buffer {b} cannot be read"))?;
+        let offset = view.get("byteOffset").map_or(Some(0), Value::as_u64);
+        let length = view.get("byteLength").and_then(Value::as_u64);
+        let bytes = offset
+            .zip(length)
+            .and_then(|(o, l)| {
+                let o = usize::try_from(o).ok()?;
+                data.get(o..o.checked_add(usize::try_from(l).ok()?)?)
+            })
+            .ok_or(format!("bufferView {v} runs past buffer {b}"))?;
+        Ok((bytes, view))
+    }
+
+    /// Copies input accessor `i` into the output, tightly packed (vertex elements padded to
+    /// a multiple of 4 bytes); returns its output index.
+    fn accessor(&mut self, i: usize, usage: Usage) -> Result<usize, String> {
+        if let Some(&out) = self.copied.get(&(i, usage)) {
+            return Ok(out);
+        }
+        let a = array(&self.source.document, "accessors")
+            .get(i)
+            .ok_or(format!("accessor {i} does not exist"))?;
+        if a.get("sparse").is_some() {
+            return Err(format!("accessor {i} is sparse"));
+        }
+        let v = index(a, "bufferView").ok_or(format!("accessor {i} has no bufferView"))?;
+        let ct = a.get("componentType").and_then(Value::as_u64).unwrap_or(0);
+        let kind = a.get("type").and_then(Value::as_str).unwrap_or_default();
+        let (Some(size), Some(components)) = (component_size(ct), component_count(kind)) else {
+            return Err(format!("accessor {i} has an invalid componentType or type"));
+        };
+        let element = size * components;
+        let count = index(a, "count").ok_or(format!("accessor {i} has no count"))?;
+        let offset = a
+            .get("byteOffset")
+            .map_or(Some(0), Value::as_u64)
+            .and_then(|o| usize::try_from(o).ok())
+            .ok_or(format!("accessor {i} has an invalid byteOffset"))?;
+        let (data, view) = self.view_bytes(v)?;
+        let stride = view
+            .get("byteStride")
+            .map_or(Some(element as u64), Value::as_u64)
+            .and_then(|s| usize::try_from(s).ok())
+            .filter(|&s| s >= element)
+            .ok_or(format!("bufferView {v} has an invalid byteStride"))?;
+        let padded = match usage {
+            Usage::Vertex => element.next_multiple_of(4),
+            Usage::Index => element,
+        };
+        // Bounded by the view's length, which the buffer's bytes bound.
+        let span = count
+            .checked_sub(1)
+            .map_or(Some(0), |c| c.checked_mul(stride)?.checked_add(element))
+            .and_then(|s| s.checked_add(offset))
+            .filter(|&end| end <= data.len())
+            .ok_or(format!("accessor {i} runs past bufferView {v}"))?;
+        debug_assert!(span <= data.len());
+        let mut bytes = Vec::with_capacity(count.saturating_mul(padded).min(data.len() * 4 + 4));
+        for k in 0..count {
+            let start = offset + k * stride;
+            let e = data
+                .get(start..start + element)
+                .ok_or(format!("accessor {i} runs past bufferView {v}"))?;
+            bytes.extend_from_slice(e);
+            bytes.resize(bytes.len() + padded - element, 0);
+        }
+        let target = match usage {
+            Usage::Vertex => ARRAY_BUFFER,
+            Usage::Index => ELEMENT_ARRAY_BUFFER,
+        };
+        let new_view = self.b.view(&bytes, Some(target));
+        if padded != element {
+            self.b.views[new_view]["byteStride"] = json!(padded);
+        }
+        let mut out = a.clone();
+        if let Some(map) = out.as_object_mut() {
+            map.remove("byteOffset");
+            map.remove("extensions");
+            map.insert("bufferView".into(), json!(new_view));
+        }
+        self.b.accessors.push(out);
+        let index = self.b.accessors.len() - 1;
+        self.copied.insert((i, usage), index);
+        Ok(index)
+    }
+
+    /// A primitive's copy, with the AO of `instance` added; also whether an existing
+    /// `COLOR_0` was kept.
+    fn primitive(
+        &mut self,
+        primitive: &Value,
+        instance: Option<&PrimitiveInstance>,
+        values: &[f32],
+    ) -> Result<(Value, bool), String> {
+        let mut out = Map::new();
+        for key in ["mode", "material", "extras"] {
+            if let Some(v) = primitive.get(key) {
+                out.insert(key.into(), v.clone());
+            }
+        }
+        let mut attributes = Map::new();
+        let input = primitive.get("attributes").and_then(Value::as_object);
+        for (name, a) in input.into_iter().flatten() {
+            if name == "_AO" && instance.is_some() {
+                continue; // replaced below
+            }
+            let i = index_of(a).ok_or(format!("attribute {name} is not an index"))?;
+            attributes.insert(name.clone(), json!(self.accessor(i, Usage::Vertex)?));
+        }
+        if let Some(targets) = primitive.get("targets").and_then(Value::as_array) {
+            let mut copies = Vec::new();
+            for target in targets {
+                let mut copy = Map::new();
+                for (name, a) in target.as_object().into_iter().flatten() {
+                    let i = index_of(a).ok_or(format!("morph target {name} is not an index"))?;
+                    copy.insert(name.clone(), json!(self.accessor(i, Usage::Vertex)?));
+                }
+                copies.push(Value::Object(copy));
+            }
+            out.insert("targets".into(), Value::Array(copies));
+        }
+        if let Some(i) = primitive.get("indices") {
+            let i = index_of(i).ok_or("indices is not an index")?;
+            out.insert("indices".into(), json!(self.accessor(i, Usage::Index)?));
+        }
+        let mut kept_color = false;
+        if let Some(instance) = instance {
+            let ao: Vec<f32> = values
+                .get(instance.first_vertex..instance.first_vertex + instance.vertex_count)
+                .ok_or("a primitive instance lies outside the AO values")?
+                .iter()
+                .map(|&a| if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) })
+                .collect();
+            let count = ao.len();
+            if attributes.contains_key("COLOR_0") {
+                kept_color = true;
+            } else {
+                let colors: Vec<u8> = values
+                    .get(instance.first_vertex..instance.first_vertex + count)
+                    .unwrap_or_default()
+                    .iter()
+                    .flat_map(|&v| {
+                        let g = gray(v);
+                        [g, g, g, 255]
+                    })
+                    .collect();
+                let v = self.b.view(&colors, Some(ARRAY_BUFFER));
+                let a = self.b.accessor(v, UNSIGNED_BYTE, "VEC4", count);
+                self.b.accessors[a]["normalized"] = json!(true);
+                attributes.insert("COLOR_0".into(), json!(a));
+            }
+            let bytes: Vec<u8> = ao.iter().flat_map(|x| x.to_le_bytes()).collect();
+            let v = self.b.view(&bytes, Some(ARRAY_BUFFER));
+            attributes.insert(
+                "_AO".into(),
+                json!(self.b.accessor(v, FLOAT, "SCALAR", count)),
+            );
+        }
+        out.insert("attributes".into(), Value::Object(attributes));
+        Ok((Value::Object(out), kept_color))
+    }
+
+    /// Image `i`'s copy, its bytes inside the output (a buffer view in `.glb`, a buffer view
+    /// or `data:` URI in `.gltf`).
+    fn image(&mut self, i: usize, image: &Value, container: Container) -> Result<Value, String> {
+        let mut out = image.clone();
+        let Some(map) = out.as_object_mut() else {
+            return Err(format!("image {i} is not an object"));
+        };
+        map.remove("extensions");
+        if let Some(v) = image.get("bufferView") {
+            let v = index_of(v).ok_or(format!("image {i}: bufferView is not an index"))?;
+            let bytes = self.view_bytes(v)?.0.to_vec();
+            map.insert("bufferView".into(), json!(self.b.view(&bytes, None)));
+            return Ok(out);
+        }
+        let uri = image
+            .get("uri")
+            .and_then(Value::as_str)
+            .ok_or(format!("image {i} has neither uri nor bufferView"))?;
+        if uri.len() >= 5 && uri[..5].eq_ignore_ascii_case("data:") {
+            return Ok(out);
+        }
+        let bytes = self
+            .source
+            .image_files
+            .get(i)
+            .and_then(Option::as_ref)
+            .ok_or(format!("image {i} ({uri:?}) cannot be read"))?;
+        let mime = match image.get("mimeType").and_then(Value::as_str) {
+            Some(m) => m.to_string(),
+            None if bytes.starts_with(PNG_SIGNATURE) => "image/png".into(),
+            None if bytes.starts_with(b"\xFF\xD8\xFF") => "image/jpeg".into(),
+            None => return Err(format!("image {i} ({uri:?}) is neither PNG nor JPEG")),
+        };
+        map.remove("uri");
+        match container {
+            Container::Glb => {
+                let v = self.b.view(bytes, None);
+                map.insert("bufferView".into(), json!(v));
+                map.insert("mimeType".into(), json!(mime));
+            }
+            Container::Embedded => {
+                map.insert(
+                    "uri".into(),
+                    json!(format!("data:{mime};base64,{}", encode_base64(bytes))),
+                );
+            }
+        }
+        Ok(out)
+    }
+}
+
+fn index_of(v: &Value) -> Option<usize> {
+    v.as_u64().and_then(|i| usize::try_from(i).ok())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -782,10 +1242,11 @@ pub fn read_ao(bytes: &[u8]) -> Result<Vec<f32>, String> {
 ///   present) with one entry per component and equal to the data, no NaN or infinity;
 /// - primitives: mode in 0..=6, `POSITION` `VEC3` float with `min` and `max`, `NORMAL` `VEC3`
 ///   float of unit length, `TEXCOORD_n` `VEC2` float or normalized 8/16-bit, `COLOR_n`
-///   `VEC3`/`VEC4` float in [0, 1] or normalized 8/16-bit, any other attribute named with a
-///   leading `_`; all attribute counts equal; vertex attributes 4-byte aligned; indices
-///   unsigned 8/16/32-bit `SCALAR`s below the vertex count and below the type's maximum,
-///   a multiple of 3 for triangles;
+///   `VEC3`/`VEC4` float in [0, 1] or normalized 8/16-bit, `TANGENT` `VEC4` float,
+///   `JOINTS_n` `VEC4` unsigned 8/16-bit, `WEIGHTS_n` `VEC4` float or normalized 8/16-bit,
+///   any other attribute named with a leading `_`; all attribute counts equal; vertex
+///   attributes 4-byte aligned; indices unsigned 8/16/32-bit `SCALAR`s below the vertex count
+///   and below the type's maximum, a multiple of 3 for triangles;
 /// - materials: factors in range, texture references valid and their `TEXCOORD_n` present on
 ///   the primitives that use them; textures, images (exactly one of `uri`/`bufferView`, a
 ///   `mimeType` with a view, PNG bytes for image/png, views without target or stride) and
@@ -1042,6 +1503,11 @@ impl Checker<'_> {
                     }
                     matches!(kind, "VEC3" | "VEC4") && (float || norm_int)
                 }
+                "TANGENT" => kind == "VEC4" && float,
+                n if n.starts_with("JOINTS_") => {
+                    kind == "VEC4" && !normalized && matches!(ct, 5121 | 5123)
+                }
+                n if n.starts_with("WEIGHTS_") => kind == "VEC4" && (float || norm_int),
                 n if n.starts_with('_') => true,
                 _ => {
                     self.err(format!("{a_here}: unknown attribute semantic"));
@@ -1634,5 +2100,82 @@ mod tests {
             let _ = validate(&b);
             let _ = read_ao(&b);
         }
+    }
+
+    /// One triangle, `TEXCOORD_0` as normalized bytes (2-byte elements), in node 0.
+    fn byte_uv_source() -> GltfSource {
+        let mut bin: Vec<u8> = [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.]]
+            .iter()
+            .flatten()
+            .flat_map(|c| c.to_le_bytes())
+            .collect();
+        bin.extend([0, 0, 255, 0, 0, 255, 0, 0]);
+        let document = json!({
+            "asset": {"version": "2.0"},
+            "nodes": [{"name": "only", "mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}}]}],
+            "accessors": [
+                {"bufferView": 0, "componentType": FLOAT, "type": "VEC3", "count": 3,
+                 "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+                {"bufferView": 1, "componentType": UNSIGNED_BYTE, "normalized": true,
+                 "type": "VEC2", "count": 3}
+            ],
+            "bufferViews": [
+                {"buffer": 0, "byteLength": 36},
+                {"buffer": 0, "byteOffset": 36, "byteLength": 6}
+            ],
+            "buffers": [{"byteLength": bin.len()}]
+        });
+        GltfSource {
+            document,
+            buffers: vec![Some(bin)],
+            image_files: Vec::new(),
+            instances: vec![PrimitiveInstance {
+                node: Some(0),
+                mesh: 0,
+                primitive: 0,
+                first_vertex: 0,
+                vertex_count: 3,
+            }],
+        }
+    }
+
+    #[test]
+    fn preserving_pads_two_byte_vertex_elements_to_a_stride_of_four() {
+        let out = encode_preserving(&byte_uv_source(), &[0.25, 0.5, f32::NAN], Container::Glb)
+            .expect("rebuilds");
+        assert_eq!(validate(&out.bytes), Ok(()));
+        let p = parse(&out.bytes, &mut Vec::new()).unwrap();
+        let uv = p.doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"]
+            .as_u64()
+            .unwrap() as usize;
+        let data = read_accessor(&p, uv).unwrap();
+        assert_eq!(data.values, vec![0.0, 0.0, 255.0, 0.0, 0.0, 255.0]);
+        assert_eq!(p.doc["bufferViews"][data.view]["byteStride"], json!(4));
+        // NaN (an unused vertex) is written as open.
+        assert_eq!(read_ao(&out.bytes).unwrap(), vec![0.25, 0.5, 1.0]);
+    }
+
+    #[test]
+    fn preserving_refuses_values_of_the_wrong_length() {
+        let e = encode_preserving(&byte_uv_source(), &[0.5; 2], Container::Glb).unwrap_err();
+        assert!(e.contains("2 AO values for 3 vertices"), "{e}");
+    }
+
+    #[test]
+    fn preserving_refuses_a_file_without_nodes() {
+        let mut source = byte_uv_source();
+        source.instances[0].node = None;
+        let e = encode_preserving(&source, &[0.5; 3], Container::Glb).unwrap_err();
+        assert!(e.contains("no nodes"), "{e}");
+    }
+
+    #[test]
+    fn preserving_falls_back_when_the_result_would_be_invalid() {
+        let mut source = byte_uv_source();
+        // A declared max that the data does not have.
+        source.document["accessors"][0]["max"] = json!([2.0, 1.0, 0.0]);
+        let e = encode_preserving(&source, &[0.5; 3], Container::Glb).unwrap_err();
+        assert!(e.contains("would not be valid glTF"), "{e}");
     }
 }
