@@ -143,8 +143,9 @@ pub struct BakeArgs {
 
     /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float
     /// `ao` property), .obj (`v x y z r g b`), or .glb / .gltf (COLOR_0 gray and a float `_AO`
-    /// attribute; with --texture the PNG as the material's occlusionTexture instead of
-    /// COLOR_0). Written atomically; never the input.
+    /// attribute per primitive; a glTF input keeps its nodes, materials and attributes, each
+    /// mesh instance getting its own AO; with --texture the PNG as the material's
+    /// occlusionTexture instead of COLOR_0). Written atomically; never the input.
     #[arg(short = 'o', long = "output", value_name = "OUTPUT")]
     pub output: Option<PathBuf>,
 
