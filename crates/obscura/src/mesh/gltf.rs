@@ -907,7 +907,8 @@ impl Elements<'_> {
     }
 }
 
-fn component_size(component_type: u32) -> Option<usize> {
+/// Bytes of one component of a glTF `componentType` (shared with the glTF writer).
+pub(crate) fn component_size(component_type: u32) -> Option<usize> {
     match component_type {
         BYTE | UNSIGNED_BYTE => Some(1),
         SHORT | UNSIGNED_SHORT => Some(2),
@@ -916,7 +917,8 @@ fn component_size(component_type: u32) -> Option<usize> {
     }
 }
 
-fn component_count(kind: &str) -> Option<usize> {
+/// Components of a glTF accessor `type` (shared with the glTF writer).
+pub(crate) fn component_count(kind: &str) -> Option<usize> {
     match kind {
         "SCALAR" => Some(1),
         "VEC2" => Some(2),

@@ -1068,25 +1068,10 @@ fn decode_base64(text: &[u8]) -> Option<Vec<u8>> {
 }
 
 fn component_size(component_type: u64) -> Option<usize> {
-    match component_type {
-        5120 | 5121 => Some(1),
-        5122 | 5123 => Some(2),
-        5125 | 5126 => Some(4),
-        _ => None,
-    }
+    crate::mesh::gltf::component_size(u32::try_from(component_type).ok()?)
 }
 
-fn component_count(kind: &str) -> Option<usize> {
-    match kind {
-        "SCALAR" => Some(1),
-        "VEC2" => Some(2),
-        "VEC3" => Some(3),
-        "VEC4" | "MAT2" => Some(4),
-        "MAT3" => Some(9),
-        "MAT4" => Some(16),
-        _ => None,
-    }
-}
+use crate::mesh::gltf::component_count;
 
 /// An accessor's values (raw components, not normalized), or why they cannot be read.
 struct AccessorData {
