@@ -25,12 +25,13 @@ fi
 mkdir -p logs corpus
 for t in "${targets[@]}"; do
     if [ -z "$(ls -A "corpus/$t" 2>/dev/null)" ]; then
-        cargo run --quiet --release --example seed -- corpus
+        cargo run --quiet --release --example seed -- corpus # seeds every target at once
+        break
     fi
 done
-# One fuzzing process at a time: the machine is shared.
 cargo fuzz build
 status=0
+# One fuzzing process at a time: the machine is shared.
 printf '%-6s %10s %14s %10s %8s %s\n' target "wall s" executions "exec/s" corpus result
 for t in "${targets[@]}"; do
     log="logs/$t.log"
