@@ -1,0 +1,91 @@
+//! Our glTF output, read back with the `gltf` crate (an independent reader): per-vertex AO as
+//! `_AO` and `COLOR_0`, and an occlusion texture referenced by the material.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn obscura(args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_obscura"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn mesh(name: &str) -> PathBuf {
+    let p = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/meshes"
+    ))
+    .join(name);
+    assert!(p.is_file(), "shared test data missing: {}", p.display());
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn per_vertex_glb_loads_in_the_gltf_crate_with_our_ao() {
+    let dir = tempfile::tempdir().unwrap();
+    let (glb, raw) = (dir.path().join("t.glb"), dir.path().join("t.f32"));
+    obscura(&[
+        "bake",
+        s(&mesh("teapot.obj")),
+        "-o",
+        s(&glb),
+        "--raw",
+        s(&raw),
+        "--quiet",
+    ]);
+    let ao = obscura::output::read_raw(&raw).unwrap();
+    let (doc, buffers, _) = gltf::import(&glb).expect("the gltf crate rejects our GLB");
+    let mut positions = 0;
+    for m in doc.meshes() {
+        for p in m.primitives() {
+            let reader = p.reader(|b| Some(&buffers[b.index()]));
+            positions += reader.read_positions().unwrap().count();
+            let colors: Vec<[f32; 4]> = reader
+                .read_colors(0)
+                .expect("COLOR_0")
+                .into_rgba_f32()
+                .collect();
+            let ao_attr = p
+                .attributes()
+                .find(|(s, _)| matches!(s, gltf::Semantic::Extras(n) if n == "AO"))
+                .expect("_AO attribute");
+            assert_eq!(ao_attr.1.count(), colors.len());
+            // The teapot has no UV seams: glTF vertices are ours, in order.
+            for (k, c) in colors.iter().enumerate() {
+                assert!(
+                    (c[0] - ao[k]).abs() <= 0.5 / 255.0 + 1e-6,
+                    "vertex {k}: {} vs {}",
+                    c[0],
+                    ao[k]
+                );
+            }
+        }
+    }
+    assert_eq!(positions, ao.len());
+}
+
+#[test]
+fn texture_glb_references_an_occlusion_texture_the_gltf_crate_can_decode() {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = dir.path().join("spot.glb");
+    obscura(&[
+        "bake",
+        s(&mesh("spot.obj")),
+        "-o",
+        s(&glb),
+        "--texture",
+        "64",
+        "--quiet",
+    ]);
+    let (doc, _, images) = gltf::import(&glb).expect("the gltf crate rejects our GLB");
+    let material = doc.materials().next().expect("a material");
+    let occlusion = material.occlusion_texture().expect("occlusionTexture");
+    let image = &images[occlusion.texture().source().index()];
+    assert_eq!((image.width, image.height), (64, 64));
+}
