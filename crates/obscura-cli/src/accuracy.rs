@@ -26,7 +26,7 @@ const MESHES: [&str; 8] = [
 /// The configurations compared: a name and its options (range filled in per run).
 fn configs() -> Vec<(&'static str, BakeOptions)> {
     let d = BakeOptions {
-        grouping: obscura::solver::Grouping::PerNode(32),
+        grouping: obscura::solver::Grouping::PerNode(128),
         ..BakeOptions::default()
     };
     let two = |side| BakeOptions {

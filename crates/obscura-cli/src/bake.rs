@@ -249,9 +249,11 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
         _ => (Method::Octree, 1, EmitterSide::Front, 64),
     };
     let method = args.method.unwrap_or(method);
-    let group = args
-        .group
-        .unwrap_or(if method == Method::Hierarchy { 256 } else { 32 });
+    let group = args.group.unwrap_or(if method == Method::Hierarchy {
+        256
+    } else {
+        128
+    });
     BakeOptions {
         method,
         range: args.range,

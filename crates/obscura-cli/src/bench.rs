@@ -109,17 +109,18 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             }
             let mut group: Vec<Measurement> = Vec::new();
             for (method, hemi) in configs {
-                let options =
-                    BakeOptions {
-                        method,
-                        range,
-                        hemisphere_test: hemi,
-                        // As the CLI: the hierarchy opens nodes for groups of 256 receivers.
-                        grouping: obscura::solver::Grouping::PerNode(
-                            if method == Method::Hierarchy { 256 } else { 32 },
-                        ),
-                        ..BakeOptions::default()
-                    };
+                let options = BakeOptions {
+                    method,
+                    range,
+                    hemisphere_test: hemi,
+                    // As the CLI: groups of 128 receivers, 256 for the hierarchy.
+                    grouping: obscura::solver::Grouping::PerNode(if method == Method::Hierarchy {
+                        256
+                    } else {
+                        128
+                    }),
+                    ..BakeOptions::default()
+                };
                 let r = pool
                     .install(|| measure(&name, &elements, &options, args.runs))
                     .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;

@@ -206,8 +206,9 @@ pub struct BakeArgs {
     pub per_receiver: bool,
 
     /// Receivers per shared octree traversal: the largest subtrees with at most N elements.
-    /// Default 32 (two AVX-512 vectors); 256 for the hierarchy, whose opening test is then
-    /// made once for more receivers (measured on nefertiti at inf: 5x faster than 32).
+    /// Default 128: measured on an idle machine, nefertiti at L/12 solves in 0.026 s with 128
+    /// against 0.039 s with 32 (more pairs, far fewer node tests); 256 for the hierarchy, whose
+    /// opening test is then made once for more receivers (nefertiti at inf: 5x faster than 32).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub group: Option<u32>,
 

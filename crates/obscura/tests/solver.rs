@@ -332,6 +332,8 @@ fn hierarchy_error_shrinks_with_theta_and_work_drops() {
             &mesh,
             &BakeOptions {
                 theta,
+                // Small groups, so that small θ is not made conservative by a large group box.
+                grouping: Grouping::PerNode(32),
                 ..opts(Method::Hierarchy, Range::Infinite, true)
             },
         )

@@ -153,7 +153,7 @@ pub enum Grouping {
     /// evaluates every receiver of the leaf against every accepted emitter).
     PerLeaf,
     /// The receivers of the largest subtrees with at most this many elements share one
-    /// traversal (fills the SIMD lanes: 16–32 receivers per group).
+    /// traversal (the default, 128, fills many SIMD blocks per traversal).
     PerNode(u32),
 }
 
@@ -265,7 +265,7 @@ impl Default for BakeOptions {
             range: Range::PAPER,
             leaf_size: 10,
             hemisphere_test: true,
-            grouping: Grouping::PerNode(32),
+            grouping: Grouping::PerNode(128),
             passes: 1,
             combine: PassCombine::MeanOfLastTwo,
             emitter_side: EmitterSide::Front,
