@@ -25,10 +25,7 @@ const MESHES: [&str; 8] = [
 
 /// The configurations compared: a name and its options (range filled in per run).
 fn configs() -> Vec<(&'static str, BakeOptions)> {
-    let d = BakeOptions {
-        grouping: obscura::solver::Grouping::PerNode(128),
-        ..BakeOptions::default()
-    };
+    let d = BakeOptions::default();
     let two = |side| BakeOptions {
         passes: 2,
         combine: PassCombine::MeanOfLastTwo,
@@ -72,7 +69,7 @@ fn configs() -> Vec<(&'static str, BakeOptions)> {
             BakeOptions {
                 method: Method::Hierarchy,
                 theta: 0.4,
-                grouping: obscura::solver::Grouping::PerNode(256),
+                grouping: obscura::solver::Grouping::default_for(Method::Hierarchy),
                 ..two(EmitterSide::Back)
             },
         ),

@@ -249,11 +249,6 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
         _ => (Method::Octree, 1, EmitterSide::Front, 64),
     };
     let method = args.method.unwrap_or(method);
-    let group = args.group.unwrap_or(if method == Method::Hierarchy {
-        256
-    } else {
-        128
-    });
     BakeOptions {
         method,
         range: args.range,
@@ -262,7 +257,8 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
         grouping: if args.per_receiver {
             Grouping::PerReceiver
         } else {
-            Grouping::PerNode(group)
+            args.group
+                .map_or(Grouping::default_for(method), Grouping::PerNode)
         },
         passes: args.passes.unwrap_or(passes),
         combine: args.combine,

@@ -113,12 +113,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                     method,
                     range,
                     hemisphere_test: hemi,
-                    // As the CLI: groups of 128 receivers, 256 for the hierarchy.
-                    grouping: obscura::solver::Grouping::PerNode(if method == Method::Hierarchy {
-                        256
-                    } else {
-                        128
-                    }),
+                    grouping: obscura::solver::Grouping::default_for(method),
                     ..BakeOptions::default()
                 };
                 let r = pool
@@ -127,7 +122,10 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 let diff = group
                     .iter()
                     .find(|g| g.method == "brute")
-                    .map(|b| max_abs(&b.accessibility, &r.accessibility));
+                    .and_then(|b| {
+                        obscura::compare::compare(&b.accessibility, &r.accessibility).ok()
+                    })
+                    .map(|c| c.max_abs_error);
                 out(&format!(
                     "| {} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.2} | {:.0}% | {} |",
                     r.mesh,
@@ -255,13 +253,4 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
     }
     Ok(())
-}
-
-/// Largest |a − b| over values finite in both.
-pub fn max_abs(a: &[f32], b: &[f32]) -> f32 {
-    a.iter()
-        .zip(b)
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f32::max)
 }

@@ -137,13 +137,8 @@ pub fn reproduce(
             let paper_base = paper_scene
                 .and_then(|s| PAPER_ROWS.iter().find(|r| r.scene == s))
                 .map(|r| r.seconds);
-            let diff = brute
-                .accessibility
-                .iter()
-                .zip(&m.accessibility)
-                .filter(|(a, b)| a.is_finite() && b.is_finite())
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0f32, f32::max);
+            let diff = crate::compare::compare(&brute.accessibility, &m.accessibility)
+                .map_or(f32::NAN, |c| c.max_abs_error as f32);
             rows.push(TableRow {
                 speedup: base / m.solve_seconds.max(1e-12),
                 max_abs_vs_brute: diff,

@@ -21,6 +21,7 @@ use crate::octree::aggregate::Aggregates;
 use crate::octree::traverse::{Culling, ReceiverGroup, TraversalStats};
 use crate::octree::Octree;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::fmt;
 use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -205,6 +206,19 @@ pub enum PassCombine {
     MeanOfLastTwo,
 }
 
+impl Grouping {
+    /// The measured default for a method: subtrees of up to 128 receivers for the exact
+    /// octree (nefertiti at L/12: 0.026 s against 0.039 s with 32), 256 for the hierarchy,
+    /// whose opening test is then made once for more receivers (5x faster than 32 at inf).
+    pub fn default_for(method: Method) -> Grouping {
+        Grouping::PerNode(if method == Method::Hierarchy {
+            256
+        } else {
+            128
+        })
+    }
+}
+
 /// Everything that decides a bake's result and cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BakeOptions {
@@ -265,7 +279,7 @@ impl Default for BakeOptions {
             range: Range::PAPER,
             leaf_size: 10,
             hemisphere_test: true,
-            grouping: Grouping::PerNode(128),
+            grouping: Grouping::default_for(Method::Octree),
             passes: 1,
             combine: PassCombine::MeanOfLastTwo,
             emitter_side: EmitterSide::Front,
@@ -342,14 +356,7 @@ fn bake_rays(
     if options.rays == 0 {
         return Err(BakeError::InvalidOption("rays must be at least 1".into()));
     }
-    let range = options.range.distance(elements.scale);
-    if let Some(r) = range {
-        if !(r > 0.0 && r.is_finite()) {
-            return Err(BakeError::InvalidOption(format!(
-                "range {r} must be a positive distance"
-            )));
-        }
-    }
+    let range = cutoff(options.range, elements.scale)?;
     let ray_options = crate::rays::RayOptions {
         rays: options.rays,
         range,
@@ -376,7 +383,7 @@ pub fn bake_elements(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
-    let prepared = Prepared::new(std::borrow::Cow::Borrowed(elements), options)?;
+    let prepared = Prepared::new(Cow::Borrowed(elements), options)?;
     solve_prepared(prepared, options, progress)
 }
 
@@ -411,7 +418,7 @@ fn bake_owned(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
-    let prepared = Prepared::new(std::borrow::Cow::Owned(elements), options)?;
+    let prepared = Prepared::new(Cow::Owned(elements), options)?;
     solve_prepared(prepared, options, progress)
 }
 
@@ -427,7 +434,7 @@ pub fn bake_receivers(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<(Vec<f32>, BakeStats), BakeError> {
-    let prepared = Prepared::new(std::borrow::Cow::Borrowed(elements), options)?;
+    let prepared = Prepared::new(Cow::Borrowed(elements), options)?;
     let t = Instant::now();
     let mut stats = prepared.stats;
     let total =
@@ -488,6 +495,17 @@ pub fn bake_receivers(
     Ok((out, stats))
 }
 
+/// The cutoff distance in mesh units for a scene of length `scene_length`, checked positive
+/// and finite (`None` for no cutoff).
+fn cutoff(range: Range, scene_length: f64) -> Result<Option<f64>, BakeError> {
+    match range.distance(scene_length) {
+        Some(r) if !(r > 0.0 && r.is_finite()) => Err(BakeError::InvalidOption(format!(
+            "range {r} must be a positive distance"
+        ))),
+        r => Ok(r),
+    }
+}
+
 /// The result of a multi-pass history (see [`PassCombine`]).
 fn combine(history: &[Vec<f32>], options: &BakeOptions) -> Vec<f32> {
     let n = history.len();
@@ -505,7 +523,7 @@ fn combine(history: &[Vec<f32>], options: &BakeOptions) -> Vec<f32> {
 /// Validated options, the octree (if any) and the emitter sets, ready to solve.
 struct Prepared<'a> {
     /// The input elements, kept only for brute force (the octree holds its own reordered copy).
-    elements: std::borrow::Cow<'a, Elements>,
+    elements: Cow<'a, Elements>,
     tree: Option<Octree>,
     /// Emitters with reversed normals (back-face and two-sided conventions).
     reversed: Option<Elements>,
@@ -515,10 +533,7 @@ struct Prepared<'a> {
 }
 
 impl<'a> Prepared<'a> {
-    fn new(
-        elements: std::borrow::Cow<'a, Elements>,
-        options: &BakeOptions,
-    ) -> Result<Prepared<'a>, BakeError> {
+    fn new(elements: Cow<'a, Elements>, options: &BakeOptions) -> Result<Prepared<'a>, BakeError> {
         if options.leaf_size == 0 {
             return Err(BakeError::InvalidOption(
                 "leaf size must be at least 1".into(),
@@ -536,36 +551,25 @@ impl<'a> Prepared<'a> {
             return Err(BakeError::NoElements);
         }
         let scene_length = elements.scale;
-        let range = options.range.distance(scene_length);
-        if let Some(r) = range {
-            if !(r > 0.0 && r.is_finite()) {
-                return Err(BakeError::InvalidOption(format!(
-                    "range {r} must be a positive distance"
-                )));
-            }
-        }
+        let range = cutoff(options.range, scene_length)?;
         // The cutoff in the normalized frame (positions divided by L).
         let range2 = range.map_or(f32::INFINITY, |r| ((r / scene_length) as f32).powi(2));
         let t = Instant::now();
-        let tree = match options.method {
-            Method::Octree | Method::Hierarchy => None,
-            Method::Brute => None,
-            Method::Rays => return Err(BakeError::InvalidOption(
+        if options.method == Method::Rays {
+            return Err(BakeError::InvalidOption(
                 "the rays method needs the mesh's triangles: use bake() or bake_with_progress()"
                     .into(),
-            )),
-        };
+            ));
+        }
         let element_count = elements.len();
+        // Owned elements are reordered into the octree in place; borrowed ones are copied.
         let (elements, tree) = match (options.method, elements) {
-            (Method::Octree | Method::Hierarchy, std::borrow::Cow::Owned(e)) => (
-                std::borrow::Cow::Owned(Elements::default()),
+            (Method::Brute, e) => (e, None),
+            (_, Cow::Owned(e)) => (
+                Cow::Owned(Elements::default()),
                 Some(Octree::build_owned(e, options.leaf_size)),
             ),
-            (Method::Octree | Method::Hierarchy, std::borrow::Cow::Borrowed(e)) => (
-                std::borrow::Cow::Borrowed(e),
-                Some(Octree::build(e, options.leaf_size)),
-            ),
-            (_, e) => (e, tree),
+            (_, Cow::Borrowed(e)) => (Cow::Borrowed(e), Some(Octree::build(e, options.leaf_size))),
         };
         let build_seconds = t.elapsed().as_secs_f64();
         let set: &Elements = tree.as_ref().map_or(&elements, |t| &t.elements);
