@@ -228,6 +228,18 @@ impl Elements {
         self.vertex = order.iter().map(|&k| self.vertex[k as usize]).collect();
     }
 
+    /// A copy with every normal reversed (the back-face emitter convention is the front-face
+    /// kernel on these).
+    pub fn with_reversed_normals(&self) -> Elements {
+        let mut f = self.clone();
+        for v in [&mut f.nx, &mut f.ny, &mut f.nz] {
+            for c in v.iter_mut() {
+                *c = -*c;
+            }
+        }
+        f
+    }
+
     /// Scatters per-element values back to a per-vertex array (NaN where no element).
     pub fn scatter(&self, values: &[f32]) -> Vec<f32> {
         debug_assert_eq!(values.len(), self.len());

@@ -15,19 +15,14 @@
 //! is a contiguous element range: O(n + nodes), no recursion.
 
 use super::Octree;
+use crate::element::{Element, Elements};
 
-/// Per-node representative disks, indexed like `Octree::nodes` (structure of arrays, the same
-/// fields the form-factor kernel reads for elements).
+/// Per-node representative disks, indexed like `Octree::nodes`: `disks` holds each node's disk
+/// as an element (centre, normal N/|N|, total area A; `vertex` = node index), the same fields
+/// the form-factor kernel reads for elements.
 #[derive(Clone, Debug, Default)]
 pub struct Aggregates {
-    pub x: Vec<f32>,
-    pub y: Vec<f32>,
-    pub z: Vec<f32>,
-    pub nx: Vec<f32>,
-    pub ny: Vec<f32>,
-    pub nz: Vec<f32>,
-    /// Total area A.
-    pub area: Vec<f32>,
+    pub disks: Elements,
     /// |N|: the weighted, projected area used in the numerator.
     pub weighted_area: Vec<f32>,
 }
@@ -55,16 +50,15 @@ impl Aggregates {
         }
         let m = tree.nodes.len();
         let mut g = Aggregates {
-            x: Vec::with_capacity(m),
-            y: Vec::with_capacity(m),
-            z: Vec::with_capacity(m),
-            nx: Vec::with_capacity(m),
-            ny: Vec::with_capacity(m),
-            nz: Vec::with_capacity(m),
-            area: Vec::with_capacity(m),
+            disks: Elements {
+                center: e.center,
+                scale: e.scale,
+                vertex_count: m,
+                ..Elements::default()
+            },
             weighted_area: Vec::with_capacity(m),
         };
-        for node in &tree.nodes {
+        for (i, node) in tree.nodes.iter().enumerate() {
             let (a, b) = (
                 &prefix[node.first as usize],
                 &prefix[(node.first + node.count) as usize],
@@ -83,13 +77,14 @@ impl Aggregates {
             } else {
                 [0.0, 0.0, 1.0]
             };
-            g.x.push(centre[0] as f32);
-            g.y.push(centre[1] as f32);
-            g.z.push(centre[2] as f32);
-            g.nx.push(normal[0] as f32);
-            g.ny.push(normal[1] as f32);
-            g.nz.push(normal[2] as f32);
-            g.area.push(area as f32);
+            g.disks.push(
+                Element {
+                    position: centre.map(|c| c as f32),
+                    normal: normal.map(|c| c as f32),
+                    area: area as f32,
+                },
+                i as u32,
+            );
             g.weighted_area.push(len as f32);
         }
         g
@@ -99,31 +94,23 @@ impl Aggregates {
 impl Aggregates {
     /// The same aggregates with reversed normals (for the back-face emitter convention).
     pub fn reversed(&self) -> Aggregates {
-        let neg = |v: &Vec<f32>| v.iter().map(|c| -c).collect();
         Aggregates {
-            nx: neg(&self.nx),
-            ny: neg(&self.ny),
-            nz: neg(&self.nz),
-            ..self.clone()
+            disks: self.disks.with_reversed_normals(),
+            weighted_area: self.weighted_area.clone(),
         }
     }
 
     /// Copies the aggregates of `nodes` into `disks` (as elements) and their |N| into
     /// `weighted_area`, replacing what was there.
-    pub fn gather(
-        &self,
-        nodes: &[u32],
-        disks: &mut crate::element::Elements,
-        weighted_area: &mut Vec<f32>,
-    ) {
+    pub fn gather(&self, nodes: &[u32], disks: &mut Elements, weighted_area: &mut Vec<f32>) {
         let fields = [
-            (&mut disks.x, &self.x),
-            (&mut disks.y, &self.y),
-            (&mut disks.z, &self.z),
-            (&mut disks.nx, &self.nx),
-            (&mut disks.ny, &self.ny),
-            (&mut disks.nz, &self.nz),
-            (&mut disks.area, &self.area),
+            (&mut disks.x, &self.disks.x),
+            (&mut disks.y, &self.disks.y),
+            (&mut disks.z, &self.disks.z),
+            (&mut disks.nx, &self.disks.nx),
+            (&mut disks.ny, &self.disks.ny),
+            (&mut disks.nz, &self.disks.nz),
+            (&mut disks.area, &self.disks.area),
         ];
         for (dst, src) in fields {
             dst.clear();
@@ -165,15 +152,15 @@ mod tests {
         let tree = Octree::build(&e, 4);
         let g = Aggregates::build(&tree, None);
         let total: f32 = e.area.iter().sum();
-        assert!((g.area[0] - total).abs() < 1e-6);
+        assert!((g.disks.area[0] - total).abs() < 1e-6);
         for (i, node) in tree.nodes.iter().enumerate() {
             let sum: f32 = tree.elements.area[node.elements()].iter().sum();
-            assert!((g.area[i] - sum).abs() < 1e-6, "node {i}");
+            assert!((g.disks.area[i] - sum).abs() < 1e-6, "node {i}");
             // A flat cluster: |N| = A and the normal is the plane's.
-            assert!((g.weighted_area[i] - g.area[i]).abs() < 1e-6);
-            assert_eq!(g.nz[i], 1.0);
+            assert!((g.weighted_area[i] - g.disks.area[i]).abs() < 1e-6);
+            assert_eq!(g.disks.nz[i], 1.0);
             // The centre lies in the node's bounds.
-            assert!(g.x[i] >= node.lo[0] - 1e-6 && g.x[i] <= node.hi[0] + 1e-6);
+            assert!(g.disks.x[i] >= node.lo[0] - 1e-6 && g.disks.x[i] <= node.hi[0] + 1e-6);
         }
     }
 
@@ -183,6 +170,6 @@ mod tests {
         let tree = Octree::build(&e, 4);
         let half = vec![0.5f32; 20];
         let g = Aggregates::build(&tree, Some(&half));
-        assert!((g.weighted_area[0] - 0.5 * g.area[0]).abs() < 1e-6);
+        assert!((g.weighted_area[0] - 0.5 * g.disks.area[0]).abs() < 1e-6);
     }
 }

@@ -575,7 +575,7 @@ impl<'a> Prepared<'a> {
         let set: &Elements = tree.as_ref().map_or(&elements, |t| &t.elements);
         let reversed = match options.emitter_side {
             EmitterSide::Front => None,
-            EmitterSide::Back | EmitterSide::Both => Some(with_reversed_normals(set)),
+            EmitterSide::Back | EmitterSide::Both => Some(set.with_reversed_normals()),
         };
         Ok(Prepared {
             elements,
@@ -858,17 +858,6 @@ fn solve_octree(
             a += b;
             a
         })
-}
-
-/// A copy of `e` with every normal reversed (for the back-face emitter convention).
-fn with_reversed_normals(e: &Elements) -> Elements {
-    let mut f = e.clone();
-    for v in [&mut f.nx, &mut f.ny, &mut f.nz] {
-        for c in v.iter_mut() {
-            *c = -*c;
-        }
-    }
-    f
 }
 
 #[cfg(test)]
