@@ -166,6 +166,13 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             rs.vertices_skipped_open.into(),
         );
     }
+    if let Some(ps) = s.point_based {
+        report.extra.insert("splat".into(), options.splat.into());
+        report.extra.insert(
+            "point_based".into(),
+            serde_json::to_value(ps).unwrap_or_default(),
+        );
+    }
     if let Some(rss) = obscura::bench::peak_rss_bytes() {
         report.extra.insert("peak_rss_bytes".into(), rss.into());
     }
@@ -266,6 +273,7 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
         theta: args.theta,
         kernel: obscura::solver::Kernel::Simd,
         rays: args.rays.unwrap_or(rays),
+        splat: args.splat,
     }
 }
 

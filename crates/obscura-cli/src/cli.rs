@@ -160,8 +160,10 @@ pub struct BakeArgs {
 
     /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs), `brute`
     /// (all pairs; the reference for octree), `hierarchy` (octree with a representative disk
-    /// per node: O(n log n) at unlimited range, approximate, see --theta) or `rays` (ray-traced
-    /// against the triangles: visibility-correct, with sampling noise, see --rays).
+    /// per node: O(n log n) at unlimited range, approximate, see --theta), `rays` (ray-traced
+    /// against the triangles: visibility-correct, with sampling noise, see --rays) or
+    /// `point-based` (per vertex, the triangle hierarchy drawn into a 256-direction buffer:
+    /// visibility-correct like rays, far geometry as disks, see --splat).
     /// Default: from --preset (octree for `paper` and `fast`).
     #[arg(long, value_name = "METHOD")]
     pub method: Option<obscura::solver::Method>,
@@ -191,6 +193,13 @@ pub struct BakeArgs {
     /// slower; 0 is exact (equals octree).
     #[arg(long, default_value_t = 0.4, value_name = "THETA")]
     pub theta: f32,
+
+    /// Point-based only: a node of the triangle hierarchy whose box diagonal is below SPLAT ×
+    /// its distance from the vertex is drawn as one disk instead of its triangles. Smaller is
+    /// more accurate and slower; 0 draws every triangle (then equal to --method rays --rays 256
+    /// up to rounding).
+    #[arg(long, default_value_t = obscura::pointbased::DEFAULT_SPLAT, value_name = "ANGLE")]
+    pub splat: f32,
 
     /// Octree leaf capacity in elements (the paper uses 10).
     #[arg(long, default_value_t = 10, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]

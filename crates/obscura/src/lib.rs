@@ -31,6 +31,7 @@ pub mod octree;
 pub mod orientation;
 pub mod output;
 pub mod paper;
+pub mod pointbased;
 pub mod rays;
 pub mod render;
 pub mod solver;

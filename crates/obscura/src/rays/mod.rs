@@ -183,7 +183,7 @@ pub(crate) fn bake_rays_with(
 /// The mesh's triangles in the elements' normalized frame, rounded exactly as the element
 /// positions are (so a vertex lies exactly on the corners of its triangles). Triangles with an
 /// out-of-range index (impossible for a valid [`Mesh`]) are left out.
-fn normalized_triangles(mesh: &Mesh, e: &Elements) -> Vec<[[f32; 3]; 3]> {
+pub(crate) fn normalized_triangles(mesh: &Mesh, e: &Elements) -> Vec<[[f32; 3]; 3]> {
     let inv = 1.0 / e.scale;
     let c = e.center;
     let local = |p: &[f64; 3]| -> [f32; 3] {

@@ -42,6 +42,11 @@ pub enum Method {
     /// Ray-traced: the fraction of cosine-weighted rays that hit nothing within the range
     /// ([`crate::rays`]); visibility-correct, with sampling noise.
     Rays,
+    /// Point-based: per receiver, the triangle hierarchy drawn into a 256-direction buffer
+    /// ([`crate::pointbased`]); visibility-correct, far geometry as disks (see
+    /// [`BakeOptions::splat`]).
+    #[serde(rename = "point-based")]
+    PointBased,
 }
 
 impl FromStr for Method {
@@ -52,8 +57,9 @@ impl FromStr for Method {
             "octree" => Ok(Method::Octree),
             "hierarchy" => Ok(Method::Hierarchy),
             "rays" => Ok(Method::Rays),
+            "point-based" | "pointbased" | "point" => Ok(Method::PointBased),
             _ => Err(format!(
-                "unknown method {s:?} (expected octree, brute, hierarchy or rays)"
+                "unknown method {s:?} (expected octree, brute, hierarchy, rays or point-based)"
             )),
         }
     }
@@ -66,6 +72,7 @@ impl fmt::Display for Method {
             Method::Octree => "octree",
             Method::Hierarchy => "hierarchy",
             Method::Rays => "rays",
+            Method::PointBased => "point-based",
         })
     }
 }
@@ -240,6 +247,9 @@ pub struct BakeOptions {
     pub theta: f32,
     /// Rays only: rays per vertex.
     pub rays: u32,
+    /// Point-based only: a node of the triangle hierarchy whose box diagonal is below `splat`
+    /// × its distance from the receiver is drawn as one disk (0 = every triangle exactly).
+    pub splat: f32,
     /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
     /// and checks; results are bit-identical).
     pub kernel: Kernel,
@@ -286,6 +296,7 @@ impl Default for BakeOptions {
             theta: 0.4,
             kernel: Kernel::Simd,
             rays: 64,
+            splat: crate::pointbased::DEFAULT_SPLAT,
         }
     }
 }
@@ -313,6 +324,9 @@ pub struct BakeStats {
     /// Rays only: rays traced and vertices proven open without tracing.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rays: Option<crate::rays::RayStats>,
+    /// Point-based only: nodes visited, culled and drawn, triangles drawn.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_based: Option<crate::pointbased::PointStats>,
 }
 
 /// Per-vertex accessibility (input order and count; NaN where a vertex has no element) and stats.
@@ -337,10 +351,47 @@ pub fn bake_with_progress(
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
     let elements = Elements::from_mesh(mesh);
-    if options.method == Method::Rays {
-        return bake_rays(mesh, &elements, options, progress);
+    match options.method {
+        Method::Rays => bake_rays(mesh, &elements, options, progress),
+        Method::PointBased => bake_point_based(mesh, &elements, options, progress),
+        _ => bake_owned(elements, options, progress),
     }
-    bake_owned(elements, options, progress)
+}
+
+/// The point-based method (it needs the triangles, not only the elements).
+fn bake_point_based(
+    mesh: &Mesh,
+    elements: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
+    if elements.is_empty() {
+        return Err(BakeError::NoElements);
+    }
+    if !(options.splat >= 0.0 && options.splat.is_finite()) {
+        return Err(BakeError::InvalidOption(
+            "splat must be a finite number ≥ 0".into(),
+        ));
+    }
+    let range = cutoff(options.range, elements.scale)?;
+    let point_options = crate::pointbased::PointOptions {
+        range,
+        splat: options.splat,
+        ..crate::pointbased::PointOptions::default()
+    };
+    let (accessibility, ps) = crate::pointbased::bake_point_based(mesh, &point_options, progress);
+    Ok(BakeResult {
+        accessibility,
+        stats: BakeStats {
+            elements: elements.len(),
+            range,
+            scene_length: elements.scale,
+            build_seconds: ps.build_seconds,
+            solve_seconds: ps.solve_seconds,
+            point_based: Some(ps),
+            ..BakeStats::default()
+        },
+    })
 }
 
 /// The ray-traced method (it needs the triangles, not only the elements).
@@ -555,11 +606,11 @@ impl<'a> Prepared<'a> {
         // The cutoff in the normalized frame (positions divided by L).
         let range2 = range.map_or(f32::INFINITY, |r| ((r / scene_length) as f32).powi(2));
         let t = Instant::now();
-        if options.method == Method::Rays {
-            return Err(BakeError::InvalidOption(
-                "the rays method needs the mesh's triangles: use bake() or bake_with_progress()"
-                    .into(),
-            ));
+        if matches!(options.method, Method::Rays | Method::PointBased) {
+            return Err(BakeError::InvalidOption(format!(
+                "the {} method needs the mesh's triangles: use bake() or bake_with_progress()",
+                options.method
+            )));
         }
         let element_count = elements.len();
         // Owned elements are reordered into the octree in place; borrowed ones are copied.

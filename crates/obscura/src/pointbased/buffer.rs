@@ -1,0 +1,591 @@
+//! Point-based AO, stage 2: the per-receiver *micro-buffer* (Christensen 2008, §5: "rasterize
+//! the hierarchy cut into a tiny buffer per receiver, with depth"), as a set of 256 cosine-
+//! weighted directions of equal weight and one coverage bit each.
+//!
+//! Directions: the 256-point Hammersley set with the receiver's digital shift, mapped by
+//! Malley's method — exactly the rays of [`crate::rays`] at 256 rays (same seed, same vertex
+//! hash), in f32. The points of a (0, 8, 2)-net in base 2 fall one per cell of the 16 × 16 grid
+//! of `(u₀, u₁)` and 16 per cell of the 4 × 4 grid, which the polar map turns into 4 bands of
+//! `sin²θ` times 4 azimuth quadrants: the 16 *chunks* of 16 directions (one SIMD vector each)
+//! this buffer is laid out in. Each chunk has a bounding cap, so a primitive is tested only
+//! against the chunks its own bounding cap touches.
+//!
+//! Coverage instead of depth: a direction is occluded if any surface within the range covers
+//! it, which is the same as "its nearest surface is within the range", so a bit per direction
+//! (OR over primitives) is all AO needs; the depth of a Christensen micro-buffer matters for
+//! colour bleeding and for blending partial coverage, neither of which this buffer does. What
+//! hides behind a covered direction cannot count twice: that is the visibility the disk sums
+//! lack.
+//!
+//! Every test here is branch-free over the 16 lanes of a chunk, written as plain loops over
+//! `[f32; 16]` that the compiler turns into one AVX-512 (or two AVX2) operation each inside
+//! the `#[target_feature]` entry points of [`super::traverse`].
+
+// `!(x > 0.0)` on purpose throughout: NaN takes the early-out branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::rays::sampler::frame;
+
+/// Directions per chunk (one 16-lane vector).
+pub const LANES: usize = 16;
+/// Chunks per buffer.
+pub const CHUNKS: usize = 16;
+/// Directions per buffer.
+pub const SAMPLES: usize = LANES * CHUNKS;
+
+/// Slack added to the cosine thresholds of the conservative cap tests: far above the f32
+/// rounding of unit vectors and their dot products (~1e-7), far below any angle that matters.
+const CAP_SLACK: f32 = 1e-5;
+
+type L = [f32; LANES];
+
+/// The 16 × 16 directions of one receiver and which of them are covered.
+#[derive(Clone, Debug)]
+#[repr(C, align(64))]
+pub struct MicroBuffer {
+    /// `dir[k][axis]`: the directions of chunk `k`, structure of arrays.
+    dir: [[L; 3]; CHUNKS],
+    /// Bounding caps of the chunks: unit centre (structure of arrays), cosine and sine of the
+    /// half-angle (the cosine lowered by [`CAP_SLACK`]).
+    cap: [L; 3],
+    cap_cos: L,
+    cap_sin: L,
+    /// Bit `j` of `covered[k]`: direction `j` of chunk `k` is occluded.
+    covered: [u16; CHUNKS],
+    /// Partial coverage of pixel `(k, j)` by disks smaller than a pixel (in pixels; a covered
+    /// bit counts as 1 whatever this holds).
+    partial: [L; CHUNKS],
+    /// The receiver's frame: tangent, bitangent, normal.
+    frame: [[f32; 3]; 3],
+    /// `pixel[16a + b]` = `16k + j`: the direction whose sample point lies in cell `(a, b)` of
+    /// the 16 × 16 grid of (shifted) `(u₀, u₁)`.
+    pixel: [u8; SAMPLES],
+}
+
+/// The unshifted points of the 256-point Hammersley set in chunk order, and the tables the
+/// per-receiver mapping reads: shared by every receiver of a bake.
+#[derive(Clone, Debug)]
+pub struct Pattern {
+    /// `points[k][j]`: the 32-bit fractions `(u₀, u₁)` of direction `j` of chunk `k` before the
+    /// receiver's shift.
+    points: Vec<[u32; 2]>,
+}
+
+impl Pattern {
+    pub fn new() -> Pattern {
+        // Point i of the n-point set is (⌊i·2³²/n⌋, reverse(i)) (see `HammersleySet`).
+        Pattern {
+            points: (0..SAMPLES as u32)
+                .map(|i| [i << 24, i.reverse_bits()])
+                .collect(),
+        }
+    }
+}
+
+impl Default for Pattern {
+    fn default() -> Self {
+        Pattern::new()
+    }
+}
+
+#[inline(always)]
+fn mask(f: impl Fn(usize) -> bool) -> u16 {
+    let mut m = 0u16;
+    for j in 0..LANES {
+        m |= (f(j) as u16) << j;
+    }
+    m
+}
+
+#[inline(always)]
+fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn cross3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// A cone of directions: unit centre, cosine and sine of its half-angle.
+#[derive(Clone, Copy, Debug)]
+pub struct Cap {
+    pub centre: [f32; 3],
+    pub cos: f32,
+    pub sin: f32,
+}
+
+impl Cap {
+    /// The cap of directions from the origin to a ball of `radius` at offset `centre` (not
+    /// containing the origin: `|centre| > radius`), given `dist = |centre|`.
+    #[inline(always)]
+    pub fn of_ball(centre: [f32; 3], dist: f32, radius: f32) -> Cap {
+        let inv = 1.0 / dist;
+        let sin = (radius * inv).min(1.0);
+        Cap {
+            centre: centre.map(|c| c * inv),
+            cos: (1.0 - sin * sin).max(0.0).sqrt(),
+            sin,
+        }
+    }
+}
+
+impl MicroBuffer {
+    /// The buffer of a receiver with unit `normal` whose sample points are shifted by `shift`
+    /// ([`crate::rays::sampler::vertex_shift`]), nothing covered.
+    pub fn new(pattern: &Pattern, normal: [f32; 3], shift: [u32; 2]) -> MicroBuffer {
+        let n64 = normal.map(|c| c as f64);
+        let len = (n64[0] * n64[0] + n64[1] * n64[1] + n64[2] * n64[2]).sqrt();
+        let n64 = n64.map(|c| c / len);
+        let (t, b) = frame(n64);
+        let mut buf = MicroBuffer {
+            dir: [[[0.0; LANES]; 3]; CHUNKS],
+            cap: [[0.0; LANES]; 3],
+            cap_cos: [0.0; LANES],
+            cap_sin: [0.0; LANES],
+            covered: [0; CHUNKS],
+            partial: [[0.0; LANES]; CHUNKS],
+            frame: [
+                t.map(|c| c as f32),
+                b.map(|c| c as f32),
+                n64.map(|c| c as f32),
+            ],
+            pixel: [0; SAMPLES],
+        };
+        let mut fill = [0usize; CHUNKS];
+        const SCALE: f64 = 1.0 / 4_294_967_296.0;
+        for p in &pattern.points {
+            let u = [p[0] ^ shift[0], p[1] ^ shift[1]];
+            let k = ((u[0] >> 30) * 4 + (u[1] >> 30)) as usize;
+            let j = fill[k];
+            fill[k] += 1;
+            debug_assert!(j < LANES, "the net property puts 16 points in each chunk");
+            buf.pixel[((u[0] >> 28) * 16 + (u[1] >> 28)) as usize] = (16 * k + (j & 15)) as u8;
+            let [x, y, z] =
+                crate::rays::sampler::cosine_hemisphere([u[0] as f64 * SCALE, u[1] as f64 * SCALE]);
+            for a in 0..3 {
+                buf.dir[k][a][j & (LANES - 1)] = (x * t[a] + y * b[a] + z * n64[a]) as f32;
+            }
+        }
+        for k in 0..CHUNKS {
+            let d = &buf.dir[k];
+            let c: [f64; 3] = std::array::from_fn(|a| d[a].iter().map(|&x| x as f64).sum());
+            let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            let c = c.map(|v| (v / l) as f32);
+            let cos = (0..LANES)
+                .map(|j| dot3(c, [d[0][j], d[1][j], d[2][j]]))
+                .fold(1.0f32, f32::min)
+                - CAP_SLACK;
+            let cos = cos.max(-1.0);
+            for (cap, &ca) in buf.cap.iter_mut().zip(&c) {
+                cap[k] = ca;
+            }
+            buf.cap_cos[k] = cos;
+            buf.cap_sin[k] = (1.0 - cos * cos).max(0.0).sqrt();
+        }
+        buf
+    }
+
+    /// Direction `j` of chunk `k`.
+    pub fn direction(&self, k: usize, j: usize) -> [f32; 3] {
+        [self.dir[k][0][j], self.dir[k][1][j], self.dir[k][2][j]]
+    }
+
+    /// Number of covered directions.
+    pub fn covered_count(&self) -> u32 {
+        self.covered.iter().map(|m| m.count_ones()).sum()
+    }
+
+    /// Occlusion in pixels: covered directions count 1, the others their partial coverage up
+    /// to 1. Summed in a fixed order.
+    pub fn occlusion(&self) -> f32 {
+        let mut total = 0.0f32;
+        for k in 0..CHUNKS {
+            for j in 0..LANES {
+                total += if self.covered[k] >> j & 1 == 1 {
+                    1.0
+                } else {
+                    self.partial[k][j].min(1.0)
+                };
+            }
+        }
+        total
+    }
+
+    /// Adds `amount` pixels of partial coverage to the pixel that holds the unit direction
+    /// `w` (nothing when `w` is below the horizon): a disk smaller than a pixel, whose share
+    /// of the pixel's cosine-weighted solid angle this is (Christensen's micro-buffer keeps
+    /// such partial coverage per pixel too).
+    #[inline(always)]
+    pub fn add_partial(&mut self, w: [f32; 3], amount: f32) {
+        let [t, b, n] = self.frame;
+        let z = dot3(n, w);
+        if !(z > 0.0) {
+            return;
+        }
+        // The inverse of Malley's polar map: u₀ = sin²θ, u₁ = φ / 2π.
+        let u0 = (1.0 - z * z).clamp(0.0, 1.0);
+        let u1 = atan2_turns(dot3(b, w), dot3(t, w));
+        let a = ((u0 * 16.0) as usize).min(15);
+        let c = ((u1 * 16.0) as usize).min(15);
+        let p = self.pixel[16 * a + c] as usize;
+        self.partial[p >> 4][p & 15] += amount;
+    }
+
+    /// Whether every direction is covered.
+    #[inline(always)]
+    pub fn full(&self) -> bool {
+        self.covered.iter().all(|&m| m == u16::MAX)
+    }
+
+    /// The chunks whose cap may meet `cap` (conservative).
+    #[inline(always)]
+    pub fn chunks_meeting(&self, cap: &Cap) -> u16 {
+        // The test below needs both half-angles below π/2 (chunks are, see the tests).
+        if cap.cos <= 0.0 {
+            return u16::MAX;
+        }
+        let c = cap.centre;
+        mask(|k| {
+            let d = c[0] * self.cap[0][k] + c[1] * self.cap[1][k] + c[2] * self.cap[2][k];
+            // cos(ρ + ρₖ), both half-angles below π/2.
+            let thr = cap.cos * self.cap_cos[k] - cap.sin * self.cap_sin[k];
+            d >= thr - CAP_SLACK
+        })
+    }
+
+    /// Whether some direction inside `cap` is not covered yet (conservative: true when in
+    /// doubt).
+    #[inline(always)]
+    pub fn uncovered_in(&self, cap: &Cap) -> bool {
+        let mut chunks = self.chunks_meeting(cap);
+        let c = cap.centre;
+        let thr = cap.cos - CAP_SLACK;
+        while chunks != 0 {
+            let k = chunks.trailing_zeros() as usize;
+            chunks &= chunks - 1;
+            let open = !self.covered[k];
+            if open == 0 {
+                continue;
+            }
+            let d = &self.dir[k];
+            let inside = mask(|j| c[0] * d[0][j] + c[1] * d[1][j] + c[2] * d[2][j] >= thr);
+            if inside & open != 0 {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Covers the directions within `cap` (a splat: a disk seen from the receiver).
+    #[inline(always)]
+    pub fn cover_cap(&mut self, cap: &Cap) {
+        let mut chunks = self.chunks_meeting(cap);
+        let c = cap.centre;
+        while chunks != 0 {
+            let k = chunks.trailing_zeros() as usize;
+            chunks &= chunks - 1;
+            let d = &self.dir[k];
+            self.covered[k] |=
+                mask(|j| c[0] * d[0][j] + c[1] * d[1][j] + c[2] * d[2][j] >= cap.cos);
+        }
+    }
+
+    /// Covers the directions whose ray from the origin hits the triangle `(a, b, c)` (corners
+    /// relative to the origin; either side) at a distance of at most `tmax` (`∞` for no
+    /// limit); `cap` bounds the triangle's directions. Returns whether the triangle is
+    /// degenerate as seen from the origin (its plane through the origin), which no ray hits.
+    ///
+    /// A ray `d` hits the triangle iff `d = αa + βb + γc` with α, β, γ ≥ 0, i.e. iff
+    /// `d·(b×c)`, `d·(c×a)`, `d·(a×b)` all have the sign of `a·(b×c)`; its distance then is
+    /// `t = (a·N)/(d·N)` with `N = (b − a)×(c − a)`. The edge planes of a shared edge are
+    /// computed from the same two corners in both triangles (`b×a = −(a×b)` exactly in IEEE
+    /// arithmetic), so no direction slips between two triangles of a mesh.
+    #[inline(always)]
+    pub fn cover_triangle(&mut self, a: [f32; 3], b: [f32; 3], c: [f32; 3], tmax: f32, cap: &Cap) {
+        let (mut e0, mut e1, mut e2) = (cross3(b, c), cross3(c, a), cross3(a, b));
+        let s = dot3(a, e0);
+        if !(s != 0.0) {
+            return;
+        }
+        if s < 0.0 {
+            e0 = e0.map(|x| -x);
+            e1 = e1.map(|x| -x);
+            e2 = e2.map(|x| -x);
+        }
+        let limited = tmax.is_finite() && dot3(a, a).max(dot3(b, b)).max(dot3(c, c)) > tmax * tmax;
+        let nrm = cross3(
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        let an = dot3(a, nrm).abs();
+        let mut chunks = self.chunks_meeting(cap);
+        while chunks != 0 {
+            let k = chunks.trailing_zeros() as usize;
+            chunks &= chunks - 1;
+            let d = &self.dir[k];
+            let hit = mask(|j| {
+                let dj = [d[0][j], d[1][j], d[2][j]];
+                dot3(dj, e0) >= 0.0 && dot3(dj, e1) >= 0.0 && dot3(dj, e2) >= 0.0
+            });
+            let hit = if limited && hit != 0 {
+                hit & mask(|j| {
+                    let dj = [d[0][j], d[1][j], d[2][j]];
+                    an <= tmax * dot3(dj, nrm).abs()
+                })
+            } else {
+                hit
+            };
+            self.covered[k] |= hit;
+        }
+    }
+
+    /// Covers every direction.
+    #[cfg(test)]
+    pub fn cover_all(&mut self) {
+        self.covered = [u16::MAX; CHUNKS];
+    }
+}
+
+/// `atan2(y, x)` in turns, in `[0, 1)`; error below 1e-5 turns (the degree-11 odd polynomial
+/// for atan on [0, 1] of Abramowitz & Stegun 4.4.49's family, error ~2e-6 rad, divided by 2π).
+#[inline(always)]
+fn atan2_turns(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    if !(hi > 0.0) {
+        return 0.0;
+    }
+    let r = lo / hi;
+    let r2 = r * r;
+    // atan(r) / 2π for r in [0, 1].
+    let mut t = r
+        * (0.159_151_3
+            + r2 * (-0.052_938_7
+                + r2 * (0.030_803_4
+                    + r2 * (-0.018_530_9 + r2 * (0.008_380_1 - r2 * 0.001_865_5)))));
+    if ay > ax {
+        t = 0.25 - t;
+    }
+    if x < 0.0 {
+        t = 0.5 - t;
+    }
+    if y < 0.0 {
+        t = 1.0 - t;
+    }
+    if t >= 1.0 {
+        0.0
+    } else {
+        t
+    }
+}
+
+/// The cap of the triangle `(a, b, c)` (corners relative to the origin): of its bounding ball
+/// about the centroid, or `None` when that ball holds the origin (every chunk may meet it).
+#[inline(always)]
+pub fn triangle_cap(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<Cap> {
+    let g: [f32; 3] = std::array::from_fn(|i| (a[i] + b[i] + c[i]) * (1.0 / 3.0));
+    let d2 = |p: [f32; 3]| {
+        let v = [p[0] - g[0], p[1] - g[1], p[2] - g[2]];
+        dot3(v, v)
+    };
+    let r = d2(a).max(d2(b)).max(d2(c)).sqrt() * (1.0 + 1e-5) + 1e-7;
+    let dist = dot3(g, g).sqrt();
+    (dist > r).then(|| Cap::of_ball(g, dist, r))
+}
+
+/// The cap that holds every direction (for primitives around the origin).
+pub const WHOLE: Cap = Cap {
+    centre: [0.0, 0.0, 1.0],
+    cos: -1.0,
+    sin: 0.0,
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rays::sampler::{vertex_shift, HammersleySet, VertexSampler};
+
+    fn buffer(normal: [f32; 3], vertex: u32) -> MicroBuffer {
+        MicroBuffer::new(&Pattern::new(), normal, vertex_shift(7, vertex))
+    }
+
+    #[test]
+    fn directions_are_the_ray_modes_256_rays() {
+        let normal = [0.3f32, -0.5, 0.81].map(|c| c / (0.09f32 + 0.25 + 0.6561).sqrt());
+        let buf = buffer(normal, 42);
+        let set = HammersleySet::new(256);
+        let sampler = VertexSampler::new(&set, normal, 7, 42);
+        let mut ours: Vec<[f32; 3]> = (0..CHUNKS)
+            .flat_map(|k| (0..LANES).map(move |j| (k, j)))
+            .map(|(k, j)| buf.direction(k, j))
+            .collect();
+        let mut theirs: Vec<[f32; 3]> = (0..256).map(|i| sampler.direction(i)).collect();
+        let key = |d: &[f32; 3]| d.map(|c| c.to_bits());
+        ours.sort_by_key(key);
+        theirs.sort_by_key(key);
+        assert_eq!(ours, theirs);
+    }
+
+    #[test]
+    fn chunk_caps_hold_their_directions() {
+        for v in 0..20 {
+            let buf = buffer([0.0, 0.6, 0.8], v);
+            for k in 0..CHUNKS {
+                let c = [buf.cap[0][k], buf.cap[1][k], buf.cap[2][k]];
+                for j in 0..LANES {
+                    assert!(dot3(c, buf.direction(k, j)) >= buf.cap_cos[k]);
+                }
+                // Compact: no chunk spans more than a quarter turn.
+                assert!(buf.cap_cos[k] > 0.0, "chunk {k}: {}", buf.cap_cos[k]);
+            }
+        }
+    }
+
+    /// Brute force: which directions a triangle covers, one direction at a time in f64.
+    fn covered_brute(buf: &MicroBuffer, t: [[f32; 3]; 3], tmax: f64) -> Vec<bool> {
+        let f = |p: [f32; 3]| p.map(|c| c as f64);
+        let (a, b, c) = (f(t[0]), f(t[1]), f(t[2]));
+        let mut out = Vec::new();
+        for k in 0..CHUNKS {
+            for j in 0..LANES {
+                let d = f(buf.direction(k, j));
+                // Möller–Trumbore in f64.
+                let e1 = [0, 1, 2].map(|i| b[i] - a[i]);
+                let e2 = [0, 1, 2].map(|i| c[i] - a[i]);
+                let p = crate::element::cross(d, e2);
+                let det = e1[0] * p[0] + e1[1] * p[1] + e1[2] * p[2];
+                let s = [0, 1, 2].map(|i| -a[i]);
+                let u = (s[0] * p[0] + s[1] * p[1] + s[2] * p[2]) / det;
+                let q = crate::element::cross(s, e1);
+                let v = (d[0] * q[0] + d[1] * q[1] + d[2] * q[2]) / det;
+                let tt = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) / det;
+                out.push(u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0 && tt <= tmax);
+            }
+        }
+        out
+    }
+
+    fn bits(buf: &MicroBuffer) -> Vec<bool> {
+        (0..CHUNKS)
+            .flat_map(|k| (0..LANES).map(move |j| buf.covered[k] >> j & 1 == 1))
+            .collect()
+    }
+
+    #[test]
+    fn triangles_cover_what_rays_hit() {
+        let mut s = 99u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+        };
+        let mut disagree = 0;
+        let mut covered = 0;
+        for v in 0..300u32 {
+            let normal = [0.0f32, 0.0, 1.0];
+            let mut buf = buffer(normal, v);
+            let t = [0, 1, 2].map(|_| [rnd(), rnd(), rnd() * 0.5 + 0.3]);
+            let tmax = if v % 2 == 0 { f32::INFINITY } else { 0.9 };
+            let cap = triangle_cap(t[0], t[1], t[2]).unwrap_or(WHOLE);
+            buf.cover_triangle(t[0], t[1], t[2], tmax, &cap);
+            let want = covered_brute(&buf, t, tmax as f64);
+            let got = bits(&buf);
+            covered += got.iter().filter(|&&x| x).count();
+            disagree += got.iter().zip(&want).filter(|(a, b)| a != b).count();
+        }
+        assert!(covered > 5000, "{covered}");
+        // Only directions within rounding of an edge may disagree.
+        assert!(disagree <= 2, "{disagree} of {covered}");
+    }
+
+    #[test]
+    fn two_triangles_of_a_quad_leave_no_gap() {
+        // A quad over the receiver split along its diagonal, the diagonal right through the
+        // middle of the buffer's directions: every direction towards the quad is covered.
+        for v in 0..50 {
+            let mut buf = buffer([0.0, 0.0, 1.0], v);
+            let (p, q, r, s) = (
+                [-3.0f32, -3.0, 0.2],
+                [3.0, -3.0, 0.2],
+                [3.0, 3.0, 0.2],
+                [-3.0, 3.0, 0.2],
+            );
+            for t in [[p, q, r], [p, r, s]] {
+                buf.cover_triangle(t[0], t[1], t[2], f32::INFINITY, &WHOLE);
+            }
+            // Every direction steeper than the quad's edges (cos θ > 0.2/√(0.04+18)) hits it.
+            for k in 0..CHUNKS {
+                for j in 0..LANES {
+                    let d = buf.direction(k, j);
+                    let inside = d[0].abs() * 0.2 < 3.0 * d[2] && d[1].abs() * 0.2 < 3.0 * d[2];
+                    let bit = buf.covered[k] >> j & 1 == 1;
+                    assert!(!inside || bit, "gap at {d:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn caps_cover_their_directions_and_report_uncovered_ones() {
+        let mut buf = buffer([0.0, 0.0, 1.0], 3);
+        let up = Cap {
+            centre: [0.0, 0.0, 1.0],
+            cos: 0.5,
+            sin: 0.75f32.sqrt(),
+        };
+        assert!(buf.uncovered_in(&up));
+        buf.cover_cap(&up);
+        assert!(!buf.uncovered_in(&Cap {
+            cos: 0.6,
+            sin: 0.8,
+            ..up
+        }));
+        // cos θ ≥ 0.5 is sin²θ ≤ 0.75: the first three bands, 3/4 of the directions.
+        assert_eq!(buf.covered_count(), 192);
+        assert!(buf.uncovered_in(&WHOLE));
+        buf.cover_all();
+        assert!(buf.full() && !buf.uncovered_in(&WHOLE));
+    }
+
+    #[test]
+    fn atan2_turns_is_accurate() {
+        for k in 0..3600 {
+            let a = k as f64 / 3600.0 * std::f64::consts::TAU;
+            let (y, x) = ((a.sin() * 0.7) as f32, (a.cos() * 0.7) as f32);
+            let got = atan2_turns(y, x) as f64;
+            let want = (a / std::f64::consts::TAU).rem_euclid(1.0);
+            let d = (got - want).abs().min(1.0 - (got - want).abs());
+            assert!(d < 1e-5, "{a}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn partial_coverage_lands_in_the_pixel_of_its_direction() {
+        let mut buf = buffer([0.0, 0.6, 0.8], 5);
+        for k in 0..CHUNKS {
+            for j in 0..LANES {
+                let mut b = buf.clone();
+                b.add_partial(b.direction(k, j), 0.25);
+                assert_eq!(b.partial[k][j], 0.25, "{k} {j}");
+                assert_eq!(b.occlusion(), 0.25);
+            }
+        }
+        // Partial coverage saturates at one pixel, and a covered pixel counts 1.
+        let d = buf.direction(3, 4);
+        for _ in 0..8 {
+            buf.add_partial(d, 0.25);
+        }
+        assert_eq!(buf.occlusion(), 1.0);
+        buf.covered[3] |= 1 << 4;
+        assert_eq!(buf.occlusion(), 1.0);
+        // Below the horizon: nothing.
+        buf.add_partial([0.0, -0.6, -0.8], 1.0);
+        assert_eq!(buf.occlusion(), 1.0);
+    }
+}

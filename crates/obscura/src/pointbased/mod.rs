@@ -1,0 +1,166 @@
+//! The point-based mode: visibility-correct ambient occlusion from a hierarchy of the mesh's
+//! triangles, drawn per receiver into a tiny hemisphere buffer (Christensen, "Point-Based
+//! Approximate Color Bleeding", Pixar Technical Memo 08-01, 2008; the micro-buffer of
+//! Christensen's point-based occlusion in RenderMan).
+//!
+//! The disk sums of the paper and of Bunnell add every emitter's form factor, so surfaces
+//! hidden behind nearer ones count too and deep folds over-shadow. Here each receiver instead
+//! owns a buffer of 256 equal-weight cosine-distributed directions ([`buffer`]) and marks the
+//! ones some surface within the range covers; accessibility = uncovered / 256. What it draws
+//! comes from a walk of the hierarchy ([`traverse`]): nodes that look small are drawn as one
+//! disk of their projected area ([`tree`]), near geometry as its exact triangles, and nodes
+//! hidden behind covered directions, below the tangent plane or beyond the range are skipped.
+//!
+//! - [`tree`]: the binary BVH over triangles with an aggregate (area, centroid, area vector,
+//!   second moment of normals) per node;
+//! - [`buffer`]: the micro-buffer (the ray mode's 256 directions in 16 chunks of 16 lanes) and
+//!   its exact triangle and disk coverage tests;
+//! - [`traverse`]: one receiver's walk.
+//!
+//! Conventions as in [`crate::rays`]: the definition of the reference (`shared/data/reference`),
+//! rays from `p + 1e-4·L·n`, triangles two-sided, NaN for vertices without an element, every
+//! receiver independent (its directions from a hash of seed and input vertex), so results are
+//! bit-identical for any number of threads. With `splat = 0` the result is the ray mode's at
+//! 256 rays (same seed) up to rounding at triangle edges.
+//!
+//! ```
+//! use obscura::{mesh::Mesh, pointbased::{bake_point_based, PointOptions}};
+//! // A unit square: nothing occludes anything, every vertex is fully open.
+//! let mesh = Mesh::from_polygons(
+//!     vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+//!     [[0u32, 1, 2, 3]],
+//! );
+//! let (values, _) = bake_point_based(&mesh, &PointOptions::default(), &|_, _| {});
+//! assert!(values.iter().all(|&a| a == 1.0));
+//! ```
+
+pub mod buffer;
+pub mod traverse;
+pub mod tree;
+
+use crate::element::Elements;
+use crate::mesh::Mesh;
+use crate::rays::sampler::vertex_shift;
+use buffer::{MicroBuffer, Pattern, SAMPLES};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+use traverse::{Walk, WalkCounts, OFFSET};
+use tree::Tree;
+
+/// What decides a point-based bake's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointOptions {
+    /// Hits count only within this distance, in mesh units; `None` = no cutoff. A range that
+    /// is not a positive number counts no hit (every value is 1).
+    pub range: Option<f64>,
+    /// A node whose box diagonal is below `splat` × its distance from the receiver is drawn as
+    /// one disk; 0 draws every triangle exactly (the ray mode at 256 rays).
+    pub splat: f32,
+    /// Seed of the per-vertex direction shifts (the ray mode's default: same directions).
+    pub seed: u64,
+}
+
+/// Default of [`PointOptions::splat`].
+pub const DEFAULT_SPLAT: f32 = 0.1;
+
+impl Default for PointOptions {
+    fn default() -> Self {
+        PointOptions {
+            range: None,
+            splat: DEFAULT_SPLAT,
+            seed: crate::rays::RayOptions::default().seed,
+        }
+    }
+}
+
+/// Counts and timings of a point-based bake.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PointStats {
+    #[serde(flatten)]
+    pub counts: WalkCounts,
+    /// Nodes of the hierarchy.
+    pub tree_nodes: usize,
+    /// Directions per receiver.
+    pub samples: usize,
+    pub build_seconds: f64,
+    pub solve_seconds: f64,
+}
+
+/// Receivers per parallel task (the progress callback fires once per task).
+const CHUNK: usize = 64;
+
+/// Per-vertex accessibility of `mesh` by point-based occlusion (input order and count; NaN
+/// where a vertex has no element) and stats. Runs on the current rayon pool; `progress(done,
+/// total)` counts vertices with an element. Deterministic for any number of threads.
+pub fn bake_point_based(
+    mesh: &Mesh,
+    opts: &PointOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, PointStats) {
+    let elements = Elements::from_mesh(mesh);
+    let mut stats = PointStats {
+        samples: SAMPLES,
+        ..PointStats::default()
+    };
+    let t = Instant::now();
+    let tree = Tree::build(&crate::rays::normalized_triangles(mesh, &elements));
+    stats.build_seconds = t.elapsed().as_secs_f64();
+    stats.tree_nodes = tree.nodes.len();
+    let tmax = match opts.range {
+        None => f32::INFINITY,
+        Some(r) if r > 0.0 => (r / elements.scale) as f32,
+        Some(_) => 0.0,
+    };
+    let splat = if opts.splat.is_finite() {
+        opts.splat.max(0.0)
+    } else {
+        0.0
+    };
+    let walk = Walk {
+        tree: &tree,
+        tmax,
+        splat,
+    };
+    let pattern = Pattern::new();
+
+    let t = Instant::now();
+    let total = elements.len() as u64;
+    let done = AtomicU64::new(0);
+    let mut values = vec![0.0f32; elements.len()];
+    let counts = values
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, out)| {
+            let mut counts = WalkCounts::default();
+            for (j, v) in out.iter_mut().enumerate() {
+                let k = c * CHUNK + j;
+                let e = elements.get(k);
+                let mut buf = MicroBuffer::new(
+                    &pattern,
+                    e.normal,
+                    vertex_shift(opts.seed, elements.vertex[k]),
+                );
+                if tmax > 0.0 {
+                    let origin: [f32; 3] =
+                        std::array::from_fn(|a| e.position[a] + OFFSET * e.normal[a]);
+                    walk.run(origin, e.normal, &mut buf, &mut counts);
+                }
+                *v = ((SAMPLES as f64 - buf.occlusion() as f64) / SAMPLES as f64).clamp(0.0, 1.0)
+                    as f32;
+            }
+            let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
+            progress(d, total);
+            counts
+        })
+        .reduce(WalkCounts::default, |mut a, b| {
+            a.add(&b);
+            a
+        });
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    stats.counts = counts;
+    (elements.scatter(&values), stats)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,309 @@
+//! Tests of the point-based mode against known answers, the ray mode and the reference.
+
+use super::*;
+use crate::rays::{bake_rays, RayOptions};
+
+fn bake(mesh: &Mesh, splat: f32, range: Option<f64>) -> (Vec<f32>, PointStats) {
+    let opts = PointOptions {
+        range,
+        splat,
+        ..PointOptions::default()
+    };
+    bake_point_based(mesh, &opts, &|_, _| {})
+}
+
+/// An `n × n` grid of quads in z = 0 over `[-1, 1]²`, facing +z.
+fn plane(n: u32, z: f64) -> Mesh {
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let s = 2.0 / n as f64;
+            positions.push([i as f64 * s - 1.0, j as f64 * s - 1.0, z]);
+        }
+    }
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    let quads: Vec<[u32; 4]> = (0..n)
+        .flat_map(|j| (0..n).map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]))
+        .collect();
+    Mesh::from_polygons(positions, quads)
+}
+
+/// A UV sphere of radius 1 (`rings` × `segments`), normals outward or inward.
+fn sphere(rings: u32, segments: u32, inward: bool) -> Mesh {
+    let mut positions = vec![[0.0, 0.0, 1.0]];
+    for r in 1..rings {
+        let th = std::f64::consts::PI * r as f64 / rings as f64;
+        for s in 0..segments {
+            let ph = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
+            positions.push([th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]);
+        }
+    }
+    positions.push([0.0, 0.0, -1.0]);
+    let last = positions.len() as u32 - 1;
+    let at = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    for s in 0..segments {
+        tris.push([0, at(1, s), at(1, s + 1)]);
+        tris.push([last, at(rings - 1, s + 1), at(rings - 1, s)]);
+        for r in 1..rings - 1 {
+            tris.push([at(r, s), at(r + 1, s), at(r + 1, s + 1)]);
+            tris.push([at(r, s), at(r + 1, s + 1), at(r, s + 1)]);
+        }
+    }
+    if inward {
+        for t in &mut tris {
+            t.swap(1, 2);
+        }
+    }
+    Mesh::from_polygons(positions, tris)
+}
+
+/// A receiver: a tiny triangle in z = 0 with vertex 0 at the origin, facing +z.
+fn receiver(mesh: &mut Mesh) -> usize {
+    let base = mesh.positions.len() as u32;
+    mesh.positions
+        .extend([[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0]]);
+    mesh.push_polygon(&[base, base + 1, base + 2]);
+    base as usize
+}
+
+/// A disk of radius `r` at height `h` over the origin, as a fan of `segments` triangles
+/// subdivided into `rings` rings (so that the hierarchy has depth).
+fn disk(r: f64, h: f64, segments: u32, rings: u32) -> Mesh {
+    let mut positions = vec![[0.0, 0.0, h]];
+    for q in 1..=rings {
+        let rq = r * q as f64 / rings as f64;
+        for k in 0..segments {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / segments as f64;
+            positions.push([rq * a.cos(), rq * a.sin(), h]);
+        }
+    }
+    let at = |q: u32, k: u32| 1 + (q - 1) * segments + k % segments;
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    for k in 0..segments {
+        tris.push([0, at(1, k), at(1, k + 1)]);
+        for q in 1..rings {
+            tris.push([at(q, k), at(q + 1, k), at(q + 1, k + 1)]);
+            tris.push([at(q, k), at(q + 1, k + 1), at(q, k + 1)]);
+        }
+    }
+    Mesh::from_polygons(positions, tris)
+}
+
+fn merge(a: &Mesh, b: &Mesh) -> Mesh {
+    let mut m = a.clone();
+    let base = m.positions.len() as u32;
+    m.positions.extend_from_slice(&b.positions);
+    for t in &b.triangles {
+        m.push_polygon(&t.map(|i| i + base));
+    }
+    m
+}
+
+/// A ground grid with random small triangles floating over part of it.
+fn random_scene() -> Mesh {
+    let mut mesh = plane(16, 0.0);
+    let mut s = 12345u64;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..60 {
+        let c = [rnd() * 1.2 - 1.0, rnd() * 1.2 - 1.0, 0.05 + 0.3 * rnd()];
+        let base = mesh.positions.len() as u32;
+        for _ in 0..3 {
+            let p = [0, 1, 2].map(|a| c[a] + (rnd() - 0.5) * 0.3);
+            mesh.positions.push(p);
+        }
+        mesh.push_polygon(&[base, base + 1, base + 2]);
+    }
+    mesh
+}
+
+#[test]
+fn open_plane_is_exactly_one() {
+    for range in [None, Some(0.3)] {
+        let (v, s) = bake(&plane(8, 0.0), DEFAULT_SPLAT, range);
+        assert!(v.iter().all(|&a| a == 1.0), "{range:?}: {v:?}");
+        assert_eq!(
+            s.counts.triangles, 0,
+            "every triangle is below the tangent planes"
+        );
+    }
+}
+
+#[test]
+fn inside_of_a_closed_sphere_is_zero_and_outside_is_one() {
+    for range in [None, Some(2.5)] {
+        let (v, s) = bake(&sphere(12, 24, true), DEFAULT_SPLAT, range);
+        assert!(v.iter().all(|&a| a == 0.0), "{range:?}: {v:?}");
+        assert_eq!(s.counts.receivers_covered, v.len() as u64);
+        let (v, _) = bake(&sphere(12, 24, false), DEFAULT_SPLAT, range);
+        assert!(v.iter().all(|&a| a == 1.0), "{range:?}: {v:?}");
+    }
+}
+
+#[test]
+fn facing_disk_blocks_its_analytic_fraction() {
+    // An on-axis disk of radius R at height h blocks R²/(h² + R²) of the cosine hemisphere.
+    // 256 stratified directions: within ~1/256 per stratum crossing the rim, so 0.02. (Much
+    // larger splat angles than the default leak: disks of more than a pixel are point-sampled
+    // and do not tile; the README's table shows the trade.)
+    for (r, h) in [(1.0, 1.0), (0.5, 1.5), (2.0, 0.7)] {
+        let mut mesh = disk(r, h, 64, 8);
+        let v0 = receiver(&mut mesh);
+        let he = h - 1e-4 * mesh.scene_length();
+        let want = 1.0 - r * r / (he * he + r * r);
+        for splat in [0.0, 0.5 * DEFAULT_SPLAT, DEFAULT_SPLAT] {
+            let got = bake(&mesh, splat, None).0[v0] as f64;
+            assert!(
+                (got - want).abs() < 0.02,
+                "R {r}, h {h}, splat {splat}: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_hidden_occluder_does_not_count_twice() {
+    // Two parallel disks over the receiver, the upper one wholly behind the lower one: the
+    // lower alone decides. Disk sums would add both form factors.
+    let mut one = disk(1.0, 1.0, 64, 8);
+    let v0 = receiver(&mut one);
+    let two = merge(&one, &disk(0.8, 2.0, 64, 8));
+    for splat in [0.0, DEFAULT_SPLAT] {
+        let a = bake(&one, splat, None).0[v0];
+        let b = bake(&two, splat, None).0[v0];
+        assert!(a > 0.4 && a < 0.6, "{a}");
+        assert_eq!(a, b, "splat {splat}");
+    }
+}
+
+#[test]
+fn range_cutoff_counts_only_surfaces_within_range() {
+    let mut mesh = plane(8, 1.0);
+    mesh.positions.iter_mut().for_each(|p| {
+        p[0] *= 10.0;
+        p[1] *= 10.0;
+    });
+    let v0 = receiver(&mut mesh);
+    let he = 1.0 - 1e-4 * mesh.scene_length();
+    assert_eq!(bake(&mesh, DEFAULT_SPLAT, Some(0.99 * he)).0[v0], 1.0);
+    for r in [1.01 * he, 2.0 * he] {
+        // Directions with cos θ ≥ h/R reach the plane within R: a fraction 1 − (h/R)².
+        let want = (he / r).powi(2);
+        let got = bake(&mesh, DEFAULT_SPLAT, Some(r)).0[v0] as f64;
+        assert!(
+            got < 1.0 && (got - want).abs() < 0.02,
+            "R {r}: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn without_splats_it_is_the_ray_mode_at_256_rays() {
+    let mesh = random_scene();
+    for range in [None, Some(0.2)] {
+        let (ours, stats) = bake(&mesh, 0.0, range);
+        assert_eq!(stats.counts.splats, 0);
+        let opts = RayOptions {
+            rays: 256,
+            range,
+            ..RayOptions::default()
+        };
+        let (rays, _) = bake_rays(&mesh, &opts, &|_, _| {});
+        let mut differ = 0;
+        for (a, b) in ours.iter().zip(&rays) {
+            if a.to_bits() != b.to_bits() {
+                differ += 1;
+                // A grazing direction or two, at an edge.
+                assert!((a - b).abs() <= 2.0 / 256.0, "{a} vs {b}");
+            }
+        }
+        assert!(
+            differ <= ours.len() / 50,
+            "{range:?}: {differ} of {}",
+            ours.len()
+        );
+        assert!(ours.iter().any(|&a| a < 0.9));
+    }
+}
+
+#[test]
+fn culling_never_changes_results() {
+    // Coverage culling and the early exit only skip what cannot change a bit: compare with a
+    // walk that draws every triangle above the horizon (splat 0 on the same tree, no cull is
+    // possible to switch off, so compare two scenes that differ only by hidden geometry).
+    let base = random_scene();
+    let hidden = merge(&base, &{
+        // Tiny triangles under the ground plane, seen by no receiver above it but crossing
+        // the walk of every receiver's hierarchy.
+        let mut m = plane(6, -0.05);
+        m.positions
+            .iter_mut()
+            .for_each(|p| p[2] = -0.05 - 0.01 * p[0]);
+        m
+    });
+    let (a, _) = bake(&base, DEFAULT_SPLAT, None);
+    let (b, _) = bake(&hidden, DEFAULT_SPLAT, None);
+    // The ground's own vertices (the first 17²) see the same: the hidden sheet is below them.
+    assert_eq!(a[..289], b[..289]);
+}
+
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let mesh = random_scene();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| bake(&mesh, DEFAULT_SPLAT, Some(0.3)).0)
+    };
+    let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<_>>();
+    let one = bits(run(1));
+    assert_eq!(one, bits(run(2)));
+    assert_eq!(one, bits(run(3)));
+}
+
+#[test]
+fn vertices_without_element_are_nan_and_order_is_kept() {
+    let mesh = Mesh::from_polygons(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [5.0, 5.0, 5.0],
+            [2.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [3.0, 0.0, 0.0],
+        ],
+        [[0u32, 1, 2], [0, 2, 1], [4, 6, 5]],
+    );
+    let (v, _) = bake(&mesh, DEFAULT_SPLAT, None);
+    assert_eq!(v.len(), 7);
+    assert!(v[0].is_nan() && v[3].is_nan());
+    assert!(v[4..].iter().all(|&a| a == 1.0), "{v:?}");
+}
+
+#[test]
+fn splats_replace_far_triangles() {
+    // Many small triangles far above: with splats, far fewer are drawn, and the value moves
+    // by little.
+    let mut mesh = plane(32, 3.0);
+    let v0 = receiver(&mut mesh);
+    let (exact, se) = bake(&mesh, 0.0, None);
+    let (approx, sa) = bake(&mesh, 0.3, None);
+    assert!(
+        sa.counts.splats > 0 && sa.counts.triangles * 4 < se.counts.triangles,
+        "{sa:?} {se:?}"
+    );
+    assert!(
+        (exact[v0] - approx[v0]).abs() < 0.05,
+        "{} vs {}",
+        exact[v0],
+        approx[v0]
+    );
+}
