@@ -69,6 +69,9 @@ pub struct Pattern {
     /// `points[k][j]`: the 32-bit fractions `(u₀, u₁)` of direction `j` of chunk `k` before the
     /// receiver's shift.
     points: Vec<[u32; 2]>,
+    /// `(cos, sin)` of `2π·m/256`: a shifted `u₁` is `m/256` plus the shift's low 24 bits,
+    /// the same for all 256 points of a receiver, so one rotation turns these into its angles.
+    turns: Vec<[f64; 2]>,
 }
 
 impl Pattern {
@@ -77,6 +80,12 @@ impl Pattern {
         Pattern {
             points: (0..SAMPLES as u32)
                 .map(|i| [i << 24, i.reverse_bits()])
+                .collect(),
+            turns: (0..SAMPLES)
+                .map(|m| {
+                    let (s, c) = (std::f64::consts::TAU * m as f64 / SAMPLES as f64).sin_cos();
+                    [c, s]
+                })
                 .collect(),
         }
     }
@@ -158,17 +167,27 @@ impl MicroBuffer {
         };
         let mut fill = [0usize; CHUNKS];
         const SCALE: f64 = 1.0 / 4_294_967_296.0;
+        // The low 24 bits of both shifted coordinates are the shift's (a point of the 256-set
+        // has only 8 significant bits), so the angle 2π·u₁ is a table entry turned by one
+        // rotation, and only the two square roots of Malley's map remain per point.
+        let (rs, rc) = (std::f64::consts::TAU * (shift[1] & 0xff_ffff) as f64 * SCALE).sin_cos();
         for p in &pattern.points {
             let u = [p[0] ^ shift[0], p[1] ^ shift[1]];
             let k = ((u[0] >> 30) * 4 + (u[1] >> 30)) as usize;
-            let j = fill[k];
+            let j = fill[k] & (LANES - 1);
             fill[k] += 1;
-            debug_assert!(j < LANES, "the net property puts 16 points in each chunk");
-            buf.pixel[((u[0] >> 28) * 16 + (u[1] >> 28)) as usize] = (16 * k + (j & 15)) as u8;
-            let [x, y, z] =
-                crate::rays::sampler::cosine_hemisphere([u[0] as f64 * SCALE, u[1] as f64 * SCALE]);
+            debug_assert!(
+                fill[k] <= LANES,
+                "the net property puts 16 points in each chunk"
+            );
+            buf.pixel[((u[0] >> 28) * 16 + (u[1] >> 28)) as usize] = (16 * k + j) as u8;
+            let u0 = u[0] as f64 * SCALE;
+            let [tc, ts] = pattern.turns[(u[1] >> 24) as usize];
+            let (cos, sin) = (tc * rc - ts * rs, ts * rc + tc * rs);
+            let r = u0.sqrt();
+            let (x, y, z) = (r * cos, r * sin, (1.0 - u0).max(0.0).sqrt());
             for a in 0..3 {
-                buf.dir[k][a][j & (LANES - 1)] = (x * t[a] + y * b[a] + z * n64[a]) as f32;
+                buf.dir[k][a][j] = (x * t[a] + y * b[a] + z * n64[a]) as f32;
             }
         }
         for k in 0..CHUNKS {
@@ -428,7 +447,13 @@ mod tests {
         let key = |d: &[f32; 3]| d.map(|c| c.to_bits());
         ours.sort_by_key(key);
         theirs.sort_by_key(key);
-        assert_eq!(ours, theirs);
+        // The same directions; the angle comes from a rotated table here and from a
+        // polynomial there, so the last bit may differ.
+        for (a, b) in ours.iter().zip(&theirs) {
+            for c in 0..3 {
+                assert!((a[c] - b[c]).abs() <= 2e-7, "{a:?} vs {b:?}");
+            }
+        }
     }
 
     #[test]
