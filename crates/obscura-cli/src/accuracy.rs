@@ -12,7 +12,7 @@ use serde_json::json;
 use std::path::PathBuf;
 
 /// The shared meshes, in the reference's names.
-const MESHES: [&str; 8] = [
+pub const MESHES: [&str; 8] = [
     "teapot",
     "stanford-bunny",
     "nefertiti",

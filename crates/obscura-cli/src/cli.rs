@@ -296,6 +296,12 @@ pub struct BenchArgs {
     /// reference on the 8 shared meshes at both ranges (RMSE, p99, solve seconds).
     #[arg(long)]
     pub accuracy: bool,
+    /// Instead of timings: the two visibility-correct methods, point-based and rays (64, 128,
+    /// 256 per vertex), on the 8 shared meshes at both ranges, in one run: RMSE against the
+    /// reference, seconds (fastest of --runs), and point-based's time against what rays need
+    /// for the same RMSE.
+    #[arg(long)]
+    pub visibility: bool,
     /// Include brute force (all pairs) at range inf in the methods table.
     #[arg(long)]
     pub brute: bool,

@@ -3,6 +3,7 @@
 //! All the work is in the `obscura` library.
 
 mod accuracy;
+mod visibility;
 mod bake;
 mod bench;
 mod cli;
@@ -54,6 +55,7 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Bake(a) => bake::run(a),
         cli::Command::Compare(a) => bake::compare(a),
         cli::Command::Bench(a) if a.accuracy => accuracy::run(&a),
+        cli::Command::Bench(a) if a.visibility => visibility::run(&a),
         cli::Command::Bench(a) => bench::run(a),
         cli::Command::Paper(a) => paper::run(a),
         cli::Command::Demo(a) => demo::run(a),
