@@ -3,13 +3,13 @@
 //! All the work is in the `obscura` library.
 
 mod accuracy;
-mod visibility;
 mod bake;
 mod bench;
 mod cli;
 mod demo;
 mod paper;
 mod progress;
+mod visibility;
 
 use clap::Parser;
 use std::process::ExitCode;

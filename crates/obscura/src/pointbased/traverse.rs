@@ -27,7 +27,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::buffer::{triangle_cap, Cap, MicroBuffer, SAMPLES, WHOLE};
-use super::tree::Tree;
+use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
 
 /// Ray origins sit this far along the normal (normalized frame), as in [`crate::rays`].
@@ -125,7 +125,7 @@ impl Walk<'_> {
         counts: &mut WalkCounts,
     ) {
         let tree = self.tree;
-        if tree.nodes.is_empty() {
+        if tree.wide.is_empty() {
             return;
         }
         let plane = -0.5 * OFFSET;
@@ -133,54 +133,76 @@ impl Walk<'_> {
         let tmax2 = tmax * tmax;
         let splat2 = self.splat * self.splat;
         let abs_n = normal.map(f32::abs);
-        let mut stack = [0u32; MAX_DEPTH + 2];
+        // Each wide node leaves at most three siblings on the stack per level.
+        let mut stack = [0u32; 3 * MAX_DEPTH + 4];
         let mut top = 1usize;
         let mut c = WalkCounts::default();
-        while top > 0 {
+        'walk: while top > 0 {
             top -= 1;
-            let i = stack[top] as usize;
-            let node = &tree.nodes[i];
-            c.nodes_visited += 1;
-            let half: [f32; 3] = std::array::from_fn(|a| 0.5 * (node.hi[a] - node.lo[a]));
-            let centre: [f32; 3] =
-                std::array::from_fn(|a| 0.5 * (node.hi[a] + node.lo[a]) - origin[a]);
-            // Highest point of the box above the tangent plane.
-            if dot(normal, centre) + dot(abs_n, half) <= plane {
-                c.nodes_culled_horizon += 1;
-                continue;
-            }
-            let dist2 = dot(centre, centre);
-            if tmax.is_finite() {
-                let gap: [f32; 3] = std::array::from_fn(|a| (centre[a].abs() - half[a]).max(0.0));
-                if dot(gap, gap) > tmax2 {
-                    c.nodes_culled_range += 1;
-                    continue;
+            let node = &tree.wide[stack[top] as usize];
+            // The four child boxes at once.
+            let mut half = [[0.0f32; WIDTH]; 3];
+            let mut centre = [[0.0f32; WIDTH]; 3];
+            for a in 0..3 {
+                for j in 0..WIDTH {
+                    half[a][j] = 0.5 * (node.hi[a][j] - node.lo[a][j]);
+                    centre[a][j] = 0.5 * (node.hi[a][j] + node.lo[a][j]) - origin[a];
                 }
             }
-            let radius2 = dot(half, half);
-            // Box diagonal (2·radius) below splat × distance.
-            if 4.0 * radius2 < splat2 * dist2 {
-                let dist = dist2.sqrt();
-                let radius = radius2.sqrt();
-                if !tmax.is_finite() || dist + radius <= tmax {
-                    self.splat(i, origin, normal, buf);
-                    c.splats += 1;
-                    if buf.full() {
-                        break;
+            let lane = |v: &[[f32; WIDTH]; 3], j: usize| [v[0][j], v[1][j], v[2][j]];
+            // Survivors to open: (squared distance, slot).
+            let mut open = [(0.0f32, 0usize); WIDTH];
+            let mut n_open = 0;
+            for j in 0..WIDTH {
+                if node.child[j] == EMPTY {
+                    continue;
+                }
+                c.nodes_visited += 1;
+                let (h, m) = (lane(&half, j), lane(&centre, j));
+                // Highest point of the box above the tangent plane.
+                if dot(normal, m) + dot(abs_n, h) <= plane {
+                    c.nodes_culled_horizon += 1;
+                    continue;
+                }
+                if tmax.is_finite() {
+                    let gap: [f32; 3] = std::array::from_fn(|a| (m[a].abs() - h[a]).max(0.0));
+                    if dot(gap, gap) > tmax2 {
+                        c.nodes_culled_range += 1;
+                        continue;
                     }
+                }
+                let dist2 = dot(m, m);
+                let radius2 = dot(h, h);
+                // Box diagonal (2·radius) below splat × distance, wholly within range.
+                if 4.0 * radius2 < splat2 * dist2
+                    && (!tmax.is_finite() || dist2.sqrt() + radius2.sqrt() <= tmax)
+                {
+                    self.splat(node.node[j] as usize, origin, normal, buf);
+                    c.splats += 1;
                     continue;
                 }
+                if dist2 > radius2 * (1.0 + 1e-4) {
+                    let cap = Cap::of_ball(m, dist2.sqrt(), radius2.sqrt() * (1.0 + 1e-5));
+                    if !buf.uncovered_in(&cap) {
+                        c.nodes_culled_covered += 1;
+                        continue;
+                    }
+                }
+                open[n_open] = (dist2, j);
+                n_open += 1;
             }
-            if dist2 > radius2 * (1.0 + 1e-4) {
-                let dist = dist2.sqrt();
-                let cap = Cap::of_ball(centre, dist, radius2.sqrt() * (1.0 + 1e-5));
-                if !buf.uncovered_in(&cap) {
-                    c.nodes_culled_covered += 1;
+            if buf.full() {
+                break;
+            }
+            // Nearest first: leaves are drawn now, subtrees pushed so the nearest pops first.
+            let open = &mut open[..n_open];
+            open.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+            for &(_, j) in open.iter() {
+                if node.count[j] == 0 {
                     continue;
                 }
-            }
-            if node.is_leaf() {
-                for t in &tree.triangles[node.triangles()] {
+                let first = node.child[j] as usize;
+                for t in &tree.triangles[first..first + node.count[j] as usize] {
                     let (a, b, d) = (sub(t[0], origin), sub(t[1], origin), sub(t[2], origin));
                     // Wholly below the tangent plane: no ray reaches it.
                     if dot(normal, a).max(dot(normal, b)).max(dot(normal, d)) <= plane {
@@ -191,22 +213,16 @@ impl Walk<'_> {
                     c.triangles += 1;
                 }
                 if buf.full() {
-                    break;
+                    break 'walk;
                 }
-                continue;
             }
-            // Nearest child last on the stack, so it is drawn first.
-            let (l, r) = (i + 1, node.first as usize);
-            let d = |k: usize| {
-                let n = &tree.nodes[k];
-                let m: [f32; 3] = std::array::from_fn(|a| 0.5 * (n.hi[a] + n.lo[a]) - origin[a]);
-                dot(m, m)
-            };
-            let (near, far) = if d(l) <= d(r) { (l, r) } else { (r, l) };
-            debug_assert!(top + 2 <= stack.len());
-            stack[top] = far as u32;
-            stack[top + 1] = near as u32;
-            top += 2;
+            for &(_, j) in open.iter().rev() {
+                if node.count[j] == 0 {
+                    debug_assert!(top < stack.len());
+                    stack[top] = node.child[j];
+                    top += 1;
+                }
+            }
         }
         if buf.full() {
             c.receivers_covered += 1;

@@ -114,14 +114,86 @@ impl Sums {
     }
 }
 
+/// Children per node of the wide tree the walk reads.
+pub const WIDTH: usize = 4;
+
+/// The `child` of an unused slot of a [`Wide`] node.
+pub const EMPTY: u32 = u32::MAX;
+
+/// A node of the 4-wide tree (the binary tree collapsed as in [`crate::bvh::collapse`]): per
+/// child slot its box (structure of arrays), its wide node (`count == 0`) or its leaf's
+/// triangles `child..child + count`, and the binary node whose [`Aggregate`] stands for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Wide {
+    pub lo: [[f32; WIDTH]; 3],
+    pub hi: [[f32; WIDTH]; 3],
+    pub child: [u32; WIDTH],
+    pub count: [u32; WIDTH],
+    pub node: [u32; WIDTH],
+}
+
 /// The hierarchy: the binary tree's nodes (depth-first; an interior node `i` has children
 /// `i + 1` and `first`; a leaf holds triangles `first..first + count` of [`Tree::triangles`]),
-/// one [`Aggregate`] per node, and the triangles in leaf order.
+/// one [`Aggregate`] per node, the triangles in leaf order, and the same tree 4-wide (root
+/// first), which the walk reads.
 #[derive(Clone, Debug, Default)]
 pub struct Tree {
     pub nodes: Vec<Node>,
     pub aggregates: Vec<Aggregate>,
     pub triangles: Vec<[[f32; 3]; 3]>,
+    pub wide: Vec<Wide>,
+}
+
+/// Writes the wide node of binary node `b` and its subtrees; returns its index. Each wide node
+/// takes `b`'s children and, while it has fewer than four and one is interior, replaces the
+/// interior child with the largest box by its two children.
+fn collapse(nodes: &[Node], b: usize, out: &mut Vec<Wide>) -> u32 {
+    let mut slots: Vec<usize> = if nodes[b].is_leaf() {
+        vec![b]
+    } else {
+        vec![b + 1, nodes[b].first as usize]
+    };
+    while slots.len() < WIDTH {
+        let widest = slots
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| !nodes[c].is_leaf())
+            .max_by(|x, y| {
+                crate::bvh::build::half_area(&nodes[*x.1])
+                    .total_cmp(&crate::bvh::build::half_area(&nodes[*y.1]))
+            })
+            .map(|(k, _)| k);
+        let Some(k) = widest else { break };
+        let c = slots[k];
+        slots[k] = c + 1;
+        slots.insert(k + 1, nodes[c].first as usize);
+    }
+    let me = out.len();
+    out.push(Wide {
+        lo: [[f32::INFINITY; WIDTH]; 3],
+        hi: [[f32::NEG_INFINITY; WIDTH]; 3],
+        child: [EMPTY; WIDTH],
+        count: [0; WIDTH],
+        node: [EMPTY; WIDTH],
+    });
+    for (j, &c) in slots.iter().enumerate() {
+        let n = &nodes[c];
+        let (child, count) = if n.is_leaf() {
+            (n.first, n.count)
+        } else {
+            (collapse(nodes, c, out), 0)
+        };
+        let w = &mut out[me];
+        for a in 0..3 {
+            w.lo[a][j] = n.lo[a];
+            w.hi[a][j] = n.hi[a];
+        }
+        w.child[j] = child;
+        w.count[j] = count;
+        w.node[j] = c as u32;
+    }
+    me as u32
 }
 
 impl Tree {
@@ -151,10 +223,15 @@ impl Tree {
             .zip(&sums)
             .map(|(n, s)| s.aggregate(std::array::from_fn(|a| 0.5 * (n.lo[a] + n.hi[a]))))
             .collect();
+        let mut wide = Vec::with_capacity(bt.nodes.len() / 2 + 1);
+        if !bt.nodes.is_empty() {
+            collapse(&bt.nodes, 0, &mut wide);
+        }
         let tree = Tree {
             nodes: bt.nodes,
             aggregates,
             triangles,
+            wide,
         };
         debug_assert!(tree.validate().is_ok(), "{:?}", tree.validate());
         tree
@@ -167,7 +244,7 @@ impl Tree {
             return Err("one aggregate per node".into());
         }
         if self.nodes.is_empty() {
-            return if self.triangles.is_empty() {
+            return if self.triangles.is_empty() && self.wide.is_empty() {
                 Ok(())
             } else {
                 Err("triangles without nodes".into())
@@ -202,8 +279,42 @@ impl Tree {
                 return Err(format!("node {i}: area {s} ≠ {a} + {b}"));
             }
         }
+        if let Some(k) = seen.iter().position(|&c| c != 1) {
+            return Err(format!("triangle slot {k} in {} leaves", seen[k]));
+        }
+        // The wide tree reaches every triangle once, each slot with its binary node's box.
+        let mut seen = vec![0u8; self.triangles.len()];
+        let mut stack = vec![0usize];
+        while let Some(w) = stack.pop() {
+            let node = self.wide.get(w).ok_or(format!("wide node {w} missing"))?;
+            for j in 0..WIDTH {
+                if node.child[j] == EMPTY {
+                    continue;
+                }
+                let b = self
+                    .nodes
+                    .get(node.node[j] as usize)
+                    .ok_or(format!("wide {w}: bad binary node"))?;
+                if (0..3).any(|a| node.lo[a][j] != b.lo[a] || node.hi[a][j] != b.hi[a]) {
+                    return Err(format!("wide {w} slot {j}: box differs from its node's"));
+                }
+                if node.count[j] == 0 {
+                    stack.push(node.child[j] as usize);
+                } else {
+                    let (f, n) = (node.child[j] as usize, node.count[j] as usize);
+                    for k in f..f + n {
+                        *seen
+                            .get_mut(k)
+                            .ok_or(format!("wide {w}: past the triangles"))? += 1;
+                    }
+                }
+            }
+        }
         match seen.iter().position(|&c| c != 1) {
-            Some(k) => Err(format!("triangle slot {k} in {} leaves", seen[k])),
+            Some(k) => Err(format!(
+                "wide tree: triangle slot {k} reached {} times",
+                seen[k]
+            )),
             None => Ok(()),
         }
     }
