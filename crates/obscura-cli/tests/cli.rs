@@ -413,7 +413,7 @@ fn outputs_are_bit_identical_across_runs_and_thread_counts() {
             dir.path().join(format!("{run}.ply")),
             dir.path().join(format!("{run}.f32")),
         );
-        for method in ["octree", "rays"] {
+        for method in ["octree", "rays", "point-based"] {
             let o = obscura(&[
                 "bake",
                 s(&teapot()),
@@ -435,8 +435,59 @@ fn outputs_are_bit_identical_across_runs_and_thread_counts() {
     }
     for (k, o) in outputs.iter().enumerate() {
         assert!(
-            *o == outputs[k % 2],
+            *o == outputs[k % 3],
             "output {k} differs from the first run of its method"
         );
+    }
+}
+
+#[test]
+fn point_based_reports_its_counts_and_rejects_a_bad_splat() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, rep) = (dir.path().join("a.f32"), dir.path().join("r.json"));
+    let o = obscura(&[
+        "bake",
+        s(&teapot()),
+        "--method",
+        "point-based",
+        "--raw",
+        s(&raw),
+        "--report",
+        s(&rep),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+    assert_eq!(r["method"], "point-based");
+    let pb = &r["point_based"];
+    for key in [
+        "nodes_visited",
+        "splats",
+        "triangles",
+        "nodes_culled_covered",
+        "samples",
+    ] {
+        assert!(pb[key].as_u64().is_some(), "{key} missing: {pb}");
+    }
+    assert_eq!(pb["samples"], 256);
+    assert_eq!(std::fs::read(&raw).unwrap().len(), 3644 * 4);
+    let bad = dir.path().join("bad.f32");
+    for splat in ["-1", "nan", "inf"] {
+        let flag = format!("--splat={splat}");
+        let o = obscura(&[
+            "bake",
+            s(&teapot()),
+            "--method",
+            "point-based",
+            &flag,
+            "--raw",
+            s(&bad),
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "--splat {splat}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("splat"), "{err}");
+        assert!(!bad.exists());
     }
 }

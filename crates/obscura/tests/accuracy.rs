@@ -72,3 +72,48 @@ fn nan_vertices_match_the_reference() {
         .accessibility[137]
         .is_nan());
 }
+
+/// `point-based` (issue 7's visibility-correct mode) at its default splat angle: RMSE against
+/// the reference within the issue's bar, 0.010, on the small shared meshes at both ranges, and
+/// the reference's NaN pattern. `obscura bench --visibility` covers all eight, with times.
+#[test]
+fn point_based_meets_the_reference_within_the_issue_bar() {
+    for name in ["teapot", "suzanne", "cow", "spot", "fandisk"] {
+        let mesh = shared_mesh(name);
+        for (tag, range) in [("inf", Range::Infinite), ("r12", Range::PAPER)] {
+            let o = BakeOptions {
+                method: Method::PointBased,
+                range,
+                ..BakeOptions::default()
+            };
+            let ours = bake(&mesh, &o).unwrap().accessibility;
+            let c = compare(&reference(name, tag), &ours).unwrap();
+            assert_eq!(
+                c.nan_candidate_only + c.nan_truth_only,
+                0,
+                "{name} {tag}: NaN patterns differ"
+            );
+            assert!(c.rmse <= 0.010, "{name} {tag}: rmse {:.4}", c.rmse);
+        }
+    }
+}
+
+/// Visibility is what point-based adds over the disk sums: on suzanne, whose eyes sit inside
+/// the head (11% of vertices fully occluded), its RMSE is far below the paper's octree's.
+#[test]
+fn point_based_beats_the_disk_sums_where_visibility_matters() {
+    let mesh = shared_mesh("suzanne");
+    let truth = reference("suzanne", "inf");
+    let rmse = |method| {
+        let o = BakeOptions {
+            method,
+            range: Range::Infinite,
+            ..BakeOptions::default()
+        };
+        compare(&truth, &bake(&mesh, &o).unwrap().accessibility)
+            .unwrap()
+            .rmse
+    };
+    let (pb, disks) = (rmse(Method::PointBased), rmse(Method::Octree));
+    assert!(pb * 5.0 < disks, "point-based {pb:.4}, octree {disks:.4}");
+}
