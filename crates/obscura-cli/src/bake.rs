@@ -36,12 +36,15 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
 
     let options = options_from_args(&args);
     let bar = Bar::new("baking", args.quiet);
+    // The solve's own memory (elements, octree, all passes) above the loaded mesh.
+    let solve_memory = obscura::bench::PhaseMemory::begin();
     let result = pool
         .install(|| solver::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
         .map_err(|e| match e {
             BakeError::NoElements => Failure::input(format!("{}: {e}", args.input.display())),
             BakeError::InvalidOption(_) => Failure::input(e.to_string()),
         })?;
+    let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();
     let texture = match (args.texture, &texture_path) {
         (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &args, &pool)?),
@@ -166,8 +169,18 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             rs.vertices_skipped_open.into(),
         );
     }
-    if let Some(rss) = obscura::bench::peak_rss_bytes() {
+    let process_peak =
+        solve_memory.map_or_else(obscura::bench::peak_rss_bytes, |m| m.process_peak());
+    if let Some(rss) = process_peak {
         report.extra.insert("peak_rss_bytes".into(), rss.into());
+    }
+    if let Some(u) = solve_usage {
+        report
+            .extra
+            .insert("solve_peak_rss_bytes".into(), u.peak.into());
+        report
+            .extra
+            .insert("solve_added_rss_bytes".into(), u.added.into());
     }
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
         report.extra.insert(

@@ -194,8 +194,16 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         out("")?;
         out("## Scaling on generated scenes (512 spheres; each run in its own process)")?;
         out("")?;
-        out("| scene | elements | method | range | solve s | pairs evaluated | nodes visited | peak RSS MiB | bytes/element |")?;
-        out("|---|---:|---|---|---:|---:|---:|---:|---:|")?;
+        out(
+            "Memory: *process* is the peak resident memory of the whole `obscura bake` run \
+             (generating the mesh, the orientation check, the solve, the outputs); *solve* is \
+             the peak during the solve (elements, octree, all passes) minus the resident memory \
+             just before it (the loaded mesh), i.e. what the solve itself added; both per \
+             element too. – where the peak cannot be reset (not Linux).",
+        )?;
+        out("")?;
+        out("| scene | elements | method | range | solve s | pairs evaluated | nodes visited | process peak MiB | process B/element | solve added MiB | solve B/element |")?;
+        out("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
         let exe = std::env::current_exe().map_err(|e| Failure::runtime(e.to_string()))?;
         let mut scale_rows = Vec::new();
         for &n in &args.scaling {
@@ -231,14 +239,24 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 .map_err(|e| Failure::runtime(e.to_string()))?;
                 let _ = std::fs::remove_dir_all(&dir);
                 let elements = r["elements"].as_u64().unwrap_or(0);
-                let rss = r["peak_rss_bytes"].as_u64().unwrap_or(0);
+                // MiB and bytes per element of a report key, "–" where it is absent.
+                let memory = |key: &str| {
+                    r[key]
+                        .as_u64()
+                        .map_or(["–".to_string(), "–".to_string()], |b| {
+                            [
+                                format!("{:.0}", b as f64 / (1u64 << 20) as f64),
+                                format!("{:.0}", b as f64 / elements.max(1) as f64),
+                            ]
+                        })
+                };
+                let [peak_mib, peak_per] = memory("peak_rss_bytes");
+                let [solve_mib, solve_per] = memory("solve_added_rss_bytes");
                 out(&format!(
-                    "| synthetic:{n} | {elements} | {method} | {range} | {:.3} | {} | {} | {:.0} | {:.0} |",
+                    "| synthetic:{n} | {elements} | {method} | {range} | {:.3} | {} | {} | {peak_mib} | {peak_per} | {solve_mib} | {solve_per} |",
                     r["seconds"]["solve"].as_f64().unwrap_or(f64::NAN),
                     r["pairs_evaluated"],
                     r["nodes_visited"],
-                    rss as f64 / (1u64 << 20) as f64,
-                    rss as f64 / elements.max(1) as f64,
                 ))?;
                 scale_rows.push(r);
             }

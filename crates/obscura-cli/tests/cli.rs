@@ -440,3 +440,42 @@ fn outputs_are_bit_identical_across_runs_and_thread_counts() {
         );
     }
 }
+
+#[test]
+#[cfg(target_os = "linux")]
+fn bake_reports_the_solves_own_memory_beside_the_process_peak() {
+    let dir = tempfile::tempdir().unwrap();
+    let rep = dir.path().join("r.json");
+    let o = obscura(&[
+        "bake",
+        "synthetic:200000",
+        "--range",
+        "L/12",
+        "--report",
+        s(&rep),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+    let bytes = |key: &str| {
+        report[key]
+            .as_u64()
+            .unwrap_or_else(|| panic!("report lacks {key}"))
+    };
+    let (process, peak, added) = (
+        bytes("peak_rss_bytes"),
+        bytes("solve_peak_rss_bytes"),
+        bytes("solve_added_rss_bytes"),
+    );
+    let elements = bytes("elements");
+    assert!(
+        peak <= process,
+        "solve peak {peak} above the process peak {process}"
+    );
+    assert!(added < peak, "{added} ≥ {peak}");
+    // The elements alone (8 arrays of 4 bytes) are resident throughout the solve.
+    assert!(
+        added >= 32 * elements,
+        "{added} bytes for {elements} elements"
+    );
+}

@@ -8,9 +8,12 @@
 //! direction, and a vector area (Σ of the triangles' area vectors: zero for a closed surface,
 //! the projected area for a sheet) at most 5% of the total area — a large open sheet has few
 //! boundary edges but a large vector area. Otherwise the verdict is [`Verdict::Unclear`] and nothing is changed automatically.
+//!
+//! Edges are counted by sorting (8 bytes per triangle corner, about 48 per vertex of a
+//! triangulated surface) rather than in a hash map, which took about 150 bytes per vertex
+//! (0.58 GB at 4M vertices) and was the peak of a whole `obscura bake` at L/12.
 
 use crate::mesh::Mesh;
-use std::collections::HashMap;
 
 /// What the evidence says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -61,9 +64,6 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
     // Σ cross products: zero for a closed surface; about the projected area for a sheet.
     let mut vector_area = [0.0f64; 3];
     let mut total_area = 0.0f64;
-    // Undirected edge → (uses a→b with a<b, uses b→a).
-    let mut edges: HashMap<(u32, u32), (u32, u32)> =
-        HashMap::with_capacity(mesh.triangles.len() * 2);
     for t in &mesh.triangles {
         let (a, b, cc) = (p(t[0]), p(t[1]), p(t[2]));
         let cr = crate::element::cross(b, cc);
@@ -73,18 +73,11 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
             vector_area[k] += n[k];
         }
         total_area += crate::element::norm(n);
-        for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            let e = edges.entry((u.min(v), u.max(v))).or_insert((0, 0));
-            if u < v {
-                e.0 += 1;
-            } else {
-                e.1 += 1;
-            }
-        }
     }
-    let total = edges.len().max(1) as f64;
-    let boundary = edges.values().filter(|(f, b)| f + b == 1).count() as f64 / total;
-    let inconsistent = edges.values().filter(|(f, b)| *f >= 2 || *b >= 2).count() as f64 / total;
+    let edges = edge_counts(&mesh.triangles);
+    let total = edges.edges.max(1) as f64;
+    let boundary = edges.boundary as f64 / total;
+    let inconsistent = edges.inconsistent as f64 / total;
     // An open surface's volume depends on the origin (by the vector area); a sliver of volume
     // is no evidence either way.
     let openness = crate::element::norm(vector_area) / total_area.max(f64::MIN_POSITIVE);
@@ -103,6 +96,56 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
         inconsistent_edge_fraction: inconsistent,
         openness,
     }
+}
+
+/// How the triangles' edges are shared.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct EdgeCounts {
+    /// Distinct undirected edges.
+    edges: usize,
+    /// Edges used once (by one triangle, in one direction).
+    boundary: usize,
+    /// Edges used at least twice in the same direction.
+    inconsistent: usize,
+}
+
+/// Counts the edges of `triangles` by sorting. Each directed edge u→v of a triangle becomes
+/// the undirected key `min(u, v) << 32 | max(u, v)`, in the "forward" list if u < v and in the
+/// "backward" one otherwise (u = v included). Sorted, equal keys are adjacent, and a merge of
+/// the two lists sees each undirected edge once with both of its counts. Both lists share one
+/// allocation (forward first) of 8 bytes per triangle corner. One block, not two: freeing a
+/// block under 32 MiB raises glibc's mmap threshold to its size, so that the solve's later
+/// blocks come from the heap, which keeps what they free (at 1M vertices two half-size
+/// blocks left 13 MiB more resident after building the elements).
+fn edge_counts(triangles: &[[u32; 3]]) -> EdgeCounts {
+    let directed = |t: &[u32; 3]| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])];
+    let key = |(u, v): (u32, u32)| (u64::from(u.min(v)) << 32) | u64::from(u.max(v));
+    let mut keys = Vec::with_capacity(3 * triangles.len());
+    let all = || triangles.iter().flat_map(directed);
+    keys.extend(all().filter(|(u, v)| u < v).map(key));
+    let forward_len = keys.len();
+    keys.extend(all().filter(|(u, v)| u >= v).map(key));
+    let (forward, backward) = keys.split_at_mut(forward_len);
+    forward.sort_unstable();
+    backward.sort_unstable();
+    // The length of the run of `k` at the start of `list`, which is then moved past it.
+    let take = |list: &mut &[u64], k: u64| {
+        let n = list.iter().take_while(|&&x| x == k).count();
+        *list = &list[n..];
+        n
+    };
+    let (mut f, mut b) = (&*forward, &*backward);
+    let mut counts = EdgeCounts::default();
+    while let Some(k) = match (f.first(), b.first()) {
+        (Some(&x), Some(&y)) => Some(x.min(y)),
+        (x, y) => x.or(y).copied(),
+    } {
+        let (nf, nb) = (take(&mut f, k), take(&mut b, k));
+        counts.edges += 1;
+        counts.boundary += usize::from(nf + nb == 1);
+        counts.inconsistent += usize::from(nf >= 2 || nb >= 2);
+    }
+    counts
 }
 
 /// Reverses the winding of every face and triangle (so every normal flips).
@@ -126,6 +169,117 @@ pub fn flip(mesh: &mut Mesh) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+    use std::collections::HashMap;
+
+    /// The edge count this module used before [`edge_counts`]: a hash map from each undirected
+    /// edge to (uses a→b with a < b, uses b→a). Kept as the oracle.
+    fn edge_counts_by_hash_map(triangles: &[[u32; 3]]) -> EdgeCounts {
+        let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+        for t in triangles {
+            for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let e = edges.entry((u.min(v), u.max(v))).or_insert((0, 0));
+                if u < v {
+                    e.0 += 1;
+                } else {
+                    e.1 += 1;
+                }
+            }
+        }
+        EdgeCounts {
+            edges: edges.len(),
+            boundary: edges.values().filter(|(f, b)| f + b == 1).count(),
+            inconsistent: edges.values().filter(|(f, b)| *f >= 2 || *b >= 2).count(),
+        }
+    }
+
+    fn assert_counts_match_the_hash_map(triangles: &[[u32; 3]]) -> EdgeCounts {
+        let c = edge_counts(triangles);
+        assert_eq!(c, edge_counts_by_hash_map(triangles));
+        c
+    }
+
+    #[test]
+    fn edge_counts_of_a_closed_cube_have_no_boundary_or_inconsistent_edge() {
+        // 6 quads → 12 triangles: 12 cube edges + 6 diagonals.
+        let c = assert_counts_match_the_hash_map(&cube(false).triangles);
+        let expected = EdgeCounts {
+            edges: 18,
+            boundary: 0,
+            inconsistent: 0,
+        };
+        assert_eq!(c, expected);
+        assert_eq!(
+            assert_counts_match_the_hash_map(&cube(true).triangles),
+            expected
+        );
+    }
+
+    #[test]
+    fn edge_counts_of_an_empty_mesh_are_zero() {
+        assert_eq!(assert_counts_match_the_hash_map(&[]), EdgeCounts::default());
+    }
+
+    #[test]
+    fn edge_counts_of_one_triangle_are_three_boundary_edges() {
+        let c = assert_counts_match_the_hash_map(&[[0, 1, 2]]);
+        assert_eq!((c.edges, c.boundary, c.inconsistent), (3, 3, 0));
+        // The largest indices pack into the key without collisions.
+        let m = u32::MAX;
+        let c = assert_counts_match_the_hash_map(&[[m, m - 1, 0], [m - 1, m, 0]]);
+        assert_eq!((c.edges, c.boundary, c.inconsistent), (3, 0, 0));
+    }
+
+    #[test]
+    fn edge_counts_see_a_flipped_neighbour_as_inconsistent() {
+        // Two triangles over the edge 0–2, both using it as 2→0 (the second is wound wrong).
+        let c = assert_counts_match_the_hash_map(&[[0, 1, 2], [0, 3, 2]]);
+        assert_eq!((c.edges, c.boundary, c.inconsistent), (5, 4, 1));
+    }
+
+    #[test]
+    fn edge_counts_of_a_non_manifold_fin_count_the_shared_edge_once() {
+        // Three triangles on the edge 0–1: used 0→1 twice and 1→0 once.
+        let c = assert_counts_match_the_hash_map(&[[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
+        assert_eq!((c.edges, c.boundary, c.inconsistent), (7, 6, 1));
+    }
+
+    #[test]
+    fn edge_counts_of_repeated_indices_match_the_hash_map() {
+        // `Mesh::push_triangle` drops these, but the fields are public.
+        assert_counts_match_the_hash_map(&[[0, 0, 1], [1, 1, 1], [2, 1, 1], [0, 1, 2]]);
+    }
+
+    #[test]
+    fn edge_counts_of_the_generated_scenes_match_the_hash_map() {
+        let c = assert_counts_match_the_hash_map(&crate::synthetic::spheres(20_000).triangles);
+        assert_eq!((c.boundary, c.inconsistent), (0, 0));
+        let t = crate::synthetic::terrain(2_500);
+        let c = assert_counts_match_the_hash_map(&t.triangles);
+        // A 50 × 50 grid: 4 · 49 boundary edges.
+        assert_eq!((c.boundary, c.inconsistent), (4 * 49, 0));
+    }
+
+    #[test]
+    fn edge_counts_of_a_cube_with_one_face_reversed_match_the_hash_map() {
+        let mut m = cube(false);
+        m.triangles[0].swap(1, 2);
+        m.triangles[1].swap(1, 2);
+        let c = assert_counts_match_the_hash_map(&m.triangles);
+        assert!(c.inconsistent > 0 && c.boundary == 0, "{c:?}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// Random triangle soups over few vertices: shared, repeated, reversed and
+        /// non-manifold edges of every kind.
+        #[test]
+        fn edge_counts_of_random_soups_match_the_hash_map(
+            triangles in proptest::collection::vec(proptest::array::uniform3(0u32..6), 0..40)
+        ) {
+            prop_assert_eq!(edge_counts(&triangles), edge_counts_by_hash_map(&triangles));
+        }
+    }
 
     fn cube(inward: bool) -> Mesh {
         let p = (0..8)
