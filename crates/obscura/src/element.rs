@@ -81,9 +81,10 @@ impl Elements {
             ]
         };
 
+        // A vertex no triangle uses keeps a zero sum and is left out below like a zero-normal
+        // one, so no separate `used` flag is needed.
         let mut normal_sum = vec![[0.0f64; 3]; n];
         let mut area_sum = vec![0.0f64; n];
-        let mut used = vec![false; n];
         for t in &mesh.triangles {
             let [a, b, c] = t.map(|i| local(i as usize));
             let e1 = sub(b, a);
@@ -92,7 +93,6 @@ impl Elements {
             let twice_area = norm(cr);
             for &v in t {
                 let v = v as usize;
-                used[v] = true;
                 for axis in 0..3 {
                     normal_sum[v][axis] += cr[axis];
                 }
@@ -106,26 +106,45 @@ impl Elements {
             vertex_count: n,
             ..Elements::default()
         };
+        // Memory: normals, areas and vertex indices are written while the f64 sums are alive,
+        // positions only after the sums are freed, so the peak is 32 B of sums + 20 B of
+        // output per vertex instead of 32 + 32 (measured with `obscura bench --scaling`).
+        let keep = |s: &[f64; 3]| {
+            let m = s[0].abs().max(s[1].abs()).max(s[2].abs());
+            m != 0.0 && s.iter().all(|c| c.is_finite())
+        };
+        let count = normal_sum.iter().filter(|s| keep(s)).count();
+        for v in [&mut e.nx, &mut e.ny, &mut e.nz, &mut e.area] {
+            v.reserve_exact(count);
+        }
+        e.vertex.reserve_exact(count);
         for v in 0..n {
             // Divide by the largest component before normalizing: a sum of tiny cross products
             // can be subnormal, and dividing a subnormal vector by its (inexact) subnormal
             // length gives a normal visibly shorter than 1 (fuzz input ply/crash-1952c3cc).
             let s = normal_sum[v];
-            let m = s[0].abs().max(s[1].abs()).max(s[2].abs());
-            if !used[v] || m == 0.0 || !s.iter().all(|c| c.is_finite()) {
+            if !keep(&s) {
                 continue;
             }
+            let m = s[0].abs().max(s[1].abs()).max(s[2].abs());
             let s = [s[0] / m, s[1] / m, s[2] / m];
             let len = norm(s);
-            let p = local(v);
-            e.x.push(p[0] as f32);
-            e.y.push(p[1] as f32);
-            e.z.push(p[2] as f32);
             e.nx.push((s[0] / len) as f32);
             e.ny.push((s[1] / len) as f32);
             e.nz.push((s[2] / len) as f32);
             e.area.push(area_sum[v] as f32);
             e.vertex.push(v as u32);
+        }
+        drop(normal_sum);
+        drop(area_sum);
+        for v in [&mut e.x, &mut e.y, &mut e.z] {
+            v.reserve_exact(count);
+        }
+        for &v in &e.vertex {
+            let p = local(v as usize);
+            e.x.push(p[0] as f32);
+            e.y.push(p[1] as f32);
+            e.z.push(p[2] as f32);
         }
         debug_assert!(e.validate().is_ok());
         e
