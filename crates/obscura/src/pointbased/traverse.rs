@@ -16,6 +16,15 @@
 //!   directions where 32 were due);
 //! - otherwise its children are visited, and a leaf's triangles are drawn exactly.
 //!
+//! Tried and rejected: a walk shared by 16–64 neighbouring receivers (Morton order) down to
+//! nodes a few times the group's size, each receiver walking on from there, with the nodes
+//! small for the whole group drawn as disks by all (the issue's "receivers of one leaf sharing
+//! one traversal"). On stanford-bunny at unlimited range it was no faster (1.95–2.15 s against
+//! 1.92 s, 2 threads): the shared walk cannot cull by any one receiver's tangent plane or
+//! coverage, so it hands each receiver many small roots that its own walk would have culled
+//! in one test higher up (1,174 slot tests per receiver instead of 903, horizon culls 352
+//! instead of 65).
+//!
 //! With `splat = 0` nothing is drawn as a disk and the result is the ray-traced mode's at 256
 //! rays up to rounding at triangle edges (tests check).
 //!
