@@ -106,6 +106,98 @@ fn mask(f: impl Fn(usize) -> bool) -> u16 {
     m
 }
 
+/// The 16-lane tests of the buffer, in two implementations that perform the same IEEE
+/// operations in the same order (no fused multiply-add): [`Portable`] loops, which the
+/// compiler vectorizes, and [`Avx512`], whose comparisons land straight in a mask register
+/// (the portable loops' bit gathering cost 14% of a bake in the profile).
+pub trait Lanes: Copy {
+    /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ thr`.
+    fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16;
+    /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ thr[j]`.
+    fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16;
+    /// Bits of `an ≤ tmax·|x·c₀ + y·c₁ + z·c₂|`.
+    fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16;
+}
+
+/// Plain loops (any CPU).
+#[derive(Clone, Copy, Debug)]
+pub struct Portable;
+
+impl Lanes for Portable {
+    #[inline(always)]
+    fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+        mask(|j| v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2] >= thr)
+    }
+    #[inline(always)]
+    fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16 {
+        mask(|j| v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2] >= thr[j])
+    }
+    #[inline(always)]
+    fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+        mask(|j| an <= tmax * (v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2]).abs())
+    }
+}
+
+/// AVX-512F: one vector per chunk. Only for code compiled with `avx512f` enabled, on a CPU
+/// that has it (the walk's dispatch checks).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512;
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::L;
+    use std::arch::x86_64::*;
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn dot(v: &[L; 3], c: [f32; 3]) -> __m512 {
+        let x = _mm512_mul_ps(_mm512_loadu_ps(v[0].as_ptr()), _mm512_set1_ps(c[0]));
+        let y = _mm512_mul_ps(_mm512_loadu_ps(v[1].as_ptr()), _mm512_set1_ps(c[1]));
+        let z = _mm512_mul_ps(_mm512_loadu_ps(v[2].as_ptr()), _mm512_set1_ps(c[2]));
+        _mm512_add_ps(_mm512_add_ps(x, y), z)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), _mm512_set1_ps(thr))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16 {
+        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), _mm512_loadu_ps(thr.as_ptr()))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+        let d = _mm512_abs_ps(dot(v, c));
+        let t = _mm512_mul_ps(_mm512_set1_ps(tmax), d);
+        _mm512_cmp_ps_mask::<_CMP_LE_OQ>(_mm512_set1_ps(an), t)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes for Avx512 {
+    #[inline(always)]
+    fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+        // SAFETY: `Avx512` is only used where AVX-512F was detected.
+        unsafe { avx512::dot_ge(v, c, thr) }
+    }
+    #[inline(always)]
+    fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16 {
+        // SAFETY: as above.
+        unsafe { avx512::dot_ge_each(v, c, thr) }
+    }
+    #[inline(always)]
+    fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+        // SAFETY: as above.
+        unsafe { avx512::within(v, c, an, tmax) }
+    }
+}
+
 #[inline(always)]
 fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -263,25 +355,23 @@ impl MicroBuffer {
 
     /// The chunks whose cap may meet `cap` (conservative).
     #[inline(always)]
-    pub fn chunks_meeting(&self, cap: &Cap) -> u16 {
+    pub fn chunks_meeting<I: Lanes>(&self, cap: &Cap) -> u16 {
         // The test below needs both half-angles below π/2 (chunks are, see the tests).
         if cap.cos <= 0.0 {
             return u16::MAX;
         }
-        let c = cap.centre;
-        mask(|k| {
-            let d = c[0] * self.cap[0][k] + c[1] * self.cap[1][k] + c[2] * self.cap[2][k];
-            // cos(ρ + ρₖ), both half-angles below π/2.
-            let thr = cap.cos * self.cap_cos[k] - cap.sin * self.cap_sin[k];
-            d >= thr - CAP_SLACK
-        })
+        // cos(ρ + ρₖ), both half-angles below π/2.
+        let thr: L = std::array::from_fn(|k| {
+            cap.cos * self.cap_cos[k] - cap.sin * self.cap_sin[k] - CAP_SLACK
+        });
+        I::dot_ge_each(&self.cap, cap.centre, &thr)
     }
 
     /// Whether some direction inside `cap` is not covered yet (conservative: true when in
     /// doubt).
     #[inline(always)]
-    pub fn uncovered_in(&self, cap: &Cap) -> bool {
-        let mut chunks = self.chunks_meeting(cap);
+    pub fn uncovered_in<I: Lanes>(&self, cap: &Cap) -> bool {
+        let mut chunks = self.chunks_meeting::<I>(cap);
         let c = cap.centre;
         let thr = cap.cos - CAP_SLACK;
         while chunks != 0 {
@@ -291,9 +381,7 @@ impl MicroBuffer {
             if open == 0 {
                 continue;
             }
-            let d = &self.dir[k];
-            let inside = mask(|j| c[0] * d[0][j] + c[1] * d[1][j] + c[2] * d[2][j] >= thr);
-            if inside & open != 0 {
+            if I::dot_ge(&self.dir[k], c, thr) & open != 0 {
                 return true;
             }
         }
@@ -302,15 +390,12 @@ impl MicroBuffer {
 
     /// Covers the directions within `cap` (a splat: a disk seen from the receiver).
     #[inline(always)]
-    pub fn cover_cap(&mut self, cap: &Cap) {
-        let mut chunks = self.chunks_meeting(cap);
-        let c = cap.centre;
+    pub fn cover_cap<I: Lanes>(&mut self, cap: &Cap) {
+        let mut chunks = self.chunks_meeting::<I>(cap);
         while chunks != 0 {
             let k = chunks.trailing_zeros() as usize;
             chunks &= chunks - 1;
-            let d = &self.dir[k];
-            self.covered[k] |=
-                mask(|j| c[0] * d[0][j] + c[1] * d[1][j] + c[2] * d[2][j] >= cap.cos);
+            self.covered[k] |= I::dot_ge(&self.dir[k], cap.centre, cap.cos);
         }
     }
 
@@ -325,7 +410,14 @@ impl MicroBuffer {
     /// computed from the same two corners in both triangles (`b×a = −(a×b)` exactly in IEEE
     /// arithmetic), so no direction slips between two triangles of a mesh.
     #[inline(always)]
-    pub fn cover_triangle(&mut self, a: [f32; 3], b: [f32; 3], c: [f32; 3], tmax: f32, cap: &Cap) {
+    pub fn cover_triangle<I: Lanes>(
+        &mut self,
+        a: [f32; 3],
+        b: [f32; 3],
+        c: [f32; 3],
+        tmax: f32,
+        cap: &Cap,
+    ) {
         let (mut e0, mut e1, mut e2) = (cross3(b, c), cross3(c, a), cross3(a, b));
         let s = dot3(a, e0);
         if !(s != 0.0) {
@@ -342,20 +434,14 @@ impl MicroBuffer {
             [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
         );
         let an = dot3(a, nrm).abs();
-        let mut chunks = self.chunks_meeting(cap);
+        let mut chunks = self.chunks_meeting::<I>(cap);
         while chunks != 0 {
             let k = chunks.trailing_zeros() as usize;
             chunks &= chunks - 1;
             let d = &self.dir[k];
-            let hit = mask(|j| {
-                let dj = [d[0][j], d[1][j], d[2][j]];
-                dot3(dj, e0) >= 0.0 && dot3(dj, e1) >= 0.0 && dot3(dj, e2) >= 0.0
-            });
+            let hit = I::dot_ge(d, e0, 0.0) & I::dot_ge(d, e1, 0.0) & I::dot_ge(d, e2, 0.0);
             let hit = if limited && hit != 0 {
-                hit & mask(|j| {
-                    let dj = [d[0][j], d[1][j], d[2][j]];
-                    an <= tmax * dot3(dj, nrm).abs()
-                })
+                hit & I::within(d, nrm, an, tmax)
             } else {
                 hit
             };
@@ -518,7 +604,7 @@ mod tests {
             let t = [0, 1, 2].map(|_| [rnd(), rnd(), rnd() * 0.5 + 0.3]);
             let tmax = if v % 2 == 0 { f32::INFINITY } else { 0.9 };
             let cap = triangle_cap(t[0], t[1], t[2]).unwrap_or(WHOLE);
-            buf.cover_triangle(t[0], t[1], t[2], tmax, &cap);
+            buf.cover_triangle::<Portable>(t[0], t[1], t[2], tmax, &cap);
             let want = covered_brute(&buf, t, tmax as f64);
             let got = bits(&buf);
             covered += got.iter().filter(|&&x| x).count();
@@ -542,7 +628,7 @@ mod tests {
                 [-3.0, 3.0, 0.2],
             );
             for t in [[p, q, r], [p, r, s]] {
-                buf.cover_triangle(t[0], t[1], t[2], f32::INFINITY, &WHOLE);
+                buf.cover_triangle::<Portable>(t[0], t[1], t[2], f32::INFINITY, &WHOLE);
             }
             // Every direction steeper than the quad's edges (cos θ > 0.2/√(0.04+18)) hits it.
             for k in 0..CHUNKS {
@@ -564,18 +650,18 @@ mod tests {
             cos: 0.5,
             sin: 0.75f32.sqrt(),
         };
-        assert!(buf.uncovered_in(&up));
-        buf.cover_cap(&up);
-        assert!(!buf.uncovered_in(&Cap {
+        assert!(buf.uncovered_in::<Portable>(&up));
+        buf.cover_cap::<Portable>(&up);
+        assert!(!buf.uncovered_in::<Portable>(&Cap {
             cos: 0.6,
             sin: 0.8,
             ..up
         }));
         // cos θ ≥ 0.5 is sin²θ ≤ 0.75: the first three bands, 3/4 of the directions.
         assert_eq!(buf.covered_count(), 192);
-        assert!(buf.uncovered_in(&WHOLE));
+        assert!(buf.uncovered_in::<Portable>(&WHOLE));
         buf.cover_all();
-        assert!(buf.full() && !buf.uncovered_in(&WHOLE));
+        assert!(buf.full() && !buf.uncovered_in::<Portable>(&WHOLE));
     }
 
     #[test]
@@ -612,5 +698,56 @@ mod tests {
         // Below the horizon: nothing.
         buf.add_partial([0.0, -0.6, -0.8], 1.0);
         assert_eq!(buf.occlusion(), 1.0);
+    }
+
+    #[test]
+    fn avx512_lanes_equal_the_portable_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !is_x86_feature_detected!("avx512f") {
+                // Nothing to compare on this CPU: the walk runs the portable lanes only.
+                assert!(!crate::pointbased::traverse::uses_avx512());
+                return;
+            }
+            let mut s = 7u64;
+            let mut rnd = || {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+            };
+            let mut differ = 0;
+            for v in 0..400u32 {
+                let normal = [rnd(), rnd(), rnd() + 1.5];
+                let l =
+                    (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
+                let base = buffer(normal.map(|c| c / l), v);
+                let (mut p, mut q) = (base.clone(), base.clone());
+                for _ in 0..4 {
+                    let t = [0, 1, 2].map(|_| [rnd(), rnd(), rnd()]);
+                    let tmax = if v % 2 == 0 { f32::INFINITY } else { 0.8 };
+                    let cap = triangle_cap(t[0], t[1], t[2]).unwrap_or(WHOLE);
+                    p.cover_triangle::<Portable>(t[0], t[1], t[2], tmax, &cap);
+                    q.cover_triangle::<Avx512>(t[0], t[1], t[2], tmax, &cap);
+                    let w = [rnd(), rnd(), rnd() + 1.0];
+                    let l = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+                    let cos = 0.9 + 0.1 * rnd().abs();
+                    let cap = Cap {
+                        centre: w.map(|c| c / l),
+                        cos,
+                        sin: (1.0 - cos * cos).sqrt(),
+                    };
+                    p.cover_cap::<Portable>(&cap);
+                    q.cover_cap::<Avx512>(&cap);
+                    if p.uncovered_in::<Portable>(&cap) != q.uncovered_in::<Avx512>(&cap) {
+                        differ += 1;
+                    }
+                }
+                if p.covered != q.covered {
+                    differ += 1;
+                }
+            }
+            assert_eq!(differ, 0);
+        }
     }
 }

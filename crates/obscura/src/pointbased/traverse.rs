@@ -35,7 +35,9 @@
 // `!(x > 0.0)` on purpose: NaN takes the early-out branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::buffer::{triangle_cap, Cap, MicroBuffer, SAMPLES, WHOLE};
+#[cfg(target_arch = "x86_64")]
+use super::buffer::Avx512;
+use super::buffer::{triangle_cap, Cap, Lanes, MicroBuffer, Portable, SAMPLES, WHOLE};
 use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
 
@@ -110,7 +112,7 @@ impl Walk<'_> {
                 return unsafe { self.run_avx512(origin, normal, buf, counts) };
             }
         }
-        self.run_impl(origin, normal, buf, counts)
+        self.run_impl::<Portable>(origin, normal, buf, counts)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -122,11 +124,11 @@ impl Walk<'_> {
         buf: &mut MicroBuffer,
         counts: &mut WalkCounts,
     ) {
-        self.run_impl(origin, normal, buf, counts)
+        self.run_impl::<Avx512>(origin, normal, buf, counts)
     }
 
     #[inline(always)]
-    fn run_impl(
+    fn run_impl<I: Lanes>(
         &self,
         origin: [f32; 3],
         normal: [f32; 3],
@@ -186,13 +188,13 @@ impl Walk<'_> {
                 if 4.0 * radius2 < splat2 * dist2
                     && (!tmax.is_finite() || dist2.sqrt() + radius2.sqrt() <= tmax)
                 {
-                    self.splat(node.node[j] as usize, origin, normal, buf);
+                    self.splat::<I>(node.node[j] as usize, origin, normal, buf);
                     c.splats += 1;
                     continue;
                 }
                 if dist2 > radius2 * (1.0 + 1e-4) {
                     let cap = Cap::of_ball(m, dist2.sqrt(), radius2.sqrt() * (1.0 + 1e-5));
-                    if !buf.uncovered_in(&cap) {
+                    if !buf.uncovered_in::<I>(&cap) {
                         c.nodes_culled_covered += 1;
                         continue;
                     }
@@ -218,7 +220,7 @@ impl Walk<'_> {
                         continue;
                     }
                     let cap = triangle_cap(a, b, d).unwrap_or(WHOLE);
-                    buf.cover_triangle(a, b, d, tmax, &cap);
+                    buf.cover_triangle::<I>(a, b, d, tmax, &cap);
                     c.triangles += 1;
                 }
                 if buf.full() {
@@ -241,7 +243,7 @@ impl Walk<'_> {
 
     /// Draws node `i` as a disk of its projected area at its centroid, facing the origin.
     #[inline(always)]
-    fn splat(&self, i: usize, origin: [f32; 3], normal: [f32; 3], buf: &mut MicroBuffer) {
+    fn splat<I: Lanes>(&self, i: usize, origin: [f32; 3], normal: [f32; 3], buf: &mut MicroBuffer) {
         let agg = &self.tree.aggregates[i];
         let g = sub(agg.centroid, origin);
         let d2 = dot(g, g);
@@ -265,11 +267,23 @@ impl Walk<'_> {
         // Larger than a pixel: cover the directions inside it, 2π(1 − cos α) = Ω.
         let cos = (1.0 - omega / (2.0 * std::f32::consts::PI)).max(-1.0);
         let sin = (1.0 - cos * cos).max(0.0).sqrt();
-        buf.cover_cap(&Cap {
+        buf.cover_cap::<I>(&Cap {
             centre: w,
             cos,
             sin,
         });
+    }
+}
+
+/// Whether walks run the AVX-512 lanes on this CPU.
+pub fn uses_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        avx512()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
