@@ -97,6 +97,13 @@ fn configs() -> Vec<(&'static str, BakeOptions)> {
                 ..d
             },
         ),
+        (
+            "point-based (splat 0.1)",
+            BakeOptions {
+                method: Method::PointBased,
+                ..d
+            },
+        ),
     ]
 }
 
