@@ -263,7 +263,11 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
     let (method, passes, side, rays) = match args.preset.as_str() {
         "paper" => (Method::Octree, 1, EmitterSide::Front, 64),
         "balanced" => (Method::Rays, 1, EmitterSide::Front, 64),
-        "accurate" => (Method::Rays, 1, EmitterSide::Front, 256),
+        // accurate: the RMSE of 256 rays; point-based gets it in 0.33–0.72x the time at a
+        // finite range, but is slower and a little less accurate at unlimited range
+        // (`obscura bench --visibility`, README).
+        "accurate" if unlimited => (Method::Rays, 1, EmitterSide::Front, 256),
+        "accurate" => (Method::PointBased, 1, EmitterSide::Front, 256),
         // fast: measured best disk settings for the range (see the README's accuracy table).
         _ if unlimited => (Method::Octree, 2, EmitterSide::Back, 64),
         _ => (Method::Octree, 1, EmitterSide::Front, 64),

@@ -172,7 +172,8 @@ pub struct BakeArgs {
     /// table): `fast` (default: the paper's octree; at unlimited range Bunnell's back-face
     /// convention with 2 passes, which cuts its RMSE 2.4x; at a finite range exactly the
     /// paper), `paper` (the paper everywhere: front faces, 1 pass), `balanced` (rays, 64 per
-    /// vertex: ~8x lower RMSE than the disk methods), `accurate` (rays, 256). Explicit
+    /// vertex: ~8x lower RMSE than the disk methods), `accurate` (the RMSE of 256 rays:
+    /// point-based at a finite range, where it is faster, rays 256 at `inf`). Explicit
     /// --method, --passes, --emitter-side and --rays override it.
     #[arg(long, default_value = "fast", value_parser = ["fast", "paper", "balanced", "accurate"])]
     pub preset: String,

@@ -530,3 +530,28 @@ fn bake_reports_the_solves_own_memory_beside_the_process_peak() {
         "{added} bytes for {elements} elements"
     );
 }
+
+/// `--preset accurate` is the RMSE of 256 rays by the faster method for the range: point-based
+/// at a finite range, rays at `inf` (README, `obscura bench --visibility`).
+#[test]
+fn preset_accurate_picks_the_method_by_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let rep = dir.path().join("r.json");
+    for (range, method) in [("L/12", "point-based"), ("inf", "rays")] {
+        let o = obscura(&[
+            "bake",
+            s(&teapot()),
+            "--preset",
+            "accurate",
+            "--range",
+            range,
+            "--report",
+            s(&rep),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+        assert_eq!(r["method"], method, "{range}");
+        assert_eq!(r["preset"], "accurate");
+    }
+}
