@@ -303,6 +303,11 @@ pub struct BenchArgs {
     /// for the same RMSE.
     #[arg(long)]
     pub visibility: bool,
+    /// Instead of timings: the hierarchy's accuracy knob. For each mesh (default nefertiti) at
+    /// inf and L/12, θ from 0 to 0.8: RMSE and max |error| against the exact disk sum (octree,
+    /// same options), seconds (median of --runs) and the speed-up over brute force.
+    #[arg(long)]
+    pub theta_sweep: bool,
     /// Include brute force (all pairs) at range inf in the methods table.
     #[arg(long)]
     pub brute: bool,

@@ -9,6 +9,7 @@ mod cli;
 mod demo;
 mod paper;
 mod progress;
+mod sweep;
 mod visibility;
 
 use clap::Parser;
@@ -56,6 +57,7 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Compare(a) => bake::compare(a),
         cli::Command::Bench(a) if a.accuracy => accuracy::run(&a),
         cli::Command::Bench(a) if a.visibility => visibility::run(&a),
+        cli::Command::Bench(a) if a.theta_sweep => sweep::run(&a),
         cli::Command::Bench(a) => bench::run(a),
         cli::Command::Paper(a) => paper::run(a),
         cli::Command::Demo(a) => demo::run(a),

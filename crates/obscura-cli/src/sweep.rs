@@ -1,0 +1,106 @@
+//! `obscura bench --theta-sweep`: the hierarchy's opening angle θ against the exact disk sum
+//! (issue 7: "RMSE and max error against κ, and time against κ, at inf and L/12"). For each
+//! mesh and range, brute force and the exact octree are timed once as the baselines, then the
+//! hierarchy at each θ with the same options (one pass, front faces, so the only difference is
+//! the aggregates): RMSE and max |error| against the octree's values, seconds (median of
+//! `--runs`), pairs evaluated and the speed-up over brute force.
+
+use crate::bake::thread_pool;
+use crate::cli::BenchArgs;
+use crate::{out, Failure};
+use obscura::compare::compare;
+use obscura::mesh::{self, LoadOptions};
+use obscura::solver::{bake, BakeOptions, Grouping, Method, Range};
+use serde_json::json;
+use std::path::PathBuf;
+
+const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
+
+pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    let pool = thread_pool(args.threads)?;
+    let meshes = if args.meshes.is_empty() {
+        vec![PathBuf::from("../shared/data/meshes/nefertiti.obj")]
+    } else {
+        args.meshes.clone()
+    };
+    let runs = args.runs.max(1);
+    out(&format!(
+        "obscura bench --theta-sweep — CPU: {}, threads: {}, median of {runs} runs; error against \
+         the exact octree (same options: 1 pass, front faces)",
+        obscura::bench::cpu_name(),
+        pool.current_num_threads()
+    ))?;
+    out("")?;
+    out("| mesh | range | θ | RMSE vs exact | max abs vs exact | solve s | pairs evaluated | speed-up vs brute |")?;
+    out("|---|---|---:|---:|---:|---:|---:|---:|")?;
+    let mut rows = Vec::new();
+    for path in &meshes {
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("mesh")
+            .to_string();
+        let m =
+            mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
+        for (tag, range) in [("inf", Range::Infinite), ("L/12", Range::PAPER)] {
+            let time = |o: &BakeOptions| -> Result<(Vec<f32>, f64, u64), Failure> {
+                let mut secs = Vec::new();
+                let mut last = None;
+                for _ in 0..runs {
+                    let r = pool
+                        .install(|| bake(&m, o))
+                        .map_err(|e| Failure::input(format!("{name}: {e}")))?;
+                    secs.push(r.stats.solve_seconds);
+                    last = Some(r);
+                }
+                let r = last.expect("at least one run");
+                Ok((
+                    r.accessibility,
+                    obscura::bench::median(&mut secs),
+                    r.stats.traversal.pairs_evaluated,
+                ))
+            };
+            let base = BakeOptions {
+                range,
+                ..BakeOptions::default()
+            };
+            let (_, brute_s, _) = time(&BakeOptions {
+                method: Method::Brute,
+                ..base
+            })?;
+            let (exact, octree_s, octree_pairs) = time(&base)?;
+            out(&format!(
+                "| {name} | {tag} | octree (exact) | 0 | 0 | {octree_s:.4} | {octree_pairs} | {:.1}x |",
+                brute_s / octree_s
+            ))?;
+            for theta in THETAS {
+                let o = BakeOptions {
+                    method: Method::Hierarchy,
+                    theta,
+                    grouping: Grouping::default_for(Method::Hierarchy),
+                    ..base
+                };
+                let (v, s, pairs) = time(&o)?;
+                let c = compare(&exact, &v).map_err(|e| Failure::input(e.to_string()))?;
+                out(&format!(
+                    "| {name} | {tag} | {theta} | {:.5} | {:.5} | {s:.4} | {pairs} | {:.1}x |",
+                    c.rmse,
+                    c.max_abs_error,
+                    brute_s / s
+                ))?;
+                rows.push(
+                    json!({"mesh": name, "range": tag, "theta": theta, "rmse": c.rmse,
+                    "max_abs": c.max_abs_error, "seconds": s, "pairs": pairs,
+                    "brute_seconds": brute_s, "octree_seconds": octree_s}),
+                );
+            }
+        }
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&json!({"rows": rows}))
+            .map_err(|e| Failure::runtime(e.to_string()))?;
+        obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
+            .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
+    }
+    Ok(())
+}
