@@ -113,10 +113,10 @@ fn mask(f: impl Fn(usize) -> bool) -> u16 {
 pub trait Lanes: Copy {
     /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ thr`.
     fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16;
-    /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ thr[j]`.
-    fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16;
     /// Bits of `an ≤ tmax·|x·c₀ + y·c₁ + z·c₂|`.
     fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16;
+    /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ (cos·kcos[j] − sin·ksin[j]) − CAP_SLACK`.
+    fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16;
 }
 
 /// Plain loops (any CPU).
@@ -129,12 +129,15 @@ impl Lanes for Portable {
         mask(|j| v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2] >= thr)
     }
     #[inline(always)]
-    fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16 {
-        mask(|j| v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2] >= thr[j])
-    }
-    #[inline(always)]
     fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
         mask(|j| an <= tmax * (v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2]).abs())
+    }
+    #[inline(always)]
+    fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+        mask(|j| {
+            v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2]
+                >= (cos * kcos[j] - sin * ksin[j]) - CAP_SLACK
+        })
     }
 }
 
@@ -166,8 +169,11 @@ mod avx512 {
 
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub unsafe fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), _mm512_loadu_ps(thr.as_ptr()))
+    pub unsafe fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+        let a = _mm512_mul_ps(_mm512_set1_ps(cos), _mm512_loadu_ps(kcos.as_ptr()));
+        let b = _mm512_mul_ps(_mm512_set1_ps(sin), _mm512_loadu_ps(ksin.as_ptr()));
+        let thr = _mm512_sub_ps(_mm512_sub_ps(a, b), _mm512_set1_ps(super::CAP_SLACK));
+        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), thr)
     }
 
     #[inline]
@@ -187,14 +193,14 @@ impl Lanes for Avx512 {
         unsafe { avx512::dot_ge(v, c, thr) }
     }
     #[inline(always)]
-    fn dot_ge_each(v: &[L; 3], c: [f32; 3], thr: &L) -> u16 {
-        // SAFETY: as above.
-        unsafe { avx512::dot_ge_each(v, c, thr) }
-    }
-    #[inline(always)]
     fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
         // SAFETY: as above.
         unsafe { avx512::within(v, c, an, tmax) }
+    }
+    #[inline(always)]
+    fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+        // SAFETY: as above.
+        unsafe { avx512::meets(v, c, cos, sin, kcos, ksin) }
     }
 }
 
@@ -361,10 +367,14 @@ impl MicroBuffer {
             return u16::MAX;
         }
         // cos(ρ + ρₖ), both half-angles below π/2.
-        let thr: L = std::array::from_fn(|k| {
-            cap.cos * self.cap_cos[k] - cap.sin * self.cap_sin[k] - CAP_SLACK
-        });
-        I::dot_ge_each(&self.cap, cap.centre, &thr)
+        I::meets(
+            &self.cap,
+            cap.centre,
+            cap.cos,
+            cap.sin,
+            &self.cap_cos,
+            &self.cap_sin,
+        )
     }
 
     /// Whether some direction inside `cap` is not covered yet (conservative: true when in
