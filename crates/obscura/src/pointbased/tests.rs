@@ -149,8 +149,8 @@ fn inside_of_a_closed_sphere_is_zero_and_outside_is_one() {
 fn facing_disk_blocks_its_analytic_fraction() {
     // An on-axis disk of radius R at height h blocks R²/(h² + R²) of the cosine hemisphere.
     // 256 stratified directions: within ~1/256 per stratum crossing the rim, so 0.02. (Much
-    // larger splat angles than the default leak: disks of more than a pixel are point-sampled
-    // and do not tile; the README's table shows the trade.)
+    // larger splat angles than the default are less accurate: at 0.3 this disk came out 0.61
+    // instead of 0.50; the README shows the trade on the shared meshes.)
     for (r, h) in [(1.0, 1.0), (0.5, 1.5), (2.0, 0.7)] {
         let mut mesh = disk(r, h, 64, 8);
         let v0 = receiver(&mut mesh);

@@ -25,6 +25,11 @@
 //! in one test higher up (1,174 slot tests per receiver instead of 903, horizon culls 352
 //! instead of 65).
 //!
+//! Also tried: disks of more than a pixel with a soft edge one pixel wide (partial coverage
+//! falling linearly in the cosine) instead of covering the directions inside them: no RMSE
+//! changed in the fourth digit at splat 0.1–0.2 on bunny, teapot and nefertiti at unlimited
+//! range, so they are drawn hard.
+//!
 //! With `splat = 0` nothing is drawn as a disk and the result is the ray-traced mode's at 256
 //! rays up to rounding at triangle edges (tests check).
 //!
