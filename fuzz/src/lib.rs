@@ -161,7 +161,9 @@ pub fn bake_check(data: &[u8]) {
             2 => EmitterSide::Both,
             _ => EmitterSide::Front,
         },
+        ..BakeOptions::default()
     };
+    point_based_check(&mesh, &options, o2);
     let octree = solver::bake(&mesh, &options);
     let brute = solver::bake(
         &mesh,
@@ -201,6 +203,38 @@ pub fn bake_check(data: &[u8]) {
             (a - b).abs() <= 1e-4,
             "vertex {k}: octree {a} vs brute {b} ({options:?})"
         );
+    }
+}
+
+/// The point-based method on the same mesh and range, its splat angle from `o2`'s high bits:
+/// it must not panic, fail exactly when the disk methods do (no elements), and give NaN exactly
+/// where a vertex has no element and values in [0, 1] elsewhere.
+fn point_based_check(mesh: &obscura::mesh::Mesh, options: &BakeOptions, o2: &u8) {
+    let o = BakeOptions {
+        method: Method::PointBased,
+        splat: [0.0, 0.05, 0.1, 0.4][(o2 >> 4) as usize & 3],
+        ..*options
+    };
+    let pb = solver::bake(mesh, &o);
+    let disks = solver::bake(mesh, options);
+    let values = match (pb, disks) {
+        (Ok(a), Ok(_)) => a.accessibility,
+        (Err(_), Err(_)) => return,
+        (a, b) => panic!(
+            "point-based and octree disagree on success: {:?} vs {:?}",
+            a.map(|_| ()),
+            b.map(|_| ())
+        ),
+    };
+    let elements = Elements::from_mesh(mesh);
+    let mut has_element = vec![false; mesh.positions.len()];
+    for &v in &elements.vertex {
+        has_element[v as usize] = true;
+    }
+    assert_eq!(values.len(), mesh.positions.len());
+    for (k, &a) in values.iter().enumerate() {
+        assert_eq!(a.is_nan(), !has_element[k], "point-based value {k} is {a}");
+        assert!(a.is_nan() || (0.0..=1.0).contains(&a), "point-based value {k} is {a}");
     }
 }
 
