@@ -264,11 +264,5 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         report.insert("scaling".into(), scale_rows.into());
     }
 
-    if let Some(path) = &args.json {
-        let text =
-            serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
-        obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
-            .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
-    }
-    Ok(())
+    crate::write_json(args.json.as_deref(), &report)
 }

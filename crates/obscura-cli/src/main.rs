@@ -65,6 +65,18 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
     }
 }
 
+/// Writes `value` as pretty JSON to `path` (atomically), or nothing when `path` is `None`: the
+/// `--json` of every bench mode.
+pub fn write_json(
+    path: Option<&std::path::Path>,
+    value: &impl serde::Serialize,
+) -> Result<(), Failure> {
+    let Some(path) = path else { return Ok(()) };
+    let text = serde_json::to_string_pretty(value).map_err(|e| Failure::runtime(e.to_string()))?;
+    obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
+        .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))
+}
+
 /// Writes a line to stdout; a closed pipe (e.g. `| head`) is not an error.
 pub fn out(line: &str) -> Result<(), Failure> {
     use std::io::Write;

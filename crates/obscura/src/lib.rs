@@ -36,4 +36,6 @@ pub mod rays;
 pub mod render;
 pub mod solver;
 pub mod synthetic;
+#[cfg(test)]
+mod test_scenes;
 pub mod texture;

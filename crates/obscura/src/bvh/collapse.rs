@@ -17,15 +17,32 @@ pub type LeafStore<'a> = dyn FnMut(u32, u32) -> (u32, u32) + 'a;
 /// The 4-wide tree of `tree` (no nodes for an empty tree). A binary root that is a leaf becomes
 /// a wide root with that single leaf.
 pub fn collapse(tree: &BinaryTree, leaf: &mut LeafStore<'_>) -> Vec<WideNode> {
+    collapse_with_sources(tree, leaf).0
+}
+
+/// [`collapse`], and for every wide node the binary node each slot stands for ([`EMPTY`] for
+/// an unused slot), for structures that keep per-node data of the binary tree (the
+/// point-based mode's aggregates).
+pub fn collapse_with_sources(
+    tree: &BinaryTree,
+    leaf: &mut LeafStore<'_>,
+) -> (Vec<WideNode>, Vec<[u32; WIDTH]>) {
     let mut out = Vec::with_capacity(tree.nodes.len() / 2 + 1);
+    let mut sources = Vec::with_capacity(tree.nodes.len() / 2 + 1);
     if !tree.nodes.is_empty() {
-        emit(tree, 0, leaf, &mut out);
+        emit(tree, 0, leaf, &mut out, &mut sources);
     }
-    out
+    (out, sources)
 }
 
 /// Writes the wide node standing for binary node `b` (and its subtrees); returns its index.
-fn emit(tree: &BinaryTree, b: usize, leaf: &mut LeafStore<'_>, out: &mut Vec<WideNode>) -> u32 {
+fn emit(
+    tree: &BinaryTree,
+    b: usize,
+    leaf: &mut LeafStore<'_>,
+    out: &mut Vec<WideNode>,
+    sources: &mut Vec<[u32; WIDTH]>,
+) -> u32 {
     let nodes = &tree.nodes;
     let mut slots: Vec<usize> = if nodes[b].is_leaf() {
         vec![b]
@@ -51,12 +68,13 @@ fn emit(tree: &BinaryTree, b: usize, leaf: &mut LeafStore<'_>, out: &mut Vec<Wid
     }
     let me = out.len();
     out.push(WideNode::EMPTY_NODE);
+    sources.push([EMPTY; WIDTH]);
     for (j, &c) in slots.iter().enumerate() {
         let child = &nodes[c];
         let (index, count) = if child.is_leaf() {
             leaf(child.first, child.count)
         } else {
-            (emit(tree, c, leaf, out), 0)
+            (emit(tree, c, leaf, out, sources), 0)
         };
         let node = &mut out[me];
         for a in 0..3 {
@@ -65,6 +83,7 @@ fn emit(tree: &BinaryTree, b: usize, leaf: &mut LeafStore<'_>, out: &mut Vec<Wid
         }
         node.child[j] = index;
         node.count[j] = count;
+        sources[me][j] = c as u32;
     }
     debug_assert!(out[me].child[slots.len()..].iter().all(|&c| c == EMPTY));
     me as u32

@@ -2,6 +2,12 @@
 
 use super::*;
 use crate::rays::{bake_rays, RayOptions};
+use crate::test_scenes::{plane, random_scene};
+
+/// [`crate::test_scenes::receiver`] as an index.
+fn receiver(mesh: &mut Mesh) -> usize {
+    crate::test_scenes::receiver(mesh) as usize
+}
 
 fn bake(mesh: &Mesh, splat: f32, range: Option<f64>) -> (Vec<f32>, PointStats) {
     let opts = PointOptions {
@@ -10,22 +16,6 @@ fn bake(mesh: &Mesh, splat: f32, range: Option<f64>) -> (Vec<f32>, PointStats) {
         ..PointOptions::default()
     };
     bake_point_based(mesh, &opts, &|_, _| {})
-}
-
-/// An `n × n` grid of quads in z = 0 over `[-1, 1]²`, facing +z.
-fn plane(n: u32, z: f64) -> Mesh {
-    let mut positions = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let s = 2.0 / n as f64;
-            positions.push([i as f64 * s - 1.0, j as f64 * s - 1.0, z]);
-        }
-    }
-    let at = |i: u32, j: u32| j * (n + 1) + i;
-    let quads: Vec<[u32; 4]> = (0..n)
-        .flat_map(|j| (0..n).map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]))
-        .collect();
-    Mesh::from_polygons(positions, quads)
 }
 
 /// A UV sphere of radius 1 (`rings` × `segments`), normals outward or inward.
@@ -56,15 +46,6 @@ fn sphere(rings: u32, segments: u32, inward: bool) -> Mesh {
         }
     }
     Mesh::from_polygons(positions, tris)
-}
-
-/// A receiver: a tiny triangle in z = 0 with vertex 0 at the origin, facing +z.
-fn receiver(mesh: &mut Mesh) -> usize {
-    let base = mesh.positions.len() as u32;
-    mesh.positions
-        .extend([[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0]]);
-    mesh.push_polygon(&[base, base + 1, base + 2]);
-    base as usize
 }
 
 /// A disk of radius `r` at height `h` over the origin, as a fan of `segments` triangles
@@ -98,28 +79,6 @@ fn merge(a: &Mesh, b: &Mesh) -> Mesh {
         m.push_polygon(&t.map(|i| i + base));
     }
     m
-}
-
-/// A ground grid with random small triangles floating over part of it.
-fn random_scene() -> Mesh {
-    let mut mesh = plane(16, 0.0);
-    let mut s = 12345u64;
-    let mut rnd = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    for _ in 0..60 {
-        let c = [rnd() * 1.2 - 1.0, rnd() * 1.2 - 1.0, 0.05 + 0.3 * rnd()];
-        let base = mesh.positions.len() as u32;
-        for _ in 0..3 {
-            let p = [0, 1, 2].map(|a| c[a] + (rnd() - 0.5) * 0.3);
-            mesh.positions.push(p);
-        }
-        mesh.push_polygon(&[base, base + 1, base + 2]);
-    }
-    mesh
 }
 
 #[test]

@@ -155,14 +155,16 @@ impl Walk<'_> {
         let mut c = WalkCounts::default();
         'walk: while top > 0 {
             top -= 1;
-            let node = &tree.wide[stack[top] as usize];
+            let w = stack[top] as usize;
+            let node = &tree.wide[w];
             // The four child boxes at once.
             let mut half = [[0.0f32; WIDTH]; 3];
             let mut centre = [[0.0f32; WIDTH]; 3];
             for a in 0..3 {
                 for j in 0..WIDTH {
-                    half[a][j] = 0.5 * (node.hi[a][j] - node.lo[a][j]);
-                    centre[a][j] = 0.5 * (node.hi[a][j] + node.lo[a][j]) - origin[a];
+                    let (lo, hi) = (node.bounds[2 * a][j], node.bounds[2 * a + 1][j]);
+                    half[a][j] = 0.5 * (hi - lo);
+                    centre[a][j] = 0.5 * (hi + lo) - origin[a];
                 }
             }
             let lane = |v: &[[f32; WIDTH]; 3], j: usize| [v[0][j], v[1][j], v[2][j]];
@@ -193,7 +195,7 @@ impl Walk<'_> {
                 if 4.0 * radius2 < splat2 * dist2
                     && (!tmax.is_finite() || dist2.sqrt() + radius2.sqrt() <= tmax)
                 {
-                    self.splat::<I>(node.node[j] as usize, origin, normal, buf);
+                    self.splat::<I>(tree.sources[w][j] as usize, origin, normal, buf);
                     c.splats += 1;
                     continue;
                 }

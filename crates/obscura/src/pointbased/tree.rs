@@ -114,86 +114,20 @@ impl Sums {
     }
 }
 
-/// Children per node of the wide tree the walk reads.
-pub const WIDTH: usize = 4;
-
-/// The `child` of an unused slot of a [`Wide`] node.
-pub const EMPTY: u32 = u32::MAX;
-
-/// A node of the 4-wide tree (the binary tree collapsed as in [`crate::bvh::collapse`]): per
-/// child slot its box (structure of arrays), its wide node (`count == 0`) or its leaf's
-/// triangles `child..child + count`, and the binary node whose [`Aggregate`] stands for it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
-pub struct Wide {
-    pub lo: [[f32; WIDTH]; 3],
-    pub hi: [[f32; WIDTH]; 3],
-    pub child: [u32; WIDTH],
-    pub count: [u32; WIDTH],
-    pub node: [u32; WIDTH],
-}
+pub use crate::bvh::{WideNode, EMPTY, WIDTH};
 
 /// The hierarchy: the binary tree's nodes (depth-first; an interior node `i` has children
 /// `i + 1` and `first`; a leaf holds triangles `first..first + count` of [`Tree::triangles`]),
 /// one [`Aggregate`] per node, the triangles in leaf order, and the same tree 4-wide (root
-/// first), which the walk reads.
+/// first; [`crate::bvh::collapse`], a leaf slot holding its triangles `child..child + count`),
+/// which the walk reads, with the binary node each wide slot stands for (its aggregate).
 #[derive(Clone, Debug, Default)]
 pub struct Tree {
     pub nodes: Vec<Node>,
     pub aggregates: Vec<Aggregate>,
     pub triangles: Vec<[[f32; 3]; 3]>,
-    pub wide: Vec<Wide>,
-}
-
-/// Writes the wide node of binary node `b` and its subtrees; returns its index. Each wide node
-/// takes `b`'s children and, while it has fewer than four and one is interior, replaces the
-/// interior child with the largest box by its two children.
-fn collapse(nodes: &[Node], b: usize, out: &mut Vec<Wide>) -> u32 {
-    let mut slots: Vec<usize> = if nodes[b].is_leaf() {
-        vec![b]
-    } else {
-        vec![b + 1, nodes[b].first as usize]
-    };
-    while slots.len() < WIDTH {
-        let widest = slots
-            .iter()
-            .enumerate()
-            .filter(|(_, &c)| !nodes[c].is_leaf())
-            .max_by(|x, y| {
-                crate::bvh::build::half_area(&nodes[*x.1])
-                    .total_cmp(&crate::bvh::build::half_area(&nodes[*y.1]))
-            })
-            .map(|(k, _)| k);
-        let Some(k) = widest else { break };
-        let c = slots[k];
-        slots[k] = c + 1;
-        slots.insert(k + 1, nodes[c].first as usize);
-    }
-    let me = out.len();
-    out.push(Wide {
-        lo: [[f32::INFINITY; WIDTH]; 3],
-        hi: [[f32::NEG_INFINITY; WIDTH]; 3],
-        child: [EMPTY; WIDTH],
-        count: [0; WIDTH],
-        node: [EMPTY; WIDTH],
-    });
-    for (j, &c) in slots.iter().enumerate() {
-        let n = &nodes[c];
-        let (child, count) = if n.is_leaf() {
-            (n.first, n.count)
-        } else {
-            (collapse(nodes, c, out), 0)
-        };
-        let w = &mut out[me];
-        for a in 0..3 {
-            w.lo[a][j] = n.lo[a];
-            w.hi[a][j] = n.hi[a];
-        }
-        w.child[j] = child;
-        w.count[j] = count;
-        w.node[j] = c as u32;
-    }
-    me as u32
+    pub wide: Vec<WideNode>,
+    pub sources: Vec<[u32; WIDTH]>,
 }
 
 impl Tree {
@@ -223,15 +157,14 @@ impl Tree {
             .zip(&sums)
             .map(|(n, s)| s.aggregate(std::array::from_fn(|a| 0.5 * (n.lo[a] + n.hi[a]))))
             .collect();
-        let mut wide = Vec::with_capacity(bt.nodes.len() / 2 + 1);
-        if !bt.nodes.is_empty() {
-            collapse(&bt.nodes, 0, &mut wide);
-        }
+        let (wide, sources) =
+            crate::bvh::collapse::collapse_with_sources(&bt, &mut |first, count| (first, count));
         let tree = Tree {
             nodes: bt.nodes,
             aggregates,
             triangles,
             wide,
+            sources,
         };
         debug_assert!(tree.validate().is_ok(), "{:?}", tree.validate());
         tree
@@ -244,7 +177,7 @@ impl Tree {
             return Err("one aggregate per node".into());
         }
         if self.nodes.is_empty() {
-            return if self.triangles.is_empty() && self.wide.is_empty() {
+            return if self.triangles.is_empty() && self.wide.is_empty() && self.sources.is_empty() {
                 Ok(())
             } else {
                 Err("triangles without nodes".into())
@@ -292,10 +225,12 @@ impl Tree {
                     continue;
                 }
                 let b = self
-                    .nodes
-                    .get(node.node[j] as usize)
+                    .sources
+                    .get(w)
+                    .and_then(|s| self.nodes.get(s[j] as usize))
                     .ok_or(format!("wide {w}: bad binary node"))?;
-                if (0..3).any(|a| node.lo[a][j] != b.lo[a] || node.hi[a][j] != b.hi[a]) {
+                let (lo, hi) = node.child_box(j);
+                if (0..3).any(|a| lo[a] != b.lo[a] || hi[a] != b.hi[a]) {
                     return Err(format!("wide {w} slot {j}: box differs from its node's"));
                 }
                 if node.count[j] == 0 {

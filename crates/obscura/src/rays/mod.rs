@@ -207,6 +207,7 @@ pub(crate) fn normalized_triangles(mesh: &Mesh, e: &Elements) -> Vec<[[f32; 3]; 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_scenes::{plane, random_scene, receiver};
     use std::collections::HashMap;
 
     /// A bake with the open test always tried (it never changes results; the tests that lock
@@ -218,24 +219,6 @@ mod tests {
             ..RayOptions::default()
         };
         bake_rays_with(mesh, &opts, OpenTest::Always, &|_, _| {})
-    }
-
-    /// An `n × n` grid of quads in z = 0 over `[-1, 1]²`, facing +z.
-    fn plane(n: u32) -> Mesh {
-        let mut positions = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                let s = 2.0 / n as f64;
-                positions.push([i as f64 * s - 1.0, j as f64 * s - 1.0, 0.0]);
-            }
-        }
-        let at = |i: u32, j: u32| j * (n + 1) + i;
-        let quads: Vec<[u32; 4]> = (0..n)
-            .flat_map(|j| {
-                (0..n).map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)])
-            })
-            .collect();
-        Mesh::from_polygons(positions, quads)
     }
 
     /// An icosphere of radius 1 (`levels` subdivisions); `inward` reverses the winding so that
@@ -312,15 +295,6 @@ mod tests {
         Mesh::from_polygons(pos, faces)
     }
 
-    /// A receiver: a tiny triangle in z = 0 with vertex 0 at the origin, facing +z.
-    fn receiver(mesh: &mut Mesh) -> u32 {
-        let base = mesh.positions.len() as u32;
-        mesh.positions
-            .extend([[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0]]);
-        mesh.push_polygon(&[base, base + 1, base + 2]);
-        base
-    }
-
     /// A disk of radius `r` at height `h` over the origin, as a fan of `segments` triangles.
     fn disk(r: f64, h: f64, segments: u32) -> Mesh {
         let mut positions = vec![[0.0, 0.0, h]];
@@ -340,7 +314,7 @@ mod tests {
 
     #[test]
     fn open_plane_is_exactly_one() {
-        let mesh = plane(8);
+        let mesh = plane(8, 0.0);
         for range in [None, Some(0.3)] {
             let (v, stats) = bake(&mesh, 64, range);
             assert!(v.iter().all(|&a| a == 1.0), "{range:?}: {v:?}");
@@ -356,7 +330,7 @@ mod tests {
 
     #[test]
     fn open_test_runs_by_default_only_with_a_range_and_many_rays() {
-        let mesh = plane(4);
+        let mesh = plane(4, 0.0);
         let run = |rays, range| {
             let opts = RayOptions {
                 rays,
@@ -443,28 +417,6 @@ mod tests {
             lo - 2e-3 <= got && got <= hi + 2e-3,
             "{got} not in [{lo}, {hi}]"
         );
-    }
-
-    /// A ground grid with random small triangles floating over part of it.
-    fn random_scene() -> Mesh {
-        let mut mesh = plane(16);
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        for _ in 0..60 {
-            let c = [rnd() * 1.2 - 1.0, rnd() * 1.2 - 1.0, 0.05 + 0.3 * rnd()];
-            let base = mesh.positions.len() as u32;
-            for _ in 0..3 {
-                let p = [0, 1, 2].map(|a| c[a] + (rnd() - 0.5) * 0.3);
-                mesh.positions.push(p);
-            }
-            mesh.push_polygon(&[base, base + 1, base + 2]);
-        }
-        mesh
     }
 
     #[test]
@@ -576,7 +528,7 @@ mod tests {
 
     #[test]
     fn progress_reaches_the_total() {
-        let mesh = plane(10);
+        let mesh = plane(10, 0.0);
         let last = AtomicU64::new(0);
         let (_, _) = bake_rays(&mesh, &RayOptions::default(), &|done, total| {
             assert!(done <= total && total == 121);
