@@ -692,16 +692,22 @@ impl<'a> Prepared<'a> {
     ) -> Vec<Vec<f32>> {
         let set = self.set();
         let mut history: Vec<Vec<f32>> = Vec::new();
-        let mut weighted_area = set.area.clone();
-        for _ in 0..passes {
+        // The first pass weights emitters by their areas as they are: borrowed, so a one-pass
+        // bake holds no copy (4 bytes per element off the solve's peak).
+        let mut weighted_area: Cow<'_, [f32]> = Cow::Borrowed(&set.area);
+        for pass in 0..passes {
             let mut occlusion = vec![0.0f64; set.len()];
             *stats += self.occlusion(set, groups, &weighted_area, &mut occlusion, tick);
             let access: Vec<f32> = occlusion
                 .iter()
                 .map(|&o| (1.0 - o).max(0.0) as f32)
                 .collect();
-            for (w, (&a, &acc)) in weighted_area.iter_mut().zip(set.area.iter().zip(&access)) {
-                *w = a * acc;
+            drop(occlusion);
+            if pass + 1 < passes {
+                let w = weighted_area.to_mut();
+                for (w, (&a, &acc)) in w.iter_mut().zip(set.area.iter().zip(&access)) {
+                    *w = a * acc;
+                }
             }
             history.push(access);
         }
