@@ -41,6 +41,7 @@ impl Failure {
 }
 
 fn main() -> ExitCode {
+    fixed_mmap_threshold();
     let args = cli::Cli::parse();
     match run(args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -48,6 +49,20 @@ fn main() -> ExitCode {
             eprintln!("obscura: error: {}", f.message);
             ExitCode::from(f.code)
         }
+    }
+}
+
+/// glibc raises its mmap threshold each time a large block is freed (up to 32 MiB), after
+/// which blocks below it come from the heap, whose freed pages stay resident. A bake frees and
+/// allocates arrays of a few to tens of MB in turn, so at 4 M elements the solve held 65 B per
+/// element instead of the 57 it uses (measured with `MALLOC_MMAP_THRESHOLD_=131072`, which
+/// fixes the threshold at glibc's initial 128 KiB, as this does). Setting it explicitly turns
+/// the adjustment off; solve times did not change measurably.
+fn fixed_mmap_threshold() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes the allocator's tuning; called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 128 * 1024);
     }
 }
 
