@@ -30,6 +30,13 @@
 //! changed in the fourth digit at splat 0.1–0.2 on bunny, teapot and nefertiti at unlimited
 //! range, so they are drawn hard.
 //!
+//! And: spreading each sub-pixel disk's partial coverage over the directions within a pixel of
+//! it (weights `cos δ − cos ρ`, normalized to the disk's share) instead of adding it all to its
+//! own pixel: RMSE fell a little at unlimited range (bunny 0.0066 → 0.0061, teapot 0.0059 →
+//! 0.0054) but the bake took 1.6x as long, worse against rays at equal RMSE; and weighting a
+//! pixel's partial coverage by the open fraction of its 3 × 3 neighbours, which made every
+//! mesh worse (bunny 0.0081).
+//!
 //! With `splat = 0` nothing is drawn as a disk and the result is the ray-traced mode's at 256
 //! rays up to rounding at triangle edges (tests check).
 //!
