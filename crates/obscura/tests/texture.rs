@@ -21,8 +21,12 @@ fn options_256() -> TextureOptions {
 /// RMSE between the texture read bilinearly at every distinct (vertex, UV) corner and the
 /// vertex bake at that vertex; same method and range (the defaults: octree, L/12).
 fn texture_vs_vertex_rmse(size: u32) -> (f64, usize) {
+    texture_vs_vertex_rmse_with(size, &BakeOptions::default())
+}
+
+fn texture_vs_vertex_rmse_with(size: u32, o: &BakeOptions) -> (f64, usize) {
     let mesh = shared_mesh("spot");
-    let o = BakeOptions::default();
+    let o = *o;
     let vertex = bake(&mesh, &o).unwrap().accessibility;
     let tex = bake_texture(
         &mesh,
@@ -55,6 +59,25 @@ fn spot_texture_agrees_with_the_vertex_bake_at_the_vertices() {
     eprintln!("spot 256² texture vs vertex bake (octree L/12): RMSE {rmse:.5} over {corners} (vertex, uv) pairs");
     assert!(corners > 2900, "{corners}");
     assert!(rmse <= 0.02, "RMSE {rmse}");
+}
+
+/// The visibility-correct methods bake textures too (texel points as receivers of their own
+/// rays or micro-buffers): same agreement bar; their per-texel noise (256 directions) adds a
+/// little.
+#[test]
+fn spot_texture_agrees_with_the_vertex_bake_for_rays_and_point_based() {
+    use obscura::solver::Method;
+    for method in [Method::PointBased, Method::Rays] {
+        let o = BakeOptions {
+            method,
+            rays: 256,
+            ..BakeOptions::default()
+        };
+        let (rmse, corners) = texture_vs_vertex_rmse_with(256, &o);
+        eprintln!("spot 256² texture vs vertex bake ({method} L/12): RMSE {rmse:.5}");
+        assert!(corners > 2900, "{corners}");
+        assert!(rmse <= 0.02, "{method}: RMSE {rmse}");
+    }
 }
 
 /// Larger textures for the record (run with `--ignored --nocapture`).

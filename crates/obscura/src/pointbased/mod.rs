@@ -99,17 +99,32 @@ pub fn bake_point_based(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> (Vec<f32>, PointStats) {
     let elements = Elements::from_mesh(mesh);
+    let (values, stats) = bake_point_based_at(mesh, &elements, &elements, opts, progress);
+    (elements.scatter(&values), stats)
+}
+
+/// The accessibility of arbitrary receivers (e.g. texel surface points from
+/// [`Elements::receivers_at`]) in the normalized frame of `frame` (the mesh's elements), in
+/// receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s directions
+/// come from a hash of (seed, `receivers.vertex[k]`).
+pub fn bake_point_based_at(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &PointOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, PointStats) {
     let mut stats = PointStats {
         samples: SAMPLES,
         ..PointStats::default()
     };
     let t = Instant::now();
-    let tree = Tree::build(&crate::rays::normalized_triangles(mesh, &elements));
+    let tree = Tree::build(&crate::rays::normalized_triangles(mesh, frame));
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.tree_nodes = tree.nodes.len();
     let tmax = match opts.range {
         None => f32::INFINITY,
-        Some(r) if r > 0.0 => (r / elements.scale) as f32,
+        Some(r) if r > 0.0 => (r / frame.scale) as f32,
         Some(_) => 0.0,
     };
     let splat = if opts.splat.is_finite() {
@@ -125,9 +140,9 @@ pub fn bake_point_based(
     let pattern = Pattern::new();
 
     let t = Instant::now();
-    let total = elements.len() as u64;
+    let total = receivers.len() as u64;
     let done = AtomicU64::new(0);
-    let mut values = vec![0.0f32; elements.len()];
+    let mut values = vec![0.0f32; receivers.len()];
     let counts = values
         .par_chunks_mut(CHUNK)
         .enumerate()
@@ -135,11 +150,15 @@ pub fn bake_point_based(
             let mut counts = WalkCounts::default();
             for (j, v) in out.iter_mut().enumerate() {
                 let k = c * CHUNK + j;
-                let e = elements.get(k);
+                let e = receivers.get(k);
+                if e.normal == [0.0; 3] {
+                    *v = 1.0;
+                    continue;
+                }
                 let mut buf = MicroBuffer::new(
                     &pattern,
                     e.normal,
-                    vertex_shift(opts.seed, elements.vertex[k]),
+                    vertex_shift(opts.seed, receivers.vertex[k]),
                 );
                 if tmax > 0.0 {
                     let origin: [f32; 3] =
@@ -159,7 +178,7 @@ pub fn bake_point_based(
         });
     stats.solve_seconds = t.elapsed().as_secs_f64();
     stats.counts = counts;
-    (elements.scatter(&values), stats)
+    (values, stats)
 }
 
 #[cfg(test)]

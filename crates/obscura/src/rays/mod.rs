@@ -121,25 +121,48 @@ pub(crate) fn bake_rays_with(
     open_test: OpenTest,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> (Vec<f32>, RayStats) {
+    let elements = Elements::from_mesh(mesh);
+    let (values, stats) = trace_receivers(mesh, &elements, &elements, opts, open_test, progress);
+    (elements.scatter(&values), stats)
+}
+
+/// The accessibility of arbitrary receivers (e.g. texel surface points from
+/// [`Elements::receivers_at`]) in the normalized frame of `frame` (the mesh's elements), in
+/// receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s rays come
+/// from a hash of (seed, `receivers.vertex[k]`). The fully-open test runs as in [`bake_rays`].
+pub fn bake_rays_at(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &RayOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, RayStats) {
+    trace_receivers(mesh, frame, receivers, opts, OpenTest::Auto, progress)
+}
+
+fn trace_receivers(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &RayOptions,
+    open_test: OpenTest,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, RayStats) {
     let open_test = match open_test {
         OpenTest::Off => false,
         OpenTest::Always => true,
         OpenTest::Auto => opts.range.is_some() && opts.rays >= OPEN_TEST_MIN_RAYS,
     };
-    let elements = Elements::from_mesh(mesh);
     let mut stats = RayStats::default();
 
     let t = Instant::now();
-    let bvh = Bvh::build(
-        &normalized_triangles(mesh, &elements),
-        &BuildOptions::default(),
-    );
+    let bvh = Bvh::build(&normalized_triangles(mesh, frame), &BuildOptions::default());
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.bvh_nodes = bvh.nodes.len();
 
     let tmax = match opts.range {
         None => f32::INFINITY,
-        Some(r) if r > 0.0 => (r / elements.scale) as f32,
+        Some(r) if r > 0.0 => (r / frame.scale) as f32,
         Some(_) => 0.0,
     };
     let set = sampler::HammersleySet::new(opts.rays);
@@ -152,9 +175,9 @@ pub(crate) fn bake_rays_with(
     };
 
     let t = Instant::now();
-    let total = elements.len() as u64;
+    let total = receivers.len() as u64;
     let done = AtomicU64::new(0);
-    let mut values = vec![0.0f32; elements.len()];
+    let mut values = vec![0.0f32; receivers.len()];
     let (rays_traced, skipped) = values
         .par_chunks_mut(CHUNK)
         .enumerate()
@@ -163,8 +186,12 @@ pub(crate) fn bake_rays_with(
             let mut dirs = Vec::with_capacity(set.len());
             for (j, v) in out.iter_mut().enumerate() {
                 let k = c * CHUNK + j;
-                let e = elements.get(k);
-                let r = tracer.vertex(elements.vertex[k], e.position, e.normal, &mut dirs);
+                let e = receivers.get(k);
+                if e.normal == [0.0; 3] {
+                    *v = 1.0;
+                    continue;
+                }
+                let r = tracer.vertex(receivers.vertex[k], e.position, e.normal, &mut dirs);
                 *v = r.accessibility;
                 rays += r.rays_traced as u64;
                 skipped += r.proved_open as u64;
@@ -177,7 +204,7 @@ pub(crate) fn bake_rays_with(
     stats.trace_seconds = t.elapsed().as_secs_f64();
     stats.rays_traced = rays_traced;
     stats.vertices_skipped_open = skipped;
-    (elements.scatter(&values), stats)
+    (values, stats)
 }
 
 /// The mesh's triangles in the elements' normalized frame, rounded exactly as the element

@@ -473,6 +473,63 @@ fn bake_owned(
     solve_prepared(prepared, options, progress)
 }
 
+/// [`bake_receivers`] for every method: the ray-traced and point-based ones trace or draw the
+/// mesh's triangles from each receiver ([`crate::rays::bake_rays_at`],
+/// [`crate::pointbased::bake_point_based_at`]; one pass, as for vertices), the others go to
+/// [`bake_receivers`].
+pub fn bake_receivers_on_mesh(
+    mesh: &Mesh,
+    elements: &Elements,
+    receivers: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<(Vec<f32>, BakeStats), BakeError> {
+    if !matches!(options.method, Method::Rays | Method::PointBased) {
+        return bake_receivers(elements, receivers, options, progress);
+    }
+    if elements.is_empty() {
+        return Err(BakeError::NoElements);
+    }
+    let range = cutoff(options.range, elements.scale)?;
+    let mut stats = BakeStats {
+        elements: elements.len(),
+        range,
+        scene_length: elements.scale,
+        ..BakeStats::default()
+    };
+    let values = if options.method == Method::Rays {
+        if options.rays == 0 {
+            return Err(BakeError::InvalidOption("rays must be at least 1".into()));
+        }
+        let o = crate::rays::RayOptions {
+            rays: options.rays,
+            range,
+            ..crate::rays::RayOptions::default()
+        };
+        let (v, rs) = crate::rays::bake_rays_at(mesh, elements, receivers, &o, progress);
+        (stats.build_seconds, stats.solve_seconds) = (rs.build_seconds, rs.trace_seconds);
+        stats.rays = Some(rs);
+        v
+    } else {
+        if !(options.splat >= 0.0 && options.splat.is_finite()) {
+            return Err(BakeError::InvalidOption(
+                "splat must be a finite number ≥ 0".into(),
+            ));
+        }
+        let o = crate::pointbased::PointOptions {
+            range,
+            splat: options.splat,
+            ..crate::pointbased::PointOptions::default()
+        };
+        let (v, ps) =
+            crate::pointbased::bake_point_based_at(mesh, elements, receivers, &o, progress);
+        (stats.build_seconds, stats.solve_seconds) = (ps.build_seconds, ps.solve_seconds);
+        stats.point_based = Some(ps);
+        v
+    };
+    Ok((values, stats))
+}
+
 /// Bakes arbitrary receiver points (e.g. texels) against the elements of a mesh.
 ///
 /// `receivers` must be in the same normalized frame as `elements` (use

@@ -412,9 +412,10 @@ pub fn bake_texture(
         let receivers = elements.receivers_at(&points, &normals);
         drop((points, normals));
         let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
-        let (values, s) = solver::bake_receivers(&elements, &receivers, bake, &|d, _| {
-            progress(done_before + d, total)
-        })?;
+        let (values, s) =
+            solver::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &|d, _| {
+                progress(done_before + d, total)
+            })?;
         done_before += chunk_total;
         for (&i, v) in chunk.iter().zip(values) {
             texture.values[i] = v;
