@@ -174,7 +174,23 @@ impl Walk<'_> {
                     centre[a][j] = 0.5 * (hi + lo) - origin[a];
                 }
             }
-            let lane = |v: &[[f32; WIDTH]; 3], j: usize| [v[0][j], v[1][j], v[2][j]];
+            // The culling quantities of the four slots as plain lane loops (vectorized).
+            let mut height = [0.0f32; WIDTH];
+            let mut gap2 = [0.0f32; WIDTH];
+            let mut dist2 = [0.0f32; WIDTH];
+            let mut radius2 = [0.0f32; WIDTH];
+            for j in 0..WIDTH {
+                let (h, m) = (
+                    [half[0][j], half[1][j], half[2][j]],
+                    [centre[0][j], centre[1][j], centre[2][j]],
+                );
+                // Highest point of the box above the tangent plane.
+                height[j] = dot(normal, m) + dot(abs_n, h);
+                let gap: [f32; 3] = std::array::from_fn(|a| (m[a].abs() - h[a]).max(0.0));
+                gap2[j] = dot(gap, gap);
+                dist2[j] = dot(m, m);
+                radius2[j] = dot(h, h);
+            }
             // Survivors to open: (squared distance, slot).
             let mut open = [(0.0f32, 0usize); WIDTH];
             let mut n_open = 0;
@@ -183,45 +199,43 @@ impl Walk<'_> {
                     continue;
                 }
                 c.nodes_visited += 1;
-                let (h, m) = (lane(&half, j), lane(&centre, j));
-                // Highest point of the box above the tangent plane.
-                if dot(normal, m) + dot(abs_n, h) <= plane {
+                if height[j] <= plane {
                     c.nodes_culled_horizon += 1;
                     continue;
                 }
-                if tmax.is_finite() {
-                    let gap: [f32; 3] = std::array::from_fn(|a| (m[a].abs() - h[a]).max(0.0));
-                    if dot(gap, gap) > tmax2 {
-                        c.nodes_culled_range += 1;
-                        continue;
-                    }
+                if tmax.is_finite() && gap2[j] > tmax2 {
+                    c.nodes_culled_range += 1;
+                    continue;
                 }
-                let dist2 = dot(m, m);
-                let radius2 = dot(h, h);
+                let (d2, r2) = (dist2[j], radius2[j]);
                 // Box diagonal (2·radius) below splat × distance, wholly within range.
-                if 4.0 * radius2 < splat2 * dist2
-                    && (!tmax.is_finite() || dist2.sqrt() + radius2.sqrt() <= tmax)
-                {
+                if 4.0 * r2 < splat2 * d2 && (!tmax.is_finite() || d2.sqrt() + r2.sqrt() <= tmax) {
                     self.splat::<I>(tree.sources[w][j] as usize, origin, normal, buf);
                     c.splats += 1;
                     continue;
                 }
-                if dist2 > radius2 * (1.0 + 1e-4) {
-                    let cap = Cap::of_ball(m, dist2.sqrt(), radius2.sqrt() * (1.0 + 1e-5));
+                if d2 > r2 * (1.0 + 1e-4) {
+                    let m = [centre[0][j], centre[1][j], centre[2][j]];
+                    let cap = Cap::of_ball(m, d2.sqrt(), r2.sqrt() * (1.0 + 1e-5));
                     if !buf.uncovered_in::<I>(&cap) {
                         c.nodes_culled_covered += 1;
                         continue;
                     }
                 }
-                open[n_open] = (dist2, j);
+                // Insertion by distance (at most four).
+                let mut k = n_open;
+                while k > 0 && open[k - 1].0 > d2 {
+                    open[k] = open[k - 1];
+                    k -= 1;
+                }
+                open[k] = (d2, j);
                 n_open += 1;
             }
             if buf.full() {
                 break;
             }
             // Nearest first: leaves are drawn now, subtrees pushed so the nearest pops first.
-            let open = &mut open[..n_open];
-            open.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+            let open = &open[..n_open];
             for &(_, j) in open.iter() {
                 if node.count[j] == 0 {
                     continue;
