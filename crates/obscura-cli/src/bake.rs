@@ -263,7 +263,7 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
     let (method, passes, side, rays) = match args.preset.as_str() {
         "paper" => (Method::Octree, 1, EmitterSide::Front, 64),
         "balanced" => (Method::Rays, 1, EmitterSide::Front, 64),
-        // accurate: the RMSE of 256 rays; point-based gets it in 0.32–0.72x the time at a
+        // accurate: the RMSE of 256 rays; point-based gets it in 0.23–0.69x the time at a
         // finite range, but is slower and a little less accurate at unlimited range
         // (`obscura bench --visibility`, README).
         "accurate" if unlimited => (Method::Rays, 1, EmitterSide::Front, 256),
