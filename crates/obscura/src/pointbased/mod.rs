@@ -12,10 +12,12 @@
 //! hidden behind covered directions, below the tangent plane or beyond the range are skipped.
 //!
 //! - [`tree`]: the binary BVH over triangles with an aggregate (area, centroid, area vector,
-//!   second moment of normals) per node;
+//!   second moment of normals) per node, collapsed 4-wide for the walk;
 //! - [`buffer`]: the micro-buffer (the ray mode's 256 directions in 16 chunks of 16 lanes) and
 //!   its exact triangle and disk coverage tests;
 //! - [`traverse`]: one receiver's walk.
+//!
+//! [`bake_point_based`] bakes the vertices; [`bake_point_based_at`] any receiver points (texels).
 //!
 //! Conventions as in [`crate::rays`]: the definition of the reference (`shared/data/reference`),
 //! rays from `p + 1e-4·L·n`, triangles two-sided, NaN for vertices without an element, every

@@ -3,7 +3,8 @@
 //! *representative* of its triangles in every node, built bottom-up (Christensen, "Point-Based
 //! Approximate Color Bleeding", Pixar Technical Memo 08-01, 2008, §4: a point cloud's octree
 //! holds per node the total area, the area-weighted position and a spherical-harmonic
-//! estimate of the projected area).
+//! estimate of the projected area). The walk reads the tree collapsed 4-wide
+//! ([`crate::bvh::collapse`]), each slot pointing back to its binary node's aggregate.
 //!
 //! A node's [`Aggregate`] holds what its projected area, seen from a direction `ω`, needs:
 //! - the total area `A` and the area-weighted centroid;
