@@ -1,21 +1,27 @@
 //! Criterion benches of whole solves on shared meshes: brute force and the octree at `inf` and
-//! `L/12`, hemisphere test on and off. `cargo bench -p obscura --bench solve`.
-//! (`obscura bench` prints the same configurations as a table with counts.)
+//! `L/12`, hemisphere test on and off; and the two visibility-correct methods, point-based and
+//! rays at 256 per vertex (the same RMSE at L/12), on teapot and spot.
+//! `cargo bench -p obscura --bench solve`. (`obscura bench` prints the disk configurations as a
+//! table with counts, `obscura bench --visibility` the visibility-correct ones on every mesh.)
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use obscura::element::Elements;
+use obscura::mesh::Mesh;
 use obscura::mesh::{load, LoadOptions};
-use obscura::solver::{bake_elements, BakeOptions, Method, Range};
+use obscura::solver::{bake, bake_elements, BakeOptions, Method, Range};
 use std::path::PathBuf;
 
 fn elements(name: &str) -> Elements {
+    Elements::from_mesh(&mesh(name))
+}
+
+fn mesh(name: &str) -> Mesh {
     let p = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../../shared/data/meshes"
     ))
     .join(format!("{name}.obj"));
-    let mesh = load(&p, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    Elements::from_mesh(&mesh)
+    load(&p, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn solves(c: &mut Criterion) {
@@ -43,5 +49,30 @@ fn solves(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, solves);
+fn visibility(c: &mut Criterion) {
+    let mut g = c.benchmark_group("visibility");
+    g.sample_size(10);
+    for name in ["teapot", "spot"] {
+        let m = mesh(name);
+        for (label, method, range) in [
+            ("point-based-inf", Method::PointBased, Range::Infinite),
+            ("point-based-L12", Method::PointBased, Range::PAPER),
+            ("rays256-inf", Method::Rays, Range::Infinite),
+            ("rays256-L12", Method::Rays, Range::PAPER),
+        ] {
+            let o = BakeOptions {
+                method,
+                range,
+                rays: 256,
+                ..BakeOptions::default()
+            };
+            g.bench_function(format!("{name}/{label}"), |b| {
+                b.iter(|| bake(&m, &o).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, solves, visibility);
 criterion_main!(benches);
