@@ -35,6 +35,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     }
 
     let options = options_from_args(&args);
+    if !args.quiet {
+        for line in ignored_options(&args, &options) {
+            eprintln!("obscura: note: {line}");
+        }
+    }
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
     let solve_memory = obscura::bench::PhaseMemory::begin();
@@ -531,6 +536,44 @@ fn same_file(a: &Path, b: &Path) -> bool {
         (Ok(x), Ok(y)) => x == y,
         _ => false,
     }
+}
+
+/// Flags given that the chosen method does not use (said, not refused: a preset or a script
+/// may pass them for every method).
+fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
+    use obscura::solver::Method;
+    let m = options.method;
+    let visibility = matches!(m, Method::Rays | Method::PointBased);
+    let mut notes = Vec::new();
+    let mut say = |flag: &str, who: &str| {
+        notes.push(format!(
+            "{flag} has no effect with --method {m} (it applies to {who})"
+        ))
+    };
+    if args.rays.is_some() && m != Method::Rays {
+        say("--rays", "rays");
+    }
+    if args.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
+        say("--splat", "point-based");
+    }
+    if args.theta != BakeOptions::default().theta && m != Method::Hierarchy {
+        say("--theta", "hierarchy");
+    }
+    if visibility {
+        if args.passes.is_some_and(|p| p > 1) {
+            say(
+                "--passes",
+                "the disk methods: rays and point-based see visibility directly",
+            );
+        }
+        if args.emitter_side.is_some() {
+            say("--emitter-side", "the disk methods");
+        }
+        if args.group.is_some() || args.per_receiver {
+            say("--group/--per-receiver", "the octree methods");
+        }
+    }
+    notes
 }
 
 fn warn_about_load(info: &obscura::mesh::LoadInfo, args: &BakeArgs) {

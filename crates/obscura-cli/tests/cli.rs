@@ -555,3 +555,33 @@ fn preset_accurate_picks_the_method_by_range() {
         assert_eq!(r["preset"], "accurate");
     }
 }
+
+/// Flags the chosen method does not use are named on stderr (not refused), and only then.
+#[test]
+fn flags_a_method_ignores_are_noted() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("a.f32");
+    let input = teapot();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["bake", s(&input), "--raw", s(&raw)];
+        args.extend_from_slice(extra);
+        let o = obscura(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let err = run(&["--method", "point-based", "--passes", "2", "--rays", "64"]);
+    assert!(
+        err.contains("--passes has no effect with --method point-based"),
+        "{err}"
+    );
+    assert!(err.contains("--rays has no effect"), "{err}");
+    let err = run(&["--splat", "0.2"]);
+    assert!(
+        err.contains("--splat has no effect with --method octree"),
+        "{err}"
+    );
+    let err = run(&["--method", "rays", "--rays", "16"]);
+    assert!(!err.contains("no effect"), "{err}");
+    let err = run(&["--method", "point-based", "--passes", "2", "--quiet"]);
+    assert!(err.is_empty(), "{err}");
+}
