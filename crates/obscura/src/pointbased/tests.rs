@@ -266,3 +266,51 @@ fn splats_replace_far_triangles() {
         approx[v0]
     );
 }
+
+#[test]
+fn scale_does_not_change_results() {
+    let mesh = random_scene();
+    let (a, _) = bake(&mesh, DEFAULT_SPLAT, Some(0.2));
+    for s in [1e-20, 1e20] {
+        let mut scaled = mesh.clone();
+        scaled
+            .positions
+            .iter_mut()
+            .for_each(|p| *p = p.map(|c| c * s));
+        let (b, _) = bake(&scaled, DEFAULT_SPLAT, Some(0.2 * s));
+        // The bake runs in the normalized frame; rounding of the frame may move a grazing
+        // direction or two.
+        let differ = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| (**x - **y).abs() > 2.0 / 256.0)
+            .count();
+        assert_eq!(differ, 0, "scale {s}");
+    }
+}
+
+#[test]
+fn degenerate_and_tiny_meshes_do_not_panic() {
+    // A single triangle, a needle, all corners coincident, and a triangle seen edge-on by
+    // its own vertices: values are 1 (nothing above any tangent plane) or NaN (no element).
+    let cases = [
+        Mesh::from_polygons(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            [[0u32, 1, 2]],
+        ),
+        Mesh::from_polygons(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1e-30, 0.0]],
+            [[0u32, 1, 2]],
+        ),
+        Mesh::from_polygons(vec![[1.0, 1.0, 1.0]; 3], [[0u32, 1, 2]]),
+    ];
+    for (i, m) in cases.iter().enumerate() {
+        for range in [None, Some(0.5)] {
+            for splat in [0.0, DEFAULT_SPLAT, 10.0] {
+                let (v, _) = bake(m, splat, range);
+                assert_eq!(v.len(), 3);
+                assert!(v.iter().all(|&a| a.is_nan() || a == 1.0), "case {i}: {v:?}");
+            }
+        }
+    }
+}
