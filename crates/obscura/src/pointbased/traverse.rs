@@ -40,9 +40,11 @@
 //! With `splat = 0` nothing is drawn as a disk and the result is the ray-traced mode's at 256
 //! rays up to rounding at triangle edges (tests check).
 //!
-//! The walk runs in a `#[target_feature(enable = "avx512f")]` copy on CPUs that have it (the
-//! buffer's 16-lane loops are then one instruction each), else in the baseline build; both
-//! compute the same IEEE operations in the same order, so results do not depend on the CPU.
+//! The walk reads the 4-wide tree: a node's four child slots are tested together, survivors
+//! opened nearest first. It runs in a `#[target_feature(enable = "avx512f")]` copy with the
+//! buffer's [`super::buffer::Avx512`] lanes on CPUs that have it (compares straight into mask
+//! registers), else with the [`Portable`] loops; both compute the same IEEE operations in the
+//! same order, so results do not depend on the CPU (tested bit for bit).
 
 // `!(x > 0.0)` on purpose: NaN takes the early-out branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
