@@ -352,80 +352,17 @@ pub fn bake_with_progress(
 ) -> Result<BakeResult, BakeError> {
     let elements = Elements::from_mesh(mesh);
     match options.method {
-        Method::Rays => bake_rays(mesh, &elements, options, progress),
-        Method::PointBased => bake_point_based(mesh, &elements, options, progress),
+        // They need the triangles, not only the elements: the vertices are their receivers.
+        Method::Rays | Method::PointBased => {
+            let (values, stats) =
+                bake_receivers_on_mesh(mesh, &elements, &elements, options, progress)?;
+            Ok(BakeResult {
+                accessibility: elements.scatter(&values),
+                stats,
+            })
+        }
         _ => bake_owned(elements, options, progress),
     }
-}
-
-/// The point-based method (it needs the triangles, not only the elements).
-fn bake_point_based(
-    mesh: &Mesh,
-    elements: &Elements,
-    options: &BakeOptions,
-    progress: Progress<'_>,
-) -> Result<BakeResult, BakeError> {
-    if elements.is_empty() {
-        return Err(BakeError::NoElements);
-    }
-    if !(options.splat >= 0.0 && options.splat.is_finite()) {
-        return Err(BakeError::InvalidOption(
-            "splat must be a finite number ≥ 0".into(),
-        ));
-    }
-    let range = cutoff(options.range, elements.scale)?;
-    let point_options = crate::pointbased::PointOptions {
-        range,
-        splat: options.splat,
-        ..crate::pointbased::PointOptions::default()
-    };
-    let (accessibility, ps) = crate::pointbased::bake_point_based(mesh, &point_options, progress);
-    Ok(BakeResult {
-        accessibility,
-        stats: BakeStats {
-            elements: elements.len(),
-            range,
-            scene_length: elements.scale,
-            build_seconds: ps.build_seconds,
-            solve_seconds: ps.solve_seconds,
-            point_based: Some(ps),
-            ..BakeStats::default()
-        },
-    })
-}
-
-/// The ray-traced method (it needs the triangles, not only the elements).
-fn bake_rays(
-    mesh: &Mesh,
-    elements: &Elements,
-    options: &BakeOptions,
-    progress: Progress<'_>,
-) -> Result<BakeResult, BakeError> {
-    if elements.is_empty() {
-        return Err(BakeError::NoElements);
-    }
-    if options.rays == 0 {
-        return Err(BakeError::InvalidOption("rays must be at least 1".into()));
-    }
-    let range = cutoff(options.range, elements.scale)?;
-    let ray_options = crate::rays::RayOptions {
-        rays: options.rays,
-        range,
-        ..crate::rays::RayOptions::default()
-    };
-    let (accessibility, rs) = crate::rays::bake_rays(mesh, &ray_options, progress);
-    Ok(BakeResult {
-        accessibility,
-        stats: BakeStats {
-            elements: elements.len(),
-            range,
-            scene_length: elements.scale,
-            build_seconds: rs.build_seconds,
-            solve_seconds: rs.trace_seconds,
-            rays: Some(rs),
-            ..BakeStats::default()
-        },
-    })
 }
 
 /// Bakes prepared elements; values come back in input-vertex order.
