@@ -116,6 +116,19 @@ pub fn bake_point_based_at(
     opts: &PointOptions,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> (Vec<f32>, PointStats) {
+    solve(mesh, frame, receivers, opts, true, progress)
+}
+
+/// [`bake_point_based_at`], with coverage culling chosen (tests turn it off to check that it
+/// changes nothing).
+fn solve(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &PointOptions,
+    cull_covered: bool,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> (Vec<f32>, PointStats) {
     let mut stats = PointStats {
         samples: SAMPLES,
         ..PointStats::default()
@@ -138,6 +151,7 @@ pub fn bake_point_based_at(
         tree: &tree,
         tmax,
         splat,
+        cull_covered,
     };
     let pattern = Pattern::new();
 

@@ -191,14 +191,46 @@ fn without_splats_it_is_the_ray_mode_at_256_rays() {
 }
 
 #[test]
-fn culling_never_changes_results() {
-    // Coverage culling and the early exit only skip what cannot change a bit: compare with a
-    // walk that draws every triangle above the horizon (splat 0 on the same tree, no cull is
-    // possible to switch off, so compare two scenes that differ only by hidden geometry).
+fn coverage_culling_never_changes_results() {
+    // A node is culled only when every direction towards it is covered already; what it holds
+    // could only add to covered pixels. Compare with walks that never cull, bit for bit, with
+    // and without disks, at both ranges; and check that culling happened.
+    let scenes = [random_scene(), sphere(12, 24, true), {
+        let mut m = merge(&random_scene(), &plane(8, 0.6));
+        m.positions.push([0.0, 0.0, 0.3]);
+        m
+    }];
+    let (mut culled, mut full) = ([0u64; 3], [0u64; 3]);
+    for (i, mesh) in scenes.iter().enumerate() {
+        let e = Elements::from_mesh(mesh);
+        for range in [None, Some(0.4)] {
+            for splat in [0.0, DEFAULT_SPLAT] {
+                let opts = PointOptions {
+                    range,
+                    splat,
+                    ..PointOptions::default()
+                };
+                let (on, s_on) = solve(mesh, &e, &e, &opts, true, &|_, _| {});
+                let (off, s_off) = solve(mesh, &e, &e, &opts, false, &|_, _| {});
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&on), bits(&off), "scene {i}, {range:?}, splat {splat}");
+                assert_eq!(s_off.counts.nodes_culled_covered, 0);
+                culled[i] += s_on.counts.nodes_culled_covered;
+                full[i] += s_on.counts.receivers_covered;
+            }
+        }
+    }
+    // Not vacuous: the open scenes cull, and the closed sphere stops early (every direction
+    // covered) instead.
+    assert!(culled[0] > 0 && culled[2] > 0, "{culled:?}");
+    assert!(full[1] > 0, "{full:?}");
+}
+
+#[test]
+fn hidden_geometry_below_the_ground_changes_nothing() {
+    // A sheet under the ground plane is below every ground vertex's tangent plane.
     let base = random_scene();
     let hidden = merge(&base, &{
-        // Tiny triangles under the ground plane, seen by no receiver above it but crossing
-        // the walk of every receiver's hierarchy.
         let mut m = plane(6, -0.05);
         m.positions
             .iter_mut()
@@ -207,7 +239,7 @@ fn culling_never_changes_results() {
     });
     let (a, _) = bake(&base, DEFAULT_SPLAT, None);
     let (b, _) = bake(&hidden, DEFAULT_SPLAT, None);
-    // The ground's own vertices (the first 17²) see the same: the hidden sheet is below them.
+    // The ground's own vertices (the first 17²) see the same.
     assert_eq!(a[..289], b[..289]);
 }
 

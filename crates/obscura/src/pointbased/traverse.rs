@@ -66,6 +66,9 @@ pub struct Walk<'a> {
     pub tmax: f32,
     /// A node whose box diagonal is below `splat × distance` is drawn as a disk.
     pub splat: f32,
+    /// Skip nodes whose every direction is already covered (never changes a result; off only
+    /// in the test that checks so).
+    pub cull_covered: bool,
 }
 
 /// Counts of one or many receivers' walks.
@@ -216,7 +219,7 @@ impl Walk<'_> {
                     c.splats += 1;
                     continue;
                 }
-                if d2 > r2 * (1.0 + 1e-4) {
+                if self.cull_covered && d2 > r2 * (1.0 + 1e-4) {
                     let m = [centre[0][j], centre[1][j], centre[2][j]];
                     let cap = Cap::of_ball(m, d2.sqrt(), r2.sqrt() * (1.0 + 1e-5));
                     if !buf.uncovered_in::<I>(&cap) {
