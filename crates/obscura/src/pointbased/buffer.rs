@@ -62,12 +62,12 @@ pub struct MicroBuffer {
     pixel: [u8; SAMPLES],
 }
 
-/// The unshifted points of the 256-point Hammersley set in chunk order, and the tables the
-/// per-receiver mapping reads: shared by every receiver of a bake.
+/// The unshifted points of the 256-point Hammersley set and the angle table the per-receiver
+/// mapping reads: shared by every receiver of a bake.
 #[derive(Clone, Debug)]
 pub struct Pattern {
-    /// `points[k][j]`: the 32-bit fractions `(u₀, u₁)` of direction `j` of chunk `k` before the
-    /// receiver's shift.
+    /// The 32-bit fractions `(u₀, u₁)` of point `i` before the receiver's shift, in index
+    /// order (the shift decides each point's chunk).
     points: Vec<[u32; 2]>,
     /// `(cos, sin)` of `2π·m/256`: a shifted `u₁` is `m/256` plus the shift's low 24 bits,
     /// the same for all 256 points of a receiver, so one rotation turns these into its angles.
@@ -204,9 +204,16 @@ impl Lanes for Avx512 {
     }
 }
 
+/// `a·b`, summed left to right (the walk and the buffer share it, so their roundings agree).
 #[inline(always)]
-fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
+pub(super) fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `a − b`.
+#[inline(always)]
+pub(super) fn sub3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 #[inline(always)]
@@ -439,10 +446,7 @@ impl MicroBuffer {
             e2 = e2.map(|x| -x);
         }
         let limited = tmax.is_finite() && dot3(a, a).max(dot3(b, b)).max(dot3(c, c)) > tmax * tmax;
-        let nrm = cross3(
-            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-        );
+        let nrm = cross3(sub3(b, a), sub3(c, a));
         let an = dot3(a, nrm).abs();
         let mut chunks = self.chunks_meeting::<I>(cap);
         while chunks != 0 {
@@ -505,7 +509,7 @@ fn atan2_turns(y: f32, x: f32) -> f32 {
 pub fn triangle_cap(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<Cap> {
     let g: [f32; 3] = std::array::from_fn(|i| (a[i] + b[i] + c[i]) * (1.0 / 3.0));
     let d2 = |p: [f32; 3]| {
-        let v = [p[0] - g[0], p[1] - g[1], p[2] - g[2]];
+        let v = sub3(p, g);
         dot3(v, v)
     };
     let r = d2(a).max(d2(b)).max(d2(c)).sqrt() * (1.0 + 1e-5) + 1e-7;

@@ -51,6 +51,7 @@
 
 #[cfg(target_arch = "x86_64")]
 use super::buffer::Avx512;
+use super::buffer::{dot3 as dot, sub3 as sub};
 use super::buffer::{triangle_cap, Cap, Lanes, MicroBuffer, Portable, SAMPLES, WHOLE};
 use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
@@ -100,16 +101,6 @@ impl WalkCounts {
         self.triangles += o.triangles;
         self.receivers_covered += o.receivers_covered;
     }
-}
-
-#[inline(always)]
-fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline(always)]
-fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 impl Walk<'_> {
