@@ -109,11 +109,13 @@ impl Elements {
         // Memory: normals, areas and vertex indices are written while the f64 sums are alive,
         // positions only after the sums are freed, so the peak is 32 B of sums + 20 B of
         // output per vertex instead of 32 + 32 (measured with `obscura bench --scaling`).
-        let keep = |s: &[f64; 3]| {
+        // The largest component of a normal sum that makes an element (none: zero or not
+        // finite).
+        let largest = |s: &[f64; 3]| {
             let m = s[0].abs().max(s[1].abs()).max(s[2].abs());
-            m != 0.0 && s.iter().all(|c| c.is_finite())
+            (m != 0.0 && s.iter().all(|c| c.is_finite())).then_some(m)
         };
-        let count = normal_sum.iter().filter(|s| keep(s)).count();
+        let count = normal_sum.iter().filter(|s| largest(s).is_some()).count();
         for v in [&mut e.nx, &mut e.ny, &mut e.nz, &mut e.area] {
             v.reserve_exact(count);
         }
@@ -123,10 +125,7 @@ impl Elements {
             // can be subnormal, and dividing a subnormal vector by its (inexact) subnormal
             // length gives a normal visibly shorter than 1 (fuzz input ply/crash-1952c3cc).
             let s = normal_sum[v];
-            if !keep(&s) {
-                continue;
-            }
-            let m = s[0].abs().max(s[1].abs()).max(s[2].abs());
+            let Some(m) = largest(&s) else { continue };
             let s = [s[0] / m, s[1] / m, s[2] / m];
             let len = norm(s);
             e.nx.push((s[0] / len) as f32);
