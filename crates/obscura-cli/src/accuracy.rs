@@ -23,6 +23,26 @@ pub const MESHES: [&str; 8] = [
     "cow",
 ];
 
+/// Shared mesh `name` (`../shared/data/meshes/<name>.obj`), loaded.
+pub fn load_shared_mesh(name: &str) -> Result<mesh::Mesh, Failure> {
+    mesh::load(
+        &crate::bench::shared_mesh_path(name),
+        &LoadOptions::default(),
+    )
+    .map_err(|e| Failure::input(e.to_string()))
+}
+
+/// The reference values of shared mesh `name` at range `tag` (`inf` or `r12`).
+pub fn load_reference(name: &str, tag: &str) -> Result<Vec<f32>, Failure> {
+    let path = reference_dir().join(format!("{name}.{tag}.f32"));
+    obscura::output::read_raw(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))
+}
+
+/// `../shared/data/reference`, relative to the working directory.
+pub fn reference_dir() -> PathBuf {
+    PathBuf::from("../shared/data/reference")
+}
+
 /// The configurations compared: a name and its options (range filled in per run).
 fn configs() -> Vec<(&'static str, BakeOptions)> {
     let d = BakeOptions::default();
@@ -109,7 +129,6 @@ fn configs() -> Vec<(&'static str, BakeOptions)> {
 
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
-    let data = PathBuf::from("../shared/data");
     let mut rows = Vec::new();
     let configs = configs();
     // [config][range] → (sum rmse, sum p99, sum seconds, worst rmse)
@@ -118,22 +137,18 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         "obscura bench --accuracy — CPU: {}, threads: {}, reference: {} (Embree, 4096 rays)",
         obscura::bench::cpu_name(),
         pool.current_num_threads(),
-        data.join("reference").display()
+        reference_dir().display()
     ))?;
     out("")?;
     out("| mesh | range | method | RMSE | p99 abs | mean signed | solve s |")?;
     out("|---|---|---|---:|---:|---:|---:|")?;
     for name in MESHES {
-        let path = data.join("meshes").join(format!("{name}.obj"));
-        let m = mesh::load(&path, &LoadOptions::default())
-            .map_err(|e| Failure::input(e.to_string()))?;
+        let m = load_shared_mesh(name)?;
         for (ri, (tag, range)) in [("inf", Range::Infinite), ("r12", Range::PAPER)]
             .into_iter()
             .enumerate()
         {
-            let ref_path = data.join("reference").join(format!("{name}.{tag}.f32"));
-            let truth = obscura::output::read_raw(&ref_path)
-                .map_err(|e| Failure::input(format!("{}: {e}", ref_path.display())))?;
+            let truth = load_reference(name, tag)?;
             for (ci, (label, o)) in configs.iter().enumerate() {
                 let o = BakeOptions { range, ..*o };
                 let r = pool

@@ -12,14 +12,13 @@ use obscura::compare::compare;
 use obscura::mesh::{self, LoadOptions};
 use obscura::solver::{bake, BakeOptions, Grouping, Method, Range};
 use serde_json::json;
-use std::path::PathBuf;
 
 const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
 
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
     let meshes = if args.meshes.is_empty() {
-        vec![PathBuf::from("../shared/data/meshes/nefertiti.obj")]
+        vec![crate::bench::shared_mesh_path("nefertiti")]
     } else {
         args.meshes.clone()
     };

@@ -9,28 +9,25 @@
 //! counts (extrapolated from the last two beyond them). The ratio is point-based seconds over
 //! that time: the issue's target is ≤ 0.5.
 
-use crate::accuracy::MESHES;
+use crate::accuracy::{load_reference, load_shared_mesh, reference_dir, MESHES};
 use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
 use crate::{out, Failure};
 use obscura::compare::compare;
-use obscura::mesh::{self, LoadOptions};
 use obscura::solver::{bake, BakeOptions, Method, Range};
 use serde_json::json;
-use std::path::PathBuf;
 
 const RAYS: [u32; 3] = [64, 128, 256];
 
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
-    let data = PathBuf::from("../shared/data");
     let runs = args.runs.max(1);
     out(&format!(
         "obscura bench --visibility — CPU: {}, threads: {}, fastest of {runs} runs, reference: {} \
          (Embree, 4096 rays); seconds = build + solve",
         obscura::bench::cpu_name(),
         pool.current_num_threads(),
-        data.join("reference").display()
+        reference_dir().display()
     ))?;
     out("")?;
     out("| mesh | range | rays 64 RMSE / s | rays 128 RMSE / s | rays 256 RMSE / s | point-based RMSE / s | rays for same RMSE | their s | point-based / rays |")?;
@@ -39,13 +36,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let mut ratios = Vec::new();
     let mut worst = 0.0f64;
     for name in MESHES {
-        let path = data.join("meshes").join(format!("{name}.obj"));
-        let m = mesh::load(&path, &LoadOptions::default())
-            .map_err(|e| Failure::input(e.to_string()))?;
+        let m = load_shared_mesh(name)?;
         for (tag, range) in [("inf", Range::Infinite), ("r12", Range::PAPER)] {
-            let ref_path = data.join("reference").join(format!("{name}.{tag}.f32"));
-            let truth = obscura::output::read_raw(&ref_path)
-                .map_err(|e| Failure::input(format!("{}: {e}", ref_path.display())))?;
+            let truth = load_reference(name, tag)?;
             let measure = |o: BakeOptions| -> Result<(f64, f64), Failure> {
                 let mut best = f64::INFINITY;
                 let mut rmse = f64::NAN;
