@@ -51,3 +51,35 @@ pub fn random_scene() -> Mesh {
     }
     mesh
 }
+
+/// Seven vertices: 0 sits on two opposite copies of a triangle (zero normal sum, no element),
+/// 3 is used by no triangle, 4–6 form an open triangle. Per-vertex outputs must be NaN at 0
+/// and 3 and keep this order.
+pub fn nan_pattern() -> Mesh {
+    Mesh::from_polygons(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [5.0, 5.0, 5.0],
+            [2.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [3.0, 0.0, 0.0],
+        ],
+        [[0u32, 1, 2], [0, 2, 1], [4, 6, 5]],
+    )
+}
+
+/// `f` run on a fresh rayon pool of `threads` workers.
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+        .install(f)
+}
+
+/// The bits of each value (NaN-safe equality).
+pub fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::rays::{bake_rays, RayOptions};
-use crate::test_scenes::{plane, random_scene};
+use crate::test_scenes::{bits, nan_pattern, on_threads, plane, random_scene};
 
 /// [`crate::test_scenes::receiver`] as an index.
 fn receiver(mesh: &mut Mesh) -> usize {
@@ -212,7 +212,6 @@ fn coverage_culling_never_changes_results() {
                 };
                 let (on, s_on) = solve(mesh, &e, &e, &opts, true, &|_, _| {});
                 let (off, s_off) = solve(mesh, &e, &e, &opts, false, &|_, _| {});
-                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&on), bits(&off), "scene {i}, {range:?}, splat {splat}");
                 assert_eq!(s_off.counts.nodes_culled_covered, 0);
                 culled[i] += s_on.counts.nodes_culled_covered;
@@ -246,33 +245,19 @@ fn hidden_geometry_below_the_ground_changes_nothing() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let mesh = random_scene();
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| bake(&mesh, DEFAULT_SPLAT, Some(0.3)).0)
+    let run = |threads| {
+        bits(&on_threads(threads, || {
+            bake(&mesh, DEFAULT_SPLAT, Some(0.3)).0
+        }))
     };
-    let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<_>>();
-    let one = bits(run(1));
-    assert_eq!(one, bits(run(2)));
-    assert_eq!(one, bits(run(3)));
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
 }
 
 #[test]
 fn vertices_without_element_are_nan_and_order_is_kept() {
-    let mesh = Mesh::from_polygons(
-        vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [5.0, 5.0, 5.0],
-            [2.0, 0.0, 0.0],
-            [2.0, 1.0, 0.0],
-            [3.0, 0.0, 0.0],
-        ],
-        [[0u32, 1, 2], [0, 2, 1], [4, 6, 5]],
-    );
+    let mesh = nan_pattern();
     let (v, _) = bake(&mesh, DEFAULT_SPLAT, None);
     assert_eq!(v.len(), 7);
     assert!(v[0].is_nan() && v[3].is_nan());

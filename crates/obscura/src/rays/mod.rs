@@ -234,7 +234,7 @@ pub(crate) fn normalized_triangles(mesh: &Mesh, e: &Elements) -> Vec<[[f32; 3]; 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scenes::{plane, random_scene, receiver};
+    use crate::test_scenes::{bits, nan_pattern, on_threads, plane, random_scene, receiver};
     use std::collections::HashMap;
 
     /// A bake with the open test always tried (it never changes results; the tests that lock
@@ -333,10 +333,6 @@ mod tests {
             .map(|k| [0, 1 + k, 1 + (k + 1) % segments])
             .collect();
         Mesh::from_polygons(positions, fan)
-    }
-
-    fn bits(v: &[f32]) -> Vec<u32> {
-        v.iter().map(|x| x.to_bits()).collect()
     }
 
     #[test]
@@ -474,13 +470,7 @@ mod tests {
             range: Some(0.3),
             seed: 4,
         };
-        let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| bake_rays(&mesh, &opts, &|_, _| {}).0)
-        };
+        let run = |threads| on_threads(threads, || bake_rays(&mesh, &opts, &|_, _| {}).0);
         let one = run(1);
         assert_eq!(bits(&one), bits(&run(2)));
         assert_eq!(bits(&one), bits(&run(3)));
@@ -534,19 +524,7 @@ mod tests {
 
     #[test]
     fn vertices_without_element_are_nan_and_order_is_kept() {
-        // Vertex 3 unused; vertex 0 sits on two opposite copies of a triangle (zero normal).
-        let mesh = Mesh::from_polygons(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [5.0, 5.0, 5.0],
-                [2.0, 0.0, 0.0],
-                [2.0, 1.0, 0.0],
-                [3.0, 0.0, 0.0],
-            ],
-            [[0u32, 1, 2], [0, 2, 1], [4, 6, 5]],
-        );
+        let mesh = nan_pattern();
         let (v, _) = bake(&mesh, 8, None);
         assert_eq!(v.len(), 7);
         assert!(v[0].is_nan() && v[3].is_nan());
