@@ -11,15 +11,20 @@ use obscura::solver::{bake, BakeOptions, Method, Range};
 /// the test stays fast; `obscura bench --accuracy` covers all eight.
 #[test]
 fn rays_match_the_reference_within_its_own_noise() {
+    let o = BakeOptions {
+        method: Method::Rays,
+        rays: 64,
+        ..BakeOptions::default()
+    };
+    assert_small_meshes_within(&o, 0.0150 * 1.1);
+}
+
+/// The small shared meshes, both ranges: the reference's NaN pattern and RMSE at most `bar`.
+fn assert_small_meshes_within(options: &BakeOptions, bar: f64) {
     for name in ["teapot", "suzanne", "cow", "spot", "fandisk"] {
         let mesh = shared_mesh(name);
         for (tag, range) in [("inf", Range::Infinite), ("r12", Range::PAPER)] {
-            let o = BakeOptions {
-                method: Method::Rays,
-                range,
-                rays: 64,
-                ..BakeOptions::default()
-            };
+            let o = BakeOptions { range, ..*options };
             let ours = bake(&mesh, &o).unwrap().accessibility;
             let c = compare(&reference(name, tag), &ours).unwrap();
             assert_eq!(
@@ -27,7 +32,7 @@ fn rays_match_the_reference_within_its_own_noise() {
                 0,
                 "{name} {tag}: NaN patterns differ"
             );
-            assert!(c.rmse <= 0.0150 * 1.1, "{name} {tag}: rmse {:.4}", c.rmse);
+            assert!(c.rmse <= bar, "{name} {tag}: rmse {:.4}", c.rmse);
         }
     }
 }
@@ -78,24 +83,11 @@ fn nan_vertices_match_the_reference() {
 /// the reference's NaN pattern. `obscura bench --visibility` covers all eight, with times.
 #[test]
 fn point_based_meets_the_reference_within_the_issue_bar() {
-    for name in ["teapot", "suzanne", "cow", "spot", "fandisk"] {
-        let mesh = shared_mesh(name);
-        for (tag, range) in [("inf", Range::Infinite), ("r12", Range::PAPER)] {
-            let o = BakeOptions {
-                method: Method::PointBased,
-                range,
-                ..BakeOptions::default()
-            };
-            let ours = bake(&mesh, &o).unwrap().accessibility;
-            let c = compare(&reference(name, tag), &ours).unwrap();
-            assert_eq!(
-                c.nan_candidate_only + c.nan_truth_only,
-                0,
-                "{name} {tag}: NaN patterns differ"
-            );
-            assert!(c.rmse <= 0.010, "{name} {tag}: rmse {:.4}", c.rmse);
-        }
-    }
+    let o = BakeOptions {
+        method: Method::PointBased,
+        ..BakeOptions::default()
+    };
+    assert_small_meshes_within(&o, 0.010);
 }
 
 /// Visibility is what point-based adds over the disk sums: on suzanne, whose eyes sit inside
