@@ -163,8 +163,8 @@ pub fn bake_check(data: &[u8]) {
         },
         ..BakeOptions::default()
     };
-    point_based_check(&mesh, &options, o2);
     let octree = solver::bake(&mesh, &options);
+    point_based_check(&mesh, &options, o2, octree.is_ok());
     let brute = solver::bake(
         &mesh,
         &BakeOptions {
@@ -184,21 +184,12 @@ pub fn bake_check(data: &[u8]) {
             b.map(|_| ())
         ),
     };
-    let elements = Elements::from_mesh(&mesh);
-    let mut has_element = vec![false; mesh.positions.len()];
-    for &v in &elements.vertex {
-        has_element[v as usize] = true;
-    }
-    assert_eq!(octree.len(), mesh.positions.len());
-    assert_eq!(brute.len(), mesh.positions.len());
+    assert_conventions(&mesh, "octree", &octree);
+    assert_conventions(&mesh, "brute", &brute);
     for (k, (&a, &b)) in octree.iter().zip(&brute).enumerate() {
-        assert_eq!(a.is_nan(), !has_element[k], "octree value {k} is {a}");
-        assert_eq!(b.is_nan(), !has_element[k], "brute value {k} is {b}");
         if a.is_nan() {
             continue;
         }
-        assert!((0.0..=1.0).contains(&a), "octree value {k} is {a}");
-        assert!((0.0..=1.0).contains(&b), "brute value {k} is {b}");
         assert!(
             (a - b).abs() <= 1e-4,
             "vertex {k}: octree {a} vs brute {b} ({options:?})"
@@ -206,35 +197,40 @@ pub fn bake_check(data: &[u8]) {
     }
 }
 
-/// The point-based method on the same mesh and range, its splat angle from `o2`'s high bits:
-/// it must not panic, fail exactly when the disk methods do (no elements), and give NaN exactly
-/// where a vertex has no element and values in [0, 1] elsewhere.
-fn point_based_check(mesh: &obscura::mesh::Mesh, options: &BakeOptions, o2: &u8) {
-    let o = BakeOptions {
-        method: Method::PointBased,
-        splat: [0.0, 0.05, 0.1, 0.4][(o2 >> 4) as usize & 3],
-        ..*options
-    };
-    let pb = solver::bake(mesh, &o);
-    let disks = solver::bake(mesh, options);
-    let values = match (pb, disks) {
-        (Ok(a), Ok(_)) => a.accessibility,
-        (Err(_), Err(_)) => return,
-        (a, b) => panic!(
-            "point-based and octree disagree on success: {:?} vs {:?}",
-            a.map(|_| ()),
-            b.map(|_| ())
-        ),
-    };
+/// Per-vertex values follow the conventions: one per input vertex, NaN exactly where a vertex
+/// has no element, in [0, 1] elsewhere.
+fn assert_conventions(mesh: &obscura::mesh::Mesh, label: &str, values: &[f32]) {
     let elements = Elements::from_mesh(mesh);
     let mut has_element = vec![false; mesh.positions.len()];
     for &v in &elements.vertex {
         has_element[v as usize] = true;
     }
-    assert_eq!(values.len(), mesh.positions.len());
+    assert_eq!(values.len(), mesh.positions.len(), "{label}");
     for (k, &a) in values.iter().enumerate() {
-        assert_eq!(a.is_nan(), !has_element[k], "point-based value {k} is {a}");
-        assert!(a.is_nan() || (0.0..=1.0).contains(&a), "point-based value {k} is {a}");
+        assert_eq!(a.is_nan(), !has_element[k], "{label} value {k} is {a}");
+        assert!(
+            a.is_nan() || (0.0..=1.0).contains(&a),
+            "{label} value {k} is {a}"
+        );
+    }
+}
+
+/// The point-based method on the same mesh and range, its splat angle from `o2`'s high bits:
+/// it must not panic, fail exactly when the octree did (`octree_ok`), and follow the
+/// conventions.
+fn point_based_check(mesh: &obscura::mesh::Mesh, options: &BakeOptions, o2: &u8, octree_ok: bool) {
+    let o = BakeOptions {
+        method: Method::PointBased,
+        splat: [0.0, 0.05, 0.1, 0.4][(o2 >> 4) as usize & 3],
+        ..*options
+    };
+    match solver::bake(mesh, &o) {
+        Ok(r) if octree_ok => assert_conventions(mesh, "point-based", &r.accessibility),
+        Err(_) if !octree_ok => {}
+        r => panic!(
+            "point-based and octree disagree on success: {:?} vs octree ok = {octree_ok}",
+            r.map(|_| ())
+        ),
     }
 }
 
