@@ -112,20 +112,17 @@ struct EdgeCounts {
 /// Counts the edges of `triangles` by sorting. Each directed edge u→v of a triangle becomes
 /// the undirected key `min(u, v) << 32 | max(u, v)`, in the "forward" list if u < v and in the
 /// "backward" one otherwise (u = v included). Sorted, equal keys are adjacent, and a merge of
-/// the two lists sees each undirected edge once with both of its counts. Both lists share one
-/// allocation (forward first) of 8 bytes per triangle corner. One block, not two: freeing a
-/// block under 32 MiB raises glibc's mmap threshold to its size, so that the solve's later
-/// blocks come from the heap, which keeps what they free (at 1M vertices two half-size
-/// blocks left 13 MiB more resident after building the elements).
+/// the two lists sees each undirected edge once with both of its counts: 8 bytes per triangle
+/// corner in all.
 fn edge_counts(triangles: &[[u32; 3]]) -> EdgeCounts {
     let directed = |t: &[u32; 3]| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])];
     let key = |(u, v): (u32, u32)| (u64::from(u.min(v)) << 32) | u64::from(u.max(v));
-    let mut keys = Vec::with_capacity(3 * triangles.len());
-    let all = || triangles.iter().flat_map(directed);
-    keys.extend(all().filter(|(u, v)| u < v).map(key));
-    let forward_len = keys.len();
-    keys.extend(all().filter(|(u, v)| u >= v).map(key));
-    let (forward, backward) = keys.split_at_mut(forward_len);
+    // A consistently wound surface uses each edge once each way: half the corners per list.
+    let half = 3 * triangles.len() / 2 + 1;
+    let (mut forward, mut backward) = (Vec::with_capacity(half), Vec::with_capacity(half));
+    for (u, v) in triangles.iter().flat_map(directed) {
+        if u < v { &mut forward } else { &mut backward }.push(key((u, v)));
+    }
     forward.sort_unstable();
     backward.sort_unstable();
     // The length of the run of `k` at the start of `list`, which is then moved past it.
@@ -134,7 +131,7 @@ fn edge_counts(triangles: &[[u32; 3]]) -> EdgeCounts {
         *list = &list[n..];
         n
     };
-    let (mut f, mut b) = (&*forward, &*backward);
+    let (mut f, mut b) = (&forward[..], &backward[..]);
     let mut counts = EdgeCounts::default();
     while let Some(k) = match (f.first(), b.first()) {
         (Some(&x), Some(&y)) => Some(x.min(y)),
