@@ -41,17 +41,16 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             let truth = load_reference(name, tag)?;
             let measure = |o: BakeOptions| -> Result<(f64, f64), Failure> {
                 let mut best = f64::INFINITY;
-                let mut rmse = f64::NAN;
+                let mut values = Vec::new();
                 for _ in 0..runs {
                     let r = pool
                         .install(|| bake(&m, &o))
                         .map_err(|e| Failure::input(format!("{name}: {e}")))?;
                     best = best.min(r.stats.build_seconds + r.stats.solve_seconds);
-                    rmse = compare(&truth, &r.accessibility)
-                        .map_err(|e| Failure::input(e.to_string()))?
-                        .rmse;
+                    values = r.accessibility; // the same bits every run
                 }
-                Ok((rmse, best))
+                let c = compare(&truth, &values).map_err(|e| Failure::input(e.to_string()))?;
+                Ok((c.rmse, best))
             };
             let d = BakeOptions {
                 range,
