@@ -163,7 +163,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     );
     report
         .extra
-        .insert("simd".into(), obscura::solver::simd::simd_level().into());
+        .insert("simd".into(), obscura::cpu::simd_level().into());
     if let Some(rs) = s.rays {
         report.extra.insert("rays".into(), options.rays.into());
         report

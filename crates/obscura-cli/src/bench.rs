@@ -6,9 +6,10 @@ use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
 use crate::{out, Failure};
 use obscura::bench::{cpu_name, measure, Measurement};
+use obscura::cpu;
 use obscura::element::Elements;
 use obscura::mesh::{self, LoadOptions};
-use obscura::solver::{simd, BakeOptions, Kernel, Method, Range};
+use obscura::solver::{BakeOptions, Kernel, Method, Range};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -44,12 +45,12 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     out(&format!(
         "obscura bench — CPU: {}, SIMD: {}, threads: {threads}, runs: {} (median), command: `{}`",
         cpu_name(),
-        simd::simd_level(),
+        cpu::simd_level(),
         args.runs,
         std::env::args().collect::<Vec<_>>().join(" ")
     ))?;
     report.insert("cpu".into(), cpu_name().into());
-    report.insert("simd".into(), simd::simd_level().into());
+    report.insert("simd".into(), cpu::simd_level().into());
     report.insert("threads".into(), threads.into());
 
     // 1. The kernel: all pairs on the largest mesh, SIMD against the scalar oracle.
@@ -72,7 +73,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     out("")?;
     out("| mesh | elements | kernel | solve s | G pairs/s | of ~10.7 G/s | vs scalar |")?;
     out("|---|---:|---|---:|---:|---:|---:|")?;
-    for (label, m) in [(simd::simd_level(), &fast), ("scalar", &slow)] {
+    for (label, m) in [(cpu::simd_level(), &fast), ("scalar", &slow)] {
         out(&format!(
             "| {} | {} | {} | {:.3} | {:.2} | {:.0}% | {:.1}x |",
             m.mesh,

@@ -12,9 +12,10 @@
 //! 2-core FMA-throughput limit quoted in the issue.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use obscura::cpu::{self, Level};
 use obscura::element::Elements;
 use obscura::solver::kernel::Emitters;
-use obscura::solver::simd::{self, Level};
+use obscura::solver::simd;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -131,7 +132,7 @@ fn kernel(c: &mut Criterion) {
         weighted_area: &set.area,
     };
     let first = n / 2 - SLICE / 2;
-    eprintln!("nefertiti: {n} elements; best level {}", simd::simd_level());
+    eprintln!("nefertiti: {n} elements; best level {}", cpu::simd_level());
 
     let mut group = c.benchmark_group("kernel");
     group

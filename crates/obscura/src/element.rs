@@ -258,6 +258,31 @@ impl Elements {
         f
     }
 
+    /// The mesh's triangles in the elements' normalized frame, rounded exactly as the element
+    /// positions are (so a vertex lies exactly on the corners of its triangles). Triangles with an
+    /// out-of-range index (impossible for a valid [`Mesh`]); the BVHs of [`crate::rays`]
+    /// and [`crate::pointbased`] are built over these. are left out.
+    pub fn normalized_triangles(&self, mesh: &Mesh) -> Vec<[[f32; 3]; 3]> {
+        let inv = 1.0 / self.scale;
+        let c = self.center;
+        let local = |p: &[f64; 3]| -> [f32; 3] {
+            [
+                ((p[0] - c[0]) * inv) as f32,
+                ((p[1] - c[1]) * inv) as f32,
+                ((p[2] - c[2]) * inv) as f32,
+            ]
+        };
+        mesh.triangles
+            .iter()
+            .filter_map(|t| {
+                let a = mesh.positions.get(t[0] as usize)?;
+                let b = mesh.positions.get(t[1] as usize)?;
+                let d = mesh.positions.get(t[2] as usize)?;
+                Some([local(a), local(b), local(d)])
+            })
+            .collect()
+    }
+
     /// Scatters per-element values back to a per-vertex array (NaN where no element).
     pub fn scatter(&self, values: &[f32]) -> Vec<f32> {
         debug_assert_eq!(values.len(), self.len());

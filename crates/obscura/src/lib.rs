@@ -24,6 +24,7 @@
 pub mod bench;
 pub mod bvh;
 pub mod compare;
+pub mod cpu;
 pub mod demo;
 pub mod element;
 pub mod mesh;
@@ -34,6 +35,7 @@ pub mod paper;
 pub mod pointbased;
 pub mod rays;
 pub mod render;
+pub mod sampling;
 pub mod solver;
 pub mod synthetic;
 #[cfg(test)]

@@ -232,7 +232,7 @@ impl HemisphereLanes {
         }
         #[cfg(target_arch = "x86_64")]
         {
-            if crate::solver::simd::Level::best() == crate::solver::simd::Level::Avx512 {
+            if crate::cpu::Level::best() == crate::cpu::Level::Avx512 {
                 // SAFETY: AVX-512F was detected at run time.
                 return unsafe { self.any_reaches_avx512(c, h) };
             }

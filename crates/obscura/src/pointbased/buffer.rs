@@ -24,7 +24,7 @@
 // `!(x > 0.0)` on purpose throughout: NaN takes the early-out branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::rays::sampler::frame;
+use crate::sampling::frame;
 
 /// Directions per chunk (one 16-lane vector).
 pub const LANES: usize = 16;
@@ -250,7 +250,7 @@ impl Cap {
 
 impl MicroBuffer {
     /// The buffer of a receiver with unit `normal` whose sample points are shifted by `shift`
-    /// ([`crate::rays::sampler::vertex_shift`]), nothing covered.
+    /// ([`crate::sampling::vertex_shift`]), nothing covered.
     pub fn new(pattern: &Pattern, normal: [f32; 3], shift: [u32; 2]) -> MicroBuffer {
         let n64 = normal.map(|c| c as f64);
         let len = (n64[0] * n64[0] + n64[1] * n64[1] + n64[2] * n64[2]).sqrt();
@@ -527,7 +527,7 @@ pub const WHOLE: Cap = Cap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rays::sampler::{vertex_shift, HammersleySet, VertexSampler};
+    use crate::sampling::{vertex_shift, HammersleySet, VertexSampler};
 
     fn buffer(normal: [f32; 3], vertex: u32) -> MicroBuffer {
         MicroBuffer::new(&Pattern::new(), normal, vertex_shift(7, vertex))
@@ -718,9 +718,9 @@ mod tests {
     fn avx512_lanes_equal_the_portable_ones_bit_for_bit() {
         #[cfg(target_arch = "x86_64")]
         {
-            if !is_x86_feature_detected!("avx512f") {
+            if !crate::cpu::Level::Avx512.is_available() {
                 // Nothing to compare on this CPU: the walk runs the portable lanes only.
-                assert!(!crate::pointbased::traverse::uses_avx512());
+                assert_ne!(crate::cpu::Level::best(), crate::cpu::Level::Avx512);
                 return;
             }
             let mut s = 7u64;

@@ -42,7 +42,7 @@ pub mod tree;
 
 use crate::element::Elements;
 use crate::mesh::Mesh;
-use crate::rays::sampler::vertex_shift;
+use crate::sampling::vertex_shift;
 use buffer::{MicroBuffer, Pattern, SAMPLES};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -71,7 +71,7 @@ impl Default for PointOptions {
         PointOptions {
             range: None,
             splat: DEFAULT_SPLAT,
-            seed: crate::rays::RayOptions::default().seed,
+            seed: crate::sampling::DEFAULT_SEED,
         }
     }
 }
@@ -134,7 +134,7 @@ fn solve(
         ..PointStats::default()
     };
     let t = Instant::now();
-    let tree = Tree::build(&crate::rays::normalized_triangles(mesh, frame));
+    let tree = Tree::build(&frame.normalized_triangles(mesh));
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.tree_nodes = tree.nodes.len();
     let tmax = match opts.range {

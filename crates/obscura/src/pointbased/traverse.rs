@@ -57,7 +57,7 @@ use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
 
 /// Ray origins sit this far along the normal (normalized frame), as in [`crate::rays`].
-pub use crate::rays::trace::OFFSET;
+pub use crate::sampling::OFFSET;
 
 /// Per-bake settings of the walk (normalized frame).
 #[derive(Clone, Copy, Debug)]
@@ -115,7 +115,7 @@ impl Walk<'_> {
     ) {
         #[cfg(target_arch = "x86_64")]
         {
-            if avx512() {
+            if crate::cpu::Level::best() == crate::cpu::Level::Avx512 {
                 // SAFETY: the CPU has AVX-512F (checked at run time).
                 return unsafe { self.run_avx512(origin, normal, buf, counts) };
             }
@@ -297,27 +297,4 @@ impl Walk<'_> {
             sin,
         });
     }
-}
-
-/// Whether walks run the AVX-512 lanes on this CPU.
-pub fn uses_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        avx512()
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-fn avx512() -> bool {
-    use std::sync::OnceLock;
-    static HAS: OnceLock<bool> = OnceLock::new();
-    *HAS.get_or_init(|| {
-        is_x86_feature_detected!("avx512f")
-            && is_x86_feature_detected!("avx2")
-            && is_x86_feature_detected!("fma")
-    })
 }

@@ -3,10 +3,9 @@
 //!
 //! Value of a vertex with position `p` and normal `n` = the fraction of its rays that hit no
 //! triangle (either side) within the range, the rays starting at `p + 1e-4·L·n` with
-//! cosine-weighted directions about `n` ([`sampler`]). Vertices with no element (unused, or a
+//! cosine-weighted directions about `n` ([`crate::sampling`]). Vertices with no element (unused, or a
 //! summed normal of exactly zero) are NaN, as everywhere in obscura.
 //!
-//! - [`sampler`]: shifted Hammersley points → Malley's cosine hemisphere;
 //! - [`trace`]: one vertex: the fully-open test, then its rays through the [`crate::bvh`].
 //!
 //! Everything runs in the normalized frame of [`Elements`] (positions `(p − c)/L`), so the offset
@@ -26,7 +25,6 @@
 //! assert_eq!(stats.rays_traced, 4 * 64);
 //! ```
 
-pub mod sampler;
 pub mod trace;
 
 use crate::bvh::{BuildOptions, Bvh};
@@ -55,7 +53,7 @@ impl Default for RayOptions {
         RayOptions {
             rays: 64,
             range: None,
-            seed: 0x006f_6273_6375_7261, // "obscura"
+            seed: crate::sampling::DEFAULT_SEED,
         }
     }
 }
@@ -156,7 +154,7 @@ fn trace_receivers(
     let mut stats = RayStats::default();
 
     let t = Instant::now();
-    let bvh = Bvh::build(&normalized_triangles(mesh, frame), &BuildOptions::default());
+    let bvh = Bvh::build(&frame.normalized_triangles(mesh), &BuildOptions::default());
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.bvh_nodes = bvh.nodes.len();
 
@@ -165,7 +163,7 @@ fn trace_receivers(
         Some(r) if r > 0.0 => (r / frame.scale) as f32,
         Some(_) => 0.0,
     };
-    let set = sampler::HammersleySet::new(opts.rays);
+    let set = crate::sampling::HammersleySet::new(opts.rays);
     let tracer = Tracer {
         bvh: &bvh,
         set: &set,
@@ -205,30 +203,6 @@ fn trace_receivers(
     stats.rays_traced = rays_traced;
     stats.vertices_skipped_open = skipped;
     (values, stats)
-}
-
-/// The mesh's triangles in the elements' normalized frame, rounded exactly as the element
-/// positions are (so a vertex lies exactly on the corners of its triangles). Triangles with an
-/// out-of-range index (impossible for a valid [`Mesh`]) are left out.
-pub(crate) fn normalized_triangles(mesh: &Mesh, e: &Elements) -> Vec<[[f32; 3]; 3]> {
-    let inv = 1.0 / e.scale;
-    let c = e.center;
-    let local = |p: &[f64; 3]| -> [f32; 3] {
-        [
-            ((p[0] - c[0]) * inv) as f32,
-            ((p[1] - c[1]) * inv) as f32,
-            ((p[2] - c[2]) * inv) as f32,
-        ]
-    };
-    mesh.triangles
-        .iter()
-        .filter_map(|t| {
-            let a = mesh.positions.get(t[0] as usize)?;
-            let b = mesh.positions.get(t[1] as usize)?;
-            let d = mesh.positions.get(t[2] as usize)?;
-            Some([local(a), local(b), local(d)])
-        })
-        .collect()
 }
 
 #[cfg(test)]

@@ -20,12 +20,8 @@
 //! abandoned past a work budget proportional to the rays it would save. When the test runs at
 //! all is decided per bake: see [`super::bake_rays`].
 
-use super::sampler::{HammersleySet, VertexSampler};
 use crate::bvh::{Bvh, Hemisphere, Ray};
-
-/// Ray origins sit this far along the normal, in units of the scene length L (the reference's
-/// 1e-4·L).
-pub const OFFSET: f32 = 1e-4;
+use crate::sampling::{HammersleySet, VertexSampler, OFFSET};
 
 /// Per-bake settings of the tracer (normalized frame).
 #[derive(Clone, Copy, Debug)]

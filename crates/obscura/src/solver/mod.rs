@@ -259,7 +259,7 @@ pub struct BakeOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernel {
-    /// The best SIMD level of this CPU, chosen at run time ([`simd::simd_level`]).
+    /// The best SIMD level of this CPU, chosen at run time ([`crate::cpu::Level::best`]).
     Simd,
     /// [`kernel::accumulate_scalar`], the oracle.
     Scalar,

@@ -42,94 +42,10 @@
 //! so the floating-point environment is left alone.
 
 use super::kernel::{self, Emitters};
+use crate::cpu::Level;
 use crate::element::Elements;
 use std::f32::consts::PI;
 use std::ops::Range;
-use std::sync::OnceLock;
-
-/// An instruction set the kernel can run on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Level {
-    /// [`kernel::accumulate_scalar`] itself.
-    Scalar,
-    /// x86 SSE2, 4 lanes (baseline on x86_64).
-    Sse2,
-    /// x86 AVX2 and FMA, 8 lanes.
-    Avx2Fma,
-    /// x86 AVX-512F (with AVX2 and FMA, as every AVX-512 CPU has), 16 lanes; 8 for blocks of
-    /// at most 8 receivers.
-    Avx512,
-    /// aarch64 NEON (Advanced SIMD), 4 lanes.
-    Neon,
-}
-
-impl Level {
-    /// Every level, slowest first.
-    pub const ALL: [Level; 5] = [
-        Level::Scalar,
-        Level::Sse2,
-        Level::Neon,
-        Level::Avx2Fma,
-        Level::Avx512,
-    ];
-
-    /// The level's name: "scalar", "sse2", "avx2+fma", "avx512" or "neon".
-    pub fn name(self) -> &'static str {
-        match self {
-            Level::Scalar => "scalar",
-            Level::Sse2 => "sse2",
-            Level::Avx2Fma => "avx2+fma",
-            Level::Avx512 => "avx512",
-            Level::Neon => "neon",
-        }
-    }
-
-    /// Whether this CPU (at run time) and this build (its target architecture) can run the level.
-    pub fn is_available(self) -> bool {
-        match self {
-            Level::Scalar => true,
-            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Level::Sse2 => is_x86_feature_detected!("sse2"),
-            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Level::Avx2Fma => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
-            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Level::Avx512 => {
-                is_x86_feature_detected!("avx512f")
-                    && is_x86_feature_detected!("avx2")
-                    && is_x86_feature_detected!("fma")
-            }
-            #[cfg(target_arch = "aarch64")]
-            Level::Neon => std::arch::is_aarch64_feature_detected!("neon"),
-            #[allow(unreachable_patterns)] // no architecture has every level
-            _ => false,
-        }
-    }
-
-    /// The levels this CPU can run, slowest first (always starts with [`Level::Scalar`]).
-    pub fn available() -> Vec<Level> {
-        Level::ALL
-            .into_iter()
-            .filter(|l| l.is_available())
-            .collect()
-    }
-
-    /// The fastest available level, detected on first use and cached.
-    pub fn best() -> Level {
-        static BEST: OnceLock<Level> = OnceLock::new();
-        *BEST.get_or_init(|| {
-            Level::ALL
-                .into_iter()
-                .rev()
-                .find(|l| l.is_available())
-                .unwrap_or(Level::Scalar)
-        })
-    }
-}
-
-/// The name of the level [`accumulate`] runs on this CPU (see [`Level::name`]).
-pub fn simd_level() -> &'static str {
-    Level::best().name()
-}
 
 /// As [`kernel::accumulate_scalar`]: same arguments, same result bits, at the best level.
 ///

@@ -1,4 +1,7 @@
-//! Ray directions of one vertex: a randomly shifted Hammersley set mapped to the
+//! Direction sets shared by the visibility-correct methods ([`crate::rays`] traces them,
+//! [`crate::pointbased`] draws into them), and where their rays start.
+//!
+//! The directions of one vertex: a randomly shifted Hammersley set mapped to the
 //! cosine-weighted hemisphere about the vertex normal (the sampler of the reference README).
 //!
 //! - Points: the Hammersley set of `n` points, `(i/n, φ₂(i))` with φ₂ the base-2 radical
@@ -22,6 +25,15 @@
 //!
 //! Everything is computed in f64 and rounded to f32 once, at the end. The unshifted point set
 //! is shared by all vertices ([`HammersleySet`]); a vertex only XORs its shift in.
+
+/// Ray origins sit this far along the normal, in units of the scene length L (the reference's
+/// 1e-4·L): a vertex's rays start at `p + OFFSET·n` in the normalized frame of
+/// [`crate::element::Elements`].
+pub const OFFSET: f32 = 1e-4;
+
+/// The default seed of the per-vertex shifts (the bytes of "obscura"): rays and point-based
+/// use the same one, so that point-based at splat 0 draws exactly the rays' directions.
+pub const DEFAULT_SEED: u64 = 0x006f_6273_6375_7261;
 
 /// The shift of one vertex: two 32-bit masks from a hash of (seed, vertex).
 pub fn vertex_shift(seed: u64, vertex: u32) -> [u32; 2] {
