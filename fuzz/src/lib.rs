@@ -9,7 +9,7 @@
 
 use obscura::element::Elements;
 use obscura::mesh::{self, Format, LoadError, LoadOptions, Mesh};
-use obscura::solver::{self, BakeOptions, EmitterSide, Grouping, Method, PassCombine, Range};
+use obscura::bake::{self, BakeOptions, EmitterSide, Grouping, Method, PassCombine, Range};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -163,9 +163,9 @@ pub fn bake_check(data: &[u8]) {
         },
         ..BakeOptions::default()
     };
-    let octree = solver::bake(&mesh, &options);
+    let octree = bake::bake(&mesh, &options);
     point_based_check(&mesh, &options, o2, octree.is_ok());
-    let brute = solver::bake(
+    let brute = bake::bake(
         &mesh,
         &BakeOptions {
             method: Method::Brute,
@@ -224,7 +224,7 @@ fn point_based_check(mesh: &obscura::mesh::Mesh, options: &BakeOptions, o2: &u8,
         splat: [0.0, 0.05, 0.1, 0.4][(o2 >> 4) as usize & 3],
         ..*options
     };
-    match solver::bake(mesh, &o) {
+    match bake::bake(mesh, &o) {
         Ok(r) if octree_ok => assert_conventions(mesh, "point-based", &r.accessibility),
         Err(_) if !octree_ok => {}
         r => panic!(

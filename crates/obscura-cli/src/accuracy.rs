@@ -5,9 +5,9 @@
 use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
 use crate::{out, Failure};
+use obscura::bake::{bake, BakeOptions, EmitterSide, Method, PassCombine, Range};
 use obscura::compare::compare;
 use obscura::mesh::{self, LoadOptions};
-use obscura::solver::{bake, BakeOptions, EmitterSide, Method, PassCombine, Range};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -89,7 +89,7 @@ fn configs() -> Vec<(&'static str, BakeOptions)> {
             BakeOptions {
                 method: Method::Hierarchy,
                 theta: 0.4,
-                grouping: obscura::solver::Grouping::default_for(Method::Hierarchy),
+                grouping: obscura::bake::Grouping::default_for(Method::Hierarchy),
                 ..two(EmitterSide::Back)
             },
         ),

@@ -3,18 +3,19 @@
 use crate::cli::{BakeArgs, CompareArgs};
 use crate::progress::Bar;
 use crate::{out, Failure};
+use obscura::bake::{self, BakeError, BakeOptions, Grouping};
 use obscura::mesh::{self, LoadOptions};
-use obscura::output::report::{Report, Seconds};
-use obscura::output::{self, OutputFormat};
-use obscura::solver::{self, BakeError, BakeOptions, Grouping};
+use obscura::orientation::{self, Oriented};
+use obscura::output::{self, OutputError, OutputFormat, Transaction};
+use obscura::report::{Report, TextureReport};
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
-    check_outputs(&args)?;
     let texture_path = texture_path(&args)?;
+    check_outputs(&args, texture_path.as_deref())?;
     let pool = thread_pool(args.threads)?;
 
     let t = Instant::now();
@@ -23,9 +24,9 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         ..LoadOptions::default()
     };
     let mut mesh = load_input(&args.input, &load_options)?;
-    let orientation = fix_orientation(&mut mesh, &args);
+    let oriented = orientation::orient(&mut mesh, args.flip_normals, args.orientation);
     let load_seconds = t.elapsed().as_secs_f64();
-    warn_about_load(&mesh.info, &args);
+    warn_about_load(&mesh.info, &oriented, &args);
     if args.texture.is_some() && mesh.corner_uvs.is_none() {
         return Err(Failure::input(format!(
             "{}: {}",
@@ -44,7 +45,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
     let solve_memory = obscura::bench::PhaseMemory::begin();
     let result = pool
-        .install(|| solver::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
+        .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
         .map_err(|e| match e {
             BakeError::NoElements => Failure::input(format!("{}: {e}", args.input.display())),
             BakeError::InvalidOption(_) => Failure::input(e.to_string()),
@@ -58,245 +59,154 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
 
     let t = Instant::now();
     let values = &result.accessibility;
-    let mut written: Vec<PathBuf> = Vec::new();
-    let write_result = (|| {
-        let mut png = None;
-        if let (Some(bake), Some(path)) = (&texture, &texture_path) {
-            let bytes = bake.texture.encode_png(PngDepth::Eight);
+    // All or nothing: a failed write removes what this run already wrote.
+    let mut outputs = Transaction::default();
+    let mut png = None;
+    if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+        let bytes = bake.texture.encode_png(PngDepth::Eight);
+        outputs.write_bytes(path, &bytes).map_err(output_failure)?;
+        png = Some(bytes);
+    }
+    if let Some(path) = &args.output {
+        let gltf = matches!(
+            OutputFormat::from_path(path),
+            Some(OutputFormat::Glb | OutputFormat::Gltf)
+        );
+        let preserved = if gltf {
+            preserve_gltf(&args, &load_options, path, values, png.is_some())
+        } else {
+            None
+        };
+        let written = if let Some(bytes) = preserved {
             output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
-                .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
-            written.push(path.clone());
-            png = Some(bytes);
-        }
-        if let Some(path) = &args.output {
-            let gltf = matches!(
-                OutputFormat::from_path(path),
-                Some(OutputFormat::Glb | OutputFormat::Gltf)
-            );
-            let preserved = if gltf {
-                preserve_gltf(&args, &load_options, path, values, png.is_some())
-            } else {
-                None
+        } else if gltf {
+            let options = output::gltf::GltfOptions {
+                occlusion_png: png.as_deref(),
+                name: args.input.file_stem().and_then(|s| s.to_str()),
             };
-            if let Some(bytes) = preserved {
-                output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
-            } else if gltf {
-                let options = output::gltf::GltfOptions {
-                    occlusion_png: png.as_deref(),
-                    name: args.input.file_stem().and_then(|s| s.to_str()),
-                };
-                output::gltf::write_file(path, &mesh, values, &options)
-            } else {
-                output::write_mesh_file(path, &mesh, values)
-            }
-            .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
-            written.push(path.clone());
-        }
-        if let Some(path) = &args.raw {
-            output::write_atomic(path, |w| output::write_raw(w, values))
-                .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
-            written.push(path.clone());
-        }
-        Ok::<(), Failure>(())
-    })();
-    if let Err(e) = write_result {
-        // All or nothing: remove what this run already wrote.
-        for p in &written {
-            let _ = std::fs::remove_file(p);
-        }
-        return Err(e);
+            output::gltf::write_file(path, &mesh, values, &options)
+        } else {
+            output::write_mesh_file(path, &mesh, values)
+        };
+        outputs.record(path, written).map_err(output_failure)?;
+    }
+    if let Some(path) = &args.raw {
+        outputs
+            .write(path, |w| output::write_raw(w, values))
+            .map_err(output_failure)?;
     }
     let write_seconds = t.elapsed().as_secs_f64();
 
-    let finite: Vec<f64> = values
-        .iter()
-        .filter(|v| v.is_finite())
-        .map(|&v| v as f64)
-        .collect();
-    let s = &result.stats;
-    let report = Report {
-        input: args.input.display().to_string(),
-        format: mesh.info.format.clone(),
-        vertices: mesh.positions.len(),
-        elements: s.elements,
-        triangles: mesh.triangles.len(),
-        faces: mesh.face_count(),
-        dropped_degenerate_triangles: mesh.info.dropped_degenerate_triangles,
-        welded_vertices: mesh.info.welded_vertices,
-        method: options.method.to_string(),
-        range_spec: args.range.to_string(),
-        range: s.range,
-        scene_length: s.scene_length,
-        leaf_size: args.leaf_size as usize,
-        hemisphere_test: options.hemisphere_test,
-        passes: options.passes,
-        threads: pool.current_num_threads(),
-        pairs_evaluated: s.traversal.pairs_evaluated,
-        nodes_visited: s.traversal.nodes_visited,
-        nodes_culled_range: s.traversal.nodes_culled_range,
-        nodes_culled_hemisphere: s.traversal.nodes_culled_hemisphere,
-        mean_accessibility: finite.iter().sum::<f64>() / finite.len().max(1) as f64,
-        nan_vertices: values.len() - finite.len(),
-        seconds: Seconds {
-            load: load_seconds,
-            build: s.build_seconds,
-            solve: s.solve_seconds,
-            write: write_seconds,
-            total: t_total.elapsed().as_secs_f64(),
-        },
-        extra: Default::default(),
-    };
-    let mut report = report;
-    report.extra.insert(
-        "orientation".into(),
-        serde_json::to_value(orientation.0).unwrap_or_default(),
-    );
-    report
-        .extra
-        .insert("flipped".into(), serde_json::Value::Bool(orientation.1));
-    report
-        .extra
-        .insert("preset".into(), args.preset.clone().into());
-    report.extra.insert(
-        "emitter_side".into(),
-        options.emitter_side.to_string().into(),
-    );
-    report
-        .extra
-        .insert("simd".into(), obscura::cpu::simd_level().into());
-    if let Some(rs) = s.rays {
-        report.extra.insert("rays".into(), options.rays.into());
-        report
-            .extra
-            .insert("rays_traced".into(), rs.rays_traced.into());
-        report.extra.insert(
-            "vertices_skipped_open".into(),
-            rs.vertices_skipped_open.into(),
-        );
-    }
-    if let Some(ps) = s.point_based {
-        report.extra.insert("splat".into(), options.splat.into());
-        report.extra.insert(
-            "point_based".into(),
-            serde_json::to_value(ps).unwrap_or_default(),
-        );
-    }
-    let process_peak =
+    let mut report = Report::new(&args.input.display().to_string(), &mesh, &options, &result);
+    report.threads = pool.current_num_threads();
+    report.seconds.load = load_seconds;
+    report.seconds.write = write_seconds;
+    report.seconds.total = t_total.elapsed().as_secs_f64();
+    report.preset = args.preset.to_string();
+    report.orientation = Some(oriented.analysis);
+    report.flipped = oriented.flipped;
+    report.peak_rss_bytes =
         solve_memory.map_or_else(obscura::bench::peak_rss_bytes, |m| m.process_peak());
-    if let Some(rss) = process_peak {
-        report.extra.insert("peak_rss_bytes".into(), rss.into());
-    }
-    if let Some(u) = solve_usage {
-        report
-            .extra
-            .insert("solve_peak_rss_bytes".into(), u.peak.into());
-        report
-            .extra
-            .insert("solve_added_rss_bytes".into(), u.added.into());
-    }
+    report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
+    report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
-        report.extra.insert(
-            "texture".into(),
-            serde_json::json!({
-                "png": path.display().to_string(),
-                "width": bake.texture.width(),
-                "height": bake.texture.height(),
-                "dilate": args.dilate.unwrap_or(TextureOptions::default().dilate),
-                "counts": bake.counts,
-                "pairs_evaluated": bake.stats.traversal.pairs_evaluated,
-                "solve_seconds": bake.stats.solve_seconds,
-            }),
-        );
+        report.texture = Some(TextureReport {
+            png: path.display().to_string(),
+            width: bake.texture.width(),
+            height: bake.texture.height(),
+            dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
+            counts: bake.counts,
+            pairs_evaluated: bake.stats.traversal.pairs_evaluated,
+            solve_seconds: bake.stats.solve_seconds,
+        });
     }
     if let Some(path) = &args.report {
-        let json =
-            serde_json::to_string_pretty(&report).map_err(|e| Failure::runtime(e.to_string()))?;
-        if let Err(e) = output::write_atomic(path, |w| {
-            use std::io::Write;
-            w.write_all(json.as_bytes())?;
-            w.write_all(b"\n")
-        }) {
-            for p in &written {
-                let _ = std::fs::remove_file(p);
-            }
-            return Err(Failure::runtime(format!(
-                "{}: cannot write: {e}",
-                path.display()
-            )));
-        }
+        outputs
+            .write_bytes(path, report.to_json().as_bytes())
+            .map_err(output_failure)?;
     }
+    outputs.commit();
     if !args.quiet {
-        eprintln!(
-            "obscura: {} — {} vertices, {} elements, {} {} (range {}), {} pairs, mean AO {:.4}, \
-             solve {:.3} s, total {:.3} s",
-            args.input.display(),
-            report.vertices,
-            report.elements,
-            report.method,
-            report.range_spec,
-            s.range.map_or("none".to_string(), |r| format!("{r:.6}")),
-            report.pairs_evaluated,
-            report.mean_accessibility,
-            report.seconds.solve,
-            report.seconds.total,
+        summarize(
+            &args,
+            &report,
+            texture.as_ref().zip(texture_path.as_deref()),
         );
-        if let (Some(bake), Some(path)) = (&texture, &texture_path) {
-            let c = &bake.counts;
-            eprintln!(
-                "obscura: texture {} ({}×{}): {} texels baked ({} on island borders), {} \
-                 dilated, solve {:.3} s",
-                path.display(),
-                bake.texture.width(),
-                bake.texture.height(),
-                c.texels_inside + c.texels_edge,
-                c.texels_edge,
-                c.texels_dilated,
-                bake.stats.solve_seconds,
-            );
-        }
-        if args.output.is_none() && args.raw.is_none() && args.report.is_none() {
-            eprintln!("obscura: note: no output requested (use -o, --raw or --report)");
-        }
     }
     Ok(())
 }
 
+/// The summary lines on stderr.
+fn summarize(
+    args: &BakeArgs,
+    report: &Report,
+    texture: Option<(&obscura::texture::TextureBake, &Path)>,
+) {
+    eprintln!(
+        "obscura: {} — {} vertices, {} elements, {} {} (range {}), {} pairs, mean AO {:.4}, \
+         solve {:.3} s, total {:.3} s",
+        args.input.display(),
+        report.vertices,
+        report.elements,
+        report.method,
+        report.range_spec,
+        report
+            .range
+            .map_or("none".to_string(), |r| format!("{r:.6}")),
+        report.pairs_evaluated,
+        report.mean_accessibility,
+        report.seconds.solve,
+        report.seconds.total,
+    );
+    if let Some((bake, path)) = texture {
+        let c = &bake.counts;
+        eprintln!(
+            "obscura: texture {} ({}×{}): {} texels baked ({} on island borders), {} \
+             dilated, solve {:.3} s",
+            path.display(),
+            bake.texture.width(),
+            bake.texture.height(),
+            c.texels_inside + c.texels_edge,
+            c.texels_edge,
+            c.texels_dilated,
+            bake.stats.solve_seconds,
+        );
+    }
+    if args.output.is_none() && args.raw.is_none() && args.report.is_none() {
+        eprintln!("obscura: note: no output requested (use -o, --raw or --report)");
+    }
+}
+
+/// An output error as a failure: bad paths are the user's (exit 2), failed writes are not.
+fn output_failure(e: OutputError) -> Failure {
+    if e.is_usage() {
+        Failure::input(e.to_string())
+    } else {
+        Failure::runtime(e.to_string())
+    }
+}
+
 /// The bake options: the preset's choices, overridden by explicit flags.
 pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
-    use obscura::solver::{EmitterSide, Method, Range};
-    let unlimited = args.range == Range::Infinite;
-    let (method, passes, side, rays) = match args.preset.as_str() {
-        "paper" => (Method::Octree, 1, EmitterSide::Front, 64),
-        "balanced" => (Method::Rays, 1, EmitterSide::Front, 64),
-        // accurate: the RMSE of 256 rays; point-based gets it in 0.23–0.69x the time at a
-        // finite range, but is slower and a little less accurate at unlimited range
-        // (`obscura bench --visibility`, README).
-        "accurate" if unlimited => (Method::Rays, 1, EmitterSide::Front, 256),
-        "accurate" => (Method::PointBased, 1, EmitterSide::Front, 256),
-        // fast: measured best disk settings for the range (see the README's accuracy table).
-        _ if unlimited => (Method::Octree, 2, EmitterSide::Back, 64),
-        _ => (Method::Octree, 1, EmitterSide::Front, 64),
+    let preset = BakeOptions::from_preset(args.preset, args.range);
+    let mut options = match args.method {
+        Some(m) => preset.with_method(m),
+        None => preset,
     };
-    let method = args.method.unwrap_or(method);
-    BakeOptions {
-        method,
-        range: args.range,
-        leaf_size: args.leaf_size as usize,
-        hemisphere_test: !args.no_hemisphere_test,
-        grouping: if args.per_receiver {
-            Grouping::PerReceiver
-        } else {
-            args.group
-                .map_or(Grouping::default_for(method), Grouping::PerNode)
-        },
-        passes: args.passes.unwrap_or(passes),
-        combine: args.combine,
-        emitter_side: args.emitter_side.unwrap_or(side),
-        theta: args.theta,
-        kernel: obscura::solver::Kernel::Simd,
-        rays: args.rays.unwrap_or(rays),
-        splat: args.splat,
+    if args.per_receiver {
+        options.grouping = Grouping::PerReceiver;
+    } else if let Some(n) = args.group {
+        options.grouping = Grouping::PerNode(n);
     }
+    options.leaf_size = args.leaf_size as usize;
+    options.hemisphere_test = !args.no_hemisphere_test;
+    options.passes = args.passes.unwrap_or(options.passes);
+    options.combine = args.combine;
+    options.emitter_side = args.emitter_side.unwrap_or(options.emitter_side);
+    options.theta = args.theta;
+    options.rays = args.rays.unwrap_or(options.rays);
+    options.splat = args.splat;
+    options
 }
 
 /// Loads INPUT: a mesh file, or `synthetic:N` / `terrain:N` (generated scenes of about N
@@ -388,41 +298,6 @@ fn preserve_gltf(
     }
 }
 
-/// Applies `--flip-normals` and `--orientation`; returns the analysis and whether it flipped.
-fn fix_orientation(
-    mesh: &mut obscura::mesh::Mesh,
-    args: &BakeArgs,
-) -> (obscura::orientation::Orientation, bool) {
-    use obscura::orientation::{analyze, flip, Verdict};
-    if args.flip_normals {
-        flip(mesh);
-    }
-    let o = analyze(mesh);
-    let inward = o.verdict == Verdict::Inward;
-    match args.orientation.as_str() {
-        "auto" if inward => {
-            flip(mesh);
-            if !args.quiet {
-                eprintln!(
-                    "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); \
-                     flipped its normals (--orientation auto)",
-                    args.input.display()
-                );
-            }
-            (o, true)
-        }
-        "warn" if inward && !args.quiet => {
-            eprintln!(
-                "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
-                 its AO is baked from inside; use --flip-normals or --orientation auto",
-                args.input.display()
-            );
-            (o, args.flip_normals)
-        }
-        _ => (o, args.flip_normals),
-    }
-}
-
 /// Bakes the `--texture` over the mesh's UVs with the bake's own options.
 fn bake_texture(
     mesh: &obscura::mesh::Mesh,
@@ -477,8 +352,8 @@ fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
     }
 }
 
-/// Output paths must have a known extension and must not be the input.
-fn check_outputs(args: &BakeArgs) -> Result<(), Failure> {
+/// Output paths must have a known extension, must not be the input and must differ.
+fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure> {
     if let Some(o) = &args.output {
         match OutputFormat::from_path(o) {
             Some(
@@ -493,8 +368,7 @@ fn check_outputs(args: &BakeArgs) -> Result<(), Failure> {
             }
         }
     }
-    let texture = texture_path(args)?;
-    if let Some(t) = &texture {
+    if let Some(t) = texture {
         let png = t
             .extension()
             .and_then(|e| e.to_str())
@@ -506,42 +380,20 @@ fn check_outputs(args: &BakeArgs) -> Result<(), Failure> {
             )));
         }
     }
-    let outputs = [&args.output, &args.raw, &args.report, &texture];
-    for (i, p) in outputs.iter().enumerate() {
-        let Some(p) = p else { continue };
-        if same_file(p, &args.input) {
-            return Err(Failure::input(format!(
-                "{}: refusing to overwrite the input",
-                p.display()
-            )));
-        }
-        for q in outputs.iter().skip(i + 1).filter_map(|q| q.as_ref()) {
-            if p == q || same_file(p, q) {
-                return Err(Failure::input(format!(
-                    "{}: given for two outputs",
-                    p.display()
-                )));
-            }
-        }
-    }
+    let outputs = [&args.output, &args.raw, &args.report];
+    let outputs: Vec<&Path> = outputs
+        .into_iter()
+        .filter_map(|p| p.as_deref())
+        .chain(texture)
+        .collect();
+    Transaction::begin(&args.input, &outputs).map_err(output_failure)?;
     Ok(())
-}
-
-/// True if both paths name the same existing file (or are textually the same path).
-fn same_file(a: &Path, b: &Path) -> bool {
-    if a == b {
-        return true;
-    }
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
 }
 
 /// Flags given that the chosen method does not use (said, not refused: a preset or a script
 /// may pass them for every method).
 fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
-    use obscura::solver::Method;
+    use obscura::bake::Method;
     let m = options.method;
     let visibility = matches!(m, Method::Rays | Method::PointBased);
     let mut notes = Vec::new();
@@ -576,9 +428,23 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
     notes
 }
 
-fn warn_about_load(info: &obscura::mesh::LoadInfo, args: &BakeArgs) {
+fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &BakeArgs) {
     if args.quiet {
         return;
+    }
+    if oriented.auto_flipped {
+        eprintln!(
+            "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); \
+             flipped its normals (--orientation auto)",
+            args.input.display()
+        );
+    }
+    if oriented.warn_inside_out {
+        eprintln!(
+            "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
+             its AO is baked from inside; use --flip-normals or --orientation auto",
+            args.input.display()
+        );
     }
     if info.dropped_degenerate_triangles > 0 {
         eprintln!(

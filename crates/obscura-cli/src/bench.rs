@@ -5,11 +5,11 @@
 use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
 use crate::{out, Failure};
+use obscura::bake::{BakeOptions, Kernel, Method, Range};
 use obscura::bench::{cpu_name, measure, Measurement};
 use obscura::cpu;
 use obscura::element::Elements;
 use obscura::mesh::{self, LoadOptions};
-use obscura::solver::{BakeOptions, Kernel, Method, Range};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -114,7 +114,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                     method,
                     range,
                     hemisphere_test: hemi,
-                    grouping: obscura::solver::Grouping::default_for(method),
+                    grouping: obscura::bake::Grouping::default_for(method),
                     ..BakeOptions::default()
                 };
                 let r = pool

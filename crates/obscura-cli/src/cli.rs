@@ -3,7 +3,8 @@
 //! contract with scripts and graders: extend, never rename or drop.
 
 use clap::{Args, Parser, Subcommand};
-use obscura::solver::Range;
+use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range};
+use obscura::orientation::Policy;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -165,8 +166,14 @@ pub struct BakeArgs {
     /// `point-based` (per vertex, the triangle hierarchy drawn into a 256-direction buffer:
     /// visibility-correct like rays, far geometry as disks, see --splat).
     /// Default: from --preset (octree for `paper` and `fast`).
-    #[arg(long, value_name = "METHOD")]
-    pub method: Option<obscura::solver::Method>,
+    #[arg(
+        long,
+        value_name = "METHOD",
+        value_enum,
+        ignore_case = true,
+        hide_possible_values = true
+    )]
+    pub method: Option<Method>,
 
     /// Settings chosen by measurement against the ray-traced reference (README, accuracy
     /// table): `fast` (default: the paper's octree; at unlimited range Bunnell's back-face
@@ -175,8 +182,8 @@ pub struct BakeArgs {
     /// vertex: ~8x lower RMSE than the disk methods), `accurate` (the RMSE of 256 rays:
     /// point-based at a finite range, where it is faster, rays 256 at `inf`). Explicit
     /// --method, --passes, --emitter-side and --rays override it.
-    #[arg(long, default_value = "fast", value_parser = ["fast", "paper", "balanced", "accurate"])]
-    pub preset: String,
+    #[arg(long, default_value = "fast", value_enum, hide_possible_values = true)]
+    pub preset: Preset,
 
     /// Occlusion range: emitters farther than this do not occlude. `inf` (no cutoff), `L/12` or
     /// `0.0833L` (a fraction of L, the bounding-box diagonal), or a distance in mesh units.
@@ -233,14 +240,26 @@ pub struct BakeArgs {
     pub passes: Option<u32>,
 
     /// With --passes ≥ 2, the result: `mean` of the last two passes, or the `last` pass.
-    #[arg(long, default_value = "mean", value_name = "HOW", value_parser = parse_combine)]
-    pub combine: obscura::solver::PassCombine,
+    #[arg(
+        long,
+        default_value = "mean",
+        value_name = "HOW",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub combine: PassCombine,
 
     /// Which face of an emitter disk shadows: `front` (eq. 1 as written), `back` (Bunnell's
     /// shader) or `both`.
     /// Default: from --preset (`front`, or `back` with `fast` at unlimited range).
-    #[arg(long, value_name = "SIDE")]
-    pub emitter_side: Option<obscura::solver::EmitterSide>,
+    #[arg(
+        long,
+        value_name = "SIDE",
+        value_enum,
+        ignore_case = true,
+        hide_possible_values = true
+    )]
+    pub emitter_side: Option<EmitterSide>,
 
     /// Reverse every face's winding before baking (for meshes whose normals point inwards).
     #[arg(long)]
@@ -248,8 +267,14 @@ pub struct BakeArgs {
 
     /// Inside-out meshes: `warn` (say so and suggest --flip-normals), `auto` (flip when the
     /// evidence is clear: a closed, consistently wound mesh with negative volume) or `keep`.
-    #[arg(long, default_value = "warn", value_name = "MODE", value_parser = ["warn", "auto", "keep"])]
-    pub orientation: String,
+    #[arg(
+        long,
+        default_value = "warn",
+        value_name = "MODE",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub orientation: Policy,
 
     /// Refuse meshes with more vertices than this (protects against huge or hostile files).
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
@@ -322,14 +347,6 @@ pub struct BenchArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<u32>,
-}
-
-fn parse_combine(s: &str) -> Result<obscura::solver::PassCombine, String> {
-    match s {
-        "mean" => Ok(obscura::solver::PassCombine::MeanOfLastTwo),
-        "last" => Ok(obscura::solver::PassCombine::Last),
-        _ => Err(format!("unknown value {s:?} (expected mean or last)")),
-    }
 }
 
 fn parse_range(s: &str) -> Result<Range, String> {

@@ -4,9 +4,9 @@ use crate::bake::thread_pool;
 use crate::cli::{DemoArgs, RenderArgs};
 use crate::progress::Bar;
 use crate::Failure;
+use obscura::bake::{self, BakeOptions};
 use obscura::mesh::{self, LoadOptions};
 use obscura::render::{self as draw, Camera, RenderOptions, Shading};
-use obscura::solver::{self, BakeOptions};
 use std::time::Instant;
 
 pub fn run(args: DemoArgs) -> Result<(), Failure> {
@@ -18,7 +18,7 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
     let options = BakeOptions::default();
     let bar = Bar::new("demo", args.quiet);
     let result = pool
-        .install(|| solver::bake_with_progress(&scene, &options, &|d, n| bar.update(d, n)))
+        .install(|| bake::bake_with_progress(&scene, &options, &|d, n| bar.update(d, n)))
         .map_err(|e| Failure::runtime(format!("demo scene: {e}")))?;
     bar.finish();
     let ao = &result.accessibility;

@@ -3,10 +3,10 @@
 use crate::bake::thread_pool;
 use crate::cli::PaperArgs;
 use crate::{out, Failure};
+use obscura::bake::Grouping;
 use obscura::element::Elements;
 use obscura::mesh::{self, LoadOptions, Mesh};
 use obscura::paper::{markdown, reproduce, TableRow};
-use obscura::solver::Grouping;
 use std::io::Write;
 use std::path::Path;
 

@@ -8,9 +8,9 @@
 use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
 use crate::{out, Failure};
+use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
 use obscura::compare::compare;
 use obscura::mesh::{self, LoadOptions};
-use obscura::solver::{bake, BakeOptions, Grouping, Method, Range};
 use serde_json::json;
 
 const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];

@@ -13,8 +13,8 @@ use crate::accuracy::{load_reference, load_shared_mesh, reference_dir, MESHES};
 use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
 use crate::{out, Failure};
+use obscura::bake::{bake, BakeOptions, Method, Range};
 use obscura::compare::compare;
-use obscura::solver::{bake, BakeOptions, Method, Range};
 use serde_json::json;
 
 const RAYS: [u32; 3] = [64, 128, 256];

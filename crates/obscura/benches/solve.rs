@@ -5,10 +5,10 @@
 //! table with counts, `obscura bench --visibility` the visibility-correct ones on every mesh.)
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use obscura::bake::{bake, bake_elements, BakeOptions, Method, Range};
 use obscura::element::Elements;
 use obscura::mesh::Mesh;
 use obscura::mesh::{load, LoadOptions};
-use obscura::solver::{bake, bake_elements, BakeOptions, Method, Range};
 use std::path::PathBuf;
 
 fn elements(name: &str) -> Elements {

@@ -3,9 +3,9 @@
 //! the process and of one phase of it (issue 5: bytes per element for the solve). Used by
 //! `obscura bench`, `obscura bake` and `obscura paper`.
 
+use crate::bake::{bake_elements, BakeError, BakeOptions};
 use crate::element::Elements;
 use crate::octree::traverse::TraversalStats;
-use crate::solver::{bake_elements, BakeError, BakeOptions};
 
 /// One measured configuration.
 #[derive(Clone, Debug, serde::Serialize)]

@@ -91,3 +91,36 @@ impl Level {
 pub fn simd_level() -> &'static str {
     Level::best().name()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn best_level_is_the_fastest_available_and_names_it() {
+        let available = Level::available();
+        assert_eq!(available.first(), Some(&Level::Scalar));
+        assert_eq!(Some(&Level::best()), available.last());
+        assert_eq!(simd_level(), Level::best().name());
+        #[cfg(target_arch = "x86_64")]
+        {
+            assert!(
+                available.contains(&Level::Sse2),
+                "SSE2 is x86_64's baseline"
+            );
+            if is_x86_feature_detected!("avx512f") {
+                assert_eq!(simd_level(), "avx512");
+            } else if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                assert_eq!(simd_level(), "avx2+fma");
+            }
+        }
+        #[cfg(target_arch = "aarch64")]
+        assert_eq!(simd_level(), "neon");
+    }
+
+    #[test]
+    fn level_names_are_the_documented_ones() {
+        let names: Vec<_> = Level::ALL.iter().map(|l| l.name()).collect();
+        assert_eq!(names, ["scalar", "sse2", "neon", "avx2+fma", "avx512"]);
+    }
+}

@@ -18,8 +18,8 @@
 //! Every part is wound so that `cross(b − a, c − a)` points out of the solid (up for the plane).
 //! The scene is y-up; about 31 k vertices.
 
+use crate::math::{add, cross, dot, length, normalize, scale, sub, V3};
 use crate::mesh::Mesh;
-use crate::render::vector::{add, cross, dot, length, normalize, scale, sub, V3};
 use crate::render::Camera;
 use std::f64::consts::TAU;
 

@@ -14,6 +14,7 @@
 //! under this change (A/r² is dimensionless), so results do not depend on the mesh's scale, and
 //! meshes at 1e30 or 1e-30 scale compute as well as at 1.
 
+use crate::math::{cross, diagonal_length, length as norm, sub};
 use crate::mesh::Mesh;
 
 /// Surface elements as structure-of-arrays, in the normalized frame.
@@ -333,32 +334,6 @@ impl Elements {
         }
         Ok(())
     }
-}
-
-/// Length of the diagonal of the box `lo..hi`, without overflow for huge coordinates.
-pub fn diagonal_length(lo: [f64; 3], hi: [f64; 3]) -> f64 {
-    let d = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    let m = d[0].abs().max(d[1].abs()).max(d[2].abs());
-    if m == 0.0 || !m.is_finite() {
-        return m;
-    }
-    m * ((d[0] / m).powi(2) + (d[1] / m).powi(2) + (d[2] / m).powi(2)).sqrt()
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 //! [`solver`] → per-vertex values → [`output`].
 //!
 //! ```
-//! use obscura::{mesh::Mesh, solver::{bake, BakeOptions}};
+//! use obscura::{bake, mesh::Mesh, BakeOptions};
 //! // A unit square: nothing occludes anything, every vertex is fully open.
 //! let mesh = Mesh::from_polygons(
 //!     vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
@@ -21,12 +21,14 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
+pub mod bake;
 pub mod bench;
 pub mod bvh;
 pub mod compare;
 pub mod cpu;
 pub mod demo;
 pub mod element;
+pub mod math;
 pub mod mesh;
 pub mod octree;
 pub mod orientation;
@@ -35,9 +37,18 @@ pub mod paper;
 pub mod pointbased;
 pub mod rays;
 pub mod render;
+pub mod report;
 pub mod sampling;
 pub mod solver;
 pub mod synthetic;
 #[cfg(test)]
 mod test_scenes;
 pub mod texture;
+
+pub use bake::{
+    bake, bake_with_progress, BakeError, BakeOptions, BakeResult, Method, Preset, Range,
+};
+
+/// Progress callback: `(done, total)` in units of work (receiver evaluations); called from
+/// worker threads, so it must be cheap and `Sync`.
+pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);

@@ -13,6 +13,7 @@
 //! triangulated surface) rather than in a hash map, which took about 150 bytes per vertex
 //! (0.58 GB at 4M vertices) and was the peak of a whole `obscura bake` at L/12.
 
+use crate::math::{cross, length, sub};
 use crate::mesh::Mesh;
 
 /// What the evidence says.
@@ -41,7 +42,7 @@ pub struct Orientation {
 /// Inspects the winding of `mesh` (see the module docs for the rule).
 pub fn analyze(mesh: &Mesh) -> Orientation {
     let (lo, hi) = mesh.bounds();
-    let l = crate::element::diagonal_length(lo, hi);
+    let l = crate::math::diagonal_length(lo, hi);
     let c = [
         0.5 * (lo[0] + hi[0]),
         0.5 * (lo[1] + hi[1]),
@@ -66,13 +67,13 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
     let mut total_area = 0.0f64;
     for t in &mesh.triangles {
         let (a, b, cc) = (p(t[0]), p(t[1]), p(t[2]));
-        let cr = crate::element::cross(b, cc);
+        let cr = cross(b, cc);
         volume += (a[0] * cr[0] + a[1] * cr[1] + a[2] * cr[2]) / 6.0;
-        let n = crate::element::cross(crate::element::sub(b, a), crate::element::sub(cc, a));
+        let n = cross(sub(b, a), sub(cc, a));
         for k in 0..3 {
             vector_area[k] += n[k];
         }
-        total_area += crate::element::norm(n);
+        total_area += length(n);
     }
     let edges = edge_counts(&mesh.triangles);
     let total = edges.edges.max(1) as f64;
@@ -80,7 +81,7 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
     let inconsistent = edges.inconsistent as f64 / total;
     // An open surface's volume depends on the origin (by the vector area); a sliver of volume
     // is no evidence either way.
-    let openness = crate::element::norm(vector_area) / total_area.max(f64::MIN_POSITIVE);
+    let openness = length(vector_area) / total_area.max(f64::MIN_POSITIVE);
     let verdict =
         if boundary > 0.05 || inconsistent > 0.01 || openness > 0.05 || volume.abs() < 1e-6 {
             Verdict::Unclear
@@ -143,6 +144,54 @@ fn edge_counts(triangles: &[[u32; 3]]) -> EdgeCounts {
         counts.inconsistent += usize::from(nf >= 2 || nb >= 2);
     }
     counts
+}
+
+/// What to do with a mesh whose winding looks inside-out ([`Verdict::Inward`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Policy {
+    /// Say so (the caller warns) and bake it as it is.
+    #[default]
+    Warn,
+    /// Flip it when the evidence is clear (a closed, consistently wound mesh with negative
+    /// volume; see the module docs).
+    Auto,
+    /// Bake it as it is and say nothing.
+    Keep,
+}
+
+/// What [`orient`] found and did.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Oriented {
+    /// The analysis of the mesh as baked (after an explicit flip, before an automatic one).
+    pub analysis: Orientation,
+    /// Whether the mesh was flipped, explicitly or by [`Policy::Auto`].
+    pub flipped: bool,
+    /// Whether [`Policy::Auto`] flipped it because it looked inside-out.
+    pub auto_flipped: bool,
+    /// Whether the mesh looks inside-out and was left so under [`Policy::Warn`].
+    pub warn_inside_out: bool,
+}
+
+/// Applies an explicit flip (`flip_normals`, e.g. `--flip-normals`), analyses the result and
+/// applies `policy` to it.
+pub fn orient(mesh: &mut Mesh, flip_normals: bool, policy: Policy) -> Oriented {
+    if flip_normals {
+        flip(mesh);
+    }
+    let analysis = analyze(mesh);
+    let inward = analysis.verdict == Verdict::Inward;
+    let auto_flipped = inward && policy == Policy::Auto;
+    if auto_flipped {
+        flip(mesh);
+    }
+    Oriented {
+        analysis,
+        flipped: flip_normals || auto_flipped,
+        auto_flipped,
+        warn_inside_out: inward && policy == Policy::Warn,
+    }
 }
 
 /// Reverses the winding of every face and triangle (so every normal flips).

@@ -6,9 +6,9 @@
 //! The paper's numbers (Pentium 4, 2.8 GHz, per-receiver traversal) are kept here as data so the
 //! table can put them beside ours with the speed-up ratios of both.
 
+use crate::bake::{BakeError, BakeOptions, Grouping, Method, Range};
 use crate::bench::{measure, Measurement};
 use crate::element::Elements;
-use crate::solver::{BakeError, BakeOptions, Grouping, Method, Range};
 
 /// One row of the paper's tables.
 #[derive(Clone, Copy, Debug, serde::Serialize)]

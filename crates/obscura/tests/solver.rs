@@ -3,9 +3,9 @@
 mod common;
 
 use common::*;
+use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
 use obscura::element::Elements;
 use obscura::octree::Octree;
-use obscura::solver::{bake, BakeOptions, Grouping, Method, Range};
 
 fn opts(method: Method, range: Range, hemisphere_test: bool) -> BakeOptions {
     BakeOptions {
@@ -187,7 +187,7 @@ fn vertices_without_elements_are_nan_and_keep_their_place() {
 
 #[test]
 fn passes_and_emitter_sides_equal_brute_force() {
-    use obscura::solver::{EmitterSide, PassCombine};
+    use obscura::bake::{EmitterSide, PassCombine};
     let mesh = random_soup(300, 11);
     for side in [EmitterSide::Front, EmitterSide::Back, EmitterSide::Both] {
         for (passes, combine) in [
@@ -222,7 +222,7 @@ fn passes_and_emitter_sides_equal_brute_force() {
 /// back convention neither does (each sees the other's front); `both` equals `front` here.
 #[test]
 fn emitter_side_conventions_on_facing_squares() {
-    use obscura::solver::EmitterSide;
+    use obscura::bake::EmitterSide;
     let mut top = grid(6, 1.0);
     for p in &mut top.positions {
         p[2] = 0.5;
@@ -265,7 +265,7 @@ fn emitter_side_conventions_on_facing_squares() {
 /// A second pass weights each emitter by its first-pass accessibility, so it can only lighten.
 #[test]
 fn a_second_pass_lightens() {
-    use obscura::solver::PassCombine;
+    use obscura::bake::PassCombine;
     let mesh = shared_mesh("suzanne");
     let one = bake(&mesh, &opts(Method::Octree, Range::Infinite, true))
         .unwrap()
@@ -392,7 +392,7 @@ fn hierarchy_never_opens_an_element_twice() {
 /// with several passes.
 #[test]
 fn receivers_at_the_vertices_equal_the_vertex_bake() {
-    use obscura::solver::bake_receivers;
+    use obscura::bake::bake_receivers;
     let mesh = shared_mesh("suzanne");
     let e = Elements::from_mesh(&mesh);
     let points: Vec<[f64; 3]> = e

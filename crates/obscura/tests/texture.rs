@@ -5,8 +5,8 @@
 mod common;
 
 use common::shared_mesh;
+use obscura::bake::{bake, BakeOptions};
 use obscura::output::gltf::{self, Container, GltfOptions};
-use obscura::solver::{bake, BakeOptions};
 use obscura::texture::{bake_texture, uv_triangles, PngDepth, Texel, TextureOptions};
 use std::collections::HashSet;
 
@@ -66,7 +66,7 @@ fn spot_texture_agrees_with_the_vertex_bake_at_the_vertices() {
 /// little.
 #[test]
 fn spot_texture_agrees_with_the_vertex_bake_for_rays_and_point_based() {
-    use obscura::solver::Method;
+    use obscura::bake::Method;
     for method in [Method::PointBased, Method::Rays] {
         let o = BakeOptions {
             method,

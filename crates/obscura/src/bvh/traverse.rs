@@ -19,6 +19,7 @@
 
 use super::build::MAX_DEPTH;
 use super::{Bvh, Triangle, TriangleBlock, WideNode, BLOCK, EMPTY, WIDTH};
+use crate::math::{cross, dot, sub};
 
 /// A ray segment: `origin + t·dir` for `0 ≤ t ≤ tmax` (`tmax` may be infinite). `dir` need not
 /// be unit length; `t` is then in units of `|dir|`.
@@ -608,25 +609,6 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
         a[0] + ab[0] * v + ac[0] * w,
         a[1] + ab[1] * v + ac[1] * w,
         a[2] + ab[2] * v + ac[2] * w,
-    ]
-}
-
-#[inline(always)]
-fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline(always)]
-fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline(always)]
-fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
     ]
 }
 

@@ -1,5 +1,5 @@
-//! Writing results: per-vertex AO as PLY, OBJ, glTF/GLB ([`gltf`]) or raw f32, and the JSON
-//! report.
+//! Writing results: per-vertex AO as PLY, OBJ, glTF/GLB ([`gltf`]) or raw f32 (the JSON report
+//! is [`crate::report`]).
 //!
 //! Every file is written atomically: into a temporary file in the target's folder, flushed and
 //! fsynced, then renamed over the target. A failed write leaves no file behind, and a reader
@@ -9,44 +9,15 @@
 //! is written as NaN in raw and `ao` outputs, and as gray 255 (open) in vertex colours.
 
 pub mod gltf;
-pub mod report;
+mod io;
+mod values;
+
+pub use self::io::{write_atomic, OutputError, Transaction};
+pub use values::gray;
 
 use crate::mesh::Mesh;
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
-use std::path::{Path, PathBuf};
-
-/// Writes `path` atomically: `write` fills a buffered temporary file in the same folder, which
-/// is fsynced and renamed over `path` only if everything succeeded.
-pub fn write_atomic<F>(path: &Path, write: F) -> io::Result<()>
-where
-    F: FnOnce(&mut BufWriter<File>) -> io::Result<()>,
-{
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
-    })?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    let result = (|| {
-        let file = File::create(&tmp)?;
-        let mut w = BufWriter::new(file);
-        write(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+use std::io::Write;
+use std::path::Path;
 
 /// The output formats, by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,17 +45,8 @@ impl OutputFormat {
     }
 }
 
-/// The 8-bit gray of an accessibility value (NaN → 255, fully open).
-pub fn gray(a: f32) -> u8 {
-    if a.is_nan() {
-        255
-    } else {
-        (a.clamp(0.0, 1.0) * 255.0).round() as u8
-    }
-}
-
 /// Raw output: one little-endian f32 per input vertex.
-pub fn write_raw(w: &mut impl Write, values: &[f32]) -> io::Result<()> {
+pub fn write_raw(w: &mut impl Write, values: &[f32]) -> std::io::Result<()> {
     for v in values {
         w.write_all(&v.to_le_bytes())?;
     }
@@ -93,7 +55,7 @@ pub fn write_raw(w: &mut impl Write, values: &[f32]) -> io::Result<()> {
 
 /// Binary little-endian PLY with the original vertices and faces, `uchar red, green, blue` (gray
 /// AO) and `float ao` per vertex. Corner counts are `uchar` unless a face has more than 255.
-pub fn write_ply(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
+pub fn write_ply(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
     debug_assert_eq!(values.len(), mesh.positions.len());
     let faces = mesh.face_count();
     // The common `uchar` corner count, unless a face has more than 255 corners.
@@ -130,7 +92,7 @@ pub fn write_ply(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<
 }
 
 /// OBJ with `v x y z r g b` (gray AO in [0, 1]) and the original faces.
-pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
+pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
     writeln!(
         w,
         "# ambient occlusion by obscura: vertex colour = accessibility (1 = open)"
@@ -151,10 +113,10 @@ pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> io::Result<
 
 /// Writes `values` for `mesh` to `path` in the format its extension names (glTF with
 /// per-vertex AO only; for a texture see [`gltf::write_file`]).
-pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> io::Result<()> {
+pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
     let format = OutputFormat::from_path(path).ok_or_else(|| {
-        io::Error::new(
-            io::ErrorKind::InvalidInput,
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
             "unknown output extension (expected .ply, .obj, .glb, .gltf or .f32)",
         )
     })?;
@@ -178,11 +140,11 @@ pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> io::Result<(
 }
 
 /// Reads a raw f32 file (as written by [`write_raw`]).
-pub fn read_raw(path: &Path) -> io::Result<Vec<f32>> {
+pub fn read_raw(path: &Path) -> std::io::Result<Vec<f32>> {
     let bytes = std::fs::read(path)?;
     if bytes.len() % 4 != 0 {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidData,
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
             format!(
                 "{}: size {} is not a multiple of 4",
                 path.display(),
@@ -199,10 +161,10 @@ pub fn read_raw(path: &Path) -> io::Result<Vec<f32>> {
 /// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property),
 /// `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO` attribute; this includes
 /// the vertex copies at UV seams after the input's vertices) outputs.
-pub fn read_values(path: &Path) -> io::Result<Vec<f32>> {
+pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
     let bad = |m: String| {
-        io::Error::new(
-            io::ErrorKind::InvalidData,
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
             format!("{}: {m}", path.display()),
         )
     };
@@ -309,7 +271,7 @@ mod tests {
         let path = dir.path().join("out.f32");
         let r = write_atomic(&path, |w| {
             w.write_all(b"partial")?;
-            Err(io::Error::other("boom"))
+            Err(std::io::Error::other("boom"))
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);

@@ -24,6 +24,7 @@
 // `!(x > 0.0)` on purpose throughout: NaN takes the early-out branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use crate::math::{cross, dot, sub};
 use crate::sampling::frame;
 
 /// Directions per chunk (one 16-lane vector).
@@ -204,27 +205,6 @@ impl Lanes for Avx512 {
     }
 }
 
-/// `a·b`, summed left to right (the walk and the buffer share it, so their roundings agree).
-#[inline(always)]
-pub(super) fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// `a − b`.
-#[inline(always)]
-pub(super) fn sub3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline(always)]
-fn cross3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 /// A cone of directions: unit centre, cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]
 pub struct Cap {
@@ -301,7 +281,7 @@ impl MicroBuffer {
             let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
             let c = c.map(|v| (v / l) as f32);
             let cos = (0..LANES)
-                .map(|j| dot3(c, [d[0][j], d[1][j], d[2][j]]))
+                .map(|j| dot(c, [d[0][j], d[1][j], d[2][j]]))
                 .fold(1.0f32, f32::min)
                 - CAP_SLACK;
             let cos = cos.max(-1.0);
@@ -347,13 +327,13 @@ impl MicroBuffer {
     #[inline(always)]
     pub fn add_partial(&mut self, w: [f32; 3], amount: f32) {
         let [t, b, n] = self.frame;
-        let z = dot3(n, w);
+        let z = dot(n, w);
         if !(z > 0.0) {
             return;
         }
         // The inverse of Malley's polar map: u₀ = sin²θ, u₁ = φ / 2π.
         let u0 = (1.0 - z * z).clamp(0.0, 1.0);
-        let u1 = atan2_turns(dot3(b, w), dot3(t, w));
+        let u1 = atan2_turns(dot(b, w), dot(t, w));
         let a = ((u0 * 16.0) as usize).min(15);
         let c = ((u1 * 16.0) as usize).min(15);
         let p = self.pixel[16 * a + c] as usize;
@@ -435,8 +415,8 @@ impl MicroBuffer {
         tmax: f32,
         cap: &Cap,
     ) {
-        let (mut e0, mut e1, mut e2) = (cross3(b, c), cross3(c, a), cross3(a, b));
-        let s = dot3(a, e0);
+        let (mut e0, mut e1, mut e2) = (cross(b, c), cross(c, a), cross(a, b));
+        let s = dot(a, e0);
         if !(s != 0.0) {
             return;
         }
@@ -445,9 +425,9 @@ impl MicroBuffer {
             e1 = e1.map(|x| -x);
             e2 = e2.map(|x| -x);
         }
-        let limited = tmax.is_finite() && dot3(a, a).max(dot3(b, b)).max(dot3(c, c)) > tmax * tmax;
-        let nrm = cross3(sub3(b, a), sub3(c, a));
-        let an = dot3(a, nrm).abs();
+        let limited = tmax.is_finite() && dot(a, a).max(dot(b, b)).max(dot(c, c)) > tmax * tmax;
+        let nrm = cross(sub(b, a), sub(c, a));
+        let an = dot(a, nrm).abs();
         let mut chunks = self.chunks_meeting::<I>(cap);
         while chunks != 0 {
             let k = chunks.trailing_zeros() as usize;
@@ -509,11 +489,11 @@ fn atan2_turns(y: f32, x: f32) -> f32 {
 pub fn triangle_cap(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<Cap> {
     let g: [f32; 3] = std::array::from_fn(|i| (a[i] + b[i] + c[i]) * (1.0 / 3.0));
     let d2 = |p: [f32; 3]| {
-        let v = sub3(p, g);
-        dot3(v, v)
+        let v = sub(p, g);
+        dot(v, v)
     };
     let r = d2(a).max(d2(b)).max(d2(c)).sqrt() * (1.0 + 1e-5) + 1e-7;
-    let dist = dot3(g, g).sqrt();
+    let dist = dot(g, g).sqrt();
     (dist > r).then(|| Cap::of_ball(g, dist, r))
 }
 
@@ -563,7 +543,7 @@ mod tests {
             for k in 0..CHUNKS {
                 let c = [buf.cap[0][k], buf.cap[1][k], buf.cap[2][k]];
                 for j in 0..LANES {
-                    assert!(dot3(c, buf.direction(k, j)) >= buf.cap_cos[k]);
+                    assert!(dot(c, buf.direction(k, j)) >= buf.cap_cos[k]);
                 }
                 // Compact: no chunk spans more than a quarter turn.
                 assert!(buf.cap_cos[k] > 0.0, "chunk {k}: {}", buf.cap_cos[k]);
@@ -582,11 +562,11 @@ mod tests {
                 // Möller–Trumbore in f64.
                 let e1 = [0, 1, 2].map(|i| b[i] - a[i]);
                 let e2 = [0, 1, 2].map(|i| c[i] - a[i]);
-                let p = crate::element::cross(d, e2);
+                let p = cross(d, e2);
                 let det = e1[0] * p[0] + e1[1] * p[1] + e1[2] * p[2];
                 let s = [0, 1, 2].map(|i| -a[i]);
                 let u = (s[0] * p[0] + s[1] * p[1] + s[2] * p[2]) / det;
-                let q = crate::element::cross(s, e1);
+                let q = cross(s, e1);
                 let v = (d[0] * q[0] + d[1] * q[1] + d[2] * q[2]) / det;
                 let tt = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) / det;
                 out.push(u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0 && tt <= tmax);

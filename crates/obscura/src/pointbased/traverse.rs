@@ -51,10 +51,10 @@
 
 #[cfg(target_arch = "x86_64")]
 use super::buffer::Avx512;
-use super::buffer::{dot3 as dot, sub3 as sub};
 use super::buffer::{triangle_cap, Cap, Lanes, MicroBuffer, Portable, SAMPLES, WHOLE};
 use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
+use crate::math::{dot, sub};
 
 /// Ray origins sit this far along the normal (normalized frame), as in [`crate::rays`].
 pub use crate::sampling::OFFSET;

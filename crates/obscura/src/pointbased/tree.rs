@@ -77,8 +77,8 @@ impl Sums {
         let p = t.map(|v| v.map(|c| c as f64));
         let e1 = [0, 1, 2].map(|a| p[1][a] - p[0][a]);
         let e2 = [0, 1, 2].map(|a| p[2][a] - p[0][a]);
-        let c = crate::element::cross(e1, e2);
-        let len = crate::element::norm(c);
+        let c = crate::math::cross(e1, e2);
+        let len = crate::math::length(c);
         if !(len > 0.0 && len.is_finite()) {
             return Sums::default();
         }

@@ -14,7 +14,7 @@
 //! Every constructor sanitizes its input (zero or non-finite directions, an `up` parallel to the
 //! view direction, empty bounds, a bad aspect): the result is always a usable camera, never NaN.
 
-use super::vector::{add, cross, dot, is_finite, length, normalize, scale, sub, V3};
+use crate::math::{add, cross, dot, is_finite, length, normalize, scale, sub, V3};
 
 /// How view-space points map onto the image plane.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -32,7 +32,6 @@ pub mod image;
 pub mod overlay;
 pub mod raster;
 pub mod shade;
-pub(crate) mod vector;
 
 pub use camera::{Camera, Projection};
 pub use colormap::Colormap;

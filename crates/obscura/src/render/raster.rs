@@ -20,7 +20,7 @@
 //!   here panics or writes NaN.
 
 use super::camera::{Camera, View};
-use super::vector::{is_finite, V3};
+use crate::math::{is_finite, V3};
 
 /// The triangle id of a sample that no triangle covers.
 pub const NO_TRIANGLE: u32 = u32::MAX;

@@ -17,7 +17,7 @@
 
 use super::camera::View;
 use super::colormap::{Colormap, NAN_COLOR};
-use super::vector::{cross, dot, normalize, sub, V3};
+use crate::math::{cross, dot, normalize, sub, V3};
 use crate::texture::Texture;
 
 /// How a visible surface is coloured.

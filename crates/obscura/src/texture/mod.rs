@@ -6,7 +6,7 @@
 //!    triangle each texel samples the surface;
 //! 3. here: texel samples → surface points (barycentric on the 3D triangle) and normals
 //!    (barycentric mix of obscura's vertex normals, see [`crate::element`]; the face normal
-//!    where a vertex has none), evaluated as free receivers by [`solver::bake_receivers`] with
+//!    where a vertex has none), evaluated as free receivers by [`bake::bake_receivers`] with
 //!    the bake's own options (method, range, passes: the same sums as a vertex bake);
 //! 4. [`dilate`]: the values grown past the island borders (a "bake margin"), the texels that
 //!    remain empty set to the mean of the baked ones;
@@ -21,10 +21,11 @@
 pub mod dilate;
 pub mod raster;
 
+use crate::bake::{self, BakeError, BakeOptions, BakeStats};
 use crate::element::Elements;
 use crate::mesh::Mesh;
 use crate::output::write_atomic;
-use crate::solver::{self, BakeError, BakeOptions, BakeStats, Progress};
+use crate::Progress;
 use std::io;
 use std::path::Path;
 
@@ -336,7 +337,7 @@ pub enum TextureError {
     Bake(#[from] BakeError),
 }
 
-/// Receivers per call of [`solver::bake_receivers`]: bounds the working memory (≈ 100 bytes a
+/// Receivers per call of [`bake::bake_receivers`]: bounds the working memory (≈ 100 bytes a
 /// receiver) for large textures. Fixed, so results do not depend on anything but the inputs.
 const RECEIVER_CHUNK: usize = 1 << 22;
 
@@ -344,7 +345,7 @@ const RECEIVER_CHUNK: usize = 1 << 22;
 ///
 /// `bake` is used as for a vertex bake (method, range, passes, emitter side …): the emitters
 /// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
-/// receiver evaluations, as in [`solver::bake_receivers`]. Errors: no UVs, a bad size, or the
+/// receiver evaluations, as in [`bake::bake_receivers`]. Errors: no UVs, a bad size, or the
 /// bake's own errors (e.g. a mesh without elements).
 pub fn bake_texture(
     mesh: &Mesh,
@@ -381,10 +382,7 @@ pub fn bake_texture(
         let w = [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64];
         let p = t.vertices.map(|v| mesh.positions[v as usize]);
         let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
-        let face = crate::element::cross(
-            crate::element::sub(p[1], p[0]),
-            crate::element::sub(p[2], p[0]),
-        );
+        let face = crate::math::cross(crate::math::sub(p[1], p[0]), crate::math::sub(p[2], p[0]));
         let n = t.vertices.map(|v| {
             let n = normals[v as usize];
             if n == [0.0; 3] {
@@ -395,7 +393,7 @@ pub fn bake_texture(
         });
         let mut normal: [f64; 3] =
             std::array::from_fn(|a| w[0] * n[0][a] + w[1] * n[1][a] + w[2] * n[2][a]);
-        if crate::element::norm(normal) == 0.0 {
+        if crate::math::length(normal) == 0.0 {
             normal = face; // receivers_at normalizes; a zero normal sees nothing
         }
         (point, normal)
@@ -413,7 +411,7 @@ pub fn bake_texture(
         drop((points, normals));
         let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
         let (values, s) =
-            solver::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &|d, _| {
+            bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &|d, _| {
                 progress(done_before + d, total)
             })?;
         done_before += chunk_total;
@@ -474,7 +472,7 @@ pub fn bake_texture(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::{Method, Range};
+    use crate::bake::{Method, Range};
 
     /// A unit square in z = 0 with UVs equal to its (x, y), v flipped (so y up is v down).
     fn square_with_uvs() -> Mesh {
@@ -590,7 +588,7 @@ mod tests {
             .map(|x| [(x as f64 + 0.5) / 8.0, 1.0 - 4.5 / 8.0, 0.0])
             .collect();
         let r = e.receivers_at(&points, &[[0.0, 0.0, 1.0]; 8]);
-        let (free, _) = solver::bake_receivers(&e, &r, &o, &|_, _| {}).unwrap();
+        let (free, _) = bake::bake_receivers(&e, &r, &o, &|_, _| {}).unwrap();
         for x in 0..8 {
             let v = t.get(x, 4).unwrap();
             assert!(

@@ -1,0 +1,221 @@
+//! Baking: picks the method from [`BakeOptions`] and runs it — the disk sums of
+//! [`crate::solver`], the ray tracer of [`crate::rays`] or the micro-buffers of
+//! [`crate::pointbased`] — on a mesh's vertices or on free receiver points (texels).
+//!
+//! This is the crate's main entry point ([`bake`], [`bake_with_progress`]); everything below it
+//! (elements, structures, methods) depends only on what is below it in turn.
+
+mod options;
+
+pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
+pub use options::{BakeOptions, Method, Preset, Range};
+
+use crate::element::Elements;
+use crate::mesh::Mesh;
+use crate::octree::traverse::TraversalStats;
+use crate::solver::{self, DiskStats};
+use crate::Progress;
+use std::borrow::Cow;
+
+/// Why a bake could not run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BakeError {
+    #[error("the mesh has no surface elements (every triangle is degenerate)")]
+    NoElements,
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+}
+
+/// Timings and counts of a bake.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct BakeStats {
+    pub elements: usize,
+    /// The cutoff in mesh units, or `None` for no cutoff.
+    pub range: Option<f64>,
+    pub scene_length: f64,
+    #[serde(flatten)]
+    pub traversal: TraversalStats,
+    pub build_seconds: f64,
+    pub solve_seconds: f64,
+    /// Rays only: rays traced and vertices proven open without tracing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rays: Option<crate::rays::RayStats>,
+    /// Point-based only: nodes visited, culled and drawn, triangles drawn.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_based: Option<crate::pointbased::PointStats>,
+}
+
+/// Per-vertex accessibility (input order and count; NaN where a vertex has no element) and stats.
+#[derive(Clone, Debug)]
+pub struct BakeResult {
+    pub accessibility: Vec<f32>,
+    pub stats: BakeStats,
+}
+
+impl BakeStats {
+    /// The stats of a bake of `elements` with cutoff `range` (mesh units), before solving.
+    fn of(elements: &Elements, range: Option<f64>) -> BakeStats {
+        BakeStats {
+            elements: elements.len(),
+            range,
+            scene_length: elements.scale,
+            ..BakeStats::default()
+        }
+    }
+
+    fn with_disk(mut self, d: DiskStats) -> BakeStats {
+        self.traversal = d.traversal;
+        self.build_seconds = d.build_seconds;
+        self.solve_seconds = d.solve_seconds;
+        self
+    }
+}
+
+/// Bakes a mesh (see [`bake_with_progress`]).
+pub fn bake(mesh: &Mesh, options: &BakeOptions) -> Result<BakeResult, BakeError> {
+    bake_with_progress(mesh, options, &|_, _| {})
+}
+
+/// Builds the elements of `mesh` and bakes its vertices with the chosen method. Runs on the
+/// current rayon pool; `progress(done, total)` is called from worker threads.
+pub fn bake_with_progress(
+    mesh: &Mesh,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
+    let elements = Elements::from_mesh(mesh);
+    let range = checked(&elements, options)?;
+    let (accessibility, stats) = match options.method.sum() {
+        // They need the triangles, not only the elements: the vertices are their receivers.
+        None => {
+            let (values, stats) = visibility(mesh, &elements, &elements, options, range, progress);
+            (elements.scatter(&values), stats)
+        }
+        Some(sum) => {
+            let stats = BakeStats::of(&elements, range);
+            let (values, d) =
+                solver::solve(Cow::Owned(elements), &options.disk(sum, range), progress);
+            (values, stats.with_disk(d))
+        }
+    };
+    Ok(BakeResult {
+        accessibility,
+        stats,
+    })
+}
+
+/// Bakes prepared elements with a disk method; values come back in input-vertex order.
+pub fn bake_elements(
+    elements: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
+    let sum = disk_sum(options)?;
+    let range = checked(elements, options)?;
+    let (accessibility, d) =
+        solver::solve(Cow::Borrowed(elements), &options.disk(sum, range), progress);
+    Ok(BakeResult {
+        accessibility,
+        stats: BakeStats::of(elements, range).with_disk(d),
+    })
+}
+
+/// [`bake_receivers`] for every method: the ray-traced and point-based ones trace or draw the
+/// mesh's triangles from each receiver ([`crate::rays::bake_rays_at`],
+/// [`crate::pointbased::bake_point_based_at`]; one pass, as for vertices), the others go to
+/// [`bake_receivers`].
+pub fn bake_receivers_on_mesh(
+    mesh: &Mesh,
+    elements: &Elements,
+    receivers: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<(Vec<f32>, BakeStats), BakeError> {
+    if options.method.sum().is_some() {
+        return bake_receivers(elements, receivers, options, progress);
+    }
+    let range = checked(elements, options)?;
+    Ok(visibility(
+        mesh, elements, receivers, options, range, progress,
+    ))
+}
+
+/// Bakes arbitrary receiver points (e.g. texels) against the elements of a mesh with a disk
+/// method.
+///
+/// `receivers` must be in the same normalized frame as `elements` (use
+/// [`Elements::receivers_at`]); their `area` is ignored. With several passes, the elements
+/// themselves are baked for passes 1..N−1 and pass N weights each emitter by its accessibility
+/// from pass N−1, exactly as for vertices. Returns one value per receiver, in their order.
+pub fn bake_receivers(
+    elements: &Elements,
+    receivers: &Elements,
+    options: &BakeOptions,
+    progress: Progress<'_>,
+) -> Result<(Vec<f32>, BakeStats), BakeError> {
+    let sum = disk_sum(options)?;
+    let range = checked(elements, options)?;
+    let (values, d) =
+        solver::solve_receivers(elements, receivers, &options.disk(sum, range), progress);
+    Ok((values, BakeStats::of(elements, range).with_disk(d)))
+}
+
+/// The disk sum of a disk method; an error for the methods that need the mesh's triangles.
+fn disk_sum(options: &BakeOptions) -> Result<solver::Sum, BakeError> {
+    options.method.sum().ok_or_else(|| {
+        BakeError::InvalidOption(format!(
+            "the {} method needs the mesh's triangles: use bake() or bake_with_progress()",
+            options.method
+        ))
+    })
+}
+
+/// Validates the options against the elements; returns the cutoff in mesh units, checked
+/// positive and finite (`None` for no cutoff).
+fn checked(elements: &Elements, options: &BakeOptions) -> Result<Option<f64>, BakeError> {
+    options.validate()?;
+    if elements.is_empty() {
+        return Err(BakeError::NoElements);
+    }
+    match options.range.distance(elements.scale) {
+        Some(r) if !(r > 0.0 && r.is_finite()) => Err(BakeError::InvalidOption(format!(
+            "range {r} must be a positive distance"
+        ))),
+        r => Ok(r),
+    }
+}
+
+/// Rays or point-based for `receivers` (in the frame of `elements`), in receiver order.
+fn visibility(
+    mesh: &Mesh,
+    elements: &Elements,
+    receivers: &Elements,
+    options: &BakeOptions,
+    range: Option<f64>,
+    progress: Progress<'_>,
+) -> (Vec<f32>, BakeStats) {
+    let mut stats = BakeStats::of(elements, range);
+    let values = if options.method == Method::Rays {
+        let o = crate::rays::RayOptions {
+            rays: options.rays,
+            range,
+            ..crate::rays::RayOptions::default()
+        };
+        let (v, rs) = crate::rays::bake_rays_at(mesh, elements, receivers, &o, progress);
+        (stats.build_seconds, stats.solve_seconds) = (rs.build_seconds, rs.trace_seconds);
+        stats.rays = Some(rs);
+        v
+    } else {
+        let o = crate::pointbased::PointOptions {
+            range,
+            splat: options.splat,
+            ..crate::pointbased::PointOptions::default()
+        };
+        let (v, ps) =
+            crate::pointbased::bake_point_based_at(mesh, elements, receivers, &o, progress);
+        (stats.build_seconds, stats.solve_seconds) = (ps.build_seconds, ps.solve_seconds);
+        stats.point_based = Some(ps);
+        v
+    };
+    (values, stats)
+}

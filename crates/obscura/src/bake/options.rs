@@ -1,0 +1,425 @@
+//! What decides a bake: the method, the range, presets chosen by measurement, and every knob.
+
+use crate::solver::{DiskOptions, EmitterSide, Grouping, Kernel, PassCombine, Sum};
+use std::fmt;
+use std::str::FromStr;
+
+/// Which algorithm computes the sums.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// All pairs.
+    Brute,
+    /// The paper's octree with range and hemisphere tests.
+    Octree,
+    /// The octree with a representative disk in every node, used instead of opening the node
+    /// when it is small as seen from the receivers (see [`BakeOptions::theta`]): O(n log n)
+    /// at unlimited range, approximate.
+    Hierarchy,
+    /// Ray-traced: the fraction of cosine-weighted rays that hit nothing within the range
+    /// ([`crate::rays`]); visibility-correct, with sampling noise.
+    Rays,
+    /// Point-based: per receiver, the triangle hierarchy drawn into a 256-direction buffer
+    /// ([`crate::pointbased`]); visibility-correct, far geometry as disks (see
+    /// [`BakeOptions::splat`]).
+    #[serde(rename = "point-based")]
+    #[cfg_attr(feature = "clap", value(alias = "pointbased", alias = "point"))]
+    PointBased,
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "brute" => Ok(Method::Brute),
+            "octree" => Ok(Method::Octree),
+            "hierarchy" => Ok(Method::Hierarchy),
+            "rays" => Ok(Method::Rays),
+            "point-based" | "pointbased" | "point" => Ok(Method::PointBased),
+            _ => Err(format!(
+                "unknown method {s:?} (expected octree, brute, hierarchy, rays or point-based)"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Method::Brute => "brute",
+            Method::Octree => "octree",
+            Method::Hierarchy => "hierarchy",
+            Method::Rays => "rays",
+            Method::PointBased => "point-based",
+        })
+    }
+}
+
+/// The occlusion range: emitters farther than this from a receiver do not count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Range {
+    /// No cutoff.
+    Infinite,
+    /// A fraction of the scene length L (the paper's default is 1/12).
+    Relative(f64),
+    /// A distance in the mesh's units.
+    Absolute(f64),
+}
+
+impl Range {
+    /// The paper's range: L/12.
+    pub const PAPER: Range = Range::Relative(1.0 / 12.0);
+
+    /// The cutoff distance in mesh units for a scene of length `scene_length`, or `None`.
+    pub fn distance(&self, scene_length: f64) -> Option<f64> {
+        match *self {
+            Range::Infinite => None,
+            Range::Relative(f) => Some(f * scene_length),
+            Range::Absolute(d) => Some(d),
+        }
+    }
+}
+
+impl FromStr for Range {
+    type Err = String;
+    /// `inf` (or `none`), `L/12`, `0.0833L`, or a plain distance such as `2.5`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let t = s.trim();
+        let bad = || {
+            format!("bad range {s:?}: expected inf, L/<n> (e.g. L/12), <x>L (e.g. 0.1L) or a positive distance")
+        };
+        let positive = |v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(bad())
+            }
+        };
+        let lower = t.to_ascii_lowercase();
+        if lower == "inf" || lower == "infinite" || lower == "none" {
+            return Ok(Range::Infinite);
+        }
+        if let Some(rest) = t.strip_prefix("L/").or_else(|| t.strip_prefix("l/")) {
+            let n: f64 = rest.trim().parse().map_err(|_| bad())?;
+            return Ok(Range::Relative(1.0 / positive(n)?));
+        }
+        if let Some(rest) = t.strip_suffix('L').or_else(|| t.strip_suffix('l')) {
+            let f: f64 = rest.trim().parse().map_err(|_| bad())?;
+            return Ok(Range::Relative(positive(f)?));
+        }
+        let d: f64 = t.parse().map_err(|_| bad())?;
+        Ok(Range::Absolute(positive(d)?))
+    }
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Range::Infinite => f.write_str("inf"),
+            Range::Relative(x) => {
+                let inv = 1.0 / x;
+                if (inv - inv.round()).abs() < 1e-9 {
+                    write!(f, "L/{}", inv.round())
+                } else {
+                    write!(f, "{x}L")
+                }
+            }
+            Range::Absolute(d) => write!(f, "{d}"),
+        }
+    }
+}
+
+impl Method {
+    /// The disk sum this method runs, or `None` for the visibility-correct methods (rays,
+    /// point-based), which need the mesh's triangles.
+    pub fn sum(self) -> Option<Sum> {
+        match self {
+            Method::Brute => Some(Sum::Brute),
+            Method::Octree => Some(Sum::Octree),
+            Method::Hierarchy => Some(Sum::Hierarchy),
+            Method::Rays | Method::PointBased => None,
+        }
+    }
+}
+
+/// Settings chosen by measurement against the ray-traced reference (the README's accuracy
+/// table), so that users pick a goal rather than a dozen knobs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The paper's octree; at unlimited range Bunnell's back-face convention with 2 passes,
+    /// which cuts its RMSE 2.4x; at a finite range exactly the paper.
+    Fast,
+    /// The paper everywhere: the octree, front faces, 1 pass.
+    Paper,
+    /// Rays, 64 per vertex: several times lower RMSE than the disk methods.
+    Balanced,
+    /// The RMSE of 256 rays: point-based at a finite range, where it is faster; rays 256 at
+    /// unlimited range.
+    Accurate,
+}
+
+impl Preset {
+    /// Every preset.
+    pub const ALL: [Preset; 4] = [
+        Preset::Fast,
+        Preset::Paper,
+        Preset::Balanced,
+        Preset::Accurate,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Fast => "fast",
+            Preset::Paper => "paper",
+            Preset::Balanced => "balanced",
+            Preset::Accurate => "accurate",
+        }
+    }
+}
+
+impl fmt::Display for Preset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| {
+                format!("unknown preset {s:?} (expected fast, paper, balanced or accurate)")
+            })
+    }
+}
+
+/// Everything that decides a bake's result and cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeOptions {
+    pub method: Method,
+    pub range: Range,
+    /// Octree leaf capacity (the paper uses 10).
+    pub leaf_size: usize,
+    /// The paper's hemisphere test (eq. 2); it never changes results, only time.
+    pub hemisphere_test: bool,
+    pub grouping: Grouping,
+    /// Number of passes (1 = the paper; ≥ 2 = Bunnell's multi-pass correction).
+    pub passes: u32,
+    /// With ≥ 2 passes: what the result is.
+    pub combine: PassCombine,
+    /// Which face of an emitter shadows.
+    pub emitter_side: EmitterSide,
+    /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
+    /// distance from the receivers is replaced by its representative disk (0 = exact).
+    pub theta: f32,
+    /// Rays only: rays per vertex.
+    pub rays: u32,
+    /// Point-based only: a node of the triangle hierarchy whose box diagonal is below `splat`
+    /// × its distance from the receiver is drawn as one disk (0 = every triangle exactly).
+    pub splat: f32,
+    /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
+    /// and checks; results are bit-identical).
+    pub kernel: Kernel,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        BakeOptions {
+            method: Method::Octree,
+            range: Range::PAPER,
+            leaf_size: 10,
+            hemisphere_test: true,
+            grouping: Grouping::default_for(Method::Octree),
+            passes: 1,
+            combine: PassCombine::MeanOfLastTwo,
+            emitter_side: EmitterSide::Front,
+            theta: 0.4,
+            kernel: Kernel::Simd,
+            rays: 64,
+            splat: crate::pointbased::DEFAULT_SPLAT,
+        }
+    }
+}
+
+impl Grouping {
+    /// The measured default for a method: subtrees of up to 128 receivers for the exact
+    /// octree (nefertiti at L/12: 0.026 s against 0.039 s with 32), 256 for the hierarchy,
+    /// whose opening test is then made once for more receivers (5x faster than 32 at inf).
+    pub fn default_for(method: Method) -> Grouping {
+        Grouping::PerNode(if method == Method::Hierarchy {
+            256
+        } else {
+            128
+        })
+    }
+}
+
+impl BakeOptions {
+    /// The options of `preset` at `range` (see [`Preset`]); every other field at its default.
+    pub fn from_preset(preset: Preset, range: Range) -> BakeOptions {
+        let unlimited = range == Range::Infinite;
+        let (method, passes, emitter_side, rays) = match preset {
+            Preset::Paper => (Method::Octree, 1, EmitterSide::Front, 64),
+            Preset::Balanced => (Method::Rays, 1, EmitterSide::Front, 64),
+            // The RMSE of 256 rays; point-based gets it in 0.23–0.69x the time at a finite
+            // range, but is slower and a little less accurate at unlimited range.
+            Preset::Accurate if unlimited => (Method::Rays, 1, EmitterSide::Front, 256),
+            Preset::Accurate => (Method::PointBased, 1, EmitterSide::Front, 256),
+            // The measured best disk settings for the range.
+            Preset::Fast if unlimited => (Method::Octree, 2, EmitterSide::Back, 64),
+            Preset::Fast => (Method::Octree, 1, EmitterSide::Front, 64),
+        };
+        BakeOptions {
+            range,
+            passes,
+            emitter_side,
+            rays,
+            ..BakeOptions::default().with_method(method)
+        }
+    }
+
+    /// These options with another method, and that method's measured default grouping.
+    pub fn with_method(self, method: Method) -> BakeOptions {
+        BakeOptions {
+            method,
+            grouping: Grouping::default_for(method),
+            ..self
+        }
+    }
+
+    /// Checks the options the method uses (the others are ignored): leaf size, passes and θ for
+    /// the disk methods, at least one ray, a finite splat angle ≥ 0.
+    pub fn validate(&self) -> Result<(), super::BakeError> {
+        let bad = |m: &str| Err(super::BakeError::InvalidOption(m.into()));
+        match self.method {
+            Method::Rays if self.rays == 0 => bad("rays must be at least 1"),
+            Method::PointBased if !(self.splat >= 0.0 && self.splat.is_finite()) => {
+                bad("splat must be a finite number ≥ 0")
+            }
+            Method::Rays | Method::PointBased => Ok(()),
+            _ if self.leaf_size == 0 => bad("leaf size must be at least 1"),
+            _ if self.passes == 0 => bad("passes must be at least 1"),
+            _ if !(self.theta >= 0.0 && self.theta.is_finite()) => {
+                bad("theta must be a finite number ≥ 0")
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The disk-sum options for `sum`, with the cutoff `range` in mesh units.
+    pub(crate) fn disk(&self, sum: Sum, range: Option<f64>) -> DiskOptions {
+        DiskOptions {
+            sum,
+            range,
+            leaf_size: self.leaf_size,
+            hemisphere_test: self.hemisphere_test,
+            grouping: self.grouping,
+            passes: self.passes,
+            combine: self.combine,
+            emitter_side: self.emitter_side,
+            theta: self.theta,
+            kernel: self.kernel,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_parses_every_documented_form() {
+        assert_eq!("inf".parse::<Range>().unwrap(), Range::Infinite);
+        assert_eq!(
+            "L/12".parse::<Range>().unwrap(),
+            Range::Relative(1.0 / 12.0)
+        );
+        assert_eq!("0.25L".parse::<Range>().unwrap(), Range::Relative(0.25));
+        assert_eq!("2.5".parse::<Range>().unwrap(), Range::Absolute(2.5));
+        for bad in ["", "L/0", "L/-3", "-1", "0", "abc", "L/x", "nanL"] {
+            assert!(bad.parse::<Range>().is_err(), "{bad:?} parsed");
+        }
+        assert_eq!(Range::PAPER.to_string(), "L/12");
+        assert_eq!(Range::Relative(0.3).to_string(), "0.3L");
+        assert_eq!(Range::Relative(0.1).distance(5.0), Some(0.5));
+    }
+
+    #[test]
+    fn every_preset_gives_valid_options_that_bake_at_both_ranges() {
+        let mesh = crate::test_scenes::random_scene();
+        for preset in Preset::ALL {
+            assert_eq!(preset.to_string().parse::<Preset>(), Ok(preset));
+            for range in [Range::Infinite, Range::PAPER] {
+                let o = BakeOptions::from_preset(preset, range);
+                assert_eq!(o.range, range);
+                assert_eq!(
+                    o.grouping,
+                    Grouping::default_for(o.method),
+                    "{preset} {range}"
+                );
+                o.validate()
+                    .unwrap_or_else(|e| panic!("{preset} {range}: {e}"));
+                let r = crate::bake::bake(&mesh, &o).unwrap();
+                assert_eq!(r.accessibility.len(), mesh.positions.len());
+                assert!(r.accessibility.iter().all(|a| (0.0..=1.0).contains(a)));
+            }
+        }
+    }
+
+    #[test]
+    fn presets_pick_the_documented_methods() {
+        let pick = |p, r| {
+            let o = BakeOptions::from_preset(p, r);
+            (o.method, o.passes, o.emitter_side, o.rays)
+        };
+        let (inf, l12) = (Range::Infinite, Range::PAPER);
+        use EmitterSide::{Back, Front};
+        assert_eq!(pick(Preset::Paper, inf), (Method::Octree, 1, Front, 64));
+        assert_eq!(pick(Preset::Paper, l12), (Method::Octree, 1, Front, 64));
+        assert_eq!(pick(Preset::Fast, inf), (Method::Octree, 2, Back, 64));
+        assert_eq!(pick(Preset::Fast, l12), (Method::Octree, 1, Front, 64));
+        assert_eq!(pick(Preset::Balanced, l12), (Method::Rays, 1, Front, 64));
+        assert_eq!(pick(Preset::Accurate, inf), (Method::Rays, 1, Front, 256));
+        assert_eq!(
+            pick(Preset::Accurate, l12),
+            (Method::PointBased, 1, Front, 256)
+        );
+        // An explicit method takes its own measured grouping.
+        let o = BakeOptions::from_preset(Preset::Paper, l12).with_method(Method::Hierarchy);
+        assert_eq!(o.grouping, Grouping::PerNode(256));
+    }
+
+    #[test]
+    fn invalid_options_are_refused_for_the_methods_that_use_them() {
+        let base = BakeOptions::default();
+        let bad = |o: BakeOptions| o.validate().is_err();
+        assert!(bad(BakeOptions {
+            leaf_size: 0,
+            ..base
+        }));
+        assert!(bad(BakeOptions { passes: 0, ..base }));
+        assert!(bad(BakeOptions {
+            theta: f32::NAN,
+            ..base
+        }));
+        assert!(bad(BakeOptions {
+            rays: 0,
+            ..base.with_method(Method::Rays)
+        }));
+        assert!(bad(BakeOptions {
+            splat: -1.0,
+            ..base.with_method(Method::PointBased)
+        }));
+        // What a method does not use is not checked.
+        assert!(!bad(BakeOptions { rays: 0, ..base }));
+        assert!(!bad(BakeOptions {
+            leaf_size: 0,
+            ..base.with_method(Method::Rays)
+        }));
+    }
+}

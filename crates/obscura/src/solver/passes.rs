@@ -1,0 +1,320 @@
+//! The pass engine: one or more passes of the chosen sum over the receivers (Bunnell's
+//! multi-pass correction: pass k weights each emitter by its accessibility from pass k − 1),
+//! combined as the options say.
+
+use super::{
+    brute, kernel, octree, DiskOptions, DiskStats, EmitterSide, Grouping, PassCombine, Sum,
+};
+use crate::element::Elements;
+use crate::octree::aggregate::Aggregates;
+use crate::octree::traverse::{Culling, TraversalStats};
+use crate::octree::Octree;
+use crate::Progress;
+use std::borrow::Cow;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// The accessibility of every element as a receiver, scattered to input-vertex order (NaN where
+/// a vertex has no element; see [`Elements::scatter`]), and stats. Owned elements are reordered
+/// into the octree in place (no copy). Runs on the current rayon pool; `progress(done, total)`
+/// counts receiver evaluations over all passes.
+pub fn solve(
+    elements: Cow<'_, Elements>,
+    options: &DiskOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, DiskStats) {
+    let prepared = Prepared::new(elements, options);
+    let set = prepared.set();
+    let t = Instant::now();
+    let groups = prepared.element_groups();
+    let total = set.len() as u64 * options.passes as u64;
+    let done = AtomicU64::new(0);
+    let tick = |n: usize| {
+        let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+        progress(d, total);
+    };
+    let mut stats = prepared.stats;
+    let history = prepared.element_passes(options.passes, &groups, &mut stats.traversal, &tick);
+    let access = combine(&history, options);
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    (set.scatter(&access), stats)
+}
+
+/// The accessibility of arbitrary receiver points (e.g. texels) from the elements of a mesh.
+///
+/// `receivers` must be in the same normalized frame as `elements` (use
+/// [`Elements::receivers_at`]); their `area` is ignored. With several passes, the elements
+/// themselves are baked for passes 1..N−1 and pass N weights each emitter by its accessibility
+/// from pass N−1, exactly as for vertices. Returns one value per receiver, in their order.
+pub fn solve_receivers(
+    elements: &Elements,
+    receivers: &Elements,
+    options: &DiskOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, DiskStats) {
+    let prepared = Prepared::new(Cow::Borrowed(elements), options);
+    let t = Instant::now();
+    let mut stats = prepared.stats;
+    let total =
+        (prepared.set().len() as u64) * (options.passes as u64 - 1) + receivers.len() as u64;
+    let done = AtomicU64::new(0);
+    let tick = |n: usize| {
+        let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+        progress(d, total);
+    };
+    // Passes 1..N−1 on the elements give the emitter weights of the last passes.
+    let groups = prepared.element_groups();
+    let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
+    // Receivers in Morton order, in groups of 32 neighbours that share a traversal.
+    let codes = crate::octree::build::morton_codes(receivers);
+    let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
+    order.sort_unstable_by_key(|&k| (codes[k as usize], k));
+    let sorted = receivers.permuted(&order);
+    let rgroups: Vec<(usize, usize)> = (0..sorted.len())
+        .step_by(32)
+        .map(|a| (a, (a + 32).min(sorted.len())))
+        .collect();
+    let set = prepared.set();
+    let weights_after = |pass: usize| -> Vec<f32> {
+        match pass {
+            0 => set.area.clone(),
+            p => set
+                .area
+                .iter()
+                .zip(&history[p - 1])
+                .map(|(a, w)| a * w)
+                .collect(),
+        }
+    };
+    let last = history.len();
+    let mut finals: Vec<Vec<f32>> = Vec::new();
+    let passes_needed = if options.passes >= 2 && options.combine == PassCombine::MeanOfLastTwo {
+        vec![last - 1, last]
+    } else {
+        vec![last]
+    };
+    for p in passes_needed {
+        let mut occ = vec![0.0f64; sorted.len()];
+        stats.traversal +=
+            prepared.occlusion(&sorted, &rgroups, &weights_after(p), &mut occ, &tick);
+        finals.push(occ.iter().map(|&o| (1.0 - o).max(0.0) as f32).collect());
+    }
+    let mut sorted_access = finals.pop().unwrap_or_default();
+    if let Some(prev) = finals.pop() {
+        for (a, p) in sorted_access.iter_mut().zip(prev) {
+            *a = 0.5 * (*a + p);
+        }
+    }
+    let mut out = vec![0.0f32; receivers.len()];
+    for (k, &r) in order.iter().enumerate() {
+        out[r as usize] = sorted_access[k];
+    }
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    (out, stats)
+}
+
+/// The result of a multi-pass history (see [`PassCombine`]).
+fn combine(history: &[Vec<f32>], options: &DiskOptions) -> Vec<f32> {
+    let n = history.len();
+    let last = history[n - 1].clone();
+    if n >= 2 && options.combine == PassCombine::MeanOfLastTwo {
+        last.iter()
+            .zip(&history[n - 2])
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect()
+    } else {
+        last
+    }
+}
+
+/// The options, the octree (if any) and the emitter sets, ready to solve.
+struct Prepared<'a> {
+    /// The input elements, kept only for brute force (the octree holds its own reordered copy).
+    elements: Cow<'a, Elements>,
+    tree: Option<Octree>,
+    /// Emitters with reversed normals (back-face and two-sided conventions).
+    reversed: Option<Elements>,
+    options: DiskOptions,
+    culling: Culling,
+    stats: DiskStats,
+}
+
+impl<'a> Prepared<'a> {
+    /// Builds the octree (unless brute force) and the reversed emitters the options need.
+    /// Owned elements are reordered into the octree in place; borrowed ones are copied.
+    fn new(elements: Cow<'a, Elements>, options: &DiskOptions) -> Prepared<'a> {
+        debug_assert!(options.leaf_size >= 1 && options.passes >= 1 && !elements.is_empty());
+        let scene_length = elements.scale;
+        // The cutoff in the normalized frame (positions divided by L).
+        let range2 = options
+            .range
+            .map_or(f32::INFINITY, |r| ((r / scene_length) as f32).powi(2));
+        let t = Instant::now();
+        let (elements, tree) = match (options.sum, elements) {
+            (Sum::Brute, e) => (e, None),
+            (_, Cow::Owned(e)) => (
+                Cow::Owned(Elements::default()),
+                Some(Octree::build_owned(e, options.leaf_size)),
+            ),
+            (_, Cow::Borrowed(e)) => (Cow::Borrowed(e), Some(Octree::build(e, options.leaf_size))),
+        };
+        let build_seconds = t.elapsed().as_secs_f64();
+        let set: &Elements = tree.as_ref().map_or(&elements, |t| &t.elements);
+        let reversed = match options.emitter_side {
+            EmitterSide::Front => None,
+            EmitterSide::Back | EmitterSide::Both => Some(set.with_reversed_normals()),
+        };
+        Prepared {
+            elements,
+            tree,
+            reversed,
+            options: *options,
+            culling: Culling {
+                range2,
+                hemisphere_test: options.hemisphere_test,
+            },
+            stats: DiskStats {
+                build_seconds,
+                ..DiskStats::default()
+            },
+        }
+    }
+
+    /// The emitters in solve order (the octree's Morton order, or input order for brute).
+    fn set(&self) -> &Elements {
+        self.tree.as_ref().map_or(&self.elements, |t| &t.elements)
+    }
+
+    /// Receiver groups when the elements themselves are the receivers.
+    fn element_groups(&self) -> Vec<(usize, usize)> {
+        let n = self.set().len();
+        match (&self.tree, self.options.grouping) {
+            (Some(tree), Grouping::PerLeaf) => tree
+                .leaves()
+                .map(|i| {
+                    let r = tree.nodes[i].elements();
+                    (r.start, r.end)
+                })
+                .collect(),
+            (Some(_), Grouping::PerReceiver) => (0..n).map(|k| (k, k + 1)).collect(),
+            (Some(tree), Grouping::PerNode(max)) => {
+                let mut groups = Vec::new();
+                let mut i = 0;
+                while i < tree.nodes.len() {
+                    let node = &tree.nodes[i];
+                    if node.count <= max.max(1) || node.is_leaf() {
+                        groups.push((node.first as usize, (node.first + node.count) as usize));
+                        i = node.skip as usize;
+                    } else {
+                        i += 1;
+                    }
+                }
+                groups
+            }
+            (None, _) => (0..n).step_by(64).map(|a| (a, (a + 64).min(n))).collect(),
+        }
+    }
+
+    /// `passes` passes over the elements; the accessibility after each, in solve order.
+    fn element_passes(
+        &self,
+        passes: u32,
+        groups: &[(usize, usize)],
+        stats: &mut TraversalStats,
+        tick: &(dyn Fn(usize) + Sync),
+    ) -> Vec<Vec<f32>> {
+        let set = self.set();
+        let mut history: Vec<Vec<f32>> = Vec::new();
+        // The first pass weights emitters by their areas as they are: borrowed, so a one-pass
+        // bake holds no copy (4 bytes per element off the solve's peak).
+        let mut weighted_area: Cow<'_, [f32]> = Cow::Borrowed(&set.area);
+        for pass in 0..passes {
+            let mut occlusion = vec![0.0f64; set.len()];
+            *stats += self.occlusion(set, groups, &weighted_area, &mut occlusion, tick);
+            let access: Vec<f32> = occlusion
+                .iter()
+                .map(|&o| (1.0 - o).max(0.0) as f32)
+                .collect();
+            drop(occlusion);
+            if pass + 1 < passes {
+                let w = weighted_area.to_mut();
+                for (w, (&a, &acc)) in w.iter_mut().zip(set.area.iter().zip(&access)) {
+                    *w = a * acc;
+                }
+            }
+            history.push(access);
+        }
+        history
+    }
+
+    /// Occlusion of `receivers` (partitioned into `groups` of neighbours, in order) from all
+    /// emitters with the given weighted areas, added into `out`.
+    fn occlusion(
+        &self,
+        receivers: &Elements,
+        groups: &[(usize, usize)],
+        weighted_area: &[f32],
+        out: &mut [f64],
+        tick: &(dyn Fn(usize) + Sync),
+    ) -> TraversalStats {
+        let set = self.set();
+        let sides: Vec<(&Elements, bool)> = match (self.options.emitter_side, &self.reversed) {
+            (EmitterSide::Back, Some(r)) => vec![(r, true)],
+            (EmitterSide::Both, Some(r)) => vec![(set, false), (r, true)],
+            _ => vec![(set, false)],
+        };
+        let aggregates = match (&self.tree, self.options.sum) {
+            (Some(tree), Sum::Hierarchy) => {
+                let weights: Vec<f32> = weighted_area
+                    .iter()
+                    .zip(&set.area)
+                    .map(|(&w, &a)| if a > 0.0 { w / a } else { 1.0 })
+                    .collect();
+                Some(Aggregates::build(tree, Some(&weights)))
+            }
+            _ => None,
+        };
+        let mut stats = TraversalStats::default();
+        for (side, reversed) in sides {
+            let emitters = kernel::Emitters {
+                elements: side,
+                weighted_area,
+            };
+            let flipped = aggregates
+                .as_ref()
+                .filter(|_| reversed)
+                .map(|a| a.reversed());
+            let hierarchy =
+                flipped
+                    .as_ref()
+                    .or(aggregates.as_ref())
+                    .map(|aggregates| octree::Hierarchy {
+                        aggregates,
+                        theta: self.options.theta,
+                    });
+            stats += match &self.tree {
+                Some(tree) => octree::solve_octree(
+                    tree,
+                    receivers,
+                    groups,
+                    emitters,
+                    hierarchy,
+                    self.culling,
+                    self.options.kernel,
+                    out,
+                    tick,
+                ),
+                None => brute::solve_brute(
+                    receivers,
+                    groups,
+                    emitters,
+                    self.culling.range2,
+                    self.options.kernel,
+                    out,
+                    tick,
+                ),
+            };
+        }
+        stats
+    }
+}
