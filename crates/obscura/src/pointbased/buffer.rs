@@ -107,17 +107,22 @@ fn mask(f: impl Fn(usize) -> bool) -> u16 {
     m
 }
 
-/// The 16-lane tests of the buffer, in two implementations that perform the same IEEE
-/// operations in the same order (no fused multiply-add): [`Portable`] loops, which the
-/// compiler vectorizes, and [`Avx512`], whose comparisons land straight in a mask register
-/// (the portable loops' bit gathering cost 14% of a bake in the profile).
+/// The 16-lane tests of the buffer, in implementations that perform the same IEEE operations
+/// in the same order (no fused multiply-add), so every one gives the same bits: [`Portable`]
+/// loops, which the compiler vectorizes, and, on x86_64, [`Avx2`] (two 8-lane vectors per
+/// chunk) and [`Avx512`] (one vector per chunk, comparisons straight into a mask register; the
+/// portable loops' bit gathering cost 14% of a bake in the profile).
+///
+/// A value of a `Lanes` type is a proof that the CPU can run it: [`Portable`] is free to make,
+/// [`Avx2::detect`] and [`Avx512::detect`] return one only on a CPU that has the instructions,
+/// so the methods are safe to call.
 pub trait Lanes: Copy {
     /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ thr`.
-    fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16;
+    fn dot_ge(self, v: &[L; 3], c: [f32; 3], thr: f32) -> u16;
     /// Bits of `an ≤ tmax·|x·c₀ + y·c₁ + z·c₂|`.
-    fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16;
+    fn within(self, v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16;
     /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ (cos·kcos[j] − sin·ksin[j]) − CAP_SLACK`.
-    fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16;
+    fn meets(self, v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16;
 }
 
 /// Plain loops (any CPU).
@@ -126,15 +131,15 @@ pub struct Portable;
 
 impl Lanes for Portable {
     #[inline(always)]
-    fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+    fn dot_ge(self, v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
         mask(|j| v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2] >= thr)
     }
     #[inline(always)]
-    fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+    fn within(self, v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
         mask(|j| an <= tmax * (v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2]).abs())
     }
     #[inline(always)]
-    fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+    fn meets(self, v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
         mask(|j| {
             v[0][j] * c[0] + v[1][j] * c[1] + v[2][j] * c[2]
                 >= (cos * kcos[j] - sin * ksin[j]) - CAP_SLACK
@@ -142,11 +147,106 @@ impl Lanes for Portable {
     }
 }
 
-/// AVX-512F: one vector per chunk. Only for code compiled with `avx512f` enabled, on a CPU
-/// that has it (the walk's dispatch checks).
+/// AVX2: two 8-lane vectors per chunk, comparisons gathered with `movemask`.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
-pub struct Avx512;
+pub struct Avx2(());
+
+/// AVX-512F: one vector per chunk.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// The AVX2 lanes, if this CPU has AVX2 and FMA (the level the rest of obscura's AVX2
+    /// code needs).
+    pub fn detect() -> Option<Avx2> {
+        crate::cpu::Level::Avx2Fma
+            .is_available()
+            .then_some(Avx2(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512 {
+    /// The AVX-512 lanes, if this CPU has AVX-512F (and AVX2 and FMA).
+    pub fn detect() -> Option<Avx512> {
+        crate::cpu::Level::Avx512
+            .is_available()
+            .then_some(Avx512(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::L;
+    use std::arch::x86_64::*;
+
+    /// `x·c₀ + y·c₁ + z·c₂` for lanes `h·8 .. h·8 + 8`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn dot(v: &[L; 3], c: [f32; 3], h: usize) -> __m256 {
+        // SAFETY: each row has 16 floats; `h` is 0 or 1, so the 8 read are in bounds.
+        let (x, y, z) = unsafe {
+            (
+                _mm256_loadu_ps(v[0].as_ptr().add(8 * h)),
+                _mm256_loadu_ps(v[1].as_ptr().add(8 * h)),
+                _mm256_loadu_ps(v[2].as_ptr().add(8 * h)),
+            )
+        };
+        let x = _mm256_mul_ps(x, _mm256_set1_ps(c[0]));
+        let y = _mm256_mul_ps(y, _mm256_set1_ps(c[1]));
+        let z = _mm256_mul_ps(z, _mm256_set1_ps(c[2]));
+        _mm256_add_ps(_mm256_add_ps(x, y), z)
+    }
+
+    /// The two halves' 8-bit masks as 16 bits.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn bits(lo: __m256, hi: __m256) -> u16 {
+        (_mm256_movemask_ps(lo) as u16) | ((_mm256_movemask_ps(hi) as u16) << 8)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+        let t = _mm256_set1_ps(thr);
+        let ge = |h| _mm256_cmp_ps::<_CMP_GE_OQ>(dot(v, c, h), t);
+        bits(ge(0), ge(1))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+        let ge = |h: usize| {
+            // SAFETY: as in `dot`.
+            let (kc, ks) = unsafe {
+                (
+                    _mm256_loadu_ps(kcos.as_ptr().add(8 * h)),
+                    _mm256_loadu_ps(ksin.as_ptr().add(8 * h)),
+                )
+            };
+            let a = _mm256_mul_ps(_mm256_set1_ps(cos), kc);
+            let b = _mm256_mul_ps(_mm256_set1_ps(sin), ks);
+            let thr = _mm256_sub_ps(_mm256_sub_ps(a, b), _mm256_set1_ps(super::CAP_SLACK));
+            _mm256_cmp_ps::<_CMP_GE_OQ>(dot(v, c, h), thr)
+        };
+        bits(ge(0), ge(1))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+        let abs = _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX));
+        let le = |h| {
+            let d = _mm256_and_ps(dot(v, c, h), abs);
+            let t = _mm256_mul_ps(_mm256_set1_ps(tmax), d);
+            _mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_set1_ps(an), t)
+        };
+        bits(le(0), le(1))
+    }
+}
 
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
@@ -155,55 +255,79 @@ mod avx512 {
 
     #[inline]
     #[target_feature(enable = "avx512f")]
-    unsafe fn dot(v: &[L; 3], c: [f32; 3]) -> __m512 {
-        let x = _mm512_mul_ps(_mm512_loadu_ps(v[0].as_ptr()), _mm512_set1_ps(c[0]));
-        let y = _mm512_mul_ps(_mm512_loadu_ps(v[1].as_ptr()), _mm512_set1_ps(c[1]));
-        let z = _mm512_mul_ps(_mm512_loadu_ps(v[2].as_ptr()), _mm512_set1_ps(c[2]));
+    fn dot(v: &[L; 3], c: [f32; 3]) -> __m512 {
+        // SAFETY: each row has 16 floats, one full vector.
+        let (x, y, z) = unsafe {
+            (
+                _mm512_loadu_ps(v[0].as_ptr()),
+                _mm512_loadu_ps(v[1].as_ptr()),
+                _mm512_loadu_ps(v[2].as_ptr()),
+            )
+        };
+        let x = _mm512_mul_ps(x, _mm512_set1_ps(c[0]));
+        let y = _mm512_mul_ps(y, _mm512_set1_ps(c[1]));
+        let z = _mm512_mul_ps(z, _mm512_set1_ps(c[2]));
         _mm512_add_ps(_mm512_add_ps(x, y), z)
     }
 
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub unsafe fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+    pub fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
         _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), _mm512_set1_ps(thr))
     }
 
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub unsafe fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
-        let a = _mm512_mul_ps(_mm512_set1_ps(cos), _mm512_loadu_ps(kcos.as_ptr()));
-        let b = _mm512_mul_ps(_mm512_set1_ps(sin), _mm512_loadu_ps(ksin.as_ptr()));
+    pub fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+        // SAFETY: 16 floats each, one full vector.
+        let (kc, ks) = unsafe {
+            (
+                _mm512_loadu_ps(kcos.as_ptr()),
+                _mm512_loadu_ps(ksin.as_ptr()),
+            )
+        };
+        let a = _mm512_mul_ps(_mm512_set1_ps(cos), kc);
+        let b = _mm512_mul_ps(_mm512_set1_ps(sin), ks);
         let thr = _mm512_sub_ps(_mm512_sub_ps(a, b), _mm512_set1_ps(super::CAP_SLACK));
         _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), thr)
     }
 
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub unsafe fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+    pub fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
         let d = _mm512_abs_ps(dot(v, c));
         let t = _mm512_mul_ps(_mm512_set1_ps(tmax), d);
         _mm512_cmp_ps_mask::<_CMP_LE_OQ>(_mm512_set1_ps(an), t)
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Lanes for Avx512 {
-    #[inline(always)]
-    fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
-        // SAFETY: `Avx512` is only used where AVX-512F was detected.
-        unsafe { avx512::dot_ge(v, c, thr) }
-    }
-    #[inline(always)]
-    fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
-        // SAFETY: as above.
-        unsafe { avx512::within(v, c, an, tmax) }
-    }
-    #[inline(always)]
-    fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
-        // SAFETY: as above.
-        unsafe { avx512::meets(v, c, cos, sin, kcos, ksin) }
-    }
+/// Implements [`Lanes`] for a detected instruction set by calling its `#[target_feature]`
+/// functions.
+macro_rules! detected_lanes {
+    ($t:ty, $m:ident) => {
+        #[cfg(target_arch = "x86_64")]
+        impl Lanes for $t {
+            #[inline(always)]
+            fn dot_ge(self, v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+                // SAFETY: a value of this type exists only on a CPU with the instructions
+                // `$m` is compiled for (see its `detect`).
+                unsafe { $m::dot_ge(v, c, thr) }
+            }
+            #[inline(always)]
+            fn within(self, v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+                // SAFETY: as in `dot_ge`.
+                unsafe { $m::within(v, c, an, tmax) }
+            }
+            #[inline(always)]
+            fn meets(self, v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+                // SAFETY: as in `dot_ge`.
+                unsafe { $m::meets(v, c, cos, sin, kcos, ksin) }
+            }
+        }
+    };
 }
+detected_lanes!(Avx2, avx2);
+detected_lanes!(Avx512, avx512);
 
 /// A cone of directions: unit centre, cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]
@@ -348,13 +472,13 @@ impl MicroBuffer {
 
     /// The chunks whose cap may meet `cap` (conservative).
     #[inline(always)]
-    pub fn chunks_meeting<I: Lanes>(&self, cap: &Cap) -> u16 {
+    pub fn chunks_meeting<I: Lanes>(&self, lanes: I, cap: &Cap) -> u16 {
         // The test below needs both half-angles below π/2 (chunks are, see the tests).
         if cap.cos <= 0.0 {
             return u16::MAX;
         }
         // cos(ρ + ρₖ), both half-angles below π/2.
-        I::meets(
+        lanes.meets(
             &self.cap,
             cap.centre,
             cap.cos,
@@ -367,8 +491,8 @@ impl MicroBuffer {
     /// Whether some direction inside `cap` is not covered yet (conservative: true when in
     /// doubt).
     #[inline(always)]
-    pub fn uncovered_in<I: Lanes>(&self, cap: &Cap) -> bool {
-        let mut chunks = self.chunks_meeting::<I>(cap);
+    pub fn uncovered_in<I: Lanes>(&self, lanes: I, cap: &Cap) -> bool {
+        let mut chunks = self.chunks_meeting(lanes, cap);
         let c = cap.centre;
         let thr = cap.cos - CAP_SLACK;
         while chunks != 0 {
@@ -378,7 +502,7 @@ impl MicroBuffer {
             if open == 0 {
                 continue;
             }
-            if I::dot_ge(&self.dir[k], c, thr) & open != 0 {
+            if lanes.dot_ge(&self.dir[k], c, thr) & open != 0 {
                 return true;
             }
         }
@@ -387,12 +511,12 @@ impl MicroBuffer {
 
     /// Covers the directions within `cap` (a splat: a disk seen from the receiver).
     #[inline(always)]
-    pub fn cover_cap<I: Lanes>(&mut self, cap: &Cap) {
-        let mut chunks = self.chunks_meeting::<I>(cap);
+    pub fn cover_cap<I: Lanes>(&mut self, lanes: I, cap: &Cap) {
+        let mut chunks = self.chunks_meeting(lanes, cap);
         while chunks != 0 {
             let k = chunks.trailing_zeros() as usize;
             chunks &= chunks - 1;
-            self.covered[k] |= I::dot_ge(&self.dir[k], cap.centre, cap.cos);
+            self.covered[k] |= lanes.dot_ge(&self.dir[k], cap.centre, cap.cos);
         }
     }
 
@@ -409,6 +533,7 @@ impl MicroBuffer {
     #[inline(always)]
     pub fn cover_triangle<I: Lanes>(
         &mut self,
+        lanes: I,
         a: [f32; 3],
         b: [f32; 3],
         c: [f32; 3],
@@ -428,14 +553,15 @@ impl MicroBuffer {
         let limited = tmax.is_finite() && dot(a, a).max(dot(b, b)).max(dot(c, c)) > tmax * tmax;
         let nrm = cross(sub(b, a), sub(c, a));
         let an = dot(a, nrm).abs();
-        let mut chunks = self.chunks_meeting::<I>(cap);
+        let mut chunks = self.chunks_meeting(lanes, cap);
         while chunks != 0 {
             let k = chunks.trailing_zeros() as usize;
             chunks &= chunks - 1;
             let d = &self.dir[k];
-            let hit = I::dot_ge(d, e0, 0.0) & I::dot_ge(d, e1, 0.0) & I::dot_ge(d, e2, 0.0);
+            let hit =
+                lanes.dot_ge(d, e0, 0.0) & lanes.dot_ge(d, e1, 0.0) & lanes.dot_ge(d, e2, 0.0);
             let hit = if limited && hit != 0 {
-                hit & I::within(d, nrm, an, tmax)
+                hit & lanes.within(d, nrm, an, tmax)
             } else {
                 hit
             };
@@ -598,7 +724,7 @@ mod tests {
             let t = [0, 1, 2].map(|_| [rnd(), rnd(), rnd() * 0.5 + 0.3]);
             let tmax = if v % 2 == 0 { f32::INFINITY } else { 0.9 };
             let cap = triangle_cap(t[0], t[1], t[2]).unwrap_or(WHOLE);
-            buf.cover_triangle::<Portable>(t[0], t[1], t[2], tmax, &cap);
+            buf.cover_triangle(Portable, t[0], t[1], t[2], tmax, &cap);
             let want = covered_brute(&buf, t, tmax as f64);
             let got = bits(&buf);
             covered += got.iter().filter(|&&x| x).count();
@@ -622,7 +748,7 @@ mod tests {
                 [-3.0, 3.0, 0.2],
             );
             for t in [[p, q, r], [p, r, s]] {
-                buf.cover_triangle::<Portable>(t[0], t[1], t[2], f32::INFINITY, &WHOLE);
+                buf.cover_triangle(Portable, t[0], t[1], t[2], f32::INFINITY, &WHOLE);
             }
             // Every direction steeper than the quad's edges (cos θ > 0.2/√(0.04+18)) hits it.
             for k in 0..CHUNKS {
@@ -644,18 +770,21 @@ mod tests {
             cos: 0.5,
             sin: 0.75f32.sqrt(),
         };
-        assert!(buf.uncovered_in::<Portable>(&up));
-        buf.cover_cap::<Portable>(&up);
-        assert!(!buf.uncovered_in::<Portable>(&Cap {
-            cos: 0.6,
-            sin: 0.8,
-            ..up
-        }));
+        assert!(buf.uncovered_in(Portable, &up));
+        buf.cover_cap(Portable, &up);
+        assert!(!buf.uncovered_in(
+            Portable,
+            &Cap {
+                cos: 0.6,
+                sin: 0.8,
+                ..up
+            }
+        ));
         // cos θ ≥ 0.5 is sin²θ ≤ 0.75: the first three bands, 3/4 of the directions.
         assert_eq!(buf.covered_count(), 192);
-        assert!(buf.uncovered_in::<Portable>(&WHOLE));
+        assert!(buf.uncovered_in(Portable, &WHOLE));
         buf.cover_all();
-        assert!(buf.full() && !buf.uncovered_in::<Portable>(&WHOLE));
+        assert!(buf.full() && !buf.uncovered_in(Portable, &WHOLE));
     }
 
     #[test]
@@ -694,54 +823,67 @@ mod tests {
         assert_eq!(buf.occlusion(), 1.0);
     }
 
-    #[test]
-    fn avx512_lanes_equal_the_portable_ones_bit_for_bit() {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if !crate::cpu::Level::Avx512.is_available() {
-                // Nothing to compare on this CPU: the walk runs the portable lanes only.
-                assert_ne!(crate::cpu::Level::best(), crate::cpu::Level::Avx512);
-                return;
-            }
-            let mut s = 7u64;
-            let mut rnd = || {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
-            };
-            let mut differ = 0;
-            for v in 0..400u32 {
-                let normal = [rnd(), rnd(), rnd() + 1.5];
-                let l =
-                    (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
-                let base = buffer(normal.map(|c| c / l), v);
-                let (mut p, mut q) = (base.clone(), base.clone());
-                for _ in 0..4 {
-                    let t = [0, 1, 2].map(|_| [rnd(), rnd(), rnd()]);
-                    let tmax = if v % 2 == 0 { f32::INFINITY } else { 0.8 };
-                    let cap = triangle_cap(t[0], t[1], t[2]).unwrap_or(WHOLE);
-                    p.cover_triangle::<Portable>(t[0], t[1], t[2], tmax, &cap);
-                    q.cover_triangle::<Avx512>(t[0], t[1], t[2], tmax, &cap);
-                    let w = [rnd(), rnd(), rnd() + 1.0];
-                    let l = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-                    let cos = 0.9 + 0.1 * rnd().abs();
-                    let cap = Cap {
-                        centre: w.map(|c| c / l),
-                        cos,
-                        sin: (1.0 - cos * cos).sqrt(),
-                    };
-                    p.cover_cap::<Portable>(&cap);
-                    q.cover_cap::<Avx512>(&cap);
-                    if p.uncovered_in::<Portable>(&cap) != q.uncovered_in::<Avx512>(&cap) {
-                        differ += 1;
-                    }
-                }
-                if p.covered != q.covered {
+    /// Buffers drawn with `lanes` and with the portable loops: how many differ in any bit.
+    fn buffers_differing_from_portable<I: Lanes>(lanes: I) -> usize {
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+        };
+        let mut differ = 0;
+        for v in 0..400u32 {
+            let normal = [rnd(), rnd(), rnd() + 1.5];
+            let l = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
+            let base = buffer(normal.map(|c| c / l), v);
+            let (mut p, mut q) = (base.clone(), base.clone());
+            for _ in 0..4 {
+                let t = [0, 1, 2].map(|_| [rnd(), rnd(), rnd()]);
+                let tmax = if v % 2 == 0 { f32::INFINITY } else { 0.8 };
+                let cap = triangle_cap(t[0], t[1], t[2]).unwrap_or(WHOLE);
+                p.cover_triangle(Portable, t[0], t[1], t[2], tmax, &cap);
+                q.cover_triangle(lanes, t[0], t[1], t[2], tmax, &cap);
+                let w = [rnd(), rnd(), rnd() + 1.0];
+                let l = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+                let cos = 0.9 + 0.1 * rnd().abs();
+                let cap = Cap {
+                    centre: w.map(|c| c / l),
+                    cos,
+                    sin: (1.0 - cos * cos).sqrt(),
+                };
+                p.cover_cap(Portable, &cap);
+                q.cover_cap(lanes, &cap);
+                if p.uncovered_in(Portable, &cap) != q.uncovered_in(lanes, &cap) {
                     differ += 1;
                 }
             }
-            assert_eq!(differ, 0);
+            if p.covered != q.covered {
+                differ += 1;
+            }
         }
+        differ
+    }
+
+    /// Every SIMD form this CPU has draws exactly what the portable loops draw. On x86_64 at
+    /// least the AVX2 form runs (both CPU kinds the project runs on have it); the AVX-512 form
+    /// runs where the CPU has it, and the test says which ran.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn detected_lanes_equal_the_portable_ones_bit_for_bit() {
+        let mut ran = Vec::new();
+        if let Some(lanes) = Avx2::detect() {
+            assert_eq!(buffers_differing_from_portable(lanes), 0, "AVX2");
+            ran.push("avx2");
+        }
+        if let Some(lanes) = Avx512::detect() {
+            assert_eq!(buffers_differing_from_portable(lanes), 0, "AVX-512");
+            ran.push("avx512");
+        }
+        eprintln!("point-based lanes compared with the portable loops: {ran:?}");
+        assert!(
+            !ran.is_empty() || !crate::cpu::Level::Avx2Fma.is_available(),
+            "no SIMD lanes were compared"
+        );
     }
 }

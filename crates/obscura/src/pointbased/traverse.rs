@@ -49,9 +49,10 @@
 // `!(x > 0.0)` on purpose: NaN takes the early-out branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-#[cfg(target_arch = "x86_64")]
-use super::buffer::Avx512;
 use super::buffer::{triangle_cap, Cap, Lanes, MicroBuffer, Portable, SAMPLES, WHOLE};
+#[cfg(target_arch = "x86_64")]
+#[cfg(target_arch = "x86_64")]
+use super::buffer::{Avx2, Avx512};
 use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
 use crate::math::{dot, sub};
@@ -115,29 +116,50 @@ impl Walk<'_> {
     ) {
         #[cfg(target_arch = "x86_64")]
         {
-            if crate::cpu::Level::best() == crate::cpu::Level::Avx512 {
-                // SAFETY: the CPU has AVX-512F (checked at run time).
-                return unsafe { self.run_avx512(origin, normal, buf, counts) };
+            if let Some(lanes) = Avx512::detect() {
+                // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
+                return unsafe { self.run_avx512(lanes, origin, normal, buf, counts) };
+            }
+            if let Some(lanes) = Avx2::detect() {
+                // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
+                return unsafe { self.run_avx2(lanes, origin, normal, buf, counts) };
             }
         }
-        self.run_impl::<Portable>(origin, normal, buf, counts)
+        self.run_impl(Portable, origin, normal, buf, counts)
     }
 
+    /// The walk compiled for AVX-512 (the portable parts too).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    unsafe fn run_avx512(
+    fn run_avx512(
         &self,
+        lanes: Avx512,
         origin: [f32; 3],
         normal: [f32; 3],
         buf: &mut MicroBuffer,
         counts: &mut WalkCounts,
     ) {
-        self.run_impl::<Avx512>(origin, normal, buf, counts)
+        self.run_impl(lanes, origin, normal, buf, counts)
+    }
+
+    /// The walk compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn run_avx2(
+        &self,
+        lanes: Avx2,
+        origin: [f32; 3],
+        normal: [f32; 3],
+        buf: &mut MicroBuffer,
+        counts: &mut WalkCounts,
+    ) {
+        self.run_impl(lanes, origin, normal, buf, counts)
     }
 
     #[inline(always)]
     fn run_impl<I: Lanes>(
         &self,
+        lanes: I,
         origin: [f32; 3],
         normal: [f32; 3],
         buf: &mut MicroBuffer,
@@ -206,14 +228,14 @@ impl Walk<'_> {
                 let (d2, r2) = (dist2[j], radius2[j]);
                 // Box diagonal (2·radius) below splat × distance, wholly within range.
                 if 4.0 * r2 < splat2 * d2 && (!tmax.is_finite() || d2.sqrt() + r2.sqrt() <= tmax) {
-                    self.splat::<I>(tree.sources[w][j] as usize, origin, normal, buf);
+                    self.splat(lanes, tree.sources[w][j] as usize, origin, normal, buf);
                     c.splats += 1;
                     continue;
                 }
                 if self.cull_covered && d2 > r2 * (1.0 + 1e-4) {
                     let m = [centre[0][j], centre[1][j], centre[2][j]];
                     let cap = Cap::of_ball(m, d2.sqrt(), r2.sqrt() * (1.0 + 1e-5));
-                    if !buf.uncovered_in::<I>(&cap) {
+                    if !buf.uncovered_in(lanes, &cap) {
                         c.nodes_culled_covered += 1;
                         continue;
                     }
@@ -244,7 +266,7 @@ impl Walk<'_> {
                         continue;
                     }
                     let cap = triangle_cap(a, b, d).unwrap_or(WHOLE);
-                    buf.cover_triangle::<I>(a, b, d, tmax, &cap);
+                    buf.cover_triangle(lanes, a, b, d, tmax, &cap);
                     c.triangles += 1;
                 }
                 if buf.full() {
@@ -267,7 +289,14 @@ impl Walk<'_> {
 
     /// Draws node `i` as a disk of its projected area at its centroid, facing the origin.
     #[inline(always)]
-    fn splat<I: Lanes>(&self, i: usize, origin: [f32; 3], normal: [f32; 3], buf: &mut MicroBuffer) {
+    fn splat<I: Lanes>(
+        &self,
+        lanes: I,
+        i: usize,
+        origin: [f32; 3],
+        normal: [f32; 3],
+        buf: &mut MicroBuffer,
+    ) {
         let agg = &self.tree.aggregates[i];
         let g = sub(agg.centroid, origin);
         let d2 = dot(g, g);
@@ -291,10 +320,13 @@ impl Walk<'_> {
         // Larger than a pixel: cover the directions inside it, 2π(1 − cos α) = Ω.
         let cos = (1.0 - omega / (2.0 * std::f32::consts::PI)).max(-1.0);
         let sin = (1.0 - cos * cos).max(0.0).sqrt();
-        buf.cover_cap::<I>(&Cap {
-            centre: w,
-            cos,
-            sin,
-        });
+        buf.cover_cap(
+            lanes,
+            &Cap {
+                centre: w,
+                cos,
+                sin,
+            },
+        );
     }
 }
