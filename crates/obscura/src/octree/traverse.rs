@@ -232,9 +232,12 @@ impl HemisphereLanes {
         }
         #[cfg(target_arch = "x86_64")]
         {
-            if crate::cpu::Level::best() == crate::cpu::Level::Avx512 {
+            match crate::cpu::Level::best() {
                 // SAFETY: AVX-512F was detected at run time.
-                return unsafe { self.any_reaches_avx512(c, h) };
+                crate::cpu::Level::Avx512 => return unsafe { self.any_reaches_avx512(c, h) },
+                // SAFETY: AVX2 was detected at run time.
+                crate::cpu::Level::Avx2Fma => return unsafe { self.any_reaches_avx2(c, h) },
+                _ => {}
             }
         }
         self.any_reaches_lanes(c, h)
@@ -248,7 +251,8 @@ impl HemisphereLanes {
             + (a[0][j] * h[0] + a[1][j] * h[1] + a[2][j] * h[2])
     }
 
-    /// Branch-free over all lanes in blocks of 16, so the compiler vectorizes it.
+    /// The portable form (and the oracle of the SIMD ones): branch-free over all lanes in
+    /// blocks of 16, which the compiler vectorizes.
     #[inline(always)]
     fn any_reaches_lanes(&self, c: [f32; 3], h: [f32; 3]) -> bool {
         let len = self.len;
@@ -275,15 +279,10 @@ impl HemisphereLanes {
         false
     }
 
-    /// 16 receivers per instruction. Fused multiply-adds round differently from the scalar
-    /// form by far less than the margin.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn any_reaches_avx512(&self, c: [f32; 3], h: [f32; 3]) -> bool {
-        use std::arch::x86_64::*;
+    /// The arrays the SIMD forms load, each `len` (a multiple of 16) long.
+    fn arrays(&self) -> [&[f32]; 7] {
         let len = self.len;
-        debug_assert!(len.is_multiple_of(16));
-        let arrays = [
+        [
             &self.n[0][..len],
             &self.n[1][..len],
             &self.n[2][..len],
@@ -291,26 +290,65 @@ impl HemisphereLanes {
             &self.abs_n[1][..len],
             &self.abs_n[2][..len],
             &self.n_dot_p[..len],
-        ];
-        let (cx, cy, cz) = (
-            _mm512_set1_ps(c[0]),
-            _mm512_set1_ps(c[1]),
-            _mm512_set1_ps(c[2]),
-        );
-        let (hx, hy, hz) = (
-            _mm512_set1_ps(h[0]),
-            _mm512_set1_ps(h[1]),
-            _mm512_set1_ps(h[2]),
-        );
+        ]
+    }
+
+    /// [`Self::any_reaches_lanes`] 8 receivers per instruction: the same IEEE operations in
+    /// the same order (no fused multiply-add), so the same answer on every box.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn any_reaches_avx2(&self, c: [f32; 3], h: [f32; 3]) -> bool {
+        use std::arch::x86_64::*;
+        let arrays = self.arrays();
+        let [cx, cy, cz, hx, hy, hz] =
+            [c[0], c[1], c[2], h[0], h[1], h[2]].map(|x| _mm256_set1_ps(x));
+        let limit = _mm256_set1_ps(-MARGIN);
+        let mut j = 0;
+        while j < self.len {
+            // SAFETY: every array has `len` elements and `j + 8 <= len` (len is a multiple
+            // of 16); unaligned loads.
+            let [nx, ny, nz, ax, ay, az, q] =
+                arrays.map(|a| unsafe { _mm256_loadu_ps(a.as_ptr().add(j)) });
+            let d = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(nx, cx), _mm256_mul_ps(ny, cy)),
+                _mm256_mul_ps(nz, cz),
+            );
+            let e = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(ax, hx), _mm256_mul_ps(ay, hy)),
+                _mm256_mul_ps(az, hz),
+            );
+            let reach = _mm256_add_ps(_mm256_sub_ps(d, q), e);
+            if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(reach, limit)) != 0 {
+                return true;
+            }
+            j += 8;
+        }
+        false
+    }
+
+    /// [`Self::any_reaches_lanes`] 16 receivers per instruction, with the same operations.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn any_reaches_avx512(&self, c: [f32; 3], h: [f32; 3]) -> bool {
+        use std::arch::x86_64::*;
+        let arrays = self.arrays();
+        let [cx, cy, cz, hx, hy, hz] =
+            [c[0], c[1], c[2], h[0], h[1], h[2]].map(|x| _mm512_set1_ps(x));
         let limit = _mm512_set1_ps(-MARGIN);
         let mut j = 0;
-        while j < len {
+        while j < self.len {
             // SAFETY: every array has `len` elements and `j + 16 <= len` (len is a multiple
             // of 16); unaligned loads.
             let [nx, ny, nz, ax, ay, az, q] =
                 arrays.map(|a| unsafe { _mm512_loadu_ps(a.as_ptr().add(j)) });
-            let d = _mm512_fmadd_ps(nz, cz, _mm512_fmadd_ps(ny, cy, _mm512_mul_ps(nx, cx)));
-            let e = _mm512_fmadd_ps(az, hz, _mm512_fmadd_ps(ay, hy, _mm512_mul_ps(ax, hx)));
+            let d = _mm512_add_ps(
+                _mm512_add_ps(_mm512_mul_ps(nx, cx), _mm512_mul_ps(ny, cy)),
+                _mm512_mul_ps(nz, cz),
+            );
+            let e = _mm512_add_ps(
+                _mm512_add_ps(_mm512_mul_ps(ax, hx), _mm512_mul_ps(ay, hy)),
+                _mm512_mul_ps(az, hz),
+            );
             let reach = _mm512_add_ps(_mm512_sub_ps(d, q), e);
             if _mm512_cmp_ps_mask::<_CMP_GE_OQ>(reach, limit) != 0 {
                 return true;
@@ -341,4 +379,83 @@ pub fn box_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32; 3])
         d2 += gap * gap;
     }
     d2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::element::Element;
+
+    /// A group of receivers with random unit normals, and boxes placed so that many sit
+    /// within rounding of the margin: every SIMD form of the hemisphere test must decide as
+    /// the portable one does on each (the pair counts then do not depend on the CPU).
+    #[test]
+    fn simd_hemisphere_tests_equal_the_portable_one_on_every_box() {
+        let mut s = 11u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+        };
+        let mut e = Elements::default();
+        for k in 0..37u32 {
+            // Normals within ~17° of +z on a thin slab: boxes above are reached, below not.
+            let n = [0.3 * rnd(), 0.3 * rnd(), 1.0];
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            let element = Element {
+                position: [rnd(), rnd(), 0.05 * rnd()],
+                normal: n.map(|c| c / l),
+                area: 1.0,
+            };
+            e.push(element, k);
+        }
+        let lanes = HemisphereLanes::new(&e, 0, e.len());
+        let (mut tested, mut reached, mut compared) = (0, 0, 0);
+        for i in 0..20_000 {
+            let c = [rnd(), rnd(), rnd()].map(|x| 2.0 * x);
+            let mut h = [rnd().abs(), rnd().abs(), rnd().abs()].map(|x| 0.1 * x);
+            // Every other box is shrunk onto the margin of receiver i % 37's plane.
+            if i % 2 == 0 {
+                let j = i % 37;
+                let r = lanes.reach(j, c, [0.0; 3]);
+                let a = &lanes.abs_n;
+                let span = a[0][j] * h[0] + a[1][j] * h[1] + a[2][j] * h[2];
+                let f = ((-MARGIN - r) / span).clamp(0.0, 4.0);
+                h = h.map(|x| x * f);
+            }
+            let portable = lanes.any_reaches_lanes(c, h);
+            tested += 1;
+            reached += portable as u32;
+            #[cfg(target_arch = "x86_64")]
+            {
+                if crate::cpu::Level::Avx2Fma.is_available() {
+                    // SAFETY: AVX2 detected.
+                    assert_eq!(
+                        unsafe { lanes.any_reaches_avx2(c, h) },
+                        portable,
+                        "AVX2, box {i}"
+                    );
+                    compared += 1;
+                }
+                if crate::cpu::Level::Avx512.is_available() {
+                    // SAFETY: AVX-512F detected.
+                    assert_eq!(
+                        unsafe { lanes.any_reaches_avx512(c, h) },
+                        portable,
+                        "AVX-512, box {i}"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        // Not vacuous: both answers occur, and some SIMD form ran where the CPU has one.
+        assert!(
+            reached > 1000 && reached < tested - 1000,
+            "{reached} of {tested}"
+        );
+        #[cfg(target_arch = "x86_64")]
+        assert!(compared >= tested || !crate::cpu::Level::Avx2Fma.is_available());
+        let _ = compared;
+    }
 }
