@@ -42,7 +42,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     }
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
-    let solve_memory = obscura::bench::PhaseMemory::begin();
+    let solve_memory = obscura::memory::PhaseMemory::begin();
     let result = pool
         .install(|| solver::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
         .map_err(|e| match e {
@@ -182,7 +182,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         );
     }
     let process_peak =
-        solve_memory.map_or_else(obscura::bench::peak_rss_bytes, |m| m.process_peak());
+        solve_memory.map_or_else(obscura::memory::peak_rss_bytes, |m| m.process_peak());
     if let Some(rss) = process_peak {
         report.extra.insert("peak_rss_bytes".into(), rss.into());
     }

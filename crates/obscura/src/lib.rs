@@ -26,6 +26,7 @@ pub mod bvh;
 pub mod compare;
 pub mod demo;
 pub mod element;
+pub mod memory;
 pub mod mesh;
 pub mod octree;
 pub mod orientation;
