@@ -4,6 +4,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use obscura::solver::Range;
+use obscura_eval::cli::PaperArgs;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -34,8 +35,6 @@ pub enum Command {
     Bake(BakeArgs),
     /// Compare two per-vertex AO files (raw .f32, or our .ply/.obj outputs): RMSE, MAE, bias, max, p99, correlation.
     Compare(CompareArgs),
-    /// Time the methods on meshes: seconds, pairs evaluated and nodes visited per configuration.
-    Bench(BenchArgs),
     /// Bake the built-in demo scene (a trefoil-knot tube and boxes on a ground plane, made by our
     /// own code) and write demo.png (a software-rendered picture shaded by the AO) and demo.ply.
     Demo(DemoArgs),
@@ -87,51 +86,6 @@ pub struct RenderArgs {
     pub width: u32,
     #[arg(long, default_value_t = 768, value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub height: u32,
-}
-
-#[derive(Args, Debug, Clone)]
-pub struct PaperArgs {
-    /// Output folder (created if missing; files in it are replaced).
-    #[arg(
-        short = 'o',
-        long = "output",
-        default_value = "paper-results",
-        value_name = "DIR"
-    )]
-    pub output: PathBuf,
-    /// The teapot mesh (the paper's first scene).
-    #[arg(
-        long,
-        default_value = "../shared/data/meshes/teapot.obj",
-        value_name = "FILE"
-    )]
-    pub teapot: PathBuf,
-    /// The head model (the paper's second scene).
-    #[arg(
-        long,
-        default_value = "../shared/data/meshes/nefertiti.obj",
-        value_name = "FILE"
-    )]
-    pub head: PathBuf,
-    /// Reference AO folder for the error heat maps (`<mesh>.inf.f32`, `<mesh>.r12.f32`).
-    #[arg(long, default_value = "../shared/data/reference", value_name = "DIR")]
-    pub reference: PathBuf,
-    /// Also time the teapot midpoint-subdivided N times (1 → 13k elements, towards the
-    /// paper's 19,200).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=3))]
-    pub subdivide: Option<u32>,
-    /// Timed runs per configuration (the median is reported).
-    #[arg(long, default_value_t = 3)]
-    pub runs: u32,
-    /// Traverse once per receiver as the paper does (default), or once per leaf (`leaf`).
-    #[arg(long, default_value = "receiver", value_parser = ["receiver", "leaf"])]
-    pub traversal: String,
-    /// A fast variant for tests: one run, the teapot only at full size, smaller figures.
-    #[arg(long)]
-    pub quick: bool,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
-    pub threads: Option<u32>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -284,44 +238,6 @@ pub struct CompareArgs {
     /// Print the metrics as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-}
-
-#[derive(Args, Debug, Clone)]
-pub struct BenchArgs {
-    /// Meshes to time (default: teapot, bunny and nefertiti from ../shared/data/meshes).
-    pub meshes: Vec<PathBuf>,
-    /// Timed runs per configuration (the median is reported).
-    #[arg(long, default_value_t = 3)]
-    pub runs: u32,
-    /// Instead of timings: accuracy of every method and preset against the ray-traced
-    /// reference on the 8 shared meshes at both ranges (RMSE, p99, solve seconds).
-    #[arg(long)]
-    pub accuracy: bool,
-    /// Instead of timings: the two visibility-correct methods, point-based and rays (64, 128,
-    /// 256 per vertex), on the 8 shared meshes at both ranges, in one run: RMSE against the
-    /// reference, seconds (fastest of --runs), and point-based's time against what rays need
-    /// for the same RMSE.
-    #[arg(long)]
-    pub visibility: bool,
-    /// Instead of timings: the hierarchy's accuracy knob. For each mesh (default nefertiti) at
-    /// inf and L/12, θ from 0 to 0.8: RMSE and max |error| against the exact disk sum (octree,
-    /// same options), seconds (median of --runs) and the speed-up over brute force.
-    #[arg(long)]
-    pub theta_sweep: bool,
-    /// Include brute force (all pairs) at range inf in the methods table.
-    #[arg(long)]
-    pub brute: bool,
-    /// Also time generated scenes of these sizes (vertices, comma-separated, e.g.
-    /// 100000,1000000,4000000), octree at L/12 and hierarchy at inf, each in its own process
-    /// so its peak memory is measured alone.
-    #[arg(long, value_delimiter = ',', value_name = "N,N,…")]
-    pub scaling: Vec<usize>,
-    /// Write the table as JSON too.
-    #[arg(long, value_name = "FILE.json")]
-    pub json: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
-    pub threads: Option<u32>,
 }
 
 fn parse_combine(s: &str) -> Result<obscura::solver::PassCombine, String> {

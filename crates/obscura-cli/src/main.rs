@@ -1,16 +1,13 @@
 //! The `obscura` command: parses flags, turns them into library options, runs, and maps errors
 //! to exit codes (2 = bad input or usage, 1 = failure while working, 0 = success).
-//! All the work is in the `obscura` library.
+//! All the work is in the `obscura` library; `obscura paper` runs the paper reproduction of the
+//! evaluation crate (`obscura_eval::paper`), whose other tools have their own binary,
+//! `obscura-eval`.
 
-mod accuracy;
 mod bake;
-mod bench;
 mod cli;
 mod demo;
-mod paper;
 mod progress;
-mod sweep;
-mod visibility;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -20,6 +17,16 @@ use std::process::ExitCode;
 pub struct Failure {
     pub code: u8,
     pub message: String,
+}
+
+/// The paper reproduction's errors keep their exit codes.
+impl From<obscura_eval::Failure> for Failure {
+    fn from(f: obscura_eval::Failure) -> Failure {
+        Failure {
+            code: f.exit_code(),
+            message: f.to_string(),
+        }
+    }
 }
 
 impl Failure {
@@ -70,26 +77,10 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
     match args.command {
         cli::Command::Bake(a) => bake::run(a),
         cli::Command::Compare(a) => bake::compare(a),
-        cli::Command::Bench(a) if a.accuracy => accuracy::run(&a),
-        cli::Command::Bench(a) if a.visibility => visibility::run(&a),
-        cli::Command::Bench(a) if a.theta_sweep => sweep::run(&a),
-        cli::Command::Bench(a) => bench::run(a),
-        cli::Command::Paper(a) => paper::run(a),
+        cli::Command::Paper(a) => obscura_eval::paper::run(&a).map_err(Failure::from),
         cli::Command::Demo(a) => demo::run(a),
         cli::Command::Render(a) => demo::render(a),
     }
-}
-
-/// Writes `value` as pretty JSON to `path` (atomically), or nothing when `path` is `None`: the
-/// `--json` of every bench mode.
-pub fn write_json(
-    path: Option<&std::path::Path>,
-    value: &impl serde::Serialize,
-) -> Result<(), Failure> {
-    let Some(path) = path else { return Ok(()) };
-    let text = serde_json::to_string_pretty(value).map_err(|e| Failure::runtime(e.to_string()))?;
-    obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
-        .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))
 }
 
 /// Writes a line to stdout; a closed pipe (e.g. `| head`) is not an error.

@@ -21,7 +21,6 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
-pub mod bench;
 pub mod bvh;
 pub mod compare;
 pub mod demo;
@@ -31,7 +30,6 @@ pub mod mesh;
 pub mod octree;
 pub mod orientation;
 pub mod output;
-pub mod paper;
 pub mod pointbased;
 pub mod rays;
 pub mod render;

@@ -1,25 +1,26 @@
-//! `obscura paper`: the paper's tables and figures into one folder.
+//! `obscura paper` (and `obscura-eval paper`): the paper's tables ([`tables`]) and figures
+//! ([`figures`]) into one folder, with a README that says machine, date and command.
 
-use crate::bake::thread_pool;
+pub mod figures;
+pub mod tables;
+
 use crate::cli::PaperArgs;
-use crate::{out, Failure};
+use crate::print::{out, write_file};
+use crate::shared::load_mesh;
+use crate::{thread_pool, Failure};
 use obscura::element::Elements;
-use obscura::mesh::{self, LoadOptions, Mesh};
-use obscura::paper::{markdown, reproduce, TableRow};
+use obscura::mesh::{self, Mesh};
 use obscura::solver::Grouping;
-use std::io::Write;
-use std::path::Path;
+use tables::{markdown, reproduce, TableRow};
 
-pub fn run(args: PaperArgs) -> Result<(), Failure> {
+/// Runs the reproduction that `args` describe; the tables also go to stdout, progress to stderr.
+pub fn run(args: &PaperArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
-    let load = |p: &Path| {
-        mesh::load(p, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))
-    };
-    let teapot = load(&args.teapot)?;
+    let teapot = load_mesh(&args.teapot)?;
     let head = if args.quick {
         None
     } else {
-        Some(load(&args.head)?)
+        Some(load_mesh(&args.head)?)
     };
     std::fs::create_dir_all(&args.output)
         .map_err(|e| Failure::runtime(format!("{}: cannot create: {e}", args.output.display())))?;
@@ -63,12 +64,12 @@ pub fn run(args: PaperArgs) -> Result<(), Failure> {
     out(&table)?;
     write_file(&args.output.join("tables.md"), table.as_bytes())?;
     let json = serde_json::to_string_pretty(&serde_json::json!({
-        "cpu": obscura::bench::cpu_name(),
+        "cpu": crate::measure::cpu_name(),
         "threads": pool.current_num_threads(),
         "traversal": args.traversal,
         "runs": runs,
         "rows": rows,
-        "paper": obscura::paper::PAPER_ROWS,
+        "paper": tables::PAPER_ROWS,
     }))
     .map_err(|e| Failure::runtime(e.to_string()))?;
     write_file(&args.output.join("tables.json"), json.as_bytes())?;
@@ -86,7 +87,7 @@ pub fn run(args: PaperArgs) -> Result<(), Failure> {
         let up_z = name != "teapot";
         let size = if args.quick { (240, 180) } else { (800, 600) };
         let made = pool.install(|| {
-            figures(
+            figures::write(
                 &args.output,
                 name,
                 m,
@@ -110,7 +111,7 @@ pub fn run(args: PaperArgs) -> Result<(), Failure> {
          - `<mesh>-ao-diffuse.png`: AO (L/12) × diffuse (figure one).\n\
          - `<mesh>-error-inf.png`, `<mesh>-error-r12.png`: reference minus our AO (blue = ours too open, red = ours too dark), with the RMSE written on the image.\n\n\
          ## Table\n\n{}",
-        obscura::bench::cpu_name(),
+        crate::measure::cpu_name(),
         pool.current_num_threads(),
         today(),
         std::env::args().collect::<Vec<_>>().join(" "),
@@ -144,89 +145,4 @@ fn today() -> String {
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
     format!("{y:04}-{m:02}-{d:02}")
-}
-
-/// The paper's figures for one mesh, plus error maps against the reference if it exists.
-#[allow(clippy::too_many_arguments)]
-fn figures(
-    dir: &Path,
-    name: &str,
-    m: &Mesh,
-    ao_inf: &[f32],
-    ao_r12: &[f32],
-    reference: &Path,
-    up_z: bool,
-    (w, h): (u32, u32),
-) -> Result<Vec<String>, Failure> {
-    use obscura::render::{render, Camera, Colormap, RenderOptions, Shading};
-    let aspect = w as f64 / h as f64;
-    let camera = if up_z {
-        Camera::default_fit_z_up(&m.positions, aspect)
-    } else {
-        Camera::default_fit(&m.positions, aspect)
-    };
-    let draw = |values: Option<&[f32]>, shading: Shading| {
-        render(
-            m,
-            values,
-            &RenderOptions {
-                shading,
-                width: w,
-                height: h,
-                camera: Some(camera),
-                ..RenderOptions::default()
-            },
-        )
-    };
-    let mut made = Vec::new();
-    let mut save = |file: String, image: obscura::render::Image| -> Result<(), Failure> {
-        let path = dir.join(&file);
-        image
-            .write_png(&path)
-            .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))?;
-        made.push(file);
-        Ok(())
-    };
-    save(format!("{name}-diffuse.png"), draw(None, Shading::Diffuse))?;
-    let mut img = draw(Some(ao_inf), Shading::Ao);
-    img.draw_label(&format!("{name} AO, no range limit"));
-    save(format!("{name}-ao-inf.png"), img)?;
-    let mut img = draw(Some(ao_r12), Shading::Ao);
-    img.draw_label(&format!("{name} AO, range L/12"));
-    save(format!("{name}-ao-L12.png"), img)?;
-    save(
-        format!("{name}-ao-diffuse.png"),
-        draw(Some(ao_r12), Shading::AoTimesDiffuse),
-    )?;
-    for (tag, ours) in [("inf", ao_inf), ("r12", ao_r12)] {
-        let path = reference.join(format!("{name}.{tag}.f32"));
-        let Ok(truth) = obscura::output::read_raw(&path) else {
-            eprintln!(
-                "obscura paper: note: no reference {}; skipping its error map",
-                path.display()
-            );
-            continue;
-        };
-        if truth.len() != ours.len() {
-            continue;
-        }
-        let c =
-            obscura::compare::compare(&truth, ours).map_err(|e| Failure::input(e.to_string()))?;
-        // reference − ours: negative (blue) where we are too open, positive (red) where too dark.
-        let diff: Vec<f32> = truth.iter().zip(ours).map(|(t, o)| t - o).collect();
-        // Scale to the 99th percentile so a few outliers do not wash the map out.
-        let cmap = Colormap::Diverging {
-            limit: (c.p99_abs_error as f32).max(0.01),
-        };
-        let mut img = draw(Some(&diff), Shading::Scalar { colormap: cmap });
-        img.draw_color_bar(&cmap);
-        img.draw_label(&format!("{name} {tag}: RMSE {:.4}", c.rmse));
-        save(format!("{name}-error-{tag}.png"), img)?;
-    }
-    Ok(made)
-}
-
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    obscura::output::write_atomic(path, |w| w.write_all(bytes))
-        .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", path.display())))
 }

@@ -1,10 +1,10 @@
 //! Measuring solves: median seconds over several runs plus the machine-independent counts
-//! (pairs evaluated, nodes visited and culled) that explain them. Used by `obscura bench` and
-//! `obscura paper`.
+//! (pairs evaluated, nodes visited and culled) that explain them, and the machine's name that
+//! every table carries. Used by `obscura-eval bench`, `theta-sweep` and `paper`.
 
-use crate::element::Elements;
-use crate::octree::traverse::TraversalStats;
-use crate::solver::{bake_elements, BakeError, BakeOptions};
+use obscura::element::Elements;
+use obscura::octree::traverse::TraversalStats;
+use obscura::solver::{bake_elements, BakeError, BakeOptions};
 
 /// One measured configuration.
 #[derive(Clone, Debug, serde::Serialize)]

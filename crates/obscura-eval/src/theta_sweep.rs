@@ -1,32 +1,34 @@
-//! `obscura bench --theta-sweep`: the hierarchy's opening angle θ against the exact disk sum
+//! `obscura-eval theta-sweep`: the hierarchy's opening angle θ against the exact disk sum
 //! (issue 7: "RMSE and max error against κ, and time against κ, at inf and L/12"). For each
 //! mesh and range, brute force and the exact octree are timed once as the baselines, then the
 //! hierarchy at each θ with the same options (one pass, front faces, so the only difference is
 //! the aggregates): RMSE and max |error| against the octree's values, seconds (median of
 //! `--runs`), pairs evaluated and the speed-up over brute force.
 
-use crate::bake::thread_pool;
-use crate::cli::BenchArgs;
-use crate::{out, Failure};
+use crate::cli::ThetaSweepArgs;
+use crate::measure::{cpu_name, median};
+use crate::print::{out, write_json};
+use crate::shared::{load_mesh, mesh_path};
+use crate::{thread_pool, Failure};
 use obscura::compare::compare;
-use obscura::mesh::{self, LoadOptions};
 use obscura::solver::{bake, BakeOptions, Grouping, Method, Range};
 use serde_json::json;
 
 const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
 
-pub fn run(args: &BenchArgs) -> Result<(), Failure> {
-    let pool = thread_pool(args.threads)?;
+/// Runs the sweep and prints its table.
+pub fn run(args: &ThetaSweepArgs) -> Result<(), Failure> {
+    let pool = thread_pool(args.table.threads)?;
     let meshes = if args.meshes.is_empty() {
-        vec![crate::bench::shared_mesh_path("nefertiti")]
+        vec![mesh_path("nefertiti")]
     } else {
         args.meshes.clone()
     };
     let runs = args.runs.max(1);
     out(&format!(
-        "obscura bench --theta-sweep — CPU: {}, threads: {}, median of {runs} runs; error against \
+        "obscura-eval theta-sweep — CPU: {}, threads: {}, median of {runs} runs; error against \
          the exact octree (same options: 1 pass, front faces)",
-        obscura::bench::cpu_name(),
+        cpu_name(),
         pool.current_num_threads()
     ))?;
     out("")?;
@@ -39,8 +41,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             .and_then(|s| s.to_str())
             .unwrap_or("mesh")
             .to_string();
-        let m =
-            mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
+        let m = load_mesh(path)?;
         for (tag, range) in [("inf", Range::Infinite), ("L/12", Range::PAPER)] {
             let time = |o: &BakeOptions| -> Result<(Vec<f32>, f64, u64), Failure> {
                 let mut secs = Vec::new();
@@ -55,7 +56,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 let r = last.expect("at least one run");
                 Ok((
                     r.accessibility,
-                    obscura::bench::median(&mut secs),
+                    median(&mut secs),
                     r.stats.traversal.pairs_evaluated,
                 ))
             };
@@ -95,5 +96,5 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             }
         }
     }
-    crate::write_json(args.json.as_deref(), &json!({"rows": rows}))
+    write_json(args.table.json.as_deref(), &json!({"rows": rows}))
 }

@@ -1,4 +1,4 @@
-//! `obscura bench --visibility`: the point-based method against the ray-traced one, in one
+//! `obscura-eval visibility`: the point-based method against the ray-traced one, in one
 //! run, on every shared mesh at both ranges: RMSE against the reference and seconds (BVH or
 //! hierarchy build + solve, fastest of `--runs`), and the issue 7 comparison — point-based's
 //! time against what rays need for the *same* RMSE.
@@ -9,23 +9,24 @@
 //! counts (extrapolated from the last two beyond them). The ratio is point-based seconds over
 //! that time: the issue's target is ≤ 0.5.
 
-use crate::accuracy::{load_reference, load_shared_mesh, reference_dir, MESHES};
-use crate::bake::thread_pool;
-use crate::cli::BenchArgs;
-use crate::{out, Failure};
+use crate::cli::VisibilityArgs;
+use crate::print::{out, write_json};
+use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
+use crate::{thread_pool, Failure};
 use obscura::compare::compare;
 use obscura::solver::{bake, BakeOptions, Method, Range};
 use serde_json::json;
 
 const RAYS: [u32; 3] = [64, 128, 256];
 
-pub fn run(args: &BenchArgs) -> Result<(), Failure> {
-    let pool = thread_pool(args.threads)?;
+/// Runs the comparison and prints its table and the summary line.
+pub fn run(args: &VisibilityArgs) -> Result<(), Failure> {
+    let pool = thread_pool(args.table.threads)?;
     let runs = args.runs.max(1);
     out(&format!(
-        "obscura bench --visibility — CPU: {}, threads: {}, fastest of {runs} runs, reference: {} \
+        "obscura-eval visibility — CPU: {}, threads: {}, fastest of {runs} runs, reference: {} \
          (Embree, 4096 rays); seconds = build + solve",
-        obscura::bench::cpu_name(),
+        crate::measure::cpu_name(),
         pool.current_num_threads(),
         reference_dir().display()
     ))?;
@@ -98,7 +99,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         ratios.iter().cloned().fold(f64::INFINITY, f64::min),
         ratios.iter().cloned().fold(0.0, f64::max),
     ))?;
-    crate::write_json(args.json.as_deref(), &json!({"rows": rows}))
+    write_json(args.table.json.as_deref(), &json!({"rows": rows}))
 }
 
 /// Rays' seconds at `n` rays, linear in n through the measured points `(rmse, seconds)` at

@@ -1,70 +1,65 @@
-//! Accuracy and speed of the ray-traced mode against the Embree reference
-//! (`shared/data/reference/README.md`): for every shared mesh, both ranges (`inf`, `r12` = L/12)
-//! and 64 / 256 rays, the RMSE over vertices finite in both, the time, the ray rate and the
-//! fraction of vertices the fully-open test proved open.
+//! `obscura-eval rays-accuracy`: accuracy and speed of the ray-traced mode against the Embree
+//! reference (`shared/data/reference/README.md`): for every mesh of a folder, both ranges
+//! (`inf`, `r12` = L/12) and 64 / 256 rays, the RMSE over vertices finite in both, the time,
+//! the ray rate and the fraction of vertices the fully-open test proved open.
 //!
 //! The issue's bar: RMSE within 10% of what the reference's own sampler gets with as many rays
 //! and another seed, measured as 0.0079–0.0150 at 64 rays and 0.0029–0.0054 at 256 rays (cow
 //! `inf` hardest: 0.0150 and 0.0054).
 //!
 //! ```text
-//! cargo run --release -p obscura --example rays_accuracy [-- MESH_DIR REFERENCE_DIR]
+//! cargo run --release -p obscura-eval -- rays-accuracy [MESH_DIR REFERENCE_DIR]
 //! ```
 
-use obscura::mesh::{load, LoadOptions};
+use crate::cli::RaysAccuracyArgs;
+use crate::print::out;
+use crate::shared::load_mesh;
+use crate::Failure;
 use obscura::rays::{bake_rays, RayOptions};
-use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+use std::path::PathBuf;
 
-fn main() -> ExitCode {
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    let mut args = std::env::args().skip(1);
-    let meshes = args.next().map_or(shared.join("meshes"), PathBuf::from);
-    let reference = args.next().map_or(shared.join("reference"), PathBuf::from);
-    match run(&meshes, &reference) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("rays_accuracy: {e}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
-fn run(meshes: &Path, reference: &Path) -> Result<(), String> {
+/// Runs the comparison on every `.obj` of `args.meshes` and prints one line per case.
+pub fn run(args: &RaysAccuracyArgs) -> Result<(), Failure> {
+    let (meshes, reference) = (&args.meshes, &args.reference);
     let mut paths: Vec<PathBuf> = std::fs::read_dir(meshes)
-        .map_err(|e| format!("{}: {e}", meshes.display()))?
+        .map_err(|e| Failure::input(format!("{}: {e}", meshes.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "obj"))
         .collect();
     paths.sort();
     if paths.is_empty() {
-        return Err(format!("no .obj meshes in {}", meshes.display()));
+        return Err(Failure::input(format!(
+            "no .obj meshes in {}",
+            meshes.display()
+        )));
     }
-    println!(
+    out(&format!(
         "threads: {}; seconds = BVH build + trace; Mrays/s = rays traced / trace seconds; \
          eff = vertices × rays / trace seconds (counts the rays the open test spared); \
          open = vertices proved fully open",
         rayon::current_num_threads()
-    );
-    println!(
+    ))?;
+    out(&format!(
         "{:<15} {:>5} {:>5} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6}",
         "mesh", "range", "rays", "RMSE", "max|d|", "seconds", "Mrays/s", "eff", "open"
-    );
+    ))?;
     for path in &paths {
         let stem = path
             .file_stem()
             .and_then(|s| s.to_str())
-            .ok_or_else(|| format!("{}: bad file name", path.display()))?;
-        let mesh = load(path, &LoadOptions::default()).map_err(|e| e.to_string())?;
+            .ok_or_else(|| Failure::input(format!("{}: bad file name", path.display())))?;
+        let mesh = load_mesh(path)?;
         let l = mesh.scene_length();
         for (tag, range) in [("inf", None), ("r12", Some(l / 12.0))] {
-            let want = read_f32(&reference.join(format!("{stem}.{tag}.f32")))?;
+            let want_path = reference.join(format!("{stem}.{tag}.f32"));
+            let want = obscura::output::read_raw(&want_path)
+                .map_err(|e| Failure::input(format!("{}: {e}", want_path.display())))?;
             if want.len() != mesh.positions.len() {
-                return Err(format!(
+                return Err(Failure::input(format!(
                     "{stem}.{tag}: {} reference values for {} vertices",
                     want.len(),
                     mesh.positions.len()
-                ));
+                )));
             }
             for rays in [64, 256] {
                 let opts = RayOptions {
@@ -87,7 +82,7 @@ fn run(meshes: &Path, reference: &Path) -> Result<(), String> {
                 let rmse = (sum / count.max(1) as f64).sqrt();
                 let vertices = got.iter().filter(|g| g.is_finite()).count() as f64;
                 let per_second = |n: f64| n / stats.trace_seconds.max(1e-9) / 1e6;
-                println!(
+                out(&format!(
                     "{:<15} {:>5} {:>5} {:>8.4} {:>8.4} {:>8.3} {:>7.2} {:>7.2} {:>5.1}%{}",
                     stem,
                     tag,
@@ -103,21 +98,9 @@ fn run(meshes: &Path, reference: &Path) -> Result<(), String> {
                     } else {
                         String::new()
                     }
-                );
+                ))?;
             }
         }
     }
     Ok(())
-}
-
-/// Raw little-endian f32 values.
-fn read_f32(path: &Path) -> Result<Vec<f32>, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    if bytes.len() % 4 != 0 {
-        return Err(format!("{}: size is not a multiple of 4", path.display()));
-    }
-    Ok(bytes
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect())
 }

@@ -1,16 +1,21 @@
-//! `obscura bench`: the kernel's throughput, every method × range × hemisphere test on the
-//! shared meshes, thread scaling, and (with `--scaling`) cost and memory against n on
+//! `obscura-eval bench`: the kernel's throughput, every method × range × hemisphere test on
+//! the shared meshes, thread scaling, and (with `--scaling`) cost and memory against n on
 //! generated scenes. Prints Markdown tables; `--json` keeps everything.
+//!
+//! The scaling runs bake with the `obscura` binary that sits beside `obscura-eval` (both in
+//! `target/release` after `cargo build --release`), one process per run, and read its
+//! `--report`: the peak memory is then that of a real `obscura bake` (its allocator settings,
+//! orientation check and outputs included) and of nothing else.
 
-use crate::bake::thread_pool;
 use crate::cli::BenchArgs;
-use crate::{out, Failure};
-use obscura::bench::{cpu_name, measure, Measurement};
+use crate::measure::{cpu_name, measure, Measurement};
+use crate::print::{out, write_json};
+use crate::shared::{load_mesh, mesh_path};
+use crate::{thread_pool, Failure};
 use obscura::element::Elements;
-use obscura::mesh::{self, LoadOptions};
 use obscura::solver::{simd, BakeOptions, Kernel, Method, Range};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The shared meshes benchmarked by default.
 pub const DEFAULT_MESHES: [&str; 3] = ["teapot", "stanford-bunny", "nefertiti"];
@@ -19,30 +24,47 @@ pub const DEFAULT_MESHES: [&str; 3] = ["teapot", "stanford-bunny", "nefertiti"];
 /// (the issue's estimate for this 2-core Xeon): about 10.7 G pairs/s.
 const PEAK_PAIRS_PER_SECOND: f64 = 10.7e9;
 
-/// `../shared/data/meshes/<name>.obj` relative to the working directory.
-pub fn shared_mesh_path(name: &str) -> PathBuf {
-    PathBuf::from(format!("../shared/data/meshes/{name}.obj"))
-}
-
-fn load(path: &std::path::Path) -> Result<(String, Elements), Failure> {
-    let m = mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))?;
+fn load(path: &Path) -> Result<(String, Elements), Failure> {
+    let m = load_mesh(path)?;
     let name = path
         .file_stem()
         .map_or("?".into(), |s| s.to_string_lossy().into_owned());
     Ok((name, Elements::from_mesh(&m)))
 }
 
-pub fn run(args: BenchArgs) -> Result<(), Failure> {
-    let pool = thread_pool(args.threads)?;
+/// The `obscura` binary the scaling runs bake with: the one beside this executable.
+pub fn obscura_binary() -> Result<PathBuf, Failure> {
+    let exe = std::env::current_exe().map_err(|e| Failure::runtime(e.to_string()))?;
+    let bin = exe.with_file_name(format!("obscura{}", std::env::consts::EXE_SUFFIX));
+    if bin.is_file() {
+        Ok(bin)
+    } else {
+        Err(Failure::runtime(format!(
+            "--scaling bakes with the obscura binary beside this one, and there is none at {}: \
+             build both with `cargo build --release` from the repository root",
+            bin.display()
+        )))
+    }
+}
+
+/// Runs the benchmark that `args` describe.
+pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    // Before hours of timing, not after them.
+    let obscura = if args.scaling.is_empty() {
+        None
+    } else {
+        Some(obscura_binary()?)
+    };
+    let pool = thread_pool(args.table.threads)?;
     let threads = pool.current_num_threads();
     let meshes: Vec<PathBuf> = if args.meshes.is_empty() {
-        DEFAULT_MESHES.iter().map(|n| shared_mesh_path(n)).collect()
+        DEFAULT_MESHES.iter().map(|n| mesh_path(n)).collect()
     } else {
         args.meshes.clone()
     };
     let mut report = serde_json::Map::new();
     out(&format!(
-        "obscura bench — CPU: {}, SIMD: {}, threads: {threads}, runs: {} (median), command: `{}`",
+        "obscura-eval bench — CPU: {}, SIMD: {}, threads: {threads}, runs: {} (median), command: `{}`",
         cpu_name(),
         simd::simd_level(),
         args.runs,
@@ -190,7 +212,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     report.insert("threads_scaling".into(), thread_rows.into());
 
     // 4. Cost and memory against n, each in a fresh process so peak memory is its own.
-    if !args.scaling.is_empty() {
+    if let Some(obscura) = obscura {
         out("")?;
         out("## Scaling on generated scenes (512 spheres; each run in its own process)")?;
         out("")?;
@@ -204,7 +226,6 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         out("")?;
         out("| scene | elements | method | range | solve s | pairs evaluated | nodes visited | process peak MiB | process B/element | solve added MiB | solve B/element |")?;
         out("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
-        let exe = std::env::current_exe().map_err(|e| Failure::runtime(e.to_string()))?;
         let mut scale_rows = Vec::new();
         for &n in &args.scaling {
             for (method, range) in [("octree", "L/12"), ("hierarchy", "inf")] {
@@ -212,7 +233,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                     std::env::temp_dir().join(format!("obscura-bench-{}", std::process::id()));
                 std::fs::create_dir_all(&dir).map_err(|e| Failure::runtime(e.to_string()))?;
                 let rep = dir.join("report.json");
-                let mut cmd = std::process::Command::new(&exe);
+                let mut cmd = std::process::Command::new(&obscura);
                 cmd.args([
                     "bake",
                     &format!("synthetic:{n}"),
@@ -224,7 +245,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 ])
                 .arg("--report")
                 .arg(&rep);
-                if let Some(t) = args.threads {
+                if let Some(t) = args.table.threads {
                     cmd.args(["--threads", &t.to_string()]);
                 }
                 let status = cmd.status().map_err(|e| Failure::runtime(e.to_string()))?;
@@ -264,5 +285,5 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         report.insert("scaling".into(), scale_rows.into());
     }
 
-    crate::write_json(args.json.as_deref(), &report)
+    write_json(args.table.json.as_deref(), &report)
 }

@@ -1,47 +1,14 @@
-//! `obscura bench --accuracy`: every method and preset on every shared mesh at both ranges,
+//! `obscura-eval accuracy`: every method and preset on every shared mesh at both ranges,
 //! against the ray-traced reference: RMSE, p99 and solve seconds. The README's accuracy table
 //! is this command's output.
 
-use crate::bake::thread_pool;
-use crate::cli::BenchArgs;
-use crate::{out, Failure};
+use crate::cli::AccuracyArgs;
+use crate::print::{out, write_json};
+use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
+use crate::{thread_pool, Failure};
 use obscura::compare::compare;
-use obscura::mesh::{self, LoadOptions};
 use obscura::solver::{bake, BakeOptions, EmitterSide, Method, PassCombine, Range};
 use serde_json::json;
-use std::path::PathBuf;
-
-/// The shared meshes, in the reference's names.
-pub const MESHES: [&str; 8] = [
-    "teapot",
-    "stanford-bunny",
-    "nefertiti",
-    "spot",
-    "fandisk",
-    "rocker-arm",
-    "suzanne",
-    "cow",
-];
-
-/// Shared mesh `name` (`../shared/data/meshes/<name>.obj`), loaded.
-pub fn load_shared_mesh(name: &str) -> Result<mesh::Mesh, Failure> {
-    mesh::load(
-        &crate::bench::shared_mesh_path(name),
-        &LoadOptions::default(),
-    )
-    .map_err(|e| Failure::input(e.to_string()))
-}
-
-/// The reference values of shared mesh `name` at range `tag` (`inf` or `r12`).
-pub fn load_reference(name: &str, tag: &str) -> Result<Vec<f32>, Failure> {
-    let path = reference_dir().join(format!("{name}.{tag}.f32"));
-    obscura::output::read_raw(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))
-}
-
-/// `../shared/data/reference`, relative to the working directory.
-pub fn reference_dir() -> PathBuf {
-    PathBuf::from("../shared/data/reference")
-}
 
 /// The configurations compared: a name and its options (range filled in per run).
 fn configs() -> Vec<(&'static str, BakeOptions)> {
@@ -127,15 +94,16 @@ fn configs() -> Vec<(&'static str, BakeOptions)> {
     ]
 }
 
-pub fn run(args: &BenchArgs) -> Result<(), Failure> {
-    let pool = thread_pool(args.threads)?;
+/// Runs the comparison and prints the per-mesh table and the summary.
+pub fn run(args: &AccuracyArgs) -> Result<(), Failure> {
+    let pool = thread_pool(args.table.threads)?;
     let mut rows = Vec::new();
     let configs = configs();
     // [config][range] → (sum rmse, sum p99, sum seconds, worst rmse)
     let mut summary = vec![[(0.0f64, 0.0f64, 0.0f64, 0.0f64); 2]; configs.len()];
     out(&format!(
-        "obscura bench --accuracy — CPU: {}, threads: {}, reference: {} (Embree, 4096 rays)",
-        obscura::bench::cpu_name(),
+        "obscura-eval accuracy — CPU: {}, threads: {}, reference: {} (Embree, 4096 rays)",
+        crate::measure::cpu_name(),
         pool.current_num_threads(),
         reference_dir().display()
     ))?;
@@ -192,5 +160,5 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             ))?;
         }
     }
-    crate::write_json(args.json.as_deref(), &json!({"rows": rows}))
+    write_json(args.table.json.as_deref(), &json!({"rows": rows}))
 }

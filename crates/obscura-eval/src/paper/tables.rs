@@ -6,9 +6,9 @@
 //! The paper's numbers (Pentium 4, 2.8 GHz, per-receiver traversal) are kept here as data so the
 //! table can put them beside ours with the speed-up ratios of both.
 
-use crate::bench::{measure, Measurement};
-use crate::element::Elements;
-use crate::solver::{BakeError, BakeOptions, Grouping, Method, Range};
+use crate::measure::{measure, Measurement};
+use obscura::element::Elements;
+use obscura::solver::{BakeError, BakeOptions, Grouping, Method, Range};
 
 /// One row of the paper's tables.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
@@ -137,7 +137,7 @@ pub fn reproduce(
             let paper_base = paper_scene
                 .and_then(|s| PAPER_ROWS.iter().find(|r| r.scene == s))
                 .map(|r| r.seconds);
-            let diff = crate::compare::compare(&brute.accessibility, &m.accessibility)
+            let diff = obscura::compare::compare(&brute.accessibility, &m.accessibility)
                 .map_or(f32::NAN, |c| c.max_abs_error as f32);
             rows.push(TableRow {
                 speedup: base / m.solve_seconds.max(1e-12),

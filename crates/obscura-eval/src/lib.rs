@@ -1,0 +1,55 @@
+//! # obscura-eval: how well and how fast obscura bakes
+//!
+//! The evaluation tools, kept out of the user's `obscura` binary and the core library (issue
+//! 12): none of this is needed to bake. Not published. The binary `obscura-eval` has one
+//! subcommand per evaluation ([`cli::Command`]), run from the repository root with the shared
+//! data in `../shared/data`:
+//!
+//! - [`bench`] (`obscura-eval bench`): the kernel's rate, every method × range × hemisphere test
+//!   on the shared meshes, thread scaling, and with `--scaling` cost and memory against n;
+//! - [`accuracy`] (`obscura-eval accuracy`): every method and preset against the ray-traced
+//!   reference (the README's accuracy table);
+//! - [`visibility`] (`obscura-eval visibility`): point-based against rays at equal RMSE;
+//! - [`theta_sweep`] (`obscura-eval theta-sweep`): the hierarchy's θ against the exact disk sum;
+//! - [`paper`] (`obscura-eval paper`, and the user's `obscura paper`, which calls it): the
+//!   paper's tables and figures;
+//! - [`rays_accuracy`] (`obscura-eval rays-accuracy`): the ray tracer alone against the
+//!   reference.
+//!
+//! [`measure`] times one configuration; [`shared`] finds the test data; [`print`] writes tables
+//! and JSON; every evaluation returns a [`Failure`] with its exit code.
+
+pub mod accuracy;
+pub mod bench;
+pub mod cli;
+mod failure;
+pub mod measure;
+pub mod paper;
+pub mod print;
+pub mod rays_accuracy;
+pub mod shared;
+pub mod theta_sweep;
+pub mod visibility;
+
+pub use failure::Failure;
+
+/// Runs one evaluation.
+pub fn run(command: cli::Command) -> Result<(), Failure> {
+    match command {
+        cli::Command::Bench(a) => bench::run(&a),
+        cli::Command::Accuracy(a) => accuracy::run(&a),
+        cli::Command::Visibility(a) => visibility::run(&a),
+        cli::Command::ThetaSweep(a) => theta_sweep::run(&a),
+        cli::Command::Paper(a) => paper::run(&a),
+        cli::Command::RaysAccuracy(a) => rays_accuracy::run(&a),
+    }
+}
+
+/// A pool of `threads` workers (`None`: as many as rayon picks, i.e. all cores unless
+/// `RAYON_NUM_THREADS` says otherwise) to run an evaluation in.
+pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.map_or(0, |n| n as usize))
+        .build()
+        .map_err(|e| Failure::runtime(format!("cannot start threads: {e}")))
+}

@@ -1,0 +1,44 @@
+//! Where the evaluations find the shared test data: the meshes and the ray-traced reference in
+//! `../shared/data`, relative to the working directory (run from the repository root).
+
+use crate::Failure;
+use obscura::mesh::{self, LoadOptions, Mesh};
+use std::path::{Path, PathBuf};
+
+/// The shared meshes, in the reference's names.
+pub const MESHES: [&str; 8] = [
+    "teapot",
+    "stanford-bunny",
+    "nefertiti",
+    "spot",
+    "fandisk",
+    "rocker-arm",
+    "suzanne",
+    "cow",
+];
+
+/// `../shared/data/meshes/<name>.obj` relative to the working directory.
+pub fn mesh_path(name: &str) -> PathBuf {
+    PathBuf::from(format!("../shared/data/meshes/{name}.obj"))
+}
+
+/// `../shared/data/reference`, relative to the working directory.
+pub fn reference_dir() -> PathBuf {
+    PathBuf::from("../shared/data/reference")
+}
+
+/// The mesh at `path`, loaded with the default options; errors are bad input.
+pub fn load_mesh(path: &Path) -> Result<Mesh, Failure> {
+    mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))
+}
+
+/// Shared mesh `name` ([`mesh_path`]), loaded.
+pub fn load_shared_mesh(name: &str) -> Result<Mesh, Failure> {
+    load_mesh(&mesh_path(name))
+}
+
+/// The reference values of shared mesh `name` at range `tag` (`inf` or `r12`).
+pub fn load_reference(name: &str, tag: &str) -> Result<Vec<f32>, Failure> {
+    let path = reference_dir().join(format!("{name}.{tag}.f32"));
+    obscura::output::read_raw(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))
+}
