@@ -249,6 +249,21 @@ fn help_explains_the_contract_flags() {
     assert!(h.contains("L/12"), "the default range is not documented");
 }
 
+/// The evaluation tools live in `obscura-eval`; the user's binary lists what users need, and
+/// `paper` (which calls into that crate) among them.
+#[test]
+fn bench_is_not_a_user_command_and_paper_is() {
+    let o = obscura(&["--help"]);
+    let h = String::from_utf8_lossy(&o.stdout);
+    for c in ["bake", "compare", "demo", "render", "paper"] {
+        assert!(h.contains(&format!("  {c} ")), "--help lacks {c}:\n{h}");
+    }
+    assert!(!h.contains("bench"), "--help still lists bench:\n{h}");
+    for args in [&["bench"][..], &["bench", "--accuracy"]] {
+        assert_eq!(obscura(args).status.code(), Some(2), "{args:?}");
+    }
+}
+
 #[test]
 fn a_closed_stdout_pipe_is_not_an_error() {
     use std::process::Stdio;
@@ -532,7 +547,7 @@ fn bake_reports_the_solves_own_memory_beside_the_process_peak() {
 }
 
 /// `--preset accurate` is the RMSE of 256 rays by the faster method for the range: point-based
-/// at a finite range, rays at `inf` (README, `obscura bench --visibility`).
+/// at a finite range, rays at `inf` (README, `obscura-eval visibility`).
 #[test]
 fn preset_accurate_picks_the_method_by_range() {
     let dir = tempfile::tempdir().unwrap();
