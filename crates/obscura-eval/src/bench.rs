@@ -2,10 +2,11 @@
 //! the shared meshes, thread scaling, and (with `--scaling`) cost and memory against n on
 //! generated scenes. Prints Markdown tables; `--json` keeps everything.
 //!
-//! The scaling runs bake with the `obscura` binary that sits beside `obscura-eval` (both in
-//! `target/release` after `cargo build --release`), one process per run, and read its
-//! `--report`: the peak memory is then that of a real `obscura bake` (its allocator settings,
-//! orientation check and outputs included) and of nothing else.
+//! The scaling runs bake with the `obscura` binary that sits beside `obscura-eval` (`cargo
+//! build --release` puts it in `target/release`, where `cargo run --release -p obscura-eval`
+//! puts this one), one process per run, and read its `--report`: the peak memory is then that
+//! of a real `obscura bake` (its allocator settings, orientation check and outputs included)
+//! and of nothing else. Build it first, or the runs measure a stale `obscura`.
 
 use crate::cli::BenchArgs;
 use crate::measure::{cpu_name, measure, Measurement};
@@ -41,7 +42,7 @@ pub fn obscura_binary() -> Result<PathBuf, Failure> {
     } else {
         Err(Failure::runtime(format!(
             "--scaling bakes with the obscura binary beside this one, and there is none at {}: \
-             build both with `cargo build --release` from the repository root",
+             build it with `cargo build --release` from the repository root",
             bin.display()
         )))
     }

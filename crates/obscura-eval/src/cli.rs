@@ -75,7 +75,7 @@ pub struct BenchArgs {
     /// Also time generated scenes of these sizes (vertices, comma-separated, e.g.
     /// 100000,1000000,4000000), octree at L/12 and hierarchy at inf, each baked by the
     /// `obscura` binary beside this one in its own process, so its peak memory is measured
-    /// alone (build both with `cargo build --release`).
+    /// alone (`cargo build --release` builds it).
     #[arg(long, value_delimiter = ',', value_name = "N,N,…")]
     pub scaling: Vec<usize>,
     #[command(flatten)]
