@@ -108,7 +108,7 @@ impl Elements {
         };
         // Memory: normals, areas and vertex indices are written while the f64 sums are alive,
         // positions only after the sums are freed, so the peak is 32 B of sums + 20 B of
-        // output per vertex instead of 32 + 32 (measured with `obscura bench --scaling`).
+        // output per vertex instead of 32 + 32 (measured with `obscura-eval bench --scaling`).
         // The largest component of a normal sum that makes an element (none: zero or not
         // finite).
         let largest = |s: &[f64; 3]| {

@@ -8,7 +8,7 @@ use obscura::solver::{bake, BakeOptions, Method, Range};
 
 /// `rays` at 64 rays: RMSE within 10% of the reference sampler's own 64-ray noise, whose
 /// worst case over the shared meshes is 0.0150 (the issue's measurement). Small meshes only, so
-/// the test stays fast; `obscura bench --accuracy` covers all eight.
+/// the test stays fast; `obscura-eval accuracy` covers all eight.
 #[test]
 fn rays_match_the_reference_within_its_own_noise() {
     let o = BakeOptions {
@@ -80,7 +80,7 @@ fn nan_vertices_match_the_reference() {
 
 /// `point-based` (issue 7's visibility-correct mode) at its default splat angle: RMSE against
 /// the reference within the issue's bar, 0.010, on the small shared meshes at both ranges, and
-/// the reference's NaN pattern. `obscura bench --visibility` covers all eight, with times.
+/// the reference's NaN pattern. `obscura-eval visibility` covers all eight, with times.
 #[test]
 fn point_based_meets_the_reference_within_the_issue_bar() {
     let o = BakeOptions {

@@ -428,7 +428,7 @@ fn receivers_at_the_vertices_equal_the_vertex_bake() {
 
 /// The hierarchy's accuracy target on the head model at unlimited range: RMSE vs the exact
 /// disk sum ≤ 0.005, with more than 20x fewer form factors than brute force (speed itself is
-/// measured in `obscura bench`, not here).
+/// measured in `obscura-eval bench`, not here).
 #[test]
 fn hierarchy_meets_its_accuracy_target_on_nefertiti() {
     let mesh = shared_mesh("nefertiti");
