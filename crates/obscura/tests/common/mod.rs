@@ -32,17 +32,6 @@ pub fn reference(name: &str, range: &str) -> Vec<f32> {
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
 }
 
-pub const SHARED_MESHES: [&str; 8] = [
-    "teapot",
-    "stanford-bunny",
-    "nefertiti",
-    "spot",
-    "fandisk",
-    "rocker-arm",
-    "suzanne",
-    "cow",
-];
-
 /// A UV sphere of radius `r` with `rings` × `segments` quads; `inward` reverses the winding so
 /// normals point to the centre.
 pub fn uv_sphere(r: f64, rings: usize, segments: usize, inward: bool) -> Mesh {
