@@ -17,11 +17,18 @@ fn eval(args: &[&str]) -> Output {
     eval_at(Path::new(env!("CARGO_BIN_EXE_obscura-eval")), args)
 }
 
+/// Runs `exe`. A copy of the binary just written can be "busy" for a moment: another test
+/// thread's child may still hold the copy's write descriptor between its fork and its exec.
 fn eval_at(exe: &Path, args: &[&str]) -> Output {
-    Command::new(exe)
-        .args(args)
-        .output()
-        .expect("cannot run the obscura-eval binary")
+    for _ in 0..100 {
+        match Command::new(exe).args(args).output() {
+            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
+                std::thread::sleep(std::time::Duration::from_millis(20))
+            }
+            run => return run.expect("cannot run the obscura-eval binary"),
+        }
+    }
+    panic!("{} stayed busy", exe.display())
 }
 
 fn shared(path: &str) -> PathBuf {
