@@ -43,7 +43,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     }
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
-    let solve_memory = obscura::bench::PhaseMemory::begin();
+    let solve_memory = obscura::memory::PhaseMemory::begin();
     let result = pool
         .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
         .map_err(|e| match e {
@@ -106,7 +106,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     report.orientation = Some(oriented.analysis);
     report.flipped = oriented.flipped;
     report.peak_rss_bytes =
-        solve_memory.map_or_else(obscura::bench::peak_rss_bytes, |m| m.process_peak());
+        solve_memory.map_or_else(obscura::memory::peak_rss_bytes, |m| m.process_peak());
     report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
     report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {

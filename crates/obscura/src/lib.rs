@@ -22,18 +22,17 @@
 //! ```
 
 pub mod bake;
-pub mod bench;
 pub mod bvh;
 pub mod compare;
 pub mod cpu;
 pub mod demo;
 pub mod element;
 pub mod math;
+pub mod memory;
 pub mod mesh;
 pub mod octree;
 pub mod orientation;
 pub mod output;
-pub mod paper;
 pub mod pointbased;
 pub mod rays;
 pub mod render;

@@ -1,94 +1,10 @@
-//! Measuring solves: median seconds over several runs plus the machine-independent counts
-//! (pairs evaluated, nodes visited and culled) that explain them, and the resident memory of
-//! the process and of one phase of it (issue 5: bytes per element for the solve). Used by
-//! `obscura bench`, `obscura bake` and `obscura paper`.
-
-use crate::bake::{bake_elements, BakeError, BakeOptions};
-use crate::element::Elements;
-use crate::octree::traverse::TraversalStats;
-
-/// One measured configuration.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct Measurement {
-    pub mesh: String,
-    pub elements: usize,
-    pub method: String,
-    pub range: String,
-    pub hemisphere_test: bool,
-    pub threads: usize,
-    pub runs: u32,
-    /// Median solve time (the octree build is timed separately).
-    pub solve_seconds: f64,
-    pub build_seconds: f64,
-    #[serde(flatten)]
-    pub counts: TraversalStats,
-    /// Pairs evaluated per second of solve.
-    pub pairs_per_second: f64,
-    #[serde(skip)]
-    pub accessibility: Vec<f32>,
-}
-
-/// Runs `options` on `elements` `runs` times (at least once) and keeps the median times.
-pub fn measure(
-    mesh: &str,
-    elements: &Elements,
-    options: &BakeOptions,
-    runs: u32,
-) -> Result<Measurement, BakeError> {
-    let runs = runs.max(1);
-    let mut solve = Vec::new();
-    let mut build = Vec::new();
-    let mut last = None;
-    for _ in 0..runs {
-        let r = bake_elements(elements, options, &|_, _| {})?;
-        solve.push(r.stats.solve_seconds);
-        build.push(r.stats.build_seconds);
-        last = Some(r);
-    }
-    let r = last.expect("at least one run");
-    let solve_seconds = median(&mut solve);
-    Ok(Measurement {
-        mesh: mesh.to_string(),
-        elements: elements.len(),
-        method: options.method.to_string(),
-        range: options.range.to_string(),
-        hemisphere_test: options.hemisphere_test,
-        threads: rayon::current_num_threads(),
-        runs,
-        solve_seconds,
-        build_seconds: median(&mut build),
-        counts: r.stats.traversal,
-        pairs_per_second: r.stats.traversal.pairs_evaluated as f64 / solve_seconds.max(1e-12),
-        accessibility: r.accessibility,
-    })
-}
-
-/// The median of `v` (the mean of the middle two for even lengths); NaN if empty.
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-/// The CPU's model name (from /proc/cpuinfo on Linux), or "unknown".
-pub fn cpu_name() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|v| v.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into())
-}
+//! The resident memory of the process and of one phase of it, for `obscura bake`'s report
+//! (`peak_rss_bytes`, `solve_peak_rss_bytes`, `solve_added_rss_bytes`; issue 5: bytes per
+//! element for the solve; the evaluation crate's scaling runs read them from it).
+//!
+//! Linux only: the counters come from `/proc/self/status` (`VmHWM`, `VmRSS`) and the peak is
+//! reset through `/proc/self/clear_refs`. Elsewhere every function returns `None` (or `false`),
+//! so that no wrong number is ever reported.
 
 /// Peak resident memory of this process in bytes (Linux `VmHWM`), if known. After
 /// [`reset_peak_rss`] it is the peak since the reset.
@@ -162,26 +78,18 @@ impl PhaseMemory {
     }
 }
 
-#[cfg(test)]
+// The counters exist on Linux only.
+#[cfg(all(test, target_os = "linux"))]
 mod tests {
     use super::*;
 
-    #[test]
-    fn median_of_odd_and_even() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert!(median(&mut []).is_nan());
-    }
-
-    #[cfg(target_os = "linux")]
     const MIB: u64 = 1 << 20;
 
     /// Runs `body` only in a fresh copy of this test binary that runs the test `name` alone on
     /// one thread, so that no other test allocates beside it while it reads the process's
     /// memory counters; the calling test passes if that copy does.
-    #[cfg(target_os = "linux")]
     fn alone(name: &str, body: impl FnOnce()) {
-        const CHILD: &str = "OBSCURA_BENCH_MEMORY_TEST_CHILD";
+        const CHILD: &str = "OBSCURA_MEMORY_TEST_CHILD";
         if std::env::var_os(CHILD).is_some() {
             body();
             return;
@@ -202,13 +110,11 @@ mod tests {
     }
 
     /// 64 MiB, every page written (so resident).
-    #[cfg(target_os = "linux")]
     fn touched_block() -> Vec<u8> {
         std::hint::black_box(vec![1u8; (64 * MIB) as usize])
     }
 
     #[test]
-    #[cfg(target_os = "linux")]
     fn current_rss_rises_by_a_touched_block_and_falls_when_it_is_freed() {
         alone(
             "current_rss_rises_by_a_touched_block_and_falls_when_it_is_freed",
@@ -227,7 +133,6 @@ mod tests {
     }
 
     #[test]
-    #[cfg(target_os = "linux")]
     fn resetting_the_peak_brings_it_down_to_the_current_rss() {
         alone(
             "resetting_the_peak_brings_it_down_to_the_current_rss",
@@ -248,7 +153,6 @@ mod tests {
     }
 
     #[test]
-    #[cfg(target_os = "linux")]
     fn after_a_reset_a_touched_block_raises_the_peak_by_its_size() {
         alone(
             "after_a_reset_a_touched_block_raises_the_peak_by_its_size",
@@ -264,7 +168,6 @@ mod tests {
     }
 
     #[test]
-    #[cfg(target_os = "linux")]
     fn a_phase_reports_what_it_added_and_keeps_the_process_peak() {
         alone(
             "a_phase_reports_what_it_added_and_keeps_the_process_peak",
