@@ -8,18 +8,8 @@ excluded) are measured. The headline is the time ratio at equal RMSE: Embree's t
 64-ray RMSE, read off Embree's (rays -> RMSE) and (rays -> seconds) curves by log-log
 interpolation, divided by our 64-ray time (> 1: obscura is faster).
 
-The Embree side follows the reference README exactly:
-- OBJ: `v` lines in order; faces fan-triangulated from their first vertex; triangles with a
-  repeated index dropped.
-- Vertex normal = normalize(sum of cross(b - a, c - a)); unused vertices and zero normals: NaN.
-- L = bounding-box diagonal of all vertices; rays start at p + 1e-4 L n, tnear = 0, tfar = R.
-- Directions: the N-point Hammersley set (i/N, radical inverse of i) as 32-bit fractions, XORed
-  with a random 32-bit digital shift per vertex (NumPy PCG64, seed 12345), polar map to the
-  disk (r = sqrt(u0), phi = 2 pi u1), lifted by Malley's method; frame of Duff et al. (2017).
-- Queries: embreex's `EmbreeScene.run(..., query='OCCLUDED')`, a nogil loop of `rtcOccluded1`
-  over a robust (`RTC_SCENE_FLAG_ROBUST`) scene of two-sided triangles. embreex has no thread
-  pool of its own, so the rays are split into chunks that `--threads` Python threads trace
-  concurrently (the GIL is released inside `run`).
+The Embree side is `embree_ao.py`: the reference README's definition, its sampler and a
+robust two-sided scene traced with `rtcOccluded1` from `--threads` Python threads.
 
 Only the tracing is timed: the scene commit (BVH build) and the NumPy direction generation are
 timed separately and reported in the JSON. Our `seconds.solve` includes our own direction
@@ -32,173 +22,21 @@ import importlib.metadata
 import json
 import math
 import os
-import platform
 import shlex
 import subprocess
 import sys
 import tempfile
-import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 try:
-    from embreex import mesh_construction, rtcore, rtcore_scene
+    from embreex import rtcore
+    from embree_ao import RANGES, REFERENCE_SEED, EmbreeBaker, load_obj
 except ImportError:  # pragma: no cover - the bench script installs it
     sys.exit("embree_compare: embreex is not installed (run bench/run_embree.sh)")
+from metrics import cpu_model, errors, time_at_rmse
 
-RANGES = {"inf": None, "r12": 1.0 / 12.0}  # fraction of L; None = unlimited
 CLI_RANGE = {"inf": "inf", "r12": "L/12"}
-SEED = 12345
-OFFSET = 1e-4  # ray origin offset along the normal, in units of L
-CHUNK_RAYS = 1 << 15  # rays per call of EmbreeScene.run (one task of the thread pool)
-BATCH_RAYS = 1 << 21  # rays generated at once (bounds memory: ~50 MB of origins + directions)
-
-
-# --- mesh -------------------------------------------------------------------------------------
-
-
-def load_obj(path):
-    """Positions (V, 3) float64 in `v` order and triangles (T, 3) int64 per the convention."""
-    positions, triangles = [], []
-    with open(path, "r", encoding="utf-8", errors="replace") as f:
-        for line in f:
-            parts = line.split()
-            if not parts:
-                continue
-            if parts[0] == "v":
-                positions.append([float(c) for c in parts[1:4]])
-            elif parts[0] == "f":
-                n = len(positions)
-                idx = []
-                for tok in parts[1:]:
-                    k = int(tok.split("/")[0])
-                    idx.append(k - 1 if k > 0 else n + k)  # 1-based, or relative if negative
-                for j in range(1, len(idx) - 1):
-                    a, b, c = idx[0], idx[j], idx[j + 1]
-                    if a != b and b != c and a != c:
-                        triangles.append((a, b, c))
-    pos = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
-    tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-    if tri.size and (tri.min() < 0 or tri.max() >= len(pos)):
-        raise ValueError(f"{path}: face index out of range")
-    return pos, tri
-
-
-def vertex_normals(pos, tri):
-    """Unit normals (V, 3); NaN rows for unused vertices and for zero summed normals."""
-    a, b, c = pos[tri[:, 0]], pos[tri[:, 1]], pos[tri[:, 2]]
-    face = np.cross(b - a, c - a)
-    acc = np.zeros_like(pos)
-    for k in range(3):
-        np.add.at(acc, tri[:, k], face)
-    length = np.linalg.norm(acc, axis=1)
-    used = np.zeros(len(pos), dtype=bool)
-    used[tri.ravel()] = True
-    ok = used & (length > 0.0)
-    n = np.full_like(pos, np.nan)
-    n[ok] = acc[ok] / length[ok, None]
-    return n
-
-
-# --- sampler ----------------------------------------------------------------------------------
-
-
-def reverse_bits32(x):
-    x = x.astype(np.uint32)
-    x = ((x >> 1) & 0x55555555) | ((x & 0x55555555) << 1)
-    x = ((x >> 2) & 0x33333333) | ((x & 0x33333333) << 2)
-    x = ((x >> 4) & 0x0F0F0F0F) | ((x & 0x0F0F0F0F) << 4)
-    x = ((x >> 8) & 0x00FF00FF) | ((x & 0x00FF00FF) << 8)
-    return ((x >> 16) | (x << 16)).astype(np.uint32)
-
-
-def hammersley_set(n):
-    """The unshifted n-point Hammersley set as 32-bit fractions, two (n,) uint32 arrays."""
-    i = np.arange(n, dtype=np.uint64)
-    return ((i << np.uint64(32)) // np.uint64(n)).astype(np.uint32), reverse_bits32(i)
-
-
-def frame(n):
-    """Duff et al. 2017: t, b with (t, b, n) orthonormal, for unit normals n (B, 3)."""
-    sign = np.where(n[:, 2] >= 0.0, 1.0, -1.0)
-    a = -1.0 / (sign + n[:, 2])
-    b = n[:, 0] * n[:, 1] * a
-    t = np.stack([1.0 + sign * n[:, 0] ** 2 * a, sign * b, -sign * n[:, 0]], axis=1)
-    bb = np.stack([b, sign + n[:, 1] ** 2 * a, -n[:, 1]], axis=1)
-    return t, bb
-
-
-def directions(normals, shifts, hset):
-    """Cosine-weighted directions (B * n, 3) float32 for B vertices, vertex-major."""
-    ha, hb = hset
-    scale = 1.0 / 4294967296.0
-    u0 = (ha[None, :] ^ shifts[:, 0:1]).astype(np.float64) * scale
-    u1 = (hb[None, :] ^ shifts[:, 1:2]).astype(np.float64) * scale
-    r = np.sqrt(u0)
-    phi = 2.0 * np.pi * u1
-    x, y, z = r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(1.0 - u0, 0.0))
-    t, b = frame(normals)
-    d = x[..., None] * t[:, None, :] + y[..., None] * b[:, None, :] + z[..., None] * normals[:, None, :]
-    return np.ascontiguousarray(d.reshape(-1, 3), dtype=np.float32)
-
-
-# --- Embree -----------------------------------------------------------------------------------
-
-
-class EmbreeBaker:
-    """One committed Embree scene of a mesh and the per-vertex sampling inputs."""
-
-    def __init__(self, pos, tri, threads):
-        self.pos, self.tri = pos, tri
-        self.L = float(np.linalg.norm(pos.max(axis=0) - pos.min(axis=0))) if len(pos) else 0.0
-        self.normals = vertex_normals(pos, tri)
-        self.traced = np.flatnonzero(np.isfinite(self.normals[:, 0]))
-        # One 32-bit shift pair per input vertex, drawn in vertex order.
-        self.shifts = np.random.default_rng(SEED).integers(
-            0, 1 << 32, size=(len(pos), 2), dtype=np.uint64
-        ).astype(np.uint32)
-        self.threads = threads
-        self.pool = ThreadPoolExecutor(max_workers=threads)
-        t = time.perf_counter()
-        self.scene = rtcore_scene.EmbreeScene()  # robust=True by default in embreex 4
-        mesh_construction.TriangleMesh(
-            self.scene, pos.astype(np.float32), tri.astype(np.int32)
-        )
-        # The scene is committed (BVH built) on the first query: do it here, outside the timing.
-        one = np.zeros((1, 3), dtype=np.float32)
-        self.scene.run(one, one + np.float32(1.0), query="OCCLUDED")
-        self.build_seconds = time.perf_counter() - t
-
-    def bake(self, rays, range_fraction):
-        """(accessibility (V,) float32 with NaN, trace seconds, sampling seconds)."""
-        hset = hammersley_set(rays)
-        tfar = None if range_fraction is None else float(range_fraction * self.L)
-        out = np.full(len(self.pos), np.nan, dtype=np.float32)
-        per_batch = max(1, BATCH_RAYS // rays)
-        trace_s = sample_s = 0.0
-        for s in range(0, len(self.traced), per_batch):
-            vs = self.traced[s : s + per_batch]
-            t = time.perf_counter()
-            n = self.normals[vs]
-            org = self.pos[vs] + (OFFSET * self.L) * n
-            org = np.ascontiguousarray(np.repeat(org, rays, axis=0), dtype=np.float32)
-            dirs = directions(n, self.shifts[vs], hset)
-            sample_s += time.perf_counter() - t
-
-            t = time.perf_counter()
-            chunks = [slice(c, c + CHUNK_RAYS) for c in range(0, len(org), CHUNK_RAYS)]
-            hits = list(
-                self.pool.map(
-                    lambda sl: self.scene.run(org[sl], dirs[sl], dists=tfar, query="OCCLUDED"),
-                    chunks,
-                )
-            )
-            trace_s += time.perf_counter() - t
-            # run() returns -1 for a ray that hit nothing, 0 for an occluded one.
-            open_ = np.concatenate(hits).reshape(len(vs), rays) == -1
-            out[vs] = open_.mean(axis=1, dtype=np.float64)
-        return out, trace_s, sample_s
 
 
 # --- obscura ----------------------------------------------------------------------------------
@@ -214,55 +52,6 @@ def bake_ours(binary, mesh, rays, rng, threads, tmp):
     with open(rep) as f:
         report = json.load(f)
     return np.fromfile(raw, dtype="<f4"), float(report["seconds"]["solve"]), report
-
-
-# --- comparison -------------------------------------------------------------------------------
-
-
-def rmse(values, ref):
-    """RMSE over vertices finite in both, and that count."""
-    ok = np.isfinite(values) & np.isfinite(ref)
-    d = values[ok].astype(np.float64) - ref[ok].astype(np.float64)
-    return float(np.sqrt(np.mean(d * d))) if ok.any() else float("nan"), int(ok.sum())
-
-
-def time_at_rmse(curve, target):
-    """Embree's seconds at `target` RMSE by log-log interpolation over its (rays, RMSE, s)
-    points; the nearest end segment is extended when `target` lies outside them. Returns
-    (seconds, rays, extrapolated)."""
-    pts = sorted(curve, key=lambda p: p[0])
-    lr = [math.log(p[0]) for p in pts]
-    le = [math.log(p[1]) for p in pts]
-    lt = [math.log(p[2]) for p in pts]
-    lo_e, hi_e = min(le), max(le)
-    extrapolated = not (lo_e <= math.log(target) <= hi_e)
-    # Segment k between points k and k + 1 whose RMSE bracket holds the target (RMSE falls
-    # with rays); else the end segment on the target's side.
-    k = None
-    for j in range(len(pts) - 1):
-        a, b = le[j], le[j + 1]
-        if min(a, b) <= math.log(target) <= max(a, b):
-            k = j
-            break
-    if k is None:
-        k = 0 if math.log(target) > le[0] else len(pts) - 2
-    e0, e1 = le[k], le[k + 1]
-    f = 0.0 if e1 == e0 else (math.log(target) - e0) / (e1 - e0)
-    log_rays = lr[k] + f * (lr[k + 1] - lr[k])
-    g = (log_rays - lr[k]) / (lr[k + 1] - lr[k])
-    log_t = lt[k] + g * (lt[k + 1] - lt[k])
-    return math.exp(log_t), math.exp(log_rays), extrapolated
-
-
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def main():
@@ -318,7 +107,7 @@ def main():
     if args.validate:
         # The Embree side must be the reference's own baker: same values, bit for bit.
         pos, tri = load_obj(os.path.join(args.meshes, args.validate + ".obj"))
-        vals, _, _ = EmbreeBaker(pos, tri, args.threads).bake(4096, None)
+        vals, _, _ = EmbreeBaker(pos, tri, args.threads, seed=REFERENCE_SEED).bake(4096, None)
         ref = np.fromfile(os.path.join(args.reference, args.validate + ".inf.f32"), dtype="<f4")
         same = int(np.sum((vals == ref) | (np.isnan(vals) & np.isnan(ref))))
         header["validation"] = f"{args.validate} inf, 4096 rays: {same} of {len(ref)} values bit-identical to the reference"
@@ -347,16 +136,15 @@ def main():
                         sample_times.append(t_sample)
                         ours, t_solve, report = bake_ours(args.obscura, path, n, rng, args.threads, tmp)
                         times.append(t_solve)
-                    e_rmse, e_count = rmse(vals, ref)
-                    nan_mismatch = int(np.sum(np.isnan(vals) != np.isnan(ref)))
-                    row["embree"][n] = {"rmse": e_rmse, "seconds": min(e_times),
+                    e_err = errors(vals, ref)
+                    e_rmse = e_err["rmse"]
+                    row["embree"][n] = {**e_err, "seconds": min(e_times),
                                         "sampling_seconds": min(sample_times),
-                                        "compared": e_count, "nan_mismatch": nan_mismatch,
                                         "mrays_per_s": len(emb.traced) * n / min(e_times) / 1e6,
                                         "all_seconds": e_times}
-                    o_rmse, o_count = rmse(ours, ref)
-                    row["ours"][n] = {"rmse": o_rmse, "seconds": min(times), "compared": o_count,
-                                      "nan_mismatch": int(np.sum(np.isnan(ours) != np.isnan(ref))),
+                    o_err = errors(ours, ref)
+                    o_rmse = o_err["rmse"]
+                    row["ours"][n] = {**o_err, "seconds": min(times),
                                       "rays_traced": report.get("rays_traced"),
                                       "vertices_skipped_open": report.get("vertices_skipped_open"),
                                       "build_seconds": report["seconds"]["build"],
