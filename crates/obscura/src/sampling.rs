@@ -178,6 +178,15 @@ impl<'a> VertexSampler<'a> {
         self.set.is_empty()
     }
 
+    /// Which of 8 cells of the hemisphere direction `i` falls in: 2 bands of elevation (the
+    /// top bit of the shifted `u₀`, i.e. θ below or above 45°) × 4 quadrants of azimuth (the
+    /// top 2 bits of the shifted `u₁`). A Hammersley set of `n ≥ 8` points (a power of two)
+    /// has exactly `n/8` points in each, since the cells are elementary intervals of the net.
+    pub fn cell(&self, i: usize) -> usize {
+        let [a, b] = self.set.points[i];
+        ((((a ^ self.shift[0]) >> 31) << 2) | ((b ^ self.shift[1]) >> 30)) as usize
+    }
+
     /// Direction `i` (`i < len()`): unit length and `normal · dir ≥ 0`, up to rounding to f32
     /// (the frame is orthonormal in f64, so no normalization is needed).
     pub fn direction(&self, i: usize) -> [f32; 3] {

@@ -33,6 +33,7 @@
 
 pub mod build;
 pub mod collapse;
+pub mod packet;
 pub mod traverse;
 pub mod validate;
 

@@ -55,7 +55,7 @@ const SMALL_STACK: usize = 64;
 /// a tiny value of the same sign, so that no `0 · ∞` NaN appears) and, per axis, which side of a
 /// box the ray enters (`near[a]` indexes [`WideNode::bounds`]).
 #[derive(Clone, Copy, Debug)]
-struct Prepared {
+pub(super) struct Prepared {
     o: [f32; 3],
     d: [f32; 3],
     inv: [f32; 3],
@@ -65,7 +65,7 @@ struct Prepared {
 
 impl Prepared {
     #[inline(always)]
-    fn new(ray: &Ray) -> Prepared {
+    pub(super) fn new(ray: &Ray) -> Prepared {
         let inv = ray.dir.map(|c| {
             let c = if c.abs() < 1e-30 {
                 1e-30f32.copysign(c)
@@ -216,20 +216,35 @@ impl Bvh {
         // `STACK` slots for every ray cost 3% of the instructions); deeper ones start over with
         // the full bound.
         let mut small = [0u32; SMALL_STACK];
-        if let Some(hit) = self.any_hit(&r, &mut small) {
+        if let Some(hit) = self.any_hit(&r, 0, &mut small) {
             return hit;
         }
         let mut large = vec![0u32; STACK];
-        match self.any_hit(&r, &mut large) {
+        match self.any_hit(&r, 0, &mut large) {
             Some(hit) => hit,
             None => self.occluded_brute(ray), // only a hand-made tree deeper than any build
         }
     }
 
-    /// The traversal of [`Bvh::occluded`] on a given stack; `None` if the stack was too small.
+    /// Whether the ray hits a triangle under node `start` (the subtree's part of
+    /// [`Bvh::occluded`]); the packets hand rays over to it once few are left.
     #[inline(always)]
-    fn any_hit(&self, r: &Prepared, stack: &mut [u32]) -> Option<bool> {
-        stack[0] = 0; // the root
+    pub(super) fn occluded_from(&self, ray: &Ray, start: u32) -> bool {
+        let r = Prepared::new(ray);
+        let mut small = [0u32; SMALL_STACK];
+        if let Some(hit) = self.any_hit(&r, start, &mut small) {
+            return hit;
+        }
+        let mut large = vec![0u32; STACK];
+        self.any_hit(&r, start, &mut large)
+            .expect("a full-size stack holds any valid tree")
+    }
+
+    /// The traversal of [`Bvh::occluded`] from node `start` on a given stack; `None` if the
+    /// stack was too small.
+    #[inline(always)]
+    fn any_hit(&self, r: &Prepared, start: u32, stack: &mut [u32]) -> Option<bool> {
+        stack[0] = start;
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
@@ -613,24 +628,24 @@ pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64;
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::bvh::BuildOptions;
 
     /// A small deterministic generator (SplitMix64) for random scenes.
-    struct Rng(u64);
+    pub(in crate::bvh) struct Rng(pub(in crate::bvh) u64);
     impl Rng {
-        fn next(&mut self) -> f32 {
+        pub(in crate::bvh) fn next(&mut self) -> f32 {
             self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
             let mut z = self.0;
             z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
             z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
             ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
         }
-        fn point(&mut self, half: f32) -> [f32; 3] {
+        pub(in crate::bvh) fn point(&mut self, half: f32) -> [f32; 3] {
             [0; 3].map(|_| (self.next() - 0.5) * 2.0 * half)
         }
-        fn unit(&mut self) -> [f32; 3] {
+        pub(in crate::bvh) fn unit(&mut self) -> [f32; 3] {
             loop {
                 let p = self.point(1.0);
                 let l = dot(p, p).sqrt();
@@ -642,7 +657,7 @@ mod tests {
     }
 
     /// Random small triangles in a box, plus a few large ones and an axis-aligned flat one.
-    fn soup(rng: &mut Rng, n: usize) -> Vec<[[f32; 3]; 3]> {
+    pub(in crate::bvh) fn soup(rng: &mut Rng, n: usize) -> Vec<[[f32; 3]; 3]> {
         let mut tris: Vec<[[f32; 3]; 3]> = (0..n)
             .map(|_| {
                 let c = rng.point(0.5);

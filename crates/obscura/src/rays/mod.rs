@@ -27,6 +27,7 @@
 
 pub mod trace;
 
+use crate::bvh::packet::PacketCounts;
 use crate::bvh::{BuildOptions, Bvh};
 use crate::element::Elements;
 use crate::mesh::Mesh;
@@ -68,6 +69,10 @@ pub struct RayStats {
     pub vertices_skipped_open: u64,
     /// Nodes of the 4-wide BVH.
     pub bvh_nodes: usize,
+    /// What the packets of rays did: nodes visited, ray–box and ray–triangle tests (of the
+    /// rays still active; divide by `rays_traced` for per-ray figures). Independent of the CPU.
+    #[serde(flatten)]
+    pub packets: PacketCounts,
     pub build_seconds: f64,
     pub trace_seconds: f64,
 }
@@ -176,11 +181,12 @@ fn trace_receivers(
     let total = receivers.len() as u64;
     let done = AtomicU64::new(0);
     let mut values = vec![0.0f32; receivers.len()];
-    let (rays_traced, skipped) = values
+    let (rays_traced, skipped, packets) = values
         .par_chunks_mut(CHUNK)
         .enumerate()
         .map(|(c, out)| {
             let (mut rays, mut skipped) = (0u64, 0u64);
+            let mut counts = PacketCounts::default();
             let mut dirs = Vec::with_capacity(set.len());
             for (j, v) in out.iter_mut().enumerate() {
                 let k = c * CHUNK + j;
@@ -189,19 +195,32 @@ fn trace_receivers(
                     *v = 1.0;
                     continue;
                 }
-                let r = tracer.vertex(receivers.vertex[k], e.position, e.normal, &mut dirs);
+                let r = tracer.vertex(
+                    receivers.vertex[k],
+                    e.position,
+                    e.normal,
+                    &mut dirs,
+                    &mut counts,
+                );
                 *v = r.accessibility;
                 rays += r.rays_traced as u64;
                 skipped += r.proved_open as u64;
             }
             let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
             progress(d, total);
-            (rays, skipped)
+            (rays, skipped, counts)
         })
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .reduce(
+            || (0, 0, PacketCounts::default()),
+            |mut a, b| {
+                a.2 += b.2;
+                (a.0 + b.0, a.1 + b.1, a.2)
+            },
+        );
     stats.trace_seconds = t.elapsed().as_secs_f64();
     stats.rays_traced = rays_traced;
     stats.vertices_skipped_open = skipped;
+    stats.packets = packets;
     (values, stats)
 }
 

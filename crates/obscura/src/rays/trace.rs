@@ -20,7 +20,8 @@
 //! abandoned past a work budget proportional to the rays it would save. When the test runs at
 //! all is decided per bake: see [`super::bake_rays`].
 
-use crate::bvh::{Bvh, Hemisphere, Ray};
+use crate::bvh::packet::{self, Packet, PacketCounts, PacketLanes, PACKET};
+use crate::bvh::{Bvh, Hemisphere};
 use crate::sampling::{HammersleySet, VertexSampler, OFFSET};
 
 /// Per-bake settings of the tracer (normalized frame).
@@ -59,28 +60,111 @@ const OPEN_TEST_BUDGET_PER_RAY: u64 = 2;
 /// times the rounding of a direction to f32 and of a hit by the f32 triangle test.
 const CONE_MARGIN: f64 = 1e-3;
 
+/// The directions of `sampler` into `dirs`, ordered by [`VertexSampler::cell`] (and by index
+/// within a cell): a packet's groups of lanes then hold rays of one part of the hemisphere, so a
+/// box seen under a small angle meets the rays of few groups. A vertex's value is a count of
+/// hits, which the order does not change; nor does it change which rays are the probes of the
+/// open test in a way that matters (the test never changes a value).
+fn directions_by_cell(sampler: &VertexSampler<'_>, dirs: &mut Vec<[f32; 3]>) {
+    let n = sampler.len();
+    let mut start = [0usize; 9];
+    for i in 0..n {
+        start[sampler.cell(i) + 1] += 1;
+    }
+    for c in 0..8 {
+        start[c + 1] += start[c];
+    }
+    dirs.clear();
+    dirs.resize(n, [0.0; 3]);
+    for i in 0..n {
+        let c = sampler.cell(i);
+        dirs[start[c]] = sampler.direction(i);
+        start[c] += 1;
+    }
+}
+
 impl Tracer<'_> {
     /// The accessibility of input vertex `vertex` at `position` with unit `normal`; `dirs` is
-    /// scratch space for the vertex's ray directions.
+    /// scratch space for the vertex's ray directions. Its rays go through the tree in packets
+    /// ([`crate::bvh::packet`]) on the best lanes of this CPU; the answer does not depend on
+    /// which.
     pub fn vertex(
         &self,
         vertex: u32,
         position: [f32; 3],
         normal: [f32; 3],
         dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> VertexResult {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(lanes) = packet::Avx512::detect() {
+                // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
+                return unsafe {
+                    self.vertex_avx512(lanes, vertex, position, normal, dirs, counts)
+                };
+            }
+            if let Some(lanes) = packet::Avx2::detect() {
+                // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
+                return unsafe { self.vertex_avx2(lanes, vertex, position, normal, dirs, counts) };
+            }
+        }
+        self.vertex_with(packet::Portable, vertex, position, normal, dirs, counts)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn vertex_avx512(
+        &self,
+        lanes: packet::Avx512,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> VertexResult {
+        self.vertex_with(lanes, vertex, position, normal, dirs, counts)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn vertex_avx2(
+        &self,
+        lanes: packet::Avx2,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> VertexResult {
+        self.vertex_with(lanes, vertex, position, normal, dirs, counts)
+    }
+
+    /// [`Tracer::vertex`] on the given lanes.
+    #[inline(always)]
+    pub(crate) fn vertex_with<L: PacketLanes>(
+        &self,
+        lanes: L,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
     ) -> VertexResult {
         let origin: [f32; 3] = std::array::from_fn(|a| position[a] + OFFSET * normal[a]);
         let sampler = VertexSampler::new(self.set, normal, self.seed, vertex);
-        dirs.clear();
-        dirs.extend((0..sampler.len()).map(|i| sampler.direction(i)));
+        directions_by_cell(&sampler, dirs);
         let rays = dirs.len() as u32;
-        let hit = |dir: &[f32; 3]| {
-            let ray = Ray {
-                origin,
-                dir: *dir,
-                tmax: self.tmax,
-            };
-            self.bvh.occluded(&ray)
+        // Rays that hit, counted a packet at a time.
+        let hits = |dirs: &[[f32; 3]], counts: &mut PacketCounts| -> u32 {
+            dirs.chunks(PACKET)
+                .map(|chunk| {
+                    let p = Packet::new(origin, chunk, self.tmax);
+                    self.bvh
+                        .occluded_packet(lanes, &p, p.all(), counts)
+                        .count_ones()
+                })
+                .sum()
         };
         // Probe rays first: a vertex that one of them finds occluded is not open, and the test
         // is not worth its cost.
@@ -89,8 +173,8 @@ impl Tracer<'_> {
         } else {
             0
         };
-        let mut hits = dirs[..probes].iter().filter(|d| hit(d)).count() as u32;
-        if probes > 0 && hits == 0 {
+        let mut hit = hits(&dirs[..probes], counts);
+        if probes > 0 && hit == 0 {
             // The rays stay in the cone n̂·d ≥ (their lowest cosine).
             let n = sampler.normal();
             let lowest = dirs
@@ -108,9 +192,9 @@ impl Tracer<'_> {
                 };
             }
         }
-        hits += dirs[probes..].iter().filter(|d| hit(d)).count() as u32;
+        hit += hits(&dirs[probes..], counts);
         VertexResult {
-            accessibility: ((rays - hits) as f64 / rays as f64) as f32,
+            accessibility: ((rays - hit) as f64 / rays as f64) as f32,
             rays_traced: rays,
             proved_open: false,
         }

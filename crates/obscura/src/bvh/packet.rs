@@ -1,0 +1,714 @@
+//! Packets: up to [`PACKET`] any-hit rays that share one origin and one cutoff (the rays of one
+//! vertex), traced through the tree together.
+//!
+//! A vertex's rays all start at the same point on the surface, so they enter the same boxes
+//! around it: traced one by one, each ray descends from the root through every box that holds
+//! the origin and tests the same adjacent triangles, and that descent was most of a ray's cost
+//! (issue 15: a ray with tfar → 0 still cost 60–72% of a full AO ray in Embree). A packet makes
+//! that descent once: each node is visited once with the mask of rays that reached it, a box that
+//! holds the origin is entered by every active ray without a test, the child boxes are tested
+//! only for the groups of lanes that still have active rays, and a ray leaves every mask as soon
+//! as it hits (Wald et al., "Interactive Rendering with Coherent Ray Tracing", 2001, for packets;
+//! here the coherence is the shared origin, not the directions).
+//!
+//! **Same answers as single rays, bit for bit.** Each lane performs exactly the operations of
+//! [`super::traverse`] for its ray: the slab test of `Prepared::slab4` (near and far planes
+//! chosen by the sign of the reciprocal direction, the far distance scaled by 1 + 2γ₃) and the
+//! two-sided Möller–Trumbore test of `hits_block`, whose origin-only terms (`s = o − v0`,
+//! `q = s × e1`, `e2 · q`) are computed once per triangle with the same roundings. Culling by a
+//! box is conservative in both, and an any-hit answer does not depend on the order in which
+//! triangles are tested, so every ray's answer equals [`super::Bvh::occluded`]'s (tests compare
+//! on random scenes and on shared meshes).
+//!
+//! Lanes come in groups of [`PacketLanes::W`]: 8 for [`Portable`] (loops the compiler vectorizes)
+//! and [`Avx2`], 16 for [`Avx512`]. All three give the same bits per lane (no fused
+//! multiply-add); a value of the SIMD types proves the CPU has the instructions.
+
+use super::{Bvh, WideNode, EMPTY, WIDTH};
+use crate::math::{cross, dot, sub};
+
+/// Rays per packet (one bit each in a `u64` mask).
+pub const PACKET: usize = 64;
+
+/// 1 + 2γ₃ for f32, as in [`super::traverse`].
+const FAR_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// Up to [`PACKET`] rays `o + t·d`, `0 ≤ t ≤ tmax`, in lanes (structure of arrays).
+#[derive(Clone, Debug)]
+#[repr(C, align(64))]
+pub struct Packet {
+    d: [[f32; PACKET]; 3],
+    /// `1/d`, with components below 1e-30 in magnitude replaced by ±1e-30 first (as
+    /// `traverse::Prepared` does, so no `0·∞` NaN appears).
+    inv: [[f32; PACKET]; 3],
+    o: [f32; 3],
+    tmax: f32,
+    len: usize,
+}
+
+impl Packet {
+    /// The rays from `origin` along `dirs` (at most [`PACKET`]) with cutoff `tmax`.
+    pub fn new(origin: [f32; 3], dirs: &[[f32; 3]], tmax: f32) -> Packet {
+        assert!(dirs.len() <= PACKET, "{} rays in one packet", dirs.len());
+        let mut p = Packet {
+            d: [[0.0; PACKET]; 3],
+            inv: [[1e30; PACKET]; 3],
+            o: origin,
+            tmax,
+            len: dirs.len(),
+        };
+        for (l, dir) in dirs.iter().enumerate() {
+            for (a, &c) in dir.iter().enumerate() {
+                let tiny = if c.abs() < 1e-30 {
+                    1e-30f32.copysign(c)
+                } else {
+                    c
+                };
+                p.d[a][l] = c;
+                p.inv[a][l] = 1.0 / tiny;
+            }
+        }
+        p
+    }
+
+    /// Number of rays.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The mask of all rays.
+    pub fn all(&self) -> u64 {
+        if self.len == PACKET {
+            u64::MAX
+        } else {
+            (1u64 << self.len) - 1
+        }
+    }
+}
+
+/// The terms of the Möller–Trumbore test that depend only on the triangle and the origin.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleTerms {
+    e1: [f32; 3],
+    e2: [f32; 3],
+    /// `o − v0`.
+    s: [f32; 3],
+    /// `s × e1`.
+    q: [f32; 3],
+    /// `e2 · q`.
+    e2q: f32,
+}
+
+impl TriangleTerms {
+    fn new(o: [f32; 3], v0: [f32; 3], e1: [f32; 3], e2: [f32; 3]) -> TriangleTerms {
+        let s = sub(o, v0);
+        let q = cross(s, e1);
+        TriangleTerms {
+            e1,
+            e2,
+            s,
+            q,
+            e2q: dot(e2, q),
+        }
+    }
+}
+
+/// Tests of one group of [`PacketLanes::W`] lanes starting at lane `first` (a multiple of `W`):
+/// bit `k` of the answer is lane `first + k`.
+pub trait PacketLanes: Copy {
+    /// Lanes per group (8 or 16; divides [`PACKET`]).
+    const W: usize;
+    /// Which rays enter the box `lo..hi` within their segment (the slab test).
+    fn slab(self, p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32;
+    /// Which rays hit the triangle (two-sided Möller–Trumbore, `0 ≤ t ≤ tmax`).
+    fn triangle(self, p: &Packet, first: usize, t: &TriangleTerms) -> u32;
+}
+
+/// Plain loops over 8 lanes (any CPU).
+#[derive(Clone, Copy, Debug)]
+pub struct Portable;
+
+impl PacketLanes for Portable {
+    const W: usize = 8;
+
+    #[inline(always)]
+    fn slab(self, p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
+        let mut bits = 0u32;
+        for k in 0..Self::W {
+            let l = first + k;
+            let (mut t0, mut t1) = (0.0f32, p.tmax);
+            for a in 0..3 {
+                let inv = p.inv[a][l];
+                let (near, far) = if inv < 0.0 {
+                    (hi[a], lo[a])
+                } else {
+                    (lo[a], hi[a])
+                };
+                let tn = (near - p.o[a]) * inv;
+                let tf = (far - p.o[a]) * inv * FAR_SCALE;
+                t0 = if tn > t0 { tn } else { t0 };
+                t1 = if tf < t1 { tf } else { t1 };
+            }
+            bits |= ((t0 <= t1) as u32) << k;
+        }
+        bits
+    }
+
+    #[inline(always)]
+    fn triangle(self, p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
+        let mut bits = 0u32;
+        for k in 0..Self::W {
+            let l = first + k;
+            let d = [p.d[0][l], p.d[1][l], p.d[2][l]];
+            let pv = cross(d, t.e2);
+            let inv = 1.0 / dot(t.e1, pv);
+            let u = dot(t.s, pv) * inv;
+            let v = dot(d, t.q) * inv;
+            let tt = t.e2q * inv;
+            let hit = (0.0..=1.0).contains(&u)
+                & (v >= 0.0)
+                & (u + v <= 1.0)
+                & (0.0..=p.tmax).contains(&tt);
+            bits |= (hit as u32) << k;
+        }
+        bits
+    }
+}
+
+/// AVX2: 8 lanes per group.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx2(());
+
+/// AVX-512F: 16 lanes per group.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// The AVX2 lanes, if this CPU has AVX2 and FMA.
+    pub fn detect() -> Option<Avx2> {
+        crate::cpu::Level::Avx2Fma
+            .is_available()
+            .then_some(Avx2(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512 {
+    /// The AVX-512 lanes, if this CPU has AVX-512F (and AVX2 and FMA).
+    pub fn detect() -> Option<Avx512> {
+        crate::cpu::Level::Avx512
+            .is_available()
+            .then_some(Avx512(()))
+    }
+}
+
+/// The x86 forms, written once over a vector type by a macro: `$v` the vector, `$load`,
+/// `$set1`, `$add`, `$sub`, `$mul`, `$div`, `$min`, `$max`, `$blend` (by the sign of the
+/// third operand), `$cmp_mask` (a comparison predicate to lane bits).
+#[cfg(target_arch = "x86_64")]
+macro_rules! x86_lanes {
+    ($name:ident, $mod:ident, $feature:literal, $w:expr, $v:ty, $load:ident, $set1:ident,
+     $add:ident, $sub:ident, $mul:ident, $div:ident, $min:ident, $max:ident,
+     $blend:path, $cmp:ident) => {
+        mod $mod {
+            use super::{Packet, TriangleTerms, FAR_SCALE};
+            use std::arch::x86_64::*;
+
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn load(row: &[f32; super::PACKET], first: usize) -> $v {
+                assert!(first + $w <= super::PACKET);
+                // SAFETY: `first + W` lanes are within the row (checked above).
+                unsafe { $load(row.as_ptr().add(first)) }
+            }
+
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub fn slab(p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
+                let mut t0 = $set1(0.0);
+                let mut t1 = $set1(p.tmax);
+                for a in 0..3 {
+                    let inv = load(&p.inv[a], first);
+                    // Near plane: hi where inv < 0, lo elsewhere (by the sign bit; inv is never
+                    // ±0 or NaN).
+                    let near = $blend($set1(lo[a]), $set1(hi[a]), inv);
+                    let far = $blend($set1(hi[a]), $set1(lo[a]), inv);
+                    let o = $set1(p.o[a]);
+                    let tn = $mul($sub(near, o), inv);
+                    let tf = $mul($mul($sub(far, o), inv), $set1(FAR_SCALE));
+                    // max(a, b) is `a > b ? a : b`, min(a, b) `a < b ? a : b`: a NaN lane
+                    // keeps the running bound, as the scalar form does.
+                    t0 = $max(tn, t0);
+                    t1 = $min(tf, t1);
+                }
+                $cmp!(_CMP_LE_OQ, t0, t1)
+            }
+
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub fn triangle(p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
+                let d = [0, 1, 2].map(|a| load(&p.d[a], first));
+                let e2 = t.e2.map(|x| $set1(x));
+                // p = d × e2, lane by lane as `math::cross`.
+                let pv = [
+                    $sub($mul(d[1], e2[2]), $mul(d[2], e2[1])),
+                    $sub($mul(d[2], e2[0]), $mul(d[0], e2[2])),
+                    $sub($mul(d[0], e2[1]), $mul(d[1], e2[0])),
+                ];
+                let dot_c = |c: [f32; 3], v: &[$v; 3]| {
+                    $add(
+                        $add($mul($set1(c[0]), v[0]), $mul($set1(c[1]), v[1])),
+                        $mul($set1(c[2]), v[2]),
+                    )
+                };
+                let det = dot_c(t.e1, &pv);
+                let inv = $div($set1(1.0), det);
+                let u = $mul(dot_c(t.s, &pv), inv);
+                // d · q with d in the lanes: the same order, d₀q₀ + d₁q₁ + d₂q₂.
+                let dq = $add(
+                    $add($mul(d[0], $set1(t.q[0])), $mul(d[1], $set1(t.q[1]))),
+                    $mul(d[2], $set1(t.q[2])),
+                );
+                let v = $mul(dq, inv);
+                let tt = $mul($set1(t.e2q), inv);
+                let zero = $set1(0.0);
+                let one = $set1(1.0);
+                $cmp!(_CMP_GE_OQ, u, zero)
+                    & $cmp!(_CMP_LE_OQ, u, one)
+                    & $cmp!(_CMP_GE_OQ, v, zero)
+                    & $cmp!(_CMP_LE_OQ, $add(u, v), one)
+                    & $cmp!(_CMP_GE_OQ, tt, zero)
+                    & $cmp!(_CMP_LE_OQ, tt, $set1(p.tmax))
+            }
+        }
+
+        impl PacketLanes for $name {
+            const W: usize = $w;
+            #[inline(always)]
+            fn slab(self, p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
+                // SAFETY: a value of this type exists only on a CPU with the instructions
+                // `$mod` is compiled for (see its `detect`).
+                unsafe { $mod::slab(p, first, lo, hi) }
+            }
+            #[inline(always)]
+            fn triangle(self, p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
+                // SAFETY: as in `slab`.
+                unsafe { $mod::triangle(p, first, t) }
+            }
+        }
+    };
+}
+
+/// AVX2 comparison to 8 lane bits.
+#[cfg(target_arch = "x86_64")]
+macro_rules! cmp256 {
+    ($pred:ident, $a:expr, $b:expr) => {
+        _mm256_movemask_ps(_mm256_cmp_ps::<$pred>($a, $b)) as u32
+    };
+}
+
+/// AVX-512 comparison to 16 lane bits.
+#[cfg(target_arch = "x86_64")]
+macro_rules! cmp512 {
+    ($pred:ident, $a:expr, $b:expr) => {
+        _mm512_cmp_ps_mask::<$pred>($a, $b) as u32
+    };
+}
+
+/// `b` where the sign bit of `sign` is set, else `a` (AVX-512F has no `blendv`; the sign bits
+/// become a mask by an integer compare, `vpmovd2m` needing AVX-512DQ).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn blend512(
+    a: std::arch::x86_64::__m512,
+    b: std::arch::x86_64::__m512,
+    sign: std::arch::x86_64::__m512,
+) -> std::arch::x86_64::__m512 {
+    use std::arch::x86_64::*;
+    let negative = _mm512_cmplt_epi32_mask(_mm512_castps_si512(sign), _mm512_setzero_si512());
+    _mm512_mask_blend_ps(negative, a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+x86_lanes!(
+    Avx2,
+    avx2,
+    "avx2",
+    8,
+    __m256,
+    _mm256_loadu_ps,
+    _mm256_set1_ps,
+    _mm256_add_ps,
+    _mm256_sub_ps,
+    _mm256_mul_ps,
+    _mm256_div_ps,
+    _mm256_min_ps,
+    _mm256_max_ps,
+    _mm256_blendv_ps,
+    cmp256
+);
+
+#[cfg(target_arch = "x86_64")]
+x86_lanes!(
+    Avx512,
+    avx512,
+    "avx512f",
+    16,
+    __m512,
+    _mm512_loadu_ps,
+    _mm512_set1_ps,
+    _mm512_add_ps,
+    _mm512_sub_ps,
+    _mm512_mul_ps,
+    _mm512_div_ps,
+    _mm512_min_ps,
+    _mm512_max_ps,
+    super::blend512,
+    cmp512
+);
+
+/// Counts of packet traversals, per ray (machine-independent: lanes of inactive rays are not
+/// counted, whatever the group width).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct PacketCounts {
+    /// Nodes visited by a packet.
+    pub nodes: u64,
+    /// Ray–box tests of active rays (a box holding the origin is entered without one).
+    pub ray_boxes: u64,
+    /// Ray–triangle tests of active rays.
+    pub ray_triangles: u64,
+    /// Subtrees handed to single rays (see [`alone`]).
+    pub single: u64,
+}
+
+impl std::ops::AddAssign for PacketCounts {
+    fn add_assign(&mut self, o: Self) {
+        self.nodes += o.nodes;
+        self.ray_boxes += o.ray_boxes;
+        self.ray_triangles += o.ray_triangles;
+        self.single += o.single;
+    }
+}
+
+/// Whether the rays of `mask` should go on alone ([`Bvh::occluded_from`]) rather than as a
+/// packet. Past the shared descent rays fan out: a node then costs a packet one lane group's
+/// box test per child (four per group) where a single ray tests all four children at once, so
+/// the rays go alone once there are fewer than `SPLIT` per active group.
+#[inline(always)]
+fn alone<L: PacketLanes>(mask: u64) -> bool {
+    let group = (1u64 << L::W) - 1;
+    let groups = (0..PACKET / L::W)
+        .filter(|g| (mask >> (g * L::W)) & group != 0)
+        .count() as u32;
+    mask.count_ones() < SPLIT * groups
+}
+
+/// See [`alone`].
+pub const SPLIT: u32 = 4;
+
+/// Stack entries: each level of the tree leaves at most `WIDTH − 1` behind.
+const STACK: usize = (WIDTH - 1) * super::build::MAX_DEPTH + WIDTH;
+
+impl Bvh {
+    /// Which of the rays in `active` hit a triangle within their segment (a subset of
+    /// `active`); the same answer as [`Bvh::occluded`] for each ray. Inlined, so that the
+    /// caller's `#[target_feature]` context compiles the lanes' tests into the traversal.
+    #[inline(always)]
+    pub fn occluded_packet<L: PacketLanes>(
+        &self,
+        lanes: L,
+        p: &Packet,
+        active: u64,
+        counts: &mut PacketCounts,
+    ) -> u64 {
+        let active = active & p.all();
+        if self.nodes.is_empty() || active == 0 {
+            return 0;
+        }
+        let mut hit = 0u64;
+        // Each level leaves at most WIDTH − 1 entries behind: the bound of a single ray's stack.
+        let mut stack = [(0u32, 0u64); STACK];
+        stack[0] = (0, active);
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let (i, mask) = stack[sp];
+            let mask = mask & !hit;
+            if mask == 0 {
+                continue;
+            }
+            if alone::<L>(mask) {
+                // Too few rays left to share the work: each goes on alone.
+                let mut m = mask;
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    counts.single += 1;
+                    let ray = super::Ray {
+                        origin: p.o,
+                        dir: [p.d[0][l], p.d[1][l], p.d[2][l]],
+                        tmax: p.tmax,
+                    };
+                    if self.occluded_from(&ray, i) {
+                        hit |= 1 << l;
+                    }
+                }
+                if hit == active {
+                    return hit;
+                }
+                continue;
+            }
+            counts.nodes += 1;
+            let node = &self.nodes[i as usize];
+            // Interior children reached, to be pushed far to near.
+            let mut next = [(0.0f32, 0u32, 0u64); WIDTH];
+            let mut len = 0;
+            for j in 0..WIDTH {
+                if node.child[j] == EMPTY {
+                    continue;
+                }
+                let m = mask & !hit;
+                if m == 0 {
+                    break;
+                }
+                let (lo, hi) = node.child_box(j);
+                let reached = if holds(lo, hi, p.o) {
+                    m
+                } else {
+                    counts.ray_boxes += m.count_ones() as u64;
+                    groups(lanes, m, |first| lanes.slab(p, first, lo, hi))
+                };
+                if reached == 0 {
+                    continue;
+                }
+                if node.count[j] > 0 {
+                    hit |= self.leaf(lanes, p, node, j, reached, counts);
+                } else {
+                    let d = distance2(lo, hi, p.o);
+                    let mut k = len;
+                    while k > 0 && next[k - 1].0 < d {
+                        next[k] = next[k - 1];
+                        k -= 1;
+                    }
+                    next[k] = (d, node.child[j], reached);
+                    len += 1;
+                }
+            }
+            if hit == active {
+                return hit;
+            }
+            for &(_, c, m) in &next[..len] {
+                stack[sp] = (c, m);
+                sp += 1;
+            }
+        }
+        hit
+    }
+
+    /// The rays of `mask` that hit a triangle of leaf child `j` of `node`.
+    #[inline(always)]
+    fn leaf<L: PacketLanes>(
+        &self,
+        lanes: L,
+        p: &Packet,
+        node: &WideNode,
+        j: usize,
+        mask: u64,
+        counts: &mut PacketCounts,
+    ) -> u64 {
+        let first = node.child[j] as usize;
+        let mut hit = 0u64;
+        for b in first..first + node.count[j] as usize {
+            let block = &self.blocks[b];
+            for k in 0..super::BLOCK {
+                let m = mask & !hit;
+                if m == 0 {
+                    return hit;
+                }
+                if self
+                    .order
+                    .get(super::BLOCK * b + k)
+                    .is_none_or(|&t| t == EMPTY)
+                {
+                    continue;
+                }
+                let t = block.lane(k);
+                let terms = TriangleTerms::new(p.o, t.v0, t.e1, t.e2);
+                counts.ray_triangles += m.count_ones() as u64;
+                hit |= groups(lanes, m, |first| lanes.triangle(p, first, &terms));
+            }
+        }
+        hit
+    }
+}
+
+/// Runs `test` on every group of `L::W` lanes that has a ray in `mask`; the lanes' bits,
+/// restricted to `mask`.
+#[inline(always)]
+fn groups<L: PacketLanes>(_lanes: L, mask: u64, mut test: impl FnMut(usize) -> u32) -> u64 {
+    let w = L::W;
+    let group = (1u64 << w) - 1;
+    let mut out = 0u64;
+    let mut first = 0;
+    while first < PACKET {
+        let m = (mask >> first) & group;
+        if m != 0 {
+            out |= (test(first) as u64 & m) << first;
+        }
+        first += w;
+    }
+    out
+}
+
+/// Whether the box `lo..hi` holds the point (every ray from it enters the box at t = 0).
+#[inline(always)]
+fn holds(lo: [f32; 3], hi: [f32; 3], o: [f32; 3]) -> bool {
+    (0..3).all(|a| lo[a] <= o[a] && o[a] <= hi[a])
+}
+
+/// Squared distance from the point to the box (0 inside): the packet visits nearer boxes first.
+#[inline(always)]
+fn distance2(lo: [f32; 3], hi: [f32; 3], o: [f32; 3]) -> f32 {
+    let mut d2 = 0.0;
+    for a in 0..3 {
+        let g = (lo[a] - o[a]).max(o[a] - hi[a]).max(0.0);
+        d2 += g * g;
+    }
+    d2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::traverse::tests::{soup, Rng};
+    use crate::bvh::{BuildOptions, Ray};
+
+    /// Every ray of random packets, from points on triangles (as AO rays start) and from
+    /// anywhere, against [`Bvh::occluded`]: the same answer per ray, for every lane type this
+    /// CPU has; returns how many rays hit (so the test can check it is not vacuous).
+    fn check<L: PacketLanes>(lanes: L) -> (u32, u32) {
+        let mut rng = Rng(7);
+        let (mut hits, mut rays) = (0, 0);
+        for leaf in [1, 4, 8] {
+            let tris = soup(&mut rng, 300);
+            let bvh = Bvh::build(
+                &tris,
+                &BuildOptions {
+                    max_leaf: leaf,
+                    ..BuildOptions::default()
+                },
+            );
+            for k in 0..300 {
+                let origin = if k % 2 == 0 {
+                    let t = tris[k % tris.len()];
+                    let (u, v) = (rng.next() * 0.5, rng.next() * 0.5);
+                    [0, 1, 2].map(|a| t[0][a] + u * (t[1][a] - t[0][a]) + v * (t[2][a] - t[0][a]))
+                } else {
+                    rng.point(0.7)
+                };
+                let n = [1, 7, 33, 64][k % 4];
+                let dirs: Vec<[f32; 3]> = (0..n).map(|_| rng.unit()).collect();
+                let tmax = [f32::INFINITY, 0.3, 0.0, 0.05][k % 4 / 2 + (k % 3) % 2];
+                let p = Packet::new(origin, &dirs, tmax);
+                // Every other packet starts with some rays inactive.
+                let active = if k % 2 == 0 {
+                    p.all()
+                } else {
+                    p.all() & 0x5555_5555_5555_5555
+                };
+                let got = bvh.occluded_packet(lanes, &p, active, &mut PacketCounts::default());
+                assert_eq!(got & !active, 0, "inactive rays reported");
+                for (l, &dir) in dirs.iter().enumerate() {
+                    if active >> l & 1 == 0 {
+                        continue;
+                    }
+                    let want = bvh.occluded(&Ray { origin, dir, tmax });
+                    assert_eq!(got >> l & 1 == 1, want, "leaf {leaf}, packet {k}, ray {l}");
+                    hits += want as u32;
+                    rays += 1;
+                }
+            }
+        }
+        (hits, rays)
+    }
+
+    #[test]
+    fn packets_answer_as_single_rays_do() {
+        let (hits, rays) = check(Portable);
+        assert!(
+            hits > rays / 10 && hits < rays - rays / 10,
+            "{hits} of {rays}"
+        );
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(lanes) = Avx2::detect() {
+                assert_eq!(check(lanes), (hits, rays));
+            }
+            if let Some(lanes) = Avx512::detect() {
+                assert_eq!(check(lanes), (hits, rays));
+            }
+        }
+    }
+
+    #[test]
+    fn the_simd_lanes_equal_the_portable_ones_on_every_lane() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut rng = Rng(3);
+            let tris = soup(&mut rng, 50);
+            let mut compared = 0;
+            for k in 0..2000 {
+                let dirs: Vec<[f32; 3]> = (0..PACKET).map(|_| rng.unit()).collect();
+                let p = Packet::new(rng.point(0.6), &dirs, [f32::INFINITY, 0.2][k % 2]);
+                let t = tris[k % tris.len()];
+                let terms = TriangleTerms::new(p.o, t[0], sub(t[1], t[0]), sub(t[2], t[0]));
+                let (lo, hi) = (rng.point(0.5), rng.point(0.5));
+                let (lo, hi) = (
+                    [0, 1, 2].map(|a| lo[a].min(hi[a])),
+                    [0, 1, 2].map(|a| lo[a].max(hi[a])),
+                );
+                let want = |first| {
+                    (
+                        Portable.slab(&p, first, lo, hi),
+                        Portable.triangle(&p, first, &terms),
+                    )
+                };
+                if let Some(l) = Avx2::detect() {
+                    for first in (0..PACKET).step_by(8) {
+                        assert_eq!(
+                            (l.slab(&p, first, lo, hi), l.triangle(&p, first, &terms)),
+                            want(first)
+                        );
+                        compared += 1;
+                    }
+                }
+                if let Some(l) = Avx512::detect() {
+                    for first in (0..PACKET).step_by(16) {
+                        let both = |f| {
+                            (
+                                Portable.slab(&p, f, lo, hi)
+                                    | Portable.slab(&p, f + 8, lo, hi) << 8,
+                                Portable.triangle(&p, f, &terms)
+                                    | Portable.triangle(&p, f + 8, &terms) << 8,
+                            )
+                        };
+                        assert_eq!(
+                            (l.slab(&p, first, lo, hi), l.triangle(&p, first, &terms)),
+                            both(first)
+                        );
+                        compared += 1;
+                    }
+                }
+            }
+            assert!(compared > 0 || !crate::cpu::Level::Avx2Fma.is_available());
+        }
+    }
+}
