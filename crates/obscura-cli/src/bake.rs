@@ -22,7 +22,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         max_vertices: args.max_elements,
         ..LoadOptions::default()
     };
-    let mut mesh = load_input(&args.input, &load_options)?;
+    // A glTF output of a glTF input rebuilds the input (`preserve_gltf`) from this one load.
+    let keep_gltf_source = args.texture.is_none()
+        && (args.output.as_deref())
+            .is_some_and(|p| output::gltf::Container::from_path(p).is_some());
+    let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
     let orientation = fix_orientation(&mut mesh, &args);
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &args);
@@ -74,7 +78,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 Some(OutputFormat::Glb | OutputFormat::Gltf)
             );
             let preserved = if gltf {
-                preserve_gltf(&args, &load_options, path, values, png.is_some())
+                preserve_gltf(&args, gltf_source.as_ref(), path, values, png.is_some())
             } else {
                 None
             };
@@ -301,7 +305,12 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
 
 /// Loads INPUT: a mesh file, or `synthetic:N` / `terrain:N` (generated scenes of about N
 /// vertices, for scaling benchmarks: 512 spheres, or a bumpy height field).
-pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::Mesh, Failure> {
+/// The input mesh, and with `keep_gltf_source` a glTF input's [`mesh::gltf::GltfSource`].
+pub fn load_input(
+    input: &Path,
+    options: &LoadOptions,
+    keep_gltf_source: bool,
+) -> Result<(obscura::mesh::Mesh, Option<mesh::gltf::GltfSource>), Failure> {
     let text = input.to_str().unwrap_or("");
     let generated = text
         .strip_prefix("synthetic:")
@@ -333,9 +342,14 @@ pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::
                 options.max_vertices
             )));
         }
-        return Ok(make(n));
+        return Ok((make(n), None));
     }
-    mesh::load(input, options).map_err(|e| Failure::input(e.to_string()))
+    if keep_gltf_source {
+        mesh::load_with_source(input, options)
+    } else {
+        mesh::load(input, options).map(|m| (m, None))
+    }
+    .map_err(|e| Failure::input(e.to_string()))
 }
 
 /// For a glTF input written as glTF: the input rebuilt around the AO, its nodes, meshes,
@@ -344,7 +358,7 @@ pub fn load_input(input: &Path, options: &LoadOptions) -> Result<obscura::mesh::
 /// writes the single-node file); `None` silently for other inputs.
 fn preserve_gltf(
     args: &BakeArgs,
-    load_options: &LoadOptions,
+    source: Option<&mesh::gltf::GltfSource>,
     path: &Path,
     values: &[f32],
     texture: bool,
@@ -354,17 +368,11 @@ fn preserve_gltf(
         return None;
     }
     let container = output::gltf::Container::from_path(path)?;
-    let rebuilt = if texture {
-        Err("--texture writes its own AO material".to_string())
-    } else {
-        std::fs::read(&args.input)
-            .map_err(|e| e.to_string())
-            .and_then(|bytes| {
-                let binary = format == mesh::Format::Glb;
-                mesh::gltf::parse_with_source(&bytes, &args.input, binary, load_options)
-                    .map_err(|e| e.to_string())
-            })
-            .and_then(|(_, source)| output::gltf::encode_preserving(&source, values, container))
+    let rebuilt = match (texture, source) {
+        (true, _) => Err("--texture writes its own AO material".to_string()),
+        (false, Some(source)) => output::gltf::encode_preserving(source, values, container),
+        // `run` keeps the source of every glTF input written as glTF without --texture.
+        (false, None) => Err("the input's glTF source was not kept".to_string()),
     };
     match rebuilt {
         Ok(preserved) => {

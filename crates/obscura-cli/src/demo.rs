@@ -74,7 +74,7 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
         None => None,
     };
     let uv_triangles = match &texture {
-        Some(_) => Some(obscura::texture::uv_triangles(&m).ok_or_else(|| {
+        Some(_) => Some(obscura::mesh::uv::uv_triangles(&m).ok_or_else(|| {
             Failure::input(format!(
                 "{}: --texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0)",
                 args.input.display()

@@ -2,7 +2,7 @@
 //! attributes are kept and the AO is added per primitive instance (issue 8); inputs that
 //! cannot be rebuilt fall back to the single-node file with a warning.
 
-use obscura::mesh::gltf::{parse_with_source, PrimitiveInstance};
+use obscura::mesh::gltf::{parse_with_source, read_float_attribute, PrimitiveInstance};
 use obscura::mesh::LoadOptions;
 use obscura::output::gltf;
 use serde_json::{json, Value};
@@ -14,6 +14,11 @@ fn obscura(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("cannot run the obscura binary")
+}
+
+/// The `_AO` of one of our glTF files, as `obscura::output::read_values` reads it.
+fn read_ao(bytes: &[u8]) -> Option<Vec<f32>> {
+    read_float_attribute(bytes, Path::new("out.glb"), "_AO").unwrap()
 }
 
 fn s(p: &Path) -> &str {
@@ -369,7 +374,7 @@ fn assert_single_node_fallback(b: &Baked) {
     assert_eq!(gltf::validate(&b.out), Ok(()));
     let (doc, _) = split(&b.out);
     assert_eq!(doc["nodes"].as_array().unwrap().len(), 1);
-    assert_eq!(gltf::read_ao(&b.out).unwrap().len(), b.raw.len());
+    assert_eq!(read_ao(&b.out).unwrap().len(), b.raw.len());
 }
 
 #[test]
@@ -427,5 +432,5 @@ fn rebaking_a_preserved_file_replaces_its_ao_without_adding_accessors() {
         first["accessors"].as_array().unwrap().len()
     );
     // The same scene, so the same AO.
-    assert_eq!(gltf::read_ao(&bytes), gltf::read_ao(&b.out));
+    assert_eq!(read_ao(&bytes), read_ao(&b.out));
 }

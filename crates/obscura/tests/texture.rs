@@ -5,9 +5,10 @@
 mod common;
 
 use common::shared_mesh;
+use obscura::mesh::uv::uv_triangles;
 use obscura::output::gltf::{self, Container, GltfOptions};
 use obscura::solver::{bake, BakeOptions};
-use obscura::texture::{bake_texture, uv_triangles, PngDepth, Texel, TextureOptions};
+use obscura::texture::{bake_texture, PngDepth, Texel, TextureOptions};
 use std::collections::HashSet;
 
 fn options_256() -> TextureOptions {
@@ -173,7 +174,10 @@ fn spot_glb_with_occlusion_texture_is_valid_and_round_trips() {
             }
         }
         assert_eq!(back.triangles.len(), mesh.triangles.len());
-        let ao = gltf::read_ao(&bytes).unwrap();
+        let ao =
+            obscura::mesh::gltf::read_float_attribute(&bytes, std::path::Path::new(name), "_AO")
+                .unwrap()
+                .expect("an _AO attribute");
         assert_eq!(ao.len(), back.positions.len());
         assert_eq!(&ao[..n], &vertex[..]);
         // Same triangles by position and the same UV at every corner.

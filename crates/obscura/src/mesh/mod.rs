@@ -11,10 +11,12 @@
 //!   vertex for the computation; triangles with a repeated index are dropped and counted.
 
 pub mod gltf;
+pub(crate) mod normals;
 pub mod obj;
 pub mod ply;
 pub mod stl;
 pub mod subdivide;
+pub mod uv;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -224,11 +226,35 @@ impl Format {
 
 /// Reads a mesh file, choosing the loader by extension.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Mesh, LoadError> {
+    let (format, bytes) = read_file(path)?;
+    load_bytes(&bytes, format, path, options)
+}
+
+/// [`load`], and for a glTF file (`.gltf`, `.glb`) also its [`gltf::GltfSource`]: its
+/// document, buffers and where each vertex came from, which the preserving glTF writer needs,
+/// so that the file is read and parsed once. The source is `None` for the other formats.
+pub fn load_with_source(
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<(Mesh, Option<gltf::GltfSource>), LoadError> {
+    let (format, bytes) = read_file(path)?;
+    match format {
+        Format::Gltf | Format::Glb => {
+            let binary = format == Format::Glb;
+            let (mesh, source) = gltf::parse_with_source(&bytes, path, binary, options)?;
+            Ok((finish(mesh, path, options)?, Some(source)))
+        }
+        _ => Ok((load_bytes(&bytes, format, path, options)?, None)),
+    }
+}
+
+/// The format a path's extension names, and the file's bytes.
+fn read_file(path: &Path) -> Result<(Format, Vec<u8>), LoadError> {
     let format = Format::from_path(path)
         .ok_or_else(|| LoadError::new(path, None, LoadErrorKind::UnknownExtension))?;
     let bytes = std::fs::read(path)
         .map_err(|e| LoadError::new(path, None, LoadErrorKind::Io(e.to_string())))?;
-    load_bytes(&bytes, format, path, options)
+    Ok((format, bytes))
 }
 
 /// Parses mesh bytes of a known format. `path` names the file in errors and, for glTF, is where

@@ -39,6 +39,30 @@ use std::path::Path;
 /// `Location::Element`), [`LoadErrorKind::IndexOutOfRange`] and [`LoadErrorKind::FaceTooSmall`].
 /// A file without faces parses; [`super::load_bytes`] then reports it as having none.
 pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, LoadError> {
+    read(bytes, path, options, None).map(|(mesh, _)| mesh)
+}
+
+/// [`parse`], and the values of the vertex property `name`, one per vertex in file order, as
+/// stored (NaN included); `None` when the vertex element has no property of that name. This
+/// is how per-vertex results are read back from a PLY (our outputs' `ao`).
+///
+/// Errors: those of [`parse`], and [`LoadErrorKind::Other`] (`"<name> is not a float"`, no
+/// location) when the property is not a scalar `float` (`float32`).
+pub fn parse_with_vertex_property(
+    bytes: &[u8],
+    path: &Path,
+    options: &LoadOptions,
+    name: &str,
+) -> Result<(Mesh, Option<Vec<f32>>), LoadError> {
+    read(bytes, path, options, Some(name))
+}
+
+fn read(
+    bytes: &[u8],
+    path: &Path,
+    options: &LoadOptions,
+    property: Option<&str>,
+) -> Result<(Mesh, Option<Vec<f32>>), LoadError> {
     let header = parse_header(bytes, path)?;
     let data = bytes.get(header.data_start..).unwrap_or(&[]);
     let roles = header
@@ -48,12 +72,32 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
         .collect::<Result<Vec<_>, _>>()?;
     check_counts(&header, &roles, data.len(), path, options)?;
 
-    let nv = header
+    let vertex_element = header
         .elements
         .iter()
         .zip(&roles)
         .find(|(_, r)| matches!(r, Role::Vertex { .. }))
-        .map_or(0, |(el, _)| el.count as usize);
+        .map(|(el, _)| el);
+    let nv = vertex_element.map_or(0, |el| el.count as usize);
+    // The requested property: its index among the vertex properties, and its values.
+    let mut extra = match (property, vertex_element) {
+        (Some(name), Some(el)) => {
+            match el.properties.iter().position(|p| p.name == name.as_bytes()) {
+                Some(i) if el.properties[i].ty == PropertyType::Scalar(Scalar::F32) => {
+                    Some((i, Vec::with_capacity(nv)))
+                }
+                Some(_) => {
+                    return Err(LoadError::new(
+                        path,
+                        None,
+                        LoadErrorKind::Other(format!("{name} is not a float")),
+                    ))
+                }
+                None => None,
+            }
+        }
+        _ => None,
+    };
     let mut mesh = Mesh {
         // Bounded by `check_counts`: the file holds at least one byte per vertex and the count
         // is within `options.max_vertices`.
@@ -70,7 +114,9 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
                 line_no: header.lines,
                 path,
             };
-            read_elements(&mut r, &header, &roles, &mut mesh, path, options)?;
+            read_elements(
+                &mut r, &header, &roles, &mut mesh, path, options, &mut extra,
+            )?;
         }
         Encoding::BinaryLe | Encoding::BinaryBe => {
             let mut r = Binary {
@@ -81,10 +127,12 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
                 big_endian: header.encoding == Encoding::BinaryBe,
                 path,
             };
-            read_elements(&mut r, &header, &roles, &mut mesh, path, options)?;
+            read_elements(
+                &mut r, &header, &roles, &mut mesh, path, options, &mut extra,
+            )?;
         }
     }
-    Ok(mesh)
+    Ok((mesh, extra.map(|(_, values)| values)))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -488,7 +536,8 @@ trait Values {
     }
 }
 
-/// Reads every element's records into `mesh` (whose positions are already sized).
+/// Reads every element's records into `mesh` (whose positions are already sized), and the
+/// values of the vertex property `extra.0` (a scalar float) into `extra.1`.
 fn read_elements<R: Values>(
     r: &mut R,
     header: &Header,
@@ -496,6 +545,7 @@ fn read_elements<R: Values>(
     mesh: &mut Mesh,
     path: &Path,
     options: &LoadOptions,
+    extra: &mut Option<(usize, Vec<f32>)>,
 ) -> Result<(), LoadError> {
     let nv = mesh.positions.len();
     let mut poly: Vec<u32> = Vec::new();
@@ -512,8 +562,19 @@ fn read_elements<R: Values>(
                     let mut p = [0.0f64; 3];
                     for (i, prop) in el.properties.iter().enumerate() {
                         match (xyz.iter().position(|&a| a == i), prop.ty) {
+                            (None, PropertyType::Scalar(s))
+                                if extra.as_ref().is_some_and(|e| e.0 == i) =>
+                            {
+                                let v = r.float(s)? as f32;
+                                if let Some((_, values)) = extra.as_mut() {
+                                    values.push(v);
+                                }
+                            }
                             (Some(axis), PropertyType::Scalar(s)) => {
                                 let v = r.float(s)?;
+                                if let Some((_, values)) = extra.as_mut().filter(|e| e.0 == i) {
+                                    values.push(v as f32);
+                                }
                                 if !v.is_finite() {
                                     return Err(LoadError::new(
                                         path,

@@ -11,7 +11,7 @@
 pub mod gltf;
 pub mod report;
 
-use crate::mesh::Mesh;
+use crate::mesh::{self, Mesh};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -196,9 +196,21 @@ pub fn read_raw(path: &Path) -> io::Result<Vec<f32>> {
         .collect())
 }
 
-/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property),
-/// `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO` attribute; this includes
-/// the vertex copies at UV seams after the input's vertices) outputs.
+/// Reading values back checks the file as loading it does, but imposes no size limit: the file
+/// was written from a mesh that was loaded.
+const UNLIMITED: mesh::LoadOptions = mesh::LoadOptions {
+    max_vertices: usize::MAX,
+    max_triangles: usize::MAX,
+};
+
+fn invalid_data(e: mesh::LoadError) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, e.to_string())
+}
+
+/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property,
+/// read by [`mesh::ply`]), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO`
+/// attribute of the first primitive, read by [`mesh::gltf::read_float_attribute`]; this
+/// includes the vertex copies at UV seams after the input's vertices) outputs.
 pub fn read_values(path: &Path) -> io::Result<Vec<f32>> {
     let bad = |m: String| {
         io::Error::new(
@@ -226,77 +238,27 @@ pub fn read_values(path: &Path) -> io::Result<Vec<f32>> {
             }
             Ok(out)
         }
-        Some(OutputFormat::Ply) => read_ply_ao(&std::fs::read(path)?).map_err(bad),
+        Some(OutputFormat::Ply) => {
+            let bytes = std::fs::read(path)?;
+            let (_, ao) = mesh::ply::parse_with_vertex_property(&bytes, path, &UNLIMITED, "ao")
+                .map_err(invalid_data)?;
+            ao.ok_or_else(|| bad("no ao property".into()))
+        }
         Some(OutputFormat::Glb | OutputFormat::Gltf) => {
-            gltf::read_ao(&std::fs::read(path)?).map_err(bad)
+            let bytes = std::fs::read(path)?;
+            mesh::gltf::read_float_attribute(&bytes, path, "_AO")
+                .map_err(invalid_data)?
+                .ok_or_else(|| {
+                    bad(
+                        "no _AO attribute in the first primitive (not an obscura glTF file?)"
+                            .into(),
+                    )
+                })
         }
         None => Err(bad(
             "unknown extension (expected .f32, .ply, .obj, .glb or .gltf)".into(),
         )),
     }
-}
-
-/// The `ao` vertex property of a binary little-endian PLY whose vertex properties are scalars.
-fn read_ply_ao(bytes: &[u8]) -> Result<Vec<f32>, String> {
-    let end = bytes
-        .windows(11)
-        .position(|w| w == b"end_header\n")
-        .ok_or("no end_header")?;
-    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| "header is not text")?;
-    let mut lines = header.lines();
-    if lines.next() != Some("ply") {
-        return Err("not a PLY file".into());
-    }
-    let mut vertices = None;
-    let mut in_vertex = false;
-    let (mut offset, mut stride, mut ao_at) = (0usize, 0usize, None);
-    for line in lines {
-        let t: Vec<&str> = line.split_whitespace().collect();
-        match t.as_slice() {
-            ["format", f, ..] if *f != "binary_little_endian" => {
-                return Err(format!(
-                    "format {f} is not supported here; compare .f32 files"
-                ))
-            }
-            ["element", name, n] => {
-                in_vertex = *name == "vertex";
-                if in_vertex {
-                    vertices = Some(n.parse::<usize>().map_err(|_| "bad vertex count")?);
-                }
-            }
-            ["property", "list", ..] if in_vertex => return Err("list vertex property".into()),
-            ["property", ty, name] if in_vertex => {
-                let size = match *ty {
-                    "char" | "uchar" | "int8" | "uint8" => 1,
-                    "short" | "ushort" | "int16" | "uint16" => 2,
-                    "int" | "uint" | "float" | "int32" | "uint32" | "float32" => 4,
-                    "double" | "float64" => 8,
-                    _ => return Err(format!("unknown property type {ty}")),
-                };
-                if *name == "ao" {
-                    if size != 4 || !matches!(*ty, "float" | "float32") {
-                        return Err("ao is not a float".into());
-                    }
-                    ao_at = Some(offset);
-                }
-                offset += size;
-                stride = offset;
-            }
-            _ => {}
-        }
-    }
-    let n = vertices.ok_or("no vertex element")?;
-    let at = ao_at.ok_or("no ao property")?;
-    let data = &bytes[end + 11..];
-    if n.checked_mul(stride).is_none_or(|need| need > data.len()) {
-        return Err("truncated vertex data".into());
-    }
-    Ok((0..n)
-        .map(|i| {
-            let o = i * stride + at;
-            f32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]])
-        })
-        .collect())
 }
 
 #[cfg(test)]

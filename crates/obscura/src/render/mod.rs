@@ -39,8 +39,9 @@ pub use colormap::Colormap;
 pub use image::Image;
 pub use shade::Shading;
 
+use crate::mesh::uv::UvTriangle;
 use crate::mesh::Mesh;
-use crate::texture::{Texture, UvTriangle};
+use crate::texture::Texture;
 use rayon::prelude::*;
 
 /// What is behind the mesh.
@@ -153,7 +154,7 @@ pub fn render(mesh: &Mesh, values: Option<&[f32]>, options: &RenderOptions) -> I
 /// Renders `mesh` shaded by an AO `texture` instead of per-vertex values: every visible sample
 /// reads the texture bilinearly (clamped to the edge) at its UV, interpolated
 /// perspective-correctly across its triangle. The triangles drawn are `triangles` (usually
-/// [`crate::texture::uv_triangles`] of `mesh`; the same set as `mesh.triangles`). The value
+/// [`crate::mesh::uv::uv_triangles`] of `mesh`; the same set as `mesh.triangles`). The value
 /// modes ([`Shading::Ao`], [`Shading::AoTimesDiffuse`], [`Shading::Scalar`]) use the texture;
 /// [`Shading::Diffuse`] ignores it. Never panics: bad triangles are skipped.
 pub fn render_textured(

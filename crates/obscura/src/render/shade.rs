@@ -18,6 +18,7 @@
 use super::camera::View;
 use super::colormap::{Colormap, NAN_COLOR};
 use super::vector::{cross, dot, normalize, sub, V3};
+use crate::mesh::normals::vertex_normals;
 use crate::texture::Texture;
 
 /// How a visible surface is coloured.
@@ -67,30 +68,6 @@ impl<'a> Surface<'a> {
             texture: None,
         }
     }
-}
-
-/// Unit vertex normals by the obscura convention; zero for unused vertices or a zero sum.
-pub(crate) fn vertex_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<V3> {
-    let mut sum = vec![[0.0f64; 3]; positions.len()];
-    for t in triangles {
-        let (Some(&a), Some(&b), Some(&c)) = (
-            positions.get(t[0] as usize),
-            positions.get(t[1] as usize),
-            positions.get(t[2] as usize),
-        ) else {
-            continue;
-        };
-        let n = cross(sub(b, a), sub(c, a));
-        for &v in t {
-            let s = &mut sum[v as usize];
-            for k in 0..3 {
-                s[k] += n[k];
-            }
-        }
-    }
-    sum.into_iter()
-        .map(|n| normalize(n).unwrap_or([0.0; 3]))
-        .collect()
 }
 
 /// Albedo of the gray material of [`Shading::AoTimesDiffuse`] (linear).

@@ -1,7 +1,7 @@
 //! Texture (lightmap) baking: accessibility per texel of a mesh's UV layout instead of per vertex.
 //!
 //! The pipeline, one file per stage:
-//! 1. [`uv_triangles`]: the faces' fan triangles with their corner UVs ([`Mesh::corner_uvs`]);
+//! 1. [`uv_triangles`] (in [`crate::mesh::uv`]): the faces' fan triangles with their corner UVs ([`Mesh::corner_uvs`]);
 //! 2. [`raster`]: which texels each UV triangle covers (conservatively) and where on the
 //!    triangle each texel samples the surface;
 //! 3. here: texel samples → surface points (barycentric on the 3D triangle) and normals
@@ -22,51 +22,12 @@ pub mod dilate;
 pub mod raster;
 
 use crate::element::Elements;
+use crate::mesh::uv::uv_triangles;
 use crate::mesh::Mesh;
 use crate::output::write_atomic;
 use crate::solver::{self, BakeError, BakeOptions, BakeStats, Progress};
 use std::io;
 use std::path::Path;
-
-/// One computation triangle with the texture coordinates of its corners.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct UvTriangle {
-    /// Vertex indices, in the face's winding.
-    pub vertices: [u32; 3],
-    /// `uvs[k]` belongs to `vertices[k]` (glTF convention, v down).
-    pub uvs: [[f32; 2]; 3],
-}
-
-/// The fan triangles of every face with their corner UVs, or `None` when the mesh has no
-/// [`Mesh::corner_uvs`]. Faces are fanned from their first corner and triangles with a repeated
-/// index dropped, exactly as [`Mesh::push_polygon`] does, so the triangles are those of
-/// `mesh.triangles` (as a set: their order can differ, e.g. after
-/// [`crate::orientation::flip`]).
-pub fn uv_triangles(mesh: &Mesh) -> Option<Vec<UvTriangle>> {
-    let uvs = mesh.corner_uvs.as_ref()?;
-    if uvs.len() != mesh.polygons.len() {
-        debug_assert!(false, "corner_uvs is not parallel to polygons");
-        return None;
-    }
-    let mut out = Vec::with_capacity(mesh.triangles.len());
-    for w in mesh.polygon_starts.windows(2) {
-        let (a, b) = (w[0] as usize, w[1] as usize);
-        let (Some(face), Some(face_uvs)) = (mesh.polygons.get(a..b), uvs.get(a..b)) else {
-            continue;
-        };
-        for k in 1..face.len().saturating_sub(1) {
-            let v = [face[0], face[k], face[k + 1]];
-            if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
-                continue;
-            }
-            out.push(UvTriangle {
-                vertices: v,
-                uvs: [face_uvs[0], face_uvs[k], face_uvs[k + 1]],
-            });
-        }
-    }
-    Some(out)
-}
 
 /// What a texel holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -371,7 +332,7 @@ pub fn bake_texture(
     };
 
     // The surface point and normal of every covered texel.
-    let normals = crate::render::shade::vertex_normals(&mesh.positions, &mesh.triangles);
+    let normals = crate::mesh::normals::vertex_normals(&mesh.positions, &mesh.triangles);
     let covered: Vec<usize> = (0..coverage.triangle.len())
         .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
         .collect();
@@ -489,21 +450,6 @@ mod tests {
         );
         m.corner_uvs = Some(vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]);
         m
-    }
-
-    #[test]
-    fn uv_triangles_fan_faces_and_drop_repeated_indices_like_the_mesh() {
-        let mut m = Mesh::from_polygons(
-            vec![[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
-            [&[0u32, 1, 2, 3][..], &[0, 0, 1]],
-        );
-        m.corner_uvs = Some((0..7).map(|k| [k as f32, 0.0]).collect());
-        let t = uv_triangles(&m).unwrap();
-        assert_eq!(t.len(), m.triangles.len());
-        assert_eq!(t[0].vertices, [0, 1, 2]);
-        assert_eq!(t[1].vertices, [0, 2, 3]);
-        assert_eq!(t[1].uvs, [[0.0, 0.0], [2.0, 0.0], [3.0, 0.0]]);
-        assert!(uv_triangles(&Mesh::from_polygons(m.positions.clone(), [[0u32, 1, 2]])).is_none());
     }
 
     #[test]

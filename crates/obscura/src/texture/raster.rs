@@ -19,7 +19,7 @@
 //! - Texels outside the texture are not stored (parts of the layout outside `[0, 1]²` are not
 //!   baked). Triangles with a non-finite UV or zero UV area cover nothing and are counted.
 
-use super::UvTriangle;
+use crate::mesh::uv::UvTriangle;
 
 /// The triangle id of a texel that no triangle covers.
 pub const NO_TRIANGLE: u32 = u32::MAX;

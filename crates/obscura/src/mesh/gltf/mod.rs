@@ -1,0 +1,234 @@
+//! glTF 2.0 reader: the triangle geometry of a file's default scene, as one [`Mesh`].
+//!
+//! Implements the parts of the Khronos glTF 2.0 specification that define geometry: the GLB
+//! container (§4.4), buffers, buffer views and accessors (§3.6), meshes and primitive topologies
+//! (§3.7.2), and the node hierarchy with its transforms (§3.5). Written by hand with
+//! `serde_json` rather than with the `gltf` crate so that every offset, length and index read
+//! from the file is checked before it is used, errors name the element at fault, and nothing
+//! beyond geometry (materials, images, animation, the extension zoo) is parsed at all.
+//!
+//! What is read:
+//! - `.gltf` JSON whose buffers are `data:` URIs (base64; media type `application/octet-stream`,
+//!   `application/gltf-buffer` or none) or relative file references (percent-decoded, resolved
+//!   against the input's folder); `.glb` whose buffer 0 without a `uri` is the BIN chunk. Bytes
+//!   that start with the GLB magic are read as GLB whatever the extension says.
+//! - The default scene: `scene`, else scene 0, else (no scenes) every node that is no node's
+//!   child, else (no nodes either) every mesh once, untransformed.
+//! - Triangle primitives (modes 4 `TRIANGLES`, the default, 5 `TRIANGLE_STRIP`, 6
+//!   `TRIANGLE_FAN`); points and lines are skipped, and so are primitives without `POSITION`.
+//!   Positions are `VEC3` floats or, as `KHR_mesh_quantization` allows, (normalized) integers.
+//!   Indices are unsigned bytes, shorts or ints; without them the primitive is `0..count`.
+//!   One or two indices left over after the last whole `TRIANGLES` triangle are ignored.
+//!
+//! Vertex order (the output order): scene traversal order — depth-first, a node before its
+//! children, children and scene roots in listed order, a mesh's primitives in listed order. Each
+//! triangle primitive *instance* appends all of its `POSITION` vertices (a mesh used by two
+//! nodes appears twice; skipped primitives add none), transformed by the node's world matrix,
+//! after the vertices of earlier instances.
+//! Nothing is welded. Each triangle becomes a 3-gon face; strip triangle `k` is
+//! `(i_k, i_k+1, i_k+2)` for even `k` and `(i_k+1, i_k, i_k+2)` for odd `k`, fan triangle `k`
+//! is `(i_0, i_k+1, i_k+2)` (cyclic rotations of the specification's forms, so the same
+//! winding). Under a world matrix with a negative determinant the winding is reversed, as the
+//! specification says, so that the faces keep their front sides. Triangles with a repeated
+//! index are counted in `info.dropped_degenerate_triangles` and not added.
+//!
+//! Texture coordinates: when every triangle primitive read has a `TEXCOORD_0` (`VEC2` of
+//! `FLOAT`, or of normalized `UNSIGNED_BYTE` / `UNSIGNED_SHORT`) with one value per vertex,
+//! they become [`Mesh::corner_uvs`] (per corner, as they are: glTF's convention is the
+//! mesh's). Otherwise, or when one cannot be read, `corner_uvs` is `None`; this never fails a
+//! load, since vertex AO does not need them.
+//!
+//! Refused: buffer URIs that could leave the input's folder (absolute paths, `..`, any scheme
+//! but `data:`, drive letters, backslashes, and, after resolving symbolic links, anything not
+//! under the folder); sparse accessors and accessors without a buffer view; a node hierarchy
+//! that is not a forest of trees (a cycle, a node with two parents, a root listed twice);
+//! files that require Draco, meshopt or GPU-instancing extensions. Ignored: morph targets,
+//! skins (the bind pose is read), and every other extension.
+//!
+//! [`parse_with_source`] also returns a [`GltfSource`]: which node, mesh and primitive each
+//! range of vertices came from, the JSON document, and the buffers' and external images' bytes,
+//! so that the file can be written back around per-vertex results.
+//! [`read_float_attribute`] reads back one float attribute of a file (the `_AO` of our outputs).
+//!
+//! One file per stage, in the order of a load:
+//! - [`glb`]: the GLB container (header, chunks; §4.4);
+//! - [`document`]: the JSON document's typed fields and whole-document checks (§3, §5);
+//! - [`buffers`]: buffers from the BIN chunk, `data:` URIs (base64) or files beside the input
+//!   (§3.6.1, §2.8);
+//! - [`accessors`]: buffer views and accessors as checked byte ranges, and their values
+//!   (§3.6.2, §3.11);
+//! - `scene`: the node walk with world matrices, and the triangle primitives appended to the
+//!   [`Mesh`] (§3.5, §3.7.2).
+//!
+//! The glTF writers and the strict checker (`output::gltf`) use the same container walk,
+//! base64 decoding and accessor ranges.
+
+pub(crate) mod accessors;
+pub(crate) mod buffers;
+pub(crate) mod document;
+pub(crate) mod glb;
+mod scene;
+#[cfg(test)]
+mod tests;
+
+use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
+use std::path::Path;
+
+/// Parses a glTF 2.0 file (`binary` = GLB container) into the geometry of its default scene.
+///
+/// `path` names the file in errors, and its folder is where external buffers are looked up;
+/// only files inside that folder are read. The vertex order is described in the module docs.
+/// Limits: `options.max_vertices` and `options.max_triangles` are checked before the data of
+/// a primitive is read, and every range is checked against the bytes actually present.
+pub fn parse(
+    bytes: &[u8],
+    path: &Path,
+    binary: bool,
+    options: &LoadOptions,
+) -> Result<Mesh, LoadError> {
+    read(bytes, path, binary, options, false).map(|(mesh, _)| mesh)
+}
+
+/// Where each vertex of a loaded glTF [`Mesh`] came from, and the file's document and data,
+/// so that a writer can rebuild the file around per-vertex results (the preserving writer,
+/// `output::gltf::encode_preserving`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GltfSource {
+    /// The whole JSON document, as it is in the file.
+    pub document: serde_json::Value,
+    /// Each buffer's bytes (exactly `byteLength` of them), `None` where it cannot be read.
+    pub buffers: Vec<Option<Vec<u8>>>,
+    /// Each image's bytes when it is an external file inside the input's folder (at most
+    /// [`MAX_IMAGE_BYTES`]); `None` for images in a buffer view or a `data:` URI, and for
+    /// those that cannot be read.
+    pub image_files: Vec<Option<Vec<u8>>>,
+    /// The triangle primitive instances read, in the order their vertices were appended.
+    pub instances: Vec<PrimitiveInstance>,
+}
+
+/// One triangle primitive instance of a loaded glTF [`Mesh`]: its vertices are
+/// `first_vertex..first_vertex + vertex_count` of the mesh, in the primitive's `POSITION`
+/// order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PrimitiveInstance {
+    /// The node that placed it; `None` when the file has no nodes (every mesh once).
+    pub node: Option<usize>,
+    /// Index into the document's `meshes`.
+    pub mesh: usize,
+    /// Index into that mesh's `primitives`.
+    pub primitive: usize,
+    pub first_vertex: usize,
+    pub vertex_count: usize,
+}
+
+/// External image files larger than this are not read into a [`GltfSource`].
+pub const MAX_IMAGE_BYTES: u64 = 256 << 20;
+
+/// [`parse`], plus the provenance of every vertex and the file's document and data. The
+/// [`Mesh`] is the one [`parse`] returns. Buffers and images that cannot be read are `None`
+/// in the source; they fail the load only when the geometry needs them.
+pub fn parse_with_source(
+    bytes: &[u8],
+    path: &Path,
+    binary: bool,
+    options: &LoadOptions,
+) -> Result<(Mesh, GltfSource), LoadError> {
+    read(bytes, path, binary, options, true)
+        .map(|(mesh, source)| (mesh, source.unwrap_or_default()))
+}
+
+fn read(
+    bytes: &[u8],
+    path: &Path,
+    binary: bool,
+    options: &LoadOptions,
+    record: bool,
+) -> Result<(Mesh, Option<GltfSource>), LoadError> {
+    let glb = binary || bytes.starts_with(glb::MAGIC);
+    let (json, bin) = if glb {
+        glb::split(bytes, path)?
+    } else {
+        (bytes, None)
+    };
+    let doc = document::parse_json(json, path, glb)?;
+    document::check_required_extensions(&doc, path)?;
+
+    let mut mesh = Mesh::default();
+    mesh.info.format = if glb { "glb" } else { "gltf" }.to_string();
+    let mut geometry = scene::Geometry::new(path, options, &doc, bin);
+    for (node, mesh_index, world) in scene::instances(&doc, path)? {
+        geometry.append_mesh(&mut mesh, node, mesh_index, &world)?;
+    }
+    mesh.corner_uvs = geometry.corner_uvs(&mesh);
+    if !record {
+        return Ok((mesh, None));
+    }
+    let document = document::parse_document(json);
+    let buffers = (0..doc.buffers.len())
+        .map(|b| geometry.accessors.buffers.get(b).ok().map(<[u8]>::to_vec))
+        .collect();
+    let image_files = document::array(&document, "images")
+        .iter()
+        .map(|image| {
+            let uri = image.get("uri")?.as_str()?;
+            if buffers::has_prefix_ignore_case(uri, "data:") {
+                return None;
+            }
+            buffers::read_external(path, uri, MAX_IMAGE_BYTES + 1)
+                .ok()
+                .filter(|data| data.len() as u64 <= MAX_IMAGE_BYTES)
+        })
+        .collect();
+    let source = GltfSource {
+        document,
+        buffers,
+        image_files,
+        instances: geometry.instances,
+    };
+    Ok((mesh, Some(source)))
+}
+
+/// The values of the float `SCALAR` vertex attribute `semantic` (e.g. `_AO`) of the first
+/// primitive of the first mesh of a `.glb` (by its magic) or `.gltf` file, in its vertex
+/// order, as stored; `Ok(None)` when that primitive has no such attribute.
+///
+/// The file is read as [`parse`] reads it (`path` names it in errors and is where external
+/// buffers are looked up), but only the attribute's accessor, buffer view and buffer are
+/// needed: no scene or other geometry. Errors: those of the container, the document and the
+/// accessor, and an attribute that is not a float `SCALAR`.
+pub fn read_float_attribute(
+    bytes: &[u8],
+    path: &Path,
+    semantic: &str,
+) -> Result<Option<Vec<f32>>, LoadError> {
+    let glb = bytes.starts_with(glb::MAGIC);
+    let (json, bin) = if glb {
+        glb::split(bytes, path)?
+    } else {
+        (bytes, None)
+    };
+    let doc = document::parse_json(json, path, glb)?;
+    let attribute = doc
+        .meshes
+        .first()
+        .and_then(|m| m.primitives.first())
+        .and_then(|p| p.attributes.get(semantic));
+    let Some(&i) = attribute else {
+        return Ok(None);
+    };
+    accessors::Accessors::new(path, &doc, bin)
+        .read_float_scalars(i, semantic)
+        .map(Some)
+}
+
+fn error(path: &Path, location: Option<Location>, kind: LoadErrorKind) -> LoadError {
+    LoadError::new(path, location, kind)
+}
+
+fn at(what: &'static str, i: usize) -> Option<Location> {
+    Some(Location::Element(what, i))
+}
+
+fn syntax(path: &Path, location: Option<Location>, message: String) -> LoadError {
+    error(path, location, LoadErrorKind::Syntax(message))
+}

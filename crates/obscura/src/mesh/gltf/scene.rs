@@ -1,0 +1,366 @@
+//! The scene: the default scene's node hierarchy walked depth-first with each node's world
+//! matrix, and the triangle primitives of the meshes it places appended to one [`Mesh`].
+//!
+//! Implements, of the Khronos glTF 2.0 specification: scenes and the node hierarchy (§3.5:
+//! default scene, disjoint strict trees), transforms (§3.5.3: `matrix` column-major, or
+//! translation · rotation · scale), and mesh primitives and their topologies (§3.7.2.1: modes
+//! `TRIANGLES`, `TRIANGLE_STRIP`, `TRIANGLE_FAN`; a mirroring world matrix reverses the
+//! winding). The order and winding rules are in the [module docs](super).
+
+use super::accessors::Accessors;
+use super::document::{Node, Primitive, Root};
+use super::{at, error, syntax, PrimitiveInstance};
+use crate::mesh::{LoadError, LoadErrorKind, LoadOptions, Mesh};
+use std::path::Path;
+
+/// Deeper node hierarchies than this are refused (the walk is iterative, so this is a sanity
+/// limit, not a stack guard).
+pub(super) const MAX_NODE_DEPTH: usize = 4096;
+
+/// A 4×4 affine matrix, column-major as in glTF: element (row r, column c) is `m[4 * c + r]`.
+pub(super) type Matrix = [f64; 16];
+
+const IDENTITY: Matrix = [
+    1.0, 0.0, 0.0, 0.0, //
+    0.0, 1.0, 0.0, 0.0, //
+    0.0, 0.0, 1.0, 0.0, //
+    0.0, 0.0, 0.0, 1.0,
+];
+
+fn multiply(a: &Matrix, b: &Matrix) -> Matrix {
+    let mut m = [0.0; 16];
+    for c in 0..4 {
+        for r in 0..4 {
+            m[4 * c + r] = (0..4).map(|k| a[4 * k + r] * b[4 * c + k]).sum();
+        }
+    }
+    m
+}
+
+/// The node's local matrix: `matrix` if given, else translation · rotation · scale.
+fn local_matrix(node: &Node) -> Matrix {
+    if let Some(m) = node.matrix {
+        return m;
+    }
+    let [tx, ty, tz] = node.translation.unwrap_or([0.0; 3]);
+    let [sx, sy, sz] = node.scale.unwrap_or([1.0; 3]);
+    let [mut x, mut y, mut z, mut w] = node.rotation.unwrap_or([0.0, 0.0, 0.0, 1.0]);
+    // The specification requires unit quaternions; normalizing forgives exporters' rounding.
+    let norm = (x * x + y * y + z * z + w * w).sqrt();
+    if norm > 0.0 && norm.is_finite() {
+        (x, y, z, w) = (x / norm, y / norm, z / norm, w / norm);
+    }
+    let rotation = [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ];
+    let scale = [sx, sy, sz];
+    let mut m = IDENTITY;
+    for (r, row) in rotation.iter().enumerate() {
+        for c in 0..3 {
+            m[4 * c + r] = row[c] * scale[c];
+        }
+    }
+    m[12] = tx;
+    m[13] = ty;
+    m[14] = tz;
+    m
+}
+
+fn transform_point(m: &Matrix, p: [f64; 3]) -> [f64; 3] {
+    [
+        m[0] * p[0] + m[4] * p[1] + m[8] * p[2] + m[12],
+        m[1] * p[0] + m[5] * p[1] + m[9] * p[2] + m[13],
+        m[2] * p[0] + m[6] * p[1] + m[10] * p[2] + m[14],
+    ]
+}
+
+/// Determinant of the upper-left 3×3 block: negative for a mirroring transform.
+fn determinant3(m: &Matrix) -> f64 {
+    m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2])
+        + m[8] * (m[1] * m[6] - m[5] * m[2])
+}
+
+/// The mesh instances of the default scene in traversal order, with their world matrices.
+pub(super) fn instances(
+    doc: &Root,
+    path: &Path,
+) -> Result<Vec<(Option<usize>, usize, Matrix)>, LoadError> {
+    let roots: Vec<usize> = if let Some(s) = doc.scene {
+        match doc.scenes.get(s) {
+            Some(scene) => scene.nodes.clone(),
+            None => {
+                return Err(syntax(
+                    path,
+                    at("scene", s),
+                    format!(
+                        "the default scene {s} does not exist (the file has {} scenes)",
+                        doc.scenes.len()
+                    ),
+                ))
+            }
+        }
+    } else if let Some(scene) = doc.scenes.first() {
+        scene.nodes.clone()
+    } else if !doc.nodes.is_empty() {
+        let mut has_parent = vec![false; doc.nodes.len()];
+        for node in &doc.nodes {
+            for &c in &node.children {
+                if let Some(flag) = has_parent.get_mut(c) {
+                    *flag = true;
+                }
+            }
+        }
+        (0..doc.nodes.len()).filter(|&n| !has_parent[n]).collect()
+    } else {
+        // No scene graph at all: every mesh once, where it stands.
+        return Ok((0..doc.meshes.len()).map(|m| (None, m, IDENTITY)).collect());
+    };
+
+    // Iterative depth-first walk. Marking nodes as visited bounds the work by the number of
+    // nodes and catches cycles, self-references, shared children and repeated roots alike
+    // (the specification requires the hierarchy to be disjoint strict trees).
+    let mut visited = vec![false; doc.nodes.len()];
+    let mut out = Vec::new();
+    let mut stack: Vec<(usize, Matrix, usize)> =
+        roots.iter().rev().map(|&n| (n, IDENTITY, 0)).collect();
+    while let Some((n, parent, depth)) = stack.pop() {
+        let (Some(node), Some(seen)) = (doc.nodes.get(n), visited.get_mut(n)) else {
+            return Err(syntax(
+                path,
+                at("node", n),
+                format!(
+                    "node {n} does not exist (the file has {} nodes)",
+                    doc.nodes.len()
+                ),
+            ));
+        };
+        if *seen {
+            return Err(syntax(
+                path,
+                at("node", n),
+                format!(
+                    "node {n} is reached twice: the node hierarchy has a cycle or a node with \
+                     two parents"
+                ),
+            ));
+        }
+        *seen = true;
+        if depth > MAX_NODE_DEPTH {
+            return Err(error(
+                path,
+                at("node", n),
+                LoadErrorKind::Other(format!(
+                    "the node hierarchy is deeper than {MAX_NODE_DEPTH} levels"
+                )),
+            ));
+        }
+        let world = multiply(&parent, &local_matrix(node));
+        if let Some(m) = node.mesh {
+            if m >= doc.meshes.len() {
+                return Err(syntax(
+                    path,
+                    at("node", n),
+                    format!(
+                        "node {n} uses mesh {m}, which does not exist (the file has {} meshes)",
+                        doc.meshes.len()
+                    ),
+                ));
+            }
+            out.push((Some(n), m, world));
+        }
+        stack.extend(node.children.iter().rev().map(|&c| (c, world, depth + 1)));
+    }
+    Ok(out)
+}
+
+/// Appends the triangle primitives of mesh instances to a [`Mesh`], keeping their
+/// `TEXCOORD_0` and where each came from.
+pub(super) struct Geometry<'a> {
+    path: &'a Path,
+    options: &'a LoadOptions,
+    doc: &'a Root,
+    pub(super) accessors: Accessors<'a>,
+    /// `TEXCOORD_0` of every vertex read so far, or `None` once a primitive had none.
+    uvs: Option<Vec<[f32; 2]>>,
+    /// The triangle primitive instances read so far.
+    pub(super) instances: Vec<PrimitiveInstance>,
+}
+
+impl<'a> Geometry<'a> {
+    pub(super) fn new(
+        path: &'a Path,
+        options: &'a LoadOptions,
+        doc: &'a Root,
+        bin: Option<&'a [u8]>,
+    ) -> Self {
+        Geometry {
+            path,
+            options,
+            doc,
+            accessors: Accessors::new(path, doc, bin),
+            uvs: Some(Vec::new()),
+            instances: Vec::new(),
+        }
+    }
+
+    /// The texture coordinates read, per corner of `mesh`'s faces, when every triangle
+    /// primitive had usable ones (see [`Mesh::corner_uvs`]).
+    pub(super) fn corner_uvs(&mut self, mesh: &Mesh) -> Option<Vec<[f32; 2]>> {
+        self.uvs
+            .take()
+            .filter(|uvs| uvs.len() == mesh.positions.len() && !mesh.polygons.is_empty())
+            .and_then(|uvs| {
+                mesh.polygons
+                    .iter()
+                    .map(|&i| uvs.get(i as usize).copied())
+                    .collect()
+            })
+    }
+
+    pub(super) fn append_mesh(
+        &mut self,
+        mesh: &mut Mesh,
+        node: Option<usize>,
+        m: usize,
+        world: &Matrix,
+    ) -> Result<(), LoadError> {
+        let Some(def) = self.doc.meshes.get(m) else {
+            debug_assert!(false, "mesh index was checked in the walk");
+            return Err(syntax(
+                self.path,
+                at("mesh", m),
+                format!("mesh {m} does not exist"),
+            ));
+        };
+        for (p, primitive) in def.primitives.iter().enumerate() {
+            let first_vertex = mesh.positions.len();
+            if self.append_primitive(mesh, m, p, primitive, world)? {
+                self.instances.push(PrimitiveInstance {
+                    node,
+                    mesh: m,
+                    primitive: p,
+                    first_vertex,
+                    vertex_count: mesh.positions.len() - first_vertex,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn append_primitive(
+        &mut self,
+        mesh: &mut Mesh,
+        m: usize,
+        p: usize,
+        primitive: &Primitive,
+        world: &Matrix,
+    ) -> Result<bool, LoadError> {
+        let path = self.path;
+        let mode = primitive.mode.unwrap_or(4);
+        match mode {
+            0..=3 => return Ok(false), // points, lines, line loops, line strips
+            4..=6 => {}
+            _ => {
+                return Err(syntax(
+                    path,
+                    at("mesh", m),
+                    format!("primitive {p} has unknown mode {mode}"),
+                ))
+            }
+        }
+        let Some(&position_accessor) = primitive.attributes.get("POSITION") else {
+            return Ok(false);
+        };
+
+        // Positions: check the limits, then read and transform.
+        let base = mesh.positions.len();
+        let count = self.accessors.accessor(position_accessor)?.count;
+        let limit = self.options.max_vertices.min(u32::MAX as usize);
+        let total = usize::try_from(count)
+            .ok()
+            .and_then(|c| c.checked_add(base))
+            .filter(|&t| t <= limit);
+        if total.is_none() {
+            return Err(error(
+                path,
+                at("accessor", position_accessor),
+                LoadErrorKind::TooLarge {
+                    what: "vertices",
+                    count: count.saturating_add(base as u64),
+                    limit: limit as u64,
+                },
+            ));
+        }
+        let vertex_count = self.accessors.read_positions(
+            position_accessor,
+            |p| transform_point(world, p),
+            &mut mesh.positions,
+        )?;
+        debug_assert_eq!(mesh.positions.len(), base + vertex_count);
+        if let Some(mut uvs) = self.uvs.take() {
+            if self
+                .accessors
+                .read_uvs(primitive, vertex_count, &mut uvs)
+                .is_some()
+            {
+                self.uvs = Some(uvs);
+            }
+        }
+
+        let indices: Vec<u32> = match primitive.indices {
+            Some(a) => self.accessors.read_indices(a, vertex_count)?,
+            // vertex_count ≤ u32::MAX was checked with the vertex limit above.
+            None => (0..vertex_count as u32).collect(),
+        };
+        let n = indices.len();
+        let triangle_count = match mode {
+            4 => n / 3,
+            _ => n.saturating_sub(2),
+        };
+        let triangle_total = mesh.triangles.len() as u64 + triangle_count as u64;
+        if triangle_total > self.options.max_triangles as u64 {
+            return Err(error(
+                path,
+                at("mesh", m),
+                LoadErrorKind::TooLarge {
+                    what: "triangles",
+                    count: triangle_total,
+                    limit: self.options.max_triangles as u64,
+                },
+            ));
+        }
+
+        let flip = determinant3(world) < 0.0;
+        let base = base as u32;
+        let idx = |k: usize| indices.get(k).copied().unwrap_or(0);
+        for k in 0..triangle_count {
+            let [a, b, c] = match mode {
+                4 => [idx(3 * k), idx(3 * k + 1), idx(3 * k + 2)],
+                5 if k % 2 == 0 => [idx(k), idx(k + 1), idx(k + 2)],
+                5 => [idx(k + 1), idx(k), idx(k + 2)],
+                _ => [idx(0), idx(k + 1), idx(k + 2)],
+            };
+            if a == b || b == c || a == c {
+                mesh.info.dropped_degenerate_triangles += 1;
+                continue;
+            }
+            let (b, c) = if flip { (c, b) } else { (b, c) };
+            mesh.push_polygon(&[base + a, base + b, base + c]);
+        }
+        Ok(true)
+    }
+}

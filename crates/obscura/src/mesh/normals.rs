@@ -1,0 +1,76 @@
+//! Vertex normals by obscura's convention (see the README): the normalized sum of the
+//! unnormalized face normals `cross(b − a, c − a)` of the triangles `(a, b, c)` that use a
+//! vertex, in file winding, so that larger faces weigh more.
+//!
+//! Used where a smooth normal per vertex is drawn or written: shading (`render`), texel
+//! normals (`texture`) and the `NORMAL` attribute of glTF outputs (`output`). The surface
+//! elements ([`crate::element`]) compute the same sum in their normalized frame.
+
+/// Unit vertex normals of `triangles` over `positions`, one per position: zero for a vertex
+/// that no triangle uses, or whose sum is zero or too large to normalize. Triangles with an
+/// index out of range are skipped.
+pub(crate) fn vertex_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<[f64; 3]> {
+    let mut sum = vec![[0.0f64; 3]; positions.len()];
+    for t in triangles {
+        let (Some(&a), Some(&b), Some(&c)) = (
+            positions.get(t[0] as usize),
+            positions.get(t[1] as usize),
+            positions.get(t[2] as usize),
+        ) else {
+            continue;
+        };
+        let (u, v) = (sub(b, a), sub(c, a));
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        for &v in t {
+            let s = &mut sum[v as usize];
+            for k in 0..3 {
+                s[k] += n[k];
+            }
+        }
+    }
+    sum.into_iter().map(unit_or_zero).collect()
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `n / |n|`, or zero when `|n|` is zero or not finite.
+fn unit_or_zero(n: [f64; 3]) -> [f64; 3] {
+    let length = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if length > 0.0 && length.is_finite() {
+        let s = 1.0 / length;
+        [n[0] * s, n[1] * s, n[2] * s]
+    } else {
+        [0.0; 3]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normals_are_the_normalized_sum_of_unnormalized_face_normals() {
+        // Two triangles at a right angle sharing the edge 0–1; vertex 4 is used by none.
+        let positions = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 2.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [5.0, 5.0, 5.0],
+        ];
+        let n = vertex_normals(&positions, &[[0, 1, 2], [1, 0, 3]]);
+        // cross sums at 0 and 1: (0, 0, 2) + (0, 1, 0).
+        let s = 1.0 / 5f64.sqrt();
+        assert_eq!(n[0], [0.0, s, 2.0 * s]);
+        assert_eq!(n[1], n[0]);
+        assert_eq!(n[2], [0.0, 0.0, 1.0]);
+        assert_eq!(n[3], [0.0, 1.0, 0.0]);
+        assert_eq!(n[4], [0.0; 3]);
+    }
+}

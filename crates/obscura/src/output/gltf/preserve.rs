@@ -1,0 +1,430 @@
+//! A glTF input rebuilt around its per-vertex AO: its own scene, nodes, meshes (one copy per
+//! node), materials, textures, images and vertex attributes, with `_AO` (and `COLOR_0`) added
+//! to each triangle primitive instance.
+//!
+//! Implements, of the Khronos glTF 2.0 specification: the scene and node hierarchy (§3.5),
+//! meshes and primitives with morph targets (§3.7.2), buffers, buffer views and accessors
+//! (§3.6: every vertex element padded to 4 bytes, §3.6.2.4), images (§3.8.2), and the rules
+//! for `extensionsUsed` and `extensionsRequired` (§3.12). The input's accessors are read
+//! with [`crate::mesh::gltf::accessors`]; what comes out passes [`validate`].
+
+use super::write::{package, pad, Builder, GENERATOR};
+use super::{
+    component_size, validate, Container, ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, PNG_SIGNATURE,
+};
+use crate::mesh::gltf::accessors::{self, component_count, LayoutError};
+use crate::mesh::gltf::buffers::has_prefix_ignore_case;
+use crate::mesh::gltf::document::{array, as_index, index};
+use crate::mesh::gltf::{GltfSource, PrimitiveInstance};
+use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::Engine as _;
+use serde_json::{json, Map, Value};
+use std::collections::HashMap;
+
+/// A glTF input rebuilt with per-vertex AO (see [`encode_preserving`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Preserved {
+    /// The file's bytes; they pass [`validate`].
+    pub bytes: Vec<u8>,
+    /// What the user should know about what was changed or left out, one line each.
+    pub notes: Vec<String>,
+}
+
+/// How an accessor is used, which decides its buffer view's target and layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Usage {
+    Vertex,
+    Index,
+}
+
+/// Rebuilds the glTF file that `source` describes with the AO of each triangle primitive
+/// instance added, as `.glb` or `.gltf` (self-contained either way).
+///
+/// `values` are per vertex of the mesh the loader returned with `source` (its order: the
+/// instances' vertices back to back). What is kept:
+/// - every node with its index, name, transform (`matrix` or TRS), children and extras, and
+///   the scenes and default scene as they are;
+/// - meshes, one copy per node that uses one (a mesh used by `k` nodes is written `k` times,
+///   since each instance has its own AO); meshes no node uses are left out. Each copy keeps
+///   its name, `weights`, extras and primitives with their `mode`, `material`, morph
+///   `targets`, indices and every attribute (the accessor data is copied element by element,
+///   each vertex element padded to 4 bytes as glTF requires);
+/// - materials, textures and samplers as they are; images with their bytes (from a buffer
+///   view, a `data:` URI, or an external file the loader read) put into the output;
+/// - `extensionsUsed` entries still used by what is copied.
+///
+/// Added to each triangle primitive instance the loader read: `_AO` (float accessibility,
+/// NaN written as 1 = open) and `COLOR_0` (gray, as [`encode`] writes it) unless the
+/// primitive has a `COLOR_0` already (a note says so); an existing `_AO` is replaced.
+/// Points and lines are copied without AO.
+///
+/// Left out (a note names those present): skins (nodes lose `skin`), cameras, animations,
+/// and the extensions of the document, nodes, meshes and primitives.
+///
+/// Errors (the caller falls back to [`encode`]): a file that requires an extension, a file
+/// without nodes, sparse accessors or accessors without a buffer view, buffers or images that
+/// cannot be read, data out of range, values of the wrong length, or a result that fails
+/// [`validate`] (the message lists the first problems).
+pub fn encode_preserving(
+    source: &GltfSource,
+    values: &[f32],
+    container: Container,
+) -> Result<Preserved, String> {
+    let doc = &source.document;
+    if let Some(e) = array(doc, "extensionsRequired").first() {
+        return Err(format!("the input requires the glTF extension {e}"));
+    }
+    let total: usize = source.instances.iter().map(|i| i.vertex_count).sum();
+    if total != values.len() {
+        return Err(format!(
+            "{} AO values for {total} vertices of primitive instances",
+            values.len()
+        ));
+    }
+    let mut by_node: HashMap<(usize, usize), &PrimitiveInstance> = HashMap::new();
+    for instance in &source.instances {
+        let node = instance
+            .node
+            .ok_or("the input has no nodes (its meshes were read as they stand)")?;
+        by_node.insert((node, instance.primitive), instance);
+    }
+
+    let mut w = Rebuild {
+        source,
+        b: Builder::default(),
+        copied: HashMap::new(),
+        notes: Vec::new(),
+    };
+    let mut meshes = Vec::new();
+    let mut nodes = Vec::new();
+    let mut color_kept = 0usize;
+    for (n, node) in array(doc, "nodes").iter().enumerate() {
+        let mut out = Map::new();
+        for key in [
+            "name",
+            "children",
+            "matrix",
+            "translation",
+            "rotation",
+            "scale",
+            "weights",
+            "extras",
+        ] {
+            if let Some(v) = node.get(key) {
+                out.insert(key.into(), v.clone());
+            }
+        }
+        if let Some(m) = node.get("mesh") {
+            let def = m
+                .as_u64()
+                .and_then(|m| array(doc, "meshes").get(m as usize))
+                .ok_or(format!("node {n}: mesh {m} does not exist"))?;
+            let mut mesh = Map::new();
+            for key in ["name", "weights", "extras"] {
+                if let Some(v) = def.get(key) {
+                    mesh.insert(key.into(), v.clone());
+                }
+            }
+            mesh.entry("extras").or_insert_with(|| {
+                json!({"obscura": "_AO (and COLOR_0 when obscura added it) = ambient occlusion as accessibility, 1 = open"})
+            });
+            let mut primitives = Vec::new();
+            for (p, primitive) in array(def, "primitives").iter().enumerate() {
+                let instance = by_node.get(&(n, p)).copied();
+                let (primitive, kept) = w.primitive(primitive, instance, values)?;
+                color_kept += usize::from(kept);
+                primitives.push(primitive);
+            }
+            mesh.insert("primitives".into(), Value::Array(primitives));
+            out.insert("mesh".into(), json!(meshes.len()));
+            meshes.push(Value::Object(mesh));
+        }
+        nodes.push(Value::Object(out));
+    }
+    if color_kept > 0 {
+        w.notes.push(format!(
+            "{color_kept} primitive instances have a COLOR_0 of their own, kept as it is; \
+             their AO is in _AO only"
+        ));
+    }
+    let images = array(doc, "images")
+        .iter()
+        .enumerate()
+        .map(|(i, image)| w.image(i, image, container))
+        .collect::<Result<Vec<_>, String>>()?;
+    for key in ["skins", "cameras", "animations", "extensions"] {
+        if doc.get(key).is_some_and(|v| !v.is_null()) {
+            let what = if key == "extensions" {
+                "the document's extensions"
+            } else {
+                key
+            };
+            w.notes.push(format!("not preserved: {what}"));
+        }
+    }
+    pad(&mut w.b.bin, 0);
+
+    let mut out = Map::new();
+    let mut asset = json!({"version": "2.0", "generator": GENERATOR});
+    if let Some(c) = doc.pointer("/asset/copyright") {
+        asset["copyright"] = c.clone();
+    }
+    out.insert("asset".into(), asset);
+    for key in ["scene", "scenes", "materials", "textures", "samplers"] {
+        if let Some(v) = doc.get(key) {
+            out.insert(key.into(), v.clone());
+        }
+    }
+    out.insert("nodes".into(), Value::Array(nodes));
+    out.insert("meshes".into(), Value::Array(meshes));
+    if !images.is_empty() {
+        out.insert("images".into(), Value::Array(images));
+    }
+    let mut used = std::collections::BTreeSet::new();
+    for key in ["materials", "textures", "samplers", "images"] {
+        if let Some(v) = out.get(key) {
+            extension_names(v, &mut used);
+        }
+    }
+    let kept: Vec<&Value> = array(doc, "extensionsUsed")
+        .iter()
+        .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
+        .collect();
+    if !kept.is_empty() {
+        out.insert("extensionsUsed".into(), json!(kept));
+    }
+    let buffer = w.b.buffer(container);
+    out.insert("accessors".into(), Value::Array(w.b.accessors));
+    out.insert("bufferViews".into(), Value::Array(w.b.views));
+    out.insert("buffers".into(), json!([buffer]));
+    let bytes = package(&Value::Object(out), w.b.bin, container).map_err(|e| e.to_string())?;
+    if let Err(errors) = validate(&bytes) {
+        let first: Vec<&str> = errors.iter().take(3).map(String::as_str).collect();
+        return Err(format!(
+            "the rebuilt file would not be valid glTF ({} problems: {})",
+            errors.len(),
+            first.join("; ")
+        ));
+    }
+    Ok(Preserved {
+        bytes,
+        notes: w.notes,
+    })
+}
+
+/// Every key of every `extensions` object inside `v`.
+fn extension_names(v: &Value, out: &mut std::collections::BTreeSet<String>) {
+    match v {
+        Value::Object(map) => {
+            for (k, child) in map {
+                if k == "extensions" {
+                    if let Some(e) = child.as_object() {
+                        out.extend(e.keys().cloned());
+                    }
+                }
+                extension_names(child, out);
+            }
+        }
+        Value::Array(items) => items.iter().for_each(|c| extension_names(c, out)),
+        _ => {}
+    }
+}
+
+struct Rebuild<'s> {
+    source: &'s GltfSource,
+    b: Builder,
+    /// Input accessor (and use) → output accessor, so shared data is written once.
+    copied: HashMap<(usize, Usage), usize>,
+    notes: Vec<String>,
+}
+
+impl Rebuild<'_> {
+    /// The bytes of buffer view `v` of the input, checked against its buffer.
+    fn view_bytes(&self, v: usize) -> Result<(&[u8], &Value), String> {
+        let view = array(&self.source.document, "bufferViews")
+            .get(v)
+            .ok_or(format!("bufferView {v} does not exist"))?;
+        let b = index(view, "buffer").ok_or(format!("bufferView {v} has no buffer"))?;
+        let data = self
+            .source
+            .buffers
+            .get(b)
+            .and_then(Option::as_ref)
+            .ok_or(format!("buffer {b} cannot be read"))?;
+        let offset = view.get("byteOffset").map_or(Some(0), Value::as_u64);
+        let length = view.get("byteLength").and_then(Value::as_u64);
+        let bytes = offset
+            .zip(length)
+            .and_then(|(o, l)| accessors::view_bytes(data, o, l))
+            .ok_or(format!("bufferView {v} runs past buffer {b}"))?;
+        Ok((bytes, view))
+    }
+
+    /// Copies input accessor `i` into the output, tightly packed (vertex elements padded to
+    /// a multiple of 4 bytes); returns its output index.
+    fn accessor(&mut self, i: usize, usage: Usage) -> Result<usize, String> {
+        if let Some(&out) = self.copied.get(&(i, usage)) {
+            return Ok(out);
+        }
+        let a = array(&self.source.document, "accessors")
+            .get(i)
+            .ok_or(format!("accessor {i} does not exist"))?;
+        if a.get("sparse").is_some() {
+            return Err(format!("accessor {i} is sparse"));
+        }
+        let v = index(a, "bufferView").ok_or(format!("accessor {i} has no bufferView"))?;
+        let ct = a.get("componentType").and_then(Value::as_u64).unwrap_or(0);
+        let kind = a.get("type").and_then(Value::as_str).unwrap_or_default();
+        let (Some(size), Some(components)) = (component_size(ct), component_count(kind)) else {
+            return Err(format!("accessor {i} has an invalid componentType or type"));
+        };
+        let element = size * components;
+        let count = index(a, "count").ok_or(format!("accessor {i} has no count"))?;
+        let offset = a
+            .get("byteOffset")
+            .map_or(Some(0), Value::as_u64)
+            .ok_or(format!("accessor {i} has an invalid byteOffset"))?;
+        let (data, view) = self.view_bytes(v)?;
+        let invalid_stride = || format!("bufferView {v} has an invalid byteStride");
+        let past_view = || format!("accessor {i} runs past bufferView {v}");
+        let stride = view
+            .get("byteStride")
+            .map_or(Some(element as u64), Value::as_u64)
+            .ok_or_else(invalid_stride)?;
+        let elements = accessors::elements(data, offset, count as u64, element, Some(stride))
+            .map_err(|e| match e {
+                LayoutError::StrideTooSmall(_) => invalid_stride(),
+                LayoutError::PastView { .. } => past_view(),
+            })?;
+        let padded = match usage {
+            Usage::Vertex => element.next_multiple_of(4),
+            Usage::Index => element,
+        };
+        let mut bytes = Vec::with_capacity(count.saturating_mul(padded).min(data.len() * 4 + 4));
+        for k in 0..count {
+            let e = elements.element(k).ok_or_else(past_view)?;
+            bytes.extend_from_slice(e);
+            bytes.resize(bytes.len() + padded - element, 0);
+        }
+        let target = match usage {
+            Usage::Vertex => ARRAY_BUFFER,
+            Usage::Index => ELEMENT_ARRAY_BUFFER,
+        };
+        let new_view = self.b.view(&bytes, Some(target));
+        if padded != element {
+            self.b.views[new_view]["byteStride"] = json!(padded);
+        }
+        let mut out = a.clone();
+        if let Some(map) = out.as_object_mut() {
+            map.remove("byteOffset");
+            map.remove("extensions");
+            map.insert("bufferView".into(), json!(new_view));
+        }
+        self.b.accessors.push(out);
+        let index = self.b.accessors.len() - 1;
+        self.copied.insert((i, usage), index);
+        Ok(index)
+    }
+
+    /// A primitive's copy, with the AO of `instance` added; also whether an existing
+    /// `COLOR_0` was kept.
+    fn primitive(
+        &mut self,
+        primitive: &Value,
+        instance: Option<&PrimitiveInstance>,
+        values: &[f32],
+    ) -> Result<(Value, bool), String> {
+        let mut out = Map::new();
+        for key in ["mode", "material", "extras"] {
+            if let Some(v) = primitive.get(key) {
+                out.insert(key.into(), v.clone());
+            }
+        }
+        let mut attributes = Map::new();
+        let input = primitive.get("attributes").and_then(Value::as_object);
+        for (name, a) in input.into_iter().flatten() {
+            if name == "_AO" && instance.is_some() {
+                continue; // replaced below
+            }
+            let i = as_index(a).ok_or(format!("attribute {name} is not an index"))?;
+            attributes.insert(name.clone(), json!(self.accessor(i, Usage::Vertex)?));
+        }
+        if let Some(targets) = primitive.get("targets").and_then(Value::as_array) {
+            let mut copies = Vec::new();
+            for target in targets {
+                let mut copy = Map::new();
+                for (name, a) in target.as_object().into_iter().flatten() {
+                    let i = as_index(a).ok_or(format!("morph target {name} is not an index"))?;
+                    copy.insert(name.clone(), json!(self.accessor(i, Usage::Vertex)?));
+                }
+                copies.push(Value::Object(copy));
+            }
+            out.insert("targets".into(), Value::Array(copies));
+        }
+        if let Some(i) = primitive.get("indices") {
+            let i = as_index(i).ok_or("indices is not an index")?;
+            out.insert("indices".into(), json!(self.accessor(i, Usage::Index)?));
+        }
+        let mut kept_color = false;
+        if let Some(instance) = instance {
+            let instance_values = values
+                .get(instance.first_vertex..instance.first_vertex + instance.vertex_count)
+                .ok_or("a primitive instance lies outside the AO values")?;
+            kept_color = attributes.contains_key("COLOR_0");
+            self.b
+                .ao_attributes(instance_values, !kept_color, &mut attributes);
+        }
+        out.insert("attributes".into(), Value::Object(attributes));
+        Ok((Value::Object(out), kept_color))
+    }
+
+    /// Image `i`'s copy, its bytes inside the output (a buffer view in `.glb`, a buffer view
+    /// or `data:` URI in `.gltf`).
+    fn image(&mut self, i: usize, image: &Value, container: Container) -> Result<Value, String> {
+        let mut out = image.clone();
+        let Some(map) = out.as_object_mut() else {
+            return Err(format!("image {i} is not an object"));
+        };
+        map.remove("extensions");
+        if let Some(v) = image.get("bufferView") {
+            let v = as_index(v).ok_or(format!("image {i}: bufferView is not an index"))?;
+            let bytes = self.view_bytes(v)?.0.to_vec();
+            map.insert("bufferView".into(), json!(self.b.view(&bytes, None)));
+            return Ok(out);
+        }
+        let uri = image
+            .get("uri")
+            .and_then(Value::as_str)
+            .ok_or(format!("image {i} has neither uri nor bufferView"))?;
+        if has_prefix_ignore_case(uri, "data:") {
+            return Ok(out);
+        }
+        let bytes = self
+            .source
+            .image_files
+            .get(i)
+            .and_then(Option::as_ref)
+            .ok_or(format!("image {i} ({uri:?}) cannot be read"))?;
+        let mime = match image.get("mimeType").and_then(Value::as_str) {
+            Some(m) => m.to_string(),
+            None if bytes.starts_with(PNG_SIGNATURE) => "image/png".into(),
+            None if bytes.starts_with(b"\xFF\xD8\xFF") => "image/jpeg".into(),
+            None => return Err(format!("image {i} ({uri:?}) is neither PNG nor JPEG")),
+        };
+        map.remove("uri");
+        match container {
+            Container::Glb => {
+                let v = self.b.view(bytes, None);
+                map.insert("bufferView".into(), json!(v));
+                map.insert("mimeType".into(), json!(mime));
+            }
+            Container::Embedded => {
+                map.insert(
+                    "uri".into(),
+                    json!(format!("data:{mime};base64,{}", BASE64.encode(bytes))),
+                );
+            }
+        }
+        Ok(out)
+    }
+}
