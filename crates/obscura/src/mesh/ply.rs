@@ -1741,27 +1741,14 @@ mod tests {
         panic!("shared test mesh {name} not found under {manifest}/../../../shared/data/meshes/");
     }
 
+    /// Our own output writer's files (little-endian floats with colour and `ao` properties)
+    /// are read back in `output`'s tests.
     #[test]
-    fn teapot_round_trips_through_binary_ply() {
+    fn teapot_round_trips_through_big_endian_double_ply() {
         let path = shared_mesh("teapot.obj");
         let bytes = std::fs::read(&path).unwrap();
         let obj = crate::mesh::obj::parse(&bytes, &path, &LoadOptions::default()).unwrap();
         assert_eq!(obj.positions.len(), 3644);
-
-        // Our own output writer: little-endian floats, extra colour and ao properties.
-        let mut le = Vec::new();
-        crate::output::write_ply(&mut le, &obj, &vec![0.5; obj.positions.len()]).unwrap();
-        let m = load(&le).unwrap();
-        assert_eq!(m.info.format, "ply (binary_little_endian)");
-        let rounded: Vec<[f64; 3]> = obj
-            .positions
-            .iter()
-            .map(|p| p.map(|c| c as f32 as f64))
-            .collect();
-        assert_eq!(m.positions, rounded);
-        assert_eq!(m.triangles, obj.triangles);
-        assert_eq!(m.polygons, obj.polygons);
-        assert_eq!(m.polygon_starts, obj.polygon_starts);
 
         // Big-endian doubles: exact.
         let mut records: Vec<Vec<V>> = obj
@@ -1784,6 +1771,41 @@ mod tests {
         let m = load(&ply("binary_big_endian", &header, &records)).unwrap();
         assert_eq!(m.positions, obj.positions);
         assert_eq!(m.triangles, obj.triangles);
+    }
+
+    #[test]
+    fn a_float_vertex_property_is_read_as_stored_in_every_format() {
+        let header = format!(
+            "element vertex 3\n{XYZ}property float ao\nproperty uchar red\n\
+                              element face 1\n{FACE}"
+        );
+        let ao = [0.25f32, f32::NAN, 1.0];
+        for format in FORMATS {
+            let mut records: Vec<Vec<V>> = (0..3)
+                .map(|k| {
+                    let mut r = vf([k as f32, (k % 2) as f32, 0.0]);
+                    r.extend([V::F32(ao[k]), V::U8(7)]);
+                    r
+                })
+                .collect();
+            records.push(face_i32(&[0, 1, 2]));
+            let bytes = ply(format, &header, &records);
+            let opts = LoadOptions::default();
+            let (m, values) =
+                parse_with_vertex_property(&bytes, Path::new("t.ply"), &opts, "ao").unwrap();
+            assert_eq!(m, load(&bytes).unwrap(), "{format}");
+            let values = values.expect("the ao property");
+            assert_eq!(values.len(), 3);
+            assert_eq!((values[0], values[2]), (0.25, 1.0), "{format}");
+            assert!(values[1].is_nan(), "{format}");
+            let (_, none) =
+                parse_with_vertex_property(&bytes, Path::new("t.ply"), &opts, "alpha").unwrap();
+            assert_eq!(none, None);
+            let e =
+                parse_with_vertex_property(&bytes, Path::new("t.ply"), &opts, "red").unwrap_err();
+            assert_eq!(e.kind, LoadErrorKind::Other("red is not a float".into()));
+            assert_eq!(e.to_string(), "t.ply: red is not a float");
+        }
     }
 
     fn valid_files() -> Vec<Vec<u8>> {

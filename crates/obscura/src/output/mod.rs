@@ -282,6 +282,103 @@ mod tests {
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
+    /// Our PLY writer's output, read back by the PLY reader: positions as f32, the faces as
+    /// they were, and the `ao` values bit for bit (NaN included), directly and through
+    /// [`read_values`].
+    #[test]
+    fn teapot_round_trips_through_our_ply_writer_and_the_ply_reader() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/data/meshes/teapot.obj"
+        );
+        let obj = mesh::load(Path::new(path), &mesh::LoadOptions::default())
+            .unwrap_or_else(|e| panic!("shared test mesh {path}: {e}"));
+        assert_eq!(obj.positions.len(), 3644);
+        let n = obj.positions.len();
+        let values: Vec<f32> = (0..n)
+            .map(|k| {
+                if k % 7 == 0 {
+                    f32::NAN
+                } else {
+                    k as f32 / n as f32
+                }
+            })
+            .collect();
+        let mut bytes = Vec::new();
+        write_ply(&mut bytes, &obj, &values).unwrap();
+        let (m, ao) = mesh::ply::parse_with_vertex_property(
+            &bytes,
+            Path::new("t.ply"),
+            &mesh::LoadOptions::default(),
+            "ao",
+        )
+        .unwrap();
+        assert_eq!(m.info.format, "ply (binary_little_endian)");
+        let rounded: Vec<[f64; 3]> = obj
+            .positions
+            .iter()
+            .map(|p| p.map(|c| c as f32 as f64))
+            .collect();
+        assert_eq!(m.positions, rounded);
+        assert_eq!(m.triangles, obj.triangles);
+        assert_eq!(m.polygons, obj.polygons);
+        assert_eq!(m.polygon_starts, obj.polygon_starts);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&ao.unwrap()), bits(&values));
+
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("teapot.ply");
+        write_mesh_file(&file, &obj, &values).unwrap();
+        assert_eq!(bits(&read_values(&file).unwrap()), bits(&values));
+        let glb = dir.path().join("teapot.glb");
+        write_mesh_file(&glb, &obj, &values).unwrap();
+        let open: Vec<f32> = values
+            .iter()
+            .map(|&v| if v.is_nan() { 1.0 } else { v })
+            .collect();
+        // The input's vertices first (then any copies at UV seams); NaN is written as open.
+        assert_eq!(read_values(&glb).unwrap()[..n], open[..]);
+    }
+
+    #[test]
+    fn reading_values_from_files_without_them_names_what_is_missing() {
+        let dir = tempfile::tempdir().unwrap();
+        let ply = dir.path().join("plain.ply");
+        let quad = crate::test_scenes::plane(1, 0.0);
+        let header = format!(
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+             property float z\nelement face 0\nproperty list uchar int vertex_indices\n\
+             end_header\n",
+            quad.positions.len()
+        );
+        let body: String = quad
+            .positions
+            .iter()
+            .map(|p| format!("{} {} {}\n", p[0], p[1], p[2]))
+            .collect();
+        std::fs::write(&ply, header + &body).unwrap();
+        let e = read_values(&ply).unwrap_err().to_string();
+        assert_eq!(e, format!("{}: no ao property", ply.display()));
+
+        let file = dir.path().join("plain.gltf");
+        let values = vec![0.5; quad.positions.len()];
+        let options = gltf::GltfOptions::default();
+        let bytes = gltf::encode(&quad, &values, gltf::Container::Embedded, &options).unwrap();
+        // The attribute renamed: a glTF file that is not ours.
+        let text = String::from_utf8(bytes)
+            .unwrap()
+            .replace("\"_AO\"", "\"_XY\"");
+        std::fs::write(&file, text).unwrap();
+        let e = read_values(&file).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{}: no _AO attribute in the first primitive (not an obscura glTF file?)",
+                file.display()
+            )
+        );
+    }
+
     #[test]
     fn gray_maps_nan_to_open() {
         assert_eq!(gray(f32::NAN), 255);

@@ -268,6 +268,24 @@ fn external_bin_quad_loads_through_the_dispatcher() {
 }
 
 #[test]
+fn load_with_source_reads_the_file_once_for_the_mesh_and_its_source() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = quad_doc();
+    let path = dir.path().join("quad.glb");
+    std::fs::write(&path, d.glb()).unwrap();
+    let (mesh, source) = crate::mesh::load_with_source(&path, &LoadOptions::default()).unwrap();
+    assert_eq!(mesh, load(&path, &LoadOptions::default()).unwrap());
+    let (_, expected) = parse_with_source(&d.glb(), &path, true, &LoadOptions::default()).unwrap();
+    assert_eq!(source, Some(expected));
+    // Other formats have no source.
+    let obj = dir.path().join("quad.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").unwrap();
+    let (mesh, source) = crate::mesh::load_with_source(&obj, &LoadOptions::default()).unwrap();
+    assert_eq!(mesh.triangles.len(), 1);
+    assert_eq!(source, None);
+}
+
+#[test]
 fn percent_encoded_uri_in_a_subfolder_is_resolved() {
     let dir = tempfile::tempdir().unwrap();
     let d = quad_doc();
