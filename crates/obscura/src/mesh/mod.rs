@@ -275,6 +275,15 @@ pub fn load_bytes(
     finish(mesh, path, options)
 }
 
+/// The positions of triangle `t`'s corners; `None` when an index is out of range.
+pub(crate) fn triangle_corners(positions: &[[f64; 3]], t: &[u32; 3]) -> Option<[[f64; 3]; 3]> {
+    Some([
+        *positions.get(t[0] as usize)?,
+        *positions.get(t[1] as usize)?,
+        *positions.get(t[2] as usize)?,
+    ])
+}
+
 /// Checks that every loader's result obeys the [`Mesh`] invariants and the limits.
 fn finish(mesh: Mesh, path: &Path, options: &LoadOptions) -> Result<Mesh, LoadError> {
     if mesh.positions.len() > options.max_vertices {

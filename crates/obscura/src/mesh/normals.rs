@@ -6,17 +6,15 @@
 //! normals (`texture`) and the `NORMAL` attribute of glTF outputs (`output`). The surface
 //! elements ([`crate::element`]) compute the same sum in their normalized frame.
 
+use super::triangle_corners;
+
 /// Unit vertex normals of `triangles` over `positions`, one per position: zero for a vertex
 /// that no triangle uses, or whose sum is zero or too large to normalize. Triangles with an
 /// index out of range are skipped.
 pub(crate) fn vertex_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<[f64; 3]> {
     let mut sum = vec![[0.0f64; 3]; positions.len()];
     for t in triangles {
-        let (Some(&a), Some(&b), Some(&c)) = (
-            positions.get(t[0] as usize),
-            positions.get(t[1] as usize),
-            positions.get(t[2] as usize),
-        ) else {
+        let Some([a, b, c]) = triangle_corners(positions, t) else {
             continue;
         };
         let (u, v) = (sub(b, a), sub(c, a));

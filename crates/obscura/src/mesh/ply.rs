@@ -48,7 +48,7 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
 ///
 /// Errors: those of [`parse`], and [`LoadErrorKind::Other`] (`"<name> is not a float"`, no
 /// location) when the property is not a scalar `float` (`float32`).
-pub fn parse_with_vertex_property(
+pub(crate) fn parse_with_vertex_property(
     bytes: &[u8],
     path: &Path,
     options: &LoadOptions,

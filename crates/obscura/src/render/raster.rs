@@ -21,6 +21,7 @@
 
 use super::camera::{Camera, View};
 use super::vector::{is_finite, V3};
+use crate::mesh::triangle_corners;
 
 /// The triangle id of a sample that no triangle covers.
 pub const NO_TRIANGLE: u32 = u32::MAX;
@@ -80,11 +81,7 @@ pub fn rasterize(
         vis: &mut vis,
     };
     for (k, t) in triangles.iter().enumerate() {
-        let (Some(&a), Some(&b), Some(&c)) = (
-            positions.get(t[0] as usize),
-            positions.get(t[1] as usize),
-            positions.get(t[2] as usize),
-        ) else {
+        let Some([a, b, c]) = triangle_corners(positions, t) else {
             continue;
         };
         let v = [view.view_point(a), view.view_point(b), view.view_point(c)];

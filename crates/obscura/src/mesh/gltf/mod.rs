@@ -51,11 +51,11 @@
 //! [`read_float_attribute`] reads back one float attribute of a file (the `_AO` of our outputs).
 //!
 //! One file per stage, in the order of a load:
-//! - [`glb`]: the GLB container (header, chunks; §4.4);
-//! - [`document`]: the JSON document's typed fields and whole-document checks (§3, §5);
-//! - [`buffers`]: buffers from the BIN chunk, `data:` URIs (base64) or files beside the input
+//! - `glb`: the GLB container (header, chunks; §4.4);
+//! - `document`: the JSON document's typed fields and whole-document checks (§3, §5);
+//! - `buffers`: buffers from the BIN chunk, `data:` URIs (base64) or files beside the input
 //!   (§3.6.1, §2.8);
-//! - [`accessors`]: buffer views and accessors as checked byte ranges, and their values
+//! - `accessors`: buffer views and accessors as checked byte ranges, and their values
 //!   (§3.6.2, §3.11);
 //! - `scene`: the node walk with world matrices, and the triangle primitives appended to the
 //!   [`Mesh`] (§3.5, §3.7.2).

@@ -4,11 +4,10 @@
 //! the files we write.
 //!
 //! One file per stage:
-//! - [`write`](encode): our own file of one scene, one node, one mesh ([`encode`],
-//!   [`write_file`]);
+//! - `write`: our own file of one scene, one node, one mesh ([`encode`], [`write_file`]);
 //! - `preserve`: a glTF input's own scene, meshes and materials with the AO added
 //!   ([`encode_preserving`]);
-//! - `validate`: the strict check of what we write ([`validate`]).
+//! - `validate`: the strict check of what we write ([`validate()`]).
 //!
 //! Reading is [`crate::mesh::gltf`]'s: the checker walks GLB chunks, decodes base64 and turns
 //! accessors into byte ranges with the reader's functions, and AO is read back by

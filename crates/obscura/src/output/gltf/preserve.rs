@@ -6,7 +6,8 @@
 //! meshes and primitives with morph targets (§3.7.2), buffers, buffer views and accessors
 //! (§3.6: every vertex element padded to 4 bytes, §3.6.2.4), images (§3.8.2), and the rules
 //! for `extensionsUsed` and `extensionsRequired` (§3.12). The input's accessors are read
-//! with [`crate::mesh::gltf::accessors`]; what comes out passes [`validate`].
+//! with the reader's accessor ranges (`mesh::gltf::accessors`); what comes out passes
+//! [`validate()`].
 
 use super::write::{package, pad, Builder, GENERATOR};
 use super::{
@@ -24,7 +25,7 @@ use std::collections::HashMap;
 /// A glTF input rebuilt with per-vertex AO (see [`encode_preserving`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Preserved {
-    /// The file's bytes; they pass [`validate`].
+    /// The file's bytes; they pass [`validate()`].
     pub bytes: Vec<u8>,
     /// What the user should know about what was changed or left out, one line each.
     pub notes: Vec<String>,
@@ -54,17 +55,17 @@ enum Usage {
 /// - `extensionsUsed` entries still used by what is copied.
 ///
 /// Added to each triangle primitive instance the loader read: `_AO` (float accessibility,
-/// NaN written as 1 = open) and `COLOR_0` (gray, as [`encode`] writes it) unless the
+/// NaN written as 1 = open) and `COLOR_0` (gray, as [`encode`](super::encode) writes it) unless the
 /// primitive has a `COLOR_0` already (a note says so); an existing `_AO` is replaced.
 /// Points and lines are copied without AO.
 ///
 /// Left out (a note names those present): skins (nodes lose `skin`), cameras, animations,
 /// and the extensions of the document, nodes, meshes and primitives.
 ///
-/// Errors (the caller falls back to [`encode`]): a file that requires an extension, a file
+/// Errors (the caller falls back to [`encode`](super::encode)): a file that requires an extension, a file
 /// without nodes, sparse accessors or accessors without a buffer view, buffers or images that
 /// cannot be read, data out of range, values of the wrong length, or a result that fails
-/// [`validate`] (the message lists the first problems).
+/// [`validate()`] (the message lists the first problems).
 pub fn encode_preserving(
     source: &GltfSource,
     values: &[f32],
