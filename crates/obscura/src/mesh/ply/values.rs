@@ -1,0 +1,258 @@
+//! PLY property values: ascii tokens (one record per line) or binary numbers (little- or
+//! big-endian), behind one trait, each error carrying the line or byte where it happened.
+//!
+//! Implements the data section of version 1.0 of the format (Greg Turk, "The PLY Polygon File
+//! Format", 1994).
+
+use super::header::{PropertyType, Scalar};
+use crate::mesh::{LoadError, LoadErrorKind, Location};
+use std::path::Path;
+
+/// A source of property values: ascii tokens or binary numbers. Errors carry the reader's
+/// location (line or byte).
+pub(super) trait Values {
+    /// Moves to the next record (ascii: the next non-blank line).
+    fn begin_record(&mut self) -> Result<(), LoadError>;
+    /// Checks the record has no values left (ascii).
+    fn end_record(&mut self) -> Result<(), LoadError>;
+    /// Reads one value of type `t` as a float.
+    fn float(&mut self, t: Scalar) -> Result<f64, LoadError>;
+    /// Reads one value of integer type `t`.
+    fn int(&mut self, t: Scalar) -> Result<i64, LoadError>;
+    /// Skips `n` values of type `t`.
+    fn skip(&mut self, t: Scalar, n: u64) -> Result<(), LoadError>;
+    /// Where the current record starts.
+    fn record_location(&self) -> Location;
+    /// An error at the reader's current position.
+    fn error(&self, kind: LoadErrorKind) -> LoadError;
+
+    /// Reads a list count: an integer that must not be negative.
+    fn list_len(&mut self, t: Scalar) -> Result<u64, LoadError> {
+        let n = self.int(t)?;
+        u64::try_from(n)
+            .map_err(|_| self.error(LoadErrorKind::Syntax(format!("negative list length {n}"))))
+    }
+
+    /// Skips one property value (a scalar or a whole list).
+    fn skip_property(&mut self, ty: PropertyType) -> Result<(), LoadError> {
+        match ty {
+            PropertyType::Scalar(s) => self.skip(s, 1),
+            PropertyType::List { count, item } => {
+                let n = self.list_len(count)?;
+                self.skip(item, n)
+            }
+        }
+    }
+}
+
+/// Binary values, little- or big-endian.
+pub(super) struct Binary<'a> {
+    pub(super) data: &'a [u8],
+    pub(super) pos: usize,
+    /// File offset of `data[0]`, for error locations.
+    pub(super) base: usize,
+    pub(super) record_start: usize,
+    pub(super) big_endian: bool,
+    pub(super) path: &'a Path,
+}
+
+impl Binary<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
+        let s = self
+            .data
+            .get(self.pos..self.pos.saturating_add(N))
+            .ok_or_else(|| self.error(LoadErrorKind::Truncated))?;
+        let mut a = [0u8; N];
+        a.copy_from_slice(s);
+        self.pos += N;
+        Ok(a)
+    }
+
+    fn u16(&mut self) -> Result<u16, LoadError> {
+        let b = self.take::<2>()?;
+        Ok(if self.big_endian {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
+        })
+    }
+
+    fn u32(&mut self) -> Result<u32, LoadError> {
+        let b = self.take::<4>()?;
+        Ok(if self.big_endian {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        })
+    }
+
+    fn u64(&mut self) -> Result<u64, LoadError> {
+        let b = self.take::<8>()?;
+        Ok(if self.big_endian {
+            u64::from_be_bytes(b)
+        } else {
+            u64::from_le_bytes(b)
+        })
+    }
+}
+
+impl Values for Binary<'_> {
+    fn begin_record(&mut self) -> Result<(), LoadError> {
+        self.record_start = self.pos;
+        Ok(())
+    }
+
+    fn end_record(&mut self) -> Result<(), LoadError> {
+        Ok(())
+    }
+
+    fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
+        Ok(match t {
+            Scalar::F32 => f64::from(f32::from_bits(self.u32()?)),
+            Scalar::F64 => f64::from_bits(self.u64()?),
+            _ => self.int(t)? as f64,
+        })
+    }
+
+    fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
+        Ok(match t {
+            Scalar::I8 => i64::from(self.take::<1>()?[0] as i8),
+            Scalar::U8 => i64::from(self.take::<1>()?[0]),
+            Scalar::I16 => i64::from(self.u16()? as i16),
+            Scalar::U16 => i64::from(self.u16()?),
+            Scalar::I32 => i64::from(self.u32()? as i32),
+            Scalar::U32 => i64::from(self.u32()?),
+            Scalar::F32 | Scalar::F64 => {
+                // The header check makes every list count and index an integer type.
+                debug_assert!(false, "int() of a float type");
+                self.float(t)? as i64
+            }
+        })
+    }
+
+    fn skip(&mut self, t: Scalar, n: u64) -> Result<(), LoadError> {
+        let len = n.saturating_mul(t.size() as u64);
+        if len > (self.data.len() - self.pos) as u64 {
+            return Err(self.error(LoadErrorKind::Truncated));
+        }
+        self.pos += len as usize;
+        Ok(())
+    }
+
+    fn record_location(&self) -> Location {
+        Location::Byte((self.base + self.record_start) as u64)
+    }
+
+    fn error(&self, kind: LoadErrorKind) -> LoadError {
+        LoadError::new(
+            self.path,
+            Some(Location::Byte((self.base + self.pos) as u64)),
+            kind,
+        )
+    }
+}
+
+/// Ascii values: whitespace-separated tokens, one record per line.
+pub(super) struct Ascii<'a> {
+    /// The bytes after the current line.
+    pub(super) rest: &'a [u8],
+    /// What is left of the current line.
+    pub(super) line: &'a [u8],
+    /// 1-based number of the current line in the file.
+    pub(super) line_no: usize,
+    pub(super) path: &'a Path,
+}
+
+impl<'a> Ascii<'a> {
+    fn token(&mut self) -> Result<&'a [u8], LoadError> {
+        let line = self.line;
+        let start = line
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+            .ok_or_else(|| {
+                self.error(LoadErrorKind::Syntax(
+                    "fewer values on the line than the header declares".into(),
+                ))
+            })?;
+        let rest = line.get(start..).unwrap_or(&[]);
+        let end = rest
+            .iter()
+            .position(|b| b.is_ascii_whitespace())
+            .unwrap_or(rest.len());
+        let (tok, after) = rest.split_at(end);
+        self.line = after;
+        Ok(tok)
+    }
+
+    fn bad_value(&self, tok: &[u8], t: Scalar) -> LoadError {
+        self.error(LoadErrorKind::Syntax(format!(
+            "cannot parse {:?} as a {t:?} value",
+            String::from_utf8_lossy(tok)
+        )))
+    }
+}
+
+impl Values for Ascii<'_> {
+    fn begin_record(&mut self) -> Result<(), LoadError> {
+        loop {
+            if self.rest.is_empty() {
+                return Err(LoadError::new(
+                    self.path,
+                    Some(Location::Line(self.line_no + 1)),
+                    LoadErrorKind::Truncated,
+                ));
+            }
+            let (line, rest) = match self.rest.iter().position(|&b| b == b'\n') {
+                Some(n) => self.rest.split_at(n + 1),
+                None => (self.rest, &[][..]),
+            };
+            self.rest = rest;
+            self.line = line;
+            self.line_no += 1;
+            if line.iter().any(|b| !b.is_ascii_whitespace()) {
+                return Ok(());
+            }
+        }
+    }
+
+    fn end_record(&mut self) -> Result<(), LoadError> {
+        if self.line.iter().any(|b| !b.is_ascii_whitespace()) {
+            return Err(self.error(LoadErrorKind::Syntax(
+                "more values on the line than the header declares".into(),
+            )));
+        }
+        Ok(())
+    }
+
+    fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
+        let tok = self.token()?;
+        std::str::from_utf8(tok)
+            .ok()
+            .and_then(|s| s.parse::<f64>().ok())
+            .ok_or_else(|| self.bad_value(tok, t))
+    }
+
+    fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
+        let tok = self.token()?;
+        std::str::from_utf8(tok)
+            .ok()
+            .and_then(|s| s.parse::<i64>().ok())
+            .ok_or_else(|| self.bad_value(tok, t))
+    }
+
+    fn skip(&mut self, _t: Scalar, n: u64) -> Result<(), LoadError> {
+        // Each iteration consumes a token or fails, so a huge `n` ends at the line's end.
+        for _ in 0..n {
+            self.token()?;
+        }
+        Ok(())
+    }
+
+    fn record_location(&self) -> Location {
+        Location::Line(self.line_no)
+    }
+
+    fn error(&self, kind: LoadErrorKind) -> LoadError {
+        LoadError::new(self.path, Some(Location::Line(self.line_no)), kind)
+    }
+}
