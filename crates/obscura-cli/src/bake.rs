@@ -23,9 +23,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         ..LoadOptions::default()
     };
     // A glTF output of a glTF input rebuilds the input (`preserve_gltf`) from this one load.
-    let keep_gltf_source = args.texture.is_none()
-        && (args.output.as_deref())
-            .is_some_and(|p| output::gltf::Container::from_path(p).is_some());
+    let gltf_output = args
+        .output
+        .as_deref()
+        .and_then(output::gltf::Container::from_path);
+    let keep_gltf_source = args.texture.is_none() && gltf_output.is_some();
     let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
     let orientation = fix_orientation(&mut mesh, &args);
     let load_seconds = t.elapsed().as_secs_f64();
@@ -304,8 +306,9 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
 }
 
 /// Loads INPUT: a mesh file, or `synthetic:N` / `terrain:N` (generated scenes of about N
-/// vertices, for scaling benchmarks: 512 spheres, or a bumpy height field).
-/// The input mesh, and with `keep_gltf_source` a glTF input's [`mesh::gltf::GltfSource`].
+/// vertices, for scaling benchmarks: 512 spheres, or a bumpy height field). With
+/// `keep_gltf_source`, a glTF input's [`mesh::gltf::GltfSource`] comes with it (for
+/// `preserve_gltf`, so that the input is read and parsed once).
 pub fn load_input(
     input: &Path,
     options: &LoadOptions,

@@ -68,31 +68,25 @@ impl Binary<'_> {
         Ok(a)
     }
 
+    /// The next `N` bytes in little-endian order (reversed when the file is big-endian).
+    fn take_le<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
+        let mut b = self.take::<N>()?;
+        if self.big_endian {
+            b.reverse();
+        }
+        Ok(b)
+    }
+
     fn u16(&mut self) -> Result<u16, LoadError> {
-        let b = self.take::<2>()?;
-        Ok(if self.big_endian {
-            u16::from_be_bytes(b)
-        } else {
-            u16::from_le_bytes(b)
-        })
+        Ok(u16::from_le_bytes(self.take_le()?))
     }
 
     fn u32(&mut self) -> Result<u32, LoadError> {
-        let b = self.take::<4>()?;
-        Ok(if self.big_endian {
-            u32::from_be_bytes(b)
-        } else {
-            u32::from_le_bytes(b)
-        })
+        Ok(u32::from_le_bytes(self.take_le()?))
     }
 
     fn u64(&mut self) -> Result<u64, LoadError> {
-        let b = self.take::<8>()?;
-        Ok(if self.big_endian {
-            u64::from_be_bytes(b)
-        } else {
-            u64::from_le_bytes(b)
-        })
+        Ok(u64::from_le_bytes(self.take_le()?))
     }
 }
 
