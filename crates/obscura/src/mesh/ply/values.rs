@@ -178,11 +178,18 @@ impl<'a> Ascii<'a> {
         Ok(tok)
     }
 
-    fn bad_value(&self, tok: &[u8], t: Scalar) -> LoadError {
-        self.error(LoadErrorKind::Syntax(format!(
-            "cannot parse {:?} as a {t:?} value",
-            String::from_utf8_lossy(tok)
-        )))
+    /// The next token as a `V`; the error names the token and the PLY type `t`.
+    fn value<V: std::str::FromStr>(&mut self, t: Scalar) -> Result<V, LoadError> {
+        let tok = self.token()?;
+        std::str::from_utf8(tok)
+            .ok()
+            .and_then(|s| s.parse::<V>().ok())
+            .ok_or_else(|| {
+                self.error(LoadErrorKind::Syntax(format!(
+                    "cannot parse {:?} as a {t:?} value",
+                    String::from_utf8_lossy(tok)
+                )))
+            })
     }
 }
 
@@ -219,19 +226,11 @@ impl Values for Ascii<'_> {
     }
 
     fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
-        let tok = self.token()?;
-        std::str::from_utf8(tok)
-            .ok()
-            .and_then(|s| s.parse::<f64>().ok())
-            .ok_or_else(|| self.bad_value(tok, t))
+        self.value::<f64>(t)
     }
 
     fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
-        let tok = self.token()?;
-        std::str::from_utf8(tok)
-            .ok()
-            .and_then(|s| s.parse::<i64>().ok())
-            .ok_or_else(|| self.bad_value(tok, t))
+        self.value::<i64>(t)
     }
 
     fn skip(&mut self, _t: Scalar, n: u64) -> Result<(), LoadError> {
