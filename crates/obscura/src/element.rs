@@ -14,6 +14,7 @@
 //! under this change (A/r² is dimensionless), so results do not depend on the mesh's scale, and
 //! meshes at 1e30 or 1e-30 scale compute as well as at 1.
 
+use crate::math::{cross, diagonal_length, length as norm, sub};
 use crate::mesh::Mesh;
 
 /// Surface elements as structure-of-arrays, in the normalized frame.
@@ -258,6 +259,31 @@ impl Elements {
         f
     }
 
+    /// The mesh's triangles in the elements' normalized frame, rounded exactly as the element
+    /// positions are (so a vertex lies exactly on the corners of its triangles). Triangles with an
+    /// out-of-range index (impossible for a valid [`Mesh`]); the BVHs of [`crate::rays`]
+    /// and [`crate::pointbased`] are built over these. are left out.
+    pub fn normalized_triangles(&self, mesh: &Mesh) -> Vec<[[f32; 3]; 3]> {
+        let inv = 1.0 / self.scale;
+        let c = self.center;
+        let local = |p: &[f64; 3]| -> [f32; 3] {
+            [
+                ((p[0] - c[0]) * inv) as f32,
+                ((p[1] - c[1]) * inv) as f32,
+                ((p[2] - c[2]) * inv) as f32,
+            ]
+        };
+        mesh.triangles
+            .iter()
+            .filter_map(|t| {
+                let a = mesh.positions.get(t[0] as usize)?;
+                let b = mesh.positions.get(t[1] as usize)?;
+                let d = mesh.positions.get(t[2] as usize)?;
+                Some([local(a), local(b), local(d)])
+            })
+            .collect()
+    }
+
     /// Scatters per-element values back to a per-vertex array (NaN where no element).
     pub fn scatter(&self, values: &[f32]) -> Vec<f32> {
         debug_assert_eq!(values.len(), self.len());
@@ -308,32 +334,6 @@ impl Elements {
         }
         Ok(())
     }
-}
-
-/// Length of the diagonal of the box `lo..hi`, without overflow for huge coordinates.
-pub fn diagonal_length(lo: [f64; 3], hi: [f64; 3]) -> f64 {
-    let d = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    let m = d[0].abs().max(d[1].abs()).max(d[2].abs());
-    if m == 0.0 || !m.is_finite() {
-        return m;
-    }
-    m * ((d[0] / m).powi(2) + (d[1] / m).powi(2) + (d[2] / m).powi(2)).sqrt()
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 #[cfg(test)]

@@ -5,9 +5,9 @@
 mod common;
 
 use common::shared_mesh;
+use obscura::bake::{bake, BakeOptions};
 use obscura::mesh::uv::uv_triangles;
 use obscura::output::gltf::{self, Container, GltfOptions};
-use obscura::solver::{bake, BakeOptions};
 use obscura::texture::{bake_texture, PngDepth, Texel, TextureOptions};
 use std::collections::HashSet;
 
@@ -67,7 +67,7 @@ fn spot_texture_agrees_with_the_vertex_bake_at_the_vertices() {
 /// little.
 #[test]
 fn spot_texture_agrees_with_the_vertex_bake_for_rays_and_point_based() {
-    use obscura::solver::Method;
+    use obscura::bake::Method;
     for method in [Method::PointBased, Method::Rays] {
         let o = BakeOptions {
             method,

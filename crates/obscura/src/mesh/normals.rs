@@ -7,6 +7,7 @@
 //! elements ([`crate::element`]) compute the same sum in their normalized frame.
 
 use super::triangle_corners;
+use crate::math::{cross, normalize, sub};
 
 /// Unit vertex normals of `triangles` over `positions`, one per position: zero for a vertex
 /// that no triangle uses, or whose sum is zero or too large to normalize. Triangles with an
@@ -17,12 +18,7 @@ pub(crate) fn vertex_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> 
         let Some([a, b, c]) = triangle_corners(positions, t) else {
             continue;
         };
-        let (u, v) = (sub(b, a), sub(c, a));
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let n = cross(sub(b, a), sub(c, a));
         for &v in t {
             let s = &mut sum[v as usize];
             for k in 0..3 {
@@ -30,22 +26,9 @@ pub(crate) fn vertex_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> 
             }
         }
     }
-    sum.into_iter().map(unit_or_zero).collect()
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-/// `n / |n|`, or zero when `|n|` is zero or not finite.
-fn unit_or_zero(n: [f64; 3]) -> [f64; 3] {
-    let length = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-    if length > 0.0 && length.is_finite() {
-        let s = 1.0 / length;
-        [n[0] * s, n[1] * s, n[2] * s]
-    } else {
-        [0.0; 3]
-    }
+    sum.into_iter()
+        .map(|n| normalize(n).unwrap_or([0.0; 3]))
+        .collect()
 }
 
 #[cfg(test)]

@@ -20,7 +20,7 @@
 //!   here panics or writes NaN.
 
 use super::camera::{Camera, View};
-use super::vector::{is_finite, V3};
+use crate::math::{is_finite, V3};
 use crate::mesh::triangle_corners;
 
 /// The triangle id of a sample that no triangle covers.
