@@ -15,7 +15,7 @@ mod values;
 pub use self::io::{write_atomic, OutputError, Transaction};
 pub use values::gray;
 
-use crate::mesh::Mesh;
+use crate::mesh::{self, Mesh};
 use std::io::Write;
 use std::path::Path;
 
@@ -158,9 +158,21 @@ pub fn read_raw(path: &Path) -> std::io::Result<Vec<f32>> {
         .collect())
 }
 
-/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property),
-/// `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO` attribute; this includes
-/// the vertex copies at UV seams after the input's vertices) outputs.
+/// Reading values back checks the file as loading it does, but imposes no size limit: the file
+/// was written from a mesh that was loaded.
+const UNLIMITED: mesh::LoadOptions = mesh::LoadOptions {
+    max_vertices: usize::MAX,
+    max_triangles: usize::MAX,
+};
+
+fn invalid_data(e: mesh::LoadError) -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string())
+}
+
+/// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property,
+/// read by [`mesh::ply`]), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO`
+/// attribute of the first primitive, read by [`mesh::gltf::read_float_attribute`]; this
+/// includes the vertex copies at UV seams after the input's vertices) outputs.
 pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
     let bad = |m: String| {
         std::io::Error::new(
@@ -188,77 +200,27 @@ pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
             }
             Ok(out)
         }
-        Some(OutputFormat::Ply) => read_ply_ao(&std::fs::read(path)?).map_err(bad),
+        Some(OutputFormat::Ply) => {
+            let bytes = std::fs::read(path)?;
+            let (_, ao) = mesh::ply::parse_with_vertex_property(&bytes, path, &UNLIMITED, "ao")
+                .map_err(invalid_data)?;
+            ao.ok_or_else(|| bad("no ao property".into()))
+        }
         Some(OutputFormat::Glb | OutputFormat::Gltf) => {
-            gltf::read_ao(&std::fs::read(path)?).map_err(bad)
+            let bytes = std::fs::read(path)?;
+            mesh::gltf::read_float_attribute(&bytes, path, "_AO")
+                .map_err(invalid_data)?
+                .ok_or_else(|| {
+                    bad(
+                        "no _AO attribute in the first primitive (not an obscura glTF file?)"
+                            .into(),
+                    )
+                })
         }
         None => Err(bad(
             "unknown extension (expected .f32, .ply, .obj, .glb or .gltf)".into(),
         )),
     }
-}
-
-/// The `ao` vertex property of a binary little-endian PLY whose vertex properties are scalars.
-fn read_ply_ao(bytes: &[u8]) -> Result<Vec<f32>, String> {
-    let end = bytes
-        .windows(11)
-        .position(|w| w == b"end_header\n")
-        .ok_or("no end_header")?;
-    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| "header is not text")?;
-    let mut lines = header.lines();
-    if lines.next() != Some("ply") {
-        return Err("not a PLY file".into());
-    }
-    let mut vertices = None;
-    let mut in_vertex = false;
-    let (mut offset, mut stride, mut ao_at) = (0usize, 0usize, None);
-    for line in lines {
-        let t: Vec<&str> = line.split_whitespace().collect();
-        match t.as_slice() {
-            ["format", f, ..] if *f != "binary_little_endian" => {
-                return Err(format!(
-                    "format {f} is not supported here; compare .f32 files"
-                ))
-            }
-            ["element", name, n] => {
-                in_vertex = *name == "vertex";
-                if in_vertex {
-                    vertices = Some(n.parse::<usize>().map_err(|_| "bad vertex count")?);
-                }
-            }
-            ["property", "list", ..] if in_vertex => return Err("list vertex property".into()),
-            ["property", ty, name] if in_vertex => {
-                let size = match *ty {
-                    "char" | "uchar" | "int8" | "uint8" => 1,
-                    "short" | "ushort" | "int16" | "uint16" => 2,
-                    "int" | "uint" | "float" | "int32" | "uint32" | "float32" => 4,
-                    "double" | "float64" => 8,
-                    _ => return Err(format!("unknown property type {ty}")),
-                };
-                if *name == "ao" {
-                    if size != 4 || !matches!(*ty, "float" | "float32") {
-                        return Err("ao is not a float".into());
-                    }
-                    ao_at = Some(offset);
-                }
-                offset += size;
-                stride = offset;
-            }
-            _ => {}
-        }
-    }
-    let n = vertices.ok_or("no vertex element")?;
-    let at = ao_at.ok_or("no ao property")?;
-    let data = &bytes[end + 11..];
-    if n.checked_mul(stride).is_none_or(|need| need > data.len()) {
-        return Err("truncated vertex data".into());
-    }
-    Ok((0..n)
-        .map(|i| {
-            let o = i * stride + at;
-            f32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]])
-        })
-        .collect())
 }
 
 #[cfg(test)]
@@ -280,6 +242,103 @@ mod tests {
         assert_eq!(back[0], 1.0);
         assert!(back[1].is_nan());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    /// Our PLY writer's output, read back by the PLY reader: positions as f32, the faces as
+    /// they were, and the `ao` values bit for bit (NaN included), directly and through
+    /// [`read_values`].
+    #[test]
+    fn teapot_round_trips_through_our_ply_writer_and_the_ply_reader() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/data/meshes/teapot.obj"
+        );
+        let obj = mesh::load(Path::new(path), &mesh::LoadOptions::default())
+            .unwrap_or_else(|e| panic!("shared test mesh {path}: {e}"));
+        assert_eq!(obj.positions.len(), 3644);
+        let n = obj.positions.len();
+        let values: Vec<f32> = (0..n)
+            .map(|k| {
+                if k % 7 == 0 {
+                    f32::NAN
+                } else {
+                    k as f32 / n as f32
+                }
+            })
+            .collect();
+        let mut bytes = Vec::new();
+        write_ply(&mut bytes, &obj, &values).unwrap();
+        let (m, ao) = mesh::ply::parse_with_vertex_property(
+            &bytes,
+            Path::new("t.ply"),
+            &mesh::LoadOptions::default(),
+            "ao",
+        )
+        .unwrap();
+        assert_eq!(m.info.format, "ply (binary_little_endian)");
+        let rounded: Vec<[f64; 3]> = obj
+            .positions
+            .iter()
+            .map(|p| p.map(|c| c as f32 as f64))
+            .collect();
+        assert_eq!(m.positions, rounded);
+        assert_eq!(m.triangles, obj.triangles);
+        assert_eq!(m.polygons, obj.polygons);
+        assert_eq!(m.polygon_starts, obj.polygon_starts);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&ao.unwrap()), bits(&values));
+
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("teapot.ply");
+        write_mesh_file(&file, &obj, &values).unwrap();
+        assert_eq!(bits(&read_values(&file).unwrap()), bits(&values));
+        let glb = dir.path().join("teapot.glb");
+        write_mesh_file(&glb, &obj, &values).unwrap();
+        let open: Vec<f32> = values
+            .iter()
+            .map(|&v| if v.is_nan() { 1.0 } else { v })
+            .collect();
+        // The input's vertices first (then any copies at UV seams); NaN is written as open.
+        assert_eq!(read_values(&glb).unwrap()[..n], open[..]);
+    }
+
+    #[test]
+    fn reading_values_from_files_without_them_names_what_is_missing() {
+        let dir = tempfile::tempdir().unwrap();
+        let ply = dir.path().join("plain.ply");
+        let quad = crate::test_scenes::plane(1, 0.0);
+        let header = format!(
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+             property float z\nelement face 0\nproperty list uchar int vertex_indices\n\
+             end_header\n",
+            quad.positions.len()
+        );
+        let body: String = quad
+            .positions
+            .iter()
+            .map(|p| format!("{} {} {}\n", p[0], p[1], p[2]))
+            .collect();
+        std::fs::write(&ply, header + &body).unwrap();
+        let e = read_values(&ply).unwrap_err().to_string();
+        assert_eq!(e, format!("{}: no ao property", ply.display()));
+
+        let file = dir.path().join("plain.gltf");
+        let values = vec![0.5; quad.positions.len()];
+        let options = gltf::GltfOptions::default();
+        let bytes = gltf::encode(&quad, &values, gltf::Container::Embedded, &options).unwrap();
+        // The attribute renamed: a glTF file that is not ours.
+        let text = String::from_utf8(bytes)
+            .unwrap()
+            .replace("\"_AO\"", "\"_XY\"");
+        std::fs::write(&file, text).unwrap();
+        let e = read_values(&file).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{}: no _AO attribute in the first primitive (not an obscura glTF file?)",
+                file.display()
+            )
+        );
     }
 
     #[test]
