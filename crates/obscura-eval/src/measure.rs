@@ -4,7 +4,7 @@
 
 use obscura::bake::{bake_elements, BakeError, BakeOptions};
 use obscura::element::Elements;
-use obscura::octree::traverse::TraversalStats;
+use obscura::octree::TraversalStats;
 
 /// One measured configuration.
 #[derive(Clone, Debug, serde::Serialize)]

@@ -21,23 +21,29 @@
 //! assert!(result.accessibility.iter().all(|&a| a == 1.0));
 //! ```
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(clippy::undocumented_unsafe_blocks)]
+
 pub mod bake;
-pub mod bvh;
+pub(crate) mod bvh;
 pub mod compare;
 pub mod cpu;
+#[cfg(feature = "render")]
 pub mod demo;
 pub mod element;
-pub mod math;
+pub(crate) mod math;
 pub mod memory;
 pub mod mesh;
 pub mod octree;
 pub mod orientation;
 pub mod output;
 pub mod pointbased;
+pub mod progress;
 pub mod rays;
+#[cfg(feature = "render")]
 pub mod render;
 pub mod report;
-pub mod sampling;
+pub(crate) mod sampling;
 pub mod solver;
 pub mod synthetic;
 #[cfg(test)]
@@ -47,7 +53,4 @@ pub mod texture;
 pub use bake::{
     bake, bake_with_progress, BakeError, BakeOptions, BakeResult, Method, Preset, Range,
 };
-
-/// Progress callback: `(done, total)` in units of work (receiver evaluations); called from
-/// worker threads, so it must be cheap and `Sync`.
-pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
+pub use progress::Progress;

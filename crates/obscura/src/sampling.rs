@@ -49,6 +49,7 @@ fn splitmix64(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+#[cfg(test)]
 /// Point `i` (`i < n`) of the `n`-point Hammersley set, digitally shifted, in `[0, 1)²`.
 pub fn hammersley(i: u32, n: u32, shift: [u32; 2]) -> [f64; 2] {
     debug_assert!(i < n);
@@ -132,10 +133,6 @@ impl HammersleySet {
     pub fn len(&self) -> usize {
         self.points.len()
     }
-
-    pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
-    }
 }
 
 /// The ray directions of one vertex: cosine-weighted unit directions about its normal.
@@ -172,10 +169,6 @@ impl<'a> VertexSampler<'a> {
     /// Number of directions.
     pub fn len(&self) -> usize {
         self.set.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.set.is_empty()
     }
 
     /// Which of 8 cells of the hemisphere direction `i` falls in: 2 bands of elevation (the

@@ -13,8 +13,8 @@ pub use options::{BakeOptions, Method, Preset, Range};
 use crate::element::Elements;
 use crate::mesh::Mesh;
 use crate::octree::traverse::TraversalStats;
+use crate::progress::Progress;
 use crate::solver::{self, DiskStats};
-use crate::Progress;
 use std::borrow::Cow;
 
 /// Why a bake could not run.

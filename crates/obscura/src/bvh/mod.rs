@@ -31,11 +31,11 @@
 //! whatever the tree looks like, so the answers do not depend on the shape of the tree (tests
 //! compare them with brute force over all triangles, bit for bit).
 
-pub mod build;
-pub mod collapse;
-pub mod packet;
-pub mod traverse;
-pub mod validate;
+pub(crate) mod build;
+pub(crate) mod collapse;
+pub(crate) mod packet;
+pub(crate) mod traverse;
+mod validate;
 
 pub use build::BuildOptions;
 pub use traverse::{Hemisphere, Ray};
@@ -248,6 +248,7 @@ impl Bvh {
     }
 
     /// The triangles with their slots (unused lanes left out).
+    #[cfg(test)]
     pub fn triangles(&self) -> impl Iterator<Item = (usize, Triangle)> + '_ {
         self.blocks.iter().enumerate().flat_map(move |(b, block)| {
             (0..BLOCK).filter_map(move |k| {
@@ -257,15 +258,13 @@ impl Bvh {
         })
     }
 
+    #[cfg(test)]
     /// Number of triangles.
     pub fn len(&self) -> usize {
         self.order.iter().filter(|&&k| k != EMPTY).count()
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
+    #[cfg(test)]
     /// Depth of the deepest wide node (the root has depth 0); `None` for an empty tree.
     /// Assumes a valid tree.
     pub fn depth(&self) -> Option<usize> {

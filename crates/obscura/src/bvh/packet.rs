@@ -71,15 +71,6 @@ impl Packet {
         p
     }
 
-    /// Number of rays.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
     /// The mask of all rays.
     pub fn all(&self) -> u64 {
         if self.len == PACKET {

@@ -19,6 +19,7 @@
 
 use super::build::MAX_DEPTH;
 use super::{Bvh, Triangle, TriangleBlock, WideNode, BLOCK, EMPTY, WIDTH};
+#[cfg(test)]
 use crate::math::{cross, dot, sub};
 
 /// A ray segment: `origin + t·dir` for `0 ≤ t ≤ tmax` (`tmax` may be infinite). `dir` need not
@@ -107,6 +108,7 @@ impl Prepared {
     }
 }
 
+#[cfg(test)]
 /// Möller–Trumbore, two-sided: does the segment hit the triangle at some `0 ≤ t ≤ tmax`?
 /// Rays parallel to the plane (determinant 0), degenerate triangles and non-finite values miss.
 #[inline(always)]
@@ -184,6 +186,7 @@ fn cross4(a: [F4; 3], b: [F4; 3]) -> [F4; 3] {
     ]
 }
 
+#[cfg(test)]
 /// The Möller–Trumbore test without branches (a NaN anywhere fails every comparison: a miss).
 #[inline(always)]
 fn moller_trumbore(
@@ -206,6 +209,7 @@ fn moller_trumbore(
 }
 
 impl Bvh {
+    #[cfg(test)]
     /// Whether the ray hits any triangle within `0 ≤ t ≤ ray.tmax` (either side).
     pub fn occluded(&self, ray: &Ray) -> bool {
         if self.nodes.is_empty() {
@@ -285,12 +289,14 @@ impl Bvh {
         Some(false)
     }
 
+    #[cfg(test)]
     /// The scalar reference for [`Bvh::occluded`]: the same triangle test over every triangle.
     pub fn occluded_brute(&self, ray: &Ray) -> bool {
         self.triangles()
             .any(|(_, t)| hits_triangle(&t, ray.origin, ray.dir, ray.tmax))
     }
 
+    #[cfg(test)]
     /// Whether some triangle has a point in the region `h` (up to rounding, which it resolves in
     /// favour of "yes" only by the margins the caller puts into `h`).
     pub fn reaches_into(&self, h: &Hemisphere) -> bool {
@@ -345,6 +351,7 @@ impl Bvh {
         Some(false)
     }
 
+    #[cfg(test)]
     /// The scalar reference for [`Bvh::reaches_into`]: every triangle.
     pub fn reaches_into_brute(&self, h: &Hemisphere) -> bool {
         self.triangles().any(|(_, t)| triangle_reaches_into(&t, h))

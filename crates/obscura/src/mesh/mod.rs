@@ -12,9 +12,9 @@
 
 pub mod gltf;
 pub(crate) mod normals;
-pub mod obj;
-pub mod ply;
-pub mod stl;
+pub(crate) mod obj;
+pub(crate) mod ply;
+pub(crate) mod stl;
 pub mod subdivide;
 pub mod uv;
 

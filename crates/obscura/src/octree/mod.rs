@@ -13,10 +13,12 @@
 //! every node's elements are the contiguous range `first..first + count`, and consecutive leaves
 //! hold consecutive ranges, so accepted leaves merge into long emitter spans.
 
-pub mod aggregate;
-pub mod build;
+pub(crate) mod aggregate;
+pub(crate) mod build;
 pub mod traverse;
-pub mod validate;
+mod validate;
+
+pub use traverse::TraversalStats;
 
 use crate::element::Elements;
 

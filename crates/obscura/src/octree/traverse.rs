@@ -431,20 +431,14 @@ mod tests {
             {
                 if crate::cpu::Level::Avx2Fma.is_available() {
                     // SAFETY: AVX2 detected.
-                    assert_eq!(
-                        unsafe { lanes.any_reaches_avx2(c, h) },
-                        portable,
-                        "AVX2, box {i}"
-                    );
+                    let simd = unsafe { lanes.any_reaches_avx2(c, h) };
+                    assert_eq!(simd, portable, "AVX2, box {i}");
                     compared += 1;
                 }
                 if crate::cpu::Level::Avx512.is_available() {
                     // SAFETY: AVX-512F detected.
-                    assert_eq!(
-                        unsafe { lanes.any_reaches_avx512(c, h) },
-                        portable,
-                        "AVX-512, box {i}"
-                    );
+                    let simd = unsafe { lanes.any_reaches_avx512(c, h) };
+                    assert_eq!(simd, portable, "AVX-512, box {i}");
                     compared += 1;
                 }
             }

@@ -418,11 +418,13 @@ impl MicroBuffer {
         buf
     }
 
+    #[cfg(test)]
     /// Direction `j` of chunk `k`.
     pub fn direction(&self, k: usize, j: usize) -> [f32; 3] {
         [self.dir[k][0][j], self.dir[k][1][j], self.dir[k][2][j]]
     }
 
+    #[cfg(test)]
     /// Number of covered directions.
     pub fn covered_count(&self) -> u32 {
         self.covered.iter().map(|m| m.count_ones()).sum()

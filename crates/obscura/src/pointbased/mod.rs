@@ -36,18 +36,21 @@
 //! assert!(values.iter().all(|&a| a == 1.0));
 //! ```
 
-pub mod buffer;
-pub mod traverse;
-pub mod tree;
+pub(crate) mod buffer;
+pub(crate) mod traverse;
+pub(crate) mod tree;
+
+pub use traverse::WalkCounts;
 
 use crate::element::Elements;
 use crate::mesh::Mesh;
+use crate::progress::Progress;
 use crate::sampling::vertex_shift;
 use buffer::{MicroBuffer, Pattern, SAMPLES};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
-use traverse::{Walk, WalkCounts, OFFSET};
+use traverse::{Walk, OFFSET};
 use tree::Tree;
 
 /// What decides a point-based bake's result.
@@ -98,7 +101,7 @@ const CHUNK: usize = 64;
 pub fn bake_point_based(
     mesh: &Mesh,
     opts: &PointOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
     let elements = Elements::from_mesh(mesh);
     let (values, stats) = bake_point_based_at(mesh, &elements, &elements, opts, progress);
@@ -114,7 +117,7 @@ pub fn bake_point_based_at(
     frame: &Elements,
     receivers: &Elements,
     opts: &PointOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
     solve(mesh, frame, receivers, opts, true, progress)
 }
@@ -127,7 +130,7 @@ fn solve(
     receivers: &Elements,
     opts: &PointOptions,
     cull_covered: bool,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
     let mut stats = PointStats {
         samples: SAMPLES,

@@ -25,12 +25,14 @@
 //! assert_eq!(stats.rays_traced, 4 * 64);
 //! ```
 
-pub mod trace;
+pub(crate) mod trace;
 
-use crate::bvh::packet::PacketCounts;
+pub use crate::bvh::packet::PacketCounts;
+
 use crate::bvh::{BuildOptions, Bvh};
 use crate::element::Elements;
 use crate::mesh::Mesh;
+use crate::progress::Progress;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -87,11 +89,7 @@ const CHUNK: usize = 32;
 ///
 /// The fully-open test ([`trace`]) runs with a finite range and at least 128 rays per vertex,
 /// where it was measured to save time; it never changes a value.
-pub fn bake_rays(
-    mesh: &Mesh,
-    opts: &RayOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
-) -> (Vec<f32>, RayStats) {
+pub fn bake_rays(mesh: &Mesh, opts: &RayOptions, progress: Progress<'_>) -> (Vec<f32>, RayStats) {
     bake_rays_with(mesh, opts, OpenTest::Auto, progress)
 }
 
@@ -122,7 +120,7 @@ pub(crate) fn bake_rays_with(
     mesh: &Mesh,
     opts: &RayOptions,
     open_test: OpenTest,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
     let elements = Elements::from_mesh(mesh);
     let (values, stats) = trace_receivers(mesh, &elements, &elements, opts, open_test, progress);
@@ -138,7 +136,7 @@ pub fn bake_rays_at(
     frame: &Elements,
     receivers: &Elements,
     opts: &RayOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
     trace_receivers(mesh, frame, receivers, opts, OpenTest::Auto, progress)
 }
@@ -149,7 +147,7 @@ fn trace_receivers(
     receivers: &Elements,
     opts: &RayOptions,
     open_test: OpenTest,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
     let open_test = match open_test {
         OpenTest::Off => false,

@@ -30,7 +30,7 @@ pub mod camera;
 pub mod colormap;
 pub mod image;
 pub mod overlay;
-pub mod raster;
+pub(crate) mod raster;
 pub mod shade;
 
 pub use camera::{Camera, Projection};

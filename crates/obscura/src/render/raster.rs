@@ -53,6 +53,7 @@ impl Visibility {
         }
     }
 
+    #[cfg(test)]
     /// Number of covered samples.
     pub fn covered(&self) -> usize {
         self.triangle.iter().filter(|&&t| t != NO_TRIANGLE).count()

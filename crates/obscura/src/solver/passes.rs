@@ -9,7 +9,7 @@ use crate::element::Elements;
 use crate::octree::aggregate::Aggregates;
 use crate::octree::traverse::{Culling, TraversalStats};
 use crate::octree::Octree;
-use crate::Progress;
+use crate::progress::Progress;
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;

@@ -18,17 +18,16 @@
 //! row 0 at the top. Parts of the layout outside `[0, 1]²` are not baked (the glTF sampler we
 //! write clamps to the edge, see [`crate::output::gltf`]).
 
-pub mod dilate;
-pub mod raster;
+pub(crate) mod dilate;
+#[cfg(feature = "render")]
+mod png;
+pub(crate) mod raster;
 
 use crate::bake::{self, BakeError, BakeOptions, BakeStats};
 use crate::element::Elements;
 use crate::mesh::uv::uv_triangles;
 use crate::mesh::Mesh;
-use crate::output::write_atomic;
-use crate::Progress;
-use std::io;
-use std::path::Path;
+use crate::progress::Progress;
 
 /// What a texel holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -139,108 +138,6 @@ impl Texture {
         let top = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
         let bottom = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
         top + fy * (bottom - top)
-    }
-
-    /// The texture as a gray PNG: value `a` → `round(clamp(a, 0, 1) · 255)` (or `· 65535`),
-    /// NaN → white (open), as [`crate::output::gray`] does for vertex colours. Values are
-    /// linear (no sRGB curve), which is what glTF's occlusionTexture expects.
-    pub fn encode_png(&self, depth: PngDepth) -> Vec<u8> {
-        let mut out = Vec::new();
-        // Writing into memory can fail only on invalid parameters, which Texture rules out.
-        if let Err(e) = self.write_png_to(&mut out, depth) {
-            debug_assert!(false, "PNG encoding failed: {e}");
-        }
-        out
-    }
-
-    fn write_png_to(&self, w: &mut impl io::Write, depth: PngDepth) -> io::Result<()> {
-        let mut encoder = png::Encoder::new(w, self.width, self.height);
-        encoder.set_color(png::ColorType::Grayscale);
-        let data: Vec<u8> = match depth {
-            PngDepth::Eight => {
-                encoder.set_depth(png::BitDepth::Eight);
-                self.values
-                    .iter()
-                    .map(|&a| crate::output::gray(a))
-                    .collect()
-            }
-            PngDepth::Sixteen => {
-                encoder.set_depth(png::BitDepth::Sixteen);
-                self.values
-                    .iter()
-                    .flat_map(|&a| {
-                        let g = if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) };
-                        ((g * 65535.0).round() as u16).to_be_bytes()
-                    })
-                    .collect()
-            }
-        };
-        let mut writer = encoder.write_header().map_err(io::Error::other)?;
-        writer.write_image_data(&data).map_err(io::Error::other)?;
-        writer.finish().map_err(io::Error::other)
-    }
-
-    /// Writes [`Texture::encode_png`] to `path` atomically.
-    pub fn write_png(&self, path: &Path, depth: PngDepth) -> io::Result<()> {
-        let bytes = self.encode_png(depth);
-        write_atomic(path, |w| io::Write::write_all(w, &bytes))
-    }
-
-    /// Reads a PNG as a texture: the first channel (gray, or red of RGB/RGBA), scaled to
-    /// [0, 1]; palette images are expanded first. Every texel is marked [`Texel::Inside`].
-    /// Images larger than [`Texture::MAX_SIDE`] are refused before they are decoded.
-    pub fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
-        // The decoder's own limit on its allocations (its default is 64 MiB).
-        let mut decoder = png::Decoder::new_with_limits(bytes, png::Limits { bytes: 1 << 30 });
-        decoder.set_transformations(png::Transformations::EXPAND);
-        let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
-        let (w, h) = (reader.info().width, reader.info().height);
-        if !(1..=Self::MAX_SIDE).contains(&w) || !(1..=Self::MAX_SIDE).contains(&h) {
-            return Err(format!(
-                "the image is {w} × {h}; at most {} a side is read",
-                Self::MAX_SIDE
-            ));
-        }
-        let size = reader.output_buffer_size();
-        if size > 1 << 30 {
-            return Err(format!(
-                "the decoded image would take {size} bytes; at most 1 GiB is read"
-            ));
-        }
-        let mut buf = vec![0u8; size];
-        let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
-        let channels = frame.color_type.samples();
-        let sixteen = frame.bit_depth == png::BitDepth::Sixteen;
-        let bytes_per_sample = if sixteen { 2 } else { 1 };
-        let mut values = Vec::with_capacity(w as usize * h as usize);
-        for y in 0..h as usize {
-            let row = buf
-                .get(y * frame.line_size..(y + 1) * frame.line_size)
-                .ok_or("truncated image data")?;
-            for x in 0..w as usize {
-                let at = x * channels * bytes_per_sample;
-                let v = if sixteen {
-                    let b = row.get(at..at + 2).ok_or("truncated image data")?;
-                    u16::from_be_bytes([b[0], b[1]]) as f32 / 65535.0
-                } else {
-                    // EXPAND has turned palettes and gray below 8 bits into 8-bit samples.
-                    *row.get(at).ok_or("truncated image data")? as f32 / 255.0
-                };
-                values.push(v);
-            }
-        }
-        Texture::from_values(w, h, values).ok_or_else(|| "inconsistent image size".into())
-    }
-
-    /// Reads a PNG file (see [`Texture::decode_png`]).
-    pub fn read_png(path: &Path) -> io::Result<Texture> {
-        let bytes = std::fs::read(path)?;
-        Texture::decode_png(&bytes).map_err(|m| {
-            io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!("{}: {m}", path.display()),
-            )
-        })
     }
 }
 

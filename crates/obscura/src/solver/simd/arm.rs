@@ -17,7 +17,8 @@ impl Lanes for Neon {
     type M = uint32x4_t;
     #[inline(always)]
     unsafe fn splat(x: f32) -> float32x4_t {
-        vdupq_n_f32(x)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vdupq_n_f32(x) }
     }
     #[inline(always)]
     unsafe fn load(a: &[f32]) -> float32x4_t {
@@ -33,46 +34,58 @@ impl Lanes for Neon {
     }
     #[inline(always)]
     unsafe fn add(a: float32x4_t, b: float32x4_t) -> float32x4_t {
-        vaddq_f32(a, b)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vaddq_f32(a, b) }
     }
     #[inline(always)]
     unsafe fn sub(a: float32x4_t, b: float32x4_t) -> float32x4_t {
-        vsubq_f32(a, b)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vsubq_f32(a, b) }
     }
     #[inline(always)]
     unsafe fn mul(a: float32x4_t, b: float32x4_t) -> float32x4_t {
-        vmulq_f32(a, b)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vmulq_f32(a, b) }
     }
     #[inline(always)]
     unsafe fn mul_add(a: float32x4_t, b: float32x4_t, c: float32x4_t) -> float32x4_t {
-        vfmaq_f32(c, a, b)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vfmaq_f32(c, a, b) }
     }
     #[inline(always)]
     unsafe fn div(a: float32x4_t, b: float32x4_t) -> float32x4_t {
-        vdivq_f32(a, b)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vdivq_f32(a, b) }
     }
     #[inline(always)]
     unsafe fn gt(a: float32x4_t, b: float32x4_t) -> uint32x4_t {
-        vcgtq_f32(a, b)
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vcgtq_f32(a, b) }
     }
     #[inline(always)]
     unsafe fn and_le(m: uint32x4_t, a: float32x4_t, b: float32x4_t) -> uint32x4_t {
-        vandq_u32(m, vcleq_f32(a, b))
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vandq_u32(m, vcleq_f32(a, b)) }
     }
     #[inline(always)]
     unsafe fn and_not_le(m: uint32x4_t, a: float32x4_t, b: float32x4_t) -> uint32x4_t {
-        vandq_u32(m, vmvnq_u32(vcleq_f32(a, b)))
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vandq_u32(m, vmvnq_u32(vcleq_f32(a, b))) }
     }
     #[inline(always)]
     unsafe fn and_not_ge(m: uint32x4_t, a: float32x4_t, b: float32x4_t) -> uint32x4_t {
-        vandq_u32(m, vmvnq_u32(vcgeq_f32(a, b)))
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe { vandq_u32(m, vmvnq_u32(vcgeq_f32(a, b))) }
     }
     #[inline(always)]
     unsafe fn sub_where(acc: float32x4_t, m: uint32x4_t, v: float32x4_t) -> float32x4_t {
-        vsubq_f32(
-            acc,
-            vreinterpretq_f32_u32(vandq_u32(m, vreinterpretq_u32_f32(v))),
-        )
+        // SAFETY: the trait's contract: the CPU has NEON.
+        unsafe {
+            vsubq_f32(
+                acc,
+                vreinterpretq_f32_u32(vandq_u32(m, vreinterpretq_u32_f32(v))),
+            )
+        }
     }
 }
 

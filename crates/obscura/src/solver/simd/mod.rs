@@ -235,10 +235,14 @@ trait Lanes {
     /// `a·b + c`: fused when `FUSED`, else a product and a sum as in the oracle.
     #[inline(always)]
     unsafe fn mul_add_if<const FUSED: bool>(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
-        if FUSED {
-            Self::mul_add(a, b, c)
-        } else {
-            Self::add(Self::mul(a, b), c)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe {
+            if FUSED {
+                Self::mul_add(a, b, c)
+            } else {
+                Self::add(Self::mul(a, b), c)
+            }
         }
     }
 }
@@ -261,21 +265,33 @@ unsafe fn accumulate_lanes<V: Lanes, N: Lanes, const U: usize, const FUSED: bool
     range2: f32,
     out: &mut [f64],
 ) {
-    debug_assert_eq!(receivers.len(), out.len());
-    debug_assert!(V::WIDTH * U <= MAX_BLOCK && (1..=2).contains(&U));
-    // `r² <= ∞` holds for every r² that passes `r² > 0`, so an infinite range needs no test.
-    let ranged = range2 != f32::INFINITY;
-    let step = V::WIDTH * U;
-    for (b, out) in out.chunks_mut(step).enumerate() {
-        let r = receivers.slice(b * step..b * step + out.len());
-        let c = out.len();
-        match ranged {
-            true if c <= N::WIDTH => block::<N, 1, true, FUSED>(r, emitters, spans, range2, out),
-            false if c <= N::WIDTH => block::<N, 1, false, FUSED>(r, emitters, spans, range2, out),
-            true if c <= V::WIDTH => block::<V, 1, true, FUSED>(r, emitters, spans, range2, out),
-            false if c <= V::WIDTH => block::<V, 1, false, FUSED>(r, emitters, spans, range2, out),
-            true => block::<V, U, true, FUSED>(r, emitters, spans, range2, out),
-            false => block::<V, U, false, FUSED>(r, emitters, spans, range2, out),
+    // SAFETY: this function's contract: the CPU has the instruction set of its
+    // lanes (checked by the dispatch that calls it).
+    unsafe {
+        debug_assert_eq!(receivers.len(), out.len());
+        debug_assert!(V::WIDTH * U <= MAX_BLOCK && (1..=2).contains(&U));
+        // `r² <= ∞` holds for every r² that passes `r² > 0`, so an infinite range needs no test.
+        let ranged = range2 != f32::INFINITY;
+        let step = V::WIDTH * U;
+        for (b, out) in out.chunks_mut(step).enumerate() {
+            let r = receivers.slice(b * step..b * step + out.len());
+            let c = out.len();
+            match ranged {
+                true if c <= N::WIDTH => {
+                    block::<N, 1, true, FUSED>(r, emitters, spans, range2, out)
+                }
+                false if c <= N::WIDTH => {
+                    block::<N, 1, false, FUSED>(r, emitters, spans, range2, out)
+                }
+                true if c <= V::WIDTH => {
+                    block::<V, 1, true, FUSED>(r, emitters, spans, range2, out)
+                }
+                false if c <= V::WIDTH => {
+                    block::<V, 1, false, FUSED>(r, emitters, spans, range2, out)
+                }
+                true => block::<V, U, true, FUSED>(r, emitters, spans, range2, out),
+                false => block::<V, U, false, FUSED>(r, emitters, spans, range2, out),
+            }
         }
     }
 }
@@ -293,81 +309,89 @@ unsafe fn block<V: Lanes, const U: usize, const RANGED: bool, const FUSED: bool>
     range2: f32,
     out: &mut [f64],
 ) {
-    let count = out.len();
-    debug_assert!(count <= U * V::WIDTH && U * V::WIDTH <= MAX_BLOCK);
-    let mut lanes = [[0.0f32; MAX_BLOCK]; 6];
-    for (dst, src) in lanes.iter_mut().zip([
-        receivers.x,
-        receivers.y,
-        receivers.z,
-        receivers.nx,
-        receivers.ny,
-        receivers.nz,
-    ]) {
-        dst[..count].copy_from_slice(src);
-    }
-    let load =
-        |c: usize| -> [V::F; U] { std::array::from_fn(|u| V::load(&lanes[c][u * V::WIDTH..])) };
-    let (px, py, pz) = (load(0), load(1), load(2));
-    let (qx, qy, qz) = (load(3), load(4), load(5));
+    // SAFETY: this function's contract: the CPU has the instruction set of its
+    // lanes (checked by the dispatch that calls it).
+    unsafe {
+        let count = out.len();
+        debug_assert!(count <= U * V::WIDTH && U * V::WIDTH <= MAX_BLOCK);
+        let mut lanes = [[0.0f32; MAX_BLOCK]; 6];
+        for (dst, src) in lanes.iter_mut().zip([
+            receivers.x,
+            receivers.y,
+            receivers.z,
+            receivers.nx,
+            receivers.ny,
+            receivers.nz,
+        ]) {
+            dst[..count].copy_from_slice(src);
+        }
+        let load =
+            |c: usize| -> [V::F; U] { std::array::from_fn(|u| V::load(&lanes[c][u * V::WIDTH..])) };
+        let (px, py, pz) = (load(0), load(1), load(2));
+        let (qx, qy, qz) = (load(3), load(4), load(5));
 
-    let zero = V::splat(0.0);
-    let pi = V::splat(PI);
-    let max_r2 = V::splat(range2);
-    let mut total = [0.0f64; MAX_BLOCK];
-    total[..count].copy_from_slice(out);
-    let e = emitters.elements;
-    for &(first, end) in spans {
-        let mut partial = [zero; U];
-        if first < end {
-            let s = first as usize..end as usize;
-            let (x, y, z) = (&e.x[s.clone()], &e.y[s.clone()], &e.z[s.clone()]);
-            let (nx, ny, nz) = (&e.nx[s.clone()], &e.ny[s.clone()], &e.nz[s.clone()]);
-            let (area, weighted) = (&e.area[s.clone()], &emitters.weighted_area[s]);
-            let m = x.len();
-            let (y, z, nx, ny, nz) = (&y[..m], &z[..m], &nx[..m], &ny[..m], &nz[..m]);
-            let (area, weighted) = (&area[..m], &weighted[..m]);
-            for k in 0..m {
-                let (ex, ey, ez) = (V::splat(x[k]), V::splat(y[k]), V::splat(z[k]));
-                let (fx, fy, fz) = (V::splat(nx[k]), V::splat(ny[k]), V::splat(nz[k]));
-                let (a, w) = (V::splat(area[k]), V::splat(weighted[k]));
-                for u in 0..U {
-                    let dx = V::sub(ex, px[u]);
-                    let dy = V::sub(ey, py[u]);
-                    let dz = V::sub(ez, pz[u]);
-                    // r² is never fused: the range and coincidence decisions are the oracle's.
-                    let r2 = V::add(V::add(V::mul(dx, dx), V::mul(dy, dy)), V::mul(dz, dz));
-                    // (a + b) + c in the oracle; c + (b + a) here, the same bits unfused
-                    // (IEEE addition commutes).
-                    let dot = |x: V::F, y: V::F, z: V::F| {
-                        V::mul_add_if::<FUSED>(z, dz, V::mul_add_if::<FUSED>(y, dy, V::mul(x, dx)))
-                    };
-                    let cos_r = dot(qx[u], qy[u], qz[u]);
-                    // The oracle's cos_e is −(n_e·d); negation is exact, so keep n_e·d and
-                    // fold the sign into the comparison and the final subtraction.
-                    let minus_cos_e = dot(fx, fy, fz);
-                    let mut keep = V::gt(r2, zero);
-                    if RANGED {
-                        keep = V::and_le(keep, r2, max_r2);
+        let zero = V::splat(0.0);
+        let pi = V::splat(PI);
+        let max_r2 = V::splat(range2);
+        let mut total = [0.0f64; MAX_BLOCK];
+        total[..count].copy_from_slice(out);
+        let e = emitters.elements;
+        for &(first, end) in spans {
+            let mut partial = [zero; U];
+            if first < end {
+                let s = first as usize..end as usize;
+                let (x, y, z) = (&e.x[s.clone()], &e.y[s.clone()], &e.z[s.clone()]);
+                let (nx, ny, nz) = (&e.nx[s.clone()], &e.ny[s.clone()], &e.nz[s.clone()]);
+                let (area, weighted) = (&e.area[s.clone()], &emitters.weighted_area[s]);
+                let m = x.len();
+                let (y, z, nx, ny, nz) = (&y[..m], &z[..m], &nx[..m], &ny[..m], &nz[..m]);
+                let (area, weighted) = (&area[..m], &weighted[..m]);
+                for k in 0..m {
+                    let (ex, ey, ez) = (V::splat(x[k]), V::splat(y[k]), V::splat(z[k]));
+                    let (fx, fy, fz) = (V::splat(nx[k]), V::splat(ny[k]), V::splat(nz[k]));
+                    let (a, w) = (V::splat(area[k]), V::splat(weighted[k]));
+                    for u in 0..U {
+                        let dx = V::sub(ex, px[u]);
+                        let dy = V::sub(ey, py[u]);
+                        let dz = V::sub(ez, pz[u]);
+                        // r² is never fused: the range and coincidence decisions are the oracle's.
+                        let r2 = V::add(V::add(V::mul(dx, dx), V::mul(dy, dy)), V::mul(dz, dz));
+                        // (a + b) + c in the oracle; c + (b + a) here, the same bits unfused
+                        // (IEEE addition commutes).
+                        let dot = |x: V::F, y: V::F, z: V::F| {
+                            V::mul_add_if::<FUSED>(
+                                z,
+                                dz,
+                                V::mul_add_if::<FUSED>(y, dy, V::mul(x, dx)),
+                            )
+                        };
+                        let cos_r = dot(qx[u], qy[u], qz[u]);
+                        // The oracle's cos_e is −(n_e·d); negation is exact, so keep n_e·d and
+                        // fold the sign into the comparison and the final subtraction.
+                        let minus_cos_e = dot(fx, fy, fz);
+                        let mut keep = V::gt(r2, zero);
+                        if RANGED {
+                            keep = V::and_le(keep, r2, max_r2);
+                        }
+                        keep = V::and_not_le(keep, cos_r, zero);
+                        keep = V::and_not_ge(keep, minus_cos_e, zero);
+                        // wA·cos_r·cos_e / (r²(πr² + A)) = −(wA·cos_r·(n_e·d)) / (…), exactly.
+                        let num = V::mul(V::mul(w, cos_r), minus_cos_e);
+                        let den = V::mul(r2, V::mul_add_if::<FUSED>(pi, r2, a));
+                        partial[u] = V::sub_where(partial[u], keep, V::div(num, den));
                     }
-                    keep = V::and_not_le(keep, cos_r, zero);
-                    keep = V::and_not_ge(keep, minus_cos_e, zero);
-                    // wA·cos_r·cos_e / (r²(πr² + A)) = −(wA·cos_r·(n_e·d)) / (…), exactly.
-                    let num = V::mul(V::mul(w, cos_r), minus_cos_e);
-                    let den = V::mul(r2, V::mul_add_if::<FUSED>(pi, r2, a));
-                    partial[u] = V::sub_where(partial[u], keep, V::div(num, den));
                 }
             }
+            let mut sums = [0.0f32; MAX_BLOCK];
+            for (u, &p) in partial.iter().enumerate() {
+                V::store(p, &mut sums[u * V::WIDTH..]);
+            }
+            for (t, &s) in total.iter_mut().zip(&sums).take(U * V::WIDTH) {
+                *t += s as f64;
+            }
         }
-        let mut sums = [0.0f32; MAX_BLOCK];
-        for (u, &p) in partial.iter().enumerate() {
-            V::store(p, &mut sums[u * V::WIDTH..]);
-        }
-        for (t, &s) in total.iter_mut().zip(&sums).take(U * V::WIDTH) {
-            *t += s as f64;
-        }
+        out.copy_from_slice(&total[..count]);
     }
-    out.copy_from_slice(&total[..count]);
 }
 
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]

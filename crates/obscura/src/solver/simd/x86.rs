@@ -25,7 +25,9 @@ impl Lanes for Sse2 {
     type M = __m128;
     #[inline(always)]
     unsafe fn splat(x: f32) -> __m128 {
-        _mm_set1_ps(x)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_set1_ps(x) }
     }
     #[inline(always)]
     unsafe fn load(a: &[f32]) -> __m128 {
@@ -41,43 +43,63 @@ impl Lanes for Sse2 {
     }
     #[inline(always)]
     unsafe fn add(a: __m128, b: __m128) -> __m128 {
-        _mm_add_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_add_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn sub(a: __m128, b: __m128) -> __m128 {
-        _mm_sub_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_sub_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn mul(a: __m128, b: __m128) -> __m128 {
-        _mm_mul_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_mul_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn mul_add(a: __m128, b: __m128, c: __m128) -> __m128 {
-        _mm_add_ps(_mm_mul_ps(a, b), c)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_add_ps(_mm_mul_ps(a, b), c) }
     }
     #[inline(always)]
     unsafe fn div(a: __m128, b: __m128) -> __m128 {
-        _mm_div_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_div_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn gt(a: __m128, b: __m128) -> __m128 {
-        _mm_cmpgt_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_cmpgt_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn and_le(m: __m128, a: __m128, b: __m128) -> __m128 {
-        _mm_and_ps(m, _mm_cmple_ps(a, b))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_and_ps(m, _mm_cmple_ps(a, b)) }
     }
     #[inline(always)]
     unsafe fn and_not_le(m: __m128, a: __m128, b: __m128) -> __m128 {
-        _mm_and_ps(m, _mm_cmpnle_ps(a, b))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_and_ps(m, _mm_cmpnle_ps(a, b)) }
     }
     #[inline(always)]
     unsafe fn and_not_ge(m: __m128, a: __m128, b: __m128) -> __m128 {
-        _mm_and_ps(m, _mm_cmpnge_ps(a, b))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_and_ps(m, _mm_cmpnge_ps(a, b)) }
     }
     #[inline(always)]
     unsafe fn sub_where(acc: __m128, m: __m128, v: __m128) -> __m128 {
-        _mm_sub_ps(acc, _mm_and_ps(m, v))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm_sub_ps(acc, _mm_and_ps(m, v)) }
     }
 }
 
@@ -87,7 +109,9 @@ impl Lanes for Avx2 {
     type M = __m256;
     #[inline(always)]
     unsafe fn splat(x: f32) -> __m256 {
-        _mm256_set1_ps(x)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_set1_ps(x) }
     }
     #[inline(always)]
     unsafe fn load(a: &[f32]) -> __m256 {
@@ -103,43 +127,63 @@ impl Lanes for Avx2 {
     }
     #[inline(always)]
     unsafe fn add(a: __m256, b: __m256) -> __m256 {
-        _mm256_add_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_add_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn sub(a: __m256, b: __m256) -> __m256 {
-        _mm256_sub_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_sub_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn mul(a: __m256, b: __m256) -> __m256 {
-        _mm256_mul_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_mul_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn mul_add(a: __m256, b: __m256, c: __m256) -> __m256 {
-        _mm256_fmadd_ps(a, b, c)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_fmadd_ps(a, b, c) }
     }
     #[inline(always)]
     unsafe fn div(a: __m256, b: __m256) -> __m256 {
-        _mm256_div_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_div_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn gt(a: __m256, b: __m256) -> __m256 {
-        _mm256_cmp_ps::<_CMP_GT_OQ>(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_cmp_ps::<_CMP_GT_OQ>(a, b) }
     }
     #[inline(always)]
     unsafe fn and_le(m: __m256, a: __m256, b: __m256) -> __m256 {
-        _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LE_OQ>(a, b))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LE_OQ>(a, b)) }
     }
     #[inline(always)]
     unsafe fn and_not_le(m: __m256, a: __m256, b: __m256) -> __m256 {
-        _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_NLE_UQ>(a, b))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_NLE_UQ>(a, b)) }
     }
     #[inline(always)]
     unsafe fn and_not_ge(m: __m256, a: __m256, b: __m256) -> __m256 {
-        _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_NGE_UQ>(a, b))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_NGE_UQ>(a, b)) }
     }
     #[inline(always)]
     unsafe fn sub_where(acc: __m256, m: __m256, v: __m256) -> __m256 {
-        _mm256_sub_ps(acc, _mm256_and_ps(m, v))
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm256_sub_ps(acc, _mm256_and_ps(m, v)) }
     }
 }
 
@@ -149,7 +193,9 @@ impl Lanes for Avx512 {
     type M = __mmask16;
     #[inline(always)]
     unsafe fn splat(x: f32) -> __m512 {
-        _mm512_set1_ps(x)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_set1_ps(x) }
     }
     #[inline(always)]
     unsafe fn load(a: &[f32]) -> __m512 {
@@ -165,43 +211,63 @@ impl Lanes for Avx512 {
     }
     #[inline(always)]
     unsafe fn add(a: __m512, b: __m512) -> __m512 {
-        _mm512_add_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_add_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn sub(a: __m512, b: __m512) -> __m512 {
-        _mm512_sub_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_sub_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn mul(a: __m512, b: __m512) -> __m512 {
-        _mm512_mul_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_mul_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn mul_add(a: __m512, b: __m512, c: __m512) -> __m512 {
-        _mm512_fmadd_ps(a, b, c)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_fmadd_ps(a, b, c) }
     }
     #[inline(always)]
     unsafe fn div(a: __m512, b: __m512) -> __m512 {
-        _mm512_div_ps(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_div_ps(a, b) }
     }
     #[inline(always)]
     unsafe fn gt(a: __m512, b: __m512) -> __mmask16 {
-        _mm512_cmp_ps_mask::<_CMP_GT_OQ>(a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_cmp_ps_mask::<_CMP_GT_OQ>(a, b) }
     }
     #[inline(always)]
     unsafe fn and_le(m: __mmask16, a: __m512, b: __m512) -> __mmask16 {
-        _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(m, a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(m, a, b) }
     }
     #[inline(always)]
     unsafe fn and_not_le(m: __mmask16, a: __m512, b: __m512) -> __mmask16 {
-        _mm512_mask_cmp_ps_mask::<_CMP_NLE_UQ>(m, a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_mask_cmp_ps_mask::<_CMP_NLE_UQ>(m, a, b) }
     }
     #[inline(always)]
     unsafe fn and_not_ge(m: __mmask16, a: __m512, b: __m512) -> __mmask16 {
-        _mm512_mask_cmp_ps_mask::<_CMP_NGE_UQ>(m, a, b)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_mask_cmp_ps_mask::<_CMP_NGE_UQ>(m, a, b) }
     }
     #[inline(always)]
     unsafe fn sub_where(acc: __m512, m: __mmask16, v: __m512) -> __m512 {
-        _mm512_mask_sub_ps(acc, m, acc, v)
+        // SAFETY: this function's contract: the CPU has the instruction set of its
+        // lanes (checked by the dispatch that calls it).
+        unsafe { _mm512_mask_sub_ps(acc, m, acc, v) }
     }
 }
 
