@@ -108,15 +108,32 @@ impl TriangleTerms {
     }
 }
 
-/// Tests of one group of [`PacketLanes::W`] lanes starting at lane `first` (a multiple of `W`):
-/// bit `k` of the answer is lane `first + k`.
+/// The lane tests. Each runs over the groups of [`PacketLanes::W`] lanes that hold a ray of
+/// `mask` and answers with the bits of the rays of `mask` that pass (bit `l` = ray `l`).
 pub trait PacketLanes: Copy {
     /// Lanes per group (8 or 16; divides [`PACKET`]).
     const W: usize;
     /// Which rays enter the box `lo..hi` within their segment (the slab test).
-    fn slab(self, p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32;
+    fn slab(self, p: &Packet, mask: u64, lo: [f32; 3], hi: [f32; 3]) -> u64;
     /// Which rays hit the triangle (two-sided Möller–Trumbore, `0 ≤ t ≤ tmax`).
-    fn triangle(self, p: &Packet, first: usize, t: &TriangleTerms) -> u32;
+    fn triangle(self, p: &Packet, mask: u64, t: &TriangleTerms) -> u64;
+}
+
+/// Runs `test` on the first lane of every group of `w` lanes that has a ray in `mask`; the
+/// groups' bits, restricted to `mask`.
+#[inline(always)]
+fn over_groups(w: usize, mask: u64, mut test: impl FnMut(usize) -> u32) -> u64 {
+    let group = (1u64 << w) - 1;
+    let mut out = 0u64;
+    let mut first = 0;
+    while first < PACKET {
+        let m = (mask >> first) & group;
+        if m != 0 {
+            out |= (test(first) as u64 & m) << first;
+        }
+        first += w;
+    }
+    out
 }
 
 /// Plain loops over 8 lanes (any CPU).
@@ -127,9 +144,21 @@ impl PacketLanes for Portable {
     const W: usize = 8;
 
     #[inline(always)]
-    fn slab(self, p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
+    fn slab(self, p: &Packet, mask: u64, lo: [f32; 3], hi: [f32; 3]) -> u64 {
+        over_groups(Self::W, mask, |first| Portable::slab8(p, first, lo, hi))
+    }
+
+    #[inline(always)]
+    fn triangle(self, p: &Packet, mask: u64, t: &TriangleTerms) -> u64 {
+        over_groups(Self::W, mask, |first| Portable::triangle8(p, first, t))
+    }
+}
+
+impl Portable {
+    #[inline(always)]
+    fn slab8(p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
         let mut bits = 0u32;
-        for k in 0..Self::W {
+        for k in 0..8 {
             let l = first + k;
             let (mut t0, mut t1) = (0.0f32, p.tmax);
             for a in 0..3 {
@@ -150,9 +179,9 @@ impl PacketLanes for Portable {
     }
 
     #[inline(always)]
-    fn triangle(self, p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
+    fn triangle8(p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
         let mut bits = 0u32;
-        for k in 0..Self::W {
+        for k in 0..8 {
             let l = first + k;
             let d = [p.d[0][l], p.d[1][l], p.d[2][l]];
             let pv = cross(d, t.e2);
@@ -220,9 +249,21 @@ macro_rules! x86_lanes {
                 unsafe { $load(row.as_ptr().add(first)) }
             }
 
+            /// [`super::PacketLanes::slab`] over every group with a ray in `mask`.
+            #[target_feature(enable = $feature)]
+            pub fn slab_mask(p: &Packet, mask: u64, lo: [f32; 3], hi: [f32; 3]) -> u64 {
+                super::over_groups($w, mask, |first| slab(p, first, lo, hi))
+            }
+
+            /// [`super::PacketLanes::triangle`] over every group with a ray in `mask`.
+            #[target_feature(enable = $feature)]
+            pub fn triangle_mask(p: &Packet, mask: u64, t: &TriangleTerms) -> u64 {
+                super::over_groups($w, mask, |first| triangle(p, first, t))
+            }
+
             #[inline]
             #[target_feature(enable = $feature)]
-            pub fn slab(p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
+            fn slab(p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
                 let mut t0 = $set1(0.0);
                 let mut t1 = $set1(p.tmax);
                 for a in 0..3 {
@@ -244,7 +285,7 @@ macro_rules! x86_lanes {
 
             #[inline]
             #[target_feature(enable = $feature)]
-            pub fn triangle(p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
+            fn triangle(p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
                 let d = [0, 1, 2].map(|a| load(&p.d[a], first));
                 let e2 = t.e2.map(|x| $set1(x));
                 // p = d × e2, lane by lane as `math::cross`.
@@ -283,15 +324,15 @@ macro_rules! x86_lanes {
         impl PacketLanes for $name {
             const W: usize = $w;
             #[inline(always)]
-            fn slab(self, p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
+            fn slab(self, p: &Packet, mask: u64, lo: [f32; 3], hi: [f32; 3]) -> u64 {
                 // SAFETY: a value of this type exists only on a CPU with the instructions
                 // `$mod` is compiled for (see its `detect`).
-                unsafe { $mod::slab(p, first, lo, hi) }
+                unsafe { $mod::slab_mask(p, mask, lo, hi) }
             }
             #[inline(always)]
-            fn triangle(self, p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
+            fn triangle(self, p: &Packet, mask: u64, t: &TriangleTerms) -> u64 {
                 // SAFETY: as in `slab`.
-                unsafe { $mod::triangle(p, first, t) }
+                unsafe { $mod::triangle_mask(p, mask, t) }
             }
         }
     };
@@ -475,7 +516,7 @@ impl Bvh {
                     m
                 } else {
                     counts.ray_boxes += m.count_ones() as u64;
-                    groups(lanes, m, |first| lanes.slab(p, first, lo, hi))
+                    lanes.slab(p, m, lo, hi)
                 };
                 if reached == 0 {
                     continue;
@@ -534,29 +575,11 @@ impl Bvh {
                 let t = block.lane(k);
                 let terms = TriangleTerms::new(p.o, t.v0, t.e1, t.e2);
                 counts.ray_triangles += m.count_ones() as u64;
-                hit |= groups(lanes, m, |first| lanes.triangle(p, first, &terms));
+                hit |= lanes.triangle(p, m, &terms);
             }
         }
         hit
     }
-}
-
-/// Runs `test` on every group of `L::W` lanes that has a ray in `mask`; the lanes' bits,
-/// restricted to `mask`.
-#[inline(always)]
-fn groups<L: PacketLanes>(_lanes: L, mask: u64, mut test: impl FnMut(usize) -> u32) -> u64 {
-    let w = L::W;
-    let group = (1u64 << w) - 1;
-    let mut out = 0u64;
-    let mut first = 0;
-    while first < PACKET {
-        let m = (mask >> first) & group;
-        if m != 0 {
-            out |= (test(first) as u64 & m) << first;
-        }
-        first += w;
-    }
-    out
 }
 
 /// Whether the box `lo..hi` holds the point (every ray from it enters the box at t = 0).
@@ -661,42 +684,27 @@ mod tests {
                 let p = Packet::new(rng.point(0.6), &dirs, [f32::INFINITY, 0.2][k % 2]);
                 let t = tris[k % tris.len()];
                 let terms = TriangleTerms::new(p.o, t[0], sub(t[1], t[0]), sub(t[2], t[0]));
-                let (lo, hi) = (rng.point(0.5), rng.point(0.5));
-                let (lo, hi) = (
-                    [0, 1, 2].map(|a| lo[a].min(hi[a])),
-                    [0, 1, 2].map(|a| lo[a].max(hi[a])),
+                let (a, b) = (rng.point(0.5), rng.point(0.5));
+                let lo = [0, 1, 2].map(|i| a[i].min(b[i]));
+                let hi = [0, 1, 2].map(|i| a[i].max(b[i]));
+                let mask = [u64::MAX, 0x00ff_0000_f0f0_0001][k % 2];
+                let want = (
+                    Portable.slab(&p, mask, lo, hi),
+                    Portable.triangle(&p, mask, &terms),
                 );
-                let want = |first| {
-                    (
-                        Portable.slab(&p, first, lo, hi),
-                        Portable.triangle(&p, first, &terms),
-                    )
-                };
                 if let Some(l) = Avx2::detect() {
-                    for first in (0..PACKET).step_by(8) {
-                        assert_eq!(
-                            (l.slab(&p, first, lo, hi), l.triangle(&p, first, &terms)),
-                            want(first)
-                        );
-                        compared += 1;
-                    }
+                    assert_eq!(
+                        (l.slab(&p, mask, lo, hi), l.triangle(&p, mask, &terms)),
+                        want
+                    );
+                    compared += 1;
                 }
                 if let Some(l) = Avx512::detect() {
-                    for first in (0..PACKET).step_by(16) {
-                        let both = |f| {
-                            (
-                                Portable.slab(&p, f, lo, hi)
-                                    | Portable.slab(&p, f + 8, lo, hi) << 8,
-                                Portable.triangle(&p, f, &terms)
-                                    | Portable.triangle(&p, f + 8, &terms) << 8,
-                            )
-                        };
-                        assert_eq!(
-                            (l.slab(&p, first, lo, hi), l.triangle(&p, first, &terms)),
-                            both(first)
-                        );
-                        compared += 1;
-                    }
+                    assert_eq!(
+                        (l.slab(&p, mask, lo, hi), l.triangle(&p, mask, &terms)),
+                        want
+                    );
+                    compared += 1;
                 }
             }
             assert!(compared > 0 || !crate::cpu::Level::Avx2Fma.is_available());
