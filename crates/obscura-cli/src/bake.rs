@@ -211,6 +211,7 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
     options.emitter_side = args.emitter_side.unwrap_or(options.emitter_side);
     options.theta = args.theta;
     options.rays = args.rays.unwrap_or(options.rays);
+    options.sampler = args.sampler;
     options.splat = args.splat;
     options
 }

@@ -150,6 +150,11 @@ pub struct BakeArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub rays: Option<u32>,
 
+    /// Rays only: the point set of the directions: `hammersley` (the reference's) or
+    /// `lattice` (the Fibonacci lattice, Vogel's spiral on the disk).
+    #[arg(long, default_value = "hammersley", value_enum, hide_possible_values = true)]
+    pub sampler: obscura::bake::Sampler,
+
     /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance
     /// from the receivers is replaced by one representative disk. Smaller is more accurate and
     /// slower; 0 is exact (equals octree).

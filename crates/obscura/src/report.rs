@@ -38,6 +38,54 @@ pub struct TextureReport {
     pub solve_seconds: f64,
 }
 
+/// The ray tracer's counts: what explains its time without a clock.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RayCounts {
+    pub sampler: crate::bake::Sampler,
+    pub rays_traced: u64,
+    pub vertices_skipped_open: u64,
+    pub bvh_nodes: usize,
+    pub bvh_build_seconds: f64,
+    /// Nodes visited by packets, ray–box and ray–triangle tests of active rays, and subtrees
+    /// handed to single rays.
+    pub packet_nodes: u64,
+    pub ray_box_tests: u64,
+    pub ray_triangle_tests: u64,
+    pub single_ray_subtrees: u64,
+    pub single_ray_nodes: u64,
+    pub single_ray_triangle_tests: u64,
+    /// The same per ray traced.
+    pub packet_nodes_per_ray: f64,
+    pub ray_box_tests_per_ray: f64,
+    pub ray_triangle_tests_per_ray: f64,
+    pub single_ray_nodes_per_ray: f64,
+    pub single_ray_triangle_tests_per_ray: f64,
+}
+
+impl RayCounts {
+    fn of(r: &crate::rays::RayStats, sampler: crate::bake::Sampler) -> RayCounts {
+        let per = |n: u64| n as f64 / r.rays_traced.max(1) as f64;
+        RayCounts {
+            sampler,
+            rays_traced: r.rays_traced,
+            vertices_skipped_open: r.vertices_skipped_open,
+            bvh_nodes: r.bvh_nodes,
+            bvh_build_seconds: r.build_seconds,
+            packet_nodes: r.packets.nodes,
+            ray_box_tests: r.packets.ray_boxes,
+            ray_triangle_tests: r.packets.ray_triangles,
+            single_ray_subtrees: r.packets.single,
+            single_ray_nodes: r.packets.single_nodes,
+            single_ray_triangle_tests: r.packets.single_triangles,
+            packet_nodes_per_ray: per(r.packets.nodes),
+            ray_box_tests_per_ray: per(r.packets.ray_boxes),
+            ray_triangle_tests_per_ray: per(r.packets.ray_triangles),
+            single_ray_nodes_per_ray: per(r.packets.single_nodes),
+            single_ray_triangle_tests_per_ray: per(r.packets.single_triangles),
+        }
+    }
+}
+
 /// Everything `--report` writes.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
@@ -84,6 +132,10 @@ pub struct Report {
     pub rays_traced: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vertices_skipped_open: Option<u64>,
+    /// Rays only: what the tracer did, in machine-independent counts (totals and per ray
+    /// traced), and the BVH build time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ray_counts: Option<RayCounts>,
     /// Point-based only: the splat angle and the walk's counts.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub splat: Option<f32>,
@@ -147,6 +199,7 @@ impl Report {
             rays: s.rays.map(|_| options.rays),
             rays_traced: s.rays.map(|r| r.rays_traced),
             vertices_skipped_open: s.rays.map(|r| r.vertices_skipped_open),
+            ray_counts: s.rays.map(|r| RayCounts::of(&r, options.sampler)),
             splat: s.point_based.map(|_| options.splat),
             point_based: s.point_based,
             peak_rss_bytes: None,

@@ -8,6 +8,7 @@
 mod options;
 
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
+pub use crate::sampling::Sampler;
 pub use options::{BakeOptions, Method, Preset, Range};
 
 use crate::element::Elements;
@@ -199,6 +200,7 @@ fn visibility(
         let o = crate::rays::RayOptions {
             rays: options.rays,
             range,
+            sampler: options.sampler,
             ..crate::rays::RayOptions::default()
         };
         let (v, rs) = crate::rays::bake_rays_at(mesh, elements, receivers, &o, progress);

@@ -219,6 +219,8 @@ pub struct BakeOptions {
     pub theta: f32,
     /// Rays only: rays per vertex.
     pub rays: u32,
+    /// Rays only: the point set of the directions.
+    pub sampler: crate::sampling::Sampler,
     /// Point-based only: a node of the triangle hierarchy whose box diagonal is below `splat`
     /// × its distance from the receiver is drawn as one disk (0 = every triangle exactly).
     pub splat: f32,
@@ -241,6 +243,7 @@ impl Default for BakeOptions {
             theta: 0.4,
             kernel: Kernel::Simd,
             rays: 64,
+            sampler: crate::sampling::Sampler::Hammersley,
             splat: crate::pointbased::DEFAULT_SPLAT,
         }
     }

@@ -9,10 +9,15 @@
 //! centroids all coincide, and nodes deeper than [`MEDIAN_DEPTH`], split at the median instead,
 //! which bounds the depth (and the traversal stack) by `MEDIAN_DEPTH + log2(n)`.
 //!
-//! The build is sequential and deterministic (same input, same tree). At 100k triangles it takes
-//! about 0.1 s, a few percent of the tracing time, so it is not parallelized.
+//! The build is deterministic (same input, same tree, for any number of threads): the two
+//! children of a node with more than [`PARALLEL`] triangles are built at once on the rayon pool,
+//! each into its own array, which is then appended in depth-first order. Sequential, it took
+//! 10–15% of a 64-ray bake of nefertiti (100k triangles) on the 2-core AMD EPYC.
 
 use super::Node;
+
+/// Nodes with more triangles than this build their two children in parallel.
+pub const PARALLEL: usize = 4096;
 
 /// Past this depth, nodes split at the median, so no tree is deeper than `MEDIAN_DEPTH + 32`.
 pub const MEDIAN_DEPTH: usize = 64;
@@ -154,7 +159,7 @@ struct Builder<'a> {
     traversal_cost: f32,
 }
 
-impl Builder<'_> {
+impl<'a> Builder<'a> {
     /// Builds the subtree of `index` (whose first slot is `offset` in the final triangle order)
     /// and returns its node index.
     fn node(&mut self, index: &mut [u32], offset: usize, depth: usize) -> usize {
@@ -209,9 +214,18 @@ impl Builder<'_> {
             None => self.median(index, &cbounds),
         };
         let (left, right) = index.split_at_mut(mid);
-        let l = self.node(left, offset, depth + 1);
+        let (l, r) = if count > PARALLEL {
+            let (mut lb, mut rb) = (self.child(), self.child());
+            rayon::join(
+                || lb.node(left, offset, depth + 1),
+                || rb.node(right, offset + mid, depth + 1),
+            );
+            (self.append(lb.nodes), self.append(rb.nodes))
+        } else {
+            let l = self.node(left, offset, depth + 1);
+            (l, self.node(right, offset + mid, depth + 1))
+        };
         debug_assert_eq!(l, me + 1);
-        let r = self.node(right, offset + mid, depth + 1);
         // The children's boxes (padded at the leaves) make the parent's.
         let (lc, rc) = (self.nodes[l], self.nodes[r]);
         let node = &mut self.nodes[me];
@@ -222,6 +236,30 @@ impl Builder<'_> {
         node.first = r as u32;
         node.count = 0;
         me
+    }
+
+    /// A builder for a subtree built apart (its node indices start at 0).
+    fn child(&self) -> Builder<'a> {
+        Builder {
+            prims: self.prims,
+            nodes: Vec::new(),
+            max_leaf: self.max_leaf,
+            bins: self.bins,
+            traversal_cost: self.traversal_cost,
+        }
+    }
+
+    /// Appends a subtree built apart; returns the index of its root. Its interior nodes'
+    /// links (the second child's index) move with it; leaves' triangle slots are global.
+    fn append(&mut self, nodes: Vec<Node>) -> usize {
+        let base = self.nodes.len();
+        self.nodes.extend(nodes.into_iter().map(|mut n| {
+            if n.count == 0 {
+                n.first += base as u32;
+            }
+            n
+        }));
+        base
     }
 
     /// Sorts the median element into place along the widest centroid axis; returns `n / 2`.

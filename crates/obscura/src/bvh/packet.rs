@@ -44,6 +44,8 @@ pub struct Packet {
     o: [f32; 3],
     tmax: f32,
     len: usize,
+    /// A plane `n·x = h` that no ray of the packet can reach below (see [`Packet::above`]).
+    floor: Option<([f32; 3], f32)>,
 }
 
 impl Packet {
@@ -56,6 +58,7 @@ impl Packet {
             o: origin,
             tmax,
             len: dirs.len(),
+            floor: None,
         };
         for (l, dir) in dirs.iter().enumerate() {
             for (a, &c) in dir.iter().enumerate() {
@@ -69,6 +72,16 @@ impl Packet {
             }
         }
         p
+    }
+
+    /// Declares that every ray of the packet goes into the half-space `n·x ≥ h` (up to
+    /// rounding far below the margin the caller puts into `h`): boxes and triangles that lie
+    /// wholly below the plane are then skipped without testing a ray against them — the
+    /// hemisphere test of Wassenius (eq. 2) applied to a packet. Since no ray could hit them,
+    /// this never changes an answer (tests check).
+    pub fn above(mut self, n: [f32; 3], h: f32) -> Packet {
+        self.floor = Some((n, h));
+        self
     }
 
     /// The mask of all rays.
@@ -417,8 +430,13 @@ pub struct PacketCounts {
     pub ray_boxes: u64,
     /// Ray–triangle tests of active rays.
     pub ray_triangles: u64,
-    /// Subtrees handed to single rays (see [`alone`]).
+    /// Subtrees handed to single rays (see [`alone`]), and what those rays did there: nodes
+    /// visited (each one 4-wide box test) and triangles tested (in blocks of 4).
     pub single: u64,
+    pub single_nodes: u64,
+    pub single_triangles: u64,
+    /// Boxes and triangles skipped because they lie below the packet's floor.
+    pub below: u64,
 }
 
 impl std::ops::AddAssign for PacketCounts {
@@ -427,6 +445,9 @@ impl std::ops::AddAssign for PacketCounts {
         self.ray_boxes += o.ray_boxes;
         self.ray_triangles += o.ray_triangles;
         self.single += o.single;
+        self.single_nodes += o.single_nodes;
+        self.single_triangles += o.single_triangles;
+        self.below += o.below;
     }
 }
 
@@ -489,9 +510,12 @@ impl Bvh {
                         dir: [p.d[0][l], p.d[1][l], p.d[2][l]],
                         tmax: p.tmax,
                     };
-                    if self.occluded_from(&ray, i) {
+                    let mut single = super::traverse::SingleCounts::default();
+                    if self.occluded_from(&ray, i, &mut single) {
                         hit |= 1 << l;
                     }
+                    counts.single_nodes += single.nodes;
+                    counts.single_triangles += super::BLOCK as u64 * single.blocks;
                 }
                 if hit == active {
                     return hit;
@@ -512,6 +536,10 @@ impl Bvh {
                     break;
                 }
                 let (lo, hi) = node.child_box(j);
+                if p.floor.is_some_and(|(n, h)| box_below(lo, hi, n, h)) {
+                    counts.below += 1;
+                    continue;
+                }
                 let reached = if holds(lo, hi, p.o) {
                     m
                 } else {
@@ -573,6 +601,14 @@ impl Bvh {
                     continue;
                 }
                 let t = block.lane(k);
+                if let Some((n, h)) = p.floor {
+                    // The corners as the test sees them (v0 + e1, v0 + e2, rounded).
+                    let [a, b, c] = t.corners();
+                    if dot(n, a) < h && dot(n, b) < h && dot(n, c) < h {
+                        counts.below += 1;
+                        continue;
+                    }
+                }
                 let terms = TriangleTerms::new(p.o, t.v0, t.e1, t.e2);
                 counts.ray_triangles += m.count_ones() as u64;
                 hit |= lanes.triangle(p, m, &terms);
@@ -580,6 +616,13 @@ impl Bvh {
         }
         hit
     }
+}
+
+/// Whether every point of the box `lo..hi` has `n·x < h` (its farthest corner along `n`).
+#[inline(always)]
+fn box_below(lo: [f32; 3], hi: [f32; 3], n: [f32; 3], h: f32) -> bool {
+    let far = [0, 1, 2].map(|a| if n[a] >= 0.0 { hi[a] } else { lo[a] });
+    dot(n, far) < h
 }
 
 /// Whether the box `lo..hi` holds the point (every ray from it enters the box at t = 0).

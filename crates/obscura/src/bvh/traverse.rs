@@ -43,6 +43,14 @@ pub struct Hemisphere {
     pub cone: f32,
 }
 
+/// What single rays did: nodes visited (each a 4-wide box test) and blocks of 4 triangles
+/// tested.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct SingleCounts {
+    pub nodes: u64,
+    pub blocks: u64,
+}
+
 /// 1 + 2γ₃ for f32 (pbrt-v4, "Robust ray–bounds intersections").
 const FAR_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
@@ -220,11 +228,12 @@ impl Bvh {
         // `STACK` slots for every ray cost 3% of the instructions); deeper ones start over with
         // the full bound.
         let mut small = [0u32; SMALL_STACK];
-        if let Some(hit) = self.any_hit(&r, 0, &mut small) {
+        let mut counts = SingleCounts::default();
+        if let Some(hit) = self.any_hit(&r, 0, &mut small, &mut counts) {
             return hit;
         }
         let mut large = vec![0u32; STACK];
-        match self.any_hit(&r, 0, &mut large) {
+        match self.any_hit(&r, 0, &mut large, &mut counts) {
             Some(hit) => hit,
             None => self.occluded_brute(ray), // only a hand-made tree deeper than any build
         }
@@ -233,25 +242,32 @@ impl Bvh {
     /// Whether the ray hits a triangle under node `start` (the subtree's part of
     /// [`Bvh::occluded`]); the packets hand rays over to it once few are left.
     #[inline(always)]
-    pub(super) fn occluded_from(&self, ray: &Ray, start: u32) -> bool {
+    pub(super) fn occluded_from(&self, ray: &Ray, start: u32, counts: &mut SingleCounts) -> bool {
         let r = Prepared::new(ray);
         let mut small = [0u32; SMALL_STACK];
-        if let Some(hit) = self.any_hit(&r, start, &mut small) {
+        if let Some(hit) = self.any_hit(&r, start, &mut small, counts) {
             return hit;
         }
         let mut large = vec![0u32; STACK];
-        self.any_hit(&r, start, &mut large)
+        self.any_hit(&r, start, &mut large, counts)
             .expect("a full-size stack holds any valid tree")
     }
 
     /// The traversal of [`Bvh::occluded`] from node `start` on a given stack; `None` if the
     /// stack was too small.
     #[inline(always)]
-    fn any_hit(&self, r: &Prepared, start: u32, stack: &mut [u32]) -> Option<bool> {
+    fn any_hit(
+        &self,
+        r: &Prepared,
+        start: u32,
+        stack: &mut [u32],
+        counts: &mut SingleCounts,
+    ) -> Option<bool> {
         stack[0] = start;
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
+            counts.nodes += 1;
             let node = &self.nodes[stack[sp] as usize];
             let t = r.slab4(node);
             // Interior children hit, to be pushed far to near so the nearest is popped first.
@@ -264,7 +280,10 @@ impl Bvh {
                 if node.count[j] > 0 {
                     let first = node.child[j] as usize;
                     let leaf = &self.blocks[first..first + node.count[j] as usize];
-                    if leaf.iter().any(|b| hits_block(b, r.o, r.d, r.tmax)) {
+                    if leaf.iter().any(|b| {
+                        counts.blocks += 1;
+                        hits_block(b, r.o, r.d, r.tmax)
+                    }) {
                         return Some(true);
                     }
                 } else {

@@ -28,6 +28,7 @@
 pub(crate) mod trace;
 
 pub use crate::bvh::packet::PacketCounts;
+pub use crate::sampling::Sampler;
 
 use crate::bvh::{BuildOptions, Bvh};
 use crate::element::Elements;
@@ -49,6 +50,8 @@ pub struct RayOptions {
     pub range: Option<f64>,
     /// Seed of the per-vertex sample shifts.
     pub seed: u64,
+    /// The point set the directions come from.
+    pub sampler: crate::sampling::Sampler,
 }
 
 impl Default for RayOptions {
@@ -57,6 +60,7 @@ impl Default for RayOptions {
             rays: 64,
             range: None,
             seed: crate::sampling::DEFAULT_SEED,
+            sampler: crate::sampling::Sampler::Hammersley,
         }
     }
 }
@@ -166,7 +170,7 @@ fn trace_receivers(
         Some(r) if r > 0.0 => (r / frame.scale) as f32,
         Some(_) => 0.0,
     };
-    let set = crate::sampling::HammersleySet::new(opts.rays);
+    let set = crate::sampling::HammersleySet::of(opts.sampler, opts.rays);
     let tracer = Tracer {
         bvh: &bvh,
         set: &set,
@@ -441,6 +445,7 @@ mod tests {
                 rays: 32,
                 range,
                 seed: 9,
+                ..RayOptions::default()
             };
             let (with, stats) = bake_rays_with(&mesh, &opts, OpenTest::Always, &|_, _| {});
             let (without, _) = bake_rays_with(&mesh, &opts, OpenTest::Off, &|_, _| {});
@@ -460,6 +465,7 @@ mod tests {
             rays: 16,
             range: Some(0.3),
             seed: 4,
+            ..RayOptions::default()
         };
         let run = |threads| on_threads(threads, || bake_rays(&mesh, &opts, &|_, _| {}).0);
         let one = run(1);
@@ -502,6 +508,7 @@ mod tests {
                 rays: 256,
                 range: None,
                 seed,
+                ..RayOptions::default()
             };
             bake_rays(&mesh, &opts, &|_, _| {}).0[v0] as f64
         };
@@ -540,6 +547,7 @@ mod tests {
             rays: 16,
             range: Some(0.2),
             seed: 3,
+            ..RayOptions::default()
         };
         let (a, _) = bake_rays(&mesh, &opts, &|_, _| {});
         for s in [1e-20, 1e20] {
@@ -601,6 +609,7 @@ mod shared_mesh_tests {
                     rays: 64,
                     range,
                     seed: 1,
+                    ..RayOptions::default()
                 };
                 let (with, stats) = bake_rays_with(&m, &opts, OpenTest::Always, &|_, _| {});
                 let (without, _) = bake_rays_with(&m, &opts, OpenTest::Off, &|_, _| {});

@@ -65,7 +65,7 @@ const CONE_MARGIN: f64 = 1e-3;
 /// box seen under a small angle meets the rays of few groups. A vertex's value is a count of
 /// hits, which the order does not change; nor does it change which rays are the probes of the
 /// open test in a way that matters (the test never changes a value).
-fn directions_by_cell(sampler: &VertexSampler<'_>, dirs: &mut Vec<[f32; 3]>) {
+fn directions_by_cell(sampler: &VertexSampler<'_>, dirs: &mut Vec<[f32; 3]>, weights: &mut Vec<f64>) {
     let n = sampler.len();
     let mut start = [0usize; 9];
     for i in 0..n {
@@ -76,9 +76,12 @@ fn directions_by_cell(sampler: &VertexSampler<'_>, dirs: &mut Vec<[f32; 3]>) {
     }
     dirs.clear();
     dirs.resize(n, [0.0; 3]);
+    weights.clear();
+    weights.resize(n, 1.0);
     for i in 0..n {
         let c = sampler.cell(i);
         dirs[start[c]] = sampler.direction(i);
+        weights[start[c]] = sampler.weight(i);
         start[c] += 1;
     }
 }
@@ -153,27 +156,37 @@ impl Tracer<'_> {
     ) -> VertexResult {
         let origin: [f32; 3] = std::array::from_fn(|a| position[a] + OFFSET * normal[a]);
         let sampler = VertexSampler::new(self.set, normal, self.seed, vertex);
-        directions_by_cell(&sampler, dirs);
+        let mut weights = Vec::new();
+        directions_by_cell(&sampler, dirs, &mut weights);
         let rays = dirs.len() as u32;
-        // Rays that hit, counted a packet at a time.
-        let hits = |dirs: &[[f32; 3]], counts: &mut PacketCounts| -> u32 {
-            dirs.chunks(PACKET)
-                .map(|chunk| {
-                    let p = Packet::new(origin, chunk, self.tmax);
-                    self.bvh
-                        .occluded_packet(lanes, &p, p.all(), counts)
-                        .count_ones()
-                })
-                .sum()
-        };
+        // Every ray goes up from the origin (n·d ≥ 0 up to rounding), so nothing below the
+        // origin's tangent plane lowered by half the offset can be hit: the margin of
+        // `reach` (adjacent triangles of a flat or convex neighbourhood lie at −OFFSET).
+        let floor: f32 = (0..3).map(|a| normal[a] * origin[a]).sum::<f32>() - 0.5 * OFFSET;
+        // Which rays hit, a mask per packet of PACKET rays.
+        let mut hit_masks = vec![0u64; dirs.len().div_ceil(PACKET)];
         // Probe rays first: a vertex that one of them finds occluded is not open, and the test
-        // is not worth its cost.
+        // is not worth its cost. They are spread over the rays (which are sorted by cell), so
+        // that they look into every part of the hemisphere.
         let probes = if self.open_test {
             (dirs.len() / PROBE_FRACTION).max(4).min(dirs.len())
         } else {
             0
         };
-        let mut hit = hits(&dirs[..probes], counts);
+        let stride = dirs.len() / probes.max(1);
+        let probe_index = |k: usize| k * stride;
+        let mut hit = 0;
+        for first in (0..probes).step_by(PACKET) {
+            let ks = first..(first + PACKET).min(probes);
+            let chosen: Vec<[f32; 3]> = ks.clone().map(|k| dirs[probe_index(k)]).collect();
+            let p = Packet::new(origin, &chosen, self.tmax).above(normal, floor);
+            let m = self.bvh.occluded_packet(lanes, &p, p.all(), counts);
+            hit += m.count_ones();
+            for (j, k) in ks.enumerate() {
+                let i = probe_index(k);
+                hit_masks[i / PACKET] |= (m >> j & 1) << (i % PACKET);
+            }
+        }
         if probes > 0 && hit == 0 {
             // The rays stay in the cone n̂·d ≥ (their lowest cosine).
             let n = sampler.normal();
@@ -192,9 +205,36 @@ impl Tracer<'_> {
                 };
             }
         }
-        hit += hits(&dirs[probes..], counts);
+        // The other rays, a packet at a time (the probes' answers are known).
+        for first in (0..dirs.len()).step_by(PACKET) {
+            let end = (first + PACKET).min(dirs.len());
+            let p = Packet::new(origin, &dirs[first..end], self.tmax).above(normal, floor);
+            let mut done = 0u64;
+            for k in 0..probes {
+                let i = probe_index(k);
+                if (first..end).contains(&i) {
+                    done |= 1 << (i - first);
+                }
+            }
+            let m = self.bvh.occluded_packet(lanes, &p, p.all() & !done, counts);
+            hit += m.count_ones();
+            hit_masks[first / PACKET] |= m;
+        }
+        let accessibility = if sampler.is_weighted() {
+            // Σ w·open / Σ w, both summed in ray order: exactly 1 with no hit, 0 with all.
+            let (mut open, mut total) = (0.0f64, 0.0f64);
+            for (i, &w) in weights.iter().enumerate() {
+                total += w;
+                if hit_masks[i / PACKET] >> (i % PACKET) & 1 == 0 {
+                    open += w;
+                }
+            }
+            (open / total) as f32
+        } else {
+            ((rays - hit) as f64 / rays as f64) as f32
+        };
         VertexResult {
-            accessibility: ((rays - hit) as f64 / rays as f64) as f32,
+            accessibility,
             rays_traced: rays,
             proved_open: false,
         }
