@@ -152,7 +152,12 @@ pub struct BakeArgs {
 
     /// Rays only: the point set of the directions: `hammersley` (the reference's) or
     /// `lattice` (the Fibonacci lattice, Vogel's spiral on the disk).
-    #[arg(long, default_value = "hammersley", value_enum, hide_possible_values = true)]
+    #[arg(
+        long,
+        default_value = "hammersley",
+        value_enum,
+        hide_possible_values = true
+    )]
     pub sampler: obscura::bake::Sampler,
 
     /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance

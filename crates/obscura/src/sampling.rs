@@ -60,20 +60,13 @@ pub fn hammersley(i: u32, n: u32, shift: [u32; 2]) -> [f64; 2] {
     [(a ^ shift[0]) as f64 * SCALE, (b ^ shift[1]) as f64 * SCALE]
 }
 
+#[cfg(test)]
 /// The polar map from `[0, 1)²` to the unit disk (area-preserving): radius `√u₀`, angle
 /// `2π·u₁`. The sine and cosine come from [`sin_cos_quarter`] after reducing the angle to the
 /// nearest quarter turn, exactly in `u₁` (`4u₁ = k + f`, `|f| ≤ ½`).
 pub fn polar_disk(u: [f64; 2]) -> [f64; 2] {
     let r = u[0].sqrt();
-    let turns = 4.0 * u[1];
-    let k = turns.round();
-    let (s, c) = sin_cos_quarter((turns - k) * std::f64::consts::FRAC_PI_2);
-    let (cos, sin) = match k as i64 & 3 {
-        0 => (c, s),
-        1 => (-s, c),
-        2 => (-c, -s),
-        _ => (s, -c),
-    };
+    let (cos, sin) = cos_sin_turns(u[1]);
     [r * cos, r * sin]
 }
 
@@ -95,6 +88,7 @@ pub fn sin_cos_quarter(phi: f64) -> (f64, f64) {
     (s, c)
 }
 
+#[cfg(test)]
 /// Malley's method: a cosine-weighted direction about +z from a point of `[0, 1)²`: the
 /// uniform disk point of [`polar_disk`] lifted to the hemisphere, `z = √(1 − r²) = √(1 − u₀)`.
 pub fn cosine_hemisphere(u: [f64; 2]) -> [f64; 3] {
@@ -102,20 +96,31 @@ pub fn cosine_hemisphere(u: [f64; 2]) -> [f64; 3] {
     [x, y, (1.0 - u[0]).max(0.0).sqrt()]
 }
 
-/// `cos θ` of [`spiral_hemisphere`]: density `∝ cos^½ θ` in solid angle has the CDF
-/// `cos^{3/2} θ` over `cos θ ∈ [0, 1]`, so `cos θ = (1 − u₀)^{2/3}`.
-pub fn spiral_cos(u0: f64) -> f64 {
-    let c = 1.0 - u0;
-    (c * c).cbrt()
+/// `(cos θ, sin θ, weight)` of [`Sampler::Spiral`] from `u₀`: density `∝ cos^⅓ θ` in solid
+/// angle has the CDF `cos^{4/3} θ`, so with `s = √(1 − u₀)`, `cos θ = s^{3/2}` and the weight
+/// `cos θ / density ∝ cos^{2/3} θ = s`: square roots only.
+#[inline(always)]
+pub fn spiral(u0: f64) -> (f64, f64, f64) {
+    let s = (1.0 - u0).max(0.0).sqrt();
+    let z = s * s.sqrt();
+    let r = (1.0 - s * s * s).max(0.0).sqrt();
+    (z, r, s)
 }
 
-/// A direction about +z with density `∝ √cos θ` in solid angle from a point of `[0, 1)²`:
-/// `cos θ` from [`spiral_cos`], azimuth `2π·u₁`.
-pub fn spiral_hemisphere(u: [f64; 2]) -> [f64; 3] {
-    let z = spiral_cos(u[0]);
-    let r2 = (1.0 - z * z).max(0.0);
-    let [x, y] = polar_disk([r2, u[1]]);
-    [x, y, z]
+/// `(cos, sin)` of `2π·u` for `u ∈ [0, 1)`, reduced to the nearest quarter turn (exactly in
+/// `u`: `4u = k + f`, `|f| ≤ ½`; `k = ⌊4u + ½⌋`, which is `round` for `u ≥ 0`) and evaluated by
+/// [`sin_cos_quarter`]: plain IEEE arithmetic, the same bits on every CPU.
+#[inline(always)]
+pub fn cos_sin_turns(u: f64) -> (f64, f64) {
+    let turns = 4.0 * u;
+    let k = (turns + 0.5).floor();
+    let (s, c) = sin_cos_quarter((turns - k) * std::f64::consts::FRAC_PI_2);
+    let q = k as i64 & 3;
+    let (cs, sn) = if q & 1 == 1 { (s, c) } else { (c, s) };
+    (
+        if q == 1 || q == 2 { -cs } else { cs },
+        if q >= 2 { -sn } else { sn },
+    )
 }
 
 /// Two unit vectors `t`, `b` with `(t, b, n)` orthonormal and right-handed (`n` unit length).
@@ -157,6 +162,9 @@ pub enum Sampler {
 pub struct HammersleySet {
     points: Vec<[u32; 2]>,
     sampler: Sampler,
+    /// [`Sampler::Spiral`]: `(cos, sin)` of each unshifted point's azimuth `2π·u₁`; a vertex's
+    /// rotation is added to them by the angle-sum formulas.
+    azimuths: Vec<[f64; 2]>,
 }
 
 impl HammersleySet {
@@ -174,10 +182,24 @@ impl HammersleySet {
             // {i·φ⁻¹} in 32-bit fixed point: φ⁻¹·2³² = 2654435769.5.
             Sampler::Spiral => i.wrapping_mul(0x9E37_79B9),
         };
-        let points = (0..n)
+        let points: Vec<[u32; 2]> = (0..n)
             .map(|i| [(((i as u64) << 32) / n as u64) as u32, second(i)])
             .collect();
-        HammersleySet { points, sampler }
+        let azimuths = match sampler {
+            Sampler::Spiral => points
+                .iter()
+                .map(|&[_, b]| {
+                    let (c, s) = cos_sin_turns(b as f64 / 4_294_967_296.0);
+                    [c, s]
+                })
+                .collect(),
+            Sampler::Hammersley => Vec::new(),
+        };
+        HammersleySet {
+            points,
+            sampler,
+            azimuths,
+        }
     }
 
     /// Point `i` moved by a vertex's `shift`.
@@ -203,6 +225,8 @@ pub struct VertexSampler<'a> {
     t: [f64; 3],
     b: [f64; 3],
     shift: [u32; 2],
+    /// [`Sampler::Spiral`]: `(cos, sin)` of the azimuth shift `2π·shift₁/2³²`.
+    rotation: [f64; 2],
 }
 
 impl<'a> VertexSampler<'a> {
@@ -212,12 +236,15 @@ impl<'a> VertexSampler<'a> {
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         let n = n.map(|c| c / len);
         let (t, b) = frame(n);
+        let shift = vertex_shift(seed, vertex);
+        let (c, s) = cos_sin_turns(shift[1] as f64 / 4_294_967_296.0);
         VertexSampler {
             set,
             n,
             t,
             b,
-            shift: vertex_shift(seed, vertex),
+            shift,
+            rotation: [c, s],
         }
     }
 
@@ -236,45 +263,118 @@ impl<'a> VertexSampler<'a> {
         self.set.sampler != Sampler::Hammersley
     }
 
-    /// The weight of direction `i` in the estimate `Σ w·open / Σ w`: 1 for the cosine-weighted
-    /// set, `√cos θ` for [`Sampler::Spiral`].
-    pub fn weight(&self, i: usize) -> f64 {
-        match self.set.sampler {
-            Sampler::Spiral => {
-                const SCALE: f64 = 1.0 / 4_294_967_296.0;
-                let u0 = self.set.shifted(i, self.shift)[0] as f64 * SCALE;
-                spiral_cos(u0).sqrt()
-            }
-            Sampler::Hammersley => 1.0,
-        }
-    }
-
     /// Which of 8 cells of the hemisphere direction `i` falls in: 2 bands of elevation (the
-    /// top bit of the shifted `u₀`, i.e. θ below or above 45°) × 4 quadrants of azimuth (the
-    /// top 2 bits of the shifted `u₁`). A Hammersley set of `n ≥ 8` points (a power of two)
-    /// has exactly `n/8` points in each, since the cells are elementary intervals of the net.
+    /// top bit of the shifted `u₀`) × 4 quadrants of azimuth (the top 2 bits of the shifted
+    /// `u₁`). A Hammersley set of `n ≥ 8` points (a power of two) has exactly `n/8` points in
+    /// each, since the cells are elementary intervals of the net; the lattice has about as
+    /// many.
     pub fn cell(&self, i: usize) -> usize {
         let [a, b] = self.set.shifted(i, self.shift);
         (((a >> 31) << 2) | (b >> 30)) as usize
     }
 
-    /// Direction `i` (`i < len()`): unit length and `normal · dir ≥ 0`, up to rounding to f32
-    /// (the frame is orthonormal in f64, so no normalization is needed).
-    pub fn direction(&self, i: usize) -> [f32; 3] {
+    /// Directions `idx[k]` into `out[k]` and their weights (see [`Sampler`]) into `weights[k]`,
+    /// four at a time in branch-free lanes the compiler vectorizes (the scalar form took
+    /// 16–20% of a 64-ray bake). Each direction is unit length and `normal · dir ≥ 0` up to
+    /// its rounding to f32 (the frame is orthonormal in f64, so no normalization is needed).
+    #[inline(always)]
+    pub fn directions(&self, idx: &[usize], out: &mut [[f32; 3]], weights: &mut [f64]) {
         const SCALE: f64 = 1.0 / 4_294_967_296.0;
-        let [a, b] = self.set.shifted(i, self.shift);
-        let u = [a as f64 * SCALE, b as f64 * SCALE];
-        let [x, y, z] = match self.set.sampler {
-            Sampler::Spiral => spiral_hemisphere(u),
-            Sampler::Hammersley => cosine_hemisphere(u),
-        };
-        std::array::from_fn(|k| (x * self.t[k] + y * self.b[k] + z * self.n[k]) as f32)
+        const W: usize = 4;
+        debug_assert!(idx.len() == out.len() && idx.len() == weights.len());
+        for (k0, chunk) in idx.chunks(W).enumerate() {
+            let m = chunk.len();
+            let mut u0 = [0.0f64; W];
+            let mut u1 = [0.0f64; W];
+            for j in 0..m {
+                let [a, b] = self.set.shifted(chunk[j], self.shift);
+                u0[j] = a as f64 * SCALE;
+                u1[j] = b as f64 * SCALE;
+            }
+            // (cos, sin) of the azimuth, the radius in the disk, the height and the weight.
+            let mut cos = [0.0f64; W];
+            let mut sin = [0.0f64; W];
+            let mut r = [0.0f64; W];
+            let mut z = [0.0f64; W];
+            let mut w = [1.0f64; W];
+            match self.set.sampler {
+                Sampler::Hammersley => {
+                    // Malley's method on the polar map (see the module docs).
+                    for j in 0..W {
+                        (cos[j], sin[j]) = cos_sin_turns(u1[j]);
+                        r[j] = u0[j].sqrt();
+                        z[j] = (1.0 - u0[j]).max(0.0).sqrt();
+                    }
+                }
+                Sampler::Spiral => {
+                    // The point's own azimuth turned by the vertex's shift (angle sums).
+                    let [cr, sr] = self.rotation;
+                    for j in 0..m {
+                        let [ca, sa] = self.set.azimuths[chunk[j]];
+                        cos[j] = ca * cr - sa * sr;
+                        sin[j] = sa * cr + ca * sr;
+                    }
+                    for j in 0..W {
+                        (z[j], r[j], w[j]) = spiral(u0[j]);
+                    }
+                }
+            }
+            for j in 0..m {
+                let (x, y) = (r[j] * cos[j], r[j] * sin[j]);
+                out[k0 * W + j] = std::array::from_fn(|a| {
+                    (x * self.t[a] + y * self.b[a] + z[j] * self.n[a]) as f32
+                });
+                weights[k0 * W + j] = w[j];
+            }
+        }
+    }
+
+    /// Direction `i` and its weight, one at a time (for tests).
+    #[cfg(test)]
+    pub fn direction(&self, i: usize) -> ([f32; 3], f64) {
+        let mut d = [[0.0f32; 3]];
+        let mut w = [0.0f64];
+        self.directions(&[i], &mut d, &mut w);
+        (d[0], w[0])
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The spiral's directions against their definition in plain f64 (the batch turns the
+    /// azimuth by angle sums, so the bits may differ in the last place before the rounding to
+    /// f32), its weights, and that the weighted mean of cos θ is the cosine-weighted 2/3.
+    #[test]
+    fn spiral_directions_follow_their_definition() {
+        for n in [1u32, 7, 64, 4096] {
+            let set = HammersleySet::of(Sampler::Spiral, n);
+            let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], 1, 3);
+            let (mut wc, mut ws) = (0.0, 0.0);
+            for i in 0..n as usize {
+                let (d, w) = s.direction(i);
+                let [a, b] = set.shifted(i, s.shift);
+                let (u0, u1) = (a as f64 / 4_294_967_296.0, b as f64 / 4_294_967_296.0);
+                let v = (1.0 - u0).sqrt();
+                let (z, phi) = (v.powf(1.5), std::f64::consts::TAU * u1);
+                let r = (1.0 - z * z).sqrt();
+                let want = [r * phi.cos(), r * phi.sin(), z];
+                for k in 0..3 {
+                    assert!(
+                        (d[k] as f64 - want[k]).abs() < 1e-6,
+                        "n {n} i {i}: {d:?} vs {want:?}"
+                    );
+                }
+                assert!((w - v).abs() < 1e-12);
+                wc += w * d[2] as f64;
+                ws += w;
+            }
+            if n == 4096 {
+                assert!((wc / ws - 2.0 / 3.0).abs() < 1e-3, "{}", wc / ws);
+            }
+        }
+    }
 
     #[test]
     fn hammersley_without_shift_is_the_classic_set() {
@@ -330,7 +430,7 @@ mod tests {
         let s = VertexSampler::new(&set, [0.0, 0.6, 0.8], 1, 0);
         let mean: f64 = (0..n as usize)
             .map(|i| {
-                let d = s.direction(i);
+                let (d, _) = s.direction(i);
                 let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64;
                 assert!((len - 1.0).abs() < 1e-6);
                 (0.6 * d[1] + 0.8 * d[2]) as f64
@@ -347,7 +447,10 @@ mod tests {
         let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], 3, 17);
         for i in 0..48 {
             let [x, y, z] = cosine_hemisphere(hammersley(i, 48, shift));
-            assert_eq!(s.direction(i as usize), [x as f32, y as f32, z as f32]);
+            assert_eq!(
+                s.direction(i as usize),
+                ([x as f32, y as f32, z as f32], 1.0)
+            );
         }
     }
 

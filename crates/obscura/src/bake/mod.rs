@@ -7,8 +7,8 @@
 
 mod options;
 
-pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
 pub use crate::sampling::Sampler;
+pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
 pub use options::{BakeOptions, Method, Preset, Range};
 
 use crate::element::Elements;

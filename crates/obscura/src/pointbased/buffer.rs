@@ -651,7 +651,7 @@ mod tests {
             .flat_map(|k| (0..LANES).map(move |j| (k, j)))
             .map(|(k, j)| buf.direction(k, j))
             .collect();
-        let mut theirs: Vec<[f32; 3]> = (0..256).map(|i| sampler.direction(i)).collect();
+        let mut theirs: Vec<[f32; 3]> = (0..256).map(|i| sampler.direction(i).0).collect();
         let key = |d: &[f32; 3]| d.map(|c| c.to_bits());
         ours.sort_by_key(key);
         theirs.sort_by_key(key);

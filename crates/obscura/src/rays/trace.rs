@@ -64,8 +64,16 @@ const CONE_MARGIN: f64 = 1e-3;
 /// within a cell): a packet's groups of lanes then hold rays of one part of the hemisphere, so a
 /// box seen under a small angle meets the rays of few groups. A vertex's value is a count of
 /// hits, which the order does not change; nor does it change which rays are the probes of the
-/// open test in a way that matters (the test never changes a value).
-fn directions_by_cell(sampler: &VertexSampler<'_>, dirs: &mut Vec<[f32; 3]>, weights: &mut Vec<f64>) {
+/// open test in a way that matters (the test never changes a value). Generic over the lanes
+/// only so that each `#[target_feature]` walk inlines its own copy, compiled for its
+/// instruction set.
+#[inline(always)]
+fn directions_by_cell<L: PacketLanes>(
+    _lanes: L,
+    sampler: &VertexSampler<'_>,
+    dirs: &mut Vec<[f32; 3]>,
+    weights: &mut Vec<f64>,
+) {
     let n = sampler.len();
     let mut start = [0usize; 9];
     for i in 0..n {
@@ -74,16 +82,17 @@ fn directions_by_cell(sampler: &VertexSampler<'_>, dirs: &mut Vec<[f32; 3]>, wei
     for c in 0..8 {
         start[c + 1] += start[c];
     }
+    let mut order = vec![0usize; n];
+    for i in 0..n {
+        let c = sampler.cell(i);
+        order[start[c]] = i;
+        start[c] += 1;
+    }
     dirs.clear();
     dirs.resize(n, [0.0; 3]);
     weights.clear();
     weights.resize(n, 1.0);
-    for i in 0..n {
-        let c = sampler.cell(i);
-        dirs[start[c]] = sampler.direction(i);
-        weights[start[c]] = sampler.weight(i);
-        start[c] += 1;
-    }
+    sampler.directions(&order, dirs, weights);
 }
 
 impl Tracer<'_> {
@@ -157,7 +166,7 @@ impl Tracer<'_> {
         let origin: [f32; 3] = std::array::from_fn(|a| position[a] + OFFSET * normal[a]);
         let sampler = VertexSampler::new(self.set, normal, self.seed, vertex);
         let mut weights = Vec::new();
-        directions_by_cell(&sampler, dirs, &mut weights);
+        directions_by_cell(lanes, &sampler, dirs, &mut weights);
         let rays = dirs.len() as u32;
         // Every ray goes up from the origin (n·d ≥ 0 up to rounding), so nothing below the
         // origin's tangent plane lowered by half the offset can be hit: the margin of
