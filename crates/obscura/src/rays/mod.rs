@@ -91,7 +91,7 @@ const CHUNK: usize = 32;
 /// vertices with an element and is called from worker threads. Deterministic: the same mesh and
 /// options give the same bits on any number of threads.
 ///
-/// The fully-open test ([`trace`]) runs with a finite range and at least 128 rays per vertex,
+/// The fully-open test ([`trace`]) runs with a finite range and at least 512 rays per vertex,
 /// where it was measured to save time; it never changes a value.
 pub fn bake_rays(mesh: &Mesh, opts: &RayOptions, progress: Progress<'_>) -> (Vec<f32>, RayStats) {
     bake_rays_with(mesh, opts, OpenTest::Auto, progress)
@@ -111,13 +111,14 @@ pub(crate) enum OpenTest {
 
 /// Fewest rays per vertex for which [`OpenTest::Auto`] tries the open test.
 ///
-/// Measured (one thread, CPU seconds, `r12` = L/12, 2026-07, this 2-core Xeon VM, the temporary
-/// bench that became `examples/rays_accuracy.rs`): at 256 rays the test took fandisk from 0.15
-/// to 0.12 s, stanford-bunny from 1.37 to 1.26 s and nefertiti from 2.15 to 1.82 s, proving 52%,
-/// 20% and 32% of their vertices open; at 64 rays it cost more than it saved on the finer meshes
-/// (nefertiti 0.67 → 0.79 s, bunny 0.43 → 0.44 s), since 64 rays that miss are cheaper than
-/// the proof. With no range it lost at both counts (nefertiti 256 rays: 2.25 → 2.51 s).
-pub(crate) const OPEN_TEST_MIN_RAYS: u32 = 128;
+/// With single rays it paid from 128 rays at a finite range (2026-07, the Xeon). Since rays go
+/// in packets ([`crate::bvh::packet`]) the rays of an open vertex are so cheap that the proof
+/// costs more than it saves below 512 (2026-12-17, the 2-core AMD EPYC Zen 3, loaded; solve
+/// seconds without / with the test): bunny L/12 at 64 rays 0.40 / 0.56, 128: 0.56 / 0.85, 256
+/// (2 threads): 1.16 / 1.33, 512: 3.24 / 1.96; nefertiti L/12 at 128 rays 0.98 / 1.62 (13,723
+/// vertices proved open), 256: 1.92 / 2.28; with no range it lost at every count (bunny 256:
+/// 1.20 / 1.83).
+pub(crate) const OPEN_TEST_MIN_RAYS: u32 = 512;
 
 /// [`bake_rays`], with the fully-open test chosen.
 pub(crate) fn bake_rays_with(
