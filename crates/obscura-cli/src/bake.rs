@@ -55,6 +55,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         .map_err(|e| match e {
             BakeError::NoElements => Failure::input(format!("{}: {e}", args.input.display())),
             BakeError::InvalidOption(_) => Failure::input(e.to_string()),
+            BakeError::Cancelled => Failure::runtime(e.to_string()),
         })?;
     let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();

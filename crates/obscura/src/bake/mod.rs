@@ -25,6 +25,9 @@ pub enum BakeError {
     NoElements,
     #[error("invalid option: {0}")]
     InvalidOption(String),
+    /// The monitor asked to stop ([`crate::progress::Monitor::cancelled`]).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// Timings and counts of a bake.
@@ -99,6 +102,7 @@ pub fn bake_with_progress(
             (values, stats.with_disk(d))
         }
     };
+    finished(progress)?;
     Ok(BakeResult {
         accessibility,
         stats,
@@ -115,6 +119,7 @@ pub fn bake_elements(
     let range = checked(elements, options)?;
     let (accessibility, d) =
         solver::solve(Cow::Borrowed(elements), &options.disk(sum, range), progress);
+    finished(progress)?;
     Ok(BakeResult {
         accessibility,
         stats: BakeStats::of(elements, range).with_disk(d),
@@ -136,9 +141,9 @@ pub fn bake_receivers_on_mesh(
         return bake_receivers(elements, receivers, options, progress);
     }
     let range = checked(elements, options)?;
-    Ok(visibility(
-        mesh, elements, receivers, options, range, progress,
-    ))
+    let out = visibility(mesh, elements, receivers, options, range, progress);
+    finished(progress)?;
+    Ok(out)
 }
 
 /// Bakes arbitrary receiver points (e.g. texels) against the elements of a mesh with a disk
@@ -158,7 +163,17 @@ pub fn bake_receivers(
     let range = checked(elements, options)?;
     let (values, d) =
         solver::solve_receivers(elements, receivers, &options.disk(sum, range), progress);
+    finished(progress)?;
     Ok((values, BakeStats::of(elements, range).with_disk(d)))
+}
+
+/// An error if the monitor cancelled the work (whose results may then be partial).
+fn finished(progress: Progress<'_>) -> Result<(), BakeError> {
+    if progress.cancelled() {
+        Err(BakeError::Cancelled)
+    } else {
+        Ok(())
+    }
 }
 
 /// The disk sum of a disk method; an error for the methods that need the mesh's triangles.
@@ -220,4 +235,60 @@ fn visibility(
         v
     };
     (values, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Monitor;
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+    /// Cancels at its first progress report, and counts the reports.
+    #[derive(Default)]
+    struct CancelEarly {
+        cancelled: AtomicBool,
+        reports: AtomicU64,
+    }
+
+    impl Monitor for CancelEarly {
+        fn progress(&self, _: u64, _: u64) {
+            self.reports.fetch_add(1, Ordering::Relaxed);
+            self.cancelled.store(true, Ordering::Relaxed);
+        }
+        fn cancelled(&self) -> bool {
+            self.cancelled.load(Ordering::Relaxed)
+        }
+    }
+
+    #[test]
+    fn a_cancelled_bake_stops_early_and_says_so_for_every_method() {
+        // Large enough that every method has many chunks of work.
+        let mesh = crate::synthetic::spheres(20_000);
+        for method in [
+            Method::Brute,
+            Method::Octree,
+            Method::Hierarchy,
+            Method::Rays,
+            Method::PointBased,
+        ] {
+            let options = BakeOptions::default().with_method(method);
+            let monitor = CancelEarly::default();
+            let r =
+                crate::test_scenes::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
+            assert_eq!(r.unwrap_err(), BakeError::Cancelled, "{method}");
+            // One thread: the first chunk reported and every later one was skipped.
+            let reports = monitor.reports.load(Ordering::Relaxed);
+            assert!(
+                reports <= 2,
+                "{method}: {reports} progress reports after cancelling"
+            );
+        }
+        // A closure never cancels.
+        let r = bake_with_progress(
+            &crate::test_scenes::plane(4, 0.0),
+            &BakeOptions::default(),
+            &|_, _| {},
+        );
+        assert!(r.is_ok());
+    }
 }

@@ -167,6 +167,9 @@ fn solve(
         .enumerate()
         .map(|(c, out)| {
             let mut counts = WalkCounts::default();
+            if progress.cancelled() {
+                return counts;
+            }
             for (j, v) in out.iter_mut().enumerate() {
                 let k = c * CHUNK + j;
                 let e = receivers.get(k);
@@ -188,7 +191,7 @@ fn solve(
                     as f32;
             }
             let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
-            progress(d, total);
+            progress.progress(d, total);
             counts
         })
         .reduce(WalkCounts::default, |mut a, b| {

@@ -191,6 +191,9 @@ fn trace_receivers(
             let (mut rays, mut skipped) = (0u64, 0u64);
             let mut counts = PacketCounts::default();
             let mut dirs = Vec::with_capacity(set.len());
+            if progress.cancelled() {
+                return (rays, skipped, counts);
+            }
             for (j, v) in out.iter_mut().enumerate() {
                 let k = c * CHUNK + j;
                 let e = receivers.get(k);
@@ -210,7 +213,7 @@ fn trace_receivers(
                 skipped += r.proved_open as u64;
             }
             let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
-            progress(d, total);
+            progress.progress(d, total);
             (rays, skipped, counts)
         })
         .reduce(

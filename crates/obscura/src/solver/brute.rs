@@ -14,7 +14,7 @@ pub(super) fn solve_brute(
     range2: f32,
     kernel: Kernel,
     out: &mut [f64],
-    tick: &(dyn Fn(usize) + Sync),
+    tick: &(dyn Fn(usize) -> bool + Sync),
 ) -> TraversalStats {
     const CHUNK: usize = 256;
     let n = emitters.elements.len();
@@ -27,6 +27,10 @@ pub(super) fn solve_brute(
         .par_iter()
         .zip(slices.into_par_iter())
         .for_each(|(&(first, end), out)| {
+            // `tick(0)` only asks whether to go on.
+            if !tick(0) {
+                return;
+            }
             accumulate(kernel, receivers, first..end, emitters, &spans, range2, out);
             tick(end - first);
         });

@@ -38,7 +38,7 @@ pub(super) fn solve_octree(
     culling: Culling,
     kernel: Kernel,
     out: &mut [f64],
-    tick: &(dyn Fn(usize) + Sync),
+    tick: &(dyn Fn(usize) -> bool + Sync),
 ) -> TraversalStats {
     let slices = split_by_groups(out, groups);
     groups
@@ -46,6 +46,10 @@ pub(super) fn solve_octree(
         .zip(slices.into_par_iter())
         .map_init(Scratch::default, |scratch, (&(first, end), out)| {
             let mut stats = TraversalStats::default();
+            // `tick(0)` only asks whether to go on.
+            if !tick(0) {
+                return stats;
+            }
             let group = ReceiverGroup::new(receivers, first, end);
             match hierarchy {
                 None => tree.gather_spans(&group, culling, &mut scratch.spans, &mut stats),

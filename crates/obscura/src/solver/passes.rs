@@ -29,9 +29,13 @@ pub fn solve(
     let groups = prepared.element_groups();
     let total = set.len() as u64 * options.passes as u64;
     let done = AtomicU64::new(0);
+    // Reports `n` more receivers done (none: only asks) and says whether to go on.
     let tick = |n: usize| {
-        let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
-        progress(d, total);
+        if n > 0 {
+            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+            progress.progress(d, total);
+        }
+        !progress.cancelled()
     };
     let mut stats = prepared.stats;
     let history = prepared.element_passes(options.passes, &groups, &mut stats.traversal, &tick);
@@ -58,9 +62,13 @@ pub fn solve_receivers(
     let total =
         (prepared.set().len() as u64) * (options.passes as u64 - 1) + receivers.len() as u64;
     let done = AtomicU64::new(0);
+    // Reports `n` more receivers done (none: only asks) and says whether to go on.
     let tick = |n: usize| {
-        let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
-        progress(d, total);
+        if n > 0 {
+            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+            progress.progress(d, total);
+        }
+        !progress.cancelled()
     };
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
     let groups = prepared.element_groups();
@@ -221,7 +229,7 @@ impl<'a> Prepared<'a> {
         passes: u32,
         groups: &[(usize, usize)],
         stats: &mut TraversalStats,
-        tick: &(dyn Fn(usize) + Sync),
+        tick: &(dyn Fn(usize) -> bool + Sync),
     ) -> Vec<Vec<f32>> {
         let set = self.set();
         let mut history: Vec<Vec<f32>> = Vec::new();
@@ -255,7 +263,7 @@ impl<'a> Prepared<'a> {
         groups: &[(usize, usize)],
         weighted_area: &[f32],
         out: &mut [f64],
-        tick: &(dyn Fn(usize) + Sync),
+        tick: &(dyn Fn(usize) -> bool + Sync),
     ) -> TraversalStats {
         let set = self.set();
         let sides: Vec<(&Elements, bool)> = match (self.options.emitter_side, &self.reversed) {

@@ -268,10 +268,12 @@ pub fn bake_texture(
         let receivers = elements.receivers_at(&points, &normals);
         drop((points, normals));
         let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
-        let (values, s) =
-            bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &|d, _| {
-                progress(done_before + d, total)
-            })?;
+        let part = crate::progress::Part {
+            whole: progress,
+            offset: done_before,
+            total,
+        };
+        let (values, s) = bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &part)?;
         done_before += chunk_total;
         for (&i, v) in chunk.iter().zip(values) {
             texture.values[i] = v;
