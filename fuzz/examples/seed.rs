@@ -18,12 +18,10 @@ fn main() {
         eprintln!("usage: seed OUT_DIR [MESHES_DIR]");
         std::process::exit(2);
     };
-    let meshes = args.next().map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/data/meshes"
-        ))
-    });
+    let meshes = args
+        .next()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| obscura::testing::shared_data_path().join("meshes"));
 
     let mut scenes = vec![("reference", encode::reference())];
     let suzanne = meshes.join("suzanne.obj");

@@ -14,9 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// The corpus encoders (reference scene in every format), shared with the CLI's corpus test.
-#[allow(dead_code)]
-#[path = "../../crates/obscura-cli/tests/corpus/encode.rs"]
-pub mod encode;
+pub use obscura::testing::encode;
 
 /// Limits for the loader targets: far above what a fuzz input (≤ 64 KiB) can hold honestly, so
 /// only amplification (a glTF mesh instanced many times) reaches them.

@@ -1,41 +1,21 @@
 //! The command-line contract, run through the real binary.
 
+use obscura::testing::{files_in, path_str as s, reference_dir, run, shared_mesh_path};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn obscura(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_obscura"))
-        .args(args)
-        .output()
-        .expect("cannot run the obscura binary")
+    run(Path::new(env!("CARGO_BIN_EXE_obscura")), args)
 }
 
 fn teapot() -> PathBuf {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/meshes/teapot.obj"
-    ));
-    assert!(p.is_file(), "shared test data missing: {}", p.display());
-    p
+    shared_mesh_path("teapot")
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
     p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -374,7 +354,6 @@ fn an_inside_out_sphere_bakes_open_after_orientation_auto() {
 fn paper_quick_writes_tables_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("paper");
-    let shared = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"));
     let o = obscura(&[
         "paper",
         "--quick",
@@ -383,7 +362,7 @@ fn paper_quick_writes_tables_and_figures() {
         "--teapot",
         s(&teapot()),
         "--reference",
-        s(&shared.join("reference")),
+        s(&reference_dir()),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("tables.md")).unwrap();

@@ -11,10 +11,7 @@
 //! lying header (2³¹ vertices ≈ 48 GiB of positions) fails here instead of passing on a machine
 //! that overcommits memory.
 
-#[path = "corpus/encode.rs"]
-mod encode;
-
-use encode::{PlyFormat, PlyValue, Scene};
+use obscura::testing::encode::{self, PlyFormat, PlyValue, Scene};
 use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::path::Path;

@@ -1,29 +1,12 @@
 //! Our glTF output, read back with the `gltf` crate (an independent reader): per-vertex AO as
 //! `_AO` and `COLOR_0`, and an occlusion texture referenced by the material.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use obscura::testing::{path_str as s, run, shared_mesh_path as mesh, stderr};
+use std::path::Path;
 
 fn obscura(args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_obscura"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn mesh(name: &str) -> PathBuf {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/meshes"
-    ))
-    .join(name);
-    assert!(p.is_file(), "shared test data missing: {}", p.display());
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    let o = run(Path::new(env!("CARGO_BIN_EXE_obscura")), args);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
@@ -32,7 +15,7 @@ fn per_vertex_glb_loads_in_the_gltf_crate_with_our_ao() {
     let (glb, raw) = (dir.path().join("t.glb"), dir.path().join("t.f32"));
     obscura(&[
         "bake",
-        s(&mesh("teapot.obj")),
+        s(&mesh("teapot")),
         "-o",
         s(&glb),
         "--raw",
@@ -76,7 +59,7 @@ fn texture_glb_references_an_occlusion_texture_the_gltf_crate_can_decode() {
     let glb = dir.path().join("spot.glb");
     obscura(&[
         "bake",
-        s(&mesh("spot.obj")),
+        s(&mesh("spot")),
         "-o",
         s(&glb),
         "--texture",

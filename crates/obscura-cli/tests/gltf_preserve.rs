@@ -5,28 +5,18 @@
 use obscura::mesh::gltf::{parse_with_source, read_float_attribute, PrimitiveInstance};
 use obscura::mesh::LoadOptions;
 use obscura::output::gltf;
+use obscura::testing::{path_str as s, run, stderr};
 use serde_json::{json, Value};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn obscura(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_obscura"))
-        .args(args)
-        .output()
-        .expect("cannot run the obscura binary")
+    run(Path::new(env!("CARGO_BIN_EXE_obscura")), args)
 }
 
 /// The `_AO` of one of our glTF files, as `obscura::output::read_values` reads it.
 fn read_ao(bytes: &[u8]) -> Option<Vec<f32>> {
     read_float_attribute(bytes, Path::new("out.glb"), "_AO").unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 const QUAD: [[f32; 3]; 4] = [

@@ -2,41 +2,12 @@
 //! real binary.
 
 use obscura::output::gltf;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use obscura::testing::{files_in, path_str as s, run, shared_mesh_path as shared, stderr};
+use std::path::Path;
+use std::process::Output;
 
 fn obscura(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_obscura"))
-        .args(args)
-        .output()
-        .expect("cannot run the obscura binary")
-}
-
-fn shared(name: &str) -> PathBuf {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/meshes/"
-    ))
-    .join(name);
-    assert!(p.is_file(), "shared test data missing: {}", p.display());
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    run(Path::new(env!("CARGO_BIN_EXE_obscura")), args)
 }
 
 #[test]
@@ -47,7 +18,7 @@ fn per_vertex_glb_and_gltf_are_valid_and_carry_the_raw_values() {
         let out = dir.path().join(name);
         let o = obscura(&[
             "bake",
-            s(&shared("teapot.obj")),
+            s(&shared("teapot")),
             "-o",
             s(&out),
             "--raw",
@@ -71,7 +42,7 @@ fn texture_bake_writes_a_png_beside_the_glb_and_embeds_it() {
     let report = dir.path().join("r.json");
     let o = obscura(&[
         "bake",
-        s(&shared("spot.obj")),
+        s(&shared("spot")),
         "-o",
         s(&out),
         "--texture",
@@ -106,7 +77,7 @@ fn texture_out_names_the_png_and_works_with_any_mesh_output() {
     let png = dir.path().join("ao.png");
     let o = obscura(&[
         "bake",
-        s(&shared("spot.obj")),
+        s(&shared("spot")),
         "--texture",
         "32",
         "--texture-out",
@@ -124,7 +95,7 @@ fn texture_without_uvs_is_a_clear_usage_error_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let o = obscura(&[
         "bake",
-        s(&shared("teapot.obj")),
+        s(&shared("teapot")),
         "-o",
         s(&dir.path().join("t.glb")),
         "--texture",
@@ -142,7 +113,7 @@ fn texture_without_uvs_is_a_clear_usage_error_and_writes_nothing() {
 #[test]
 fn texture_flag_misuse_is_exit_2_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
-    let spot = shared("spot.obj");
+    let spot = shared("spot");
     let ply = dir.path().join("x.ply");
     let jpg = dir.path().join("x.jpg");
     let png = dir.path().join("x.png");
@@ -186,7 +157,7 @@ fn render_shades_with_the_texture_or_the_glb_values() {
     let glb = dir.path().join("spot.glb");
     let o = obscura(&[
         "bake",
-        s(&shared("spot.obj")),
+        s(&shared("spot")),
         "-o",
         s(&glb),
         "--texture",
@@ -232,7 +203,7 @@ fn render_shades_with_the_texture_or_the_glb_values() {
     // A texture on a mesh without UVs is refused.
     let o = obscura(&[
         "render",
-        s(&shared("teapot.obj")),
+        s(&shared("teapot")),
         "--texture",
         s(&png),
         "-o",

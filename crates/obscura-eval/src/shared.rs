@@ -5,7 +5,8 @@ use crate::Failure;
 use obscura::mesh::{self, LoadOptions, Mesh};
 use std::path::{Path, PathBuf};
 
-/// The shared meshes, in the reference's names.
+/// The shared meshes, in the reference's names (the tests' list, `obscura::testing::SHARED_MESHES`,
+/// is checked to be the same).
 pub const MESHES: [&str; 8] = [
     "teapot",
     "stanford-bunny",
@@ -41,4 +42,12 @@ pub fn load_shared_mesh(name: &str) -> Result<Mesh, Failure> {
 pub fn load_reference(name: &str, tag: &str) -> Result<Vec<f32>, Failure> {
     let path = reference_dir().join(format!("{name}.{tag}.f32"));
     obscura::output::read_raw(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_evaluations_cover_the_meshes_the_tests_know() {
+        assert_eq!(super::MESHES, obscura::testing::SHARED_MESHES);
+    }
 }

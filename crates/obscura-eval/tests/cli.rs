@@ -1,8 +1,9 @@
 //! `obscura-eval` through the real binary: every evaluation is a subcommand with its own flags,
 //! so two evaluations cannot be asked for at once, and the fast ones run end to end.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use obscura::testing::{path_str as s, reference_dir, run, shared_mesh_path, stderr, stdout};
+use std::path::Path;
+use std::process::Output;
 
 const SUBCOMMANDS: [&str; 6] = [
     "bench",
@@ -14,39 +15,7 @@ const SUBCOMMANDS: [&str; 6] = [
 ];
 
 fn eval(args: &[&str]) -> Output {
-    eval_at(Path::new(env!("CARGO_BIN_EXE_obscura-eval")), args)
-}
-
-/// Runs `exe`. A copy of the binary just written can be "busy" for a moment: another test
-/// thread's child may still hold the copy's write descriptor between its fork and its exec.
-fn eval_at(exe: &Path, args: &[&str]) -> Output {
-    for _ in 0..100 {
-        match Command::new(exe).args(args).output() {
-            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
-                std::thread::sleep(std::time::Duration::from_millis(20))
-            }
-            run => return run.expect("cannot run the obscura-eval binary"),
-        }
-    }
-    panic!("{} stayed busy", exe.display())
-}
-
-fn shared(path: &str) -> PathBuf {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(path);
-    assert!(p.exists(), "shared test data missing: {}", p.display());
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    run(Path::new(env!("CARGO_BIN_EXE_obscura-eval")), args)
 }
 
 #[test]
@@ -89,7 +58,7 @@ fn two_evaluations_at_once_are_refused_with_exit_code_2() {
 fn bench_on_the_teapot_prints_every_table_and_writes_its_json() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("bench.json");
-    let teapot = shared("meshes/teapot.obj");
+    let teapot = shared_mesh_path("teapot");
     let o = eval(&[
         "bench",
         s(&teapot),
@@ -137,8 +106,8 @@ fn scaling_without_the_obscura_binary_beside_it_fails_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let alone = dir.path().join("obscura-eval");
     std::fs::copy(env!("CARGO_BIN_EXE_obscura-eval"), &alone).unwrap();
-    let teapot = shared("meshes/teapot.obj");
-    let o = eval_at(&alone, &["bench", s(&teapot), "--scaling", "1000"]);
+    let teapot = shared_mesh_path("teapot");
+    let o = run(&alone, &["bench", s(&teapot), "--scaling", "1000"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(o.stdout.is_empty(), "it timed before failing");
     let err = stderr(&o);
@@ -151,12 +120,12 @@ fn scaling_without_the_obscura_binary_beside_it_fails_at_once() {
 #[test]
 fn rays_accuracy_runs_on_a_folder_and_refuses_an_empty_one() {
     let dir = tempfile::tempdir().unwrap();
-    let reference = shared("reference");
+    let reference = reference_dir();
     let o = eval(&["rays-accuracy", s(dir.path()), s(&reference)]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("no .obj meshes"), "{}", stderr(&o));
 
-    std::fs::copy(shared("meshes/suzanne.obj"), dir.path().join("suzanne.obj")).unwrap();
+    std::fs::copy(shared_mesh_path("suzanne"), dir.path().join("suzanne.obj")).unwrap();
     let o = eval(&["rays-accuracy", s(dir.path()), s(&reference)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);

@@ -26,20 +26,7 @@ const TASK: usize = 64;
 const FMA_LIMIT: f64 = 10.7e9;
 
 fn nefertiti() -> Elements {
-    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let path = here
-        .ancestors()
-        .map(|a| a.join("shared/data/meshes/nefertiti.obj"))
-        .find(|p| p.exists())
-        .unwrap_or_else(|| {
-            panic!(
-                "nefertiti.obj not found in shared/data/meshes above {}",
-                here.display()
-            )
-        });
-    let mesh = obscura::mesh::load(&path, &Default::default())
-        .unwrap_or_else(|e| panic!("loading {}: {e}", path.display()));
-    Elements::from_mesh(&mesh)
+    Elements::from_mesh(&obscura::testing::shared_mesh("nefertiti"))
 }
 
 /// CPU time of all of this process's threads so far, where Linux tells it.

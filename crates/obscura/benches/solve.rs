@@ -7,21 +7,10 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use obscura::bake::{bake, bake_elements, BakeOptions, Method, Range};
 use obscura::element::Elements;
-use obscura::mesh::Mesh;
-use obscura::mesh::{load, LoadOptions};
-use std::path::PathBuf;
+use obscura::testing::shared_mesh as mesh;
 
 fn elements(name: &str) -> Elements {
     Elements::from_mesh(&mesh(name))
-}
-
-fn mesh(name: &str) -> Mesh {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/meshes"
-    ))
-    .join(format!("{name}.obj"));
-    load(&p, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn solves(c: &mut Criterion) {

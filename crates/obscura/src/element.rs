@@ -344,15 +344,7 @@ mod tests {
     #[allow(clippy::needless_range_loop)]
     fn square_elements_have_known_areas_and_normals() {
         // A 2×2 square split into two triangles along the 0–2 diagonal: total area 4.
-        let mesh = Mesh::from_polygons(
-            vec![
-                [0.0, 0.0, 0.0],
-                [2.0, 0.0, 0.0],
-                [2.0, 2.0, 0.0],
-                [0.0, 2.0, 0.0],
-            ],
-            [[0u32, 1, 2], [0, 2, 3]],
-        );
+        let mesh = crate::testing::scaled(&crate::testing::unit_square_triangles(), 2.0);
         let e = Elements::from_mesh(&mesh);
         let l2 = 8.0f32; // L = 2√2
         assert_eq!(e.len(), 4);

@@ -46,8 +46,8 @@ pub mod report;
 pub(crate) mod sampling;
 pub mod solver;
 pub mod synthetic;
-#[cfg(test)]
-mod test_scenes;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
 pub mod texture;
 
 pub use bake::{

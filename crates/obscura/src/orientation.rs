@@ -388,15 +388,7 @@ mod tests {
 
     #[test]
     fn an_open_sheet_is_unclear() {
-        let m = Mesh::from_polygons(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-            ],
-            [[0u32, 1, 2, 3]],
-        );
+        let m = crate::testing::unit_square();
         assert_eq!(analyze(&m).verdict, Verdict::Unclear);
     }
 }

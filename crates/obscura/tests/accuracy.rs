@@ -1,10 +1,8 @@
 //! Accuracy against the independent ray-traced reference (../shared/data/reference).
 
-mod common;
-
-use common::*;
 use obscura::bake::{bake, BakeOptions, Method, Range};
 use obscura::compare::compare;
+use obscura::testing::{reference, shared_mesh};
 
 /// `rays` at 64 rays: RMSE within 10% of the reference sampler's own 64-ray noise, whose
 /// worst case over the shared meshes is 0.0150 (the measurement). Small meshes only, so

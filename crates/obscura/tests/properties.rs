@@ -1,7 +1,5 @@
 //! Property tests: the culling tests never skip an emitter that contributes.
 
-mod common;
-
 use obscura::element::{Element, Elements};
 use obscura::octree::traverse::{Culling, ReceiverGroup, TraversalStats};
 use obscura::octree::Octree;

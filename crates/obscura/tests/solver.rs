@@ -1,11 +1,9 @@
 //! The solver against known answers, and the octree against brute force.
 
-mod common;
-
-use common::*;
 use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
 use obscura::element::Elements;
 use obscura::octree::Octree;
+use obscura::testing::{bits, merge, on_threads, plane, random_soup, shared_mesh, uv_sphere};
 
 fn opts(method: Method, range: Range, hemisphere_test: bool) -> BakeOptions {
     BakeOptions {
@@ -33,7 +31,7 @@ fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
 
 #[test]
 fn a_single_plane_is_fully_open() {
-    let mesh = grid(20, 3.0);
+    let mesh = plane(20, 0.0);
     for method in [Method::Brute, Method::Octree] {
         let r = bake(&mesh, &opts(method, Range::Infinite, true)).unwrap();
         assert!(r.accessibility.iter().all(|&a| a == 1.0), "{method}");
@@ -125,11 +123,7 @@ fn hemisphere_test_changes_counts_not_values() {
 fn results_are_bit_identical_for_any_thread_count() {
     let mesh = shared_mesh("cow");
     let run = |threads: usize, method: Method| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        on_threads(threads, || {
             bake(&mesh, &opts(method, Range::PAPER, true))
                 .unwrap()
                 .accessibility
@@ -138,11 +132,9 @@ fn results_are_bit_identical_for_any_thread_count() {
     for method in [Method::Brute, Method::Octree] {
         let one = run(1, method);
         for threads in [2, 3] {
-            let many = run(threads, method);
-            assert!(
-                one.iter()
-                    .zip(&many)
-                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+            assert_eq!(
+                bits(&one),
+                bits(&run(threads, method)),
                 "{method} differs between 1 and {threads} threads"
             );
         }
@@ -223,20 +215,10 @@ fn passes_and_emitter_sides_equal_brute_force() {
 #[test]
 fn emitter_side_conventions_on_facing_squares() {
     use obscura::bake::EmitterSide;
-    let mut top = grid(6, 1.0);
-    for p in &mut top.positions {
-        p[2] = 0.5;
-    }
-    for t in &mut top.triangles {
-        t.swap(1, 2); // faces down, towards the bottom square
-    }
-    let bottom = grid(6, 1.0);
-    let n = bottom.positions.len() as u32;
-    let mut positions = bottom.positions.clone();
-    positions.extend(top.positions.iter());
-    let mut tris = bottom.triangles.clone();
-    tris.extend(top.triangles.iter().map(|t| t.map(|i| i + n)));
-    let mesh = obscura::mesh::Mesh::from_polygons(positions, tris);
+    // Squares of side 2, half their side apart.
+    let mut top = plane(6, 1.0);
+    obscura::orientation::flip(&mut top); // faces down, towards the bottom square
+    let mesh = merge(&plane(6, 0.0), &top);
     let run = |side| {
         bake(
             &mesh,

@@ -2,12 +2,10 @@
 //! texture agrees with the vertex bake where they meet, every island texel is baked, and the
 //! GLB that carries it is valid and loads back.
 
-mod common;
-
-use common::shared_mesh;
 use obscura::bake::{bake, BakeOptions};
 use obscura::mesh::uv::uv_triangles;
 use obscura::output::gltf::{self, Container, GltfOptions};
+use obscura::testing::shared_mesh;
 use obscura::texture::{bake_texture, PngDepth, Texel, TextureOptions};
 use std::collections::HashSet;
 

@@ -351,7 +351,7 @@ mod tests {
 
     #[test]
     fn every_preset_gives_valid_options_that_bake_at_both_ranges() {
-        let mesh = crate::test_scenes::random_scene();
+        let mesh = crate::testing::random_scene();
         for preset in Preset::ALL {
             assert_eq!(preset.to_string().parse::<Preset>(), Ok(preset));
             for range in [Range::Infinite, Range::PAPER] {

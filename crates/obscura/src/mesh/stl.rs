@@ -388,15 +388,7 @@ mod tests {
     }
 
     fn assert_square(m: &Mesh) {
-        assert_eq!(
-            m.positions,
-            [
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0]
-            ]
-        );
+        assert_eq!(m.positions, crate::testing::UNIT_SQUARE);
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(m.face_count(), 2);
         assert_eq!(m.info.welded_vertices, 2);
@@ -637,24 +629,9 @@ mod tests {
         assert_eq!(e.location, Some(Location::Byte(80)));
     }
 
-    /// The shared test meshes: beside the repository checkout, or two levels up from a worktree.
-    fn shared_mesh(name: &str) -> std::path::PathBuf {
-        let manifest = env!("CARGO_MANIFEST_DIR");
-        for up in [
-            "/../../../shared/data/meshes/",
-            "/../../../../shared/data/meshes/",
-        ] {
-            let p = std::path::PathBuf::from(format!("{manifest}{up}{name}"));
-            if p.is_file() {
-                return p;
-            }
-        }
-        panic!("shared test mesh {name} not found under {manifest}/../../../shared/data/meshes/");
-    }
-
     #[test]
     fn teapot_round_trips_through_binary_and_ascii_stl() {
-        let path = shared_mesh("teapot.obj");
+        let path = crate::testing::shared_mesh_path("teapot");
         let bytes = std::fs::read(&path).unwrap();
         let obj = crate::mesh::obj::parse(&bytes, &path, &LoadOptions::default()).unwrap();
         assert_eq!(obj.triangles.len(), 6320);

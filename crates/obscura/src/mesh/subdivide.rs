@@ -49,15 +49,7 @@ mod tests {
 
     #[test]
     fn one_level_quadruples_triangles_and_shares_midpoints() {
-        let m = Mesh::from_polygons(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-            ],
-            [[0u32, 1, 2], [0, 2, 3]],
-        );
+        let m = crate::testing::unit_square_triangles();
         let s = subdivide(&m, 1);
         assert_eq!(s.triangles.len(), 8);
         // 4 corners + 5 edges (the diagonal is shared).

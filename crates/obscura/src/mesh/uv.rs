@@ -53,7 +53,7 @@ mod tests {
     #[test]
     fn uv_triangles_fan_faces_and_drop_repeated_indices_like_the_mesh() {
         let mut m = Mesh::from_polygons(
-            vec![[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+            crate::testing::UNIT_SQUARE.to_vec(),
             [&[0u32, 1, 2, 3][..], &[0, 0, 1]],
         );
         m.corner_uvs = Some((0..7).map(|k| [k as f32, 0.0]).collect());

@@ -391,13 +391,8 @@ mod tests {
     /// the portable one does on each (the pair counts then do not depend on the CPU).
     #[test]
     fn simd_hemisphere_tests_equal_the_portable_one_on_every_box() {
-        let mut s = 11u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
-        };
+        let mut rng = crate::testing::Lcg(11);
+        let mut rnd = || rng.next_f64() as f32 * 2.0 - 1.0;
         let mut e = Elements::default();
         for k in 0..37u32 {
             // Normals within ~17° of +z on a thin slab: boxes above are reached, below not.

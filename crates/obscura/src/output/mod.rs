@@ -249,12 +249,7 @@ mod tests {
     /// [`read_values`].
     #[test]
     fn teapot_round_trips_through_our_ply_writer_and_the_ply_reader() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/meshes/teapot.obj"
-        );
-        let obj = mesh::load(Path::new(path), &mesh::LoadOptions::default())
-            .unwrap_or_else(|e| panic!("shared test mesh {path}: {e}"));
+        let obj = crate::testing::shared_mesh("teapot");
         assert_eq!(obj.positions.len(), 3644);
         let n = obj.positions.len();
         let values: Vec<f32> = (0..n)
@@ -306,7 +301,7 @@ mod tests {
     fn reading_values_from_files_without_them_names_what_is_missing() {
         let dir = tempfile::tempdir().unwrap();
         let ply = dir.path().join("plain.ply");
-        let quad = crate::test_scenes::plane(1, 0.0);
+        let quad = crate::testing::plane(1, 0.0);
         let header = format!(
             "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
              property float z\nelement face 0\nproperty list uchar int vertex_indices\n\

@@ -711,13 +711,8 @@ mod tests {
 
     #[test]
     fn triangles_cover_what_rays_hit() {
-        let mut s = 99u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
-        };
+        let mut rng = crate::testing::Lcg(99);
+        let mut rnd = || rng.next_f64() as f32 * 2.0 - 1.0;
         let mut disagree = 0;
         let mut covered = 0;
         for v in 0..300u32 {
@@ -827,13 +822,8 @@ mod tests {
 
     /// Buffers drawn with `lanes` and with the portable loops: how many differ in any bit.
     fn buffers_differing_from_portable<I: Lanes>(lanes: I) -> usize {
-        let mut s = 7u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
-        };
+        let mut rng = crate::testing::Lcg(7);
+        let mut rnd = || rng.next_f64() as f32 * 2.0 - 1.0;
         let mut differ = 0;
         for v in 0..400u32 {
             let normal = [rnd(), rnd(), rnd() + 1.5];

@@ -2,11 +2,13 @@
 
 use super::*;
 use crate::rays::{bake_rays, RayOptions};
-use crate::test_scenes::{bits, nan_pattern, on_threads, plane, random_scene};
+use crate::testing::{
+    bits, disk, merge, nan_pattern, on_threads, plane, random_scene, scaled, uv_sphere,
+};
 
-/// [`crate::test_scenes::receiver`] as an index.
+/// [`crate::testing::receiver`] as an index.
 fn receiver(mesh: &mut Mesh) -> usize {
-    crate::test_scenes::receiver(mesh) as usize
+    crate::testing::receiver(mesh) as usize
 }
 
 fn bake(mesh: &Mesh, splat: f32, range: Option<f64>) -> (Vec<f32>, PointStats) {
@@ -16,69 +18,6 @@ fn bake(mesh: &Mesh, splat: f32, range: Option<f64>) -> (Vec<f32>, PointStats) {
         ..PointOptions::default()
     };
     bake_point_based(mesh, &opts, &|_, _| {})
-}
-
-/// A UV sphere of radius 1 (`rings` × `segments`), normals outward or inward.
-fn sphere(rings: u32, segments: u32, inward: bool) -> Mesh {
-    let mut positions = vec![[0.0, 0.0, 1.0]];
-    for r in 1..rings {
-        let th = std::f64::consts::PI * r as f64 / rings as f64;
-        for s in 0..segments {
-            let ph = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
-            positions.push([th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]);
-        }
-    }
-    positions.push([0.0, 0.0, -1.0]);
-    let last = positions.len() as u32 - 1;
-    let at = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
-    let mut tris: Vec<[u32; 3]> = Vec::new();
-    for s in 0..segments {
-        tris.push([0, at(1, s), at(1, s + 1)]);
-        tris.push([last, at(rings - 1, s + 1), at(rings - 1, s)]);
-        for r in 1..rings - 1 {
-            tris.push([at(r, s), at(r + 1, s), at(r + 1, s + 1)]);
-            tris.push([at(r, s), at(r + 1, s + 1), at(r, s + 1)]);
-        }
-    }
-    if inward {
-        for t in &mut tris {
-            t.swap(1, 2);
-        }
-    }
-    Mesh::from_polygons(positions, tris)
-}
-
-/// A disk of radius `r` at height `h` over the origin, as a fan of `segments` triangles
-/// subdivided into `rings` rings (so that the hierarchy has depth).
-fn disk(r: f64, h: f64, segments: u32, rings: u32) -> Mesh {
-    let mut positions = vec![[0.0, 0.0, h]];
-    for q in 1..=rings {
-        let rq = r * q as f64 / rings as f64;
-        for k in 0..segments {
-            let a = 2.0 * std::f64::consts::PI * k as f64 / segments as f64;
-            positions.push([rq * a.cos(), rq * a.sin(), h]);
-        }
-    }
-    let at = |q: u32, k: u32| 1 + (q - 1) * segments + k % segments;
-    let mut tris: Vec<[u32; 3]> = Vec::new();
-    for k in 0..segments {
-        tris.push([0, at(1, k), at(1, k + 1)]);
-        for q in 1..rings {
-            tris.push([at(q, k), at(q + 1, k), at(q + 1, k + 1)]);
-            tris.push([at(q, k), at(q + 1, k + 1), at(q, k + 1)]);
-        }
-    }
-    Mesh::from_polygons(positions, tris)
-}
-
-fn merge(a: &Mesh, b: &Mesh) -> Mesh {
-    let mut m = a.clone();
-    let base = m.positions.len() as u32;
-    m.positions.extend_from_slice(&b.positions);
-    for t in &b.triangles {
-        m.push_polygon(&t.map(|i| i + base));
-    }
-    m
 }
 
 #[test]
@@ -96,10 +35,10 @@ fn open_plane_is_exactly_one() {
 #[test]
 fn inside_of_a_closed_sphere_is_zero_and_outside_is_one() {
     for range in [None, Some(2.5)] {
-        let (v, s) = bake(&sphere(12, 24, true), DEFAULT_SPLAT, range);
+        let (v, s) = bake(&uv_sphere(1.0, 12, 24, true), DEFAULT_SPLAT, range);
         assert!(v.iter().all(|&a| a == 0.0), "{range:?}: {v:?}");
         assert_eq!(s.counts.receivers_covered, v.len() as u64);
-        let (v, _) = bake(&sphere(12, 24, false), DEFAULT_SPLAT, range);
+        let (v, _) = bake(&uv_sphere(1.0, 12, 24, false), DEFAULT_SPLAT, range);
         assert!(v.iter().all(|&a| a == 1.0), "{range:?}: {v:?}");
     }
 }
@@ -195,7 +134,7 @@ fn coverage_culling_never_changes_results() {
     // A node is culled only when every direction towards it is covered already; what it holds
     // could only add to covered pixels. Compare with walks that never cull, bit for bit, with
     // and without disks, at both ranges; and check that culling happened.
-    let scenes = [random_scene(), sphere(12, 24, true), {
+    let scenes = [random_scene(), uv_sphere(1.0, 12, 24, true), {
         let mut m = merge(&random_scene(), &plane(8, 0.6));
         m.positions.push([0.0, 0.0, 0.3]);
         m
@@ -289,12 +228,7 @@ fn scale_does_not_change_results() {
     let mesh = random_scene();
     let (a, _) = bake(&mesh, DEFAULT_SPLAT, Some(0.2));
     for s in [1e-20, 1e20] {
-        let mut scaled = mesh.clone();
-        scaled
-            .positions
-            .iter_mut()
-            .for_each(|p| *p = p.map(|c| c * s));
-        let (b, _) = bake(&scaled, DEFAULT_SPLAT, Some(0.2 * s));
+        let (b, _) = bake(&scaled(&mesh, s), DEFAULT_SPLAT, Some(0.2 * s));
         // The bake runs in the normalized frame; rounding of the frame may move a grazing
         // direction or two.
         let differ = a

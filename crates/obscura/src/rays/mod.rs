@@ -225,7 +225,7 @@ fn trace_receivers(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scenes::{bits, nan_pattern, on_threads, plane, random_scene, receiver};
+    use crate::testing::{bits, disk, nan_pattern, on_threads, plane, random_scene, receiver};
     use std::collections::HashMap;
 
     /// A bake with the open test always tried (it never changes results; the tests that lock
@@ -313,19 +313,6 @@ mod tests {
         Mesh::from_polygons(pos, faces)
     }
 
-    /// A disk of radius `r` at height `h` over the origin, as a fan of `segments` triangles.
-    fn disk(r: f64, h: f64, segments: u32) -> Mesh {
-        let mut positions = vec![[0.0, 0.0, h]];
-        for k in 0..segments {
-            let a = 2.0 * std::f64::consts::PI * k as f64 / segments as f64;
-            positions.push([r * a.cos(), r * a.sin(), h]);
-        }
-        let fan: Vec<[u32; 3]> = (0..segments)
-            .map(|k| [0, 1 + k, 1 + (k + 1) % segments])
-            .collect();
-        Mesh::from_polygons(positions, fan)
-    }
-
     #[test]
     fn open_plane_is_exactly_one() {
         let mesh = plane(8, 0.0);
@@ -381,7 +368,7 @@ mod tests {
     fn facing_disk_blocks_its_analytic_fraction() {
         // On-axis disk of radius R at height h blocks R²/(h² + R²) of the cosine hemisphere.
         for (r, h) in [(1.0, 1.0), (0.5, 1.5), (2.0, 0.7)] {
-            let mut mesh = disk(r, h, 512);
+            let mut mesh = disk(r, h, 512, 1);
             let v0 = receiver(&mut mesh);
             let (v, _) = bake(&mesh, 4096, None);
             // The ray origin is 1e-4·L above the receiver.
@@ -543,11 +530,7 @@ mod tests {
         };
         let (a, _) = bake_rays(&mesh, &opts, &|_, _| {});
         for s in [1e-20, 1e20] {
-            let mut scaled = mesh.clone();
-            scaled
-                .positions
-                .iter_mut()
-                .for_each(|p| *p = p.map(|c| c * s));
+            let scaled = crate::testing::scaled(&mesh, s);
             let o = RayOptions {
                 range: Some(0.2 * s),
                 ..opts
@@ -567,34 +550,11 @@ mod tests {
 #[cfg(test)]
 mod shared_mesh_tests {
     use super::*;
-    use crate::mesh::{load, LoadOptions};
-    use std::path::PathBuf;
-
-    fn shared(rel: &str) -> PathBuf {
-        let p = PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/"
-        ))
-        .join(rel);
-        assert!(
-            p.exists(),
-            "shared test data missing: {} (the tests need /work/shared/data)",
-            p.display()
-        );
-        p
-    }
-
-    fn mesh(name: &str) -> Mesh {
-        load(
-            &shared(&format!("meshes/{name}.obj")),
-            &LoadOptions::default(),
-        )
-        .unwrap_or_else(|e| panic!("{e}"))
-    }
+    use crate::testing::{shared_mesh, SHARED_MESHES};
 
     fn check_open_test(names: &[&str]) {
         for name in names {
-            let m = mesh(name);
+            let m = shared_mesh(name);
             let l = m.scene_length();
             for range in [None, Some(l / 12.0)] {
                 let opts = RayOptions {
@@ -625,15 +585,6 @@ mod shared_mesh_tests {
     #[test]
     #[ignore = "slow: every shared mesh without the open test (~30 s)"]
     fn open_test_never_changes_results_on_every_shared_mesh() {
-        check_open_test(&[
-            "cow",
-            "fandisk",
-            "nefertiti",
-            "rocker-arm",
-            "spot",
-            "stanford-bunny",
-            "suzanne",
-            "teapot",
-        ]);
+        check_open_test(&SHARED_MESHES);
     }
 }

@@ -238,15 +238,10 @@ mod tests {
     /// A unit square in the z = 0 plane facing +z, seen head-on by an orthographic camera that
     /// shows [-1, 1]² exactly: the square covers the middle half of the picture.
     fn square_scene() -> (Mesh, Camera) {
-        let mesh = Mesh::from_polygons(
-            vec![
-                [-0.5, -0.5, 0.0],
-                [0.5, -0.5, 0.0],
-                [0.5, 0.5, 0.0],
-                [-0.5, 0.5, 0.0],
-            ],
-            [[0u32, 1, 2, 3]],
-        );
+        let mut mesh = crate::testing::unit_square();
+        for p in &mut mesh.positions {
+            (p[0], p[1]) = (p[0] - 0.5, p[1] - 0.5);
+        }
         let cam = Camera {
             eye: [0.0, 0.0, 5.0],
             target: [0.0; 3],

@@ -332,20 +332,7 @@ mod tests {
     use super::*;
     use crate::bake::{Method, Range};
 
-    /// A unit square in z = 0 with UVs equal to its (x, y), v flipped (so y up is v down).
-    fn square_with_uvs() -> Mesh {
-        let mut m = Mesh::from_polygons(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-            ],
-            [[0u32, 1, 2, 3]],
-        );
-        m.corner_uvs = Some(vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]);
-        m
-    }
+    use crate::testing::unit_square_with_uvs as square_with_uvs;
 
     #[test]
     fn a_lone_plane_bakes_fully_open_everywhere() {

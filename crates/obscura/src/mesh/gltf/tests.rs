@@ -4,10 +4,11 @@
 
 use super::accessors::{BYTE, FLOAT, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
 use super::buffers::{decode_base64, decode_base64_canonical};
-use super::glb::{CHUNK_BIN, CHUNK_JSON, MAGIC as GLB_MAGIC};
+use super::glb::{CHUNK_BIN, CHUNK_JSON};
 use super::scene::MAX_NODE_DEPTH;
 use super::*;
 use crate::mesh::{load, load_bytes, Format};
+use crate::testing::encode;
 use base64::Engine as _;
 use proptest::prelude::*;
 use serde_json::{json, Value};
@@ -103,14 +104,11 @@ impl Doc {
     }
 
     fn data_uri_json(&self) -> Value {
-        self.json(Some(&format!(
-            "data:application/octet-stream;base64,{}",
-            encode_base64(&self.bin)
-        )))
+        self.json(Some(&encode::data_uri(&self.bin)))
     }
 
     fn glb(&self) -> Vec<u8> {
-        glb(&self.json(None), &self.bin)
+        encode::glb(&self.json(None), &self.bin)
     }
 }
 
@@ -129,31 +127,6 @@ const QUAD: [[f32; 3]; 4] = [
     [1.0, 1.0, 0.0],
     [0.0, 1.0, 0.0],
 ];
-
-fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
-    let mut text = serde_json::to_vec(json).unwrap();
-    while !text.len().is_multiple_of(4) {
-        text.push(b' ');
-    }
-    let mut bin = bin.to_vec();
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let total = 12 + 8 + text.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(GLB_MAGIC);
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-    out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
-    out.extend_from_slice(&text);
-    if !bin.is_empty() {
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
-        out.extend_from_slice(&bin);
-    }
-    out
-}
 
 fn encode_base64(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
@@ -585,7 +558,7 @@ fn buffer_shorter_than_its_byte_length_is_truncated() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["buffers"][0]["byteLength"] = json!(d.bin.len() + 100);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.kind, LoadErrorKind::Truncated);
     assert_eq!(e.location, Some(Location::Element("buffer", 0)));
     // External file shorter than byteLength.
@@ -607,12 +580,12 @@ fn buffer_view_past_its_buffer_is_refused() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["bufferViews"][1]["byteLength"] = json!(1000);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{e}");
     assert_eq!(e.location, Some(Location::Element("bufferView", 1)));
     json["bufferViews"][1]["byteLength"] = json!(12);
     json["bufferViews"][1]["byteOffset"] = json!(u64::MAX - 4);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("bufferView", 1)));
 }
 
@@ -628,7 +601,7 @@ fn accessor_past_its_buffer_view_is_refused() {
     ] {
         let mut json = d.json(None);
         json["accessors"][accessor][field] = value;
-        let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+        let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
         assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{field}: {e}");
         assert_eq!(e.location, Some(Location::Element("accessor", accessor)));
     }
@@ -639,7 +612,7 @@ fn byte_stride_smaller_than_an_element_is_refused() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["bufferViews"][0]["byteStride"] = json!(8);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("bufferView", 0)));
 }
 
@@ -784,7 +757,7 @@ fn sparse_accessor_is_refused_clearly() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["accessors"][0]["sparse"] = json!({"count": 1});
-    match kind(parse_glb(&glb(&json, &d.bin))) {
+    match kind(parse_glb(&encode::glb(&json, &d.bin))) {
         LoadErrorKind::Other(m) => assert!(m.contains("sparse accessors are not supported")),
         k => panic!("expected Other, got {k:?}"),
     }
@@ -796,22 +769,22 @@ fn wrong_accessor_types_are_refused() {
     let mut json = d.json(None);
     json["accessors"][0]["type"] = json!("VEC2");
     assert!(matches!(
-        kind(parse_glb(&glb(&json, &d.bin))),
+        kind(parse_glb(&encode::glb(&json, &d.bin))),
         LoadErrorKind::Syntax(_)
     ));
     let mut json = d.json(None);
     json["accessors"][1]["componentType"] = json!(FLOAT);
     assert!(matches!(
-        kind(parse_glb(&glb(&json, &d.bin))),
+        kind(parse_glb(&encode::glb(&json, &d.bin))),
         LoadErrorKind::Syntax(_)
     ));
     let mut json = d.json(None);
     json["accessors"][0]["bufferView"] = json!(99);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("accessor", 0)));
     let mut json = d.json(None);
     json["meshes"][0]["primitives"][0]["indices"] = json!(99);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("accessor", 99)));
 }
 
@@ -824,7 +797,7 @@ fn accessor_without_buffer_view_is_refused() {
         .unwrap()
         .remove("bufferView");
     assert!(matches!(
-        kind(parse_glb(&glb(&json, &d.bin))),
+        kind(parse_glb(&encode::glb(&json, &d.bin))),
         LoadErrorKind::Other(_)
     ));
 }
@@ -1225,7 +1198,7 @@ fn node_cycles_and_shared_children_are_errors() {
         let mut json = d.json(None);
         json["nodes"] = nodes.clone();
         json["scenes"][0]["nodes"] = roots;
-        let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+        let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
         assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{nodes}: {e}");
         assert!(e.to_string().contains("reached twice"), "{e}");
     }
@@ -1234,10 +1207,13 @@ fn node_cycles_and_shared_children_are_errors() {
     let mut json = d.json(None);
     json["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
     json["scenes"] = json!([]);
-    assert!(parse_glb(&glb(&json, &d.bin)).unwrap().triangles.is_empty());
+    assert!(parse_glb(&encode::glb(&json, &d.bin))
+        .unwrap()
+        .triangles
+        .is_empty());
     assert_eq!(
         load_bytes(
-            &glb(&json, &d.bin),
+            &encode::glb(&json, &d.bin),
             Format::Glb,
             Path::new("c.glb"),
             &LoadOptions::default()
@@ -1253,11 +1229,11 @@ fn dangling_node_and_mesh_references_are_errors() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["nodes"][0]["children"] = json!([7]);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("node", 7)));
     let mut json = d.json(None);
     json["nodes"][0]["mesh"] = json!(3);
-    let e = parse_glb(&glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("node", 0)));
 }
 
@@ -1296,13 +1272,7 @@ fn very_deep_hierarchy_is_an_error_not_a_stack_overflow() {
 
 #[test]
 fn teapot_round_trips_through_glb() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/meshes/teapot.obj"
-    );
-    let bytes =
-        std::fs::read(path).unwrap_or_else(|e| panic!("shared test mesh {path} is missing: {e}"));
-    let obj = crate::mesh::obj::parse(&bytes, Path::new(path), &LoadOptions::default()).unwrap();
+    let obj = crate::testing::shared_mesh("teapot");
     assert_eq!(obj.positions.len(), 3644);
     let mut d = Doc::default();
     let ps: Vec<[f32; 3]> = obj.positions.iter().map(|p| p.map(|c| c as f32)).collect();

@@ -4,70 +4,21 @@
 
 use super::*;
 use crate::mesh::{load_bytes, Format};
+use crate::testing::encode::{ply_raw, PlyFormat, PlyValue as V};
+use crate::testing::UNIT_SQUARE as SQUARE;
 use proptest::prelude::*;
 
 const FORMATS: [&str; 3] = ["ascii", "binary_little_endian", "binary_big_endian"];
 
-/// One property value, typed as the header declares it.
-#[derive(Clone, Copy, Debug)]
-enum V {
-    I8(i8),
-    U8(u8),
-    I16(i16),
-    U16(u16),
-    I32(i32),
-    U32(u32),
-    F32(f32),
-    F64(f64),
-}
-
-/// A PLY file: `ply`, the format line, `header` (element and property lines), `end_header`,
-/// then `records` (one per element record, in file order) in the given encoding.
+/// A PLY file: `ply`, the format line (`format` is its name), `header` (element and property
+/// lines), `end_header`, then `records` (one per element record, in file order) in that
+/// encoding.
 fn ply(format: &str, header: &str, records: &[Vec<V>]) -> Vec<u8> {
-    let mut out = format!("ply\nformat {format} 1.0\n{header}end_header\n").into_bytes();
-    for rec in records {
-        if format == "ascii" {
-            let words: Vec<String> = rec
-                .iter()
-                .map(|v| match *v {
-                    V::I8(x) => x.to_string(),
-                    V::U8(x) => x.to_string(),
-                    V::I16(x) => x.to_string(),
-                    V::U16(x) => x.to_string(),
-                    V::I32(x) => x.to_string(),
-                    V::U32(x) => x.to_string(),
-                    V::F32(x) => x.to_string(),
-                    V::F64(x) => x.to_string(),
-                })
-                .collect();
-            out.extend_from_slice(words.join(" ").as_bytes());
-            out.push(b'\n');
-            continue;
-        }
-        let be = format == "binary_big_endian";
-        for v in rec {
-            macro_rules! put {
-                ($x:expr) => {
-                    if be {
-                        out.extend_from_slice(&$x.to_be_bytes())
-                    } else {
-                        out.extend_from_slice(&$x.to_le_bytes())
-                    }
-                };
-            }
-            match *v {
-                V::I8(x) => put!(x),
-                V::U8(x) => put!(x),
-                V::I16(x) => put!(x),
-                V::U16(x) => put!(x),
-                V::I32(x) => put!(x),
-                V::U32(x) => put!(x),
-                V::F32(x) => put!(x),
-                V::F64(x) => put!(x),
-            }
-        }
-    }
-    out
+    let format = PlyFormat::ALL
+        .into_iter()
+        .find(|f| f.name() == format)
+        .unwrap_or_else(|| panic!("no PLY format {format}"));
+    ply_raw(format, header, records)
 }
 
 fn load(bytes: &[u8]) -> Result<Mesh, LoadError> {
@@ -108,13 +59,6 @@ fn square(format: &str) -> Vec<u8> {
         ],
     )
 }
-
-const SQUARE: [[f64; 3]; 4] = [
-    [0.0, 0.0, 0.0],
-    [1.0, 0.0, 0.0],
-    [1.0, 1.0, 0.0],
-    [0.0, 1.0, 0.0],
-];
 
 #[test]
 fn reads_the_same_mesh_in_all_three_formats() {
@@ -820,26 +764,11 @@ fn a_file_without_faces_parses_and_load_bytes_reports_no_faces() {
     assert_eq!(e.kind, LoadErrorKind::NoFaces);
 }
 
-/// The shared test meshes: beside the repository checkout, or two levels up from a worktree.
-fn shared_mesh(name: &str) -> std::path::PathBuf {
-    let manifest = env!("CARGO_MANIFEST_DIR");
-    for up in [
-        "/../../../shared/data/meshes/",
-        "/../../../../shared/data/meshes/",
-    ] {
-        let p = std::path::PathBuf::from(format!("{manifest}{up}{name}"));
-        if p.is_file() {
-            return p;
-        }
-    }
-    panic!("shared test mesh {name} not found under {manifest}/../../../shared/data/meshes/");
-}
-
 /// Our own output writer's files (little-endian floats with colour and `ao` properties)
 /// are read back in `output`'s tests.
 #[test]
 fn teapot_round_trips_through_big_endian_double_ply() {
-    let path = shared_mesh("teapot.obj");
+    let path = crate::testing::shared_mesh_path("teapot");
     let bytes = std::fs::read(&path).unwrap();
     let obj = crate::mesh::obj::parse(&bytes, &path, &LoadOptions::default()).unwrap();
     assert_eq!(obj.positions.len(), 3644);

@@ -8,6 +8,7 @@ use crate::mesh::gltf::accessors::{FLOAT, UNSIGNED_BYTE, UNSIGNED_INT};
 use crate::mesh::gltf::glb::{read_u32, CHUNK_BIN, CHUNK_JSON};
 use crate::mesh::gltf::{read_float_attribute, GltfSource, PrimitiveInstance};
 use crate::mesh::{load_bytes, Format, LoadOptions, Mesh};
+use crate::testing::{unit_square, unit_square_triangles};
 use serde_json::{json, Value};
 
 /// The `_AO` of one of our files, read as `output::read_values` reads it.
@@ -17,30 +18,16 @@ fn read_ao(bytes: &[u8]) -> Option<Vec<f32>> {
         .flatten()
 }
 
+/// The unit square and an unused vertex.
 fn quad() -> Mesh {
-    Mesh::from_polygons(
-        vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [9.0, 9.0, 9.0], // unused
-        ],
-        [[0u32, 1, 2, 3]],
-    )
+    let mut m = unit_square();
+    m.positions.push([9.0, 9.0, 9.0]);
+    m
 }
 
 fn quad_with_seam() -> Mesh {
     // Two triangles; vertex 2 has a different UV in each (a seam).
-    let mut m = Mesh::from_polygons(
-        vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [0.0, 1.0, 0.0],
-        ],
-        [[0u32, 1, 2], [0, 2, 3]],
-    );
+    let mut m = unit_square_triangles();
     m.corner_uvs = Some(vec![
         [0.0, 1.0],
         [0.5, 1.0],

@@ -365,25 +365,9 @@ fn nan_cosines_are_kept_as_the_oracle_keeps_them() {
     }
 }
 
-/// The first folder `shared/data/meshes` above this crate (the repository's neighbour).
-fn shared_mesh(name: &str) -> std::path::PathBuf {
-    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    here.ancestors()
-        .map(|a| a.join("shared/data/meshes").join(name))
-        .find(|p| p.exists())
-        .unwrap_or_else(|| {
-            panic!(
-                "test mesh {name} not found in shared/data/meshes above {}",
-                here.display()
-            )
-        })
-}
-
 #[test]
 fn matches_the_oracle_on_suzanne_all_pairs() {
-    let path = shared_mesh("suzanne.obj");
-    let mesh = crate::mesh::load(&path, &Default::default())
-        .unwrap_or_else(|e| panic!("loading {}: {e}", path.display()));
+    let mesh = crate::testing::shared_mesh("suzanne");
     let s = Elements::from_mesh(&mesh);
     let n = s.len();
     assert!(n > 400, "suzanne has {n} elements");

@@ -1,12 +1,14 @@
-//! Encoders for the corpus: one small scene written in every format the loaders read (OBJ, PLY
-//! ascii / binary little- and big-endian / double, STL ascii / binary, glTF with a data URI or an
+//! Encoders of test files: a scene written in every format the loaders read (OBJ, PLY ascii /
+//! binary little- and big-endian / double, STL ascii / binary, glTF with a data URI or an
 //! external buffer, GLB), so that valid files of different formats can be checked against each
 //! other, and malformed files can be made by breaking a known-good one in exactly one place.
+//! The CLI's hostile-input corpus, the loaders' tests and the fuzz targets' seeds are made here.
 //!
 //! Formats as specified by: Wavefront OBJ (Appendix B1 of the Advanced Visualizer manual), Greg
 //! Turk's "The PLY Polygon File Format" (1994), 3D Systems' "StereoLithography Interface
 //! Specification" (1989), and Khronos glTF 2.0 (§3.6 buffers and accessors, §4.4 GLB).
 
+use crate::mesh::Mesh;
 use serde_json::{json, Value};
 
 /// A triangle mesh to encode. Coordinates are multiples of 1/4 of small magnitude, so they are
@@ -16,6 +18,16 @@ use serde_json::{json, Value};
 pub struct Scene {
     pub positions: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+}
+
+impl Scene {
+    /// The vertices and triangles of `mesh`.
+    pub fn of(mesh: &Mesh) -> Scene {
+        Scene {
+            positions: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+        }
+    }
 }
 
 /// The reference scene: a 4 × 4 ground grid (25 vertices, 32 triangles) with an open-bottomed
@@ -136,6 +148,7 @@ pub fn obj_with(scene: &Scene, eol: &str, exponent: &str) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// The scene as OBJ text ([`obj_with`] with `\n` line ends and no exponent).
 pub fn obj(scene: &Scene) -> Vec<u8> {
     obj_with(scene, "\n", "")
 }
@@ -143,8 +156,12 @@ pub fn obj(scene: &Scene) -> Vec<u8> {
 /// A value in a PLY data section, in the encoding of the file.
 #[derive(Clone, Copy, Debug)]
 pub enum PlyValue {
+    I8(i8),
     U8(u8),
+    I16(i16),
+    U16(u16),
     I32(i32),
+    U32(u32),
     F32(f32),
     F64(f64),
 }
@@ -158,7 +175,11 @@ pub enum PlyFormat {
 }
 
 impl PlyFormat {
-    fn name(self) -> &'static str {
+    /// Every encoding, ascii first.
+    pub const ALL: [PlyFormat; 3] = [PlyFormat::Ascii, PlyFormat::BinaryLe, PlyFormat::BinaryBe];
+
+    /// The encoding's name in the `format` line.
+    pub fn name(self) -> &'static str {
         match self {
             PlyFormat::Ascii => "ascii",
             PlyFormat::BinaryLe => "binary_little_endian",
@@ -176,8 +197,12 @@ pub fn ply_raw(format: PlyFormat, header: &str, records: &[Vec<PlyValue>]) -> Ve
             let words: Vec<String> = rec
                 .iter()
                 .map(|v| match *v {
+                    PlyValue::I8(x) => x.to_string(),
                     PlyValue::U8(x) => x.to_string(),
+                    PlyValue::I16(x) => x.to_string(),
+                    PlyValue::U16(x) => x.to_string(),
                     PlyValue::I32(x) => x.to_string(),
+                    PlyValue::U32(x) => x.to_string(),
                     PlyValue::F32(x) => x.to_string(),
                     PlyValue::F64(x) => x.to_string(),
                 })
@@ -198,8 +223,12 @@ pub fn ply_raw(format: PlyFormat, header: &str, records: &[Vec<PlyValue>]) -> Ve
                 };
             }
             match *v {
+                PlyValue::I8(x) => put!(x),
                 PlyValue::U8(x) => put!(x),
+                PlyValue::I16(x) => put!(x),
+                PlyValue::U16(x) => put!(x),
                 PlyValue::I32(x) => put!(x),
+                PlyValue::U32(x) => put!(x),
                 PlyValue::F32(x) => put!(x),
                 PlyValue::F64(x) => put!(x),
             }
