@@ -16,6 +16,8 @@ pub(crate) mod obj;
 pub(crate) mod ply;
 pub(crate) mod stl;
 pub mod subdivide;
+#[cfg(test)]
+mod tests;
 pub mod uv;
 
 use std::fmt;

@@ -675,14 +675,6 @@ mod tests {
         );
     }
 
-    fn valid_files() -> Vec<Vec<u8>> {
-        vec![
-            binary(b"", &SQUARE),
-            binary(b"solid s", &SQUARE),
-            ascii(&SQUARE).into_bytes(),
-        ]
-    }
-
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -706,26 +698,6 @@ mod tests {
             bytes[80..84].copy_from_slice(&count.to_le_bytes());
             if let Ok(m) = load(&bytes) {
                 prop_assert!(m.validate().is_ok());
-            }
-        }
-
-        #[test]
-        fn mutated_valid_files_never_panic(
-            which in 0usize..3,
-            edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6),
-            cut in any::<usize>(),
-        ) {
-            let mut bytes = valid_files().swap_remove(which);
-            for (at, b) in edits {
-                let i = at % bytes.len();
-                bytes[i] = if b % 2 == 0 { b'0' + b % 10 } else { b };
-            }
-            if cut % 3 == 0 {
-                bytes.truncate(cut % (bytes.len() + 1));
-            }
-            match load_bytes(&bytes, Format::Stl, Path::new("t.stl"), &LoadOptions::default()) {
-                Ok(m) => prop_assert!(m.validate().is_ok()),
-                Err(e) => prop_assert_eq!(e.path, Path::new("t.stl")),
             }
         }
     }

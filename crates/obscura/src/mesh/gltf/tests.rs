@@ -1320,30 +1320,4 @@ proptest! {
         framed.extend_from_slice(&bytes);
         fuzz_parse(&framed, true);
     }
-
-    #[test]
-    fn mutated_glb_never_panics(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8),
-                                cut in any::<Option<usize>>()) {
-        let mut bytes = quad_doc().glb();
-        let n = bytes.len();
-        for (at, value) in edits {
-            bytes[at % n] = value;
-        }
-        if let Some(c) = cut {
-            bytes.truncate(c % (n + 1));
-        }
-        fuzz_parse(&bytes, true);
-    }
-
-    #[test]
-    fn mutated_json_numbers_never_panic(edits in proptest::collection::vec((any::<usize>(), 0u8..12), 1..6)) {
-        let d = quad_doc();
-        let mut text = serde_json::to_vec(&d.data_uri_json()).unwrap();
-        let digits: Vec<usize> = (0..text.len()).filter(|&k| text[k].is_ascii_digit()).collect();
-        for (at, v) in edits {
-            let k = digits[at % digits.len()];
-            text[k] = match v { 10 => b'-', 11 => b'9', d => b'0' + d };
-        }
-        fuzz_parse(&text, false);
-    }
 }

@@ -32,7 +32,7 @@
 
 mod header;
 #[cfg(test)]
-mod tests;
+pub(super) mod tests;
 mod values;
 
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};

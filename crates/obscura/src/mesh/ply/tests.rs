@@ -830,7 +830,9 @@ fn a_float_vertex_property_is_read_as_stored_in_every_format() {
     }
 }
 
-fn valid_files() -> Vec<Vec<u8>> {
+/// Valid files with what only PLY has (an n-gon face in every encoding, triangle strips), for
+/// the loaders' shared "mutated valid files never panic" property (`mesh/tests.rs`).
+pub(in crate::mesh) fn seeds() -> Vec<Vec<u8>> {
     let mut v: Vec<Vec<u8>> = FORMATS.iter().map(|f| square(f)).collect();
     v.push(strips(
         "binary_little_endian",
@@ -852,27 +854,6 @@ proptest! {
         let input = [head, &bytes].concat();
         if let Ok(m) = load(&input) {
             prop_assert!(m.validate().is_ok());
-        }
-    }
-
-    #[test]
-    fn mutated_valid_files_never_panic(
-        which in 0usize..5,
-        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6),
-        cut in any::<usize>(),
-    ) {
-        let mut bytes = valid_files().swap_remove(which);
-        for (at, b) in edits {
-            let i = at % bytes.len();
-            // Half the edits are digits, which make plausible (and huge) counts.
-            bytes[i] = if b % 2 == 0 { b'0' + b % 10 } else { b };
-        }
-        if cut % 3 == 0 {
-            bytes.truncate(cut % (bytes.len() + 1));
-        }
-        match load_bytes(&bytes, Format::Ply, Path::new("t.ply"), &LoadOptions::default()) {
-            Ok(m) => prop_assert!(m.validate().is_ok()),
-            Err(e) => prop_assert_eq!(e.path, Path::new("t.ply")),
         }
     }
 }
