@@ -335,41 +335,6 @@ fn hierarchy_error_shrinks_with_theta_and_work_drops() {
     assert!(last_rmse < 0.003, "theta 0.1: rmse {last_rmse}");
 }
 
-/// For every receiver group, the accepted leaves and aggregated nodes never cover an element
-/// twice (no emitter counted twice) and everything not covered was culled.
-#[test]
-fn hierarchy_never_opens_an_element_twice() {
-    use obscura::octree::traverse::{Culling, ReceiverGroup, TraversalStats};
-    let e = Elements::from_mesh(&shared_mesh("suzanne"));
-    let tree = Octree::build(&e, 4);
-    for theta in [0.2f32, 0.5, 1.0] {
-        for leaf in tree.leaves() {
-            let r = tree.nodes[leaf].elements();
-            let g = ReceiverGroup::new(&tree.elements, r.start, r.end);
-            let (mut spans, mut nodes, mut stats) =
-                (Vec::new(), Vec::new(), TraversalStats::default());
-            let culling = Culling {
-                range2: f32::INFINITY,
-                hemisphere_test: false,
-            };
-            tree.gather_hierarchy(&g, culling, theta, &mut spans, &mut nodes, &mut stats);
-            let mut cover = vec![0u8; tree.elements.len()];
-            for &(a, b) in &spans {
-                for k in a..b {
-                    cover[k as usize] += 1;
-                }
-            }
-            for &n in &nodes {
-                for k in tree.nodes[n as usize].elements() {
-                    cover[k] += 1;
-                }
-            }
-            // Without culling tests every element is covered exactly once.
-            assert!(cover.iter().all(|&c| c == 1), "theta {theta} leaf {leaf}");
-        }
-    }
-}
-
 /// Baking the element positions as free receivers gives the vertex bake, for every method and
 /// with several passes.
 #[test]

@@ -15,7 +15,9 @@
 
 pub(crate) mod aggregate;
 pub(crate) mod build;
-pub mod traverse;
+#[cfg(test)]
+mod tests;
+pub(crate) mod traverse;
 mod validate;
 
 pub use traverse::TraversalStats;

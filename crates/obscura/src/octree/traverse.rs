@@ -85,7 +85,7 @@ pub struct Culling {
 impl Octree {
     /// Appends to `spans` the emitter ranges (`first..end`, merged where contiguous) that the
     /// receivers of `group` must evaluate, and counts the node tests in `stats`.
-    pub fn gather_spans(
+    pub(crate) fn gather_spans(
         &self,
         group: &ReceiverGroup<'_>,
         culling: Culling,
@@ -101,7 +101,7 @@ impl Octree {
     /// group — its box diagonal below `theta` times the distance between the group's box and the
     /// node's box — and entirely within the range is not opened: its index goes to `aggregates`
     /// and its representative disk stands in for its subtree.
-    pub fn gather_hierarchy(
+    pub(crate) fn gather_hierarchy(
         &self,
         group: &ReceiverGroup<'_>,
         culling: Culling,

@@ -1,10 +1,46 @@
-//! Property tests: the culling tests never skip an emitter that contributes.
+//! Tests of the octree's traversal through its internals: the emitter spans and aggregated
+//! nodes it gathers for a receiver group, against the form factors they must not miss or count
+//! twice.
 
-use obscura::element::{Element, Elements};
-use obscura::octree::traverse::{Culling, ReceiverGroup, TraversalStats};
-use obscura::octree::Octree;
-use obscura::solver::form_factor::form_factor;
+use super::traverse::{Culling, ReceiverGroup, TraversalStats};
+use super::Octree;
+use crate::element::{Element, Elements};
+use crate::solver::form_factor::form_factor;
 use proptest::prelude::*;
+
+/// For every receiver group, the accepted leaves and aggregated nodes never cover an element
+/// twice (no emitter counted twice) and everything not covered was culled.
+#[test]
+fn hierarchy_never_opens_an_element_twice() {
+    let e = Elements::from_mesh(&crate::testing::shared_mesh("suzanne"));
+    let tree = Octree::build(&e, 4);
+    for theta in [0.2f32, 0.5, 1.0] {
+        for leaf in tree.leaves() {
+            let r = tree.nodes[leaf].elements();
+            let g = ReceiverGroup::new(&tree.elements, r.start, r.end);
+            let (mut spans, mut nodes, mut stats) =
+                (Vec::new(), Vec::new(), TraversalStats::default());
+            let culling = Culling {
+                range2: f32::INFINITY,
+                hemisphere_test: false,
+            };
+            tree.gather_hierarchy(&g, culling, theta, &mut spans, &mut nodes, &mut stats);
+            let mut cover = vec![0u8; tree.elements.len()];
+            for &(a, b) in &spans {
+                for k in a..b {
+                    cover[k as usize] += 1;
+                }
+            }
+            for &n in &nodes {
+                for k in tree.nodes[n as usize].elements() {
+                    cover[k] += 1;
+                }
+            }
+            // Without culling tests every element is covered exactly once.
+            assert!(cover.iter().all(|&c| c == 1), "theta {theta} leaf {leaf}");
+        }
+    }
+}
 
 fn unit(v: [f32; 3]) -> Option<[f32; 3]> {
     let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
