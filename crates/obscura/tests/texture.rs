@@ -79,13 +79,32 @@ fn spot_texture_agrees_with_the_vertex_bake_for_rays_and_point_based() {
     }
 }
 
-/// Larger textures for the record (run with `--ignored --nocapture`).
+/// The agreement improves with the texture's size: the RMSE about halves with each doubling
+/// of the side (measured ×0.56 each time). Measured 2026-12-17 (the octree bake is
+/// deterministic, so the machine does not matter): 128² 0.01509, 256² 0.00843, 512² 0.00473,
+/// 1024² 0.00265, over 3225 (vertex, UV) pairs; the bounds are 25% above, and each size must
+/// be below 0.7 of the previous one. All four sizes take about half a second.
 #[test]
-#[ignore]
-fn spot_texture_agreement_by_size() {
-    for size in [128, 256, 512, 1024] {
+fn spot_texture_agreement_improves_with_size() {
+    let mut last = f64::INFINITY;
+    for (size, measured) in [
+        (128, 0.01509),
+        (256, 0.00843),
+        (512, 0.00473),
+        (1024, 0.00265),
+    ] {
         let (rmse, n) = texture_vs_vertex_rmse(size);
         eprintln!("spot {size}²: RMSE {rmse:.5} over {n} pairs");
+        assert!(n > 2900, "{size}²: {n} pairs");
+        assert!(
+            rmse <= 1.25 * measured,
+            "{size}²: RMSE {rmse:.5}, measured {measured}"
+        );
+        assert!(
+            rmse < 0.7 * last,
+            "{size}²: RMSE {rmse:.5} is not below 0.7 × {last:.5} (the next smaller size)"
+        );
+        last = rmse;
     }
 }
 
