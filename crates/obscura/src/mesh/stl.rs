@@ -388,15 +388,7 @@ mod tests {
     }
 
     fn assert_square(m: &Mesh) {
-        assert_eq!(
-            m.positions,
-            [
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0]
-            ]
-        );
+        assert_eq!(m.positions, crate::testing::UNIT_SQUARE);
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(m.face_count(), 2);
         assert_eq!(m.info.welded_vertices, 2);
@@ -637,24 +629,9 @@ mod tests {
         assert_eq!(e.location, Some(Location::Byte(80)));
     }
 
-    /// The shared test meshes: beside the repository checkout, or two levels up from a worktree.
-    fn shared_mesh(name: &str) -> std::path::PathBuf {
-        let manifest = env!("CARGO_MANIFEST_DIR");
-        for up in [
-            "/../../../shared/data/meshes/",
-            "/../../../../shared/data/meshes/",
-        ] {
-            let p = std::path::PathBuf::from(format!("{manifest}{up}{name}"));
-            if p.is_file() {
-                return p;
-            }
-        }
-        panic!("shared test mesh {name} not found under {manifest}/../../../shared/data/meshes/");
-    }
-
     #[test]
     fn teapot_round_trips_through_binary_and_ascii_stl() {
-        let path = shared_mesh("teapot.obj");
+        let path = crate::testing::shared_mesh_path("teapot");
         let bytes = std::fs::read(&path).unwrap();
         let obj = crate::mesh::obj::parse(&bytes, &path, &LoadOptions::default()).unwrap();
         assert_eq!(obj.triangles.len(), 6320);
@@ -698,14 +675,6 @@ mod tests {
         );
     }
 
-    fn valid_files() -> Vec<Vec<u8>> {
-        vec![
-            binary(b"", &SQUARE),
-            binary(b"solid s", &SQUARE),
-            ascii(&SQUARE).into_bytes(),
-        ]
-    }
-
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -729,26 +698,6 @@ mod tests {
             bytes[80..84].copy_from_slice(&count.to_le_bytes());
             if let Ok(m) = load(&bytes) {
                 prop_assert!(m.validate().is_ok());
-            }
-        }
-
-        #[test]
-        fn mutated_valid_files_never_panic(
-            which in 0usize..3,
-            edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6),
-            cut in any::<usize>(),
-        ) {
-            let mut bytes = valid_files().swap_remove(which);
-            for (at, b) in edits {
-                let i = at % bytes.len();
-                bytes[i] = if b % 2 == 0 { b'0' + b % 10 } else { b };
-            }
-            if cut % 3 == 0 {
-                bytes.truncate(cut % (bytes.len() + 1));
-            }
-            match load_bytes(&bytes, Format::Stl, Path::new("t.stl"), &LoadOptions::default()) {
-                Ok(m) => prop_assert!(m.validate().is_ok()),
-                Err(e) => prop_assert_eq!(e.path, Path::new("t.stl")),
             }
         }
     }

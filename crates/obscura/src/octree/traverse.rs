@@ -85,7 +85,7 @@ pub struct Culling {
 impl Octree {
     /// Appends to `spans` the emitter ranges (`first..end`, merged where contiguous) that the
     /// receivers of `group` must evaluate, and counts the node tests in `stats`.
-    pub fn gather_spans(
+    pub(crate) fn gather_spans(
         &self,
         group: &ReceiverGroup<'_>,
         culling: Culling,
@@ -101,7 +101,7 @@ impl Octree {
     /// group — its box diagonal below `theta` times the distance between the group's box and the
     /// node's box — and entirely within the range is not opened: its index goes to `aggregates`
     /// and its representative disk stands in for its subtree.
-    pub fn gather_hierarchy(
+    pub(crate) fn gather_hierarchy(
         &self,
         group: &ReceiverGroup<'_>,
         culling: Culling,
@@ -391,13 +391,8 @@ mod tests {
     /// the portable one does on each (the pair counts then do not depend on the CPU).
     #[test]
     fn simd_hemisphere_tests_equal_the_portable_one_on_every_box() {
-        let mut s = 11u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
-        };
+        let mut rng = crate::testing::Lcg(11);
+        let mut rnd = || rng.next_f64() as f32 * 2.0 - 1.0;
         let mut e = Elements::default();
         for k in 0..37u32 {
             // Normals within ~17° of +z on a thin slab: boxes above are reached, below not.
