@@ -23,6 +23,7 @@ import datetime
 import importlib.metadata
 import json
 import os
+import resource
 import shlex
 import subprocess
 import sys
@@ -35,9 +36,12 @@ from metrics import cpu_flags, cpu_model, errors, time_at_rmse
 
 BENCH = os.path.dirname(os.path.abspath(__file__))
 RANGES = {"inf": "inf", "r12": "L/12"}  # our name -> obscura's --range
-DEFAULT_CONFIGS = "rays:16,32,64,128,256,512;point-based:0.05,0.1,0.2;preset:paper,fast"
+DEFAULT_CONFIGS = ("default=;rays:16,32,64,128,256,512;spiral:32,64,96,128,256,512;"
+                   "point-based:0.05,0.1,0.2;preset:paper,fast")
 FAMILIES = {
-    "rays": lambda v: (f"rays {v}", ["--method", "rays", "--rays", v]),
+    # `--method rays` alone takes the default preset's sampler (spiral): name the set.
+    "rays": lambda v: (f"rays {v}", ["--method", "rays", "--rays", v, "--sampler", "hammersley"]),
+    "spiral": lambda v: (f"spiral {v}", ["--method", "rays", "--rays", v, "--sampler", "spiral"]),
     "point-based": lambda v: (f"point-based {v}", ["--method", "point-based", "--splat", v]),
     "preset": lambda v: (f"preset {v}", ["--preset", v]),
 }
@@ -79,13 +83,18 @@ def obscura_command(args, mesh, flags, rng, out):
 
 
 def run_timed(cmd):
-    """Wall seconds of one process; exits with its output if it fails."""
+    """(wall seconds, CPU seconds: user + system of the child) of one process; exits with its
+    output if it fails. The runs are sequential, so the change in RUSAGE_CHILDREN is this
+    child's."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     done = subprocess.run(cmd, capture_output=True, text=True)
     seconds = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         sys.exit(f"whole_job: failed ({done.returncode}): {shlex.join(cmd)}\n{done.stderr}")
-    return seconds
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return seconds, cpu
 
 
 def interleave(a, b):
@@ -125,10 +134,13 @@ def measure(args, name, path, rng, configs, tmp):
                        "cmd": obscura_command(args, path, flags, rng, out)})
     jobs = interleave(jobs_e, jobs_o)
     for job in jobs:
-        job["seconds"], job["phases"] = [], []
+        job["seconds"], job["wall_seconds"], job["cpu_seconds"], job["phases"] = [], [], [], []
     for rep in range(args.repeats):
         for job in jobs:
-            job["seconds"].append(run_timed(job["cmd"]))
+            wall, cpu = run_timed(job["cmd"])
+            job["wall_seconds"].append(wall)
+            job["cpu_seconds"].append(cpu)
+            job["seconds"].append(cpu if args.clock == "cpu" else wall)
             if job["kind"] == "embree":
                 with open(job["timings"]) as f:
                     job["phases"].append(json.load(f))
@@ -150,8 +162,9 @@ def summarize(job):
     the phases of its fastest run, with the process's time outside the script."""
     best = int(np.argmin(job["seconds"]))
     rec = {"command": shlex.join(job["cmd"]), "seconds": job["seconds"],
-           "min_seconds": job["seconds"][best], **job["errors"]}
-    if job["phases"]:
+           "min_seconds": job["seconds"][best], "wall_seconds": job["wall_seconds"],
+           "cpu_seconds": job["cpu_seconds"], **job["errors"]}
+    if job["phases"] and job["seconds"] == job["wall_seconds"]:
         fastest = job["phases"][best]
         rec["phases"] = {**fastest["phases"],
                          "interpreter_start_and_exit": job["seconds"][best] - fastest["script"]}
@@ -218,6 +231,8 @@ def table_phases(results, baseline):
              "|---|---|---:|" + "---:|" * len(cols)]
     for r in results:
         e = r["embree"][baseline]
+        if "phases" not in e:  # --clock cpu: the script's phases are wall times
+            continue
         wall = e["min_seconds"]
         cells = [f"{e['phases'][c]:.3f} ({100 * e['phases'][c] / wall:.0f}%)" for c in cols]
         lines.append(f"| {r['mesh']} | {r['range']} | {wall:.3f} | " + " | ".join(cells) + " |")
@@ -237,7 +252,8 @@ def report(header, results, args):
         f"- command: `{header['command']}`",
         f"- obscura: {header['obscura']}; Embree: embreex {header['embreex']}, NumPy "
         f"{header['numpy']}, Python {header['python']}; {args.threads} threads each",
-        f"- seconds: wall time of the whole process, minimum of {args.repeats} run(s); "
+        f"- seconds: {'CPU time (user + system, all threads)' if args.clock == 'cpu' else 'wall time'} "
+        f"of the whole process, minimum of {args.repeats} run(s); "
         f"RMSE and p99 |error| vs the 4096-ray reference; Embree seed {args.seed}",
         f"- Embree check: {header['validation']}",
         "- ratios: obscura s ÷ Embree s (< 1: obscura is faster; issue 15's target is ≤ 0.33). "
@@ -277,7 +293,8 @@ def machine_header(args):
         "embree_rays": args.embree_rays,
         "embree_seed": args.seed,
         "baseline_rays": args.baseline,
-        "timing": "wall time of each process (perf_counter around subprocess.run), min over repeats",
+        "timing": ("CPU time of each process (user + system of RUSAGE_CHILDREN)" if args.clock == "cpu" else "wall time of each process (perf_counter around subprocess.run)") + ", min over repeats",
+        "clock": args.clock,
     }
 
 
@@ -295,6 +312,9 @@ def parse_args():
     ap.add_argument("--baseline", type=int, default=64, help="Embree ray count the ratios use")
     ap.add_argument("--seed", type=int, default=777, help="Embree's seed (the reference used 12345)")
     ap.add_argument("--threads", type=int, default=2, help="threads for both")
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="what the seconds are: wall time of each process, or its CPU time (user + "
+                         "system, all threads; steadier on a loaded machine)")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per job (minimum kept)")
     ap.add_argument("--only", default="", help="comma-separated mesh names (default: all)")
     ap.add_argument("--validate", default="cow",

@@ -3,7 +3,7 @@
 use crate::cli::{BakeArgs, CompareArgs};
 use crate::progress::Bar;
 use crate::{out, Failure};
-use obscura::bake::{self, BakeError, BakeOptions, Grouping};
+use obscura::bake::{self, BakeError, BakeOptions, Grouping, Preset};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
@@ -109,7 +109,10 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     report.seconds.load = load_seconds;
     report.seconds.write = write_seconds;
     report.seconds.total = t_total.elapsed().as_secs_f64();
-    report.preset = args.preset.to_string();
+    report.preset = args
+        .preset
+        .unwrap_or(Preset::implied_by(args.method))
+        .to_string();
     report.orientation = Some(oriented.analysis);
     report.flipped = oriented.flipped;
     report.peak_rss_bytes =
@@ -195,10 +198,10 @@ fn output_failure(e: OutputError) -> Failure {
 
 /// The bake options: the preset's choices, overridden by explicit flags.
 pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
-    let preset = BakeOptions::from_preset(args.preset, args.range);
-    let mut options = match args.method {
-        Some(m) => preset.with_method(m),
-        None => preset,
+    let mut options = match (args.preset, args.method) {
+        (Some(p), Some(m)) => BakeOptions::from_preset(p, args.range).with_method(m),
+        (Some(p), None) => BakeOptions::from_preset(p, args.range),
+        (None, method) => BakeOptions::for_method(method, args.range),
     };
     if args.per_receiver {
         options.grouping = Grouping::PerReceiver;
@@ -212,7 +215,7 @@ pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
     options.emitter_side = args.emitter_side.unwrap_or(options.emitter_side);
     options.theta = args.theta;
     options.rays = args.rays.unwrap_or(options.rays);
-    options.sampler = args.sampler;
+    options.sampler = args.sampler.unwrap_or(options.sampler);
     options.splat = args.splat;
     options
 }
@@ -417,6 +420,9 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
     };
     if args.rays.is_some() && m != Method::Rays {
         say("--rays", "rays");
+    }
+    if args.sampler.is_some() && m != Method::Rays {
+        say("--sampler", "rays");
     }
     if args.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
         say("--splat", "point-based");

@@ -119,7 +119,7 @@ pub struct BakeArgs {
     /// against the triangles: visibility-correct, with sampling noise, see --rays) or
     /// `point-based` (per vertex, the triangle hierarchy drawn into a 256-direction buffer:
     /// visibility-correct like rays, far geometry as disks, see --splat).
-    /// Default: from --preset (octree for `paper` and `fast`).
+    /// Default: from --preset (`rays` without one; octree for `paper` and `fast`).
     #[arg(
         long,
         value_name = "METHOD",
@@ -129,15 +129,18 @@ pub struct BakeArgs {
     )]
     pub method: Option<Method>,
 
-    /// Settings chosen by measurement against the ray-traced reference (README, accuracy
-    /// table): `fast` (default: the paper's octree; at unlimited range Bunnell's back-face
-    /// convention with 2 passes, which cuts its RMSE 2.4x; at a finite range exactly the
-    /// paper), `paper` (the paper everywhere: front faces, 1 pass), `balanced` (rays, 64 per
-    /// vertex: ~8x lower RMSE than the disk methods), `accurate` (the RMSE of 256 rays:
-    /// point-based at a finite range, where it is faster, rays 256 at `inf`). Explicit
-    /// --method, --passes, --emitter-side and --rays override it.
-    #[arg(long, default_value = "fast", value_enum, hide_possible_values = true)]
-    pub preset: Preset,
+    /// Settings chosen by measurement against the ray-traced reference (docs/accuracy.md):
+    /// `default` (what a bake with no method flags does: rays, 128 per vertex from the spiral
+    /// sampler; RMSE <= 0.0081 on every shared mesh and range, below Embree at 64 rays),
+    /// `paper` (the paper's octree everywhere: front faces, 1 pass; no visibility, so bright
+    /// at contacts), `fast` (the paper's octree; at unlimited range Bunnell's back-face
+    /// convention with 2 passes, which cuts its RMSE 2.4x), `balanced` (rays, 64 per vertex,
+    /// Hammersley), `accurate` (the RMSE of 256 rays: point-based at a finite range, where it
+    /// is faster, rays 256 at `inf`). Explicit --method, --passes, --emitter-side, --rays and
+    /// --sampler override it. Without --preset: `default`, or with --method octree, brute,
+    /// hierarchy or point-based the settings that method always had (`fast`).
+    #[arg(long, value_enum, hide_possible_values = true)]
+    pub preset: Option<Preset>,
 
     /// Occlusion range: emitters farther than this do not occlude. `inf` (no cutoff), `L/12` or
     /// `0.0833L` (a fraction of L, the bounding-box diagonal), or a distance in mesh units.
@@ -146,19 +149,16 @@ pub struct BakeArgs {
 
     /// Rays only: cosine-weighted rays per vertex (fixed-seed low-discrepancy set; the noise
     /// falls as 1/√N: RMSE vs a 4096-ray reference ≈ 0.008–0.015 at 64, 0.003–0.005 at 256).
-    /// Default: 64 (256 with --preset accurate).
+    /// Default: 128 (64 with --method rays --preset balanced, 256 with --preset accurate).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub rays: Option<u32>,
 
-    /// Rays only: the point set of the directions: `hammersley` (the reference's) or
-    /// `lattice` (the Fibonacci lattice, Vogel's spiral on the disk).
-    #[arg(
-        long,
-        default_value = "hammersley",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub sampler: obscura::bake::Sampler,
+    /// Rays only: the point set of the directions: `spiral` (default: a golden-ratio lattice
+    /// spiral with more rays toward the horizon, each weighted; 0.87-0.90x Hammersley's RMSE at
+    /// equal rays) or `hammersley` (the reference's set; the default of --preset balanced and
+    /// accurate).
+    #[arg(long, value_enum, hide_possible_values = true)]
+    pub sampler: Option<obscura::bake::Sampler>,
 
     /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance
     /// from the receivers is replaced by one representative disk. Smaller is more accurate and

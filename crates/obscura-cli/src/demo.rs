@@ -4,7 +4,7 @@ use crate::bake::thread_pool;
 use crate::cli::{DemoArgs, RenderArgs};
 use crate::progress::Bar;
 use crate::Failure;
-use obscura::bake::{self, BakeOptions};
+use obscura::bake::{self, BakeOptions, Preset, Range};
 use obscura::mesh::{self, LoadOptions};
 use obscura::render::{self as draw, Camera, RenderOptions, Shading};
 use std::time::Instant;
@@ -15,7 +15,8 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
     std::fs::create_dir_all(&args.output)
         .map_err(|e| Failure::runtime(format!("{}: cannot create: {e}", args.output.display())))?;
     let scene = obscura::demo::demo_scene();
-    let options = BakeOptions::default();
+    // The default bake (what `obscura bake` does without method flags), at L/12.
+    let options = BakeOptions::from_preset(Preset::default(), Range::PAPER);
     let bar = Bar::new("demo", args.quiet);
     let result = pool
         .install(|| bake::bake_with_progress(&scene, &options, &|d, n| bar.update(d, n)))
@@ -45,9 +46,9 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", png.display())))?;
     if !args.quiet {
         eprintln!(
-            "obscura demo: baked {} vertices ({} pairs, octree L/12) in {:.2} s; wrote {} and {} ({}×{}) in {:.2} s total",
+            "obscura demo: baked {} vertices ({} rays, default preset: rays with visibility, L/12) in {:.2} s; wrote {} and {} ({}×{}) in {:.2} s total",
             scene.positions.len(),
-            result.stats.traversal.pairs_evaluated,
+            result.stats.rays.map_or(0, |r| r.rays_traced),
             result.stats.solve_seconds,
             png.display(),
             ply.display(),

@@ -74,20 +74,23 @@ fn bake_writes_every_output_and_a_report_with_the_contract_keys() {
         );
     }
     assert_eq!(report["vertices"], 3644);
-    assert_eq!(report["method"], "octree");
-    assert_eq!(report["preset"], "fast");
-    assert_eq!(
-        report["passes"], 1,
-        "fast at L/12 is the paper's single pass"
-    );
+    // No method flags: the default preset, rays (128, spiral).
+    assert_eq!(report["method"], "rays");
+    assert_eq!(report["preset"], "default");
+    assert_eq!(report["rays"], 128);
+    assert_eq!(report["ray_counts"]["sampler"], "spiral");
+    assert_eq!(report["rays_traced"].as_u64().unwrap() % 128, 0);
     let l = report["scene_length"].as_f64().unwrap();
     assert!((report["range"].as_f64().unwrap() - l / 12.0).abs() < 1e-9);
 
+    // --method octree alone: the settings it always had (`fast`).
     let o = obscura(&[
         "bake",
         s(&teapot()),
         "-o",
         s(&obj),
+        "--method",
+        "octree",
         "--range",
         "inf",
         "--report",
@@ -97,6 +100,7 @@ fn bake_writes_every_output_and_a_report_with_the_contract_keys() {
     assert!(o.status.success());
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
     assert!(report["range"].is_null());
+    assert_eq!(report["preset"], "fast");
     // fast at unlimited range: the measured best disk settings.
     assert_eq!(
         (report["passes"].as_u64(), report["emitter_side"].as_str()),
@@ -571,7 +575,12 @@ fn flags_a_method_ignores_are_noted() {
     assert!(err.contains("--rays has no effect"), "{err}");
     let err = run(&["--splat", "0.2"]);
     assert!(
-        err.contains("--splat has no effect with --method octree"),
+        err.contains("--splat has no effect with --method rays"),
+        "{err}"
+    );
+    let err = run(&["--method", "octree", "--sampler", "spiral"]);
+    assert!(
+        err.contains("--sampler has no effect with --method octree"),
         "{err}"
     );
     let err = run(&["--method", "rays", "--rays", "16"]);

@@ -1185,8 +1185,14 @@ fn run_case(root: &Path, case: &Case) -> Result<Run, String> {
         .current_dir(&dir);
     if matches!(case.expect, Expect::Valid { .. }) {
         // Infinite range: on a small scene the default L/12 would leave almost every vertex
-        // fully open, and comparisons between encodings would prove little.
+        // fully open, and comparisons between encodings would prove little. The paper's disk
+        // sum, whose values depend only on the elements: with the default rays, geometry that
+        // has no elements (back-to-back triangles) still occludes, and a vertex's rays come
+        // from its index, which unused vertices shift.
         cmd.args(["--range", "inf"]);
+        if !case.args.iter().any(|a| a == "--method" || a == "--preset") {
+            cmd.args(["--method", "octree"]);
+        }
     }
     let output = cmd.output().map_err(|e| format!("cannot run: {e}"))?;
     let stderr = String::from_utf8_lossy(&output.stderr).into_owned();

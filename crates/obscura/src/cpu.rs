@@ -92,6 +92,34 @@ pub fn simd_level() -> &'static str {
     Level::best().name()
 }
 
+/// Proof that this CPU has AVX2 and FMA: the only way to get one is [`Avx2::detect`], so a SIMD
+/// form that takes it (the ray packets' and the point-based buffer's lanes) can run its
+/// `#[target_feature(enable = "avx2,fma")]` code safely.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx2(());
+
+/// Proof that this CPU has AVX-512F (and AVX2 and FMA); see [`Avx2`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// The token, if this CPU has AVX2 and FMA.
+    pub fn detect() -> Option<Avx2> {
+        Level::Avx2Fma.is_available().then_some(Avx2(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512 {
+    /// The token, if this CPU has AVX-512F (and AVX2 and FMA).
+    pub fn detect() -> Option<Avx512> {
+        Level::Avx512.is_available().then_some(Avx512(()))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -432,3 +432,71 @@ mod tests {
         }
     }
 }
+
+/// The README's claim about the picture: with the default bake the ground is dark along the
+/// boxes' feet (a contact shadow). The paper's disk sum has no visibility: the ground vertices
+/// under a box's footprint come out mostly open (their hemisphere holds only the box's bottom
+/// face, seen from behind), and the ground triangles passing under each wall fade from them:
+/// the bright rim of the old hero picture.
+#[cfg(test)]
+mod contact_shadow_tests {
+    use super::*;
+    use crate::bake::{bake, BakeOptions, Preset, Range};
+
+    /// Mean accessibility of the ground vertices whose distance to box `b`'s footprint lies in
+    /// `band` (`(-1, 0)`: inside it).
+    fn ground_band_mean(scene: &Mesh, ao: &[f32], b: usize, band: (f64, f64)) -> f64 {
+        let (lo, hi) = BOXES[b];
+        let ground = (GROUND_QUADS + 1) * (GROUND_QUADS + 1);
+        let values: Vec<f64> = scene.positions[..ground]
+            .iter()
+            .zip(ao)
+            .filter_map(|(p, &a)| {
+                let dx = (lo[0] - p[0]).max(p[0] - hi[0]).max(0.0);
+                let dz = (lo[2] - p[2]).max(p[2] - hi[2]).max(0.0);
+                let d = dx.hypot(dz);
+                (d > band.0 && d <= band.1).then_some(a as f64)
+            })
+            .collect();
+        assert!(
+            values.len() >= 8,
+            "box {b}: {} vertices in {band:?}",
+            values.len()
+        );
+        values.iter().sum::<f64>() / values.len() as f64
+    }
+
+    #[test]
+    fn default_bake_darkens_the_ground_at_the_boxes_feet_and_the_paper_does_not() {
+        let scene = demo_scene();
+        let bake_with = |preset| {
+            bake(&scene, &BakeOptions::from_preset(preset, Range::PAPER))
+                .unwrap()
+                .accessibility
+        };
+        let default = bake_with(Preset::default());
+        let paper = bake_with(Preset::Paper);
+        // Measured (2026-12-17): under the free-standing boxes the default gives 0.01-0.03,
+        // the paper 0.73-0.75; just outside (0-0.06) both about 0.5-0.58, 0.4-0.6 out 0.81-0.86.
+        // (The first box stands under the knot, which shades its ground too.)
+        for b in 1..BOXES.len() {
+            let under = ground_band_mean(&scene, &default, b, (-1.0, 0.0));
+            let foot = ground_band_mean(&scene, &default, b, (0.0, 0.12));
+            let out = ground_band_mean(&scene, &default, b, (0.4, 0.6));
+            assert!(
+                under < 0.1,
+                "default, box {b}: the ground under it is {under:.3}"
+            );
+            assert!(
+                foot < out - 0.1,
+                "default, box {b}: foot {foot:.3} not darker than farther out {out:.3}"
+            );
+            let paper_under = ground_band_mean(&scene, &paper, b, (-1.0, 0.0));
+            assert!(
+                paper_under > 0.5,
+                "paper, box {b}: the ground under it is {paper_under:.3}, not the open value \
+                 that makes the bright rim"
+            );
+        }
+    }
+}

@@ -146,12 +146,13 @@ pub enum Sampler {
     Hammersley,
     /// The Fibonacci (golden-ratio) lattice `(i/n, {i·φ⁻¹})` with a random rotation modulo 1
     /// per vertex (Cranley–Patterson), mapped to a spiral about the normal whose density is
-    /// `∝ √cos θ` instead of `cos θ` (more rays toward the horizon, where most occluders of a
-    /// surface point are), each ray weighted by `√cos θ` so the estimate `Σ w·open / Σ w` is
-    /// still the cosine-weighted accessibility. Measured on the 8 shared meshes at both
-    /// ranges (`obscura-eval` sampler sweep): 0.88–0.90x the RMSE of [`Sampler::Hammersley`] at
-    /// 64 and 128 rays, lower on every mesh and range; the uniform spiral (density 1, weight
-    /// `cos θ`) gave 0.97x, the same lattice with density `cos θ` 1.00x.
+    /// `∝ cos^⅓ θ` instead of `cos θ` (more rays toward the horizon, where most occluders of a
+    /// surface point are), each ray weighted by `cos^⅔ θ` so the estimate `Σ w·open / Σ w` is
+    /// still the cosine-weighted accessibility. Measured on the 8 shared meshes at both ranges
+    /// (AMD EPYC Zen 3): mean RMSE 0.90x that of [`Sampler::Hammersley`] at 64 rays, 0.87x at
+    /// 128; density `√cos θ` gave 0.90x at 64, the uniform spiral (density 1) 0.97x, the same
+    /// lattice with density `cos θ` 1.00x. It costs about 1.16x Hammersley's trace time at equal
+    /// rays (more grazing rays, which travel farther). The default preset's sampler.
     Spiral,
 }
 

@@ -273,8 +273,9 @@ mod tests {
         ] {
             let options = BakeOptions::default().with_method(method);
             let monitor = CancelEarly::default();
-            let r =
-                crate::testing::scenes::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
+            let r = crate::testing::scenes::on_threads(1, || {
+                bake_with_progress(&mesh, &options, &monitor)
+            });
             assert_eq!(r.unwrap_err(), BakeError::Cancelled, "{method}");
             // One thread: the first chunk reported and every later one was skipped.
             let reports = monitor.reports.load(Ordering::Relaxed);

@@ -149,6 +149,11 @@ impl Method {
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
+    /// What `obscura bake` does without method flags: rays, 128 per vertex from the spiral
+    /// sampler. Visibility-correct; measured against the 4096-ray reference on the 8 shared
+    /// meshes at `inf` and `L/12` (AMD EPYC Zen 3): RMSE at most 0.0081 (cow, `inf`), below
+    /// Embree's at 64 rays on every mesh and range (docs/accuracy.md).
+    Default,
     /// The paper's octree; at unlimited range Bunnell's back-face convention with 2 passes,
     /// which cuts its RMSE 2.4x; at a finite range exactly the paper.
     Fast,
@@ -163,7 +168,8 @@ pub enum Preset {
 
 impl Preset {
     /// Every preset.
-    pub const ALL: [Preset; 4] = [
+    pub const ALL: [Preset; 5] = [
+        Preset::Default,
         Preset::Fast,
         Preset::Paper,
         Preset::Balanced,
@@ -172,11 +178,32 @@ impl Preset {
 
     pub fn name(self) -> &'static str {
         match self {
+            Preset::Default => "default",
             Preset::Fast => "fast",
             Preset::Paper => "paper",
             Preset::Balanced => "balanced",
             Preset::Accurate => "accurate",
         }
+    }
+}
+
+impl Preset {
+    /// The preset of a bake that names none: with no method or `rays`, [`Preset::Default`];
+    /// with a disk method (`octree`, `brute`, `hierarchy`) or `point-based`, [`Preset::Fast`],
+    /// the default before it became ray-traced, so that `--method octree` alone gives the same
+    /// numbers as it always did.
+    pub fn implied_by(method: Option<Method>) -> Preset {
+        match method {
+            None | Some(Method::Rays) => Preset::Default,
+            Some(_) => Preset::Fast,
+        }
+    }
+}
+
+impl Default for Preset {
+    /// [`Preset::Default`].
+    fn default() -> Self {
+        Preset::Default
     }
 }
 
@@ -193,7 +220,9 @@ impl FromStr for Preset {
             .into_iter()
             .find(|p| p.name().eq_ignore_ascii_case(s))
             .ok_or_else(|| {
-                format!("unknown preset {s:?} (expected fast, paper, balanced or accurate)")
+                format!(
+                    "unknown preset {s:?} (expected default, fast, paper, balanced or accurate)"
+                )
             })
     }
 }
@@ -229,6 +258,10 @@ pub struct BakeOptions {
     pub kernel: Kernel,
 }
 
+/// The paper's field values, the base every preset starts from: the octree, `L/12`, leaf size
+/// 10, front faces, 1 pass (and 64 Hammersley rays should the method be changed to rays). Not
+/// what `obscura bake` does without flags: that is
+/// [`BakeOptions::from_preset`]`(`[`Preset::default()`]`, range)`.
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
@@ -265,24 +298,36 @@ impl Grouping {
 impl BakeOptions {
     /// The options of `preset` at `range` (see [`Preset`]); every other field at its default.
     pub fn from_preset(preset: Preset, range: Range) -> BakeOptions {
+        use crate::sampling::Sampler::{Hammersley, Spiral};
         let unlimited = range == Range::Infinite;
-        let (method, passes, emitter_side, rays) = match preset {
-            Preset::Paper => (Method::Octree, 1, EmitterSide::Front, 64),
-            Preset::Balanced => (Method::Rays, 1, EmitterSide::Front, 64),
+        let (method, passes, emitter_side, rays, sampler) = match preset {
+            Preset::Default => (Method::Rays, 1, EmitterSide::Front, 128, Spiral),
+            Preset::Paper => (Method::Octree, 1, EmitterSide::Front, 64, Hammersley),
+            Preset::Balanced => (Method::Rays, 1, EmitterSide::Front, 64, Hammersley),
             // The RMSE of 256 rays; point-based gets it in 0.23–0.69x the time at a finite
             // range, but is slower and a little less accurate at unlimited range.
-            Preset::Accurate if unlimited => (Method::Rays, 1, EmitterSide::Front, 256),
-            Preset::Accurate => (Method::PointBased, 1, EmitterSide::Front, 256),
+            Preset::Accurate if unlimited => (Method::Rays, 1, EmitterSide::Front, 256, Hammersley),
+            Preset::Accurate => (Method::PointBased, 1, EmitterSide::Front, 256, Hammersley),
             // The measured best disk settings for the range.
-            Preset::Fast if unlimited => (Method::Octree, 2, EmitterSide::Back, 64),
-            Preset::Fast => (Method::Octree, 1, EmitterSide::Front, 64),
+            Preset::Fast if unlimited => (Method::Octree, 2, EmitterSide::Back, 64, Hammersley),
+            Preset::Fast => (Method::Octree, 1, EmitterSide::Front, 64, Hammersley),
         };
         BakeOptions {
             range,
             passes,
             emitter_side,
             rays,
+            sampler,
             ..BakeOptions::default().with_method(method)
+        }
+    }
+
+    /// The options of a bake that names no preset (see [`Preset::implied_by`]).
+    pub fn for_method(method: Option<Method>, range: Range) -> BakeOptions {
+        let options = BakeOptions::from_preset(Preset::implied_by(method), range);
+        match method {
+            Some(m) => options.with_method(m),
+            None => options,
         }
     }
 

@@ -212,35 +212,9 @@ impl Portable {
     }
 }
 
-/// AVX2: 8 lanes per group.
+/// The lanes: AVX2, 8 per group; AVX-512F, 16 per group (tokens from [`crate::cpu`]).
 #[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy, Debug)]
-pub struct Avx2(());
-
-/// AVX-512F: 16 lanes per group.
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy, Debug)]
-pub struct Avx512(());
-
-#[cfg(target_arch = "x86_64")]
-impl Avx2 {
-    /// The AVX2 lanes, if this CPU has AVX2 and FMA.
-    pub fn detect() -> Option<Avx2> {
-        crate::cpu::Level::Avx2Fma
-            .is_available()
-            .then_some(Avx2(()))
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Avx512 {
-    /// The AVX-512 lanes, if this CPU has AVX-512F (and AVX2 and FMA).
-    pub fn detect() -> Option<Avx512> {
-        crate::cpu::Level::Avx512
-            .is_available()
-            .then_some(Avx512(()))
-    }
-}
+pub use crate::cpu::{Avx2, Avx512};
 
 /// The x86 forms, written once over a vector type by a macro: `$v` the vector, `$load`,
 /// `$set1`, `$add`, `$sub`, `$mul`, `$div`, `$min`, `$max`, `$blend` (by the sign of the

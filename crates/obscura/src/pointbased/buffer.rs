@@ -147,36 +147,10 @@ impl Lanes for Portable {
     }
 }
 
-/// AVX2: two 8-lane vectors per chunk, comparisons gathered with `movemask`.
+/// The lanes: AVX2, two 8-lane vectors per chunk; AVX-512F, one vector per chunk (tokens from
+/// [`crate::cpu`]).
 #[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy, Debug)]
-pub struct Avx2(());
-
-/// AVX-512F: one vector per chunk.
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy, Debug)]
-pub struct Avx512(());
-
-#[cfg(target_arch = "x86_64")]
-impl Avx2 {
-    /// The AVX2 lanes, if this CPU has AVX2 and FMA (the level the rest of obscura's AVX2
-    /// code needs).
-    pub fn detect() -> Option<Avx2> {
-        crate::cpu::Level::Avx2Fma
-            .is_available()
-            .then_some(Avx2(()))
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Avx512 {
-    /// The AVX-512 lanes, if this CPU has AVX-512F (and AVX2 and FMA).
-    pub fn detect() -> Option<Avx512> {
-        crate::cpu::Level::Avx512
-            .is_available()
-            .then_some(Avx512(()))
-    }
-}
+pub use crate::cpu::{Avx2, Avx512};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {

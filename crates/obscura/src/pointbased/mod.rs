@@ -48,7 +48,6 @@ use crate::progress::Progress;
 use crate::sampling::vertex_shift;
 use buffer::{MicroBuffer, Pattern, SAMPLES};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 use traverse::{Walk, OFFSET};
 use tree::Tree;
@@ -160,7 +159,7 @@ fn solve(
 
     let t = Instant::now();
     let total = receivers.len() as u64;
-    let done = AtomicU64::new(0);
+    let tally = crate::progress::Tally::new(progress, total);
     let mut values = vec![0.0f32; receivers.len()];
     let counts = values
         .par_chunks_mut(CHUNK)
@@ -190,8 +189,7 @@ fn solve(
                 *v = ((SAMPLES as f64 - buf.occlusion() as f64) / SAMPLES as f64).clamp(0.0, 1.0)
                     as f32;
             }
-            let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
-            progress.progress(d, total);
+            tally.tick(out.len());
             counts
         })
         .reduce(WalkCounts::default, |mut a, b| {

@@ -35,7 +35,6 @@ use crate::element::Elements;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 use trace::Tracer;
 
@@ -182,7 +181,7 @@ fn trace_receivers(
 
     let t = Instant::now();
     let total = receivers.len() as u64;
-    let done = AtomicU64::new(0);
+    let tally = crate::progress::Tally::new(progress, total);
     let mut values = vec![0.0f32; receivers.len()];
     let (rays_traced, skipped, packets) = values
         .par_chunks_mut(CHUNK)
@@ -212,8 +211,7 @@ fn trace_receivers(
                 rays += r.rays_traced as u64;
                 skipped += r.proved_open as u64;
             }
-            let d = done.fetch_add(out.len() as u64, Ordering::Relaxed) + out.len() as u64;
-            progress.progress(d, total);
+            tally.tick(out.len());
             (rays, skipped, counts)
         })
         .reduce(
@@ -522,6 +520,7 @@ mod tests {
 
     #[test]
     fn progress_reaches_the_total() {
+        use std::sync::atomic::{AtomicU64, Ordering};
         let mesh = plane(10, 0.0);
         let last = AtomicU64::new(0);
         let (_, _) = bake_rays(&mesh, &RayOptions::default(), &|done, total| {

@@ -11,7 +11,6 @@ use crate::octree::traverse::{Culling, TraversalStats};
 use crate::octree::Octree;
 use crate::progress::Progress;
 use std::borrow::Cow;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// The accessibility of every element as a receiver, scattered to input-vertex order (NaN where
@@ -28,15 +27,8 @@ pub fn solve(
     let t = Instant::now();
     let groups = prepared.element_groups();
     let total = set.len() as u64 * options.passes as u64;
-    let done = AtomicU64::new(0);
-    // Reports `n` more receivers done (none: only asks) and says whether to go on.
-    let tick = |n: usize| {
-        if n > 0 {
-            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
-            progress.progress(d, total);
-        }
-        !progress.cancelled()
-    };
+    let tally = crate::progress::Tally::new(progress, total);
+    let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
     let history = prepared.element_passes(options.passes, &groups, &mut stats.traversal, &tick);
     let access = combine(&history, options);
@@ -61,15 +53,8 @@ pub fn solve_receivers(
     let mut stats = prepared.stats;
     let total =
         (prepared.set().len() as u64) * (options.passes as u64 - 1) + receivers.len() as u64;
-    let done = AtomicU64::new(0);
-    // Reports `n` more receivers done (none: only asks) and says whether to go on.
-    let tick = |n: usize| {
-        if n > 0 {
-            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
-            progress.progress(d, total);
-        }
-        !progress.cancelled()
-    };
+    let tally = crate::progress::Tally::new(progress, total);
+    let tick = |n: usize| tally.tick(n);
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
     let groups = prepared.element_groups();
     let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
