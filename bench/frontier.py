@@ -40,13 +40,20 @@ STYLE = {
 
 
 def curves(result):
-    """{family: [(seconds, rmse, label)]} of one mesh and range, each sorted by seconds."""
+    """{family: [(seconds, rmse, label)]} of one mesh and range, each in the order of its
+    parameter (ray count or splat angle), so that a line joins neighbouring settings."""
     out = {"embree": [(j["min_seconds"], j["rmse"], k) for k, j in result["embree"].items()]}
     for name, j in result["obscura"].items():
         fam, label = family(name)
         out.setdefault(fam, []).append((j["min_seconds"], j["rmse"], label or fam))
+    def order(point):
+        try:
+            return float(point[2])
+        except ValueError:
+            return point[0]
+
     for v in out.values():
-        v.sort()
+        v.sort(key=order)
     return out
 
 
