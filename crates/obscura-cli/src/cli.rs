@@ -136,7 +136,7 @@ pub struct BakeArgs {
     /// vertex: ~8x lower RMSE than the disk methods), `accurate` (the RMSE of 256 rays:
     /// point-based at a finite range, where it is faster, rays 256 at `inf`). Explicit
     /// --method, --passes, --emitter-side and --rays override it.
-    #[arg(long, default_value = "fast", value_enum, hide_possible_values = true)]
+    #[arg(long, default_value_t = Preset::default(), value_enum, hide_possible_values = true)]
     pub preset: Preset,
 
     /// Occlusion range: emitters farther than this do not occlude. `inf` (no cutoff), `L/12` or

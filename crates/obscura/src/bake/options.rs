@@ -145,12 +145,16 @@ impl Method {
 
 /// Settings chosen by measurement against the ray-traced reference (the README's accuracy
 /// table), so that users pick a goal rather than a dozen knobs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+///
+/// `Preset::default()` is the preset a front end uses when the user names none (the CLI's
+/// `--preset` default, the Python package's `preset=None`): every front end takes it from here.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
     /// The paper's octree; at unlimited range Bunnell's back-face convention with 2 passes,
     /// which cuts its RMSE 2.4x; at a finite range exactly the paper.
+    #[default]
     Fast,
     /// The paper everywhere: the octree, front faces, 1 pass.
     Paper,
@@ -372,6 +376,15 @@ mod tests {
                 assert!(r.accessibility.iter().all(|a| (0.0..=1.0).contains(a)));
             }
         }
+    }
+
+    #[test]
+    fn the_default_preset_is_one_of_all_and_bakes_at_the_default_range() {
+        let p = Preset::default();
+        assert!(Preset::ALL.contains(&p));
+        let o = BakeOptions::from_preset(p, BakeOptions::default().range);
+        o.validate().unwrap();
+        assert_eq!(o.range, Range::PAPER);
     }
 
     #[test]

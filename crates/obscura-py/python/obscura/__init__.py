@@ -1,0 +1,307 @@
+"""obscura: ambient occlusion baking for triangle meshes, numpy in, numpy out.
+
+Accessibility per vertex in [0, 1] (1 = fully open, 0 = fully occluded), computed by the
+obscura Rust library exactly as ``obscura bake`` computes it: the same defaults, and values
+bit-identical to the CLI's ``--raw`` output for the same options.
+
+    >>> import numpy as np, obscura
+    >>> v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    >>> f = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    >>> obscura.bake(v, f)                      # a lone square: fully open
+    array([1., 1., 1., 1.], dtype=float32)
+
+Functions: :func:`bake`, :func:`bake_file`, :func:`load`, :func:`bake_texture`,
+:func:`compare`. Errors: ``ValueError`` for bad arguments (shapes, dtypes, indices, options),
+``OSError`` for files that cannot be read, :class:`MeshError` (a ``ValueError``) for malformed
+files, ``KeyboardInterrupt`` when Ctrl-C stops a bake.
+"""
+
+from __future__ import annotations
+
+import json as _json
+import os as _os
+import warnings as _warnings
+
+import numpy as _np
+
+from obscura import _obscura
+from obscura._obscura import MeshError, __version__
+
+__all__ = [
+    "bake",
+    "bake_file",
+    "bake_texture",
+    "compare",
+    "load",
+    "MeshError",
+    "DEFAULTS",
+    "__version__",
+]
+
+#: The library's defaults (what ``None`` means): preset, range, and the preset's method, rays
+#: and passes at that range; the texture margin; the preset names.
+DEFAULTS: dict = dict(_obscura.defaults())
+
+_OPTIONS_DOC = """
+    preset : str, optional
+        Settings chosen by measurement against the ray-traced reference: ``"fast"``,
+        ``"paper"``, ``"balanced"`` (rays, 64 per vertex) or ``"accurate"``. Default (None):
+        the library's default preset, ``obscura.DEFAULTS["preset"]`` (as ``obscura bake``
+        without ``--preset``). Explicit ``method``, ``rays`` and ``passes`` override it.
+    method : str, optional
+        ``"octree"``, ``"brute"``, ``"hierarchy"``, ``"rays"`` or ``"point-based"``.
+        Default: the preset's.
+    range : str or float, optional
+        Occlusion range: emitters farther than this do not occlude. ``"inf"`` (no cutoff),
+        ``"L/12"`` or ``"0.0833L"`` (a fraction of L, the bounding-box diagonal of all
+        vertices), or a distance in mesh units (a float; ``math.inf`` for none).
+        Default (None): ``obscura.DEFAULTS["range"]`` (L/12), as ``obscura bake``.
+    rays : int, optional
+        Rays only: cosine-weighted rays per vertex, 1..65536. Default: the preset's (64, or
+        256 with ``"accurate"`` at ``range="inf"``).
+    passes : int, optional
+        Disk methods: Bunnell's multi-pass correction, 1..16. Default: the preset's.
+    threads : int, optional
+        Worker threads, 1..1024. Default: all cores. Results are bit-identical for any value.
+    flip_normals : bool
+        Reverse every face's winding before baking (for meshes whose normals point inwards).
+    orientation : str, optional
+        Inside-out meshes: ``"warn"`` (default: a ``UserWarning``), ``"auto"`` (flip a
+        closed mesh with negative volume) or ``"keep"``.
+    progress : callable, optional
+        ``progress(done, total)``, in units of receiver evaluations, called from the calling
+        thread at most ten times a second while the bake runs (the GIL is released). An
+        exception it raises stops the bake and is re-raised.
+"""
+
+
+def _options(preset, method, range, rays, passes, threads, flip_normals, orientation):
+    """The option dict the extension module takes (every key present)."""
+    return {
+        "preset": preset,
+        "method": method,
+        "range": range,
+        "rays": rays,
+        "passes": passes,
+        "threads": threads,
+        "flip_normals": bool(flip_normals),
+        "orientation": orientation,
+    }
+
+
+def _array(x, name):
+    """``x`` as a numpy array: ndarrays (and subclasses such as trimesh's TrackedArray) as
+    they are, anything else (lists, Open3D's Vector3dVector) through ``numpy.asarray``."""
+    if isinstance(x, _np.ndarray):
+        return x
+    try:
+        return _np.asarray(x)
+    except Exception as e:  # e.g. ragged lists
+        raise ValueError(f"{name} cannot be read as an array: {e}") from e
+
+
+def _mesh_arrays(vertices, faces):
+    """(vertices, faces) from two arrays, or from one mesh object: anything with
+    ``.vertices`` and ``.faces`` (trimesh.Trimesh) or ``.vertices`` and ``.triangles``
+    (open3d.geometry.TriangleMesh)."""
+    if faces is None:
+        mesh = vertices
+        if hasattr(mesh, "vertices") and hasattr(mesh, "faces"):
+            vertices, faces = mesh.vertices, mesh.faces
+        elif hasattr(mesh, "vertices") and hasattr(mesh, "triangles"):
+            vertices, faces = mesh.vertices, mesh.triangles
+        else:
+            raise ValueError(
+                "bake(vertices, faces) needs faces, or a mesh object with .vertices and .faces "
+                "(trimesh) or .vertices and .triangles (Open3D)"
+            )
+    return _array(vertices, "vertices"), _array(faces, "faces")
+
+
+def _finish(baked, return_report):
+    values, report, warnings = baked
+    for w in warnings:
+        _warnings.warn(w, UserWarning, stacklevel=3)
+    if return_report:
+        return values, _json.loads(report)
+    return values
+
+
+def bake(
+    vertices,
+    faces=None,
+    *,
+    preset=None,
+    method=None,
+    range=None,
+    rays=None,
+    passes=None,
+    threads=None,
+    flip_normals=False,
+    orientation=None,
+    progress=None,
+    return_report=False,
+):
+    return _finish(
+        _obscura.bake_arrays(
+            *_mesh_arrays(vertices, faces),
+            _options(preset, method, range, rays, passes, threads, flip_normals, orientation),
+            progress,
+            return_report,
+        ),
+        return_report,
+    )
+
+
+bake.__doc__ = (
+    """Bakes ambient occlusion per vertex: ``obscura bake`` for arrays.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float32 or float64 array, or a mesh object
+        Vertex positions (mesh units), C or Fortran order, read in place. Or, with
+        ``faces`` omitted, a trimesh.Trimesh (``.vertices``/``.faces``) or an
+        open3d.geometry.TriangleMesh (``.vertices``/``.triangles``).
+    faces : (m, 3) integer array (any integer dtype)
+        Triangles as vertex indices, in their winding (counter-clockwise seen from outside).
+        (m, k) with k > 3 are polygons, fan-triangulated from their first vertex. Triangles
+        with a repeated index are dropped (a UserWarning says how many).
+"""
+    + _OPTIONS_DOC
+    + """    return_report : bool
+        Also return the report: the dict ``obscura bake --report`` writes (counts,
+        options, timings in seconds).
+
+    Returns
+    -------
+    numpy.ndarray
+        float32, shape (n,): accessibility per input vertex in input order; NaN for a vertex
+        used by no triangle (or whose summed normal is zero). ``(values, report)`` with
+        ``return_report=True``.
+
+    Raises
+    ------
+    ValueError
+        Wrong shapes or dtypes, out-of-range indices, NaN or infinite coordinates, no usable
+        triangle, or a bad option.
+    KeyboardInterrupt
+        Ctrl-C during the bake (it stops within a fraction of a second).
+    """
+)
+
+
+def bake_file(path, **options):
+    """Loads a mesh file (.obj, .ply, .stl, .gltf, .glb) and bakes it: ``obscura bake PATH``.
+
+    Takes the keyword options of :func:`bake` (``preset``, ``method``, ``range``, ``rays``,
+    ``passes``, ``threads``, ``flip_normals``, ``orientation``, ``progress``,
+    ``return_report``). Returns float32 values, one per vertex of the file as the CLI counts
+    them (STL: per unique position). Raises ``OSError`` when the file cannot be read,
+    :class:`MeshError` when it is malformed, ``ValueError`` for bad options.
+    """
+    return_report = options.pop("return_report", False)
+    progress = options.pop("progress", None)
+    known = {"preset", "method", "range", "rays", "passes", "threads", "flip_normals",
+             "orientation"}
+    unknown = set(options) - known
+    if unknown:
+        raise TypeError(f"bake_file() got unexpected keyword arguments: {sorted(unknown)}")
+    kw = {k: options.get(k) for k in known}
+    kw["flip_normals"] = options.get("flip_normals", False)
+    return _finish(
+        _obscura.bake_path(_os.fspath(path), _options(**kw), progress, return_report),
+        return_report,
+    )
+
+
+def load(path):
+    """Reads a mesh file through obscura's loaders (.obj, .ply, .stl, .gltf, .glb).
+
+    Returns ``(vertices, faces)``: (n, 3) float64 positions in file order (STL: unique
+    positions; glTF: every primitive instance of the default scene, transforms applied) and
+    (m, 3) uint32 triangles (polygons fan-triangulated, degenerate triangles dropped), so that
+    ``bake(*load(path))`` equals ``bake_file(path)``. Raises ``OSError`` when the file cannot
+    be read, :class:`MeshError` when it is malformed.
+    """
+    return _obscura.load(_os.fspath(path))
+
+
+def bake_texture(
+    vertices,
+    faces,
+    uvs,
+    face_uvs,
+    size,
+    *,
+    dilate=None,
+    preset=None,
+    method=None,
+    range=None,
+    rays=None,
+    passes=None,
+    threads=None,
+    flip_normals=False,
+    orientation=None,
+    progress=None,
+):
+    return _obscura.bake_texture_arrays(
+        *_mesh_arrays(vertices, faces),
+        _array(uvs, "uvs"),
+        _array(face_uvs, "face_uvs"),
+        int(size),
+        dilate,
+        _options(preset, method, range, rays, passes, threads, flip_normals, orientation),
+        progress,
+    )
+
+
+bake_texture.__doc__ = (
+    """Bakes ambient occlusion into a size × size texture (lightmap) over a UV layout:
+    ``obscura bake --texture SIZE`` for arrays.
+
+    Parameters
+    ----------
+    vertices, faces
+        As for :func:`bake`.
+    uvs : (k, 2) float32 or float64 array
+        Texture coordinates in OBJ's, Blender's and trimesh's convention: (0, 0) the
+        bottom-left corner of the image, v upwards.
+    face_uvs : integer array of the shape of ``faces``
+        ``face_uvs[f, c]`` is the row of ``uvs`` for corner c of face f (UVs per face corner,
+        so seams are allowed). For per-vertex UVs (trimesh's ``visual.uv``) pass ``faces``.
+    size : int
+        Texture side in texels, 1..16384.
+    dilate : int, optional
+        Texels to grow the values past the UV islands' borders (a bake margin). Default:
+        ``obscura.DEFAULTS["dilate"]`` (16).
+"""
+    + _OPTIONS_DOC
+    + """
+    Returns
+    -------
+    numpy.ndarray
+        float32, shape (size, size), ``image[row, column]`` with row 0 the top of the image
+        (v = 1), as PNG, PIL and matplotlib's ``imshow`` lay images out; texels no triangle
+        covers (beyond the margin) are 1.0. Flip the rows (``image[::-1]``) for Blender's
+        ``Image.pixels``, which start at the bottom row.
+    """
+)
+
+
+def compare(truth, candidate):
+    """Error metrics of ``candidate`` against ``truth``: ``obscura compare --json``.
+
+    Each argument is a 1-D float array (one value per vertex) or a path to a raw ``.f32``
+    file or to one of obscura's ``.ply``/``.obj``/``.glb`` outputs. Vertices NaN in either
+    are left out of the metrics and counted. Returns a dict: ``count``, ``compared``,
+    ``nan_truth_only``, ``nan_candidate_only``, ``nan_both``, ``rmse``, ``mae``,
+    ``mean_signed_error`` (positive: the candidate is too open), ``max_abs_error``,
+    ``p99_abs_error``, ``pearson``.
+    """
+
+    def arg(x, name):
+        if isinstance(x, (str, _os.PathLike)):
+            return _os.fspath(x)
+        return _array(x, name)
+
+    return _json.loads(_obscura.compare_values(arg(truth, "truth"), arg(candidate, "candidate")))

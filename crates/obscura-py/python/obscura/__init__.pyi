@@ -1,0 +1,86 @@
+"""Type stubs of the obscura package (see its docstrings for units and defaults)."""
+
+from os import PathLike
+from typing import Any, Callable, Literal, Optional, Protocol, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+DEFAULTS: dict
+
+class MeshError(ValueError):
+    """A mesh file that was read but is malformed; the message names the file."""
+
+class _TrimeshLike(Protocol):
+    vertices: Any
+    faces: Any
+
+class _Open3DLike(Protocol):
+    vertices: Any
+    triangles: Any
+
+_Path = Union[str, PathLike]
+_Vertices = npt.ArrayLike
+_Faces = npt.ArrayLike
+_Progress = Callable[[int, int], Any]
+_Preset = Literal["fast", "paper", "balanced", "accurate"]
+_Method = Literal["octree", "brute", "hierarchy", "rays", "point-based"]
+_Orientation = Literal["warn", "auto", "keep"]
+_Values = npt.NDArray[np.float32]
+
+@overload
+def bake(
+    vertices: Union[_Vertices, _TrimeshLike, _Open3DLike],
+    faces: Optional[_Faces] = None,
+    *,
+    preset: Optional[_Preset] = None,
+    method: Optional[_Method] = None,
+    range: Union[str, float, None] = None,
+    rays: Optional[int] = None,
+    passes: Optional[int] = None,
+    threads: Optional[int] = None,
+    flip_normals: bool = False,
+    orientation: Optional[_Orientation] = None,
+    progress: Optional[_Progress] = None,
+    return_report: Literal[False] = False,
+) -> _Values: ...
+@overload
+def bake(
+    vertices: Union[_Vertices, _TrimeshLike, _Open3DLike],
+    faces: Optional[_Faces] = None,
+    *,
+    preset: Optional[_Preset] = None,
+    method: Optional[_Method] = None,
+    range: Union[str, float, None] = None,
+    rays: Optional[int] = None,
+    passes: Optional[int] = None,
+    threads: Optional[int] = None,
+    flip_normals: bool = False,
+    orientation: Optional[_Orientation] = None,
+    progress: Optional[_Progress] = None,
+    return_report: Literal[True],
+) -> Tuple[_Values, dict]: ...
+def bake_file(path: _Path, **options: Any) -> Union[_Values, Tuple[_Values, dict]]: ...
+def load(path: _Path) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.uint32]]: ...
+def bake_texture(
+    vertices: Union[_Vertices, _TrimeshLike, _Open3DLike],
+    faces: Optional[_Faces],
+    uvs: npt.ArrayLike,
+    face_uvs: npt.ArrayLike,
+    size: int,
+    *,
+    dilate: Optional[int] = None,
+    preset: Optional[_Preset] = None,
+    method: Optional[_Method] = None,
+    range: Union[str, float, None] = None,
+    rays: Optional[int] = None,
+    passes: Optional[int] = None,
+    threads: Optional[int] = None,
+    flip_normals: bool = False,
+    orientation: Optional[_Orientation] = None,
+    progress: Optional[_Progress] = None,
+) -> npt.NDArray[np.float32]: ...
+def compare(
+    truth: Union[npt.ArrayLike, _Path], candidate: Union[npt.ArrayLike, _Path]
+) -> dict: ...
