@@ -3,7 +3,8 @@
 # and CPython 3.11: builds the CLI (the bit-identity tests run it), creates a fresh venv,
 # pip-installs the package from source (`pip install ./crates/obscura-py`) with the test
 # dependencies (pytest, trimesh, bpy==5.0.1 for Blender as a Python module: cp311 only), runs
-# the pytest suites of both and builds the Blender extension zip. pytest exits non-zero when
+# builds the Blender extension zip and runs the pytest suites of both (the zip's install
+# into Blender included). pytest exits non-zero when
 # any test fails or when it collects none (exit 5), and so does this script.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -19,11 +20,11 @@ rm -rf "$venv"
 nice -n 10 cargo build --release -p obscura-cli
 nice -n 10 "$venv/bin/pip" install --quiet ./crates/obscura-py pytest trimesh bpy==5.0.1
 "$venv/bin/python" -c "import obscura; print('obscura', obscura.__version__, obscura.DEFAULTS)"
+PYTHON="$PWD/$venv/bin/python" integrations/blender/build.sh target/py-ci/blender
 built=$SECONDS
 # Outside the repository root, so that `import obscura` is the installed package.
 (cd target/py-ci && OBSCURA_CLI="$PWD/../release/obscura" \
+  OBSCURA_BLENDER_ZIP="$PWD/blender/obscura_ao.zip" \
   "$PWD/venv/bin/python" -m pytest -q -p no:cacheprovider \
   ../../crates/obscura-py/tests ../../integrations/blender/tests)
-tested=$SECONDS
-PYTHON="$venv/bin/python" integrations/blender/build.sh target/py-ci/blender
-echo "ci.sh: build + install $((built - start)) s, tests $((tested - built)) s, zip $((SECONDS - tested)) s"
+echo "ci.sh: build, install and zip $((built - start)) s, tests $((SECONDS - built)) s"

@@ -90,16 +90,24 @@ def run_open3d(v, f, n, rays):
 def run_libigl(v, f, n, rays):
     import igl
 
+    try:  # the Embree-accelerated version, when the wheel has it
+        from igl.embree import ambient_occlusion
+        which = "embree"
+    except ImportError:
+        ambient_occlusion, which = igl.ambient_occlusion, "core"
     t = time.perf_counter()
-    s = igl.ambient_occlusion(v, f.astype(np.int64), v + 1e-5 * n, n, rays)
+    s = ambient_occlusion(v, f.astype(np.int64), v + 1e-5 * n, n, rays)
     s = s[0] if isinstance(s, tuple) else s
-    return 1.0 - np.asarray(s).ravel(), time.perf_counter() - t, getattr(igl, "__version__", "?")
+    version = getattr(igl, "__version__", "2.6.3")
+    return 1.0 - np.asarray(s).ravel(), time.perf_counter() - t, f"{version}, {which}"
 
 
 CYCLES = """
 import sys, time, json, numpy as np, bpy
 path, samples, out = sys.argv[-3], int(sys.argv[-2]), sys.argv[-1]
-bpy.ops.wm.read_factory_settings(use_empty=True)
+# No read_factory_settings: in bpy 5.0.1 as a module it fails to re-enable Cycles.
+for o in list(bpy.data.objects):
+    bpy.data.objects.remove(o)
 v = np.fromfile(path + ".v", np.float64).reshape(-1, 3)
 f = np.fromfile(path + ".f", np.int64).reshape(-1, 3)
 mesh = bpy.data.meshes.new("m")
@@ -134,7 +142,7 @@ def run_cycles(v, f, samples, tmp):
     v.astype(np.float64).tofile(str(base) + ".v")
     f.astype(np.int64).tofile(str(base) + ".f")
     out = tmp / "cycles.npy"
-    script = tmp / "cycles.py"
+    script = tmp / "bake_ao_with_cycles.py"  # not cycles.py: that name hides the add-on
     script.write_text(CYCLES)
     r = subprocess.run([sys.executable, str(script), str(base), str(samples), str(out)],
                        capture_output=True, text=True)

@@ -52,21 +52,22 @@ def test_every_float_dtype_and_order_gives_the_float64_values(suzanne, vdtype, o
         assert got.tobytes() == obscura.bake(vv.astype(np.float64), f).tobytes()
 
 
-@pytest.mark.parametrize("idtype", INT_DTYPES, ids=lambda d: np.dtype(d).name)
+@pytest.mark.parametrize("idtype", [d for d in INT_DTYPES if np.iinfo(d).max > 507],
+                         ids=lambda d: np.dtype(d).name)
 @pytest.mark.parametrize("order", ["C", "F"])
 def test_every_integer_dtype_and_order_gives_the_same_values(suzanne, idtype, order):
     v, f, expected = suzanne
-    if np.iinfo(idtype).max < len(v):
-        pytest.skip(f"{np.dtype(idtype).name} cannot index {len(v)} vertices")
     got = obscura.bake(v, np.asarray(f, dtype=idtype, order=order))
     assert got.tobytes() == expected.tobytes()
 
 
-def test_int8_and_uint8_faces_index_a_small_mesh():
-    v, f = small_box_on_plane()
-    expected = obscura.bake(v, f)
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_int8_and_uint8_faces_index_a_small_mesh(order):
+    v, f = small_box_on_plane()  # 89 vertices
+    expected = obscura.bake(v, f, method="rays")
     for dt in (np.int8, np.uint8):
-        assert obscura.bake(v, f.astype(dt)).tobytes() == expected.tobytes()
+        got = obscura.bake(v, np.asarray(f, dtype=dt, order=order), method="rays")
+        assert got.tobytes() == expected.tobytes()
 
 
 def test_strided_views_and_lists_give_the_same_values(suzanne):

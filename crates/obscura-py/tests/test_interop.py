@@ -27,7 +27,8 @@ def test_trimesh_primitives_bake_open_outside():
     inverted.invert()
     with pytest.warns(UserWarning, match="inside-out"):
         obscura.bake(inverted)
-    flipped = obscura.bake(inverted, orientation="auto")
+    with pytest.warns(UserWarning, match="flipped its normals"):
+        flipped = obscura.bake(inverted, orientation="auto")
     assert flipped.tobytes() == obscura.bake(box).tobytes()
 
 

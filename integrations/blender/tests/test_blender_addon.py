@@ -130,3 +130,37 @@ def test_the_image_over_the_active_uv_map_is_bake_texture(scene):
     v, f, loops, uv = obscura_ao.world_triangles(cube, bpy.context.evaluated_depsgraph_get())
     expected = obscura.bake_texture(v, f, uv, loops, 32)
     assert np.array_equal(gray, expected)
+
+
+INSTALL_SCRIPT = """
+import sys, bpy, addon_utils
+r = bpy.ops.extensions.package_install_files(filepath=sys.argv[-1], repo="user_default",
+                                             enable_on_install=True)
+assert r == {"FINISHED"}, r
+assert "bl_ext.user_default.obscura_ao" in {m.__name__ for m in addon_utils.modules()}
+bpy.ops.mesh.primitive_cube_add()
+bpy.context.active_object.select_set(True)
+assert bpy.ops.object.obscura_bake_ao() == {"FINISHED"}
+assert "AO" in bpy.context.active_object.data.color_attributes
+print("ok")
+"""
+
+
+def test_the_extension_zip_installs_its_bundled_wheel_and_bakes(tmp_path):
+    """The zip of build.sh (OBSCURA_BLENDER_ZIP, set by ci.sh) installs through Blender's
+    extension system, which installs the bundled wheel; the operator then runs."""
+    import os
+    import subprocess
+
+    zip_path = os.environ.get("OBSCURA_BLENDER_ZIP")
+    if not zip_path or not os.path.isfile(zip_path):
+        pytest.fail("OBSCURA_BLENDER_ZIP must name the zip of integrations/blender/build.sh")
+    script = tmp_path / "install.py"
+    script.write_text(INSTALL_SCRIPT)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "blender"))
+    r = subprocess.run([sys.executable, str(script), zip_path], env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stdout + r.stderr
+    site = list((tmp_path / "blender" / "extensions").glob(
+        ".local/lib/python3.*/site-packages/obscura/_obscura*.so"))
+    assert site, "Blender did not install the bundled wheel"
