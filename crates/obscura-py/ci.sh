@@ -2,10 +2,10 @@
 # CI for the Python package and the Blender add-on, on a fresh machine with a Rust toolchain
 # and CPython 3.11: builds the CLI (the bit-identity tests run it), creates a fresh venv,
 # pip-installs the package from source (`pip install ./crates/obscura-py`) with the test
-# dependencies (pytest, trimesh, bpy==5.0.1 for Blender as a Python module: cp311 only), runs
-# builds the Blender extension zip and runs the pytest suites of both (the zip's install
-# into Blender included). pytest exits non-zero when
-# any test fails or when it collects none (exit 5), and so does this script.
+# dependencies (pytest, trimesh, bpy==5.0.1 for Blender as a Python module: cp311 only),
+# builds the Blender extension zip and runs the pytest suites of both (the zip's install into
+# Blender included). pytest exits non-zero when any test fails or when it collects none
+# (exit 5), and so does this script.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 py="${OBSCURA_PYTHON:-python3.11}"

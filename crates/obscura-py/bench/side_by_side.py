@@ -104,7 +104,7 @@ def run_libigl(v, f, n, rays):
 
 CYCLES = """
 import sys, time, json, numpy as np, bpy
-path, samples, out = sys.argv[-3], int(sys.argv[-2]), sys.argv[-1]
+path, samples, adaptive, out = sys.argv[-4], int(sys.argv[-3]), sys.argv[-2] == "1", sys.argv[-1]
 # No read_factory_settings: in bpy 5.0.1 as a module it fails to re-enable Cycles.
 for o in list(bpy.data.objects):
     bpy.data.objects.remove(o)
@@ -125,6 +125,7 @@ scene = bpy.context.scene
 scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"
 scene.cycles.samples = samples
+scene.cycles.use_adaptive_sampling = adaptive  # Blender's default is on (noise threshold 0.01)
 scene.world = bpy.data.worlds.new("w")
 scene.world.light_settings.distance = 1e6
 t = time.perf_counter()
@@ -137,14 +138,15 @@ print(json.dumps({"seconds": seconds, "vertices": len(mesh.vertices)}))
 """
 
 
-def run_cycles(v, f, samples, tmp):
+def run_cycles(v, f, samples, adaptive, tmp):
     base = tmp / "mesh"
     v.astype(np.float64).tofile(str(base) + ".v")
     f.astype(np.int64).tofile(str(base) + ".f")
     out = tmp / "cycles.npy"
     script = tmp / "bake_ao_with_cycles.py"  # not cycles.py: that name hides the add-on
     script.write_text(CYCLES)
-    r = subprocess.run([sys.executable, str(script), str(base), str(samples), str(out)],
+    r = subprocess.run([sys.executable, str(script), str(base), str(samples),
+                        "1" if adaptive else "0", str(out)],
                        capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(r.stderr[-2000:])
@@ -160,7 +162,9 @@ def main():
     ap.add_argument("--meshes", default="suzanne,spot,stanford-bunny")
     ap.add_argument("--rays", type=int, default=64)
     ap.add_argument("--out", default=None)
-    ap.add_argument("--skip", default="", help="comma-separated: trimesh,open3d,libigl,cycles")
+    ap.add_argument("--skip", default="", help="comma-separated: obscura,trimesh,open3d,libigl,cycles")
+    ap.add_argument("--cycles-adaptive", default="on", choices=["on", "off", "both"],
+                    help="Cycles' adaptive sampling (Blender's default: on)")
     args = ap.parse_args()
     skip = set(filter(None, args.skip.split(",")))
     import tempfile
@@ -179,17 +183,20 @@ def main():
                             "rmse": round(rmse(reference, np.asarray(values, float)), 4)})
             print(json.dumps(results[-1]), flush=True)
 
-        for preset in ("fast", "balanced", "accurate"):
+        for preset in () if "obscura" in skip else ("fast", "balanced", "accurate"):
             t = time.perf_counter()
             values = obscura.bake(v, f, preset=preset, range="inf")
             add("obscura", f"preset={preset}", values, time.perf_counter() - t)
-        t = time.perf_counter()
-        r = subprocess.run([str(ROOT / "target" / "release" / "obscura"), "bake", str(path),
-                            "--range", "inf", "--preset", "balanced", "-q",
-                            "--raw", "/dev/null"])
-        assert r.returncode == 0
-        add("obscura CLI", "--preset balanced (incl. process start, load)",
-            obscura.bake(v, f, preset="balanced", range="inf"), time.perf_counter() - t)
+        if "obscura" not in skip:
+            raw = pathlib.Path(tempfile.mkdtemp()) / "ao.f32"
+            t = time.perf_counter()
+            r = subprocess.run([str(ROOT / "target" / "release" / "obscura"), "bake", str(path),
+                                "--range", "inf", "--preset", "balanced", "-q", "--raw",
+                                str(raw)])
+            seconds = time.perf_counter() - t
+            assert r.returncode == 0
+            add("obscura CLI", "--preset balanced (process, load, write)",
+                np.fromfile(raw, "<f4"), seconds)
         for tool, fn in (("trimesh", run_trimesh), ("open3d", run_open3d),
                          ("libigl", run_libigl)):
             if tool in skip:
@@ -200,11 +207,13 @@ def main():
             except Exception as e:  # a competitor that does not install or run is said so
                 print(f"{tool}: {type(e).__name__}: {e}", file=sys.stderr)
         if "cycles" not in skip:
-            for samples in (64, 256):
+            modes = {"on": [True], "off": [False], "both": [True, False]}[args.cycles_adaptive]
+            for samples, adaptive in [(s, a) for a in modes for s in (64, 256)]:
                 with tempfile.TemporaryDirectory() as tmp:
                     try:
-                        values, seconds = run_cycles(v, f, samples, pathlib.Path(tmp))
-                        add("Blender Cycles bake AO (bpy 5.0.1)", f"{samples} samples",
+                        values, seconds = run_cycles(v, f, samples, adaptive, pathlib.Path(tmp))
+                        add("Blender Cycles bake AO (bpy 5.0.1)",
+                            f"{samples} samples, adaptive {'on' if adaptive else 'off'}",
                             values, seconds)
                     except Exception as e:
                         print(f"cycles: {type(e).__name__}: {e}", file=sys.stderr)

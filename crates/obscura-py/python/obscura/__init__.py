@@ -44,10 +44,10 @@ DEFAULTS: dict = dict(_obscura.defaults())
 
 _OPTIONS_DOC = """
     preset : str, optional
-        Settings chosen by measurement against the ray-traced reference: ``"fast"``,
-        ``"paper"``, ``"balanced"`` (rays, 64 per vertex) or ``"accurate"``. Default (None):
-        the library's default preset, ``obscura.DEFAULTS["preset"]`` (as ``obscura bake``
-        without ``--preset``). Explicit ``method``, ``rays`` and ``passes`` override it.
+        Settings chosen by measurement against the ray-traced reference (the README's
+        accuracy table), one of: {presets}. Default (None): the library's default preset,
+        ``obscura.DEFAULTS["preset"]`` (now {preset!r}), as ``obscura bake`` without
+        ``--preset``. Explicit ``method``, ``rays`` and ``passes`` override it.
     method : str, optional
         ``"octree"``, ``"brute"``, ``"hierarchy"``, ``"rays"`` or ``"point-based"``.
         Default: the preset's.
@@ -55,10 +55,9 @@ _OPTIONS_DOC = """
         Occlusion range: emitters farther than this do not occlude. ``"inf"`` (no cutoff),
         ``"L/12"`` or ``"0.0833L"`` (a fraction of L, the bounding-box diagonal of all
         vertices), or a distance in mesh units (a float; ``math.inf`` for none).
-        Default (None): ``obscura.DEFAULTS["range"]`` (L/12), as ``obscura bake``.
+        Default (None): ``obscura.DEFAULTS["range"]`` (now {range}), as ``obscura bake``.
     rays : int, optional
-        Rays only: cosine-weighted rays per vertex, 1..65536. Default: the preset's (64, or
-        256 with ``"accurate"`` at ``range="inf"``).
+        Rays only: cosine-weighted rays per vertex, 1..65536. Default: the preset's.
     passes : int, optional
         Disk methods: Bunnell's multi-pass correction, 1..16. Default: the preset's.
     threads : int, optional
@@ -72,7 +71,11 @@ _OPTIONS_DOC = """
         ``progress(done, total)``, in units of receiver evaluations, called from the calling
         thread at most ten times a second while the bake runs (the GIL is released). An
         exception it raises stops the bake and is re-raised.
-"""
+""".format(
+    presets=", ".join(f"``{p!r}``" for p in DEFAULTS["presets"]),
+    preset=DEFAULTS["preset"],
+    range=DEFAULTS["range"],
+)
 
 
 def _options(preset, method, range, rays, passes, threads, flip_normals, orientation):
