@@ -145,6 +145,9 @@ impl Method {
 
 /// Settings chosen by measurement against the ray-traced reference (the README's accuracy
 /// table), so that users pick a goal rather than a dozen knobs.
+///
+/// [`Preset::implied_by`] is the preset a front end uses when the user names none (the CLI
+/// without `--preset`, the Python package's `preset=None`): every front end takes it from here.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
@@ -417,6 +420,15 @@ mod tests {
                 assert!(r.accessibility.iter().all(|a| (0.0..=1.0).contains(a)));
             }
         }
+    }
+
+    #[test]
+    fn the_default_preset_is_one_of_all_and_bakes_at_the_default_range() {
+        let p = Preset::default();
+        assert!(Preset::ALL.contains(&p));
+        let o = BakeOptions::from_preset(p, BakeOptions::default().range);
+        o.validate().unwrap();
+        assert_eq!(o.range, Range::PAPER);
     }
 
     #[test]
