@@ -41,6 +41,13 @@ pub enum Command {
     Demo(DemoArgs),
     /// Render a mesh, optionally with per-vertex AO (from our .ply/.obj output or a raw .f32), to PNG.
     Render(RenderArgs),
+    /// Join the parts of `bake --tile K/N --part FILE` (or of chunk bakes) into the usual
+    /// outputs, bit-identical to one bake of INPUT.
+    Merge(crate::merge::MergeArgs),
+    /// Cut a large mesh into per-tile chunk files (each tile and the triangles within range
+    /// of it) for `bake CHUNK --part FILE`, so that each tile task reads and holds only its
+    /// chunk. Only for `--method rays` at a finite range (other methods need the whole mesh).
+    Tile(crate::tile::TileArgs),
     /// Reproduce the paper (Wassenius): its timing tables (four configurations on the teapot and
     /// the head model, beside the paper's numbers) and its figures, into a folder.
     Paper(PaperArgs),
@@ -95,6 +102,17 @@ pub struct BakeArgs {
     /// a generated scene of about N vertices for scaling benchmarks: `synthetic:N` (512
     /// spheres) or `terrain:N` (a bumpy height field).
     pub input: PathBuf,
+
+    /// More inputs (files, folders, or quoted globs such as 'assets/*.glb'): a batch, baked
+    /// one after another into --out-dir (see docs/large-meshes.md).
+    #[arg(value_name = "MORE")]
+    pub more_inputs: Vec<PathBuf>,
+
+    #[command(flatten)]
+    pub batch: crate::batch::BatchArgs,
+
+    #[command(flatten)]
+    pub tile: crate::tile::TileTaskArgs,
 
     /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float
     /// `ao` property), .obj (`v x y z r g b`), or .glb / .gltf (COLOR_0 gray and a float `_AO`

@@ -5,9 +5,12 @@
 //! `obscura-eval`.
 
 mod bake;
+mod batch;
 mod cli;
 mod demo;
+mod merge;
 mod progress;
+mod tile;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -75,7 +78,11 @@ fn fixed_mmap_threshold() {
 
 fn run(args: cli::Cli) -> Result<(), Failure> {
     match args.command {
+        cli::Command::Bake(a) if batch::wanted(&a) => batch::run(a),
+        cli::Command::Bake(a) if tile::wanted(&a) => tile::bake_part(a),
         cli::Command::Bake(a) => bake::run(a),
+        cli::Command::Merge(a) => merge::run(a),
+        cli::Command::Tile(a) => tile::run(a),
         cli::Command::Compare(a) => bake::compare(a),
         cli::Command::Paper(a) => obscura_eval::paper::run(&a).map_err(Failure::from),
         cli::Command::Demo(a) => demo::run(a),

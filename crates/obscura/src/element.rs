@@ -49,28 +49,66 @@ pub struct Element {
     pub area: f32,
 }
 
-impl Elements {
-    /// Builds the elements of a mesh (see the module docs for the definitions).
-    pub fn from_mesh(mesh: &Mesh) -> Elements {
-        let (lo, hi) = mesh.bounds();
-        let n = mesh.positions.len();
+/// The normalized frame of a mesh: its bounding box's centre and half its diagonal (see the
+/// module docs). Computed from the bounds alone, so a part of a mesh can be given its whole's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    pub center: [f64; 3],
+    /// Half the scene length L (0 for an empty or single-point mesh).
+    pub half: f64,
+}
+
+impl Frame {
+    /// The frame of the bounding box `lo..hi` (`any` = false for a mesh with no vertices).
+    pub fn of_bounds(lo: [f64; 3], hi: [f64; 3], any: bool) -> Frame {
         // Halved coordinates cannot overflow: the centre and half the diagonal are finite for
         // any finite positions (0.5 · (lo + hi) is not: it is infinite for lo = hi = 1e308), and
         // dividing by `half` rather than multiplying by 1/L keeps a subnormal L usable (its
         // inverse overflows). Positions in the frame are then within [−0.5, 0.5] whatever the
         // input's scale (fuzz finding, see the tests).
-        let (center, half) = if n == 0 {
-            ([0.0; 3], 0.0)
-        } else {
-            let c = [
+        if !any {
+            return Frame {
+                center: [0.0; 3],
+                half: 0.0,
+            };
+        }
+        Frame {
+            center: [
                 0.5 * lo[0] + 0.5 * hi[0],
                 0.5 * lo[1] + 0.5 * hi[1],
                 0.5 * lo[2] + 0.5 * hi[2],
-            ];
-            (c, diagonal_length(lo.map(|x| 0.5 * x), hi.map(|x| 0.5 * x)))
-        };
+            ],
+            half: diagonal_length(lo.map(|x| 0.5 * x), hi.map(|x| 0.5 * x)),
+        }
+    }
+
+    /// The scene length L of the frame ([`Elements::scale`]).
+    pub fn scale(&self) -> f64 {
+        if self.half > 0.0 {
+            2.0 * self.half
+        } else {
+            1.0
+        }
+    }
+}
+
+impl Elements {
+    /// Builds the elements of a mesh (see the module docs for the definitions).
+    pub fn from_mesh(mesh: &Mesh) -> Elements {
+        let (lo, hi) = mesh.bounds();
+        let frame = Frame::of_bounds(lo, hi, !mesh.positions.is_empty());
+        Elements::from_mesh_in(mesh, frame)
+    }
+
+    /// [`Elements::from_mesh`] in a given frame: the frame of a larger mesh of which `mesh` is
+    /// a part (a tile and its halo, [`crate::tiles`]), so that the elements of the part are
+    /// bit for bit those of the whole mesh wherever the part holds all of a vertex's triangles
+    /// (in the whole mesh's order).
+    pub fn from_mesh_in(mesh: &Mesh, frame: Frame) -> Elements {
+        let n = mesh.positions.len();
+        let Frame { center, half } = frame;
         // L itself overflows to infinity when the coordinates span more than f64 can hold.
-        let scale = if half > 0.0 { 2.0 * half } else { 1.0 };
+        let scale = frame.scale();
         let divisor = if half > 0.0 { half } else { 0.5 };
         // Positions in the frame, computed where needed (no second copy of the mesh).
         let local = |i: usize| {

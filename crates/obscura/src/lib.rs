@@ -49,6 +49,7 @@ pub mod synthetic;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod texture;
+pub mod tiles;
 
 pub use bake::{
     bake, bake_with_progress, BakeError, BakeOptions, BakeResult, Method, Preset, Range,

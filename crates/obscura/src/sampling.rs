@@ -136,7 +136,7 @@ pub fn frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 
 /// Which point set a vertex's directions come from (before the polar map and Malley's lift,
 /// which every set shares).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Sampler {

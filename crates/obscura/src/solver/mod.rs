@@ -33,7 +33,7 @@ use crate::octree::traverse::TraversalStats;
 use std::fmt;
 use std::str::FromStr;
 
-pub use passes::{solve, solve_receivers};
+pub use passes::{solve, solve_receivers, solve_subset};
 
 /// Which disk sum runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,7 +47,7 @@ pub enum Sum {
 }
 
 /// How receivers share octree traversals.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Grouping {
     /// One traversal per receiver, as in the paper (counts comparable to it).
@@ -61,7 +61,7 @@ pub enum Grouping {
 }
 
 /// Which side of an emitter disk casts shadow (the emitter cosine of eq. 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum EmitterSide {
@@ -101,7 +101,7 @@ impl fmt::Display for EmitterSide {
 }
 
 /// What a multi-pass bake returns.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum PassCombine {
@@ -113,7 +113,7 @@ pub enum PassCombine {
 }
 
 /// Which implementation of the group kernel runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernel {
     /// The best SIMD level of this CPU, chosen at run time ([`crate::cpu::Level::best`]).

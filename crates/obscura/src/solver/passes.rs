@@ -44,6 +44,84 @@ pub fn solve(
     (set.scatter(&access), stats)
 }
 
+/// [`solve`] for some of the receivers only: the value of every element whose input vertex is
+/// `wanted`, bit-identical to its value in [`solve`] (NaN for the other vertices, or their
+/// value where they share a receiver group with a wanted one).
+///
+/// The octree (or brute-force order), the receiver groups and passes 1..N−1 are those of
+/// [`solve`] over every element: pass N's emitter weights need the earlier passes of every
+/// emitter in range, so only the last pass is limited, to the groups that hold a wanted
+/// receiver. A group is computed whole (its traversal depends on all of its receivers), from a
+/// copy of its receivers: each group's sums depend only on the group and the emitters, never on
+/// the other groups (the property that makes [`solve`] independent of the thread count).
+pub fn solve_subset(
+    elements: Cow<'_, Elements>,
+    options: &DiskOptions,
+    wanted: &[bool],
+    progress: Progress<'_>,
+) -> (Vec<f32>, DiskStats) {
+    let prepared = Prepared::new(elements, options);
+    let set = prepared.set();
+    debug_assert_eq!(wanted.len(), set.vertex_count);
+    let t = Instant::now();
+    let groups = prepared.element_groups();
+    let chosen: Vec<(usize, usize)> = groups
+        .iter()
+        .copied()
+        .filter(|&(a, b)| set.vertex[a..b].iter().any(|&v| wanted[v as usize]))
+        .collect();
+    let order: Vec<u32> = chosen
+        .iter()
+        .flat_map(|&(a, b)| a as u32..b as u32)
+        .collect();
+    let total = set.len() as u64 * (options.passes as u64 - 1) + order.len() as u64;
+    let done = AtomicU64::new(0);
+    let tick = |n: usize| {
+        if n > 0 {
+            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
+            progress.progress(d, total);
+        }
+        !progress.cancelled()
+    };
+    let mut stats = prepared.stats;
+    let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
+    // The last pass's weights, computed as `element_passes` computes them.
+    let weights: Cow<'_, [f32]> = match history.last() {
+        None => Cow::Borrowed(&set.area),
+        Some(prev) => Cow::Owned(
+            set.area
+                .iter()
+                .zip(prev)
+                .map(|(&a, &acc)| a * acc)
+                .collect(),
+        ),
+    };
+    let receivers = set.permuted(&order);
+    let mut sub_groups = Vec::with_capacity(chosen.len());
+    let mut first = 0;
+    for &(a, b) in &chosen {
+        sub_groups.push((first, first + (b - a)));
+        first += b - a;
+    }
+    let mut occlusion = vec![0.0f64; receivers.len()];
+    stats.traversal += prepared.occlusion(&receivers, &sub_groups, &weights, &mut occlusion, &tick);
+    let mut access: Vec<f32> = occlusion
+        .iter()
+        .map(|&o| (1.0 - o).max(0.0) as f32)
+        .collect();
+    if let (Some(prev), true) = (
+        history.last(),
+        options.combine == PassCombine::MeanOfLastTwo,
+    ) {
+        // `combine`'s mean, last pass first.
+        for (a, &k) in access.iter_mut().zip(&order) {
+            *a = 0.5 * (*a + prev[k as usize]);
+        }
+    }
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    (receivers.scatter(&access), stats)
+}
+
 /// The accessibility of arbitrary receiver points (e.g. texels) from the elements of a mesh.
 ///
 /// `receivers` must be in the same normalized frame as `elements` (use

@@ -1,0 +1,362 @@
+//! `obscura bake A B C … --out-dir DIR`: many inputs (files, folders, quoted globs) baked into
+//! one folder, with a manifest that makes the batch resumable.
+//!
+//! Each input is baked by the same code as a single `bake` (`crate::bake::run`), into
+//! `DIR/<stem>.<format>` and `DIR/<stem>.report.json`. `DIR/manifest.json` records, per input,
+//! its SHA-256, the options, the outputs, the status and the error if any; it is rewritten
+//! atomically after every input, so an interrupted batch resumes where it stopped. A re-run skips
+//! the inputs whose hash and options match an `ok` entry whose outputs still exist (`--force`
+//! bakes them again). A failed input is reported and the others go on; the exit code is then
+//! that of the worst failure (2 for bad input, 1 for a failure while working).
+//!
+//! `--jobs J` bakes J inputs at once with 1/J of the threads each (see docs/large-meshes.md for
+//! when that is faster).
+
+use crate::bake::options_from_args;
+use crate::cli::BakeArgs;
+use crate::tile::{context, input_hash};
+use crate::Failure;
+use clap::Args;
+use obscura::mesh::Format;
+use obscura::tiles::OptionsRecord;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// The batch flags of `bake`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct BatchArgs {
+    /// Bake every input into this folder (created if missing), with DIR/manifest.json.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Output format of a batch: ply, obj, glb, gltf, or f32 (raw only).
+    #[arg(long, value_name = "FORMAT", default_value = "ply", value_parser = ["ply", "obj", "glb", "gltf", "f32"])]
+    pub format: String,
+    /// Bake inputs again even when the manifest says they are up to date.
+    #[arg(long)]
+    pub force: bool,
+    /// Inputs baked at once, each with 1/J of the threads (default 1: one after another, all
+    /// threads each).
+    #[arg(long, value_name = "J", value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub jobs: Option<u32>,
+}
+
+/// Whether `bake` was asked for a batch.
+pub fn wanted(args: &BakeArgs) -> bool {
+    !args.more_inputs.is_empty() || args.batch.out_dir.is_some()
+}
+
+/// `DIR/manifest.json`.
+#[derive(Debug, Default, Serialize, Deserialize)]
+pub struct Manifest {
+    pub version: u32,
+    /// By input path as given (after folder and glob expansion).
+    pub inputs: BTreeMap<String, Entry>,
+}
+
+/// One input's record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    pub sha256: String,
+    pub options: BatchOptions,
+    pub outputs: Vec<String>,
+    /// `ok` or `failed`.
+    pub status: String,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub error: Option<String>,
+    pub seconds: f64,
+}
+
+/// Everything besides the input that decides a batch entry's outputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BatchOptions {
+    pub bake: OptionsRecord,
+    pub context: String,
+    pub format: String,
+    pub texture: Option<u32>,
+    pub dilate: Option<u32>,
+    pub obscura: String,
+}
+
+pub fn run(args: BakeArgs) -> Result<(), Failure> {
+    let dir = args
+        .batch
+        .out_dir
+        .clone()
+        .ok_or_else(|| Failure::input("several inputs need --out-dir DIR"))?;
+    if args.output.is_some() || args.raw.is_some() || args.report.is_some() {
+        return Err(Failure::input(
+            "a batch writes DIR/<name>.<format> and DIR/<name>.report.json: use --out-dir and \
+             --format instead of -o, --raw and --report",
+        ));
+    }
+    if args.tile.tile.is_some() || args.tile.part.is_some() {
+        return Err(Failure::input(
+            "--tile and --part bake one input, not a batch",
+        ));
+    }
+    let inputs = expand(std::iter::once(&args.input).chain(&args.more_inputs))?;
+    let jobs = plan_outputs(&inputs, &dir, &args.batch.format)?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::runtime(format!("{}: {e}", dir.display())))?;
+    let manifest_path = dir.join("manifest.json");
+    let manifest = read_manifest(&manifest_path, args.quiet);
+    let options = BatchOptions {
+        bake: OptionsRecord::of(&options_from_args(&args)),
+        context: context(args.flip_normals, args.orientation),
+        format: args.batch.format.clone(),
+        texture: args.texture,
+        dilate: args.dilate,
+        obscura: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let parallel = args.batch.jobs.unwrap_or(1).max(1) as usize;
+    let threads = args
+        .threads
+        .map(|t| t as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let per_job = (threads / parallel).max(1) as u32;
+
+    let manifest = Mutex::new(manifest);
+    let next = AtomicUsize::new(0);
+    let failures: Mutex<Vec<(String, u8)>> = Mutex::new(Vec::new());
+    let skipped = AtomicUsize::new(0);
+    let worker = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        let Some(job) = jobs.get(i) else { break };
+        let key = job.input.display().to_string();
+        let t = Instant::now();
+        let hash = input_hash(&job.input);
+        let outputs: Vec<String> = job
+            .outputs()
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        if let Ok(h) = &hash {
+            let m = manifest.lock().unwrap();
+            let fresh = m.inputs.get(&key).is_some_and(|e| {
+                e.status == "ok"
+                    && &e.sha256 == h
+                    && e.options == options
+                    && e.outputs == outputs
+                    && e.outputs.iter().all(|o| Path::new(o).exists())
+            });
+            if fresh && !args.batch.force {
+                skipped.fetch_add(1, Ordering::Relaxed);
+                if !args.quiet {
+                    eprintln!("obscura: {key}: up to date (same hash and options; --force bakes it again)");
+                }
+                continue;
+            }
+        }
+        let result = hash.and_then(|h| {
+            let mut one = args.clone();
+            one.input = job.input.clone();
+            one.more_inputs.clear();
+            one.batch = BatchArgs::default();
+            one.threads = Some(per_job);
+            if job.format == "f32" {
+                one.raw = Some(job.output.clone());
+            } else {
+                one.output = Some(job.output.clone());
+            }
+            one.report = Some(job.report.clone());
+            crate::bake::run(one).map(|()| h)
+        });
+        let entry = match result {
+            Ok(h) => Entry {
+                sha256: h,
+                options: options.clone(),
+                outputs,
+                status: "ok".into(),
+                error: None,
+                seconds: t.elapsed().as_secs_f64(),
+            },
+            Err(f) => {
+                eprintln!("obscura: error: {key}: {} (the batch goes on)", f.message);
+                failures.lock().unwrap().push((key.clone(), f.code));
+                Entry {
+                    sha256: input_hash(&job.input).unwrap_or_default(),
+                    options: options.clone(),
+                    outputs: Vec::new(),
+                    status: "failed".into(),
+                    error: Some(f.message),
+                    seconds: t.elapsed().as_secs_f64(),
+                }
+            }
+        };
+        let mut m = manifest.lock().unwrap();
+        m.inputs.insert(key, entry);
+        if let Err(e) = write_manifest(&manifest_path, &m) {
+            eprintln!("obscura: error: {}: {e}", manifest_path.display());
+        }
+    };
+    std::thread::scope(|s| {
+        for _ in 0..parallel.min(jobs.len()).max(1) {
+            s.spawn(worker);
+        }
+    });
+    let m = manifest.into_inner().unwrap();
+    write_manifest(&manifest_path, &m)
+        .map_err(|e| Failure::runtime(format!("{}: {e}", manifest_path.display())))?;
+    let failures = failures.into_inner().unwrap();
+    let skipped = skipped.into_inner();
+    if !args.quiet {
+        eprintln!(
+            "obscura: batch — {} inputs: {} baked, {} up to date, {} failed; manifest {}",
+            jobs.len(),
+            jobs.len() - skipped - failures.len(),
+            skipped,
+            failures.len(),
+            manifest_path.display()
+        );
+    }
+    match failures.iter().map(|f| f.1).max() {
+        None => Ok(()),
+        Some(code) => Err(Failure {
+            code,
+            message: format!(
+                "{} of {} inputs failed ({}); see {}",
+                failures.len(),
+                jobs.len(),
+                failures
+                    .iter()
+                    .map(|f| f.0.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                manifest_path.display()
+            ),
+        }),
+    }
+}
+
+/// One input's outputs.
+struct Job {
+    input: PathBuf,
+    output: PathBuf,
+    report: PathBuf,
+    format: String,
+}
+
+impl Job {
+    fn outputs(&self) -> Vec<PathBuf> {
+        vec![self.output.clone(), self.report.clone()]
+    }
+}
+
+/// Inputs as given, folders (recursively, files of the formats we read, sorted) and globs
+/// expanded; duplicates dropped.
+fn expand<'a>(given: impl Iterator<Item = &'a PathBuf>) -> Result<Vec<PathBuf>, Failure> {
+    let mut out: Vec<PathBuf> = Vec::new();
+    for g in given {
+        let text = g.to_string_lossy();
+        let generated = text.starts_with("synthetic:") || text.starts_with("terrain:");
+        if g.is_dir() {
+            let mut found = Vec::new();
+            walk(g, &mut found)?;
+            found.sort();
+            if found.is_empty() {
+                return Err(Failure::input(format!(
+                    "{}: no mesh files in this folder",
+                    g.display()
+                )));
+            }
+            out.extend(found);
+        } else if !g.exists() && !generated && text.contains(['*', '?', '[']) {
+            let paths = glob::glob(&text)
+                .map_err(|e| Failure::input(format!("{text}: bad pattern: {e}")))?;
+            let mut found: Vec<PathBuf> = paths
+                .filter_map(Result::ok)
+                .filter(|p| p.is_file())
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                return Err(Failure::input(format!("{text}: no file matches")));
+            }
+            out.extend(found);
+        } else {
+            // Missing files are reported by their bake, as failures of the batch.
+            out.push(g.clone());
+        }
+    }
+    let mut seen = std::collections::HashSet::new();
+    out.retain(|p| seen.insert(p.clone()));
+    Ok(out)
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), Failure> {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?;
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            walk(&p, out)?;
+        } else if Format::from_path(&p).is_some() {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// `DIR/<stem>.<format>` and `DIR/<stem>.report.json` per input; two inputs with one name are
+/// refused (nothing is baked).
+fn plan_outputs(inputs: &[PathBuf], dir: &Path, format: &str) -> Result<Vec<Job>, Failure> {
+    let mut by_name: BTreeMap<String, &Path> = BTreeMap::new();
+    let mut jobs = Vec::new();
+    for input in inputs {
+        let text = input.to_string_lossy();
+        let stem = if text.starts_with("synthetic:") || text.starts_with("terrain:") {
+            text.replace(':', "-")
+        } else {
+            input
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .ok_or_else(|| Failure::input(format!("{}: no file name", input.display())))?
+        };
+        if let Some(other) = by_name.insert(stem.clone(), input) {
+            return Err(Failure::input(format!(
+                "{} and {} would both write {}/{stem}.{format}: rename one or bake them into \
+                 different folders",
+                other.display(),
+                input.display(),
+                dir.display()
+            )));
+        }
+        jobs.push(Job {
+            input: input.clone(),
+            output: dir.join(format!("{stem}.{format}")),
+            report: dir.join(format!("{stem}.report.json")),
+            format: format.to_string(),
+        });
+    }
+    Ok(jobs)
+}
+
+fn read_manifest(path: &Path, quiet: bool) -> Manifest {
+    match std::fs::read(path) {
+        Err(_) => Manifest {
+            version: 1,
+            ..Manifest::default()
+        },
+        Ok(bytes) => serde_json::from_slice(&bytes).unwrap_or_else(|e| {
+            if !quiet {
+                eprintln!(
+                    "obscura: warning: {}: not a manifest we read ({e}); every input is baked again",
+                    path.display()
+                );
+            }
+            Manifest {
+                version: 1,
+                ..Manifest::default()
+            }
+        }),
+    }
+}
+
+fn write_manifest(path: &Path, m: &Manifest) -> std::io::Result<()> {
+    let mut json = serde_json::to_vec_pretty(m).expect("a manifest always serializes");
+    json.push(b'\n');
+    obscura::output::write_atomic(path, |w| std::io::Write::write_all(w, &json))
+}

@@ -1,0 +1,136 @@
+//! `obscura merge INPUT PARTS… [-o OUT] [--raw OUT.f32] [--report R.json]`: joins tile parts
+//! ([`obscura::tiles::merge`]) into the outputs of one bake.
+
+use crate::bake::load_input;
+use crate::tile::{input_hash, tile_failure};
+use crate::Failure;
+use clap::Args;
+use obscura::mesh::LoadOptions;
+use obscura::output::{self, OutputFormat, Transaction};
+use obscura::report::Report;
+use obscura::tiles::{self, Part};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// The input the parts were baked from (its hash must be theirs; -o writes its mesh).
+    pub input: PathBuf,
+    /// The part files, one per tile, in any order.
+    #[arg(required = true, value_name = "PARTS")]
+    pub parts: Vec<PathBuf>,
+    /// Output mesh with AO: .ply, .obj, .glb or .gltf (one node; a glTF input's scene is not
+    /// rebuilt here).
+    #[arg(short = 'o', long = "output", value_name = "OUTPUT")]
+    pub output: Option<PathBuf>,
+    /// Raw AO: little-endian f32 per input vertex (NaN for unused vertices).
+    #[arg(long, value_name = "FILE.f32")]
+    pub raw: Option<PathBuf>,
+    /// The report of the joined bake (counts and seconds summed over the tiles).
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    pub max_elements: usize,
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+pub fn run(args: MergeArgs) -> Result<(), Failure> {
+    let t = Instant::now();
+    let outputs: Vec<&std::path::Path> = [&args.output, &args.raw, &args.report]
+        .into_iter()
+        .filter_map(|p| p.as_deref())
+        .collect();
+    if let Some(o) = &args.output {
+        if !matches!(
+            OutputFormat::from_path(o),
+            Some(OutputFormat::Ply | OutputFormat::Obj | OutputFormat::Glb | OutputFormat::Gltf)
+        ) {
+            return Err(Failure::input(format!(
+                "{}: unknown output extension (expected .ply, .obj, .glb or .gltf; use --raw \
+                 for .f32)",
+                o.display()
+            )));
+        }
+    }
+    let failure = |e: output::OutputError| {
+        if e.is_usage() {
+            Failure::input(e.to_string())
+        } else {
+            Failure::runtime(e.to_string())
+        }
+    };
+    Transaction::begin(&args.input, &outputs).map_err(failure)?;
+    let hash = input_hash(&args.input)?;
+    let parts = args
+        .parts
+        .iter()
+        .map(|p| Part::read(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(tile_failure)?;
+    let merged = tiles::merge(&parts, Some(&hash)).map_err(tile_failure)?;
+    let load = LoadOptions {
+        max_vertices: args.max_elements,
+        ..LoadOptions::default()
+    };
+    // The mesh only for -o and the report's counts.
+    let mesh = if args.output.is_some() || args.report.is_some() {
+        let (mesh, _) = load_input(&args.input, &load, false)?;
+        if mesh.positions.len() != merged.result.accessibility.len() {
+            return Err(Failure::input(format!(
+                "{}: {} vertices, the parts have {}",
+                args.input.display(),
+                mesh.positions.len(),
+                merged.result.accessibility.len()
+            )));
+        }
+        Some(mesh)
+    } else {
+        None
+    };
+    let values = &merged.result.accessibility;
+    let mut tx = Transaction::default();
+    if let (Some(path), Some(mesh)) = (&args.output, &mesh) {
+        let written = match OutputFormat::from_path(path) {
+            Some(OutputFormat::Glb | OutputFormat::Gltf) => {
+                let options = output::gltf::GltfOptions {
+                    occlusion_png: None,
+                    name: args.input.file_stem().and_then(|s| s.to_str()),
+                };
+                output::gltf::write_file(path, mesh, values, &options)
+            }
+            _ => output::write_mesh_file(path, mesh, values),
+        };
+        tx.record(path, written).map_err(failure)?;
+    }
+    if let Some(path) = &args.raw {
+        tx.write(path, |w| output::write_raw(w, values))
+            .map_err(failure)?;
+    }
+    if let (Some(path), Some(mesh)) = (&args.report, &mesh) {
+        let mut report = Report::new(
+            &args.input.display().to_string(),
+            mesh,
+            &merged.options,
+            &merged.result,
+        );
+        report.seconds.total = t.elapsed().as_secs_f64();
+        report.preset = format!("merged from {} tiles", merged.tiles);
+        tx.write_bytes(path, report.to_json().as_bytes())
+            .map_err(failure)?;
+    }
+    tx.commit();
+    if !args.quiet {
+        eprintln!(
+            "obscura: {} — merged {} tiles, {} vertices ({} {} range {}), {:.3} s",
+            args.input.display(),
+            merged.tiles,
+            values.len(),
+            merged.options.method,
+            merged.options.passes,
+            merged.options.range,
+            t.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}

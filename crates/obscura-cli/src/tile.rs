@@ -1,0 +1,259 @@
+//! `obscura bake INPUT --tile K/N --part FILE`, `obscura bake CHUNK --part FILE` and
+//! `obscura tile INPUT --tiles N -o DIR`: front ends of [`obscura::tiles`].
+
+use crate::bake::{load_input, options_from_args, thread_pool};
+use crate::cli::BakeArgs;
+use crate::Failure;
+use clap::Args;
+use obscura::bake::{BakeOptions, Method, Preset, Range};
+use obscura::mesh::LoadOptions;
+use obscura::orientation::{self, Policy};
+use obscura::tiles::{self, Identity, TileError, TileId};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The tile-task flags of `bake`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct TileTaskArgs {
+    /// Bake only the receivers of tile K of N (from 0: 0/8 … 7/8; a deterministic split of
+    /// the vertices, balanced by count) into --part; join the parts with `obscura merge`.
+    /// Rays at a finite range load only the tile and the triangles within range of it; the
+    /// other methods load the whole mesh (their sums depend on structures over all of it).
+    #[arg(long, value_name = "K/N", value_parser = parse_tile, requires = "part")]
+    pub tile: Option<TileId>,
+
+    /// Where a tile task writes its part: the tile's vertex indices and values, the options
+    /// and the input's hash (so that `merge` refuses parts that do not belong together).
+    #[arg(long, value_name = "FILE")]
+    pub part: Option<PathBuf>,
+}
+
+fn parse_tile(s: &str) -> Result<TileId, String> {
+    s.parse().map_err(|e: TileError| e.to_string())
+}
+
+/// Whether `bake` was asked for a tile task.
+pub fn wanted(args: &BakeArgs) -> bool {
+    args.tile.part.is_some() || args.tile.tile.is_some()
+}
+
+/// The hash recorded for an input: of its bytes, or of its name for a generated scene.
+pub fn input_hash(input: &Path) -> Result<String, Failure> {
+    let text = input.to_string_lossy();
+    if text.starts_with("synthetic:") || text.starts_with("terrain:") {
+        return Ok(tiles::hash_bytes(text.as_bytes()));
+    }
+    tiles::hash_file(input).map_err(|e| Failure::input(format!("{}: {e}", input.display())))
+}
+
+/// The front end's part of a part's identity: what else decided the mesh that was baked.
+pub fn context(flip_normals: bool, orientation: Policy) -> String {
+    format!("flip-normals={flip_normals} orientation={orientation:?}")
+}
+
+/// A tile error as a failure: bad files and mismatches are the user's (exit 2).
+pub fn tile_failure(e: TileError) -> Failure {
+    match e {
+        TileError::Io { .. } => Failure::runtime(e.to_string()),
+        TileError::Bake(obscura::BakeError::Cancelled) => Failure::runtime(e.to_string()),
+        _ => Failure::input(e.to_string()),
+    }
+}
+
+/// `bake INPUT --tile K/N --part FILE`, or `bake CHUNK --part FILE`.
+pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
+    let t = Instant::now();
+    let part_path = args
+        .tile
+        .part
+        .clone()
+        .ok_or_else(|| Failure::input("--tile needs --part FILE"))?;
+    if args.output.is_some()
+        || args.raw.is_some()
+        || args.report.is_some()
+        || args.texture.is_some()
+    {
+        return Err(Failure::input(
+            "a tile task writes only its --part; -o, --raw, --report and --texture belong to \
+             `obscura merge INPUT PARTS…`",
+        ));
+    }
+    let pool = thread_pool(args.threads)?;
+    let is_chunk = args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("chunk"));
+    let part = if is_chunk {
+        if !args.quiet {
+            eprintln!(
+                "obscura: note: {}: a chunk is baked with the options it was cut with (`obscura \
+                 tile`); bake flags other than --threads do not apply",
+                args.input.display()
+            );
+        }
+        let chunk = tiles::chunk::Chunk::read(&args.input).map_err(tile_failure)?;
+        if let Some(t) = args.tile.tile.filter(|&t| t != chunk.header.tile) {
+            return Err(Failure::input(format!(
+                "{}: the chunk is tile {}, not {t}",
+                args.input.display(),
+                chunk.header.tile
+            )));
+        }
+        let options = chunk.options().map_err(tile_failure)?;
+        pool.install(|| {
+            tiles::bake_tile_mesh(
+                &chunk.tile_mesh,
+                chunk.header.tile,
+                &options,
+                &chunk.header.identity,
+                &|_, _| {},
+            )
+        })
+        .map_err(tile_failure)?
+    } else {
+        let tile = args
+            .tile
+            .tile
+            .ok_or_else(|| Failure::input("--part needs --tile K/N (or a .chunk input)"))?;
+        let identity = Identity {
+            input_hash: input_hash(&args.input)?,
+            context: context(args.flip_normals, args.orientation),
+        };
+        let load = LoadOptions {
+            max_vertices: args.max_elements,
+            ..LoadOptions::default()
+        };
+        let (mut mesh, _) = load_input(&args.input, &load, false)?;
+        orientation::orient(&mut mesh, args.flip_normals, args.orientation);
+        let options = options_from_args(&args);
+        pool.install(|| tiles::bake_tile(&mesh, tile, &options, &identity, &|_, _| {}))
+            .map_err(|e| match e {
+                TileError::Bake(b) => Failure::input(format!("{}: {b}", args.input.display())),
+                e => tile_failure(e),
+            })?
+    };
+    part.write(&part_path).map_err(tile_failure)?;
+    if !args.quiet {
+        let s = &part.header.stats;
+        eprintln!(
+            "obscura: {} tile {} — {} vertices ({} with an element), loaded {} vertices and {} \
+             triangles, solve {:.3} s, total {:.3} s → {}",
+            args.input.display(),
+            part.header.tile,
+            part.vertices.len(),
+            s.elements,
+            s.loaded_vertices,
+            s.loaded_triangles,
+            s.solve_seconds,
+            t.elapsed().as_secs_f64(),
+            part_path.display()
+        );
+    }
+    Ok(())
+}
+
+/// `obscura tile`: flags.
+#[derive(Args, Debug, Clone)]
+pub struct TileArgs {
+    /// The mesh to cut (any input format, or synthetic:N / terrain:N).
+    pub input: PathBuf,
+    /// Number of tiles.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub tiles: u32,
+    /// Folder for the chunk files tile-K-of-N.chunk (created if missing).
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+    /// The options the chunks are cut for and baked with: as for `bake`. Only the ray tracer
+    /// at a finite range has chunks smaller than the mesh.
+    #[arg(
+        long,
+        default_value = "balanced",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub preset: Preset,
+    #[arg(
+        long,
+        value_name = "METHOD",
+        value_enum,
+        ignore_case = true,
+        hide_possible_values = true
+    )]
+    pub method: Option<Method>,
+    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
+    pub range: Range,
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub rays: Option<u32>,
+    #[arg(
+        long,
+        default_value = "hammersley",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub sampler: obscura::bake::Sampler,
+    #[arg(long)]
+    pub flip_normals: bool,
+    #[arg(
+        long,
+        default_value = "warn",
+        value_name = "MODE",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub orientation: Policy,
+    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    pub max_elements: usize,
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn parse_range(s: &str) -> Result<Range, String> {
+    s.parse()
+}
+
+/// `obscura tile INPUT --tiles N -o DIR`.
+pub fn run(args: TileArgs) -> Result<(), Failure> {
+    let t = Instant::now();
+    let identity = Identity {
+        input_hash: input_hash(&args.input)?,
+        context: context(args.flip_normals, args.orientation),
+    };
+    let load = LoadOptions {
+        max_vertices: args.max_elements,
+        ..LoadOptions::default()
+    };
+    let (mut mesh, _) = load_input(&args.input, &load, false)?;
+    orientation::orient(&mut mesh, args.flip_normals, args.orientation);
+    let preset = BakeOptions::from_preset(args.preset, args.range);
+    let mut options = args.method.map_or(preset, |m| preset.with_method(m));
+    options.rays = args.rays.unwrap_or(options.rays);
+    options.sampler = args.sampler;
+    let paths = tiles::chunk::write_chunks(
+        &mesh,
+        args.tiles as usize,
+        &options,
+        &identity,
+        &args.output,
+    )
+    .map_err(tile_failure)?;
+    if !args.quiet {
+        let bytes: u64 = paths
+            .iter()
+            .filter_map(|p| std::fs::metadata(p).ok())
+            .map(|m| m.len())
+            .sum();
+        eprintln!(
+            "obscura: {} — {} vertices cut into {} chunks in {} ({:.1} MB), {:.3} s; bake each \
+             with `obscura bake {}/tile-K-of-{}.chunk --part K.part`",
+            args.input.display(),
+            mesh.positions.len(),
+            paths.len(),
+            args.output.display(),
+            bytes as f64 / 1e6,
+            t.elapsed().as_secs_f64(),
+            args.output.display(),
+            args.tiles
+        );
+    }
+    Ok(())
+}

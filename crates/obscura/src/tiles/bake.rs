@@ -1,0 +1,166 @@
+//! Baking one tile: its receivers' values, bit-identical to a bake of the whole mesh, as a
+//! [`Part`].
+
+use super::halo::{self, Scope, TileMesh};
+use super::identity::{Identity, OptionsRecord};
+use super::part::{Part, PartHeader, PartStats};
+use super::{plan, TileError, TileId};
+use crate::bake::{self, BakeOptions, BakeStats};
+use crate::element::{Elements, Frame};
+use crate::mesh::Mesh;
+use crate::progress::Progress;
+
+/// Bakes the receivers of tile `tile` of a whole mesh in memory: the tile is found by
+/// [`plan::assign`], the task loads what [`halo::scope`] says (a halo for rays at a finite
+/// range, the whole mesh otherwise). `identity` is recorded in the part.
+pub fn bake_tile(
+    mesh: &Mesh,
+    tile: TileId,
+    options: &BakeOptions,
+    identity: &Identity,
+    progress: Progress<'_>,
+) -> Result<Part, TileError> {
+    tile.check()?;
+    options.validate()?;
+    let assignment = plan::assign(&mesh.positions, tile.count);
+    match halo::scope(options, mesh.scene_length()) {
+        Scope::Halo(reach) => {
+            let tm = halo::extract(mesh, &assignment, tile.index, Some(reach));
+            drop(assignment);
+            bake_tile_mesh(&tm, tile, options, identity, progress)
+        }
+        Scope::Whole => {
+            let wanted: Vec<bool> = assignment
+                .iter()
+                .map(|&t| t as usize == tile.index)
+                .collect();
+            drop(assignment);
+            let vertices: Vec<u32> = (0..mesh.positions.len() as u32)
+                .filter(|&v| wanted[v as usize])
+                .collect();
+            let (values, stats) = if vertices.is_empty() {
+                (Vec::new(), None)
+            } else {
+                let r = bake::bake_subset(mesh, options, &wanted, progress)?;
+                let values = vertices
+                    .iter()
+                    .map(|&v| r.accessibility[v as usize])
+                    .collect();
+                (values, Some(r.stats))
+            };
+            let loaded = (mesh.triangles.len(), mesh.positions.len());
+            let (lo, hi) = mesh.bounds();
+            let frame = Frame::of_bounds(lo, hi, !mesh.positions.is_empty());
+            Ok(part(
+                identity,
+                options,
+                tile,
+                (frame, mesh.positions.len()),
+                vertices,
+                values,
+                stats,
+                loaded,
+            ))
+        }
+    }
+}
+
+/// Bakes the receivers of a [`TileMesh`] (from [`halo::extract`] or a chunk file) with the ray
+/// tracer, in the whole mesh's frame and with the whole mesh's vertex indices as seeds.
+/// Only for the options whose [`halo::scope`] is a halo or the tile mesh holds every triangle.
+pub fn bake_tile_mesh(
+    tm: &TileMesh,
+    tile: TileId,
+    options: &BakeOptions,
+    identity: &Identity,
+    progress: Progress<'_>,
+) -> Result<Part, TileError> {
+    tile.check()?;
+    options.validate()?;
+    let mut elements = Elements::from_mesh_in(&tm.mesh, tm.frame);
+    let order: Vec<u32> = (0..elements.len() as u32)
+        .filter(|&k| tm.receiver[elements.vertex[k as usize] as usize])
+        .collect();
+    // Seeds and results by input vertex: local indices become the whole mesh's.
+    for v in elements.vertex.iter_mut() {
+        *v = tm.global[*v as usize];
+    }
+    elements.vertex_count = tm.vertex_count;
+    let receivers = elements.permuted(&order);
+    let vertices: Vec<u32> = tm
+        .global
+        .iter()
+        .zip(&tm.receiver)
+        .filter(|(_, &r)| r)
+        .map(|(&g, _)| g)
+        .collect();
+    let mut values = vec![f32::NAN; vertices.len()];
+    let stats = if receivers.is_empty() {
+        None
+    } else {
+        let (v, stats) =
+            bake::bake_receivers_on_mesh(&tm.mesh, &elements, &receivers, options, progress)?;
+        for (&g, &a) in receivers.vertex.iter().zip(&v) {
+            // `vertices` is ascending.
+            let i = vertices
+                .binary_search(&g)
+                .expect("a receiver is a tile vertex");
+            values[i] = a;
+        }
+        Some(stats)
+    };
+    let loaded = (tm.mesh.triangles.len(), tm.mesh.positions.len());
+    Ok(part(
+        identity,
+        options,
+        tile,
+        (tm.frame, tm.vertex_count),
+        vertices,
+        values,
+        stats,
+        loaded,
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn part(
+    identity: &Identity,
+    options: &BakeOptions,
+    tile: TileId,
+    (frame, vertex_count): (Frame, usize),
+    vertices: Vec<u32>,
+    values: Vec<f32>,
+    stats: Option<BakeStats>,
+    (loaded_triangles, loaded_vertices): (usize, usize),
+) -> Part {
+    let s = stats.unwrap_or_default();
+    let t = s.traversal;
+    let stats = PartStats {
+        elements: values.iter().filter(|v| !v.is_nan()).count(),
+        loaded_triangles,
+        loaded_vertices,
+        range: options.range.distance(frame.scale()),
+        scene_length: frame.scale(),
+        pairs_evaluated: t.pairs_evaluated,
+        nodes_visited: t.nodes_visited,
+        nodes_culled_range: t.nodes_culled_range,
+        nodes_culled_hemisphere: t.nodes_culled_hemisphere,
+        nodes_aggregated: t.nodes_aggregated,
+        rays_traced: s.rays.map_or(0, |r| r.rays_traced),
+        vertices_skipped_open: s.rays.map_or(0, |r| r.vertices_skipped_open),
+        build_seconds: s.build_seconds,
+        solve_seconds: s.solve_seconds,
+    };
+    Part {
+        header: PartHeader {
+            identity: identity.clone(),
+            options: OptionsRecord::of(options),
+            tile,
+            vertex_count,
+            count: vertices.len(),
+            stats,
+        },
+        vertices,
+        values,
+    }
+}

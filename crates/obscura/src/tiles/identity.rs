@@ -1,0 +1,170 @@
+//! What makes two partial results joinable: the input's hash, the bake options and the front
+//! end's context (e.g. its orientation flags), recorded in every part and chunk file.
+//!
+//! Options travel as [`OptionsRecord`], a serde mirror of [`BakeOptions`] whose floats are
+//! written as their bit patterns, so that a part decodes to exactly the options it was baked
+//! with (JSON numbers would round-trip through decimal text).
+
+use crate::bake::{
+    BakeOptions, EmitterSide, Grouping, Kernel, Method, PassCombine, Range, Sampler,
+};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::io::Read;
+use std::path::Path;
+
+/// The hash of an input, as lowercase hex SHA-256 of its bytes.
+pub fn hash_file(path: &Path) -> std::io::Result<String> {
+    let mut file = std::fs::File::open(path)?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = file.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+    }
+    Ok(hex(&hasher.finalize()))
+}
+
+/// The same hash of bytes in memory (or of a name, for generated inputs).
+pub fn hash_bytes(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Who a partial result belongs to: the input and the front end's context. Parts and chunks
+/// join only when these, the options and the tile count are equal.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Identity {
+    /// [`hash_file`] of the input.
+    pub input_hash: String,
+    /// Whatever else decided the mesh that was baked, in the front end's words (the CLI puts
+    /// its orientation flags here); compared as text.
+    pub context: String,
+}
+
+/// [`BakeOptions`] as written to part and chunk files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptionsRecord {
+    pub method: Method,
+    /// `inf`, `relative` or `absolute`, with `range_bits` the f64's bits.
+    pub range: String,
+    pub range_bits: u64,
+    pub leaf_size: usize,
+    pub hemisphere_test: bool,
+    pub grouping: Grouping,
+    pub passes: u32,
+    pub combine: PassCombine,
+    pub emitter_side: EmitterSide,
+    pub theta_bits: u32,
+    pub rays: u32,
+    pub sampler: Sampler,
+    pub splat_bits: u32,
+    pub kernel: Kernel,
+}
+
+impl OptionsRecord {
+    pub fn of(o: &BakeOptions) -> OptionsRecord {
+        // Every field, by name: a field added to BakeOptions fails to compile here until it
+        // is recorded.
+        let BakeOptions {
+            method,
+            range,
+            leaf_size,
+            hemisphere_test,
+            grouping,
+            passes,
+            combine,
+            emitter_side,
+            theta,
+            rays,
+            sampler,
+            splat,
+            kernel,
+        } = *o;
+        let (range, range_bits) = match range {
+            Range::Infinite => ("inf", 0),
+            Range::Relative(f) => ("relative", f.to_bits()),
+            Range::Absolute(d) => ("absolute", d.to_bits()),
+        };
+        OptionsRecord {
+            method,
+            range: range.to_string(),
+            range_bits,
+            leaf_size,
+            hemisphere_test,
+            grouping,
+            passes,
+            combine,
+            emitter_side,
+            theta_bits: theta.to_bits(),
+            rays,
+            sampler,
+            splat_bits: splat.to_bits(),
+            kernel,
+        }
+    }
+
+    /// The options back; an error names a range kind that is not one of ours.
+    pub fn options(&self) -> Result<BakeOptions, String> {
+        let range = match self.range.as_str() {
+            "inf" => Range::Infinite,
+            "relative" => Range::Relative(f64::from_bits(self.range_bits)),
+            "absolute" => Range::Absolute(f64::from_bits(self.range_bits)),
+            other => return Err(format!("unknown range kind {other:?}")),
+        };
+        Ok(BakeOptions {
+            method: self.method,
+            range,
+            leaf_size: self.leaf_size,
+            hemisphere_test: self.hemisphere_test,
+            grouping: self.grouping,
+            passes: self.passes,
+            combine: self.combine,
+            emitter_side: self.emitter_side,
+            theta: f32::from_bits(self.theta_bits),
+            rays: self.rays,
+            sampler: self.sampler,
+            splat: f32::from_bits(self.splat_bits),
+            kernel: self.kernel,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bake::Preset;
+
+    #[test]
+    fn options_round_trip_exactly_through_json() {
+        for preset in [
+            Preset::Fast,
+            Preset::Paper,
+            Preset::Balanced,
+            Preset::Accurate,
+        ] {
+            for range in [Range::Infinite, Range::PAPER, Range::Absolute(0.1 + 0.2)] {
+                let mut o = BakeOptions::from_preset(preset, range);
+                o.theta = 0.1 + 0.2;
+                let json = serde_json::to_string(&OptionsRecord::of(&o)).unwrap();
+                let back: OptionsRecord = serde_json::from_str(&json).unwrap();
+                assert_eq!(back.options().unwrap(), o);
+            }
+        }
+    }
+
+    #[test]
+    fn hashes_are_sha256() {
+        // The SHA-256 of "abc" (FIPS 180-2, appendix B.1).
+        assert_eq!(
+            hash_bytes(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+}

@@ -1,0 +1,246 @@
+//! Tiles: the merged parts of N tile tasks are bit-identical to one bake, for every method
+//! and preset, on every shared mesh, with N = 1, 2 and 7; mismatched parts are refused.
+
+use obscura::bake::{BakeOptions, Method, Preset, Range};
+use obscura::mesh::Mesh;
+use obscura::testing::{shared_mesh, SHARED_MESHES};
+use obscura::tiles::{self, Identity, Part, TileError, TileId};
+
+fn identity() -> Identity {
+    Identity {
+        input_hash: "test-input".into(),
+        context: String::new(),
+    }
+}
+
+/// Bakes every tile of `n`, round-trips each part through its bytes, and merges them.
+fn tiled(mesh: &Mesh, options: &BakeOptions, n: usize) -> (Vec<f32>, Vec<Part>) {
+    let parts: Vec<Part> = (0..n)
+        .map(|index| {
+            let tile = TileId { index, count: n };
+            let p = tiles::bake_tile(mesh, tile, options, &identity(), &|_, _| {}).unwrap();
+            let back = Part::from_bytes(&p.to_bytes(), "part".as_ref()).unwrap();
+            assert_eq!(back.vertices, p.vertices);
+            assert_eq!(bits(&back.values), bits(&p.values));
+            back
+        })
+        .collect();
+    // Any order of the parts.
+    let mut reversed = parts.clone();
+    reversed.reverse();
+    let merged = tiles::merge(&reversed, Some("test-input")).unwrap();
+    assert_eq!(merged.options, *options);
+    (merged.result.accessibility, parts)
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Asserts bit-identity of merged tiles with the whole bake on `meshes`.
+fn check(options: BakeOptions, meshes: &[&str]) {
+    for name in meshes {
+        let mesh = shared_mesh(name);
+        let whole = obscura::bake(&mesh, &options).unwrap().accessibility;
+        for n in [1, 2, 7] {
+            let (merged, parts) = tiled(&mesh, &options, n);
+            let differ = whole
+                .iter()
+                .zip(&merged)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(
+                differ,
+                0,
+                "{name}, {} {} range {}, {n} tiles: {differ} of {} vertices differ",
+                options.method,
+                options.passes,
+                options.range,
+                whole.len()
+            );
+            if n == 7
+                && options.range == Range::PAPER
+                && tiles::halo::scope(&options, mesh.scene_length()) != tiles::halo::Scope::Whole
+            {
+                // At L/12 the halo is smaller than the mesh for every tile (the point of it).
+                for p in &parts {
+                    assert!(
+                        p.header.stats.loaded_triangles < mesh.triangles.len(),
+                        "{name}: tile {} loaded every triangle",
+                        p.header.tile
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The meshes on which the all-pairs and the costlier methods run (up to ~10 k vertices).
+const SMALL: [&str; 6] = ["teapot", "spot", "fandisk", "rocker-arm", "suzanne", "cow"];
+
+fn paper(range: Range) -> BakeOptions {
+    BakeOptions::from_preset(Preset::Paper, range)
+}
+
+#[test]
+fn octree_tiles_are_bit_identical() {
+    check(paper(Range::PAPER), &SHARED_MESHES);
+    check(paper(Range::Infinite), &SHARED_MESHES);
+}
+
+#[test]
+fn brute_force_tiles_are_bit_identical() {
+    check(paper(Range::PAPER).with_method(Method::Brute), &SMALL);
+    check(
+        paper(Range::Infinite).with_method(Method::Brute),
+        &["suzanne", "cow"],
+    );
+}
+
+#[test]
+fn hierarchy_tiles_are_bit_identical() {
+    check(
+        paper(Range::PAPER).with_method(Method::Hierarchy),
+        &SHARED_MESHES,
+    );
+    let mut two = paper(Range::Infinite).with_method(Method::Hierarchy);
+    two.passes = 2;
+    two.emitter_side = obscura::bake::EmitterSide::Back;
+    check(two, &SHARED_MESHES);
+}
+
+#[test]
+fn ray_tiles_with_a_halo_are_bit_identical() {
+    check(
+        BakeOptions::from_preset(Preset::Balanced, Range::PAPER),
+        &SHARED_MESHES,
+    );
+    check(
+        BakeOptions::from_preset(Preset::Balanced, Range::Relative(0.3)),
+        &SMALL,
+    );
+    check(
+        BakeOptions::from_preset(Preset::Balanced, Range::Infinite),
+        &SHARED_MESHES,
+    );
+}
+
+#[test]
+fn point_based_tiles_are_bit_identical() {
+    check(
+        paper(Range::PAPER).with_method(Method::PointBased),
+        &SHARED_MESHES,
+    );
+    check(
+        paper(Range::Infinite).with_method(Method::PointBased),
+        &SMALL,
+    );
+}
+
+#[test]
+fn every_preset_tiles_bit_identically() {
+    for preset in [
+        Preset::Fast,
+        Preset::Paper,
+        Preset::Balanced,
+        Preset::Accurate,
+    ] {
+        for range in [Range::PAPER, Range::Infinite] {
+            check(BakeOptions::from_preset(preset, range), &["teapot", "cow"]);
+        }
+    }
+    // The fast preset at `inf` (two passes, back faces) on every mesh.
+    check(
+        BakeOptions::from_preset(Preset::Fast, Range::Infinite),
+        &SHARED_MESHES,
+    );
+}
+
+#[test]
+fn mismatched_parts_are_refused() {
+    let mesh = shared_mesh("suzanne");
+    let options = paper(Range::PAPER);
+    let (_, parts) = tiled(&mesh, &options, 3);
+    let merge = |p: &[Part]| tiles::merge(p, None).map(|_| ()).unwrap_err();
+    let mismatch = |e: TileError, what: &str| match e {
+        TileError::Mismatch(m) => assert!(m.contains(what), "{m:?} should say {what:?}"),
+        e => panic!("{e:?}"),
+    };
+    // A missing tile, a tile given twice.
+    mismatch(merge(&parts[..2]), "missing");
+    mismatch(
+        merge(&[parts[0].clone(), parts[0].clone(), parts[1].clone()]),
+        "twice",
+    );
+    // Another input, other options, another tile count.
+    let mut other = parts.clone();
+    other[1].header.identity.input_hash = "another".into();
+    mismatch(merge(&other), "input");
+    let rays = BakeOptions::from_preset(Preset::Balanced, Range::PAPER);
+    let p = tiles::bake_tile(
+        &mesh,
+        TileId { index: 1, count: 3 },
+        &rays,
+        &identity(),
+        &|_, _| {},
+    )
+    .unwrap();
+    mismatch(merge(&[parts[0].clone(), p, parts[2].clone()]), "options");
+    let (_, two) = tiled(&mesh, &options, 2);
+    mismatch(merge(&[parts[0].clone(), two[1].clone()]), "tile count");
+    // The merge's input is not the parts'.
+    mismatch(
+        tiles::merge(&parts, Some("another")).unwrap_err(),
+        "another input",
+    );
+    // Damaged bytes.
+    let bytes = parts[0].to_bytes();
+    for cut in [0, 10, 20, bytes.len() - 1] {
+        assert!(matches!(
+            Part::from_bytes(&bytes[..cut], "p".as_ref()),
+            Err(TileError::BadFile { .. })
+        ));
+    }
+    // Bad tile numbers.
+    for bad in ["3/3", "1", "a/2", "0/0"] {
+        assert!(bad.parse::<TileId>().is_err(), "{bad}");
+    }
+    assert_eq!(
+        "2/3".parse::<TileId>().unwrap(),
+        TileId { index: 2, count: 3 }
+    );
+}
+
+#[test]
+fn chunks_bake_to_the_same_parts_as_the_whole_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["teapot", "stanford-bunny"] {
+        let mesh = shared_mesh(name);
+        let options = BakeOptions::from_preset(Preset::Balanced, Range::PAPER);
+        let whole = obscura::bake(&mesh, &options).unwrap().accessibility;
+        let paths =
+            tiles::chunk::write_chunks(&mesh, 7, &options, &identity(), dir.path()).unwrap();
+        let parts: Vec<Part> = paths
+            .iter()
+            .map(|p| tiles::chunk::bake_chunk_file(p, &|_, _| {}).unwrap())
+            .collect();
+        let merged = tiles::merge(&parts, Some("test-input")).unwrap();
+        assert_eq!(bits(&merged.result.accessibility), bits(&whole), "{name}");
+    }
+    // Methods that load everything get no chunks.
+    let e = tiles::chunk::write_chunks(
+        &shared_mesh("cow"),
+        2,
+        &paper(Range::PAPER),
+        &identity(),
+        dir.path(),
+    );
+    assert!(matches!(e, Err(TileError::NeedsWholeMesh(_))));
+    // A damaged chunk is refused, not baked.
+    let path = dir.path().join("tile-0-of-7.chunk");
+    let bytes = std::fs::read(&path).unwrap();
+    for cut in [5, 40, bytes.len() - 3] {
+        let r = tiles::chunk::Chunk::from_bytes(&bytes[..cut], &path);
+        assert!(matches!(r, Err(TileError::BadFile { .. })), "cut at {cut}");
+    }
+}
