@@ -48,7 +48,7 @@ pub fn input_hash(input: &Path) -> Result<String, Failure> {
 
 /// The front end's part of a part's identity: what else decided the mesh that was baked.
 pub fn context(flip_normals: bool, orientation: Policy) -> String {
-    format!("flip-normals={flip_normals} orientation={orientation:?}")
+    tiles::context(flip_normals, orientation)
 }
 
 /// A tile error as a failure: bad files and mismatches are the user's (exit 2).

@@ -244,3 +244,44 @@ fn chunks_bake_to_the_same_parts_as_the_whole_mesh() {
         assert!(matches!(r, Err(TileError::BadFile { .. })), "cut at {cut}");
     }
 }
+
+#[test]
+fn a_tile_of_a_file_joins_tiles_of_the_same_mesh_in_memory() {
+    let path = obscura::testing::shared_mesh_path("cow");
+    let options = BakeOptions::from_preset(Preset::Balanced, Range::PAPER);
+    let policy = obscura::orientation::Policy::Warn;
+    let identity = Identity::of_file(&path, false, policy).unwrap();
+    let mut mesh = shared_mesh("cow");
+    obscura::orientation::orient(&mut mesh, false, policy);
+    let load = obscura::mesh::LoadOptions::default();
+    let from_file = tiles::bake_file_tile(
+        &path,
+        TileId { index: 0, count: 2 },
+        &options,
+        &load,
+        (false, policy),
+        &|_, _| {},
+    )
+    .unwrap();
+    let in_memory = tiles::bake_tile(
+        &mesh,
+        TileId { index: 1, count: 2 },
+        &options,
+        &identity,
+        &|_, _| {},
+    )
+    .unwrap();
+    let merged = tiles::merge(&[from_file, in_memory], Some(&identity.input_hash)).unwrap();
+    let whole = obscura::bake(&mesh, &options).unwrap().accessibility;
+    assert_eq!(bits(&merged.result.accessibility), bits(&whole));
+    // A missing file is an error that names it.
+    let e = tiles::bake_file_tile(
+        "nope.obj".as_ref(),
+        TileId { index: 0, count: 2 },
+        &options,
+        &load,
+        (false, policy),
+        &|_, _| {},
+    );
+    assert!(matches!(e, Err(TileError::Io { .. })));
+}

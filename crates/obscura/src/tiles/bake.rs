@@ -65,6 +65,27 @@ pub fn bake_tile(
     }
 }
 
+/// [`bake_tile`] of a file, for drivers that hand a task a path: loads it, orients it as
+/// `obscura bake` does ([`crate::orientation::orient`] with these flags) and records
+/// [`Identity::of_file`], so that its part joins the CLI's parts of the same input.
+pub fn bake_file_tile(
+    path: &std::path::Path,
+    tile: TileId,
+    options: &BakeOptions,
+    load: &crate::mesh::LoadOptions,
+    (flip_normals, policy): (bool, crate::orientation::Policy),
+    progress: Progress<'_>,
+) -> Result<Part, TileError> {
+    let io = |e: std::io::Error| TileError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let identity = Identity::of_file(path, flip_normals, policy).map_err(io)?;
+    let mut mesh = crate::mesh::load(path, load).map_err(|e| TileError::Load(e.to_string()))?;
+    crate::orientation::orient(&mut mesh, flip_normals, policy);
+    bake_tile(&mesh, tile, options, &identity, progress)
+}
+
 /// Bakes the receivers of a [`TileMesh`] (from [`halo::extract`] or a chunk file) with the ray
 /// tracer, in the whole mesh's frame and with the whole mesh's vertex indices as seeds.
 /// Only for the options whose [`halo::scope`] is a halo or the tile mesh holds every triangle.

@@ -48,6 +48,27 @@ pub struct Identity {
     pub context: String,
 }
 
+impl Identity {
+    /// The identity of a bake of the file at `path` oriented with [`crate::orientation::orient`]
+    /// and these flags: the file's hash and [`context`]. Every front end (the CLI, the Python
+    /// package) that uses it makes parts that join each other's.
+    pub fn of_file(
+        path: &Path,
+        flip_normals: bool,
+        policy: crate::orientation::Policy,
+    ) -> std::io::Result<Identity> {
+        Ok(Identity {
+            input_hash: hash_file(path)?,
+            context: context(flip_normals, policy),
+        })
+    }
+}
+
+/// The context of a mesh oriented with [`crate::orientation::orient`] and these flags.
+pub fn context(flip_normals: bool, policy: crate::orientation::Policy) -> String {
+    format!("flip-normals={flip_normals} orientation={policy:?}")
+}
+
 /// [`BakeOptions`] as written to part and chunk files.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OptionsRecord {

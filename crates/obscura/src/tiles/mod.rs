@@ -5,7 +5,7 @@
 //! A driver needs three calls, each a pure function of files and options:
 //! 1. [`plan::assign`] (or nothing: every task recomputes it) — the deterministic split of the
 //!    vertices into `n` tiles, balanced by vertex count;
-//! 2. [`bake_tile`] (tile `k` of `n` of a mesh in memory) or [`chunk::bake_chunk_file`] (from a
+//! 2. [`bake_file_tile`] (tile `k` of `n` of a file), [`bake_tile`] (of a mesh in memory) or [`chunk::bake_chunk_file`] (from a
 //!    chunk file written by [`chunk::write_chunks`], so that the task reads only its tile and
 //!    halo) — a [`Part`]: the tile's vertex indices and values, the options and the input's
 //!    hash, as bytes ([`Part::to_bytes`]) or a file ([`Part::write`]);
@@ -24,8 +24,8 @@ pub mod merge;
 pub mod part;
 pub mod plan;
 
-pub use bake::{bake_tile, bake_tile_mesh};
-pub use identity::{hash_bytes, hash_file, Identity, OptionsRecord};
+pub use bake::{bake_file_tile, bake_tile, bake_tile_mesh};
+pub use identity::{context, hash_bytes, hash_file, Identity, OptionsRecord};
 pub use merge::{merge, Merged};
 pub use part::{Part, PartHeader, PartStats};
 
@@ -88,6 +88,9 @@ pub enum TileError {
     Bake(#[from] BakeError),
     #[error("{}: {message}", path.display())]
     Io { path: PathBuf, message: String },
+    /// The input could not be loaded (the message names the file).
+    #[error("{0}")]
+    Load(String),
     /// A part or chunk file that is not one (or is damaged).
     #[error("{}: {why}", path.display())]
     BadFile { path: PathBuf, why: String },
