@@ -18,7 +18,7 @@ start=$SECONDS
 rm -rf "$venv"
 "$py" -m venv "$venv"
 nice -n 10 cargo build --release -p obscura-cli
-nice -n 10 "$venv/bin/pip" install --quiet ./crates/obscura-py pytest trimesh bpy==5.0.1
+nice -n 10 "$venv/bin/pip" install --quiet ./crates/obscura-py pytest trimesh bpy==5.0.1 "dask[distributed]" ray
 "$venv/bin/python" -c "import obscura; print('obscura', obscura.__version__, obscura.DEFAULTS)"
 PYTHON="$PWD/$venv/bin/python" integrations/blender/build.sh target/py-ci/blender
 built=$SECONDS

@@ -10,6 +10,7 @@ mod arrays;
 mod errors;
 mod options;
 mod run;
+mod tiles;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use obscura::bake::{bake_with_progress, BakeOptions, Preset};
@@ -266,6 +267,8 @@ fn _obscura(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bake_texture_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(compare_values, m)?)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::bake_tile_part, m)?)?;
+    m.add_function(wrap_pyfunction!(tiles::merge_parts, m)?)?;
     m.add("MeshError", m.py().get_type::<errors::MeshError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

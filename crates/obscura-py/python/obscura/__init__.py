@@ -308,3 +308,5 @@ def compare(truth, candidate):
         return _array(x, name)
 
     return _json.loads(_obscura.compare_values(arg(truth, "truth"), arg(candidate, "candidate")))
+
+from obscura import distributed  # noqa: E402  (obscura.distributed: Dask and Ray drivers)
