@@ -109,6 +109,53 @@ pub fn bake_with_progress(
     })
 }
 
+/// [`bake_with_progress`] for the vertices that are `wanted` only (one flag per input vertex):
+/// their values are bit-identical to a whole bake's, the other vertices are NaN (or, for the
+/// disk methods, their whole-bake value where they share a receiver group with a wanted one;
+/// see [`solver::solve_subset`]). The structures are built over the whole mesh. For tiles
+/// ([`crate::tiles`]).
+pub fn bake_subset(
+    mesh: &Mesh,
+    options: &BakeOptions,
+    wanted: &[bool],
+    progress: Progress<'_>,
+) -> Result<BakeResult, BakeError> {
+    if wanted.len() != mesh.positions.len() {
+        return Err(BakeError::InvalidOption(format!(
+            "{} flags for {} vertices",
+            wanted.len(),
+            mesh.positions.len()
+        )));
+    }
+    let elements = Elements::from_mesh(mesh);
+    let range = checked(&elements, options)?;
+    let (accessibility, stats) = match options.method.sum() {
+        None => {
+            let order: Vec<u32> = (0..elements.len() as u32)
+                .filter(|&k| wanted[elements.vertex[k as usize] as usize])
+                .collect();
+            let receivers = elements.permuted(&order);
+            let (values, stats) = visibility(mesh, &elements, &receivers, options, range, progress);
+            (receivers.scatter(&values), stats)
+        }
+        Some(sum) => {
+            let stats = BakeStats::of(&elements, range);
+            let (values, d) = solver::solve_subset(
+                Cow::Owned(elements),
+                &options.disk(sum, range),
+                wanted,
+                progress,
+            );
+            (values, stats.with_disk(d))
+        }
+    };
+    finished(progress)?;
+    Ok(BakeResult {
+        accessibility,
+        stats,
+    })
+}
+
 /// Bakes prepared elements with a disk method; values come back in input-vertex order.
 pub fn bake_elements(
     elements: &Elements,
@@ -273,9 +320,7 @@ mod tests {
         ] {
             let options = BakeOptions::default().with_method(method);
             let monitor = CancelEarly::default();
-            let r = crate::testing::scenes::on_threads(1, || {
-                bake_with_progress(&mesh, &options, &monitor)
-            });
+            let r = crate::testing::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
             assert_eq!(r.unwrap_err(), BakeError::Cancelled, "{method}");
             // One thread: the first chunk reported and every later one was skipped.
             let reports = monitor.reports.load(Ordering::Relaxed);
@@ -286,7 +331,7 @@ mod tests {
         }
         // A closure never cancels.
         let r = bake_with_progress(
-            &crate::testing::scenes::plane(4, 0.0),
+            &crate::testing::plane(4, 0.0),
             &BakeOptions::default(),
             &|_, _| {},
         );

@@ -67,14 +67,8 @@ pub fn solve_subset(
         .flat_map(|&(a, b)| a as u32..b as u32)
         .collect();
     let total = set.len() as u64 * (options.passes as u64 - 1) + order.len() as u64;
-    let done = AtomicU64::new(0);
-    let tick = |n: usize| {
-        if n > 0 {
-            let d = done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
-            progress.progress(d, total);
-        }
-        !progress.cancelled()
-    };
+    let tally = crate::progress::Tally::new(progress, total);
+    let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
     let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
     // The last pass's weights, computed as `element_passes` computes them.
