@@ -53,7 +53,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let result = pool
         .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
         .map_err(|e| match e {
-            BakeError::NoElements => Failure::input(format!("{}: {e}", args.input.display())),
+            BakeError::NoElements => Failure::input(format!(
+                "{}: {e}: {}",
+                args.input.display(),
+                obscura::element::why_no_elements(&mesh)
+            )),
             BakeError::InvalidOption(_) => Failure::input(e.to_string()),
             BakeError::Cancelled => Failure::runtime(e.to_string()),
         })?;
@@ -102,7 +106,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             .write(path, |w| output::write_raw(w, values))
             .map_err(output_failure)?;
     }
-    let write_seconds = t.elapsed().as_secs_f64();
+    // Nothing written, no write time.
+    let write_seconds = if outputs.written().is_empty() {
+        0.0
+    } else {
+        t.elapsed().as_secs_f64()
+    };
 
     let mut report = Report::new(&args.input.display().to_string(), &mesh, &options, &result);
     report.threads = pool.current_num_threads();
@@ -127,6 +136,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             solve_seconds: bake.stats.solve_seconds,
         });
     }
+    report.written = outputs
+        .written()
+        .iter()
+        .chain(args.report.as_ref())
+        .map(|p| p.display().to_string())
+        .collect();
     if let Some(path) = &args.report {
         outputs
             .write_bytes(path, report.to_json().as_bytes())
@@ -150,7 +165,7 @@ fn summarize(
     texture: Option<(&obscura::texture::TextureBake, &Path)>,
 ) {
     eprintln!(
-        "obscura: {} — {} vertices, {} elements, {} {} (range {}), {} pairs, mean AO {:.4}, \
+        "obscura: {} — {} vertices, {} elements, {} {} (range {}), {}, mean AO {:.4}, \
          solve {:.3} s, total {:.3} s",
         args.input.display(),
         report.vertices,
@@ -160,7 +175,7 @@ fn summarize(
         report
             .range
             .map_or("none".to_string(), |r| format!("{r:.6}")),
-        report.pairs_evaluated,
+        report.work_summary(),
         report.mean_accessibility,
         report.seconds.solve,
         report.seconds.total,
@@ -179,8 +194,10 @@ fn summarize(
             bake.stats.solve_seconds,
         );
     }
-    if args.output.is_none() && args.raw.is_none() && args.report.is_none() {
+    if report.written.is_empty() {
         eprintln!("obscura: note: no output requested (use -o, --raw or --report)");
+    } else {
+        eprintln!("obscura: wrote {}", report.written.join(", "));
     }
 }
 
@@ -365,9 +382,12 @@ fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
     }
 }
 
-/// Output paths must have a known extension, must not be the input and must differ.
+/// Output paths must have a known extension, must not be the input, must differ, and each
+/// folder must exist and be writable: checked before the mesh is loaded.
 fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure> {
     if let Some(o) = &args.output {
+        // A folder first: `-o outdir/` is a folder, not an unknown extension.
+        output::check_destination(o).map_err(output_failure)?;
         match OutputFormat::from_path(o) {
             Some(
                 OutputFormat::Ply | OutputFormat::Obj | OutputFormat::Glb | OutputFormat::Gltf,
@@ -448,7 +468,8 @@ fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &B
     if oriented.auto_flipped {
         eprintln!(
             "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); \
-             flipped its normals (--orientation auto)",
+             flipped its normals (--orientation auto, the default; --orientation warn or keep \
+             bakes it as it is)",
             args.input.display()
         );
     }

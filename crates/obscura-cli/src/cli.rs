@@ -20,10 +20,12 @@ use std::path::PathBuf;
         diagonal) and the hemisphere test.\n\n\
         Exit codes: 0 success, 2 bad input or usage (nothing is written), 1 failure while \
         working (e.g. the output folder is not writable).",
-    after_help = "Examples:\n  \
-        obscura bake ../shared/data/meshes/teapot.obj -o teapot-ao.ply\n  \
-        obscura bake bunny.obj --range inf --raw bunny.f32 --report bunny.json\n  \
-        obscura compare ../shared/data/reference/teapot.r12.f32 teapot.f32"
+    after_help = "Examples (from the repository root, with ../shared beside it; outputs go to out/):\n  \
+        mkdir -p out\n  \
+        obscura bake ../shared/data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
+        obscura bake ../shared/data/meshes/stanford-bunny.obj --raw out/bunny.f32 --report out/bunny.json\n  \
+        obscura compare ../shared/data/reference/stanford-bunny.r12.f32 out/bunny.f32\n  \
+        obscura render out/teapot-ao.ply -o out/teapot.png"
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -63,10 +65,14 @@ pub struct DemoArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+#[command(after_help = "Examples:\n  \
+    obscura bake ../shared/data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
+    obscura render out/teapot-ao.ply -o out/teapot.png --gamma 2\n  \
+    obscura render ../shared/data/meshes/nefertiti.obj --shading diffuse --view front -o out/nefertiti.png")]
 pub struct RenderArgs {
     /// The mesh to draw (any input format; our .ply output carries its AO along).
     pub input: PathBuf,
-    /// Output PNG.
+    /// Output PNG (the only format written; another extension is refused).
     #[arg(short = 'o', long = "output", value_name = "FILE.png")]
     pub output: PathBuf,
     /// Per-vertex AO to shade with: raw .f32, or our .ply/.obj/.glb/.gltf output. Default: the
@@ -80,13 +86,52 @@ pub struct RenderArgs {
     /// `ao` (gray = accessibility), `diffuse` (Lambert), or `ao-diffuse` (their product).
     #[arg(long, default_value = "ao", value_parser = ["ao", "diffuse", "ao-diffuse"])]
     pub shading: String,
-    /// The mesh's up axis, for the default three-quarter view.
-    #[arg(long, default_value = "y", value_parser = ["y", "z"])]
+    /// The mesh's up axis: `auto` (default: y for glTF, whose convention it is; for the other
+    /// formats guessed from a flat base or the flattest extent, and said on stderr), `y` or `z`.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "y", "z"])]
     pub up: String,
+    /// Where to look from, around the up axis: `iso` (default: the front three-quarter view
+    /// from the right and above), `front`, `back`, `left`, `right` or `top`. The front is +z
+    /// for y-up meshes, −y for z-up ones.
+    #[arg(long, default_value = "iso", value_parser = ["iso", "front", "back", "left", "right", "top"])]
+    pub view: String,
+    /// Degrees from the front towards the right (overrides --view's).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_azimuth)]
+    pub azimuth: Option<f64>,
+    /// Degrees above the horizon, −90..=90 (overrides --view's).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true,
+          value_parser = parse_elevation)]
+    pub elevation: Option<f64>,
+    /// A contrast curve for the picture only: AO is drawn as AO^GAMMA (1 = as baked; 2 makes
+    /// the small differences of a range-limited bake, mostly near 1, visible). The baked
+    /// values are never changed.
+    #[arg(long, default_value_t = 1.0, value_name = "GAMMA", value_parser = parse_gamma)]
+    pub gamma: f32,
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub width: u32,
     #[arg(long, default_value_t = 768, value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub height: u32,
+}
+
+fn parse_gamma(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(g) if g.is_finite() && (0.05..=20.0).contains(&g) => Ok(g),
+        _ => Err(format!("{s:?} is not a gamma in 0.05..=20")),
+    }
+}
+
+fn parse_azimuth(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if a.is_finite() => Ok(a),
+        _ => Err(format!("{s:?} is not an angle in degrees")),
+    }
+}
+
+fn parse_elevation(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(e) if (-90.0..=90.0).contains(&e) => Ok(e),
+        _ => Err(format!("{s:?} is not an elevation in −90..=90 degrees")),
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -229,11 +274,12 @@ pub struct BakeArgs {
     #[arg(long)]
     pub flip_normals: bool,
 
-    /// Inside-out meshes: `warn` (say so and suggest --flip-normals), `auto` (flip when the
-    /// evidence is clear: a closed, consistently wound mesh with negative volume) or `keep`.
+    /// Inside-out meshes: `auto` (default: flip when the evidence is clear — a closed,
+    /// consistently wound mesh with negative volume — and say so on stderr), `warn` (say so,
+    /// suggest --flip-normals, bake it as it is) or `keep` (bake it as it is, say nothing).
     #[arg(
         long,
-        default_value = "warn",
+        default_value_t = Policy::default(),
         value_name = "MODE",
         value_enum,
         hide_possible_values = true

@@ -6,7 +6,8 @@ use crate::progress::Bar;
 use crate::Failure;
 use obscura::bake::{self, BakeOptions};
 use obscura::mesh::{self, LoadOptions};
-use obscura::render::{self as draw, Camera, RenderOptions, Shading};
+use obscura::render::view::{self, UpAxis, ViewName};
+use obscura::render::{self as draw, RenderOptions, Shading};
 use std::time::Instant;
 
 pub fn run(args: DemoArgs) -> Result<(), Failure> {
@@ -60,6 +61,25 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
 }
 
 pub fn render(args: RenderArgs) -> Result<(), Failure> {
+    // The output first: a wrong extension or folder is refused before any work.
+    let png = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        return Err(Failure::input(format!(
+            "{}: render writes PNG only; give the output the extension .png",
+            args.output.display()
+        )));
+    }
+    obscura::output::check_destination(&args.output).map_err(|e| {
+        if e.is_usage() {
+            Failure::input(e.to_string())
+        } else {
+            Failure::runtime(e.to_string())
+        }
+    })?;
     let m = mesh::load(&args.input, &LoadOptions::default())
         .map_err(|e| Failure::input(e.to_string()))?;
     let shading = match args.shading.as_str() {
@@ -67,10 +87,23 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
         "ao-diffuse" => Shading::AoTimesDiffuse,
         _ => Shading::Ao,
     };
+    let contrast = |v: f32| {
+        if args.gamma == 1.0 {
+            v
+        } else {
+            v.powf(args.gamma)
+        }
+    };
     let texture = match &args.texture {
-        Some(p) => Some(
-            obscura::texture::Texture::read_png(p).map_err(|e| Failure::input(e.to_string()))?,
-        ),
+        Some(p) => {
+            let t = obscura::texture::Texture::read_png(p)
+                .map_err(|e| Failure::input(e.to_string()))?;
+            let values = t.values().iter().map(|&v| contrast(v)).collect();
+            Some(
+                obscura::texture::Texture::from_values(t.width(), t.height(), values)
+                    .ok_or_else(|| Failure::runtime("texture size changed"))?,
+            )
+        }
         None => None,
     };
     let uv_triangles = match &texture {
@@ -82,36 +115,59 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
         })?),
         None => None,
     };
+    // The AO and the file it came from.
     let values = match &args.ao {
         _ if texture.is_some() => None,
-        Some(p) => {
-            Some(obscura::output::read_values(p).map_err(|e| Failure::input(e.to_string()))?)
-        }
-        None if shading != Shading::Diffuse => {
-            Some(obscura::output::read_values(&args.input).map_err(|_| {
+        Some(p) => Some((
+            obscura::output::read_values(p).map_err(|e| Failure::input(e.to_string()))?,
+            p.as_path(),
+        )),
+        None if shading != Shading::Diffuse => Some((
+            obscura::output::read_values(&args.input).map_err(|_| {
                 Failure::input(format!(
                     "{}: has no per-vertex AO; pass --ao FILE or --shading diffuse",
                     args.input.display()
                 ))
-            })?)
-        }
+            })?,
+            args.input.as_path(),
+        )),
         None => None,
     };
-    if let Some(v) = &values {
+    if let Some((v, from)) = &values {
         if v.len() != m.positions.len() {
             return Err(Failure::input(format!(
-                "AO has {} values but the mesh has {} vertices",
+                "{}: has {} AO values but the mesh {} has {} vertices (was it baked from \
+                 another mesh?)",
+                from.display(),
                 v.len(),
+                args.input.display(),
                 m.positions.len()
             )));
         }
     }
-    let aspect = args.width as f64 / args.height as f64;
-    let camera = if args.up == "z" {
-        Camera::default_fit_z_up(&m.positions, aspect)
-    } else {
-        Camera::default_fit(&m.positions, aspect)
+    let values: Option<Vec<f32>> = values.map(|(v, _)| v.into_iter().map(contrast).collect());
+    let (up, why) = match args.up.as_str() {
+        "y" => (UpAxis::Y, "--up"),
+        "z" => (UpAxis::Z, "--up"),
+        _ => view::up_axis(&m),
     };
+    if args.up == "auto" {
+        eprintln!(
+            "obscura: note: {}: drawn {}-up ({why}; --up y or --up z to change)",
+            args.input.display(),
+            up.name()
+        );
+    }
+    let named: ViewName = args.view.parse().map_err(Failure::input)?;
+    let (azimuth, elevation) = named.angles();
+    let aspect = args.width as f64 / args.height as f64;
+    let camera = view::camera_around(
+        &m.positions,
+        up,
+        args.azimuth.unwrap_or(azimuth),
+        args.elevation.unwrap_or(elevation),
+        aspect,
+    );
     let options = RenderOptions {
         shading,
         width: args.width,

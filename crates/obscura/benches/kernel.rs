@@ -5,7 +5,7 @@
 //! - `all-pairs-2-threads/<level>[-fused]`: all n² pairs on a 2-thread rayon pool over blocks of
 //!   64 receivers, at the best level, as `solver::solve_brute` does.
 //!
-//! Run: `cargo bench -p obscura --bench kernel` (about a minute and a half). Besides criterion's
+//! Run: `cargo bench -p obscura --features bench --bench kernel` (about a minute and a half). Besides criterion's
 //! report it prints, best of 3, G pairs/s per wall-clock second and per CPU-second of this
 //! process's threads (Linux `/proc/self/task/*/schedstat`; on a machine shared with other jobs
 //! the second is the steadier number), and for all pairs the fraction of 10.7 G pairs/s, the

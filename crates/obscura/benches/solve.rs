@@ -1,7 +1,7 @@
 //! Criterion benches of whole solves on shared meshes: brute force and the octree at `inf` and
 //! `L/12`, hemisphere test on and off; and the two visibility-correct methods, point-based and
 //! rays at 256 per vertex (the same RMSE at L/12), on teapot and spot.
-//! `cargo bench -p obscura --bench solve`. (`obscura-eval bench` prints the disk configurations
+//! `cargo bench -p obscura --features bench --bench solve`. (`obscura-eval bench` prints the disk configurations
 //! as a table with counts, `obscura-eval visibility` the visibility-correct ones on every mesh.)
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -49,6 +49,26 @@ pub struct Element {
     pub area: f32,
 }
 
+/// Why `mesh` has no surface elements (for the message of [`crate::bake::BakeError::NoElements`]):
+/// its triangles have no area, or they have area but at every vertex their normals cancel,
+/// as with a triangle and its copy wound the other way (back to back), which is not degenerate
+/// but leaves no side to bake from.
+pub fn why_no_elements(mesh: &Mesh) -> &'static str {
+    let has_area = mesh.triangles.iter().any(|t| {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        norm(cross(sub(b, a), sub(c, a))) > 0.0
+    });
+    if mesh.triangles.is_empty() {
+        "it has no triangles"
+    } else if has_area {
+        "the triangles have area, but at every vertex their normals cancel (e.g. a triangle \
+         and its copy wound the other way, back to back), so no vertex has a side to bake \
+         from; remove the duplicate faces"
+    } else {
+        "every triangle is degenerate (zero area: collinear or repeated corners)"
+    }
+}
+
 impl Elements {
     /// Builds the elements of a mesh (see the module docs for the definitions).
     pub fn from_mesh(mesh: &Mesh) -> Elements {

@@ -152,10 +152,12 @@ fn edge_counts(triangles: &[[u32; 3]]) -> EdgeCounts {
 #[serde(rename_all = "lowercase")]
 pub enum Policy {
     /// Say so (the caller warns) and bake it as it is.
-    #[default]
     Warn,
     /// Flip it when the evidence is clear (a closed, consistently wound mesh with negative
-    /// volume; see the module docs).
+    /// volume; see the module docs), and say so. The default: an inside-out mesh baked as it
+    /// is comes out wrong (dark where it is open), and the evidence needed is strict enough
+    /// that open sheets and badly wound meshes are left alone.
+    #[default]
     Auto,
     /// Bake it as it is and say nothing.
     Keep,

@@ -37,3 +37,50 @@ impl Monitor for Part<'_> {
         self.whole.cancelled()
     }
 }
+
+/// No ETA before this much time has passed…
+const ETA_AFTER: std::time::Duration = std::time::Duration::from_secs(1);
+/// …and before this fraction of the work is done.
+const ETA_FRACTION: f64 = 0.02;
+
+/// The time left for a job that has done `done` of `total` units of work in `elapsed`, at the
+/// average rate since the start; `None` (show no ETA) in the first second, before 2% is done,
+/// or when nothing is left. The average over the whole run rather than a recent rate: the
+/// first chunks of a bake are the slow ones (structures built, caches cold), and a rate taken
+/// then said "23 minutes" for a 12-second job.
+pub fn eta(done: u64, total: u64, elapsed: std::time::Duration) -> Option<std::time::Duration> {
+    if total == 0 || done == 0 || done >= total || elapsed < ETA_AFTER {
+        return None;
+    }
+    let fraction = done as f64 / total as f64;
+    if fraction < ETA_FRACTION {
+        return None;
+    }
+    Some(elapsed.mul_f64((1.0 - fraction) / fraction))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::eta;
+    use std::time::Duration;
+
+    #[test]
+    fn no_eta_in_the_first_second_or_before_two_percent() {
+        let s = Duration::from_secs;
+        assert_eq!(eta(50, 100, Duration::from_millis(900)), None);
+        assert_eq!(eta(1, 100, s(10)), None);
+        assert_eq!(eta(0, 100, s(10)), None);
+        assert_eq!(eta(100, 100, s(10)), None);
+        assert_eq!(eta(5, 0, s(10)), None);
+    }
+
+    /// A 12 s job whose first 5% took 3 s (a slow start): 57 s left at the average rate.
+    #[test]
+    fn the_eta_is_the_average_rate_over_the_work_done() {
+        assert_eq!(eta(5, 100, Duration::from_secs(3)).unwrap().as_secs(), 57);
+        assert_eq!(
+            eta(50, 100, Duration::from_secs(6)),
+            Some(Duration::from_secs(6))
+        );
+    }
+}

@@ -5,7 +5,9 @@
 //! `triangles`, `method`, `range` (absolute distance or null), `scene_length`, `leaf_size`,
 //! `hemisphere_test`, `threads`, `pairs_evaluated`, `nodes_visited`, `nodes_culled_range`,
 //! `nodes_culled_hemisphere`, and `seconds` {`load`, `build`, `solve`, `write`, `total`}.
-//! More keys may be added; none may be renamed or dropped.
+//! More keys may be added; none may be renamed or dropped. Every key is present for every
+//! method; `unused_keys` names those the method did not use (e.g. `leaf_size` and
+//! `pairs_evaluated` for rays), and [`Report::work_summary`] says what the method did.
 
 use crate::bake::{BakeOptions, BakeResult, EmitterSide};
 use crate::mesh::Mesh;
@@ -150,6 +152,38 @@ pub struct Report {
     pub solve_added_rss_bytes: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub texture: Option<TextureReport>,
+    /// The top-level keys the method did not use: present for the contract, holding the
+    /// unused option or a zero count (see [`unused_keys`]).
+    pub unused_keys: Vec<&'static str>,
+    /// Every file the run wrote, in order, this report last (filled in by the caller).
+    pub written: Vec<String>,
+}
+
+/// The report's top-level keys that `method` does not use. The octree's settings and counts
+/// mean nothing to rays and point-based, which count their own work (`ray_counts`,
+/// `point_based`); brute force evaluates every pair without the octree.
+pub fn unused_keys(method: crate::bake::Method) -> Vec<&'static str> {
+    use crate::bake::Method;
+    const OCTREE: [&str; 4] = [
+        "nodes_visited",
+        "nodes_culled_range",
+        "nodes_culled_hemisphere",
+        "leaf_size",
+    ];
+    match method {
+        Method::Octree | Method::Hierarchy => Vec::new(),
+        Method::Brute => [&OCTREE[..], &["hemisphere_test"]].concat(),
+        Method::Rays | Method::PointBased => [
+            &OCTREE[..],
+            &[
+                "hemisphere_test",
+                "pairs_evaluated",
+                "emitter_side",
+                "passes",
+            ],
+        ]
+        .concat(),
+    }
 }
 
 impl Report {
@@ -206,6 +240,35 @@ impl Report {
             solve_peak_rss_bytes: None,
             solve_added_rss_bytes: None,
             texture: None,
+            unused_keys: unused_keys(options.method),
+            written: Vec::new(),
+        }
+    }
+
+    /// What the method did, for a summary line: pairs and nodes for the disk methods, rays
+    /// (and vertices proved open without tracing) for rays, nodes walked and what was drawn
+    /// for point-based.
+    pub fn work_summary(&self) -> String {
+        if let Some(r) = &self.ray_counts {
+            return format!(
+                "{} rays traced ({} vertices proved open untraced), {:.1} nodes per ray",
+                r.rays_traced, r.vertices_skipped_open, r.packet_nodes_per_ray
+            );
+        }
+        if let Some(p) = &self.point_based {
+            let c = &p.counts;
+            return format!(
+                "{} nodes walked, {} disks and {} triangles drawn",
+                c.nodes_visited, c.splats, c.triangles
+            );
+        }
+        if self.unused_keys.contains(&"nodes_visited") {
+            format!("{} pairs", self.pairs_evaluated)
+        } else {
+            format!(
+                "{} pairs, {} nodes visited",
+                self.pairs_evaluated, self.nodes_visited
+            )
         }
     }
 

@@ -85,6 +85,7 @@ pub fn run(args: &PaperArgs) -> Result<(), Failure> {
                 .unwrap_or_default()
         };
         let up_z = name != "teapot";
+        eprintln!("obscura paper: {name}: figures …");
         let size = if args.quick { (240, 180) } else { (800, 600) };
         let made = pool.install(|| {
             figures::write(

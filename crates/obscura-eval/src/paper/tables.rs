@@ -105,7 +105,18 @@ pub fn reproduce(
 ) -> Result<Vec<TableRow>, BakeError> {
     let mut rows = Vec::new();
     let mut base_seconds = None;
+    // Progress on stderr, one line per configuration: the head model takes minutes.
+    let start = std::time::Instant::now();
+    let mut step = 0;
+    let mut say = |what: String| {
+        step += 1;
+        eprintln!(
+            "obscura paper: {mesh}: [{step}/6] {what} ({:.0} s so far) …",
+            start.elapsed().as_secs_f64()
+        );
+    };
     for (limited, range) in [(false, Range::Infinite), (true, Range::PAPER)] {
+        say(format!("brute force, range {range}"));
         let brute = measure(
             mesh,
             elements,
@@ -124,6 +135,10 @@ pub fn reproduce(
                 grouping,
                 ..BakeOptions::default()
             };
+            say(format!(
+                "octree, range {range}, hemisphere test {}, {runs} run(s)",
+                if hemi { "on" } else { "off" }
+            ));
             let m = measure(mesh, elements, &o, runs)?;
             let base = *base_seconds.get_or_insert(m.solve_seconds);
             let paper = paper_scene.and_then(|s| {

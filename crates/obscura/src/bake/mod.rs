@@ -21,7 +21,9 @@ use std::borrow::Cow;
 /// Why a bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BakeError {
-    #[error("the mesh has no surface elements (every triangle is degenerate)")]
+    /// No vertex has a surface element: every triangle has zero area, or at every vertex the
+    /// triangles' normals cancel; [`crate::element::why_no_elements`] says which.
+    #[error("the mesh has no surface elements")]
     NoElements,
     #[error("invalid option: {0}")]
     InvalidOption(String),
@@ -273,8 +275,7 @@ mod tests {
         ] {
             let options = BakeOptions::default().with_method(method);
             let monitor = CancelEarly::default();
-            let r =
-                crate::test_scenes::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
+            let r = crate::testing::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
             assert_eq!(r.unwrap_err(), BakeError::Cancelled, "{method}");
             // One thread: the first chunk reported and every later one was skipped.
             let reports = monitor.reports.load(Ordering::Relaxed);
@@ -285,7 +286,7 @@ mod tests {
         }
         // A closure never cancels.
         let r = bake_with_progress(
-            &crate::test_scenes::plane(4, 0.0),
+            &crate::testing::plane(4, 0.0),
             &BakeOptions::default(),
             &|_, _| {},
         );

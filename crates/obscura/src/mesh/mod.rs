@@ -252,6 +252,15 @@ pub fn load_with_source(
 
 /// The format a path's extension names, and the file's bytes.
 fn read_file(path: &Path) -> Result<(Format, Vec<u8>), LoadError> {
+    if path.is_dir() {
+        return Err(LoadError::new(
+            path,
+            None,
+            LoadErrorKind::Other(
+                "is a folder, not a mesh file (give a .obj, .ply, .stl, .gltf or .glb file)".into(),
+            ),
+        ));
+    }
     let format = Format::from_path(path)
         .ok_or_else(|| LoadError::new(path, None, LoadErrorKind::UnknownExtension))?;
     let bytes = std::fs::read(path)

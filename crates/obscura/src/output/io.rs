@@ -15,10 +15,7 @@ pub fn write_atomic<F>(path: &Path, write: F) -> io::Result<()>
 where
     F: FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let dir = folder_of(path);
     let name = path.file_name().ok_or_else(|| {
         io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
     })?;
@@ -50,6 +47,19 @@ pub enum OutputError {
     /// One path given for two outputs.
     #[error("{}: given for two outputs", .0.display())]
     Twice(PathBuf),
+    /// An output path names a folder (or ends with a path separator).
+    #[error("{}: is a folder; give a file name inside it (e.g. {})", .0.display(), .0.join("out.ply").display())]
+    IsFolder(PathBuf),
+    /// The folder an output would be written into does not exist.
+    #[error("{}: the folder {} does not exist (create it first)", path.display(), folder.display())]
+    NoFolder { path: PathBuf, folder: PathBuf },
+    /// The folder an output would be written into cannot be written to.
+    #[error("{}: cannot write into the folder {}: {source}", path.display(), folder.display())]
+    FolderNotWritable {
+        path: PathBuf,
+        folder: PathBuf,
+        source: io::Error,
+    },
     /// Writing failed.
     #[error("{}: cannot write: {source}", path.display())]
     Write { path: PathBuf, source: io::Error },
@@ -58,7 +68,10 @@ pub enum OutputError {
 impl OutputError {
     /// Whether the error is the caller's (bad paths: exit code 2) rather than the system's.
     pub fn is_usage(&self) -> bool {
-        !matches!(self, OutputError::Write { .. })
+        !matches!(
+            self,
+            OutputError::Write { .. } | OutputError::FolderNotWritable { .. }
+        )
     }
 }
 
@@ -73,8 +86,13 @@ pub struct Transaction {
 
 impl Transaction {
     /// Starts a transaction for `outputs` of a run that reads `input`, after checking that no
-    /// output is the input and that no path is given twice.
+    /// output is the input, that no path is given twice and that each can be written
+    /// ([`check_destination`]): all before the run does its work, so that a long bake does not
+    /// fail at its end for a mistyped folder.
     pub fn begin(input: &Path, outputs: &[&Path]) -> Result<Transaction, OutputError> {
+        for p in outputs {
+            check_destination(p)?;
+        }
         for (i, p) in outputs.iter().enumerate() {
             if same_file(p, input) {
                 return Err(OutputError::IsInput(p.to_path_buf()));
@@ -144,6 +162,50 @@ impl Drop for Transaction {
     }
 }
 
+/// The folder `path` would be written into (`.` for a bare file name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Checks, before any work, that `path` can be written as an output: it is not a folder (nor
+/// ends with a separator), its folder exists and a file can be created there (a probe file is
+/// created and removed at once).
+pub fn check_destination(path: &Path) -> Result<(), OutputError> {
+    let text = path.as_os_str().to_string_lossy();
+    if path.is_dir() || text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
+        return Err(OutputError::IsFolder(path.to_path_buf()));
+    }
+    let folder = folder_of(path);
+    if !folder.is_dir() {
+        return Err(OutputError::NoFolder {
+            path: path.to_path_buf(),
+            folder,
+        });
+    }
+    let probe = folder.join(format!(".obscura-probe-{}", std::process::id()));
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(file) => {
+            drop(file);
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        // Left over from a run with the same process id: the folder is writable.
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Ok(()),
+        Err(source) => Err(OutputError::FolderNotWritable {
+            path: path.to_path_buf(),
+            folder,
+            source,
+        }),
+    }
+}
+
 /// True if both paths name the same existing file (or are textually the same path).
 pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     if a == b {
@@ -164,7 +226,13 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let (a, b) = (dir.path().join("a.f32"), dir.path().join("no/such/b.f32"));
         let input = dir.path().join("in.obj");
-        let mut t = Transaction::begin(&input, &[&a, &b]).unwrap();
+        // `begin` would refuse `b` (its folder is missing); a transaction begun on `a` alone
+        // still rolls `a` back when a later write fails.
+        assert!(matches!(
+            Transaction::begin(&input, &[&a, &b]),
+            Err(OutputError::NoFolder { .. })
+        ));
+        let mut t = Transaction::begin(&input, &[&a]).unwrap();
         t.write_bytes(&a, b"1234").unwrap();
         assert!(a.exists());
         let e = t.write_bytes(&b, b"5678").unwrap_err();
@@ -190,6 +258,55 @@ mod tests {
         t.write_bytes(&b, b"y").unwrap();
         assert_eq!(t.commit(), vec![a.clone(), b.clone()]);
         assert!(a.exists() && b.exists());
+    }
+
+    #[test]
+    fn missing_folders_folders_and_unwritable_folders_are_refused_before_any_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.obj");
+        let missing = dir.path().join("nodir/x.ply");
+        let e = Transaction::begin(&input, &[&missing]).unwrap_err();
+        assert!(e.is_usage(), "{e}");
+        assert!(e.to_string().contains("does not exist"), "{e}");
+        let e = Transaction::begin(&input, &[dir.path()]).unwrap_err();
+        assert!(matches!(e, OutputError::IsFolder(_)) && e.is_usage(), "{e}");
+        let slash = PathBuf::from(format!("{}/new/", dir.path().display()));
+        assert!(matches!(
+            check_destination(&slash),
+            Err(OutputError::IsFolder(_))
+        ));
+        assert!(check_destination(&dir.path().join("fine.ply")).is_ok());
+        assert_eq!(
+            files_in(dir.path()),
+            Vec::<String>::new(),
+            "the probe stayed"
+        );
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let ro = dir.path().join("ro");
+            std::fs::create_dir(&ro).unwrap();
+            std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+            // Root can write anywhere; the check is only meaningful for other users.
+            let writable_anyway = std::fs::write(ro.join("t"), b"").is_ok();
+            let e = check_destination(&ro.join("x.ply"));
+            if writable_anyway {
+                let _ = std::fs::remove_file(ro.join("t"));
+                assert!(e.is_ok());
+            } else {
+                let e = e.unwrap_err();
+                assert!(matches!(e, OutputError::FolderNotWritable { .. }) && !e.is_usage());
+            }
+        }
+    }
+
+    fn files_in(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
     }
 
     #[test]

@@ -12,7 +12,7 @@ pub mod gltf;
 mod io;
 mod values;
 
-pub use self::io::{write_atomic, OutputError, Transaction};
+pub use self::io::{check_destination, write_atomic, OutputError, Transaction};
 pub use values::gray;
 
 use crate::mesh::{self, Mesh};
@@ -139,9 +139,15 @@ pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Res
     })
 }
 
-/// Reads a raw f32 file (as written by [`write_raw`]).
+/// Reads a whole file; the error names the file (the OS error alone does not).
+fn read_named(path: &Path) -> std::io::Result<Vec<u8>> {
+    std::fs::read(path)
+        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: cannot read: {e}", path.display())))
+}
+
+/// Reads a raw f32 file (as written by [`write_raw`]). Errors name the file.
 pub fn read_raw(path: &Path) -> std::io::Result<Vec<f32>> {
-    let bytes = std::fs::read(path)?;
+    let bytes = read_named(path)?;
     if bytes.len() % 4 != 0 {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
@@ -172,7 +178,8 @@ fn invalid_data(e: mesh::LoadError) -> std::io::Error {
 /// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property,
 /// read by [`mesh::ply`]), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO`
 /// attribute of the first primitive, read by [`mesh::gltf::read_float_attribute`]; this
-/// includes the vertex copies at UV seams after the input's vertices) outputs.
+/// includes the vertex copies at UV seams after the input's vertices) outputs. Every error
+/// names the file.
 pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
     let bad = |m: String| {
         std::io::Error::new(
@@ -183,7 +190,7 @@ pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
     match OutputFormat::from_path(path) {
         Some(OutputFormat::Raw) => read_raw(path),
         Some(OutputFormat::Obj) => {
-            let text = std::fs::read(path)?;
+            let text = read_named(path)?;
             let mut out = Vec::new();
             for (n, line) in text.split(|&b| b == b'\n').enumerate() {
                 let line = String::from_utf8_lossy(line);
@@ -201,13 +208,13 @@ pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
             Ok(out)
         }
         Some(OutputFormat::Ply) => {
-            let bytes = std::fs::read(path)?;
+            let bytes = read_named(path)?;
             let (_, ao) = mesh::ply::parse_with_vertex_property(&bytes, path, &UNLIMITED, "ao")
                 .map_err(invalid_data)?;
             ao.ok_or_else(|| bad("no ao property".into()))
         }
         Some(OutputFormat::Glb | OutputFormat::Gltf) => {
-            let bytes = std::fs::read(path)?;
+            let bytes = read_named(path)?;
             mesh::gltf::read_float_attribute(&bytes, path, "_AO")
                 .map_err(invalid_data)?
                 .ok_or_else(|| {

@@ -32,6 +32,7 @@ pub mod image;
 pub mod overlay;
 pub(crate) mod raster;
 pub mod shade;
+pub mod view;
 
 pub use camera::{Camera, Projection};
 pub use colormap::Colormap;

@@ -191,6 +191,16 @@ pub enum TextureError {
     NoTextureCoordinates,
     #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
     InvalidSize(u32, u32),
+    /// No texel of the texture lies on the UV layout, so the bake would write a blank texture
+    /// (never a success).
+    #[error("no texel of the {width} × {height} texture lies on the mesh's UV layout, so nothing would be baked ({triangles} UV triangles: {degenerate} of zero area; {outside} of their corners outside [0, 1])")]
+    NothingToBake {
+        width: u32,
+        height: u32,
+        triangles: usize,
+        degenerate: usize,
+        outside: usize,
+    },
     #[error(transparent)]
     Bake(#[from] BakeError),
 }
@@ -234,6 +244,15 @@ pub fn bake_texture(
     let covered: Vec<usize> = (0..coverage.triangle.len())
         .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
         .collect();
+    if covered.is_empty() {
+        return Err(TextureError::NothingToBake {
+            width: options.width,
+            height: options.height,
+            triangles: triangles.len(),
+            degenerate: counts.degenerate_uv_triangles,
+            outside: counts.corners_outside_unit_square,
+        });
+    }
     let sample = |i: usize| -> ([f64; 3], [f64; 3]) {
         let t = &triangles[coverage.triangle[i] as usize];
         let b = coverage.bary[i];

@@ -100,7 +100,9 @@ impl Texture {
 
     /// Reads a PNG file (see [`Texture::decode_png`]).
     pub fn read_png(path: &Path) -> io::Result<Texture> {
-        let bytes = std::fs::read(path)?;
+        let bytes = std::fs::read(path).map_err(|e| {
+            io::Error::new(e.kind(), format!("{}: cannot read: {e}", path.display()))
+        })?;
         Texture::decode_png(&bytes).map_err(|m| {
             io::Error::new(
                 io::ErrorKind::InvalidData,

@@ -27,7 +27,7 @@
 //! Dispatch: the best [`Level`] is detected once at run time (`is_x86_feature_detected!`), so a
 //! default release build (no `-C target-cpu`) runs the AVX-512 code on a CPU that has it.
 //!
-//! Measured 2025-12-12 with `cargo bench -p obscura --bench kernel` on the 2-core AVX-512 Xeon
+//! Measured 2025-12-12 with `cargo bench -p obscura --features bench --bench kernel` on the 2-core AVX-512 Xeon
 //! dev machine, shared with other jobs (load ≈ 4), so in G pairs per CPU-second of the bench's
 //! threads: nefertiti, 4096 receivers × 49,971 emitters in spans of 256, no range, one thread:
 //! scalar 0.39, SSE2 1.27, AVX2 2.60 (exact) / 3.08 (fused), AVX-512 3.45 / 4.15. All 49,971²

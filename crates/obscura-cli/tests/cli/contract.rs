@@ -1,6 +1,6 @@
 //! The command-line contract, run through the real binary.
 
-use obscura::testing::{files_in, path_str as s, reference_dir, run, shared_mesh_path};
+use obscura::testing::{files_in, path_str as s, reference_dir, run, shared_mesh_path, stderr};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -265,10 +265,8 @@ fn a_closed_stdout_pipe_is_not_an_error() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// A closed sphere written inside-out: dark as given, open after `--orientation auto`.
-#[test]
-fn an_inside_out_sphere_bakes_open_after_orientation_auto() {
-    let dir = tempfile::tempdir().unwrap();
+/// A closed sphere written inside-out, as text.
+fn inside_out_sphere_obj() -> String {
     let (rings, segs) = (12usize, 24usize);
     let mut text = String::from("v 0 0 1\n");
     for i in 1..rings {
@@ -306,41 +304,57 @@ fn an_inside_out_sphere_bakes_open_after_orientation_auto() {
             );
         }
     }
-    let input = write(dir.path(), "inside-out.obj", text.as_bytes());
-    let raw = dir.path().join("a.f32");
-    let o = obscura(&[
-        "bake",
-        s(&input),
-        "--range",
-        "inf",
-        "--preset",
-        "paper",
-        "--raw",
-        s(&raw),
-    ]);
-    assert!(o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("--flip-normals"),
-        "no orientation warning"
+    text
+}
+
+/// `--orientation auto` is the default (issue 16): an inside-out closed sphere bakes open and
+/// the flip is said on stderr; `warn` and `keep` still bake it as given.
+#[test]
+fn an_inside_out_sphere_is_flipped_by_default_and_warn_and_keep_stay_selectable() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(
+        dir.path(),
+        "inside-out.obj",
+        inside_out_sphere_obj().as_bytes(),
     );
-    let dark = obscura::output::read_raw(&raw).unwrap();
+    let raw = dir.path().join("a.f32");
+    let bake = |extra: &[&str]| {
+        let mut args = vec!["bake", s(&input), "--range", "inf", "--preset", "paper"];
+        args.extend_from_slice(&["--raw", s(&raw)]);
+        args.extend_from_slice(extra);
+        let o = obscura(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        (stderr(&o), obscura::output::read_raw(&raw).unwrap())
+    };
+    // The default flips it and says so.
+    let (said, open) = bake(&[]);
+    assert!(
+        said.contains("inside-out") && said.contains("flipped its normals"),
+        "the default flip was not announced: {said}"
+    );
+    assert!(
+        open.iter().all(|&a| a == 1.0),
+        "by default a convex sphere wound inside-out bakes as seen from outside"
+    );
+    // `warn` bakes it as given (dark) and suggests the fix; `keep` does so silently.
+    let (said, dark) = bake(&["--orientation", "warn"]);
+    assert!(
+        said.contains("--flip-normals"),
+        "no orientation warning: {said}"
+    );
     assert!(
         dark.iter().all(|&a| a < 0.1),
-        "inside-out sphere should bake dark as given"
+        "--orientation warn bakes the inside-out sphere dark, as given"
     );
-    for flag in [&["--orientation", "auto"][..], &["--flip-normals"][..]] {
-        let mut args = vec![
-            "bake",
-            s(&input),
-            "--range",
-            "inf",
-            "--raw",
-            s(&raw),
-            "--quiet",
-        ];
-        args.extend_from_slice(flag);
-        assert!(obscura(&args).status.success());
-        let open = obscura::output::read_raw(&raw).unwrap();
+    let (said, dark) = bake(&["--orientation", "keep"]);
+    assert!(!said.contains("inside-out"), "keep said: {said}");
+    assert!(dark.iter().all(|&a| a < 0.1));
+    for flag in [
+        &["--orientation", "auto", "--quiet"][..],
+        &["--flip-normals", "--quiet"][..],
+    ] {
+        let (said, open) = bake(flag);
+        assert!(said.is_empty(), "{flag:?} --quiet printed {said}");
         assert!(
             open.iter().all(|&a| a == 1.0),
             "{flag:?}: a convex sphere seen from outside is open"
@@ -365,6 +379,12 @@ fn paper_quick_writes_tables_and_figures() {
         s(&reference_dir()),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Progress (issue 16): a line per configuration, so a long run is never silent.
+    let said = String::from_utf8_lossy(&o.stderr);
+    for k in 1..=6 {
+        assert!(said.contains(&format!("[{k}/6]")), "no step {k}: {said}");
+    }
+    assert!(said.contains("figures"), "{said}");
     let md = std::fs::read_to_string(out.join("tables.md")).unwrap();
     let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| teapot")).collect();
     assert_eq!(rows.len(), 4, "{md}");

@@ -1,0 +1,6 @@
+//! The library's integration tests on real meshes, as one test binary (each separate binary
+//! links the library and its dependencies again). One module per subject.
+
+mod accuracy;
+mod solver;
+mod texture;
