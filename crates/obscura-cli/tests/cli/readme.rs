@@ -166,3 +166,17 @@ fn the_readme_installs_the_package_that_has_the_obscura_binary_right_after_the_t
         "crates/obscura-cli does not build the obscura binary"
     );
 }
+
+/// The default method is marked in one place (the "Choosing a method" table), so that changing
+/// the default is one edit; and the README stays short enough to read (issue 16: < ~250 lines).
+#[test]
+fn the_readme_marks_the_default_once_and_stays_short() {
+    let text = readme();
+    assert_eq!(text.matches("(default)").count(), 1, "mark the default row once");
+    let row = text.lines().find(|l| l.contains("(default)")).unwrap();
+    assert!(
+        row.starts_with("| `--preset") || row.starts_with("| `--method"),
+        "the default mark is not on a method row: {row}"
+    );
+    assert!(text.lines().count() <= 250, "the README grew past 250 lines");
+}
