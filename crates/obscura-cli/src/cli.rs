@@ -23,8 +23,8 @@ use std::path::PathBuf;
     after_help = "Examples (from the repository root, with ../shared beside it; outputs go to out/):\n  \
         mkdir -p out\n  \
         obscura bake ../shared/data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
-        obscura bake ../shared/data/meshes/stanford-bunny.obj --raw out/bunny.f32 --report out/bunny.json\n  \
-        obscura compare ../shared/data/reference/stanford-bunny.r12.f32 out/bunny.f32\n  \
+        obscura bake ../shared/data/meshes/suzanne.obj --raw out/s.f32 --report out/s.json\n  \
+        obscura compare ../shared/data/reference/suzanne.r12.f32 out/s.f32\n  \
         obscura render out/teapot-ao.ply -o out/teapot.png"
 )]
 pub struct Cli {
@@ -65,10 +65,14 @@ pub struct DemoArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-#[command(after_help = "Examples:\n  \
+#[command(
+    after_help = "Examples (from the repository root, with ../shared beside it):\n  \
+    mkdir -p out\n  \
     obscura bake ../shared/data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
     obscura render out/teapot-ao.ply -o out/teapot.png --gamma 2\n  \
-    obscura render ../shared/data/meshes/nefertiti.obj --shading diffuse --view front -o out/nefertiti.png")]
+    obscura render ../shared/data/meshes/nefertiti.obj --shading diffuse -o out/n.png\n  \
+    obscura render out/teapot-ao.ply --view front -o out/front.png"
+)]
 pub struct RenderArgs {
     /// The mesh to draw (any input format; our .ply output carries its AO along).
     pub input: PathBuf,

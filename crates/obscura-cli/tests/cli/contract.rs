@@ -329,7 +329,7 @@ fn an_inside_out_sphere_is_flipped_by_default_and_warn_and_keep_stay_selectable(
     // The default flips it and says so.
     let (said, open) = bake(&[]);
     assert!(
-        said.contains("inside-out") && said.contains("flipped its normals"),
+        said.contains("wound inside-out") && said.contains("flipped its normals"),
         "the default flip was not announced: {said}"
     );
     assert!(
@@ -347,7 +347,7 @@ fn an_inside_out_sphere_is_flipped_by_default_and_warn_and_keep_stay_selectable(
         "--orientation warn bakes the inside-out sphere dark, as given"
     );
     let (said, dark) = bake(&["--orientation", "keep"]);
-    assert!(!said.contains("inside-out"), "keep said: {said}");
+    assert!(!said.contains("wound inside-out"), "keep said: {said}");
     assert!(dark.iter().all(|&a| a < 0.1));
     for flag in [
         &["--orientation", "auto", "--quiet"][..],

@@ -802,7 +802,7 @@ fn other_cases() -> Vec<Case> {
         "input_is_a_folder",
         "folder.obj",
         Vec::new(),
-        bad("cannot read"),
+        bad("is a folder, not a mesh file"),
     );
     directory.files = vec![("in/folder.obj/keep".into(), b"x".to_vec())];
     vec![

@@ -70,6 +70,13 @@ fn help_examples() -> Vec<String> {
         args.push("--help");
         let o = obscura::testing::run(exe(), &args);
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        // clap wraps long lines, which would cut an example in two.
+        for line in stdout(&o).lines().filter(|l| example(l).is_some()) {
+            assert!(
+                line.len() <= 90,
+                "{args:?}: example longer than 90 columns: {line}"
+            );
+        }
         out.extend(stdout(&o).lines().filter_map(example));
     }
     out
@@ -172,11 +179,18 @@ fn the_readme_installs_the_package_that_has_the_obscura_binary_right_after_the_t
 #[test]
 fn the_readme_marks_the_default_once_and_stays_short() {
     let text = readme();
-    assert_eq!(text.matches("(default)").count(), 1, "mark the default row once");
+    assert_eq!(
+        text.matches("(default)").count(),
+        1,
+        "mark the default row once"
+    );
     let row = text.lines().find(|l| l.contains("(default)")).unwrap();
     assert!(
         row.starts_with("| `--preset") || row.starts_with("| `--method"),
         "the default mark is not on a method row: {row}"
     );
-    assert!(text.lines().count() <= 250, "the README grew past 250 lines");
+    assert!(
+        text.lines().count() <= 250,
+        "the README grew past 250 lines"
+    );
 }
