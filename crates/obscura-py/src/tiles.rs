@@ -75,8 +75,7 @@ pub fn merge_parts<'py>(
         .map_err(|e| tile_error(e, "parts"))?;
     let hash = match &path {
         Some(p) => Some(
-            tiles::hash_file(p)
-                .map_err(|e| PyOSError::new_err(format!("{}: {e}", p.display())))?,
+            tiles::hash_file(p).map_err(|e| PyOSError::new_err(format!("{}: {e}", p.display())))?,
         ),
         None => None,
     };

@@ -21,7 +21,9 @@ use std::borrow::Cow;
 /// Why a bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BakeError {
-    #[error("the mesh has no surface elements (every triangle is degenerate)")]
+    /// No vertex has a surface element: every triangle has zero area, or at every vertex the
+    /// triangles' normals cancel; [`crate::element::why_no_elements`] says which.
+    #[error("the mesh has no surface elements")]
     NoElements,
     #[error("invalid option: {0}")]
     InvalidOption(String),
