@@ -274,7 +274,7 @@ mod tests {
             let options = BakeOptions::default().with_method(method);
             let monitor = CancelEarly::default();
             let r =
-                crate::test_scenes::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
+                crate::testing::scenes::on_threads(1, || bake_with_progress(&mesh, &options, &monitor));
             assert_eq!(r.unwrap_err(), BakeError::Cancelled, "{method}");
             // One thread: the first chunk reported and every later one was skipped.
             let reports = monitor.reports.load(Ordering::Relaxed);
@@ -285,7 +285,7 @@ mod tests {
         }
         // A closure never cancels.
         let r = bake_with_progress(
-            &crate::test_scenes::plane(4, 0.0),
+            &crate::testing::scenes::plane(4, 0.0),
             &BakeOptions::default(),
             &|_, _| {},
         );
