@@ -28,7 +28,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         .output
         .as_deref()
         .and_then(output::gltf::Container::from_path);
-    let keep_gltf_source = args.texture.is_none() && gltf_output.is_some();
+    let gltf_input = matches!(
+        mesh::Format::from_path(&args.input),
+        Some(mesh::Format::Gltf | mesh::Format::Glb)
+    );
+    // The source also gives a glTF input's texture spaces (the wrap modes a texture follows).
+    let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
     let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
     let oriented = orientation::orient(&mut mesh, args.flip_normals, args.orientation);
     let load_seconds = t.elapsed().as_secs_f64();
@@ -59,8 +64,9 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         })?;
     let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();
+    let layout = texture_layout(&args, gltf_source.as_ref())?;
     let texture = match (args.texture, &texture_path) {
-        (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &args, &pool)?),
+        (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &layout, &args, &pool)?),
         _ => None,
     };
 
@@ -79,8 +85,26 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             OutputFormat::from_path(path),
             Some(OutputFormat::Glb | OutputFormat::Gltf)
         );
+        let occlusion = match (&texture, &png) {
+            (Some(bake), Some(png)) => Some(output::gltf::Occlusion {
+                texture: &bake.texture,
+                png,
+                wrap: layout.wrap,
+                into: match args.ao_into {
+                    crate::cli::AoIntoArg::Occlusion => output::gltf::AoInto::Occlusion,
+                    crate::cli::AoIntoArg::Orm => output::gltf::AoInto::Orm,
+                },
+            }),
+            _ => None,
+        };
         let preserved = if gltf {
-            preserve_gltf(&args, gltf_source.as_ref(), path, values, png.is_some())
+            preserve_gltf(
+                &args,
+                gltf_source.as_ref(),
+                path,
+                values,
+                occlusion.as_ref(),
+            )?
         } else {
             None
         };
@@ -276,20 +300,30 @@ fn preserve_gltf(
     source: Option<&mesh::gltf::GltfSource>,
     path: &Path,
     values: &[f32],
-    texture: bool,
-) -> Option<Vec<u8>> {
-    let format = mesh::Format::from_path(&args.input)?;
-    if !matches!(format, mesh::Format::Gltf | mesh::Format::Glb) {
-        return None;
-    }
-    let container = output::gltf::Container::from_path(path)?;
-    let rebuilt = match (texture, source) {
-        (true, _) => Err("--texture writes its own AO material".to_string()),
-        (false, Some(source)) => output::gltf::encode_preserving(source, values, container),
-        // `run` keeps the source of every glTF input written as glTF without --texture.
-        (false, None) => Err("the input's glTF source was not kept".to_string()),
+    occlusion: Option<&output::gltf::Occlusion<'_>>,
+) -> Result<Option<Vec<u8>>, Failure> {
+    let Some(format) = mesh::Format::from_path(&args.input) else {
+        return Ok(None);
     };
-    match rebuilt {
+    if !matches!(format, mesh::Format::Gltf | mesh::Format::Glb) {
+        return Ok(None);
+    }
+    let Some(container) = output::gltf::Container::from_path(path) else {
+        return Ok(None);
+    };
+    let rebuilt = match source {
+        Some(source) => output::gltf::encode_preserving_with(source, values, container, occlusion),
+        // `run` keeps the source of every glTF input written as glTF.
+        None => Err("the input's glTF source was not kept".to_string()),
+    };
+    // --ao-into orm asks for the asset's own images: not doing it is a failure, not a
+    // fallback.
+    if let (Err(why), Some(o)) = (&rebuilt, occlusion) {
+        if o.into == output::gltf::AoInto::Orm {
+            return Err(Failure::input(format!("{}: {why}", args.input.display())));
+        }
+    }
+    Ok(match rebuilt {
         Ok(preserved) => {
             if !args.quiet {
                 for note in &preserved.notes {
@@ -308,7 +342,25 @@ fn preserve_gltf(
             }
             None
         }
-    }
+    })
+}
+
+/// How the texture bake meets the UV layout: a glTF input's materials decide the wrap modes
+/// (an error when they disagree), other inputs are clamped; overlaps per --allow-overlap.
+fn texture_layout(
+    args: &BakeArgs,
+    source: Option<&mesh::gltf::GltfSource>,
+) -> Result<obscura::texture::UvLayout, Failure> {
+    let wrap = match (args.texture, source) {
+        (Some(_), Some(source)) => source
+            .texture_wrap()
+            .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?,
+        _ => [obscura::texture::Wrap::ClampToEdge; 2],
+    };
+    Ok(obscura::texture::UvLayout {
+        wrap,
+        allow_overlap: args.allow_overlap,
+    })
 }
 
 /// Bakes the `--texture` over the mesh's UVs with the bake's own options.
@@ -316,6 +368,7 @@ fn bake_texture(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
     size: u32,
+    layout: &obscura::texture::UvLayout,
     args: &BakeArgs,
     pool: &rayon::ThreadPool,
 ) -> Result<obscura::texture::TextureBake, Failure> {
@@ -327,14 +380,27 @@ fn bake_texture(
     let bar = Bar::new("texture", args.quiet);
     let bake = pool
         .install(|| {
-            obscura::texture::bake_texture(mesh, options, &texture_options, &|d, n| {
-                bar.update(d, n)
-            })
+            obscura::texture::bake_texture_with_layout(
+                mesh,
+                options,
+                &texture_options,
+                layout,
+                &|d, n| bar.update(d, n),
+            )
         })
         .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
     bar.finish();
     let outside = bake.counts.corners_outside_unit_square;
-    if outside > 0 && !args.quiet {
+    let clamped = layout.wrap.contains(&obscura::texture::Wrap::ClampToEdge);
+    if bake.counts.overlapping_texels > 0 && !args.quiet {
+        eprintln!(
+            "obscura: warning: {}: {} texels lie inside two overlapping UV islands \
+             (--allow-overlap); each holds one of the surfaces' AO",
+            args.input.display(),
+            bake.counts.overlapping_texels
+        );
+    }
+    if outside > 0 && clamped && !args.quiet {
         eprintln!(
             "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
              [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
@@ -456,6 +522,13 @@ fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &B
         eprintln!(
             "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
              its AO is baked from inside; use --flip-normals or --orientation auto",
+            args.input.display()
+        );
+    }
+    if let Some(decoded) = &info.decoded_compression {
+        eprintln!(
+            "obscura: note: {}: decoded {decoded}; a glTF output holds the geometry \
+             uncompressed, with the AO added",
             args.input.display()
         );
     }

@@ -259,6 +259,18 @@ pub struct BakeArgs {
     #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
     pub dilate: Option<u32>,
 
+    /// Bake the texture even when UV islands overlap (after the sampler's wrapping); each
+    /// shared texel then holds one of the surfaces' AO. Without it overlapping islands are an
+    /// error (exit 2).
+    #[arg(long, requires = "texture")]
+    pub allow_overlap: bool,
+
+    /// glTF input and output with --texture: where the AO goes in the asset's materials:
+    /// `occlusion` (a new gray image as each baked material's occlusionTexture) or `orm` (the
+    /// red channel of a copy of its metallic-roughness PNG, the ORM packing).
+    #[arg(long, value_enum, default_value_t = AoIntoArg::Occlusion, requires = "texture")]
+    pub ao_into: AoIntoArg,
+
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
@@ -277,4 +289,13 @@ pub struct CompareArgs {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     s.parse()
+}
+
+/// `--ao-into`: where a glTF asset's baked AO texture goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AoIntoArg {
+    /// A new gray image as each baked material's occlusionTexture.
+    Occlusion,
+    /// The red channel of a copy of each baked material's metallic-roughness image.
+    Orm,
 }

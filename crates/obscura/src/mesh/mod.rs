@@ -61,6 +61,11 @@ pub struct LoadInfo {
     pub dropped_degenerate_triangles: usize,
     /// STL only: how many input corners were merged into an earlier identical position.
     pub welded_vertices: usize,
+    /// glTF only: the compressed geometry decoded on load ("3 meshopt-compressed buffer views
+    /// and 1 Draco-compressed primitives"); `None` for uncompressed files. A glTF output of
+    /// such an input holds the geometry uncompressed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoded_compression: Option<String>,
 }
 
 /// Limits that protect against hostile or accidental huge inputs.

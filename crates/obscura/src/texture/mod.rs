@@ -15,19 +15,24 @@
 //! Texture coordinates must come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`); no atlas is
 //! generated. UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
 //! `(u·W, v·H)` in a `W × H` texture whose texel `(x, y)` is the square `[x, x+1] × [y, y+1]`,
-//! row 0 at the top. Parts of the layout outside `[0, 1]²` are not baked (the glTF sampler we
-//! write clamps to the edge, see [`crate::output::gltf`]).
+//! row 0 at the top. How the layout meets the texture is the sampler's ([`UvLayout`]): clamped
+//! (the default, and the sampler of our own glTF files), parts outside `[0, 1]²` are not
+//! baked; under `REPEAT` or `MIRRORED_REPEAT` every tile the layout reaches is folded onto the
+//! texture as the sampler will read it ([`wrap`]). Islands that overlap (after wrapping) are
+//! an error unless [`UvLayout::allow_overlap`]: a texel can hold the AO of one surface only.
 
 pub(crate) mod dilate;
 #[cfg(feature = "render")]
 mod png;
 pub(crate) mod raster;
+pub mod wrap;
 
 use crate::bake::{self, BakeError, BakeOptions, BakeStats};
 use crate::element::Elements;
 use crate::mesh::uv::uv_triangles;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
+pub use wrap::{UvTransform, Wrap};
 
 /// What a texel holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -170,9 +175,21 @@ pub struct TextureCounts {
     pub texels_background: usize,
     /// UV triangles of zero area (they cover no texel).
     pub degenerate_uv_triangles: usize,
-    /// Triangle corners whose UV lies outside [0, 1]² (the parts of the layout outside the
-    /// texture are not baked).
+    /// Triangle corners whose UV lies outside [0, 1]² (baked only where the layout's sampler
+    /// wraps, see [`UvLayout`]).
     pub corners_outside_unit_square: usize,
+    /// Texels whose centre lies inside two different UV triangles (after wrapping).
+    pub overlapping_texels: usize,
+}
+
+/// How a mesh's UV layout meets the texture: the wrap modes of the sampler that will read it
+/// (S, T) and whether overlapping islands are baked anyway.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UvLayout {
+    pub wrap: [Wrap; 2],
+    /// Bake even when islands overlap (each shared texel then holds one of the surfaces'
+    /// values: the triangle whose sample is nearest, the earlier on ties).
+    pub allow_overlap: bool,
 }
 
 /// The result of [`bake_texture`].
@@ -191,6 +208,8 @@ pub enum TextureError {
     NoTextureCoordinates,
     #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
     InvalidSize(u32, u32),
+    #[error("the UV layout overlaps itself (after the sampler's wrapping): {texels} texels lie inside two different triangles, and a texel holds one surface's AO; give every surface its own UV space, or use --allow-overlap to bake anyway")]
+    OverlappingUvs { texels: usize },
     #[error(transparent)]
     Bake(#[from] BakeError),
 }
@@ -205,10 +224,27 @@ const RECEIVER_CHUNK: usize = 1 << 22;
 /// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
 /// receiver evaluations, as in [`bake::bake_receivers`]. Errors: no UVs, a bad size, or the
 /// bake's own errors (e.g. a mesh without elements).
+///
+/// The layout is clamped and must not overlap itself ([`UvLayout::default`]); see
+/// [`bake_texture_with_layout`].
 pub fn bake_texture(
     mesh: &Mesh,
     bake: &BakeOptions,
     options: &TextureOptions,
+    progress: Progress<'_>,
+) -> Result<TextureBake, TextureError> {
+    bake_texture_with_layout(mesh, bake, options, &UvLayout::default(), progress)
+}
+
+/// [`bake_texture`] over a layout that the sampler `layout.wrap` reads: every texel the
+/// sampler shows a triangle at is baked from that triangle. Errors as [`bake_texture`], and
+/// [`TextureError::OverlappingUvs`] when islands overlap after wrapping and
+/// `layout.allow_overlap` is off (checked before anything is baked).
+pub fn bake_texture_with_layout(
+    mesh: &Mesh,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    layout: &UvLayout,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
     let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
@@ -218,8 +254,15 @@ pub fn bake_texture(
     if elements.is_empty() {
         return Err(BakeError::NoElements.into());
     }
-    let coverage = raster::rasterize(&triangles, options.width, options.height);
+    let coverage =
+        raster::rasterize_wrapped(&triangles, layout.wrap, options.width, options.height);
+    if coverage.overlapping_texels > 0 && !layout.allow_overlap {
+        return Err(TextureError::OverlappingUvs {
+            texels: coverage.overlapping_texels,
+        });
+    }
     let mut counts = TextureCounts {
+        overlapping_texels: coverage.overlapping_texels,
         degenerate_uv_triangles: coverage.degenerate_triangles,
         corners_outside_unit_square: triangles
             .iter()
@@ -433,6 +476,90 @@ mod tests {
         // the exact profile along x is not a wall's; the sums are what is checked above).
         let row: Vec<f32> = (0..8).map(|x| t.get(x, 4).unwrap()).collect();
         assert!(row.iter().all(|&v| v < 1.0), "{row:?}");
+    }
+
+    /// The square with its UVs moved one tile up and two right, as tiled layouts are.
+    fn tiled_square() -> Mesh {
+        let mut m = square_with_uvs();
+        for uv in m.corner_uvs.as_mut().unwrap() {
+            *uv = [uv[0] + 2.0, uv[1] + 1.0];
+        }
+        m
+    }
+
+    #[test]
+    fn a_tiled_layout_bakes_under_repeat_and_mirrored_repeat_and_not_under_clamp() {
+        let opts = TextureOptions {
+            width: 8,
+            height: 8,
+            dilate: 0,
+        };
+        let none = &|_: u64, _: u64| {};
+        let bake_with = |wrap| {
+            let layout = UvLayout {
+                wrap,
+                allow_overlap: false,
+            };
+            bake_texture_with_layout(
+                &tiled_square(),
+                &BakeOptions::default(),
+                &opts,
+                &layout,
+                none,
+            )
+            .unwrap()
+        };
+        assert_eq!(bake_with([Wrap::ClampToEdge; 2]).counts.texels_inside, 0);
+        assert_eq!(bake_with([Wrap::Repeat; 2]).counts.texels_inside, 64);
+        assert_eq!(
+            bake_with([Wrap::MirroredRepeat; 2]).counts.texels_inside,
+            64
+        );
+        assert_eq!(
+            bake_with([Wrap::Repeat, Wrap::ClampToEdge])
+                .counts
+                .texels_inside,
+            0,
+            "v in [1, 2] clamped"
+        );
+    }
+
+    #[test]
+    fn overlapping_islands_are_an_error_unless_allowed() {
+        // The square twice over the same UVs (a second copy one unit above).
+        let mut m = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [0.0, 1.0, 1.0],
+            ],
+            [[0u32, 1, 2, 3], [4, 5, 6, 7]],
+        );
+        let uvs = square_with_uvs().corner_uvs.unwrap();
+        m.corner_uvs = Some([uvs.clone(), uvs].concat());
+        let opts = TextureOptions {
+            width: 8,
+            height: 8,
+            dilate: 0,
+        };
+        let none = &|_: u64, _: u64| {};
+        let e = bake_texture(&m, &BakeOptions::default(), &opts, none).unwrap_err();
+        assert!(
+            matches!(e, TextureError::OverlappingUvs { texels } if texels > 0),
+            "{e:?}"
+        );
+        let layout = UvLayout {
+            allow_overlap: true,
+            ..UvLayout::default()
+        };
+        let b =
+            bake_texture_with_layout(&m, &BakeOptions::default(), &opts, &layout, none).unwrap();
+        assert!(b.counts.overlapping_texels > 0);
     }
 
     #[test]

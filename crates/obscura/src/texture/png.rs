@@ -108,4 +108,65 @@ impl Texture {
             )
         })
     }
+
+    /// The ORM packing of glTF: a copy of the PNG `metallic_roughness` (G = roughness,
+    /// B = metallic) with this texture in its red channel, sampled bilinearly at each pixel's
+    /// centre (the two images cover the same texture space at any resolutions). Gray images
+    /// become RGB, alpha is kept, 16-bit images are read at 8 bits. Errors: not a PNG (a JPEG
+    /// included), or larger than [`Texture::MAX_SIDE`] a side.
+    pub fn pack_into_red(&self, metallic_roughness: &[u8]) -> Result<Vec<u8>, String> {
+        let mut decoder =
+            png::Decoder::new_with_limits(metallic_roughness, png::Limits { bytes: 1 << 30 });
+        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+        let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+        let (w, h) = (reader.info().width, reader.info().height);
+        if !(1..=Self::MAX_SIDE).contains(&w) || !(1..=Self::MAX_SIDE).contains(&h) {
+            return Err(format!(
+                "the image is {w} × {h}; at most {} a side is read",
+                Self::MAX_SIDE
+            ));
+        }
+        let mut buf = vec![0u8; reader.output_buffer_size()];
+        let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+        let channels = frame.color_type.samples();
+        let alpha = matches!(
+            frame.color_type,
+            png::ColorType::Rgba | png::ColorType::GrayscaleAlpha
+        );
+        let out_channels = if alpha { 4 } else { 3 };
+        let mut out = Vec::with_capacity(w as usize * h as usize * out_channels);
+        for y in 0..h as usize {
+            let row = buf
+                .get(y * frame.line_size..(y + 1) * frame.line_size)
+                .ok_or("truncated image data")?;
+            for x in 0..w as usize {
+                let px = row
+                    .get(x * channels..(x + 1) * channels)
+                    .ok_or("truncated image data")?;
+                let (g, b, a) = match channels {
+                    1 => (px[0], px[0], 255),
+                    2 => (px[0], px[0], px[1]),
+                    3 => (px[1], px[2], 255),
+                    _ => (px[1], px[2], px[3]),
+                };
+                let uv = [(x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32];
+                out.extend_from_slice(&[crate::output::gray(self.sample_bilinear(uv)), g, b]);
+                if alpha {
+                    out.push(a);
+                }
+            }
+        }
+        let mut png_bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut png_bytes, w, h);
+        encoder.set_color(if alpha {
+            png::ColorType::Rgba
+        } else {
+            png::ColorType::Rgb
+        });
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(&out).map_err(|e| e.to_string())?;
+        writer.finish().map_err(|e| e.to_string())?;
+        Ok(png_bytes)
+    }
 }

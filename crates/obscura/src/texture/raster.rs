@@ -16,9 +16,13 @@
 //!   both do, and overlapping UV islands do. The claim whose sample lies nearest the centre wins
 //!   (0 for a centre inside), ties going to the earlier triangle: a centre inside some triangle
 //!   always samples a triangle that contains it, and the result is deterministic.
-//! - Texels outside the texture are not stored (parts of the layout outside `[0, 1]²` are not
-//!   baked). Triangles with a non-finite UV or zero UV area cover nothing and are counted.
+//! - Texels outside the texture are not stored. Clamped, parts of the layout outside
+//!   `[0, 1]²` are not baked; [`rasterize_wrapped`] first maps each triangle onto the texture
+//!   as a wrapping sampler shows it (`texture::wrap`). Triangles with a non-finite UV or zero
+//!   UV area cover nothing and are counted.
+//! - Texel centres strictly inside two different triangles are counted as overlaps.
 
+use super::wrap::{wrapped_copies, Wrap};
 use crate::mesh::uv::UvTriangle;
 
 /// The triangle id of a texel that no triangle covers.
@@ -39,10 +43,31 @@ pub struct Coverage {
     pub distance: Vec<f32>,
     /// Triangles skipped for a non-finite UV or zero UV area.
     pub degenerate_triangles: usize,
+    /// Texels whose centre lies strictly inside two different triangles: overlapping UV
+    /// islands (after wrapping), whose texels can hold only one of their surfaces' values.
+    pub overlapping_texels: usize,
 }
 
-/// Rasterizes `triangles` into a `width × height` texture (see the module docs).
+/// Rasterizes `triangles` into a `width × height` texture (see the module docs), as they
+/// are: parts outside `[0, 1]²` are not baked (a clamping sampler).
+#[cfg(test)]
 pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage {
+    rasterize_wrapped(triangles, [Wrap::ClampToEdge; 2], width, height)
+}
+
+/// Rasterizes `triangles` into a `width × height` texture that a sampler with wrap modes
+/// `wrap` (S, T) shows: each triangle as the copies [`wrap::wrapped_copies`] gives, each
+/// clipped to the texture. [`Coverage::triangle`] indexes `triangles`.
+///
+/// Overlaps: a texel whose centre lies strictly inside two different triangles (after
+/// wrapping) is counted in [`Coverage::overlapping_texels`]; centres on a shared edge are
+/// not overlaps.
+pub fn rasterize_wrapped(
+    triangles: &[UvTriangle],
+    wrap: [Wrap; 2],
+    width: u32,
+    height: u32,
+) -> Coverage {
     let n = width as usize * height as usize;
     let mut c = Coverage {
         width,
@@ -51,16 +76,31 @@ pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage 
         bary: vec![[0.0; 2]; n],
         distance: vec![f32::INFINITY; n],
         degenerate_triangles: 0,
+        overlapping_texels: 0,
     };
     if n == 0 {
         return c;
     }
+    // The triangle whose interior holds each texel's centre, and whether a second one did.
+    let mut interior = vec![NO_TRIANGLE; n];
+    let mut overlapped = vec![false; n];
     let (w, h) = (width as f64, height as f64);
-    for (id, t) in triangles.iter().enumerate() {
-        let p = t.uvs.map(|uv| [uv[0] as f64 * w, uv[1] as f64 * h]);
+    let copies = triangles.iter().enumerate().flat_map(|(id, t)| {
+        let copies = match wrap {
+            [Wrap::ClampToEdge, Wrap::ClampToEdge] => vec![t.uvs],
+            _ => wrapped_copies(t.uvs, wrap),
+        };
+        copies.into_iter().map(move |uvs| (id, uvs))
+    });
+    let mut last_degenerate = usize::MAX;
+    for (id, uvs) in copies {
+        let p = uvs.map(|uv| [uv[0] as f64 * w, uv[1] as f64 * h]);
         let area2 = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         if !(p.iter().flatten().all(|x| x.is_finite()) && area2 != 0.0 && area2.is_finite()) {
-            c.degenerate_triangles += 1;
+            if last_degenerate != id {
+                c.degenerate_triangles += 1;
+                last_degenerate = id;
+            }
             continue;
         }
         // Texels whose squares overlap the bounding box with positive area.
@@ -93,6 +133,16 @@ pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage 
                 }
                 let (bary, distance) = sample_point(centre, &p, area2);
                 let (i, distance) = (y * width as usize + x, distance as f32);
+                if strictly_inside(bary) {
+                    match interior[i] {
+                        NO_TRIANGLE => interior[i] = id as u32,
+                        other if other != id as u32 && !overlapped[i] => {
+                            overlapped[i] = true;
+                            c.overlapping_texels += 1;
+                        }
+                        _ => {}
+                    }
+                }
                 if distance < c.distance[i] {
                     c.triangle[i] = id as u32;
                     c.bary[i] = [bary[0] as f32, bary[1] as f32];
@@ -102,6 +152,13 @@ pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage 
         }
     }
     c
+}
+
+/// Whether barycentric weights `[s, t]` (of the 2nd and 3rd corner) are inside the triangle
+/// by more than rounding: a texel centre on an edge two triangles share is in neither.
+fn strictly_inside([s, t]: [f64; 2]) -> bool {
+    const EPS: f64 = 1e-6;
+    s > EPS && t > EPS && s + t < 1.0 - EPS
 }
 
 /// The sample of `q` on triangle `p` (twice-signed area `area2`): barycentric weights of the 2nd
@@ -313,5 +370,53 @@ mod tests {
         assert_eq!(closest_point([2.0, -3.0], &p), [0.5, 0.5, 0.0]);
         assert_eq!(closest_point([-3.0, 1.0], &p), [0.75, 0.0, 0.25]);
         assert_eq!(closest_point([3.0, 3.0], &p), [0.0, 0.5, 0.5]);
+    }
+
+    #[test]
+    fn repeat_bakes_a_tile_shifted_layout_where_the_sampler_reads_it() {
+        let q = [[0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75]];
+        let t = [tri([q[0], q[1], q[2]]), tri([q[0], q[2], q[3]])];
+        let shifted = t.map(|t| tri(t.uvs.map(|[u, v]| [u + 3.0, v - 2.0])));
+        let base = rasterize(&t, 8, 8);
+        assert_eq!(rasterize(&shifted, 8, 8).triangle, vec![NO_TRIANGLE; 64]);
+        let wrapped = rasterize_wrapped(&shifted, [Wrap::Repeat; 2], 8, 8);
+        assert_eq!(wrapped.triangle, base.triangle);
+        assert_eq!(wrapped.bary, base.bary);
+        assert_eq!(wrapped.overlapping_texels, 0);
+    }
+
+    #[test]
+    fn mirrored_repeat_bakes_an_odd_tile_mirrored() {
+        // A triangle in u ∈ [1.25, 1.5]: mirrored, it shows at u ∈ [0.5, 0.75].
+        let t = [tri([[1.25, 0.25], [1.5, 0.25], [1.25, 0.5]])];
+        let c = rasterize_wrapped(&t, [Wrap::MirroredRepeat, Wrap::ClampToEdge], 8, 8);
+        let mirrored = [tri([[0.75, 0.25], [0.5, 0.25], [0.75, 0.5]])];
+        assert_eq!(c.triangle, rasterize(&mirrored, 8, 8).triangle);
+        assert_ne!(covered(&c), 0);
+    }
+
+    #[test]
+    fn a_triangle_across_a_repeat_border_covers_both_sides() {
+        let t = [tri([[0.75, 0.25], [1.25, 0.25], [1.0, 0.75]])];
+        let clamped = covered(&rasterize(&t, 8, 8));
+        let c = rasterize_wrapped(&t, [Wrap::Repeat, Wrap::ClampToEdge], 8, 8);
+        assert!(covered(&c) > clamped, "{} vs {clamped}", covered(&c));
+        assert!(
+            c.triangle[8 * 3] == 0,
+            "texel (0, 3) shows the part past u = 1"
+        );
+    }
+
+    #[test]
+    fn overlapping_islands_are_counted_and_shared_edges_are_not() {
+        let q = [[0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75]];
+        let t = [tri([q[0], q[1], q[2]]), tri([q[0], q[2], q[3]])];
+        assert_eq!(rasterize(&t, 8, 8).overlapping_texels, 0);
+        // The same island again one tile over: under REPEAT it lands on the first.
+        let twice = [t[0], t[1], tri(t[0].uvs.map(|[u, v]| [u + 1.0, v]))];
+        assert_eq!(rasterize(&twice, 8, 8).overlapping_texels, 0);
+        let c = rasterize_wrapped(&twice, [Wrap::Repeat; 2], 8, 8);
+        // Texel centres strictly inside the lower-right triangle of 4 × 4 texels: 6.
+        assert_eq!(c.overlapping_texels, 6);
     }
 }

@@ -156,11 +156,12 @@ pub(super) struct Accessors<'a> {
 impl<'a> Accessors<'a> {
     /// The accessors of `doc`, the file at `path` whose GLB BIN chunk is `bin`.
     pub(super) fn new(path: &'a Path, doc: &'a Root, bin: Option<&'a [u8]>) -> Self {
-        Accessors {
-            path,
-            doc,
-            buffers: Buffers::new(path, &doc.buffers, bin),
-        }
+        Self::with_buffers(path, doc, Buffers::new(path, &doc.buffers, bin))
+    }
+
+    /// The accessors of `doc`, reading `buffers`.
+    pub(super) fn with_buffers(path: &'a Path, doc: &'a Root, buffers: Buffers<'a>) -> Self {
+        Accessors { path, doc, buffers }
     }
 
     /// Accessor `i`'s definition.
@@ -321,11 +322,13 @@ impl<'a> Accessors<'a> {
     ) -> Option<()> {
         let &i = primitive.attributes.get("TEXCOORD_0")?;
         let accessor = self.accessor(i).ok()?;
-        let readable = match accessor.component_type {
-            FLOAT => true,
-            UNSIGNED_BYTE | UNSIGNED_SHORT => accessor.normalized,
-            _ => false,
-        };
+        // FLOAT, or any of the integer types KHR_mesh_quantization allows (normalized or not;
+        // unnormalized ones are read as their integer values, which a material's
+        // KHR_texture_transform maps to texture space).
+        let readable = matches!(
+            accessor.component_type,
+            FLOAT | BYTE | UNSIGNED_BYTE | SHORT | UNSIGNED_SHORT
+        );
         if accessor.kind != "VEC2" || !readable || accessor.count != vertex_count as u64 {
             return None;
         }

@@ -37,6 +37,26 @@ impl<'a> Buffers<'a> {
         }
     }
 
+    /// [`Buffers::new`], with the bytes of some buffers given already (`loaded[b]`, exactly
+    /// `byteLength` of them; `None`: loaded on first use as [`Buffers::new`] loads them).
+    pub(super) fn preloaded(
+        path: &'a Path,
+        defs: &'a [Buffer],
+        bin: Option<&'a [u8]>,
+        loaded: Vec<Option<Vec<u8>>>,
+    ) -> Self {
+        let mut loaded: Vec<Option<Cow<'a, [u8]>>> =
+            loaded.into_iter().map(|b| b.map(Cow::Owned)).collect();
+        loaded.resize_with(defs.len(), || None);
+        loaded.truncate(defs.len());
+        Buffers {
+            path,
+            defs,
+            bin,
+            loaded,
+        }
+    }
+
     /// Buffer `b`'s bytes, exactly `byteLength` of them.
     pub(super) fn get(&mut self, b: usize) -> Result<&[u8], LoadError> {
         let path = self.path;

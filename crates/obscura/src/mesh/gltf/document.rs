@@ -56,6 +56,7 @@ pub(super) struct Primitive {
     pub(super) attributes: BTreeMap<String, usize>,
     pub(super) indices: Option<usize>,
     pub(super) mode: Option<u32>,
+    pub(super) material: Option<usize>,
 }
 
 #[derive(Deserialize, Default)]
@@ -102,12 +103,17 @@ struct AssetProbe {
 
 /// Extensions that change how geometry is stored; a file that requires one cannot be read
 /// correctly without it.
+#[cfg(not(feature = "compressed-gltf"))]
 const UNSUPPORTED_GEOMETRY_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "EXT_meshopt_compression",
     "KHR_meshopt_compression",
     "EXT_mesh_gpu_instancing",
 ];
+/// With the `compressed-gltf` feature, Draco and meshopt are decoded on load
+/// (`mesh::gltf::decompress`).
+#[cfg(feature = "compressed-gltf")]
+const UNSUPPORTED_GEOMETRY_EXTENSIONS: &[&str] = &["EXT_mesh_gpu_instancing"];
 
 /// The JSON text without a UTF-8 byte order mark and without trailing whitespace: GLB writers
 /// pad the JSON chunk with spaces; some (wrongly) with zeros.

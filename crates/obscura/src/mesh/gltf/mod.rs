@@ -33,7 +33,8 @@
 //! index are counted in `info.dropped_degenerate_triangles` and not added.
 //!
 //! Texture coordinates: when every triangle primitive read has a `TEXCOORD_0` (`VEC2` of
-//! `FLOAT`, or of normalized `UNSIGNED_BYTE` / `UNSIGNED_SHORT`) with one value per vertex,
+//! `FLOAT`, or of the (normalized) integers `KHR_mesh_quantization` allows, read as glTF's
+//! normalized-integer rules say; unnormalized integers as their values) with one value per vertex,
 //! they become [`Mesh::corner_uvs`] (per corner, as they are: glTF's convention is the
 //! mesh's). Otherwise, or when one cannot be read, `corner_uvs` is `None`; this never fails a
 //! load, since vertex AO does not need them.
@@ -42,7 +43,9 @@
 //! but `data:`, drive letters, backslashes, and, after resolving symbolic links, anything not
 //! under the folder); sparse accessors and accessors without a buffer view; a node hierarchy
 //! that is not a forest of trees (a cycle, a node with two parents, a root listed twice);
-//! files that require Draco, meshopt or GPU-instancing extensions. Ignored: morph targets,
+//! files that require GPU instancing. Compressed geometry (`EXT_meshopt_compression`,
+//! `KHR_meshopt_compression`, `KHR_draco_mesh_compression`) is decoded first, with the
+//! `compressed-gltf` feature (on by default; see `decompress`). Ignored: morph targets,
 //! skins (the bind pose is read), and every other extension.
 //!
 //! [`parse_with_source`] also returns a [`GltfSource`]: which node, mesh and primitive each
@@ -53,6 +56,7 @@
 //! One file per stage, in the order of a load:
 //! - `glb`: the GLB container (header, chunks; §4.4);
 //! - `document`: the JSON document's typed fields and whole-document checks (§3, §5);
+//! - `decompress`: compressed geometry rewritten into plain glTF (meshopt, Draco);
 //! - `buffers`: buffers from the BIN chunk, `data:` URIs (base64) or files beside the input
 //!   (§3.6.1, §2.8);
 //! - `accessors`: buffer views and accessors as checked byte ranges, and their values
@@ -65,8 +69,11 @@
 
 pub(crate) mod accessors;
 pub(crate) mod buffers;
+#[cfg(feature = "compressed-gltf")]
+mod decompress;
 pub(crate) mod document;
 pub(crate) mod glb;
+pub mod material;
 mod scene;
 #[cfg(test)]
 mod tests;
@@ -104,6 +111,29 @@ pub struct GltfSource {
     pub image_files: Vec<Option<Vec<u8>>>,
     /// The triangle primitive instances read, in the order their vertices were appended.
     pub instances: Vec<PrimitiveInstance>,
+    /// Each instance's material's texture space (parallel to `instances`): the
+    /// `KHR_texture_transform` already applied to its [`Mesh::corner_uvs`] and the wrap modes
+    /// of its textures; `None` for a primitive without a textured material.
+    pub texture_spaces: Vec<Option<material::TextureSpace>>,
+}
+
+impl GltfSource {
+    /// The wrap modes with which the materials of the instances sample `TEXCOORD_0`, which an
+    /// AO texture over all of them must follow: the one their textured materials agree on,
+    /// `CLAMP_TO_EDGE` when none has a texture. Errors when two disagree.
+    pub fn texture_wrap(&self) -> Result<[crate::texture::Wrap; 2], String> {
+        let mut modes = self.texture_spaces.iter().flatten().map(|s| s.wrap);
+        let Some(first) = modes.next() else {
+            return Ok([crate::texture::Wrap::ClampToEdge; 2]);
+        };
+        match modes.find(|&w| w != first) {
+            None => Ok(first),
+            Some(other) => Err(format!(
+                "the materials sample their textures with different wrap modes ({first:?} and \
+                 {other:?}); one AO texture cannot follow both"
+            )),
+        }
+    }
 }
 
 /// One triangle primitive instance of a loaded glTF [`Mesh`]: its vertices are
@@ -153,9 +183,31 @@ fn read(
     let doc = document::parse_json(json, path, glb)?;
     document::check_required_extensions(&doc, path)?;
 
+    // Compressed geometry: the document is rewritten into the plain glTF it encodes, with
+    // the decoded bytes in one more buffer, and read from then on like any other file.
+    let (decompressed_json, decompressed);
+    let (doc, json, preloaded) = if decompress_used(json) {
+        let mut value = document::parse_document(json);
+        let mut buffers = buffers::Buffers::new(path, &doc.buffers, bin);
+        let (loaded, done) = decompress_document(&mut value, &mut buffers, path)?;
+        decompressed_json = serde_json::to_vec(&value).unwrap_or_default();
+        decompressed = Some(done);
+        let doc = document::parse_json(&decompressed_json, path, glb)?;
+        (doc, decompressed_json.as_slice(), Some(loaded))
+    } else {
+        decompressed = None;
+        (doc, json, None)
+    };
+    let buffers = match preloaded {
+        Some(loaded) => buffers::Buffers::preloaded(path, &doc.buffers, bin, loaded),
+        None => buffers::Buffers::new(path, &doc.buffers, bin),
+    };
+
     let mut mesh = Mesh::default();
     mesh.info.format = if glb { "glb" } else { "gltf" }.to_string();
-    let mut geometry = scene::Geometry::new(path, options, &doc, bin);
+    mesh.info.decoded_compression = decompressed.as_ref().map(Decompressed::describe);
+    let value = document::parse_document(json);
+    let mut geometry = scene::Geometry::new(path, options, &doc, buffers, &value);
     for (node, mesh_index, world) in scene::instances(&doc, path)? {
         geometry.append_mesh(&mut mesh, node, mesh_index, &world)?;
     }
@@ -163,11 +215,10 @@ fn read(
     if !record {
         return Ok((mesh, None));
     }
-    let document = document::parse_document(json);
     let buffers = (0..doc.buffers.len())
         .map(|b| geometry.accessors.buffers.get(b).ok().map(<[u8]>::to_vec))
         .collect();
-    let image_files = document::array(&document, "images")
+    let image_files = document::array(&value, "images")
         .iter()
         .map(|image| {
             let uri = image.get("uri")?.as_str()?;
@@ -180,10 +231,11 @@ fn read(
         })
         .collect();
     let source = GltfSource {
-        document,
+        document: value.clone(),
         buffers,
         image_files,
         instances: geometry.instances,
+        texture_spaces: geometry.texture_spaces,
     };
     Ok((mesh, Some(source)))
 }
@@ -219,6 +271,57 @@ pub fn read_float_attribute(
     accessors::Accessors::new(path, &doc, bin)
         .read_float_scalars(i, semantic)
         .map(Some)
+}
+
+/// Whether the JSON document uses a compression extension that [`decompress`] decodes.
+#[cfg(feature = "compressed-gltf")]
+fn decompress_used(json: &[u8]) -> bool {
+    decompress::used(&document::parse_document(json))
+}
+
+#[cfg(feature = "compressed-gltf")]
+use decompress::Decompressed;
+
+/// [`decompress::decompress`], its errors placed in the file.
+#[cfg(feature = "compressed-gltf")]
+fn decompress_document(
+    value: &mut serde_json::Value,
+    buffers: &mut buffers::Buffers<'_>,
+    path: &Path,
+) -> Result<(decompress::LoadedBuffers, Decompressed), LoadError> {
+    decompress::decompress(value, buffers).map_err(|m| error(path, None, LoadErrorKind::Other(m)))
+}
+
+/// Without the `compressed-gltf` feature, compressed files are refused by
+/// [`document::check_required_extensions`] and nothing is decoded.
+#[cfg(not(feature = "compressed-gltf"))]
+fn decompress_used(_json: &[u8]) -> bool {
+    false
+}
+
+#[cfg(not(feature = "compressed-gltf"))]
+#[derive(Clone, Debug)]
+enum Decompressed {}
+
+#[cfg(not(feature = "compressed-gltf"))]
+impl Decompressed {
+    fn describe(&self) -> String {
+        match *self {}
+    }
+}
+
+#[cfg(not(feature = "compressed-gltf"))]
+#[allow(clippy::type_complexity)]
+fn decompress_document(
+    _value: &mut serde_json::Value,
+    _buffers: &mut buffers::Buffers<'_>,
+    _path: &Path,
+) -> Result<(Vec<Option<Vec<u8>>>, Decompressed), LoadError> {
+    Err(error(
+        _path,
+        None,
+        LoadErrorKind::Other("compressed glTF is not supported by this build".into()),
+    ))
 }
 
 fn error(path: &Path, location: Option<Location>, kind: LoadErrorKind) -> LoadError {

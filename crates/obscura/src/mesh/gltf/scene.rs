@@ -7,8 +7,10 @@
 //! `TRIANGLES`, `TRIANGLE_STRIP`, `TRIANGLE_FAN`; a mirroring world matrix reverses the
 //! winding). The order and winding rules are in the [module docs](super).
 
-use super::accessors::Accessors;
+use super::accessors::{Accessors, FLOAT};
+use super::buffers::Buffers;
 use super::document::{Node, Primitive, Root};
+use super::material::{texture_space, TextureSpace};
 use super::{at, error, syntax, PrimitiveInstance};
 use crate::mesh::{LoadError, LoadErrorKind, LoadOptions, Mesh};
 use std::path::Path;
@@ -198,6 +200,10 @@ pub(super) struct Geometry<'a> {
     uvs: Option<Vec<[f32; 2]>>,
     /// The triangle primitive instances read so far.
     pub(super) instances: Vec<PrimitiveInstance>,
+    /// Their materials' texture spaces (parallel to `instances`).
+    pub(super) texture_spaces: Vec<Option<TextureSpace>>,
+    /// The whole document, for the materials.
+    json: &'a serde_json::Value,
 }
 
 impl<'a> Geometry<'a> {
@@ -205,15 +211,18 @@ impl<'a> Geometry<'a> {
         path: &'a Path,
         options: &'a LoadOptions,
         doc: &'a Root,
-        bin: Option<&'a [u8]>,
+        buffers: Buffers<'a>,
+        json: &'a serde_json::Value,
     ) -> Self {
         Geometry {
             path,
             options,
             doc,
-            accessors: Accessors::new(path, doc, bin),
+            accessors: Accessors::with_buffers(path, doc, buffers),
             uvs: Some(Vec::new()),
             instances: Vec::new(),
+            texture_spaces: Vec::new(),
+            json,
         }
     }
 
@@ -249,6 +258,8 @@ impl<'a> Geometry<'a> {
         for (p, primitive) in def.primitives.iter().enumerate() {
             let first_vertex = mesh.positions.len();
             if self.append_primitive(mesh, m, p, primitive, world)? {
+                let space = primitive.material.and_then(|m| texture_space(self.json, m));
+                self.texture_spaces.push(space);
                 self.instances.push(PrimitiveInstance {
                     node,
                     mesh: m,
@@ -312,12 +323,35 @@ impl<'a> Geometry<'a> {
         )?;
         debug_assert_eq!(mesh.positions.len(), base + vertex_count);
         if let Some(mut uvs) = self.uvs.take() {
+            let start = uvs.len();
             if self
                 .accessors
                 .read_uvs(primitive, vertex_count, &mut uvs)
                 .is_some()
             {
-                self.uvs = Some(uvs);
+                // In the material's texture space: its KHR_texture_transform applied.
+                // Unnormalized integers (KHR_mesh_quantization) mean something only through
+                // such a transform; without one they are no texture coordinates.
+                let transform = primitive
+                    .material
+                    .and_then(|m| texture_space(self.json, m))
+                    .map(|s| s.transform)
+                    .filter(|t| !t.is_identity());
+                let integers = primitive
+                    .attributes
+                    .get("TEXCOORD_0")
+                    .and_then(|&a| self.accessors.accessor(a).ok())
+                    .is_some_and(|a| a.component_type != FLOAT && !a.normalized);
+                match transform {
+                    Some(t) => {
+                        for uv in &mut uvs[start..] {
+                            *uv = t.apply(*uv);
+                        }
+                        self.uvs = Some(uvs);
+                    }
+                    None if integers => {}
+                    None => self.uvs = Some(uvs),
+                }
             }
         }
 

@@ -739,17 +739,52 @@ fn gltf_1_is_wrong_format() {
 }
 
 #[test]
-fn required_compression_extension_is_refused() {
+fn required_geometry_extension_is_refused() {
     let d = quad_doc();
     let mut json = d.data_uri_json();
-    json["extensionsRequired"] = json!(["KHR_materials_unlit", "KHR_draco_mesh_compression"]);
+    json["extensionsRequired"] = json!(["KHR_materials_unlit", "EXT_mesh_gpu_instancing"]);
     match kind(parse_json_value(&json)) {
-        LoadErrorKind::Other(m) => assert!(m.contains("KHR_draco_mesh_compression"), "{m}"),
+        LoadErrorKind::Other(m) => assert!(m.contains("EXT_mesh_gpu_instancing"), "{m}"),
         k => panic!("expected Other, got {k:?}"),
     }
     // Extensions that do not touch geometry are fine.
     json["extensionsRequired"] = json!(["KHR_materials_unlit"]);
     assert_eq!(parse_json_value(&json).unwrap().triangles.len(), 2);
+}
+
+#[cfg(feature = "compressed-gltf")]
+#[test]
+fn malformed_compressed_geometry_is_refused_naming_the_element() {
+    // A Draco primitive whose stream is the quad's index bytes.
+    let d = quad_doc();
+    let mut json = d.data_uri_json();
+    json["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    json["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+    json["meshes"][0]["primitives"][0]["extensions"] = json!({
+        "KHR_draco_mesh_compression": {"bufferView": 1, "attributes": {"POSITION": 0}}
+    });
+    match kind(parse_json_value(&json)) {
+        LoadErrorKind::Other(m) => {
+            assert!(
+                m.contains("mesh 0 primitive 0 (KHR_draco_mesh_compression)"),
+                "{m}"
+            )
+        }
+        k => panic!("expected Other, got {k:?}"),
+    }
+    // A meshopt view whose compressed bytes are not meshopt data.
+    let mut json = d.data_uri_json();
+    json["extensionsRequired"] = json!(["EXT_meshopt_compression"]);
+    json["bufferViews"][0]["extensions"] = json!({"EXT_meshopt_compression": {
+        "buffer": 0, "byteOffset": 0, "byteLength": 8, "byteStride": 12, "count": 4,
+        "mode": "ATTRIBUTES"
+    }});
+    match kind(parse_json_value(&json)) {
+        LoadErrorKind::Other(m) => {
+            assert!(m.contains("bufferView 0 (EXT_meshopt_compression)"), "{m}")
+        }
+        k => panic!("expected Other, got {k:?}"),
+    }
 }
 
 #[test]
@@ -1084,6 +1119,40 @@ fn uvs_follow_their_vertices_when_a_mirror_reverses_the_winding() {
     for (&v, uv) in mesh.polygons.iter().zip(&uvs) {
         assert_eq!(*uv, per_vertex[v as usize]);
     }
+}
+
+#[test]
+fn texcoords_are_read_in_the_materials_texture_space() {
+    // Unnormalized 16-bit UVs (KHR_mesh_quantization) with the material's transform that
+    // maps them to [0, 1]: 1/65535 scale, and an offset of one tile in u.
+    let mut json = quad_with_uvs(UNSIGNED_SHORT, false).data_uri_json();
+    json["meshes"][0]["primitives"][0]["material"] = json!(0);
+    json["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {
+        "index": 0,
+        "extensions": {"KHR_texture_transform": {
+            "offset": [1.0, 0.0], "scale": [1.0 / 65535.0, 1.0 / 65535.0]}}
+    }}}]);
+    json["textures"] = json!([{"source": 0}]);
+    let mesh = parse_json_value(&json).unwrap();
+    let uvs = mesh
+        .corner_uvs
+        .expect("transformed integer UVs are texture coordinates");
+    let per_vertex = [[1.0f32, 0.0], [2.0, 0.0], [2.0, 0.5], [1.0, 0.25]];
+    for (&v, uv) in mesh.polygons.iter().zip(&uvs) {
+        let want = per_vertex[v as usize];
+        assert!(
+            (uv[0] - want[0]).abs() < 1e-4 && (uv[1] - want[1]).abs() < 1e-4,
+            "{uv:?} vs {want:?}"
+        );
+    }
+    let (_, source) = parse_with_source(
+        &serde_json::to_vec(&json).unwrap(),
+        Path::new("mem.gltf"),
+        false,
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(source.texture_wrap(), Ok([crate::texture::Wrap::Repeat; 2]));
 }
 
 #[test]

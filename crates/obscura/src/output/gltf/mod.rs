@@ -6,8 +6,11 @@
 //! One file per stage:
 //! - `write`: our own file of one scene, one node, one mesh ([`encode`], [`write_file`]);
 //! - `preserve`: a glTF input's own scene, meshes and materials with the AO added
-//!   ([`encode_preserving`]);
-//! - `validate`: the strict check of what we write ([`validate()`]).
+//!   ([`encode_preserving`], [`encode_preserving_with`]);
+//! - `occlusion`: a baked AO texture put into those materials (`occlusionTexture`, or the
+//!   red channel of the metallic-roughness image: [`AoInto`]);
+//! - `validate`: the strict check of what we write ([`validate()`]);
+//! - `sink` (test builds only): a copy of every file written, for the Khronos validator.
 //!
 //! Reading is [`crate::mesh::gltf`]'s: the checker walks GLB chunks, decodes base64 and turns
 //! accessors into byte ranges with the reader's functions, and AO is read back by
@@ -22,13 +25,17 @@
 //! primitive instance; see its docs for what it keeps and when it refuses (the caller then
 //! falls back to [`encode`], which flattens the default scene into one mesh).
 
+mod occlusion;
 mod preserve;
+#[cfg(any(test, feature = "testing", debug_assertions))]
+mod sink;
 #[cfg(test)]
 mod tests;
 mod validate;
 mod write;
 
-pub use preserve::{encode_preserving, Preserved};
+pub use occlusion::{AoInto, Occlusion};
+pub use preserve::{encode_preserving, encode_preserving_with, Preserved};
 pub use validate::validate;
 pub use write::{encode, write_file};
 

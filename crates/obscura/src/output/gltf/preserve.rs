@@ -9,6 +9,7 @@
 //! with the reader's accessor ranges (`mesh::gltf::accessors`); what comes out passes
 //! [`validate()`].
 
+use super::occlusion::Occlusion;
 use super::write::{package, pad, Builder, GENERATOR};
 use super::{
     component_size, validate, Container, ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, PNG_SIGNATURE,
@@ -36,6 +37,8 @@ pub struct Preserved {
 enum Usage {
     Vertex,
     Index,
+    /// Skin and animation data: copied as it is, in a view without a target.
+    Other,
 }
 
 /// Rebuilds the glTF file that `source` describes with the AO of each triangle primitive
@@ -59,10 +62,15 @@ enum Usage {
 /// primitive has a `COLOR_0` already (a note says so); an existing `_AO` is replaced.
 /// Points and lines are copied without AO.
 ///
-/// Left out (a note names those present): skins (nodes lose `skin`), cameras, animations,
-/// and the extensions of the document, nodes, meshes and primitives.
+/// Passed through: cameras (and nodes' `camera`), skins (with their inverse bind matrices;
+/// nodes keep `skin`; the AO is baked in the bind pose, as the loader reads it), animations
+/// (their sampler data copied; channels target the same node indices) and morph targets.
+/// Left out (a note says so): the extensions of the document, nodes, meshes and primitives.
+/// `KHR_mesh_quantization` and `KHR_texture_transform` stay required where the input
+/// required them (their data is copied as it is).
 ///
-/// Errors (the caller falls back to [`encode`](super::encode)): a file that requires an extension, a file
+/// Errors (the caller falls back to [`encode`](super::encode)): a file that requires an extension
+/// other than `KHR_mesh_quantization` and `KHR_texture_transform`, a file
 /// without nodes, sparse accessors or accessors without a buffer view, buffers or images that
 /// cannot be read, data out of range, values of the wrong length, or a result that fails
 /// [`validate()`] (the message lists the first problems).
@@ -71,8 +79,26 @@ pub fn encode_preserving(
     values: &[f32],
     container: Container,
 ) -> Result<Preserved, String> {
+    encode_preserving_with(source, values, container, None)
+}
+
+/// [`encode_preserving`], and with `occlusion` the baked AO texture put into the materials of
+/// the baked primitives (see [`Occlusion`]); `COLOR_0` is then not added (the AO would be
+/// applied twice).
+pub fn encode_preserving_with(
+    source: &GltfSource,
+    values: &[f32],
+    container: Container,
+    occlusion: Option<&Occlusion<'_>>,
+) -> Result<Preserved, String> {
     let doc = &source.document;
-    if let Some(e) = array(doc, "extensionsRequired").first() {
+    // Required extensions whose data is copied as it is: quantized accessors, transformed
+    // texture references. Anything else may change what the copy means.
+    const KEPT_REQUIRED: [&str; 2] = ["KHR_mesh_quantization", "KHR_texture_transform"];
+    if let Some(e) = array(doc, "extensionsRequired")
+        .iter()
+        .find(|e| e.as_str().is_none_or(|e| !KEPT_REQUIRED.contains(&e)))
+    {
         return Err(format!("the input requires the glTF extension {e}"));
     }
     let total: usize = source.instances.iter().map(|i| i.vertex_count).sum();
@@ -110,6 +136,8 @@ pub fn encode_preserving(
             "scale",
             "weights",
             "extras",
+            "camera",
+            "skin",
         ] {
             if let Some(v) = node.get(key) {
                 out.insert(key.into(), v.clone());
@@ -132,7 +160,8 @@ pub fn encode_preserving(
             let mut primitives = Vec::new();
             for (p, primitive) in array(def, "primitives").iter().enumerate() {
                 let instance = by_node.get(&(n, p)).copied();
-                let (primitive, kept) = w.primitive(primitive, instance, values)?;
+                let (primitive, kept) =
+                    w.primitive(primitive, instance, values, occlusion.is_none())?;
                 color_kept += usize::from(kept);
                 primitives.push(primitive);
             }
@@ -153,15 +182,46 @@ pub fn encode_preserving(
         .enumerate()
         .map(|(i, image)| w.image(i, image, container))
         .collect::<Result<Vec<_>, String>>()?;
-    for key in ["skins", "cameras", "animations", "extensions"] {
-        if doc.get(key).is_some_and(|v| !v.is_null()) {
-            let what = if key == "extensions" {
-                "the document's extensions"
-            } else {
-                key
-            };
-            w.notes.push(format!("not preserved: {what}"));
-        }
+    let skins = array(doc, "skins")
+        .iter()
+        .map(|skin| w.with_accessors(skin, &["inverseBindMatrices"]))
+        .collect::<Result<Vec<_>, String>>()?;
+    let animations = array(doc, "animations")
+        .iter()
+        .map(|animation| {
+            let mut copy = animation.clone();
+            let samplers = array(animation, "samplers")
+                .iter()
+                .map(|s| w.with_accessors(s, &["input", "output"]))
+                .collect::<Result<Vec<_>, String>>()?;
+            if !samplers.is_empty() {
+                copy["samplers"] = Value::Array(samplers);
+            }
+            Ok(copy)
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    if doc.get("extensions").is_some_and(|v| !v.is_null()) {
+        w.notes
+            .push("not preserved: the document's extensions".to_string());
+    }
+    let mut materials = doc.get("materials").cloned();
+    let mut textures = doc.get("textures").cloned();
+    let mut samplers = doc.get("samplers").cloned();
+    let mut images = images;
+    if let Some(occlusion) = occlusion {
+        let added = super::occlusion::add(
+            occlusion,
+            source,
+            &mut super::occlusion::Parts {
+                materials: &mut materials,
+                textures: &mut textures,
+                samplers: &mut samplers,
+                images: &mut images,
+            },
+            &mut w.b,
+            container,
+        )?;
+        w.notes.extend(added);
     }
     pad(&mut w.b.bin, 0);
 
@@ -171,10 +231,25 @@ pub fn encode_preserving(
         asset["copyright"] = c.clone();
     }
     out.insert("asset".into(), asset);
-    for key in ["scene", "scenes", "materials", "textures", "samplers"] {
+    for key in ["scene", "scenes", "cameras"] {
         if let Some(v) = doc.get(key) {
             out.insert(key.into(), v.clone());
         }
+    }
+    for (key, v) in [
+        ("materials", materials),
+        ("textures", textures),
+        ("samplers", samplers),
+    ] {
+        if let Some(v) = v {
+            out.insert(key.into(), v);
+        }
+    }
+    if !skins.is_empty() {
+        out.insert("skins".into(), Value::Array(skins));
+    }
+    if !animations.is_empty() {
+        out.insert("animations".into(), Value::Array(animations));
     }
     out.insert("nodes".into(), Value::Array(nodes));
     out.insert("meshes".into(), Value::Array(meshes));
@@ -187,12 +262,25 @@ pub fn encode_preserving(
             extension_names(v, &mut used);
         }
     }
+    let quantized = array(doc, "extensionsUsed")
+        .iter()
+        .any(|e| e.as_str() == Some("KHR_mesh_quantization"));
+    if quantized {
+        used.insert("KHR_mesh_quantization".to_string());
+    }
     let kept: Vec<&Value> = array(doc, "extensionsUsed")
         .iter()
         .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
         .collect();
     if !kept.is_empty() {
         out.insert("extensionsUsed".into(), json!(kept));
+    }
+    let required: Vec<&Value> = array(doc, "extensionsRequired")
+        .iter()
+        .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
+        .collect();
+    if !required.is_empty() {
+        out.insert("extensionsRequired".into(), json!(required));
     }
     let buffer = w.b.buffer(container);
     out.insert("accessors".into(), Value::Array(w.b.accessors));
@@ -299,7 +387,7 @@ impl Rebuild<'_> {
             })?;
         let padded = match usage {
             Usage::Vertex => element.next_multiple_of(4),
-            Usage::Index => element,
+            Usage::Index | Usage::Other => element,
         };
         let mut bytes = Vec::with_capacity(count.saturating_mul(padded).min(data.len() * 4 + 4));
         for k in 0..count {
@@ -308,10 +396,11 @@ impl Rebuild<'_> {
             bytes.resize(bytes.len() + padded - element, 0);
         }
         let target = match usage {
-            Usage::Vertex => ARRAY_BUFFER,
-            Usage::Index => ELEMENT_ARRAY_BUFFER,
+            Usage::Vertex => Some(ARRAY_BUFFER),
+            Usage::Index => Some(ELEMENT_ARRAY_BUFFER),
+            Usage::Other => None,
         };
-        let new_view = self.b.view(&bytes, Some(target));
+        let new_view = self.b.view(&bytes, target);
         if padded != element {
             self.b.views[new_view]["byteStride"] = json!(padded);
         }
@@ -327,13 +416,26 @@ impl Rebuild<'_> {
         Ok(index)
     }
 
-    /// A primitive's copy, with the AO of `instance` added; also whether an existing
-    /// `COLOR_0` was kept.
+    /// A copy of `v` (a skin, an animation sampler) with its accessors `keys` copied.
+    fn with_accessors(&mut self, v: &Value, keys: &[&str]) -> Result<Value, String> {
+        let mut copy = v.clone();
+        for key in keys {
+            if let Some(a) = v.get(*key) {
+                let a = as_index(a).ok_or(format!("{key} is not an index"))?;
+                copy[*key] = json!(self.accessor(a, Usage::Other)?);
+            }
+        }
+        Ok(copy)
+    }
+
+    /// A primitive's copy, with the AO of `instance` added (`COLOR_0` too when `color` and the
+    /// primitive has none); also whether an existing `COLOR_0` was kept.
     fn primitive(
         &mut self,
         primitive: &Value,
         instance: Option<&PrimitiveInstance>,
         values: &[f32],
+        color: bool,
     ) -> Result<(Value, bool), String> {
         let mut out = Map::new();
         for key in ["mode", "material", "extras"] {
@@ -371,9 +473,10 @@ impl Rebuild<'_> {
             let instance_values = values
                 .get(instance.first_vertex..instance.first_vertex + instance.vertex_count)
                 .ok_or("a primitive instance lies outside the AO values")?;
-            kept_color = attributes.contains_key("COLOR_0");
+            kept_color = color && attributes.contains_key("COLOR_0");
+            let add_color = color && !attributes.contains_key("COLOR_0");
             self.b
-                .ao_attributes(instance_values, !kept_color, &mut attributes);
+                .ao_attributes(instance_values, add_color, &mut attributes);
         }
         out.insert("attributes".into(), Value::Object(attributes));
         Ok((Value::Object(out), kept_color))

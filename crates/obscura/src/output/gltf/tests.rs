@@ -361,6 +361,7 @@ fn byte_uv_source() -> GltfSource {
             first_vertex: 0,
             vertex_count: 3,
         }],
+        texture_spaces: vec![None],
     }
 }
 

@@ -269,7 +269,9 @@ pub(super) fn read_accessor(p: &Parsed, i: usize) -> Result<AccessorData, String
 ///   present) with one entry per component and equal to the data, no NaN or infinity;
 /// - primitives: mode in 0..=6, `POSITION` `VEC3` float with `min` and `max`, `NORMAL` `VEC3`
 ///   float of unit length, `TEXCOORD_n` `VEC2` float or normalized 8/16-bit, `COLOR_n`
-///   `VEC3`/`VEC4` float in [0, 1] or normalized 8/16-bit, `TANGENT` `VEC4` float,
+///   `VEC3`/`VEC4` float in [0, 1] or normalized 8/16-bit, `TANGENT` `VEC4` float (with
+///   `KHR_mesh_quantization` used: integer positions and texture coordinates of 8 or 16
+///   bits, normalized signed normals and tangents),
 ///   `JOINTS_n` `VEC4` unsigned 8/16-bit, `WEIGHTS_n` `VEC4` float or normalized 8/16-bit,
 ///   any other attribute named with a leading `_`; all attribute counts equal; vertex
 ///   attributes 4-byte aligned; indices unsigned 8/16/32-bit `SCALAR`s below the vertex count
@@ -507,13 +509,22 @@ impl Checker<'_> {
             let (ct, kind) = (data.component_type, data.kind.as_str());
             let float = ct == 5126;
             let norm_int = normalized && matches!(ct, 5121 | 5123);
+            // KHR_mesh_quantization: positions and texture coordinates may be (normalized)
+            // integers of 8 or 16 bits, normals and tangents normalized signed ones.
+            let quantized = array(&self.p.doc, "extensionsUsed")
+                .iter()
+                .any(|e| e.as_str() == Some("KHR_mesh_quantization"));
+            let small_int = quantized && matches!(ct, 5120..=5123);
+            let signed_norm = quantized && normalized && matches!(ct, 5120 | 5122);
             let ok = match name.as_str() {
                 "POSITION" => {
                     if accessor.get("min").is_none() || accessor.get("max").is_none() {
                         self.err(format!("{a_here}: POSITION needs min and max"));
                     }
-                    kind == "VEC3" && float
+                    kind == "VEC3" && (float || small_int)
                 }
+                "NORMAL" if signed_norm => kind == "VEC3",
+                n if n.starts_with("TEXCOORD_") && small_int => kind == "VEC2",
                 "NORMAL" => {
                     let unit = data.values.chunks(3).all(|n| {
                         ((n.iter().map(|c| c * c).sum::<f64>()).sqrt() - 1.0).abs() <= 5e-4
@@ -530,6 +541,7 @@ impl Checker<'_> {
                     }
                     matches!(kind, "VEC3" | "VEC4") && (float || norm_int)
                 }
+                "TANGENT" if signed_norm => kind == "VEC4",
                 "TANGENT" => kind == "VEC4" && float,
                 n if n.starts_with("JOINTS_") => {
                     kind == "VEC4" && !normalized && matches!(ct, 5121 | 5123)

@@ -203,10 +203,13 @@ impl Builder {
 /// The file's bytes: the document as JSON, in `.glb` packed with the buffer's bytes `bin`.
 pub(super) fn package(doc: &Value, bin: Vec<u8>, container: Container) -> io::Result<Vec<u8>> {
     let json = serde_json::to_vec(doc).map_err(io::Error::other)?;
-    Ok(match container {
+    let bytes = match container {
         Container::Embedded => json,
         Container::Glb => glb(json, bin)?,
-    })
+    };
+    #[cfg(any(test, feature = "testing", debug_assertions))]
+    super::sink::record(&bytes, container);
+    Ok(bytes)
 }
 
 pub(super) fn pad(bytes: &mut Vec<u8>, with: u8) {

@@ -1,0 +1,404 @@
+//! glTF as people ship it (issue 18), end to end through `obscura bake`: a textured PBR asset
+//! baked with `--texture` keeps its scene, materials, textures, skin, camera and animation and
+//! gains an occlusion texture (or the AO in the red channel of its metallic-roughness image);
+//! tiled UVs follow the material's sampler and texture transform; overlapping islands are
+//! refused unless allowed; Draco and meshopt files bake to uncompressed output.
+
+use obscura::testing::{encode, path_str as s, run, stderr};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+fn obscura(args: &[&str]) -> Output {
+    run(Path::new(env!("CARGO_BIN_EXE_obscura")), args)
+}
+
+fn le_f32(items: &[f32]) -> Vec<u8> {
+    items.iter().flat_map(|c| c.to_le_bytes()).collect()
+}
+
+/// An 8 × 8 RGB PNG of one colour.
+fn rgb_png(rgb: [u8; 3]) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, 8, 8);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().unwrap();
+    writer.write_image_data(&rgb.repeat(64)).unwrap();
+    writer.finish().unwrap();
+    out
+}
+
+/// The asset: a floor (mesh 0, material 0, skinned by joint node 2) and a wall standing on
+/// it (mesh 1, material 1), a camera node and an animation of the wall node. Both materials
+/// have a base colour and a metallic-roughness texture (PNG, G = 128, B = 64) with a REPEAT
+/// sampler. The floor's UVs lie in u ∈ [1, 1.5] (tiled: they show at [0, 0.5]); the wall's
+/// in [0, 1]², mapped by material 1's KHR_texture_transform to u ∈ [0.5, 1] unless
+/// `overlap`, which drops the transform so that the two islands overlap.
+fn asset(overlap: bool) -> (Value, Vec<u8>) {
+    let floor: [f32; 12] = [-1., 0., -1., 1., 0., -1., 1., 0., 1., -1., 0., 1.];
+    let wall: [f32; 12] = [-1., 0., 0., 1., 0., 0., 1., 2., 0., -1., 2., 0.];
+    let floor_uv: [f32; 8] = [1.0, 0.0, 1.5, 0.0, 1.5, 1.0, 1.0, 1.0];
+    let wall_uv: [f32; 8] = [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+    let mut bin = Vec::new();
+    let mut views = Vec::new();
+    let mut add = |bytes: Vec<u8>, target: Option<u32>| {
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let mut v = json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            v["target"] = json!(t);
+        }
+        bin.extend(bytes);
+        views.push(v);
+        views.len() - 1
+    };
+    let indices: Vec<u8> = [0u16, 2, 1, 0, 3, 2]
+        .iter()
+        .flat_map(|i| i.to_le_bytes())
+        .collect();
+    let wall_indices: Vec<u8> = [0u16, 1, 2, 0, 2, 3]
+        .iter()
+        .flat_map(|i| i.to_le_bytes())
+        .collect();
+    let v_floor = add(le_f32(&floor), Some(34962));
+    let v_floor_uv = add(le_f32(&floor_uv), Some(34962));
+    let v_wall = add(le_f32(&wall), Some(34962));
+    let v_wall_uv = add(le_f32(&wall_uv), Some(34962));
+    let v_idx = add(indices, Some(34963));
+    let v_wall_idx = add(wall_indices, Some(34963));
+    let v_joints = add(vec![0u8; 16], Some(34962));
+    let v_weights = add(le_f32(&[1., 0., 0., 0.].repeat(4)), Some(34962));
+    let identity: Vec<f32> = vec![
+        1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
+    ];
+    let v_ibm = add(le_f32(&identity), None);
+    let v_times = add(le_f32(&[0.0, 1.0]), None);
+    let v_moves = add(le_f32(&[0., 0., 0., 0., 0.5, 0.]), None);
+    let v_base = add(rgb_png([200, 180, 160]), None);
+    let v_mr = add(rgb_png([0, 128, 64]), None);
+    let transform = json!({"KHR_texture_transform": {"offset": [0.5, 0.0], "scale": [0.5, 1.0]}});
+    let mut wall_material = json!({
+        "name": "wall",
+        "pbrMetallicRoughness": {
+            "baseColorTexture": {"index": 0, "extensions": transform},
+            "metallicRoughnessTexture": {"index": 1, "extensions": transform}
+        }
+    });
+    if overlap {
+        wall_material = json!({
+            "name": "wall",
+            "pbrMetallicRoughness": {
+                "baseColorTexture": {"index": 0},
+                "metallicRoughnessTexture": {"index": 1}
+            }
+        });
+    }
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_texture_transform"],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2, 3]}],
+        "nodes": [
+            {"name": "floor", "mesh": 0, "skin": 0},
+            {"name": "wall", "mesh": 1},
+            {"name": "joint"},
+            {"name": "eye", "camera": 0, "translation": [0.0, 1.0, 5.0]}
+        ],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+        "skins": [{"joints": [2], "inverseBindMatrices": 10}],
+        "animations": [{
+            "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
+            "samplers": [{"input": 11, "output": 12}]
+        }],
+        "meshes": [
+            {"name": "floor", "primitives": [{"attributes": {
+                "POSITION": 0, "TEXCOORD_0": 1, "JOINTS_0": 8, "WEIGHTS_0": 9},
+                "indices": 4, "material": 0}]},
+            {"name": "wall", "primitives": [{"attributes": {"POSITION": 2, "TEXCOORD_0": 3},
+                "indices": 5, "material": 1}]}
+        ],
+        "materials": [
+            {"name": "floor", "pbrMetallicRoughness": {
+                "baseColorTexture": {"index": 0}, "metallicRoughnessTexture": {"index": 1}}},
+            wall_material
+        ],
+        "samplers": [{"wrapS": 10497, "wrapT": 10497}],
+        "textures": [{"sampler": 0, "source": 0}, {"sampler": 0, "source": 1}],
+        "images": [
+            {"bufferView": v_base, "mimeType": "image/png"},
+            {"bufferView": v_mr, "mimeType": "image/png"}
+        ],
+        "accessors": [
+            {"bufferView": v_floor, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [-1.0, 0.0, -1.0], "max": [1.0, 0.0, 1.0]},
+            {"bufferView": v_floor_uv, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": v_wall, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [-1.0, 0.0, 0.0], "max": [1.0, 2.0, 0.0]},
+            {"bufferView": v_wall_uv, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": v_idx, "componentType": 5123, "count": 6, "type": "SCALAR"},
+            {"bufferView": v_wall_idx, "componentType": 5123, "count": 6, "type": "SCALAR"},
+            {"bufferView": v_joints, "componentType": 5121, "count": 1, "type": "SCALAR"},
+            {"bufferView": v_joints, "componentType": 5121, "count": 1, "type": "SCALAR"},
+            {"bufferView": v_joints, "componentType": 5121, "count": 4, "type": "VEC4"},
+            {"bufferView": v_weights, "componentType": 5126, "count": 4, "type": "VEC4"},
+            {"bufferView": v_ibm, "componentType": 5126, "count": 1, "type": "MAT4"},
+            {"bufferView": v_times, "componentType": 5126, "count": 2, "type": "SCALAR",
+             "min": [0.0], "max": [1.0]},
+            {"bufferView": v_moves, "componentType": 5126, "count": 2, "type": "VEC3"}
+        ],
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}]
+    });
+    (doc, bin)
+}
+
+/// Writes the asset as `asset.glb` in `dir`; returns its path.
+fn write_asset(dir: &Path, overlap: bool) -> PathBuf {
+    let (doc, bin) = asset(overlap);
+    let path = dir.join("asset.glb");
+    std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
+    path
+}
+
+/// The JSON chunk of a GLB and its BIN chunk.
+fn split_glb(bytes: &[u8]) -> (Value, Vec<u8>) {
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let doc: Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let bin = bytes.get(20 + json_len + 8..).unwrap_or_default().to_vec();
+    (doc, bin)
+}
+
+/// Image `i`'s bytes in a GLB.
+fn image(doc: &Value, bin: &[u8], i: usize) -> Vec<u8> {
+    let v = doc["images"][i]["bufferView"].as_u64().unwrap() as usize;
+    let view = &doc["bufferViews"][v];
+    let o = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let l = view["byteLength"].as_u64().unwrap() as usize;
+    bin[o..o + l].to_vec()
+}
+
+fn decode_rgb(png_bytes: &[u8]) -> (png::ColorType, Vec<u8>) {
+    let decoder = png::Decoder::new(png_bytes);
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.color_type, buf)
+}
+
+fn report(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+#[test]
+fn texture_keeps_the_asset_and_adds_occlusion_to_every_material() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_asset(dir.path(), false);
+    let out = dir.path().join("out.glb");
+    let rep = dir.path().join("report.json");
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "64",
+        "--preset",
+        "balanced",
+        "--range",
+        "inf",
+        "--report",
+        s(&rep),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, bin) = split_glb(&std::fs::read(&out).unwrap());
+    obscura::output::gltf::validate(&std::fs::read(&out).unwrap())
+        .unwrap_or_else(|e| panic!("{e:?}"));
+    let (input_doc, _) = asset(false);
+    assert_eq!(doc["materials"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        doc["textures"].as_array().unwrap().len(),
+        3,
+        "two kept, one AO"
+    );
+    assert_eq!(doc["images"].as_array().unwrap().len(), 3);
+    for (m, material) in doc["materials"].as_array().unwrap().iter().enumerate() {
+        let input_pbr = &input_doc["materials"][m]["pbrMetallicRoughness"];
+        assert_eq!(
+            material["pbrMetallicRoughness"], *input_pbr,
+            "material {m} kept"
+        );
+        assert_eq!(
+            material["occlusionTexture"]["index"],
+            json!(2),
+            "material {m}"
+        );
+        assert_eq!(material["occlusionTexture"]["texCoord"], json!(0));
+    }
+    // The wall's AO is read through the same transform as its other textures.
+    assert_eq!(
+        doc["materials"][1]["occlusionTexture"]["extensions"]["KHR_texture_transform"],
+        json!({"offset": [0.5, 0.0], "rotation": 0.0, "scale": [0.5, 1.0]})
+    );
+    assert_eq!(
+        doc["materials"][0]["occlusionTexture"].get("extensions"),
+        None
+    );
+    // The AO texture's sampler repeats, as the bake did.
+    let sampler = doc["textures"][2]["sampler"].as_u64().unwrap() as usize;
+    assert_eq!(doc["samplers"][sampler]["wrapS"], json!(10497));
+    // Skin, camera and animation pass through.
+    assert_eq!(doc["skins"][0]["joints"], json!([2]));
+    assert_eq!(doc["nodes"][0]["skin"], json!(0));
+    assert_eq!(doc["nodes"][3]["camera"], json!(0));
+    assert_eq!(doc["cameras"], input_doc["cameras"]);
+    assert_eq!(
+        doc["animations"][0]["channels"],
+        input_doc["animations"][0]["channels"]
+    );
+    // No COLOR_0 beside the occlusion texture (the AO would be applied twice).
+    assert!(doc["meshes"][0]["primitives"][0]["attributes"]
+        .get("COLOR_0")
+        .is_none());
+    // Both islands are baked: the floor's tiled half (u ∈ [1, 1.5] → [0, 0.5]) too.
+    let texture = &report(&rep)["texture"]["counts"];
+    let inside = texture["texels_inside"].as_u64().unwrap();
+    assert!(inside >= 64 * 64 - 2 * 64, "{texture}");
+    assert_eq!(texture["overlapping_texels"], json!(0));
+    // The floor next to the wall (v = 0.5, texel row 32) is darker than at its far edges.
+    let (_, ao) = decode_rgb(&image(&doc, &bin, 2));
+    let at = |x: usize, y: usize| ao[y * 64 + x];
+    assert!(
+        at(16, 1) > at(16, 30),
+        "near {} far {}",
+        at(16, 30),
+        at(16, 1)
+    );
+    assert!(
+        at(16, 62) > at(16, 34),
+        "near {} far {}",
+        at(16, 34),
+        at(16, 62)
+    );
+}
+
+#[test]
+fn ao_into_orm_packs_the_ao_into_red_and_keeps_green_and_blue() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_asset(dir.path(), false);
+    let out = dir.path().join("out.glb");
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "64",
+        "--preset",
+        "balanced",
+        "--range",
+        "inf",
+        "--ao-into",
+        "orm",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, bin) = split_glb(&std::fs::read(&out).unwrap());
+    for material in doc["materials"].as_array().unwrap() {
+        let mr = &material["pbrMetallicRoughness"]["metallicRoughnessTexture"]["index"];
+        assert_eq!(material["occlusionTexture"]["index"], *mr, "{material}");
+        let source = doc["textures"][mr.as_u64().unwrap() as usize]["source"].as_u64();
+        let (color, pixels) = decode_rgb(&image(&doc, &bin, source.unwrap() as usize));
+        assert_eq!(color, png::ColorType::Rgb);
+        let reds: Vec<u8> = pixels.chunks(3).map(|p| p[0]).collect();
+        assert!(pixels.chunks(3).all(|p| p[1] == 128 && p[2] == 64));
+        assert!(
+            reds.iter().min() < reds.iter().max(),
+            "the AO varies: {reds:?}"
+        );
+    }
+    // Both materials share one metallic-roughness texture: one ORM copy.
+    assert_eq!(doc["textures"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn overlapping_islands_exit_2_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_asset(dir.path(), true);
+    let out = dir.path().join("out.glb");
+    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("overlaps itself"), "{}", stderr(&o));
+    assert!(!out.exists(), "nothing is written");
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "32",
+        "--allow-overlap",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("overlapping UV islands"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// The compressed corpus of `.ci/gltf-corpus.sh` (made when missing; failing to make it fails).
+fn corpus() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let status = std::process::Command::new("bash")
+        .arg(root.join(".ci/gltf-corpus.sh"))
+        .status()
+        .expect("cannot run bash .ci/gltf-corpus.sh");
+    assert!(
+        status.success(),
+        "`bash .ci/gltf-corpus.sh` failed: no compressed corpus"
+    );
+    root.join("target/gltf-corpus")
+}
+
+#[test]
+fn draco_and_meshopt_files_bake_to_uncompressed_output() {
+    let corpus = corpus();
+    let dir = tempfile::tempdir().unwrap();
+    for (file, decoded, required) in [
+        ("spot.draco.glb", "1 Draco-compressed primitives", None),
+        (
+            "spot.meshopt-cc.glb",
+            "meshopt-compressed buffer views",
+            Some(json!(["KHR_mesh_quantization"])),
+        ),
+    ] {
+        let out = dir.path().join(format!("{file}.out.glb"));
+        let input = corpus.join(file);
+        let o = obscura(&["bake", s(&input), "-o", s(&out)]);
+        assert!(o.status.success(), "{file}: {}", stderr(&o));
+        assert!(stderr(&o).contains(decoded), "{file}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("uncompressed"),
+            "{file}: {}",
+            stderr(&o)
+        );
+        let bytes = std::fs::read(&out).unwrap();
+        obscura::output::gltf::validate(&bytes).unwrap_or_else(|e| panic!("{file}: {e:?}"));
+        let (doc, _) = split_glb(&bytes);
+        assert_eq!(doc.get("extensionsRequired").cloned(), required, "{file}");
+        let text = doc.to_string();
+        assert!(
+            !text.contains("draco") && !text.contains("meshopt"),
+            "{file}: {text}"
+        );
+        let ao = obscura::output::read_values(&out).unwrap();
+        let vertices = obscura::mesh::load(&input, &Default::default())
+            .unwrap()
+            .positions
+            .len();
+        assert_eq!(ao.len(), vertices, "{file}: one AO value per vertex");
+        assert!(ao.iter().any(|&a| a < 0.9), "{file}: some occlusion");
+    }
+}

@@ -1,0 +1,285 @@
+//! A baked AO texture put into a glTF input's own materials: the material of every baked
+//! primitive gets an `occlusionTexture` reading the new AO image, or, in the ORM packing, the
+//! AO goes into the red channel of a copy of its metallic-roughness image, which then serves
+//! as both its `metallicRoughnessTexture` and its `occlusionTexture`.
+//!
+//! Implements, of the Khronos glTF 2.0 specification: materials' `occlusionTexture` (§3.9.3:
+//! the red channel, `texCoord`, `strength`), `metallicRoughnessTexture` (§3.9.2: roughness in
+//! G, metallic in B, so that R is free for occlusion, the "ORM" convention), textures,
+//! samplers and images (§3.8), and `KHR_texture_transform` on texture references.
+//!
+//! The AO texture is one image over the whole asset, baked in the texture space of the
+//! materials (`mesh::gltf::material`): their `KHR_texture_transform` was applied to the UVs
+//! before the bake, so each `occlusionTexture` carries its material's transform again, and
+//! the new sampler has the wrap modes the bake followed. A material shared by several meshes
+//! is thus one atlas-consistent image; materials whose layouts overlap in that space are
+//! found by the bake (overlapping islands, an error unless allowed), not split into images of
+//! their own.
+
+use super::write::Builder;
+use super::Container;
+use crate::mesh::gltf::document::{array, index};
+use crate::mesh::gltf::GltfSource;
+use crate::texture::{Texture, UvTransform, Wrap};
+use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::Engine as _;
+use serde_json::{json, Value};
+use std::collections::{BTreeSet, HashMap};
+
+/// Where the AO goes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AoInto {
+    /// A new gray image as each baked material's `occlusionTexture`.
+    #[default]
+    Occlusion,
+    /// The red channel of a copy of each baked material's metallic-roughness image (PNG),
+    /// used as its `metallicRoughnessTexture` and `occlusionTexture`.
+    Orm,
+}
+
+/// The baked AO texture for [`super::encode_preserving_with`].
+#[derive(Clone, Copy, Debug)]
+pub struct Occlusion<'a> {
+    /// The texture as baked (its values, for the ORM packing).
+    pub texture: &'a Texture,
+    /// Its PNG (e.g. [`Texture::encode_png`]).
+    pub png: &'a [u8],
+    /// The wrap modes the bake followed (S, T).
+    pub wrap: [Wrap; 2],
+    pub into: AoInto,
+}
+
+/// The output's material, texture, sampler and image lists being built.
+pub(super) struct Parts<'p> {
+    pub(super) materials: &'p mut Option<Value>,
+    pub(super) textures: &'p mut Option<Value>,
+    pub(super) samplers: &'p mut Option<Value>,
+    pub(super) images: &'p mut Vec<Value>,
+}
+
+const LINEAR: u32 = 9729;
+const LINEAR_MIPMAP_LINEAR: u32 = 9987;
+
+fn push(list: &mut Option<Value>, v: Value) -> usize {
+    let items = list.get_or_insert_with(|| Value::Array(Vec::new()));
+    if !items.is_array() {
+        *items = Value::Array(Vec::new());
+    }
+    let items = items.as_array_mut().expect("made an array just above");
+    items.push(v);
+    items.len() - 1
+}
+
+/// An image of `bytes` (PNG) in the output: a buffer view in `.glb`, a `data:` URI in
+/// `.gltf`; returns its index.
+fn add_image(parts: &mut Parts<'_>, b: &mut Builder, bytes: &[u8], container: Container) -> usize {
+    let image = match container {
+        Container::Glb => json!({"bufferView": b.view(bytes, None), "mimeType": "image/png"}),
+        Container::Embedded => {
+            json!({"uri": format!("data:image/png;base64,{}", BASE64.encode(bytes))})
+        }
+    };
+    parts.images.push(image);
+    parts.images.len() - 1
+}
+
+/// The bytes of output image `i` (already put into the output by the preserving writer).
+fn image_bytes(parts: &Parts<'_>, b: &Builder, i: usize) -> Result<Vec<u8>, String> {
+    let image = parts
+        .images
+        .get(i)
+        .ok_or(format!("image {i} does not exist"))?;
+    if let Some(v) = index(image, "bufferView") {
+        let view = b.views.get(v).ok_or(format!("image {i}'s bufferView"))?;
+        let (o, l) = (index(view, "byteOffset"), index(view, "byteLength"));
+        return o
+            .zip(l)
+            .and_then(|(o, l)| b.bin.get(o..o + l))
+            .map(<[u8]>::to_vec)
+            .ok_or(format!("image {i}'s bytes"));
+    }
+    let uri = image.get("uri").and_then(Value::as_str).unwrap_or_default();
+    let data = uri
+        .split_once(";base64,")
+        .map(|(_, d)| d)
+        .unwrap_or_default();
+    BASE64
+        .decode(data)
+        .map_err(|_| format!("image {i} has no readable bytes"))
+}
+
+fn transform_json(t: &UvTransform) -> Value {
+    json!({"offset": t.offset, "rotation": t.rotation, "scale": t.scale})
+}
+
+/// Puts the AO into the materials of the baked primitives of `source`; returns notes for
+/// the user. Errors: `--ao-into orm` on a material whose metallic-roughness image is not a
+/// PNG or lies in another texture space than the bake.
+pub(super) fn add(
+    occlusion: &Occlusion<'_>,
+    source: &GltfSource,
+    parts: &mut Parts<'_>,
+    b: &mut Builder,
+    container: Container,
+) -> Result<Vec<String>, String> {
+    let doc = &source.document;
+    let mut notes = Vec::new();
+    // The baked materials, with their texture transform; instances without a material.
+    let mut baked: HashMap<usize, UvTransform> = HashMap::new();
+    let mut without = 0usize;
+    for (k, instance) in source.instances.iter().enumerate() {
+        let material = array(doc, "meshes")
+            .get(instance.mesh)
+            .map(|m| array(m, "primitives"))
+            .and_then(|p| p.get(instance.primitive))
+            .and_then(|p| index(p, "material"));
+        match material {
+            Some(m) => {
+                let space = source.texture_spaces.get(k).copied().flatten();
+                baked.insert(m, space.map(|s| s.transform).unwrap_or_default());
+            }
+            None => without += 1,
+        }
+    }
+    if without > 0 {
+        notes.push(format!(
+            "{without} primitive instances have no material to take an occlusionTexture; \
+             their AO is in _AO only"
+        ));
+    }
+    let order: BTreeSet<usize> = baked.keys().copied().collect();
+
+    let sampler = json!({
+        "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
+        "wrapS": occlusion.wrap[0].gltf_code(), "wrapT": occlusion.wrap[1].gltf_code(),
+    });
+    let mut gray_texture = None;
+    let mut orm_of: HashMap<usize, usize> = HashMap::new();
+    let mut replaced = Vec::new();
+    for m in order {
+        let transform = baked[&m];
+        let material = parts
+            .materials
+            .as_ref()
+            .and_then(|v| v.get(m))
+            .cloned()
+            .ok_or(format!("material {m} does not exist"))?;
+        let mr = material.pointer("/pbrMetallicRoughness/metallicRoughnessTexture");
+        let texture = match (occlusion.into, mr.and_then(|i| index(i, "index"))) {
+            (AoInto::Orm, Some(t)) => {
+                let mr_transform = mr
+                    .and_then(|i| i.pointer("/extensions/KHR_texture_transform"))
+                    .map(|t| {
+                        let pair = |k: &str, d: f64| -> [f64; 2] {
+                            let g = |i: usize| t.get(k).and_then(|v| v.get(i)?.as_f64());
+                            [g(0).unwrap_or(d), g(1).unwrap_or(d)]
+                        };
+                        UvTransform {
+                            offset: pair("offset", 0.0),
+                            rotation: t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0),
+                            scale: pair("scale", 1.0),
+                        }
+                    })
+                    .unwrap_or_default();
+                let tex_coord = mr.and_then(|i| index(i, "texCoord")).unwrap_or(0);
+                if mr_transform != transform || tex_coord != 0 {
+                    return Err(format!(
+                        "--ao-into orm: material {m}'s metallicRoughnessTexture is sampled in \
+                         another texture space (transform or texCoord) than the AO was baked \
+                         in"
+                    ));
+                }
+                match orm_of.get(&t) {
+                    Some(&new) => new,
+                    None => {
+                        let new = orm_texture(occlusion, parts, b, container, t)
+                            .map_err(|e| format!("--ao-into orm: material {m}: {e}"))?;
+                        orm_of.insert(t, new);
+                        new
+                    }
+                }
+            }
+            (AoInto::Orm, None) | (AoInto::Occlusion, _) => {
+                if occlusion.into == AoInto::Orm {
+                    notes.push(format!(
+                        "material {m} has no metallicRoughnessTexture to pack the AO into; it \
+                         gets a separate occlusionTexture"
+                    ));
+                }
+                *gray_texture.get_or_insert_with(|| {
+                    let image = add_image(parts, b, occlusion.png, container);
+                    let s = push(parts.samplers, sampler.clone());
+                    push(parts.textures, json!({"sampler": s, "source": image}))
+                })
+            }
+        };
+        let mut info = json!({"index": texture, "texCoord": 0});
+        if !transform.is_identity() {
+            info["extensions"] = json!({"KHR_texture_transform": transform_json(&transform)});
+        }
+        if material.get("occlusionTexture").is_some() {
+            replaced.push(m.to_string());
+        }
+        let target = &mut parts.materials.as_mut().expect("material exists")[m];
+        if let Some(strength) = material.pointer("/occlusionTexture/strength") {
+            info["strength"] = strength.clone();
+        }
+        target["occlusionTexture"] = info;
+        if occlusion.into == AoInto::Orm && orm_of.values().any(|&t| t == texture) {
+            target["pbrMetallicRoughness"]["metallicRoughnessTexture"]["index"] = json!(texture);
+        }
+    }
+    if !replaced.is_empty() {
+        notes.push(format!(
+            "the occlusionTexture of materials {} was replaced by the baked AO",
+            replaced.join(", ")
+        ));
+    }
+    Ok(notes)
+}
+
+/// A texture whose image is a copy of texture `t`'s (PNG) with the AO in its red channel,
+/// with `t`'s sampler; returns its index.
+#[cfg(feature = "render")]
+fn orm_texture(
+    occlusion: &Occlusion<'_>,
+    parts: &mut Parts<'_>,
+    b: &mut Builder,
+    container: Container,
+    t: usize,
+) -> Result<usize, String> {
+    let texture = parts
+        .textures
+        .as_ref()
+        .and_then(|v| v.get(t))
+        .cloned()
+        .ok_or(format!("texture {t} does not exist"))?;
+    let image = index(&texture, "source").ok_or(format!("texture {t} has no source image"))?;
+    let bytes = image_bytes(parts, b, image)?;
+    if !bytes.starts_with(super::PNG_SIGNATURE) {
+        return Err(format!(
+            "its metallic-roughness image {image} is not a PNG (JPEG is not decoded here)"
+        ));
+    }
+    let packed = occlusion
+        .texture
+        .pack_into_red(&bytes)
+        .map_err(|e| format!("image {image}: {e}"))?;
+    let new_image = add_image(parts, b, &packed, container);
+    let mut copy = json!({"source": new_image});
+    if let Some(s) = texture.get("sampler") {
+        copy["sampler"] = s.clone();
+    }
+    Ok(push(parts.textures, copy))
+}
+
+#[cfg(not(feature = "render"))]
+fn orm_texture(
+    _occlusion: &Occlusion<'_>,
+    _parts: &mut Parts<'_>,
+    _b: &mut Builder,
+    _container: Container,
+    _t: usize,
+) -> Result<usize, String> {
+    Err("packing into PNG images needs the render feature (the PNG codec)".into())
+}
