@@ -393,8 +393,10 @@ fn unreadable_image_falls_back_to_the_single_node_file() {
 fn required_extension_falls_back_to_the_single_node_file() {
     let dir = tempfile::tempdir().unwrap();
     let mut input = scene(dir.path(), normal_accessor());
-    input["extensionsUsed"] = json!(["KHR_texture_transform"]);
-    input["extensionsRequired"] = json!(["KHR_texture_transform"]);
+    // (KHR_mesh_quantization and KHR_texture_transform are copied as they are since issue
+    // 18; an extension whose meaning the copy could change still falls back.)
+    input["extensionsUsed"] = json!(["EXT_texture_webp"]);
+    input["extensionsRequired"] = json!(["EXT_texture_webp"]);
     let b = bake_in(dir, input, "out.glb");
     assert_single_node_fallback(&b);
 }

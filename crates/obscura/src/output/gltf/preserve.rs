@@ -295,6 +295,8 @@ pub fn encode_preserving_with(
             first.join("; ")
         ));
     }
+    #[cfg(any(test, feature = "testing", debug_assertions))]
+    super::sink::record(&bytes, container);
     Ok(Preserved {
         bytes,
         notes: w.notes,

@@ -2,7 +2,7 @@
 //! validator.
 //!
 //! When the environment variable `OBSCURA_GLTF_SINK` names a folder, [`record`] writes each
-//! file [`super::write::package`] finishes into it, named by a hash of its bytes (so the same
+//! file [`super::encode`] and [`super::encode_preserving_with`] return into it, named by a hash of its bytes (so the same
 //! file is kept once). `.ci/gltf-validate.sh` sets it, runs the tests, and runs the validator
 //! on the folder. Compiled only with `cfg(test)`, the `testing` feature or debug assertions
 //! (the profiles `cargo test` builds the CLI binary with); release builds have none of it.

@@ -207,8 +207,6 @@ pub(super) fn package(doc: &Value, bin: Vec<u8>, container: Container) -> io::Re
         Container::Embedded => json,
         Container::Glb => glb(json, bin)?,
     };
-    #[cfg(any(test, feature = "testing", debug_assertions))]
-    super::sink::record(&bytes, container);
     Ok(bytes)
 }
 
@@ -371,7 +369,10 @@ pub fn encode(
         }]);
         doc["textures"] = json!([{"sampler": 0, "source": 0}]);
     }
-    package(&doc, b.bin, container)
+    let bytes = package(&doc, b.bin, container)?;
+    #[cfg(any(test, feature = "testing", debug_assertions))]
+    super::sink::record(&bytes, container);
+    Ok(bytes)
 }
 
 /// Packs JSON and binary data into a GLB container (§4.4): a 12-byte header, the JSON chunk
