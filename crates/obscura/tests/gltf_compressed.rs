@@ -142,13 +142,19 @@ fn every_compressed_variant_decodes_as_the_reference_decoders_do() {
 }
 
 #[test]
-fn spot_keeps_its_texture_coordinates_through_every_variant() {
-    for variant in COMPRESSED.iter().chain(&["plain", "quantized"]) {
+fn spot_keeps_its_texture_coordinates_where_they_mean_something() {
+    for variant in ["plain", "draco", "draco-seq", "gt-meshopt"] {
         let mesh = load(&format!("spot.{variant}.glb"));
         assert!(
             mesh.corner_uvs.is_some(),
             "spot.{variant}.glb: TEXCOORD_0 not read"
         );
+    }
+    // gltfpack stores them as unnormalized 16-bit integers, to be mapped by a material's
+    // KHR_texture_transform; spot has no material, so they are no texture coordinates.
+    for variant in ["quantized", "meshopt", "meshopt-cc"] {
+        let mesh = load(&format!("spot.{variant}.glb"));
+        assert_eq!(mesh.corner_uvs, None, "spot.{variant}.glb");
     }
 }
 
