@@ -228,7 +228,7 @@ fn the_summary_and_report_say_what_each_method_did_and_what_was_written() {
     let (_, text) = bake_with_report(dir.path(), &["--method", "point-based", "--splat", "0.15"]);
     assert!(text.contains("\"splat\": 0.15,"), "{text}");
     // The octree: pairs and nodes, every key used.
-    let (said, text) = bake_with_report(dir.path(), &[]);
+    let (said, text) = bake_with_report(dir.path(), &["--method", "octree"]);
     assert!(
         said.contains(" pairs, ") && said.contains("nodes visited"),
         "{said}"
