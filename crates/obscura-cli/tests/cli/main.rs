@@ -6,6 +6,7 @@ mod batch;
 mod contract;
 mod corpus;
 mod first_hour;
+mod gltf_asset;
 mod gltf_crate;
 mod gltf_preserve;
 mod gltf_texture;
