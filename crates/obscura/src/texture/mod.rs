@@ -526,19 +526,28 @@ mod tests {
                 &layout,
                 none,
             )
-            .unwrap()
         };
-        assert_eq!(bake_with([Wrap::ClampToEdge; 2]).counts.texels_inside, 0);
-        assert_eq!(bake_with([Wrap::Repeat; 2]).counts.texels_inside, 64);
+        // Clamped, the tile lies outside [0, 1]² and covers no texel: never a blank success.
+        assert!(matches!(
+            bake_with([Wrap::ClampToEdge; 2]),
+            Err(TextureError::NothingToBake { outside: 6, .. })
+        ));
         assert_eq!(
-            bake_with([Wrap::MirroredRepeat; 2]).counts.texels_inside,
+            bake_with([Wrap::Repeat; 2]).unwrap().counts.texels_inside,
             64
         );
         assert_eq!(
-            bake_with([Wrap::Repeat, Wrap::ClampToEdge])
+            bake_with([Wrap::MirroredRepeat; 2])
+                .unwrap()
                 .counts
                 .texels_inside,
-            0,
+            64
+        );
+        assert!(
+            matches!(
+                bake_with([Wrap::Repeat, Wrap::ClampToEdge]),
+                Err(TextureError::NothingToBake { .. })
+            ),
             "v in [1, 2] clamped"
         );
     }
