@@ -91,7 +91,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         );
         let occlusion = match (&texture, &png) {
             (Some(bake), Some(png)) => Some(output::gltf::Occlusion {
-                texture: &bake.texture,
+                pack_into_red: &|mr: &[u8]| bake.texture.pack_into_red(mr),
                 png,
                 wrap: layout.wrap,
                 into: match args.ao_into {

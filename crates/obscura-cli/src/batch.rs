@@ -13,10 +13,9 @@
 //! when that is faster).
 
 use crate::bake::options_from_args;
-use crate::cli::BakeArgs;
+use crate::cli::{BakeArgs, BatchArgs};
 use crate::tile::{context, input_hash};
 use crate::Failure;
-use clap::Args;
 use obscura::mesh::Format;
 use obscura::tiles::OptionsRecord;
 use serde::{Deserialize, Serialize};
@@ -25,24 +24,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
-
-/// The batch flags of `bake`.
-#[derive(Args, Debug, Clone, Default)]
-pub struct BatchArgs {
-    /// Bake every input into this folder (created if missing), with DIR/manifest.json.
-    #[arg(long, value_name = "DIR")]
-    pub out_dir: Option<PathBuf>,
-    /// Output format of a batch: ply, obj, glb, gltf, or f32 (raw only).
-    #[arg(long, value_name = "FORMAT", default_value = "ply", value_parser = ["ply", "obj", "glb", "gltf", "f32"])]
-    pub format: String,
-    /// Bake inputs again even when the manifest says they are up to date.
-    #[arg(long)]
-    pub force: bool,
-    /// Inputs baked at once, each with 1/J of the threads (default 1: one after another, all
-    /// threads each).
-    #[arg(long, value_name = "J", value_parser = clap::value_parser!(u32).range(1..=256))]
-    pub jobs: Option<u32>,
-}
 
 /// Whether `bake` was asked for a batch.
 pub fn wanted(args: &BakeArgs) -> bool {

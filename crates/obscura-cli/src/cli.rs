@@ -5,6 +5,7 @@
 use clap::{Args, Parser, Subcommand};
 use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range};
 use obscura::orientation::Policy;
+use obscura::tiles::{TileError, TileId};
 use obscura_eval::cli::PaperArgs;
 use std::path::PathBuf;
 
@@ -47,11 +48,11 @@ pub enum Command {
     Render(RenderArgs),
     /// Join the parts of `bake --tile K/N --part FILE` (or of chunk bakes) into the usual
     /// outputs, bit-identical to one bake of INPUT.
-    Merge(crate::merge::MergeArgs),
+    Merge(MergeArgs),
     /// Cut a large mesh into per-tile chunk files (each tile and the triangles within range
     /// of it) for `bake CHUNK --part FILE`, so that each tile task reads and holds only its
     /// chunk. Only for `--method rays` at a finite range (other methods need the whole mesh).
-    Tile(crate::tile::TileArgs),
+    Tile(TileArgs),
     /// Reproduce the paper (Wassenius): its timing tables (four configurations on the teapot and
     /// the head model, beside the paper's numbers) and its figures, into a folder.
     Paper(PaperArgs),
@@ -160,10 +161,10 @@ pub struct BakeArgs {
     pub more_inputs: Vec<PathBuf>,
 
     #[command(flatten)]
-    pub batch: crate::batch::BatchArgs,
+    pub batch: BatchArgs,
 
     #[command(flatten)]
-    pub tile: crate::tile::TileTaskArgs,
+    pub tile: TileTaskArgs,
 
     /// Output mesh with AO, chosen by extension: .ply (binary; gray vertex colours and a float
     /// `ao` property), .obj (`v x y z r g b`), or .glb / .gltf (COLOR_0 gray and a float `_AO`
@@ -368,4 +369,124 @@ pub enum AoIntoArg {
     Occlusion,
     /// The red channel of a copy of each baked material's metallic-roughness image.
     Orm,
+}
+
+// The flags of batch bakes, tile tasks, `merge` and `tile` (their commands are batch.rs,
+// tile.rs and merge.rs, which read these; kept here so that the flags import nothing above them).
+
+/// The batch flags of `bake`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct BatchArgs {
+    /// Bake every input into this folder (created if missing), with DIR/manifest.json.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Output format of a batch: ply, obj, glb, gltf, or f32 (raw only).
+    #[arg(long, value_name = "FORMAT", default_value = "ply", value_parser = ["ply", "obj", "glb", "gltf", "f32"])]
+    pub format: String,
+    /// Bake inputs again even when the manifest says they are up to date.
+    #[arg(long)]
+    pub force: bool,
+    /// Inputs baked at once, each with 1/J of the threads (default 1: one after another, all
+    /// threads each).
+    #[arg(long, value_name = "J", value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub jobs: Option<u32>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// The input the parts were baked from (its hash must be theirs; -o writes its mesh).
+    pub input: PathBuf,
+    /// The part files, one per tile, in any order.
+    #[arg(required = true, value_name = "PARTS")]
+    pub parts: Vec<PathBuf>,
+    /// Output mesh with AO: .ply, .obj, .glb or .gltf (one node; a glTF input's scene is not
+    /// rebuilt here).
+    #[arg(short = 'o', long = "output", value_name = "OUTPUT")]
+    pub output: Option<PathBuf>,
+    /// Raw AO: little-endian f32 per input vertex (NaN for unused vertices).
+    #[arg(long, value_name = "FILE.f32")]
+    pub raw: Option<PathBuf>,
+    /// The report of the joined bake (counts and seconds summed over the tiles).
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    pub max_elements: usize,
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// The tile-task flags of `bake`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct TileTaskArgs {
+    /// Bake only the receivers of tile K of N (from 0: 0/8 … 7/8; a deterministic split of
+    /// the vertices, balanced by count) into --part; join the parts with `obscura merge`.
+    /// Rays at a finite range load only the tile and the triangles within range of it; the
+    /// other methods load the whole mesh (their sums depend on structures over all of it).
+    #[arg(long, value_name = "K/N", value_parser = parse_tile, requires = "part")]
+    pub tile: Option<TileId>,
+
+    /// Where a tile task writes its part: the tile's vertex indices and values, the options
+    /// and the input's hash (so that `merge` refuses parts that do not belong together).
+    #[arg(long, value_name = "FILE")]
+    pub part: Option<PathBuf>,
+}
+
+/// `obscura tile`: flags.
+#[derive(Args, Debug, Clone)]
+pub struct TileArgs {
+    /// The mesh to cut (any input format, or synthetic:N / terrain:N).
+    pub input: PathBuf,
+    /// Number of tiles.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub tiles: u32,
+    /// Folder for the chunk files tile-K-of-N.chunk (created if missing).
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+    /// The options the chunks are cut for and baked with: as for `bake`. Only the ray tracer
+    /// at a finite range has chunks smaller than the mesh.
+    #[arg(
+        long,
+        default_value = "balanced",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub preset: Preset,
+    #[arg(
+        long,
+        value_name = "METHOD",
+        value_enum,
+        ignore_case = true,
+        hide_possible_values = true
+    )]
+    pub method: Option<Method>,
+    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
+    pub range: Range,
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub rays: Option<u32>,
+    #[arg(
+        long,
+        default_value = "hammersley",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub sampler: obscura::bake::Sampler,
+    #[arg(long)]
+    pub flip_normals: bool,
+    #[arg(
+        long,
+        default_value = "warn",
+        value_name = "MODE",
+        value_enum,
+        hide_possible_values = true
+    )]
+    pub orientation: Policy,
+    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    pub max_elements: usize,
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `--tile K/N`.
+fn parse_tile(s: &str) -> Result<TileId, String> {
+    s.parse().map_err(|e: TileError| e.to_string())
 }

@@ -2,38 +2,15 @@
 //! ([`obscura::tiles::merge`]) into the outputs of one bake.
 
 use crate::bake::load_input;
+use crate::cli::MergeArgs;
 use crate::tile::{input_hash, tile_failure};
 use crate::Failure;
-use clap::Args;
 use obscura::mesh::LoadOptions;
 use obscura::output::{self, OutputFormat, Transaction};
 use obscura::report::Report;
 use obscura::tiles::{self, Part};
-use std::path::PathBuf;
-use std::time::Instant;
 
-#[derive(Args, Debug, Clone)]
-pub struct MergeArgs {
-    /// The input the parts were baked from (its hash must be theirs; -o writes its mesh).
-    pub input: PathBuf,
-    /// The part files, one per tile, in any order.
-    #[arg(required = true, value_name = "PARTS")]
-    pub parts: Vec<PathBuf>,
-    /// Output mesh with AO: .ply, .obj, .glb or .gltf (one node; a glTF input's scene is not
-    /// rebuilt here).
-    #[arg(short = 'o', long = "output", value_name = "OUTPUT")]
-    pub output: Option<PathBuf>,
-    /// Raw AO: little-endian f32 per input vertex (NaN for unused vertices).
-    #[arg(long, value_name = "FILE.f32")]
-    pub raw: Option<PathBuf>,
-    /// The report of the joined bake (counts and seconds summed over the tiles).
-    #[arg(long, value_name = "FILE.json")]
-    pub report: Option<PathBuf>,
-    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
-    pub max_elements: usize,
-    #[arg(short, long)]
-    pub quiet: bool,
-}
+use std::time::Instant;
 
 pub fn run(args: MergeArgs) -> Result<(), Failure> {
     let t = Instant::now();

@@ -2,35 +2,14 @@
 //! `obscura tile INPUT --tiles N -o DIR`: front ends of [`obscura::tiles`].
 
 use crate::bake::{load_input, options_from_args, thread_pool};
-use crate::cli::BakeArgs;
+use crate::cli::{BakeArgs, TileArgs};
 use crate::Failure;
-use clap::Args;
-use obscura::bake::{BakeOptions, Method, Preset, Range};
+use obscura::bake::BakeOptions;
 use obscura::mesh::LoadOptions;
 use obscura::orientation::{self, Policy};
-use obscura::tiles::{self, Identity, TileError, TileId};
-use std::path::{Path, PathBuf};
+use obscura::tiles::{self, Identity, TileError};
+use std::path::Path;
 use std::time::Instant;
-
-/// The tile-task flags of `bake`.
-#[derive(Args, Debug, Clone, Default)]
-pub struct TileTaskArgs {
-    /// Bake only the receivers of tile K of N (from 0: 0/8 … 7/8; a deterministic split of
-    /// the vertices, balanced by count) into --part; join the parts with `obscura merge`.
-    /// Rays at a finite range load only the tile and the triangles within range of it; the
-    /// other methods load the whole mesh (their sums depend on structures over all of it).
-    #[arg(long, value_name = "K/N", value_parser = parse_tile, requires = "part")]
-    pub tile: Option<TileId>,
-
-    /// Where a tile task writes its part: the tile's vertex indices and values, the options
-    /// and the input's hash (so that `merge` refuses parts that do not belong together).
-    #[arg(long, value_name = "FILE")]
-    pub part: Option<PathBuf>,
-}
-
-fn parse_tile(s: &str) -> Result<TileId, String> {
-    s.parse().map_err(|e: TileError| e.to_string())
-}
 
 /// Whether `bake` was asked for a tile task.
 pub fn wanted(args: &BakeArgs) -> bool {
@@ -150,65 +129,6 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
-}
-
-/// `obscura tile`: flags.
-#[derive(Args, Debug, Clone)]
-pub struct TileArgs {
-    /// The mesh to cut (any input format, or synthetic:N / terrain:N).
-    pub input: PathBuf,
-    /// Number of tiles.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
-    pub tiles: u32,
-    /// Folder for the chunk files tile-K-of-N.chunk (created if missing).
-    #[arg(short = 'o', long = "output", value_name = "DIR")]
-    pub output: PathBuf,
-    /// The options the chunks are cut for and baked with: as for `bake`. Only the ray tracer
-    /// at a finite range has chunks smaller than the mesh.
-    #[arg(
-        long,
-        default_value = "balanced",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub preset: Preset,
-    #[arg(
-        long,
-        value_name = "METHOD",
-        value_enum,
-        ignore_case = true,
-        hide_possible_values = true
-    )]
-    pub method: Option<Method>,
-    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
-    pub range: Range,
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
-    pub rays: Option<u32>,
-    #[arg(
-        long,
-        default_value = "hammersley",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub sampler: obscura::bake::Sampler,
-    #[arg(long)]
-    pub flip_normals: bool,
-    #[arg(
-        long,
-        default_value = "warn",
-        value_name = "MODE",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub orientation: Policy,
-    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
-    pub max_elements: usize,
-    #[arg(short, long)]
-    pub quiet: bool,
-}
-
-fn parse_range(s: &str) -> Result<Range, String> {
-    s.parse()
 }
 
 /// `obscura tile INPUT --tiles N -o DIR`.

@@ -19,6 +19,7 @@ pub mod subdivide;
 #[cfg(test)]
 mod tests;
 pub mod uv;
+pub mod wrap;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -25,7 +25,9 @@ pub(crate) mod dilate;
 #[cfg(feature = "render")]
 mod png;
 pub(crate) mod raster;
-pub mod wrap;
+/// Wrap modes and texture transforms live with the UV geometry in [`crate::mesh::wrap`] (the
+/// glTF loader reads them); re-exported here for texture users.
+pub use crate::mesh::wrap;
 
 use crate::bake::{self, BakeError, BakeOptions, BakeStats};
 use crate::element::Elements;

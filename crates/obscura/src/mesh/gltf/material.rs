@@ -13,7 +13,7 @@
 //! normally share one layout, and the AO the baker adds joins it.
 
 use super::document::index;
-use crate::texture::{UvTransform, Wrap};
+use crate::mesh::wrap::{UvTransform, Wrap};
 use serde_json::Value;
 
 /// Where a material's textures on `TEXCOORD_0` are sampled.

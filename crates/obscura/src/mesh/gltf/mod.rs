@@ -129,10 +129,10 @@ impl GltfSource {
     /// The wrap modes with which the materials of the instances sample `TEXCOORD_0`, which an
     /// AO texture over all of them must follow: the one their textured materials agree on,
     /// `CLAMP_TO_EDGE` when none has a texture. Errors when two disagree.
-    pub fn texture_wrap(&self) -> Result<[crate::texture::Wrap; 2], String> {
+    pub fn texture_wrap(&self) -> Result<[crate::mesh::wrap::Wrap; 2], String> {
         let mut modes = self.texture_spaces.iter().flatten().map(|s| s.wrap);
         let Some(first) = modes.next() else {
-            return Ok([crate::texture::Wrap::ClampToEdge; 2]);
+            return Ok([crate::mesh::wrap::Wrap::ClampToEdge; 2]);
         };
         match modes.find(|&w| w != first) {
             None => Ok(first),

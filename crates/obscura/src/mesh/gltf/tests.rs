@@ -1152,7 +1152,10 @@ fn texcoords_are_read_in_the_materials_texture_space() {
         &LoadOptions::default(),
     )
     .unwrap();
-    assert_eq!(source.texture_wrap(), Ok([crate::texture::Wrap::Repeat; 2]));
+    assert_eq!(
+        source.texture_wrap(),
+        Ok([crate::mesh::wrap::Wrap::Repeat; 2])
+    );
 }
 
 #[test]

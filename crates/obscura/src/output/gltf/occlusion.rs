@@ -20,7 +20,7 @@ use super::write::Builder;
 use super::Container;
 use crate::mesh::gltf::document::{array, index};
 use crate::mesh::gltf::GltfSource;
-use crate::texture::{Texture, UvTransform, Wrap};
+use crate::mesh::wrap::{UvTransform, Wrap};
 use base64::engine::general_purpose::STANDARD as BASE64;
 use base64::Engine as _;
 use serde_json::{json, Value};
@@ -38,11 +38,13 @@ pub enum AoInto {
 }
 
 /// The baked AO texture for [`super::encode_preserving_with`].
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct Occlusion<'a> {
-    /// The texture as baked (its values, for the ORM packing).
-    pub texture: &'a Texture,
-    /// Its PNG (e.g. [`Texture::encode_png`]).
+    /// The ORM packing: given a metallic-roughness PNG, the same image with the AO in its red
+    /// channel (the texture layer's `Texture::pack_into_red`; passed in so that writing glTF
+    /// does not depend on the texture baker above it).
+    pub pack_into_red: &'a dyn Fn(&[u8]) -> Result<Vec<u8>, String>,
+    /// Its PNG (e.g. `Texture::encode_png`).
     pub png: &'a [u8],
     /// The wrap modes the bake followed (S, T).
     pub wrap: [Wrap; 2],
@@ -241,7 +243,6 @@ pub(super) fn add(
 
 /// A texture whose image is a copy of texture `t`'s (PNG) with the AO in its red channel,
 /// with `t`'s sampler; returns its index.
-#[cfg(feature = "render")]
 fn orm_texture(
     occlusion: &Occlusion<'_>,
     parts: &mut Parts<'_>,
@@ -262,25 +263,11 @@ fn orm_texture(
             "its metallic-roughness image {image} is not a PNG (JPEG is not decoded here)"
         ));
     }
-    let packed = occlusion
-        .texture
-        .pack_into_red(&bytes)
-        .map_err(|e| format!("image {image}: {e}"))?;
+    let packed = (occlusion.pack_into_red)(&bytes).map_err(|e| format!("image {image}: {e}"))?;
     let new_image = add_image(parts, b, &packed, container);
     let mut copy = json!({"source": new_image});
     if let Some(s) = texture.get("sampler") {
         copy["sampler"] = s.clone();
     }
     Ok(push(parts.textures, copy))
-}
-
-#[cfg(not(feature = "render"))]
-fn orm_texture(
-    _occlusion: &Occlusion<'_>,
-    _parts: &mut Parts<'_>,
-    _b: &mut Builder,
-    _container: Container,
-    _t: usize,
-) -> Result<usize, String> {
-    Err("packing into PNG images needs the render feature (the PNG codec)".into())
 }
