@@ -5,7 +5,9 @@
 use obscura::bake::BakeError;
 use obscura::mesh::{LoadError, LoadErrorKind};
 use obscura::texture::TextureError;
-use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyOSError, PyValueError,
+};
 use pyo3::PyErr;
 
 pyo3::create_exception!(
@@ -19,6 +21,9 @@ pyo3::create_exception!(
 /// A loader's error: OSError (FileNotFoundError when the file does not exist) when the file
 /// could not be read, MeshError when its contents are bad.
 pub fn load(e: LoadError) -> PyErr {
+    if e.path.is_dir() {
+        return PyIsADirectoryError::new_err(e.to_string());
+    }
     match &e.kind {
         LoadErrorKind::Io(_) if !e.path.exists() => PyFileNotFoundError::new_err(e.to_string()),
         LoadErrorKind::Io(_) => PyOSError::new_err(e.to_string()),

@@ -65,8 +65,10 @@ def test_the_report_has_the_cli_keys_and_counts(cli, tmp_path):
     values, report = obscura.bake_file(path, return_report=True)
     assert set(report) == set(expected)
     timing = {"seconds", "peak_rss_bytes", "solve_peak_rss_bytes", "solve_added_rss_bytes"}
-    for key in set(expected) - timing:
+    for key in set(expected) - timing - {"written"}:
         assert report[key] == expected[key], key
+    # The CLI wrote its report; a bake from Python writes nothing.
+    assert expected["written"] == [str(report_path)] and report["written"] == []
     assert set(report["seconds"]) == set(expected["seconds"])
     # From arrays: the same counts, with "arrays" as input and format.
     _, r2 = obscura.bake(*obscura.load(path), return_report=True)

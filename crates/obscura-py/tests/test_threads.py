@@ -46,7 +46,7 @@ def test_another_python_thread_runs_while_a_bake_is_in_progress():
     t.start()
     time.sleep(0.05)
     start = time.perf_counter()
-    _, seconds = timed_bake(rays=256)
+    _, seconds = timed_bake(rays=1024)
     end = time.perf_counter()
     stop.set()
     t.join()

@@ -65,8 +65,8 @@ _OPTIONS_DOC = """
     flip_normals : bool
         Reverse every face's winding before baking (for meshes whose normals point inwards).
     orientation : str, optional
-        Inside-out meshes: ``"warn"`` (default: a ``UserWarning``), ``"auto"`` (flip a
-        closed mesh with negative volume) or ``"keep"``.
+        Inside-out meshes: ``"auto"`` (default, as the CLI: flip a closed mesh with negative
+        volume, with a ``UserWarning`` saying so), ``"warn"`` (only the warning) or ``"keep"``.
     progress : callable, optional
         ``progress(done, total)``, in units of receiver evaluations, called from the calling
         thread at most ten times a second while the bake runs (the GIL is released). An

@@ -37,13 +37,16 @@ pub enum AoInto {
     Orm,
 }
 
+/// Given a metallic-roughness PNG, the same image with the AO in its red channel.
+pub type PackIntoRed = dyn Fn(&[u8]) -> Result<Vec<u8>, String>;
+
 /// The baked AO texture for [`super::encode_preserving_with`].
 #[derive(Clone, Copy)]
 pub struct Occlusion<'a> {
     /// The ORM packing: given a metallic-roughness PNG, the same image with the AO in its red
     /// channel (the texture layer's `Texture::pack_into_red`; passed in so that writing glTF
     /// does not depend on the texture baker above it).
-    pub pack_into_red: &'a dyn Fn(&[u8]) -> Result<Vec<u8>, String>,
+    pub pack_into_red: &'a PackIntoRed,
     /// Its PNG (e.g. `Texture::encode_png`).
     pub png: &'a [u8],
     /// The wrap modes the bake followed (S, T).
