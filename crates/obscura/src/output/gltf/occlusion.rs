@@ -38,7 +38,7 @@ pub enum AoInto {
 }
 
 /// Given a metallic-roughness PNG, the same image with the AO in its red channel.
-pub type PackIntoRed = dyn Fn(&[u8]) -> Result<Vec<u8>, String>;
+pub type PackIntoRed<'a> = dyn Fn(&[u8]) -> Result<Vec<u8>, String> + 'a;
 
 /// The baked AO texture for [`super::encode_preserving_with`].
 #[derive(Clone, Copy)]
@@ -46,7 +46,7 @@ pub struct Occlusion<'a> {
     /// The ORM packing: given a metallic-roughness PNG, the same image with the AO in its red
     /// channel (the texture layer's `Texture::pack_into_red`; passed in so that writing glTF
     /// does not depend on the texture baker above it).
-    pub pack_into_red: &'a PackIntoRed,
+    pub pack_into_red: &'a PackIntoRed<'a>,
     /// Its PNG (e.g. `Texture::encode_png`).
     pub png: &'a [u8],
     /// The wrap modes the bake followed (S, T).
