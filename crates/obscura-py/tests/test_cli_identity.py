@@ -65,8 +65,12 @@ def test_the_report_has_the_cli_keys_and_counts(cli, tmp_path):
     values, report = obscura.bake_file(path, return_report=True)
     assert set(report) == set(expected)
     timing = {"seconds", "peak_rss_bytes", "solve_peak_rss_bytes", "solve_added_rss_bytes"}
+    def untimed(v):  # ray_counts holds a build time of its own
+        return {k: x for k, x in v.items() if not k.endswith("_seconds")} \
+            if isinstance(v, dict) else v
+
     for key in set(expected) - timing - {"written"}:
-        assert report[key] == expected[key], key
+        assert untimed(report[key]) == untimed(expected[key]), key
     # The CLI wrote its report; a bake from Python writes nothing.
     assert expected["written"] == [str(report_path)] and report["written"] == []
     assert set(report["seconds"]) == set(expected["seconds"])
