@@ -5,7 +5,8 @@
 # dependencies (pytest, trimesh, bpy==5.0.1 for Blender as a Python module: cp311 only),
 # builds the Blender extension zip and runs the pytest suites of both (the zip's install into
 # Blender included). pytest exits non-zero when any test fails or when it collects none
-# (exit 5), and so does this script.
+# (exit 5), and so does this script. With --setup it only builds and installs (for .ci/run,
+# which then runs pytest itself).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 py="${OBSCURA_PYTHON:-python3.11}"
@@ -22,9 +23,14 @@ nice -n 10 "$venv/bin/pip" install --quiet ./crates/obscura-py pytest trimesh bp
 "$venv/bin/python" -c "import obscura; print('obscura', obscura.__version__, obscura.DEFAULTS)"
 PYTHON="$PWD/$venv/bin/python" integrations/blender/build.sh target/py-ci/blender
 built=$SECONDS
+echo "ci.sh: build, install and zip $((built - start)) s"
+# `--setup`: stop here; .ci/run runs the pytest line itself (the same as below).
+if [[ "${1:-}" == "--setup" ]]; then
+  exit 0
+fi
 # Outside the repository root, so that `import obscura` is the installed package.
 (cd target/py-ci && OBSCURA_CLI="$PWD/../release/obscura" \
   OBSCURA_BLENDER_ZIP="$PWD/blender/obscura_ao.zip" \
   "$PWD/venv/bin/python" -m pytest -q -p no:cacheprovider \
   ../../crates/obscura-py/tests ../../integrations/blender/tests)
-echo "ci.sh: build, install and zip $((built - start)) s, tests $((SECONDS - built)) s"
+echo "ci.sh: tests $((SECONDS - built)) s"
