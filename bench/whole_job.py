@@ -152,19 +152,19 @@ def measure(args, name, path, rng, configs, tmp):
                 job["errors"] = errors(vals, ref)
             print(f"{name:15} {rng:4} {job['kind']:7} {str(job['key']):18} "
                   f"RMSE {job['errors']['rmse']:.5f}  {job['seconds'][-1]:7.3f} s", file=sys.stderr)
-    return {"embree": {j["key"]: summarize(j) for j in jobs_e},
-            "obscura": {j["key"]: summarize(j) for j in jobs_o},
+    return {"embree": {j["key"]: summarize(j, args.clock) for j in jobs_e},
+            "obscura": {j["key"]: summarize(j, args.clock) for j in jobs_o},
             "vertices": len(ref)}
 
 
-def summarize(job):
+def summarize(job, clock):
     """A job's JSON record: command, every run's seconds and their minimum, errors, and (Embree)
     the phases of its fastest run, with the process's time outside the script."""
     best = int(np.argmin(job["seconds"]))
     rec = {"command": shlex.join(job["cmd"]), "seconds": job["seconds"],
            "min_seconds": job["seconds"][best], "wall_seconds": job["wall_seconds"],
            "cpu_seconds": job["cpu_seconds"], **job["errors"]}
-    if job["phases"] and job["seconds"] == job["wall_seconds"]:
+    if job["phases"] and clock == "wall":  # the script's phases are wall times
         fastest = job["phases"][best]
         rec["phases"] = {**fastest["phases"],
                          "interpreter_start_and_exit": job["seconds"][best] - fastest["script"]}

@@ -239,11 +239,7 @@ fn output_failure(e: OutputError) -> Failure {
 
 /// The bake options: the preset's choices, overridden by explicit flags.
 pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
-    let mut options = match (args.preset, args.method) {
-        (Some(p), Some(m)) => BakeOptions::from_preset(p, args.range).with_method(m),
-        (Some(p), None) => BakeOptions::from_preset(p, args.range),
-        (None, method) => BakeOptions::for_method(method, args.range),
-    };
+    let mut options = BakeOptions::for_choice(args.preset, args.method, args.range);
     if args.per_receiver {
         options.grouping = Grouping::PerReceiver;
     } else if let Some(n) = args.group {

@@ -144,8 +144,7 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
     };
     let (mut mesh, _) = load_input(&args.input, &load, false)?;
     orientation::orient(&mut mesh, args.flip_normals, args.orientation);
-    let preset = BakeOptions::from_preset(args.preset, args.range);
-    let mut options = args.method.map_or(preset, |m| preset.with_method(m));
+    let mut options = BakeOptions::for_choice(Some(args.preset), args.method, args.range);
     options.rays = args.rays.unwrap_or(options.rays);
     options.sampler = args.sampler;
     let paths = tiles::chunk::write_chunks(

@@ -77,17 +77,16 @@ impl Knobs<'_> {
             .map(str::parse::<Method>)
             .transpose()
             .map_err(PyValueError::new_err)?;
-        // As the CLI: no preset named -> the default, or with a disk method or point-based the
-        // settings that method always had (the library's Preset::implied_by).
-        let preset = match &self.preset {
-            None => Preset::implied_by(method),
-            Some(p) => p.parse().map_err(PyValueError::new_err)?,
-        };
+        let named = self
+            .preset
+            .as_deref()
+            .map(str::parse::<Preset>)
+            .transpose()
+            .map_err(PyValueError::new_err)?;
+        // As the CLI: the library's resolution of the preset and method choices.
+        let preset = named.unwrap_or(Preset::implied_by(method));
         let range = range(self.range.as_ref())?;
-        let mut options = BakeOptions::from_preset(preset, range);
-        if let Some(m) = method {
-            options = options.with_method(m);
-        }
+        let mut options = BakeOptions::for_choice(named, method, range);
         // The CLI's limits (`--rays 1..=65536`, `--passes 1..=16`, `--threads 1..=1024`).
         options.rays = count("rays", self.rays, 65536)?.unwrap_or(options.rays);
         options.passes = count("passes", self.passes, 16)?.unwrap_or(options.passes);

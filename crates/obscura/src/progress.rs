@@ -40,13 +40,17 @@ impl<'a> Tally<'a> {
         }
     }
 
-    /// Reports `n` more units done (none: only asks) and says whether to go on (the monitor has
-    /// not cancelled).
-    pub fn tick(&self, n: usize) -> bool {
+    /// Reports `n` more units done (none: nothing).
+    pub fn add(&self, n: usize) {
         if n > 0 {
             let d = self.done.fetch_add(n as u64, Ordering::Relaxed) + n as u64;
             self.monitor.progress(d, self.total);
         }
+    }
+
+    /// [`Tally::add`], then whether to go on (the monitor has not cancelled).
+    pub fn tick(&self, n: usize) -> bool {
+        self.add(n);
         !self.monitor.cancelled()
     }
 }

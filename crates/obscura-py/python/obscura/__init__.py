@@ -92,6 +92,19 @@ def _options(preset, method, range, rays, passes, threads, flip_normals, orienta
     }
 
 
+def _options_from_keywords(caller, options):
+    """The option dict of keyword ``options`` (a subset of :func:`bake`'s, no ``progress`` or
+    ``return_report``); unknown names are a TypeError naming ``caller``."""
+    known = ("preset", "method", "range", "rays", "passes", "threads", "flip_normals",
+             "orientation")
+    unknown = set(options) - set(known)
+    if unknown:
+        raise TypeError(f"{caller}() got unexpected keyword arguments: {sorted(unknown)}")
+    kw = {k: options.get(k) for k in known}
+    kw["flip_normals"] = options.get("flip_normals", False)
+    return _options(**kw)
+
+
 def _array(x, name):
     """``x`` as a numpy array: ndarrays (and subclasses such as trimesh's TrackedArray) as
     they are, anything else (lists, Open3D's Vector3dVector) through ``numpy.asarray``."""
@@ -204,15 +217,9 @@ def bake_file(path, **options):
     """
     return_report = options.pop("return_report", False)
     progress = options.pop("progress", None)
-    known = {"preset", "method", "range", "rays", "passes", "threads", "flip_normals",
-             "orientation"}
-    unknown = set(options) - known
-    if unknown:
-        raise TypeError(f"bake_file() got unexpected keyword arguments: {sorted(unknown)}")
-    kw = {k: options.get(k) for k in known}
-    kw["flip_normals"] = options.get("flip_normals", False)
     return _finish(
-        _obscura.bake_path(_os.fspath(path), _options(**kw), progress, return_report),
+        _obscura.bake_path(_os.fspath(path), _options_from_keywords("bake_file", options),
+                           progress, return_report),
         return_report,
     )
 

@@ -30,20 +30,9 @@ import os as _os
 import numpy as _np
 
 from obscura import _obscura
-from obscura import _options as _make_options
+from obscura import _options_from_keywords
 
 __all__ = ["bake", "bake_tile", "merge"]
-
-_KNOWN = ("preset", "method", "range", "rays", "passes", "threads", "flip_normals", "orientation")
-
-
-def _knobs(options):
-    unknown = set(options) - set(_KNOWN)
-    if unknown:
-        raise TypeError(f"unexpected keyword arguments: {sorted(unknown)}")
-    kw = {k: options.get(k) for k in _KNOWN}
-    kw["flip_normals"] = bool(options.get("flip_normals", False))
-    return _make_options(**kw)
 
 
 def bake_tile(path, index: int, count: int, **options) -> bytes:
@@ -54,7 +43,8 @@ def bake_tile(path, index: int, count: int, **options) -> bytes:
     ``obscura bake PATH --tile K/N --part FILE`` writes. Raises ``ValueError`` for a bad tile
     number or options, ``OSError``/:class:`obscura.MeshError` for the file.
     """
-    return _obscura.bake_tile_part(_os.fspath(path), int(index), int(count), _knobs(options))
+    return _obscura.bake_tile_part(_os.fspath(path), int(index), int(count),
+                                   _options_from_keywords("bake_tile", options))
 
 
 def merge(parts, path=None) -> _np.ndarray:
@@ -88,7 +78,7 @@ def bake(path, tiles: int, client=None, **options) -> _np.ndarray:
     tiles = int(tiles)
     if tiles < 1:
         raise ValueError(f"tiles must be at least 1, got {tiles}")
-    _knobs(options)  # bad options fail here, before any task is sent
+    _options_from_keywords("bake", options)  # bad options fail here, before any task is sent
     if not _os.path.exists(path):
         raise FileNotFoundError(f"{path}: No such file or directory")
     if client is None:

@@ -325,9 +325,13 @@ impl BakeOptions {
         }
     }
 
-    /// The options of a bake that names no preset (see [`Preset::implied_by`]).
-    pub fn for_method(method: Option<Method>, range: Range) -> BakeOptions {
-        let options = BakeOptions::from_preset(Preset::implied_by(method), range);
+    /// The options of a front end's preset and method choices (either may be absent): the
+    /// preset's options, or with none named those of [`Preset::implied_by`]`(method)`, with the
+    /// method, when named, replacing the preset's. The CLI's `bake` and `tile` and the Python
+    /// package all start from this.
+    pub fn for_choice(preset: Option<Preset>, method: Option<Method>, range: Range) -> BakeOptions {
+        let preset = preset.unwrap_or(Preset::implied_by(method));
+        let options = BakeOptions::from_preset(preset, range);
         match method {
             Some(m) => options.with_method(m),
             None => options,

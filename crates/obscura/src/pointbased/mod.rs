@@ -189,7 +189,7 @@ fn solve(
                 *v = ((SAMPLES as f64 - buf.occlusion() as f64) / SAMPLES as f64).clamp(0.0, 1.0)
                     as f32;
             }
-            tally.tick(out.len());
+            tally.add(out.len());
             counts
         })
         .reduce(WalkCounts::default, |mut a, b| {

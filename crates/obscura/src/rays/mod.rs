@@ -211,7 +211,7 @@ fn trace_receivers(
                 rays += r.rays_traced as u64;
                 skipped += r.proved_open as u64;
             }
-            tally.tick(out.len());
+            tally.add(out.len());
             (rays, skipped, counts)
         })
         .reduce(
