@@ -84,7 +84,12 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Merge(a) => merge::run(a),
         cli::Command::Tile(a) => tile::run(a),
         cli::Command::Compare(a) => bake::compare(a),
-        cli::Command::Paper(a) => obscura_eval::paper::run(&a).map_err(Failure::from),
+        cli::Command::Paper(a) => {
+            let bar = |step: &str| -> Box<dyn obscura::progress::Monitor> {
+                Box::new(progress::StepBar(progress::Bar::new(step, false)))
+            };
+            obscura_eval::paper::run(&a, &bar).map_err(Failure::from)
+        }
         cli::Command::Demo(a) => demo::run(a),
         cli::Command::Render(a) => demo::render(a),
     }

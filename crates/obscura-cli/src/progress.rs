@@ -6,7 +6,7 @@
 //! stage's own units of work, hidden until a second has passed and 2% is done.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use obscura::progress::eta;
+use obscura::progress::{eta, Monitor};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
@@ -60,5 +60,21 @@ impl Bar {
 
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// A bar for one step of a longer job (`obscura paper`'s configurations): a library monitor
+/// that clears itself when the step drops it.
+pub struct StepBar(pub Bar);
+
+impl Monitor for StepBar {
+    fn progress(&self, done: u64, total: u64) {
+        self.0.update(done, total)
+    }
+}
+
+impl Drop for StepBar {
+    fn drop(&mut self) {
+        self.0.finish()
     }
 }

@@ -40,7 +40,7 @@ pub fn run(command: cli::Command) -> Result<(), Failure> {
         cli::Command::Accuracy(a) => accuracy::run(&a),
         cli::Command::Visibility(a) => visibility::run(&a),
         cli::Command::ThetaSweep(a) => theta_sweep::run(&a),
-        cli::Command::Paper(a) => paper::run(&a),
+        cli::Command::Paper(a) => paper::run(&a, &paper::no_bars),
         cli::Command::RaysAccuracy(a) => rays_accuracy::run(&a),
     }
 }

@@ -5,6 +5,7 @@
 use obscura::bake::{bake_elements, BakeError, BakeOptions};
 use obscura::element::Elements;
 use obscura::octree::TraversalStats;
+use obscura::progress::{Part, Progress};
 
 /// One measured configuration.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -34,12 +35,30 @@ pub fn measure(
     options: &BakeOptions,
     runs: u32,
 ) -> Result<Measurement, BakeError> {
+    measure_with(mesh, elements, options, runs, &|_, _| {})
+}
+
+/// [`measure`], reporting to `progress` the receiver evaluations of all runs together (`runs`
+/// × the elements).
+pub fn measure_with(
+    mesh: &str,
+    elements: &Elements,
+    options: &BakeOptions,
+    runs: u32,
+    progress: Progress<'_>,
+) -> Result<Measurement, BakeError> {
     let runs = runs.max(1);
     let mut solve = Vec::new();
     let mut build = Vec::new();
     let mut last = None;
-    for _ in 0..runs {
-        let r = bake_elements(elements, options, &|_, _| {})?;
+    let n = elements.len() as u64;
+    for run in 0..runs as u64 {
+        let part = Part {
+            whole: progress,
+            offset: run * n,
+            total: runs as u64 * n,
+        };
+        let r = bake_elements(elements, options, &part)?;
         solve.push(r.stats.solve_seconds);
         build.push(r.stats.build_seconds);
         last = Some(r);

@@ -11,10 +11,22 @@ use crate::{thread_pool, Failure};
 use obscura::bake::Grouping;
 use obscura::element::Elements;
 use obscura::mesh::{self, Mesh};
+use obscura::progress::Monitor;
 use tables::{markdown, reproduce, TableRow};
 
-/// Runs the reproduction that `args` describe; the tables also go to stdout, progress to stderr.
-pub fn run(args: &PaperArgs) -> Result<(), Failure> {
+/// What shows the progress of one step of the reproduction: called with the step's label
+/// (`"3/6"`) when it starts; the monitor it returns is dropped when the step ends (the CLI's
+/// progress bar; [`no_bars`] for none).
+pub type Steps<'a> = &'a (dyn Fn(&str) -> Box<dyn Monitor + 'a> + Sync);
+
+/// Steps that show nothing beyond the step lines on stderr.
+pub fn no_bars(_: &str) -> Box<dyn Monitor> {
+    Box::new(|_: u64, _: u64| {})
+}
+
+/// Runs the reproduction that `args` describe; the tables also go to stdout, progress to stderr
+/// (a line per step, and what `steps` shows).
+pub fn run(args: &PaperArgs, steps: Steps<'_>) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
     let teapot = load_mesh(&args.teapot)?;
     let head = if args.quick {
@@ -56,7 +68,7 @@ pub fn run(args: &PaperArgs) -> Result<(), Failure> {
         );
         let e = Elements::from_mesh(m);
         let r = pool
-            .install(|| reproduce(name, &e, *paper_scene, grouping, runs))
+            .install(|| reproduce(name, &e, *paper_scene, grouping, runs, steps))
             .map_err(|e| Failure::input(format!("{name}: {e}")))?;
         rows.extend(r);
     }

@@ -6,7 +6,8 @@
 //! The paper's numbers (Pentium 4, 2.8 GHz, per-receiver traversal) are kept here as data so the
 //! table can put them beside ours with the speed-up ratios of both.
 
-use crate::measure::{measure, Measurement};
+use super::Steps;
+use crate::measure::{measure_with, Measurement};
 use obscura::bake::{BakeError, BakeOptions, Grouping, Method, Range};
 use obscura::element::Elements;
 
@@ -96,12 +97,15 @@ pub struct TableRow {
 
 /// Measures the four configurations (and brute force at each cutoff) on `elements`.
 /// `paper_scene` names the paper's scene these rows compare with (`"teapot"`, `"head model"`).
+/// Each of the six configurations reports its progress to a monitor from `steps`, made when
+/// it starts and dropped when it ends.
 pub fn reproduce(
     mesh: &str,
     elements: &Elements,
     paper_scene: Option<&str>,
     grouping: Grouping,
     runs: u32,
+    steps: Steps<'_>,
 ) -> Result<Vec<TableRow>, BakeError> {
     let mut rows = Vec::new();
     let mut base_seconds = None;
@@ -114,10 +118,11 @@ pub fn reproduce(
             "obscura paper: {mesh}: [{step}/6] {what} ({:.0} s so far) …",
             start.elapsed().as_secs_f64()
         );
+        steps(&format!("{step}/6"))
     };
     for (limited, range) in [(false, Range::Infinite), (true, Range::PAPER)] {
-        say(format!("brute force, range {range}"));
-        let brute = measure(
+        let bar = say(format!("brute force, range {range}"));
+        let brute = measure_with(
             mesh,
             elements,
             &BakeOptions {
@@ -126,7 +131,9 @@ pub fn reproduce(
                 ..BakeOptions::default()
             },
             1,
+            &*bar,
         )?;
+        drop(bar);
         for hemi in [false, true] {
             let o = BakeOptions {
                 method: Method::Octree,
@@ -135,11 +142,12 @@ pub fn reproduce(
                 grouping,
                 ..BakeOptions::default()
             };
-            say(format!(
+            let bar = say(format!(
                 "octree, range {range}, hemisphere test {}, {runs} run(s)",
                 if hemi { "on" } else { "off" }
             ));
-            let m = measure(mesh, elements, &o, runs)?;
+            let m = measure_with(mesh, elements, &o, runs, &*bar)?;
+            drop(bar);
             let base = *base_seconds.get_or_insert(m.solve_seconds);
             let paper = paper_scene.and_then(|s| {
                 PAPER_ROWS
@@ -195,4 +203,67 @@ pub fn markdown(rows: &[TableRow]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use obscura::progress::Monitor;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Mutex;
+
+    /// One step's monitor: remembers the last (done, total) it was told, and hands them to the
+    /// log when the step drops it.
+    struct Recorder<'a> {
+        label: String,
+        last: (AtomicU64, AtomicU64),
+        log: &'a Mutex<Vec<(String, u64, u64)>>,
+    }
+
+    impl Monitor for Recorder<'_> {
+        fn progress(&self, done: u64, total: u64) {
+            self.last.0.fetch_max(done, Ordering::Relaxed);
+            self.last.1.store(total, Ordering::Relaxed);
+        }
+    }
+
+    impl Drop for Recorder<'_> {
+        fn drop(&mut self) {
+            let (d, t) = (
+                self.last.0.load(Ordering::Relaxed),
+                self.last.1.load(Ordering::Relaxed),
+            );
+            self.log.lock().unwrap().push((self.label.clone(), d, t));
+        }
+    }
+
+    /// Every one of the six configurations gets its own monitor, in order, and each reaches
+    /// its total: all receivers of all its runs.
+    #[test]
+    fn each_step_reports_its_progress_to_the_end() {
+        let elements = Elements::from_mesh(&obscura::testing::plane(6, 0.0));
+        let log = Mutex::new(Vec::new());
+        let steps = |label: &str| -> Box<dyn Monitor + '_> {
+            Box::new(Recorder {
+                label: label.to_string(),
+                last: (AtomicU64::new(0), AtomicU64::new(0)),
+                log: &log,
+            })
+        };
+        let rows = reproduce("plane", &elements, None, Grouping::PerReceiver, 2, &steps).unwrap();
+        assert_eq!(rows.len(), 4);
+        let n = elements.len() as u64;
+        let log = log.into_inner().unwrap();
+        let labels: Vec<&str> = log.iter().map(|(l, _, _)| l.as_str()).collect();
+        assert_eq!(labels, ["1/6", "2/6", "3/6", "4/6", "5/6", "6/6"]);
+        for (label, done, total) in &log {
+            // Brute force runs once, the octree configurations twice.
+            let runs = if label == "1/6" || label == "4/6" {
+                1
+            } else {
+                2
+            };
+            assert_eq!((*done, *total), (runs * n, runs * n), "step {label}");
+        }
+    }
 }

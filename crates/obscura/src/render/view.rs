@@ -114,7 +114,9 @@ pub fn up_axis(mesh: &Mesh) -> (UpAxis, &'static str) {
 /// 1. a flat base: the area of the triangles lying in a thin slab (1% of the extent) at the
 ///    low or high end of y and of z with their normal along that axis; the axis with the
 ///    larger such area (at least 1% of the mesh's area) is up (a pedestal, a teapot's bottom);
-/// 2. otherwise a flat extent: an axis at most half as long as the longest is up (a terrain);
+/// 2. otherwise a flat extent: an axis at most half as long as each of the other two is up (a
+///    terrain); merely the shortest is not enough — a cow's width is a third of its length but
+///    over half its height, and a cow stands on y;
 /// 3. otherwise y, the most common convention.
 pub fn guess_up_axis(mesh: &Mesh) -> (UpAxis, &'static str) {
     let (lo, hi) = mesh.bounds();
@@ -149,11 +151,10 @@ pub fn guess_up_axis(mesh: &Mesh) -> (UpAxis, &'static str) {
             (UpAxis::Y, "a flat base across y")
         };
     }
-    let longest = extent[0].max(extent[1]).max(extent[2]);
     for up in [UpAxis::Z, UpAxis::Y] {
         let e = extent[up.index()];
-        let other = (0..3).filter(|&a| a != up.index()).map(|a| extent[a]);
-        if e <= 0.5 * longest && other.clone().all(|o| o > e) {
+        let mut other = (0..3).filter(|&a| a != up.index()).map(|a| extent[a]);
+        if other.all(|o| e <= 0.5 * o) {
             return (up, "the flattest extent");
         }
     }
@@ -280,6 +281,12 @@ mod tests {
             }
         }
         assert_eq!(guess_up_axis(&t).0, UpAxis::Z);
+        // A long body, narrower than it is tall (a cow's proportions): shortest is not flat.
+        let mut body = crate::testing::uv_sphere(1.0, 12, 24, false);
+        for p in &mut body.positions {
+            *p = [p[0], 0.6 * p[1], 0.33 * p[2]];
+        }
+        assert_eq!(guess_up_axis(&body), (UpAxis::Y, "default"));
         // A glTF mesh is y-up whatever its shape.
         let mut z = pedestal(UpAxis::Z);
         z.info.format = "glb".into();
@@ -288,10 +295,13 @@ mod tests {
 
     #[test]
     fn the_shared_teapot_is_y_up_and_nefertiti_z_up() {
-        assert_eq!(
-            guess_up_axis(&crate::testing::shared_mesh("teapot")).0,
-            UpAxis::Y
-        );
+        for name in ["teapot", "cow"] {
+            assert_eq!(
+                guess_up_axis(&crate::testing::shared_mesh(name)).0,
+                UpAxis::Y,
+                "{name}"
+            );
+        }
         assert_eq!(
             guess_up_axis(&crate::testing::shared_mesh("nefertiti")).0,
             UpAxis::Z
