@@ -56,25 +56,8 @@ impl Texture {
     /// [0, 1]; palette images are expanded first. Every texel is marked [`Texel::Inside`].
     /// Images larger than [`Texture::MAX_SIDE`] are refused before they are decoded.
     pub fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
-        // The decoder's own limit on its allocations (its default is 64 MiB).
-        let mut decoder = png::Decoder::new_with_limits(bytes, png::Limits { bytes: 1 << 30 });
-        decoder.set_transformations(png::Transformations::EXPAND);
-        let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
-        let (w, h) = (reader.info().width, reader.info().height);
-        if !(1..=Self::MAX_SIDE).contains(&w) || !(1..=Self::MAX_SIDE).contains(&h) {
-            return Err(format!(
-                "the image is {w} × {h}; at most {} a side is read",
-                Self::MAX_SIDE
-            ));
-        }
-        let size = reader.output_buffer_size();
-        if size > 1 << 30 {
-            return Err(format!(
-                "the decoded image would take {size} bytes; at most 1 GiB is read"
-            ));
-        }
-        let mut buf = vec![0u8; size];
-        let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+        let (buf, frame) = decode_frame(bytes, png::Transformations::EXPAND)?;
+        let (w, h) = (frame.width, frame.height);
         let channels = frame.color_type.samples();
         let sixteen = frame.bit_depth == png::BitDepth::Sixteen;
         let bytes_per_sample = if sixteen { 2 } else { 1 };
@@ -117,19 +100,11 @@ impl Texture {
     /// become RGB, alpha is kept, 16-bit images are read at 8 bits. Errors: not a PNG (a JPEG
     /// included), or larger than [`Texture::MAX_SIDE`] a side.
     pub fn pack_into_red(&self, metallic_roughness: &[u8]) -> Result<Vec<u8>, String> {
-        let mut decoder =
-            png::Decoder::new_with_limits(metallic_roughness, png::Limits { bytes: 1 << 30 });
-        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-        let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
-        let (w, h) = (reader.info().width, reader.info().height);
-        if !(1..=Self::MAX_SIDE).contains(&w) || !(1..=Self::MAX_SIDE).contains(&h) {
-            return Err(format!(
-                "the image is {w} × {h}; at most {} a side is read",
-                Self::MAX_SIDE
-            ));
-        }
-        let mut buf = vec![0u8; reader.output_buffer_size()];
-        let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+        let (buf, frame) = decode_frame(
+            metallic_roughness,
+            png::Transformations::EXPAND | png::Transformations::STRIP_16,
+        )?;
+        let (w, h) = (frame.width, frame.height);
         let channels = frame.color_type.samples();
         let alpha = matches!(
             frame.color_type,
@@ -171,4 +146,33 @@ impl Texture {
         writer.finish().map_err(|e| e.to_string())?;
         Ok(png_bytes)
     }
+}
+
+/// Decodes the first frame of the PNG `bytes` with `transformations`: its samples and layout.
+/// Images larger than [`Texture::MAX_SIDE`] a side, or whose samples would take over 1 GiB,
+/// are refused before they are decoded.
+fn decode_frame(
+    bytes: &[u8],
+    transformations: png::Transformations,
+) -> Result<(Vec<u8>, png::OutputInfo), String> {
+    // The decoder's own limit on its allocations (its default is 64 MiB).
+    let mut decoder = png::Decoder::new_with_limits(bytes, png::Limits { bytes: 1 << 30 });
+    decoder.set_transformations(transformations);
+    let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    let (w, h) = (reader.info().width, reader.info().height);
+    if !(1..=Texture::MAX_SIDE).contains(&w) || !(1..=Texture::MAX_SIDE).contains(&h) {
+        return Err(format!(
+            "the image is {w} × {h}; at most {} a side is read",
+            Texture::MAX_SIDE
+        ));
+    }
+    let size = reader.output_buffer_size();
+    if size > 1 << 30 {
+        return Err(format!(
+            "the decoded image would take {size} bytes; at most 1 GiB is read"
+        ));
+    }
+    let mut buf = vec![0u8; size];
+    let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    Ok((buf, frame))
 }
