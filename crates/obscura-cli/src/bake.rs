@@ -1,6 +1,6 @@
 //! `obscura bake` and `obscura compare`: flags → library calls → files.
 
-use crate::cli::{BakeArgs, CompareArgs};
+use crate::cli::{BakeArgs, CompareArgs, OptionArgs};
 use crate::progress::Bar;
 use crate::{out, Failure};
 use obscura::bake::{self, BakeError, BakeOptions, Grouping, Preset};
@@ -20,7 +20,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
 
     let t = Instant::now();
     let load_options = LoadOptions {
-        max_vertices: args.max_elements,
+        max_vertices: args.options.max_elements,
         ..LoadOptions::default()
     };
     // A glTF output of a glTF input rebuilds the input (`preserve_gltf`) from this one load.
@@ -35,7 +35,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     // The source also gives a glTF input's texture spaces (the wrap modes a texture follows).
     let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
     let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
-    let oriented = orientation::orient(&mut mesh, args.flip_normals, args.orientation);
+    let oriented = orientation::orient(
+        &mut mesh,
+        args.options.flip_normals,
+        args.options.orientation,
+    );
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &oriented, &args);
     if args.texture.is_some() && mesh.corner_uvs.is_none() {
@@ -46,7 +50,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         )));
     }
 
-    let options = options_from_args(&args);
+    let options = options_from_args(&args.options);
     if !args.quiet {
         for line in ignored_options(&args, &options) {
             eprintln!("obscura: note: {line}");
@@ -143,8 +147,9 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     report.seconds.write = write_seconds;
     report.seconds.total = t_total.elapsed().as_secs_f64();
     report.preset = args
+        .options
         .preset
-        .unwrap_or(Preset::implied_by(args.method))
+        .unwrap_or(Preset::implied_by(args.options.method))
         .to_string();
     report.orientation = Some(oriented.analysis);
     report.flipped = oriented.flipped;
@@ -238,7 +243,7 @@ fn output_failure(e: OutputError) -> Failure {
 }
 
 /// The bake options: the preset's choices, overridden by explicit flags.
-pub fn options_from_args(args: &BakeArgs) -> BakeOptions {
+pub fn options_from_args(args: &OptionArgs) -> BakeOptions {
     let mut options = BakeOptions::for_choice(args.preset, args.method, args.range);
     if args.per_receiver {
         options.grouping = Grouping::PerReceiver;
@@ -500,29 +505,29 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
             "{flag} has no effect with --method {m} (it applies to {who})"
         ))
     };
-    if args.rays.is_some() && m != Method::Rays {
+    if args.options.rays.is_some() && m != Method::Rays {
         say("--rays", "rays");
     }
-    if args.sampler.is_some() && m != Method::Rays {
+    if args.options.sampler.is_some() && m != Method::Rays {
         say("--sampler", "rays");
     }
-    if args.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
+    if args.options.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
         say("--splat", "point-based");
     }
-    if args.theta != BakeOptions::default().theta && m != Method::Hierarchy {
+    if args.options.theta != BakeOptions::default().theta && m != Method::Hierarchy {
         say("--theta", "hierarchy");
     }
     if visibility {
-        if args.passes.is_some_and(|p| p > 1) {
+        if args.options.passes.is_some_and(|p| p > 1) {
             say(
                 "--passes",
                 "the disk methods: rays and point-based see visibility directly",
             );
         }
-        if args.emitter_side.is_some() {
+        if args.options.emitter_side.is_some() {
             say("--emitter-side", "the disk methods");
         }
-        if args.group.is_some() || args.per_receiver {
+        if args.options.group.is_some() || args.options.per_receiver {
             say("--group/--per-receiver", "the octree methods");
         }
     }

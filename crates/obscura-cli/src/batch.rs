@@ -86,8 +86,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let manifest_path = dir.join("manifest.json");
     let manifest = read_manifest(&manifest_path, args.quiet);
     let options = BatchOptions {
-        bake: OptionsRecord::of(&options_from_args(&args)),
-        context: context(args.flip_normals, args.orientation),
+        bake: OptionsRecord::of(&options_from_args(&args.options)),
+        context: context(args.options.flip_normals, args.options.orientation),
         format: args.batch.format.clone(),
         texture: args.texture,
         dilate: args.dilate,

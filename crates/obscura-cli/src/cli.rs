@@ -52,6 +52,8 @@ pub enum Command {
     /// Cut a large mesh into per-tile chunk files (each tile and the triangles within range
     /// of it) for `bake CHUNK --part FILE`, so that each tile task reads and holds only its
     /// chunk. Only for `--method rays` at a finite range (other methods need the whole mesh).
+    /// A binary PLY is streamed (the cut never holds the whole mesh's faces); other formats
+    /// are loaded into memory. The bake flags and their defaults are `bake`'s.
     Tile(TileArgs),
     /// Reproduce the paper (Wassenius): its timing tables (four configurations on the teapot and
     /// the head model, beside the paper's numbers) and its figures, into a folder.
@@ -183,6 +185,50 @@ pub struct BakeArgs {
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
 
+    /// The options of the bake (shared with `obscura tile`).
+    #[command(flatten)]
+    pub options: OptionArgs,
+
+    /// Worker threads (default: all cores). Results are bit-identical for any value.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+
+    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's own texture
+    /// coordinates (OBJ vt / glTF TEXCOORD_0; no UV atlas is generated), with the same method,
+    /// range and passes, and write it as an 8-bit gray PNG (see --texture-out).
+    #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub texture: Option<u32>,
+
+    /// The texture's PNG. Default: beside -o, named <-o's stem>_ao.png.
+    #[arg(long, value_name = "FILE.png", requires = "texture")]
+    pub texture_out: Option<PathBuf>,
+
+    /// Texels to grow the texture past the UV islands' borders (a bake margin, so filtering
+    /// and mipmaps do not pull in the background). Default 16.
+    #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
+    pub dilate: Option<u32>,
+
+    /// Bake the texture even when UV islands overlap (after the sampler's wrapping); each
+    /// shared texel then holds one of the surfaces' AO. Without it overlapping islands are an
+    /// error (exit 2).
+    #[arg(long, requires = "texture")]
+    pub allow_overlap: bool,
+
+    /// glTF input and output with --texture: where the AO goes in the asset's materials:
+    /// `occlusion` (a new gray image as each baked material's occlusionTexture) or `orm` (the
+    /// red channel of a copy of its metallic-roughness PNG, the ORM packing).
+    #[arg(long, value_enum, default_value_t = AoIntoArg::Occlusion, requires = "texture")]
+    pub ao_into: AoIntoArg,
+
+    /// No progress bar and no summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// The flags that decide a bake's result: `bake`'s and `tile`'s (one declaration, so that both
+/// resolve them alike and chunk parts join `bake --tile` parts made with the same flags).
+#[derive(Args, Debug, Clone)]
+pub struct OptionArgs {
     /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs), `brute`
     /// (all pairs; the reference for octree), `hierarchy` (octree with a representative disk
     /// per node: O(n log n) at unlimited range, approximate, see --theta), `rays` (ray-traced
@@ -263,10 +309,6 @@ pub struct BakeArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub group: Option<u32>,
 
-    /// Worker threads (default: all cores). Results are bit-identical for any value.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
-    pub threads: Option<u32>,
-
     /// Bunnell's multi-pass correction for over-shadowing: pass k weights each emitter by its
     /// accessibility from pass k − 1 (1 = the paper's single pass).
     /// Default: from --preset (1, or 2 with `fast` at unlimited range).
@@ -314,37 +356,6 @@ pub struct BakeArgs {
     /// Refuse meshes with more vertices than this (protects against huge or hostile files).
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
-
-    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's own texture
-    /// coordinates (OBJ vt / glTF TEXCOORD_0; no UV atlas is generated), with the same method,
-    /// range and passes, and write it as an 8-bit gray PNG (see --texture-out).
-    #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
-    pub texture: Option<u32>,
-
-    /// The texture's PNG. Default: beside -o, named <-o's stem>_ao.png.
-    #[arg(long, value_name = "FILE.png", requires = "texture")]
-    pub texture_out: Option<PathBuf>,
-
-    /// Texels to grow the texture past the UV islands' borders (a bake margin, so filtering
-    /// and mipmaps do not pull in the background). Default 16.
-    #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
-    pub dilate: Option<u32>,
-
-    /// Bake the texture even when UV islands overlap (after the sampler's wrapping); each
-    /// shared texel then holds one of the surfaces' AO. Without it overlapping islands are an
-    /// error (exit 2).
-    #[arg(long, requires = "texture")]
-    pub allow_overlap: bool,
-
-    /// glTF input and output with --texture: where the AO goes in the asset's materials:
-    /// `occlusion` (a new gray image as each baked material's occlusionTexture) or `orm` (the
-    /// red channel of a copy of its metallic-roughness PNG, the ORM packing).
-    #[arg(long, value_enum, default_value_t = AoIntoArg::Occlusion, requires = "texture")]
-    pub ao_into: AoIntoArg,
-
-    /// No progress bar and no summary line.
-    #[arg(short, long)]
-    pub quiet: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -442,46 +453,12 @@ pub struct TileArgs {
     /// Folder for the chunk files tile-K-of-N.chunk (created if missing).
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
-    /// The options the chunks are cut for and baked with: as for `bake`. Only the ray tracer
-    /// at a finite range has chunks smaller than the mesh.
-    #[arg(
-        long,
-        default_value = "balanced",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub preset: Preset,
-    #[arg(
-        long,
-        value_name = "METHOD",
-        value_enum,
-        ignore_case = true,
-        hide_possible_values = true
-    )]
-    pub method: Option<Method>,
-    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range)]
-    pub range: Range,
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
-    pub rays: Option<u32>,
-    #[arg(
-        long,
-        default_value = "hammersley",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub sampler: obscura::bake::Sampler,
-    #[arg(long)]
-    pub flip_normals: bool,
-    #[arg(
-        long,
-        default_value = "warn",
-        value_name = "MODE",
-        value_enum,
-        hide_possible_values = true
-    )]
-    pub orientation: Policy,
-    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
-    pub max_elements: usize,
+    /// The options the chunks are cut for and baked with, the same flags and defaults as
+    /// `bake` (the default: rays, 128 per vertex, spiral sampler, L/12, --orientation auto
+    /// decided on the whole mesh). Only rays at a finite range have chunks smaller than the
+    /// mesh.
+    #[command(flatten)]
+    pub options: OptionArgs,
     #[arg(short, long)]
     pub quiet: bool,
 }

@@ -52,7 +52,11 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
     };
     // The mesh only for -o and the report's counts.
     let mesh = if args.output.is_some() || args.report.is_some() {
-        let (mesh, _) = load_input(&args.input, &load, false)?;
+        let (mut mesh, _) = load_input(&args.input, &load, false)?;
+        // The mesh as the tiles' bakes oriented it (as `bake -o` writes it).
+        if let Some((flip, policy)) = tiles::identity::parse_context(&merged.identity.context) {
+            obscura::orientation::orient(&mut mesh, flip, policy);
+        }
         if mesh.positions.len() != merged.result.accessibility.len() {
             return Err(Failure::input(format!(
                 "{}: {} vertices, the parts have {}",

@@ -4,7 +4,6 @@
 use crate::bake::{load_input, options_from_args, thread_pool};
 use crate::cli::{BakeArgs, TileArgs};
 use crate::Failure;
-use obscura::bake::BakeOptions;
 use obscura::mesh::LoadOptions;
 use obscura::orientation::{self, Policy};
 use obscura::tiles::{self, Identity, TileError};
@@ -96,15 +95,19 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
             .ok_or_else(|| Failure::input("--part needs --tile K/N (or a .chunk input)"))?;
         let identity = Identity {
             input_hash: input_hash(&args.input)?,
-            context: context(args.flip_normals, args.orientation),
+            context: context(args.options.flip_normals, args.options.orientation),
         };
         let load = LoadOptions {
-            max_vertices: args.max_elements,
+            max_vertices: args.options.max_elements,
             ..LoadOptions::default()
         };
         let (mut mesh, _) = load_input(&args.input, &load, false)?;
-        orientation::orient(&mut mesh, args.flip_normals, args.orientation);
-        let options = options_from_args(&args);
+        orientation::orient(
+            &mut mesh,
+            args.options.flip_normals,
+            args.options.orientation,
+        );
+        let options = options_from_args(&args.options);
         pool.install(|| tiles::bake_tile(&mesh, tile, &options, &identity, &|_, _| {}))
             .map_err(|e| match e {
                 TileError::Bake(b) => Failure::input(format!("{}: {b}", args.input.display())),
@@ -131,41 +134,77 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `obscura tile INPUT --tiles N -o DIR`.
+/// `obscura tile INPUT --tiles N -o DIR`: a binary PLY is streamed
+/// ([`tiles::stream::write_chunks_streaming`]), anything else loaded.
 pub fn run(args: TileArgs) -> Result<(), Failure> {
     let t = Instant::now();
+    let o = &args.options;
     let identity = Identity {
         input_hash: input_hash(&args.input)?,
-        context: context(args.flip_normals, args.orientation),
+        context: context(o.flip_normals, o.orientation),
     };
     let load = LoadOptions {
-        max_vertices: args.max_elements,
+        max_vertices: o.max_elements,
         ..LoadOptions::default()
     };
-    let (mut mesh, _) = load_input(&args.input, &load, false)?;
-    orientation::orient(&mut mesh, args.flip_normals, args.orientation);
-    let mut options = BakeOptions::for_choice(Some(args.preset), args.method, args.range);
-    options.rays = args.rays.unwrap_or(options.rays);
-    options.sampler = args.sampler;
-    let paths = tiles::chunk::write_chunks(
-        &mesh,
-        args.tiles as usize,
+    let options = options_from_args(o);
+    let n = args.tiles as usize;
+    let streamed = tiles::stream::write_chunks_streaming(
+        &args.input,
+        n,
         &options,
+        &load,
+        (o.flip_normals, o.orientation),
         &identity,
         &args.output,
     )
     .map_err(tile_failure)?;
+    let (paths, vertices, oriented, how) = match streamed {
+        Some(s) => (s.paths, s.vertices, s.oriented, "streamed"),
+        None => {
+            let text = args.input.to_string_lossy();
+            let generated = text.starts_with("synthetic:") || text.starts_with("terrain:");
+            if !args.quiet && !generated {
+                eprintln!(
+                    "obscura: note: {}: only a binary PLY is cut without loading the whole mesh; \
+                     this input is loaded into memory (for a mesh larger than memory, convert \
+                     it to binary PLY first)",
+                    args.input.display()
+                );
+            }
+            let (mut mesh, _) = load_input(&args.input, &load, false)?;
+            let oriented = orientation::orient(&mut mesh, o.flip_normals, o.orientation);
+            let paths = tiles::chunk::write_chunks(&mesh, n, &options, &identity, &args.output)
+                .map_err(tile_failure)?;
+            (paths, mesh.positions.len(), oriented, "loaded")
+        }
+    };
     if !args.quiet {
+        if oriented.auto_flipped {
+            eprintln!(
+                "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); the \
+                 chunks hold it flipped (--orientation auto, the default, decided on the whole \
+                 mesh; --orientation warn or keep cuts it as it is)",
+                args.input.display()
+            );
+        }
+        if oriented.warn_inside_out {
+            eprintln!(
+                "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
+                 its AO is baked from inside; use --flip-normals or --orientation auto",
+                args.input.display()
+            );
+        }
         let bytes: u64 = paths
             .iter()
             .filter_map(|p| std::fs::metadata(p).ok())
             .map(|m| m.len())
             .sum();
         eprintln!(
-            "obscura: {} — {} vertices cut into {} chunks in {} ({:.1} MB), {:.3} s; bake each \
-             with `obscura bake {}/tile-K-of-{}.chunk --part K.part`",
+            "obscura: {} — {} vertices ({how}) cut into {} chunks in {} ({:.1} MB), {:.3} s; \
+             bake each with `obscura bake {}/tile-K-of-{}.chunk --part K.part`",
             args.input.display(),
-            mesh.positions.len(),
+            vertices,
             paths.len(),
             args.output.display(),
             bytes as f64 / 1e6,

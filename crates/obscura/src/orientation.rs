@@ -42,72 +42,125 @@ pub struct Orientation {
 /// Inspects the winding of `mesh` (see the module docs for the rule).
 pub fn analyze(mesh: &Mesh) -> Orientation {
     let (lo, hi) = mesh.bounds();
-    let l = crate::math::diagonal_length(lo, hi);
-    let c = [
-        0.5 * (lo[0] + hi[0]),
-        0.5 * (lo[1] + hi[1]),
-        0.5 * (lo[2] + hi[2]),
-    ];
-    let inv = if l > 0.0 && l.is_finite() {
-        1.0 / l
-    } else {
-        1.0
-    };
-    let p = |i: u32| {
-        let q = mesh.positions[i as usize];
-        [
-            (q[0] - c[0]) * inv,
-            (q[1] - c[1]) * inv,
-            (q[2] - c[2]) * inv,
-        ]
-    };
-    let mut volume = 0.0f64;
-    // Σ cross products: zero for a closed surface; about the projected area for a sheet.
-    let mut vector_area = [0.0f64; 3];
-    let mut total_area = 0.0f64;
+    let mut e = Evidence::new(lo, hi);
     for t in &mesh.triangles {
+        e.add(&mesh.positions, t);
+    }
+    e.verdict(|| edge_counts(&mesh.triangles))
+}
+
+/// The sums behind a verdict, added triangle by triangle in the mesh's order, so that a
+/// caller that streams the triangles (the chunking pre-pass, `crate::tiles::stream`) reaches
+/// the verdict [`analyze`] would, bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Evidence {
+    centre: [f64; 3],
+    inv: f64,
+    volume: f64,
+    /// Σ cross products: zero for a closed surface; about the projected area for a sheet.
+    vector_area: [f64; 3],
+    total_area: f64,
+}
+
+impl Evidence {
+    /// Empty sums for a mesh whose vertices (all of them) lie in `lo..hi`.
+    pub(crate) fn new(lo: [f64; 3], hi: [f64; 3]) -> Evidence {
+        let l = crate::math::diagonal_length(lo, hi);
+        Evidence {
+            centre: [
+                0.5 * (lo[0] + hi[0]),
+                0.5 * (lo[1] + hi[1]),
+                0.5 * (lo[2] + hi[2]),
+            ],
+            inv: if l > 0.0 && l.is_finite() {
+                1.0 / l
+            } else {
+                1.0
+            },
+            volume: 0.0,
+            vector_area: [0.0; 3],
+            total_area: 0.0,
+        }
+    }
+
+    /// Adds triangle `t` (indices into `positions`).
+    pub(crate) fn add(&mut self, positions: &[[f64; 3]], t: &[u32; 3]) {
+        let (c, inv) = (self.centre, self.inv);
+        let p = |i: u32| {
+            let q = positions[i as usize];
+            [
+                (q[0] - c[0]) * inv,
+                (q[1] - c[1]) * inv,
+                (q[2] - c[2]) * inv,
+            ]
+        };
         let (a, b, cc) = (p(t[0]), p(t[1]), p(t[2]));
         let cr = cross(b, cc);
-        volume += (a[0] * cr[0] + a[1] * cr[1] + a[2] * cr[2]) / 6.0;
+        self.volume += (a[0] * cr[0] + a[1] * cr[1] + a[2] * cr[2]) / 6.0;
         let n = cross(sub(b, a), sub(cc, a));
-        for k in 0..3 {
-            vector_area[k] += n[k];
+        for (v, x) in self.vector_area.iter_mut().zip(n) {
+            *v += x;
         }
-        total_area += length(n);
+        self.total_area += length(n);
     }
-    let edges = edge_counts(&mesh.triangles);
-    let total = edges.edges.max(1) as f64;
-    let boundary = edges.boundary as f64 / total;
-    let inconsistent = edges.inconsistent as f64 / total;
-    // An open surface's volume depends on the origin (by the vector area); a sliver of volume
-    // is no evidence either way.
-    let openness = length(vector_area) / total_area.max(f64::MIN_POSITIVE);
-    let verdict =
-        if boundary > 0.05 || inconsistent > 0.01 || openness > 0.05 || volume.abs() < 1e-6 {
-            Verdict::Unclear
-        } else if volume > 0.0 {
-            Verdict::Outward
-        } else {
-            Verdict::Inward
-        };
-    Orientation {
-        verdict,
-        relative_volume: volume,
-        boundary_edge_fraction: boundary,
-        inconsistent_edge_fraction: inconsistent,
-        openness,
+
+    /// An open surface's volume depends on the origin (by the vector area); a sliver of
+    /// volume is no evidence either way.
+    fn openness(&self) -> f64 {
+        length(self.vector_area) / self.total_area.max(f64::MIN_POSITIVE)
+    }
+
+    /// Whether the verdict is [`Verdict::Unclear`] whatever the edges are (an open sheet or
+    /// no volume), so that a streaming caller can skip counting them.
+    pub(crate) fn unclear_without_edges(&self) -> bool {
+        self.openness() > 0.05 || self.volume.abs() < 1e-6
+    }
+
+    /// The verdict, with the mesh's edge counts (asked for by every caller, also when
+    /// [`Evidence::unclear_without_edges`]: the analysis reports them).
+    pub(crate) fn verdict(&self, edges: impl FnOnce() -> EdgeCounts) -> Orientation {
+        let edges = edges();
+        let total = edges.edges.max(1) as f64;
+        let boundary = edges.boundary as f64 / total;
+        let inconsistent = edges.inconsistent as f64 / total;
+        let openness = self.openness();
+        let volume = self.volume;
+        let verdict =
+            if boundary > 0.05 || inconsistent > 0.01 || openness > 0.05 || volume.abs() < 1e-6 {
+                Verdict::Unclear
+            } else if volume > 0.0 {
+                Verdict::Outward
+            } else {
+                Verdict::Inward
+            };
+        Orientation {
+            verdict,
+            relative_volume: volume,
+            boundary_edge_fraction: boundary,
+            inconsistent_edge_fraction: inconsistent,
+            openness,
+        }
     }
 }
 
 /// How the triangles' edges are shared.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct EdgeCounts {
+pub(crate) struct EdgeCounts {
     /// Distinct undirected edges.
-    edges: usize,
+    pub(crate) edges: usize,
     /// Edges used once (by one triangle, in one direction).
-    boundary: usize,
+    pub(crate) boundary: usize,
     /// Edges used at least twice in the same direction.
-    inconsistent: usize,
+    pub(crate) inconsistent: usize,
+}
+
+impl std::ops::AddAssign for EdgeCounts {
+    /// The counts of two sets of edges that share no undirected edge.
+    fn add_assign(&mut self, o: EdgeCounts) {
+        self.edges += o.edges;
+        self.boundary += o.boundary;
+        self.inconsistent += o.inconsistent;
+    }
 }
 
 /// Counts the edges of `triangles` by sorting. Each directed edge u→v of a triangle becomes
@@ -117,11 +170,21 @@ struct EdgeCounts {
 /// corner in all.
 fn edge_counts(triangles: &[[u32; 3]]) -> EdgeCounts {
     let directed = |t: &[u32; 3]| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])];
+    edge_counts_of(triangles.iter().flat_map(directed), 3 * triangles.len())
+}
+
+/// [`edge_counts`] of directed edges (`corners` of them, for the lists' capacity). A caller
+/// may split a mesh's edges into sets by any function of the undirected edge, count each set
+/// and add the counts.
+pub(crate) fn edge_counts_of(
+    directed: impl Iterator<Item = (u32, u32)>,
+    corners: usize,
+) -> EdgeCounts {
     let key = |(u, v): (u32, u32)| (u64::from(u.min(v)) << 32) | u64::from(u.max(v));
     // A consistently wound surface uses each edge once each way: half the corners per list.
-    let half = 3 * triangles.len() / 2 + 1;
+    let half = corners / 2 + 1;
     let (mut forward, mut backward) = (Vec::with_capacity(half), Vec::with_capacity(half));
-    for (u, v) in triangles.iter().flat_map(directed) {
+    for (u, v) in directed {
         if u < v { &mut forward } else { &mut backward }.push(key((u, v)));
     }
     forward.sort_unstable();
@@ -182,12 +245,19 @@ pub fn orient(mesh: &mut Mesh, flip_normals: bool, policy: Policy) -> Oriented {
     if flip_normals {
         flip(mesh);
     }
-    let analysis = analyze(mesh);
-    let inward = analysis.verdict == Verdict::Inward;
-    let auto_flipped = inward && policy == Policy::Auto;
-    if auto_flipped {
+    let oriented = decide(analyze(mesh), flip_normals, policy);
+    if oriented.auto_flipped {
         flip(mesh);
     }
+    oriented
+}
+
+/// What [`orient`] does with the analysis of a mesh (after the explicit flip): whether
+/// `policy` flips it too. For callers that analyse a mesh they do not hold (the streaming
+/// pre-pass of `crate::tiles::stream`) and flip its triangles themselves.
+pub fn decide(analysis: Orientation, flip_normals: bool, policy: Policy) -> Oriented {
+    let inward = analysis.verdict == Verdict::Inward;
+    let auto_flipped = inward && policy == Policy::Auto;
     Oriented {
         analysis,
         flipped: flip_normals || auto_flipped,

@@ -176,3 +176,135 @@ fn a_chunk_task_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
         assert!(p.values.iter().filter(|v| !v.is_nan()).count() > 100_000);
     }
 }
+
+/// Writes `mesh` as a binary PLY (our output's layout, float positions) at `path`.
+fn write_binary_ply(mesh: &obscura::mesh::Mesh, path: &Path) {
+    let nan = vec![f32::NAN; mesh.positions.len()];
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    obscura::output::write_ply(&mut w, mesh, &nan).unwrap();
+    std::io::Write::flush(&mut w).unwrap();
+}
+
+#[test]
+fn default_flag_chunk_parts_join_default_flag_tile_parts() {
+    // `tile` and `bake` resolve the same flags alike (one declaration): with none, both bake
+    // rays 128 spiral at L/12 with --orientation auto, which the streamed cut decides on the
+    // whole mesh, so chunk parts and `bake --tile` parts of one input join, and the merge
+    // writes what one bake writes. An inside-out sphere is flipped by both.
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let inward = dir.path().join("inward.ply");
+    write_binary_ply(&obscura::testing::uv_sphere(1.0, 12, 24, true), &inward);
+    let teapot_ply = dir.path().join("teapot.ply");
+    write_binary_ply(&obscura::testing::shared_mesh("teapot"), &teapot_ply);
+    let teapot_obj = shared_mesh_path("teapot");
+    for (i, input) in [&inward, &teapot_ply, &teapot_obj].into_iter().enumerate() {
+        let input = s(input).to_string();
+        let chunks = d(&format!("chunks{i}"));
+        let cut = ok(obscura(&["tile", &input, "--tiles", "3", "-o", &chunks]));
+        let said = stderr(&cut);
+        if input.ends_with(".obj") {
+            assert!(said.contains("loaded into memory"), "{said}");
+        } else {
+            assert!(said.contains("(streamed)"), "{said}");
+        }
+        if i == 0 {
+            assert!(said.contains("flipped"), "{said}");
+        }
+        let chunk = |k: u32| format!("{chunks}/tile-{k}-of-3.chunk");
+        let (c0, p1, c2) = (d("c0"), d("p1"), d("c2"));
+        ok(obscura(&["bake", &chunk(0), "--part", &c0, "-q"]));
+        ok(obscura(&[
+            "bake", &input, "--tile", "1/3", "--part", &p1, "-q",
+        ]));
+        ok(obscura(&["bake", &chunk(2), "--part", &c2, "-q"]));
+        let (m_raw, m_ply) = (d("m.f32"), d("m.ply"));
+        ok(obscura(&[
+            "merge", &input, &c2, &p1, &c0, "--raw", &m_raw, "-o", &m_ply, "-q",
+        ]));
+        let (one_raw, one_ply) = (d("one.f32"), d("one.ply"));
+        ok(obscura(&[
+            "bake", &input, "--raw", &one_raw, "-o", &one_ply, "-q",
+        ]));
+        let read = |p: &str| std::fs::read(p).unwrap();
+        assert!(read(&one_raw) == read(&m_raw), "{input}: values differ");
+        assert!(read(&one_ply) == read(&m_ply), "{input}: meshes differ");
+    }
+}
+
+/// Cuts a generated terrain of `vertices` vertices, written to a binary PLY, into 16 chunks
+/// under an address-space limit of `limit_kb`, which a whole-mesh bake of it and an in-memory
+/// cut of the same terrain (`terrain:N`, which does not stream) exceed, then bakes one chunk
+/// under the same limit (on one thread: each thread's malloc arena reserves address space).
+fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("terrain.ply");
+    write_binary_ply(&obscura::synthetic::terrain(vertices), &input);
+    let chunks = dir.path().join("chunks");
+    let exe = env!("CARGO_BIN_EXE_obscura");
+    let limited = |args: &str| {
+        std::process::Command::new("bash")
+            .arg("-c")
+            .arg(format!("ulimit -v {limit_kb} && exec {exe} {args}"))
+            .output()
+            .unwrap()
+    };
+    let whole = limited(&format!(
+        "bake {} --rays 1 --threads 2 --raw {}/w.f32 -q",
+        input.display(),
+        dir.path().display()
+    ));
+    assert!(
+        !whole.status.success(),
+        "the whole bake fit in {limit_kb} KB: raise the mesh size"
+    );
+    let in_memory = limited(&format!(
+        "tile terrain:{vertices} --tiles 16 --rays 1 -o {}/m -q",
+        dir.path().display()
+    ));
+    assert!(
+        !in_memory.status.success(),
+        "the in-memory cut fit in {limit_kb} KB: lower the limit"
+    );
+    let cut = limited(&format!(
+        "tile {} --tiles 16 --rays 1 -o {}",
+        input.display(),
+        chunks.display()
+    ));
+    assert!(
+        cut.status.success(),
+        "the streamed cut under {limit_kb} KB: {}",
+        stderr(&cut)
+    );
+    assert!(stderr(&cut).contains("(streamed)"), "{}", stderr(&cut));
+    let part = dir.path().join("5.part");
+    let o = limited(&format!(
+        "bake {}/tile-5-of-16.chunk --part {} --threads 1 -q",
+        chunks.display(),
+        part.display()
+    ));
+    assert!(
+        o.status.success(),
+        "chunk 5 under {limit_kb} KB: {}",
+        stderr(&o)
+    );
+    let p = obscura::tiles::Part::read(&part).unwrap();
+    assert!(p.header.vertex_count >= vertices * 99 / 100);
+    let n = p.values.iter().filter(|v| !v.is_nan()).count();
+    assert!(n > vertices / 20, "{n} values");
+}
+
+#[test]
+fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
+    // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 169 MB, the
+    // in-memory cut 381 MB, a whole bake (--rays 1) 1.03 GB.
+    streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024);
+}
+
+/// `terrain:20000000` (several minutes on the 2-core test machine, ~4 GB of temporary disk):
+/// `cargo test -p obscura-cli --test cli twenty_million -- --ignored`.
+#[test]
+#[ignore]
+fn twenty_million_vertices_are_cut_within_a_memory_limit_that_a_whole_bake_exceeds() {
+    streamed_cut_under_a_memory_limit(20_000_000, 1200 * 1024);
+}

@@ -57,12 +57,7 @@ pub fn write_chunks(
     TileId { index: 0, count: n }.check()?;
     options.validate()?;
     let Scope::Halo(reach) = halo::scope(options, mesh.scene_length()) else {
-        return Err(TileError::NeedsWholeMesh(format!(
-            "--method {} at range {} loads the whole mesh in every tile (see the docs: only \
-             rays at a finite range have a smaller halo), so chunks would each copy it; bake \
-             tiles from the input with `obscura bake INPUT --tile K/N` instead",
-            options.method, options.range
-        )));
+        return Err(needs_whole_mesh(options));
     };
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -85,7 +80,18 @@ pub fn write_chunks(
     Ok(paths)
 }
 
-fn write_chunk(
+/// The refusal of chunks for options whose tasks load the whole mesh.
+pub(super) fn needs_whole_mesh(options: &BakeOptions) -> TileError {
+    TileError::NeedsWholeMesh(format!(
+        "--method {} at range {} loads the whole mesh in every tile (see the docs: only rays \
+         at a finite range have a smaller halo), so chunks would each copy it; bake tiles from \
+         the input with `obscura bake INPUT --tile K/N` instead",
+        options.method, options.range
+    ))
+}
+
+/// Writes one chunk (the layout in the module docs).
+pub(super) fn write_chunk(
     w: &mut impl Write,
     tm: &TileMesh,
     tile: TileId,

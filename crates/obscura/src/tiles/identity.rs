@@ -69,6 +69,16 @@ pub fn context(flip_normals: bool, policy: crate::orientation::Policy) -> String
     format!("flip-normals={flip_normals} orientation={policy:?}")
 }
 
+/// The flags a [`context`] was made of (`None` for another front end's context): what a
+/// merge needs to orient the mesh it writes as the tiles' bakes oriented it.
+pub fn parse_context(context: &str) -> Option<(bool, crate::orientation::Policy)> {
+    use crate::orientation::Policy;
+    [false, true]
+        .into_iter()
+        .flat_map(|f| [Policy::Warn, Policy::Auto, Policy::Keep].map(|p| (f, p)))
+        .find(|&(f, p)| self::context(f, p) == context)
+}
+
 /// [`BakeOptions`] as written to part and chunk files.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OptionsRecord {
@@ -178,6 +188,17 @@ mod tests {
                 assert_eq!(back.options().unwrap(), o);
             }
         }
+    }
+
+    #[test]
+    fn contexts_parse_back_to_their_flags() {
+        use crate::orientation::Policy;
+        for f in [false, true] {
+            for p in [Policy::Warn, Policy::Auto, Policy::Keep] {
+                assert_eq!(parse_context(&context(f, p)), Some((f, p)));
+            }
+        }
+        assert_eq!(parse_context(""), None);
     }
 
     #[test]

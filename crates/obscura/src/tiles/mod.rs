@@ -12,6 +12,8 @@
 //! 3. [`merge`] — the parts (any order) into the per-vertex result, refusing parts that do not
 //!    belong together.
 //!
+//! Chunks of a binary PLY larger than memory are cut without loading it by [`stream`].
+//!
 //! What a task loads is in [`halo`]: the ray tracer at a finite range loads its tile and the
 //! triangles within range of it; every other method loads the whole mesh (and says why there).
 //! Tiles are numbered from 0: `k/n` with `0 ≤ k < n`.
@@ -23,6 +25,7 @@ pub mod identity;
 pub mod merge;
 pub mod part;
 pub mod plan;
+pub mod stream;
 
 pub use bake::{bake_file_tile, bake_tile, bake_tile_mesh};
 pub use identity::{context, hash_bytes, hash_file, Identity, OptionsRecord};

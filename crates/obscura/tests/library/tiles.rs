@@ -285,3 +285,127 @@ fn a_tile_of_a_file_joins_tiles_of_the_same_mesh_in_memory() {
     );
     assert!(matches!(e, Err(TileError::Io { .. })));
 }
+
+/// Writes `mesh` as a binary PLY (float positions, our output's layout) and returns its path.
+fn binary_ply(mesh: &Mesh, dir: &std::path::Path, name: &str) -> std::path::PathBuf {
+    let path = dir.join(format!("{name}.ply"));
+    let nan = vec![f32::NAN; mesh.positions.len()];
+    let mut bytes = Vec::new();
+    obscura::output::write_ply(&mut bytes, mesh, &nan).unwrap();
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
+    use obscura::orientation::{self, Policy};
+    let dir = tempfile::tempdir().unwrap();
+    let inward = obscura::testing::uv_sphere(1.0, 12, 24, true);
+    let bunny = binary_ply(&shared_mesh("stanford-bunny"), dir.path(), "bunny");
+    let sphere = binary_ply(&inward, dir.path(), "inward");
+    // Big-endian doubles with an extra property, as a triangle list.
+    use obscura::testing::encode::{self, PlyFormat, Scene};
+    let be = dir.path().join("inward-be.ply");
+    let scene = Scene::of(&inward);
+    std::fs::write(&be, encode::ply(&scene, PlyFormat::BinaryBe, true, false)).unwrap();
+    let options = BakeOptions::for_choice(None, None, Range::PAPER);
+    let load = obscura::mesh::LoadOptions::default();
+    let cases = [
+        (&bunny, 1, false, Policy::Auto),
+        (&bunny, 2, false, Policy::Auto),
+        (&bunny, 7, true, Policy::Warn),
+        (&sphere, 3, false, Policy::Auto),
+        (&sphere, 3, true, Policy::Auto),
+        (&sphere, 2, false, Policy::Warn),
+        (&sphere, 2, false, Policy::Keep),
+        (&be, 4, false, Policy::Auto),
+    ];
+    for (i, &(path, n, flip, policy)) in cases.iter().enumerate() {
+        let case = format!("{} n={n} flip={flip} {policy:?}", path.display());
+        let (a, b) = (
+            dir.path().join(format!("a{i}")),
+            dir.path().join(format!("b{i}")),
+        );
+        let id = Identity::of_file(path, flip, policy).unwrap();
+        let mut mesh = obscura::mesh::load(path, &load).unwrap();
+        let oriented = orientation::orient(&mut mesh, flip, policy);
+        let cut = tiles::chunk::write_chunks(&mesh, n, &options, &id, &a).unwrap();
+        let streamed = tiles::stream::write_chunks_streaming(
+            path,
+            n,
+            &options,
+            &load,
+            (flip, policy),
+            &id,
+            &b,
+        )
+        .unwrap()
+        .expect("a binary PLY streams");
+        assert_eq!(streamed.vertices, mesh.positions.len(), "{case}");
+        assert_eq!(streamed.triangles, mesh.triangles.len(), "{case}");
+        assert_eq!(
+            streamed.oriented.auto_flipped, oriented.auto_flipped,
+            "{case}"
+        );
+        assert_eq!(
+            streamed.oriented.warn_inside_out, oriented.warn_inside_out,
+            "{case}"
+        );
+        assert_eq!(
+            streamed.oriented.analysis.verdict, oriented.analysis.verdict,
+            "{case}"
+        );
+        assert_eq!(
+            streamed.oriented.analysis.relative_volume.to_bits(),
+            oriented.analysis.relative_volume.to_bits(),
+            "{case}"
+        );
+        assert_eq!(streamed.paths.len(), cut.len());
+        for (x, y) in cut.iter().zip(&streamed.paths) {
+            assert_eq!(x.file_name(), y.file_name());
+            let (x, y) = (std::fs::read(x).unwrap(), std::fs::read(y).unwrap());
+            assert!(x == y, "{case}: {} differs", y.len());
+        }
+        // Only the chunks are left (the temporary per-tile files are gone).
+        assert_eq!(std::fs::read_dir(&b).unwrap().count(), n, "{case}");
+    }
+    // The inside-out sphere was flipped under auto and not under warn.
+    assert!(
+        obscura::orientation::analyze(&inward).verdict == obscura::orientation::Verdict::Inward
+    );
+    // Inputs that do not stream: the caller loads them.
+    let ascii = dir.path().join("ascii.ply");
+    std::fs::write(&ascii, encode::ply(&scene, PlyFormat::Ascii, false, true)).unwrap();
+    let obj = obscura::testing::shared_mesh_path("cow");
+    for input in [ascii.as_path(), obj.as_path()] {
+        let r = tiles::stream::write_chunks_streaming(
+            input,
+            2,
+            &options,
+            &load,
+            (false, Policy::Auto),
+            &identity(),
+            &dir.path().join("none"),
+        );
+        assert!(matches!(r, Ok(None)), "{}", input.display());
+    }
+    // A damaged file is a load error naming it, and leaves no scratch files.
+    let bytes = std::fs::read(&bunny).unwrap();
+    let broken = dir.path().join("broken.ply");
+    std::fs::write(&broken, &bytes[..bytes.len() - 7]).unwrap();
+    let out = dir.path().join("broken-chunks");
+    let r = tiles::stream::write_chunks_streaming(
+        &broken,
+        2,
+        &options,
+        &load,
+        (false, Policy::Auto),
+        &identity(),
+        &out,
+    );
+    assert!(
+        matches!(&r, Err(TileError::Load(m)) if m.contains("broken.ply")),
+        "{r:?}"
+    );
+    assert!(!out.exists() || std::fs::read_dir(&out).unwrap().count() == 0);
+}

@@ -122,7 +122,7 @@ pub(super) struct Header {
 
 /// What we do with an element's records.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Role {
+pub(crate) enum Role {
     /// Positions; the indices of the `x`, `y`, `z` properties.
     Vertex([usize; 3]),
     /// Polygons; the index of the `vertex_indices` list.

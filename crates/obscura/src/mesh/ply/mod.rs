@@ -38,14 +38,14 @@
 //! tokens or binary numbers), and here the records read into the [`Mesh`].
 
 mod header;
+pub(crate) mod stream;
 #[cfg(test)]
 pub(super) mod tests;
 mod values;
 
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
-use header::{
-    check_counts, header_error, parse_header, Encoding, Header, PropertyType, Role, Scalar,
-};
+pub(crate) use header::Role;
+use header::{check_counts, header_error, parse_header, Encoding, Header, PropertyType, Scalar};
 use std::path::Path;
 use values::{Ascii, Binary, Values};
 
@@ -134,7 +134,7 @@ fn read(
                 path,
             };
             read_elements(
-                &mut r, &header, &roles, &mut mesh, path, options, &mut extra,
+                &mut r, &header, &roles, &mut mesh, nv, path, options, &mut extra,
             )?;
         }
         Encoding::BinaryLe | Encoding::BinaryBe => {
@@ -147,29 +147,68 @@ fn read(
                 path,
             };
             read_elements(
-                &mut r, &header, &roles, &mut mesh, path, options, &mut extra,
+                &mut r, &header, &roles, &mut mesh, nv, path, options, &mut extra,
             )?;
         }
     }
     Ok((mesh, extra.map(|(_, values)| values)))
 }
 
-/// Reads every element's records into `mesh` (whose positions are already sized), and the
-/// values of the vertex property `extra.0` (a scalar float) into `extra.1`.
-fn read_elements<R: Values>(
+/// Where the records read go: the [`Mesh`] of a load, or a caller that streams them
+/// ([`stream::PlyStream`]) and keeps only what it needs.
+pub(crate) trait Sink {
+    /// Whether the records of an element of this role are wanted (the others are skipped).
+    fn wants(&self, _role: Role) -> bool {
+        true
+    }
+    /// The position of vertex `k`.
+    fn vertex(&mut self, k: usize, p: [f64; 3]);
+    /// A face of at least three in-range indices, as [`Mesh::push_polygon`] takes it.
+    fn polygon(&mut self, poly: &[u32]);
+    /// A degenerate strip triangle, dropped and counted.
+    fn dropped(&mut self);
+    /// The triangles kept so far (for the limit).
+    fn triangle_count(&self) -> usize;
+}
+
+impl Sink for Mesh {
+    fn vertex(&mut self, k: usize, p: [f64; 3]) {
+        if let Some(slot) = self.positions.get_mut(k) {
+            *slot = p;
+        }
+    }
+    fn polygon(&mut self, poly: &[u32]) {
+        self.push_polygon(poly);
+    }
+    fn dropped(&mut self) {
+        self.info.dropped_degenerate_triangles += 1;
+    }
+    fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+}
+
+/// Reads every element's records into `sink` (`nv` vertices), and the values of the vertex
+/// property `extra.0` (a scalar float) into `extra.1`.
+#[allow(clippy::too_many_arguments)]
+fn read_elements<R: Values, S: Sink>(
     r: &mut R,
     header: &Header,
     roles: &[Role],
-    mesh: &mut Mesh,
+    mesh: &mut S,
+    nv: usize,
     path: &Path,
     options: &LoadOptions,
     extra: &mut Option<(usize, Vec<f32>)>,
 ) -> Result<(), LoadError> {
-    let nv = mesh.positions.len();
     let mut poly: Vec<u32> = Vec::new();
     for (el, &role) in header.elements.iter().zip(roles) {
         if el.properties.is_empty() {
             // Records without properties occupy no bytes: nothing to read, however many.
+            continue;
+        }
+        if !mesh.wants(role) {
+            r.skip_element(el)?;
             continue;
         }
         for k in 0..el.count {
@@ -207,9 +246,7 @@ fn read_elements<R: Values>(
                             (_, ty) => r.skip_property(ty)?,
                         }
                     }
-                    if let Some(slot) = mesh.positions.get_mut(k) {
-                        *slot = p;
-                    }
+                    mesh.vertex(k, p);
                 }
                 Role::Face(list) | Role::Strips(list) => {
                     let what = if matches!(role, Role::Face(_)) {
@@ -263,11 +300,11 @@ fn read_elements<R: Values>(
                                 LoadErrorKind::FaceTooSmall(poly.len()),
                             ));
                         }
-                        let count = mesh.triangles.len() + poly.len() - 2;
+                        let count = mesh.triangle_count() + poly.len() - 2;
                         if count > options.max_triangles {
                             return Err(too_many(count));
                         }
-                        mesh.push_polygon(&poly);
+                        mesh.polygon(&poly);
                     } else {
                         push_strips(mesh, &poly, options.max_triangles).map_err(too_many)?;
                     }
@@ -287,7 +324,7 @@ fn read_elements<R: Values>(
 /// Appends the triangles of `strips` (vertex indices, `u32::MAX` = restart) as 3-gon faces.
 /// Triangle `k` of a strip `(a, b, c)` is `(a, b, c)` for even `k`, `(b, a, c)` for odd `k`;
 /// degenerate ones are counted, not kept. Fails with the triangle count past `max_triangles`.
-fn push_strips(mesh: &mut Mesh, strips: &[u32], max_triangles: usize) -> Result<(), usize> {
+fn push_strips(mesh: &mut impl Sink, strips: &[u32], max_triangles: usize) -> Result<(), usize> {
     for strip in strips.split(|&i| i == u32::MAX) {
         for (k, w) in strip.windows(3).enumerate() {
             let &[a, b, c] = w else {
@@ -295,12 +332,12 @@ fn push_strips(mesh: &mut Mesh, strips: &[u32], max_triangles: usize) -> Result<
             };
             let t = if k % 2 == 0 { [a, b, c] } else { [b, a, c] };
             if a == b || b == c || a == c {
-                mesh.info.dropped_degenerate_triangles += 1;
+                mesh.dropped();
             } else {
-                if mesh.triangles.len() + 1 > max_triangles {
-                    return Err(mesh.triangles.len() + 1);
+                if mesh.triangle_count() + 1 > max_triangles {
+                    return Err(mesh.triangle_count() + 1);
                 }
-                mesh.push_polygon(&t);
+                mesh.polygon(&t);
             }
         }
     }

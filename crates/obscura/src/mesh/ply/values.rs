@@ -4,7 +4,7 @@
 //! Implements the data section of version 1.0 of the format (Greg Turk, "The PLY Polygon File
 //! Format", 1994).
 
-use super::header::{PropertyType, Scalar};
+use super::header::{Element, PropertyType, Scalar};
 use crate::mesh::{LoadError, LoadErrorKind, Location};
 use std::path::Path;
 
@@ -31,6 +31,18 @@ pub(super) trait Values {
         let n = self.int(t)?;
         u64::try_from(n)
             .map_err(|_| self.error(LoadErrorKind::Syntax(format!("negative list length {n}"))))
+    }
+
+    /// Skips every record of `el`.
+    fn skip_element(&mut self, el: &Element) -> Result<(), LoadError> {
+        for _ in 0..el.count {
+            self.begin_record()?;
+            for prop in &el.properties {
+                self.skip_property(prop.ty)?;
+            }
+            self.end_record()?;
+        }
+        Ok(())
     }
 
     /// Skips one property value (a scalar or a whole list).
