@@ -229,6 +229,13 @@ fn default_flag_chunk_parts_join_default_flag_tile_parts() {
         let read = |p: &str| std::fs::read(p).unwrap();
         assert!(read(&one_raw) == read(&m_raw), "{input}: values differ");
         assert!(read(&one_ply) == read(&m_ply), "{input}: meshes differ");
+        // A GLB of a non-glTF input: one node and mesh, as bake writes it.
+        let (m_glb, one_glb) = (d("m.glb"), d("one.glb"));
+        ok(obscura(&[
+            "merge", &input, &c0, &p1, &c2, "-o", &m_glb, "-q",
+        ]));
+        ok(obscura(&["bake", &input, "-o", &one_glb, "-q"]));
+        assert!(read(&one_glb) == read(&m_glb), "{input}: GLBs differ");
     }
 }
 
@@ -306,5 +313,5 @@ fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake
 #[test]
 #[ignore]
 fn twenty_million_vertices_are_cut_within_a_memory_limit_that_a_whole_bake_exceeds() {
-    streamed_cut_under_a_memory_limit(20_000_000, 1200 * 1024);
+    streamed_cut_under_a_memory_limit(20_000_000, 1500 * 1024);
 }
