@@ -55,24 +55,48 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
     let solve_memory = obscura::memory::PhaseMemory::begin();
-    let result = pool
-        .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
-        .map_err(|e| match e {
-            BakeError::NoElements => Failure::input(format!(
-                "{}: {e}: {}",
-                args.input.display(),
-                obscura::element::why_no_elements(&mesh)
-            )),
-            BakeError::InvalidOption(_) => Failure::input(e.to_string()),
-            BakeError::Cancelled => Failure::runtime(e.to_string()),
-        })?;
+    let bake_failure = |e: BakeError| match e {
+        BakeError::NoElements => Failure::input(format!(
+            "{}: {e}: {}",
+            args.input.display(),
+            obscura::element::why_no_elements(&mesh)
+        )),
+        BakeError::InvalidOption(_) => Failure::input(e.to_string()),
+        BakeError::Cancelled => Failure::runtime(e.to_string()),
+    };
+    let (result, bent) = if args.bent_normals.is_some() {
+        let (r, b) = pool
+            .install(|| bake::bake_with_bent_normals(&mesh, &options, &|d, n| bar.update(d, n)))
+            .map_err(bake_failure)?;
+        (r, Some(b))
+    } else {
+        let r = pool
+            .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
+            .map_err(bake_failure)?;
+        (r, None)
+    };
     let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();
+    let thickness = match &args.thickness {
+        Some(_) => {
+            let bar = Bar::new("thickness", args.quiet);
+            let t = pool
+                .install(|| bake::bake_thickness(&mesh, &options, &|d, n| bar.update(d, n)))
+                .map_err(bake_failure)?;
+            bar.finish();
+            Some(t)
+        }
+        None => None,
+    };
+    let extras = output::Extras {
+        bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
+    };
     let layout = texture_layout(&args, gltf_source.as_ref())?;
     let texture = match (args.texture, &texture_path) {
         (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &layout, &args, &pool)?),
         _ => None,
     };
+    let extra_textures = bake_extra_textures(&mesh, &options, &layout, &args, &pool)?;
 
     let t = Instant::now();
     let values = &result.accessibility;
@@ -101,7 +125,29 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             }),
             _ => None,
         };
-        let preserved = if gltf {
+        if bent.is_some() && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
+            note(
+                &args,
+                format!(
+                    "{}: OBJ has no place for bent normals; they are in {} only",
+                    path.display(),
+                    args.bent_normals.as_deref().unwrap_or(path).display()
+                ),
+            );
+        }
+        // The preserving writer keeps each node's own frame, and the bent normals are in the
+        // baked (world) frame: with them, a glTF input is written as our one-node file.
+        let preserve = gltf && bent.is_none();
+        if gltf && bent.is_some() && gltf_input {
+            note(
+                &args,
+                format!(
+                    "{}: with --bent-normals the glTF input is written as one node with one                      mesh (bent normals are in the baked frame, not each node's)",
+                    path.display()
+                ),
+            );
+        }
+        let preserved = if preserve {
             preserve_gltf(
                 &args,
                 gltf_source.as_ref(),
@@ -118,16 +164,34 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             let options = output::gltf::GltfOptions {
                 occlusion_png: png.as_deref(),
                 name: args.input.file_stem().and_then(|s| s.to_str()),
+                bent_normals: extras.bent_normals,
             };
             output::gltf::write_file(path, &mesh, values, &options)
         } else {
-            output::write_mesh_file(path, &mesh, values)
+            output::write_mesh_file_with(path, &mesh, values, &extras)
         };
         outputs.record(path, written).map_err(output_failure)?;
     }
     if let Some(path) = &args.raw {
         outputs
             .write(path, |w| output::write_raw(w, values))
+            .map_err(output_failure)?;
+    }
+    if let (Some(path), Some(bytes)) = (&args.bent_normals_texture, &extra_textures.bent) {
+        outputs.write_bytes(path, bytes).map_err(output_failure)?;
+    }
+    if let (Some(path), Some(bytes)) = (&args.thickness_texture, &extra_textures.thickness) {
+        outputs.write_bytes(path, bytes).map_err(output_failure)?;
+    }
+    if let (Some(path), Some(b)) = (&args.bent_normals, &bent) {
+        let flat: Vec<f32> = b.directions.iter().flatten().copied().collect();
+        outputs
+            .write(path, |w| output::write_raw(w, &flat))
+            .map_err(output_failure)?;
+    }
+    if let (Some(path), Some(t)) = (&args.thickness, &thickness) {
+        outputs
+            .write(path, |w| output::write_raw(w, &t.values))
             .map_err(output_failure)?;
     }
     // Nothing written, no write time.
@@ -163,6 +227,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             solve_seconds: bake.stats.solve_seconds,
         });
     }
+    report.bent_normals = bent.as_ref().map(|b| b.stats);
+    report.thickness = thickness.as_ref().map(|t| t.stats);
     report.written = outputs
         .written()
         .iter()
@@ -427,6 +493,70 @@ fn bake_texture(
     Ok(bake)
 }
 
+/// The PNGs of --bent-normals-texture and --thickness-texture.
+#[derive(Default)]
+struct ExtraTextures {
+    bent: Option<Vec<u8>>,
+    thickness: Option<Vec<u8>>,
+}
+
+/// Bakes --bent-normals-texture and --thickness-texture over the --texture layout.
+fn bake_extra_textures(
+    mesh: &obscura::mesh::Mesh,
+    options: &BakeOptions,
+    layout: &obscura::texture::UvLayout,
+    args: &BakeArgs,
+    pool: &rayon::ThreadPool,
+) -> Result<ExtraTextures, Failure> {
+    let mut out = ExtraTextures::default();
+    let Some(size) = args.texture else {
+        return Ok(out);
+    };
+    let texture_options = TextureOptions {
+        width: size,
+        height: size,
+        dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
+    };
+    let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
+    if args.bent_normals_texture.is_some() {
+        let bar = Bar::new("bent-normal texture", args.quiet);
+        let b = pool
+            .install(|| {
+                obscura::texture::bake_bent_normal_texture(
+                    mesh,
+                    options,
+                    &texture_options,
+                    layout,
+                    args.bent_normals_space,
+                    &|d, n| bar.update(d, n),
+                )
+            })
+            .map_err(failure)?;
+        bar.finish();
+        out.bent = Some(
+            obscura::texture::Texture::encode_rgb_png(&b.channels)
+                .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
+        );
+    }
+    if args.thickness_texture.is_some() {
+        let bar = Bar::new("thickness texture", args.quiet);
+        let t = pool
+            .install(|| {
+                obscura::texture::bake_thickness_texture(
+                    mesh,
+                    options,
+                    &texture_options,
+                    layout,
+                    &|d, n| bar.update(d, n),
+                )
+            })
+            .map_err(failure)?;
+        bar.finish();
+        out.thickness = Some(t.texture.encode_png(PngDepth::Eight));
+    }
+    Ok(out)
+}
+
 /// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
 fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
     if args.texture.is_none() {
@@ -466,7 +596,11 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
             }
         }
     }
-    if let Some(t) = texture {
+    for t in texture
+        .into_iter()
+        .chain(args.bent_normals_texture.as_deref())
+        .chain(args.thickness_texture.as_deref())
+    {
         let png = t
             .extension()
             .and_then(|e| e.to_str())
@@ -478,7 +612,15 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
             )));
         }
     }
-    let outputs = [&args.output, &args.raw, &args.report];
+    let outputs = [
+        &args.output,
+        &args.raw,
+        &args.report,
+        &args.bent_normals,
+        &args.thickness,
+        &args.bent_normals_texture,
+        &args.thickness_texture,
+    ];
     let outputs: Vec<&Path> = outputs
         .into_iter()
         .filter_map(|p| p.as_deref())
@@ -495,16 +637,30 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
     let m = options.method;
     let visibility = matches!(m, Method::Rays | Method::PointBased);
     let mut notes = Vec::new();
+    if args.thickness.is_some() && m != Method::Rays {
+        notes.push(format!(
+            "--thickness is ray traced ({} rays per vertex) although the AO uses --method {m}",
+            options.rays.max(1)
+        ));
+    }
+    if args.bent_normals.is_some() && m.sum().is_some() {
+        notes.push(format!(
+            "--bent-normals with --method {m} follow Bunnell's disk approximation (n − Σ form \
+             factor × direction); --method rays or point-based average the unoccluded directions"
+        ));
+    }
     let mut say = |flag: &str, who: &str| {
         notes.push(format!(
             "{flag} has no effect with --method {m} (it applies to {who})"
         ))
     };
-    if args.rays.is_some() && m != Method::Rays {
-        say("--rays", "rays");
+    // Thickness is ray traced whatever the method.
+    let rays_used = m == Method::Rays || args.thickness.is_some();
+    if args.rays.is_some() && !rays_used {
+        say("--rays", "rays and --thickness");
     }
-    if args.sampler.is_some() && m != Method::Rays {
-        say("--sampler", "rays");
+    if args.sampler.is_some() && !rays_used {
+        say("--sampler", "rays and --thickness");
     }
     if args.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
         say("--splat", "point-based");
@@ -527,6 +683,13 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
         }
     }
     notes
+}
+
+/// A note on stderr unless --quiet.
+fn note(args: &BakeArgs, line: String) {
+    if !args.quiet {
+        eprintln!("obscura: note: {line}");
+    }
 }
 
 fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &BakeArgs) {

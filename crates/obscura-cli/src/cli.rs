@@ -36,6 +36,8 @@ pub struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
+// Parsed once per run: the size of the bake's flags does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Command {
     /// Bake per-vertex AO for a mesh and write it as a mesh with vertex colours, raw floats and/or a JSON report.
     Bake(BakeArgs),
@@ -183,6 +185,24 @@ pub struct BakeArgs {
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
 
+    /// Also write bent normals: per vertex the cosine-weighted mean of its unoccluded
+    /// directions, unit length, as raw little-endian f32, three per input vertex (x y z, the
+    /// mesh's frame; NaN where the AO is NaN; the vertex normal where every direction is
+    /// occluded). From the bake's own method: rays (its rays), point-based (its micro-buffer),
+    /// the disk methods by Bunnell's approximation (n − Σ form factor × direction). Also added
+    /// to -o: PLY properties bnx bny bnz, glTF attribute _BENT_NORMAL (a glTF input is then
+    /// written as one node; OBJ has no place for them). See docs/bent-normals-thickness.md.
+    #[arg(long, value_name = "FILE.f32")]
+    pub bent_normals: Option<PathBuf>,
+
+    /// Also write thickness: the AO of the surface with its normals inverted (rays from just
+    /// inside, into the hemisphere about −n, with the bake's --range, --rays and --sampler),
+    /// raw little-endian f32, one per input vertex: near 0 where the inside is thin within the
+    /// range. Always ray traced: with another --method, thickness still casts --rays rays per
+    /// vertex (the preset's count unless given).
+    #[arg(long, value_name = "FILE.f32")]
+    pub thickness: Option<PathBuf>,
+
     /// Algorithm: `octree` (the paper: exact same sums as brute, far fewer pairs), `brute`
     /// (all pairs; the reference for octree), `hierarchy` (octree with a representative disk
     /// per node: O(n log n) at unlimited range, approximate, see --theta), `rays` (ray-traced
@@ -325,6 +345,29 @@ pub struct BakeArgs {
     #[arg(long, value_name = "FILE.png", requires = "texture")]
     pub texture_out: Option<PathBuf>,
 
+    /// With --texture: also bake bent normals (see --bent-normals) over the same texels, by
+    /// the bake's method, into FILE.png: an 8-bit RGB normal map, n·½ + ½ per channel, in
+    /// --bent-normals-space.
+    #[arg(long, value_name = "FILE.png", requires = "texture")]
+    pub bent_normals_texture: Option<PathBuf>,
+
+    /// The frame of --bent-normals-texture: `tangent` (default: each texel's MikkTSpace
+    /// tangent frame, +X along u, +Y up the image, Z the surface normal — the glTF/OpenGL
+    /// normal-map convention) or `object` (the mesh's own frame, as --bent-normals writes).
+    #[arg(
+        long,
+        value_enum,
+        value_name = "SPACE",
+        default_value_t = obscura::texture::NormalSpace::Tangent,
+        requires = "bent_normals_texture"
+    )]
+    pub bent_normals_space: obscura::texture::NormalSpace,
+
+    /// With --texture: also bake thickness (see --thickness) over the same texels into
+    /// FILE.png, 8-bit gray; ray traced with --rays whatever the method.
+    #[arg(long, value_name = "FILE.png", requires = "texture")]
+    pub thickness_texture: Option<PathBuf>,
+
     /// Texels to grow the texture past the UV islands' borders (a bake margin, so filtering
     /// and mipmaps do not pull in the background). Default 16.
     #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
@@ -409,6 +452,24 @@ pub struct MergeArgs {
     /// The report of the joined bake (counts and seconds summed over the tiles).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+
+    /// Also write bent normals: per vertex the cosine-weighted mean of its unoccluded
+    /// directions, unit length, as raw little-endian f32, three per input vertex (x y z, the
+    /// mesh's frame; NaN where the AO is NaN; the vertex normal where every direction is
+    /// occluded). From the bake's own method: rays (its rays), point-based (its micro-buffer),
+    /// the disk methods by Bunnell's approximation (n − Σ form factor × direction). Also added
+    /// to -o: PLY properties bnx bny bnz, glTF attribute _BENT_NORMAL (a glTF input is then
+    /// written as one node; OBJ has no place for them). See docs/bent-normals-thickness.md.
+    #[arg(long, value_name = "FILE.f32")]
+    pub bent_normals: Option<PathBuf>,
+
+    /// Also write thickness: the AO of the surface with its normals inverted (rays from just
+    /// inside, into the hemisphere about −n, with the bake's --range, --rays and --sampler),
+    /// raw little-endian f32, one per input vertex: near 0 where the inside is thin within the
+    /// range. Always ray traced: with another --method, thickness still casts --rays rays per
+    /// vertex (the preset's count unless given).
+    #[arg(long, value_name = "FILE.f32")]
+    pub thickness: Option<PathBuf>,
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
     #[arg(short, long)]

@@ -73,6 +73,7 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
                 let options = output::gltf::GltfOptions {
                     occlusion_png: None,
                     name: args.input.file_stem().and_then(|s| s.to_str()),
+                    bent_normals: None,
                 };
                 output::gltf::write_file(path, mesh, values, &options)
             }

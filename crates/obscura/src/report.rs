@@ -138,6 +138,12 @@ pub struct Report {
     /// traced), and the BVH build time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ray_counts: Option<RayCounts>,
+    /// With bent normals: their method, directions per vertex and rays traced.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bent_normals: Option<crate::bake::BentStats>,
+    /// With thickness: its rays per vertex, range, mean and the tracer's counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<crate::bake::ThicknessStats>,
     /// Point-based only: the splat angle and the walk's counts.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub splat: Option<f32>,
@@ -234,6 +240,8 @@ impl Report {
             rays_traced: s.rays.map(|r| r.rays_traced),
             vertices_skipped_open: s.rays.map(|r| r.vertices_skipped_open),
             ray_counts: s.rays.map(|r| RayCounts::of(&r, options.sampler)),
+            bent_normals: None,
+            thickness: None,
             splat: s.point_based.map(|_| options.splat),
             point_based: s.point_based,
             peak_rss_bytes: None,

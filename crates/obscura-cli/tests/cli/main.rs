@@ -3,6 +3,7 @@
 //! fresh `cargo test --workspace`). One module per subject.
 
 mod batch;
+mod bent;
 mod contract;
 mod corpus;
 mod first_hour;

@@ -5,10 +5,15 @@
 //! This is the crate's main entry point ([`bake`], [`bake_with_progress`]); everything below it
 //! (elements, structures, methods) depends only on what is below it in turn.
 
+mod bent;
 mod options;
 
 pub use crate::sampling::Sampler;
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
+pub use bent::{
+    bake_receivers_bent_on_mesh, bake_thickness, bake_thickness_receivers, bake_with_bent_normals,
+    BentNormals, BentStats, ReceiversBent, Thickness, ThicknessStats,
+};
 pub use options::{BakeOptions, Method, Preset, Range};
 
 use crate::element::Elements;

@@ -53,10 +53,37 @@ pub fn write_raw(w: &mut impl Write, values: &[f32]) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Per-vertex results written beside the AO where a format has room for them (input-vertex
+/// order and count, like the AO).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Extras<'a> {
+    /// Unit bent normals ([`crate::bake::bake_with_bent_normals`]): PLY `float bnx, bny, bnz`
+    /// (NaN where the AO is NaN), glTF `_BENT_NORMAL` (see [`gltf`]); OBJ has no place for
+    /// them.
+    pub bent_normals: Option<&'a [[f32; 3]]>,
+}
+
 /// Binary little-endian PLY with the original vertices and faces, `uchar red, green, blue` (gray
 /// AO) and `float ao` per vertex. Corner counts are `uchar` unless a face has more than 255.
 pub fn write_ply(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
+    write_ply_with(w, mesh, values, &Extras::default())
+}
+
+/// [`write_ply`], with the [`Extras`] as further vertex properties after `ao`.
+pub fn write_ply_with(
+    w: &mut impl Write,
+    mesh: &Mesh,
+    values: &[f32],
+    extras: &Extras<'_>,
+) -> std::io::Result<()> {
     debug_assert_eq!(values.len(), mesh.positions.len());
+    let bent = extras.bent_normals;
+    if bent.is_some_and(|b| b.len() != values.len()) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "bent normals of the wrong length",
+        ));
+    }
     let faces = mesh.face_count();
     // The common `uchar` corner count, unless a face has more than 255 corners.
     let wide = (0..faces).any(|k| mesh.face(k).len() > 255);
@@ -65,17 +92,27 @@ pub fn write_ply(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Re
         w,
         "ply\nformat binary_little_endian 1.0\ncomment ambient occlusion by obscura (ao = accessibility, 1 = open)\n\
          element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
-         property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float ao\n\
+         property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float ao\n{}\
          element face {faces}\nproperty list {count_type} int vertex_indices\nend_header\n",
-        mesh.positions.len()
+        mesh.positions.len(),
+        if bent.is_some() {
+            "property float bnx\nproperty float bny\nproperty float bnz\n"
+        } else {
+            ""
+        }
     )?;
-    for (p, &a) in mesh.positions.iter().zip(values) {
+    for (k, (p, &a)) in mesh.positions.iter().zip(values).enumerate() {
         for c in p {
             w.write_all(&(*c as f32).to_le_bytes())?;
         }
         let g = gray(a);
         w.write_all(&[g, g, g])?;
         w.write_all(&a.to_le_bytes())?;
+        if let Some(b) = bent {
+            for c in b[k] {
+                w.write_all(&c.to_le_bytes())?;
+            }
+        }
     }
     for k in 0..faces {
         let f = mesh.face(k);
@@ -114,6 +151,16 @@ pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Re
 /// Writes `values` for `mesh` to `path` in the format its extension names (glTF with
 /// per-vertex AO only; for a texture see [`gltf::write_file`]).
 pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
+    write_mesh_file_with(path, mesh, values, &Extras::default())
+}
+
+/// [`write_mesh_file`], with the [`Extras`] where the format has room for them (PLY, glTF).
+pub fn write_mesh_file_with(
+    path: &Path,
+    mesh: &Mesh,
+    values: &[f32],
+    extras: &Extras<'_>,
+) -> std::io::Result<()> {
     let format = OutputFormat::from_path(path).ok_or_else(|| {
         std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
@@ -121,7 +168,7 @@ pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Res
         )
     })?;
     write_atomic(path, |w| match format {
-        OutputFormat::Ply => write_ply(w, mesh, values),
+        OutputFormat::Ply => write_ply_with(w, mesh, values, extras),
         OutputFormat::Obj => write_obj(w, mesh, values),
         OutputFormat::Raw => write_raw(w, values),
         OutputFormat::Glb | OutputFormat::Gltf => {
@@ -132,6 +179,7 @@ pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Res
             let name = path.file_stem().and_then(|s| s.to_str());
             let options = gltf::GltfOptions {
                 name,
+                bent_normals: extras.bent_normals,
                 ..gltf::GltfOptions::default()
             };
             w.write_all(&gltf::encode(mesh, values, container, &options)?)

@@ -420,6 +420,28 @@ impl MicroBuffer {
         total
     }
 
+    /// `Σ (1 − c)·d` over the directions `d` of the buffer, `c` each one's coverage as
+    /// [`MicroBuffer::occlusion`] counts it (1 if covered, else its partial coverage up to 1):
+    /// the unnormalized cosine-weighted mean of the unoccluded directions (the directions are
+    /// cosine-distributed with equal weights), in f64, summed in a fixed order.
+    pub fn open_direction_sum(&self) -> [f64; 3] {
+        let mut s = [0.0f64; 3];
+        for k in 0..CHUNKS {
+            for j in 0..LANES {
+                let c = if self.covered[k] >> j & 1 == 1 {
+                    1.0
+                } else {
+                    self.partial[k][j].min(1.0)
+                };
+                let open = (1.0 - c).max(0.0) as f64;
+                for (a, s) in s.iter_mut().enumerate() {
+                    *s += open * self.dir[k][a][j] as f64;
+                }
+            }
+        }
+        s
+    }
+
     /// Adds `amount` pixels of partial coverage to the pixel that holds the unit direction
     /// `w` (nothing when `w` is below the horizon): a disk smaller than a pixel, whose share
     /// of the pixel's cosine-weighted solid angle this is (Christensen's micro-buffer keeps

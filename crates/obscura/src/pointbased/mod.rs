@@ -121,6 +121,38 @@ pub fn bake_point_based_at(
     solve(mesh, frame, receivers, opts, true, progress)
 }
 
+/// [`bake_point_based`] and every vertex's bent normal: the unit mean of the micro-buffer's
+/// directions weighted by how uncovered each is
+/// ([`MicroBuffer::open_direction_sum`](buffer::MicroBuffer::open_direction_sum)), the vertex
+/// normal where every direction is covered; input order and count (NaN where a vertex has no
+/// element). The accessibility is bit-identical to [`bake_point_based`]'s.
+pub fn bake_point_based_bent(
+    mesh: &Mesh,
+    opts: &PointOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
+    let elements = Elements::from_mesh(mesh);
+    let (values, bent, stats) =
+        bake_point_based_bent_at(mesh, &elements, &elements, opts, progress);
+    (
+        elements.scatter(&values),
+        crate::rays::scatter3(&elements, &bent),
+        stats,
+    )
+}
+
+/// [`bake_point_based_bent`] for arbitrary receivers (see [`bake_point_based_at`]), in
+/// receiver order.
+pub fn bake_point_based_bent_at(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &PointOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
+    solve_with::<true>(mesh, frame, receivers, opts, true, progress)
+}
+
 /// [`bake_point_based_at`], with coverage culling chosen (tests turn it off to check that it
 /// changes nothing).
 fn solve(
@@ -131,6 +163,20 @@ fn solve(
     cull_covered: bool,
     progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
+    let (values, _, stats) =
+        solve_with::<false>(mesh, frame, receivers, opts, cull_covered, progress);
+    (values, stats)
+}
+
+/// [`solve`]; with `BENT` also the bent normals (else an empty vector).
+fn solve_with<const BENT: bool>(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &PointOptions,
+    cull_covered: bool,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
     let mut stats = PointStats {
         samples: SAMPLES,
         ..PointStats::default()
@@ -161,10 +207,21 @@ fn solve(
     let total = receivers.len() as u64;
     let tally = crate::progress::Tally::new(progress, total);
     let mut values = vec![0.0f32; receivers.len()];
-    let counts = values
-        .par_chunks_mut(CHUNK)
+    let mut bent = if BENT {
+        vec![[0.0f32; 3]; receivers.len()]
+    } else {
+        Vec::new()
+    };
+    // Without `BENT` the bent chunks are empty and nothing is written to them.
+    let mut bent_chunks = bent.chunks_mut(CHUNK);
+    let chunks: Vec<(&mut [f32], &mut [[f32; 3]])> = values
+        .chunks_mut(CHUNK)
+        .map(|v| (v, bent_chunks.next().unwrap_or_default()))
+        .collect();
+    let counts = chunks
+        .into_par_iter()
         .enumerate()
-        .map(|(c, out)| {
+        .map(|(c, (out, bent_out))| {
             let mut counts = WalkCounts::default();
             if progress.cancelled() {
                 return counts;
@@ -188,6 +245,9 @@ fn solve(
                 }
                 *v = ((SAMPLES as f64 - buf.occlusion() as f64) / SAMPLES as f64).clamp(0.0, 1.0)
                     as f32;
+                if BENT {
+                    bent_out[j] = crate::rays::unit_or(buf.open_direction_sum(), e.normal);
+                }
             }
             tally.add(out.len());
             counts
@@ -198,7 +258,7 @@ fn solve(
         });
     stats.solve_seconds = t.elapsed().as_secs_f64();
     stats.counts = counts;
-    (values, stats)
+    (values, bent, stats)
 }
 
 #[cfg(test)]

@@ -36,6 +36,7 @@ use crate::mesh::Mesh;
 use crate::progress::Progress;
 use rayon::prelude::*;
 use std::time::Instant;
+pub(crate) use trace::unit_or;
 use trace::Tracer;
 
 /// What decides a ray bake's result.
@@ -145,6 +146,70 @@ pub fn bake_rays_at(
     trace_receivers(mesh, frame, receivers, opts, OpenTest::Auto, progress)
 }
 
+/// [`bake_rays`] and every vertex's bent normal ([`trace::Tracer::bent_vertex`]: the unit
+/// cosine-weighted mean of its unoccluded ray directions, the vertex normal where every ray is
+/// occluded), both in input order and count (NaN where a vertex has no element). The
+/// accessibility is bit-identical to [`bake_rays`]'s; deterministic for any thread count.
+pub fn bake_rays_bent(
+    mesh: &Mesh,
+    opts: &RayOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
+    let elements = Elements::from_mesh(mesh);
+    let (values, bent, stats) =
+        trace::<true>(mesh, &elements, &elements, opts, OpenTest::Auto, progress);
+    (elements.scatter(&values), scatter3(&elements, &bent), stats)
+}
+
+/// [`bake_rays_bent`] for arbitrary receivers (see [`bake_rays_at`]), in receiver order; a
+/// receiver with a zero normal gets 1 and a zero bent normal.
+pub fn bake_rays_bent_at(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &RayOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
+    trace::<true>(mesh, frame, receivers, opts, OpenTest::Auto, progress)
+}
+
+/// Per-vertex *thickness*: the accessibility of the surface with its normals inverted — each
+/// vertex's rays start at `p − 1e-4·L·n` and go into the hemisphere about `−n`, into the
+/// inside of a closed mesh, with the same range, rays and sampler (input order and count; NaN
+/// where a vertex has no element). Near 0 where the inside is thin within the range, 1 where
+/// it is thick (or open behind). Deterministic for any thread count.
+pub fn bake_thickness(
+    mesh: &Mesh,
+    opts: &RayOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, RayStats) {
+    let elements = Elements::from_mesh(mesh);
+    let (values, stats) = bake_thickness_at(mesh, &elements, &elements, opts, progress);
+    (elements.scatter(&values), stats)
+}
+
+/// [`bake_thickness`] for arbitrary receivers (see [`bake_rays_at`]), in receiver order.
+pub fn bake_thickness_at(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &RayOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, RayStats) {
+    let inside = receivers.with_reversed_normals();
+    trace_receivers(mesh, frame, &inside, opts, OpenTest::Auto, progress)
+}
+
+/// Per-element vectors scattered to input-vertex order (NaN where no element).
+pub(crate) fn scatter3(elements: &Elements, values: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    debug_assert_eq!(values.len(), elements.len());
+    let mut out = vec![[f32::NAN; 3]; elements.vertex_count];
+    for (k, &v) in elements.vertex.iter().enumerate() {
+        out[v as usize] = values[k];
+    }
+    out
+}
+
 fn trace_receivers(
     mesh: &Mesh,
     frame: &Elements,
@@ -153,6 +218,19 @@ fn trace_receivers(
     open_test: OpenTest,
     progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
+    let (values, _, stats) = trace::<false>(mesh, frame, receivers, opts, open_test, progress);
+    (values, stats)
+}
+
+/// The receivers' rays; with `BENT`, their bent normals too (else an empty vector).
+fn trace<const BENT: bool>(
+    mesh: &Mesh,
+    frame: &Elements,
+    receivers: &Elements,
+    opts: &RayOptions,
+    open_test: OpenTest,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
     let open_test = match open_test {
         OpenTest::Off => false,
         OpenTest::Always => true,
@@ -183,10 +261,21 @@ fn trace_receivers(
     let total = receivers.len() as u64;
     let tally = crate::progress::Tally::new(progress, total);
     let mut values = vec![0.0f32; receivers.len()];
-    let (rays_traced, skipped, packets) = values
-        .par_chunks_mut(CHUNK)
+    let mut bent = if BENT {
+        vec![[0.0f32; 3]; receivers.len()]
+    } else {
+        Vec::new()
+    };
+    // Without `BENT` the bent chunks are empty and nothing is written to them.
+    let mut bent_chunks = bent.chunks_mut(CHUNK);
+    let chunks: Vec<(&mut [f32], &mut [[f32; 3]])> = values
+        .chunks_mut(CHUNK)
+        .map(|v| (v, bent_chunks.next().unwrap_or_default()))
+        .collect();
+    let (rays_traced, skipped, packets) = chunks
+        .into_par_iter()
         .enumerate()
-        .map(|(c, out)| {
+        .map(|(c, (out, bent_out))| {
             let (mut rays, mut skipped) = (0u64, 0u64);
             let mut counts = PacketCounts::default();
             let mut dirs = Vec::with_capacity(set.len());
@@ -200,13 +289,25 @@ fn trace_receivers(
                     *v = 1.0;
                     continue;
                 }
-                let r = tracer.vertex(
-                    receivers.vertex[k],
-                    e.position,
-                    e.normal,
-                    &mut dirs,
-                    &mut counts,
-                );
+                let r = if BENT {
+                    let (r, b) = tracer.bent_vertex(
+                        receivers.vertex[k],
+                        e.position,
+                        e.normal,
+                        &mut dirs,
+                        &mut counts,
+                    );
+                    bent_out[j] = b;
+                    r
+                } else {
+                    tracer.vertex(
+                        receivers.vertex[k],
+                        e.position,
+                        e.normal,
+                        &mut dirs,
+                        &mut counts,
+                    )
+                };
                 *v = r.accessibility;
                 rays += r.rays_traced as u64;
                 skipped += r.proved_open as u64;
@@ -225,7 +326,7 @@ fn trace_receivers(
     stats.rays_traced = rays_traced;
     stats.vertices_skipped_open = skipped;
     stats.packets = packets;
-    (values, stats)
+    (values, bent, stats)
 }
 
 #[cfg(test)]
@@ -445,6 +546,110 @@ mod tests {
             }
             assert!(with.iter().any(|&a| a < 1.0));
         }
+    }
+
+    #[test]
+    fn bent_normals_of_the_simd_lanes_equal_the_portable_ones_bit_for_bit() {
+        use crate::bvh::packet::{self, PacketCounts};
+        let mesh = random_scene();
+        let elements = Elements::from_mesh(&mesh);
+        let bvh = Bvh::build(
+            &elements.normalized_triangles(&mesh),
+            &BuildOptions::default(),
+        );
+        for (rays, tmax, sampler, open_test) in [
+            (64, f32::INFINITY, Sampler::Hammersley, false),
+            (37, 0.2, Sampler::Spiral, true),
+            (512, 0.1, Sampler::Hammersley, true),
+        ] {
+            let set = crate::sampling::HammersleySet::of(sampler, rays);
+            let tracer = Tracer {
+                bvh: &bvh,
+                set: &set,
+                seed: 3,
+                tmax,
+                open_test,
+            };
+            let (mut occluded, mut open, mut compared) = (0, 0, 0);
+            for k in 0..elements.len() {
+                let e = elements.get(k);
+                let v = elements.vertex[k];
+                let mut dirs = Vec::new();
+                let mut c = PacketCounts::default();
+                let want = tracer.bent_vertex_with(
+                    packet::Portable,
+                    v,
+                    e.position,
+                    e.normal,
+                    &mut dirs,
+                    &mut c,
+                );
+                // The AO is the AO-only walk's.
+                let ao = tracer.vertex_with(
+                    packet::Portable,
+                    v,
+                    e.position,
+                    e.normal,
+                    &mut dirs,
+                    &mut c,
+                );
+                assert_eq!(want.0, ao);
+                occluded += (want.0.accessibility < 1.0) as u32;
+                open += want.0.proved_open as u32;
+                let same = |got: (trace::VertexResult, [f32; 3])| {
+                    assert_eq!(got.0, want.0, "vertex {v}");
+                    assert_eq!(
+                        got.1.map(f32::to_bits),
+                        want.1.map(f32::to_bits),
+                        "vertex {v}"
+                    );
+                };
+                #[cfg(target_arch = "x86_64")]
+                {
+                    if let Some(l) = packet::Avx2::detect() {
+                        same(
+                            tracer.bent_vertex_with(l, v, e.position, e.normal, &mut dirs, &mut c),
+                        );
+                        compared += 1;
+                    }
+                    if let Some(l) = packet::Avx512::detect() {
+                        same(
+                            tracer.bent_vertex_with(l, v, e.position, e.normal, &mut dirs, &mut c),
+                        );
+                        compared += 1;
+                    }
+                }
+                // The dispatching entry equals one of them.
+                same(tracer.bent_vertex(v, e.position, e.normal, &mut dirs, &mut c));
+            }
+            assert!(occluded > 10, "{rays}: only {occluded} occluded vertices");
+            assert!(
+                !open_test || tmax == f32::INFINITY || open > 0,
+                "{rays}: none proved open"
+            );
+            #[cfg(target_arch = "x86_64")]
+            assert!(compared > 0 || !crate::cpu::Level::Avx2Fma.is_available());
+            let _ = compared;
+        }
+    }
+
+    #[test]
+    fn open_test_never_changes_bent_normals() {
+        let mesh = random_scene();
+        let elements = Elements::from_mesh(&mesh);
+        let opts = RayOptions {
+            rays: 32,
+            range: Some(0.2),
+            seed: 9,
+            ..RayOptions::default()
+        };
+        let run = |t| trace::<true>(&mesh, &elements, &elements, &opts, t, &|_, _| {});
+        let (a, ba, stats) = run(OpenTest::Always);
+        let (b, bb, _) = run(OpenTest::Off);
+        assert_eq!(bits(&a), bits(&b));
+        let flat = |v: &[[f32; 3]]| v.iter().flatten().map(|c| c.to_bits()).collect::<Vec<_>>();
+        assert_eq!(flat(&ba), flat(&bb));
+        assert!(stats.vertices_skipped_open > 20);
     }
 
     #[test]

@@ -152,6 +152,82 @@ impl Tracer<'_> {
         self.vertex_with(lanes, vertex, position, normal, dirs, counts)
     }
 
+    /// [`Tracer::vertex`], and the vertex's bent normal: the unit cosine-weighted mean of its
+    /// unoccluded ray directions (`Σ w·d` over the rays that hit nothing, normalized; the
+    /// rays are cosine-distributed, so their plain mean is the cosine-weighted one). A vertex
+    /// whose every ray is occluded gets its `normal`. A vertex the open test proves open gets
+    /// the mean of all its rays, exactly what tracing them would give. The accessibility is
+    /// bit-identical to [`Tracer::vertex`]'s: the bent sum is a separate pass over the same
+    /// hit masks, compiled only into this entry (a const generic of the walk).
+    pub fn bent_vertex(
+        &self,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> (VertexResult, [f32; 3]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(lanes) = packet::Avx512::detect() {
+                // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
+                return unsafe {
+                    self.bent_vertex_avx512(lanes, vertex, position, normal, dirs, counts)
+                };
+            }
+            if let Some(lanes) = packet::Avx2::detect() {
+                // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
+                return unsafe {
+                    self.bent_vertex_avx2(lanes, vertex, position, normal, dirs, counts)
+                };
+            }
+        }
+        self.bent_vertex_with(packet::Portable, vertex, position, normal, dirs, counts)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn bent_vertex_avx512(
+        &self,
+        lanes: packet::Avx512,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> (VertexResult, [f32; 3]) {
+        self.bent_vertex_with(lanes, vertex, position, normal, dirs, counts)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn bent_vertex_avx2(
+        &self,
+        lanes: packet::Avx2,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> (VertexResult, [f32; 3]) {
+        self.bent_vertex_with(lanes, vertex, position, normal, dirs, counts)
+    }
+
+    /// [`Tracer::bent_vertex`] on the given lanes.
+    #[inline(always)]
+    pub(crate) fn bent_vertex_with<L: PacketLanes>(
+        &self,
+        lanes: L,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> (VertexResult, [f32; 3]) {
+        let (r, sum) = self.walk::<L, true>(lanes, vertex, position, normal, dirs, counts);
+        (r, unit_or(sum, normal))
+    }
+
     /// [`Tracer::vertex`] on the given lanes.
     #[inline(always)]
     pub(crate) fn vertex_with<L: PacketLanes>(
@@ -163,6 +239,22 @@ impl Tracer<'_> {
         dirs: &mut Vec<[f32; 3]>,
         counts: &mut PacketCounts,
     ) -> VertexResult {
+        self.walk::<L, false>(lanes, vertex, position, normal, dirs, counts)
+            .0
+    }
+
+    /// One vertex's rays; with `BENT`, also `Σ w·d` over its unoccluded rays (in ray order,
+    /// f64), else zero.
+    #[inline(always)]
+    fn walk<L: PacketLanes, const BENT: bool>(
+        &self,
+        lanes: L,
+        vertex: u32,
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> (VertexResult, [f64; 3]) {
         let origin: [f32; 3] = std::array::from_fn(|a| position[a] + OFFSET * normal[a]);
         let sampler = VertexSampler::new(self.set, normal, self.seed, vertex);
         let mut weights = Vec::new();
@@ -207,11 +299,13 @@ impl Tracer<'_> {
             let region = self.reach(origin, normal, cone);
             let budget = (OPEN_TEST_BUDGET_PER_RAY * (rays as u64 - probes as u64)).max(1);
             if self.bvh.reaches_into_within(&region, budget) == Some(false) {
-                return VertexResult {
+                let r = VertexResult {
                     accessibility: 1.0,
                     rays_traced: probes as u32,
                     proved_open: true,
                 };
+                // Every ray is open: the sum over all of them, as tracing would give.
+                return (r, open_sum::<BENT>(dirs, &weights, &[]));
             }
         }
         // The other rays, a packet at a time (the probes' answers are known).
@@ -242,11 +336,12 @@ impl Tracer<'_> {
         } else {
             ((rays - hit) as f64 / rays as f64) as f32
         };
-        VertexResult {
+        let r = VertexResult {
             accessibility,
             rays_traced: rays,
             proved_open: false,
-        }
+        };
+        (r, open_sum::<BENT>(dirs, &weights, &hit_masks))
     }
 
     /// A region that contains every point a ray from `origin` about `normal`, within `cone`,
@@ -271,5 +366,37 @@ impl Tracer<'_> {
             plane: height - 0.5 * OFFSET,
             cone,
         }
+    }
+}
+
+/// `Σ w·d` over the rays whose bit in `hit_masks` is clear (every ray when `hit_masks` is
+/// empty), in ray order, in f64; zero without `BENT` (nothing is computed).
+#[inline(always)]
+fn open_sum<const BENT: bool>(dirs: &[[f32; 3]], weights: &[f64], hit_masks: &[u64]) -> [f64; 3] {
+    let mut s = [0.0f64; 3];
+    if !BENT {
+        return s;
+    }
+    for (i, (d, &w)) in dirs.iter().zip(weights).enumerate() {
+        let hit = hit_masks
+            .get(i / PACKET)
+            .is_some_and(|m| m >> (i % PACKET) & 1 == 1);
+        if !hit {
+            for a in 0..3 {
+                s[a] += w * d[a] as f64;
+            }
+        }
+    }
+    s
+}
+
+/// `v` scaled to unit length and rounded to f32, or `fallback` when `v` has no length (or is
+/// not finite).
+pub(crate) fn unit_or(v: [f64; 3], fallback: [f32; 3]) -> [f32; 3] {
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if len > 0.0 && len.is_finite() {
+        v.map(|c| (c / len) as f32)
+    } else {
+        fallback
     }
 }

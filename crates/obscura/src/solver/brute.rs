@@ -1,6 +1,6 @@
 //! Brute force: each group of receivers against every emitter (the reference for the octree).
 
-use super::{accumulate, kernel, split_by_groups, Kernel};
+use super::{accumulate, bent_by_groups, kernel, split_by_groups, Kernel};
 use crate::element::Elements;
 use crate::octree::traverse::TraversalStats;
 use rayon::prelude::*;
@@ -14,6 +14,7 @@ pub(super) fn solve_brute(
     range2: f32,
     kernel: Kernel,
     out: &mut [f64],
+    bent: Option<&mut [[f64; 3]]>,
     tick: &(dyn Fn(usize) -> bool + Sync),
 ) -> TraversalStats {
     const CHUNK: usize = 256;
@@ -23,15 +24,27 @@ pub(super) fn solve_brute(
         .map(|s| (s as u32, (s + CHUNK).min(n) as u32))
         .collect();
     let slices = split_by_groups(out, groups);
+    let bent_slices = bent_by_groups(bent, groups);
     groups
         .par_iter()
         .zip(slices.into_par_iter())
-        .for_each(|(&(first, end), out)| {
+        .zip(bent_slices.into_par_iter())
+        .for_each(|((&(first, end), out), bent)| {
             // `tick(0)` only asks whether to go on.
             if !tick(0) {
                 return;
             }
             accumulate(kernel, receivers, first..end, emitters, &spans, range2, out);
+            if let Some(bent) = bent {
+                kernel::accumulate_bent_scalar(
+                    receivers,
+                    first..end,
+                    emitters,
+                    &spans,
+                    range2,
+                    bent,
+                );
+            }
             tick(end - first);
         });
     TraversalStats {

@@ -51,3 +51,47 @@ pub fn accumulate_scalar(
         }
     }
 }
+
+/// Adds to `out[i]` the form-factor-weighted unit directions `Σ F(i, j)·d̂ᵢⱼ` from receiver
+/// `receivers.start + i` to every emitter of `spans` (Bunnell's bent-normal sum, GPU Gems 2
+/// ch. 14: the bent normal is `n − Σ F·d̂`, normalized). Scalar only: it runs beside the AO
+/// kernel, only when bent normals are asked for, and never changes the AO. Summed in f64 in
+/// the kernel's order (spans in order, emitters in index order).
+pub fn accumulate_bent_scalar(
+    receiver_set: &Elements,
+    receivers: std::ops::Range<usize>,
+    emitters: Emitters<'_>,
+    spans: &[(u32, u32)],
+    range2: f32,
+    out: &mut [[f64; 3]],
+) {
+    debug_assert_eq!(out.len(), receivers.len());
+    let e = emitters.elements;
+    for (slot, r) in out.iter_mut().zip(receivers) {
+        let receiver = receiver_set.get(r);
+        for &(first, end) in spans {
+            for k in first as usize..end as usize {
+                let emitter = Element {
+                    position: [e.x[k], e.y[k], e.z[k]],
+                    normal: [e.nx[k], e.ny[k], e.nz[k]],
+                    area: e.area[k],
+                };
+                let f = super::form_factor::form_factor_weighted(
+                    &receiver,
+                    &emitter,
+                    emitters.weighted_area[k],
+                    range2,
+                );
+                if f > 0.0 {
+                    let d: [f64; 3] = std::array::from_fn(|a| {
+                        (emitter.position[a] - receiver.position[a]) as f64
+                    });
+                    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                    for a in 0..3 {
+                        slot[a] += f as f64 * d[a] / len;
+                    }
+                }
+            }
+        }
+    }
+}

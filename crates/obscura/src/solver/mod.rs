@@ -33,7 +33,7 @@ use crate::octree::traverse::TraversalStats;
 use std::fmt;
 use std::str::FromStr;
 
-pub use passes::{solve, solve_receivers, solve_subset};
+pub use passes::{solve, solve_bent, solve_receivers, solve_receivers_bent, solve_subset};
 
 /// Which disk sum runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,10 +168,10 @@ pub struct DiskStats {
 }
 
 /// Splits `out` into one disjoint slice per group (groups partition `0..out.len()` in order).
-pub(crate) fn split_by_groups<'o>(
-    out: &'o mut [f64],
+pub(crate) fn split_by_groups<'o, T>(
+    out: &'o mut [T],
     groups: &[(usize, usize)],
-) -> Vec<&'o mut [f64]> {
+) -> Vec<&'o mut [T]> {
     let mut slices = Vec::with_capacity(groups.len());
     let mut rest = out;
     for &(first, end) in groups {
@@ -181,4 +181,16 @@ pub(crate) fn split_by_groups<'o>(
         rest = tail;
     }
     slices
+}
+
+/// The bent-normal sums split as [`split_by_groups`] splits the occlusion, or `None` for every
+/// group when no bent normals are asked for.
+pub(crate) fn bent_by_groups<'o>(
+    bent: Option<&'o mut [[f64; 3]]>,
+    groups: &[(usize, usize)],
+) -> Vec<Option<&'o mut [[f64; 3]]>> {
+    match bent {
+        Some(b) => split_by_groups(b, groups).into_iter().map(Some).collect(),
+        None => groups.iter().map(|_| None).collect(),
+    }
 }

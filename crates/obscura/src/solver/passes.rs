@@ -30,10 +30,57 @@ pub fn solve(
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
-    let history = prepared.element_passes(options.passes, &groups, &mut stats.traversal, &tick);
+    let history =
+        prepared.element_passes(options.passes, &groups, &mut stats.traversal, None, &tick);
     let access = combine(&history, options);
     stats.solve_seconds = t.elapsed().as_secs_f64();
     (set.scatter(&access), stats)
+}
+
+/// [`solve`], and every element's bent normal after Bunnell (GPU Gems 2 ch. 14): `n − Σ F·d̂`
+/// over the emitters of the last pass (each form factor `F` with that pass's emitter weights,
+/// `d̂` the unit direction to the emitter), normalized; the normal itself where the sum leaves
+/// no length. Approximate as the disk sums are (no visibility: hidden emitters pull too), and
+/// the unoccluded hemisphere's own mean is `⅔·n`, not `n`. Both in input-vertex order (NaN
+/// where a vertex has no element). The accessibility is bit-identical to [`solve`]'s: the
+/// bent sums run beside the AO kernel ([`kernel::accumulate_bent_scalar`]).
+pub fn solve_bent(
+    elements: Cow<'_, Elements>,
+    options: &DiskOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, DiskStats) {
+    let prepared = Prepared::new(elements, options);
+    let set = prepared.set();
+    let t = Instant::now();
+    let groups = prepared.element_groups();
+    let total = set.len() as u64 * options.passes as u64;
+    let tally = crate::progress::Tally::new(progress, total);
+    let tick = |n: usize| tally.tick(n);
+    let mut stats = prepared.stats;
+    let mut sums = vec![[0.0f64; 3]; set.len()];
+    let history = prepared.element_passes(
+        options.passes,
+        &groups,
+        &mut stats.traversal,
+        Some(&mut sums),
+        &tick,
+    );
+    let access = combine(&history, options);
+    let bent: Vec<[f32; 3]> = sums
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let n = set.get(k).normal;
+            let v: [f64; 3] = std::array::from_fn(|a| n[a] as f64 - s[a]);
+            crate::rays::unit_or(v, n)
+        })
+        .collect();
+    stats.solve_seconds = t.elapsed().as_secs_f64();
+    (
+        set.scatter(&access),
+        crate::rays::scatter3(set, &bent),
+        stats,
+    )
 }
 
 /// [`solve`] for some of the receivers only: the value of every element whose input vertex is
@@ -70,7 +117,13 @@ pub fn solve_subset(
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
-    let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
+    let history = prepared.element_passes(
+        options.passes - 1,
+        &groups,
+        &mut stats.traversal,
+        None,
+        &tick,
+    );
     // The last pass's weights, computed as `element_passes` computes them.
     let weights: Cow<'_, [f32]> = match history.last() {
         None => Cow::Borrowed(&set.area),
@@ -90,7 +143,14 @@ pub fn solve_subset(
         first += b - a;
     }
     let mut occlusion = vec![0.0f64; receivers.len()];
-    stats.traversal += prepared.occlusion(&receivers, &sub_groups, &weights, &mut occlusion, &tick);
+    stats.traversal += prepared.occlusion(
+        &receivers,
+        &sub_groups,
+        &weights,
+        &mut occlusion,
+        None,
+        &tick,
+    );
     let mut access: Vec<f32> = occlusion
         .iter()
         .map(|&o| (1.0 - o).max(0.0) as f32)
@@ -120,6 +180,29 @@ pub fn solve_receivers(
     options: &DiskOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, DiskStats) {
+    let (values, _, stats) = receivers_with(elements, receivers, options, false, progress);
+    (values, stats)
+}
+
+/// [`solve_receivers`], and each receiver's bent normal as [`solve_bent`] computes it (over
+/// the last pass's emitters), in receiver order.
+pub fn solve_receivers_bent(
+    elements: &Elements,
+    receivers: &Elements,
+    options: &DiskOptions,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, DiskStats) {
+    receivers_with(elements, receivers, options, true, progress)
+}
+
+/// [`solve_receivers`]; with `bent`, the bent normals too (else an empty vector).
+fn receivers_with(
+    elements: &Elements,
+    receivers: &Elements,
+    options: &DiskOptions,
+    bent: bool,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, DiskStats) {
     let prepared = Prepared::new(Cow::Borrowed(elements), options);
     let t = Instant::now();
     let mut stats = prepared.stats;
@@ -129,7 +212,13 @@ pub fn solve_receivers(
     let tick = |n: usize| tally.tick(n);
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
     let groups = prepared.element_groups();
-    let history = prepared.element_passes(options.passes - 1, &groups, &mut stats.traversal, &tick);
+    let history = prepared.element_passes(
+        options.passes - 1,
+        &groups,
+        &mut stats.traversal,
+        None,
+        &tick,
+    );
     // Receivers in Morton order, in groups of 32 neighbours that share a traversal.
     let codes = crate::octree::build::morton_codes(receivers);
     let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
@@ -158,11 +247,34 @@ pub fn solve_receivers(
     } else {
         vec![last]
     };
+    let mut sums = if bent {
+        vec![[0.0f64; 3]; sorted.len()]
+    } else {
+        Vec::new()
+    };
     for p in passes_needed {
         let mut occ = vec![0.0f64; sorted.len()];
-        stats.traversal +=
-            prepared.occlusion(&sorted, &rgroups, &weights_after(p), &mut occ, &tick);
+        let last_bent = (bent && p == last).then_some(sums.as_mut_slice());
+        stats.traversal += prepared.occlusion(
+            &sorted,
+            &rgroups,
+            &weights_after(p),
+            &mut occ,
+            last_bent,
+            &tick,
+        );
         finals.push(occ.iter().map(|&o| (1.0 - o).max(0.0) as f32).collect());
+    }
+    let mut bent_out = if bent {
+        vec![[0.0f32; 3]; receivers.len()]
+    } else {
+        Vec::new()
+    };
+    for (k, s) in sums.iter().enumerate() {
+        let n = sorted.get(k).normal;
+        let v: [f64; 3] = std::array::from_fn(|a| n[a] as f64 - s[a]);
+        // A receiver with a zero normal keeps it.
+        bent_out[order[k] as usize] = crate::rays::unit_or(v, n);
     }
     let mut sorted_access = finals.pop().unwrap_or_default();
     if let Some(prev) = finals.pop() {
@@ -175,7 +287,7 @@ pub fn solve_receivers(
         out[r as usize] = sorted_access[k];
     }
     stats.solve_seconds = t.elapsed().as_secs_f64();
-    (out, stats)
+    (out, bent_out, stats)
 }
 
 /// The result of a multi-pass history (see [`PassCombine`]).
@@ -286,6 +398,7 @@ impl<'a> Prepared<'a> {
         passes: u32,
         groups: &[(usize, usize)],
         stats: &mut TraversalStats,
+        mut bent: Option<&mut [[f64; 3]]>,
         tick: &(dyn Fn(usize) -> bool + Sync),
     ) -> Vec<Vec<f32>> {
         let set = self.set();
@@ -295,7 +408,13 @@ impl<'a> Prepared<'a> {
         let mut weighted_area: Cow<'_, [f32]> = Cow::Borrowed(&set.area);
         for pass in 0..passes {
             let mut occlusion = vec![0.0f64; set.len()];
-            *stats += self.occlusion(set, groups, &weighted_area, &mut occlusion, tick);
+            // The bent-normal sums of the last pass only (its emitter weights).
+            let last_bent = if pass + 1 == passes {
+                bent.take()
+            } else {
+                None
+            };
+            *stats += self.occlusion(set, groups, &weighted_area, &mut occlusion, last_bent, tick);
             let access: Vec<f32> = occlusion
                 .iter()
                 .map(|&o| (1.0 - o).max(0.0) as f32)
@@ -320,6 +439,7 @@ impl<'a> Prepared<'a> {
         groups: &[(usize, usize)],
         weighted_area: &[f32],
         out: &mut [f64],
+        mut bent: Option<&mut [[f64; 3]]>,
         tick: &(dyn Fn(usize) -> bool + Sync),
     ) -> TraversalStats {
         let set = self.set();
@@ -367,6 +487,7 @@ impl<'a> Prepared<'a> {
                     self.culling,
                     self.options.kernel,
                     out,
+                    bent.as_deref_mut(),
                     tick,
                 ),
                 None => brute::solve_brute(
@@ -376,6 +497,7 @@ impl<'a> Prepared<'a> {
                     self.culling.range2,
                     self.options.kernel,
                     out,
+                    bent.as_deref_mut(),
                     tick,
                 ),
             };

@@ -21,6 +21,7 @@
 //! texture as the sampler will read it ([`wrap`]). Islands that overlap (after wrapping) are
 //! an error unless [`UvLayout::allow_overlap`]: a texel can hold the AO of one surface only.
 
+mod bent;
 pub(crate) mod dilate;
 #[cfg(feature = "render")]
 mod png;
@@ -34,6 +35,7 @@ use crate::element::Elements;
 use crate::mesh::uv::uv_triangles;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
+pub use bent::{bake_bent_normal_texture, bake_thickness_texture, BentTextureBake, NormalSpace};
 pub use wrap::{UvTransform, Wrap};
 
 /// What a texel holds.
@@ -222,6 +224,11 @@ pub enum TextureError {
     },
     #[error("the UV layout overlaps itself (after the sampler's wrapping): {texels} texels lie inside two different triangles, and a texel holds one surface's AO; give every surface its own UV space, or use --allow-overlap to bake anyway")]
     OverlappingUvs { texels: usize },
+    /// MikkTSpace could not build tangents for a tangent-space bent-normal texture.
+    #[error(
+        "MikkTSpace could not build tangents over this UV layout (use --bent-normals-space object)"
+    )]
+    NoTangents,
     #[error(transparent)]
     Bake(#[from] BakeError),
 }
@@ -259,54 +266,110 @@ pub fn bake_texture_with_layout(
     layout: &UvLayout,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
-    let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
-    let mut texture = Texture::new(options.width, options.height, 1.0)
-        .ok_or(TextureError::InvalidSize(options.width, options.height))?;
-    let elements = Elements::from_mesh(mesh);
-    if elements.is_empty() {
-        return Err(BakeError::NoElements.into());
-    }
-    let coverage =
-        raster::rasterize_wrapped(&triangles, layout.wrap, options.width, options.height);
-    if coverage.overlapping_texels > 0 && !layout.allow_overlap {
-        return Err(TextureError::OverlappingUvs {
-            texels: coverage.overlapping_texels,
-        });
-    }
-    let mut counts = TextureCounts {
-        overlapping_texels: coverage.overlapping_texels,
-        degenerate_uv_triangles: coverage.degenerate_triangles,
-        corners_outside_unit_square: triangles
-            .iter()
-            .flat_map(|t| t.uvs)
-            .filter(|uv| !uv.iter().all(|c| (0.0..=1.0).contains(c)))
-            .count(),
-        ..TextureCounts::default()
-    };
+    let texels = Texels::new(mesh, options, layout)?;
+    let ([texture], stats, counts) = texels.bake::<1>(
+        options,
+        bake.passes.saturating_sub(1),
+        progress,
+        |elements, receivers, _, part| {
+            let (values, s) = bake::bake_receivers_on_mesh(mesh, elements, receivers, bake, part)?;
+            Ok((values.into_iter().map(|v| [v]).collect(), s))
+        },
+    )?;
+    Ok(TextureBake {
+        texture,
+        stats,
+        counts,
+    })
+}
 
-    // The surface point and normal of every covered texel.
-    let normals = crate::mesh::normals::vertex_normals(&mesh.positions, &mesh.triangles);
-    let covered: Vec<usize> = (0..coverage.triangle.len())
-        .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
-        .collect();
-    if covered.is_empty() {
-        return Err(TextureError::NothingToBake {
-            width: options.width,
-            height: options.height,
-            triangles: triangles.len(),
-            degenerate: counts.degenerate_uv_triangles,
-            outside: counts.corners_outside_unit_square,
-        });
+/// The texels of a UV layout that a bake evaluates: the UV triangles, which texels they cover
+/// and where, and the surface point and normal of each (stages 1–3 of the module docs).
+pub(crate) struct Texels<'m> {
+    mesh: &'m Mesh,
+    pub(crate) triangles: Vec<crate::mesh::uv::UvTriangle>,
+    pub(crate) coverage: raster::Coverage,
+    elements: Elements,
+    /// obscura's vertex normals (zero where a vertex has none).
+    pub(crate) normals: Vec<[f64; 3]>,
+    /// The covered texels, in index order.
+    covered: Vec<usize>,
+    counts: TextureCounts,
+}
+
+impl<'m> Texels<'m> {
+    /// Rasterizes the layout. Errors: no UVs, a bad size, no elements, overlapping islands
+    /// (unless allowed), no texel covered.
+    pub(crate) fn new(
+        mesh: &'m Mesh,
+        options: &TextureOptions,
+        layout: &UvLayout,
+    ) -> Result<Texels<'m>, TextureError> {
+        let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
+        if Texture::new(options.width, options.height, 1.0).is_none() {
+            return Err(TextureError::InvalidSize(options.width, options.height));
+        }
+        let elements = Elements::from_mesh(mesh);
+        if elements.is_empty() {
+            return Err(BakeError::NoElements.into());
+        }
+        let coverage =
+            raster::rasterize_wrapped(&triangles, layout.wrap, options.width, options.height);
+        if coverage.overlapping_texels > 0 && !layout.allow_overlap {
+            return Err(TextureError::OverlappingUvs {
+                texels: coverage.overlapping_texels,
+            });
+        }
+        let counts = TextureCounts {
+            overlapping_texels: coverage.overlapping_texels,
+            degenerate_uv_triangles: coverage.degenerate_triangles,
+            corners_outside_unit_square: triangles
+                .iter()
+                .flat_map(|t| t.uvs)
+                .filter(|uv| !uv.iter().all(|c| (0.0..=1.0).contains(c)))
+                .count(),
+            ..TextureCounts::default()
+        };
+        let normals = crate::mesh::normals::vertex_normals(&mesh.positions, &mesh.triangles);
+        let covered: Vec<usize> = (0..coverage.triangle.len())
+            .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
+            .collect();
+        if covered.is_empty() {
+            return Err(TextureError::NothingToBake {
+                width: options.width,
+                height: options.height,
+                triangles: triangles.len(),
+                degenerate: counts.degenerate_uv_triangles,
+                outside: counts.corners_outside_unit_square,
+            });
+        }
+        Ok(Texels {
+            mesh,
+            triangles,
+            coverage,
+            elements,
+            normals,
+            covered,
+            counts,
+        })
     }
-    let sample = |i: usize| -> ([f64; 3], [f64; 3]) {
-        let t = &triangles[coverage.triangle[i] as usize];
-        let b = coverage.bary[i];
-        let w = [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64];
+
+    /// The barycentric weights of texel `i`'s sample on its triangle.
+    pub(crate) fn weights(&self, i: usize) -> [f64; 3] {
+        let b = self.coverage.bary[i];
+        [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64]
+    }
+
+    /// The surface point and (unnormalized) normal of covered texel `i`.
+    pub(crate) fn sample(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let mesh = self.mesh;
+        let t = &self.triangles[self.coverage.triangle[i] as usize];
+        let w = self.weights(i);
         let p = t.vertices.map(|v| mesh.positions[v as usize]);
         let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
         let face = crate::math::cross(crate::math::sub(p[1], p[0]), crate::math::sub(p[2], p[0]));
         let n = t.vertices.map(|v| {
-            let n = normals[v as usize];
+            let n = self.normals[v as usize];
             if n == [0.0; 3] {
                 face
             } else {
@@ -319,78 +382,111 @@ pub fn bake_texture_with_layout(
             normal = face; // receivers_at normalizes; a zero normal sees nothing
         }
         (point, normal)
-    };
+    }
 
-    let passes_before = bake.passes.saturating_sub(1) as u64;
-    let chunks = covered.len().div_ceil(RECEIVER_CHUNK) as u64;
-    let total = chunks * elements.len() as u64 * passes_before + covered.len() as u64;
-    let mut stats = BakeStats::default();
-    let mut done_before = 0u64;
-    for chunk in covered.chunks(RECEIVER_CHUNK) {
-        let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
-            chunk.iter().map(|&i| sample(i)).unzip();
-        let receivers = elements.receivers_at(&points, &normals);
-        drop((points, normals));
-        let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
-        let part = crate::progress::Part {
-            whole: progress,
-            offset: done_before,
-            total,
-        };
-        let (values, s) = bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &part)?;
-        done_before += chunk_total;
-        for (&i, v) in chunk.iter().zip(values) {
-            texture.values[i] = v;
-            texture.texels[i] = if coverage.distance[i] == 0.0 {
-                Texel::Inside
-            } else {
-                Texel::Edge
+    /// Bakes `C` channels: `evaluate(elements, receivers, texels, progress)` gives each
+    /// receiver's values (the receivers of one chunk of covered texels, `texels` their indices,
+    /// in order), then every channel
+    /// is dilated and its background set to the mean of its baked texels (stages 3–4).
+    /// `passes_before` is the disk passes each chunk runs over the elements before the
+    /// receivers (for the progress total).
+    pub(crate) fn bake<const C: usize>(
+        &self,
+        options: &TextureOptions,
+        passes_before: u32,
+        progress: Progress<'_>,
+        mut evaluate: impl FnMut(
+            &Elements,
+            &Elements,
+            &[usize],
+            &crate::progress::Part<'_>,
+        ) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
+    ) -> Result<([Texture; C], BakeStats, TextureCounts), TextureError> {
+        let elements = &self.elements;
+        let coverage = &self.coverage;
+        let mut counts = self.counts;
+        let blank = Texture::new(options.width, options.height, 1.0)
+            .ok_or(TextureError::InvalidSize(options.width, options.height))?;
+        let mut textures: [Texture; C] = std::array::from_fn(|_| blank.clone());
+        let passes_before = passes_before as u64;
+        let chunks = self.covered.len().div_ceil(RECEIVER_CHUNK) as u64;
+        let total = chunks * elements.len() as u64 * passes_before + self.covered.len() as u64;
+        let mut stats = BakeStats::default();
+        let mut done_before = 0u64;
+        for chunk in self.covered.chunks(RECEIVER_CHUNK) {
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                chunk.iter().map(|&i| self.sample(i)).unzip();
+            let receivers = elements.receivers_at(&points, &normals);
+            drop((points, normals));
+            let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
+            let part = crate::progress::Part {
+                whole: progress,
+                offset: done_before,
+                total,
+            };
+            let (values, s) = evaluate(elements, &receivers, chunk, &part)?;
+            done_before += chunk_total;
+            for (&i, v) in chunk.iter().zip(values) {
+                let texel = if coverage.distance[i] == 0.0 {
+                    Texel::Inside
+                } else {
+                    Texel::Edge
+                };
+                for (t, v) in textures.iter_mut().zip(v) {
+                    t.values[i] = v;
+                    t.texels[i] = texel;
+                }
+            }
+            let mut traversal = stats.traversal;
+            traversal += s.traversal;
+            stats = BakeStats {
+                traversal,
+                build_seconds: stats.build_seconds + s.build_seconds,
+                solve_seconds: stats.solve_seconds + s.solve_seconds,
+                ..s
             };
         }
-        let mut traversal = stats.traversal;
-        traversal += s.traversal;
-        stats = BakeStats {
-            traversal,
-            build_seconds: stats.build_seconds + s.build_seconds,
-            solve_seconds: stats.solve_seconds + s.solve_seconds,
-            ..s
-        };
-    }
 
-    let (w, h) = (options.width as usize, options.height as usize);
-    counts.texels_dilated = dilate::dilate(
-        &mut texture.values,
-        &mut texture.texels,
-        w,
-        h,
-        options.dilate,
-    );
-    // The rest: the mean of the baked texels, so mipmaps and filtering fade to a neutral value.
-    let baked: Vec<f64> = (0..texture.values.len())
-        .filter(|&i| texture.texels[i].is_baked())
-        .map(|i| texture.values[i] as f64)
-        .collect();
-    let background = if baked.is_empty() {
-        1.0
-    } else {
-        (baked.iter().sum::<f64>() / baked.len() as f64) as f32
-    };
-    for (v, t) in texture.values.iter_mut().zip(&texture.texels) {
-        match t {
-            Texel::Background => {
-                *v = background;
-                counts.texels_background += 1;
+        let (w, h) = (options.width as usize, options.height as usize);
+        for (c, texture) in textures.iter_mut().enumerate() {
+            let dilated = dilate::dilate(
+                &mut texture.values,
+                &mut texture.texels,
+                w,
+                h,
+                options.dilate,
+            );
+            // The rest: the mean of the baked texels, so mipmaps and filtering fade to a
+            // neutral value.
+            let baked: Vec<f64> = (0..texture.values.len())
+                .filter(|&i| texture.texels[i].is_baked())
+                .map(|i| texture.values[i] as f64)
+                .collect();
+            let background = if baked.is_empty() {
+                1.0
+            } else {
+                (baked.iter().sum::<f64>() / baked.len() as f64) as f32
+            };
+            // Every channel has the same texels; the counts are the first one's.
+            if c == 0 {
+                counts.texels_dilated = dilated;
             }
-            Texel::Inside => counts.texels_inside += 1,
-            Texel::Edge => counts.texels_edge += 1,
-            Texel::Dilated => {}
+            for (v, t) in texture.values.iter_mut().zip(&texture.texels) {
+                match t {
+                    Texel::Background => {
+                        *v = background;
+                        if c == 0 {
+                            counts.texels_background += 1;
+                        }
+                    }
+                    Texel::Inside if c == 0 => counts.texels_inside += 1,
+                    Texel::Edge if c == 0 => counts.texels_edge += 1,
+                    _ => {}
+                }
+            }
         }
+        Ok((textures, stats, counts))
     }
-    Ok(TextureBake {
-        texture,
-        stats,
-        counts,
-    })
 }
 
 #[cfg(test)]

@@ -46,6 +46,30 @@ impl Texture {
         writer.finish().map_err(io::Error::other)
     }
 
+    /// Three textures of one size as the red, green and blue of an 8-bit RGB PNG (each value
+    /// as [`Texture::encode_png`] maps it): a normal map from [`super::BentTextureBake`].
+    /// `None` if the sizes differ.
+    pub fn encode_rgb_png(channels: &[Texture; 3]) -> Option<Vec<u8>> {
+        let [r, g, b] = channels;
+        if [g, b]
+            .iter()
+            .any(|t| (t.width, t.height) != (r.width, r.height))
+        {
+            return None;
+        }
+        let data: Vec<u8> = (0..r.values.len())
+            .flat_map(|i| [r, g, b].map(|t| crate::output::gray(t.values[i])))
+            .collect();
+        let mut out = Vec::new();
+        let mut encoder = png::Encoder::new(&mut out, r.width, r.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().ok()?;
+        writer.write_image_data(&data).ok()?;
+        writer.finish().ok()?;
+        Some(out)
+    }
+
     /// Writes [`Texture::encode_png`] to `path` atomically.
     pub fn write_png(&self, path: &Path, depth: PngDepth) -> io::Result<()> {
         let bytes = self.encode_png(depth);

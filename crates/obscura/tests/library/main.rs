@@ -2,6 +2,7 @@
 //! links the library and its dependencies again). One module per subject.
 
 mod accuracy;
+mod bent;
 mod gltf_compressed;
 mod solver;
 mod texture;

@@ -167,6 +167,7 @@ fn spot_glb_with_occlusion_texture_is_valid_and_round_trips() {
     let options = GltfOptions {
         occlusion_png: Some(&png),
         name: Some("spot"),
+        bent_normals: None,
     };
     for container in [Container::Glb, Container::Embedded] {
         let bytes = gltf::encode(&mesh, &vertex, container, &options).unwrap();

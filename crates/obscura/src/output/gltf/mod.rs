@@ -62,7 +62,7 @@ impl Container {
 }
 
 /// Options of a glTF file beyond the mesh and its per-vertex AO.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GltfOptions<'a> {
     /// A PNG to reference as the material's `occlusionTexture` on `TEXCOORD_0` (e.g.
     /// [`crate::texture::Texture::encode_png`]). Needs a mesh with [`Mesh::corner_uvs`].
@@ -71,6 +71,10 @@ pub struct GltfOptions<'a> {
     pub occlusion_png: Option<&'a [u8]>,
     /// The name of the node and the mesh (e.g. the input's file stem).
     pub name: Option<&'a str>,
+    /// Per-vertex unit bent normals (input-vertex order and count), written as the attribute
+    /// `_BENT_NORMAL` (`VEC3` float, the mesh's frame; `(0, 0, 0)` where the AO is NaN, as
+    /// glTF forbids NaN). See [`crate::bake::bake_with_bent_normals`].
+    pub bent_normals: Option<&'a [[f32; 3]]>,
 }
 
 const ARRAY_BUFFER: u32 = 34962;

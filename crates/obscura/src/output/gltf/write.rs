@@ -187,6 +187,31 @@ impl Builder {
         );
     }
 
+    /// Adds per-vertex bent normals (each one output vertex's) to `attributes` as
+    /// `_BENT_NORMAL`, `VEC3` float; a vertex without one (NaN) as `(0, 0, 0)`.
+    pub(super) fn bent_attribute(
+        &mut self,
+        bent: &[[f32; 3]],
+        attributes: &mut Map<String, Value>,
+    ) {
+        let bytes: Vec<u8> = bent
+            .iter()
+            .map(|b| {
+                if b.iter().all(|c| c.is_finite()) {
+                    *b
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .flat_map(|b| b.into_iter().flat_map(f32::to_le_bytes))
+            .collect();
+        let v = self.view(&bytes, Some(ARRAY_BUFFER));
+        attributes.insert(
+            "_BENT_NORMAL".into(),
+            json!(self.accessor(v, FLOAT, "VEC3", bent.len())),
+        );
+    }
+
     /// The one buffer of the file: in `.gltf` its bytes as a base64 `data:` URI.
     pub(super) fn buffer(&self, container: Container) -> Value {
         let mut buffer = json!({"byteLength": self.bin.len()});
@@ -238,6 +263,12 @@ pub fn encode(
             values.len(),
             mesh.positions.len()
         )));
+    }
+    if options
+        .bent_normals
+        .is_some_and(|b| b.len() != values.len())
+    {
+        return Err(invalid("bent normals of the wrong length"));
     }
     if options.occlusion_png.is_some() && mesh.corner_uvs.is_none() {
         return Err(invalid(
@@ -303,6 +334,10 @@ pub fn encode(
         options.occlusion_png.is_none(),
         &mut attributes,
     );
+    if let Some(bent) = options.bent_normals {
+        let copies: Vec<[f32; 3]> = (0..count).map(|k| bent[src(k)]).collect();
+        b.bent_attribute(&copies, &mut attributes);
+    }
     // 16-bit indices when every index is below 65535 (the largest value is reserved for
     // primitive restart and not allowed in glTF).
     let (index_bytes, index_type): (Vec<u8>, u32) = if count < 65535 {
@@ -354,7 +389,11 @@ pub fn encode(
         "meshes": [{
             "name": name,
             "primitives": [{"attributes": attributes, "indices": indices, "material": 0, "mode": 4}],
-            "extras": {"obscura": "_AO (and COLOR_0 when present) = ambient occlusion as accessibility, 1 = open"}
+            "extras": {"obscura": if options.bent_normals.is_some() {
+                "_AO (and COLOR_0 when present) = ambient occlusion as accessibility, 1 = open; _BENT_NORMAL = unit bent normal (mean unoccluded direction)"
+            } else {
+                "_AO (and COLOR_0 when present) = ambient occlusion as accessibility, 1 = open"
+            }}
         }],
         "materials": [material],
         "accessors": b.accessors,
