@@ -7,6 +7,9 @@
 //! summed normal of exactly zero) are NaN, as everywhere in obscura.
 //!
 //! - [`trace`]: one vertex: the fully-open test, then its rays through the [`crate::bvh`].
+//! - [`bake_rays_bent`]: the same rays and each vertex's bent normal (the mean of its
+//!   unoccluded directions); [`bake_thickness`]: the rays of the surface with its normals
+//!   inverted, from just inside (see [`crate::bake::bake_with_bent_normals`]).
 //!
 //! Everything runs in the normalized frame of [`Elements`] (positions `(p − c)/L`), so the offset
 //! and the range are scale-free. Each vertex is computed independently, with its own sample
