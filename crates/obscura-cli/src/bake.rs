@@ -1,13 +1,15 @@
 //! `obscura bake` and `obscura compare`: flags → library calls → files.
 
-use crate::cli::{BakeArgs, CompareArgs};
+use crate::cli::{AtlasArg, BakeArgs, CompareArgs};
 use crate::progress::Bar;
 use crate::{out, Failure};
+use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, Grouping, Preset};
+use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
-use obscura::report::{Report, TextureReport};
+use obscura::report::{Report, TextureReport, TransferReport};
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -38,13 +40,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let oriented = orientation::orient(&mut mesh, args.flip_normals, args.orientation);
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &oriented, &args);
-    if args.texture.is_some() && mesh.corner_uvs.is_none() {
-        return Err(Failure::input(format!(
-            "{}: {}",
-            args.input.display(),
-            TextureError::NoTextureCoordinates
-        )));
-    }
+    let high = match &args.from {
+        Some(path) => Some(load_high(path, &load_options, &args)?),
+        None => None,
+    };
+    let atlas = atlas_for_texture(&args, &mut mesh)?;
 
     let options = options_from_args(&args);
     if !args.quiet {
@@ -55,8 +55,36 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
     let solve_memory = obscura::memory::PhaseMemory::begin();
+    let transfer = match (&high, &args.from) {
+        (Some(high), Some(path)) => {
+            let cage = args.cage.unwrap_or_default().distance(mesh.scene_length());
+            Some(Transfer::new(high, cage).map_err(|e| match e {
+                BakeError::NoElements => Failure::input(format!(
+                    "{}: {e}: {}",
+                    path.display(),
+                    obscura::element::why_no_elements(high)
+                )),
+                e => Failure::input(format!("{}: {e}", path.display())),
+            })?)
+        }
+        _ => None,
+    };
     let result = pool
-        .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
+        .install(|| match &transfer {
+            Some(t) => transfer::bake_transfer_with(&mesh, t, &options, &|d, n| bar.update(d, n))
+                .map(|r| {
+                    let counts = r.counts;
+                    (
+                        bake::BakeResult {
+                            accessibility: r.accessibility,
+                            stats: r.stats,
+                        },
+                        Some(counts),
+                    )
+                }),
+            None => bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n))
+                .map(|r| (r, None)),
+        })
         .map_err(|e| match e {
             BakeError::NoElements => Failure::input(format!(
                 "{}: {e}: {}",
@@ -66,12 +94,26 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             BakeError::InvalidOption(_) => Failure::input(e.to_string()),
             BakeError::Cancelled => Failure::runtime(e.to_string()),
         })?;
+    let (result, vertex_transfer) = result;
     let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();
-    let layout = texture_layout(&args, gltf_source.as_ref())?;
-    let texture = match (args.texture, &texture_path) {
-        (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &layout, &args, &pool)?),
-        _ => None,
+    // A new atlas is ours: clamped, whatever the input's samplers say.
+    let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
+    let layout = texture_layout(&args, source_layout)?;
+    let (texture, texel_transfer) = match (args.texture, &texture_path) {
+        (Some(size), Some(_)) => {
+            let (bake, counts) = bake_texture(
+                &mesh,
+                &options,
+                size,
+                &layout,
+                &args,
+                transfer.as_ref(),
+                &pool,
+            )?;
+            (Some(bake), counts)
+        }
+        _ => (None, None),
     };
 
     let t = Instant::now();
@@ -101,7 +143,16 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             }),
             _ => None,
         };
-        let preserved = if gltf {
+        let preserved = if gltf && atlas.is_some() {
+            if !args.quiet && gltf_source.is_some() {
+                eprintln!(
+                    "obscura: note: {}: the input's glTF scene is not kept with a new UV atlas \
+                     (--atlas); writing one node with one mesh and the atlas's TEXCOORD_0",
+                    path.display()
+                );
+            }
+            None
+        } else if gltf {
             preserve_gltf(
                 &args,
                 gltf_source.as_ref(),
@@ -120,6 +171,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 name: args.input.file_stem().and_then(|s| s.to_str()),
             };
             output::gltf::write_file(path, &mesh, values, &options)
+        } else if atlas.is_some() {
+            output::write_mesh_file_with_uvs(path, &mesh, values)
         } else {
             output::write_mesh_file(path, &mesh, values)
         };
@@ -161,6 +214,19 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             counts: bake.counts,
             pairs_evaluated: bake.stats.traversal.pairs_evaluated,
             solve_seconds: bake.stats.solve_seconds,
+        });
+    }
+    report.atlas = atlas;
+    if let (Some(path), Some(t)) = (&args.from, &transfer) {
+        report.transfer = Some(TransferReport {
+            high: path.display().to_string(),
+            cage: t.cage,
+            cage_spec: match args.cage.unwrap_or_default() {
+                transfer::Cage::Auto => "auto".to_string(),
+                transfer::Cage::Distance(d) => d.to_string(),
+            },
+            vertices: vertex_transfer.unwrap_or_default(),
+            texels: texel_transfer,
         });
     }
     report.written = outputs
@@ -207,6 +273,26 @@ fn summarize(
         report.seconds.solve,
         report.seconds.total,
     );
+    if let Some(a) = &report.atlas {
+        eprintln!(
+            "obscura: atlas: {} charts, {} texels per unit, {} vertices with one UV each \
+             (glTF/PLY; the input has {}), {:.3} s",
+            a.charts, a.texels_per_unit, a.uv_vertices, report.vertices, a.seconds
+        );
+    }
+    if let Some(t) = &report.transfer {
+        let line = |what: &str, c: &transfer::TransferCounts| {
+            eprintln!(
+                "obscura: transfer from {} ({what}, cage {:.6}): {} samples: {} on HIGH's \
+                 vertices, {} hits, {} misses took the closest point",
+                t.high, t.cage, c.samples, c.on_high_vertices, c.hits, c.fallbacks
+            )
+        };
+        line("vertices", &t.vertices);
+        if let Some(c) = &t.texels {
+            line("texels", c);
+        }
+    }
     if let Some((bake, path)) = texture {
         let c = &bake.counts;
         eprintln!(
@@ -379,30 +465,48 @@ fn texture_layout(
     })
 }
 
-/// Bakes the `--texture` over the mesh's UVs with the bake's own options.
+/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
+/// `transfer` is given, with how its texels found HIGH).
 fn bake_texture(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
     size: u32,
     layout: &obscura::texture::UvLayout,
     args: &BakeArgs,
+    transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
-) -> Result<obscura::texture::TextureBake, Failure> {
+) -> Result<
+    (
+        obscura::texture::TextureBake,
+        Option<transfer::TransferCounts>,
+    ),
+    Failure,
+> {
     let texture_options = TextureOptions {
         width: size,
         height: size,
         dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
     };
     let bar = Bar::new("texture", args.quiet);
-    let bake = pool
-        .install(|| {
-            obscura::texture::bake_texture_with_layout(
+    let (bake, counts) = pool
+        .install(|| match transfer {
+            Some(t) => obscura::texture::bake_texture_transfer(
+                mesh,
+                t,
+                options,
+                &texture_options,
+                layout,
+                &|d, n| bar.update(d, n),
+            )
+            .map(|(b, c)| (b, Some(c))),
+            None => obscura::texture::bake_texture_with_layout(
                 mesh,
                 options,
                 &texture_options,
                 layout,
                 &|d, n| bar.update(d, n),
             )
+            .map(|b| (b, None)),
         })
         .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
     bar.finish();
@@ -424,7 +528,66 @@ fn bake_texture(
             args.input.display()
         );
     }
-    Ok(bake)
+    Ok((bake, counts))
+}
+
+/// `--from HIGH`: loaded with INPUT's limits and oriented by the same policy.
+fn load_high(
+    path: &Path,
+    options: &LoadOptions,
+    args: &BakeArgs,
+) -> Result<obscura::mesh::Mesh, Failure> {
+    let (mut high, _) = load_input(path, options, false)?;
+    let oriented = orientation::orient(&mut high, args.flip_normals, args.orientation);
+    if oriented.auto_flipped && !args.quiet {
+        eprintln!(
+            "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); flipped \
+             its normals (--orientation auto)",
+            path.display()
+        );
+    }
+    Ok(high)
+}
+
+/// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always
+/// (`new`); `keep` refuses a mesh without UVs. Returns what was made, if anything.
+fn atlas_for_texture(
+    args: &BakeArgs,
+    mesh: &mut obscura::mesh::Mesh,
+) -> Result<Option<AtlasStats>, Failure> {
+    let Some(size) = args.texture else {
+        return Ok(None);
+    };
+    let make = match args.atlas {
+        AtlasArg::Keep | AtlasArg::Auto if mesh.corner_uvs.is_some() => false,
+        AtlasArg::Keep => {
+            return Err(Failure::input(format!(
+                "{}: {} (--atlas keep; --atlas auto makes one)",
+                args.input.display(),
+                TextureError::NoTextureCoordinates
+            )))
+        }
+        AtlasArg::Auto | AtlasArg::New => true,
+    };
+    if !make {
+        return Ok(None);
+    }
+    if args.ao_into == crate::cli::AoIntoArg::Orm {
+        return Err(Failure::input(format!(
+            "{}: --ao-into orm writes into the asset's own metallic-roughness images over its \
+             own UVs; it cannot be used with a new UV atlas (give the mesh UVs, or use \
+             --ao-into occlusion)",
+            args.input.display()
+        )));
+    }
+    let options = AtlasOptions {
+        resolution: size,
+        padding: args.dilate.unwrap_or(TextureOptions::default().dilate),
+    };
+    let (laid_out, stats) = atlas::unwrap(mesh, &options)
+        .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    *mesh = laid_out;
+    Ok(Some(stats))
 }
 
 /// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
@@ -485,6 +648,10 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
         .chain(texture)
         .collect();
     Transaction::begin(&args.input, &outputs).map_err(output_failure)?;
+    if let Some(high) = &args.from {
+        // HIGH is an input too: never overwritten.
+        Transaction::begin(high, &outputs).map_err(output_failure)?;
+    }
     Ok(())
 }
 

@@ -79,6 +79,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             "--tile and --part bake one input, not a batch",
         ));
     }
+    if args.from.is_some() {
+        return Err(Failure::input(
+            "--from bakes one low-poly input from one high-poly mesh, not a batch",
+        ));
+    }
     let inputs = expand(std::iter::once(&args.input).chain(&args.more_inputs))?;
     let jobs = plan_outputs(&inputs, &dir, &args.batch.format)?;
     std::fs::create_dir_all(&dir)

@@ -315,9 +315,10 @@ pub struct BakeArgs {
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
 
-    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's own texture
-    /// coordinates (OBJ vt / glTF TEXCOORD_0; no UV atlas is generated), with the same method,
-    /// range and passes, and write it as an 8-bit gray PNG (see --texture-out).
+    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's texture
+    /// coordinates (OBJ vt / glTF TEXCOORD_0, or a new UV atlas when it has none: see
+    /// --atlas), with the same method, range and passes, and write it as an 8-bit gray PNG
+    /// (see --texture-out).
     #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub texture: Option<u32>,
 
@@ -329,6 +330,31 @@ pub struct BakeArgs {
     /// and mipmaps do not pull in the background). Default 16.
     #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
     pub dilate: Option<u32>,
+
+    /// With --texture: the UV layout. `auto` (default): the mesh's own texture coordinates, or
+    /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
+    /// padded by --dilate texels) when it has none; `keep`: only the mesh's own (a mesh
+    /// without them is refused, exit 2); `new`: always a new atlas, replacing the mesh's own.
+    /// A new atlas's UVs are written to -o (glTF TEXCOORD_0, OBJ vt, PLY u v) with its faces
+    /// as triangles; glTF and PLY copy the vertices on seams after the input's (one UV per
+    /// vertex), --raw keeps the input's vertices. See docs/atlas-transfer.md.
+    #[arg(long, value_enum, default_value_t = AtlasArg::Auto, value_name = "MODE", requires = "texture")]
+    pub atlas: AtlasArg,
+
+    /// Transfer bake: compute the AO on the high-poly mesh HIGH (the occluding scene; --range
+    /// is relative to HIGH's size) and store it on INPUT (the low-poly): each INPUT vertex, or
+    /// each texel with --texture, is mapped onto HIGH along INPUT's normal, both ways within
+    /// --cage (nearest hit; a miss takes HIGH's closest point, counted), and evaluated there
+    /// with HIGH's normal. The outputs are INPUT's (-o, --raw per INPUT vertex, --texture over
+    /// INPUT's UVs, or a new atlas).
+    #[arg(long, value_name = "HIGH")]
+    pub from: Option<PathBuf>,
+
+    /// With --from: how far from INPUT's surface HIGH is looked for, each way along the
+    /// normal: `auto` (default: 2% of INPUT's bounding-box diagonal) or a distance in mesh
+    /// units.
+    #[arg(long, value_name = "DIST|auto", requires = "from", value_parser = parse_cage)]
+    pub cage: Option<obscura::bake::transfer::Cage>,
 
     /// Bake the texture even when UV islands overlap (after the sampler's wrapping); each
     /// shared texel then holds one of the surfaces' AO. Without it overlapping islands are an
@@ -360,6 +386,31 @@ pub struct CompareArgs {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     s.parse()
+}
+
+fn parse_cage(s: &str) -> Result<obscura::bake::transfer::Cage, String> {
+    use obscura::bake::transfer::Cage;
+    if s.eq_ignore_ascii_case("auto") {
+        return Ok(Cage::Auto);
+    }
+    match s.parse::<f64>() {
+        Ok(d) if d > 0.0 && d.is_finite() => Ok(Cage::Distance(d)),
+        _ => Err(format!(
+            "expected `auto` or a positive distance in mesh units, not {s:?}"
+        )),
+    }
+}
+
+/// `--atlas`: where a texture's UV layout comes from.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AtlasArg {
+    /// The mesh's own UVs, or a new atlas when it has none.
+    #[default]
+    Auto,
+    /// Only the mesh's own UVs (none: exit 2).
+    Keep,
+    /// Always a new atlas.
+    New,
 }
 
 /// `--ao-into`: where a glTF asset's baked AO texture goes.

@@ -57,6 +57,11 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
              `obscura merge INPUT PARTS…`",
         ));
     }
+    if args.from.is_some() {
+        return Err(Failure::input(
+            "--from (a transfer bake) is not split into tiles; bake the whole low-poly input",
+        ));
+    }
     let pool = thread_pool(args.threads)?;
     let is_chunk = args
         .input

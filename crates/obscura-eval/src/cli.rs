@@ -27,6 +27,10 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The UV atlas generator's time on each mesh of a folder, and transfer baking from each
+    /// mesh to a decimated copy of it: texture RMSE against the mesh's direct bake at the same
+    /// surface points (docs/atlas-transfer.md).
+    AtlasTransfer(AtlasTransferArgs),
     /// Time the methods on meshes: the kernel's rate, seconds, pairs evaluated and nodes
     /// visited per configuration, thread scaling, and (with --scaling) cost and memory on
     /// generated scenes.
@@ -120,6 +124,25 @@ pub struct RaysAccuracyArgs {
         value_name = "REFERENCE_DIR"
     )]
     pub reference: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct AtlasTransferArgs {
+    /// Folder of .obj meshes.
+    #[arg(default_value = "../shared/data/meshes", value_name = "MESH_DIR")]
+    pub meshes: PathBuf,
+    /// Texture side (texels) of the atlases and the transfer textures.
+    #[arg(long, default_value_t = 512)]
+    pub texture: u32,
+    /// Chart padding and texture dilation (texels).
+    #[arg(long, default_value_t = 4)]
+    pub dilate: u32,
+    /// Share of HIGH's triangles that LOW keeps.
+    #[arg(long, default_value_t = 0.1)]
+    pub keep: f32,
+    /// Timed atlas runs per mesh (the fastest is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: u32,
 }
 
 #[derive(Args, Debug, Clone)]

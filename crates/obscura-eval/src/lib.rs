@@ -20,6 +20,7 @@
 //! and JSON; every evaluation returns a [`Failure`] with its exit code.
 
 pub mod accuracy;
+pub mod atlas_transfer;
 pub mod bench;
 pub mod cli;
 mod failure;
@@ -36,6 +37,7 @@ pub use failure::Failure;
 /// Runs one evaluation.
 pub fn run(command: cli::Command) -> Result<(), Failure> {
     match command {
+        cli::Command::AtlasTransfer(a) => atlas_transfer::run(&a),
         cli::Command::Bench(a) => bench::run(&a),
         cli::Command::Accuracy(a) => accuracy::run(&a),
         cli::Command::Visibility(a) => visibility::run(&a),

@@ -40,6 +40,20 @@ pub struct TextureReport {
     pub solve_seconds: f64,
 }
 
+/// A transfer bake's part of the report (`--from`).
+#[derive(Clone, Debug, Serialize)]
+pub struct TransferReport {
+    /// The HIGH mesh, as given.
+    pub high: String,
+    /// The cage distance used (mesh units) and as given (`auto` or the distance).
+    pub cage: f64,
+    pub cage_spec: String,
+    /// How LOW's vertices, and with a texture its texels, found HIGH.
+    pub vertices: crate::bake::transfer::TransferCounts,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texels: Option<crate::bake::transfer::TransferCounts>,
+}
+
 /// The ray tracer's counts: what explains its time without a clock.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct RayCounts {
@@ -152,6 +166,12 @@ pub struct Report {
     pub solve_added_rss_bytes: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub texture: Option<TextureReport>,
+    /// The UV atlas made for the texture (`--atlas`), absent when the mesh's own UVs were used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub atlas: Option<crate::mesh::atlas::AtlasStats>,
+    /// A transfer bake's mapping onto HIGH (`--from`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transfer: Option<TransferReport>,
     /// The top-level keys the method did not use: present for the contract, holding the
     /// unused option or a zero count (see [`unused_keys`]).
     pub unused_keys: Vec<&'static str>,
@@ -240,6 +260,8 @@ impl Report {
             solve_peak_rss_bytes: None,
             solve_added_rss_bytes: None,
             texture: None,
+            atlas: None,
+            transfer: None,
             unused_keys: unused_keys(options.method),
             written: Vec::new(),
         }

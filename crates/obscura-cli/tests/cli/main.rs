@@ -2,6 +2,7 @@
 //! test binary links the library and its dependencies again: five of them cost minutes of a
 //! fresh `cargo test --workspace`). One module per subject.
 
+mod atlas_transfer;
 mod batch;
 mod contract;
 mod corpus;

@@ -6,6 +6,7 @@
 //! (elements, structures, methods) depends only on what is below it in turn.
 
 mod options;
+pub mod transfer;
 
 pub use crate::sampling::Sampler;
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};

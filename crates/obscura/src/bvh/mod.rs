@@ -33,6 +33,7 @@
 
 pub(crate) mod build;
 pub(crate) mod collapse;
+pub(crate) mod nearest;
 pub(crate) mod packet;
 pub(crate) mod traverse;
 mod validate;

@@ -99,7 +99,7 @@ impl Prepared {
     /// planes by the ray's direction signs, rather than by min/max of both, is what makes an
     /// empty box (`lo = +∞ > hi = −∞`) a miss.
     #[inline(always)]
-    fn slab4(&self, n: &WideNode) -> [f32; WIDTH] {
+    pub(super) fn slab4(&self, n: &WideNode) -> [f32; WIDTH] {
         let mut t0 = [0.0f32; WIDTH];
         let mut t1 = [self.tmax; WIDTH];
         for a in 0..3 {

@@ -10,10 +10,13 @@
 //! - polygons are kept as they are in the file (for output) and fan-triangulated from their first
 //!   vertex for the computation; triangles with a repeated index are dropped and counted.
 
+pub mod atlas;
 pub mod gltf;
 pub(crate) mod normals;
 pub(crate) mod obj;
 pub(crate) mod ply;
+#[cfg(feature = "compressed-gltf")]
+pub mod simplify;
 pub(crate) mod stl;
 pub mod subdivide;
 #[cfg(test)]

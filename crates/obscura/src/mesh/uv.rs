@@ -46,6 +46,54 @@ pub fn uv_triangles(mesh: &Mesh) -> Option<Vec<UvTriangle>> {
     Some(out)
 }
 
+/// A mesh's vertices with one UV each, as formats without per-corner UVs (PLY, glTF) need them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeamSplit {
+    /// Output vertex `k` is mesh vertex `source[k]`: the mesh's vertices first, in their order
+    /// and number, then a copy of a vertex for each further UV it has (at a seam), in order of
+    /// first use.
+    pub source: Vec<u32>,
+    /// The UV of each output vertex (`[0, 0]` for a vertex no face uses).
+    pub uvs: Vec<[f32; 2]>,
+    /// Per face corner (parallel to [`Mesh::polygons`]), its output vertex.
+    pub corners: Vec<u32>,
+}
+
+/// [`SeamSplit`] of a mesh with [`Mesh::corner_uvs`] (`None` without): a corner keeps its
+/// vertex while the vertex's first UV matches (bit for bit), else it gets the copy for its UV.
+pub fn split_at_seams(mesh: &Mesh) -> Option<SeamSplit> {
+    let corner_uvs = mesh.corner_uvs.as_ref()?;
+    let n = mesh.positions.len();
+    let mut source: Vec<u32> = (0..n as u32).collect();
+    let mut first: Vec<Option<[f32; 2]>> = vec![None; n];
+    let mut copies: std::collections::HashMap<(u32, [u32; 2]), u32> = Default::default();
+    let mut uvs = Vec::new();
+    let mut corners = Vec::with_capacity(mesh.polygons.len());
+    for (&v, &uv) in mesh.polygons.iter().zip(corner_uvs) {
+        let bits = uv.map(f32::to_bits);
+        let out = match first[v as usize] {
+            None => {
+                first[v as usize] = Some(uv);
+                v
+            }
+            Some(f) if f.map(f32::to_bits) == bits => v,
+            Some(_) => *copies.entry((v, bits)).or_insert_with(|| {
+                source.push(v);
+                uvs.push(uv);
+                (source.len() - 1) as u32
+            }),
+        };
+        corners.push(out);
+    }
+    let mut all: Vec<[f32; 2]> = first.into_iter().map(|u| u.unwrap_or([0.0; 2])).collect();
+    all.extend(uvs);
+    Some(SeamSplit {
+        source,
+        uvs: all,
+        corners,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -63,5 +111,27 @@ mod tests {
         assert_eq!(t[1].vertices, [0, 2, 3]);
         assert_eq!(t[1].uvs, [[0.0, 0.0], [2.0, 0.0], [3.0, 0.0]]);
         assert!(uv_triangles(&Mesh::from_polygons(m.positions.clone(), [[0u32, 1, 2]])).is_none());
+    }
+
+    #[test]
+    fn a_seam_copies_its_vertices_after_the_inputs_and_nowhere_else() {
+        // Two triangles sharing the edge 1–2, with different UVs on it in the second.
+        let mut m = Mesh::from_polygons(
+            crate::testing::UNIT_SQUARE.to_vec(),
+            [[0u32, 1, 2], [2, 1, 3]],
+        );
+        m.corner_uvs = Some(vec![
+            [0.0, 0.0],
+            [0.5, 0.0],
+            [0.5, 0.5],
+            [0.5, 0.5],
+            [0.9, 0.0],
+            [0.9, 0.9],
+        ]);
+        let s = split_at_seams(&m).unwrap();
+        assert_eq!(s.source, [0, 1, 2, 3, 1]);
+        assert_eq!(s.corners, [0, 1, 2, 2, 4, 3]);
+        assert_eq!(s.uvs[4], [0.9, 0.0]);
+        assert_eq!(s.uvs[3], [0.9, 0.9]);
     }
 }

@@ -111,6 +111,107 @@ pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Re
     Ok(())
 }
 
+/// [`write_ply`] with texture coordinates: `property float u`, `property float v` per vertex
+/// (OpenGL's convention, v up: `v = 1 − ` the mesh's glTF-convention v). PLY holds one UV per
+/// vertex, so the vertices are split at seams ([`mesh::uv::split_at_seams`]): the input's
+/// vertices first, in their order, then a copy of a vertex for each further UV, carrying its
+/// vertex's position and AO; faces index the copies. Without [`Mesh::corner_uvs`] it is
+/// [`write_ply`].
+pub fn write_ply_with_uvs(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
+    debug_assert_eq!(values.len(), mesh.positions.len());
+    let Some(split) = mesh::uv::split_at_seams(mesh) else {
+        return write_ply(w, mesh, values);
+    };
+    let faces = mesh.face_count();
+    let wide = (0..faces).any(|k| mesh.face(k).len() > 255);
+    let count_type = if wide { "int" } else { "uchar" };
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\ncomment ambient occlusion by obscura (ao = accessibility, 1 = open)\n\
+         comment vertices after the input's are copies at UV seams\n\
+         element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
+         property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float ao\n\
+         property float u\nproperty float v\n\
+         element face {faces}\nproperty list {count_type} int vertex_indices\nend_header\n",
+        split.source.len()
+    )?;
+    for (&s, uv) in split.source.iter().zip(&split.uvs) {
+        let (p, a) = (mesh.positions[s as usize], values[s as usize]);
+        for c in p {
+            w.write_all(&(c as f32).to_le_bytes())?;
+        }
+        let g = gray(a);
+        w.write_all(&[g, g, g])?;
+        w.write_all(&a.to_le_bytes())?;
+        w.write_all(&uv[0].to_le_bytes())?;
+        w.write_all(&(1.0 - uv[1]).to_le_bytes())?;
+    }
+    for k in 0..faces {
+        let (a, b) = (
+            mesh.polygon_starts[k] as usize,
+            mesh.polygon_starts[k + 1] as usize,
+        );
+        if wide {
+            w.write_all(&((b - a) as i32).to_le_bytes())?;
+        } else {
+            w.write_all(&[(b - a) as u8])?;
+        }
+        for &i in &split.corners[a..b] {
+            w.write_all(&(i as i32).to_le_bytes())?;
+        }
+    }
+    Ok(())
+}
+
+/// [`write_obj`] with texture coordinates: `vt u v` (OBJ's convention, v up) and faces
+/// `f v/vt …`. OBJ indexes UVs per corner, so the vertices stay the input's, in order and
+/// number; each distinct UV is one `vt`, in order of first use. Without [`Mesh::corner_uvs`]
+/// it is [`write_obj`].
+pub fn write_obj_with_uvs(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
+    let Some(corner_uvs) = &mesh.corner_uvs else {
+        return write_obj(w, mesh, values);
+    };
+    writeln!(
+        w,
+        "# ambient occlusion by obscura: vertex colour = accessibility (1 = open)"
+    )?;
+    for (p, &a) in mesh.positions.iter().zip(values) {
+        let g = if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) };
+        writeln!(w, "v {} {} {} {g:.6} {g:.6} {g:.6}", p[0], p[1], p[2])?;
+    }
+    let mut index: std::collections::HashMap<[u32; 2], usize> = Default::default();
+    let mut corner_vt = Vec::with_capacity(corner_uvs.len());
+    for uv in corner_uvs {
+        let next = index.len();
+        let k = *index.entry(uv.map(f32::to_bits)).or_insert_with(|| next);
+        if k == next {
+            // Shortest round-trip decimal: the f32 read back is this one.
+            writeln!(w, "vt {} {}", uv[0], 1.0 - uv[1])?;
+        }
+        corner_vt.push(k);
+    }
+    for k in 0..mesh.face_count() {
+        w.write_all(b"f")?;
+        let start = mesh.polygon_starts[k] as usize;
+        for (j, &i) in mesh.face(k).iter().enumerate() {
+            write!(w, " {}/{}", i + 1, corner_vt[start + j] + 1)?;
+        }
+        w.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+/// [`write_mesh_file`], writing the mesh's texture coordinates too (`uvs`): OBJ `vt`, PLY
+/// `u v` with vertices split at seams, glTF `TEXCOORD_0` (which [`gltf::encode`] always writes
+/// when the mesh has them). For meshes whose UVs obscura made (`--atlas`).
+pub fn write_mesh_file_with_uvs(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
+    match OutputFormat::from_path(path) {
+        Some(OutputFormat::Ply) => write_atomic(path, |w| write_ply_with_uvs(w, mesh, values)),
+        Some(OutputFormat::Obj) => write_atomic(path, |w| write_obj_with_uvs(w, mesh, values)),
+        _ => write_mesh_file(path, mesh, values),
+    }
+}
+
 /// Writes `values` for `mesh` to `path` in the format its extension names (glTF with
 /// per-vertex AO only; for a texture see [`gltf::write_file`]).
 pub fn write_mesh_file(path: &Path, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {

@@ -259,11 +259,96 @@ pub fn bake_texture_with_layout(
     layout: &UvLayout,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
+    let elements = Elements::from_mesh(mesh);
+    let evaluate = |points: &[[f64; 3]], normals: &[[f64; 3]], part: Progress<'_>| {
+        let receivers = elements.receivers_at(points, normals);
+        bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, part)
+    };
+    let emitters = elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    let has = !elements.is_empty();
+    bake_texture_by(mesh, options, layout, has, emitters, &evaluate, progress)
+}
+
+/// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
+/// on LOW is mapped onto HIGH by `transfer` ([`crate::bake::transfer`]) and evaluated there
+/// with `bake`. Errors as [`bake_texture_with_layout`]; also returns how the texels found HIGH.
+pub fn bake_texture_transfer(
+    mesh: &Mesh,
+    transfer: &crate::bake::transfer::Transfer<'_>,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    layout: &UvLayout,
+    progress: Progress<'_>,
+) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
+    let counts = std::sync::Mutex::new(crate::bake::transfer::TransferCounts::default());
+    let evaluate = |points: &[[f64; 3]], normals: &[[f64; 3]], part: Progress<'_>| {
+        let ids: Vec<u32> = (0..points.len() as u32).collect();
+        let (receivers, c) = transfer.receivers(points, normals, &ids);
+        *counts.lock().unwrap_or_else(|e| e.into_inner()) += c;
+        bake::bake_receivers_on_mesh(transfer.high, &transfer.elements, &receivers, bake, part)
+    };
+    let emitters = transfer.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    let has = !Elements::from_mesh(mesh).is_empty();
+    let t = bake_texture_by(mesh, options, layout, has, emitters, &evaluate, progress)?;
+    Ok((t, counts.into_inner().unwrap_or_else(|e| e.into_inner())))
+}
+
+/// Where a texture bake samples the surface: for each baked texel (in row-major order, see
+/// [`Texel::is_baked`]) its surface point and (unnormalized) normal, exactly as
+/// [`bake_texture_with_layout`] hands them to the method. For evaluations that compare a
+/// texture with other values at its texels' points.
+#[derive(Clone, Debug, Default)]
+pub struct TexelSamples {
+    /// Row-major indices of the baked texels.
+    pub texels: Vec<usize>,
+    pub points: Vec<[f64; 3]>,
+    pub normals: Vec<[f64; 3]>,
+}
+
+/// The [`TexelSamples`] of a texture bake of `mesh` (nothing is baked). Errors as
+/// [`bake_texture_with_layout`], before any baking.
+pub fn texel_samples(
+    mesh: &Mesh,
+    options: &TextureOptions,
+    layout: &UvLayout,
+) -> Result<TexelSamples, TextureError> {
+    let samples = std::sync::Mutex::new(TexelSamples::default());
+    let record = |points: &[[f64; 3]], normals: &[[f64; 3]], _: Progress<'_>| {
+        let mut s = samples.lock().unwrap_or_else(|e| e.into_inner());
+        s.points.extend_from_slice(points);
+        s.normals.extend_from_slice(normals);
+        Ok((vec![0.0; points.len()], BakeStats::default()))
+    };
+    let has = !Elements::from_mesh(mesh).is_empty();
+    let t = bake_texture_by(mesh, options, layout, has, 0, &record, &|_, _| {})?;
+    let mut s = samples.into_inner().unwrap_or_else(|e| e.into_inner());
+    s.texels = (0..t.texture.texels.len())
+        .filter(|&i| t.texture.texels[i].is_baked())
+        .collect();
+    debug_assert_eq!(s.texels.len(), s.points.len());
+    Ok(s)
+}
+
+/// Evaluates receivers at surface points with normals, in their order (one chunk of texels).
+type Evaluate<'a> =
+    dyn Fn(&[[f64; 3]], &[[f64; 3]], Progress<'_>) -> Result<(Vec<f32>, BakeStats), BakeError> + 'a;
+
+/// The texture bake over `mesh`'s layout with texel values from `evaluate`; `emitter_work` is
+/// the progress units each chunk spends before its receivers (the earlier passes);
+/// `has_elements` false is [`BakeError::NoElements`] (checked after the size).
+fn bake_texture_by(
+    mesh: &Mesh,
+    options: &TextureOptions,
+    layout: &UvLayout,
+    has_elements: bool,
+    emitter_work: u64,
+    evaluate: &Evaluate<'_>,
+    progress: Progress<'_>,
+) -> Result<TextureBake, TextureError> {
     let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
     let mut texture = Texture::new(options.width, options.height, 1.0)
         .ok_or(TextureError::InvalidSize(options.width, options.height))?;
-    let elements = Elements::from_mesh(mesh);
-    if elements.is_empty() {
+    if !has_elements {
         return Err(BakeError::NoElements.into());
     }
     let coverage =
@@ -321,23 +406,21 @@ pub fn bake_texture_with_layout(
         (point, normal)
     };
 
-    let passes_before = bake.passes.saturating_sub(1) as u64;
     let chunks = covered.len().div_ceil(RECEIVER_CHUNK) as u64;
-    let total = chunks * elements.len() as u64 * passes_before + covered.len() as u64;
+    let total = chunks * emitter_work + covered.len() as u64;
     let mut stats = BakeStats::default();
     let mut done_before = 0u64;
     for chunk in covered.chunks(RECEIVER_CHUNK) {
         let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
             chunk.iter().map(|&i| sample(i)).unzip();
-        let receivers = elements.receivers_at(&points, &normals);
-        drop((points, normals));
-        let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
+        let chunk_total = emitter_work + chunk.len() as u64;
         let part = crate::progress::Part {
             whole: progress,
             offset: done_before,
             total,
         };
-        let (values, s) = bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &part)?;
+        let (values, s) = evaluate(&points, &normals, &part)?;
+        drop((points, normals));
         done_before += chunk_total;
         for (&i, v) in chunk.iter().zip(values) {
             texture.values[i] = v;

@@ -6,3 +6,4 @@ mod gltf_compressed;
 mod solver;
 mod texture;
 mod tiles;
+mod transfer;

@@ -1,0 +1,475 @@
+//! UV atlas generation: texture coordinates for a mesh that has none, so that it can be baked
+//! into a texture (`--atlas auto|new`).
+//!
+//! This work is based on xatlas (Jonathan Young, <https://github.com/jpcy/xatlas>, MIT), itself
+//! derived from NVIDIA's Texture Tools and thekla_atlas (Ignacio Castaño): charts grown from
+//! seed faces by a proxy-fit/roundness/straightness cost (Sander, Wood, Gortler, Snyder, Hoppe,
+//! "Multi-Chart Geometry Images", SGP 2003), each flattened by least squares conformal maps
+//! (Lévy, Petitjean, Ray, Maillot, "Least Squares Conformal Maps for Automatic Texture Atlas
+//! Generation", SIGGRAPH 2002), then packed into one square texture by rasterized placement.
+//!
+//! The C++ library comes compiled by the `xatlas-rs` crate (0.1.3, which vendors the xatlas of
+//! 2019). That crate's own Rust bindings name the functions by their MSVC-mangled symbols
+//! (`?Create@xatlas@@…`) and so do not link on Linux or macOS; the four functions used here are
+//! declared below with both manglings (Itanium for GCC/Clang, MSVC for Windows), over the
+//! layouts of the vendored `xatlas.h`.
+//!
+//! What [`unwrap`] returns: the same mesh, positions, vertex order and [`Mesh::triangles`]
+//! untouched (so per-vertex results are unchanged), with its faces replaced by their fan
+//! triangles (a chart border may run through a polygon, and a polygon corner has one UV) and
+//! [`Mesh::corner_uvs`] set from the atlas. Writers that need one UV per vertex (glTF, PLY) copy
+//! a vertex at each seam; see [`crate::output`].
+
+use super::Mesh;
+#[cfg(feature = "atlas")]
+use std::os::raw::{c_char, c_int, c_void};
+
+/// How the atlas is laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AtlasOptions {
+    /// The side of the square texture the layout is packed into, in texels.
+    pub resolution: u32,
+    /// Empty texels kept around every chart (the texture bake's dilation, `--dilate`, grows
+    /// each island this far without reaching its neighbours).
+    pub padding: u32,
+}
+
+/// What [`unwrap`] made.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct AtlasStats {
+    pub charts: u32,
+    /// Vertices a one-UV-per-vertex writer (glTF, PLY) needs: the mesh's vertices used by a
+    /// triangle, plus a copy at each chart seam.
+    pub uv_vertices: u32,
+    /// Texels per mesh unit the charts were scaled to.
+    pub texels_per_unit: f32,
+    /// Packing attempts: the density is lowered until every chart fits the one texture.
+    pub attempts: u32,
+    pub seconds: f64,
+}
+
+/// Why no atlas was made.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum AtlasError {
+    #[error("the mesh has no triangles to lay out")]
+    NoTriangles,
+    #[error("too many vertices or triangles for the atlas generator (at most 2^32 − 1 indices)")]
+    TooLarge,
+    #[error("invalid atlas size {0} (1..=16384 texels)")]
+    InvalidSize(u32),
+    #[error(
+        "this build of obscura has no UV atlas generator (the library's `atlas` feature is off)"
+    )]
+    Unavailable,
+    #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture with {padding} texels of padding; use a larger --texture or a smaller --dilate")]
+    DoesNotFit { resolution: u32, padding: u32 },
+}
+
+/// Lays out `mesh`'s triangles in a new UV atlas (see the module docs for what changes).
+///
+/// Deterministic: the same mesh and options give the same UVs (xatlas's packer draws from a
+/// fixed-seed generator, and its threads split work without changing results; tests check
+/// this). Zero-area triangles are given the UV of one chart corner (they cover no texel).
+/// Errors: no triangles, too large, or charts that cannot be packed into one texture.
+pub fn unwrap(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
+    #[cfg(not(feature = "atlas"))]
+    {
+        let _ = (mesh, options);
+        Err(AtlasError::Unavailable)
+    }
+    #[cfg(feature = "atlas")]
+    generate(mesh, options)
+}
+
+#[cfg(feature = "atlas")]
+fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
+    let t0 = std::time::Instant::now();
+    if !(1..=16_384).contains(&options.resolution) {
+        return Err(AtlasError::InvalidSize(options.resolution));
+    }
+    if mesh.triangles.is_empty() {
+        return Err(AtlasError::NoTriangles);
+    }
+    let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+    if mesh.positions.len() >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
+        return Err(AtlasError::TooLarge);
+    }
+    // Positions relative to the bounding-box centre, as f32 (xatlas's input type): the layout
+    // depends on shapes, not on where the mesh sits.
+    let (lo, hi) = mesh.bounds();
+    let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+    let positions: Vec<f32> = mesh
+        .positions
+        .iter()
+        .flat_map(|p| [0, 1, 2].map(|a| (p[a] - center[a]) as f32))
+        .collect();
+    silence();
+
+    // xatlas picks the density for the resolution by an estimate of 75 % use; when its charts
+    // then need a second texture, pack again at a lower density (each try 10 % fewer texels
+    // per unit) until they fit one.
+    let mut texels_per_unit = 0.0f32;
+    for attempt in 1..=24 {
+        let atlas = Atlas::new();
+        let decl = ffi::MeshDecl {
+            vertex_count: mesh.positions.len() as u32,
+            vertex_position_data: positions.as_ptr() as *const c_void,
+            vertex_position_stride: 12,
+            vertex_normal_data: std::ptr::null(),
+            vertex_normal_stride: 0,
+            vertex_uv_data: std::ptr::null(),
+            vertex_uv_stride: 0,
+            index_count: indices.len() as u32,
+            index_data: indices.as_ptr() as *const c_void,
+            index_offset: 0,
+            index_format: ffi::INDEX_UINT32,
+            face_ignore_data: std::ptr::null(),
+        };
+        // SAFETY: `decl` points into `positions` and `indices`, alive for the call (xatlas
+        // copies them); every index is below `vertex_count` (a `Mesh` invariant).
+        let added = unsafe { ffi::AddMesh(atlas.0, &decl) };
+        if added != 0 {
+            return Err(AtlasError::TooLarge);
+        }
+        let pack = ffi::PackOptions {
+            attempts: 4096,
+            texels_per_unit,
+            resolution: options.resolution,
+            max_chart_size: options.resolution,
+            block_align: false,
+            conservative: options.padding > 0,
+            padding: options.padding,
+        };
+        // SAFETY: a live atlas with one mesh; no callbacks.
+        unsafe {
+            ffi::Generate(
+                atlas.0,
+                ffi::ChartOptions::default(),
+                None,
+                pack,
+                None,
+                std::ptr::null_mut(),
+            )
+        };
+        // SAFETY: after Generate the atlas holds `meshCount` meshes with the arrays it owns.
+        let a = unsafe { &*atlas.0 };
+        if a.atlas_count > 1 || a.mesh_count != 1 {
+            texels_per_unit = 0.9 * a.texels_per_unit;
+            if !(texels_per_unit > 0.0) {
+                break;
+            }
+            continue;
+        }
+        let out = unsafe { &*a.meshes };
+        let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
+        let out_indices = unsafe { slice(out.index_array, out.index_count) };
+        if out_indices.len() != indices.len() {
+            break;
+        }
+        let size = [a.width.max(1) as f32, a.height.max(1) as f32];
+        // Output triangle k is input triangle k (xatlas keeps the order); its corners are
+        // output vertices whose `xref` is the input vertex.
+        let mut uvs = Vec::with_capacity(indices.len());
+        for (k, &o) in out_indices.iter().enumerate() {
+            let v = vertices.get(o as usize);
+            debug_assert!(v.is_none_or(|v| v.xref == indices[k]));
+            let uv = v.map_or([0.0; 2], |v| {
+                if v.atlas_index < 0 {
+                    [0.0; 2]
+                } else {
+                    [v.uv[0] / size[0], v.uv[1] / size[1]]
+                }
+            });
+            uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
+        }
+        let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
+        result.info = mesh.info.clone();
+        result.corner_uvs = Some(uvs);
+        debug_assert_eq!(result.triangles, mesh.triangles);
+        let stats = AtlasStats {
+            charts: a.chart_count,
+            uv_vertices: out.vertex_count,
+            texels_per_unit: a.texels_per_unit,
+            attempts: attempt,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        return Ok((result, stats));
+    }
+    Err(AtlasError::DoesNotFit {
+        resolution: options.resolution,
+        padding: options.padding,
+    })
+}
+
+#[cfg(feature = "atlas")]
+/// # Safety
+/// `ptr` points to `len` initialized items (or `len` is 0).
+unsafe fn slice<'a, T>(ptr: *const T, len: u32) -> &'a [T] {
+    if len == 0 || ptr.is_null() {
+        &[]
+    } else {
+        // SAFETY: the caller's promise.
+        unsafe { std::slice::from_raw_parts(ptr, len as usize) }
+    }
+}
+
+#[cfg(feature = "atlas")]
+/// xatlas prints its warnings with `printf` (onto our stdout); turn its printing off, once.
+fn silence() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    // SAFETY: a null print function is xatlas's documented "no printing".
+    ONCE.call_once(|| unsafe { ffi::SetPrint(None, false) });
+}
+
+#[cfg(feature = "atlas")]
+/// An `xatlas::Atlas`, destroyed on drop.
+struct Atlas(*mut ffi::Atlas);
+
+#[cfg(feature = "atlas")]
+impl Atlas {
+    fn new() -> Atlas {
+        // SAFETY: Create has no preconditions.
+        Atlas(unsafe { ffi::Create() })
+    }
+}
+
+#[cfg(feature = "atlas")]
+impl Drop for Atlas {
+    fn drop(&mut self) {
+        // SAFETY: created by Create, destroyed once.
+        unsafe { ffi::Destroy(self.0) }
+    }
+}
+
+#[cfg(feature = "atlas")]
+/// The C++ API of the vendored `xatlas.h` (xatlas-rs 0.1.3), as far as it is used.
+#[allow(non_snake_case)]
+mod ffi {
+    use super::*;
+
+    pub const INDEX_UINT32: c_int = 1;
+
+    #[repr(C)]
+    pub struct Vertex {
+        pub atlas_index: i32,
+        pub uv: [f32; 2],
+        pub xref: u32,
+    }
+
+    #[repr(C)]
+    pub struct Mesh {
+        pub chart_array: *mut c_void,
+        pub chart_count: u32,
+        pub index_array: *mut u32,
+        pub index_count: u32,
+        pub vertex_array: *mut Vertex,
+        pub vertex_count: u32,
+    }
+
+    #[repr(C)]
+    pub struct Atlas {
+        pub width: u32,
+        pub height: u32,
+        pub atlas_count: u32,
+        pub chart_count: u32,
+        pub mesh_count: u32,
+        pub meshes: *mut Mesh,
+        pub utilization: *mut f32,
+        pub texels_per_unit: f32,
+    }
+
+    #[repr(C)]
+    pub struct MeshDecl {
+        pub vertex_count: u32,
+        pub vertex_position_data: *const c_void,
+        pub vertex_position_stride: u32,
+        pub vertex_normal_data: *const c_void,
+        pub vertex_normal_stride: u32,
+        pub vertex_uv_data: *const c_void,
+        pub vertex_uv_stride: u32,
+        pub index_count: u32,
+        pub index_data: *const c_void,
+        pub index_offset: i32,
+        pub index_format: c_int,
+        pub face_ignore_data: *const bool,
+    }
+
+    /// xatlas's defaults (`xatlas.h`).
+    #[repr(C)]
+    pub struct ChartOptions {
+        pub max_chart_area: f32,
+        pub max_boundary_length: f32,
+        pub proxy_fit_metric_weight: f32,
+        pub roundness_metric_weight: f32,
+        pub straightness_metric_weight: f32,
+        pub normal_seam_metric_weight: f32,
+        pub texture_seam_metric_weight: f32,
+        pub max_threshold: f32,
+        pub grow_face_count: u32,
+        pub max_iterations: u32,
+    }
+
+    impl Default for ChartOptions {
+        fn default() -> Self {
+            ChartOptions {
+                max_chart_area: 0.0,
+                max_boundary_length: 0.0,
+                proxy_fit_metric_weight: 2.0,
+                roundness_metric_weight: 0.01,
+                straightness_metric_weight: 6.0,
+                normal_seam_metric_weight: 4.0,
+                texture_seam_metric_weight: 0.5,
+                max_threshold: 2.0,
+                grow_face_count: 32,
+                max_iterations: 1,
+            }
+        }
+    }
+
+    #[repr(C)]
+    pub struct PackOptions {
+        pub attempts: c_int,
+        pub texels_per_unit: f32,
+        pub resolution: u32,
+        pub max_chart_size: u32,
+        pub block_align: bool,
+        pub conservative: bool,
+        pub padding: u32,
+    }
+
+    pub type ParameterizeFunc =
+        Option<unsafe extern "C" fn(*const f32, *mut f32, u32, *const u32, u32, bool)>;
+    pub type ProgressFunc = Option<unsafe extern "C" fn(c_int, c_int, *mut c_void)>;
+    pub type PrintFunc = Option<unsafe extern "C" fn(*const c_char, ...) -> c_int>;
+
+    // Resolved from the static library that xatlas-rs's build script compiles and bundles into
+    // its rlib (linked because of the `use` below).
+    use xatlas_rs as _;
+    unsafe extern "C" {
+        #[cfg_attr(not(target_env = "msvc"), link_name = "_ZN6xatlas6CreateEv")]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?Create@xatlas@@YAPEAUAtlas@1@XZ"
+        )]
+        pub fn Create() -> *mut Atlas;
+
+        #[cfg_attr(not(target_env = "msvc"), link_name = "_ZN6xatlas7DestroyEPNS_5AtlasE")]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?Destroy@xatlas@@YAXPEAUAtlas@1@@Z"
+        )]
+        pub fn Destroy(atlas: *mut Atlas);
+
+        #[cfg_attr(
+            not(target_env = "msvc"),
+            link_name = "_ZN6xatlas7AddMeshEPNS_5AtlasERKNS_8MeshDeclE"
+        )]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?AddMesh@xatlas@@YA?AW4Enum@AddMeshError@1@PEAUAtlas@1@AEBUMeshDecl@1@@Z"
+        )]
+        pub fn AddMesh(atlas: *mut Atlas, decl: *const MeshDecl) -> c_int;
+
+        #[cfg_attr(
+            not(target_env = "msvc"),
+            link_name = "_ZN6xatlas8GenerateEPNS_5AtlasENS_12ChartOptionsEPFvPKfPfjPKjjbENS_11PackOptionsEPFvNS_16ProgressCategory4EnumEiPvESD_"
+        )]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?Generate@xatlas@@YAXPEAUAtlas@1@UChartOptions@1@P6AXPEBMPEAMIPEBII_N@ZUPackOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z9@Z"
+        )]
+        pub fn Generate(
+            atlas: *mut Atlas,
+            chart: ChartOptions,
+            parameterize: ParameterizeFunc,
+            pack: PackOptions,
+            progress: ProgressFunc,
+            user: *mut c_void,
+        );
+
+        #[cfg_attr(not(target_env = "msvc"), link_name = "_ZN6xatlas8SetPrintEPFiPKczEb")]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?SetPrint@xatlas@@YAXP6AHPEBDZZ_N@Z"
+        )]
+        pub fn SetPrint(print: PrintFunc, verbose: bool);
+    }
+}
+
+#[cfg(all(test, feature = "atlas"))]
+mod tests {
+    use super::*;
+    use crate::mesh::uv::uv_triangles;
+
+    fn options() -> AtlasOptions {
+        AtlasOptions {
+            resolution: 256,
+            padding: 2,
+        }
+    }
+
+    #[test]
+    fn a_sphere_gets_a_layout_inside_the_unit_square_that_keeps_its_triangles_and_vertices() {
+        let m = crate::testing::uv_sphere(1.0, 12, 24, false);
+        let (a, stats) = unwrap(&m, &options()).unwrap();
+        assert_eq!(a.positions, m.positions);
+        assert_eq!(a.triangles, m.triangles);
+        assert!(a.validate().is_ok());
+        let t = uv_triangles(&a).unwrap();
+        assert_eq!(t.len(), m.triangles.len());
+        assert!(t
+            .iter()
+            .flat_map(|t| t.uvs)
+            .all(|uv| uv.iter().all(|c| (0.0..=1.0).contains(c))));
+        // A closed sphere cannot be flattened in one piece: at least one seam.
+        assert!(stats.charts >= 1);
+        assert!(stats.uv_vertices as usize > m.positions.len());
+        // Almost every triangle gets area in the layout.
+        let flat = t
+            .iter()
+            .filter(|t| {
+                let [a, b, c] = t.uvs;
+                ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs() < 1e-12
+            })
+            .count();
+        assert!(flat * 100 < t.len(), "{flat} flat UV triangles");
+    }
+
+    #[test]
+    fn the_layout_does_not_depend_on_the_run_or_on_where_the_mesh_sits() {
+        let m = crate::testing::uv_sphere(1.0, 10, 20, false);
+        let (a, _) = unwrap(&m, &options()).unwrap();
+        let (b, _) = unwrap(&m, &options()).unwrap();
+        assert_eq!(a.corner_uvs, b.corner_uvs);
+        let mut moved = m.clone();
+        for p in &mut moved.positions {
+            *p = [p[0] + 0.5, p[1] - 2.0, p[2] + 4.0];
+        }
+        let (c, _) = unwrap(&moved, &options()).unwrap();
+        assert_eq!(a.corner_uvs, c.corner_uvs);
+    }
+
+    #[test]
+    fn quads_become_triangles_and_bad_sizes_are_errors() {
+        let m = crate::testing::plane(3, 0.0);
+        assert!(m.face_count() < m.triangles.len(), "quads");
+        let (a, _) = unwrap(&m, &options()).unwrap();
+        assert_eq!(a.face_count(), m.triangles.len());
+        assert_eq!(a.triangles, m.triangles);
+        assert_eq!(
+            unwrap(
+                &m,
+                &AtlasOptions {
+                    resolution: 0,
+                    padding: 0
+                }
+            )
+            .unwrap_err(),
+            AtlasError::InvalidSize(0)
+        );
+        assert_eq!(
+            unwrap(&Mesh::default(), &options()).unwrap_err(),
+            AtlasError::NoTriangles
+        );
+    }
+}

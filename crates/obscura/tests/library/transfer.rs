@@ -1,0 +1,130 @@
+//! Atlases and transfer baking on a shared mesh against its own decimated copy.
+
+use obscura::bake::transfer::{bake_transfer, Cage, Transfer, TransferOptions};
+use obscura::bake::{self, BakeOptions};
+use obscura::mesh::atlas::{unwrap, AtlasOptions};
+use obscura::mesh::simplify::decimate;
+use obscura::mesh::Mesh;
+use obscura::testing::shared_mesh;
+use obscura::texture::{self, TextureOptions, UvLayout};
+
+const NONE: &(dyn Fn(u64, u64) + Sync) = &|_, _| {};
+
+fn rmse(a: &[f32], b: &[f32]) -> f64 {
+    let s: f64 = a.iter().zip(b).map(|(x, y)| ((x - y) as f64).powi(2)).sum();
+    (s / a.len() as f64).sqrt()
+}
+
+#[test]
+fn a_decimated_teapot_takes_its_high_polys_ao_exactly_at_the_vertices_it_kept() {
+    let high = shared_mesh("teapot");
+    let low = decimate(&high, 0.2);
+    assert!(low.triangles.len() * 4 < high.triangles.len());
+    let o = BakeOptions::default();
+    let direct = bake::bake(&high, &o).unwrap().accessibility;
+    let t = bake_transfer(&low, &high, &o, &TransferOptions::default(), NONE).unwrap();
+    assert_eq!(t.accessibility.len(), low.positions.len());
+    // Decimation keeps vertices where they were: every LOW vertex is on a HIGH vertex, and its
+    // value is that vertex's direct bake, bit for bit.
+    assert_eq!(t.counts.on_high_vertices, t.counts.samples);
+    for (k, p) in low.positions.iter().enumerate() {
+        let same: Vec<usize> = (0..high.positions.len())
+            .filter(|&j| high.positions[j] == *p)
+            .collect();
+        assert!(
+            same.iter()
+                .any(|&j| direct[j].to_bits() == t.accessibility[k].to_bits()),
+            "low vertex {k}: {} not among {:?}",
+            t.accessibility[k],
+            same.iter().map(|&j| direct[j]).collect::<Vec<_>>()
+        );
+    }
+}
+
+/// LOW laid out in a new atlas, its texture baked from HIGH, against HIGH's direct bake at
+/// HIGH's closest points to the texels' LOW points (the same ray seeds): they agree up to
+/// where the segment along LOW's normal and the closest point find different places.
+#[test]
+fn a_transfer_texture_is_close_to_the_high_polys_direct_bake_at_the_same_points() {
+    let high = shared_mesh("teapot");
+    let low = decimate(&high, 0.2);
+    let size = 256;
+    let (low, stats) = unwrap(
+        &low,
+        &AtlasOptions {
+            resolution: size,
+            padding: 2,
+        },
+    )
+    .unwrap();
+    assert!(stats.charts > 1);
+    let o = BakeOptions::default();
+    let tex = TextureOptions {
+        width: size,
+        height: size,
+        dilate: 2,
+    };
+    let transfer = Transfer::new(&high, Cage::Auto.distance(low.scene_length())).unwrap();
+    let layout = UvLayout::default();
+    let (baked, counts) =
+        texture::bake_texture_transfer(&low, &transfer, &o, &tex, &layout, NONE).unwrap();
+    let samples = texture::texel_samples(&low, &tex, &layout).unwrap();
+    assert_eq!(counts.samples, samples.texels.len());
+    assert!(counts.hits * 100 > 95 * counts.samples, "{counts:?}");
+    let ids: Vec<u32> = (0..samples.points.len() as u32).collect();
+    let r = transfer.closest_receivers(&samples.points, &ids);
+    let (direct, _) =
+        bake::bake_receivers_on_mesh(&high, &transfer.elements, &r, &o, NONE).unwrap();
+    let got: Vec<f32> = samples
+        .texels
+        .iter()
+        .map(|&i| baked.texture.values()[i])
+        .collect();
+    let e = rmse(&got, &direct);
+    assert!(e < 0.02, "RMSE {e}");
+    // A wrong correspondence is far worse: the direct values of other texels.
+    let mut shifted = direct.clone();
+    shifted.rotate_left(direct.len() / 3);
+    assert!(rmse(&got, &shifted) > 5.0 * e.max(0.005));
+    // And the texture is not blank.
+    let (lo, hi) = got
+        .iter()
+        .fold((1.0f32, 0.0f32), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(lo < 0.5 && hi > 0.95, "{lo} {hi}");
+}
+
+/// A mesh with UVs transferred onto itself: texels find their own surface at distance 0, so
+/// the texture is its direct texture bake up to rounding in the correspondence.
+#[test]
+fn a_textured_mesh_transferred_onto_itself_is_its_direct_texture_bake() {
+    let m: Mesh = shared_mesh("spot");
+    let o = BakeOptions::default();
+    let tex = TextureOptions {
+        width: 128,
+        height: 128,
+        dilate: 2,
+    };
+    let direct = texture::bake_texture(&m, &o, &tex, NONE).unwrap();
+    let transfer = Transfer::new(&m, Cage::Auto.distance(m.scene_length())).unwrap();
+    let (t, counts) =
+        texture::bake_texture_transfer(&m, &transfer, &o, &tex, &UvLayout::default(), NONE)
+            .unwrap();
+    assert_eq!(counts.fallbacks, 0);
+    let (a, b) = (direct.texture.values(), t.texture.values());
+    let same = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.to_bits() == y.to_bits())
+        .count();
+    let max = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f32, f32::max);
+    eprintln!(
+        "self-transfer texture: {same} of {} texels bit-identical, max |d| {max}",
+        a.len()
+    );
+    assert!(same * 100 >= 99 * a.len(), "{same} of {}", a.len());
+    assert!(max <= 0.05, "{max}");
+}
