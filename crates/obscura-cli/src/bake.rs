@@ -580,9 +580,15 @@ fn atlas_for_texture(
             args.input.display()
         )));
     }
+    // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each of
+    // a hundred charts leave no room for them in a 128-texel texture. Dilation only fills
+    // empty texels, so margins that meet between charts never overwrite baked texels.
     let options = AtlasOptions {
         resolution: size,
-        padding: args.dilate.unwrap_or(TextureOptions::default().dilate),
+        padding: args
+            .dilate
+            .unwrap_or(TextureOptions::default().dilate)
+            .min(size / 32),
     };
     let (laid_out, stats) = atlas::unwrap(mesh, &options)
         .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;

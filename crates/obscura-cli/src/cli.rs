@@ -333,7 +333,7 @@ pub struct BakeArgs {
 
     /// With --texture: the UV layout. `auto` (default): the mesh's own texture coordinates, or
     /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
-    /// padded by --dilate texels) when it has none; `keep`: only the mesh's own (a mesh
+    /// padded by --dilate texels, at most SIZE/32) when it has none; `keep`: only the mesh's own (a mesh
     /// without them is refused, exit 2); `new`: always a new atlas, replacing the mesh's own.
     /// A new atlas's UVs are written to -o (glTF TEXCOORD_0, OBJ vt, PLY u v) with its faces
     /// as triangles; glTF and PLY copy the vertices on seams after the input's (one UV per

@@ -219,10 +219,12 @@ fn a_decimated_mesh_gets_its_high_polys_ao_by_transfer() {
     let direct = output::read_raw(&high_raw).unwrap();
     let got = output::read_raw(&low_raw).unwrap();
     assert_eq!(got.len(), low.positions.len());
+    // Each LOW vertex is evaluated as the HIGH vertex it sits on (the ray tracer's sum may
+    // differ in the last bit with the batch it is traced in; see tests/library/transfer.rs).
     for (k, p) in low.positions.iter().enumerate() {
         assert!(
             (0..high.positions.len())
-                .any(|j| high.positions[j] == *p && direct[j].to_bits() == got[k].to_bits()),
+                .any(|j| high.positions[j] == *p && (direct[j] - got[k]).abs() <= 1e-6),
             "vertex {k}"
         );
     }
@@ -277,8 +279,7 @@ fn transfer_flags_are_checked() {
         s(&shared("teapot")),
         "--from",
         s(&shared("cow")),
-        "--cage",
-        "-1",
+        "--cage=-1",
         "--raw",
         s(&raw),
     ]);

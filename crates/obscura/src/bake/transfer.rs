@@ -327,7 +327,7 @@ fn barycentric(q: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f64)
     let (d11, d12, d22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
     let (s1, s2) = (dot(s, e1), dot(s, e2));
     let det = d11 * d22 - d12 * d12;
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return (0.0, 0.0);
     }
     let u = ((d22 * s1 - d12 * s2) / det).clamp(0.0, 1.0);

@@ -43,7 +43,8 @@ pub struct AtlasStats {
     pub uv_vertices: u32,
     /// Texels per mesh unit the charts were scaled to.
     pub texels_per_unit: f32,
-    /// Packing attempts: the density is lowered until every chart fits the one texture.
+    /// Packing tries: the density is lowered by 20 % a try until every chart fits the one
+    /// texture (at most 10).
     pub attempts: u32,
     pub seconds: f64,
 }
@@ -106,10 +107,11 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
     silence();
 
     // xatlas picks the density for the resolution by an estimate of 75 % use; when its charts
-    // then need a second texture, pack again at a lower density (each try 10 % fewer texels
-    // per unit) until they fit one.
+    // then need a second texture, pack again at a lower density (each try 20 % fewer texels
+    // per unit) until they fit one. Padding does not shrink with the density, so a layout
+    // that still overflows after 10 tries (a tenth of the first density) is given up.
     let mut texels_per_unit = 0.0f32;
-    for attempt in 1..=24 {
+    for attempt in 1..=10 {
         let atlas = Atlas::new();
         let decl = ffi::MeshDecl {
             vertex_count: mesh.positions.len() as u32,
@@ -154,14 +156,18 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
         // SAFETY: after Generate the atlas holds `meshCount` meshes with the arrays it owns.
         let a = unsafe { &*atlas.0 };
         if a.atlas_count > 1 || a.mesh_count != 1 {
-            texels_per_unit = 0.9 * a.texels_per_unit;
-            if !(texels_per_unit > 0.0) {
+            texels_per_unit = 0.8 * a.texels_per_unit;
+            if texels_per_unit.is_nan() || texels_per_unit <= 0.0 {
                 break;
             }
             continue;
         }
+        // SAFETY: `meshCount == 1`: `meshes` points to one mesh, whose arrays hold the counts
+        // it states; all live until the atlas is destroyed (after their last use below).
         let out = unsafe { &*a.meshes };
+        // SAFETY: as above.
         let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
+        // SAFETY: as above.
         let out_indices = unsafe { slice(out.index_array, out.index_count) };
         if out_indices.len() != indices.len() {
             break;
