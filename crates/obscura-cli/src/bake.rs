@@ -99,7 +99,9 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     bar.finish();
     // A new atlas is ours: clamped, whatever the input's samplers say.
     let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
-    let layout = texture_layout(&args, source_layout)?;
+    let mut layout = texture_layout(&args, source_layout)?;
+    // xatlas's charts can overlap at a few texels (see obscura::mesh::atlas): baked, counted.
+    layout.allow_overlap |= atlas.is_some();
     let (texture, texel_transfer) = match (args.texture, &texture_path) {
         (Some(size), Some(_)) => {
             let (bake, counts) = bake_texture(

@@ -28,6 +28,16 @@ use obscura::texture::{self, TextureOptions, UvLayout};
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// This process's user + system CPU seconds (Linux `/proc/self/stat`, 100 ticks a second;
+/// `None` elsewhere): xatlas runs its own threads, so wall time alone says little.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&args.meshes)
         .map_err(|e| Failure::input(format!("{}: {e}", args.meshes.display())))?
@@ -53,7 +63,7 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
     let fail = |p: &PathBuf, e: String| Failure::runtime(format!("{}: {e}", p.display()));
     out(&format!(
         "threads: {}; texture {t}×{t}, padding/dilate {d}; LOW = decimate(mesh, {k}); \
-         atlas s = fastest of {r} runs; transfer: the default bake (rays 128, L/12 of HIGH), \
+         atlas s = fastest of {r} runs (wall), cpu s = their mean CPU seconds; transfer: the default bake (rays 128, L/12 of HIGH), \
          cage auto; RMSE and max|d| over baked texels against HIGH's direct bake at its closest \
          points",
         rayon::current_num_threads(),
@@ -63,12 +73,13 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         r = args.runs
     ))?;
     out(&format!(
-        "{:<15} {:>7} {:>7} {:>8} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8}",
+        "{:<15} {:>7} {:>7} {:>8} {:>7} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>8}",
         "mesh",
         "verts",
         "charts",
         "uv-verts",
         "atlas s",
+        "cpu s",
         "low tris",
         "texels",
         "hits",
@@ -83,12 +94,16 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         let mesh = load_mesh(path)?;
         let mut best = f64::INFINITY;
         let mut stats = None;
+        let cpu0 = cpu_seconds();
         for _ in 0..args.runs.max(1) {
             let t = Instant::now();
             let (_, s) = unwrap(&mesh, &atlas_options).map_err(|e| fail(path, e.to_string()))?;
             best = best.min(t.elapsed().as_secs_f64());
             stats = Some(s);
         }
+        let cpu = cpu0
+            .zip(cpu_seconds())
+            .map_or(f64::NAN, |(a, b)| (b - a) / args.runs.max(1) as f64);
         let stats = stats.expect("one run");
 
         let low = obscura::mesh::simplify::decimate(&mesh, args.keep);
@@ -97,7 +112,10 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         let t = Instant::now();
         let transfer = Transfer::new(&mesh, Cage::Auto.distance(low.scene_length()))
             .map_err(|e| fail(path, e.to_string()))?;
-        let layout = UvLayout::default();
+        let layout = UvLayout {
+            allow_overlap: true,
+            ..UvLayout::default()
+        };
         let (baked, counts) = texture::bake_texture_transfer(
             &low,
             &transfer,
@@ -130,12 +148,13 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         }
         let n = samples.texels.len().max(1);
         out(&format!(
-            "{:<15} {:>7} {:>7} {:>8} {:>7.3} {:>9} {:>7} {:>7} {:>8} {:>8.4} {:>7.3} {:>6.1}% {:>8.2}",
+            "{:<15} {:>7} {:>7} {:>8} {:>7.3} {:>7.2} {:>9} {:>7} {:>7} {:>8} {:>8.4} {:>7.3} {:>6.1}% {:>8.2}",
             name,
             mesh.positions.len(),
             stats.charts,
             stats.uv_vertices,
             best,
+            cpu,
             low.triangles.len(),
             samples.texels.len(),
             counts.hits + counts.on_high_vertices,

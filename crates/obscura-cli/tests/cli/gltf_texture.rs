@@ -100,6 +100,9 @@ fn texture_without_uvs_is_a_clear_usage_error_and_writes_nothing() {
         s(&dir.path().join("t.glb")),
         "--texture",
         "64",
+        // Without it a mesh without UVs gets a new atlas (tests/cli/atlas_transfer.rs).
+        "--atlas",
+        "keep",
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

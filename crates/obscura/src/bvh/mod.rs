@@ -7,6 +7,8 @@
 //!   at once (Kay & Kajiya), Möller–Trumbore triangles ("Fast, Minimum Storage Ray/Triangle
 //!   Intersection", 1997), two-sided; and the *hemisphere test*: whether any triangle reaches
 //!   into a ball cut by a half-space and a cone (used to prove a vertex fully open);
+//! - [`nearest`]: closest-hit and closest-triangle queries with the caller's exact tests (for
+//!   transfer baking);
 //! - [`validate`]: the structural invariants, checked in tests and debug builds.
 //!
 //! Layout of the wide tree: [`WideNode`]s in depth-first order, the root first; each holds the

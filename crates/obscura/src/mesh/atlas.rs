@@ -10,7 +10,7 @@
 //!
 //! The C++ library comes compiled by the `xatlas-rs` crate (0.1.3, which vendors the xatlas of
 //! 2019). That crate's own Rust bindings name the functions by their MSVC-mangled symbols
-//! (`?Create@xatlas@@…`) and so do not link on Linux or macOS; the four functions used here are
+//! (`?Create@xatlas@@…`) and so do not link on Linux or macOS; the functions used here are
 //! declared below with both manglings (Itanium for GCC/Clang, MSVC for Windows), over the
 //! layouts of the vendored `xatlas.h`.
 //!
@@ -43,8 +43,8 @@ pub struct AtlasStats {
     pub uv_vertices: u32,
     /// Texels per mesh unit the charts were scaled to.
     pub texels_per_unit: f32,
-    /// Packing tries: the density is lowered by 20 % a try until every chart fits the one
-    /// texture (at most 10).
+    /// Packing tries: the density is lowered by 15 % a try until every chart fits the one
+    /// texture (at most 16).
     pub attempts: u32,
     pub seconds: f64,
 }
@@ -71,6 +71,9 @@ pub enum AtlasError {
 /// Deterministic: the same mesh and options give the same UVs (xatlas's packer draws from a
 /// fixed-seed generator, and its threads split work without changing results; tests check
 /// this). Zero-area triangles are given the UV of one chart corner (they cover no texel).
+/// xatlas's charts can overlap at a few texels (a chart that folds over itself in its
+/// flattening: 30 texels of 1024² on cow); a texture bake over a generated atlas should allow
+/// overlaps ([`crate::texture::UvLayout::allow_overlap`]), as the command line does.
 /// Errors: no triangles, too large, or charts that cannot be packed into one texture.
 pub fn unwrap(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
     #[cfg(not(feature = "atlas"))]
@@ -106,33 +109,44 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
         .collect();
     silence();
 
+    let atlas = Atlas::new();
+    let decl = ffi::MeshDecl {
+        vertex_count: mesh.positions.len() as u32,
+        vertex_position_data: positions.as_ptr() as *const c_void,
+        vertex_position_stride: 12,
+        vertex_normal_data: std::ptr::null(),
+        vertex_normal_stride: 0,
+        vertex_uv_data: std::ptr::null(),
+        vertex_uv_stride: 0,
+        index_count: indices.len() as u32,
+        index_data: indices.as_ptr() as *const c_void,
+        index_offset: 0,
+        index_format: ffi::INDEX_UINT32,
+        face_ignore_data: std::ptr::null(),
+    };
+    // SAFETY: `decl` points into `positions` and `indices`, alive for the call (xatlas copies
+    // them); every index is below `vertex_count` (a `Mesh` invariant).
+    if unsafe { ffi::AddMesh(atlas.0, &decl) } != 0 {
+        return Err(AtlasError::TooLarge);
+    }
+    // SAFETY: a live atlas with one mesh; no callbacks. Charts are computed and flattened
+    // once; only the packing is repeated below.
+    unsafe {
+        ffi::ComputeCharts(
+            atlas.0,
+            ffi::ChartOptions::default(),
+            None,
+            std::ptr::null_mut(),
+        );
+        ffi::ParameterizeCharts(atlas.0, None, None, std::ptr::null_mut());
+    }
+
     // xatlas picks the density for the resolution by an estimate of 75 % use; when its charts
-    // then need a second texture, pack again at a lower density (each try 20 % fewer texels
+    // then need a second texture, pack again at a lower density (each try 15 % fewer texels
     // per unit) until they fit one. Padding does not shrink with the density, so a layout
-    // that still overflows after 10 tries (a tenth of the first density) is given up.
+    // that still overflows after 16 tries (a fourteenth of the first density) is given up.
     let mut texels_per_unit = 0.0f32;
-    for attempt in 1..=10 {
-        let atlas = Atlas::new();
-        let decl = ffi::MeshDecl {
-            vertex_count: mesh.positions.len() as u32,
-            vertex_position_data: positions.as_ptr() as *const c_void,
-            vertex_position_stride: 12,
-            vertex_normal_data: std::ptr::null(),
-            vertex_normal_stride: 0,
-            vertex_uv_data: std::ptr::null(),
-            vertex_uv_stride: 0,
-            index_count: indices.len() as u32,
-            index_data: indices.as_ptr() as *const c_void,
-            index_offset: 0,
-            index_format: ffi::INDEX_UINT32,
-            face_ignore_data: std::ptr::null(),
-        };
-        // SAFETY: `decl` points into `positions` and `indices`, alive for the call (xatlas
-        // copies them); every index is below `vertex_count` (a `Mesh` invariant).
-        let added = unsafe { ffi::AddMesh(atlas.0, &decl) };
-        if added != 0 {
-            return Err(AtlasError::TooLarge);
-        }
+    for attempt in 1..=16 {
         let pack = ffi::PackOptions {
             attempts: 4096,
             texels_per_unit,
@@ -142,21 +156,12 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
             conservative: options.padding > 0,
             padding: options.padding,
         };
-        // SAFETY: a live atlas with one mesh; no callbacks.
-        unsafe {
-            ffi::Generate(
-                atlas.0,
-                ffi::ChartOptions::default(),
-                None,
-                pack,
-                None,
-                std::ptr::null_mut(),
-            )
-        };
-        // SAFETY: after Generate the atlas holds `meshCount` meshes with the arrays it owns.
+        // SAFETY: a live atlas whose charts are parameterized; no callbacks.
+        unsafe { ffi::PackCharts(atlas.0, pack, None, std::ptr::null_mut()) };
+        // SAFETY: after packing the atlas holds `meshCount` meshes with the arrays it owns.
         let a = unsafe { &*atlas.0 };
         if a.atlas_count > 1 || a.mesh_count != 1 {
-            texels_per_unit = 0.8 * a.texels_per_unit;
+            texels_per_unit = 0.85 * a.texels_per_unit;
             if texels_per_unit.is_nan() || texels_per_unit <= 0.0 {
                 break;
             }
@@ -378,16 +383,44 @@ mod ffi {
 
         #[cfg_attr(
             not(target_env = "msvc"),
-            link_name = "_ZN6xatlas8GenerateEPNS_5AtlasENS_12ChartOptionsEPFvPKfPfjPKjjbENS_11PackOptionsEPFvNS_16ProgressCategory4EnumEiPvESD_"
+            link_name = "_ZN6xatlas13ComputeChartsEPNS_5AtlasENS_12ChartOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
         )]
         #[cfg_attr(
             target_env = "msvc",
-            link_name = "\u{1}?Generate@xatlas@@YAXPEAUAtlas@1@UChartOptions@1@P6AXPEBMPEAMIPEBII_N@ZUPackOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z9@Z"
+            link_name = "\u{1}?ComputeCharts@xatlas@@YAXPEAUAtlas@1@UChartOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
         )]
-        pub fn Generate(
+        pub fn ComputeCharts(
             atlas: *mut Atlas,
             chart: ChartOptions,
+            progress: ProgressFunc,
+            user: *mut c_void,
+        );
+
+        #[cfg_attr(
+            not(target_env = "msvc"),
+            link_name = "_ZN6xatlas18ParameterizeChartsEPNS_5AtlasEPFvPKfPfjPKjjbEPFvNS_16ProgressCategory4EnumEiPvESB_"
+        )]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?ParameterizeCharts@xatlas@@YAXPEAUAtlas@1@P6AXPEBMPEAMIPEBII_N@ZP6AXW4Enum@ProgressCategory@1@HPEAX@Z7@Z"
+        )]
+        pub fn ParameterizeCharts(
+            atlas: *mut Atlas,
             parameterize: ParameterizeFunc,
+            progress: ProgressFunc,
+            user: *mut c_void,
+        );
+
+        #[cfg_attr(
+            not(target_env = "msvc"),
+            link_name = "_ZN6xatlas10PackChartsEPNS_5AtlasENS_11PackOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
+        )]
+        #[cfg_attr(
+            target_env = "msvc",
+            link_name = "\u{1}?PackCharts@xatlas@@YAXPEAUAtlas@1@UPackOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
+        )]
+        pub fn PackCharts(
+            atlas: *mut Atlas,
             pack: PackOptions,
             progress: ProgressFunc,
             user: *mut c_void,

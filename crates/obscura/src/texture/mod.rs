@@ -12,8 +12,9 @@
 //!    remain empty set to the mean of the baked ones;
 //! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white).
 //!
-//! Texture coordinates must come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`); no atlas is
-//! generated. UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
+//! Texture coordinates come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`) or from a generated
+//! atlas ([`crate::mesh::atlas`]). [`bake_texture_transfer`] bakes another mesh's AO into this
+//! layout ([`crate::bake::transfer`]). UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
 //! `(u·W, v·H)` in a `W × H` texture whose texel `(x, y)` is the square `[x, x+1] × [y, y+1]`,
 //! row 0 at the top. How the layout meets the texture is the sampler's ([`UvLayout`]): clamped
 //! (the default, and the sampler of our own glTF files), parts outside `[0, 1]²` are not
@@ -206,7 +207,7 @@ pub struct TextureBake {
 /// Why a texture bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TextureError {
-    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face (no UV atlas is generated)")]
+    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face")]
     NoTextureCoordinates,
     #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
     InvalidSize(u32, u32),

@@ -72,7 +72,10 @@ fn a_transfer_texture_is_close_to_the_high_polys_direct_bake_at_the_same_points(
         dilate: 2,
     };
     let transfer = Transfer::new(&high, Cage::Auto.distance(low.scene_length())).unwrap();
-    let layout = UvLayout::default();
+    let layout = UvLayout {
+        allow_overlap: true,
+        ..UvLayout::default()
+    };
     let (baked, counts) =
         texture::bake_texture_transfer(&low, &transfer, &o, &tex, &layout, NONE).unwrap();
     let samples = texture::texel_samples(&low, &tex, &layout).unwrap();
