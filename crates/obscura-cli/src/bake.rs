@@ -1,19 +1,32 @@
 //! `obscura bake` and `obscura compare`: flags → library calls → files.
 
-use crate::cli::{BakeArgs, CompareArgs, OptionArgs};
+use crate::cli::{AtlasArg, BakeArgs, CompareArgs, OptionArgs};
 use crate::progress::Bar;
 use crate::{out, Failure};
+use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, Grouping, Preset};
+use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
-use obscura::report::{Report, TextureReport};
+use obscura::report::{Report, TextureReport, TransferReport};
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
+    if args.from.is_some()
+        && (args.bent_normals.is_some()
+            || args.thickness.is_some()
+            || args.bent_normals_texture.is_some()
+            || args.thickness_texture.is_some())
+    {
+        return Err(Failure::input(
+            "--from (a transfer bake) does not make bent normals or thickness yet: bake them \
+             on HIGH itself",
+        ));
+    }
     let texture_path = texture_path(&args)?;
     check_outputs(&args, texture_path.as_deref())?;
     let pool = thread_pool(args.threads)?;
@@ -42,13 +55,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     );
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &oriented, &args);
-    if args.texture.is_some() && mesh.corner_uvs.is_none() {
-        return Err(Failure::input(format!(
-            "{}: {}",
-            args.input.display(),
-            TextureError::NoTextureCoordinates
-        )));
-    }
+    let high = match &args.from {
+        Some(path) => Some(load_high(path, &load_options, &args)?),
+        None => None,
+    };
+    let atlas = atlas_for_texture(&args, &mut mesh)?;
 
     let options = options_from_args(&args.options);
     if !args.quiet {
@@ -68,16 +79,40 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         BakeError::InvalidOption(_) => Failure::input(e.to_string()),
         BakeError::Cancelled => Failure::runtime(e.to_string()),
     };
-    let (result, bent) = if args.bent_normals.is_some() {
+    let transfer = match (&high, &args.from) {
+        (Some(high), Some(path)) => {
+            let cage = args.cage.unwrap_or_default().distance(mesh.scene_length());
+            Some(Transfer::new(high, cage).map_err(|e| match e {
+                BakeError::NoElements => Failure::input(format!(
+                    "{}: {e}: {}",
+                    path.display(),
+                    obscura::element::why_no_elements(high)
+                )),
+                e => Failure::input(format!("{}: {e}", path.display())),
+            })?)
+        }
+        _ => None,
+    };
+    let (result, bent, vertex_transfer) = if let Some(t) = &transfer {
+        let r = pool
+            .install(|| transfer::bake_transfer_with(&mesh, t, &options, &|d, n| bar.update(d, n)))
+            .map_err(bake_failure)?;
+        let counts = r.counts;
+        let result = bake::BakeResult {
+            accessibility: r.accessibility,
+            stats: r.stats,
+        };
+        (result, None, Some(counts))
+    } else if args.bent_normals.is_some() {
         let (r, b) = pool
             .install(|| bake::bake_with_bent_normals(&mesh, &options, &|d, n| bar.update(d, n)))
             .map_err(bake_failure)?;
-        (r, Some(b))
+        (r, Some(b), None)
     } else {
         let r = pool
             .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
             .map_err(bake_failure)?;
-        (r, None)
+        (r, None, None)
     };
     let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();
@@ -95,10 +130,25 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let extras = output::Extras {
         bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
     };
-    let layout = texture_layout(&args, gltf_source.as_ref())?;
-    let texture = match (args.texture, &texture_path) {
-        (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &layout, &args, &pool)?),
-        _ => None,
+    // A new atlas is ours: clamped, whatever the input's samplers say.
+    let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
+    let mut layout = texture_layout(&args, source_layout)?;
+    // xatlas's charts can overlap at a few texels (see obscura::mesh::atlas): baked, counted.
+    layout.allow_overlap |= atlas.is_some();
+    let (texture, texel_transfer) = match (args.texture, &texture_path) {
+        (Some(size), Some(_)) => {
+            let (bake, counts) = bake_texture(
+                &mesh,
+                &options,
+                size,
+                &layout,
+                &args,
+                transfer.as_ref(),
+                &pool,
+            )?;
+            (Some(bake), counts)
+        }
+        _ => (None, None),
     };
     let extra_textures = bake_extra_textures(&mesh, &options, &layout, &args, &pool)?;
 
@@ -141,13 +191,33 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         }
         // The preserving writer keeps each node's own frame, and the bent normals are in the
         // baked (world) frame: with them, a glTF input is written as our one-node file.
-        let preserve = gltf && bent.is_none();
+        let preserve = gltf && bent.is_none() && atlas.is_none();
         if gltf && bent.is_some() && gltf_input {
             note(
                 &args,
                 format!(
                     "{}: with --bent-normals the glTF input is written as one node with one                      mesh (bent normals are in the baked frame, not each node's)",
                     path.display()
+                ),
+            );
+        }
+        if gltf && atlas.is_some() && gltf_source.is_some() {
+            note(
+                &args,
+                format!(
+                    "{}: the input's glTF scene is not kept with a new UV atlas (--atlas); \
+                     writing one node with one mesh and the atlas's TEXCOORD_0",
+                    path.display()
+                ),
+            );
+        }
+        if bent.is_some() && atlas.is_some() && !gltf {
+            note(
+                &args,
+                format!(
+                    "{}: with a new UV atlas the bent normals are in {} only",
+                    path.display(),
+                    args.bent_normals.as_deref().unwrap_or(path).display()
                 ),
             );
         }
@@ -171,6 +241,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 bent_normals: extras.bent_normals,
             };
             output::gltf::write_file(path, &mesh, values, &options)
+        } else if atlas.is_some() {
+            output::write_mesh_file_with_uvs(path, &mesh, values)
         } else {
             output::write_mesh_file_with(path, &mesh, values, &extras)
         };
@@ -234,6 +306,19 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     }
     report.bent_normals = bent.as_ref().map(|b| b.stats);
     report.thickness = thickness.as_ref().map(|t| t.stats);
+    report.atlas = atlas;
+    if let (Some(path), Some(t)) = (&args.from, &transfer) {
+        report.transfer = Some(TransferReport {
+            high: path.display().to_string(),
+            cage: t.cage,
+            cage_spec: match args.cage.unwrap_or_default() {
+                transfer::Cage::Auto => "auto".to_string(),
+                transfer::Cage::Distance(d) => d.to_string(),
+            },
+            vertices: vertex_transfer.unwrap_or_default(),
+            texels: texel_transfer,
+        });
+    }
     report.written = outputs
         .written()
         .iter()
@@ -278,6 +363,26 @@ fn summarize(
         report.seconds.solve,
         report.seconds.total,
     );
+    if let Some(a) = &report.atlas {
+        eprintln!(
+            "obscura: atlas: {} charts, {} texels per unit, {} vertices with one UV each \
+             (glTF/PLY; the input has {}), {:.3} s",
+            a.charts, a.texels_per_unit, a.uv_vertices, report.vertices, a.seconds
+        );
+    }
+    if let Some(t) = &report.transfer {
+        let line = |what: &str, c: &transfer::TransferCounts| {
+            eprintln!(
+                "obscura: transfer from {} ({what}, cage {:.6}): {} samples: {} on HIGH's \
+                 vertices, {} hits, {} misses took the closest point",
+                t.high, t.cage, c.samples, c.on_high_vertices, c.hits, c.fallbacks
+            )
+        };
+        line("vertices", &t.vertices);
+        if let Some(c) = &t.texels {
+            line("texels", c);
+        }
+    }
     if let Some((bake, path)) = texture {
         let c = &bake.counts;
         eprintln!(
@@ -450,30 +555,48 @@ fn texture_layout(
     })
 }
 
-/// Bakes the `--texture` over the mesh's UVs with the bake's own options.
+/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
+/// `transfer` is given, with how its texels found HIGH).
 fn bake_texture(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
     size: u32,
     layout: &obscura::texture::UvLayout,
     args: &BakeArgs,
+    transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
-) -> Result<obscura::texture::TextureBake, Failure> {
+) -> Result<
+    (
+        obscura::texture::TextureBake,
+        Option<transfer::TransferCounts>,
+    ),
+    Failure,
+> {
     let texture_options = TextureOptions {
         width: size,
         height: size,
         dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
     };
     let bar = Bar::new("texture", args.quiet);
-    let bake = pool
-        .install(|| {
-            obscura::texture::bake_texture_with_layout(
+    let (bake, counts) = pool
+        .install(|| match transfer {
+            Some(t) => obscura::texture::bake_texture_transfer(
+                mesh,
+                t,
+                options,
+                &texture_options,
+                layout,
+                &|d, n| bar.update(d, n),
+            )
+            .map(|(b, c)| (b, Some(c))),
+            None => obscura::texture::bake_texture_with_layout(
                 mesh,
                 options,
                 &texture_options,
                 layout,
                 &|d, n| bar.update(d, n),
             )
+            .map(|b| (b, None)),
         })
         .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
     bar.finish();
@@ -495,7 +618,76 @@ fn bake_texture(
             args.input.display()
         );
     }
-    Ok(bake)
+    Ok((bake, counts))
+}
+
+/// `--from HIGH`: loaded with INPUT's limits and oriented by the same policy.
+fn load_high(
+    path: &Path,
+    options: &LoadOptions,
+    args: &BakeArgs,
+) -> Result<obscura::mesh::Mesh, Failure> {
+    let (mut high, _) = load_input(path, options, false)?;
+    let oriented = orientation::orient(
+        &mut high,
+        args.options.flip_normals,
+        args.options.orientation,
+    );
+    if oriented.auto_flipped && !args.quiet {
+        eprintln!(
+            "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); flipped \
+             its normals (--orientation auto)",
+            path.display()
+        );
+    }
+    Ok(high)
+}
+
+/// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always
+/// (`new`); `keep` refuses a mesh without UVs. Returns what was made, if anything.
+fn atlas_for_texture(
+    args: &BakeArgs,
+    mesh: &mut obscura::mesh::Mesh,
+) -> Result<Option<AtlasStats>, Failure> {
+    let Some(size) = args.texture else {
+        return Ok(None);
+    };
+    let make = match args.atlas {
+        AtlasArg::Keep | AtlasArg::Auto if mesh.corner_uvs.is_some() => false,
+        AtlasArg::Keep => {
+            return Err(Failure::input(format!(
+                "{}: {} (--atlas keep; --atlas auto makes one)",
+                args.input.display(),
+                TextureError::NoTextureCoordinates
+            )))
+        }
+        AtlasArg::Auto | AtlasArg::New => true,
+    };
+    if !make {
+        return Ok(None);
+    }
+    if args.ao_into == crate::cli::AoIntoArg::Orm {
+        return Err(Failure::input(format!(
+            "{}: --ao-into orm writes into the asset's own metallic-roughness images over its \
+             own UVs; it cannot be used with a new UV atlas (give the mesh UVs, or use \
+             --ao-into occlusion)",
+            args.input.display()
+        )));
+    }
+    // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each of
+    // a hundred charts leave no room for them in a 128-texel texture. Dilation only fills
+    // empty texels, so margins that meet between charts never overwrite baked texels.
+    let options = AtlasOptions {
+        resolution: size,
+        padding: args
+            .dilate
+            .unwrap_or(TextureOptions::default().dilate)
+            .min(size / 32),
+    };
+    let (laid_out, stats) = atlas::unwrap(mesh, &options)
+        .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    *mesh = laid_out;
+    Ok(Some(stats))
 }
 
 /// The PNGs of --bent-normals-texture and --thickness-texture.
@@ -632,6 +824,10 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
         .chain(texture)
         .collect();
     Transaction::begin(&args.input, &outputs).map_err(output_failure)?;
+    if let Some(high) = &args.from {
+        // HIGH is an input too: never overwritten.
+        Transaction::begin(high, &outputs).map_err(output_failure)?;
+    }
     Ok(())
 }
 

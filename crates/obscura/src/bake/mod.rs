@@ -7,6 +7,7 @@
 
 mod bent;
 mod options;
+pub mod transfer;
 
 pub use crate::sampling::Sampler;
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};

@@ -84,7 +84,7 @@ pub fn bake_bent_normal_texture(
     };
     let (channels, stats, counts) = texels.bake::<3>(
         options,
-        bake.passes.saturating_sub(1),
+        texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64,
         progress,
         |elements, receivers, chunk, part| {
             let (_, bent, s) =

@@ -12,8 +12,9 @@
 //!    remain empty set to the mean of the baked ones;
 //! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white).
 //!
-//! Texture coordinates must come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`); no atlas is
-//! generated. UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
+//! Texture coordinates come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`) or from a generated
+//! atlas ([`crate::mesh::atlas`]). [`bake_texture_transfer`] bakes another mesh's AO into this
+//! layout ([`crate::bake::transfer`]). UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
 //! `(u·W, v·H)` in a `W × H` texture whose texel `(x, y)` is the square `[x, x+1] × [y, y+1]`,
 //! row 0 at the top. How the layout meets the texture is the sampler's ([`UvLayout`]): clamped
 //! (the default, and the sampler of our own glTF files), parts outside `[0, 1]²` are not
@@ -208,7 +209,7 @@ pub struct TextureBake {
 /// Why a texture bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TextureError {
-    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face (no UV atlas is generated)")]
+    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face")]
     NoTextureCoordinates,
     #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
     InvalidSize(u32, u32),
@@ -269,7 +270,7 @@ pub fn bake_texture_with_layout(
     let texels = Texels::new(mesh, options, layout)?;
     let ([texture], stats, counts) = texels.bake::<1>(
         options,
-        bake.passes.saturating_sub(1),
+        texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64,
         progress,
         |elements, receivers, _, part| {
             let (values, s) = bake::bake_receivers_on_mesh(mesh, elements, receivers, bake, part)?;
@@ -280,6 +281,72 @@ pub fn bake_texture_with_layout(
         texture,
         stats,
         counts,
+    })
+}
+
+/// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
+/// on LOW is mapped onto HIGH by `transfer` ([`crate::bake::transfer`]) and evaluated there
+/// with `bake`. Errors as [`bake_texture_with_layout`]; also returns how the texels found HIGH.
+pub fn bake_texture_transfer(
+    mesh: &Mesh,
+    transfer: &crate::bake::transfer::Transfer<'_>,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    layout: &UvLayout,
+    progress: Progress<'_>,
+) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
+    let texels = Texels::new(mesh, options, layout)?;
+    let mut counts = crate::bake::transfer::TransferCounts::default();
+    let emitter_work = transfer.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    let ([texture], stats, texture_counts) =
+        texels.bake::<1>(options, emitter_work, progress, |_, _, chunk, part| {
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                chunk.iter().map(|&i| texels.sample(i)).unzip();
+            let ids: Vec<u32> = (0..points.len() as u32).collect();
+            let (receivers, c) = transfer.receivers(&points, &normals, &ids);
+            counts += c;
+            let (values, s) = bake::bake_receivers_on_mesh(
+                transfer.high,
+                &transfer.elements,
+                &receivers,
+                bake,
+                part,
+            )?;
+            Ok((values.into_iter().map(|v| [v]).collect(), s))
+        })?;
+    let baked = TextureBake {
+        texture,
+        stats,
+        counts: texture_counts,
+    };
+    Ok((baked, counts))
+}
+
+/// Where a texture bake samples the surface: for each baked texel (in row-major order, see
+/// [`Texel::is_baked`]) its surface point and (unnormalized) normal, exactly as
+/// [`bake_texture_with_layout`] hands them to the method. For evaluations that compare a
+/// texture with other values at its texels' points.
+#[derive(Clone, Debug, Default)]
+pub struct TexelSamples {
+    /// Row-major indices of the baked texels.
+    pub texels: Vec<usize>,
+    pub points: Vec<[f64; 3]>,
+    pub normals: Vec<[f64; 3]>,
+}
+
+/// The [`TexelSamples`] of a texture bake of `mesh` (nothing is baked). Errors as
+/// [`bake_texture_with_layout`], before any baking.
+pub fn texel_samples(
+    mesh: &Mesh,
+    options: &TextureOptions,
+    layout: &UvLayout,
+) -> Result<TexelSamples, TextureError> {
+    let texels = Texels::new(mesh, options, layout)?;
+    let (points, normals) = texels.covered.iter().map(|&i| texels.sample(i)).unzip();
+    Ok(TexelSamples {
+        texels: texels.covered.clone(),
+        points,
+        normals,
     })
 }
 
@@ -388,12 +455,12 @@ impl<'m> Texels<'m> {
     /// receiver's values (the receivers of one chunk of covered texels, `texels` their indices,
     /// in order), then every channel
     /// is dilated and its background set to the mean of its baked texels (stages 3–4).
-    /// `passes_before` is the disk passes each chunk runs over the elements before the
-    /// receivers (for the progress total).
+    /// `emitter_work` is the progress units each chunk spends before its receivers (the disk
+    /// passes over the emitters before the last), for the progress total.
     pub(crate) fn bake<const C: usize>(
         &self,
         options: &TextureOptions,
-        passes_before: u32,
+        emitter_work: u64,
         progress: Progress<'_>,
         mut evaluate: impl FnMut(
             &Elements,
@@ -408,9 +475,8 @@ impl<'m> Texels<'m> {
         let blank = Texture::new(options.width, options.height, 1.0)
             .ok_or(TextureError::InvalidSize(options.width, options.height))?;
         let mut textures: [Texture; C] = std::array::from_fn(|_| blank.clone());
-        let passes_before = passes_before as u64;
         let chunks = self.covered.len().div_ceil(RECEIVER_CHUNK) as u64;
-        let total = chunks * elements.len() as u64 * passes_before + self.covered.len() as u64;
+        let total = chunks * emitter_work + self.covered.len() as u64;
         let mut stats = BakeStats::default();
         let mut done_before = 0u64;
         for chunk in self.covered.chunks(RECEIVER_CHUNK) {
@@ -418,7 +484,7 @@ impl<'m> Texels<'m> {
                 chunk.iter().map(|&i| self.sample(i)).unzip();
             let receivers = elements.receivers_at(&points, &normals);
             drop((points, normals));
-            let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
+            let chunk_total = emitter_work + chunk.len() as u64;
             let part = crate::progress::Part {
                 whole: progress,
                 offset: done_before,

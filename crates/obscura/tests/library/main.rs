@@ -7,3 +7,4 @@ mod gltf_compressed;
 mod solver;
 mod texture;
 mod tiles;
+mod transfer;
