@@ -5,10 +5,14 @@
 //! This is the crate's main entry point ([`bake`], [`bake_with_progress`]); everything below it
 //! (elements, structures, methods) depends only on what is below it in turn.
 
+pub mod fit;
 mod options;
+pub mod sparse;
+pub mod surface;
 
 pub use crate::sampling::Sampler;
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
+pub use fit::{FitOptions, FitStats, VertexFit};
 pub use options::{BakeOptions, Method, Preset, Range};
 
 use crate::element::Elements;

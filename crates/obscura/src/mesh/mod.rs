@@ -14,6 +14,9 @@ pub mod gltf;
 pub(crate) mod normals;
 pub(crate) mod obj;
 pub(crate) mod ply;
+/// Decimation (meshoptimizer's simplifier, which comes with the `compressed-gltf` feature).
+#[cfg(feature = "compressed-gltf")]
+pub mod simplify;
 pub(crate) mod stl;
 pub mod subdivide;
 #[cfg(test)]

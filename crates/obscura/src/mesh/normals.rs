@@ -31,6 +31,37 @@ pub(crate) fn vertex_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> 
         .collect()
 }
 
+/// The point at barycentric weights `w` of triangle `t` (corners `t[0..3]` of `positions`)
+/// and its shading normal: the same mix of the `normals` of [`vertex_normals`], a corner
+/// without one (zero) taking the face normal, and the face normal where the mix is zero. The
+/// normal is not normalized (the receivers of [`crate::element::Elements::receivers_at`]
+/// are; a zero normal, on a degenerate triangle, sees nothing). Texels
+/// ([`crate::texture`]) and surface samples ([`crate::bake::surface`]) are placed with it.
+pub(crate) fn surface_point(
+    positions: &[[f64; 3]],
+    normals: &[[f64; 3]],
+    t: [u32; 3],
+    w: [f64; 3],
+) -> ([f64; 3], [f64; 3]) {
+    let p = t.map(|v| positions[v as usize]);
+    let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
+    let face = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    let n = t.map(|v| {
+        let n = normals[v as usize];
+        if n == [0.0; 3] {
+            face
+        } else {
+            n
+        }
+    });
+    let mut normal: [f64; 3] =
+        std::array::from_fn(|a| w[0] * n[0][a] + w[1] * n[1][a] + w[2] * n[2][a]);
+    if crate::math::length(normal) == 0.0 {
+        normal = face;
+    }
+    (point, normal)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

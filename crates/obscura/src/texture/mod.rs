@@ -302,23 +302,7 @@ pub fn bake_texture_with_layout(
         let t = &triangles[coverage.triangle[i] as usize];
         let b = coverage.bary[i];
         let w = [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64];
-        let p = t.vertices.map(|v| mesh.positions[v as usize]);
-        let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
-        let face = crate::math::cross(crate::math::sub(p[1], p[0]), crate::math::sub(p[2], p[0]));
-        let n = t.vertices.map(|v| {
-            let n = normals[v as usize];
-            if n == [0.0; 3] {
-                face
-            } else {
-                n
-            }
-        });
-        let mut normal: [f64; 3] =
-            std::array::from_fn(|a| w[0] * n[0][a] + w[1] * n[1][a] + w[2] * n[2][a]);
-        if crate::math::length(normal) == 0.0 {
-            normal = face; // receivers_at normalizes; a zero normal sees nothing
-        }
-        (point, normal)
+        crate::mesh::normals::surface_point(&mesh.positions, &normals, t.vertices, w)
     };
 
     let passes_before = bake.passes.saturating_sub(1) as u64;
