@@ -1,9 +1,9 @@
 //! `obscura bake` and `obscura compare`: flags → library calls → files.
 
-use crate::cli::{BakeArgs, CompareArgs};
+use crate::cli::{BakeArgs, CompareArgs, TextureFormat};
 use crate::progress::Bar;
 use crate::{out, Failure};
-use obscura::bake::{self, BakeError, BakeOptions, Grouping, Preset};
+use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
@@ -14,6 +14,11 @@ use std::time::Instant;
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
+    if args.samples_per_area.is_some() && args.vertex_fit != VertexFit::LeastSquares {
+        return Err(Failure::input(
+            "--samples-per-area sets the samples of --vertex-fit least-squares; give that too",
+        ));
+    }
     let texture_path = texture_path(&args)?;
     check_outputs(&args, texture_path.as_deref())?;
     let pool = thread_pool(args.threads)?;
@@ -55,17 +60,34 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
     let solve_memory = obscura::memory::PhaseMemory::begin();
-    let result = pool
-        .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
-        .map_err(|e| match e {
-            BakeError::NoElements => Failure::input(format!(
-                "{}: {e}: {}",
-                args.input.display(),
-                obscura::element::why_no_elements(&mesh)
-            )),
-            BakeError::InvalidOption(_) => Failure::input(e.to_string()),
-            BakeError::Cancelled => Failure::runtime(e.to_string()),
-        })?;
+    let bake_failure = |e: BakeError| match e {
+        BakeError::NoElements => Failure::input(format!(
+            "{}: {e}: {}",
+            args.input.display(),
+            obscura::element::why_no_elements(&mesh)
+        )),
+        BakeError::InvalidOption(_) => Failure::input(e.to_string()),
+        BakeError::Cancelled => Failure::runtime(e.to_string()),
+    };
+    let (result, fit) = match args.vertex_fit {
+        VertexFit::Sample => (
+            pool.install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
+                .map_err(bake_failure)?,
+            None,
+        ),
+        VertexFit::LeastSquares => {
+            let fit = FitOptions {
+                samples_per_area: args.samples_per_area,
+                ..FitOptions::default()
+            };
+            let (result, stats) = pool
+                .install(|| {
+                    bake::fit::bake_least_squares(&mesh, &options, &fit, &|d, n| bar.update(d, n))
+                })
+                .map_err(bake_failure)?;
+            (result, Some(stats))
+        }
+    };
     let solve_usage = solve_memory.and_then(|m| m.usage());
     bar.finish();
     let layout = texture_layout(&args, gltf_source.as_ref())?;
@@ -80,8 +102,16 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let mut outputs = Transaction::default();
     let mut png = None;
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+        // A glTF output embeds the 8-bit PNG whatever the file's format (docs/texture-formats.md).
         let bytes = bake.texture.encode_png(PngDepth::Eight);
-        outputs.write_bytes(path, &bytes).map_err(output_failure)?;
+        let file = match args.texture_format {
+            TextureFormat::Png8 => None,
+            TextureFormat::Png16 => Some(bake.texture.encode_png(PngDepth::Sixteen)),
+            TextureFormat::Exr => Some(bake.texture.encode_exr()),
+        };
+        outputs
+            .write_bytes(path, file.as_deref().unwrap_or(&bytes))
+            .map_err(output_failure)?;
         png = Some(bytes);
     }
     if let Some(path) = &args.output {
@@ -152,9 +182,15 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         solve_memory.map_or_else(obscura::memory::peak_rss_bytes, |m| m.process_peak());
     report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
     report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
+    report.vertex_fit = fit;
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
         report.texture = Some(TextureReport {
             png: path.display().to_string(),
+            format: match args.texture_format {
+                TextureFormat::Png8 => "png8",
+                TextureFormat::Png16 => "png16",
+                TextureFormat::Exr => "exr",
+            },
             width: bake.texture.width(),
             height: bake.texture.height(),
             dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
@@ -207,6 +243,23 @@ fn summarize(
         report.seconds.solve,
         report.seconds.total,
     );
+    if let Some(f) = &report.vertex_fit {
+        eprintln!(
+            "obscura: least-squares fit: {} surface samples ({:.0} per unit area / L²), {} \
+             vertex values, {} CG iterations, relative residual {:.1e}{}, fit {:.3} s",
+            f.samples,
+            f.samples_per_area,
+            f.unknowns,
+            f.cg_iterations,
+            f.cg_relative_residual,
+            if f.cg_converged {
+                ""
+            } else {
+                " (not converged)"
+            },
+            f.fit_seconds,
+        );
+    }
     if let Some((bake, path)) = texture {
         let c = &bake.counts;
         eprintln!(
@@ -440,9 +493,11 @@ fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
         .as_ref()
         .and_then(|o| o.file_stem().map(|s| (o, s.to_string_lossy().into_owned())));
     match stem {
-        Some((o, stem)) => Ok(Some(o.with_file_name(format!("{stem}_ao.png")))),
+        Some((o, stem)) => Ok(Some(
+            o.with_file_name(format!("{stem}_ao.{}", args.texture_format.extension())),
+        )),
         None => Err(Failure::input(
-            "--texture needs --texture-out FILE.png or -o (the PNG is then written beside it)",
+            "--texture needs --texture-out FILE or -o (the texture is then written beside it)",
         )),
     }
 }
@@ -467,13 +522,20 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
         }
     }
     if let Some(t) = texture {
-        let png = t
+        let want = args.texture_format.extension();
+        let matches = t
             .extension()
             .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-        if !png {
+            .is_some_and(|e| e.eq_ignore_ascii_case(want));
+        if !matches {
+            let (format, name) = match args.texture_format {
+                TextureFormat::Png8 => ("png8", "PNG"),
+                TextureFormat::Png16 => ("png16", "PNG"),
+                TextureFormat::Exr => ("exr", "OpenEXR"),
+            };
             return Err(Failure::input(format!(
-                "{}: the texture is written as PNG; give it the extension .png",
+                "{}: the texture is written as {name} (--texture-format {format}); give it \
+                 the extension .{want}",
                 t.display()
             )));
         }
@@ -582,13 +644,23 @@ pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
 
 pub fn compare(args: CompareArgs) -> Result<(), Failure> {
     let read = |p: &Path| output::read_values(p).map_err(|e| Failure::input(e.to_string()));
+    if let Some(mesh) = &args.surface {
+        return compare_surface(&args, mesh);
+    }
+    let [candidate] = &args.candidate[..] else {
+        return Err(Failure::input(format!(
+            "compare TRUTH CANDIDATE takes one candidate, not {} (several fields are judged \
+             with --surface MESH)",
+            args.candidate.len()
+        )));
+    };
     let truth = read(&args.truth)?;
-    let cand = read(&args.candidate)?;
+    let cand = read(candidate)?;
     let c = obscura::compare::compare(&truth, &cand).map_err(|e| {
         Failure::input(format!(
             "{} vs {}: {e}",
             args.truth.display(),
-            args.candidate.display()
+            candidate.display()
         ))
     })?;
     if args.json {
@@ -597,4 +669,80 @@ pub fn compare(args: CompareArgs) -> Result<(), Failure> {
     } else {
         out(&c.to_string())
     }
+}
+
+/// `compare --surface MESH FIELD…`: each per-vertex field interpolated over MESH's triangles
+/// against ray-traced AO at random surface points (`obscura::bake::surface`).
+fn compare_surface(args: &CompareArgs, mesh_path: &Path) -> Result<(), Failure> {
+    use obscura::bake::surface::{surface_error, SurfaceErrorOptions};
+    let files: Vec<&PathBuf> = std::iter::once(&args.truth)
+        .chain(&args.candidate)
+        .collect();
+    let pool = thread_pool(args.threads)?;
+    let (mut mesh, _) = load_input(mesh_path, &LoadOptions::default(), false)?;
+    orientation::orient(&mut mesh, false, orientation::Policy::default());
+    let mut fields = Vec::with_capacity(files.len());
+    for f in &files {
+        let v = output::read_values(f).map_err(|e| Failure::input(e.to_string()))?;
+        if v.len() != mesh.positions.len() {
+            return Err(Failure::input(format!(
+                "{}: {} values for the {} vertices of {}",
+                f.display(),
+                v.len(),
+                mesh.positions.len(),
+                mesh_path.display()
+            )));
+        }
+        fields.push(v);
+    }
+    let defaults = SurfaceErrorOptions::default();
+    let options = SurfaceErrorOptions {
+        points: args.points as usize,
+        seed: args.seed.unwrap_or(defaults.seed),
+        rays: args.rays,
+    };
+    let refs: Vec<&[f32]> = fields.iter().map(|f| &f[..]).collect();
+    let results = pool
+        .install(|| surface_error(&mesh, &refs, args.range, &options, &|_, _| {}))
+        .map_err(|e| Failure::input(format!("{}: {e}", mesh_path.display())))?;
+    if args.json {
+        let rows: Vec<serde_json::Value> = files
+            .iter()
+            .zip(&results)
+            .map(|(f, c)| serde_json::json!({"file": f.display().to_string(), "metrics": c}))
+            .collect();
+        let json = serde_json::json!({
+            "mesh": mesh_path.display().to_string(),
+            "points": options.points,
+            "seed": options.seed,
+            "rays": options.rays,
+            "range": args.range.to_string(),
+            "fields": rows,
+        });
+        let text =
+            serde_json::to_string_pretty(&json).map_err(|e| Failure::runtime(e.to_string()))?;
+        return out(&text);
+    }
+    out(&format!(
+        "{}: {} random surface points (seed {}), reference: {} rays per point, range {}",
+        mesh_path.display(),
+        options.points,
+        options.seed,
+        options.rays,
+        args.range
+    ))?;
+    out("field\tcompared\trmse\tmae\tmean_signed\tmax_abs\tp99_abs")?;
+    for (f, c) in files.iter().zip(&results) {
+        out(&format!(
+            "{}\t{}\t{:.5}\t{:.5}\t{:+.5}\t{:.5}\t{:.5}",
+            f.display(),
+            c.compared,
+            c.rmse,
+            c.mae,
+            c.mean_signed_error,
+            c.max_abs_error,
+            c.p99_abs_error
+        ))?;
+    }
+    Ok(())
 }

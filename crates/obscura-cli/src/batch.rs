@@ -79,6 +79,14 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             "--tile and --part bake one input, not a batch",
         ));
     }
+    // The manifest records neither, so it could not tell a changed one from an unchanged bake.
+    if args.vertex_fit != obscura::bake::VertexFit::Sample
+        || args.texture_format != crate::cli::TextureFormat::Png8
+    {
+        return Err(Failure::input(
+            "--vertex-fit and --texture-format bake one input at a time (not in a batch yet)",
+        ));
+    }
     let inputs = expand(std::iter::once(&args.input).chain(&args.more_inputs))?;
     let jobs = plan_outputs(&inputs, &dir, &args.batch.format)?;
     std::fs::create_dir_all(&dir)

@@ -3,7 +3,7 @@
 //! contract with scripts and graders: extend, never rename or drop.
 
 use clap::{Args, Parser, Subcommand};
-use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range};
+use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range, VertexFit};
 use obscura::orientation::Policy;
 use obscura::tiles::{TileError, TileId};
 use obscura_eval::cli::PaperArgs;
@@ -39,7 +39,8 @@ pub struct Cli {
 pub enum Command {
     /// Bake per-vertex AO for a mesh and write it as a mesh with vertex colours, raw floats and/or a JSON report.
     Bake(BakeArgs),
-    /// Compare two per-vertex AO files (raw .f32, or our .ply/.obj outputs): RMSE, MAE, bias, max, p99, correlation.
+    /// Compare two per-vertex AO files (raw .f32, or our .ply/.obj outputs): RMSE, MAE, bias, max, p99, correlation;
+    /// or, with --surface MESH, judge per-vertex fields interpolated over the surface against ray-traced AO there.
     Compare(CompareArgs),
     /// Bake the built-in demo scene (a trefoil-knot tube and boxes on a ground plane, made by our
     /// own code) and write demo.png (a software-rendered picture shaded by the AO) and demo.ply.
@@ -321,9 +322,20 @@ pub struct BakeArgs {
     #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub texture: Option<u32>,
 
-    /// The texture's PNG. Default: beside -o, named <-o's stem>_ao.png.
+    /// The texture's file. Default: beside -o, named <-o's stem>_ao.png (_ao.exr with
+    /// --texture-format exr); its extension must match the format.
     #[arg(long, value_name = "FILE.png", requires = "texture")]
     pub texture_out: Option<PathBuf>,
+
+    /// The texture file's format: `png8` (default: 8-bit gray PNG), `png16` (16-bit gray
+    /// PNG, no banding under later processing) or `exr` (OpenEXR, one float channel `Y`,
+    /// values exactly as baked). Values are linear accessibility (1 = open, no sRGB curve). A
+    /// glTF output (-o .glb/.gltf) always embeds an 8-bit PNG of the same texture as its
+    /// occlusionTexture (glTF images are PNG or JPEG, and many viewers mishandle 16-bit PNG);
+    /// the png16 or exr file is the texture file beside it (docs/texture-formats.md).
+    #[arg(long, value_enum, default_value_t = TextureFormat::Png8, value_name = "FORMAT",
+          requires = "texture", hide_possible_values = true)]
+    pub texture_format: TextureFormat,
 
     /// Texels to grow the texture past the UV islands' borders (a bake margin, so filtering
     /// and mipmaps do not pull in the background). Default 16.
@@ -342,17 +354,93 @@ pub struct BakeArgs {
     #[arg(long, value_enum, default_value_t = AoIntoArg::Occlusion, requires = "texture")]
     pub ao_into: AoIntoArg,
 
+    /// Per-vertex values: `sample` (default: AO evaluated at each vertex) or `least-squares`
+    /// (Kavan et al. 2011: AO sampled at stratified points all over each triangle with the
+    /// same method and options, then the vertex values whose barycentric interpolation best
+    /// fits those samples, so that a coarse mesh's vertex colours carry the shadows between
+    /// its vertices; costs a bake of every sample: docs/vertex-fit.md).
+    #[arg(long, value_enum, default_value_t = VertexFit::Sample, value_name = "FIT",
+          hide_possible_values = true)]
+    pub vertex_fit: VertexFit,
+
+    /// With --vertex-fit least-squares: surface samples per unit of normalized area (area
+    /// divided by L², L the bounding-box diagonal); each triangle gets m² stratified samples,
+    /// m = max(1, round(√(N × its normalized area))). Default: auto, max(4 × triangles, 65536)
+    /// samples over the whole surface.
+    #[arg(long, value_name = "N", value_parser = parse_positive)]
+    pub samples_per_area: Option<f64>,
+
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
 }
 
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
+}
+
+/// `--texture-format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TextureFormat {
+    /// 8-bit gray PNG.
+    Png8,
+    /// 16-bit gray PNG.
+    Png16,
+    /// OpenEXR, one 32-bit float channel `Y`.
+    Exr,
+}
+
+impl TextureFormat {
+    /// The file extension the texture file must have.
+    pub fn extension(self) -> &'static str {
+        match self {
+            TextureFormat::Png8 | TextureFormat::Png16 => "png",
+            TextureFormat::Exr => "exr",
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
+#[command(
+    after_help = "Examples (from the repository root, with ../shared beside it):\n  \
+    obscura compare ../shared/data/reference/suzanne.r12.f32 out/s.f32\n  \
+    obscura compare --surface ../shared/data/meshes/suzanne.obj out/s.f32 out/s-lsq.f32"
+)]
 pub struct CompareArgs {
-    /// Ground truth: raw .f32, or our .ply/.obj output.
+    /// Ground truth: raw .f32, or our .ply/.obj output. With --surface: the first per-vertex
+    /// field to judge.
     pub truth: PathBuf,
-    /// The values to judge, same formats.
-    pub candidate: PathBuf,
+    /// The values to judge, same formats (one; with --surface, any number of further fields).
+    #[arg(required_unless_present = "surface")]
+    pub candidate: Vec<PathBuf>,
+    /// Judge per-vertex fields of MESH as a renderer draws them, interpolated over its
+    /// triangles: against AO ray-traced (Hammersley, --rays per point) at --points random
+    /// surface points (area-weighted, fixed --seed), not at the vertices. MESH is read and
+    /// oriented as `bake` does by default (--orientation auto).
+    #[arg(long, value_name = "MESH")]
+    pub surface: Option<PathBuf>,
+    /// --surface: random surface points.
+    #[arg(long, default_value_t = 20_000, value_name = "N", requires = "surface",
+          value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+    pub points: u32,
+    /// --surface: rays per point of the reference.
+    #[arg(long, default_value_t = 1024, value_name = "N", requires = "surface",
+          value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub rays: u32,
+    /// --surface: the reference's range, as `bake --range` (give the fields' own).
+    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range,
+          requires = "surface")]
+    pub range: Range,
+    /// --surface: the seed of the points.
+    #[arg(long, value_name = "SEED", requires = "surface")]
+    pub seed: Option<u64>,
+    /// --surface: worker threads for the reference (default: all cores; results do not
+    /// depend on it).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
     /// Print the metrics as JSON instead of a table.
     #[arg(long)]
     pub json: bool,

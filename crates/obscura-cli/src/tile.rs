@@ -57,6 +57,12 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
              `obscura merge INPUT PARTS…`",
         ));
     }
+    if args.vertex_fit != obscura::bake::VertexFit::Sample {
+        return Err(Failure::input(
+            "--vertex-fit least-squares fits every vertex of the mesh at once; it does not \
+             split into tile tasks",
+        ));
+    }
     let pool = thread_pool(args.threads)?;
     let is_chunk = args
         .input

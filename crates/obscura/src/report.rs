@@ -29,8 +29,10 @@ pub struct Seconds {
 /// A texture bake's part of the report.
 #[derive(Clone, Debug, Serialize)]
 pub struct TextureReport {
-    /// The PNG written.
+    /// The texture file written (the key predates the other formats).
     pub png: String,
+    /// Its format: `png8`, `png16` or `exr` (a glTF output embeds an 8-bit PNG in any case).
+    pub format: &'static str,
     pub width: u32,
     pub height: u32,
     /// Texels grown past the islands' borders.
@@ -152,6 +154,9 @@ pub struct Report {
     pub solve_added_rss_bytes: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub texture: Option<TextureReport>,
+    /// `--vertex-fit least-squares` only: the samples, the density and what the solver did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vertex_fit: Option<crate::bake::FitStats>,
     /// The top-level keys the method did not use: present for the contract, holding the
     /// unused option or a zero count (see [`unused_keys`]).
     pub unused_keys: Vec<&'static str>,
@@ -240,6 +245,7 @@ impl Report {
             solve_peak_rss_bytes: None,
             solve_added_rss_bytes: None,
             texture: None,
+            vertex_fit: None,
             unused_keys: unused_keys(options.method),
             written: Vec::new(),
         }

@@ -10,7 +10,8 @@
 //!    the bake's own options (method, range, passes: the same sums as a vertex bake);
 //! 4. [`dilate`]: the values grown past the island borders (a "bake margin"), the texels that
 //!    remain empty set to the mean of the baked ones;
-//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white).
+//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white), or
+//!    `Texture::encode_exr` (feature `exr`): single-channel float OpenEXR, values as baked.
 //!
 //! Texture coordinates must come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`); no atlas is
 //! generated. UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
@@ -22,6 +23,8 @@
 //! an error unless [`UvLayout::allow_overlap`]: a texel can hold the AO of one surface only.
 
 pub(crate) mod dilate;
+#[cfg(feature = "exr")]
+mod exr;
 #[cfg(feature = "render")]
 mod png;
 pub(crate) mod raster;
@@ -608,5 +611,28 @@ mod tests {
             }
         }
         assert!(Texture::decode_png(b"not a png").is_err());
+    }
+
+    #[cfg(feature = "exr")]
+    #[test]
+    fn exr_round_trips_every_value_bit_for_bit() {
+        // Values no 16-bit PNG holds exactly, and a non-square size (rows must stay rows).
+        let values: Vec<f32> = (0..5 * 3)
+            .map(|i| (i as f32 * 0.0713).fract() + 1e-6)
+            .collect();
+        let t = Texture::from_values(5, 3, values.clone()).unwrap();
+        let bytes = t.encode_exr();
+        assert_eq!(
+            &bytes[..4],
+            &[0x76, 0x2f, 0x31, 0x01],
+            "the OpenEXR magic number"
+        );
+        let back = Texture::decode_exr(&bytes).unwrap();
+        assert_eq!((back.width(), back.height()), (5, 3));
+        assert_eq!(
+            crate::testing::bits(back.values()),
+            crate::testing::bits(&values)
+        );
+        assert!(Texture::decode_exr(b"not an exr").is_err());
     }
 }
