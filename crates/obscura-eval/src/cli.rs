@@ -49,6 +49,10 @@ pub enum Command {
     /// The ray-traced mode alone against the reference, at 64 and 256 rays: RMSE, max |error|,
     /// seconds, ray rate and the share of vertices proved fully open, on every mesh of a folder.
     RaysAccuracy(RaysAccuracyArgs),
+    /// Per-vertex AO sampled at the vertices against the least-squares fit, each judged
+    /// interpolated over the surface against ray-traced AO at random points, on each mesh and
+    /// a decimated copy (docs/vertex-fit.md).
+    VertexFit(VertexFitArgs),
 }
 
 /// The flags every table-printing evaluation has.
@@ -104,6 +108,32 @@ pub struct ThetaSweepArgs {
     /// Timed runs per configuration (the median is reported).
     #[arg(long, default_value_t = 3)]
     pub runs: u32,
+    #[command(flatten)]
+    pub table: TableArgs,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct VertexFitArgs {
+    /// Meshes (default: the 8 shared meshes from ../shared/data/meshes).
+    pub meshes: Vec<PathBuf>,
+    /// The bake's range (as `obscura bake --range`).
+    #[arg(long, default_value = "L/12", value_parser = |s: &str| s.parse::<obscura::bake::Range>())]
+    pub range: obscura::bake::Range,
+    /// Rays per vertex or sample of both bakes (default: the default preset's, 128).
+    #[arg(long)]
+    pub rays: Option<u32>,
+    /// The fit's samples per unit of normalized area (default: auto).
+    #[arg(long)]
+    pub samples_per_area: Option<f64>,
+    /// The share of triangles the decimated copies keep.
+    #[arg(long, default_value_t = 0.1)]
+    pub keep: f32,
+    /// Random surface points of the judge.
+    #[arg(long, default_value_t = 20_000)]
+    pub points: usize,
+    /// Rays per point of the judge's reference.
+    #[arg(long, default_value_t = 1024)]
+    pub reference_rays: u32,
     #[command(flatten)]
     pub table: TableArgs,
 }

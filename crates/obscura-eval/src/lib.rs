@@ -14,7 +14,9 @@
 //! - [`paper`] (`obscura-eval paper`, and the user's `obscura paper`, which calls it): the
 //!   paper's tables and figures;
 //! - [`rays_accuracy`] (`obscura-eval rays-accuracy`): the ray tracer alone against the
-//!   reference.
+//!   reference;
+//! - [`vertex_fit`] (`obscura-eval vertex-fit`): per-vertex sampling against the least-squares
+//!   fit, judged over the surface, on the shared meshes and decimated copies.
 //!
 //! [`measure`] times one configuration; [`shared`] finds the test data; [`print`] writes tables
 //! and JSON; every evaluation returns a [`Failure`] with its exit code.
@@ -29,6 +31,7 @@ pub mod print;
 pub mod rays_accuracy;
 pub mod shared;
 pub mod theta_sweep;
+pub mod vertex_fit;
 pub mod visibility;
 
 pub use failure::Failure;
@@ -42,6 +45,7 @@ pub fn run(command: cli::Command) -> Result<(), Failure> {
         cli::Command::ThetaSweep(a) => theta_sweep::run(&a),
         cli::Command::Paper(a) => paper::run(&a),
         cli::Command::RaysAccuracy(a) => rays_accuracy::run(&a),
+        cli::Command::VertexFit(a) => vertex_fit::run(&a),
     }
 }
 

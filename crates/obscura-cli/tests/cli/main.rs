@@ -12,3 +12,4 @@ mod gltf_preserve;
 mod gltf_texture;
 mod readme;
 mod tiles;
+mod vertex_fit;
