@@ -277,9 +277,9 @@ pub fn fit_field(
     for (t, b) in &blocks {
         let c = mesh.triangles[*t as usize].map(|v| index[v as usize]);
         let full = [[b[0], b[1], b[2]], [b[1], b[3], b[4]], [b[2], b[4], b[5]]];
-        for i in 0..3 {
-            for j in 0..3 {
-                triplets.push((c[i], c[j], full[i][j]));
+        for (&ci, row) in c.iter().zip(&full) {
+            for (&cj, &v) in c.iter().zip(row) {
+                triplets.push((ci, cj, v));
             }
         }
         for (i, j) in [(0, 1), (1, 2), (2, 0)] {
@@ -294,16 +294,16 @@ pub fn fit_field(
     let a = CsrMatrix::from_triplets(unknowns, triplets);
     let mut b = vec![0.0; unknowns];
     let mut x = vec![0.0; unknowns];
-    for v in 0..n {
-        if index[v] != u32::MAX {
-            let k = index[v] as usize;
-            b[k] = rhs[v];
-            x[k] = rhs[v] / support[v];
+    for ((&k, &r), &w) in index.iter().zip(&rhs).zip(&support) {
+        if k != u32::MAX {
+            b[k as usize] = r;
+            x[k as usize] = r / w;
         }
     }
     let stats = conjugate_gradients(&a, &b, &mut x, &options.cg);
-    let out = (0..n)
-        .map(|v| match index[v] {
+    let out = index
+        .iter()
+        .map(|&k| match k {
             u32::MAX => f64::NAN,
             k => x[k as usize],
         })
@@ -554,8 +554,8 @@ mod tests {
         // term), so it must be clearly lower, not just a little.
         assert!(lsq < 0.8 * plain, "least squares {lsq} vs sample {plain}");
         // The ground's corners come out darker than sampled there: they carry the band.
-        for v in 0..4 {
-            assert!(fitted.accessibility[v] < sample[v], "vertex {v}");
+        for (v, (f, s)) in fitted.accessibility.iter().zip(&sample).take(4).enumerate() {
+            assert!(f < s, "vertex {v}: {f} vs {s}");
         }
     }
 }

@@ -159,22 +159,24 @@ pub fn conjugate_gradients(
     while residual > options.tolerance && iterations < options.max_iterations {
         a.multiply(&p, &mut ap);
         let pap = dot(&p, &ap);
-        if !(pap > 0.0) {
+        if pap.is_nan() || pap <= 0.0 {
             break; // not positive definite along p (or p = 0): no further progress
         }
         let alpha = rz / pap;
-        for i in 0..n {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * ap[i];
+        for (xi, pi) in x.iter_mut().zip(&p) {
+            *xi += alpha * pi;
         }
-        for i in 0..n {
-            z[i] = r[i] * inv_diag[i];
+        for (ri, api) in r.iter_mut().zip(&ap) {
+            *ri -= alpha * api;
+        }
+        for ((zi, ri), di) in z.iter_mut().zip(&r).zip(&inv_diag) {
+            *zi = ri * di;
         }
         let rz_next = dot(&r, &z);
         let beta = rz_next / rz;
         rz = rz_next;
-        for i in 0..n {
-            p[i] = z[i] + beta * p[i];
+        for (pi, zi) in p.iter_mut().zip(&z) {
+            *pi = zi + beta * *pi;
         }
         iterations += 1;
         residual = dot(&r, &r).sqrt() / b_norm;
@@ -199,10 +201,11 @@ mod tests {
                 .unwrap();
             a.swap(k, p);
             b.swap(k, p);
+            let pivot = a[k].clone();
             for i in k + 1..n {
-                let f = a[i][k] / a[k][k];
-                for j in k..n {
-                    a[i][j] -= f * a[k][j];
+                let f = a[i][k] / pivot[k];
+                for (aij, pkj) in a[i][k..].iter_mut().zip(&pivot[k..]) {
+                    *aij -= f * pkj;
                 }
                 b[i] -= f * b[k];
             }
@@ -228,11 +231,11 @@ mod tests {
         }
         let mut dense = vec![vec![0.0; n]; n];
         let mut triplets = Vec::new();
-        for i in 0..n {
-            for j in 0..n {
-                let v: f64 = (0..n).map(|k| b_rows[k][i] * b_rows[k][j]).sum::<f64>()
+        for (i, row) in dense.iter_mut().enumerate() {
+            for (j, entry) in row.iter_mut().enumerate() {
+                let v: f64 = b_rows.iter().map(|b| b[i] * b[j]).sum::<f64>()
                     + if i == j { 0.1 + i as f64 } else { 0.0 };
-                dense[i][j] = v;
+                *entry = v;
                 if v != 0.0 {
                     // Split into two triplets to exercise the summing of duplicates.
                     triplets.push((i as u32, j as u32, 0.25 * v));

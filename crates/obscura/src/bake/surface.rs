@@ -123,7 +123,7 @@ impl Default for SurfaceErrorOptions {
             points: 20_000,
             // Not the fit's: its points are stratified, not random, but a different seed
             // from anything else in the crate keeps the judge independent.
-            seed: 0x5eed_0f_5afe,
+            seed: 0x005e_ed0f_5afe,
             rays: 1024,
         }
     }

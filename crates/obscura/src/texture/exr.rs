@@ -54,7 +54,7 @@ impl Texture {
         let channels = &layer.channel_data.list;
         let channel = channels
             .iter()
-            .find(|c| c.name == Text::from("Y"))
+            .find(|c| c.name.eq("Y"))
             .or(channels.first())
             .ok_or("the image has no channels")?;
         let values: Vec<f32> = channel.sample_data.values_as_f32().collect();
