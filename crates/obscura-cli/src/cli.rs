@@ -407,7 +407,7 @@ impl TextureFormat {
 #[command(
     after_help = "Examples (from the repository root, with ../shared beside it):\n  \
     obscura compare ../shared/data/reference/suzanne.r12.f32 out/s.f32\n  \
-    obscura compare --surface ../shared/data/meshes/suzanne.obj out/s.f32 out/s-lsq.f32"
+    obscura compare --surface ../shared/data/meshes/suzanne.obj out/s.f32 --points 2000"
 )]
 pub struct CompareArgs {
     /// Ground truth: raw .f32, or our .ply/.obj output. With --surface: the first per-vertex
