@@ -14,3 +14,4 @@ mod gltf_preserve;
 mod gltf_texture;
 mod readme;
 mod tiles;
+mod vertex_fit;

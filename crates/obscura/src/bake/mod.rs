@@ -15,6 +15,10 @@ pub use bent::{
     bake_receivers_bent_on_mesh, bake_thickness, bake_thickness_receivers, bake_with_bent_normals,
     BentNormals, BentStats, ReceiversBent, Thickness, ThicknessStats,
 };
+pub mod fit;
+pub mod sparse;
+pub mod surface;
+pub use fit::{FitOptions, FitStats, VertexFit};
 pub use options::{BakeOptions, Method, Preset, Range};
 
 use crate::element::Elements;

@@ -10,7 +10,8 @@
 //!    the bake's own options (method, range, passes: the same sums as a vertex bake);
 //! 4. [`dilate`]: the values grown past the island borders (a "bake margin"), the texels that
 //!    remain empty set to the mean of the baked ones;
-//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white).
+//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white), or
+//!    `Texture::encode_exr` (feature `exr`): single-channel float OpenEXR, values as baked.
 //!
 //! Texture coordinates come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`) or from a generated
 //! atlas ([`crate::mesh::atlas`]). [`bake_texture_transfer`] bakes another mesh's AO into this
@@ -24,6 +25,8 @@
 
 mod bent;
 pub(crate) mod dilate;
+#[cfg(feature = "exr")]
+mod exr;
 #[cfg(feature = "render")]
 mod png;
 pub(crate) mod raster;
@@ -427,28 +430,16 @@ impl<'m> Texels<'m> {
         [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64]
     }
 
-    /// The surface point and (unnormalized) normal of covered texel `i`.
+    /// The surface point and (unnormalized) normal of covered texel `i`
+    /// ([`crate::mesh::normals::surface_point`]).
     pub(crate) fn sample(&self, i: usize) -> ([f64; 3], [f64; 3]) {
-        let mesh = self.mesh;
         let t = &self.triangles[self.coverage.triangle[i] as usize];
-        let w = self.weights(i);
-        let p = t.vertices.map(|v| mesh.positions[v as usize]);
-        let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
-        let face = crate::math::cross(crate::math::sub(p[1], p[0]), crate::math::sub(p[2], p[0]));
-        let n = t.vertices.map(|v| {
-            let n = self.normals[v as usize];
-            if n == [0.0; 3] {
-                face
-            } else {
-                n
-            }
-        });
-        let mut normal: [f64; 3] =
-            std::array::from_fn(|a| w[0] * n[0][a] + w[1] * n[1][a] + w[2] * n[2][a]);
-        if crate::math::length(normal) == 0.0 {
-            normal = face; // receivers_at normalizes; a zero normal sees nothing
-        }
-        (point, normal)
+        crate::mesh::normals::surface_point(
+            &self.mesh.positions,
+            &self.normals,
+            t.vertices,
+            self.weights(i),
+        )
     }
 
     /// Bakes `C` channels: `evaluate(elements, receivers, texels, progress)` gives each
@@ -786,5 +777,28 @@ mod tests {
             }
         }
         assert!(Texture::decode_png(b"not a png").is_err());
+    }
+
+    #[cfg(feature = "exr")]
+    #[test]
+    fn exr_round_trips_every_value_bit_for_bit() {
+        // Values no 16-bit PNG holds exactly, and a non-square size (rows must stay rows).
+        let values: Vec<f32> = (0..5 * 3)
+            .map(|i| (i as f32 * 0.0713).fract() + 1e-6)
+            .collect();
+        let t = Texture::from_values(5, 3, values.clone()).unwrap();
+        let bytes = t.encode_exr();
+        assert_eq!(
+            &bytes[..4],
+            &[0x76, 0x2f, 0x31, 0x01],
+            "the OpenEXR magic number"
+        );
+        let back = Texture::decode_exr(&bytes).unwrap();
+        assert_eq!((back.width(), back.height()), (5, 3));
+        assert_eq!(
+            crate::testing::bits(back.values()),
+            crate::testing::bits(&values)
+        );
+        assert!(Texture::decode_exr(b"not an exr").is_err());
     }
 }
