@@ -303,8 +303,8 @@ fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64) {
 
 #[test]
 fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
-    // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 169 MB, the
-    // in-memory cut 381 MB, a whole bake (--rays 1) 1.03 GB.
+    // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 165 MiB, the
+    // in-memory cut 372 MiB, a whole bake (--rays 1) 1005 MiB.
     streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024);
 }
 
