@@ -1,19 +1,45 @@
 //! `obscura bake` and `obscura compare`: flags → library calls → files.
 
-use crate::cli::{BakeArgs, CompareArgs, OptionArgs};
+use crate::cli::{AtlasArg, BakeArgs, CompareArgs, OptionArgs, TextureFormat};
 use crate::progress::Bar;
 use crate::{out, Failure};
-use obscura::bake::{self, BakeError, BakeOptions, Grouping, Preset};
+use obscura::bake::transfer::{self, Transfer};
+use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
+use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
-use obscura::report::{Report, TextureReport};
+use obscura::report::{Report, TextureReport, TransferReport};
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
+    if args.from.is_some()
+        && (args.bent_normals.is_some()
+            || args.thickness.is_some()
+            || args.bent_normals_texture.is_some()
+            || args.thickness_texture.is_some())
+    {
+        return Err(Failure::input(
+            "--from (a transfer bake) does not make bent normals or thickness yet: bake them \
+             on HIGH itself",
+        ));
+    }
+    if args.vertex_fit == VertexFit::LeastSquares
+        && (args.from.is_some() || args.bent_normals.is_some())
+    {
+        return Err(Failure::input(
+            "--vertex-fit least-squares fits the AO of this mesh's own vertices: it does not go \
+             with --from or --bent-normals yet",
+        ));
+    }
+    if args.samples_per_area.is_some() && args.vertex_fit != VertexFit::LeastSquares {
+        return Err(Failure::input(
+            "--samples-per-area sets the samples of --vertex-fit least-squares; give that too",
+        ));
+    }
     let texture_path = texture_path(&args)?;
     check_outputs(&args, texture_path.as_deref())?;
     let pool = thread_pool(args.threads)?;
@@ -42,13 +68,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     );
     let load_seconds = t.elapsed().as_secs_f64();
     warn_about_load(&mesh.info, &oriented, &args);
-    if args.texture.is_some() && mesh.corner_uvs.is_none() {
-        return Err(Failure::input(format!(
-            "{}: {}",
-            args.input.display(),
-            TextureError::NoTextureCoordinates
-        )));
-    }
+    let high = match &args.from {
+        Some(path) => Some(load_high(path, &load_options, &args)?),
+        None => None,
+    };
+    let atlas = atlas_for_texture(&args, &mut mesh)?;
 
     let options = options_from_args(&args.options);
     if !args.quiet {
@@ -59,24 +83,98 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
     let solve_memory = obscura::memory::PhaseMemory::begin();
-    let result = pool
-        .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
-        .map_err(|e| match e {
-            BakeError::NoElements => Failure::input(format!(
-                "{}: {e}: {}",
-                args.input.display(),
-                obscura::element::why_no_elements(&mesh)
-            )),
-            BakeError::InvalidOption(_) => Failure::input(e.to_string()),
-            BakeError::Cancelled => Failure::runtime(e.to_string()),
-        })?;
-    let solve_usage = solve_memory.and_then(|m| m.usage());
-    bar.finish();
-    let layout = texture_layout(&args, gltf_source.as_ref())?;
-    let texture = match (args.texture, &texture_path) {
-        (Some(size), Some(_)) => Some(bake_texture(&mesh, &options, size, &layout, &args, &pool)?),
+    let bake_failure = |e: BakeError| match e {
+        BakeError::NoElements => Failure::input(format!(
+            "{}: {e}: {}",
+            args.input.display(),
+            obscura::element::why_no_elements(&mesh)
+        )),
+        BakeError::InvalidOption(_) => Failure::input(e.to_string()),
+        BakeError::Cancelled => Failure::runtime(e.to_string()),
+    };
+    let transfer = match (&high, &args.from) {
+        (Some(high), Some(path)) => {
+            let cage = args.cage.unwrap_or_default().distance(mesh.scene_length());
+            Some(Transfer::new(high, cage).map_err(|e| match e {
+                BakeError::NoElements => Failure::input(format!(
+                    "{}: {e}: {}",
+                    path.display(),
+                    obscura::element::why_no_elements(high)
+                )),
+                e => Failure::input(format!("{}: {e}", path.display())),
+            })?)
+        }
         _ => None,
     };
+    let (result, bent, vertex_transfer, fit) = if let Some(t) = &transfer {
+        let r = pool
+            .install(|| transfer::bake_transfer_with(&mesh, t, &options, &|d, n| bar.update(d, n)))
+            .map_err(bake_failure)?;
+        let counts = r.counts;
+        let result = bake::BakeResult {
+            accessibility: r.accessibility,
+            stats: r.stats,
+        };
+        (result, None, Some(counts), None)
+    } else if args.bent_normals.is_some() {
+        let (r, b) = pool
+            .install(|| bake::bake_with_bent_normals(&mesh, &options, &|d, n| bar.update(d, n)))
+            .map_err(bake_failure)?;
+        (r, Some(b), None, None)
+    } else if args.vertex_fit == VertexFit::LeastSquares {
+        let fit = FitOptions {
+            samples_per_area: args.samples_per_area,
+            ..FitOptions::default()
+        };
+        let (result, stats) = pool
+            .install(|| {
+                bake::fit::bake_least_squares(&mesh, &options, &fit, &|d, n| bar.update(d, n))
+            })
+            .map_err(bake_failure)?;
+        (result, None, None, Some(stats))
+    } else {
+        let r = pool
+            .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
+            .map_err(bake_failure)?;
+        (r, None, None, None)
+    };
+    let solve_usage = solve_memory.and_then(|m| m.usage());
+    bar.finish();
+    let thickness = match &args.thickness {
+        Some(_) => {
+            let bar = Bar::new("thickness", args.quiet);
+            let t = pool
+                .install(|| bake::bake_thickness(&mesh, &options, &|d, n| bar.update(d, n)))
+                .map_err(bake_failure)?;
+            bar.finish();
+            Some(t)
+        }
+        None => None,
+    };
+    let extras = output::Extras {
+        bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
+    };
+    // A new atlas is ours: clamped, whatever the input's samplers say.
+    let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
+    let mut layout = texture_layout(&args, source_layout)?;
+    // xatlas's charts can overlap at a few texels (see obscura::mesh::atlas): baked, counted.
+    layout.allow_overlap |= atlas.is_some();
+    let (texture, texel_transfer) = match (args.texture, &texture_path) {
+        (Some(size), Some(_)) => {
+            let (bake, counts) = bake_texture(
+                &mesh,
+                &options,
+                size,
+                &layout,
+                &args,
+                transfer.as_ref(),
+                &pool,
+            )?;
+            (Some(bake), counts)
+        }
+        _ => (None, None),
+    };
+    let extra_textures = bake_extra_textures(&mesh, &options, &layout, &args, &pool)?;
 
     let t = Instant::now();
     let values = &result.accessibility;
@@ -84,8 +182,16 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let mut outputs = Transaction::default();
     let mut png = None;
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+        // A glTF output embeds the 8-bit PNG whatever the file's format (docs/texture-formats.md).
         let bytes = bake.texture.encode_png(PngDepth::Eight);
-        outputs.write_bytes(path, &bytes).map_err(output_failure)?;
+        let file = match args.texture_format {
+            TextureFormat::Png8 => None,
+            TextureFormat::Png16 => Some(bake.texture.encode_png(PngDepth::Sixteen)),
+            TextureFormat::Exr => Some(bake.texture.encode_exr()),
+        };
+        outputs
+            .write_bytes(path, file.as_deref().unwrap_or(&bytes))
+            .map_err(output_failure)?;
         png = Some(bytes);
     }
     if let Some(path) = &args.output {
@@ -105,7 +211,49 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             }),
             _ => None,
         };
-        let preserved = if gltf {
+        if bent.is_some() && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
+            note(
+                &args,
+                format!(
+                    "{}: OBJ has no place for bent normals; they are in {} only",
+                    path.display(),
+                    args.bent_normals.as_deref().unwrap_or(path).display()
+                ),
+            );
+        }
+        // The preserving writer keeps each node's own frame, and the bent normals are in the
+        // baked (world) frame: with them, a glTF input is written as our one-node file.
+        let preserve = gltf && bent.is_none() && atlas.is_none();
+        if gltf && bent.is_some() && gltf_input {
+            note(
+                &args,
+                format!(
+                    "{}: with --bent-normals the glTF input is written as one node with one                      mesh (bent normals are in the baked frame, not each node's)",
+                    path.display()
+                ),
+            );
+        }
+        if gltf && atlas.is_some() && gltf_source.is_some() {
+            note(
+                &args,
+                format!(
+                    "{}: the input's glTF scene is not kept with a new UV atlas (--atlas); \
+                     writing one node with one mesh and the atlas's TEXCOORD_0",
+                    path.display()
+                ),
+            );
+        }
+        if bent.is_some() && atlas.is_some() && !gltf {
+            note(
+                &args,
+                format!(
+                    "{}: with a new UV atlas the bent normals are in {} only",
+                    path.display(),
+                    args.bent_normals.as_deref().unwrap_or(path).display()
+                ),
+            );
+        }
+        let preserved = if preserve {
             preserve_gltf(
                 &args,
                 gltf_source.as_ref(),
@@ -122,16 +270,36 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             let options = output::gltf::GltfOptions {
                 occlusion_png: png.as_deref(),
                 name: args.input.file_stem().and_then(|s| s.to_str()),
+                bent_normals: extras.bent_normals,
             };
             output::gltf::write_file(path, &mesh, values, &options)
+        } else if atlas.is_some() {
+            output::write_mesh_file_with_uvs(path, &mesh, values)
         } else {
-            output::write_mesh_file(path, &mesh, values)
+            output::write_mesh_file_with(path, &mesh, values, &extras)
         };
         outputs.record(path, written).map_err(output_failure)?;
     }
     if let Some(path) = &args.raw {
         outputs
             .write(path, |w| output::write_raw(w, values))
+            .map_err(output_failure)?;
+    }
+    if let (Some(path), Some(bytes)) = (&args.bent_normals_texture, &extra_textures.bent) {
+        outputs.write_bytes(path, bytes).map_err(output_failure)?;
+    }
+    if let (Some(path), Some(bytes)) = (&args.thickness_texture, &extra_textures.thickness) {
+        outputs.write_bytes(path, bytes).map_err(output_failure)?;
+    }
+    if let (Some(path), Some(b)) = (&args.bent_normals, &bent) {
+        let flat: Vec<f32> = b.directions.iter().flatten().copied().collect();
+        outputs
+            .write(path, |w| output::write_raw(w, &flat))
+            .map_err(output_failure)?;
+    }
+    if let (Some(path), Some(t)) = (&args.thickness, &thickness) {
+        outputs
+            .write(path, |w| output::write_raw(w, &t.values))
             .map_err(output_failure)?;
     }
     // Nothing written, no write time.
@@ -157,15 +325,36 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         solve_memory.map_or_else(obscura::memory::peak_rss_bytes, |m| m.process_peak());
     report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
     report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
+    report.vertex_fit = fit;
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
         report.texture = Some(TextureReport {
             png: path.display().to_string(),
+            format: match args.texture_format {
+                TextureFormat::Png8 => "png8",
+                TextureFormat::Png16 => "png16",
+                TextureFormat::Exr => "exr",
+            },
             width: bake.texture.width(),
             height: bake.texture.height(),
             dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
             counts: bake.counts,
             pairs_evaluated: bake.stats.traversal.pairs_evaluated,
             solve_seconds: bake.stats.solve_seconds,
+        });
+    }
+    report.bent_normals = bent.as_ref().map(|b| b.stats);
+    report.thickness = thickness.as_ref().map(|t| t.stats);
+    report.atlas = atlas;
+    if let (Some(path), Some(t)) = (&args.from, &transfer) {
+        report.transfer = Some(TransferReport {
+            high: path.display().to_string(),
+            cage: t.cage,
+            cage_spec: match args.cage.unwrap_or_default() {
+                transfer::Cage::Auto => "auto".to_string(),
+                transfer::Cage::Distance(d) => d.to_string(),
+            },
+            vertices: vertex_transfer.unwrap_or_default(),
+            texels: texel_transfer,
         });
     }
     report.written = outputs
@@ -212,6 +401,43 @@ fn summarize(
         report.seconds.solve,
         report.seconds.total,
     );
+    if let Some(a) = &report.atlas {
+        eprintln!(
+            "obscura: atlas: {} charts, {} texels per unit, {} vertices with one UV each \
+             (glTF/PLY; the input has {}), {:.3} s",
+            a.charts, a.texels_per_unit, a.uv_vertices, report.vertices, a.seconds
+        );
+    }
+    if let Some(t) = &report.transfer {
+        let line = |what: &str, c: &transfer::TransferCounts| {
+            eprintln!(
+                "obscura: transfer from {} ({what}, cage {:.6}): {} samples: {} on HIGH's \
+                 vertices, {} hits, {} misses took the closest point",
+                t.high, t.cage, c.samples, c.on_high_vertices, c.hits, c.fallbacks
+            )
+        };
+        line("vertices", &t.vertices);
+        if let Some(c) = &t.texels {
+            line("texels", c);
+        }
+    }
+    if let Some(f) = &report.vertex_fit {
+        eprintln!(
+            "obscura: least-squares fit: {} surface samples ({:.0} per unit area / L²), {} \
+             vertex values, {} CG iterations, relative residual {:.1e}{}, fit {:.3} s",
+            f.samples,
+            f.samples_per_area,
+            f.unknowns,
+            f.cg_iterations,
+            f.cg_relative_residual,
+            if f.cg_converged {
+                ""
+            } else {
+                " (not converged)"
+            },
+            f.fit_seconds,
+        );
+    }
     if let Some((bake, path)) = texture {
         let c = &bake.counts;
         eprintln!(
@@ -384,30 +610,48 @@ fn texture_layout(
     })
 }
 
-/// Bakes the `--texture` over the mesh's UVs with the bake's own options.
+/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
+/// `transfer` is given, with how its texels found HIGH).
 fn bake_texture(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
     size: u32,
     layout: &obscura::texture::UvLayout,
     args: &BakeArgs,
+    transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
-) -> Result<obscura::texture::TextureBake, Failure> {
+) -> Result<
+    (
+        obscura::texture::TextureBake,
+        Option<transfer::TransferCounts>,
+    ),
+    Failure,
+> {
     let texture_options = TextureOptions {
         width: size,
         height: size,
         dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
     };
     let bar = Bar::new("texture", args.quiet);
-    let bake = pool
-        .install(|| {
-            obscura::texture::bake_texture_with_layout(
+    let (bake, counts) = pool
+        .install(|| match transfer {
+            Some(t) => obscura::texture::bake_texture_transfer(
+                mesh,
+                t,
+                options,
+                &texture_options,
+                layout,
+                &|d, n| bar.update(d, n),
+            )
+            .map(|(b, c)| (b, Some(c))),
+            None => obscura::texture::bake_texture_with_layout(
                 mesh,
                 options,
                 &texture_options,
                 layout,
                 &|d, n| bar.update(d, n),
             )
+            .map(|b| (b, None)),
         })
         .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
     bar.finish();
@@ -429,7 +673,140 @@ fn bake_texture(
             args.input.display()
         );
     }
-    Ok(bake)
+    Ok((bake, counts))
+}
+
+/// `--from HIGH`: loaded with INPUT's limits and oriented by the same policy.
+fn load_high(
+    path: &Path,
+    options: &LoadOptions,
+    args: &BakeArgs,
+) -> Result<obscura::mesh::Mesh, Failure> {
+    let (mut high, _) = load_input(path, options, false)?;
+    let oriented = orientation::orient(
+        &mut high,
+        args.options.flip_normals,
+        args.options.orientation,
+    );
+    if oriented.auto_flipped && !args.quiet {
+        eprintln!(
+            "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); flipped \
+             its normals (--orientation auto)",
+            path.display()
+        );
+    }
+    Ok(high)
+}
+
+/// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always
+/// (`new`); `keep` refuses a mesh without UVs. Returns what was made, if anything.
+fn atlas_for_texture(
+    args: &BakeArgs,
+    mesh: &mut obscura::mesh::Mesh,
+) -> Result<Option<AtlasStats>, Failure> {
+    let Some(size) = args.texture else {
+        return Ok(None);
+    };
+    let make = match args.atlas {
+        AtlasArg::Keep | AtlasArg::Auto if mesh.corner_uvs.is_some() => false,
+        AtlasArg::Keep => {
+            return Err(Failure::input(format!(
+                "{}: {} (--atlas keep; --atlas auto makes one)",
+                args.input.display(),
+                TextureError::NoTextureCoordinates
+            )))
+        }
+        AtlasArg::Auto | AtlasArg::New => true,
+    };
+    if !make {
+        return Ok(None);
+    }
+    if args.ao_into == crate::cli::AoIntoArg::Orm {
+        return Err(Failure::input(format!(
+            "{}: --ao-into orm writes into the asset's own metallic-roughness images over its \
+             own UVs; it cannot be used with a new UV atlas (give the mesh UVs, or use \
+             --ao-into occlusion)",
+            args.input.display()
+        )));
+    }
+    // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each of
+    // a hundred charts leave no room for them in a 128-texel texture. Dilation only fills
+    // empty texels, so margins that meet between charts never overwrite baked texels.
+    let options = AtlasOptions {
+        resolution: size,
+        padding: args
+            .dilate
+            .unwrap_or(TextureOptions::default().dilate)
+            .min(size / 32),
+    };
+    let (laid_out, stats) = atlas::unwrap(mesh, &options)
+        .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    *mesh = laid_out;
+    Ok(Some(stats))
+}
+
+/// The PNGs of --bent-normals-texture and --thickness-texture.
+#[derive(Default)]
+struct ExtraTextures {
+    bent: Option<Vec<u8>>,
+    thickness: Option<Vec<u8>>,
+}
+
+/// Bakes --bent-normals-texture and --thickness-texture over the --texture layout.
+fn bake_extra_textures(
+    mesh: &obscura::mesh::Mesh,
+    options: &BakeOptions,
+    layout: &obscura::texture::UvLayout,
+    args: &BakeArgs,
+    pool: &rayon::ThreadPool,
+) -> Result<ExtraTextures, Failure> {
+    let mut out = ExtraTextures::default();
+    let Some(size) = args.texture else {
+        return Ok(out);
+    };
+    let texture_options = TextureOptions {
+        width: size,
+        height: size,
+        dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
+    };
+    let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
+    if args.bent_normals_texture.is_some() {
+        let bar = Bar::new("bent-normal texture", args.quiet);
+        let b = pool
+            .install(|| {
+                obscura::texture::bake_bent_normal_texture(
+                    mesh,
+                    options,
+                    &texture_options,
+                    layout,
+                    args.bent_normals_space,
+                    &|d, n| bar.update(d, n),
+                )
+            })
+            .map_err(failure)?;
+        bar.finish();
+        out.bent = Some(
+            obscura::texture::Texture::encode_rgb_png(&b.channels)
+                .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
+        );
+    }
+    if args.thickness_texture.is_some() {
+        let bar = Bar::new("thickness texture", args.quiet);
+        let t = pool
+            .install(|| {
+                obscura::texture::bake_thickness_texture(
+                    mesh,
+                    options,
+                    &texture_options,
+                    layout,
+                    &|d, n| bar.update(d, n),
+                )
+            })
+            .map_err(failure)?;
+        bar.finish();
+        out.thickness = Some(t.texture.encode_png(PngDepth::Eight));
+    }
+    Ok(out)
 }
 
 /// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
@@ -445,9 +822,11 @@ fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
         .as_ref()
         .and_then(|o| o.file_stem().map(|s| (o, s.to_string_lossy().into_owned())));
     match stem {
-        Some((o, stem)) => Ok(Some(o.with_file_name(format!("{stem}_ao.png")))),
+        Some((o, stem)) => Ok(Some(
+            o.with_file_name(format!("{stem}_ao.{}", args.texture_format.extension())),
+        )),
         None => Err(Failure::input(
-            "--texture needs --texture-out FILE.png or -o (the PNG is then written beside it)",
+            "--texture needs --texture-out FILE or -o (the texture is then written beside it)",
         )),
     }
 }
@@ -471,7 +850,12 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
             }
         }
     }
-    if let Some(t) = texture {
+    for t in args
+        .bent_normals_texture
+        .as_deref()
+        .into_iter()
+        .chain(args.thickness_texture.as_deref())
+    {
         let png = t
             .extension()
             .and_then(|e| e.to_str())
@@ -483,13 +867,44 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
             )));
         }
     }
-    let outputs = [&args.output, &args.raw, &args.report];
+    if let Some(t) = texture {
+        let want = args.texture_format.extension();
+        let matches = t
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case(want));
+        if !matches {
+            let (format, name) = match args.texture_format {
+                TextureFormat::Png8 => ("png8", "PNG"),
+                TextureFormat::Png16 => ("png16", "PNG"),
+                TextureFormat::Exr => ("exr", "OpenEXR"),
+            };
+            return Err(Failure::input(format!(
+                "{}: the texture is written as {name} (--texture-format {format}); give it \
+                 the extension .{want}",
+                t.display()
+            )));
+        }
+    }
+    let outputs = [
+        &args.output,
+        &args.raw,
+        &args.report,
+        &args.bent_normals,
+        &args.thickness,
+        &args.bent_normals_texture,
+        &args.thickness_texture,
+    ];
     let outputs: Vec<&Path> = outputs
         .into_iter()
         .filter_map(|p| p.as_deref())
         .chain(texture)
         .collect();
     Transaction::begin(&args.input, &outputs).map_err(output_failure)?;
+    if let Some(high) = &args.from {
+        // HIGH is an input too: never overwritten.
+        Transaction::begin(high, &outputs).map_err(output_failure)?;
+    }
     Ok(())
 }
 
@@ -500,16 +915,30 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
     let m = options.method;
     let visibility = matches!(m, Method::Rays | Method::PointBased);
     let mut notes = Vec::new();
+    if args.thickness.is_some() && m != Method::Rays {
+        notes.push(format!(
+            "--thickness is ray traced ({} rays per vertex) although the AO uses --method {m}",
+            options.rays.max(1)
+        ));
+    }
+    if args.bent_normals.is_some() && m.sum().is_some() {
+        notes.push(format!(
+            "--bent-normals with --method {m} follow Bunnell's disk approximation (n − Σ form \
+             factor × direction); --method rays or point-based average the unoccluded directions"
+        ));
+    }
     let mut say = |flag: &str, who: &str| {
         notes.push(format!(
             "{flag} has no effect with --method {m} (it applies to {who})"
         ))
     };
-    if args.options.rays.is_some() && m != Method::Rays {
-        say("--rays", "rays");
+    // Thickness is ray traced whatever the method.
+    let rays_used = m == Method::Rays || args.thickness.is_some();
+    if args.options.rays.is_some() && !rays_used {
+        say("--rays", "rays and --thickness");
     }
-    if args.options.sampler.is_some() && m != Method::Rays {
-        say("--sampler", "rays");
+    if args.options.sampler.is_some() && !rays_used {
+        say("--sampler", "rays and --thickness");
     }
     if args.options.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
         say("--splat", "point-based");
@@ -532,6 +961,13 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
         }
     }
     notes
+}
+
+/// A note on stderr unless --quiet.
+fn note(args: &BakeArgs, line: String) {
+    if !args.quiet {
+        eprintln!("obscura: note: {line}");
+    }
 }
 
 fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &BakeArgs) {
@@ -587,13 +1023,23 @@ pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
 
 pub fn compare(args: CompareArgs) -> Result<(), Failure> {
     let read = |p: &Path| output::read_values(p).map_err(|e| Failure::input(e.to_string()));
+    if let Some(mesh) = &args.surface {
+        return compare_surface(&args, mesh);
+    }
+    let [candidate] = &args.candidate[..] else {
+        return Err(Failure::input(format!(
+            "compare TRUTH CANDIDATE takes one candidate, not {} (several fields are judged \
+             with --surface MESH)",
+            args.candidate.len()
+        )));
+    };
     let truth = read(&args.truth)?;
-    let cand = read(&args.candidate)?;
+    let cand = read(candidate)?;
     let c = obscura::compare::compare(&truth, &cand).map_err(|e| {
         Failure::input(format!(
             "{} vs {}: {e}",
             args.truth.display(),
-            args.candidate.display()
+            candidate.display()
         ))
     })?;
     if args.json {
@@ -602,4 +1048,80 @@ pub fn compare(args: CompareArgs) -> Result<(), Failure> {
     } else {
         out(&c.to_string())
     }
+}
+
+/// `compare --surface MESH FIELD…`: each per-vertex field interpolated over MESH's triangles
+/// against ray-traced AO at random surface points (`obscura::bake::surface`).
+fn compare_surface(args: &CompareArgs, mesh_path: &Path) -> Result<(), Failure> {
+    use obscura::bake::surface::{surface_error, SurfaceErrorOptions};
+    let files: Vec<&PathBuf> = std::iter::once(&args.truth)
+        .chain(&args.candidate)
+        .collect();
+    let pool = thread_pool(args.threads)?;
+    let (mut mesh, _) = load_input(mesh_path, &LoadOptions::default(), false)?;
+    orientation::orient(&mut mesh, false, orientation::Policy::default());
+    let mut fields = Vec::with_capacity(files.len());
+    for f in &files {
+        let v = output::read_values(f).map_err(|e| Failure::input(e.to_string()))?;
+        if v.len() != mesh.positions.len() {
+            return Err(Failure::input(format!(
+                "{}: {} values for the {} vertices of {}",
+                f.display(),
+                v.len(),
+                mesh.positions.len(),
+                mesh_path.display()
+            )));
+        }
+        fields.push(v);
+    }
+    let defaults = SurfaceErrorOptions::default();
+    let options = SurfaceErrorOptions {
+        points: args.points as usize,
+        seed: args.seed.unwrap_or(defaults.seed),
+        rays: args.rays,
+    };
+    let refs: Vec<&[f32]> = fields.iter().map(|f| &f[..]).collect();
+    let results = pool
+        .install(|| surface_error(&mesh, &refs, args.range, &options, &|_, _| {}))
+        .map_err(|e| Failure::input(format!("{}: {e}", mesh_path.display())))?;
+    if args.json {
+        let rows: Vec<serde_json::Value> = files
+            .iter()
+            .zip(&results)
+            .map(|(f, c)| serde_json::json!({"file": f.display().to_string(), "metrics": c}))
+            .collect();
+        let json = serde_json::json!({
+            "mesh": mesh_path.display().to_string(),
+            "points": options.points,
+            "seed": options.seed,
+            "rays": options.rays,
+            "range": args.range.to_string(),
+            "fields": rows,
+        });
+        let text =
+            serde_json::to_string_pretty(&json).map_err(|e| Failure::runtime(e.to_string()))?;
+        return out(&text);
+    }
+    out(&format!(
+        "{}: {} random surface points (seed {}), reference: {} rays per point, range {}",
+        mesh_path.display(),
+        options.points,
+        options.seed,
+        options.rays,
+        args.range
+    ))?;
+    out("field\tcompared\trmse\tmae\tmean_signed\tmax_abs\tp99_abs")?;
+    for (f, c) in files.iter().zip(&results) {
+        out(&format!(
+            "{}\t{}\t{:.5}\t{:.5}\t{:+.5}\t{:.5}\t{:.5}",
+            f.display(),
+            c.compared,
+            c.rmse,
+            c.mae,
+            c.mean_signed_error,
+            c.max_abs_error,
+            c.p99_abs_error
+        ))?;
+    }
+    Ok(())
 }

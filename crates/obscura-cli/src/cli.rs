@@ -3,7 +3,7 @@
 //! contract with scripts and graders: extend, never rename or drop.
 
 use clap::{Args, Parser, Subcommand};
-use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range};
+use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range, VertexFit};
 use obscura::orientation::Policy;
 use obscura::tiles::{TileError, TileId};
 use obscura_eval::cli::PaperArgs;
@@ -36,10 +36,13 @@ pub struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
+// Parsed once per run: the size of the bake's flags does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Command {
     /// Bake per-vertex AO for a mesh and write it as a mesh with vertex colours, raw floats and/or a JSON report.
     Bake(BakeArgs),
-    /// Compare two per-vertex AO files (raw .f32, or our .ply/.obj outputs): RMSE, MAE, bias, max, p99, correlation.
+    /// Compare two per-vertex AO files (raw .f32, or our .ply/.obj outputs): RMSE, MAE, bias, max, p99, correlation;
+    /// or, with --surface MESH, judge per-vertex fields interpolated over the surface against ray-traced AO there.
     Compare(CompareArgs),
     /// Bake the built-in demo scene (a trefoil-knot tube and boxes on a ground plane, made by our
     /// own code) and write demo.png (a software-rendered picture shaded by the AO) and demo.ply.
@@ -185,6 +188,24 @@ pub struct BakeArgs {
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
 
+    /// Also write bent normals: per vertex the cosine-weighted mean of its unoccluded
+    /// directions, unit length, as raw little-endian f32, three per input vertex (x y z, the
+    /// mesh's frame; NaN where the AO is NaN; the vertex normal where every direction is
+    /// occluded). From the bake's own method: rays (its rays), point-based (its micro-buffer),
+    /// the disk methods by Bunnell's approximation (n − Σ form factor × direction). Also added
+    /// to -o: PLY properties bnx bny bnz, glTF attribute _BENT_NORMAL (a glTF input is then
+    /// written as one node; OBJ has no place for them). See docs/bent-normals-thickness.md.
+    #[arg(long, value_name = "FILE.f32")]
+    pub bent_normals: Option<PathBuf>,
+
+    /// Also write thickness: the AO of the surface with its normals inverted (rays from just
+    /// inside, into the hemisphere about −n, with the bake's --range, --rays and --sampler),
+    /// raw little-endian f32, one per input vertex: near 0 where the inside is thin within the
+    /// range. Always ray traced: with another --method, thickness still casts --rays rays per
+    /// vertex (the preset's count unless given).
+    #[arg(long, value_name = "FILE.f32")]
+    pub thickness: Option<PathBuf>,
+
     /// The options of the bake (shared with `obscura tile`).
     #[command(flatten)]
     pub options: OptionArgs,
@@ -193,20 +214,80 @@ pub struct BakeArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
 
-    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's own texture
-    /// coordinates (OBJ vt / glTF TEXCOORD_0; no UV atlas is generated), with the same method,
-    /// range and passes, and write it as an 8-bit gray PNG (see --texture-out).
+    /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's texture
+    /// coordinates (OBJ vt / glTF TEXCOORD_0, or a new UV atlas when it has none: see
+    /// --atlas), with the same method, range and passes, and write it as an 8-bit gray PNG
+    /// (see --texture-out).
     #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub texture: Option<u32>,
 
-    /// The texture's PNG. Default: beside -o, named <-o's stem>_ao.png.
+    /// The texture's file. Default: beside -o, named <-o's stem>_ao.png (_ao.exr with
+    /// --texture-format exr); its extension must match the format.
     #[arg(long, value_name = "FILE.png", requires = "texture")]
     pub texture_out: Option<PathBuf>,
+
+    /// The texture file's format: `png8` (default: 8-bit gray PNG), `png16` (16-bit gray
+    /// PNG, no banding under later processing) or `exr` (OpenEXR, one float channel `Y`,
+    /// values exactly as baked). Values are linear accessibility (1 = open, no sRGB curve). A
+    /// glTF output (-o .glb/.gltf) always embeds an 8-bit PNG of the same texture as its
+    /// occlusionTexture (glTF images are PNG or JPEG, and many viewers mishandle 16-bit PNG);
+    /// the png16 or exr file is the texture file beside it (docs/texture-formats.md).
+    #[arg(long, value_enum, default_value_t = TextureFormat::Png8, value_name = "FORMAT",
+          requires = "texture", hide_possible_values = true)]
+    pub texture_format: TextureFormat,
+
+    /// With --texture: also bake bent normals (see --bent-normals) over the same texels, by
+    /// the bake's method, into FILE.png: an 8-bit RGB normal map, n·½ + ½ per channel, in
+    /// --bent-normals-space.
+    #[arg(long, value_name = "FILE.png", requires = "texture")]
+    pub bent_normals_texture: Option<PathBuf>,
+
+    /// The frame of --bent-normals-texture: `tangent` (default: each texel's MikkTSpace
+    /// tangent frame, +X along u, +Y up the image, Z the surface normal — the glTF/OpenGL
+    /// normal-map convention) or `object` (the mesh's own frame, as --bent-normals writes).
+    #[arg(
+        long,
+        value_enum,
+        value_name = "SPACE",
+        default_value_t = obscura::texture::NormalSpace::Tangent,
+        requires = "bent_normals_texture"
+    )]
+    pub bent_normals_space: obscura::texture::NormalSpace,
+
+    /// With --texture: also bake thickness (see --thickness) over the same texels into
+    /// FILE.png, 8-bit gray; ray traced with --rays whatever the method.
+    #[arg(long, value_name = "FILE.png", requires = "texture")]
+    pub thickness_texture: Option<PathBuf>,
 
     /// Texels to grow the texture past the UV islands' borders (a bake margin, so filtering
     /// and mipmaps do not pull in the background). Default 16.
     #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
     pub dilate: Option<u32>,
+
+    /// With --texture: the UV layout. `auto` (default): the mesh's own texture coordinates, or
+    /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
+    /// padded by --dilate texels, at most SIZE/32) when it has none; `keep`: only the mesh's own (a mesh
+    /// without them is refused, exit 2); `new`: always a new atlas, replacing the mesh's own.
+    /// A new atlas's UVs are written to -o (glTF TEXCOORD_0, OBJ vt, PLY u v) with its faces
+    /// as triangles; glTF and PLY copy the vertices on seams after the input's (one UV per
+    /// vertex), --raw keeps the input's vertices. See docs/atlas-transfer.md.
+    #[arg(long, value_enum, default_value_t = AtlasArg::Auto, value_name = "MODE", requires = "texture")]
+    pub atlas: AtlasArg,
+
+    /// Transfer bake: compute the AO on the high-poly mesh HIGH (the occluding scene; --range
+    /// is relative to HIGH's size) and store it on INPUT (the low-poly): each INPUT vertex, or
+    /// each texel with --texture, is mapped onto HIGH along INPUT's normal, both ways within
+    /// --cage (nearest hit; a miss takes HIGH's closest point, counted), and evaluated there
+    /// with HIGH's normal. The outputs are INPUT's (-o, --raw per INPUT vertex, --texture over
+    /// INPUT's UVs, or a new atlas).
+    #[arg(long, value_name = "HIGH")]
+    pub from: Option<PathBuf>,
+
+    /// With --from: how far from INPUT's surface HIGH is looked for, each way along the
+    /// normal: `auto` (default: 2% of INPUT's bounding-box diagonal) or a distance in mesh
+    /// units.
+    #[arg(long, value_name = "DIST|auto", requires = "from", value_parser = parse_cage)]
+    pub cage: Option<obscura::bake::transfer::Cage>,
 
     /// Bake the texture even when UV islands overlap (after the sampler's wrapping); each
     /// shared texel then holds one of the surfaces' AO. Without it overlapping islands are an
@@ -219,6 +300,22 @@ pub struct BakeArgs {
     /// red channel of a copy of its metallic-roughness PNG, the ORM packing).
     #[arg(long, value_enum, default_value_t = AoIntoArg::Occlusion, requires = "texture")]
     pub ao_into: AoIntoArg,
+
+    /// Per-vertex values: `sample` (default: AO evaluated at each vertex) or `least-squares`
+    /// (Kavan et al. 2011: AO sampled at stratified points all over each triangle with the
+    /// same method and options, then the vertex values whose barycentric interpolation best
+    /// fits those samples, so that a coarse mesh's vertex colours carry the shadows between
+    /// its vertices; costs a bake of every sample: docs/vertex-fit.md).
+    #[arg(long, value_enum, default_value_t = VertexFit::Sample, value_name = "FIT",
+          hide_possible_values = true)]
+    pub vertex_fit: VertexFit,
+
+    /// With --vertex-fit least-squares: surface samples per unit of normalized area (area
+    /// divided by L², L the bounding-box diagonal); each triangle gets m² stratified samples,
+    /// m = max(1, round(√(N × its normalized area))). Default: auto, max(4 × triangles, 65536)
+    /// samples over the whole surface.
+    #[arg(long, value_name = "N", value_parser = parse_positive)]
+    pub samples_per_area: Option<f64>,
 
     /// No progress bar and no summary line.
     #[arg(short, long)]
@@ -358,12 +455,72 @@ pub struct OptionArgs {
     pub max_elements: usize,
 }
 
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
+}
+
+/// `--texture-format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TextureFormat {
+    /// 8-bit gray PNG.
+    Png8,
+    /// 16-bit gray PNG.
+    Png16,
+    /// OpenEXR, one 32-bit float channel `Y`.
+    Exr,
+}
+
+impl TextureFormat {
+    /// The file extension the texture file must have.
+    pub fn extension(self) -> &'static str {
+        match self {
+            TextureFormat::Png8 | TextureFormat::Png16 => "png",
+            TextureFormat::Exr => "exr",
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
+#[command(
+    after_help = "Examples (from the repository root, with ../shared beside it):\n  \
+    obscura compare ../shared/data/reference/suzanne.r12.f32 out/s.f32\n  \
+    obscura compare --surface ../shared/data/meshes/suzanne.obj out/s.f32 --points 2000"
+)]
 pub struct CompareArgs {
-    /// Ground truth: raw .f32, or our .ply/.obj output.
+    /// Ground truth: raw .f32, or our .ply/.obj output. With --surface: the first per-vertex
+    /// field to judge.
     pub truth: PathBuf,
-    /// The values to judge, same formats.
-    pub candidate: PathBuf,
+    /// The values to judge, same formats (one; with --surface, any number of further fields).
+    #[arg(required_unless_present = "surface")]
+    pub candidate: Vec<PathBuf>,
+    /// Judge per-vertex fields of MESH as a renderer draws them, interpolated over its
+    /// triangles: against AO ray-traced (Hammersley, --rays per point) at --points random
+    /// surface points (area-weighted, fixed --seed), not at the vertices. MESH is read and
+    /// oriented as `bake` does by default (--orientation auto).
+    #[arg(long, value_name = "MESH")]
+    pub surface: Option<PathBuf>,
+    /// --surface: random surface points.
+    #[arg(long, default_value_t = 20_000, value_name = "N", requires = "surface",
+          value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+    pub points: u32,
+    /// --surface: rays per point of the reference.
+    #[arg(long, default_value_t = 1024, value_name = "N", requires = "surface",
+          value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub rays: u32,
+    /// --surface: the reference's range, as `bake --range` (give the fields' own).
+    #[arg(long, default_value = "L/12", value_name = "RANGE", value_parser = parse_range,
+          requires = "surface")]
+    pub range: Range,
+    /// --surface: the seed of the points.
+    #[arg(long, value_name = "SEED", requires = "surface")]
+    pub seed: Option<u64>,
+    /// --surface: worker threads for the reference (default: all cores; results do not
+    /// depend on it).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
     /// Print the metrics as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -371,6 +528,31 @@ pub struct CompareArgs {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     s.parse()
+}
+
+fn parse_cage(s: &str) -> Result<obscura::bake::transfer::Cage, String> {
+    use obscura::bake::transfer::Cage;
+    if s.eq_ignore_ascii_case("auto") {
+        return Ok(Cage::Auto);
+    }
+    match s.parse::<f64>() {
+        Ok(d) if d > 0.0 && d.is_finite() => Ok(Cage::Distance(d)),
+        _ => Err(format!(
+            "expected `auto` or a positive distance in mesh units, not {s:?}"
+        )),
+    }
+}
+
+/// `--atlas`: where a texture's UV layout comes from.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AtlasArg {
+    /// The mesh's own UVs, or a new atlas when it has none.
+    #[default]
+    Auto,
+    /// Only the mesh's own UVs (none: exit 2).
+    Keep,
+    /// Always a new atlas.
+    New,
 }
 
 /// `--ao-into`: where a glTF asset's baked AO texture goes.
@@ -420,6 +602,24 @@ pub struct MergeArgs {
     /// The report of the joined bake (counts and seconds summed over the tiles).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+
+    /// Also write bent normals: per vertex the cosine-weighted mean of its unoccluded
+    /// directions, unit length, as raw little-endian f32, three per input vertex (x y z, the
+    /// mesh's frame; NaN where the AO is NaN; the vertex normal where every direction is
+    /// occluded). From the bake's own method: rays (its rays), point-based (its micro-buffer),
+    /// the disk methods by Bunnell's approximation (n − Σ form factor × direction). Also added
+    /// to -o: PLY properties bnx bny bnz, glTF attribute _BENT_NORMAL (a glTF input is then
+    /// written as one node; OBJ has no place for them). See docs/bent-normals-thickness.md.
+    #[arg(long, value_name = "FILE.f32")]
+    pub bent_normals: Option<PathBuf>,
+
+    /// Also write thickness: the AO of the surface with its normals inverted (rays from just
+    /// inside, into the hemisphere about −n, with the bake's --range, --rays and --sampler),
+    /// raw little-endian f32, one per input vertex: near 0 where the inside is thin within the
+    /// range. Always ray traced: with another --method, thickness still casts --rays rays per
+    /// vertex (the preset's count unless given).
+    #[arg(long, value_name = "FILE.f32")]
+    pub thickness: Option<PathBuf>,
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
     #[arg(short, long)]

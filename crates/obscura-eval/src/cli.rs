@@ -27,6 +27,10 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The UV atlas generator's time on each mesh of a folder, and transfer baking from each
+    /// mesh to a decimated copy of it: texture RMSE against the mesh's direct bake at the same
+    /// surface points (docs/atlas-transfer.md).
+    AtlasTransfer(AtlasTransferArgs),
     /// Time the methods on meshes: the kernel's rate, seconds, pairs evaluated and nodes
     /// visited per configuration, thread scaling, and (with --scaling) cost and memory on
     /// generated scenes.
@@ -49,6 +53,10 @@ pub enum Command {
     /// The ray-traced mode alone against the reference, at 64 and 256 rays: RMSE, max |error|,
     /// seconds, ray rate and the share of vertices proved fully open, on every mesh of a folder.
     RaysAccuracy(RaysAccuracyArgs),
+    /// Per-vertex AO sampled at the vertices against the least-squares fit, each judged
+    /// interpolated over the surface against ray-traced AO at random points, on each mesh and
+    /// a decimated copy (docs/vertex-fit.md).
+    VertexFit(VertexFitArgs),
 }
 
 /// The flags every table-printing evaluation has.
@@ -109,6 +117,32 @@ pub struct ThetaSweepArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+pub struct VertexFitArgs {
+    /// Meshes (default: the 8 shared meshes from ../shared/data/meshes).
+    pub meshes: Vec<PathBuf>,
+    /// The bake's range (as `obscura bake --range`).
+    #[arg(long, default_value = "L/12", value_parser = |s: &str| s.parse::<obscura::bake::Range>())]
+    pub range: obscura::bake::Range,
+    /// Rays per vertex or sample of both bakes (default: the default preset's, 128).
+    #[arg(long)]
+    pub rays: Option<u32>,
+    /// The fit's samples per unit of normalized area (default: auto).
+    #[arg(long)]
+    pub samples_per_area: Option<f64>,
+    /// The share of triangles the decimated copies keep.
+    #[arg(long, default_value_t = 0.1)]
+    pub keep: f32,
+    /// Random surface points of the judge.
+    #[arg(long, default_value_t = 20_000)]
+    pub points: usize,
+    /// Rays per point of the judge's reference.
+    #[arg(long, default_value_t = 1024)]
+    pub reference_rays: u32,
+    #[command(flatten)]
+    pub table: TableArgs,
+}
+
+#[derive(Args, Debug, Clone)]
 pub struct RaysAccuracyArgs {
     /// Folder of .obj meshes; each needs `<stem>.inf.f32` and `<stem>.r12.f32` in the
     /// reference folder.
@@ -120,6 +154,25 @@ pub struct RaysAccuracyArgs {
         value_name = "REFERENCE_DIR"
     )]
     pub reference: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct AtlasTransferArgs {
+    /// Folder of .obj meshes.
+    #[arg(default_value = "../shared/data/meshes", value_name = "MESH_DIR")]
+    pub meshes: PathBuf,
+    /// Texture side (texels) of the atlases and the transfer textures.
+    #[arg(long, default_value_t = 512)]
+    pub texture: u32,
+    /// Chart padding and texture dilation (texels).
+    #[arg(long, default_value_t = 4)]
+    pub dilate: u32,
+    /// Share of HIGH's triangles that LOW keeps.
+    #[arg(long, default_value_t = 0.1)]
+    pub keep: f32,
+    /// Timed atlas runs per mesh (the fastest is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: u32,
 }
 
 #[derive(Args, Debug, Clone)]

@@ -14,12 +14,15 @@
 //! - [`paper`] (`obscura-eval paper`, and the user's `obscura paper`, which calls it): the
 //!   paper's tables and figures;
 //! - [`rays_accuracy`] (`obscura-eval rays-accuracy`): the ray tracer alone against the
-//!   reference.
+//!   reference;
+//! - [`vertex_fit`] (`obscura-eval vertex-fit`): per-vertex sampling against the least-squares
+//!   fit, judged over the surface, on the shared meshes and decimated copies.
 //!
 //! [`measure`] times one configuration; [`shared`] finds the test data; [`print`] writes tables
 //! and JSON; every evaluation returns a [`Failure`] with its exit code.
 
 pub mod accuracy;
+pub mod atlas_transfer;
 pub mod bench;
 pub mod cli;
 mod failure;
@@ -29,6 +32,7 @@ pub mod print;
 pub mod rays_accuracy;
 pub mod shared;
 pub mod theta_sweep;
+pub mod vertex_fit;
 pub mod visibility;
 
 pub use failure::Failure;
@@ -36,12 +40,14 @@ pub use failure::Failure;
 /// Runs one evaluation.
 pub fn run(command: cli::Command) -> Result<(), Failure> {
     match command {
+        cli::Command::AtlasTransfer(a) => atlas_transfer::run(&a),
         cli::Command::Bench(a) => bench::run(&a),
         cli::Command::Accuracy(a) => accuracy::run(&a),
         cli::Command::Visibility(a) => visibility::run(&a),
         cli::Command::ThetaSweep(a) => theta_sweep::run(&a),
-        cli::Command::Paper(a) => paper::run(&a),
+        cli::Command::Paper(a) => paper::run(&a, &paper::no_bars),
         cli::Command::RaysAccuracy(a) => rays_accuracy::run(&a),
+        cli::Command::VertexFit(a) => vertex_fit::run(&a),
     }
 }
 

@@ -29,8 +29,10 @@ pub struct Seconds {
 /// A texture bake's part of the report.
 #[derive(Clone, Debug, Serialize)]
 pub struct TextureReport {
-    /// The PNG written.
+    /// The texture file written (the key predates the other formats).
     pub png: String,
+    /// Its format: `png8`, `png16` or `exr` (a glTF output embeds an 8-bit PNG in any case).
+    pub format: &'static str,
     pub width: u32,
     pub height: u32,
     /// Texels grown past the islands' borders.
@@ -38,6 +40,20 @@ pub struct TextureReport {
     pub counts: TextureCounts,
     pub pairs_evaluated: u64,
     pub solve_seconds: f64,
+}
+
+/// A transfer bake's part of the report (`--from`).
+#[derive(Clone, Debug, Serialize)]
+pub struct TransferReport {
+    /// The HIGH mesh, as given.
+    pub high: String,
+    /// The cage distance used (mesh units) and as given (`auto` or the distance).
+    pub cage: f64,
+    pub cage_spec: String,
+    /// How LOW's vertices, and with a texture its texels, found HIGH.
+    pub vertices: crate::bake::transfer::TransferCounts,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texels: Option<crate::bake::transfer::TransferCounts>,
 }
 
 /// The ray tracer's counts: what explains its time without a clock.
@@ -138,6 +154,12 @@ pub struct Report {
     /// traced), and the BVH build time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ray_counts: Option<RayCounts>,
+    /// With bent normals: their method, directions per vertex and rays traced.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bent_normals: Option<crate::bake::BentStats>,
+    /// With thickness: its rays per vertex, range, mean and the tracer's counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<crate::bake::ThicknessStats>,
     /// Point-based only: the splat angle and the walk's counts.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub splat: Option<f32>,
@@ -152,6 +174,15 @@ pub struct Report {
     pub solve_added_rss_bytes: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub texture: Option<TextureReport>,
+    /// The UV atlas made for the texture (`--atlas`), absent when the mesh's own UVs were used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub atlas: Option<crate::mesh::atlas::AtlasStats>,
+    /// A transfer bake's mapping onto HIGH (`--from`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transfer: Option<TransferReport>,
+    /// `--vertex-fit least-squares` only: the samples, the density and what the solver did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vertex_fit: Option<crate::bake::FitStats>,
     /// The top-level keys the method did not use: present for the contract, holding the
     /// unused option or a zero count (see [`unused_keys`]).
     pub unused_keys: Vec<&'static str>,
@@ -234,12 +265,17 @@ impl Report {
             rays_traced: s.rays.map(|r| r.rays_traced),
             vertices_skipped_open: s.rays.map(|r| r.vertices_skipped_open),
             ray_counts: s.rays.map(|r| RayCounts::of(&r, options.sampler)),
+            bent_normals: None,
+            thickness: None,
             splat: s.point_based.map(|_| options.splat),
             point_based: s.point_based,
             peak_rss_bytes: None,
             solve_peak_rss_bytes: None,
             solve_added_rss_bytes: None,
             texture: None,
+            atlas: None,
+            transfer: None,
+            vertex_fit: None,
             unused_keys: unused_keys(options.method),
             written: Vec::new(),
         }

@@ -2,7 +2,9 @@
 //! test binary links the library and its dependencies again: five of them cost minutes of a
 //! fresh `cargo test --workspace`). One module per subject.
 
+mod atlas_transfer;
 mod batch;
+mod bent;
 mod contract;
 mod corpus;
 mod first_hour;
@@ -12,3 +14,4 @@ mod gltf_preserve;
 mod gltf_texture;
 mod readme;
 mod tiles;
+mod vertex_fit;

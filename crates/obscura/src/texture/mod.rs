@@ -10,10 +10,12 @@
 //!    the bake's own options (method, range, passes: the same sums as a vertex bake);
 //! 4. [`dilate`]: the values grown past the island borders (a "bake margin"), the texels that
 //!    remain empty set to the mean of the baked ones;
-//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white).
+//! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white), or
+//!    `Texture::encode_exr` (feature `exr`): single-channel float OpenEXR, values as baked.
 //!
-//! Texture coordinates must come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`); no atlas is
-//! generated. UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
+//! Texture coordinates come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`) or from a generated
+//! atlas ([`crate::mesh::atlas`]). [`bake_texture_transfer`] bakes another mesh's AO into this
+//! layout ([`crate::bake::transfer`]). UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
 //! `(u·W, v·H)` in a `W × H` texture whose texel `(x, y)` is the square `[x, x+1] × [y, y+1]`,
 //! row 0 at the top. How the layout meets the texture is the sampler's ([`UvLayout`]): clamped
 //! (the default, and the sampler of our own glTF files), parts outside `[0, 1]²` are not
@@ -21,7 +23,10 @@
 //! texture as the sampler will read it ([`wrap`]). Islands that overlap (after wrapping) are
 //! an error unless [`UvLayout::allow_overlap`]: a texel can hold the AO of one surface only.
 
+mod bent;
 pub(crate) mod dilate;
+#[cfg(feature = "exr")]
+mod exr;
 #[cfg(feature = "render")]
 mod png;
 pub(crate) mod raster;
@@ -34,6 +39,7 @@ use crate::element::Elements;
 use crate::mesh::uv::uv_triangles;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
+pub use bent::{bake_bent_normal_texture, bake_thickness_texture, BentTextureBake, NormalSpace};
 pub use wrap::{UvTransform, Wrap};
 
 /// What a texel holds.
@@ -206,7 +212,7 @@ pub struct TextureBake {
 /// Why a texture bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TextureError {
-    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face (no UV atlas is generated)")]
+    #[error("--texture needs texture coordinates (OBJ vt / glTF TEXCOORD_0); this mesh has none, or not on every face")]
     NoTextureCoordinates,
     #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
     InvalidSize(u32, u32),
@@ -222,6 +228,11 @@ pub enum TextureError {
     },
     #[error("the UV layout overlaps itself (after the sampler's wrapping): {texels} texels lie inside two different triangles, and a texel holds one surface's AO; give every surface its own UV space, or use --allow-overlap to bake anyway")]
     OverlappingUvs { texels: usize },
+    /// MikkTSpace could not build tangents for a tangent-space bent-normal texture.
+    #[error(
+        "MikkTSpace could not build tangents over this UV layout (use --bent-normals-space object)"
+    )]
+    NoTangents,
     #[error(transparent)]
     Bake(#[from] BakeError),
 }
@@ -259,138 +270,280 @@ pub fn bake_texture_with_layout(
     layout: &UvLayout,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
-    let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
-    let mut texture = Texture::new(options.width, options.height, 1.0)
-        .ok_or(TextureError::InvalidSize(options.width, options.height))?;
-    let elements = Elements::from_mesh(mesh);
-    if elements.is_empty() {
-        return Err(BakeError::NoElements.into());
-    }
-    let coverage =
-        raster::rasterize_wrapped(&triangles, layout.wrap, options.width, options.height);
-    if coverage.overlapping_texels > 0 && !layout.allow_overlap {
-        return Err(TextureError::OverlappingUvs {
-            texels: coverage.overlapping_texels,
-        });
-    }
-    let mut counts = TextureCounts {
-        overlapping_texels: coverage.overlapping_texels,
-        degenerate_uv_triangles: coverage.degenerate_triangles,
-        corners_outside_unit_square: triangles
-            .iter()
-            .flat_map(|t| t.uvs)
-            .filter(|uv| !uv.iter().all(|c| (0.0..=1.0).contains(c)))
-            .count(),
-        ..TextureCounts::default()
-    };
-
-    // The surface point and normal of every covered texel.
-    let normals = crate::mesh::normals::vertex_normals(&mesh.positions, &mesh.triangles);
-    let covered: Vec<usize> = (0..coverage.triangle.len())
-        .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
-        .collect();
-    if covered.is_empty() {
-        return Err(TextureError::NothingToBake {
-            width: options.width,
-            height: options.height,
-            triangles: triangles.len(),
-            degenerate: counts.degenerate_uv_triangles,
-            outside: counts.corners_outside_unit_square,
-        });
-    }
-    let sample = |i: usize| -> ([f64; 3], [f64; 3]) {
-        let t = &triangles[coverage.triangle[i] as usize];
-        let b = coverage.bary[i];
-        let w = [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64];
-        let p = t.vertices.map(|v| mesh.positions[v as usize]);
-        let point = std::array::from_fn(|a| w[0] * p[0][a] + w[1] * p[1][a] + w[2] * p[2][a]);
-        let face = crate::math::cross(crate::math::sub(p[1], p[0]), crate::math::sub(p[2], p[0]));
-        let n = t.vertices.map(|v| {
-            let n = normals[v as usize];
-            if n == [0.0; 3] {
-                face
-            } else {
-                n
-            }
-        });
-        let mut normal: [f64; 3] =
-            std::array::from_fn(|a| w[0] * n[0][a] + w[1] * n[1][a] + w[2] * n[2][a]);
-        if crate::math::length(normal) == 0.0 {
-            normal = face; // receivers_at normalizes; a zero normal sees nothing
-        }
-        (point, normal)
-    };
-
-    let passes_before = bake.passes.saturating_sub(1) as u64;
-    let chunks = covered.len().div_ceil(RECEIVER_CHUNK) as u64;
-    let total = chunks * elements.len() as u64 * passes_before + covered.len() as u64;
-    let mut stats = BakeStats::default();
-    let mut done_before = 0u64;
-    for chunk in covered.chunks(RECEIVER_CHUNK) {
-        let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
-            chunk.iter().map(|&i| sample(i)).unzip();
-        let receivers = elements.receivers_at(&points, &normals);
-        drop((points, normals));
-        let chunk_total = elements.len() as u64 * passes_before + chunk.len() as u64;
-        let part = crate::progress::Part {
-            whole: progress,
-            offset: done_before,
-            total,
-        };
-        let (values, s) = bake::bake_receivers_on_mesh(mesh, &elements, &receivers, bake, &part)?;
-        done_before += chunk_total;
-        for (&i, v) in chunk.iter().zip(values) {
-            texture.values[i] = v;
-            texture.texels[i] = if coverage.distance[i] == 0.0 {
-                Texel::Inside
-            } else {
-                Texel::Edge
-            };
-        }
-        let mut traversal = stats.traversal;
-        traversal += s.traversal;
-        stats = BakeStats {
-            traversal,
-            build_seconds: stats.build_seconds + s.build_seconds,
-            solve_seconds: stats.solve_seconds + s.solve_seconds,
-            ..s
-        };
-    }
-
-    let (w, h) = (options.width as usize, options.height as usize);
-    counts.texels_dilated = dilate::dilate(
-        &mut texture.values,
-        &mut texture.texels,
-        w,
-        h,
-        options.dilate,
-    );
-    // The rest: the mean of the baked texels, so mipmaps and filtering fade to a neutral value.
-    let baked: Vec<f64> = (0..texture.values.len())
-        .filter(|&i| texture.texels[i].is_baked())
-        .map(|i| texture.values[i] as f64)
-        .collect();
-    let background = if baked.is_empty() {
-        1.0
-    } else {
-        (baked.iter().sum::<f64>() / baked.len() as f64) as f32
-    };
-    for (v, t) in texture.values.iter_mut().zip(&texture.texels) {
-        match t {
-            Texel::Background => {
-                *v = background;
-                counts.texels_background += 1;
-            }
-            Texel::Inside => counts.texels_inside += 1,
-            Texel::Edge => counts.texels_edge += 1,
-            Texel::Dilated => {}
-        }
-    }
+    let texels = Texels::new(mesh, options, layout)?;
+    let ([texture], stats, counts) = texels.bake::<1>(
+        options,
+        texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64,
+        progress,
+        |elements, receivers, _, part| {
+            let (values, s) = bake::bake_receivers_on_mesh(mesh, elements, receivers, bake, part)?;
+            Ok((values.into_iter().map(|v| [v]).collect(), s))
+        },
+    )?;
     Ok(TextureBake {
         texture,
         stats,
         counts,
     })
+}
+
+/// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
+/// on LOW is mapped onto HIGH by `transfer` ([`crate::bake::transfer`]) and evaluated there
+/// with `bake`. Errors as [`bake_texture_with_layout`]; also returns how the texels found HIGH.
+pub fn bake_texture_transfer(
+    mesh: &Mesh,
+    transfer: &crate::bake::transfer::Transfer<'_>,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    layout: &UvLayout,
+    progress: Progress<'_>,
+) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
+    let texels = Texels::new(mesh, options, layout)?;
+    let mut counts = crate::bake::transfer::TransferCounts::default();
+    let emitter_work = transfer.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    let ([texture], stats, texture_counts) =
+        texels.bake::<1>(options, emitter_work, progress, |_, _, chunk, part| {
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                chunk.iter().map(|&i| texels.sample(i)).unzip();
+            let ids: Vec<u32> = (0..points.len() as u32).collect();
+            let (receivers, c) = transfer.receivers(&points, &normals, &ids);
+            counts += c;
+            let (values, s) = bake::bake_receivers_on_mesh(
+                transfer.high,
+                &transfer.elements,
+                &receivers,
+                bake,
+                part,
+            )?;
+            Ok((values.into_iter().map(|v| [v]).collect(), s))
+        })?;
+    let baked = TextureBake {
+        texture,
+        stats,
+        counts: texture_counts,
+    };
+    Ok((baked, counts))
+}
+
+/// Where a texture bake samples the surface: for each baked texel (in row-major order, see
+/// [`Texel::is_baked`]) its surface point and (unnormalized) normal, exactly as
+/// [`bake_texture_with_layout`] hands them to the method. For evaluations that compare a
+/// texture with other values at its texels' points.
+#[derive(Clone, Debug, Default)]
+pub struct TexelSamples {
+    /// Row-major indices of the baked texels.
+    pub texels: Vec<usize>,
+    pub points: Vec<[f64; 3]>,
+    pub normals: Vec<[f64; 3]>,
+}
+
+/// The [`TexelSamples`] of a texture bake of `mesh` (nothing is baked). Errors as
+/// [`bake_texture_with_layout`], before any baking.
+pub fn texel_samples(
+    mesh: &Mesh,
+    options: &TextureOptions,
+    layout: &UvLayout,
+) -> Result<TexelSamples, TextureError> {
+    let texels = Texels::new(mesh, options, layout)?;
+    let (points, normals) = texels.covered.iter().map(|&i| texels.sample(i)).unzip();
+    Ok(TexelSamples {
+        texels: texels.covered.clone(),
+        points,
+        normals,
+    })
+}
+
+/// The texels of a UV layout that a bake evaluates: the UV triangles, which texels they cover
+/// and where, and the surface point and normal of each (stages 1–3 of the module docs).
+pub(crate) struct Texels<'m> {
+    mesh: &'m Mesh,
+    pub(crate) triangles: Vec<crate::mesh::uv::UvTriangle>,
+    pub(crate) coverage: raster::Coverage,
+    elements: Elements,
+    /// obscura's vertex normals (zero where a vertex has none).
+    pub(crate) normals: Vec<[f64; 3]>,
+    /// The covered texels, in index order.
+    covered: Vec<usize>,
+    counts: TextureCounts,
+}
+
+impl<'m> Texels<'m> {
+    /// Rasterizes the layout. Errors: no UVs, a bad size, no elements, overlapping islands
+    /// (unless allowed), no texel covered.
+    pub(crate) fn new(
+        mesh: &'m Mesh,
+        options: &TextureOptions,
+        layout: &UvLayout,
+    ) -> Result<Texels<'m>, TextureError> {
+        let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
+        if Texture::new(options.width, options.height, 1.0).is_none() {
+            return Err(TextureError::InvalidSize(options.width, options.height));
+        }
+        let elements = Elements::from_mesh(mesh);
+        if elements.is_empty() {
+            return Err(BakeError::NoElements.into());
+        }
+        let coverage =
+            raster::rasterize_wrapped(&triangles, layout.wrap, options.width, options.height);
+        if coverage.overlapping_texels > 0 && !layout.allow_overlap {
+            return Err(TextureError::OverlappingUvs {
+                texels: coverage.overlapping_texels,
+            });
+        }
+        let counts = TextureCounts {
+            overlapping_texels: coverage.overlapping_texels,
+            degenerate_uv_triangles: coverage.degenerate_triangles,
+            corners_outside_unit_square: triangles
+                .iter()
+                .flat_map(|t| t.uvs)
+                .filter(|uv| !uv.iter().all(|c| (0.0..=1.0).contains(c)))
+                .count(),
+            ..TextureCounts::default()
+        };
+        let normals = crate::mesh::normals::vertex_normals(&mesh.positions, &mesh.triangles);
+        let covered: Vec<usize> = (0..coverage.triangle.len())
+            .filter(|&i| coverage.triangle[i] != raster::NO_TRIANGLE)
+            .collect();
+        if covered.is_empty() {
+            return Err(TextureError::NothingToBake {
+                width: options.width,
+                height: options.height,
+                triangles: triangles.len(),
+                degenerate: counts.degenerate_uv_triangles,
+                outside: counts.corners_outside_unit_square,
+            });
+        }
+        Ok(Texels {
+            mesh,
+            triangles,
+            coverage,
+            elements,
+            normals,
+            covered,
+            counts,
+        })
+    }
+
+    /// The barycentric weights of texel `i`'s sample on its triangle.
+    pub(crate) fn weights(&self, i: usize) -> [f64; 3] {
+        let b = self.coverage.bary[i];
+        [1.0 - b[0] as f64 - b[1] as f64, b[0] as f64, b[1] as f64]
+    }
+
+    /// The surface point and (unnormalized) normal of covered texel `i`
+    /// ([`crate::mesh::normals::surface_point`]).
+    pub(crate) fn sample(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let t = &self.triangles[self.coverage.triangle[i] as usize];
+        crate::mesh::normals::surface_point(
+            &self.mesh.positions,
+            &self.normals,
+            t.vertices,
+            self.weights(i),
+        )
+    }
+
+    /// Bakes `C` channels: `evaluate(elements, receivers, texels, progress)` gives each
+    /// receiver's values (the receivers of one chunk of covered texels, `texels` their indices,
+    /// in order), then every channel
+    /// is dilated and its background set to the mean of its baked texels (stages 3–4).
+    /// `emitter_work` is the progress units each chunk spends before its receivers (the disk
+    /// passes over the emitters before the last), for the progress total.
+    pub(crate) fn bake<const C: usize>(
+        &self,
+        options: &TextureOptions,
+        emitter_work: u64,
+        progress: Progress<'_>,
+        mut evaluate: impl FnMut(
+            &Elements,
+            &Elements,
+            &[usize],
+            &crate::progress::Part<'_>,
+        ) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
+    ) -> Result<([Texture; C], BakeStats, TextureCounts), TextureError> {
+        let elements = &self.elements;
+        let coverage = &self.coverage;
+        let mut counts = self.counts;
+        let blank = Texture::new(options.width, options.height, 1.0)
+            .ok_or(TextureError::InvalidSize(options.width, options.height))?;
+        let mut textures: [Texture; C] = std::array::from_fn(|_| blank.clone());
+        let chunks = self.covered.len().div_ceil(RECEIVER_CHUNK) as u64;
+        let total = chunks * emitter_work + self.covered.len() as u64;
+        let mut stats = BakeStats::default();
+        let mut done_before = 0u64;
+        for chunk in self.covered.chunks(RECEIVER_CHUNK) {
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                chunk.iter().map(|&i| self.sample(i)).unzip();
+            let receivers = elements.receivers_at(&points, &normals);
+            drop((points, normals));
+            let chunk_total = emitter_work + chunk.len() as u64;
+            let part = crate::progress::Part {
+                whole: progress,
+                offset: done_before,
+                total,
+            };
+            let (values, s) = evaluate(elements, &receivers, chunk, &part)?;
+            done_before += chunk_total;
+            for (&i, v) in chunk.iter().zip(values) {
+                let texel = if coverage.distance[i] == 0.0 {
+                    Texel::Inside
+                } else {
+                    Texel::Edge
+                };
+                for (t, v) in textures.iter_mut().zip(v) {
+                    t.values[i] = v;
+                    t.texels[i] = texel;
+                }
+            }
+            let mut traversal = stats.traversal;
+            traversal += s.traversal;
+            stats = BakeStats {
+                traversal,
+                build_seconds: stats.build_seconds + s.build_seconds,
+                solve_seconds: stats.solve_seconds + s.solve_seconds,
+                ..s
+            };
+        }
+
+        let (w, h) = (options.width as usize, options.height as usize);
+        for (c, texture) in textures.iter_mut().enumerate() {
+            let dilated = dilate::dilate(
+                &mut texture.values,
+                &mut texture.texels,
+                w,
+                h,
+                options.dilate,
+            );
+            // The rest: the mean of the baked texels, so mipmaps and filtering fade to a
+            // neutral value.
+            let baked: Vec<f64> = (0..texture.values.len())
+                .filter(|&i| texture.texels[i].is_baked())
+                .map(|i| texture.values[i] as f64)
+                .collect();
+            let background = if baked.is_empty() {
+                1.0
+            } else {
+                (baked.iter().sum::<f64>() / baked.len() as f64) as f32
+            };
+            // Every channel has the same texels; the counts are the first one's.
+            if c == 0 {
+                counts.texels_dilated = dilated;
+            }
+            for (v, t) in texture.values.iter_mut().zip(&texture.texels) {
+                match t {
+                    Texel::Background => {
+                        *v = background;
+                        if c == 0 {
+                            counts.texels_background += 1;
+                        }
+                    }
+                    Texel::Inside if c == 0 => counts.texels_inside += 1,
+                    Texel::Edge if c == 0 => counts.texels_edge += 1,
+                    _ => {}
+                }
+            }
+        }
+        Ok((textures, stats, counts))
+    }
 }
 
 #[cfg(test)]
@@ -624,5 +777,28 @@ mod tests {
             }
         }
         assert!(Texture::decode_png(b"not a png").is_err());
+    }
+
+    #[cfg(feature = "exr")]
+    #[test]
+    fn exr_round_trips_every_value_bit_for_bit() {
+        // Values no 16-bit PNG holds exactly, and a non-square size (rows must stay rows).
+        let values: Vec<f32> = (0..5 * 3)
+            .map(|i| (i as f32 * 0.0713).fract() + 1e-6)
+            .collect();
+        let t = Texture::from_values(5, 3, values.clone()).unwrap();
+        let bytes = t.encode_exr();
+        assert_eq!(
+            &bytes[..4],
+            &[0x76, 0x2f, 0x31, 0x01],
+            "the OpenEXR magic number"
+        );
+        let back = Texture::decode_exr(&bytes).unwrap();
+        assert_eq!((back.width(), back.height()), (5, 3));
+        assert_eq!(
+            crate::testing::bits(back.values()),
+            crate::testing::bits(&values)
+        );
+        assert!(Texture::decode_exr(b"not an exr").is_err());
     }
 }

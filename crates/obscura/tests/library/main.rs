@@ -2,7 +2,9 @@
 //! links the library and its dependencies again). One module per subject.
 
 mod accuracy;
+mod bent;
 mod gltf_compressed;
 mod solver;
 mod texture;
 mod tiles;
+mod transfer;
