@@ -145,7 +145,7 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `obscura tile INPUT --tiles N -o DIR`: a binary PLY is streamed
+/// `obscura tile INPUT --tiles N -o DIR`: a binary PLY or an OBJ is streamed
 /// ([`tiles::stream::write_chunks_streaming`]), anything else loaded.
 pub fn run(args: TileArgs) -> Result<(), Failure> {
     let t = Instant::now();
@@ -177,9 +177,9 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
             let generated = text.starts_with("synthetic:") || text.starts_with("terrain:");
             if !args.quiet && !generated {
                 eprintln!(
-                    "obscura: note: {}: only a binary PLY is cut without loading the whole mesh; \
-                     this input is loaded into memory (for a mesh larger than memory, convert \
-                     it to binary PLY first)",
+                    "obscura: note: {}: only a binary PLY or an OBJ is cut without loading the \
+                     whole mesh; this input is loaded into memory (for a mesh larger than \
+                     memory, convert it to binary PLY first)",
                     args.input.display()
                 );
             }

@@ -203,11 +203,8 @@ fn default_flag_chunk_parts_join_default_flag_tile_parts() {
         let chunks = d(&format!("chunks{i}"));
         let cut = ok(obscura(&["tile", &input, "--tiles", "3", "-o", &chunks]));
         let said = stderr(&cut);
-        if input.ends_with(".obj") {
-            assert!(said.contains("loaded into memory"), "{said}");
-        } else {
-            assert!(said.contains("(streamed)"), "{said}");
-        }
+        // A binary PLY and an OBJ both stream.
+        assert!(said.contains("(streamed)"), "{said}");
         if i == 0 {
             assert!(said.contains("flipped"), "{said}");
         }

@@ -18,6 +18,8 @@
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
 use std::path::Path;
 
+pub(crate) mod stream;
+
 /// Parses OBJ bytes. See the module docs for what is accepted.
 pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, LoadError> {
     let err =
@@ -35,49 +37,14 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
 
     for (line_no, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = line_no + 1;
-        let line = strip_comment(raw);
-        let mut tokens = line
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|t| !t.is_empty());
-        let Some(keyword) = tokens.next() else {
+        let Some((keyword, mut tokens)) = statement(raw) else {
             continue;
         };
         saw_statement = true;
         match keyword {
             b"v" => {
-                let mut p = [0.0f64; 3];
-                for (axis, c) in p.iter_mut().enumerate() {
-                    let tok = tokens.next().ok_or_else(|| {
-                        err(
-                            line_no,
-                            LoadErrorKind::Syntax(format!(
-                                "vertex has {axis} coordinates, expected at least 3"
-                            )),
-                        )
-                    })?;
-                    *c = parse_f64(tok).ok_or_else(|| {
-                        err(
-                            line_no,
-                            LoadErrorKind::Syntax(format!(
-                                "cannot parse coordinate {:?}",
-                                String::from_utf8_lossy(tok)
-                            )),
-                        )
-                    })?;
-                    if !c.is_finite() {
-                        return Err(err(line_no, LoadErrorKind::NonFinite));
-                    }
-                }
-                if positions.len() >= options.max_vertices {
-                    return Err(err(
-                        line_no,
-                        LoadErrorKind::TooLarge {
-                            what: "vertices",
-                            count: positions.len() as u64 + 1,
-                            limit: options.max_vertices as u64,
-                        },
-                    ));
-                }
+                let p =
+                    vertex(&mut tokens, positions.len(), options).map_err(|k| err(line_no, k))?;
                 positions.push(p);
             }
             b"vt" => {
@@ -92,54 +59,12 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
             b"f" | b"fo" => {
                 let start = corners.len();
                 for tok in tokens {
-                    let mut parts = tok.split(|&b| b == b'/');
-                    let index_part = parts.next().unwrap_or(tok);
-                    corner_texcoords.push(
-                        parts
-                            .next()
-                            .and_then(parse_i64)
-                            .and_then(|t| resolve_texcoord(t, texcoords.len())),
-                    );
-                    let idx = parse_i64(index_part).ok_or_else(|| {
-                        err(
-                            line_no,
-                            LoadErrorKind::Syntax(format!(
-                                "cannot parse face corner {:?}",
-                                String::from_utf8_lossy(tok)
-                            )),
-                        )
-                    })?;
-                    let resolved = match idx {
-                        0 => {
-                            return Err(err(
-                                line_no,
-                                LoadErrorKind::IndexOutOfRange {
-                                    index: 0,
-                                    vertices: positions.len(),
-                                },
-                            ))
-                        }
-                        i if i > 0 => i - 1,
-                        i => {
-                            let r = positions.len() as i64 + i;
-                            if r < 0 {
-                                return Err(err(
-                                    line_no,
-                                    LoadErrorKind::IndexOutOfRange {
-                                        index: i,
-                                        vertices: positions.len(),
-                                    },
-                                ));
-                            }
-                            r
-                        }
-                    };
-                    corners.push(resolved);
+                    let (index, t) = corner(tok, positions.len(), texcoords.len())
+                        .map_err(|k| err(line_no, k))?;
+                    corners.push(index);
+                    corner_texcoords.push(t);
                 }
-                let n = corners.len() - start;
-                if n < 3 {
-                    return Err(err(line_no, LoadErrorKind::FaceTooSmall(n)));
-                }
+                face_size(corners.len() - start).map_err(|k| err(line_no, k))?;
                 faces.push((line_no, start));
             }
             _ => {}
@@ -161,27 +86,9 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
         let end = faces.get(k + 1).map_or(corners.len(), |f| f.1);
         poly.clear();
         for &c in &corners[start..end] {
-            if c as usize >= nv {
-                return Err(err(
-                    line_no,
-                    LoadErrorKind::IndexOutOfRange {
-                        index: c + 1,
-                        vertices: nv,
-                    },
-                ));
-            }
-            poly.push(c as u32);
+            poly.push(in_range(c, nv).map_err(|k| err(line_no, k))?);
         }
-        if mesh.triangles.len() + poly.len() - 2 > options.max_triangles {
-            return Err(err(
-                line_no,
-                LoadErrorKind::TooLarge {
-                    what: "triangles",
-                    count: (mesh.triangles.len() + poly.len() - 2) as u64,
-                    limit: options.max_triangles as u64,
-                },
-            ));
-        }
+        triangle_limit(mesh.triangles.len(), poly.len(), options).map_err(|k| err(line_no, k))?;
         mesh.push_polygon(&poly);
     }
     debug_assert_eq!(corner_texcoords.len(), mesh.polygons.len());
@@ -194,6 +101,133 @@ pub fn parse(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Mesh, L
         .collect::<Option<Vec<_>>>()
         .filter(|uvs| !uvs.is_empty());
     Ok(mesh)
+}
+
+// The per-line parser, shared by [`parse`] and the streaming reader ([`stream`]) so that both
+// read a file the same way: the same values, the same indices, the same errors.
+
+/// The tokens of a statement after its keyword.
+pub(crate) struct Tokens<'a>(std::slice::Split<'a, u8, fn(&u8) -> bool>);
+
+impl<'a> Iterator for Tokens<'a> {
+    type Item = &'a [u8];
+    fn next(&mut self) -> Option<&'a [u8]> {
+        self.0.by_ref().find(|t| !t.is_empty())
+    }
+}
+
+/// A line's statement (`raw` without its `\n`): its keyword and the tokens after it, without
+/// the `#...` comment and a trailing `\r`; `None` for a blank or comment-only line.
+pub(crate) fn statement(raw: &[u8]) -> Option<(&[u8], Tokens<'_>)> {
+    let mut tokens = Tokens(strip_comment(raw).split(u8::is_ascii_whitespace as fn(&u8) -> bool));
+    let keyword = tokens.next()?;
+    Some((keyword, tokens))
+}
+
+/// A `v` statement's position (its first three coordinates, finite), the vertex after the
+/// `read` so far, refused past `options.max_vertices`.
+pub(crate) fn vertex(
+    tokens: &mut Tokens<'_>,
+    read: usize,
+    options: &LoadOptions,
+) -> Result<[f64; 3], LoadErrorKind> {
+    let mut p = [0.0f64; 3];
+    for (axis, c) in p.iter_mut().enumerate() {
+        let tok = tokens.next().ok_or_else(|| {
+            LoadErrorKind::Syntax(format!(
+                "vertex has {axis} coordinates, expected at least 3"
+            ))
+        })?;
+        *c = parse_f64(tok).ok_or_else(|| {
+            LoadErrorKind::Syntax(format!(
+                "cannot parse coordinate {:?}",
+                String::from_utf8_lossy(tok)
+            ))
+        })?;
+        if !c.is_finite() {
+            return Err(LoadErrorKind::NonFinite);
+        }
+    }
+    if read >= options.max_vertices {
+        return Err(LoadErrorKind::TooLarge {
+            what: "vertices",
+            count: read as u64 + 1,
+            limit: options.max_vertices as u64,
+        });
+    }
+    Ok(p)
+}
+
+/// One corner of an `f` statement: its vertex as a 0-based index (a negative one counts back
+/// from the `vertices` read so far; a positive one may still be out of range, a forward
+/// reference checked by [`in_range`] once every vertex is read) and its `vt` (see
+/// [`resolve_texcoord`]; `texcoords` read so far).
+pub(crate) fn corner(
+    tok: &[u8],
+    vertices: usize,
+    texcoords: usize,
+) -> Result<(i64, Option<i64>), LoadErrorKind> {
+    let mut parts = tok.split(|&b| b == b'/');
+    let index_part = parts.next().unwrap_or(tok);
+    let t = parts
+        .next()
+        .and_then(parse_i64)
+        .and_then(|t| resolve_texcoord(t, texcoords));
+    let idx = parse_i64(index_part).ok_or_else(|| {
+        LoadErrorKind::Syntax(format!(
+            "cannot parse face corner {:?}",
+            String::from_utf8_lossy(tok)
+        ))
+    })?;
+    let out_of_range = |index| LoadErrorKind::IndexOutOfRange { index, vertices };
+    let resolved = match idx {
+        0 => return Err(out_of_range(0)),
+        i if i > 0 => i - 1,
+        i => {
+            let r = vertices as i64 + i;
+            if r < 0 {
+                return Err(out_of_range(i));
+            }
+            r
+        }
+    };
+    Ok((resolved, t))
+}
+
+/// A face of `n` corners has at least three.
+pub(crate) fn face_size(n: usize) -> Result<(), LoadErrorKind> {
+    if n < 3 {
+        return Err(LoadErrorKind::FaceTooSmall(n));
+    }
+    Ok(())
+}
+
+/// A resolved corner ([`corner`]) as an index into the file's `nv` vertices.
+pub(crate) fn in_range(c: i64, nv: usize) -> Result<u32, LoadErrorKind> {
+    if c as usize >= nv {
+        return Err(LoadErrorKind::IndexOutOfRange {
+            index: c + 1,
+            vertices: nv,
+        });
+    }
+    Ok(c as u32)
+}
+
+/// A polygon of `corners` corners after `kept` triangles stays within `options.max_triangles`.
+pub(crate) fn triangle_limit(
+    kept: usize,
+    corners: usize,
+    options: &LoadOptions,
+) -> Result<(), LoadErrorKind> {
+    let count = kept + corners - 2;
+    if count > options.max_triangles {
+        return Err(LoadErrorKind::TooLarge {
+            what: "triangles",
+            count: count as u64,
+            limit: options.max_triangles as u64,
+        });
+    }
+    Ok(())
 }
 
 /// A `vt` reference as a 0-based index: positive from the start, negative back from the

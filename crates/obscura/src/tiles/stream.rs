@@ -1,5 +1,5 @@
-//! The streaming pre-pass of `obscura tile`: chunk files cut from a binary PLY without holding
-//! the mesh, byte for byte the chunks that [`super::chunk::write_chunks`] cuts from the mesh in
+//! The streaming pre-pass of `obscura tile`: chunk files cut from a binary PLY or an OBJ
+//! without holding the mesh, byte for byte the chunks that [`super::chunk::write_chunks`] cuts from the mesh in
 //! memory.
 //!
 //! Three passes, none of which holds the faces of the whole mesh:
@@ -26,8 +26,9 @@
 //! element). Disk: the temporary files hold each triangle once per tile it goes to, 12 bytes
 //! each, beside the chunks, and are removed as each chunk is written (and on failure).
 //!
-//! Only binary PLY streams ([`crate::mesh::ply::stream`]); [`write_chunks_streaming`] answers
-//! `None` for other inputs, which are cut from memory.
+//! Binary PLY ([`crate::mesh::ply::stream`]) and OBJ ([`crate::mesh::obj::stream`], read by
+//! lines: passes 1 and 2 each read the file once more) stream; [`write_chunks_streaming`]
+//! answers `None` for other inputs (ascii PLY, STL, glTF), which are cut from memory.
 
 use super::chunk::{chunk_name, needs_whole_mesh, write_chunk};
 use super::halo::{self, Scope, TileMesh};
@@ -35,9 +36,10 @@ use super::identity::Identity;
 use super::{plan, TileError, TileId};
 use crate::bake::BakeOptions;
 use crate::element::Frame;
+use crate::mesh::obj::stream::ObjStream;
 use crate::mesh::ply::stream::PlyStream;
 use crate::mesh::ply::{Role, Sink};
-use crate::mesh::{LoadError, LoadErrorKind, LoadOptions, Mesh};
+use crate::mesh::{Format, LoadError, LoadErrorKind, LoadOptions, Mesh};
 use crate::orientation::{self, EdgeCounts, Evidence, Oriented, Policy};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -62,11 +64,11 @@ pub struct Streamed {
     pub format: String,
 }
 
-/// Cuts the binary PLY at `path` into `n` chunks in `dir` as [`super::chunk::write_chunks`]
+/// Cuts the binary PLY or OBJ at `path` into `n` chunks in `dir` as [`super::chunk::write_chunks`]
 /// cuts the mesh [`crate::mesh::load`] reads from it, oriented by
 /// [`crate::orientation::orient`] with `flip_normals` and `policy`: the same bytes, without
-/// holding the mesh. `Ok(None)` when the input does not stream (not a `.ply`, or an ascii
-/// PLY): the caller then cuts it from memory.
+/// holding the mesh. `Ok(None)` when the input does not stream (not a `.ply` or `.obj`, or
+/// an ascii PLY): the caller then cuts it from memory.
 pub fn write_chunks_streaming(
     path: &Path,
     n: usize,
@@ -78,19 +80,15 @@ pub fn write_chunks_streaming(
 ) -> Result<Option<Streamed>, TileError> {
     TileId { index: 0, count: n }.check()?;
     options.validate()?;
-    if crate::mesh::Format::from_path(path) != Some(crate::mesh::Format::Ply) {
-        return Ok(None);
-    }
     let loaded = |e: LoadError| TileError::Load(e.to_string());
-    let Some(ply) = PlyStream::open(path, load).map_err(loaded)? else {
+    let Some(input) = Input::open(path, load).map_err(loaded)? else {
         return Ok(None);
     };
 
     // Pass 1: positions, frame, split.
-    let mut vertices = Positions(vec![[0.0; 3]; ply.vertex_count()]);
-    ply.read(&mut vertices).map_err(loaded)?;
+    let vertices = input.positions().map_err(loaded)?;
     let whole = Mesh {
-        positions: vertices.0,
+        positions: vertices,
         ..Mesh::default()
     };
     let Scope::Halo(reach) = halo::scope(options, whole.scene_length()) else {
@@ -128,7 +126,7 @@ pub fn write_chunks_streaming(
         scratch: &scratch,
         failed: None,
     };
-    ply.read(&mut faces).map_err(loaded)?;
+    input.faces(positions.len(), &mut faces).map_err(loaded)?;
     faces.flush();
     if let Some(e) = faces.failed.take() {
         return Err(io(&scratch.dir)(e));
@@ -204,11 +202,61 @@ pub fn write_chunks_streaming(
         triangles,
         dropped_degenerate_triangles: dropped,
         oriented,
-        format: ply.format(),
+        format: input.format(),
     }))
 }
 
-/// Pass 1's sink: the positions only.
+/// A streamed input.
+enum Input {
+    Ply(PlyStream),
+    Obj(ObjStream),
+}
+
+impl Input {
+    /// `None` for an input that does not stream.
+    fn open(path: &Path, load: &LoadOptions) -> Result<Option<Input>, LoadError> {
+        Ok(match Format::from_path(path) {
+            Some(Format::Ply) => PlyStream::open(path, load)?.map(Input::Ply),
+            Some(Format::Obj) => Some(Input::Obj(ObjStream::open(path, load)?)),
+            _ => None,
+        })
+    }
+
+    /// Pass 1: every position, in the file's order.
+    fn positions(&self) -> Result<Vec<[f64; 3]>, LoadError> {
+        match self {
+            Input::Ply(ply) => {
+                let mut vertices = Positions(vec![[0.0; 3]; ply.vertex_count()]);
+                ply.read(&mut vertices)?;
+                Ok(vertices.0)
+            }
+            Input::Obj(obj) => {
+                let mut vertices = Positions(Vec::new());
+                obj.read_vertices(&mut vertices)?;
+                Ok(vertices.0)
+            }
+        }
+    }
+
+    /// Pass 2: the faces of a file of `vertices` vertices.
+    fn faces(&self, vertices: usize, sink: &mut Faces<'_>) -> Result<(), LoadError> {
+        match self {
+            Input::Ply(ply) => ply.read(sink),
+            Input::Obj(obj) => obj.read_faces(vertices, sink),
+        }
+    }
+
+    /// The format, as a load's [`crate::mesh::LoadInfo::format`] names it.
+    fn format(&self) -> String {
+        match self {
+            Input::Ply(ply) => ply.format(),
+            Input::Obj(_) => "obj".into(),
+        }
+    }
+}
+
+/// Pass 1's sink: the positions only (into their slots, or appended in order when the count
+/// is not known ahead, as for an OBJ).
 struct Positions(Vec<[f64; 3]>);
 
 impl Sink for Positions {
@@ -218,6 +266,8 @@ impl Sink for Positions {
     fn vertex(&mut self, k: usize, p: [f64; 3]) {
         if let Some(slot) = self.0.get_mut(k) {
             *slot = p;
+        } else if k == self.0.len() {
+            self.0.push(p);
         }
     }
     fn polygon(&mut self, _: &[u32]) {}

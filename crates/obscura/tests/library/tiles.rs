@@ -298,7 +298,7 @@ fn binary_ply(mesh: &Mesh, dir: &std::path::Path, name: &str) -> std::path::Path
 
 #[test]
 fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
-    use obscura::orientation::{self, Policy};
+    use obscura::orientation::Policy;
     let dir = tempfile::tempdir().unwrap();
     let inward = obscura::testing::uv_sphere(1.0, 12, 24, true);
     let bunny = binary_ply(&shared_mesh("stanford-bunny"), dir.path(), "bunny");
@@ -321,53 +321,7 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
         (&be, 4, false, Policy::Auto),
     ];
     for (i, &(path, n, flip, policy)) in cases.iter().enumerate() {
-        let case = format!("{} n={n} flip={flip} {policy:?}", path.display());
-        let (a, b) = (
-            dir.path().join(format!("a{i}")),
-            dir.path().join(format!("b{i}")),
-        );
-        let id = Identity::of_file(path, flip, policy).unwrap();
-        let mut mesh = obscura::mesh::load(path, &load).unwrap();
-        let oriented = orientation::orient(&mut mesh, flip, policy);
-        let cut = tiles::chunk::write_chunks(&mesh, n, &options, &id, &a).unwrap();
-        let streamed = tiles::stream::write_chunks_streaming(
-            path,
-            n,
-            &options,
-            &load,
-            (flip, policy),
-            &id,
-            &b,
-        )
-        .unwrap()
-        .expect("a binary PLY streams");
-        assert_eq!(streamed.vertices, mesh.positions.len(), "{case}");
-        assert_eq!(streamed.triangles, mesh.triangles.len(), "{case}");
-        assert_eq!(
-            streamed.oriented.auto_flipped, oriented.auto_flipped,
-            "{case}"
-        );
-        assert_eq!(
-            streamed.oriented.warn_inside_out, oriented.warn_inside_out,
-            "{case}"
-        );
-        assert_eq!(
-            streamed.oriented.analysis.verdict, oriented.analysis.verdict,
-            "{case}"
-        );
-        assert_eq!(
-            streamed.oriented.analysis.relative_volume.to_bits(),
-            oriented.analysis.relative_volume.to_bits(),
-            "{case}"
-        );
-        assert_eq!(streamed.paths.len(), cut.len());
-        for (x, y) in cut.iter().zip(&streamed.paths) {
-            assert_eq!(x.file_name(), y.file_name());
-            let (x, y) = (std::fs::read(x).unwrap(), std::fs::read(y).unwrap());
-            assert!(x == y, "{case}: {} differs", y.len());
-        }
-        // Only the chunks are left (the temporary per-tile files are gone).
-        assert_eq!(std::fs::read_dir(&b).unwrap().count(), n, "{case}");
+        streamed_is_cut(path, n, (flip, policy), &dir.path().join(format!("{i}")));
     }
     // The inside-out sphere was flipped under auto and not under warn.
     assert!(
@@ -376,8 +330,9 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
     // Inputs that do not stream: the caller loads them.
     let ascii = dir.path().join("ascii.ply");
     std::fs::write(&ascii, encode::ply(&scene, PlyFormat::Ascii, false, true)).unwrap();
-    let obj = obscura::testing::shared_mesh_path("cow");
-    for input in [ascii.as_path(), obj.as_path()] {
+    let stl = dir.path().join("inward.stl");
+    std::fs::write(&stl, encode::stl_binary(&scene, "")).unwrap();
+    for input in [ascii.as_path(), stl.as_path()] {
         let r = tiles::stream::write_chunks_streaming(
             input,
             2,
@@ -408,4 +363,223 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
         "{r:?}"
     );
     assert!(!out.exists() || std::fs::read_dir(&out).unwrap().count() == 0);
+}
+
+/// Cuts `path` into `n` chunks in memory (after a load) and streamed, in folders under
+/// `dir`, and checks that the streamed cut is the same: the same counts, the same orientation
+/// decision, byte-identical chunk files, and no temporary files left.
+fn streamed_is_cut(
+    path: &std::path::Path,
+    n: usize,
+    (flip, policy): (bool, obscura::orientation::Policy),
+    dir: &std::path::Path,
+) {
+    let case = format!("{} n={n} flip={flip} {policy:?}", path.display());
+    let options = BakeOptions::for_choice(None, None, Range::PAPER);
+    let load = obscura::mesh::LoadOptions::default();
+    let (a, b) = (dir.join("memory"), dir.join("streamed"));
+    let id = Identity::of_file(path, flip, policy).unwrap();
+    let mut mesh = obscura::mesh::load(path, &load).unwrap();
+    let oriented = obscura::orientation::orient(&mut mesh, flip, policy);
+    let cut = tiles::chunk::write_chunks(&mesh, n, &options, &id, &a).unwrap();
+    let streamed =
+        tiles::stream::write_chunks_streaming(path, n, &options, &load, (flip, policy), &id, &b)
+            .unwrap()
+            .unwrap_or_else(|| panic!("{case}: not streamed"));
+    assert_eq!(streamed.vertices, mesh.positions.len(), "{case}");
+    assert_eq!(streamed.triangles, mesh.triangles.len(), "{case}");
+    assert_eq!(
+        streamed.dropped_degenerate_triangles, mesh.info.dropped_degenerate_triangles,
+        "{case}"
+    );
+    assert_eq!(streamed.format, mesh.info.format, "{case}");
+    assert_eq!(
+        streamed.oriented.auto_flipped, oriented.auto_flipped,
+        "{case}"
+    );
+    assert_eq!(
+        streamed.oriented.warn_inside_out, oriented.warn_inside_out,
+        "{case}"
+    );
+    assert_eq!(
+        streamed.oriented.analysis.verdict, oriented.analysis.verdict,
+        "{case}"
+    );
+    assert_eq!(
+        streamed.oriented.analysis.relative_volume.to_bits(),
+        oriented.analysis.relative_volume.to_bits(),
+        "{case}"
+    );
+    assert_eq!(streamed.paths.len(), cut.len(), "{case}");
+    for (x, y) in cut.iter().zip(&streamed.paths) {
+        assert_eq!(x.file_name(), y.file_name());
+        let (x, y) = (std::fs::read(x).unwrap(), std::fs::read(y).unwrap());
+        assert!(x == y, "{case}: {} differs", y.len());
+    }
+    // Only the chunks are left (the temporary per-tile files are gone).
+    assert_eq!(std::fs::read_dir(&b).unwrap().count(), n, "{case}");
+}
+
+/// An OBJ of a wavy `rows` × `cols` grid of quads written row by row, each row's faces right
+/// after its vertices with negative indices (and some `i/t`, `i/t/n` and `i//n` corners), and
+/// a forward reference, a pentagon, a degenerate face, a `w`, `vt`/`vn`/`g`/`s` statements,
+/// comments (one not UTF-8) and CRLF line ends.
+fn tricky_obj(rows: usize, cols: usize) -> Vec<u8> {
+    let mut t = String::from("# a grid\r\nf 1 ");
+    t += &format!("{} 2\r\n", cols + 2); // Before any vertex.
+    t += "vt 0 0\nvt 1 0.5\nvn 0 0 1\ng grid\ns 1\n";
+    let w = cols + 1;
+    for r in 0..=rows {
+        for c in 0..=cols {
+            let (x, y) = (c as f64 * 0.37, r as f64 * 0.29);
+            let z = (x * 1.3).sin() * (y * 0.7).cos() / 3.0;
+            let extra = if (r + c) % 5 == 0 { " 1.0" } else { "" };
+            t += &format!("v {x} {y} {z}{extra}\r\n");
+        }
+        if r == 0 {
+            continue;
+        }
+        let so_far = ((r + 1) * w) as i64;
+        let neg = |rr: usize, c: usize| (rr * w + c) as i64 - so_far;
+        for c in 0..cols {
+            let q = [neg(r - 1, c), neg(r - 1, c + 1), neg(r, c + 1), neg(r, c)];
+            t += &match c % 4 {
+                0 => format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]),
+                1 => format!("f {}/1 {}/2 {}/1 {}/2 # quad\n", q[0], q[1], q[2], q[3]),
+                2 => format!("f {}/1/1 {}/2/1 {}/-1/1 {}/-2/1\n", q[0], q[1], q[2], q[3]),
+                _ => format!("fo {}//1 {}//1 {}//1 {}//1\n", q[0], q[1], q[2], q[3]),
+            };
+        }
+    }
+    // A pentagon over the last two rows, in positive indices, and a degenerate face.
+    let p = |r: usize, c: usize| r * w + c + 1;
+    t += &format!(
+        "f {} {} {} {} {}\n",
+        p(rows - 1, 0),
+        p(rows - 1, 1),
+        p(rows - 1, 2),
+        p(rows, 2),
+        p(rows, 0)
+    );
+    t += "f 3 3 4\n";
+    let mut bytes = t.into_bytes();
+    bytes.extend_from_slice(b"# caf\xe9\r\n");
+    bytes
+}
+
+#[test]
+fn chunks_streamed_from_an_obj_are_the_chunks_cut_in_memory() {
+    use obscura::orientation::Policy;
+    let dir = tempfile::tempdir().unwrap();
+    let teapot = obscura::testing::shared_mesh_path("teapot");
+    let bunny = obscura::testing::shared_mesh_path("stanford-bunny");
+    let grid = dir.path().join("grid.obj");
+    std::fs::write(&grid, tricky_obj(14, 17)).unwrap();
+    // The inside-out sphere as an OBJ, every face by negative indices after the vertices.
+    let inward = obscura::testing::uv_sphere(1.0, 12, 24, true);
+    let mut text = String::new();
+    for p in &inward.positions {
+        text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    let nv = inward.positions.len() as i64;
+    for t in &inward.triangles {
+        let [a, b, c] = t.map(|v| v as i64 - nv);
+        text += &format!("f {a} {b} {c}\n");
+    }
+    let sphere = dir.path().join("inward.obj");
+    std::fs::write(&sphere, text).unwrap();
+    let mut k = 0;
+    for path in [&teapot, &bunny] {
+        for n in [1, 2, 7] {
+            streamed_is_cut(
+                path,
+                n,
+                (false, Policy::Auto),
+                &dir.path().join(format!("{k}")),
+            );
+            k += 1;
+        }
+    }
+    let more = [
+        (&grid, 1, false, Policy::Auto),
+        (&grid, 2, false, Policy::Auto),
+        (&grid, 7, true, Policy::Warn),
+        (&bunny, 3, true, Policy::Keep),
+        (&sphere, 3, false, Policy::Auto),
+        (&sphere, 2, false, Policy::Warn),
+    ];
+    for (path, n, flip, policy) in more {
+        streamed_is_cut(path, n, (flip, policy), &dir.path().join(format!("{k}")));
+        k += 1;
+    }
+    let grid_mesh = obscura::mesh::load(&grid, &Default::default()).unwrap();
+    assert_eq!(grid_mesh.info.dropped_degenerate_triangles, 1);
+    assert_eq!(grid_mesh.face_count(), 14 * 17 + 3);
+    assert_eq!(
+        grid_mesh.triangles.len(),
+        2 * 14 * 17 + 1 + 3,
+        "quads and the pentagon fanned"
+    );
+    assert!(
+        obscura::orientation::analyze(&inward).verdict == obscura::orientation::Verdict::Inward
+    );
+
+    // An OBJ with one fault is refused with the load's error, and leaves no scratch files.
+    let options = BakeOptions::for_choice(None, None, Range::PAPER);
+    let load = obscura::mesh::LoadOptions::default();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    for (i, text) in [
+        format!("{tri}v 0 x 0\nf 1 2 3\n"),
+        format!("{tri}v 0 0\nf 1 2 3\n"),
+        format!("{tri}v 0 inf 0\nf 1 2 3\n"),
+        format!("{tri}f 1 2 3\nf 1 2 9\n"),
+        format!("{tri}f 1 2 3\nf 0 1 2\n"),
+        format!("{tri}f 1 2 3\nf -1 -2 -4\n"),
+        format!("{tri}f 1 2 3\nf 1 2/x 3\nf 1 2\n"),
+        format!("{tri}f 1 2 q\n"),
+        format!("{tri}f 1 1 2\n"),
+        tri.to_string(),
+        "# nothing\n".to_string(),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let bad = dir.path().join(format!("bad{i}.obj"));
+        std::fs::write(&bad, text).unwrap();
+        let expected = obscura::mesh::load(&bad, &load).unwrap_err().to_string();
+        let out = dir.path().join(format!("bad{i}"));
+        let r = tiles::stream::write_chunks_streaming(
+            &bad,
+            2,
+            &options,
+            &load,
+            (false, Policy::Auto),
+            &identity(),
+            &out,
+        );
+        assert!(
+            matches!(&r, Err(TileError::Load(m)) if *m == expected),
+            "{text:?}: {r:?}, expected {expected}"
+        );
+        assert!(!out.exists() || std::fs::read_dir(&out).unwrap().count() == 0);
+    }
+    // The vertex limit, as a load's.
+    let few = obscura::mesh::LoadOptions {
+        max_vertices: 100,
+        ..Default::default()
+    };
+    let expected = obscura::mesh::load(&teapot, &few).unwrap_err().to_string();
+    let r = tiles::stream::write_chunks_streaming(
+        &teapot,
+        2,
+        &options,
+        &few,
+        (false, Policy::Auto),
+        &identity(),
+        &dir.path().join("few"),
+    );
+    assert!(
+        matches!(&r, Err(TileError::Load(m)) if *m == expected),
+        "{r:?}"
+    );
 }
