@@ -203,11 +203,8 @@ fn default_flag_chunk_parts_join_default_flag_tile_parts() {
         let chunks = d(&format!("chunks{i}"));
         let cut = ok(obscura(&["tile", &input, "--tiles", "3", "-o", &chunks]));
         let said = stderr(&cut);
-        if input.ends_with(".obj") {
-            assert!(said.contains("loaded into memory"), "{said}");
-        } else {
-            assert!(said.contains("(streamed)"), "{said}");
-        }
+        // A binary PLY and an OBJ both stream.
+        assert!(said.contains("(streamed)"), "{said}");
         if i == 0 {
             assert!(said.contains("flipped"), "{said}");
         }
@@ -303,8 +300,8 @@ fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64) {
 
 #[test]
 fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
-    // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 169 MB, the
-    // in-memory cut 381 MB, a whole bake (--rays 1) 1.03 GB.
+    // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 165 MiB, the
+    // in-memory cut 372 MiB, a whole bake (--rays 1) 1005 MiB.
     streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024);
 }
 
