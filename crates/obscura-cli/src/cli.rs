@@ -602,24 +602,6 @@ pub struct MergeArgs {
     /// The report of the joined bake (counts and seconds summed over the tiles).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
-
-    /// Also write bent normals: per vertex the cosine-weighted mean of its unoccluded
-    /// directions, unit length, as raw little-endian f32, three per input vertex (x y z, the
-    /// mesh's frame; NaN where the AO is NaN; the vertex normal where every direction is
-    /// occluded). From the bake's own method: rays (its rays), point-based (its micro-buffer),
-    /// the disk methods by Bunnell's approximation (n − Σ form factor × direction). Also added
-    /// to -o: PLY properties bnx bny bnz, glTF attribute _BENT_NORMAL (a glTF input is then
-    /// written as one node; OBJ has no place for them). See docs/bent-normals-thickness.md.
-    #[arg(long, value_name = "FILE.f32")]
-    pub bent_normals: Option<PathBuf>,
-
-    /// Also write thickness: the AO of the surface with its normals inverted (rays from just
-    /// inside, into the hemisphere about −n, with the bake's --range, --rays and --sampler),
-    /// raw little-endian f32, one per input vertex: near 0 where the inside is thin within the
-    /// range. Always ray traced: with another --method, thickness still casts --rays rays per
-    /// vertex (the preset's count unless given).
-    #[arg(long, value_name = "FILE.f32")]
-    pub thickness: Option<PathBuf>,
     #[arg(long, default_value_t = 50_000_000, value_name = "N")]
     pub max_elements: usize,
     #[arg(short, long)]

@@ -69,6 +69,21 @@ pub fn why_no_elements(mesh: &Mesh) -> &'static str {
     }
 }
 
+/// The per-receiver outputs of a visibility method, cut into chunks of `chunk` receivers for
+/// the parallel loop: each chunk's accessibility values paired with its bent normals. Without
+/// bent normals (`bent` empty) every chunk's bent slice is empty.
+pub(crate) fn output_chunks<'a>(
+    values: &'a mut [f32],
+    bent: &'a mut [[f32; 3]],
+    chunk: usize,
+) -> Vec<(&'a mut [f32], &'a mut [[f32; 3]])> {
+    let mut bent_chunks = bent.chunks_mut(chunk);
+    values
+        .chunks_mut(chunk)
+        .map(|v| (v, bent_chunks.next().unwrap_or_default()))
+        .collect()
+}
+
 /// The normalized frame of a mesh: its bounding box's centre and half its diagonal (see the
 /// module docs). Computed from the bounds alone, so a part of a mesh can be given its whole's.
 #[derive(Clone, Copy, Debug, PartialEq)]

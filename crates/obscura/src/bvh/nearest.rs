@@ -55,32 +55,19 @@ impl Bvh {
                     continue;
                 }
                 if n.count[j] > 0 {
-                    let first = n.child[j] as usize;
-                    for b in first..first + n.count[j] as usize {
-                        for k in 0..BLOCK {
-                            let tri = self.order[BLOCK * b + k];
-                            if tri == EMPTY {
-                                continue;
-                            }
-                            let Some(th) = hit(tri) else { continue };
-                            let limit = best.map_or(ray.tmax as f64, |(_, t)| t);
-                            let better = match best {
-                                None => th <= limit,
-                                Some((bt, t)) => th < t || (th == t && tri < bt),
-                            };
-                            if th >= 0.0 && better {
-                                best = Some((tri, th));
-                            }
+                    for tri in self.leaf_triangles(n.child[j], n.count[j]) {
+                        let Some(th) = hit(tri) else { continue };
+                        let limit = best.map_or(ray.tmax as f64, |(_, t)| t);
+                        let better = match best {
+                            None => th <= limit,
+                            Some((bt, t)) => th < t || (th == t && tri < bt),
+                        };
+                        if th >= 0.0 && better {
+                            best = Some((tri, th));
                         }
                     }
                 } else {
-                    let mut k = len;
-                    while k > 0 && next[k - 1].0 < tj {
-                        next[k] = next[k - 1];
-                        k -= 1;
-                    }
-                    next[k] = (tj, n.child[j]);
-                    len += 1;
+                    insert_far_first(&mut next, &mut len, (tj, n.child[j]));
                 }
             }
             for &(tj, c) in &next[..len] {
@@ -135,31 +122,18 @@ impl Bvh {
                     continue;
                 }
                 if n.count[j] > 0 {
-                    let first = n.child[j] as usize;
-                    for b in first..first + n.count[j] as usize {
-                        for k in 0..BLOCK {
-                            let tri = self.order[BLOCK * b + k];
-                            if tri == EMPTY {
-                                continue;
-                            }
-                            let d = distance2(tri);
-                            let better = match best {
-                                None => d.is_finite(),
-                                Some((bt, bd)) => d < bd || (d == bd && tri < bt),
-                            };
-                            if better {
-                                best = Some((tri, d));
-                            }
+                    for tri in self.leaf_triangles(n.child[j], n.count[j]) {
+                        let d = distance2(tri);
+                        let better = match best {
+                            None => d.is_finite(),
+                            Some((bt, bd)) => d < bd || (d == bd && tri < bt),
+                        };
+                        if better {
+                            best = Some((tri, d));
                         }
                     }
                 } else {
-                    let mut k = len;
-                    while k > 0 && next[k - 1].0 < dj {
-                        next[k] = next[k - 1];
-                        k -= 1;
-                    }
-                    next[k] = (dj, n.child[j]);
-                    len += 1;
+                    insert_far_first(&mut next, &mut len, (dj, n.child[j]));
                 }
             }
             for &(dj, c) in &next[..len] {
@@ -169,6 +143,32 @@ impl Bvh {
         }
         best
     }
+
+    /// The input triangle indices of a leaf: `count` blocks from block `first`, padding
+    /// skipped.
+    fn leaf_triangles(&self, first: u32, count: u32) -> impl Iterator<Item = u32> + '_ {
+        let blocks = first as usize..(first + count) as usize;
+        self.order[BLOCK * blocks.start..BLOCK * blocks.end]
+            .iter()
+            .copied()
+            .filter(|&t| t != EMPTY)
+    }
+}
+
+/// Inserts `item` into the first `len` entries of `next`, kept in descending order of their
+/// key (pushed in that order, the nearest child is popped first).
+fn insert_far_first<K: PartialOrd + Copy>(
+    next: &mut [(K, u32); WIDTH],
+    len: &mut usize,
+    item: (K, u32),
+) {
+    let mut k = *len;
+    while k > 0 && next[k - 1].0 < item.0 {
+        next[k] = next[k - 1];
+        k -= 1;
+    }
+    next[k] = item;
+    *len += 1;
 }
 
 #[cfg(test)]

@@ -270,11 +270,7 @@ fn trace<const BENT: bool>(
         Vec::new()
     };
     // Without `BENT` the bent chunks are empty and nothing is written to them.
-    let mut bent_chunks = bent.chunks_mut(CHUNK);
-    let chunks: Vec<(&mut [f32], &mut [[f32; 3]])> = values
-        .chunks_mut(CHUNK)
-        .map(|v| (v, bent_chunks.next().unwrap_or_default()))
-        .collect();
+    let chunks = crate::element::output_chunks(&mut values, &mut bent, CHUNK);
     let (rays_traced, skipped, packets) = chunks
         .into_par_iter()
         .enumerate()
