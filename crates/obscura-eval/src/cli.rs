@@ -57,6 +57,21 @@ pub enum Command {
     /// interpolated over the surface against ray-traced AO at random points, on each mesh and
     /// a decimated copy (docs/vertex-fit.md).
     VertexFit(VertexFitArgs),
+    /// How well a bake's progress tracks its time (the ETA's basis): the fraction of the
+    /// solve's time passed at 10% … 90% of the reported progress, for the paper's octree, the
+    /// hierarchy and rays at L/12 on each scene (`mixed:N`, `terrain:N`, `synthetic:N` or a
+    /// mesh path).
+    Progress(ProgressArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ProgressArgs {
+    /// Scenes (default: `mixed:400000`, a terrain with a dense cluster of spheres).
+    #[arg(default_value = "mixed:400000", value_name = "SCENE")]
+    pub scenes: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<u32>,
 }
 
 /// The flags every table-printing evaluation has.

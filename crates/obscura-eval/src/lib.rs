@@ -16,7 +16,8 @@
 //! - [`rays_accuracy`] (`obscura-eval rays-accuracy`): the ray tracer alone against the
 //!   reference;
 //! - [`vertex_fit`] (`obscura-eval vertex-fit`): per-vertex sampling against the least-squares
-//!   fit, judged over the surface, on the shared meshes and decimated copies.
+//!   fit, judged over the surface, on the shared meshes and decimated copies;
+//! - [`progress`] (`obscura-eval progress`): how well a bake's reported progress tracks its time.
 //!
 //! [`measure`] times one configuration; [`shared`] finds the test data; [`print`] writes tables
 //! and JSON; every evaluation returns a [`Failure`] with its exit code.
@@ -29,6 +30,7 @@ mod failure;
 pub mod measure;
 pub mod paper;
 pub mod print;
+pub mod progress;
 pub mod rays_accuracy;
 pub mod shared;
 pub mod theta_sweep;
@@ -48,6 +50,7 @@ pub fn run(command: cli::Command) -> Result<(), Failure> {
         cli::Command::Paper(a) => paper::run(&a, &paper::no_bars),
         cli::Command::RaysAccuracy(a) => rays_accuracy::run(&a),
         cli::Command::VertexFit(a) => vertex_fit::run(&a),
+        cli::Command::Progress(a) => progress::run(&a),
     }
 }
 

@@ -2,8 +2,12 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// The watcher of a long stage: `progress(done, total)` in units of work (receiver
-/// evaluations), called from worker threads (so it must be cheap and `Sync`), and
+/// The watcher of a long stage: `progress(done, total)` in units of work whose rate is even
+/// (so that an ETA from the rate so far is right): receiver evaluations where every receiver
+/// costs about the same (the same rays each, the same pairs for brute force, every emitter at
+/// unlimited range), and for the octree and the hierarchy at a finite range the receivers'
+/// estimated pairs (emitters within range, counted on a grid before the sum; see
+/// `solver/estimate.rs`). Called from worker threads (so it must be cheap and `Sync`), and
 /// `cancelled()`, polled between chunks of work. Once it returns true the stage stops early
 /// and its caller in [`crate::bake`] returns [`crate::bake::BakeError::Cancelled`] instead of
 /// a partial result. A plain closure `|done, total| …` is a monitor that never cancels.

@@ -68,8 +68,9 @@ _OPTIONS_DOC = """
         Inside-out meshes: ``"auto"`` (default, as the CLI: flip a closed mesh with negative
         volume, with a ``UserWarning`` saying so), ``"warn"`` (only the warning) or ``"keep"``.
     progress : callable, optional
-        ``progress(done, total)``, in units of receiver evaluations, called from the calling
-        thread at most ten times a second while the bake runs (the GIL is released). An
+        ``progress(done, total)``, in units of work (receivers; for the octree and the
+        hierarchy at a finite range their estimated pairs), called from the calling thread at
+        most ten times a second while the bake runs (the GIL is released). An
         exception it raises stops the bake and is re-raised.
 """.format(
     presets=", ".join(f"``{p!r}``" for p in DEFAULTS["presets"]),

@@ -319,6 +319,66 @@ mod tests {
         }
     }
 
+    /// Records the largest `done` reported and every `total`.
+    #[derive(Default)]
+    struct Totals {
+        most: AtomicU64,
+        totals: std::sync::Mutex<Vec<u64>>,
+    }
+
+    impl Monitor for Totals {
+        fn progress(&self, done: u64, total: u64) {
+            self.most.fetch_max(done, Ordering::Relaxed);
+            self.totals.lock().unwrap().push(total);
+        }
+    }
+
+    impl Totals {
+        /// The one total reported, which the work must have reached exactly.
+        fn check(&self, what: &str) {
+            let totals = self.totals.lock().unwrap();
+            assert!(!totals.is_empty(), "{what}: no progress");
+            assert!(
+                totals.iter().all(|&t| t == totals[0]),
+                "{what}: totals vary"
+            );
+            assert_eq!(self.most.load(Ordering::Relaxed), totals[0], "{what}");
+        }
+    }
+
+    #[test]
+    fn every_disk_bake_reports_its_work_to_exactly_its_total() {
+        // Estimated pairs under the octree at a finite range, receivers otherwise; over two
+        // passes averaged (the receivers' last two passes), both emitter sides (each a sum of
+        // its own), vertex subsets and texel-like receivers.
+        let mesh = crate::synthetic::spheres(6_000);
+        let elements = Elements::from_mesh(&mesh);
+        let receivers =
+            elements.permuted(&(0..elements.len() as u32).step_by(3).collect::<Vec<_>>());
+        let wanted: Vec<bool> = (0..mesh.positions.len()).map(|v| v % 5 == 0).collect();
+        for method in [Method::Brute, Method::Octree, Method::Hierarchy] {
+            for range in [Range::Infinite, Range::Relative(1.0 / 12.0)] {
+                for (passes, side) in [(1, EmitterSide::Front), (2, EmitterSide::Both)] {
+                    let mut options = BakeOptions::default().with_method(method);
+                    options.range = range;
+                    options.passes = passes;
+                    options.combine = PassCombine::MeanOfLastTwo;
+                    options.emitter_side = side;
+                    let what = format!("{method} {range:?} {passes} passes {side:?}");
+                    let m = Totals::default();
+                    bake_with_progress(&mesh, &options, &m).unwrap();
+                    m.check(&format!("{what}: vertices"));
+                    let m = Totals::default();
+                    bake_subset(&mesh, &options, &wanted, &m).unwrap();
+                    m.check(&format!("{what}: subset"));
+                    let m = Totals::default();
+                    bake_receivers(&elements, &receivers, &options, &m).unwrap();
+                    m.check(&format!("{what}: receivers"));
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_cancelled_bake_stops_early_and_says_so_for_every_method() {
         // Large enough that every method has many chunks of work.

@@ -15,7 +15,7 @@ pub(super) fn solve_brute(
     kernel: Kernel,
     out: &mut [f64],
     bent: Option<&mut [[f64; 3]]>,
-    tick: &(dyn Fn(usize) -> bool + Sync),
+    tick: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> TraversalStats {
     const CHUNK: usize = 256;
     let n = emitters.elements.len();
@@ -30,8 +30,8 @@ pub(super) fn solve_brute(
         .zip(slices.into_par_iter())
         .zip(bent_slices.into_par_iter())
         .for_each(|((&(first, end), out), bent)| {
-            // `tick(0)` only asks whether to go on.
-            if !tick(0) {
+            // `tick(first, first)` only asks whether to go on.
+            if !tick(first, first) {
                 return;
             }
             accumulate(kernel, receivers, first..end, emitters, &spans, range2, out);
@@ -45,7 +45,7 @@ pub(super) fn solve_brute(
                     bent,
                 );
             }
-            tick(end - first);
+            tick(first, end);
         });
     TraversalStats {
         pairs_evaluated: receivers.len() as u64 * n as u64,

@@ -22,6 +22,7 @@
 //! module for the disk methods.
 
 mod brute;
+mod estimate;
 pub mod form_factor;
 pub mod kernel;
 mod octree;

@@ -39,7 +39,7 @@ pub(super) fn solve_octree(
     kernel: Kernel,
     out: &mut [f64],
     bent: Option<&mut [[f64; 3]]>,
-    tick: &(dyn Fn(usize) -> bool + Sync),
+    tick: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> TraversalStats {
     let slices = split_by_groups(out, groups);
     let bent_slices = bent_by_groups(bent, groups);
@@ -51,8 +51,8 @@ pub(super) fn solve_octree(
             Scratch::default,
             |scratch, ((&(first, end), out), mut bent)| {
                 let mut stats = TraversalStats::default();
-                // `tick(0)` only asks whether to go on.
-                if !tick(0) {
+                // `tick(first, first)` only asks whether to go on.
+                if !tick(first, first) {
                     return stats;
                 }
                 let group = ReceiverGroup::new(receivers, first, end);
@@ -117,7 +117,7 @@ pub(super) fn solve_octree(
                         bent,
                     );
                 }
-                tick(end - first);
+                tick(first, end);
                 stats
             },
         )

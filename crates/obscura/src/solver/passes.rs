@@ -2,6 +2,7 @@
 //! multi-pass correction: pass k weights each emitter by its accessibility from pass k − 1),
 //! combined as the options say.
 
+use super::estimate::{units, Work};
 use super::{
     brute, kernel, octree, DiskOptions, DiskStats, EmitterSide, Grouping, PassCombine, Sum,
 };
@@ -16,7 +17,8 @@ use std::time::Instant;
 /// The accessibility of every element as a receiver, scattered to input-vertex order (NaN where
 /// a vertex has no element; see [`Elements::scatter`]), and stats. Owned elements are reordered
 /// into the octree in place (no copy). Runs on the current rayon pool; `progress(done, total)`
-/// counts receiver evaluations over all passes.
+/// counts the work of all passes: with a finite range under the octree, the estimated pairs
+/// of the receivers done ([`Work`]), else receiver evaluations.
 pub fn solve(
     elements: Cow<'_, Elements>,
     options: &DiskOptions,
@@ -26,7 +28,7 @@ pub fn solve(
     let set = prepared.set();
     let t = Instant::now();
     let groups = prepared.element_groups();
-    let total = set.len() as u64 * options.passes as u64;
+    let total = prepared.work(set) * options.passes as u64;
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
@@ -53,7 +55,7 @@ pub fn solve_bent(
     let set = prepared.set();
     let t = Instant::now();
     let groups = prepared.element_groups();
-    let total = set.len() as u64 * options.passes as u64;
+    let total = prepared.work(set) * options.passes as u64;
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
@@ -113,7 +115,8 @@ pub fn solve_subset(
         .iter()
         .flat_map(|&(a, b)| a as u32..b as u32)
         .collect();
-    let total = set.len() as u64 * (options.passes as u64 - 1) + order.len() as u64;
+    let receivers = set.permuted(&order);
+    let total = prepared.work(set) * (options.passes as u64 - 1) + prepared.work(&receivers);
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
@@ -135,7 +138,6 @@ pub fn solve_subset(
                 .collect(),
         ),
     };
-    let receivers = set.permuted(&order);
     let mut sub_groups = Vec::with_capacity(chosen.len());
     let mut first = 0;
     for &(a, b) in &chosen {
@@ -206,8 +208,20 @@ fn receivers_with(
     let prepared = Prepared::new(Cow::Borrowed(elements), options);
     let t = Instant::now();
     let mut stats = prepared.stats;
-    let total =
-        (prepared.set().len() as u64) * (options.passes as u64 - 1) + receivers.len() as u64;
+    // Receivers in Morton order, in groups of 32 neighbours that share a traversal.
+    let codes = crate::octree::build::morton_codes(receivers);
+    let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
+    order.sort_unstable_by_key(|&k| (codes[k as usize], k));
+    let sorted = receivers.permuted(&order);
+    let rgroups: Vec<(usize, usize)> = (0..sorted.len())
+        .step_by(32)
+        .map(|a| (a, (a + 32).min(sorted.len())))
+        .collect();
+    let set = prepared.set();
+    // The last pass over the receivers, and the one before it for a mean of the last two.
+    let mean_of_two = options.passes >= 2 && options.combine == PassCombine::MeanOfLastTwo;
+    let total = prepared.work(set) * (options.passes as u64 - 1)
+        + prepared.work(&sorted) * (1 + mean_of_two as u64);
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
@@ -219,16 +233,6 @@ fn receivers_with(
         None,
         &tick,
     );
-    // Receivers in Morton order, in groups of 32 neighbours that share a traversal.
-    let codes = crate::octree::build::morton_codes(receivers);
-    let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
-    order.sort_unstable_by_key(|&k| (codes[k as usize], k));
-    let sorted = receivers.permuted(&order);
-    let rgroups: Vec<(usize, usize)> = (0..sorted.len())
-        .step_by(32)
-        .map(|a| (a, (a + 32).min(sorted.len())))
-        .collect();
-    let set = prepared.set();
     let weights_after = |pass: usize| -> Vec<f32> {
         match pass {
             0 => set.area.clone(),
@@ -242,7 +246,7 @@ fn receivers_with(
     };
     let last = history.len();
     let mut finals: Vec<Vec<f32>> = Vec::new();
-    let passes_needed = if options.passes >= 2 && options.combine == PassCombine::MeanOfLastTwo {
+    let passes_needed = if mean_of_two {
         vec![last - 1, last]
     } else {
         vec![last]
@@ -313,6 +317,8 @@ struct Prepared<'a> {
     reversed: Option<Elements>,
     options: DiskOptions,
     culling: Culling,
+    /// The estimated pairs of a receiver, for progress (octree sums with a finite range).
+    estimate: Option<Work>,
     stats: DiskStats,
 }
 
@@ -341,10 +347,12 @@ impl<'a> Prepared<'a> {
             EmitterSide::Front => None,
             EmitterSide::Back | EmitterSide::Both => Some(set.with_reversed_normals()),
         };
+        let estimate = tree.as_ref().and_then(|t| Work::new(&t.elements, range2));
         Prepared {
             elements,
             tree,
             reversed,
+            estimate,
             options: *options,
             culling: Culling {
                 range2,
@@ -360,6 +368,13 @@ impl<'a> Prepared<'a> {
     /// The emitters in solve order (the octree's Morton order, or input order for brute).
     fn set(&self) -> &Elements {
         self.tree.as_ref().map_or(&self.elements, |t| &t.elements)
+    }
+
+    /// The work of one pass over `receivers` in progress units: their estimated pairs (or
+    /// their count) for each emitter side the options sum over.
+    fn work(&self, receivers: &Elements) -> u64 {
+        let sides = 1 + (self.options.emitter_side == EmitterSide::Both) as u64;
+        units(self.estimate.as_ref(), receivers, 0, receivers.len()) * sides
     }
 
     /// Receiver groups when the elements themselves are the receivers.
@@ -460,6 +475,10 @@ impl<'a> Prepared<'a> {
             _ => None,
         };
         let mut stats = TraversalStats::default();
+        // A finished group reports its work in progress units.
+        let ranged = |first: usize, end: usize| {
+            tick(units(self.estimate.as_ref(), receivers, first, end) as usize)
+        };
         for (side, reversed) in sides {
             let emitters = kernel::Emitters {
                 elements: side,
@@ -488,7 +507,7 @@ impl<'a> Prepared<'a> {
                     self.options.kernel,
                     out,
                     bent.as_deref_mut(),
-                    tick,
+                    &ranged,
                 ),
                 None => brute::solve_brute(
                     receivers,
@@ -498,7 +517,7 @@ impl<'a> Prepared<'a> {
                     self.options.kernel,
                     out,
                     bent.as_deref_mut(),
-                    tick,
+                    &ranged,
                 ),
             };
         }

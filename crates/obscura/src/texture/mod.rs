@@ -245,7 +245,7 @@ const RECEIVER_CHUNK: usize = 1 << 22;
 ///
 /// `bake` is used as for a vertex bake (method, range, passes, emitter side …): the emitters
 /// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
-/// receiver evaluations, as in [`bake::bake_receivers`]. Errors: no UVs, a bad size, or the
+/// work as [`bake::bake_receivers`] does. Errors: no UVs, a bad size, or the
 /// bake's own errors (e.g. a mesh without elements).
 ///
 /// The layout is clamped and must not overlap itself ([`UvLayout::default`]); see
