@@ -5,7 +5,7 @@
 use obscura::bake::{bake_elements, BakeError, BakeOptions};
 use obscura::element::Elements;
 use obscura::octree::TraversalStats;
-use obscura::progress::{Part, Progress};
+use obscura::progress::{Progress, Repeat};
 
 /// One measured configuration.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -38,8 +38,7 @@ pub fn measure(
     measure_with(mesh, elements, options, runs, &|_, _| {})
 }
 
-/// [`measure`], reporting to `progress` the receiver evaluations of all runs together (`runs`
-/// × the elements).
+/// [`measure`], reporting to `progress` the work of all runs together (`runs` × one run's).
 pub fn measure_with(
     mesh: &str,
     elements: &Elements,
@@ -51,12 +50,11 @@ pub fn measure_with(
     let mut solve = Vec::new();
     let mut build = Vec::new();
     let mut last = None;
-    let n = elements.len() as u64;
     for run in 0..runs as u64 {
-        let part = Part {
+        let part = Repeat {
             whole: progress,
-            offset: run * n,
-            total: runs as u64 * n,
+            run,
+            runs: runs as u64,
         };
         let r = bake_elements(elements, options, &part)?;
         solve.push(r.stats.solve_seconds);

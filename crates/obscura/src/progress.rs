@@ -59,17 +59,41 @@ impl<'a> Tally<'a> {
     }
 }
 
-/// A monitor for one part of a larger job: adds `offset` to `done` and reports against
-/// `total`, and cancels when the whole does.
+/// A monitor for one part of a larger job that stands for `share` of the whole's `total`
+/// units, after `offset` of them: the part's own `(done, its total)` — in whatever unit it
+/// counts — is scaled to its share, so the whole never overshoots; cancels when the whole does.
 pub struct Part<'a> {
     pub whole: Progress<'a>,
     pub offset: u64,
+    pub share: u64,
     pub total: u64,
 }
 
 impl Monitor for Part<'_> {
-    fn progress(&self, done: u64, _: u64) {
-        self.whole.progress(self.offset + done, self.total)
+    fn progress(&self, done: u64, total: u64) {
+        let scaled = (done.min(total) as u128 * self.share as u128)
+            .checked_div(total as u128)
+            .unwrap_or(0) as u64;
+        self.whole.progress(self.offset + scaled, self.total)
+    }
+    fn cancelled(&self) -> bool {
+        self.whole.cancelled()
+    }
+}
+
+/// A monitor for run `run` of `runs` equal runs of one job: each run's `(done, total)` is
+/// reported as `(run · total + done, runs · total)`, so the whole goes from 0 to its end once
+/// whatever unit the runs count in; cancels when the whole does.
+pub struct Repeat<'a> {
+    pub whole: Progress<'a>,
+    pub run: u64,
+    pub runs: u64,
+}
+
+impl Monitor for Repeat<'_> {
+    fn progress(&self, done: u64, total: u64) {
+        self.whole
+            .progress(self.run * total + done, self.runs * total)
     }
     fn cancelled(&self) -> bool {
         self.whole.cancelled()
@@ -99,8 +123,35 @@ pub fn eta(done: u64, total: u64, elapsed: std::time::Duration) -> Option<std::t
 
 #[cfg(test)]
 mod tests {
-    use super::eta;
+    use super::{eta, Monitor, Part, Repeat};
+    use std::sync::Mutex;
     use std::time::Duration;
+
+    #[test]
+    fn parts_and_runs_scale_their_own_units_to_the_whole() {
+        let seen = Mutex::new(Vec::new());
+        let whole = |d: u64, t: u64| seen.lock().unwrap().push((d, t));
+        // A part standing for 10 of 100 units after 5, counting 200 of its own.
+        let part = Part {
+            whole: &whole,
+            offset: 5,
+            share: 10,
+            total: 100,
+        };
+        part.progress(50, 200);
+        part.progress(200, 200);
+        part.progress(0, 0);
+        // Run 1 (the second) of 3, each counting 10.
+        let run = Repeat {
+            whole: &whole,
+            run: 1,
+            runs: 3,
+        };
+        run.progress(5, 10);
+        run.progress(10, 10);
+        let seen = seen.into_inner().unwrap();
+        assert_eq!(seen, [(7, 100), (15, 100), (5, 100), (15, 30), (20, 30)]);
+    }
 
     #[test]
     fn no_eta_in_the_first_second_or_before_two_percent() {

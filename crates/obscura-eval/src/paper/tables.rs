@@ -238,7 +238,8 @@ mod tests {
     }
 
     /// Every one of the six configurations gets its own monitor, in order, and each reaches
-    /// its total: all receivers of all its runs.
+    /// its total: all the work of all its runs (receivers for brute force; at the paper's
+    /// range the octree counts estimated pairs, the same for each run).
     #[test]
     fn each_step_reports_its_progress_to_the_end() {
         let elements = Elements::from_mesh(&obscura::testing::plane(6, 0.0));
@@ -263,7 +264,11 @@ mod tests {
             } else {
                 2
             };
-            assert_eq!((*done, *total), (runs * n, runs * n), "step {label}");
+            assert_eq!(done, total, "step {label}");
+            assert_eq!(total % runs, 0, "step {label}");
+            if runs == 1 {
+                assert_eq!(*total, n, "step {label}: brute force counts receivers");
+            }
         }
     }
 }

@@ -349,13 +349,15 @@ pub fn bake_least_squares(
         .zip(normals.chunks(SAMPLE_CHUNK))
     {
         let receivers = elements.receivers_at(p, n);
+        let share = elements.len() as u64 * passes_before + p.len() as u64;
         let part = crate::progress::Part {
             whole: progress,
             offset: done_before,
+            share,
             total,
         };
         let (v, s) = bake_receivers_on_mesh(mesh, &elements, &receivers, options, &part)?;
-        done_before += elements.len() as u64 * passes_before + p.len() as u64;
+        done_before += share;
         values.extend(v);
         stats = Some(match stats {
             None => s,

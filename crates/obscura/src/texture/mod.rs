@@ -479,6 +479,7 @@ impl<'m> Texels<'m> {
             let part = crate::progress::Part {
                 whole: progress,
                 offset: done_before,
+                share: chunk_total,
                 total,
             };
             let (values, s) = evaluate(elements, &receivers, chunk, &part)?;

@@ -220,3 +220,40 @@ fn spot_glb_with_occlusion_texture_is_valid_and_round_trips() {
         assert_eq!(a_uv.len(), b_uv.len());
     }
 }
+
+#[test]
+fn a_texture_bake_reports_its_work_to_exactly_its_total() {
+    // The texel chunks count estimated pairs under the octree at L/12 and receivers under
+    // rays; each chunk is scaled to its share of the whole, which ends exactly at its total
+    // and never goes past it, with one or two passes.
+    use obscura::bake::{Method, PassCombine};
+    use std::sync::Mutex;
+    let mesh = shared_mesh("spot");
+    let size = TextureOptions {
+        width: 64,
+        height: 64,
+        dilate: 2,
+    };
+    for (method, passes) in [(Method::Octree, 1), (Method::Octree, 2), (Method::Rays, 1)] {
+        let mut o = BakeOptions::default().with_method(method);
+        o.passes = passes;
+        o.combine = PassCombine::MeanOfLastTwo;
+        o.rays = 16;
+        let seen = Mutex::new(Vec::new());
+        bake_texture(&mesh, &o, &size, &|d: u64, t: u64| {
+            seen.lock().unwrap().push((d, t))
+        })
+        .unwrap();
+        let seen = seen.into_inner().unwrap();
+        let total = seen[0].1;
+        assert!(
+            seen.iter().all(|&(d, t)| t == total && d <= total),
+            "{method} {passes}"
+        );
+        assert_eq!(
+            seen.iter().map(|s| s.0).max(),
+            Some(total),
+            "{method} {passes}"
+        );
+    }
+}
