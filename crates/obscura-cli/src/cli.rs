@@ -55,8 +55,8 @@ pub enum Command {
     /// Cut a large mesh into per-tile chunk files (each tile and the triangles within range
     /// of it) for `bake CHUNK --part FILE`, so that each tile task reads and holds only its
     /// chunk. Only for `--method rays` at a finite range (other methods need the whole mesh).
-    /// A binary PLY or an OBJ is streamed (the cut never holds the whole mesh's faces); other
-    /// formats are loaded into memory. The bake flags and their defaults are `bake`'s.
+    /// A binary PLY, an OBJ, a GLB or a glTF is streamed (the cut never holds the whole mesh's
+    /// faces); other inputs (ascii PLY, STL, compressed glTF) are loaded into memory. The bake flags and their defaults are `bake`'s.
     Tile(TileArgs),
     /// Reproduce the paper (Wassenius): its timing tables (four configurations on the teapot and
     /// the head model, beside the paper's numbers) and its figures, into a folder.

@@ -145,8 +145,9 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `obscura tile INPUT --tiles N -o DIR`: a binary PLY or an OBJ is streamed
-/// ([`tiles::stream::write_chunks_streaming`]), anything else loaded.
+/// `obscura tile INPUT --tiles N -o DIR`: a binary PLY, an OBJ, a GLB or a glTF (unless its
+/// geometry is compressed) is streamed ([`tiles::stream::write_chunks_streaming`]), anything
+/// else loaded.
 pub fn run(args: TileArgs) -> Result<(), Failure> {
     let t = Instant::now();
     let o = &args.options;
@@ -171,15 +172,16 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
     )
     .map_err(tile_failure)?;
     let (paths, vertices, oriented, how) = match streamed {
-        Some(s) => (s.paths, s.vertices, s.oriented, "streamed"),
-        None => {
+        tiles::stream::Streaming::Done(s) => (s.paths, s.vertices, s.oriented, "streamed"),
+        tiles::stream::Streaming::NotStreamed(why) => {
             let text = args.input.to_string_lossy();
             let generated = text.starts_with("synthetic:") || text.starts_with("terrain:");
             if !args.quiet && !generated {
                 eprintln!(
-                    "obscura: note: {}: only a binary PLY or an OBJ is cut without loading the \
-                     whole mesh; this input is loaded into memory (for a mesh larger than \
-                     memory, convert it to binary PLY first)",
+                    "obscura: note: {}: {why}, so it is loaded into memory to be cut (binary \
+                     PLY, OBJ, GLB and glTF without compressed geometry are cut without \
+                     loading the whole mesh; for a mesh larger than memory, convert it to one \
+                     of those first)",
                     args.input.display()
                 );
             }

@@ -403,3 +403,268 @@ pub fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
 pub fn gltf_text(doc: &Value) -> Vec<u8> {
     serde_json::to_vec_pretty(doc).expect("serializable")
 }
+
+/// The buffer, buffer views and accessors of a glTF document being built (see [`gltf_zoo`]).
+#[derive(Default)]
+struct GltfBuilder {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl GltfBuilder {
+    /// A buffer view of `bytes` (4-byte aligned in the buffer), with `stride` if given.
+    fn view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let mut v = json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
+        if let Some(s) = stride {
+            v["byteStride"] = json!(s);
+        }
+        self.bin.extend_from_slice(bytes);
+        self.views.push(v);
+        self.views.len() - 1
+    }
+
+    /// An accessor of `count` elements of `kind` (`VEC3`, `SCALAR`, ...) and
+    /// `component_type`, `offset` bytes into `view`.
+    fn accessor(
+        &mut self,
+        view: usize,
+        offset: usize,
+        component_type: u32,
+        normalized: bool,
+        count: usize,
+        kind: &str,
+    ) -> usize {
+        self.accessors.push(json!({
+            "bufferView": view, "byteOffset": offset, "componentType": component_type,
+            "normalized": normalized, "count": count, "type": kind
+        }));
+        self.accessors.len() - 1
+    }
+
+    /// Float positions in a view of their own, tightly packed.
+    fn positions(&mut self, p: &[[f32; 3]]) -> usize {
+        let bytes: Vec<u8> = p.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let v = self.view(&bytes, None);
+        self.accessor(v, 0, 5126, false, p.len(), "VEC3")
+    }
+
+    /// Indices of `size` bytes each (1, 2 or 4).
+    fn indices(&mut self, i: &[u32], size: usize) -> usize {
+        let bytes: Vec<u8> = i
+            .iter()
+            .flat_map(|&x| x.to_le_bytes()[..size].to_vec())
+            .collect();
+        let v = self.view(&bytes, None);
+        let ty = match size {
+            1 => 5121,
+            2 => 5123,
+            _ => 5125,
+        };
+        self.accessor(v, 0, ty, false, i.len(), "SCALAR")
+    }
+}
+
+/// A wavy `w` × `h` grid (spacing 1/4, heights multiples of 1/8: exact in `f32`) and its
+/// triangles, consistently wound.
+fn zoo_grid(w: usize, h: usize) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let mut p = Vec::new();
+    for r in 0..h {
+        for c in 0..w {
+            p.push([
+                c as f32 * 0.25,
+                r as f32 * 0.25,
+                ((c * r) % 5) as f32 * 0.125,
+            ]);
+        }
+    }
+    let mut t = Vec::new();
+    for r in 0..h - 1 {
+        for c in 0..w - 1 {
+            let a = (r * w + c) as u32;
+            let (b, d) = (a + 1, a + w as u32);
+            t.extend_from_slice(&[a, b, d, b, d + 1, d]);
+        }
+    }
+    (p, t)
+}
+
+/// A glTF scene (document and its one buffer, without a `uri`) that uses every geometry
+/// layout the loader reads, for checking one reader against another (the streamed one against
+/// the load): a nested node hierarchy with translation, (slightly unnormalized) rotation,
+/// scale, `matrix` and mirroring transforms, a mesh placed twice, a second scene that is not
+/// the default, and primitives with
+/// - float positions interleaved with normals (`byteStride` 24) and `UNSIGNED_SHORT`
+///   indices, a degenerate triangle and two indices left over;
+/// - a points primitive and a primitive without `POSITION` (both skipped);
+/// - `UNSIGNED_BYTE` indices with a degenerate triangle;
+/// - a `TRIANGLE_STRIP` of `UNSIGNED_INT` indices joining rows by degenerate triangles, over
+///   positions at `byteStride` 16;
+/// - a non-indexed `TRIANGLE_FAN` of unnormalized `UNSIGNED_BYTE` positions (`byteStride` 4);
+/// - non-indexed triangles with a vertex left over;
+/// - normalized `SHORT` positions (`byteStride` 8).
+///
+/// Loaded: 1003 vertices, 1692 triangles, 31 degenerate ones dropped.
+pub fn gltf_zoo() -> (Value, Vec<u8>) {
+    let mut g = GltfBuilder::default();
+    let f32s = |p: &[[f32; 3]], pad: usize| -> Vec<u8> {
+        p.iter()
+            .flat_map(|v| {
+                let mut b: Vec<u8> = v.iter().flat_map(|c| c.to_le_bytes()).collect();
+                b.resize(12 + pad, 0);
+                b
+            })
+            .collect()
+    };
+
+    // A: interleaved positions and normals, u16 indices.
+    let (pa, mut ta) = zoo_grid(20, 15);
+    let mut interleaved = Vec::new();
+    for p in &pa {
+        interleaved.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+        interleaved.extend([0f32, 0.0, 1.0].iter().flat_map(|c| c.to_le_bytes()));
+    }
+    let v = g.view(&interleaved, Some(24));
+    let a_pos = g.accessor(v, 0, 5126, false, pa.len(), "VEC3");
+    let a_normal = g.accessor(v, 12, 5126, false, pa.len(), "VEC3");
+    ta.extend_from_slice(&[5, 5, 6, 1, 2]);
+    let a_idx = g.indices(&ta, 2);
+
+    // B: u8 indices.
+    let (pb, mut tb) = zoo_grid(12, 10);
+    let b_pos = g.positions(&pb);
+    tb.extend_from_slice(&[7, 8, 7]);
+    let b_idx = g.indices(&tb, 1);
+
+    // C: a strip of u32 indices over positions at stride 16.
+    let (w, h) = (16usize, 9usize);
+    let (pc, _) = zoo_grid(w, h);
+    let mut strip = Vec::new();
+    for r in 0..h - 1 {
+        if r > 0 {
+            strip.push(*strip.last().unwrap());
+            strip.push(((r + 1) * w) as u32);
+        }
+        for c in 0..w {
+            strip.push(((r + 1) * w + c) as u32);
+            strip.push((r * w + c) as u32);
+        }
+    }
+    let v = g.view(&f32s(&pc, 4), Some(16));
+    let c_pos = g.accessor(v, 0, 5126, false, pc.len(), "VEC3");
+    let c_idx = g.indices(&strip, 4);
+
+    // D: a fan of unnormalized u8 positions, not indexed.
+    let mut fan = vec![[8u8, 8, 1, 0]];
+    for k in 0..=24 {
+        let a = (k % 24) as f64 * std::f64::consts::TAU / 24.0;
+        let (x, y) = (8.0 + 7.0 * a.cos(), 8.0 + 7.0 * a.sin());
+        fan.push([x.round() as u8, y.round() as u8, (k % 3) as u8, 0]);
+    }
+    let v = g.view(&fan.concat(), Some(4));
+    let d_pos = g.accessor(v, 0, 5121, false, fan.len(), "VEC3");
+
+    // E: non-indexed triangles, one vertex left over.
+    let soup: Vec<[f32; 3]> = (0..13)
+        .map(|k| {
+            let k = k as f32;
+            [k * 0.5, (k * 0.75) % 2.0, (k * 0.25) % 1.5]
+        })
+        .collect();
+    let e_pos = g.positions(&soup);
+
+    // F: normalized i16 positions at stride 8, u16 indices.
+    let (pf, tf) = zoo_grid(10, 10);
+    let mut shorts = Vec::new();
+    for p in &pf {
+        for c in p {
+            shorts.extend_from_slice(&((c * 3000.0) as i16).to_le_bytes());
+        }
+        shorts.extend_from_slice(&[0, 0]);
+    }
+    let v = g.view(&shorts, Some(8));
+    let f_pos = g.accessor(v, 0, 5122, true, pf.len(), "VEC3");
+    let f_idx = g.indices(&tf, 2);
+
+    let doc = json!({
+        "asset": { "version": "2.0", "generator": "obscura test zoo" },
+        "scene": 0,
+        "scenes": [ { "nodes": [0] }, { "nodes": [7] } ],
+        "nodes": [
+            { "children": [1, 2, 5] },
+            { "mesh": 0, "translation": [4.0, 0.0, 0.0],
+              "rotation": [0.0, 0.38268343, 0.0, 0.9238795], "scale": [1.0, 2.0, 1.0] },
+            { "matrix": [0.0, 1.0, 0.0, 0.0,  -1.0, 0.0, 0.0, 0.0,  0.0, 0.0, 1.0, 0.0,
+                         0.0, 5.0, 0.0, 1.0], "children": [3] },
+            { "mesh": 1, "scale": [-1.0, 1.0, 1.0], "translation": [2.0, 0.0, 0.0],
+              "children": [4] },
+            { "mesh": 0, "translation": [0.0, 0.0, 3.0] },
+            { "mesh": 2, "translation": [-6.0, 0.0, 0.0], "scale": [0.25, 0.25, 0.25],
+              "children": [6] },
+            { "mesh": 3, "rotation": [0.6, 0.0, 0.0, 0.8],
+              "translation": [0.0, 0.0, 10.0] },
+            { "mesh": 1 }
+        ],
+        "meshes": [
+            { "primitives": [
+                { "attributes": { "POSITION": a_pos, "NORMAL": a_normal }, "indices": a_idx },
+                { "attributes": { "POSITION": a_pos }, "mode": 0 },
+                { "attributes": { "NORMAL": a_normal }, "indices": a_idx }
+            ] },
+            { "primitives": [
+                { "attributes": { "POSITION": b_pos }, "indices": b_idx, "mode": 4 },
+                { "attributes": { "POSITION": c_pos }, "indices": c_idx, "mode": 5 }
+            ] },
+            { "primitives": [
+                { "attributes": { "POSITION": d_pos }, "mode": 6 },
+                { "attributes": { "POSITION": e_pos } }
+            ] },
+            { "primitives": [ { "attributes": { "POSITION": f_pos }, "indices": f_idx } ] }
+        ],
+        "accessors": g.accessors,
+        "bufferViews": g.views,
+        "buffers": [ { "byteLength": g.bin.len() } ]
+    });
+    (doc, g.bin)
+}
+
+/// [`gltf_zoo`] written into `dir` in every container the loader reads, as the files' paths:
+/// a GLB with an unknown chunk after its BIN chunk; a `.gltf` with its buffer in a `.bin`
+/// file beside it; a `.gltf` with a `data:` URI; a GLB whose odd-numbered buffer views are in
+/// a second buffer, an external file (a copy of the BIN chunk); and GLB bytes named `.gltf`.
+pub fn gltf_zoo_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let (doc, bin) = gltf_zoo();
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).expect("writable test folder");
+        path
+    };
+    let mut glb_bytes = glb(&doc, &bin);
+    glb_bytes.extend_from_slice(&4u32.to_le_bytes());
+    glb_bytes.extend_from_slice(b"XTRA\x01\x02\x03\x04");
+    let total = glb_bytes.len() as u32;
+    glb_bytes[8..12].copy_from_slice(&total.to_le_bytes());
+    write("zoo.bin", &bin);
+    write("zoo-copy.bin", &bin);
+    let mut two = doc.clone();
+    two["buffers"] = json!([{ "byteLength": bin.len() },
+                            { "byteLength": bin.len(), "uri": "zoo-copy.bin" }]);
+    if let Some(views) = two["bufferViews"].as_array_mut() {
+        for (k, v) in views.iter_mut().enumerate() {
+            v["buffer"] = json!(k % 2);
+        }
+    }
+    vec![
+        write("zoo.glb", &glb_bytes),
+        write("zoo.gltf", &gltf_text(&with_uri(doc.clone(), "zoo.bin"))),
+        write(
+            "zoo-data.gltf",
+            &gltf_text(&with_uri(doc.clone(), &data_uri(&bin))),
+        ),
+        write("zoo-two.glb", &glb(&two, &bin)),
+        write("zoo-glb-bytes.gltf", &glb(&doc, &bin)),
+    ]
+}

@@ -1,5 +1,5 @@
-//! The streaming pre-pass of `obscura tile`: chunk files cut from a binary PLY or an OBJ
-//! without holding the mesh, byte for byte the chunks that [`super::chunk::write_chunks`] cuts from the mesh in
+//! The streaming pre-pass of `obscura tile`: chunk files cut from a binary PLY, an OBJ, a GLB
+//! or a glTF without holding the mesh, byte for byte the chunks that [`super::chunk::write_chunks`] cuts from the mesh in
 //! memory.
 //!
 //! Three passes, none of which holds the faces of the whole mesh:
@@ -26,9 +26,15 @@
 //! element). Disk: the temporary files hold each triangle once per tile it goes to, 12 bytes
 //! each, beside the chunks, and are removed as each chunk is written (and on failure).
 //!
-//! Binary PLY ([`crate::mesh::ply::stream`]) and OBJ ([`crate::mesh::obj::stream`], read by
-//! lines: passes 1 and 2 each read the file once more) stream; [`write_chunks_streaming`]
-//! answers `None` for other inputs (ascii PLY, STL, glTF), which are cut from memory.
+//! Binary PLY ([`crate::mesh::ply::stream`]), OBJ ([`crate::mesh::obj::stream`], read by
+//! lines: passes 1 and 2 each read the file once more) and glTF ([`crate::mesh::gltf::stream`]:
+//! a GLB, or a `.gltf` with its buffers in `.bin` files beside it or in `data:` URIs, read
+//! accessor by accessor in 1 MiB pieces; its pass 1 is a whole load's walk, the triangles
+//! counted and not kept, so that its checks and errors are a load's in a load's order, and
+//! pass 2 reads the index accessors again) stream. [`write_chunks_streaming`] answers
+//! [`Streaming::NotStreamed`], with the reason, for the other inputs — ascii PLY, STL, glTF
+//! whose geometry is compressed (meshopt, Draco: decoded in memory by a load) — which the
+//! caller cuts from memory.
 
 use super::chunk::{chunk_name, needs_whole_mesh, write_chunk};
 use super::halo::{self, Scope, TileMesh};
@@ -36,6 +42,7 @@ use super::identity::Identity;
 use super::{plan, TileError, TileId};
 use crate::bake::BakeOptions;
 use crate::element::Frame;
+use crate::mesh::gltf::stream::GltfStream;
 use crate::mesh::obj::stream::ObjStream;
 use crate::mesh::ply::stream::PlyStream;
 use crate::mesh::ply::{Role, Sink};
@@ -64,11 +71,29 @@ pub struct Streamed {
     pub format: String,
 }
 
-/// Cuts the binary PLY or OBJ at `path` into `n` chunks in `dir` as [`super::chunk::write_chunks`]
-/// cuts the mesh [`crate::mesh::load`] reads from it, oriented by
-/// [`crate::orientation::orient`] with `flip_normals` and `policy`: the same bytes, without
-/// holding the mesh. `Ok(None)` when the input does not stream (not a `.ply` or `.obj`, or
-/// an ascii PLY): the caller then cuts it from memory.
+/// What [`write_chunks_streaming`] did: cut the chunks, or nothing because the input does not
+/// stream (the reason, for a message), in which case the caller cuts it from memory.
+#[derive(Clone, Debug)]
+pub enum Streaming {
+    Done(Streamed),
+    NotStreamed(String),
+}
+
+impl Streaming {
+    /// The cut, if the input streamed.
+    pub fn done(self) -> Option<Streamed> {
+        match self {
+            Streaming::Done(s) => Some(s),
+            Streaming::NotStreamed(_) => None,
+        }
+    }
+}
+
+/// Cuts the binary PLY, OBJ, GLB or glTF at `path` into `n` chunks in `dir` as
+/// [`super::chunk::write_chunks`] cuts the mesh [`crate::mesh::load`] reads from it, oriented
+/// by [`crate::orientation::orient`] with `flip_normals` and `policy`: the same bytes, without
+/// holding the mesh. [`Streaming::NotStreamed`] when the input does not stream (an ascii PLY,
+/// an STL, a glTF with compressed geometry, not a file): the caller then cuts it from memory.
 pub fn write_chunks_streaming(
     path: &Path,
     n: usize,
@@ -77,16 +102,21 @@ pub fn write_chunks_streaming(
     (flip_normals, policy): (bool, Policy),
     identity: &Identity,
     dir: &Path,
-) -> Result<Option<Streamed>, TileError> {
+) -> Result<Streaming, TileError> {
     TileId { index: 0, count: n }.check()?;
     options.validate()?;
     let loaded = |e: LoadError| TileError::Load(e.to_string());
-    let Some(input) = Input::open(path, load).map_err(loaded)? else {
-        return Ok(None);
+    let input = match Input::open(path, load).map_err(loaded)? {
+        Ok(input) => input,
+        Err(why) => return Ok(Streaming::NotStreamed(why)),
     };
 
     // Pass 1: positions, frame, split.
-    let vertices = input.positions().map_err(loaded)?;
+    let (vertices, counted) = input.positions().map_err(loaded)?;
+    if counted == Some(0) {
+        // A load's check, made now that it can be (rather than a halo of a mesh of nothing).
+        return Err(loaded(LoadError::new(path, None, LoadErrorKind::NoFaces)));
+    }
     let whole = Mesh {
         positions: vertices,
         ..Mesh::default()
@@ -196,7 +226,7 @@ pub fn write_chunks_streaming(
         let _ = std::fs::remove_file(&f);
         paths.push(out);
     }
-    Ok(Some(Streamed {
+    Ok(Streaming::Done(Streamed {
         paths,
         vertices: positions.len(),
         triangles,
@@ -210,30 +240,43 @@ pub fn write_chunks_streaming(
 enum Input {
     Ply(PlyStream),
     Obj(ObjStream),
+    Gltf(GltfStream),
 }
 
 impl Input {
-    /// `None` for an input that does not stream.
-    fn open(path: &Path, load: &LoadOptions) -> Result<Option<Input>, LoadError> {
+    /// `Err(why)` for an input that does not stream.
+    fn open(path: &Path, load: &LoadOptions) -> Result<Result<Input, String>, LoadError> {
         Ok(match Format::from_path(path) {
-            Some(Format::Ply) => PlyStream::open(path, load)?.map(Input::Ply),
-            Some(Format::Obj) => Some(Input::Obj(ObjStream::open(path, load)?)),
-            _ => None,
+            Some(Format::Ply) => PlyStream::open(path, load)?
+                .map(Input::Ply)
+                .ok_or_else(|| "an ascii PLY is not streamed".to_string()),
+            Some(Format::Obj) => Ok(Input::Obj(ObjStream::open(path, load)?)),
+            Some(f @ (Format::Glb | Format::Gltf)) => {
+                GltfStream::open(path, f == Format::Glb, load)?.map(Input::Gltf)
+            }
+            Some(Format::Stl) => Err("an STL is not streamed".into()),
+            None => Err("not a mesh file that streams".into()),
         })
     }
 
-    /// Pass 1: every position, in the file's order.
-    fn positions(&self) -> Result<Vec<[f64; 3]>, LoadError> {
+    /// Pass 1: every position, in the file's order, and for a glTF the number of triangles
+    /// (its pass 1 makes every check of a load, so its triangles are read and counted too).
+    fn positions(&self) -> Result<(Vec<[f64; 3]>, Option<usize>), LoadError> {
         match self {
             Input::Ply(ply) => {
-                let mut vertices = Positions(vec![[0.0; 3]; ply.vertex_count()]);
+                let mut vertices = Positions(vec![[0.0; 3]; ply.vertex_count()], 0);
                 ply.read(&mut vertices)?;
-                Ok(vertices.0)
+                Ok((vertices.0, None))
             }
             Input::Obj(obj) => {
-                let mut vertices = Positions(Vec::new());
+                let mut vertices = Positions(Vec::new(), 0);
                 obj.read_vertices(&mut vertices)?;
-                Ok(vertices.0)
+                Ok((vertices.0, None))
+            }
+            Input::Gltf(gltf) => {
+                let mut vertices = Positions(Vec::new(), 0);
+                gltf.read(&mut vertices)?;
+                Ok((vertices.0, Some(vertices.1)))
             }
         }
     }
@@ -243,6 +286,7 @@ impl Input {
         match self {
             Input::Ply(ply) => ply.read(sink),
             Input::Obj(obj) => obj.read_faces(vertices, sink),
+            Input::Gltf(gltf) => gltf.read(sink),
         }
     }
 
@@ -251,13 +295,15 @@ impl Input {
         match self {
             Input::Ply(ply) => ply.format(),
             Input::Obj(_) => "obj".into(),
+            Input::Gltf(gltf) => gltf.format().into(),
         }
     }
 }
 
-/// Pass 1's sink: the positions only (into their slots, or appended in order when the count
-/// is not known ahead, as for an OBJ).
-struct Positions(Vec<[f64; 3]>);
+/// Pass 1's sink: the positions (into their slots, or appended in order when the count is not
+/// known ahead, as for an OBJ or a glTF), and the triangles it is given counted, not kept (a
+/// glTF's: their checks, the limit among them, are made as a load makes them).
+struct Positions(Vec<[f64; 3]>, usize);
 
 impl Sink for Positions {
     fn wants(&self, role: Role) -> bool {
@@ -270,10 +316,15 @@ impl Sink for Positions {
             self.0.push(p);
         }
     }
-    fn polygon(&mut self, _: &[u32]) {}
+    fn reserve_vertices(&mut self, n: usize) {
+        self.0.reserve(n);
+    }
+    fn polygon(&mut self, poly: &[u32]) {
+        self.1 += poly.len() - 2;
+    }
     fn dropped(&mut self) {}
     fn triangle_count(&self) -> usize {
-        0
+        self.1
     }
 }
 

@@ -7,4 +7,5 @@ mod gltf_compressed;
 mod solver;
 mod texture;
 mod tiles;
+mod tiles_gltf;
 mod transfer;

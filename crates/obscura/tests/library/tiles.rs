@@ -6,7 +6,7 @@ use obscura::mesh::Mesh;
 use obscura::testing::{shared_mesh, SHARED_MESHES};
 use obscura::tiles::{self, Identity, Part, TileError, TileId};
 
-fn identity() -> Identity {
+pub(crate) fn identity() -> Identity {
     Identity {
         input_hash: "test-input".into(),
         context: String::new(),
@@ -342,7 +342,11 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
             &identity(),
             &dir.path().join("none"),
         );
-        assert!(matches!(r, Ok(None)), "{}", input.display());
+        assert!(
+            matches!(r, Ok(tiles::stream::Streaming::NotStreamed(_))),
+            "{}",
+            input.display()
+        );
     }
     // A damaged file is a load error naming it, and leaves no scratch files.
     let bytes = std::fs::read(&bunny).unwrap();
@@ -368,7 +372,7 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
 /// Cuts `path` into `n` chunks in memory (after a load) and streamed, in folders under
 /// `dir`, and checks that the streamed cut is the same: the same counts, the same orientation
 /// decision, byte-identical chunk files, and no temporary files left.
-fn streamed_is_cut(
+pub(crate) fn streamed_is_cut(
     path: &std::path::Path,
     n: usize,
     (flip, policy): (bool, obscura::orientation::Policy),
@@ -385,6 +389,7 @@ fn streamed_is_cut(
     let streamed =
         tiles::stream::write_chunks_streaming(path, n, &options, &load, (flip, policy), &id, &b)
             .unwrap()
+            .done()
             .unwrap_or_else(|| panic!("{case}: not streamed"));
     assert_eq!(streamed.vertices, mesh.positions.len(), "{case}");
     assert_eq!(streamed.triangles, mesh.triangles.len(), "{case}");

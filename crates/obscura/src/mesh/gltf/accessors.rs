@@ -11,6 +11,7 @@
 use super::buffers::Buffers;
 use super::document::{Accessor, Primitive, Root};
 use super::{at, error, syntax};
+use crate::mesh::ply::{Role, Sink};
 use crate::mesh::{LoadError, LoadErrorKind};
 use std::path::Path;
 
@@ -69,10 +70,14 @@ pub(crate) fn read_component(bytes: &[u8], component_type: u32, normalized: bool
 /// The bytes of a buffer view: `length` bytes from `offset` in its buffer's bytes; `None` when
 /// they run past the end of the buffer.
 pub(crate) fn view_bytes(buffer: &[u8], offset: u64, length: u64) -> Option<&[u8]> {
-    let end = offset
-        .checked_add(length)
-        .filter(|&end| end <= buffer.len() as u64)?;
+    let end = view_end(buffer.len() as u64, offset, length)?;
     buffer.get(offset as usize..end as usize)
+}
+
+/// [`view_bytes`] by lengths only: where the view ends in a buffer of `buffer_len` bytes;
+/// `None` when it runs past the end.
+pub(crate) fn view_end(buffer_len: u64, offset: u64, length: u64) -> Option<u64> {
+    offset.checked_add(length).filter(|&end| end <= buffer_len)
 }
 
 /// Why an accessor's elements do not fit in its buffer view.
@@ -102,6 +107,27 @@ pub(crate) fn elements(
     size: usize,
     stride: Option<u64>,
 ) -> Result<Elements<'_>, LayoutError> {
+    let (end, stride) = span(view.len() as u64, offset, count, size, stride)?;
+    // Both are ≤ view.len(), so they fit in usize.
+    let past = LayoutError::PastView { stride };
+    let data = view.get(offset as usize..end as usize).ok_or(past)?;
+    Ok(Elements {
+        data,
+        stride: stride as usize,
+        count: count as usize,
+        size,
+    })
+}
+
+/// [`elements`] by lengths only, in a view of `view_len` bytes: where the elements end in the
+/// view (they start at `offset`), and their stride.
+pub(crate) fn span(
+    view_len: u64,
+    offset: u64,
+    count: u64,
+    size: usize,
+    stride: Option<u64>,
+) -> Result<(u64, u64), LayoutError> {
     let stride = stride.unwrap_or(size as u64);
     if stride < size as u64 {
         return Err(LayoutError::StrideTooSmall(stride));
@@ -113,19 +139,32 @@ pub(crate) fn elements(
             .checked_mul(stride)
             .and_then(|s| s.checked_add(size as u64)),
     };
-    let past = LayoutError::PastView { stride };
     let end = span
         .and_then(|s| s.checked_add(offset))
-        .filter(|&end| end <= view.len() as u64)
-        .ok_or(past)?;
-    // Both are ≤ view.len(), so they fit in usize.
-    let data = view.get(offset as usize..end as usize).ok_or(past)?;
-    Ok(Elements {
-        data,
-        stride: stride as usize,
-        count: count as usize,
-        size,
-    })
+        .filter(|&end| end <= view_len)
+        .ok_or(LayoutError::PastView { stride })?;
+    Ok((end, stride))
+}
+
+/// Where a checked accessor's elements lie in its buffer: element `k` starts at
+/// `start + k * stride`.
+pub(super) struct Layout {
+    buffer: usize,
+    start: u64,
+    stride: u64,
+    pub(super) count: usize,
+    /// Bytes of one element.
+    pub(super) size: usize,
+}
+
+impl Layout {
+    /// Bytes from the first element's start to the end of element `n − 1`.
+    fn span(&self, n: usize) -> u64 {
+        match n {
+            0 => 0,
+            n => (n as u64 - 1) * self.stride + self.size as u64,
+        }
+    }
 }
 
 impl Elements<'_> {
@@ -181,6 +220,50 @@ impl<'a> Accessors<'a> {
     /// Checks accessor `i`'s whole byte range against its buffer view and buffer, and returns
     /// the bytes it covers.
     pub(super) fn elements(&mut self, i: usize) -> Result<Elements<'_>, LoadError> {
+        let l = self.layout(i)?;
+        let data = self.buffers.range(l.buffer, l.start, l.span(l.count))?;
+        Ok(Elements {
+            data,
+            stride: l.stride as usize,
+            count: l.count,
+            size: l.size,
+        })
+    }
+
+    /// Calls `f` with each element's bytes of the checked accessor `l`, in order, reading its
+    /// buffer a block ([`Buffers::block`] bytes, or one element if that is longer) at a time.
+    pub(super) fn for_each_element(
+        &mut self,
+        l: &Layout,
+        mut f: impl FnMut(&[u8]) -> Result<(), LoadError>,
+    ) -> Result<(), LoadError> {
+        let per_block = (self.buffers.block / l.stride.max(1)).max(1) as usize;
+        let mut k = 0;
+        while k < l.count {
+            let n = per_block.min(l.count - k);
+            let start = l.start + k as u64 * l.stride;
+            let data = self.buffers.range(l.buffer, start, l.span(n))?;
+            let block = Elements {
+                data,
+                stride: l.stride as usize,
+                count: n,
+                size: l.size,
+            };
+            for j in 0..n {
+                let Some(e) = block.element(j) else {
+                    debug_assert!(false, "checked accessor element {} is out of range", k + j);
+                    return Err(error(self.path, None, LoadErrorKind::Truncated));
+                };
+                f(e)?;
+            }
+            k += n;
+        }
+        Ok(())
+    }
+
+    /// Checks accessor `i`'s whole byte range against its buffer view and buffer, and returns
+    /// where its elements lie.
+    pub(super) fn layout(&mut self, i: usize) -> Result<Layout, LoadError> {
         let path = self.path;
         let doc = self.doc;
         let accessor = self.accessor(i)?;
@@ -225,23 +308,20 @@ impl<'a> Accessors<'a> {
                 ),
             ));
         };
-        let data = self.buffers.get(view.buffer)?;
-        let Some(view_data) = view_bytes(data, view.byte_offset, view.byte_length) else {
+        let buffer_len = self.buffers.len(view.buffer)?;
+        if view_end(buffer_len, view.byte_offset, view.byte_length).is_none() {
             return Err(syntax(
                 path,
                 at("bufferView", v),
                 format!(
                     "bufferView {v} (offset {}, length {}) runs past the end of buffer {} \
                      ({} bytes)",
-                    view.byte_offset,
-                    view.byte_length,
-                    view.buffer,
-                    data.len()
+                    view.byte_offset, view.byte_length, view.buffer, buffer_len
                 ),
             ));
-        };
-        elements(
-            view_data,
+        }
+        let (_, stride) = span(
+            view.byte_length,
             accessor.byte_offset,
             accessor.count,
             size,
@@ -262,16 +342,25 @@ impl<'a> Accessors<'a> {
                     accessor.count, accessor.byte_offset, view.byte_length
                 ),
             ),
+        })?;
+        Ok(Layout {
+            buffer: view.buffer,
+            start: view.byte_offset + accessor.byte_offset,
+            stride,
+            count: accessor.count as usize,
+            size,
         })
     }
 
-    /// Appends accessor `i`'s positions, mapped by `transform` (into world space); returns how
-    /// many.
+    /// Reads accessor `i`'s positions, mapped by `transform` (into world space), into `sink`
+    /// as vertices `base..`; returns how many. A sink that does not want vertices (see
+    /// [`Sink::wants`]) gets none: the accessor is checked but not read.
     pub(super) fn read_positions(
         &mut self,
         i: usize,
         transform: impl Fn([f64; 3]) -> [f64; 3],
-        out: &mut Vec<[f64; 3]>,
+        sink: &mut impl Sink,
+        base: usize,
     ) -> Result<usize, LoadError> {
         let path = self.path;
         let accessor = self.accessor(i)?;
@@ -291,14 +380,14 @@ impl<'a> Accessors<'a> {
             ));
         }
         let (component_type, normalized) = (accessor.component_type, accessor.normalized);
-        let elements = self.elements(i)?;
-        let component = elements.size / 3;
-        out.reserve(elements.count);
-        for k in 0..elements.count {
-            let Some(e) = elements.element(k) else {
-                debug_assert!(false, "checked accessor element {k} is out of range");
-                return Err(error(path, at("accessor", i), LoadErrorKind::Truncated));
-            };
+        let layout = self.layout(i)?;
+        if !sink.wants(Role::Vertex([0, 1, 2])) {
+            return Ok(layout.count);
+        }
+        let component = layout.size / 3;
+        sink.reserve_vertices(layout.count);
+        let mut k = base;
+        self.for_each_element(&layout, |e| {
             let c = |axis: usize| {
                 let b = e.get(axis * component..).unwrap_or_default();
                 read_component(b, component_type, normalized)
@@ -307,9 +396,11 @@ impl<'a> Accessors<'a> {
             if !p.iter().all(|x| x.is_finite()) {
                 return Err(error(path, at("accessor", i), LoadErrorKind::NonFinite));
             }
-            out.push(p);
-        }
-        Ok(elements.count)
+            sink.vertex(k, p);
+            k += 1;
+            Ok(())
+        })?;
+        Ok(layout.count)
     }
 
     /// Appends the primitive's `TEXCOORD_0` (one per vertex) to `out`; `None` if it has none or
@@ -351,12 +442,9 @@ impl<'a> Accessors<'a> {
         Some(())
     }
 
-    /// Reads index accessor `i`, checking every index against `vertex_count`.
-    pub(super) fn read_indices(
-        &mut self,
-        i: usize,
-        vertex_count: usize,
-    ) -> Result<Vec<u32>, LoadError> {
+    /// Checks index accessor `i` (its type and byte range) and returns where its indices lie,
+    /// for [`Accessors::read_indices`].
+    pub(super) fn index_layout(&mut self, i: usize) -> Result<Layout, LoadError> {
         let path = self.path;
         let accessor = self.accessor(i)?;
         if accessor.kind != "SCALAR"
@@ -375,13 +463,21 @@ impl<'a> Accessors<'a> {
                 ),
             ));
         }
-        let elements = self.elements(i)?;
-        let mut out = Vec::with_capacity(elements.count);
-        for k in 0..elements.count {
-            let Some(e) = elements.element(k) else {
-                debug_assert!(false, "checked accessor element {k} is out of range");
-                return Err(error(path, at("accessor", i), LoadErrorKind::Truncated));
-            };
+        self.layout(i)
+    }
+
+    /// Reads the indices of index accessor `i` (laid out as `layout`, from
+    /// [`Accessors::index_layout`]) in order into `each`, checking every one against
+    /// `vertex_count` as it is read.
+    pub(super) fn read_indices(
+        &mut self,
+        i: usize,
+        layout: &Layout,
+        vertex_count: usize,
+        mut each: impl FnMut(u32),
+    ) -> Result<(), LoadError> {
+        let path = self.path;
+        self.for_each_element(layout, |e| {
             let index = match e {
                 [a] => u32::from(*a),
                 [a, b] => u32::from(u16::from_le_bytes([*a, *b])),
@@ -398,9 +494,9 @@ impl<'a> Accessors<'a> {
                     },
                 ));
             }
-            out.push(index);
-        }
-        Ok(out)
+            each(index);
+            Ok(())
+        })
     }
 
     /// The float `SCALAR` values of accessor `i`, as stored (for `_AO` and the like); `what`

@@ -14,15 +14,46 @@ use base64::alphabet;
 use base64::engine::{DecodePaddingMode, GeneralPurpose, GeneralPurposeConfig};
 use base64::Engine as _;
 use std::borrow::Cow;
-use std::io::Read;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// Buffer bytes, loaded on first use (a file's image buffers are never read).
 pub(super) struct Buffers<'a> {
     path: &'a Path,
     defs: &'a [Buffer],
-    bin: Option<&'a [u8]>,
-    loaded: Vec<Option<Cow<'a, [u8]>>>,
+    bin: Bin<'a>,
+    loaded: Vec<Option<Data<'a>>>,
+    /// Whether buffers in files (the BIN chunk, external files) stay there, read a range at a
+    /// time ([`Buffers::range`]) instead of whole.
+    in_files: bool,
+    /// The last range read from a file.
+    scratch: Vec<u8>,
+    /// How many bytes of a buffer the accessor readers ask [`Buffers::range`] for at a time
+    /// (a slice when the bytes are in memory, a read when they are in a file).
+    pub(super) block: u64,
+}
+
+/// [`Buffers::block`]: 1 MiB.
+const BLOCK: u64 = 1 << 20;
+
+/// A GLB's BIN chunk: in memory, or where it lies in the input file.
+enum Bin<'a> {
+    None,
+    Bytes(&'a [u8]),
+    File(std::ops::Range<u64>),
+}
+
+/// A loaded buffer: its bytes, or (in files mode) the file and the range of it that holds
+/// them.
+enum Data<'a> {
+    Bytes(Cow<'a, [u8]>),
+    File {
+        file: std::fs::File,
+        /// Names the file in errors.
+        name: PathBuf,
+        start: u64,
+        len: u64,
+    },
 }
 
 impl<'a> Buffers<'a> {
@@ -32,8 +63,27 @@ impl<'a> Buffers<'a> {
         Buffers {
             path,
             defs,
-            bin,
+            bin: bin.map_or(Bin::None, Bin::Bytes),
             loaded: defs.iter().map(|_| None).collect(),
+            in_files: false,
+            scratch: Vec::new(),
+            block: BLOCK,
+        }
+    }
+
+    /// [`Buffers::new`] for a reader that never holds a whole buffer that is in a file: the
+    /// BIN chunk stays where it is in the input (`bin`, a range of the file at `path`), and so
+    /// do external buffer files; [`Buffers::range`] reads a piece at a time. `data:` URIs are
+    /// decoded into memory (they are in the JSON text already).
+    pub(super) fn in_files(
+        path: &'a Path,
+        defs: &'a [Buffer],
+        bin: Option<std::ops::Range<u64>>,
+    ) -> Self {
+        Buffers {
+            bin: bin.map_or(Bin::None, Bin::File),
+            in_files: true,
+            ..Buffers::new(path, defs, None)
         }
     }
 
@@ -45,20 +95,91 @@ impl<'a> Buffers<'a> {
         bin: Option<&'a [u8]>,
         loaded: Vec<Option<Vec<u8>>>,
     ) -> Self {
-        let mut loaded: Vec<Option<Cow<'a, [u8]>>> =
-            loaded.into_iter().map(|b| b.map(Cow::Owned)).collect();
+        let mut loaded: Vec<Option<Data<'a>>> = loaded
+            .into_iter()
+            .map(|b| b.map(|b| Data::Bytes(Cow::Owned(b))))
+            .collect();
         loaded.resize_with(defs.len(), || None);
         loaded.truncate(defs.len());
         Buffers {
-            path,
-            defs,
-            bin,
             loaded,
+            ..Buffers::new(path, defs, bin)
         }
     }
 
-    /// Buffer `b`'s bytes, exactly `byteLength` of them.
+    /// Buffer `b`'s bytes, exactly `byteLength` of them (read whole from its file if it is
+    /// kept in one).
     pub(super) fn get(&mut self, b: usize) -> Result<&[u8], LoadError> {
+        self.load(b)?;
+        let path = self.path;
+        let slot = self.loaded.get_mut(b).and_then(Option::as_mut);
+        if let Some(Data::File { len, .. }) = slot {
+            let len = *len;
+            let mut whole = Vec::new();
+            whole.extend_from_slice(self.range(b, 0, len)?);
+            self.loaded[b] = Some(Data::Bytes(Cow::Owned(whole)));
+        }
+        match self.loaded.get(b) {
+            Some(Some(Data::Bytes(data))) => Ok(data),
+            _ => {
+                debug_assert!(false, "buffer cache out of step with the buffer list");
+                Err(error(path, at("buffer", b), LoadErrorKind::Truncated))
+            }
+        }
+    }
+
+    /// Buffer `b`'s length: its `byteLength`, once its bytes are found to be there.
+    pub(super) fn len(&mut self, b: usize) -> Result<u64, LoadError> {
+        self.load(b)?;
+        Ok(match self.loaded.get(b) {
+            Some(Some(Data::Bytes(data))) => data.len() as u64,
+            Some(Some(Data::File { len, .. })) => *len,
+            _ => 0,
+        })
+    }
+
+    /// `len` bytes of buffer `b` from `start` (a range inside its length: checked by the
+    /// caller, refused as truncated otherwise); read from the file when it is kept in one.
+    pub(super) fn range(&mut self, b: usize, start: u64, len: u64) -> Result<&[u8], LoadError> {
+        self.load(b)?;
+        let path = self.path;
+        let truncated = || error(path, at("buffer", b), LoadErrorKind::Truncated);
+        let end = start.checked_add(len).ok_or_else(truncated)?;
+        match self.loaded.get(b) {
+            Some(Some(Data::Bytes(data))) => usize::try_from(end)
+                .ok()
+                .and_then(|end| data.get(start as usize..end))
+                .ok_or_else(truncated),
+            Some(Some(Data::File {
+                file,
+                name,
+                start: base,
+                len: whole,
+            })) => {
+                if end > *whole {
+                    return Err(truncated());
+                }
+                let n = usize::try_from(len).map_err(|_| truncated())?;
+                self.scratch.resize(n, 0);
+                let io = |e: std::io::Error| {
+                    if e.kind() == std::io::ErrorKind::UnexpectedEof {
+                        truncated()
+                    } else {
+                        let kind = LoadErrorKind::Io(format!("{}: {e}", name.display()));
+                        error(path, at("buffer", b), kind)
+                    }
+                };
+                let mut reader = file;
+                reader.seek(SeekFrom::Start(base + start)).map_err(io)?;
+                reader.read_exact(&mut self.scratch).map_err(io)?;
+                Ok(&self.scratch)
+            }
+            _ => Err(truncated()),
+        }
+    }
+
+    /// Finds buffer `b`'s bytes (on first use) and checks that there are `byteLength` of them.
+    fn load(&mut self, b: usize) -> Result<(), LoadError> {
         let path = self.path;
         let Some(def) = self.defs.get(b) else {
             return Err(syntax(
@@ -70,45 +191,69 @@ impl<'a> Buffers<'a> {
                 ),
             ));
         };
-        if matches!(self.loaded.get(b), Some(None)) {
-            let mut data: Cow<'a, [u8]> = match (&def.uri, self.bin) {
-                (None, Some(bin)) if b == 0 => Cow::Borrowed(bin),
-                (None, _) => {
-                    return Err(syntax(
-                        path,
-                        at("buffer", b),
-                        format!("buffer {b} has no uri and is not the GLB's BIN chunk"),
-                    ))
-                }
-                (Some(uri), _) if has_prefix_ignore_case(uri, "data:") => {
-                    Cow::Owned(decode_data_uri(uri).map_err(|k| error(path, at("buffer", b), k))?)
-                }
-                (Some(uri), _) => Cow::Owned(
-                    read_external(path, uri, def.byte_length)
-                        .map_err(|k| error(path, at("buffer", b), k))?,
-                ),
-            };
-            let Ok(length) = usize::try_from(def.byte_length) else {
-                return Err(error(path, at("buffer", b), LoadErrorKind::Truncated));
-            };
-            if data.len() < length {
-                return Err(error(path, at("buffer", b), LoadErrorKind::Truncated));
-            }
-            match &mut data {
-                Cow::Borrowed(d) => *d = &d[..length],
-                Cow::Owned(d) => d.truncate(length),
-            }
-            if let Some(slot) = self.loaded.get_mut(b) {
-                *slot = Some(data);
-            }
+        if !matches!(self.loaded.get(b), Some(None)) {
+            return Ok(());
         }
-        match self.loaded.get(b) {
-            Some(Some(data)) => Ok(data),
-            _ => {
-                debug_assert!(false, "buffer cache out of step with the buffer list");
-                Err(error(path, at("buffer", b), LoadErrorKind::Truncated))
+        let here = |k| error(path, at("buffer", b), k);
+        let data = match (&def.uri, &self.bin) {
+            (None, Bin::Bytes(bin)) if b == 0 => Data::Bytes(Cow::Borrowed(bin)),
+            (None, Bin::File(range)) if b == 0 => Data::File {
+                file: std::fs::File::open(path)
+                    .map_err(|e| here(LoadErrorKind::Io(e.to_string())))?,
+                name: path.to_path_buf(),
+                start: range.start,
+                len: range.end - range.start,
+            },
+            (None, _) => {
+                return Err(syntax(
+                    path,
+                    at("buffer", b),
+                    format!("buffer {b} has no uri and is not the GLB's BIN chunk"),
+                ))
             }
+            (Some(uri), _) if has_prefix_ignore_case(uri, "data:") => {
+                Data::Bytes(Cow::Owned(decode_data_uri(uri).map_err(here)?))
+            }
+            (Some(uri), _) if self.in_files => {
+                let (file, name, len) = open_external(path, uri, def.byte_length).map_err(here)?;
+                Data::File {
+                    file,
+                    name,
+                    start: 0,
+                    len,
+                }
+            }
+            (Some(uri), _) => Data::Bytes(Cow::Owned(
+                read_external(path, uri, def.byte_length).map_err(here)?,
+            )),
+        };
+        let Ok(length) = usize::try_from(def.byte_length) else {
+            return Err(here(LoadErrorKind::Truncated));
+        };
+        // Exactly `byteLength` bytes: fewer are a truncated buffer, more are not its own.
+        let data = match data {
+            Data::Bytes(d) if d.len() < length => return Err(here(LoadErrorKind::Truncated)),
+            Data::Bytes(Cow::Borrowed(d)) => Data::Bytes(Cow::Borrowed(&d[..length])),
+            Data::Bytes(Cow::Owned(mut d)) => {
+                d.truncate(length);
+                Data::Bytes(Cow::Owned(d))
+            }
+            Data::File { len, .. } if len < def.byte_length => {
+                return Err(here(LoadErrorKind::Truncated))
+            }
+            Data::File {
+                file, name, start, ..
+            } => Data::File {
+                file,
+                name,
+                start,
+                len: def.byte_length,
+            },
+        };
+        if let Some(slot) = self.loaded.get_mut(b) {
+            *slot = Some(data);
         }
+        Ok(())
     }
 }
 
@@ -296,6 +441,20 @@ pub(super) fn read_external(
         .read_to_end(&mut data)
         .map_err(io)?;
     Ok(data)
+}
+
+/// [`read_external`] without reading: the opened file, its resolved path and how many of the
+/// `byte_length` bytes it holds (the length check is the caller's), for [`Buffers::range`].
+fn open_external(
+    input: &Path,
+    uri: &str,
+    byte_length: u64,
+) -> Result<(std::fs::File, PathBuf, u64), LoadErrorKind> {
+    let file = resolve_uri(input, uri)?;
+    let io = |e: std::io::Error| LoadErrorKind::Io(format!("buffer file {}: {e}", file.display()));
+    let handle = std::fs::File::open(&file).map_err(io)?;
+    let len = handle.metadata().map_err(io)?.len().min(byte_length);
+    Ok((handle, file, len))
 }
 
 // ---------------------------------------------------------------------------------------------

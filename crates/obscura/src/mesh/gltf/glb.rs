@@ -30,9 +30,8 @@ pub(crate) fn header(bytes: &[u8]) -> Option<(u32, u32)> {
     Some((read_u32(bytes, 4)?, read_u32(bytes, 8)?))
 }
 
-/// One chunk: where its 8-byte chunk header starts, its type and its data.
+/// One chunk: its type and its data.
 pub(crate) struct Chunk<'a> {
-    pub(crate) offset: usize,
     pub(crate) kind: u32,
     pub(crate) data: &'a [u8],
 }
@@ -70,23 +69,46 @@ impl<'a> Iterator for Chunks<'a> {
         if self.failed || offset >= self.bytes.len() {
             return None;
         }
-        let (Some(length), Some(kind)) = (
-            read_u32(self.bytes, offset),
-            read_u32(self.bytes, offset + 4),
-        ) else {
-            self.failed = true;
-            return Some(Err(ChunkError::HeaderTruncated(offset)));
-        };
-        let start = offset + 8;
-        let Some(data) = start
-            .checked_add(length as usize)
-            .and_then(|end| self.bytes.get(start..end))
-        else {
-            self.failed = true;
-            return Some(Err(ChunkError::DataTruncated(offset)));
-        };
-        self.offset = start + data.len();
-        Some(Ok(Chunk { offset, kind, data }))
+        let bytes = self.bytes;
+        match chunk_at(offset, bytes.len(), |o| read_u32(bytes, o)) {
+            Ok(header) => {
+                self.offset = header.data.end;
+                Some(Ok(Chunk {
+                    kind: header.kind,
+                    data: &bytes[header.data],
+                }))
+            }
+            Err(e) => {
+                self.failed = true;
+                Some(Err(e))
+            }
+        }
+    }
+}
+
+/// A chunk's header: its type and where its data lies.
+pub(crate) struct ChunkHeader {
+    pub(crate) kind: u32,
+    pub(crate) data: std::ops::Range<usize>,
+}
+
+/// The chunk whose header starts at `offset` of a container of `len` bytes, read by `u32_at`
+/// (`None` past the end): the one walk of [`chunks`] and [`split_ranges`].
+fn chunk_at(
+    offset: usize,
+    len: usize,
+    mut u32_at: impl FnMut(usize) -> Option<u32>,
+) -> Result<ChunkHeader, ChunkError> {
+    let (Some(length), Some(kind)) = (u32_at(offset), u32_at(offset + 4)) else {
+        return Err(ChunkError::HeaderTruncated(offset));
+    };
+    let start = offset + 8;
+    match start.checked_add(length as usize) {
+        Some(end) if end <= len => Ok(ChunkHeader {
+            kind,
+            data: start..end,
+        }),
+        _ => Err(ChunkError::DataTruncated(offset)),
     }
 }
 
@@ -96,12 +118,29 @@ pub(super) fn split<'a>(
     bytes: &'a [u8],
     path: &Path,
 ) -> Result<(&'a [u8], Option<&'a [u8]>), LoadError> {
+    let prefix = &bytes[..bytes.len().min(4)];
+    let (json, bin) = split_ranges(bytes.len() as u64, prefix, |o| read_u32(bytes, o), path)?;
+    let slice = |r: std::ops::Range<u64>| &bytes[r.start as usize..r.end as usize];
+    Ok((slice(json), bin.map(slice)))
+}
+
+/// [`split`] over a container of `len` bytes that is not in memory (a file read by the
+/// caller): `prefix` is its first four bytes (fewer if it is shorter), `u32_at(offset)` the
+/// little-endian `u32` at `offset` (`None` past the end). Answers where the JSON and BIN chunks'
+/// data lie, with [`split`]'s checks and errors; only the 12-byte header and the 8-byte chunk
+/// headers are read.
+pub(crate) fn split_ranges(
+    len: u64,
+    prefix: &[u8],
+    mut u32_at: impl FnMut(usize) -> Option<u32>,
+    path: &Path,
+) -> Result<ChunkRanges, LoadError> {
     let at = |offset: usize| Some(Location::Byte(offset as u64));
-    if bytes.is_empty() {
+    if len == 0 {
         return Err(error(path, None, LoadErrorKind::Empty));
     }
-    if !bytes.starts_with(MAGIC) {
-        if MAGIC.starts_with(bytes) {
+    if !prefix.starts_with(MAGIC) {
+        if MAGIC.starts_with(prefix) {
             return Err(error(path, at(0), LoadErrorKind::Truncated));
         }
         return Err(error(
@@ -112,7 +151,7 @@ pub(super) fn split<'a>(
             ),
         ));
     }
-    let Some((version, length)) = header(bytes) else {
+    let (Some(version), Some(length)) = (u32_at(4), u32_at(8)) else {
         return Err(error(path, at(4), LoadErrorKind::Truncated));
     };
     if version != 2 {
@@ -131,32 +170,38 @@ pub(super) fn split<'a>(
         ));
     }
     // Bytes after the announced length are not part of the container; fewer bytes are.
-    let Some(file) = bytes.get(..length) else {
+    if length as u64 > len {
         return Err(error(path, at(8), LoadErrorKind::Truncated));
-    };
+    }
+    let within = |o: usize| o.checked_add(4).is_some_and(|end| end <= length);
 
-    let mut json: Option<&[u8]> = None;
-    let mut bin: Option<&[u8]> = None;
-    for chunk in chunks(file) {
-        let chunk = chunk.map_err(|e| {
-            let (ChunkError::HeaderTruncated(offset) | ChunkError::DataTruncated(offset)) = e;
-            error(path, at(offset), LoadErrorKind::Truncated)
-        })?;
+    let mut json = None;
+    let mut bin = None;
+    let mut offset = 12;
+    while offset < length {
+        let chunk = chunk_at(offset, length, |o| if within(o) { u32_at(o) } else { None })
+            .map_err(|_| error(path, at(offset), LoadErrorKind::Truncated))?;
         match (json.is_some(), chunk.kind) {
-            (false, CHUNK_JSON) => json = Some(chunk.data),
+            (false, CHUNK_JSON) => json = Some(chunk.data.clone()),
             (false, _) => {
                 return Err(error(
                     path,
-                    at(chunk.offset),
+                    at(offset),
                     LoadErrorKind::WrongFormat("the first GLB chunk is not JSON".into()),
                 ))
             }
-            (true, CHUNK_BIN) if bin.is_none() => bin = Some(chunk.data),
+            (true, CHUNK_BIN) if bin.is_none() => bin = Some(chunk.data.clone()),
             (true, _) => {}
         }
+        offset = chunk.data.end;
     }
+    let range = |r: std::ops::Range<usize>| r.start as u64..r.end as u64;
     match json {
-        Some(json) => Ok((json, bin)),
+        Some(json) => Ok((range(json), bin.map(range))),
         None => Err(error(path, at(12), LoadErrorKind::Truncated)),
     }
 }
+
+/// Where a GLB's JSON chunk's data lies, and its BIN chunk's if it has one (byte ranges of
+/// the file).
+pub(crate) type ChunkRanges = (std::ops::Range<u64>, Option<std::ops::Range<u64>>);

@@ -72,6 +72,10 @@
 //! - `scene`: the node walk with world matrices, and the triangle primitives appended to the
 //!   [`Mesh`] (§3.5, §3.7.2).
 //!
+//! `stream` runs the same stages over a file whose buffers stay on disk, each accessor read a
+//! piece at a time, into a sink that need not hold the mesh (the streaming pre-pass of
+//! `obscura tile`).
+//!
 //! The glTF writers and the strict checker (`output::gltf`) use the same container walk,
 //! base64 decoding and accessor ranges.
 
@@ -83,6 +87,7 @@ pub(crate) mod document;
 pub(crate) mod glb;
 pub mod material;
 mod scene;
+pub(crate) mod stream;
 #[cfg(test)]
 mod tests;
 

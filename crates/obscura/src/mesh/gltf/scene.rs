@@ -12,6 +12,7 @@ use super::buffers::Buffers;
 use super::document::{Node, Primitive, Root};
 use super::material::{texture_space, TextureSpace};
 use super::{at, error, syntax, PrimitiveInstance};
+use crate::mesh::ply::Sink;
 use crate::mesh::{LoadError, LoadErrorKind, LoadOptions, Mesh};
 use std::path::Path;
 
@@ -189,10 +190,12 @@ pub(super) fn instances(
     Ok(out)
 }
 
-/// Appends the triangle primitives of mesh instances to a [`Mesh`], keeping their
-/// `TEXCOORD_0` and where each came from.
+/// Appends the triangle primitives of mesh instances to a [`Mesh`] (or any [`Sink`]), keeping
+/// their `TEXCOORD_0` and where each came from.
 pub(super) struct Geometry<'a> {
     path: &'a Path,
+    /// Vertices appended so far (those of the sink, which may not hold them).
+    vertices: usize,
     options: &'a LoadOptions,
     doc: &'a Root,
     pub(super) accessors: Accessors<'a>,
@@ -216,6 +219,7 @@ impl<'a> Geometry<'a> {
     ) -> Self {
         Geometry {
             path,
+            vertices: 0,
             options,
             doc,
             accessors: Accessors::with_buffers(path, doc, buffers),
@@ -224,6 +228,12 @@ impl<'a> Geometry<'a> {
             texture_spaces: Vec::new(),
             json,
         }
+    }
+
+    /// Reads no texture coordinates (for a sink that does not keep them).
+    pub(super) fn without_uvs(mut self) -> Self {
+        self.uvs = None;
+        self
     }
 
     /// The texture coordinates read, per corner of `mesh`'s faces, when every triangle
@@ -240,9 +250,12 @@ impl<'a> Geometry<'a> {
             })
     }
 
+    /// Appends the triangle primitives of mesh `m`, placed by `node` with the world matrix
+    /// `world`, to `out`: the vertices of each (see the [module docs](super) for the order) and
+    /// its triangles as 3-gons in those vertices' indices.
     pub(super) fn append_mesh(
         &mut self,
-        mesh: &mut Mesh,
+        out: &mut impl Sink,
         node: Option<usize>,
         m: usize,
         world: &Matrix,
@@ -256,8 +269,8 @@ impl<'a> Geometry<'a> {
             ));
         };
         for (p, primitive) in def.primitives.iter().enumerate() {
-            let first_vertex = mesh.positions.len();
-            if self.append_primitive(mesh, m, p, primitive, world)? {
+            let first_vertex = self.vertices;
+            if self.append_primitive(out, m, p, primitive, world)? {
                 let space = primitive.material.and_then(|m| texture_space(self.json, m));
                 self.texture_spaces.push(space);
                 self.instances.push(PrimitiveInstance {
@@ -265,7 +278,7 @@ impl<'a> Geometry<'a> {
                     mesh: m,
                     primitive: p,
                     first_vertex,
-                    vertex_count: mesh.positions.len() - first_vertex,
+                    vertex_count: self.vertices - first_vertex,
                 });
             }
         }
@@ -274,7 +287,7 @@ impl<'a> Geometry<'a> {
 
     fn append_primitive(
         &mut self,
-        mesh: &mut Mesh,
+        out: &mut impl Sink,
         m: usize,
         p: usize,
         primitive: &Primitive,
@@ -298,7 +311,7 @@ impl<'a> Geometry<'a> {
         };
 
         // Positions: check the limits, then read and transform.
-        let base = mesh.positions.len();
+        let base = self.vertices;
         let count = self.accessors.accessor(position_accessor)?.count;
         let limit = self.options.max_vertices.min(u32::MAX as usize);
         let total = usize::try_from(count)
@@ -319,9 +332,10 @@ impl<'a> Geometry<'a> {
         let vertex_count = self.accessors.read_positions(
             position_accessor,
             |p| transform_point(world, p),
-            &mut mesh.positions,
+            out,
+            base,
         )?;
-        debug_assert_eq!(mesh.positions.len(), base + vertex_count);
+        self.vertices = base + vertex_count;
         if let Some(mut uvs) = self.uvs.take() {
             let start = uvs.len();
             if self
@@ -355,17 +369,19 @@ impl<'a> Geometry<'a> {
             }
         }
 
-        let indices: Vec<u32> = match primitive.indices {
-            Some(a) => self.accessors.read_indices(a, vertex_count)?,
-            // vertex_count ≤ u32::MAX was checked with the vertex limit above.
-            None => (0..vertex_count as u32).collect(),
+        // Indices: check the accessor and the triangle limit, then read them (each checked
+        // against the vertex count) into triangles.
+        let indices = match primitive.indices {
+            Some(a) => Some((a, self.accessors.index_layout(a)?)),
+            None => None,
         };
-        let n = indices.len();
+        // vertex_count ≤ u32::MAX was checked with the vertex limit above.
+        let n = indices.as_ref().map_or(vertex_count, |(_, l)| l.count);
         let triangle_count = match mode {
             4 => n / 3,
             _ => n.saturating_sub(2),
         };
-        let triangle_total = mesh.triangles.len() as u64 + triangle_count as u64;
+        let triangle_total = out.triangle_count() as u64 + triangle_count as u64;
         if triangle_total > self.options.max_triangles as u64 {
             return Err(error(
                 path,
@@ -378,23 +394,76 @@ impl<'a> Geometry<'a> {
             ));
         }
 
-        let flip = determinant3(world) < 0.0;
-        let base = base as u32;
-        let idx = |k: usize| indices.get(k).copied().unwrap_or(0);
-        for k in 0..triangle_count {
-            let [a, b, c] = match mode {
-                4 => [idx(3 * k), idx(3 * k + 1), idx(3 * k + 2)],
-                5 if k % 2 == 0 => [idx(k), idx(k + 1), idx(k + 2)],
-                5 => [idx(k + 1), idx(k), idx(k + 2)],
-                _ => [idx(0), idx(k + 1), idx(k + 2)],
-            };
-            if a == b || b == c || a == c {
-                mesh.info.dropped_degenerate_triangles += 1;
-                continue;
-            }
-            let (b, c) = if flip { (c, b) } else { (b, c) };
-            mesh.push_polygon(&[base + a, base + b, base + c]);
+        let mut triangles = Triangles {
+            mode,
+            seen: 0,
+            first: 0,
+            last: [0; 2],
+            emitted: 0,
+            count: triangle_count,
+            flip: determinant3(world) < 0.0,
+            base: base as u32,
+        };
+        match indices {
+            Some((a, layout)) => self
+                .accessors
+                .read_indices(a, &layout, vertex_count, |i| triangles.push(i, out))?,
+            None => (0..vertex_count as u32).for_each(|i| triangles.push(i, out)),
         }
+        debug_assert_eq!(triangles.emitted, triangle_count);
         Ok(true)
+    }
+}
+
+/// The triangles of a primitive's index sequence, assembled index by index as they are read
+/// (mode 4 `TRIANGLES`, 5 `TRIANGLE_STRIP`, 6 `TRIANGLE_FAN`; the forms of the
+/// [module docs](super)) and handed to a [`Sink`]: degenerate ones are dropped, the others
+/// reversed under a mirroring world matrix and offset by the primitive's first vertex.
+struct Triangles {
+    mode: u32,
+    /// Indices seen so far.
+    seen: usize,
+    /// The first index (of a fan).
+    first: u32,
+    /// The two indices before this one.
+    last: [u32; 2],
+    /// Triangles handed on so far, and how many the primitive has (one or two `TRIANGLES`
+    /// indices after the last whole triangle are ignored).
+    emitted: usize,
+    count: usize,
+    flip: bool,
+    base: u32,
+}
+
+impl Triangles {
+    fn push(&mut self, i: u32, out: &mut impl Sink) {
+        let k = self.seen;
+        self.seen += 1;
+        let [p, q] = self.last;
+        self.last = [q, i];
+        if k == 0 {
+            self.first = i;
+        }
+        let triangle = match self.mode {
+            4 if k % 3 == 2 => [p, q, i],
+            4 => return,
+            _ if k < 2 => return,
+            // Strip triangle t = k − 2: (i_t, i_t+1, i_t+2), or (i_t+1, i_t, i_t+2) for odd t.
+            5 if k.is_multiple_of(2) => [p, q, i],
+            5 => [q, p, i],
+            // Fan triangle t = k − 2: (i_0, i_t+1, i_t+2).
+            _ => [self.first, q, i],
+        };
+        if self.emitted == self.count {
+            return;
+        }
+        self.emitted += 1;
+        let [a, b, c] = triangle;
+        if a == b || b == c || a == c {
+            out.dropped();
+            return;
+        }
+        let (b, c) = if self.flip { (c, b) } else { (b, c) };
+        out.polygon(&[self.base + a, self.base + b, self.base + c]);
     }
 }

@@ -1393,3 +1393,48 @@ proptest! {
         fuzz_parse(&framed, true);
     }
 }
+
+/// The streaming reader (`stream`), over files of every layout and container and at block
+/// sizes that cut accessors anywhere (1 byte: one element a read), hands its sink exactly what
+/// a load puts in its mesh: the vertices bit for bit, the faces, the dropped triangles.
+#[test]
+fn the_streaming_reader_reads_what_a_load_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = encode::gltf_zoo_files(dir.path());
+    let sphere = crate::testing::uv_sphere(1.0, 9, 17, true);
+    let (doc, bin) = encode::gltf(&encode::Scene::of(&sphere));
+    let path = dir.path().join("sphere.glb");
+    std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
+    files.push(path);
+    let options = LoadOptions::default();
+    for path in &files {
+        let loaded = load(path, &options).unwrap();
+        if path.to_string_lossy().contains("zoo") {
+            assert_eq!(loaded.positions.len(), 1003, "{}", path.display());
+            assert_eq!(loaded.triangles.len(), 1692, "{}", path.display());
+            assert_eq!(loaded.info.dropped_degenerate_triangles, 31);
+        }
+        let binary = Format::from_path(path) == Some(Format::Glb);
+        for block in [1, 5, 24, 100, 4096, 1 << 20] {
+            let case = format!("{} block {block}", path.display());
+            let s = stream::GltfStream::open(path, binary, &options)
+                .unwrap()
+                .unwrap_or_else(|why| panic!("{case}: {why}"))
+                .with_block(block);
+            assert_eq!(s.format(), loaded.info.format, "{case}");
+            let mut m = Mesh::default();
+            s.read(&mut m).unwrap();
+            let bits = |m: &Mesh| -> Vec<[u64; 3]> {
+                m.positions.iter().map(|p| p.map(f64::to_bits)).collect()
+            };
+            assert!(bits(&m) == bits(&loaded), "{case}: positions differ");
+            assert_eq!(m.triangles, loaded.triangles, "{case}");
+            assert_eq!(m.polygons, loaded.polygons, "{case}");
+            assert_eq!(m.polygon_starts, loaded.polygon_starts, "{case}");
+            assert_eq!(
+                m.info.dropped_degenerate_triangles, loaded.info.dropped_degenerate_triangles,
+                "{case}"
+            );
+        }
+    }
+}

@@ -155,17 +155,20 @@ fn read(
 }
 
 /// Where the records read go: the [`Mesh`] of a load, or a caller that streams them
-/// ([`stream::PlyStream`]) and keeps only what it needs.
+/// ([`stream::PlyStream`], `crate::mesh::gltf::stream`) and keeps only what it needs.
 pub(crate) trait Sink {
     /// Whether the records of an element of this role are wanted (the others are skipped).
     fn wants(&self, _role: Role) -> bool {
         true
     }
-    /// The position of vertex `k`.
+    /// The position of vertex `k` (vertices come in order; a sink that does not hold a slot
+    /// for `k` yet appends it).
     fn vertex(&mut self, k: usize, p: [f64; 3]);
+    /// `n` more vertices are coming (a hint, for a sink that appends them).
+    fn reserve_vertices(&mut self, _n: usize) {}
     /// A face of at least three in-range indices, as [`Mesh::push_polygon`] takes it.
     fn polygon(&mut self, poly: &[u32]);
-    /// A degenerate strip triangle, dropped and counted.
+    /// A degenerate strip (or glTF) triangle, dropped and counted.
     fn dropped(&mut self);
     /// The triangles kept so far (for the limit).
     fn triangle_count(&self) -> usize;
@@ -175,7 +178,12 @@ impl Sink for Mesh {
     fn vertex(&mut self, k: usize, p: [f64; 3]) {
         if let Some(slot) = self.positions.get_mut(k) {
             *slot = p;
+        } else if k == self.positions.len() {
+            self.positions.push(p);
         }
+    }
+    fn reserve_vertices(&mut self, n: usize) {
+        self.positions.reserve(n);
     }
     fn polygon(&mut self, poly: &[u32]) {
         self.push_polygon(poly);
