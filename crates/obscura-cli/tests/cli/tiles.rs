@@ -2,6 +2,7 @@
 //! merged outputs equal a single bake's, mismatched parts are refused, and a chunk task runs
 //! under a memory limit that a whole-mesh bake cannot.
 
+use obscura::testing::encode;
 use obscura::testing::{path_str as s, run, shared_mesh_path, stderr};
 use std::path::Path;
 use std::process::Output;
@@ -198,14 +199,20 @@ fn default_flag_chunk_parts_join_default_flag_tile_parts() {
     let teapot_ply = dir.path().join("teapot.ply");
     write_binary_ply(&obscura::testing::shared_mesh("teapot"), &teapot_ply);
     let teapot_obj = shared_mesh_path("teapot");
-    for (i, input) in [&inward, &teapot_ply, &teapot_obj].into_iter().enumerate() {
+    let inward_glb = dir.path().join("inward.glb");
+    let (doc, bin) = encode::gltf(&encode::Scene::of(&obscura::testing::uv_sphere(
+        1.0, 12, 24, true,
+    )));
+    std::fs::write(&inward_glb, encode::glb(&doc, &bin)).unwrap();
+    let inputs = [&inward, &teapot_ply, &teapot_obj, &inward_glb];
+    for (i, input) in inputs.into_iter().enumerate() {
         let input = s(input).to_string();
         let chunks = d(&format!("chunks{i}"));
         let cut = ok(obscura(&["tile", &input, "--tiles", "3", "-o", &chunks]));
         let said = stderr(&cut);
-        // A binary PLY and an OBJ both stream.
+        // A binary PLY, an OBJ and a GLB all stream.
         assert!(said.contains("(streamed)"), "{said}");
-        if i == 0 {
+        if i == 0 || i == 3 {
             assert!(said.contains("flipped"), "{said}");
         }
         let chunk = |k: u32| format!("{chunks}/tile-{k}-of-3.chunk");
@@ -226,7 +233,11 @@ fn default_flag_chunk_parts_join_default_flag_tile_parts() {
         let read = |p: &str| std::fs::read(p).unwrap();
         assert!(read(&one_raw) == read(&m_raw), "{input}: values differ");
         assert!(read(&one_ply) == read(&m_ply), "{input}: meshes differ");
-        // A GLB of a non-glTF input: one node and mesh, as bake writes it.
+        // A GLB of a non-glTF input: one node and mesh, as bake writes it. (Of a glTF input,
+        // bake keeps the input's document and merge does not.)
+        if i == 3 {
+            continue;
+        }
         let (m_glb, one_glb) = (d("m.glb"), d("one.glb"));
         ok(obscura(&[
             "merge", &input, &c0, &p1, &c2, "-o", &m_glb, "-q",
@@ -236,14 +247,51 @@ fn default_flag_chunk_parts_join_default_flag_tile_parts() {
     }
 }
 
-/// Cuts a generated terrain of `vertices` vertices, written to a binary PLY, into 16 chunks
-/// under an address-space limit of `limit_kb`, which a whole-mesh bake of it and an in-memory
-/// cut of the same terrain (`terrain:N`, which does not stream) exceed, then bakes one chunk
-/// under the same limit (on one thread: each thread's malloc arena reserves address space).
-fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64) {
+#[test]
+fn tile_says_why_an_input_is_loaded_rather_than_streamed() {
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("terrain.ply");
-    write_binary_ply(&obscura::synthetic::terrain(vertices), &input);
+    let scene = encode::Scene::of(&obscura::testing::uv_sphere(1.0, 6, 12, false));
+    let (mut doc, bin) = encode::gltf(&scene);
+    doc["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    let glb = dir.path().join("draco.glb");
+    std::fs::write(&glb, encode::glb(&doc, &bin)).unwrap();
+    let stl = dir.path().join("sphere.stl");
+    std::fs::write(&stl, encode::stl_binary(&scene, "")).unwrap();
+    for (input, why) in [(&glb, "compressed"), (&stl, "an STL is not streamed")] {
+        let out = dir.path().join("chunks");
+        let said = stderr(&ok(obscura(&[
+            "tile",
+            s(input),
+            "--tiles",
+            "2",
+            "-o",
+            s(&out),
+        ])));
+        assert!(
+            said.contains(why) && said.contains("loaded into memory") && said.contains("(loaded)"),
+            "{said}"
+        );
+    }
+}
+
+/// Cuts a generated terrain of `vertices` vertices, written to a binary PLY or (`ext` "glb")
+/// a GLB as `bake -o` writes one, into 16 chunks under an address-space limit of `limit_kb`,
+/// which a whole-mesh bake of it and an in-memory cut of the same terrain (`terrain:N`, which
+/// does not stream) exceed, then bakes one chunk under the same limit (on one thread: each
+/// thread's malloc arena reserves address space).
+fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64, ext: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join(format!("terrain.{ext}"));
+    let terrain = obscura::synthetic::terrain(vertices);
+    match ext {
+        "ply" => write_binary_ply(&terrain, &input),
+        _ => {
+            let values = vec![0.5f32; terrain.positions.len()];
+            obscura::output::gltf::write_file(&input, &terrain, &values, &Default::default())
+                .unwrap()
+        }
+    }
+    drop(terrain);
     let chunks = dir.path().join("chunks");
     let exe = env!("CARGO_BIN_EXE_obscura");
     let limited = |args: &str| {
@@ -302,7 +350,13 @@ fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64) {
 fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
     // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 165 MiB, the
     // in-memory cut 372 MiB, a whole bake (--rays 1) 1005 MiB.
-    streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024);
+    streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024, "ply");
+}
+
+#[test]
+fn the_streamed_cut_of_a_glb_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
+    // The same terrain as a GLB (positions, normals, _AO, 32-bit indices: 180 MB).
+    streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024, "glb");
 }
 
 /// `terrain:20000000` (several minutes on the 2-core test machine, ~4 GB of temporary disk):
@@ -310,5 +364,5 @@ fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake
 #[test]
 #[ignore]
 fn twenty_million_vertices_are_cut_within_a_memory_limit_that_a_whole_bake_exceeds() {
-    streamed_cut_under_a_memory_limit(20_000_000, 1500 * 1024);
+    streamed_cut_under_a_memory_limit(20_000_000, 1500 * 1024, "ply");
 }
