@@ -115,8 +115,8 @@ impl<'a> Buffers<'a> {
         let slot = self.loaded.get_mut(b).and_then(Option::as_mut);
         if let Some(Data::File { len, .. }) = slot {
             let len = *len;
-            let mut whole = Vec::new();
-            whole.extend_from_slice(self.range(b, 0, len)?);
+            self.range(b, 0, len)?;
+            let whole = std::mem::take(&mut self.scratch);
             self.loaded[b] = Some(Data::Bytes(Cow::Owned(whole)));
         }
         match self.loaded.get(b) {

@@ -1438,3 +1438,50 @@ fn the_streaming_reader_reads_what_a_load_reads() {
         }
     }
 }
+
+/// The zoo GLB damaged at `edits` (offset, byte) and cut to `keep` bytes, loaded and streamed
+/// (block `block`): both read the same mesh, or both refuse it with the same message.
+fn stream_agrees_with_load(edits: &[(usize, u8)], keep: usize, block: u64) {
+    let (doc, bin) = encode::gltf_zoo();
+    let mut bytes = encode::glb(&doc, &bin);
+    for &(at, b) in edits {
+        let at = at % bytes.len();
+        bytes[at] = b;
+    }
+    bytes.truncate(keep);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("damaged.glb");
+    std::fs::write(&path, &bytes).unwrap();
+    let options = LoadOptions::default();
+    let streamed = stream::GltfStream::open(&path, true, &options).and_then(|s| {
+        let s = s.expect("the zoo is not compressed").with_block(block);
+        let mut m = Mesh::default();
+        s.read(&mut m).map(|()| m)
+    });
+    match (load(&path, &options), streamed) {
+        (Ok(a), Ok(b)) => {
+            assert!(a.positions == b.positions && a.triangles == b.triangles);
+            assert_eq!(
+                a.info.dropped_degenerate_triangles,
+                b.info.dropped_degenerate_triangles
+            );
+        }
+        // A load's last check, which the streamed reader leaves to its caller.
+        (Err(a), Ok(b)) if a.kind == LoadErrorKind::NoFaces => assert!(b.triangles.is_empty()),
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+        (a, b) => panic!("load {:?}, stream {:?}", a.map(|_| ()), b.map(|_| ())),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn the_streaming_reader_refuses_what_a_load_refuses(
+        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..4),
+        keep in 0usize..10_000,
+        block in 1u64..64,
+    ) {
+        stream_agrees_with_load(&edits, keep, block);
+    }
+}
