@@ -1,6 +1,6 @@
 //! What decides a bake: the method, the range, presets chosen by measurement, and every knob.
 
-use crate::solver::{DiskOptions, EmitterSide, Grouping, Kernel, PassCombine, Sum};
+use crate::solver::{disk_knobs, DiskOptions, EmitterSide, Grouping, Kernel, PassCombine, Sum};
 use std::fmt;
 use std::str::FromStr;
 
@@ -28,31 +28,42 @@ pub enum Method {
     PointBased,
 }
 
+impl Method {
+    /// Every method, in the order the docs list them.
+    pub const ALL: [Method; 5] = [
+        Method::Octree,
+        Method::Brute,
+        Method::Hierarchy,
+        Method::Rays,
+        Method::PointBased,
+    ];
+
+    /// The method's name, as `--method` and the reports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Brute => "brute",
+            Method::Octree => "octree",
+            Method::Hierarchy => "hierarchy",
+            Method::Rays => "rays",
+            Method::PointBased => "point-based",
+        }
+    }
+}
+
 impl FromStr for Method {
     type Err = String;
+    /// A [`Method::name`] (ASCII case ignored), or `pointbased` / `point` for point-based.
     fn from_str(s: &str) -> Result<Self, String> {
         match s.to_ascii_lowercase().as_str() {
-            "brute" => Ok(Method::Brute),
-            "octree" => Ok(Method::Octree),
-            "hierarchy" => Ok(Method::Hierarchy),
-            "rays" => Ok(Method::Rays),
-            "point-based" | "pointbased" | "point" => Ok(Method::PointBased),
-            _ => Err(format!(
-                "unknown method {s:?} (expected octree, brute, hierarchy, rays or point-based)"
-            )),
+            "pointbased" | "point" => Ok(Method::PointBased),
+            _ => by_name(&Method::ALL, Method::name, s, "method"),
         }
     }
 }
 
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Method::Brute => "brute",
-            Method::Octree => "octree",
-            Method::Hierarchy => "hierarchy",
-            Method::Rays => "rays",
-            Method::PointBased => "point-based",
-        })
+        f.write_str(self.name())
     }
 }
 
@@ -219,46 +230,53 @@ impl fmt::Display for Preset {
 impl FromStr for Preset {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Preset::ALL
-            .into_iter()
-            .find(|p| p.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| {
-                format!(
-                    "unknown preset {s:?} (expected default, fast, paper, balanced or accurate)"
-                )
-            })
+        by_name(&Preset::ALL, Preset::name, s, "preset")
     }
 }
 
-/// Everything that decides a bake's result and cost.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BakeOptions {
-    pub method: Method,
-    pub range: Range,
-    /// Octree leaf capacity (the paper uses 10).
-    pub leaf_size: usize,
-    /// The paper's hemisphere test (eq. 2); it never changes results, only time.
-    pub hemisphere_test: bool,
-    pub grouping: Grouping,
-    /// Number of passes (1 = the paper; ≥ 2 = Bunnell's multi-pass correction).
-    pub passes: u32,
-    /// With ≥ 2 passes: what the result is.
-    pub combine: PassCombine,
-    /// Which face of an emitter shadows.
-    pub emitter_side: EmitterSide,
-    /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
-    /// distance from the receivers is replaced by its representative disk (0 = exact).
-    pub theta: f32,
-    /// Rays only: rays per vertex.
-    pub rays: u32,
-    /// Rays only: the point set of the directions.
-    pub sampler: crate::sampling::Sampler,
-    /// Point-based only: a node of the triangle hierarchy whose box diagonal is below `splat`
-    /// × its distance from the receiver is drawn as one disk (0 = every triangle exactly).
-    pub splat: f32,
-    /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
-    /// and checks; results are bit-identical).
-    pub kernel: Kernel,
+/// The one of `all` named `s` by `name` (ASCII case ignored), or an error naming the `kind`
+/// and every name (`unknown preset "x" (expected default, fast, … or accurate)`): the parser
+/// of a closed set of names.
+pub(crate) fn by_name<T: Copy>(
+    all: &[T],
+    name: fn(T) -> &'static str,
+    s: &str,
+    kind: &str,
+) -> Result<T, String> {
+    if let Some(&t) = all.iter().find(|&&t| name(t).eq_ignore_ascii_case(s)) {
+        return Ok(t);
+    }
+    let names: Vec<&str> = all.iter().map(|&t| name(t)).collect();
+    let expected = match names.split_last() {
+        Some((last, [])) => last.to_string(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    Err(format!("unknown {kind} {s:?} (expected {expected})"))
+}
+
+disk_knobs! {
+    /// Everything that decides a bake's result and cost.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct BakeOptions {
+        pub method: Method,
+        pub range: Range,
+    } {
+        /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
+        /// distance from the receivers is replaced by its representative disk (0 = exact).
+        pub theta: f32,
+        /// Rays only: rays per vertex.
+        pub rays: u32,
+        /// Rays only: the point set of the directions.
+        pub sampler: crate::sampling::Sampler,
+        /// Point-based only: a node of the triangle hierarchy whose box diagonal is below
+        /// `splat` × its distance from the receiver is drawn as one disk (0 = every triangle
+        /// exactly).
+        pub splat: f32,
+        /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
+        /// and checks; results are bit-identical).
+        pub kernel: Kernel,
+    }
 }
 
 /// The paper's field values, the base every preset starts from: the octree, `L/12`, leaf size
@@ -368,18 +386,7 @@ impl BakeOptions {
 
     /// The disk-sum options for `sum`, with the cutoff `range` in mesh units.
     pub(crate) fn disk(&self, sum: Sum, range: Option<f64>) -> DiskOptions {
-        DiskOptions {
-            sum,
-            range,
-            leaf_size: self.leaf_size,
-            hemisphere_test: self.hemisphere_test,
-            grouping: self.grouping,
-            passes: self.passes,
-            combine: self.combine,
-            emitter_side: self.emitter_side,
-            theta: self.theta,
-            kernel: self.kernel,
-        }
+        disk_knobs!(DiskOptions { sum, range, theta: self.theta, kernel: self.kernel, } knobs of self)
     }
 }
 
@@ -424,6 +431,38 @@ mod tests {
                 assert!(r.accessibility.iter().all(|a| (0.0..=1.0).contains(a)));
             }
         }
+    }
+
+    #[test]
+    fn methods_parse_by_name_and_alias_and_print_their_names() {
+        for m in Method::ALL {
+            assert_eq!(m.to_string().parse::<Method>(), Ok(m));
+            assert_eq!(m.name().to_uppercase().parse::<Method>(), Ok(m));
+        }
+        assert_eq!("Point".parse::<Method>(), Ok(Method::PointBased));
+        assert_eq!("pointbased".parse::<Method>(), Ok(Method::PointBased));
+        assert_eq!(Method::PointBased.to_string(), "point-based");
+        assert_eq!(
+            "raytrace".parse::<Method>(),
+            Err(
+                "unknown method \"raytrace\" (expected octree, brute, hierarchy, rays or \
+                 point-based)"
+                    .to_string()
+            )
+        );
+    }
+
+    #[test]
+    fn an_unknown_preset_is_refused_with_every_name() {
+        assert_eq!(
+            "fastest".parse::<Preset>(),
+            Err(
+                "unknown preset \"fastest\" (expected default, fast, paper, balanced or \
+                 accurate)"
+                    .to_string()
+            )
+        );
+        assert_eq!("PAPER".parse::<Preset>(), Ok(Preset::Paper));
     }
 
     #[test]

@@ -139,24 +139,68 @@ pub(crate) fn accumulate(
     }
 }
 
-/// Everything that decides a disk sum's result and cost (validated by [`crate::bake`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DiskOptions {
-    pub sum: Sum,
-    /// The cutoff in mesh units (positive and finite), or `None` for no cutoff.
-    pub range: Option<f64>,
-    /// Octree leaf capacity (≥ 1; the paper uses 10).
-    pub leaf_size: usize,
-    /// The paper's hemisphere test (eq. 2); it never changes results, only time.
-    pub hemisphere_test: bool,
-    pub grouping: Grouping,
-    /// Number of passes (≥ 1; 1 = the paper).
-    pub passes: u32,
-    pub combine: PassCombine,
-    pub emitter_side: EmitterSide,
-    /// Hierarchy only: the opening angle (finite, ≥ 0; 0 = exact).
-    pub theta: f32,
-    pub kernel: Kernel,
+/// The knobs of the disk sums, listed once for every struct that carries them
+/// ([`DiskOptions`], [`crate::bake::BakeOptions`], [`crate::tiles::OptionsRecord`]), so that
+/// a knob added here is in all three, in the same place:
+///
+/// - `disk_knobs! { #[attrs] pub struct Name { fields before } { fields after } }` declares
+///   the struct with the knobs (as `pub` fields) between the two groups of fields;
+/// - `disk_knobs!(Name { fields } knobs of source)` is a literal of `Name` with `fields` and
+///   the knobs copied from `source` (a value of any struct declared with them).
+macro_rules! disk_knobs {
+    // The list itself, handed to the arm `@$then` after `$args`.
+    (@list $then:ident $args:tt) => {
+        $crate::solver::disk_knobs! { @$then $args
+            /// Octree leaf capacity (≥ 1; the paper uses 10).
+            leaf_size: usize,
+            /// The paper's hemisphere test (eq. 2); it never changes results, only time.
+            hemisphere_test: bool,
+            /// How receivers share octree traversals.
+            grouping: $crate::solver::Grouping,
+            /// Number of passes (≥ 1; 1 = the paper; ≥ 2 = Bunnell's multi-pass correction).
+            passes: u32,
+            /// With ≥ 2 passes: what the result is.
+            combine: $crate::solver::PassCombine,
+            /// Which face of an emitter shadows.
+            emitter_side: $crate::solver::EmitterSide,
+        }
+    };
+    (@declare {
+        $(#[$meta:meta])* $vis:vis struct $name:ident { $($before:tt)* } { $($after:tt)* }
+    } $($(#[$doc:meta])* $knob:ident: $ty:ty,)*) => {
+        $(#[$meta])*
+        $vis struct $name {
+            $($before)*
+            $($(#[$doc])* pub $knob: $ty,)*
+            $($after)*
+        }
+    };
+    (@literal { $name:ident { $($fields:tt)* } $source:expr } $($(#[$doc:meta])* $knob:ident: $ty:ty,)*) => {
+        $name { $($fields)* $($knob: $source.$knob,)* }
+    };
+    ($(#[$meta:meta])* $vis:vis struct $name:ident { $($before:tt)* } { $($after:tt)* }) => {
+        $crate::solver::disk_knobs! {
+            @list declare { $(#[$meta])* $vis struct $name { $($before)* } { $($after)* } }
+        }
+    };
+    ($name:ident { $($fields:tt)* } knobs of $source:expr) => {
+        $crate::solver::disk_knobs! { @list literal { $name { $($fields)* } $source } }
+    };
+}
+pub(crate) use disk_knobs;
+
+disk_knobs! {
+    /// Everything that decides a disk sum's result and cost (validated by [`crate::bake`]).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct DiskOptions {
+        pub sum: Sum,
+        /// The cutoff in mesh units (positive and finite), or `None` for no cutoff.
+        pub range: Option<f64>,
+    } {
+        /// Hierarchy only: the opening angle (finite, ≥ 0; 0 = exact).
+        pub theta: f32,
+        pub kernel: Kernel,
+    }
 }
 
 /// Counts and timings of a disk sum.

@@ -5,9 +5,8 @@
 //! written as their bit patterns, so that a part decodes to exactly the options it was baked
 //! with (JSON numbers would round-trip through decimal text).
 
-use crate::bake::{
-    BakeOptions, EmitterSide, Grouping, Kernel, Method, PassCombine, Range, Sampler,
-};
+use crate::bake::{BakeOptions, Kernel, Method, Range, Sampler};
+use crate::solver::disk_knobs;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::io::Read;
@@ -79,69 +78,46 @@ pub fn parse_context(context: &str) -> Option<(bool, crate::orientation::Policy)
         .find(|&(f, p)| self::context(f, p) == context)
 }
 
-/// [`BakeOptions`] as written to part and chunk files.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct OptionsRecord {
-    pub method: Method,
-    /// `inf`, `relative` or `absolute`, with `range_bits` the f64's bits.
-    pub range: String,
-    pub range_bits: u64,
-    pub leaf_size: usize,
-    pub hemisphere_test: bool,
-    pub grouping: Grouping,
-    pub passes: u32,
-    pub combine: PassCombine,
-    pub emitter_side: EmitterSide,
-    pub theta_bits: u32,
-    pub rays: u32,
-    pub sampler: Sampler,
-    pub splat_bits: u32,
-    pub kernel: Kernel,
+disk_knobs! {
+    /// [`BakeOptions`] as written to part and chunk files: its fields in its order, the
+    /// floats as their bits.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct OptionsRecord {
+        pub method: Method,
+        /// `inf`, `relative` or `absolute`, with `range_bits` the f64's bits.
+        pub range: String,
+        pub range_bits: u64,
+    } {
+        pub theta_bits: u32,
+        pub rays: u32,
+        pub sampler: Sampler,
+        pub splat_bits: u32,
+        pub kernel: Kernel,
+    }
 }
 
 impl OptionsRecord {
     pub fn of(o: &BakeOptions) -> OptionsRecord {
-        // Every field, by name: a field added to BakeOptions fails to compile here until it
-        // is recorded.
-        let BakeOptions {
-            method,
-            range,
-            leaf_size,
-            hemisphere_test,
-            grouping,
-            passes,
-            combine,
-            emitter_side,
-            theta,
-            rays,
-            sampler,
-            splat,
-            kernel,
-        } = *o;
-        let (range, range_bits) = match range {
+        let (range, range_bits) = match o.range {
             Range::Infinite => ("inf", 0),
             Range::Relative(f) => ("relative", f.to_bits()),
             Range::Absolute(d) => ("absolute", d.to_bits()),
         };
-        OptionsRecord {
-            method,
+        disk_knobs!(OptionsRecord {
+            method: o.method,
             range: range.to_string(),
             range_bits,
-            leaf_size,
-            hemisphere_test,
-            grouping,
-            passes,
-            combine,
-            emitter_side,
-            theta_bits: theta.to_bits(),
-            rays,
-            sampler,
-            splat_bits: splat.to_bits(),
-            kernel,
-        }
+            theta_bits: o.theta.to_bits(),
+            rays: o.rays,
+            sampler: o.sampler,
+            splat_bits: o.splat.to_bits(),
+            kernel: o.kernel,
+        } knobs of o)
     }
 
-    /// The options back; an error names a range kind that is not one of ours.
+    /// The options back; an error names a range kind that is not one of ours. Every field of
+    /// [`BakeOptions`] is named here (a literal), so a field added to it fails to compile
+    /// until it is recorded.
     pub fn options(&self) -> Result<BakeOptions, String> {
         let range = match self.range.as_str() {
             "inf" => Range::Infinite,
@@ -149,21 +125,15 @@ impl OptionsRecord {
             "absolute" => Range::Absolute(f64::from_bits(self.range_bits)),
             other => return Err(format!("unknown range kind {other:?}")),
         };
-        Ok(BakeOptions {
+        Ok(disk_knobs!(BakeOptions {
             method: self.method,
             range,
-            leaf_size: self.leaf_size,
-            hemisphere_test: self.hemisphere_test,
-            grouping: self.grouping,
-            passes: self.passes,
-            combine: self.combine,
-            emitter_side: self.emitter_side,
             theta: f32::from_bits(self.theta_bits),
             rays: self.rays,
             sampler: self.sampler,
             splat: f32::from_bits(self.splat_bits),
             kernel: self.kernel,
-        })
+        } knobs of self))
     }
 }
 
