@@ -76,11 +76,7 @@ pub fn bake_file_tile(
     (flip_normals, policy): (bool, crate::orientation::Policy),
     progress: Progress<'_>,
 ) -> Result<Part, TileError> {
-    let io = |e: std::io::Error| TileError::Io {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let identity = Identity::of_file(path, flip_normals, policy).map_err(io)?;
+    let identity = Identity::of_file(path, flip_normals, policy).map_err(TileError::io(path))?;
     let mut mesh = crate::mesh::load(path, load).map_err(|e| TileError::Load(e.to_string()))?;
     crate::orientation::orient(&mut mesh, flip_normals, policy);
     bake_tile(&mesh, tile, options, &identity, progress)

@@ -12,7 +12,7 @@
 
 use super::halo::{self, Scope, TileMesh};
 use super::identity::{Identity, OptionsRecord};
-use super::part::{take_u32, Part};
+use super::part::{read_header, write_header, Part};
 use super::{plan, TileError, TileId};
 use crate::bake::BakeOptions;
 use crate::element::Frame;
@@ -59,14 +59,7 @@ pub fn write_chunks(
     let Scope::Halo(reach) = halo::scope(options, mesh.scene_length()) else {
         return Err(needs_whole_mesh(options));
     };
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |e: std::io::Error| TileError::Io {
-            path: path.clone(),
-            message: e.to_string(),
-        }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(TileError::io(dir))?;
     let assignment = plan::assign(&mesh.positions, n);
     let mut paths = Vec::with_capacity(n);
     for index in 0..n {
@@ -74,7 +67,7 @@ pub fn write_chunks(
         let tm = halo::extract(mesh, &assignment, index, Some(reach));
         let path = dir.join(chunk_name(tile));
         crate::output::write_atomic(&path, |w| write_chunk(w, &tm, tile, options, identity))
-            .map_err(io(&path))?;
+            .map_err(TileError::io(&path))?;
         paths.push(path);
     }
     Ok(paths)
@@ -113,10 +106,7 @@ pub(super) fn write_chunk(
         vertices: tm.global.len(),
         triangles: tm.mesh.triangles.len(),
     };
-    let json = serde_json::to_vec(&header).expect("a chunk header always serializes");
-    w.write_all(MAGIC)?;
-    w.write_all(&(json.len() as u32).to_le_bytes())?;
-    w.write_all(&json)?;
+    write_header(w, MAGIC, &header)?;
     for ((p, &g), &r) in tm.mesh.positions.iter().zip(&tm.global).zip(&tm.receiver) {
         for c in p {
             w.write_all(&c.to_le_bytes())?;
@@ -142,29 +132,14 @@ pub struct Chunk {
 impl Chunk {
     /// Reads and checks a chunk file.
     pub fn read(path: &Path) -> Result<Chunk, TileError> {
-        let bytes = std::fs::read(path).map_err(|e| TileError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let bytes = std::fs::read(path).map_err(TileError::io(path))?;
         Chunk::from_bytes(&bytes, path)
     }
 
     /// Parses a chunk's bytes; `path` only names the file in errors.
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Chunk, TileError> {
-        let bad = |why: String| TileError::BadFile {
-            path: path.to_path_buf(),
-            why,
-        };
-        let rest = bytes
-            .strip_prefix(MAGIC.as_slice())
-            .ok_or_else(|| bad("not an obscura chunk file (bad magic)".into()))?;
-        let (len, rest) = take_u32(rest).ok_or_else(|| bad("truncated header".into()))?;
-        if rest.len() < len as usize {
-            return Err(bad("truncated header".into()));
-        }
-        let (json, body) = rest.split_at(len as usize);
-        let header: ChunkHeader =
-            serde_json::from_slice(json).map_err(|e| bad(format!("bad header: {e}")))?;
+        let bad = TileError::bad_file(path);
+        let (header, body): (ChunkHeader, _) = read_header(bytes, MAGIC, "chunk", &bad)?;
         let (nv, nt) = (header.vertices as u64, header.triangles as u64);
         let expected = nv
             .checked_mul(29)
@@ -203,20 +178,17 @@ impl Chunk {
             triangles.push(t);
         }
         let fb = header.frame_bits.map(f64::from_bits);
-        let tile_mesh = TileMesh {
-            frame: Frame {
-                center: [fb[0], fb[1], fb[2]],
-                half: fb[3],
-            },
-            vertex_count: header.vertex_count,
-            mesh: Mesh {
-                positions,
-                triangles,
-                ..Mesh::default()
-            },
+        let frame = Frame {
+            center: [fb[0], fb[1], fb[2]],
+            half: fb[3],
+        };
+        let tile_mesh = TileMesh::new(
+            frame,
+            header.vertex_count,
+            (positions, triangles),
             global,
             receiver,
-        };
+        );
         Ok(Chunk { header, tile_mesh })
     }
 

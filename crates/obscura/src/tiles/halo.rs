@@ -63,6 +63,30 @@ pub struct TileMesh {
     pub receiver: Vec<bool>,
 }
 
+impl TileMesh {
+    /// A tile mesh of `vertex_count` vertices in the whole mesh: its local `(positions,
+    /// triangles)`, with the input index and the receiver flag of each local vertex.
+    pub fn new(
+        frame: Frame,
+        vertex_count: usize,
+        (positions, triangles): (Vec<[f64; 3]>, Vec<[u32; 3]>),
+        global: Vec<u32>,
+        receiver: Vec<bool>,
+    ) -> TileMesh {
+        TileMesh {
+            frame,
+            vertex_count,
+            mesh: Mesh {
+                positions,
+                triangles,
+                ..Mesh::default()
+            },
+            global,
+            receiver,
+        }
+    }
+}
+
 /// The vertices of tile `k` (`tile` from [`super::plan::assign`]) and the triangles within
 /// `reach` of their box (`None`: every triangle), in the whole mesh's frame.
 pub fn extract(mesh: &Mesh, tile: &[u32], k: usize, reach: Option<f64>) -> TileMesh {
@@ -109,15 +133,5 @@ pub fn extract(mesh: &Mesh, tile: &[u32], k: usize, reach: Option<f64>) -> TileM
         .collect();
     let positions = global.iter().map(|&v| mesh.positions[v as usize]).collect();
     let receiver = global.iter().map(|&v| mine(v)).collect();
-    TileMesh {
-        frame,
-        vertex_count: n,
-        mesh: Mesh {
-            positions,
-            triangles,
-            ..Mesh::default()
-        },
-        global,
-        receiver,
-    }
+    TileMesh::new(frame, n, (positions, triangles), global, receiver)
 }

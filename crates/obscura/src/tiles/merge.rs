@@ -103,7 +103,7 @@ pub fn merge(parts: &[Part], expected_hash: Option<&str>) -> Result<Merged, Tile
 /// The stats of the parts as one bake's: counts and seconds summed.
 fn summed(parts: &[Part], options: &BakeOptions) -> BakeStats {
     let mut s = BakeStats::default();
-    let mut rays = crate::rays::RayStats::default();
+    let (mut rays_traced, mut vertices_skipped_open) = (0, 0);
     for p in parts {
         let q = &p.header.stats;
         s.elements += q.elements;
@@ -118,13 +118,18 @@ fn summed(parts: &[Part], options: &BakeOptions) -> BakeStats {
         };
         s.build_seconds += q.build_seconds;
         s.solve_seconds += q.solve_seconds;
-        rays.rays_traced += q.rays_traced;
-        rays.vertices_skipped_open += q.vertices_skipped_open;
-        rays.build_seconds += q.build_seconds;
-        rays.trace_seconds += q.solve_seconds;
+        rays_traced += q.rays_traced;
+        vertices_skipped_open += q.vertices_skipped_open;
     }
     if options.method == Method::Rays {
-        s.rays = Some(rays);
+        // A ray bake's build and solve are the BVH's build and the trace.
+        s.rays = Some(crate::rays::RayStats {
+            rays_traced,
+            vertices_skipped_open,
+            build_seconds: s.build_seconds,
+            trace_seconds: s.solve_seconds,
+            ..Default::default()
+        });
     }
     if options.method == Method::PointBased {
         s.point_based = Some(crate::pointbased::PointStats::default());

@@ -35,7 +35,7 @@ pub use part::{Part, PartHeader, PartStats};
 use crate::bake::BakeError;
 use serde::{Deserialize, Serialize};
 use std::fmt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 /// Tile `index` of `count` (from 0).
@@ -104,4 +104,22 @@ pub enum TileError {
     /// would each be a copy of it.
     #[error("{0}")]
     NeedsWholeMesh(String),
+}
+
+impl TileError {
+    /// The error of an I/O failure on `path`: for `map_err`.
+    pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> TileError + '_ {
+        move |e| TileError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+
+    /// The error of a damaged or foreign part or chunk file `path`, saying why.
+    pub(crate) fn bad_file(path: &Path) -> impl Fn(String) -> TileError + '_ {
+        move |why| TileError::BadFile {
+            path: path.to_path_buf(),
+            why,
+        }
+    }
 }

@@ -61,11 +61,8 @@ pub struct Part {
 impl Part {
     /// The file's bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let json = serde_json::to_vec(&self.header).expect("a part header always serializes");
-        let mut out = Vec::with_capacity(20 + json.len() + 8 * self.vertices.len());
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        out.extend_from_slice(&json);
+        let mut out = Vec::with_capacity(4096 + 8 * self.vertices.len());
+        write_header(&mut out, MAGIC, &self.header).expect("a Vec takes every write");
         for v in &self.vertices {
             out.extend_from_slice(&v.to_le_bytes());
         }
@@ -77,20 +74,8 @@ impl Part {
 
     /// Parses a part's bytes; `path` only names the file in errors.
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Part, TileError> {
-        let bad = |why: String| TileError::BadFile {
-            path: path.to_path_buf(),
-            why,
-        };
-        let rest = bytes
-            .strip_prefix(MAGIC.as_slice())
-            .ok_or_else(|| bad("not an obscura part file (bad magic)".into()))?;
-        let (len, rest) = take_u32(rest).ok_or_else(|| bad("truncated header".into()))?;
-        if rest.len() < len as usize {
-            return Err(bad("truncated header".into()));
-        }
-        let (json, body) = rest.split_at(len as usize);
-        let header: PartHeader =
-            serde_json::from_slice(json).map_err(|e| bad(format!("bad header: {e}")))?;
+        let bad = TileError::bad_file(path);
+        let (header, body): (PartHeader, _) = read_header(bytes, MAGIC, "part", &bad)?;
         let n = header.count;
         if body.len() as u64 != 8 * n as u64 {
             return Err(bad(format!(
@@ -129,27 +114,53 @@ impl Part {
 
     /// Reads a part file.
     pub fn read(path: &Path) -> Result<Part, TileError> {
-        let bytes = std::fs::read(path).map_err(|e| TileError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let bytes = std::fs::read(path).map_err(TileError::io(path))?;
         Part::from_bytes(&bytes, path)
     }
 
     /// Writes a part file atomically (never half-written).
     pub fn write(&self, path: &Path) -> Result<(), TileError> {
         let bytes = self.to_bytes();
-        crate::output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes)).map_err(|e| {
-            TileError::Io {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            }
-        })
+        crate::output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+            .map_err(TileError::io(path))
     }
 }
 
+/// Writes the head of a part or chunk file (the layouts in the module docs): `magic`, the
+/// JSON of `header` and before it its length as a little-endian u32.
+pub(super) fn write_header(
+    w: &mut impl std::io::Write,
+    magic: &[u8; 16],
+    header: &impl Serialize,
+) -> std::io::Result<()> {
+    let json = serde_json::to_vec(header).expect("a header always serializes");
+    w.write_all(magic)?;
+    w.write_all(&(json.len() as u32).to_le_bytes())?;
+    w.write_all(&json)
+}
+
+/// The header of a part or chunk file written by [`write_header`] and the bytes after it;
+/// errors through `bad`, naming the file a `kind` file when the magic is not `magic`.
+pub(super) fn read_header<'b, H: serde::de::DeserializeOwned>(
+    bytes: &'b [u8],
+    magic: &[u8; 16],
+    kind: &str,
+    bad: &impl Fn(String) -> TileError,
+) -> Result<(H, &'b [u8]), TileError> {
+    let rest = bytes
+        .strip_prefix(magic.as_slice())
+        .ok_or_else(|| bad(format!("not an obscura {kind} file (bad magic)")))?;
+    let (len, rest) = take_u32(rest).ok_or_else(|| bad("truncated header".into()))?;
+    if rest.len() < len as usize {
+        return Err(bad("truncated header".into()));
+    }
+    let (json, body) = rest.split_at(len as usize);
+    let header = serde_json::from_slice(json).map_err(|e| bad(format!("bad header: {e}")))?;
+    Ok((header, body))
+}
+
 /// A little-endian u32 and the rest.
-pub(super) fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
+fn take_u32(b: &[u8]) -> Option<(u32, &[u8])> {
     let (head, rest) = b.split_first_chunk::<4>()?;
     Some((u32::from_le_bytes(*head), rest))
 }
