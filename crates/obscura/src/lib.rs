@@ -27,6 +27,7 @@
 pub mod bake;
 pub(crate) mod bvh;
 pub mod compare;
+pub(crate) mod counts;
 pub mod cpu;
 #[cfg(feature = "render")]
 pub mod demo;

@@ -311,9 +311,6 @@ pub fn fit_field(
     (out, stats, unknowns)
 }
 
-/// Receivers per call of the receiver bake, as for textures: bounds the working memory.
-const SAMPLE_CHUNK: usize = 1 << 22;
-
 /// Bakes `mesh` with `options` and fits the vertex values by least squares (the module docs).
 /// The result has one value per input vertex in [0, 1], NaN where a vertex has no element;
 /// its stats are the sample bake's (counts summed over its chunks; the fit's time added to
@@ -339,14 +336,14 @@ pub fn bake_least_squares(
     let samples = stratified_points(mesh, elements.scale, fit.samples_per_area)?;
     let (points, normals) = samples.points.positions_and_normals(mesh);
     let passes_before = options.passes.saturating_sub(1) as u64;
-    let chunks = points.len().div_ceil(SAMPLE_CHUNK) as u64;
+    let chunks = points.len().div_ceil(super::RECEIVER_CHUNK) as u64;
     let total = chunks * elements.len() as u64 * passes_before + points.len() as u64;
     let mut values = Vec::with_capacity(points.len());
     let mut stats: Option<BakeStats> = None;
     let mut done_before = 0u64;
     for (p, n) in points
-        .chunks(SAMPLE_CHUNK)
-        .zip(normals.chunks(SAMPLE_CHUNK))
+        .chunks(super::RECEIVER_CHUNK)
+        .zip(normals.chunks(super::RECEIVER_CHUNK))
     {
         let receivers = elements.receivers_at(p, n);
         let part = crate::progress::Part {

@@ -205,6 +205,11 @@ pub fn bake_receivers_on_mesh(
     Ok(out)
 }
 
+/// Receivers per call of [`bake_receivers`] for the callers with many (a texture's texels, a
+/// least-squares fit's samples): bounds the working memory (≈ 100 bytes a receiver). Fixed, so
+/// results do not depend on anything but the inputs.
+pub(crate) const RECEIVER_CHUNK: usize = 1 << 22;
+
 /// Bakes arbitrary receiver points (e.g. texels) against the elements of a mesh with a disk
 /// method.
 ///

@@ -67,14 +67,12 @@ pub struct TransferCounts {
     pub fallbacks: usize,
 }
 
-impl std::ops::AddAssign for TransferCounts {
-    fn add_assign(&mut self, o: TransferCounts) {
-        self.samples += o.samples;
-        self.on_high_vertices += o.on_high_vertices;
-        self.hits += o.hits;
-        self.fallbacks += o.fallbacks;
-    }
-}
+crate::counts::add_fields!(TransferCounts {
+    samples,
+    on_high_vertices,
+    hits,
+    fallbacks,
+});
 
 /// HIGH, prepared for mapping samples onto it.
 pub struct Transfer<'a> {

@@ -14,7 +14,7 @@
 //!   glTF normal-map convention (glTF 2.0 §3.9.3: +X right, +Y up). An open texel is
 //!   `(0, 0, 1)`, encoded `(128, 128, 255)`.
 
-use super::{Texels, Texture, TextureBake, TextureError, TextureOptions, UvLayout};
+use super::{one_channel, Texels, Texture, TextureBake, TextureError, TextureOptions, UvLayout};
 use crate::bake::{self, BakeOptions, BakeStats};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
@@ -51,17 +51,11 @@ pub fn bake_thickness_texture(
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
     let texels = Texels::new(mesh, options, layout)?;
-    let ([texture], stats, counts) =
-        texels.bake::<1>(options, 0, progress, |elements, receivers, _, part| {
-            let (values, s) =
-                bake::bake_thickness_receivers(mesh, elements, receivers, bake, part)?;
-            Ok((values.into_iter().map(|v| [v]).collect(), s))
-        })?;
-    Ok(TextureBake {
-        texture,
-        stats,
-        counts,
-    })
+    texels
+        .bake::<1>(options, 0, progress, |elements, receivers, _, part| {
+            bake::bake_thickness_receivers(mesh, elements, receivers, bake, part).map(one_channel)
+        })
+        .map(TextureBake::of_one)
 }
 
 /// Bent normals per texel by the bake's method, in `space`, encoded `c·½ + ½` (see the module

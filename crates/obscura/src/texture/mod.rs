@@ -209,6 +209,22 @@ pub struct TextureBake {
     pub counts: TextureCounts,
 }
 
+impl TextureBake {
+    /// The result of a one-channel [`Texels::bake`].
+    fn of_one(([texture], stats, counts): ([Texture; 1], BakeStats, TextureCounts)) -> TextureBake {
+        TextureBake {
+            texture,
+            stats,
+            counts,
+        }
+    }
+}
+
+/// One value per receiver, as a one-channel [`Texels::bake`] takes them.
+fn one_channel((values, stats): (Vec<f32>, BakeStats)) -> (Vec<[f32; 1]>, BakeStats) {
+    (values.into_iter().map(|v| [v]).collect(), stats)
+}
+
 /// Why a texture bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TextureError {
@@ -236,10 +252,6 @@ pub enum TextureError {
     #[error(transparent)]
     Bake(#[from] BakeError),
 }
-
-/// Receivers per call of [`bake::bake_receivers`]: bounds the working memory (≈ 100 bytes a
-/// receiver) for large textures. Fixed, so results do not depend on anything but the inputs.
-const RECEIVER_CHUNK: usize = 1 << 22;
 
 /// Bakes the accessibility of `mesh` into a texture over its UV layout (see the module docs).
 ///
@@ -271,20 +283,17 @@ pub fn bake_texture_with_layout(
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
     let texels = Texels::new(mesh, options, layout)?;
-    let ([texture], stats, counts) = texels.bake::<1>(
-        options,
-        texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64,
-        progress,
-        |elements, receivers, _, part| {
-            let (values, s) = bake::bake_receivers_on_mesh(mesh, elements, receivers, bake, part)?;
-            Ok((values.into_iter().map(|v| [v]).collect(), s))
-        },
-    )?;
-    Ok(TextureBake {
-        texture,
-        stats,
-        counts,
-    })
+    let emitter_work = texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    texels
+        .bake::<1>(
+            options,
+            emitter_work,
+            progress,
+            |elements, receivers, _, part| {
+                bake::bake_receivers_on_mesh(mesh, elements, receivers, bake, part).map(one_channel)
+            },
+        )
+        .map(TextureBake::of_one)
 }
 
 /// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
@@ -301,28 +310,16 @@ pub fn bake_texture_transfer(
     let texels = Texels::new(mesh, options, layout)?;
     let mut counts = crate::bake::transfer::TransferCounts::default();
     let emitter_work = transfer.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
-    let ([texture], stats, texture_counts) =
-        texels.bake::<1>(options, emitter_work, progress, |_, _, chunk, part| {
-            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
-                chunk.iter().map(|&i| texels.sample(i)).unzip();
-            let ids: Vec<u32> = (0..points.len() as u32).collect();
-            let (receivers, c) = transfer.receivers(&points, &normals, &ids);
-            counts += c;
-            let (values, s) = bake::bake_receivers_on_mesh(
-                transfer.high,
-                &transfer.elements,
-                &receivers,
-                bake,
-                part,
-            )?;
-            Ok((values.into_iter().map(|v| [v]).collect(), s))
-        })?;
-    let baked = TextureBake {
-        texture,
-        stats,
-        counts: texture_counts,
-    };
-    Ok((baked, counts))
+    let baked = texels.bake::<1>(options, emitter_work, progress, |_, _, chunk, part| {
+        let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+            chunk.iter().map(|&i| texels.sample(i)).unzip();
+        let ids: Vec<u32> = (0..points.len() as u32).collect();
+        let (receivers, c) = transfer.receivers(&points, &normals, &ids);
+        counts += c;
+        bake::bake_receivers_on_mesh(transfer.high, &transfer.elements, &receivers, bake, part)
+            .map(one_channel)
+    })?;
+    Ok((TextureBake::of_one(baked), counts))
 }
 
 /// Where a texture bake samples the surface: for each baked texel (in row-major order, see
@@ -466,11 +463,11 @@ impl<'m> Texels<'m> {
         let blank = Texture::new(options.width, options.height, 1.0)
             .ok_or(TextureError::InvalidSize(options.width, options.height))?;
         let mut textures: [Texture; C] = std::array::from_fn(|_| blank.clone());
-        let chunks = self.covered.len().div_ceil(RECEIVER_CHUNK) as u64;
+        let chunks = self.covered.len().div_ceil(bake::RECEIVER_CHUNK) as u64;
         let total = chunks * emitter_work + self.covered.len() as u64;
         let mut stats = BakeStats::default();
         let mut done_before = 0u64;
-        for chunk in self.covered.chunks(RECEIVER_CHUNK) {
+        for chunk in self.covered.chunks(bake::RECEIVER_CHUNK) {
             let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
                 chunk.iter().map(|&i| self.sample(i)).unzip();
             let receivers = elements.receivers_at(&points, &normals);
