@@ -142,11 +142,10 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     bar.finish();
     let thickness = match &args.thickness {
         Some(_) => {
-            let bar = Bar::new("thickness", args.quiet);
-            let t = pool
-                .install(|| bake::bake_thickness(&mesh, &options, &|d, n| bar.update(d, n)))
-                .map_err(bake_failure)?;
-            bar.finish();
+            let t = Bar::run("thickness", args.quiet, &pool, |progress| {
+                bake::bake_thickness(&mesh, &options, progress)
+            })
+            .map_err(bake_failure)?;
             Some(t)
         }
         None => None,
@@ -632,29 +631,26 @@ fn bake_texture(
         height: size,
         dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
     };
-    let bar = Bar::new("texture", args.quiet);
-    let (bake, counts) = pool
-        .install(|| match transfer {
-            Some(t) => obscura::texture::bake_texture_transfer(
-                mesh,
-                t,
-                options,
-                &texture_options,
-                layout,
-                &|d, n| bar.update(d, n),
-            )
-            .map(|(b, c)| (b, Some(c))),
-            None => obscura::texture::bake_texture_with_layout(
-                mesh,
-                options,
-                &texture_options,
-                layout,
-                &|d, n| bar.update(d, n),
-            )
-            .map(|b| (b, None)),
-        })
-        .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
-    bar.finish();
+    let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
+        Some(t) => obscura::texture::bake_texture_transfer(
+            mesh,
+            t,
+            options,
+            &texture_options,
+            layout,
+            progress,
+        )
+        .map(|(b, c)| (b, Some(c))),
+        None => obscura::texture::bake_texture_with_layout(
+            mesh,
+            options,
+            &texture_options,
+            layout,
+            progress,
+        )
+        .map(|b| (b, None)),
+    })
+    .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
     let outside = bake.counts.corners_outside_unit_square;
     let clamped = layout.wrap.contains(&obscura::texture::Wrap::ClampToEdge);
     if bake.counts.overlapping_texels > 0 && !args.quiet {
@@ -771,39 +767,33 @@ fn bake_extra_textures(
     };
     let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
     if args.bent_normals_texture.is_some() {
-        let bar = Bar::new("bent-normal texture", args.quiet);
-        let b = pool
-            .install(|| {
-                obscura::texture::bake_bent_normal_texture(
-                    mesh,
-                    options,
-                    &texture_options,
-                    layout,
-                    args.bent_normals_space,
-                    &|d, n| bar.update(d, n),
-                )
-            })
-            .map_err(failure)?;
-        bar.finish();
+        let b = Bar::run("bent-normal texture", args.quiet, pool, |progress| {
+            obscura::texture::bake_bent_normal_texture(
+                mesh,
+                options,
+                &texture_options,
+                layout,
+                args.bent_normals_space,
+                progress,
+            )
+        })
+        .map_err(failure)?;
         out.bent = Some(
             obscura::texture::Texture::encode_rgb_png(&b.channels)
                 .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
         );
     }
     if args.thickness_texture.is_some() {
-        let bar = Bar::new("thickness texture", args.quiet);
-        let t = pool
-            .install(|| {
-                obscura::texture::bake_thickness_texture(
-                    mesh,
-                    options,
-                    &texture_options,
-                    layout,
-                    &|d, n| bar.update(d, n),
-                )
-            })
-            .map_err(failure)?;
-        bar.finish();
+        let t = Bar::run("thickness texture", args.quiet, pool, |progress| {
+            obscura::texture::bake_thickness_texture(
+                mesh,
+                options,
+                &texture_options,
+                layout,
+                progress,
+            )
+        })
+        .map_err(failure)?;
         out.thickness = Some(t.texture.encode_png(PngDepth::Eight));
     }
     Ok(out)
@@ -856,11 +846,7 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
         .into_iter()
         .chain(args.thickness_texture.as_deref())
     {
-        let png = t
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-        if !png {
+        if !crate::has_extension(t, "png") {
             return Err(Failure::input(format!(
                 "{}: the texture is written as PNG; give it the extension .png",
                 t.display()
@@ -869,11 +855,7 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
     }
     if let Some(t) = texture {
         let want = args.texture_format.extension();
-        let matches = t
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case(want));
-        if !matches {
+        if !crate::has_extension(t, want) {
             let (format, name) = match args.texture_format {
                 TextureFormat::Png8 => ("png8", "PNG"),
                 TextureFormat::Png16 => ("png16", "PNG"),
@@ -970,6 +952,18 @@ fn note(args: &BakeArgs, line: String) {
     }
 }
 
+/// The warning for a closed mesh wound inside-out that is baked as it is (`bake` and `tile`
+/// with --orientation warn); the caller checks --quiet.
+pub(crate) fn warn_inside_out(input: &Path, oriented: &Oriented) {
+    if oriented.warn_inside_out {
+        eprintln!(
+            "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
+             its AO is baked from inside; use --flip-normals or --orientation auto",
+            input.display()
+        );
+    }
+}
+
 fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &BakeArgs) {
     if args.quiet {
         return;
@@ -982,13 +976,7 @@ fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &B
             args.input.display()
         );
     }
-    if oriented.warn_inside_out {
-        eprintln!(
-            "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
-             its AO is baked from inside; use --flip-normals or --orientation auto",
-            args.input.display()
-        );
-    }
+    warn_inside_out(&args.input, oriented);
     if let Some(decoded) = &info.decoded_compression {
         eprintln!(
             "obscura: note: {}: decoded {decoded}; a glTF output holds the geometry \

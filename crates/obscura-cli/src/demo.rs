@@ -63,12 +63,7 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
 
 pub fn render(args: RenderArgs) -> Result<(), Failure> {
     // The output first: a wrong extension or folder is refused before any work.
-    let png = args
-        .output
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if !png {
+    if !crate::has_extension(&args.output, "png") {
         return Err(Failure::input(format!(
             "{}: render writes PNG only; give the output the extension .png",
             args.output.display()

@@ -105,3 +105,9 @@ pub fn out(line: &str) -> Result<(), Failure> {
         Err(e) => Err(Failure::runtime(format!("cannot write to stdout: {e}"))),
     }
 }
+
+/// Whether `path`'s extension is `ext`, ignoring ASCII case (`.PNG` is `png`).
+pub fn has_extension(path: &std::path::Path, ext: &str) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}

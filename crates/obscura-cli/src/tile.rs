@@ -1,7 +1,7 @@
 //! `obscura bake INPUT --tile K/N --part FILE`, `obscura bake CHUNK --part FILE` and
 //! `obscura tile INPUT --tiles N -o DIR`: front ends of [`obscura::tiles`].
 
-use crate::bake::{load_input, options_from_args, thread_pool};
+use crate::bake::{load_input, options_from_args, thread_pool, warn_inside_out};
 use crate::cli::{BakeArgs, TileArgs};
 use crate::Failure;
 use obscura::mesh::LoadOptions;
@@ -68,10 +68,7 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
         ));
     }
     let pool = thread_pool(args.threads)?;
-    let is_chunk = args
-        .input
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("chunk"));
+    let is_chunk = crate::has_extension(&args.input, "chunk");
     let part = if is_chunk {
         if !args.quiet {
             eprintln!(
@@ -199,13 +196,7 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
                 args.input.display()
             );
         }
-        if oriented.warn_inside_out {
-            eprintln!(
-                "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
-                 its AO is baked from inside; use --flip-normals or --orientation auto",
-                args.input.display()
-            );
-        }
+        warn_inside_out(&args.input, &oriented);
         let bytes: u64 = paths
             .iter()
             .filter_map(|p| std::fs::metadata(p).ok())
