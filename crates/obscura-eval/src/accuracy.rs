@@ -3,7 +3,7 @@
 //! is this command's output.
 
 use crate::cli::AccuracyArgs;
-use crate::print::{out, write_json};
+use crate::print::{out, table_head, write_json};
 use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
 use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, EmitterSide, Method, PassCombine, Range};
@@ -107,9 +107,10 @@ pub fn run(args: &AccuracyArgs) -> Result<(), Failure> {
         pool.current_num_threads(),
         reference_dir().display()
     ))?;
-    out("")?;
-    out("| mesh | range | method | RMSE | p99 abs | mean signed | solve s |")?;
-    out("|---|---|---|---:|---:|---:|---:|")?;
+    table_head(
+        "| mesh | range | method | RMSE | p99 abs | mean signed | solve s |",
+        "|---|---|---|---:|---:|---:|---:|",
+    )?;
     for name in MESHES {
         let m = load_shared_mesh(name)?;
         for (ri, (tag, range)) in [("inf", Range::Infinite), ("r12", Range::PAPER)]
@@ -144,9 +145,10 @@ pub fn run(args: &AccuracyArgs) -> Result<(), Failure> {
     }
     out("")?;
     out("### Summary over the 8 meshes")?;
-    out("")?;
-    out("| method | range | mean RMSE | worst RMSE | mean p99 | total solve s |")?;
-    out("|---|---|---:|---:|---:|---:|")?;
+    table_head(
+        "| method | range | mean RMSE | worst RMSE | mean p99 | total solve s |",
+        "|---|---|---:|---:|---:|---:|",
+    )?;
     let n = MESHES.len() as f64;
     for (ci, (label, _)) in configs.iter().enumerate() {
         for (ri, tag) in ["inf", "L/12"].iter().enumerate() {

@@ -19,7 +19,7 @@
 
 use crate::cli::AtlasTransferArgs;
 use crate::print::out;
-use crate::shared::load_mesh;
+use crate::shared::{load_mesh, obj_files};
 use crate::Failure;
 use obscura::bake::transfer::{Cage, Transfer};
 use obscura::bake::{self, BakeOptions};
@@ -39,18 +39,7 @@ fn cpu_seconds() -> Option<f64> {
 }
 
 pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(&args.meshes)
-        .map_err(|e| Failure::input(format!("{}: {e}", args.meshes.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "obj"))
-        .collect();
-    paths.sort();
-    if paths.is_empty() {
-        return Err(Failure::input(format!(
-            "no .obj meshes in {}",
-            args.meshes.display()
-        )));
-    }
+    let paths = obj_files(&args.meshes)?;
     let atlas_options = AtlasOptions {
         resolution: args.texture,
         padding: args.dilate,

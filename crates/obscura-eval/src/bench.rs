@@ -10,7 +10,7 @@
 
 use crate::cli::BenchArgs;
 use crate::measure::{cpu_name, measure, Measurement};
-use crate::print::{out, write_json};
+use crate::print::{out, table_head, write_json};
 use crate::shared::{load_mesh, mesh_path};
 use crate::{thread_pool, Failure};
 use obscura::bake::{BakeOptions, Kernel, Method, Range};
@@ -93,9 +93,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let kernel_rate = fast.pairs_per_second;
     out("")?;
     out("## Kernel: all pairs (brute force, range inf)")?;
-    out("")?;
-    out("| mesh | elements | kernel | solve s | G pairs/s | of ~10.7 G/s | vs scalar |")?;
-    out("|---|---:|---|---:|---:|---:|---:|")?;
+    table_head(
+        "| mesh | elements | kernel | solve s | G pairs/s | of ~10.7 G/s | vs scalar |",
+        "|---|---:|---|---:|---:|---:|---:|",
+    )?;
     for (label, m) in [(cpu::simd_level(), &fast), ("scalar", &slow)] {
         out(&format!(
             "| {} | {} | {} | {:.3} | {:.2} | {:.0}% | {:.1}x |",
@@ -116,9 +117,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     // 2. Methods on the shared meshes.
     out("")?;
     out("## Methods")?;
-    out("")?;
-    out("| mesh | elements | method | range | hemisphere | solve s | pairs evaluated | nodes visited | culled range | culled hemisphere | G pairs/s | of kernel rate | max abs vs brute |")?;
-    out("|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")?;
+    table_head(
+        "| mesh | elements | method | range | hemisphere | solve s | pairs evaluated | nodes visited | culled range | culled hemisphere | G pairs/s | of kernel rate | max abs vs brute |",
+        "|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    )?;
     let mut rows: Vec<Measurement> = Vec::new();
     for path in &meshes {
         let (name, elements) = load(path)?;
@@ -179,9 +181,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     // 3. Threads: the same solve on 1 thread and on all.
     out("")?;
     out("## Threads")?;
-    out("")?;
-    out("| mesh | method | range | threads | solve s | speed-up |")?;
-    out("|---|---|---|---:|---:|---:|")?;
+    table_head(
+        "| mesh | method | range | threads | solve s | speed-up |",
+        "|---|---|---|---:|---:|---:|",
+    )?;
     let mut thread_rows = Vec::new();
     for (method, range) in [
         (Method::Octree, Range::PAPER),
@@ -225,9 +228,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
              just before it (the loaded mesh), i.e. what the solve itself added; both per \
              element too. – where the peak cannot be reset (not Linux).",
         )?;
-        out("")?;
-        out("| scene | elements | method | range | solve s | pairs evaluated | nodes visited | process peak MiB | process B/element | solve added MiB | solve B/element |")?;
-        out("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
+        table_head(
+            "| scene | elements | method | range | solve s | pairs evaluated | nodes visited | process peak MiB | process B/element | solve added MiB | solve B/element |",
+            "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        )?;
         let mut scale_rows = Vec::new();
         for &n in &args.scaling {
             for (method, range) in [("octree", "L/12"), ("hierarchy", "inf")] {

@@ -16,6 +16,13 @@ pub fn out(line: &str) -> Result<(), Failure> {
     }
 }
 
+/// Starts a Markdown table: a blank line, the `header` row and the `align` row.
+pub fn table_head(header: &str, align: &str) -> Result<(), Failure> {
+    out("")?;
+    out(header)?;
+    out(align)
+}
+
 /// Writes `bytes` to `path` atomically (replacing what was there).
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     obscura::output::write_atomic(path, |w| w.write_all(bytes))

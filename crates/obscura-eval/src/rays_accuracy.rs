@@ -13,26 +13,14 @@
 
 use crate::cli::RaysAccuracyArgs;
 use crate::print::out;
-use crate::shared::load_mesh;
+use crate::shared::{load_mesh, obj_files};
 use crate::Failure;
 use obscura::rays::{bake_rays, RayOptions};
-use std::path::PathBuf;
 
 /// Runs the comparison on every `.obj` of `args.meshes` and prints one line per case.
 pub fn run(args: &RaysAccuracyArgs) -> Result<(), Failure> {
     let (meshes, reference) = (&args.meshes, &args.reference);
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(meshes)
-        .map_err(|e| Failure::input(format!("{}: {e}", meshes.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "obj"))
-        .collect();
-    paths.sort();
-    if paths.is_empty() {
-        return Err(Failure::input(format!(
-            "no .obj meshes in {}",
-            meshes.display()
-        )));
-    }
+    let paths = obj_files(meshes)?;
     out(&format!(
         "threads: {}; seconds = BVH build + trace; Mrays/s = rays traced / trace seconds; \
          eff = vertices × rays / trace seconds (counts the rays the open test spared); \

@@ -33,6 +33,23 @@ pub fn load_mesh(path: &Path) -> Result<Mesh, Failure> {
     mesh::load(path, &LoadOptions::default()).map_err(|e| Failure::input(e.to_string()))
 }
 
+/// The `.obj` files of folder `dir`, sorted by path; an unreadable or empty folder is bad input.
+pub fn obj_files(dir: &Path) -> Result<Vec<PathBuf>, Failure> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "obj"))
+        .collect();
+    paths.sort();
+    if paths.is_empty() {
+        return Err(Failure::input(format!(
+            "no .obj meshes in {}",
+            dir.display()
+        )));
+    }
+    Ok(paths)
+}
+
 /// Shared mesh `name` ([`mesh_path`]), loaded.
 pub fn load_shared_mesh(name: &str) -> Result<Mesh, Failure> {
     load_mesh(&mesh_path(name))

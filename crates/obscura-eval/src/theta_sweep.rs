@@ -7,7 +7,7 @@
 
 use crate::cli::ThetaSweepArgs;
 use crate::measure::{cpu_name, median};
-use crate::print::{out, write_json};
+use crate::print::{out, table_head, write_json};
 use crate::shared::{load_mesh, mesh_path};
 use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
@@ -31,9 +31,10 @@ pub fn run(args: &ThetaSweepArgs) -> Result<(), Failure> {
         cpu_name(),
         pool.current_num_threads()
     ))?;
-    out("")?;
-    out("| mesh | range | θ | RMSE vs exact | max abs vs exact | solve s | pairs evaluated | speed-up vs brute |")?;
-    out("|---|---|---:|---:|---:|---:|---:|---:|")?;
+    table_head(
+        "| mesh | range | θ | RMSE vs exact | max abs vs exact | solve s | pairs evaluated | speed-up vs brute |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    )?;
     let mut rows = Vec::new();
     for path in &meshes {
         let name = path

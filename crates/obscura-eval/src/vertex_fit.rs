@@ -7,7 +7,7 @@
 
 use crate::cli::VertexFitArgs;
 use crate::measure::cpu_name;
-use crate::print::{out, write_json};
+use crate::print::{out, table_head, write_json};
 use crate::shared::{load_mesh, mesh_path, MESHES};
 use crate::{thread_pool, Failure};
 use obscura::bake::surface::{surface_error, SurfaceErrorOptions};
@@ -48,9 +48,10 @@ pub fn run(args: &VertexFitArgs) -> Result<(), Failure> {
         args.keep,
         std::env::args().collect::<Vec<_>>().join(" ")
     ))?;
-    out("")?;
-    out("| mesh | triangles | samples | CG iterations | RMSE sample | RMSE least-squares | ratio | max sample | max least-squares | seconds sample / least-squares |")?;
-    out("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")?;
+    table_head(
+        "| mesh | triangles | samples | CG iterations | RMSE sample | RMSE least-squares | ratio | max sample | max least-squares | seconds sample / least-squares |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    )?;
     let mut rows = Vec::new();
     for path in &meshes {
         let mut full = load_mesh(path)?;

@@ -10,7 +10,7 @@
 //! that time: the target is ≤ 0.5.
 
 use crate::cli::VisibilityArgs;
-use crate::print::{out, write_json};
+use crate::print::{out, table_head, write_json};
 use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
 use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, Method, Range};
@@ -30,9 +30,10 @@ pub fn run(args: &VisibilityArgs) -> Result<(), Failure> {
         pool.current_num_threads(),
         reference_dir().display()
     ))?;
-    out("")?;
-    out("| mesh | range | rays 64 RMSE / s | rays 128 RMSE / s | rays 256 RMSE / s | point-based RMSE / s | rays for same RMSE | their s | point-based / rays |")?;
-    out("|---|---|---|---|---|---|---:|---:|---:|")?;
+    table_head(
+        "| mesh | range | rays 64 RMSE / s | rays 128 RMSE / s | rays 256 RMSE / s | point-based RMSE / s | rays for same RMSE | their s | point-based / rays |",
+        "|---|---|---|---|---|---|---:|---:|---:|",
+    )?;
     let mut rows = Vec::new();
     let mut ratios = Vec::new();
     let mut worst = 0.0f64;
