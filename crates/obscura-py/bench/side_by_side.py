@@ -25,17 +25,14 @@ import obscura
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 DATA = ROOT.parent / "shared" / "data"
+sys.path.insert(0, str(ROOT / "bench"))
+from embree_ao import vertex_normals  # noqa: E402  (the reference's normals; imports embreex)
 
 
 def normals(v, f):
-    """The README's vertex normals: normalize(sum of cross(b - a, c - a)) (zero stays zero)."""
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    fn = np.cross(b - a, c - a)
-    n = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(n, f[:, k], fn)
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    """The README's vertex normals, normalize(sum of cross(b - a, c - a)), as the reference's
+    baker computes them (bench/embree_ao.py), with zero rows where they are undefined."""
+    return np.nan_to_num(vertex_normals(v, f), nan=0.0)
 
 
 def cosine_rays(n, count, seed=7):

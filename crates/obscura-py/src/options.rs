@@ -44,6 +44,12 @@ fn count(name: &str, v: Option<i64>, max: i64) -> PyResult<Option<u32>> {
     }
 }
 
+/// A named option (`method`, `preset`) parsed as the CLI parses it; the parser's message is the
+/// ValueError's.
+fn parsed<T: std::str::FromStr<Err = String>>(v: Option<&str>) -> PyResult<Option<T>> {
+    v.map(str::parse).transpose().map_err(PyValueError::new_err)
+}
+
 /// `range`: `None` (the library's default, L/12), a string as `--range` takes it (`"inf"`,
 /// `"L/12"`, `"0.1L"`, `"2.5"`) or a number (a distance in mesh units; `math.inf` for none).
 fn range(v: Option<&Bound<'_, PyAny>>) -> PyResult<Range> {
@@ -71,18 +77,8 @@ fn range(v: Option<&Bound<'_, PyAny>>) -> PyResult<Range> {
 impl Knobs<'_> {
     /// The options, validated against what the methods need (a bad value is a ValueError).
     pub fn plan(&self) -> PyResult<Plan> {
-        let method = self
-            .method
-            .as_deref()
-            .map(str::parse::<Method>)
-            .transpose()
-            .map_err(PyValueError::new_err)?;
-        let named = self
-            .preset
-            .as_deref()
-            .map(str::parse::<Preset>)
-            .transpose()
-            .map_err(PyValueError::new_err)?;
+        let method: Option<Method> = parsed(self.method.as_deref())?;
+        let named: Option<Preset> = parsed(self.preset.as_deref())?;
         // As the CLI: the library's resolution of the preset and method choices.
         let preset = named.unwrap_or(Preset::implied_by(method));
         let range = range(self.range.as_ref())?;
