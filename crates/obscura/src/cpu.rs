@@ -120,6 +120,204 @@ impl Avx512 {
     }
 }
 
+/// Writes a method that runs one `#[inline(always)]` body on the best lanes of this CPU, and
+/// the `#[target_feature]` entries that compile that body for each instruction set:
+///
+/// ```text
+/// best_lanes! {
+///     /// Docs of `name`.
+///     pub fn name / name_avx512 / name_avx2 (&self, a: A, b: B) -> R
+///         = |lanes| self.body(lanes, a, b);
+///     portable = Portable
+/// }
+/// ```
+///
+/// `name` picks [`Avx512`], else [`Avx2`], else `portable` at run time and evaluates the body
+/// with `lanes` bound to it; `name_avx512` and `name_avx2` are the body compiled with
+/// `avx512f,avx2,fma` and `avx2,fma`, callable only through the token that proves the CPU has
+/// them. The body must be generic over the lanes and inlined, so that each entry compiles its
+/// own copy for its instruction set.
+macro_rules! best_lanes {
+    (
+        $(#[$doc:meta])*
+        $vis:vis fn $name:ident / $avx512:ident / $avx2:ident
+            (&$self:ident $(, $arg:ident: $ty:ty)* $(,)?) $(-> $ret:ty)?
+            = |$lanes:ident| $body:expr;
+        portable = $portable:expr
+    ) => {
+        $(#[$doc])*
+        $vis fn $name(&$self $(, $arg: $ty)*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if let Some(lanes) = $crate::cpu::Avx512::detect() {
+                    // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
+                    return unsafe { $self.$avx512(lanes $(, $arg)*) };
+                }
+                if let Some(lanes) = $crate::cpu::Avx2::detect() {
+                    // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
+                    return unsafe { $self.$avx2(lanes $(, $arg)*) };
+                }
+            }
+            let $lanes = $portable;
+            $body
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx2,fma")]
+        fn $avx512(&$self, $lanes: $crate::cpu::Avx512 $(, $arg: $ty)*) $(-> $ret)? {
+            $body
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn $avx2(&$self, $lanes: $crate::cpu::Avx2 $(, $arg: $ty)*) $(-> $ret)? {
+            $body
+        }
+    };
+}
+pub(crate) use best_lanes;
+
+/// The binary operations of an ops module: `name = intrinsic`, each `fn name(a, b)`.
+#[cfg(target_arch = "x86_64")]
+macro_rules! x86_binary {
+    ($feature:literal, $($name:ident = $op:ident),* $(,)?) => {
+        $(
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) fn $name(a: V, b: V) -> V {
+                $op(a, b)
+            }
+        )*
+    };
+}
+
+/// Writes the ops module of one x86 instruction set: the vector type `V`, its lanes `W`, and
+/// the operations the SIMD code that is written once over the vector type uses (the ray
+/// packets' lanes, the point-based buffer's, the octree's hemisphere test), under the same
+/// names in [`avx2`] and [`avx512`]. Each is `#[inline]` and compiled for the instruction set,
+/// so it inlines into the `#[target_feature]` code that calls it.
+#[cfg(target_arch = "x86_64")]
+macro_rules! x86_ops {
+    ($(#[$doc:meta])* $mod:ident, $feature:literal, $w:literal, $v:ty, $load:ident, $set1:ident,
+     $add:ident, $sub:ident, $mul:ident, $div:ident, $min:ident, $max:ident, $blend:path,
+     $abs:path, $cmp:ident) => {
+        $(#[$doc])*
+        pub(crate) mod $mod {
+            use std::arch::x86_64::*;
+
+            /// The vector.
+            pub(crate) type V = $v;
+            /// Lanes per vector.
+            pub(crate) const W: usize = $w;
+
+            /// `W` floats from `p`, unaligned.
+            ///
+            /// # Safety
+            /// `p .. p + W` must be readable.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) unsafe fn load(p: *const f32) -> V {
+                // SAFETY: the caller's contract.
+                unsafe { $load(p) }
+            }
+
+            /// `x` in every lane.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) fn set1(x: f32) -> V {
+                $set1(x)
+            }
+
+            x86_binary!($feature, add = $add, sub = $sub, mul = $mul, div = $div, min = $min,
+                max = $max);
+
+            /// `b` where the sign bit of `sign` is set, else `a`.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) fn blend(a: V, b: V, sign: V) -> V {
+                $blend(a, b, sign)
+            }
+
+            /// `|x|` lane by lane.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) fn abs(x: V) -> V {
+                $abs(x)
+            }
+
+            /// The lane bits of `a ≥ b` (ordered: false where either is NaN).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) fn ge(a: V, b: V) -> u32 {
+                $cmp!(_CMP_GE_OQ, a, b)
+            }
+
+            /// The lane bits of `a ≤ b` (ordered).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(crate) fn le(a: V, b: V) -> u32 {
+                $cmp!(_CMP_LE_OQ, a, b)
+            }
+        }
+    };
+}
+
+/// AVX2 comparison of two `__m256` by predicate `$pred` (`_CMP_GE_OQ`, …), to 8 lane bits.
+#[cfg(target_arch = "x86_64")]
+macro_rules! cmp256 {
+    ($pred:ident, $a:expr, $b:expr) => {
+        _mm256_movemask_ps(_mm256_cmp_ps::<$pred>($a, $b)) as u32
+    };
+}
+
+/// AVX-512 comparison of two `__m512` by predicate `$pred`, to 16 lane bits.
+#[cfg(target_arch = "x86_64")]
+macro_rules! cmp512 {
+    ($pred:ident, $a:expr, $b:expr) => {
+        _mm512_cmp_ps_mask::<$pred>($a, $b) as u32
+    };
+}
+
+/// `|x|` lane by lane (clearing the sign bit, as `f32::abs`).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn abs256(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    _mm256_and_ps(x, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX)))
+}
+
+/// `b` where the sign bit of `sign` is set, else `a` (AVX-512F has no `blendv`; the sign bits
+/// become a mask by an integer compare, `vpmovd2m` needing AVX-512DQ).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub(crate) fn blend512(
+    a: std::arch::x86_64::__m512,
+    b: std::arch::x86_64::__m512,
+    sign: std::arch::x86_64::__m512,
+) -> std::arch::x86_64::__m512 {
+    use std::arch::x86_64::*;
+    let negative = _mm512_cmplt_epi32_mask(_mm512_castps_si512(sign), _mm512_setzero_si512());
+    _mm512_mask_blend_ps(negative, a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+x86_ops!(
+    /// AVX2, 8 lanes.
+    avx2, "avx2", 8, __m256, _mm256_loadu_ps, _mm256_set1_ps, _mm256_add_ps, _mm256_sub_ps,
+    _mm256_mul_ps, _mm256_div_ps, _mm256_min_ps, _mm256_max_ps, _mm256_blendv_ps,
+    super::abs256, cmp256
+);
+
+#[cfg(target_arch = "x86_64")]
+x86_ops!(
+    /// AVX-512F, 16 lanes.
+    avx512, "avx512f", 16, __m512, _mm512_loadu_ps, _mm512_set1_ps, _mm512_add_ps,
+    _mm512_sub_ps, _mm512_mul_ps, _mm512_div_ps, _mm512_min_ps, _mm512_max_ps,
+    super::blend512, _mm512_abs_ps, cmp512
+);
+
 #[cfg(test)]
 mod tests {
     use super::*;

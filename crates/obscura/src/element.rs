@@ -359,12 +359,42 @@ impl Elements {
 
     /// Scatters per-element values back to a per-vertex array (NaN where no element).
     pub fn scatter(&self, values: &[f32]) -> Vec<f32> {
+        self.scatter_as(values, f32::NAN)
+    }
+
+    /// Per-element vectors (bent normals) scattered as [`Elements::scatter`] scatters.
+    pub(crate) fn scatter3(&self, values: &[[f32; 3]]) -> Vec<[f32; 3]> {
+        self.scatter_as(values, [f32::NAN; 3])
+    }
+
+    fn scatter_as<T: Copy>(&self, values: &[T], missing: T) -> Vec<T> {
         debug_assert_eq!(values.len(), self.len());
-        let mut out = vec![f32::NAN; self.vertex_count];
+        let mut out = vec![missing; self.vertex_count];
         for (k, &v) in self.vertex.iter().enumerate() {
             out[v as usize] = values[k];
         }
         out
+    }
+
+    /// The per-vertex form of a bake of arbitrary receivers: `bake(frame, receivers)` run with
+    /// the mesh's own elements as both, its values scattered to input-vertex order.
+    pub(crate) fn per_vertex<S>(
+        mesh: &Mesh,
+        bake: impl FnOnce(&Elements, &Elements) -> (Vec<f32>, S),
+    ) -> (Vec<f32>, S) {
+        let e = Elements::from_mesh(mesh);
+        let (values, stats) = bake(&e, &e);
+        (e.scatter(&values), stats)
+    }
+
+    /// [`Elements::per_vertex`] for a bake with bent normals.
+    pub(crate) fn per_vertex_bent<S>(
+        mesh: &Mesh,
+        bake: impl FnOnce(&Elements, &Elements) -> (Vec<f32>, Vec<[f32; 3]>, S),
+    ) -> (Vec<f32>, Vec<[f32; 3]>, S) {
+        let e = Elements::from_mesh(mesh);
+        let (values, bent, stats) = bake(&e, &e);
+        (e.scatter(&values), e.scatter3(&bent), stats)
     }
 
     /// Checks the invariants: equal lengths, finite values, unit normals, areas ≥ 0, vertex

@@ -154,14 +154,8 @@ pub(crate) struct EdgeCounts {
     pub(crate) inconsistent: usize,
 }
 
-impl std::ops::AddAssign for EdgeCounts {
-    /// The counts of two sets of edges that share no undirected edge.
-    fn add_assign(&mut self, o: EdgeCounts) {
-        self.edges += o.edges;
-        self.boundary += o.boundary;
-        self.inconsistent += o.inconsistent;
-    }
-}
+// `+=`: the counts of two sets of edges that share no undirected edge.
+add_assign_fields!(EdgeCounts: edges, boundary, inconsistent);
 
 /// Counts the edges of `triangles` by sorting. Each directed edge u→v of a triangle becomes
 /// the undirected key `min(u, v) << 32 | max(u, v)`, in the "forward" list if u < v and in the

@@ -288,3 +288,21 @@ impl Bvh {
         Some(deepest)
     }
 }
+
+/// Inserts `item` into the first `len` entries of `next`, kept in descending order of their
+/// key (pushed onto a stack in that order, the nearest child is popped first): the child order
+/// of every traversal of the tree.
+#[inline(always)]
+fn insert_far_first<K: PartialOrd + Copy, T: Copy>(
+    next: &mut [(K, T); WIDTH],
+    len: &mut usize,
+    item: (K, T),
+) {
+    let mut k = *len;
+    while k > 0 && next[k - 1].0 < item.0 {
+        next[k] = next[k - 1];
+        k -= 1;
+    }
+    next[k] = item;
+    *len += 1;
+}

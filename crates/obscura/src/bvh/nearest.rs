@@ -10,10 +10,13 @@
 //! triangle index, so answers do not depend on the tree's shape.
 
 use super::traverse::{Prepared, Ray};
-use super::{Bvh, BLOCK, EMPTY, WIDTH};
+use super::{Bvh, WideNode, BLOCK, EMPTY, WIDTH};
 
 /// Stack bound: each level leaves at most `WIDTH − 1` entries behind.
 const STACK: usize = (WIDTH - 1) * super::build::MAX_DEPTH + WIDTH;
+
+/// The best candidate so far: `(input triangle index, key)`.
+type Best = Option<(u32, f64)>;
 
 /// Relative slack on distances when pruning by boxes (f32 boxes around f64 triangles).
 const SLACK: f32 = 1e-5;
@@ -27,55 +30,20 @@ impl Bvh {
         ray: &Ray,
         mut hit: impl FnMut(u32) -> Option<f64>,
     ) -> Option<(u32, f64)> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let mut best: Option<(u32, f64)> = None;
-        let mut stack = vec![(0u32, 0.0f32); STACK];
-        stack[0] = (0, 0.0);
-        let mut sp = 1usize;
         let slack = |t: f32| t * (1.0 + SLACK) + SLACK;
-        while sp > 0 {
-            sp -= 1;
-            let (node, entry) = stack[sp];
-            let bound = best.map_or(ray.tmax, |(_, t)| t as f32);
-            if entry > slack(bound) {
-                continue;
-            }
-            let r = Prepared::new(&Ray {
-                tmax: slack(bound),
-                ..*ray
-            });
-            let n = &self.nodes[node as usize];
-            let t = r.slab4(n);
-            let mut next = [(0.0f32, 0u32); WIDTH];
-            let mut len = 0;
-            for (j, &tj) in t.iter().enumerate() {
-                if tj == f32::INFINITY || n.child[j] == EMPTY {
-                    continue;
-                }
-                if n.count[j] > 0 {
-                    for tri in self.leaf_triangles(n.child[j], n.count[j]) {
-                        let Some(th) = hit(tri) else { continue };
-                        let limit = best.map_or(ray.tmax as f64, |(_, t)| t);
-                        let better = match best {
-                            None => th <= limit,
-                            Some((bt, t)) => th < t || (th == t && tri < bt),
-                        };
-                        if th >= 0.0 && better {
-                            best = Some((tri, th));
-                        }
-                    }
-                } else {
-                    insert_far_first(&mut next, &mut len, (tj, n.child[j]));
-                }
-            }
-            for &(tj, c) in &next[..len] {
-                stack[sp] = (c, tj);
-                sp += 1;
-            }
-        }
-        best
+        let bound = |best: Best| best.map_or(ray.tmax, |(_, t)| t as f32);
+        self.best_first(
+            |entry: f32, best| entry > slack(bound(best)),
+            |n, best| {
+                let r = Prepared::new(&Ray {
+                    tmax: slack(bound(best)),
+                    ..*ray
+                });
+                r.slab4(n)
+            },
+            |tj, _| tj != f32::INFINITY,
+            |tri| hit(tri).filter(|&th| th >= 0.0 && th <= ray.tmax as f64),
+        )
     }
 
     /// The triangle nearest to `p` (in the tree's frame): `distance2(triangle)` returns the
@@ -86,58 +54,81 @@ impl Bvh {
         p: [f32; 3],
         mut distance2: impl FnMut(u32) -> f64,
     ) -> Option<(u32, f64)> {
+        let beyond = |d2: f64, best: Best| {
+            best.is_some_and(|(_, b)| d2 > b * (1.0 + 4.0 * SLACK as f64) + 1e-12)
+        };
+        self.best_first(
+            beyond,
+            |n, _| {
+                std::array::from_fn(|j| {
+                    let (lo, hi) = n.child_box(j);
+                    (0..3)
+                        .map(|a| {
+                            let d = (lo[a] as f64 - p[a] as f64)
+                                .max(p[a] as f64 - hi[a] as f64)
+                                .max(0.0);
+                            d * d
+                        })
+                        .sum()
+                })
+            },
+            |dj, best| !beyond(dj, best),
+            |tri| Some(distance2(tri)).filter(|d| d.is_finite()),
+        )
+    }
+
+    /// The branch-and-bound walk of both queries, keeping the best candidate `(input triangle
+    /// index, key)`, the lower key winning and ties going to the lower index. An entry popped
+    /// with `pruned(key, best)` is skipped; a node's children get their keys from
+    /// `keys(node, best)` when it is popped, and each non-empty child is taken at its turn if
+    /// `reached(key, best)` (with the best as it is then): a leaf's triangles are the
+    /// candidates `candidate(triangle)` (a key, or `None` where it does not count), an interior
+    /// child is pushed so that the children are visited near to far.
+    #[inline(always)]
+    fn best_first<K: PartialOrd + Copy + Default>(
+        &self,
+        pruned: impl Fn(K, Best) -> bool,
+        mut keys: impl FnMut(&WideNode, Best) -> [K; WIDTH],
+        reached: impl Fn(K, Best) -> bool,
+        mut candidate: impl FnMut(u32) -> Option<f64>,
+    ) -> Best {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best: Option<(u32, f64)> = None;
-        let mut stack = vec![(0u32, 0.0f64); STACK];
-        stack[0] = (0, 0.0);
+        let mut best: Best = None;
+        let mut stack = [(0u32, K::default()); STACK];
         let mut sp = 1usize;
-        let beyond = |d2: f64, best: Option<(u32, f64)>| {
-            best.is_some_and(|(_, b)| d2 > b * (1.0 + 4.0 * SLACK as f64) + 1e-12)
-        };
         while sp > 0 {
             sp -= 1;
-            let (node, d2) = stack[sp];
-            if beyond(d2, best) {
+            let (node, entry) = stack[sp];
+            if pruned(entry, best) {
                 continue;
             }
             let n = &self.nodes[node as usize];
-            let mut next = [(0.0f64, 0u32); WIDTH];
+            let key = keys(n, best);
+            let mut next = [(K::default(), 0u32); WIDTH];
             let mut len = 0;
-            for j in 0..WIDTH {
-                if n.child[j] == EMPTY {
-                    continue;
-                }
-                let (lo, hi) = n.child_box(j);
-                let dj: f64 = (0..3)
-                    .map(|a| {
-                        let d = (lo[a] as f64 - p[a] as f64)
-                            .max(p[a] as f64 - hi[a] as f64)
-                            .max(0.0);
-                        d * d
-                    })
-                    .sum();
-                if beyond(dj, best) {
+            for (j, &kj) in key.iter().enumerate() {
+                if n.child[j] == EMPTY || !reached(kj, best) {
                     continue;
                 }
                 if n.count[j] > 0 {
                     for tri in self.leaf_triangles(n.child[j], n.count[j]) {
-                        let d = distance2(tri);
+                        let Some(v) = candidate(tri) else { continue };
                         let better = match best {
-                            None => d.is_finite(),
-                            Some((bt, bd)) => d < bd || (d == bd && tri < bt),
+                            None => true,
+                            Some((bt, b)) => v < b || (v == b && tri < bt),
                         };
                         if better {
-                            best = Some((tri, d));
+                            best = Some((tri, v));
                         }
                     }
                 } else {
-                    insert_far_first(&mut next, &mut len, (dj, n.child[j]));
+                    super::insert_far_first(&mut next, &mut len, (kj, n.child[j]));
                 }
             }
-            for &(dj, c) in &next[..len] {
-                stack[sp] = (c, dj);
+            for &(kj, c) in &next[..len] {
+                stack[sp] = (c, kj);
                 sp += 1;
             }
         }
@@ -153,22 +144,6 @@ impl Bvh {
             .copied()
             .filter(|&t| t != EMPTY)
     }
-}
-
-/// Inserts `item` into the first `len` entries of `next`, kept in descending order of their
-/// key (pushed in that order, the nearest child is popped first).
-fn insert_far_first<K: PartialOrd + Copy>(
-    next: &mut [(K, u32); WIDTH],
-    len: &mut usize,
-    item: (K, u32),
-) {
-    let mut k = *len;
-    while k > 0 && next[k - 1].0 < item.0 {
-        next[k] = next[k - 1];
-        k -= 1;
-    }
-    next[k] = item;
-    *len += 1;
 }
 
 #[cfg(test)]

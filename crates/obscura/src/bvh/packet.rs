@@ -216,100 +216,97 @@ impl Portable {
 #[cfg(target_arch = "x86_64")]
 pub use crate::cpu::{Avx2, Avx512};
 
-/// The x86 forms, written once over a vector type by a macro: `$v` the vector, `$load`,
-/// `$set1`, `$add`, `$sub`, `$mul`, `$div`, `$min`, `$max`, `$blend` (by the sign of the
-/// third operand), `$cmp_mask` (a comparison predicate to lane bits).
+/// The x86 forms, written once over a vector type by a macro: `$mod` names the instruction
+/// set's ops module in [`crate::cpu`] (its vector type, lanes and operations).
 #[cfg(target_arch = "x86_64")]
 macro_rules! x86_lanes {
-    ($name:ident, $mod:ident, $feature:literal, $w:expr, $v:ty, $load:ident, $set1:ident,
-     $add:ident, $sub:ident, $mul:ident, $div:ident, $min:ident, $max:ident,
-     $blend:path, $cmp:ident) => {
+    ($name:ident, $mod:ident, $feature:literal) => {
         mod $mod {
             use super::{Packet, TriangleTerms, FAR_SCALE};
-            use std::arch::x86_64::*;
+            use crate::cpu::$mod as x;
 
             #[inline]
             #[target_feature(enable = $feature)]
-            fn load(row: &[f32; super::PACKET], first: usize) -> $v {
-                assert!(first + $w <= super::PACKET);
+            fn load(row: &[f32; super::PACKET], first: usize) -> x::V {
+                assert!(first + x::W <= super::PACKET);
                 // SAFETY: `first + W` lanes are within the row (checked above).
-                unsafe { $load(row.as_ptr().add(first)) }
+                unsafe { x::load(row.as_ptr().add(first)) }
             }
 
             /// [`super::PacketLanes::slab`] over every group with a ray in `mask`.
             #[target_feature(enable = $feature)]
             pub fn slab_mask(p: &Packet, mask: u64, lo: [f32; 3], hi: [f32; 3]) -> u64 {
-                super::over_groups($w, mask, |first| slab(p, first, lo, hi))
+                super::over_groups(x::W, mask, |first| slab(p, first, lo, hi))
             }
 
             /// [`super::PacketLanes::triangle`] over every group with a ray in `mask`.
             #[target_feature(enable = $feature)]
             pub fn triangle_mask(p: &Packet, mask: u64, t: &TriangleTerms) -> u64 {
-                super::over_groups($w, mask, |first| triangle(p, first, t))
+                super::over_groups(x::W, mask, |first| triangle(p, first, t))
             }
 
             #[inline]
             #[target_feature(enable = $feature)]
             fn slab(p: &Packet, first: usize, lo: [f32; 3], hi: [f32; 3]) -> u32 {
-                let mut t0 = $set1(0.0);
-                let mut t1 = $set1(p.tmax);
+                let mut t0 = x::set1(0.0);
+                let mut t1 = x::set1(p.tmax);
                 for a in 0..3 {
                     let inv = load(&p.inv[a], first);
                     // Near plane: hi where inv < 0, lo elsewhere (by the sign bit; inv is never
                     // ±0 or NaN).
-                    let near = $blend($set1(lo[a]), $set1(hi[a]), inv);
-                    let far = $blend($set1(hi[a]), $set1(lo[a]), inv);
-                    let o = $set1(p.o[a]);
-                    let tn = $mul($sub(near, o), inv);
-                    let tf = $mul($mul($sub(far, o), inv), $set1(FAR_SCALE));
+                    let near = x::blend(x::set1(lo[a]), x::set1(hi[a]), inv);
+                    let far = x::blend(x::set1(hi[a]), x::set1(lo[a]), inv);
+                    let o = x::set1(p.o[a]);
+                    let tn = x::mul(x::sub(near, o), inv);
+                    let tf = x::mul(x::mul(x::sub(far, o), inv), x::set1(FAR_SCALE));
                     // max(a, b) is `a > b ? a : b`, min(a, b) `a < b ? a : b`: a NaN lane
                     // keeps the running bound, as the scalar form does.
-                    t0 = $max(tn, t0);
-                    t1 = $min(tf, t1);
+                    t0 = x::max(tn, t0);
+                    t1 = x::min(tf, t1);
                 }
-                $cmp!(_CMP_LE_OQ, t0, t1)
+                x::le(t0, t1)
             }
 
             #[inline]
             #[target_feature(enable = $feature)]
             fn triangle(p: &Packet, first: usize, t: &TriangleTerms) -> u32 {
                 let d = [0, 1, 2].map(|a| load(&p.d[a], first));
-                let e2 = t.e2.map(|x| $set1(x));
+                let e2 = t.e2.map(|x| x::set1(x));
                 // p = d × e2, lane by lane as `math::cross`.
                 let pv = [
-                    $sub($mul(d[1], e2[2]), $mul(d[2], e2[1])),
-                    $sub($mul(d[2], e2[0]), $mul(d[0], e2[2])),
-                    $sub($mul(d[0], e2[1]), $mul(d[1], e2[0])),
+                    x::sub(x::mul(d[1], e2[2]), x::mul(d[2], e2[1])),
+                    x::sub(x::mul(d[2], e2[0]), x::mul(d[0], e2[2])),
+                    x::sub(x::mul(d[0], e2[1]), x::mul(d[1], e2[0])),
                 ];
-                let dot_c = |c: [f32; 3], v: &[$v; 3]| {
-                    $add(
-                        $add($mul($set1(c[0]), v[0]), $mul($set1(c[1]), v[1])),
-                        $mul($set1(c[2]), v[2]),
+                let dot_c = |c: [f32; 3], v: &[x::V; 3]| {
+                    x::add(
+                        x::add(x::mul(x::set1(c[0]), v[0]), x::mul(x::set1(c[1]), v[1])),
+                        x::mul(x::set1(c[2]), v[2]),
                     )
                 };
                 let det = dot_c(t.e1, &pv);
-                let inv = $div($set1(1.0), det);
-                let u = $mul(dot_c(t.s, &pv), inv);
+                let inv = x::div(x::set1(1.0), det);
+                let u = x::mul(dot_c(t.s, &pv), inv);
                 // d · q with d in the lanes: the same order, d₀q₀ + d₁q₁ + d₂q₂.
-                let dq = $add(
-                    $add($mul(d[0], $set1(t.q[0])), $mul(d[1], $set1(t.q[1]))),
-                    $mul(d[2], $set1(t.q[2])),
+                let dq = x::add(
+                    x::add(x::mul(d[0], x::set1(t.q[0])), x::mul(d[1], x::set1(t.q[1]))),
+                    x::mul(d[2], x::set1(t.q[2])),
                 );
-                let v = $mul(dq, inv);
-                let tt = $mul($set1(t.e2q), inv);
-                let zero = $set1(0.0);
-                let one = $set1(1.0);
-                $cmp!(_CMP_GE_OQ, u, zero)
-                    & $cmp!(_CMP_LE_OQ, u, one)
-                    & $cmp!(_CMP_GE_OQ, v, zero)
-                    & $cmp!(_CMP_LE_OQ, $add(u, v), one)
-                    & $cmp!(_CMP_GE_OQ, tt, zero)
-                    & $cmp!(_CMP_LE_OQ, tt, $set1(p.tmax))
+                let v = x::mul(dq, inv);
+                let tt = x::mul(x::set1(t.e2q), inv);
+                let zero = x::set1(0.0);
+                let one = x::set1(1.0);
+                x::ge(u, zero)
+                    & x::le(u, one)
+                    & x::ge(v, zero)
+                    & x::le(x::add(u, v), one)
+                    & x::ge(tt, zero)
+                    & x::le(tt, x::set1(p.tmax))
             }
         }
 
         impl PacketLanes for $name {
-            const W: usize = $w;
+            const W: usize = crate::cpu::$mod::W;
             #[inline(always)]
             fn slab(self, p: &Packet, mask: u64, lo: [f32; 3], hi: [f32; 3]) -> u64 {
                 // SAFETY: a value of this type exists only on a CPU with the instructions
@@ -325,74 +322,11 @@ macro_rules! x86_lanes {
     };
 }
 
-/// AVX2 comparison to 8 lane bits.
 #[cfg(target_arch = "x86_64")]
-macro_rules! cmp256 {
-    ($pred:ident, $a:expr, $b:expr) => {
-        _mm256_movemask_ps(_mm256_cmp_ps::<$pred>($a, $b)) as u32
-    };
-}
-
-/// AVX-512 comparison to 16 lane bits.
-#[cfg(target_arch = "x86_64")]
-macro_rules! cmp512 {
-    ($pred:ident, $a:expr, $b:expr) => {
-        _mm512_cmp_ps_mask::<$pred>($a, $b) as u32
-    };
-}
-
-/// `b` where the sign bit of `sign` is set, else `a` (AVX-512F has no `blendv`; the sign bits
-/// become a mask by an integer compare, `vpmovd2m` needing AVX-512DQ).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn blend512(
-    a: std::arch::x86_64::__m512,
-    b: std::arch::x86_64::__m512,
-    sign: std::arch::x86_64::__m512,
-) -> std::arch::x86_64::__m512 {
-    use std::arch::x86_64::*;
-    let negative = _mm512_cmplt_epi32_mask(_mm512_castps_si512(sign), _mm512_setzero_si512());
-    _mm512_mask_blend_ps(negative, a, b)
-}
+x86_lanes!(Avx2, avx2, "avx2");
 
 #[cfg(target_arch = "x86_64")]
-x86_lanes!(
-    Avx2,
-    avx2,
-    "avx2",
-    8,
-    __m256,
-    _mm256_loadu_ps,
-    _mm256_set1_ps,
-    _mm256_add_ps,
-    _mm256_sub_ps,
-    _mm256_mul_ps,
-    _mm256_div_ps,
-    _mm256_min_ps,
-    _mm256_max_ps,
-    _mm256_blendv_ps,
-    cmp256
-);
-
-#[cfg(target_arch = "x86_64")]
-x86_lanes!(
-    Avx512,
-    avx512,
-    "avx512f",
-    16,
-    __m512,
-    _mm512_loadu_ps,
-    _mm512_set1_ps,
-    _mm512_add_ps,
-    _mm512_sub_ps,
-    _mm512_mul_ps,
-    _mm512_div_ps,
-    _mm512_min_ps,
-    _mm512_max_ps,
-    super::blend512,
-    cmp512
-);
+x86_lanes!(Avx512, avx512, "avx512f");
 
 /// Counts of packet traversals, per ray (machine-independent: lanes of inactive rays are not
 /// counted, whatever the group width).
@@ -413,17 +347,8 @@ pub struct PacketCounts {
     pub below: u64,
 }
 
-impl std::ops::AddAssign for PacketCounts {
-    fn add_assign(&mut self, o: Self) {
-        self.nodes += o.nodes;
-        self.ray_boxes += o.ray_boxes;
-        self.ray_triangles += o.ray_triangles;
-        self.single += o.single;
-        self.single_nodes += o.single_nodes;
-        self.single_triangles += o.single_triangles;
-        self.below += o.below;
-    }
-}
+add_assign_fields!(PacketCounts: nodes, ray_boxes, ray_triangles, single, single_nodes,
+    single_triangles, below);
 
 /// Whether the rays of `mask` should go on alone ([`Bvh::occluded_from`]) rather than as a
 /// packet. Past the shared descent rays fan out: a node then costs a packet one lane group's
@@ -499,7 +424,7 @@ impl Bvh {
             counts.nodes += 1;
             let node = &self.nodes[i as usize];
             // Interior children reached, to be pushed far to near.
-            let mut next = [(0.0f32, 0u32, 0u64); WIDTH];
+            let mut next = [(0.0f32, (0u32, 0u64)); WIDTH];
             let mut len = 0;
             for j in 0..WIDTH {
                 if node.child[j] == EMPTY {
@@ -526,20 +451,15 @@ impl Bvh {
                 if node.count[j] > 0 {
                     hit |= self.leaf(lanes, p, node, j, reached, counts);
                 } else {
-                    let d = distance2(lo, hi, p.o);
-                    let mut k = len;
-                    while k > 0 && next[k - 1].0 < d {
-                        next[k] = next[k - 1];
-                        k -= 1;
-                    }
-                    next[k] = (d, node.child[j], reached);
-                    len += 1;
+                    // The squared distance from the origin (0 inside): nearer boxes first.
+                    let d = crate::octree::traverse::box_distance2(lo, hi, p.o, p.o);
+                    super::insert_far_first(&mut next, &mut len, (d, (node.child[j], reached)));
                 }
             }
             if hit == active {
                 return hit;
             }
-            for &(_, c, m) in &next[..len] {
+            for &(_, (c, m)) in &next[..len] {
                 stack[sp] = (c, m);
                 sp += 1;
             }
@@ -603,17 +523,6 @@ fn box_below(lo: [f32; 3], hi: [f32; 3], n: [f32; 3], h: f32) -> bool {
 #[inline(always)]
 fn holds(lo: [f32; 3], hi: [f32; 3], o: [f32; 3]) -> bool {
     (0..3).all(|a| lo[a] <= o[a] && o[a] <= hi[a])
-}
-
-/// Squared distance from the point to the box (0 inside): the packet visits nearer boxes first.
-#[inline(always)]
-fn distance2(lo: [f32; 3], hi: [f32; 3], o: [f32; 3]) -> f32 {
-    let mut d2 = 0.0;
-    for a in 0..3 {
-        let g = (lo[a] - o[a]).max(o[a] - hi[a]).max(0.0);
-        d2 += g * g;
-    }
-    d2
 }
 
 #[cfg(test)]

@@ -287,14 +287,7 @@ impl Bvh {
                         return Some(true);
                     }
                 } else {
-                    // Insertion by descending distance.
-                    let mut k = len;
-                    while k > 0 && next[k - 1].0 < tj {
-                        next[k] = next[k - 1];
-                        k -= 1;
-                    }
-                    next[k] = (tj, node.child[j]);
-                    len += 1;
+                    super::insert_far_first(&mut next, &mut len, (tj, node.child[j]));
                 }
             }
             if sp + len > stack.len() {
@@ -356,13 +349,7 @@ impl Bvh {
                         }
                     }
                 } else {
-                    let mut k = len;
-                    while k > 0 && next[k - 1].0 < d2[j] {
-                        next[k] = next[k - 1];
-                        k -= 1;
-                    }
-                    next[k] = (d2[j], node.child[j]);
-                    len += 1;
+                    super::insert_far_first(&mut next, &mut len, (d2[j], node.child[j]));
                 }
             }
             stack.extend(next[..len].iter().map(|&(_, c)| c));

@@ -30,14 +30,40 @@ pub struct TraversalStats {
     pub nodes_aggregated: u64,
 }
 
-impl std::ops::AddAssign for TraversalStats {
-    fn add_assign(&mut self, o: Self) {
-        self.pairs_evaluated += o.pairs_evaluated;
-        self.nodes_visited += o.nodes_visited;
-        self.nodes_culled_range += o.nodes_culled_range;
-        self.nodes_culled_hemisphere += o.nodes_culled_hemisphere;
-        self.nodes_aggregated += o.nodes_aggregated;
-    }
+add_assign_fields!(TraversalStats: pairs_evaluated, nodes_visited, nodes_culled_range,
+    nodes_culled_hemisphere, nodes_aggregated);
+
+/// [`HemisphereLanes::any_reaches_lanes`] `$w` receivers per instruction, written once over
+/// the x86 vector type (`$mod` the instruction set's ops module in [`crate::cpu`]): the same
+/// IEEE operations in the same order (no fused multiply-add), so the same answer on every
+/// box.
+#[cfg(target_arch = "x86_64")]
+macro_rules! any_reaches_x86 {
+    ($name:ident, $mod:ident, $feature:literal) => {
+        #[target_feature(enable = $feature)]
+        fn $name(&self, c: [f32; 3], h: [f32; 3]) -> bool {
+            use crate::cpu::$mod as x;
+            let arrays = self.arrays();
+            let [cx, cy, cz, hx, hy, hz] = [c[0], c[1], c[2], h[0], h[1], h[2]].map(|x| x::set1(x));
+            let limit = x::set1(-MARGIN);
+            let mut j = 0;
+            while j < self.len {
+                let [nx, ny, nz, ax, ay, az, q] = arrays.map(|a| {
+                    // SAFETY: every array has `len` elements and `j + x::W <= len` (len is a
+                    // multiple of 16); unaligned loads.
+                    unsafe { x::load(a.as_ptr().add(j)) }
+                });
+                let d = x::add(x::add(x::mul(nx, cx), x::mul(ny, cy)), x::mul(nz, cz));
+                let e = x::add(x::add(x::mul(ax, hx), x::mul(ay, hy)), x::mul(az, hz));
+                let reach = x::add(x::sub(d, q), e);
+                if x::ge(reach, limit) != 0 {
+                    return true;
+                }
+                j += x::W;
+            }
+            false
+        }
+    };
 }
 
 /// Relative margin of the culling tests (normalized frame, coordinates of order 1).
@@ -293,70 +319,11 @@ impl HemisphereLanes {
         ]
     }
 
-    /// [`Self::any_reaches_lanes`] 8 receivers per instruction: the same IEEE operations in
-    /// the same order (no fused multiply-add), so the same answer on every box.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn any_reaches_avx2(&self, c: [f32; 3], h: [f32; 3]) -> bool {
-        use std::arch::x86_64::*;
-        let arrays = self.arrays();
-        let [cx, cy, cz, hx, hy, hz] =
-            [c[0], c[1], c[2], h[0], h[1], h[2]].map(|x| _mm256_set1_ps(x));
-        let limit = _mm256_set1_ps(-MARGIN);
-        let mut j = 0;
-        while j < self.len {
-            // SAFETY: every array has `len` elements and `j + 8 <= len` (len is a multiple
-            // of 16); unaligned loads.
-            let [nx, ny, nz, ax, ay, az, q] =
-                arrays.map(|a| unsafe { _mm256_loadu_ps(a.as_ptr().add(j)) });
-            let d = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(nx, cx), _mm256_mul_ps(ny, cy)),
-                _mm256_mul_ps(nz, cz),
-            );
-            let e = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(ax, hx), _mm256_mul_ps(ay, hy)),
-                _mm256_mul_ps(az, hz),
-            );
-            let reach = _mm256_add_ps(_mm256_sub_ps(d, q), e);
-            if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(reach, limit)) != 0 {
-                return true;
-            }
-            j += 8;
-        }
-        false
-    }
+    any_reaches_x86!(any_reaches_avx2, avx2, "avx2");
 
-    /// [`Self::any_reaches_lanes`] 16 receivers per instruction, with the same operations.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn any_reaches_avx512(&self, c: [f32; 3], h: [f32; 3]) -> bool {
-        use std::arch::x86_64::*;
-        let arrays = self.arrays();
-        let [cx, cy, cz, hx, hy, hz] =
-            [c[0], c[1], c[2], h[0], h[1], h[2]].map(|x| _mm512_set1_ps(x));
-        let limit = _mm512_set1_ps(-MARGIN);
-        let mut j = 0;
-        while j < self.len {
-            // SAFETY: every array has `len` elements and `j + 16 <= len` (len is a multiple
-            // of 16); unaligned loads.
-            let [nx, ny, nz, ax, ay, az, q] =
-                arrays.map(|a| unsafe { _mm512_loadu_ps(a.as_ptr().add(j)) });
-            let d = _mm512_add_ps(
-                _mm512_add_ps(_mm512_mul_ps(nx, cx), _mm512_mul_ps(ny, cy)),
-                _mm512_mul_ps(nz, cz),
-            );
-            let e = _mm512_add_ps(
-                _mm512_add_ps(_mm512_mul_ps(ax, hx), _mm512_mul_ps(ay, hy)),
-                _mm512_mul_ps(az, hz),
-            );
-            let reach = _mm512_add_ps(_mm512_sub_ps(d, q), e);
-            if _mm512_cmp_ps_mask::<_CMP_GE_OQ>(reach, limit) != 0 {
-                return true;
-            }
-            j += 16;
-        }
-        false
-    }
+    any_reaches_x86!(any_reaches_avx512, avx512, "avx512f");
 }
 
 /// Squared largest distance between a point of one box and a point of the other.
@@ -370,8 +337,8 @@ pub fn box_max_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32;
     d2
 }
 
-/// Squared distance between two boxes (0 if they overlap).
-#[inline]
+/// Squared distance between two boxes (0 if they overlap; a point is the box `p..p`).
+#[inline(always)]
 pub fn box_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32; 3]) -> f32 {
     let mut d2 = 0.0;
     for a in 0..3 {

@@ -152,156 +152,99 @@ impl Lanes for Portable {
 #[cfg(target_arch = "x86_64")]
 pub use crate::cpu::{Avx2, Avx512};
 
+/// The x86 forms of [`Lanes`], written once over a vector of `$w` lanes (a chunk is `16 / $w`
+/// vectors, whose lane bits are put side by side; `$mod` names the instruction set's ops module
+/// in [`crate::cpu`]). The same operations in the same order as [`Portable`]'s.
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use super::L;
-    use std::arch::x86_64::*;
+macro_rules! x86_lanes {
+    ($name:ident, $mod:ident, $feature:literal) => {
+        mod $mod {
+            use super::{L, LANES};
+            use crate::cpu::$mod as x;
 
-    /// `x·c₀ + y·c₁ + z·c₂` for lanes `h·8 .. h·8 + 8`.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn dot(v: &[L; 3], c: [f32; 3], h: usize) -> __m256 {
-        // SAFETY: each row has 16 floats; `h` is 0 or 1, so the 8 read are in bounds.
-        let (x, y, z) = unsafe {
-            (
-                _mm256_loadu_ps(v[0].as_ptr().add(8 * h)),
-                _mm256_loadu_ps(v[1].as_ptr().add(8 * h)),
-                _mm256_loadu_ps(v[2].as_ptr().add(8 * h)),
-            )
-        };
-        let x = _mm256_mul_ps(x, _mm256_set1_ps(c[0]));
-        let y = _mm256_mul_ps(y, _mm256_set1_ps(c[1]));
-        let z = _mm256_mul_ps(z, _mm256_set1_ps(c[2]));
-        _mm256_add_ps(_mm256_add_ps(x, y), z)
-    }
+            /// The bits of `test(h)` for the vectors `h` of a chunk (lanes `h·W .. h·W + W`).
+            #[inline(always)]
+            fn bits(test: impl Fn(usize) -> u32) -> u16 {
+                let mut m = 0u16;
+                for h in 0..LANES / x::W {
+                    m |= (test(h) as u16) << (x::W * h);
+                }
+                m
+            }
 
-    /// The two halves' 8-bit masks as 16 bits.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn bits(lo: __m256, hi: __m256) -> u16 {
-        (_mm256_movemask_ps(lo) as u16) | ((_mm256_movemask_ps(hi) as u16) << 8)
-    }
+            /// Lanes `h·W .. h·W + W` of `row`.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn load(row: &L, h: usize) -> x::V {
+                assert!(x::W * (h + 1) <= LANES);
+                // SAFETY: the `W` floats read are within the row (checked above).
+                unsafe { x::load(row.as_ptr().add(x::W * h)) }
+            }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
-        let t = _mm256_set1_ps(thr);
-        let ge = |h| _mm256_cmp_ps::<_CMP_GE_OQ>(dot(v, c, h), t);
-        bits(ge(0), ge(1))
-    }
+            /// `x·c₀ + y·c₁ + z·c₂` for lanes `h·W .. h·W + W`.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn dot(v: &[L; 3], c: [f32; 3], h: usize) -> x::V {
+                let x = x::mul(load(&v[0], h), x::set1(c[0]));
+                let y = x::mul(load(&v[1], h), x::set1(c[1]));
+                let z = x::mul(load(&v[2], h), x::set1(c[2]));
+                x::add(x::add(x, y), z)
+            }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
-        let ge = |h: usize| {
-            // SAFETY: as in `dot`.
-            let (kc, ks) = unsafe {
-                (
-                    _mm256_loadu_ps(kcos.as_ptr().add(8 * h)),
-                    _mm256_loadu_ps(ksin.as_ptr().add(8 * h)),
-                )
-            };
-            let a = _mm256_mul_ps(_mm256_set1_ps(cos), kc);
-            let b = _mm256_mul_ps(_mm256_set1_ps(sin), ks);
-            let thr = _mm256_sub_ps(_mm256_sub_ps(a, b), _mm256_set1_ps(super::CAP_SLACK));
-            _mm256_cmp_ps::<_CMP_GE_OQ>(dot(v, c, h), thr)
-        };
-        bits(ge(0), ge(1))
-    }
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
+                let t = x::set1(thr);
+                bits(|h| x::ge(dot(v, c, h), t))
+            }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
-        let abs = _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX));
-        let le = |h| {
-            let d = _mm256_and_ps(dot(v, c, h), abs);
-            let t = _mm256_mul_ps(_mm256_set1_ps(tmax), d);
-            _mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_set1_ps(an), t)
-        };
-        bits(le(0), le(1))
-    }
-}
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
+                bits(|h| {
+                    let a = x::mul(x::set1(cos), load(kcos, h));
+                    let b = x::mul(x::set1(sin), load(ksin, h));
+                    let thr = x::sub(x::sub(a, b), x::set1(super::CAP_SLACK));
+                    x::ge(dot(v, c, h), thr)
+                })
+            }
 
-#[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use super::L;
-    use std::arch::x86_64::*;
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
+                bits(|h| {
+                    let t = x::mul(x::set1(tmax), x::abs(dot(v, c, h)));
+                    x::le(x::set1(an), t)
+                })
+            }
+        }
 
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    fn dot(v: &[L; 3], c: [f32; 3]) -> __m512 {
-        // SAFETY: each row has 16 floats, one full vector.
-        let (x, y, z) = unsafe {
-            (
-                _mm512_loadu_ps(v[0].as_ptr()),
-                _mm512_loadu_ps(v[1].as_ptr()),
-                _mm512_loadu_ps(v[2].as_ptr()),
-            )
-        };
-        let x = _mm512_mul_ps(x, _mm512_set1_ps(c[0]));
-        let y = _mm512_mul_ps(y, _mm512_set1_ps(c[1]));
-        let z = _mm512_mul_ps(z, _mm512_set1_ps(c[2]));
-        _mm512_add_ps(_mm512_add_ps(x, y), z)
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn dot_ge(v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), _mm512_set1_ps(thr))
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn meets(v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
-        // SAFETY: 16 floats each, one full vector.
-        let (kc, ks) = unsafe {
-            (
-                _mm512_loadu_ps(kcos.as_ptr()),
-                _mm512_loadu_ps(ksin.as_ptr()),
-            )
-        };
-        let a = _mm512_mul_ps(_mm512_set1_ps(cos), kc);
-        let b = _mm512_mul_ps(_mm512_set1_ps(sin), ks);
-        let thr = _mm512_sub_ps(_mm512_sub_ps(a, b), _mm512_set1_ps(super::CAP_SLACK));
-        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(dot(v, c), thr)
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    pub fn within(v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
-        let d = _mm512_abs_ps(dot(v, c));
-        let t = _mm512_mul_ps(_mm512_set1_ps(tmax), d);
-        _mm512_cmp_ps_mask::<_CMP_LE_OQ>(_mm512_set1_ps(an), t)
-    }
-}
-
-/// Implements [`Lanes`] for a detected instruction set by calling its `#[target_feature]`
-/// functions.
-macro_rules! detected_lanes {
-    ($t:ty, $m:ident) => {
-        #[cfg(target_arch = "x86_64")]
-        impl Lanes for $t {
+        impl Lanes for $name {
             #[inline(always)]
             fn dot_ge(self, v: &[L; 3], c: [f32; 3], thr: f32) -> u16 {
                 // SAFETY: a value of this type exists only on a CPU with the instructions
-                // `$m` is compiled for (see its `detect`).
-                unsafe { $m::dot_ge(v, c, thr) }
+                // `$mod` is compiled for (see its `detect`).
+                unsafe { $mod::dot_ge(v, c, thr) }
             }
             #[inline(always)]
             fn within(self, v: &[L; 3], c: [f32; 3], an: f32, tmax: f32) -> u16 {
                 // SAFETY: as in `dot_ge`.
-                unsafe { $m::within(v, c, an, tmax) }
+                unsafe { $mod::within(v, c, an, tmax) }
             }
             #[inline(always)]
             fn meets(self, v: &[L; 3], c: [f32; 3], cos: f32, sin: f32, kcos: &L, ksin: &L) -> u16 {
                 // SAFETY: as in `dot_ge`.
-                unsafe { $m::meets(v, c, cos, sin, kcos, ksin) }
+                unsafe { $mod::meets(v, c, cos, sin, kcos, ksin) }
             }
         }
     };
 }
-detected_lanes!(Avx2, avx2);
-detected_lanes!(Avx512, avx512);
+
+#[cfg(target_arch = "x86_64")]
+x86_lanes!(Avx2, avx2, "avx2");
+
+#[cfg(target_arch = "x86_64")]
+x86_lanes!(Avx512, avx512, "avx512f");
 
 /// A cone of directions: unit centre, cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]

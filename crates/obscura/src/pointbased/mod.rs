@@ -102,9 +102,9 @@ pub fn bake_point_based(
     opts: &PointOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
-    let elements = Elements::from_mesh(mesh);
-    let (values, stats) = bake_point_based_at(mesh, &elements, &elements, opts, progress);
-    (elements.scatter(&values), stats)
+    Elements::per_vertex(mesh, |frame, receivers| {
+        bake_point_based_at(mesh, frame, receivers, opts, progress)
+    })
 }
 
 /// The accessibility of arbitrary receivers (e.g. texel surface points from
@@ -118,7 +118,8 @@ pub fn bake_point_based_at(
     opts: &PointOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
-    solve(mesh, frame, receivers, opts, true, progress)
+    let (values, _, stats) = solve_with::<false>(mesh, frame, receivers, opts, true, progress);
+    (values, stats)
 }
 
 /// [`bake_point_based`] and every vertex's bent normal: the unit mean of the micro-buffer's
@@ -131,14 +132,9 @@ pub fn bake_point_based_bent(
     opts: &PointOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
-    let elements = Elements::from_mesh(mesh);
-    let (values, bent, stats) =
-        bake_point_based_bent_at(mesh, &elements, &elements, opts, progress);
-    (
-        elements.scatter(&values),
-        crate::rays::scatter3(&elements, &bent),
-        stats,
-    )
+    Elements::per_vertex_bent(mesh, |frame, receivers| {
+        bake_point_based_bent_at(mesh, frame, receivers, opts, progress)
+    })
 }
 
 /// [`bake_point_based_bent`] for arbitrary receivers (see [`bake_point_based_at`]), in
@@ -154,21 +150,7 @@ pub fn bake_point_based_bent_at(
 }
 
 /// [`bake_point_based_at`], with coverage culling chosen (tests turn it off to check that it
-/// changes nothing).
-fn solve(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &PointOptions,
-    cull_covered: bool,
-    progress: Progress<'_>,
-) -> (Vec<f32>, PointStats) {
-    let (values, _, stats) =
-        solve_with::<false>(mesh, frame, receivers, opts, cull_covered, progress);
-    (values, stats)
-}
-
-/// [`solve`]; with `BENT` also the bent normals (else an empty vector).
+/// changes nothing); with `BENT` also the bent normals (else an empty vector).
 fn solve_with<const BENT: bool>(
     mesh: &Mesh,
     frame: &Elements,

@@ -50,9 +50,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::buffer::{triangle_cap, Cap, Lanes, MicroBuffer, Portable, SAMPLES, WHOLE};
-#[cfg(target_arch = "x86_64")]
-#[cfg(target_arch = "x86_64")]
-use super::buffer::{Avx2, Avx512};
 use super::tree::{Tree, EMPTY, WIDTH};
 use crate::bvh::build::MAX_DEPTH;
 use crate::math::{dot, sub};
@@ -92,68 +89,24 @@ pub struct WalkCounts {
     pub receivers_covered: u64,
 }
 
+add_assign_fields!(WalkCounts: nodes_visited, nodes_culled_horizon, nodes_culled_range,
+    nodes_culled_covered, splats, triangles, receivers_covered);
+
 impl WalkCounts {
     pub fn add(&mut self, o: &WalkCounts) {
-        self.nodes_visited += o.nodes_visited;
-        self.nodes_culled_horizon += o.nodes_culled_horizon;
-        self.nodes_culled_range += o.nodes_culled_range;
-        self.nodes_culled_covered += o.nodes_culled_covered;
-        self.splats += o.splats;
-        self.triangles += o.triangles;
-        self.receivers_covered += o.receivers_covered;
+        *self += *o;
     }
 }
 
 impl Walk<'_> {
-    /// Walks the tree for the receiver whose rays start at `origin` about the unit `normal`,
-    /// drawing into `buf`; adds to `counts`.
-    pub fn run(
-        &self,
-        origin: [f32; 3],
-        normal: [f32; 3],
-        buf: &mut MicroBuffer,
-        counts: &mut WalkCounts,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if let Some(lanes) = Avx512::detect() {
-                // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
-                return unsafe { self.run_avx512(lanes, origin, normal, buf, counts) };
-            }
-            if let Some(lanes) = Avx2::detect() {
-                // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
-                return unsafe { self.run_avx2(lanes, origin, normal, buf, counts) };
-            }
-        }
-        self.run_impl(Portable, origin, normal, buf, counts)
-    }
-
-    /// The walk compiled for AVX-512 (the portable parts too).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    fn run_avx512(
-        &self,
-        lanes: Avx512,
-        origin: [f32; 3],
-        normal: [f32; 3],
-        buf: &mut MicroBuffer,
-        counts: &mut WalkCounts,
-    ) {
-        self.run_impl(lanes, origin, normal, buf, counts)
-    }
-
-    /// The walk compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn run_avx2(
-        &self,
-        lanes: Avx2,
-        origin: [f32; 3],
-        normal: [f32; 3],
-        buf: &mut MicroBuffer,
-        counts: &mut WalkCounts,
-    ) {
-        self.run_impl(lanes, origin, normal, buf, counts)
+    crate::cpu::best_lanes! {
+        /// Walks the tree for the receiver whose rays start at `origin` about the unit
+        /// `normal`, drawing into `buf`; adds to `counts`. The whole walk (the portable parts
+        /// too) is compiled for each instruction set.
+        pub fn run / run_avx512 / run_avx2 (&self, origin: [f32; 3], normal: [f32; 3],
+            buf: &mut MicroBuffer, counts: &mut WalkCounts)
+            = |lanes| self.run_impl(lanes, origin, normal, buf, counts);
+        portable = Portable
     }
 
     #[inline(always)]

@@ -130,9 +130,9 @@ pub(crate) fn bake_rays_with(
     open_test: OpenTest,
     progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
-    let elements = Elements::from_mesh(mesh);
-    let (values, stats) = trace_receivers(mesh, &elements, &elements, opts, open_test, progress);
-    (elements.scatter(&values), stats)
+    Elements::per_vertex(mesh, |frame, receivers| {
+        trace_receivers(mesh, frame, receivers, opts, open_test, progress)
+    })
 }
 
 /// The accessibility of arbitrary receivers (e.g. texel surface points from
@@ -158,10 +158,9 @@ pub fn bake_rays_bent(
     opts: &RayOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
-    let elements = Elements::from_mesh(mesh);
-    let (values, bent, stats) =
-        trace::<true>(mesh, &elements, &elements, opts, OpenTest::Auto, progress);
-    (elements.scatter(&values), scatter3(&elements, &bent), stats)
+    Elements::per_vertex_bent(mesh, |frame, receivers| {
+        bake_rays_bent_at(mesh, frame, receivers, opts, progress)
+    })
 }
 
 /// [`bake_rays_bent`] for arbitrary receivers (see [`bake_rays_at`]), in receiver order; a
@@ -186,9 +185,9 @@ pub fn bake_thickness(
     opts: &RayOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
-    let elements = Elements::from_mesh(mesh);
-    let (values, stats) = bake_thickness_at(mesh, &elements, &elements, opts, progress);
-    (elements.scatter(&values), stats)
+    Elements::per_vertex(mesh, |frame, receivers| {
+        bake_thickness_at(mesh, frame, receivers, opts, progress)
+    })
 }
 
 /// [`bake_thickness`] for arbitrary receivers (see [`bake_rays_at`]), in receiver order.
@@ -201,16 +200,6 @@ pub fn bake_thickness_at(
 ) -> (Vec<f32>, RayStats) {
     let inside = receivers.with_reversed_normals();
     trace_receivers(mesh, frame, &inside, opts, OpenTest::Auto, progress)
-}
-
-/// Per-element vectors scattered to input-vertex order (NaN where no element).
-pub(crate) fn scatter3(elements: &Elements, values: &[[f32; 3]]) -> Vec<[f32; 3]> {
-    debug_assert_eq!(values.len(), elements.len());
-    let mut out = vec![[f32::NAN; 3]; elements.vertex_count];
-    for (k, &v) in elements.vertex.iter().enumerate() {
-        out[v as usize] = values[k];
-    }
-    out
 }
 
 fn trace_receivers(
@@ -575,24 +564,14 @@ mod tests {
                 let v = elements.vertex[k];
                 let mut dirs = Vec::new();
                 let mut c = PacketCounts::default();
-                let want = tracer.bent_vertex_with(
-                    packet::Portable,
-                    v,
-                    e.position,
-                    e.normal,
-                    &mut dirs,
-                    &mut c,
+                let (p, n) = (e.position, e.normal);
+                let want = trace::bent(
+                    tracer.walk::<_, true>(packet::Portable, v, p, n, &mut dirs, &mut c),
+                    n,
                 );
                 // The AO is the AO-only walk's.
-                let ao = tracer.vertex_with(
-                    packet::Portable,
-                    v,
-                    e.position,
-                    e.normal,
-                    &mut dirs,
-                    &mut c,
-                );
-                assert_eq!(want.0, ao);
+                let ao = tracer.walk::<_, false>(packet::Portable, v, p, n, &mut dirs, &mut c);
+                assert_eq!(want.0, ao.0);
                 occluded += (want.0.accessibility < 1.0) as u32;
                 open += want.0.proved_open as u32;
                 let same = |got: (trace::VertexResult, [f32; 3])| {
@@ -606,20 +585,22 @@ mod tests {
                 #[cfg(target_arch = "x86_64")]
                 {
                     if let Some(l) = packet::Avx2::detect() {
-                        same(
-                            tracer.bent_vertex_with(l, v, e.position, e.normal, &mut dirs, &mut c),
-                        );
+                        same(trace::bent(
+                            tracer.walk::<_, true>(l, v, p, n, &mut dirs, &mut c),
+                            n,
+                        ));
                         compared += 1;
                     }
                     if let Some(l) = packet::Avx512::detect() {
-                        same(
-                            tracer.bent_vertex_with(l, v, e.position, e.normal, &mut dirs, &mut c),
-                        );
+                        same(trace::bent(
+                            tracer.walk::<_, true>(l, v, p, n, &mut dirs, &mut c),
+                            n,
+                        ));
                         compared += 1;
                     }
                 }
                 // The dispatching entry equals one of them.
-                same(tracer.bent_vertex(v, e.position, e.normal, &mut dirs, &mut c));
+                same(tracer.bent_vertex(v, p, n, &mut dirs, &mut c));
             }
             assert!(occluded > 10, "{rays}: only {occluded} occluded vertices");
             assert!(

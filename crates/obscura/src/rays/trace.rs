@@ -96,157 +96,36 @@ fn directions_by_cell<L: PacketLanes>(
 }
 
 impl Tracer<'_> {
-    /// The accessibility of input vertex `vertex` at `position` with unit `normal`; `dirs` is
-    /// scratch space for the vertex's ray directions. Its rays go through the tree in packets
-    /// ([`crate::bvh::packet`]) on the best lanes of this CPU; the answer does not depend on
-    /// which.
-    pub fn vertex(
-        &self,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> VertexResult {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if let Some(lanes) = packet::Avx512::detect() {
-                // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
-                return unsafe {
-                    self.vertex_avx512(lanes, vertex, position, normal, dirs, counts)
-                };
-            }
-            if let Some(lanes) = packet::Avx2::detect() {
-                // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
-                return unsafe { self.vertex_avx2(lanes, vertex, position, normal, dirs, counts) };
-            }
-        }
-        self.vertex_with(packet::Portable, vertex, position, normal, dirs, counts)
+    crate::cpu::best_lanes! {
+        /// The accessibility of input vertex `vertex` at `position` with unit `normal`; `dirs`
+        /// is scratch space for the vertex's ray directions. Its rays go through the tree in
+        /// packets ([`crate::bvh::packet`]) on the best lanes of this CPU; the answer does not
+        /// depend on which.
+        pub fn vertex / vertex_avx512 / vertex_avx2 (&self, vertex: u32, position: [f32; 3],
+            normal: [f32; 3], dirs: &mut Vec<[f32; 3]>, counts: &mut PacketCounts) -> VertexResult
+            = |lanes| self.walk::<_, false>(lanes, vertex, position, normal, dirs, counts).0;
+        portable = packet::Portable
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    fn vertex_avx512(
-        &self,
-        lanes: packet::Avx512,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> VertexResult {
-        self.vertex_with(lanes, vertex, position, normal, dirs, counts)
+    crate::cpu::best_lanes! {
+        /// [`Tracer::vertex`], and the vertex's bent normal: the unit cosine-weighted mean of its
+        /// unoccluded ray directions (`Σ w·d` over the rays that hit nothing, normalized; the
+        /// rays are cosine-distributed, so their plain mean is the cosine-weighted one). A vertex
+        /// whose every ray is occluded gets its `normal`. A vertex the open test proves open gets
+        /// the mean of all its rays, exactly what tracing them would give. The accessibility is
+        /// bit-identical to [`Tracer::vertex`]'s: the bent sum is a separate pass over the same
+        /// hit masks, compiled only into this entry (a const generic of the walk).
+        pub fn bent_vertex / bent_vertex_avx512 / bent_vertex_avx2 (&self, vertex: u32,
+            position: [f32; 3], normal: [f32; 3], dirs: &mut Vec<[f32; 3]>,
+            counts: &mut PacketCounts) -> (VertexResult, [f32; 3])
+            = |lanes| bent(self.walk::<_, true>(lanes, vertex, position, normal, dirs, counts), normal);
+        portable = packet::Portable
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn vertex_avx2(
-        &self,
-        lanes: packet::Avx2,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> VertexResult {
-        self.vertex_with(lanes, vertex, position, normal, dirs, counts)
-    }
-
-    /// [`Tracer::vertex`], and the vertex's bent normal: the unit cosine-weighted mean of its
-    /// unoccluded ray directions (`Σ w·d` over the rays that hit nothing, normalized; the
-    /// rays are cosine-distributed, so their plain mean is the cosine-weighted one). A vertex
-    /// whose every ray is occluded gets its `normal`. A vertex the open test proves open gets
-    /// the mean of all its rays, exactly what tracing them would give. The accessibility is
-    /// bit-identical to [`Tracer::vertex`]'s: the bent sum is a separate pass over the same
-    /// hit masks, compiled only into this entry (a const generic of the walk).
-    pub fn bent_vertex(
-        &self,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> (VertexResult, [f32; 3]) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if let Some(lanes) = packet::Avx512::detect() {
-                // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
-                return unsafe {
-                    self.bent_vertex_avx512(lanes, vertex, position, normal, dirs, counts)
-                };
-            }
-            if let Some(lanes) = packet::Avx2::detect() {
-                // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
-                return unsafe {
-                    self.bent_vertex_avx2(lanes, vertex, position, normal, dirs, counts)
-                };
-            }
-        }
-        self.bent_vertex_with(packet::Portable, vertex, position, normal, dirs, counts)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    fn bent_vertex_avx512(
-        &self,
-        lanes: packet::Avx512,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> (VertexResult, [f32; 3]) {
-        self.bent_vertex_with(lanes, vertex, position, normal, dirs, counts)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn bent_vertex_avx2(
-        &self,
-        lanes: packet::Avx2,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> (VertexResult, [f32; 3]) {
-        self.bent_vertex_with(lanes, vertex, position, normal, dirs, counts)
-    }
-
-    /// [`Tracer::bent_vertex`] on the given lanes.
+    /// One vertex's rays on the given lanes; with `BENT`, also `Σ w·d` over its unoccluded rays
+    /// (in ray order, f64), else zero ([`bent`] turns it into [`Tracer::bent_vertex`]'s answer).
     #[inline(always)]
-    pub(crate) fn bent_vertex_with<L: PacketLanes>(
-        &self,
-        lanes: L,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> (VertexResult, [f32; 3]) {
-        let (r, sum) = self.walk::<L, true>(lanes, vertex, position, normal, dirs, counts);
-        (r, unit_or(sum, normal))
-    }
-
-    /// [`Tracer::vertex`] on the given lanes.
-    #[inline(always)]
-    pub(crate) fn vertex_with<L: PacketLanes>(
-        &self,
-        lanes: L,
-        vertex: u32,
-        position: [f32; 3],
-        normal: [f32; 3],
-        dirs: &mut Vec<[f32; 3]>,
-        counts: &mut PacketCounts,
-    ) -> VertexResult {
-        self.walk::<L, false>(lanes, vertex, position, normal, dirs, counts)
-            .0
-    }
-
-    /// One vertex's rays; with `BENT`, also `Σ w·d` over its unoccluded rays (in ray order,
-    /// f64), else zero.
-    #[inline(always)]
-    fn walk<L: PacketLanes, const BENT: bool>(
+    pub(crate) fn walk<L: PacketLanes, const BENT: bool>(
         &self,
         lanes: L,
         vertex: u32,
@@ -388,6 +267,13 @@ fn open_sum<const BENT: bool>(dirs: &[[f32; 3]], weights: &[f64], hit_masks: &[u
         }
     }
     s
+}
+
+/// A [`Tracer::walk`] with `BENT` as [`Tracer::bent_vertex`] answers: the sum made a unit
+/// vector, or `normal` where it has no length.
+#[inline(always)]
+pub(crate) fn bent(walked: (VertexResult, [f64; 3]), normal: [f32; 3]) -> (VertexResult, [f32; 3]) {
+    (walked.0, unit_or(walked.1, normal))
 }
 
 /// `v` scaled to unit length and rounded to f32, or `fallback` when `v` has no length (or is

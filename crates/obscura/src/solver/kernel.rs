@@ -28,28 +28,19 @@ pub fn accumulate_scalar(
     range2: f32,
     out: &mut [f64],
 ) {
-    debug_assert_eq!(out.len(), receivers.len());
-    let e = emitters.elements;
-    for (slot, r) in out.iter_mut().zip(receivers) {
-        let receiver = receiver_set.get(r);
-        for &(first, end) in spans {
+    each_span(
+        receiver_set,
+        receivers,
+        out,
+        spans,
+        |slot, receiver, span| {
             let mut partial = 0.0f32;
-            for k in first as usize..end as usize {
-                let emitter = Element {
-                    position: [e.x[k], e.y[k], e.z[k]],
-                    normal: [e.nx[k], e.ny[k], e.nz[k]],
-                    area: e.area[k],
-                };
-                partial += super::form_factor::form_factor_weighted(
-                    &receiver,
-                    &emitter,
-                    emitters.weighted_area[k],
-                    range2,
-                );
+            for (_, f) in span_factors(receiver, emitters, span, range2) {
+                partial += f;
             }
             *slot += partial as f64;
-        }
-    }
+        },
+    );
 }
 
 /// Adds to `out[i]` the form-factor-weighted unit directions `Σ F(i, j)·d̂ᵢⱼ` from receiver
@@ -65,23 +56,13 @@ pub fn accumulate_bent_scalar(
     range2: f32,
     out: &mut [[f64; 3]],
 ) {
-    debug_assert_eq!(out.len(), receivers.len());
-    let e = emitters.elements;
-    for (slot, r) in out.iter_mut().zip(receivers) {
-        let receiver = receiver_set.get(r);
-        for &(first, end) in spans {
-            for k in first as usize..end as usize {
-                let emitter = Element {
-                    position: [e.x[k], e.y[k], e.z[k]],
-                    normal: [e.nx[k], e.ny[k], e.nz[k]],
-                    area: e.area[k],
-                };
-                let f = super::form_factor::form_factor_weighted(
-                    &receiver,
-                    &emitter,
-                    emitters.weighted_area[k],
-                    range2,
-                );
+    each_span(
+        receiver_set,
+        receivers,
+        out,
+        spans,
+        |slot, receiver, span| {
+            for (emitter, f) in span_factors(receiver, emitters, span, range2) {
                 if f > 0.0 {
                     let d: [f64; 3] = std::array::from_fn(|a| {
                         (emitter.position[a] - receiver.position[a]) as f64
@@ -92,6 +73,50 @@ pub fn accumulate_bent_scalar(
                     }
                 }
             }
+        },
+    );
+}
+
+/// Calls `add(slot, receiver, span)` for each receiver `receivers.start + i` (an index into
+/// `receiver_set`) with its `out[i]`, and each span in order.
+#[inline(always)]
+fn each_span<T>(
+    receiver_set: &Elements,
+    receivers: std::ops::Range<usize>,
+    out: &mut [T],
+    spans: &[(u32, u32)],
+    mut add: impl FnMut(&mut T, &Element, (u32, u32)),
+) {
+    debug_assert_eq!(out.len(), receivers.len());
+    for (slot, r) in out.iter_mut().zip(receivers) {
+        let receiver = receiver_set.get(r);
+        for &span in spans {
+            add(slot, &receiver, span);
         }
     }
+}
+
+/// The emitters of `span` in index order, each with its weighted form factor on `receiver`.
+#[inline(always)]
+fn span_factors<'a>(
+    receiver: &'a Element,
+    emitters: Emitters<'a>,
+    (first, end): (u32, u32),
+    range2: f32,
+) -> impl Iterator<Item = (Element, f32)> + 'a {
+    let e = emitters.elements;
+    (first as usize..end as usize).map(move |k| {
+        let emitter = Element {
+            position: [e.x[k], e.y[k], e.z[k]],
+            normal: [e.nx[k], e.ny[k], e.nz[k]],
+            area: e.area[k],
+        };
+        let f = super::form_factor::form_factor_weighted(
+            receiver,
+            &emitter,
+            emitters.weighted_area[k],
+            range2,
+        );
+        (emitter, f)
+    })
 }

@@ -122,8 +122,10 @@ pub enum Kernel {
     Scalar,
 }
 
-/// Runs the chosen kernel.
+/// Runs the chosen kernel into `out` and, with `bent`, the bent-normal sums
+/// ([`kernel::accumulate_bent_scalar`]) over the same receivers and spans into it.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn accumulate(
     kernel: Kernel,
     receivers: &Elements,
@@ -132,7 +134,11 @@ pub(crate) fn accumulate(
     spans: &[(u32, u32)],
     range2: f32,
     out: &mut [f64],
+    bent: Option<&mut [[f64; 3]]>,
 ) {
+    if let Some(bent) = bent {
+        kernel::accumulate_bent_scalar(receivers, range.clone(), emitters, spans, range2, bent);
+    }
     match kernel {
         Kernel::Simd => simd::accumulate(receivers, range, emitters, spans, range2, out),
         Kernel::Scalar => kernel::accumulate_scalar(receivers, range, emitters, spans, range2, out),
@@ -183,14 +189,70 @@ pub(crate) fn split_by_groups<'o, T>(
     slices
 }
 
-/// The bent-normal sums split as [`split_by_groups`] splits the occlusion, or `None` for every
-/// group when no bent normals are asked for.
-pub(crate) fn bent_by_groups<'o>(
+/// One sum over receiver groups (by brute force or through the octree): the receivers and
+/// their groups, the emitters, the kernel, where the sums go (`out`, and `bent` where bent
+/// normals are asked for) and the progress tick (`tick(0)` only asks whether to go on).
+pub(crate) struct GroupSums<'a> {
+    pub(crate) receivers: &'a Elements,
+    pub(crate) groups: &'a [(usize, usize)],
+    pub(crate) emitters: kernel::Emitters<'a>,
+    pub(crate) kernel: Kernel,
+    pub(crate) out: &'a mut [f64],
+    pub(crate) bent: Option<&'a mut [[f64; 3]]>,
+    pub(crate) tick: &'a (dyn Fn(usize) -> bool + Sync),
+}
+
+impl GroupSums<'_> {
+    /// Runs `each(scratch, receivers, out, bent)` on every receiver group in parallel, with a
+    /// per-thread scratch from `init` and the group's slices of the sums; progress is ticked
+    /// per group, and a cancelled run skips the groups not yet begun. The sum of the groups'
+    /// counts.
+    fn run<T: Send>(
+        self,
+        init: impl Fn() -> T + Sync + Send,
+        each: impl Fn(
+                &mut T,
+                std::ops::Range<usize>,
+                &mut [f64],
+                Option<&mut [[f64; 3]]>,
+            ) -> TraversalStats
+            + Sync
+            + Send,
+    ) -> TraversalStats {
+        use rayon::prelude::*;
+        let tick = self.tick;
+        self.groups
+            .par_iter()
+            .zip(group_slices(self.out, self.bent, self.groups))
+            .map_init(init, |scratch, (&(first, end), (out, bent))| {
+                // `tick(0)` only asks whether to go on.
+                if !tick(0) {
+                    return TraversalStats::default();
+                }
+                let stats = each(scratch, first..end, out, bent);
+                tick(end - first);
+                stats
+            })
+            .reduce(TraversalStats::default, |mut a, b| {
+                a += b;
+                a
+            })
+    }
+}
+
+/// A group's part of the occlusion sums and, where asked for, of the bent-normal sums.
+pub(crate) type GroupSlices<'o> = (&'o mut [f64], Option<&'o mut [[f64; 3]]>);
+
+/// Each group's slices of the occlusion sums and, where asked for, of the bent-normal sums
+/// (`None` for every group without them), split as [`split_by_groups`] splits.
+pub(crate) fn group_slices<'o>(
+    out: &'o mut [f64],
     bent: Option<&'o mut [[f64; 3]]>,
     groups: &[(usize, usize)],
-) -> Vec<Option<&'o mut [[f64; 3]]>> {
-    match bent {
+) -> Vec<GroupSlices<'o>> {
+    let bent: Vec<Option<&mut [[f64; 3]]>> = match bent {
         Some(b) => split_by_groups(b, groups).into_iter().map(Some).collect(),
         None => groups.iter().map(|_| None).collect(),
-    }
+    };
+    split_by_groups(out, groups).into_iter().zip(bent).collect()
 }

@@ -3,7 +3,8 @@
 //! combined as the options say.
 
 use super::{
-    brute, kernel, octree, DiskOptions, DiskStats, EmitterSide, Grouping, PassCombine, Sum,
+    brute, kernel, octree, DiskOptions, DiskStats, EmitterSide, GroupSums, Grouping, PassCombine,
+    Sum,
 };
 use crate::element::Elements;
 use crate::octree::aggregate::Aggregates;
@@ -22,19 +23,8 @@ pub fn solve(
     options: &DiskOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, DiskStats) {
-    let prepared = Prepared::new(elements, options);
-    let set = prepared.set();
-    let t = Instant::now();
-    let groups = prepared.element_groups();
-    let total = set.len() as u64 * options.passes as u64;
-    let tally = crate::progress::Tally::new(progress, total);
-    let tick = |n: usize| tally.tick(n);
-    let mut stats = prepared.stats;
-    let history =
-        prepared.element_passes(options.passes, &groups, &mut stats.traversal, None, &tick);
-    let access = combine(&history, options);
-    stats.solve_seconds = t.elapsed().as_secs_f64();
-    (set.scatter(&access), stats)
+    let (access, _, stats) = solve_with(elements, options, false, progress);
+    (access, stats)
 }
 
 /// [`solve`], and every element's bent normal after Bunnell (GPU Gems 2 ch. 14): `n − Σ F·d̂`
@@ -49,6 +39,16 @@ pub fn solve_bent(
     options: &DiskOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, Vec<[f32; 3]>, DiskStats) {
+    solve_with(elements, options, true, progress)
+}
+
+/// [`solve`]; with `bent`, the bent normals too (else an empty vector).
+fn solve_with(
+    elements: Cow<'_, Elements>,
+    options: &DiskOptions,
+    bent: bool,
+    progress: Progress<'_>,
+) -> (Vec<f32>, Vec<[f32; 3]>, DiskStats) {
     let prepared = Prepared::new(elements, options);
     let set = prepared.set();
     let t = Instant::now();
@@ -57,16 +57,20 @@ pub fn solve_bent(
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
-    let mut sums = vec![[0.0f64; 3]; set.len()];
+    let mut sums = if bent {
+        vec![[0.0f64; 3]; set.len()]
+    } else {
+        Vec::new()
+    };
     let history = prepared.element_passes(
         options.passes,
         &groups,
         &mut stats.traversal,
-        Some(&mut sums),
+        bent.then_some(sums.as_mut_slice()),
         &tick,
     );
     let access = combine(&history, options);
-    let bent: Vec<[f32; 3]> = sums
+    let normals: Vec<[f32; 3]> = sums
         .iter()
         .enumerate()
         .map(|(k, s)| {
@@ -76,11 +80,12 @@ pub fn solve_bent(
         })
         .collect();
     stats.solve_seconds = t.elapsed().as_secs_f64();
-    (
-        set.scatter(&access),
-        crate::rays::scatter3(set, &bent),
-        stats,
-    )
+    let normals = if bent {
+        set.scatter3(&normals)
+    } else {
+        Vec::new()
+    };
+    (set.scatter(&access), normals, stats)
 }
 
 /// [`solve`] for some of the receivers only: the value of every element whose input vertex is
@@ -117,13 +122,7 @@ pub fn solve_subset(
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
-    let history = prepared.element_passes(
-        options.passes - 1,
-        &groups,
-        &mut stats.traversal,
-        None,
-        &tick,
-    );
+    let history = prepared.earlier_passes(options, &groups, &mut stats.traversal, &tick);
     // The last pass's weights, computed as `element_passes` computes them.
     let weights: Cow<'_, [f32]> = match history.last() {
         None => Cow::Borrowed(&set.area),
@@ -212,13 +211,7 @@ fn receivers_with(
     let tick = |n: usize| tally.tick(n);
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
     let groups = prepared.element_groups();
-    let history = prepared.element_passes(
-        options.passes - 1,
-        &groups,
-        &mut stats.traversal,
-        None,
-        &tick,
-    );
+    let history = prepared.earlier_passes(options, &groups, &mut stats.traversal, &tick);
     // Receivers in Morton order, in groups of 32 neighbours that share a traversal.
     let codes = crate::octree::build::morton_codes(receivers);
     let mut order: Vec<u32> = (0..receivers.len() as u32).collect();
@@ -392,6 +385,18 @@ impl<'a> Prepared<'a> {
         }
     }
 
+    /// Passes 1..N−1 of every element (no bent sums): what the last pass, limited to some
+    /// receivers, weighs its emitters by.
+    fn earlier_passes(
+        &self,
+        options: &DiskOptions,
+        groups: &[(usize, usize)],
+        stats: &mut TraversalStats,
+        tick: &(dyn Fn(usize) -> bool + Sync),
+    ) -> Vec<Vec<f32>> {
+        self.element_passes(options.passes - 1, groups, stats, None, tick)
+    }
+
     /// `passes` passes over the elements; the accessibility after each, in solve order.
     fn element_passes(
         &self,
@@ -477,29 +482,18 @@ impl<'a> Prepared<'a> {
                         aggregates,
                         theta: self.options.theta,
                     });
+            let sums = GroupSums {
+                receivers,
+                groups,
+                emitters,
+                kernel: self.options.kernel,
+                out,
+                bent: bent.as_deref_mut(),
+                tick,
+            };
             stats += match &self.tree {
-                Some(tree) => octree::solve_octree(
-                    tree,
-                    receivers,
-                    groups,
-                    emitters,
-                    hierarchy,
-                    self.culling,
-                    self.options.kernel,
-                    out,
-                    bent.as_deref_mut(),
-                    tick,
-                ),
-                None => brute::solve_brute(
-                    receivers,
-                    groups,
-                    emitters,
-                    self.culling.range2,
-                    self.options.kernel,
-                    out,
-                    bent.as_deref_mut(),
-                    tick,
-                ),
+                Some(tree) => octree::solve_octree(tree, sums, hierarchy, self.culling),
+                None => brute::solve_brute(sums, self.culling.range2),
             };
         }
         stats
