@@ -11,7 +11,10 @@
 //! the second is the steadier number), and for all pairs the fraction of 10.7 G pairs/s, the
 //! 2-core FMA-throughput limit quoted in the issue.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
+};
 use obscura::cpu::{self, Level};
 use obscura::element::Elements;
 use obscura::solver::kernel::Emitters;
@@ -24,6 +27,23 @@ const SLICE: usize = 4096;
 /// Receivers per rayon task in the all-pairs run.
 const TASK: usize = 64;
 const FMA_LIMIT: f64 = 10.7e9;
+
+/// A criterion group of 10 samples after a short warm-up, measured for `seconds`, its
+/// throughput `pairs` form factors per iteration.
+fn bench_group<'c>(
+    c: &'c mut Criterion,
+    name: &str,
+    seconds: u64,
+    pairs: usize,
+) -> BenchmarkGroup<'c, WallTime> {
+    let mut group = c.benchmark_group(name);
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(seconds))
+        .throughput(Throughput::Elements(pairs as u64));
+    group
+}
 
 fn nefertiti() -> Elements {
     Elements::from_mesh(&obscura::testing::shared_mesh("nefertiti"))
@@ -121,50 +141,23 @@ fn kernel(c: &mut Criterion) {
     let first = n / 2 - SLICE / 2;
     eprintln!("nefertiti: {n} elements; best level {}", cpu::simd_level());
 
-    let mut group = c.benchmark_group("kernel");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(2))
-        .throughput(Throughput::Elements((SLICE * n) as u64));
+    let mut group = bench_group(c, "kernel", 2, SLICE * n);
     let mut out = vec![0.0f64; SLICE];
-    for (level, fused, name) in variants() {
-        let kernel = kernel_for(fused);
+    // One thread's slice of receivers against every emitter.
+    let slice = |level, fused, out: &mut [f64]| {
+        out.fill(0.0);
         let receivers = first..first + SLICE;
-        report(
-            &format!("slice 4096 × {n}, 1 thread, {name}"),
-            (SLICE * n) as f64,
-            None,
-            || {
-                out.fill(0.0);
-                kernel(
-                    level,
-                    &set,
-                    receivers.clone(),
-                    emitters,
-                    &spans,
-                    f32::INFINITY,
-                    &mut out,
-                );
-            },
-        );
+        kernel_for(fused)(level, &set, receivers, emitters, &spans, f32::INFINITY, out);
+    };
+    for (level, fused, name) in variants() {
+        let what = format!("slice 4096 × {n}, 1 thread, {name}");
+        report(&what, (SLICE * n) as f64, None, || {
+            slice(level, fused, &mut out)
+        });
     }
     for (level, fused, name) in variants() {
-        let kernel = kernel_for(fused);
         group.bench_function(BenchmarkId::new("slice-4096", name), |b| {
-            b.iter(|| {
-                out.fill(0.0);
-                let receivers = first..first + SLICE;
-                kernel(
-                    level,
-                    &set,
-                    receivers,
-                    emitters,
-                    &spans,
-                    f32::INFINITY,
-                    &mut out,
-                );
-            })
+            b.iter(|| slice(level, fused, &mut out))
         });
     }
     group.finish();
@@ -176,12 +169,7 @@ fn kernel(c: &mut Criterion) {
     let mut out = vec![0.0f64; n];
     let best = Level::best();
     let pairs = (n * n) as f64;
-    let mut group = c.benchmark_group("all-pairs-2-threads");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(3))
-        .throughput(Throughput::Elements((n * n) as u64));
+    let mut group = bench_group(c, "all-pairs-2-threads", 3, n * n);
     for fused in [false, true] {
         let kernel = kernel_for(fused);
         let name = format!("{}{}", best.name(), if fused { "-fused" } else { "" });

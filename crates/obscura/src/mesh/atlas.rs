@@ -100,13 +100,7 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
     }
     // Positions relative to the bounding-box centre, as f32 (xatlas's input type): the layout
     // depends on shapes, not on where the mesh sits.
-    let (lo, hi) = mesh.bounds();
-    let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
-    let positions: Vec<f32> = mesh
-        .positions
-        .iter()
-        .flat_map(|p| [0, 1, 2].map(|a| (p[a] - center[a]) as f32))
-        .collect();
+    let positions = mesh.centred_f32();
     silence();
 
     let atlas = Atlas::new();
@@ -356,82 +350,47 @@ mod ffi {
     // Resolved from the static library that xatlas-rs's build script compiles and bundles into
     // its rlib (linked because of the `use` below).
     use xatlas_rs as _;
-    unsafe extern "C" {
-        #[cfg_attr(not(target_env = "msvc"), link_name = "_ZN6xatlas6CreateEv")]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?Create@xatlas@@YAPEAUAtlas@1@XZ"
-        )]
-        pub fn Create() -> *mut Atlas;
+    /// Declares xatlas's functions, each by its mangled names: Itanium (GCC, Clang), then MSVC.
+    macro_rules! xatlas {
+        ($($itanium:literal $msvc:literal fn $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)?;)*) => {
+            unsafe extern "C" {
+                $(
+                    #[cfg_attr(not(target_env = "msvc"), link_name = $itanium)]
+                    #[cfg_attr(target_env = "msvc", link_name = $msvc)]
+                    pub fn $name($($arg: $ty),*) $(-> $ret)?;
+                )*
+            }
+        };
+    }
 
-        #[cfg_attr(not(target_env = "msvc"), link_name = "_ZN6xatlas7DestroyEPNS_5AtlasE")]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?Destroy@xatlas@@YAXPEAUAtlas@1@@Z"
-        )]
-        pub fn Destroy(atlas: *mut Atlas);
+    xatlas! {
+        "_ZN6xatlas6CreateEv"
+        "\u{1}?Create@xatlas@@YAPEAUAtlas@1@XZ"
+        fn Create() -> *mut Atlas;
 
-        #[cfg_attr(
-            not(target_env = "msvc"),
-            link_name = "_ZN6xatlas7AddMeshEPNS_5AtlasERKNS_8MeshDeclE"
-        )]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?AddMesh@xatlas@@YA?AW4Enum@AddMeshError@1@PEAUAtlas@1@AEBUMeshDecl@1@@Z"
-        )]
-        pub fn AddMesh(atlas: *mut Atlas, decl: *const MeshDecl) -> c_int;
+        "_ZN6xatlas7DestroyEPNS_5AtlasE"
+        "\u{1}?Destroy@xatlas@@YAXPEAUAtlas@1@@Z"
+        fn Destroy(atlas: *mut Atlas);
 
-        #[cfg_attr(
-            not(target_env = "msvc"),
-            link_name = "_ZN6xatlas13ComputeChartsEPNS_5AtlasENS_12ChartOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
-        )]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?ComputeCharts@xatlas@@YAXPEAUAtlas@1@UChartOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
-        )]
-        pub fn ComputeCharts(
-            atlas: *mut Atlas,
-            chart: ChartOptions,
-            progress: ProgressFunc,
-            user: *mut c_void,
-        );
+        "_ZN6xatlas7AddMeshEPNS_5AtlasERKNS_8MeshDeclE"
+        "\u{1}?AddMesh@xatlas@@YA?AW4Enum@AddMeshError@1@PEAUAtlas@1@AEBUMeshDecl@1@@Z"
+        fn AddMesh(atlas: *mut Atlas, decl: *const MeshDecl) -> c_int;
 
-        #[cfg_attr(
-            not(target_env = "msvc"),
-            link_name = "_ZN6xatlas18ParameterizeChartsEPNS_5AtlasEPFvPKfPfjPKjjbEPFvNS_16ProgressCategory4EnumEiPvESB_"
-        )]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?ParameterizeCharts@xatlas@@YAXPEAUAtlas@1@P6AXPEBMPEAMIPEBII_N@ZP6AXW4Enum@ProgressCategory@1@HPEAX@Z7@Z"
-        )]
-        pub fn ParameterizeCharts(
-            atlas: *mut Atlas,
-            parameterize: ParameterizeFunc,
-            progress: ProgressFunc,
-            user: *mut c_void,
-        );
+        "_ZN6xatlas13ComputeChartsEPNS_5AtlasENS_12ChartOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
+        "\u{1}?ComputeCharts@xatlas@@YAXPEAUAtlas@1@UChartOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
+        fn ComputeCharts(atlas: *mut Atlas, chart: ChartOptions, progress: ProgressFunc, user: *mut c_void);
 
-        #[cfg_attr(
-            not(target_env = "msvc"),
-            link_name = "_ZN6xatlas10PackChartsEPNS_5AtlasENS_11PackOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
-        )]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?PackCharts@xatlas@@YAXPEAUAtlas@1@UPackOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
-        )]
-        pub fn PackCharts(
-            atlas: *mut Atlas,
-            pack: PackOptions,
-            progress: ProgressFunc,
-            user: *mut c_void,
-        );
+        "_ZN6xatlas18ParameterizeChartsEPNS_5AtlasEPFvPKfPfjPKjjbEPFvNS_16ProgressCategory4EnumEiPvESB_"
+        "\u{1}?ParameterizeCharts@xatlas@@YAXPEAUAtlas@1@P6AXPEBMPEAMIPEBII_N@ZP6AXW4Enum@ProgressCategory@1@HPEAX@Z7@Z"
+        fn ParameterizeCharts(atlas: *mut Atlas, parameterize: ParameterizeFunc, progress: ProgressFunc, user: *mut c_void);
 
-        #[cfg_attr(not(target_env = "msvc"), link_name = "_ZN6xatlas8SetPrintEPFiPKczEb")]
-        #[cfg_attr(
-            target_env = "msvc",
-            link_name = "\u{1}?SetPrint@xatlas@@YAXP6AHPEBDZZ_N@Z"
-        )]
-        pub fn SetPrint(print: PrintFunc, verbose: bool);
+        "_ZN6xatlas10PackChartsEPNS_5AtlasENS_11PackOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
+        "\u{1}?PackCharts@xatlas@@YAXPEAUAtlas@1@UPackOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
+        fn PackCharts(atlas: *mut Atlas, pack: PackOptions, progress: ProgressFunc, user: *mut c_void);
+
+        "_ZN6xatlas8SetPrintEPFiPKczEb"
+        "\u{1}?SetPrint@xatlas@@YAXP6AHPEBDZZ_N@Z"
+        fn SetPrint(print: PrintFunc, verbose: bool);
     }
 }
 

@@ -434,6 +434,18 @@ impl Mesh {
         (lo, hi)
     }
 
+    /// Every vertex relative to the bounding-box centre, as f32 `x y z` in a row: the input of
+    /// the C libraries (xatlas, meshoptimizer), whose results then depend on shapes, not on
+    /// where the mesh sits, with the precision f32 keeps near the origin.
+    pub(crate) fn centred_f32(&self) -> Vec<f32> {
+        let (lo, hi) = self.bounds();
+        let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+        self.positions
+            .iter()
+            .flat_map(|p| [0, 1, 2].map(|a| (p[a] - center[a]) as f32))
+            .collect()
+    }
+
     /// The scene length L: the length of the bounding-box diagonal of all vertices.
     pub fn scene_length(&self) -> f64 {
         let (lo, hi) = self.bounds();

@@ -26,12 +26,9 @@ pub fn decimate(mesh: &Mesh, keep_ratio: f32) -> Mesh {
         indices
     } else {
         // Positions about the bounding-box centre as f32, meshoptimizer's input.
-        let (lo, hi) = mesh.bounds();
-        let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
         let bytes: Vec<u8> = mesh
-            .positions
-            .iter()
-            .flat_map(|p| [0, 1, 2].map(|a| (p[a] - center[a]) as f32))
+            .centred_f32()
+            .into_iter()
             .flat_map(f32::to_le_bytes)
             .collect();
         let target = 3 * ((mesh.triangles.len() as f64 * ratio as f64).round() as usize).max(1);

@@ -130,6 +130,20 @@ pub fn write_ply_with(
 
 /// OBJ with `v x y z r g b` (gray AO in [0, 1]) and the original faces.
 pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
+    write_obj_vertices(w, mesh, values)?;
+    for k in 0..mesh.face_count() {
+        w.write_all(b"f")?;
+        for &i in mesh.face(k) {
+            write!(w, " {}", i + 1)?;
+        }
+        w.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+/// The OBJ header comment and one `v x y z r g b` line per vertex (gray AO in [0, 1], white
+/// where NaN), shared by [`write_obj`] and [`write_obj_with_uvs`].
+fn write_obj_vertices(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Result<()> {
     writeln!(
         w,
         "# ambient occlusion by obscura: vertex colour = accessibility (1 = open)"
@@ -137,13 +151,6 @@ pub fn write_obj(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> std::io::Re
     for (p, &a) in mesh.positions.iter().zip(values) {
         let g = if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) };
         writeln!(w, "v {} {} {} {g:.6} {g:.6} {g:.6}", p[0], p[1], p[2])?;
-    }
-    for k in 0..mesh.face_count() {
-        w.write_all(b"f")?;
-        for &i in mesh.face(k) {
-            write!(w, " {}", i + 1)?;
-        }
-        w.write_all(b"\n")?;
     }
     Ok(())
 }
@@ -208,14 +215,7 @@ pub fn write_obj_with_uvs(w: &mut impl Write, mesh: &Mesh, values: &[f32]) -> st
     let Some(corner_uvs) = &mesh.corner_uvs else {
         return write_obj(w, mesh, values);
     };
-    writeln!(
-        w,
-        "# ambient occlusion by obscura: vertex colour = accessibility (1 = open)"
-    )?;
-    for (p, &a) in mesh.positions.iter().zip(values) {
-        let g = if a.is_nan() { 1.0 } else { a.clamp(0.0, 1.0) };
-        writeln!(w, "v {} {} {} {g:.6} {g:.6} {g:.6}", p[0], p[1], p[2])?;
-    }
+    write_obj_vertices(w, mesh, values)?;
     let mut index: std::collections::HashMap<[u32; 2], usize> = Default::default();
     let mut corner_vt = Vec::with_capacity(corner_uvs.len());
     for uv in corner_uvs {

@@ -23,8 +23,8 @@ use super::camera::{Camera, View};
 use crate::math::{is_finite, V3};
 use crate::mesh::triangle_corners;
 
-/// The triangle id of a sample that no triangle covers.
-pub const NO_TRIANGLE: u32 = u32::MAX;
+/// The triangle id of a sample that no triangle covers (the texture rasterizer's).
+pub use crate::texture::raster::NO_TRIANGLE;
 
 /// Per sample of a `width × height` grid (row-major, top row first): the nearest triangle.
 #[derive(Clone, Debug, PartialEq)]

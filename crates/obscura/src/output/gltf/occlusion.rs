@@ -65,6 +65,14 @@ pub(super) struct Parts<'p> {
 const LINEAR: u32 = 9729;
 const LINEAR_MIPMAP_LINEAR: u32 = 9987;
 
+/// A copy of item `k` of the document's list (`what` names it in the error).
+fn item(list: &Option<Value>, k: usize, what: &str) -> Result<Value, String> {
+    list.as_ref()
+        .and_then(|v| v.get(k))
+        .cloned()
+        .ok_or(format!("{what} {k} does not exist"))
+}
+
 fn push(list: &mut Option<Value>, v: Value) -> usize {
     let items = list.get_or_insert_with(|| Value::Array(Vec::new()));
     if !items.is_array() {
@@ -164,12 +172,7 @@ pub(super) fn add(
     let mut replaced = Vec::new();
     for m in order {
         let transform = baked[&m];
-        let material = parts
-            .materials
-            .as_ref()
-            .and_then(|v| v.get(m))
-            .cloned()
-            .ok_or(format!("material {m} does not exist"))?;
+        let material = item(parts.materials, m, "material")?;
         let mr = material.pointer("/pbrMetallicRoughness/metallicRoughnessTexture");
         let texture = match (occlusion.into, mr.and_then(|i| index(i, "index"))) {
             (AoInto::Orm, Some(t)) => {
@@ -253,12 +256,7 @@ fn orm_texture(
     container: Container,
     t: usize,
 ) -> Result<usize, String> {
-    let texture = parts
-        .textures
-        .as_ref()
-        .and_then(|v| v.get(t))
-        .cloned()
-        .ok_or(format!("texture {t} does not exist"))?;
+    let texture = item(parts.textures, t, "texture")?;
     let image = index(&texture, "source").ok_or(format!("texture {t} has no source image"))?;
     let bytes = image_bytes(parts, b, image)?;
     if !bytes.starts_with(super::PNG_SIGNATURE) {

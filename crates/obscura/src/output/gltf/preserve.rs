@@ -268,19 +268,15 @@ pub fn encode_preserving_with(
     if quantized {
         used.insert("KHR_mesh_quantization".to_string());
     }
-    let kept: Vec<&Value> = array(doc, "extensionsUsed")
-        .iter()
-        .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
-        .collect();
-    if !kept.is_empty() {
-        out.insert("extensionsUsed".into(), json!(kept));
-    }
-    let required: Vec<&Value> = array(doc, "extensionsRequired")
-        .iter()
-        .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
-        .collect();
-    if !required.is_empty() {
-        out.insert("extensionsRequired".into(), json!(required));
+    // Both lists keep only the extensions still used, in their order.
+    for key in ["extensionsUsed", "extensionsRequired"] {
+        let kept: Vec<&Value> = array(doc, key)
+            .iter()
+            .filter(|e| e.as_str().is_some_and(|e| used.contains(e)))
+            .collect();
+        if !kept.is_empty() {
+            out.insert(key.into(), json!(kept));
+        }
     }
     let buffer = w.b.buffer(container);
     out.insert("accessors".into(), Value::Array(w.b.accessors));
@@ -329,6 +325,19 @@ struct Rebuild<'s> {
     notes: Vec<String>,
 }
 
+/// The bytes of file `k` of the input's `files` (buffers or images), or an error naming it as
+/// `what` where it could not be read.
+fn read(
+    files: &[Option<Vec<u8>>],
+    k: usize,
+    what: impl FnOnce() -> String,
+) -> Result<&[u8], String> {
+    files
+        .get(k)
+        .and_then(Option::as_deref)
+        .ok_or_else(|| format!("{} cannot be read", what()))
+}
+
 impl Rebuild<'_> {
     /// The bytes of buffer view `v` of the input, checked against its buffer.
     fn view_bytes(&self, v: usize) -> Result<(&[u8], &Value), String> {
@@ -336,12 +345,7 @@ impl Rebuild<'_> {
             .get(v)
             .ok_or(format!("bufferView {v} does not exist"))?;
         let b = index(view, "buffer").ok_or(format!("bufferView {v} has no buffer"))?;
-        let data = self
-            .source
-            .buffers
-            .get(b)
-            .and_then(Option::as_ref)
-            .ok_or(format!("buffer {b} cannot be read"))?;
+        let data = read(&self.source.buffers, b, || format!("buffer {b}"))?;
         let offset = view.get("byteOffset").map_or(Some(0), Value::as_u64);
         let length = view.get("byteLength").and_then(Value::as_u64);
         let bytes = offset
@@ -505,12 +509,9 @@ impl Rebuild<'_> {
         if has_prefix_ignore_case(uri, "data:") {
             return Ok(out);
         }
-        let bytes = self
-            .source
-            .image_files
-            .get(i)
-            .and_then(Option::as_ref)
-            .ok_or(format!("image {i} ({uri:?}) cannot be read"))?;
+        let bytes = read(&self.source.image_files, i, || {
+            format!("image {i} ({uri:?})")
+        })?;
         let mime = match image.get("mimeType").and_then(Value::as_str) {
             Some(m) => m.to_string(),
             None if bytes.starts_with(PNG_SIGNATURE) => "image/png".into(),

@@ -57,33 +57,22 @@ pub(super) fn decode_view(
         .filter(|&s| s <= super::MAX_DECODED_BYTES)
         .ok_or_else(|| format!("{count} elements of {stride} bytes are too many to decode"))?;
     let mut out = vec![0u8; size];
+    let decode = match mode {
+        "ATTRIBUTES" => ffi::meshopt_decodeVertexBuffer,
+        "TRIANGLES" => ffi::meshopt_decodeIndexBuffer,
+        _ => ffi::meshopt_decodeIndexSequence,
+    };
     // SAFETY: `out` holds exactly `count * stride` bytes, the size each decoder writes for
     // `count` elements of `stride` bytes; `encoded` is a valid slice of `encoded.len()` bytes,
     // and the decoders read no byte past it (meshoptimizer's contract for untrusted input).
     let code = unsafe {
-        match mode {
-            "ATTRIBUTES" => ffi::meshopt_decodeVertexBuffer(
-                out.as_mut_ptr().cast(),
-                count,
-                stride,
-                encoded.as_ptr(),
-                encoded.len(),
-            ),
-            "TRIANGLES" => ffi::meshopt_decodeIndexBuffer(
-                out.as_mut_ptr().cast(),
-                count,
-                stride,
-                encoded.as_ptr(),
-                encoded.len(),
-            ),
-            _ => ffi::meshopt_decodeIndexSequence(
-                out.as_mut_ptr().cast(),
-                count,
-                stride,
-                encoded.as_ptr(),
-                encoded.len(),
-            ),
-        }
+        decode(
+            out.as_mut_ptr().cast(),
+            count,
+            stride,
+            encoded.as_ptr(),
+            encoded.len(),
+        )
     };
     if code != 0 {
         return Err(format!(
