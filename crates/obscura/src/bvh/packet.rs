@@ -21,7 +21,7 @@
 //! on random scenes and on shared meshes).
 //!
 //! Lanes come in groups of [`PacketLanes::W`]: 8 for [`Portable`] (loops the compiler vectorizes)
-//! and [`Avx2`], 16 for [`Avx512`]. All three give the same bits per lane (no fused
+//! and [`Avx2`](crate::cpu::Avx2), 16 for [`Avx512`](crate::cpu::Avx512). All three give the same bits per lane (no fused
 //! multiply-add); a value of the SIMD types proves the CPU has the instructions.
 
 use super::{Bvh, WideNode, EMPTY, WIDTH};
@@ -212,15 +212,11 @@ impl Portable {
     }
 }
 
-/// The lanes: AVX2, 8 per group; AVX-512F, 16 per group (tokens from [`crate::cpu`]).
-#[cfg(target_arch = "x86_64")]
-pub use crate::cpu::{Avx2, Avx512};
-
 /// The x86 forms, written once over a vector type by a macro: `$mod` names the instruction
 /// set's ops module in [`crate::cpu`] (its vector type, lanes and operations).
 #[cfg(target_arch = "x86_64")]
 macro_rules! x86_lanes {
-    ($name:ident, $mod:ident, $feature:literal) => {
+    ($name:ty, $mod:ident, $feature:literal) => {
         mod $mod {
             use super::{Packet, TriangleTerms, FAR_SCALE};
             use crate::cpu::$mod as x;
@@ -323,10 +319,10 @@ macro_rules! x86_lanes {
 }
 
 #[cfg(target_arch = "x86_64")]
-x86_lanes!(Avx2, avx2, "avx2");
+x86_lanes!(crate::cpu::Avx2, avx2, "avx2");
 
 #[cfg(target_arch = "x86_64")]
-x86_lanes!(Avx512, avx512, "avx512f");
+x86_lanes!(crate::cpu::Avx512, avx512, "avx512f");
 
 /// Counts of packet traversals, per ray (machine-independent: lanes of inactive rays are not
 /// counted, whatever the group width).
@@ -530,6 +526,8 @@ mod tests {
     use super::*;
     use crate::bvh::traverse::tests::{soup, Rng};
     use crate::bvh::{BuildOptions, Ray};
+    #[cfg(target_arch = "x86_64")]
+    use crate::cpu::{Avx2, Avx512};
 
     /// Every ray of random packets, from points on triangles (as AO rays start) and from
     /// anywhere, against [`Bvh::occluded`]: the same answer per ray, for every lane type this

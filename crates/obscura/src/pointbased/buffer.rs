@@ -109,12 +109,12 @@ fn mask(f: impl Fn(usize) -> bool) -> u16 {
 
 /// The 16-lane tests of the buffer, in implementations that perform the same IEEE operations
 /// in the same order (no fused multiply-add), so every one gives the same bits: [`Portable`]
-/// loops, which the compiler vectorizes, and, on x86_64, [`Avx2`] (two 8-lane vectors per
-/// chunk) and [`Avx512`] (one vector per chunk, comparisons straight into a mask register; the
+/// loops, which the compiler vectorizes, and, on x86_64, [`Avx2`](crate::cpu::Avx2) (two 8-lane vectors per
+/// chunk) and [`Avx512`](crate::cpu::Avx512) (one vector per chunk, comparisons straight into a mask register; the
 /// portable loops' bit gathering cost 14% of a bake in the profile).
 ///
 /// A value of a `Lanes` type is a proof that the CPU can run it: [`Portable`] is free to make,
-/// [`Avx2::detect`] and [`Avx512::detect`] return one only on a CPU that has the instructions,
+/// [`Avx2::detect`](crate::cpu::Avx2::detect) and [`Avx512::detect`](crate::cpu::Avx512::detect) return one only on a CPU that has the instructions,
 /// so the methods are safe to call.
 pub trait Lanes: Copy {
     /// Bits of `x·c₀ + y·c₁ + z·c₂ ≥ thr`.
@@ -147,17 +147,12 @@ impl Lanes for Portable {
     }
 }
 
-/// The lanes: AVX2, two 8-lane vectors per chunk; AVX-512F, one vector per chunk (tokens from
-/// [`crate::cpu`]).
-#[cfg(target_arch = "x86_64")]
-pub use crate::cpu::{Avx2, Avx512};
-
 /// The x86 forms of [`Lanes`], written once over a vector of `$w` lanes (a chunk is `16 / $w`
 /// vectors, whose lane bits are put side by side; `$mod` names the instruction set's ops module
 /// in [`crate::cpu`]). The same operations in the same order as [`Portable`]'s.
 #[cfg(target_arch = "x86_64")]
 macro_rules! x86_lanes {
-    ($name:ident, $mod:ident, $feature:literal) => {
+    ($name:ty, $mod:ident, $feature:literal) => {
         mod $mod {
             use super::{L, LANES};
             use crate::cpu::$mod as x;
@@ -241,10 +236,10 @@ macro_rules! x86_lanes {
 }
 
 #[cfg(target_arch = "x86_64")]
-x86_lanes!(Avx2, avx2, "avx2");
+x86_lanes!(crate::cpu::Avx2, avx2, "avx2");
 
 #[cfg(target_arch = "x86_64")]
-x86_lanes!(Avx512, avx512, "avx512f");
+x86_lanes!(crate::cpu::Avx512, avx512, "avx512f");
 
 /// A cone of directions: unit centre, cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]
@@ -574,6 +569,8 @@ pub const WHOLE: Cap = Cap {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[cfg(target_arch = "x86_64")]
+    use crate::cpu::{Avx2, Avx512};
     use crate::sampling::{vertex_shift, HammersleySet, VertexSampler};
 
     fn buffer(normal: [f32; 3], vertex: u32) -> MicroBuffer {

@@ -42,7 +42,7 @@
 //!
 //! The walk reads the 4-wide tree: a node's four child slots are tested together, survivors
 //! opened nearest first. It runs in a `#[target_feature(enable = "avx512f")]` copy with the
-//! buffer's [`super::buffer::Avx512`] lanes on CPUs that have it (compares straight into mask
+//! buffer's [`crate::cpu::Avx512`] lanes on CPUs that have it (compares straight into mask
 //! registers), else with the [`Portable`] loops; both compute the same IEEE operations in the
 //! same order, so results do not depend on the CPU (tested bit for bit).
 

@@ -584,14 +584,14 @@ mod tests {
                 };
                 #[cfg(target_arch = "x86_64")]
                 {
-                    if let Some(l) = packet::Avx2::detect() {
+                    if let Some(l) = crate::cpu::Avx2::detect() {
                         same(trace::bent(
                             tracer.walk::<_, true>(l, v, p, n, &mut dirs, &mut c),
                             n,
                         ));
                         compared += 1;
                     }
-                    if let Some(l) = packet::Avx512::detect() {
+                    if let Some(l) = crate::cpu::Avx512::detect() {
                         same(trace::bent(
                             tracer.walk::<_, true>(l, v, p, n, &mut dirs, &mut c),
                             n,

@@ -28,19 +28,7 @@ pub fn accumulate_scalar(
     range2: f32,
     out: &mut [f64],
 ) {
-    each_span(
-        receiver_set,
-        receivers,
-        out,
-        spans,
-        |slot, receiver, span| {
-            let mut partial = 0.0f32;
-            for (_, f) in span_factors(receiver, emitters, span, range2) {
-                partial += f;
-            }
-            *slot += partial as f64;
-        },
-    );
+    over_spans::<Occlusion>(receiver_set, receivers, emitters, spans, range2, out);
 }
 
 /// Adds to `out[i]` the form-factor-weighted unit directions `Σ F(i, j)·d̂ᵢⱼ` from receiver
@@ -56,42 +44,77 @@ pub fn accumulate_bent_scalar(
     range2: f32,
     out: &mut [[f64; 3]],
 ) {
-    each_span(
-        receiver_set,
-        receivers,
-        out,
-        spans,
-        |slot, receiver, span| {
-            for (emitter, f) in span_factors(receiver, emitters, span, range2) {
-                if f > 0.0 {
-                    let d: [f64; 3] = std::array::from_fn(|a| {
-                        (emitter.position[a] - receiver.position[a]) as f64
-                    });
-                    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                    for a in 0..3 {
-                        slot[a] += f as f64 * d[a] / len;
-                    }
-                }
-            }
-        },
+    over_spans::<BentSum>(receiver_set, receivers, emitters, spans, range2, out);
+}
+
+/// What the scalar kernels add up over a span of emitters.
+trait SpanSum {
+    /// One receiver's total.
+    type Slot;
+    /// Adds the span's emitters, in index order with their weighted form factors on
+    /// `receiver`, to the receiver's `slot`.
+    fn add(
+        slot: &mut Self::Slot,
+        receiver: &Element,
+        factors: impl Iterator<Item = (Element, f32)>,
     );
 }
 
-/// Calls `add(slot, receiver, span)` for each receiver `receivers.start + i` (an index into
-/// `receiver_set`) with its `out[i]`, and each span in order.
+/// The occlusion: each span's form factors summed in f32, the partial sum added in f64.
+struct Occlusion;
+
+impl SpanSum for Occlusion {
+    type Slot = f64;
+    #[inline(always)]
+    fn add(slot: &mut f64, _: &Element, factors: impl Iterator<Item = (Element, f32)>) {
+        let mut partial = 0.0f32;
+        for (_, f) in factors {
+            partial += f;
+        }
+        *slot += partial as f64;
+    }
+}
+
+/// Bunnell's bent-normal sum `Σ F·d̂`, in f64.
+struct BentSum;
+
+impl SpanSum for BentSum {
+    type Slot = [f64; 3];
+    #[inline(always)]
+    fn add(slot: &mut [f64; 3], receiver: &Element, factors: impl Iterator<Item = (Element, f32)>) {
+        for (emitter, f) in factors {
+            if f > 0.0 {
+                let d: [f64; 3] =
+                    std::array::from_fn(|a| (emitter.position[a] - receiver.position[a]) as f64);
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                for a in 0..3 {
+                    slot[a] += f as f64 * d[a] / len;
+                }
+            }
+        }
+    }
+}
+
+/// [`SpanSum::add`] of `S` for each receiver `receivers.start + i` (an index into
+/// `receiver_set`) into `out[i]`, and each span in order.
 #[inline(always)]
-fn each_span<T>(
+fn over_spans<S: SpanSum>(
     receiver_set: &Elements,
     receivers: std::ops::Range<usize>,
-    out: &mut [T],
+    emitters: Emitters<'_>,
     spans: &[(u32, u32)],
-    mut add: impl FnMut(&mut T, &Element, (u32, u32)),
+    range2: f32,
+    out: &mut [S::Slot],
 ) {
     debug_assert_eq!(out.len(), receivers.len());
     for (slot, r) in out.iter_mut().zip(receivers) {
         let receiver = receiver_set.get(r);
         for &span in spans {
-            add(slot, &receiver, span);
+            S::add(
+                slot,
+                &receiver,
+                span_factors(&receiver, emitters, span, range2),
+            );
         }
     }
 }
