@@ -104,6 +104,87 @@ pub struct Avx2(());
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512(());
 
+/// Test proof for [`emu16`]: the x86 SIMD bodies compiled over 16 emulated lanes, so that the
+/// lane-count logic of their AVX-512 form (16 lanes, 16-bit masks) is checked against the
+/// portable oracle on any CPU with AVX2, including those without AVX-512. Only with AVX2, as
+/// the bodies are compiled with `avx2` enabled.
+#[cfg(all(test, target_arch = "x86_64"))]
+#[derive(Clone, Copy, Debug)]
+pub struct Emu16(());
+
+#[cfg(all(test, target_arch = "x86_64"))]
+impl Emu16 {
+    pub fn detect() -> Option<Emu16> {
+        Level::Avx2Fma.is_available().then_some(Emu16(()))
+    }
+}
+
+/// The ops of [`avx512`] on 16 plain `f32` lanes with the x86 instructions' semantics
+/// (`min(a, b)` is `a < b ? a : b`, `max` `a > b ? a : b`, ordered compares, `abs` clears the
+/// sign bit, `blend` picks by the sign bit; IEEE add, sub, mul and div as `vaddps` …): the
+/// AVX-512 form's scalar twin for tests ([`Emu16`]).
+#[cfg(all(test, target_arch = "x86_64"))]
+pub(crate) mod emu16 {
+    /// The vector.
+    pub(crate) type V = [f32; 16];
+    /// Lanes per vector.
+    pub(crate) const W: usize = 16;
+
+    /// # Safety
+    /// `p .. p + W` must be readable.
+    #[inline]
+    pub(crate) unsafe fn load(p: *const f32) -> V {
+        // SAFETY: the caller's contract.
+        std::array::from_fn(|i| unsafe { *p.add(i) })
+    }
+    #[inline]
+    pub(crate) fn set1(x: f32) -> V {
+        [x; 16]
+    }
+    fn zip(a: V, b: V, f: impl Fn(f32, f32) -> f32) -> V {
+        std::array::from_fn(|i| f(a[i], b[i]))
+    }
+    pub(crate) fn add(a: V, b: V) -> V {
+        zip(a, b, |x, y| x + y)
+    }
+    pub(crate) fn sub(a: V, b: V) -> V {
+        zip(a, b, |x, y| x - y)
+    }
+    pub(crate) fn mul(a: V, b: V) -> V {
+        zip(a, b, |x, y| x * y)
+    }
+    pub(crate) fn div(a: V, b: V) -> V {
+        zip(a, b, |x, y| x / y)
+    }
+    pub(crate) fn min(a: V, b: V) -> V {
+        zip(a, b, |x, y| if x < y { x } else { y })
+    }
+    pub(crate) fn max(a: V, b: V) -> V {
+        zip(a, b, |x, y| if x > y { x } else { y })
+    }
+    pub(crate) fn blend(a: V, b: V, sign: V) -> V {
+        std::array::from_fn(|i| {
+            if sign[i].is_sign_negative() {
+                b[i]
+            } else {
+                a[i]
+            }
+        })
+    }
+    pub(crate) fn abs(x: V) -> V {
+        x.map(|v| f32::from_bits(v.to_bits() & 0x7fff_ffff))
+    }
+    fn bits(a: V, b: V, f: impl Fn(f32, f32) -> bool) -> u32 {
+        (0..16).fold(0, |m, i| m | (f(a[i], b[i]) as u32) << i)
+    }
+    pub(crate) fn ge(a: V, b: V) -> u32 {
+        bits(a, b, |x, y| x >= y)
+    }
+    pub(crate) fn le(a: V, b: V) -> u32 {
+        bits(a, b, |x, y| x <= y)
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 impl Avx2 {
     /// The token, if this CPU has AVX2 and FMA.

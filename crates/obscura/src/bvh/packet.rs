@@ -324,6 +324,10 @@ x86_lanes!(crate::cpu::Avx2, avx2, "avx2");
 #[cfg(target_arch = "x86_64")]
 x86_lanes!(crate::cpu::Avx512, avx512, "avx512f");
 
+// The AVX-512 body over 16 emulated lanes, for the tests ([`crate::cpu::Emu16`]).
+#[cfg(all(test, target_arch = "x86_64"))]
+x86_lanes!(crate::cpu::Emu16, emu16, "avx2");
+
 /// Counts of packet traversals, per ray (machine-independent: lanes of inactive rays are not
 /// counted, whatever the group width).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -593,6 +597,10 @@ mod tests {
             if let Some(lanes) = Avx512::detect() {
                 assert_eq!(check(lanes), (hits, rays));
             }
+            // The AVX-512 body over 16 emulated lanes, on any AVX2 CPU.
+            if let Some(lanes) = crate::cpu::Emu16::detect() {
+                assert_eq!(check(lanes), (hits, rays));
+            }
         }
     }
 
@@ -627,6 +635,14 @@ mod tests {
                     assert_eq!(
                         (l.slab(&p, mask, lo, hi), l.triangle(&p, mask, &terms)),
                         want
+                    );
+                    compared += 1;
+                }
+                if let Some(l) = crate::cpu::Emu16::detect() {
+                    assert_eq!(
+                        (l.slab(&p, mask, lo, hi), l.triangle(&p, mask, &terms)),
+                        want,
+                        "AVX-512 body, emulated"
                     );
                     compared += 1;
                 }

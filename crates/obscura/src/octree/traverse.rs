@@ -324,6 +324,10 @@ impl HemisphereLanes {
 
     #[cfg(target_arch = "x86_64")]
     any_reaches_x86!(any_reaches_avx512, avx512, "avx512f");
+
+    // The AVX-512 body over 16 emulated lanes, for the tests ([`crate::cpu::Emu16`]).
+    #[cfg(all(test, target_arch = "x86_64"))]
+    any_reaches_x86!(any_reaches_emu16, emu16, "avx2");
 }
 
 /// Squared largest distance between a point of one box and a point of the other.
@@ -401,6 +405,13 @@ mod tests {
                     // SAFETY: AVX-512F detected.
                     let simd = unsafe { lanes.any_reaches_avx512(c, h) };
                     assert_eq!(simd, portable, "AVX-512, box {i}");
+                    compared += 1;
+                }
+                if crate::cpu::Level::Avx2Fma.is_available() {
+                    // The AVX-512 body over 16 emulated lanes (compiled with AVX2).
+                    // SAFETY: AVX2 detected.
+                    let simd = unsafe { lanes.any_reaches_emu16(c, h) };
+                    assert_eq!(simd, portable, "AVX-512 body emulated, box {i}");
                     compared += 1;
                 }
             }

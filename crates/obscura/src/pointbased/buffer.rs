@@ -241,6 +241,10 @@ x86_lanes!(crate::cpu::Avx2, avx2, "avx2");
 #[cfg(target_arch = "x86_64")]
 x86_lanes!(crate::cpu::Avx512, avx512, "avx512f");
 
+// The AVX-512 body over 16 emulated lanes, for the tests ([`crate::cpu::Emu16`]).
+#[cfg(all(test, target_arch = "x86_64"))]
+x86_lanes!(crate::cpu::Emu16, emu16, "avx2");
+
 /// A cone of directions: unit centre, cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]
 pub struct Cap {
@@ -807,6 +811,15 @@ mod tests {
         if let Some(lanes) = Avx512::detect() {
             assert_eq!(buffers_differing_from_portable(lanes), 0, "AVX-512");
             ran.push("avx512");
+        }
+        // The AVX-512 body over 16 emulated lanes: its lane logic, on any AVX2 CPU.
+        if let Some(lanes) = crate::cpu::Emu16::detect() {
+            assert_eq!(
+                buffers_differing_from_portable(lanes),
+                0,
+                "AVX-512 body, emulated"
+            );
+            ran.push("avx512-emulated");
         }
         eprintln!("point-based lanes compared with the portable loops: {ran:?}");
         assert!(
