@@ -258,6 +258,20 @@ macro_rules! best_lanes {
 }
 pub(crate) use best_lanes;
 
+/// Instantiates a file's x86 SIMD forms from its macro `$lanes!(token, ops module, feature)`:
+/// AVX2 and AVX-512, and in tests the AVX-512 body over 16 emulated lanes ([`Emu16`]).
+macro_rules! x86_forms {
+    ($lanes:ident) => {
+        #[cfg(target_arch = "x86_64")]
+        $lanes!(crate::cpu::Avx2, avx2, "avx2");
+        #[cfg(target_arch = "x86_64")]
+        $lanes!(crate::cpu::Avx512, avx512, "avx512f");
+        #[cfg(all(test, target_arch = "x86_64"))]
+        $lanes!(crate::cpu::Emu16, emu16, "avx2");
+    };
+}
+pub(crate) use x86_forms;
+
 /// The binary operations of an ops module: `name = intrinsic`, each `fn name(a, b)`.
 #[cfg(target_arch = "x86_64")]
 macro_rules! x86_binary {

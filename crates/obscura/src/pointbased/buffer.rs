@@ -235,15 +235,7 @@ macro_rules! x86_lanes {
     };
 }
 
-#[cfg(target_arch = "x86_64")]
-x86_lanes!(crate::cpu::Avx2, avx2, "avx2");
-
-#[cfg(target_arch = "x86_64")]
-x86_lanes!(crate::cpu::Avx512, avx512, "avx512f");
-
-// The AVX-512 body over 16 emulated lanes, for the tests ([`crate::cpu::Emu16`]).
-#[cfg(all(test, target_arch = "x86_64"))]
-x86_lanes!(crate::cpu::Emu16, emu16, "avx2");
+crate::cpu::x86_forms!(x86_lanes);
 
 /// A cone of directions: unit centre, cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]
