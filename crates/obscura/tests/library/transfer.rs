@@ -20,14 +20,28 @@ fn a_decimated_teapot_takes_its_high_polys_ao_exactly_at_the_vertices_it_kept() 
     let high = shared_mesh("teapot");
     let low = decimate(&high, 0.2);
     assert!(low.triangles.len() * 4 < high.triangles.len());
+    // Rays: each receiver's value depends only on it (position, normal, ray seed), so a LOW
+    // vertex on a HIGH vertex gets exactly that vertex's direct bake.
+    let rays = BakeOptions::default().with_method(obscura::bake::Method::Rays);
+    let direct = bake::bake(&high, &rays).unwrap().accessibility;
+    let t = bake_transfer(&low, &high, &rays, &TransferOptions::default(), NONE).unwrap();
+    for (k, p) in low.positions.iter().enumerate() {
+        let same = (0..high.positions.len()).filter(|&j| high.positions[j] == *p);
+        assert!(
+            same.into_iter()
+                .any(|j| direct[j].to_bits() == t.accessibility[k].to_bits()),
+            "rays: low vertex {k} is not bit for bit its HIGH vertex's bake"
+        );
+    }
+    // The octree (the library's default options): the disk sum over a receiver group's emitter
+    // spans, whose order depends on the group — octree leaves in a vertex bake, 32 Morton
+    // neighbours for arbitrary receivers — so the f64 sum can differ in the last bit (measured:
+    // 1 ulp at 45 of 853 vertices): bit for bit at almost all, within 1e-6 at all.
     let o = BakeOptions::default();
     let direct = bake::bake(&high, &o).unwrap().accessibility;
     let t = bake_transfer(&low, &high, &o, &TransferOptions::default(), NONE).unwrap();
     assert_eq!(t.accessibility.len(), low.positions.len());
-    // Decimation keeps vertices where they were: every LOW vertex is on a HIGH vertex, and its
-    // value is that vertex's direct bake: the same receiver (position, normal, ray seed). The
-    // ray tracer's sum can differ in the last bit with the other receivers of its batch
-    // (measured: 1 ulp at 45 of 853 vertices), so: bit for bit at almost all, within 1e-6 at all.
+    // Decimation keeps vertices where they were: every LOW vertex is on a HIGH vertex.
     assert_eq!(t.counts.on_high_vertices, t.counts.samples);
     let mut exact = 0;
     for (k, p) in low.positions.iter().enumerate() {
