@@ -24,18 +24,6 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(clippy::undocumented_unsafe_blocks)]
 
-/// `impl AddAssign` for a struct of counts: each named field adds the other's (the counters of
-/// the traversals, summed over threads and tiles). Defined before the modules, which use it.
-macro_rules! add_assign_fields {
-    ($t:ty: $($f:ident),+ $(,)?) => {
-        impl std::ops::AddAssign for $t {
-            fn add_assign(&mut self, o: Self) {
-                $(self.$f += o.$f;)+
-            }
-        }
-    };
-}
-
 pub mod bake;
 pub(crate) mod bvh;
 pub mod compare;

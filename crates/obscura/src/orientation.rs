@@ -155,7 +155,11 @@ pub(crate) struct EdgeCounts {
 }
 
 // `+=`: the counts of two sets of edges that share no undirected edge.
-add_assign_fields!(EdgeCounts: edges, boundary, inconsistent);
+crate::counts::add_fields!(EdgeCounts {
+    edges,
+    boundary,
+    inconsistent
+});
 
 /// Counts the edges of `triangles` by sorting. Each directed edge u→v of a triangle becomes
 /// the undirected key `min(u, v) << 32 | max(u, v)`, in the "forward" list if u < v and in the

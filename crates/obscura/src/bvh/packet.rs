@@ -339,8 +339,15 @@ pub struct PacketCounts {
     pub below: u64,
 }
 
-add_assign_fields!(PacketCounts: nodes, ray_boxes, ray_triangles, single, single_nodes,
-    single_triangles, below);
+crate::counts::add_fields!(PacketCounts {
+    nodes,
+    ray_boxes,
+    ray_triangles,
+    single,
+    single_nodes,
+    single_triangles,
+    below
+});
 
 /// Whether the rays of `mask` should go on alone ([`Bvh::occluded_from`]) rather than as a
 /// packet. Past the shared descent rays fan out: a node then costs a packet one lane group's

@@ -30,8 +30,13 @@ pub struct TraversalStats {
     pub nodes_aggregated: u64,
 }
 
-add_assign_fields!(TraversalStats: pairs_evaluated, nodes_visited, nodes_culled_range,
-    nodes_culled_hemisphere, nodes_aggregated);
+crate::counts::add_fields!(TraversalStats {
+    pairs_evaluated,
+    nodes_visited,
+    nodes_culled_range,
+    nodes_culled_hemisphere,
+    nodes_aggregated
+});
 
 /// [`HemisphereLanes::any_reaches_lanes`] `$w` receivers per instruction, written once over
 /// the x86 vector type (`$mod` the instruction set's ops module in [`crate::cpu`]): the same

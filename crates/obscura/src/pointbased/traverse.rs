@@ -89,8 +89,15 @@ pub struct WalkCounts {
     pub receivers_covered: u64,
 }
 
-add_assign_fields!(WalkCounts: nodes_visited, nodes_culled_horizon, nodes_culled_range,
-    nodes_culled_covered, splats, triangles, receivers_covered);
+crate::counts::add_fields!(WalkCounts {
+    nodes_visited,
+    nodes_culled_horizon,
+    nodes_culled_range,
+    nodes_culled_covered,
+    splats,
+    triangles,
+    receivers_covered
+});
 
 impl WalkCounts {
     pub fn add(&mut self, o: &WalkCounts) {
