@@ -230,11 +230,11 @@ macro_rules! best_lanes {
         $vis fn $name(&$self $(, $arg: $ty)*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
-                if let Some(lanes) = $crate::cpu::Avx512::detect() {
+                if let Some(lanes) = crate::cpu::Avx512::detect() {
                     // SAFETY: `lanes` exists only on a CPU with AVX-512F, AVX2 and FMA.
                     return unsafe { $self.$avx512(lanes $(, $arg)*) };
                 }
-                if let Some(lanes) = $crate::cpu::Avx2::detect() {
+                if let Some(lanes) = crate::cpu::Avx2::detect() {
                     // SAFETY: `lanes` exists only on a CPU with AVX2 and FMA.
                     return unsafe { $self.$avx2(lanes $(, $arg)*) };
                 }
@@ -245,13 +245,13 @@ macro_rules! best_lanes {
 
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx512f,avx2,fma")]
-        fn $avx512(&$self, $lanes: $crate::cpu::Avx512 $(, $arg: $ty)*) $(-> $ret)? {
+        fn $avx512(&$self, $lanes: crate::cpu::Avx512 $(, $arg: $ty)*) $(-> $ret)? {
             $body
         }
 
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
-        fn $avx2(&$self, $lanes: $crate::cpu::Avx2 $(, $arg: $ty)*) $(-> $ret)? {
+        fn $avx2(&$self, $lanes: crate::cpu::Avx2 $(, $arg: $ty)*) $(-> $ret)? {
             $body
         }
     };
@@ -402,7 +402,7 @@ x86_ops!(
     /// AVX2, 8 lanes.
     avx2, "avx2", 8, __m256, _mm256_loadu_ps, _mm256_set1_ps, _mm256_add_ps, _mm256_sub_ps,
     _mm256_mul_ps, _mm256_div_ps, _mm256_min_ps, _mm256_max_ps, _mm256_blendv_ps,
-    super::abs256, cmp256
+    crate::cpu::abs256, cmp256
 );
 
 #[cfg(target_arch = "x86_64")]
@@ -410,7 +410,7 @@ x86_ops!(
     /// AVX-512F, 16 lanes.
     avx512, "avx512f", 16, __m512, _mm512_loadu_ps, _mm512_set1_ps, _mm512_add_ps,
     _mm512_sub_ps, _mm512_mul_ps, _mm512_div_ps, _mm512_min_ps, _mm512_max_ps,
-    super::blend512, _mm512_abs_ps, cmp512
+    crate::cpu::blend512, _mm512_abs_ps, cmp512
 );
 
 #[cfg(test)]

@@ -75,6 +75,17 @@ pub fn diagonal_length(lo: V3, hi: V3) -> f64 {
     m * ((d[0] / m).powi(2) + (d[1] / m).powi(2) + (d[2] / m).powi(2)).sqrt()
 }
 
+/// Squared distance between two boxes (0 if they overlap; a point is the box `p..p`).
+#[inline(always)]
+pub fn box_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32; 3]) -> f32 {
+    let mut d2 = 0.0;
+    for a in 0..3 {
+        let gap = (blo[a] - ahi[a]).max(alo[a] - bhi[a]).max(0.0);
+        d2 += gap * gap;
+    }
+    d2
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -451,7 +451,7 @@ impl Bvh {
                     hit |= self.leaf(lanes, p, node, j, reached, counts);
                 } else {
                     // The squared distance from the origin (0 inside): nearer boxes first.
-                    let d = crate::octree::traverse::box_distance2(lo, hi, p.o, p.o);
+                    let d = crate::math::box_distance2(lo, hi, p.o, p.o);
                     super::insert_far_first(&mut next, &mut len, (d, (node.child[j], reached)));
                 }
             }

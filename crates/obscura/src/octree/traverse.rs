@@ -346,16 +346,8 @@ pub fn box_max_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32;
     d2
 }
 
-/// Squared distance between two boxes (0 if they overlap; a point is the box `p..p`).
-#[inline(always)]
-pub fn box_distance2(alo: [f32; 3], ahi: [f32; 3], blo: [f32; 3], bhi: [f32; 3]) -> f32 {
-    let mut d2 = 0.0;
-    for a in 0..3 {
-        let gap = (blo[a] - ahi[a]).max(alo[a] - bhi[a]).max(0.0);
-        d2 += gap * gap;
-    }
-    d2
-}
+/// Squared distance between two boxes (in [`crate::math`], shared with the BVH's queries).
+pub use crate::math::box_distance2;
 
 #[cfg(test)]
 mod tests {
