@@ -335,7 +335,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             },
             width: bake.texture.width(),
             height: bake.texture.height(),
-            dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
+            dilate: dilate(&args),
             counts: bake.counts,
             pairs_evaluated: bake.stats.traversal.pairs_evaluated,
             solve_seconds: bake.stats.solve_seconds,
@@ -609,6 +609,20 @@ fn texture_layout(
     })
 }
 
+/// `--dilate`, or the texture bake's default.
+fn dilate(args: &BakeArgs) -> u32 {
+    args.dilate.unwrap_or(TextureOptions::default().dilate)
+}
+
+/// The texture options of a `--texture SIZE` bake.
+fn texture_options(args: &BakeArgs, size: u32) -> TextureOptions {
+    TextureOptions {
+        width: size,
+        height: size,
+        dilate: dilate(args),
+    }
+}
+
 /// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
 /// `transfer` is given, with how its texels found HIGH).
 fn bake_texture(
@@ -626,11 +640,7 @@ fn bake_texture(
     ),
     Failure,
 > {
-    let texture_options = TextureOptions {
-        width: size,
-        height: size,
-        dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
-    };
+    let texture_options = texture_options(args, size);
     let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
         Some(t) => obscura::texture::bake_texture_transfer(
             mesh,
@@ -730,10 +740,7 @@ fn atlas_for_texture(
     // empty texels, so margins that meet between charts never overwrite baked texels.
     let options = AtlasOptions {
         resolution: size,
-        padding: args
-            .dilate
-            .unwrap_or(TextureOptions::default().dilate)
-            .min(size / 32),
+        padding: dilate(args).min(size / 32),
     };
     let (laid_out, stats) = atlas::unwrap(mesh, &options)
         .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
@@ -760,11 +767,7 @@ fn bake_extra_textures(
     let Some(size) = args.texture else {
         return Ok(out);
     };
-    let texture_options = TextureOptions {
-        width: size,
-        height: size,
-        dilate: args.dilate.unwrap_or(TextureOptions::default().dilate),
-    };
+    let texture_options = texture_options(args, size);
     let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
     if args.bent_normals_texture.is_some() {
         let b = Bar::run("bent-normal texture", args.quiet, pool, |progress| {

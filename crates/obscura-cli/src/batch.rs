@@ -246,7 +246,7 @@ fn expand<'a>(given: impl Iterator<Item = &'a PathBuf>) -> Result<Vec<PathBuf>, 
     let mut out: Vec<PathBuf> = Vec::new();
     for g in given {
         let text = g.to_string_lossy();
-        let generated = text.starts_with("synthetic:") || text.starts_with("terrain:");
+        let generated = crate::tile::is_generated(g);
         if g.is_dir() {
             let mut found = Vec::new();
             walk(g, &mut found)?;
@@ -301,7 +301,7 @@ fn plan_outputs(inputs: &[PathBuf], dir: &Path, format: &str) -> Result<Vec<Job>
     let mut jobs = Vec::new();
     for input in inputs {
         let text = input.to_string_lossy();
-        let stem = if text.starts_with("synthetic:") || text.starts_with("terrain:") {
+        let stem = if crate::tile::is_generated(input) {
             text.replace(':', "-")
         } else {
             input

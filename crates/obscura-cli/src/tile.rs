@@ -15,11 +15,16 @@ pub fn wanted(args: &BakeArgs) -> bool {
     args.tile.part.is_some() || args.tile.tile.is_some()
 }
 
+/// Whether `input` names a generated scene (`synthetic:N`, `terrain:N`) rather than a file.
+pub fn is_generated(input: &Path) -> bool {
+    let text = input.to_string_lossy();
+    text.starts_with("synthetic:") || text.starts_with("terrain:")
+}
+
 /// The hash recorded for an input: of its bytes, or of its name for a generated scene.
 pub fn input_hash(input: &Path) -> Result<String, Failure> {
-    let text = input.to_string_lossy();
-    if text.starts_with("synthetic:") || text.starts_with("terrain:") {
-        return Ok(tiles::hash_bytes(text.as_bytes()));
+    if is_generated(input) {
+        return Ok(tiles::hash_bytes(input.to_string_lossy().as_bytes()));
     }
     tiles::hash_file(input).map_err(|e| Failure::input(format!("{}: {e}", input.display())))
 }
@@ -171,9 +176,7 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
     let (paths, vertices, oriented, how) = match streamed {
         tiles::stream::Streaming::Done(s) => (s.paths, s.vertices, s.oriented, "streamed"),
         tiles::stream::Streaming::NotStreamed(why) => {
-            let text = args.input.to_string_lossy();
-            let generated = text.starts_with("synthetic:") || text.starts_with("terrain:");
-            if !args.quiet && !generated {
+            if !args.quiet && !is_generated(&args.input) {
                 eprintln!(
                     "obscura: note: {}: {why}, so it is loaded into memory to be cut (binary \
                      PLY, OBJ, GLB and glTF without compressed geometry are cut without \

@@ -46,7 +46,7 @@ pub fn analyze(mesh: &Mesh) -> Orientation {
     for t in &mesh.triangles {
         e.add(&mesh.positions, t);
     }
-    e.verdict(|| edge_counts(&mesh.triangles))
+    e.verdict(edge_counts(&mesh.triangles))
 }
 
 /// The sums behind a verdict, added triangle by triangle in the mesh's order, so that a
@@ -118,21 +118,19 @@ impl Evidence {
 
     /// The verdict, with the mesh's edge counts (asked for by every caller, also when
     /// [`Evidence::unclear_without_edges`]: the analysis reports them).
-    pub(crate) fn verdict(&self, edges: impl FnOnce() -> EdgeCounts) -> Orientation {
-        let edges = edges();
+    pub(crate) fn verdict(&self, edges: EdgeCounts) -> Orientation {
         let total = edges.edges.max(1) as f64;
         let boundary = edges.boundary as f64 / total;
         let inconsistent = edges.inconsistent as f64 / total;
         let openness = self.openness();
         let volume = self.volume;
-        let verdict =
-            if boundary > 0.05 || inconsistent > 0.01 || openness > 0.05 || volume.abs() < 1e-6 {
-                Verdict::Unclear
-            } else if volume > 0.0 {
-                Verdict::Outward
-            } else {
-                Verdict::Inward
-            };
+        let verdict = if boundary > 0.05 || inconsistent > 0.01 || self.unclear_without_edges() {
+            Verdict::Unclear
+        } else if volume > 0.0 {
+            Verdict::Outward
+        } else {
+            Verdict::Inward
+        };
         Orientation {
             verdict,
             relative_volume: volume,

@@ -262,17 +262,15 @@ impl<'a> Transfer<'a> {
                 dir: dir.map(|c| c as f32),
                 tmax,
             };
-            let mut exact = HashMap::new();
             let found = self.bvh.nearest_hit(&ray, |t| {
                 let h = moller_trumbore(self.corners(t), p, dir)?;
                 let t_frame = h.0 * inv;
-                (t_frame <= tmax as f64 * (1.0 + 1e-9) && h.0 <= self.cage).then(|| {
-                    exact.insert(t, h);
-                    t_frame
-                })
+                (t_frame <= tmax as f64 * (1.0 + 1e-9) && h.0 <= self.cage).then_some(t_frame)
             });
             if let Some((t, _)) = found {
-                let (th, u, v) = exact[&t];
+                // The winner's exact hit again (deterministic: the value the walk accepted).
+                let (th, u, v) = moller_trumbore(self.corners(t), p, dir)
+                    .expect("the nearest hit was found by this test");
                 if best.is_none_or(|(bt, bi, _, _)| th < bt || (th == bt && t < bi)) {
                     best = Some((th, t, u, v));
                 }
@@ -387,10 +385,7 @@ pub fn bake_transfer_with(
     let (receivers, counts) = t.receivers(&points, &ns, vertices);
     let (values, stats) =
         super::bake_receivers_on_mesh(high, &t.elements, &receivers, options, progress)?;
-    let mut accessibility = vec![f32::NAN; low.positions.len()];
-    for (&v, a) in vertices.iter().zip(values) {
-        accessibility[v as usize] = a;
-    }
+    let accessibility = low_elements.scatter(&values);
     Ok(TransferResult {
         accessibility,
         stats,

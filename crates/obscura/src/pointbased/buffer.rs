@@ -338,17 +338,23 @@ impl MicroBuffer {
         self.covered.iter().map(|m| m.count_ones()).sum()
     }
 
+    /// Direction `j` of chunk `k`'s coverage: 1 if covered, else its partial coverage up to 1.
+    #[inline(always)]
+    fn coverage(&self, k: usize, j: usize) -> f32 {
+        if self.covered[k] >> j & 1 == 1 {
+            1.0
+        } else {
+            self.partial[k][j].min(1.0)
+        }
+    }
+
     /// Occlusion in pixels: covered directions count 1, the others their partial coverage up
     /// to 1. Summed in a fixed order.
     pub fn occlusion(&self) -> f32 {
         let mut total = 0.0f32;
         for k in 0..CHUNKS {
             for j in 0..LANES {
-                total += if self.covered[k] >> j & 1 == 1 {
-                    1.0
-                } else {
-                    self.partial[k][j].min(1.0)
-                };
+                total += self.coverage(k, j);
             }
         }
         total
@@ -362,11 +368,7 @@ impl MicroBuffer {
         let mut s = [0.0f64; 3];
         for k in 0..CHUNKS {
             for j in 0..LANES {
-                let c = if self.covered[k] >> j & 1 == 1 {
-                    1.0
-                } else {
-                    self.partial[k][j].min(1.0)
-                };
+                let c = self.coverage(k, j);
                 let open = (1.0 - c).max(0.0) as f64;
                 for (a, s) in s.iter_mut().enumerate() {
                     *s += open * self.dir[k][a][j] as f64;

@@ -75,11 +75,7 @@ fn solve_with(
     let normals: Vec<[f32; 3]> = sums
         .iter()
         .enumerate()
-        .map(|(k, s)| {
-            let n = set.get(k).normal;
-            let v: [f64; 3] = std::array::from_fn(|a| n[a] as f64 - s[a]);
-            crate::rays::unit_or(v, n)
-        })
+        .map(|(k, &s)| bent_normal(set.get(k).normal, s))
         .collect();
     stats.solve_seconds = t.elapsed().as_secs_f64();
     let normals = if bent {
@@ -125,7 +121,7 @@ pub fn solve_subset(
     let tally = crate::progress::Tally::new(progress, total);
     let tick = |n: usize| tally.tick(n);
     let mut stats = prepared.stats;
-    let history = prepared.earlier_passes(options, &groups, &mut stats.traversal, &tick);
+    let history = prepared.earlier_passes(&groups, &mut stats.traversal, &tick);
     // The last pass's weights, computed as `element_passes` computes them.
     let weights: Cow<'_, [f32]> = match history.last() {
         None => Cow::Borrowed(&set.area),
@@ -225,7 +221,7 @@ fn receivers_with(
     let tick = |n: usize| tally.tick(n);
     // Passes 1..N−1 on the elements give the emitter weights of the last passes.
     let groups = prepared.element_groups();
-    let history = prepared.earlier_passes(options, &groups, &mut stats.traversal, &tick);
+    let history = prepared.earlier_passes(&groups, &mut stats.traversal, &tick);
     let weights_after = |pass: usize| -> Vec<f32> {
         match pass {
             0 => set.area.clone(),
@@ -267,11 +263,8 @@ fn receivers_with(
     } else {
         Vec::new()
     };
-    for (k, s) in sums.iter().enumerate() {
-        let n = sorted.get(k).normal;
-        let v: [f64; 3] = std::array::from_fn(|a| n[a] as f64 - s[a]);
-        // A receiver with a zero normal keeps it.
-        bent_out[order[k] as usize] = crate::rays::unit_or(v, n);
+    for (k, &s) in sums.iter().enumerate() {
+        bent_out[order[k] as usize] = bent_normal(sorted.get(k).normal, s);
     }
     let mut sorted_access = finals.pop().unwrap_or_default();
     if let Some(prev) = finals.pop() {
@@ -285,6 +278,12 @@ fn receivers_with(
     }
     stats.solve_seconds = t.elapsed().as_secs_f64();
     (out, bent_out, stats)
+}
+
+/// Bunnell's bent normal from a receiver's normal `n` and its sum `s = Σ F·d̂`: `n − s`,
+/// normalized; `n` itself where that has no length (a receiver with a zero normal keeps it).
+fn bent_normal(n: [f32; 3], s: [f64; 3]) -> [f32; 3] {
+    crate::rays::unit_or(std::array::from_fn(|a| n[a] as f64 - s[a]), n)
 }
 
 /// The result of a multi-pass history (see [`PassCombine`]).
@@ -404,12 +403,11 @@ impl<'a> Prepared<'a> {
     /// receivers, weighs its emitters by.
     fn earlier_passes(
         &self,
-        options: &DiskOptions,
         groups: &[(usize, usize)],
         stats: &mut TraversalStats,
         tick: &(dyn Fn(usize) -> bool + Sync),
     ) -> Vec<Vec<f32>> {
-        self.element_passes(options.passes - 1, groups, stats, None, tick)
+        self.element_passes(self.options.passes - 1, groups, stats, None, tick)
     }
 
     /// `passes` passes over the elements; the accessibility after each, in solve order.

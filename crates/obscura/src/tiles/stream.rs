@@ -131,15 +131,8 @@ pub fn write_chunks_streaming(
     let grown = grown_boxes(&positions, &tile, n, reach);
     let grid = Grid::new(lo, hi, &grown);
 
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |e: std::io::Error| TileError::Io {
-            path: p.clone(),
-            message: e.to_string(),
-        }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let scratch = Scratch::new(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(TileError::io(dir))?;
+    let scratch = Scratch::new(dir).map_err(TileError::io(dir))?;
 
     // Pass 2: faces routed to their tiles' files, orientation sums.
     let mut faces = Faces {
@@ -159,7 +152,7 @@ pub fn write_chunks_streaming(
     input.faces(positions.len(), &mut faces).map_err(loaded)?;
     faces.flush();
     if let Some(e) = faces.failed.take() {
-        return Err(io(&scratch.dir)(e));
+        return Err(TileError::io(&scratch.dir)(e));
     }
     let (evidence, triangles, dropped) = (faces.evidence, faces.triangles, faces.dropped);
     if triangles == 0 {
@@ -172,7 +165,7 @@ pub fn write_chunks_streaming(
     if needs_edges {
         for k in 0..n {
             let f = scratch.file(k);
-            let tris = read_triangles(&f).map_err(io(&f))?;
+            let tris = read_triangles(&f).map_err(TileError::io(&f))?;
             let mine = |u: u32, v: u32| tile[u.min(v) as usize] as usize == k;
             let directed = tris
                 .iter()
@@ -181,14 +174,14 @@ pub fn write_chunks_streaming(
             edges += orientation::edge_counts_of(directed, 3 * tris.len());
         }
     }
-    let oriented = orientation::decide(evidence.verdict(|| edges), flip_normals, policy);
+    let oriented = orientation::decide(evidence.verdict(edges), flip_normals, policy);
 
     // Pass 3: one chunk per tile.
     let by_tile = vertices_by_tile(&tile, n);
     let mut paths = Vec::with_capacity(n);
     for k in 0..n {
         let f = scratch.file(k);
-        let mut tris = read_triangles(&f).map_err(io(&f))?;
+        let mut tris = read_triangles(&f).map_err(TileError::io(&f))?;
         let mine = &by_tile.1[by_tile.0[k]..by_tile.0[k + 1]];
         let mut global: Vec<u32> = mine.to_vec();
         global.extend(tris.iter().flatten());
@@ -222,7 +215,7 @@ pub fn write_chunks_streaming(
         let t = TileId { index: k, count: n };
         let out = dir.join(chunk_name(t));
         crate::output::write_atomic(&out, |w| write_chunk(w, &tm, t, options, identity))
-            .map_err(io(&out))?;
+            .map_err(TileError::io(&out))?;
         let _ = std::fs::remove_file(&f);
         paths.push(out);
     }
