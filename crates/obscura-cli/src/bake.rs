@@ -158,22 +158,20 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let mut layout = texture_layout(&args, source_layout)?;
     // xatlas's charts can overlap at a few texels (see obscura::mesh::atlas): baked, counted.
     layout.allow_overlap |= atlas.is_some();
-    let (texture, texel_transfer) = match (args.texture, &texture_path) {
-        (Some(size), Some(_)) => {
-            let (bake, counts) = bake_texture(
-                &mesh,
-                &options,
-                size,
-                &layout,
-                &args,
-                transfer.as_ref(),
-                &pool,
-            )?;
+    let texture_options = args
+        .texture
+        .map(|size| texture_options(&args, size, layout));
+    let (texture, texel_transfer) = match (&texture_options, &texture_path) {
+        (Some(t), Some(_)) => {
+            let (bake, counts) = bake_texture(&mesh, &options, t, &args, transfer.as_ref(), &pool)?;
             (Some(bake), counts)
         }
         _ => (None, None),
     };
-    let extra_textures = bake_extra_textures(&mesh, &options, &layout, &args, &pool)?;
+    let extra_textures = match &texture_options {
+        Some(t) => bake_extra_textures(&mesh, &options, t, &args, &pool)?,
+        None => ExtraTextures::default(),
+    };
 
     let t = Instant::now();
     let values = &result.accessibility;
@@ -182,11 +180,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let mut png = None;
     if let (Some(bake), Some(path)) = (&texture, &texture_path) {
         // A glTF output embeds the 8-bit PNG whatever the file's format (docs/texture-formats.md).
-        let bytes = bake.texture.encode_png(PngDepth::Eight);
+        let bytes = bake.texture().encode_png(PngDepth::Eight);
         let file = match args.texture_format {
             TextureFormat::Png8 => None,
-            TextureFormat::Png16 => Some(bake.texture.encode_png(PngDepth::Sixteen)),
-            TextureFormat::Exr => Some(bake.texture.encode_exr()),
+            TextureFormat::Png16 => Some(bake.texture().encode_png(PngDepth::Sixteen)),
+            TextureFormat::Exr => Some(bake.texture().encode_exr()),
         };
         outputs
             .write_bytes(path, file.as_deref().unwrap_or(&bytes))
@@ -200,7 +198,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         );
         let occlusion = match (&texture, &png) {
             (Some(bake), Some(png)) => Some(output::gltf::Occlusion {
-                pack_into_red: &|mr: &[u8]| bake.texture.pack_into_red(mr),
+                pack_into_red: &|mr: &[u8]| bake.texture().pack_into_red(mr),
                 png,
                 wrap: layout.wrap,
                 into: match args.ao_into {
@@ -333,8 +331,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 TextureFormat::Png16 => "png16",
                 TextureFormat::Exr => "exr",
             },
-            width: bake.texture.width(),
-            height: bake.texture.height(),
+            width: bake.texture().width(),
+            height: bake.texture().height(),
             dilate: dilate(&args),
             counts: bake.counts,
             pairs_evaluated: bake.stats.traversal.pairs_evaluated,
@@ -443,8 +441,8 @@ fn summarize(
             "obscura: texture {} ({}×{}): {} texels baked ({} on island borders), {} \
              dilated, solve {:.3} s",
             path.display(),
-            bake.texture.width(),
-            bake.texture.height(),
+            bake.texture().width(),
+            bake.texture().height(),
             c.texels_inside + c.texels_edge,
             c.texels_edge,
             c.texels_dilated,
@@ -614,12 +612,17 @@ fn dilate(args: &BakeArgs) -> u32 {
     args.dilate.unwrap_or(TextureOptions::default().dilate)
 }
 
-/// The texture options of a `--texture SIZE` bake.
-fn texture_options(args: &BakeArgs, size: u32) -> TextureOptions {
+/// The texture options of a `--texture SIZE` bake over `layout`.
+fn texture_options(
+    args: &BakeArgs,
+    size: u32,
+    layout: obscura::texture::UvLayout,
+) -> TextureOptions {
     TextureOptions {
         width: size,
         height: size,
         dilate: dilate(args),
+        layout,
     }
 }
 
@@ -628,8 +631,7 @@ fn texture_options(args: &BakeArgs, size: u32) -> TextureOptions {
 fn bake_texture(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
-    size: u32,
-    layout: &obscura::texture::UvLayout,
+    texture_options: &TextureOptions,
     args: &BakeArgs,
     transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
@@ -640,29 +642,20 @@ fn bake_texture(
     ),
     Failure,
 > {
-    let texture_options = texture_options(args, size);
     let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
-        Some(t) => obscura::texture::bake_texture_transfer(
-            mesh,
-            t,
-            options,
-            &texture_options,
-            layout,
-            progress,
-        )
-        .map(|(b, c)| (b, Some(c))),
-        None => obscura::texture::bake_texture_with_layout(
-            mesh,
-            options,
-            &texture_options,
-            layout,
-            progress,
-        )
-        .map(|b| (b, None)),
+        Some(t) => {
+            obscura::texture::bake_texture_transfer(mesh, t, options, texture_options, progress)
+                .map(|(b, c)| (b, Some(c)))
+        }
+        None => obscura::texture::bake_texture(mesh, options, texture_options, progress)
+            .map(|b| (b, None)),
     })
     .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
     let outside = bake.counts.corners_outside_unit_square;
-    let clamped = layout.wrap.contains(&obscura::texture::Wrap::ClampToEdge);
+    let clamped = texture_options
+        .layout
+        .wrap
+        .contains(&obscura::texture::Wrap::ClampToEdge);
     if bake.counts.overlapping_texels > 0 && !args.quiet {
         eprintln!(
             "obscura: warning: {}: {} texels lie inside two overlapping UV islands \
@@ -759,45 +752,40 @@ struct ExtraTextures {
 fn bake_extra_textures(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
-    layout: &obscura::texture::UvLayout,
+    texture_options: &TextureOptions,
     args: &BakeArgs,
     pool: &rayon::ThreadPool,
 ) -> Result<ExtraTextures, Failure> {
+    use obscura::texture::TextureMap;
     let mut out = ExtraTextures::default();
-    let Some(size) = args.texture else {
-        return Ok(out);
-    };
-    let texture_options = texture_options(args, size);
     let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
-    if args.bent_normals_texture.is_some() {
-        let b = Bar::run("bent-normal texture", args.quiet, pool, |progress| {
-            obscura::texture::bake_bent_normal_texture(
-                mesh,
-                options,
-                &texture_options,
-                layout,
-                args.bent_normals_space,
-                progress,
-            )
+    let maps = [
+        (
+            args.bent_normals_texture.is_some(),
+            "bent-normal texture",
+            TextureMap::BentNormals(args.bent_normals_space),
+            &mut out.bent,
+        ),
+        (
+            args.thickness_texture.is_some(),
+            "thickness texture",
+            TextureMap::Thickness,
+            &mut out.thickness,
+        ),
+    ];
+    for (wanted, name, map, png) in maps {
+        if !wanted {
+            continue;
+        }
+        let b = Bar::run(name, args.quiet, pool, |progress| {
+            obscura::texture::bake_texture_map(mesh, options, texture_options, map, progress)
         })
         .map_err(failure)?;
-        out.bent = Some(
-            obscura::texture::Texture::encode_rgb_png(&b.channels)
+        *png = Some(match map {
+            TextureMap::BentNormals(_) => obscura::texture::Texture::encode_rgb_png(&b.channels)
                 .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
-        );
-    }
-    if args.thickness_texture.is_some() {
-        let t = Bar::run("thickness texture", args.quiet, pool, |progress| {
-            obscura::texture::bake_thickness_texture(
-                mesh,
-                options,
-                &texture_options,
-                layout,
-                progress,
-            )
-        })
-        .map_err(failure)?;
-        out.thickness = Some(t.texture.encode_png(PngDepth::Eight));
+            _ => b.texture().encode_png(PngDepth::Eight),
+        });
     }
     Ok(out)
 }

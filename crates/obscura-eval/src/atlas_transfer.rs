@@ -22,7 +22,7 @@ use crate::print::out;
 use crate::shared::{load_mesh, obj_files};
 use crate::Failure;
 use obscura::bake::transfer::{Cage, Transfer};
-use obscura::bake::{self, BakeOptions};
+use obscura::bake::{self, BakeOptions, Job, Quantity};
 use obscura::mesh::atlas::{unwrap, AtlasOptions};
 use obscura::texture::{self, TextureOptions, UvLayout};
 use std::path::PathBuf;
@@ -48,6 +48,10 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         width: args.texture,
         height: args.texture,
         dilate: args.dilate,
+        layout: UvLayout {
+            allow_overlap: true,
+            ..UvLayout::default()
+        },
     };
     let fail = |p: &PathBuf, e: String| Failure::runtime(format!("{}: {e}", p.display()));
     out(&format!(
@@ -101,33 +105,19 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         let t = Instant::now();
         let transfer = Transfer::new(&mesh, Cage::Auto.distance(low.scene_length()))
             .map_err(|e| fail(path, e.to_string()))?;
-        let layout = UvLayout {
-            allow_overlap: true,
-            ..UvLayout::default()
-        };
-        let (baked, counts) = texture::bake_texture_transfer(
-            &low,
-            &transfer,
-            &options,
-            &texture_options,
-            &layout,
-            &|_, _| {},
-        )
-        .map_err(|e| fail(path, e.to_string()))?;
+        let (baked, counts) =
+            texture::bake_texture_transfer(&low, &transfer, &options, &texture_options, &|_, _| {})
+                .map_err(|e| fail(path, e.to_string()))?;
         let bake_seconds = t.elapsed().as_secs_f64();
-        let samples = texture::texel_samples(&low, &texture_options, &layout)
+        let samples = texture::texel_samples(&low, &texture_options)
             .map_err(|e| fail(path, e.to_string()))?;
         let ids: Vec<u32> = (0..samples.points.len() as u32).collect();
         let receivers = transfer.closest_receivers(&samples.points, &ids);
-        let (direct, _) = bake::bake_receivers_on_mesh(
-            &mesh,
-            &transfer.elements,
-            &receivers,
-            &options,
-            &|_, _| {},
-        )
-        .map_err(|e| fail(path, e.to_string()))?;
-        let values = baked.texture.values();
+        let job = Job::new(&mesh, &transfer.elements, &receivers, &|_, _| {});
+        let direct = bake::bake_receivers_on_mesh(job, &options, Quantity::Ao)
+            .map_err(|e| fail(path, e.to_string()))?
+            .values;
+        let values = baked.texture().values();
         let (mut sum, mut max, mut differ) = (0.0f64, 0.0f64, 0usize);
         for (&i, &d) in samples.texels.iter().zip(&direct) {
             let e = (values[i] - d) as f64;

@@ -191,6 +191,7 @@ fn bake_texture_arrays<'py>(
         width: side,
         height: side,
         dilate,
+        ..TextureOptions::default()
     };
     let (_, warnings) = orient(&mut mesh, &plan, "arrays");
     warn(py, &warnings)?;
@@ -198,7 +199,7 @@ fn bake_texture_arrays<'py>(
         obscura::texture::bake_texture(&mesh, &plan.options, &texture_options, watch)
     })?
     .map_err(|e| errors::texture(e, "arrays"))?;
-    let values = bake.texture.values().to_vec();
+    let values = bake.texture().values().to_vec();
     PyArray1::from_vec(py, values).reshape([side as usize, side as usize])
 }
 

@@ -16,6 +16,7 @@
 
 use crate::math::{cross, diagonal_length, length as norm, sub};
 use crate::mesh::Mesh;
+use crate::progress::Progress;
 
 /// Surface elements as structure-of-arrays, in the normalized frame.
 ///
@@ -49,6 +50,66 @@ pub struct Element {
     pub area: f32,
 }
 
+/// One bake's receivers and the scene they are baked against, as every method takes them: the
+/// mesh (whose triangles the ray-traced and point-based methods trace or draw), its elements
+/// (`frame`: the normalized frame of everything, and the emitters of the disk sums), the
+/// receiver points in that frame (the elements themselves for a vertex bake, or
+/// [`Elements::receivers_at`] for texels and other points) and the monitor of the work.
+#[derive(Clone, Copy)]
+pub struct Job<'a> {
+    pub mesh: &'a Mesh,
+    pub frame: &'a Elements,
+    pub receivers: &'a Elements,
+    pub progress: Progress<'a>,
+}
+
+impl<'a> Job<'a> {
+    pub fn new(
+        mesh: &'a Mesh,
+        frame: &'a Elements,
+        receivers: &'a Elements,
+        progress: Progress<'a>,
+    ) -> Job<'a> {
+        Job {
+            mesh,
+            frame,
+            receivers,
+            progress,
+        }
+    }
+
+    /// The same job with other receivers (in the same frame).
+    pub fn with_receivers(self, receivers: &'a Elements) -> Job<'a> {
+        Job { receivers, ..self }
+    }
+}
+
+/// What a bake gives back: a value per receiver, in receiver order (for a vertex bake: input
+/// vertex order and count, NaN where a vertex has no element); the bent normals likewise when
+/// they were asked for (else empty); and the method's stats.
+#[derive(Clone, Debug)]
+pub struct Baked<S> {
+    pub values: Vec<f32>,
+    pub bent: Vec<[f32; 3]>,
+    pub stats: S,
+}
+
+impl<S> Baked<S> {
+    /// The values and the stats (for the bakes that do not ask for bent normals).
+    pub fn into_pair(self) -> (Vec<f32>, S) {
+        (self.values, self.stats)
+    }
+
+    /// The same values and bent normals with other stats.
+    pub fn map_stats<T>(self, f: impl FnOnce(S) -> T) -> Baked<T> {
+        Baked {
+            values: self.values,
+            bent: self.bent,
+            stats: f(self.stats),
+        }
+    }
+}
+
 /// Why `mesh` has no surface elements (for the message of [`crate::bake::BakeError::NoElements`]):
 /// its triangles have no area, or they have area but at every vertex their normals cancel,
 /// as with a triangle and its copy wound the other way (back to back), which is not degenerate
@@ -69,19 +130,62 @@ pub fn why_no_elements(mesh: &Mesh) -> &'static str {
     }
 }
 
-/// The per-receiver outputs of a visibility method, cut into chunks of `chunk` receivers for
-/// the parallel loop: each chunk's accessibility values paired with its bent normals. Without
-/// bent normals (`bent` empty) every chunk's bent slice is empty.
-pub(crate) fn output_chunks<'a>(
-    values: &'a mut [f32],
-    bent: &'a mut [[f32; 3]],
+/// The parallel loop of a visibility method (rays, point-based) over `job`'s receivers, in
+/// chunks of `chunk` receivers: `eval(state, k, e)` gives receiver `k` (element `e`) its
+/// accessibility and, with `BENT`, its bent normal (else ignored, and the bent vector comes
+/// back empty); a receiver with a zero normal sees nothing (1, a zero bent normal) without a
+/// call. Each chunk's `state` starts as `S::default()`; the chunks' states are combined with
+/// `merge` (in chunk order for any thread count, so sums of integers are exact). A chunk is
+/// reported to `job.progress` when done, and once the monitor cancels the chunks not started
+/// are skipped. Values in receiver order: each depends only on its receiver, so they are
+/// bit-identical for any number of threads.
+pub(crate) fn per_receiver<S: Default + Send, const BENT: bool>(
+    job: Job<'_>,
     chunk: usize,
-) -> Vec<(&'a mut [f32], &'a mut [[f32; 3]])> {
+    eval: impl Fn(&mut S, usize, Element) -> (f32, [f32; 3]) + Sync,
+    merge: impl Fn(S, S) -> S + Sync + Send,
+) -> (Vec<f32>, Vec<[f32; 3]>, S) {
+    use rayon::prelude::*;
+    let n = job.receivers.len();
+    let tally = crate::progress::Tally::new(job.progress, n as u64);
+    let mut values = vec![0.0f32; n];
+    let mut bent = if BENT {
+        vec![[0.0f32; 3]; n]
+    } else {
+        Vec::new()
+    };
+    // Without `BENT` the bent chunks are empty and nothing is written to them.
     let mut bent_chunks = bent.chunks_mut(chunk);
-    values
+    let chunks: Vec<(&mut [f32], &mut [[f32; 3]])> = values
         .chunks_mut(chunk)
         .map(|v| (v, bent_chunks.next().unwrap_or_default()))
-        .collect()
+        .collect();
+    let state = chunks
+        .into_par_iter()
+        .enumerate()
+        .map(|(c, (out, bent_out))| {
+            let mut state = S::default();
+            if job.progress.cancelled() {
+                return state;
+            }
+            for (j, v) in out.iter_mut().enumerate() {
+                let k = c * chunk + j;
+                let e = job.receivers.get(k);
+                if e.normal == [0.0; 3] {
+                    *v = 1.0;
+                    continue;
+                }
+                let (value, b) = eval(&mut state, k, e);
+                *v = value;
+                if BENT {
+                    bent_out[j] = b;
+                }
+            }
+            tally.add(out.len());
+            state
+        })
+        .reduce(S::default, &merge);
+    (values, bent, state)
 }
 
 /// The normalized frame of a mesh: its bounding box's centre and half its diagonal (see the
@@ -376,25 +480,35 @@ impl Elements {
         out
     }
 
-    /// The per-vertex form of a bake of arbitrary receivers: `bake(frame, receivers)` run with
-    /// the mesh's own elements as both, its values scattered to input-vertex order.
-    pub(crate) fn per_vertex<S>(
-        mesh: &Mesh,
-        bake: impl FnOnce(&Elements, &Elements) -> (Vec<f32>, S),
-    ) -> (Vec<f32>, S) {
-        let e = Elements::from_mesh(mesh);
-        let (values, stats) = bake(&e, &e);
-        (e.scatter(&values), stats)
+    /// A cutoff in mesh units (`None`: none) as a distance in this normalized frame: infinite
+    /// for none, 0 (nothing counts) for a range that is not a positive number.
+    pub(crate) fn normalized_range(&self, range: Option<f64>) -> f32 {
+        match range {
+            None => f32::INFINITY,
+            Some(r) if r > 0.0 => (r / self.scale) as f32,
+            Some(_) => 0.0,
+        }
     }
 
-    /// [`Elements::per_vertex`] for a bake with bent normals.
-    pub(crate) fn per_vertex_bent<S>(
+    /// The per-vertex form of a bake of arbitrary receivers: `bake` run with the mesh's own
+    /// elements as both the frame and the receivers, its values (and bent normals, where it
+    /// gives them) scattered to input-vertex order.
+    pub(crate) fn per_vertex<S>(
         mesh: &Mesh,
-        bake: impl FnOnce(&Elements, &Elements) -> (Vec<f32>, Vec<[f32; 3]>, S),
-    ) -> (Vec<f32>, Vec<[f32; 3]>, S) {
+        progress: Progress<'_>,
+        bake: impl FnOnce(Job<'_>) -> Baked<S>,
+    ) -> Baked<S> {
         let e = Elements::from_mesh(mesh);
-        let (values, bent, stats) = bake(&e, &e);
-        (e.scatter(&values), e.scatter3(&bent), stats)
+        let b = bake(Job::new(mesh, &e, &e, progress));
+        Baked {
+            values: e.scatter(&b.values),
+            bent: if b.bent.is_empty() {
+                b.bent
+            } else {
+                e.scatter3(&b.bent)
+            },
+            stats: b.stats,
+        }
     }
 
     /// Checks the invariants: equal lengths, finite values, unit normals, areas ≥ 0, vertex

@@ -4,14 +4,14 @@
 //! - **Bent normal**: the cosine-weighted mean of a vertex's unoccluded directions, normalized
 //!   (Landis, "Production-Ready Global Illumination", SIGGRAPH 2002 course 16; the bent normals
 //!   PRMan computes beside occlusion). The ray-traced method averages the directions of the
-//!   rays that hit nothing ([`crate::rays::bake_rays_bent`]); point-based the micro-buffer's
-//!   directions by how uncovered each is ([`crate::pointbased::bake_point_based_bent`]); the
+//!   rays that hit nothing ([`crate::rays::bake_rays_at`]); point-based the micro-buffer's
+//!   directions by how uncovered each is ([`crate::pointbased::bake_point_based_at`]); the
 //!   disk methods use Bunnell's formulation (GPU Gems 2 ch. 14): `n − Σ F·d̂` over the
 //!   emitters, normalized ([`crate::solver::solve_bent`]), approximate as their AO is. A vertex
 //!   whose every direction is occluded gets its vertex normal.
 //! - **Thickness**: the accessibility of the surface with its normals inverted: rays from
 //!   `p − 1e-4·L·n` into the hemisphere about `−n`, with the bake's range, ray count and
-//!   sampler ([`crate::rays::bake_thickness`]). Always ray traced: the disk sums and the
+//!   sampler ([`bake_thickness`]). Always ray traced: the disk sums and the
 //!   point-based hierarchy assume receivers outside the surface, so whatever the bake's method,
 //!   thickness uses rays with [`BakeOptions::rays`].
 //!
@@ -19,8 +19,11 @@
 //! (tests check), and the AO-only paths do not run the bent code (const generics in the
 //! tracer and the point-based walk; a separate scalar kernel beside the disk sums).
 
-use super::{checked, finished, BakeError, BakeOptions, BakeResult, BakeStats, Method};
-use crate::element::Elements;
+use super::{
+    checked, finished, ray_options, visibility, BakeError, BakeOptions, BakeResult, BakeStats,
+    Method,
+};
+use crate::element::{Baked, Elements, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 use crate::solver;
@@ -61,56 +64,39 @@ pub fn bake_with_bent_normals(
 ) -> Result<(BakeResult, BentNormals), BakeError> {
     let elements = Elements::from_mesh(mesh);
     let range = checked(&elements, options)?;
-    let mut stats = BakeStats::of(&elements, range);
-    let (accessibility, directions, bent) = match options.method {
-        Method::Rays => {
-            let o = ray_options(options, range);
-            let (v, b, rs) = crate::rays::bake_rays_bent(mesh, &o, progress);
-            (stats.build_seconds, stats.solve_seconds) = (rs.build_seconds, rs.trace_seconds);
-            stats.rays = Some(rs);
-            let s = BentStats {
-                method: options.method,
-                samples_per_vertex: Some(options.rays.max(1)),
-                rays_traced: Some(rs.rays_traced),
-                fully_occluded: Some(zeros(&v)),
-                approximate: false,
-            };
-            (v, b, s)
+    let (accessibility, directions, stats) = match options.method.sum() {
+        None => {
+            let job = Job::new(mesh, &elements, &elements, progress);
+            let b = visibility(job, options, range, true);
+            (
+                elements.scatter(&b.values),
+                elements.scatter3(&b.bent),
+                b.stats,
+            )
         }
-        Method::PointBased => {
-            let o = crate::pointbased::PointOptions {
-                range,
-                splat: options.splat,
-                ..crate::pointbased::PointOptions::default()
-            };
-            let (v, b, ps) = crate::pointbased::bake_point_based_bent(mesh, &o, progress);
-            (stats.build_seconds, stats.solve_seconds) = (ps.build_seconds, ps.solve_seconds);
-            stats.point_based = Some(ps);
-            let s = BentStats {
-                method: options.method,
-                samples_per_vertex: Some(ps.samples as u32),
-                rays_traced: None,
-                fully_occluded: Some(zeros(&v)),
-                approximate: false,
-            };
-            (v, b, s)
-        }
-        method => {
-            let sum = method.sum().expect("the other methods are disk sums");
+        Some(sum) => {
+            let stats = BakeStats::of(&elements, range);
             let (v, b, d) =
                 solver::solve_bent(Cow::Owned(elements), &options.disk(sum, range), progress);
-            stats = stats.with_disk(d);
-            let s = BentStats {
-                method,
-                samples_per_vertex: None,
-                rays_traced: None,
-                fully_occluded: None,
-                approximate: true,
-            };
-            (v, b, s)
+            (v, b, stats.with_disk(d))
         }
     };
     finished(progress)?;
+    let bent = BentStats {
+        method: options.method,
+        // The rays per vertex, or the micro-buffer's directions.
+        samples_per_vertex: stats
+            .rays
+            .map(|_| options.rays.max(1))
+            .or(stats.point_based.map(|p| p.samples as u32)),
+        rays_traced: stats.rays.map(|r| r.rays_traced),
+        fully_occluded: options
+            .method
+            .sum()
+            .is_none()
+            .then(|| zeros(&accessibility)),
+        approximate: options.method.sum().is_some(),
+    };
     Ok((
         BakeResult {
             accessibility,
@@ -123,82 +109,22 @@ pub fn bake_with_bent_normals(
     ))
 }
 
-/// What [`bake_receivers_bent_on_mesh`] returns: per receiver the accessibility and the bent
-/// normal, and the stats.
-pub type ReceiversBent = (Vec<f32>, Vec<[f32; 3]>, BakeStats);
-
-/// [`super::bake_receivers_on_mesh`] with each receiver's bent normal (unit, the frame of
-/// `elements`' mesh; receivers in their order), by the bake's method as for vertices. For the
-/// texture variants ([`crate::texture::bake_bent_normal_texture`]).
-pub fn bake_receivers_bent_on_mesh(
-    mesh: &Mesh,
-    elements: &Elements,
-    receivers: &Elements,
+/// Thickness ([`bake_thickness`]) of `job`'s receivers, in receiver order; ray traced
+/// whatever the method (see the module docs).
+pub(super) fn thickness(
+    job: Job<'_>,
     options: &BakeOptions,
-    progress: Progress<'_>,
-) -> Result<ReceiversBent, BakeError> {
-    let range = checked(elements, options)?;
-    let mut stats = BakeStats::of(elements, range);
-    let (values, bent) = match options.method {
-        Method::Rays => {
-            let o = ray_options(options, range);
-            let (v, b, rs) =
-                crate::rays::bake_rays_bent_at(mesh, elements, receivers, &o, progress);
-            (stats.build_seconds, stats.solve_seconds) = (rs.build_seconds, rs.trace_seconds);
-            stats.rays = Some(rs);
-            (v, b)
-        }
-        Method::PointBased => {
-            let o = crate::pointbased::PointOptions {
-                range,
-                splat: options.splat,
-                ..crate::pointbased::PointOptions::default()
-            };
-            let (v, b, ps) = crate::pointbased::bake_point_based_bent_at(
-                mesh, elements, receivers, &o, progress,
-            );
-            (stats.build_seconds, stats.solve_seconds) = (ps.build_seconds, ps.solve_seconds);
-            stats.point_based = Some(ps);
-            (v, b)
-        }
-        method => {
-            let sum = method.sum().expect("the other methods are disk sums");
-            let (v, b, d) = solver::solve_receivers_bent(
-                elements,
-                receivers,
-                &options.disk(sum, range),
-                progress,
-            );
-            stats = stats.with_disk(d);
-            (v, b)
-        }
-    };
-    finished(progress)?;
-    Ok((values, bent, stats))
-}
-
-/// Thickness ([`bake_thickness`]) of arbitrary receivers in the frame of `elements`, in
-/// receiver order; ray traced whatever the method. For the texture variant
-/// ([`crate::texture::bake_thickness_texture`]).
-pub fn bake_thickness_receivers(
-    mesh: &Mesh,
-    elements: &Elements,
-    receivers: &Elements,
-    options: &BakeOptions,
-    progress: Progress<'_>,
-) -> Result<(Vec<f32>, BakeStats), BakeError> {
+) -> Result<Baked<BakeStats>, BakeError> {
     let as_rays = BakeOptions {
         method: Method::Rays,
         ..*options
     };
-    let range = checked(elements, &as_rays)?;
+    let range = checked(job.frame, &as_rays)?;
+    let inside = job.receivers.with_reversed_normals();
     let o = ray_options(&as_rays, range);
-    let (values, rs) = crate::rays::bake_thickness_at(mesh, elements, receivers, &o, progress);
-    finished(progress)?;
-    let mut stats = BakeStats::of(elements, range);
-    (stats.build_seconds, stats.solve_seconds) = (rs.build_seconds, rs.trace_seconds);
-    stats.rays = Some(rs);
-    Ok((values, stats))
+    let b = crate::rays::bake_rays_at(job.with_receivers(&inside), &o, false);
+    finished(job.progress)?;
+    Ok(b.map_stats(|r| BakeStats::of(job.frame, range).with_rays(r)))
 }
 
 /// How a thickness bake went (for reports).
@@ -233,16 +159,9 @@ pub fn bake_thickness(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<Thickness, BakeError> {
-    let as_rays = BakeOptions {
-        method: Method::Rays,
-        ..*options
-    };
     let elements = Elements::from_mesh(mesh);
-    let range = checked(&elements, &as_rays)?;
-    let o = ray_options(&as_rays, range);
-    let (values, rs) = crate::rays::bake_thickness_at(mesh, &elements, &elements, &o, progress);
-    let values = elements.scatter(&values);
-    finished(progress)?;
+    let b = thickness(Job::new(mesh, &elements, &elements, progress), options)?;
+    let values = elements.scatter(&b.values);
     let known: Vec<f64> = values
         .iter()
         .filter(|v| !v.is_nan())
@@ -254,20 +173,11 @@ pub fn bake_thickness(
         stats: ThicknessStats {
             method: Method::Rays,
             rays: options.rays.max(1),
-            range,
+            range: b.stats.range,
             mean,
-            rays_stats: rs,
+            rays_stats: b.stats.rays.expect("thickness is ray traced"),
         },
     })
-}
-
-fn ray_options(options: &BakeOptions, range: Option<f64>) -> crate::rays::RayOptions {
-    crate::rays::RayOptions {
-        rays: options.rays,
-        range,
-        sampler: options.sampler,
-        ..crate::rays::RayOptions::default()
-    }
 }
 
 /// Vertices with accessibility exactly 0.

@@ -33,8 +33,8 @@
 
 use super::sparse::{conjugate_gradients, CgOptions, CgStats, CsrMatrix};
 use super::surface::{twice_area, SurfacePoints};
-use super::{bake_receivers_on_mesh, BakeError, BakeOptions, BakeResult, BakeStats};
-use crate::element::Elements;
+use super::{bake_receivers_on_mesh, BakeError, BakeOptions, BakeResult, BakeStats, Quantity};
+use crate::element::{Elements, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 use std::fmt;
@@ -353,7 +353,8 @@ pub fn bake_least_squares(
             share,
             total,
         };
-        let (v, s) = bake_receivers_on_mesh(mesh, &elements, &receivers, options, &part)?;
+        let job = Job::new(mesh, &elements, &receivers, &part);
+        let (v, s) = bake_receivers_on_mesh(job, options, Quantity::Ao)?.into_pair();
         done_before += share;
         values.extend(v);
         stats = Some(match stats {

@@ -9,11 +9,11 @@ mod bent;
 mod options;
 pub mod transfer;
 
+pub use crate::element::{Baked, Job};
 pub use crate::sampling::Sampler;
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
 pub use bent::{
-    bake_receivers_bent_on_mesh, bake_thickness, bake_thickness_receivers, bake_with_bent_normals,
-    BentNormals, BentStats, ReceiversBent, Thickness, ThicknessStats,
+    bake_thickness, bake_with_bent_normals, BentNormals, BentStats, Thickness, ThicknessStats,
 };
 pub mod fit;
 pub mod sparse;
@@ -85,6 +85,18 @@ impl BakeStats {
         self.solve_seconds = d.solve_seconds;
         self
     }
+
+    fn with_rays(mut self, r: crate::rays::RayStats) -> BakeStats {
+        (self.build_seconds, self.solve_seconds) = (r.build_seconds, r.trace_seconds);
+        self.rays = Some(r);
+        self
+    }
+
+    fn with_points(mut self, p: crate::pointbased::PointStats) -> BakeStats {
+        (self.build_seconds, self.solve_seconds) = (p.build_seconds, p.solve_seconds);
+        self.point_based = Some(p);
+        self
+    }
 }
 
 /// Bakes a mesh (see [`bake_with_progress`]).
@@ -104,8 +116,9 @@ pub fn bake_with_progress(
     let (accessibility, stats) = match options.method.sum() {
         // They need the triangles, not only the elements: the vertices are their receivers.
         None => {
-            let (values, stats) = visibility(mesh, &elements, &elements, options, range, progress);
-            (elements.scatter(&values), stats)
+            let job = Job::new(mesh, &elements, &elements, progress);
+            let b = visibility(job, options, range, false);
+            (elements.scatter(&b.values), b.stats)
         }
         Some(sum) => {
             let stats = BakeStats::of(&elements, range);
@@ -147,8 +160,13 @@ pub fn bake_subset(
                 .filter(|&k| wanted[elements.vertex[k as usize] as usize])
                 .collect();
             let receivers = elements.permuted(&order);
-            let (values, stats) = visibility(mesh, &elements, &receivers, options, range, progress);
-            (receivers.scatter(&values), stats)
+            let b = visibility(
+                Job::new(mesh, &elements, &receivers, progress),
+                options,
+                range,
+                false,
+            );
+            (receivers.scatter(&b.values), b.stats)
         }
         Some(sum) => {
             let stats = BakeStats::of(&elements, range);
@@ -185,23 +203,54 @@ pub fn bake_elements(
     })
 }
 
-/// [`bake_receivers`] for every method: the ray-traced and point-based ones trace or draw the
-/// mesh's triangles from each receiver ([`crate::rays::bake_rays_at`],
-/// [`crate::pointbased::bake_point_based_at`]; one pass, as for vertices), the others go to
-/// [`bake_receivers`].
+/// What a bake of receivers computes ([`bake_receivers_on_mesh`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// The accessibility, by the bake's method.
+    Ao,
+    /// The accessibility and each receiver's bent normal (unit, in the mesh's frame), by the
+    /// bake's method as for vertices ([`bake_with_bent_normals`]).
+    BentNormals,
+    /// The thickness ([`bake_thickness`]): ray traced whatever the method.
+    Thickness,
+}
+
+/// [`bake_receivers`] for every method and quantity, the receivers in the frame of
+/// `job.frame` (the mesh's elements) and the values in receiver order: the ray-traced and
+/// point-based methods trace or draw the mesh's triangles from each receiver
+/// ([`crate::rays::bake_rays_at`], [`crate::pointbased::bake_point_based_at`]; one pass, as
+/// for vertices), the others sum the disks as [`bake_receivers`] does. The bent normals are
+/// empty unless asked for. For texels, least-squares samples, transfer points and tiles.
 pub fn bake_receivers_on_mesh(
-    mesh: &Mesh,
-    elements: &Elements,
-    receivers: &Elements,
+    job: Job<'_>,
     options: &BakeOptions,
-    progress: Progress<'_>,
-) -> Result<(Vec<f32>, BakeStats), BakeError> {
-    if options.method.sum().is_some() {
-        return bake_receivers(elements, receivers, options, progress);
-    }
-    let range = checked(elements, options)?;
-    let out = visibility(mesh, elements, receivers, options, range, progress);
-    finished(progress)?;
+    quantity: Quantity,
+) -> Result<Baked<BakeStats>, BakeError> {
+    let bent = match quantity {
+        Quantity::Thickness => return bent::thickness(job, options),
+        Quantity::Ao => false,
+        Quantity::BentNormals => true,
+    };
+    let range = checked(job.frame, options)?;
+    let out = match options.method.sum() {
+        None => visibility(job, options, range, bent),
+        Some(sum) => {
+            let disk = options.disk(sum, range);
+            let (values, bent, d) = if bent {
+                solver::solve_receivers_bent(job.frame, job.receivers, &disk, job.progress)
+            } else {
+                let (v, d) = solver::solve_receivers(job.frame, job.receivers, &disk, job.progress);
+                (v, Vec::new(), d)
+            };
+            let stats = BakeStats::of(job.frame, range).with_disk(d);
+            Baked {
+                values,
+                bent,
+                stats,
+            }
+        }
+    };
+    finished(job.progress)?;
     Ok(out)
 }
 
@@ -265,40 +314,36 @@ fn checked(elements: &Elements, options: &BakeOptions) -> Result<Option<f64>, Ba
     }
 }
 
-/// Rays or point-based for `receivers` (in the frame of `elements`), in receiver order.
+/// Rays or point-based for `job`'s receivers, in receiver order; with `bent`, their bent
+/// normals too.
 fn visibility(
-    mesh: &Mesh,
-    elements: &Elements,
-    receivers: &Elements,
+    job: Job<'_>,
     options: &BakeOptions,
     range: Option<f64>,
-    progress: Progress<'_>,
-) -> (Vec<f32>, BakeStats) {
-    let mut stats = BakeStats::of(elements, range);
-    let values = if options.method == Method::Rays {
-        let o = crate::rays::RayOptions {
-            rays: options.rays,
-            range,
-            sampler: options.sampler,
-            ..crate::rays::RayOptions::default()
-        };
-        let (v, rs) = crate::rays::bake_rays_at(mesh, elements, receivers, &o, progress);
-        (stats.build_seconds, stats.solve_seconds) = (rs.build_seconds, rs.trace_seconds);
-        stats.rays = Some(rs);
-        v
+    bent: bool,
+) -> Baked<BakeStats> {
+    let stats = BakeStats::of(job.frame, range);
+    if options.method == Method::Rays {
+        crate::rays::bake_rays_at(job, &ray_options(options, range), bent)
+            .map_stats(|r| stats.with_rays(r))
     } else {
         let o = crate::pointbased::PointOptions {
             range,
             splat: options.splat,
             ..crate::pointbased::PointOptions::default()
         };
-        let (v, ps) =
-            crate::pointbased::bake_point_based_at(mesh, elements, receivers, &o, progress);
-        (stats.build_seconds, stats.solve_seconds) = (ps.build_seconds, ps.solve_seconds);
-        stats.point_based = Some(ps);
-        v
-    };
-    (values, stats)
+        crate::pointbased::bake_point_based_at(job, &o, bent).map_stats(|p| stats.with_points(p))
+    }
+}
+
+/// The ray tracer's options of a bake with cutoff `range` (mesh units).
+fn ray_options(options: &BakeOptions, range: Option<f64>) -> crate::rays::RayOptions {
+    crate::rays::RayOptions {
+        rays: options.rays,
+        range,
+        sampler: options.sampler,
+        ..crate::rays::RayOptions::default()
+    }
 }
 
 #[cfg(test)]

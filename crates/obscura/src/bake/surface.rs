@@ -7,9 +7,9 @@
 //! 2011): per-vertex AO is seen through interpolation, so it is judged over the surface, not
 //! at the vertices it was computed at.
 
-use super::{bake_receivers_on_mesh, BakeError, BakeOptions, Method, Sampler};
+use super::{bake_receivers_on_mesh, BakeError, BakeOptions, Method, Quantity, Sampler};
 use crate::compare::{compare, Comparison};
-use crate::element::Elements;
+use crate::element::{Elements, Job};
 use crate::math::{cross, length, sub};
 use crate::mesh::normals::{surface_point, vertex_normals};
 use crate::mesh::Mesh;
@@ -148,7 +148,8 @@ pub fn reference_at(
     let elements = Elements::from_mesh(mesh);
     let (p, n) = points.positions_and_normals(mesh);
     let receivers = elements.receivers_at(&p, &n);
-    bake_receivers_on_mesh(mesh, &elements, &receivers, &options, progress).map(|(v, _)| v)
+    let job = Job::new(mesh, &elements, &receivers, progress);
+    bake_receivers_on_mesh(job, &options, Quantity::Ao).map(|b| b.values)
 }
 
 /// The error of each per-vertex field in `fields` (one value per input vertex of `mesh`),

@@ -22,9 +22,9 @@
 //! The HIGH triangles are searched through the ray tracer's BVH ([`crate::bvh`], built in
 //! HIGH's normalized frame); candidates are decided exactly in f64 on HIGH's own positions.
 
-use super::{BakeError, BakeOptions, BakeStats};
+use super::{BakeError, BakeOptions, BakeStats, Quantity};
 use crate::bvh::{BuildOptions, Bvh, Ray};
-use crate::element::{Element, Elements};
+use crate::element::{Element, Elements, Job};
 use crate::math::{cross, dot, length, sub};
 use crate::mesh::normals::vertex_normals;
 use crate::mesh::Mesh;
@@ -383,8 +383,8 @@ pub fn bake_transfer_with(
         .collect();
     let ns: Vec<[f64; 3]> = vertices.iter().map(|&v| normals[v as usize]).collect();
     let (receivers, counts) = t.receivers(&points, &ns, vertices);
-    let (values, stats) =
-        super::bake_receivers_on_mesh(high, &t.elements, &receivers, options, progress)?;
+    let job = Job::new(high, &t.elements, &receivers, progress);
+    let (values, stats) = super::bake_receivers_on_mesh(job, options, Quantity::Ao)?.into_pair();
     let accessibility = low_elements.scatter(&values);
     Ok(TransferResult {
         accessibility,
@@ -452,7 +452,10 @@ mod tests {
         let points: Vec<[f64; 3]> = low.positions.iter().map(|p| [p[0], p[1], 0.0]).collect();
         let mut r = e.receivers_at(&points, &vec![[0.0, 0.0, 1.0]; points.len()]);
         r.vertex = (0..points.len() as u32).collect();
-        let (free, _) = crate::bake::bake_receivers_on_mesh(&high, &e, &r, &o, &|_, _| {}).unwrap();
+        let job = Job::new(&high, &e, &r, &|_, _| {});
+        let free = crate::bake::bake_receivers_on_mesh(job, &o, Quantity::Ao)
+            .unwrap()
+            .values;
         assert_eq!(bits(&t.accessibility), bits(&free));
         // The box's shadow is there: the floor under it is occluded.
         assert!(t.accessibility.iter().any(|&a| a < 0.8));

@@ -42,12 +42,11 @@ pub(crate) mod tree;
 
 pub use traverse::WalkCounts;
 
-use crate::element::Elements;
+use crate::element::{Baked, Elements, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 use crate::sampling::vertex_shift;
 use buffer::{MicroBuffer, Pattern, SAMPLES};
-use rayon::prelude::*;
 use std::time::Instant;
 use traverse::{Walk, OFFSET};
 use tree::Tree;
@@ -102,63 +101,39 @@ pub fn bake_point_based(
     opts: &PointOptions,
     progress: Progress<'_>,
 ) -> (Vec<f32>, PointStats) {
-    Elements::per_vertex(mesh, |frame, receivers| {
-        bake_point_based_at(mesh, frame, receivers, opts, progress)
-    })
+    Elements::per_vertex(mesh, progress, |job| bake_point_based_at(job, opts, false)).into_pair()
 }
 
 /// The accessibility of arbitrary receivers (e.g. texel surface points from
-/// [`Elements::receivers_at`]) in the normalized frame of `frame` (the mesh's elements), in
-/// receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s directions
-/// come from a hash of (seed, `receivers.vertex[k]`).
-pub fn bake_point_based_at(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &PointOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, PointStats) {
-    let (values, _, stats) = solve_with::<false>(mesh, frame, receivers, opts, true, progress);
-    (values, stats)
-}
-
-/// [`bake_point_based`] and every vertex's bent normal: the unit mean of the micro-buffer's
+/// [`Elements::receivers_at`]) in the normalized frame of `job.frame` (the mesh's elements),
+/// in receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s
+/// directions come from a hash of (seed, `receivers.vertex[k]`).
+///
+/// With `bent`, also each receiver's bent normal: the unit mean of the micro-buffer's
 /// directions weighted by how uncovered each is
-/// ([`MicroBuffer::open_direction_sum`](buffer::MicroBuffer::open_direction_sum)), the vertex
-/// normal where every direction is covered; input order and count (NaN where a vertex has no
-/// element). The accessibility is bit-identical to [`bake_point_based`]'s.
-pub fn bake_point_based_bent(
-    mesh: &Mesh,
-    opts: &PointOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
-    Elements::per_vertex_bent(mesh, |frame, receivers| {
-        bake_point_based_bent_at(mesh, frame, receivers, opts, progress)
-    })
+/// ([`MicroBuffer::open_direction_sum`](buffer::MicroBuffer::open_direction_sum)), the
+/// receiver's normal where every direction is covered. The accessibility is bit-identical to
+/// a bake without.
+pub fn bake_point_based_at(job: Job<'_>, opts: &PointOptions, bent: bool) -> Baked<PointStats> {
+    if bent {
+        solve_with::<true, true>(job, opts)
+    } else {
+        solve_with::<false, true>(job, opts)
+    }
 }
 
-/// [`bake_point_based_bent`] for arbitrary receivers (see [`bake_point_based_at`]), in
-/// receiver order.
-pub fn bake_point_based_bent_at(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
+/// [`bake_point_based_at`], with coverage culling chosen (`CULL`; tests turn it off to check
+/// that it changes nothing); with `BENT` also the bent normals (else an empty vector).
+fn solve_with<const BENT: bool, const CULL: bool>(
+    job: Job<'_>,
     opts: &PointOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
-    solve_with::<true>(mesh, frame, receivers, opts, true, progress)
-}
-
-/// [`bake_point_based_at`], with coverage culling chosen (tests turn it off to check that it
-/// changes nothing); with `BENT` also the bent normals (else an empty vector).
-fn solve_with<const BENT: bool>(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &PointOptions,
-    cull_covered: bool,
-    progress: Progress<'_>,
-) -> (Vec<f32>, Vec<[f32; 3]>, PointStats) {
+) -> Baked<PointStats> {
+    let Job {
+        mesh,
+        frame,
+        receivers,
+        ..
+    } = job;
     let mut stats = PointStats {
         samples: SAMPLES,
         ..PointStats::default()
@@ -167,11 +142,7 @@ fn solve_with<const BENT: bool>(
     let tree = Tree::build(&frame.normalized_triangles(mesh));
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.tree_nodes = tree.nodes.len();
-    let tmax = match opts.range {
-        None => f32::INFINITY,
-        Some(r) if r > 0.0 => (r / frame.scale) as f32,
-        Some(_) => 0.0,
-    };
+    let tmax = frame.normalized_range(opts.range);
     let splat = if opts.splat.is_finite() {
         opts.splat.max(0.0)
     } else {
@@ -181,62 +152,46 @@ fn solve_with<const BENT: bool>(
         tree: &tree,
         tmax,
         splat,
-        cull_covered,
+        cull_covered: CULL,
     };
     let pattern = Pattern::new();
 
     let t = Instant::now();
-    let total = receivers.len() as u64;
-    let tally = crate::progress::Tally::new(progress, total);
-    let mut values = vec![0.0f32; receivers.len()];
-    let mut bent = if BENT {
-        vec![[0.0f32; 3]; receivers.len()]
-    } else {
-        Vec::new()
-    };
-    // Without `BENT` the bent chunks are empty and nothing is written to them.
-    let chunks = crate::element::output_chunks(&mut values, &mut bent, CHUNK);
-    let counts = chunks
-        .into_par_iter()
-        .enumerate()
-        .map(|(c, (out, bent_out))| {
-            let mut counts = WalkCounts::default();
-            if progress.cancelled() {
-                return counts;
+    let (values, bent, counts) = crate::element::per_receiver::<WalkCounts, BENT>(
+        job,
+        CHUNK,
+        |counts, k, e| {
+            let mut buf = MicroBuffer::new(
+                &pattern,
+                e.normal,
+                vertex_shift(opts.seed, receivers.vertex[k]),
+            );
+            if tmax > 0.0 {
+                let origin: [f32; 3] =
+                    std::array::from_fn(|a| e.position[a] + OFFSET * e.normal[a]);
+                walk.run(origin, e.normal, &mut buf, counts);
             }
-            for (j, v) in out.iter_mut().enumerate() {
-                let k = c * CHUNK + j;
-                let e = receivers.get(k);
-                if e.normal == [0.0; 3] {
-                    *v = 1.0;
-                    continue;
-                }
-                let mut buf = MicroBuffer::new(
-                    &pattern,
-                    e.normal,
-                    vertex_shift(opts.seed, receivers.vertex[k]),
-                );
-                if tmax > 0.0 {
-                    let origin: [f32; 3] =
-                        std::array::from_fn(|a| e.position[a] + OFFSET * e.normal[a]);
-                    walk.run(origin, e.normal, &mut buf, &mut counts);
-                }
-                *v = ((SAMPLES as f64 - buf.occlusion() as f64) / SAMPLES as f64).clamp(0.0, 1.0)
-                    as f32;
-                if BENT {
-                    bent_out[j] = crate::rays::unit_or(buf.open_direction_sum(), e.normal);
-                }
-            }
-            tally.add(out.len());
-            counts
-        })
-        .reduce(WalkCounts::default, |mut a, b| {
+            let value =
+                ((SAMPLES as f64 - buf.occlusion() as f64) / SAMPLES as f64).clamp(0.0, 1.0) as f32;
+            let bent = if BENT {
+                crate::rays::unit_or(buf.open_direction_sum(), e.normal)
+            } else {
+                [0.0; 3]
+            };
+            (value, bent)
+        },
+        |mut a, b| {
             a.add(&b);
             a
-        });
+        },
+    );
     stats.solve_seconds = t.elapsed().as_secs_f64();
     stats.counts = counts;
-    (values, bent, stats)
+    Baked {
+        values,
+        bent,
+        stats,
+    }
 }
 
 #[cfg(test)]

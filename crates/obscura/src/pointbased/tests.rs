@@ -149,8 +149,9 @@ fn coverage_culling_never_changes_results() {
                     splat,
                     ..PointOptions::default()
                 };
-                let (on, _, s_on) = solve_with::<false>(mesh, &e, &e, &opts, true, &|_, _| {});
-                let (off, _, s_off) = solve_with::<false>(mesh, &e, &e, &opts, false, &|_, _| {});
+                let job = Job::new(mesh, &e, &e, &|_, _| {});
+                let (on, s_on) = solve_with::<false, true>(job, &opts).into_pair();
+                let (off, s_off) = solve_with::<false, false>(job, &opts).into_pair();
                 assert_eq!(bits(&on), bits(&off), "scene {i}, {range:?}, splat {splat}");
                 assert_eq!(s_off.counts.nodes_culled_covered, 0);
                 culled[i] += s_on.counts.nodes_culled_covered;

@@ -7,9 +7,9 @@
 //! summed normal of exactly zero) are NaN, as everywhere in obscura.
 //!
 //! - [`trace`]: one vertex: the fully-open test, then its rays through the [`crate::bvh`].
-//! - [`bake_rays_bent`]: the same rays and each vertex's bent normal (the mean of its
-//!   unoccluded directions); [`bake_thickness`]: the rays of the surface with its normals
-//!   inverted, from just inside (see [`crate::bake::bake_with_bent_normals`]).
+//! - [`bake_rays_at`] with `bent`: the same rays and each receiver's bent normal (the mean of
+//!   its unoccluded directions); given receivers with inverted normals, the thickness (see
+//!   [`crate::bake::bake_with_bent_normals`], [`crate::bake::bake_thickness`]).
 //!
 //! Everything runs in the normalized frame of [`Elements`] (positions `(p − c)/L`), so the offset
 //! and the range are scale-free. Each vertex is computed independently, with its own sample
@@ -34,10 +34,9 @@ pub use crate::bvh::packet::PacketCounts;
 pub use crate::sampling::Sampler;
 
 use crate::bvh::{BuildOptions, Bvh};
-use crate::element::Elements;
+use crate::element::{Baked, Elements, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
-use rayon::prelude::*;
 use std::time::Instant;
 pub(crate) use trace::unit_or;
 use trace::Tracer;
@@ -130,99 +129,56 @@ pub(crate) fn bake_rays_with(
     open_test: OpenTest,
     progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
-    Elements::per_vertex(mesh, |frame, receivers| {
-        trace_receivers(mesh, frame, receivers, opts, open_test, progress)
-    })
+    Elements::per_vertex(mesh, progress, |job| trace::<false>(job, opts, open_test)).into_pair()
 }
 
 /// The accessibility of arbitrary receivers (e.g. texel surface points from
-/// [`Elements::receivers_at`]) in the normalized frame of `frame` (the mesh's elements), in
+/// [`Elements::receivers_at`]) in the normalized frame of `job.frame` (the mesh's elements), in
 /// receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s rays come
 /// from a hash of (seed, `receivers.vertex[k]`). The fully-open test runs as in [`bake_rays`].
-pub fn bake_rays_at(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &RayOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, RayStats) {
-    trace_receivers(mesh, frame, receivers, opts, OpenTest::Auto, progress)
+///
+/// With `bent`, also each receiver's bent normal ([`trace::Tracer::bent_vertex`]: the unit
+/// cosine-weighted mean of its unoccluded ray directions, the receiver's normal where every
+/// ray is occluded; a zero bent normal for a zero normal), from the same rays: the
+/// accessibility is bit-identical to a bake without. Deterministic for any thread count.
+pub fn bake_rays_at(job: Job<'_>, opts: &RayOptions, bent: bool) -> Baked<RayStats> {
+    if bent {
+        trace::<true>(job, opts, OpenTest::Auto)
+    } else {
+        trace::<false>(job, opts, OpenTest::Auto)
+    }
 }
 
-/// [`bake_rays`] and every vertex's bent normal ([`trace::Tracer::bent_vertex`]: the unit
-/// cosine-weighted mean of its unoccluded ray directions, the vertex normal where every ray is
-/// occluded), both in input order and count (NaN where a vertex has no element). The
-/// accessibility is bit-identical to [`bake_rays`]'s; deterministic for any thread count.
-pub fn bake_rays_bent(
-    mesh: &Mesh,
-    opts: &RayOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
-    Elements::per_vertex_bent(mesh, |frame, receivers| {
-        bake_rays_bent_at(mesh, frame, receivers, opts, progress)
-    })
+/// What one chunk of receivers traced, and its direction buffer.
+#[derive(Default)]
+struct TraceChunk {
+    rays: u64,
+    skipped: u64,
+    packets: PacketCounts,
+    dirs: Vec<[f32; 3]>,
 }
 
-/// [`bake_rays_bent`] for arbitrary receivers (see [`bake_rays_at`]), in receiver order; a
-/// receiver with a zero normal gets 1 and a zero bent normal.
-pub fn bake_rays_bent_at(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &RayOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
-    trace::<true>(mesh, frame, receivers, opts, OpenTest::Auto, progress)
-}
-
-/// Per-vertex *thickness*: the accessibility of the surface with its normals inverted — each
-/// vertex's rays start at `p − 1e-4·L·n` and go into the hemisphere about `−n`, into the
-/// inside of a closed mesh, with the same range, rays and sampler (input order and count; NaN
-/// where a vertex has no element). Near 0 where the inside is thin within the range, 1 where
-/// it is thick (or open behind). Deterministic for any thread count.
-pub fn bake_thickness(
-    mesh: &Mesh,
-    opts: &RayOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, RayStats) {
-    Elements::per_vertex(mesh, |frame, receivers| {
-        bake_thickness_at(mesh, frame, receivers, opts, progress)
-    })
-}
-
-/// [`bake_thickness`] for arbitrary receivers (see [`bake_rays_at`]), in receiver order.
-pub fn bake_thickness_at(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &RayOptions,
-    progress: Progress<'_>,
-) -> (Vec<f32>, RayStats) {
-    let inside = receivers.with_reversed_normals();
-    trace_receivers(mesh, frame, &inside, opts, OpenTest::Auto, progress)
-}
-
-fn trace_receivers(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
-    opts: &RayOptions,
-    open_test: OpenTest,
-    progress: Progress<'_>,
-) -> (Vec<f32>, RayStats) {
-    let (values, _, stats) = trace::<false>(mesh, frame, receivers, opts, open_test, progress);
-    (values, stats)
+impl TraceChunk {
+    fn merge(mut a: TraceChunk, b: TraceChunk) -> TraceChunk {
+        a.rays += b.rays;
+        a.skipped += b.skipped;
+        a.packets += b.packets;
+        a
+    }
 }
 
 /// The receivers' rays; with `BENT`, their bent normals too (else an empty vector).
 fn trace<const BENT: bool>(
-    mesh: &Mesh,
-    frame: &Elements,
-    receivers: &Elements,
+    job: Job<'_>,
     opts: &RayOptions,
     open_test: OpenTest,
-    progress: Progress<'_>,
-) -> (Vec<f32>, Vec<[f32; 3]>, RayStats) {
+) -> Baked<RayStats> {
+    let Job {
+        mesh,
+        frame,
+        receivers,
+        ..
+    } = job;
     let open_test = match open_test {
         OpenTest::Off => false,
         OpenTest::Always => true,
@@ -235,11 +191,7 @@ fn trace<const BENT: bool>(
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.bvh_nodes = bvh.nodes.len();
 
-    let tmax = match opts.range {
-        None => f32::INFINITY,
-        Some(r) if r > 0.0 => (r / frame.scale) as f32,
-        Some(_) => 0.0,
-    };
+    let tmax = frame.normalized_range(opts.range);
     let set = crate::sampling::HammersleySet::of(opts.sampler, opts.rays);
     let tracer = Tracer {
         bvh: &bvh,
@@ -250,71 +202,33 @@ fn trace<const BENT: bool>(
     };
 
     let t = Instant::now();
-    let total = receivers.len() as u64;
-    let tally = crate::progress::Tally::new(progress, total);
-    let mut values = vec![0.0f32; receivers.len()];
-    let mut bent = if BENT {
-        vec![[0.0f32; 3]; receivers.len()]
-    } else {
-        Vec::new()
-    };
-    // Without `BENT` the bent chunks are empty and nothing is written to them.
-    let chunks = crate::element::output_chunks(&mut values, &mut bent, CHUNK);
-    let (rays_traced, skipped, packets) = chunks
-        .into_par_iter()
-        .enumerate()
-        .map(|(c, (out, bent_out))| {
-            let (mut rays, mut skipped) = (0u64, 0u64);
-            let mut counts = PacketCounts::default();
-            let mut dirs = Vec::with_capacity(set.len());
-            if progress.cancelled() {
-                return (rays, skipped, counts);
-            }
-            for (j, v) in out.iter_mut().enumerate() {
-                let k = c * CHUNK + j;
-                let e = receivers.get(k);
-                if e.normal == [0.0; 3] {
-                    *v = 1.0;
-                    continue;
-                }
-                let r = if BENT {
-                    let (r, b) = tracer.bent_vertex(
-                        receivers.vertex[k],
-                        e.position,
-                        e.normal,
-                        &mut dirs,
-                        &mut counts,
-                    );
-                    bent_out[j] = b;
-                    r
-                } else {
-                    tracer.vertex(
-                        receivers.vertex[k],
-                        e.position,
-                        e.normal,
-                        &mut dirs,
-                        &mut counts,
-                    )
-                };
-                *v = r.accessibility;
-                rays += r.rays_traced as u64;
-                skipped += r.proved_open as u64;
-            }
-            tally.add(out.len());
-            (rays, skipped, counts)
-        })
-        .reduce(
-            || (0, 0, PacketCounts::default()),
-            |mut a, b| {
-                a.2 += b.2;
-                (a.0 + b.0, a.1 + b.1, a.2)
-            },
-        );
+    let (values, bent, chunk) = crate::element::per_receiver::<TraceChunk, BENT>(
+        job,
+        CHUNK,
+        |s, k, e| {
+            let vertex = receivers.vertex[k];
+            let (r, b) = if BENT {
+                tracer.bent_vertex(vertex, e.position, e.normal, &mut s.dirs, &mut s.packets)
+            } else {
+                let r = tracer.vertex(vertex, e.position, e.normal, &mut s.dirs, &mut s.packets);
+                (r, [0.0; 3])
+            };
+            s.rays += r.rays_traced as u64;
+            s.skipped += r.proved_open as u64;
+            (r.accessibility, b)
+        },
+        TraceChunk::merge,
+    );
+    let (rays_traced, skipped, packets) = (chunk.rays, chunk.skipped, chunk.packets);
     stats.trace_seconds = t.elapsed().as_secs_f64();
     stats.rays_traced = rays_traced;
     stats.vertices_skipped_open = skipped;
     stats.packets = packets;
-    (values, bent, stats)
+    Baked {
+        values,
+        bent,
+        stats,
+    }
 }
 
 #[cfg(test)]
@@ -623,7 +537,10 @@ mod tests {
             seed: 9,
             ..RayOptions::default()
         };
-        let run = |t| trace::<true>(&mesh, &elements, &elements, &opts, t, &|_, _| {});
+        let run = |t| {
+            let b = trace::<true>(Job::new(&mesh, &elements, &elements, &|_, _| {}), &opts, t);
+            (b.values, b.bent, b.stats)
+        };
         let (a, ba, stats) = run(OpenTest::Always);
         let (b, bb, _) = run(OpenTest::Off);
         assert_eq!(bits(&a), bits(&b));

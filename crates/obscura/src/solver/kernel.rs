@@ -1,6 +1,6 @@
 //! The group kernel: occlusion of a block of receivers from spans of emitters.
 //!
-//! This is the hot loop of every disk-sum method. [`accumulate_scalar`] is the reference: it
+//! This is the hot loop of every disk-sum method. [`accumulate_scalar`] of [`Occlusion`] is the reference: it
 //! evaluates [`form_factor_weighted`](super::form_factor::form_factor_weighted) pair by pair.
 //! Faster kernels take the same arguments and must agree with it (tests compare them).
 //!
@@ -18,37 +18,9 @@ pub struct Emitters<'a> {
     pub weighted_area: &'a [f32],
 }
 
-/// Adds to `out[i]` the occlusion of receiver `receivers.start + i` (an index into `receiver_set`)
-/// from every emitter of `spans`, with squared cutoff `range2`.
-pub fn accumulate_scalar(
-    receiver_set: &Elements,
-    receivers: std::ops::Range<usize>,
-    emitters: Emitters<'_>,
-    spans: &[(u32, u32)],
-    range2: f32,
-    out: &mut [f64],
-) {
-    over_spans::<Occlusion>(receiver_set, receivers, emitters, spans, range2, out);
-}
-
-/// Adds to `out[i]` the form-factor-weighted unit directions `Σ F(i, j)·d̂ᵢⱼ` from receiver
-/// `receivers.start + i` to every emitter of `spans` (Bunnell's bent-normal sum, GPU Gems 2
-/// ch. 14: the bent normal is `n − Σ F·d̂`, normalized). Scalar only: it runs beside the AO
-/// kernel, only when bent normals are asked for, and never changes the AO. Summed in f64 in
-/// the kernel's order (spans in order, emitters in index order).
-pub fn accumulate_bent_scalar(
-    receiver_set: &Elements,
-    receivers: std::ops::Range<usize>,
-    emitters: Emitters<'_>,
-    spans: &[(u32, u32)],
-    range2: f32,
-    out: &mut [[f64; 3]],
-) {
-    over_spans::<BentSum>(receiver_set, receivers, emitters, spans, range2, out);
-}
-
-/// What the scalar kernels add up over a span of emitters.
-trait SpanSum {
+/// What the scalar kernel adds up over a span of emitters: [`Occlusion`] (the AO, the oracle
+/// of the SIMD kernels) or [`BentSum`].
+pub trait SpanSum {
     /// One receiver's total.
     type Slot;
     /// Adds the span's emitters, in index order with their weighted form factors on
@@ -61,7 +33,7 @@ trait SpanSum {
 }
 
 /// The occlusion: each span's form factors summed in f32, the partial sum added in f64.
-struct Occlusion;
+pub struct Occlusion;
 
 impl SpanSum for Occlusion {
     type Slot = f64;
@@ -75,8 +47,11 @@ impl SpanSum for Occlusion {
     }
 }
 
-/// Bunnell's bent-normal sum `Σ F·d̂`, in f64.
-struct BentSum;
+/// The form-factor-weighted unit directions `Σ F(i, j)·d̂ᵢⱼ` from a receiver to its emitters
+/// (Bunnell's bent-normal sum, GPU Gems 2 ch. 14: the bent normal is `n − Σ F·d̂`,
+/// normalized), in f64. Scalar only: it runs beside the AO kernel, only when bent normals are
+/// asked for, and never changes the AO.
+pub struct BentSum;
 
 impl SpanSum for BentSum {
     type Slot = [f64; 3];
@@ -95,10 +70,11 @@ impl SpanSum for BentSum {
     }
 }
 
-/// [`SpanSum::add`] of `S` for each receiver `receivers.start + i` (an index into
-/// `receiver_set`) into `out[i]`, and each span in order.
+/// Adds to `out[i]` the sum `S` ([`Occlusion`] or [`BentSum`]) of receiver
+/// `receivers.start + i` (an index into `receiver_set`) over every emitter of `spans`, with
+/// squared cutoff `range2`: [`SpanSum::add`] for each span in order.
 #[inline(always)]
-fn over_spans<S: SpanSum>(
+pub fn accumulate_scalar<S: SpanSum>(
     receiver_set: &Elements,
     receivers: std::ops::Range<usize>,
     emitters: Emitters<'_>,

@@ -119,12 +119,12 @@ pub enum PassCombine {
 pub enum Kernel {
     /// The best SIMD level of this CPU, chosen at run time ([`crate::cpu::Level::best`]).
     Simd,
-    /// [`kernel::accumulate_scalar`], the oracle.
+    /// [`kernel::accumulate_scalar`] of [`kernel::Occlusion`], the oracle.
     Scalar,
 }
 
 /// Runs the chosen kernel into `out` and, with `bent`, the bent-normal sums
-/// ([`kernel::accumulate_bent_scalar`]) over the same receivers and spans into it.
+/// ([`kernel::BentSum`]) over the same receivers and spans into it.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn accumulate(
@@ -138,11 +138,14 @@ pub(crate) fn accumulate(
     bent: Option<&mut [[f64; 3]]>,
 ) {
     if let Some(bent) = bent {
-        kernel::accumulate_bent_scalar(receivers, range.clone(), emitters, spans, range2, bent);
+        use kernel::{accumulate_scalar, BentSum};
+        accumulate_scalar::<BentSum>(receivers, range.clone(), emitters, spans, range2, bent);
     }
     match kernel {
         Kernel::Simd => simd::accumulate(receivers, range, emitters, spans, range2, out),
-        Kernel::Scalar => kernel::accumulate_scalar(receivers, range, emitters, spans, range2, out),
+        Kernel::Scalar => kernel::accumulate_scalar::<kernel::Occlusion>(
+            receivers, range, emitters, spans, range2, out,
+        ),
     }
 }
 

@@ -35,7 +35,7 @@ pub fn solve(
 /// no length. Approximate as the disk sums are (no visibility: hidden emitters pull too), and
 /// the unoccluded hemisphere's own mean is `⅔·n`, not `n`. Both in input-vertex order (NaN
 /// where a vertex has no element). The accessibility is bit-identical to [`solve`]'s: the
-/// bent sums run beside the AO kernel ([`kernel::accumulate_bent_scalar`]).
+/// bent sums run beside the AO kernel ([`kernel::BentSum`]).
 pub fn solve_bent(
     elements: Cow<'_, Elements>,
     options: &DiskOptions,

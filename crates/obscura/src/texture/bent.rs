@@ -14,8 +14,8 @@
 //!   glTF normal-map convention (glTF 2.0 §3.9.3: +X right, +Y up). An open texel is
 //!   `(0, 0, 1)`, encoded `(128, 128, 255)`.
 
-use super::{one_channel, Texels, Texture, TextureBake, TextureError, TextureOptions, UvLayout};
-use crate::bake::{self, BakeOptions, BakeStats};
+use super::{Texels, Texture, TextureCounts, TextureError, TextureOptions};
+use crate::bake::{self, BakeOptions, BakeStats, Quantity};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 
@@ -31,72 +31,39 @@ pub enum NormalSpace {
     Tangent,
 }
 
-/// A bent-normal texture: the three channels (x, y, z), each value `c·½ + ½` in [0, 1], every
-/// texel a unit vector (dilated and background texels normalized again).
-#[derive(Clone, Debug)]
-pub struct BentTextureBake {
-    pub channels: [Texture; 3],
-    pub space: NormalSpace,
-    pub stats: BakeStats,
-    pub counts: super::TextureCounts,
-}
-
-/// Thickness per texel (see [`crate::bake::bake_thickness`]), over the layout as
-/// [`super::bake_texture_with_layout`] bakes AO; ray traced whatever the method.
-pub fn bake_thickness_texture(
-    mesh: &Mesh,
-    bake: &BakeOptions,
-    options: &TextureOptions,
-    layout: &UvLayout,
-    progress: Progress<'_>,
-) -> Result<TextureBake, TextureError> {
-    let texels = Texels::new(mesh, options, layout)?;
-    texels
-        .bake::<1>(options, 0, progress, |elements, receivers, _, part| {
-            bake::bake_thickness_receivers(mesh, elements, receivers, bake, part).map(one_channel)
-        })
-        .map(TextureBake::of_one)
-}
-
 /// Bent normals per texel by the bake's method, in `space`, encoded `c·½ + ½` (see the module
-/// docs). Errors as [`super::bake_texture_with_layout`]'s, and in tangent space
-/// [`TextureError::NoTangents`] when MikkTSpace cannot build tangents.
-pub fn bake_bent_normal_texture(
-    mesh: &Mesh,
+/// docs): the three channels x, y, z. In tangent space [`TextureError::NoTangents`] when
+/// MikkTSpace cannot build tangents.
+pub(super) fn bake(
+    texels: &Texels<'_>,
     bake: &BakeOptions,
     options: &TextureOptions,
-    layout: &UvLayout,
     space: NormalSpace,
     progress: Progress<'_>,
-) -> Result<BentTextureBake, TextureError> {
-    let texels = Texels::new(mesh, options, layout)?;
+) -> Result<(Vec<Texture>, BakeStats, TextureCounts), TextureError> {
     let tangents = match space {
         NormalSpace::Object => None,
         NormalSpace::Tangent => {
-            Some(corner_tangents(mesh, &texels).ok_or(TextureError::NoTangents)?)
+            Some(corner_tangents(texels.mesh, texels).ok_or(TextureError::NoTangents)?)
         }
     };
-    let (channels, stats, counts) = texels.bake::<3>(
-        options,
-        texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64,
-        progress,
-        |elements, receivers, chunk, part| {
-            let (_, bent, s) =
-                bake::bake_receivers_bent_on_mesh(mesh, elements, receivers, bake, part)?;
+    let emitter_work = texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    let (channels, stats, counts) =
+        texels.bake::<3>(options, emitter_work, progress, |job, chunk| {
+            let b = bake::bake_receivers_on_mesh(job, bake, Quantity::BentNormals)?;
             let encoded = chunk
                 .iter()
-                .zip(bent)
+                .zip(b.bent)
                 .map(|(&i, b)| {
                     let b = match &tangents {
                         None => b,
-                        Some(t) => to_tangent_space(&texels, t, i, b),
+                        Some(t) => to_tangent_space(texels, t, i, b),
                     };
                     b.map(|c| c * 0.5 + 0.5)
                 })
                 .collect();
-            Ok((encoded, s))
-        },
-    )?;
+            Ok((encoded, b.stats))
+        })?;
     // Dilation and the background mix neighbours' vectors, shorter than unit: normalized
     // again, as a normal map's texels must be (a texel without length keeps +Z).
     let mut channels = channels;
@@ -107,12 +74,7 @@ pub fn bake_bent_normal_texture(
             ch.values[i] = (v[c] * 0.5 + 0.5) as f32;
         }
     }
-    Ok(BentTextureBake {
-        channels,
-        space,
-        stats,
-        counts,
-    })
+    Ok((channels.into(), stats, counts))
 }
 
 /// The MikkTSpace tangent `(x, y, z, w)` of every corner of the layout's UV triangles
@@ -196,6 +158,7 @@ fn to_tangent_space(texels: &Texels<'_>, tangents: &[[f32; 4]], i: usize, b: [f3
 mod tests {
     use super::*;
     use crate::bake::{Method, Range};
+    use crate::texture::{bake_texture_map, TextureMap};
 
     fn opts(method: Method) -> BakeOptions {
         BakeOptions {
@@ -213,21 +176,15 @@ mod tests {
             width: 8,
             height: 8,
             dilate: 1,
+            ..TextureOptions::default()
         };
         for method in [Method::Rays, Method::Octree] {
             for (space, want) in [
                 (NormalSpace::Object, [0.5, 0.5, 1.0]),
                 (NormalSpace::Tangent, [0.5, 0.5, 1.0]),
             ] {
-                let b = bake_bent_normal_texture(
-                    &mesh,
-                    &opts(method),
-                    &o,
-                    &UvLayout::default(),
-                    space,
-                    &|_, _| {},
-                )
-                .unwrap();
+                let map = TextureMap::BentNormals(space);
+                let b = bake_texture_map(&mesh, &opts(method), &o, map, &|_, _| {}).unwrap();
                 for (c, ch) in b.channels.iter().enumerate() {
                     for &v in ch.values() {
                         assert!((v - want[c]).abs() < 2e-2, "{method} {space:?} {c}: {v}");
@@ -235,15 +192,9 @@ mod tests {
                 }
             }
         }
-        let t = bake_thickness_texture(
-            &mesh,
-            &opts(Method::Octree),
-            &o,
-            &UvLayout::default(),
-            &|_, _| {},
-        )
-        .unwrap();
-        assert!(t.texture.values().iter().all(|&v| v == 1.0));
+        let map = TextureMap::Thickness;
+        let t = bake_texture_map(&mesh, &opts(Method::Octree), &o, map, &|_, _| {}).unwrap();
+        assert!(t.texture().values().iter().all(|&v| v == 1.0));
     }
 
     #[test]
@@ -257,8 +208,8 @@ mod tests {
                 width: 4,
                 height: 4,
                 dilate: 0,
+                ..TextureOptions::default()
             },
-            &UvLayout::default(),
         )
         .unwrap();
         let t = corner_tangents(&mesh, &texels).unwrap();

@@ -14,7 +14,8 @@
 //!    `Texture::encode_exr` (feature `exr`): single-channel float OpenEXR, values as baked.
 //!
 //! Texture coordinates come with the mesh (OBJ `vt`, glTF `TEXCOORD_0`) or from a generated
-//! atlas ([`crate::mesh::atlas`]). [`bake_texture_transfer`] bakes another mesh's AO into this
+//! atlas ([`crate::mesh::atlas`]). [`bake_texture_map`] bakes the AO, the thickness or the bent
+//! normals ([`TextureMap`]); [`bake_texture_transfer`] bakes another mesh's AO into this
 //! layout ([`crate::bake::transfer`]). UVs use glTF's convention (v down, see [`Mesh::corner_uvs`]): UV `(u, v)` is at
 //! `(u·W, v·H)` in a `W × H` texture whose texel `(x, y)` is the square `[x, x+1] × [y, y+1]`,
 //! row 0 at the top. How the layout meets the texture is the sampler's ([`UvLayout`]): clamped
@@ -34,12 +35,12 @@ pub(crate) mod raster;
 /// glTF loader reads them); re-exported here for texture users.
 pub use crate::mesh::wrap;
 
-use crate::bake::{self, BakeError, BakeOptions, BakeStats};
-use crate::element::Elements;
+use crate::bake::{self, BakeError, BakeOptions, BakeStats, Quantity};
+use crate::element::{Elements, Job};
 use crate::mesh::uv::uv_triangles;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
-pub use bent::{bake_bent_normal_texture, bake_thickness_texture, BentTextureBake, NormalSpace};
+pub use bent::NormalSpace;
 pub use wrap::{UvTransform, Wrap};
 
 /// What a texel holds.
@@ -154,7 +155,7 @@ impl Texture {
     }
 }
 
-/// The size of a texture bake and its margin.
+/// The size of a texture bake, its margin and how its UV layout meets the texture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TextureOptions {
     pub width: u32,
@@ -162,6 +163,8 @@ pub struct TextureOptions {
     /// Dilation passes: how many texels the values are grown past island borders (Blender's
     /// default bake margin is 16).
     pub dilate: u32,
+    /// The sampler's wrap modes and the overlap policy (default: clamped, overlap refused).
+    pub layout: UvLayout,
 }
 
 impl Default for TextureOptions {
@@ -170,8 +173,23 @@ impl Default for TextureOptions {
             width: 1024,
             height: 1024,
             dilate: 16,
+            layout: UvLayout::default(),
         }
     }
+}
+
+/// What a texture bake computes per texel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TextureMap {
+    /// The accessibility, by the bake's method (one channel).
+    Ao,
+    /// The thickness ([`crate::bake::bake_thickness`]), ray traced whatever the method (one
+    /// channel).
+    Thickness,
+    /// The bent normals by the bake's method, in the given space, encoded `c·½ + ½` (three
+    /// channels x, y, z; see [`bent`]'s docs): a normal map, every texel a unit vector
+    /// (dilated and background texels normalized again).
+    BentNormals(NormalSpace),
 }
 
 /// Counts of a texture bake, for reports.
@@ -200,29 +218,27 @@ pub struct UvLayout {
     pub allow_overlap: bool,
 }
 
-/// The result of [`bake_texture`].
+/// The result of a texture bake.
 #[derive(Clone, Debug)]
 pub struct TextureBake {
-    pub texture: Texture,
+    pub map: TextureMap,
+    /// One texture, or three (x, y, z) for [`TextureMap::BentNormals`].
+    pub channels: Vec<Texture>,
     /// Of the receiver bake (summed over its chunks).
     pub stats: BakeStats,
     pub counts: TextureCounts,
 }
 
 impl TextureBake {
-    /// The result of a one-channel [`Texels::bake`].
-    fn of_one(([texture], stats, counts): ([Texture; 1], BakeStats, TextureCounts)) -> TextureBake {
-        TextureBake {
-            texture,
-            stats,
-            counts,
-        }
+    /// The (first) texture: the AO or thickness map.
+    pub fn texture(&self) -> &Texture {
+        &self.channels[0]
     }
 }
 
 /// One value per receiver, as a one-channel [`Texels::bake`] takes them.
-fn one_channel((values, stats): (Vec<f32>, BakeStats)) -> (Vec<[f32; 1]>, BakeStats) {
-    (values.into_iter().map(|v| [v]).collect(), stats)
+fn one_channel(b: crate::element::Baked<BakeStats>) -> (Vec<[f32; 1]>, BakeStats) {
+    (b.values.into_iter().map(|v| [v]).collect(), b.stats)
 }
 
 /// Why a texture bake could not run.
@@ -253,78 +269,94 @@ pub enum TextureError {
     Bake(#[from] BakeError),
 }
 
-/// Bakes the accessibility of `mesh` into a texture over its UV layout (see the module docs).
-///
-/// `bake` is used as for a vertex bake (method, range, passes, emitter side …): the emitters
-/// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
-/// work as [`bake::bake_receivers`] does. Errors: no UVs, a bad size, or the
-/// bake's own errors (e.g. a mesh without elements).
-///
-/// The layout is clamped and must not overlap itself ([`UvLayout::default`]); see
-/// [`bake_texture_with_layout`].
+/// Bakes the accessibility of `mesh` into a texture over its UV layout (see the module docs):
+/// [`bake_texture_map`] with [`TextureMap::Ao`].
 pub fn bake_texture(
     mesh: &Mesh,
     bake: &BakeOptions,
     options: &TextureOptions,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
-    bake_texture_with_layout(mesh, bake, options, &UvLayout::default(), progress)
+    bake_texture_map(mesh, bake, options, TextureMap::Ao, progress)
 }
 
-/// [`bake_texture`] over a layout that the sampler `layout.wrap` reads: every texel the
-/// sampler shows a triangle at is baked from that triangle. Errors as [`bake_texture`], and
-/// [`TextureError::OverlappingUvs`] when islands overlap after wrapping and
-/// `layout.allow_overlap` is off (checked before anything is baked).
-pub fn bake_texture_with_layout(
+/// Bakes `map` of `mesh` into a texture over its UV layout, as the sampler `options.layout`
+/// reads it: every texel the sampler shows a triangle at is baked from that triangle (see the
+/// module docs).
+///
+/// `bake` is used as for a vertex bake (method, range, passes, emitter side …): the emitters
+/// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
+/// work as [`bake::bake_receivers`] does. Errors: no UVs, a bad size, the bake's own errors
+/// (e.g. a mesh without elements), [`TextureError::OverlappingUvs`] when islands overlap after
+/// wrapping and `options.layout.allow_overlap` is off (checked before anything is baked), and
+/// for tangent-space bent normals [`TextureError::NoTangents`] when MikkTSpace cannot build
+/// tangents.
+pub fn bake_texture_map(
     mesh: &Mesh,
     bake: &BakeOptions,
     options: &TextureOptions,
-    layout: &UvLayout,
+    map: TextureMap,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
-    let texels = Texels::new(mesh, options, layout)?;
-    let emitter_work = texels.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
-    texels
-        .bake::<1>(
-            options,
-            emitter_work,
-            progress,
-            |elements, receivers, _, part| {
-                bake::bake_receivers_on_mesh(mesh, elements, receivers, bake, part).map(one_channel)
-            },
-        )
-        .map(TextureBake::of_one)
+    let texels = Texels::new(mesh, options)?;
+    let (channels, stats, counts) = match map {
+        TextureMap::Ao | TextureMap::Thickness => {
+            let (quantity, passes) = match map {
+                TextureMap::Ao => (Quantity::Ao, bake.passes),
+                _ => (Quantity::Thickness, 1),
+            };
+            let emitter_work = texels.elements.len() as u64 * passes.saturating_sub(1) as u64;
+            let ([texture], stats, counts) =
+                texels.bake::<1>(options, emitter_work, progress, |job, _| {
+                    bake::bake_receivers_on_mesh(job, bake, quantity).map(one_channel)
+                })?;
+            (vec![texture], stats, counts)
+        }
+        TextureMap::BentNormals(space) => bent::bake(&texels, bake, options, space, progress)?,
+    };
+    Ok(TextureBake {
+        map,
+        channels,
+        stats,
+        counts,
+    })
 }
 
 /// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
 /// on LOW is mapped onto HIGH by `transfer` ([`crate::bake::transfer`]) and evaluated there
-/// with `bake`. Errors as [`bake_texture_with_layout`]; also returns how the texels found HIGH.
+/// with `bake`. Errors as [`bake_texture_map`]; also returns how the texels found HIGH.
 pub fn bake_texture_transfer(
     mesh: &Mesh,
     transfer: &crate::bake::transfer::Transfer<'_>,
     bake: &BakeOptions,
     options: &TextureOptions,
-    layout: &UvLayout,
     progress: Progress<'_>,
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
-    let texels = Texels::new(mesh, options, layout)?;
+    let texels = Texels::new(mesh, options)?;
     let mut counts = crate::bake::transfer::TransferCounts::default();
     let emitter_work = transfer.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
-    let baked = texels.bake::<1>(options, emitter_work, progress, |_, _, chunk, part| {
-        let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
-            chunk.iter().map(|&i| texels.sample(i)).unzip();
-        let ids: Vec<u32> = (0..points.len() as u32).collect();
-        let (receivers, c) = transfer.receivers(&points, &normals, &ids);
-        counts += c;
-        bake::bake_receivers_on_mesh(transfer.high, &transfer.elements, &receivers, bake, part)
-            .map(one_channel)
-    })?;
-    Ok((TextureBake::of_one(baked), counts))
+    let ([texture], stats, texel_counts) =
+        texels.bake::<1>(options, emitter_work, progress, |job, chunk| {
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                chunk.iter().map(|&i| texels.sample(i)).unzip();
+            let ids: Vec<u32> = (0..points.len() as u32).collect();
+            let (receivers, c) = transfer.receivers(&points, &normals, &ids);
+            counts += c;
+            let on_high = Job::new(transfer.high, &transfer.elements, &receivers, job.progress);
+            bake::bake_receivers_on_mesh(on_high, bake, Quantity::Ao).map(one_channel)
+        })?;
+    let baked = TextureBake {
+        map: TextureMap::Ao,
+        channels: vec![texture],
+        stats,
+        counts: texel_counts,
+    };
+    Ok((baked, counts))
 }
 
 /// Where a texture bake samples the surface: for each baked texel (in row-major order, see
 /// [`Texel::is_baked`]) its surface point and (unnormalized) normal, exactly as
-/// [`bake_texture_with_layout`] hands them to the method. For evaluations that compare a
+/// [`bake_texture_map`] hands them to the method. For evaluations that compare a
 /// texture with other values at its texels' points.
 #[derive(Clone, Debug, Default)]
 pub struct TexelSamples {
@@ -335,13 +367,9 @@ pub struct TexelSamples {
 }
 
 /// The [`TexelSamples`] of a texture bake of `mesh` (nothing is baked). Errors as
-/// [`bake_texture_with_layout`], before any baking.
-pub fn texel_samples(
-    mesh: &Mesh,
-    options: &TextureOptions,
-    layout: &UvLayout,
-) -> Result<TexelSamples, TextureError> {
-    let texels = Texels::new(mesh, options, layout)?;
+/// [`bake_texture_map`], before any baking.
+pub fn texel_samples(mesh: &Mesh, options: &TextureOptions) -> Result<TexelSamples, TextureError> {
+    let texels = Texels::new(mesh, options)?;
     let (points, normals) = texels.covered.iter().map(|&i| texels.sample(i)).unzip();
     Ok(TexelSamples {
         texels: texels.covered.clone(),
@@ -370,8 +398,8 @@ impl<'m> Texels<'m> {
     pub(crate) fn new(
         mesh: &'m Mesh,
         options: &TextureOptions,
-        layout: &UvLayout,
     ) -> Result<Texels<'m>, TextureError> {
+        let layout = &options.layout;
         let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
         if Texture::new(options.width, options.height, 1.0).is_none() {
             return Err(TextureError::InvalidSize(options.width, options.height));
@@ -439,9 +467,9 @@ impl<'m> Texels<'m> {
         )
     }
 
-    /// Bakes `C` channels: `evaluate(elements, receivers, texels, progress)` gives each
-    /// receiver's values (the receivers of one chunk of covered texels, `texels` their indices,
-    /// in order), then every channel
+    /// Bakes `C` channels: `evaluate(job, texels)` gives each receiver's values (`job`: the
+    /// receivers of one chunk of covered texels against the mesh, with the chunk's share of the
+    /// progress; `texels` their indices, in order), then every channel
     /// is dilated and its background set to the mean of its baked texels (stages 3–4).
     /// `emitter_work` is the progress units each chunk spends before its receivers (the disk
     /// passes over the emitters before the last), for the progress total.
@@ -450,12 +478,7 @@ impl<'m> Texels<'m> {
         options: &TextureOptions,
         emitter_work: u64,
         progress: Progress<'_>,
-        mut evaluate: impl FnMut(
-            &Elements,
-            &Elements,
-            &[usize],
-            &crate::progress::Part<'_>,
-        ) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
+        mut evaluate: impl FnMut(Job<'_>, &[usize]) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
     ) -> Result<([Texture; C], BakeStats, TextureCounts), TextureError> {
         let elements = &self.elements;
         let coverage = &self.coverage;
@@ -479,7 +502,7 @@ impl<'m> Texels<'m> {
                 share: chunk_total,
                 total,
             };
-            let (values, s) = evaluate(elements, &receivers, chunk, &part)?;
+            let (values, s) = evaluate(Job::new(self.mesh, elements, &receivers, &part), chunk)?;
             done_before += chunk_total;
             for (&i, v) in chunk.iter().zip(values) {
                 let texel = if coverage.distance[i] == 0.0 {
@@ -560,11 +583,12 @@ mod tests {
                 width: 8,
                 height: 8,
                 dilate: 2,
+                ..TextureOptions::default()
             },
             &|_, _| {},
         )
         .unwrap();
-        assert!(bake.texture.values().iter().all(|&v| v == 1.0));
+        assert!(bake.texture().values().iter().all(|&v| v == 1.0));
         // The square fills the texture exactly: every texel centre is inside.
         assert_eq!(bake.counts.texels_inside, 64);
         assert_eq!(bake.counts.texels_edge + bake.counts.texels_dilated, 0);
@@ -626,9 +650,10 @@ mod tests {
             width: 16,
             height: 8,
             dilate: 0,
+            ..TextureOptions::default()
         };
         let bake = bake_texture(&m, &o, &tex, &|_, _| {}).unwrap();
-        let t = &bake.texture;
+        let t = bake.texture();
         // Floor texel (x, 4): surface point ((x + ½)/8, 1 − 4.5/8, 0).
         let e = Elements::from_mesh(&m);
         let points: Vec<[f64; 3]> = (0..8)
@@ -665,6 +690,7 @@ mod tests {
             width: 8,
             height: 8,
             dilate: 0,
+            ..TextureOptions::default()
         };
         let none = &|_: u64, _: u64| {};
         let bake_with = |wrap| {
@@ -672,13 +698,8 @@ mod tests {
                 wrap,
                 allow_overlap: false,
             };
-            bake_texture_with_layout(
-                &tiled_square(),
-                &BakeOptions::default(),
-                &opts,
-                &layout,
-                none,
-            )
+            let opts = TextureOptions { layout, ..opts };
+            bake_texture(&tiled_square(), &BakeOptions::default(), &opts, none)
         };
         // Clamped, the tile lies outside [0, 1]² and covers no texel: never a blank success.
         assert!(matches!(
@@ -727,6 +748,7 @@ mod tests {
             width: 8,
             height: 8,
             dilate: 0,
+            ..TextureOptions::default()
         };
         let none = &|_: u64, _: u64| {};
         let e = bake_texture(&m, &BakeOptions::default(), &opts, none).unwrap_err();
@@ -738,8 +760,8 @@ mod tests {
             allow_overlap: true,
             ..UvLayout::default()
         };
-        let b =
-            bake_texture_with_layout(&m, &BakeOptions::default(), &opts, &layout, none).unwrap();
+        let opts = TextureOptions { layout, ..opts };
+        let b = bake_texture(&m, &BakeOptions::default(), &opts, none).unwrap();
         assert!(b.counts.overlapping_texels > 0);
     }
 

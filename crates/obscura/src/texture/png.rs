@@ -47,10 +47,12 @@ impl Texture {
     }
 
     /// Three textures of one size as the red, green and blue of an 8-bit RGB PNG (each value
-    /// as [`Texture::encode_png`] maps it): a normal map from [`super::BentTextureBake`].
-    /// `None` if the sizes differ.
-    pub fn encode_rgb_png(channels: &[Texture; 3]) -> Option<Vec<u8>> {
-        let [r, g, b] = channels;
+    /// as [`Texture::encode_png`] maps it): a normal map from the channels of a
+    /// [`super::TextureMap::BentNormals`] bake. `None` unless there are three of one size.
+    pub fn encode_rgb_png(channels: &[Texture]) -> Option<Vec<u8>> {
+        let [r, g, b] = channels else {
+            return None;
+        };
         if [g, b]
             .iter()
             .any(|t| (t.width, t.height) != (r.width, r.height))

@@ -5,8 +5,8 @@ use super::halo::{self, Scope, TileMesh};
 use super::identity::{Identity, OptionsRecord};
 use super::part::{Part, PartHeader, PartStats};
 use super::{plan, TileError, TileId};
-use crate::bake::{self, BakeOptions, BakeStats};
-use crate::element::{Elements, Frame};
+use crate::bake::{self, BakeOptions, BakeStats, Quantity};
+use crate::element::{Elements, Frame, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 
@@ -115,8 +115,8 @@ pub fn bake_tile_mesh(
     let stats = if receivers.is_empty() {
         None
     } else {
-        let (v, stats) =
-            bake::bake_receivers_on_mesh(&tm.mesh, &elements, &receivers, options, progress)?;
+        let job = Job::new(&tm.mesh, &elements, &receivers, progress);
+        let (v, stats) = bake::bake_receivers_on_mesh(job, options, Quantity::Ao)?.into_pair();
         for (&g, &a) in receivers.vertex.iter().zip(&v) {
             // `vertices` is ascending.
             let i = vertices

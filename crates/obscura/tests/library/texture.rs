@@ -14,6 +14,7 @@ fn options_256() -> TextureOptions {
         width: 256,
         height: 256,
         dilate: 16,
+        ..TextureOptions::default()
     }
 }
 
@@ -34,6 +35,7 @@ fn texture_vs_vertex_rmse_with(size: u32, o: &BakeOptions) -> (f64, usize) {
             width: size,
             height: size,
             dilate: 16,
+            ..TextureOptions::default()
         },
         &|_, _| {},
     )
@@ -45,7 +47,7 @@ fn texture_vs_vertex_rmse_with(size: u32, o: &BakeOptions) -> (f64, usize) {
         if !seen.insert((v, uv[0].to_bits(), uv[1].to_bits())) || vertex[v as usize].is_nan() {
             continue;
         }
-        let d = tex.texture.sample_bilinear(*uv) as f64 - vertex[v as usize] as f64;
+        let d = tex.texture().sample_bilinear(*uv) as f64 - vertex[v as usize] as f64;
         sum += d * d;
         n += 1;
     }
@@ -112,7 +114,7 @@ fn spot_texture_agreement_improves_with_size() {
 fn spot_texels_inside_islands_are_all_baked() {
     let mesh = shared_mesh("spot");
     let tex = bake_texture(&mesh, &BakeOptions::default(), &options_256(), &|_, _| {}).unwrap();
-    let texels = tex.texture.texels();
+    let texels = tex.texture().texels();
     let (w, h) = (256usize, 256usize);
     let mut checked = 0;
     for t in uv_triangles(&mesh).unwrap() {
@@ -154,7 +156,11 @@ fn spot_texels_inside_islands_are_all_baked() {
     );
     assert!(c.texels_dilated > 0 && c.texels_edge > 0);
     // Baked values are accessibilities; the background is their mean.
-    assert!(tex.texture.values().iter().all(|v| (0.0..=1.0).contains(v)));
+    assert!(tex
+        .texture()
+        .values()
+        .iter()
+        .all(|v| (0.0..=1.0).contains(v)));
 }
 
 #[test]
@@ -163,7 +169,7 @@ fn spot_glb_with_occlusion_texture_is_valid_and_round_trips() {
     let o = BakeOptions::default();
     let vertex = bake(&mesh, &o).unwrap().accessibility;
     let tex = bake_texture(&mesh, &o, &options_256(), &|_, _| {}).unwrap();
-    let png = tex.texture.encode_png(PngDepth::Eight);
+    let png = tex.texture().encode_png(PngDepth::Eight);
     let options = GltfOptions {
         occlusion_png: Some(&png),
         name: Some("spot"),
@@ -233,6 +239,7 @@ fn a_texture_bake_reports_its_work_to_exactly_its_total() {
         width: 64,
         height: 64,
         dilate: 2,
+        ..TextureOptions::default()
     };
     for (method, passes) in [(Method::Octree, 1), (Method::Octree, 2), (Method::Rays, 1)] {
         let mut o = BakeOptions::default().with_method(method);

@@ -1,7 +1,7 @@
 //! Atlases and transfer baking on a shared mesh against its own decimated copy.
 
 use obscura::bake::transfer::{bake_transfer, Cage, Transfer, TransferOptions};
-use obscura::bake::{self, BakeOptions};
+use obscura::bake::{self, BakeOptions, Job, Quantity};
 use obscura::mesh::atlas::{unwrap, AtlasOptions};
 use obscura::mesh::simplify::decimate;
 use obscura::mesh::Mesh;
@@ -84,25 +84,26 @@ fn a_transfer_texture_is_close_to_the_high_polys_direct_bake_at_the_same_points(
         width: size,
         height: size,
         dilate: 2,
+        layout: UvLayout {
+            allow_overlap: true,
+            ..UvLayout::default()
+        },
     };
     let transfer = Transfer::new(&high, Cage::Auto.distance(low.scene_length())).unwrap();
-    let layout = UvLayout {
-        allow_overlap: true,
-        ..UvLayout::default()
-    };
-    let (baked, counts) =
-        texture::bake_texture_transfer(&low, &transfer, &o, &tex, &layout, NONE).unwrap();
-    let samples = texture::texel_samples(&low, &tex, &layout).unwrap();
+    let (baked, counts) = texture::bake_texture_transfer(&low, &transfer, &o, &tex, NONE).unwrap();
+    let samples = texture::texel_samples(&low, &tex).unwrap();
     assert_eq!(counts.samples, samples.texels.len());
     assert!(counts.hits * 100 > 95 * counts.samples, "{counts:?}");
     let ids: Vec<u32> = (0..samples.points.len() as u32).collect();
     let r = transfer.closest_receivers(&samples.points, &ids);
-    let (direct, _) =
-        bake::bake_receivers_on_mesh(&high, &transfer.elements, &r, &o, NONE).unwrap();
+    let job = Job::new(&high, &transfer.elements, &r, NONE);
+    let direct = bake::bake_receivers_on_mesh(job, &o, Quantity::Ao)
+        .unwrap()
+        .values;
     let got: Vec<f32> = samples
         .texels
         .iter()
-        .map(|&i| baked.texture.values()[i])
+        .map(|&i| baked.texture().values()[i])
         .collect();
     let e = rmse(&got, &direct);
     assert!(e < 0.02, "RMSE {e}");
@@ -127,16 +128,15 @@ fn a_textured_mesh_transferred_onto_itself_is_its_direct_texture_bake() {
         width: 128,
         height: 128,
         dilate: 2,
+        ..TextureOptions::default()
     };
     let direct = texture::bake_texture(&m, &o, &tex, NONE).unwrap();
     let transfer = Transfer::new(&m, Cage::Auto.distance(m.scene_length())).unwrap();
-    let (t, counts) =
-        texture::bake_texture_transfer(&m, &transfer, &o, &tex, &UvLayout::default(), NONE)
-            .unwrap();
+    let (t, counts) = texture::bake_texture_transfer(&m, &transfer, &o, &tex, NONE).unwrap();
     // A texel whose segments slip through the crack between two triangles by rounding falls
     // back to the closest point: the same place.
     assert!(counts.fallbacks * 1000 <= counts.samples, "{counts:?}");
-    let (a, b) = (direct.texture.values(), t.texture.values());
+    let (a, b) = (direct.texture().values(), t.texture().values());
     let same = a
         .iter()
         .zip(b)

@@ -134,7 +134,14 @@ fn run(level: Level, fused: bool, args: Args<'_, '_>) {
     );
     debug_assert_eq!(out.len(), receivers.len());
     if level == Level::Scalar {
-        return kernel::accumulate_scalar(receiver_set, receivers, emitters, spans, range2, out);
+        return kernel::accumulate_scalar::<kernel::Occlusion>(
+            receiver_set,
+            receivers,
+            emitters,
+            spans,
+            range2,
+            out,
+        );
     }
     // The oracle pairs `out` with the receivers as `zip` does: the shorter one decides.
     let n = out.len().min(receivers.len());

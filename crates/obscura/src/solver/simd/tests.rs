@@ -38,7 +38,14 @@ fn oracle(
     init: &[f64],
 ) -> Vec<f64> {
     let mut out = init.to_vec();
-    kernel::accumulate_scalar(receiver_set, receivers, emitters, spans, range2, &mut out);
+    kernel::accumulate_scalar::<kernel::Occlusion>(
+        receiver_set,
+        receivers,
+        emitters,
+        spans,
+        range2,
+        &mut out,
+    );
     out
 }
 
