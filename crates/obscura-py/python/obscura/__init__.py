@@ -18,6 +18,8 @@ files, ``KeyboardInterrupt`` when Ctrl-C stops a bake.
 
 from __future__ import annotations
 
+import functools as _functools
+import inspect as _inspect
 import json as _json
 import os as _os
 import warnings as _warnings
@@ -79,31 +81,70 @@ _OPTIONS_DOC = """
 )
 
 
-def _options(preset, method, range, rays, passes, threads, flip_normals, orientation):
-    """The option dict the extension module takes (every key present)."""
-    return {
-        "preset": preset,
-        "method": method,
-        "range": range,
-        "rays": rays,
-        "passes": passes,
-        "threads": threads,
-        "flip_normals": bool(flip_normals),
-        "orientation": orientation,
-    }
+#: The bake options every baking function takes as keyword-only parameters, with their
+#: defaults, in signature order: the one list of them (the keys of the option dict the
+#: extension module takes; :func:`_with_options` writes them into the signatures).
+_OPTION_DEFAULTS = {
+    "preset": None,
+    "method": None,
+    "range": None,
+    "rays": None,
+    "passes": None,
+    "threads": None,
+    "flip_normals": False,
+    "orientation": None,
+}
+
+
+def _options(options):
+    """The option dict the extension module takes (every key present) of the option keywords
+    ``options`` (a mapping, missing names at their defaults)."""
+    kw = {k: options.get(k, d) for k, d in _OPTION_DEFAULTS.items()}
+    kw["flip_normals"] = bool(kw["flip_normals"])
+    return kw
 
 
 def _options_from_keywords(caller, options):
     """The option dict of keyword ``options`` (a subset of :func:`bake`'s, no ``progress`` or
     ``return_report``); unknown names are a TypeError naming ``caller``."""
-    known = ("preset", "method", "range", "rays", "passes", "threads", "flip_normals",
-             "orientation")
-    unknown = set(options) - set(known)
+    unknown = set(options) - set(_OPTION_DEFAULTS)
     if unknown:
         raise TypeError(f"{caller}() got unexpected keyword arguments: {sorted(unknown)}")
-    kw = {k: options.get(k) for k in known}
-    kw["flip_normals"] = options.get("flip_normals", False)
-    return _options(**kw)
+    return _options(options)
+
+
+def _with_options(impl):
+    """``impl`` as a public function whose signature has the bake options
+    (:data:`_OPTION_DEFAULTS`) as keyword-only parameters in place of its ``options``
+    parameter, so that ``help()`` and ``inspect.signature`` list them one by one; ``impl``
+    receives them as the option dict of :func:`_options`. Arguments are bound (and refused,
+    with a TypeError naming the function) by that signature."""
+    own = _inspect.signature(impl)
+    parameters = []
+    for p in own.parameters.values():
+        if p.name == "options":
+            parameters += [
+                _inspect.Parameter(name, _inspect.Parameter.KEYWORD_ONLY, default=default)
+                for name, default in _OPTION_DEFAULTS.items()
+            ]
+        else:
+            parameters.append(p)
+    public = own.replace(parameters=parameters)
+
+    @_functools.wraps(impl)
+    def function(*args, **kwargs):
+        try:
+            bound = public.bind(*args, **kwargs)
+        except TypeError as e:
+            raise TypeError(f"{impl.__name__}() {e}") from None
+        bound.apply_defaults()
+        given = bound.arguments
+        options = {name: given.pop(name) for name in _OPTION_DEFAULTS}
+        return impl(**given, options=_options(options))
+
+    del function.__wrapped__  # the published signature is `public`, not impl's
+    function.__signature__ = public
+    return function
 
 
 def _array(x, name):
@@ -144,25 +185,12 @@ def _finish(baked, return_report):
     return values
 
 
-def bake(
-    vertices,
-    faces=None,
-    *,
-    preset=None,
-    method=None,
-    range=None,
-    rays=None,
-    passes=None,
-    threads=None,
-    flip_normals=False,
-    orientation=None,
-    progress=None,
-    return_report=False,
-):
+@_with_options
+def bake(vertices, faces=None, *, options, progress=None, return_report=False):
     return _finish(
         _obscura.bake_arrays(
             *_mesh_arrays(vertices, faces),
-            _options(preset, method, range, rays, passes, threads, flip_normals, orientation),
+            options,
             progress,
             return_report,
         ),
@@ -237,31 +265,15 @@ def load(path):
     return _obscura.load(_os.fspath(path))
 
 
-def bake_texture(
-    vertices,
-    faces,
-    uvs,
-    face_uvs,
-    size,
-    *,
-    dilate=None,
-    preset=None,
-    method=None,
-    range=None,
-    rays=None,
-    passes=None,
-    threads=None,
-    flip_normals=False,
-    orientation=None,
-    progress=None,
-):
+@_with_options
+def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, options, progress=None):
     return _obscura.bake_texture_arrays(
         *_mesh_arrays(vertices, faces),
         _array(uvs, "uvs"),
         _array(face_uvs, "face_uvs"),
         int(size),
         dilate,
-        _options(preset, method, range, rays, passes, threads, flip_normals, orientation),
+        options,
         progress,
     )
 
