@@ -6,7 +6,7 @@ use crate::cli::{BakeArgs, TileArgs};
 use crate::Failure;
 use obscura::mesh::LoadOptions;
 use obscura::orientation::{self, Policy};
-use obscura::tiles::{self, Identity, TileError};
+use obscura::tiles::{self, Identity, TileError, TileTask};
 use std::path::Path;
 use std::time::Instant;
 
@@ -90,17 +90,8 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
                 chunk.header.tile
             )));
         }
-        let options = chunk.options().map_err(tile_failure)?;
-        pool.install(|| {
-            tiles::bake_tile_mesh(
-                &chunk.tile_mesh,
-                chunk.header.tile,
-                &options,
-                &chunk.header.identity,
-                &|_, _| {},
-            )
-        })
-        .map_err(tile_failure)?
+        pool.install(|| chunk.bake(&|_, _| {}))
+            .map_err(tile_failure)?
     } else {
         let tile = args
             .tile
@@ -121,7 +112,13 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
             args.options.orientation,
         );
         let options = options_from_args(&args.options);
-        pool.install(|| tiles::bake_tile(&mesh, tile, &options, &identity, &|_, _| {}))
+        let task = TileTask {
+            tile,
+            options: &options,
+            identity: &identity,
+            progress: &|_, _| {},
+        };
+        pool.install(|| tiles::bake_tile(&mesh, task))
             .map_err(|e| match e {
                 TileError::Bake(b) => Failure::input(format!("{}: {b}", args.input.display())),
                 e => tile_failure(e),

@@ -10,24 +10,37 @@ use crate::element::{Elements, Frame};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 
-/// Bakes the receivers of tile `tile` of a whole mesh in memory: the tile is found by
+/// What a tile bake is given besides its mesh: which tile, the options, the input's identity
+/// (recorded in the part) and where its progress goes.
+#[derive(Clone, Copy)]
+pub struct TileTask<'a> {
+    pub tile: TileId,
+    pub options: &'a BakeOptions,
+    pub identity: &'a Identity,
+    pub progress: Progress<'a>,
+}
+
+impl TileTask<'_> {
+    /// An error for a bad tile number or bad options.
+    fn check(&self) -> Result<(), TileError> {
+        self.tile.check()?;
+        self.options.validate()?;
+        Ok(())
+    }
+}
+
+/// Bakes the receivers of tile `task.tile` of a whole mesh in memory: the tile is found by
 /// [`plan::assign`], the task loads what [`halo::scope`] says (a halo for rays at a finite
-/// range, the whole mesh otherwise). `identity` is recorded in the part.
-pub fn bake_tile(
-    mesh: &Mesh,
-    tile: TileId,
-    options: &BakeOptions,
-    identity: &Identity,
-    progress: Progress<'_>,
-) -> Result<Part, TileError> {
-    tile.check()?;
-    options.validate()?;
+/// range, the whole mesh otherwise).
+pub fn bake_tile(mesh: &Mesh, task: TileTask<'_>) -> Result<Part, TileError> {
+    task.check()?;
+    let (tile, options) = (task.tile, task.options);
     let assignment = plan::assign(&mesh.positions, tile.count);
     match halo::scope(options, mesh.scene_length()) {
         Scope::Halo(reach) => {
             let tm = halo::extract(mesh, &assignment, tile.index, Some(reach));
             drop(assignment);
-            bake_tile_mesh(&tm, tile, options, identity, progress)
+            bake_tile_mesh(&tm, task)
         }
         Scope::Whole => {
             let wanted: Vec<bool> = assignment
@@ -41,7 +54,7 @@ pub fn bake_tile(
             let (values, stats) = if vertices.is_empty() {
                 (Vec::new(), None)
             } else {
-                let r = bake::bake_subset(mesh, options, &wanted, progress)?;
+                let r = bake::bake_subset(mesh, options, &wanted, task.progress)?;
                 let values = vertices
                     .iter()
                     .map(|&v| r.accessibility[v as usize])
@@ -52,9 +65,7 @@ pub fn bake_tile(
             let (lo, hi) = mesh.bounds();
             let frame = Frame::of_bounds(lo, hi, !mesh.positions.is_empty());
             Ok(part(
-                identity,
-                options,
-                tile,
+                task,
                 (frame, mesh.positions.len()),
                 vertices,
                 values,
@@ -79,21 +90,20 @@ pub fn bake_file_tile(
     let identity = Identity::of_file(path, flip_normals, policy).map_err(TileError::io(path))?;
     let mut mesh = crate::mesh::load(path, load).map_err(|e| TileError::Load(e.to_string()))?;
     crate::orientation::orient(&mut mesh, flip_normals, policy);
-    bake_tile(&mesh, tile, options, &identity, progress)
+    let task = TileTask {
+        tile,
+        options,
+        identity: &identity,
+        progress,
+    };
+    bake_tile(&mesh, task)
 }
 
 /// Bakes the receivers of a [`TileMesh`] (from [`halo::extract`] or a chunk file) with the ray
 /// tracer, in the whole mesh's frame and with the whole mesh's vertex indices as seeds.
 /// Only for the options whose [`halo::scope`] is a halo or the tile mesh holds every triangle.
-pub fn bake_tile_mesh(
-    tm: &TileMesh,
-    tile: TileId,
-    options: &BakeOptions,
-    identity: &Identity,
-    progress: Progress<'_>,
-) -> Result<Part, TileError> {
-    tile.check()?;
-    options.validate()?;
+pub fn bake_tile_mesh(tm: &TileMesh, task: TileTask<'_>) -> Result<Part, TileError> {
+    task.check()?;
     let mut elements = Elements::from_mesh_in(&tm.mesh, tm.frame);
     let order: Vec<u32> = (0..elements.len() as u32)
         .filter(|&k| tm.receiver[elements.vertex[k as usize] as usize])
@@ -115,8 +125,13 @@ pub fn bake_tile_mesh(
     let stats = if receivers.is_empty() {
         None
     } else {
-        let (v, stats) =
-            bake::bake_receivers_on_mesh(&tm.mesh, &elements, &receivers, options, progress)?;
+        let (v, stats) = bake::bake_receivers_on_mesh(
+            &tm.mesh,
+            &elements,
+            &receivers,
+            task.options,
+            task.progress,
+        )?;
         for (&g, &a) in receivers.vertex.iter().zip(&v) {
             // `vertices` is ascending.
             let i = vertices
@@ -128,9 +143,7 @@ pub fn bake_tile_mesh(
     };
     let loaded = (tm.mesh.triangles.len(), tm.mesh.positions.len());
     Ok(part(
-        identity,
-        options,
-        tile,
+        task,
         (tm.frame, tm.vertex_count),
         vertices,
         values,
@@ -139,17 +152,15 @@ pub fn bake_tile_mesh(
     ))
 }
 
-#[allow(clippy::too_many_arguments)]
 fn part(
-    identity: &Identity,
-    options: &BakeOptions,
-    tile: TileId,
+    task: TileTask<'_>,
     (frame, vertex_count): (Frame, usize),
     vertices: Vec<u32>,
     values: Vec<f32>,
     stats: Option<BakeStats>,
     (loaded_triangles, loaded_vertices): (usize, usize),
 ) -> Part {
+    let options = task.options;
     let s = stats.unwrap_or_default();
     let t = s.traversal;
     let stats = PartStats {
@@ -170,9 +181,9 @@ fn part(
     };
     Part {
         header: PartHeader {
-            identity: identity.clone(),
+            identity: task.identity.clone(),
             options: OptionsRecord::of(options),
-            tile,
+            tile: task.tile,
             vertex_count,
             count: vertices.len(),
             stats,

@@ -199,17 +199,23 @@ impl Chunk {
             .options()
             .map_err(|e| TileError::Mismatch(e.to_string()))
     }
+
+    /// Bakes the chunk with the options it was cut for: the tile's [`Part`].
+    pub fn bake(&self, progress: Progress<'_>) -> Result<Part, TileError> {
+        let options = self.options()?;
+        super::bake_tile_mesh(
+            &self.tile_mesh,
+            super::TileTask {
+                tile: self.header.tile,
+                options: &options,
+                identity: &self.header.identity,
+                progress,
+            },
+        )
+    }
 }
 
 /// Bakes a chunk file with the options it was cut for: the tile's [`Part`].
 pub fn bake_chunk_file(path: &Path, progress: Progress<'_>) -> Result<Part, TileError> {
-    let chunk = Chunk::read(path)?;
-    let options = chunk.options()?;
-    super::bake_tile_mesh(
-        &chunk.tile_mesh,
-        chunk.header.tile,
-        &options,
-        &chunk.header.identity,
-        progress,
-    )
+    Chunk::read(path)?.bake(progress)
 }

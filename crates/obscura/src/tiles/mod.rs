@@ -27,7 +27,7 @@ pub mod part;
 pub mod plan;
 pub mod stream;
 
-pub use bake::{bake_file_tile, bake_tile, bake_tile_mesh};
+pub use bake::{bake_file_tile, bake_tile, bake_tile_mesh, TileTask};
 pub use identity::{context, hash_bytes, hash_file, Identity, OptionsRecord};
 pub use merge::{merge, Merged};
 pub use part::{Part, PartHeader, PartStats};

@@ -4,7 +4,7 @@
 use obscura::bake::{BakeOptions, Method, Preset, Range};
 use obscura::mesh::Mesh;
 use obscura::testing::{shared_mesh, SHARED_MESHES};
-use obscura::tiles::{self, Identity, Part, TileError, TileId};
+use obscura::tiles::{self, Identity, Part, TileError, TileId, TileTask};
 
 pub(crate) fn identity() -> Identity {
     Identity {
@@ -13,12 +13,28 @@ pub(crate) fn identity() -> Identity {
     }
 }
 
+/// [`tiles::bake_tile`] of tile `tile`, without progress.
+fn bake_tile(
+    mesh: &Mesh,
+    tile: TileId,
+    options: &BakeOptions,
+    identity: &Identity,
+) -> Result<Part, TileError> {
+    let task = TileTask {
+        tile,
+        options,
+        identity,
+        progress: &|_, _| {},
+    };
+    tiles::bake_tile(mesh, task)
+}
+
 /// Bakes every tile of `n`, round-trips each part through its bytes, and merges them.
 fn tiled(mesh: &Mesh, options: &BakeOptions, n: usize) -> (Vec<f32>, Vec<Part>) {
     let parts: Vec<Part> = (0..n)
         .map(|index| {
             let tile = TileId { index, count: n };
-            let p = tiles::bake_tile(mesh, tile, options, &identity(), &|_, _| {}).unwrap();
+            let p = bake_tile(mesh, tile, options, &identity()).unwrap();
             let back = Part::from_bytes(&p.to_bytes(), "part".as_ref()).unwrap();
             assert_eq!(back.vertices, p.vertices);
             assert_eq!(bits(&back.values), bits(&p.values));
@@ -177,14 +193,7 @@ fn mismatched_parts_are_refused() {
     other[1].header.identity.input_hash = "another".into();
     mismatch(merge(&other), "input");
     let rays = BakeOptions::from_preset(Preset::Balanced, Range::PAPER);
-    let p = tiles::bake_tile(
-        &mesh,
-        TileId { index: 1, count: 3 },
-        &rays,
-        &identity(),
-        &|_, _| {},
-    )
-    .unwrap();
+    let p = bake_tile(&mesh, TileId { index: 1, count: 3 }, &rays, &identity()).unwrap();
     mismatch(merge(&[parts[0].clone(), p, parts[2].clone()]), "options");
     let (_, two) = tiled(&mesh, &options, 2);
     mismatch(merge(&[parts[0].clone(), two[1].clone()]), "tile count");
@@ -263,14 +272,7 @@ fn a_tile_of_a_file_joins_tiles_of_the_same_mesh_in_memory() {
         &|_, _| {},
     )
     .unwrap();
-    let in_memory = tiles::bake_tile(
-        &mesh,
-        TileId { index: 1, count: 2 },
-        &options,
-        &identity,
-        &|_, _| {},
-    )
-    .unwrap();
+    let in_memory = bake_tile(&mesh, TileId { index: 1, count: 2 }, &options, &identity).unwrap();
     let merged = tiles::merge(&[from_file, in_memory], Some(&identity.input_hash)).unwrap();
     let whole = obscura::bake(&mesh, &options).unwrap().accessibility;
     assert_eq!(bits(&merged.result.accessibility), bits(&whole));
