@@ -19,7 +19,7 @@
 
 use crate::cli::AtlasTransferArgs;
 use crate::print::out;
-use crate::shared::{load_mesh, obj_files};
+use crate::shared::{load_named, obj_files};
 use crate::Failure;
 use obscura::bake::transfer::{Cage, Transfer};
 use obscura::bake::{self, BakeOptions};
@@ -79,8 +79,7 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         "bake s"
     ))?;
     for path in &paths {
-        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("?");
-        let mesh = load_mesh(path)?;
+        let (name, mesh) = load_named(path)?;
         let mut best = f64::INFINITY;
         let mut stats = None;
         let cpu0 = cpu_seconds();

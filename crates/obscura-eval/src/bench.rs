@@ -11,7 +11,7 @@
 use crate::cli::BenchArgs;
 use crate::measure::{cpu_name, measure, Measurement};
 use crate::print::{out, table_head, write_json};
-use crate::shared::{load_mesh, mesh_path};
+use crate::shared::{load_named, meshes_or};
 use crate::{thread_pool, Failure};
 use obscura::bake::{BakeOptions, Kernel, Method, Range};
 use obscura::cpu;
@@ -27,10 +27,7 @@ pub const DEFAULT_MESHES: [&str; 3] = ["teapot", "stanford-bunny", "nefertiti"];
 const PEAK_PAIRS_PER_SECOND: f64 = 10.7e9;
 
 fn load(path: &Path) -> Result<(String, Elements), Failure> {
-    let m = load_mesh(path)?;
-    let name = path
-        .file_stem()
-        .map_or("?".into(), |s| s.to_string_lossy().into_owned());
+    let (name, m) = load_named(path)?;
     Ok((name, Elements::from_mesh(&m)))
 }
 
@@ -59,11 +56,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     };
     let pool = thread_pool(args.table.threads)?;
     let threads = pool.current_num_threads();
-    let meshes: Vec<PathBuf> = if args.meshes.is_empty() {
-        DEFAULT_MESHES.iter().map(|n| mesh_path(n)).collect()
-    } else {
-        args.meshes.clone()
-    };
+    let meshes = meshes_or(&args.meshes, &DEFAULT_MESHES);
     let mut report = serde_json::Map::new();
     out(&format!(
         "obscura-eval bench — CPU: {}, SIMD: {}, threads: {threads}, runs: {} (median), command: `{}`",

@@ -5,18 +5,27 @@ use crate::Failure;
 use obscura::mesh::{self, LoadOptions, Mesh};
 use std::path::{Path, PathBuf};
 
-/// The shared meshes, in the reference's names (the tests' list, `obscura::testing::SHARED_MESHES`,
-/// is checked to be the same).
-pub const MESHES: [&str; 8] = [
-    "teapot",
-    "stanford-bunny",
-    "nefertiti",
-    "spot",
-    "fandisk",
-    "rocker-arm",
-    "suzanne",
-    "cow",
-];
+/// The shared meshes, in the reference's names and order: the tests' list
+/// (`obscura::testing::SHARED_MESHES`), compiled from its file, since the library's `testing`
+/// module is not part of this crate's normal build.
+#[path = "../../obscura/src/testing/meshes.rs"]
+mod meshes;
+pub use meshes::SHARED_MESHES as MESHES;
+
+/// The meshes a command was given, or shared meshes `default` ([`mesh_path`]) when none.
+pub fn meshes_or(given: &[PathBuf], default: &[&str]) -> Vec<PathBuf> {
+    if given.is_empty() {
+        default.iter().map(|n| mesh_path(n)).collect()
+    } else {
+        given.to_vec()
+    }
+}
+
+/// A mesh's name in the tables: its file name without the extension.
+pub fn mesh_name(path: &Path) -> String {
+    path.file_stem()
+        .map_or("?".into(), |s| s.to_string_lossy().into_owned())
+}
 
 /// `../shared/data/meshes/<name>.obj` relative to the working directory.
 pub fn mesh_path(name: &str) -> PathBuf {
@@ -50,6 +59,11 @@ pub fn obj_files(dir: &Path) -> Result<Vec<PathBuf>, Failure> {
     Ok(paths)
 }
 
+/// The mesh at `path` ([`load_mesh`]) with its name in the tables ([`mesh_name`]).
+pub fn load_named(path: &Path) -> Result<(String, Mesh), Failure> {
+    Ok((mesh_name(path), load_mesh(path)?))
+}
+
 /// Shared mesh `name` ([`mesh_path`]), loaded.
 pub fn load_shared_mesh(name: &str) -> Result<Mesh, Failure> {
     load_mesh(&mesh_path(name))
@@ -59,12 +73,4 @@ pub fn load_shared_mesh(name: &str) -> Result<Mesh, Failure> {
 pub fn load_reference(name: &str, tag: &str) -> Result<Vec<f32>, Failure> {
     let path = reference_dir().join(format!("{name}.{tag}.f32"));
     obscura::output::read_raw(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn the_evaluations_cover_the_meshes_the_tests_know() {
-        assert_eq!(super::MESHES, obscura::testing::SHARED_MESHES);
-    }
 }

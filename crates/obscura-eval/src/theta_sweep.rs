@@ -8,7 +8,7 @@
 use crate::cli::ThetaSweepArgs;
 use crate::measure::{cpu_name, median};
 use crate::print::{out, table_head, write_json};
-use crate::shared::{load_mesh, mesh_path};
+use crate::shared::{load_named, meshes_or};
 use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
 use obscura::compare::compare;
@@ -19,11 +19,7 @@ const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
 /// Runs the sweep and prints its table.
 pub fn run(args: &ThetaSweepArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.table.threads)?;
-    let meshes = if args.meshes.is_empty() {
-        vec![mesh_path("nefertiti")]
-    } else {
-        args.meshes.clone()
-    };
+    let meshes = meshes_or(&args.meshes, &["nefertiti"]);
     let runs = args.runs.max(1);
     out(&format!(
         "obscura-eval theta-sweep — CPU: {}, threads: {}, median of {runs} runs; error against \
@@ -37,12 +33,7 @@ pub fn run(args: &ThetaSweepArgs) -> Result<(), Failure> {
     )?;
     let mut rows = Vec::new();
     for path in &meshes {
-        let name = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("mesh")
-            .to_string();
-        let m = load_mesh(path)?;
+        let (name, m) = load_named(path)?;
         for (tag, range) in [("inf", Range::Infinite), ("L/12", Range::PAPER)] {
             let time = |o: &BakeOptions| -> Result<(Vec<f32>, f64, u64), Failure> {
                 let mut secs = Vec::new();

@@ -8,22 +8,17 @@
 use crate::cli::VertexFitArgs;
 use crate::measure::cpu_name;
 use crate::print::{out, table_head, write_json};
-use crate::shared::{load_mesh, mesh_path, MESHES};
+use crate::shared::{load_named, meshes_or, MESHES};
 use crate::{thread_pool, Failure};
 use obscura::bake::surface::{surface_error, SurfaceErrorOptions};
 use obscura::bake::{self, BakeOptions, FitOptions};
 use obscura::mesh::Mesh;
 use serde_json::json;
-use std::path::PathBuf;
 use std::time::Instant;
 
 pub fn run(args: &VertexFitArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.table.threads)?;
-    let meshes: Vec<PathBuf> = if args.meshes.is_empty() {
-        MESHES.iter().map(|n| mesh_path(n)).collect()
-    } else {
-        args.meshes.clone()
-    };
+    let meshes = meshes_or(&args.meshes, &MESHES);
     let options = BakeOptions::for_choice(None, None, args.range);
     let options = BakeOptions {
         rays: args.rays.unwrap_or(options.rays),
@@ -54,11 +49,8 @@ pub fn run(args: &VertexFitArgs) -> Result<(), Failure> {
     )?;
     let mut rows = Vec::new();
     for path in &meshes {
-        let mut full = load_mesh(path)?;
+        let (name, mut full) = load_named(path)?;
         obscura::orientation::orient(&mut full, false, obscura::orientation::Policy::default());
-        let name = path
-            .file_stem()
-            .map_or("?".into(), |s| s.to_string_lossy().into_owned());
         let coarse = obscura::mesh::simplify::decimate(&full, args.keep);
         for (label, mesh) in [
             (name.clone(), &full),

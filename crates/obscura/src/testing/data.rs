@@ -8,17 +8,7 @@
 use crate::mesh::{self, LoadOptions, Mesh};
 use std::path::{Path, PathBuf};
 
-/// The shared meshes, in the reference's order (the order of the evaluation tables).
-pub const SHARED_MESHES: [&str; 8] = [
-    "teapot",
-    "stanford-bunny",
-    "nefertiti",
-    "spot",
-    "fandisk",
-    "rocker-arm",
-    "suzanne",
-    "cow",
-];
+pub use super::meshes::SHARED_MESHES;
 
 /// Where the shared data is expected, `../shared/data` beside the repository; not checked
 /// (see [`shared_data`]).

@@ -15,6 +15,7 @@
 
 pub mod data;
 pub mod encode;
+mod meshes;
 pub mod process;
 pub mod scenes;
 
