@@ -768,38 +768,58 @@ fn bake_extra_textures(
         return Ok(out);
     };
     let texture_options = texture_options(args, size);
-    let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
+    let inputs = (mesh, options, &texture_options, layout);
     if args.bent_normals_texture.is_some() {
-        let b = Bar::run("bent-normal texture", args.quiet, pool, |progress| {
-            obscura::texture::bake_bent_normal_texture(
-                mesh,
-                options,
-                &texture_options,
-                layout,
-                args.bent_normals_space,
-                progress,
-            )
-        })
-        .map_err(failure)?;
-        out.bent = Some(
-            obscura::texture::Texture::encode_rgb_png(&b.channels)
-                .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
-        );
+        let space = args.bent_normals_space;
+        out.bent = Some(extra_texture(
+            "bent-normal texture",
+            (args, pool),
+            inputs,
+            |m, o, t, l, p| obscura::texture::bake_bent_normal_texture(m, o, t, l, space, p),
+            |b| obscura::texture::Texture::encode_rgb_png(&b.channels),
+        )?);
     }
     if args.thickness_texture.is_some() {
-        let t = Bar::run("thickness texture", args.quiet, pool, |progress| {
-            obscura::texture::bake_thickness_texture(
-                mesh,
-                options,
-                &texture_options,
-                layout,
-                progress,
-            )
-        })
-        .map_err(failure)?;
-        out.thickness = Some(t.texture.encode_png(PngDepth::Eight));
+        out.thickness = Some(extra_texture(
+            "thickness texture",
+            (args, pool),
+            inputs,
+            obscura::texture::bake_thickness_texture,
+            |t| Some(t.texture.encode_png(PngDepth::Eight)),
+        )?);
     }
     Ok(out)
+}
+
+/// The library's texture bakes of one mesh over one layout: what each extra texture bakes.
+type TextureInputs<'a> = (
+    &'a obscura::mesh::Mesh,
+    &'a BakeOptions,
+    &'a TextureOptions,
+    &'a obscura::texture::UvLayout,
+);
+
+/// One extra texture: `bake` of `inputs` under a progress bar named `what`, its result as PNG
+/// bytes by `encode` (None: it could not be encoded).
+fn extra_texture<T: Send>(
+    what: &str,
+    (args, pool): (&BakeArgs, &rayon::ThreadPool),
+    (mesh, options, texture_options, layout): TextureInputs<'_>,
+    bake: impl FnOnce(
+            &obscura::mesh::Mesh,
+            &BakeOptions,
+            &TextureOptions,
+            &obscura::texture::UvLayout,
+            obscura::progress::Progress<'_>,
+        ) -> Result<T, TextureError>
+        + Send,
+    encode: impl FnOnce(T) -> Option<Vec<u8>>,
+) -> Result<Vec<u8>, Failure> {
+    let baked = Bar::run(what, args.quiet, pool, |progress| {
+        bake(mesh, options, texture_options, layout, progress)
+    })
+    .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
+    encode(baked).ok_or_else(|| Failure::runtime(format!("the {what} could not be encoded")))
 }
 
 /// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
