@@ -20,14 +20,11 @@
 //! tracer and the point-based walk; a separate scalar kernel beside the disk sums).
 
 use super::{
-    checked, finished, ray_options, visibility, BakeError, BakeOptions, BakeResult, BakeStats,
-    Method,
+    checked, finished, ray_options, BakeError, BakeOptions, BakeResult, BakeStats, Method,
 };
 use crate::element::{Baked, Elements, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
-use crate::solver;
-use std::borrow::Cow;
 
 /// How the bent normals of a bake were computed (for reports).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -62,26 +59,8 @@ pub fn bake_with_bent_normals(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<(BakeResult, BentNormals), BakeError> {
-    let elements = Elements::from_mesh(mesh);
-    let range = checked(&elements, options)?;
-    let (accessibility, directions, stats) = match options.method.sum() {
-        None => {
-            let job = Job::new(mesh, &elements, &elements, progress);
-            let b = visibility(job, options, range, true);
-            (
-                elements.scatter(&b.values),
-                elements.scatter3(&b.bent),
-                b.stats,
-            )
-        }
-        Some(sum) => {
-            let stats = BakeStats::of(&elements, range);
-            let (v, b, d) =
-                solver::solve_bent(Cow::Owned(elements), &options.disk(sum, range), progress);
-            (v, b, stats.with_disk(d))
-        }
-    };
-    finished(progress)?;
+    let b = super::bake_vertices(mesh, options, true, progress)?;
+    let (accessibility, directions, stats) = (b.values, b.bent, b.stats);
     let bent = BentStats {
         method: options.method,
         // The rays per vertex, or the micro-buffer's directions.

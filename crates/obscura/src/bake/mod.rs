@@ -111,27 +111,55 @@ pub fn bake_with_progress(
     options: &BakeOptions,
     progress: Progress<'_>,
 ) -> Result<BakeResult, BakeError> {
+    bake_vertices(mesh, options, false, progress).map(|b| BakeResult {
+        accessibility: b.values,
+        stats: b.stats,
+    })
+}
+
+/// The vertex bake of [`bake_with_progress`] and, with `bent`, [`bake_with_bent_normals`]:
+/// values and bent normals in input order and count (NaN where a vertex has no element).
+fn bake_vertices(
+    mesh: &Mesh,
+    options: &BakeOptions,
+    bent: bool,
+    progress: Progress<'_>,
+) -> Result<Baked<BakeStats>, BakeError> {
     let elements = Elements::from_mesh(mesh);
     let range = checked(&elements, options)?;
-    let (accessibility, stats) = match options.method.sum() {
+    let out = match options.method.sum() {
         // They need the triangles, not only the elements: the vertices are their receivers.
         None => {
             let job = Job::new(mesh, &elements, &elements, progress);
-            let b = visibility(job, options, range, false);
-            (elements.scatter(&b.values), b.stats)
+            let b = visibility(job, options, range, bent);
+            Baked {
+                values: elements.scatter(&b.values),
+                bent: if bent {
+                    elements.scatter3(&b.bent)
+                } else {
+                    Vec::new()
+                },
+                stats: b.stats,
+            }
         }
         Some(sum) => {
             let stats = BakeStats::of(&elements, range);
-            let (values, d) =
-                solver::solve(Cow::Owned(elements), &options.disk(sum, range), progress);
-            (values, stats.with_disk(d))
+            let disk = options.disk(sum, range);
+            let (values, bent, d) = if bent {
+                solver::solve_bent(Cow::Owned(elements), &disk, progress)
+            } else {
+                let (values, d) = solver::solve(Cow::Owned(elements), &disk, progress);
+                (values, Vec::new(), d)
+            };
+            Baked {
+                values,
+                bent,
+                stats: stats.with_disk(d),
+            }
         }
     };
     finished(progress)?;
-    Ok(BakeResult {
-        accessibility,
-        stats,
-    })
+    Ok(out)
 }
 
 /// [`bake_with_progress`] for the vertices that are `wanted` only (one flag per input vertex):
