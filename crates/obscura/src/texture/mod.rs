@@ -87,14 +87,18 @@ impl Texture {
     /// A `width × height` texture of `value`, every texel [`Texel::Background`]; `None` if a
     /// side is 0 or above [`Texture::MAX_SIDE`].
     pub fn new(width: u32, height: u32, value: f32) -> Option<Texture> {
-        let ok = (1..=Self::MAX_SIDE).contains(&width) && (1..=Self::MAX_SIDE).contains(&height);
         let n = width as usize * height as usize;
-        ok.then(|| Texture {
+        Self::valid_size(width, height).then(|| Texture {
             width,
             height,
             values: vec![value; n],
             texels: vec![Texel::Background; n],
         })
+    }
+
+    /// Whether each side is 1 to [`Texture::MAX_SIDE`] (checked without allocating).
+    pub fn valid_size(width: u32, height: u32) -> bool {
+        (1..=Self::MAX_SIDE).contains(&width) && (1..=Self::MAX_SIDE).contains(&height)
     }
 
     /// A texture from values (row-major, top row first), every texel marked
@@ -401,7 +405,7 @@ impl<'m> Texels<'m> {
     ) -> Result<Texels<'m>, TextureError> {
         let layout = &options.layout;
         let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
-        if Texture::new(options.width, options.height, 1.0).is_none() {
+        if !Texture::valid_size(options.width, options.height) {
             return Err(TextureError::InvalidSize(options.width, options.height));
         }
         let elements = Elements::from_mesh(mesh);
