@@ -31,14 +31,13 @@
 //! exactly. Everything after the receiver bake runs in a fixed order on one thread, so the
 //! result is bit-identical for any thread count.
 
+use super::options::named;
 use super::sparse::{conjugate_gradients, CgOptions, CgStats, CsrMatrix};
 use super::surface::{twice_area, SurfacePoints};
 use super::{bake_receivers_on_mesh, BakeError, BakeOptions, BakeResult, BakeStats};
 use crate::element::Elements;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
-use std::fmt;
-use std::str::FromStr;
 use std::time::Instant;
 
 /// How per-vertex values are obtained.
@@ -53,27 +52,21 @@ pub enum VertexFit {
     LeastSquares,
 }
 
-impl fmt::Display for VertexFit {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
+impl VertexFit {
+    /// Both, in the order the docs list them.
+    pub const ALL: [VertexFit; 2] = [VertexFit::Sample, VertexFit::LeastSquares];
+
+    /// The name `--vertex-fit` takes and the reports write.
+    pub fn name(self) -> &'static str {
+        match self {
             VertexFit::Sample => "sample",
             VertexFit::LeastSquares => "least-squares",
-        })
-    }
-}
-
-impl FromStr for VertexFit {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "sample" => Ok(VertexFit::Sample),
-            "least-squares" | "lsq" => Ok(VertexFit::LeastSquares),
-            _ => Err(format!(
-                "unknown vertex fit {s:?} (expected sample or least-squares)"
-            )),
         }
     }
 }
+
+// Parsed from a [`VertexFit::name`] (ASCII case ignored), or `lsq` for least squares.
+named!(VertexFit, "vertex fit", "lsq" => VertexFit::LeastSquares);
 
 /// The settings of the least-squares fit.
 #[derive(Clone, Copy, Debug, PartialEq)]

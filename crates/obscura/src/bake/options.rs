@@ -4,6 +4,32 @@ use crate::solver::{disk_knobs, DiskOptions, EmitterSide, Grouping, Kernel, Pass
 use std::fmt;
 use std::str::FromStr;
 
+/// `Display` and `FromStr` of an enum of a closed set of names, from its `ALL` and `name()`:
+/// written as [`name`](Method::name), parsed by [`by_name`] (with `kind` in the error), also
+/// from the aliases given (`"alias" | … => Variant`, ASCII case ignored as well).
+macro_rules! named {
+    ($t:ident, $kind:literal $(, $($alias:literal)|+ => $variant:expr)?) => {
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $t {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                $(
+                    if $(s.eq_ignore_ascii_case($alias))||+ {
+                        return Ok($variant);
+                    }
+                )?
+                $crate::bake::options::by_name(&$t::ALL, $t::name, s, $kind)
+            }
+        }
+    };
+}
+pub(crate) use named;
+
 /// Which algorithm computes the sums.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -50,22 +76,9 @@ impl Method {
     }
 }
 
-impl FromStr for Method {
-    type Err = String;
-    /// A [`Method::name`] (ASCII case ignored), or `pointbased` / `point` for point-based.
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "pointbased" | "point" => Ok(Method::PointBased),
-            _ => by_name(&Method::ALL, Method::name, s, "method"),
-        }
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+// Parsed from a [`Method::name`] (ASCII case ignored), or `pointbased` / `point` for
+// point-based.
+named!(Method, "method", "pointbased" | "point" => Method::PointBased);
 
 /// The occlusion range: emitters farther than this from a receiver do not count.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -221,18 +234,7 @@ impl Default for Preset {
     }
 }
 
-impl fmt::Display for Preset {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Preset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        by_name(&Preset::ALL, Preset::name, s, "preset")
-    }
-}
+named!(Preset, "preset");
 
 /// The one of `all` named `s` by `name` (ASCII case ignored), or an error naming the `kind`
 /// and every name (`unknown preset "x" (expected default, fast, … or accurate)`): the parser
