@@ -14,91 +14,87 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-#[derive(Deserialize, Default)]
-#[serde(default, rename_all = "camelCase")]
-pub(super) struct Root {
-    pub(super) scene: Option<usize>,
-    pub(super) scenes: Vec<Scene>,
-    pub(super) nodes: Vec<Node>,
-    pub(super) meshes: Vec<MeshDef>,
-    pub(super) accessors: Vec<Accessor>,
-    pub(super) buffer_views: Vec<BufferView>,
-    pub(super) buffers: Vec<Buffer>,
-    pub(super) extensions_required: Vec<String>,
+/// The schema objects read. Each derives `Deserialize` and `Default` with `#[serde(default,
+/// rename_all = "camelCase")]`: every field defaults (a missing one is an empty list or
+/// `None`), keys are the schema's camelCase names, and unknown keys are ignored.
+macro_rules! schema {
+    ($($(#[$m:meta])* $v:vis struct $name:ident { $($body:tt)* })*) => {
+        $(
+            #[derive(Deserialize, Default)]
+            #[serde(default, rename_all = "camelCase")]
+            $(#[$m])*
+            $v struct $name { $($body)* }
+        )*
+    };
 }
 
-#[derive(Deserialize, Default)]
-#[serde(default)]
-pub(super) struct Scene {
-    pub(super) nodes: Vec<usize>,
-}
+schema! {
+    pub(super) struct Root {
+        pub(super) scene: Option<usize>,
+        pub(super) scenes: Vec<Scene>,
+        pub(super) nodes: Vec<Node>,
+        pub(super) meshes: Vec<MeshDef>,
+        pub(super) accessors: Vec<Accessor>,
+        pub(super) buffer_views: Vec<BufferView>,
+        pub(super) buffers: Vec<Buffer>,
+        pub(super) extensions_required: Vec<String>,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default)]
-pub(super) struct Node {
-    pub(super) children: Vec<usize>,
-    pub(super) mesh: Option<usize>,
-    pub(super) matrix: Option<[f64; 16]>,
-    pub(super) translation: Option<[f64; 3]>,
-    pub(super) rotation: Option<[f64; 4]>,
-    pub(super) scale: Option<[f64; 3]>,
-}
+    pub(super) struct Scene {
+        pub(super) nodes: Vec<usize>,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default)]
-pub(super) struct MeshDef {
-    pub(super) primitives: Vec<Primitive>,
-}
+    pub(super) struct Node {
+        pub(super) children: Vec<usize>,
+        pub(super) mesh: Option<usize>,
+        pub(super) matrix: Option<[f64; 16]>,
+        pub(super) translation: Option<[f64; 3]>,
+        pub(super) rotation: Option<[f64; 4]>,
+        pub(super) scale: Option<[f64; 3]>,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default)]
-pub(super) struct Primitive {
-    pub(super) attributes: BTreeMap<String, usize>,
-    pub(super) indices: Option<usize>,
-    pub(super) mode: Option<u32>,
-    pub(super) material: Option<usize>,
-}
+    pub(super) struct MeshDef {
+        pub(super) primitives: Vec<Primitive>,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default, rename_all = "camelCase")]
-pub(super) struct Accessor {
-    pub(super) buffer_view: Option<usize>,
-    pub(super) byte_offset: u64,
-    pub(super) component_type: u32,
-    pub(super) normalized: bool,
-    pub(super) count: u64,
-    #[serde(rename = "type")]
-    pub(super) kind: String,
-    pub(super) sparse: Option<serde_json::Value>,
-}
+    pub(super) struct Primitive {
+        pub(super) attributes: BTreeMap<String, usize>,
+        pub(super) indices: Option<usize>,
+        pub(super) mode: Option<u32>,
+        pub(super) material: Option<usize>,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default, rename_all = "camelCase")]
-pub(super) struct BufferView {
-    pub(super) buffer: usize,
-    pub(super) byte_offset: u64,
-    pub(super) byte_length: u64,
-    pub(super) byte_stride: Option<u64>,
-}
+    pub(super) struct Accessor {
+        pub(super) buffer_view: Option<usize>,
+        pub(super) byte_offset: u64,
+        pub(super) component_type: u32,
+        pub(super) normalized: bool,
+        pub(super) count: u64,
+        #[serde(rename = "type")]
+        pub(super) kind: String,
+        pub(super) sparse: Option<serde_json::Value>,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default, rename_all = "camelCase")]
-pub(super) struct Buffer {
-    pub(super) uri: Option<String>,
-    pub(super) byte_length: u64,
-}
+    pub(super) struct BufferView {
+        pub(super) buffer: usize,
+        pub(super) byte_offset: u64,
+        pub(super) byte_length: u64,
+        pub(super) byte_stride: Option<u64>,
+    }
 
-/// Read first, so that a glTF 1.0 file is named as such instead of failing on its layout.
-#[derive(Deserialize, Default)]
-#[serde(default)]
-struct VersionProbe {
-    asset: AssetProbe,
-}
+    pub(super) struct Buffer {
+        pub(super) uri: Option<String>,
+        pub(super) byte_length: u64,
+    }
 
-#[derive(Deserialize, Default)]
-#[serde(default)]
-struct AssetProbe {
-    version: Option<serde_json::Value>,
+    /// Read first, so that a glTF 1.0 file is named as such instead of failing on its layout.
+    struct VersionProbe {
+        asset: AssetProbe,
+    }
+
+    struct AssetProbe {
+        version: Option<serde_json::Value>,
+    }
 }
 
 /// Extensions that change how geometry is stored; a file that requires one cannot be read
