@@ -47,7 +47,7 @@ use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
 pub(crate) use header::Role;
 use header::{check_counts, header_error, parse_header, Encoding, Header, PropertyType, Scalar};
 use std::path::Path;
-use values::{Ascii, Binary, Values};
+use values::{Ascii, Binary, InMemory, Values};
 
 /// Parses PLY bytes. See the module docs for what is accepted.
 ///
@@ -139,10 +139,12 @@ fn read(
         }
         Encoding::BinaryLe | Encoding::BinaryBe => {
             let mut r = Binary {
-                data,
-                pos: 0,
-                base: header.data_start,
-                record_start: 0,
+                bytes: InMemory {
+                    data,
+                    pos: 0,
+                    base: header.data_start,
+                },
+                record_start: header.data_start as u64,
                 big_endian: header.encoding == Encoding::BinaryBe,
                 path,
             };

@@ -6,11 +6,10 @@
 //! fixed-size records by a seek). Ascii PLY is not streamed: [`PlyStream::open`] says so and
 //! the caller loads the file.
 
-use super::header::{check_counts, header_error, parse_header, Element, Encoding, Header};
-use super::header::{PropertyType, Scalar};
-use super::values::Values;
+use super::header::{check_counts, header_error, parse_header, Encoding, Header};
+use super::values::{Binary, Bytes};
 use super::{read_elements, Role, Sink};
-use crate::mesh::{LoadError, LoadErrorKind, LoadOptions, Location};
+use crate::mesh::{LoadError, LoadErrorKind, LoadOptions};
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -83,12 +82,14 @@ impl PlyStream {
         let mut file = File::open(path).map_err(io)?;
         file.seek(SeekFrom::Start(self.header.data_start as u64))
             .map_err(io)?;
-        let mut r = Stream {
-            file,
-            buf: vec![0; BLOCK],
-            start: 0,
-            end: 0,
-            offset: self.header.data_start as u64,
+        let mut r = Binary {
+            bytes: Blocks {
+                file,
+                buf: vec![0; BLOCK],
+                start: 0,
+                end: 0,
+                offset: self.header.data_start as u64,
+            },
             record_start: self.header.data_start as u64,
             big_endian: self.header.encoding == Encoding::BinaryBe,
             path,
@@ -106,8 +107,8 @@ impl PlyStream {
     }
 }
 
-/// Binary values from a file, read in blocks.
-struct Stream<'a> {
+/// A file read in blocks: the bytes of [`Binary`] values streamed.
+struct Blocks {
     file: File,
     buf: Vec<u8>,
     /// `buf[start..end]` is what is read and not yet taken.
@@ -115,14 +116,15 @@ struct Stream<'a> {
     end: usize,
     /// The file offset of `buf[start]`.
     offset: u64,
-    record_start: u64,
-    big_endian: bool,
-    path: &'a Path,
 }
 
-impl Stream<'_> {
+fn io_error(e: std::io::Error) -> LoadErrorKind {
+    LoadErrorKind::Io(e.to_string())
+}
+
+impl Blocks {
     /// At least `n` (≤ [`BLOCK`]) bytes in the buffer, or [`LoadErrorKind::Truncated`].
-    fn fill(&mut self, n: usize) -> Result<(), LoadError> {
+    fn fill(&mut self, n: usize) -> Result<(), LoadErrorKind> {
         if self.end - self.start >= n {
             return Ok(());
         }
@@ -133,120 +135,49 @@ impl Stream<'_> {
             let got = self
                 .file
                 .read(&mut self.buf[self.end..])
-                .map_err(|e| self.error(LoadErrorKind::Io(e.to_string())))?;
+                .map_err(io_error)?;
             if got == 0 {
-                return Err(self.error(LoadErrorKind::Truncated));
+                return Err(LoadErrorKind::Truncated);
             }
             self.end += got;
         }
         Ok(())
     }
+}
 
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
-        self.fill(N)?;
-        let mut a = [0u8; N];
-        a.copy_from_slice(&self.buf[self.start..self.start + N]);
-        self.start += N;
-        self.offset += N as u64;
-        if self.big_endian {
-            a.reverse();
-        }
-        Ok(a)
+impl Bytes for Blocks {
+    #[inline]
+    fn offset(&self) -> u64 {
+        self.offset
     }
 
-    /// Moves `n` bytes on (by a seek past the buffer).
-    fn advance(&mut self, n: u64) -> Result<(), LoadError> {
+    #[inline]
+    fn read(&mut self, out: &mut [u8]) -> Result<(), LoadErrorKind> {
+        self.fill(out.len())?;
+        out.copy_from_slice(&self.buf[self.start..self.start + out.len()]);
+        self.start += out.len();
+        self.offset += out.len() as u64;
+        Ok(())
+    }
+
+    /// Within the buffer, or by a seek past it.
+    fn advance(&mut self, n: u64) -> Result<(), LoadErrorKind> {
         let here = (self.end - self.start) as u64;
         if n <= here {
             self.start += n as usize;
             self.offset += n;
             return Ok(());
         }
-        let file_len = self
-            .file
-            .metadata()
-            .map_err(|e| self.error(LoadErrorKind::Io(e.to_string())))?
-            .len();
+        let file_len = self.file.metadata().map_err(io_error)?.len();
         if self.offset.saturating_add(n) > file_len {
-            return Err(self.error(LoadErrorKind::Truncated));
+            return Err(LoadErrorKind::Truncated);
         }
+        self.file
+            .seek(SeekFrom::Start(self.offset + n))
+            .map_err(io_error)?;
         self.offset += n;
         self.start = 0;
         self.end = 0;
-        self.file
-            .seek(SeekFrom::Start(self.offset))
-            .map_err(|e| self.error(LoadErrorKind::Io(e.to_string())))?;
         Ok(())
-    }
-}
-
-impl Values for Stream<'_> {
-    fn begin_record(&mut self) -> Result<(), LoadError> {
-        self.record_start = self.offset;
-        Ok(())
-    }
-
-    fn end_record(&mut self) -> Result<(), LoadError> {
-        Ok(())
-    }
-
-    fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
-        Ok(match t {
-            Scalar::F32 => f64::from(f32::from_bits(u32::from_le_bytes(self.take()?))),
-            Scalar::F64 => f64::from_bits(u64::from_le_bytes(self.take()?)),
-            _ => self.int(t)? as f64,
-        })
-    }
-
-    fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
-        Ok(match t {
-            Scalar::I8 => i64::from(self.take::<1>()?[0] as i8),
-            Scalar::U8 => i64::from(self.take::<1>()?[0]),
-            Scalar::I16 => i64::from(i16::from_le_bytes(self.take()?)),
-            Scalar::U16 => i64::from(u16::from_le_bytes(self.take()?)),
-            Scalar::I32 => i64::from(i32::from_le_bytes(self.take()?)),
-            Scalar::U32 => i64::from(u32::from_le_bytes(self.take()?)),
-            Scalar::F32 | Scalar::F64 => {
-                // The header check makes every list count and index an integer type.
-                debug_assert!(false, "int() of a float type");
-                self.float(t)? as i64
-            }
-        })
-    }
-
-    fn skip(&mut self, t: Scalar, n: u64) -> Result<(), LoadError> {
-        self.advance(n.saturating_mul(t.size() as u64))
-    }
-
-    /// A block of fixed-size records by one seek; records with lists one by one.
-    fn skip_element(&mut self, el: &Element) -> Result<(), LoadError> {
-        let fixed: Option<u64> = el
-            .properties
-            .iter()
-            .map(|p| match p.ty {
-                PropertyType::Scalar(s) => Some(s.size() as u64),
-                PropertyType::List { .. } => None,
-            })
-            .sum();
-        match fixed {
-            Some(size) => self.advance(size.saturating_mul(el.count)),
-            None => {
-                for _ in 0..el.count {
-                    self.begin_record()?;
-                    for prop in &el.properties {
-                        self.skip_property(prop.ty)?;
-                    }
-                }
-                Ok(())
-            }
-        }
-    }
-
-    fn record_location(&self) -> Location {
-        Location::Byte(self.record_start)
-    }
-
-    fn error(&self, kind: LoadErrorKind) -> LoadError {
-        LoadError::new(self.path, Some(Location::Byte(self.offset)), kind)
     }
 }

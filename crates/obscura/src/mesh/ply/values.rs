@@ -57,54 +57,82 @@ pub(super) trait Values {
     }
 }
 
-/// Binary values, little- or big-endian.
-pub(super) struct Binary<'a> {
+/// Where binary values are read from: the file's bytes in memory ([`InMemory`]), or the file
+/// itself read in blocks (`super::stream`). Errors leave the position where it was.
+pub(super) trait Bytes {
+    /// The file offset of the next byte.
+    fn offset(&self) -> u64;
+    /// Fills `out` with the next bytes and moves past them ([`LoadErrorKind::Truncated`] at
+    /// the end of the file).
+    fn read(&mut self, out: &mut [u8]) -> Result<(), LoadErrorKind>;
+    /// Moves `n` bytes on ([`LoadErrorKind::Truncated`] past the end of the file).
+    fn advance(&mut self, n: u64) -> Result<(), LoadErrorKind>;
+}
+
+/// The data section of a file read whole.
+pub(super) struct InMemory<'a> {
     pub(super) data: &'a [u8],
     pub(super) pos: usize,
     /// File offset of `data[0]`, for error locations.
     pub(super) base: usize,
-    pub(super) record_start: usize,
+}
+
+impl Bytes for InMemory<'_> {
+    #[inline]
+    fn offset(&self) -> u64 {
+        (self.base + self.pos) as u64
+    }
+
+    #[inline]
+    fn read(&mut self, out: &mut [u8]) -> Result<(), LoadErrorKind> {
+        let s = self
+            .data
+            .get(self.pos..self.pos.saturating_add(out.len()))
+            .ok_or(LoadErrorKind::Truncated)?;
+        out.copy_from_slice(s);
+        self.pos += out.len();
+        Ok(())
+    }
+
+    fn advance(&mut self, n: u64) -> Result<(), LoadErrorKind> {
+        if n > (self.data.len() - self.pos) as u64 {
+            return Err(LoadErrorKind::Truncated);
+        }
+        self.pos += n as usize;
+        Ok(())
+    }
+}
+
+/// Binary values, little- or big-endian, from either source of [`Bytes`].
+pub(super) struct Binary<'a, B> {
+    pub(super) bytes: B,
+    /// File offset of the current record.
+    pub(super) record_start: u64,
     pub(super) big_endian: bool,
     pub(super) path: &'a Path,
 }
 
-impl Binary<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
-        let s = self
-            .data
-            .get(self.pos..self.pos.saturating_add(N))
-            .ok_or_else(|| self.error(LoadErrorKind::Truncated))?;
-        let mut a = [0u8; N];
-        a.copy_from_slice(s);
-        self.pos += N;
-        Ok(a)
+impl<B: Bytes> Binary<'_, B> {
+    /// Moves `n` bytes on.
+    fn advance(&mut self, n: u64) -> Result<(), LoadError> {
+        self.bytes.advance(n).map_err(|k| self.error(k))
     }
 
     /// The next `N` bytes in little-endian order (reversed when the file is big-endian).
-    fn take_le<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
-        let mut b = self.take::<N>()?;
+    #[inline]
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], LoadError> {
+        let mut b = [0u8; N];
+        self.bytes.read(&mut b).map_err(|k| self.error(k))?;
         if self.big_endian {
             b.reverse();
         }
         Ok(b)
     }
-
-    fn u16(&mut self) -> Result<u16, LoadError> {
-        Ok(u16::from_le_bytes(self.take_le()?))
-    }
-
-    fn u32(&mut self) -> Result<u32, LoadError> {
-        Ok(u32::from_le_bytes(self.take_le()?))
-    }
-
-    fn u64(&mut self) -> Result<u64, LoadError> {
-        Ok(u64::from_le_bytes(self.take_le()?))
-    }
 }
 
-impl Values for Binary<'_> {
+impl<B: Bytes> Values for Binary<'_, B> {
     fn begin_record(&mut self) -> Result<(), LoadError> {
-        self.record_start = self.pos;
+        self.record_start = self.bytes.offset();
         Ok(())
     }
 
@@ -114,20 +142,20 @@ impl Values for Binary<'_> {
 
     fn float(&mut self, t: Scalar) -> Result<f64, LoadError> {
         Ok(match t {
-            Scalar::F32 => f64::from(f32::from_bits(self.u32()?)),
-            Scalar::F64 => f64::from_bits(self.u64()?),
+            Scalar::F32 => f64::from(f32::from_le_bytes(self.take()?)),
+            Scalar::F64 => f64::from_le_bytes(self.take()?),
             _ => self.int(t)? as f64,
         })
     }
 
     fn int(&mut self, t: Scalar) -> Result<i64, LoadError> {
         Ok(match t {
-            Scalar::I8 => i64::from(self.take::<1>()?[0] as i8),
-            Scalar::U8 => i64::from(self.take::<1>()?[0]),
-            Scalar::I16 => i64::from(self.u16()? as i16),
-            Scalar::U16 => i64::from(self.u16()?),
-            Scalar::I32 => i64::from(self.u32()? as i32),
-            Scalar::U32 => i64::from(self.u32()?),
+            Scalar::I8 => i64::from(i8::from_le_bytes(self.take()?)),
+            Scalar::U8 => i64::from(u8::from_le_bytes(self.take()?)),
+            Scalar::I16 => i64::from(i16::from_le_bytes(self.take()?)),
+            Scalar::U16 => i64::from(u16::from_le_bytes(self.take()?)),
+            Scalar::I32 => i64::from(i32::from_le_bytes(self.take()?)),
+            Scalar::U32 => i64::from(u32::from_le_bytes(self.take()?)),
             Scalar::F32 | Scalar::F64 => {
                 // The header check makes every list count and index an integer type.
                 debug_assert!(false, "int() of a float type");
@@ -137,24 +165,40 @@ impl Values for Binary<'_> {
     }
 
     fn skip(&mut self, t: Scalar, n: u64) -> Result<(), LoadError> {
-        let len = n.saturating_mul(t.size() as u64);
-        if len > (self.data.len() - self.pos) as u64 {
-            return Err(self.error(LoadErrorKind::Truncated));
+        self.advance(n.saturating_mul(t.size() as u64))
+    }
+
+    /// A block of fixed-size records in one step (for a file, one seek); records with lists
+    /// one by one.
+    fn skip_element(&mut self, el: &Element) -> Result<(), LoadError> {
+        let fixed: Option<u64> = el
+            .properties
+            .iter()
+            .map(|p| match p.ty {
+                PropertyType::Scalar(s) => Some(s.size() as u64),
+                PropertyType::List { .. } => None,
+            })
+            .sum();
+        match fixed {
+            Some(size) => self.advance(size.saturating_mul(el.count)),
+            None => {
+                for _ in 0..el.count {
+                    self.begin_record()?;
+                    for prop in &el.properties {
+                        self.skip_property(prop.ty)?;
+                    }
+                }
+                Ok(())
+            }
         }
-        self.pos += len as usize;
-        Ok(())
     }
 
     fn record_location(&self) -> Location {
-        Location::Byte((self.base + self.record_start) as u64)
+        Location::Byte(self.record_start)
     }
 
     fn error(&self, kind: LoadErrorKind) -> LoadError {
-        LoadError::new(
-            self.path,
-            Some(Location::Byte((self.base + self.pos) as u64)),
-            kind,
-        )
+        LoadError::new(self.path, Some(Location::Byte(self.bytes.offset())), kind)
     }
 }
 
