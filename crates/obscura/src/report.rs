@@ -16,6 +16,33 @@ use crate::pointbased::PointStats;
 use crate::texture::TextureCounts;
 use serde::Serialize;
 
+/// Declares a struct whose `Option` fields are left out of the JSON when `None` (each gets
+/// `#[serde(skip_serializing_if = "Option::is_none")]`): a method's or an option's group of
+/// keys is absent, not null, when it did not run. A field marked `#[serialize_always]` (first,
+/// before its doc comment) is written as it is, `null` for `None`. (The rule of
+/// `serde_with::skip_serializing_none`, without its proc-macro dependencies.)
+macro_rules! none_left_out {
+    ($(#[$m:meta])* $v:vis struct $name:ident { $($fields:tt)* }) => {
+        none_left_out!(@ [$(#[$m])* $v struct $name] [] $($fields)*);
+    };
+    (@ [$($head:tt)*] [$($done:tt)*]) => {
+        $($head)* { $($done)* }
+    };
+    (@ $head:tt [$($done:tt)*]
+        #[serialize_always] $(#[$fm:meta])* $fv:vis $f:ident: $t:ty, $($rest:tt)*) => {
+        none_left_out!(@ $head [$($done)* $(#[$fm])* $fv $f: $t,] $($rest)*);
+    };
+    (@ $head:tt [$($done:tt)*]
+        $(#[$fm:meta])* $fv:vis $f:ident: Option<$t:ty>, $($rest:tt)*) => {
+        none_left_out!(@ $head [$($done)*
+            $(#[$fm])* #[serde(skip_serializing_if = "Option::is_none")] $fv $f: Option<$t>,
+        ] $($rest)*);
+    };
+    (@ $head:tt [$($done:tt)*] $(#[$fm:meta])* $fv:vis $f:ident: $t:ty, $($rest:tt)*) => {
+        none_left_out!(@ $head [$($done)* $(#[$fm])* $fv $f: $t,] $($rest)*);
+    };
+}
+
 /// Phase timings in seconds.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Seconds {
@@ -42,18 +69,19 @@ pub struct TextureReport {
     pub solve_seconds: f64,
 }
 
-/// A transfer bake's part of the report (`--from`).
-#[derive(Clone, Debug, Serialize)]
-pub struct TransferReport {
-    /// The HIGH mesh, as given.
-    pub high: String,
-    /// The cage distance used (mesh units) and as given (`auto` or the distance).
-    pub cage: f64,
-    pub cage_spec: String,
-    /// How LOW's vertices, and with a texture its texels, found HIGH.
-    pub vertices: crate::bake::transfer::TransferCounts,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub texels: Option<crate::bake::transfer::TransferCounts>,
+none_left_out! {
+    /// A transfer bake's part of the report (`--from`).
+    #[derive(Clone, Debug, Serialize)]
+    pub struct TransferReport {
+        /// The HIGH mesh, as given.
+        pub high: String,
+        /// The cage distance used (mesh units) and as given (`auto` or the distance).
+        pub cage: f64,
+        pub cage_spec: String,
+        /// How LOW's vertices, and with a texture its texels, found HIGH.
+        pub vertices: crate::bake::transfer::TransferCounts,
+        pub texels: Option<crate::bake::transfer::TransferCounts>,
+    }
 }
 
 /// The ray tracer's counts: what explains its time without a clock.
@@ -104,90 +132,97 @@ impl RayCounts {
     }
 }
 
-/// Everything `--report` writes.
-#[derive(Clone, Debug, Serialize)]
-pub struct Report {
-    pub input: String,
-    pub format: String,
-    pub vertices: usize,
-    pub elements: usize,
-    pub triangles: usize,
-    pub faces: usize,
-    pub dropped_degenerate_triangles: usize,
-    pub welded_vertices: usize,
-    pub method: String,
-    /// The range as given (`inf`, `L/12`, `0.1L`, or a distance).
-    pub range_spec: String,
-    /// The cutoff distance in mesh units, or null for none.
-    pub range: Option<f64>,
-    pub scene_length: f64,
-    pub leaf_size: usize,
-    pub hemisphere_test: bool,
-    pub passes: u32,
-    pub threads: usize,
-    pub pairs_evaluated: u64,
-    pub nodes_visited: u64,
-    pub nodes_culled_range: u64,
-    pub nodes_culled_hemisphere: u64,
-    /// Mean accessibility over vertices with a value.
-    pub mean_accessibility: f64,
-    /// Vertices with no value (NaN in raw output).
-    pub nan_vertices: usize,
-    pub seconds: Seconds,
-    /// The preset the options started from.
-    pub preset: String,
-    pub emitter_side: EmitterSide,
-    /// The SIMD level the fast paths ran on ([`crate::cpu::simd_level`]).
-    pub simd: &'static str,
-    /// The winding analysis of the mesh as baked.
-    pub orientation: Option<Orientation>,
-    /// Whether the mesh's normals were flipped before baking.
-    pub flipped: bool,
-    /// Rays only: rays per vertex, rays traced, vertices proved open without tracing.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rays: Option<u32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rays_traced: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub vertices_skipped_open: Option<u64>,
-    /// Rays only: what the tracer did, in machine-independent counts (totals and per ray
-    /// traced), and the BVH build time.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub ray_counts: Option<RayCounts>,
-    /// With bent normals: their method, directions per vertex and rays traced.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub bent_normals: Option<crate::bake::BentStats>,
-    /// With thickness: its rays per vertex, range, mean and the tracer's counts.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub thickness: Option<crate::bake::ThicknessStats>,
-    /// Point-based only: the splat angle and the walk's counts.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub splat: Option<f32>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub point_based: Option<PointStats>,
-    /// Peak resident memory of the process, and of the solve alone (bytes; Linux only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub peak_rss_bytes: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub solve_peak_rss_bytes: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub solve_added_rss_bytes: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub texture: Option<TextureReport>,
-    /// The UV atlas made for the texture (`--atlas`), absent when the mesh's own UVs were used.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub atlas: Option<crate::mesh::atlas::AtlasStats>,
-    /// A transfer bake's mapping onto HIGH (`--from`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub transfer: Option<TransferReport>,
-    /// `--vertex-fit least-squares` only: the samples, the density and what the solver did.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub vertex_fit: Option<crate::bake::FitStats>,
-    /// The top-level keys the method did not use: present for the contract, holding the
-    /// unused option or a zero count (see [`unused_keys`]).
-    pub unused_keys: Vec<&'static str>,
-    /// Every file the run wrote, in order, this report last (filled in by the caller).
-    pub written: Vec<String>,
+/// The rays' keys of a report.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RayKeys {
+    /// Rays per vertex, rays traced, vertices proved open without tracing.
+    pub rays: u32,
+    pub rays_traced: u64,
+    pub vertices_skipped_open: u64,
+    /// What the tracer did, in machine-independent counts (totals and per ray traced), and the
+    /// BVH build time.
+    pub ray_counts: RayCounts,
+}
+
+/// Point-based's keys of a report.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PointKeys {
+    /// The splat angle.
+    pub splat: f32,
+    /// The walk's counts.
+    pub point_based: PointStats,
+}
+
+none_left_out! {
+    /// Everything `--report` writes.
+    #[derive(Clone, Debug, Serialize)]
+    pub struct Report {
+        pub input: String,
+        pub format: String,
+        pub vertices: usize,
+        pub elements: usize,
+        pub triangles: usize,
+        pub faces: usize,
+        pub dropped_degenerate_triangles: usize,
+        pub welded_vertices: usize,
+        pub method: String,
+        /// The range as given (`inf`, `L/12`, `0.1L`, or a distance).
+        pub range_spec: String,
+        #[serialize_always]
+        /// The cutoff distance in mesh units, or null for none.
+        pub range: Option<f64>,
+        pub scene_length: f64,
+        pub leaf_size: usize,
+        pub hemisphere_test: bool,
+        pub passes: u32,
+        pub threads: usize,
+        pub pairs_evaluated: u64,
+        pub nodes_visited: u64,
+        pub nodes_culled_range: u64,
+        pub nodes_culled_hemisphere: u64,
+        /// Mean accessibility over vertices with a value.
+        pub mean_accessibility: f64,
+        /// Vertices with no value (NaN in raw output).
+        pub nan_vertices: usize,
+        pub seconds: Seconds,
+        /// The preset the options started from.
+        pub preset: String,
+        pub emitter_side: EmitterSide,
+        /// The SIMD level the fast paths ran on ([`crate::cpu::simd_level`]).
+        pub simd: &'static str,
+        #[serialize_always]
+        /// The winding analysis of the mesh as baked.
+        pub orientation: Option<Orientation>,
+        /// Whether the mesh's normals were flipped before baking.
+        pub flipped: bool,
+        /// Rays only: `rays`, `rays_traced`, `vertices_skipped_open` and `ray_counts`.
+        #[serde(flatten)]
+        pub ray_keys: Option<RayKeys>,
+        /// With bent normals: their method, directions per vertex and rays traced.
+        pub bent_normals: Option<crate::bake::BentStats>,
+        /// With thickness: its rays per vertex, range, mean and the tracer's counts.
+        pub thickness: Option<crate::bake::ThicknessStats>,
+        /// Point-based only: `splat` and `point_based`.
+        #[serde(flatten)]
+        pub point_keys: Option<PointKeys>,
+        /// Peak resident memory of the process, and of the solve alone (bytes; Linux only).
+        pub peak_rss_bytes: Option<u64>,
+        pub solve_peak_rss_bytes: Option<u64>,
+        pub solve_added_rss_bytes: Option<u64>,
+        pub texture: Option<TextureReport>,
+        /// The UV atlas made for the texture (`--atlas`), absent when the mesh's own UVs were
+        /// used.
+        pub atlas: Option<crate::mesh::atlas::AtlasStats>,
+        /// A transfer bake's mapping onto HIGH (`--from`).
+        pub transfer: Option<TransferReport>,
+        /// `--vertex-fit least-squares` only: the samples, the density and what the solver did.
+        pub vertex_fit: Option<crate::bake::FitStats>,
+        /// The top-level keys the method did not use: present for the contract, holding the
+        /// unused option or a zero count (see [`unused_keys`]).
+        pub unused_keys: Vec<&'static str>,
+        /// Every file the run wrote, in order, this report last (filled in by the caller).
+        pub written: Vec<String>,
+    }
 }
 
 /// The report's top-level keys that `method` does not use. The octree's settings and counts
@@ -261,14 +296,18 @@ impl Report {
             simd: crate::cpu::simd_level(),
             orientation: None,
             flipped: false,
-            rays: s.rays.map(|_| options.rays),
-            rays_traced: s.rays.map(|r| r.rays_traced),
-            vertices_skipped_open: s.rays.map(|r| r.vertices_skipped_open),
-            ray_counts: s.rays.map(|r| RayCounts::of(&r, options.sampler)),
+            ray_keys: s.rays.map(|r| RayKeys {
+                rays: options.rays,
+                rays_traced: r.rays_traced,
+                vertices_skipped_open: r.vertices_skipped_open,
+                ray_counts: RayCounts::of(&r, options.sampler),
+            }),
             bent_normals: None,
             thickness: None,
-            splat: s.point_based.map(|_| options.splat),
-            point_based: s.point_based,
+            point_keys: s.point_based.map(|p| PointKeys {
+                splat: options.splat,
+                point_based: p,
+            }),
             peak_rss_bytes: None,
             solve_peak_rss_bytes: None,
             solve_added_rss_bytes: None,
@@ -285,13 +324,13 @@ impl Report {
     /// (and vertices proved open without tracing) for rays, nodes walked and what was drawn
     /// for point-based.
     pub fn work_summary(&self) -> String {
-        if let Some(r) = &self.ray_counts {
+        if let Some(RayKeys { ray_counts: r, .. }) = &self.ray_keys {
             return format!(
                 "{} rays traced ({} vertices proved open untraced), {:.1} nodes per ray",
                 r.rays_traced, r.vertices_skipped_open, r.packet_nodes_per_ray
             );
         }
-        if let Some(p) = &self.point_based {
+        if let Some(PointKeys { point_based: p, .. }) = &self.point_keys {
             let c = &p.counts;
             return format!(
                 "{} nodes walked, {} disks and {} triangles drawn",
