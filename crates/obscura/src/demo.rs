@@ -20,7 +20,7 @@
 
 use crate::math::{add, cross, dot, length, normalize, scale, sub, V3};
 use crate::mesh::Mesh;
-use crate::render::Camera;
+use crate::render::{Aim, Camera};
 use std::f64::consts::TAU;
 
 /// Rings along the knot.
@@ -91,13 +91,11 @@ pub fn demo_camera() -> Camera {
     let corners: Vec<V3> = (0..8)
         .map(|k| [0, 1, 2].map(|a| if k >> a & 1 == 0 { lo[a] } else { hi[a] }))
         .collect();
-    Camera::fit(
-        &corners,
-        scale(to_eye, -1.0),
-        [0.0, 1.0, 0.0],
-        30.0,
-        4.0 / 3.0,
-    )
+    let aim = Aim {
+        view_dir: scale(to_eye, -1.0),
+        up: [0.0, 1.0, 0.0],
+    };
+    Camera::fit(&corners, aim, 30.0, 4.0 / 3.0)
 }
 
 /// The trefoil knot curve at parameter `t` and its derivative.

@@ -26,6 +26,42 @@ pub enum Projection {
     Orthographic { half_height: f64 },
 }
 
+/// Which way a camera looks: the view direction (from the eye towards the scene) and roughly
+/// up in the picture (only its part orthogonal to the view direction counts), as
+/// [`Camera::framing`] and [`Camera::fit`] take it. A zero `view_dir` looks along −z; an `up`
+/// parallel to it is replaced by another axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aim {
+    pub view_dir: [f64; 3],
+    pub up: [f64; 3],
+}
+
+impl Aim {
+    /// The view of [`Camera::default_view`]: from 35° right of the front (+z) and 25° up, y up.
+    pub fn three_quarter() -> Aim {
+        let (az, el) = (35f64.to_radians(), 25f64.to_radians());
+        Aim {
+            view_dir: [-az.sin() * el.cos(), -el.sin(), -az.cos() * el.cos()],
+            up: [0.0, 1.0, 0.0],
+        }
+    }
+
+    /// The view of [`Camera::default_view_z_up`]: from 35° right of the front (−y) and 20° up,
+    /// z up.
+    pub fn three_quarter_z_up() -> Aim {
+        let (az, el) = (35f64.to_radians(), 20f64.to_radians());
+        Aim {
+            view_dir: [-az.sin() * el.cos(), az.cos() * el.cos(), -el.sin()],
+            up: [0.0, 0.0, 1.0],
+        }
+    }
+
+    /// The view direction, unit length (−z for a zero or non-finite one).
+    fn dir(self) -> V3 {
+        normalize(self.view_dir).unwrap_or([0.0, 0.0, -1.0])
+    }
+}
+
 /// A camera: a look-at frame, a projection, the image aspect ratio and the near plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -75,66 +111,39 @@ impl Camera {
         }
     }
 
-    /// A perspective camera looking along `view_dir` (from the eye towards the scene) that
-    /// shows the whole sphere circumscribing the box `lo..hi`, enlarged by [`FRAMING_MARGIN`],
-    /// for a vertical field of view of `fov_deg` and an image of aspect `aspect` (width / height).
-    /// The sphere's centre is at the image centre; the near plane sits just in front of it.
+    /// A perspective camera looking along `aim` that shows the whole sphere circumscribing the
+    /// box `lo..hi`, enlarged by [`FRAMING_MARGIN`], for a vertical field of view of `fov_deg`
+    /// and an image of aspect `aspect` (width / height). The sphere's centre is at the image
+    /// centre; the near plane sits just in front of it.
     ///
-    /// Empty or non-finite bounds frame the unit sphere at the origin; a zero `view_dir` looks
-    /// along −z; an `up` parallel to `view_dir` is replaced by another axis.
-    pub fn framing(
-        lo: [f64; 3],
-        hi: [f64; 3],
-        view_dir: [f64; 3],
-        up: [f64; 3],
-        fov_deg: f64,
-        aspect: f64,
-    ) -> Camera {
-        let (center, radius) = bounding_sphere(lo, hi);
+    /// Empty or non-finite bounds frame the unit sphere at the origin.
+    pub fn framing(lo: [f64; 3], hi: [f64; 3], aim: Aim, fov_deg: f64, aspect: f64) -> Camera {
         let aspect = sanitize_aspect(aspect);
         let fov = clamp_fov(fov_deg);
-        let r = radius * FRAMING_MARGIN;
-        let half_v = 0.5 * fov.to_radians();
-        let half_h = (half_v.tan() * aspect).atan();
-        let distance = r / half_v.min(half_h).sin();
-        let dir = normalize(view_dir).unwrap_or([0.0, 0.0, -1.0]);
-        let eye = sub(center, scale(dir, distance));
-        Camera {
-            eye,
-            target: center,
-            up,
-            projection: Projection::Perspective { fov_y_deg: fov },
-            aspect,
-            near: (distance - r).max(distance * 1e-3),
-        }
+        framed(lo, hi, aim, aspect, |r| {
+            let half_v = 0.5 * fov.to_radians();
+            let half_h = (half_v.tan() * aspect).atan();
+            let distance = r / half_v.min(half_h).sin();
+            let near = (distance - r).max(distance * 1e-3);
+            (distance, Projection::Perspective { fov_y_deg: fov }, near)
+        })
     }
 
     /// Like [`Camera::framing`], with an orthographic projection.
-    pub fn framing_orthographic(
-        lo: [f64; 3],
-        hi: [f64; 3],
-        view_dir: [f64; 3],
-        up: [f64; 3],
-        aspect: f64,
-    ) -> Camera {
-        let (center, radius) = bounding_sphere(lo, hi);
+    pub fn framing_orthographic(lo: [f64; 3], hi: [f64; 3], aim: Aim, aspect: f64) -> Camera {
         let aspect = sanitize_aspect(aspect);
-        let r = radius * FRAMING_MARGIN;
-        let dir = normalize(view_dir).unwrap_or([0.0, 0.0, -1.0]);
-        let distance = 3.0 * r;
-        Camera {
-            eye: sub(center, scale(dir, distance)),
-            target: center,
-            up,
-            projection: Projection::Orthographic {
-                half_height: r * (1.0 / aspect).max(1.0),
-            },
-            aspect,
-            near: distance - 1.5 * r,
-        }
+        framed(lo, hi, aim, aspect, |r| {
+            let distance = 3.0 * r;
+            let half_height = r * (1.0 / aspect).max(1.0);
+            (
+                distance,
+                Projection::Orthographic { half_height },
+                distance - 1.5 * r,
+            )
+        })
     }
 
-    /// A perspective camera looking along `view_dir` that fits `points` tightly: every point
+    /// A perspective camera looking along `aim` that fits `points` tightly: every point
     /// lies inside the view, the outermost ones [`FIT_MARGIN`] of the half field of view from
     /// its edge along the tighter axis, and the points' extents are centred in the picture.
     /// Non-finite points are ignored. Unlike [`Camera::framing`], the distance depends on the
@@ -144,16 +153,11 @@ impl Camera {
     /// (For each side of the view frustum, the tightest eye position is where that side's plane
     /// touches the outermost point; the eye takes the farther of the horizontal and vertical
     /// solutions, so both fit.)
-    pub fn fit(
-        points: &[[f64; 3]],
-        view_dir: [f64; 3],
-        up: [f64; 3],
-        fov_deg: f64,
-        aspect: f64,
-    ) -> Camera {
+    pub fn fit(points: &[[f64; 3]], aim: Aim, fov_deg: f64, aspect: f64) -> Camera {
         let aspect = sanitize_aspect(aspect);
         let fov = clamp_fov(fov_deg);
-        let dir = normalize(view_dir).unwrap_or([0.0, 0.0, -1.0]);
+        let dir = aim.dir();
+        let up = aim.up;
         // The camera frame (independent of the eye position).
         let frame = Camera::look_at(
             [0.0; 3],
@@ -195,7 +199,8 @@ impl Camera {
         let (near, mid) = (z_lo - ez, 0.5 * (z_lo + z_hi) - ez);
         if !(size > 0.0 && ez.is_finite() && ex.is_finite() && ey.is_finite() && near > 1e-9 * size)
         {
-            return Camera::framing(lo, hi, dir, up, fov, aspect);
+            let aim = Aim { view_dir: dir, up };
+            return Camera::framing(lo, hi, aim, fov, aspect);
         }
         let eye = frame.world_dir([ex, ey, ez]);
         Camera {
@@ -211,24 +216,12 @@ impl Camera {
     /// The direction of [`Camera::default_view`], fitted tightly to `points` with
     /// [`Camera::fit`]: what [`crate::render::render_mesh`] uses when given no camera.
     pub fn default_fit(points: &[[f64; 3]], aspect: f64) -> Camera {
-        Camera::fit(
-            points,
-            default_view_dir(),
-            [0.0, 1.0, 0.0],
-            DEFAULT_FOV_DEG,
-            aspect,
-        )
+        Camera::fit(points, Aim::three_quarter(), DEFAULT_FOV_DEG, aspect)
     }
 
     /// The direction of [`Camera::default_view_z_up`], fitted tightly to `points`.
     pub fn default_fit_z_up(points: &[[f64; 3]], aspect: f64) -> Camera {
-        Camera::fit(
-            points,
-            default_view_dir_z_up(),
-            [0.0, 0.0, 1.0],
-            DEFAULT_FOV_DEG,
-            aspect,
-        )
+        Camera::fit(points, Aim::three_quarter_z_up(), DEFAULT_FOV_DEG, aspect)
     }
 
     /// The default picture of a mesh with bounds `lo..hi`: a perspective three-quarter view
@@ -238,27 +231,13 @@ impl Camera {
     /// Most meshes (the teapot, the bunny, the cows) are y-up and face +z; for a z-up mesh use
     /// [`Camera::default_view_z_up`].
     pub fn default_view(lo: [f64; 3], hi: [f64; 3], aspect: f64) -> Camera {
-        Camera::framing(
-            lo,
-            hi,
-            default_view_dir(),
-            [0.0, 1.0, 0.0],
-            DEFAULT_FOV_DEG,
-            aspect,
-        )
+        Camera::framing(lo, hi, Aim::three_quarter(), DEFAULT_FOV_DEG, aspect)
     }
 
     /// The three-quarter view of [`Camera::default_view`] for a z-up mesh that faces −y (as
     /// scanned busts such as nefertiti are): from the front (−y), right (+x) and above (+z).
     pub fn default_view_z_up(lo: [f64; 3], hi: [f64; 3], aspect: f64) -> Camera {
-        Camera::framing(
-            lo,
-            hi,
-            default_view_dir_z_up(),
-            [0.0, 0.0, 1.0],
-            DEFAULT_FOV_DEG,
-            aspect,
-        )
+        Camera::framing(lo, hi, Aim::three_quarter_z_up(), DEFAULT_FOV_DEG, aspect)
     }
 
     /// This camera for an image of another aspect ratio (the vertical extent is kept).
@@ -369,18 +348,27 @@ impl View {
     }
 }
 
-/// The view direction of [`Camera::default_view`]: from 35° right of the front (+z) and 25°
-/// up, towards the scene.
-fn default_view_dir() -> V3 {
-    let (az, el) = (35f64.to_radians(), 25f64.to_radians());
-    [-az.sin() * el.cos(), -el.sin(), -az.cos() * el.cos()]
-}
-
-/// The view direction of [`Camera::default_view_z_up`]: from 35° right of the front (−y) and
-/// 20° up (+z), towards the scene.
-fn default_view_dir_z_up() -> V3 {
-    let (az, el) = (35f64.to_radians(), 20f64.to_radians());
-    [-az.sin() * el.cos(), az.cos() * el.cos(), -el.sin()]
+/// The camera of [`Camera::framing`] and [`Camera::framing_orthographic`]: looking along `aim`
+/// at the centre of the sphere around `lo..hi` enlarged by [`FRAMING_MARGIN`] (radius `r`),
+/// from the distance, with the projection and the near plane that `lens(r)` gives for it.
+fn framed(
+    lo: V3,
+    hi: V3,
+    aim: Aim,
+    aspect: f64,
+    lens: impl FnOnce(f64) -> (f64, Projection, f64),
+) -> Camera {
+    let (center, radius) = bounding_sphere(lo, hi);
+    let r = radius * FRAMING_MARGIN;
+    let (distance, projection, near) = lens(r);
+    Camera {
+        eye: sub(center, scale(aim.dir(), distance)),
+        target: center,
+        up: aim.up,
+        projection,
+        aspect,
+        near,
+    }
 }
 
 /// Centre and radius of the sphere through the corners of `lo..hi` (unit sphere at the origin
@@ -431,6 +419,19 @@ fn least_aligned_axis(d: V3) -> V3 {
 mod tests {
     use super::*;
 
+    /// Looking along `view_dir`, y up.
+    fn aim(view_dir: V3) -> Aim {
+        Aim {
+            view_dir,
+            up: [0.0, 1.0, 0.0],
+        }
+    }
+
+    /// Looking along `d` with `d` as up too.
+    fn parallel(d: V3) -> Aim {
+        Aim { view_dir: d, up: d }
+    }
+
     fn corners(lo: V3, hi: V3) -> Vec<V3> {
         (0..8)
             .map(|k| {
@@ -448,7 +449,7 @@ mod tests {
         let (lo, hi) = ([-1.0, 2.0, -3.0], [4.0, 3.0, 0.5]);
         for aspect in [0.5, 1.0, 4.0 / 3.0, 2.5] {
             for dir in [[0.0, 0.0, -1.0], [1.0, -1.0, 0.3], [0.0, -1.0, 0.0]] {
-                let cam = Camera::framing(lo, hi, dir, [0.0, 1.0, 0.0], 40.0, aspect);
+                let cam = Camera::framing(lo, hi, aim(dir), 40.0, aspect);
                 let view = cam.view();
                 for c in corners(lo, hi) {
                     let v = view.view_point(c);
@@ -464,14 +465,7 @@ mod tests {
     fn framing_touches_the_margin_sphere_in_the_tighter_direction() {
         // A sphere of radius r seen at distance D subtends asin(r / D): framing must make that
         // exactly the half field of view (vertical here, since the image is wide).
-        let cam = Camera::framing(
-            [-1.0; 3],
-            [1.0; 3],
-            [0.0, 0.0, -1.0],
-            [0.0, 1.0, 0.0],
-            30.0,
-            2.0,
-        );
+        let cam = Camera::framing([-1.0; 3], [1.0; 3], aim([0.0, 0.0, -1.0]), 30.0, 2.0);
         let d = length(sub(cam.eye, cam.target));
         let r = 3f64.sqrt() * FRAMING_MARGIN;
         assert!(((r / d).asin() - 15f64.to_radians()).abs() < 1e-12);
@@ -481,8 +475,7 @@ mod tests {
     fn orthographic_framing_keeps_corners_inside() {
         let (lo, hi) = ([0.0; 3], [10.0, 1.0, 1.0]);
         for aspect in [0.5, 2.0] {
-            let cam =
-                Camera::framing_orthographic(lo, hi, [1.0, -0.5, -1.0], [0.0, 1.0, 0.0], aspect);
+            let cam = Camera::framing_orthographic(lo, hi, aim([1.0, -0.5, -1.0]), aspect);
             let view = cam.view();
             for c in corners(lo, hi) {
                 let v = view.view_point(c);
@@ -501,7 +494,7 @@ mod tests {
         pts.push([f64::NAN, 0.0, 0.0]);
         for aspect in [0.5, 1.0, 2.0] {
             for dir in [[0.0, 0.0, -1.0], [-1.0, -0.5, -1.0], [0.3, -1.0, 0.1]] {
-                let cam = Camera::fit(&pts, dir, [0.0, 1.0, 0.0], 30.0, aspect);
+                let cam = Camera::fit(&pts, aim(dir), 30.0, aspect);
                 let view = cam.view();
                 let mut widest: f64 = 0.0;
                 for &p in pts.iter().filter(|p| is_finite(**p)) {
@@ -523,15 +516,15 @@ mod tests {
     fn fit_is_tighter_than_sphere_framing_and_falls_back_for_one_point() {
         let pts = corners([-3.0, 0.0, -2.0], [3.4, 3.1, 2.0]);
         let (lo, hi) = ([-3.0, 0.0, -2.0], [3.4, 3.1, 2.0]);
-        let dir = default_view_dir();
-        let fit = Camera::fit(&pts, dir, [0.0, 1.0, 0.0], 30.0, 4.0 / 3.0);
-        let sphere = Camera::framing(lo, hi, dir, [0.0, 1.0, 0.0], 30.0, 4.0 / 3.0);
+        let view = Aim::three_quarter();
+        let fit = Camera::fit(&pts, view, 30.0, 4.0 / 3.0);
+        let sphere = Camera::framing(lo, hi, view, 30.0, 4.0 / 3.0);
         let c = [0.2, 1.55, 0.0];
         assert!(length(sub(fit.eye, c)) < length(sub(sphere.eye, c)));
-        let one = Camera::fit(&[[1.0, 2.0, 3.0]], dir, [0.0, 1.0, 0.0], 30.0, 1.0);
+        let one = Camera::fit(&[[1.0, 2.0, 3.0]], view, 30.0, 1.0);
         assert!(is_finite(one.eye) && one.near > 0.0);
         assert_eq!(one.target, [1.0, 2.0, 3.0]);
-        let none = Camera::fit(&[], dir, [0.0, 1.0, 0.0], 30.0, 1.0);
+        let none = Camera::fit(&[], view, 30.0, 1.0);
         assert!(is_finite(none.eye));
     }
 
@@ -539,20 +532,21 @@ mod tests {
     fn degenerate_inputs_give_a_finite_camera() {
         let nan = [f64::NAN; 3];
         let cams = [
-            Camera::framing(nan, nan, [0.0; 3], [0.0; 3], f64::NAN, 0.0),
             Camera::framing(
-                [1.0; 3],
-                [1.0; 3],
-                [0.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-                30.0,
-                1.0,
+                nan,
+                nan,
+                Aim {
+                    view_dir: [0.0; 3],
+                    up: [0.0; 3],
+                },
+                f64::NAN,
+                0.0,
             ),
+            Camera::framing([1.0; 3], [1.0; 3], parallel([0.0, 1.0, 0.0]), 30.0, 1.0),
             Camera::framing(
                 [f64::INFINITY; 3],
                 [f64::NEG_INFINITY; 3],
-                [1.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
+                parallel([1.0, 0.0, 0.0]),
                 30.0,
                 f64::INFINITY,
             ),

@@ -34,7 +34,7 @@ pub(crate) mod raster;
 pub mod shade;
 pub mod view;
 
-pub use camera::{Camera, Projection};
+pub use camera::{Aim, Camera, Projection};
 pub use colormap::Colormap;
 pub use image::Image;
 pub use shade::Shading;

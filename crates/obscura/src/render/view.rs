@@ -7,7 +7,7 @@
 //! elevation raises it towards the up axis; `iso`, the default, is the front three-quarter view
 //! of [`super::Camera::default_view`] (35° round, 25° up).
 
-use super::camera::{Camera, DEFAULT_FOV_DEG};
+use super::camera::{Aim, Camera, DEFAULT_FOV_DEG};
 use crate::math::{cross, length, sub, V3};
 use crate::mesh::Mesh;
 
@@ -178,14 +178,17 @@ pub fn camera_around(
     let horizontal: V3 = std::array::from_fn(|a| az.sin() * right[a] + az.cos() * front[a]);
     // From the target towards the eye, then the view direction the other way.
     let toward_eye: V3 = std::array::from_fn(|a| el.cos() * horizontal[a] + el.sin() * u[a]);
-    let dir = toward_eye.map(|c| -c);
     // Looking (nearly) straight down or up, the picture's up is the far side of the mesh.
     let image_up = if el.cos() < 0.2 {
         horizontal.map(|c| -c * el.sin().signum())
     } else {
         u
     };
-    Camera::fit(points, dir, image_up, DEFAULT_FOV_DEG, aspect)
+    let aim = Aim {
+        view_dir: toward_eye.map(|c| -c),
+        up: image_up,
+    };
+    Camera::fit(points, aim, DEFAULT_FOV_DEG, aspect)
 }
 
 #[cfg(test)]
