@@ -5,7 +5,7 @@
 use obscura::mesh::gltf::{parse_with_source, read_float_attribute, PrimitiveInstance};
 use obscura::mesh::LoadOptions;
 use obscura::output::gltf;
-use obscura::testing::{path_str as s, run, stderr};
+use obscura::testing::{encode, path_str as s, run, stderr};
 use serde_json::{json, Value};
 use std::path::Path;
 use std::process::Output;
@@ -27,14 +27,6 @@ const QUAD: [[f32; 3]; 4] = [
 ];
 const UV: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
 
-fn le<const N: usize>(items: &[[f32; N]]) -> Vec<u8> {
-    items
-        .iter()
-        .flatten()
-        .flat_map(|c| c.to_le_bytes())
-        .collect()
-}
-
 /// A 2×2 PNG.
 fn png() -> Vec<u8> {
     let mut out = Vec::new();
@@ -53,9 +45,9 @@ fn png() -> Vec<u8> {
 /// The mesh "tile" has a triangle primitive (NORMAL, TEXCOORD_0, material 0 with a base
 /// colour factor and texture) and a line primitive. Buffer `in.bin`, image `tile.png`.
 fn scene(dir: &Path, normal_accessor: Value) -> Value {
-    let mut bin = le(&QUAD); // 0..48 positions
-    bin.extend(le(&[[0.0f32, 0.0, 1.0]; 4])); // 48..96 normals
-    bin.extend(le(&UV)); // 96..128 uvs
+    let mut bin = encode::floats(&QUAD); // 0..48 positions
+    bin.extend(encode::floats(&[[0.0f32, 0.0, 1.0]; 4])); // 48..96 normals
+    bin.extend(encode::floats(&UV)); // 96..128 uvs
     for i in [0u16, 1, 2, 0, 2, 3] {
         bin.extend(i.to_le_bytes()); // 128..140 indices
     }
@@ -272,12 +264,12 @@ fn preserved_output_copies_normal_and_texcoord_bytes() {
     for m in 0..2 {
         let attributes = &doc["meshes"][m]["primitives"][0]["attributes"];
         let normal = elements(&doc, &bin, attributes["NORMAL"].as_u64().unwrap());
-        assert_eq!(normal, le(&[[0.0f32, 0.0, 1.0]; 4]));
+        assert_eq!(normal, encode::floats(&[[0.0f32, 0.0, 1.0]; 4]));
         let uv = elements(&doc, &bin, attributes["TEXCOORD_0"].as_u64().unwrap());
-        assert_eq!(uv, le(&UV));
+        assert_eq!(uv, encode::floats(&UV));
         // Positions stay in the mesh's own frame: the node transforms place them.
         let p = elements(&doc, &bin, attributes["POSITION"].as_u64().unwrap());
-        assert_eq!(p, le(&QUAD));
+        assert_eq!(p, encode::floats(&QUAD));
     }
 }
 
@@ -348,7 +340,7 @@ fn existing_color_0_is_kept_and_only_ao_is_added() {
     let attributes = &doc["meshes"][0]["primitives"][0]["attributes"];
     assert_eq!(
         elements(&doc, &bin, attributes["COLOR_0"].as_u64().unwrap()),
-        le(&[[0.0f32, 0.0, 1.0]; 4])
+        encode::floats(&[[0.0f32, 0.0, 1.0]; 4])
     );
     assert!(attributes.get("_AO").is_some());
     assert!(b.stderr.contains("COLOR_0 of their own"), "{}", b.stderr);

@@ -404,32 +404,26 @@ pub fn gltf_text(doc: &Value) -> Vec<u8> {
     serde_json::to_vec_pretty(doc).expect("serializable")
 }
 
-/// The buffer, buffer views and accessors of a glTF document being built (see [`gltf_zoo`]).
-#[derive(Default)]
-struct GltfBuilder {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
+pub use crate::output::gltf::write::floats;
+/// The glTF writer's buffer builder, for documents built in code.
+pub(crate) use crate::output::gltf::write::Builder;
 
-impl GltfBuilder {
+/// What the glTF documents built in code ([`gltf_zoo`], the glTF reader's tests) add to the
+/// writer's own buffer [`Builder`]: strides, accessor offsets and normalized integers, which the
+/// writer never writes (an `impl` of the writer's type here, with the tests' encoders).
+impl Builder {
     /// A buffer view of `bytes` (4-byte aligned in the buffer), with `stride` if given.
-    fn view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let mut v = json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
+    pub(crate) fn strided_view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
+        let v = self.view(bytes, None);
         if let Some(s) = stride {
-            v["byteStride"] = json!(s);
+            self.views[v]["byteStride"] = json!(s);
         }
-        self.bin.extend_from_slice(bytes);
-        self.views.push(v);
-        self.views.len() - 1
+        v
     }
 
     /// An accessor of `count` elements of `kind` (`VEC3`, `SCALAR`, ...) and
     /// `component_type`, `offset` bytes into `view`.
-    fn accessor(
+    pub(crate) fn accessor_at(
         &mut self,
         view: usize,
         offset: usize,
@@ -438,38 +432,34 @@ impl GltfBuilder {
         count: usize,
         kind: &str,
     ) -> usize {
-        self.accessors.push(json!({
-            "bufferView": view, "byteOffset": offset, "componentType": component_type,
-            "normalized": normalized, "count": count, "type": kind
-        }));
-        self.accessors.len() - 1
+        let a = self.accessor(view, component_type, kind, count);
+        self.accessors[a]["byteOffset"] = json!(offset);
+        self.accessors[a]["normalized"] = json!(normalized);
+        a
     }
 
     /// Float positions in a view of their own, tightly packed.
-    fn positions(&mut self, p: &[[f32; 3]]) -> usize {
-        let bytes: Vec<u8> = p.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
-        let v = self.view(&bytes, None);
-        self.accessor(v, 0, 5126, false, p.len(), "VEC3")
-    }
-
-    /// Indices of `size` bytes each (1, 2 or 4).
-    fn indices(&mut self, i: &[u32], size: usize) -> usize {
-        let bytes: Vec<u8> = i
-            .iter()
-            .flat_map(|&x| x.to_le_bytes()[..size].to_vec())
-            .collect();
-        let v = self.view(&bytes, None);
-        let ty = match size {
-            1 => 5121,
-            2 => 5123,
-            _ => 5125,
-        };
-        self.accessor(v, 0, ty, false, i.len(), "SCALAR")
+    pub(crate) fn positions(&mut self, p: &[[f32; 3]]) -> usize {
+        let v = self.view(&floats(p), None);
+        self.accessor_at(v, 0, 5126, false, p.len(), "VEC3")
     }
 }
 
-/// A wavy `w` × `h` grid (spacing 1/4, heights multiples of 1/8: exact in `f32`) and its
-/// triangles, consistently wound.
+/// Indices of `size` bytes each (1, 2 or 4), in a view of their own.
+fn zoo_indices(g: &mut Builder, i: &[u32], size: usize) -> usize {
+    let bytes: Vec<u8> = i
+        .iter()
+        .flat_map(|&x| x.to_le_bytes()[..size].to_vec())
+        .collect();
+    let v = g.view(&bytes, None);
+    let ty = match size {
+        1 => 5121,
+        2 => 5123,
+        _ => 5125,
+    };
+    g.accessor_at(v, 0, ty, false, i.len(), "SCALAR")
+}
+
 fn zoo_grid(w: usize, h: usize) -> (Vec<[f32; 3]>, Vec<u32>) {
     let mut p = Vec::new();
     for r in 0..h {
@@ -509,7 +499,7 @@ fn zoo_grid(w: usize, h: usize) -> (Vec<[f32; 3]>, Vec<u32>) {
 ///
 /// Loaded: 1003 vertices, 1692 triangles, 31 degenerate ones dropped.
 pub fn gltf_zoo() -> (Value, Vec<u8>) {
-    let mut g = GltfBuilder::default();
+    let mut g = Builder::default();
     let f32s = |p: &[[f32; 3]], pad: usize| -> Vec<u8> {
         p.iter()
             .flat_map(|v| {
@@ -527,17 +517,17 @@ pub fn gltf_zoo() -> (Value, Vec<u8>) {
         interleaved.extend(p.iter().flat_map(|c| c.to_le_bytes()));
         interleaved.extend([0f32, 0.0, 1.0].iter().flat_map(|c| c.to_le_bytes()));
     }
-    let v = g.view(&interleaved, Some(24));
-    let a_pos = g.accessor(v, 0, 5126, false, pa.len(), "VEC3");
-    let a_normal = g.accessor(v, 12, 5126, false, pa.len(), "VEC3");
+    let v = g.strided_view(&interleaved, Some(24));
+    let a_pos = g.accessor_at(v, 0, 5126, false, pa.len(), "VEC3");
+    let a_normal = g.accessor_at(v, 12, 5126, false, pa.len(), "VEC3");
     ta.extend_from_slice(&[5, 5, 6, 1, 2]);
-    let a_idx = g.indices(&ta, 2);
+    let a_idx = zoo_indices(&mut g, &ta, 2);
 
     // B: u8 indices.
     let (pb, mut tb) = zoo_grid(12, 10);
     let b_pos = g.positions(&pb);
     tb.extend_from_slice(&[7, 8, 7]);
-    let b_idx = g.indices(&tb, 1);
+    let b_idx = zoo_indices(&mut g, &tb, 1);
 
     // C: a strip of u32 indices over positions at stride 16.
     let (w, h) = (16usize, 9usize);
@@ -553,9 +543,9 @@ pub fn gltf_zoo() -> (Value, Vec<u8>) {
             strip.push((r * w + c) as u32);
         }
     }
-    let v = g.view(&f32s(&pc, 4), Some(16));
-    let c_pos = g.accessor(v, 0, 5126, false, pc.len(), "VEC3");
-    let c_idx = g.indices(&strip, 4);
+    let v = g.strided_view(&f32s(&pc, 4), Some(16));
+    let c_pos = g.accessor_at(v, 0, 5126, false, pc.len(), "VEC3");
+    let c_idx = zoo_indices(&mut g, &strip, 4);
 
     // D: a fan of unnormalized u8 positions, not indexed.
     let mut fan = vec![[8u8, 8, 1, 0]];
@@ -564,8 +554,8 @@ pub fn gltf_zoo() -> (Value, Vec<u8>) {
         let (x, y) = (8.0 + 7.0 * a.cos(), 8.0 + 7.0 * a.sin());
         fan.push([x.round() as u8, y.round() as u8, (k % 3) as u8, 0]);
     }
-    let v = g.view(&fan.concat(), Some(4));
-    let d_pos = g.accessor(v, 0, 5121, false, fan.len(), "VEC3");
+    let v = g.strided_view(&fan.concat(), Some(4));
+    let d_pos = g.accessor_at(v, 0, 5121, false, fan.len(), "VEC3");
 
     // E: non-indexed triangles, one vertex left over.
     let soup: Vec<[f32; 3]> = (0..13)
@@ -585,9 +575,9 @@ pub fn gltf_zoo() -> (Value, Vec<u8>) {
         }
         shorts.extend_from_slice(&[0, 0]);
     }
-    let v = g.view(&shorts, Some(8));
-    let f_pos = g.accessor(v, 0, 5122, true, pf.len(), "VEC3");
-    let f_idx = g.indices(&tf, 2);
+    let v = g.strided_view(&shorts, Some(8));
+    let f_pos = g.accessor_at(v, 0, 5122, true, pf.len(), "VEC3");
+    let f_idx = zoo_indices(&mut g, &tf, 2);
 
     let doc = json!({
         "asset": { "version": "2.0", "generator": "obscura test zoo" },

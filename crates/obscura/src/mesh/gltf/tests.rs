@@ -8,7 +8,7 @@ use super::glb::{CHUNK_BIN, CHUNK_JSON};
 use super::scene::MAX_NODE_DEPTH;
 use super::*;
 use crate::mesh::{load, load_bytes, Format};
-use crate::testing::encode;
+use crate::testing::encode::{self, Builder};
 use base64::Engine as _;
 use proptest::prelude::*;
 use serde_json::{json, Value};
@@ -18,9 +18,8 @@ use serde_json::{json, Value};
 
 #[derive(Default, Clone)]
 struct Doc {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
+    /// The buffer, its views and the accessors: the glTF writer's builder.
+    buf: Builder,
     meshes: Vec<Value>,
     nodes: Vec<Value>,
     scenes: Vec<Value>,
@@ -30,29 +29,15 @@ struct Doc {
 impl Doc {
     /// Appends bytes as a new buffer view (4-byte aligned); returns its index.
     fn view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
-        if let Some(s) = stride {
-            v["byteStride"] = json!(s);
-        }
-        self.bin.extend_from_slice(bytes);
-        self.views.push(v);
-        self.views.len() - 1
+        self.buf.strided_view(bytes, stride)
     }
 
     fn accessor(&mut self, view: usize, component_type: u32, kind: &str, count: usize) -> usize {
-        self.accessors.push(json!({
-            "bufferView": view, "componentType": component_type, "type": kind, "count": count
-        }));
-        self.accessors.len() - 1
+        self.buf.accessor(view, component_type, kind, count)
     }
 
     fn positions(&mut self, ps: &[[f32; 3]]) -> usize {
-        let bytes: Vec<u8> = ps.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
-        let v = self.view(&bytes, None);
-        self.accessor(v, FLOAT, "VEC3", ps.len())
+        self.buf.positions(ps)
     }
 
     fn indices(&mut self, is: &[u32], component_type: u32) -> usize {
@@ -84,15 +69,15 @@ impl Doc {
 
     /// The JSON with buffer 0 at `uri` (`None`: the GLB BIN chunk).
     fn json(&self, uri: Option<&str>) -> Value {
-        let mut buffer = json!({"byteLength": self.bin.len()});
+        let mut buffer = json!({"byteLength": self.buf.bin.len()});
         if let Some(u) = uri {
             buffer["uri"] = json!(u);
         }
         let mut doc = json!({
             "asset": {"version": "2.0"},
             "buffers": [buffer],
-            "bufferViews": self.views,
-            "accessors": self.accessors,
+            "bufferViews": self.buf.views,
+            "accessors": self.buf.accessors,
             "meshes": self.meshes,
             "nodes": self.nodes,
             "scenes": self.scenes,
@@ -104,11 +89,11 @@ impl Doc {
     }
 
     fn data_uri_json(&self) -> Value {
-        self.json(Some(&encode::data_uri(&self.bin)))
+        self.json(Some(&encode::data_uri(&self.buf.bin)))
     }
 
     fn glb(&self) -> Vec<u8> {
-        encode::glb(&self.json(None), &self.bin)
+        encode::glb(&self.json(None), &self.buf.bin)
     }
 }
 
@@ -182,7 +167,7 @@ fn source_does_not_change_the_loaded_mesh() {
     let d = quad_doc();
     let (mesh, source) = source_of(&d);
     assert_eq!(mesh, parse_doc(&d).unwrap());
-    assert_eq!(source.buffers, vec![Some(d.bin.clone())]);
+    assert_eq!(source.buffers, vec![Some(d.buf.bin.clone())]);
     assert_eq!(source.document["meshes"], d.json(None)["meshes"]);
 }
 
@@ -224,7 +209,7 @@ fn assert_close(a: [f64; 3], b: [f64; 3]) {
 fn external_bin_quad_loads_through_the_dispatcher() {
     let dir = tempfile::tempdir().unwrap();
     let d = quad_doc();
-    std::fs::write(dir.path().join("quad.bin"), &d.bin).unwrap();
+    std::fs::write(dir.path().join("quad.bin"), &d.buf.bin).unwrap();
     let path = dir.path().join("quad.gltf");
     std::fs::write(
         &path,
@@ -263,7 +248,7 @@ fn percent_encoded_uri_in_a_subfolder_is_resolved() {
     let dir = tempfile::tempdir().unwrap();
     let d = quad_doc();
     std::fs::create_dir(dir.path().join("sub dir")).unwrap();
-    std::fs::write(dir.path().join("sub dir/my mesh.bin"), &d.bin).unwrap();
+    std::fs::write(dir.path().join("sub dir/my mesh.bin"), &d.buf.bin).unwrap();
     let path = dir.path().join("quad.gltf");
     let text = serde_json::to_vec(&d.json(Some("./sub%20dir/my%20mesh.bin"))).unwrap();
     let m = parse(&text, &path, false, &LoadOptions::default()).unwrap();
@@ -274,7 +259,7 @@ fn percent_encoded_uri_in_a_subfolder_is_resolved() {
 fn data_uri_buffers_load_with_both_media_types() {
     let d = quad_doc();
     for media in ["application/octet-stream", "application/gltf-buffer", ""] {
-        let uri = format!("data:{media};base64,{}", encode_base64(&d.bin));
+        let uri = format!("data:{media};base64,{}", encode_base64(&d.buf.bin));
         let m = parse_json_value(&d.json(Some(&uri))).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]], "{media}");
         assert_eq!(m.info.format, "gltf");
@@ -284,7 +269,7 @@ fn data_uri_buffers_load_with_both_media_types() {
 #[test]
 fn data_uri_with_other_media_type_or_bad_base64_is_refused() {
     let d = quad_doc();
-    let uri = format!("data:image/png;base64,{}", encode_base64(&d.bin));
+    let uri = format!("data:image/png;base64,{}", encode_base64(&d.buf.bin));
     assert!(matches!(
         kind(parse_json_value(&d.json(Some(&uri)))),
         LoadErrorKind::Other(_)
@@ -366,7 +351,7 @@ fn glb_with_unknown_chunk_before_bin_and_zero_padded_json_loads() {
     for (kind, data) in [
         (CHUNK_JSON, &text),
         (0x1234_5678, &vec![7u8; 8]),
-        (CHUNK_BIN, &d.bin),
+        (CHUNK_BIN, &d.buf.bin),
     ] {
         out.extend_from_slice(&(data.len() as u32).to_le_bytes());
         out.extend_from_slice(&kind.to_le_bytes());
@@ -450,7 +435,7 @@ fn unsafe_uris_are_refused_before_any_file_is_read() {
     std::fs::create_dir(&inner).unwrap();
     let d = quad_doc();
     // A real file one level up, so that a resolver which followed ".." would succeed.
-    std::fs::write(dir.path().join("x.bin"), &d.bin).unwrap();
+    std::fs::write(dir.path().join("x.bin"), &d.buf.bin).unwrap();
     std::fs::create_dir(inner.join("sub")).unwrap();
     let path = inner.join("m.gltf");
     for uri in [
@@ -509,12 +494,12 @@ fn fuzz_gltf_crash_0f421266_control_characters_in_a_buffer_uri_give_a_one_line_e
 fn fuzz_accessor_type_with_a_newline_is_quoted_in_the_error() {
     // Accessor types are file text: the errors that name them must stay on one line.
     let mut d = quad_doc();
-    d.accessors[0]["type"] = json!("VEC3\nX");
+    d.buf.accessors[0]["type"] = json!("VEC3\nX");
     let e = parse_json_value(&d.data_uri_json()).unwrap_err();
     assert!(e.to_string().contains("\"VEC3\\nX\""), "{e}");
     assert!(!e.to_string().contains('\n'));
     let mut d = quad_doc();
-    d.accessors[1]["type"] = json!("SCALAR\n");
+    d.buf.accessors[1]["type"] = json!("SCALAR\n");
     let e = parse_json_value(&d.data_uri_json()).unwrap_err();
     assert!(!e.to_string().contains('\n'), "{e}");
 }
@@ -526,7 +511,7 @@ fn symlink_leading_out_of_the_folder_is_unsafe() {
     let inner = dir.path().join("in");
     std::fs::create_dir(&inner).unwrap();
     let d = quad_doc();
-    std::fs::write(dir.path().join("outside.bin"), &d.bin).unwrap();
+    std::fs::write(dir.path().join("outside.bin"), &d.buf.bin).unwrap();
     std::os::unix::fs::symlink(dir.path().join("outside.bin"), inner.join("x.bin")).unwrap();
     let text = serde_json::to_vec(&d.json(Some("x.bin"))).unwrap();
     let e = parse(&text, &inner.join("m.gltf"), false, &LoadOptions::default()).unwrap_err();
@@ -557,13 +542,13 @@ fn buffer_shorter_than_its_byte_length_is_truncated() {
     // GLB: BIN chunk shorter than buffer 0's byteLength.
     let d = quad_doc();
     let mut json = d.json(None);
-    json["buffers"][0]["byteLength"] = json!(d.bin.len() + 100);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    json["buffers"][0]["byteLength"] = json!(d.buf.bin.len() + 100);
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.kind, LoadErrorKind::Truncated);
     assert_eq!(e.location, Some(Location::Element("buffer", 0)));
     // External file shorter than byteLength.
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("q.bin"), &d.bin[..d.bin.len() - 1]).unwrap();
+    std::fs::write(dir.path().join("q.bin"), &d.buf.bin[..d.buf.bin.len() - 1]).unwrap();
     let text = serde_json::to_vec(&d.json(Some("q.bin"))).unwrap();
     let e = parse(
         &text,
@@ -580,12 +565,12 @@ fn buffer_view_past_its_buffer_is_refused() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["bufferViews"][1]["byteLength"] = json!(1000);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{e}");
     assert_eq!(e.location, Some(Location::Element("bufferView", 1)));
     json["bufferViews"][1]["byteLength"] = json!(12);
     json["bufferViews"][1]["byteOffset"] = json!(u64::MAX - 4);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("bufferView", 1)));
 }
 
@@ -601,7 +586,7 @@ fn accessor_past_its_buffer_view_is_refused() {
     ] {
         let mut json = d.json(None);
         json["accessors"][accessor][field] = value;
-        let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+        let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
         assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{field}: {e}");
         assert_eq!(e.location, Some(Location::Element("accessor", accessor)));
     }
@@ -612,7 +597,7 @@ fn byte_stride_smaller_than_an_element_is_refused() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["bufferViews"][0]["byteStride"] = json!(8);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("bufferView", 0)));
 }
 
@@ -699,7 +684,7 @@ fn non_finite_positions_are_refused() {
     d.nodes[0]["scale"] = json!([1e300, 1e300, 1e300]);
     let mut ps = QUAD;
     ps[1][0] = f32::MAX;
-    d.bin[12..16].copy_from_slice(&ps[1][0].to_le_bytes());
+    d.buf.bin[12..16].copy_from_slice(&ps[1][0].to_le_bytes());
     assert_eq!(kind(parse_doc(&d)), LoadErrorKind::NonFinite);
 }
 
@@ -792,7 +777,7 @@ fn sparse_accessor_is_refused_clearly() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["accessors"][0]["sparse"] = json!({"count": 1});
-    match kind(parse_glb(&encode::glb(&json, &d.bin))) {
+    match kind(parse_glb(&encode::glb(&json, &d.buf.bin))) {
         LoadErrorKind::Other(m) => assert!(m.contains("sparse accessors are not supported")),
         k => panic!("expected Other, got {k:?}"),
     }
@@ -804,22 +789,22 @@ fn wrong_accessor_types_are_refused() {
     let mut json = d.json(None);
     json["accessors"][0]["type"] = json!("VEC2");
     assert!(matches!(
-        kind(parse_glb(&encode::glb(&json, &d.bin))),
+        kind(parse_glb(&encode::glb(&json, &d.buf.bin))),
         LoadErrorKind::Syntax(_)
     ));
     let mut json = d.json(None);
     json["accessors"][1]["componentType"] = json!(FLOAT);
     assert!(matches!(
-        kind(parse_glb(&encode::glb(&json, &d.bin))),
+        kind(parse_glb(&encode::glb(&json, &d.buf.bin))),
         LoadErrorKind::Syntax(_)
     ));
     let mut json = d.json(None);
     json["accessors"][0]["bufferView"] = json!(99);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("accessor", 0)));
     let mut json = d.json(None);
     json["meshes"][0]["primitives"][0]["indices"] = json!(99);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("accessor", 99)));
 }
 
@@ -832,7 +817,7 @@ fn accessor_without_buffer_view_is_refused() {
         .unwrap()
         .remove("bufferView");
     assert!(matches!(
-        kind(parse_glb(&encode::glb(&json, &d.bin))),
+        kind(parse_glb(&encode::glb(&json, &d.buf.bin))),
         LoadErrorKind::Other(_)
     ));
 }
@@ -999,7 +984,7 @@ fn interleaved_positions_honour_byte_stride_and_offset() {
     }
     let v = d.view(&bytes, Some(24));
     let p = d.accessor(v, FLOAT, "VEC3", 4);
-    d.accessors[p]["byteOffset"] = json!(12);
+    d.buf.accessors[p]["byteOffset"] = json!(12);
     let i = d.indices(&[0, 1, 2, 0, 2, 3], UNSIGNED_SHORT);
     d.mesh(json!([{"attributes": {"POSITION": p, "NORMAL": p}, "indices": i}]));
     d.node(json!({"mesh": 0}));
@@ -1009,7 +994,7 @@ fn interleaved_positions_honour_byte_stride_and_offset() {
         assert_close(*got, want.map(f64::from));
     }
     // One more element would read past the view: (4 − 1)·24 + 12 + 12 = 96 = its length.
-    d.accessors[p]["count"] = json!(5);
+    d.buf.accessors[p]["count"] = json!(5);
     assert_eq!(
         parse_doc(&d).unwrap_err().location,
         Some(Location::Element("accessor", p))
@@ -1028,7 +1013,7 @@ fn quantized_positions_follow_the_normalization_rules() {
     }
     let v = d.view(&bytes, Some(8));
     let p = d.accessor(v, UNSIGNED_SHORT, "VEC3", 3);
-    d.accessors[p]["normalized"] = json!(true);
+    d.buf.accessors[p]["normalized"] = json!(true);
     let sb: Vec<u8> = [[-127i8, 0, 0, 0], [127, 0, 0, 0], [0, 2, 0, 0]]
         .iter()
         .flatten()
@@ -1075,7 +1060,7 @@ fn quad_with_uvs(component_type: u32, normalized: bool) -> Doc {
     let v = d.view(&bytes, stride);
     let t = d.accessor(v, component_type, "VEC2", 4);
     if normalized {
-        d.accessors[t]["normalized"] = json!(true);
+        d.buf.accessors[t]["normalized"] = json!(true);
     }
     let p = d.positions(&QUAD);
     let i = d.indices(&[0, 1, 2, 0, 2, 3], UNSIGNED_SHORT);
@@ -1163,13 +1148,13 @@ fn unusable_or_partial_texcoords_give_none_and_still_load() {
     // Non-normalized integers, a wrong type, a wrong count, a range past the view.
     let mut cases = vec![quad_with_uvs(UNSIGNED_SHORT, false)];
     let mut d = quad_with_uvs(FLOAT, false);
-    d.accessors[0]["type"] = json!("VEC3");
+    d.buf.accessors[0]["type"] = json!("VEC3");
     cases.push(d);
     let mut d = quad_with_uvs(FLOAT, false);
-    d.accessors[0]["count"] = json!(3);
+    d.buf.accessors[0]["count"] = json!(3);
     cases.push(d);
     let mut d = quad_with_uvs(FLOAT, false);
-    d.accessors[0]["byteOffset"] = json!(16);
+    d.buf.accessors[0]["byteOffset"] = json!(16);
     cases.push(d);
     // A second primitive without TEXCOORD_0.
     let mut d = quad_with_uvs(FLOAT, false);
@@ -1270,7 +1255,7 @@ fn node_cycles_and_shared_children_are_errors() {
         let mut json = d.json(None);
         json["nodes"] = nodes.clone();
         json["scenes"][0]["nodes"] = roots;
-        let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+        let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
         assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{nodes}: {e}");
         assert!(e.to_string().contains("reached twice"), "{e}");
     }
@@ -1279,13 +1264,13 @@ fn node_cycles_and_shared_children_are_errors() {
     let mut json = d.json(None);
     json["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
     json["scenes"] = json!([]);
-    assert!(parse_glb(&encode::glb(&json, &d.bin))
+    assert!(parse_glb(&encode::glb(&json, &d.buf.bin))
         .unwrap()
         .triangles
         .is_empty());
     assert_eq!(
         load_bytes(
-            &encode::glb(&json, &d.bin),
+            &encode::glb(&json, &d.buf.bin),
             Format::Glb,
             Path::new("c.glb"),
             &LoadOptions::default()
@@ -1301,11 +1286,11 @@ fn dangling_node_and_mesh_references_are_errors() {
     let d = quad_doc();
     let mut json = d.json(None);
     json["nodes"][0]["children"] = json!([7]);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("node", 7)));
     let mut json = d.json(None);
     json["nodes"][0]["mesh"] = json!(3);
-    let e = parse_glb(&encode::glb(&json, &d.bin)).unwrap_err();
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
     assert_eq!(e.location, Some(Location::Element("node", 0)));
 }
 

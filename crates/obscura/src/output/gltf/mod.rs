@@ -32,7 +32,7 @@ mod sink;
 #[cfg(test)]
 mod tests;
 mod validate;
-mod write;
+pub(crate) mod write;
 
 pub use occlusion::{AoInto, Occlusion};
 pub use preserve::{encode_preserving, encode_preserving_with, Preserved};

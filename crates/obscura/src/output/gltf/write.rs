@@ -118,17 +118,18 @@ fn layout(mesh: &Mesh) -> Layout {
     }
 }
 
-/// The binary buffer and the JSON arrays that point into it.
-#[derive(Default)]
-pub(super) struct Builder {
-    pub(super) bin: Vec<u8>,
-    pub(super) views: Vec<Value>,
-    pub(super) accessors: Vec<Value>,
+/// The binary buffer and the JSON arrays that point into it (also what the tests' glTF
+/// documents are built with, `crate::testing::encode`).
+#[derive(Default, Clone)]
+pub(crate) struct Builder {
+    pub(crate) bin: Vec<u8>,
+    pub(crate) views: Vec<Value>,
+    pub(crate) accessors: Vec<Value>,
 }
 
 impl Builder {
     /// Appends `bytes` as a new buffer view at a 4-byte aligned offset; returns its index.
-    pub(super) fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+    pub(crate) fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
         pad(&mut self.bin, 0);
         let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
         if let Some(t) = target {
@@ -139,7 +140,7 @@ impl Builder {
         self.views.len() - 1
     }
 
-    pub(super) fn accessor(
+    pub(crate) fn accessor(
         &mut self,
         view: usize,
         component_type: u32,
@@ -241,7 +242,9 @@ pub(super) fn pad(bytes: &mut Vec<u8>, with: u8) {
     }
 }
 
-fn floats<const N: usize>(items: &[[f32; N]]) -> Vec<u8> {
+/// The little-endian bytes of `items`, component after component: the data of a float
+/// accessor (`obscura::testing::encode::floats` for the tests).
+pub fn floats<const N: usize>(items: &[[f32; N]]) -> Vec<u8> {
     items
         .iter()
         .flatten()
