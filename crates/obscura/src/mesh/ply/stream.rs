@@ -123,11 +123,10 @@ fn io_error(e: std::io::Error) -> LoadErrorKind {
 }
 
 impl Blocks {
-    /// At least `n` (≤ [`BLOCK`]) bytes in the buffer, or [`LoadErrorKind::Truncated`].
+    /// At least `n` (≤ [`BLOCK`]) bytes in the buffer, or [`LoadErrorKind::Truncated`]: what
+    /// is left moves to the front and the file is read after it (once a block).
+    #[cold]
     fn fill(&mut self, n: usize) -> Result<(), LoadErrorKind> {
-        if self.end - self.start >= n {
-            return Ok(());
-        }
         self.buf.copy_within(self.start..self.end, 0);
         self.end -= self.start;
         self.start = 0;
@@ -153,7 +152,9 @@ impl Bytes for Blocks {
 
     #[inline]
     fn read(&mut self, out: &mut [u8]) -> Result<(), LoadErrorKind> {
-        self.fill(out.len())?;
+        if self.end - self.start < out.len() {
+            self.fill(out.len())?;
+        }
         out.copy_from_slice(&self.buf[self.start..self.start + out.len()]);
         self.start += out.len();
         self.offset += out.len() as u64;
