@@ -14,6 +14,7 @@ impl Scalar for f64 {}
 /// A 3-vector of f64.
 pub type V3 = [f64; 3];
 
+#[cfg(feature = "render")] // the pictures' geometry only
 #[inline(always)]
 pub fn add<T: Scalar>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
@@ -60,6 +61,7 @@ pub fn normalize(a: V3) -> Option<V3> {
     }
 }
 
+#[cfg(feature = "render")] // the pictures' geometry only
 #[inline]
 pub fn is_finite(a: V3) -> bool {
     a.iter().all(|c| c.is_finite())

@@ -97,7 +97,6 @@ fn add_image(parts: &mut Parts<'_>, b: &mut Builder, bytes: &[u8], container: Co
 }
 
 /// The bytes of output image `i` (already put into the output by the preserving writer).
-#[cfg(feature = "render")]
 fn image_bytes(parts: &Parts<'_>, b: &Builder, i: usize) -> Result<Vec<u8>, String> {
     let image = parts
         .images
