@@ -1,17 +1,20 @@
-//! `obscura bake` and `obscura compare`: flags → library calls → files.
+//! `obscura bake`: flags → library calls → files (textures in texture.rs).
 
-use crate::cli::{AtlasArg, BakeArgs, CompareArgs, OptionArgs, TextureFormat};
+use crate::cli::{BakeArgs, OptionArgs, TextureFormat};
 use crate::progress::Bar;
-use crate::{out, Failure};
+use crate::texture::{
+    atlas_for_texture, bake_extra_textures, bake_texture, dilate, texture_layout, texture_options,
+    texture_path, ExtraTextures,
+};
+use crate::Failure;
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
-use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
 use obscura::report::{Report, TextureReport, TransferReport};
-use obscura::texture::{PngDepth, TextureError, TextureOptions};
-use std::path::{Path, PathBuf};
+use obscura::texture::PngDepth;
+use std::path::Path;
 use std::time::Instant;
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
@@ -589,92 +592,6 @@ fn preserve_gltf(
     })
 }
 
-/// How the texture bake meets the UV layout: a glTF input's materials decide the wrap modes
-/// (an error when they disagree), other inputs are clamped; overlaps per --allow-overlap.
-fn texture_layout(
-    args: &BakeArgs,
-    source: Option<&mesh::gltf::GltfSource>,
-) -> Result<obscura::texture::UvLayout, Failure> {
-    let wrap = match (args.texture, source) {
-        (Some(_), Some(source)) => source
-            .texture_wrap()
-            .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?,
-        _ => [obscura::texture::Wrap::ClampToEdge; 2],
-    };
-    Ok(obscura::texture::UvLayout {
-        wrap,
-        allow_overlap: args.allow_overlap,
-    })
-}
-
-/// `--dilate`, or the texture bake's default.
-fn dilate(args: &BakeArgs) -> u32 {
-    args.dilate.unwrap_or(TextureOptions::default().dilate)
-}
-
-/// The texture options of a `--texture SIZE` bake over `layout`.
-fn texture_options(
-    args: &BakeArgs,
-    size: u32,
-    layout: obscura::texture::UvLayout,
-) -> TextureOptions {
-    TextureOptions {
-        width: size,
-        height: size,
-        dilate: dilate(args),
-        layout,
-    }
-}
-
-/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
-/// `transfer` is given, with how its texels found HIGH).
-fn bake_texture(
-    mesh: &obscura::mesh::Mesh,
-    options: &BakeOptions,
-    texture_options: &TextureOptions,
-    args: &BakeArgs,
-    transfer: Option<&Transfer<'_>>,
-    pool: &rayon::ThreadPool,
-) -> Result<
-    (
-        obscura::texture::TextureBake,
-        Option<transfer::TransferCounts>,
-    ),
-    Failure,
-> {
-    let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
-        Some(t) => {
-            obscura::texture::bake_texture_transfer(mesh, t, options, texture_options, progress)
-                .map(|(b, c)| (b, Some(c)))
-        }
-        None => obscura::texture::bake_texture(mesh, options, texture_options, progress)
-            .map(|b| (b, None)),
-    })
-    .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
-    let outside = bake.counts.corners_outside_unit_square;
-    let clamped = texture_options
-        .layout
-        .wrap
-        .contains(&obscura::texture::Wrap::ClampToEdge);
-    if bake.counts.overlapping_texels > 0 && !args.quiet {
-        eprintln!(
-            "obscura: warning: {}: {} texels lie inside two overlapping UV islands \
-             (--allow-overlap); each holds one of the surfaces' AO",
-            args.input.display(),
-            bake.counts.overlapping_texels
-        );
-    }
-    if outside > 0 && clamped && !args.quiet {
-        eprintln!(
-            "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
-             [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
-             stand in there)",
-            args.input.display()
-        );
-    }
-    Ok((bake, counts))
-}
-
 /// `--from HIGH`: loaded with INPUT's limits and oriented by the same policy.
 fn load_high(
     path: &Path,
@@ -695,121 +612,6 @@ fn load_high(
         );
     }
     Ok(high)
-}
-
-/// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always
-/// (`new`); `keep` refuses a mesh without UVs. Returns what was made, if anything.
-fn atlas_for_texture(
-    args: &BakeArgs,
-    mesh: &mut obscura::mesh::Mesh,
-) -> Result<Option<AtlasStats>, Failure> {
-    let Some(size) = args.texture else {
-        return Ok(None);
-    };
-    let make = match args.atlas {
-        AtlasArg::Keep | AtlasArg::Auto if mesh.corner_uvs.is_some() => false,
-        AtlasArg::Keep => {
-            return Err(Failure::input(format!(
-                "{}: {} (--atlas keep; --atlas auto makes one)",
-                args.input.display(),
-                TextureError::NoTextureCoordinates
-            )))
-        }
-        AtlasArg::Auto | AtlasArg::New => true,
-    };
-    if !make {
-        return Ok(None);
-    }
-    if args.ao_into == crate::cli::AoIntoArg::Orm {
-        return Err(Failure::input(format!(
-            "{}: --ao-into orm writes into the asset's own metallic-roughness images over its \
-             own UVs; it cannot be used with a new UV atlas (give the mesh UVs, or use \
-             --ao-into occlusion)",
-            args.input.display()
-        )));
-    }
-    // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each of
-    // a hundred charts leave no room for them in a 128-texel texture. Dilation only fills
-    // empty texels, so margins that meet between charts never overwrite baked texels.
-    let options = AtlasOptions {
-        resolution: size,
-        padding: dilate(args).min(size / 32),
-    };
-    let (laid_out, stats) = atlas::unwrap(mesh, &options)
-        .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
-    *mesh = laid_out;
-    Ok(Some(stats))
-}
-
-/// The PNGs of --bent-normals-texture and --thickness-texture.
-#[derive(Default)]
-struct ExtraTextures {
-    bent: Option<Vec<u8>>,
-    thickness: Option<Vec<u8>>,
-}
-
-/// Bakes --bent-normals-texture and --thickness-texture over the --texture layout.
-fn bake_extra_textures(
-    mesh: &obscura::mesh::Mesh,
-    options: &BakeOptions,
-    texture_options: &TextureOptions,
-    args: &BakeArgs,
-    pool: &rayon::ThreadPool,
-) -> Result<ExtraTextures, Failure> {
-    use obscura::texture::TextureMap;
-    let mut out = ExtraTextures::default();
-    let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
-    let maps = [
-        (
-            args.bent_normals_texture.is_some(),
-            "bent-normal texture",
-            TextureMap::BentNormals(args.bent_normals_space),
-            &mut out.bent,
-        ),
-        (
-            args.thickness_texture.is_some(),
-            "thickness texture",
-            TextureMap::Thickness,
-            &mut out.thickness,
-        ),
-    ];
-    for (wanted, name, map, png) in maps {
-        if !wanted {
-            continue;
-        }
-        let b = Bar::run(name, args.quiet, pool, |progress| {
-            obscura::texture::bake_texture_map(mesh, options, texture_options, map, progress)
-        })
-        .map_err(failure)?;
-        *png = Some(match map {
-            TextureMap::BentNormals(_) => obscura::texture::Texture::encode_rgb_png(&b.channels)
-                .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
-            _ => b.texture().encode_png(PngDepth::Eight),
-        });
-    }
-    Ok(out)
-}
-
-/// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
-fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
-    if args.texture.is_none() {
-        return Ok(None);
-    }
-    if let Some(p) = &args.texture_out {
-        return Ok(Some(p.clone()));
-    }
-    let stem = args
-        .output
-        .as_ref()
-        .and_then(|o| o.file_stem().map(|s| (o, s.to_string_lossy().into_owned())));
-    match stem {
-        Some((o, stem)) => Ok(Some(
-            o.with_file_name(format!("{stem}_ao.{}", args.texture_format.extension())),
-        )),
-        None => Err(Failure::input(
-            "--texture needs --texture-out FILE or -o (the texture is then written beside it)",
-        )),
-    }
 }
 
 /// Output paths must have a known extension, must not be the input, must differ, and each
@@ -998,109 +800,4 @@ pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
     }
     b.build()
         .map_err(|e| Failure::runtime(format!("cannot start threads: {e}")))
-}
-
-pub fn compare(args: CompareArgs) -> Result<(), Failure> {
-    let read = |p: &Path| output::read_values(p).map_err(|e| Failure::input(e.to_string()));
-    if let Some(mesh) = &args.surface {
-        return compare_surface(&args, mesh);
-    }
-    let [candidate] = &args.candidate[..] else {
-        return Err(Failure::input(format!(
-            "compare TRUTH CANDIDATE takes one candidate, not {} (several fields are judged \
-             with --surface MESH)",
-            args.candidate.len()
-        )));
-    };
-    let truth = read(&args.truth)?;
-    let cand = read(candidate)?;
-    let c = obscura::compare::compare(&truth, &cand).map_err(|e| {
-        Failure::input(format!(
-            "{} vs {}: {e}",
-            args.truth.display(),
-            candidate.display()
-        ))
-    })?;
-    if args.json {
-        let json = serde_json::to_string_pretty(&c).map_err(|e| Failure::runtime(e.to_string()))?;
-        out(&json)
-    } else {
-        out(&c.to_string())
-    }
-}
-
-/// `compare --surface MESH FIELD…`: each per-vertex field interpolated over MESH's triangles
-/// against ray-traced AO at random surface points (`obscura::bake::surface`).
-fn compare_surface(args: &CompareArgs, mesh_path: &Path) -> Result<(), Failure> {
-    use obscura::bake::surface::{surface_error, SurfaceErrorOptions};
-    let files: Vec<&PathBuf> = std::iter::once(&args.truth)
-        .chain(&args.candidate)
-        .collect();
-    let pool = thread_pool(args.threads)?;
-    let (mut mesh, _) = load_input(mesh_path, &LoadOptions::default(), false)?;
-    orientation::orient(&mut mesh, false, orientation::Policy::default());
-    let mut fields = Vec::with_capacity(files.len());
-    for f in &files {
-        let v = output::read_values(f).map_err(|e| Failure::input(e.to_string()))?;
-        if v.len() != mesh.positions.len() {
-            return Err(Failure::input(format!(
-                "{}: {} values for the {} vertices of {}",
-                f.display(),
-                v.len(),
-                mesh.positions.len(),
-                mesh_path.display()
-            )));
-        }
-        fields.push(v);
-    }
-    let defaults = SurfaceErrorOptions::default();
-    let options = SurfaceErrorOptions {
-        points: args.points as usize,
-        seed: args.seed.unwrap_or(defaults.seed),
-        rays: args.rays,
-    };
-    let refs: Vec<&[f32]> = fields.iter().map(|f| &f[..]).collect();
-    let results = pool
-        .install(|| surface_error(&mesh, &refs, args.range, &options, &|_, _| {}))
-        .map_err(|e| Failure::input(format!("{}: {e}", mesh_path.display())))?;
-    if args.json {
-        let rows: Vec<serde_json::Value> = files
-            .iter()
-            .zip(&results)
-            .map(|(f, c)| serde_json::json!({"file": f.display().to_string(), "metrics": c}))
-            .collect();
-        let json = serde_json::json!({
-            "mesh": mesh_path.display().to_string(),
-            "points": options.points,
-            "seed": options.seed,
-            "rays": options.rays,
-            "range": args.range.to_string(),
-            "fields": rows,
-        });
-        let text =
-            serde_json::to_string_pretty(&json).map_err(|e| Failure::runtime(e.to_string()))?;
-        return out(&text);
-    }
-    out(&format!(
-        "{}: {} random surface points (seed {}), reference: {} rays per point, range {}",
-        mesh_path.display(),
-        options.points,
-        options.seed,
-        options.rays,
-        args.range
-    ))?;
-    out("field\tcompared\trmse\tmae\tmean_signed\tmax_abs\tp99_abs")?;
-    for (f, c) in files.iter().zip(&results) {
-        out(&format!(
-            "{}\t{}\t{:.5}\t{:.5}\t{:+.5}\t{:.5}\t{:.5}",
-            f.display(),
-            c.compared,
-            c.rmse,
-            c.mae,
-            c.mean_signed_error,
-            c.max_abs_error,
-            c.p99_abs_error
-        ))?;
-    }
-    Ok(())
 }

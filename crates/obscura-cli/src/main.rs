@@ -7,9 +7,11 @@
 mod bake;
 mod batch;
 mod cli;
+mod compare;
 mod demo;
 mod merge;
 mod progress;
+mod texture;
 mod tile;
 
 use clap::Parser;
@@ -83,7 +85,7 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Bake(a) => bake::run(a),
         cli::Command::Merge(a) => merge::run(a),
         cli::Command::Tile(a) => tile::run(a),
-        cli::Command::Compare(a) => bake::compare(a),
+        cli::Command::Compare(a) => compare::compare(a),
         cli::Command::Paper(a) => {
             let bar = |step: &str| -> Box<dyn obscura::progress::Monitor> {
                 Box::new(progress::StepBar(progress::Bar::new(step, false)))

@@ -1,0 +1,213 @@
+//! The texture side of `obscura bake`: the UV layout and its atlas, the `--texture` bake and
+//! the extra maps (bent normals, thickness) over it, and where their PNGs go.
+
+use crate::cli::{AtlasArg, BakeArgs};
+use crate::progress::Bar;
+use crate::Failure;
+use obscura::bake::transfer::{self, Transfer};
+use obscura::bake::BakeOptions;
+use obscura::mesh;
+use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
+use obscura::texture::{PngDepth, TextureError, TextureOptions};
+use std::path::PathBuf;
+
+/// How the texture bake meets the UV layout: a glTF input's materials decide the wrap modes
+/// (an error when they disagree), other inputs are clamped; overlaps per --allow-overlap.
+pub(crate) fn texture_layout(
+    args: &BakeArgs,
+    source: Option<&mesh::gltf::GltfSource>,
+) -> Result<obscura::texture::UvLayout, Failure> {
+    let wrap = match (args.texture, source) {
+        (Some(_), Some(source)) => source
+            .texture_wrap()
+            .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?,
+        _ => [obscura::texture::Wrap::ClampToEdge; 2],
+    };
+    Ok(obscura::texture::UvLayout {
+        wrap,
+        allow_overlap: args.allow_overlap,
+    })
+}
+
+/// `--dilate`, or the texture bake's default.
+pub(crate) fn dilate(args: &BakeArgs) -> u32 {
+    args.dilate.unwrap_or(TextureOptions::default().dilate)
+}
+
+/// The texture options of a `--texture SIZE` bake over `layout`.
+pub(crate) fn texture_options(
+    args: &BakeArgs,
+    size: u32,
+    layout: obscura::texture::UvLayout,
+) -> TextureOptions {
+    TextureOptions {
+        width: size,
+        height: size,
+        dilate: dilate(args),
+        layout,
+    }
+}
+
+/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
+/// `transfer` is given, with how its texels found HIGH).
+pub(crate) fn bake_texture(
+    mesh: &obscura::mesh::Mesh,
+    options: &BakeOptions,
+    texture_options: &TextureOptions,
+    args: &BakeArgs,
+    transfer: Option<&Transfer<'_>>,
+    pool: &rayon::ThreadPool,
+) -> Result<
+    (
+        obscura::texture::TextureBake,
+        Option<transfer::TransferCounts>,
+    ),
+    Failure,
+> {
+    let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
+        Some(t) => {
+            obscura::texture::bake_texture_transfer(mesh, t, options, texture_options, progress)
+                .map(|(b, c)| (b, Some(c)))
+        }
+        None => obscura::texture::bake_texture(mesh, options, texture_options, progress)
+            .map(|b| (b, None)),
+    })
+    .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
+    let outside = bake.counts.corners_outside_unit_square;
+    let clamped = texture_options
+        .layout
+        .wrap
+        .contains(&obscura::texture::Wrap::ClampToEdge);
+    if bake.counts.overlapping_texels > 0 && !args.quiet {
+        eprintln!(
+            "obscura: warning: {}: {} texels lie inside two overlapping UV islands \
+             (--allow-overlap); each holds one of the surfaces' AO",
+            args.input.display(),
+            bake.counts.overlapping_texels
+        );
+    }
+    if outside > 0 && clamped && !args.quiet {
+        eprintln!(
+            "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
+             [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
+             stand in there)",
+            args.input.display()
+        );
+    }
+    Ok((bake, counts))
+}
+
+/// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always
+/// (`new`); `keep` refuses a mesh without UVs. Returns what was made, if anything.
+pub(crate) fn atlas_for_texture(
+    args: &BakeArgs,
+    mesh: &mut obscura::mesh::Mesh,
+) -> Result<Option<AtlasStats>, Failure> {
+    let Some(size) = args.texture else {
+        return Ok(None);
+    };
+    let make = match args.atlas {
+        AtlasArg::Keep | AtlasArg::Auto if mesh.corner_uvs.is_some() => false,
+        AtlasArg::Keep => {
+            return Err(Failure::input(format!(
+                "{}: {} (--atlas keep; --atlas auto makes one)",
+                args.input.display(),
+                TextureError::NoTextureCoordinates
+            )))
+        }
+        AtlasArg::Auto | AtlasArg::New => true,
+    };
+    if !make {
+        return Ok(None);
+    }
+    if args.ao_into == crate::cli::AoIntoArg::Orm {
+        return Err(Failure::input(format!(
+            "{}: --ao-into orm writes into the asset's own metallic-roughness images over its \
+             own UVs; it cannot be used with a new UV atlas (give the mesh UVs, or use \
+             --ao-into occlusion)",
+            args.input.display()
+        )));
+    }
+    // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each of
+    // a hundred charts leave no room for them in a 128-texel texture. Dilation only fills
+    // empty texels, so margins that meet between charts never overwrite baked texels.
+    let options = AtlasOptions {
+        resolution: size,
+        padding: dilate(args).min(size / 32),
+    };
+    let (laid_out, stats) = atlas::unwrap(mesh, &options)
+        .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    *mesh = laid_out;
+    Ok(Some(stats))
+}
+
+/// The PNGs of --bent-normals-texture and --thickness-texture.
+#[derive(Default)]
+pub(crate) struct ExtraTextures {
+    pub(crate) bent: Option<Vec<u8>>,
+    pub(crate) thickness: Option<Vec<u8>>,
+}
+
+/// Bakes --bent-normals-texture and --thickness-texture over the --texture layout.
+pub(crate) fn bake_extra_textures(
+    mesh: &obscura::mesh::Mesh,
+    options: &BakeOptions,
+    texture_options: &TextureOptions,
+    args: &BakeArgs,
+    pool: &rayon::ThreadPool,
+) -> Result<ExtraTextures, Failure> {
+    use obscura::texture::TextureMap;
+    let mut out = ExtraTextures::default();
+    let failure = |e: TextureError| Failure::input(format!("{}: {e}", args.input.display()));
+    let maps = [
+        (
+            args.bent_normals_texture.is_some(),
+            "bent-normal texture",
+            TextureMap::BentNormals(args.bent_normals_space),
+            &mut out.bent,
+        ),
+        (
+            args.thickness_texture.is_some(),
+            "thickness texture",
+            TextureMap::Thickness,
+            &mut out.thickness,
+        ),
+    ];
+    for (wanted, name, map, png) in maps {
+        if !wanted {
+            continue;
+        }
+        let b = Bar::run(name, args.quiet, pool, |progress| {
+            obscura::texture::bake_texture_map(mesh, options, texture_options, map, progress)
+        })
+        .map_err(failure)?;
+        *png = Some(match map {
+            TextureMap::BentNormals(_) => obscura::texture::Texture::encode_rgb_png(&b.channels)
+                .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?,
+            _ => b.texture().encode_png(PngDepth::Eight),
+        });
+    }
+    Ok(out)
+}
+
+/// Where `--texture` writes its PNG: `--texture-out`, else `<-o's stem>_ao.png` beside -o.
+pub(crate) fn texture_path(args: &BakeArgs) -> Result<Option<PathBuf>, Failure> {
+    if args.texture.is_none() {
+        return Ok(None);
+    }
+    if let Some(p) = &args.texture_out {
+        return Ok(Some(p.clone()));
+    }
+    let stem = args
+        .output
+        .as_ref()
+        .and_then(|o| o.file_stem().map(|s| (o, s.to_string_lossy().into_owned())));
+    match stem {
+        Some((o, stem)) => Ok(Some(
+            o.with_file_name(format!("{stem}_ao.{}", args.texture_format.extension())),
+        )),
+        None => Err(Failure::input(
+            "--texture needs --texture-out FILE or -o (the texture is then written beside it)",
+        )),
+    }
+}
