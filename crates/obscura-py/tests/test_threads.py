@@ -89,7 +89,13 @@ def test_an_exception_in_progress_stops_the_bake_and_is_raised():
 def test_ctrl_c_stops_a_long_bake_within_a_second(tmp_path):
     script = tmp_path / "long_bake.py"
     script.write_text(textwrap.dedent(f"""
-        import sys, time
+        import signal, sys, time
+        # Python's own Ctrl-C handler, whatever SIGINT disposition this process inherited (once
+        # in CI this bake ran to the end as if SIGINT had been ignored; the inherited handler is
+        # printed with the result so that a failure says which it was).
+        inherited = signal.getsignal(signal.SIGINT)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {{signal.SIGINT}})
         sys.path.insert(0, {os.path.dirname(__file__)!r})
         import obscura
         from test_threads import terrain
@@ -98,7 +104,7 @@ def test_ctrl_c_stops_a_long_bake_within_a_second(tmp_path):
         t = time.perf_counter()
         try:
             obscura.bake(v, f, method="rays", rays=4096, range="inf")
-            print("finished", time.perf_counter() - t, flush=True)
+            print("finished", time.perf_counter() - t, "inherited", inherited, flush=True)
         except KeyboardInterrupt:
             print("interrupted", time.perf_counter(), flush=True)
             sys.exit(42)

@@ -65,11 +65,9 @@ const SMALL_STACK: usize = 64;
 /// box the ray enters (`near[a]` indexes [`WideNode::bounds`]).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Prepared {
-    o: [f32; 3],
-    d: [f32; 3],
+    ray: Ray,
     inv: [f32; 3],
     near: [usize; 3],
-    tmax: f32,
 }
 
 impl Prepared {
@@ -84,11 +82,9 @@ impl Prepared {
             1.0 / c
         });
         Prepared {
-            o: ray.origin,
-            d: ray.dir,
+            ray: *ray,
             inv,
             near: [0, 1, 2].map(|a| 2 * a + (inv[a] < 0.0) as usize),
-            tmax: ray.tmax,
         }
     }
 
@@ -101,13 +97,13 @@ impl Prepared {
     #[inline(always)]
     pub(super) fn slab4(&self, n: &WideNode) -> [f32; WIDTH] {
         let mut t0 = [0.0f32; WIDTH];
-        let mut t1 = [self.tmax; WIDTH];
+        let mut t1 = [self.ray.tmax; WIDTH];
         for a in 0..3 {
             let near = &n.bounds[self.near[a]];
             let far = &n.bounds[self.near[a] ^ 1];
             for j in 0..WIDTH {
-                let tn = (near[j] - self.o[a]) * self.inv[a];
-                let tf = (far[j] - self.o[a]) * self.inv[a] * FAR_SCALE;
+                let tn = (near[j] - self.ray.origin[a]) * self.inv[a];
+                let tf = (far[j] - self.ray.origin[a]) * self.inv[a] * FAR_SCALE;
                 t0[j] = if tn > t0[j] { tn } else { t0[j] };
                 t1[j] = if tf < t1[j] { tf } else { t1[j] };
             }
@@ -282,7 +278,7 @@ impl Bvh {
                     let leaf = &self.blocks[first..first + node.count[j] as usize];
                     if leaf.iter().any(|b| {
                         counts.blocks += 1;
-                        hits_block(b, r.o, r.d, r.tmax)
+                        hits_block(b, r.ray.origin, r.ray.dir, r.ray.tmax)
                     }) {
                         return Some(true);
                     }
