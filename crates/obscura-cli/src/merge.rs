@@ -1,5 +1,5 @@
 //! `obscura merge INPUT PARTS… [-o OUT] [--raw OUT.f32] [--report R.json]`: joins tile parts
-//! ([`obscura::tiles::merge`]) into the outputs of one bake.
+//! ([`obscura::tiles::merge`](mod@obscura::tiles::merge)) into the outputs of one bake.
 
 use crate::bake::load_input;
 use crate::cli::MergeArgs;

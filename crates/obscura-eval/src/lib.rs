@@ -5,7 +5,7 @@
 //! subcommand per evaluation ([`cli::Command`]), run from the repository root with the shared
 //! data in `../shared/data`:
 //!
-//! - [`bench`] (`obscura-eval bench`): the kernel's rate, every method × range × hemisphere test
+//! - [`bench`](mod@bench) (`obscura-eval bench`): the kernel's rate, every method × range × hemisphere test
 //!   on the shared meshes, thread scaling, and with `--scaling` cost and memory against n;
 //! - [`accuracy`] (`obscura-eval accuracy`): every method and preset against the ray-traced
 //!   reference (the README's accuracy table);
@@ -19,7 +19,7 @@
 //!   fit, judged over the surface, on the shared meshes and decimated copies;
 //! - [`progress`] (`obscura-eval progress`): how well a bake's reported progress tracks its time.
 //!
-//! [`measure`] times one configuration; [`shared`] finds the test data; [`print`] writes tables
+//! [`measure`] times one configuration; [`shared`] finds the test data; [`print`](mod@print) writes tables
 //! and JSON; every evaluation returns a [`Failure`] with its exit code.
 
 pub mod accuracy;

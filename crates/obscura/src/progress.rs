@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// estimated pairs (emitters within range, counted on a grid before the sum; see
 /// `solver/estimate.rs`). Called from worker threads (so it must be cheap and `Sync`), and
 /// `cancelled()`, polled between chunks of work. Once it returns true the stage stops early
-/// and its caller in [`crate::bake`] returns [`crate::bake::BakeError::Cancelled`] instead of
+/// and its caller in [`bake`](mod@crate::bake) returns [`crate::bake::BakeError::Cancelled`] instead of
 /// a partial result. A plain closure `|done, total| …` is a monitor that never cancels.
 pub trait Monitor: Sync {
     fn progress(&self, done: u64, total: u64);

@@ -19,7 +19,7 @@
 //!    with HIGH's interpolated vertex normal there (its face normal where that is zero), as
 //!    free receivers ([`super::bake_receivers_on_mesh`]).
 //!
-//! The HIGH triangles are searched through the ray tracer's BVH ([`crate::bvh`], built in
+//! The HIGH triangles are searched through the ray tracer's BVH (`crate::bvh`, built in
 //! HIGH's normalized frame); candidates are decided exactly in f64 on HIGH's own positions.
 
 use super::{BakeError, BakeOptions, BakeStats, Quantity};

@@ -330,7 +330,7 @@ pub struct PacketCounts {
     pub ray_boxes: u64,
     /// Ray–triangle tests of active rays.
     pub ray_triangles: u64,
-    /// Subtrees handed to single rays (see [`alone`]), and what those rays did there: nodes
+    /// Subtrees handed to single rays (see `alone`), and what those rays did there: nodes
     /// visited (each one 4-wide box test) and triangles tested (in blocks of 4).
     pub single: u64,
     pub single_nodes: u64,

@@ -1,11 +1,11 @@
 //! The element octree of Wassenius (section 3): elements sorted in Morton order, a flat
 //! pre-order array of nodes, each with the tight bounds of its elements.
 //!
-//! - [`build`]: Morton codes → sorted elements → nodes (leaf capacity, default 10 as in the
+//! - `build`: Morton codes → sorted elements → nodes (leaf capacity, default 10 as in the
 //!   paper; chains of single-child nodes collapsed).
-//! - [`traverse`]: the range test and the hemisphere test (eq. 2) on node boxes, gathering the
+//! - `traverse`: the range test and the hemisphere test (eq. 2) on node boxes, gathering the
 //!   emitter spans a receiver group must evaluate.
-//! - [`validate`]: the structural invariants, checked in tests and debug builds.
+//! - `validate`: the structural invariants, checked in tests and debug builds.
 //!
 //! Layout: node `i`'s subtree is `i..node.skip`; its first child, if any, is `i + 1`, and a child's
 //! next sibling is the child's `skip`. Traversal needs no stack: on a cull or a leaf, jump to

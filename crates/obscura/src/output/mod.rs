@@ -325,7 +325,7 @@ fn invalid_data(e: mesh::LoadError) -> std::io::Error {
 }
 
 /// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property,
-/// read by [`mesh::ply`]), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO`
+/// read by `mesh::ply`), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO`
 /// attribute of the first primitive, read by [`mesh::gltf::read_float_attribute`]; this
 /// includes the vertex copies at UV seams after the input's vertices) outputs. Every error
 /// names the file.

@@ -5,17 +5,17 @@
 //!
 //! The disk sums of the paper and of Bunnell add every emitter's form factor, so surfaces
 //! hidden behind nearer ones count too and deep folds over-shadow. Here each receiver instead
-//! owns a buffer of 256 equal-weight cosine-distributed directions ([`buffer`]) and marks the
+//! owns a buffer of 256 equal-weight cosine-distributed directions (`buffer`) and marks the
 //! ones some surface within the range covers; accessibility = uncovered / 256. What it draws
-//! comes from a walk of the hierarchy ([`traverse`]): nodes that look small are drawn as one
-//! disk of their projected area ([`tree`]), near geometry as its exact triangles, and nodes
+//! comes from a walk of the hierarchy (`traverse`): nodes that look small are drawn as one
+//! disk of their projected area (`tree`), near geometry as its exact triangles, and nodes
 //! hidden behind covered directions, below the tangent plane or beyond the range are skipped.
 //!
-//! - [`tree`]: the binary BVH over triangles with an aggregate (area, centroid, area vector,
+//! - `tree`: the binary BVH over triangles with an aggregate (area, centroid, area vector,
 //!   second moment of normals) per node, collapsed 4-wide for the walk;
-//! - [`buffer`]: the micro-buffer (the ray mode's 256 directions in 16 chunks of 16 lanes) and
+//! - `buffer`: the micro-buffer (the ray mode's 256 directions in 16 chunks of 16 lanes) and
 //!   its exact triangle and disk coverage tests;
-//! - [`traverse`]: one receiver's walk.
+//! - `traverse`: one receiver's walk.
 //!
 //! [`bake_point_based`] bakes the vertices; [`bake_point_based_at`] any receiver points (texels).
 //!
@@ -111,7 +111,7 @@ pub fn bake_point_based(
 ///
 /// With `bent`, also each receiver's bent normal: the unit mean of the micro-buffer's
 /// directions weighted by how uncovered each is
-/// ([`MicroBuffer::open_direction_sum`](buffer::MicroBuffer::open_direction_sum)), the
+/// (`MicroBuffer::open_direction_sum`), the
 /// receiver's normal where every direction is covered. The accessibility is bit-identical to
 /// a bake without.
 pub fn bake_point_based_at(job: Job<'_>, opts: &PointOptions, bent: bool) -> Baked<PointStats> {

@@ -3,10 +3,10 @@
 //!
 //! Value of a vertex with position `p` and normal `n` = the fraction of its rays that hit no
 //! triangle (either side) within the range, the rays starting at `p + 1e-4·L·n` with
-//! cosine-weighted directions about `n` ([`crate::sampling`]). Vertices with no element (unused, or a
+//! cosine-weighted directions about `n` (`crate::sampling`). Vertices with no element (unused, or a
 //! summed normal of exactly zero) are NaN, as everywhere in obscura.
 //!
-//! - [`trace`]: one vertex: the fully-open test, then its rays through the [`crate::bvh`].
+//! - `trace`: one vertex: the fully-open test, then its rays through the `crate::bvh`.
 //! - [`bake_rays_at`] with `bent`: the same rays and each receiver's bent normal (the mean of
 //!   its unoccluded directions); given receivers with inverted normals, the thickness (see
 //!   [`crate::bake::bake_with_bent_normals`], [`crate::bake::bake_thickness`]).
@@ -93,7 +93,7 @@ const CHUNK: usize = 32;
 /// vertices with an element and is called from worker threads. Deterministic: the same mesh and
 /// options give the same bits on any number of threads.
 ///
-/// The fully-open test ([`trace`]) runs with a finite range and at least 512 rays per vertex,
+/// The fully-open test (`trace`) runs with a finite range and at least 512 rays per vertex,
 /// where it was measured to save time; it never changes a value.
 pub fn bake_rays(mesh: &Mesh, opts: &RayOptions, progress: Progress<'_>) -> (Vec<f32>, RayStats) {
     bake_rays_with(mesh, opts, OpenTest::Auto, progress)
@@ -137,7 +137,7 @@ pub(crate) fn bake_rays_with(
 /// receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s rays come
 /// from a hash of (seed, `receivers.vertex[k]`). The fully-open test runs as in [`bake_rays`].
 ///
-/// With `bent`, also each receiver's bent normal ([`trace::Tracer::bent_vertex`]: the unit
+/// With `bent`, also each receiver's bent normal (`trace::Tracer::bent_vertex`: the unit
 /// cosine-weighted mean of its unoccluded ray directions, the receiver's normal where every
 /// ray is occluded; a zero bent normal for a zero normal), from the same rays: the
 /// accessibility is bit-identical to a bake without. Deterministic for any thread count.

@@ -3,7 +3,7 @@
 //!
 //! One file per stage, in pipeline order:
 //! - [`camera`]: where the picture is taken from ([`Camera::framing`], [`Camera::default_view`]);
-//! - [`raster`]: triangles → visibility buffer (z-buffer, top-left fill rule, near clipping);
+//! - `raster`: triangles → visibility buffer (z-buffer, top-left fill rule, near clipping);
 //! - [`shade`]: visible samples → colours ([`Shading`]: AO, diffuse, AO × diffuse, heat map),
 //!   the value coming from per-vertex values ([`render`]) or from an AO texture over the mesh's
 //!   UVs ([`render_textured`]);

@@ -18,7 +18,7 @@
 //! each group's emitters).
 //!
 //! Every receiver is computed independently in a fixed order, so results are bit-identical for
-//! any number of threads. The options come validated from [`crate::bake`], which picks this
+//! any number of threads. The options come validated from [`bake`](mod@crate::bake), which picks this
 //! module for the disk methods.
 
 mod brute;
@@ -200,7 +200,7 @@ macro_rules! disk_knobs {
 pub(crate) use disk_knobs;
 
 disk_knobs! {
-    /// Everything that decides a disk sum's result and cost (validated by [`crate::bake`]).
+    /// Everything that decides a disk sum's result and cost (validated by [`bake`](mod@crate::bake)).
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct DiskOptions {
         pub sum: Sum,

@@ -19,7 +19,7 @@ use std::time::Instant;
 /// a vertex has no element; see [`Elements::scatter`]), and stats. Owned elements are reordered
 /// into the octree in place (no copy). Runs on the current rayon pool; `progress(done, total)`
 /// counts the work of all passes: with a finite range under the octree, the estimated pairs
-/// of the receivers done ([`Work`]), else receiver evaluations.
+/// of the receivers done (`Work`), else receiver evaluations.
 pub fn solve(
     elements: Cow<'_, Elements>,
     options: &DiskOptions,

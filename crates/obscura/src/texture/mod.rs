@@ -2,13 +2,13 @@
 //!
 //! The pipeline, one file per stage:
 //! 1. [`uv_triangles`] (in [`crate::mesh::uv`]): the faces' fan triangles with their corner UVs ([`Mesh::corner_uvs`]);
-//! 2. [`raster`]: which texels each UV triangle covers (conservatively) and where on the
+//! 2. `raster`: which texels each UV triangle covers (conservatively) and where on the
 //!    triangle each texel samples the surface;
 //! 3. here: texel samples → surface points (barycentric on the 3D triangle) and normals
 //!    (barycentric mix of obscura's vertex normals, see [`crate::element`]; the face normal
 //!    where a vertex has none), evaluated as free receivers by [`bake::bake_receivers`] with
 //!    the bake's own options (method, range, passes: the same sums as a vertex bake);
-//! 4. [`dilate`]: the values grown past the island borders (a "bake margin"), the texels that
+//! 4. `dilate`: the values grown past the island borders (a "bake margin"), the texels that
 //!    remain empty set to the mean of the baked ones;
 //! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white), or
 //!    `Texture::encode_exr` (feature `exr`): single-channel float OpenEXR, values as baked.
@@ -191,7 +191,7 @@ pub enum TextureMap {
     /// channel).
     Thickness,
     /// The bent normals by the bake's method, in the given space, encoded `c·½ + ½` (three
-    /// channels x, y, z; see [`bent`]'s docs): a normal map, every texel a unit vector
+    /// channels x, y, z; see `bent`'s docs): a normal map, every texel a unit vector
     /// (dilated and background texels normalized again).
     BentNormals(NormalSpace),
 }

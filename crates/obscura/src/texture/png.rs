@@ -79,7 +79,8 @@ impl Texture {
     }
 
     /// Reads a PNG as a texture: the first channel (gray, or red of RGB/RGBA), scaled to
-    /// [0, 1]; palette images are expanded first. Every texel is marked [`Texel::Inside`].
+    /// [0, 1]; palette images are expanded first. Every texel is marked
+    /// [`Texel::Inside`](super::Texel::Inside).
     /// Images larger than [`Texture::MAX_SIDE`] are refused before they are decoded.
     pub fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
         let (buf, frame) = decode_frame(bytes, png::Transformations::EXPAND)?;

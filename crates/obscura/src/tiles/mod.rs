@@ -9,7 +9,7 @@
 //!    chunk file written by [`chunk::write_chunks`], so that the task reads only its tile and
 //!    halo) — a [`Part`]: the tile's vertex indices and values, the options and the input's
 //!    hash, as bytes ([`Part::to_bytes`]) or a file ([`Part::write`]);
-//! 3. [`merge`] — the parts (any order) into the per-vertex result, refusing parts that do not
+//! 3. [`merge`](mod@merge) — the parts (any order) into the per-vertex result, refusing parts that do not
 //!    belong together.
 //!
 //! Chunks of a binary PLY larger than memory are cut without loading it by [`stream`].

@@ -26,8 +26,8 @@
 //! element). Disk: the temporary files hold each triangle once per tile it goes to, 12 bytes
 //! each, beside the chunks, and are removed as each chunk is written (and on failure).
 //!
-//! Binary PLY ([`crate::mesh::ply::stream`]), OBJ ([`crate::mesh::obj::stream`], read by
-//! lines: passes 1 and 2 each read the file once more) and glTF ([`crate::mesh::gltf::stream`]:
+//! Binary PLY (`crate::mesh::ply::stream`), OBJ (`crate::mesh::obj::stream`, read by
+//! lines: passes 1 and 2 each read the file once more) and glTF (`crate::mesh::gltf::stream`:
 //! a GLB, or a `.gltf` with its buffers in `.bin` files beside it or in `data:` URIs, read
 //! accessor by accessor in 1 MiB pieces; its pass 1 is a whole load's walk, the triangles
 //! counted and not kept, so that its checks and errors are a load's in a load's order, and
