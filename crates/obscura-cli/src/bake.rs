@@ -1,12 +1,12 @@
 //! `obscura bake`: flags → library calls → files (textures in texture.rs).
 
 use crate::cli::{BakeArgs, OptionArgs, TextureFormat};
+use crate::failure::Failure;
 use crate::progress::Bar;
 use crate::texture::{
     atlas_for_texture, bake_extra_textures, bake_texture, dilate, texture_layout, texture_options,
     texture_path, ExtraTextures,
 };
-use crate::Failure;
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
 use obscura::mesh::{self, LoadOptions};
@@ -639,7 +639,7 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
         .into_iter()
         .chain(args.thickness_texture.as_deref())
     {
-        if !crate::has_extension(t, "png") {
+        if !crate::failure::has_extension(t, "png") {
             return Err(Failure::input(format!(
                 "{}: the texture is written as PNG; give it the extension .png",
                 t.display()
@@ -648,7 +648,7 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
     }
     if let Some(t) = texture {
         let want = args.texture_format.extension();
-        if !crate::has_extension(t, want) {
+        if !crate::failure::has_extension(t, want) {
             let (format, name) = match args.texture_format {
                 TextureFormat::Png8 => ("png8", "PNG"),
                 TextureFormat::Png16 => ("png16", "PNG"),

@@ -14,8 +14,8 @@
 
 use crate::bake::options_from_args;
 use crate::cli::{BakeArgs, BatchArgs};
+use crate::failure::Failure;
 use crate::tile::{context, input_hash};
-use crate::Failure;
 use obscura::mesh::Format;
 use obscura::tiles::OptionsRecord;
 use serde::{Deserialize, Serialize};

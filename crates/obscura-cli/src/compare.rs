@@ -2,7 +2,7 @@
 
 use crate::bake::{load_input, thread_pool};
 use crate::cli::CompareArgs;
-use crate::{out, Failure};
+use crate::failure::{out, Failure};
 use obscura::mesh::LoadOptions;
 use obscura::orientation;
 use obscura::output;

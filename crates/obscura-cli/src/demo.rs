@@ -2,8 +2,8 @@
 
 use crate::bake::thread_pool;
 use crate::cli::{DemoArgs, RenderArgs};
+use crate::failure::Failure;
 use crate::progress::Bar;
-use crate::Failure;
 use obscura::bake::{self, BakeOptions, Preset, Range};
 use obscura::mesh::{self, LoadOptions};
 use obscura::render::view::{self, UpAxis, ViewName};
@@ -63,7 +63,7 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
 
 pub fn render(args: RenderArgs) -> Result<(), Failure> {
     // The output first: a wrong extension or folder is refused before any work.
-    if !crate::has_extension(&args.output, "png") {
+    if !crate::failure::has_extension(&args.output, "png") {
         return Err(Failure::input(format!(
             "{}: render writes PNG only; give the output the extension .png",
             args.output.display()

@@ -3,8 +3,8 @@
 
 use crate::bake::load_input;
 use crate::cli::MergeArgs;
+use crate::failure::Failure;
 use crate::tile::{input_hash, tile_failure};
-use crate::Failure;
 use obscura::mesh::LoadOptions;
 use obscura::output::{self, OutputFormat, Transaction};
 use obscura::report::Report;

@@ -2,8 +2,8 @@
 //! the extra maps (bent normals, thickness) over it, and where their PNGs go.
 
 use crate::cli::{AtlasArg, BakeArgs};
+use crate::failure::Failure;
 use crate::progress::Bar;
-use crate::Failure;
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::BakeOptions;
 use obscura::mesh;

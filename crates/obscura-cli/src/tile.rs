@@ -3,7 +3,7 @@
 
 use crate::bake::{load_input, options_from_args, thread_pool, warn_inside_out};
 use crate::cli::{BakeArgs, TileArgs};
-use crate::Failure;
+use crate::failure::Failure;
 use obscura::mesh::LoadOptions;
 use obscura::orientation::{self, Policy};
 use obscura::tiles::{self, Identity, TileError, TileTask};
@@ -73,7 +73,7 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
         ));
     }
     let pool = thread_pool(args.threads)?;
-    let is_chunk = crate::has_extension(&args.input, "chunk");
+    let is_chunk = crate::failure::has_extension(&args.input, "chunk");
     let part = if is_chunk {
         if !args.quiet {
             eprintln!(
