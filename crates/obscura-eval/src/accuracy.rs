@@ -3,9 +3,10 @@
 //! is this command's output.
 
 use crate::cli::AccuracyArgs;
+use crate::failure::Failure;
 use crate::print::{out, table_head, write_json};
+use crate::shared::thread_pool;
 use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
-use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, EmitterSide, Method, PassCombine, Range};
 use obscura::compare::compare;
 use serde_json::json;

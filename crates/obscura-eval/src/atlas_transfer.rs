@@ -18,9 +18,9 @@
 //! ```
 
 use crate::cli::AtlasTransferArgs;
+use crate::failure::Failure;
 use crate::print::out;
 use crate::shared::{load_named, obj_files};
-use crate::Failure;
 use obscura::bake::transfer::{Cage, Transfer};
 use obscura::bake::{self, BakeOptions, Job, Quantity};
 use obscura::mesh::atlas::{unwrap, AtlasOptions};

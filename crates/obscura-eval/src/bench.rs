@@ -9,10 +9,11 @@
 //! and of nothing else. Build it first, or the runs measure a stale `obscura`.
 
 use crate::cli::BenchArgs;
+use crate::failure::Failure;
 use crate::measure::{cpu_name, measure, Measurement};
 use crate::print::{out, table_head, write_json};
+use crate::shared::thread_pool;
 use crate::shared::{load_named, meshes_or};
-use crate::{thread_pool, Failure};
 use obscura::bake::{BakeOptions, Kernel, Method, Range};
 use obscura::cpu;
 use obscura::element::Elements;

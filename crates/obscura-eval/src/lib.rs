@@ -53,12 +53,3 @@ pub fn run(command: cli::Command) -> Result<(), Failure> {
         cli::Command::Progress(a) => progress::run(&a),
     }
 }
-
-/// A pool of `threads` workers (`None`: as many as rayon picks, i.e. all cores unless
-/// `RAYON_NUM_THREADS` says otherwise) to run an evaluation in.
-pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.map_or(0, |n| n as usize))
-        .build()
-        .map_err(|e| Failure::runtime(format!("cannot start threads: {e}")))
-}

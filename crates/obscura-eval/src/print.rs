@@ -1,6 +1,6 @@
 //! Where results go: lines of Markdown on stdout, and the `--json` file of each evaluation.
 
-use crate::Failure;
+use crate::failure::Failure;
 use std::io::Write;
 use std::path::Path;
 

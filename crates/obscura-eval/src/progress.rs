@@ -15,9 +15,9 @@
 //! ```
 
 use crate::cli::ProgressArgs;
+use crate::failure::Failure;
 use crate::print::out;
 use crate::shared::load_mesh;
-use crate::Failure;
 use obscura::bake::{bake_with_progress, BakeOptions, Method, Preset, Range};
 use obscura::mesh::Mesh;
 use std::sync::Mutex;
@@ -93,7 +93,7 @@ fn track(mesh: &Mesh, options: &BakeOptions) -> Result<(f64, Vec<f64>), Failure>
 
 /// Runs the table.
 pub fn run(args: &ProgressArgs) -> Result<(), Failure> {
-    let pool = crate::thread_pool(args.threads)?;
+    let pool = crate::shared::thread_pool(args.threads)?;
     let range = Range::Relative(1.0 / 12.0);
     let mut methods = vec![(
         "paper octree",

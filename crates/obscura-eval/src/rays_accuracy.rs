@@ -12,9 +12,9 @@
 //! ```
 
 use crate::cli::RaysAccuracyArgs;
+use crate::failure::Failure;
 use crate::print::out;
 use crate::shared::{load_mesh, obj_files};
-use crate::Failure;
 use obscura::rays::{bake_rays, RayOptions};
 
 /// Runs the comparison on every `.obj` of `args.meshes` and prints one line per case.

@@ -1,7 +1,7 @@
 //! Where the evaluations find the shared test data: the meshes and the ray-traced reference in
 //! `../shared/data`, relative to the working directory (run from the repository root).
 
-use crate::Failure;
+use crate::failure::Failure;
 use obscura::mesh::{self, LoadOptions, Mesh};
 use std::path::{Path, PathBuf};
 
@@ -73,4 +73,13 @@ pub fn load_shared_mesh(name: &str) -> Result<Mesh, Failure> {
 pub fn load_reference(name: &str, tag: &str) -> Result<Vec<f32>, Failure> {
     let path = reference_dir().join(format!("{name}.{tag}.f32"));
     obscura::output::read_raw(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))
+}
+
+/// A pool of `threads` workers (`None`: as many as rayon picks, i.e. all cores unless
+/// `RAYON_NUM_THREADS` says otherwise) to run an evaluation in.
+pub fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Failure> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.map_or(0, |n| n as usize))
+        .build()
+        .map_err(|e| Failure::runtime(format!("cannot start threads: {e}")))
 }

@@ -6,10 +6,11 @@
 //! `--runs`), pairs evaluated and the speed-up over brute force.
 
 use crate::cli::ThetaSweepArgs;
+use crate::failure::Failure;
 use crate::measure::{cpu_name, median};
 use crate::print::{out, table_head, write_json};
+use crate::shared::thread_pool;
 use crate::shared::{load_named, meshes_or};
-use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
 use obscura::compare::compare;
 use serde_json::json;

@@ -6,10 +6,11 @@
 //! written). Prints the Markdown table of docs/vertex-fit.md.
 
 use crate::cli::VertexFitArgs;
+use crate::failure::Failure;
 use crate::measure::cpu_name;
 use crate::print::{out, table_head, write_json};
+use crate::shared::thread_pool;
 use crate::shared::{load_named, meshes_or, MESHES};
-use crate::{thread_pool, Failure};
 use obscura::bake::surface::{surface_error, SurfaceErrorOptions};
 use obscura::bake::{self, BakeOptions, FitOptions};
 use obscura::mesh::Mesh;

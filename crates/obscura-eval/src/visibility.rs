@@ -10,9 +10,10 @@
 //! that time: the target is ≤ 0.5.
 
 use crate::cli::VisibilityArgs;
+use crate::failure::Failure;
 use crate::print::{out, table_head, write_json};
+use crate::shared::thread_pool;
 use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
-use crate::{thread_pool, Failure};
 use obscura::bake::{bake, BakeOptions, Method, Range};
 use obscura::compare::compare;
 use serde_json::json;

@@ -1,7 +1,7 @@
 //! The paper's figures for one mesh (diffuse, AO at both ranges, AO × diffuse) and error heat
 //! maps against the reference, as PNGs.
 
-use crate::Failure;
+use crate::failure::Failure;
 use obscura::mesh::Mesh;
 use std::path::Path;
 

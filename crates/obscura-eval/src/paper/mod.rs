@@ -5,9 +5,10 @@ pub mod figures;
 pub mod tables;
 
 use crate::cli::PaperArgs;
+use crate::failure::Failure;
 use crate::print::{out, write_file};
 use crate::shared::load_mesh;
-use crate::{thread_pool, Failure};
+use crate::shared::thread_pool;
 use obscura::bake::Grouping;
 use obscura::element::Elements;
 use obscura::mesh::{self, Mesh};
