@@ -12,6 +12,7 @@ mod demo;
 mod failure;
 mod merge;
 mod progress;
+mod summary;
 mod texture;
 mod tile;
 
