@@ -499,13 +499,18 @@ impl Elements {
         bake: impl FnOnce(Job<'_>) -> Baked<S>,
     ) -> Baked<S> {
         let e = Elements::from_mesh(mesh);
-        let b = bake(Job::new(mesh, &e, &e, progress));
+        e.scatter_baked(bake(Job::new(mesh, &e, &e, progress)))
+    }
+
+    /// A bake of these elements as receivers in input-vertex order: values and (where given)
+    /// bent normals scattered, NaN where a vertex has no element.
+    pub(crate) fn scatter_baked<S>(&self, b: Baked<S>) -> Baked<S> {
         Baked {
-            values: e.scatter(&b.values),
+            values: self.scatter(&b.values),
             bent: if b.bent.is_empty() {
                 b.bent
             } else {
-                e.scatter3(&b.bent)
+                self.scatter3(&b.bent)
             },
             stats: b.stats,
         }

@@ -131,16 +131,7 @@ fn bake_vertices(
         // They need the triangles, not only the elements: the vertices are their receivers.
         None => {
             let job = Job::new(mesh, &elements, &elements, progress);
-            let b = visibility(job, options, range, bent);
-            Baked {
-                values: elements.scatter(&b.values),
-                bent: if bent {
-                    elements.scatter3(&b.bent)
-                } else {
-                    Vec::new()
-                },
-                stats: b.stats,
-            }
+            elements.scatter_baked(visibility(job, options, range, bent))
         }
         Some(sum) => {
             let stats = BakeStats::of(&elements, range);
