@@ -304,18 +304,9 @@ pub fn bake_texture_map(
 ) -> Result<TextureBake, TextureError> {
     let texels = Texels::new(mesh, options)?;
     let (channels, stats, counts) = match map {
-        TextureMap::Ao | TextureMap::Thickness => {
-            let (quantity, passes) = match map {
-                TextureMap::Ao => (Quantity::Ao, bake.passes),
-                _ => (Quantity::Thickness, 1),
-            };
-            let emitter_work = texels.elements.len() as u64 * passes.saturating_sub(1) as u64;
-            let ([texture], stats, counts) =
-                texels.bake::<1>(options, emitter_work, progress, |job, _| {
-                    bake::bake_receivers_on_mesh(job, bake, quantity).map(one_channel)
-                })?;
-            (vec![texture], stats, counts)
-        }
+        TextureMap::Ao => texels.bake_one(bake, options, Quantity::Ao, progress)?,
+        // Ray traced: no disk passes over the emitters before the last.
+        TextureMap::Thickness => texels.bake_one(bake, options, Quantity::Thickness, progress)?,
         TextureMap::BentNormals(space) => bent::bake(&texels, bake, options, space, progress)?,
     };
     Ok(TextureBake {
@@ -338,15 +329,15 @@ pub fn bake_texture_transfer(
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
     let texels = Texels::new(mesh, options)?;
     let mut counts = crate::bake::transfer::TransferCounts::default();
-    let emitter_work = transfer.elements.len() as u64 * bake.passes.saturating_sub(1) as u64;
+    let emitter_work = emitter_work(&transfer.elements, bake.passes);
     let ([texture], stats, texel_counts) =
-        texels.bake::<1>(options, emitter_work, progress, |job, chunk| {
-            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
-                chunk.iter().map(|&i| texels.sample(i)).unzip();
-            let ids: Vec<u32> = (0..points.len() as u32).collect();
-            let (receivers, c) = transfer.receivers(&points, &normals, &ids);
+        texels.bake::<1>(options, emitter_work, progress, |s| {
+            let ids: Vec<u32> = (0..s.points.len() as u32).collect();
+            let (receivers, c) = transfer.receivers(&s.points, &s.normals, &ids);
+            drop(s.points);
+            drop(s.normals);
             counts += c;
-            let on_high = Job::new(transfer.high, &transfer.elements, &receivers, job.progress);
+            let on_high = Job::new(transfer.high, &transfer.elements, &receivers, s.progress);
             bake::bake_receivers_on_mesh(on_high, bake, Quantity::Ao).map(one_channel)
         })?;
     let baked = TextureBake {
@@ -380,6 +371,21 @@ pub fn texel_samples(mesh: &Mesh, options: &TextureOptions) -> Result<TexelSampl
         points,
         normals,
     })
+}
+
+/// One chunk of covered texels as a bake evaluates them: their indices (in order), their
+/// surface points and (unnormalized) normals, and the chunk's share of the progress.
+pub(crate) struct Samples<'c, 'p> {
+    pub(crate) texels: &'c [usize],
+    pub(crate) points: Vec<[f64; 3]>,
+    pub(crate) normals: Vec<[f64; 3]>,
+    pub(crate) progress: Progress<'p>,
+}
+
+/// The progress units a chunk spends on the disk passes over `emitters` before the last
+/// (`passes − 1` of them), ahead of its receivers.
+fn emitter_work(emitters: &Elements, passes: u32) -> u64 {
+    emitters.len() as u64 * passes.saturating_sub(1) as u64
 }
 
 /// The texels of a UV layout that a bake evaluates: the UV triangles, which texels they cover
@@ -471,9 +477,40 @@ impl<'m> Texels<'m> {
         )
     }
 
-    /// Bakes `C` channels: `evaluate(job, texels)` gives each receiver's values (`job`: the
-    /// receivers of one chunk of covered texels against the mesh, with the chunk's share of the
-    /// progress; `texels` their indices, in order), then every channel
+    /// A one-channel map ([`Quantity::Ao`] or [`Quantity::Thickness`]) of the texels as
+    /// receivers on this mesh.
+    fn bake_one(
+        &self,
+        bake: &BakeOptions,
+        options: &TextureOptions,
+        quantity: Quantity,
+        progress: Progress<'_>,
+    ) -> Result<(Vec<Texture>, BakeStats, TextureCounts), TextureError> {
+        let passes = if quantity == Quantity::Thickness {
+            1
+        } else {
+            bake.passes
+        };
+        let work = emitter_work(&self.elements, passes);
+        let ([texture], stats, counts) = self.bake::<1>(options, work, progress, |s| {
+            let (receivers, progress) = self.receivers(s);
+            let job = Job::new(self.mesh, &self.elements, &receivers, progress);
+            bake::bake_receivers_on_mesh(job, bake, quantity).map(one_channel)
+        })?;
+        Ok((vec![texture], stats, counts))
+    }
+
+    /// A chunk's samples as receivers on this mesh (the samples freed), with its progress.
+    pub(crate) fn receivers<'p>(&self, s: Samples<'_, 'p>) -> (Elements, Progress<'p>) {
+        (
+            self.elements.receivers_at(&s.points, &s.normals),
+            s.progress,
+        )
+    }
+
+    /// Bakes `C` channels: `evaluate(samples)` gives each receiver's values (the surface
+    /// points and normals of one chunk of covered texels, their indices in order, and the
+    /// chunk's share of the progress), then every channel
     /// is dilated and its background set to the mean of its baked texels (stages 3–4).
     /// `emitter_work` is the progress units each chunk spends before its receivers (the disk
     /// passes over the emitters before the last), for the progress total.
@@ -482,9 +519,8 @@ impl<'m> Texels<'m> {
         options: &TextureOptions,
         emitter_work: u64,
         progress: Progress<'_>,
-        mut evaluate: impl FnMut(Job<'_>, &[usize]) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
+        mut evaluate: impl FnMut(Samples<'_, '_>) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
     ) -> Result<([Texture; C], BakeStats, TextureCounts), TextureError> {
-        let elements = &self.elements;
         let coverage = &self.coverage;
         let mut counts = self.counts;
         let blank = Texture::new(options.width, options.height, 1.0)
@@ -497,8 +533,6 @@ impl<'m> Texels<'m> {
         for chunk in self.covered.chunks(bake::RECEIVER_CHUNK) {
             let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
                 chunk.iter().map(|&i| self.sample(i)).unzip();
-            let receivers = elements.receivers_at(&points, &normals);
-            drop((points, normals));
             let chunk_total = emitter_work + chunk.len() as u64;
             let part = crate::progress::Part {
                 whole: progress,
@@ -506,7 +540,12 @@ impl<'m> Texels<'m> {
                 share: chunk_total,
                 total,
             };
-            let (values, s) = evaluate(Job::new(self.mesh, elements, &receivers, &part), chunk)?;
+            let (values, s) = evaluate(Samples {
+                texels: chunk,
+                points,
+                normals,
+                progress: &part,
+            })?;
             done_before += chunk_total;
             for (&i, v) in chunk.iter().zip(values) {
                 let texel = if coverage.distance[i] == 0.0 {
