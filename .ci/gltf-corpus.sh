@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Test setup: generates the compressed glTF corpus that tests/gltf_compressed.rs reads, into
-# target/gltf-corpus (nothing from ../shared is ever copied into the repository). For each
-# shared mesh (../shared/data/meshes/*.obj):
+# target/gltf-corpus (nothing it generates is ever copied into the repository). For each
+# shared mesh (data/meshes/*.obj):
 #   NAME.plain.glb        gltfpack -noq: uncompressed floats
 #   NAME.quantized.glb    gltfpack: KHR_mesh_quantization (integer positions)
 #   NAME.meshopt.glb      gltfpack -c: EXT_meshopt_compression + quantization
@@ -17,10 +17,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN="$(bash .ci/gltf-tools.sh)"
 export GLTF_TOOLS_MODULES="$PWD/target/gltf-tools/node_modules"
-MESHES=../shared/data/meshes
+MESHES=data/meshes
 OUT=target/gltf-corpus
 if [[ ! -d "$MESHES" ]]; then
-    echo "gltf-corpus: $MESHES is missing (the shared data folder beside the repository)" >&2
+    echo "gltf-corpus: $MESHES is missing (the test data folder of the repository)" >&2
     exit 1
 fi
 stamp="$(cat .ci/gltf-corpus.sh .ci/gltf-decode.mjs target/gltf-tools/.installed | sha256sum | cut -c1-16)"

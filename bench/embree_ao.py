@@ -1,4 +1,4 @@
-"""The reference's AO definition (`shared/data/reference/README.md`), baked with Intel Embree.
+"""The reference's AO definition (`data/reference/README.md`), baked with Intel Embree.
 
 Shared by `embree_compare.py` (trace times) and `embree_job.py` (a user's whole job):
 - OBJ: `v` lines in order; faces fan-triangulated from their first vertex; triangles with a

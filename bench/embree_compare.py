@@ -2,7 +2,7 @@
 """Ray-traced AO, obscura against Intel Embree, in the same run and on the same machine (issue 3).
 
 For each shared mesh and range (unlimited, and R = L/12) both bake the reference's definition
-(`shared/data/reference/README.md`) at N = 32, 64, 128, 256 cosine-weighted rays per vertex;
+(`data/reference/README.md`) at N = 32, 64, 128, 256 cosine-weighted rays per vertex;
 each result's RMSE against the 4096-ray Embree reference and its trace time (BVH build
 excluded) are measured. The headline is the time ratio at equal RMSE: Embree's time at our
 64-ray RMSE, read off Embree's (rays -> RMSE) and (rays -> seconds) curves by log-log
@@ -56,8 +56,8 @@ def bake_ours(binary, mesh, rays, rng, threads, tmp):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--meshes", default="../shared/data/meshes", help="folder of the shared OBJ meshes")
-    ap.add_argument("--reference", default="../shared/data/reference", help="folder of <mesh>.<range>.f32")
+    ap.add_argument("--meshes", default="data/meshes", help="folder of the shared OBJ meshes")
+    ap.add_argument("--reference", default="data/reference", help="folder of <mesh>.<range>.f32")
     ap.add_argument("--obscura", default="target/release/obscura", help="the obscura binary")
     ap.add_argument("--rays", default="32,64,128,256", help="ray counts for both bakers")
     ap.add_argument("--at", type=int, default=64, help="our ray count for the equal-RMSE ratio")

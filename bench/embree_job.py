@@ -2,7 +2,7 @@
 """A user's whole AO job with Embree: load an OBJ, bake it, write raw f32 (issue 15).
 
 What a Python user with embreex would run to bake the reference's definition
-(`shared/data/reference/README.md`, implemented in `embree_ao.py`): parse the OBJ, build a
+(`data/reference/README.md`, implemented in `embree_ao.py`): parse the OBJ, build a
 robust two-sided Embree scene, trace N cosine-weighted rays per vertex with `rtcOccluded1`
 from `--threads` Python threads, and write one little-endian f32 per vertex (NaN for unused
 vertices and zero normals). `bench/whole_job.py` times this script as a separate process;

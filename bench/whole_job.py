@@ -301,8 +301,8 @@ def machine_header(args):
 def parse_args():
     """The command line."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--meshes", default="../shared/data/meshes", help="folder of the shared OBJ meshes")
-    ap.add_argument("--reference", default="../shared/data/reference", help="folder of <mesh>.<range>.f32")
+    ap.add_argument("--meshes", default="data/meshes", help="folder of the shared OBJ meshes")
+    ap.add_argument("--reference", default="data/reference", help="folder of <mesh>.<range>.f32")
     ap.add_argument("--obscura", default="target/release/obscura", help="the obscura binary")
     ap.add_argument("--python", default=sys.executable, help="the Python that runs the Embree job")
     ap.add_argument("--configs", default=DEFAULT_CONFIGS,

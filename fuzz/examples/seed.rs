@@ -3,7 +3,7 @@
 //!
 //! Usage: `cargo run --manifest-path fuzz/Cargo.toml --example seed -- OUT_DIR [MESHES_DIR]`
 //! writes `OUT_DIR/{obj,ply,stl,gltf,bake}/seed-*`. `MESHES_DIR` defaults to
-//! `../shared/data/meshes` beside the repository; without it the suzanne seeds are skipped
+//! `data/meshes` of the repository; without it the suzanne seeds are skipped
 //! (with a note), the reference-scene seeds are always written. Nothing here is committed:
 //! `fuzz/corpus` is ignored by git.
 

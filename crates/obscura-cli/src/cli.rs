@@ -23,11 +23,11 @@ use std::path::PathBuf;
         --preset paper (or --method octree).\n\n\
         Exit codes: 0 success, 2 bad input or usage (nothing is written), 1 failure while \
         working (e.g. the output folder is not writable).",
-    after_help = "Examples (from the repository root, with ../shared beside it; outputs go to out/):\n  \
+    after_help = "Examples (from the repository root; outputs go to out/):\n  \
         mkdir -p out\n  \
-        obscura bake ../shared/data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
-        obscura bake ../shared/data/meshes/suzanne.obj --raw out/s.f32 --report out/s.json\n  \
-        obscura compare ../shared/data/reference/suzanne.r12.f32 out/s.f32\n  \
+        obscura bake data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
+        obscura bake data/meshes/suzanne.obj --raw out/s.f32 --report out/s.json\n  \
+        obscura compare data/reference/suzanne.r12.f32 out/s.f32\n  \
         obscura render out/teapot-ao.ply -o out/teapot.png"
 )]
 pub struct Cli {
@@ -80,14 +80,12 @@ pub struct DemoArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-#[command(
-    after_help = "Examples (from the repository root, with ../shared beside it):\n  \
+#[command(after_help = "Examples (from the repository root):\n  \
     mkdir -p out\n  \
-    obscura bake ../shared/data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
+    obscura bake data/meshes/teapot.obj -o out/teapot-ao.ply\n  \
     obscura render out/teapot-ao.ply -o out/teapot.png --gamma 2\n  \
-    obscura render ../shared/data/meshes/nefertiti.obj --shading diffuse -o out/n.png\n  \
-    obscura render out/teapot-ao.ply --view front -o out/front.png"
-)]
+    obscura render data/meshes/nefertiti.obj --shading diffuse -o out/n.png\n  \
+    obscura render out/teapot-ao.ply --view front -o out/front.png")]
 pub struct RenderArgs {
     /// The mesh to draw (any input format; our .ply output carries its AO along).
     pub input: PathBuf,
@@ -484,11 +482,9 @@ impl TextureFormat {
 }
 
 #[derive(Args, Debug, Clone)]
-#[command(
-    after_help = "Examples (from the repository root, with ../shared beside it):\n  \
-    obscura compare ../shared/data/reference/suzanne.r12.f32 out/s.f32\n  \
-    obscura compare --surface ../shared/data/meshes/suzanne.obj out/s.f32 --points 2000"
-)]
+#[command(after_help = "Examples (from the repository root):\n  \
+    obscura compare data/reference/suzanne.r12.f32 out/s.f32\n  \
+    obscura compare --surface data/meshes/suzanne.obj out/s.f32 --points 2000")]
 pub struct CompareArgs {
     /// Ground truth: raw .f32, or our .ply/.obj output. With --surface: the first per-vertex
     /// field to judge.

@@ -13,10 +13,10 @@ use std::path::PathBuf;
              hierarchy's θ, and the paper's tables and figures.",
     long_about = "Evaluate obscura: timings, accuracy against the ray-traced reference, the \
         hierarchy's θ, and the paper's tables and figures. Run it from the repository root \
-        with the shared data in ../shared/data; every evaluation prints Markdown tables.\n\n\
+        with the test data in data/ (run from the repository root); every evaluation prints Markdown tables.\n\n\
         Exit codes: 0 success, 2 bad input or usage, 1 failure while working.",
     after_help = "Examples:\n  \
-        cargo run --release -p obscura-eval -- bench ../shared/data/meshes/teapot.obj --runs 1\n  \
+        cargo run --release -p obscura-eval -- bench data/meshes/teapot.obj --runs 1\n  \
         cargo run --release -p obscura-eval -- accuracy\n  \
         cargo run --release -p obscura-eval -- theta-sweep --runs 3"
 )]
@@ -87,7 +87,7 @@ pub struct TableArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
-    /// Meshes to time (default: teapot, bunny and nefertiti from ../shared/data/meshes).
+    /// Meshes to time (default: teapot, bunny and nefertiti from data/meshes).
     pub meshes: Vec<PathBuf>,
     /// Timed runs per configuration (the median is reported).
     #[arg(long, default_value_t = 3)]
@@ -122,7 +122,7 @@ pub struct VisibilityArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct ThetaSweepArgs {
-    /// Meshes to sweep (default: nefertiti from ../shared/data/meshes).
+    /// Meshes to sweep (default: nefertiti from data/meshes).
     pub meshes: Vec<PathBuf>,
     /// Timed runs per configuration (the median is reported).
     #[arg(long, default_value_t = 3)]
@@ -133,7 +133,7 @@ pub struct ThetaSweepArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct VertexFitArgs {
-    /// Meshes (default: the 8 shared meshes from ../shared/data/meshes).
+    /// Meshes (default: the 8 shared meshes from data/meshes).
     pub meshes: Vec<PathBuf>,
     /// The bake's range (as `obscura bake --range`).
     #[arg(long, default_value = "L/12", value_parser = |s: &str| s.parse::<obscura::bake::Range>())]
@@ -161,20 +161,17 @@ pub struct VertexFitArgs {
 pub struct RaysAccuracyArgs {
     /// Folder of .obj meshes; each needs `<stem>.inf.f32` and `<stem>.r12.f32` in the
     /// reference folder.
-    #[arg(default_value = "../shared/data/meshes", value_name = "MESH_DIR")]
+    #[arg(default_value = "data/meshes", value_name = "MESH_DIR")]
     pub meshes: PathBuf,
     /// Reference AO folder.
-    #[arg(
-        default_value = "../shared/data/reference",
-        value_name = "REFERENCE_DIR"
-    )]
+    #[arg(default_value = "data/reference", value_name = "REFERENCE_DIR")]
     pub reference: PathBuf,
 }
 
 #[derive(Args, Debug, Clone)]
 pub struct AtlasTransferArgs {
     /// Folder of .obj meshes.
-    #[arg(default_value = "../shared/data/meshes", value_name = "MESH_DIR")]
+    #[arg(default_value = "data/meshes", value_name = "MESH_DIR")]
     pub meshes: PathBuf,
     /// Texture side (texels) of the atlases and the transfer textures.
     #[arg(long, default_value_t = 512)]
@@ -201,21 +198,13 @@ pub struct PaperArgs {
     )]
     pub output: PathBuf,
     /// The teapot mesh (the paper's first scene).
-    #[arg(
-        long,
-        default_value = "../shared/data/meshes/teapot.obj",
-        value_name = "FILE"
-    )]
+    #[arg(long, default_value = "data/meshes/teapot.obj", value_name = "FILE")]
     pub teapot: PathBuf,
     /// The head model (the paper's second scene).
-    #[arg(
-        long,
-        default_value = "../shared/data/meshes/nefertiti.obj",
-        value_name = "FILE"
-    )]
+    #[arg(long, default_value = "data/meshes/nefertiti.obj", value_name = "FILE")]
     pub head: PathBuf,
     /// Reference AO folder for the error heat maps (`<mesh>.inf.f32`, `<mesh>.r12.f32`).
-    #[arg(long, default_value = "../shared/data/reference", value_name = "DIR")]
+    #[arg(long, default_value = "data/reference", value_name = "DIR")]
     pub reference: PathBuf,
     /// Also time the teapot midpoint-subdivided N times (1 → 13k elements, towards the
     /// paper's 19,200).

@@ -2,8 +2,8 @@
 //!
 //! The evaluation tools, kept out of the user's `obscura` binary and the core library (issue
 //! 12): none of this is needed to bake. Not published. The binary `obscura-eval` has one
-//! subcommand per evaluation ([`cli::Command`]), run from the repository root with the shared
-//! data in `../shared/data`:
+//! subcommand per evaluation ([`cli::Command`]), run from the repository root with the test
+//! data in `data`:
 //!
 //! - [`bench`](mod@bench) (`obscura-eval bench`): the kernel's rate, every method × range × hemisphere test
 //!   on the shared meshes, thread scaling, and with `--scaling` cost and memory against n;

@@ -11,7 +11,7 @@
 //! and mesh paths are accepted too.
 //!
 //! ```text
-//! cargo run --release -p obscura-eval -- progress mixed:400000 ../shared/data/meshes/nefertiti.obj
+//! cargo run --release -p obscura-eval -- progress mixed:400000 data/meshes/nefertiti.obj
 //! ```
 
 use crate::cli::ProgressArgs;

@@ -1,5 +1,5 @@
 //! `obscura-eval rays-accuracy`: accuracy and speed of the ray-traced mode against the Embree
-//! reference (`shared/data/reference/README.md`): for every mesh of a folder, both ranges
+//! reference (`data/reference/README.md`): for every mesh of a folder, both ranges
 //! (`inf`, `r12` = L/12) and 64 / 256 rays, the RMSE over vertices finite in both, the time,
 //! the ray rate and the fraction of vertices the fully-open test proved open.
 //!

@@ -1,5 +1,5 @@
-//! Where the evaluations find the shared test data: the meshes and the ray-traced reference in
-//! `../shared/data`, relative to the working directory (run from the repository root).
+//! Where the evaluations find the test data: the meshes and the ray-traced reference in the
+//! repository's `data/`, relative to the working directory (run from the repository root).
 
 use crate::failure::Failure;
 use obscura::mesh::{self, LoadOptions, Mesh};
@@ -27,14 +27,14 @@ pub fn mesh_name(path: &Path) -> String {
         .map_or("?".into(), |s| s.to_string_lossy().into_owned())
 }
 
-/// `../shared/data/meshes/<name>.obj` relative to the working directory.
+/// `data/meshes/<name>.obj` relative to the working directory.
 pub fn mesh_path(name: &str) -> PathBuf {
-    PathBuf::from(format!("../shared/data/meshes/{name}.obj"))
+    PathBuf::from(format!("data/meshes/{name}.obj"))
 }
 
-/// `../shared/data/reference`, relative to the working directory.
+/// `data/reference`, relative to the working directory.
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from("../shared/data/reference")
+    PathBuf::from("data/reference")
 }
 
 /// The mesh at `path`, loaded with the default options; errors are bad input.

@@ -1,7 +1,7 @@
 """Side by side, in one run on the shared meshes at unlimited range: obscura against the
 ray-based AO that Python users reach for (trimesh's ray module with Embree, Open3D's
 RaycastingScene, libigl's ambient_occlusion) and Blender's Cycles "Bake AO" into vertex
-colours (through bpy), each timed and compared (RMSE) with ../shared/data/reference.
+colours (through bpy), each timed and compared (RMSE) with data/reference.
 
 Every ray-based competitor gets the same receivers as obscura and the reference: the vertex
 positions, the area-weighted vertex normals of the README's convention, and cosine-weighted
@@ -24,7 +24,7 @@ import numpy as np
 import obscura
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
-DATA = ROOT.parent / "shared" / "data"
+DATA = ROOT / "data"
 sys.path.insert(0, str(ROOT / "bench"))
 from embree_ao import vertex_normals  # noqa: E402  (the reference's normals; imports embreex)
 

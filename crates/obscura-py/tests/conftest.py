@@ -1,5 +1,5 @@
-"""Shared fixtures of the Python tests: the shared meshes (../shared/data beside the
-repository; a test that needs them fails loudly when they are missing) and the `obscura` CLI
+"""Shared fixtures of the Python tests: the test meshes (the repository's data/ folder; a test
+that needs them fails loudly when they are missing) and the `obscura` CLI
 binary the bit-identity tests run (OBSCURA_CLI, else target/release/obscura)."""
 
 import os
@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
-SHARED = pathlib.Path(os.environ.get("OBSCURA_SHARED_DATA", REPO.parent / "shared" / "data"))
+SHARED = pathlib.Path(os.environ.get("OBSCURA_SHARED_DATA", REPO / "data"))
 MESHES = SHARED / "meshes"
 REFERENCE = SHARED / "reference"
 MESH_NAMES = ["cow", "fandisk", "nefertiti", "rocker-arm", "spot", "stanford-bunny",
@@ -19,8 +19,8 @@ MESH_NAMES = ["cow", "fandisk", "nefertiti", "rocker-arm", "spot", "stanford-bun
 def mesh_path(name):
     p = MESHES / f"{name}.obj"
     if not p.is_file():
-        pytest.fail(f"shared mesh {p} is missing: the tests need ../shared/data beside the "
-                    f"repository (or OBSCURA_SHARED_DATA)")
+        pytest.fail(f"test mesh {p} is missing: the tests need the repository's data/ "
+                    f"folder (or OBSCURA_SHARED_DATA)")
     return p
 
 

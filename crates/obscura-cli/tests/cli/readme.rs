@@ -1,7 +1,7 @@
 //! The README's and `--help`'s example commands, run as written (issue 16): every `obscura …`
 //! line of the README's `sh` blocks and every example line of each `--help`, in order, from a
-//! scratch copy of the repository root (an empty folder with `../shared` beside it), where each
-//! must exit 0 and write only into `out/`. The README's install line must name the package of
+//! scratch copy of the repository root (an empty folder holding only a link to the repository's
+//! `data/`), where each must exit 0 and write only into `out/`. The README's install line must name the package of
 //! the `obscura` binary.
 
 use obscura::testing::{shared_data, stderr, stdout};
@@ -87,10 +87,10 @@ fn run_all(commands: &[String]) -> tempfile::TempDir {
     let scratch = tempfile::tempdir().unwrap();
     let root = scratch.path().join("obscura");
     std::fs::create_dir(&root).unwrap();
-    // `shared_data()` is `<shared>/data`; the examples name `../shared/data/…`.
-    let shared = std::fs::canonicalize(shared_data().join("..")).unwrap();
+    // The examples name `data/…`, relative to the repository root.
+    let data = std::fs::canonicalize(shared_data()).unwrap();
     #[cfg(unix)]
-    std::os::unix::fs::symlink(&shared, scratch.path().join("shared")).unwrap();
+    std::os::unix::fs::symlink(&data, root.join("data")).unwrap();
     for command in commands {
         let words: Vec<&str> = command.split_whitespace().collect();
         if let ["mkdir", "-p", dirs @ ..] = &words[..] {
@@ -116,7 +116,7 @@ fn run_all(commands: &[String]) -> tempfile::TempDir {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(
-        left.iter().all(|n| n == "out"),
+        left.iter().all(|n| n == "out" || n == "data"),
         "examples wrote outside out/: {left:?}"
     );
     scratch

@@ -19,7 +19,7 @@
 //!
 //! [`bake_point_based`] bakes the vertices; [`bake_point_based_at`] any receiver points (texels).
 //!
-//! Conventions as in [`crate::rays`]: the definition of the reference (`shared/data/reference`),
+//! Conventions as in [`crate::rays`]: the definition of the reference (`data/reference`),
 //! rays from `p + 1e-4·L·n`, triangles two-sided, NaN for vertices without an element, every
 //! receiver independent (its directions from a hash of seed and input vertex), so results are
 //! bit-identical for any number of threads. With `splat = 0` the result is the ray mode's at

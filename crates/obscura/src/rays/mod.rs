@@ -1,5 +1,5 @@
 //! The ray-traced mode: per-vertex accessibility by Monte Carlo (quasi-Monte Carlo) ray casting,
-//! the ground-truth definition of the reference (`shared/data/reference/README.md`).
+//! the ground-truth definition of the reference (`data/reference/README.md`).
 //!
 //! Value of a vertex with position `p` and normal `n` = the fraction of its rays that hit no
 //! triangle (either side) within the range, the rays starting at `p + 1e-4·L·n` with

@@ -1,6 +1,6 @@
-//! The shared test data: the eight meshes in `meshes/<name>.obj` and their ray-traced reference
-//! values in `reference/<name>.<range>.f32` (`inf` or `r12`), in `../shared/data` beside the
-//! repository checkout.
+//! The test data: the eight meshes in `meshes/<name>.obj` and their ray-traced reference
+//! values in `reference/<name>.<range>.f32` (`inf` or `r12`), in the repository's `data/`
+//! folder (its README names each file's source and licence).
 //!
 //! Tests that need it fail with a message saying where it was looked for: a silently skipped
 //! accuracy test would hide a regression.
@@ -10,25 +10,28 @@ use std::path::{Path, PathBuf};
 
 pub use super::meshes::SHARED_MESHES;
 
-/// Where the shared data is expected, `../shared/data` beside the repository; not checked
-/// (see [`shared_data`]).
-pub fn shared_data_path() -> PathBuf {
-    // This crate is `<repository>/crates/obscura`.
+/// The repository root (this crate is `<repository>/crates/obscura`).
+pub fn repository_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .ancestors()
-        .nth(3)
+        .nth(2)
         .expect("the crate sits two folders below the repository")
-        .join("shared/data")
+        .to_path_buf()
 }
 
-/// The shared data folder. Panics, saying where it looked, when it or its `meshes` or
+/// Where the test data is expected, `<repository>/data`; not checked (see [`shared_data`]).
+pub fn shared_data_path() -> PathBuf {
+    repository_root().join("data")
+}
+
+/// The test data folder. Panics, saying where it looked, when it or its `meshes` or
 /// `reference` folder is missing.
 pub fn shared_data() -> PathBuf {
     let p = shared_data_path();
     assert!(
         p.join("meshes").is_dir() && p.join("reference").is_dir(),
-        "shared test data not found at {}: the tests need its meshes/ and reference/ folders \
-         (../shared/data beside the repository, see README.md)",
+        "test data not found at {}: the tests need its meshes/ and reference/ folders \
+         (data/ in the repository, see data/README.md)",
         p.display()
     );
     p

@@ -3,7 +3,7 @@
 //! library, the CLI and the evaluation crate (which enable it in their `[dev-dependencies]`
 //! only, so it is never part of a user's build).
 //!
-//! - [`data`]: the shared meshes and reference values in `../shared/data` (tests that need
+//! - [`data`]: the test meshes and reference values in the repository's `data/` (tests that need
 //!   them fail, saying where they looked, when they are missing; none is skipped).
 //! - [`scenes`]: small scenes with known shapes built in code (planes, the unit square,
 //!   spheres, disks, random scenes, the NaN pattern) and helpers tests of several modules use.

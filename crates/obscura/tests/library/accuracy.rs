@@ -1,4 +1,4 @@
-//! Accuracy against the independent ray-traced reference (../shared/data/reference).
+//! Accuracy against the independent ray-traced reference (data/reference).
 
 use obscura::bake::{bake, BakeOptions, Method, Range};
 use obscura::compare::compare;

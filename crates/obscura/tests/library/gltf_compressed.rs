@@ -35,7 +35,7 @@ fn corpus() -> &'static Path {
         assert!(
             status.success() && dir.join(".stamp").exists(),
             "the compressed glTF corpus could not be made: `bash .ci/gltf-corpus.sh` failed \
-             (it needs node, npm and the npm registry, and ../shared/data/meshes)"
+             (it needs node, npm and the npm registry, and data/meshes)"
         );
         dir
     })
