@@ -596,6 +596,15 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
         .filter_map(|p| p.as_deref())
         .chain(texture)
         .collect();
+    if outputs.is_empty() {
+        // Refused before the mesh is read: a bake whose result goes nowhere is a mistake, and
+        // finding it out after the whole bake wastes the bake.
+        return Err(Failure::input(format!(
+            "{}: no output requested, nothing baked: give -o FILE (.ply, .obj, .glb or \
+             .gltf), --raw FILE.f32 or --report FILE.json",
+            args.input.display()
+        )));
+    }
     Transaction::begin(&args.input, &outputs).map_err(output_failure)?;
     if let Some(high) = &args.from {
         // HIGH is an input too: never overwritten.

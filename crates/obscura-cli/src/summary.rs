@@ -79,9 +79,5 @@ pub(crate) fn summarize(
             bake.stats.solve_seconds,
         );
     }
-    if report.written.is_empty() {
-        eprintln!("obscura: note: no output requested (use -o, --raw or --report)");
-    } else {
-        eprintln!("obscura: wrote {}", report.written.join(", "));
-    }
+    eprintln!("obscura: wrote {}", report.written.join(", "));
 }

@@ -608,3 +608,24 @@ fn flags_a_method_ignores_are_noted() {
     let err = run(&["--method", "point-based", "--passes", "2", "--quiet"]);
     assert!(err.is_empty(), "{err}");
 }
+
+#[test]
+fn a_bake_with_no_output_is_refused_before_the_mesh_is_read() {
+    // A real mesh: refused with exit 2 and a message naming the outputs to give.
+    let o = obscura(&["bake", s(&teapot())]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("no output requested"), "{e}");
+    assert!(
+        e.contains("-o FILE") && e.contains("--raw") && e.contains("--report"),
+        "{e}"
+    );
+    // A path that does not exist gives the same refusal, not a load error: the check comes
+    // before any reading (and so before any baking).
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.obj");
+    let o = obscura(&["bake", s(&missing), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no output requested"), "{}", stderr(&o));
+    assert!(files_in(dir.path()).is_empty());
+}
