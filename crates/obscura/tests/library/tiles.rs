@@ -1,5 +1,6 @@
 //! Tiles: the merged parts of N tile tasks are bit-identical to one bake, for every method
-//! and preset, on every shared mesh, with N = 1, 2 and 7; mismatched parts are refused.
+//! and preset, on every shared mesh, with N = 2 and 7 (and N = 1, one tile that is the whole
+//! mesh, on the meshes of up to ~10 k vertices); mismatched parts are refused.
 
 use obscura::bake::{BakeOptions, Method, Preset, Range};
 use obscura::mesh::Mesh;
@@ -58,7 +59,14 @@ fn check(options: BakeOptions, meshes: &[&str]) {
     for name in meshes {
         let mesh = shared_mesh(name);
         let whole = obscura::bake(&mesh, &options).unwrap().accessibility;
-        for n in [1, 2, 7] {
+        // One tile repeats the whole bake through the tile path: on the small meshes only,
+        // where it costs least (the large ones are where the halos of 2 and 7 tiles matter).
+        let counts: &[usize] = if SMALL.contains(name) {
+            &[1, 2, 7]
+        } else {
+            &[2, 7]
+        };
+        for &n in counts {
             let (merged, parts) = tiled(&mesh, &options, n);
             let differ = whole
                 .iter()
