@@ -17,7 +17,7 @@ use obscura::bake::{bake_with_progress, BakeOptions, Preset};
 use obscura::mesh::{self, Mesh};
 use obscura::orientation;
 use obscura::report::Report;
-use obscura::texture::TextureOptions;
+use obscura::texture::{TextureMap, TextureOptions};
 use options::{Knobs, Plan};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -160,9 +160,10 @@ fn load<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Arrays<'py>> {
     Ok((vertices, faces))
 }
 
-/// Bakes a `size` × `size` texture over per-corner UVs; see `obscura.bake_texture`.
+/// Bakes a `size` × `size` texture over per-corner UVs (of the `(k, 1)` face rows `subset`
+/// only, every face occluding, when given); see `obscura.bake_texture`.
 #[pyfunction]
-#[pyo3(signature = (vertices, faces, uvs, face_uvs, size, dilate, options, progress=None))]
+#[pyo3(signature = (vertices, faces, uvs, face_uvs, size, dilate, options, progress=None, subset=None))]
 #[allow(clippy::too_many_arguments)]
 fn bake_texture_arrays<'py>(
     py: Python<'py>,
@@ -174,9 +175,14 @@ fn bake_texture_arrays<'py>(
     dilate: Option<i64>,
     options: Knobs<'py>,
     progress: Option<Bound<'py, PyAny>>,
+    subset: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let mut mesh = arrays::mesh(vertices, faces)?;
     arrays::add_uvs(&mut mesh, uvs, face_uvs)?;
+    let subset = subset
+        .map(|s| arrays::indices(&s, "subset", mesh.face_count(), "faces", Some(1)))
+        .transpose()?
+        .map(|(faces, _)| faces);
     let plan = options.plan()?;
     let side = u32::try_from(size)
         .map_err(|_| PyValueError::new_err(format!("size must be positive, got {size}")))?;
@@ -195,8 +201,16 @@ fn bake_texture_arrays<'py>(
     };
     let (_, warnings) = orient(&mut mesh, &plan, "arrays");
     warn(py, &warnings)?;
-    let bake = run::run(py, plan.threads, progress.as_ref(), |watch| {
-        obscura::texture::bake_texture(&mesh, &plan.options, &texture_options, watch)
+    let bake = run::run(py, plan.threads, progress.as_ref(), |watch| match &subset {
+        None => obscura::texture::bake_texture(&mesh, &plan.options, &texture_options, watch),
+        Some(faces) => obscura::texture::bake_texture_of_faces(
+            &mesh,
+            faces,
+            &plan.options,
+            &texture_options,
+            TextureMap::Ao,
+            watch,
+        ),
     })?
     .map_err(|e| errors::texture(e, "arrays"))?;
     let values = bake.texture().values().to_vec();

@@ -153,3 +153,64 @@ def test_bake_texture_refuses_bad_uvs():
         obscura.bake_texture(v, f, uv, f, 0)
     with pytest.raises(ValueError, match="size"):
         obscura.bake_texture(v, f, uv, f, -5)
+
+
+def test_bake_texture_over_every_face_as_a_subset_is_bit_identical():
+    path = mesh_path("spot")
+    v, _ = obscura.load(path)
+    faces, vt, face_uvs = read_obj_uvs(path)
+    whole = obscura.bake_texture(v, faces, vt, face_uvs, 64)
+    rows = np.arange(len(faces))
+    for subset in (rows, rows[::-1], np.concatenate([rows, rows[:10]]).astype(np.int32)):
+        got = obscura.bake_texture(v, faces, vt, face_uvs, 64, subset=subset)
+        assert got.dtype == np.float32 and np.array_equal(got.view(np.uint32),
+                                                          whole.view(np.uint32))
+
+
+def floor_and_box():
+    """A 4 × 4 floor at z = 0 (8 × 8 quads, UVs over the unit square) and a closed unit box
+    standing on its middle: vertices, triangles, uvs, face_uvs (the box's faces reuse UV
+    triangles of the floor, so the whole layout overlaps itself; a subset of the floor never
+    reads them) and the floor's rows."""
+    import trimesh
+
+    k = 9
+    g = np.linspace(-2.0, 2.0, k)
+    x, y = np.meshgrid(g, g)
+    floor_v = np.column_stack([x.ravel(), y.ravel(), np.zeros(k * k)])
+    quads = [(j * k + i, j * k + i + 1, (j + 1) * k + i + 1, (j + 1) * k + i)
+             for j in range(k - 1) for i in range(k - 1)]
+    floor_f = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    box = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    box_v = np.asarray(box.vertices) + [0.0, 0.0, 0.5]
+    v = np.vstack([floor_v, box_v])
+    f = np.vstack([floor_f, np.asarray(box.faces) + len(floor_v)])
+    uvs = (floor_v[:, :2] + 2.0) / 4.0
+    face_uvs = np.vstack([floor_f, floor_f[:len(box.faces)]])
+    return v, f, uvs, face_uvs, np.arange(len(floor_f))
+
+
+def test_a_subset_is_occluded_by_the_rest_of_the_mesh():
+    v, f, uvs, face_uvs, floor = floor_and_box()
+    n = 9 * 9
+    # The floor alone is open everywhere.
+    alone = obscura.bake_texture(v[:n], f[floor], uvs, face_uvs[floor], 32, range="inf")
+    assert np.all(alone == 1.0)
+    # The whole mesh's layout overlaps itself: refused; the floor's subset bakes, and the
+    # box occludes it.
+    with pytest.raises(ValueError, match="overlaps"):
+        obscura.bake_texture(v, f, uvs, face_uvs, 32, range="inf")
+    image = obscura.bake_texture(v, f, uvs, face_uvs, 32, range="inf", subset=floor)
+    c = (np.arange(32) + 0.5) / 32 * 4.0 - 2.0
+    ring = np.maximum(*np.meshgrid(np.abs(c), np.abs(c)))
+    under, far = ring < 0.4, ring > 1.8
+    assert image[under].mean() < 0.5, image[under].mean()
+    assert image[far].min() > image[under].max()
+    assert image[ring > 0.6].min() < 1.0  # shaded beside the box too
+    # Rows given as any integer dtype; out-of-range rows and a 2-D subset are refused.
+    assert np.array_equal(image, obscura.bake_texture(v, f, uvs, face_uvs, 32, range="inf",
+                                                      subset=list(floor)))
+    with pytest.raises(ValueError, match="out of range"):
+        obscura.bake_texture(v, f, uvs, face_uvs, 32, subset=[0, len(f)])
+    with pytest.raises(ValueError, match="1-D"):
+        obscura.bake_texture(v, f, uvs, face_uvs, 32, subset=floor.reshape(-1, 2))

@@ -266,7 +266,13 @@ def load(path):
 
 
 @_with_options
-def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, options, progress=None):
+def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, subset=None, options,
+                 progress=None):
+    if subset is not None:
+        subset = _array(subset, "subset")
+        if subset.ndim != 1:
+            raise ValueError(f"subset must be a 1-D array of face rows, got shape {subset.shape}")
+        subset = subset.reshape(-1, 1)
     return _obscura.bake_texture_arrays(
         *_mesh_arrays(vertices, faces),
         _array(uvs, "uvs"),
@@ -275,6 +281,7 @@ def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, options, 
         dilate,
         options,
         progress,
+        subset,
     )
 
 
@@ -297,6 +304,14 @@ bake_texture.__doc__ = (
     dilate : int, optional
         Texels to grow the values past the UV islands' borders (a bake margin). Default:
         ``obscura.DEFAULTS["dilate"]`` (16).
+    subset : 1-D integer array, optional
+        Rows of ``faces`` whose UV layout the texture covers (any order, repeats allowed;
+        ``numpy.flatnonzero(mask)`` for a boolean mask), while every face of the mesh
+        occludes: the texture of one object of a scene, occluded by the whole scene (pass
+        the scene's concatenated triangles and that object's rows). The UVs of the other
+        faces are not read (any in-range ``face_uvs`` do), and UV overlaps are checked among
+        the subset's faces only. Default (None): every face, the same texture as listing
+        them all, bit for bit. An index past the faces is a ValueError.
 """
     + _OPTIONS_DOC
     + """

@@ -72,6 +72,7 @@ def bake_texture(
     size: int,
     *,
     dilate: Optional[int] = None,
+    subset: Optional[npt.ArrayLike] = None,
     **options: Unpack[_Options],
 ) -> npt.NDArray[np.float32]: ...
 def compare(

@@ -21,13 +21,25 @@ pub struct UvTriangle {
 /// `mesh.triangles` (as a set: their order can differ, e.g. after
 /// [`crate::orientation::flip`]).
 pub fn uv_triangles(mesh: &Mesh) -> Option<Vec<UvTriangle>> {
+    uv_triangles_of(mesh, |_| true)
+}
+
+/// [`uv_triangles`] of the faces `keep(face)` accepts (`face` indexes the mesh's faces), in
+/// the same order: what a texture bake over part of a mesh rasterizes.
+pub(crate) fn uv_triangles_of(
+    mesh: &Mesh,
+    keep: impl Fn(usize) -> bool,
+) -> Option<Vec<UvTriangle>> {
     let uvs = mesh.corner_uvs.as_ref()?;
     if uvs.len() != mesh.polygons.len() {
         debug_assert!(false, "corner_uvs is not parallel to polygons");
         return None;
     }
     let mut out = Vec::with_capacity(mesh.triangles.len());
-    for w in mesh.polygon_starts.windows(2) {
+    for (face, w) in mesh.polygon_starts.windows(2).enumerate() {
+        if !keep(face) {
+            continue;
+        }
         let (a, b) = (w[0] as usize, w[1] as usize);
         let (Some(face), Some(face_uvs)) = (mesh.polygons.get(a..b), uvs.get(a..b)) else {
             continue;

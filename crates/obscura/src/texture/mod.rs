@@ -37,7 +37,7 @@ pub use crate::mesh::wrap;
 
 use crate::bake::{self, BakeError, BakeOptions, BakeStats, Quantity};
 use crate::element::{Elements, Job};
-use crate::mesh::uv::uv_triangles;
+use crate::mesh::uv::{uv_triangles, uv_triangles_of};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 pub use bent::NormalSpace;
@@ -262,6 +262,9 @@ pub enum TextureError {
         degenerate: usize,
         outside: usize,
     },
+    /// A face index of [`bake_texture_of_faces`] past the mesh's faces.
+    #[error("face {face} is out of range for a mesh of {faces} faces")]
+    FaceOutOfRange { face: u32, faces: usize },
     #[error("the UV layout overlaps itself (after the sampler's wrapping): {texels} texels lie inside two different triangles, and a texel holds one surface's AO; give every surface its own UV space, or use --allow-overlap to bake anyway")]
     OverlappingUvs { texels: usize },
     /// MikkTSpace could not build tangents for a tangent-space bent-normal texture.
@@ -302,7 +305,42 @@ pub fn bake_texture_map(
     map: TextureMap,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
-    let texels = Texels::new(mesh, options)?;
+    bake_texels(Texels::new(mesh, options)?, bake, options, map, progress)
+}
+
+/// Bakes `map` into a texture over the UV layout of `faces` only (indices into `mesh`'s
+/// faces, in any order, repeats allowed), while the whole of `mesh` occludes: the texture of
+/// one object of a scene, occluded by the scene. The texels are those of [`bake_texture_map`]
+/// on a mesh of these faces alone (the UVs of the other faces are not read, and overlaps,
+/// counts and errors concern these faces only); the emitters and the vertex normals are the
+/// whole mesh's. With every face listed the result is [`bake_texture_map`]'s, bit for bit.
+/// Errors as [`bake_texture_map`], and [`TextureError::FaceOutOfRange`] for an index past
+/// the faces.
+pub fn bake_texture_of_faces(
+    mesh: &Mesh,
+    faces: &[u32],
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    map: TextureMap,
+    progress: Progress<'_>,
+) -> Result<TextureBake, TextureError> {
+    bake_texels(
+        Texels::of_faces(mesh, options, Some(faces))?,
+        bake,
+        options,
+        map,
+        progress,
+    )
+}
+
+/// The bake of [`bake_texture_map`] and [`bake_texture_of_faces`] over their texels.
+fn bake_texels(
+    texels: Texels<'_>,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    map: TextureMap,
+    progress: Progress<'_>,
+) -> Result<TextureBake, TextureError> {
     let (channels, stats, counts) = match map {
         TextureMap::Ao => texels.bake_one(bake, options, Quantity::Ao, progress)?,
         // Ray traced: no disk passes over the emitters before the last.
@@ -409,8 +447,35 @@ impl<'m> Texels<'m> {
         mesh: &'m Mesh,
         options: &TextureOptions,
     ) -> Result<Texels<'m>, TextureError> {
+        Texels::of_faces(mesh, options, None)
+    }
+
+    /// [`Texels::new`] over the UV layout of `faces` only (indices into the mesh's faces; all
+    /// of them for `None`). The elements and vertex normals stay the whole mesh's, so every
+    /// face occludes the texels and a texel's normal is what it is in the whole mesh. Errors
+    /// as [`Texels::new`], and [`TextureError::FaceOutOfRange`].
+    pub(crate) fn of_faces(
+        mesh: &'m Mesh,
+        options: &TextureOptions,
+        faces: Option<&[u32]>,
+    ) -> Result<Texels<'m>, TextureError> {
         let layout = &options.layout;
-        let triangles = uv_triangles(mesh).ok_or(TextureError::NoTextureCoordinates)?;
+        let triangles = match faces {
+            None => uv_triangles(mesh),
+            Some(faces) => {
+                let mut keep = vec![false; mesh.face_count()];
+                for &f in faces {
+                    *keep
+                        .get_mut(f as usize)
+                        .ok_or(TextureError::FaceOutOfRange {
+                            face: f,
+                            faces: mesh.face_count(),
+                        })? = true;
+                }
+                uv_triangles_of(mesh, |f| keep[f])
+            }
+        }
+        .ok_or(TextureError::NoTextureCoordinates)?;
         if !Texture::valid_size(options.width, options.height) {
             return Err(TextureError::InvalidSize(options.width, options.height));
         }
@@ -716,6 +781,121 @@ mod tests {
         // the exact profile along x is not a wall's; the sums are what is checked above).
         let row: Vec<f32> = (0..8).map(|x| t.get(x, 4).unwrap()).collect();
         assert!(row.iter().all(|&v| v < 1.0), "{row:?}");
+    }
+
+    /// The floor and wall of the test above, the wall's UVs given by `wall_uvs`.
+    fn floor_and_wall(wall_uvs: [[f32; 2]; 4]) -> Mesh {
+        let mut m = Mesh::from_polygons(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [1.0, 1.0, 0.0],
+            ],
+            [[0u32, 1, 2, 3], [4, 5, 6, 7]],
+        );
+        let floor = [[0.0, 1.0], [0.5, 1.0], [0.5, 0.0], [0.0, 0.0]];
+        m.corner_uvs = Some([floor, wall_uvs].concat());
+        m
+    }
+
+    #[test]
+    fn a_bake_of_every_face_is_the_whole_bake_bit_for_bit() {
+        let m = floor_and_wall([[0.5, 1.0], [1.0, 1.0], [1.0, 0.0], [0.5, 0.0]]);
+        let tex = TextureOptions {
+            width: 16,
+            height: 8,
+            dilate: 2,
+            ..TextureOptions::default()
+        };
+        let none = &|_: u64, _: u64| {};
+        for map in [TextureMap::Ao, TextureMap::BentNormals(NormalSpace::Object)] {
+            let o = BakeOptions::default();
+            let whole = bake_texture_map(&m, &o, &tex, map, none).unwrap();
+            // Any order, repeats allowed.
+            let all = bake_texture_of_faces(&m, &[1, 0, 1], &o, &tex, map, none).unwrap();
+            assert_eq!(all.counts, whole.counts);
+            for (a, b) in all.channels.iter().zip(&whole.channels) {
+                assert_eq!(a.texels(), b.texels());
+                assert_eq!(
+                    crate::testing::bits(a.values()),
+                    crate::testing::bits(b.values())
+                );
+            }
+        }
+    }
+
+    /// The floor's texture alone, the wall's UVs on top of the floor's (so the whole layout
+    /// overlaps): the wall still occludes the floor, as much as in the bake of both.
+    #[test]
+    fn a_bake_of_some_faces_is_occluded_by_all_of_them() {
+        let o = BakeOptions {
+            method: Method::Brute,
+            range: Range::Infinite,
+            ..BakeOptions::default()
+        };
+        let tex = TextureOptions {
+            width: 16,
+            height: 8,
+            dilate: 0,
+            ..TextureOptions::default()
+        };
+        let none = &|_: u64, _: u64| {};
+        let apart = floor_and_wall([[0.5, 1.0], [1.0, 1.0], [1.0, 0.0], [0.5, 0.0]]);
+        let whole = bake_texture(&apart, &o, &tex, none).unwrap();
+        let stacked = floor_and_wall([[0.0, 1.0], [0.5, 1.0], [0.5, 0.0], [0.0, 0.0]]);
+        assert!(matches!(
+            bake_texture(&stacked, &o, &tex, none),
+            Err(TextureError::OverlappingUvs { .. })
+        ));
+        let floor = bake_texture_of_faces(&stacked, &[0], &o, &tex, TextureMap::Ao, none).unwrap();
+        let t = floor.texture();
+        assert_eq!(floor.counts.texels_inside, 64, "the left half");
+        let mut inside = 0;
+        for (i, texel) in t.texels().iter().enumerate() {
+            if *texel == Texel::Inside {
+                inside += 1;
+                assert!(t.values()[i] < 1.0, "texel {i}: {}", t.values()[i]);
+                assert_eq!(
+                    t.values()[i].to_bits(),
+                    whole.texture().values()[i].to_bits()
+                );
+            }
+        }
+        assert_eq!(inside, 64);
+        // The floor alone is fully open.
+        let alone = Mesh {
+            corner_uvs: Some(stacked.corner_uvs.clone().unwrap()[..4].to_vec()),
+            ..Mesh::from_polygons(stacked.positions[..4].to_vec(), [[0u32, 1, 2, 3]])
+        };
+        let open = bake_texture(&alone, &o, &tex, none).unwrap();
+        assert!(open.texture().values().iter().all(|&v| v == 1.0));
+    }
+
+    #[test]
+    fn a_face_past_the_mesh_is_an_error() {
+        let m = crate::testing::unit_square_with_uvs();
+        let faces = m.face_count();
+        let e = bake_texture_of_faces(
+            &m,
+            &[0, faces as u32],
+            &BakeOptions::default(),
+            &TextureOptions::default(),
+            TextureMap::Ao,
+            &|_, _| {},
+        )
+        .unwrap_err();
+        assert_eq!(
+            e,
+            TextureError::FaceOutOfRange {
+                face: faces as u32,
+                faces
+            }
+        );
     }
 
     /// The square with its UVs moved one tile up and two right, as tiled layouts are.
