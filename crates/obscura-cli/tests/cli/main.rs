@@ -11,6 +11,7 @@ mod first_hour;
 mod gltf_asset;
 mod gltf_crate;
 mod gltf_preserve;
+mod gltf_readback;
 mod gltf_texture;
 mod readme;
 mod tiles;

@@ -325,10 +325,12 @@ fn invalid_data(e: mesh::LoadError) -> std::io::Error {
 }
 
 /// Reads per-vertex AO back from a raw `.f32` file or from one of our `.ply` (`ao` property,
-/// read by `mesh::ply`), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (`_AO`
-/// attribute of the first primitive, read by [`mesh::gltf::read_float_attribute`]; this
-/// includes the vertex copies at UV seams after the input's vertices) outputs. Every error
-/// names the file.
+/// read by `mesh::ply`), `.obj` (`v x y z r g b`: the red channel) or `.glb`/`.gltf` (the
+/// `_AO` attribute of every triangle primitive instance, read by
+/// [`mesh::gltf::read_vertex_floats`] in the order the glTF loader appends their vertices, so
+/// that value `k` is that of vertex `k` of the mesh loaded from the same file; this includes
+/// the vertex copies at UV seams after the input's vertices) outputs. Every error names the
+/// file.
 pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
     let bad = |m: String| {
         std::io::Error::new(
@@ -364,13 +366,10 @@ pub fn read_values(path: &Path) -> std::io::Result<Vec<f32>> {
         }
         Some(OutputFormat::Glb | OutputFormat::Gltf) => {
             let bytes = read_named(path)?;
-            mesh::gltf::read_float_attribute(&bytes, path, "_AO")
+            mesh::gltf::read_vertex_floats(&bytes, path, "_AO", &UNLIMITED)
                 .map_err(invalid_data)?
                 .ok_or_else(|| {
-                    bad(
-                        "no _AO attribute in the first primitive (not an obscura glTF file?)"
-                            .into(),
-                    )
+                    bad("no primitive has an _AO attribute (not an obscura glTF file?)".into())
                 })
         }
         None => Err(bad(
@@ -486,7 +485,7 @@ mod tests {
         assert_eq!(
             e,
             format!(
-                "{}: no _AO attribute in the first primitive (not an obscura glTF file?)",
+                "{}: no primitive has an _AO attribute (not an obscura glTF file?)",
                 file.display()
             )
         );

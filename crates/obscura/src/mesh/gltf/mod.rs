@@ -59,7 +59,9 @@
 //! [`parse_with_source`] also returns a [`GltfSource`]: which node, mesh and primitive each
 //! range of vertices came from, the JSON document, and the buffers' and external images' bytes,
 //! so that the file can be written back around per-vertex results.
-//! [`read_float_attribute`] reads back one float attribute of a file (the `_AO` of our outputs).
+//! [`read_vertex_floats`] reads back one float attribute of every primitive instance, one value
+//! per vertex of the loaded mesh (the `_AO` of our outputs); [`read_float_attribute`] that of
+//! the first primitive only.
 //!
 //! One file per stage, in the order of a load:
 //! - `glb`: the GLB container (header, chunks; §4.4);
@@ -187,6 +189,36 @@ fn read(
     options: &LoadOptions,
     record: bool,
 ) -> Result<(Mesh, Option<GltfSource>), LoadError> {
+    load_then(
+        bytes,
+        path,
+        binary,
+        options,
+        |mesh, geometry, doc, value| {
+            if !record {
+                return Ok((mesh, None));
+            }
+            let source = record_source(path, geometry, doc, value);
+            Ok((mesh, Some(source)))
+        },
+    )
+}
+
+/// Loads the file's geometry as [`parse`] does (decompressing first where needed), then hands
+/// the mesh, the geometry reader (its accessors and the instances read) and the (decoded)
+/// document to `finish`.
+fn load_then<T>(
+    bytes: &[u8],
+    path: &Path,
+    binary: bool,
+    options: &LoadOptions,
+    finish: impl FnOnce(
+        Mesh,
+        scene::Geometry<'_>,
+        &document::Root,
+        &serde_json::Value,
+    ) -> Result<T, LoadError>,
+) -> Result<T, LoadError> {
     let glb = binary || bytes.starts_with(glb::MAGIC);
     let (json, bin) = if glb {
         glb::split(bytes, path)?
@@ -225,13 +257,20 @@ fn read(
         geometry.append_mesh(&mut mesh, node, mesh_index, &world)?;
     }
     mesh.corner_uvs = geometry.corner_uvs(&mesh);
-    if !record {
-        return Ok((mesh, None));
-    }
+    finish(mesh, geometry, &doc, &value)
+}
+
+/// The [`GltfSource`] of a loaded file: its document, buffers, images and the instances read.
+fn record_source(
+    path: &Path,
+    mut geometry: scene::Geometry<'_>,
+    doc: &document::Root,
+    value: &serde_json::Value,
+) -> GltfSource {
     let buffers = (0..doc.buffers.len())
         .map(|b| geometry.accessors.buffers.get(b).ok().map(<[u8]>::to_vec))
         .collect();
-    let image_files = document::array(&value, "images")
+    let image_files = document::array(value, "images")
         .iter()
         .map(|image| {
             let uri = image.get("uri")?.as_str()?;
@@ -243,14 +282,13 @@ fn read(
                 .filter(|data| data.len() as u64 <= MAX_IMAGE_BYTES)
         })
         .collect();
-    let source = GltfSource {
+    GltfSource {
         document: value.clone(),
         buffers,
         image_files,
         instances: geometry.instances,
         texture_spaces: geometry.texture_spaces,
-    };
-    Ok((mesh, Some(source)))
+    }
 }
 
 /// The values of the float `SCALAR` vertex attribute `semantic` (e.g. `_AO`) of the first
@@ -284,6 +322,74 @@ pub fn read_float_attribute(
     accessors::Accessors::new(path, &doc, bin)
         .read_float_scalars(i, semantic)
         .map(Some)
+}
+
+/// The values of the float `SCALAR` vertex attribute `semantic` (e.g. `_AO`) of every
+/// triangle primitive instance of the default scene, back to back in the order [`parse`]
+/// appends their vertices: value `k` belongs to vertex `k` of the mesh [`parse`] returns from
+/// the same file, whatever its nodes, meshes, primitives and instancing. `Ok(None)` when no
+/// primitive instance has the attribute.
+///
+/// The file is loaded as [`parse`] loads it (`options` are its limits; `.glb` is recognized
+/// by its magic). Errors: those of the load; an instance whose primitive lacks the attribute
+/// while others have it, or whose attribute has another count than its `POSITION` (the values
+/// would not line up with the vertices); an attribute that is not a float `SCALAR`.
+pub fn read_vertex_floats(
+    bytes: &[u8],
+    path: &Path,
+    semantic: &str,
+    options: &LoadOptions,
+) -> Result<Option<Vec<f32>>, LoadError> {
+    load_then(bytes, path, false, options, |mesh, mut geometry, doc, _| {
+        let instances = std::mem::take(&mut geometry.instances);
+        let accessor = |i: &PrimitiveInstance| {
+            doc.meshes
+                .get(i.mesh)
+                .and_then(|m| m.primitives.get(i.primitive))
+                .and_then(|p| p.attributes.get(semantic))
+                .copied()
+        };
+        if instances.iter().all(|i| accessor(i).is_none()) {
+            return Ok(None);
+        }
+        let mut out = Vec::with_capacity(mesh.positions.len());
+        for instance in &instances {
+            let place = || {
+                let node = instance
+                    .node
+                    .map_or(String::new(), |n| format!(" (placed by node {n})"));
+                format!(
+                    "mesh {} primitive {}{node}",
+                    instance.mesh, instance.primitive
+                )
+            };
+            let Some(a) = accessor(instance) else {
+                return Err(error(
+                    path,
+                    at("mesh", instance.mesh),
+                    LoadErrorKind::Other(format!(
+                        "{} has no {semantic} attribute, other primitives have one",
+                        place()
+                    )),
+                ));
+            };
+            let values = geometry.accessors.read_float_scalars(a, semantic)?;
+            if values.len() != instance.vertex_count {
+                return Err(error(
+                    path,
+                    at("mesh", instance.mesh),
+                    LoadErrorKind::Other(format!(
+                        "{}: {semantic} has {} values for {} vertices",
+                        place(),
+                        values.len(),
+                        instance.vertex_count
+                    )),
+                ));
+            }
+            out.extend_from_slice(&values);
+        }
+        Ok(Some(out))
+    })
 }
 
 /// Whether the JSON document uses a compression extension that [`decompress`] decodes.

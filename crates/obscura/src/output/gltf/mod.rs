@@ -14,7 +14,7 @@
 //!
 //! Reading is [`crate::mesh::gltf`]'s: the checker walks GLB chunks, decodes base64 and turns
 //! accessors into byte ranges with the reader's functions, and AO is read back by
-//! [`crate::mesh::gltf::read_float_attribute`] (see [`crate::output::read_values`]).
+//! [`crate::mesh::gltf::read_vertex_floats`] (see [`crate::output::read_values`]).
 //!
 //! Implements, of the Khronos glTF 2.0 specification: the GLB container (§4.4), buffers, buffer
 //! views and accessors (§3.6), meshes (§3.7.2), materials with `occlusionTexture` (§3.9), and
