@@ -39,6 +39,9 @@ enum Usage {
     Index,
     /// Skin and animation data: copied as it is, in a view without a target.
     Other,
+    /// A primitive's `NORMAL`: a vertex attribute whose normals are made unit length
+    /// (`Rebuild::normal_accessor`).
+    Normal,
 }
 
 /// Rebuilds the glTF file that `source` describes with the AO of each triangle primitive
@@ -120,6 +123,9 @@ pub fn encode_preserving_with(
         source,
         b: Builder::default(),
         copied: HashMap::new(),
+        weight_sets: HashMap::new(),
+        fixed_normals: 0,
+        fixed_weights: 0,
         notes: Vec::new(),
     };
     let mut meshes = Vec::new();
@@ -170,6 +176,20 @@ pub fn encode_preserving_with(
             meshes.push(Value::Object(mesh));
         }
         nodes.push(Value::Object(out));
+    }
+    if w.fixed_normals > 0 {
+        w.notes.push(format!(
+            "{} normals that were not of unit length were rescaled to unit length, as glTF \
+             requires",
+            w.fixed_normals
+        ));
+    }
+    if w.fixed_weights > 0 {
+        w.notes.push(format!(
+            "the skin weights of {} vertices did not sum to 1 and were divided by their sum, \
+             as glTF requires",
+            w.fixed_weights
+        ));
     }
     if color_kept > 0 {
         w.notes.push(format!(
@@ -322,6 +342,11 @@ struct Rebuild<'s> {
     b: Builder,
     /// Input accessor (and use) → output accessor, so shared data is written once.
     copied: HashMap<(usize, Usage), usize>,
+    /// A primitive's `WEIGHTS_n` input accessors (in set order) → their output accessors.
+    weight_sets: HashMap<Vec<usize>, Vec<usize>>,
+    /// Normals rescaled to unit length, and vertices whose weights were renormalized.
+    fixed_normals: usize,
+    fixed_weights: usize,
     notes: Vec<String>,
 }
 
@@ -361,6 +386,15 @@ impl Rebuild<'_> {
         if let Some(&out) = self.copied.get(&(i, usage)) {
             return Ok(out);
         }
+        let (a, element, bytes) = self.elements(i)?;
+        let index = self.push_accessor(a, element, &bytes, usage);
+        self.copied.insert((i, usage), index);
+        Ok(index)
+    }
+
+    /// Input accessor `i` (its JSON), the size of one of its elements, and its elements back
+    /// to back.
+    fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
         let a = array(&self.source.document, "accessors")
             .get(i)
             .ok_or(format!("accessor {i} does not exist"))?;
@@ -391,18 +425,32 @@ impl Rebuild<'_> {
                 LayoutError::StrideTooSmall(_) => invalid_stride(),
                 LayoutError::PastView { .. } => past_view(),
             })?;
+        let mut bytes = Vec::with_capacity(count.saturating_mul(element).min(data.len() + 4));
+        for k in 0..count {
+            bytes.extend_from_slice(elements.element(k).ok_or_else(past_view)?);
+        }
+        Ok((a.clone(), element, bytes))
+    }
+
+    /// Appends accessor `a` (an input accessor's JSON) with the elements `bytes` (`element`
+    /// bytes each, back to back) in a buffer view of its own; returns its output index.
+    fn push_accessor(&mut self, a: Value, element: usize, bytes: &[u8], usage: Usage) -> usize {
         let padded = match usage {
-            Usage::Vertex => element.next_multiple_of(4),
+            Usage::Vertex | Usage::Normal => element.next_multiple_of(4),
             Usage::Index | Usage::Other => element,
         };
-        let mut bytes = Vec::with_capacity(count.saturating_mul(padded).min(data.len() * 4 + 4));
-        for k in 0..count {
-            let e = elements.element(k).ok_or_else(past_view)?;
-            bytes.extend_from_slice(e);
-            bytes.resize(bytes.len() + padded - element, 0);
-        }
+        let bytes = if padded == element {
+            bytes.to_vec()
+        } else {
+            let mut out = Vec::with_capacity(bytes.len() / element.max(1) * padded);
+            for e in bytes.chunks_exact(element) {
+                out.extend_from_slice(e);
+                out.resize(out.len() + padded - element, 0);
+            }
+            out
+        };
         let target = match usage {
-            Usage::Vertex => Some(ARRAY_BUFFER),
+            Usage::Vertex | Usage::Normal => Some(ARRAY_BUFFER),
             Usage::Index => Some(ELEMENT_ARRAY_BUFFER),
             Usage::Other => None,
         };
@@ -410,16 +458,89 @@ impl Rebuild<'_> {
         if padded != element {
             self.b.views[new_view]["byteStride"] = json!(padded);
         }
-        let mut out = a.clone();
+        let mut out = a;
         if let Some(map) = out.as_object_mut() {
             map.remove("byteOffset");
             map.remove("extensions");
             map.insert("bufferView".into(), json!(new_view));
         }
         self.b.accessors.push(out);
-        let index = self.b.accessors.len() - 1;
-        self.copied.insert((i, usage), index);
-        Ok(index)
+        self.b.accessors.len() - 1
+    }
+
+    /// A `NORMAL` accessor's copy (see [`Rebuild::accessor`]), its float normals that are not
+    /// of unit length (off by more than [`UNIT_TOLERANCE`]) rescaled to unit length and its
+    /// `min`/`max` recomputed where it has them. Normals within the tolerance, zero or
+    /// non-finite ones, and integer (quantized) normals are copied as they are, so an
+    /// accessor that was valid comes out bit for bit.
+    fn normal_accessor(&mut self, i: usize) -> Result<usize, String> {
+        if let Some(&out) = self.copied.get(&(i, Usage::Normal)) {
+            return Ok(out);
+        }
+        let (mut a, element, mut bytes) = self.elements(i)?;
+        let float_vec3 = a.get("componentType").and_then(Value::as_u64) == Some(5126)
+            && a.get("type").and_then(Value::as_str) == Some("VEC3");
+        let fixed = if float_vec3 {
+            unit_normals(&mut bytes)
+        } else {
+            0
+        };
+        if fixed == 0 {
+            let out = self.accessor(i, Usage::Vertex)?;
+            self.copied.insert((i, Usage::Normal), out);
+            return Ok(out);
+        }
+        self.fixed_normals += fixed;
+        refresh_bounds(&mut a, &bytes, 3);
+        let out = self.push_accessor(a, element, &bytes, Usage::Vertex);
+        self.copied.insert((i, Usage::Normal), out);
+        Ok(out)
+    }
+
+    /// The copies of a primitive's `WEIGHTS_n` accessors `sets` (in set order), the float
+    /// weights of each vertex whose sum is not 1 (as the Khronos validator sums them, see
+    /// [`weights_normalized`]) divided by their sum, `min`/`max` recomputed where present.
+    /// Vertices whose weights already sum to 1 are copied as they are, and so is everything
+    /// when one set is not float `VEC4` or a vertex needs no change.
+    fn weight_accessors(&mut self, sets: &[usize]) -> Result<Vec<usize>, String> {
+        if let Some(out) = self.weight_sets.get(sets) {
+            return Ok(out.clone());
+        }
+        let mut copies = Vec::with_capacity(sets.len());
+        for &i in sets {
+            copies.push(self.elements(i)?);
+        }
+        let float_vec4 = copies.iter().all(|(a, _, _)| {
+            a.get("componentType").and_then(Value::as_u64) == Some(5126)
+                && a.get("type").and_then(Value::as_str) == Some("VEC4")
+        });
+        let count = copies
+            .iter()
+            .map(|(_, _, b)| b.len() / 16)
+            .min()
+            .unwrap_or(0);
+        let same_count = copies.iter().all(|(_, _, b)| b.len() == count * 16);
+        let mut fixed = 0;
+        if float_vec4 && same_count {
+            let mut sets_bytes: Vec<&mut Vec<u8>> = copies.iter_mut().map(|(_, _, b)| b).collect();
+            fixed = normalize_weights(&mut sets_bytes, count);
+        }
+        let out = if fixed == 0 {
+            sets.iter()
+                .map(|&i| self.accessor(i, Usage::Vertex))
+                .collect::<Result<Vec<_>, String>>()?
+        } else {
+            self.fixed_weights += fixed;
+            copies
+                .into_iter()
+                .map(|(mut a, element, bytes)| {
+                    refresh_bounds(&mut a, &bytes, 4);
+                    self.push_accessor(a, element, &bytes, Usage::Vertex)
+                })
+                .collect()
+        };
+        self.weight_sets.insert(sets.to_vec(), out.clone());
+        Ok(out)
     }
 
     /// A copy of `v` (a skin, an animation sampler) with its accessors `keys` copied.
@@ -451,12 +572,27 @@ impl Rebuild<'_> {
         }
         let mut attributes = Map::new();
         let input = primitive.get("attributes").and_then(Value::as_object);
+        // WEIGHTS_n are renormalized together: the sum over every set must be 1.
+        let mut weights: Vec<(u32, &String, usize)> = Vec::new();
         for (name, a) in input.into_iter().flatten() {
             if name == "_AO" && instance.is_some() {
                 continue; // replaced below
             }
             let i = as_index(a).ok_or(format!("attribute {name} is not an index"))?;
-            attributes.insert(name.clone(), json!(self.accessor(i, Usage::Vertex)?));
+            if let Some(set) = name.strip_prefix("WEIGHTS_").and_then(|n| n.parse().ok()) {
+                weights.push((set, name, i));
+                continue;
+            }
+            let out = match name.as_str() {
+                "NORMAL" => self.normal_accessor(i)?,
+                _ => self.accessor(i, Usage::Vertex)?,
+            };
+            attributes.insert(name.clone(), json!(out));
+        }
+        weights.sort_unstable();
+        let sets: Vec<usize> = weights.iter().map(|w| w.2).collect();
+        for ((_, name, _), out) in weights.iter().zip(self.weight_accessors(&sets)?) {
+            attributes.insert((*name).clone(), json!(out));
         }
         if let Some(targets) = primitive.get("targets").and_then(Value::as_array) {
             let mut copies = Vec::new();
@@ -533,5 +669,130 @@ impl Rebuild<'_> {
             }
         }
         Ok(out)
+    }
+}
+
+/// How far from 1 the length of a normal may be: [`validate()`]'s tolerance (the Khronos
+/// validator's is wider, 0.00674).
+const UNIT_TOLERANCE: f64 = super::validate::UNIT_TOLERANCE;
+
+/// Rescales each float `VEC3` of `bytes` whose length is off 1 by more than
+/// [`UNIT_TOLERANCE`] to unit length; returns how many were. Zero, non-finite and unit
+/// normals are left as they are.
+fn unit_normals(bytes: &mut [u8]) -> usize {
+    let mut fixed = 0;
+    for e in bytes.chunks_exact_mut(12) {
+        let n: [f64; 3] = std::array::from_fn(|c| f64::from(f32_at(e, c)));
+        let len = n.iter().map(|c| c * c).sum::<f64>().sqrt();
+        if !(len.is_finite() && len > 0.0) || (len - 1.0).abs() <= UNIT_TOLERANCE {
+            continue;
+        }
+        for (c, x) in n.iter().enumerate() {
+            e[4 * c..4 * c + 4].copy_from_slice(&((x / len) as f32).to_le_bytes());
+        }
+        fixed += 1;
+    }
+    fixed
+}
+
+/// Component `c` of a run of little-endian floats.
+fn f32_at(bytes: &[u8], c: usize) -> f32 {
+    f32::from_le_bytes([
+        bytes[4 * c],
+        bytes[4 * c + 1],
+        bytes[4 * c + 2],
+        bytes[4 * c + 3],
+    ])
+}
+
+/// Whether one vertex's weights (`w[set][component]`) sum to 1 as the Khronos validator
+/// (gltf-validator 2.0.0-dev.3.10, ACCESSOR_WEIGHTS_NON_NORMALIZED) decides it: the non-zero
+/// weights added in `f32`, component by component and within a component set by set, and the
+/// sum within 2e-7 per non-zero weight of 1. `None` when a weight is negative or not finite
+/// (an error of the input that renormalizing cannot mend).
+pub(super) fn weights_normalized(w: &[[f32; 4]]) -> Option<bool> {
+    let (mut sum, mut tolerance) = (0.0f32, 0.0f64);
+    for c in 0..4 {
+        for set in w {
+            let x = set[c];
+            if !x.is_finite() || x < 0.0 {
+                return None;
+            }
+            if x != 0.0 {
+                sum += x;
+                tolerance += 2e-7;
+            }
+        }
+    }
+    Some((f64::from(sum) - 1.0).abs() <= tolerance)
+}
+
+/// Renormalizes, vertex by vertex, the float `VEC4` weights of `sets` (one buffer per
+/// `WEIGHTS_n`, `count` elements each) whose sum is not 1 ([`weights_normalized`]): each
+/// weight divided by their sum (in `f64`), and, should rounding to `f32` leave the sum off
+/// still, the difference added to the largest weight. Returns how many vertices changed;
+/// vertices that sum to 1 already, or that have a negative, non-finite or no non-zero weight,
+/// are left as they are.
+fn normalize_weights(sets: &mut [&mut Vec<u8>], count: usize) -> usize {
+    let mut fixed = 0;
+    for k in 0..count {
+        let w: Vec<[f32; 4]> = sets
+            .iter()
+            .map(|b| std::array::from_fn(|c| f32_at(&b[16 * k..16 * k + 16], c)))
+            .collect();
+        if weights_normalized(&w) != Some(false) {
+            continue;
+        }
+        let total: f64 = w.iter().flatten().map(|&x| f64::from(x)).sum();
+        if total.is_nan() || total <= 0.0 {
+            continue;
+        }
+        let mut out: Vec<[f32; 4]> = w
+            .iter()
+            .map(|set| set.map(|x| (f64::from(x) / total) as f32))
+            .collect();
+        if weights_normalized(&out) == Some(false) {
+            let sum: f64 = out.iter().flatten().map(|&x| f64::from(x)).sum();
+            let (mut s, mut c) = (0, 0);
+            for (i, set) in out.iter().enumerate() {
+                for (j, &x) in set.iter().enumerate() {
+                    if x > out[s][c] {
+                        (s, c) = (i, j);
+                    }
+                }
+            }
+            out[s][c] = (f64::from(out[s][c]) + 1.0 - sum) as f32;
+        }
+        for (b, set) in sets.iter_mut().zip(&out) {
+            for (c, x) in set.iter().enumerate() {
+                b[16 * k + 4 * c..16 * k + 4 * c + 4].copy_from_slice(&x.to_le_bytes());
+            }
+        }
+        fixed += 1;
+    }
+    fixed
+}
+
+/// Recomputes accessor `a`'s `min` and `max` (where it has them) from its float elements
+/// `bytes` of `components` components, after their values were changed.
+fn refresh_bounds(a: &mut Value, bytes: &[u8], components: usize) {
+    let size = 4 * components;
+    let mut lo = vec![f32::INFINITY; components];
+    let mut hi = vec![f32::NEG_INFINITY; components];
+    for e in bytes.chunks_exact(size) {
+        for c in 0..components {
+            let x = f32_at(e, c);
+            lo[c] = lo[c].min(x);
+            hi[c] = hi[c].max(x);
+        }
+    }
+    let Some(map) = a.as_object_mut() else {
+        return;
+    };
+    if map.contains_key("min") {
+        map.insert("min".into(), json!(lo));
+    }
+    if map.contains_key("max") {
+        map.insert("max".into(), json!(hi));
     }
 }

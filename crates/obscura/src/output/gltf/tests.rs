@@ -404,3 +404,216 @@ fn preserving_falls_back_when_the_result_would_be_invalid() {
     let e = encode_preserving(&source, &[0.5; 3], Container::Glb).unwrap_err();
     assert!(e.contains("would not be valid glTF"), "{e}");
 }
+
+/// Two triangles over four vertices with `NORMAL`, two sets of `JOINTS_n`/`WEIGHTS_n` and a
+/// skin of four joints (nodes 1..=4). Vertices 0 and 2 are within the specification (unit
+/// normals, weights summing to 1 bit for bit); vertex 1 has a normal of length 2 and weights
+/// summing to 1.000122 (as Draco-decoded weights do), vertex 3 a normal of length 0.9 and
+/// weights that sum to 1.0001 over the two sets.
+fn skinned_source() -> (GltfSource, [[f32; 3]; 4], [[[f32; 4]; 2]; 4]) {
+    let positions = [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
+    let normals = [[0f32, 0., 1.], [0., 0., 2.], [0.6, 0., 0.8], [0., 0., 0.9]];
+    let weights = [
+        [[0.5f32, 0.5, 0.0, 0.0], [0.0; 4]],
+        [[0.600061, 0.400061, 0.0, 0.0], [0.0; 4]],
+        [[0.25, 0.25, 0.25, 0.25], [0.0; 4]],
+        [[0.4, 0.3, 0.0, 0.0], [0.3001, 0.0, 0.0, 0.0]],
+    ];
+    let f32s = |v: &[f32]| v.iter().flat_map(|c| c.to_le_bytes()).collect::<Vec<u8>>();
+    let mut bin = f32s(positions.as_flattened()); // 0..48
+    bin.extend(f32s(normals.as_flattened())); // 48..96
+    let set = |s: usize| -> Vec<f32> { weights.iter().flat_map(|w| w[s]).collect() };
+    bin.extend(f32s(&set(0))); // 96..160
+    bin.extend(f32s(&set(1))); // 160..224
+    bin.extend([0u8, 1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 3, 0, 1, 0, 0]); // 224..240 JOINTS_0
+    bin.extend([0u8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0]); // 240..256 JOINTS_1
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        bin.extend(i.to_le_bytes()); // 256..268
+    }
+    let view = |offset: usize, length: usize| json!({"buffer": 0, "byteOffset": offset, "byteLength": length});
+    let document = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [
+            {"name": "skinned", "mesh": 0, "skin": 0},
+            {"name": "j0", "children": [2, 3, 4]}, {"name": "j1"}, {"name": "j2"}, {"name": "j3"}
+        ],
+        "skins": [{"joints": [1, 2, 3, 4]}],
+        "meshes": [{"primitives": [{"attributes": {
+            "POSITION": 0, "NORMAL": 1, "WEIGHTS_0": 2, "WEIGHTS_1": 3,
+            "JOINTS_0": 4, "JOINTS_1": 5
+        }, "indices": 6}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": FLOAT, "type": "VEC3", "count": 4,
+             "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": FLOAT, "type": "VEC3", "count": 4},
+            {"bufferView": 2, "componentType": FLOAT, "type": "VEC4", "count": 4},
+            {"bufferView": 3, "componentType": FLOAT, "type": "VEC4", "count": 4,
+             "min": [0.0, 0.0, 0.0, 0.0], "max": [0.3001, 0.0, 0.0, 0.0]},
+            {"bufferView": 4, "componentType": UNSIGNED_BYTE, "type": "VEC4", "count": 4},
+            {"bufferView": 5, "componentType": UNSIGNED_BYTE, "type": "VEC4", "count": 4},
+            {"bufferView": 6, "componentType": 5123, "type": "SCALAR", "count": 6}
+        ],
+        "bufferViews": [view(0, 48), view(48, 48), view(96, 64), view(160, 64),
+                        view(224, 16), view(240, 16), view(256, 12)],
+        "buffers": [{"byteLength": bin.len()}]
+    });
+    let source = GltfSource {
+        document,
+        buffers: vec![Some(bin)],
+        image_files: Vec::new(),
+        instances: vec![PrimitiveInstance {
+            node: Some(0),
+            mesh: 0,
+            primitive: 0,
+            first_vertex: 0,
+            vertex_count: 4,
+        }],
+        texture_spaces: vec![None],
+    };
+    (source, normals, weights)
+}
+
+/// The float `VEC3`/`VEC4` elements of attribute `name` of the first primitive of `bytes`.
+fn float_attribute(bytes: &[u8], name: &str) -> (Vec<Vec<f32>>, Value) {
+    let p = parse(bytes, &mut Vec::new()).unwrap();
+    let i = p.doc["meshes"][0]["primitives"][0]["attributes"][name]
+        .as_u64()
+        .unwrap() as usize;
+    let data = read_accessor(&p, i).unwrap();
+    let accessor = p.doc["accessors"][i].clone();
+    let values = data
+        .values
+        .chunks(data.components)
+        .map(|e| e.iter().map(|&x| x as f32).collect())
+        .collect();
+    (values, accessor)
+}
+
+#[test]
+fn preserving_renormalizes_weights_that_do_not_sum_to_1_and_keeps_those_that_do() {
+    let (source, _, weights) = skinned_source();
+    let out = encode_preserving(&source, &[0.5; 4], Container::Glb).expect("rebuilds");
+    assert_eq!(validate(&out.bytes), Ok(()));
+    let (w0, a0) = float_attribute(&out.bytes, "WEIGHTS_0");
+    let (w1, a1) = float_attribute(&out.bytes, "WEIGHTS_1");
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for k in 0..4 {
+        let written = [
+            <[f32; 4]>::try_from(&w0[k][..]).unwrap(),
+            <[f32; 4]>::try_from(&w1[k][..]).unwrap(),
+        ];
+        assert_eq!(
+            super::preserve::weights_normalized(&written),
+            Some(true),
+            "vertex {k}: {written:?}"
+        );
+        let input = weights[k];
+        if k % 2 == 0 {
+            // Already summing to 1: written bit for bit.
+            assert_eq!(bits(&w0[k]), bits(&input[0]), "vertex {k}");
+            assert_eq!(bits(&w1[k]), bits(&input[1]), "vertex {k}");
+            continue;
+        }
+        // Divided by their sum: the same proportions.
+        let sum: f64 = input.iter().flatten().map(|&x| f64::from(x)).sum();
+        for (set, w) in [&w0[k], &w1[k]].into_iter().enumerate() {
+            for c in 0..4 {
+                let want = f64::from(input[set][c]) / sum;
+                assert!((f64::from(w[c]) - want).abs() <= 1e-7, "vertex {k} {w:?}");
+            }
+        }
+    }
+    assert!(weights_before_fix_fail_the_rule(&weights));
+    // The bounds of a changed accessor follow its data; one without them gets none.
+    assert_eq!(a0.get("max"), None);
+    let max1 = (0..4).map(|k| w1[k][0]).fold(0.0f32, f32::max);
+    assert_eq!(a1["max"][0].as_f64().unwrap() as f32, max1);
+    assert!(max1 < 0.3001, "{max1}");
+    assert!(
+        out.notes
+            .iter()
+            .any(|n| n.contains("skin weights of 2 vertices")),
+        "{:?}",
+        out.notes
+    );
+}
+
+/// The input's vertices 1 and 3 break the rule the fix is for (so the test above can fail).
+fn weights_before_fix_fail_the_rule(weights: &[[[f32; 4]; 2]; 4]) -> bool {
+    let check = |k: usize| super::preserve::weights_normalized(&weights[k]);
+    check(0) == Some(true)
+        && check(1) == Some(false)
+        && check(2) == Some(true)
+        && check(3) == Some(false)
+}
+
+#[test]
+fn preserving_rescales_normals_to_unit_length_and_keeps_unit_ones_bit_for_bit() {
+    let (source, normals, _) = skinned_source();
+    let out = encode_preserving(&source, &[0.5; 4], Container::Glb).expect("rebuilds");
+    let (n, _) = float_attribute(&out.bytes, "NORMAL");
+    for k in 0..4 {
+        let len = n[k]
+            .iter()
+            .map(|&c| f64::from(c).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((len - 1.0).abs() <= 1e-6, "vertex {k}: length {len}");
+        let input_len = normals[k]
+            .iter()
+            .map(|&c| f64::from(c).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if (input_len - 1.0).abs() <= 5e-4 {
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&n[k]), bits(&normals[k]), "vertex {k}");
+        } else {
+            for c in 0..3 {
+                let want = f64::from(normals[k][c]) / input_len;
+                assert!((f64::from(n[k][c]) - want).abs() <= 1e-7, "vertex {k}");
+            }
+        }
+    }
+    assert!(
+        out.notes.iter().any(|n| n.contains("2 normals")),
+        "{:?}",
+        out.notes
+    );
+}
+
+#[test]
+fn the_checker_rejects_weights_that_do_not_sum_to_1() {
+    let (mut source, _, _) = skinned_source();
+    // Only vertex 0's weights, made to sum to 1.0002; the normals made unit.
+    let mut bin = source.buffers[0].take().unwrap();
+    bin[96..100].copy_from_slice(&0.5002f32.to_le_bytes());
+    for (k, n) in [[0f32, 0., 1.]; 4].iter().enumerate() {
+        for c in 0..3 {
+            let at = 48 + 12 * k + 4 * c;
+            bin[at..at + 4].copy_from_slice(&n[c].to_le_bytes());
+        }
+    }
+    source.buffers[0] = Some(bin.clone());
+    let fixed = encode_preserving(&source, &[0.5; 4], Container::Glb).expect("rebuilds");
+    assert_eq!(validate(&fixed.bytes), Ok(()));
+    // The same file with the input's weights put back is refused by the checker.
+    let p = parse(&fixed.bytes, &mut Vec::new()).unwrap();
+    let i = p.doc["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"]
+        .as_u64()
+        .unwrap() as usize;
+    let view =
+        &p.doc["bufferViews"][p.doc["accessors"][i]["bufferView"].as_u64().unwrap() as usize];
+    let json_len = read_u32(&fixed.bytes, 12).unwrap() as usize;
+    let at = 20 + json_len + 8 + view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let mut broken = fixed.bytes.clone();
+    broken[at..at + 64].copy_from_slice(&bin[96..160]);
+    let errors = validate(&broken).unwrap_err();
+    assert!(
+        errors
+            .iter()
+            .any(|e| e.contains("weights of vertex 0 do not sum to 1")),
+        "{errors:?}"
+    );
+}

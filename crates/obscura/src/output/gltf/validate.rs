@@ -16,6 +16,9 @@ use crate::mesh::gltf::glb::{self, ChunkError, CHUNK_BIN, CHUNK_JSON};
 use serde_json::Value;
 use std::collections::HashMap;
 
+/// How far from 1 the length of a float `NORMAL` may be.
+pub(super) const UNIT_TOLERANCE: f64 = 5e-4;
+
 /// A parsed file: its JSON, and the bytes of each buffer (`None` where they cannot be had).
 pub(super) struct Parsed {
     pub(super) doc: Value,
@@ -272,7 +275,8 @@ pub(super) fn read_accessor(p: &Parsed, i: usize) -> Result<AccessorData, String
 ///   `VEC3`/`VEC4` float in [0, 1] or normalized 8/16-bit, `TANGENT` `VEC4` float (with
 ///   `KHR_mesh_quantization` used: integer positions and texture coordinates of 8 or 16
 ///   bits, normalized signed normals and tangents),
-///   `JOINTS_n` `VEC4` unsigned 8/16-bit, `WEIGHTS_n` `VEC4` float or normalized 8/16-bit,
+///   `JOINTS_n` `VEC4` unsigned 8/16-bit, `WEIGHTS_n` `VEC4` float (summing to 1 over the
+///   sets, as the Khronos validator sums them) or normalized 8/16-bit,
 ///   any other attribute named with a leading `_`; all attribute counts equal; vertex
 ///   attributes 4-byte aligned; indices unsigned 8/16/32-bit `SCALAR`s below the vertex count
 ///   and below the type's maximum, a multiple of 3 for triangles;
@@ -495,6 +499,8 @@ impl Checker<'_> {
             self.err(format!("{here}: no POSITION (we always write it)"));
         }
         let mut count = None;
+        // Float WEIGHTS_n values by set, for the sum over the sets.
+        let mut weights: Vec<(u32, Vec<f64>)> = Vec::new();
         for (name, a) in attributes {
             let Some(i) = a.as_u64().map(|i| i as usize) else {
                 self.err(format!("{here}: attribute {name} is not an index"));
@@ -503,6 +509,11 @@ impl Checker<'_> {
             let Ok(data) = read_accessor(self.p, i) else {
                 continue; // reported with the accessors
             };
+            if let Some(set) = name.strip_prefix("WEIGHTS_").and_then(|n| n.parse().ok()) {
+                if data.component_type == 5126 && data.kind == "VEC4" {
+                    weights.push((set, data.values.clone()));
+                }
+            }
             let a_here = format!("{here}: {name} (accessor {i})");
             let accessor = &array(&self.p.doc, "accessors")[i];
             let normalized = accessor.get("normalized").and_then(Value::as_bool) == Some(true);
@@ -527,7 +538,8 @@ impl Checker<'_> {
                 n if n.starts_with("TEXCOORD_") && small_int => kind == "VEC2",
                 "NORMAL" => {
                     let unit = data.values.chunks(3).all(|n| {
-                        ((n.iter().map(|c| c * c).sum::<f64>()).sqrt() - 1.0).abs() <= 5e-4
+                        ((n.iter().map(|c| c * c).sum::<f64>()).sqrt() - 1.0).abs()
+                            <= UNIT_TOLERANCE
                     });
                     if kind == "VEC3" && float && !unit {
                         self.err(format!("{a_here}: a normal is not of unit length"));
@@ -570,6 +582,19 @@ impl Checker<'_> {
             }
         }
         let vertices = count.unwrap_or(0);
+        weights.sort_by_key(|w| w.0);
+        let at = |k: usize| -> Vec<[f32; 4]> {
+            weights
+                .iter()
+                .map(|(_, v)| std::array::from_fn(|c| v.get(4 * k + c).map_or(0.0, |&x| x as f32)))
+                .collect()
+        };
+        if let Some(k) = (0..vertices)
+            .take_while(|_| !weights.is_empty())
+            .find(|&k| super::preserve::weights_normalized(&at(k)) == Some(false))
+        {
+            self.err(format!("{here}: the weights of vertex {k} do not sum to 1"));
+        }
         if let Some(i) = self.reference(primitive, "indices", "accessors", here) {
             let Ok(data) = read_accessor(self.p, i) else {
                 return;
