@@ -23,7 +23,7 @@ fn scene(dir: &Path) -> std::path::PathBuf {
     let mut accessors: Vec<Value> = Vec::new();
     let mut views: Vec<Value> = Vec::new();
     let mut add = |bytes: Vec<u8>, accessor: Value, bin: &mut Vec<u8>| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}));
@@ -67,7 +67,6 @@ fn scene(dir: &Path) -> std::path::PathBuf {
     let p_monkey = positions(&monkey, &mut bin);
     let p_wall = positions(&wall, &mut bin);
     let p_floor = positions(&floor, &mut bin);
-    drop(positions);
     let quad: Vec<u8> = [0u32, 1, 2, 0, 2, 3]
         .iter()
         .flat_map(|i| i.to_le_bytes())

@@ -112,14 +112,17 @@ fn every_compressed_variant_decodes_as_the_reference_decoders_do() {
             );
             assert!(!ours.triangles.is_empty(), "{file}: no triangles");
             if variant.starts_with("draco") {
-                // draco-oxide orders the vertices differently from Google's decoder (same
-                // vertices, same triangles): compared as sets of triangles.
+                // The same vertices and triangles as Google's decoder, compared as sets of
+                // triangles, and in the same order (obscura assigns Draco's points as Google's
+                // decoder does; see mesh/gltf/decompress/draco.rs).
                 assert_eq!(ours.positions.len(), reference.positions.len(), "{file}");
                 assert_eq!(
                     triangle_set(&ours),
                     triangle_set(&reference),
                     "{file}: triangles"
                 );
+                let d = max_difference(&ours, &reference, &file);
+                assert_eq!(d, 0.0, "{file}: positions differ by {d}");
                 continue;
             }
             // Meshopt is lossless on the stored integers: the same vertices in the same order.

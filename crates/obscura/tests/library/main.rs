@@ -4,6 +4,7 @@
 mod accuracy;
 mod bent;
 mod gltf_compressed;
+mod gltf_draco_corpus;
 mod solver;
 mod texture;
 mod tiles;

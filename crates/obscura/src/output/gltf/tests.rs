@@ -405,12 +405,15 @@ fn preserving_falls_back_when_the_result_would_be_invalid() {
     assert!(e.contains("would not be valid glTF"), "{e}");
 }
 
+/// One vertex's two sets of four weights.
+type Weights = [[f32; 4]; 2];
+
 /// Two triangles over four vertices with `NORMAL`, two sets of `JOINTS_n`/`WEIGHTS_n` and a
 /// skin of four joints (nodes 1..=4). Vertices 0 and 2 are within the specification (unit
 /// normals, weights summing to 1 bit for bit); vertex 1 has a normal of length 2 and weights
 /// summing to 1.000122 (as Draco-decoded weights do), vertex 3 a normal of length 0.9 and
 /// weights that sum to 1.0001 over the two sets.
-fn skinned_source() -> (GltfSource, [[f32; 3]; 4], [[[f32; 4]; 2]; 4]) {
+fn skinned_source() -> (GltfSource, [[f32; 3]; 4], [Weights; 4]) {
     let positions = [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
     let normals = [[0f32, 0., 1.], [0., 0., 2.], [0.6, 0., 0.8], [0., 0., 0.9]];
     let weights = [
@@ -541,7 +544,7 @@ fn preserving_renormalizes_weights_that_do_not_sum_to_1_and_keeps_those_that_do(
 }
 
 /// The input's vertices 1 and 3 break the rule the fix is for (so the test above can fail).
-fn weights_before_fix_fail_the_rule(weights: &[[[f32; 4]; 2]; 4]) -> bool {
+fn weights_before_fix_fail_the_rule(weights: &[Weights; 4]) -> bool {
     let check = |k: usize| super::preserve::weights_normalized(&weights[k]);
     check(0) == Some(true)
         && check(1) == Some(false)
@@ -590,9 +593,9 @@ fn the_checker_rejects_weights_that_do_not_sum_to_1() {
     let mut bin = source.buffers[0].take().unwrap();
     bin[96..100].copy_from_slice(&0.5002f32.to_le_bytes());
     for (k, n) in [[0f32, 0., 1.]; 4].iter().enumerate() {
-        for c in 0..3 {
+        for (c, x) in n.iter().enumerate() {
             let at = 48 + 12 * k + 4 * c;
-            bin[at..at + 4].copy_from_slice(&n[c].to_le_bytes());
+            bin[at..at + 4].copy_from_slice(&x.to_le_bytes());
         }
     }
     source.buffers[0] = Some(bin.clone());

@@ -19,14 +19,14 @@
 //!   so not built either;
 //! - draco-oxide: builds with cargo alone in 165 s (it pulls `kiddo`, `fixed`, `tracing`).
 //!
-//! Correctness, on the corpus of `.ci/gltf-corpus.sh` (the eight shared meshes, edgebreaker
-//! and sequential streams from glTF Transform's `draco3dgltf` 1.5.7 encoder): the same vertex
-//! count and the same triangles (positions and UVs) as Google's own decoder (`draco3dgltf`,
-//! through glTF Transform) on every file (`tests/gltf_compressed.rs`), once the points that
-//! draco-oxide splits at non-manifold vertices are merged back (below). The vertex *order*
-//! differs from Google's decoder: per-vertex outputs of a Draco input (raw `.f32`) follow
-//! draco-oxide's order, which a Google-decoded copy of the file does not share; glTF outputs
-//! carry their own (uncompressed) geometry and are unaffected.
+//! Correctness: the vertices are Google's decoder's points (`reference_points`: draco-oxide
+//! decodes the values, the points are assigned to corners as Google's decoder assigns them),
+//! so a stream decodes to the vertex count its accessors declare, the same triangles and the
+//! same attribute values as with Google's decoder (`draco3dgltf` 1.5.9), in the same vertex
+//! order. Measured on the shared meshes and on Khronos sample assets (BrainStem, CesiumMan,
+//! DamagedHelmet, BoxTextured) compressed by glTF Transform (edgebreaker and sequential): see
+//! docs/gltf-and-textures.md. The committed corpus `data/gltf/draco` holds Google's reading
+//! of its files, checked by `crates/obscura/tests/library/gltf_draco_corpus.rs`.
 //! Speed (one run each, same machine and load): nefertiti (99,938 triangles) 71 ms edgebreaker
 //! / 27 ms sequential, against 47 / 27 ms for Google's decoder compiled to WebAssembly (best of
 //! 5, Node 20); stanford-bunny 65 / 14 ms against 40 / 11 ms.
@@ -39,64 +39,213 @@ use draco_oxide_core::attribute::{Attribute, ComponentDataType};
 /// One decoded Draco mesh: its attributes by unique id, its vertices and its triangles.
 pub(super) struct Decoded {
     mesh: draco_oxide_core::mesh::Mesh,
-    /// For each output vertex, the decoder's point it stands for.
+    /// For each output vertex, a decoder point that carries its attribute values.
     vertices: Vec<usize>,
-    /// For each decoder point, its output vertex.
-    vertex_of_point: Vec<u32>,
+    /// The triangles, in output vertices.
+    faces: Vec<[u32; 3]>,
 }
 
 /// Decodes a Draco stream; errors are messages for the caller to place.
 pub(super) fn decode(stream: &[u8]) -> Result<Decoded, String> {
     // The decoder returns errors for malformed streams, but it is young: a panic on hostile
     // input is reported as one more malformed stream instead of taking the process down.
-    let result = std::panic::catch_unwind(|| draco_oxide_decoder::decode_mesh(stream));
-    let mesh = match result {
-        Ok(Ok(mesh)) => mesh,
+    let result = std::panic::catch_unwind(|| {
+        let mesh = draco_oxide_decoder::decode_mesh(stream)?;
+        let points = reference_points(stream, &mesh)?;
+        Ok::<_, draco_oxide_decoder::Err>((mesh, points))
+    });
+    let (mesh, points) = match result {
+        Ok(Ok(decoded)) => decoded,
         Ok(Err(e)) => return Err(format!("the Draco stream cannot be decoded: {e}")),
         Err(_) => {
             return Err("the Draco stream cannot be decoded (the decoder failed on it)".into())
         }
     };
-    // draco-oxide splits the points of non-manifold vertices into copies that share every
-    // attribute value; Google's decoder (and so the accessors' counts) does not. Points with
-    // the same value of every attribute are one vertex again, in order of first appearance.
-    let attributes = mesh.get_attributes();
-    let points = attributes.iter().map(Attribute::len).max().unwrap_or(0);
-    let value_of = |a: &Attribute, p: usize| -> usize {
-        match a.point_map_as_slice() {
-            Some(map) => map.get(p).map_or(usize::MAX, |&v| usize::from(v)),
-            None => p,
-        }
+    let (vertices, faces) = match points {
+        Some(points) => points?,
+        None => decoder_points(&mesh)?,
     };
-    let mut first: std::collections::HashMap<Vec<usize>, u32> = std::collections::HashMap::new();
-    let mut vertices = Vec::new();
-    let mut vertex_of_point = Vec::with_capacity(points);
-    for p in 0..points {
-        let key: Vec<usize> = attributes.iter().map(|a| value_of(a, p)).collect();
-        let v = *first.entry(key).or_insert_with(|| {
-            vertices.push(p);
-            (vertices.len() - 1) as u32
-        });
-        vertex_of_point.push(v);
-    }
     Ok(Decoded {
         mesh,
         vertices,
-        vertex_of_point,
+        faces,
     })
 }
 
+/// draco-oxide's own points, one vertex each, and its faces (sequential streams, where they
+/// are the stream's points, and streams whose connectivity cannot be read a second time).
+#[allow(clippy::type_complexity)]
+fn decoder_points(
+    mesh: &draco_oxide_core::mesh::Mesh,
+) -> Result<(Vec<usize>, Vec<[u32; 3]>), String> {
+    let points = mesh
+        .get_attributes()
+        .iter()
+        .map(Attribute::len)
+        .max()
+        .unwrap_or(0);
+    let faces = mesh
+        .get_faces()
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(usize::from);
+            (a.max(b).max(c) < points).then_some([a as u32, b as u32, c as u32])
+        })
+        .collect::<Option<Vec<_>>>()
+        .ok_or("a Draco face names a point that does not exist")?;
+    Ok(((0..points).collect(), faces))
+}
+
+/// The points of an edgebreaker stream as Google's decoder (draco 1.5,
+/// `MeshEdgebreakerDecoderImpl::AssignPointsToCorners`) makes them, in its order: for each
+/// position vertex of the corner table in turn, its corners walked clockwise
+/// (`SwingRight`), a new point wherever one attribute connectivity's vertex changes from one
+/// corner to the next. draco-oxide assembles its points differently: where a seam of one
+/// attribute ends inside a closed fan (one seam edge at the vertex), Google's attribute
+/// corner table has one attribute vertex on both sides of it and no new point, draco-oxide a
+/// second point with the same values. Merging points of equal values does not undo that
+/// either, since Google's decoder keeps apart the points of different position vertices
+/// that happen to have equal values (the copies of split non-manifold vertices, duplicates
+/// of the source mesh). The glTF accessors' counts are those of Google's points (the
+/// encoder's), so these are the vertices written.
+///
+/// Each point takes its values from draco-oxide's point at one of its corners; every corner
+/// of a point must have the same values there, or the stream is refused. `None` for
+/// sequential streams and for streams with metadata (whose connectivity this cannot reach).
+#[allow(clippy::type_complexity)]
+fn reference_points(
+    stream: &[u8],
+    mesh: &draco_oxide_core::mesh::Mesh,
+) -> Result<Option<Result<(Vec<usize>, Vec<[u32; 3]>), String>>, draco_oxide_decoder::Err> {
+    use draco_oxide_core::mesh::ds::GenericCornerTable;
+    use draco_oxide_core::types::CornerIdx;
+    use draco_oxide_decoder::connectivity::{decode_connectivity, Connectivity};
+    let mut reader = draco_oxide_core::bit_coder::Reader::new(stream);
+    let header = draco_oxide_decoder::header::decode_header(&mut reader)?;
+    if header.metadata {
+        return Ok(None);
+    }
+    let conn = match decode_connectivity(&mut reader, header.encoder_method)? {
+        Connectivity::Edgebreaker(conn) => conn,
+        Connectivity::Sequential(_) => return Ok(None),
+    };
+    let corners = 3 * conn.num_faces;
+    let faces = mesh.get_faces();
+    if faces.len() != conn.num_faces {
+        return Ok(Some(Err(format!(
+            "the Draco stream decodes to {} faces and {} in its connectivity",
+            faces.len(),
+            conn.num_faces
+        ))));
+    }
+    const NONE: usize = usize::MAX;
+    let opposite: Vec<usize> = (0..corners)
+        .map(|c| {
+            conn.corner_table
+                .opposite(CornerIdx::from(c))
+                .map_or(NONE, usize::from)
+        })
+        .collect();
+    let next = |c: usize| if c % 3 == 2 { c - 2 } else { c + 1 };
+    let previous = |c: usize| if c.is_multiple_of(3) { c + 2 } else { c - 1 };
+    let swing_right = |c: usize| match opposite.get(previous(c)) {
+        Some(&o) if o < corners => previous(o),
+        _ => NONE,
+    };
+    let streams = conn.num_attribute_data;
+    // Whether the edge crossed stepping (swinging right) onto corner `c` is a seam of
+    // attribute connectivity `i`: both corners of an interior seam edge carry its bit.
+    let seam = |c: usize, i: usize| {
+        conn.seam_bits
+            .get(next(c))
+            .is_some_and(|b| b & (1 << i) != 0)
+    };
+
+    let mut corner_point = vec![NONE; corners];
+    let mut representative: Vec<usize> = Vec::new();
+    let mut fan: Vec<usize> = Vec::new();
+    for (v, first) in conn.vertex_corners.iter().enumerate() {
+        let first = usize::from(*first);
+        if first >= corners {
+            continue; // an isolated vertex
+        }
+        // The fan clockwise from the left-most corner; open when it ends at a boundary.
+        fan.clear();
+        fan.push(first);
+        let mut c = swing_right(first);
+        while c != NONE && c != first {
+            if fan.len() > corners {
+                return Ok(Some(
+                    Err("the Draco connectivity has a corner cycle".into()),
+                ));
+            }
+            fan.push(c);
+            c = swing_right(c);
+        }
+        let open = c == NONE;
+        // Seam crossings per attribute connectivity: into fan[k] from fan[k - 1], and
+        // for a closed fan into fan[0] from its last corner.
+        let crossings = |i: usize| -> usize {
+            let inner = fan[1..].iter().filter(|&&c| seam(c, i)).count();
+            inner + usize::from(!open && seam(fan[0], i))
+        };
+        let counts: Vec<usize> = (0..streams).map(crossings).collect();
+        // An attribute vertex changes at a seam crossing, except around a closed fan with one
+        // crossing only (a seam that ends here): one attribute vertex on both sides.
+        let changes = |c: usize| (0..streams).any(|i| seam(c, i) && (open || counts[i] >= 2));
+        // Google's decoder starts a closed fan at the first change of the first attribute
+        // connectivity that has one here, an open fan (a hole vertex) at its left-most corner.
+        let hole = open || conn.is_vert_hole.get(v).copied().unwrap_or(false);
+        let start = if hole {
+            0
+        } else {
+            (0..streams)
+                .find(|&i| counts[i] >= 2)
+                .and_then(|i| (1..fan.len()).find(|&k| seam(fan[k], i)))
+                .unwrap_or(0)
+        };
+        let n = fan.len();
+        for step in 0..n {
+            let c = fan[(start + step) % n];
+            if step == 0 || changes(c) {
+                corner_point[c] = representative.len();
+                representative.push(c);
+            } else {
+                corner_point[c] = representative.len() - 1;
+            }
+        }
+    }
+    // The values of each point come from draco-oxide's point at its representative corner;
+    // every other corner of it must agree.
+    let attributes = mesh.get_attributes();
+    let value = |a: &Attribute, p: usize| -> usize {
+        a.point_map_as_slice()
+            .map_or(p, |m| m.get(p).map_or(NONE, |&v| usize::from(v)))
+    };
+    let decoder_point = |c: usize| usize::from(faces[c / 3][c % 3]);
+    for (c, &point) in corner_point.iter().enumerate() {
+        let Some(&r) = representative.get(point) else {
+            return Ok(Some(Err("a Draco corner belongs to no vertex".into())));
+        };
+        let (p, q) = (decoder_point(c), decoder_point(r));
+        if p != q && attributes.iter().any(|a| value(a, p) != value(a, q)) {
+            return Ok(Some(Err(format!(
+                "the Draco stream's corners {c} and {r} are one vertex with different values"
+            ))));
+        }
+    }
+    let vertices = representative.iter().map(|&c| decoder_point(c)).collect();
+    let faces = corner_point
+        .chunks_exact(3)
+        .map(|f| [f[0] as u32, f[1] as u32, f[2] as u32])
+        .collect();
+    Ok(Some(Ok((vertices, faces))))
+}
+
 impl Decoded {
-    /// The stream's triangles, as vertex indices (`None` for a point that does not exist).
+    /// The stream's triangles, as vertex indices.
     pub(super) fn triangles(&self) -> Option<Vec<[u32; 3]>> {
-        self.mesh
-            .get_faces()
-            .iter()
-            .map(|f| {
-                let [a, b, c] = f.map(|p| self.vertex_of_point.get(usize::from(p)).copied());
-                Some([a?, b?, c?])
-            })
-            .collect()
+        Some(self.faces.clone())
     }
 
     /// How many vertices the stream has.

@@ -246,6 +246,16 @@ pub(super) fn decompress(
                     }
                 }
             }
+            // The encoder's bounds of the indices may be those of the mesh before Draco
+            // renumbered its points; where the accessor has them, they become the stream's.
+            if doc["accessors"][accessor_index].get("max").is_some() {
+                let flat = triangles.iter().flatten();
+                let (lo, hi) = (flat.clone().min(), flat.max());
+                if let (Some(lo), Some(hi)) = (lo, hi) {
+                    doc["accessors"][accessor_index]["min"] = json!([lo]);
+                    doc["accessors"][accessor_index]["max"] = json!([hi]);
+                }
+            }
             writes.push((accessor_index, bytes, None));
 
             for (a, bytes, bounds) in writes {
