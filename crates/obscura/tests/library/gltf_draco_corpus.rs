@@ -105,7 +105,7 @@ fn google(r: &Reference) -> Vec<[Corner; 3]> {
 #[test]
 fn every_committed_draco_file_decodes_as_googles_decoder_reads_it() {
     let references = references();
-    assert_eq!(references.len(), 4, "google.json names the four files");
+    assert_eq!(references.len(), 6, "google.json names the six files");
     for (name, r) in &references {
         let path = corpus().join(name);
         let m =
