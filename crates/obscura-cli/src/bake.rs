@@ -405,6 +405,7 @@ pub fn options_from_args(args: &OptionArgs) -> BakeOptions {
     options.theta = args.theta;
     options.rays = args.rays.unwrap_or(options.rays);
     options.sampler = args.sampler.unwrap_or(options.sampler);
+    options.tolerance = args.tolerance.or(options.tolerance);
     options.splat = args.splat;
     options
 }
@@ -632,6 +633,14 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
              factor × direction); --method rays or point-based average the unoccluded directions"
         ));
     }
+    if args.options.tolerance.is_some()
+        && args.options.rays.is_some()
+        && (m == Method::Rays || args.thickness.is_some())
+    {
+        notes.push(
+            "--rays has no effect with --tolerance (rays come in rounds of 32, up to 4096)".into(),
+        );
+    }
     let mut say = |flag: &str, who: &str| {
         notes.push(format!(
             "{flag} has no effect with --method {m} (it applies to {who})"
@@ -644,6 +653,9 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
     }
     if args.options.sampler.is_some() && !rays_used {
         say("--sampler", "rays and --thickness");
+    }
+    if args.options.tolerance.is_some() && !rays_used {
+        say("--tolerance", "rays and --thickness");
     }
     if args.options.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
         say("--splat", "point-based");

@@ -371,6 +371,16 @@ pub struct OptionArgs {
     #[arg(long, value_enum, hide_possible_values = true)]
     pub sampler: Option<obscura::bake::Sampler>,
 
+    /// Rays only (and --thickness): error-bounded baking. Each vertex (or texel) traces rounds
+    /// of 32 rays, each round the sampler's set turned and shifted anew, until the standard
+    /// error of its estimate from the binomial variance of its hits so far is at most E (an
+    /// upper bound on the stratified sets' error), or 4096 rays; a receiver whose first round
+    /// is all open or all occluded stops there. --rays is then not used. The aim: RMSE against
+    /// converged AO at most E (measured, not proved: docs/tolerance.md). The report gives
+    /// `tolerance` and `rays_per_receiver` (mean, max). Default: off (--rays rays each).
+    #[arg(long, value_name = "E", value_parser = parse_tolerance)]
+    pub tolerance: Option<f64>,
+
     /// Hierarchy only: opening angle. A node whose box diagonal is below THETA × its distance
     /// from the receivers is replaced by one representative disk. Smaller is more accurate and
     /// slower; 0 is exact (equals octree).
@@ -524,6 +534,13 @@ pub struct CompareArgs {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     s.parse()
+}
+
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(e) if e > 0.0 && e.is_finite() => Ok(e),
+        _ => Err(format!("expected a positive number (e.g. 0.01), not {s:?}")),
+    }
 }
 
 fn parse_cage(s: &str) -> Result<obscura::bake::transfer::Cage, String> {

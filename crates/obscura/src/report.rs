@@ -132,13 +132,26 @@ impl RayCounts {
     }
 }
 
+/// Rays per receiver of a ray bake: their mean over the receivers traced and the most one of
+/// them traced (`rays` for each without a tolerance, but for vertices proved open).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RaysPerReceiver {
+    pub mean: f64,
+    pub max: u32,
+}
+
 /// The rays' keys of a report.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct RayKeys {
-    /// Rays per vertex, rays traced, vertices proved open without tracing.
+    /// Rays per vertex (not used with a tolerance), rays traced, vertices proved open without
+    /// tracing.
     pub rays: u32,
     pub rays_traced: u64,
     pub vertices_skipped_open: u64,
+    /// The error bound of `--tolerance` (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    pub rays_per_receiver: RaysPerReceiver,
     /// What the tracer did, in machine-independent counts (totals and per ray traced), and the
     /// BVH build time.
     pub ray_counts: RayCounts,
@@ -195,7 +208,8 @@ none_left_out! {
         pub orientation: Option<Orientation>,
         /// Whether the mesh's normals were flipped before baking.
         pub flipped: bool,
-        /// Rays only: `rays`, `rays_traced`, `vertices_skipped_open` and `ray_counts`.
+        /// Rays only: `rays`, `rays_traced`, `vertices_skipped_open`, `tolerance` (with one),
+        /// `rays_per_receiver` and `ray_counts`.
         #[serde(flatten)]
         pub ray_keys: Option<RayKeys>,
         /// With bent normals: their method, directions per vertex and rays traced.
@@ -300,6 +314,11 @@ impl Report {
                 rays: options.rays,
                 rays_traced: r.rays_traced,
                 vertices_skipped_open: r.vertices_skipped_open,
+                tolerance: options.tolerance,
+                rays_per_receiver: RaysPerReceiver {
+                    mean: r.rays_traced as f64 / r.receivers_traced.max(1) as f64,
+                    max: r.max_rays_per_receiver,
+                },
                 ray_counts: RayCounts::of(&r, options.sampler),
             }),
             bent_normals: None,

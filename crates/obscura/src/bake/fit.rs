@@ -358,6 +358,8 @@ pub fn bake_least_squares(
                 acc.solve_seconds += s.solve_seconds;
                 if let (Some(a), Some(b)) = (&mut acc.rays, s.rays) {
                     a.rays_traced += b.rays_traced;
+                    a.receivers_traced += b.receivers_traced;
+                    a.max_rays_per_receiver = a.max_rays_per_receiver.max(b.max_rays_per_receiver);
                     a.vertices_skipped_open += b.vertices_skipped_open;
                 }
                 acc

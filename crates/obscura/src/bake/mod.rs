@@ -361,6 +361,7 @@ fn ray_options(options: &BakeOptions, range: Option<f64>) -> crate::rays::RayOpt
         rays: options.rays,
         range,
         sampler: options.sampler,
+        tolerance: options.tolerance,
         ..crate::rays::RayOptions::default()
     }
 }

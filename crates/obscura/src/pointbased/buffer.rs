@@ -3,8 +3,10 @@
 //! weighted directions of equal weight and one coverage bit each.
 //!
 //! Directions: the 256-point Hammersley set with the receiver's digital shift, mapped by
-//! Malley's method — exactly the rays of [`crate::rays`] at 256 rays (same seed, same vertex
-//! hash), in f32. The points of a (0, 8, 2)-net in base 2 fall one per cell of the 16 × 16 grid
+//! Malley's method — exactly the directions of [`crate::rays`] at 256 Hammersley rays given
+//! the same shift (point-based draws its shift from the vertex index,
+//! [`crate::sampling::vertex_shift`]; the ray tracer from the receiver's position and normal),
+//! in f32. The points of a (0, 8, 2)-net in base 2 fall one per cell of the 16 × 16 grid
 //! of `(u₀, u₁)` and 16 per cell of the 4 × 4 grid, which the polar map turns into 4 bands of
 //! `sin²θ` times 4 azimuth quadrants: the 16 *chunks* of 16 directions (one SIMD vector each)
 //! this buffer is laid out in. Each chunk has a bounding cap, so a primitive is tested only
@@ -580,7 +582,7 @@ mod tests {
         let normal = [0.3f32, -0.5, 0.81].map(|c| c / (0.09f32 + 0.25 + 0.6561).sqrt());
         let buf = buffer(normal, 42);
         let set = HammersleySet::new(256);
-        let sampler = VertexSampler::new(&set, normal, 7, 42);
+        let sampler = VertexSampler::new(&set, normal, vertex_shift(7, 42));
         let mut ours: Vec<[f32; 3]> = (0..CHUNKS)
             .flat_map(|k| (0..LANES).map(move |j| (k, j)))
             .map(|(k, j)| buf.direction(k, j))

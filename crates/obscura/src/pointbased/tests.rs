@@ -1,7 +1,7 @@
 //! Tests of the point-based mode against known answers, the ray mode and the reference.
 
 use super::*;
-use crate::rays::{bake_rays, RayOptions};
+use crate::rays::RayOptions;
 use crate::testing::{
     bits, disk, merge, nan_pattern, on_threads, plane, random_scene, scaled, uv_sphere,
 };
@@ -111,7 +111,8 @@ fn without_splats_it_is_the_ray_mode_at_256_rays() {
             range,
             ..RayOptions::default()
         };
-        let (rays, _) = bake_rays(&mesh, &opts, &|_, _| {});
+        // The ray tracer with point-based's shifts (it seeds by position itself).
+        let rays = crate::rays::bake_rays_seeded_by_index(&mesh, &opts);
         let mut differ = 0;
         for (a, b) in ours.iter().zip(&rays) {
             if a.to_bits() != b.to_bits() {

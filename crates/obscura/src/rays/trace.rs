@@ -22,19 +22,39 @@
 
 use crate::bvh::packet::{self, Packet, PacketCounts, PacketLanes, PACKET};
 use crate::bvh::{Bvh, Hemisphere};
-use crate::sampling::{HammersleySet, VertexSampler, OFFSET};
+use crate::sampling::{receiver_key, round_shift, HammersleySet, VertexSampler, OFFSET};
 
 /// Per-bake settings of the tracer (normalized frame).
 #[derive(Clone, Copy, Debug)]
 pub struct Tracer<'a> {
     pub bvh: &'a Bvh,
-    /// The unshifted sample points (their count is the rays per vertex).
+    /// The unshifted sample points (their count is the rays per vertex, or per round with a
+    /// tolerance).
     pub set: &'a HammersleySet,
     pub seed: u64,
     /// Hits count at distances `≤ tmax` (∞ for no cutoff).
     pub tmax: f32,
     /// Whether to try to prove vertices fully open before tracing.
     pub open_test: bool,
+    /// With a tolerance E: rounds of `set` until the receiver's error estimate allows E
+    /// ([`Tracer::receive`]); without, one round.
+    pub tolerance: Option<f64>,
+}
+
+/// The most rounds a receiver traces with a tolerance: with rounds of
+/// [`super::TOLERANCE_ROUND_RAYS`], 4096 rays, the reference's count.
+pub(crate) const MAX_ROUNDS: u32 = 128;
+
+/// What one walk of a receiver's set came to: its result, and the sums the estimate is made
+/// of (in ray order, f64): of the open rays' weights, of all weights, of the squared weights,
+/// and with `BENT` of the open rays' `w·d`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Walked {
+    pub result: VertexResult,
+    pub open: f64,
+    pub total: f64,
+    pub squares: f64,
+    pub bent: [f64; 3],
 }
 
 /// What one vertex came to.
@@ -97,13 +117,13 @@ fn directions_by_cell<L: PacketLanes>(
 
 impl Tracer<'_> {
     crate::cpu::best_lanes! {
-        /// The accessibility of input vertex `vertex` at `position` with unit `normal`; `dirs`
-        /// is scratch space for the vertex's ray directions. Its rays go through the tree in
-        /// packets ([`crate::bvh::packet`]) on the best lanes of this CPU; the answer does not
-        /// depend on which.
-        pub fn vertex / vertex_avx512 / vertex_avx2 (&self, vertex: u32, position: [f32; 3],
+        /// The accessibility of the receiver at `position` with unit `normal`; `dirs` is
+        /// scratch space for its ray directions. Its rays go through the tree in packets
+        /// ([`crate::bvh::packet`]) on the best lanes of this CPU; the answer does not depend
+        /// on which.
+        pub fn vertex / vertex_avx512 / vertex_avx2 (&self, position: [f32; 3],
             normal: [f32; 3], dirs: &mut Vec<[f32; 3]>, counts: &mut PacketCounts) -> VertexResult
-            = |lanes| self.walk::<_, false>(lanes, vertex, position, normal, dirs, counts).0;
+            = |lanes| self.receive::<_, false>(lanes, position, normal, dirs, counts).0;
         portable = packet::Portable
     }
 
@@ -115,27 +135,104 @@ impl Tracer<'_> {
         /// the mean of all its rays, exactly what tracing them would give. The accessibility is
         /// bit-identical to [`Tracer::vertex`]'s: the bent sum is a separate pass over the same
         /// hit masks, compiled only into this entry (a const generic of the walk).
-        pub fn bent_vertex / bent_vertex_avx512 / bent_vertex_avx2 (&self, vertex: u32,
+        pub fn bent_vertex / bent_vertex_avx512 / bent_vertex_avx2 (&self,
             position: [f32; 3], normal: [f32; 3], dirs: &mut Vec<[f32; 3]>,
             counts: &mut PacketCounts) -> (VertexResult, [f32; 3])
-            = |lanes| bent(self.walk::<_, true>(lanes, vertex, position, normal, dirs, counts), normal);
+            = |lanes| bent(self.receive::<_, true>(lanes, position, normal, dirs, counts), normal);
         portable = packet::Portable
     }
 
-    /// One vertex's rays on the given lanes; with `BENT`, also `Σ w·d` over its unoccluded rays
-    /// (in ray order, f64), else zero ([`bent`] turns it into [`Tracer::bent_vertex`]'s answer).
+    /// One receiver's rays on the given lanes, shifted by a hash of the seed and its position
+    /// and normal ([`receiver_key`]); with `BENT`, also `Σ w·d` over its unoccluded rays (in ray
+    /// order, f64), else zero ([`bent`] turns it into [`Tracer::bent_vertex`]'s answer).
+    ///
+    /// Without a tolerance: one walk of the set (round 0). With a tolerance E: rounds of the
+    /// set, round `r` shifted by [`round_shift`]`(key, r)` (each round's azimuths rotated
+    /// independently, its elevations moved to other strata, so that the rounds so far stratify
+    /// the elevation as one larger set would), until the estimate's plain Monte Carlo standard
+    /// error, `√(â(1 − â)·Σw²) / Σw` from the binomial variance of the hits so far (`â` the
+    /// estimate, the sums over every ray traced), is at most E, or [`MAX_ROUNDS`] rounds are
+    /// traced. The binomial variance bounds that of a stratified set of as many points, which
+    /// is what makes E a bound on the RMSE (see `docs/tolerance.md` for what it does not
+    /// cover). A receiver whose rays so far are all open
+    /// or all occluded (`â` = 1 or 0) stops after its first round. The value is then
+    /// `Σw·open / Σw` over every round, exactly 1 with no hit and 0 with all.
     #[inline(always)]
-    pub(crate) fn walk<L: PacketLanes, const BENT: bool>(
+    pub(crate) fn receive<L: PacketLanes, const BENT: bool>(
         &self,
         lanes: L,
-        vertex: u32,
         position: [f32; 3],
         normal: [f32; 3],
         dirs: &mut Vec<[f32; 3]>,
         counts: &mut PacketCounts,
     ) -> (VertexResult, [f64; 3]) {
+        let key = receiver_key(self.seed, position, normal);
+        // Rounds stratify the elevation jointly in strata of the set's size (a power of two
+        // with a tolerance; round 0 alone does not use it).
+        let log2 = self.set.len().trailing_zeros();
+        let first = self.walk::<L, BENT>(
+            lanes,
+            round_shift(key, 0, log2),
+            position,
+            normal,
+            dirs,
+            counts,
+        );
+        let Some(tolerance) = self.tolerance else {
+            return (first.result, first.bent);
+        };
+        let bound = tolerance * tolerance;
+        let mut sum = first;
+        let mut round = 1;
+        loop {
+            let a = sum.open / sum.total;
+            let variance = a * (1.0 - a) * sum.squares / (sum.total * sum.total);
+            // Go on only while the variance is above the bound: a NaN (no weight) stops.
+            if round >= MAX_ROUNDS || !(variance > bound) {
+                break;
+            }
+            let w = self.walk::<L, BENT>(
+                lanes,
+                round_shift(key, round, log2),
+                position,
+                normal,
+                dirs,
+                counts,
+            );
+            sum.open += w.open;
+            sum.total += w.total;
+            sum.squares += w.squares;
+            sum.result.rays_traced += w.result.rays_traced;
+            for a in 0..3 {
+                sum.bent[a] += w.bent[a];
+            }
+            round += 1;
+        }
+        let result = VertexResult {
+            accessibility: if round == 1 {
+                first.result.accessibility
+            } else {
+                (sum.open / sum.total) as f32
+            },
+            rays_traced: sum.result.rays_traced,
+            proved_open: first.result.proved_open && round == 1,
+        };
+        (result, sum.bent)
+    }
+
+    /// One walk of the set shifted by `shift` on the given lanes (see [`Walked`]).
+    #[inline(always)]
+    pub(crate) fn walk<L: PacketLanes, const BENT: bool>(
+        &self,
+        lanes: L,
+        shift: [u32; 2],
+        position: [f32; 3],
+        normal: [f32; 3],
+        dirs: &mut Vec<[f32; 3]>,
+        counts: &mut PacketCounts,
+    ) -> Walked {
         let origin: [f32; 3] = std::array::from_fn(|a| position[a] + OFFSET * normal[a]);
-        let sampler = VertexSampler::new(self.set, normal, self.seed, vertex);
+        let sampler = VertexSampler::new(self.set, normal, shift);
         let mut weights = Vec::new();
         directions_by_cell(lanes, &sampler, dirs, &mut weights);
         let rays = dirs.len() as u32;
@@ -183,8 +280,15 @@ impl Tracer<'_> {
                     rays_traced: probes as u32,
                     proved_open: true,
                 };
+                let (total, squares) = weight_sums(&weights);
                 // Every ray is open: the sum over all of them, as tracing would give.
-                return (r, open_sum::<BENT>(dirs, &weights, &[]));
+                return Walked {
+                    result: r,
+                    open: total,
+                    total,
+                    squares,
+                    bent: open_sum::<BENT>(dirs, &weights, &[]),
+                };
             }
         }
         // The other rays, a packet at a time (the probes' answers are known).
@@ -202,15 +306,17 @@ impl Tracer<'_> {
             hit += m.count_ones();
             hit_masks[first / PACKET] |= m;
         }
-        let accessibility = if sampler.is_weighted() {
-            // Σ w·open / Σ w, both summed in ray order: exactly 1 with no hit, 0 with all.
-            let (mut open, mut total) = (0.0f64, 0.0f64);
-            for (i, &w) in weights.iter().enumerate() {
-                total += w;
-                if hit_masks[i / PACKET] >> (i % PACKET) & 1 == 0 {
-                    open += w;
-                }
+        // Σ w·open and Σ w, both summed in ray order (integers for unit weights), and Σ w².
+        let (mut open, mut total, mut squares) = (0.0f64, 0.0f64, 0.0f64);
+        for (i, &w) in weights.iter().enumerate() {
+            total += w;
+            squares += w * w;
+            if hit_masks[i / PACKET] >> (i % PACKET) & 1 == 0 {
+                open += w;
             }
+        }
+        let accessibility = if sampler.is_weighted() {
+            // Exactly 1 with no hit, 0 with all.
             (open / total) as f32
         } else {
             ((rays - hit) as f64 / rays as f64) as f32
@@ -220,7 +326,13 @@ impl Tracer<'_> {
             rays_traced: rays,
             proved_open: false,
         };
-        (r, open_sum::<BENT>(dirs, &weights, &hit_masks))
+        Walked {
+            result: r,
+            open,
+            total,
+            squares,
+            bent: open_sum::<BENT>(dirs, &weights, &hit_masks),
+        }
     }
 
     /// A region that contains every point a ray from `origin` about `normal`, within `cone`,
@@ -246,6 +358,13 @@ impl Tracer<'_> {
             cone,
         }
     }
+}
+
+/// `(Σ w, Σ w²)` in ray order.
+fn weight_sums(weights: &[f64]) -> (f64, f64) {
+    weights
+        .iter()
+        .fold((0.0, 0.0), |(t, q), &w| (t + w, q + w * w))
 }
 
 /// `Σ w·d` over the rays whose bit in `hit_masks` is clear (every ray when `hit_masks` is

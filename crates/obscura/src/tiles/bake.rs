@@ -100,7 +100,8 @@ pub fn bake_file_tile(
 }
 
 /// Bakes the receivers of a [`TileMesh`] (from [`halo::extract`] or a chunk file) with the ray
-/// tracer, in the whole mesh's frame and with the whole mesh's vertex indices as seeds.
+/// tracer, in the whole mesh's frame (which makes every receiver's position and normal, and
+/// so its rays, the whole mesh's) and with the whole mesh's vertex indices.
 /// Only for the options whose [`halo::scope`] is a halo or the tile mesh holds every triangle.
 pub fn bake_tile_mesh(tm: &TileMesh, task: TileTask<'_>) -> Result<Part, TileError> {
     task.check()?;
@@ -108,7 +109,7 @@ pub fn bake_tile_mesh(tm: &TileMesh, task: TileTask<'_>) -> Result<Part, TileErr
     let order: Vec<u32> = (0..elements.len() as u32)
         .filter(|&k| tm.receiver[elements.vertex[k as usize] as usize])
         .collect();
-    // Seeds and results by input vertex: local indices become the whole mesh's.
+    // Results by input vertex: local indices become the whole mesh's.
     for v in elements.vertex.iter_mut() {
         *v = tm.global[*v as usize];
     }
@@ -171,6 +172,7 @@ fn part(
         nodes_aggregated: t.nodes_aggregated,
         rays_traced: s.rays.map_or(0, |r| r.rays_traced),
         vertices_skipped_open: s.rays.map_or(0, |r| r.vertices_skipped_open),
+        max_rays_per_receiver: s.rays.map(|r| r.max_rays_per_receiver),
         build_seconds: s.build_seconds,
         solve_seconds: s.solve_seconds,
     };

@@ -91,6 +91,9 @@ disk_knobs! {
         pub theta_bits: u32,
         pub rays: u32,
         pub sampler: Sampler,
+        /// The tolerance's bits; absent without one (and in files written before it existed).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub tolerance_bits: Option<u64>,
         pub splat_bits: u32,
         pub kernel: Kernel,
     }
@@ -110,6 +113,7 @@ impl OptionsRecord {
             theta_bits: o.theta.to_bits(),
             rays: o.rays,
             sampler: o.sampler,
+            tolerance_bits: o.tolerance.map(f64::to_bits),
             splat_bits: o.splat.to_bits(),
             kernel: o.kernel,
         } knobs of o)
@@ -131,6 +135,7 @@ impl OptionsRecord {
             theta: f32::from_bits(self.theta_bits),
             rays: self.rays,
             sampler: self.sampler,
+            tolerance: self.tolerance_bits.map(f64::from_bits),
             splat: f32::from_bits(self.splat_bits),
             kernel: self.kernel,
         } knobs of self))

@@ -104,6 +104,7 @@ pub fn merge(parts: &[Part], expected_hash: Option<&str>) -> Result<Merged, Tile
 fn summed(parts: &[Part], options: &BakeOptions) -> BakeStats {
     let mut s = BakeStats::default();
     let (mut rays_traced, mut vertices_skipped_open) = (0, 0);
+    let mut max_rays = 0;
     for p in parts {
         let q = &p.header.stats;
         s.elements += q.elements;
@@ -120,12 +121,16 @@ fn summed(parts: &[Part], options: &BakeOptions) -> BakeStats {
         s.solve_seconds += q.solve_seconds;
         rays_traced += q.rays_traced;
         vertices_skipped_open += q.vertices_skipped_open;
+        max_rays = max_rays.max(q.max_rays_per_receiver.unwrap_or(0));
     }
     if options.method == Method::Rays {
         // A ray bake's build and solve are the BVH's build and the trace.
         s.rays = Some(crate::rays::RayStats {
             rays_traced,
             vertices_skipped_open,
+            // A vertex receiver always has a normal: every element traced.
+            receivers_traced: s.elements as u64,
+            max_rays_per_receiver: max_rays,
             build_seconds: s.build_seconds,
             trace_seconds: s.solve_seconds,
             ..Default::default()

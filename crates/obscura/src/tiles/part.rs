@@ -44,6 +44,10 @@ pub struct PartStats {
     pub nodes_aggregated: u64,
     pub rays_traced: u64,
     pub vertices_skipped_open: u64,
+    /// Rays: the most rays a receiver of the tile traced (absent for the other methods and in
+    /// files written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_rays_per_receiver: Option<u32>,
     pub build_seconds: f64,
     pub solve_seconds: f64,
 }

@@ -150,6 +150,23 @@ fn ray_tiles_with_a_halo_are_bit_identical() {
 }
 
 #[test]
+fn ray_tiles_with_a_tolerance_are_bit_identical() {
+    // Each receiver's rounds follow its position and normal, which a tile computes in the
+    // whole mesh's frame; the options (the tolerance among them) travel in the parts.
+    for range in [Range::PAPER, Range::Infinite] {
+        let o = BakeOptions {
+            tolerance: Some(0.02),
+            ..BakeOptions::from_preset(Preset::Default, range)
+        };
+        check(o, &["teapot", "suzanne", "cow"]);
+    }
+    check(
+        BakeOptions::from_preset(Preset::Default, Range::PAPER),
+        &SMALL,
+    );
+}
+
+#[test]
 fn point_based_tiles_are_bit_identical() {
     check(
         paper(Range::PAPER).with_method(Method::PointBased),
