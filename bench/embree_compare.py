@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Ray-traced AO, obscura against Intel Embree, in the same run and on the same machine (issue 3).
+"""Ray-traced AO, obscura against Intel Embree, in the same run and on the same machine.
 
 For each shared mesh and range (unlimited, and R = L/12) both bake the reference's definition
 (`data/reference/README.md`) at N = 32, 64, 128, 256 cosine-weighted rays per vertex;

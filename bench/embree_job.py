@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A user's whole AO job with Embree: load an OBJ, bake it, write raw f32 (issue 15).
+"""A user's whole AO job with Embree: load an OBJ, bake it, write raw f32.
 
 What a Python user with embreex would run to bake the reference's definition
 (`data/reference/README.md`, implemented in `embree_ao.py`): parse the OBJ, build a

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The accuracy-time frontier (issue 15, item 3): RMSE against whole-job seconds per mesh and range.
+"""The accuracy-time frontier: RMSE against whole-job seconds per mesh and range.
 
 Reads the JSON that `bench/whole_job.py` writes (every obscura configuration and Embree at each
 ray count, from the same run on the same machine) and draws one panel per shared mesh and range:

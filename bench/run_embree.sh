@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Ray-traced AO, obscura against Intel Embree in the same run: installs embreex into a private
 # venv under target/, builds obscura in release mode, then runs bench/embree_compare.py (trace
-# times, issue 3; writes target/embree-compare.json) or, with --whole-job first,
-# bench/whole_job.py (whole processes, issue 15; writes target/whole-job.json). Both print a
+# times; writes target/embree-compare.json) or, with --whole-job first,
+# bench/whole_job.py (whole processes; writes target/whole-job.json). Both print a
 # Markdown report.
 #
 # Usage: bench/run_embree.sh [embree_compare.py options...]   (e.g. --only cow,suzanne --repeats 1)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Whole-job timing: `obscura bake` against a user's Embree script, each a separate process (issue 15).
+"""Whole-job timing: `obscura bake` against a user's Embree script, each a separate process.
 
 For each shared mesh and range (unlimited, and R = L/12) the driver runs
 - Embree jobs (`bench/embree_job.py`: Python, NumPy and embreex load the OBJ, build the scene,
@@ -256,7 +256,7 @@ def report(header, results, args):
         f"of the whole process, minimum of {args.repeats} run(s); "
         f"RMSE and p99 |error| vs the 4096-ray reference; Embree seed {args.seed}",
         f"- Embree check: {header['validation']}",
-        "- ratios: obscura s ÷ Embree s (< 1: obscura is faster; issue 15's target is ≤ 0.33). "
+        "- ratios: obscura s ÷ Embree s (< 1: obscura is faster; the target is ≤ 0.33). "
         "`*`: the configuration's RMSE lies outside Embree's measured range (extrapolated).",
         "",
         *table_main(results, b),

@@ -24,7 +24,8 @@ use std::path::{Path, PathBuf};
 pub const DEFAULT_MESHES: [&str; 3] = ["teapot", "stanford-bunny", "nefertiti"];
 
 /// The machine's peak: 2 cores × 2 FMA units × 16 lanes × 2.6 GHz ÷ ~20 vector ops per pair
-/// (the estimate for this 2-core Xeon): about 10.7 G pairs/s.
+/// (an estimate for a 2-core AVX-512 CPU at 2.6 GHz; docs/measured-choices.md): about 10.7 G
+/// pairs/s.
 const PEAK_PAIRS_PER_SECOND: f64 = 10.7e9;
 
 fn load(path: &Path) -> Result<(String, Elements), Failure> {

@@ -7,7 +7,7 @@
 //! The scene `mixed:N` is a terrain of `N` vertices with a cluster of 512 spheres of `N/2`
 //! vertices in all on one corner: receivers there have many times the neighbours within range
 //! of those on the terrain, the case where counting finished receivers misjudges the time left
-//! of a range-limited disk sum (issue 16, item 7). `terrain:N`, `synthetic:N` (the spheres)
+//! of a range-limited disk sum. `terrain:N`, `synthetic:N` (the spheres)
 //! and mesh paths are accepted too.
 //!
 //! ```text

@@ -1,5 +1,5 @@
 //! `obscura-eval theta-sweep`: the hierarchy's opening angle θ against the exact disk sum
-//! (issue 7: "RMSE and max error against κ, and time against κ, at inf and L/12"). For each
+//! (RMSE and max error against κ, and time against κ, at inf and L/12). For each
 //! mesh and range, brute force and the exact octree are timed once as the baselines, then the
 //! hierarchy at each θ with the same options (one pass, front faces, so the only difference is
 //! the aggregates): RMSE and max |error| against the octree's values, seconds (median of

@@ -1,6 +1,6 @@
 //! `obscura-eval visibility`: the point-based method against the ray-traced one, in one
 //! run, on every shared mesh at both ranges: RMSE against the reference and seconds (BVH or
-//! hierarchy build + solve, fastest of `--runs`), and the issue 7 comparison — point-based's
+//! hierarchy build + solve, fastest of `--runs`), and the comparison that decides between them — point-based's
 //! time against what rays need for the *same* RMSE.
 //!
 //! Rays' noise falls as `1/√N`, so from its RMSE at 256 rays the ray count of equal RMSE is

@@ -474,7 +474,7 @@ mod contact_shadow_tests {
         };
         let default = bake_with(Preset::default());
         let paper = bake_with(Preset::Paper);
-        // Measured (2026-12-17): under the free-standing boxes the default gives 0.01-0.03,
+        // Measured: under the free-standing boxes the default gives 0.01-0.03,
         // the paper 0.73-0.75; just outside (0-0.06) both about 0.5-0.58, 0.4-0.6 out 0.81-0.86.
         // (The first box stands under the knot, which shades its ground too.)
         for b in 1..BOXES.len() {

@@ -1,6 +1,6 @@
 //! The resident memory of the process and of one phase of it, for `obscura bake`'s report
-//! (`peak_rss_bytes`, `solve_peak_rss_bytes`, `solve_added_rss_bytes`; issue 5: bytes per
-//! element for the solve; the evaluation crate's scaling runs read them from it).
+//! (`peak_rss_bytes`, `solve_peak_rss_bytes`, `solve_added_rss_bytes`: bytes per element for
+//! the solve; the evaluation crate's scaling runs read them from it).
 //!
 //! Linux only: the counters come from `/proc/self/status` (`VmHWM`, `VmRSS`) and the peak is
 //! reset through `/proc/self/clear_refs`. Elsewhere every function returns `None` (or `false`),

@@ -7,9 +7,12 @@
 //! - Points: the Hammersley set of `n` points, `(i/n, φ₂(i))` with φ₂ the base-2 radical
 //!   inverse, as 32-bit binary fractions, each coordinate XORed with a random 32-bit *digital
 //!   shift* (Owen 2003, "Quasi-Monte Carlo sampling", §3: a random digital shift keeps the
-//!   point set's stratification and makes the estimator unbiased). The shift of a vertex is a
-//!   hash of (seed, input vertex index), so each vertex is independent of every other and of
-//!   the thread that computes it.
+//!   point set's stratification and makes the estimator unbiased). The ray tracer's shift of
+//!   a receiver is a hash of the seed and the f32 bit patterns of the receiver's position and
+//!   normal in the normalized frame ([`receiver_key`]), so it depends on nothing but the point
+//!   it is at: not on the thread that computes it, nor on the receiver's index, which a
+//!   reordered or re-exported mesh changes. Point-based's micro-buffers keep the older hash of
+//!   (seed, input vertex index) ([`vertex_shift`]).
 //! - Disk: the polar map, radius `√u₀` and angle `2πu₁`. The first coordinate, `i/n` shifted,
 //!   then stratifies `sin²θ` (the elevation, which occlusion depends on most) into `n` equal
 //!   strata of the cosine-weighted measure. Shirley & Chiu's concentric map ("A Low Distortion
@@ -31,14 +34,52 @@
 /// [`crate::element::Elements`].
 pub const OFFSET: f32 = 1e-4;
 
-/// The default seed of the per-vertex shifts (the bytes of "obscura"): rays and point-based
-/// use the same one, so that point-based at splat 0 draws exactly the rays' directions.
+/// The default seed of the per-receiver shifts (the bytes of "obscura"), of rays and
+/// point-based alike.
 pub const DEFAULT_SEED: u64 = 0x006f_6273_6375_7261;
 
-/// The shift of one vertex: two 32-bit masks from a hash of (seed, vertex).
+/// Point-based's shift of one vertex: two 32-bit masks from a hash of (seed, vertex index).
+/// (The ray tracer seeds by position instead: [`receiver_key`].)
 pub fn vertex_shift(seed: u64, vertex: u32) -> [u32; 2] {
     let h = splitmix64(seed ^ splitmix64(vertex as u64));
     [h as u32, (h >> 32) as u32]
+}
+
+/// The ray tracer's key of a receiver: a hash of `seed` and the bit patterns of its position
+/// and normal as the tracer sees them (f32, in the normalized frame of
+/// [`crate::element::Elements`]), with −0 taken as +0. Equal points with equal normals get
+/// equal keys, whatever their index, so a mesh whose vertices are reordered, or whose unused
+/// vertices are dropped without changing its bounding box, bakes to the same bits at the same
+/// points; a tile or a chunk, which computes its elements in the whole mesh's frame, gets the
+/// whole mesh's keys. (A change of the bounding box changes the frame, the ray offset and a
+/// relative range, so the values are then those of another definition anyway.)
+pub fn receiver_key(seed: u64, position: [f32; 3], normal: [f32; 3]) -> u64 {
+    // `c + 0.0` is +0 for both zeros and `c` otherwise.
+    let word = |a: f32, b: f32| (a + 0.0).to_bits() as u64 | ((b + 0.0).to_bits() as u64) << 32;
+    let mut h = splitmix64(seed);
+    for w in [
+        word(position[0], position[1]),
+        word(position[2], normal[0]),
+        word(normal[1], normal[2]),
+    ] {
+        h = splitmix64(h ^ w);
+    }
+    h
+}
+
+/// The shift of round `round` of the receiver with key `key`, for rounds of `2^log2_rays`
+/// points. Round 0 (the only one of a bake with a fixed ray count) is the key's two halves.
+/// Round `r` keeps the first coordinate's shift but XORs in `φ₂(r)/2^log2_rays` (the base-2
+/// radical inverse of `r`, one stratum of the round's set wide), so that rounds 0..2ᵏ together
+/// stratify `u₀` (the elevation) as finely as one set of all their points; its second
+/// coordinate's shift is an independent hash of (key, round).
+pub fn round_shift(key: u64, round: u32, log2_rays: u32) -> [u32; 2] {
+    if round == 0 {
+        return [key as u32, (key >> 32) as u32];
+    }
+    let h = splitmix64(key ^ splitmix64(round as u64));
+    let stratum = round.reverse_bits() >> log2_rays.min(31);
+    [key as u32 ^ stratum, (h >> 32) as u32]
 }
 
 /// SplitMix64's finalizer (Steele, Lea & Flood 2014): a bijective 64-bit mix.
@@ -148,11 +189,12 @@ pub enum Sampler {
     /// per vertex (Cranley–Patterson), mapped to a spiral about the normal whose density is
     /// `∝ cos^⅓ θ` instead of `cos θ` (more rays toward the horizon, where most occluders of a
     /// surface point are), each ray weighted by `cos^⅔ θ` so the estimate `Σ w·open / Σ w` is
-    /// still the cosine-weighted accessibility. Measured on the 8 shared meshes at both ranges
-    /// (AMD EPYC Zen 3): mean RMSE 0.90x that of [`Sampler::Hammersley`] at 64 rays, 0.87x at
-    /// 128; density `√cos θ` gave 0.90x at 64, the uniform spiral (density 1) 0.97x, the same
-    /// lattice with density `cos θ` 1.00x. It costs about 1.16x Hammersley's trace time at equal
-    /// rays (more grazing rays, which travel farther). The default preset's sampler.
+    /// still the cosine-weighted accessibility. Measured on the 8 shared meshes at both ranges:
+    /// mean RMSE 0.90x that of [`Sampler::Hammersley`] at 64 rays, 0.87x at 128; density
+    /// `√cos θ` gave 0.90x at 64, the uniform spiral (density 1) 0.97x, the same lattice with
+    /// density `cos θ` 1.00x. It costs somewhat more trace time than Hammersley at equal rays
+    /// (more grazing rays, which travel farther; docs/measured-choices.md). The default
+    /// preset's sampler.
     Spiral,
 }
 
@@ -231,13 +273,13 @@ pub struct VertexSampler<'a> {
 }
 
 impl<'a> VertexSampler<'a> {
-    /// The sampler of input vertex `vertex` with (unit, up to f32 rounding) `normal`.
-    pub fn new(set: &'a HammersleySet, normal: [f32; 3], seed: u64, vertex: u32) -> Self {
+    /// The sampler of a receiver with (unit, up to f32 rounding) `normal` whose points are
+    /// moved by `shift` ([`round_shift`] or [`vertex_shift`]).
+    pub fn new(set: &'a HammersleySet, normal: [f32; 3], shift: [u32; 2]) -> Self {
         let n = normal.map(|c| c as f64);
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         let n = n.map(|c| c / len);
         let (t, b) = frame(n);
-        let shift = vertex_shift(seed, vertex);
         let (c, s) = cos_sin_turns(shift[1] as f64 / 4_294_967_296.0);
         VertexSampler {
             set,
@@ -351,7 +393,7 @@ mod tests {
     fn spiral_directions_follow_their_definition() {
         for n in [1u32, 7, 64, 4096] {
             let set = HammersleySet::of(Sampler::Spiral, n);
-            let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], 1, 3);
+            let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], vertex_shift(1, 3));
             let (mut wc, mut ws) = (0.0, 0.0);
             for i in 0..n as usize {
                 let (d, w) = s.direction(i);
@@ -410,6 +452,51 @@ mod tests {
     }
 
     #[test]
+    fn receiver_keys_follow_the_point_not_the_index() {
+        let (p, n) = ([0.25f32, -0.125, 0.0], [0.0f32, 0.6, 0.8]);
+        let k = receiver_key(7, p, n);
+        assert_eq!(k, receiver_key(7, p, n));
+        // Signed zeros are one point.
+        assert_eq!(k, receiver_key(7, [0.25, -0.125, -0.0], n));
+        // Any other bit of the seed, the position or the normal moves the key.
+        assert_ne!(k, receiver_key(8, p, n));
+        for a in 0..3 {
+            let mut q = p;
+            q[a] = f32::from_bits(q[a].to_bits() + 1);
+            assert_ne!(k, receiver_key(7, q, n), "position {a}");
+            let mut m = n;
+            m[a] = f32::from_bits(m[a].to_bits() ^ 1);
+            assert_ne!(k, receiver_key(7, p, m), "normal {a}");
+        }
+        // Round 0 is the key itself; later rounds differ.
+        assert_eq!(round_shift(k, 0, 5), [k as u32, (k >> 32) as u32]);
+        assert_ne!(round_shift(k, 1, 5), round_shift(k, 0, 5));
+        assert_ne!(round_shift(k, 1, 5), round_shift(k, 2, 5));
+    }
+
+    #[test]
+    fn rounds_together_stratify_the_elevation() {
+        // Rounds 0..2ᵏ of a 32-point set: their first coordinates fall one per stratum of
+        // width 1/(32·2ᵏ), for either sampler's way of applying a shift.
+        for sampler in [Sampler::Spiral, Sampler::Hammersley] {
+            let set = HammersleySet::of(sampler, 32);
+            let key = receiver_key(3, [0.1, 0.2, 0.3], [0.0, 0.0, 1.0]);
+            for k in 0..=4u32 {
+                let n = 32usize << k;
+                let mut strata = vec![0; n];
+                for r in 0..1u32 << k {
+                    let shift = round_shift(key, r, 5);
+                    for i in 0..32 {
+                        let [a, _] = set.shifted(i, shift);
+                        strata[(a as u64 * n as u64 >> 32) as usize] += 1;
+                    }
+                }
+                assert!(strata.iter().all(|&c| c == 1), "{sampler:?} 2^{k} rounds");
+            }
+        }
+    }
+
+    #[test]
     fn polar_map_matches_the_library_and_lands_in_the_disk() {
         for i in 0..=64 {
             for &r2 in &[0.0, 0.3, 0.999] {
@@ -428,7 +515,7 @@ mod tests {
         // E[cos θ] under density cos θ / π is 2/3; a 4096-point stratified set gets it closely.
         let n = 4096;
         let set = HammersleySet::new(n);
-        let s = VertexSampler::new(&set, [0.0, 0.6, 0.8], 1, 0);
+        let s = VertexSampler::new(&set, [0.0, 0.6, 0.8], vertex_shift(1, 0));
         let mean: f64 = (0..n as usize)
             .map(|i| {
                 let (d, _) = s.direction(i);
@@ -445,7 +532,7 @@ mod tests {
     fn shared_set_with_shift_is_the_shifted_hammersley_set() {
         let set = HammersleySet::new(48);
         let shift = vertex_shift(3, 17);
-        let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], 3, 17);
+        let s = VertexSampler::new(&set, [0.0, 0.0, 1.0], shift);
         for i in 0..48 {
             let [x, y, z] = cosine_hemisphere(hammersley(i, 48, shift));
             assert_eq!(

@@ -226,6 +226,7 @@ fn help_explains_the_contract_flags() {
         "--quiet",
         "--leaf-size",
         "--no-hemisphere-test",
+        "--tolerance",
         "-o",
     ] {
         assert!(h.contains(f), "bake --help lacks {f}");
@@ -311,7 +312,7 @@ fn inside_out_sphere_obj() -> String {
     text
 }
 
-/// `--orientation auto` is the default (issue 16): an inside-out closed sphere bakes open and
+/// `--orientation auto` is the default: an inside-out closed sphere bakes open and
 /// the flip is said on stderr; `warn` and `keep` still bake it as given.
 #[test]
 fn an_inside_out_sphere_is_flipped_by_default_and_warn_and_keep_stay_selectable() {
@@ -383,7 +384,7 @@ fn paper_quick_writes_tables_and_figures() {
         s(&reference_dir()),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // Progress (issue 16): a line per configuration, so a long run is never silent.
+    // Progress: a line per configuration, so a long run is never silent.
     let said = String::from_utf8_lossy(&o.stderr);
     for k in 1..=6 {
         assert!(said.contains(&format!("[{k}/6]")), "no step {k}: {said}");
@@ -506,6 +507,47 @@ fn point_based_reports_its_counts_and_rejects_a_bad_splat() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains("splat"), "{err}");
+        assert!(!bad.exists());
+    }
+}
+
+#[test]
+fn tolerance_reports_its_bound_and_rays_per_receiver_and_rejects_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, rep) = (dir.path().join("a.f32"), dir.path().join("r.json"));
+    let mesh = teapot();
+    let report = |extra: &[&str]| {
+        let mut args = vec!["bake", s(&mesh), "--raw", s(&raw), "--report", s(&rep)];
+        args.extend_from_slice(extra);
+        args.push("--quiet");
+        let o = obscura(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&std::fs::read(&rep).unwrap()).unwrap()
+    };
+    // Without: no `tolerance` key, 128 rays for every vertex.
+    let r = report(&[]);
+    assert!(r.get("tolerance").is_none(), "{r}");
+    assert_eq!(r["rays_per_receiver"]["mean"], 128.0);
+    assert_eq!(r["rays_per_receiver"]["max"], 128);
+    // With: the bound, and rounds of 32 rays.
+    let r = report(&["--tolerance", "0.02"]);
+    assert_eq!(r["tolerance"], 0.02);
+    let (mean, max) = (
+        r["rays_per_receiver"]["mean"].as_f64().unwrap(),
+        r["rays_per_receiver"]["max"].as_u64().unwrap(),
+    );
+    assert!(32.0 < mean && mean < max as f64, "{mean} {max}");
+    assert_eq!(max % 32, 0);
+    assert_eq!(r["rays_traced"].as_u64().unwrap() % 32, 0);
+    // Another method's report has neither key.
+    let r = report(&["--preset", "paper"]);
+    assert!(r.get("tolerance").is_none() && r.get("rays_per_receiver").is_none());
+    let bad = dir.path().join("bad.f32");
+    for e in ["0", "-0.01", "nan", "inf", "x"] {
+        let flag = format!("--tolerance={e}");
+        let o = obscura(&["bake", s(&mesh), &flag, "--raw", s(&bad), "--quiet"]);
+        assert_eq!(o.status.code(), Some(2), "--tolerance {e}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("tolerance"));
         assert!(!bad.exists());
     }
 }

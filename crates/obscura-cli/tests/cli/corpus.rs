@@ -1,4 +1,4 @@
-//! The hostile-input corpus (issue 6, part 1): malformed and unusual-but-valid mesh files, built
+//! The hostile-input corpus: malformed and unusual-but-valid mesh files, built
 //! here in code, each run through the real `obscura bake` binary with its expected outcome.
 //!
 //! Malformed files must exit with code 2 and exactly one stderr line that names the file and the

@@ -1,4 +1,4 @@
-//! What a new user met in their first hour (issue 16), one test per defect: a blank texture
+//! What a new user met in their first hour, one test per defect: a blank texture
 //! reported as success, outputs checked only after the work, messages that did not name the
 //! file, a method-blind summary and report, and render's defaults.
 

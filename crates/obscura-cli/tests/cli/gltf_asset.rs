@@ -1,4 +1,4 @@
-//! glTF as people ship it (issue 18), end to end through `obscura bake`: a textured PBR asset
+//! glTF as people ship it, end to end through `obscura bake`: a textured PBR asset
 //! baked with `--texture` keeps its scene, materials, textures, skin, camera and animation and
 //! gains an occlusion texture (or the AO in the red channel of its metallic-roughness image);
 //! tiled UVs follow the material's sampler and texture transform; overlapping islands are

@@ -1,5 +1,5 @@
 //! `obscura bake in.gltf -o out.glb|out.gltf`: the input's scene, meshes, materials and vertex
-//! attributes are kept and the AO is added per primitive instance (issue 8); inputs that
+//! attributes are kept and the AO is added per primitive instance; inputs that
 //! cannot be rebuilt fall back to the single-node file with a warning.
 
 use obscura::mesh::gltf::{parse_with_source, read_float_attribute, PrimitiveInstance};

@@ -1,4 +1,4 @@
-//! The README's and `--help`'s example commands, run as written (issue 16): every `obscura …`
+//! The README's and `--help`'s example commands, run as written: every `obscura …`
 //! line of the README's `sh` blocks and every example line of each `--help`, in order, from a
 //! scratch copy of the repository root (an empty folder holding only a link to the repository's
 //! `data/`), where each must exit 0 and write only into `out/`. The README's install line must name the package of
@@ -175,7 +175,7 @@ fn the_readme_installs_the_package_that_has_the_obscura_binary_right_after_the_t
 }
 
 /// The default method is marked in one place (the "Choosing a method" table), so that changing
-/// the default is one edit; and the README stays short enough to read (issue 16: < ~250 lines).
+/// the default is one edit; and the README stays short enough to read (< ~250 lines).
 #[test]
 fn the_readme_marks_the_default_once_and_stays_short() {
     let text = readme();

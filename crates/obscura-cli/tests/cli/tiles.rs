@@ -348,8 +348,8 @@ fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64, ext: &str) 
 
 #[test]
 fn the_streamed_cut_of_a_binary_ply_runs_within_a_memory_limit_that_a_whole_bake_exceeds() {
-    // Measured (AMD EPYC Zen 3, /usr/bin/time -v, peak RSS): the streamed cut 165 MiB, the
-    // in-memory cut 372 MiB, a whole bake (--rays 1) 1005 MiB.
+    // Measured peak RSS (docs/measured-choices.md): the streamed cut about half the limit, the
+    // in-memory cut and a whole bake (--rays 1) above it.
     streamed_cut_under_a_memory_limit(3_000_000, 300 * 1024, "ply");
 }
 

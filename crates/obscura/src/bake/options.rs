@@ -178,7 +178,7 @@ impl Method {
 pub enum Preset {
     /// What `obscura bake` does without method flags: rays, 128 per vertex from the spiral
     /// sampler. Visibility-correct; measured against the 4096-ray reference on the 8 shared
-    /// meshes at `inf` and `L/12` (AMD EPYC Zen 3): RMSE at most 0.0081 (cow, `inf`), below
+    /// meshes at `inf` and `L/12`: RMSE at most 0.0081 (cow, `inf`), below
     /// Embree's at 64 rays on every mesh and range (docs/accuracy.md).
     Default,
     /// The paper's octree; at unlimited range Bunnell's back-face convention with 2 passes,
@@ -271,6 +271,10 @@ disk_knobs! {
         pub rays: u32,
         /// Rays only: the point set of the directions.
         pub sampler: crate::sampling::Sampler,
+        /// Rays only: error-bounded baking ([`crate::rays::RayOptions::tolerance`]): each
+        /// receiver traces rounds of rays until its standard error allows this RMSE (`rays` is
+        /// then not used); `None` = `rays` rays each. No preset sets it.
+        pub tolerance: Option<f64>,
         /// Point-based only: a node of the triangle hierarchy whose box diagonal is below
         /// `splat` × its distance from the receiver is drawn as one disk (0 = every triangle
         /// exactly).
@@ -300,6 +304,7 @@ impl Default for BakeOptions {
             kernel: Kernel::Simd,
             rays: 64,
             sampler: crate::sampling::Sampler::Hammersley,
+            tolerance: None,
             splat: crate::pointbased::DEFAULT_SPLAT,
         }
     }
@@ -373,6 +378,9 @@ impl BakeOptions {
         let bad = |m: &str| Err(super::BakeError::InvalidOption(m.into()));
         match self.method {
             Method::Rays if self.rays == 0 => bad("rays must be at least 1"),
+            Method::Rays if self.tolerance.is_some_and(|e| !(e > 0.0 && e.is_finite())) => {
+                bad("tolerance must be a finite number > 0")
+            }
             Method::PointBased if !(self.splat >= 0.0 && self.splat.is_finite()) => {
                 bad("splat must be a finite number ≥ 0")
             }
@@ -514,6 +522,16 @@ mod tests {
         }));
         assert!(bad(BakeOptions {
             rays: 0,
+            ..base.with_method(Method::Rays)
+        }));
+        for e in [0.0, -0.01, f64::NAN, f64::INFINITY] {
+            assert!(bad(BakeOptions {
+                tolerance: Some(e),
+                ..base.with_method(Method::Rays)
+            }));
+        }
+        assert!(!bad(BakeOptions {
+            tolerance: Some(0.01),
             ..base.with_method(Method::Rays)
         }));
         assert!(bad(BakeOptions {

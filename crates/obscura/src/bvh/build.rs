@@ -11,8 +11,8 @@
 //!
 //! The build is deterministic (same input, same tree, for any number of threads): the two
 //! children of a node with more than [`PARALLEL`] triangles are built at once on the rayon pool,
-//! each into its own array, which is then appended in depth-first order. Sequential, it took
-//! 10–15% of a 64-ray bake of nefertiti (100k triangles) on the 2-core AMD EPYC.
+//! each into its own array, which is then appended in depth-first order (sequential, the build
+//! was a tenth of a 64-ray bake of a 100k-triangle mesh: docs/measured-choices.md).
 
 use super::Node;
 

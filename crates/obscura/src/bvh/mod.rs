@@ -19,15 +19,8 @@
 //! one test handles four), in the form the intersection test reads (`v0`, `e1 = v1 − v0`,
 //! `e2 = v2 − v0`); [`Bvh::order`] maps each lane back to its input index.
 //!
-//! Measured against obvhs 0.3.3 (its CWBVH, 8-wide compressed, `ray_traverse_miss` with its
-//! Möller–Trumbore triangles): the same 64 rays per vertex of cow, stanford-bunny and nefertiti,
-//! unlimited and at L/12, through both in turn in one process, one thread, each obvhs build
-//! preset (fast, medium, slow), twice (2026-07, a scratch crate outside the repo, this 2-core
-//! Xeon VM while other users loaded it, so absolute rates swung 2–9 Mrays/s). Our rate was
-//! 1.3–3.1× obvhs's in all 36 pairings, typically 1.6–2.1× (e.g. bunny at L/12: 4.5–4.9 against
-//! 2.5–2.7 Mrays/s). Hit counts agreed exactly on cow and bunny and within 10 in 3.2 M rays on
-//! nefertiti (different triangle tests). obvhs builds faster (PLOC, 54–108 ms against our
-//! 85–107 ms on bunny and nefertiti in the second run), which matters little next to tracing.
+//! Our own rather than obvhs's CWBVH: measured on the same rays, ours traced faster on every
+//! mesh and range tried, with the same hit counts (docs/measured-choices.md).
 //!
 //! The tree answers only boolean queries, and each ray/triangle test is evaluated the same way
 //! whatever the tree looks like, so the answers do not depend on the shape of the tree (tests

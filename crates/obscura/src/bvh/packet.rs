@@ -4,7 +4,7 @@
 //! A vertex's rays all start at the same point on the surface, so they enter the same boxes
 //! around it: traced one by one, each ray descends from the root through every box that holds
 //! the origin and tests the same adjacent triangles, and that descent was most of a ray's cost
-//! (issue 15: a ray with tfar → 0 still cost 60–72% of a full AO ray in Embree). A packet makes
+//! (a ray with tfar → 0 still cost most of a full AO ray in Embree: docs/measured-choices.md). A packet makes
 //! that descent once: each node is visited once with the mask of rays that reached it, a box that
 //! holds the origin is entered by every active ray without a test, the child boxes are tested
 //! only for the groups of lanes that still have active rays, and a ray leaves every mask as soon

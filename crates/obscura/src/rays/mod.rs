@@ -12,9 +12,14 @@
 //!   [`crate::bake::bake_with_bent_normals`], [`crate::bake::bake_thickness`]).
 //!
 //! Everything runs in the normalized frame of [`Elements`] (positions `(p − c)/L`), so the offset
-//! and the range are scale-free. Each vertex is computed independently, with its own sample
-//! shift from a hash of (seed, input vertex index): results are bit-identical for any number of
-//! threads.
+//! and the range are scale-free. Each receiver is computed independently, with its own sample
+//! shift from a hash of the seed and its position and normal ([`crate::sampling::receiver_key`]):
+//! results are bit-identical for any number of threads and any tiling, and a receiver's value
+//! does not depend on its index, so a reordered mesh bakes to the same values at the same points.
+//!
+//! With [`RayOptions::tolerance`], each receiver traces rounds of
+//! [`TOLERANCE_ROUND_RAYS`] rays until its error estimate allows the tolerance (see
+//! `trace::Tracer::receive` and `docs/tolerance.md`).
 //!
 //! ```
 //! use obscura::{mesh::Mesh, rays::{bake_rays, RayOptions}};
@@ -50,11 +55,21 @@ pub struct RayOptions {
     /// Hits count only within this distance, in mesh units; `None` = no cutoff. A range that is
     /// not a positive number counts no hit (every value is 1).
     pub range: Option<f64>,
-    /// Seed of the per-vertex sample shifts.
+    /// Seed of the per-receiver sample shifts.
     pub seed: u64,
     /// The point set the directions come from.
     pub sampler: crate::sampling::Sampler,
+    /// Error-bounded baking: `Some(E)` traces each receiver in rounds of
+    /// [`TOLERANCE_ROUND_RAYS`] rays (the sampler's set shifted anew per round, see
+    /// `trace::Tracer::receive`; `rays` is then not used) until the plain Monte Carlo
+    /// standard error of its estimate, from the binomial variance of its hits so far, is at
+    /// most E, or 4096 rays are traced. A receiver whose first round is all open or all
+    /// occluded stops there. `None`: `rays` rays each.
+    pub tolerance: Option<f64>,
 }
+
+/// Rays per round of a bake with [`RayOptions::tolerance`].
+pub const TOLERANCE_ROUND_RAYS: u32 = 32;
 
 impl Default for RayOptions {
     fn default() -> Self {
@@ -63,6 +78,7 @@ impl Default for RayOptions {
             range: None,
             seed: crate::sampling::DEFAULT_SEED,
             sampler: crate::sampling::Sampler::Hammersley,
+            tolerance: None,
         }
     }
 }
@@ -75,6 +91,10 @@ pub struct RayStats {
     /// Vertices the fully-open test proved open (value exactly 1, the rest of their rays not
     /// cast); 0 when the test did not run (see [`bake_rays`]).
     pub vertices_skipped_open: u64,
+    /// Receivers traced (those with a normal) and the most rays one of them traced: with
+    /// `rays_traced`, the rays per receiver.
+    pub receivers_traced: u64,
+    pub max_rays_per_receiver: u32,
     /// Nodes of the 4-wide BVH.
     pub bvh_nodes: usize,
     /// What the packets of rays did: nodes visited, ray–box and ray–triangle tests (of the
@@ -113,13 +133,9 @@ pub(crate) enum OpenTest {
 
 /// Fewest rays per vertex for which [`OpenTest::Auto`] tries the open test.
 ///
-/// With single rays it paid from 128 rays at a finite range (2026-07, the Xeon). Since rays go
-/// in packets ([`crate::bvh::packet`]) the rays of an open vertex are so cheap that the proof
-/// costs more than it saves below 512 (2026-12-17, the 2-core AMD EPYC Zen 3, loaded; solve
-/// seconds without / with the test): bunny L/12 at 64 rays 0.40 / 0.56, 128: 0.56 / 0.85, 256
-/// (2 threads): 1.16 / 1.33, 512: 3.24 / 1.96; nefertiti L/12 at 128 rays 0.98 / 1.62 (13,723
-/// vertices proved open), 256: 1.92 / 2.28; with no range it lost at every count (bunny 256:
-/// 1.20 / 1.83).
+/// Since rays go in packets ([`crate::bvh::packet`]) the rays of an open vertex are so cheap
+/// that the proof costs more than it saves below 512 rays, and with no range at every count
+/// (measured: docs/measured-choices.md).
 pub(crate) const OPEN_TEST_MIN_RAYS: u32 = 512;
 
 /// [`bake_rays`], with the fully-open test chosen.
@@ -134,8 +150,9 @@ pub(crate) fn bake_rays_with(
 
 /// The accessibility of arbitrary receivers (e.g. texel surface points from
 /// [`Elements::receivers_at`]) in the normalized frame of `job.frame` (the mesh's elements), in
-/// receiver order; a receiver with a zero normal sees nothing (1). Receiver `k`'s rays come
-/// from a hash of (seed, `receivers.vertex[k]`). The fully-open test runs as in [`bake_rays`].
+/// receiver order; a receiver with a zero normal sees nothing (1). A receiver's rays come
+/// from a hash of the seed and its position and normal (not its index). The fully-open test
+/// runs as in [`bake_rays`] (never with a tolerance).
 ///
 /// With `bent`, also each receiver's bent normal (`trace::Tracer::bent_vertex`: the unit
 /// cosine-weighted mean of its unoccluded ray directions, the receiver's normal where every
@@ -153,6 +170,8 @@ pub fn bake_rays_at(job: Job<'_>, opts: &RayOptions, bent: bool) -> Baked<RaySta
 #[derive(Default)]
 struct TraceChunk {
     rays: u64,
+    receivers: u64,
+    max_rays: u32,
     skipped: u64,
     packets: PacketCounts,
     dirs: Vec<[f32; 3]>,
@@ -161,6 +180,8 @@ struct TraceChunk {
 impl TraceChunk {
     fn merge(mut a: TraceChunk, b: TraceChunk) -> TraceChunk {
         a.rays += b.rays;
+        a.receivers += b.receivers;
+        a.max_rays = a.max_rays.max(b.max_rays);
         a.skipped += b.skipped;
         a.packets += b.packets;
         a
@@ -173,13 +194,11 @@ fn trace<const BENT: bool>(
     opts: &RayOptions,
     open_test: OpenTest,
 ) -> Baked<RayStats> {
-    let Job {
-        mesh,
-        frame,
-        receivers,
-        ..
-    } = job;
+    let Job { mesh, frame, .. } = job;
+    // With a tolerance the first round stops an open receiver: no proof is tried.
+    let tolerance = opts.tolerance;
     let open_test = match open_test {
+        _ if tolerance.is_some() => false,
         OpenTest::Off => false,
         OpenTest::Always => true,
         OpenTest::Auto => opts.range.is_some() && opts.rays >= OPEN_TEST_MIN_RAYS,
@@ -192,28 +211,35 @@ fn trace<const BENT: bool>(
     stats.bvh_nodes = bvh.nodes.len();
 
     let tmax = frame.normalized_range(opts.range);
-    let set = crate::sampling::HammersleySet::of(opts.sampler, opts.rays);
+    let per_round = if tolerance.is_some() {
+        TOLERANCE_ROUND_RAYS
+    } else {
+        opts.rays
+    };
+    let set = crate::sampling::HammersleySet::of(opts.sampler, per_round);
     let tracer = Tracer {
         bvh: &bvh,
         set: &set,
         seed: opts.seed,
         tmax,
         open_test,
+        tolerance,
     };
 
     let t = Instant::now();
     let (values, bent, chunk) = crate::element::per_receiver::<TraceChunk, BENT>(
         job,
         CHUNK,
-        |s, k, e| {
-            let vertex = receivers.vertex[k];
+        |s, _, e| {
             let (r, b) = if BENT {
-                tracer.bent_vertex(vertex, e.position, e.normal, &mut s.dirs, &mut s.packets)
+                tracer.bent_vertex(e.position, e.normal, &mut s.dirs, &mut s.packets)
             } else {
-                let r = tracer.vertex(vertex, e.position, e.normal, &mut s.dirs, &mut s.packets);
+                let r = tracer.vertex(e.position, e.normal, &mut s.dirs, &mut s.packets);
                 (r, [0.0; 3])
             };
             s.rays += r.rays_traced as u64;
+            s.receivers += 1;
+            s.max_rays = s.max_rays.max(r.rays_traced);
             s.skipped += r.proved_open as u64;
             (r.accessibility, b)
         },
@@ -222,6 +248,8 @@ fn trace<const BENT: bool>(
     let (rays_traced, skipped, packets) = (chunk.rays, chunk.skipped, chunk.packets);
     stats.trace_seconds = t.elapsed().as_secs_f64();
     stats.rays_traced = rays_traced;
+    stats.receivers_traced = chunk.receivers;
+    stats.max_rays_per_receiver = chunk.max_rays;
     stats.vertices_skipped_open = skipped;
     stats.packets = packets;
     Baked {
@@ -229,6 +257,39 @@ fn trace<const BENT: bool>(
         bent,
         stats,
     }
+}
+
+/// [`bake_rays`] with each vertex's rays shifted by point-based's hash of (seed, vertex
+/// index) ([`crate::sampling::vertex_shift`]) instead of its position: what point-based at
+/// splat 0 is compared with. One thread, no open test.
+#[cfg(test)]
+pub(crate) fn bake_rays_seeded_by_index(mesh: &Mesh, opts: &RayOptions) -> Vec<f32> {
+    let elements = Elements::from_mesh(mesh);
+    let bvh = Bvh::build(
+        &elements.normalized_triangles(mesh),
+        &BuildOptions::default(),
+    );
+    let set = crate::sampling::HammersleySet::of(opts.sampler, opts.rays);
+    let tracer = Tracer {
+        bvh: &bvh,
+        set: &set,
+        seed: opts.seed,
+        tmax: elements.normalized_range(opts.range),
+        open_test: false,
+        tolerance: None,
+    };
+    let (mut dirs, mut counts) = (Vec::new(), PacketCounts::default());
+    let values: Vec<f32> = (0..elements.len())
+        .map(|k| {
+            let e = elements.get(k);
+            let shift = crate::sampling::vertex_shift(opts.seed, elements.vertex[k]);
+            let lanes = crate::bvh::packet::Portable;
+            let w =
+                tracer.walk::<_, false>(lanes, shift, e.position, e.normal, &mut dirs, &mut counts);
+            w.result.accessibility
+        })
+        .collect();
+    elements.scatter(&values)
 }
 
 #[cfg(test)]
@@ -459,10 +520,11 @@ mod tests {
             &elements.normalized_triangles(&mesh),
             &BuildOptions::default(),
         );
-        for (rays, tmax, sampler, open_test) in [
-            (64, f32::INFINITY, Sampler::Hammersley, false),
-            (37, 0.2, Sampler::Spiral, true),
-            (512, 0.1, Sampler::Hammersley, true),
+        for (rays, tmax, sampler, open_test, tolerance) in [
+            (64, f32::INFINITY, Sampler::Hammersley, false, None),
+            (37, 0.2, Sampler::Spiral, true, None),
+            (512, 0.1, Sampler::Hammersley, true, None),
+            (32, 0.2, Sampler::Spiral, false, Some(0.02)),
         ] {
             let set = crate::sampling::HammersleySet::of(sampler, rays);
             let tracer = Tracer {
@@ -471,6 +533,7 @@ mod tests {
                 seed: 3,
                 tmax,
                 open_test,
+                tolerance,
             };
             let (mut occluded, mut open, mut compared) = (0, 0, 0);
             for k in 0..elements.len() {
@@ -480,11 +543,11 @@ mod tests {
                 let mut c = PacketCounts::default();
                 let (p, n) = (e.position, e.normal);
                 let want = trace::bent(
-                    tracer.walk::<_, true>(packet::Portable, v, p, n, &mut dirs, &mut c),
+                    tracer.receive::<_, true>(packet::Portable, p, n, &mut dirs, &mut c),
                     n,
                 );
                 // The AO is the AO-only walk's.
-                let ao = tracer.walk::<_, false>(packet::Portable, v, p, n, &mut dirs, &mut c);
+                let ao = tracer.receive::<_, false>(packet::Portable, p, n, &mut dirs, &mut c);
                 assert_eq!(want.0, ao.0);
                 occluded += (want.0.accessibility < 1.0) as u32;
                 open += want.0.proved_open as u32;
@@ -500,21 +563,21 @@ mod tests {
                 {
                     if let Some(l) = crate::cpu::Avx2::detect() {
                         same(trace::bent(
-                            tracer.walk::<_, true>(l, v, p, n, &mut dirs, &mut c),
+                            tracer.receive::<_, true>(l, p, n, &mut dirs, &mut c),
                             n,
                         ));
                         compared += 1;
                     }
                     if let Some(l) = crate::cpu::Avx512::detect() {
                         same(trace::bent(
-                            tracer.walk::<_, true>(l, v, p, n, &mut dirs, &mut c),
+                            tracer.receive::<_, true>(l, p, n, &mut dirs, &mut c),
                             n,
                         ));
                         compared += 1;
                     }
                 }
                 // The dispatching entry equals one of them.
-                same(tracer.bent_vertex(v, p, n, &mut dirs, &mut c));
+                same(tracer.bent_vertex(p, n, &mut dirs, &mut c));
             }
             assert!(occluded > 10, "{rays}: only {occluded} occluded vertices");
             assert!(
@@ -547,6 +610,85 @@ mod tests {
         let flat = |v: &[[f32; 3]]| v.iter().flatten().map(|c| c.to_bits()).collect::<Vec<_>>();
         assert_eq!(flat(&ba), flat(&bb));
         assert!(stats.vertices_skipped_open > 20);
+    }
+
+    /// A bake of `mesh` with tolerance `e` (spiral sampler) and its stats.
+    fn bake_within(mesh: &Mesh, e: f64, range: Option<f64>) -> (Vec<f32>, RayStats) {
+        let opts = RayOptions {
+            range,
+            sampler: Sampler::Spiral,
+            tolerance: Some(e),
+            ..RayOptions::default()
+        };
+        bake_rays(mesh, &opts, &|_, _| {})
+    }
+
+    #[test]
+    fn with_a_tolerance_open_and_closed_receivers_stop_after_one_round() {
+        let round = TOLERANCE_ROUND_RAYS as u64;
+        // Open: a plane at any range (no open test with a tolerance: the round decides).
+        let (v, stats) = bake_within(&plane(8, 0.0), 0.001, Some(0.3));
+        assert!(v.iter().all(|&a| a == 1.0));
+        assert_eq!(stats.rays_traced, 81 * round);
+        assert_eq!(stats.vertices_skipped_open, 0);
+        assert_eq!(
+            (stats.receivers_traced, stats.max_rays_per_receiver),
+            (81, 32)
+        );
+        // Closed: the inside of a sphere.
+        let (v, stats) = bake_within(&icosphere(2, true), 0.001, None);
+        assert!(v.iter().all(|&a| a == 0.0));
+        assert_eq!(stats.rays_traced, 162 * round);
+    }
+
+    #[test]
+    fn a_tighter_tolerance_traces_more_rays_and_errs_less() {
+        let mesh = random_scene();
+        let range = Some(0.3);
+        let converged = bake(&mesh, 4096, range).0;
+        let rmse = |v: &[f32]| {
+            let (s, n) = v
+                .iter()
+                .zip(&converged)
+                .filter(|(a, _)| !a.is_nan())
+                .fold((0.0, 0), |(s, n), (a, b)| {
+                    (s + ((a - b) as f64).powi(2), n + 1)
+                });
+            (s / n as f64).sqrt()
+        };
+        let mut last: Option<(f64, RayStats)> = None;
+        for e in [0.05, 0.02, 0.01] {
+            let (v, stats) = bake_within(&mesh, e, range);
+            let err = rmse(&v);
+            // The bound the option promises, on a scene with many partly occluded vertices.
+            assert!(err <= e, "E {e}: rmse {err}");
+            assert!(
+                stats.max_rays_per_receiver > TOLERANCE_ROUND_RAYS,
+                "E {e}: {stats:?}"
+            );
+            assert!(stats.max_rays_per_receiver <= trace::MAX_ROUNDS * TOLERANCE_ROUND_RAYS);
+            assert_eq!(stats.rays_traced % TOLERANCE_ROUND_RAYS as u64, 0);
+            if let Some((e0, s0)) = last {
+                assert!(stats.rays_traced > s0.rays_traced, "E {e} vs {e0}");
+            }
+            last = Some((err, stats));
+        }
+        // The stopping rule at work: a receiver at a half-open point needs about
+        // (1/4)·(9/8)/E² ≈ 2800 rays at E = 0.01 (9/8: the spiral's weights).
+        let (_, s) = last.unwrap();
+        assert!(s.max_rays_per_receiver >= 1024, "{s:?}");
+    }
+
+    #[test]
+    fn with_a_tolerance_results_do_not_depend_on_thread_count() {
+        let mesh = random_scene();
+        let run = |threads| on_threads(threads, || bake_within(&mesh, 0.02, Some(0.3)));
+        let (one, s1) = run(1);
+        let (two, s2) = run(2);
+        assert_eq!(bits(&one), bits(&two));
+        assert_eq!(s1.rays_traced, s2.rays_traced);
+        assert_eq!(s1.max_rays_per_receiver, s2.max_rays_per_receiver);
+        assert_eq!(bits(&one), bits(&run(3).0));
     }
 
     #[test]

@@ -76,7 +76,7 @@ fn nan_vertices_match_the_reference() {
         .is_nan());
 }
 
-/// `point-based` (issue 7's visibility-correct mode) at its default splat angle: RMSE against
+/// `point-based` (the visibility-correct disk mode) at its default splat angle: RMSE against
 /// the reference within the issue's bar, 0.010, on the small shared meshes at both ranges, and
 /// the reference's NaN pattern. `obscura-eval visibility` covers all eight, with times.
 #[test]

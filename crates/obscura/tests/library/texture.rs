@@ -82,8 +82,8 @@ fn spot_texture_agrees_with_the_vertex_bake_for_rays_and_point_based() {
 }
 
 /// The agreement improves with the texture's size: the RMSE about halves with each doubling
-/// of the side (measured ×0.56 each time). Measured 2026-12-17 (the octree bake is
-/// deterministic, so the machine does not matter): 128² 0.01509, 256² 0.00843, 512² 0.00473,
+/// of the side (measured ×0.56 each time). Measured (the octree bake is deterministic, so the
+/// machine does not matter): 128² 0.01509, 256² 0.00843, 512² 0.00473,
 /// 1024² 0.00265, over 3225 (vertex, UV) pairs; the bounds are 25% above, and each size must
 /// be below 0.7 of the previous one. All four sizes take about half a second.
 #[test]

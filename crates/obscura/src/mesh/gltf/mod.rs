@@ -7,13 +7,9 @@
 //! from the file is checked before it is used, errors name the element at fault, and nothing
 //! beyond geometry (materials, images, animation, the extension zoo) is parsed at all.
 //!
-//! The crate was measured as the alternative (gltf 1.4.1, issue #12, 2-core AMD EPYC Zen 3,
-//! 2026-12): it parses our GLBs in 0.4–1.3x our time, but ten minutes of fuzzing with our seeds
-//! found a release-build panic in its validating `Gltf::from_slice` (a POSITION naming a
-//! missing accessor), an overflow panic in debug builds (a GLB length below 12), and a `%ff`
-//! buffer URI panics in its `import_buffers`; `../`, absolute and `file://` URIs are read
-//! wherever they point; quantized positions are silently dropped; out-of-range indices, NaN,
-//! `count: 0` and node cycles pass; and it would add 19 crates and 151 s of release build.
+//! The `gltf` crate was measured as the alternative: about as fast, but fuzzing found panics in
+//! it, it reads URIs wherever they point and passes out-of-range indices and NaN, and it adds
+//! 19 crates to the build (docs/measured-choices.md).
 //!
 //! What is read:
 //! - `.gltf` JSON whose buffers are `data:` URIs (base64; media type `application/octet-stream`,

@@ -8,12 +8,9 @@
 //! actually holds before anything is allocated from it, and every error names the header line,
 //! the byte offset or the element at fault.
 //!
-//! Measured against ply-rs-bw 4.0.1 (issue #12, 2-core AMD EPYC Zen 3, 2026-12): it parses the
-//! shared meshes 9–29x slower than this reader in binary and 3–8x slower in ascii (it keeps
-//! each record as a map of named properties); ten minutes of fuzzing found an unbounded
-//! allocation (an element with a huge count and no properties: a 241-byte file aborts the
-//! process); it passes out-of-range and negative face indices and NaN coordinates through, and
-//! refuses the `NaN` its own writer prints.
+//! ply-rs-bw was measured as the alternative: several times slower, and fuzzing found an
+//! unbounded allocation in it; it passes out-of-range indices and NaN through
+//! (docs/measured-choices.md).
 //!
 //! Accepted:
 //! - `format ascii 1.0`, `format binary_little_endian 1.0`, `format binary_big_endian 1.0`;

@@ -27,19 +27,9 @@
 //! Dispatch: the best [`Level`] is detected once at run time (`is_x86_feature_detected!`), so a
 //! default release build (no `-C target-cpu`) runs the AVX-512 code on a CPU that has it.
 //!
-//! Measured 2025-12-12 with `cargo bench -p obscura --features bench --bench kernel` on the 2-core AVX-512 Xeon
-//! dev machine, shared with other jobs (load ≈ 4), so in G pairs per CPU-second of the bench's
-//! threads: nefertiti, 4096 receivers × 49,971 emitters in spans of 256, no range, one thread:
-//! scalar 0.39, SSE2 1.27, AVX2 2.60 (exact) / 3.08 (fused), AVX-512 3.45 / 4.15. All 49,971²
-//! pairs on 2 threads: 3.56 / 4.16 per CPU-second (2.42 / 2.94 G pairs/s of wall time, the
-//! other jobs taking the rest). Tried and kept: two AVX-512 vectors (32 receivers) per emitter
-//! broadcast, 3–5% faster than one; masked compares chained into one mask (`vcmpps k{k}`), ~7%
-//! faster than separate masks and `kand`; blocks of ≤ 8 receivers in 256-bit vectors (8 per
-//! call: 2.4 instead of 1.7). Tried and rejected: a reciprocal estimate and one Newton step
-//! instead of the division, ~5% faster fused, not worth its different zero and subnormal
-//! behaviour; fusing r² too, ~5% faster, but it moves pairs across the range boundary;
-//! flush-to-zero/denormals-are-zero: no measurable change on nefertiti (subnormals are rare),
-//! so the floating-point environment is left alone.
+//! The levels' speeds (`cargo bench -p obscura --features bench --bench kernel`), and the
+//! variants tried and kept or rejected (two vectors per emitter broadcast, chained masked
+//! compares; a reciprocal estimate, fused r², flush-to-zero), are in docs/measured-choices.md.
 
 use super::kernel::{self, Emitters};
 use crate::cpu::Level;

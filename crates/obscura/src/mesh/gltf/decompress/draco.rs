@@ -10,14 +10,9 @@
 //! refused, as is a stream that is not a triangle mesh.
 //!
 //! The decoder is draco-oxide (`draco-oxide-decoder` 0.1.0-alpha.12, pure Rust,
-//! reearth/draco-oxide). Weighed against (measured 2026-12-17, AMD EPYC, 2 cores shared with
-//! other builds, load average about 14; clean `cargo build --release` of a crate with only
-//! that dependency):
-//! - `draco_decoder` 0.0.31 (Google's C++ through `cxx`, built with CMake): does not build
-//!   here — its build script runs `cmake`, which the machine (and CI) lacks; failed after 63 s;
-//! - `draco-rs` 0.1.3 (Google's C++ through autocxx): needs CMake and libclang at build time,
-//!   so not built either;
-//! - draco-oxide: builds with cargo alone in 165 s (it pulls `kiddo`, `fixed`, `tracing`).
+//! reearth/draco-oxide): the crates of Google's C++ decoder (`draco_decoder`, `draco-rs`) need
+//! CMake (and libclang) to build, which CI lacks; draco-oxide builds with cargo alone. The
+//! build costs and decoding speeds weighed are in docs/measured-choices.md.
 //!
 //! Correctness: the vertices are Google's decoder's points (`reference_points`: draco-oxide
 //! decodes the values, the points are assigned to corners as Google's decoder assigns them),
@@ -27,9 +22,6 @@
 //! DamagedHelmet, BoxTextured) compressed by glTF Transform (edgebreaker and sequential): see
 //! docs/gltf-and-textures.md. The committed corpus `data/gltf/draco` holds Google's reading
 //! of its files, checked by `crates/obscura/tests/library/gltf_draco_corpus.rs`.
-//! Speed (one run each, same machine and load): nefertiti (99,938 triangles) 71 ms edgebreaker
-//! / 27 ms sequential, against 47 / 27 ms for Google's decoder compiled to WebAssembly (best of
-//! 5, Node 20); stanford-bunny 65 / 14 ms against 40 / 11 ms.
 //! Safety: Rust, so no out-of-bounds access on hostile streams; a panic inside the decoder is
 //! caught and reported as a malformed stream. Limits: bitstreams older than 2.2 are refused
 //! with the decoder's message (current encoders write 2.2).

@@ -10,8 +10,8 @@
 //! meshoptimizer's (`meshopt` crate, the C++ library compiled in): its decoders are written
 //! for untrusted input (they return an error on malformed data and never read or write out
 //! of bounds) and are fuzzed upstream. A port of the decoders (about 600 lines of C++) was
-//! weighed against the crate: the crate compiles all of meshoptimizer (21 C++ files) once, in
-//! 51 s (clean release build, AMD EPYC, 2 shared cores), and its decoders are the reference.
+//! weighed against the crate: the crate compiles all of meshoptimizer (21 C++ files) once (its
+//! cost: docs/measured-choices.md), and its decoders are the reference.
 
 use meshopt::ffi;
 

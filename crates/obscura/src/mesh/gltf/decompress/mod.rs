@@ -16,10 +16,8 @@
 //! - `meshopt`: compressed buffer views, decoded with meshoptimizer's own decoders;
 //! - `draco`: compressed primitives, decoded with draco-oxide (pure Rust).
 //!
-//! Build cost (2026-12-17, AMD EPYC, 2 shared cores, clean `cargo build --release` of a
-//! crate with only that dependency): `meshopt` 0.7 (meshoptimizer's C++ through `cc`) 51 s,
-//! `draco-oxide-decoder` 165 s; the choice of Draco decoder and its measurements are in
-//! `draco`'s docs.
+//! Both are optional (the `gltf-compression` feature): their build cost and the choice of Draco
+//! decoder are in docs/measured-choices.md.
 
 mod draco;
 mod meshopt;
