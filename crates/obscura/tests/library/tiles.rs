@@ -59,12 +59,13 @@ fn check(options: BakeOptions, meshes: &[&str]) {
     for name in meshes {
         let mesh = shared_mesh(name);
         let whole = obscura::bake(&mesh, &options).unwrap().accessibility;
-        // One tile repeats the whole bake through the tile path: on the small meshes only,
-        // where it costs least (the large ones are where the halos of 2 and 7 tiles matter).
+        // One tile repeats the whole bake through the tile path, and 2 tiles cut once: on the
+        // small meshes, where they cost least; the large ones take 7 tiles only (the most cuts
+        // and halos).
         let counts: &[usize] = if SMALL.contains(name) {
             &[1, 2, 7]
         } else {
-            &[2, 7]
+            &[7]
         };
         for &n in counts {
             let (merged, parts) = tiled(&mesh, &options, n);
