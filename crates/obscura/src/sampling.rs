@@ -488,7 +488,7 @@ mod tests {
                     let shift = round_shift(key, r, 5);
                     for i in 0..32 {
                         let [a, _] = set.shifted(i, shift);
-                        strata[(a as u64 * n as u64 >> 32) as usize] += 1;
+                        strata[((a as u64 * n as u64) >> 32) as usize] += 1;
                     }
                 }
                 assert!(strata.iter().all(|&c| c == 1), "{sampler:?} 2^{k} rounds");

@@ -188,7 +188,9 @@ impl Tracer<'_> {
             let a = sum.open / sum.total;
             let variance = a * (1.0 - a) * sum.squares / (sum.total * sum.total);
             // Go on only while the variance is above the bound: a NaN (no weight) stops.
-            if round >= MAX_ROUNDS || !(variance > bound) {
+            if round >= MAX_ROUNDS
+                || variance.partial_cmp(&bound) != Some(std::cmp::Ordering::Greater)
+            {
                 break;
             }
             let w = self.walk::<L, BENT>(
