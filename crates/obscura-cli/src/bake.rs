@@ -62,6 +62,13 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         mesh::Format::from_path(&args.input),
         Some(mesh::Format::Gltf | mesh::Format::Glb)
     );
+    if args.wrap.is_some() && gltf_input {
+        return Err(Failure::input(format!(
+            "{}: --wrap sets the sampler of OBJ, PLY and STL inputs; a glTF input's texture \
+             wraps as its materials' samplers say (leave --wrap out)",
+            args.input.display()
+        )));
+    }
     // The source also gives a glTF input's texture spaces (the wrap modes a texture follows).
     let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
     let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
@@ -77,6 +84,19 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         None => None,
     };
     let atlas = atlas_for_texture(&args, &mut mesh)?;
+    // A new atlas is ours: clamped, whatever the input's samplers say.
+    let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
+    let layout = texture_layout(&args, source_layout, atlas.is_some())?;
+    let texture_options = args
+        .texture
+        .map(|size| texture_options(&args, size, layout));
+    let preserve_planned = gltf_output.is_some() && atlas.is_none() && args.bent_normals.is_none();
+    check_before_baking(
+        &args,
+        &mesh,
+        texture_options.as_ref(),
+        gltf_source.as_ref().filter(|_| preserve_planned),
+    )?;
 
     let options = options_from_args(&args.options);
     if !args.quiet {
@@ -157,14 +177,6 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let extras = output::Extras {
         bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
     };
-    // A new atlas is ours: clamped, whatever the input's samplers say.
-    let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
-    let mut layout = texture_layout(&args, source_layout)?;
-    // xatlas's charts can overlap at a few texels (see obscura::mesh::atlas): baked, counted.
-    layout.allow_overlap |= atlas.is_some();
-    let texture_options = args
-        .texture
-        .map(|size| texture_options(&args, size, layout));
     let (texture, texel_transfer) = match (&texture_options, &texture_path) {
         (Some(t), Some(_)) => {
             let (bake, counts) = bake_texture(&mesh, &options, t, &args, transfer.as_ref(), &pool)?;
@@ -272,6 +284,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 occlusion_png: png.as_deref(),
                 name: args.input.file_stem().and_then(|s| s.to_str()),
                 bent_normals: extras.bent_normals,
+                // The bake's wrap modes where the layout reaches past [0, 1]; otherwise the
+                // clamped sampler of our files (both read the same texels there).
+                occlusion_wrap: match &texture {
+                    Some(b) if b.counts.corners_outside_unit_square > 0 => layout.wrap,
+                    _ => [obscura::texture::Wrap::ClampToEdge; 2],
+                },
             };
             output::gltf::write_file(path, &mesh, values, &options)
         } else if atlas.is_some() {
@@ -512,6 +530,35 @@ fn preserve_gltf(
             None
         }
     })
+}
+
+/// What would refuse the bake, found before a ray is traced: the texture's layout (size, UVs,
+/// overlaps under --overlap refuse, a layout no texel lies on) and, with --ao-into orm into a
+/// preserved glTF (`source`), extensions that cannot be kept and metallic-roughness images
+/// that cannot take the AO (JPEG, another texture space).
+fn check_before_baking(
+    args: &BakeArgs,
+    mesh: &obscura::mesh::Mesh,
+    texture: Option<&obscura::texture::TextureOptions>,
+    source: Option<&mesh::gltf::GltfSource>,
+) -> Result<(), Failure> {
+    let failure = |e: String| Failure::input(format!("{}: {e}", args.input.display()));
+    if let Some(t) = texture {
+        match obscura::texture::check_layout(mesh, t) {
+            // The bake itself says why a mesh has no elements, in more words.
+            Err(obscura::texture::TextureError::Bake(_)) | Ok(_) => {}
+            Err(e) => return Err(failure(e.to_string())),
+        }
+    }
+    if let (Some(source), true) = (
+        source,
+        args.texture.is_some() && args.ao_into == crate::cli::AoIntoArg::Orm,
+    ) {
+        output::gltf::check_preservable(source)
+            .map_err(|e| failure(format!("--ao-into orm: {e}")))?;
+        output::gltf::check_occlusion(source, output::gltf::AoInto::Orm).map_err(failure)?;
+    }
+    Ok(())
 }
 
 /// `--from HIGH`: loaded with INPUT's limits and oriented by the same policy.

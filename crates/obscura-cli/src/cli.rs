@@ -287,11 +287,26 @@ pub struct BakeArgs {
     #[arg(long, value_name = "DIST|auto", requires = "from", value_parser = parse_cage)]
     pub cage: Option<obscura::bake::transfer::Cage>,
 
-    /// Bake the texture even when UV islands overlap (after the sampler's wrapping); each
-    /// shared texel then holds one of the surfaces' AO. Without it overlapping islands are an
-    /// error (exit 2).
+    /// With --texture: what a texel holds that several surfaces share (UV islands that overlap
+    /// after the sampler's wrapping: mirrored halves, reused shells). `mean` (default: the mean
+    /// of the surfaces' AO; measured closest to each surface's own AO), `open` (the most open
+    /// surface's), `nearest` (one surface's: the triangle sampled nearest the texel centre),
+    /// `refuse` (overlapping islands are an error, exit 2, before anything is baked). A line
+    /// on stderr counts the shared texels. Over a new atlas (--atlas) the default is `nearest`.
+    #[arg(long, value_enum, value_name = "RULE", requires = "texture", conflicts_with = "allow_overlap")]
+    pub overlap: Option<obscura::texture::Overlap>,
+
+    /// The same as --overlap nearest (each shared texel holds one of the surfaces' AO).
     #[arg(long, requires = "texture")]
     pub allow_overlap: bool,
+
+    /// OBJ, PLY and STL inputs with --texture: how the texture will be sampled where the UVs
+    /// leave [0, 1] (tiled layouts): `repeat` (default, as engines read a bare UV), `mirror`
+    /// (mirrored repeat) or `clamp` (parts outside [0, 1] are not baked). A glTF output gets
+    /// a sampler with these modes when the UVs leave [0, 1]. glTF inputs follow their
+    /// materials' samplers.
+    #[arg(long, value_enum, value_name = "MODE", requires = "texture")]
+    pub wrap: Option<WrapArg>,
 
     /// glTF input and output with --texture: where the AO goes in the asset's materials:
     /// `occlusion` (a new gray image as each baked material's occlusionTexture) or `orm` (the
@@ -566,6 +581,28 @@ pub enum AtlasArg {
     Keep,
     /// Always a new atlas.
     New,
+}
+
+/// `--wrap`: the sampler an OBJ, PLY or STL input's texture is read with.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum WrapArg {
+    /// REPEAT: the texture tiles the plane.
+    #[default]
+    Repeat,
+    /// MIRRORED_REPEAT: every other tile mirrored.
+    Mirror,
+    /// CLAMP_TO_EDGE: coordinates outside [0, 1] hold the border texel.
+    Clamp,
+}
+
+impl WrapArg {
+    pub fn wrap(self) -> obscura::texture::Wrap {
+        match self {
+            WrapArg::Repeat => obscura::texture::Wrap::Repeat,
+            WrapArg::Mirror => obscura::texture::Wrap::MirroredRepeat,
+            WrapArg::Clamp => obscura::texture::Wrap::ClampToEdge,
+        }
+    }
 }
 
 /// `--ao-into`: where a glTF asset's baked AO texture goes.

@@ -78,6 +78,7 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
                     occlusion_png: None,
                     name: args.input.file_stem().and_then(|s| s.to_str()),
                     bent_normals: None,
+                    ..Default::default()
                 };
                 output::gltf::write_file(path, mesh, values, &options)
             }

@@ -12,21 +12,28 @@ use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::PathBuf;
 
 /// How the texture bake meets the UV layout: a glTF input's materials decide the wrap modes
-/// (an error when they disagree), other inputs are clamped; overlaps per --allow-overlap.
+/// (an error when they disagree), other inputs follow --wrap (default repeat), a new atlas
+/// is clamped; shared texels per --overlap (--allow-overlap: nearest; over a new atlas the
+/// default is nearest, since xatlas's charts overlap at a few texels by accident).
 pub(crate) fn texture_layout(
     args: &BakeArgs,
     source: Option<&mesh::gltf::GltfSource>,
+    atlas: bool,
 ) -> Result<obscura::texture::UvLayout, Failure> {
+    use obscura::texture::{Overlap, Wrap};
     let wrap = match (args.texture, source) {
+        _ if atlas => [Wrap::ClampToEdge; 2],
         (Some(_), Some(source)) => source
             .texture_wrap()
             .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?,
-        _ => [obscura::texture::Wrap::ClampToEdge; 2],
+        _ => [args.wrap.unwrap_or_default().wrap(); 2],
     };
-    Ok(obscura::texture::UvLayout {
-        wrap,
-        allow_overlap: args.allow_overlap,
-    })
+    let overlap = match args.overlap {
+        Some(rule) => rule,
+        None if args.allow_overlap || atlas => Overlap::Nearest,
+        None => Overlap::default(),
+    };
+    Ok(obscura::texture::UvLayout { wrap, overlap })
 }
 
 /// `--dilate`, or the texture bake's default.
@@ -78,19 +85,16 @@ pub(crate) fn bake_texture(
         .layout
         .wrap
         .contains(&obscura::texture::Wrap::ClampToEdge);
-    if bake.counts.overlapping_texels > 0 && !args.quiet {
-        eprintln!(
-            "obscura: warning: {}: {} texels lie inside two overlapping UV islands \
-             (--allow-overlap); each holds one of the surfaces' AO",
-            args.input.display(),
-            bake.counts.overlapping_texels
-        );
+    if !args.quiet {
+        for w in &bake.warnings {
+            eprintln!("obscura: warning: {}: {w}", args.input.display());
+        }
     }
     if outside > 0 && clamped && !args.quiet {
         eprintln!(
             "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
              [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
-             stand in there)",
+             stand in there; --wrap repeat bakes a tiled layout of an OBJ, PLY or STL input)",
             args.input.display()
         );
     }

@@ -49,7 +49,7 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
         height: args.texture,
         dilate: args.dilate,
         layout: UvLayout {
-            allow_overlap: true,
+            overlap: obscura::texture::Overlap::Nearest,
             ..UvLayout::default()
         },
     };

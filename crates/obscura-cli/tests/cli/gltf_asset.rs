@@ -323,29 +323,112 @@ fn ao_into_orm_packs_the_ao_into_red_and_keeps_green_and_blue() {
 }
 
 #[test]
-fn overlapping_islands_exit_2_unless_allowed() {
+fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     let dir = tempfile::tempdir().unwrap();
     let input = write_asset(dir.path(), true);
     let out = dir.path().join("out.glb");
-    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32"]);
+    let bake = |extra: &[&str]| {
+        let mut a = vec!["bake", s(&input), "-o", s(&out), "--texture", "32"];
+        a.extend_from_slice(extra);
+        obscura(&a)
+    };
+    let o = bake(&["--overlap", "refuse"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("overlaps itself"), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("overlaps itself") && e.contains("--overlap mean"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
     assert!(!out.exists(), "nothing is written");
-    let o = obscura(&[
-        "bake",
-        s(&input),
-        "-o",
-        s(&out),
-        "--texture",
-        "32",
-        "--allow-overlap",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    for (extra, rule) in [
+        (&[][..], "--overlap mean"),
+        (&["--overlap", "open"][..], "--overlap open"),
+        (&["--allow-overlap"][..], "--overlap nearest"),
+    ] {
+        let o = bake(extra);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        let warnings: Vec<&str> = err
+            .lines()
+            .filter(|l| l.contains("overlapping UV islands"))
+            .collect();
+        assert_eq!(warnings.len(), 1, "{extra:?}: {}", stderr(&o));
+        assert!(warnings[0].contains(rule), "{extra:?}: {}", warnings[0]);
+        std::fs::remove_file(&out).unwrap();
+    }
+    let o = bake(&["--allow-overlap", "--overlap", "mean"]);
+    assert_eq!(o.status.code(), Some(2), "the two flags conflict: {}", stderr(&o));
+}
+
+/// The asset with its metallic-roughness image replaced by a JPEG (only its signature: no
+/// decoder ever reads it).
+fn write_asset_with_jpeg(dir: &Path) -> PathBuf {
+    let (mut doc, mut bin) = asset(false);
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let jpeg = b"\xFF\xD8\xFF\xE0\x00\x10JFIF\x00not really a jpeg";
+    let view = doc["bufferViews"].as_array().unwrap().len();
+    doc["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": jpeg.len()}));
+    bin.extend_from_slice(jpeg);
+    doc["buffers"][0]["byteLength"] = json!(bin.len());
+    doc["images"][1] = json!({"bufferView": view, "mimeType": "image/jpeg"});
+    let path = dir.join("jpeg.glb");
+    std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
+    path
+}
+
+#[test]
+fn ao_into_orm_with_a_jpeg_is_refused_before_baking_and_occlusion_still_works() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_asset_with_jpeg(dir.path());
+    let out = dir.path().join("out.glb");
+    let args = ["bake", s(&input), "-o", s(&out), "--texture", "32"];
+    let o = obscura(&[&args[..], &["--ao-into", "orm"]].concat());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
     assert!(
-        stderr(&o).contains("overlapping UV islands"),
-        "{}",
-        stderr(&o)
+        e.contains("not a PNG") && e.contains("--ao-into occlusion") && e.lines().count() == 1,
+        "{e}"
     );
+    assert!(!out.exists(), "nothing is written");
+    let o = obscura(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn obj_inputs_with_tiled_uvs_bake_under_wrap_repeat_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    // A floor quad with a box standing on it; every UV one tile to the right and up (vt in
+    // [1, 2]: OBJ's v points up).
+    let input = dir.path().join("tiled.obj");
+    std::fs::write(
+        &input,
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv -0.2 0 -0.2\nv 0.2 0 -0.2\nv 0 0.5 0\n\
+         vt 1.05 1.05\nvt 1.5 1.05\nvt 1.5 1.95\nvt 1.05 1.95\nvt 1.6 1.4\nvt 1.9 1.4\nvt 1.75 1.7\n\
+         f 1/1 4/4 3/3 2/2\nf 5/5 6/6 7/7\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out.glb");
+    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
+    assert_eq!(doc["samplers"][0]["wrapS"], 10497, "REPEAT: {}", doc["samplers"]);
+    std::fs::remove_file(&out).unwrap();
+    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32", "--wrap", "clamp"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--wrap repeat"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32", "--wrap", "mirror"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
+    assert_eq!(doc["samplers"][0]["wrapS"], 33648, "MIRRORED_REPEAT");
+    // A glTF input wraps as its samplers say: --wrap is refused there.
+    let gltf = write_asset(dir.path(), false);
+    let o = obscura(&["bake", s(&gltf), "-o", s(&dir.path().join("g.glb")), "--texture", "32", "--wrap", "repeat"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--wrap"), "{}", stderr(&o));
 }
 
 /// The compressed corpus of `.ci/gltf-corpus.sh` (made when missing; failing to make it fails).

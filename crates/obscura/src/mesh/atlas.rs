@@ -72,8 +72,8 @@ pub enum AtlasError {
 /// fixed-seed generator, and its threads split work without changing results; tests check
 /// this). Zero-area triangles are given the UV of one chart corner (they cover no texel).
 /// xatlas's charts can overlap at a few texels (a chart that folds over itself in its
-/// flattening: 30 texels of 1024² on cow); a texture bake over a generated atlas should allow
-/// overlaps ([`crate::texture::UvLayout::allow_overlap`]), as the command line does.
+/// flattening: 30 texels of 1024² on cow); a texture bake over a generated atlas should bake
+/// those texels from one chart ([`crate::texture::Overlap::Nearest`]), as the command line does.
 /// Errors: no triangles, too large, or charts that cannot be packed into one texture.
 pub fn unwrap(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
     #[cfg(not(feature = "atlas"))]

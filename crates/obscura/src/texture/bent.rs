@@ -213,6 +213,7 @@ mod tests {
                 dilate: 0,
                 ..TextureOptions::default()
             },
+            false,
         )
         .unwrap();
         let t = corner_tangents(&mesh, &texels).unwrap();

@@ -21,8 +21,12 @@
 //! row 0 at the top. How the layout meets the texture is the sampler's ([`UvLayout`]): clamped
 //! (the default, and the sampler of our own glTF files), parts outside `[0, 1]²` are not
 //! baked; under `REPEAT` or `MIRRORED_REPEAT` every tile the layout reaches is folded onto the
-//! texture as the sampler will read it ([`wrap`]). Islands that overlap (after wrapping) are
-//! an error unless [`UvLayout::allow_overlap`]: a texel can hold the AO of one surface only.
+//! texture as the sampler will read it ([`wrap`]). Islands that overlap (after wrapping: mirrored
+//! halves, reused shells) share texels; a shared texel holds the mean of the values of the
+//! surfaces whose UV triangles contain its centre ([`Overlap::Mean`], the default: of the
+//! rules measured it agrees best with each surface's own values, see
+//! docs/gltf-and-textures.md), and the bake says how many with a [`TextureWarning`].
+//! [`Overlap::Refuse`] makes overlapping islands an error, found before anything is baked.
 
 mod bent;
 pub(crate) mod dilate;
@@ -212,14 +216,92 @@ pub struct TextureCounts {
     pub overlapping_texels: usize,
 }
 
+#[cfg(test)]
+impl TextureCounts {
+    /// These counts with the texel counts of dilation, edge, inside and background of `b`
+    /// (which only a bake knows).
+    fn with_texels_of(mut self, b: &TextureCounts) -> TextureCounts {
+        self.texels_inside = b.texels_inside;
+        self.texels_edge = b.texels_edge;
+        self.texels_dilated = b.texels_dilated;
+        self.texels_background = b.texels_background;
+        self
+    }
+}
+
 /// How a mesh's UV layout meets the texture: the wrap modes of the sampler that will read it
-/// (S, T) and whether overlapping islands are baked anyway.
+/// (S, T) and what a texel that several surfaces share holds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct UvLayout {
     pub wrap: [Wrap; 2],
-    /// Bake even when islands overlap (each shared texel then holds one of the surfaces'
-    /// values: the triangle whose sample is nearest, the earlier on ties).
-    pub allow_overlap: bool,
+    pub overlap: Overlap,
+}
+
+/// What a texel holds whose centre lies inside the UV triangles of several surfaces
+/// (overlapping islands after the sampler's wrapping: mirrored or reused shells).
+///
+/// Only texels whose centre lies strictly inside two triangles count as shared; the texels an
+/// island border cuts (sampled at a triangle's closest point, [`Texel::Edge`]) hold the nearest
+/// triangle's value under every rule. Bent-normal maps always follow [`Overlap::Nearest`]:
+/// their texels' tangent frames differ between mirrored surfaces, so a mean means nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Overlap {
+    /// The mean of the surfaces' values (the default).
+    #[default]
+    Mean,
+    /// The largest of the surfaces' values: the most open surface.
+    Open,
+    /// One surface's value: the triangle whose sample is nearest the texel centre, the
+    /// earlier triangle on ties.
+    Nearest,
+    /// Overlapping islands are an error ([`TextureError::OverlappingUvs`]).
+    Refuse,
+}
+
+impl Overlap {
+    /// Its name as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Overlap::Mean => "mean",
+            Overlap::Open => "open",
+            Overlap::Nearest => "nearest",
+            Overlap::Refuse => "refuse",
+        }
+    }
+
+    /// Whether a shared texel combines the values of all its surfaces.
+    fn combines(self) -> bool {
+        matches!(self, Overlap::Mean | Overlap::Open)
+    }
+}
+
+/// What a texture bake did that the user should know, though it baked.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum TextureWarning {
+    /// Texels that several surfaces share (overlapping islands), and the value they hold.
+    SharedTexels { texels: usize, rule: Overlap },
+}
+
+impl std::fmt::Display for TextureWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TextureWarning::SharedTexels { texels, rule } => {
+                let holds = match rule {
+                    Overlap::Mean => "the mean of its surfaces' AO",
+                    Overlap::Open => "the AO of its most open surface",
+                    Overlap::Nearest | Overlap::Refuse => "one of its surfaces' AO",
+                };
+                write!(
+                    f,
+                    "{texels} texels lie inside overlapping UV islands (mirrored or reused \
+                     shells); each holds {holds} (--overlap {}; --overlap refuse refuses such \
+                     layouts)",
+                    rule.name()
+                )
+            }
+        }
+    }
 }
 
 /// The result of a texture bake.
@@ -231,6 +313,8 @@ pub struct TextureBake {
     /// Of the receiver bake (summed over its chunks).
     pub stats: BakeStats,
     pub counts: TextureCounts,
+    /// What the user should know (e.g. shared texels), one item each.
+    pub warnings: Vec<TextureWarning>,
 }
 
 impl TextureBake {
@@ -254,7 +338,7 @@ pub enum TextureError {
     InvalidSize(u32, u32),
     /// No texel of the texture lies on the UV layout, so the bake would write a blank texture
     /// (never a success).
-    #[error("no texel of the {width} × {height} texture lies on the mesh's UV layout, so nothing would be baked ({triangles} UV triangles: {degenerate} of zero area; {outside} of their corners outside [0, 1])")]
+    #[error("no texel of the {width} × {height} texture lies on the mesh's UV layout, so nothing would be baked ({triangles} UV triangles: {degenerate} of zero area; {outside} of their corners outside [0, 1]: a tiled layout bakes with --wrap repeat, or --atlas new makes a new one)")]
     NothingToBake {
         width: u32,
         height: u32,
@@ -265,7 +349,7 @@ pub enum TextureError {
     /// A face index of [`bake_texture_of_faces`] past the mesh's faces.
     #[error("face {face} is out of range for a mesh of {faces} faces")]
     FaceOutOfRange { face: u32, faces: usize },
-    #[error("the UV layout overlaps itself (after the sampler's wrapping): {texels} texels lie inside two different triangles, and a texel holds one surface's AO; give every surface its own UV space, or use --allow-overlap to bake anyway")]
+    #[error("the UV layout overlaps itself (after the sampler's wrapping): {texels} texels lie inside two different triangles (--overlap refuse; --overlap mean bakes them with the mean of the surfaces' AO, --atlas new gives every surface its own UV space)")]
     OverlappingUvs { texels: usize },
     /// MikkTSpace could not build tangents for a tangent-space bent-normal texture.
     #[error(
@@ -295,7 +379,8 @@ pub fn bake_texture(
 /// are the mesh's vertex elements, the receivers the texels' surface points. Progress counts
 /// work as [`bake::bake_receivers`] does. Errors: no UVs, a bad size, the bake's own errors
 /// (e.g. a mesh without elements), [`TextureError::OverlappingUvs`] when islands overlap after
-/// wrapping and `options.layout.allow_overlap` is off (checked before anything is baked), and
+/// wrapping under [`Overlap::Refuse`] (checked before anything is baked; see also
+/// [`check_layout`]), and
 /// for tangent-space bent normals [`TextureError::NoTangents`] when MikkTSpace cannot build
 /// tangents.
 pub fn bake_texture_map(
@@ -305,7 +390,13 @@ pub fn bake_texture_map(
     map: TextureMap,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
-    bake_texels(Texels::new(mesh, options)?, bake, options, map, progress)
+    bake_texels(
+        Texels::new(mesh, options, combines_shared(map))?,
+        bake,
+        options,
+        map,
+        progress,
+    )
 }
 
 /// Bakes `map` into a texture over the UV layout of `faces` only (indices into `mesh`'s
@@ -325,7 +416,7 @@ pub fn bake_texture_of_faces(
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
     bake_texels(
-        Texels::of_faces(mesh, options, Some(faces))?,
+        Texels::of_faces(mesh, options, Some(faces), combines_shared(map))?,
         bake,
         options,
         map,
@@ -341,18 +432,53 @@ fn bake_texels(
     map: TextureMap,
     progress: Progress<'_>,
 ) -> Result<TextureBake, TextureError> {
+    let combine = combines_shared(map);
     let (channels, stats, counts) = match map {
         TextureMap::Ao => texels.bake_one(bake, options, Quantity::Ao, progress)?,
         // Ray traced: no disk passes over the emitters before the last.
         TextureMap::Thickness => texels.bake_one(bake, options, Quantity::Thickness, progress)?,
         TextureMap::BentNormals(space) => bent::bake(&texels, bake, options, space, progress)?,
     };
+    let rule = if combine {
+        options.layout.overlap
+    } else {
+        Overlap::Nearest
+    };
     Ok(TextureBake {
         map,
         channels,
         stats,
+        warnings: warnings(&counts, rule),
         counts,
     })
+}
+
+/// Whether a bake of `map` combines the values of a shared texel's surfaces: bent normals
+/// keep one surface per texel (see [`Overlap`]).
+fn combines_shared(map: TextureMap) -> bool {
+    !matches!(map, TextureMap::BentNormals(_))
+}
+
+/// The warnings of a bake with these counts under overlap rule `rule`.
+fn warnings(counts: &TextureCounts, rule: Overlap) -> Vec<TextureWarning> {
+    let mut out = Vec::new();
+    if counts.overlapping_texels > 0 {
+        out.push(TextureWarning::SharedTexels {
+            texels: counts.overlapping_texels,
+            rule,
+        });
+    }
+    out
+}
+
+/// Checks, before anything is baked, what would make [`bake_texture_map`] (or
+/// [`bake_texture_transfer`]) refuse `mesh` with `options`: no UVs, a bad size, a mesh without
+/// elements, overlapping islands under [`Overlap::Refuse`], no texel on the layout. Returns
+/// the counts of the layout's texels that the bake will report (those of dilation and the
+/// background are 0: they are known after the bake). The cost is one rasterization of the
+/// layout (see docs/gltf-and-textures.md for its measured share of a bake).
+pub fn check_layout(mesh: &Mesh, options: &TextureOptions) -> Result<TextureCounts, TextureError> {
+    Texels::new(mesh, options, false).map(|t| t.counts)
 }
 
 /// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
@@ -365,7 +491,7 @@ pub fn bake_texture_transfer(
     options: &TextureOptions,
     progress: Progress<'_>,
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
-    let texels = Texels::new(mesh, options)?;
+    let texels = Texels::new(mesh, options, true)?;
     let mut counts = crate::bake::transfer::TransferCounts::default();
     let emitter_work = emitter_work(&transfer.elements, bake.passes);
     let ([texture], stats, texel_counts) =
@@ -382,6 +508,7 @@ pub fn bake_texture_transfer(
         map: TextureMap::Ao,
         channels: vec![texture],
         stats,
+        warnings: warnings(&texel_counts, options.layout.overlap),
         counts: texel_counts,
     };
     Ok((baked, counts))
@@ -402,7 +529,7 @@ pub struct TexelSamples {
 /// The [`TexelSamples`] of a texture bake of `mesh` (nothing is baked). Errors as
 /// [`bake_texture_map`], before any baking.
 pub fn texel_samples(mesh: &Mesh, options: &TextureOptions) -> Result<TexelSamples, TextureError> {
-    let texels = Texels::new(mesh, options)?;
+    let texels = Texels::new(mesh, options, false)?;
     let (points, normals) = texels.covered.iter().map(|&i| texels.sample(i)).unzip();
     Ok(TexelSamples {
         texels: texels.covered.clone(),
@@ -437,17 +564,23 @@ pub(crate) struct Texels<'m> {
     pub(crate) normals: Vec<[f64; 3]>,
     /// The covered texels, in index order.
     covered: Vec<usize>,
+    /// The further samples of shared texels (empty unless the overlap rule combines them).
+    shared: Vec<raster::Shared>,
+    /// The texel of every sample a bake evaluates: `covered`, then the texels of `shared`.
+    sample_texels: Vec<usize>,
     counts: TextureCounts,
 }
 
 impl<'m> Texels<'m> {
     /// Rasterizes the layout. Errors: no UVs, a bad size, no elements, overlapping islands
-    /// (unless allowed), no texel covered.
+    /// under [`Overlap::Refuse`], no texel covered. With `combine` and a rule that combines
+    /// ([`Overlap::Mean`], [`Overlap::Open`]), shared texels are sampled on every surface.
     pub(crate) fn new(
         mesh: &'m Mesh,
         options: &TextureOptions,
+        combine: bool,
     ) -> Result<Texels<'m>, TextureError> {
-        Texels::of_faces(mesh, options, None)
+        Texels::of_faces(mesh, options, None, combine)
     }
 
     /// [`Texels::new`] over the UV layout of `faces` only (indices into the mesh's faces; all
@@ -458,6 +591,7 @@ impl<'m> Texels<'m> {
         mesh: &'m Mesh,
         options: &TextureOptions,
         faces: Option<&[u32]>,
+        combine: bool,
     ) -> Result<Texels<'m>, TextureError> {
         let layout = &options.layout;
         let triangles = match faces {
@@ -483,9 +617,9 @@ impl<'m> Texels<'m> {
         if elements.is_empty() {
             return Err(BakeError::NoElements.into());
         }
-        let coverage =
+        let mut coverage =
             raster::rasterize_wrapped(&triangles, layout.wrap, options.width, options.height);
-        if coverage.overlapping_texels > 0 && !layout.allow_overlap {
+        if coverage.overlapping_texels > 0 && layout.overlap == Overlap::Refuse {
             return Err(TextureError::OverlappingUvs {
                 texels: coverage.overlapping_texels,
             });
@@ -513,6 +647,16 @@ impl<'m> Texels<'m> {
                 outside: counts.corners_outside_unit_square,
             });
         }
+        let shared = if combine && layout.overlap.combines() {
+            std::mem::take(&mut coverage.shared)
+        } else {
+            Vec::new()
+        };
+        let sample_texels = covered
+            .iter()
+            .copied()
+            .chain(shared.iter().map(|s| s.texel as usize))
+            .collect();
         Ok(Texels {
             mesh,
             triangles,
@@ -520,8 +664,28 @@ impl<'m> Texels<'m> {
             elements,
             normals,
             covered,
+            shared,
+            sample_texels,
             counts,
         })
+    }
+
+    /// The surface point and (unnormalized) normal of sample `k` (of `sample_texels`).
+    fn sample_k(&self, k: usize) -> ([f64; 3], [f64; 3]) {
+        match k.checked_sub(self.covered.len()) {
+            None => self.sample(self.covered[k]),
+            Some(j) => {
+                let s = &self.shared[j];
+                let t = &self.triangles[s.triangle as usize];
+                let (b1, b2) = (s.bary[0] as f64, s.bary[1] as f64);
+                crate::mesh::normals::surface_point(
+                    &self.mesh.positions,
+                    &self.normals,
+                    t.vertices,
+                    [1.0 - b1 - b2, b1, b2],
+                )
+            }
+        }
     }
 
     /// The barycentric weights of texel `i`'s sample on its triangle.
@@ -591,13 +755,18 @@ impl<'m> Texels<'m> {
         let blank = Texture::new(options.width, options.height, 1.0)
             .ok_or(TextureError::InvalidSize(options.width, options.height))?;
         let mut textures: [Texture; C] = std::array::from_fn(|_| blank.clone());
-        let chunks = self.covered.len().div_ceil(bake::RECEIVER_CHUNK) as u64;
-        let total = chunks * emitter_work + self.covered.len() as u64;
+        let samples = self.sample_texels.len();
+        let chunks = samples.div_ceil(bake::RECEIVER_CHUNK) as u64;
+        let total = chunks * emitter_work + samples as u64;
         let mut stats = BakeStats::default();
         let mut done_before = 0u64;
-        for chunk in self.covered.chunks(bake::RECEIVER_CHUNK) {
-            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
-                chunk.iter().map(|&i| self.sample(i)).unzip();
+        // The values of the further samples of shared texels, in `shared`'s order.
+        let mut shared_values: Vec<[f32; C]> = Vec::with_capacity(self.shared.len());
+        for (c, chunk) in self.sample_texels.chunks(bake::RECEIVER_CHUNK).enumerate() {
+            let first = c * bake::RECEIVER_CHUNK;
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) = (first..first + chunk.len())
+                .map(|k| self.sample_k(k))
+                .unzip();
             let chunk_total = emitter_work + chunk.len() as u64;
             let part = crate::progress::Part {
                 whole: progress,
@@ -612,6 +781,10 @@ impl<'m> Texels<'m> {
                 progress: &part,
             })?;
             done_before += chunk_total;
+            let primary = self.covered.len().saturating_sub(first).min(chunk.len());
+            let mut values = values;
+            let further = values.split_off(primary.min(values.len()));
+            shared_values.extend(further);
             for (&i, v) in chunk.iter().zip(values) {
                 let texel = if coverage.distance[i] == 0.0 {
                     Texel::Inside
@@ -632,6 +805,8 @@ impl<'m> Texels<'m> {
                 ..s
             };
         }
+
+        self.combine_shared(&mut textures, &shared_values, options.layout.overlap);
 
         let (w, h) = (options.width as usize, options.height as usize);
         for (c, texture) in textures.iter_mut().enumerate() {
@@ -672,6 +847,36 @@ impl<'m> Texels<'m> {
             }
         }
         Ok((textures, stats, counts))
+    }
+
+    /// Gives each shared texel the value `rule` makes of its own sample's and its further
+    /// samples' values (`shared_values`, parallel to `shared`, which is in texel order).
+    fn combine_shared<const C: usize>(
+        &self,
+        textures: &mut [Texture; C],
+        shared_values: &[[f32; C]],
+        rule: Overlap,
+    ) {
+        let mut k = 0;
+        while k < self.shared.len() {
+            let texel = self.shared[k].texel as usize;
+            let end = k + self.shared[k..]
+                .iter()
+                .take_while(|s| s.texel as usize == texel)
+                .count();
+            for (c, t) in textures.iter_mut().enumerate() {
+                let others = shared_values[k..end].iter().map(|v| v[c]);
+                let own = t.values[texel];
+                t.values[texel] = match rule {
+                    Overlap::Open => others.fold(own, f32::max),
+                    _ => {
+                        let sum: f64 = others.map(f64::from).sum::<f64>() + f64::from(own);
+                        (sum / (end - k + 1) as f64) as f32
+                    }
+                };
+            }
+            k = end;
+        }
     }
 }
 
@@ -919,7 +1124,7 @@ mod tests {
         let bake_with = |wrap| {
             let layout = UvLayout {
                 wrap,
-                allow_overlap: false,
+                overlap: Overlap::Refuse,
             };
             let opts = TextureOptions { layout, ..opts };
             bake_texture(&tiled_square(), &BakeOptions::default(), &opts, none)
@@ -949,43 +1154,85 @@ mod tests {
         );
     }
 
-    #[test]
-    fn overlapping_islands_are_an_error_unless_allowed() {
-        // The square twice over the same UVs (a second copy one unit above).
+    /// Two squares over the same UVs facing each other: the unit square facing up and, one
+    /// unit above it, a half-size square facing down. Each shades the other, the small one
+    /// (which sees the big one) more.
+    fn stacked_squares() -> Mesh {
         let mut m = Mesh::from_polygons(
             vec![
                 [0.0, 0.0, 0.0],
                 [1.0, 0.0, 0.0],
                 [1.0, 1.0, 0.0],
                 [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-                [1.0, 0.0, 1.0],
-                [1.0, 1.0, 1.0],
-                [0.0, 1.0, 1.0],
+                [0.25, 0.25, 1.0],
+                [0.75, 0.25, 1.0],
+                [0.75, 0.75, 1.0],
+                [0.25, 0.75, 1.0],
             ],
-            [[0u32, 1, 2, 3], [4, 5, 6, 7]],
+            [[0u32, 1, 2, 3], [4, 7, 6, 5]],
         );
         let uvs = square_with_uvs().corner_uvs.unwrap();
-        m.corner_uvs = Some([uvs.clone(), uvs].concat());
-        let opts = TextureOptions {
+        let down = vec![uvs[0], uvs[3], uvs[2], uvs[1]];
+        m.corner_uvs = Some([uvs, down].concat());
+        m
+    }
+
+    #[test]
+    fn shared_texels_follow_the_overlap_rule_and_refuse_is_an_error_found_before_baking() {
+        let m = stacked_squares();
+        let none = &|_: u64, _: u64| {};
+        let bake = BakeOptions {
+            method: Method::Brute,
+            range: Range::Infinite,
+            ..BakeOptions::default()
+        };
+        let with = |overlap| TextureOptions {
             width: 8,
             height: 8,
             dilate: 0,
-            ..TextureOptions::default()
+            layout: UvLayout {
+                overlap,
+                ..UvLayout::default()
+            },
         };
-        let none = &|_: u64, _: u64| {};
-        let e = bake_texture(&m, &BakeOptions::default(), &opts, none).unwrap_err();
+        let refuse = with(Overlap::Refuse);
+        let e = bake_texture(&m, &bake, &refuse, none).unwrap_err();
         assert!(
             matches!(e, TextureError::OverlappingUvs { texels } if texels > 0),
             "{e:?}"
         );
-        let layout = UvLayout {
-            allow_overlap: true,
-            ..UvLayout::default()
-        };
-        let opts = TextureOptions { layout, ..opts };
-        let b = bake_texture(&m, &BakeOptions::default(), &opts, none).unwrap();
-        assert!(b.counts.overlapping_texels > 0);
+        assert_eq!(check_layout(&m, &refuse).unwrap_err(), e);
+        let counts = check_layout(&m, &with(Overlap::Mean)).unwrap();
+        assert!(counts.overlapping_texels > 0);
+
+        let run = |o| bake_texture(&m, &bake, &with(o), none).unwrap();
+        let (nearest, open, mean) = (run(Overlap::Nearest), run(Overlap::Open), run(Overlap::Mean));
+        assert_eq!(UvLayout::default().overlap, Overlap::Mean, "the default rule");
+        for b in [&nearest, &open, &mean] {
+            assert_eq!(b.counts, counts.with_texels_of(&b.counts));
+            assert!(matches!(
+                b.warnings.as_slice(),
+                [TextureWarning::SharedTexels { texels, .. }] if *texels == counts.overlapping_texels
+            ));
+        }
+        // The big square comes first: the nearest rule keeps its value `n`; the mean `a` is
+        // halfway to the small square's value `2a − n`, and the open rule takes the larger.
+        let mut shared = 0;
+        for i in 0..64 {
+            let (n, o, a) = (
+                nearest.texture().values()[i],
+                open.texture().values()[i],
+                mean.texture().values()[i],
+            );
+            if a != n {
+                shared += 1;
+                let other = 2.0 * a - n;
+                assert!((o - n.max(other)).abs() < 1e-5, "{i}: open {o} nearest {n} mean {a}");
+            } else {
+                assert_eq!(o, n, "{i}");
+            }
+        }
+        assert_eq!(shared, counts.overlapping_texels);
     }
 
     #[test]

@@ -20,7 +20,12 @@
 //!   `[0, 1]²` are not baked; [`rasterize_wrapped`] first maps each triangle onto the texture
 //!   as a wrapping sampler shows it (`texture::wrap`). Triangles with a non-finite UV or zero
 //!   UV area cover nothing and are counted.
-//! - Texel centres strictly inside two different triangles are counted as overlaps.
+//! - Texel centres strictly inside two different triangles are counted as overlaps, and the
+//!   triangles other than the texel's own sample that hold the centre strictly inside are
+//!   listed with their samples ([`Coverage::shared`]), so that a bake can give the texel a
+//!   value of all the surfaces that share it. The work stays one pass over each triangle's
+//!   texels: the first triangle to hold a centre owns it (`interior`), and only texels
+//!   where a second one arrives are recorded.
 
 use super::wrap::{wrapped_copies, Wrap};
 use crate::mesh::uv::UvTriangle;
@@ -46,6 +51,20 @@ pub struct Coverage {
     /// Texels whose centre lies strictly inside two different triangles: overlapping UV
     /// islands (after wrapping), whose texels can hold only one of their surfaces' values.
     pub overlapping_texels: usize,
+    /// For the overlapping texels: the further triangles whose interior holds the texel's
+    /// centre (each other than [`Coverage::triangle`], once per texel), in texel order.
+    pub shared: Vec<Shared>,
+}
+
+/// A further surface sample of an overlapping texel (see [`Coverage::shared`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shared {
+    /// Row-major texel index.
+    pub texel: u32,
+    /// Index into the triangle list.
+    pub triangle: u32,
+    /// Barycentric weights of the texel centre for the triangle's 2nd and 3rd corner.
+    pub bary: [f32; 2],
 }
 
 /// Rasterizes `triangles` into a `width × height` texture (see the module docs), as they
@@ -77,6 +96,7 @@ pub fn rasterize_wrapped(
         distance: vec![f32::INFINITY; n],
         degenerate_triangles: 0,
         overlapping_texels: 0,
+        shared: Vec::new(),
     };
     if n == 0 {
         return c;
@@ -84,6 +104,9 @@ pub fn rasterize_wrapped(
     // The triangle whose interior holds each texel's centre, and whether a second one did.
     let mut interior = vec![NO_TRIANGLE; n];
     let mut overlapped = vec![false; n];
+    // Interior claims by a triangle other than the texel's sample; kept where the texel
+    // turns out to overlap.
+    let mut claims: Vec<Shared> = Vec::new();
     let (w, h) = (width as f64, height as f64);
     let copies = triangles.iter().enumerate().flat_map(|(id, t)| {
         let copies = match wrap {
@@ -133,6 +156,12 @@ pub fn rasterize_wrapped(
                 }
                 let (bary, distance) = sample_point(centre, &p, area2);
                 let (i, distance) = (y * width as usize + x, distance as f32);
+                let bary32 = [bary[0] as f32, bary[1] as f32];
+                if distance < c.distance[i] {
+                    c.triangle[i] = id as u32;
+                    c.bary[i] = bary32;
+                    c.distance[i] = distance;
+                }
                 if strictly_inside(bary) {
                     match interior[i] {
                         NO_TRIANGLE => interior[i] = id as u32,
@@ -142,15 +171,25 @@ pub fn rasterize_wrapped(
                         }
                         _ => {}
                     }
-                }
-                if distance < c.distance[i] {
-                    c.triangle[i] = id as u32;
-                    c.bary[i] = [bary[0] as f32, bary[1] as f32];
-                    c.distance[i] = distance;
+                    // The sample is at distance 0 from here on, so the texel's triangle no
+                    // longer changes: a claim by another triangle is a further surface.
+                    if c.triangle[i] != id as u32 {
+                        claims.push(Shared {
+                            texel: i as u32,
+                            triangle: id as u32,
+                            bary: bary32,
+                        });
+                    }
                 }
             }
         }
     }
+    claims.retain(|s| overlapped[s.texel as usize]);
+    // Once per texel and triangle (a triangle across tiles can reach a texel twice), in
+    // texel order; the sort is stable, so ties keep the triangles' order.
+    claims.sort_by_key(|s| (s.texel, s.triangle));
+    claims.dedup_by_key(|s| (s.texel, s.triangle));
+    c.shared = claims;
     c
 }
 
@@ -418,5 +457,14 @@ mod tests {
         let c = rasterize_wrapped(&twice, [Wrap::Repeat; 2], 8, 8);
         // Texel centres strictly inside the lower-right triangle of 4 × 4 texels: 6.
         assert_eq!(c.overlapping_texels, 6);
+        // Each lists the copy as its further surface, at the same point of the triangle.
+        assert_eq!(c.shared.len(), 6);
+        for s in &c.shared {
+            assert_eq!(s.triangle, 2);
+            assert_eq!(c.triangle[s.texel as usize], 0);
+            let own = c.bary[s.texel as usize];
+            assert!((s.bary[0] - own[0]).abs() < 1e-6 && (s.bary[1] - own[1]).abs() < 1e-6);
+        }
+        assert!(rasterize(&t, 8, 8).shared.is_empty());
     }
 }

@@ -174,6 +174,7 @@ fn spot_glb_with_occlusion_texture_is_valid_and_round_trips() {
         occlusion_png: Some(&png),
         name: Some("spot"),
         bent_normals: None,
+        ..GltfOptions::default()
     };
     for container in [Container::Glb, Container::Embedded] {
         let bytes = gltf::encode(&mesh, &vertex, container, &options).unwrap();
@@ -261,6 +262,168 @@ fn a_texture_bake_reports_its_work_to_exactly_its_total() {
             seen.iter().map(|s| s.0).max(),
             Some(total),
             "{method} {passes}"
+        );
+    }
+}
+
+/// Spot's half on the +x side of its bounding box's middle and that half mirrored across it,
+/// both with the half's UVs: a mirrored asset whose two shells share one UV island, as
+/// symmetric game assets are laid out. With `wall`, a quad standing beside the +x side (UVs of
+/// zero area: it occludes but covers no texel) makes the two sides' AO differ.
+fn mirrored_spot(wall: bool) -> obscura::mesh::Mesh {
+    let spot = shared_mesh("spot");
+    let uvs = spot.corner_uvs.as_ref().unwrap();
+    let (lo, hi) = spot.positions.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), p| (std::array::from_fn(|a| lo[a].min(p[a])), std::array::from_fn(|a| hi[a].max(p[a]))),
+    );
+    let mid = 0.5 * (lo[0] + hi[0]);
+    let n = spot.positions.len() as u32;
+    let mut positions = spot.positions.clone();
+    positions.extend(spot.positions.iter().map(|p| [2.0 * mid - p[0], p[1], p[2]]));
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    let mut corner_uvs = Vec::new();
+    for side in 0..2u32 {
+        for w in spot.polygon_starts.windows(2) {
+            let (a, b) = (w[0] as usize, w[1] as usize);
+            let face = &spot.polygons[a..b];
+            let cx = face.iter().map(|&v| spot.positions[v as usize][0]).sum::<f64>() / face.len() as f64;
+            if cx < mid {
+                continue;
+            }
+            if side == 0 {
+                faces.push(face.to_vec());
+                corner_uvs.extend_from_slice(&uvs[a..b]);
+            } else {
+                // Mirrored, so wound the other way to keep facing out.
+                faces.push(face.iter().rev().map(|&v| v + n).collect());
+                corner_uvs.extend(uvs[a..b].iter().rev());
+            }
+        }
+    }
+    if wall {
+        let d = 0.02 * (hi[0] - lo[0]);
+        let base = positions.len() as u32;
+        let (x, y0, y1, z0, z1) = (hi[0] + d, lo[1] - d, hi[1] + d, lo[2] - d, hi[2] + d);
+        positions.extend([[x, y0, z0], [x, y1, z0], [x, y1, z1], [x, y0, z1]]);
+        faces.push(vec![base, base + 1, base + 2, base + 3]);
+        corner_uvs.extend([[0.0f32, 0.0]; 4]);
+    }
+    let mut m = obscura::mesh::Mesh::from_polygons(positions, faces);
+    m.corner_uvs = Some(corner_uvs);
+    m
+}
+
+/// The measurement behind the default overlap rule (docs/gltf-and-textures.md): on the
+/// mirrored spot, the texture read bilinearly at every (vertex, UV) corner of both shells
+/// against each vertex's own AO from the vertex bake, per rule; and what the overlap check
+/// (one rasterization) costs against the bake. `--ignored --nocapture` prints the numbers.
+#[test]
+#[ignore = "measurement: prints the overlap rules' agreement and the check's cost"]
+fn overlap_rules_measured_on_mirrored_spot() {
+    use obscura::texture::{check_layout, Overlap, UvLayout};
+    for wall in [false, true] {
+        let mesh = mirrored_spot(wall);
+        // Unlimited range, so that the wall reaches the whole +x shell.
+        let o = BakeOptions {
+            range: obscura::bake::Range::Infinite,
+            ..BakeOptions::default()
+        };
+        let vertex = bake(&mesh, &o).unwrap().accessibility;
+        let mut seen = HashSet::new();
+        let corners: Vec<(usize, [f32; 2])> = uv_triangles(&mesh)
+            .unwrap()
+            .iter()
+            .flat_map(|t| (0..3).map(move |k| (t.vertices[k] as usize, t.uvs[k])))
+            .filter(|&(v, uv)| {
+                uv != [0.0, 0.0]
+                    && !vertex[v].is_nan()
+                    && seen.insert((v, uv.map(f32::to_bits)))
+            })
+            .collect();
+        for rule in [Overlap::Mean, Overlap::Open, Overlap::Nearest] {
+            let opts = TextureOptions {
+                layout: UvLayout {
+                    overlap: rule,
+                    ..UvLayout::default()
+                },
+                ..options_256()
+            };
+            let t0 = std::time::Instant::now();
+            let counts = check_layout(&mesh, &opts).unwrap();
+            let check = t0.elapsed().as_secs_f64();
+            let t0 = std::time::Instant::now();
+            let tex = bake_texture(&mesh, &o, &opts, &|_, _| {}).unwrap();
+            let baked = t0.elapsed().as_secs_f64();
+            let errors: Vec<f64> = corners
+                .iter()
+                .map(|&(v, uv)| (tex.texture().sample_bilinear(uv) - vertex[v]) as f64)
+                .collect();
+            let rmse = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+            let mae = errors.iter().map(|e| e.abs()).sum::<f64>() / errors.len() as f64;
+            let max = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+            let over = errors.iter().filter(|e| e.abs() > 0.05).count();
+            println!(
+                "wall {wall} {:>7}: {} corners, {} shared texels: RMSE {rmse:.4} MAE {mae:.4} max {max:.4} >0.05: {over}; check {check:.3} s, bake {baked:.3} s",
+                rule.name(),
+                corners.len(),
+                counts.overlapping_texels
+            );
+        }
+    }
+}
+
+/// The cost of the overlap check on big layouts: 20 copies of spot side by side sharing one UV
+/// layout (117k triangles, every island reused 20 times), and spot's UVs tiled 8 × 8 under
+/// REPEAT; rasterization (the check) against the whole bake at 512².
+#[test]
+#[ignore = "measurement: prints the overlap check's cost"]
+fn overlap_check_cost_on_big_and_tiled_layouts() {
+    use obscura::texture::{check_layout, UvLayout, Wrap};
+    let spot = shared_mesh("spot");
+    let copies = 20;
+    let n = spot.positions.len() as u32;
+    let mut positions = Vec::new();
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    let mut uvs = Vec::new();
+    for c in 0..copies {
+        positions.extend(spot.positions.iter().map(|p| [p[0] + 2.0 * c as f64, p[1], p[2]]));
+        for w in spot.polygon_starts.windows(2) {
+            let (a, b) = (w[0] as usize, w[1] as usize);
+            faces.push(spot.polygons[a..b].iter().map(|&v| v + c * n).collect());
+            uvs.extend_from_slice(&spot.corner_uvs.as_ref().unwrap()[a..b]);
+        }
+    }
+    let mut reused = obscura::mesh::Mesh::from_polygons(positions, faces);
+    reused.corner_uvs = Some(uvs);
+    let mut tiled = spot.clone();
+    for uv in tiled.corner_uvs.as_mut().unwrap() {
+        *uv = uv.map(|c| c * 8.0);
+    }
+    for (name, mesh, wrap) in [
+        ("reused x20", &reused, Wrap::ClampToEdge),
+        ("tiled 8x8", &tiled, Wrap::Repeat),
+    ] {
+        let opts = TextureOptions {
+            width: 512,
+            height: 512,
+            layout: UvLayout {
+                wrap: [wrap; 2],
+                ..UvLayout::default()
+            },
+            ..TextureOptions::default()
+        };
+        let t0 = std::time::Instant::now();
+        let counts = check_layout(mesh, &opts).unwrap();
+        let check = t0.elapsed().as_secs_f64();
+        let t0 = std::time::Instant::now();
+        let tex = bake_texture(mesh, &BakeOptions::default(), &opts, &|_, _| {}).unwrap();
+        let baked = t0.elapsed().as_secs_f64();
+        println!(
+            "{name}: {} triangles, {} shared texels; check {check:.3} s, whole texture bake {baked:.3} s ({} inside)",
+            mesh.triangles.len(),
+            counts.overlapping_texels,
+            tex.counts.texels_inside
         );
     }
 }

@@ -85,7 +85,7 @@ fn a_transfer_texture_is_close_to_the_high_polys_direct_bake_at_the_same_points(
         height: size,
         dilate: 2,
         layout: UvLayout {
-            allow_overlap: true,
+            overlap: obscura::texture::Overlap::Nearest,
             ..UvLayout::default()
         },
     };

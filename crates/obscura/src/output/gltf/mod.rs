@@ -34,8 +34,8 @@ mod tests;
 mod validate;
 pub(crate) mod write;
 
-pub use occlusion::{AoInto, Occlusion};
-pub use preserve::{encode_preserving, encode_preserving_with, Preserved};
+pub use occlusion::{check as check_occlusion, AoInto, Occlusion};
+pub use preserve::{check_preservable, encode_preserving, encode_preserving_with, Preserved};
 pub use validate::validate;
 pub use write::{encode, write_file};
 
@@ -75,6 +75,9 @@ pub struct GltfOptions<'a> {
     /// `_BENT_NORMAL` (`VEC3` float, the mesh's frame; `(0, 0, 0)` where the AO is NaN, as
     /// glTF forbids NaN). See [`crate::bake::bake_with_bent_normals`].
     pub bent_normals: Option<&'a [[f32; 3]]>,
+    /// The wrap modes (S, T) of the sampler of `occlusion_png`: those the texture bake
+    /// followed (default `CLAMP_TO_EDGE`).
+    pub occlusion_wrap: [crate::mesh::wrap::Wrap; 2],
 }
 
 const ARRAY_BUFFER: u32 = 34962;

@@ -125,19 +125,10 @@ fn transform_json(t: &UvTransform) -> Value {
     json!({"offset": t.offset, "rotation": t.rotation, "scale": t.scale})
 }
 
-/// Puts the AO into the materials of the baked primitives of `source`; returns notes for
-/// the user. Errors: `--ao-into orm` on a material whose metallic-roughness image is not a
-/// PNG or lies in another texture space than the bake.
-pub(super) fn add(
-    occlusion: &Occlusion<'_>,
-    source: &GltfSource,
-    parts: &mut Parts<'_>,
-    b: &mut Builder,
-    container: Container,
-) -> Result<Vec<String>, String> {
+/// The materials of the baked primitives of `source` with the texture transform the bake
+/// used for each, and how many primitive instances have no material.
+fn baked_materials(source: &GltfSource) -> (HashMap<usize, UvTransform>, usize) {
     let doc = &source.document;
-    let mut notes = Vec::new();
-    // The baked materials, with their texture transform; instances without a material.
     let mut baked: HashMap<usize, UvTransform> = HashMap::new();
     let mut without = 0usize;
     for (k, instance) in source.instances.iter().enumerate() {
@@ -154,6 +145,107 @@ pub(super) fn add(
             None => without += 1,
         }
     }
+    (baked, without)
+}
+
+/// The metallic-roughness texture of `material` (index `m`) that `--ao-into orm` packs the AO
+/// into, checked to be sampled in the texture space the AO was baked in (`transform`,
+/// `TEXCOORD_0`); `None` when it has none.
+fn orm_source(material: &Value, m: usize, transform: UvTransform) -> Result<Option<usize>, String> {
+    let mr = material.pointer("/pbrMetallicRoughness/metallicRoughnessTexture");
+    let Some(t) = mr.and_then(|i| index(i, "index")) else {
+        return Ok(None);
+    };
+    let mr_transform = mr
+        .and_then(|i| i.pointer("/extensions/KHR_texture_transform"))
+        .map(|t| {
+            let pair = |k: &str, d: f64| -> [f64; 2] {
+                let g = |i: usize| t.get(k).and_then(|v| v.get(i)?.as_f64());
+                [g(0).unwrap_or(d), g(1).unwrap_or(d)]
+            };
+            UvTransform {
+                offset: pair("offset", 0.0),
+                rotation: t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0),
+                scale: pair("scale", 1.0),
+            }
+        })
+        .unwrap_or_default();
+    let tex_coord = mr.and_then(|i| index(i, "texCoord")).unwrap_or(0);
+    if mr_transform != transform || tex_coord != 0 {
+        return Err(format!(
+            "--ao-into orm: material {m}'s metallicRoughnessTexture is sampled in another \
+             texture space (transform or texCoord) than the AO is baked in (use --ao-into \
+             occlusion)"
+        ));
+    }
+    Ok(Some(t))
+}
+
+/// Whether image `i` of the input is a PNG, by its bytes where the source has them (an
+/// external file, a buffer view), else by its declared media type; `None` when unknown.
+fn source_image_is_png(source: &GltfSource, i: usize) -> Option<bool> {
+    let image = array(&source.document, "images").get(i)?;
+    if let Some(Some(bytes)) = source.image_files.get(i) {
+        return Some(bytes.starts_with(super::PNG_SIGNATURE));
+    }
+    if let Some(v) = index(image, "bufferView") {
+        let view = array(&source.document, "bufferViews").get(v)?;
+        let buffer = source.buffers.get(index(view, "buffer")?)?.as_deref()?;
+        let offset = index(view, "byteOffset").unwrap_or(0);
+        return Some(buffer.get(offset..)?.starts_with(super::PNG_SIGNATURE));
+    }
+    let media = image
+        .get("mimeType")
+        .and_then(Value::as_str)
+        .or_else(|| {
+            let uri = image.get("uri")?.as_str()?;
+            let rest = uri.strip_prefix("data:")?;
+            rest.split([';', ',']).next()
+        })?;
+    Some(media.eq_ignore_ascii_case("image/png"))
+}
+
+/// Checks, before anything is baked, what would make [`add`] refuse `source` with `into`:
+/// under [`AoInto::Orm`], a baked material's metallic-roughness texture in another texture
+/// space than the bake, or whose image is not a PNG (JPEG is not decoded). The messages name
+/// the fix.
+pub fn check(source: &GltfSource, into: AoInto) -> Result<(), String> {
+    if into != AoInto::Orm {
+        return Ok(());
+    }
+    let (baked, _) = baked_materials(source);
+    let order: BTreeSet<usize> = baked.keys().copied().collect();
+    for m in order {
+        let material = item(&source.document.get("materials").cloned(), m, "material")?;
+        let Some(t) = orm_source(&material, m, baked[&m])? else {
+            continue;
+        };
+        let texture = item(&source.document.get("textures").cloned(), t, "texture")?;
+        let image = index(&texture, "source").ok_or(format!("texture {t} has no source image"))?;
+        if source_image_is_png(source, image) == Some(false) {
+            return Err(format!(
+                "--ao-into orm: material {m}'s metallic-roughness image {image} is not a PNG \
+                 (JPEG is not decoded, and the packed image would lose its quality): convert \
+                 it to PNG, or use --ao-into occlusion"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Puts the AO into the materials of the baked primitives of `source`; returns notes for
+/// the user. Errors: `--ao-into orm` on a material whose metallic-roughness image is not a
+/// PNG or lies in another texture space than the bake ([`check`] finds them before a bake).
+pub(super) fn add(
+    occlusion: &Occlusion<'_>,
+    source: &GltfSource,
+    parts: &mut Parts<'_>,
+    b: &mut Builder,
+    container: Container,
+) -> Result<Vec<String>, String> {
+    let mut notes = Vec::new();
+    // The baked materials, with their texture transform; instances without a material.
+    let (baked, without) = baked_materials(source);
     if without > 0 {
         notes.push(format!(
             "{without} primitive instances have no material to take an occlusionTexture; \
@@ -172,31 +264,12 @@ pub(super) fn add(
     for m in order {
         let transform = baked[&m];
         let material = item(parts.materials, m, "material")?;
-        let mr = material.pointer("/pbrMetallicRoughness/metallicRoughnessTexture");
-        let texture = match (occlusion.into, mr.and_then(|i| index(i, "index"))) {
+        let mr = match occlusion.into {
+            AoInto::Orm => orm_source(&material, m, transform)?,
+            AoInto::Occlusion => None,
+        };
+        let texture = match (occlusion.into, mr) {
             (AoInto::Orm, Some(t)) => {
-                let mr_transform = mr
-                    .and_then(|i| i.pointer("/extensions/KHR_texture_transform"))
-                    .map(|t| {
-                        let pair = |k: &str, d: f64| -> [f64; 2] {
-                            let g = |i: usize| t.get(k).and_then(|v| v.get(i)?.as_f64());
-                            [g(0).unwrap_or(d), g(1).unwrap_or(d)]
-                        };
-                        UvTransform {
-                            offset: pair("offset", 0.0),
-                            rotation: t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0),
-                            scale: pair("scale", 1.0),
-                        }
-                    })
-                    .unwrap_or_default();
-                let tex_coord = mr.and_then(|i| index(i, "texCoord")).unwrap_or(0);
-                if mr_transform != transform || tex_coord != 0 {
-                    return Err(format!(
-                        "--ao-into orm: material {m}'s metallicRoughnessTexture is sampled in \
-                         another texture space (transform or texCoord) than the AO was baked \
-                         in"
-                    ));
-                }
                 match orm_of.get(&t) {
                     Some(&new) => new,
                     None => {
@@ -260,7 +333,8 @@ fn orm_texture(
     let bytes = image_bytes(parts, b, image)?;
     if !bytes.starts_with(super::PNG_SIGNATURE) {
         return Err(format!(
-            "its metallic-roughness image {image} is not a PNG (JPEG is not decoded here)"
+            "its metallic-roughness image {image} is not a PNG (JPEG is not decoded; convert \
+             it to PNG, or use --ao-into occlusion)"
         ));
     }
     let packed = (occlusion.pack_into_red)(&bytes).map_err(|e| format!("image {image}: {e}"))?;

@@ -95,15 +95,7 @@ pub fn encode_preserving_with(
     occlusion: Option<&Occlusion<'_>>,
 ) -> Result<Preserved, String> {
     let doc = &source.document;
-    // Required extensions whose data is copied as it is: quantized accessors, transformed
-    // texture references. Anything else may change what the copy means.
-    const KEPT_REQUIRED: [&str; 2] = ["KHR_mesh_quantization", "KHR_texture_transform"];
-    if let Some(e) = array(doc, "extensionsRequired")
-        .iter()
-        .find(|e| e.as_str().is_none_or(|e| !KEPT_REQUIRED.contains(&e)))
-    {
-        return Err(format!("the input requires the glTF extension {e}"));
-    }
+    check_preservable(source)?;
     let total: usize = source.instances.iter().map(|i| i.vertex_count).sum();
     if total != values.len() {
         return Err(format!(
@@ -335,6 +327,26 @@ fn extension_names(v: &Value, out: &mut std::collections::BTreeSet<String>) {
         Value::Array(items) => items.iter().for_each(|c| extension_names(c, out)),
         _ => {}
     }
+}
+
+/// Checks, before anything is baked, what makes [`encode_preserving`] refuse `source` whatever
+/// the values: a required extension whose data cannot be kept (any but
+/// `KHR_mesh_quantization` and `KHR_texture_transform`, which are copied as they are), or a
+/// file without nodes.
+pub fn check_preservable(source: &GltfSource) -> Result<(), String> {
+    // Anything but quantized accessors and transformed texture references may change what
+    // the copy means.
+    const KEPT_REQUIRED: [&str; 2] = ["KHR_mesh_quantization", "KHR_texture_transform"];
+    if let Some(e) = array(&source.document, "extensionsRequired")
+        .iter()
+        .find(|e| e.as_str().is_none_or(|e| !KEPT_REQUIRED.contains(&e)))
+    {
+        return Err(format!("the input requires the glTF extension {e}"));
+    }
+    if source.instances.iter().any(|i| i.node.is_none()) {
+        return Err("the input has no nodes (its meshes were read as they stand)".into());
+    }
+    Ok(())
 }
 
 struct Rebuild<'s> {

@@ -131,6 +131,7 @@ fn occlusion_texture_is_embedded_and_color_0_left_out() {
         occlusion_png: Some(&png),
         name: Some("quad"),
         bent_normals: None,
+        ..GltfOptions::default()
     };
     for container in [Container::Glb, Container::Embedded] {
         let bytes = encode(&m, &[0.5; 4], container, &options).unwrap();

@@ -48,7 +48,6 @@ use std::path::Path;
 
 const LINEAR: u32 = 9729;
 const LINEAR_MIPMAP_LINEAR: u32 = 9987;
-const CLAMP_TO_EDGE: u32 = 33071;
 
 /// The `asset.generator` of every file we write.
 pub(super) const GENERATOR: &str = concat!("obscura ", env!("CARGO_PKG_VERSION"));
@@ -407,7 +406,8 @@ pub fn encode(
         doc["images"] = json!([image]);
         doc["samplers"] = json!([{
             "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
-            "wrapS": CLAMP_TO_EDGE, "wrapT": CLAMP_TO_EDGE
+            "wrapS": options.occlusion_wrap[0].gltf_code(),
+            "wrapT": options.occlusion_wrap[1].gltf_code()
         }]);
         doc["textures"] = json!([{"sampler": 0, "source": 0}]);
     }
