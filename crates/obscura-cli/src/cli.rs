@@ -293,7 +293,13 @@ pub struct BakeArgs {
     /// surface's), `nearest` (one surface's: the triangle sampled nearest the texel centre),
     /// `refuse` (overlapping islands are an error, exit 2, before anything is baked). A line
     /// on stderr counts the shared texels. Over a new atlas (--atlas) the default is `nearest`.
-    #[arg(long, value_enum, value_name = "RULE", requires = "texture", conflicts_with = "allow_overlap")]
+    #[arg(
+        long,
+        value_enum,
+        value_name = "RULE",
+        requires = "texture",
+        conflicts_with = "allow_overlap"
+    )]
     pub overlap: Option<obscura::texture::Overlap>,
 
     /// The same as --overlap nearest (each shared texel holds one of the surfaces' AO).

@@ -335,7 +335,10 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     let o = bake(&["--overlap", "refuse"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("overlaps itself") && e.contains("--overlap mean"), "{e}");
+    assert!(
+        e.contains("overlaps itself") && e.contains("--overlap mean"),
+        "{e}"
+    );
     assert_eq!(e.lines().count(), 1, "{e}");
     assert!(!out.exists(), "nothing is written");
     for (extra, rule) in [
@@ -355,7 +358,12 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
         std::fs::remove_file(&out).unwrap();
     }
     let o = bake(&["--allow-overlap", "--overlap", "mean"]);
-    assert_eq!(o.status.code(), Some(2), "the two flags conflict: {}", stderr(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "the two flags conflict: {}",
+        stderr(&o)
+    );
 }
 
 /// The asset with its metallic-roughness image replaced by a JPEG (only its signature: no
@@ -414,19 +422,50 @@ fn obj_inputs_with_tiled_uvs_bake_under_wrap_repeat_by_default() {
     let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
-    assert_eq!(doc["samplers"][0]["wrapS"], 10497, "REPEAT: {}", doc["samplers"]);
+    assert_eq!(
+        doc["samplers"][0]["wrapS"], 10497,
+        "REPEAT: {}",
+        doc["samplers"]
+    );
     std::fs::remove_file(&out).unwrap();
-    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32", "--wrap", "clamp"]);
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "32",
+        "--wrap",
+        "clamp",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--wrap repeat"), "{}", stderr(&o));
     assert!(!out.exists());
-    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32", "--wrap", "mirror"]);
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "32",
+        "--wrap",
+        "mirror",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
     assert_eq!(doc["samplers"][0]["wrapS"], 33648, "MIRRORED_REPEAT");
     // A glTF input wraps as its samplers say: --wrap is refused there.
     let gltf = write_asset(dir.path(), false);
-    let o = obscura(&["bake", s(&gltf), "-o", s(&dir.path().join("g.glb")), "--texture", "32", "--wrap", "repeat"]);
+    let o = obscura(&[
+        "bake",
+        s(&gltf),
+        "-o",
+        s(&dir.path().join("g.glb")),
+        "--texture",
+        "32",
+        "--wrap",
+        "repeat",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--wrap"), "{}", stderr(&o));
 }

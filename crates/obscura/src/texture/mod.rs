@@ -338,7 +338,7 @@ pub enum TextureError {
     InvalidSize(u32, u32),
     /// No texel of the texture lies on the UV layout, so the bake would write a blank texture
     /// (never a success).
-    #[error("no texel of the {width} × {height} texture lies on the mesh's UV layout, so nothing would be baked ({triangles} UV triangles: {degenerate} of zero area; {outside} of their corners outside [0, 1]: a tiled layout bakes with --wrap repeat, or --atlas new makes a new one)")]
+    #[error("no texel of the {width} × {height} texture lies on the mesh's UV layout, so nothing would be baked ({triangles} UV triangles: {degenerate} of zero area; {outside} of their corners outside [0, 1]: an OBJ, PLY or STL input's tiled layout bakes with --wrap repeat, and --atlas new makes a new layout)")]
     NothingToBake {
         width: u32,
         height: u32,
@@ -1053,9 +1053,24 @@ mod tests {
         let apart = floor_and_wall([[0.5, 1.0], [1.0, 1.0], [1.0, 0.0], [0.5, 0.0]]);
         let whole = bake_texture(&apart, &o, &tex, none).unwrap();
         let stacked = floor_and_wall([[0.0, 1.0], [0.5, 1.0], [0.5, 0.0], [0.0, 0.0]]);
+        let refuse = TextureOptions {
+            layout: UvLayout {
+                overlap: Overlap::Refuse,
+                ..UvLayout::default()
+            },
+            ..tex
+        };
         assert!(matches!(
-            bake_texture(&stacked, &o, &tex, none),
+            bake_texture(&stacked, &o, &refuse, none),
             Err(TextureError::OverlappingUvs { .. })
+        ));
+        let both = bake_texture(&stacked, &o, &tex, none).unwrap();
+        assert!(matches!(
+            both.warnings.as_slice(),
+            [TextureWarning::SharedTexels {
+                rule: Overlap::Mean,
+                ..
+            }]
         ));
         let floor = bake_texture_of_faces(&stacked, &[0], &o, &tex, TextureMap::Ao, none).unwrap();
         let t = floor.texture();
@@ -1206,8 +1221,16 @@ mod tests {
         assert!(counts.overlapping_texels > 0);
 
         let run = |o| bake_texture(&m, &bake, &with(o), none).unwrap();
-        let (nearest, open, mean) = (run(Overlap::Nearest), run(Overlap::Open), run(Overlap::Mean));
-        assert_eq!(UvLayout::default().overlap, Overlap::Mean, "the default rule");
+        let (nearest, open, mean) = (
+            run(Overlap::Nearest),
+            run(Overlap::Open),
+            run(Overlap::Mean),
+        );
+        assert_eq!(
+            UvLayout::default().overlap,
+            Overlap::Mean,
+            "the default rule"
+        );
         for b in [&nearest, &open, &mean] {
             assert_eq!(b.counts, counts.with_texels_of(&b.counts));
             assert!(matches!(
@@ -1227,7 +1250,10 @@ mod tests {
             if a != n {
                 shared += 1;
                 let other = 2.0 * a - n;
-                assert!((o - n.max(other)).abs() < 1e-5, "{i}: open {o} nearest {n} mean {a}");
+                assert!(
+                    (o - n.max(other)).abs() < 1e-5,
+                    "{i}: open {o} nearest {n} mean {a}"
+                );
             } else {
                 assert_eq!(o, n, "{i}");
             }

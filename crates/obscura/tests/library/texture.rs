@@ -275,19 +275,32 @@ fn mirrored_spot(wall: bool) -> obscura::mesh::Mesh {
     let uvs = spot.corner_uvs.as_ref().unwrap();
     let (lo, hi) = spot.positions.iter().fold(
         ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-        |(lo, hi), p| (std::array::from_fn(|a| lo[a].min(p[a])), std::array::from_fn(|a| hi[a].max(p[a]))),
+        |(lo, hi), p| {
+            (
+                std::array::from_fn(|a| lo[a].min(p[a])),
+                std::array::from_fn(|a| hi[a].max(p[a])),
+            )
+        },
     );
     let mid = 0.5 * (lo[0] + hi[0]);
     let n = spot.positions.len() as u32;
     let mut positions = spot.positions.clone();
-    positions.extend(spot.positions.iter().map(|p| [2.0 * mid - p[0], p[1], p[2]]));
+    positions.extend(
+        spot.positions
+            .iter()
+            .map(|p| [2.0 * mid - p[0], p[1], p[2]]),
+    );
     let mut faces: Vec<Vec<u32>> = Vec::new();
     let mut corner_uvs = Vec::new();
     for side in 0..2u32 {
         for w in spot.polygon_starts.windows(2) {
             let (a, b) = (w[0] as usize, w[1] as usize);
             let face = &spot.polygons[a..b];
-            let cx = face.iter().map(|&v| spot.positions[v as usize][0]).sum::<f64>() / face.len() as f64;
+            let cx = face
+                .iter()
+                .map(|&v| spot.positions[v as usize][0])
+                .sum::<f64>()
+                / face.len() as f64;
             if cx < mid {
                 continue;
             }
@@ -324,11 +337,12 @@ fn overlap_rules_measured_on_mirrored_spot() {
     use obscura::texture::{check_layout, Overlap, UvLayout};
     for wall in [false, true] {
         let mesh = mirrored_spot(wall);
-        // Unlimited range, so that the wall reaches the whole +x shell.
-        let o = BakeOptions {
-            range: obscura::bake::Range::Infinite,
-            ..BakeOptions::default()
-        };
+        // The default bake (rays) at an unlimited range, so that the wall reaches the whole
+        // +x shell (disk elements would put the wall's occlusion at its four corners).
+        let o = BakeOptions::from_preset(
+            obscura::bake::Preset::Default,
+            obscura::bake::Range::Infinite,
+        );
         let vertex = bake(&mesh, &o).unwrap().accessibility;
         let mut seen = HashSet::new();
         let corners: Vec<(usize, [f32; 2])> = uv_triangles(&mesh)
@@ -336,12 +350,11 @@ fn overlap_rules_measured_on_mirrored_spot() {
             .iter()
             .flat_map(|t| (0..3).map(move |k| (t.vertices[k] as usize, t.uvs[k])))
             .filter(|&(v, uv)| {
-                uv != [0.0, 0.0]
-                    && !vertex[v].is_nan()
-                    && seen.insert((v, uv.map(f32::to_bits)))
+                uv != [0.0, 0.0] && !vertex[v].is_nan() && seen.insert((v, uv.map(f32::to_bits)))
             })
             .collect();
-        for rule in [Overlap::Mean, Overlap::Open, Overlap::Nearest] {
+        let mut nearest_values: Option<Vec<f32>> = None;
+        for rule in [Overlap::Nearest, Overlap::Mean, Overlap::Open] {
             let opts = TextureOptions {
                 layout: UvLayout {
                     overlap: rule,
@@ -363,12 +376,19 @@ fn overlap_rules_measured_on_mirrored_spot() {
             let mae = errors.iter().map(|e| e.abs()).sum::<f64>() / errors.len() as f64;
             let max = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
             let over = errors.iter().filter(|e| e.abs() > 0.05).count();
+            let values = tex.texture().values().to_vec();
+            let changed = nearest_values
+                .as_ref()
+                .map_or(0, |n| n.iter().zip(&values).filter(|(a, b)| a != b).count());
             println!(
-                "wall {wall} {:>7}: {} corners, {} shared texels: RMSE {rmse:.4} MAE {mae:.4} max {max:.4} >0.05: {over}; check {check:.3} s, bake {baked:.3} s",
+                "wall {wall} {:>7}: {} corners, {} shared texels ({changed} differ from nearest): \
+                 RMSE {rmse:.4} MAE {mae:.4} max {max:.4} >0.05: {over}; check {check:.3} s, \
+                 bake {baked:.3} s",
                 rule.name(),
                 corners.len(),
                 counts.overlapping_texels
             );
+            nearest_values.get_or_insert(values);
         }
     }
 }
@@ -387,7 +407,11 @@ fn overlap_check_cost_on_big_and_tiled_layouts() {
     let mut faces: Vec<Vec<u32>> = Vec::new();
     let mut uvs = Vec::new();
     for c in 0..copies {
-        positions.extend(spot.positions.iter().map(|p| [p[0] + 2.0 * c as f64, p[1], p[2]]));
+        positions.extend(
+            spot.positions
+                .iter()
+                .map(|p| [p[0] + 2.0 * c as f64, p[1], p[2]]),
+        );
         for w in spot.polygon_starts.windows(2) {
             let (a, b) = (w[0] as usize, w[1] as usize);
             faces.push(spot.polygons[a..b].iter().map(|&v| v + c * n).collect());

@@ -194,14 +194,11 @@ fn source_image_is_png(source: &GltfSource, i: usize) -> Option<bool> {
         let offset = index(view, "byteOffset").unwrap_or(0);
         return Some(buffer.get(offset..)?.starts_with(super::PNG_SIGNATURE));
     }
-    let media = image
-        .get("mimeType")
-        .and_then(Value::as_str)
-        .or_else(|| {
-            let uri = image.get("uri")?.as_str()?;
-            let rest = uri.strip_prefix("data:")?;
-            rest.split([';', ',']).next()
-        })?;
+    let media = image.get("mimeType").and_then(Value::as_str).or_else(|| {
+        let uri = image.get("uri")?.as_str()?;
+        let rest = uri.strip_prefix("data:")?;
+        rest.split([';', ',']).next()
+    })?;
     Some(media.eq_ignore_ascii_case("image/png"))
 }
 
@@ -269,17 +266,15 @@ pub(super) fn add(
             AoInto::Occlusion => None,
         };
         let texture = match (occlusion.into, mr) {
-            (AoInto::Orm, Some(t)) => {
-                match orm_of.get(&t) {
-                    Some(&new) => new,
-                    None => {
-                        let new = orm_texture(occlusion, parts, b, container, t)
-                            .map_err(|e| format!("--ao-into orm: material {m}: {e}"))?;
-                        orm_of.insert(t, new);
-                        new
-                    }
+            (AoInto::Orm, Some(t)) => match orm_of.get(&t) {
+                Some(&new) => new,
+                None => {
+                    let new = orm_texture(occlusion, parts, b, container, t)
+                        .map_err(|e| format!("--ao-into orm: material {m}: {e}"))?;
+                    orm_of.insert(t, new);
+                    new
                 }
-            }
+            },
             (AoInto::Orm, None) | (AoInto::Occlusion, _) => {
                 if occlusion.into == AoInto::Orm {
                     notes.push(format!(
