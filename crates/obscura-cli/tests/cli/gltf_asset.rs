@@ -366,20 +366,40 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     );
 }
 
-/// The asset with its metallic-roughness image replaced by a JPEG (only its signature: no
-/// decoder ever reads it).
+/// A baseline JPEG of one gray pixel: one quantization table, one DC and one AC Huffman table
+/// of a single one-bit code each (DC difference 0, end of block), so the scan is the two bits
+/// `00` padded with ones.
+fn tiny_jpeg() -> Vec<u8> {
+    let mut j = vec![0xFF, 0xD8, 0xFF, 0xDB, 0x00, 0x43, 0x00];
+    j.extend([1u8; 64]);
+    j.extend([
+        0xFF, 0xC0, 0x00, 0x0B, 0x08, 0x00, 0x01, 0x00, 0x01, 0x01, 0x01, 0x11, 0x00,
+    ]);
+    for class in [0x00u8, 0x10] {
+        j.extend([0xFF, 0xC4, 0x00, 0x14, class, 0x01]);
+        j.extend([0u8; 15]);
+        j.push(0x00);
+    }
+    j.extend([
+        0xFF, 0xDA, 0x00, 0x08, 0x01, 0x01, 0x00, 0x00, 0x3F, 0x00, 0x3F, 0xFF, 0xD9,
+    ]);
+    j
+}
+
+/// The asset with its metallic-roughness image replaced by a JPEG: a whole baseline 1 × 1 gray
+/// one (so that the outputs that pass it through stay valid for the Khronos validator).
 fn write_asset_with_jpeg(dir: &Path) -> PathBuf {
     let (mut doc, mut bin) = asset(false);
     while bin.len() % 4 != 0 {
         bin.push(0);
     }
-    let jpeg = b"\xFF\xD8\xFF\xE0\x00\x10JFIF\x00not really a jpeg";
+    let jpeg = tiny_jpeg();
     let view = doc["bufferViews"].as_array().unwrap().len();
     doc["bufferViews"]
         .as_array_mut()
         .unwrap()
         .push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": jpeg.len()}));
-    bin.extend_from_slice(jpeg);
+    bin.extend_from_slice(&jpeg);
     doc["buffers"][0]["byteLength"] = json!(bin.len());
     doc["images"][1] = json!({"bufferView": view, "mimeType": "image/jpeg"});
     let path = dir.join("jpeg.glb");
