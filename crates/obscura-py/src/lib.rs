@@ -163,7 +163,10 @@ fn load<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Arrays<'py>> {
 /// Bakes a `size` × `size` texture over per-corner UVs (of the `(k, 1)` face rows `subset`
 /// only, every face occluding, when given); see `obscura.bake_texture`.
 #[pyfunction]
-#[pyo3(signature = (vertices, faces, uvs, face_uvs, size, dilate, options, progress=None, subset=None))]
+#[pyo3(signature = (
+    vertices, faces, uvs, face_uvs, size, dilate, options,
+    progress=None, subset=None, wrap="repeat", overlap="mean"
+))]
 #[allow(clippy::too_many_arguments)]
 fn bake_texture_arrays<'py>(
     py: Python<'py>,
@@ -176,7 +179,32 @@ fn bake_texture_arrays<'py>(
     options: Knobs<'py>,
     progress: Option<Bound<'py, PyAny>>,
     subset: Option<Bound<'py, PyAny>>,
+    wrap: &str,
+    overlap: &str,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    use obscura::texture::{Overlap, UvLayout, Wrap};
+    // The command line's names and defaults (`--wrap`, `--overlap`).
+    let wrap = match wrap {
+        "repeat" => Wrap::Repeat,
+        "mirror" => Wrap::MirroredRepeat,
+        "clamp" => Wrap::ClampToEdge,
+        w => {
+            return Err(PyValueError::new_err(format!(
+                "wrap must be 'repeat', 'mirror' or 'clamp', got {w:?}"
+            )))
+        }
+    };
+    let overlap = match overlap {
+        "mean" => Overlap::Mean,
+        "open" => Overlap::Open,
+        "nearest" => Overlap::Nearest,
+        "refuse" => Overlap::Refuse,
+        o => {
+            return Err(PyValueError::new_err(format!(
+                "overlap must be 'mean', 'open', 'nearest' or 'refuse', got {o:?}"
+            )))
+        }
+    };
     let mut mesh = arrays::mesh(vertices, faces)?;
     arrays::add_uvs(&mut mesh, uvs, face_uvs)?;
     let subset = subset
@@ -197,7 +225,10 @@ fn bake_texture_arrays<'py>(
         width: side,
         height: side,
         dilate,
-        ..TextureOptions::default()
+        layout: UvLayout {
+            wrap: [wrap; 2],
+            overlap,
+        },
     };
     let (_, warnings) = orient(&mut mesh, &plan, "arrays");
     warn(py, &warnings)?;
@@ -213,6 +244,12 @@ fn bake_texture_arrays<'py>(
         ),
     })?
     .map_err(|e| errors::texture(e, "arrays"))?;
+    let notes: Vec<String> = bake
+        .warnings
+        .iter()
+        .map(|w| format!("arrays: {w}"))
+        .collect();
+    warn(py, &notes)?;
     let values = bake.texture().values().to_vec();
     PyArray1::from_vec(py, values).reshape([side as usize, side as usize])
 }

@@ -196,9 +196,11 @@ def test_a_subset_is_occluded_by_the_rest_of_the_mesh():
     # The floor alone is open everywhere.
     alone = obscura.bake_texture(v[:n], f[floor], uvs, face_uvs[floor], 32, range="inf")
     assert np.all(alone == 1.0)
-    # The whole mesh's layout overlaps itself: refused; the floor's subset bakes, and the
-    # box occludes it.
+    # The whole mesh's layout overlaps itself: refused when asked, else shared texels are
+    # baked and counted in a warning; the floor's subset bakes, and the box occludes it.
     with pytest.raises(ValueError, match="overlaps"):
+        obscura.bake_texture(v, f, uvs, face_uvs, 32, range="inf", overlap="refuse")
+    with pytest.warns(UserWarning, match="overlapping UV islands"):
         obscura.bake_texture(v, f, uvs, face_uvs, 32, range="inf")
     image = obscura.bake_texture(v, f, uvs, face_uvs, 32, range="inf", subset=floor)
     c = (np.arange(32) + 0.5) / 32 * 4.0 - 2.0

@@ -266,8 +266,8 @@ def load(path):
 
 
 @_with_options
-def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, subset=None, options,
-                 progress=None):
+def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, subset=None,
+                 wrap="repeat", overlap="mean", options, progress=None):
     if subset is not None:
         subset = _array(subset, "subset")
         if subset.ndim != 1:
@@ -282,6 +282,8 @@ def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, subset=No
         options,
         progress,
         subset,
+        str(wrap),
+        str(overlap),
     )
 
 
@@ -312,6 +314,14 @@ bake_texture.__doc__ = (
         faces are not read (any in-range ``face_uvs`` do), and UV overlaps are checked among
         the subset's faces only. Default (None): every face, the same texture as listing
         them all, bit for bit. An index past the faces is a ValueError.
+    wrap : {"repeat", "mirror", "clamp"}
+        How the texture will be sampled where UVs leave [0, 1] (``--wrap``): ``"repeat"``
+        (default, as Blender and most engines read a bare UV) folds every tile onto the
+        texture, ``"mirror"`` mirrors every other tile, ``"clamp"`` bakes only [0, 1].
+    overlap : {"mean", "open", "nearest", "refuse"}
+        What a texel holds that several surfaces share (mirrored or reused UV islands,
+        ``--overlap``): the mean of their AO (default), the most open one's, one surface's,
+        or a ValueError. Shared texels are counted in a ``UserWarning``.
 """
     + _OPTIONS_DOC
     + """

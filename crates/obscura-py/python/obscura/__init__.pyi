@@ -73,6 +73,8 @@ def bake_texture(
     *,
     dilate: Optional[int] = None,
     subset: Optional[npt.ArrayLike] = None,
+    wrap: Literal["repeat", "mirror", "clamp"] = "repeat",
+    overlap: Literal["mean", "open", "nearest", "refuse"] = "mean",
     **options: Unpack[_Options],
 ) -> npt.NDArray[np.float32]: ...
 def compare(

@@ -13,7 +13,7 @@
 //!
 //! Everything runs in the normalized frame of [`Elements`] (positions `(p − c)/L`), so the offset
 //! and the range are scale-free. Each receiver is computed independently, with its own sample
-//! shift from a hash of the seed and its position and normal ([`crate::sampling::receiver_key`]):
+//! shift from a hash of the seed and its position and normal (`sampling::receiver_key`):
 //! results are bit-identical for any number of threads and any tiling, and a receiver's value
 //! does not depend on its index, so a reordered mesh bakes to the same values at the same points.
 //!

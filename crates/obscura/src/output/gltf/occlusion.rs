@@ -202,7 +202,8 @@ fn source_image_is_png(source: &GltfSource, i: usize) -> Option<bool> {
     Some(media.eq_ignore_ascii_case("image/png"))
 }
 
-/// Checks, before anything is baked, what would make [`add`] refuse `source` with `into`:
+/// Checks, before anything is baked, what would make the preserving writer's occlusion step
+/// refuse `source` with `into`:
 /// under [`AoInto::Orm`], a baked material's metallic-roughness texture in another texture
 /// space than the bake, or whose image is not a PNG (JPEG is not decoded). The messages name
 /// the fix.
