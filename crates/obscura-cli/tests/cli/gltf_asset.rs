@@ -366,6 +366,65 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     );
 }
 
+/// The asset with the floor's occlusion slot on a clean `TEXCOORD_1` (its layout as before)
+/// while its `TEXCOORD_0` tiles the floor 4 × 4 times (under REPEAT every tile folds onto the
+/// others: a layout that overlaps itself everywhere).
+fn write_asset_with_ao_on_texcoord_1(dir: &Path) -> PathBuf {
+    let (mut doc, mut bin) = asset(false);
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let tiled: [f32; 8] = [0.0, 0.0, 4.0, 0.0, 4.0, 4.0, 0.0, 4.0];
+    let view = doc["bufferViews"].as_array().unwrap().len();
+    let bytes = le_f32(&tiled);
+    doc["bufferViews"].as_array_mut().unwrap().push(
+        json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len(), "target": 34962}),
+    );
+    bin.extend_from_slice(&bytes);
+    doc["buffers"][0]["byteLength"] = json!(bin.len());
+    let accessor = doc["accessors"].as_array().unwrap().len();
+    doc["accessors"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"bufferView": view, "componentType": 5126, "count": 4, "type": "VEC2"}));
+    let floor = &mut doc["meshes"][0]["primitives"][0]["attributes"];
+    floor["TEXCOORD_1"] = floor["TEXCOORD_0"].clone();
+    floor["TEXCOORD_0"] = json!(accessor);
+    doc["materials"][0]["occlusionTexture"] = json!({"index": 1, "texCoord": 1});
+    let path = dir.join("texcoord1.glb");
+    std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
+    path
+}
+
+#[test]
+fn an_occlusion_slot_on_texcoord_1_is_baked_in_that_uv_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_asset_with_ao_on_texcoord_1(dir.path());
+    let out = dir.path().join("out.glb");
+    // Nothing overlaps in TEXCOORD_1 (the tiled TEXCOORD_0 would everywhere).
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "32",
+        "--overlap",
+        "refuse",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
+    let floor = &doc["materials"][0];
+    assert_eq!(floor["occlusionTexture"]["texCoord"], 1, "{floor}");
+    assert_eq!(
+        floor["pbrMetallicRoughness"],
+        asset(false).0["materials"][0]["pbrMetallicRoughness"]
+    );
+    assert_eq!(doc["materials"][1]["occlusionTexture"]["texCoord"], 0);
+    let attributes = &doc["meshes"][0]["primitives"][0]["attributes"];
+    assert!(attributes.get("TEXCOORD_1").is_some(), "{attributes}");
+}
+
 /// A baseline JPEG of one gray pixel: one quantization table, one DC and one AC Huffman table
 /// of a single one-bit code each (DC difference 0, end of block), so the scan is the two bits
 /// `00` padded with ones.

@@ -44,11 +44,12 @@ pub struct Mesh {
     ///
     /// Convention: glTF's: `u` to the right, `v` downwards, `(0, 0)` the top-left corner of the
     /// image (the first row of a PNG). The OBJ loader converts `vt` (whose `v` points up) with
-    /// `v = 1 − vt_v`; glTF's `TEXCOORD_0` is kept as it is.
+    /// `v = 1 − vt_v`; glTF's `TEXCOORD_n` is kept as it is.
     ///
     /// `Some` only when *every* face corner has a usable coordinate: in OBJ every corner names
     /// an existing, finite `vt` (the `t` of `i/t` or `i/t/n`); in glTF every triangle
-    /// primitive has a readable `TEXCOORD_0`. Otherwise `None`: texture coordinates are not
+    /// primitive has a readable UV set of its material's AO (`TEXCOORD_0` unless the
+    /// material's `occlusionTexture`, or its first texture, reads another). Otherwise `None`: texture coordinates are not
     /// needed for vertex AO, so their absence or their problems never fail a load.
     /// [`Mesh::from_polygons`] and [`Mesh::push_polygon`] leave it alone (`None` for a new
     /// mesh); code that adds faces to a mesh with UVs must extend it too.

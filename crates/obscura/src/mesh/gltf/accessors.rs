@@ -403,15 +403,16 @@ impl<'a> Accessors<'a> {
         Ok(layout.count)
     }
 
-    /// Appends the primitive's `TEXCOORD_0` (one per vertex) to `out`; `None` if it has none or
-    /// it cannot be read (`out` is then abandoned by the caller).
+    /// Appends the primitive's UV set `set` (`TEXCOORD_n`, one per vertex) to `out`; `None` if
+    /// it has none or it cannot be read (`out` is then abandoned by the caller).
     pub(super) fn read_uvs(
         &mut self,
         primitive: &Primitive,
+        set: &str,
         vertex_count: usize,
         out: &mut Vec<[f32; 2]>,
     ) -> Option<()> {
-        let &i = primitive.attributes.get("TEXCOORD_0")?;
+        let &i = primitive.attributes.get(set)?;
         let accessor = self.accessor(i).ok()?;
         // FLOAT, or any of the integer types KHR_mesh_quantization allows (normalized or not;
         // unnormalized ones are read as their integer values, which a material's

@@ -1,25 +1,28 @@
-//! The texture space of a primitive's material: which `KHR_texture_transform` and which
-//! sampler wrap modes its textures on `TEXCOORD_0` use, so that the loader's texture
-//! coordinates are where the material's textures are sampled and a texture bake wraps as a
-//! viewer will.
+//! The texture space of a primitive's material: which UV set (`TEXCOORD_n`), which
+//! `KHR_texture_transform` and which sampler wrap modes the AO texture will be read with, so
+//! that the loader's texture coordinates are where the material's occlusion is sampled and a
+//! texture bake wraps as a viewer will.
 //!
 //! Implements, of the Khronos glTF 2.0 specification: materials' texture references
 //! (`textureInfo`, §3.9.2: `index`, `texCoord`), textures and samplers (§3.8: `sampler`,
 //! `wrapS`, `wrapT`, default `REPEAT`), and the `KHR_texture_transform` extension of a
 //! texture reference (`offset`, `rotation`, `scale`, and its `texCoord` override).
 //!
-//! The reference that decides is the first of `baseColorTexture`, `metallicRoughnessTexture`,
-//! `normalTexture`, `occlusionTexture`, `emissiveTexture` that reads `TEXCOORD_0`: they
-//! normally share one layout, and the AO the baker adds joins it.
+//! The reference that decides is the material's `occlusionTexture` when it has one (the slot
+//! the bake fills, in the UV set the asset gave it: often a clean `TEXCOORD_1` beside a tiled
+//! `TEXCOORD_0`), else the first of `baseColorTexture`, `metallicRoughnessTexture`,
+//! `normalTexture`, `emissiveTexture`: they normally share one layout, and the AO joins it.
 
 use super::document::index;
 use crate::mesh::wrap::{UvTransform, Wrap};
 use serde_json::Value;
 
-/// Where a material's textures on `TEXCOORD_0` are sampled.
+/// Where a material's AO texture is sampled.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TextureSpace {
-    /// Applied to `TEXCOORD_0` (identity without `KHR_texture_transform`).
+    /// The UV set: `TEXCOORD_<tex_coord>`.
+    pub tex_coord: usize,
+    /// Applied to that UV set (identity without `KHR_texture_transform`).
     pub transform: UvTransform,
     /// The sampler's wrap modes (S, T).
     pub wrap: [Wrap; 2],
@@ -29,32 +32,36 @@ pub struct TextureSpace {
     pub texture: usize,
 }
 
+/// The references in the order they decide (see the module docs).
 const REFERENCES: [(&str, &str); 5] = [
+    ("/occlusionTexture", "occlusionTexture"),
     ("/pbrMetallicRoughness/baseColorTexture", "baseColorTexture"),
     (
         "/pbrMetallicRoughness/metallicRoughnessTexture",
         "metallicRoughnessTexture",
     ),
     ("/normalTexture", "normalTexture"),
-    ("/occlusionTexture", "occlusionTexture"),
     ("/emissiveTexture", "emissiveTexture"),
 ];
 
+/// The UV set a texture reference reads: its `KHR_texture_transform`'s `texCoord` override,
+/// else its own `texCoord`, else 0.
+pub fn reference_tex_coord(info: &Value) -> usize {
+    info.pointer("/extensions/KHR_texture_transform")
+        .and_then(|t| index(t, "texCoord"))
+        .or_else(|| index(info, "texCoord"))
+        .unwrap_or(0)
+}
+
 /// The texture space of `material` in the document `doc` (the generic JSON), or `None` when
-/// it has no texture on `TEXCOORD_0` (or does not exist).
+/// it has no texture (or does not exist).
 pub fn texture_space(doc: &Value, material: usize) -> Option<TextureSpace> {
     let material = doc.get("materials")?.get(material)?;
     REFERENCES.iter().find_map(|&(pointer, name)| {
         let info = material.pointer(pointer)?;
         let texture = index(info, "index")?;
         let transform = info.pointer("/extensions/KHR_texture_transform");
-        let tex_coord = transform
-            .and_then(|t| index(t, "texCoord"))
-            .or_else(|| index(info, "texCoord"))
-            .unwrap_or(0);
-        if tex_coord != 0 {
-            return None;
-        }
+        let tex_coord = reference_tex_coord(info);
         let pair = |v: Option<&Value>, default: f64| -> [f64; 2] {
             let get = |k: usize| v.and_then(|v| v.get(k)).and_then(Value::as_f64);
             [get(0).unwrap_or(default), get(1).unwrap_or(default)]
@@ -77,6 +84,7 @@ pub fn texture_space(doc: &Value, material: usize) -> Option<TextureSpace> {
                 .unwrap_or(Wrap::Repeat)
         };
         Some(TextureSpace {
+            tex_coord,
             transform,
             wrap: [wrap_of("wrapS"), wrap_of("wrapT")],
             reference: name,
@@ -110,7 +118,7 @@ mod tests {
     }
 
     #[test]
-    fn references_on_other_texcoords_are_skipped_and_repeat_is_the_default() {
+    fn the_first_reference_gives_its_uv_set_and_repeat_is_the_default() {
         let doc = json!({
             "materials": [{
                 "pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1}},
@@ -119,10 +127,29 @@ mod tests {
             "textures": [{"source": 0}, {"source": 0}]
         });
         let s = texture_space(&doc, 0).unwrap();
-        assert_eq!(s.reference, "normalTexture");
+        assert_eq!((s.reference, s.tex_coord), ("baseColorTexture", 1));
         assert_eq!(s.wrap, [Wrap::Repeat; 2]);
         assert!(s.transform.is_identity());
         assert_eq!(texture_space(&doc, 1), None);
         assert_eq!(texture_space(&doc, 7), None);
+    }
+
+    #[test]
+    fn an_occlusion_texture_decides_with_its_own_uv_set_and_sampler() {
+        // A tiled base colour on TEXCOORD_0 and the occlusion slot on a clean TEXCOORD_1
+        // (the transform's texCoord overrides the reference's).
+        let doc = json!({
+            "materials": [{
+                "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                "occlusionTexture": {"index": 1, "texCoord": 0, "extensions": {
+                    "KHR_texture_transform": {"texCoord": 1, "scale": [0.5, 0.5]}}}
+            }],
+            "textures": [{"sampler": 0, "source": 0}, {"sampler": 1, "source": 0}],
+            "samplers": [{}, {"wrapS": 33071, "wrapT": 33071}]
+        });
+        let s = texture_space(&doc, 0).unwrap();
+        assert_eq!((s.reference, s.tex_coord), ("occlusionTexture", 1));
+        assert_eq!(s.wrap, [Wrap::ClampToEdge; 2]);
+        assert_eq!(s.transform.scale, [0.5, 0.5]);
     }
 }

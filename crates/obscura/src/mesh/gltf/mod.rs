@@ -36,7 +36,9 @@
 //! specification says, so that the faces keep their front sides. Triangles with a repeated
 //! index are counted in `info.dropped_degenerate_triangles` and not added.
 //!
-//! Texture coordinates: when every triangle primitive read has a `TEXCOORD_0` (`VEC2` of
+//! Texture coordinates: when every triangle primitive read has the UV set its material's AO is
+//! read with (the `occlusionTexture`'s `texCoord`, else that of its first other texture, else
+//! `TEXCOORD_0`: `material.rs`; `VEC2` of
 //! `FLOAT`, or of the (normalized) integers `KHR_mesh_quantization` allows, read as glTF's
 //! normalized-integer rules say; unnormalized integers as their values) with one value per vertex,
 //! they become [`Mesh::corner_uvs`] (per corner, as they are: glTF's convention is the

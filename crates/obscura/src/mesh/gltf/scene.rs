@@ -338,22 +338,21 @@ impl<'a> Geometry<'a> {
         self.vertices = base + vertex_count;
         if let Some(mut uvs) = self.uvs.take() {
             let start = uvs.len();
+            // The UV set the material's AO is read with (TEXCOORD_0 without a material).
+            let space = primitive.material.and_then(|m| texture_space(self.json, m));
+            let set = format!("TEXCOORD_{}", space.map_or(0, |s| s.tex_coord));
             if self
                 .accessors
-                .read_uvs(primitive, vertex_count, &mut uvs)
+                .read_uvs(primitive, &set, vertex_count, &mut uvs)
                 .is_some()
             {
                 // In the material's texture space: its KHR_texture_transform applied.
                 // Unnormalized integers (KHR_mesh_quantization) mean something only through
                 // such a transform; without one they are no texture coordinates.
-                let transform = primitive
-                    .material
-                    .and_then(|m| texture_space(self.json, m))
-                    .map(|s| s.transform)
-                    .filter(|t| !t.is_identity());
+                let transform = space.map(|s| s.transform).filter(|t| !t.is_identity());
                 let integers = primitive
                     .attributes
-                    .get("TEXCOORD_0")
+                    .get(&set)
                     .and_then(|&a| self.accessors.accessor(a).ok())
                     .is_some_and(|a| a.component_type != FLOAT && !a.normalized);
                 match transform {

@@ -125,11 +125,18 @@ fn transform_json(t: &UvTransform) -> Value {
     json!({"offset": t.offset, "rotation": t.rotation, "scale": t.scale})
 }
 
-/// The materials of the baked primitives of `source` with the texture transform the bake
-/// used for each, and how many primitive instances have no material.
-fn baked_materials(source: &GltfSource) -> (HashMap<usize, UvTransform>, usize) {
+/// Where a baked material's AO is sampled: the UV set and the transform the bake used.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct BakedSpace {
+    tex_coord: usize,
+    transform: UvTransform,
+}
+
+/// The materials of the baked primitives of `source` with the texture space the bake used for
+/// each, and how many primitive instances have no material.
+fn baked_materials(source: &GltfSource) -> (HashMap<usize, BakedSpace>, usize) {
     let doc = &source.document;
-    let mut baked: HashMap<usize, UvTransform> = HashMap::new();
+    let mut baked: HashMap<usize, BakedSpace> = HashMap::new();
     let mut without = 0usize;
     for (k, instance) in source.instances.iter().enumerate() {
         let material = array(doc, "meshes")
@@ -140,7 +147,13 @@ fn baked_materials(source: &GltfSource) -> (HashMap<usize, UvTransform>, usize) 
         match material {
             Some(m) => {
                 let space = source.texture_spaces.get(k).copied().flatten();
-                baked.insert(m, space.map(|s| s.transform).unwrap_or_default());
+                baked.insert(
+                    m,
+                    space.map_or_else(BakedSpace::default, |s| BakedSpace {
+                        tex_coord: s.tex_coord,
+                        transform: s.transform,
+                    }),
+                );
             }
             None => without += 1,
         }
@@ -149,9 +162,9 @@ fn baked_materials(source: &GltfSource) -> (HashMap<usize, UvTransform>, usize) 
 }
 
 /// The metallic-roughness texture of `material` (index `m`) that `--ao-into orm` packs the AO
-/// into, checked to be sampled in the texture space the AO was baked in (`transform`,
-/// `TEXCOORD_0`); `None` when it has none.
-fn orm_source(material: &Value, m: usize, transform: UvTransform) -> Result<Option<usize>, String> {
+/// into, checked to be sampled in the texture space the AO was baked in (`baked`: UV set and
+/// transform); `None` when it has none.
+fn orm_source(material: &Value, m: usize, baked: BakedSpace) -> Result<Option<usize>, String> {
     let mr = material.pointer("/pbrMetallicRoughness/metallicRoughnessTexture");
     let Some(t) = mr.and_then(|i| index(i, "index")) else {
         return Ok(None);
@@ -170,8 +183,8 @@ fn orm_source(material: &Value, m: usize, transform: UvTransform) -> Result<Opti
             }
         })
         .unwrap_or_default();
-    let tex_coord = mr.and_then(|i| index(i, "texCoord")).unwrap_or(0);
-    if mr_transform != transform || tex_coord != 0 {
+    let tex_coord = mr.map_or(0, crate::mesh::gltf::material::reference_tex_coord);
+    if mr_transform != baked.transform || tex_coord != baked.tex_coord {
         return Err(format!(
             "--ao-into orm: material {m}'s metallicRoughnessTexture is sampled in another \
              texture space (transform or texCoord) than the AO is baked in (use --ao-into \
@@ -260,10 +273,11 @@ pub(super) fn add(
     let mut orm_of: HashMap<usize, usize> = HashMap::new();
     let mut replaced = Vec::new();
     for m in order {
-        let transform = baked[&m];
+        let space = baked[&m];
+        let transform = space.transform;
         let material = item(parts.materials, m, "material")?;
         let mr = match occlusion.into {
-            AoInto::Orm => orm_source(&material, m, transform)?,
+            AoInto::Orm => orm_source(&material, m, space)?,
             AoInto::Occlusion => None,
         };
         let texture = match (occlusion.into, mr) {
@@ -290,7 +304,7 @@ pub(super) fn add(
                 })
             }
         };
-        let mut info = json!({"index": texture, "texCoord": 0});
+        let mut info = json!({"index": texture, "texCoord": space.tex_coord});
         if !transform.is_identity() {
             info["extensions"] = json!({"KHR_texture_transform": transform_json(&transform)});
         }
