@@ -13,6 +13,13 @@ fn obscura(args: &[&str]) -> Output {
     run(Path::new(env!("CARGO_BIN_EXE_obscura")), args)
 }
 
+/// `obscura bake INPUT -o OUT --texture 32 EXTRA…`.
+fn bake_32(input: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["bake", s(input), "-o", s(out), "--texture", "32"];
+    args.extend_from_slice(extra);
+    obscura(&args)
+}
+
 fn le_f32(items: &[f32]) -> Vec<u8> {
     items.iter().flat_map(|c| c.to_le_bytes()).collect()
 }
@@ -366,22 +373,30 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     );
 }
 
+/// Appends `bytes` to the asset's buffer (4-byte aligned) as a new buffer view; returns its
+/// index.
+fn push_view(doc: &mut Value, bin: &mut Vec<u8>, bytes: &[u8], target: Option<u32>) -> usize {
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let mut view = json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
+    if let Some(t) = target {
+        view["target"] = json!(t);
+    }
+    bin.extend_from_slice(bytes);
+    doc["buffers"][0]["byteLength"] = json!(bin.len());
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    views.push(view);
+    views.len() - 1
+}
+
 /// The asset with the floor's occlusion slot on a clean `TEXCOORD_1` (its layout as before)
 /// while its `TEXCOORD_0` tiles the floor 4 × 4 times (under REPEAT every tile folds onto the
 /// others: a layout that overlaps itself everywhere).
 fn write_asset_with_ao_on_texcoord_1(dir: &Path) -> PathBuf {
     let (mut doc, mut bin) = asset(false);
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
     let tiled: [f32; 8] = [0.0, 0.0, 4.0, 0.0, 4.0, 4.0, 0.0, 4.0];
-    let view = doc["bufferViews"].as_array().unwrap().len();
-    let bytes = le_f32(&tiled);
-    doc["bufferViews"].as_array_mut().unwrap().push(
-        json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len(), "target": 34962}),
-    );
-    bin.extend_from_slice(&bytes);
-    doc["buffers"][0]["byteLength"] = json!(bin.len());
+    let view = push_view(&mut doc, &mut bin, &le_f32(&tiled), Some(34962));
     let accessor = doc["accessors"].as_array().unwrap().len();
     doc["accessors"]
         .as_array_mut()
@@ -402,16 +417,7 @@ fn an_occlusion_slot_on_texcoord_1_is_baked_in_that_uv_set() {
     let input = write_asset_with_ao_on_texcoord_1(dir.path());
     let out = dir.path().join("out.glb");
     // Nothing overlaps in TEXCOORD_1 (the tiled TEXCOORD_0 would everywhere).
-    let o = obscura(&[
-        "bake",
-        s(&input),
-        "-o",
-        s(&out),
-        "--texture",
-        "32",
-        "--overlap",
-        "refuse",
-    ]);
+    let o = bake_32(&input, &out, &["--overlap", "refuse"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
     let floor = &doc["materials"][0];
@@ -449,17 +455,7 @@ fn tiny_jpeg() -> Vec<u8> {
 /// one (so that the outputs that pass it through stay valid for the Khronos validator).
 fn write_asset_with_jpeg(dir: &Path) -> PathBuf {
     let (mut doc, mut bin) = asset(false);
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let jpeg = tiny_jpeg();
-    let view = doc["bufferViews"].as_array().unwrap().len();
-    doc["bufferViews"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": jpeg.len()}));
-    bin.extend_from_slice(&jpeg);
-    doc["buffers"][0]["byteLength"] = json!(bin.len());
+    let view = push_view(&mut doc, &mut bin, &tiny_jpeg(), None);
     doc["images"][1] = json!({"bufferView": view, "mimeType": "image/jpeg"});
     let path = dir.join("jpeg.glb");
     std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
@@ -507,29 +503,11 @@ fn obj_inputs_with_tiled_uvs_bake_under_wrap_repeat_by_default() {
         doc["samplers"]
     );
     std::fs::remove_file(&out).unwrap();
-    let o = obscura(&[
-        "bake",
-        s(&input),
-        "-o",
-        s(&out),
-        "--texture",
-        "32",
-        "--wrap",
-        "clamp",
-    ]);
+    let o = bake_32(&input, &out, &["--wrap", "clamp"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--wrap repeat"), "{}", stderr(&o));
     assert!(!out.exists());
-    let o = obscura(&[
-        "bake",
-        s(&input),
-        "-o",
-        s(&out),
-        "--texture",
-        "32",
-        "--wrap",
-        "mirror",
-    ]);
+    let o = bake_32(&input, &out, &["--wrap", "mirror"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
     assert_eq!(doc["samplers"][0]["wrapS"], 33648, "MIRRORED_REPEAT");
