@@ -62,6 +62,8 @@ pub enum AtlasError {
         "this build of obscura has no UV atlas generator (the library's `atlas` feature is off)"
     )]
     Unavailable,
+    #[error("the atlas generator left {flat} of the mesh's {triangles} triangles without area in the layout, so the texture would not show them; nothing was baked")]
+    Flat { flat: usize, triangles: usize },
     #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture with {padding} texels of padding; use a larger --texture or a smaller --dilate")]
     DoesNotFit { resolution: u32, padding: u32 },
 }
@@ -85,6 +87,19 @@ pub fn unwrap(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats),
     generate(mesh, options)
 }
 
+/// The area of each of the mesh's triangles.
+#[cfg(feature = "atlas")]
+fn triangle_areas(mesh: &Mesh) -> Vec<f64> {
+    use crate::math::{cross, length, sub};
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+            0.5 * length(cross(sub(b, a), sub(c, a)))
+        })
+        .collect()
+}
+
 #[cfg(feature = "atlas")]
 fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
     let t0 = std::time::Instant::now();
@@ -98,9 +113,23 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
     if mesh.positions.len() >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
         return Err(AtlasError::TooLarge);
     }
-    // Positions relative to the bounding-box centre, as f32 (xatlas's input type): the layout
-    // depends on shapes, not on where the mesh sits.
-    let positions = mesh.centred_f32();
+    // Positions relative to the bounding-box centre, as f32 (xatlas's input type), scaled so
+    // that the mean triangle has area 1: the layout depends on shapes, not on where the mesh
+    // sits or on its units. xatlas tests areas against FLT_EPSILON, so a small scan (0.1
+    // units across, 269k triangles: areas near 4e-8) came out with almost every triangle
+    // flat at UV (0, 0).
+    let areas = triangle_areas(mesh);
+    let total: f64 = areas.iter().sum();
+    let scale = if total > 0.0 && total.is_finite() {
+        (areas.len() as f64 / total).sqrt()
+    } else {
+        1.0
+    };
+    let positions: Vec<f32> = mesh
+        .centred_f32()
+        .iter()
+        .map(|&c| (c as f64 * scale) as f32)
+        .collect();
     silence();
 
     let atlas = Atlas::new();
@@ -187,6 +216,23 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
             });
             uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
         }
+        // Never a broken layout reported as a success: triangles with area in the mesh
+        // (above a millionth of the mean) but none in the layout are at most 1 %.
+        let flat = areas
+            .iter()
+            .zip(uvs.chunks_exact(3))
+            .filter(|&(&area, uv)| {
+                let (a, b, c) = (uv[0], uv[1], uv[2]);
+                let uv_area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+                area * areas.len() as f64 > 1e-6 * total && uv_area == 0.0
+            })
+            .count();
+        if flat * 100 > areas.len() {
+            return Err(AtlasError::Flat {
+                flat,
+                triangles: areas.len(),
+            });
+        }
         let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
         result.info = mesh.info.clone();
         result.corner_uvs = Some(uvs);
@@ -194,7 +240,7 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
         let stats = AtlasStats {
             charts: a.chart_count,
             uv_vertices: out.vertex_count,
-            texels_per_unit: a.texels_per_unit,
+            texels_per_unit: (a.texels_per_unit as f64 * scale) as f32,
             attempts: attempt,
             seconds: t0.elapsed().as_secs_f64(),
         };
@@ -431,6 +477,39 @@ mod tests {
             })
             .count();
         assert!(flat * 100 < t.len(), "{flat} flat UV triangles");
+    }
+
+    /// Triangles of `t` with no area in the layout.
+    fn flat_uv_triangles(t: &[crate::mesh::uv::UvTriangle]) -> usize {
+        t.iter()
+            .filter(|t| {
+                let [a, b, c] = t.uvs;
+                ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs() < 1e-12
+            })
+            .count()
+    }
+
+    #[test]
+    fn tiny_and_huge_meshes_get_a_layout_as_a_unit_sized_one_does() {
+        // Radius 1e-3 with 6,400 triangles: each about 2e-9 in area, below xatlas's own area
+        // epsilon (FLT_EPSILON), which would leave them without UV area.
+        let unit = crate::testing::uv_sphere(1.0, 40, 80, false);
+        let (_, unit_stats) = unwrap(&unit, &options()).unwrap();
+        for r in [1e-3, 1e4] {
+            let m = crate::testing::uv_sphere(r, 40, 80, false);
+            let (a, stats) = unwrap(&m, &options()).unwrap();
+            let t = uv_triangles(&a).unwrap();
+            let flat = flat_uv_triangles(&t);
+            assert!(
+                flat * 100 < t.len(),
+                "radius {r}: {flat} of {} flat",
+                t.len()
+            );
+            assert_eq!(stats.charts, unit_stats.charts, "radius {r}");
+            // Texels per mesh unit follow the mesh's size.
+            let ratio = stats.texels_per_unit as f64 * r / unit_stats.texels_per_unit as f64;
+            assert!((ratio - 1.0).abs() < 0.01, "radius {r}: {ratio}");
+        }
     }
 
     #[test]
