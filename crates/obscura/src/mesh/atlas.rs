@@ -44,8 +44,11 @@ pub struct AtlasStats {
     /// Texels per mesh unit the charts were scaled to.
     pub texels_per_unit: f32,
     /// Packing tries: the density is lowered by 15 % a try until every chart fits the one
-    /// texture (at most 16).
+    /// texture (16 tries per padding).
     pub attempts: u32,
+    /// The padding the charts were packed with: [`AtlasOptions::padding`], or half of it (and
+    /// so on, down to 1) when the charts did not fit with it.
+    pub padding: u32,
     pub seconds: f64,
 }
 
@@ -64,7 +67,7 @@ pub enum AtlasError {
     Unavailable,
     #[error("the atlas generator left {flat} of the mesh's {triangles} triangles without area in the layout, so the texture would not show them; nothing was baked")]
     Flat { flat: usize, triangles: usize },
-    #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture with {padding} texels of padding; use a larger --texture or a smaller --dilate")]
+    #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture, with {padding} texels of padding or down to 1; use a larger --texture")]
     DoesNotFit { resolution: u32, padding: u32 },
 }
 
@@ -166,85 +169,96 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
 
     // xatlas picks the density for the resolution by an estimate of 75 % use; when its charts
     // then need a second texture, pack again at a lower density (each try 15 % fewer texels
-    // per unit) until they fit one. Padding does not shrink with the density, so a layout
-    // that still overflows after 16 tries (a fourteenth of the first density) is given up.
-    let mut texels_per_unit = 0.0f32;
-    for attempt in 1..=16 {
-        let pack = ffi::PackOptions {
-            attempts: 4096,
-            texels_per_unit,
-            resolution: options.resolution,
-            max_chart_size: options.resolution,
-            block_align: false,
-            conservative: options.padding > 0,
-            padding: options.padding,
-        };
-        // SAFETY: a live atlas whose charts are parameterized; no callbacks.
-        unsafe { ffi::PackCharts(atlas.0, pack, None, std::ptr::null_mut()) };
-        // SAFETY: after packing the atlas holds `meshCount` meshes with the arrays it owns.
-        let a = unsafe { &*atlas.0 };
-        if a.atlas_count > 1 || a.mesh_count != 1 {
-            texels_per_unit = 0.85 * a.texels_per_unit;
-            if texels_per_unit.is_nan() || texels_per_unit <= 0.0 {
+    // per unit) until they fit one. Padding does not shrink with the density: many small
+    // charts with wide margins never fit, however small the charts become, so after 16 tries
+    // (a fourteenth of the first density) the padding is halved and the tries begin again,
+    // down to 1 texel; only then is the layout given up.
+    let mut paddings = vec![options.padding];
+    while let Some(&p) = paddings.last().filter(|&&p| p > 1) {
+        paddings.push(p / 2);
+    }
+    let mut attempts = 0;
+    for padding in paddings {
+        let mut texels_per_unit = 0.0f32;
+        for _ in 1..=16 {
+            attempts += 1;
+            let pack = ffi::PackOptions {
+                attempts: 4096,
+                texels_per_unit,
+                resolution: options.resolution,
+                max_chart_size: options.resolution,
+                block_align: false,
+                conservative: padding > 0,
+                padding,
+            };
+            // SAFETY: a live atlas whose charts are parameterized; no callbacks.
+            unsafe { ffi::PackCharts(atlas.0, pack, None, std::ptr::null_mut()) };
+            // SAFETY: after packing the atlas holds `meshCount` meshes with the arrays it owns.
+            let a = unsafe { &*atlas.0 };
+            if a.atlas_count > 1 || a.mesh_count != 1 {
+                texels_per_unit = 0.85 * a.texels_per_unit;
+                if texels_per_unit.is_nan() || texels_per_unit <= 0.0 {
+                    break;
+                }
+                continue;
+            }
+            // SAFETY: `meshCount == 1`: `meshes` points to one mesh, whose arrays hold the counts
+            // it states; all live until the atlas is destroyed (after their last use below).
+            let out = unsafe { &*a.meshes };
+            // SAFETY: as above.
+            let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
+            // SAFETY: as above.
+            let out_indices = unsafe { slice(out.index_array, out.index_count) };
+            if out_indices.len() != indices.len() {
                 break;
             }
-            continue;
+            let size = [a.width.max(1) as f32, a.height.max(1) as f32];
+            // Output triangle k is input triangle k (xatlas keeps the order); its corners are
+            // output vertices whose `xref` is the input vertex.
+            let mut uvs = Vec::with_capacity(indices.len());
+            for (k, &o) in out_indices.iter().enumerate() {
+                let v = vertices.get(o as usize);
+                debug_assert!(v.is_none_or(|v| v.xref == indices[k]));
+                let uv = v.map_or([0.0; 2], |v| {
+                    if v.atlas_index < 0 {
+                        [0.0; 2]
+                    } else {
+                        [v.uv[0] / size[0], v.uv[1] / size[1]]
+                    }
+                });
+                uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
+            }
+            // Never a broken layout reported as a success: triangles with area in the mesh
+            // (above a millionth of the mean) but none in the layout are at most 1 %.
+            let flat = areas
+                .iter()
+                .zip(uvs.chunks_exact(3))
+                .filter(|&(&area, uv)| {
+                    let (a, b, c) = (uv[0], uv[1], uv[2]);
+                    let uv_area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+                    area * areas.len() as f64 > 1e-6 * total && uv_area == 0.0
+                })
+                .count();
+            if flat * 100 > areas.len() {
+                return Err(AtlasError::Flat {
+                    flat,
+                    triangles: areas.len(),
+                });
+            }
+            let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
+            result.info = mesh.info.clone();
+            result.corner_uvs = Some(uvs);
+            debug_assert_eq!(result.triangles, mesh.triangles);
+            let stats = AtlasStats {
+                charts: a.chart_count,
+                uv_vertices: out.vertex_count,
+                texels_per_unit: (a.texels_per_unit as f64 * scale) as f32,
+                attempts,
+                padding,
+                seconds: t0.elapsed().as_secs_f64(),
+            };
+            return Ok((result, stats));
         }
-        // SAFETY: `meshCount == 1`: `meshes` points to one mesh, whose arrays hold the counts
-        // it states; all live until the atlas is destroyed (after their last use below).
-        let out = unsafe { &*a.meshes };
-        // SAFETY: as above.
-        let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
-        // SAFETY: as above.
-        let out_indices = unsafe { slice(out.index_array, out.index_count) };
-        if out_indices.len() != indices.len() {
-            break;
-        }
-        let size = [a.width.max(1) as f32, a.height.max(1) as f32];
-        // Output triangle k is input triangle k (xatlas keeps the order); its corners are
-        // output vertices whose `xref` is the input vertex.
-        let mut uvs = Vec::with_capacity(indices.len());
-        for (k, &o) in out_indices.iter().enumerate() {
-            let v = vertices.get(o as usize);
-            debug_assert!(v.is_none_or(|v| v.xref == indices[k]));
-            let uv = v.map_or([0.0; 2], |v| {
-                if v.atlas_index < 0 {
-                    [0.0; 2]
-                } else {
-                    [v.uv[0] / size[0], v.uv[1] / size[1]]
-                }
-            });
-            uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
-        }
-        // Never a broken layout reported as a success: triangles with area in the mesh
-        // (above a millionth of the mean) but none in the layout are at most 1 %.
-        let flat = areas
-            .iter()
-            .zip(uvs.chunks_exact(3))
-            .filter(|&(&area, uv)| {
-                let (a, b, c) = (uv[0], uv[1], uv[2]);
-                let uv_area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-                area * areas.len() as f64 > 1e-6 * total && uv_area == 0.0
-            })
-            .count();
-        if flat * 100 > areas.len() {
-            return Err(AtlasError::Flat {
-                flat,
-                triangles: areas.len(),
-            });
-        }
-        let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
-        result.info = mesh.info.clone();
-        result.corner_uvs = Some(uvs);
-        debug_assert_eq!(result.triangles, mesh.triangles);
-        let stats = AtlasStats {
-            charts: a.chart_count,
-            uv_vertices: out.vertex_count,
-            texels_per_unit: (a.texels_per_unit as f64 * scale) as f32,
-            attempts: attempt,
-            seconds: t0.elapsed().as_secs_f64(),
-        };
-        return Ok((result, stats));
     }
     Err(AtlasError::DoesNotFit {
         resolution: options.resolution,
@@ -524,6 +538,31 @@ mod tests {
         }
         let (c, _) = unwrap(&moved, &options()).unwrap();
         assert_eq!(a.corner_uvs, c.corner_uvs);
+    }
+
+    #[test]
+    fn charts_that_do_not_fit_with_their_padding_are_packed_with_less() {
+        // 400 separate triangles: 400 charts, each at least 1 + 2 × 4 texels wide with 4
+        // texels of padding, cannot share a 128² texture (400 × 81 > 128²), whatever their
+        // size; with 2 texels (400 × 25) they can.
+        let positions: Vec<[f64; 3]> = (0..400)
+            .flat_map(|k| {
+                let (x, y) = ((k % 20) as f64 * 2.0, (k / 20) as f64 * 2.0);
+                [[x, y, 0.0], [x + 1.0, y, 0.0], [x, y + 1.0, 0.0]]
+            })
+            .collect();
+        let faces: Vec<[u32; 3]> = (0..400u32).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        let m = Mesh::from_polygons(positions, faces.iter());
+        let o = AtlasOptions {
+            resolution: 128,
+            padding: 4,
+        };
+        let (a, stats) = unwrap(&m, &o).unwrap();
+        assert_eq!(stats.charts, 400);
+        assert!(stats.padding < 4 && stats.padding >= 1, "{stats:?}");
+        assert!(stats.attempts > 16, "{stats:?}");
+        let t = uv_triangles(&a).unwrap();
+        assert_eq!(flat_uv_triangles(&t), 0);
     }
 
     #[test]
