@@ -139,8 +139,11 @@ pub(crate) fn atlas_for_texture(
         resolution: size,
         padding: dilate(args).min(size / 32),
     };
-    let (laid_out, stats) = atlas::unwrap(mesh, &options)
-        .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    let bar = Bar::new("atlas", args.quiet);
+    let (laid_out, stats) =
+        atlas::unwrap_with_progress(mesh, &options, &|d, n| bar.update(d, n))
+            .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    bar.finish();
     *mesh = laid_out;
     Ok(Some(stats))
 }

@@ -81,13 +81,50 @@ pub enum AtlasError {
 /// those texels from one chart ([`crate::texture::Overlap::Nearest`]), as the command line does.
 /// Errors: no triangles, too large, or charts that cannot be packed into one texture.
 pub fn unwrap(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
+    unwrap_with_progress(mesh, options, &|_, _| {})
+}
+
+/// [`unwrap`], reporting to `progress` as xatlas does (out of 400: a hundred each for growing
+/// the charts, flattening them, packing them and writing the layout; it cannot be cancelled).
+pub fn unwrap_with_progress(
+    mesh: &Mesh,
+    options: &AtlasOptions,
+    progress: crate::progress::Progress<'_>,
+) -> Result<(Mesh, AtlasStats), AtlasError> {
     #[cfg(not(feature = "atlas"))]
     {
-        let _ = (mesh, options);
+        let _ = (mesh, options, progress);
         Err(AtlasError::Unavailable)
     }
     #[cfg(feature = "atlas")]
-    generate(mesh, options)
+    generate(mesh, options, progress)
+}
+
+/// What xatlas's progress callback reports to (through its `userData` pointer).
+#[cfg(feature = "atlas")]
+struct Reporter<'a> {
+    progress: crate::progress::Progress<'a>,
+    done: std::sync::atomic::AtomicU64,
+}
+
+/// xatlas's progress callback: `category` (0 charts, 1 flattening, 2 packing, 3 the output)
+/// and its percentage, as work done out of 400, never going back (packing may run several
+/// times). Called under xatlas's own lock, possibly from its worker threads.
+///
+/// # Safety
+/// `user` points to a live [`Reporter`].
+#[cfg(feature = "atlas")]
+unsafe extern "C" fn report(category: c_int, percent: c_int, user: *mut c_void) {
+    use std::sync::atomic::Ordering;
+    // SAFETY: the caller's contract.
+    let r = unsafe { &*(user as *const Reporter<'_>) };
+    let done = category.clamp(0, 3) as u64 * 100 + percent.clamp(0, 100) as u64;
+    if r.done.fetch_max(done, Ordering::Relaxed) < done {
+        // No unwinding into C++.
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            r.progress.progress(done, 400)
+        }));
+    }
 }
 
 /// The area of each of the mesh's triangles.
@@ -104,7 +141,11 @@ fn triangle_areas(mesh: &Mesh) -> Vec<f64> {
 }
 
 #[cfg(feature = "atlas")]
-fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
+fn generate(
+    mesh: &Mesh,
+    options: &AtlasOptions,
+    progress: crate::progress::Progress<'_>,
+) -> Result<(Mesh, AtlasStats), AtlasError> {
     let t0 = std::time::Instant::now();
     if !(1..=16_384).contains(&options.resolution) {
         return Err(AtlasError::InvalidSize(options.resolution));
@@ -155,16 +196,17 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
     if unsafe { ffi::AddMesh(atlas.0, &decl) } != 0 {
         return Err(AtlasError::TooLarge);
     }
-    // SAFETY: a live atlas with one mesh; no callbacks. Charts are computed and flattened
-    // once; only the packing is repeated below.
+    let reporter = Reporter {
+        progress,
+        done: std::sync::atomic::AtomicU64::new(0),
+    };
+    let user = &reporter as *const Reporter<'_> as *mut c_void;
+    // SAFETY: a live atlas with one mesh; the progress callback gets `user`, which points to
+    // `reporter`, alive until the end of this function (after the last xatlas call). Charts
+    // are computed and flattened once; only the packing is repeated below.
     unsafe {
-        ffi::ComputeCharts(
-            atlas.0,
-            ffi::ChartOptions::default(),
-            None,
-            std::ptr::null_mut(),
-        );
-        ffi::ParameterizeCharts(atlas.0, None, None, std::ptr::null_mut());
+        ffi::ComputeCharts(atlas.0, ffi::ChartOptions::default(), Some(report), user);
+        ffi::ParameterizeCharts(atlas.0, None, Some(report), user);
     }
 
     // xatlas picks the density for the resolution by an estimate of 75 % use; when its charts
@@ -191,8 +233,8 @@ fn generate(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), A
                 conservative: padding > 0,
                 padding,
             };
-            // SAFETY: a live atlas whose charts are parameterized; no callbacks.
-            unsafe { ffi::PackCharts(atlas.0, pack, None, std::ptr::null_mut()) };
+            // SAFETY: a live atlas whose charts are parameterized; `user` as above.
+            unsafe { ffi::PackCharts(atlas.0, pack, Some(report), user) };
             // SAFETY: after packing the atlas holds `meshCount` meshes with the arrays it owns.
             let a = unsafe { &*atlas.0 };
             if a.atlas_count > 1 || a.mesh_count != 1 {
@@ -505,12 +547,12 @@ mod tests {
 
     #[test]
     fn tiny_and_huge_meshes_get_a_layout_as_a_unit_sized_one_does() {
-        // Radius 1e-3 with 6,400 triangles: each about 2e-9 in area, below xatlas's own area
+        // Radius 1e-4 with 992 triangles: each about 1e-10 in area, below xatlas's own area
         // epsilon (FLT_EPSILON), which would leave them without UV area.
-        let unit = crate::testing::uv_sphere(1.0, 40, 80, false);
+        let unit = crate::testing::uv_sphere(1.0, 16, 32, false);
         let (_, unit_stats) = unwrap(&unit, &options()).unwrap();
-        for r in [1e-3, 1e4] {
-            let m = crate::testing::uv_sphere(r, 40, 80, false);
+        for r in [1e-4, 1e4] {
+            let m = crate::testing::uv_sphere(r, 16, 32, false);
             let (a, stats) = unwrap(&m, &options()).unwrap();
             let t = uv_triangles(&a).unwrap();
             let flat = flat_uv_triangles(&t);
@@ -542,9 +584,9 @@ mod tests {
 
     #[test]
     fn charts_that_do_not_fit_with_their_padding_are_packed_with_less() {
-        // 400 separate triangles: 400 charts, each at least 1 + 2 × 4 texels wide with 4
-        // texels of padding, cannot share a 128² texture (400 × 81 > 128²), whatever their
-        // size; with 2 texels (400 × 25) they can.
+        // 400 separate triangles, 400 charts: with 4 texels of padding around each they do
+        // not fit one 128² texture however small they are drawn (xatlas gives up after 16
+        // tries), with less they do.
         let positions: Vec<[f64; 3]> = (0..400)
             .flat_map(|k| {
                 let (x, y) = ((k % 20) as f64 * 2.0, (k / 20) as f64 * 2.0);
@@ -563,6 +605,21 @@ mod tests {
         assert!(stats.attempts > 16, "{stats:?}");
         let t = uv_triangles(&a).unwrap();
         assert_eq!(flat_uv_triangles(&t), 0);
+    }
+
+    #[test]
+    fn progress_rises_to_the_whole_and_never_goes_back() {
+        let m = crate::testing::uv_sphere(1.0, 10, 20, false);
+        let seen = std::sync::Mutex::new(Vec::new());
+        let (a, _) =
+            unwrap_with_progress(&m, &options(), &|d, n| seen.lock().unwrap().push((d, n)))
+                .unwrap();
+        assert_eq!(a.corner_uvs, unwrap(&m, &options()).unwrap().0.corner_uvs);
+        let seen = seen.into_inner().unwrap();
+        assert!(seen.len() > 3, "{seen:?}");
+        assert!(seen.iter().all(|&(_, n)| n == 400));
+        assert!(seen.windows(2).all(|w| w[0].0 < w[1].0), "{seen:?}");
+        assert!(seen.last().unwrap().0 >= 300, "{seen:?}");
     }
 
     #[test]
