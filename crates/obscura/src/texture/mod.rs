@@ -259,7 +259,16 @@ pub enum Overlap {
     Refuse,
 }
 
+crate::bake::options::named!(Overlap, "overlap rule");
+
 impl Overlap {
+    pub const ALL: [Overlap; 4] = [
+        Overlap::Mean,
+        Overlap::Open,
+        Overlap::Nearest,
+        Overlap::Refuse,
+    ];
+
     /// Its name as the command line spells it.
     pub fn name(self) -> &'static str {
         match self {
@@ -929,31 +938,7 @@ mod tests {
     /// equal free receivers placed by hand at their surface points, with the face normal.
     #[test]
     fn texels_equal_free_receivers_at_their_surface_points() {
-        let mut m = Mesh::from_polygons(
-            vec![
-                // floor z = 0, x, y ∈ [0, 1]
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-                // wall x = 1, facing −x, height 1
-                [1.0, 0.0, 0.0],
-                [1.0, 0.0, 1.0],
-                [1.0, 1.0, 1.0],
-                [1.0, 1.0, 0.0],
-            ],
-            [[0u32, 1, 2, 3], [4, 5, 6, 7]],
-        );
-        m.corner_uvs = Some(vec![
-            [0.0, 1.0],
-            [0.5, 1.0],
-            [0.5, 0.0],
-            [0.0, 0.0],
-            [0.5, 1.0],
-            [1.0, 1.0],
-            [1.0, 0.0],
-            [0.5, 0.0],
-        ]);
+        let m = floor_and_wall([[0.5, 1.0], [1.0, 1.0], [1.0, 0.0], [0.5, 0.0]]);
         let o = BakeOptions {
             method: Method::Brute,
             range: Range::Infinite,
@@ -988,7 +973,8 @@ mod tests {
         assert!(row.iter().all(|&v| v < 1.0), "{row:?}");
     }
 
-    /// The floor and wall of the test above, the wall's UVs given by `wall_uvs`.
+    /// A floor (z = 0, x, y ∈ [0, 1], its UV island the left half) and a wall (x = 1, facing
+    /// −x, height 1), the wall's UVs given by `wall_uvs`.
     fn floor_and_wall(wall_uvs: [[f32; 2]; 4]) -> Mesh {
         let mut m = Mesh::from_polygons(
             vec![
