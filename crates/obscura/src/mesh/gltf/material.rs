@@ -53,6 +53,23 @@ pub fn reference_tex_coord(info: &Value) -> usize {
         .unwrap_or(0)
 }
 
+/// The `KHR_texture_transform` of a texture reference (the identity without one; missing
+/// fields take the extension's defaults).
+pub fn reference_transform(info: &Value) -> UvTransform {
+    let Some(t) = info.pointer("/extensions/KHR_texture_transform") else {
+        return UvTransform::default();
+    };
+    let pair = |v: Option<&Value>, default: f64| -> [f64; 2] {
+        let get = |k: usize| v.and_then(|v| v.get(k)).and_then(Value::as_f64);
+        [get(0).unwrap_or(default), get(1).unwrap_or(default)]
+    };
+    UvTransform {
+        offset: pair(t.get("offset"), 0.0),
+        rotation: t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0),
+        scale: pair(t.get("scale"), 1.0),
+    }
+}
+
 /// The texture space of `material` in the document `doc` (the generic JSON), or `None` when
 /// it has no texture (or does not exist).
 pub fn texture_space(doc: &Value, material: usize) -> Option<TextureSpace> {
@@ -60,17 +77,8 @@ pub fn texture_space(doc: &Value, material: usize) -> Option<TextureSpace> {
     REFERENCES.iter().find_map(|&(pointer, name)| {
         let info = material.pointer(pointer)?;
         let texture = index(info, "index")?;
-        let transform = info.pointer("/extensions/KHR_texture_transform");
         let tex_coord = reference_tex_coord(info);
-        let pair = |v: Option<&Value>, default: f64| -> [f64; 2] {
-            let get = |k: usize| v.and_then(|v| v.get(k)).and_then(Value::as_f64);
-            [get(0).unwrap_or(default), get(1).unwrap_or(default)]
-        };
-        let transform = transform.map_or_else(UvTransform::default, |t| UvTransform {
-            offset: pair(t.get("offset"), 0.0),
-            rotation: t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0),
-            scale: pair(t.get("scale"), 1.0),
-        });
+        let transform = reference_transform(info);
         let sampler = doc
             .get("textures")
             .and_then(|t| t.get(texture))

@@ -19,6 +19,7 @@
 use super::write::Builder;
 use super::Container;
 use crate::mesh::gltf::document::{array, index};
+use crate::mesh::gltf::material::{reference_tex_coord, reference_transform};
 use crate::mesh::gltf::GltfSource;
 use crate::mesh::wrap::{UvTransform, Wrap};
 use base64::engine::general_purpose::STANDARD as BASE64;
@@ -169,21 +170,8 @@ fn orm_source(material: &Value, m: usize, baked: BakedSpace) -> Result<Option<us
     let Some(t) = mr.and_then(|i| index(i, "index")) else {
         return Ok(None);
     };
-    let mr_transform = mr
-        .and_then(|i| i.pointer("/extensions/KHR_texture_transform"))
-        .map(|t| {
-            let pair = |k: &str, d: f64| -> [f64; 2] {
-                let g = |i: usize| t.get(k).and_then(|v| v.get(i)?.as_f64());
-                [g(0).unwrap_or(d), g(1).unwrap_or(d)]
-            };
-            UvTransform {
-                offset: pair("offset", 0.0),
-                rotation: t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0),
-                scale: pair("scale", 1.0),
-            }
-        })
-        .unwrap_or_default();
-    let tex_coord = mr.map_or(0, crate::mesh::gltf::material::reference_tex_coord);
+    let mr_transform = mr.map_or_else(UvTransform::default, reference_transform);
+    let tex_coord = mr.map_or(0, reference_tex_coord);
     if mr_transform != baked.transform || tex_coord != baked.tex_coord {
         return Err(format!(
             "--ao-into orm: material {m}'s metallicRoughnessTexture is sampled in another \
@@ -226,13 +214,18 @@ pub fn check(source: &GltfSource, into: AoInto) -> Result<(), String> {
     }
     let (baked, _) = baked_materials(source);
     let order: BTreeSet<usize> = baked.keys().copied().collect();
+    let doc = &source.document;
     for m in order {
-        let material = item(&source.document.get("materials").cloned(), m, "material")?;
-        let Some(t) = orm_source(&material, m, baked[&m])? else {
+        let material = array(doc, "materials")
+            .get(m)
+            .ok_or(format!("material {m} does not exist"))?;
+        let Some(t) = orm_source(material, m, baked[&m])? else {
             continue;
         };
-        let texture = item(&source.document.get("textures").cloned(), t, "texture")?;
-        let image = index(&texture, "source").ok_or(format!("texture {t} has no source image"))?;
+        let texture = array(doc, "textures")
+            .get(t)
+            .ok_or(format!("texture {t} does not exist"))?;
+        let image = index(texture, "source").ok_or(format!("texture {t} has no source image"))?;
         if source_image_is_png(source, image) == Some(false) {
             return Err(format!(
                 "--ao-into orm: material {m}'s metallic-roughness image {image} is not a PNG \
