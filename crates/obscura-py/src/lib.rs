@@ -194,17 +194,7 @@ fn bake_texture_arrays<'py>(
             )))
         }
     };
-    let overlap = match overlap {
-        "mean" => Overlap::Mean,
-        "open" => Overlap::Open,
-        "nearest" => Overlap::Nearest,
-        "refuse" => Overlap::Refuse,
-        o => {
-            return Err(PyValueError::new_err(format!(
-                "overlap must be 'mean', 'open', 'nearest' or 'refuse', got {o:?}"
-            )))
-        }
-    };
+    let overlap: Overlap = overlap.parse().map_err(PyValueError::new_err)?;
     let mut mesh = arrays::mesh(vertices, faces)?;
     arrays::add_uvs(&mut mesh, uvs, face_uvs)?;
     let subset = subset

@@ -6,7 +6,7 @@
 //! (elements, structures, methods) depends only on what is below it in turn.
 
 mod bent;
-mod options;
+pub(crate) mod options;
 pub mod transfer;
 
 pub use crate::element::{Baked, Job};
