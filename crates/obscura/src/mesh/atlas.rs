@@ -65,7 +65,7 @@ pub enum AtlasError {
         "this build of obscura has no UV atlas generator (the library's `atlas` feature is off)"
     )]
     Unavailable,
-    #[error("the atlas generator left {flat} of the mesh's {triangles} triangles without area in the layout, so the texture would not show them; nothing was baked")]
+    #[error("the atlas generator left {flat} of the mesh's {triangles} triangles without area in the layout, so the texture would not show them; nothing was baked (give the mesh UVs of its own, e.g. from Blender's Smart UV Project, and bake them with --atlas keep)")]
     Flat { flat: usize, triangles: usize },
     #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture, with {padding} texels of padding or down to 1; use a larger --texture")]
     DoesNotFit { resolution: u32, padding: u32 },
