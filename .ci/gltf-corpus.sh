@@ -10,37 +10,37 @@
 #   NAME.draco.glb        gltf-transform draco: KHR_draco_mesh_compression, edgebreaker
 #   NAME.draco-seq.glb    gltf-transform draco --method sequential
 # and, for each compressed file, NAME.VARIANT.ref.glb: its reference decoding (glTF Transform
-# with Google's draco3dgltf and meshoptimizer.js, .ci/gltf-decode.mjs). gltfpack keeps the
-# texture coordinates (-kv), so spot's UVs travel through every variant.
+# with Google's draco3dgltf and meshoptimizer.js). gltfpack keeps the texture coordinates
+# (-kv), so spot's UVs travel through every variant. The work is done by .ci/gltf-corpus.mjs
+# (gltfpack's library and glTF Transform's functions in one process per core).
 # Idempotent: a corpus made by the same script and tools is not made again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BIN="$(bash .ci/gltf-tools.sh)"
-export GLTF_TOOLS_MODULES="$PWD/target/gltf-tools/node_modules"
 MESHES=data/meshes
 OUT=target/gltf-corpus
+mkdir -p target
+# One maker at a time (.ci/run starts one early, beside the build; the tests start one when
+# they first need the corpus): a second waits for the first and then finds the stamp.
+if command -v flock >/dev/null 2>&1; then
+    exec 9>target/gltf-corpus.lock
+    flock 9
+fi
 if [[ ! -d "$MESHES" ]]; then
     echo "gltf-corpus: $MESHES is missing (the test data folder of the repository)" >&2
     exit 1
 fi
-stamp="$(cat .ci/gltf-corpus.sh .ci/gltf-decode.mjs target/gltf-tools/.installed | sha256sum | cut -c1-16)"
+bash .ci/gltf-tools.sh >/dev/null
+export GLTF_TOOLS_MODULES="$PWD/target/gltf-tools/node_modules"
+stamp="$(cat .ci/gltf-corpus.sh .ci/gltf-corpus.mjs target/gltf-tools/.installed | sha256sum | cut -c1-16)"
 if [[ -f "$OUT/.stamp" && "$(cat "$OUT/.stamp")" == "$stamp" ]]; then
     exit 0
 fi
 rm -rf "$OUT" && mkdir -p "$OUT"
-for obj in "$MESHES"/*.obj; do
-    name="$(basename "$obj" .obj)"
-    o="$OUT/$name"
-    "$BIN/gltfpack" -i "$obj" -o "$o.plain.glb" -kv -noq >/dev/null
-    "$BIN/gltfpack" -i "$obj" -o "$o.quantized.glb" -kv >/dev/null
-    "$BIN/gltfpack" -i "$obj" -o "$o.meshopt.glb" -kv -c >/dev/null
-    "$BIN/gltfpack" -i "$obj" -o "$o.meshopt-cc.glb" -kv -cc >/dev/null
-    "$BIN/gltf-transform" meshopt "$o.plain.glb" "$o.gt-meshopt.glb" >/dev/null
-    "$BIN/gltf-transform" draco "$o.plain.glb" "$o.draco.glb" >/dev/null
-    "$BIN/gltf-transform" draco --method sequential "$o.plain.glb" "$o.draco-seq.glb" >/dev/null
-    for v in meshopt meshopt-cc gt-meshopt draco draco-seq; do
-        node .ci/gltf-decode.mjs "$o.$v.glb" "$o.$v.ref.glb"
-    done
-done
+# Two node processes (one per core), the two largest meshes (nefertiti, stanford-bunny) in
+# different ones; the script fails if either does.
+node .ci/gltf-corpus.mjs "$MESHES" "$OUT" cow fandisk nefertiti teapot &
+first=$!
+node .ci/gltf-corpus.mjs "$MESHES" "$OUT" rocker-arm spot stanford-bunny suzanne
+wait "$first"
 echo "$stamp" > "$OUT/.stamp"
 echo "gltf-corpus: $(ls "$OUT"/*.glb | wc -l) files in $OUT" >&2

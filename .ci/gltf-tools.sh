@@ -13,6 +13,12 @@ if ! command -v npm >/dev/null 2>&1 || ! command -v node >/dev/null 2>&1; then
     exit 1
 fi
 stamp="$TOOLS/.installed"
+mkdir -p target
+# One npm install at a time into the folder (a second caller waits, then finds the stamp).
+if command -v flock >/dev/null 2>&1; then
+    exec 8>target/gltf-tools.lock
+    flock 8
+fi
 want="$VALIDATOR $TRANSFORM $GLTFPACK"
 if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
     mkdir -p "$TOOLS"
