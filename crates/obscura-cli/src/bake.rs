@@ -10,8 +10,8 @@ use crate::texture::{
 };
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
+use obscura::mesh::orientation::{self, Oriented};
 use obscura::mesh::{self, LoadOptions};
-use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
 use obscura::report::{Report, TextureReport, TransferReport};
 use obscura::texture::PngDepth;
@@ -106,12 +106,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     }
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
-    let solve_memory = obscura::memory::PhaseMemory::begin();
+    let solve_memory = obscura::report::memory::PhaseMemory::begin();
     let bake_failure = |e: BakeError| match e {
         BakeError::NoElements => Failure::input(format!(
             "{}: {e}: {}",
             args.input.display(),
-            obscura::element::why_no_elements(&mesh)
+            obscura::bake::why_no_elements(&mesh)
         )),
         BakeError::InvalidOption(_) => Failure::input(e.to_string()),
         BakeError::Cancelled => Failure::runtime(e.to_string()),
@@ -123,7 +123,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 BakeError::NoElements => Failure::input(format!(
                     "{}: {e}: {}",
                     path.display(),
-                    obscura::element::why_no_elements(high)
+                    obscura::bake::why_no_elements(high)
                 )),
                 e => Failure::input(format!("{}: {e}", path.display())),
             })?)
@@ -340,8 +340,10 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         .to_string();
     report.orientation = Some(oriented.analysis);
     report.flipped = oriented.flipped;
-    report.peak_rss_bytes =
-        solve_memory.map_or_else(obscura::memory::peak_rss_bytes, |m| m.process_peak());
+    report.peak_rss_bytes = solve_memory
+        .map_or_else(obscura::report::memory::peak_rss_bytes, |m| {
+            m.process_peak()
+        });
     report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
     report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
     report.vertex_fit = fit;
@@ -443,14 +445,14 @@ pub fn load_input(
         .map(|n| {
             (
                 n,
-                obscura::synthetic::spheres as fn(usize) -> obscura::mesh::Mesh,
+                obscura::mesh::synthetic::spheres as fn(usize) -> obscura::mesh::Mesh,
             )
         })
         .or_else(|| {
             text.strip_prefix("terrain:").map(|n| {
                 (
                     n,
-                    obscura::synthetic::terrain as fn(usize) -> obscura::mesh::Mesh,
+                    obscura::mesh::synthetic::terrain as fn(usize) -> obscura::mesh::Mesh,
                 )
             })
         });
@@ -704,7 +706,7 @@ fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
     if args.options.tolerance.is_some() && !rays_used {
         say("--tolerance", "rays and --thickness");
     }
-    if args.options.splat != obscura::pointbased::DEFAULT_SPLAT && m != Method::PointBased {
+    if args.options.splat != obscura::bake::DEFAULT_SPLAT && m != Method::PointBased {
         say("--splat", "point-based");
     }
     if args.options.theta != BakeOptions::default().theta && m != Method::Hierarchy {

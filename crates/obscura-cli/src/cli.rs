@@ -4,7 +4,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use obscura::bake::{EmitterSide, Method, PassCombine, Preset, Range, VertexFit};
-use obscura::orientation::Policy;
+use obscura::mesh::orientation::Policy;
 use obscura::tiles::{TileError, TileId};
 use obscura_eval::cli::PaperArgs;
 use std::path::PathBuf;
@@ -412,7 +412,7 @@ pub struct OptionArgs {
     /// its distance from the vertex is drawn as one disk instead of its triangles. Smaller is
     /// more accurate and slower; 0 draws every triangle (then equal to --method rays --rays 256
     /// up to rounding).
-    #[arg(long, default_value_t = obscura::pointbased::DEFAULT_SPLAT, value_name = "ANGLE")]
+    #[arg(long, default_value_t = obscura::bake::DEFAULT_SPLAT, value_name = "ANGLE")]
     pub splat: f32,
 
     /// Octree leaf capacity in elements (the paper uses 10).

@@ -3,8 +3,8 @@
 use crate::bake::{load_input, thread_pool};
 use crate::cli::CompareArgs;
 use crate::failure::{out, Failure};
+use obscura::mesh::orientation;
 use obscura::mesh::LoadOptions;
-use obscura::orientation;
 use obscura::output;
 use std::path::{Path, PathBuf};
 
@@ -22,7 +22,7 @@ pub fn compare(args: CompareArgs) -> Result<(), Failure> {
     };
     let truth = read(&args.truth)?;
     let cand = read(candidate)?;
-    let c = obscura::compare::compare(&truth, &cand).map_err(|e| {
+    let c = obscura::bake::compare::compare(&truth, &cand).map_err(|e| {
         Failure::input(format!(
             "{} vs {}: {e}",
             args.truth.display(),

@@ -15,7 +15,7 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.threads)?;
     std::fs::create_dir_all(&args.output)
         .map_err(|e| Failure::runtime(format!("{}: cannot create: {e}", args.output.display())))?;
-    let scene = obscura::demo::demo_scene();
+    let scene = obscura::render::demo::demo_scene();
     // The default bake (what `obscura bake` does without method flags), at L/12.
     let options = BakeOptions::from_preset(Preset::default(), Range::PAPER);
     let bar = Bar::new("demo", args.quiet);
@@ -36,7 +36,7 @@ pub fn run(args: DemoArgs) -> Result<(), Failure> {
                 shading: Shading::Ao,
                 width: w,
                 height: h,
-                camera: Some(obscura::demo::demo_camera()),
+                camera: Some(obscura::render::demo::demo_camera()),
                 ..RenderOptions::default()
             },
         )

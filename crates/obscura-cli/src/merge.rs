@@ -55,7 +55,7 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
         let (mut mesh, _) = load_input(&args.input, &load, false)?;
         // The mesh as the tiles' bakes oriented it (as `bake -o` writes it).
         if let Some((flip, policy)) = tiles::identity::parse_context(&merged.identity.context) {
-            obscura::orientation::orient(&mut mesh, flip, policy);
+            obscura::mesh::orientation::orient(&mut mesh, flip, policy);
         }
         if mesh.positions.len() != merged.result.accessibility.len() {
             return Err(Failure::input(format!(

@@ -4,8 +4,8 @@
 use crate::bake::{load_input, options_from_args, thread_pool, warn_inside_out};
 use crate::cli::{BakeArgs, TileArgs};
 use crate::failure::Failure;
+use obscura::mesh::orientation::{self, Policy};
 use obscura::mesh::LoadOptions;
-use obscura::orientation::{self, Policy};
 use obscura::tiles::{self, Identity, TileError, TileTask};
 use std::path::Path;
 use std::time::Instant;

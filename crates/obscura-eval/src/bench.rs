@@ -144,7 +144,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                     .iter()
                     .find(|g| g.method == "brute")
                     .and_then(|b| {
-                        obscura::compare::compare(&b.accessibility, &r.accessibility).ok()
+                        obscura::bake::compare::compare(&b.accessibility, &r.accessibility).ok()
                     })
                     .map(|c| c.max_abs_error);
                 out(&format!(

@@ -25,8 +25,8 @@ use std::time::Instant;
 
 /// A terrain of `n` vertices with `n/2` vertices of dense spheres on one corner.
 pub fn mixed(n: usize) -> Mesh {
-    let mut mesh = obscura::synthetic::terrain(n);
-    let spheres = obscura::synthetic::spheres(n / 2);
+    let mut mesh = obscura::mesh::synthetic::terrain(n);
+    let spheres = obscura::mesh::synthetic::spheres(n / 2);
     let (lo, hi) = mesh.bounds();
     let (slo, shi) = spheres.bounds();
     // The spheres' box scaled to a fifth of the terrain's width, on its low corner.
@@ -53,9 +53,9 @@ fn scene(text: &str) -> Result<Mesh, Failure> {
     if let Some(n) = text.strip_prefix("mixed:") {
         Ok(mixed(count(n)?))
     } else if let Some(n) = text.strip_prefix("terrain:") {
-        Ok(obscura::synthetic::terrain(count(n)?))
+        Ok(obscura::mesh::synthetic::terrain(count(n)?))
     } else if let Some(n) = text.strip_prefix("synthetic:") {
-        Ok(obscura::synthetic::spheres(count(n)?))
+        Ok(obscura::mesh::synthetic::spheres(count(n)?))
     } else {
         load_mesh(std::path::Path::new(text))
     }

@@ -11,8 +11,8 @@ use crate::measure::{cpu_name, median};
 use crate::print::{out, table_head, write_json};
 use crate::shared::thread_pool;
 use crate::shared::{load_named, meshes_or};
+use obscura::bake::compare::compare;
 use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
-use obscura::compare::compare;
 use serde_json::json;
 
 const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];

@@ -51,7 +51,11 @@ pub fn run(args: &VertexFitArgs) -> Result<(), Failure> {
     let mut rows = Vec::new();
     for path in &meshes {
         let (name, mut full) = load_named(path)?;
-        obscura::orientation::orient(&mut full, false, obscura::orientation::Policy::default());
+        obscura::mesh::orientation::orient(
+            &mut full,
+            false,
+            obscura::mesh::orientation::Policy::default(),
+        );
         let coarse = obscura::mesh::simplify::decimate(&full, args.keep);
         for (label, mesh) in [
             (name.clone(), &full),

@@ -14,8 +14,8 @@ use crate::failure::Failure;
 use crate::print::{out, table_head, write_json};
 use crate::shared::thread_pool;
 use crate::shared::{load_reference, load_shared_mesh, reference_dir, MESHES};
+use obscura::bake::compare::compare;
 use obscura::bake::{bake, BakeOptions, Method, Range};
-use obscura::compare::compare;
 use serde_json::json;
 
 const RAYS: [u32; 3] = [64, 128, 256];

@@ -14,8 +14,8 @@ mod tiles;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use obscura::bake::{bake_with_progress, BakeOptions, Preset};
+use obscura::mesh::orientation;
 use obscura::mesh::{self, Mesh};
-use obscura::orientation;
 use obscura::report::Report;
 use obscura::texture::{TextureMap, TextureOptions};
 use options::{Knobs, Plan};
@@ -71,7 +71,7 @@ fn bake_mesh<'py>(
     // The solve's own memory, as the CLI reports it (resetting the process's peak counter,
     // so only when a report is asked for).
     let solve_memory = want_report
-        .then(obscura::memory::PhaseMemory::begin)
+        .then(obscura::report::memory::PhaseMemory::begin)
         .flatten();
     let (result, threads) = run::run(py, plan.threads, progress, |watch| {
         bake_with_progress(&mesh, &options, watch).map(|r| (r, rayon::current_num_threads()))
@@ -88,7 +88,9 @@ fn bake_mesh<'py>(
         let solve_usage = solve_memory.as_ref().and_then(|m| m.usage());
         report.peak_rss_bytes = solve_memory
             .as_ref()
-            .map_or_else(obscura::memory::peak_rss_bytes, |m| m.process_peak());
+            .map_or_else(obscura::report::memory::peak_rss_bytes, |m| {
+                m.process_peak()
+            });
         report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
         report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
         report.to_json()
@@ -273,8 +275,8 @@ fn values_of(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f32>> {
 fn compare_values(truth: &Bound<'_, PyAny>, candidate: &Bound<'_, PyAny>) -> PyResult<String> {
     let t = values_of(truth, "truth")?;
     let c = values_of(candidate, "candidate")?;
-    let metrics =
-        obscura::compare::compare(&t, &c).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let metrics = obscura::bake::compare::compare(&t, &c)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     serde_json_string(&metrics)
 }
 

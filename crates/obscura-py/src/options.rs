@@ -3,7 +3,7 @@
 //! method, rays and passes.
 
 use obscura::bake::{BakeOptions, Method, Preset, Range};
-use obscura::orientation::Policy;
+use obscura::mesh::orientation::Policy;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyString;

@@ -67,6 +67,7 @@ impl Level {
     }
 
     /// The levels this CPU can run, slowest first (always starts with [`Level::Scalar`]).
+    #[cfg(any(test, feature = "internals"))]
     pub fn available() -> Vec<Level> {
         Level::ALL
             .into_iter()

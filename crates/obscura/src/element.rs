@@ -54,7 +54,7 @@ pub struct Element {
 /// mesh (whose triangles the ray-traced and point-based methods trace or draw), its elements
 /// (`frame`: the normalized frame of everything, and the emitters of the disk sums), the
 /// receiver points in that frame (the elements themselves for a vertex bake, or
-/// [`Elements::receivers_at`] for texels and other points) and the monitor of the work.
+/// `Elements::receivers_at` for texels and other points) and the monitor of the work.
 #[derive(Clone, Copy)]
 pub struct Job<'a> {
     pub mesh: &'a Mesh,
@@ -493,6 +493,7 @@ impl Elements {
     /// The per-vertex form of a bake of arbitrary receivers: `bake` run with the mesh's own
     /// elements as both the frame and the receivers, its values (and bent normals, where it
     /// gives them) scattered to input-vertex order.
+    #[cfg(any(test, feature = "internals"))]
     pub(crate) fn per_vertex<S>(
         mesh: &Mesh,
         progress: Progress<'_>,

@@ -7,8 +7,8 @@
 //! of elements that skips, exactly, the emitters beyond a range cutoff and the nodes behind the
 //! receiver's tangent plane.
 //!
-//! Data flows one way: file → [`mesh::Mesh`] → [`element::Elements`] → [`octree::Octree`] →
-//! [`solver`] → per-vertex values → [`output`].
+//! Data flows one way: file → [`mesh::Mesh`] → `element::Elements` → `octree::Octree` →
+//! `solver` → per-vertex values → [`output`].
 //!
 //! ```
 //! use obscura::{bake, mesh::Mesh, BakeOptions};
@@ -24,33 +24,37 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(clippy::undocumented_unsafe_blocks)]
 
+// The public surface: what a user of the library needs.
 pub mod bake;
-pub(crate) mod bvh;
-pub mod compare;
-pub(crate) mod counts;
-pub mod cpu;
-#[cfg(feature = "render")]
-pub mod demo;
-pub mod element;
-pub(crate) mod math;
-pub mod memory;
 pub mod mesh;
-pub mod octree;
-pub mod orientation;
 pub mod output;
-pub mod pointbased;
 pub mod progress;
-pub mod rays;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod report;
-pub(crate) mod sampling;
-pub mod solver;
-pub mod synthetic;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod texture;
 pub mod tiles;
+
+// The elements, structures and kernels beneath the bake: crate-private, and public with the
+// `internals` feature for the benchmarks and the evaluation crate, so that renaming one is no
+// breaking change for users of the crate.
+pub(crate) mod bvh;
+pub(crate) mod counts;
+pub(crate) mod math;
+pub(crate) mod sampling;
+
+/// Declares modules that are crate-private, and public with the `internals` feature.
+macro_rules! internal_modules {
+    ($($name:ident),* $(,)?) => {$(
+        #[cfg(feature = "internals")]
+        pub mod $name;
+        #[cfg(not(feature = "internals"))]
+        pub(crate) mod $name;
+    )*};
+}
+internal_modules!(cpu, element, octree, pointbased, rays, solver);
 
 pub use bake::{
     bake, bake_with_progress, BakeError, BakeOptions, BakeResult, Method, Preset, Range,

@@ -282,7 +282,7 @@ fn tile_says_why_an_input_is_loaded_rather_than_streamed() {
 fn streamed_cut_under_a_memory_limit(vertices: usize, limit_kb: u64, ext: &str) {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join(format!("terrain.{ext}"));
-    let terrain = obscura::synthetic::terrain(vertices);
+    let terrain = obscura::mesh::synthetic::terrain(vertices);
     match ext {
         "ply" => write_binary_ply(&terrain, &input),
         _ => {

@@ -70,8 +70,8 @@ pub fn write(
         if truth.len() != ours.len() {
             continue;
         }
-        let c =
-            obscura::compare::compare(&truth, ours).map_err(|e| Failure::input(e.to_string()))?;
+        let c = obscura::bake::compare::compare(&truth, ours)
+            .map_err(|e| Failure::input(e.to_string()))?;
         // reference − ours: negative (blue) where we are too open, positive (red) where too dark.
         let diff: Vec<f32> = truth.iter().zip(ours).map(|(t, o)| t - o).collect();
         // Scale to the 99th percentile so a few outliers do not wash the map out.

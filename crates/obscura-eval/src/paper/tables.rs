@@ -160,7 +160,7 @@ pub fn reproduce(
             let paper_base = paper_scene
                 .and_then(|s| PAPER_ROWS.iter().find(|r| r.scene == s))
                 .map(|r| r.seconds);
-            let diff = obscura::compare::compare(&brute.accessibility, &m.accessibility)
+            let diff = obscura::bake::compare::compare(&brute.accessibility, &m.accessibility)
                 .map_or(f32::NAN, |c| c.max_abs_error as f32);
             rows.push(TableRow {
                 speedup: base / m.solve_seconds.max(1e-12),

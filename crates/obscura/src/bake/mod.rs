@@ -1,15 +1,17 @@
 //! Baking: picks the method from [`BakeOptions`] and runs it — the disk sums of
-//! [`crate::solver`], the ray tracer of [`crate::rays`] or the micro-buffers of
-//! [`crate::pointbased`] — on a mesh's vertices or on free receiver points (texels).
+//! `crate::solver`, the ray tracer of `crate::rays` or the micro-buffers of
+//! `crate::pointbased` — on a mesh's vertices or on free receiver points (texels).
 //!
 //! This is the crate's main entry point ([`bake`], [`bake_with_progress`]); everything below it
 //! (elements, structures, methods) depends only on what is below it in turn.
 
 mod bent;
+pub mod compare;
 pub(crate) mod options;
 pub mod transfer;
 
-pub use crate::element::{Baked, Job};
+pub use crate::element::{why_no_elements, Baked, Job};
+pub use crate::pointbased::DEFAULT_SPLAT;
 pub use crate::sampling::Sampler;
 pub use crate::solver::{EmitterSide, Grouping, Kernel, PassCombine};
 pub use bent::{
@@ -156,7 +158,7 @@ fn bake_vertices(
 /// [`bake_with_progress`] for the vertices that are `wanted` only (one flag per input vertex):
 /// their values are bit-identical to a whole bake's, the other vertices are NaN (or, for the
 /// disk methods, their whole-bake value where they share a receiver group with a wanted one;
-/// see [`solver::solve_subset`]). The structures are built over the whole mesh. For tiles
+/// see `solver::solve_subset`). The structures are built over the whole mesh. For tiles
 /// ([`crate::tiles`]).
 pub fn bake_subset(
     mesh: &Mesh,
@@ -237,7 +239,7 @@ pub enum Quantity {
 /// [`bake_receivers`] for every method and quantity, the receivers in the frame of
 /// `job.frame` (the mesh's elements) and the values in receiver order: the ray-traced and
 /// point-based methods trace or draw the mesh's triangles from each receiver
-/// ([`crate::rays::bake_rays_at`], [`crate::pointbased::bake_point_based_at`]; one pass, as
+/// (`crate::rays::bake_rays_at`, `crate::pointbased::bake_point_based_at`; one pass, as
 /// for vertices), the others sum the disks as [`bake_receivers`] does. The bent normals are
 /// empty unless asked for. For texels, least-squares samples, transfer points and tiles.
 pub fn bake_receivers_on_mesh(
@@ -282,7 +284,7 @@ pub(crate) const RECEIVER_CHUNK: usize = 1 << 22;
 /// method.
 ///
 /// `receivers` must be in the same normalized frame as `elements` (use
-/// [`Elements::receivers_at`]); their `area` is ignored. With several passes, the elements
+/// `Elements::receivers_at`); their `area` is ignored. With several passes, the elements
 /// themselves are baked for passes 1..N−1 and pass N weights each emitter by its accessibility
 /// from pass N−1, exactly as for vertices. Returns one value per receiver, in their order.
 pub fn bake_receivers(
@@ -421,7 +423,7 @@ mod tests {
         // Estimated pairs under the octree at a finite range, receivers otherwise; over two
         // passes averaged (the receivers' last two passes), both emitter sides (each a sum of
         // its own), vertex subsets and texel-like receivers.
-        let mesh = crate::synthetic::spheres(6_000);
+        let mesh = crate::mesh::synthetic::spheres(6_000);
         let elements = Elements::from_mesh(&mesh);
         let receivers =
             elements.permuted(&(0..elements.len() as u32).step_by(3).collect::<Vec<_>>());
@@ -452,7 +454,7 @@ mod tests {
     #[test]
     fn a_cancelled_bake_stops_early_and_says_so_for_every_method() {
         // Large enough that every method has many chunks of work.
-        let mesh = crate::synthetic::spheres(20_000);
+        let mesh = crate::mesh::synthetic::spheres(20_000);
         for method in [
             Method::Brute,
             Method::Octree,

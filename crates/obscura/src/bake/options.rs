@@ -44,10 +44,10 @@ pub enum Method {
     /// at unlimited range, approximate.
     Hierarchy,
     /// Ray-traced: the fraction of cosine-weighted rays that hit nothing within the range
-    /// ([`crate::rays`]); visibility-correct, with sampling noise.
+    /// (`crate::rays`); visibility-correct, with sampling noise.
     Rays,
     /// Point-based: per receiver, the triangle hierarchy drawn into a 256-direction buffer
-    /// ([`crate::pointbased`]); visibility-correct, far geometry as disks (see
+    /// (`crate::pointbased`); visibility-correct, far geometry as disks (see
     /// [`BakeOptions::splat`]).
     #[serde(rename = "point-based")]
     #[cfg_attr(feature = "clap", value(alias = "pointbased", alias = "point"))]
@@ -271,7 +271,7 @@ disk_knobs! {
         pub rays: u32,
         /// Rays only: the point set of the directions.
         pub sampler: crate::sampling::Sampler,
-        /// Rays only: error-bounded baking ([`crate::rays::RayOptions::tolerance`]): each
+        /// Rays only: error-bounded baking (`crate::rays::RayOptions::tolerance`): each
         /// receiver traces rounds of rays until its standard error allows this RMSE (`rays` is
         /// then not used); `None` = `rays` rays each. No preset sets it.
         pub tolerance: Option<f64>,

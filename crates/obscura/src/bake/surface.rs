@@ -8,7 +8,7 @@
 //! at the vertices it was computed at.
 
 use super::{bake_receivers_on_mesh, BakeError, BakeOptions, Method, Quantity, Sampler};
-use crate::compare::{compare, Comparison};
+use crate::bake::compare::{compare, Comparison};
 use crate::element::{Elements, Job};
 use crate::math::{cross, length, sub};
 use crate::mesh::normals::{surface_point, vertex_normals};

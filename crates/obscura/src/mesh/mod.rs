@@ -14,12 +14,14 @@ pub mod atlas;
 pub mod gltf;
 pub(crate) mod normals;
 pub(crate) mod obj;
+pub mod orientation;
 pub(crate) mod ply;
 /// Decimation (meshoptimizer's simplifier, which comes with the `compressed-gltf` feature).
 #[cfg(feature = "compressed-gltf")]
 pub mod simplify;
 pub(crate) mod stl;
 pub mod subdivide;
+pub mod synthetic;
 #[cfg(test)]
 mod tests;
 pub mod uv;

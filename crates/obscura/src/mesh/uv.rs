@@ -19,7 +19,7 @@ pub struct UvTriangle {
 /// [`Mesh::corner_uvs`]. Faces are fanned from their first corner and triangles with a repeated
 /// index dropped, exactly as [`Mesh::push_polygon`] does, so the triangles are those of
 /// `mesh.triangles` (as a set: their order can differ, e.g. after
-/// [`crate::orientation::flip`]).
+/// [`crate::mesh::orientation::flip`]).
 pub fn uv_triangles(mesh: &Mesh) -> Option<Vec<UvTriangle>> {
     uv_triangles_of(mesh, |_| true)
 }

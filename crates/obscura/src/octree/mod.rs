@@ -20,6 +20,7 @@ mod tests;
 pub(crate) mod traverse;
 mod validate;
 
+#[cfg(any(test, feature = "internals"))]
 pub use traverse::TraversalStats;
 
 use crate::element::Elements;

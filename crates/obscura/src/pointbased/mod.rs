@@ -42,10 +42,11 @@ pub(crate) mod tree;
 
 pub use traverse::WalkCounts;
 
-use crate::element::{Baked, Elements, Job};
-use crate::mesh::Mesh;
-use crate::progress::Progress;
+use crate::element::{Baked, Job};
+// The per-vertex entry point (the benchmarks', the evaluation's and the tests').
 use crate::sampling::vertex_shift;
+#[cfg(any(test, feature = "internals"))]
+use crate::{element::Elements, mesh::Mesh, progress::Progress};
 use buffer::{MicroBuffer, Pattern, SAMPLES};
 use std::time::Instant;
 use traverse::{Walk, OFFSET};
@@ -64,7 +65,7 @@ pub struct PointOptions {
     pub seed: u64,
 }
 
-/// Default of [`PointOptions::splat`].
+/// Default of `PointOptions::splat`.
 pub const DEFAULT_SPLAT: f32 = 0.1;
 
 impl Default for PointOptions {
@@ -96,6 +97,7 @@ const CHUNK: usize = 64;
 /// Per-vertex accessibility of `mesh` by point-based occlusion (input order and count; NaN
 /// where a vertex has no element) and stats. Runs on the current rayon pool; `progress(done,
 /// total)` counts vertices with an element. Deterministic for any number of threads.
+#[cfg(any(test, feature = "internals"))]
 pub fn bake_point_based(
     mesh: &Mesh,
     opts: &PointOptions,

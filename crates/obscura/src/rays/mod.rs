@@ -36,12 +36,14 @@
 pub(crate) mod trace;
 
 pub use crate::bvh::packet::PacketCounts;
+#[cfg(any(test, feature = "internals"))]
 pub use crate::sampling::Sampler;
 
 use crate::bvh::{BuildOptions, Bvh};
-use crate::element::{Baked, Elements, Job};
-use crate::mesh::Mesh;
-use crate::progress::Progress;
+use crate::element::{Baked, Job};
+// The per-vertex entry point (the benchmarks', the evaluation's and the tests').
+#[cfg(any(test, feature = "internals"))]
+use crate::{element::Elements, mesh::Mesh, progress::Progress};
 use std::time::Instant;
 pub(crate) use trace::unit_or;
 use trace::Tracer;
@@ -115,6 +117,7 @@ const CHUNK: usize = 32;
 ///
 /// The fully-open test (`trace`) runs with a finite range and at least 512 rays per vertex,
 /// where it was measured to save time; it never changes a value.
+#[cfg(any(test, feature = "internals"))]
 pub fn bake_rays(mesh: &Mesh, opts: &RayOptions, progress: Progress<'_>) -> (Vec<f32>, RayStats) {
     bake_rays_with(mesh, opts, OpenTest::Auto, progress)
 }
@@ -139,6 +142,7 @@ pub(crate) enum OpenTest {
 pub(crate) const OPEN_TEST_MIN_RAYS: u32 = 512;
 
 /// [`bake_rays`], with the fully-open test chosen.
+#[cfg(any(test, feature = "internals"))]
 pub(crate) fn bake_rays_with(
     mesh: &Mesh,
     opts: &RayOptions,

@@ -28,6 +28,7 @@
 
 pub mod camera;
 pub mod colormap;
+pub mod demo;
 pub mod image;
 pub mod overlay;
 pub(crate) mod raster;

@@ -273,7 +273,7 @@ mod tests {
         assert_eq!(guess_up_axis(&pedestal(UpAxis::Y)).0, UpAxis::Y);
         assert_eq!(guess_up_axis(&pedestal(UpAxis::Z)).0, UpAxis::Z);
         // A bumpy terrain in the xy plane has no flat base: its flattest extent is z.
-        let mut t = crate::synthetic::terrain(2_500);
+        let mut t = crate::mesh::synthetic::terrain(2_500);
         let (lo, hi) = t.bounds();
         let flat = (0..3)
             .min_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))

@@ -20,6 +20,7 @@ use std::f32::consts::PI;
 
 /// Form factor of emitter `e` seen from receiver `r`, with squared range cutoff `range2`
 /// (`f32::INFINITY` for none). Both cosines are clamped at 0 (front faces only).
+#[cfg(any(test, feature = "internals"))]
 #[inline]
 pub fn form_factor(r: &Element, e: &Element, range2: f32) -> f32 {
     form_factor_weighted(r, e, e.area, range2)

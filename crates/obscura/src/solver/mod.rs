@@ -117,9 +117,9 @@ pub enum PassCombine {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernel {
-    /// The best SIMD level of this CPU, chosen at run time ([`crate::cpu::Level::best`]).
+    /// The best SIMD level of this CPU, chosen at run time (`crate::cpu::Level::best`).
     Simd,
-    /// [`kernel::accumulate_scalar`] of [`kernel::Occlusion`], the oracle.
+    /// `kernel::accumulate_scalar` of `kernel::Occlusion`, the oracle.
     Scalar,
 }
 

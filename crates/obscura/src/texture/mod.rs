@@ -5,7 +5,7 @@
 //! 2. `raster`: which texels each UV triangle covers (conservatively) and where on the
 //!    triangle each texel samples the surface;
 //! 3. here: texel samples → surface points (barycentric on the 3D triangle) and normals
-//!    (barycentric mix of obscura's vertex normals, see [`crate::element`]; the face normal
+//!    (barycentric mix of obscura's vertex normals, see `crate::element`; the face normal
 //!    where a vertex has none), evaluated as free receivers by [`bake::bake_receivers`] with
 //!    the bake's own options (method, range, passes: the same sums as a vertex bake);
 //! 4. `dilate`: the values grown past the island borders (a "bake margin"), the texels that

@@ -77,19 +77,19 @@ pub fn bake_tile(mesh: &Mesh, task: TileTask<'_>) -> Result<Part, TileError> {
 }
 
 /// [`bake_tile`] of a file, for drivers that hand a task a path: loads it, orients it as
-/// `obscura bake` does ([`crate::orientation::orient`] with these flags) and records
+/// `obscura bake` does ([`crate::mesh::orientation::orient`] with these flags) and records
 /// [`Identity::of_file`], so that its part joins the CLI's parts of the same input.
 pub fn bake_file_tile(
     path: &std::path::Path,
     tile: TileId,
     options: &BakeOptions,
     load: &crate::mesh::LoadOptions,
-    (flip_normals, policy): (bool, crate::orientation::Policy),
+    (flip_normals, policy): (bool, crate::mesh::orientation::Policy),
     progress: Progress<'_>,
 ) -> Result<Part, TileError> {
     let identity = Identity::of_file(path, flip_normals, policy).map_err(TileError::io(path))?;
     let mut mesh = crate::mesh::load(path, load).map_err(|e| TileError::Load(e.to_string()))?;
-    crate::orientation::orient(&mut mesh, flip_normals, policy);
+    crate::mesh::orientation::orient(&mut mesh, flip_normals, policy);
     let task = TileTask {
         tile,
         options,

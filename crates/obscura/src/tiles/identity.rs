@@ -48,13 +48,13 @@ pub struct Identity {
 }
 
 impl Identity {
-    /// The identity of a bake of the file at `path` oriented with [`crate::orientation::orient`]
+    /// The identity of a bake of the file at `path` oriented with [`crate::mesh::orientation::orient`]
     /// and these flags: the file's hash and [`context`]. Every front end (the CLI, the Python
     /// package) that uses it makes parts that join each other's.
     pub fn of_file(
         path: &Path,
         flip_normals: bool,
-        policy: crate::orientation::Policy,
+        policy: crate::mesh::orientation::Policy,
     ) -> std::io::Result<Identity> {
         Ok(Identity {
             input_hash: hash_file(path)?,
@@ -63,15 +63,15 @@ impl Identity {
     }
 }
 
-/// The context of a mesh oriented with [`crate::orientation::orient`] and these flags.
-pub fn context(flip_normals: bool, policy: crate::orientation::Policy) -> String {
+/// The context of a mesh oriented with [`crate::mesh::orientation::orient`] and these flags.
+pub fn context(flip_normals: bool, policy: crate::mesh::orientation::Policy) -> String {
     format!("flip-normals={flip_normals} orientation={policy:?}")
 }
 
 /// The flags a [`context`] was made of (`None` for another front end's context): what a
 /// merge needs to orient the mesh it writes as the tiles' bakes oriented it.
-pub fn parse_context(context: &str) -> Option<(bool, crate::orientation::Policy)> {
-    use crate::orientation::Policy;
+pub fn parse_context(context: &str) -> Option<(bool, crate::mesh::orientation::Policy)> {
+    use crate::mesh::orientation::Policy;
     [false, true]
         .into_iter()
         .flat_map(|f| [Policy::Warn, Policy::Auto, Policy::Keep].map(|p| (f, p)))
@@ -167,7 +167,7 @@ mod tests {
 
     #[test]
     fn contexts_parse_back_to_their_flags() {
-        use crate::orientation::Policy;
+        use crate::mesh::orientation::Policy;
         for f in [false, true] {
             for p in [Policy::Warn, Policy::Auto, Policy::Keep] {
                 assert_eq!(parse_context(&context(f, p)), Some((f, p)));

@@ -92,7 +92,7 @@ mod tests {
 
     #[test]
     fn tiles_are_balanced_and_cover_every_vertex_once() {
-        let mesh = crate::synthetic::terrain(10_000);
+        let mesh = crate::mesh::synthetic::terrain(10_000);
         for n in [1, 2, 3, 7, 8] {
             let tile = assign(&mesh.positions, n);
             let mut counts = vec![0usize; n];
@@ -107,7 +107,7 @@ mod tests {
 
     #[test]
     fn the_split_is_deterministic_and_spatial() {
-        let mesh = crate::synthetic::terrain(5_000);
+        let mesh = crate::mesh::synthetic::terrain(5_000);
         let a = assign(&mesh.positions, 7);
         assert_eq!(a, assign(&mesh.positions, 7));
         // Two tiles of a height field: one side of a plane each.

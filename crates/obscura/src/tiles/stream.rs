@@ -12,7 +12,7 @@
 //!    box (found through a coarse grid over the scene, then the same test as
 //!    [`super::halo::extract`]), appended with global vertex indices, in the file's order, to
 //!    one temporary file per tile; on the way the orientation sums of
-//!    [`crate::orientation::analyze`] are added in the same order, so its verdict is the same;
+//!    [`crate::mesh::orientation::analyze`] are added in the same order, so its verdict is the same;
 //! 3. per tile: its temporary file becomes its chunk (the vertices it uses, ascending, then
 //!    its triangles in local indices), flipped if `--orientation auto` decided so. When that
 //!    decision needs the mesh's edge counts, they are counted first tile by tile: an edge is
@@ -44,10 +44,10 @@ use crate::bake::BakeOptions;
 use crate::element::Frame;
 use crate::mesh::gltf::stream::GltfStream;
 use crate::mesh::obj::stream::ObjStream;
+use crate::mesh::orientation::{self, EdgeCounts, Evidence, Oriented, Policy};
 use crate::mesh::ply::stream::PlyStream;
 use crate::mesh::ply::{Role, Sink};
 use crate::mesh::{Format, LoadError, LoadErrorKind, LoadOptions, Mesh};
-use crate::orientation::{self, EdgeCounts, Evidence, Oriented, Policy};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -91,7 +91,7 @@ impl Streaming {
 
 /// Cuts the binary PLY, OBJ, GLB or glTF at `path` into `n` chunks in `dir` as
 /// [`super::chunk::write_chunks`] cuts the mesh [`crate::mesh::load`] reads from it, oriented
-/// by [`crate::orientation::orient`] with `flip_normals` and `policy`: the same bytes, without
+/// by [`crate::mesh::orientation::orient`] with `flip_normals` and `policy`: the same bytes, without
 /// holding the mesh. [`Streaming::NotStreamed`] when the input does not stream (an ascii PLY,
 /// an STL, a glTF with compressed geometry, not a file): the caller then cuts it from memory.
 pub fn write_chunks_streaming(

@@ -1,7 +1,7 @@
 //! Accuracy against the independent ray-traced reference (data/reference).
 
+use obscura::bake::compare::compare;
 use obscura::bake::{bake, BakeOptions, Method, Range};
-use obscura::compare::compare;
 use obscura::testing::{reference, shared_mesh};
 
 /// `rays` at 64 rays: RMSE within 10% of the reference sampler's own 64-ray noise, whose

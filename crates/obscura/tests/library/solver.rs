@@ -217,7 +217,7 @@ fn emitter_side_conventions_on_facing_squares() {
     use obscura::bake::EmitterSide;
     // Squares of side 2, half their side apart.
     let mut top = plane(6, 1.0);
-    obscura::orientation::flip(&mut top); // faces down, towards the bottom square
+    obscura::mesh::orientation::flip(&mut top); // faces down, towards the bottom square
     let mesh = merge(&plane(6, 0.0), &top);
     let run = |side| {
         bake(
@@ -320,7 +320,7 @@ fn hierarchy_error_shrinks_with_theta_and_work_drops() {
             },
         )
         .unwrap();
-        let c = obscura::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
+        let c = obscura::bake::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
         assert!(
             c.rmse < last_rmse,
             "theta {theta}: rmse {} not below {last_rmse}",
@@ -386,7 +386,7 @@ fn hierarchy_meets_its_accuracy_target_on_nefertiti() {
         ..opts(Method::Hierarchy, Range::Infinite, true)
     };
     let h = bake(&mesh, &o).unwrap();
-    let c = obscura::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
+    let c = obscura::bake::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
     assert!(c.rmse <= 0.005, "rmse {}", c.rmse);
     let ratio =
         brute.stats.traversal.pairs_evaluated as f64 / h.stats.traversal.pairs_evaluated as f64;

@@ -284,10 +284,10 @@ fn chunks_bake_to_the_same_parts_as_the_whole_mesh() {
 fn a_tile_of_a_file_joins_tiles_of_the_same_mesh_in_memory() {
     let path = obscura::testing::shared_mesh_path("cow");
     let options = BakeOptions::from_preset(Preset::Balanced, Range::PAPER);
-    let policy = obscura::orientation::Policy::Warn;
+    let policy = obscura::mesh::orientation::Policy::Warn;
     let identity = Identity::of_file(&path, false, policy).unwrap();
     let mut mesh = shared_mesh("cow");
-    obscura::orientation::orient(&mut mesh, false, policy);
+    obscura::mesh::orientation::orient(&mut mesh, false, policy);
     let load = obscura::mesh::LoadOptions::default();
     let from_file = tiles::bake_file_tile(
         &path,
@@ -326,7 +326,7 @@ fn binary_ply(mesh: &Mesh, dir: &std::path::Path, name: &str) -> std::path::Path
 
 #[test]
 fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
-    use obscura::orientation::Policy;
+    use obscura::mesh::orientation::Policy;
     let dir = tempfile::tempdir().unwrap();
     let inward = obscura::testing::uv_sphere(1.0, 12, 24, true);
     let bunny = binary_ply(&shared_mesh("stanford-bunny"), dir.path(), "bunny");
@@ -353,7 +353,8 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
     }
     // The inside-out sphere was flipped under auto and not under warn.
     assert!(
-        obscura::orientation::analyze(&inward).verdict == obscura::orientation::Verdict::Inward
+        obscura::mesh::orientation::analyze(&inward).verdict
+            == obscura::mesh::orientation::Verdict::Inward
     );
     // Inputs that do not stream: the caller loads them.
     let ascii = dir.path().join("ascii.ply");
@@ -403,7 +404,7 @@ fn chunks_streamed_from_a_binary_ply_are_the_chunks_cut_in_memory() {
 pub(crate) fn streamed_is_cut(
     path: &std::path::Path,
     n: usize,
-    (flip, policy): (bool, obscura::orientation::Policy),
+    (flip, policy): (bool, obscura::mesh::orientation::Policy),
     dir: &std::path::Path,
 ) {
     let case = format!("{} n={n} flip={flip} {policy:?}", path.display());
@@ -412,7 +413,7 @@ pub(crate) fn streamed_is_cut(
     let (a, b) = (dir.join("memory"), dir.join("streamed"));
     let id = Identity::of_file(path, flip, policy).unwrap();
     let mut mesh = obscura::mesh::load(path, &load).unwrap();
-    let oriented = obscura::orientation::orient(&mut mesh, flip, policy);
+    let oriented = obscura::mesh::orientation::orient(&mut mesh, flip, policy);
     let cut = tiles::chunk::write_chunks(&mesh, n, &options, &id, &a).unwrap();
     let streamed =
         tiles::stream::write_chunks_streaming(path, n, &options, &load, (flip, policy), &id, &b)
@@ -502,7 +503,7 @@ fn tricky_obj(rows: usize, cols: usize) -> Vec<u8> {
 
 #[test]
 fn chunks_streamed_from_an_obj_are_the_chunks_cut_in_memory() {
-    use obscura::orientation::Policy;
+    use obscura::mesh::orientation::Policy;
     let dir = tempfile::tempdir().unwrap();
     let teapot = obscura::testing::shared_mesh_path("teapot");
     let bunny = obscura::testing::shared_mesh_path("stanford-bunny");
@@ -554,7 +555,8 @@ fn chunks_streamed_from_an_obj_are_the_chunks_cut_in_memory() {
         "quads and the pentagon fanned"
     );
     assert!(
-        obscura::orientation::analyze(&inward).verdict == obscura::orientation::Verdict::Inward
+        obscura::mesh::orientation::analyze(&inward).verdict
+            == obscura::mesh::orientation::Verdict::Inward
     );
 
     // An OBJ with one fault is refused with the load's error, and leaves no scratch files.

@@ -4,8 +4,8 @@
 
 use super::tiles::{identity, streamed_is_cut};
 use obscura::bake::{BakeOptions, Range};
+use obscura::mesh::orientation::Policy;
 use obscura::mesh::{LoadOptions, Mesh};
-use obscura::orientation::Policy;
 use obscura::testing::encode::{self, Scene};
 use obscura::testing::shared_mesh;
 use obscura::tiles::{self, stream::Streaming, TileError};
@@ -61,7 +61,8 @@ fn chunks_streamed_from_a_glb_are_the_chunks_cut_in_memory() {
     // The sphere is closed and inside out: auto flipped it (checked against the load above).
     let sphere = obscura::mesh::load(&inward, &LoadOptions::default()).unwrap();
     assert!(
-        obscura::orientation::analyze(&sphere).verdict == obscura::orientation::Verdict::Inward
+        obscura::mesh::orientation::analyze(&sphere).verdict
+            == obscura::mesh::orientation::Verdict::Inward
     );
 }
 

@@ -61,6 +61,7 @@ pub fn accumulate(
 ///
 /// # Panics
 /// If `level` is not available (see [`Level::is_available`]); as [`accumulate`] otherwise.
+#[cfg(any(test, feature = "internals"))]
 pub fn accumulate_with(
     level: Level,
     receiver_set: &Elements,
@@ -76,6 +77,7 @@ pub fn accumulate_with(
 
 /// As [`accumulate`], with fused multiply-adds in the cosines and the denominator: faster, and
 /// within the bound of the module docs of the oracle instead of equal to it.
+#[cfg(any(test, feature = "internals"))]
 pub fn accumulate_fused(
     receiver_set: &Elements,
     receivers: Range<usize>,
@@ -92,6 +94,7 @@ pub fn accumulate_fused(
 ///
 /// # Panics
 /// If `level` is not available (see [`Level::is_available`]); as [`accumulate`] otherwise.
+#[cfg(any(test, feature = "internals"))]
 pub fn accumulate_fused_with(
     level: Level,
     receiver_set: &Elements,

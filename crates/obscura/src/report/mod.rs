@@ -9,9 +9,11 @@
 //! method; `unused_keys` names those the method did not use (e.g. `leaf_size` and
 //! `pairs_evaluated` for rays), and [`Report::work_summary`] says what the method did.
 
+pub mod memory;
+
 use crate::bake::{BakeOptions, BakeResult, EmitterSide};
+use crate::mesh::orientation::Orientation;
 use crate::mesh::Mesh;
-use crate::orientation::Orientation;
 use crate::pointbased::PointStats;
 use crate::texture::TextureCounts;
 use serde::Serialize;
@@ -201,7 +203,7 @@ none_left_out! {
         /// The preset the options started from.
         pub preset: String,
         pub emitter_side: EmitterSide,
-        /// The SIMD level the fast paths ran on ([`crate::cpu::simd_level`]).
+        /// The SIMD level the fast paths ran on (`crate::cpu::simd_level`).
         pub simd: &'static str,
         #[serialize_always]
         /// The winding analysis of the mesh as baked.

@@ -107,8 +107,8 @@ mod tests {
         let n = m.positions.len();
         assert!((80_000..=120_000).contains(&n), "{n}");
         m.validate().unwrap();
-        let o = crate::orientation::analyze(&m);
-        assert_eq!(o.verdict, crate::orientation::Verdict::Outward);
+        let o = crate::mesh::orientation::analyze(&m);
+        assert_eq!(o.verdict, crate::mesh::orientation::Verdict::Outward);
         assert_eq!(o.boundary_edge_fraction, 0.0);
     }
 

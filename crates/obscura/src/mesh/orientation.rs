@@ -366,9 +366,10 @@ mod tests {
 
     #[test]
     fn edge_counts_of_the_generated_scenes_match_the_hash_map() {
-        let c = assert_counts_match_the_hash_map(&crate::synthetic::spheres(20_000).triangles);
+        let c =
+            assert_counts_match_the_hash_map(&crate::mesh::synthetic::spheres(20_000).triangles);
         assert_eq!((c.boundary, c.inconsistent), (0, 0));
-        let t = crate::synthetic::terrain(2_500);
+        let t = crate::mesh::synthetic::terrain(2_500);
         let c = assert_counts_match_the_hash_map(&t.triangles);
         // A 50 × 50 grid: 4 · 49 boundary edges.
         assert_eq!((c.boundary, c.inconsistent), (4 * 49, 0));
@@ -436,7 +437,7 @@ mod tests {
 
     #[test]
     fn a_large_open_terrain_is_unclear_despite_few_boundary_edges() {
-        let o = analyze(&crate::synthetic::terrain(40_000));
+        let o = analyze(&crate::mesh::synthetic::terrain(40_000));
         assert!(o.boundary_edge_fraction < 0.05);
         assert!(o.openness > 0.5, "{}", o.openness);
         assert_eq!(o.verdict, Verdict::Unclear);
