@@ -10,7 +10,7 @@ use crate::texture::{
 };
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
-use obscura::mesh::orientation::{self, Oriented};
+use obscura::mesh::notice::{self, Notice, Spelling};
 use obscura::mesh::{self, LoadOptions};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
 use obscura::report::{Report, TextureReport, TransferReport};
@@ -72,13 +72,13 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     // The source also gives a glTF input's texture spaces (the wrap modes a texture follows).
     let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
     let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
-    let oriented = orientation::orient(
+    let (oriented, notices) = notice::orient(
         &mut mesh,
         args.options.flip_normals,
         args.options.orientation,
     );
     let load_seconds = t.elapsed().as_secs_f64();
-    warn_about_load(&mesh.info, &oriented, &args);
+    print_notices(&args.input, &notices, args.quiet);
     let high = match &args.from {
         Some(path) => Some(load_high(path, &load_options, &args)?),
         None => None,
@@ -570,18 +570,12 @@ fn load_high(
     args: &BakeArgs,
 ) -> Result<obscura::mesh::Mesh, Failure> {
     let (mut high, _) = load_input(path, options, false)?;
-    let oriented = orientation::orient(
+    let (_, notices) = notice::orient(
         &mut high,
         args.options.flip_normals,
         args.options.orientation,
     );
-    if oriented.auto_flipped && !args.quiet {
-        eprintln!(
-            "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); flipped \
-             its normals (--orientation auto)",
-            path.display()
-        );
-    }
+    print_notices(path, &notices, args.quiet);
     Ok(high)
 }
 
@@ -738,49 +732,19 @@ fn note(args: &BakeArgs, line: String) {
 
 /// The warning for a closed mesh wound inside-out that is baked as it is (`bake` and `tile`
 /// with --orientation warn); the caller checks --quiet.
-pub(crate) fn warn_inside_out(input: &Path, oriented: &Oriented) {
-    if oriented.warn_inside_out {
-        eprintln!(
-            "obscura: warning: {}: the mesh is closed and wound inside-out (volume < 0), so \
-             its AO is baked from inside; use --flip-normals or --orientation auto",
-            input.display()
-        );
-    }
-}
-
-fn warn_about_load(info: &obscura::mesh::LoadInfo, oriented: &Oriented, args: &BakeArgs) {
-    if args.quiet {
+/// Prints `notices` about the input at `input` on stderr, each at its level (nothing under
+/// `--quiet`).
+pub(crate) fn print_notices(input: &Path, notices: &[Notice], quiet: bool) {
+    if quiet {
         return;
     }
-    if oriented.auto_flipped {
-        eprintln!(
-            "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); \
-             flipped its normals (--orientation auto, the default; --orientation warn or keep \
-             bakes it as it is)",
-            args.input.display()
-        );
-    }
-    warn_inside_out(&args.input, oriented);
-    if let Some(decoded) = &info.decoded_compression {
-        eprintln!(
-            "obscura: note: {}: decoded {decoded}; a glTF output holds the geometry \
-             uncompressed, with the AO added",
-            args.input.display()
-        );
-    }
-    if info.dropped_degenerate_triangles > 0 {
-        eprintln!(
-            "obscura: warning: {}: dropped {} degenerate triangles (repeated vertex index)",
-            args.input.display(),
-            info.dropped_degenerate_triangles
-        );
-    }
-    if info.welded_vertices > 0 {
-        eprintln!(
-            "obscura: note: {}: welded {} coincident STL corners into shared vertices",
-            args.input.display(),
-            info.welded_vertices
-        );
+    let input = input.display().to_string();
+    for n in notices {
+        let level = match n.level() {
+            notice::Level::Note => "note",
+            notice::Level::Warning => "warning",
+        };
+        eprintln!("obscura: {level}: {}", n.message(&input, &Spelling::CLI));
     }
 }
 

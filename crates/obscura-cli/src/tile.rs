@@ -1,7 +1,7 @@
 //! `obscura bake INPUT --tile K/N --part FILE`, `obscura bake CHUNK --part FILE` and
 //! `obscura tile INPUT --tiles N -o DIR`: front ends of [`obscura::tiles`].
 
-use crate::bake::{load_input, options_from_args, thread_pool, warn_inside_out};
+use crate::bake::{load_input, options_from_args, print_notices, thread_pool};
 use crate::cli::{BakeArgs, TileArgs};
 use crate::failure::Failure;
 use obscura::mesh::orientation::{self, Policy};
@@ -190,15 +190,11 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
         }
     };
     if !args.quiet {
-        if oriented.auto_flipped {
-            eprintln!(
-                "obscura: note: {}: the mesh is closed and wound inside-out (volume < 0); the \
-                 chunks hold it flipped (--orientation auto, the default, decided on the whole \
-                 mesh; --orientation warn or keep cuts it as it is)",
-                args.input.display()
-            );
-        }
-        warn_inside_out(&args.input, &oriented);
+        // Decided on the whole mesh: the chunks hold it as oriented.
+        let notices: Vec<_> = obscura::mesh::notice::of_orientation(&oriented)
+            .into_iter()
+            .collect();
+        print_notices(&args.input, &notices, false);
         let bytes: u64 = paths
             .iter()
             .filter_map(|p| std::fs::metadata(p).ok())

@@ -14,7 +14,7 @@ mod tiles;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use obscura::bake::{bake_with_progress, BakeOptions, Preset};
-use obscura::mesh::orientation;
+use obscura::mesh::notice::{self, Oriented, Spelling};
 use obscura::mesh::{self, Mesh};
 use obscura::report::Report;
 use obscura::texture::{TextureMap, TextureOptions};
@@ -28,29 +28,14 @@ use std::time::Instant;
 /// Values, the report as JSON (when asked for) and the warnings the CLI would print.
 type Baked<'py> = (Bound<'py, PyArray1<f32>>, Option<String>, Vec<String>);
 
-/// Orients `mesh` as `plan` says and returns what the CLI would warn about on stderr.
-fn orient(mesh: &mut Mesh, plan: &Plan, input: &str) -> (orientation::Oriented, Vec<String>) {
-    let oriented = orientation::orient(mesh, plan.flip_normals, plan.orientation);
-    let mut warnings = Vec::new();
-    if oriented.auto_flipped {
-        warnings.push(format!(
-            "{input}: the mesh is closed and wound inside-out (volume < 0); flipped its normals \
-             (orientation=\"auto\")"
-        ));
-    }
-    if oriented.warn_inside_out {
-        warnings.push(format!(
-            "{input}: the mesh is closed and wound inside-out (volume < 0), so its AO is baked \
-             from inside; use flip_normals=True or orientation=\"auto\""
-        ));
-    }
-    let info = &mesh.info;
-    if info.dropped_degenerate_triangles > 0 {
-        warnings.push(format!(
-            "{input}: dropped {} degenerate triangles (repeated vertex index)",
-            info.dropped_degenerate_triangles
-        ));
-    }
+/// Orients `mesh` as `plan` says and returns the notices the CLI prints on stderr, with the
+/// options spelled as this package's keyword arguments.
+fn orient(mesh: &mut Mesh, plan: &Plan, input: &str) -> (Oriented, Vec<String>) {
+    let (oriented, notices) = notice::orient(mesh, plan.flip_normals, plan.orientation);
+    let warnings = notices
+        .iter()
+        .map(|n| n.message(input, &Spelling::PYTHON))
+        .collect();
     (oriented, warnings)
 }
 

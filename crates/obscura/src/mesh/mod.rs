@@ -13,6 +13,7 @@
 pub mod atlas;
 pub mod gltf;
 pub(crate) mod normals;
+pub mod notice;
 pub(crate) mod obj;
 pub mod orientation;
 pub(crate) mod ply;
