@@ -5,15 +5,15 @@ use crate::failure::Failure;
 use crate::progress::Bar;
 use crate::summary::summarize;
 use crate::texture::{
-    atlas_for_texture, bake_extra_textures, bake_texture, dilate, texture_layout, texture_options,
-    texture_path, ExtraTextures,
+    atlas_for_texture, bake_extra_textures, bake_texture, dilate, plan_maps, texture_path,
+    ExtraTextures,
 };
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
 use obscura::mesh::{self, LoadOptions};
 use obscura::orientation::{self, Oriented};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
-use obscura::report::{Report, TextureReport, TransferReport};
+use obscura::report::{Report, TextureMapReport, TextureReport, TransferReport};
 use obscura::texture::PngDepth;
 use std::path::Path;
 use std::time::Instant;
@@ -86,15 +86,21 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let atlas = atlas_for_texture(&args, &mut mesh)?;
     // A new atlas is ours: clamped, whatever the input's samplers say.
     let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
-    let layout = texture_layout(&args, source_layout, atlas.is_some())?;
-    let texture_options = args
-        .texture
-        .map(|size| texture_options(&args, size, layout));
+    let plans = match &texture_path {
+        Some(path) => plan_maps(&args, &mesh, source_layout, atlas.is_some(), path)?,
+        None => Vec::new(),
+    };
+    // The one map's options, for the extra maps over the same layout.
+    let texture_options = match plans.as_slice() {
+        [one] => Some(one.options),
+        _ => None,
+    };
     let preserve_planned = gltf_output.is_some() && atlas.is_none() && args.bent_normals.is_none();
     check_before_baking(
         &args,
         &mesh,
-        texture_options.as_ref(),
+        &plans,
+        gltf_output.is_some() && !preserve_planned,
         gltf_source.as_ref().filter(|_| preserve_planned),
     )?;
 
@@ -177,13 +183,15 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let extras = output::Extras {
         bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
     };
-    let (texture, texel_transfer) = match (&texture_options, &texture_path) {
-        (Some(t), Some(_)) => {
-            let (bake, counts) = bake_texture(&mesh, &options, t, &args, transfer.as_ref(), &pool)?;
-            (Some(bake), counts)
+    let mut textures = Vec::with_capacity(plans.len());
+    let mut texel_transfer: Option<transfer::TransferCounts> = None;
+    for plan in &plans {
+        let (bake, counts) = bake_texture(&mesh, &options, plan, &args, transfer.as_ref(), &pool)?;
+        if let Some(c) = counts {
+            *texel_transfer.get_or_insert_with(Default::default) += c;
         }
-        _ => (None, None),
-    };
+        textures.push(bake);
+    }
     let extra_textures = match &texture_options {
         Some(t) => bake_extra_textures(&mesh, &options, t, &args, &pool)?,
         None => ExtraTextures::default(),
@@ -193,8 +201,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let values = &result.accessibility;
     // All or nothing: a failed write removes what this run already wrote.
     let mut outputs = Transaction::default();
-    let mut png = None;
-    if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+    let mut pngs = Vec::with_capacity(textures.len());
+    for (bake, plan) in textures.iter().zip(&plans) {
         // A glTF output embeds the 8-bit PNG whatever the file's format (docs/texture-formats.md).
         let bytes = bake.texture().encode_png(PngDepth::Eight);
         let file = match args.texture_format {
@@ -203,27 +211,51 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             TextureFormat::Exr => Some(bake.texture().encode_exr()),
         };
         outputs
-            .write_bytes(path, file.as_deref().unwrap_or(&bytes))
+            .write_bytes(&plan.path, file.as_deref().unwrap_or(&bytes))
             .map_err(output_failure)?;
-        png = Some(bytes);
+        pngs.push(bytes);
     }
+    // Each map into its materials (the one map into all of them), its image named after its
+    // set when there are several.
+    let packers: Vec<Box<output::gltf::PackIntoRed<'_>>> = textures
+        .iter()
+        .map(|b| {
+            Box::new(move |mr: &[u8]| b.texture().pack_into_red(mr))
+                as Box<output::gltf::PackIntoRed<'_>>
+        })
+        .collect();
+    let image_names: Vec<Option<String>> = plans
+        .iter()
+        .map(|p| p.set.as_ref().map(|s| format!("{}_ao", s.name)))
+        .collect();
+    let maps: Vec<output::gltf::OcclusionMap<'_>> = plans
+        .iter()
+        .enumerate()
+        .map(|(k, plan)| output::gltf::OcclusionMap {
+            pack_into_red: &*packers[k],
+            png: &pngs[k],
+            wrap: plan.options.layout.wrap,
+            materials: plan.set.as_ref().map(|s| s.materials.as_slice()),
+            name: image_names[k].as_deref(),
+        })
+        .collect();
+    // One map over the whole mesh: what the single-node writer can take.
+    let (png, layout) = match (pngs.as_slice(), plans.as_slice()) {
+        ([png], [plan]) => (Some(png.as_slice()), Some(plan.options.layout)),
+        _ => (None, None),
+    };
     if let Some(path) = &args.output {
         let gltf = matches!(
             OutputFormat::from_path(path),
             Some(OutputFormat::Glb | OutputFormat::Gltf)
         );
-        let occlusion = match (&texture, &png) {
-            (Some(bake), Some(png)) => Some(output::gltf::Occlusion {
-                pack_into_red: &|mr: &[u8]| bake.texture().pack_into_red(mr),
-                png,
-                wrap: layout.wrap,
-                into: match args.ao_into {
-                    crate::cli::AoIntoArg::Occlusion => output::gltf::AoInto::Occlusion,
-                    crate::cli::AoIntoArg::Orm => output::gltf::AoInto::Orm,
-                },
-            }),
-            _ => None,
-        };
+        let occlusion = (!maps.is_empty()).then(|| output::gltf::Occlusion {
+            maps: &maps,
+            into: match args.ao_into {
+                crate::cli::AoIntoArg::Occlusion => output::gltf::AoInto::Occlusion,
+                crate::cli::AoIntoArg::Orm => output::gltf::AoInto::Orm,
+            },
+        });
         if bent.is_some() && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
             note(
                 &args,
@@ -280,14 +312,25 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         let written = if let Some(bytes) = preserved {
             output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
         } else if gltf {
+            if textures.len() > 1 {
+                note(
+                    &args,
+                    format!(
+                        "{}: one node with one material cannot hold {} AO maps; they are in \
+                         their texture files only",
+                        path.display(),
+                        textures.len()
+                    ),
+                );
+            }
             let options = output::gltf::GltfOptions {
-                occlusion_png: png.as_deref(),
+                occlusion_png: png,
                 name: args.input.file_stem().and_then(|s| s.to_str()),
                 bent_normals: extras.bent_normals,
                 // The bake's wrap modes where the layout reaches past [0, 1]; otherwise the
                 // clamped sampler of our files (both read the same texels there).
-                occlusion_wrap: match &texture {
-                    Some(b) if b.counts.corners_outside_unit_square > 0 => layout.wrap,
+                occlusion_wrap: match (textures.as_slice(), layout) {
+                    ([b], Some(layout)) if b.counts.corners_outside_unit_square > 0 => layout.wrap,
                     _ => [obscura::texture::Wrap::ClampToEdge; 2],
                 },
             };
@@ -345,20 +388,46 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
     report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
     report.vertex_fit = fit;
-    if let (Some(bake), Some(path)) = (&texture, &texture_path) {
+    if let (Some(first), Some(plan)) = (textures.first(), plans.first()) {
+        let mut counts = obscura::texture::TextureCounts::default();
+        for b in &textures {
+            counts += b.counts;
+        }
+        let maps = if textures.len() > 1 {
+            textures
+                .iter()
+                .zip(&plans)
+                .map(|(b, p)| TextureMapReport {
+                    name: p.set.as_ref().map_or(String::new(), |s| s.name.clone()),
+                    materials: p.set.as_ref().map_or(Vec::new(), |s| s.materials.clone()),
+                    png: p.path.display().to_string(),
+                    width: b.texture().width(),
+                    height: b.texture().height(),
+                    counts: b.counts,
+                    pairs_evaluated: b.stats.traversal.pairs_evaluated,
+                    solve_seconds: b.stats.solve_seconds,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         report.texture = Some(TextureReport {
-            png: path.display().to_string(),
+            png: plan.path.display().to_string(),
             format: match args.texture_format {
                 TextureFormat::Png8 => "png8",
                 TextureFormat::Png16 => "png16",
                 TextureFormat::Exr => "exr",
             },
-            width: bake.texture().width(),
-            height: bake.texture().height(),
+            width: first.texture().width(),
+            height: first.texture().height(),
             dilate: dilate(&args),
-            counts: bake.counts,
-            pairs_evaluated: bake.stats.traversal.pairs_evaluated,
-            solve_seconds: bake.stats.solve_seconds,
+            counts,
+            pairs_evaluated: textures
+                .iter()
+                .map(|b| b.stats.traversal.pairs_evaluated)
+                .sum(),
+            solve_seconds: textures.iter().map(|b| b.stats.solve_seconds).sum(),
+            maps,
         });
     }
     report.bent_normals = bent.as_ref().map(|b| b.stats);
@@ -389,11 +458,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     }
     outputs.commit();
     if !args.quiet {
-        summarize(
-            &args,
-            &report,
-            texture.as_ref().zip(texture_path.as_deref()),
-        );
+        let maps: Vec<_> = textures
+            .iter()
+            .zip(plans.iter().map(|p| p.path.as_path()))
+            .collect();
+        summarize(&args, &report, &maps);
     }
     Ok(())
 }
@@ -539,15 +608,44 @@ fn preserve_gltf(
 fn check_before_baking(
     args: &BakeArgs,
     mesh: &obscura::mesh::Mesh,
-    texture: Option<&obscura::texture::TextureOptions>,
+    plans: &[crate::texture::MapPlan],
+    single_node_gltf: bool,
     source: Option<&mesh::gltf::GltfSource>,
 ) -> Result<(), Failure> {
     let failure = |e: String| Failure::input(format!("{}: {e}", args.input.display()));
-    if let Some(t) = texture {
-        match obscura::texture::check_layout(mesh, t) {
+    // Every map's layout, before any map is baked.
+    for plan in plans {
+        let checked = match &plan.set {
+            None => obscura::texture::check_layout(mesh, &plan.options),
+            Some(set) => obscura::texture::check_layout_of_faces(mesh, &set.faces, &plan.options),
+        };
+        match checked {
             // The bake itself says why a mesh has no elements, in more words.
             Err(obscura::texture::TextureError::Bake(_)) | Ok(_) => {}
-            Err(e) => return Err(failure(e.to_string())),
+            Err(e) => {
+                return Err(Failure::input(format!(
+                    "{}{}: {e}",
+                    args.input.display(),
+                    plan.label()
+                )))
+            }
+        }
+    }
+    if plans.len() > 1 {
+        if args.bent_normals_texture.is_some() || args.thickness_texture.is_some() {
+            return Err(failure(format!(
+                "--bent-normals-texture and --thickness-texture write one map, and this asset \
+                 has {} texture sets (one AO map each); bake them per set is not supported yet",
+                plans.len()
+            )));
+        }
+        if single_node_gltf {
+            return Err(failure(format!(
+                "this asset has {} texture sets (one AO map each), and the glTF output is \
+                 written as one node with one material (--bent-normals), which holds one map: \
+                 leave out --bent-normals, or write the texture without a glTF output",
+                plans.len()
+            )));
         }
     }
     if let (Some(source), true) = (

@@ -92,6 +92,12 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             "--vertex-fit and --texture-format bake one input at a time (not in a batch yet)",
         ));
     }
+    if args.texture == Some(crate::cli::TextureSize::Match) {
+        return Err(Failure::input(
+            "--texture match bakes one input at a time (not in a batch yet: the manifest \
+             records one size)",
+        ));
+    }
     let inputs = expand(std::iter::once(&args.input).chain(&args.more_inputs))?;
     let jobs = plan_outputs(&inputs, &dir, &args.batch.format)?;
     std::fs::create_dir_all(&dir)
@@ -102,7 +108,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         bake: OptionsRecord::of(&options_from_args(&args.options)),
         context: context(args.options.flip_normals, args.options.orientation),
         format: args.batch.format.clone(),
-        texture: args.texture,
+        texture: args.texture.map(crate::cli::TextureSize::side_or_default),
         dilate: args.dilate,
         obscura: env!("CARGO_PKG_VERSION").to_string(),
     };

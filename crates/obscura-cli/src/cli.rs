@@ -215,12 +215,19 @@ pub struct BakeArgs {
     /// Also bake the AO into a SIZE × SIZE texture (lightmap) over the mesh's texture
     /// coordinates (OBJ vt / glTF TEXCOORD_0, or a new UV atlas when it has none: see
     /// --atlas), with the same method, range and passes, and write it as an 8-bit gray PNG
-    /// (see --texture-out).
-    #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(16..=8192))]
-    pub texture: Option<u32>,
+    /// (see --texture-out). A glTF input gets one map per texture set: materials whose
+    /// textures share one image share a map, every other material gets its own, each in the
+    /// UV set, sampler and transform its occlusion slot uses. SIZE 16..=8192, or `match`:
+    /// each map at the size of the largest image its materials reference (PNG or JPEG;
+    /// 1024 × 1024 where they reference none, and for OBJ, PLY and STL inputs).
+    #[arg(long, value_name = "SIZE|match", value_parser = parse_texture_size)]
+    pub texture: Option<TextureSize>,
 
     /// The texture's file. Default: beside -o, named <-o's stem>_ao.png (_ao.exr with
-    /// --texture-format exr); its extension must match the format.
+    /// --texture-format exr); its extension must match the format. With several maps (a glTF
+    /// input's texture sets) one file per map: FILE's stem, `_`, the map's name (its first
+    /// material's name, characters other than letters, digits, - and _ as _), e.g.
+    /// out_ao_wood.png.
     #[arg(long, value_name = "FILE.png", requires = "texture")]
     pub texture_out: Option<PathBuf>,
 
@@ -492,6 +499,38 @@ fn parse_positive(s: &str) -> Result<f64, String> {
 }
 
 /// `--texture-format`.
+/// `--texture`: one size for every map, or each map at its materials' own texture size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TextureSize {
+    Side(u32),
+    Match,
+}
+
+impl TextureSize {
+    /// The side of a `match` map whose materials reference no image (and of the UV atlas
+    /// made for a `match` bake).
+    pub const MATCH_DEFAULT: u32 = 1024;
+
+    /// The side given, or [`TextureSize::MATCH_DEFAULT`] for `match`.
+    pub fn side_or_default(self) -> u32 {
+        match self {
+            TextureSize::Side(n) => n,
+            TextureSize::Match => Self::MATCH_DEFAULT,
+        }
+    }
+}
+
+fn parse_texture_size(s: &str) -> Result<TextureSize, String> {
+    if s == "match" {
+        return Ok(TextureSize::Match);
+    }
+    match s.parse::<u32>() {
+        Ok(n) if (16..=8192).contains(&n) => Ok(TextureSize::Side(n)),
+        Ok(_) => Err("SIZE must be in 16..=8192".into()),
+        Err(_) => Err("expected a size in 16..=8192 or `match`".into()),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum TextureFormat {
     /// 8-bit gray PNG.

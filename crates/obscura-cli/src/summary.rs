@@ -10,7 +10,7 @@ use std::path::Path;
 pub(crate) fn summarize(
     args: &BakeArgs,
     report: &Report,
-    texture: Option<(&obscura::texture::TextureBake, &Path)>,
+    textures: &[(&obscura::texture::TextureBake, &Path)],
 ) {
     eprintln!(
         "obscura: {} — {} vertices, {} elements, {} {} (range {}), {}, mean AO {:.4}, \
@@ -65,7 +65,7 @@ pub(crate) fn summarize(
             f.fit_seconds,
         );
     }
-    if let Some((bake, path)) = texture {
+    for (bake, path) in textures {
         let c = &bake.counts;
         eprintln!(
             "obscura: texture {} ({}×{}): {} texels baked ({} on island borders), {} \

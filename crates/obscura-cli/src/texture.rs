@@ -11,11 +11,11 @@ use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::PathBuf;
 
-/// How the texture bake meets the UV layout: a glTF input's materials decide the wrap modes
-/// (an error when they disagree), other inputs follow --wrap (default repeat), a new atlas
-/// is clamped; shared texels per --overlap (--allow-overlap: nearest; over a new atlas the
+/// How the one texture over the whole mesh meets the UV layout: a glTF input's materials
+/// decide the wrap modes (an error when they disagree; a bake per texture set follows each
+/// set's own), other inputs follow --wrap (default repeat), a new atlas is clamped; shared texels per --overlap (--allow-overlap: nearest; over a new atlas the
 /// default is nearest, since xatlas's charts overlap at a few texels by accident).
-pub(crate) fn texture_layout(
+fn texture_layout(
     args: &BakeArgs,
     source: Option<&mesh::gltf::GltfSource>,
     atlas: bool,
@@ -41,26 +41,103 @@ pub(crate) fn dilate(args: &BakeArgs) -> u32 {
     args.dilate.unwrap_or(TextureOptions::default().dilate)
 }
 
-/// The texture options of a `--texture SIZE` bake over `layout`.
+/// The texture options of a `--texture` bake of `width × height` over `layout`.
 pub(crate) fn texture_options(
     args: &BakeArgs,
-    size: u32,
+    (width, height): (u32, u32),
     layout: obscura::texture::UvLayout,
 ) -> TextureOptions {
     TextureOptions {
-        width: size,
-        height: size,
+        width,
+        height,
         dilate: dilate(args),
         layout,
     }
 }
 
-/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
-/// `transfer` is given, with how its texels found HIGH).
+/// One AO map of a `--texture` bake: the whole mesh's layout, or a texture set's.
+pub(crate) struct MapPlan {
+    /// `None`: one map over every face (inputs without glTF materials, an asset of one
+    /// texture set, a new atlas).
+    pub(crate) set: Option<mesh::gltf::TextureSet>,
+    pub(crate) options: TextureOptions,
+    /// Its file.
+    pub(crate) path: PathBuf,
+}
+
+impl MapPlan {
+    /// The map's name in messages: empty for the one map over the whole mesh.
+    pub(crate) fn label(&self) -> String {
+        self.set
+            .as_ref()
+            .map_or(String::new(), |s| format!(" (map {})", s.name))
+    }
+}
+
+/// The maps of a `--texture` bake written to `path` (see [`texture_path`]): one per texture
+/// set of a glTF input (`source`, `None` under a new `atlas`), else one over the whole mesh
+/// (laid out by [`texture_layout`]). Each set follows its own materials' sampler, and every
+/// map the --overlap rule. With several maps each file is `path`'s stem, `_`, the set's name.
+pub(crate) fn plan_maps(
+    args: &BakeArgs,
+    mesh: &obscura::mesh::Mesh,
+    source: Option<&mesh::gltf::GltfSource>,
+    atlas: bool,
+    path: &std::path::Path,
+) -> Result<Vec<MapPlan>, Failure> {
+    let Some(size) = args.texture else {
+        return Ok(Vec::new());
+    };
+    let side = |largest: Option<(u32, u32)>| match size {
+        crate::cli::TextureSize::Side(n) => (n, n),
+        crate::cli::TextureSize::Match => largest.unwrap_or((
+            crate::cli::TextureSize::MATCH_DEFAULT,
+            crate::cli::TextureSize::MATCH_DEFAULT,
+        )),
+    };
+    let mut sets = source.map_or_else(Vec::new, |s| s.texture_sets(mesh));
+    if sets.len() <= 1 {
+        let largest = sets.pop().and_then(|s| s.largest_image);
+        let layout = texture_layout(args, source, atlas)?;
+        return Ok(vec![MapPlan {
+            set: None,
+            options: texture_options(args, side(largest), layout),
+            path: path.to_path_buf(),
+        }]);
+    }
+    // Every set's own wrap modes replace the layout's.
+    let layout = texture_layout(args, None, atlas)?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let extension = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    Ok(sets
+        .into_iter()
+        .map(|set| {
+            let layout = obscura::texture::UvLayout {
+                wrap: set.wrap,
+                ..layout
+            };
+            MapPlan {
+                options: texture_options(args, side(set.largest_image), layout),
+                path: path.with_file_name(format!("{stem}_{}{extension}", set.name)),
+                set: Some(set),
+            }
+        })
+        .collect())
+}
+
+/// Bakes one map of the `--texture` over the mesh's UVs (all of them, or its set's faces')
+/// with the bake's own options (from HIGH when `transfer` is given, with how its texels found
+/// HIGH).
 pub(crate) fn bake_texture(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
-    texture_options: &TextureOptions,
+    plan: &MapPlan,
     args: &BakeArgs,
     transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
@@ -71,15 +148,35 @@ pub(crate) fn bake_texture(
     ),
     Failure,
 > {
-    let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
-        Some(t) => {
-            obscura::texture::bake_texture_transfer(mesh, t, options, texture_options, progress)
+    use obscura::texture as tx;
+    let texture_options = &plan.options;
+    let faces = plan.set.as_ref().map(|s| s.faces.as_slice());
+    let label = plan.label();
+    let bar = match &plan.set {
+        Some(s) => format!("texture {}", s.name),
+        None => "texture".to_string(),
+    };
+    let (bake, counts) = Bar::run(&bar, args.quiet, pool, |progress| match (transfer, faces) {
+        (Some(t), None) => tx::bake_texture_transfer(mesh, t, options, texture_options, progress)
+            .map(|(b, c)| (b, Some(c))),
+        (Some(t), Some(f)) => {
+            tx::bake_texture_transfer_of_faces(mesh, f, t, options, texture_options, progress)
                 .map(|(b, c)| (b, Some(c)))
         }
-        None => obscura::texture::bake_texture(mesh, options, texture_options, progress)
-            .map(|b| (b, None)),
+        (None, None) => {
+            tx::bake_texture(mesh, options, texture_options, progress).map(|b| (b, None))
+        }
+        (None, Some(f)) => tx::bake_texture_of_faces(
+            mesh,
+            f,
+            options,
+            texture_options,
+            tx::TextureMap::Ao,
+            progress,
+        )
+        .map(|b| (b, None)),
     })
-    .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
+    .map_err(|e| Failure::input(format!("{}{label}: {e}", args.input.display())))?;
     let outside = bake.counts.corners_outside_unit_square;
     let clamped = texture_options
         .layout
@@ -87,12 +184,12 @@ pub(crate) fn bake_texture(
         .contains(&obscura::texture::Wrap::ClampToEdge);
     if !args.quiet {
         for w in &bake.warnings {
-            eprintln!("obscura: warning: {}: {w}", args.input.display());
+            eprintln!("obscura: warning: {}{label}: {w}", args.input.display());
         }
     }
     if outside > 0 && clamped && !args.quiet {
         eprintln!(
-            "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
+            "obscura: note: {}{label}: {outside} triangle corners have texture coordinates outside \
              [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
              stand in there; --wrap repeat bakes a tiled layout of an OBJ, PLY or STL input)",
             args.input.display()
@@ -107,7 +204,7 @@ pub(crate) fn atlas_for_texture(
     args: &BakeArgs,
     mesh: &mut obscura::mesh::Mesh,
 ) -> Result<Option<AtlasStats>, Failure> {
-    let Some(size) = args.texture else {
+    let Some(size) = args.texture.map(crate::cli::TextureSize::side_or_default) else {
         return Ok(None);
     };
     let make = match args.atlas {

@@ -56,14 +56,37 @@ pub struct Seconds {
 /// A texture bake's part of the report.
 #[derive(Clone, Debug, Serialize)]
 pub struct TextureReport {
-    /// The texture file written (the key predates the other formats).
+    /// The texture file written (the key predates the other formats); with several maps, the
+    /// first map's (each is in `maps`).
     pub png: String,
     /// Its format: `png8`, `png16` or `exr` (a glTF output embeds an 8-bit PNG in any case).
     pub format: &'static str,
+    /// The (first) map's size.
     pub width: u32,
     pub height: u32,
     /// Texels grown past the islands' borders.
     pub dilate: u32,
+    /// Summed over the maps, as are the pairs and the solve time.
+    pub counts: TextureCounts,
+    pub pairs_evaluated: u64,
+    pub solve_seconds: f64,
+    /// With several maps (a glTF input's texture sets), each one; absent with one map.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub maps: Vec<TextureMapReport>,
+}
+
+/// One map of a bake of several (one per texture set).
+#[derive(Clone, Debug, Serialize)]
+pub struct TextureMapReport {
+    /// Its name (that of its image, `<name>_ao`, and file suffix).
+    pub name: String,
+    /// The materials that read it (indices into the input's `materials`; empty for the
+    /// primitives without a material).
+    pub materials: Vec<usize>,
+    /// Its file.
+    pub png: String,
+    pub width: u32,
+    pub height: u32,
     pub counts: TextureCounts,
     pub pairs_evaluated: u64,
     pub solve_seconds: f64,

@@ -216,6 +216,16 @@ pub struct TextureCounts {
     pub overlapping_texels: usize,
 }
 
+crate::counts::add_fields!(TextureCounts {
+    texels_inside,
+    texels_edge,
+    texels_dilated,
+    texels_background,
+    degenerate_uv_triangles,
+    corners_outside_unit_square,
+    overlapping_texels,
+});
+
 #[cfg(test)]
 impl TextureCounts {
     /// These counts with the texel counts of dilation, edge, inside and background of `b`
@@ -490,6 +500,17 @@ pub fn check_layout(mesh: &Mesh, options: &TextureOptions) -> Result<TextureCoun
     Texels::new(mesh, options, false).map(|t| t.counts)
 }
 
+/// [`check_layout`] for a bake of `faces` only ([`bake_texture_of_faces`]): what would refuse
+/// it, and the counts of its layout's texels. A bake per texture set checks every set so
+/// before any set is baked.
+pub fn check_layout_of_faces(
+    mesh: &Mesh,
+    faces: &[u32],
+    options: &TextureOptions,
+) -> Result<TextureCounts, TextureError> {
+    Texels::of_faces(mesh, options, Some(faces), false).map(|t| t.counts)
+}
+
 /// Bakes HIGH's AO into a texture over LOW's (`mesh`'s) UV layout: each texel's surface point
 /// on LOW is mapped onto HIGH by `transfer` ([`crate::bake::transfer`]) and evaluated there
 /// with `bake`. Errors as [`bake_texture_map`]; also returns how the texels found HIGH.
@@ -500,7 +521,42 @@ pub fn bake_texture_transfer(
     options: &TextureOptions,
     progress: Progress<'_>,
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
-    let texels = Texels::new(mesh, options, true)?;
+    transfer_texels(
+        Texels::new(mesh, options, true)?,
+        transfer,
+        bake,
+        options,
+        progress,
+    )
+}
+
+/// [`bake_texture_transfer`] over the UV layout of `faces` only (as [`bake_texture_of_faces`]:
+/// the texels of these faces, mapped onto HIGH as in the bake of all of them).
+pub fn bake_texture_transfer_of_faces(
+    mesh: &Mesh,
+    faces: &[u32],
+    transfer: &crate::bake::transfer::Transfer<'_>,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    progress: Progress<'_>,
+) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
+    transfer_texels(
+        Texels::of_faces(mesh, options, Some(faces), true)?,
+        transfer,
+        bake,
+        options,
+        progress,
+    )
+}
+
+/// The transfer bake of [`bake_texture_transfer`] over its texels.
+fn transfer_texels(
+    texels: Texels<'_>,
+    transfer: &crate::bake::transfer::Transfer<'_>,
+    bake: &BakeOptions,
+    options: &TextureOptions,
+    progress: Progress<'_>,
+) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
     let mut counts = crate::bake::transfer::TransferCounts::default();
     let emitter_work = emitter_work(&transfer.elements, bake.passes);
     let ([texture], stats, texel_counts) =

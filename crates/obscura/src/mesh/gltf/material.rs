@@ -33,7 +33,7 @@ pub struct TextureSpace {
 }
 
 /// The references in the order they decide (see the module docs).
-const REFERENCES: [(&str, &str); 5] = [
+pub(crate) const REFERENCES: [(&str, &str); 5] = [
     ("/occlusionTexture", "occlusionTexture"),
     ("/pbrMetallicRoughness/baseColorTexture", "baseColorTexture"),
     (

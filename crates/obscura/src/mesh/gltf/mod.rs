@@ -72,6 +72,9 @@
 //! - `scene`: the node walk with world matrices, and the triangle primitives appended to the
 //!   [`Mesh`] (§3.5, §3.7.2).
 //!
+//! After a load, `sets` groups the faces into texture sets ([`GltfSource::texture_sets`]):
+//! the faces whose materials' AO shares one map.
+//!
 //! `stream` runs the same stages over a file whose buffers stay on disk, each accessor read a
 //! piece at a time, into a sink that need not hold the mesh (the streaming pre-pass of
 //! `obscura tile`).
@@ -87,11 +90,13 @@ pub(crate) mod document;
 pub(crate) mod glb;
 pub mod material;
 mod scene;
+mod sets;
 pub(crate) mod stream;
 #[cfg(test)]
 mod tests;
 
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
+pub use sets::TextureSet;
 use std::path::Path;
 
 /// Parses a glTF 2.0 file (`binary` = GLB container) into the geometry of its default scene.
@@ -131,8 +136,9 @@ pub struct GltfSource {
 }
 
 impl GltfSource {
-    /// The wrap modes with which the materials of the instances sample `TEXCOORD_0`, which an
-    /// AO texture over all of them must follow: the one their textured materials agree on,
+    /// The wrap modes with which the materials of the instances sample their AO, which one AO
+    /// texture over all of them must follow (a bake per texture set follows each set's own
+    /// instead, see [`GltfSource::texture_sets`]): the one their textured materials agree on,
     /// `CLAMP_TO_EDGE` when none has a texture. Errors when two disagree.
     pub fn texture_wrap(&self) -> Result<[crate::mesh::wrap::Wrap; 2], String> {
         let mut modes = self.texture_spaces.iter().flatten().map(|s| s.wrap);

@@ -34,7 +34,7 @@ mod tests;
 mod validate;
 pub(crate) mod write;
 
-pub use occlusion::{check as check_occlusion, AoInto, Occlusion};
+pub use occlusion::{check as check_occlusion, AoInto, Occlusion, OcclusionMap, PackIntoRed};
 pub use preserve::{check_preservable, encode_preserving, encode_preserving_with, Preserved};
 pub use validate::validate;
 pub use write::{encode, write_file};

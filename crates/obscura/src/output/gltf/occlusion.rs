@@ -8,13 +8,12 @@
 //! G, metallic in B, so that R is free for occlusion, the "ORM" convention), textures,
 //! samplers and images (§3.8), and `KHR_texture_transform` on texture references.
 //!
-//! The AO texture is one image over the whole asset, baked in the texture space of the
-//! materials (`mesh::gltf::material`): their `KHR_texture_transform` was applied to the UVs
-//! before the bake, so each `occlusionTexture` carries its material's transform again, and
-//! the new sampler has the wrap modes the bake followed. A material shared by several meshes
-//! is thus one atlas-consistent image; materials whose layouts overlap in that space are
-//! found by the bake (overlapping islands, an error unless allowed), not split into images of
-//! their own.
+//! The AO comes as one or more maps ([`OcclusionMap`]), each baked in the texture space of
+//! its materials (`mesh::gltf::material`; one map per texture set, `mesh::gltf::sets`, or one
+//! over the whole asset): their `KHR_texture_transform` was applied to the UVs before the
+//! bake, so each `occlusionTexture` carries its material's transform and `texCoord` again, and
+//! each map's new sampler has the wrap modes its bake followed. Overlaps are judged by each
+//! map's bake, within its own materials.
 
 use super::write::Builder;
 use super::Container;
@@ -41,9 +40,17 @@ pub enum AoInto {
 /// Given a metallic-roughness PNG, the same image with the AO in its red channel.
 pub type PackIntoRed<'a> = dyn Fn(&[u8]) -> Result<Vec<u8>, String> + 'a;
 
-/// The baked AO texture for [`super::encode_preserving_with`].
+/// The baked AO for [`super::encode_preserving_with`]: its maps and where they go.
 #[derive(Clone, Copy)]
 pub struct Occlusion<'a> {
+    /// One map over every baked material, or one per texture set.
+    pub maps: &'a [OcclusionMap<'a>],
+    pub into: AoInto,
+}
+
+/// One baked AO map and the materials that read it.
+#[derive(Clone, Copy)]
+pub struct OcclusionMap<'a> {
     /// The ORM packing: given a metallic-roughness PNG, the same image with the AO in its red
     /// channel (the texture layer's `Texture::pack_into_red`; passed in so that writing glTF
     /// does not depend on the texture baker above it).
@@ -52,7 +59,17 @@ pub struct Occlusion<'a> {
     pub png: &'a [u8],
     /// The wrap modes the bake followed (S, T).
     pub wrap: [Wrap; 2],
-    pub into: AoInto,
+    /// The materials (indices into the input's `materials`) that read it; `None`: every baked
+    /// material (one map over the whole asset).
+    pub materials: Option<&'a [usize]>,
+    /// The name of its image in the output (e.g. `<material>_ao`); `None` leaves it unnamed.
+    pub name: Option<&'a str>,
+}
+
+impl OcclusionMap<'_> {
+    fn reads(&self, material: usize) -> bool {
+        self.materials.is_none_or(|m| m.contains(&material))
+    }
 }
 
 /// The output's material, texture, sampler and image lists being built.
@@ -86,13 +103,22 @@ fn push(list: &mut Option<Value>, v: Value) -> usize {
 
 /// An image of `bytes` (PNG) in the output: a buffer view in `.glb`, a `data:` URI in
 /// `.gltf`; returns its index.
-fn add_image(parts: &mut Parts<'_>, b: &mut Builder, bytes: &[u8], container: Container) -> usize {
-    let image = match container {
+fn add_image(
+    parts: &mut Parts<'_>,
+    b: &mut Builder,
+    bytes: &[u8],
+    container: Container,
+    name: Option<&str>,
+) -> usize {
+    let mut image = match container {
         Container::Glb => json!({"bufferView": b.view(bytes, None), "mimeType": "image/png"}),
         Container::Embedded => {
             json!({"uri": format!("data:image/png;base64,{}", BASE64.encode(bytes))})
         }
     };
+    if let Some(name) = name {
+        image["name"] = json!(name);
+    }
     parts.images.push(image);
     parts.images.len() - 1
 }
@@ -258,14 +284,16 @@ pub(super) fn add(
     }
     let order: BTreeSet<usize> = baked.keys().copied().collect();
 
-    let sampler = json!({
-        "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
-        "wrapS": occlusion.wrap[0].gltf_code(), "wrapT": occlusion.wrap[1].gltf_code(),
-    });
-    let mut gray_texture = None;
-    let mut orm_of: HashMap<usize, usize> = HashMap::new();
+    // Each map's gray texture, made when its first material needs it; each (map, texture)
+    // pair's ORM copy.
+    let mut gray_texture: Vec<Option<usize>> = vec![None; occlusion.maps.len()];
+    let mut orm_of: HashMap<(usize, usize), usize> = HashMap::new();
     let mut replaced = Vec::new();
     for m in order {
+        let Some(k) = occlusion.maps.iter().position(|map| map.reads(m)) else {
+            continue;
+        };
+        let map = &occlusion.maps[k];
         let space = baked[&m];
         let transform = space.transform;
         let material = item(parts.materials, m, "material")?;
@@ -274,12 +302,12 @@ pub(super) fn add(
             AoInto::Occlusion => None,
         };
         let texture = match (occlusion.into, mr) {
-            (AoInto::Orm, Some(t)) => match orm_of.get(&t) {
+            (AoInto::Orm, Some(t)) => match orm_of.get(&(k, t)) {
                 Some(&new) => new,
                 None => {
-                    let new = orm_texture(occlusion, parts, b, container, t)
+                    let new = orm_texture(map, parts, b, container, t)
                         .map_err(|e| format!("--ao-into orm: material {m}: {e}"))?;
-                    orm_of.insert(t, new);
+                    orm_of.insert((k, t), new);
                     new
                 }
             },
@@ -290,9 +318,13 @@ pub(super) fn add(
                          gets a separate occlusionTexture"
                     ));
                 }
-                *gray_texture.get_or_insert_with(|| {
-                    let image = add_image(parts, b, occlusion.png, container);
-                    let s = push(parts.samplers, sampler.clone());
+                *gray_texture[k].get_or_insert_with(|| {
+                    let image = add_image(parts, b, map.png, container, map.name);
+                    let sampler = json!({
+                        "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
+                        "wrapS": map.wrap[0].gltf_code(), "wrapT": map.wrap[1].gltf_code(),
+                    });
+                    let s = push(parts.samplers, sampler);
                     push(parts.textures, json!({"sampler": s, "source": image}))
                 })
             }
@@ -325,7 +357,7 @@ pub(super) fn add(
 /// A texture whose image is a copy of texture `t`'s (PNG) with the AO in its red channel,
 /// with `t`'s sampler; returns its index.
 fn orm_texture(
-    occlusion: &Occlusion<'_>,
+    map: &OcclusionMap<'_>,
     parts: &mut Parts<'_>,
     b: &mut Builder,
     container: Container,
@@ -340,8 +372,8 @@ fn orm_texture(
              it to PNG, or use --ao-into occlusion)"
         ));
     }
-    let packed = (occlusion.pack_into_red)(&bytes).map_err(|e| format!("image {image}: {e}"))?;
-    let new_image = add_image(parts, b, &packed, container);
+    let packed = (map.pack_into_red)(&bytes).map_err(|e| format!("image {image}: {e}"))?;
+    let new_image = add_image(parts, b, &packed, container, None);
     let mut copy = json!({"source": new_image});
     if let Some(s) = texture.get("sampler") {
         copy["sampler"] = s.clone();
