@@ -581,3 +581,245 @@ fn draco_and_meshopt_files_bake_to_uncompressed_output() {
         assert!(ao.iter().any(|&a| a < 0.9), "{file}: some occlusion");
     }
 }
+
+/// The asset with a texture set per material: the floor's UVs moved onto the whole 0–1 square
+/// (as the wall's already are, without its transform), and the wall's material reading images
+/// of its own (an 8 × 8 base colour, a 16 × 16 metallic-roughness) through a sampler with
+/// wrap mode `wall_wrap`. In one map the two layouts would overlap everywhere.
+fn two_set_asset(wall_wrap: u32) -> (Value, Vec<u8>) {
+    let (mut doc, mut bin) = asset(true);
+    let full: [f32; 8] = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+    let view = push_view(&mut doc, &mut bin, &le_f32(&full), Some(34962));
+    doc["accessors"][1]["bufferView"] = json!(view);
+    // The wall a little above the floor: no vertex on another surface, where a vertex's AO
+    // and that of the texel beside it part.
+    let wall: [f32; 12] = [-1., 0.1, 0., 1., 0.1, 0., 1., 2.1, 0., -1., 2.1, 0.];
+    let view = push_view(&mut doc, &mut bin, &le_f32(&wall), Some(34962));
+    doc["accessors"][2]["bufferView"] = json!(view);
+    doc["accessors"][2]["min"] = json!([-1.0, 0.1, 0.0]);
+    doc["accessors"][2]["max"] = json!([1.0, 2.1, 0.0]);
+    let base = push_view(&mut doc, &mut bin, &rgb_png([90, 90, 200]), None);
+    let mut mr = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut mr, 16, 16);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().unwrap();
+        writer
+            .write_image_data(&[0u8, 128, 64].repeat(256))
+            .unwrap();
+        writer.finish().unwrap();
+    }
+    let mr = push_view(&mut doc, &mut bin, &mr, None);
+    let images = doc["images"].as_array_mut().unwrap();
+    images.push(json!({"bufferView": base, "mimeType": "image/png"}));
+    images.push(json!({"bufferView": mr, "mimeType": "image/png"}));
+    doc["samplers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"wrapS": wall_wrap, "wrapT": wall_wrap}));
+    let textures = doc["textures"].as_array_mut().unwrap();
+    textures.push(json!({"sampler": 1, "source": 2}));
+    textures.push(json!({"sampler": 1, "source": 3}));
+    doc["materials"][1]["pbrMetallicRoughness"] = json!({
+        "baseColorTexture": {"index": 2}, "metallicRoughnessTexture": {"index": 3}
+    });
+    (doc, bin)
+}
+
+/// For each vertex of a preserved output: its `_AO` and the value of its material's
+/// occlusion map (bilinear, at the vertex's UV in the map's texture space); returns the mean
+/// |difference| over the vertices and the least `_AO`.
+fn map_vs_vertex_ao(out: &Path) -> (f64, f32) {
+    let bytes = std::fs::read(out).unwrap();
+    let options = obscura::mesh::LoadOptions::default();
+    let (mesh, source) = obscura::mesh::load_with_source(out, &options).unwrap();
+    let source = source.unwrap();
+    let ao = obscura::mesh::gltf::read_vertex_floats(&bytes, out, "_AO", &options)
+        .unwrap()
+        .unwrap();
+    let (doc, bin) = split_glb(&bytes);
+    let uvs = mesh.corner_uvs.as_ref().unwrap();
+    let mut sum = 0.0;
+    let mut n = 0;
+    for set in source.texture_sets(&mesh) {
+        let m = set.materials[0];
+        let texture = doc["materials"][m]["occlusionTexture"]["index"]
+            .as_u64()
+            .unwrap() as usize;
+        let image_index = doc["textures"][texture]["source"].as_u64().unwrap() as usize;
+        let map = obscura::texture::Texture::decode_png(&image(&doc, &bin, image_index)).unwrap();
+        for &f in &set.faces {
+            let start = mesh.polygon_starts[f as usize] as usize;
+            for (c, &v) in mesh.face(f as usize).iter().enumerate() {
+                let at_map = map.sample_bilinear(uvs[start + c]);
+                sum += (at_map - ao[v as usize]).abs() as f64;
+                n += 1;
+            }
+        }
+    }
+    (sum / n as f64, ao.iter().copied().fold(1.0, f32::min))
+}
+
+#[test]
+fn materials_with_their_own_images_get_their_own_maps_without_overlap() {
+    let dir = tempfile::tempdir().unwrap();
+    let (doc, bin) = two_set_asset(10497);
+    let input = dir.path().join("sets.glb");
+    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let rep = dir.path().join("report.json");
+    let o = bake_32(
+        &input,
+        &out,
+        &[
+            "--texture-out",
+            s(&dir.path().join("ao.png")),
+            "--report",
+            s(&rep),
+            "--overlap",
+            "refuse",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("overlapping"), "{}", stderr(&o));
+    let bytes = std::fs::read(&out).unwrap();
+    obscura::output::gltf::validate(&bytes).unwrap_or_else(|e| panic!("{e:?}"));
+    let (out_doc, _) = split_glb(&bytes);
+    assert_eq!(
+        out_doc["images"].as_array().unwrap().len(),
+        4 + 2,
+        "one map per set"
+    );
+    let source_of = |m: usize| {
+        let t = out_doc["materials"][m]["occlusionTexture"]["index"]
+            .as_u64()
+            .unwrap() as usize;
+        out_doc["textures"][t]["source"].as_u64().unwrap() as usize
+    };
+    let (floor, wall) = (source_of(0), source_of(1));
+    assert_ne!(floor, wall);
+    assert_eq!(out_doc["images"][floor]["name"], json!("floor_ao"));
+    assert_eq!(out_doc["images"][wall]["name"], json!("wall_ao"));
+    // A file per map beside the named one, each the image its material reads, and the
+    // report lists both.
+    let (_, out_bin) = split_glb(&bytes);
+    for (name, i) in [("ao_floor.png", floor), ("ao_wall.png", wall)] {
+        let file = std::fs::read(dir.path().join(name)).unwrap();
+        assert_eq!(file, image(&out_doc, &out_bin, i), "{name}");
+    }
+    assert!(!dir.path().join("ao.png").exists());
+    let report = report(&rep);
+    let maps = report["texture"]["maps"].as_array().unwrap();
+    assert_eq!(maps.len(), 2);
+    assert_eq!(maps[0]["materials"], json!([0]));
+    assert_eq!(maps[1]["materials"], json!([1]));
+    for map in maps {
+        assert_eq!(
+            (map["width"].as_u64(), map["height"].as_u64()),
+            (Some(32), Some(32))
+        );
+        // Each map covers its whole square: nothing is shared.
+        assert_eq!(map["counts"]["texels_inside"], json!(32 * 32), "{map}");
+        assert_eq!(map["counts"]["overlapping_texels"], json!(0));
+    }
+    assert_eq!(
+        report["texture"]["counts"]["texels_inside"],
+        json!(2 * 32 * 32)
+    );
+    // Each map, read where its vertices are, agrees with their per-vertex AO.
+    let (d, least) = map_vs_vertex_ao(&out);
+    assert!(d <= 0.06, "mean |map − _AO| = {d}");
+    // Not an open scene, where any map would agree: the surfaces shade each other.
+    assert!(least < 0.9, "least _AO {least}");
+}
+
+#[test]
+fn texture_sets_with_different_wrap_modes_bake_each_with_its_own_sampler() {
+    let dir = tempfile::tempdir().unwrap();
+    let (doc, bin) = two_set_asset(33071);
+    let input = dir.path().join("wraps.glb");
+    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let o = bake_32(&input, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&out).unwrap();
+    obscura::output::gltf::validate(&bytes).unwrap_or_else(|e| panic!("{e:?}"));
+    let (out_doc, _) = split_glb(&bytes);
+    let wrap_of = |m: usize| {
+        let t = out_doc["materials"][m]["occlusionTexture"]["index"]
+            .as_u64()
+            .unwrap() as usize;
+        let s = out_doc["textures"][t]["sampler"].as_u64().unwrap() as usize;
+        (
+            out_doc["samplers"][s]["wrapS"].clone(),
+            out_doc["samplers"][s]["wrapT"].clone(),
+        )
+    };
+    assert_eq!(wrap_of(0), (json!(10497), json!(10497)));
+    assert_eq!(wrap_of(1), (json!(33071), json!(33071)));
+}
+
+#[test]
+fn materials_sharing_an_image_share_one_map_and_keep_the_one_map_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_asset(dir.path(), false);
+    let out = dir.path().join("out.glb");
+    let rep = dir.path().join("report.json");
+    let o = bake_32(&input, &out, &["--report", s(&rep)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
+    assert_eq!(
+        doc["images"].as_array().unwrap().len(),
+        3,
+        "two kept, one AO"
+    );
+    assert_eq!(
+        doc["materials"][0]["occlusionTexture"]["index"],
+        doc["materials"][1]["occlusionTexture"]["index"]
+    );
+    assert!(doc["images"][2].get("name").is_none());
+    let texture = &report(&rep)["texture"];
+    assert!(texture.get("maps").is_none(), "{texture}");
+    assert!(texture["png"].as_str().unwrap().ends_with("out_ao.png"));
+    assert!(dir.path().join("out_ao.png").exists());
+}
+
+#[test]
+fn texture_match_bakes_each_map_at_its_materials_image_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let (doc, bin) = two_set_asset(10497);
+    let input = dir.path().join("sets.glb");
+    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let rep = dir.path().join("report.json");
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "-o",
+        s(&out),
+        "--texture",
+        "match",
+        "--report",
+        s(&rep),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    obscura::output::gltf::validate(&std::fs::read(&out).unwrap())
+        .unwrap_or_else(|e| panic!("{e:?}"));
+    let report = report(&rep);
+    let maps = report["texture"]["maps"].as_array().unwrap();
+    // The floor's images are 8 × 8; the wall's largest is its 16 × 16 metallic-roughness.
+    let sizes: Vec<(u64, u64)> = maps
+        .iter()
+        .map(|m| (m["width"].as_u64().unwrap(), m["height"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(sizes, [(8, 8), (16, 16)]);
+    let png = obscura::texture::Texture::decode_png(
+        &std::fs::read(dir.path().join("out_ao_wall.png")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!((png.width(), png.height()), (16, 16));
+    // Neither a size nor `match`: a usage error.
+    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "matching"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

@@ -451,3 +451,56 @@ fn overlap_check_cost_on_big_and_tiled_layouts() {
         );
     }
 }
+
+/// A glTF asset of one material (our own spot GLB) is one texture set of every face, and the
+/// bake of that set is the single map over the whole mesh, bit for bit: the per-set path
+/// leaves a one-set asset's texture as it was.
+#[test]
+fn a_one_material_gltf_is_one_texture_set_baked_as_the_whole_map() {
+    let mesh = shared_mesh("spot");
+    let o = BakeOptions::default();
+    let vertex = bake(&mesh, &o).unwrap().accessibility;
+    let small = TextureOptions {
+        width: 64,
+        height: 64,
+        dilate: 4,
+        ..TextureOptions::default()
+    };
+    let png = bake_texture(&mesh, &o, &small, &|_, _| {})
+        .unwrap()
+        .texture()
+        .encode_png(PngDepth::Eight);
+    let options = GltfOptions {
+        occlusion_png: Some(&png),
+        name: Some("spot"),
+        ..GltfOptions::default()
+    };
+    let bytes = gltf::encode(&mesh, &vertex, Container::Glb, &options).unwrap();
+    let (loaded, source) = obscura::mesh::gltf::parse_with_source(
+        &bytes,
+        std::path::Path::new("spot.glb"),
+        true,
+        &Default::default(),
+    )
+    .unwrap();
+    let sets = source.texture_sets(&loaded);
+    assert_eq!(sets.len(), 1);
+    let all: Vec<u32> = (0..loaded.face_count() as u32).collect();
+    assert_eq!(sets[0].faces, all);
+    assert_eq!(sets[0].largest_image, Some((64, 64)), "the occlusion image");
+    let whole = bake_texture(&loaded, &o, &small, &|_, _| {}).unwrap();
+    let set = obscura::texture::bake_texture_of_faces(
+        &loaded,
+        &sets[0].faces,
+        &o,
+        &small,
+        obscura::texture::TextureMap::Ao,
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(set.counts, whole.counts);
+    assert_eq!(
+        obscura::testing::bits(set.texture().values()),
+        obscura::testing::bits(whole.texture().values())
+    );
+}
