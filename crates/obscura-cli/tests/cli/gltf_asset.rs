@@ -823,3 +823,50 @@ fn texture_match_bakes_each_map_at_its_materials_image_size() {
     let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "matching"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+#[test]
+fn ao_into_orm_packs_each_materials_own_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let (doc, bin) = two_set_asset(10497);
+    let input = dir.path().join("sets.glb");
+    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let o = bake_32(&input, &out, &["--ao-into", "orm", "--range", "inf"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&out).unwrap();
+    obscura::output::gltf::validate(&bytes).unwrap_or_else(|e| panic!("{e:?}"));
+    let (doc, bin) = split_glb(&bytes);
+    let mut packed_sources = Vec::new();
+    for (m, name) in [(0, "floor"), (1, "wall")] {
+        let material = &doc["materials"][m];
+        let mr = &material["pbrMetallicRoughness"]["metallicRoughnessTexture"]["index"];
+        assert_eq!(material["occlusionTexture"]["index"], *mr, "{material}");
+        let source = doc["textures"][mr.as_u64().unwrap() as usize]["source"]
+            .as_u64()
+            .unwrap() as usize;
+        packed_sources.push(source);
+        let (_, pixels) = decode_rgb(&image(&doc, &bin, source));
+        // The red channel is this material's own map, read at each pixel's centre.
+        let map = obscura::texture::Texture::decode_png(
+            &std::fs::read(dir.path().join(format!("out_ao_{name}.png"))).unwrap(),
+        )
+        .unwrap();
+        let side = if m == 0 { 8 } else { 16 };
+        assert_eq!(pixels.len(), side * side * 3, "{name}");
+        for y in 0..side {
+            for x in 0..side {
+                let uv = [
+                    (x as f32 + 0.5) / side as f32,
+                    (y as f32 + 0.5) / side as f32,
+                ];
+                let want = map.sample_bilinear(uv);
+                let red = pixels[(y * side + x) * 3] as f32 / 255.0;
+                assert!(
+                    (red - want).abs() <= 2.0 / 255.0,
+                    "{name} ({x}, {y}): {red} vs {want}"
+                );
+            }
+        }
+    }
+    assert_ne!(packed_sources[0], packed_sources[1]);
+}
