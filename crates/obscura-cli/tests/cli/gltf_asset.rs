@@ -870,3 +870,28 @@ fn ao_into_orm_packs_each_materials_own_map() {
     }
     assert_ne!(packed_sources[0], packed_sources[1]);
 }
+
+#[test]
+fn outputs_that_hold_one_map_are_refused_before_baking_an_asset_of_several_sets() {
+    let dir = tempfile::tempdir().unwrap();
+    let (doc, bin) = two_set_asset(10497);
+    let input = dir.path().join("sets.glb");
+    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let thickness = dir.path().join("thick.png");
+    let bent = dir.path().join("bent.f32");
+    for extra in [
+        &["--thickness-texture", s(&thickness)][..],
+        &["--bent-normals", s(&bent)][..],
+    ] {
+        let o = bake_32(&input, &out, extra);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("2 texture sets"), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("baking"), "{}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the input"
+    );
+}

@@ -250,7 +250,8 @@ mod tests {
     use crate::mesh::gltf::PrimitiveInstance;
     use serde_json::json;
 
-    /// A source of four one-triangle primitives (materials `materials[k]`), and its mesh.
+    /// A source of one-triangle primitives, primitive `k` of material `materials[k]`, and its
+    /// mesh.
     fn source(doc: Value, materials: &[Option<usize>]) -> (GltfSource, Mesh) {
         let n = materials.len();
         let mut doc = doc;
@@ -303,7 +304,8 @@ mod tests {
         // Materials 0 and 1 read image 0 but with other samplers: two sets.
         let (s, mesh) = source(doc, &[Some(0), Some(2), Some(0), Some(1), None, Some(3)]);
         let sets = s.texture_sets(&mesh);
-        let summary: Vec<(&str, &[usize], &[u32], Option<usize>)> = sets
+        type Summary<'s> = (&'s str, &'s [usize], &'s [u32], Option<usize>);
+        let summary: Vec<Summary<'_>> = sets
             .iter()
             .map(|t| {
                 (
