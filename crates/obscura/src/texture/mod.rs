@@ -27,6 +27,11 @@
 //! rules measured it agrees best with each surface's own values, see
 //! docs/gltf-and-textures.md), and the bake says how many with a [`TextureWarning`].
 //! [`Overlap::Refuse`] makes overlapping islands an error, found before anything is baked.
+//!
+//! An asset whose materials have texture sets of their own bakes one map per set
+//! ([`crate::mesh::gltf::GltfSource::texture_sets`]) with [`bake_texture_of_faces`]: each set's
+//! faces' texels, occluded by the whole mesh, so overlaps and wrap modes are judged within one
+//! set ([`check_layout_of_faces`] checks each before anything is baked).
 
 mod bent;
 pub(crate) mod dilate;
