@@ -218,8 +218,9 @@ pub struct BakeArgs {
     /// (see --texture-out). A glTF input gets one map per texture set: materials whose
     /// textures share one image share a map, every other material gets its own, each in the
     /// UV set, sampler and transform its occlusion slot uses. SIZE 16..=8192, or `match`:
-    /// each map at the size of the largest image its materials reference (PNG or JPEG;
-    /// 1024 × 1024 where they reference none, and for OBJ, PLY and STL inputs).
+    /// each map at the size of the largest image its materials reference (PNG or JPEG, at
+    /// most 8192 a side; 1024 × 1024 where they reference none, and for OBJ, PLY and STL
+    /// inputs).
     #[arg(long, value_name = "SIZE|match", value_parser = parse_texture_size)]
     pub texture: Option<TextureSize>,
 
@@ -510,6 +511,8 @@ impl TextureSize {
     /// The side of a `match` map whose materials reference no image (and of the UV atlas
     /// made for a `match` bake).
     pub const MATCH_DEFAULT: u32 = 1024;
+    /// The largest side of a `match` map (that of `--texture SIZE`).
+    pub const MATCH_MOST: u32 = 8192;
 
     /// The side given, or [`TextureSize::MATCH_DEFAULT`] for `match`.
     pub fn side_or_default(self) -> u32 {

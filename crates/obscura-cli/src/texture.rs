@@ -90,10 +90,17 @@ pub(crate) fn plan_maps(
     };
     let side = |largest: Option<(u32, u32)>| match size {
         crate::cli::TextureSize::Side(n) => (n, n),
-        crate::cli::TextureSize::Match => largest.unwrap_or((
-            crate::cli::TextureSize::MATCH_DEFAULT,
-            crate::cli::TextureSize::MATCH_DEFAULT,
-        )),
+        // At most the largest SIZE --texture takes, a side.
+        crate::cli::TextureSize::Match => largest.map_or(
+            (
+                crate::cli::TextureSize::MATCH_DEFAULT,
+                crate::cli::TextureSize::MATCH_DEFAULT,
+            ),
+            |(w, h)| {
+                let most = crate::cli::TextureSize::MATCH_MOST;
+                (w.min(most), h.min(most))
+            },
+        ),
     };
     let mut sets = source.map_or_else(Vec::new, |s| s.texture_sets(mesh));
     if sets.len() <= 1 {
