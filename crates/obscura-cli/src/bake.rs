@@ -5,7 +5,7 @@ use crate::failure::Failure;
 use crate::progress::Bar;
 use crate::summary::summarize;
 use crate::texture::{
-    atlas_for_texture, bake_extra_textures, bake_texture, dilate, plan_maps, texture_path,
+    atlas_for_texture, bake_extra_textures, bake_textures, dilate, plan_maps, texture_path,
     ExtraTextures,
 };
 use obscura::bake::transfer::{self, Transfer};
@@ -183,15 +183,8 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let extras = output::Extras {
         bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
     };
-    let mut textures = Vec::with_capacity(plans.len());
-    let mut texel_transfer: Option<transfer::TransferCounts> = None;
-    for plan in &plans {
-        let (bake, counts) = bake_texture(&mesh, &options, plan, &args, transfer.as_ref(), &pool)?;
-        if let Some(c) = counts {
-            *texel_transfer.get_or_insert_with(Default::default) += c;
-        }
-        textures.push(bake);
-    }
+    let (textures, texel_transfer) =
+        bake_textures(&mesh, &options, &plans, &args, transfer.as_ref(), &pool)?;
     let extra_textures = match &texture_options {
         Some(t) => bake_extra_textures(&mesh, &options, t, &args, &pool)?,
         None => ExtraTextures::default(),

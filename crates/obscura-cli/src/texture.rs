@@ -138,54 +138,92 @@ pub(crate) fn plan_maps(
         .collect())
 }
 
-/// Bakes one map of the `--texture` over the mesh's UVs (all of them, or its set's faces')
-/// with the bake's own options (from HIGH when `transfer` is given, with how its texels found
-/// HIGH).
-pub(crate) fn bake_texture(
+/// Bakes the `--texture` maps over the mesh's UVs (all of them, or each set's faces') with the
+/// bake's own options: several sets by the library's per-set bake under one bar, from HIGH
+/// when `transfer` is given (then one map after another), with how the texels found HIGH.
+pub(crate) fn bake_textures(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
-    plan: &MapPlan,
+    plans: &[MapPlan],
     args: &BakeArgs,
     transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
 ) -> Result<
     (
-        obscura::texture::TextureBake,
+        Vec<obscura::texture::TextureBake>,
         Option<transfer::TransferCounts>,
     ),
     Failure,
 > {
     use obscura::texture as tx;
-    let texture_options = &plan.options;
-    let faces = plan.set.as_ref().map(|s| s.faces.as_slice());
-    let label = plan.label();
-    let bar = match &plan.set {
-        Some(s) => format!("texture {}", s.name),
-        None => "texture".to_string(),
+    let failure = |plan: &MapPlan, e: TextureError| {
+        Failure::input(format!("{}{}: {e}", args.input.display(), plan.label()))
     };
-    let (bake, counts) = Bar::run(&bar, args.quiet, pool, |progress| match (transfer, faces) {
-        (Some(t), None) => tx::bake_texture_transfer(mesh, t, options, texture_options, progress)
-            .map(|(b, c)| (b, Some(c))),
-        (Some(t), Some(f)) => {
-            tx::bake_texture_transfer_of_faces(mesh, f, t, options, texture_options, progress)
-                .map(|(b, c)| (b, Some(c)))
+    let mut bakes = Vec::with_capacity(plans.len());
+    let mut counts: Option<transfer::TransferCounts> = None;
+    match transfer {
+        None if plans.len() > 1 => {
+            let sets: Vec<tx::FaceSet<'_>> = plans
+                .iter()
+                .map(|p| tx::FaceSet {
+                    faces: p.set.as_ref().map_or(&[][..], |s| s.faces.as_slice()),
+                    options: p.options,
+                })
+                .collect();
+            bakes = Bar::run("texture", args.quiet, pool, |progress| {
+                tx::bake_texture_sets(mesh, &sets, options, tx::TextureMap::Ao, progress)
+            })
+            .map_err(|e| failure(&plans[e.set], e.error))?;
         }
-        (None, None) => {
-            tx::bake_texture(mesh, options, texture_options, progress).map(|b| (b, None))
+        _ => {
+            for plan in plans {
+                let o = &plan.options;
+                let faces = plan.set.as_ref().map(|s| s.faces.as_slice());
+                let bar = match &plan.set {
+                    Some(s) => format!("texture {}", s.name),
+                    None => "texture".to_string(),
+                };
+                let (bake, c) =
+                    Bar::run(&bar, args.quiet, pool, |progress| match (transfer, faces) {
+                        (Some(t), None) => tx::bake_texture_transfer(mesh, t, options, o, progress)
+                            .map(|(b, c)| (b, Some(c))),
+                        (Some(t), Some(f)) => {
+                            tx::bake_texture_transfer_of_faces(mesh, f, t, options, o, progress)
+                                .map(|(b, c)| (b, Some(c)))
+                        }
+                        (None, None) => {
+                            tx::bake_texture(mesh, options, o, progress).map(|b| (b, None))
+                        }
+                        (None, Some(f)) => tx::bake_texture_of_faces(
+                            mesh,
+                            f,
+                            options,
+                            o,
+                            tx::TextureMap::Ao,
+                            progress,
+                        )
+                        .map(|b| (b, None)),
+                    })
+                    .map_err(|e| failure(plan, e))?;
+                if let Some(c) = c {
+                    *counts.get_or_insert_with(Default::default) += c;
+                }
+                bakes.push(bake);
+            }
         }
-        (None, Some(f)) => tx::bake_texture_of_faces(
-            mesh,
-            f,
-            options,
-            texture_options,
-            tx::TextureMap::Ao,
-            progress,
-        )
-        .map(|b| (b, None)),
-    })
-    .map_err(|e| Failure::input(format!("{}{label}: {e}", args.input.display())))?;
+    }
+    for (bake, plan) in bakes.iter().zip(plans) {
+        tell_about(bake, plan, args);
+    }
+    Ok((bakes, counts))
+}
+
+/// The warnings of a map's bake, and a note on the corners a clamped sampler leaves out.
+fn tell_about(bake: &obscura::texture::TextureBake, plan: &MapPlan, args: &BakeArgs) {
+    let label = plan.label();
     let outside = bake.counts.corners_outside_unit_square;
-    let clamped = texture_options
+    let clamped = plan
+        .options
         .layout
         .wrap
         .contains(&obscura::texture::Wrap::ClampToEdge);
@@ -202,7 +240,6 @@ pub(crate) fn bake_texture(
             args.input.display()
         );
     }
-    Ok((bake, counts))
 }
 
 /// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always

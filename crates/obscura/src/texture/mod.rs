@@ -448,6 +448,79 @@ pub fn bake_texture_of_faces(
     )
 }
 
+/// One map of [`bake_texture_sets`]: the faces whose UV layout it covers and its options
+/// (size, margin, the set's wrap modes and overlap rule).
+#[derive(Clone, Copy, Debug)]
+pub struct FaceSet<'a> {
+    pub faces: &'a [u32],
+    pub options: TextureOptions,
+}
+
+/// Why [`bake_texture_sets`] failed: the set (index into its `sets`) and the error.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("texture set {set}: {error}")]
+pub struct SetError {
+    pub set: usize,
+    pub error: TextureError,
+}
+
+/// Bakes `map` once per set of faces (e.g. a glTF asset's texture sets,
+/// [`crate::mesh::gltf::GltfSource::texture_sets`]), each with [`bake_texture_of_faces`]: the
+/// texels of its own faces, occluded by the whole mesh, so overlaps and wrap modes are judged
+/// within a set only. Every set's layout is checked ([`check_layout_of_faces`]) before any set
+/// is baked. Returns one bake per set, in order; each is bit for bit the bake of
+/// [`bake_texture_of_faces`] on its own. Progress runs over the sets one after another: the
+/// total grows as each set starts (a set's work is known when its bake begins).
+pub fn bake_texture_sets(
+    mesh: &Mesh,
+    sets: &[FaceSet<'_>],
+    bake: &BakeOptions,
+    map: TextureMap,
+    progress: Progress<'_>,
+) -> Result<Vec<TextureBake>, SetError> {
+    for (set, s) in sets.iter().enumerate() {
+        match check_layout_of_faces(mesh, s.faces, &s.options) {
+            // A mesh without elements fails every set alike: the bake says so below.
+            Ok(_) | Err(TextureError::Bake(_)) => {}
+            Err(error) => return Err(SetError { set, error }),
+        }
+    }
+    let mut before = 0u64;
+    let mut out = Vec::with_capacity(sets.len());
+    for (set, s) in sets.iter().enumerate() {
+        let offset = Offset {
+            inner: progress,
+            before,
+            total: std::sync::atomic::AtomicU64::new(0),
+        };
+        let baked = bake_texture_of_faces(mesh, s.faces, bake, &s.options, map, &offset)
+            .map_err(|error| SetError { set, error })?;
+        before += offset.total.load(std::sync::atomic::Ordering::Relaxed);
+        out.push(baked);
+    }
+    Ok(out)
+}
+
+/// A later set's progress, after the work of the sets before it.
+struct Offset<'p> {
+    inner: Progress<'p>,
+    before: u64,
+    /// The largest total this set reported.
+    total: std::sync::atomic::AtomicU64,
+}
+
+impl crate::progress::Monitor for Offset<'_> {
+    fn progress(&self, done: u64, total: u64) {
+        self.total
+            .fetch_max(total, std::sync::atomic::Ordering::Relaxed);
+        self.inner.progress(self.before + done, self.before + total);
+    }
+
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled()
+    }
+}
+
 /// The bake of [`bake_texture_map`] and [`bake_texture_of_faces`] over their texels.
 fn bake_texels(
     texels: Texels<'_>,
@@ -1141,6 +1214,87 @@ mod tests {
         };
         let open = bake_texture(&alone, &o, &tex, none).unwrap();
         assert!(open.texture().values().iter().all(|&v| v == 1.0));
+    }
+
+    /// The floor and the wall stacked on the same UVs, as two sets: each set's map is its own
+    /// bake of faces, bit for bit, without the overlap of the one map over both; an overlap
+    /// refused in the second set fails before the first is baked.
+    #[test]
+    fn texture_sets_bake_each_set_alone_and_check_every_set_first() {
+        let m = floor_and_wall([[0.0, 1.0], [0.5, 1.0], [0.5, 0.0], [0.0, 0.0]]);
+        let o = BakeOptions::default();
+        let tex = TextureOptions {
+            width: 16,
+            height: 8,
+            dilate: 2,
+            layout: UvLayout {
+                overlap: Overlap::Refuse,
+                ..UvLayout::default()
+            },
+        };
+        let none = &|_: u64, _: u64| {};
+        assert!(matches!(
+            bake_texture(&m, &o, &tex, none),
+            Err(TextureError::OverlappingUvs { .. })
+        ));
+        let sets = [
+            FaceSet {
+                faces: &[0],
+                options: tex,
+            },
+            FaceSet {
+                faces: &[1],
+                options: tex,
+            },
+        ];
+        use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+        let (calls, most_done, most_total) =
+            (AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0));
+        let watch = |d: u64, n: u64| {
+            calls.fetch_add(1, Relaxed);
+            most_done.fetch_max(d, Relaxed);
+            most_total.fetch_max(n, Relaxed);
+        };
+        // The work of each set alone.
+        let work = |faces: &[u32]| {
+            let total = AtomicU64::new(0);
+            let count = |_: u64, n: u64| {
+                total.fetch_max(n, Relaxed);
+            };
+            bake_texture_of_faces(&m, faces, &o, &tex, TextureMap::Ao, &count).unwrap();
+            total.load(Relaxed)
+        };
+        let bakes = bake_texture_sets(&m, &sets, &o, TextureMap::Ao, &watch).unwrap();
+        assert_eq!(bakes.len(), 2);
+        for (b, set) in bakes.iter().zip(&sets) {
+            let alone =
+                bake_texture_of_faces(&m, set.faces, &o, &tex, TextureMap::Ao, none).unwrap();
+            assert_eq!(b.counts, alone.counts);
+            assert_eq!(b.counts.overlapping_texels, 0);
+            assert!(b.warnings.is_empty());
+            assert_eq!(
+                crate::testing::bits(b.texture().values()),
+                crate::testing::bits(alone.texture().values())
+            );
+        }
+        // Progress runs over both sets' work, one after the other, to its end.
+        let both_work = work(&[0]) + work(&[1]);
+        assert!(both_work > work(&[0]));
+        assert_eq!(most_total.load(Relaxed), both_work);
+        assert_eq!(most_done.load(Relaxed), both_work);
+        // A second set of both faces overlaps itself: refused before any ray.
+        calls.store(0, Relaxed);
+        let both = [
+            sets[0],
+            FaceSet {
+                faces: &[0, 1],
+                options: tex,
+            },
+        ];
+        let e = bake_texture_sets(&m, &both, &o, TextureMap::Ao, &watch).unwrap_err();
+        assert_eq!(e.set, 1);
+        assert!(matches!(e.error, TextureError::OverlappingUvs { .. }));
+        assert_eq!(calls.load(Relaxed), 0);
     }
 
     #[test]
