@@ -895,3 +895,50 @@ fn outputs_that_hold_one_map_are_refused_before_baking_an_asset_of_several_sets(
         "only the input"
     );
 }
+
+#[test]
+fn a_transfer_bake_from_the_asset_itself_gives_each_set_its_own_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let (doc, bin) = two_set_asset(10497);
+    let input = dir.path().join("sets.glb");
+    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let (plain, from) = (dir.path().join("plain.glb"), dir.path().join("from.glb"));
+    let rep = dir.path().join("report.json");
+    let o = bake_32(&input, &plain, &["--range", "inf"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = bake_32(
+        &input,
+        &from,
+        &["--range", "inf", "--from", s(&input), "--report", s(&rep)],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = report(&rep);
+    let baked: u64 = r["texture"]["maps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| {
+            m["counts"]["texels_inside"].as_u64().unwrap()
+                + m["counts"]["texels_edge"].as_u64().unwrap()
+        })
+        .sum();
+    assert_eq!(r["transfer"]["texels"]["samples"].as_u64(), Some(baked));
+    // HIGH is the asset itself: each set's transferred map is its own bake's.
+    for name in ["floor", "wall"] {
+        let read = |p: &str| {
+            obscura::texture::Texture::decode_png(
+                &std::fs::read(dir.path().join(format!("{p}_ao_{name}.png"))).unwrap(),
+            )
+            .unwrap()
+        };
+        let (a, b) = (read("plain"), read("from"));
+        let mean = a
+            .values()
+            .iter()
+            .zip(b.values())
+            .map(|(x, y)| (x - y).abs() as f64)
+            .sum::<f64>()
+            / a.values().len() as f64;
+        assert!(mean <= 0.02, "{name}: mean |plain − from| = {mean}");
+    }
+}
