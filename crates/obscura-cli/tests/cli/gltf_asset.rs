@@ -942,3 +942,28 @@ fn a_transfer_bake_from_the_asset_itself_gives_each_set_its_own_map() {
         assert!(mean <= 0.02, "{name}: mean |plain − from| = {mean}");
     }
 }
+
+#[test]
+fn texture_match_without_images_falls_back_to_1024() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("quad.obj");
+    std::fs::write(
+        &input,
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3 4/4\n",
+    )
+    .unwrap();
+    let png = dir.path().join("quad_ao.png");
+    let o = obscura(&[
+        "bake",
+        s(&input),
+        "--texture",
+        "match",
+        "--texture-out",
+        s(&png),
+        "--dilate",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = obscura::texture::Texture::decode_png(&std::fs::read(&png).unwrap()).unwrap();
+    assert_eq!((t.width(), t.height()), (1024, 1024));
+}
