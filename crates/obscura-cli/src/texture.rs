@@ -11,11 +11,11 @@ use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::PathBuf;
 
-/// How the texture bake meets the UV layout: a glTF input's materials decide the wrap modes
-/// (an error when they disagree), other inputs follow --wrap (default repeat), a new atlas
-/// is clamped; shared texels per --overlap (--allow-overlap: nearest; over a new atlas the
+/// How the one texture over the whole mesh meets the UV layout: a glTF input's materials
+/// decide the wrap modes (an error when they disagree; a bake per texture set follows each
+/// set's own), other inputs follow --wrap (default repeat), a new atlas is clamped; shared texels per --overlap (--allow-overlap: nearest; over a new atlas the
 /// default is nearest, since xatlas's charts overlap at a few texels by accident).
-pub(crate) fn texture_layout(
+fn texture_layout(
     args: &BakeArgs,
     source: Option<&mesh::gltf::GltfSource>,
     atlas: bool,
@@ -41,64 +41,205 @@ pub(crate) fn dilate(args: &BakeArgs) -> u32 {
     args.dilate.unwrap_or(TextureOptions::default().dilate)
 }
 
-/// The texture options of a `--texture SIZE` bake over `layout`.
+/// The texture options of a `--texture` bake of `width × height` over `layout`.
 pub(crate) fn texture_options(
     args: &BakeArgs,
-    size: u32,
+    (width, height): (u32, u32),
     layout: obscura::texture::UvLayout,
 ) -> TextureOptions {
     TextureOptions {
-        width: size,
-        height: size,
+        width,
+        height,
         dilate: dilate(args),
         layout,
     }
 }
 
-/// Bakes the `--texture` over the mesh's UVs with the bake's own options (from HIGH when
-/// `transfer` is given, with how its texels found HIGH).
-pub(crate) fn bake_texture(
+/// One AO map of a `--texture` bake: the whole mesh's layout, or a texture set's.
+pub(crate) struct MapPlan {
+    /// `None`: one map over every face (inputs without glTF materials, an asset of one
+    /// texture set, a new atlas).
+    pub(crate) set: Option<mesh::gltf::TextureSet>,
+    pub(crate) options: TextureOptions,
+    /// Its file.
+    pub(crate) path: PathBuf,
+}
+
+impl MapPlan {
+    /// The map's name in messages: empty for the one map over the whole mesh.
+    pub(crate) fn label(&self) -> String {
+        self.set
+            .as_ref()
+            .map_or(String::new(), |s| format!(" (map {})", s.name))
+    }
+}
+
+/// The maps of a `--texture` bake written to `path` (see [`texture_path`]): one per texture
+/// set of a glTF input (`source`, `None` under a new `atlas`), else one over the whole mesh
+/// (laid out by [`texture_layout`]). Each set follows its own materials' sampler, and every
+/// map the --overlap rule. With several maps each file is `path`'s stem, `_`, the set's name.
+pub(crate) fn plan_maps(
+    args: &BakeArgs,
+    mesh: &obscura::mesh::Mesh,
+    source: Option<&mesh::gltf::GltfSource>,
+    atlas: bool,
+    path: &std::path::Path,
+) -> Result<Vec<MapPlan>, Failure> {
+    let Some(size) = args.texture else {
+        return Ok(Vec::new());
+    };
+    let side = |largest: Option<(u32, u32)>| match size {
+        crate::cli::TextureSize::Side(n) => (n, n),
+        // At most the largest SIZE --texture takes, a side.
+        crate::cli::TextureSize::Match => largest.map_or(
+            (
+                crate::cli::TextureSize::MATCH_DEFAULT,
+                crate::cli::TextureSize::MATCH_DEFAULT,
+            ),
+            |(w, h)| {
+                let most = crate::cli::TextureSize::MATCH_MOST;
+                (w.min(most), h.min(most))
+            },
+        ),
+    };
+    let mut sets = source.map_or_else(Vec::new, |s| s.texture_sets(mesh));
+    if sets.len() <= 1 {
+        let largest = sets.pop().and_then(|s| s.largest_image);
+        let layout = texture_layout(args, source, atlas)?;
+        return Ok(vec![MapPlan {
+            set: None,
+            options: texture_options(args, side(largest), layout),
+            path: path.to_path_buf(),
+        }]);
+    }
+    // Every set's own wrap modes replace the layout's.
+    let layout = texture_layout(args, None, atlas)?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let extension = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    Ok(sets
+        .into_iter()
+        .map(|set| {
+            let layout = obscura::texture::UvLayout {
+                wrap: set.wrap,
+                ..layout
+            };
+            MapPlan {
+                options: texture_options(args, side(set.largest_image), layout),
+                path: path.with_file_name(format!("{stem}_{}{extension}", set.name)),
+                set: Some(set),
+            }
+        })
+        .collect())
+}
+
+/// Bakes the `--texture` maps over the mesh's UVs (all of them, or each set's faces') with the
+/// bake's own options: several sets by the library's per-set bake under one bar, from HIGH
+/// when `transfer` is given (then one map after another), with how the texels found HIGH.
+pub(crate) fn bake_textures(
     mesh: &obscura::mesh::Mesh,
     options: &BakeOptions,
-    texture_options: &TextureOptions,
+    plans: &[MapPlan],
     args: &BakeArgs,
     transfer: Option<&Transfer<'_>>,
     pool: &rayon::ThreadPool,
 ) -> Result<
     (
-        obscura::texture::TextureBake,
+        Vec<obscura::texture::TextureBake>,
         Option<transfer::TransferCounts>,
     ),
     Failure,
 > {
-    let (bake, counts) = Bar::run("texture", args.quiet, pool, |progress| match transfer {
-        Some(t) => {
-            obscura::texture::bake_texture_transfer(mesh, t, options, texture_options, progress)
-                .map(|(b, c)| (b, Some(c)))
+    use obscura::texture as tx;
+    let failure = |plan: &MapPlan, e: TextureError| {
+        Failure::input(format!("{}{}: {e}", args.input.display(), plan.label()))
+    };
+    let mut bakes = Vec::with_capacity(plans.len());
+    let mut counts: Option<transfer::TransferCounts> = None;
+    match transfer {
+        None if plans.len() > 1 => {
+            let sets: Vec<tx::FaceSet<'_>> = plans
+                .iter()
+                .map(|p| tx::FaceSet {
+                    faces: p.set.as_ref().map_or(&[][..], |s| s.faces.as_slice()),
+                    options: p.options,
+                })
+                .collect();
+            bakes = Bar::run("texture", args.quiet, pool, |progress| {
+                tx::bake_texture_sets(mesh, &sets, options, tx::TextureMap::Ao, progress)
+            })
+            .map_err(|e| failure(&plans[e.set], e.error))?;
         }
-        None => obscura::texture::bake_texture(mesh, options, texture_options, progress)
-            .map(|b| (b, None)),
-    })
-    .map_err(|e| Failure::input(format!("{}: {e}", args.input.display())))?;
+        _ => {
+            for plan in plans {
+                let o = &plan.options;
+                let faces = plan.set.as_ref().map(|s| s.faces.as_slice());
+                let bar = match &plan.set {
+                    Some(s) => format!("texture {}", s.name),
+                    None => "texture".to_string(),
+                };
+                let (bake, c) =
+                    Bar::run(&bar, args.quiet, pool, |progress| match (transfer, faces) {
+                        (Some(t), None) => tx::bake_texture_transfer(mesh, t, options, o, progress)
+                            .map(|(b, c)| (b, Some(c))),
+                        (Some(t), Some(f)) => {
+                            tx::bake_texture_transfer_of_faces(mesh, f, t, options, o, progress)
+                                .map(|(b, c)| (b, Some(c)))
+                        }
+                        (None, None) => {
+                            tx::bake_texture(mesh, options, o, progress).map(|b| (b, None))
+                        }
+                        (None, Some(f)) => tx::bake_texture_of_faces(
+                            mesh,
+                            f,
+                            options,
+                            o,
+                            tx::TextureMap::Ao,
+                            progress,
+                        )
+                        .map(|b| (b, None)),
+                    })
+                    .map_err(|e| failure(plan, e))?;
+                if let Some(c) = c {
+                    *counts.get_or_insert_with(Default::default) += c;
+                }
+                bakes.push(bake);
+            }
+        }
+    }
+    for (bake, plan) in bakes.iter().zip(plans) {
+        tell_about(bake, plan, args);
+    }
+    Ok((bakes, counts))
+}
+
+/// The warnings of a map's bake, and a note on the corners a clamped sampler leaves out.
+fn tell_about(bake: &obscura::texture::TextureBake, plan: &MapPlan, args: &BakeArgs) {
+    let label = plan.label();
     let outside = bake.counts.corners_outside_unit_square;
-    let clamped = texture_options
+    let clamped = plan
+        .options
         .layout
         .wrap
         .contains(&obscura::texture::Wrap::ClampToEdge);
     if !args.quiet {
         for w in &bake.warnings {
-            eprintln!("obscura: warning: {}: {w}", args.input.display());
+            eprintln!("obscura: warning: {}{label}: {w}", args.input.display());
         }
     }
     if outside > 0 && clamped && !args.quiet {
         eprintln!(
-            "obscura: note: {}: {outside} triangle corners have texture coordinates outside \
+            "obscura: note: {}{label}: {outside} triangle corners have texture coordinates outside \
              [0, 1]; the parts of the layout outside the texture are not baked (its edge texels \
              stand in there; --wrap repeat bakes a tiled layout of an OBJ, PLY or STL input)",
             args.input.display()
         );
     }
-    Ok((bake, counts))
 }
 
 /// `--atlas`: a new UV layout for the texture when the mesh has none (`auto`) or always
@@ -107,7 +248,7 @@ pub(crate) fn atlas_for_texture(
     args: &BakeArgs,
     mesh: &mut obscura::mesh::Mesh,
 ) -> Result<Option<AtlasStats>, Failure> {
-    let Some(size) = args.texture else {
+    let Some(size) = args.texture.map(crate::cli::TextureSize::side_or_default) else {
         return Ok(None);
     };
     let make = match args.atlas {
