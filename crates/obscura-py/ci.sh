@@ -10,10 +10,7 @@
 #   ci.sh           both, then the pytest suites of the package and the add-on (the zip's
 #                   install into Blender included).
 # OBSCURA_CLI names the `obscura` binary the bit-identity tests run; unset, target/release/obscura
-# is built. OBSCURA_WHEEL_PROFILE=dev (set by .ci/run) builds the wheel in Cargo's dev profile
-# (maturin --profile dev): the library at opt-level 3 and its dependencies as `cargo test`
-# builds them, so that the wheel reuses the test build's dependencies instead of a release
-# build of everything (docs/build.md); unset, the wheel is the release build users get. .ci/run passes the one its `cargo test` built (target/debug/obscura): a bake gives
+# is built. .ci/run passes the one its `cargo test` built (target/debug/obscura): a bake gives
 # the same bits in every profile (no fast-math, a fixed summation order), which the
 # bit-identity tests then check against the release wheel. pytest exits non-zero when any test
 # fails or when it collects none (exit 5), and so does this script.
@@ -31,7 +28,9 @@ start=$SECONDS
 deps() {
   rm -rf "$venv"
   "$py" -m venv "$venv"
-  "$venv/bin/pip" install --quiet numpy pytest trimesh bpy==5.0.1 "dask[distributed]" ray
+  # --no-compile: no .pyc for the thousands of modules of bpy, ray and dask that the tests never
+  # import (Python compiles what they do import on first use).
+  "$venv/bin/pip" install --quiet --no-compile numpy pytest trimesh bpy==5.0.1 "dask[distributed]" ray
   echo "ci.sh: venv and test dependencies $((SECONDS - start)) s"
 }
 
@@ -39,9 +38,6 @@ setup() {
   [[ -x "$venv/bin/python" ]] || deps
   if [[ -z "${OBSCURA_CLI:-}" ]]; then
     nice -n 10 cargo build --release -p obscura-cli
-  fi
-  if [[ -n "${OBSCURA_WHEEL_PROFILE:-}" ]]; then
-    export MATURIN_PEP517_ARGS="--profile $OBSCURA_WHEEL_PROFILE"
   fi
   # One wheel: the extension zip bundles it and the venv installs it.
   PYTHON="$PWD/$venv/bin/python" integrations/blender/build.sh target/py-ci/blender
