@@ -14,5 +14,6 @@ mod gltf_preserve;
 mod gltf_readback;
 mod gltf_texture;
 mod readme;
+mod real_assets;
 mod tiles;
 mod vertex_fit;
