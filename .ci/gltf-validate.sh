@@ -2,7 +2,8 @@
 # The Khronos glTF validator (npm gltf-validator 2.0.0-dev.3.10) on every glTF/GLB file the
 # tests write. Every file the glTF writers produce in a test build is copied into
 # $OBSCURA_GLTF_SINK (crates/obscura/src/output/gltf/sink.rs); this script validates each
-# file there. Any validator error fails (exit 1); warnings are listed.
+# file there, and the glTF inputs of data/gltf. Any validator error fails (exit 1); warnings
+# are listed.
 #
 #   bash .ci/gltf-validate.sh              runs `cargo test --workspace` with the sink set
 #                                          (target/gltf-sink), then validates
@@ -18,3 +19,7 @@ if [[ "${1:-}" != "--no-tests" ]]; then
     OBSCURA_GLTF_SINK="$SINK" cargo test --workspace
 fi
 node .ci/gltf-validate.mjs "$SINK"
+# The glTF test inputs the repository holds, so that an error in an output is never one its
+# input brought.
+node .ci/gltf-validate.mjs data/gltf/kinds
+node .ci/gltf-validate.mjs data/gltf/draco
