@@ -79,46 +79,47 @@ impl GltfSource {
         };
         let keys: Vec<Key> = (0..self.instances.len()).map(key_of).collect();
         let mut sets: Vec<(Key, TextureSet)> = Vec::new();
+        // The set of each instance (the last entry: faces past every instance), found on its
+        // first face: what a face's set depends on is its instance's, looked up once.
+        let mut set_of: Vec<Option<usize>> = vec![None; self.instances.len() + 1];
         for f in 0..mesh.face_count() {
             let first = mesh.face(f).first().copied().unwrap_or(0) as usize;
             // Instances are in append order: their vertex ranges ascend.
             let k = self
                 .instances
                 .partition_point(|i| i.first_vertex + i.vertex_count <= first);
-            let key = keys.get(k).copied().unwrap_or(Key::NoMaterial);
-            let material = self.instance_material(k);
-            let at = match sets.iter().position(|(k, _)| *k == key) {
-                Some(at) => at,
-                None => {
-                    let wrap = match key {
-                        Key::Image(_, wrap) => wrap,
-                        _ => [Wrap::ClampToEdge; 2],
-                    };
-                    let image = match key {
-                        Key::Image(image, _) => Some(image),
-                        _ => None,
-                    };
-                    sets.push((
-                        key,
-                        TextureSet {
-                            name: String::new(),
-                            materials: Vec::new(),
-                            faces: Vec::new(),
-                            wrap,
-                            image,
-                            largest_image: None,
-                        },
-                    ));
-                    sets.len() - 1
+            let at = *set_of[k].get_or_insert_with(|| {
+                let key = keys.get(k).copied().unwrap_or(Key::NoMaterial);
+                let at = match sets.iter().position(|(other, _)| *other == key) {
+                    Some(at) => at,
+                    None => {
+                        let (image, wrap) = match key {
+                            Key::Image(image, wrap) => (Some(image), wrap),
+                            _ => (None, [Wrap::ClampToEdge; 2]),
+                        };
+                        sets.push((
+                            key,
+                            TextureSet {
+                                name: String::new(),
+                                materials: Vec::new(),
+                                faces: Vec::new(),
+                                wrap,
+                                image,
+                                largest_image: None,
+                            },
+                        ));
+                        sets.len() - 1
+                    }
+                };
+                if let Some(m) = self.instance_material(k) {
+                    let materials = &mut sets[at].1.materials;
+                    if let Err(i) = materials.binary_search(&m) {
+                        materials.insert(i, m);
+                    }
                 }
-            };
-            let set = &mut sets[at].1;
-            set.faces.push(f as u32);
-            if let Some(m) = material {
-                if let Err(i) = set.materials.binary_search(&m) {
-                    set.materials.insert(i, m);
-                }
-            }
+                at
+            });
+            sets[at].1.faces.push(f as u32);
         }
         let mut out: Vec<TextureSet> = sets.into_iter().map(|(_, s)| s).collect();
         let mut names: Vec<String> = Vec::new();
