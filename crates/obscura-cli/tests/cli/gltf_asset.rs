@@ -4,7 +4,8 @@
 //! tiled UVs follow the material's sampler and texture transform; overlapping islands are
 //! refused unless allowed; Draco and meshopt files bake to uncompressed output.
 
-use obscura::testing::{encode, path_str as s, run, stderr};
+use obscura::testing::encode::{self, split_glb};
+use obscura::testing::{path_str as s, run, stderr};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -163,18 +164,22 @@ fn asset(overlap: bool) -> (Value, Vec<u8>) {
 
 /// Writes the asset as `asset.glb` in `dir`; returns its path.
 fn write_asset(dir: &Path, overlap: bool) -> PathBuf {
-    let (doc, bin) = asset(overlap);
-    let path = dir.join("asset.glb");
+    write_glb(dir, "asset.glb", asset(overlap))
+}
+
+/// Writes a document and its BIN chunk as the GLB `name` in `dir`; returns its path.
+fn write_glb(dir: &Path, name: &str, (doc, bin): (Value, Vec<u8>)) -> PathBuf {
+    let path = dir.join(name);
     std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
     path
 }
 
-/// The JSON chunk of a GLB and its BIN chunk.
-fn split_glb(bytes: &[u8]) -> (Value, Vec<u8>) {
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let doc: Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
-    let bin = bytes.get(20 + json_len + 8..).unwrap_or_default().to_vec();
-    (doc, bin)
+/// The texture that material `m`'s `occlusionTexture` references in `doc`.
+fn occlusion_texture(doc: &Value, m: usize) -> &Value {
+    let t = doc["materials"][m]["occlusionTexture"]["index"]
+        .as_u64()
+        .unwrap() as usize;
+    &doc["textures"][t]
 }
 
 /// Image `i`'s bytes in a GLB.
@@ -334,11 +339,7 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     let dir = tempfile::tempdir().unwrap();
     let input = write_asset(dir.path(), true);
     let out = dir.path().join("out.glb");
-    let bake = |extra: &[&str]| {
-        let mut a = vec!["bake", s(&input), "-o", s(&out), "--texture", "32"];
-        a.extend_from_slice(extra);
-        obscura(&a)
-    };
+    let bake = |extra: &[&str]| bake_32(&input, &out, extra);
     let o = bake(&["--overlap", "refuse"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
@@ -406,9 +407,7 @@ fn write_asset_with_ao_on_texcoord_1(dir: &Path) -> PathBuf {
     floor["TEXCOORD_1"] = floor["TEXCOORD_0"].clone();
     floor["TEXCOORD_0"] = json!(accessor);
     doc["materials"][0]["occlusionTexture"] = json!({"index": 1, "texCoord": 1});
-    let path = dir.join("texcoord1.glb");
-    std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
-    path
+    write_glb(dir, "texcoord1.glb", (doc, bin))
 }
 
 #[test]
@@ -457,9 +456,7 @@ fn write_asset_with_jpeg(dir: &Path) -> PathBuf {
     let (mut doc, mut bin) = asset(false);
     let view = push_view(&mut doc, &mut bin, &tiny_jpeg(), None);
     doc["images"][1] = json!({"bufferView": view, "mimeType": "image/jpeg"});
-    let path = dir.join("jpeg.glb");
-    std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
-    path
+    write_glb(dir, "jpeg.glb", (doc, bin))
 }
 
 #[test]
@@ -494,7 +491,7 @@ fn obj_inputs_with_tiled_uvs_bake_under_wrap_repeat_by_default() {
     )
     .unwrap();
     let out = dir.path().join("out.glb");
-    let o = obscura(&["bake", s(&input), "-o", s(&out), "--texture", "32"]);
+    let o = bake_32(&input, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (doc, _) = split_glb(&std::fs::read(&out).unwrap());
     assert_eq!(
@@ -644,10 +641,7 @@ fn map_vs_vertex_ao(out: &Path) -> (f64, f32) {
     let mut n = 0;
     for set in source.texture_sets(&mesh) {
         let m = set.materials[0];
-        let texture = doc["materials"][m]["occlusionTexture"]["index"]
-            .as_u64()
-            .unwrap() as usize;
-        let image_index = doc["textures"][texture]["source"].as_u64().unwrap() as usize;
+        let image_index = occlusion_texture(&doc, m)["source"].as_u64().unwrap() as usize;
         let map = obscura::texture::Texture::decode_png(&image(&doc, &bin, image_index)).unwrap();
         for &f in &set.faces {
             let start = mesh.polygon_starts[f as usize] as usize;
@@ -664,9 +658,7 @@ fn map_vs_vertex_ao(out: &Path) -> (f64, f32) {
 #[test]
 fn materials_with_their_own_images_get_their_own_maps_without_overlap() {
     let dir = tempfile::tempdir().unwrap();
-    let (doc, bin) = two_set_asset(10497);
-    let input = dir.path().join("sets.glb");
-    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let input = write_glb(dir.path(), "sets.glb", two_set_asset(10497));
     let out = dir.path().join("out.glb");
     let rep = dir.path().join("report.json");
     let o = bake_32(
@@ -691,12 +683,7 @@ fn materials_with_their_own_images_get_their_own_maps_without_overlap() {
         4 + 2,
         "one map per set"
     );
-    let source_of = |m: usize| {
-        let t = out_doc["materials"][m]["occlusionTexture"]["index"]
-            .as_u64()
-            .unwrap() as usize;
-        out_doc["textures"][t]["source"].as_u64().unwrap() as usize
-    };
+    let source_of = |m: usize| occlusion_texture(&out_doc, m)["source"].as_u64().unwrap() as usize;
     let (floor, wall) = (source_of(0), source_of(1));
     assert_ne!(floor, wall);
     assert_eq!(out_doc["images"][floor]["name"], json!("floor_ao"));
@@ -737,9 +724,7 @@ fn materials_with_their_own_images_get_their_own_maps_without_overlap() {
 #[test]
 fn texture_sets_with_different_wrap_modes_bake_each_with_its_own_sampler() {
     let dir = tempfile::tempdir().unwrap();
-    let (doc, bin) = two_set_asset(33071);
-    let input = dir.path().join("wraps.glb");
-    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let input = write_glb(dir.path(), "wraps.glb", two_set_asset(33071));
     let out = dir.path().join("out.glb");
     let o = bake_32(&input, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -747,10 +732,7 @@ fn texture_sets_with_different_wrap_modes_bake_each_with_its_own_sampler() {
     obscura::output::gltf::validate(&bytes).unwrap_or_else(|e| panic!("{e:?}"));
     let (out_doc, _) = split_glb(&bytes);
     let wrap_of = |m: usize| {
-        let t = out_doc["materials"][m]["occlusionTexture"]["index"]
-            .as_u64()
-            .unwrap() as usize;
-        let s = out_doc["textures"][t]["sampler"].as_u64().unwrap() as usize;
+        let s = occlusion_texture(&out_doc, m)["sampler"].as_u64().unwrap() as usize;
         (
             out_doc["samplers"][s]["wrapS"].clone(),
             out_doc["samplers"][s]["wrapT"].clone(),
@@ -788,9 +770,7 @@ fn materials_sharing_an_image_share_one_map_and_keep_the_one_map_report() {
 #[test]
 fn texture_match_bakes_each_map_at_its_materials_image_size() {
     let dir = tempfile::tempdir().unwrap();
-    let (doc, bin) = two_set_asset(10497);
-    let input = dir.path().join("sets.glb");
-    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let input = write_glb(dir.path(), "sets.glb", two_set_asset(10497));
     let out = dir.path().join("out.glb");
     let rep = dir.path().join("report.json");
     let o = obscura(&[
@@ -827,9 +807,7 @@ fn texture_match_bakes_each_map_at_its_materials_image_size() {
 #[test]
 fn ao_into_orm_packs_each_materials_own_map() {
     let dir = tempfile::tempdir().unwrap();
-    let (doc, bin) = two_set_asset(10497);
-    let input = dir.path().join("sets.glb");
-    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let input = write_glb(dir.path(), "sets.glb", two_set_asset(10497));
     let out = dir.path().join("out.glb");
     let o = bake_32(&input, &out, &["--ao-into", "orm", "--range", "inf"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -874,9 +852,7 @@ fn ao_into_orm_packs_each_materials_own_map() {
 #[test]
 fn outputs_that_hold_one_map_are_refused_before_baking_an_asset_of_several_sets() {
     let dir = tempfile::tempdir().unwrap();
-    let (doc, bin) = two_set_asset(10497);
-    let input = dir.path().join("sets.glb");
-    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let input = write_glb(dir.path(), "sets.glb", two_set_asset(10497));
     let out = dir.path().join("out.glb");
     let thickness = dir.path().join("thick.png");
     let bent = dir.path().join("bent.f32");
@@ -899,9 +875,7 @@ fn outputs_that_hold_one_map_are_refused_before_baking_an_asset_of_several_sets(
 #[test]
 fn a_transfer_bake_from_the_asset_itself_gives_each_set_its_own_map() {
     let dir = tempfile::tempdir().unwrap();
-    let (doc, bin) = two_set_asset(10497);
-    let input = dir.path().join("sets.glb");
-    std::fs::write(&input, encode::glb(&doc, &bin)).unwrap();
+    let input = write_glb(dir.path(), "sets.glb", two_set_asset(10497));
     let (plain, from) = (dir.path().join("plain.glb"), dir.path().join("from.glb"));
     let rep = dir.path().join("report.json");
     let o = bake_32(&input, &plain, &["--range", "inf"]);

@@ -25,6 +25,7 @@
 //! the check they fail and why; the test fails when one of them fails another check or passes
 //! (then the gap is fixed: remove the entry), and when any other asset fails.
 
+use obscura::testing::encode::split_glb;
 use obscura::testing::{path_str as s, run, stderr};
 use obscura::texture::Texture;
 use serde_json::Value;
@@ -81,15 +82,6 @@ const DECODED: [&str; 3] = [
 
 /// The largest mean |map − `_AO`| of a material.
 const TOLERANCE: f64 = 0.05;
-
-/// A GLB's JSON chunk and BIN chunk.
-fn split_glb(bytes: &[u8]) -> (Value, Vec<u8>) {
-    assert_eq!(&bytes[..4], b"glTF", "not a GLB");
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let doc: Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
-    let bin = bytes.get(20 + json_len + 8..).unwrap_or_default().to_vec();
-    (doc, bin)
-}
 
 fn len(doc: &Value, key: &str) -> usize {
     doc.get(key).and_then(Value::as_array).map_or(0, Vec::len)

@@ -372,6 +372,16 @@ pub fn data_uri(bytes: &[u8]) -> String {
     format!("data:application/octet-stream;base64,{text}")
 }
 
+/// The JSON chunk of a GLB (parsed) and its BIN chunk (empty when it has none): the inverse of
+/// [`glb`], for tests that read a file obscura wrote. Panics on anything but a GLB.
+pub fn split_glb(bytes: &[u8]) -> (Value, Vec<u8>) {
+    assert_eq!(bytes.get(..4), Some(&b"glTF"[..]), "not a GLB");
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().expect("a GLB header")) as usize;
+    let doc: Value = serde_json::from_slice(&bytes[20..20 + json_len]).expect("a JSON chunk");
+    let bin = bytes.get(20 + json_len + 8..).unwrap_or_default().to_vec();
+    (doc, bin)
+}
+
 /// A GLB container: the JSON chunk (padded with spaces) and, if non-empty, the BIN chunk
 /// (padded with zeros).
 pub fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
