@@ -609,23 +609,18 @@ fn check_before_baking(
 ) -> Result<(), Failure> {
     let failure = |e: String| Failure::input(format!("{}: {e}", args.input.display()));
     // Every map's layout, before any map is baked.
-    for plan in plans {
-        let checked = match &plan.set {
-            None => obscura::texture::check_layout(mesh, &plan.options),
-            Some(set) => obscura::texture::check_layout_of_faces(mesh, &set.faces, &plan.options),
-        };
-        match checked {
-            // The bake itself says why a mesh has no elements, in more words.
-            Err(obscura::texture::TextureError::Bake(_)) | Ok(_) => {}
-            Err(e) => {
-                return Err(Failure::input(format!(
-                    "{}{}: {e}",
-                    args.input.display(),
-                    plan.label()
-                )))
-            }
-        }
-    }
+    let sets: Vec<_> = plans
+        .iter()
+        .map(crate::texture::MapPlan::face_set)
+        .collect();
+    obscura::texture::check_texture_sets(mesh, &sets).map_err(|e| {
+        Failure::input(format!(
+            "{}{}: {}",
+            args.input.display(),
+            plans[e.set].label(),
+            e.error
+        ))
+    })?;
     if plans.len() > 1 {
         if args.bent_normals_texture.is_some() || args.thickness_texture.is_some() {
             return Err(failure(format!(

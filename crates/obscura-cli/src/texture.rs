@@ -66,6 +66,14 @@ pub(crate) struct MapPlan {
 }
 
 impl MapPlan {
+    /// The faces and options of its bake.
+    pub(crate) fn face_set(&self) -> obscura::texture::FaceSet<'_> {
+        obscura::texture::FaceSet {
+            faces: self.set.as_ref().map(|s| s.faces.as_slice()),
+            options: self.options,
+        }
+    }
+
     /// The map's name in messages: empty for the one map over the whole mesh.
     pub(crate) fn label(&self) -> String {
         self.set
@@ -159,55 +167,44 @@ pub(crate) fn bake_textures(
     let failure = |plan: &MapPlan, e: TextureError| {
         Failure::input(format!("{}{}: {e}", args.input.display(), plan.label()))
     };
+    if plans.is_empty() {
+        return Ok((Vec::new(), None));
+    }
     let mut bakes = Vec::with_capacity(plans.len());
     let mut counts: Option<transfer::TransferCounts> = None;
     match transfer {
-        None if plans.len() > 1 => {
-            let sets: Vec<tx::FaceSet<'_>> = plans
-                .iter()
-                .map(|p| tx::FaceSet {
-                    faces: p.set.as_ref().map_or(&[][..], |s| s.faces.as_slice()),
-                    options: p.options,
+        // One map, checked before the bake began.
+        None if plans.len() == 1 => {
+            let set = plans[0].face_set();
+            bakes.push(
+                Bar::run("texture", args.quiet, pool, |progress| {
+                    tx::bake_face_set(mesh, &set, options, tx::TextureMap::Ao, progress)
                 })
-                .collect();
+                .map_err(|e| failure(&plans[0], e))?,
+            );
+        }
+        None => {
+            let sets: Vec<tx::FaceSet<'_>> = plans.iter().map(MapPlan::face_set).collect();
             bakes = Bar::run("texture", args.quiet, pool, |progress| {
                 tx::bake_texture_sets(mesh, &sets, options, tx::TextureMap::Ao, progress)
             })
             .map_err(|e| failure(&plans[e.set], e.error))?;
         }
-        _ => {
+        // From HIGH: one map after another.
+        Some(t) => {
             for plan in plans {
-                let o = &plan.options;
-                let faces = plan.set.as_ref().map(|s| s.faces.as_slice());
                 let bar = match &plan.set {
                     Some(s) => format!("texture {}", s.name),
                     None => "texture".to_string(),
                 };
-                let (bake, c) =
-                    Bar::run(&bar, args.quiet, pool, |progress| match (transfer, faces) {
-                        (Some(t), None) => tx::bake_texture_transfer(mesh, t, options, o, progress)
-                            .map(|(b, c)| (b, Some(c))),
-                        (Some(t), Some(f)) => {
-                            tx::bake_texture_transfer_of_faces(mesh, f, t, options, o, progress)
-                                .map(|(b, c)| (b, Some(c)))
-                        }
-                        (None, None) => {
-                            tx::bake_texture(mesh, options, o, progress).map(|b| (b, None))
-                        }
-                        (None, Some(f)) => tx::bake_texture_of_faces(
-                            mesh,
-                            f,
-                            options,
-                            o,
-                            tx::TextureMap::Ao,
-                            progress,
-                        )
-                        .map(|b| (b, None)),
-                    })
-                    .map_err(|e| failure(plan, e))?;
-                if let Some(c) = c {
-                    *counts.get_or_insert_with(Default::default) += c;
-                }
+                let (bake, c) = Bar::run(&bar, args.quiet, pool, |progress| {
+                    let s = plan.face_set();
+                    tx::bake_texture_transfer_of_faces(
+                        mesh, s.faces, t, options, &s.options, progress,
+                    )
+                })
+                .map_err(|e| failure(plan, e))?;
+                *counts.get_or_insert_with(Default::default) += c;
                 bakes.push(bake);
             }
         }

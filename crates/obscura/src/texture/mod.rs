@@ -452,7 +452,8 @@ pub fn bake_texture_of_faces(
 /// (size, margin, the set's wrap modes and overlap rule).
 #[derive(Clone, Copy, Debug)]
 pub struct FaceSet<'a> {
-    pub faces: &'a [u32],
+    /// Indices into the mesh's faces; `None`: every face (the one map over the whole mesh).
+    pub faces: Option<&'a [u32]>,
     pub options: TextureOptions,
 }
 
@@ -467,7 +468,7 @@ pub struct SetError {
 /// Bakes `map` once per set of faces (e.g. a glTF asset's texture sets,
 /// [`crate::mesh::gltf::GltfSource::texture_sets`]), each with [`bake_texture_of_faces`]: the
 /// texels of its own faces, occluded by the whole mesh, so overlaps and wrap modes are judged
-/// within a set only. Every set's layout is checked ([`check_layout_of_faces`]) before any set
+/// within a set only. Every set's layout is checked ([`check_texture_sets`]) before any set
 /// is baked. Returns one bake per set, in order; each is bit for bit the bake of
 /// [`bake_texture_of_faces`] on its own. Progress runs over the sets one after another: the
 /// total grows as each set starts (a set's work is known when its bake begins).
@@ -478,13 +479,7 @@ pub fn bake_texture_sets(
     map: TextureMap,
     progress: Progress<'_>,
 ) -> Result<Vec<TextureBake>, SetError> {
-    for (set, s) in sets.iter().enumerate() {
-        match check_layout_of_faces(mesh, s.faces, &s.options) {
-            // A mesh without elements fails every set alike: the bake says so below.
-            Ok(_) | Err(TextureError::Bake(_)) => {}
-            Err(error) => return Err(SetError { set, error }),
-        }
-    }
+    check_texture_sets(mesh, sets)?;
     let mut before = 0u64;
     let mut out = Vec::with_capacity(sets.len());
     for (set, s) in sets.iter().enumerate() {
@@ -493,12 +488,40 @@ pub fn bake_texture_sets(
             before,
             total: std::sync::atomic::AtomicU64::new(0),
         };
-        let baked = bake_texture_of_faces(mesh, s.faces, bake, &s.options, map, &offset)
-            .map_err(|error| SetError { set, error })?;
+        let baked =
+            bake_face_set(mesh, s, bake, map, &offset).map_err(|error| SetError { set, error })?;
         before += offset.total.load(std::sync::atomic::Ordering::Relaxed);
         out.push(baked);
     }
     Ok(out)
+}
+
+/// Bakes `map` over one set of faces ([`bake_texture_of_faces`], or [`bake_texture_map`] when
+/// the set is every face), without checking the other sets first: for a caller that checked
+/// them ([`check_texture_sets`]) or has one map.
+pub fn bake_face_set(
+    mesh: &Mesh,
+    set: &FaceSet<'_>,
+    bake: &BakeOptions,
+    map: TextureMap,
+    progress: Progress<'_>,
+) -> Result<TextureBake, TextureError> {
+    let texels = Texels::of_faces(mesh, &set.options, set.faces, combines_shared(map))?;
+    bake_texels(texels, bake, &set.options, map, progress)
+}
+
+/// Checks every set's layout as [`check_layout_of_faces`] does (what would refuse its bake),
+/// before anything is baked: the first set that would be refused, and why. A mesh without
+/// elements is not refused here: it fails every set alike, and the bake says why in more
+/// words.
+pub fn check_texture_sets(mesh: &Mesh, sets: &[FaceSet<'_>]) -> Result<(), SetError> {
+    for (set, s) in sets.iter().enumerate() {
+        match Texels::of_faces(mesh, &s.options, s.faces, false) {
+            Ok(_) | Err(TextureError::Bake(_)) => {}
+            Err(error) => return Err(SetError { set, error }),
+        }
+    }
+    Ok(())
 }
 
 /// A later set's progress, after the work of the sets before it.
@@ -609,17 +632,18 @@ pub fn bake_texture_transfer(
 }
 
 /// [`bake_texture_transfer`] over the UV layout of `faces` only (as [`bake_texture_of_faces`]:
-/// the texels of these faces, mapped onto HIGH as in the bake of all of them).
+/// the texels of these faces, mapped onto HIGH as in the bake of all of them); `None`: every
+/// face, [`bake_texture_transfer`] itself.
 pub fn bake_texture_transfer_of_faces(
     mesh: &Mesh,
-    faces: &[u32],
+    faces: Option<&[u32]>,
     transfer: &crate::bake::transfer::Transfer<'_>,
     bake: &BakeOptions,
     options: &TextureOptions,
     progress: Progress<'_>,
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
     transfer_texels(
-        Texels::of_faces(mesh, options, Some(faces), true)?,
+        Texels::of_faces(mesh, options, faces, true)?,
         transfer,
         bake,
         options,
@@ -1239,11 +1263,11 @@ mod tests {
         ));
         let sets = [
             FaceSet {
-                faces: &[0],
+                faces: Some(&[0]),
                 options: tex,
             },
             FaceSet {
-                faces: &[1],
+                faces: Some(&[1]),
                 options: tex,
             },
         ];
@@ -1268,7 +1292,8 @@ mod tests {
         assert_eq!(bakes.len(), 2);
         for (b, set) in bakes.iter().zip(&sets) {
             let alone =
-                bake_texture_of_faces(&m, set.faces, &o, &tex, TextureMap::Ao, none).unwrap();
+                bake_texture_of_faces(&m, set.faces.unwrap(), &o, &tex, TextureMap::Ao, none)
+                    .unwrap();
             assert_eq!(b.counts, alone.counts);
             assert_eq!(b.counts.overlapping_texels, 0);
             assert!(b.warnings.is_empty());
@@ -1287,7 +1312,7 @@ mod tests {
         let both = [
             sets[0],
             FaceSet {
-                faces: &[0, 1],
+                faces: Some(&[0, 1]),
                 options: tex,
             },
         ];
