@@ -270,6 +270,21 @@ pub struct BakeArgs {
     #[arg(long, value_name = "N", requires = "texture", value_parser = clap::value_parser!(u32).range(0..=1024))]
     pub dilate: Option<u32>,
 
+    /// With --texture: trace every N-th texel across and down first (a power of two, 2..=64),
+    /// then finer only where neighbours disagree by more than --texel-agree or cross a chart
+    /// border, a crease or overlapping islands; the other texels are interpolated from their
+    /// traced neighbours (coarse to fine, docs/texture-sharing.md). 1 traces every texel.
+    /// Default: 8 with the ray tracer (the default method), 1 with the disk and point-based
+    /// methods. The report counts the interpolated texels (texels_interpolated).
+    #[arg(long, value_name = "N", requires = "texture", value_parser = parse_texel_step)]
+    pub texel_step: Option<u32>,
+
+    /// With --texture: how far apart (in accessibility) traced neighbours may be for the
+    /// texels between them to be interpolated (see --texel-step). Default: --tolerance, else
+    /// 0.03.
+    #[arg(long, value_name = "D", requires = "texture", value_parser = parse_texel_agree)]
+    pub texel_agree: Option<f32>,
+
     /// With --texture: the UV layout. `auto` (default): the mesh's own texture coordinates, or
     /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
     /// padded by --dilate texels, at most SIZE/32) when it has none; `keep`: only the mesh's own (a mesh
@@ -597,6 +612,20 @@ pub struct CompareArgs {
 
 fn parse_range(s: &str) -> Result<Range, String> {
     s.parse()
+}
+
+fn parse_texel_step(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if n == 1 || (n.is_power_of_two() && (2..=64).contains(&n)) => Ok(n),
+        _ => Err(format!("{s}: expected 1 or a power of two 2..=64")),
+    }
+}
+
+fn parse_texel_agree(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(d) if (0.0..=1.0).contains(&d) => Ok(d),
+        _ => Err(format!("{s}: expected a number in 0..=1")),
+    }
 }
 
 fn parse_tolerance(s: &str) -> Result<f64, String> {

@@ -52,6 +52,8 @@ pub fn run(args: &AtlasTransferArgs) -> Result<(), Failure> {
             overlap: obscura::texture::Overlap::Nearest,
             ..UvLayout::default()
         },
+        // Every texel, as the measurements of docs/atlas-transfer.md were made.
+        refine: obscura::texture::Refine::Every,
     };
     let fail = |p: &PathBuf, e: String| Failure::runtime(format!("{}: {e}", p.display()));
     out(&format!(

@@ -206,6 +206,7 @@ fn bake_texture_arrays<'py>(
             wrap: [wrap; 2],
             overlap,
         },
+        refine: obscura::texture::Refine::Auto,
     };
     let (_, warnings) = orient(&mut mesh, &plan, "arrays");
     warn(py, &warnings)?;

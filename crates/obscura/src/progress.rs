@@ -81,6 +81,19 @@ impl Monitor for Part<'_> {
     }
 }
 
+/// A monitor that never reports more done than the total: for a whole whose parts' sizes are
+/// upper bounds (a coarse-to-fine texture bake settles some texels twice over).
+pub struct Capped<'a>(pub Progress<'a>);
+
+impl Monitor for Capped<'_> {
+    fn progress(&self, done: u64, total: u64) {
+        self.0.progress(done.min(total), total)
+    }
+    fn cancelled(&self) -> bool {
+        self.0.cancelled()
+    }
+}
+
 /// A monitor for run `run` of `runs` equal runs of one job: each run's `(done, total)` is
 /// reported as `(run · total + done, runs · total)`, so the whole goes from 0 to its end once
 /// whatever unit the runs count in; cancels when the whole does.

@@ -896,7 +896,18 @@ fn a_transfer_bake_from_the_asset_itself_gives_each_set_its_own_map() {
                 + m["counts"]["texels_edge"].as_u64().unwrap()
         })
         .sum();
-    assert_eq!(r["transfer"]["texels"]["samples"].as_u64(), Some(baked));
+    // The texels traced are mapped onto HIGH; the interpolated ones are not.
+    let interpolated: u64 = r["texture"]["maps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["counts"]["texels_interpolated"].as_u64().unwrap())
+        .sum();
+    assert!(interpolated > 0);
+    assert_eq!(
+        r["transfer"]["texels"]["samples"].as_u64(),
+        Some(baked - interpolated)
+    );
     // HIGH is the asset itself: each set's transferred map is its own bake's.
     for name in ["floor", "wall"] {
         let read = |p: &str| {

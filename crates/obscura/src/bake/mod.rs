@@ -133,7 +133,7 @@ fn bake_vertices(
         // They need the triangles, not only the elements: the vertices are their receivers.
         None => {
             let job = Job::new(mesh, &elements, &elements, progress);
-            elements.scatter_baked(visibility(job, options, range, bent))
+            elements.scatter_baked(visibility(job, options, range, bent, None))
         }
         Some(sum) => {
             let stats = BakeStats::of(&elements, range);
@@ -186,6 +186,7 @@ pub fn bake_subset(
                 options,
                 range,
                 false,
+                None,
             );
             (receivers.scatter(&b.values), b.stats)
         }
@@ -247,6 +248,18 @@ pub fn bake_receivers_on_mesh(
     options: &BakeOptions,
     quantity: Quantity,
 ) -> Result<Baked<BakeStats>, BakeError> {
+    bake_receivers_on_mesh_with(job, options, quantity, None)
+}
+
+/// [`bake_receivers_on_mesh`] for a caller that bakes receivers of one mesh in several calls:
+/// the ray tracer's BVH of the mesh is built into `bvh` on first use and reused after
+/// (`crate::rays::bake_rays_at_with`). The values are [`bake_receivers_on_mesh`]'s.
+pub(crate) fn bake_receivers_on_mesh_with(
+    job: Job<'_>,
+    options: &BakeOptions,
+    quantity: Quantity,
+    bvh: Option<&std::sync::OnceLock<crate::bvh::Bvh>>,
+) -> Result<Baked<BakeStats>, BakeError> {
     let bent = match quantity {
         Quantity::Thickness => return bent::thickness(job, options),
         Quantity::Ao => false,
@@ -254,7 +267,7 @@ pub fn bake_receivers_on_mesh(
     };
     let range = checked(job.frame, options)?;
     let out = match options.method.sum() {
-        None => visibility(job, options, range, bent),
+        None => visibility(job, options, range, bent, bvh),
         Some(sum) => {
             let disk = options.disk(sum, range);
             let (values, bent, d) = if bent {
@@ -342,10 +355,11 @@ fn visibility(
     options: &BakeOptions,
     range: Option<f64>,
     bent: bool,
+    bvh: Option<&std::sync::OnceLock<crate::bvh::Bvh>>,
 ) -> Baked<BakeStats> {
     let stats = BakeStats::of(job.frame, range);
     if options.method == Method::Rays {
-        crate::rays::bake_rays_at(job, &ray_options(options, range), bent)
+        crate::rays::bake_rays_at_with(job, &ray_options(options, range), bent, bvh)
             .map_stats(|r| stats.with_rays(r))
     } else {
         let o = crate::pointbased::PointOptions {

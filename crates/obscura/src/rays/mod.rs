@@ -149,7 +149,7 @@ pub(crate) fn bake_rays_with(
     open_test: OpenTest,
     progress: Progress<'_>,
 ) -> (Vec<f32>, RayStats) {
-    Elements::per_vertex(mesh, progress, |job| trace::<false>(job, opts, open_test)).into_pair()
+    Elements::per_vertex(mesh, progress, |job| trace::<false>(job, opts, open_test, None)).into_pair()
 }
 
 /// The accessibility of arbitrary receivers (e.g. texel surface points from
@@ -163,10 +163,23 @@ pub(crate) fn bake_rays_with(
 /// ray is occluded; a zero bent normal for a zero normal), from the same rays: the
 /// accessibility is bit-identical to a bake without. Deterministic for any thread count.
 pub fn bake_rays_at(job: Job<'_>, opts: &RayOptions, bent: bool) -> Baked<RayStats> {
+    bake_rays_at_with(job, opts, bent, None)
+}
+
+/// [`bake_rays_at`] with the BVH of `job`'s mesh in `bvh` once built (built there on first
+/// use): for a caller that bakes receivers of one mesh in several calls (a coarse-to-fine
+/// texture bake's levels). The values are [`bake_rays_at`]'s; the build time is reported by
+/// the call that builds it.
+pub(crate) fn bake_rays_at_with(
+    job: Job<'_>,
+    opts: &RayOptions,
+    bent: bool,
+    bvh: Option<&std::sync::OnceLock<Bvh>>,
+) -> Baked<RayStats> {
     if bent {
-        trace::<true>(job, opts, OpenTest::Auto)
+        trace::<true>(job, opts, OpenTest::Auto, bvh)
     } else {
-        trace::<false>(job, opts, OpenTest::Auto)
+        trace::<false>(job, opts, OpenTest::Auto, bvh)
     }
 }
 
@@ -197,6 +210,7 @@ fn trace<const BENT: bool>(
     job: Job<'_>,
     opts: &RayOptions,
     open_test: OpenTest,
+    cache: Option<&std::sync::OnceLock<Bvh>>,
 ) -> Baked<RayStats> {
     let Job { mesh, frame, .. } = job;
     // With a tolerance the first round stops an open receiver: no proof is tried.
@@ -210,7 +224,15 @@ fn trace<const BENT: bool>(
     let mut stats = RayStats::default();
 
     let t = Instant::now();
-    let bvh = Bvh::build(&frame.normalized_triangles(mesh), &BuildOptions::default());
+    let build = || Bvh::build(&frame.normalized_triangles(mesh), &BuildOptions::default());
+    let built;
+    let bvh = match cache {
+        Some(cache) => cache.get_or_init(build),
+        None => {
+            built = build();
+            &built
+        }
+    };
     stats.build_seconds = t.elapsed().as_secs_f64();
     stats.bvh_nodes = bvh.nodes.len();
 
@@ -222,7 +244,7 @@ fn trace<const BENT: bool>(
     };
     let set = crate::sampling::HammersleySet::of(opts.sampler, per_round);
     let tracer = Tracer {
-        bvh: &bvh,
+        bvh,
         set: &set,
         seed: opts.seed,
         tmax,
@@ -605,7 +627,7 @@ mod tests {
             ..RayOptions::default()
         };
         let run = |t| {
-            let b = trace::<true>(Job::new(&mesh, &elements, &elements, &|_, _| {}), &opts, t);
+            let b = trace::<true>(Job::new(&mesh, &elements, &elements, &|_, _| {}), &opts, t, None);
             (b.values, b.bent, b.stats)
         };
         let (a, ba, stats) = run(OpenTest::Always);

@@ -49,24 +49,25 @@ pub(super) fn bake(
         }
     };
     let emitter_work = super::emitter_work(&texels.elements, bake.passes);
-    let (channels, stats, counts) = texels.bake::<3>(options, emitter_work, progress, |s| {
-        let chunk = s.texels;
-        let (receivers, progress) = texels.receivers(s);
-        let job = Job::new(texels.mesh, &texels.elements, &receivers, progress);
-        let b = bake::bake_receivers_on_mesh(job, bake, Quantity::BentNormals)?;
-        let encoded = chunk
-            .iter()
-            .zip(b.bent)
-            .map(|(&i, b)| {
-                let b = match &tangents {
-                    None => b,
-                    Some(t) => to_tangent_space(texels, t, i, b),
-                };
-                b.map(|c| c * 0.5 + 0.5)
-            })
-            .collect();
-        Ok((encoded, b.stats))
-    })?;
+    let (channels, stats, counts) =
+        texels.bake::<3>(options, emitter_work, progress, None, |s| {
+            let chunk = s.texels;
+            let (receivers, progress) = texels.receivers(s);
+            let job = Job::new(texels.mesh, &texels.elements, &receivers, progress);
+            let b = bake::bake_receivers_on_mesh(job, bake, Quantity::BentNormals)?;
+            let encoded = chunk
+                .iter()
+                .zip(b.bent)
+                .map(|(&i, b)| {
+                    let b = match &tangents {
+                        None => b,
+                        Some(t) => to_tangent_space(texels, t, i, b),
+                    };
+                    b.map(|c| c * 0.5 + 0.5)
+                })
+                .collect();
+            Ok((encoded, b.stats))
+        })?;
     // Dilation and the background mix neighbours' vectors, shorter than unit: normalized
     // again, as a normal map's texels must be (a texel without length keeps +Z).
     let mut channels = channels;

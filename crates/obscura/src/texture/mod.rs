@@ -40,6 +40,7 @@ mod exr;
 #[cfg(feature = "render")]
 mod png;
 pub(crate) mod raster;
+mod refine;
 /// Wrap modes and texture transforms live with the UV geometry in [`crate::mesh::wrap`] (the
 /// glTF loader reads them); re-exported here for texture users.
 pub use crate::mesh::wrap;
@@ -48,7 +49,7 @@ use crate::bake::{self, BakeError, BakeOptions, BakeStats, Quantity};
 use crate::element::{Elements, Job};
 use crate::mesh::uv::{uv_triangles, uv_triangles_of};
 use crate::mesh::Mesh;
-use crate::progress::Progress;
+use crate::progress::{Monitor, Progress};
 pub use bent::NormalSpace;
 pub use wrap::{UvTransform, Wrap};
 
@@ -168,8 +169,9 @@ impl Texture {
     }
 }
 
-/// The size of a texture bake, its margin and how its UV layout meets the texture.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The size of a texture bake, its margin, how its UV layout meets the texture and which
+/// texels it traces.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureOptions {
     pub width: u32,
     pub height: u32,
@@ -178,6 +180,9 @@ pub struct TextureOptions {
     pub dilate: u32,
     /// The sampler's wrap modes and the overlap policy (default: clamped, overlap refused).
     pub layout: UvLayout,
+    /// Which texels are traced and which filled from their neighbours (default
+    /// [`Refine::Auto`]).
+    pub refine: Refine,
 }
 
 impl Default for TextureOptions {
@@ -187,6 +192,56 @@ impl Default for TextureOptions {
             height: 1024,
             dilate: 16,
             layout: UvLayout::default(),
+            refine: Refine::Auto,
+        }
+    }
+}
+
+/// Which texels of an AO map a bake traces, and which it fills from traced neighbours: the
+/// coarse-to-fine bake of the `refine` stage (a lattice of every `step`-th texel first, then
+/// finer where the neighbours disagree, cross a chart border or a crease, or share texels).
+/// Bent-normal and thickness maps trace every texel whatever this says.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Refine {
+    /// [`Refine::Coarse`] with [`Refine::DEFAULT_STEP`] and an agreement of the bake's
+    /// tolerance (`BakeOptions::tolerance`), else [`Refine::DEFAULT_AGREE`], when the bake
+    /// ray traces (`Method::Rays`, the default); every texel with the disk and point-based
+    /// methods (whose maps stay those of a bake of every texel).
+    #[default]
+    Auto,
+    /// Every texel traced.
+    Every,
+    /// Coarse to fine from every `step`-th texel (a power of two, 2..=64); a cell fills when
+    /// its corners' values agree within `agree` (accessibility, 0..=1).
+    Coarse { step: u32, agree: f32 },
+}
+
+impl Refine {
+    /// The coarsest spacing of [`Refine::Auto`].
+    pub const DEFAULT_STEP: u32 = 8;
+    /// The agreement of [`Refine::Auto`] without a tolerance.
+    pub const DEFAULT_AGREE: f32 = 0.03;
+
+    /// The lattice spacing and the agreement of an AO map baked with `bake`, or `None` when
+    /// every texel is traced.
+    pub fn schedule(self, bake: &BakeOptions) -> Option<(u32, f32)> {
+        match self {
+            Refine::Every => None,
+            Refine::Coarse { step, agree } => Some((step, agree)),
+            Refine::Auto => (bake.method == bake::Method::Rays).then(|| {
+                let agree = bake.tolerance.map_or(Refine::DEFAULT_AGREE, |t| t as f32);
+                (Refine::DEFAULT_STEP, agree)
+            }),
+        }
+    }
+
+    /// Whether the settings are ones a bake takes.
+    fn valid(self) -> bool {
+        match self {
+            Refine::Coarse { step, agree } => {
+                step.is_power_of_two() && (2..=64).contains(&step) && (0.0..=1.0).contains(&agree)
+            }
+            _ => true,
         }
     }
 }
@@ -219,6 +274,9 @@ pub struct TextureCounts {
     pub corners_outside_unit_square: usize,
     /// Texels whose centre lies inside two different UV triangles (after wrapping).
     pub overlapping_texels: usize,
+    /// Texels (of `texels_inside` and `texels_edge`) not traced but interpolated from traced
+    /// neighbours (see [`Refine`]).
+    pub texels_interpolated: usize,
 }
 
 crate::counts::add_fields!(TextureCounts {
@@ -229,6 +287,7 @@ crate::counts::add_fields!(TextureCounts {
     degenerate_uv_triangles,
     corners_outside_unit_square,
     overlapping_texels,
+    texels_interpolated,
 });
 
 #[cfg(test)]
@@ -360,6 +419,10 @@ pub enum TextureError {
     NoTextureCoordinates,
     #[error("invalid texture size {0} × {1} (each side 1..=16384)")]
     InvalidSize(u32, u32),
+    #[error(
+        "invalid texel refinement: step {step} (a power of two, 2..=64), agreement {agree} (0..=1)"
+    )]
+    InvalidRefine { step: u32, agree: f32 },
     /// No texel of the texture lies on the UV layout, so the bake would write a blank texture
     /// (never a success).
     #[error("no texel of the {width} × {height} texture lies on the mesh's UV layout, so nothing would be baked ({triangles} UV triangles: {degenerate} of zero area; {outside} of their corners outside [0, 1]: an OBJ, PLY or STL input's tiled layout bakes with --wrap repeat, and --atlas new makes a new layout)")]
@@ -661,15 +724,19 @@ fn transfer_texels(
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
     let mut counts = crate::bake::transfer::TransferCounts::default();
     let emitter_work = emitter_work(&transfer.elements, bake.passes);
+    let schedule = options.refine.schedule(bake);
+    // HIGH's, built once for every chunk and level.
+    let bvh = std::sync::OnceLock::new();
     let ([texture], stats, texel_counts) =
-        texels.bake::<1>(options, emitter_work, progress, |s| {
+        texels.bake::<1>(options, emitter_work, progress, schedule, |s| {
             let ids: Vec<u32> = (0..s.points.len() as u32).collect();
             let (receivers, c) = transfer.receivers(&s.points, &s.normals, &ids);
             drop(s.points);
             drop(s.normals);
             counts += c;
             let on_high = Job::new(transfer.high, &transfer.elements, &receivers, s.progress);
-            bake::bake_receivers_on_mesh(on_high, bake, Quantity::Ao).map(one_channel)
+            bake::bake_receivers_on_mesh_with(on_high, bake, Quantity::Ao, Some(&bvh))
+                .map(one_channel)
         })?;
     let baked = TextureBake {
         map: TextureMap::Ao,
@@ -718,6 +785,36 @@ pub(crate) struct Samples<'c, 'p> {
 /// (`passes − 1` of them), ahead of its receivers.
 fn emitter_work(emitters: &Elements, passes: u32) -> u64 {
     emitters.len() as u64 * passes.saturating_sub(1) as u64
+}
+
+/// The texels as the coarse-to-fine bake sees them ([`refine::Lattice`]).
+struct TexelLattice<'t, 'm> {
+    texels: &'t Texels<'m>,
+    /// The chart of each UV triangle ([`refine::charts`]).
+    charts: Vec<u32>,
+}
+
+impl refine::Lattice for TexelLattice<'_, '_> {
+    fn size(&self) -> (usize, usize) {
+        let c = &self.texels.coverage;
+        (c.width as usize, c.height as usize)
+    }
+
+    fn site(&self, texel: usize) -> refine::Site {
+        let c = &self.texels.coverage;
+        match c.triangle[texel] {
+            raster::NO_TRIANGLE => refine::Site::Empty,
+            // `shared` is in texel order.
+            _ if self.texels.shares(texel) => refine::Site::Shared,
+            _ if c.distance[texel] > 0.0 => refine::Site::Border,
+            t => refine::Site::Chart(self.charts[t as usize]),
+        }
+    }
+
+    fn sample(&self, texel: usize) -> ([f64; 3], [f64; 3]) {
+        let (p, n) = self.texels.sample(texel);
+        (p, crate::math::normalize(n).unwrap_or([0.0; 3]))
+    }
 }
 
 /// The texels of a UV layout that a bake evaluates: the UV triangles, which texels they cover
@@ -779,6 +876,13 @@ impl<'m> Texels<'m> {
         .ok_or(TextureError::NoTextureCoordinates)?;
         if !Texture::valid_size(options.width, options.height) {
             return Err(TextureError::InvalidSize(options.width, options.height));
+        }
+        if !options.refine.valid() {
+            let (step, agree) = match options.refine {
+                Refine::Coarse { step, agree } => (step, agree),
+                _ => (0, 0.0),
+            };
+            return Err(TextureError::InvalidRefine { step, agree });
         }
         let elements = Elements::from_mesh(mesh);
         if elements.is_empty() {
@@ -855,6 +959,14 @@ impl<'m> Texels<'m> {
         }
     }
 
+    /// Whether texel `i` has further samples (several surfaces share it, and the bake combines
+    /// them).
+    fn shares(&self, i: usize) -> bool {
+        self.shared
+            .binary_search_by_key(&(i as u32), |s| s.texel)
+            .is_ok()
+    }
+
     /// The barycentric weights of texel `i`'s sample on its triangle.
     pub(crate) fn weights(&self, i: usize) -> [f64; 3] {
         let b = self.coverage.bary[i];
@@ -888,11 +1000,18 @@ impl<'m> Texels<'m> {
             bake.passes
         };
         let work = emitter_work(&self.elements, passes);
-        let ([texture], stats, counts) = self.bake::<1>(options, work, progress, |s| {
-            let (receivers, progress) = self.receivers(s);
-            let job = Job::new(self.mesh, &self.elements, &receivers, progress);
-            bake::bake_receivers_on_mesh(job, bake, quantity).map(one_channel)
-        })?;
+        let schedule = match quantity {
+            Quantity::Ao => options.refine.schedule(bake),
+            _ => None,
+        };
+        // Built once for every chunk and level.
+        let bvh = std::sync::OnceLock::new();
+        let ([texture], stats, counts) =
+            self.bake::<1>(options, work, progress, schedule, |s| {
+                let (receivers, progress) = self.receivers(s);
+                let job = Job::new(self.mesh, &self.elements, &receivers, progress);
+                bake::bake_receivers_on_mesh_with(job, bake, quantity, Some(&bvh)).map(one_channel)
+            })?;
         Ok((vec![texture], stats, counts))
     }
 
@@ -909,12 +1028,15 @@ impl<'m> Texels<'m> {
     /// chunk's share of the progress), then every channel
     /// is dilated and its background set to the mean of its baked texels (stages 3–4).
     /// `emitter_work` is the progress units each chunk spends before its receivers (the disk
-    /// passes over the emitters before the last), for the progress total.
+    /// passes over the emitters before the last), for the progress total. `schedule`: the
+    /// coarse-to-fine lattice spacing and agreement ([`Refine::schedule`]), or `None` to
+    /// evaluate every texel.
     pub(crate) fn bake<const C: usize>(
         &self,
         options: &TextureOptions,
         emitter_work: u64,
         progress: Progress<'_>,
+        schedule: Option<(u32, f32)>,
         mut evaluate: impl FnMut(Samples<'_, '_>) -> Result<(Vec<[f32; C]>, BakeStats), BakeError>,
     ) -> Result<([Texture; C], BakeStats, TextureCounts), TextureError> {
         let coverage = &self.coverage;
@@ -925,44 +1047,28 @@ impl<'m> Texels<'m> {
         let samples = self.sample_texels.len();
         let chunks = samples.div_ceil(bake::RECEIVER_CHUNK) as u64;
         let total = chunks * emitter_work + samples as u64;
+        let progress = crate::progress::Capped(progress);
         let mut stats = BakeStats::default();
-        let mut done_before = 0u64;
-        // The values of the further samples of shared texels, in `shared`'s order.
-        let mut shared_values: Vec<[f32; C]> = Vec::with_capacity(self.shared.len());
-        for (c, chunk) in self.sample_texels.chunks(bake::RECEIVER_CHUNK).enumerate() {
-            let first = c * bake::RECEIVER_CHUNK;
-            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) = (first..first + chunk.len())
-                .map(|k| self.sample_k(k))
-                .unzip();
-            let chunk_total = emitter_work + chunk.len() as u64;
+        let done_before = std::cell::Cell::new(0u64);
+        // Evaluates samples `ks` (indices of `sample_texels`, at most a chunk of them).
+        let mut chunk = |ks: &[usize]| -> Result<Vec<[f32; C]>, BakeError> {
+            let texels: Vec<usize> = ks.iter().map(|&k| self.sample_texels[k]).collect();
+            let (points, normals): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                ks.iter().map(|&k| self.sample_k(k)).unzip();
+            let chunk_total = emitter_work + ks.len() as u64;
             let part = crate::progress::Part {
-                whole: progress,
-                offset: done_before,
+                whole: &progress,
+                offset: done_before.get(),
                 share: chunk_total,
                 total,
             };
             let (values, s) = evaluate(Samples {
-                texels: chunk,
+                texels: &texels,
                 points,
                 normals,
                 progress: &part,
             })?;
-            done_before += chunk_total;
-            let primary = self.covered.len().saturating_sub(first).min(chunk.len());
-            let mut values = values;
-            let further = values.split_off(primary.min(values.len()));
-            shared_values.extend(further);
-            for (&i, v) in chunk.iter().zip(values) {
-                let texel = if coverage.distance[i] == 0.0 {
-                    Texel::Inside
-                } else {
-                    Texel::Edge
-                };
-                for (t, v) in textures.iter_mut().zip(v) {
-                    t.values[i] = v;
-                    t.texels[i] = texel;
-                }
-            }
+            done_before.set(done_before.get() + chunk_total);
             let mut traversal = stats.traversal;
             traversal += s.traversal;
             stats = BakeStats {
@@ -971,6 +1077,73 @@ impl<'m> Texels<'m> {
                 solve_seconds: stats.solve_seconds + s.solve_seconds,
                 ..s
             };
+            Ok(values)
+        };
+        let primary = self.covered.len();
+        // The values of the further samples of shared texels, in `shared`'s order.
+        let mut shared_values: Vec<[f32; C]> = Vec::with_capacity(self.shared.len());
+        match schedule {
+            None => {
+                for first in (0..samples).step_by(bake::RECEIVER_CHUNK) {
+                    let ks: Vec<usize> =
+                        (first..samples.min(first + bake::RECEIVER_CHUNK)).collect();
+                    let values = chunk(&ks)?;
+                    for (&k, v) in ks.iter().zip(values) {
+                        match self.covered.get(k) {
+                            Some(&i) => textures
+                                .iter_mut()
+                                .zip(v)
+                                .for_each(|(t, v)| t.values[i] = v),
+                            None => shared_values.push(v),
+                        }
+                    }
+                }
+            }
+            Some((step, agree)) => {
+                let lattice = TexelLattice {
+                    texels: self,
+                    charts: refine::charts(&self.triangles),
+                };
+                let mut values: [&mut [f32]; C] = textures.each_mut().map(|t| &mut t.values[..]);
+                let refined = refine::refine(
+                    &lattice,
+                    step as usize,
+                    agree,
+                    &mut values,
+                    |texels| {
+                        let mut out = Vec::with_capacity(texels.len());
+                        for part in texels.chunks(bake::RECEIVER_CHUNK) {
+                            // `covered` is in index order: a texel's primary sample.
+                            let ks: Vec<usize> = part
+                                .iter()
+                                .map(|i| self.covered.binary_search(i).expect("a covered texel"))
+                                .collect();
+                            out.extend(chunk(&ks)?);
+                        }
+                        Ok::<_, BakeError>(out)
+                    },
+                    |n| {
+                        done_before.set(done_before.get() + n as u64);
+                        progress.progress(done_before.get(), total);
+                    },
+                )?;
+                counts.texels_interpolated = refined.filled;
+                let further: Vec<usize> = (primary..samples).collect();
+                for ks in further.chunks(bake::RECEIVER_CHUNK) {
+                    shared_values.extend(chunk(ks)?);
+                }
+                progress.progress(total, total);
+            }
+        }
+        for &i in &self.covered {
+            let texel = if coverage.distance[i] == 0.0 {
+                Texel::Inside
+            } else {
+                Texel::Edge
+            };
+            for t in textures.iter_mut() {
+                t.texels[i] = texel;
+            }
         }
 
         self.combine_shared(&mut textures, &shared_values, options.layout.overlap);
@@ -1255,6 +1428,7 @@ mod tests {
                 overlap: Overlap::Refuse,
                 ..UvLayout::default()
             },
+            ..TextureOptions::default()
         };
         let none = &|_: u64, _: u64| {};
         assert!(matches!(
@@ -1435,6 +1609,7 @@ mod tests {
                 overlap,
                 ..UvLayout::default()
             },
+            ..TextureOptions::default()
         };
         let refuse = with(Overlap::Refuse);
         let e = bake_texture(&m, &bake, &refuse, none).unwrap_err();

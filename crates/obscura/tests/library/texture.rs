@@ -504,3 +504,80 @@ fn a_one_material_gltf_is_one_texture_set_baked_as_the_whole_map() {
         obscura::testing::bits(whole.texture().values())
     );
 }
+
+/// Coarse to fine (the default with the ray tracer, `Refine::Auto`) against every texel
+/// traced, on spot at 512²: most texels are interpolated, every traced texel holds exactly
+/// its value in the map of every texel (rays seeded by position), the map is the same on one
+/// thread and two, and it stays within the two maps' noise of the map of every texel.
+#[test]
+fn coarse_to_fine_traces_few_texels_and_keeps_the_map() {
+    use obscura::testing::scenes::on_threads;
+    use obscura::texture::Refine;
+    let mesh = shared_mesh("spot");
+    // The command line's default bake: 128 spiral rays at L/12.
+    let o = BakeOptions::from_preset(
+        obscura::bake::Preset::Default,
+        obscura::bake::Range::Relative(1.0 / 12.0),
+    );
+    let none = &|_: u64, _: u64| {};
+    let opts = |refine| TextureOptions {
+        width: 512,
+        height: 512,
+        dilate: 0,
+        refine,
+        ..TextureOptions::default()
+    };
+    let every = bake_texture(&mesh, &o, &opts(Refine::Every), none).unwrap();
+    let coarse = on_threads(1, || bake_texture(&mesh, &o, &opts(Refine::Auto), none)).unwrap();
+    let coarse2 = on_threads(2, || bake_texture(&mesh, &o, &opts(Refine::Auto), none)).unwrap();
+    let (e, c) = (every.texture(), coarse.texture());
+    assert_eq!(
+        obscura::testing::scenes::bits(c.values()),
+        obscura::testing::scenes::bits(coarse2.texture().values())
+    );
+    let baked = coarse.counts.texels_inside + coarse.counts.texels_edge;
+    assert_eq!(every.counts.texels_interpolated, 0);
+    assert_eq!(every.counts.texels_inside + every.counts.texels_edge, baked);
+    let interpolated = coarse.counts.texels_interpolated;
+    let (mut same, mut sum, mut n) = (0usize, 0.0f64, 0usize);
+    for i in 0..e.values().len() {
+        if e.texels()[i].is_baked() {
+            same += (e.values()[i].to_bits() == c.values()[i].to_bits()) as usize;
+            let d = (e.values()[i] - c.values()[i]) as f64;
+            sum += d * d;
+            n += 1;
+        }
+    }
+    let rmse = (sum / n as f64).sqrt();
+    eprintln!("spot 512²: {interpolated} of {baked} texels interpolated, RMSE {rmse:.4} against every texel traced");
+    assert!(interpolated * 2 > baked, "{interpolated} of {baked}");
+    assert!(
+        same >= baked - interpolated,
+        "{same} {baked} {interpolated}"
+    );
+    assert!(rmse < 0.01, "{rmse}");
+}
+
+/// With the disk methods `Refine::Auto` traces every texel: their maps are those of
+/// `Refine::Every`, bit for bit.
+#[test]
+fn coarse_to_fine_leaves_the_disk_methods_maps_alone() {
+    use obscura::bake::Method;
+    use obscura::texture::Refine;
+    let mesh = shared_mesh("spot");
+    let o = BakeOptions::default().with_method(Method::Octree);
+    let none = &|_: u64, _: u64| {};
+    let opts = |refine| TextureOptions {
+        width: 64,
+        height: 64,
+        refine,
+        ..TextureOptions::default()
+    };
+    let every = bake_texture(&mesh, &o, &opts(Refine::Every), none).unwrap();
+    let auto = bake_texture(&mesh, &o, &opts(Refine::Auto), none).unwrap();
+    assert_eq!(auto.counts.texels_interpolated, 0);
+    assert_eq!(
+        obscura::testing::scenes::bits(auto.texture().values()),
+        obscura::testing::scenes::bits(every.texture().values())
+    );
+}

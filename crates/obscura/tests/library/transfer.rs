@@ -88,6 +88,7 @@ fn a_transfer_texture_is_close_to_the_high_polys_direct_bake_at_the_same_points(
             overlap: obscura::texture::Overlap::Nearest,
             ..UvLayout::default()
         },
+        ..TextureOptions::default()
     };
     let transfer = Transfer::new(&high, Cage::Auto.distance(low.scene_length())).unwrap();
     let (baked, counts) = texture::bake_texture_transfer(&low, &transfer, &o, &tex, NONE).unwrap();
