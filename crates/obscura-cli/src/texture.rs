@@ -52,28 +52,7 @@ pub(crate) fn texture_options(
         height,
         dilate: dilate(args),
         layout,
-        refine: refine(args),
-    }
-}
-
-/// `--texel-step` and `--texel-agree` as the library's texel refinement.
-fn refine(args: &BakeArgs) -> obscura::texture::Refine {
-    use obscura::texture::Refine;
-    let default_agree = args
-        .options
-        .tolerance
-        .map_or(Refine::DEFAULT_AGREE, |t| t as f32);
-    match (args.texel_step, args.texel_agree) {
-        (Some(1), _) => Refine::Every,
-        (Some(step), agree) => Refine::Coarse {
-            step,
-            agree: agree.unwrap_or(default_agree),
-        },
-        (None, Some(agree)) => Refine::Coarse {
-            step: Refine::DEFAULT_STEP,
-            agree,
-        },
-        (None, None) => Refine::Auto,
+        refine: obscura::texture::Refine::of_settings(args.texel_step, args.texel_agree),
     }
 }
 

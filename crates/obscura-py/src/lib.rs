@@ -152,7 +152,7 @@ fn load<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Arrays<'py>> {
 #[pyfunction]
 #[pyo3(signature = (
     vertices, faces, uvs, face_uvs, size, dilate, options,
-    progress=None, subset=None, wrap="repeat", overlap="mean"
+    progress=None, subset=None, wrap="repeat", overlap="mean", texel_step=None, texel_agree=None
 ))]
 #[allow(clippy::too_many_arguments)]
 fn bake_texture_arrays<'py>(
@@ -168,6 +168,8 @@ fn bake_texture_arrays<'py>(
     subset: Option<Bound<'py, PyAny>>,
     wrap: &str,
     overlap: &str,
+    texel_step: Option<i64>,
+    texel_agree: Option<f32>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     use obscura::texture::{Overlap, UvLayout, Wrap};
     // The command line's names and defaults (`--wrap`, `--overlap`).
@@ -206,7 +208,16 @@ fn bake_texture_arrays<'py>(
             wrap: [wrap; 2],
             overlap,
         },
-        refine: obscura::texture::Refine::Auto,
+        refine: obscura::texture::Refine::of_settings(
+            texel_step
+                .map(|n| {
+                    u32::try_from(n).map_err(|_| {
+                        PyValueError::new_err(format!("texel_step must be positive, got {n}"))
+                    })
+                })
+                .transpose()?,
+            texel_agree,
+        ),
     };
     let (_, warnings) = orient(&mut mesh, &plan, "arrays");
     warn(py, &warnings)?;

@@ -140,6 +140,23 @@ def test_bake_texture_equals_the_cli_texture(cli, tmp_path):
     assert (image < 0.9).any()  # not a blank texture
 
 
+def test_bake_texture_texel_step_equals_the_cli_and_refuses_bad_steps(cli, tmp_path):
+    path = mesh_path("spot")
+    v, f = obscura.load(path)
+    faces, vt, face_uvs = read_obj_uvs(path)
+    for step in (1, 4):
+        png = tmp_path / f"spot{step}.png"
+        r = run_cli(cli, "bake", path, "--texture", 64, "--texel-step", step,
+                    "--texture-out", png, "-q")
+        assert r.returncode == 0, r.stderr
+        image = obscura.bake_texture(v, faces, vt, face_uvs, 64, texel_step=step)
+        gray = np.round(np.clip(image, 0, 1) * 255).astype(np.uint8)
+        assert np.array_equal(gray, read_gray_png(png))
+    for bad in (3, 0, -2, 128):
+        with pytest.raises(ValueError):
+            obscura.bake_texture(v, faces, vt, face_uvs, 16, texel_step=bad)
+
+
 def test_bake_texture_refuses_bad_uvs():
     v, f = obscura.load(mesh_path("suzanne"))
     uv = np.zeros((len(v), 2))

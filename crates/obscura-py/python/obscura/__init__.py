@@ -267,7 +267,8 @@ def load(path):
 
 @_with_options
 def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, subset=None,
-                 wrap="repeat", overlap="mean", options, progress=None):
+                 wrap="repeat", overlap="mean", texel_step=None, texel_agree=None, options,
+                 progress=None):
     if subset is not None:
         subset = _array(subset, "subset")
         if subset.ndim != 1:
@@ -284,6 +285,8 @@ def bake_texture(vertices, faces, uvs, face_uvs, size, *, dilate=None, subset=No
         subset,
         str(wrap),
         str(overlap),
+        None if texel_step is None else int(texel_step),
+        None if texel_agree is None else float(texel_agree),
     )
 
 
@@ -322,6 +325,15 @@ bake_texture.__doc__ = (
         What a texel holds that several surfaces share (mirrored or reused UV islands,
         ``--overlap``): the mean of their AO (default), the most open one's, one surface's,
         or a ValueError. Shared texels are counted in a ``UserWarning``.
+    texel_step : int, optional
+        ``--texel-step``: trace every N-th texel across and down first (a power of two,
+        2..64), then finer only where neighbours disagree or cross a chart border, a crease
+        or shared texels, interpolating the rest; 1 traces every texel. Default (None): 8
+        with the ray tracer (the default method), every texel with the disk and point-based
+        methods.
+    texel_agree : float, optional
+        ``--texel-agree``: how far apart (accessibility) traced neighbours may be for the
+        texels between them to be interpolated. Default: the tolerance, else 0.03.
 """
     + _OPTIONS_DOC
     + """

@@ -212,8 +212,9 @@ pub enum Refine {
     /// Every texel traced.
     Every,
     /// Coarse to fine from every `step`-th texel (a power of two, 2..=64); a cell fills when
-    /// its corners' values agree within `agree` (accessibility, 0..=1).
-    Coarse { step: u32, agree: f32 },
+    /// its corners' values agree within `agree` (accessibility, 0..=1; `None`: the bake's
+    /// tolerance, else [`Refine::DEFAULT_AGREE`]).
+    Coarse { step: u32, agree: Option<f32> },
 }
 
 impl Refine {
@@ -222,16 +223,33 @@ impl Refine {
     /// The agreement of [`Refine::Auto`] without a tolerance.
     pub const DEFAULT_AGREE: f32 = 0.03;
 
+    /// The refinement of the front ends' settings (`--texel-step`, `--texel-agree`; Python's
+    /// `texel_step`, `texel_agree`): step 1 traces every texel, neither is [`Refine::Auto`],
+    /// an agreement alone refines from [`Refine::DEFAULT_STEP`].
+    pub fn of_settings(step: Option<u32>, agree: Option<f32>) -> Refine {
+        match (step, agree) {
+            (Some(1), _) => Refine::Every,
+            (None, None) => Refine::Auto,
+            (step, agree) => Refine::Coarse {
+                step: step.unwrap_or(Refine::DEFAULT_STEP),
+                agree,
+            },
+        }
+    }
+
     /// The lattice spacing and the agreement of an AO map baked with `bake`, or `None` when
     /// every texel is traced.
     pub fn schedule(self, bake: &BakeOptions) -> Option<(u32, f32)> {
+        let agree = |a: Option<f32>| {
+            a.or(bake.tolerance.map(|t| t as f32))
+                .unwrap_or(Refine::DEFAULT_AGREE)
+        };
         match self {
             Refine::Every => None,
-            Refine::Coarse { step, agree } => Some((step, agree)),
-            Refine::Auto => (bake.method == bake::Method::Rays).then(|| {
-                let agree = bake.tolerance.map_or(Refine::DEFAULT_AGREE, |t| t as f32);
-                (Refine::DEFAULT_STEP, agree)
-            }),
+            Refine::Coarse { step, agree: a } => Some((step, agree(a))),
+            Refine::Auto => {
+                (bake.method == bake::Method::Rays).then(|| (Refine::DEFAULT_STEP, agree(None)))
+            }
         }
     }
 
@@ -239,7 +257,9 @@ impl Refine {
     fn valid(self) -> bool {
         match self {
             Refine::Coarse { step, agree } => {
-                step.is_power_of_two() && (2..=64).contains(&step) && (0.0..=1.0).contains(&agree)
+                step.is_power_of_two()
+                    && (2..=64).contains(&step)
+                    && agree.is_none_or(|a| (0.0..=1.0).contains(&a))
             }
             _ => true,
         }
@@ -879,7 +899,7 @@ impl<'m> Texels<'m> {
         }
         if !options.refine.valid() {
             let (step, agree) = match options.refine {
-                Refine::Coarse { step, agree } => (step, agree),
+                Refine::Coarse { step, agree } => (step, agree.unwrap_or(Refine::DEFAULT_AGREE)),
                 _ => (0, 0.0),
             };
             return Err(TextureError::InvalidRefine { step, agree });
