@@ -31,6 +31,10 @@ pub enum Command {
     /// mesh to a decimated copy of it: texture RMSE against the mesh's direct bake at the same
     /// surface points (docs/atlas-transfer.md).
     AtlasTransfer(AtlasTransferArgs),
+    /// The coarse-to-fine texture bake against tracing every texel, on meshes with UVs:
+    /// seconds, texels and rays traced, RMSE against a many-ray map
+    /// (docs/texture-sharing.md).
+    TextureSharing(TextureSharingArgs),
     /// Time the methods on meshes: the kernel's rate, seconds, pairs evaluated and nodes
     /// visited per configuration, thread scaling, and (with --scaling) cost and memory on
     /// generated scenes.
@@ -184,6 +188,22 @@ pub struct AtlasTransferArgs {
     pub keep: f32,
     /// Timed atlas runs per mesh (the fastest is reported).
     #[arg(long, default_value_t = 3)]
+    pub runs: u32,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct TextureSharingArgs {
+    /// Folder of .obj meshes with texture coordinates (those without are skipped).
+    #[arg(value_name = "MESH_DIR")]
+    pub meshes: PathBuf,
+    /// Texture side (texels).
+    #[arg(long, default_value_t = 2048)]
+    pub texture: u32,
+    /// Rays per texel of the reference map (every texel traced).
+    #[arg(long, default_value_t = 1024)]
+    pub reference_rays: u32,
+    /// Timed runs of each bake (the fastest is reported).
+    #[arg(long, default_value_t = 1)]
     pub runs: u32,
 }
 

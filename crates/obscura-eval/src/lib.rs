@@ -17,7 +17,9 @@
 //!   reference;
 //! - [`vertex_fit`] (`obscura-eval vertex-fit`): per-vertex sampling against the least-squares
 //!   fit, judged over the surface, on the shared meshes and decimated copies;
-//! - [`progress`] (`obscura-eval progress`): how well a bake's reported progress tracks its time.
+//! - [`progress`] (`obscura-eval progress`): how well a bake's reported progress tracks its time;
+//! - [`texture_sharing`] (`obscura-eval texture-sharing`): the coarse-to-fine texture bake
+//!   against tracing every texel.
 //!
 //! [`measure`] times one configuration; [`shared`] finds the test data; [`print`](mod@print) writes tables
 //! and JSON; every evaluation returns a [`Failure`] with its exit code.
@@ -33,6 +35,7 @@ pub mod print;
 pub mod progress;
 pub mod rays_accuracy;
 pub mod shared;
+pub mod texture_sharing;
 pub mod theta_sweep;
 pub mod vertex_fit;
 pub mod visibility;
@@ -51,5 +54,6 @@ pub fn run(command: cli::Command) -> Result<(), Failure> {
         cli::Command::RaysAccuracy(a) => rays_accuracy::run(&a),
         cli::Command::VertexFit(a) => vertex_fit::run(&a),
         cli::Command::Progress(a) => progress::run(&a),
+        cli::Command::TextureSharing(a) => texture_sharing::run(&a),
     }
 }

@@ -107,6 +107,28 @@ pub struct RayStats {
     pub trace_seconds: f64,
 }
 
+impl RayStats {
+    /// The stats of two bakes of receivers of one mesh (chunks, levels): counts and times
+    /// summed, the larger maximum, the BVH's size.
+    pub fn merged(a: Option<RayStats>, b: Option<RayStats>) -> Option<RayStats> {
+        let (Some(a), Some(b)) = (a, b) else {
+            return a.or(b);
+        };
+        let mut packets = a.packets;
+        packets += b.packets;
+        Some(RayStats {
+            rays_traced: a.rays_traced + b.rays_traced,
+            vertices_skipped_open: a.vertices_skipped_open + b.vertices_skipped_open,
+            receivers_traced: a.receivers_traced + b.receivers_traced,
+            max_rays_per_receiver: a.max_rays_per_receiver.max(b.max_rays_per_receiver),
+            bvh_nodes: a.bvh_nodes.max(b.bvh_nodes),
+            packets,
+            build_seconds: a.build_seconds + b.build_seconds,
+            trace_seconds: a.trace_seconds + b.trace_seconds,
+        })
+    }
+}
+
 /// Vertices per parallel task (the progress callback fires once per task).
 const CHUNK: usize = 32;
 

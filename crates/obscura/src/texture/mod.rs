@@ -7,7 +7,10 @@
 //! 3. here: texel samples → surface points (barycentric on the 3D triangle) and normals
 //!    (barycentric mix of obscura's vertex normals, see `crate::element`; the face normal
 //!    where a vertex has none), evaluated as free receivers by [`bake::bake_receivers`] with
-//!    the bake's own options (method, range, passes: the same sums as a vertex bake);
+//!    the bake's own options (method, range, passes: the same sums as a vertex bake) —
+//!    for ray-traced AO maps coarse to fine (`refine`, [`Refine`]): a lattice of texels
+//!    first, finer where neighbours disagree, cross a chart border or a crease, the rest
+//!    interpolated;
 //! 4. `dilate`: the values grown past the island borders (a "bake margin"), the texels that
 //!    remain empty set to the mean of the baked ones;
 //! 5. [`Texture::encode_png`]: 8- or 16-bit gray PNG (value = accessibility, 1 = white), or
@@ -1095,6 +1098,7 @@ impl<'m> Texels<'m> {
                 traversal,
                 build_seconds: stats.build_seconds + s.build_seconds,
                 solve_seconds: stats.solve_seconds + s.solve_seconds,
+                rays: crate::rays::RayStats::merged(stats.rays, s.rays),
                 ..s
             };
             Ok(values)
