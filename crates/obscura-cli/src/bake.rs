@@ -6,20 +6,60 @@ use crate::progress::Bar;
 use crate::summary::summarize;
 use crate::texture::{
     atlas_for_texture, bake_extra_textures, bake_textures, dilate, plan_maps, texture_path,
-    ExtraTextures,
+    ExtraTextures, MapPlan,
 };
 use obscura::bake::transfer::{self, Transfer};
-use obscura::bake::{self, BakeError, BakeOptions, FitOptions, Grouping, Preset, VertexFit};
+use obscura::bake::{
+    self, BakeError, BakeOptions, FitOptions, FitStats, Grouping, Preset, VertexFit,
+};
+use obscura::mesh::atlas::AtlasStats;
 use obscura::mesh::notice::{self, Notice, Spelling};
+use obscura::mesh::orientation::Oriented;
 use obscura::mesh::{self, LoadOptions};
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
+use obscura::report::memory::{PhaseMemory, PhaseUsage};
 use obscura::report::{Report, TextureMapReport, TextureReport, TransferReport};
-use obscura::texture::PngDepth;
+use obscura::texture::{PngDepth, TextureBake};
 use std::path::Path;
 use std::time::Instant;
 
+/// `obscura bake INPUT`: the checks that can refuse it, the load, the bake, the outputs (all
+/// or nothing) and the report, in that order.
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
+    check_flag_combinations(&args)?;
+    let texture_path = texture_path(&args)?;
+    check_outputs(&args, texture_path.as_deref())?;
+    let pool = thread_pool(args.threads)?;
+    let prep = prepare(&args, texture_path.as_deref())?;
+    let baked = bake_all(&args, &prep, &pool)?;
+    let finished = Finished {
+        args: &args,
+        prep: &prep,
+        baked: &baked,
+    };
+    let written = finished.write_outputs()?;
+    let report = finished.report(&written, &pool, t_total);
+    let mut outputs = written.outputs;
+    if let Some(path) = &args.report {
+        outputs
+            .write_bytes(path, report.to_json().as_bytes())
+            .map_err(output_failure)?;
+    }
+    outputs.commit();
+    if !args.quiet {
+        let maps: Vec<_> = baked
+            .textures
+            .iter()
+            .zip(prep.plans.iter().map(|p| p.path.as_path()))
+            .collect();
+        summarize(&args, &report, &maps);
+    }
+    Ok(())
+}
+
+/// Flags that do not go together, refused before anything is read.
+fn check_flag_combinations(args: &BakeArgs) -> Result<(), Failure> {
     if args.from.is_some()
         && (args.bent_normals.is_some()
             || args.thickness.is_some()
@@ -44,10 +84,28 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             "--samples-per-area sets the samples of --vertex-fit least-squares; give that too",
         ));
     }
-    let texture_path = texture_path(&args)?;
-    check_outputs(&args, texture_path.as_deref())?;
-    let pool = thread_pool(args.threads)?;
+    Ok(())
+}
 
+/// INPUT as it is baked, with everything decided about it before the bake.
+struct Prepared {
+    mesh: obscura::mesh::Mesh,
+    /// A glTF input's source: to rebuild it as the output, and for its texture spaces.
+    gltf_source: Option<mesh::gltf::GltfSource>,
+    gltf_input: bool,
+    oriented: Oriented,
+    load_seconds: f64,
+    /// `--from HIGH`, loaded and oriented.
+    high: Option<obscura::mesh::Mesh>,
+    /// The new UV atlas (`--atlas`), if one was made.
+    atlas: Option<AtlasStats>,
+    /// The `--texture` maps (none without --texture).
+    plans: Vec<MapPlan>,
+}
+
+/// Loads and orients INPUT (and HIGH), makes the atlas and plans the maps, and runs every
+/// check that can still refuse the bake: all before a ray is traced.
+fn prepare(args: &BakeArgs, texture_path: Option<&Path>) -> Result<Prepared, Failure> {
     let t = Instant::now();
     let load_options = LoadOptions {
         max_vertices: args.options.max_elements,
@@ -58,17 +116,7 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
         .output
         .as_deref()
         .and_then(output::gltf::Container::from_path);
-    let gltf_input = matches!(
-        mesh::Format::from_path(&args.input),
-        Some(mesh::Format::Gltf | mesh::Format::Glb)
-    );
-    if args.wrap.is_some() && gltf_input {
-        return Err(Failure::input(format!(
-            "{}: --wrap sets the sampler of OBJ, PLY and STL inputs; a glTF input's texture \
-             wraps as its materials' samplers say (leave --wrap out)",
-            args.input.display()
-        )));
-    }
+    let gltf_input = gltf_input_without_wrap(args)?;
     // The source also gives a glTF input's texture spaces (the wrap modes a texture follows).
     let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
     let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
@@ -80,164 +128,323 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let load_seconds = t.elapsed().as_secs_f64();
     print_notices(&args.input, &notices, args.quiet);
     let high = match &args.from {
-        Some(path) => Some(load_high(path, &load_options, &args)?),
+        Some(path) => Some(load_high(path, &load_options, args)?),
         None => None,
     };
-    let atlas = atlas_for_texture(&args, &mut mesh)?;
+    let atlas = atlas_for_texture(args, &mut mesh)?;
     // A new atlas is ours: clamped, whatever the input's samplers say.
     let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
-    let plans = match &texture_path {
-        Some(path) => plan_maps(&args, &mesh, source_layout, atlas.is_some(), path)?,
+    let plans = match texture_path {
+        Some(path) => plan_maps(args, &mesh, source_layout, atlas.is_some(), path)?,
         None => Vec::new(),
-    };
-    // The one map's options, for the extra maps over the same layout.
-    let texture_options = match plans.as_slice() {
-        [one] => Some(one.options),
-        _ => None,
     };
     let preserve_planned = gltf_output.is_some() && atlas.is_none() && args.bent_normals.is_none();
     check_before_baking(
-        &args,
+        args,
         &mesh,
         &plans,
         gltf_output.is_some() && !preserve_planned,
         gltf_source.as_ref().filter(|_| preserve_planned),
     )?;
+    Ok(Prepared {
+        mesh,
+        gltf_source,
+        gltf_input,
+        oriented,
+        load_seconds,
+        high,
+        atlas,
+        plans,
+    })
+}
 
+/// Whether INPUT is glTF; such an input refuses --wrap (its materials' samplers decide).
+fn gltf_input_without_wrap(args: &BakeArgs) -> Result<bool, Failure> {
+    let gltf_input = matches!(
+        mesh::Format::from_path(&args.input),
+        Some(mesh::Format::Gltf | mesh::Format::Glb)
+    );
+    if args.wrap.is_some() && gltf_input {
+        return Err(Failure::input(format!(
+            "{}: --wrap sets the sampler of OBJ, PLY and STL inputs; a glTF input's texture \
+             wraps as its materials' samplers say (leave --wrap out)",
+            args.input.display()
+        )));
+    }
+    Ok(gltf_input)
+}
+
+/// The per-vertex result of the bake.
+struct Solved {
+    result: bake::BakeResult,
+    bent: Option<bake::BentNormals>,
+    /// How the vertices found HIGH (a transfer bake).
+    vertex_transfer: Option<transfer::TransferCounts>,
+    fit: Option<FitStats>,
+}
+
+impl Solved {
+    /// A result with nothing besides the AO.
+    fn of(result: bake::BakeResult) -> Solved {
+        Solved {
+            result,
+            bent: None,
+            vertex_transfer: None,
+            fit: None,
+        }
+    }
+}
+
+/// What the bake made, for the outputs and the report.
+struct Baked<'h> {
+    options: BakeOptions,
+    transfer: Option<Transfer<'h>>,
+    solved: Solved,
+    solve_memory: Option<PhaseMemory>,
+    solve_usage: Option<PhaseUsage>,
+    thickness: Option<bake::Thickness>,
+    textures: Vec<TextureBake>,
+    /// How the texels found HIGH (a transfer bake).
+    texel_transfer: Option<transfer::TransferCounts>,
+    extra_textures: ExtraTextures,
+}
+
+/// Bakes what the flags ask for: the vertices' AO (and bent normals), thickness, the texture
+/// maps and the extra maps over the one map's layout.
+fn bake_all<'h>(
+    args: &BakeArgs,
+    prep: &'h Prepared,
+    pool: &rayon::ThreadPool,
+) -> Result<Baked<'h>, Failure> {
+    let mesh = &prep.mesh;
     let options = options_from_args(&args.options);
     if !args.quiet {
-        for line in ignored_options(&args, &options) {
+        for line in ignored_options(args, &options) {
             eprintln!("obscura: note: {line}");
         }
     }
     let bar = Bar::new("baking", args.quiet);
     // The solve's own memory (elements, octree, all passes) above the loaded mesh.
-    let solve_memory = obscura::report::memory::PhaseMemory::begin();
-    let bake_failure = |e: BakeError| match e {
+    let solve_memory = PhaseMemory::begin();
+    let transfer = match (&prep.high, &args.from) {
+        (Some(high), Some(path)) => Some(new_transfer(args, mesh, high, path)?),
+        _ => None,
+    };
+    let solved = solve(args, mesh, &options, transfer.as_ref(), pool, &bar)?;
+    let solve_usage = solve_memory.and_then(|m| m.usage());
+    bar.finish();
+    let thickness = match &args.thickness {
+        Some(_) => {
+            let t = Bar::run("thickness", args.quiet, pool, |progress| {
+                bake::bake_thickness(mesh, &options, progress)
+            })
+            .map_err(bake_failure(args, mesh))?;
+            Some(t)
+        }
+        None => None,
+    };
+    let (textures, texel_transfer) =
+        bake_textures(mesh, &options, &prep.plans, args, transfer.as_ref(), pool)?;
+    let extra_textures = match prep.plans.as_slice() {
+        // The one map's options, for the extra maps over the same layout.
+        [one] => bake_extra_textures(mesh, &options, &one.options, args, pool)?,
+        _ => ExtraTextures::default(),
+    };
+    Ok(Baked {
+        options,
+        transfer,
+        solved,
+        solve_memory,
+        solve_usage,
+        thickness,
+        textures,
+        texel_transfer,
+        extra_textures,
+    })
+}
+
+/// A mesh's bake error as a failure; a mesh without elements says why.
+fn bake_error(path: &Path, mesh: &obscura::mesh::Mesh, e: BakeError) -> Failure {
+    match e {
         BakeError::NoElements => Failure::input(format!(
             "{}: {e}: {}",
-            args.input.display(),
-            obscura::bake::why_no_elements(&mesh)
+            path.display(),
+            obscura::bake::why_no_elements(mesh)
         )),
         BakeError::InvalidOption(_) => Failure::input(e.to_string()),
         BakeError::Cancelled => Failure::runtime(e.to_string()),
-    };
-    let transfer = match (&high, &args.from) {
-        (Some(high), Some(path)) => {
-            let cage = args.cage.unwrap_or_default().distance(mesh.scene_length());
-            Some(Transfer::new(high, cage).map_err(|e| match e {
-                BakeError::NoElements => Failure::input(format!(
-                    "{}: {e}: {}",
-                    path.display(),
-                    obscura::bake::why_no_elements(high)
-                )),
-                e => Failure::input(format!("{}: {e}", path.display())),
-            })?)
-        }
-        _ => None,
-    };
-    let (result, bent, vertex_transfer, fit) = if let Some(t) = &transfer {
+    }
+}
+
+/// The failure of INPUT's bake, for `map_err`.
+fn bake_failure<'a>(
+    args: &'a BakeArgs,
+    mesh: &'a obscura::mesh::Mesh,
+) -> impl Fn(BakeError) -> Failure + 'a {
+    move |e| bake_error(&args.input, mesh, e)
+}
+
+/// `--from HIGH`: the transfer from HIGH (at `path`) within the cage, `--cage` or one sized
+/// by INPUT.
+fn new_transfer<'h>(
+    args: &BakeArgs,
+    mesh: &obscura::mesh::Mesh,
+    high: &'h obscura::mesh::Mesh,
+    path: &Path,
+) -> Result<Transfer<'h>, Failure> {
+    let cage = args.cage.unwrap_or_default().distance(mesh.scene_length());
+    Transfer::new(high, cage).map_err(|e| match e {
+        BakeError::NoElements => bake_error(path, high, e),
+        e => Failure::input(format!("{}: {e}", path.display())),
+    })
+}
+
+/// The vertex bake the flags choose: from HIGH, with bent normals, by the least-squares fit,
+/// or the plain bake.
+fn solve(
+    args: &BakeArgs,
+    mesh: &obscura::mesh::Mesh,
+    options: &BakeOptions,
+    transfer: Option<&Transfer<'_>>,
+    pool: &rayon::ThreadPool,
+    bar: &Bar,
+) -> Result<Solved, Failure> {
+    let progress = |d: u64, n: u64| bar.update(d, n);
+    Ok(if let Some(t) = transfer {
         let r = pool
-            .install(|| transfer::bake_transfer_with(&mesh, t, &options, &|d, n| bar.update(d, n)))
-            .map_err(bake_failure)?;
-        let counts = r.counts;
-        let result = bake::BakeResult {
-            accessibility: r.accessibility,
-            stats: r.stats,
-        };
-        (result, None, Some(counts), None)
+            .install(|| transfer::bake_transfer_with(mesh, t, options, &progress))
+            .map_err(bake_failure(args, mesh))?;
+        Solved {
+            vertex_transfer: Some(r.counts),
+            ..Solved::of(bake::BakeResult {
+                accessibility: r.accessibility,
+                stats: r.stats,
+            })
+        }
     } else if args.bent_normals.is_some() {
         let (r, b) = pool
-            .install(|| bake::bake_with_bent_normals(&mesh, &options, &|d, n| bar.update(d, n)))
-            .map_err(bake_failure)?;
-        (r, Some(b), None, None)
+            .install(|| bake::bake_with_bent_normals(mesh, options, &progress))
+            .map_err(bake_failure(args, mesh))?;
+        Solved {
+            bent: Some(b),
+            ..Solved::of(r)
+        }
     } else if args.vertex_fit == VertexFit::LeastSquares {
         let fit = FitOptions {
             samples_per_area: args.samples_per_area,
             ..FitOptions::default()
         };
-        let (result, stats) = pool
-            .install(|| {
-                bake::fit::bake_least_squares(&mesh, &options, &fit, &|d, n| bar.update(d, n))
-            })
-            .map_err(bake_failure)?;
-        (result, None, None, Some(stats))
+        let (r, stats) = pool
+            .install(|| bake::fit::bake_least_squares(mesh, options, &fit, &progress))
+            .map_err(bake_failure(args, mesh))?;
+        Solved {
+            fit: Some(stats),
+            ..Solved::of(r)
+        }
     } else {
         let r = pool
-            .install(|| bake::bake_with_progress(&mesh, &options, &|d, n| bar.update(d, n)))
-            .map_err(bake_failure)?;
-        (r, None, None, None)
-    };
-    let solve_usage = solve_memory.and_then(|m| m.usage());
-    bar.finish();
-    let thickness = match &args.thickness {
-        Some(_) => {
-            let t = Bar::run("thickness", args.quiet, &pool, |progress| {
-                bake::bake_thickness(&mesh, &options, progress)
-            })
-            .map_err(bake_failure)?;
-            Some(t)
-        }
-        None => None,
-    };
-    let extras = output::Extras {
-        bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
-    };
-    let (textures, texel_transfer) =
-        bake_textures(&mesh, &options, &plans, &args, transfer.as_ref(), &pool)?;
-    let extra_textures = match &texture_options {
-        Some(t) => bake_extra_textures(&mesh, &options, t, &args, &pool)?,
-        None => ExtraTextures::default(),
-    };
+            .install(|| bake::bake_with_progress(mesh, options, &progress))
+            .map_err(bake_failure(args, mesh))?;
+        Solved::of(r)
+    })
+}
 
-    let t = Instant::now();
-    let values = &result.accessibility;
-    // All or nothing: a failed write removes what this run already wrote.
-    let mut outputs = Transaction::default();
-    let mut pngs = Vec::with_capacity(textures.len());
-    for (bake, plan) in textures.iter().zip(&plans) {
-        // A glTF output embeds the 8-bit PNG whatever the file's format (docs/texture-formats.md).
-        let bytes = bake.texture().encode_png(PngDepth::Eight);
-        let file = match args.texture_format {
-            TextureFormat::Png8 => None,
-            TextureFormat::Png16 => Some(bake.texture().encode_png(PngDepth::Sixteen)),
-            TextureFormat::Exr => Some(bake.texture().encode_exr()),
+/// The outputs written so far, not yet committed, and how long writing them took.
+struct Written {
+    outputs: Transaction,
+    seconds: f64,
+}
+
+/// A finished bake with its flags and input: what the outputs and the report are made of.
+#[derive(Clone, Copy)]
+struct Finished<'a> {
+    args: &'a BakeArgs,
+    prep: &'a Prepared,
+    baked: &'a Baked<'a>,
+}
+
+impl Finished<'_> {
+    /// Writes every output but the report through one transaction: all or nothing, a failed
+    /// write removes what this run already wrote.
+    fn write_outputs(&self) -> Result<Written, Failure> {
+        let Finished { args, prep, baked } = *self;
+        let t = Instant::now();
+        let values = &baked.solved.result.accessibility;
+        let mut outputs = Transaction::default();
+        let pngs = write_texture_files(&mut outputs, args, &baked.textures, &prep.plans)?;
+        if let Some(path) = &args.output {
+            let written = self.write_mesh_output(&pngs, path)?;
+            outputs.record(path, written).map_err(output_failure)?;
+        }
+        if let Some(path) = &args.raw {
+            outputs
+                .write(path, |w| output::write_raw(w, values))
+                .map_err(output_failure)?;
+        }
+        let extra = &baked.extra_textures;
+        if let (Some(path), Some(bytes)) = (&args.bent_normals_texture, &extra.bent) {
+            outputs.write_bytes(path, bytes).map_err(output_failure)?;
+        }
+        if let (Some(path), Some(bytes)) = (&args.thickness_texture, &extra.thickness) {
+            outputs.write_bytes(path, bytes).map_err(output_failure)?;
+        }
+        if let (Some(path), Some(b)) = (&args.bent_normals, &baked.solved.bent) {
+            let flat: Vec<f32> = b.directions.iter().flatten().copied().collect();
+            outputs
+                .write(path, |w| output::write_raw(w, &flat))
+                .map_err(output_failure)?;
+        }
+        if let (Some(path), Some(t)) = (&args.thickness, &baked.thickness) {
+            outputs
+                .write(path, |w| output::write_raw(w, &t.values))
+                .map_err(output_failure)?;
+        }
+        // Nothing written, no write time.
+        let seconds = if outputs.written().is_empty() {
+            0.0
+        } else {
+            t.elapsed().as_secs_f64()
         };
-        outputs
-            .write_bytes(&plan.path, file.as_deref().unwrap_or(&bytes))
-            .map_err(output_failure)?;
-        pngs.push(bytes);
+        Ok(Written { outputs, seconds })
     }
-    // Each map into its materials (the one map into all of them), its image named after its
-    // set when there are several.
-    let packers: Vec<Box<output::gltf::PackIntoRed<'_>>> = textures
-        .iter()
-        .map(|b| {
-            Box::new(move |mr: &[u8]| b.texture().pack_into_red(mr))
-                as Box<output::gltf::PackIntoRed<'_>>
-        })
-        .collect();
-    let image_names: Vec<Option<String>> = plans
-        .iter()
-        .map(|p| p.set.as_ref().map(|s| format!("{}_ao", s.name)))
-        .collect();
-    let maps: Vec<output::gltf::OcclusionMap<'_>> = plans
-        .iter()
-        .enumerate()
-        .map(|(k, plan)| output::gltf::OcclusionMap {
-            pack_into_red: &*packers[k],
-            png: &pngs[k],
-            wrap: plan.options.layout.wrap,
-            materials: plan.set.as_ref().map(|s| s.materials.as_slice()),
-            name: image_names[k].as_deref(),
-        })
-        .collect();
-    // One map over the whole mesh: what the single-node writer can take.
-    let (png, layout) = match (pngs.as_slice(), plans.as_slice()) {
-        ([png], [plan]) => (Some(png.as_slice()), Some(plan.options.layout)),
-        _ => (None, None),
-    };
-    if let Some(path) = &args.output {
+
+    /// Writes `-o` (at `path`): a glTF input rebuilt around the AO where it can be, else the
+    /// one-node glTF file or the mesh file, with the maps' PNGs (`pngs`) in a glTF output.
+    /// Returns the write's outcome for the transaction to record.
+    fn write_mesh_output(
+        &self,
+        pngs: &[Vec<u8>],
+        path: &Path,
+    ) -> Result<std::io::Result<()>, Failure> {
+        let Finished { args, prep, baked } = *self;
+        let (mesh, values) = (&prep.mesh, &baked.solved.result.accessibility);
+        // Each map into its materials (the one map into all of them), its image named after its
+        // set when there are several.
+        let packers: Vec<Box<output::gltf::PackIntoRed<'_>>> = baked
+            .textures
+            .iter()
+            .map(|b| {
+                Box::new(move |mr: &[u8]| b.texture().pack_into_red(mr))
+                    as Box<output::gltf::PackIntoRed<'_>>
+            })
+            .collect();
+        let image_names: Vec<Option<String>> = prep
+            .plans
+            .iter()
+            .map(|p| p.set.as_ref().map(|s| format!("{}_ao", s.name)))
+            .collect();
+        let maps: Vec<output::gltf::OcclusionMap<'_>> = prep
+            .plans
+            .iter()
+            .enumerate()
+            .map(|(k, plan)| output::gltf::OcclusionMap {
+                pack_into_red: &*packers[k],
+                png: &pngs[k],
+                wrap: plan.options.layout.wrap,
+                materials: plan.set.as_ref().map(|s| s.materials.as_slice()),
+                name: image_names[k].as_deref(),
+            })
+            .collect();
         let gltf = matches!(
             OutputFormat::from_path(path),
             Some(OutputFormat::Glb | OutputFormat::Gltf)
@@ -249,31 +456,59 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 crate::cli::AoIntoArg::Orm => output::gltf::AoInto::Orm,
             },
         });
-        if bent.is_some() && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
+        self.output_notes(path, gltf);
+        let bent = &baked.solved.bent;
+        // The preserving writer keeps each node's own frame, and the bent normals are in the
+        // baked (world) frame: with them, a glTF input is written as our one-node file.
+        let preserved = if gltf && bent.is_none() && prep.atlas.is_none() {
+            let source = prep.gltf_source.as_ref();
+            preserve_gltf(args, source, path, values, occlusion.as_ref())?
+        } else {
+            None
+        };
+        let extras = output::Extras {
+            bent_normals: bent.as_ref().map(|b| b.directions.as_slice()),
+        };
+        Ok(if let Some(bytes) = preserved {
+            output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+        } else if gltf {
+            self.write_single_node_gltf(pngs, path)
+        } else if prep.atlas.is_some() {
+            output::write_mesh_file_with_uvs(path, mesh, values)
+        } else {
+            output::write_mesh_file_with(path, mesh, values, &extras)
+        })
+    }
+
+    /// The notes on what `-o` (at `path`, `gltf` or not) cannot hold or keep: bent normals in
+    /// OBJ or beside a new atlas, a glTF input's scene with bent normals or a new atlas.
+    fn output_notes(&self, path: &Path, gltf: bool) {
+        let Finished { args, prep, baked } = *self;
+        let bent = baked.solved.bent.is_some();
+        let atlas = prep.atlas.is_some();
+        let bent_path = args.bent_normals.as_deref().unwrap_or(path);
+        if bent && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
             note(
-                &args,
+                args,
                 format!(
                     "{}: OBJ has no place for bent normals; they are in {} only",
                     path.display(),
-                    args.bent_normals.as_deref().unwrap_or(path).display()
+                    bent_path.display()
                 ),
             );
         }
-        // The preserving writer keeps each node's own frame, and the bent normals are in the
-        // baked (world) frame: with them, a glTF input is written as our one-node file.
-        let preserve = gltf && bent.is_none() && atlas.is_none();
-        if gltf && bent.is_some() && gltf_input {
+        if gltf && bent && prep.gltf_input {
             note(
-                &args,
+                args,
                 format!(
                     "{}: with --bent-normals the glTF input is written as one node with one                      mesh (bent normals are in the baked frame, not each node's)",
                     path.display()
                 ),
             );
         }
-        if gltf && atlas.is_some() && gltf_source.is_some() {
+        if gltf && atlas && prep.gltf_source.is_some() {
             note(
-                &args,
+                args,
                 format!(
                     "{}: the input's glTF scene is not kept with a new UV atlas (--atlas); \
                      writing one node with one mesh and the atlas's TEXCOORD_0",
@@ -281,189 +516,187 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 ),
             );
         }
-        if bent.is_some() && atlas.is_some() && !gltf {
+        if bent && atlas && !gltf {
             note(
-                &args,
+                args,
                 format!(
                     "{}: with a new UV atlas the bent normals are in {} only",
                     path.display(),
-                    args.bent_normals.as_deref().unwrap_or(path).display()
+                    bent_path.display()
                 ),
             );
         }
-        let preserved = if preserve {
-            preserve_gltf(
-                &args,
-                gltf_source.as_ref(),
-                path,
-                values,
-                occlusion.as_ref(),
-            )?
-        } else {
-            None
-        };
-        let written = if let Some(bytes) = preserved {
-            output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
-        } else if gltf {
-            if textures.len() > 1 {
-                note(
-                    &args,
-                    format!(
-                        "{}: one node with one material cannot hold {} AO maps; they are in \
-                         their texture files only",
-                        path.display(),
-                        textures.len()
-                    ),
-                );
-            }
-            let options = output::gltf::GltfOptions {
-                occlusion_png: png,
-                name: args.input.file_stem().and_then(|s| s.to_str()),
-                bent_normals: extras.bent_normals,
-                // The bake's wrap modes where the layout reaches past [0, 1]; otherwise the
-                // clamped sampler of our files (both read the same texels there).
-                occlusion_wrap: match (textures.as_slice(), layout) {
-                    ([b], Some(layout)) if b.counts.corners_outside_unit_square > 0 => layout.wrap,
-                    _ => [obscura::texture::Wrap::ClampToEdge; 2],
-                },
-            };
-            output::gltf::write_file(path, &mesh, values, &options)
-        } else if atlas.is_some() {
-            output::write_mesh_file_with_uvs(path, &mesh, values)
-        } else {
-            output::write_mesh_file_with(path, &mesh, values, &extras)
-        };
-        outputs.record(path, written).map_err(output_failure)?;
     }
-    if let Some(path) = &args.raw {
-        outputs
-            .write(path, |w| output::write_raw(w, values))
-            .map_err(output_failure)?;
-    }
-    if let (Some(path), Some(bytes)) = (&args.bent_normals_texture, &extra_textures.bent) {
-        outputs.write_bytes(path, bytes).map_err(output_failure)?;
-    }
-    if let (Some(path), Some(bytes)) = (&args.thickness_texture, &extra_textures.thickness) {
-        outputs.write_bytes(path, bytes).map_err(output_failure)?;
-    }
-    if let (Some(path), Some(b)) = (&args.bent_normals, &bent) {
-        let flat: Vec<f32> = b.directions.iter().flatten().copied().collect();
-        outputs
-            .write(path, |w| output::write_raw(w, &flat))
-            .map_err(output_failure)?;
-    }
-    if let (Some(path), Some(t)) = (&args.thickness, &thickness) {
-        outputs
-            .write(path, |w| output::write_raw(w, &t.values))
-            .map_err(output_failure)?;
-    }
-    // Nothing written, no write time.
-    let write_seconds = if outputs.written().is_empty() {
-        0.0
-    } else {
-        t.elapsed().as_secs_f64()
-    };
 
-    let mut report = Report::new(&args.input.display().to_string(), &mesh, &options, &result);
-    report.threads = pool.current_num_threads();
-    report.seconds.load = load_seconds;
-    report.seconds.write = write_seconds;
-    report.seconds.total = t_total.elapsed().as_secs_f64();
-    report.preset = args
-        .options
-        .preset
-        .unwrap_or(Preset::implied_by(args.options.method))
-        .to_string();
-    report.orientation = Some(oriented.analysis);
-    report.flipped = oriented.flipped;
-    report.peak_rss_bytes = solve_memory
-        .map_or_else(obscura::report::memory::peak_rss_bytes, |m| {
-            m.process_peak()
-        });
-    report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
-    report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
-    report.vertex_fit = fit;
-    if let (Some(first), Some(plan)) = (textures.first(), plans.first()) {
-        let mut counts = obscura::texture::TextureCounts::default();
-        for b in &textures {
-            counts += b.counts;
+    /// `-o` as our one-node glTF file (the input not rebuilt, or not glTF): one material, so at
+    /// most one AO map embedded.
+    fn write_single_node_gltf(&self, pngs: &[Vec<u8>], path: &Path) -> std::io::Result<()> {
+        let Finished { args, prep, baked } = *self;
+        let textures = &baked.textures;
+        if textures.len() > 1 {
+            note(
+                args,
+                format!(
+                    "{}: one node with one material cannot hold {} AO maps; they are in \
+                     their texture files only",
+                    path.display(),
+                    textures.len()
+                ),
+            );
         }
-        let maps = if textures.len() > 1 {
-            textures
-                .iter()
-                .zip(&plans)
-                .map(|(b, p)| TextureMapReport {
-                    name: p.set.as_ref().map_or(String::new(), |s| s.name.clone()),
-                    materials: p.set.as_ref().map_or(Vec::new(), |s| s.materials.clone()),
-                    png: p.path.display().to_string(),
-                    width: b.texture().width(),
-                    height: b.texture().height(),
-                    counts: b.counts,
-                    pairs_evaluated: b.stats.traversal.pairs_evaluated,
-                    solve_seconds: b.stats.solve_seconds,
-                })
-                .collect()
-        } else {
-            Vec::new()
+        // One map over the whole mesh: what the single-node writer can take.
+        let (png, layout) = match (pngs, prep.plans.as_slice()) {
+            ([png], [plan]) => (Some(png.as_slice()), Some(plan.options.layout)),
+            _ => (None, None),
         };
-        report.texture = Some(TextureReport {
-            png: plan.path.display().to_string(),
-            format: match args.texture_format {
-                TextureFormat::Png8 => "png8",
-                TextureFormat::Png16 => "png16",
-                TextureFormat::Exr => "exr",
+        let options = output::gltf::GltfOptions {
+            occlusion_png: png,
+            name: args.input.file_stem().and_then(|s| s.to_str()),
+            bent_normals: baked.solved.bent.as_ref().map(|b| b.directions.as_slice()),
+            // The bake's wrap modes where the layout reaches past [0, 1]; otherwise the
+            // clamped sampler of our files (both read the same texels there).
+            occlusion_wrap: match (textures.as_slice(), layout) {
+                ([b], Some(layout)) if b.counts.corners_outside_unit_square > 0 => layout.wrap,
+                _ => [obscura::texture::Wrap::ClampToEdge; 2],
             },
-            width: first.texture().width(),
-            height: first.texture().height(),
-            dilate: dilate(&args),
-            counts,
-            pairs_evaluated: textures
-                .iter()
-                .map(|b| b.stats.traversal.pairs_evaluated)
-                .sum(),
-            solve_seconds: textures.iter().map(|b| b.stats.solve_seconds).sum(),
-            maps,
-        });
+        };
+        let values = &baked.solved.result.accessibility;
+        output::gltf::write_file(path, &prep.mesh, values, &options)
     }
-    report.bent_normals = bent.as_ref().map(|b| b.stats);
-    report.thickness = thickness.as_ref().map(|t| t.stats);
-    report.atlas = atlas;
-    if let (Some(path), Some(t)) = (&args.from, &transfer) {
-        report.transfer = Some(TransferReport {
-            high: path.display().to_string(),
-            cage: t.cage,
-            cage_spec: match args.cage.unwrap_or_default() {
-                transfer::Cage::Auto => "auto".to_string(),
-                transfer::Cage::Distance(d) => d.to_string(),
-            },
-            vertices: vertex_transfer.unwrap_or_default(),
-            texels: texel_transfer,
-        });
-    }
-    report.written = outputs
-        .written()
-        .iter()
-        .chain(args.report.as_ref())
-        .map(|p| p.display().to_string())
-        .collect();
-    if let Some(path) = &args.report {
-        outputs
-            .write_bytes(path, report.to_json().as_bytes())
-            .map_err(output_failure)?;
-    }
-    outputs.commit();
-    if !args.quiet {
-        let maps: Vec<_> = textures
+
+    /// The run's report: what was baked, how, in what time and memory, and what was written (the
+    /// report itself included).
+    fn report(&self, written: &Written, pool: &rayon::ThreadPool, t_total: Instant) -> Report {
+        let Finished { args, prep, baked } = *self;
+        let (mesh, result) = (&prep.mesh, &baked.solved.result);
+        let mut report = Report::new(
+            &args.input.display().to_string(),
+            mesh,
+            &baked.options,
+            result,
+        );
+        report.threads = pool.current_num_threads();
+        report.seconds.load = prep.load_seconds;
+        report.seconds.write = written.seconds;
+        report.seconds.total = t_total.elapsed().as_secs_f64();
+        report.preset = args
+            .options
+            .preset
+            .unwrap_or(Preset::implied_by(args.options.method))
+            .to_string();
+        report.orientation = Some(prep.oriented.analysis);
+        report.flipped = prep.oriented.flipped;
+        report.peak_rss_bytes = baked
+            .solve_memory
+            .map_or_else(obscura::report::memory::peak_rss_bytes, |m| {
+                m.process_peak()
+            });
+        report.solve_peak_rss_bytes = baked.solve_usage.map(|u| u.peak);
+        report.solve_added_rss_bytes = baked.solve_usage.map(|u| u.added);
+        report.vertex_fit = baked.solved.fit;
+        report.texture = texture_report(args, &baked.textures, &prep.plans);
+        report.bent_normals = baked.solved.bent.as_ref().map(|b| b.stats);
+        report.thickness = baked.thickness.as_ref().map(|t| t.stats);
+        report.atlas = prep.atlas;
+        if let (Some(path), Some(t)) = (&args.from, &baked.transfer) {
+            report.transfer = Some(TransferReport {
+                high: path.display().to_string(),
+                cage: t.cage,
+                cage_spec: match args.cage.unwrap_or_default() {
+                    transfer::Cage::Auto => "auto".to_string(),
+                    transfer::Cage::Distance(d) => d.to_string(),
+                },
+                vertices: baked.solved.vertex_transfer.unwrap_or_default(),
+                texels: baked.texel_transfer,
+            });
+        }
+        report.written = written
+            .outputs
+            .written()
             .iter()
-            .zip(plans.iter().map(|p| p.path.as_path()))
+            .chain(args.report.as_ref())
+            .map(|p| p.display().to_string())
             .collect();
-        summarize(&args, &report, &maps);
+        report
     }
-    Ok(())
+}
+
+/// Writes each map's file in --texture-format, and returns the 8-bit PNGs that a glTF output
+/// embeds whatever the file's format (docs/texture-formats.md).
+fn write_texture_files(
+    outputs: &mut Transaction,
+    args: &BakeArgs,
+    textures: &[TextureBake],
+    plans: &[MapPlan],
+) -> Result<Vec<Vec<u8>>, Failure> {
+    let mut pngs = Vec::with_capacity(textures.len());
+    for (bake, plan) in textures.iter().zip(plans) {
+        let bytes = bake.texture().encode_png(PngDepth::Eight);
+        let file = match args.texture_format {
+            TextureFormat::Png8 => None,
+            TextureFormat::Png16 => Some(bake.texture().encode_png(PngDepth::Sixteen)),
+            TextureFormat::Exr => Some(bake.texture().encode_exr()),
+        };
+        outputs
+            .write_bytes(&plan.path, file.as_deref().unwrap_or(&bytes))
+            .map_err(output_failure)?;
+        pngs.push(bytes);
+    }
+    Ok(pngs)
+}
+
+/// The report of the `--texture` maps: their counts summed, and each map's own when there are
+/// several.
+fn texture_report(
+    args: &BakeArgs,
+    textures: &[TextureBake],
+    plans: &[MapPlan],
+) -> Option<TextureReport> {
+    let (first, plan) = (textures.first()?, plans.first()?);
+    let mut counts = obscura::texture::TextureCounts::default();
+    for b in textures {
+        counts += b.counts;
+    }
+    let maps = if textures.len() > 1 {
+        textures
+            .iter()
+            .zip(plans)
+            .map(|(b, p)| TextureMapReport {
+                name: p.set.as_ref().map_or(String::new(), |s| s.name.clone()),
+                materials: p.set.as_ref().map_or(Vec::new(), |s| s.materials.clone()),
+                png: p.path.display().to_string(),
+                width: b.texture().width(),
+                height: b.texture().height(),
+                counts: b.counts,
+                pairs_evaluated: b.stats.traversal.pairs_evaluated,
+                solve_seconds: b.stats.solve_seconds,
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Some(TextureReport {
+        png: plan.path.display().to_string(),
+        format: match args.texture_format {
+            TextureFormat::Png8 => "png8",
+            TextureFormat::Png16 => "png16",
+            TextureFormat::Exr => "exr",
+        },
+        width: first.texture().width(),
+        height: first.texture().height(),
+        dilate: dilate(args),
+        counts,
+        pairs_evaluated: textures
+            .iter()
+            .map(|b| b.stats.traversal.pairs_evaluated)
+            .sum(),
+        solve_seconds: textures.iter().map(|b| b.stats.solve_seconds).sum(),
+        maps,
+    })
 }
 
 /// An output error as a failure: bad paths are the user's (exit 2), failed writes are not.
-fn output_failure(e: OutputError) -> Failure {
+pub(crate) fn output_failure(e: OutputError) -> Failure {
     if e.is_usage() {
         Failure::input(e.to_string())
     } else {
@@ -603,16 +836,13 @@ fn preserve_gltf(
 fn check_before_baking(
     args: &BakeArgs,
     mesh: &obscura::mesh::Mesh,
-    plans: &[crate::texture::MapPlan],
+    plans: &[MapPlan],
     single_node_gltf: bool,
     source: Option<&mesh::gltf::GltfSource>,
 ) -> Result<(), Failure> {
     let failure = |e: String| Failure::input(format!("{}: {e}", args.input.display()));
     // Every map's layout, before any map is baked.
-    let sets: Vec<_> = plans
-        .iter()
-        .map(crate::texture::MapPlan::face_set)
-        .collect();
+    let sets: Vec<_> = plans.iter().map(MapPlan::face_set).collect();
     obscura::texture::check_texture_sets(mesh, &sets).map_err(|e| {
         Failure::input(format!(
             "{}{}: {}",
