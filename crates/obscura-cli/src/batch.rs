@@ -63,6 +63,51 @@ pub struct BatchOptions {
 }
 
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
+    let dir = check_batch_flags(&args)?;
+    let inputs = expand(std::iter::once(&args.input).chain(&args.more_inputs))?;
+    let jobs = plan_outputs(&inputs, &dir, &args.batch.format)?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::runtime(format!("{}: {e}", dir.display())))?;
+    let manifest_path = dir.join("manifest.json");
+    let manifest = read_manifest(&manifest_path, args.quiet);
+    let options = BatchOptions {
+        bake: OptionsRecord::of(&options_from_args(&args.options)),
+        context: context(args.options.flip_normals, args.options.orientation),
+        format: args.batch.format.clone(),
+        texture: args.texture.map(crate::cli::TextureSize::side_or_default),
+        dilate: args.dilate,
+        obscura: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let parallel = args.batch.jobs.unwrap_or(1).max(1) as usize;
+    let threads = args
+        .threads
+        .map(|t| t as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let batch = Batch {
+        args: &args,
+        options,
+        manifest: Mutex::new(manifest),
+        manifest_path,
+        per_job: (threads / parallel).max(1) as u32,
+        failures: Mutex::new(Vec::new()),
+        skipped: AtomicUsize::new(0),
+    };
+    let next = AtomicUsize::new(0);
+    let worker = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        let Some(job) = jobs.get(i) else { break };
+        batch.bake(job);
+    };
+    std::thread::scope(|s| {
+        for _ in 0..parallel.min(jobs.len()).max(1) {
+            s.spawn(worker);
+        }
+    });
+    batch.finish(jobs.len())
+}
+
+/// The flags a batch refuses, before any input is looked at; returns DIR (`--out-dir`).
+fn check_batch_flags(args: &BakeArgs) -> Result<PathBuf, Failure> {
     let dir = args
         .batch
         .out_dir
@@ -98,34 +143,26 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
              records one size)",
         ));
     }
-    let inputs = expand(std::iter::once(&args.input).chain(&args.more_inputs))?;
-    let jobs = plan_outputs(&inputs, &dir, &args.batch.format)?;
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| Failure::runtime(format!("{}: {e}", dir.display())))?;
-    let manifest_path = dir.join("manifest.json");
-    let manifest = read_manifest(&manifest_path, args.quiet);
-    let options = BatchOptions {
-        bake: OptionsRecord::of(&options_from_args(&args.options)),
-        context: context(args.options.flip_normals, args.options.orientation),
-        format: args.batch.format.clone(),
-        texture: args.texture.map(crate::cli::TextureSize::side_or_default),
-        dilate: args.dilate,
-        obscura: env!("CARGO_PKG_VERSION").to_string(),
-    };
-    let parallel = args.batch.jobs.unwrap_or(1).max(1) as usize;
-    let threads = args
-        .threads
-        .map(|t| t as usize)
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let per_job = (threads / parallel).max(1) as u32;
+    Ok(dir)
+}
 
-    let manifest = Mutex::new(manifest);
-    let next = AtomicUsize::new(0);
-    let failures: Mutex<Vec<(String, u8)>> = Mutex::new(Vec::new());
-    let skipped = AtomicUsize::new(0);
-    let worker = || loop {
-        let i = next.fetch_add(1, Ordering::Relaxed);
-        let Some(job) = jobs.get(i) else { break };
+/// What the workers of a batch share: the flags, the manifest and the tally.
+struct Batch<'a> {
+    args: &'a BakeArgs,
+    options: BatchOptions,
+    manifest: Mutex<Manifest>,
+    manifest_path: PathBuf,
+    /// The threads of each input's bake.
+    per_job: u32,
+    /// The failed inputs, with their exit codes.
+    failures: Mutex<Vec<(String, u8)>>,
+    skipped: AtomicUsize,
+}
+
+impl Batch<'_> {
+    /// Bakes one input unless it is up to date, and records it in the manifest (rewritten at
+    /// once, so that an interrupted batch resumes after it).
+    fn bake(&self, job: &Job) {
         let key = job.input.display().to_string();
         let t = Instant::now();
         let hash = input_hash(&job.input);
@@ -135,40 +172,15 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             .map(|p| p.display().to_string())
             .collect();
         if let Ok(h) = &hash {
-            let m = manifest.lock().unwrap();
-            let fresh = m.inputs.get(&key).is_some_and(|e| {
-                e.status == "ok"
-                    && &e.sha256 == h
-                    && e.options == options
-                    && e.outputs == outputs
-                    && e.outputs.iter().all(|o| Path::new(o).exists())
-            });
-            if fresh && !args.batch.force {
-                skipped.fetch_add(1, Ordering::Relaxed);
-                if !args.quiet {
-                    eprintln!("obscura: {key}: up to date (same hash and options; --force bakes it again)");
-                }
-                continue;
+            if self.up_to_date(&key, h, &outputs) {
+                return;
             }
         }
-        let result = hash.and_then(|h| {
-            let mut one = args.clone();
-            one.input = job.input.clone();
-            one.more_inputs.clear();
-            one.batch = BatchArgs::default();
-            one.threads = Some(per_job);
-            if job.format == "f32" {
-                one.raw = Some(job.output.clone());
-            } else {
-                one.output = Some(job.output.clone());
-            }
-            one.report = Some(job.report.clone());
-            crate::bake::run(one).map(|()| h)
-        });
+        let result = hash.and_then(|h| crate::bake::run(self.one(job)).map(|()| h));
         let entry = match result {
             Ok(h) => Entry {
                 sha256: h,
-                options: options.clone(),
+                options: self.options.clone(),
                 outputs,
                 status: "ok".into(),
                 error: None,
@@ -176,10 +188,10 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
             },
             Err(f) => {
                 eprintln!("obscura: error: {key}: {} (the batch goes on)", f.message);
-                failures.lock().unwrap().push((key.clone(), f.code));
+                self.failures.lock().unwrap().push((key.clone(), f.code));
                 Entry {
                     sha256: input_hash(&job.input).unwrap_or_default(),
-                    options: options.clone(),
+                    options: self.options.clone(),
                     outputs: Vec::new(),
                     status: "failed".into(),
                     error: Some(f.message),
@@ -187,48 +199,88 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
                 }
             }
         };
-        let mut m = manifest.lock().unwrap();
+        let mut m = self.manifest.lock().unwrap();
         m.inputs.insert(key, entry);
-        if let Err(e) = write_manifest(&manifest_path, &m) {
-            eprintln!("obscura: error: {}: {e}", manifest_path.display());
+        if let Err(e) = write_manifest(&self.manifest_path, &m) {
+            eprintln!("obscura: error: {}: {e}", self.manifest_path.display());
         }
-    };
-    std::thread::scope(|s| {
-        for _ in 0..parallel.min(jobs.len()).max(1) {
-            s.spawn(worker);
-        }
-    });
-    let m = manifest.into_inner().unwrap();
-    write_manifest(&manifest_path, &m)
-        .map_err(|e| Failure::runtime(format!("{}: {e}", manifest_path.display())))?;
-    let failures = failures.into_inner().unwrap();
-    let skipped = skipped.into_inner();
-    if !args.quiet {
-        eprintln!(
-            "obscura: batch — {} inputs: {} baked, {} up to date, {} failed; manifest {}",
-            jobs.len(),
-            jobs.len() - skipped - failures.len(),
-            skipped,
-            failures.len(),
-            manifest_path.display()
-        );
     }
-    match failures.iter().map(|f| f.1).max() {
-        None => Ok(()),
-        Some(code) => Err(Failure {
-            code,
-            message: format!(
-                "{} of {} inputs failed ({}); see {}",
+
+    /// Whether the input `key` (of hash `h`) is skipped: an `ok` entry with the same hash,
+    /// options and outputs, all of them still there, and no --force. Counts and says it.
+    fn up_to_date(&self, key: &str, h: &str, outputs: &[String]) -> bool {
+        let m = self.manifest.lock().unwrap();
+        let fresh = m.inputs.get(key).is_some_and(|e| {
+            e.status == "ok"
+                && e.sha256 == h
+                && e.options == self.options
+                && e.outputs == outputs
+                && e.outputs.iter().all(|o| Path::new(o).exists())
+        });
+        if fresh && !self.args.batch.force {
+            self.skipped.fetch_add(1, Ordering::Relaxed);
+            if !self.args.quiet {
+                eprintln!(
+                    "obscura: {key}: up to date (same hash and options; --force bakes it again)"
+                );
+            }
+            return true;
+        }
+        false
+    }
+
+    /// The flags of one input's own bake: the batch's, with the job's input and outputs.
+    fn one(&self, job: &Job) -> BakeArgs {
+        let mut one = self.args.clone();
+        one.input = job.input.clone();
+        one.more_inputs.clear();
+        one.batch = BatchArgs::default();
+        one.threads = Some(self.per_job);
+        if job.format == "f32" {
+            one.raw = Some(job.output.clone());
+        } else {
+            one.output = Some(job.output.clone());
+        }
+        one.report = Some(job.report.clone());
+        one
+    }
+
+    /// Writes the manifest a last time, says the tally, and fails with the worst exit code of
+    /// the failed inputs.
+    fn finish(self, jobs: usize) -> Result<(), Failure> {
+        let manifest_path = self.manifest_path;
+        let m = self.manifest.into_inner().unwrap();
+        write_manifest(&manifest_path, &m)
+            .map_err(|e| Failure::runtime(format!("{}: {e}", manifest_path.display())))?;
+        let failures = self.failures.into_inner().unwrap();
+        let skipped = self.skipped.into_inner();
+        if !self.args.quiet {
+            eprintln!(
+                "obscura: batch — {} inputs: {} baked, {} up to date, {} failed; manifest {}",
+                jobs,
+                jobs - skipped - failures.len(),
+                skipped,
                 failures.len(),
-                jobs.len(),
-                failures
-                    .iter()
-                    .map(|f| f.0.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
                 manifest_path.display()
-            ),
-        }),
+            );
+        }
+        match failures.iter().map(|f| f.1).max() {
+            None => Ok(()),
+            Some(code) => Err(Failure {
+                code,
+                message: format!(
+                    "{} of {} inputs failed ({}); see {}",
+                    failures.len(),
+                    jobs,
+                    failures
+                        .iter()
+                        .map(|f| f.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    manifest_path.display()
+                ),
+            }),
+        }
     }
 }
 

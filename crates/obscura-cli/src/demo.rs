@@ -1,6 +1,6 @@
 //! `obscura demo` (the README's first command) and `obscura render`.
 
-use crate::bake::thread_pool;
+use crate::bake::{output_failure, thread_pool};
 use crate::cli::{DemoArgs, RenderArgs};
 use crate::failure::Failure;
 use crate::progress::Bar;
@@ -69,13 +69,7 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
             args.output.display()
         )));
     }
-    obscura::output::check_destination(&args.output).map_err(|e| {
-        if e.is_usage() {
-            Failure::input(e.to_string())
-        } else {
-            Failure::runtime(e.to_string())
-        }
-    })?;
+    obscura::output::check_destination(&args.output).map_err(output_failure)?;
     let m = mesh::load(&args.input, &LoadOptions::default())
         .map_err(|e| Failure::input(e.to_string()))?;
     let shading = match args.shading.as_str() {
@@ -83,25 +77,7 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
         "ao-diffuse" => Shading::AoTimesDiffuse,
         _ => Shading::Ao,
     };
-    let contrast = |v: f32| {
-        if args.gamma == 1.0 {
-            v
-        } else {
-            v.powf(args.gamma)
-        }
-    };
-    let texture = match &args.texture {
-        Some(p) => {
-            let t = obscura::texture::Texture::read_png(p)
-                .map_err(|e| Failure::input(e.to_string()))?;
-            let values = t.values().iter().map(|&v| contrast(v)).collect();
-            Some(
-                obscura::texture::Texture::from_values(t.width(), t.height(), values)
-                    .ok_or_else(|| Failure::runtime("texture size changed"))?,
-            )
-        }
-        None => None,
-    };
+    let texture = read_texture(&args)?;
     let uv_triangles = match &texture {
         Some(_) => Some(obscura::mesh::uv::uv_triangles(&m).ok_or_else(|| {
             Failure::input(format!(
@@ -111,14 +87,62 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
         })?),
         None => None,
     };
+    let values = match &texture {
+        Some(_) => None,
+        None => vertex_values(&args, &m, shading)?,
+    };
+    let options = RenderOptions {
+        shading,
+        width: args.width,
+        height: args.height,
+        camera: Some(camera(&args, &m)?),
+        ..RenderOptions::default()
+    };
+    let image = match (&texture, &uv_triangles) {
+        (Some(texture), Some(triangles)) => draw::render_textured(&m, texture, triangles, &options),
+        _ => draw::render(&m, values.as_deref(), &options),
+    };
+    image
+        .write_png(&args.output)
+        .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", args.output.display())))
+}
+
+/// `--gamma` applied to an AO value.
+fn contrast(args: &RenderArgs, v: f32) -> f32 {
+    if args.gamma == 1.0 {
+        v
+    } else {
+        v.powf(args.gamma)
+    }
+}
+
+/// `--texture`: the AO texture to draw, read and given `--gamma`.
+fn read_texture(args: &RenderArgs) -> Result<Option<obscura::texture::Texture>, Failure> {
+    let Some(p) = &args.texture else {
+        return Ok(None);
+    };
+    let t = obscura::texture::Texture::read_png(p).map_err(|e| Failure::input(e.to_string()))?;
+    let values = t.values().iter().map(|&v| contrast(args, v)).collect();
+    Ok(Some(
+        obscura::texture::Texture::from_values(t.width(), t.height(), values)
+            .ok_or_else(|| Failure::runtime("texture size changed"))?,
+    ))
+}
+
+/// The per-vertex AO to draw, given `--gamma`: from `--ao FILE`, else from INPUT itself
+/// (none for diffuse shading); refused when its count is not the mesh `m`'s.
+fn vertex_values(
+    args: &RenderArgs,
+    m: &obscura::mesh::Mesh,
+    shading: Shading,
+) -> Result<Option<Vec<f32>>, Failure> {
     // The AO and the file it came from.
-    let values = match &args.ao {
-        _ if texture.is_some() => None,
-        Some(p) => Some((
+    let (v, from) = match &args.ao {
+        Some(p) => (
             obscura::output::read_values(p).map_err(|e| Failure::input(e.to_string()))?,
             p.as_path(),
-        )),
-        None if shading != Shading::Diffuse => Some((
+        ),
+        None if shading != Shading::Diffuse => (
             obscura::output::read_values(&args.input).map_err(|_| {
                 Failure::input(format!(
                     "{}: has no per-vertex AO; pass --ao FILE or --shading diffuse",
@@ -126,26 +150,29 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
                 ))
             })?,
             args.input.as_path(),
-        )),
-        None => None,
+        ),
+        None => return Ok(None),
     };
-    if let Some((v, from)) = &values {
-        if v.len() != m.positions.len() {
-            return Err(Failure::input(format!(
-                "{}: has {} AO values but the mesh {} has {} vertices (was it baked from \
-                 another mesh?)",
-                from.display(),
-                v.len(),
-                args.input.display(),
-                m.positions.len()
-            )));
-        }
+    if v.len() != m.positions.len() {
+        return Err(Failure::input(format!(
+            "{}: has {} AO values but the mesh {} has {} vertices (was it baked from \
+             another mesh?)",
+            from.display(),
+            v.len(),
+            args.input.display(),
+            m.positions.len()
+        )));
     }
-    let values: Option<Vec<f32>> = values.map(|(v, _)| v.into_iter().map(contrast).collect());
+    Ok(Some(v.into_iter().map(|v| contrast(args, v)).collect()))
+}
+
+/// The camera around the mesh `m`: `--up` (or the axis found, said on stderr), the named
+/// `--view`, and `--azimuth` / `--elevation` over it.
+fn camera(args: &RenderArgs, m: &obscura::mesh::Mesh) -> Result<draw::Camera, Failure> {
     let (up, why) = match args.up.as_str() {
         "y" => (UpAxis::Y, "--up"),
         "z" => (UpAxis::Z, "--up"),
-        _ => view::up_axis(&m),
+        _ => view::up_axis(m),
     };
     if args.up == "auto" {
         eprintln!(
@@ -157,25 +184,11 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
     let named: ViewName = args.view.parse().map_err(Failure::input)?;
     let (azimuth, elevation) = named.angles();
     let aspect = args.width as f64 / args.height as f64;
-    let camera = view::camera_around(
+    Ok(view::camera_around(
         &m.positions,
         up,
         args.azimuth.unwrap_or(azimuth),
         args.elevation.unwrap_or(elevation),
         aspect,
-    );
-    let options = RenderOptions {
-        shading,
-        width: args.width,
-        height: args.height,
-        camera: Some(camera),
-        ..RenderOptions::default()
-    };
-    let image = match (&texture, &uv_triangles) {
-        (Some(texture), Some(triangles)) => draw::render_textured(&m, texture, triangles, &options),
-        _ => draw::render(&m, values.as_deref(), &options),
-    };
-    image
-        .write_png(&args.output)
-        .map_err(|e| Failure::runtime(format!("{}: cannot write: {e}", args.output.display())))
+    ))
 }

@@ -1,7 +1,7 @@
 //! `obscura merge INPUT PARTS… [-o OUT] [--raw OUT.f32] [--report R.json]`: joins tile parts
 //! ([`obscura::tiles::merge`](mod@obscura::tiles::merge)) into the outputs of one bake.
 
-use crate::bake::load_input;
+use crate::bake::{load_input, output_failure};
 use crate::cli::MergeArgs;
 use crate::failure::Failure;
 use crate::tile::{input_hash, tile_failure};
@@ -30,14 +30,7 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
             )));
         }
     }
-    let failure = |e: output::OutputError| {
-        if e.is_usage() {
-            Failure::input(e.to_string())
-        } else {
-            Failure::runtime(e.to_string())
-        }
-    };
-    Transaction::begin(&args.input, &outputs).map_err(failure)?;
+    Transaction::begin(&args.input, &outputs).map_err(output_failure)?;
     let hash = input_hash(&args.input)?;
     let parts = args
         .parts
@@ -46,32 +39,60 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(tile_failure)?;
     let merged = tiles::merge(&parts, Some(&hash)).map_err(tile_failure)?;
+    // The mesh only for -o and the report's counts.
+    let mesh = if args.output.is_some() || args.report.is_some() {
+        Some(merged_mesh(&args, &merged)?)
+    } else {
+        None
+    };
+    write_outputs(&args, &merged, mesh.as_ref(), t)?;
+    if !args.quiet {
+        eprintln!(
+            "obscura: {} — merged {} tiles, {} vertices ({} {} range {}), {:.3} s",
+            args.input.display(),
+            merged.tiles,
+            merged.result.accessibility.len(),
+            merged.options.method,
+            merged.options.passes,
+            merged.options.range,
+            t.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+/// INPUT loaded and oriented as the tiles' bakes oriented it (as `bake -o` writes it); refused
+/// when its vertices are not the parts'.
+fn merged_mesh(args: &MergeArgs, merged: &tiles::Merged) -> Result<obscura::mesh::Mesh, Failure> {
     let load = LoadOptions {
         max_vertices: args.max_elements,
         ..LoadOptions::default()
     };
-    // The mesh only for -o and the report's counts.
-    let mesh = if args.output.is_some() || args.report.is_some() {
-        let (mut mesh, _) = load_input(&args.input, &load, false)?;
-        // The mesh as the tiles' bakes oriented it (as `bake -o` writes it).
-        if let Some((flip, policy)) = tiles::identity::parse_context(&merged.identity.context) {
-            obscura::mesh::orientation::orient(&mut mesh, flip, policy);
-        }
-        if mesh.positions.len() != merged.result.accessibility.len() {
-            return Err(Failure::input(format!(
-                "{}: {} vertices, the parts have {}",
-                args.input.display(),
-                mesh.positions.len(),
-                merged.result.accessibility.len()
-            )));
-        }
-        Some(mesh)
-    } else {
-        None
-    };
+    let (mut mesh, _) = load_input(&args.input, &load, false)?;
+    if let Some((flip, policy)) = tiles::identity::parse_context(&merged.identity.context) {
+        obscura::mesh::orientation::orient(&mut mesh, flip, policy);
+    }
+    if mesh.positions.len() != merged.result.accessibility.len() {
+        return Err(Failure::input(format!(
+            "{}: {} vertices, the parts have {}",
+            args.input.display(),
+            mesh.positions.len(),
+            merged.result.accessibility.len()
+        )));
+    }
+    Ok(mesh)
+}
+
+/// Writes -o, --raw and --report, all or nothing (the report's time counts from `t`).
+fn write_outputs(
+    args: &MergeArgs,
+    merged: &tiles::Merged,
+    mesh: Option<&obscura::mesh::Mesh>,
+    t: Instant,
+) -> Result<(), Failure> {
     let values = &merged.result.accessibility;
     let mut tx = Transaction::default();
-    if let (Some(path), Some(mesh)) = (&args.output, &mesh) {
+    if let (Some(path), Some(mesh)) = (&args.output, mesh) {
         let written = match OutputFormat::from_path(path) {
             Some(OutputFormat::Glb | OutputFormat::Gltf) => {
                 let options = output::gltf::GltfOptions {
@@ -84,13 +105,13 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
             }
             _ => output::write_mesh_file(path, mesh, values),
         };
-        tx.record(path, written).map_err(failure)?;
+        tx.record(path, written).map_err(output_failure)?;
     }
     if let Some(path) = &args.raw {
         tx.write(path, |w| output::write_raw(w, values))
-            .map_err(failure)?;
+            .map_err(output_failure)?;
     }
-    if let (Some(path), Some(mesh)) = (&args.report, &mesh) {
+    if let (Some(path), Some(mesh)) = (&args.report, mesh) {
         let mut report = Report::new(
             &args.input.display().to_string(),
             mesh,
@@ -100,20 +121,8 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
         report.seconds.total = t.elapsed().as_secs_f64();
         report.preset = format!("merged from {} tiles", merged.tiles);
         tx.write_bytes(path, report.to_json().as_bytes())
-            .map_err(failure)?;
+            .map_err(output_failure)?;
     }
     tx.commit();
-    if !args.quiet {
-        eprintln!(
-            "obscura: {} — merged {} tiles, {} vertices ({} {} range {}), {:.3} s",
-            args.input.display(),
-            merged.tiles,
-            values.len(),
-            merged.options.method,
-            merged.options.passes,
-            merged.options.range,
-            t.elapsed().as_secs_f64()
-        );
-    }
     Ok(())
 }

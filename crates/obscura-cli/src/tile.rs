@@ -46,6 +46,35 @@ pub fn tile_failure(e: TileError) -> Failure {
 /// `bake INPUT --tile K/N --part FILE`, or `bake CHUNK --part FILE`.
 pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
     let t = Instant::now();
+    let part_path = check_part_flags(&args)?;
+    let pool = thread_pool(args.threads)?;
+    let part = if crate::failure::has_extension(&args.input, "chunk") {
+        bake_chunk(&args, &pool)?
+    } else {
+        bake_input_tile(&args, &pool)?
+    };
+    part.write(&part_path).map_err(tile_failure)?;
+    if !args.quiet {
+        let s = &part.header.stats;
+        eprintln!(
+            "obscura: {} tile {} — {} vertices ({} with an element), loaded {} vertices and {} \
+             triangles, solve {:.3} s, total {:.3} s → {}",
+            args.input.display(),
+            part.header.tile,
+            part.vertices.len(),
+            s.elements,
+            s.loaded_vertices,
+            s.loaded_triangles,
+            s.solve_seconds,
+            t.elapsed().as_secs_f64(),
+            part_path.display()
+        );
+    }
+    Ok(())
+}
+
+/// The flags a tile task refuses, before anything is read; returns the `--part` path.
+fn check_part_flags(args: &BakeArgs) -> Result<std::path::PathBuf, Failure> {
     let part_path = args
         .tile
         .part
@@ -72,76 +101,62 @@ pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
              split into tile tasks",
         ));
     }
-    let pool = thread_pool(args.threads)?;
-    let is_chunk = crate::failure::has_extension(&args.input, "chunk");
-    let part = if is_chunk {
-        if !args.quiet {
-            eprintln!(
-                "obscura: note: {}: a chunk is baked with the options it was cut with (`obscura \
-                 tile`); bake flags other than --threads do not apply",
-                args.input.display()
-            );
-        }
-        let chunk = tiles::chunk::Chunk::read(&args.input).map_err(tile_failure)?;
-        if let Some(t) = args.tile.tile.filter(|&t| t != chunk.header.tile) {
-            return Err(Failure::input(format!(
-                "{}: the chunk is tile {}, not {t}",
-                args.input.display(),
-                chunk.header.tile
-            )));
-        }
-        pool.install(|| chunk.bake(&|_, _| {}))
-            .map_err(tile_failure)?
-    } else {
-        let tile = args
-            .tile
-            .tile
-            .ok_or_else(|| Failure::input("--part needs --tile K/N (or a .chunk input)"))?;
-        let identity = Identity {
-            input_hash: input_hash(&args.input)?,
-            context: context(args.options.flip_normals, args.options.orientation),
-        };
-        let load = LoadOptions {
-            max_vertices: args.options.max_elements,
-            ..LoadOptions::default()
-        };
-        let (mut mesh, _) = load_input(&args.input, &load, false)?;
-        orientation::orient(
-            &mut mesh,
-            args.options.flip_normals,
-            args.options.orientation,
-        );
-        let options = options_from_args(&args.options);
-        let task = TileTask {
-            tile,
-            options: &options,
-            identity: &identity,
-            progress: &|_, _| {},
-        };
-        pool.install(|| tiles::bake_tile(&mesh, task))
-            .map_err(|e| match e {
-                TileError::Bake(b) => Failure::input(format!("{}: {b}", args.input.display())),
-                e => tile_failure(e),
-            })?
-    };
-    part.write(&part_path).map_err(tile_failure)?;
+    Ok(part_path)
+}
+
+/// `bake CHUNK --part FILE`: the chunk's tile, with the options it was cut with.
+fn bake_chunk(args: &BakeArgs, pool: &rayon::ThreadPool) -> Result<tiles::Part, Failure> {
     if !args.quiet {
-        let s = &part.header.stats;
         eprintln!(
-            "obscura: {} tile {} — {} vertices ({} with an element), loaded {} vertices and {} \
-             triangles, solve {:.3} s, total {:.3} s → {}",
-            args.input.display(),
-            part.header.tile,
-            part.vertices.len(),
-            s.elements,
-            s.loaded_vertices,
-            s.loaded_triangles,
-            s.solve_seconds,
-            t.elapsed().as_secs_f64(),
-            part_path.display()
+            "obscura: note: {}: a chunk is baked with the options it was cut with (`obscura \
+             tile`); bake flags other than --threads do not apply",
+            args.input.display()
         );
     }
-    Ok(())
+    let chunk = tiles::chunk::Chunk::read(&args.input).map_err(tile_failure)?;
+    if let Some(t) = args.tile.tile.filter(|&t| t != chunk.header.tile) {
+        return Err(Failure::input(format!(
+            "{}: the chunk is tile {}, not {t}",
+            args.input.display(),
+            chunk.header.tile
+        )));
+    }
+    pool.install(|| chunk.bake(&|_, _| {}))
+        .map_err(tile_failure)
+}
+
+/// `bake INPUT --tile K/N --part FILE`: INPUT loaded and oriented whole, tile K of N baked.
+fn bake_input_tile(args: &BakeArgs, pool: &rayon::ThreadPool) -> Result<tiles::Part, Failure> {
+    let tile = args
+        .tile
+        .tile
+        .ok_or_else(|| Failure::input("--part needs --tile K/N (or a .chunk input)"))?;
+    let identity = Identity {
+        input_hash: input_hash(&args.input)?,
+        context: context(args.options.flip_normals, args.options.orientation),
+    };
+    let load = LoadOptions {
+        max_vertices: args.options.max_elements,
+        ..LoadOptions::default()
+    };
+    let (mut mesh, _) = load_input(&args.input, &load, false)?;
+    orientation::orient(
+        &mut mesh,
+        args.options.flip_normals,
+        args.options.orientation,
+    );
+    let options = options_from_args(&args.options);
+    let task = TileTask {
+        tile,
+        options: &options,
+        identity: &identity,
+        progress: &|_, _| {},
+    };
+    pool.install(|| tiles::bake_tile(&mesh, task))
+        .map_err(|e| match e {
+            TileError::Bake(b) => Failure::input(format!("{}: {b}", args.input.display())),
+            e => tile_failure(e),
+        })
 }
 
 /// `obscura tile INPUT --tiles N -o DIR`: a binary PLY, an OBJ, a GLB or a glTF (unless its
