@@ -501,7 +501,8 @@ impl Finished<'_> {
             note(
                 args,
                 format!(
-                    "{}: with --bent-normals the glTF input is written as one node with one                      mesh (bent normals are in the baked frame, not each node's)",
+                    "{}: with --bent-normals the glTF input is written as one node with one \
+                     mesh (bent normals are in the baked frame, not each node's)",
                     path.display()
                 ),
             );
