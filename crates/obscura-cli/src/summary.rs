@@ -67,13 +67,18 @@ pub(crate) fn summarize(
     }
     for (bake, path) in textures {
         let c = &bake.counts;
+        let baked = c.texels_inside + c.texels_edge;
+        // Coarse to fine: how many were traced (--texel-step).
+        let traced = match c.texels_interpolated {
+            0 => String::new(),
+            n => format!(", {} traced and {n} interpolated", baked - n),
+        };
         eprintln!(
-            "obscura: texture {} ({}×{}): {} texels baked ({} on island borders), {} \
-             dilated, solve {:.3} s",
+            "obscura: texture {} ({}×{}): {baked} texels baked ({} on island borders{traced}), \
+             {} dilated, solve {:.3} s",
             path.display(),
             bake.texture().width(),
             bake.texture().height(),
-            c.texels_inside + c.texels_edge,
             c.texels_edge,
             c.texels_dilated,
             bake.stats.solve_seconds,
