@@ -87,207 +87,375 @@ pub(super) fn decompress(
     buffers: &mut Buffers<'_>,
 ) -> Result<(LoadedBuffers, Decompressed), String> {
     let buffer_count = array(doc, "buffers").len();
-    let mut out = Vec::new();
-    let mut done = Decompressed::default();
-
+    let mut out = NewBuffer {
+        index: buffer_count,
+        bytes: Vec::new(),
+    };
     // 1. meshopt: each compressed view's bytes decoded into the new buffer, in place of its
     // own (whose bytes are a fallback, usually absent).
-    let views = array(doc, "bufferViews").len();
-    for v in 0..views {
-        let view = &doc["bufferViews"][v];
-        let Some((name, ext)) = MESHOPT
-            .iter()
-            .find_map(|name| Some((*name, view.pointer(&format!("/extensions/{name}"))?)))
-        else {
-            continue;
-        };
-        let field = |key: &str| ext.get(key).and_then(Value::as_u64);
-        let here = |m: String| format!("bufferView {v} ({name}): {m}");
-        let b = index(ext, "buffer").ok_or_else(|| here("no buffer".into()))?;
-        let (Some(length), Some(stride), Some(count)) =
-            (field("byteLength"), field("byteStride"), field("count"))
-        else {
-            return Err(here("byteLength, byteStride and count are required".into()));
-        };
-        let offset = field("byteOffset").unwrap_or(0);
-        let mode = ext.get("mode").and_then(Value::as_str).unwrap_or_default();
-        let filter = ext.get("filter").and_then(Value::as_str).unwrap_or("NONE");
-        let data = buffers.get(b).map_err(|e| here(e.to_string()))?;
-        let encoded = super::accessors::view_bytes(data, offset, length)
-            .ok_or_else(|| here(format!("the compressed bytes run past buffer {b}")))?;
-        let (count, stride) = (usize::try_from(count), usize::try_from(stride));
-        let (Ok(count), Ok(stride)) = (count, stride) else {
-            return Err(here("count or byteStride is too large".into()));
-        };
-        let mut decoded =
-            meshopt::decode_view(encoded, count, stride, mode, filter).map_err(here)?;
-        let view_length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
-        if (decoded.len() as u64) > view_length {
-            return Err(here(format!(
-                "{} decoded bytes do not fit the view's byteLength {view_length}",
-                decoded.len()
-            )));
-        }
-        decoded.resize(view_length as usize, 0);
-        let at = append(&mut out, &decoded);
-        let view = &mut doc["bufferViews"][v];
-        view["buffer"] = json!(buffer_count);
-        view["byteOffset"] = json!(at);
-        remove_extension(view, name);
-        done.meshopt_views += 1;
-    }
-
+    let meshopt_views = decode_meshopt_views(doc, buffers, &mut out)?;
     // 2. Draco: each compressed primitive's stream (from a view, which step 1 may have
     // decoded) decoded into new views for its accessors.
-    let mut new_views = Vec::new();
-    let first_new_view = array(doc, "bufferViews").len();
-    let meshes = array(doc, "meshes").len();
-    for m in 0..meshes {
-        let primitives = array(&doc["meshes"][m], "primitives").len();
-        for p in 0..primitives {
-            let primitive = &doc["meshes"][m]["primitives"][p];
-            let Some(ext) = primitive.pointer(&format!("/extensions/{DRACO}")) else {
-                continue;
-            };
-            let here = |m_: String| format!("mesh {m} primitive {p} ({DRACO}): {m_}");
-            let mode = primitive.get("mode").and_then(Value::as_u64).unwrap_or(4);
-            if mode != 4 {
-                return Err(here(format!("mode {mode}; Draco primitives are TRIANGLES")));
-            }
-            let v = index(ext, "bufferView").ok_or_else(|| here("no bufferView".into()))?;
-            let stream = view_data(doc, buffers, v, &out, buffer_count).map_err(&here)?;
-            let decoded = draco::decode(&stream).map_err(&here)?;
-            let points = decoded.vertex_count();
-            type Bounds = Option<(Vec<f32>, Vec<f32>)>;
-            let mut writes: Vec<(usize, Vec<u8>, Bounds)> = Vec::new();
-            for (name, id) in ext
-                .get("attributes")
-                .and_then(Value::as_object)
-                .into_iter()
-                .flatten()
-            {
-                let id = as_index(id).ok_or_else(|| here(format!("attribute {name}'s id")))?;
-                let a = primitive
-                    .pointer(&format!("/attributes/{name}"))
-                    .and_then(as_index)
-                    .ok_or_else(|| here(format!("{name} is not one of its attributes")))?;
-                let accessor = array(doc, "accessors")
-                    .get(a)
-                    .ok_or_else(|| here(format!("accessor {a} does not exist")))?;
-                let component_type = accessor
-                    .get("componentType")
-                    .and_then(Value::as_u64)
-                    .unwrap_or(0) as u32;
-                let kind = accessor.get("type").and_then(Value::as_str).unwrap_or("");
-                let components = super::accessors::component_count(kind)
-                    .ok_or_else(|| here(format!("accessor {a} has type {kind:?}")))?;
-                let count = index(accessor, "count").unwrap_or(usize::MAX);
-                let normalized = accessor.get("normalized") == Some(&Value::Bool(true));
-                let bytes = decoded
-                    .attribute_bytes(id, component_type, normalized, components, count)
-                    .map_err(|e| here(format!("{name}: {e}")))?;
-                // The accessor's bounds describe the values before Draco quantized them; the
-                // decoded values are what the file now holds.
-                let bounds = (component_type == super::accessors::FLOAT
-                    && (name == "POSITION" || accessor.get("min").is_some()))
-                .then(|| float_bounds(&bytes, components));
-                writes.push((a, bytes, bounds));
-            }
-            // Indices: the stream's faces, in the index accessor's component type (or a new
-            // accessor of 32-bit indices when the primitive has none).
-            let triangles = decoded
-                .triangles()
-                .filter(|t| t.iter().flatten().all(|&i| (i as usize) < points))
-                .ok_or_else(|| here("a face uses a point the stream does not have".into()))?;
-            let indices = primitive.get("indices").and_then(as_index);
-            let (accessor_index, component_type) = match indices {
-                Some(i) => {
-                    let accessor = array(doc, "accessors")
-                        .get(i)
-                        .ok_or_else(|| here(format!("indices accessor {i} does not exist")))?;
-                    let count = index(accessor, "count").unwrap_or(usize::MAX);
-                    if count != triangles.len() * 3 {
-                        return Err(here(format!(
-                            "the stream has {} triangles, the indices accessor {i} count \
-                             {count}",
-                            triangles.len()
-                        )));
-                    }
-                    let ct = accessor.get("componentType").and_then(Value::as_u64);
-                    (i, ct.unwrap_or(0) as u32)
-                }
-                None => {
-                    let accessors = doc["accessors"]
-                        .as_array_mut()
-                        .ok_or_else(|| here("the file has no accessors".into()))?;
-                    accessors.push(json!({
-                        "componentType": super::accessors::UNSIGNED_INT,
-                        "count": triangles.len() * 3,
-                        "type": "SCALAR",
-                    }));
-                    (accessors.len() - 1, super::accessors::UNSIGNED_INT)
-                }
-            };
-            let mut bytes = Vec::new();
-            for &i in triangles.iter().flatten() {
-                match component_type {
-                    super::accessors::UNSIGNED_BYTE if i <= 0xff => bytes.push(i as u8),
-                    super::accessors::UNSIGNED_SHORT if i <= 0xffff => {
-                        bytes.extend_from_slice(&(i as u16).to_le_bytes())
-                    }
-                    super::accessors::UNSIGNED_INT => bytes.extend_from_slice(&i.to_le_bytes()),
-                    _ => {
-                        return Err(here(format!(
-                            "index {i} does not fit the indices' componentType \
-                             {component_type}"
-                        )))
-                    }
-                }
-            }
-            // The encoder's bounds of the indices may be those of the mesh before Draco
-            // renumbered its points; where the accessor has them, they become the stream's.
-            if doc["accessors"][accessor_index].get("max").is_some() {
-                let flat = triangles.iter().flatten();
-                let (lo, hi) = (flat.clone().min(), flat.max());
-                if let (Some(lo), Some(hi)) = (lo, hi) {
-                    doc["accessors"][accessor_index]["min"] = json!([lo]);
-                    doc["accessors"][accessor_index]["max"] = json!([hi]);
-                }
-            }
-            writes.push((accessor_index, bytes, None));
+    let draco_primitives = decode_draco_primitives(doc, buffers, &mut out)?;
+    // 3. The extensions are gone from the file; the new buffer holds what they encoded.
+    remove_used_extensions(doc);
+    let mut loaded: Vec<Option<Vec<u8>>> = (0..buffer_count)
+        .map(|b| buffers.get(b).ok().map(<[u8]>::to_vec))
+        .collect();
+    if !out.bytes.is_empty() {
+        doc["buffers"]
+            .as_array_mut()
+            .ok_or("the file has no buffers")?
+            .push(json!({"byteLength": out.bytes.len()}));
+        loaded.push(Some(out.bytes));
+    }
+    let done = Decompressed {
+        meshopt_views,
+        draco_primitives,
+    };
+    Ok((loaded, done))
+}
 
-            for (a, bytes, bounds) in writes {
-                let at = append(&mut out, &bytes);
-                new_views.push(json!({
-                    "buffer": buffer_count,
-                    "byteOffset": at,
-                    "byteLength": bytes.len(),
-                }));
-                let accessor = &mut doc["accessors"][a];
-                accessor["bufferView"] = json!(first_new_view + new_views.len() - 1);
-                if let Some((min, max)) = bounds {
-                    accessor["min"] = json!(min);
-                    accessor["max"] = json!(max);
-                }
-                if let Some(map) = accessor.as_object_mut() {
-                    map.remove("byteOffset");
-                }
-            }
-            let primitive = &mut doc["meshes"][m]["primitives"][p];
-            if indices.is_none() {
-                primitive["indices"] = json!(accessor_index);
-            }
-            remove_extension(primitive, DRACO);
-            done.draco_primitives += 1;
+/// The buffer the rewrite appends, holding every decoded byte; its index is the one after
+/// the file's own buffers.
+struct NewBuffer {
+    /// Its index in the document's `buffers`.
+    index: usize,
+    /// Its bytes so far.
+    bytes: Vec<u8>,
+}
+
+/// Step 1: decodes every meshopt-compressed buffer view into `out` and points the view at
+/// it; returns how many views were decoded.
+fn decode_meshopt_views(
+    doc: &mut Value,
+    buffers: &mut Buffers<'_>,
+    out: &mut NewBuffer,
+) -> Result<usize, String> {
+    let mut decoded = 0;
+    let views = array(doc, "bufferViews").len();
+    for v in 0..views {
+        if decode_meshopt_view(doc, buffers, v, out)? {
+            decoded += 1;
         }
     }
+    Ok(decoded)
+}
+
+/// Decodes buffer view `v` into `out` when it is meshopt-compressed (returns whether it
+/// was): its bytes are appended, padded to the view's `byteLength`, and the view loses the
+/// extension.
+fn decode_meshopt_view(
+    doc: &mut Value,
+    buffers: &mut Buffers<'_>,
+    v: usize,
+    out: &mut NewBuffer,
+) -> Result<bool, String> {
+    let view = &doc["bufferViews"][v];
+    let Some((name, ext)) = MESHOPT
+        .iter()
+        .find_map(|name| Some((*name, view.pointer(&format!("/extensions/{name}"))?)))
+    else {
+        return Ok(false);
+    };
+    let field = |key: &str| ext.get(key).and_then(Value::as_u64);
+    let here = |m: String| format!("bufferView {v} ({name}): {m}");
+    let b = index(ext, "buffer").ok_or_else(|| here("no buffer".into()))?;
+    let (Some(length), Some(stride), Some(count)) =
+        (field("byteLength"), field("byteStride"), field("count"))
+    else {
+        return Err(here("byteLength, byteStride and count are required".into()));
+    };
+    let offset = field("byteOffset").unwrap_or(0);
+    let mode = ext.get("mode").and_then(Value::as_str).unwrap_or_default();
+    let filter = ext.get("filter").and_then(Value::as_str).unwrap_or("NONE");
+    let data = buffers.get(b).map_err(|e| here(e.to_string()))?;
+    let encoded = super::accessors::view_bytes(data, offset, length)
+        .ok_or_else(|| here(format!("the compressed bytes run past buffer {b}")))?;
+    let (count, stride) = (usize::try_from(count), usize::try_from(stride));
+    let (Ok(count), Ok(stride)) = (count, stride) else {
+        return Err(here("count or byteStride is too large".into()));
+    };
+    let mut decoded = meshopt::decode_view(encoded, count, stride, mode, filter).map_err(here)?;
+    let view_length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
+    if (decoded.len() as u64) > view_length {
+        return Err(here(format!(
+            "{} decoded bytes do not fit the view's byteLength {view_length}",
+            decoded.len()
+        )));
+    }
+    decoded.resize(view_length as usize, 0);
+    let at = append(&mut out.bytes, &decoded);
+    let view = &mut doc["bufferViews"][v];
+    view["buffer"] = json!(out.index);
+    view["byteOffset"] = json!(at);
+    remove_extension(view, name);
+    Ok(true)
+}
+
+/// Where a Draco primitive is (`meshes[mesh].primitives[primitive]`), for its messages.
+#[derive(Clone, Copy)]
+struct PrimitiveAt {
+    /// The mesh's index.
+    mesh: usize,
+    /// The primitive's index in the mesh.
+    primitive: usize,
+}
+
+impl PrimitiveAt {
+    /// `message`, prefixed with the primitive and the extension.
+    fn here(self, message: String) -> String {
+        let (m, p) = (self.mesh, self.primitive);
+        format!("mesh {m} primitive {p} ({DRACO}): {message}")
+    }
+
+    /// The primitive in `doc`.
+    fn of(self, doc: &Value) -> &Value {
+        &doc["meshes"][self.mesh]["primitives"][self.primitive]
+    }
+}
+
+/// Decoded bytes bound for one accessor: a new view of them becomes its `bufferView`.
+struct AccessorWrite {
+    /// The accessor's index.
+    accessor: usize,
+    /// Its elements, tightly packed.
+    bytes: Vec<u8>,
+    /// Its new `min` and `max`, where they are replaced.
+    bounds: Option<(Vec<f32>, Vec<f32>)>,
+}
+
+/// What step 2 builds: the views over the new buffer that the decoded accessors use.
+struct NewViews {
+    /// The index of the first one: after every view the file has.
+    first: usize,
+    /// The views, in order.
+    views: Vec<Value>,
+}
+
+/// Step 2: decodes every Draco-compressed primitive into `out`, with new buffer views for
+/// its accessors (appended to the document's); returns how many primitives were decoded.
+fn decode_draco_primitives(
+    doc: &mut Value,
+    buffers: &mut Buffers<'_>,
+    out: &mut NewBuffer,
+) -> Result<usize, String> {
+    let mut decoded = 0;
+    let mut new_views = NewViews {
+        first: array(doc, "bufferViews").len(),
+        views: Vec::new(),
+    };
+    let meshes = array(doc, "meshes").len();
+    for mesh in 0..meshes {
+        let primitives = array(&doc["meshes"][mesh], "primitives").len();
+        for primitive in 0..primitives {
+            let at = PrimitiveAt { mesh, primitive };
+            if decode_draco_primitive(doc, buffers, at, out, &mut new_views)? {
+                decoded += 1;
+            }
+        }
+    }
+    let new_views = new_views.views;
     if let Some(views) = doc.get_mut("bufferViews").and_then(Value::as_array_mut) {
         views.extend(new_views);
     } else if !new_views.is_empty() {
         doc["bufferViews"] = Value::Array(new_views);
     }
+    Ok(decoded)
+}
 
-    // 3. The extensions are gone from the file; the new buffer holds what they encoded.
+/// Decodes the primitive at `at` when it is Draco-compressed (returns whether it was): its
+/// attributes and indices are appended to `out`, each with a new view in `new_views`, and
+/// the primitive loses the extension.
+fn decode_draco_primitive(
+    doc: &mut Value,
+    buffers: &mut Buffers<'_>,
+    at: PrimitiveAt,
+    out: &mut NewBuffer,
+    new_views: &mut NewViews,
+) -> Result<bool, String> {
+    let primitive = at.of(doc);
+    let Some(ext) = primitive.pointer(&format!("/extensions/{DRACO}")) else {
+        return Ok(false);
+    };
+    let mode = primitive.get("mode").and_then(Value::as_u64).unwrap_or(4);
+    if mode != 4 {
+        return Err(at.here(format!("mode {mode}; Draco primitives are TRIANGLES")));
+    }
+    let v = index(ext, "bufferView").ok_or_else(|| at.here("no bufferView".into()))?;
+    let stream = view_data(doc, buffers, v, &out.bytes, out.index).map_err(|e| at.here(e))?;
+    let decoded = draco::decode(&stream).map_err(|e| at.here(e))?;
+    let mut writes = attribute_writes(doc, at, ext, &decoded)?;
+    // Indices: the stream's faces, in the index accessor's component type (or a new
+    // accessor of 32-bit indices when the primitive has none).
+    let points = decoded.vertex_count();
+    let triangles = decoded
+        .triangles()
+        .filter(|t| t.iter().flatten().all(|&i| (i as usize) < points))
+        .ok_or_else(|| at.here("a face uses a point the stream does not have".into()))?;
+    let indices = primitive.get("indices").and_then(as_index);
+    let (accessor_index, component_type) = index_accessor(doc, at, indices, triangles.len())?;
+    let bytes = encode_indices(&triangles, component_type, at)?;
+    restate_index_bounds(doc, accessor_index, &triangles);
+    writes.push(AccessorWrite {
+        accessor: accessor_index,
+        bytes,
+        bounds: None,
+    });
+    for write in writes {
+        let offset = append(&mut out.bytes, &write.bytes);
+        new_views.views.push(json!({
+            "buffer": out.index,
+            "byteOffset": offset,
+            "byteLength": write.bytes.len(),
+        }));
+        let accessor = &mut doc["accessors"][write.accessor];
+        accessor["bufferView"] = json!(new_views.first + new_views.views.len() - 1);
+        if let Some((min, max)) = write.bounds {
+            accessor["min"] = json!(min);
+            accessor["max"] = json!(max);
+        }
+        if let Some(map) = accessor.as_object_mut() {
+            map.remove("byteOffset");
+        }
+    }
+    let primitive = &mut doc["meshes"][at.mesh]["primitives"][at.primitive];
+    if indices.is_none() {
+        primitive["indices"] = json!(accessor_index);
+    }
+    remove_extension(primitive, DRACO);
+    Ok(true)
+}
+
+/// The decoded bytes of each attribute the extension (`ext`) names, bound for the
+/// primitive's accessor of that attribute in its component type.
+fn attribute_writes(
+    doc: &Value,
+    at: PrimitiveAt,
+    ext: &Value,
+    decoded: &draco::Decoded,
+) -> Result<Vec<AccessorWrite>, String> {
+    let primitive = at.of(doc);
+    let here = |m: String| at.here(m);
+    let mut writes = Vec::new();
+    for (name, id) in ext
+        .get("attributes")
+        .and_then(Value::as_object)
+        .into_iter()
+        .flatten()
+    {
+        let id = as_index(id).ok_or_else(|| here(format!("attribute {name}'s id")))?;
+        let a = primitive
+            .pointer(&format!("/attributes/{name}"))
+            .and_then(as_index)
+            .ok_or_else(|| here(format!("{name} is not one of its attributes")))?;
+        let accessor = array(doc, "accessors")
+            .get(a)
+            .ok_or_else(|| here(format!("accessor {a} does not exist")))?;
+        let component_type = accessor
+            .get("componentType")
+            .and_then(Value::as_u64)
+            .unwrap_or(0) as u32;
+        let kind = accessor.get("type").and_then(Value::as_str).unwrap_or("");
+        let components = super::accessors::component_count(kind)
+            .ok_or_else(|| here(format!("accessor {a} has type {kind:?}")))?;
+        let count = index(accessor, "count").unwrap_or(usize::MAX);
+        let normalized = accessor.get("normalized") == Some(&Value::Bool(true));
+        let bytes = decoded
+            .attribute_bytes(id, component_type, normalized, components, count)
+            .map_err(|e| here(format!("{name}: {e}")))?;
+        // The accessor's bounds describe the values before Draco quantized them; the
+        // decoded values are what the file now holds.
+        let bounds = (component_type == super::accessors::FLOAT
+            && (name == "POSITION" || accessor.get("min").is_some()))
+        .then(|| float_bounds(&bytes, components));
+        writes.push(AccessorWrite {
+            accessor: a,
+            bytes,
+            bounds,
+        });
+    }
+    Ok(writes)
+}
+
+/// The accessor a Draco primitive's `triangles` indices go to, and its component type: the
+/// primitive's `indices` (whose count must match), or a new accessor of 32-bit indices.
+fn index_accessor(
+    doc: &mut Value,
+    at: PrimitiveAt,
+    indices: Option<usize>,
+    triangles: usize,
+) -> Result<(usize, u32), String> {
+    match indices {
+        Some(i) => {
+            let accessor = array(doc, "accessors")
+                .get(i)
+                .ok_or_else(|| at.here(format!("indices accessor {i} does not exist")))?;
+            let count = index(accessor, "count").unwrap_or(usize::MAX);
+            if count != triangles * 3 {
+                return Err(at.here(format!(
+                    "the stream has {triangles} triangles, the indices accessor {i} count \
+                     {count}"
+                )));
+            }
+            let ct = accessor.get("componentType").and_then(Value::as_u64);
+            Ok((i, ct.unwrap_or(0) as u32))
+        }
+        None => {
+            let accessors = doc["accessors"]
+                .as_array_mut()
+                .ok_or_else(|| at.here("the file has no accessors".into()))?;
+            accessors.push(json!({
+                "componentType": super::accessors::UNSIGNED_INT,
+                "count": triangles * 3,
+                "type": "SCALAR",
+            }));
+            Ok((accessors.len() - 1, super::accessors::UNSIGNED_INT))
+        }
+    }
+}
+
+/// `triangles`' indices as little-endian integers of `component_type`; an index the type
+/// cannot hold is an error.
+fn encode_indices(
+    triangles: &[[u32; 3]],
+    component_type: u32,
+    at: PrimitiveAt,
+) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    for &i in triangles.iter().flatten() {
+        match component_type {
+            super::accessors::UNSIGNED_BYTE if i <= 0xff => bytes.push(i as u8),
+            super::accessors::UNSIGNED_SHORT if i <= 0xffff => {
+                bytes.extend_from_slice(&(i as u16).to_le_bytes())
+            }
+            super::accessors::UNSIGNED_INT => bytes.extend_from_slice(&i.to_le_bytes()),
+            _ => {
+                return Err(at.here(format!(
+                    "index {i} does not fit the indices' componentType {component_type}"
+                )))
+            }
+        }
+    }
+    Ok(bytes)
+}
+
+/// The encoder's bounds of the indices may be those of the mesh before Draco renumbered its
+/// points; where the index accessor has them, they become the stream's.
+fn restate_index_bounds(doc: &mut Value, accessor: usize, triangles: &[[u32; 3]]) {
+    if doc["accessors"][accessor].get("max").is_some() {
+        let flat = triangles.iter().flatten();
+        let (lo, hi) = (flat.clone().min(), flat.max());
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            doc["accessors"][accessor]["min"] = json!([lo]);
+            doc["accessors"][accessor]["max"] = json!([hi]);
+        }
+    }
+}
+
+/// Step 3: removes the decoded extensions from `extensionsUsed` and `extensionsRequired`,
+/// and each list that is left empty.
+fn remove_used_extensions(doc: &mut Value) {
     for key in ["extensionsUsed", "extensionsRequired"] {
         if let Some(list) = doc.get_mut(key).and_then(Value::as_array_mut) {
             list.retain(|e| {
@@ -301,17 +469,6 @@ pub(super) fn decompress(
             }
         }
     }
-    let mut loaded: Vec<Option<Vec<u8>>> = (0..buffer_count)
-        .map(|b| buffers.get(b).ok().map(<[u8]>::to_vec))
-        .collect();
-    if !out.is_empty() {
-        doc["buffers"]
-            .as_array_mut()
-            .ok_or("the file has no buffers")?
-            .push(json!({"byteLength": out.len()}));
-        loaded.push(Some(out));
-    }
-    Ok((loaded, done))
 }
 
 /// Per-component minimum and maximum of tightly packed little-endian floats with
