@@ -95,6 +95,76 @@ pub fn encode_preserving_with(
     occlusion: Option<&Occlusion<'_>>,
 ) -> Result<Preserved, String> {
     let doc = &source.document;
+    let baked = Baked {
+        by_node: instances_by_node(source, values)?,
+        values,
+        color: occlusion.is_none(),
+    };
+    let mut w = Rebuild {
+        source,
+        b: Builder::default(),
+        copied: HashMap::new(),
+        weight_sets: HashMap::new(),
+        fixed_normals: 0,
+        fixed_weights: 0,
+        notes: Vec::new(),
+    };
+    let scene = w.scene(&baked)?;
+    w.note_repairs(scene.color_kept);
+    let images = array(doc, "images")
+        .iter()
+        .enumerate()
+        .map(|(i, image)| w.image(i, image, container))
+        .collect::<Result<Vec<_>, String>>()?;
+    let skins = array(doc, "skins")
+        .iter()
+        .map(|skin| w.with_accessors(skin, &["inverseBindMatrices"]))
+        .collect::<Result<Vec<_>, String>>()?;
+    let animations = w.animations()?;
+    if doc.get("extensions").is_some_and(|v| !v.is_null()) {
+        w.notes
+            .push("not preserved: the document's extensions".to_string());
+    }
+    let mut parts = Rebuilt {
+        scene,
+        skins,
+        animations,
+        materials: doc.get("materials").cloned(),
+        textures: doc.get("textures").cloned(),
+        samplers: doc.get("samplers").cloned(),
+        images,
+    };
+    if let Some(occlusion) = occlusion {
+        let added = super::occlusion::add(
+            occlusion,
+            source,
+            &mut super::occlusion::Parts {
+                materials: &mut parts.materials,
+                textures: &mut parts.textures,
+                samplers: &mut parts.samplers,
+                images: &mut parts.images,
+            },
+            &mut w.b,
+            container,
+        )?;
+        w.notes.extend(added);
+    }
+    pad(&mut w.b.bin, 0);
+    let bytes = assemble(doc, parts, w.b, container)?;
+    #[cfg(any(test, feature = "testing", debug_assertions))]
+    super::sink::record(&bytes, container);
+    Ok(Preserved {
+        bytes,
+        notes: w.notes,
+    })
+}
+
+/// The primitive instances the loader read, by (node, primitive in the node's mesh), once
+/// the source is found preservable and `values` has one value per instance vertex.
+fn instances_by_node<'s>(
+    source: &'s GltfSource,
+    values: &[f32],
+) -> Result<HashMap<(usize, usize), &'s PrimitiveInstance>, String> {
     check_preservable(source)?;
     let total: usize = source.instances.iter().map(|i| i.vertex_count).sum();
     if total != values.len() {
@@ -110,133 +180,56 @@ pub fn encode_preserving_with(
             .ok_or("the input has no nodes (its meshes were read as they stand)")?;
         by_node.insert((node, instance.primitive), instance);
     }
+    Ok(by_node)
+}
 
-    let mut w = Rebuild {
-        source,
-        b: Builder::default(),
-        copied: HashMap::new(),
-        weight_sets: HashMap::new(),
-        fixed_normals: 0,
-        fixed_weights: 0,
-        notes: Vec::new(),
-    };
-    let mut meshes = Vec::new();
-    let mut nodes = Vec::new();
-    let mut color_kept = 0usize;
-    for (n, node) in array(doc, "nodes").iter().enumerate() {
-        let mut out = Map::new();
-        for key in [
-            "name",
-            "children",
-            "matrix",
-            "translation",
-            "rotation",
-            "scale",
-            "weights",
-            "extras",
-            "camera",
-            "skin",
-        ] {
-            if let Some(v) = node.get(key) {
-                out.insert(key.into(), v.clone());
-            }
-        }
-        if let Some(m) = node.get("mesh") {
-            let def = m
-                .as_u64()
-                .and_then(|m| array(doc, "meshes").get(m as usize))
-                .ok_or(format!("node {n}: mesh {m} does not exist"))?;
-            let mut mesh = Map::new();
-            for key in ["name", "weights", "extras"] {
-                if let Some(v) = def.get(key) {
-                    mesh.insert(key.into(), v.clone());
-                }
-            }
-            mesh.entry("extras").or_insert_with(|| {
-                json!({"obscura": "_AO (and COLOR_0 when obscura added it) = ambient occlusion as accessibility, 1 = open"})
-            });
-            let mut primitives = Vec::new();
-            for (p, primitive) in array(def, "primitives").iter().enumerate() {
-                let instance = by_node.get(&(n, p)).copied();
-                let (primitive, kept) =
-                    w.primitive(primitive, instance, values, occlusion.is_none())?;
-                color_kept += usize::from(kept);
-                primitives.push(primitive);
-            }
-            mesh.insert("primitives".into(), Value::Array(primitives));
-            out.insert("mesh".into(), json!(meshes.len()));
-            meshes.push(Value::Object(mesh));
-        }
-        nodes.push(Value::Object(out));
-    }
-    if w.fixed_normals > 0 {
-        w.notes.push(format!(
-            "{} normals that were not of unit length were rescaled to unit length, as glTF \
-             requires",
-            w.fixed_normals
-        ));
-    }
-    if w.fixed_weights > 0 {
-        w.notes.push(format!(
-            "the skin weights of {} vertices did not sum to 1 and were divided by their sum, \
-             as glTF requires",
-            w.fixed_weights
-        ));
-    }
-    if color_kept > 0 {
-        w.notes.push(format!(
-            "{color_kept} primitive instances have a COLOR_0 of their own, kept as it is; \
-             their AO is in _AO only"
-        ));
-    }
-    let images = array(doc, "images")
-        .iter()
-        .enumerate()
-        .map(|(i, image)| w.image(i, image, container))
-        .collect::<Result<Vec<_>, String>>()?;
-    let skins = array(doc, "skins")
-        .iter()
-        .map(|skin| w.with_accessors(skin, &["inverseBindMatrices"]))
-        .collect::<Result<Vec<_>, String>>()?;
-    let animations = array(doc, "animations")
-        .iter()
-        .map(|animation| {
-            let mut copy = animation.clone();
-            let samplers = array(animation, "samplers")
-                .iter()
-                .map(|s| w.with_accessors(s, &["input", "output"]))
-                .collect::<Result<Vec<_>, String>>()?;
-            if !samplers.is_empty() {
-                copy["samplers"] = Value::Array(samplers);
-            }
-            Ok(copy)
-        })
-        .collect::<Result<Vec<_>, String>>()?;
-    if doc.get("extensions").is_some_and(|v| !v.is_null()) {
-        w.notes
-            .push("not preserved: the document's extensions".to_string());
-    }
-    let mut materials = doc.get("materials").cloned();
-    let mut textures = doc.get("textures").cloned();
-    let mut samplers = doc.get("samplers").cloned();
-    let mut images = images;
-    if let Some(occlusion) = occlusion {
-        let added = super::occlusion::add(
-            occlusion,
-            source,
-            &mut super::occlusion::Parts {
-                materials: &mut materials,
-                textures: &mut textures,
-                samplers: &mut samplers,
-                images: &mut images,
-            },
-            &mut w.b,
-            container,
-        )?;
-        w.notes.extend(added);
-    }
-    pad(&mut w.b.bin, 0);
+/// The AO to add, and where: what each node's mesh copy is rebuilt with.
+struct Baked<'s> {
+    /// The primitive instances, by (node, primitive).
+    by_node: HashMap<(usize, usize), &'s PrimitiveInstance>,
+    /// The AO values, the instances' vertices back to back.
+    values: &'s [f32],
+    /// Whether `COLOR_0` is added (no occlusion texture is).
+    color: bool,
+}
 
+/// The rebuilt nodes and their mesh copies.
+struct Scene {
+    /// Every node, in its order.
+    nodes: Vec<Value>,
+    /// One mesh copy per node with a mesh, in node order.
+    meshes: Vec<Value>,
+    /// Primitive instances whose own `COLOR_0` was kept.
+    color_kept: usize,
+}
+
+/// Every part of the output document but the buffer data, ready to be assembled.
+struct Rebuilt {
+    /// The nodes and meshes.
+    scene: Scene,
+    /// The skins, their accessors copied.
+    skins: Vec<Value>,
+    /// The animations, their samplers' accessors copied.
+    animations: Vec<Value>,
+    /// The materials, textures and samplers (as they are, or with the occlusion texture).
+    materials: Option<Value>,
+    /// The textures, likewise.
+    textures: Option<Value>,
+    /// The samplers, likewise.
+    samplers: Option<Value>,
+    /// The images, their bytes in the output.
+    images: Vec<Value>,
+}
+
+/// The output file: the document around `parts` (with the `extensionsUsed` and
+/// `extensionsRequired` still used) and the buffer of `b`, packaged; a result that fails
+/// [`validate()`] is an error listing the first problems.
+fn assemble(
+    doc: &Value,
+    parts: Rebuilt,
+    b: Builder,
+    container: Container,
+) -> Result<Vec<u8>, String> {
     let mut out = Map::new();
     let mut asset = json!({"version": "2.0", "generator": GENERATOR});
     if let Some(c) = doc.pointer("/asset/copyright") {
@@ -249,25 +242,46 @@ pub fn encode_preserving_with(
         }
     }
     for (key, v) in [
-        ("materials", materials),
-        ("textures", textures),
-        ("samplers", samplers),
+        ("materials", parts.materials),
+        ("textures", parts.textures),
+        ("samplers", parts.samplers),
     ] {
         if let Some(v) = v {
             out.insert(key.into(), v);
         }
     }
-    if !skins.is_empty() {
-        out.insert("skins".into(), Value::Array(skins));
+    if !parts.skins.is_empty() {
+        out.insert("skins".into(), Value::Array(parts.skins));
     }
-    if !animations.is_empty() {
-        out.insert("animations".into(), Value::Array(animations));
+    if !parts.animations.is_empty() {
+        out.insert("animations".into(), Value::Array(parts.animations));
     }
-    out.insert("nodes".into(), Value::Array(nodes));
-    out.insert("meshes".into(), Value::Array(meshes));
-    if !images.is_empty() {
-        out.insert("images".into(), Value::Array(images));
+    out.insert("nodes".into(), Value::Array(parts.scene.nodes));
+    out.insert("meshes".into(), Value::Array(parts.scene.meshes));
+    if !parts.images.is_empty() {
+        out.insert("images".into(), Value::Array(parts.images));
     }
+    extension_lists(doc, &mut out);
+    let buffer = b.buffer(container);
+    out.insert("accessors".into(), Value::Array(b.accessors));
+    out.insert("bufferViews".into(), Value::Array(b.views));
+    out.insert("buffers".into(), json!([buffer]));
+    let bytes = package(&Value::Object(out), b.bin, container).map_err(|e| e.to_string())?;
+    if let Err(errors) = validate(&bytes) {
+        let first: Vec<&str> = errors.iter().take(3).map(String::as_str).collect();
+        return Err(format!(
+            "the rebuilt file would not be valid glTF ({} problems: {})",
+            errors.len(),
+            first.join("; ")
+        ));
+    }
+    Ok(bytes)
+}
+
+/// Adds to `out` the input's `extensionsUsed` and `extensionsRequired`, each keeping only
+/// the extensions still used (by the materials, textures, samplers and images in `out`, and
+/// `KHR_mesh_quantization` where the input used it), in their order.
+fn extension_lists(doc: &Value, out: &mut Map<String, Value>) {
     let mut used = std::collections::BTreeSet::new();
     for key in ["materials", "textures", "samplers", "images"] {
         if let Some(v) = out.get(key) {
@@ -280,7 +294,6 @@ pub fn encode_preserving_with(
     if quantized {
         used.insert("KHR_mesh_quantization".to_string());
     }
-    // Both lists keep only the extensions still used, in their order.
     for key in ["extensionsUsed", "extensionsRequired"] {
         let kept: Vec<&Value> = array(doc, key)
             .iter()
@@ -290,25 +303,6 @@ pub fn encode_preserving_with(
             out.insert(key.into(), json!(kept));
         }
     }
-    let buffer = w.b.buffer(container);
-    out.insert("accessors".into(), Value::Array(w.b.accessors));
-    out.insert("bufferViews".into(), Value::Array(w.b.views));
-    out.insert("buffers".into(), json!([buffer]));
-    let bytes = package(&Value::Object(out), w.b.bin, container).map_err(|e| e.to_string())?;
-    if let Err(errors) = validate(&bytes) {
-        let first: Vec<&str> = errors.iter().take(3).map(String::as_str).collect();
-        return Err(format!(
-            "the rebuilt file would not be valid glTF ({} problems: {})",
-            errors.len(),
-            first.join("; ")
-        ));
-    }
-    #[cfg(any(test, feature = "testing", debug_assertions))]
-    super::sink::record(&bytes, container);
-    Ok(Preserved {
-        bytes,
-        notes: w.notes,
-    })
 }
 
 /// Every key of every `extensions` object inside `v`.
@@ -553,6 +547,118 @@ impl Rebuild<'_> {
         };
         self.weight_sets.insert(sets.to_vec(), out.clone());
         Ok(out)
+    }
+
+    /// Every node of the input, with what it keeps (name, transform, children, extras,
+    /// camera, skin) and, where it has a mesh, its own copy of the mesh with `baked`'s AO.
+    fn scene(&mut self, baked: &Baked<'_>) -> Result<Scene, String> {
+        let source = self.source;
+        let doc = &source.document;
+        let mut scene = Scene {
+            nodes: Vec::new(),
+            meshes: Vec::new(),
+            color_kept: 0,
+        };
+        for (n, node) in array(doc, "nodes").iter().enumerate() {
+            let mut out = Map::new();
+            for key in [
+                "name",
+                "children",
+                "matrix",
+                "translation",
+                "rotation",
+                "scale",
+                "weights",
+                "extras",
+                "camera",
+                "skin",
+            ] {
+                if let Some(v) = node.get(key) {
+                    out.insert(key.into(), v.clone());
+                }
+            }
+            if let Some(m) = node.get("mesh") {
+                let def = m
+                    .as_u64()
+                    .and_then(|m| array(doc, "meshes").get(m as usize))
+                    .ok_or(format!("node {n}: mesh {m} does not exist"))?;
+                let (mesh, kept) = self.mesh(n, def, baked)?;
+                scene.color_kept += kept;
+                out.insert("mesh".into(), json!(scene.meshes.len()));
+                scene.meshes.push(mesh);
+            }
+            scene.nodes.push(Value::Object(out));
+        }
+        Ok(scene)
+    }
+
+    /// Node `n`'s copy of mesh `def` (its name, weights, extras and primitives, with the AO
+    /// of the node's instances); also how many primitives kept a `COLOR_0` of their own.
+    fn mesh(&mut self, n: usize, def: &Value, baked: &Baked<'_>) -> Result<(Value, usize), String> {
+        let mut mesh = Map::new();
+        for key in ["name", "weights", "extras"] {
+            if let Some(v) = def.get(key) {
+                mesh.insert(key.into(), v.clone());
+            }
+        }
+        mesh.entry("extras").or_insert_with(|| {
+            json!({"obscura": "_AO (and COLOR_0 when obscura added it) = ambient occlusion as accessibility, 1 = open"})
+        });
+        let mut color_kept = 0;
+        let mut primitives = Vec::new();
+        for (p, primitive) in array(def, "primitives").iter().enumerate() {
+            let instance = baked.by_node.get(&(n, p)).copied();
+            let (primitive, kept) =
+                self.primitive(primitive, instance, baked.values, baked.color)?;
+            color_kept += usize::from(kept);
+            primitives.push(primitive);
+        }
+        mesh.insert("primitives".into(), Value::Array(primitives));
+        Ok((Value::Object(mesh), color_kept))
+    }
+
+    /// The notes on what the copy repaired (normals rescaled, skin weights renormalized) and
+    /// on the `color_kept` instances whose own `COLOR_0` was kept.
+    fn note_repairs(&mut self, color_kept: usize) {
+        if self.fixed_normals > 0 {
+            self.notes.push(format!(
+                "{} normals that were not of unit length were rescaled to unit length, as glTF \
+                 requires",
+                self.fixed_normals
+            ));
+        }
+        if self.fixed_weights > 0 {
+            self.notes.push(format!(
+                "the skin weights of {} vertices did not sum to 1 and were divided by their sum, \
+                 as glTF requires",
+                self.fixed_weights
+            ));
+        }
+        if color_kept > 0 {
+            self.notes.push(format!(
+                "{color_kept} primitive instances have a COLOR_0 of their own, kept as it is; \
+                 their AO is in _AO only"
+            ));
+        }
+    }
+
+    /// The input's animations, each with its samplers' accessors copied.
+    fn animations(&mut self) -> Result<Vec<Value>, String> {
+        let source = self.source;
+        array(&source.document, "animations")
+            .iter()
+            .map(|animation| {
+                let mut copy = animation.clone();
+                let samplers = array(animation, "samplers")
+                    .iter()
+                    .map(|s| self.with_accessors(s, &["input", "output"]))
+                    .collect::<Result<Vec<_>, String>>()?;
+                if !samplers.is_empty() {
+                    copy["samplers"] = Value::Array(samplers);
+                }
+                Ok(copy)
+            })
+            .collect()
     }
 
     /// A copy of `v` (a skin, an animation sampler) with its accessors `keys` copied.
