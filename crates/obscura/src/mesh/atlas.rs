@@ -140,6 +140,9 @@ fn triangle_areas(mesh: &Mesh) -> Vec<f64> {
         .collect()
 }
 
+/// [`unwrap_with_progress`] with the generator: the input checked and scaled, charts grown
+/// and flattened once, then packed (at lower densities and paddings until they fit) and read
+/// back as the mesh's corner UVs.
 #[cfg(feature = "atlas")]
 fn generate(
     mesh: &Mesh,
@@ -147,55 +150,11 @@ fn generate(
     progress: crate::progress::Progress<'_>,
 ) -> Result<(Mesh, AtlasStats), AtlasError> {
     let t0 = std::time::Instant::now();
-    if !(1..=16_384).contains(&options.resolution) {
-        return Err(AtlasError::InvalidSize(options.resolution));
-    }
-    if mesh.triangles.is_empty() {
-        return Err(AtlasError::NoTriangles);
-    }
-    let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    if mesh.positions.len() >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
-        return Err(AtlasError::TooLarge);
-    }
-    // Positions relative to the bounding-box centre, as f32 (xatlas's input type), scaled so
-    // that the mean triangle has area 1: the layout depends on shapes, not on where the mesh
-    // sits or on its units. xatlas tests areas against FLT_EPSILON, so a small scan (0.1
-    // units across, 269k triangles: areas near 4e-8) came out with almost every triangle
-    // flat at UV (0, 0).
-    let areas = triangle_areas(mesh);
-    let total: f64 = areas.iter().sum();
-    let scale = if total > 0.0 && total.is_finite() {
-        (areas.len() as f64 / total).sqrt()
-    } else {
-        1.0
-    };
-    let positions: Vec<f32> = mesh
-        .centred_f32()
-        .iter()
-        .map(|&c| (c as f64 * scale) as f32)
-        .collect();
+    let input = Input::new(mesh, options)?;
     silence();
 
     let atlas = Atlas::new();
-    let decl = ffi::MeshDecl {
-        vertex_count: mesh.positions.len() as u32,
-        vertex_position_data: positions.as_ptr() as *const c_void,
-        vertex_position_stride: 12,
-        vertex_normal_data: std::ptr::null(),
-        vertex_normal_stride: 0,
-        vertex_uv_data: std::ptr::null(),
-        vertex_uv_stride: 0,
-        index_count: indices.len() as u32,
-        index_data: indices.as_ptr() as *const c_void,
-        index_offset: 0,
-        index_format: ffi::INDEX_UINT32,
-        face_ignore_data: std::ptr::null(),
-    };
-    // SAFETY: `decl` points into `positions` and `indices`, alive for the call (xatlas copies
-    // them); every index is below `vertex_count` (a `Mesh` invariant).
-    if unsafe { ffi::AddMesh(atlas.0, &decl) } != 0 {
-        return Err(AtlasError::TooLarge);
-    }
+    input.add_to(&atlas, mesh)?;
     let reporter = Reporter {
         progress,
         done: std::sync::atomic::AtomicU64::new(0),
@@ -248,45 +207,10 @@ fn generate(
             // it states; all live until the atlas is destroyed (after their last use below).
             let out = unsafe { &*a.meshes };
             // SAFETY: as above.
-            let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
-            // SAFETY: as above.
-            let out_indices = unsafe { slice(out.index_array, out.index_count) };
-            if out_indices.len() != indices.len() {
+            let Some(uvs) = (unsafe { layout_uvs(a, out, &input.indices) }) else {
                 break;
-            }
-            let size = [a.width.max(1) as f32, a.height.max(1) as f32];
-            // Output triangle k is input triangle k (xatlas keeps the order); its corners are
-            // output vertices whose `xref` is the input vertex.
-            let mut uvs = Vec::with_capacity(indices.len());
-            for (k, &o) in out_indices.iter().enumerate() {
-                let v = vertices.get(o as usize);
-                debug_assert!(v.is_none_or(|v| v.xref == indices[k]));
-                let uv = v.map_or([0.0; 2], |v| {
-                    if v.atlas_index < 0 {
-                        [0.0; 2]
-                    } else {
-                        [v.uv[0] / size[0], v.uv[1] / size[1]]
-                    }
-                });
-                uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
-            }
-            // Never a broken layout reported as a success: triangles with area in the mesh
-            // (above a millionth of the mean) but none in the layout are at most 1 %.
-            let flat = areas
-                .iter()
-                .zip(uvs.chunks_exact(3))
-                .filter(|&(&area, uv)| {
-                    let (a, b, c) = (uv[0], uv[1], uv[2]);
-                    let uv_area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-                    area * areas.len() as f64 > 1e-6 * total && uv_area == 0.0
-                })
-                .count();
-            if flat * 100 > areas.len() {
-                return Err(AtlasError::Flat {
-                    flat,
-                    triangles: areas.len(),
-                });
-            }
+            };
+            input.check_flat(&uvs)?;
             let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
             result.info = mesh.info.clone();
             result.corner_uvs = Some(uvs);
@@ -294,7 +218,7 @@ fn generate(
             let stats = AtlasStats {
                 charts: a.chart_count,
                 uv_vertices: out.vertex_count,
-                texels_per_unit: (a.texels_per_unit as f64 * scale) as f32,
+                texels_per_unit: (a.texels_per_unit as f64 * input.scale) as f32,
                 attempts,
                 padding,
                 seconds: t0.elapsed().as_secs_f64(),
@@ -306,6 +230,141 @@ fn generate(
         resolution: options.resolution,
         padding: options.padding,
     })
+}
+
+/// The mesh as xatlas is given it, with what judging its layout needs.
+#[cfg(feature = "atlas")]
+struct Input {
+    /// The triangles' vertex indices, three a triangle.
+    indices: Vec<u32>,
+    /// Each triangle's area in the mesh.
+    areas: Vec<f64>,
+    /// Their sum.
+    total: f64,
+    /// The factor the positions were scaled by (mean triangle area 1).
+    scale: f64,
+    /// Positions relative to the bounding-box centre, scaled, as f32, three a vertex.
+    positions: Vec<f32>,
+}
+
+#[cfg(feature = "atlas")]
+impl Input {
+    /// Checks the options and the mesh (a valid size, triangles, indices that fit u32), then
+    /// makes xatlas's input.
+    fn new(mesh: &Mesh, options: &AtlasOptions) -> Result<Input, AtlasError> {
+        if !(1..=16_384).contains(&options.resolution) {
+            return Err(AtlasError::InvalidSize(options.resolution));
+        }
+        if mesh.triangles.is_empty() {
+            return Err(AtlasError::NoTriangles);
+        }
+        let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+        if mesh.positions.len() >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
+            return Err(AtlasError::TooLarge);
+        }
+        // Positions relative to the bounding-box centre, as f32 (xatlas's input type), scaled
+        // so that the mean triangle has area 1: the layout depends on shapes, not on where the
+        // mesh sits or on its units. xatlas tests areas against FLT_EPSILON, so a small scan
+        // (0.1 units across, 269k triangles: areas near 4e-8) came out with almost every
+        // triangle flat at UV (0, 0).
+        let areas = triangle_areas(mesh);
+        let total: f64 = areas.iter().sum();
+        let scale = if total > 0.0 && total.is_finite() {
+            (areas.len() as f64 / total).sqrt()
+        } else {
+            1.0
+        };
+        let positions: Vec<f32> = mesh
+            .centred_f32()
+            .iter()
+            .map(|&c| (c as f64 * scale) as f32)
+            .collect();
+        Ok(Input {
+            indices,
+            areas,
+            total,
+            scale,
+            positions,
+        })
+    }
+
+    /// Adds the mesh (`mesh`'s vertex count, this input's positions and indices) to `atlas`.
+    fn add_to(&self, atlas: &Atlas, mesh: &Mesh) -> Result<(), AtlasError> {
+        let decl = ffi::MeshDecl {
+            vertex_count: mesh.positions.len() as u32,
+            vertex_position_data: self.positions.as_ptr() as *const c_void,
+            vertex_position_stride: 12,
+            vertex_normal_data: std::ptr::null(),
+            vertex_normal_stride: 0,
+            vertex_uv_data: std::ptr::null(),
+            vertex_uv_stride: 0,
+            index_count: self.indices.len() as u32,
+            index_data: self.indices.as_ptr() as *const c_void,
+            index_offset: 0,
+            index_format: ffi::INDEX_UINT32,
+            face_ignore_data: std::ptr::null(),
+        };
+        // SAFETY: `decl` points into `positions` and `indices`, alive for the call (xatlas
+        // copies them); every index is below `vertex_count` (a `Mesh` invariant).
+        if unsafe { ffi::AddMesh(atlas.0, &decl) } != 0 {
+            return Err(AtlasError::TooLarge);
+        }
+        Ok(())
+    }
+
+    /// Never a broken layout reported as a success: triangles with area in the mesh (above a
+    /// millionth of the mean) but none in the layout (`uvs`, three a triangle) are at most 1 %.
+    fn check_flat(&self, uvs: &[[f32; 2]]) -> Result<(), AtlasError> {
+        let areas = &self.areas;
+        let flat = areas
+            .iter()
+            .zip(uvs.chunks_exact(3))
+            .filter(|&(&area, uv)| {
+                let (a, b, c) = (uv[0], uv[1], uv[2]);
+                let uv_area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+                area * areas.len() as f64 > 1e-6 * self.total && uv_area == 0.0
+            })
+            .count();
+        if flat * 100 > areas.len() {
+            return Err(AtlasError::Flat {
+                flat,
+                triangles: areas.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The corner UVs of a packed layout, in the unit square: output triangle k is input
+/// triangle k (xatlas keeps the order) and its corners are output vertices whose `xref` is
+/// the input vertex (`indices`). `None` when the layout has another number of corners.
+///
+/// # Safety
+/// `out` is `a`'s one mesh, whose arrays hold the counts it states.
+#[cfg(feature = "atlas")]
+unsafe fn layout_uvs(a: &ffi::Atlas, out: &ffi::Mesh, indices: &[u32]) -> Option<Vec<[f32; 2]>> {
+    // SAFETY: the caller's contract.
+    let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
+    // SAFETY: as above.
+    let out_indices = unsafe { slice(out.index_array, out.index_count) };
+    if out_indices.len() != indices.len() {
+        return None;
+    }
+    let size = [a.width.max(1) as f32, a.height.max(1) as f32];
+    let mut uvs = Vec::with_capacity(indices.len());
+    for (k, &o) in out_indices.iter().enumerate() {
+        let v = vertices.get(o as usize);
+        debug_assert!(v.is_none_or(|v| v.xref == indices[k]));
+        let uv = v.map_or([0.0; 2], |v| {
+            if v.atlas_index < 0 {
+                [0.0; 2]
+            } else {
+                [v.uv[0] / size[0], v.uv[1] / size[1]]
+            }
+        });
+        uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
+    }
+    Some(uvs)
 }
 
 #[cfg(feature = "atlas")]
