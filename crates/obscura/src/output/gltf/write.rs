@@ -259,6 +259,33 @@ pub fn encode(
     container: Container,
     options: &GltfOptions<'_>,
 ) -> io::Result<Vec<u8>> {
+    check_encodable(mesh, values, options)?;
+    let layout = layout(mesh);
+    if layout.indices.is_empty() {
+        return Err(invalid("the mesh has no triangles to write"));
+    }
+    let vertices = vertices(mesh, values, &layout)?;
+    let mut b = Builder::default();
+    let attributes = attributes(&mut b, &vertices, &layout, options);
+    let indices = index_accessor(&mut b, &layout);
+    let (material, image) = material(&mut b, options, container);
+    pad(&mut b.bin, 0);
+    let primitive = Primitive {
+        attributes,
+        indices,
+        material,
+        image,
+    };
+    let doc = document(primitive, &mut b, container, options);
+    let bytes = package(&doc, b.bin, container)?;
+    #[cfg(any(test, feature = "testing", debug_assertions))]
+    super::sink::record(&bytes, container);
+    Ok(bytes)
+}
+
+/// The checks on the inputs of [`encode`] that come before any work: the values and bent
+/// normals match the vertices, and a texture has UVs to be mapped with.
+fn check_encodable(mesh: &Mesh, values: &[f32], options: &GltfOptions<'_>) -> io::Result<()> {
     if values.len() != mesh.positions.len() {
         return Err(invalid(format!(
             "{} AO values for {} vertices",
@@ -277,13 +304,24 @@ pub fn encode(
             "an occlusion texture needs texture coordinates on the mesh",
         ));
     }
-    let layout = layout(mesh);
-    if layout.indices.is_empty() {
-        return Err(invalid("the mesh has no triangles to write"));
-    }
+    Ok(())
+}
+
+/// The per-vertex data written, one entry per output vertex (see [`Layout`]).
+struct Vertices {
+    /// Positions as f32, all finite.
+    positions: Vec<[f32; 3]>,
+    /// Unit normals, `(0, 0, 1)` where a vertex has none.
+    normals: Vec<[f32; 3]>,
+    /// The AO value of each output vertex's mesh vertex.
+    values: Vec<f32>,
+}
+
+/// The output vertices' positions, normals and AO values, taken from their mesh vertices;
+/// a position beyond the range of f32 is an error.
+fn vertices(mesh: &Mesh, values: &[f32], layout: &Layout) -> io::Result<Vertices> {
     let count = layout.source.len();
     let src = |k: usize| layout.source[k] as usize;
-
     let positions: Vec<[f32; 3]> = (0..count)
         .map(|k| mesh.positions[src(k)].map(|c| c as f32))
         .collect();
@@ -304,11 +342,27 @@ pub fn encode(
             }
         })
         .collect();
-    let vertex_values: Vec<f32> = (0..count).map(|k| values[src(k)]).collect();
+    let values: Vec<f32> = (0..count).map(|k| values[src(k)]).collect();
+    Ok(Vertices {
+        positions,
+        normals,
+        values,
+    })
+}
 
-    let mut b = Builder::default();
+/// The primitive's vertex attributes, each in its own view of `b`: `POSITION` (with its
+/// bounds), `NORMAL`, `TEXCOORD_0` when there are UVs, the AO, and the bent normals when
+/// `options` has them.
+fn attributes(
+    b: &mut Builder,
+    vertices: &Vertices,
+    layout: &Layout,
+    options: &GltfOptions<'_>,
+) -> Map<String, Value> {
+    let count = layout.source.len();
+    let positions = &vertices.positions;
     let mut attributes = Map::new();
-    let v = b.view(&floats(&positions), Some(ARRAY_BUFFER));
+    let v = b.view(&floats(positions), Some(ARRAY_BUFFER));
     let a = b.accessor(v, FLOAT, "VEC3", count);
     let (lo, hi) = positions.iter().fold(
         ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
@@ -322,7 +376,7 @@ pub fn encode(
     b.accessors[a]["min"] = json!(lo);
     b.accessors[a]["max"] = json!(hi);
     attributes.insert("POSITION".into(), json!(a));
-    let v = b.view(&floats(&normals), Some(ARRAY_BUFFER));
+    let v = b.view(&floats(&vertices.normals), Some(ARRAY_BUFFER));
     attributes.insert("NORMAL".into(), json!(b.accessor(v, FLOAT, "VEC3", count)));
     if let Some(uvs) = &layout.uvs {
         let v = b.view(&floats(uvs), Some(ARRAY_BUFFER));
@@ -332,17 +386,23 @@ pub fn encode(
         );
     }
     b.ao_attributes(
-        &vertex_values,
+        &vertices.values,
         options.occlusion_png.is_none(),
         &mut attributes,
     );
     if let Some(bent) = options.bent_normals {
-        let copies: Vec<[f32; 3]> = (0..count).map(|k| bent[src(k)]).collect();
+        let copies: Vec<[f32; 3]> = (0..count)
+            .map(|k| bent[layout.source[k] as usize])
+            .collect();
         b.bent_attribute(&copies, &mut attributes);
     }
-    // 16-bit indices when every index is below 65535 (the largest value is reserved for
-    // primitive restart and not allowed in glTF).
-    let (index_bytes, index_type): (Vec<u8>, u32) = if count < 65535 {
+    attributes
+}
+
+/// The indices' accessor (in a view of `b`): 16-bit when every index is below 65535 (the
+/// largest value is reserved for primitive restart and not allowed in glTF), else 32-bit.
+fn index_accessor(b: &mut Builder, layout: &Layout) -> usize {
+    let (index_bytes, index_type): (Vec<u8>, u32) = if layout.source.len() < 65535 {
         let bytes = layout
             .indices
             .iter()
@@ -358,8 +418,16 @@ pub fn encode(
         (bytes, UNSIGNED_INT)
     };
     let v = b.view(&index_bytes, Some(ELEMENT_ARRAY_BUFFER));
-    let indices = b.accessor(v, index_type, "SCALAR", layout.indices.len());
+    b.accessor(v, index_type, "SCALAR", layout.indices.len())
+}
 
+/// The one material, and with an occlusion texture in `options` its image: in `.glb` a view
+/// of `b`, in `.gltf` a `data:` URI.
+fn material(
+    b: &mut Builder,
+    options: &GltfOptions<'_>,
+    container: Container,
+) -> (Value, Option<Value>) {
     let mut material = json!({
         "name": "obscura AO",
         "pbrMetallicRoughness": {
@@ -379,8 +447,35 @@ pub fn encode(
             }),
         });
     }
-    pad(&mut b.bin, 0);
+    (material, image)
+}
 
+/// The one primitive's parts that the document points to.
+struct Primitive {
+    /// Its vertex attributes.
+    attributes: Map<String, Value>,
+    /// Its indices' accessor.
+    indices: usize,
+    /// Its material.
+    material: Value,
+    /// The occlusion texture's image, when there is one.
+    image: Option<Value>,
+}
+
+/// The glTF document: one scene, node, mesh and material around `primitive`, with the
+/// accessors and views taken from `b` and its buffer; with an image, its sampler and texture.
+fn document(
+    primitive: Primitive,
+    b: &mut Builder,
+    container: Container,
+    options: &GltfOptions<'_>,
+) -> Value {
+    let Primitive {
+        attributes,
+        indices,
+        material,
+        image,
+    } = primitive;
     let name = options.name.unwrap_or("mesh");
     let buffer = b.buffer(container);
     let mut doc = json!({
@@ -398,8 +493,8 @@ pub fn encode(
             }}
         }],
         "materials": [material],
-        "accessors": b.accessors,
-        "bufferViews": b.views,
+        "accessors": std::mem::take(&mut b.accessors),
+        "bufferViews": std::mem::take(&mut b.views),
         "buffers": [buffer],
     });
     if let Some(image) = image {
@@ -411,10 +506,7 @@ pub fn encode(
         }]);
         doc["textures"] = json!([{"sampler": 0, "source": 0}]);
     }
-    let bytes = package(&doc, b.bin, container)?;
-    #[cfg(any(test, feature = "testing", debug_assertions))]
-    super::sink::record(&bytes, container);
-    Ok(bytes)
+    doc
 }
 
 /// Packs JSON and binary data into a GLB container (§4.4): a 12-byte header, the JSON chunk
