@@ -310,6 +310,25 @@ struct Checker<'a> {
     errors: &'a mut Vec<String>,
 }
 
+/// What a primitive's attributes have shown so far ([`Checker::attribute`]).
+#[derive(Default)]
+struct Attributes {
+    /// The first readable attribute's count: the primitive's vertex count.
+    count: Option<usize>,
+    /// Float `WEIGHTS_n` values by set, for the sum over the sets.
+    weights: Vec<(u32, Vec<f64>)>,
+}
+
+/// A primitive's `indices`, with what they are checked against ([`Checker::indices`]).
+struct Indices {
+    /// The accessor's index.
+    accessor: usize,
+    /// The primitive's mode (`None` when it is not an integer).
+    mode: Option<u64>,
+    /// The primitive's vertex count.
+    vertices: usize,
+}
+
 impl Checker<'_> {
     fn err(&mut self, m: String) {
         self.errors.push(m);
@@ -480,6 +499,9 @@ impl Checker<'_> {
         }
     }
 
+    /// One mesh primitive (`here` names it): its mode and material, each vertex attribute
+    /// ([`Self::attribute`]), the skin weights' sums and the indices; `uses` records how
+    /// each buffer view is used, across primitives.
     fn primitive(
         &mut self,
         here: &str,
@@ -498,90 +520,128 @@ impl Checker<'_> {
         if !attributes.contains_key("POSITION") {
             self.err(format!("{here}: no POSITION (we always write it)"));
         }
-        let mut count = None;
-        // Float WEIGHTS_n values by set, for the sum over the sets.
-        let mut weights: Vec<(u32, Vec<f64>)> = Vec::new();
+        let mut seen = Attributes::default();
         for (name, a) in attributes {
-            let Some(i) = a.as_u64().map(|i| i as usize) else {
-                self.err(format!("{here}: attribute {name} is not an index"));
-                continue;
+            self.attribute(here, name, a, uses, &mut seen);
+        }
+        let vertices = seen.count.unwrap_or(0);
+        self.weight_sums(here, vertices, seen.weights);
+        if let Some(i) = self.reference(primitive, "indices", "accessors", here) {
+            let indices = Indices {
+                accessor: i,
+                mode,
+                vertices,
             };
-            let Ok(data) = read_accessor(self.p, i) else {
-                continue; // reported with the accessors
-            };
-            if let Some(set) = name.strip_prefix("WEIGHTS_").and_then(|n| n.parse().ok()) {
-                if data.component_type == 5126 && data.kind == "VEC4" {
-                    weights.push((set, data.values.clone()));
-                }
-            }
-            let a_here = format!("{here}: {name} (accessor {i})");
-            let accessor = &array(&self.p.doc, "accessors")[i];
-            let normalized = accessor.get("normalized").and_then(Value::as_bool) == Some(true);
-            let (ct, kind) = (data.component_type, data.kind.as_str());
-            let float = ct == 5126;
-            let norm_int = normalized && matches!(ct, 5121 | 5123);
-            // KHR_mesh_quantization: positions and texture coordinates may be (normalized)
-            // integers of 8 or 16 bits, normals and tangents normalized signed ones.
-            let quantized = array(&self.p.doc, "extensionsUsed")
-                .iter()
-                .any(|e| e.as_str() == Some("KHR_mesh_quantization"));
-            let small_int = quantized && matches!(ct, 5120..=5123);
-            let signed_norm = quantized && normalized && matches!(ct, 5120 | 5122);
-            let ok = match name.as_str() {
-                "POSITION" => {
-                    if accessor.get("min").is_none() || accessor.get("max").is_none() {
-                        self.err(format!("{a_here}: POSITION needs min and max"));
-                    }
-                    kind == "VEC3" && (float || small_int)
-                }
-                "NORMAL" if signed_norm => kind == "VEC3",
-                n if n.starts_with("TEXCOORD_") && small_int => kind == "VEC2",
-                "NORMAL" => {
-                    let unit = data.values.chunks(3).all(|n| {
-                        ((n.iter().map(|c| c * c).sum::<f64>()).sqrt() - 1.0).abs()
-                            <= UNIT_TOLERANCE
-                    });
-                    if kind == "VEC3" && float && !unit {
-                        self.err(format!("{a_here}: a normal is not of unit length"));
-                    }
-                    kind == "VEC3" && float
-                }
-                n if n.starts_with("TEXCOORD_") => kind == "VEC2" && (float || norm_int),
-                n if n.starts_with("COLOR_") => {
-                    if float && data.values.iter().any(|v| !(0.0..=1.0).contains(v)) {
-                        self.err(format!("{a_here}: colour outside [0, 1]"));
-                    }
-                    matches!(kind, "VEC3" | "VEC4") && (float || norm_int)
-                }
-                "TANGENT" if signed_norm => kind == "VEC4",
-                "TANGENT" => kind == "VEC4" && float,
-                n if n.starts_with("JOINTS_") => {
-                    kind == "VEC4" && !normalized && matches!(ct, 5121 | 5123)
-                }
-                n if n.starts_with("WEIGHTS_") => kind == "VEC4" && (float || norm_int),
-                n if n.starts_with('_') => true,
-                _ => {
-                    self.err(format!("{a_here}: unknown attribute semantic"));
-                    true
-                }
-            };
-            if !ok {
-                self.err(format!(
-                    "{a_here}: type {kind} of componentType {ct} is not allowed here"
-                ));
-            }
-            let element = component_size(ct).unwrap_or(1) * data.components;
-            self.vertex_alignment(&a_here, accessor, data.view, element);
-            self.view_use(uses, data.view, "vertex", ARRAY_BUFFER, &a_here);
-            match count {
-                None => count = Some(data.count),
-                Some(c) if c != data.count => {
-                    self.err(format!("{a_here}: count {} differs from {c}", data.count))
-                }
-                _ => {}
+            self.indices(here, &indices, uses);
+        }
+    }
+
+    /// One vertex attribute `name` of the primitive `here`, whose accessor is `a`: its type
+    /// for its semantic ([`Self::attribute_type`]), alignment and view use, and its count
+    /// against the attributes before it (in `seen`, which also gathers float weights).
+    fn attribute(
+        &mut self,
+        here: &str,
+        name: &str,
+        a: &Value,
+        uses: &mut HashMap<usize, &'static str>,
+        seen: &mut Attributes,
+    ) {
+        let Some(i) = a.as_u64().map(|i| i as usize) else {
+            self.err(format!("{here}: attribute {name} is not an index"));
+            return;
+        };
+        let Ok(data) = read_accessor(self.p, i) else {
+            return; // reported with the accessors
+        };
+        if let Some(set) = name.strip_prefix("WEIGHTS_").and_then(|n| n.parse().ok()) {
+            if data.component_type == 5126 && data.kind == "VEC4" {
+                seen.weights.push((set, data.values.clone()));
             }
         }
-        let vertices = count.unwrap_or(0);
+        let a_here = format!("{here}: {name} (accessor {i})");
+        let accessor = &array(&self.p.doc, "accessors")[i];
+        if !self.attribute_type(&a_here, name, accessor, &data) {
+            self.err(format!(
+                "{a_here}: type {} of componentType {} is not allowed here",
+                data.kind, data.component_type
+            ));
+        }
+        let element = component_size(data.component_type).unwrap_or(1) * data.components;
+        self.vertex_alignment(&a_here, accessor, data.view, element);
+        self.view_use(uses, data.view, "vertex", ARRAY_BUFFER, &a_here);
+        match seen.count {
+            None => seen.count = Some(data.count),
+            Some(c) if c != data.count => {
+                self.err(format!("{a_here}: count {} differs from {c}", data.count))
+            }
+            _ => {}
+        }
+    }
+
+    /// Whether attribute `name`'s type and component type are allowed for its semantic
+    /// (§3.7.2.1, with `KHR_mesh_quantization`'s integer forms where the file uses it);
+    /// reports, on the way, what the semantic demands of the values (`a_here` names it).
+    fn attribute_type(
+        &mut self,
+        a_here: &str,
+        name: &str,
+        accessor: &Value,
+        data: &AccessorData,
+    ) -> bool {
+        let normalized = accessor.get("normalized").and_then(Value::as_bool) == Some(true);
+        let (ct, kind) = (data.component_type, data.kind.as_str());
+        let float = ct == 5126;
+        let norm_int = normalized && matches!(ct, 5121 | 5123);
+        // KHR_mesh_quantization: positions and texture coordinates may be (normalized)
+        // integers of 8 or 16 bits, normals and tangents normalized signed ones.
+        let quantized = array(&self.p.doc, "extensionsUsed")
+            .iter()
+            .any(|e| e.as_str() == Some("KHR_mesh_quantization"));
+        let small_int = quantized && matches!(ct, 5120..=5123);
+        let signed_norm = quantized && normalized && matches!(ct, 5120 | 5122);
+        match name {
+            "POSITION" => {
+                if accessor.get("min").is_none() || accessor.get("max").is_none() {
+                    self.err(format!("{a_here}: POSITION needs min and max"));
+                }
+                kind == "VEC3" && (float || small_int)
+            }
+            "NORMAL" if signed_norm => kind == "VEC3",
+            n if n.starts_with("TEXCOORD_") && small_int => kind == "VEC2",
+            "NORMAL" => {
+                let unit = data.values.chunks(3).all(|n| {
+                    ((n.iter().map(|c| c * c).sum::<f64>()).sqrt() - 1.0).abs() <= UNIT_TOLERANCE
+                });
+                if kind == "VEC3" && float && !unit {
+                    self.err(format!("{a_here}: a normal is not of unit length"));
+                }
+                kind == "VEC3" && float
+            }
+            n if n.starts_with("TEXCOORD_") => kind == "VEC2" && (float || norm_int),
+            n if n.starts_with("COLOR_") => {
+                if float && data.values.iter().any(|v| !(0.0..=1.0).contains(v)) {
+                    self.err(format!("{a_here}: colour outside [0, 1]"));
+                }
+                matches!(kind, "VEC3" | "VEC4") && (float || norm_int)
+            }
+            "TANGENT" if signed_norm => kind == "VEC4",
+            "TANGENT" => kind == "VEC4" && float,
+            n if n.starts_with("JOINTS_") => {
+                kind == "VEC4" && !normalized && matches!(ct, 5121 | 5123)
+            }
+            n if n.starts_with("WEIGHTS_") => kind == "VEC4" && (float || norm_int),
+            n if n.starts_with('_') => true,
+            _ => {
+                self.err(format!("{a_here}: unknown attribute semantic"));
+                true
+            }
+        }
+    }
+
+    /// The skin weights of each of the primitive's `vertices` (float `WEIGHTS_n` values by
+    /// set) sum to 1; the first vertex whose do not is reported.
+    fn weight_sums(&mut self, here: &str, vertices: usize, mut weights: Vec<(u32, Vec<f64>)>) {
         weights.sort_by_key(|w| w.0);
         let at = |k: usize| -> Vec<[f32; 4]> {
             weights
@@ -595,44 +655,48 @@ impl Checker<'_> {
         {
             self.err(format!("{here}: the weights of vertex {k} do not sum to 1"));
         }
-        if let Some(i) = self.reference(primitive, "indices", "accessors", here) {
-            let Ok(data) = read_accessor(self.p, i) else {
-                return;
-            };
-            let i_here = format!("{here}: indices (accessor {i})");
-            let accessor = &array(&self.p.doc, "accessors")[i];
-            let max = match data.component_type {
-                5121 => 255.0,
-                5123 => 65535.0,
-                5125 => 4_294_967_295.0,
-                _ => {
-                    self.err(format!("{i_here}: not an unsigned integer type"));
-                    f64::NAN
-                }
-            };
-            if data.kind != "SCALAR"
-                || accessor.get("normalized").and_then(Value::as_bool) == Some(true)
-            {
-                self.err(format!("{i_here}: must be non-normalized SCALARs"));
+    }
+
+    /// The primitive's indices (of the primitive `here`): unsigned integer scalars below its
+    /// vertex count and the restart value, whole triangles, in a view without a stride.
+    fn indices(&mut self, here: &str, indices: &Indices, uses: &mut HashMap<usize, &'static str>) {
+        let (i, vertices) = (indices.accessor, indices.vertices);
+        let Ok(data) = read_accessor(self.p, i) else {
+            return;
+        };
+        let i_here = format!("{here}: indices (accessor {i})");
+        let accessor = &array(&self.p.doc, "accessors")[i];
+        let max = match data.component_type {
+            5121 => 255.0,
+            5123 => 65535.0,
+            5125 => 4_294_967_295.0,
+            _ => {
+                self.err(format!("{i_here}: not an unsigned integer type"));
+                f64::NAN
             }
-            if data
-                .values
-                .iter()
-                .any(|&v| v >= vertices as f64 || v == max)
-            {
-                self.err(format!(
-                    "{i_here}: an index is ≥ the vertex count {vertices} or the restart value"
-                ));
-            }
-            if mode == Some(4) && data.count % 3 != 0 {
-                self.err(format!("{i_here}: {} is not a multiple of 3", data.count));
-            }
-            let view = &array(&self.p.doc, "bufferViews")[data.view];
-            if view.get("byteStride").is_some() {
-                self.err(format!("{i_here}: an index view must not have byteStride"));
-            }
-            self.view_use(uses, data.view, "index", ELEMENT_ARRAY_BUFFER, &i_here);
+        };
+        if data.kind != "SCALAR"
+            || accessor.get("normalized").and_then(Value::as_bool) == Some(true)
+        {
+            self.err(format!("{i_here}: must be non-normalized SCALARs"));
         }
+        if data
+            .values
+            .iter()
+            .any(|&v| v >= vertices as f64 || v == max)
+        {
+            self.err(format!(
+                "{i_here}: an index is ≥ the vertex count {vertices} or the restart value"
+            ));
+        }
+        if indices.mode == Some(4) && data.count % 3 != 0 {
+            self.err(format!("{i_here}: {} is not a multiple of 3", data.count));
+        }
+        let view = &array(&self.p.doc, "bufferViews")[data.view];
+        if view.get("byteStride").is_some() {
+            self.err(format!("{i_here}: an index view must not have byteStride"));
+        }
+        self.view_use(uses, data.view, "index", ELEMENT_ARRAY_BUFFER, &i_here);
     }
 
     /// §3.6.2.4: vertex attribute elements start on 4-byte boundaries.
