@@ -1172,6 +1172,17 @@ impl<'m> Texels<'m> {
 
         self.combine_shared(&mut textures, &shared_values, options.layout.overlap);
 
+        Self::finish(&mut textures, options, &mut counts);
+        Ok((textures, stats, counts))
+    }
+
+    /// Stage 4 of each channel: dilation, then the background set to the mean of the baked
+    /// texels; the texel counts of the first channel (every channel has the same texels).
+    fn finish<const C: usize>(
+        textures: &mut [Texture; C],
+        options: &TextureOptions,
+        counts: &mut TextureCounts,
+    ) {
         let (w, h) = (options.width as usize, options.height as usize);
         for (c, texture) in textures.iter_mut().enumerate() {
             let dilated = dilate::dilate(
@@ -1210,7 +1221,6 @@ impl<'m> Texels<'m> {
                 }
             }
         }
-        Ok((textures, stats, counts))
     }
 
     /// Gives each shared texel the value `rule` makes of its own sample's and its further
