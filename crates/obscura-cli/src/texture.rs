@@ -184,10 +184,11 @@ pub(crate) fn bake_textures(
                 .map_err(|e| failure(&plans[0], e))?,
             );
         }
+        // Every set checked before the bake began.
         None => {
             let sets: Vec<tx::FaceSet<'_>> = plans.iter().map(MapPlan::face_set).collect();
             bakes = Bar::run("texture", args.quiet, pool, |progress| {
-                tx::bake_texture_sets(mesh, &sets, options, tx::TextureMap::Ao, progress)
+                tx::bake_checked_texture_sets(mesh, &sets, options, tx::TextureMap::Ao, progress)
             })
             .map_err(|e| failure(&plans[e.set], e.error))?;
         }

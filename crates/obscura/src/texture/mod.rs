@@ -566,6 +566,20 @@ pub fn bake_texture_sets(
     progress: Progress<'_>,
 ) -> Result<Vec<TextureBake>, SetError> {
     check_texture_sets(mesh, sets)?;
+    bake_checked_texture_sets(mesh, sets, bake, map, progress)
+}
+
+/// [`bake_texture_sets`] without checking the sets first: for a caller that checked them
+/// with [`check_texture_sets`] before other work (each check rasterizes every set's layout
+/// once more). A set that would be refused fails when its turn comes, after the sets before
+/// it were baked.
+pub fn bake_checked_texture_sets(
+    mesh: &Mesh,
+    sets: &[FaceSet<'_>],
+    bake: &BakeOptions,
+    map: TextureMap,
+    progress: Progress<'_>,
+) -> Result<Vec<TextureBake>, SetError> {
     let mut before = 0u64;
     let mut out = Vec::with_capacity(sets.len());
     for (set, s) in sets.iter().enumerate() {
