@@ -214,3 +214,47 @@ fn render_shades_with_the_texture_or_the_glb_values() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// `--texel-step`: the default map interpolates texels and says so in the report and the
+/// summary; `--texel-step 1` traces every texel; a step that is not 1 or a power of two in
+/// 2..=64 is refused with exit code 2 before anything is written.
+#[test]
+fn texel_step_chooses_between_coarse_to_fine_and_every_texel() {
+    let dir = tempfile::tempdir().unwrap();
+    let spot = shared("spot");
+    let interpolated = |extra: &[&str]| {
+        let (out, rep) = (dir.path().join("s.ply"), dir.path().join("s.json"));
+        let mut args = vec!["bake", s(&spot), "-o", s(&out), "--texture", "256"];
+        args.extend_from_slice(&["--report", s(&rep)]);
+        args.extend_from_slice(extra);
+        let o = obscura(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();
+        let n = r["texture"]["counts"]["texels_interpolated"]
+            .as_u64()
+            .unwrap();
+        (n, stderr(&o))
+    };
+    let (n, err) = interpolated(&[]);
+    assert!(n > 0, "{err}");
+    assert!(err.contains(&format!("{n} interpolated")), "{err}");
+    let (n, err) = interpolated(&["--texel-step", "1"]);
+    assert_eq!(n, 0);
+    assert!(!err.contains("interpolated"), "{err}");
+    for bad in ["3", "0", "128", "x"] {
+        let out = dir.path().join("bad.ply");
+        let o = obscura(&[
+            "bake",
+            s(&spot),
+            "-o",
+            s(&out),
+            "--texture",
+            "64",
+            "--texel-step",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--texel-step"), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
