@@ -81,7 +81,236 @@ pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage 
 /// Overlaps: a texel whose centre lies strictly inside two different triangles (after
 /// wrapping) is counted in [`Coverage::overlapping_texels`]; centres on a shared edge are
 /// not overlaps.
+///
+/// The texture is cut into bands of [`BAND_ROWS`] rows rasterized in parallel, each band
+/// visiting the triangles that reach it in the triangles' order: a texel sees the same
+/// claims in the same order as in one pass, so the result is that of one pass, bit for bit,
+/// for any thread count (tested against `rasterize_wrapped_oracle`).
 pub fn rasterize_wrapped(
+    triangles: &[UvTriangle],
+    wrap: [Wrap; 2],
+    width: u32,
+    height: u32,
+) -> Coverage {
+    use rayon::prelude::*;
+    let n = width as usize * height as usize;
+    let mut c = Coverage {
+        width,
+        height,
+        triangle: vec![NO_TRIANGLE; n],
+        bary: vec![[0.0; 2]; n],
+        distance: vec![f32::INFINITY; n],
+        degenerate_triangles: 0,
+        overlapping_texels: 0,
+        shared: Vec::new(),
+    };
+    if n == 0 {
+        return c;
+    }
+    let (placed, degenerate) = place(triangles, wrap, width, height);
+    c.degenerate_triangles = degenerate;
+    let w = width as usize;
+    let bands = (height as usize).div_ceil(BAND_ROWS);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+    for (k, t) in placed.iter().enumerate() {
+        for bin in &mut bins[t.y0 / BAND_ROWS..=t.y1 / BAND_ROWS] {
+            bin.push(k as u32);
+        }
+    }
+    // The triangle whose interior holds each texel's centre, and whether a second one did.
+    let mut interior = vec![NO_TRIANGLE; n];
+    let mut overlapped = vec![false; n];
+    let len = BAND_ROWS * w;
+    let per_band: Vec<(Vec<Shared>, usize)> = c
+        .triangle
+        .par_chunks_mut(len)
+        .zip(c.bary.par_chunks_mut(len))
+        .zip(c.distance.par_chunks_mut(len))
+        .zip(interior.par_chunks_mut(len))
+        .zip(overlapped.par_chunks_mut(len))
+        .enumerate()
+        .map(
+            |(b, ((((triangle, bary), distance), interior), overlapped))| {
+                let mut band = Band {
+                    row0: b * BAND_ROWS,
+                    width: w,
+                    triangle,
+                    bary,
+                    distance,
+                    interior,
+                    overlapped,
+                    claims: Vec::new(),
+                    overlaps: 0,
+                };
+                for &k in &bins[b] {
+                    band.cover(&placed[k as usize]);
+                }
+                (band.claims, band.overlaps)
+            },
+        )
+        .collect();
+    let mut claims: Vec<Shared> = Vec::new();
+    for (band_claims, overlaps) in per_band {
+        claims.extend(band_claims);
+        c.overlapping_texels += overlaps;
+    }
+    claims.retain(|s| overlapped[s.texel as usize]);
+    // Once per texel and triangle (a triangle across tiles can reach a texel twice), in
+    // texel order; the sort is stable, so ties keep the triangles' order.
+    claims.sort_by_key(|s| (s.texel, s.triangle));
+    claims.dedup_by_key(|s| (s.texel, s.triangle));
+    c.shared = claims;
+    c
+}
+
+/// Rows of one band of [`rasterize_wrapped`]: a few UV triangles' heights of a dense layout,
+/// so that most triangles fall in one band and the bands balance over the threads.
+pub(crate) const BAND_ROWS: usize = 16;
+
+/// One copy of a UV triangle in texel space, clipped to the texture: its corners, twice its
+/// signed area, the rows and columns of the texels its bounding box overlaps, and its
+/// extent along each edge normal (the separating axes).
+struct Placed {
+    id: u32,
+    p: [[f64; 2]; 3],
+    area2: f64,
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+    axes: [([f64; 2], f64, f64); 3],
+}
+
+/// The copies of `triangles` that reach the texture, in order, and the count of triangles
+/// skipped for a non-finite UV or zero UV area (once per triangle).
+fn place(
+    triangles: &[UvTriangle],
+    wrap: [Wrap; 2],
+    width: u32,
+    height: u32,
+) -> (Vec<Placed>, usize) {
+    let (w, h) = (width as f64, height as f64);
+    let copies = triangles.iter().enumerate().flat_map(|(id, t)| {
+        let copies = match wrap {
+            [Wrap::ClampToEdge, Wrap::ClampToEdge] => vec![t.uvs],
+            _ => wrapped_copies(t.uvs, wrap),
+        };
+        copies.into_iter().map(move |uvs| (id, uvs))
+    });
+    let (mut placed, mut degenerate) = (Vec::new(), 0);
+    let mut last_degenerate = usize::MAX;
+    for (id, uvs) in copies {
+        let p = uvs.map(|uv| [uv[0] as f64 * w, uv[1] as f64 * h]);
+        let area2 = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        if !(p.iter().flatten().all(|x| x.is_finite()) && area2 != 0.0 && area2.is_finite()) {
+            if last_degenerate != id {
+                degenerate += 1;
+                last_degenerate = id;
+            }
+            continue;
+        }
+        // Texels whose squares overlap the bounding box with positive area.
+        let lo = [0, 1].map(|a| p[0][a].min(p[1][a]).min(p[2][a]));
+        let hi = [0, 1].map(|a| p[0][a].max(p[1][a]).max(p[2][a]));
+        let x0 = lo[0].floor().max(0.0);
+        let x1 = (hi[0].ceil() - 1.0).min(w - 1.0);
+        let y0 = lo[1].floor().max(0.0);
+        let y1 = (hi[1].ceil() - 1.0).min(h - 1.0);
+        if x1 < x0 || y1 < y0 {
+            continue;
+        }
+        let axes = std::array::from_fn(|e| {
+            let (a, b, other) = (p[e], p[(e + 1) % 3], p[(e + 2) % 3]);
+            let normal = [a[1] - b[1], b[0] - a[0]];
+            let (da, dc): (f64, f64) = (dot(normal, a), dot(normal, other));
+            (normal, da.min(dc), da.max(dc))
+        });
+        placed.push(Placed {
+            id: id as u32,
+            p,
+            area2,
+            x0: x0 as usize,
+            x1: x1 as usize,
+            y0: y0 as usize,
+            y1: y1 as usize,
+            axes,
+        });
+    }
+    (placed, degenerate)
+}
+
+/// The rows `row0..` of the coverage being built, with the claims and overlaps found in them.
+struct Band<'a> {
+    row0: usize,
+    width: usize,
+    triangle: &'a mut [u32],
+    bary: &'a mut [[f32; 2]],
+    distance: &'a mut [f32],
+    interior: &'a mut [u32],
+    overlapped: &'a mut [bool],
+    claims: Vec<Shared>,
+    overlaps: usize,
+}
+
+impl Band<'_> {
+    /// Adds triangle copy `t`'s claims on this band's texels (see the module docs).
+    fn cover(&mut self, t: &Placed) {
+        let rows = self.triangle.len() / self.width;
+        let id = t.id;
+        for y in t.y0.max(self.row0)..=t.y1.min(self.row0 + rows - 1) {
+            for x in t.x0..=t.x1 {
+                let centre = [x as f64 + 0.5, y as f64 + 0.5];
+                let separated = t.axes.iter().any(|&(normal, tlo, thi)| {
+                    let mid = dot(normal, centre);
+                    let half = 0.5 * (normal[0].abs() + normal[1].abs());
+                    mid + half <= tlo || mid - half >= thi
+                });
+                if separated {
+                    continue;
+                }
+                let (bary, distance) = sample_point(centre, &t.p, t.area2);
+                let (i, distance) = ((y - self.row0) * self.width + x, distance as f32);
+                let bary32 = [bary[0] as f32, bary[1] as f32];
+                if distance < self.distance[i] {
+                    self.triangle[i] = id;
+                    self.bary[i] = bary32;
+                    self.distance[i] = distance;
+                }
+                if strictly_inside(bary) {
+                    match self.interior[i] {
+                        NO_TRIANGLE => self.interior[i] = id,
+                        other if other != id && !self.overlapped[i] => {
+                            self.overlapped[i] = true;
+                            self.overlaps += 1;
+                        }
+                        _ => {}
+                    }
+                    // The sample is at distance 0 from here on, so the texel's triangle no
+                    // longer changes: a claim by another triangle is a further surface.
+                    if self.triangle[i] != id {
+                        self.claims.push(Shared {
+                            texel: (y * self.width + x) as u32,
+                            triangle: id,
+                            bary: bary32,
+                        });
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+/// [`rasterize_wrapped`] in one pass over the triangles, one thread: the oracle the banded,
+/// parallel rasterization is tested against bit for bit. Rasterizes `triangles` into a
+/// `width × height` texture that a sampler with wrap modes
+/// `wrap` (S, T) shows: each triangle as the copies [`wrap::wrapped_copies`] gives, each
+/// clipped to the texture. [`Coverage::triangle`] indexes `triangles`.
+///
+/// Overlaps: a texel whose centre lies strictly inside two different triangles (after
+/// wrapping) is counted in [`Coverage::overlapping_texels`]; centres on a shared edge are
+/// not overlaps.
+pub(crate) fn rasterize_wrapped_oracle(
     triangles: &[UvTriangle],
     wrap: [Wrap; 2],
     width: u32,
@@ -284,6 +513,59 @@ mod tests {
 
     fn covered(c: &Coverage) -> usize {
         c.triangle.iter().filter(|&&t| t != NO_TRIANGLE).count()
+    }
+
+    /// `n` random triangles of up to `size` UV units, some reaching outside [0, 1]² and
+    /// overlapping each other, some degenerate (a fixed LCG: the same every run).
+    fn random_layout(n: usize, size: f32, seed: u64) -> Vec<UvTriangle> {
+        let mut state = seed;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        (0..n)
+            .map(|k| {
+                let c = [next() * 1.2 - 0.1, next() * 1.2 - 0.1];
+                let mut uvs =
+                    [0; 3].map(|_| [c[0] + size * (next() - 0.5), c[1] + size * (next() - 0.5)]);
+                if k % 97 == 0 {
+                    uvs[2] = uvs[1];
+                }
+                tri(uvs)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn banded_parallel_rasterization_is_the_one_pass_oracle_bit_for_bit() {
+        let wraps = [
+            [Wrap::ClampToEdge; 2],
+            [Wrap::Repeat; 2],
+            [Wrap::MirroredRepeat, Wrap::Repeat],
+        ];
+        for (seed, (n, size)) in [(2000, 0.03), (300, 0.2), (50, 0.9)]
+            .into_iter()
+            .enumerate()
+        {
+            let t = random_layout(n, size, seed as u64 + 1);
+            for wrap in wraps {
+                for (w, h) in [(64, 64), (37, 101), (200, 15), (1, 1)] {
+                    let oracle = rasterize_wrapped_oracle(&t, wrap, w, h);
+                    let one =
+                        crate::testing::scenes::on_threads(1, || rasterize_wrapped(&t, wrap, w, h));
+                    let two =
+                        crate::testing::scenes::on_threads(2, || rasterize_wrapped(&t, wrap, w, h));
+                    assert_eq!(one, oracle, "{n} {wrap:?} {w}×{h}");
+                    assert_eq!(two, oracle, "{n} {wrap:?} {w}×{h}");
+                }
+            }
+            // The layouts do overlap and do have degenerate triangles.
+            let c = rasterize_wrapped_oracle(&t, [Wrap::ClampToEdge; 2], 64, 64);
+            assert!(c.overlapping_texels > 0 && !c.shared.is_empty(), "{n}");
+            assert!(n < 97 || c.degenerate_triangles > 0, "{n}");
+        }
     }
 
     #[test]
