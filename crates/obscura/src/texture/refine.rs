@@ -6,16 +6,15 @@
 //! bake traces the covered texels of a coarse lattice (every `step`-th texel across and down),
 //! then judges each cell of the lattice (the `s × s` square between four lattice texels,
 //! borders included):
-//! - the cell is **filled** when at least two of its corners are covered, every covered texel
-//!   in it lies on one chart of the layout (UV triangles joined by corners with the same
-//!   vertex and UV) and on no overlapping island, every covered texel's surface normal is
-//!   within [`MAX_ANGLE_DEGREES`] of the mean of the corners' normals, every surface point lies
+//! - the cell is **filled** when all four corners are covered ([`MIN_CORNERS`]), every
+//!   covered texel in it lies on one chart of the layout (UV triangles joined by corners with
+//!   the same vertex and UV), none is a chart-border texel ([`Site::Border`]) or a texel of
+//!   overlapping islands, every covered texel's surface normal is within
+//!   [`MAX_ANGLE_DEGREES`] of the mean of the corners' normals, every surface point lies
 //!   within [`MAX_OFF_PATCH`] of the cell's size of the bilinear patch of the corners' points,
-//!   and the corners' values
-//!   agree within `agree` (max − min, per channel): each covered texel in it that was not
-//!   traced takes the bilinear interpolation of the covered corners' values (the weights of
-//!   the uncovered ones dropped and the rest renormalized), so a filled texel's value lies
-//!   between its corners';
+//!   and the corners' values agree within `agree` (max − min, per channel): each covered
+//!   texel in it that was not traced takes the bilinear interpolation of the corners'
+//!   values, so a filled texel's value lies between its corners';
 //! - otherwise the cell is split in four cells of half the spacing whose new lattice texels
 //!   are traced, down to spacing 1, where every texel is traced.
 //!
@@ -273,8 +272,11 @@ fn weights(cell: Cell, x: usize, y: usize) -> [f64; 4] {
     ]
 }
 
-/// Covered corners a filled cell needs.
-const MIN_CORNERS: usize = 4;
+/// Covered corners a filled cell needs. With fewer, the far texels of a cell at a chart's
+/// edge are extrapolated from corners that do not surround them (on nefertiti's 2048² map,
+/// two corners gave an RMSE of 0.0089 against 0.0039 with four: docs/texture-sharing.md);
+/// the interpolation is written for any number (the weights of uncovered corners dropped).
+pub(crate) const MIN_CORNERS: usize = 4;
 
 /// Below this sum of covered corners' weights a texel cannot be interpolated (it lies on the
 /// border between two uncovered corners).
