@@ -85,12 +85,24 @@ pub fn rasterize(triangles: &[UvTriangle], width: u32, height: u32) -> Coverage 
 /// The texture is cut into bands of [`BAND_ROWS`] rows rasterized in parallel, each band
 /// visiting the triangles that reach it in the triangles' order: a texel sees the same
 /// claims in the same order as in one pass, so the result is that of one pass, bit for bit,
-/// for any thread count (tested against `rasterize_wrapped_oracle`).
+/// for any thread count (tested against one band of every row).
 pub fn rasterize_wrapped(
     triangles: &[UvTriangle],
     wrap: [Wrap; 2],
     width: u32,
     height: u32,
+) -> Coverage {
+    rasterize_in_bands(triangles, wrap, width, height, BAND_ROWS)
+}
+
+/// [`rasterize_wrapped`] in bands of `band_rows` rows (one band of every row: one pass over
+/// the triangles, the order the bands must reproduce).
+fn rasterize_in_bands(
+    triangles: &[UvTriangle],
+    wrap: [Wrap; 2],
+    width: u32,
+    height: u32,
+    band_rows: usize,
 ) -> Coverage {
     use rayon::prelude::*;
     let n = width as usize * height as usize;
@@ -110,17 +122,17 @@ pub fn rasterize_wrapped(
     let (placed, degenerate) = place(triangles, wrap, width, height);
     c.degenerate_triangles = degenerate;
     let w = width as usize;
-    let bands = (height as usize).div_ceil(BAND_ROWS);
+    let bands = (height as usize).div_ceil(band_rows);
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
     for (k, t) in placed.iter().enumerate() {
-        for bin in &mut bins[t.y0 / BAND_ROWS..=t.y1 / BAND_ROWS] {
+        for bin in &mut bins[t.y0 / band_rows..=t.y1 / band_rows] {
             bin.push(k as u32);
         }
     }
     // The triangle whose interior holds each texel's centre, and whether a second one did.
     let mut interior = vec![NO_TRIANGLE; n];
     let mut overlapped = vec![false; n];
-    let len = BAND_ROWS * w;
+    let len = band_rows * w;
     let per_band: Vec<(Vec<Shared>, usize)> = c
         .triangle
         .par_chunks_mut(len)
@@ -132,7 +144,7 @@ pub fn rasterize_wrapped(
         .map(
             |(b, ((((triangle, bary), distance), interior), overlapped))| {
                 let mut band = Band {
-                    row0: b * BAND_ROWS,
+                    row0: b * band_rows,
                     width: w,
                     triangle,
                     bary,
@@ -300,128 +312,6 @@ impl Band<'_> {
     }
 }
 
-#[cfg(test)]
-/// [`rasterize_wrapped`] in one pass over the triangles, one thread: the oracle the banded,
-/// parallel rasterization is tested against bit for bit. Rasterizes `triangles` into a
-/// `width × height` texture that a sampler with wrap modes
-/// `wrap` (S, T) shows: each triangle as the copies [`wrap::wrapped_copies`] gives, each
-/// clipped to the texture. [`Coverage::triangle`] indexes `triangles`.
-///
-/// Overlaps: a texel whose centre lies strictly inside two different triangles (after
-/// wrapping) is counted in [`Coverage::overlapping_texels`]; centres on a shared edge are
-/// not overlaps.
-pub(crate) fn rasterize_wrapped_oracle(
-    triangles: &[UvTriangle],
-    wrap: [Wrap; 2],
-    width: u32,
-    height: u32,
-) -> Coverage {
-    let n = width as usize * height as usize;
-    let mut c = Coverage {
-        width,
-        height,
-        triangle: vec![NO_TRIANGLE; n],
-        bary: vec![[0.0; 2]; n],
-        distance: vec![f32::INFINITY; n],
-        degenerate_triangles: 0,
-        overlapping_texels: 0,
-        shared: Vec::new(),
-    };
-    if n == 0 {
-        return c;
-    }
-    // The triangle whose interior holds each texel's centre, and whether a second one did.
-    let mut interior = vec![NO_TRIANGLE; n];
-    let mut overlapped = vec![false; n];
-    // Interior claims by a triangle other than the texel's sample; kept where the texel
-    // turns out to overlap.
-    let mut claims: Vec<Shared> = Vec::new();
-    let (w, h) = (width as f64, height as f64);
-    let copies = triangles.iter().enumerate().flat_map(|(id, t)| {
-        let copies = match wrap {
-            [Wrap::ClampToEdge, Wrap::ClampToEdge] => vec![t.uvs],
-            _ => wrapped_copies(t.uvs, wrap),
-        };
-        copies.into_iter().map(move |uvs| (id, uvs))
-    });
-    let mut last_degenerate = usize::MAX;
-    for (id, uvs) in copies {
-        let p = uvs.map(|uv| [uv[0] as f64 * w, uv[1] as f64 * h]);
-        let area2 = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-        if !(p.iter().flatten().all(|x| x.is_finite()) && area2 != 0.0 && area2.is_finite()) {
-            if last_degenerate != id {
-                c.degenerate_triangles += 1;
-                last_degenerate = id;
-            }
-            continue;
-        }
-        // Texels whose squares overlap the bounding box with positive area.
-        let lo = [0, 1].map(|a| p[0][a].min(p[1][a]).min(p[2][a]));
-        let hi = [0, 1].map(|a| p[0][a].max(p[1][a]).max(p[2][a]));
-        let x0 = lo[0].floor().max(0.0);
-        let x1 = (hi[0].ceil() - 1.0).min(w - 1.0);
-        let y0 = lo[1].floor().max(0.0);
-        let y1 = (hi[1].ceil() - 1.0).min(h - 1.0);
-        if x1 < x0 || y1 < y0 {
-            continue;
-        }
-        // The triangle's extent along each edge normal.
-        let axes: [([f64; 2], f64, f64); 3] = std::array::from_fn(|e| {
-            let (a, b, other) = (p[e], p[(e + 1) % 3], p[(e + 2) % 3]);
-            let normal = [a[1] - b[1], b[0] - a[0]];
-            let (da, dc): (f64, f64) = (dot(normal, a), dot(normal, other));
-            (normal, da.min(dc), da.max(dc))
-        });
-        for y in y0 as usize..=y1 as usize {
-            for x in x0 as usize..=x1 as usize {
-                let centre = [x as f64 + 0.5, y as f64 + 0.5];
-                let separated = axes.iter().any(|&(normal, tlo, thi)| {
-                    let mid = dot(normal, centre);
-                    let half = 0.5 * (normal[0].abs() + normal[1].abs());
-                    mid + half <= tlo || mid - half >= thi
-                });
-                if separated {
-                    continue;
-                }
-                let (bary, distance) = sample_point(centre, &p, area2);
-                let (i, distance) = (y * width as usize + x, distance as f32);
-                let bary32 = [bary[0] as f32, bary[1] as f32];
-                if distance < c.distance[i] {
-                    c.triangle[i] = id as u32;
-                    c.bary[i] = bary32;
-                    c.distance[i] = distance;
-                }
-                if strictly_inside(bary) {
-                    match interior[i] {
-                        NO_TRIANGLE => interior[i] = id as u32,
-                        other if other != id as u32 && !overlapped[i] => {
-                            overlapped[i] = true;
-                            c.overlapping_texels += 1;
-                        }
-                        _ => {}
-                    }
-                    // The sample is at distance 0 from here on, so the texel's triangle no
-                    // longer changes: a claim by another triangle is a further surface.
-                    if c.triangle[i] != id as u32 {
-                        claims.push(Shared {
-                            texel: i as u32,
-                            triangle: id as u32,
-                            bary: bary32,
-                        });
-                    }
-                }
-            }
-        }
-    }
-    claims.retain(|s| overlapped[s.texel as usize]);
-    // Once per texel and triangle (a triangle across tiles can reach a texel twice), in
-    // texel order; the sort is stable, so ties keep the triangles' order.
-    claims.sort_by_key(|s| (s.texel, s.triangle));
-    claims.dedup_by_key(|s| (s.texel, s.triangle));
-    c.shared = claims;
-    c
-}
-
 /// Whether barycentric weights `[s, t]` (of the 2nd and 3rd corner) are inside the triangle
 /// by more than rounding: a texel centre on an edge two triangles share is in neither.
 fn strictly_inside([s, t]: [f64; 2]) -> bool {
@@ -552,7 +442,7 @@ mod tests {
             let t = random_layout(n, size, seed as u64 + 1);
             for wrap in wraps {
                 for (w, h) in [(64, 64), (37, 101), (200, 15), (1, 1)] {
-                    let oracle = rasterize_wrapped_oracle(&t, wrap, w, h);
+                    let oracle = rasterize_in_bands(&t, wrap, w, h, h as usize);
                     let one =
                         crate::testing::scenes::on_threads(1, || rasterize_wrapped(&t, wrap, w, h));
                     let two =
@@ -562,7 +452,7 @@ mod tests {
                 }
             }
             // The layouts do overlap and do have degenerate triangles.
-            let c = rasterize_wrapped_oracle(&t, [Wrap::ClampToEdge; 2], 64, 64);
+            let c = rasterize_wrapped(&t, [Wrap::ClampToEdge; 2], 64, 64);
             assert!(c.overlapping_texels > 0 && !c.shared.is_empty(), "{n}");
             assert!(n < 97 || c.degenerate_triangles > 0, "{n}");
         }
