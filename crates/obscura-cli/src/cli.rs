@@ -614,16 +614,19 @@ fn parse_range(s: &str) -> Result<Range, String> {
     s.parse()
 }
 
+/// `--texel-step`: 1 (every texel) or a lattice spacing the library takes.
 fn parse_texel_step(s: &str) -> Result<u32, String> {
+    use obscura::texture::Refine;
     match s.parse::<u32>() {
-        Ok(n) if n == 1 || (n.is_power_of_two() && (2..=64).contains(&n)) => Ok(n),
+        Ok(n) if n == 1 || Refine::valid_step(n) => Ok(n),
         _ => Err(format!("{s}: expected 1 or a power of two 2..=64")),
     }
 }
 
+/// `--texel-agree`: an agreement the library takes.
 fn parse_texel_agree(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
-        Ok(d) if (0.0..=1.0).contains(&d) => Ok(d),
+        Ok(d) if obscura::texture::Refine::valid_agree(d) => Ok(d),
         _ => Err(format!("{s}: expected a number in 0..=1")),
     }
 }

@@ -256,13 +256,22 @@ impl Refine {
         }
     }
 
+    /// Whether a bake takes `step` as [`Refine::Coarse`]'s lattice spacing (a power of two,
+    /// 2..=64).
+    pub fn valid_step(step: u32) -> bool {
+        step.is_power_of_two() && (2..=64).contains(&step)
+    }
+
+    /// Whether a bake takes `agree` as [`Refine::Coarse`]'s agreement (0..=1).
+    pub fn valid_agree(agree: f32) -> bool {
+        (0.0..=1.0).contains(&agree)
+    }
+
     /// Whether the settings are ones a bake takes.
     fn valid(self) -> bool {
         match self {
             Refine::Coarse { step, agree } => {
-                step.is_power_of_two()
-                    && (2..=64).contains(&step)
-                    && agree.is_none_or(|a| (0.0..=1.0).contains(&a))
+                Refine::valid_step(step) && agree.is_none_or(Refine::valid_agree)
             }
             _ => true,
         }
