@@ -165,15 +165,14 @@ pub(crate) fn refine<const C: usize, E>(
     while let Some(s) = cells.first().map(|c| c.s).filter(|&s| s >= 2) {
         let mut split = Vec::new();
         for cell in cells {
+            let untraced = untraced_in(lattice, &traced, cell);
             // A cell with nothing to settle (e.g. in the background) is not split further.
-            if untraced_in(lattice, &traced, cell) == 0
-                && corners(lattice, cell).iter().all(Option::is_none)
-            {
+            if untraced == 0 && corners(lattice, cell).iter().all(Option::is_none) {
                 continue;
             }
             if fills(lattice, &traced, values, cell, agree) {
                 filled.push(cell);
-                resolved(untraced_in(lattice, &traced, cell));
+                resolved(untraced);
             } else {
                 split.push(cell);
             }
