@@ -18,6 +18,7 @@ use crate::cli::TextureSharingArgs;
 use crate::failure::Failure;
 use crate::print::out;
 use crate::shared::{load_named, obj_files};
+use obscura::bake::compare::compare;
 use obscura::bake::{self, BakeOptions, Preset, Range};
 use obscura::texture::{self, Overlap, Refine, TextureBake, TextureOptions, UvLayout};
 use std::time::Instant;
@@ -145,25 +146,22 @@ pub fn run(args: &TextureSharingArgs) -> Result<(), Failure> {
             let seconds = (1..args.runs.max(1)).try_fold(first, |best, _| {
                 Ok::<_, Failure>(best.min(bake_map(&o, s.refine)?.1))
             })?;
-            let c = b.texture();
-            let (mut sum, mut n, mut max) = (0.0f64, 0usize, 0.0f64);
-            for i in 0..r.values().len() {
-                if r.texels()[i].is_baked() {
-                    let d = (c.values()[i] - r.values()[i]) as f64;
-                    sum += d * d;
-                    n += 1;
-                    max = max.max(d.abs());
-                }
-            }
+            // Over the reference's baked texels.
+            let (truth, candidate): (Vec<f32>, Vec<f32>) = (0..r.values().len())
+                .filter(|&i| r.texels()[i].is_baked())
+                .map(|i| (r.values()[i], b.texture().values()[i]))
+                .unzip();
+            let d = compare(&truth, &candidate).map_err(|e| fail(format!("{name}: {e}")))?;
             let baked = b.counts.texels_inside + b.counts.texels_edge;
             let traced = baked - b.counts.texels_interpolated;
             let rays = b.stats.rays.map_or(0, |r| r.rays_traced) as f64 / 1e6;
             out(&format!(
-                "| {name} | {} | {seconds:.2} | {:.1} | {traced} | {:.1}% | {rays:.1} | {:.4} | {max:.3} |",
+                "| {name} | {} | {seconds:.2} | {:.1} | {traced} | {:.1}% | {rays:.1} | {:.4} | {:.3} |",
                 s.label,
                 seconds / vertex_s,
                 100.0 * traced as f64 / baked as f64,
-                (sum / n as f64).sqrt(),
+                d.rmse,
+                d.max_abs_error,
             ))?;
         }
         out(&format!(
