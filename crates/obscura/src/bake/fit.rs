@@ -34,7 +34,7 @@
 use super::options::named;
 use super::sparse::{conjugate_gradients, CgOptions, CgStats, CsrMatrix};
 use super::surface::{twice_area, SurfacePoints};
-use super::{bake_receivers_on_mesh, BakeError, BakeOptions, BakeResult, BakeStats, Quantity};
+use super::{bake_receivers_on_mesh_with, BakeError, BakeOptions, BakeResult, BakeStats, Quantity};
 use crate::element::{Elements, Job};
 use crate::mesh::Mesh;
 use crate::progress::Progress;
@@ -334,6 +334,8 @@ pub fn bake_least_squares(
     let mut values = Vec::with_capacity(points.len());
     let mut stats: Option<BakeStats> = None;
     let mut done_before = 0u64;
+    // The ray tracer's BVH, built once for every chunk.
+    let bvh = std::sync::OnceLock::new();
     for (p, n) in points
         .chunks(super::RECEIVER_CHUNK)
         .zip(normals.chunks(super::RECEIVER_CHUNK))
@@ -347,7 +349,8 @@ pub fn bake_least_squares(
             total,
         };
         let job = Job::new(mesh, &elements, &receivers, &part);
-        let (v, s) = bake_receivers_on_mesh(job, options, Quantity::Ao)?.into_pair();
+        let (v, s) =
+            bake_receivers_on_mesh_with(job, options, Quantity::Ao, Some(&bvh))?.into_pair();
         done_before += share;
         values.extend(v);
         stats = Some(match stats {
