@@ -6,13 +6,12 @@ use crate::progress::Bar;
 use crate::summary::summarize;
 use crate::texture::{
     atlas_for_texture, bake_extra_textures, bake_textures, dilate, plan_maps, texture_path,
-    ExtraTextures, MapPlan,
+    ExtraTextures, MapPlan, NewAtlas,
 };
 use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::{
     self, BakeError, BakeOptions, FitOptions, FitStats, Grouping, Preset, VertexFit,
 };
-use obscura::mesh::atlas::AtlasStats;
 use obscura::mesh::notice::{self, Notice, Spelling};
 use obscura::mesh::orientation::Oriented;
 use obscura::mesh::{self, LoadOptions};
@@ -98,9 +97,30 @@ struct Prepared {
     /// `--from HIGH`, loaded and oriented.
     high: Option<obscura::mesh::Mesh>,
     /// The new UV atlas (`--atlas`), if one was made.
-    atlas: Option<AtlasStats>,
+    atlas: Option<NewAtlas>,
     /// The `--texture` maps (none without --texture).
     plans: Vec<MapPlan>,
+}
+
+impl Prepared {
+    /// Whether the mesh was given a new atlas over all of it (not kept in a glTF scene).
+    fn whole_atlas(&self) -> bool {
+        self.atlas.is_some_and(|a| !a.in_scene)
+    }
+
+    /// The map baked over a new atlas of some primitives of a kept glTF scene, if any: the
+    /// plan of the `atlas` texture set, or the one plan when all were laid out.
+    fn scene_atlas_map(&self) -> Option<usize> {
+        if !self.atlas.is_some_and(|a| a.in_scene) {
+            return None;
+        }
+        match self.plans.as_slice() {
+            [_] => Some(0),
+            plans => plans
+                .iter()
+                .position(|p| p.set.as_ref().is_some_and(|s| s.new_atlas)),
+        }
+    }
 }
 
 /// Loads and orients INPUT (and HIGH), makes the atlas and plans the maps, and runs every
@@ -131,14 +151,17 @@ fn prepare(args: &BakeArgs, texture_path: Option<&Path>) -> Result<Prepared, Fai
         Some(path) => Some(load_high(path, &load_options, args)?),
         None => None,
     };
-    let atlas = atlas_for_texture(args, &mut mesh)?;
-    // A new atlas is ours: clamped, whatever the input's samplers say.
-    let source_layout = gltf_source.as_ref().filter(|_| atlas.is_none());
+    let mut gltf_source = gltf_source;
+    let atlas = atlas_for_texture(args, &mut mesh, gltf_source.as_mut())?;
+    // A new atlas over the whole mesh is ours: clamped, whatever the input's samplers say; one
+    // for some primitives of a kept scene is a texture set of its own.
+    let whole_atlas = atlas.is_some_and(|a| !a.in_scene);
+    let source_layout = gltf_source.as_ref().filter(|_| !whole_atlas);
     let plans = match texture_path {
-        Some(path) => plan_maps(args, &mesh, source_layout, atlas.is_some(), path)?,
+        Some(path) => plan_maps(args, &mesh, source_layout, whole_atlas, path)?,
         None => Vec::new(),
     };
-    let preserve_planned = gltf_output.is_some() && atlas.is_none() && args.bent_normals.is_none();
+    let preserve_planned = gltf_output.is_some() && !whole_atlas && args.bent_normals.is_none();
     check_before_baking(
         args,
         &mesh,
@@ -455,12 +478,15 @@ impl Finished<'_> {
                 crate::cli::AoIntoArg::Occlusion => output::gltf::AoInto::Occlusion,
                 crate::cli::AoIntoArg::Orm => output::gltf::AoInto::Orm,
             },
+            atlas: prep
+                .scene_atlas_map()
+                .map(|map| output::gltf::NewAtlas { mesh, map }),
         });
         self.output_notes(path, gltf);
         let bent = &baked.solved.bent;
         // The preserving writer keeps each node's own frame, and the bent normals are in the
         // baked (world) frame: with them, a glTF input is written as our one-node file.
-        let preserved = if gltf && bent.is_none() && prep.atlas.is_none() {
+        let preserved = if gltf && bent.is_none() && !prep.whole_atlas() {
             let source = prep.gltf_source.as_ref();
             preserve_gltf(args, source, path, values, occlusion.as_ref())?
         } else {
@@ -507,7 +533,7 @@ impl Finished<'_> {
                 ),
             );
         }
-        if gltf && atlas && prep.gltf_source.is_some() {
+        if gltf && prep.whole_atlas() && prep.gltf_source.is_some() {
             note(
                 args,
                 format!(
@@ -598,7 +624,7 @@ impl Finished<'_> {
         report.texture = texture_report(args, &baked.textures, &prep.plans);
         report.bent_normals = baked.solved.bent.as_ref().map(|b| b.stats);
         report.thickness = baked.thickness.as_ref().map(|t| t.stats);
-        report.atlas = prep.atlas;
+        report.atlas = prep.atlas.map(|a| a.stats);
         if let (Some(path), Some(t)) = (&args.from, &baked.transfer) {
             report.transfer = Some(TransferReport {
                 high: path.display().to_string(),

@@ -289,8 +289,12 @@ pub struct BakeArgs {
     /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
     /// padded by --dilate texels, at most SIZE/32) when it has none; `keep`: only the mesh's own (a mesh
     /// without them is refused, exit 2); `new`: always a new atlas, replacing the mesh's own.
-    /// A new atlas's UVs are written to -o (glTF TEXCOORD_0, OBJ vt, PLY u v) with its faces
-    /// as triangles; glTF and PLY copy the vertices on seams after the input's (one UV per
+    /// A glTF scene keeps its own UVs: only its primitives without UVs (`new`: all of them)
+    /// are laid out, as their own texture set and map; written back as glTF, each gets the
+    /// layout as a new TEXCOORD_n (the first free n; vertices copied on seams) and its
+    /// material an occlusionTexture on it, everything else of the scene kept. Other inputs:
+    /// the atlas's UVs are written to -o (glTF TEXCOORD_0, OBJ vt, PLY u v) with its faces as
+    /// triangles; glTF and PLY copy the vertices on seams after the input's (one UV per
     /// vertex), --raw keeps the input's vertices. See docs/atlas-transfer.md.
     #[arg(long, value_enum, default_value_t = AtlasArg::Auto, value_name = "MODE", requires = "texture")]
     pub atlas: AtlasArg,

@@ -8,6 +8,7 @@ use obscura::bake::transfer::{self, Transfer};
 use obscura::bake::BakeOptions;
 use obscura::mesh;
 use obscura::mesh::atlas::{self, AtlasOptions, AtlasStats};
+use obscura::output;
 use obscura::texture::{PngDepth, TextureError, TextureOptions};
 use std::path::PathBuf;
 
@@ -113,16 +114,20 @@ pub(crate) fn plan_maps(
     };
     let mut sets = source.map_or_else(Vec::new, |s| s.texture_sets(mesh));
     if sets.len() <= 1 {
-        let largest = sets.pop().and_then(|s| s.largest_image);
-        let layout = texture_layout(args, source, atlas)?;
+        let set = sets.pop();
+        let new_atlas = atlas || set.as_ref().is_some_and(|s| s.new_atlas);
+        let largest = set.and_then(|s| s.largest_image);
+        let layout = texture_layout(args, source, new_atlas)?;
         return Ok(vec![MapPlan {
             set: None,
             options: texture_options(args, side(largest), layout),
             path: path.to_path_buf(),
         }]);
     }
-    // Every set's own wrap modes replace the layout's.
+    // Every set's own wrap modes replace the layout's; the new atlas's shared texels follow
+    // a new atlas's rule.
     let layout = texture_layout(args, None, atlas)?;
+    let atlas_overlap = texture_layout(args, None, true)?.overlap;
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -136,7 +141,11 @@ pub(crate) fn plan_maps(
         .map(|set| {
             let layout = obscura::texture::UvLayout {
                 wrap: set.wrap,
-                ..layout
+                overlap: if set.new_atlas {
+                    atlas_overlap
+                } else {
+                    layout.overlap
+                },
             };
             MapPlan {
                 options: texture_options(args, side(set.largest_image), layout),
@@ -246,7 +255,8 @@ fn tell_about(bake: &obscura::texture::TextureBake, plan: &MapPlan, args: &BakeA
 pub(crate) fn atlas_for_texture(
     args: &BakeArgs,
     mesh: &mut obscura::mesh::Mesh,
-) -> Result<Option<AtlasStats>, Failure> {
+    source: Option<&mut mesh::gltf::GltfSource>,
+) -> Result<Option<NewAtlas>, Failure> {
     let Some(size) = args.texture.map(crate::cli::TextureSize::side_or_default) else {
         return Ok(None);
     };
@@ -279,13 +289,47 @@ pub(crate) fn atlas_for_texture(
         resolution: size,
         padding: dilate(args).min(size / 32),
     };
+    let failure = |e| Failure::input(format!("{}: --atlas: {e}", args.input.display()));
     let bar = Bar::new("atlas", args.quiet);
-    let (laid_out, stats) =
-        atlas::unwrap_with_progress(mesh, &options, &|d, n| bar.update(d, n))
-            .map_err(|e| Failure::input(format!("{}: --atlas: {e}", args.input.display())))?;
+    let progress = |d, n| bar.update(d, n);
+    // A glTF scene that can be written back keeps its primitives' own UVs: only those without
+    // (or, with --atlas new, all) are laid out, and the writer adds the layout to them.
+    let in_scene = source.filter(|s| output::gltf::check_preservable(s).is_ok());
+    let made = match in_scene {
+        Some(source) => {
+            let scope = match args.atlas {
+                AtlasArg::New => mesh::gltf::AtlasScope::All,
+                _ => mesh::gltf::AtlasScope::Missing,
+            };
+            let stats = source
+                .lay_out(mesh, scope, &options, &progress)
+                .map_err(failure)?;
+            stats.map(|stats| NewAtlas {
+                stats,
+                in_scene: true,
+            })
+        }
+        None => {
+            let (laid_out, stats) =
+                atlas::unwrap_with_progress(mesh, &options, &progress).map_err(failure)?;
+            *mesh = laid_out;
+            Some(NewAtlas {
+                stats,
+                in_scene: false,
+            })
+        }
+    };
     bar.finish();
-    *mesh = laid_out;
-    Ok(Some(stats))
+    Ok(made)
+}
+
+/// A new UV atlas (`--atlas`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NewAtlas {
+    pub(crate) stats: AtlasStats,
+    /// Whether it was made for some primitives of a glTF scene that is kept
+    /// ([`mesh::gltf::GltfSource::lay_out`]), rather than over the whole mesh.
+    pub(crate) in_scene: bool,
 }
 
 /// The PNGs of --bent-normals-texture and --thickness-texture.

@@ -34,15 +34,7 @@ use std::path::Path;
 
 /// Each asset and, for those that fail today, the check they fail and the gap that explains it.
 const ASSETS: &[(&str, Option<(&str, &str)>)] = &[
-    (
-        "glass.glb",
-        Some((
-            "counts",
-            "a UV-less primitive (the glass) beside a textured one: the atlas bake flattens \
-             the scene into one mesh of one material, \"obscura AO\" (2 materials in the \
-             input, 1 in the output; the wood's base-colour texture is lost)",
-        )),
-    ),
+    ("glass.glb", None),
     (
         "instanced.glb",
         Some((
@@ -451,15 +443,23 @@ fn check_ao_map(output: &Value, bin: &[u8]) -> Result<Vec<(usize, f64)>, String>
     }
 }
 
-/// Bakes one asset and runs every check; each check's result, in order (only `exit` when the
-/// bake failed).
+/// Bakes one asset (`--texture 512`) and runs every check; each check's result, in order (only
+/// `exit` when the bake failed).
 fn bake_and_check(input_path: &Path, dir: &Path) -> Vec<(&'static str, Result<(), String>)> {
+    bake_and_check_with(input_path, dir, &["--texture", "512"])
+}
+
+/// [`bake_and_check`] with the bake's flags `flags`.
+fn bake_and_check_with(
+    input_path: &Path,
+    dir: &Path,
+    flags: &[&str],
+) -> Vec<(&'static str, Result<(), String>)> {
     let name = input_path.file_stem().unwrap().to_str().unwrap();
     let out = dir.join(format!("{name}.out.glb"));
-    let o = run(
-        Path::new(env!("CARGO_BIN_EXE_obscura")),
-        &["bake", s(input_path), "-o", s(&out), "--texture", "512"],
-    );
+    let mut args = vec!["bake", s(input_path), "-o", s(&out)];
+    args.extend_from_slice(flags);
+    let o = run(Path::new(env!("CARGO_BIN_EXE_obscura")), &args);
     if !o.status.success() {
         let e = format!("{:?}: {}", o.status.code(), stderr(&o).trim());
         return vec![("exit", Err(e))];
@@ -475,9 +475,14 @@ fn bake_and_check(input_path: &Path, dir: &Path) -> Vec<(&'static str, Result<()
     ]
 }
 
+/// The asset-kinds corpus folder.
+fn kinds() -> std::path::PathBuf {
+    obscura::testing::data::repository_root().join("data/gltf/kinds")
+}
+
 #[test]
 fn real_assets_bake_keep_their_scene_and_their_maps_match_their_ao() {
-    let folder = obscura::testing::data::repository_root().join("data/gltf/kinds");
+    let folder = kinds();
     let mut on_disk: Vec<String> = std::fs::read_dir(&folder)
         .unwrap_or_else(|e| {
             panic!(
@@ -526,4 +531,77 @@ fn real_assets_bake_keep_their_scene_and_their_maps_match_their_ao() {
         }
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// `--atlas new` lays every primitive out anew, each instance of a mesh used by several nodes
+/// and each half of a mirrored layout on its own charts, as a new `TEXCOORD_n` beside the
+/// asset's own UVs: every asset keeps its scene, and every map matches its `_AO` — the
+/// instanced and mirrored assets included, whose shared UVs can hold only a mean.
+#[test]
+fn a_new_atlas_keeps_every_scene_and_gives_every_instance_its_own_charts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut problems = Vec::new();
+    for (file, _) in ASSETS {
+        let flags = ["--texture", "256", "--atlas", "new"];
+        for (check, result) in bake_and_check_with(&kinds().join(file), dir.path(), &flags) {
+            if let Err(e) = result {
+                problems.push(format!("{file}: fails `{check}`: {e}"));
+                break;
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// A primitive without UVs whose material a textured primitive also uses: the textured one
+/// keeps the material (its map on its own UVs), the laid-out one gets a copy reading the new
+/// atlas's map; nothing else changes, and a note says so.
+#[test]
+fn a_laid_out_primitive_sharing_a_material_gets_a_copy_of_it() {
+    let (mut doc, bin) = split_glb(&std::fs::read(kinds().join("glass.glb")).unwrap());
+    // The glass primitive (no UVs) takes the wood material of the table.
+    let primitives = doc["meshes"][0]["primitives"].as_array_mut().unwrap();
+    assert!(primitives[1]["attributes"].get("TEXCOORD_0").is_none());
+    primitives[1]["material"] = serde_json::json!(0);
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("shared.glb");
+    std::fs::write(&input, obscura::testing::encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let o = run(
+        Path::new(env!("CARGO_BIN_EXE_obscura")),
+        &["bake", s(&input), "-o", s(&out), "--texture", "256"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("materials 0 are also used by primitives that keep their own UVs"),
+        "{}",
+        stderr(&o)
+    );
+    let (output, obin) = split_glb(&std::fs::read(&out).unwrap());
+    assert_eq!(len(&output, "materials"), len(&doc, "materials") + 1);
+    assert_eq!(len(&output, "nodes"), len(&doc, "nodes"));
+    let out_primitives = output["meshes"][0]["primitives"].as_array().unwrap();
+    assert_eq!(index(&out_primitives[0]["material"]), Some(0));
+    let copy = index(&out_primitives[1]["material"]).unwrap();
+    assert_eq!(copy, len(&doc, "materials"));
+    let (own, new) = (
+        &output["materials"][0]["occlusionTexture"],
+        &output["materials"][copy]["occlusionTexture"],
+    );
+    assert_ne!(
+        own["index"], new["index"],
+        "two maps: the wood's and the atlas's"
+    );
+    assert_eq!(new["texCoord"], 0, "the glass's first free TEXCOORD_n");
+    // The copy is the wood material but for its occlusionTexture.
+    let strip = |m: &Value| {
+        let mut m = m.clone();
+        m.as_object_mut().unwrap().remove("occlusionTexture");
+        m
+    };
+    assert_eq!(
+        strip(&output["materials"][copy]),
+        strip(&doc["materials"][0])
+    );
+    check_ao_map(&output, &obin).unwrap();
 }

@@ -57,6 +57,8 @@ pub struct AtlasStats {
 pub enum AtlasError {
     #[error("the mesh has no triangles to lay out")]
     NoTriangles,
+    #[error("the atlas generator's layout does not match the mesh's faces (a bug in obscura: please report it)")]
+    Mismatch,
     #[error("too many vertices or triangles for the atlas generator (at most 2^32 − 1 indices)")]
     TooLarge,
     #[error("invalid atlas size {0} (1..=16384 texels)")]

@@ -5,6 +5,7 @@ mod accuracy;
 mod bent;
 mod gltf_compressed;
 mod gltf_draco_corpus;
+mod gltf_layout;
 mod seeds;
 mod solver;
 mod texture;

@@ -88,6 +88,7 @@ pub(crate) mod buffers;
 mod decompress;
 pub(crate) mod document;
 pub(crate) mod glb;
+mod layout;
 pub mod material;
 mod scene;
 mod sets;
@@ -96,6 +97,8 @@ pub(crate) mod stream;
 mod tests;
 
 use super::{LoadError, LoadErrorKind, LoadOptions, Location, Mesh};
+pub use layout::AtlasScope;
+pub(crate) use scene::primitive_triangles;
 pub use sets::TextureSet;
 use std::path::Path;
 
@@ -133,6 +136,18 @@ pub struct GltfSource {
     /// `KHR_texture_transform` already applied to its [`Mesh::corner_uvs`] and the wrap modes
     /// of its textures; `None` for a primitive without a textured material.
     pub texture_spaces: Vec<Option<material::TextureSpace>>,
+    /// Whether each instance's primitive has usable UVs in the set its material's AO is read
+    /// with (parallel to `instances`; see [`Mesh::corner_uvs`]).
+    pub uv_read: Vec<bool>,
+    /// When some instances have such UVs and others none (so the mesh has no
+    /// [`Mesh::corner_uvs`]): the UVs of every loaded vertex, NaN for the vertices of those
+    /// without; empty otherwise. A new atlas for the others completes them
+    /// ([`GltfSource::lay_out`]).
+    pub vertex_uvs: Vec<[f32; 2]>,
+    /// The instances given a new UV atlas by [`GltfSource::lay_out`] (parallel to
+    /// `instances`; empty before): their map is the atlas's, and the writer adds its UVs to
+    /// their primitives as a new `TEXCOORD_n`.
+    pub laid_out: Vec<bool>,
 }
 
 impl GltfSource {
@@ -286,12 +301,16 @@ fn record_source(
                 .filter(|data| data.len() as u64 <= MAX_IMAGE_BYTES)
         })
         .collect();
+    let vertex_uvs = geometry.partial_uvs();
     GltfSource {
         document: value.clone(),
         buffers,
         image_files,
         instances: geometry.instances,
         texture_spaces: geometry.texture_spaces,
+        vertex_uvs,
+        uv_read: geometry.uv_read,
+        laid_out: Vec::new(),
     }
 }
 

@@ -199,8 +199,12 @@ pub(super) struct Geometry<'a> {
     options: &'a LoadOptions,
     doc: &'a Root,
     pub(super) accessors: Accessors<'a>,
-    /// `TEXCOORD_0` of every vertex read so far, or `None` once a primitive had none.
+    /// The UVs of every vertex read so far, in each primitive's AO set (NaN for a primitive
+    /// without usable ones); `None` when the sink keeps no UVs.
     uvs: Option<Vec<[f32; 2]>>,
+    /// Whether each triangle primitive instance read so far had usable UVs (parallel to
+    /// `instances`).
+    pub(super) uv_read: Vec<bool>,
     /// The triangle primitive instances read so far.
     pub(super) instances: Vec<PrimitiveInstance>,
     /// Their materials' texture spaces (parallel to `instances`).
@@ -224,6 +228,7 @@ impl<'a> Geometry<'a> {
             doc,
             accessors: Accessors::with_buffers(path, doc, buffers),
             uvs: Some(Vec::new()),
+            uv_read: Vec::new(),
             instances: Vec::new(),
             texture_spaces: Vec::new(),
             json,
@@ -238,9 +243,10 @@ impl<'a> Geometry<'a> {
 
     /// The texture coordinates read, per corner of `mesh`'s faces, when every triangle
     /// primitive had usable ones (see [`Mesh::corner_uvs`]).
-    pub(super) fn corner_uvs(&mut self, mesh: &Mesh) -> Option<Vec<[f32; 2]>> {
+    pub(super) fn corner_uvs(&self, mesh: &Mesh) -> Option<Vec<[f32; 2]>> {
         self.uvs
-            .take()
+            .as_ref()
+            .filter(|_| self.uv_read.iter().all(|&read| read))
             .filter(|uvs| uvs.len() == mesh.positions.len() && !mesh.polygons.is_empty())
             .and_then(|uvs| {
                 mesh.polygons
@@ -248,6 +254,17 @@ impl<'a> Geometry<'a> {
                     .map(|&i| uvs.get(i as usize).copied())
                     .collect()
             })
+    }
+
+    /// The UVs of every vertex read when some triangle primitives had usable ones and others
+    /// none (NaN for theirs); empty otherwise.
+    pub(super) fn partial_uvs(&mut self) -> Vec<[f32; 2]> {
+        let some = self.uv_read.iter().any(|&r| r);
+        let all = self.uv_read.iter().all(|&r| r);
+        match self.uvs.take() {
+            Some(uvs) if some && !all => uvs,
+            _ => Vec::new(),
+        }
     }
 
     /// Appends the triangle primitives of mesh `m`, placed by `node` with the world matrix
@@ -338,34 +355,14 @@ impl<'a> Geometry<'a> {
         self.vertices = base + vertex_count;
         if let Some(mut uvs) = self.uvs.take() {
             let start = uvs.len();
-            // The UV set the material's AO is read with (TEXCOORD_0 without a material).
-            let space = primitive.material.and_then(|m| texture_space(self.json, m));
-            let set = format!("TEXCOORD_{}", space.map_or(0, |s| s.tex_coord));
-            if self
-                .accessors
-                .read_uvs(primitive, &set, vertex_count, &mut uvs)
-                .is_some()
-            {
-                // In the material's texture space: its KHR_texture_transform applied.
-                // Unnormalized integers (KHR_mesh_quantization) mean something only through
-                // such a transform; without one they are no texture coordinates.
-                let transform = space.map(|s| s.transform).filter(|t| !t.is_identity());
-                let integers = primitive
-                    .attributes
-                    .get(&set)
-                    .and_then(|&a| self.accessors.accessor(a).ok())
-                    .is_some_and(|a| a.component_type != FLOAT && !a.normalized);
-                match transform {
-                    Some(t) => {
-                        for uv in &mut uvs[start..] {
-                            *uv = t.apply(*uv);
-                        }
-                        self.uvs = Some(uvs);
-                    }
-                    None if integers => {}
-                    None => self.uvs = Some(uvs),
-                }
+            let read = self.read_uvs(primitive, vertex_count, &mut uvs);
+            if !read {
+                // Kept in place, so that the vertices of later primitives keep their UVs.
+                uvs.truncate(start);
+                uvs.resize(start + vertex_count, [f32::NAN; 2]);
             }
+            self.uv_read.push(read);
+            self.uvs = Some(uvs);
         }
 
         // Indices: check the accessor and the triangle limit, then read them (each checked
@@ -376,10 +373,7 @@ impl<'a> Geometry<'a> {
         };
         // vertex_count ≤ u32::MAX was checked with the vertex limit above.
         let n = indices.as_ref().map_or(vertex_count, |(_, l)| l.count);
-        let triangle_count = match mode {
-            4 => n / 3,
-            _ => n.saturating_sub(2),
-        };
+        let triangle_count = Triangles::count(mode, n);
         let triangle_total = out.triangle_count() as u64 + triangle_count as u64;
         if triangle_total > self.options.max_triangles as u64 {
             return Err(error(
@@ -393,16 +387,7 @@ impl<'a> Geometry<'a> {
             ));
         }
 
-        let mut triangles = Triangles {
-            mode,
-            seen: 0,
-            first: 0,
-            last: [0; 2],
-            emitted: 0,
-            count: triangle_count,
-            flip: determinant3(world) < 0.0,
-            base: base as u32,
-        };
+        let mut triangles = Triangles::new(mode, n, determinant3(world) < 0.0, base as u32);
         match indices {
             Some((a, layout)) => self
                 .accessors
@@ -412,6 +397,71 @@ impl<'a> Geometry<'a> {
         debug_assert_eq!(triangles.emitted, triangle_count);
         Ok(true)
     }
+}
+
+impl Geometry<'_> {
+    /// Appends to `uvs` the `vertex_count` UVs of `primitive` in the set its material's AO is
+    /// read with (TEXCOORD_0 without a material), in the material's texture space (its
+    /// KHR_texture_transform applied); false, with `uvs` in any state past its old length,
+    /// when there are none that can be used.
+    fn read_uvs(
+        &mut self,
+        primitive: &Primitive,
+        vertex_count: usize,
+        uvs: &mut Vec<[f32; 2]>,
+    ) -> bool {
+        let start = uvs.len();
+        let space = primitive.material.and_then(|m| texture_space(self.json, m));
+        let set = format!("TEXCOORD_{}", space.map_or(0, |s| s.tex_coord));
+        if self
+            .accessors
+            .read_uvs(primitive, &set, vertex_count, uvs)
+            .is_none()
+        {
+            return false;
+        }
+        // Unnormalized integers (KHR_mesh_quantization) mean something only through such a
+        // transform; without one they are no texture coordinates.
+        let transform = space.map(|s| s.transform).filter(|t| !t.is_identity());
+        let integers = primitive
+            .attributes
+            .get(&set)
+            .and_then(|&a| self.accessors.accessor(a).ok())
+            .is_some_and(|a| a.component_type != FLOAT && !a.normalized);
+        match transform {
+            Some(t) => {
+                for uv in &mut uvs[start..] {
+                    *uv = t.apply(*uv);
+                }
+                true
+            }
+            None => !integers,
+        }
+    }
+}
+
+/// The triangles of a primitive of `mode` (4, 5 or 6) with the index sequence `indices`, in
+/// the primitive's own vertex numbers and winding, without the degenerate ones: the faces the
+/// loader appends for it, in their order, before a mirroring world matrix or orientation
+/// reverses any.
+pub(crate) fn primitive_triangles(mode: u32, indices: &[u32]) -> Vec<[u32; 3]> {
+    struct Collect(Vec<[u32; 3]>);
+    impl Sink for Collect {
+        fn vertex(&mut self, _k: usize, _p: [f64; 3]) {}
+        fn polygon(&mut self, poly: &[u32]) {
+            self.0.push([poly[0], poly[1], poly[2]]);
+        }
+        fn dropped(&mut self) {}
+        fn triangle_count(&self) -> usize {
+            self.0.len()
+        }
+    }
+    let mut triangles = Triangles::new(mode, indices.len(), false, 0);
+    let mut out = Collect(Vec::with_capacity(triangles.count));
+    for &i in indices {
+        triangles.push(i, &mut out);
+    }
+    out.0
 }
 
 /// The triangles of a primitive's index sequence, assembled index by index as they are read
@@ -435,6 +485,29 @@ struct Triangles {
 }
 
 impl Triangles {
+    /// For `n` indices of `mode`, reversed when `flip`, offset by `base`.
+    fn new(mode: u32, n: usize, flip: bool, base: u32) -> Self {
+        Triangles {
+            mode,
+            seen: 0,
+            first: 0,
+            last: [0; 2],
+            emitted: 0,
+            count: Triangles::count(mode, n),
+            flip,
+            base,
+        }
+    }
+
+    /// The triangles `n` indices of `mode` make (one or two `TRIANGLES` indices after the
+    /// last whole triangle make none).
+    fn count(mode: u32, n: usize) -> usize {
+        match mode {
+            4 => n / 3,
+            _ => n.saturating_sub(2),
+        }
+    }
+
     fn push(&mut self, i: u32, out: &mut impl Sink) {
         let k = self.seen;
         self.seen += 1;

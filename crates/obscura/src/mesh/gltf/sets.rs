@@ -12,7 +12,9 @@
 //! - a material without textures is a set of its own (TEXCOORD_0, clamped, as our own files
 //!   sample it): nothing says that its layout and another untextured material's fit together;
 //! - the primitives without a material form one set, named `default` (glTF's default
-//!   material): no material can take its map, so it is written only as a texture file.
+//!   material): no material can take its map, so it is written only as a texture file;
+//! - the primitives given a new UV atlas ([`GltfSource::lay_out`]) form one set, named
+//!   `atlas`, whatever their materials: they share the new layout.
 //!
 //! Overlaps, wrap modes and transforms are thus judged within one set only. Sets are listed in
 //! the order of their first face; an asset with one set bakes exactly as a single map over
@@ -44,11 +46,14 @@ pub struct TextureSet {
     /// The size of the largest image (by texel count) any texture of the set's materials
     /// references, read from its PNG or JPEG header; `None` when there is none that can be read.
     pub largest_image: Option<(u32, u32)>,
+    /// Whether the set is the primitives given a new UV atlas ([`GltfSource::lay_out`]).
+    pub new_atlas: bool,
 }
 
 /// What puts a material in a set (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Key {
+    Atlas,
     Image(usize, [Wrap; 2]),
     Material(usize),
     NoMaterial,
@@ -61,6 +66,9 @@ impl GltfSource {
     pub fn texture_sets(&self, mesh: &Mesh) -> Vec<TextureSet> {
         let doc = &self.document;
         let key_of = |k: usize| -> Key {
+            if self.is_laid_out(k) {
+                return Key::Atlas;
+            }
             let Some(m) = self.instance_material(k) else {
                 return Key::NoMaterial;
             };
@@ -106,6 +114,7 @@ impl GltfSource {
                                 wrap,
                                 image,
                                 largest_image: None,
+                                new_atlas: key == Key::Atlas,
                             },
                         ));
                         sets.len() - 1
@@ -125,6 +134,7 @@ impl GltfSource {
         let mut names: Vec<String> = Vec::new();
         for (k, set) in out.iter_mut().enumerate() {
             let base = match set.materials.first() {
+                _ if set.new_atlas => "atlas".to_string(),
                 Some(&m) => material_name(doc, m),
                 None => "default".to_string(),
             };
@@ -135,8 +145,13 @@ impl GltfSource {
             };
             names.push(name.clone());
             set.name = name;
-            set.largest_image = set
-                .materials
+            // A new atlas's size has nothing to do with its materials' images.
+            let materials = if set.new_atlas {
+                &[][..]
+            } else {
+                &set.materials
+            };
+            set.largest_image = materials
                 .iter()
                 .flat_map(|&m| material_images(doc, m))
                 .filter_map(|i| self.image_size(i))

@@ -27,6 +27,7 @@
 
 mod occlusion;
 mod preserve;
+mod relaid;
 #[cfg(any(test, feature = "testing", debug_assertions))]
 mod sink;
 #[cfg(test)]
@@ -34,7 +35,9 @@ mod tests;
 mod validate;
 pub(crate) mod write;
 
-pub use occlusion::{check as check_occlusion, AoInto, Occlusion, OcclusionMap, PackIntoRed};
+pub use occlusion::{
+    check as check_occlusion, AoInto, NewAtlas, Occlusion, OcclusionMap, PackIntoRed,
+};
 pub use preserve::{check_preservable, encode_preserving, encode_preserving_with, Preserved};
 pub use validate::validate;
 pub use write::{encode, write_file};

@@ -21,10 +21,11 @@ use crate::mesh::gltf::document::{array, index};
 use crate::mesh::gltf::material::{reference_tex_coord, reference_transform};
 use crate::mesh::gltf::GltfSource;
 use crate::mesh::wrap::{UvTransform, Wrap};
+use crate::mesh::Mesh;
 use base64::engine::general_purpose::STANDARD as BASE64;
 use base64::Engine as _;
 use serde_json::{json, Value};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 
 /// Where the AO goes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -46,6 +47,22 @@ pub struct Occlusion<'a> {
     /// One map over every baked material, or one per texture set.
     pub maps: &'a [OcclusionMap<'a>],
     pub into: AoInto,
+    /// The new UV atlas of the primitives that [`GltfSource::lay_out`] laid out, if any.
+    pub atlas: Option<NewAtlas<'a>>,
+}
+
+/// The new UV atlas of the laid-out primitives ([`GltfSource::lay_out`]) and its map: the
+/// writer adds the layout to each such primitive as a new `TEXCOORD_n` (the first free `n`;
+/// a vertex on a chart seam is copied, as one `TEXCOORD_n` per vertex needs) and gives it a
+/// material whose `occlusionTexture` reads the map: its own material where no other
+/// primitive uses it, else a copy of it (a new material, glTF's default plus the AO, where it
+/// has none).
+#[derive(Clone, Copy)]
+pub struct NewAtlas<'a> {
+    /// The mesh loaded with the source, with the corner UVs [`GltfSource::lay_out`] gave it.
+    pub mesh: &'a Mesh,
+    /// Which of the maps is baked over the new atlas.
+    pub map: usize,
 }
 
 /// One baked AO map and the materials that read it.
@@ -166,6 +183,9 @@ fn baked_materials(source: &GltfSource) -> (HashMap<usize, BakedSpace>, usize) {
     let mut baked: HashMap<usize, BakedSpace> = HashMap::new();
     let mut without = 0usize;
     for (k, instance) in source.instances.iter().enumerate() {
+        if source.is_laid_out(k) {
+            continue; // their AO goes through `atlas_materials`
+        }
         let material = array(doc, "meshes")
             .get(instance.mesh)
             .map(|m| array(m, "primitives"))
@@ -290,7 +310,10 @@ pub(super) fn add(
     let mut orm_of: HashMap<(usize, usize), usize> = HashMap::new();
     let mut replaced = Vec::new();
     for m in order {
-        let Some(k) = occlusion.maps.iter().position(|map| map.reads(m)) else {
+        let atlas_map = occlusion.atlas.map(|a| a.map);
+        let Some(k) =
+            (0..occlusion.maps.len()).find(|&k| Some(k) != atlas_map && occlusion.maps[k].reads(m))
+        else {
             continue;
         };
         let map = &occlusion.maps[k];
@@ -318,15 +341,7 @@ pub(super) fn add(
                          gets a separate occlusionTexture"
                     ));
                 }
-                *gray_texture[k].get_or_insert_with(|| {
-                    let image = add_image(parts, b, map.png, container, map.name);
-                    let sampler = json!({
-                        "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
-                        "wrapS": map.wrap[0].gltf_code(), "wrapT": map.wrap[1].gltf_code(),
-                    });
-                    let s = push(parts.samplers, sampler);
-                    push(parts.textures, json!({"sampler": s, "source": image}))
-                })
+                *gray_texture[k].get_or_insert_with(|| gray(map, parts, b, container))
             }
         };
         let mut info = json!({"index": texture, "texCoord": space.tex_coord});
@@ -345,6 +360,11 @@ pub(super) fn add(
             target["pbrMetallicRoughness"]["metallicRoughnessTexture"]["index"] = json!(texture);
         }
     }
+    if let Some(atlas) = occlusion.atlas {
+        let texture = *gray_texture[atlas.map]
+            .get_or_insert_with(|| gray(&occlusion.maps[atlas.map], parts, b, container));
+        add_atlas(source, texture, parts, &mut replaced, &mut notes)?;
+    }
     if !replaced.is_empty() {
         notes.push(format!(
             "the occlusionTexture of materials {} was replaced by the baked AO",
@@ -352,6 +372,154 @@ pub(super) fn add(
         ));
     }
     Ok(notes)
+}
+
+/// A texture of `map`'s gray image, with a new sampler of its wrap modes; returns its index.
+fn gray(
+    map: &OcclusionMap<'_>,
+    parts: &mut Parts<'_>,
+    b: &mut Builder,
+    container: Container,
+) -> usize {
+    let image = add_image(parts, b, map.png, container, map.name);
+    let sampler = json!({
+        "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
+        "wrapS": map.wrap[0].gltf_code(), "wrapT": map.wrap[1].gltf_code(),
+    });
+    let s = push(parts.samplers, sampler);
+    push(parts.textures, json!({"sampler": s, "source": image}))
+}
+
+/// The first `TEXCOORD_n` that `primitive` does not have: the laid-out UVs' set.
+pub(super) fn free_tex_coord(primitive: &Value) -> usize {
+    let has = |n: usize| {
+        primitive
+            .pointer(&format!("/attributes/TEXCOORD_{n}"))
+            .is_some()
+    };
+    (0..).find(|&n| !has(n)).unwrap_or_default()
+}
+
+/// Which output material each laid-out primitive takes (see [`NewAtlas`]).
+#[derive(Clone, Debug, Default)]
+pub(super) struct AtlasMaterials {
+    /// (input material, the primitive's new `TEXCOORD_n`) → output material.
+    pub(super) of: HashMap<(Option<usize>, usize), usize>,
+    /// Input materials that read the atlas's map in place, each with its `n`.
+    in_place: Vec<(usize, usize)>,
+    /// Materials appended after the input's, in order: a copy of an input material (`None`:
+    /// a new one), each with its `n`.
+    added: Vec<(Option<usize>, usize)>,
+    /// Primitives (of the document's meshes) laid out.
+    primitives: usize,
+}
+
+/// The output materials of the laid-out primitives of `source`: a material that only
+/// laid-out primitives use, with one `n`, takes the map in place; any other (one that a
+/// primitive keeping its own UVs uses, or a second `n`) is copied, and a primitive without a
+/// material gets a new one.
+pub(super) fn atlas_materials(source: &GltfSource) -> AtlasMaterials {
+    let doc = &source.document;
+    let count = array(doc, "materials").len();
+    let mut laid: Vec<(usize, usize)> = Vec::new();
+    for (k, i) in source.instances.iter().enumerate() {
+        if source.is_laid_out(k) && !laid.contains(&(i.mesh, i.primitive)) {
+            laid.push((i.mesh, i.primitive));
+        }
+    }
+    let primitive = |m: usize, p: usize| {
+        array(doc, "meshes")
+            .get(m)
+            .and_then(|d| array(d, "primitives").get(p))
+    };
+    let mut elsewhere = HashSet::new();
+    for (m, def) in array(doc, "meshes").iter().enumerate() {
+        for (p, prim) in array(def, "primitives").iter().enumerate() {
+            if !laid.contains(&(m, p)) {
+                elsewhere.extend(index(prim, "material"));
+            }
+        }
+    }
+    let mut plan = AtlasMaterials {
+        primitives: laid.len(),
+        ..AtlasMaterials::default()
+    };
+    for (m, p) in laid {
+        let Some(prim) = primitive(m, p) else {
+            continue;
+        };
+        let key = (index(prim, "material"), free_tex_coord(prim));
+        if plan.of.contains_key(&key) {
+            continue;
+        }
+        let out = match key.0 {
+            Some(material)
+                if !elsewhere.contains(&material)
+                    && !plan.in_place.iter().any(|&(x, _)| x == material) =>
+            {
+                plan.in_place.push((material, key.1));
+                material
+            }
+            _ => {
+                plan.added.push(key);
+                count + plan.added.len() - 1
+            }
+        };
+        plan.of.insert(key, out);
+    }
+    plan
+}
+
+/// Points the materials of the laid-out primitives at the atlas's `texture` (see
+/// [`atlas_materials`]): in place, in copies, or in new materials appended to the list.
+fn add_atlas(
+    source: &GltfSource,
+    texture: usize,
+    parts: &mut Parts<'_>,
+    replaced: &mut Vec<String>,
+    notes: &mut Vec<String>,
+) -> Result<(), String> {
+    let plan = atlas_materials(source);
+    let info = |material: &Value, n: usize| {
+        let mut info = json!({"index": texture, "texCoord": n});
+        if let Some(strength) = material.pointer("/occlusionTexture/strength") {
+            info["strength"] = strength.clone();
+        }
+        info
+    };
+    for &(m, n) in &plan.in_place {
+        let material = item(parts.materials, m, "material")?;
+        if material.get("occlusionTexture").is_some() {
+            replaced.push(m.to_string());
+        }
+        parts.materials.as_mut().expect("material exists")[m]["occlusionTexture"] =
+            info(&material, n);
+    }
+    let mut copied = Vec::new();
+    for &(m, n) in &plan.added {
+        let mut material = match m {
+            Some(m) => {
+                copied.push(m.to_string());
+                item(parts.materials, m, "material")?
+            }
+            None => json!({"name": "obscura AO"}),
+        };
+        material["occlusionTexture"] = info(&material, n);
+        push(parts.materials, material);
+    }
+    notes.push(format!(
+        "{} primitives without UVs of their own (or all, with --atlas new) got a new UV \
+         atlas as a new TEXCOORD_n and its own AO map; every other primitive keeps its UVs",
+        plan.primitives
+    ));
+    if !copied.is_empty() {
+        notes.push(format!(
+            "materials {} are also used by primitives that keep their own UVs; the laid-out \
+             primitives got copies of them that read the new map",
+            copied.join(", ")
+        ));
+    }
+    Ok(())
 }
 
 /// A texture whose image is a copy of texture `t`'s (PNG) with the AO in its red channel,

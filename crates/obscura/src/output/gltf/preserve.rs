@@ -34,7 +34,7 @@ pub struct Preserved {
 
 /// How an accessor is used, which decides its buffer view's target and layout.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum Usage {
+pub(super) enum Usage {
     Vertex,
     Index,
     /// Skin and animation data: copied as it is, in a view without a target.
@@ -99,6 +99,9 @@ pub fn encode_preserving_with(
         by_node: instances_by_node(source, values)?,
         values,
         color: occlusion.is_none(),
+        atlas: occlusion
+            .and_then(|o| o.atlas)
+            .map(|a| super::relaid::AtlasPlan::new(source, a.mesh)),
     };
     let mut w = Rebuild {
         source,
@@ -161,10 +164,7 @@ pub fn encode_preserving_with(
 
 /// The primitive instances the loader read, by (node, primitive in the node's mesh), once
 /// the source is found preservable and `values` has one value per instance vertex.
-fn instances_by_node<'s>(
-    source: &'s GltfSource,
-    values: &[f32],
-) -> Result<HashMap<(usize, usize), &'s PrimitiveInstance>, String> {
+fn instances_by_node<'s>(source: &'s GltfSource, values: &[f32]) -> Result<ByNode<'s>, String> {
     check_preservable(source)?;
     let total: usize = source.instances.iter().map(|i| i.vertex_count).sum();
     if total != values.len() {
@@ -173,24 +173,29 @@ fn instances_by_node<'s>(
             values.len()
         ));
     }
-    let mut by_node: HashMap<(usize, usize), &PrimitiveInstance> = HashMap::new();
-    for instance in &source.instances {
+    let mut by_node: ByNode<'s> = HashMap::new();
+    for (k, instance) in source.instances.iter().enumerate() {
         let node = instance
             .node
             .ok_or("the input has no nodes (its meshes were read as they stand)")?;
-        by_node.insert((node, instance.primitive), instance);
+        by_node.insert((node, instance.primitive), (k, instance));
     }
     Ok(by_node)
 }
 
 /// The AO to add, and where: what each node's mesh copy is rebuilt with.
-struct Baked<'s> {
+/// The primitive instances (their index and themselves), by (node, primitive).
+type ByNode<'s> = HashMap<(usize, usize), (usize, &'s PrimitiveInstance)>;
+
+pub(super) struct Baked<'s> {
     /// The primitive instances, by (node, primitive).
-    by_node: HashMap<(usize, usize), &'s PrimitiveInstance>,
+    by_node: ByNode<'s>,
     /// The AO values, the instances' vertices back to back.
-    values: &'s [f32],
+    pub(super) values: &'s [f32],
     /// Whether `COLOR_0` is added (no occlusion texture is).
-    color: bool,
+    pub(super) color: bool,
+    /// The laid-out primitives' new atlas, when there is one.
+    pub(super) atlas: Option<super::relaid::AtlasPlan<'s>>,
 }
 
 /// The rebuilt nodes and their mesh copies.
@@ -343,16 +348,16 @@ pub fn check_preservable(source: &GltfSource) -> Result<(), String> {
     Ok(())
 }
 
-struct Rebuild<'s> {
-    source: &'s GltfSource,
-    b: Builder,
+pub(super) struct Rebuild<'s> {
+    pub(super) source: &'s GltfSource,
+    pub(super) b: Builder,
     /// Input accessor (and use) → output accessor, so shared data is written once.
     copied: HashMap<(usize, Usage), usize>,
     /// A primitive's `WEIGHTS_n` input accessors (in set order) → their output accessors.
     weight_sets: HashMap<Vec<usize>, Vec<usize>>,
     /// Normals rescaled to unit length, and vertices whose weights were renormalized.
-    fixed_normals: usize,
-    fixed_weights: usize,
+    pub(super) fixed_normals: usize,
+    pub(super) fixed_weights: usize,
     notes: Vec<String>,
 }
 
@@ -400,7 +405,7 @@ impl Rebuild<'_> {
 
     /// Input accessor `i` (its JSON), the size of one of its elements, and its elements back
     /// to back.
-    fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
+    pub(super) fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
         let a = array(&self.source.document, "accessors")
             .get(i)
             .ok_or(format!("accessor {i} does not exist"))?;
@@ -440,7 +445,13 @@ impl Rebuild<'_> {
 
     /// Appends accessor `a` (an input accessor's JSON) with the elements `bytes` (`element`
     /// bytes each, back to back) in a buffer view of its own; returns its output index.
-    fn push_accessor(&mut self, a: Value, element: usize, bytes: &[u8], usage: Usage) -> usize {
+    pub(super) fn push_accessor(
+        &mut self,
+        a: Value,
+        element: usize,
+        bytes: &[u8],
+        usage: Usage,
+    ) -> usize {
         let padded = match usage {
             Usage::Vertex | Usage::Normal => element.next_multiple_of(4),
             Usage::Index | Usage::Other => element,
@@ -608,8 +619,17 @@ impl Rebuild<'_> {
         let mut primitives = Vec::new();
         for (p, primitive) in array(def, "primitives").iter().enumerate() {
             let instance = baked.by_node.get(&(n, p)).copied();
-            let (primitive, kept) =
-                self.primitive(primitive, instance, baked.values, baked.color)?;
+            let (primitive, kept) = match (instance, &baked.atlas) {
+                (Some((k, instance)), Some(atlas)) if self.source.is_laid_out(k) => {
+                    self.relaid_primitive(primitive, k, instance, atlas, baked)?
+                }
+                _ => self.primitive(
+                    primitive,
+                    instance.map(|(_, i)| i),
+                    baked.values,
+                    baked.color,
+                )?,
+            };
             color_kept += usize::from(kept);
             primitives.push(primitive);
         }
@@ -797,7 +817,7 @@ const UNIT_TOLERANCE: f64 = super::validate::UNIT_TOLERANCE;
 /// Rescales each float `VEC3` of `bytes` whose length is off 1 by more than
 /// [`UNIT_TOLERANCE`] to unit length; returns how many were. Zero, non-finite and unit
 /// normals are left as they are.
-fn unit_normals(bytes: &mut [u8]) -> usize {
+pub(super) fn unit_normals(bytes: &mut [u8]) -> usize {
     let mut fixed = 0;
     for e in bytes.chunks_exact_mut(12) {
         let n: [f64; 3] = std::array::from_fn(|c| f64::from(f32_at(e, c)));
@@ -851,7 +871,7 @@ pub(super) fn weights_normalized(w: &[[f32; 4]]) -> Option<bool> {
 /// still, the difference added to the largest weight. Returns how many vertices changed;
 /// vertices that sum to 1 already, or that have a negative, non-finite or no non-zero weight,
 /// are left as they are.
-fn normalize_weights(sets: &mut [&mut Vec<u8>], count: usize) -> usize {
+pub(super) fn normalize_weights(sets: &mut [&mut Vec<u8>], count: usize) -> usize {
     let mut fixed = 0;
     for k in 0..count {
         let w: Vec<[f32; 4]> = sets
@@ -893,7 +913,7 @@ fn normalize_weights(sets: &mut [&mut Vec<u8>], count: usize) -> usize {
 
 /// Recomputes accessor `a`'s `min` and `max` (where it has them) from its float elements
 /// `bytes` of `components` components, after their values were changed.
-fn refresh_bounds(a: &mut Value, bytes: &[u8], components: usize) {
+pub(super) fn refresh_bounds(a: &mut Value, bytes: &[u8], components: usize) {
     let size = 4 * components;
     let mut lo = vec![f32::INFINITY; components];
     let mut hi = vec![f32::NEG_INFINITY; components];

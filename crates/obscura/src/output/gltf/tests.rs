@@ -364,6 +364,7 @@ fn byte_uv_source() -> GltfSource {
             vertex_count: 3,
         }],
         texture_spaces: vec![None],
+        ..GltfSource::default()
     }
 }
 
@@ -475,6 +476,7 @@ fn skinned_source() -> (GltfSource, [[f32; 3]; 4], [Weights; 4]) {
             vertex_count: 4,
         }],
         texture_spaces: vec![None],
+        ..GltfSource::default()
     };
     (source, normals, weights)
 }
