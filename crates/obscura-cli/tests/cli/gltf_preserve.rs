@@ -385,12 +385,81 @@ fn unreadable_image_falls_back_to_the_single_node_file() {
 fn required_extension_falls_back_to_the_single_node_file() {
     let dir = tempfile::tempdir().unwrap();
     let mut input = scene(dir.path(), normal_accessor());
-    // (KHR_mesh_quantization and KHR_texture_transform are copied as they are since issue
-    // 18; an extension whose meaning the copy could change still falls back.)
-    input["extensionsUsed"] = json!(["EXT_texture_webp"]);
-    input["extensionsRequired"] = json!(["EXT_texture_webp"]);
+    // Required extensions the writer keeps (quantization, texture transforms, image formats,
+    // material models, lights) are rebuilt; one whose meaning the copy could change falls
+    // back.
+    input["extensionsUsed"] = json!(["VENDOR_geometry"]);
+    input["extensionsRequired"] = json!(["VENDOR_geometry"]);
     let b = bake_in(dir, input, "out.glb");
     assert_single_node_fallback(&b);
+}
+
+/// Extensions that point only at what the rebuilt file keeps (lights, material models, a
+/// vendor's tags) pass through; one that points into renumbered data (instancing's accessors)
+/// is left out and named; a required material extension and a WebP image are rebuilt.
+#[test]
+fn extensions_pass_through_unless_they_point_into_renumbered_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut input = scene(dir.path(), normal_accessor());
+    let lights = json!({"lights": [{"type": "point", "intensity": 2.0}]});
+    input["extensions"] = json!({"KHR_lights_punctual": lights});
+    input["nodes"][0]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    input["nodes"][1]["extensions"] = json!({
+        "VENDOR_tag": {"label": "floor"},
+        "EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": 0}}
+    });
+    input["materials"][0]["emissiveFactor"] = json!([1.0, 0.5, 0.0]);
+    input["materials"][0]["extensions"] = json!({"KHR_materials_emissive_strength":
+        {"emissiveStrength": 2.0}});
+    input["extensionsUsed"] = json!([
+        "KHR_lights_punctual",
+        "VENDOR_tag",
+        "EXT_mesh_gpu_instancing",
+        "KHR_materials_emissive_strength"
+    ]);
+    input["extensionsRequired"] = json!(["KHR_materials_emissive_strength"]);
+    let b = bake_in(dir, input, "out.glb");
+    assert_eq!(gltf::validate(&b.out), Ok(()));
+    let (doc, _) = split(&b.out);
+    assert_eq!(
+        doc["nodes"].as_array().unwrap().len(),
+        4,
+        "the scene is kept"
+    );
+    assert_eq!(doc["extensions"]["KHR_lights_punctual"], lights);
+    assert_eq!(
+        doc["nodes"][0]["extensions"]["KHR_lights_punctual"]["light"],
+        0
+    );
+    assert_eq!(
+        doc["nodes"][1]["extensions"]["VENDOR_tag"]["label"],
+        "floor"
+    );
+    assert!(doc["nodes"][1]["extensions"]
+        .get("EXT_mesh_gpu_instancing")
+        .is_none());
+    assert_eq!(
+        doc["materials"][0]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"],
+        2.0
+    );
+    assert_eq!(
+        doc["extensionsUsed"],
+        json!([
+            "KHR_lights_punctual",
+            "VENDOR_tag",
+            "KHR_materials_emissive_strength"
+        ])
+    );
+    assert_eq!(
+        doc["extensionsRequired"],
+        json!(["KHR_materials_emissive_strength"])
+    );
+    assert!(
+        b.stderr
+            .contains("not preserved: the extensions EXT_mesh_gpu_instancing"),
+        "{}",
+        b.stderr
+    );
 }
 
 #[test]

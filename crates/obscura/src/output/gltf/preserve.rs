@@ -68,12 +68,13 @@ pub(super) enum Usage {
 /// Passed through: cameras (and nodes' `camera`), skins (with their inverse bind matrices;
 /// nodes keep `skin`; the AO is baked in the bind pose, as the loader reads it), animations
 /// (their sampler data copied; channels target the same node indices) and morph targets.
-/// Left out (a note says so): the extensions of the document, nodes, meshes and primitives.
-/// `KHR_mesh_quantization` and `KHR_texture_transform` stay required where the input
-/// required them (their data is copied as it is).
+/// Extensions of the document, nodes, meshes, primitives and images are kept where nothing in
+/// them points into renumbered data, the others left out with a note (see
+/// `output/gltf/extensions.rs`); those still used stay in `extensionsUsed` and
+/// `extensionsRequired`.
 ///
 /// Errors (the caller falls back to [`encode`](super::encode)): a file that requires an extension
-/// other than `KHR_mesh_quantization` and `KHR_texture_transform`, a file
+/// the writer does not keep, a file
 /// without nodes, sparse accessors or accessors without a buffer view, buffers or images that
 /// cannot be read, data out of range, values of the wrong length, or a result that fails
 /// [`validate()`] (the message lists the first problems).
@@ -111,6 +112,7 @@ pub fn encode_preserving_with(
         fixed_normals: 0,
         fixed_weights: 0,
         notes: Vec::new(),
+        dropped_extensions: Default::default(),
     };
     let scene = w.scene(&baked)?;
     w.note_repairs(scene.color_kept);
@@ -124,11 +126,9 @@ pub fn encode_preserving_with(
         .map(|skin| w.with_accessors(skin, &["inverseBindMatrices"]))
         .collect::<Result<Vec<_>, String>>()?;
     let animations = w.animations()?;
-    if doc.get("extensions").is_some_and(|v| !v.is_null()) {
-        w.notes
-            .push("not preserved: the document's extensions".to_string());
-    }
+    let extensions = super::extensions::kept(doc, &mut w.dropped_extensions);
     let mut parts = Rebuilt {
+        extensions,
         scene,
         skins,
         animations,
@@ -151,6 +151,14 @@ pub fn encode_preserving_with(
             container,
         )?;
         w.notes.extend(added);
+    }
+    if !w.dropped_extensions.is_empty() {
+        let names: Vec<&str> = w.dropped_extensions.iter().map(String::as_str).collect();
+        w.notes.push(format!(
+            "not preserved: the extensions {} (they point into data the rebuilt file \
+             renumbers)",
+            names.join(", ")
+        ));
     }
     pad(&mut w.b.bin, 0);
     let bytes = assemble(doc, parts, w.b, container)?;
@@ -210,6 +218,8 @@ struct Scene {
 
 /// Every part of the output document but the buffer data, ready to be assembled.
 struct Rebuilt {
+    /// The document's extensions that are kept.
+    extensions: Option<Value>,
     /// The nodes and meshes.
     scene: Scene,
     /// The skins, their accessors copied.
@@ -266,6 +276,9 @@ fn assemble(
     if !parts.images.is_empty() {
         out.insert("images".into(), Value::Array(parts.images));
     }
+    if let Some(e) = parts.extensions {
+        out.insert("extensions".into(), e);
+    }
     extension_lists(doc, &mut out);
     let buffer = b.buffer(container);
     out.insert("accessors".into(), Value::Array(b.accessors));
@@ -284,14 +297,15 @@ fn assemble(
 }
 
 /// Adds to `out` the input's `extensionsUsed` and `extensionsRequired`, each keeping only
-/// the extensions still used (by the materials, textures, samplers and images in `out`, and
-/// `KHR_mesh_quantization` where the input used it), in their order.
+/// the extensions still used (by what is in `out`, and `KHR_mesh_quantization` where the
+/// input used it), in their order.
 fn extension_lists(doc: &Value, out: &mut Map<String, Value>) {
     let mut used = std::collections::BTreeSet::new();
-    for key in ["materials", "textures", "samplers", "images"] {
-        if let Some(v) = out.get(key) {
-            extension_names(v, &mut used);
-        }
+    for v in out.values() {
+        extension_names(v, &mut used);
+    }
+    if let Some(e) = out.get("extensions").and_then(Value::as_object) {
+        used.extend(e.keys().cloned());
     }
     let quantized = array(doc, "extensionsUsed")
         .iter()
@@ -333,12 +347,13 @@ fn extension_names(v: &Value, out: &mut std::collections::BTreeSet<String>) {
 /// `KHR_mesh_quantization` and `KHR_texture_transform`, which are copied as they are), or a
 /// file without nodes.
 pub fn check_preservable(source: &GltfSource) -> Result<(), String> {
-    // Anything but quantized accessors and transformed texture references may change what
-    // the copy means.
-    const KEPT_REQUIRED: [&str; 2] = ["KHR_mesh_quantization", "KHR_texture_transform"];
+    // Any other required extension may change what the copy means.
     if let Some(e) = array(&source.document, "extensionsRequired")
         .iter()
-        .find(|e| e.as_str().is_none_or(|e| !KEPT_REQUIRED.contains(&e)))
+        .find(|e| {
+            e.as_str()
+                .is_none_or(|e| !super::extensions::may_require(e))
+        })
     {
         return Err(format!("the input requires the glTF extension {e}"));
     }
@@ -359,6 +374,8 @@ pub(super) struct Rebuild<'s> {
     pub(super) fixed_normals: usize,
     pub(super) fixed_weights: usize,
     notes: Vec<String>,
+    /// Extensions left out (see `extensions`).
+    pub(super) dropped_extensions: std::collections::BTreeSet<String>,
 }
 
 /// The bytes of file `k` of the input's `files` (buffers or images), or an error naming it as
@@ -588,6 +605,7 @@ impl Rebuild<'_> {
                     out.insert(key.into(), v.clone());
                 }
             }
+            super::extensions::copy_kept(node, &mut out, &mut self.dropped_extensions);
             if let Some(m) = node.get("mesh") {
                 let def = m
                     .as_u64()
@@ -612,6 +630,7 @@ impl Rebuild<'_> {
                 mesh.insert(key.into(), v.clone());
             }
         }
+        super::extensions::copy_kept(def, &mut mesh, &mut self.dropped_extensions);
         mesh.entry("extras").or_insert_with(|| {
             json!({"obscura": "_AO (and COLOR_0 when obscura added it) = ambient occlusion as accessibility, 1 = open"})
         });
@@ -708,6 +727,7 @@ impl Rebuild<'_> {
                 out.insert(key.into(), v.clone());
             }
         }
+        super::extensions::copy_kept(primitive, &mut out, &mut self.dropped_extensions);
         let mut attributes = Map::new();
         let input = primitive.get("attributes").and_then(Value::as_object);
         // WEIGHTS_n are renormalized together: the sum over every set must be 1.
@@ -770,6 +790,9 @@ impl Rebuild<'_> {
             return Err(format!("image {i} is not an object"));
         };
         map.remove("extensions");
+        if let Some(e) = super::extensions::kept(image, &mut self.dropped_extensions) {
+            map.insert("extensions".into(), e);
+        }
         if let Some(v) = image.get("bufferView") {
             let v = as_index(v).ok_or(format!("image {i}: bufferView is not an index"))?;
             let bytes = self.view_bytes(v)?.0.to_vec();
@@ -790,7 +813,15 @@ impl Rebuild<'_> {
             Some(m) => m.to_string(),
             None if bytes.starts_with(PNG_SIGNATURE) => "image/png".into(),
             None if bytes.starts_with(b"\xFF\xD8\xFF") => "image/jpeg".into(),
-            None => return Err(format!("image {i} ({uri:?}) is neither PNG nor JPEG")),
+            None if bytes.starts_with(b"\xABKTX 20\xBB\r\n\x1A\n") => "image/ktx2".into(),
+            None if bytes.starts_with(b"RIFF") && bytes.get(8..12) == Some(b"WEBP") => {
+                "image/webp".into()
+            }
+            None => {
+                return Err(format!(
+                    "image {i} ({uri:?}) has no mimeType and is neither PNG, JPEG, KTX2 nor WebP"
+                ))
+            }
         };
         map.remove("uri");
         match container {

@@ -82,6 +82,7 @@ impl Rebuild<'_> {
         if let Some(v) = primitive.get("extras") {
             out.insert("extras".into(), v.clone());
         }
+        super::extensions::copy_kept(primitive, &mut out, &mut self.dropped_extensions);
         let key = (index(primitive, "material"), n);
         if let Some(&m) = atlas.materials.of.get(&key) {
             out.insert("material".into(), json!(m));

@@ -877,9 +877,11 @@ impl Checker<'_> {
                     "image/png" if !bytes.starts_with(PNG_SIGNATURE) => {
                         self.err(format!("{here}: image/png data is not a PNG"))
                     }
-                    "image/png" | "image/jpeg" => {}
+                    // KTX2, WebP and AVIF through their texture extensions.
+                    "image/png" | "image/jpeg" | "image/ktx2" | "image/webp" | "image/avif" => {}
                     m => self.err(format!(
-                        "{here}: mime type {m:?} is not image/png or image/jpeg"
+                        "{here}: mime type {m:?} is not image/png, image/jpeg, image/ktx2, \
+                         image/webp or image/avif"
                     )),
                 }
             }
