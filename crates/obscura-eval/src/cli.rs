@@ -35,6 +35,10 @@ pub enum Command {
     /// seconds, texels and rays traced, RMSE against a many-ray map
     /// (docs/texture-sharing.md).
     TextureSharing(TextureSharingArgs),
+    /// Texture bakes of every glTF asset of a folder (`obscura bake ASSET -o OUT.glb
+    /// --texture SIZE`), each checked as the CLI's real-assets test checks the committed
+    /// corpus: one Markdown row per asset (docs/real-assets.md).
+    RealAssets(RealAssetsArgs),
     /// Time the methods on meshes: the kernel's rate, seconds, pairs evaluated and nodes
     /// visited per configuration, thread scaling, and (with --scaling) cost and memory on
     /// generated scenes.
@@ -205,6 +209,22 @@ pub struct TextureSharingArgs {
     /// Timed runs of each bake (the fastest is reported).
     #[arg(long, default_value_t = 1)]
     pub runs: u32,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RealAssetsArgs {
+    /// Folder of .glb and .gltf assets (searched recursively).
+    #[arg(value_name = "ASSET_DIR")]
+    pub assets: PathBuf,
+    /// The obscura binary that bakes them.
+    #[arg(long, value_name = "BIN")]
+    pub obscura: PathBuf,
+    /// Texture side (texels).
+    #[arg(long, default_value_t = 512)]
+    pub texture: u32,
+    /// A flag for every bake (repeat for more), e.g. `--flag=--atlas --flag=new`.
+    #[arg(long = "flag", value_name = "FLAG", allow_hyphen_values = true)]
+    pub flags: Vec<String>,
 }
 
 #[derive(Args, Debug, Clone)]

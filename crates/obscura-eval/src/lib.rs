@@ -34,6 +34,7 @@ pub mod paper;
 pub mod print;
 pub mod progress;
 pub mod rays_accuracy;
+pub mod real_assets;
 pub mod shared;
 pub mod texture_sharing;
 pub mod theta_sweep;
@@ -55,5 +56,6 @@ pub fn run(command: cli::Command) -> Result<(), Failure> {
         cli::Command::VertexFit(a) => vertex_fit::run(&a),
         cli::Command::Progress(a) => progress::run(&a),
         cli::Command::TextureSharing(a) => texture_sharing::run(&a),
+        cli::Command::RealAssets(a) => real_assets::run(&a),
     }
 }

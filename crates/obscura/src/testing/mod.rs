@@ -13,6 +13,7 @@
 //!
 //! Not a stable API: only the workspace's tests use it.
 
+pub mod assets;
 pub mod data;
 pub mod encode;
 mod meshes;
