@@ -93,17 +93,31 @@ pub fn simd_level() -> &'static str {
     Level::best().name()
 }
 
+/// Proof that this CPU has SSE2: the only way to get one is [`Sse2::detect`], so a SIMD form
+/// that takes it (the form-factor kernel's 4 lanes, [`sse2`]) can run its
+/// `#[target_feature(enable = "sse2")]` code safely. SSE2 is x86_64's baseline; it is detected
+/// all the same, as 32-bit x86 may lack it.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[derive(Clone, Copy, Debug)]
+pub struct Sse2(());
+
 /// Proof that this CPU has AVX2 and FMA: the only way to get one is [`Avx2::detect`], so a SIMD
-/// form that takes it (the ray packets' and the point-based buffer's lanes) can run its
-/// `#[target_feature(enable = "avx2,fma")]` code safely.
-#[cfg(target_arch = "x86_64")]
+/// form that takes it (the ray packets', the point-based buffer's and the form-factor kernel's
+/// lanes) can run its `#[target_feature(enable = "avx2,fma")]` code safely.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx2(());
 
 /// Proof that this CPU has AVX-512F (and AVX2 and FMA); see [`Avx2`].
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512(());
+
+/// Proof that this CPU has NEON (Advanced SIMD): the form-factor kernel's 4 lanes ([`neon`]);
+/// see [`Avx2`].
+#[cfg(target_arch = "aarch64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Neon(());
 
 /// Test proof for [`emu16`]: the x86 SIMD bodies compiled over 16 emulated lanes, so that the
 /// lane-count logic of their AVX-512 form (16 lanes, 16-bit masks) is checked against the
@@ -186,7 +200,15 @@ pub(crate) mod emu16 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+impl Sse2 {
+    /// The token, if this CPU has SSE2.
+    pub fn detect() -> Option<Sse2> {
+        Level::Sse2.is_available().then_some(Sse2(()))
+    }
+}
+
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 impl Avx2 {
     /// The token, if this CPU has AVX2 and FMA.
     pub fn detect() -> Option<Avx2> {
@@ -194,11 +216,19 @@ impl Avx2 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 impl Avx512 {
     /// The token, if this CPU has AVX-512F (and AVX2 and FMA).
     pub fn detect() -> Option<Avx512> {
         Level::Avx512.is_available().then_some(Avx512(()))
+    }
+}
+
+#[cfg(target_arch = "aarch64")]
+impl Neon {
+    /// The token, if this CPU has NEON.
+    pub fn detect() -> Option<Neon> {
+        Level::Neon.is_available().then_some(Neon(()))
     }
 }
 
@@ -274,8 +304,8 @@ macro_rules! x86_forms {
 pub(crate) use x86_forms;
 
 /// The binary operations of an ops module: `name = intrinsic`, each `fn name(a, b)`.
-#[cfg(target_arch = "x86_64")]
-macro_rules! x86_binary {
+#[cfg(any(target_arch = "x86", target_arch = "x86_64", target_arch = "aarch64"))]
+macro_rules! lane_binary {
     ($feature:literal, $($name:ident = $op:ident),* $(,)?) => {
         $(
             #[inline]
@@ -287,45 +317,73 @@ macro_rules! x86_binary {
     };
 }
 
+/// What every ops module has: the vector type `V`, its lanes `W`, unaligned loads and stores,
+/// `set1`, and IEEE add, sub, mul and div (one instruction each, rounded once).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64", target_arch = "aarch64"))]
+macro_rules! lane_arith {
+    ($feature:literal, $w:literal, $v:ty, $load:ident, $store:ident, $set1:ident, $add:ident,
+     $sub:ident, $mul:ident, $div:ident) => {
+        /// The vector.
+        pub(crate) type V = $v;
+        /// Lanes per vector.
+        pub(crate) const W: usize = $w;
+
+        /// `W` floats from `p`, unaligned.
+        ///
+        /// # Safety
+        /// `p .. p + W` must be readable.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub(crate) unsafe fn load(p: *const f32) -> V {
+            // SAFETY: the caller's contract.
+            unsafe { $load(p) }
+        }
+
+        /// `v`'s `W` floats to `p`, unaligned.
+        ///
+        /// # Safety
+        /// `p .. p + W` must be writable.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub(crate) unsafe fn store(p: *mut f32, v: V) {
+            // SAFETY: the caller's contract.
+            unsafe { $store(p, v) }
+        }
+
+        /// `x` in every lane.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub(crate) fn set1(x: f32) -> V {
+            $set1(x)
+        }
+
+        lane_binary!($feature, add = $add, sub = $sub, mul = $mul, div = $div);
+    };
+}
+
 /// Writes the ops module of one x86 instruction set: the vector type `V`, its lanes `W`, and
 /// the operations the SIMD code that is written once over the vector type uses (the ray
 /// packets' lanes, the point-based buffer's, the octree's hemisphere test), under the same
-/// names in [`avx2`] and [`avx512`]. Each is `#[inline]` and compiled for the instruction set,
-/// so it inlines into the `#[target_feature]` code that calls it.
-#[cfg(target_arch = "x86_64")]
+/// names in [`avx2`] and [`avx512`]; then `$kernel`, the items only the form-factor kernel
+/// uses (its lane masks `M` and fused multiply-add). Each is `#[inline]` and compiled for the
+/// instruction set, so it inlines into the `#[target_feature]` code that calls it.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 macro_rules! x86_ops {
-    ($(#[$doc:meta])* $mod:ident, $feature:literal, $w:literal, $v:ty, $load:ident, $set1:ident,
-     $add:ident, $sub:ident, $mul:ident, $div:ident, $min:ident, $max:ident, $blend:path,
-     $abs:path, $cmp:ident) => {
+    ($(#[$doc:meta])* $mod:ident, $feature:literal, $w:literal, $v:ty, $load:ident, $store:ident,
+     $set1:ident, $add:ident, $sub:ident, $mul:ident, $div:ident, $min:ident, $max:ident,
+     $blend:path, $abs:path, $cmp:ident; $($kernel:item)*) => {
         $(#[$doc])*
+        // The ray packets, the point-based buffer and the octree's test are x86_64 only.
+        #[cfg_attr(target_arch = "x86", allow(dead_code))]
         pub(crate) mod $mod {
+            #[cfg(target_arch = "x86")]
+            use std::arch::x86::*;
+            #[cfg(target_arch = "x86_64")]
             use std::arch::x86_64::*;
 
-            /// The vector.
-            pub(crate) type V = $v;
-            /// Lanes per vector.
-            pub(crate) const W: usize = $w;
+            lane_arith!($feature, $w, $v, $load, $store, $set1, $add, $sub, $mul, $div);
 
-            /// `W` floats from `p`, unaligned.
-            ///
-            /// # Safety
-            /// `p .. p + W` must be readable.
-            #[inline]
-            #[target_feature(enable = $feature)]
-            pub(crate) unsafe fn load(p: *const f32) -> V {
-                // SAFETY: the caller's contract.
-                unsafe { $load(p) }
-            }
-
-            /// `x` in every lane.
-            #[inline]
-            #[target_feature(enable = $feature)]
-            pub(crate) fn set1(x: f32) -> V {
-                $set1(x)
-            }
-
-            x86_binary!($feature, add = $add, sub = $sub, mul = $mul, div = $div, min = $min,
-                max = $max);
+            lane_binary!($feature, min = $min, max = $max);
 
             /// `b` where the sign bit of `sign` is set, else `a`.
             #[inline]
@@ -354,12 +412,14 @@ macro_rules! x86_ops {
             pub(crate) fn le(a: V, b: V) -> u32 {
                 $cmp!(_CMP_LE_OQ, a, b)
             }
+
+            $($kernel)*
         }
     };
 }
 
 /// AVX2 comparison of two `__m256` by predicate `$pred` (`_CMP_GE_OQ`, …), to 8 lane bits.
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 macro_rules! cmp256 {
     ($pred:ident, $a:expr, $b:expr) => {
         _mm256_movemask_ps(_mm256_cmp_ps::<$pred>($a, $b)) as u32
@@ -367,52 +427,272 @@ macro_rules! cmp256 {
 }
 
 /// AVX-512 comparison of two `__m512` by predicate `$pred`, to 16 lane bits.
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 macro_rules! cmp512 {
     ($pred:ident, $a:expr, $b:expr) => {
         _mm512_cmp_ps_mask::<$pred>($a, $b) as u32
     };
 }
 
-/// `|x|` lane by lane (clearing the sign bit, as `f32::abs`).
+#[cfg(target_arch = "x86")]
+use std::arch::x86 as arch;
 #[cfg(target_arch = "x86_64")]
+use std::arch::x86_64 as arch;
+
+/// `|x|` lane by lane (clearing the sign bit, as `f32::abs`).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[inline]
 #[target_feature(enable = "avx2")]
-pub(crate) fn abs256(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
-    use std::arch::x86_64::*;
+pub(crate) fn abs256(x: arch::__m256) -> arch::__m256 {
+    use arch::*;
     _mm256_and_ps(x, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX)))
 }
 
 /// `b` where the sign bit of `sign` is set, else `a` (AVX-512F has no `blendv`; the sign bits
 /// become a mask by an integer compare, `vpmovd2m` needing AVX-512DQ).
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub(crate) fn blend512(
-    a: std::arch::x86_64::__m512,
-    b: std::arch::x86_64::__m512,
-    sign: std::arch::x86_64::__m512,
-) -> std::arch::x86_64::__m512 {
-    use std::arch::x86_64::*;
+pub(crate) fn blend512(a: arch::__m512, b: arch::__m512, sign: arch::__m512) -> arch::__m512 {
+    use arch::*;
     let negative = _mm512_cmplt_epi32_mask(_mm512_castps_si512(sign), _mm512_setzero_si512());
     _mm512_mask_blend_ps(negative, a, b)
 }
 
-#[cfg(target_arch = "x86_64")]
+// The form-factor kernel's lane masks and compares, in every ops module it runs on: `M` (a
+// mask per lane, as the instruction set's compares produce it), `gt` (`a > b`, ordered: false
+// where either is NaN), `and_le` (`m && a ≤ b`, ordered), `and_not_le` and `and_not_ge`
+// (`m && !(a ≤ b)`, `m && !(a ≥ b)`: unordered, true where either is NaN), `sub_where` (`acc − v`
+// where `m` is set, `acc − (+0)`, which is `acc` bit for bit, elsewhere), and `mul_add`
+// (`a·b + c`, rounded once where the instruction set has FMA). On x86 the predicates are
+// `_OQ` (ordered, quiet) and `_UQ` (unordered, quiet); SSE2's `cmpnle` and `cmpnge` are the
+// unordered complements.
+
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 x86_ops!(
     /// AVX2, 8 lanes.
-    avx2, "avx2", 8, __m256, _mm256_loadu_ps, _mm256_set1_ps, _mm256_add_ps, _mm256_sub_ps,
-    _mm256_mul_ps, _mm256_div_ps, _mm256_min_ps, _mm256_max_ps, _mm256_blendv_ps,
-    crate::cpu::abs256, cmp256
+    avx2, "avx2", 8, __m256, _mm256_loadu_ps, _mm256_storeu_ps, _mm256_set1_ps, _mm256_add_ps,
+    _mm256_sub_ps, _mm256_mul_ps, _mm256_div_ps, _mm256_min_ps, _mm256_max_ps, _mm256_blendv_ps,
+    crate::cpu::abs256, cmp256;
+
+    /// A lane mask: all bits set where true.
+    pub(crate) type M = __m256;
+
+    /// `a·b + c`, rounded once.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) fn mul_add(a: V, b: V, c: V) -> V {
+        _mm256_fmadd_ps(a, b, c)
+    }
+
+    /// `a > b` (ordered).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn gt(a: V, b: V) -> M {
+        _mm256_cmp_ps::<_CMP_GT_OQ>(a, b)
+    }
+
+    /// `m && a ≤ b` (ordered).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn and_le(m: M, a: V, b: V) -> M {
+        _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LE_OQ>(a, b))
+    }
+
+    /// `m && !(a ≤ b)` (unordered).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn and_not_le(m: M, a: V, b: V) -> M {
+        _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_NLE_UQ>(a, b))
+    }
+
+    /// `m && !(a ≥ b)` (unordered).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn and_not_ge(m: M, a: V, b: V) -> M {
+        _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_NGE_UQ>(a, b))
+    }
+
+    /// `acc − v` where `m` is set, `acc − (+0)` elsewhere.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn sub_where(acc: V, m: M, v: V) -> V {
+        _mm256_sub_ps(acc, _mm256_and_ps(m, v))
+    }
 );
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 x86_ops!(
     /// AVX-512F, 16 lanes.
-    avx512, "avx512f", 16, __m512, _mm512_loadu_ps, _mm512_set1_ps, _mm512_add_ps,
-    _mm512_sub_ps, _mm512_mul_ps, _mm512_div_ps, _mm512_min_ps, _mm512_max_ps,
-    crate::cpu::blend512, _mm512_abs_ps, cmp512
+    avx512, "avx512f", 16, __m512, _mm512_loadu_ps, _mm512_storeu_ps, _mm512_set1_ps,
+    _mm512_add_ps, _mm512_sub_ps, _mm512_mul_ps, _mm512_div_ps, _mm512_min_ps, _mm512_max_ps,
+    crate::cpu::blend512, _mm512_abs_ps, cmp512;
+
+    /// A lane mask: a bit per lane, set where true.
+    pub(crate) type M = __mmask16;
+
+    /// `a·b + c`, rounded once.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn mul_add(a: V, b: V, c: V) -> V {
+        _mm512_fmadd_ps(a, b, c)
+    }
+
+    /// `a > b` (ordered).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn gt(a: V, b: V) -> M {
+        _mm512_cmp_ps_mask::<_CMP_GT_OQ>(a, b)
+    }
+
+    /// `m && a ≤ b` (ordered), one masked compare.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn and_le(m: M, a: V, b: V) -> M {
+        _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(m, a, b)
+    }
+
+    /// `m && !(a ≤ b)` (unordered), one masked compare.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn and_not_le(m: M, a: V, b: V) -> M {
+        _mm512_mask_cmp_ps_mask::<_CMP_NLE_UQ>(m, a, b)
+    }
+
+    /// `m && !(a ≥ b)` (unordered), one masked compare.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn and_not_ge(m: M, a: V, b: V) -> M {
+        _mm512_mask_cmp_ps_mask::<_CMP_NGE_UQ>(m, a, b)
+    }
+
+    /// `acc − v` where `m` is set, `acc` (the bits of `acc − (+0)`) elsewhere: a masked
+    /// subtraction.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn sub_where(acc: V, m: M, v: V) -> V {
+        _mm512_mask_sub_ps(acc, m, acc, v)
+    }
 );
+
+/// SSE2, 4 lanes: what the form-factor kernel uses (see the kernel's ops above [`avx2`]).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+pub(crate) mod sse2 {
+    #[cfg(target_arch = "x86")]
+    use std::arch::x86::*;
+    #[cfg(target_arch = "x86_64")]
+    use std::arch::x86_64::*;
+
+    lane_arith!(
+        "sse2", 4, __m128, _mm_loadu_ps, _mm_storeu_ps, _mm_set1_ps, _mm_add_ps, _mm_sub_ps,
+        _mm_mul_ps, _mm_div_ps
+    );
+
+    /// A lane mask: all bits set where true.
+    pub(crate) type M = __m128;
+
+    /// `a·b + c`, rounded twice: SSE2 has no FMA.
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(crate) fn mul_add(a: V, b: V, c: V) -> V {
+        _mm_add_ps(_mm_mul_ps(a, b), c)
+    }
+
+    /// `a > b` (ordered).
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(crate) fn gt(a: V, b: V) -> M {
+        _mm_cmpgt_ps(a, b)
+    }
+
+    /// `m && a ≤ b` (ordered).
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(crate) fn and_le(m: M, a: V, b: V) -> M {
+        _mm_and_ps(m, _mm_cmple_ps(a, b))
+    }
+
+    /// `m && !(a ≤ b)` (unordered).
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(crate) fn and_not_le(m: M, a: V, b: V) -> M {
+        _mm_and_ps(m, _mm_cmpnle_ps(a, b))
+    }
+
+    /// `m && !(a ≥ b)` (unordered).
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(crate) fn and_not_ge(m: M, a: V, b: V) -> M {
+        _mm_and_ps(m, _mm_cmpnge_ps(a, b))
+    }
+
+    /// `acc − v` where `m` is set, `acc − (+0)` elsewhere.
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(crate) fn sub_where(acc: V, m: M, v: V) -> V {
+        _mm_sub_ps(acc, _mm_and_ps(m, v))
+    }
+}
+
+/// NEON, 4 lanes: what the form-factor kernel uses (see the kernel's ops above [`avx2`]).
+/// `vcgtq`, `vcleq` and `vcgeq` are false on NaN; `!(a ≤ b)` is their complement.
+#[cfg(target_arch = "aarch64")]
+pub(crate) mod neon {
+    use std::arch::aarch64::*;
+
+    lane_arith!(
+        "neon", 4, float32x4_t, vld1q_f32, vst1q_f32, vdupq_n_f32, vaddq_f32, vsubq_f32,
+        vmulq_f32, vdivq_f32
+    );
+
+    /// A lane mask: all bits set where true.
+    pub(crate) type M = uint32x4_t;
+
+    /// `a·b + c`, rounded once.
+    #[inline]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn mul_add(a: V, b: V, c: V) -> V {
+        vfmaq_f32(c, a, b)
+    }
+
+    /// `a > b` (ordered).
+    #[inline]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn gt(a: V, b: V) -> M {
+        vcgtq_f32(a, b)
+    }
+
+    /// `m && a ≤ b` (ordered).
+    #[inline]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn and_le(m: M, a: V, b: V) -> M {
+        vandq_u32(m, vcleq_f32(a, b))
+    }
+
+    /// `m && !(a ≤ b)` (unordered).
+    #[inline]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn and_not_le(m: M, a: V, b: V) -> M {
+        vandq_u32(m, vmvnq_u32(vcleq_f32(a, b)))
+    }
+
+    /// `m && !(a ≥ b)` (unordered).
+    #[inline]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn and_not_ge(m: M, a: V, b: V) -> M {
+        vandq_u32(m, vmvnq_u32(vcgeq_f32(a, b)))
+    }
+
+    /// `acc − v` where `m` is set, `acc − (+0)` elsewhere.
+    #[inline]
+    #[target_feature(enable = "neon")]
+    pub(crate) fn sub_where(acc: V, m: M, v: V) -> V {
+        vsubq_f32(
+            acc,
+            vreinterpretq_f32_u32(vandq_u32(m, vreinterpretq_u32_f32(v))),
+        )
+    }
+}
 
 #[cfg(test)]
 mod tests {

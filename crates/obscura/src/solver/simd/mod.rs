@@ -34,7 +34,6 @@
 use super::kernel::{self, Emitters};
 use crate::cpu::Level;
 use crate::element::Elements;
-use std::f32::consts::PI;
 use std::ops::Range;
 
 /// As [`kernel::accumulate_scalar`]: same arguments, same result bits, at the best level.
@@ -141,19 +140,29 @@ fn run(level: Level, fused: bool, args: Args<'_, '_>) {
     let out = &mut out[..n];
     let first = receivers.start;
     let r = Receivers::new(receiver_set, first..first + n);
+    // Each level runs through the token that proves this CPU has it (`is_available` checked
+    // above, so `detect` gives it).
     match level {
         #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-        // SAFETY: `is_available` checked that the CPU has SSE2.
-        Level::Sse2 => unsafe { x86::accumulate_sse2(r, emitters, spans, range2, out, fused) },
+        Level::Sse2 => {
+            let lanes = proof(crate::cpu::Sse2::detect());
+            x86::sse2::run(lanes, r, emitters, spans, range2, out, fused)
+        }
         #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-        // SAFETY: `is_available` checked that the CPU has AVX2 and FMA.
-        Level::Avx2Fma => unsafe { x86::accumulate_avx2(r, emitters, spans, range2, out, fused) },
+        Level::Avx2Fma => {
+            let lanes = proof(crate::cpu::Avx2::detect());
+            x86::avx2::run(lanes, r, emitters, spans, range2, out, fused)
+        }
         #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-        // SAFETY: `is_available` checked that the CPU has AVX-512F, AVX2 and FMA.
-        Level::Avx512 => unsafe { x86::accumulate_avx512(r, emitters, spans, range2, out, fused) },
+        Level::Avx512 => {
+            let lanes = proof(crate::cpu::Avx512::detect());
+            x86::avx512::run(lanes, r, emitters, spans, range2, out, fused)
+        }
         #[cfg(target_arch = "aarch64")]
-        // SAFETY: `is_available` checked that the CPU has NEON.
-        Level::Neon => unsafe { arm::accumulate_neon(r, emitters, spans, range2, out, fused) },
+        Level::Neon => {
+            let lanes = proof(crate::cpu::Neon::detect());
+            arm::neon::run(lanes, r, emitters, spans, range2, out, fused)
+        }
         // Scalar returned above; the other levels are never available on this architecture.
         _ => unreachable!("level {level:?} is available on the wrong architecture"),
     }
@@ -199,199 +208,233 @@ impl<'a> Receivers<'a> {
     }
 }
 
-/// Vector operations of one instruction set, lane by lane, with IEEE single-precision semantics.
-///
-/// # Safety
-/// Every method may only be called on a CPU that has the instruction set the implementation
-/// uses. The methods are `#[inline(always)]` so that they compile into the
-/// `#[target_feature]` function that calls them (the pattern of the `memchr` crate).
-trait Lanes {
-    /// Lanes per vector.
-    const WIDTH: usize;
-    type F: Copy;
-    type M: Copy;
-    unsafe fn splat(x: f32) -> Self::F;
-    /// The first `WIDTH` values of `a` (panics if shorter).
-    unsafe fn load(a: &[f32]) -> Self::F;
-    /// Into the first `WIDTH` values of `a` (panics if shorter).
-    unsafe fn store(v: Self::F, a: &mut [f32]);
-    unsafe fn add(a: Self::F, b: Self::F) -> Self::F;
-    unsafe fn sub(a: Self::F, b: Self::F) -> Self::F;
-    unsafe fn mul(a: Self::F, b: Self::F) -> Self::F;
-    /// `a·b + c`, rounded once where the instruction set has FMA (twice on SSE2).
-    unsafe fn mul_add(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
-    unsafe fn div(a: Self::F, b: Self::F) -> Self::F;
-    /// `a > b`, false if either is NaN.
-    unsafe fn gt(a: Self::F, b: Self::F) -> Self::M;
-    /// `m && a <= b`, false if either is NaN.
-    unsafe fn and_le(m: Self::M, a: Self::F, b: Self::F) -> Self::M;
-    /// `m && !(a <= b)`, true if either is NaN (and `m`).
-    unsafe fn and_not_le(m: Self::M, a: Self::F, b: Self::F) -> Self::M;
-    /// `m && !(a >= b)`, true if either is NaN (and `m`).
-    unsafe fn and_not_ge(m: Self::M, a: Self::F, b: Self::F) -> Self::M;
-    /// `acc − v` where `m` is set, `acc − (+0)` (= `acc`, bit for bit) elsewhere.
-    unsafe fn sub_where(acc: Self::F, m: Self::M, v: Self::F) -> Self::F;
-
-    /// `a·b + c`: fused when `FUSED`, else a product and a sum as in the oracle.
-    #[inline(always)]
-    unsafe fn mul_add_if<const FUSED: bool>(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
-        // SAFETY: this function's contract: the CPU has the instruction set of its
-        // lanes (checked by the dispatch that calls it).
-        unsafe {
-            if FUSED {
-                Self::mul_add(a, b, c)
-            } else {
-                Self::add(Self::mul(a, b), c)
-            }
-        }
-    }
-}
-
 /// Most receivers one block holds (2 AVX-512 vectors).
 const MAX_BLOCK: usize = 32;
 
-/// The whole call at one level: blocks of `U` (1 or 2) vectors `V` of receivers; a last block
-/// that fits one `V` runs as one, and one that fits the narrower `N` runs in `N` (small octree
-/// leaves: on AVX-512, 8 receivers run 1.7× faster in 256-bit vectors than in half-empty
-/// 512-bit ones). Every lane computes the same bits whatever its vector width.
-///
-/// # Safety
-/// The CPU must have `V`'s and `N`'s instruction sets.
-#[inline(always)]
-unsafe fn accumulate_lanes<V: Lanes, N: Lanes, const U: usize, const FUSED: bool>(
-    receivers: Receivers<'_>,
-    emitters: Emitters<'_>,
-    spans: &[(u32, u32)],
-    range2: f32,
-    out: &mut [f64],
-) {
-    // SAFETY: this function's contract: the CPU has the instruction set of its
-    // lanes (checked by the dispatch that calls it).
-    unsafe {
-        debug_assert_eq!(receivers.len(), out.len());
-        debug_assert!(V::WIDTH * U <= MAX_BLOCK && (1..=2).contains(&U));
-        // `r² <= ∞` holds for every r² that passes `r² > 0`, so an infinite range needs no test.
-        let ranged = range2 != f32::INFINITY;
-        let step = V::WIDTH * U;
-        for (b, out) in out.chunks_mut(step).enumerate() {
-            let r = receivers.slice(b * step..b * step + out.len());
-            let c = out.len();
-            match ranged {
-                true if c <= N::WIDTH => {
-                    block::<N, 1, true, FUSED>(r, emitters, spans, range2, out)
-                }
-                false if c <= N::WIDTH => {
-                    block::<N, 1, false, FUSED>(r, emitters, spans, range2, out)
-                }
-                true if c <= V::WIDTH => {
-                    block::<V, 1, true, FUSED>(r, emitters, spans, range2, out)
-                }
-                false if c <= V::WIDTH => {
-                    block::<V, 1, false, FUSED>(r, emitters, spans, range2, out)
-                }
-                true => block::<V, U, true, FUSED>(r, emitters, spans, range2, out),
-                false => block::<V, U, false, FUSED>(r, emitters, spans, range2, out),
-            }
-        }
-    }
+/// The token of a level that [`run`] found available.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64", target_arch = "aarch64"))]
+fn proof<T>(token: Option<T>) -> T {
+    token.expect("an available level has its token")
 }
 
-/// Up to `U × V::WIDTH` receivers against every span. Lanes past the receivers compute on
-/// zeros (normal 0, so every pair is rejected) and are dropped.
+/// Writes the kernel on one instruction set's lanes: a module `$mod` over the ops module
+/// `crate::cpu::$mod` (its vectors `V` of `W` lanes, lane masks `M` and their operations, each
+/// one instruction with IEEE single-precision semantics), compiled with `$feature`. Its `run`
+/// takes the token `$token` that proves the CPU has the instruction set, and is the only way in.
 ///
-/// # Safety
-/// The CPU must have `V`'s instruction set.
-#[inline(always)]
-unsafe fn block<V: Lanes, const U: usize, const RANGED: bool, const FUSED: bool>(
-    receivers: Receivers<'_>,
-    emitters: Emitters<'_>,
-    spans: &[(u32, u32)],
-    range2: f32,
-    out: &mut [f64],
-) {
-    // SAFETY: this function's contract: the CPU has the instruction set of its
-    // lanes (checked by the dispatch that calls it).
-    unsafe {
-        let count = out.len();
-        debug_assert!(count <= U * V::WIDTH && U * V::WIDTH <= MAX_BLOCK);
-        let mut lanes = [[0.0f32; MAX_BLOCK]; 6];
-        for (dst, src) in lanes.iter_mut().zip([
-            receivers.x,
-            receivers.y,
-            receivers.z,
-            receivers.nx,
-            receivers.ny,
-            receivers.nz,
-        ]) {
-            dst[..count].copy_from_slice(src);
-        }
-        let load =
-            |c: usize| -> [V::F; U] { std::array::from_fn(|u| V::load(&lanes[c][u * V::WIDTH..])) };
-        let (px, py, pz) = (load(0), load(1), load(2));
-        let (qx, qy, qz) = (load(3), load(4), load(5));
+/// Blocks hold `$unroll` (1 or 2) vectors of receivers, which share each emitter broadcast; a
+/// last block that fits one vector runs as one, and one that fits the narrower vectors of
+/// `$narrow` (a kernel module of the same file whose instruction set this one includes) runs in
+/// those (small octree leaves: on AVX-512, 8 receivers run 1.7× faster in 256-bit vectors than
+/// in half-empty 512-bit ones). Every lane computes the same bits whatever its vector width.
+macro_rules! kernel_lanes {
+    ($mod:ident, $token:ty, $feature:literal, unroll = $unroll:ident, narrow = $narrow:ident) => {
+        pub(super) mod $mod {
+            use super::$narrow as narrow;
+            use crate::cpu::$mod as x;
+            use crate::solver::simd::{Emitters, Receivers, MAX_BLOCK};
+            use std::f32::consts::PI;
 
-        let zero = V::splat(0.0);
-        let pi = V::splat(PI);
-        let max_r2 = V::splat(range2);
-        let mut total = [0.0f64; MAX_BLOCK];
-        total[..count].copy_from_slice(out);
-        let e = emitters.elements;
-        for &(first, end) in spans {
-            let mut partial = [zero; U];
-            if first < end {
-                let s = first as usize..end as usize;
-                let (x, y, z) = (&e.x[s.clone()], &e.y[s.clone()], &e.z[s.clone()]);
-                let (nx, ny, nz) = (&e.nx[s.clone()], &e.ny[s.clone()], &e.nz[s.clone()]);
-                let (area, weighted) = (&e.area[s.clone()], &emitters.weighted_area[s]);
-                let m = x.len();
-                let (y, z, nx, ny, nz) = (&y[..m], &z[..m], &nx[..m], &ny[..m], &nz[..m]);
-                let (area, weighted) = (&area[..m], &weighted[..m]);
-                for k in 0..m {
-                    let (ex, ey, ez) = (V::splat(x[k]), V::splat(y[k]), V::splat(z[k]));
-                    let (fx, fy, fz) = (V::splat(nx[k]), V::splat(ny[k]), V::splat(nz[k]));
-                    let (a, w) = (V::splat(area[k]), V::splat(weighted[k]));
-                    for u in 0..U {
-                        let dx = V::sub(ex, px[u]);
-                        let dy = V::sub(ey, py[u]);
-                        let dz = V::sub(ez, pz[u]);
-                        // r² is never fused: the range and coincidence decisions are the oracle's.
-                        let r2 = V::add(V::add(V::mul(dx, dx), V::mul(dy, dy)), V::mul(dz, dz));
-                        // (a + b) + c in the oracle; c + (b + a) here, the same bits unfused
-                        // (IEEE addition commutes).
-                        let dot = |x: V::F, y: V::F, z: V::F| {
-                            V::mul_add_if::<FUSED>(
-                                z,
-                                dz,
-                                V::mul_add_if::<FUSED>(y, dy, V::mul(x, dx)),
-                            )
-                        };
-                        let cos_r = dot(qx[u], qy[u], qz[u]);
-                        // The oracle's cos_e is −(n_e·d); negation is exact, so keep n_e·d and
-                        // fold the sign into the comparison and the final subtraction.
-                        let minus_cos_e = dot(fx, fy, fz);
-                        let mut keep = V::gt(r2, zero);
-                        if RANGED {
-                            keep = V::and_le(keep, r2, max_r2);
+            /// Lanes per vector.
+            pub(super) const W: usize = x::W;
+
+            /// As [`kernel::accumulate_scalar`](crate::solver::kernel::accumulate_scalar) on
+            /// `receivers` (as many as `out`), on these lanes, which `lanes` proves the CPU has.
+            pub(in crate::solver::simd) fn run(
+                lanes: $token,
+                receivers: Receivers<'_>,
+                emitters: Emitters<'_>,
+                spans: &[(u32, u32)],
+                range2: f32,
+                out: &mut [f64],
+                fused: bool,
+            ) {
+                // SAFETY: `lanes` exists only on a CPU with the instructions `$feature` enables
+                // (see its `detect`).
+                unsafe { entry(lanes, receivers, emitters, spans, range2, out, fused) }
+            }
+
+            #[target_feature(enable = $feature)]
+            fn entry(
+                _: $token,
+                receivers: Receivers<'_>,
+                emitters: Emitters<'_>,
+                spans: &[(u32, u32)],
+                range2: f32,
+                out: &mut [f64],
+                fused: bool,
+            ) {
+                if fused {
+                    accumulate::<true>(receivers, emitters, spans, range2, out)
+                } else {
+                    accumulate::<false>(receivers, emitters, spans, range2, out)
+                }
+            }
+
+            /// The whole call, in blocks (see the macro's docs).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn accumulate<const FUSED: bool>(
+                receivers: Receivers<'_>,
+                emitters: Emitters<'_>,
+                spans: &[(u32, u32)],
+                range2: f32,
+                out: &mut [f64],
+            ) {
+                const U: usize = super::$unroll;
+                debug_assert_eq!(receivers.len(), out.len());
+                debug_assert!(W * U <= MAX_BLOCK && (1..=2).contains(&U));
+                // `r² <= ∞` holds for every r² that passes `r² > 0`, so an infinite range needs
+                // no test.
+                let ranged = range2 != f32::INFINITY;
+                let step = W * U;
+                for (b, out) in out.chunks_mut(step).enumerate() {
+                    let r = receivers.slice(b * step..b * step + out.len());
+                    let c = out.len();
+                    match ranged {
+                        true if c <= narrow::W => {
+                            narrow::block::<1, true, FUSED>(r, emitters, spans, range2, out)
                         }
-                        keep = V::and_not_le(keep, cos_r, zero);
-                        keep = V::and_not_ge(keep, minus_cos_e, zero);
-                        // wA·cos_r·cos_e / (r²(πr² + A)) = −(wA·cos_r·(n_e·d)) / (…), exactly.
-                        let num = V::mul(V::mul(w, cos_r), minus_cos_e);
-                        let den = V::mul(r2, V::mul_add_if::<FUSED>(pi, r2, a));
-                        partial[u] = V::sub_where(partial[u], keep, V::div(num, den));
+                        false if c <= narrow::W => {
+                            narrow::block::<1, false, FUSED>(r, emitters, spans, range2, out)
+                        }
+                        true if c <= W => block::<1, true, FUSED>(r, emitters, spans, range2, out),
+                        false if c <= W => {
+                            block::<1, false, FUSED>(r, emitters, spans, range2, out)
+                        }
+                        true => block::<U, true, FUSED>(r, emitters, spans, range2, out),
+                        false => block::<U, false, FUSED>(r, emitters, spans, range2, out),
                     }
                 }
             }
-            let mut sums = [0.0f32; MAX_BLOCK];
-            for (u, &p) in partial.iter().enumerate() {
-                V::store(p, &mut sums[u * V::WIDTH..]);
+
+            /// The first `W` values of `a` (panics if shorter).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn load(a: &[f32]) -> x::V {
+                let a = &a[..W];
+                // SAFETY: `a` has `W` readable floats; the load is unaligned.
+                unsafe { x::load(a.as_ptr()) }
             }
-            for (t, &s) in total.iter_mut().zip(&sums).take(U * V::WIDTH) {
-                *t += s as f64;
+
+            /// `v` into the first `W` values of `a` (panics if shorter).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn store(v: x::V, a: &mut [f32]) {
+                let a = &mut a[..W];
+                // SAFETY: `a` has `W` writable floats; the store is unaligned.
+                unsafe { x::store(a.as_mut_ptr(), v) }
+            }
+
+            /// `a·b + c`: fused when `FUSED`, else a product and a sum as in the oracle.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            fn mul_add_if<const FUSED: bool>(a: x::V, b: x::V, c: x::V) -> x::V {
+                if FUSED {
+                    x::mul_add(a, b, c)
+                } else {
+                    x::add(x::mul(a, b), c)
+                }
+            }
+
+            /// Up to `U × W` receivers against every span. Lanes past the receivers compute on
+            /// zeros (normal 0, so every pair is rejected) and are dropped.
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub(super) fn block<const U: usize, const RANGED: bool, const FUSED: bool>(
+                receivers: Receivers<'_>,
+                emitters: Emitters<'_>,
+                spans: &[(u32, u32)],
+                range2: f32,
+                out: &mut [f64],
+            ) {
+                let count = out.len();
+                debug_assert!(count <= U * W && U * W <= MAX_BLOCK);
+                let mut lanes = [[0.0f32; MAX_BLOCK]; 6];
+                for (dst, src) in lanes.iter_mut().zip([
+                    receivers.x,
+                    receivers.y,
+                    receivers.z,
+                    receivers.nx,
+                    receivers.ny,
+                    receivers.nz,
+                ]) {
+                    dst[..count].copy_from_slice(src);
+                }
+                let row = |c: usize| -> [x::V; U] {
+                    std::array::from_fn(|u| load(&lanes[c][u * W..]))
+                };
+                let (px, py, pz) = (row(0), row(1), row(2));
+                let (qx, qy, qz) = (row(3), row(4), row(5));
+
+                let zero = x::set1(0.0);
+                let pi = x::set1(PI);
+                let max_r2 = x::set1(range2);
+                let mut total = [0.0f64; MAX_BLOCK];
+                total[..count].copy_from_slice(out);
+                let e = emitters.elements;
+                for &(first, end) in spans {
+                    let mut partial = [zero; U];
+                    if first < end {
+                        let s = first as usize..end as usize;
+                        let (x, y, z) = (&e.x[s.clone()], &e.y[s.clone()], &e.z[s.clone()]);
+                        let (nx, ny, nz) = (&e.nx[s.clone()], &e.ny[s.clone()], &e.nz[s.clone()]);
+                        let (area, weighted) = (&e.area[s.clone()], &emitters.weighted_area[s]);
+                        let m = x.len();
+                        let (y, z, nx, ny, nz) = (&y[..m], &z[..m], &nx[..m], &ny[..m], &nz[..m]);
+                        let (area, weighted) = (&area[..m], &weighted[..m]);
+                        for k in 0..m {
+                            let (ex, ey, ez) = (x::set1(x[k]), x::set1(y[k]), x::set1(z[k]));
+                            let (fx, fy, fz) = (x::set1(nx[k]), x::set1(ny[k]), x::set1(nz[k]));
+                            let (a, w) = (x::set1(area[k]), x::set1(weighted[k]));
+                            for u in 0..U {
+                                let dx = x::sub(ex, px[u]);
+                                let dy = x::sub(ey, py[u]);
+                                let dz = x::sub(ez, pz[u]);
+                                // r² is never fused: the range and coincidence decisions are the
+                                // oracle's.
+                                let r2 =
+                                    x::add(x::add(x::mul(dx, dx), x::mul(dy, dy)), x::mul(dz, dz));
+                                // (a + b) + c in the oracle; c + (b + a) here, the same bits
+                                // unfused (IEEE addition commutes).
+                                let dot = |x: x::V, y: x::V, z: x::V| {
+                                    mul_add_if::<FUSED>(
+                                        z,
+                                        dz,
+                                        mul_add_if::<FUSED>(y, dy, x::mul(x, dx)),
+                                    )
+                                };
+                                let cos_r = dot(qx[u], qy[u], qz[u]);
+                                // The oracle's cos_e is −(n_e·d); negation is exact, so keep
+                                // n_e·d and fold the sign into the comparison and the final
+                                // subtraction.
+                                let minus_cos_e = dot(fx, fy, fz);
+                                let mut keep = x::gt(r2, zero);
+                                if RANGED {
+                                    keep = x::and_le(keep, r2, max_r2);
+                                }
+                                keep = x::and_not_le(keep, cos_r, zero);
+                                keep = x::and_not_ge(keep, minus_cos_e, zero);
+                                // wA·cos_r·cos_e / (r²(πr² + A)) = −(wA·cos_r·(n_e·d)) / (…),
+                                // exactly.
+                                let num = x::mul(x::mul(w, cos_r), minus_cos_e);
+                                let den = x::mul(r2, mul_add_if::<FUSED>(pi, r2, a));
+                                partial[u] = x::sub_where(partial[u], keep, x::div(num, den));
+                            }
+                        }
+                    }
+                    let mut sums = [0.0f32; MAX_BLOCK];
+                    for (u, &p) in partial.iter().enumerate() {
+                        store(p, &mut sums[u * W..]);
+                    }
+                    for (t, &s) in total.iter_mut().zip(&sums).take(U * W) {
+                        *t += s as f64;
+                    }
+                }
+                out.copy_from_slice(&total[..count]);
             }
         }
-        out.copy_from_slice(&total[..count]);
-    }
+    };
 }
 
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::element::Element;
+use std::f32::consts::PI;
 use proptest::prelude::*;
 
 /// Equal bits, or both NaN (a NaN's sign and payload are not part of the contract).
