@@ -5,6 +5,14 @@
 //! default build (no `-C target-cpu`) runs AVX-512 code on a CPU that has it, AVX2 code on one
 //! that has only that, and the portable code elsewhere. Each SIMD path has a scalar oracle that
 //! tests compare against bit for bit.
+//!
+//! The SIMD code runs only through a proof token (`Sse2`, `Avx2`, `Avx512`, `Neon`): a value
+//! that only its `detect` makes, and only on a CPU with the instructions, so that a safe
+//! function taking it may call the `#[target_feature]` code compiled for them (one `unsafe`
+//! call, justified by the token). That code is written once over the ops module of each
+//! instruction set (`sse2`, `avx2`, `avx512`, `neon`: its vector type, lanes and operations,
+//! safe `#[target_feature]` functions of one instruction or a few), whose only `unsafe` is in
+//! the raw loads and stores.
 
 use std::sync::OnceLock;
 
@@ -94,7 +102,7 @@ pub fn simd_level() -> &'static str {
 }
 
 /// Proof that this CPU has SSE2: the only way to get one is [`Sse2::detect`], so a SIMD form
-/// that takes it (the form-factor kernel's 4 lanes, [`sse2`]) can run its
+/// that takes it (the form-factor kernel's 4 lanes, over the ops module `sse2`) can run its
 /// `#[target_feature(enable = "sse2")]` code safely. SSE2 is x86_64's baseline; it is detected
 /// all the same, as 32-bit x86 may lack it.
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
@@ -113,7 +121,7 @@ pub struct Avx2(());
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512(());
 
-/// Proof that this CPU has NEON (Advanced SIMD): the form-factor kernel's 4 lanes ([`neon`]);
+/// Proof that this CPU has NEON (Advanced SIMD): the form-factor kernel's 4 lanes (`neon`);
 /// see [`Avx2`].
 #[cfg(target_arch = "aarch64")]
 #[derive(Clone, Copy, Debug)]
