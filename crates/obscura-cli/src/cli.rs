@@ -289,8 +289,11 @@ pub struct BakeArgs {
     /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
     /// padded by --dilate texels, at most SIZE/32) when it has none; `keep`: only the mesh's own (a mesh
     /// without them is refused, exit 2); `new`: always a new atlas, replacing the mesh's own.
-    /// A glTF scene keeps its own UVs: only its primitives without UVs (`new`: all of them)
-    /// are laid out, as their own texture set and map; written back as glTF, each gets the
+    /// A glTF scene keeps its own UVs: only its primitives whose UVs cannot hold their AO
+    /// (`new`: all of them) are laid out, as their own texture set and map: those without
+    /// UVs, with flat ones (palette UVs that cover no texel), or, unless --overlap names a
+    /// rule, whose UVs share texels with other surfaces (tiled, reused or mirrored shells, a
+    /// mesh placed by several nodes: at least 5% of their texels); written back as glTF, each gets the
     /// layout as a new TEXCOORD_n (the first free n; vertices copied on seams) and its
     /// material an occlusionTexture on it, everything else of the scene kept. Other inputs:
     /// the atlas's UVs are written to -o (glTF TEXCOORD_0, OBJ vt, PLY u v) with its faces as
@@ -320,6 +323,8 @@ pub struct BakeArgs {
     /// surface's), `nearest` (one surface's: the triangle sampled nearest the texel centre),
     /// `refuse` (overlapping islands are an error, exit 2, before anything is baked). A line
     /// on stderr counts the shared texels. Over a new atlas (--atlas) the default is `nearest`.
+    /// A glTF scene baked with neither --overlap nor --atlas keep instead lays the primitives
+    /// whose UVs share texels out anew (see --atlas); giving a RULE keeps their UVs.
     #[arg(
         long,
         value_enum,

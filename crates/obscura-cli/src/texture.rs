@@ -260,19 +260,30 @@ pub(crate) fn atlas_for_texture(
     let Some(size) = args.texture.map(crate::cli::TextureSize::side_or_default) else {
         return Ok(None);
     };
-    let make = match args.atlas {
-        AtlasArg::Keep | AtlasArg::Auto if mesh.corner_uvs.is_some() => false,
-        AtlasArg::Keep => {
-            return Err(Failure::input(format!(
-                "{}: {} (--atlas keep; --atlas auto makes one)",
-                args.input.display(),
-                TextureError::NoTextureCoordinates
-            )))
-        }
-        AtlasArg::Auto | AtlasArg::New => true,
+    // A glTF scene that can be written back keeps its primitives' own UVs: only those without
+    // usable ones (or, with --atlas new, all) are laid out, and the writer adds the layout.
+    let in_scene = source.filter(|s| output::gltf::check_preservable(s).is_ok());
+    let scope = match args.atlas {
+        AtlasArg::New => mesh::gltf::AtlasScope::All,
+        _ => mesh::gltf::AtlasScope::Missing,
     };
-    if !make {
+    let which = in_scene
+        .as_deref()
+        .map(|s| scene_instances_to_lay_out(args, mesh, s, scope, size));
+    let needed = match (args.atlas, &which) {
+        (AtlasArg::Keep, _) | (AtlasArg::Auto, None) => mesh.corner_uvs.is_none(),
+        (AtlasArg::Auto, Some(which)) => which.contains(&true),
+        (AtlasArg::New, _) => true,
+    };
+    if !needed {
         return Ok(None);
+    }
+    if args.atlas == AtlasArg::Keep {
+        return Err(Failure::input(format!(
+            "{}: {} (--atlas keep; --atlas auto makes one)",
+            args.input.display(),
+            TextureError::NoTextureCoordinates
+        )));
     }
     if args.ao_into == crate::cli::AoIntoArg::Orm {
         return Err(Failure::input(format!(
@@ -292,24 +303,17 @@ pub(crate) fn atlas_for_texture(
     let failure = |e| Failure::input(format!("{}: --atlas: {e}", args.input.display()));
     let bar = Bar::new("atlas", args.quiet);
     let progress = |d, n| bar.update(d, n);
-    // A glTF scene that can be written back keeps its primitives' own UVs: only those without
-    // (or, with --atlas new, all) are laid out, and the writer adds the layout to them.
-    let in_scene = source.filter(|s| output::gltf::check_preservable(s).is_ok());
-    let made = match in_scene {
-        Some(source) => {
-            let scope = match args.atlas {
-                AtlasArg::New => mesh::gltf::AtlasScope::All,
-                _ => mesh::gltf::AtlasScope::Missing,
-            };
+    let made = match (in_scene, which) {
+        (Some(source), Some(which)) => {
             let stats = source
-                .lay_out(mesh, scope, &options, &progress)
+                .lay_out_instances(mesh, which, &options, &progress)
                 .map_err(failure)?;
             stats.map(|stats| NewAtlas {
                 stats,
                 in_scene: true,
             })
         }
-        None => {
+        _ => {
             let (laid_out, stats) =
                 atlas::unwrap_with_progress(mesh, &options, &progress).map_err(failure)?;
             *mesh = laid_out;
@@ -321,6 +325,41 @@ pub(crate) fn atlas_for_texture(
     };
     bar.finish();
     Ok(made)
+}
+
+/// The instances of a kept glTF scene that `--atlas` lays out: all (`new`), or those whose
+/// own UVs cannot hold their AO (no UVs, flat ones) and, unless an `--overlap` rule is given,
+/// those whose UVs share texels with other surfaces (tiled, reused or mirrored shells, a mesh
+/// placed by several nodes), each named in a note.
+fn scene_instances_to_lay_out(
+    args: &BakeArgs,
+    mesh: &obscura::mesh::Mesh,
+    source: &mesh::gltf::GltfSource,
+    scope: mesh::gltf::AtlasScope,
+    size: u32,
+) -> Vec<bool> {
+    let mut which = source.instances_to_lay_out(mesh, scope);
+    if args.atlas != AtlasArg::Auto || args.overlap.is_some() || args.allow_overlap {
+        return which;
+    }
+    let texels = obscura::texture::shared::instance_texels(mesh, source, size);
+    let mut overlapping = 0;
+    for (laid, t) in which.iter_mut().zip(&texels) {
+        if !*laid && t.overlaps() {
+            *laid = true;
+            overlapping += 1;
+        }
+    }
+    if overlapping > 0 && !args.quiet {
+        eprintln!(
+            "obscura: note: {}: the UVs of {overlapping} primitive instances share texels \
+             with other surfaces (tiled, reused or mirrored shells, or one mesh placed by \
+             several nodes), so one map could hold only a mean there; they get a new UV \
+             atlas, each surface its own AO (--overlap mean keeps their UVs)",
+            args.input.display()
+        );
+    }
+    which
 }
 
 /// A new UV atlas (`--atlas`).

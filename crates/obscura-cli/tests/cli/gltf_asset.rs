@@ -335,7 +335,7 @@ fn ao_into_orm_packs_the_ao_into_red_and_keeps_green_and_blue() {
 }
 
 #[test]
-fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
+fn overlapping_islands_are_laid_out_or_baked_by_the_rule_asked_for() {
     let dir = tempfile::tempdir().unwrap();
     let input = write_asset(dir.path(), true);
     let out = dir.path().join("out.glb");
@@ -349,8 +349,16 @@ fn overlapping_islands_bake_with_the_mean_and_refuse_only_when_asked() {
     );
     assert_eq!(e.lines().count(), 1, "{e}");
     assert!(!out.exists(), "nothing is written");
+    // By default a glTF scene's overlapping primitives get a new atlas instead (each surface
+    // its own AO): nothing is shared.
+    let o = bake(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("share texels with other surfaces"), "{err}");
+    assert!(!err.contains("overlapping UV islands"), "{err}");
+    std::fs::remove_file(&out).unwrap();
     for (extra, rule) in [
-        (&[][..], "--overlap mean"),
+        (&["--overlap", "mean"][..], "--overlap mean"),
         (&["--overlap", "open"][..], "--overlap open"),
         (&["--allow-overlap"][..], "--overlap nearest"),
     ] {

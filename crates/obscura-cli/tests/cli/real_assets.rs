@@ -24,24 +24,8 @@ use std::path::Path;
 /// Each asset and, for those that fail today, the check they fail and the gap that explains it.
 const ASSETS: &[(&str, Option<(&str, &str)>)] = &[
     ("glass.glb", None),
-    (
-        "instanced.glb",
-        Some((
-            "ao-map",
-            "one mesh used by four nodes: the instances share its UVs, so each texel of the \
-             crate's island holds the mean AO of the four crates (crate material: mean \
-             |map - _AO| 0.07)",
-        )),
-    ),
-    (
-        "mirrored.glb",
-        Some((
-            "ao-map",
-            "the left and right halves of the plane share one UV island and only the left is \
-             shaded by the box: each shared texel holds the mean of both halves (mean \
-             |map - _AO| 0.14)",
-        )),
-    ),
+    ("instanced.glb", None),
+    ("mirrored.glb", None),
     ("morph.glb", None),
     ("morph.meshopt.glb", None),
     ("own-images.glb", None),
@@ -215,4 +199,126 @@ fn a_laid_out_primitive_sharing_a_material_gets_a_copy_of_it() {
         strip(&doc["materials"][0])
     );
     check_ao_map(&output, &obin).unwrap();
+}
+
+/// Appends float `VEC2` elements to a GLB's buffer as a new accessor; returns its index.
+fn push_vec2_accessor(doc: &mut Value, bin: &mut Vec<u8>, items: &[[f32; 2]]) -> usize {
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let offset = bin.len();
+    bin.extend(items.iter().flatten().flat_map(|x| x.to_le_bytes()));
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    views.push(
+        serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": bin.len() - offset}),
+    );
+    let view = views.len() - 1;
+    doc["buffers"][0]["byteLength"] = serde_json::json!(bin.len());
+    let accessors = doc["accessors"].as_array_mut().unwrap();
+    accessors.push(
+        serde_json::json!({"bufferView": view, "componentType": 5126,
+        "type": "VEC2", "count": items.len()}),
+    );
+    accessors.len() - 1
+}
+
+/// Bakes `doc` and `bin` (written as a GLB) with `--texture 256`; the output's document and
+/// buffer, and the bake's stderr.
+fn bake_edited(doc: &Value, bin: &[u8]) -> (Value, Vec<u8>, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("edited.glb");
+    std::fs::write(&input, obscura::testing::encode::glb(doc, bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let o = run(
+        Path::new(env!("CARGO_BIN_EXE_obscura")),
+        &["bake", s(&input), "-o", s(&out), "--texture", "256"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (output, obin) = split_glb(&std::fs::read(&out).unwrap());
+    (output, obin, stderr(&o))
+}
+
+/// Palette UVs of untextured materials (every corner on a colour swatch far outside the
+/// clamped 0–1 square, as kit assets have) cover no texel: those primitives are laid out anew
+/// (the whole material's, so that no copy is needed), keeping their own `TEXCOORD_0`.
+#[test]
+fn primitives_whose_uvs_cover_no_texel_are_laid_out_anew() {
+    let (mut doc, mut bin) = split_glb(&std::fs::read(kinds().join("untextured.glb")).unwrap());
+    let meshes = doc["meshes"].as_array().unwrap().clone();
+    for (m, mesh) in meshes.iter().enumerate() {
+        for (p, primitive) in mesh["primitives"].as_array().unwrap().iter().enumerate() {
+            let position = index(&primitive["attributes"]["POSITION"]).unwrap();
+            let count = doc["accessors"][position]["count"].as_u64().unwrap() as usize;
+            let palette = push_vec2_accessor(&mut doc, &mut bin, &vec![[5.5, 0.25]; count]);
+            doc["meshes"][m]["primitives"][p]["attributes"]["TEXCOORD_0"] =
+                serde_json::json!(palette);
+        }
+    }
+    let (output, obin, said) = bake_edited(&doc, &bin);
+    assert!(said.contains("got a new UV atlas"), "{said}");
+    assert!(!said.contains("copies"), "{said}");
+    check_counts(&doc, &output).unwrap();
+    check_materials(&doc, &output).unwrap();
+    assert_eq!(len(&output, "materials"), len(&doc, "materials"));
+    for mesh in output["meshes"].as_array().unwrap() {
+        for primitive in mesh["primitives"].as_array().unwrap() {
+            assert!(
+                primitive["attributes"].get("TEXCOORD_1").is_some(),
+                "{primitive}"
+            );
+            let m = index(&primitive["material"]).unwrap();
+            assert_eq!(output["materials"][m]["occlusionTexture"]["texCoord"], 1);
+        }
+    }
+    check_ao_map(&output, &obin).unwrap();
+}
+
+/// A baked primitive without a material (which keeps its UVs) gets one, glTF's default
+/// material with the AO map, so that its map is used.
+#[test]
+fn a_primitive_without_a_material_gets_one_with_its_map() {
+    let (mut doc, bin) = split_glb(&std::fs::read(kinds().join("glass.glb")).unwrap());
+    let table = &mut doc["meshes"][0]["primitives"][0];
+    assert!(table["attributes"].get("TEXCOORD_0").is_some());
+    table.as_object_mut().unwrap().remove("material");
+    let (output, obin, said) = bake_edited(&doc, &bin);
+    assert!(said.contains("without a material got one"), "{said}");
+    let new = index(&output["meshes"][0]["primitives"][0]["material"]).unwrap();
+    assert!(new >= len(&doc, "materials"));
+    assert_eq!(output["materials"][new]["name"], "obscura AO");
+    assert_eq!(output["materials"][new]["occlusionTexture"]["texCoord"], 0);
+    check_occlusion(&doc, &output).unwrap();
+    check_ao_map(&output, &obin).unwrap();
+}
+
+/// By default the mirrored plane (whose halves share one UV island) gets a new atlas, each
+/// half its own AO; with an `--overlap` rule its own UVs are kept and the shared texels hold
+/// the rule's value (the mean), counted on stderr.
+#[test]
+fn an_overlap_rule_keeps_shared_uvs_and_the_default_lays_them_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let bake = |flags: &[&str]| {
+        let out = dir.path().join("out.glb");
+        let input = kinds().join("mirrored.glb");
+        let mut args = vec!["bake", s(&input), "-o", s(&out), "--texture", "256"];
+        args.extend_from_slice(flags);
+        let o = run(Path::new(env!("CARGO_BIN_EXE_obscura")), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (doc, bin) = split_glb(&std::fs::read(&out).unwrap());
+        (doc, bin, stderr(&o))
+    };
+    let (laid, bin, said) = bake(&[]);
+    assert!(said.contains("share texels with other surfaces"), "{said}");
+    let attributes = &laid["meshes"][0]["primitives"][0]["attributes"];
+    assert!(attributes.get("TEXCOORD_1").is_some(), "{attributes}");
+    check_ao_map(&laid, &bin).unwrap();
+    let (kept, bin, said) = bake(&["--overlap", "mean"]);
+    assert!(said.contains("overlapping UV islands"), "{said}");
+    assert!(!said.contains("share texels with other surfaces"), "{said}");
+    let attributes = &kept["meshes"][0]["primitives"][0]["attributes"];
+    assert!(attributes.get("TEXCOORD_1").is_none(), "{attributes}");
+    assert!(
+        check_ao_map(&kept, &bin).is_err(),
+        "a mean of both halves is on neither"
+    );
 }

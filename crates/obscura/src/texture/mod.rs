@@ -44,6 +44,7 @@ mod exr;
 mod png;
 pub(crate) mod raster;
 mod refine;
+pub mod shared;
 /// Wrap modes and texture transforms live with the UV geometry in [`crate::mesh::wrap`] (the
 /// glTF loader reads them); re-exported here for texture users.
 pub use crate::mesh::wrap;

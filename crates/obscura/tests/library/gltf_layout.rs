@@ -88,3 +88,24 @@ fn a_new_atlas_for_all_lays_out_every_primitive_as_one_set() {
     assert!(sets[0].new_atlas);
     assert_eq!(sets[0].faces.len(), m.face_count());
 }
+
+#[test]
+fn instances_whose_uvs_share_texels_are_found() {
+    use obscura::texture::shared::instance_texels;
+    // mirrored.glb: the plane's halves share one island (about half of its texels twice);
+    // the box has its own.
+    let (m, source) = load("mirrored.glb");
+    let texels = instance_texels(&m, &source, 256);
+    assert_eq!(texels.len(), 1, "one primitive: the plane and the box");
+    assert!(texels[0].overlaps(), "{texels:?}");
+    // instanced.glb: one box mesh placed by four nodes shares every texel of its island.
+    let (m, source) = load("instanced.glb");
+    let texels = instance_texels(&m, &source, 256);
+    let overlapping: Vec<bool> = texels.iter().map(|t| t.overlaps()).collect();
+    assert_eq!(overlapping, [false, true, true, true, true], "{texels:?}");
+    // own-images.glb: each material's island over its own image: nothing shared.
+    let (m, source) = load("own-images.glb");
+    assert!(instance_texels(&m, &source, 256)
+        .iter()
+        .all(|t| !t.overlaps() && t.covered > 0));
+}

@@ -1,8 +1,9 @@
 //! A new UV atlas for some primitives of a glTF input, the others keeping their own UVs, so
 //! that a texture bake keeps the asset's scene.
 //!
-//! A primitive without UVs in the set its material's AO is read with (or, with `--atlas new`,
-//! every primitive) is laid out by the atlas generator ([`crate::mesh::atlas`]); every other
+//! A primitive without usable UVs in the set its material's AO is read with (none, or flat
+//! palette UVs whose triangles have no area), or with `--atlas new` every primitive, is laid
+//! out by the atlas generator ([`crate::mesh::atlas`]); every other
 //! primitive keeps the UVs it has. The laid-out primitives' faces form one texture set of
 //! their own (`atlas`, [`super::sets`]), whose map is baked over the new layout, while the
 //! whole mesh occludes; the writer adds the layout to each such primitive as a new
@@ -15,22 +16,110 @@
 
 use super::GltfSource;
 use crate::mesh::atlas::{self, AtlasError, AtlasOptions, AtlasStats};
+use crate::mesh::wrap::Wrap;
 use crate::mesh::Mesh;
+
+/// Twice the UV area at or below which a triangle is flat in the layout.
+const FLAT_AREA: f64 = 1e-12;
 
 /// Which primitives [`GltfSource::lay_out`] gives a new atlas.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AtlasScope {
-    /// Those without usable UVs in their material's AO set (`--atlas auto`).
+    /// Those without usable UVs in their material's AO set: none, or flat ones
+    /// (`--atlas auto`).
     Missing,
     /// Every primitive (`--atlas new`).
     All,
 }
 
 impl GltfSource {
-    /// Which instances `scope` lays out (parallel to `instances`).
-    pub fn instances_to_lay_out(&self, scope: AtlasScope) -> Vec<bool> {
-        (0..self.instances.len())
-            .map(|k| scope == AtlasScope::All || !self.uv_read.get(k).copied().unwrap_or(false))
+    /// Which instances of `mesh` (the mesh loaded with this source) `scope` lays out
+    /// (parallel to `instances`): every one with [`AtlasScope::All`]; with
+    /// [`AtlasScope::Missing`], those without usable UVs: none in their material's AO set, or
+    /// ones that cover no texel ([`GltfSource::unusable_instances`]).
+    ///
+    /// An untextured material's UVs mean nothing to it, so when one of its primitives is laid
+    /// out, all of them are (rather than some keeping UVs that mean nothing and the others
+    /// taking a copy of the material).
+    pub fn instances_to_lay_out(&self, mesh: &Mesh, scope: AtlasScope) -> Vec<bool> {
+        let flat = self.unusable_instances(mesh);
+        let mut which: Vec<bool> = (0..self.instances.len())
+            .map(|k| {
+                scope == AtlasScope::All
+                    || !self.uv_read.get(k).copied().unwrap_or(false)
+                    || flat[k]
+            })
+            .collect();
+        let untextured = |k: usize| self.texture_spaces.get(k).copied().flatten().is_none();
+        let promoted: Vec<usize> = (0..which.len())
+            .filter(|&k| which[k] && untextured(k))
+            .filter_map(|k| self.instance_material(k))
+            .collect();
+        for (k, laid) in which.iter_mut().enumerate() {
+            let material = self.instance_material(k);
+            if untextured(k) && material.is_some_and(|m| promoted.contains(&m)) {
+                *laid = true;
+            }
+        }
+        which
+    }
+
+    /// Which instances have UVs that can hold no AO: at least half of their triangles cover no
+    /// texel of their map, being flat (no UV area: palette UVs put every corner of a triangle
+    /// on one texel of a colour swatch) or, where the map is clamped on an axis (an untextured
+    /// material's map, a `CLAMP_TO_EDGE` sampler), wholly outside `[0, 1]` on it (palette UVs
+    /// of an untextured material).
+    pub fn unusable_instances(&self, mesh: &Mesh) -> Vec<bool> {
+        let n = self.instances.len();
+        let (mut flat, mut all) = (vec![0usize; n], vec![0usize; n]);
+        let corner = |f: usize, c: usize, v: u32| -> Option<[f32; 2]> {
+            match &mesh.corner_uvs {
+                Some(uvs) => uvs.get(mesh.polygon_starts[f] as usize + c).copied(),
+                None => self.vertex_uvs.get(v as usize).copied(),
+            }
+        };
+        for (f, k) in self.face_instances(mesh).into_iter().enumerate() {
+            let face = mesh.face(f);
+            if k >= n || face.len() != 3 {
+                continue;
+            }
+            let uv: Option<Vec<[f32; 2]>> = face
+                .iter()
+                .enumerate()
+                .map(|(c, &v)| corner(f, c, v))
+                .collect();
+            let Some([a, b, c]) = uv
+                .as_deref()
+                .and_then(|u| <[[f32; 2]; 3]>::try_from(u).ok())
+            else {
+                continue;
+            };
+            if !a.iter().chain(&b).chain(&c).all(|x| x.is_finite()) {
+                continue;
+            }
+            let area2 = (f64::from(b[0]) - f64::from(a[0])) * (f64::from(c[1]) - f64::from(a[1]))
+                - (f64::from(b[1]) - f64::from(a[1])) * (f64::from(c[0]) - f64::from(a[0]));
+            all[k] += 1;
+            let wrap = self
+                .texture_spaces
+                .get(k)
+                .copied()
+                .flatten()
+                .map(|s| s.wrap);
+            let clamped = wrap
+                .unwrap_or([Wrap::ClampToEdge; 2])
+                .map(|w| w == Wrap::ClampToEdge);
+            let outside = (0..2).any(|axis| {
+                let t = [a[axis], b[axis], c[axis]];
+                clamped[axis] && (t.iter().all(|&x| x >= 1.0) || t.iter().all(|&x| x <= 0.0))
+            });
+            // Far below one texel of the largest texture (16384², 3.7e-9 of the square).
+            if area2.abs() <= FLAT_AREA || outside {
+                flat[k] += 1;
+            }
+        }
+        (0..n)
+            .map(|k| all[k] > 0 && 2 * flat[k] >= all[k])
             .collect()
     }
 
@@ -61,7 +150,19 @@ impl GltfSource {
         options: &AtlasOptions,
         progress: crate::progress::Progress<'_>,
     ) -> Result<Option<AtlasStats>, AtlasError> {
-        let which = self.instances_to_lay_out(scope);
+        let which = self.instances_to_lay_out(mesh, scope);
+        self.lay_out_instances(mesh, which, options, progress)
+    }
+
+    /// [`GltfSource::lay_out`] of the instances `which` names (parallel to `instances`), e.g.
+    /// [`GltfSource::instances_to_lay_out`] and more.
+    pub fn lay_out_instances(
+        &mut self,
+        mesh: &mut Mesh,
+        which: Vec<bool>,
+        options: &AtlasOptions,
+        progress: crate::progress::Progress<'_>,
+    ) -> Result<Option<AtlasStats>, AtlasError> {
         if !which.contains(&true) {
             return Ok(None);
         }
@@ -114,6 +215,20 @@ impl GltfSource {
         mesh.corner_uvs = Some(uvs);
         self.laid_out = which;
         Ok(Some(stats))
+    }
+
+    /// The UVs the instances have of their own, per corner of `mesh`'s faces (NaN for the
+    /// corners of instances without); `None` when no instance has any.
+    pub fn own_corner_uvs(&self, mesh: &Mesh) -> Option<Vec<[f32; 2]>> {
+        if let Some(uvs) = &mesh.corner_uvs {
+            return Some(uvs.clone());
+        }
+        if self.vertex_uvs.is_empty() {
+            return None;
+        }
+        let nan = [f32::NAN; 2];
+        let uv = |&v: &u32| self.vertex_uvs.get(v as usize).copied().unwrap_or(nan);
+        Some(mesh.polygons.iter().map(uv).collect())
     }
 
     /// Whether instance `k` was given the new atlas by [`GltfSource::lay_out`].

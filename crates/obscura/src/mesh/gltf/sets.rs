@@ -161,7 +161,7 @@ impl GltfSource {
     }
 
     /// The material of instance `k`'s primitive, if it has one.
-    fn instance_material(&self, k: usize) -> Option<usize> {
+    pub(super) fn instance_material(&self, k: usize) -> Option<usize> {
         let i = self.instances.get(k)?;
         let mesh = array(&self.document, "meshes").get(i.mesh)?;
         index(array(mesh, "primitives").get(i.primitive)?, "material")

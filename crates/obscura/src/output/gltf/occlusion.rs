@@ -296,7 +296,8 @@ pub(super) fn add(
     let mut notes = Vec::new();
     // The baked materials, with their texture transform; instances without a material.
     let (baked, without) = baked_materials(source);
-    if without > 0 {
+    let default = default_material(source, occlusion);
+    if without > 0 && default.is_none() {
         notes.push(format!(
             "{without} primitive instances have no material to take an occlusionTexture; \
              their AO is in _AO only"
@@ -365,6 +366,18 @@ pub(super) fn add(
             .get_or_insert_with(|| gray(&occlusion.maps[atlas.map], parts, b, container));
         add_atlas(source, texture, parts, &mut replaced, &mut notes)?;
     }
+    if let Some((k, index)) = default {
+        let texture =
+            *gray_texture[k].get_or_insert_with(|| gray(&occlusion.maps[k], parts, b, container));
+        let material = json!({"name": "obscura AO",
+            "occlusionTexture": {"index": texture, "texCoord": 0}});
+        let pushed = push(parts.materials, material);
+        debug_assert_eq!(pushed, index);
+        notes.push(format!(
+            "{without} primitive instances without a material got one, \"obscura AO\" (glTF's \
+             default material with the AO map on TEXCOORD_0)"
+        ));
+    }
     if !replaced.is_empty() {
         notes.push(format!(
             "the occlusionTexture of materials {} was replaced by the baked AO",
@@ -398,6 +411,35 @@ pub(super) fn free_tex_coord(primitive: &Value) -> usize {
             .is_some()
     };
     (0..).find(|&n| !has(n)).unwrap_or_default()
+}
+
+/// The map that the baked primitives without a material read (those keeping their UVs: the
+/// one map over everything, or the map of the set without materials) and the output index of
+/// the material they get, appended after the input's and the new atlas's; `None` when no such
+/// primitive or map exists.
+pub(super) fn default_material(
+    source: &GltfSource,
+    occlusion: &Occlusion<'_>,
+) -> Option<(usize, usize)> {
+    let doc = &source.document;
+    let without = source.instances.iter().enumerate().any(|(k, i)| {
+        !source.is_laid_out(k)
+            && array(doc, "meshes")
+                .get(i.mesh)
+                .and_then(|m| array(m, "primitives").get(i.primitive))
+                .is_some_and(|p| index(p, "material").is_none())
+    });
+    if !without {
+        return None;
+    }
+    let atlas_map = occlusion.atlas.map(|a| a.map);
+    let map = (0..occlusion.maps.len()).find(|&k| {
+        Some(k) != atlas_map && occlusion.maps[k].materials.is_none_or(<[usize]>::is_empty)
+    })?;
+    let added = occlusion
+        .atlas
+        .map_or(0, |_| atlas_materials(source).added.len());
+    Some((map, array(doc, "materials").len() + added))
 }
 
 /// Which output material each laid-out primitive takes (see [`NewAtlas`]).
@@ -508,8 +550,8 @@ fn add_atlas(
         push(parts.materials, material);
     }
     notes.push(format!(
-        "{} primitives without UVs of their own (or all, with --atlas new) got a new UV \
-         atlas as a new TEXCOORD_n and its own AO map; every other primitive keeps its UVs",
+        "{} primitives got a new UV atlas, as a new TEXCOORD_n beside their own UVs, and its AO \
+         map",
         plan.primitives
     ));
     if !copied.is_empty() {

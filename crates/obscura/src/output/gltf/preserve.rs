@@ -103,6 +103,9 @@ pub fn encode_preserving_with(
         atlas: occlusion
             .and_then(|o| o.atlas)
             .map(|a| super::relaid::AtlasPlan::new(source, a.mesh)),
+        default_material: occlusion
+            .and_then(|o| super::occlusion::default_material(source, o))
+            .map(|(_, m)| m),
     };
     let mut w = Rebuild {
         source,
@@ -204,6 +207,8 @@ pub(super) struct Baked<'s> {
     pub(super) color: bool,
     /// The laid-out primitives' new atlas, when there is one.
     pub(super) atlas: Option<super::relaid::AtlasPlan<'s>>,
+    /// The material that the baked primitives without one get (its output index), if any.
+    default_material: Option<usize>,
 }
 
 /// The rebuilt nodes and their mesh copies.
@@ -642,12 +647,20 @@ impl Rebuild<'_> {
                 (Some((k, instance)), Some(atlas)) if self.source.is_laid_out(k) => {
                     self.relaid_primitive(primitive, k, instance, atlas, baked)?
                 }
-                _ => self.primitive(
-                    primitive,
-                    instance.map(|(_, i)| i),
-                    baked.values,
-                    baked.color,
-                )?,
+                _ => {
+                    let (mut copy, kept) = self.primitive(
+                        primitive,
+                        instance.map(|(_, i)| i),
+                        baked.values,
+                        baked.color,
+                    )?;
+                    if let (Some(m), Some(_), None) =
+                        (baked.default_material, instance, primitive.get("material"))
+                    {
+                        copy["material"] = json!(m);
+                    }
+                    (copy, kept)
+                }
             };
             color_kept += usize::from(kept);
             primitives.push(primitive);
