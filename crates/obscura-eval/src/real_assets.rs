@@ -124,16 +124,17 @@ fn bake_and_check(a: &RealAssetsArgs, asset: &Path, dir: &Path) -> String {
         (Err(e), _) => return format!("{head} | ✓ | input: {e} | – | – | –"),
         (_, Err(e)) => return format!("{head} | ✓ | output: {e} | – | – | –"),
     };
+    // A table cell: no `|` inside.
     let mark = |r: Result<(), String>| match r {
         Ok(()) => "✓".to_string(),
-        Err(e) => format!("✗ ({e})"),
+        Err(e) => format!("✗ ({})", e.replace('|', "")),
     };
     let ao = match check_ao_map(&output.0, &output.1) {
         Ok(means) => match means.iter().map(|m| m.1).reduce(f64::max) {
             Some(worst) => format!("✓ ({worst:.3})"),
             None => "✓ (no map)".to_string(),
         },
-        Err(e) => format!("✗ ({e})"),
+        Err(e) => format!("✗ ({})", e.replace("mean |map - _AO| ", "")),
     };
     format!(
         "{head} | ✓ | {} | {} | {} | {ao}",
