@@ -262,7 +262,11 @@ pub(crate) fn atlas_for_texture(
     };
     // A glTF scene that can be written back keeps its primitives' own UVs: only those without
     // usable ones (or, with --atlas new, all) are laid out, and the writer adds the layout.
-    let in_scene = source.filter(|s| output::gltf::check_preservable(s).is_ok());
+    // With --bent-normals the glTF output is our one-node file, which holds one map: the
+    // whole mesh gets the atlas then.
+    let in_scene = source
+        .filter(|s| output::gltf::check_preservable(s).is_ok())
+        .filter(|_| args.bent_normals.is_none());
     let scope = match args.atlas {
         AtlasArg::New => mesh::gltf::AtlasScope::All,
         _ => mesh::gltf::AtlasScope::Missing,
