@@ -243,13 +243,21 @@ fn bake_edited(doc: &Value, bin: &[u8]) -> (Value, Vec<u8>, String) {
 /// (the whole material's, so that no copy is needed), keeping their own `TEXCOORD_0`.
 #[test]
 fn primitives_whose_uvs_cover_no_texel_are_laid_out_anew() {
+    // Outside the clamped square, and flat inside it.
+    for palette in [[5.5, 0.25], [0.25, 0.75]] {
+        palette_uvs_are_laid_out_anew(palette);
+    }
+}
+
+/// Every primitive of `untextured.glb` with every `TEXCOORD_0` at `palette`.
+fn palette_uvs_are_laid_out_anew(palette: [f32; 2]) {
     let (mut doc, mut bin) = split_glb(&std::fs::read(kinds().join("untextured.glb")).unwrap());
     let meshes = doc["meshes"].as_array().unwrap().clone();
     for (m, mesh) in meshes.iter().enumerate() {
         for (p, primitive) in mesh["primitives"].as_array().unwrap().iter().enumerate() {
             let position = index(&primitive["attributes"]["POSITION"]).unwrap();
             let count = doc["accessors"][position]["count"].as_u64().unwrap() as usize;
-            let palette = push_vec2_accessor(&mut doc, &mut bin, &vec![[5.5, 0.25]; count]);
+            let palette = push_vec2_accessor(&mut doc, &mut bin, &vec![palette; count]);
             doc["meshes"][m]["primitives"][p]["attributes"]["TEXCOORD_0"] =
                 serde_json::json!(palette);
         }
