@@ -4,7 +4,7 @@
 //! surfaces meet (the mean, by default), so `--atlas auto` lays those primitives out anew
 //! (`mesh::gltf::layout`), each surface then keeping its own AO.
 //!
-//! Each texture set is rasterized as its map will be ([`super::raster::rasterize_wrapped`], its
+//! Each texture set is rasterized as its map will be (`raster::rasterize_wrapped`, its
 //! sampler's wrap modes): a texel whose centre lies strictly inside two triangles is shared,
 //! and counts for the instances of both. An instance shares when at least [`SHARE`] of its
 //! covered texels are shared; chart overlaps of a few texels, as atlas generators leave, do not

@@ -25,6 +25,7 @@
 //! primitive instance; see its docs for what it keeps and when it refuses (the caller then
 //! falls back to [`encode`], which flattens the default scene into one mesh).
 
+mod elements;
 mod extensions;
 mod occlusion;
 mod preserve;

@@ -9,7 +9,9 @@
 //! with the reader's accessor ranges (`mesh::gltf::accessors`); what comes out passes
 //! [`validate()`].
 
+use super::elements::{normalize_weights, refresh_bounds, unit_normals, Usage};
 use super::occlusion::Occlusion;
+use super::relaid::Copier as _;
 use super::write::{package, pad, Builder, GENERATOR};
 use super::{
     component_size, validate, Container, ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, PNG_SIGNATURE,
@@ -30,18 +32,6 @@ pub struct Preserved {
     pub bytes: Vec<u8>,
     /// What the user should know about what was changed or left out, one line each.
     pub notes: Vec<String>,
-}
-
-/// How an accessor is used, which decides its buffer view's target and layout.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub(super) enum Usage {
-    Vertex,
-    Index,
-    /// Skin and animation data: copied as it is, in a view without a target.
-    Other,
-    /// A primitive's `NORMAL`: a vertex attribute whose normals are made unit length
-    /// (`Rebuild::normal_accessor`).
-    Normal,
 }
 
 /// Rebuilds the glTF file that `source` describes with the AO of each triangle primitive
@@ -198,15 +188,15 @@ fn instances_by_node<'s>(source: &'s GltfSource, values: &[f32]) -> Result<ByNod
 /// The primitive instances (their index and themselves), by (node, primitive).
 type ByNode<'s> = HashMap<(usize, usize), (usize, &'s PrimitiveInstance)>;
 
-pub(super) struct Baked<'s> {
+struct Baked<'s> {
     /// The primitive instances, by (node, primitive).
     by_node: ByNode<'s>,
     /// The AO values, the instances' vertices back to back.
-    pub(super) values: &'s [f32],
+    values: &'s [f32],
     /// Whether `COLOR_0` is added (no occlusion texture is).
-    pub(super) color: bool,
+    color: bool,
     /// The laid-out primitives' new atlas, when there is one.
-    pub(super) atlas: Option<super::relaid::AtlasPlan<'s>>,
+    atlas: Option<super::relaid::AtlasPlan<'s>>,
     /// The material that the baked primitives without one get (its output index), if any.
     default_material: Option<usize>,
 }
@@ -368,19 +358,38 @@ pub fn check_preservable(source: &GltfSource) -> Result<(), String> {
     Ok(())
 }
 
-pub(super) struct Rebuild<'s> {
-    pub(super) source: &'s GltfSource,
-    pub(super) b: Builder,
+struct Rebuild<'s> {
+    source: &'s GltfSource,
+    b: Builder,
     /// Input accessor (and use) → output accessor, so shared data is written once.
     copied: HashMap<(usize, Usage), usize>,
     /// A primitive's `WEIGHTS_n` input accessors (in set order) → their output accessors.
     weight_sets: HashMap<Vec<usize>, Vec<usize>>,
     /// Normals rescaled to unit length, and vertices whose weights were renormalized.
-    pub(super) fixed_normals: usize,
-    pub(super) fixed_weights: usize,
+    fixed_normals: usize,
+    fixed_weights: usize,
     notes: Vec<String>,
     /// Extensions left out (see `extensions`).
-    pub(super) dropped_extensions: std::collections::BTreeSet<String>,
+    dropped_extensions: std::collections::BTreeSet<String>,
+}
+
+impl super::relaid::Copier for Rebuild<'_> {
+    fn input_elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
+        self.elements(i)
+    }
+    fn push(&mut self, a: Value, element: usize, bytes: &[u8], usage: Usage) -> usize {
+        self.push_accessor(a, element, bytes, usage)
+    }
+    fn builder(&mut self) -> &mut Builder {
+        &mut self.b
+    }
+    fn repaired(&mut self, normals: usize, weights: usize) {
+        self.fixed_normals += normals;
+        self.fixed_weights += weights;
+    }
+    fn dropped_extensions(&mut self) -> &mut std::collections::BTreeSet<String> {
+        &mut self.dropped_extensions
+    }
 }
 
 /// The bytes of file `k` of the input's `files` (buffers or images), or an error naming it as
@@ -427,7 +436,7 @@ impl Rebuild<'_> {
 
     /// Input accessor `i` (its JSON), the size of one of its elements, and its elements back
     /// to back.
-    pub(super) fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
+    fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
         let a = array(&self.source.document, "accessors")
             .get(i)
             .ok_or(format!("accessor {i} does not exist"))?;
@@ -467,13 +476,7 @@ impl Rebuild<'_> {
 
     /// Appends accessor `a` (an input accessor's JSON) with the elements `bytes` (`element`
     /// bytes each, back to back) in a buffer view of its own; returns its output index.
-    pub(super) fn push_accessor(
-        &mut self,
-        a: Value,
-        element: usize,
-        bytes: &[u8],
-        usage: Usage,
-    ) -> usize {
+    fn push_accessor(&mut self, a: Value, element: usize, bytes: &[u8], usage: Usage) -> usize {
         let padded = match usage {
             Usage::Vertex | Usage::Normal => element.next_multiple_of(4),
             Usage::Index | Usage::Other => element,
@@ -645,7 +648,8 @@ impl Rebuild<'_> {
             let instance = baked.by_node.get(&(n, p)).copied();
             let (primitive, kept) = match (instance, &baked.atlas) {
                 (Some((k, instance)), Some(atlas)) if self.source.is_laid_out(k) => {
-                    self.relaid_primitive(primitive, k, instance, atlas, baked)?
+                    let ao = (baked.values, baked.color);
+                    self.relaid_primitive(primitive, k, instance, atlas, ao)?
                 }
                 _ => {
                     let (mut copy, kept) = self.primitive(
@@ -851,130 +855,5 @@ impl Rebuild<'_> {
             }
         }
         Ok(out)
-    }
-}
-
-/// How far from 1 the length of a normal may be: [`validate()`]'s tolerance (the Khronos
-/// validator's is wider, 0.00674).
-const UNIT_TOLERANCE: f64 = super::validate::UNIT_TOLERANCE;
-
-/// Rescales each float `VEC3` of `bytes` whose length is off 1 by more than
-/// [`UNIT_TOLERANCE`] to unit length; returns how many were. Zero, non-finite and unit
-/// normals are left as they are.
-pub(super) fn unit_normals(bytes: &mut [u8]) -> usize {
-    let mut fixed = 0;
-    for e in bytes.chunks_exact_mut(12) {
-        let n: [f64; 3] = std::array::from_fn(|c| f64::from(f32_at(e, c)));
-        let len = n.iter().map(|c| c * c).sum::<f64>().sqrt();
-        if !(len.is_finite() && len > 0.0) || (len - 1.0).abs() <= UNIT_TOLERANCE {
-            continue;
-        }
-        for (c, x) in n.iter().enumerate() {
-            e[4 * c..4 * c + 4].copy_from_slice(&((x / len) as f32).to_le_bytes());
-        }
-        fixed += 1;
-    }
-    fixed
-}
-
-/// Component `c` of a run of little-endian floats.
-fn f32_at(bytes: &[u8], c: usize) -> f32 {
-    f32::from_le_bytes([
-        bytes[4 * c],
-        bytes[4 * c + 1],
-        bytes[4 * c + 2],
-        bytes[4 * c + 3],
-    ])
-}
-
-/// Whether one vertex's weights (`w[set][component]`) sum to 1 as the Khronos validator
-/// (gltf-validator 2.0.0-dev.3.10, ACCESSOR_WEIGHTS_NON_NORMALIZED) decides it: the non-zero
-/// weights added in `f32`, component by component and within a component set by set, and the
-/// sum within 2e-7 per non-zero weight of 1. `None` when a weight is negative or not finite
-/// (an error of the input that renormalizing cannot mend).
-pub(super) fn weights_normalized(w: &[[f32; 4]]) -> Option<bool> {
-    let (mut sum, mut tolerance) = (0.0f32, 0.0f64);
-    for c in 0..4 {
-        for set in w {
-            let x = set[c];
-            if !x.is_finite() || x < 0.0 {
-                return None;
-            }
-            if x != 0.0 {
-                sum += x;
-                tolerance += 2e-7;
-            }
-        }
-    }
-    Some((f64::from(sum) - 1.0).abs() <= tolerance)
-}
-
-/// Renormalizes, vertex by vertex, the float `VEC4` weights of `sets` (one buffer per
-/// `WEIGHTS_n`, `count` elements each) whose sum is not 1 ([`weights_normalized`]): each
-/// weight divided by their sum (in `f64`), and, should rounding to `f32` leave the sum off
-/// still, the difference added to the largest weight. Returns how many vertices changed;
-/// vertices that sum to 1 already, or that have a negative, non-finite or no non-zero weight,
-/// are left as they are.
-pub(super) fn normalize_weights(sets: &mut [&mut Vec<u8>], count: usize) -> usize {
-    let mut fixed = 0;
-    for k in 0..count {
-        let w: Vec<[f32; 4]> = sets
-            .iter()
-            .map(|b| std::array::from_fn(|c| f32_at(&b[16 * k..16 * k + 16], c)))
-            .collect();
-        if weights_normalized(&w) != Some(false) {
-            continue;
-        }
-        let total: f64 = w.iter().flatten().map(|&x| f64::from(x)).sum();
-        if total.is_nan() || total <= 0.0 {
-            continue;
-        }
-        let mut out: Vec<[f32; 4]> = w
-            .iter()
-            .map(|set| set.map(|x| (f64::from(x) / total) as f32))
-            .collect();
-        if weights_normalized(&out) == Some(false) {
-            let sum: f64 = out.iter().flatten().map(|&x| f64::from(x)).sum();
-            let (mut s, mut c) = (0, 0);
-            for (i, set) in out.iter().enumerate() {
-                for (j, &x) in set.iter().enumerate() {
-                    if x > out[s][c] {
-                        (s, c) = (i, j);
-                    }
-                }
-            }
-            out[s][c] = (f64::from(out[s][c]) + 1.0 - sum) as f32;
-        }
-        for (b, set) in sets.iter_mut().zip(&out) {
-            for (c, x) in set.iter().enumerate() {
-                b[16 * k + 4 * c..16 * k + 4 * c + 4].copy_from_slice(&x.to_le_bytes());
-            }
-        }
-        fixed += 1;
-    }
-    fixed
-}
-
-/// Recomputes accessor `a`'s `min` and `max` (where it has them) from its float elements
-/// `bytes` of `components` components, after their values were changed.
-pub(super) fn refresh_bounds(a: &mut Value, bytes: &[u8], components: usize) {
-    let size = 4 * components;
-    let mut lo = vec![f32::INFINITY; components];
-    let mut hi = vec![f32::NEG_INFINITY; components];
-    for e in bytes.chunks_exact(size) {
-        for c in 0..components {
-            let x = f32_at(e, c);
-            lo[c] = lo[c].min(x);
-            hi[c] = hi[c].max(x);
-        }
-    }
-    let Some(map) = a.as_object_mut() else {
-        return;
-    };
-    if map.contains_key("min") {
-        map.insert("min".into(), json!(lo));
-    }
-    if map.contains_key("max") {
-        map.insert("max".into(), json!(hi));
     }
 }

@@ -9,19 +9,21 @@
 //! and vertices no triangle uses are left out. `_AO` is each input vertex's value, the map
 //! is read at `TEXCOORD_n`.
 
+use super::elements::{
+    is_float, normalize_weights, refresh_any_bounds, refresh_bounds, unit_normals, Usage,
+};
 use super::occlusion::{atlas_materials, free_tex_coord, AtlasMaterials};
-use super::preserve::{normalize_weights, refresh_bounds, unit_normals, Baked, Rebuild, Usage};
-use super::write::floats;
-use super::{component_size, ARRAY_BUFFER};
-use crate::mesh::gltf::accessors::{component_count, read_component};
+use super::write::{floats, Builder};
+use super::ARRAY_BUFFER;
+use crate::mesh::gltf::accessors::read_component;
 use crate::mesh::gltf::document::{as_index, index};
 use crate::mesh::gltf::{primitive_triangles, GltfSource, PrimitiveInstance};
 use crate::mesh::Mesh;
 use serde_json::{json, Map, Value};
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::ops::Range;
 
-const FLOAT: u64 = 5126;
+const FLOAT: u32 = 5126;
 const UNSIGNED_SHORT: u32 = 5123;
 const UNSIGNED_INT: u32 = 5125;
 
@@ -55,7 +57,7 @@ impl<'s> AtlasPlan<'s> {
 }
 
 /// The vertices of a laid-out primitive's copy and its triangles in them.
-struct Split {
+pub(super) struct Split {
     /// The input vertex of each output vertex.
     of: Vec<u32>,
     /// The UV of each output vertex.
@@ -64,17 +66,30 @@ struct Split {
     indices: Vec<u32>,
 }
 
-impl Rebuild<'_> {
+/// What the rebuild of a laid-out primitive needs of the preserving writer (`preserve`): the
+/// input's accessors and the output being built.
+pub(super) trait Copier {
+    /// Input accessor `i`: its JSON, the size of one element, its elements back to back.
+    fn input_elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String>;
+    /// Appends an accessor of `bytes` to the output; returns its index.
+    fn push(&mut self, a: Value, element: usize, bytes: &[u8], usage: Usage) -> usize;
+    /// The output's buffer views and accessors.
+    fn builder(&mut self) -> &mut Builder;
+    /// Counts the normals rescaled and the vertices whose weights were renormalized.
+    fn repaired(&mut self, normals: usize, weights: usize);
+    /// The extensions left out so far.
+    fn dropped_extensions(&mut self) -> &mut BTreeSet<String>;
+
     /// Instance `k`'s primitive rebuilt over the new atlas (see the module docs), with the
-    /// instance's AO (and `COLOR_0` when `baked.color` and it has none); also whether an
-    /// existing `COLOR_0` was kept.
-    pub(super) fn relaid_primitive(
+    /// instance's AO (`values`, the instances' vertices back to back; `COLOR_0` too when
+    /// `color` and it has none); also whether an existing `COLOR_0` was kept.
+    fn relaid_primitive(
         &mut self,
         primitive: &Value,
         k: usize,
         instance: &PrimitiveInstance,
         atlas: &AtlasPlan<'_>,
-        baked: &Baked<'_>,
+        (values, color): (&[f32], bool),
     ) -> Result<(Value, bool), String> {
         let split = self.split(primitive, instance, atlas, k)?;
         let n = free_tex_coord(primitive);
@@ -82,7 +97,7 @@ impl Rebuild<'_> {
         if let Some(v) = primitive.get("extras") {
             out.insert("extras".into(), v.clone());
         }
-        super::extensions::copy_kept(primitive, &mut out, &mut self.dropped_extensions);
+        super::extensions::copy_kept(primitive, &mut out, self.dropped_extensions());
         let key = (index(primitive, "material"), n);
         if let Some(&m) = atlas.materials.of.get(&key) {
             out.insert("material".into(), json!(m));
@@ -101,10 +116,11 @@ impl Rebuild<'_> {
             }
             let mut bytes = bytes;
             if name == "NORMAL" && is_float(&accessor, "VEC3") {
-                self.fixed_normals += unit_normals(&mut bytes);
+                let fixed = unit_normals(&mut bytes);
+                self.repaired(fixed, 0);
             }
             refresh_any_bounds(&mut accessor, &bytes);
-            let out = self.push_accessor(accessor, element, &bytes, Usage::Vertex);
+            let out = self.push(accessor, element, &bytes, Usage::Vertex);
             attributes.insert(name.clone(), json!(out));
         }
         self.relaid_weights(weights, split.of.len(), &mut attributes);
@@ -115,7 +131,7 @@ impl Rebuild<'_> {
                 for (name, a) in target.as_object().into_iter().flatten() {
                     let (mut accessor, element, bytes) = self.gathered(a, name, &split.of)?;
                     refresh_any_bounds(&mut accessor, &bytes);
-                    let out = self.push_accessor(accessor, element, &bytes, Usage::Vertex);
+                    let out = self.push(accessor, element, &bytes, Usage::Vertex);
                     copy.insert(name.clone(), json!(out));
                 }
                 copies.push(Value::Object(copy));
@@ -123,23 +139,24 @@ impl Rebuild<'_> {
             out.insert("targets".into(), Value::Array(copies));
         }
         let count = split.of.len();
-        let v = self.b.view(&floats(&split.uvs), Some(ARRAY_BUFFER));
-        let uv = self.b.accessor(v, FLOAT as u32, "VEC2", count);
+        let v = self.builder().view(&floats(&split.uvs), Some(ARRAY_BUFFER));
+        let uv = self.builder().accessor(v, FLOAT, "VEC2", count);
         attributes.insert(format!("TEXCOORD_{n}"), json!(uv));
         out.insert(
             "indices".into(),
             json!(self.index_accessor(&split.indices, count)),
         );
         let first = instance.first_vertex;
-        let values: Vec<f32> = split
+        let ao: Vec<f32> = split
             .of
             .iter()
-            .map(|&v| baked.values.get(first + v as usize).copied())
+            .map(|&v| values.get(first + v as usize).copied())
             .collect::<Option<_>>()
             .ok_or("a primitive instance lies outside the AO values")?;
-        let kept_color = baked.color && attributes.contains_key("COLOR_0");
-        let add_color = baked.color && !attributes.contains_key("COLOR_0");
-        self.b.ao_attributes(&values, add_color, &mut attributes);
+        let kept_color = color && attributes.contains_key("COLOR_0");
+        let add_color = color && !attributes.contains_key("COLOR_0");
+        self.builder()
+            .ao_attributes(&ao, add_color, &mut attributes);
         out.insert("attributes".into(), Value::Object(attributes));
         Ok((Value::Object(out), kept_color))
     }
@@ -161,7 +178,7 @@ impl Rebuild<'_> {
         let indices: Vec<u32> = match primitive.get("indices") {
             Some(i) => {
                 let i = as_index(i).ok_or("indices is not an index")?;
-                let (a, element, bytes) = self.elements(i)?;
+                let (a, element, bytes) = self.input_elements(i)?;
                 let ct = a.get("componentType").and_then(Value::as_u64).unwrap_or(0);
                 bytes
                     .chunks_exact(element)
@@ -244,7 +261,7 @@ impl Rebuild<'_> {
         of: &[u32],
     ) -> Result<(Value, usize, Vec<u8>), String> {
         let i = as_index(a).ok_or(format!("attribute {name} is not an index"))?;
-        let (mut accessor, element, bytes) = self.elements(i)?;
+        let (mut accessor, element, bytes) = self.input_elements(i)?;
         let mut out = Vec::with_capacity(of.len() * element);
         for &v in of {
             let at = v as usize * element;
@@ -269,7 +286,8 @@ impl Rebuild<'_> {
         let float_vec4 = weights.iter().all(|w| is_float(&w.2, "VEC4"));
         if float_vec4 && !weights.is_empty() {
             let mut sets: Vec<&mut Vec<u8>> = weights.iter_mut().map(|w| &mut w.4).collect();
-            self.fixed_weights += normalize_weights(&mut sets, count);
+            let fixed = normalize_weights(&mut sets, count);
+            self.repaired(0, fixed);
         }
         for (_, name, mut accessor, element, bytes) in weights {
             if is_float(&accessor, "VEC4") {
@@ -277,7 +295,7 @@ impl Rebuild<'_> {
             } else {
                 refresh_any_bounds(&mut accessor, &bytes);
             }
-            let out = self.push_accessor(accessor, element, &bytes, Usage::Vertex);
+            let out = self.push(accessor, element, &bytes, Usage::Vertex);
             attributes.insert(name, json!(out));
         }
     }
@@ -296,44 +314,6 @@ impl Rebuild<'_> {
             (UNSIGNED_INT, 4, bytes)
         };
         let a = json!({"componentType": component_type, "type": "SCALAR", "count": indices.len()});
-        self.push_accessor(a, size, &bytes, Usage::Index)
-    }
-}
-
-/// Whether accessor `a` is float of `kind`.
-fn is_float(a: &Value, kind: &str) -> bool {
-    a.get("componentType").and_then(Value::as_u64) == Some(FLOAT)
-        && a.get("type").and_then(Value::as_str) == Some(kind)
-}
-
-/// Recomputes accessor `a`'s `min` and `max` (where it has them) from its elements `bytes`,
-/// of any component type (integers as their stored values).
-fn refresh_any_bounds(a: &mut Value, bytes: &[u8]) {
-    if a.get("min").is_none() && a.get("max").is_none() {
-        return;
-    }
-    let ct = a.get("componentType").and_then(Value::as_u64).unwrap_or(0);
-    let kind = a.get("type").and_then(Value::as_str).unwrap_or_default();
-    let (Some(size), Some(components)) = (component_size(ct), component_count(kind)) else {
-        return;
-    };
-    if ct == FLOAT {
-        return refresh_bounds(a, bytes, components);
-    }
-    let mut lo = vec![f64::INFINITY; components];
-    let mut hi = vec![f64::NEG_INFINITY; components];
-    for e in bytes.chunks_exact(size * components) {
-        for c in 0..components {
-            let x = read_component(&e[c * size..], ct as u32, false);
-            lo[c] = lo[c].min(x);
-            hi[c] = hi[c].max(x);
-        }
-    }
-    let ints = |v: Vec<f64>| json!(v.into_iter().map(|x| x as i64).collect::<Vec<_>>());
-    if a.get("min").is_some() {
-        a["min"] = ints(lo);
-    }
-    if a.get("max").is_some() {
-        a["max"] = ints(hi);
+        self.push(a, size, &bytes, Usage::Index)
     }
 }

@@ -511,7 +511,7 @@ fn preserving_renormalizes_weights_that_do_not_sum_to_1_and_keeps_those_that_do(
             <[f32; 4]>::try_from(&w1[k][..]).unwrap(),
         ];
         assert_eq!(
-            super::preserve::weights_normalized(&written),
+            super::elements::weights_normalized(&written),
             Some(true),
             "vertex {k}: {written:?}"
         );
@@ -548,7 +548,7 @@ fn preserving_renormalizes_weights_that_do_not_sum_to_1_and_keeps_those_that_do(
 
 /// The input's vertices 1 and 3 break the rule the fix is for (so the test above can fail).
 fn weights_before_fix_fail_the_rule(weights: &[Weights; 4]) -> bool {
-    let check = |k: usize| super::preserve::weights_normalized(&weights[k]);
+    let check = |k: usize| super::elements::weights_normalized(&weights[k]);
     check(0) == Some(true)
         && check(1) == Some(false)
         && check(2) == Some(true)

@@ -16,8 +16,7 @@ use crate::mesh::gltf::glb::{self, ChunkError, CHUNK_BIN, CHUNK_JSON};
 use serde_json::Value;
 use std::collections::HashMap;
 
-/// How far from 1 the length of a float `NORMAL` may be.
-pub(super) const UNIT_TOLERANCE: f64 = 5e-4;
+use super::elements::UNIT_TOLERANCE;
 
 /// A parsed file: its JSON, and the bytes of each buffer (`None` where they cannot be had).
 pub(super) struct Parsed {
@@ -651,7 +650,7 @@ impl Checker<'_> {
         };
         if let Some(k) = (0..vertices)
             .take_while(|_| !weights.is_empty())
-            .find(|&k| super::preserve::weights_normalized(&at(k)) == Some(false))
+            .find(|&k| super::elements::weights_normalized(&at(k)) == Some(false))
         {
             self.err(format!("{here}: the weights of vertex {k} do not sum to 1"));
         }
