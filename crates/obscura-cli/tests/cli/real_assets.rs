@@ -330,3 +330,57 @@ fn an_overlap_rule_keeps_shared_uvs_and_the_default_lays_them_out() {
         "a mean of both halves is on neither"
     );
 }
+
+/// A laid-out primitive's triangles keep the input's winding, also under a mirroring node
+/// (where the loader reverses each triangle to keep its front side): the same triangles of
+/// the same positions, each in the same cyclic order.
+#[test]
+fn a_laid_out_primitive_keeps_its_winding_under_a_mirroring_node() {
+    use obscura::testing::assets::read_accessor;
+    let (mut doc, bin) = split_glb(&std::fs::read(kinds().join("glass.glb")).unwrap());
+    doc["nodes"][0]["scale"] = serde_json::json!([-1.0, 1.0, 1.0]);
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("mirrored-node.glb");
+    std::fs::write(&input, obscura::testing::encode::glb(&doc, &bin)).unwrap();
+    let out = dir.path().join("out.glb");
+    let o = run(
+        Path::new(env!("CARGO_BIN_EXE_obscura")),
+        &[
+            "bake",
+            s(&input),
+            "-o",
+            s(&out),
+            "--texture",
+            "128",
+            "--atlas",
+            "new",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (output, obin) = split_glb(&std::fs::read(&out).unwrap());
+    // Each triangle as its corners' positions, rotated to start at the smallest.
+    let triangles = |doc: &Value, bin: &[u8], p: &Value| -> Vec<[[u64; 3]; 3]> {
+        let positions =
+            read_accessor(doc, bin, index(&p["attributes"]["POSITION"]).unwrap()).unwrap();
+        let indices = read_accessor(doc, bin, index(&p["indices"]).unwrap()).unwrap();
+        let key = |i: &Vec<f64>| -> [u64; 3] {
+            let v = &positions[i[0] as usize];
+            [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()]
+        };
+        let mut out: Vec<[[u64; 3]; 3]> = indices
+            .chunks_exact(3)
+            .map(|t| {
+                let c = [key(&t[0]), key(&t[1]), key(&t[2])];
+                let first = (0..3).min_by_key(|&k| c[k]).unwrap();
+                [c[first], c[(first + 1) % 3], c[(first + 2) % 3]]
+            })
+            .filter(|c| c[0] != c[1] && c[1] != c[2] && c[0] != c[2])
+            .collect();
+        out.sort_unstable();
+        out
+    };
+    let before = triangles(&doc, &bin, &doc["meshes"][0]["primitives"][0]);
+    let after = triangles(&output, &obin, &output["meshes"][0]["primitives"][0]);
+    assert!(!before.is_empty());
+    assert_eq!(before, after);
+}

@@ -1470,3 +1470,18 @@ proptest! {
         stream_agrees_with_load(&edits, keep, block);
     }
 }
+
+#[test]
+fn primitive_triangles_are_the_loaders_in_the_primitives_own_winding() {
+    use super::primitive_triangles;
+    assert_eq!(primitive_triangles(4, &[0, 0, 1, 1, 2, 3, 4]), [[1, 2, 3]]);
+    assert_eq!(
+        primitive_triangles(5, &[0, 1, 2, 3, 4]),
+        [[0, 1, 2], [2, 1, 3], [2, 3, 4]]
+    );
+    assert_eq!(
+        primitive_triangles(6, &[0, 1, 2, 3]),
+        [[0, 1, 2], [0, 2, 3]]
+    );
+    assert!(primitive_triangles(5, &[0, 1]).is_empty());
+}
