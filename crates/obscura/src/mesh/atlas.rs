@@ -180,6 +180,23 @@ fn generate(
     while let Some(&p) = paddings.last().filter(|&&p| p > 1) {
         paddings.push(p / 2);
     }
+    // A padding at which the charts cannot fit at any density is skipped rather than tried 16
+    // times (each try packs every chart): every chart covers a texel, and charts at least
+    // `padding` apart claim disjoint squares of side 1 + padding, which can stick out of the
+    // texture by half a padding. So n charts need n·(1 + p)² ≤ (resolution + p)² texels.
+    // Only hopeless paddings are skipped, so the layout is the same; the last one (1) is
+    // always tried.
+    // SAFETY: a live atlas whose charts are computed and parameterized.
+    let charts = u64::from(unsafe { (*atlas.0).chart_count });
+    let fits = |p: u32| {
+        let (p, side) = (u64::from(p), u64::from(options.resolution));
+        charts * (1 + p) * (1 + p) <= (side + p) * (side + p)
+    };
+    let last = paddings.len() - 1;
+    let paddings: Vec<u32> = (paddings.iter().enumerate())
+        .filter(|&(k, &p)| k == last || fits(p))
+        .map(|(_, &p)| p)
+        .collect();
     let mut attempts = 0;
     for padding in paddings {
         let mut texels_per_unit = 0.0f32;
