@@ -30,7 +30,16 @@ pub(crate) fn uv_triangles_of(
     mesh: &Mesh,
     keep: impl Fn(usize) -> bool,
 ) -> Option<Vec<UvTriangle>> {
-    let uvs = mesh.corner_uvs.as_ref()?;
+    uv_triangles_with(mesh, mesh.corner_uvs.as_ref()?, keep)
+}
+
+/// [`uv_triangles_of`] with the corner UVs `uvs` (parallel to `mesh.polygons`) in place of
+/// the mesh's own.
+pub(crate) fn uv_triangles_with(
+    mesh: &Mesh,
+    uvs: &[[f32; 2]],
+    keep: impl Fn(usize) -> bool,
+) -> Option<Vec<UvTriangle>> {
     if uvs.len() != mesh.polygons.len() {
         debug_assert!(false, "corner_uvs is not parallel to polygons");
         return None;

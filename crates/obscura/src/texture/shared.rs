@@ -12,7 +12,7 @@
 
 use super::raster::{rasterize_wrapped, NO_TRIANGLE};
 use crate::mesh::gltf::GltfSource;
-use crate::mesh::uv::UvTriangle;
+use crate::mesh::uv::uv_triangles_with;
 use crate::mesh::Mesh;
 
 /// The share of an instance's covered texels that, shared with other triangles, makes it an
@@ -44,30 +44,20 @@ pub fn instance_texels(mesh: &Mesh, source: &GltfSource, size: u32) -> Vec<Insta
     let Some(uvs) = source.own_corner_uvs(mesh) else {
         return out;
     };
-    let instance_of = source.face_instances(mesh);
+    let mut in_set = vec![false; mesh.face_count()];
     for set in source.texture_sets(mesh) {
-        let mut triangles = Vec::with_capacity(set.faces.len());
-        let mut owner = Vec::with_capacity(set.faces.len());
+        in_set.fill(false);
         for &f in &set.faces {
-            let f = f as usize;
-            let (face, start) = (mesh.face(f), mesh.polygon_starts[f] as usize);
-            for k in 1..face.len().saturating_sub(1) {
-                let corners = [0, k, k + 1];
-                let uv = corners.map(|c| uvs[start + c]);
-                let v = corners.map(|c| face[c]);
-                if uv.iter().flatten().all(|x| x.is_finite())
-                    && v[0] != v[1]
-                    && v[1] != v[2]
-                    && v[0] != v[2]
-                {
-                    triangles.push(UvTriangle {
-                        vertices: v,
-                        uvs: uv,
-                    });
-                    owner.push(instance_of[f]);
-                }
-            }
+            in_set[f as usize] = true;
         }
+        let Some(triangles) = uv_triangles_with(mesh, &uvs, |f| in_set[f]) else {
+            continue;
+        };
+        // A fan triangle starts at its face's first vertex, which names the face's instance.
+        let owner: Vec<usize> = triangles
+            .iter()
+            .map(|t| source.vertex_instance(t.vertices[0]))
+            .collect();
         let coverage = rasterize_wrapped(&triangles, set.wrap, size, size);
         let mut add = |t: u32, covered: u64, shared: u64| {
             if let Some(slot) = owner.get(t as usize).and_then(|&k| out.get_mut(k)) {

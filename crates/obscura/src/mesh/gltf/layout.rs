@@ -18,6 +18,7 @@ use super::GltfSource;
 use crate::mesh::atlas::{self, AtlasError, AtlasOptions, AtlasStats};
 use crate::mesh::wrap::Wrap;
 use crate::mesh::Mesh;
+use std::borrow::Cow;
 
 /// Twice the UV area at or below which a triangle is flat in the layout.
 const FLAT_AREA: f64 = 1e-12;
@@ -72,28 +73,15 @@ impl GltfSource {
     pub fn unusable_instances(&self, mesh: &Mesh) -> Vec<bool> {
         let n = self.instances.len();
         let (mut flat, mut all) = (vec![0usize; n], vec![0usize; n]);
-        let corner = |f: usize, c: usize, v: u32| -> Option<[f32; 2]> {
-            match &mesh.corner_uvs {
-                Some(uvs) => uvs.get(mesh.polygon_starts[f] as usize + c).copied(),
-                None => self.vertex_uvs.get(v as usize).copied(),
-            }
+        let Some(uvs) = self.own_corner_uvs(mesh) else {
+            return vec![false; n];
         };
         for (f, k) in self.face_instances(mesh).into_iter().enumerate() {
-            let face = mesh.face(f);
-            if k >= n || face.len() != 3 {
+            let start = mesh.polygon_starts[f] as usize;
+            if k >= n || mesh.face(f).len() != 3 {
                 continue;
             }
-            let uv: Option<Vec<[f32; 2]>> = face
-                .iter()
-                .enumerate()
-                .map(|(c, &v)| corner(f, c, v))
-                .collect();
-            let Some([a, b, c]) = uv
-                .as_deref()
-                .and_then(|u| <[[f32; 2]; 3]>::try_from(u).ok())
-            else {
-                continue;
-            };
+            let [a, b, c] = [uvs[start], uvs[start + 1], uvs[start + 2]];
             if !a.iter().chain(&b).chain(&c).all(|x| x.is_finite()) {
                 continue;
             }
@@ -127,13 +115,16 @@ impl GltfSource {
     /// vertex range holds the face's first vertex; `instances.len()` for a face past them.
     pub fn face_instances(&self, mesh: &Mesh) -> Vec<usize> {
         (0..mesh.face_count())
-            .map(|f| {
-                let first = mesh.face(f).first().copied().unwrap_or(0) as usize;
-                // Instances are in append order: their vertex ranges ascend.
-                self.instances
-                    .partition_point(|i| i.first_vertex + i.vertex_count <= first)
-            })
+            .map(|f| self.vertex_instance(mesh.face(f).first().copied().unwrap_or(0)))
             .collect()
+    }
+
+    /// The instance whose vertex range holds vertex `v` of the loaded mesh;
+    /// `instances.len()` past them.
+    pub fn vertex_instance(&self, v: u32) -> usize {
+        // Instances are in append order: their vertex ranges ascend.
+        self.instances
+            .partition_point(|i| i.first_vertex + i.vertex_count <= v as usize)
     }
 
     /// Lays out the instances of `mesh` that `scope` names in a new UV atlas, and gives
@@ -190,26 +181,19 @@ impl GltfSource {
         if laid.polygons.len() != part.polygons.len() || atlas_uvs.len() != laid.polygons.len() {
             return Err(AtlasError::Mismatch);
         }
-        let own = mesh.corner_uvs.take();
-        let mut uvs = Vec::with_capacity(mesh.polygons.len());
-        let mut next = 0usize;
+        // Every other face keeps its own UVs.
+        let mut uvs = self
+            .own_corner_uvs(mesh)
+            .map_or_else(|| vec![[f32::NAN; 2]; mesh.polygons.len()], Cow::into_owned);
+        let mut next = atlas_uvs.iter();
         for f in 0..mesh.face_count() {
-            let start = mesh.polygon_starts[f] as usize;
-            for (c, &v) in mesh.face(f).iter().enumerate() {
-                let uv = if chosen(f) {
-                    next += 1;
-                    atlas_uvs[next - 1]
-                } else {
-                    match &own {
-                        Some(own) => own[start + c],
-                        None => self
-                            .vertex_uvs
-                            .get(v as usize)
-                            .copied()
-                            .ok_or(AtlasError::Mismatch)?,
-                    }
-                };
-                uvs.push(uv);
+            let corners = mesh.polygon_starts[f] as usize..mesh.polygon_starts[f + 1] as usize;
+            for uv in &mut uvs[corners] {
+                if chosen(f) {
+                    *uv = *next.next().ok_or(AtlasError::Mismatch)?;
+                } else if !uv.iter().all(|x| x.is_finite()) {
+                    return Err(AtlasError::Mismatch);
+                }
             }
         }
         mesh.corner_uvs = Some(uvs);
@@ -219,16 +203,16 @@ impl GltfSource {
 
     /// The UVs the instances have of their own, per corner of `mesh`'s faces (NaN for the
     /// corners of instances without); `None` when no instance has any.
-    pub fn own_corner_uvs(&self, mesh: &Mesh) -> Option<Vec<[f32; 2]>> {
+    pub fn own_corner_uvs<'m>(&self, mesh: &'m Mesh) -> Option<Cow<'m, [[f32; 2]]>> {
         if let Some(uvs) = &mesh.corner_uvs {
-            return Some(uvs.clone());
+            return Some(Cow::Borrowed(uvs));
         }
         if self.vertex_uvs.is_empty() {
             return None;
         }
         let nan = [f32::NAN; 2];
         let uv = |&v: &u32| self.vertex_uvs.get(v as usize).copied().unwrap_or(nan);
-        Some(mesh.polygons.iter().map(uv).collect())
+        Some(Cow::Owned(mesh.polygons.iter().map(uv).collect()))
     }
 
     /// Whether instance `k` was given the new atlas by [`GltfSource::lay_out`].
