@@ -90,12 +90,7 @@ impl GltfSource {
         // The set of each instance (the last entry: faces past every instance), found on its
         // first face: what a face's set depends on is its instance's, looked up once.
         let mut set_of: Vec<Option<usize>> = vec![None; self.instances.len() + 1];
-        for f in 0..mesh.face_count() {
-            let first = mesh.face(f).first().copied().unwrap_or(0) as usize;
-            // Instances are in append order: their vertex ranges ascend.
-            let k = self
-                .instances
-                .partition_point(|i| i.first_vertex + i.vertex_count <= first);
+        for (f, k) in self.face_instances(mesh).into_iter().enumerate() {
             let at = *set_of[k].get_or_insert_with(|| {
                 let key = keys.get(k).copied().unwrap_or(Key::NoMaterial);
                 let at = match sets.iter().position(|(other, _)| *other == key) {
@@ -161,7 +156,7 @@ impl GltfSource {
     }
 
     /// The material of instance `k`'s primitive, if it has one.
-    pub(super) fn instance_material(&self, k: usize) -> Option<usize> {
+    pub fn instance_material(&self, k: usize) -> Option<usize> {
         let i = self.instances.get(k)?;
         let mesh = array(&self.document, "meshes").get(i.mesh)?;
         index(array(mesh, "primitives").get(i.primitive)?, "material")

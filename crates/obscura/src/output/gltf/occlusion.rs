@@ -179,19 +179,13 @@ struct BakedSpace {
 /// The materials of the baked primitives of `source` with the texture space the bake used for
 /// each, and how many primitive instances have no material.
 fn baked_materials(source: &GltfSource) -> (HashMap<usize, BakedSpace>, usize) {
-    let doc = &source.document;
     let mut baked: HashMap<usize, BakedSpace> = HashMap::new();
     let mut without = 0usize;
-    for (k, instance) in source.instances.iter().enumerate() {
+    for k in 0..source.instances.len() {
         if source.is_laid_out(k) {
             continue; // their AO goes through `atlas_materials`
         }
-        let material = array(doc, "meshes")
-            .get(instance.mesh)
-            .map(|m| array(m, "primitives"))
-            .and_then(|p| p.get(instance.primitive))
-            .and_then(|p| index(p, "material"));
-        match material {
+        match source.instance_material(k) {
             Some(m) => {
                 let space = source.texture_spaces.get(k).copied().flatten();
                 baked.insert(
@@ -286,17 +280,21 @@ pub fn check(source: &GltfSource, into: AoInto) -> Result<(), String> {
 /// Puts the AO into the materials of the baked primitives of `source`; returns notes for
 /// the user. Errors: `--ao-into orm` on a material whose metallic-roughness image is not a
 /// PNG or lies in another texture space than the bake ([`check`] finds them before a bake).
+///
+/// `atlas` and `default` are what the primitives' copies were written with: the laid-out
+/// primitives' materials ([`atlas_materials`]) and the material of those without one
+/// ([`default_material`]).
 pub(super) fn add(
     occlusion: &Occlusion<'_>,
     source: &GltfSource,
     parts: &mut Parts<'_>,
     b: &mut Builder,
     container: Container,
+    (atlas_plan, default): (Option<&AtlasMaterials>, Option<(usize, usize)>),
 ) -> Result<Vec<String>, String> {
     let mut notes = Vec::new();
     // The baked materials, with their texture transform; instances without a material.
     let (baked, without) = baked_materials(source);
-    let default = default_material(source, occlusion);
     if without > 0 && default.is_none() {
         notes.push(format!(
             "{without} primitive instances have no material to take an occlusionTexture; \
@@ -361,10 +359,10 @@ pub(super) fn add(
             target["pbrMetallicRoughness"]["metallicRoughnessTexture"]["index"] = json!(texture);
         }
     }
-    if let Some(atlas) = occlusion.atlas {
+    if let (Some(atlas), Some(plan)) = (occlusion.atlas, atlas_plan) {
         let texture = *gray_texture[atlas.map]
             .get_or_insert_with(|| gray(&occlusion.maps[atlas.map], parts, b, container));
-        add_atlas(source, texture, parts, &mut replaced, &mut notes)?;
+        add_atlas(plan, texture, parts, &mut replaced, &mut notes)?;
     }
     if let Some((k, index)) = default {
         let texture =
@@ -420,15 +418,11 @@ pub(super) fn free_tex_coord(primitive: &Value) -> usize {
 pub(super) fn default_material(
     source: &GltfSource,
     occlusion: &Occlusion<'_>,
+    atlas: Option<&AtlasMaterials>,
 ) -> Option<(usize, usize)> {
     let doc = &source.document;
-    let without = source.instances.iter().enumerate().any(|(k, i)| {
-        !source.is_laid_out(k)
-            && array(doc, "meshes")
-                .get(i.mesh)
-                .and_then(|m| array(m, "primitives").get(i.primitive))
-                .is_some_and(|p| index(p, "material").is_none())
-    });
+    let without = (0..source.instances.len())
+        .any(|k| !source.is_laid_out(k) && source.instance_material(k).is_none());
     if !without {
         return None;
     }
@@ -436,9 +430,7 @@ pub(super) fn default_material(
     let map = (0..occlusion.maps.len()).find(|&k| {
         Some(k) != atlas_map && occlusion.maps[k].materials.is_none_or(<[usize]>::is_empty)
     })?;
-    let added = occlusion
-        .atlas
-        .map_or(0, |_| atlas_materials(source).added.len());
+    let added = atlas.map_or(0, |a| a.added.len());
     Some((map, array(doc, "materials").len() + added))
 }
 
@@ -515,13 +507,12 @@ pub(super) fn atlas_materials(source: &GltfSource) -> AtlasMaterials {
 /// Points the materials of the laid-out primitives at the atlas's `texture` (see
 /// [`atlas_materials`]): in place, in copies, or in new materials appended to the list.
 fn add_atlas(
-    source: &GltfSource,
+    plan: &AtlasMaterials,
     texture: usize,
     parts: &mut Parts<'_>,
     replaced: &mut Vec<String>,
     notes: &mut Vec<String>,
 ) -> Result<(), String> {
-    let plan = atlas_materials(source);
     let info = |material: &Value, n: usize| {
         let mut info = json!({"index": texture, "texCoord": n});
         if let Some(strength) = material.pointer("/occlusionTexture/strength") {

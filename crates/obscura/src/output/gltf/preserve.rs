@@ -86,16 +86,20 @@ pub fn encode_preserving_with(
     occlusion: Option<&Occlusion<'_>>,
 ) -> Result<Preserved, String> {
     let doc = &source.document;
+    // The new materials (of the laid-out primitives, of those without one), planned once: the
+    // primitives' copies name them, and the occlusion step adds them.
+    let atlas = occlusion
+        .and_then(|o| o.atlas)
+        .map(|a| super::relaid::AtlasPlan::new(source, a.mesh));
+    let atlas_materials = atlas.as_ref().map(super::relaid::AtlasPlan::materials);
+    let default =
+        occlusion.and_then(|o| super::occlusion::default_material(source, o, atlas_materials));
     let baked = Baked {
         by_node: instances_by_node(source, values)?,
         values,
         color: occlusion.is_none(),
-        atlas: occlusion
-            .and_then(|o| o.atlas)
-            .map(|a| super::relaid::AtlasPlan::new(source, a.mesh)),
-        default_material: occlusion
-            .and_then(|o| super::occlusion::default_material(source, o))
-            .map(|(_, m)| m),
+        default_material: default.map(|(_, m)| m),
+        atlas,
     };
     let mut w = Rebuild {
         source,
@@ -142,6 +146,13 @@ pub fn encode_preserving_with(
             },
             &mut w.b,
             container,
+            (
+                baked
+                    .atlas
+                    .as_ref()
+                    .map(super::relaid::AtlasPlan::materials),
+                default,
+            ),
         )?;
         w.notes.extend(added);
     }

@@ -54,6 +54,11 @@ impl<'s> AtlasPlan<'s> {
             materials: atlas_materials(source),
         }
     }
+
+    /// The materials the laid-out primitives take.
+    pub(super) fn materials(&self) -> &AtlasMaterials {
+        &self.materials
+    }
 }
 
 /// The vertices of a laid-out primitive's copy and its triangles in them.
