@@ -384,7 +384,12 @@ fn overlapping_islands_are_laid_out_or_baked_by_the_rule_asked_for() {
 
 /// Appends `bytes` to the asset's buffer (4-byte aligned) as a new buffer view; returns its
 /// index.
-fn push_view(doc: &mut Value, bin: &mut Vec<u8>, bytes: &[u8], target: Option<u32>) -> usize {
+pub(crate) fn push_view(
+    doc: &mut Value,
+    bin: &mut Vec<u8>,
+    bytes: &[u8],
+    target: Option<u32>,
+) -> usize {
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }

@@ -158,21 +158,11 @@ fn a_laid_out_primitive_sharing_a_material_gets_a_copy_of_it() {
     let primitives = doc["meshes"][0]["primitives"].as_array_mut().unwrap();
     assert!(primitives[1]["attributes"].get("TEXCOORD_0").is_none());
     primitives[1]["material"] = serde_json::json!(0);
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("shared.glb");
-    std::fs::write(&input, obscura::testing::encode::glb(&doc, &bin)).unwrap();
-    let out = dir.path().join("out.glb");
-    let o = run(
-        Path::new(env!("CARGO_BIN_EXE_obscura")),
-        &["bake", s(&input), "-o", s(&out), "--texture", "256"],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (output, obin, said) = bake_edited(&doc, &bin, &["--texture", "256"]);
     assert!(
-        stderr(&o).contains("materials 0 are also used by primitives that keep their own UVs"),
-        "{}",
-        stderr(&o)
+        said.contains("materials 0 are also used by primitives that keep their own UVs"),
+        "{said}"
     );
-    let (output, obin) = split_glb(&std::fs::read(&out).unwrap());
     assert_eq!(len(&output, "materials"), len(&doc, "materials") + 1);
     assert_eq!(len(&output, "nodes"), len(&doc, "nodes"));
     let out_primitives = output["meshes"][0]["primitives"].as_array().unwrap();
@@ -203,17 +193,12 @@ fn a_laid_out_primitive_sharing_a_material_gets_a_copy_of_it() {
 
 /// Appends float `VEC2` elements to a GLB's buffer as a new accessor; returns its index.
 fn push_vec2_accessor(doc: &mut Value, bin: &mut Vec<u8>, items: &[[f32; 2]]) -> usize {
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let offset = bin.len();
-    bin.extend(items.iter().flatten().flat_map(|x| x.to_le_bytes()));
-    let views = doc["bufferViews"].as_array_mut().unwrap();
-    views.push(
-        serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": bin.len() - offset}),
-    );
-    let view = views.len() - 1;
-    doc["buffers"][0]["byteLength"] = serde_json::json!(bin.len());
+    let bytes: Vec<u8> = items
+        .iter()
+        .flatten()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    let view = crate::gltf_asset::push_view(doc, bin, &bytes, None);
     let accessors = doc["accessors"].as_array_mut().unwrap();
     accessors.push(
         serde_json::json!({"bufferView": view, "componentType": 5126,
@@ -222,17 +207,16 @@ fn push_vec2_accessor(doc: &mut Value, bin: &mut Vec<u8>, items: &[[f32; 2]]) ->
     accessors.len() - 1
 }
 
-/// Bakes `doc` and `bin` (written as a GLB) with `--texture 256`; the output's document and
-/// buffer, and the bake's stderr.
-fn bake_edited(doc: &Value, bin: &[u8]) -> (Value, Vec<u8>, String) {
+/// Bakes `doc` and `bin` (written as a GLB) with `flags`; the output's document and buffer,
+/// and the bake's stderr.
+fn bake_edited(doc: &Value, bin: &[u8], flags: &[&str]) -> (Value, Vec<u8>, String) {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("edited.glb");
     std::fs::write(&input, obscura::testing::encode::glb(doc, bin)).unwrap();
     let out = dir.path().join("out.glb");
-    let o = run(
-        Path::new(env!("CARGO_BIN_EXE_obscura")),
-        &["bake", s(&input), "-o", s(&out), "--texture", "256"],
-    );
+    let mut args = vec!["bake", s(&input), "-o", s(&out)];
+    args.extend_from_slice(flags);
+    let o = run(Path::new(env!("CARGO_BIN_EXE_obscura")), &args);
     assert!(o.status.success(), "{}", stderr(&o));
     let (output, obin) = split_glb(&std::fs::read(&out).unwrap());
     (output, obin, stderr(&o))
@@ -262,7 +246,7 @@ fn palette_uvs_are_laid_out_anew(palette: [f32; 2]) {
                 serde_json::json!(palette);
         }
     }
-    let (output, obin, said) = bake_edited(&doc, &bin);
+    let (output, obin, said) = bake_edited(&doc, &bin, &["--texture", "256"]);
     assert!(said.contains("got a new UV atlas"), "{said}");
     assert!(!said.contains("copies"), "{said}");
     check_counts(&doc, &output).unwrap();
@@ -289,7 +273,7 @@ fn a_primitive_without_a_material_gets_one_with_its_map() {
     let table = &mut doc["meshes"][0]["primitives"][0];
     assert!(table["attributes"].get("TEXCOORD_0").is_some());
     table.as_object_mut().unwrap().remove("material");
-    let (output, obin, said) = bake_edited(&doc, &bin);
+    let (output, obin, said) = bake_edited(&doc, &bin, &["--texture", "256"]);
     assert!(said.contains("without a material got one"), "{said}");
     let new = index(&output["meshes"][0]["primitives"][0]["material"]).unwrap();
     assert!(new >= len(&doc, "materials"));
@@ -339,25 +323,8 @@ fn a_laid_out_primitive_keeps_its_winding_under_a_mirroring_node() {
     use obscura::testing::assets::read_accessor;
     let (mut doc, bin) = split_glb(&std::fs::read(kinds().join("glass.glb")).unwrap());
     doc["nodes"][0]["scale"] = serde_json::json!([-1.0, 1.0, 1.0]);
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("mirrored-node.glb");
-    std::fs::write(&input, obscura::testing::encode::glb(&doc, &bin)).unwrap();
-    let out = dir.path().join("out.glb");
-    let o = run(
-        Path::new(env!("CARGO_BIN_EXE_obscura")),
-        &[
-            "bake",
-            s(&input),
-            "-o",
-            s(&out),
-            "--texture",
-            "128",
-            "--atlas",
-            "new",
-        ],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let (output, obin) = split_glb(&std::fs::read(&out).unwrap());
+    let flags = ["--texture", "128", "--atlas", "new"];
+    let (output, obin, _) = bake_edited(&doc, &bin, &flags);
     // Each triangle as its corners' positions, rotated to start at the smallest.
     let triangles = |doc: &Value, bin: &[u8], p: &Value| -> Vec<[[u64; 3]; 3]> {
         let positions =
