@@ -1,23 +1,18 @@
 //! `obscura bake`: flags → library calls → files (textures in texture.rs).
 
-use crate::cli::{BakeArgs, OptionArgs, TextureFormat};
+use crate::cli::{BakeArgs, TextureFormat};
 use crate::failure::Failure;
-use crate::progress::Bar;
+use crate::request;
 use crate::summary::summarize;
 use crate::texture::{
     atlas_for_texture, bake_extra_textures, bake_textures, dilate, plan_maps, texture_path,
     ExtraTextures, MapPlan, NewAtlas,
 };
-use obscura::bake::transfer::{self, Transfer};
-use obscura::bake::{
-    self, BakeError, BakeOptions, FitOptions, FitStats, Grouping, Preset, VertexFit,
-};
-use obscura::mesh::notice::{self, Notice, Spelling};
-use obscura::mesh::orientation::Oriented;
-use obscura::mesh::{self, LoadOptions};
+use obscura::bake::transfer;
+use obscura::job::{self, Loaded};
+use obscura::mesh;
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
-use obscura::report::memory::{PhaseMemory, PhaseUsage};
-use obscura::report::{Report, TextureMapReport, TextureReport, TransferReport};
+use obscura::report::{Report, TextureMapReport, TextureReport};
 use obscura::texture::{PngDepth, TextureBake};
 use std::path::Path;
 use std::time::Instant;
@@ -26,19 +21,26 @@ use std::time::Instant;
 /// or nothing) and the report, in that order.
 pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let t_total = Instant::now();
-    check_flag_combinations(&args)?;
+    let gltf_output = args
+        .output
+        .as_deref()
+        .and_then(output::gltf::Container::from_path);
+    let gltf_input = gltf_input_without_wrap(&args)?;
+    // A glTF output of a glTF input rebuilds the input (`preserve_gltf`) from this one load;
+    // the source also gives a glTF input's texture spaces (the wrap modes a texture follows).
+    let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
+    let plan = request::plan(request::of_bake(&args, &args.input, keep_gltf_source))?;
     let texture_path = texture_path(&args)?;
     check_outputs(&args, texture_path.as_deref())?;
-    let pool = thread_pool(args.threads)?;
-    let prep = prepare(&args, texture_path.as_deref())?;
-    let baked = bake_all(&args, &prep, &pool)?;
+    let prep = prepare(&args, plan, gltf_input, texture_path.as_deref())?;
+    let baked = bake_all(&args, &prep)?;
     let finished = Finished {
         args: &args,
         prep: &prep,
         baked: &baked,
     };
     let written = finished.write_outputs()?;
-    let report = finished.report(&written, &pool, t_total);
+    let report = finished.report(&written, t_total);
     let mut outputs = written.outputs;
     if let Some(path) = &args.report {
         outputs
@@ -57,45 +59,11 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Flags that do not go together, refused before anything is read.
-fn check_flag_combinations(args: &BakeArgs) -> Result<(), Failure> {
-    if args.from.is_some()
-        && (args.bent_normals.is_some()
-            || args.thickness.is_some()
-            || args.bent_normals_texture.is_some()
-            || args.thickness_texture.is_some())
-    {
-        return Err(Failure::input(
-            "--from (a transfer bake) does not make bent normals or thickness yet: bake them \
-             on HIGH itself",
-        ));
-    }
-    if args.vertex_fit == VertexFit::LeastSquares
-        && (args.from.is_some() || args.bent_normals.is_some())
-    {
-        return Err(Failure::input(
-            "--vertex-fit least-squares fits the AO of this mesh's own vertices: it does not go \
-             with --from or --bent-normals yet",
-        ));
-    }
-    if args.samples_per_area.is_some() && args.vertex_fit != VertexFit::LeastSquares {
-        return Err(Failure::input(
-            "--samples-per-area sets the samples of --vertex-fit least-squares; give that too",
-        ));
-    }
-    Ok(())
-}
-
 /// INPUT as it is baked, with everything decided about it before the bake.
 struct Prepared {
-    mesh: obscura::mesh::Mesh,
-    /// A glTF input's source: to rebuild it as the output, and for its texture spaces.
-    gltf_source: Option<mesh::gltf::GltfSource>,
+    /// The input read and oriented by the job (with HIGH).
+    loaded: Loaded,
     gltf_input: bool,
-    oriented: Oriented,
-    load_seconds: f64,
-    /// `--from HIGH`, loaded and oriented.
-    high: Option<obscura::mesh::Mesh>,
     /// The new UV atlas (`--atlas`), if one was made.
     atlas: Option<NewAtlas>,
     /// The `--texture` maps (none without --texture).
@@ -123,59 +91,45 @@ impl Prepared {
     }
 }
 
-/// Loads and orients INPUT (and HIGH), makes the atlas and plans the maps, and runs every
-/// check that can still refuse the bake: all before a ray is traced.
-fn prepare(args: &BakeArgs, texture_path: Option<&Path>) -> Result<Prepared, Failure> {
-    let t = Instant::now();
-    let load_options = LoadOptions {
-        max_vertices: args.options.max_elements,
-        ..LoadOptions::default()
-    };
-    // A glTF output of a glTF input rebuilds the input (`preserve_gltf`) from this one load.
-    let gltf_output = args
-        .output
-        .as_deref()
-        .and_then(output::gltf::Container::from_path);
-    let gltf_input = gltf_input_without_wrap(args)?;
-    // The source also gives a glTF input's texture spaces (the wrap modes a texture follows).
-    let keep_gltf_source = gltf_output.is_some() || (args.texture.is_some() && gltf_input);
-    let (mut mesh, gltf_source) = load_input(&args.input, &load_options, keep_gltf_source)?;
-    let (oriented, notices) = notice::orient(
-        &mut mesh,
-        args.options.flip_normals,
-        args.options.orientation,
-    );
-    let load_seconds = t.elapsed().as_secs_f64();
-    print_notices(&args.input, &notices, args.quiet);
-    let high = match &args.from {
-        Some(path) => Some(load_high(path, &load_options, args)?),
-        None => None,
-    };
-    let mut gltf_source = gltf_source;
-    let atlas = atlas_for_texture(args, &mut mesh, gltf_source.as_mut())?;
+/// Loads and orients INPUT (and HIGH) by `plan`, makes the atlas and plans the maps, and runs
+/// every check that can still refuse the bake: all before a ray is traced.
+fn prepare(
+    args: &BakeArgs,
+    plan: job::Plan,
+    gltf_input: bool,
+    texture_path: Option<&Path>,
+) -> Result<Prepared, Failure> {
+    let gltf_output = args.output.is_some()
+        && args
+            .output
+            .as_deref()
+            .and_then(output::gltf::Container::from_path)
+            .is_some();
+    let mut loaded = plan.load().map_err(request::failure)?;
+    request::print_warnings(loaded.warnings(), args.quiet);
+    let Loaded {
+        mesh, gltf_source, ..
+    } = &mut loaded;
+    let atlas = atlas_for_texture(args, mesh, gltf_source.as_mut())?;
     // A new atlas over the whole mesh is ours: clamped, whatever the input's samplers say; one
     // for some primitives of a kept scene is a texture set of its own.
     let whole_atlas = atlas.is_some_and(|a| !a.in_scene);
     let source_layout = gltf_source.as_ref().filter(|_| !whole_atlas);
     let plans = match texture_path {
-        Some(path) => plan_maps(args, &mesh, source_layout, whole_atlas, path)?,
+        Some(path) => plan_maps(args, mesh, source_layout, whole_atlas, path)?,
         None => Vec::new(),
     };
-    let preserve_planned = gltf_output.is_some() && !whole_atlas && args.bent_normals.is_none();
+    let preserve_planned = gltf_output && !whole_atlas && args.bent_normals.is_none();
     check_before_baking(
         args,
-        &mesh,
+        mesh,
         &plans,
-        gltf_output.is_some() && !preserve_planned,
+        gltf_output && !preserve_planned,
         gltf_source.as_ref().filter(|_| preserve_planned),
     )?;
     Ok(Prepared {
-        mesh,
-        gltf_source,
+        loaded,
         gltf_input,
-        oriented,
-        load_seconds,
-        high,
         atlas,
         plans,
     })
@@ -197,178 +151,42 @@ fn gltf_input_without_wrap(args: &BakeArgs) -> Result<bool, Failure> {
     Ok(gltf_input)
 }
 
-/// The per-vertex result of the bake.
-struct Solved {
-    result: bake::BakeResult,
-    bent: Option<bake::BentNormals>,
-    /// How the vertices found HIGH (a transfer bake).
-    vertex_transfer: Option<transfer::TransferCounts>,
-    fit: Option<FitStats>,
-}
-
-impl Solved {
-    /// A result with nothing besides the AO.
-    fn of(result: bake::BakeResult) -> Solved {
-        Solved {
-            result,
-            bent: None,
-            vertex_transfer: None,
-            fit: None,
-        }
-    }
-}
-
 /// What the bake made, for the outputs and the report.
 struct Baked<'h> {
-    options: BakeOptions,
-    transfer: Option<Transfer<'h>>,
-    solved: Solved,
-    solve_memory: Option<PhaseMemory>,
-    solve_usage: Option<PhaseUsage>,
-    thickness: Option<bake::Thickness>,
+    /// The job's per-vertex bake (and bent normals, thickness, the transfer from HIGH).
+    job: job::Baked<'h>,
     textures: Vec<TextureBake>,
     /// How the texels found HIGH (a transfer bake).
     texel_transfer: Option<transfer::TransferCounts>,
     extra_textures: ExtraTextures,
 }
 
-/// Bakes what the flags ask for: the vertices' AO (and bent normals), thickness, the texture
-/// maps and the extra maps over the one map's layout.
-fn bake_all<'h>(
-    args: &BakeArgs,
-    prep: &'h Prepared,
-    pool: &rayon::ThreadPool,
-) -> Result<Baked<'h>, Failure> {
-    let mesh = &prep.mesh;
-    let options = options_from_args(&args.options);
-    if !args.quiet {
-        for line in ignored_options(args, &options) {
-            eprintln!("obscura: note: {line}");
-        }
-    }
-    let bar = Bar::new("baking", args.quiet);
-    // The solve's own memory (elements, octree, all passes) above the loaded mesh.
-    let solve_memory = PhaseMemory::begin();
-    let transfer = match (&prep.high, &args.from) {
-        (Some(high), Some(path)) => Some(new_transfer(args, mesh, high, path)?),
-        _ => None,
-    };
-    let solved = solve(args, mesh, &options, transfer.as_ref(), pool, &bar)?;
-    let solve_usage = solve_memory.and_then(|m| m.usage());
-    bar.finish();
-    let thickness = match &args.thickness {
-        Some(_) => {
-            let t = Bar::run("thickness", args.quiet, pool, |progress| {
-                bake::bake_thickness(mesh, &options, progress)
-            })
-            .map_err(bake_failure(args, mesh))?;
-            Some(t)
-        }
-        None => None,
-    };
-    let (textures, texel_transfer) =
-        bake_textures(mesh, &options, &prep.plans, args, transfer.as_ref(), pool)?;
+/// Bakes what the flags ask for: the job's per-vertex bake (AO, bent normals, thickness), the
+/// texture maps and the extra maps over the one map's layout.
+fn bake_all<'h>(args: &BakeArgs, prep: &'h Prepared) -> Result<Baked<'h>, Failure> {
+    let loaded = &prep.loaded;
+    let (mesh, options, pool) = (&loaded.mesh, loaded.plan().options(), loaded.pool());
+    let job = loaded
+        .bake(&request::BarWatch::new(args.quiet))
+        .map_err(request::failure)?;
+    let (textures, texel_transfer) = bake_textures(
+        mesh,
+        options,
+        &prep.plans,
+        args,
+        job.transfer.as_ref(),
+        pool,
+    )?;
     let extra_textures = match prep.plans.as_slice() {
         // The one map's options, for the extra maps over the same layout.
-        [one] => bake_extra_textures(mesh, &options, &one.options, args, pool)?,
+        [one] => bake_extra_textures(mesh, options, &one.options, args, pool)?,
         _ => ExtraTextures::default(),
     };
     Ok(Baked {
-        options,
-        transfer,
-        solved,
-        solve_memory,
-        solve_usage,
-        thickness,
+        job,
         textures,
         texel_transfer,
         extra_textures,
-    })
-}
-
-/// A mesh's bake error as a failure; a mesh without elements says why.
-fn bake_error(path: &Path, mesh: &obscura::mesh::Mesh, e: BakeError) -> Failure {
-    match e {
-        BakeError::NoElements => Failure::input(format!(
-            "{}: {e}: {}",
-            path.display(),
-            obscura::bake::why_no_elements(mesh)
-        )),
-        BakeError::InvalidOption(_) => Failure::input(e.to_string()),
-        BakeError::Cancelled => Failure::runtime(e.to_string()),
-    }
-}
-
-/// The failure of INPUT's bake, for `map_err`.
-fn bake_failure<'a>(
-    args: &'a BakeArgs,
-    mesh: &'a obscura::mesh::Mesh,
-) -> impl Fn(BakeError) -> Failure + 'a {
-    move |e| bake_error(&args.input, mesh, e)
-}
-
-/// `--from HIGH`: the transfer from HIGH (at `path`) within the cage, `--cage` or one sized
-/// by INPUT.
-fn new_transfer<'h>(
-    args: &BakeArgs,
-    mesh: &obscura::mesh::Mesh,
-    high: &'h obscura::mesh::Mesh,
-    path: &Path,
-) -> Result<Transfer<'h>, Failure> {
-    let cage = args.cage.unwrap_or_default().distance(mesh.scene_length());
-    Transfer::new(high, cage).map_err(|e| match e {
-        BakeError::NoElements => bake_error(path, high, e),
-        e => Failure::input(format!("{}: {e}", path.display())),
-    })
-}
-
-/// The vertex bake the flags choose: from HIGH, with bent normals, by the least-squares fit,
-/// or the plain bake.
-fn solve(
-    args: &BakeArgs,
-    mesh: &obscura::mesh::Mesh,
-    options: &BakeOptions,
-    transfer: Option<&Transfer<'_>>,
-    pool: &rayon::ThreadPool,
-    bar: &Bar,
-) -> Result<Solved, Failure> {
-    let progress = |d: u64, n: u64| bar.update(d, n);
-    Ok(if let Some(t) = transfer {
-        let r = pool
-            .install(|| transfer::bake_transfer_with(mesh, t, options, &progress))
-            .map_err(bake_failure(args, mesh))?;
-        Solved {
-            vertex_transfer: Some(r.counts),
-            ..Solved::of(bake::BakeResult {
-                accessibility: r.accessibility,
-                stats: r.stats,
-            })
-        }
-    } else if args.bent_normals.is_some() {
-        let (r, b) = pool
-            .install(|| bake::bake_with_bent_normals(mesh, options, &progress))
-            .map_err(bake_failure(args, mesh))?;
-        Solved {
-            bent: Some(b),
-            ..Solved::of(r)
-        }
-    } else if args.vertex_fit == VertexFit::LeastSquares {
-        let fit = FitOptions {
-            samples_per_area: args.samples_per_area,
-            ..FitOptions::default()
-        };
-        let (r, stats) = pool
-            .install(|| bake::fit::bake_least_squares(mesh, options, &fit, &progress))
-            .map_err(bake_failure(args, mesh))?;
-        Solved {
-            fit: Some(stats),
-            ..Solved::of(r)
-        }
-    } else {
-        let r = pool
-            .install(|| bake::bake_with_progress(mesh, options, &progress))
-            .map_err(bake_failure(args, mesh))?;
-        Solved::of(r)
     })
 }
 
@@ -392,7 +210,7 @@ impl Finished<'_> {
     fn write_outputs(&self) -> Result<Written, Failure> {
         let Finished { args, prep, baked } = *self;
         let t = Instant::now();
-        let values = &baked.solved.result.accessibility;
+        let values = &baked.job.result.accessibility;
         let mut outputs = Transaction::default();
         let pngs = write_texture_files(&mut outputs, args, &baked.textures, &prep.plans)?;
         if let Some(path) = &args.output {
@@ -411,13 +229,13 @@ impl Finished<'_> {
         if let (Some(path), Some(bytes)) = (&args.thickness_texture, &extra.thickness) {
             outputs.write_bytes(path, bytes).map_err(output_failure)?;
         }
-        if let (Some(path), Some(b)) = (&args.bent_normals, &baked.solved.bent) {
+        if let (Some(path), Some(b)) = (&args.bent_normals, &baked.job.bent) {
             let flat: Vec<f32> = b.directions.iter().flatten().copied().collect();
             outputs
                 .write(path, |w| output::write_raw(w, &flat))
                 .map_err(output_failure)?;
         }
-        if let (Some(path), Some(t)) = (&args.thickness, &baked.thickness) {
+        if let (Some(path), Some(t)) = (&args.thickness, &baked.job.thickness) {
             outputs
                 .write(path, |w| output::write_raw(w, &t.values))
                 .map_err(output_failure)?;
@@ -440,7 +258,7 @@ impl Finished<'_> {
         path: &Path,
     ) -> Result<std::io::Result<()>, Failure> {
         let Finished { args, prep, baked } = *self;
-        let (mesh, values) = (&prep.mesh, &baked.solved.result.accessibility);
+        let (mesh, values) = (&prep.loaded.mesh, &baked.job.result.accessibility);
         // Each map into its materials (the one map into all of them), its image named after its
         // set when there are several.
         let packers: Vec<Box<output::gltf::PackIntoRed<'_>>> = baked
@@ -483,11 +301,11 @@ impl Finished<'_> {
                 .map(|map| output::gltf::NewAtlas { mesh, map }),
         });
         self.output_notes(path, gltf);
-        let bent = &baked.solved.bent;
+        let bent = &baked.job.bent;
         // The preserving writer keeps each node's own frame, and the bent normals are in the
         // baked (world) frame: with them, a glTF input is written as our one-node file.
         let preserved = if gltf && bent.is_none() && !prep.whole_atlas() {
-            let source = prep.gltf_source.as_ref();
+            let source = prep.loaded.gltf_source.as_ref();
             preserve_gltf(args, source, path, values, occlusion.as_ref())?
         } else {
             None
@@ -510,7 +328,7 @@ impl Finished<'_> {
     /// OBJ or beside a new atlas, a glTF input's scene with bent normals or a new atlas.
     fn output_notes(&self, path: &Path, gltf: bool) {
         let Finished { args, prep, baked } = *self;
-        let bent = baked.solved.bent.is_some();
+        let bent = baked.job.bent.is_some();
         let atlas = prep.atlas.is_some();
         let bent_path = args.bent_normals.as_deref().unwrap_or(path);
         if bent && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
@@ -533,7 +351,7 @@ impl Finished<'_> {
                 ),
             );
         }
-        if gltf && prep.whole_atlas() && prep.gltf_source.is_some() {
+        if gltf && prep.whole_atlas() && prep.loaded.gltf_source.is_some() {
             note(
                 args,
                 format!(
@@ -579,7 +397,7 @@ impl Finished<'_> {
         let options = output::gltf::GltfOptions {
             occlusion_png: png,
             name: args.input.file_stem().and_then(|s| s.to_str()),
-            bent_normals: baked.solved.bent.as_ref().map(|b| b.directions.as_slice()),
+            bent_normals: baked.job.bent.as_ref().map(|b| b.directions.as_slice()),
             // The bake's wrap modes where the layout reaches past [0, 1]; otherwise the
             // clamped sampler of our files (both read the same texels there).
             occlusion_wrap: match (textures.as_slice(), layout) {
@@ -587,55 +405,21 @@ impl Finished<'_> {
                 _ => [obscura::texture::Wrap::ClampToEdge; 2],
             },
         };
-        let values = &baked.solved.result.accessibility;
-        output::gltf::write_file(path, &prep.mesh, values, &options)
+        let values = &baked.job.result.accessibility;
+        output::gltf::write_file(path, &prep.loaded.mesh, values, &options)
     }
 
-    /// The run's report: what was baked, how, in what time and memory, and what was written (the
-    /// report itself included).
-    fn report(&self, written: &Written, pool: &rayon::ThreadPool, t_total: Instant) -> Report {
+    /// The run's report: the job's (what was baked, how, in what time and memory), with the
+    /// maps, the atlas and what was written (the report itself included).
+    fn report(&self, written: &Written, t_total: Instant) -> Report {
         let Finished { args, prep, baked } = *self;
-        let (mesh, result) = (&prep.mesh, &baked.solved.result);
-        let mut report = Report::new(
-            &args.input.display().to_string(),
-            mesh,
-            &baked.options,
-            result,
-        );
-        report.threads = pool.current_num_threads();
-        report.seconds.load = prep.load_seconds;
+        let mut report = prep.loaded.report(&baked.job);
         report.seconds.write = written.seconds;
         report.seconds.total = t_total.elapsed().as_secs_f64();
-        report.preset = args
-            .options
-            .preset
-            .unwrap_or(Preset::implied_by(args.options.method))
-            .to_string();
-        report.orientation = Some(prep.oriented.analysis);
-        report.flipped = prep.oriented.flipped;
-        report.peak_rss_bytes = baked
-            .solve_memory
-            .map_or_else(obscura::report::memory::peak_rss_bytes, |m| {
-                m.process_peak()
-            });
-        report.solve_peak_rss_bytes = baked.solve_usage.map(|u| u.peak);
-        report.solve_added_rss_bytes = baked.solve_usage.map(|u| u.added);
-        report.vertex_fit = baked.solved.fit;
         report.texture = texture_report(args, &baked.textures, &prep.plans);
-        report.bent_normals = baked.solved.bent.as_ref().map(|b| b.stats);
-        report.thickness = baked.thickness.as_ref().map(|t| t.stats);
         report.atlas = prep.atlas.map(|a| a.stats);
-        if let (Some(path), Some(t)) = (&args.from, &baked.transfer) {
-            report.transfer = Some(TransferReport {
-                high: path.display().to_string(),
-                cage: t.cage,
-                cage_spec: match args.cage.unwrap_or_default() {
-                    transfer::Cage::Auto => "auto".to_string(),
-                    transfer::Cage::Distance(d) => d.to_string(),
-                },
-                vertices: baked.solved.vertex_transfer.unwrap_or_default(),
-                texels: baked.texel_transfer,
-            });
+        if let Some(t) = &mut report.transfer {
+            t.texels = baked.texel_transfer;
         }
         report.written = written
             .outputs
@@ -729,77 +513,6 @@ pub(crate) fn output_failure(e: OutputError) -> Failure {
     } else {
         Failure::runtime(e.to_string())
     }
-}
-
-/// The bake options: the preset's choices, overridden by explicit flags.
-pub fn options_from_args(args: &OptionArgs) -> BakeOptions {
-    let mut options = BakeOptions::for_choice(args.preset, args.method, args.range);
-    if args.per_receiver {
-        options.grouping = Grouping::PerReceiver;
-    } else if let Some(n) = args.group {
-        options.grouping = Grouping::PerNode(n);
-    }
-    options.leaf_size = args.leaf_size as usize;
-    options.hemisphere_test = !args.no_hemisphere_test;
-    options.passes = args.passes.unwrap_or(options.passes);
-    options.combine = args.combine;
-    options.emitter_side = args.emitter_side.unwrap_or(options.emitter_side);
-    options.theta = args.theta;
-    options.rays = args.rays.unwrap_or(options.rays);
-    options.sampler = args.sampler.unwrap_or(options.sampler);
-    options.tolerance = args.tolerance.or(options.tolerance);
-    options.splat = args.splat;
-    options
-}
-
-/// Loads INPUT: a mesh file, or `synthetic:N` / `terrain:N` (generated scenes of about N
-/// vertices, for scaling benchmarks: 512 spheres, or a bumpy height field). With
-/// `keep_gltf_source`, a glTF input's [`mesh::gltf::GltfSource`] comes with it (for
-/// `preserve_gltf`, so that the input is read and parsed once).
-pub fn load_input(
-    input: &Path,
-    options: &LoadOptions,
-    keep_gltf_source: bool,
-) -> Result<(obscura::mesh::Mesh, Option<mesh::gltf::GltfSource>), Failure> {
-    let text = input.to_str().unwrap_or("");
-    let generated = text
-        .strip_prefix("synthetic:")
-        .map(|n| {
-            (
-                n,
-                obscura::mesh::synthetic::spheres as fn(usize) -> obscura::mesh::Mesh,
-            )
-        })
-        .or_else(|| {
-            text.strip_prefix("terrain:").map(|n| {
-                (
-                    n,
-                    obscura::mesh::synthetic::terrain as fn(usize) -> obscura::mesh::Mesh,
-                )
-            })
-        });
-    if let Some((n, make)) = generated {
-        let n: usize = n.parse().map_err(|_| {
-            Failure::input(format!(
-                "{}: expected synthetic:<vertices>",
-                input.display()
-            ))
-        })?;
-        if n > options.max_vertices {
-            return Err(Failure::input(format!(
-                "{}: {n} vertices is more than the limit of {} (see --max-elements)",
-                input.display(),
-                options.max_vertices
-            )));
-        }
-        return Ok((make(n), None));
-    }
-    if keep_gltf_source {
-        mesh::load_with_source(input, options)
-    } else {
-        mesh::load(input, options).map(|m| (m, None))
-    }
-    .map_err(|e| Failure::input(e.to_string()))
 }
 
 /// For a glTF input written as glTF: the input rebuilt around the AO, its nodes, meshes,
@@ -906,22 +619,6 @@ fn check_before_baking(
     Ok(())
 }
 
-/// `--from HIGH`: loaded with INPUT's limits and oriented by the same policy.
-fn load_high(
-    path: &Path,
-    options: &LoadOptions,
-    args: &BakeArgs,
-) -> Result<obscura::mesh::Mesh, Failure> {
-    let (mut high, _) = load_input(path, options, false)?;
-    let (_, notices) = notice::orient(
-        &mut high,
-        args.options.flip_normals,
-        args.options.orientation,
-    );
-    print_notices(path, &notices, args.quiet);
-    Ok(high)
-}
-
 /// Output paths must have a known extension, must not be the input, must differ, and each
 /// folder must exist and be writable: checked before the mesh is loaded.
 fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure> {
@@ -1000,94 +697,10 @@ fn check_outputs(args: &BakeArgs, texture: Option<&Path>) -> Result<(), Failure>
     Ok(())
 }
 
-/// Flags given that the chosen method does not use (said, not refused: a preset or a script
-/// may pass them for every method).
-fn ignored_options(args: &BakeArgs, options: &BakeOptions) -> Vec<String> {
-    use obscura::bake::Method;
-    let m = options.method;
-    let visibility = matches!(m, Method::Rays | Method::PointBased);
-    let mut notes = Vec::new();
-    if args.thickness.is_some() && m != Method::Rays {
-        notes.push(format!(
-            "--thickness is ray traced ({} rays per vertex) although the AO uses --method {m}",
-            options.rays.max(1)
-        ));
-    }
-    if args.bent_normals.is_some() && m.sum().is_some() {
-        notes.push(format!(
-            "--bent-normals with --method {m} follow Bunnell's disk approximation (n − Σ form \
-             factor × direction); --method rays or point-based average the unoccluded directions"
-        ));
-    }
-    if args.options.tolerance.is_some()
-        && args.options.rays.is_some()
-        && (m == Method::Rays || args.thickness.is_some())
-    {
-        notes.push(
-            "--rays has no effect with --tolerance (rays come in rounds of 32, up to 4096)".into(),
-        );
-    }
-    let mut say = |flag: &str, who: &str| {
-        notes.push(format!(
-            "{flag} has no effect with --method {m} (it applies to {who})"
-        ))
-    };
-    // Thickness is ray traced whatever the method.
-    let rays_used = m == Method::Rays || args.thickness.is_some();
-    if args.options.rays.is_some() && !rays_used {
-        say("--rays", "rays and --thickness");
-    }
-    if args.options.sampler.is_some() && !rays_used {
-        say("--sampler", "rays and --thickness");
-    }
-    if args.options.tolerance.is_some() && !rays_used {
-        say("--tolerance", "rays and --thickness");
-    }
-    if args.options.splat != obscura::bake::DEFAULT_SPLAT && m != Method::PointBased {
-        say("--splat", "point-based");
-    }
-    if args.options.theta != BakeOptions::default().theta && m != Method::Hierarchy {
-        say("--theta", "hierarchy");
-    }
-    if visibility {
-        if args.options.passes.is_some_and(|p| p > 1) {
-            say(
-                "--passes",
-                "the disk methods: rays and point-based see visibility directly",
-            );
-        }
-        if args.options.emitter_side.is_some() {
-            say("--emitter-side", "the disk methods");
-        }
-        if args.options.group.is_some() || args.options.per_receiver {
-            say("--group/--per-receiver", "the octree methods");
-        }
-    }
-    notes
-}
-
 /// A note on stderr unless --quiet.
 fn note(args: &BakeArgs, line: String) {
     if !args.quiet {
         eprintln!("obscura: note: {line}");
-    }
-}
-
-/// The warning for a closed mesh wound inside-out that is baked as it is (`bake` and `tile`
-/// with --orientation warn); the caller checks --quiet.
-/// Prints `notices` about the input at `input` on stderr, each at its level (nothing under
-/// `--quiet`).
-pub(crate) fn print_notices(input: &Path, notices: &[Notice], quiet: bool) {
-    if quiet {
-        return;
-    }
-    let input = input.display().to_string();
-    for n in notices {
-        let level = match n.level() {
-            notice::Level::Note => "note",
-            notice::Level::Warning => "warning",
-        };
-        eprintln!("obscura: {level}: {}", n.message(&input, &Spelling::CLI));
     }
 }
 

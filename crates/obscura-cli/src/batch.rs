@@ -12,7 +12,6 @@
 //! `--jobs J` bakes J inputs at once with 1/J of the threads each (see docs/large-meshes.md for
 //! when that is faster).
 
-use crate::bake::options_from_args;
 use crate::cli::{BakeArgs, BatchArgs};
 use crate::failure::Failure;
 use crate::tile::{context, input_hash};
@@ -71,7 +70,10 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     let manifest_path = dir.join("manifest.json");
     let manifest = read_manifest(&manifest_path, args.quiet);
     let options = BatchOptions {
-        bake: OptionsRecord::of(&options_from_args(&args.options)),
+        bake: OptionsRecord::of(
+            crate::request::plan(crate::request::of_options(&args.input, &args.options, None))?
+                .options(),
+        ),
         context: context(args.options.flip_normals, args.options.orientation),
         format: args.batch.format.clone(),
         texture: args.texture.map(crate::cli::TextureSize::side_or_default),

@@ -1,9 +1,8 @@
 //! `obscura compare`: two per-vertex fields, or fields against ray-traced AO at surface points.
 
-use crate::bake::{load_input, thread_pool};
+use crate::bake::thread_pool;
 use crate::cli::CompareArgs;
 use crate::failure::{out, Failure};
-use obscura::mesh::orientation;
 use obscura::mesh::LoadOptions;
 use obscura::output;
 use std::path::{Path, PathBuf};
@@ -45,8 +44,12 @@ fn compare_surface(args: &CompareArgs, mesh_path: &Path) -> Result<(), Failure> 
         .chain(&args.candidate)
         .collect();
     let pool = thread_pool(args.threads)?;
-    let (mut mesh, _) = load_input(mesh_path, &LoadOptions::default(), false)?;
-    orientation::orient(&mut mesh, false, orientation::Policy::default());
+    let mesh = crate::request::load_oriented(
+        mesh_path,
+        LoadOptions::default(),
+        obscura::job::Orientation::default(),
+    )?
+    .mesh;
     let mut fields = Vec::with_capacity(files.len());
     for f in &files {
         let v = output::read_values(f).map_err(|e| Failure::input(e.to_string()))?;

@@ -12,6 +12,7 @@ mod demo;
 mod failure;
 mod merge;
 mod progress;
+mod request;
 mod summary;
 mod texture;
 mod tile;
@@ -55,7 +56,7 @@ fn run(args: cli::Cli) -> Result<(), Failure> {
         cli::Command::Tile(a) => tile::run(a),
         cli::Command::Compare(a) => compare::compare(a),
         cli::Command::Paper(a) => {
-            let bar = |step: &str| -> Box<dyn obscura::progress::Monitor> {
+            let bar = |step: &str| -> Box<dyn obscura::job::Monitor> {
                 Box::new(progress::StepBar(progress::Bar::new(step, false)))
             };
             obscura_eval::paper::run(&a, &bar).map_err(Failure::from)

@@ -1,7 +1,7 @@
 //! `obscura merge INPUT PARTS… [-o OUT] [--raw OUT.f32] [--report R.json]`: joins tile parts
 //! ([`obscura::tiles::merge`](mod@obscura::tiles::merge)) into the outputs of one bake.
 
-use crate::bake::{load_input, output_failure};
+use crate::bake::output_failure;
 use crate::cli::MergeArgs;
 use crate::failure::Failure;
 use crate::tile::{input_hash, tile_failure};
@@ -68,10 +68,18 @@ fn merged_mesh(args: &MergeArgs, merged: &tiles::Merged) -> Result<obscura::mesh
         max_vertices: args.max_elements,
         ..LoadOptions::default()
     };
-    let (mut mesh, _) = load_input(&args.input, &load, false)?;
-    if let Some((flip, policy)) = tiles::identity::parse_context(&merged.identity.context) {
-        obscura::mesh::orientation::orient(&mut mesh, flip, policy);
-    }
+    // A context that does not parse (parts of another version) orients nothing.
+    let orientation = match tiles::identity::parse_context(&merged.identity.context) {
+        Some((flip_normals, policy)) => obscura::job::Orientation {
+            flip_normals,
+            policy,
+        },
+        None => obscura::job::Orientation {
+            flip_normals: false,
+            policy: obscura::mesh::orientation::Policy::Keep,
+        },
+    };
+    let mesh = crate::request::load_oriented(&args.input, load, orientation)?.mesh;
     if mesh.positions.len() != merged.result.accessibility.len() {
         return Err(Failure::input(format!(
             "{}: {} vertices, the parts have {}",

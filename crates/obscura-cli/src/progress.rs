@@ -1,12 +1,12 @@
 //! A progress bar on stderr, hidden when stderr is not a terminal or with `--quiet`.
 //!
-//! The ETA is the library's ([`obscura::progress::eta`]), not indicatif's: indicatif's follows
+//! The ETA is the library's ([`obscura::job::eta`]), not indicatif's: indicatif's follows
 //! the recent rate, and the first chunks of a bake are the slow ones, so it started at "eta
 //! 23m" for a 12 s job. Ours is the average rate since the start over the work done, in the
 //! stage's own units of work, hidden until a second has passed and 2% is done.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use obscura::progress::{eta, Monitor, Progress};
+use obscura::job::{eta, Monitor, Progress};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 

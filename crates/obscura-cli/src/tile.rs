@@ -1,11 +1,12 @@
 //! `obscura bake INPUT --tile K/N --part FILE`, `obscura bake CHUNK --part FILE` and
 //! `obscura tile INPUT --tiles N -o DIR`: front ends of [`obscura::tiles`].
 
-use crate::bake::{load_input, options_from_args, print_notices, thread_pool};
+use crate::bake::thread_pool;
 use crate::cli::{BakeArgs, TileArgs};
 use crate::failure::Failure;
-use obscura::mesh::orientation::{self, Policy};
-use obscura::mesh::LoadOptions;
+use crate::request;
+use obscura::job::Warning;
+use obscura::mesh::orientation::Policy;
 use obscura::tiles::{self, Identity, TileError, TileTask};
 use std::path::Path;
 use std::time::Instant;
@@ -47,11 +48,10 @@ pub fn tile_failure(e: TileError) -> Failure {
 pub fn bake_part(args: BakeArgs) -> Result<(), Failure> {
     let t = Instant::now();
     let part_path = check_part_flags(&args)?;
-    let pool = thread_pool(args.threads)?;
     let part = if crate::failure::has_extension(&args.input, "chunk") {
-        bake_chunk(&args, &pool)?
+        bake_chunk(&args, &thread_pool(args.threads)?)?
     } else {
-        bake_input_tile(&args, &pool)?
+        bake_input_tile(&args)?
     };
     part.write(&part_path).map_err(tile_failure)?;
     if !args.quiet {
@@ -125,8 +125,10 @@ fn bake_chunk(args: &BakeArgs, pool: &rayon::ThreadPool) -> Result<tiles::Part, 
         .map_err(tile_failure)
 }
 
-/// `bake INPUT --tile K/N --part FILE`: INPUT loaded and oriented whole, tile K of N baked.
-fn bake_input_tile(args: &BakeArgs, pool: &rayon::ThreadPool) -> Result<tiles::Part, Failure> {
+/// `bake INPUT --tile K/N --part FILE`: INPUT loaded and oriented whole by the job (its
+/// warnings are `obscura tile`'s and a whole bake's to give, not every tile's), tile K of N
+/// baked.
+fn bake_input_tile(args: &BakeArgs) -> Result<tiles::Part, Failure> {
     let tile = args
         .tile
         .tile
@@ -135,24 +137,21 @@ fn bake_input_tile(args: &BakeArgs, pool: &rayon::ThreadPool) -> Result<tiles::P
         input_hash: input_hash(&args.input)?,
         context: context(args.options.flip_normals, args.options.orientation),
     };
-    let load = LoadOptions {
-        max_vertices: args.options.max_elements,
-        ..LoadOptions::default()
-    };
-    let (mut mesh, _) = load_input(&args.input, &load, false)?;
-    orientation::orient(
-        &mut mesh,
-        args.options.flip_normals,
-        args.options.orientation,
-    );
-    let options = options_from_args(&args.options);
+    let plan = request::plan(request::of_options(
+        &args.input,
+        &args.options,
+        args.threads,
+    ))?;
+    let loaded = plan.load().map_err(request::failure)?;
     let task = TileTask {
         tile,
-        options: &options,
+        options: loaded.plan().options(),
         identity: &identity,
         progress: &|_, _| {},
     };
-    pool.install(|| tiles::bake_tile(&mesh, task))
+    loaded
+        .pool()
+        .install(|| tiles::bake_tile(&loaded.mesh, task))
         .map_err(|e| match e {
             TileError::Bake(b) => Failure::input(format!("{}: {b}", args.input.display())),
             e => tile_failure(e),
@@ -169,11 +168,9 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
         input_hash: input_hash(&args.input)?,
         context: context(o.flip_normals, o.orientation),
     };
-    let load = LoadOptions {
-        max_vertices: o.max_elements,
-        ..LoadOptions::default()
-    };
-    let options = options_from_args(o);
+    let load = request::load_options(o);
+    let plan = request::plan(request::of_options(&args.input, o, None))?;
+    let options = *plan.options();
     let n = args.tiles as usize;
     let streamed = tiles::stream::write_chunks_streaming(
         &args.input,
@@ -197,19 +194,24 @@ pub fn run(args: TileArgs) -> Result<(), Failure> {
                     args.input.display()
                 );
             }
-            let (mut mesh, _) = load_input(&args.input, &load, false)?;
-            let oriented = orientation::orient(&mut mesh, o.flip_normals, o.orientation);
-            let paths = tiles::chunk::write_chunks(&mesh, n, &options, &identity, &args.output)
+            let loaded = plan.load().map_err(request::failure)?;
+            let (mesh, oriented) = (&loaded.mesh, loaded.oriented);
+            let paths = tiles::chunk::write_chunks(mesh, n, &options, &identity, &args.output)
                 .map_err(tile_failure)?;
             (paths, mesh.positions.len(), oriented, "loaded")
         }
     };
     if !args.quiet {
         // Decided on the whole mesh: the chunks hold it as oriented.
+        let input = args.input.display().to_string();
         let notices: Vec<_> = obscura::mesh::notice::of_orientation(&oriented)
             .into_iter()
+            .map(|notice| Warning::Mesh {
+                input: input.clone(),
+                notice,
+            })
             .collect();
-        print_notices(&args.input, &notices, false);
+        request::print_warnings(&notices, false);
         let bytes: u64 = paths
             .iter()
             .filter_map(|p| std::fs::metadata(p).ok())

@@ -3,10 +3,12 @@
 //! cancelled bake a KeyboardInterrupt.
 
 use obscura::bake::BakeError;
+use obscura::job::JobError;
 use obscura::mesh::{LoadError, LoadErrorKind};
 use obscura::texture::TextureError;
 use pyo3::exceptions::{
-    PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyOSError, PyValueError,
+    PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyOSError, PyRuntimeError,
+    PyValueError,
 };
 use pyo3::PyErr;
 
@@ -37,6 +39,17 @@ pub fn bake(e: BakeError, input: &str) -> PyErr {
         BakeError::NoElements => PyValueError::new_err(format!("{input}: {e}")),
         BakeError::InvalidOption(_) => PyValueError::new_err(e.to_string()),
         BakeError::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
+    }
+}
+
+/// A job's error: a bad request or input a ValueError (an unreadable file as [`load`] says),
+/// a cancelled bake a KeyboardInterrupt, a failure while working a RuntimeError.
+pub fn job(e: JobError) -> PyErr {
+    match e {
+        JobError::Load(e) => load(e),
+        JobError::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
+        JobError::Runtime(_) => PyRuntimeError::new_err(e.to_string()),
+        JobError::Request(_) | JobError::Input(_) => PyValueError::new_err(e.to_string()),
     }
 }
 

@@ -13,77 +13,42 @@ mod run;
 mod tiles;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use obscura::bake::{bake_with_progress, BakeOptions, Preset};
-use obscura::mesh::notice::{self, Oriented, Spelling};
+use obscura::bake::{BakeOptions, Preset};
+use obscura::job;
 use obscura::mesh::{self, Mesh};
-use obscura::report::Report;
 use obscura::texture::{TextureMap, TextureOptions};
-use options::{Knobs, Plan};
+use options::Knobs;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Values, the report as JSON (when asked for) and the warnings the CLI would print.
 type Baked<'py> = (Bound<'py, PyArray1<f32>>, Option<String>, Vec<String>);
 
-/// Orients `mesh` as `plan` says and returns the notices the CLI prints on stderr, with the
-/// options spelled as this package's keyword arguments.
-fn orient(mesh: &mut Mesh, plan: &Plan, input: &str) -> (Oriented, Vec<String>) {
-    let (oriented, notices) = notice::orient(mesh, plan.flip_normals, plan.orientation);
-    let warnings = notices
+/// The job's warnings as this package words them (options spelled as keyword arguments).
+fn messages(warnings: &[job::Warning]) -> Vec<String> {
+    warnings
         .iter()
-        .map(|n| n.message(input, &Spelling::PYTHON))
-        .collect();
-    (oriented, warnings)
+        .map(|w| w.message(&job::Spelling::PYTHON))
+        .collect()
 }
 
-/// Bakes `mesh` (read from `input` in `load_seconds`) as `obscura bake` does.
-fn bake_mesh<'py>(
+/// Bakes `input` as `obscura bake` does: the job's plan and run, with the GIL released.
+fn bake_input<'py>(
     py: Python<'py>,
-    mut mesh: Mesh,
-    input: &str,
+    input: job::Input,
     knobs: &Knobs<'_>,
     progress: Option<&Bound<'py, PyAny>>,
     want_report: bool,
-    load_seconds: f64,
 ) -> PyResult<Baked<'py>> {
-    let t_total = Instant::now();
-    let plan = knobs.plan()?;
-    let (oriented, warnings) = orient(&mut mesh, &plan, input);
-    let options = plan.options;
-    // The solve's own memory, as the CLI reports it (resetting the process's peak counter,
-    // so only when a report is asked for).
-    let solve_memory = want_report
-        .then(obscura::report::memory::PhaseMemory::begin)
-        .flatten();
-    let (result, threads) = run::run(py, plan.threads, progress, |watch| {
-        bake_with_progress(&mesh, &options, watch).map(|r| (r, rayon::current_num_threads()))
-    })?
-    .map_err(|e| errors::bake(e, input))?;
-    let report = want_report.then(|| {
-        let mut report = Report::new(input, &mesh, &options, &result);
-        report.threads = threads;
-        report.seconds.load = load_seconds;
-        report.seconds.total = load_seconds + t_total.elapsed().as_secs_f64();
-        report.preset = plan.preset.to_string();
-        report.orientation = Some(oriented.analysis);
-        report.flipped = oriented.flipped;
-        let solve_usage = solve_memory.as_ref().and_then(|m| m.usage());
-        report.peak_rss_bytes = solve_memory
-            .as_ref()
-            .map_or_else(obscura::report::memory::peak_rss_bytes, |m| {
-                m.process_peak()
-            });
-        report.solve_peak_rss_bytes = solve_usage.map(|u| u.peak);
-        report.solve_added_rss_bytes = solve_usage.map(|u| u.added);
-        report.to_json()
-    });
+    let plan = knobs.plan(input, want_report)?;
+    let outcome = run::run(py, progress, |watch| job::run(plan, watch))?.map_err(errors::job)?;
+    let report = want_report.then(|| outcome.report.to_json());
     Ok((
-        PyArray1::from_vec(py, result.accessibility),
+        PyArray1::from_vec(py, outcome.values),
         report,
-        warnings,
+        messages(&outcome.warnings),
     ))
 }
 
@@ -98,8 +63,12 @@ fn bake_arrays<'py>(
     progress: Option<Bound<'py, PyAny>>,
     report: bool,
 ) -> PyResult<Baked<'py>> {
-    let mesh = arrays::mesh(vertices, faces)?;
-    bake_mesh(py, mesh, "arrays", &options, progress.as_ref(), report, 0.0)
+    let mesh = Box::new(arrays::mesh(vertices, faces)?);
+    let input = job::Input::Mesh {
+        mesh,
+        name: "arrays".into(),
+    };
+    bake_input(py, input, &options, progress.as_ref(), report)
 }
 
 /// Loads and bakes a mesh file; see `obscura.bake_file`.
@@ -112,18 +81,12 @@ fn bake_path<'py>(
     progress: Option<Bound<'py, PyAny>>,
     report: bool,
 ) -> PyResult<Baked<'py>> {
-    let t = Instant::now();
-    let mesh = read(py, &path)?;
-    let input = path.display().to_string();
-    let load_seconds = t.elapsed().as_secs_f64();
-    bake_mesh(
+    bake_input(
         py,
-        mesh,
-        &input,
+        job::Input::Path(path),
         &options,
         progress.as_ref(),
         report,
-        load_seconds,
     )
 }
 
@@ -145,6 +108,55 @@ fn load<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Arrays<'py>> {
     let vertices = PyArray1::from_vec(py, mesh.positions.into_flattened()).reshape([n, 3])?;
     let faces = PyArray1::from_vec(py, mesh.triangles.into_flattened()).reshape([m, 3])?;
     Ok((vertices, faces))
+}
+
+/// The texture options of `bake_texture`'s arguments, with the command line's names and
+/// defaults (`--wrap`, `--overlap`, `--dilate`, `--texel-step`, `--texel-agree`).
+fn texture_options(
+    size: i64,
+    dilate: Option<i64>,
+    wrap: &str,
+    overlap: &str,
+    texel_step: Option<i64>,
+    texel_agree: Option<f32>,
+) -> PyResult<TextureOptions> {
+    use obscura::texture::{Overlap, UvLayout, Wrap};
+    let wrap = match wrap {
+        "repeat" => Wrap::Repeat,
+        "mirror" => Wrap::MirroredRepeat,
+        "clamp" => Wrap::ClampToEdge,
+        w => {
+            return Err(PyValueError::new_err(format!(
+                "wrap must be 'repeat', 'mirror' or 'clamp', got {w:?}"
+            )))
+        }
+    };
+    let overlap: Overlap = overlap.parse().map_err(PyValueError::new_err)?;
+    let side = u32::try_from(size)
+        .map_err(|_| PyValueError::new_err(format!("size must be positive, got {size}")))?;
+    let dilate = match dilate {
+        None => TextureOptions::default().dilate,
+        Some(d) => u32::try_from(d)
+            .ok()
+            .filter(|&d| d <= 1024)
+            .ok_or_else(|| PyValueError::new_err(format!("dilate must be 0..=1024, got {d}")))?,
+    };
+    let texel_step = texel_step
+        .map(|n| {
+            u32::try_from(n)
+                .map_err(|_| PyValueError::new_err(format!("texel_step must be positive, got {n}")))
+        })
+        .transpose()?;
+    Ok(TextureOptions {
+        width: side,
+        height: side,
+        dilate,
+        layout: UvLayout {
+            wrap: [wrap; 2],
+            overlap,
+        },
+        refine: obscura::texture::Refine::of_settings(texel_step, texel_agree),
+    })
 }
 
 /// Bakes a `size` × `size` texture over per-corner UVs (of the `(k, 1)` face rows `subset`
@@ -171,66 +183,36 @@ fn bake_texture_arrays<'py>(
     texel_step: Option<i64>,
     texel_agree: Option<f32>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    use obscura::texture::{Overlap, UvLayout, Wrap};
-    // The command line's names and defaults (`--wrap`, `--overlap`).
-    let wrap = match wrap {
-        "repeat" => Wrap::Repeat,
-        "mirror" => Wrap::MirroredRepeat,
-        "clamp" => Wrap::ClampToEdge,
-        w => {
-            return Err(PyValueError::new_err(format!(
-                "wrap must be 'repeat', 'mirror' or 'clamp', got {w:?}"
-            )))
-        }
-    };
-    let overlap: Overlap = overlap.parse().map_err(PyValueError::new_err)?;
+    let texture_options = texture_options(size, dilate, wrap, overlap, texel_step, texel_agree)?;
+    let side = texture_options.width;
     let mut mesh = arrays::mesh(vertices, faces)?;
     arrays::add_uvs(&mut mesh, uvs, face_uvs)?;
+    let face_count = mesh.face_count();
     let subset = subset
-        .map(|s| arrays::indices(&s, "subset", mesh.face_count(), "faces", Some(1)))
+        .map(|s| arrays::indices(&s, "subset", face_count, "faces", Some(1)))
         .transpose()?
         .map(|(faces, _)| faces);
-    let plan = options.plan()?;
-    let side = u32::try_from(size)
-        .map_err(|_| PyValueError::new_err(format!("size must be positive, got {size}")))?;
-    let dilate = match dilate {
-        None => TextureOptions::default().dilate,
-        Some(d) => u32::try_from(d)
-            .ok()
-            .filter(|&d| d <= 1024)
-            .ok_or_else(|| PyValueError::new_err(format!("dilate must be 0..=1024, got {d}")))?,
+    let input = job::Input::Mesh {
+        mesh: Box::new(mesh),
+        name: "arrays".into(),
     };
-    let texture_options = TextureOptions {
-        width: side,
-        height: side,
-        dilate,
-        layout: UvLayout {
-            wrap: [wrap; 2],
-            overlap,
-        },
-        refine: obscura::texture::Refine::of_settings(
-            texel_step
-                .map(|n| {
-                    u32::try_from(n).map_err(|_| {
-                        PyValueError::new_err(format!("texel_step must be positive, got {n}"))
-                    })
-                })
-                .transpose()?,
-            texel_agree,
-        ),
-    };
-    let (_, warnings) = orient(&mut mesh, &plan, "arrays");
-    warn(py, &warnings)?;
-    let bake = run::run(py, plan.threads, progress.as_ref(), |watch| match &subset {
-        None => obscura::texture::bake_texture(&mesh, &plan.options, &texture_options, watch),
-        Some(faces) => obscura::texture::bake_texture_of_faces(
-            &mesh,
-            faces,
-            &plan.options,
-            &texture_options,
-            TextureMap::Ao,
-            watch,
-        ),
+    let plan = options.plan(input, false)?;
+    // Read (it is in memory) and oriented by the job; the map is the texture stage's.
+    let loaded = plan.load().map_err(errors::job)?;
+    warn(py, &messages(loaded.warnings()))?;
+    let (mesh, options) = (&loaded.mesh, loaded.plan().options());
+    let bake = run::run(py, progress.as_ref(), |watch| {
+        loaded.pool().install(|| match &subset {
+            None => obscura::texture::bake_texture(mesh, options, &texture_options, watch),
+            Some(faces) => obscura::texture::bake_texture_of_faces(
+                mesh,
+                faces,
+                options,
+                &texture_options,
+                TextureMap::Ao,
+                watch,
+            ),
+        })
     })?
     .map_err(|e| errors::texture(e, "arrays"))?;
     let notes: Vec<String> = bake

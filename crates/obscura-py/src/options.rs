@@ -1,8 +1,9 @@
-//! Keyword arguments → [`BakeOptions`], as `obscura bake`'s flags become them: the preset's
-//! choices (the library's default preset when none is named), overridden by an explicit
-//! method, rays and passes.
+//! Keyword arguments → the library's job plan (`obscura::job::Plan`), as `obscura bake`'s
+//! flags become one: the names parsed here, every rule and limit the job's.
 
-use obscura::bake::{BakeOptions, Method, Preset, Range};
+use crate::errors;
+use obscura::bake::Range;
+use obscura::job::{self, BakeRequest, Choices, Input, Orientation, Plan};
 use obscura::mesh::orientation::Policy;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -23,24 +24,14 @@ pub struct Knobs<'py> {
     orientation: Option<String>,
 }
 
-/// What a bake runs with: the options, the preset they came from, the thread count (`None`:
-/// all cores) and the orientation handling.
-pub struct Plan {
-    pub options: BakeOptions,
-    pub preset: Preset,
-    pub threads: Option<usize>,
-    pub flip_normals: bool,
-    pub orientation: Policy,
-}
-
-/// A positive integer option in `1..=max`.
-fn count(name: &str, v: Option<i64>, max: i64) -> PyResult<Option<u32>> {
+/// A count the job checks against its limits (`obscura::job::LIMITS`); one that does not even
+/// fit is refused here with the job's message.
+fn count(name: &str, v: Option<i64>) -> PyResult<Option<u32>> {
     match v {
         None => Ok(None),
-        Some(n) if (1..=max).contains(&n) => Ok(Some(n as u32)),
-        Some(n) => Err(PyValueError::new_err(format!(
-            "{name} must be between 1 and {max}, got {n}"
-        ))),
+        Some(n) => u32::try_from(n)
+            .map(Some)
+            .map_err(|_| errors::job(job::out_of_range(name, n))),
     }
 }
 
@@ -54,7 +45,7 @@ fn parsed<T: std::str::FromStr<Err = String>>(v: Option<&str>) -> PyResult<Optio
 /// `"L/12"`, `"0.1L"`, `"2.5"`) or a number (a distance in mesh units; `math.inf` for none).
 fn range(v: Option<&Bound<'_, PyAny>>) -> PyResult<Range> {
     let Some(v) = v else {
-        return Ok(BakeOptions::default().range);
+        return Ok(Choices::default().range);
     };
     if v.is_instance_of::<PyString>() {
         return v
@@ -75,22 +66,18 @@ fn range(v: Option<&Bound<'_, PyAny>>) -> PyResult<Range> {
 }
 
 impl Knobs<'_> {
-    /// The options, validated against what the methods need (a bad value is a ValueError).
-    pub fn plan(&self) -> PyResult<Plan> {
-        let method: Option<Method> = parsed(self.method.as_deref())?;
-        let named: Option<Preset> = parsed(self.preset.as_deref())?;
-        // As the CLI: the library's resolution of the preset and method choices.
-        let preset = named.unwrap_or(Preset::implied_by(method));
-        let range = range(self.range.as_ref())?;
-        let mut options = BakeOptions::for_choice(named, method, range);
-        // The CLI's limits (`--rays 1..=65536`, `--passes 1..=16`, `--threads 1..=1024`).
-        options.rays = count("rays", self.rays, 65536)?.unwrap_or(options.rays);
-        options.passes = count("passes", self.passes, 16)?.unwrap_or(options.passes);
-        let threads = count("threads", self.threads, 1024)?.map(|n| n as usize);
-        options
-            .validate()
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let orientation = match self.orientation.as_deref() {
+    /// The job's plan of baking `input` with these options (a value the job refuses is a
+    /// ValueError with its message).
+    pub fn plan(&self, input: Input, report: bool) -> PyResult<Plan> {
+        let choices = Choices {
+            method: parsed(self.method.as_deref())?,
+            preset: parsed(self.preset.as_deref())?,
+            range: range(self.range.as_ref())?,
+            rays: count("rays", self.rays)?,
+            passes: count("passes", self.passes)?,
+            ..Choices::default()
+        };
+        let policy = match self.orientation.as_deref() {
             None => Policy::default(),
             Some("warn") => Policy::Warn,
             Some("auto") => Policy::Auto,
@@ -101,12 +88,14 @@ impl Knobs<'_> {
                 )))
             }
         };
-        Ok(Plan {
-            options,
-            preset,
-            threads,
+        let mut request = BakeRequest::new(input);
+        request.choices = choices;
+        request.orientation = Orientation {
             flip_normals: self.flip_normals,
-            orientation,
-        })
+            policy,
+        };
+        request.threads = count("threads", self.threads)?.map(|n| n as usize);
+        request.measure_memory = report;
+        Plan::try_from(request).map_err(errors::job)
     }
 }

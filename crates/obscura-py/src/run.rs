@@ -2,8 +2,8 @@
 //! to a Python callable from the calling thread (at most every [`POLL`]), and Ctrl-C (or an
 //! exception raised by that callable) turned into the library's cancellation.
 
-use obscura::progress::Monitor;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use obscura::job::Monitor;
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -23,6 +23,16 @@ pub struct Watch {
     cancel: AtomicBool,
 }
 
+/// The job's stages report to the same counters (each stage starts its own count).
+impl obscura::job::Watch for Watch {
+    fn progress(&self, done: u64, total: u64) {
+        Monitor::progress(self, done, total)
+    }
+    fn cancelled(&self) -> bool {
+        Monitor::cancelled(self)
+    }
+}
+
 impl Monitor for Watch {
     fn progress(&self, done: u64, total: u64) {
         self.total.store(total, Ordering::Relaxed);
@@ -33,34 +43,21 @@ impl Monitor for Watch {
     }
 }
 
-/// Runs `work` on a worker thread (in a pool of `threads` threads, or rayon's global pool)
-/// while the calling thread, without the GIL, waits for it; every [`POLL`] it takes the GIL
+/// Runs `work` on a worker thread (which installs the job's own pool of threads) while the
+/// calling thread, without the GIL, waits for it; every [`POLL`] it takes the GIL
 /// back to call `progress(done, total)` (when the count moved) and to check for signals. A
 /// KeyboardInterrupt (or an exception from `progress`) cancels the work and is raised once it
 /// has stopped. A panic in the library becomes a RuntimeError, never a crash.
 pub fn run<T: Send>(
     py: Python<'_>,
-    threads: Option<usize>,
     progress: Option<&Bound<'_, PyAny>>,
     work: impl FnOnce(&Watch) -> T + Send,
 ) -> PyResult<T> {
-    let pool = match threads {
-        None => None,
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| PyValueError::new_err(format!("cannot start {n} threads: {e}")))?,
-        ),
-    };
     let watch = Watch::default();
     let finished = (Mutex::new(false), Condvar::new());
     std::thread::scope(|s| {
         let worker = s.spawn(|| {
-            let r = catch_unwind(AssertUnwindSafe(|| match &pool {
-                Some(p) => p.install(|| work(&watch)),
-                None => work(&watch),
-            }));
+            let r = catch_unwind(AssertUnwindSafe(|| work(&watch)));
             *finished.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
             finished.1.notify_all();
             r

@@ -35,7 +35,7 @@ pub fn bake_tile_part<'py>(
     count: usize,
     options: Knobs<'py>,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let plan = options.plan()?;
+    let plan = options.plan(obscura::job::Input::Path(path.clone()), false)?;
     let tile = TileId { index, count };
     let input = path.display().to_string();
     tile.check().map_err(|e| tile_error(e, &input))?;
@@ -44,15 +44,19 @@ pub fn bake_tile_part<'py>(
             "{input}: No such file or directory"
         )));
     }
-    let part = run::run(py, plan.threads, None, |watch| {
-        tiles::bake_file_tile(
-            &path,
-            tile,
-            &plan.options,
-            &obscura::mesh::LoadOptions::default(),
-            (plan.flip_normals, plan.orientation),
-            watch,
-        )
+    let o = plan.request().orientation;
+    let pool = plan.thread_pool().map_err(errors::job)?;
+    let part = run::run(py, None, |watch| {
+        pool.install(|| {
+            tiles::bake_file_tile(
+                &path,
+                tile,
+                plan.options(),
+                &plan.request().load,
+                (o.flip_normals, o.policy),
+                watch,
+            )
+        })
     })?
     .map_err(|e| tile_error(e, &input))?;
     Ok(PyBytes::new(py, &part.to_bytes()))

@@ -23,7 +23,8 @@ CASES = [
      ["fandisk"]),
     (["--method", "rays", "--rays", "16", "--range", "0.05L"],
      {"method": "rays", "rays": 16, "range": "0.05L"}, ["spot"]),
-    (["--passes", "3", "--range", "inf"], {"passes": 3, "range": "inf"}, ["teapot"]),
+    (["--method", "octree", "--passes", "3", "--range", "inf"],
+     {"method": "octree", "passes": 3, "range": "inf"}, ["teapot"]),
 ]
 PARAMS = [(flags, kw, name) for flags, kw, names in CASES for name in names]
 
@@ -96,3 +97,50 @@ def test_compare_equals_the_cli_compare_json(cli, tmp_path):
     got = obscura.compare(truth, ours)
     assert got == expected
     assert obscura.compare(truth.astype(np.float64), ours)["rmse"] == expected["rmse"]
+
+
+def python_spelling(message):
+    """A CLI message with its flags spelled as this package's keyword arguments: `--method
+    rays` → `method="rays"`, `--flip-normals` → `flip_normals=True`, `--rays` → `rays`."""
+    import re
+    message = message.replace("--flip-normals", "flip_normals=True")
+    message = re.sub(r"--(method|orientation) ([a-z-]+)", r'\1="\2"', message)
+    return re.sub(r"--([a-z][a-z-]*)", lambda m: m.group(1).replace("-", "_"), message)
+
+
+def inside_out_cube(tmp_path):
+    """A closed cube wound inwards, as an OBJ file."""
+    v = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    quads = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+    path = tmp_path / "inside-out.obj"
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v)
+                    + "".join("f " + " ".join(map(str, q[::-1])) + "\n" for q in quads))
+    return path
+
+
+# (CLI flags, the same options as keywords, mesh): each says something.
+WARNING_CASES = [
+    (["--method", "octree", "--rays", "16"], {"method": "octree", "rays": 16}, "suzanne"),
+    (["--method", "rays", "--passes", "3"], {"method": "rays", "passes": 3}, "suzanne"),
+    (["--orientation", "warn"], {"orientation": "warn"}, None),
+    (["--orientation", "auto"], {"orientation": "auto"}, None),
+    (["--method", "point-based", "--rays", "8", "--orientation", "warn"],
+     {"method": "point-based", "rays": 8, "orientation": "warn"}, None),
+]
+
+
+@pytest.mark.parametrize("flags,kw,name", WARNING_CASES,
+                         ids=[" ".join(f) for f, _, _ in WARNING_CASES])
+def test_the_warnings_are_the_clis_in_the_packages_spelling(cli, tmp_path, flags, kw, name):
+    import warnings
+    path = mesh_path(name) if name else inside_out_cube(tmp_path)
+    r = run_cli(cli, "bake", path, "--raw", tmp_path / "out.f32", *flags)
+    assert r.returncode == 0, r.stderr
+    said = [line.split(": ", 2)[2] for line in r.stderr.splitlines()
+            if line.startswith(("obscura: note: ", "obscura: warning: "))]
+    assert said, r.stderr
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        values = obscura.bake_file(path, **kw)
+    assert [str(w.message) for w in caught] == [python_spelling(m) for m in said]
+    assert values.tobytes() == (tmp_path / "out.f32").read_bytes()

@@ -26,9 +26,9 @@
 
 // The public surface: what a user of the library needs.
 pub mod bake;
+pub mod job;
 pub mod mesh;
 pub mod output;
-pub mod progress;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod report;
@@ -54,7 +54,7 @@ macro_rules! internal_modules {
         pub(crate) mod $name;
     )*};
 }
-internal_modules!(cpu, element, octree, pointbased, rays, solver);
+internal_modules!(cpu, element, octree, pointbased, progress, rays, solver);
 
 pub use bake::{
     bake, bake_with_progress, BakeError, BakeOptions, BakeResult, Method, Preset, Range,

@@ -96,13 +96,15 @@ impl Monitor for Capped<'_> {
 
 /// A monitor for run `run` of `runs` equal runs of one job: each run's `(done, total)` is
 /// reported as `(run · total + done, runs · total)`, so the whole goes from 0 to its end once
-/// whatever unit the runs count in; cancels when the whole does.
+/// whatever unit the runs count in; cancels when the whole does. (The evaluation's.)
+#[cfg(any(test, feature = "internals"))]
 pub struct Repeat<'a> {
     pub whole: Progress<'a>,
     pub run: u64,
     pub runs: u64,
 }
 
+#[cfg(any(test, feature = "internals"))]
 impl Monitor for Repeat<'_> {
     fn progress(&self, done: u64, total: u64) {
         self.whole

@@ -41,6 +41,9 @@ pub struct Spelling {
     pub orientation: [&'static str; 3],
     /// The explicit flip.
     pub flip_normals: &'static str,
+    /// Options are keyword arguments (`rays`, `method="rays"`), not flags (`--rays`,
+    /// `--method rays`).
+    pub keywords: bool,
 }
 
 impl Spelling {
@@ -52,6 +55,7 @@ impl Spelling {
             "--orientation keep",
         ],
         flip_normals: "--flip-normals",
+        keywords: false,
     };
     /// The Python package's keyword arguments: `orientation="auto"`, `flip_normals=True`.
     pub const PYTHON: Spelling = Spelling {
@@ -61,7 +65,20 @@ impl Spelling {
             "orientation=\"keep\"",
         ],
         flip_normals: "flip_normals=True",
+        keywords: true,
     };
+
+    /// The option `name` (the command line's flag without its dashes, e.g. `per-receiver`),
+    /// with its `value` when given: `--per-receiver`, `--method rays`; as keywords
+    /// `per_receiver`, `method="rays"`.
+    pub fn option(&self, name: &str, value: Option<&str>) -> String {
+        match (self.keywords, value) {
+            (false, None) => format!("--{name}"),
+            (false, Some(v)) => format!("--{name} {v}"),
+            (true, None) => name.replace('-', "_"),
+            (true, Some(v)) => format!("{}=\"{v}\"", name.replace('-', "_")),
+        }
+    }
 }
 
 impl Notice {
