@@ -53,7 +53,7 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
             merged.tiles,
             merged.result.accessibility.len(),
             merged.options.method,
-            merged.options.passes,
+            merged.options.knobs().passes,
             merged.options.range,
             t.elapsed().as_secs_f64()
         );

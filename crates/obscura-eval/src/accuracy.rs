@@ -14,84 +14,42 @@ use serde_json::json;
 /// The configurations compared: a name and its options (range filled in per run).
 fn configs() -> Vec<(&'static str, BakeOptions)> {
     let d = BakeOptions::default();
-    let two = |side| BakeOptions {
-        passes: 2,
-        combine: PassCombine::MeanOfLastTwo,
-        emitter_side: side,
-        ..d
+    let two = |side| {
+        d.with_disk(|k| {
+            k.passes = 2;
+            k.combine = PassCombine::MeanOfLastTwo;
+            k.emitter_side = side;
+        })
     };
+    let rays = |n| d.with_method(Method::Rays).with_tracer(|t| t.rays = n);
     vec![
         ("octree (paper: 1 pass, front)", d),
         (
             "octree, back side",
-            BakeOptions {
-                emitter_side: EmitterSide::Back,
-                ..d
-            },
+            d.with_disk(|k| k.emitter_side = EmitterSide::Back),
         ),
         (
             "octree, both sides",
-            BakeOptions {
-                emitter_side: EmitterSide::Both,
-                ..d
-            },
+            d.with_disk(|k| k.emitter_side = EmitterSide::Both),
         ),
         ("octree, 2 passes mean, front", two(EmitterSide::Front)),
         (
             "octree, 2 passes last, front",
-            BakeOptions {
-                combine: PassCombine::Last,
-                ..two(EmitterSide::Front)
-            },
+            two(EmitterSide::Front).with_disk(|k| k.combine = PassCombine::Last),
         ),
         ("octree, 2 passes mean, back", two(EmitterSide::Back)),
         (
             "octree, 3 passes mean, front",
-            BakeOptions {
-                passes: 3,
-                ..two(EmitterSide::Front)
-            },
+            two(EmitterSide::Front).with_disk(|k| k.passes = 3),
         ),
         (
             "hierarchy θ=0.4, 2 passes mean, back",
-            BakeOptions {
-                method: Method::Hierarchy,
-                theta: 0.4,
-                grouping: obscura::bake::Grouping::default_for(Method::Hierarchy),
-                ..two(EmitterSide::Back)
-            },
+            two(EmitterSide::Back).with_method(Method::Hierarchy),
         ),
-        (
-            "rays 64",
-            BakeOptions {
-                method: Method::Rays,
-                rays: 64,
-                ..d
-            },
-        ),
-        (
-            "rays 128",
-            BakeOptions {
-                method: Method::Rays,
-                rays: 128,
-                ..d
-            },
-        ),
-        (
-            "rays 256",
-            BakeOptions {
-                method: Method::Rays,
-                rays: 256,
-                ..d
-            },
-        ),
-        (
-            "point-based (splat 0.1)",
-            BakeOptions {
-                method: Method::PointBased,
-                ..d
-            },
-        ),
+        ("rays 64", rays(64)),
+        ("rays 128", rays(128)),
+        ("rays 256", rays(256)),
+        ("point-based (splat 0.1)", d.with_method(Method::PointBased)),
     ]
 }
 

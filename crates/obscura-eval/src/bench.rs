@@ -73,11 +73,12 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
 
     // 1. The kernel: all pairs on the largest mesh, SIMD against the scalar oracle.
     let (kname, kel) = load(meshes.last().expect("at least one mesh"))?;
-    let brute = |kernel| BakeOptions {
-        method: Method::Brute,
-        range: Range::Infinite,
-        kernel,
-        ..BakeOptions::default()
+    let brute = |kernel| {
+        BakeOptions {
+            range: Range::Infinite,
+            ..BakeOptions::of(Method::Brute)
+        }
+        .with_disk(|k| k.kernel = kernel)
     };
     let fast = pool
         .install(|| measure(&kname, &kel, &brute(Kernel::Simd), args.runs))
@@ -131,12 +132,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             let mut group: Vec<Measurement> = Vec::new();
             for (method, hemi) in configs {
                 let options = BakeOptions {
-                    method,
                     range,
-                    hemisphere_test: hemi,
-                    grouping: obscura::bake::Grouping::default_for(method),
-                    ..BakeOptions::default()
-                };
+                    ..BakeOptions::of(method)
+                }
+                .with_disk(|k| k.hemisphere_test = hemi);
                 let r = pool
                     .install(|| measure(&name, &elements, &options, args.runs))
                     .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
@@ -186,9 +185,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         (Method::Brute, Range::Infinite),
     ] {
         let o = BakeOptions {
-            method,
             range,
-            ..BakeOptions::default()
+            ..BakeOptions::of(method)
         };
         let one = thread_pool(Some(1))?
             .install(|| measure(&kname, &kel, &o, args.runs))

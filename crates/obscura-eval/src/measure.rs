@@ -68,7 +68,7 @@ pub fn measure_with(
         elements: elements.len(),
         method: options.method.to_string(),
         range: options.range.to_string(),
-        hemisphere_test: options.hemisphere_test,
+        hemisphere_test: options.knobs().hemisphere_test,
         threads: rayon::current_num_threads(),
         runs,
         solve_seconds,

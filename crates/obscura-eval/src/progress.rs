@@ -99,8 +99,7 @@ pub fn run(args: &ProgressArgs) -> Result<(), Failure> {
         "paper octree",
         BakeOptions::from_preset(Preset::Paper, range),
     )];
-    let mut hierarchy = BakeOptions::from_preset(Preset::Paper, range);
-    hierarchy.method = Method::Hierarchy;
+    let hierarchy = BakeOptions::from_preset(Preset::Paper, range).with_method(Method::Hierarchy);
     methods.push(("hierarchy", hierarchy));
     methods.push(("rays 64", BakeOptions::from_preset(Preset::Balanced, range)));
     out(&format!(

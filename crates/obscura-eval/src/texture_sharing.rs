@@ -129,19 +129,13 @@ pub fn run(args: &TextureSharingArgs) -> Result<(), Failure> {
             Ok((b, t.elapsed().as_secs_f64()))
         };
         let reference = bake_map(
-            &BakeOptions {
-                rays: args.reference_rays,
-                ..base
-            },
+            &base.with_tracer(|t| t.rays = args.reference_rays),
             Refine::Every,
         )?
         .0;
         let r = reference.texture();
         for s in &SETTINGS {
-            let o = BakeOptions {
-                tolerance: s.tolerance,
-                ..base
-            };
+            let o = base.with_tracer(|t| t.tolerance = s.tolerance);
             let (b, first) = bake_map(&o, s.refine)?;
             let seconds = (1..args.runs.max(1)).try_fold(first, |best, _| {
                 Ok::<_, Failure>(best.min(bake_map(&o, s.refine)?.1))

@@ -12,7 +12,7 @@ use crate::print::{out, table_head, write_json};
 use crate::shared::thread_pool;
 use crate::shared::{load_named, meshes_or};
 use obscura::bake::compare::compare;
-use obscura::bake::{bake, BakeOptions, Grouping, Method, Range};
+use obscura::bake::{bake, BakeOptions, Grouping, Method, MethodOptions, Range};
 use serde_json::json;
 
 const THETAS: [f32; 7] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8];
@@ -57,10 +57,7 @@ pub fn run(args: &ThetaSweepArgs) -> Result<(), Failure> {
                 range,
                 ..BakeOptions::default()
             };
-            let (_, brute_s, _) = time(&BakeOptions {
-                method: Method::Brute,
-                ..base
-            })?;
+            let (_, brute_s, _) = time(&base.with_method(Method::Brute))?;
             let (exact, octree_s, octree_pairs) = time(&base)?;
             out(&format!(
                 "| {name} | {tag} | octree (exact) | 0 | 0 | {octree_s:.4} | {octree_pairs} | {:.1}x |",
@@ -68,11 +65,13 @@ pub fn run(args: &ThetaSweepArgs) -> Result<(), Failure> {
             ))?;
             for theta in THETAS {
                 let o = BakeOptions {
-                    method: Method::Hierarchy,
-                    theta,
-                    grouping: Grouping::default_for(Method::Hierarchy),
+                    method: MethodOptions::Hierarchy {
+                        disk: base.knobs(),
+                        theta,
+                    },
                     ..base
-                };
+                }
+                .with_disk(|k| k.grouping = Grouping::default_for(Method::Hierarchy));
                 let (v, s, pairs) = time(&o)?;
                 let c = compare(&exact, &v).map_err(|e| Failure::input(e.to_string()))?;
                 out(&format!(

@@ -21,10 +21,7 @@ pub fn run(args: &VertexFitArgs) -> Result<(), Failure> {
     let pool = thread_pool(args.table.threads)?;
     let meshes = meshes_or(&args.meshes, &MESHES);
     let options = BakeOptions::for_choice(None, None, args.range);
-    let options = BakeOptions {
-        rays: args.rays.unwrap_or(options.rays),
-        ..options
-    };
+    let options = options.with_tracer(|t| t.rays = args.rays.unwrap_or(t.rays));
     let judge = SurfaceErrorOptions {
         points: args.points,
         rays: args.reference_rays,
@@ -37,7 +34,7 @@ pub fn run(args: &VertexFitArgs) -> Result<(), Failure> {
         cpu_name(),
         pool.current_num_threads(),
         options.method,
-        options.rays,
+        options.tracer.rays,
         args.range,
         judge.points,
         judge.rays,

@@ -61,16 +61,11 @@ pub fn run(args: &VisibilityArgs) -> Result<(), Failure> {
             };
             let mut rays = Vec::new();
             for n in RAYS {
-                rays.push(measure(BakeOptions {
-                    method: Method::Rays,
-                    rays: n,
-                    ..d
-                })?);
+                rays.push(measure(
+                    d.with_method(Method::Rays).with_tracer(|t| t.rays = n),
+                )?);
             }
-            let pb = measure(BakeOptions {
-                method: Method::PointBased,
-                ..d
-            })?;
+            let pb = measure(d.with_method(Method::PointBased))?;
             worst = worst.max(pb.0);
             let equal = 256.0 * (rays[2].0 / pb.0).powi(2);
             let their = rays_seconds_at(equal, &rays);

@@ -272,8 +272,8 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("preset", preset.name())?;
     d.set_item("range", options.range.to_string())?;
     d.set_item("method", options.method.to_string())?;
-    d.set_item("rays", options.rays)?;
-    d.set_item("passes", options.passes)?;
+    d.set_item("rays", options.tracer.rays)?;
+    d.set_item("passes", options.knobs().passes)?;
     d.set_item("dilate", TextureOptions::default().dilate)?;
     d.set_item(
         "presets",

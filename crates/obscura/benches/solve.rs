@@ -24,12 +24,14 @@ fn solves(c: &mut Criterion) {
             ("octree-L12-hemi", Method::Octree, Range::PAPER, true),
             ("brute-L12", Method::Brute, Range::PAPER, false),
         ] {
-            let o = BakeOptions {
-                method,
+            let o = (BakeOptions {
                 range,
-                hemisphere_test: hemi,
                 ..BakeOptions::default()
-            };
+            }
+            .with_method(method)
+            .with_disk(|k| {
+                k.hemisphere_test = hemi;
+            }));
             g.bench_function(format!("{name}/{label}"), |b| {
                 b.iter(|| bake_elements(&e, &o, &|_, _| {}).unwrap())
             });
@@ -49,12 +51,14 @@ fn visibility(c: &mut Criterion) {
             ("rays256-inf", Method::Rays, Range::Infinite),
             ("rays256-L12", Method::Rays, Range::PAPER),
         ] {
-            let o = BakeOptions {
-                method,
+            let o = (BakeOptions {
                 range,
-                rays: 256,
                 ..BakeOptions::default()
-            };
+            }
+            .with_method(method)
+            .with_tracer(|t| {
+                t.rays = 256;
+            }));
             g.bench_function(format!("{name}/{label}"), |b| {
                 b.iter(|| bake(&m, &o).unwrap())
             });

@@ -126,9 +126,8 @@ pub fn reproduce(
             mesh,
             elements,
             &BakeOptions {
-                method: Method::Brute,
                 range,
-                ..BakeOptions::default()
+                ..BakeOptions::of(Method::Brute)
             },
             1,
             &*bar,
@@ -136,12 +135,13 @@ pub fn reproduce(
         drop(bar);
         for hemi in [false, true] {
             let o = BakeOptions {
-                method: Method::Octree,
                 range,
-                hemisphere_test: hemi,
-                grouping,
-                ..BakeOptions::default()
-            };
+                ..BakeOptions::of(Method::Octree)
+            }
+            .with_disk(|k| {
+                k.hemisphere_test = hemi;
+                k.grouping = grouping;
+            });
             let bar = say(format!(
                 "octree, range {range}, hemisphere test {}, {runs} run(s)",
                 if hemi { "on" } else { "off" }

@@ -62,19 +62,19 @@ pub fn bake_with_bent_normals(
     let b = super::bake_vertices(mesh, options, true, progress)?;
     let (accessibility, directions, stats) = (b.values, b.bent, b.stats);
     let bent = BentStats {
-        method: options.method,
+        method: options.kind(),
         // The rays per vertex, or the micro-buffer's directions.
         samples_per_vertex: stats
             .rays
-            .map(|_| options.rays.max(1))
+            .map(|_| options.tracer.rays.max(1))
             .or(stats.point_based.map(|p| p.samples as u32)),
         rays_traced: stats.rays.map(|r| r.rays_traced),
         fully_occluded: options
-            .method
+            .kind()
             .sum()
             .is_none()
             .then(|| zeros(&accessibility)),
-        approximate: options.method.sum().is_some(),
+        approximate: options.kind().sum().is_some(),
     };
     Ok((
         BakeResult {
@@ -94,10 +94,7 @@ pub(super) fn thickness(
     job: Job<'_>,
     options: &BakeOptions,
 ) -> Result<Baked<BakeStats>, BakeError> {
-    let as_rays = BakeOptions {
-        method: Method::Rays,
-        ..*options
-    };
+    let as_rays = options.with_method(Method::Rays);
     let range = checked(job.frame, &as_rays)?;
     let inside = job.receivers.with_reversed_normals();
     let o = ray_options(&as_rays, range);
@@ -130,7 +127,7 @@ pub struct Thickness {
 }
 
 /// Per-vertex thickness of `mesh`: the accessibility of the surface with normals inverted,
-/// ray traced whatever `options.method` is, with its range, [`BakeOptions::rays`] and
+/// ray traced whatever `options.kind()` is, with its range, [`BakeOptions::rays`] and
 /// [`BakeOptions::sampler`] (see the module docs). Errors as a bake's (no elements, a bad
 /// range, zero rays).
 pub fn bake_thickness(
@@ -151,7 +148,7 @@ pub fn bake_thickness(
         values,
         stats: ThicknessStats {
             method: Method::Rays,
-            rays: options.rays.max(1),
+            rays: options.tracer.rays.max(1),
             range: b.stats.range,
             mean,
             rays_stats: b.stats.rays.expect("thickness is ray traced"),

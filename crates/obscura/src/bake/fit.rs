@@ -328,7 +328,7 @@ pub fn bake_least_squares(
     let t = Instant::now();
     let samples = stratified_points(mesh, elements.scale, fit.samples_per_area)?;
     let (points, normals) = samples.points.positions_and_normals(mesh);
-    let passes_before = options.passes.saturating_sub(1) as u64;
+    let passes_before = options.knobs().passes.saturating_sub(1) as u64;
     let chunks = points.len().div_ceil(super::RECEIVER_CHUNK) as u64;
     let total = chunks * elements.len() as u64 * passes_before + points.len() as u64;
     let mut values = Vec::with_capacity(points.len());
@@ -524,9 +524,11 @@ mod tests {
         let mesh = crate::testing::merge(&crate::testing::plane(1, 0.0), &wall);
         let options = BakeOptions {
             range: Range::Infinite,
-            rays: 256,
             ..BakeOptions::default().with_method(Method::Rays)
-        };
+        }
+        .with_tracer(|t| {
+            t.rays = 256;
+        });
         let sample = crate::bake::bake(&mesh, &options).unwrap().accessibility;
         let fit = FitOptions {
             samples_per_area: Some(20_000.0),

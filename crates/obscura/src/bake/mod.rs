@@ -21,7 +21,9 @@ pub mod fit;
 pub mod sparse;
 pub mod surface;
 pub use fit::{FitOptions, FitStats, VertexFit};
-pub use options::{BakeOptions, Method, Preset, Range};
+pub use options::{
+    BakeOptions, DiskKnobs, Method, MethodOptions, Preset, Range, TracerOptions, DEFAULT_THETA,
+};
 
 use crate::element::Elements;
 use crate::mesh::Mesh;
@@ -129,7 +131,7 @@ fn bake_vertices(
 ) -> Result<Baked<BakeStats>, BakeError> {
     let elements = Elements::from_mesh(mesh);
     let range = checked(&elements, options)?;
-    let out = match options.method.sum() {
+    let out = match options.kind().sum() {
         // They need the triangles, not only the elements: the vertices are their receivers.
         None => {
             let job = Job::new(mesh, &elements, &elements, progress);
@@ -175,7 +177,7 @@ pub fn bake_subset(
     }
     let elements = Elements::from_mesh(mesh);
     let range = checked(&elements, options)?;
-    let (accessibility, stats) = match options.method.sum() {
+    let (accessibility, stats) = match options.kind().sum() {
         None => {
             let order: Vec<u32> = (0..elements.len() as u32)
                 .filter(|&k| wanted[elements.vertex[k as usize] as usize])
@@ -266,7 +268,7 @@ pub(crate) fn bake_receivers_on_mesh_with(
         Quantity::BentNormals => true,
     };
     let range = checked(job.frame, options)?;
-    let out = match options.method.sum() {
+    let out = match options.kind().sum() {
         None => visibility(job, options, range, bent, bvh),
         Some(sum) => {
             let disk = options.disk(sum, range);
@@ -325,10 +327,10 @@ fn finished(progress: Progress<'_>) -> Result<(), BakeError> {
 
 /// The disk sum of a disk method; an error for the methods that need the mesh's triangles.
 fn disk_sum(options: &BakeOptions) -> Result<solver::Sum, BakeError> {
-    options.method.sum().ok_or_else(|| {
+    options.kind().sum().ok_or_else(|| {
         BakeError::InvalidOption(format!(
             "the {} method needs the mesh's triangles: use bake() or bake_with_progress()",
-            options.method
+            options.kind()
         ))
     })
 }
@@ -358,13 +360,13 @@ fn visibility(
     bvh: Option<&std::sync::OnceLock<crate::bvh::Bvh>>,
 ) -> Baked<BakeStats> {
     let stats = BakeStats::of(job.frame, range);
-    if options.method == Method::Rays {
+    if options.kind() == Method::Rays {
         crate::rays::bake_rays_at_with(job, &ray_options(options, range), bent, bvh)
             .map_stats(|r| stats.with_rays(r))
     } else {
         let o = crate::pointbased::PointOptions {
             range,
-            splat: options.splat,
+            splat: options.splat(),
             ..crate::pointbased::PointOptions::default()
         };
         crate::pointbased::bake_point_based_at(job, &o, bent).map_stats(|p| stats.with_points(p))
@@ -374,10 +376,10 @@ fn visibility(
 /// The ray tracer's options of a bake with cutoff `range` (mesh units).
 fn ray_options(options: &BakeOptions, range: Option<f64>) -> crate::rays::RayOptions {
     crate::rays::RayOptions {
-        rays: options.rays,
+        rays: options.tracer.rays,
         range,
-        sampler: options.sampler,
-        tolerance: options.tolerance,
+        sampler: options.tracer.sampler,
+        tolerance: options.tracer.tolerance,
         ..crate::rays::RayOptions::default()
     }
 }
@@ -447,9 +449,9 @@ mod tests {
                 for (passes, side) in [(1, EmitterSide::Front), (2, EmitterSide::Both)] {
                     let mut options = BakeOptions::default().with_method(method);
                     options.range = range;
-                    options.passes = passes;
-                    options.combine = PassCombine::MeanOfLastTwo;
-                    options.emitter_side = side;
+                    options.knobs().passes = passes;
+                    options.knobs().combine = PassCombine::MeanOfLastTwo;
+                    options.knobs().emitter_side = side;
                     let what = format!("{method} {range:?} {passes} passes {side:?}");
                     let m = Totals::default();
                     bake_with_progress(&mesh, &options, &m).unwrap();

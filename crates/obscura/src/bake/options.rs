@@ -258,54 +258,180 @@ pub(crate) fn by_name<T: Copy>(
 }
 
 disk_knobs! {
-    /// Everything that decides a bake's result and cost.
+    /// The options of the disk methods (octree, brute force, hierarchy): their passes and
+    /// emitters, the octree's leaves, hemisphere test and grouping (which brute force, having
+    /// no octree, does not read), and the form-factor kernel.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct BakeOptions {
-        pub method: Method,
-        pub range: Range,
-    } {
-        /// Hierarchy only: the opening angle. A node whose box diagonal is below `theta` × its
-        /// distance from the receivers is replaced by its representative disk (0 = exact).
-        pub theta: f32,
-        /// Rays only: rays per vertex.
-        pub rays: u32,
-        /// Rays only: the point set of the directions.
-        pub sampler: crate::sampling::Sampler,
-        /// Rays only: error-bounded baking (`crate::rays::RayOptions::tolerance`): each
-        /// receiver traces rounds of rays until its standard error allows this RMSE (`rays` is
-        /// then not used); `None` = `rays` rays each. No preset sets it.
-        pub tolerance: Option<f64>,
-        /// Point-based only: a node of the triangle hierarchy whose box diagonal is below
-        /// `splat` × its distance from the receiver is drawn as one disk (0 = every triangle
-        /// exactly).
-        pub splat: f32,
+    pub struct DiskKnobs {} {
         /// The form-factor kernel: the SIMD one (default) or the scalar oracle (for benchmarks
         /// and checks; results are bit-identical).
         pub kernel: Kernel,
     }
 }
 
-/// The paper's field values, the base every preset starts from: the octree, `L/12`, leaf size
-/// 10, front faces, 1 pass (and 64 Hammersley rays should the method be changed to rays). Not
-/// what `obscura bake` does without flags: that is
+impl DiskKnobs {
+    /// The paper's: leaf size 10, the hemisphere test, one pass, front faces, and `method`'s
+    /// measured grouping.
+    pub fn default_for(method: Method) -> DiskKnobs {
+        DiskKnobs {
+            leaf_size: 10,
+            hemisphere_test: true,
+            grouping: Grouping::default_for(method),
+            passes: 1,
+            combine: PassCombine::MeanOfLastTwo,
+            emitter_side: EmitterSide::Front,
+            kernel: Kernel::Simd,
+        }
+    }
+}
+
+/// The ray tracer's options: those of [`Method::Rays`], and of the thickness bake whatever the
+/// AO's method (thickness is always ray traced).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TracerOptions {
+    /// Rays per receiver.
+    pub rays: u32,
+    /// The point set of the directions.
+    pub sampler: crate::sampling::Sampler,
+    /// Error-bounded baking (`crate::rays::RayOptions::tolerance`): each receiver traces rounds
+    /// of rays until its standard error allows this RMSE (`rays` is then not used); `None` =
+    /// `rays` rays each. No preset sets it.
+    pub tolerance: Option<f64>,
+}
+
+/// The method and the options only it has: an option that a method does not use cannot be
+/// set for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MethodOptions {
+    /// The paper's octree (exact within the range).
+    Octree(DiskKnobs),
+    /// Every emitter summed (the octree's oracle).
+    Brute(DiskKnobs),
+    /// The octree with far nodes as their representative disk: a node whose box diagonal is
+    /// below `theta` × its distance from the receivers is replaced by its disk (0 = exact).
+    Hierarchy { disk: DiskKnobs, theta: f32 },
+    /// Ray traced: the options are the bake's [`TracerOptions`].
+    Rays,
+    /// Point-based: a node of the triangle hierarchy whose box diagonal is below `splat` × its
+    /// distance from the receiver is drawn as one disk (0 = every triangle exactly).
+    PointBased { splat: f32 },
+}
+
+/// Written as its method's name.
+impl fmt::Display for MethodOptions {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.method().fmt(f)
+    }
+}
+
+/// Whether these are the options of that method.
+impl PartialEq<Method> for MethodOptions {
+    fn eq(&self, method: &Method) -> bool {
+        self.method() == *method
+    }
+}
+
+/// The hierarchy's default opening angle.
+pub const DEFAULT_THETA: f32 = 0.4;
+
+impl MethodOptions {
+    /// `method` with its defaults (the paper's disk knobs, θ 0.4, the default splat).
+    pub fn default_for(method: Method) -> MethodOptions {
+        MethodOptions::Octree(DiskKnobs::default_for(Method::Octree)).with_method(method)
+    }
+
+    /// Which method.
+    pub fn method(&self) -> Method {
+        match self {
+            MethodOptions::Octree(_) => Method::Octree,
+            MethodOptions::Brute(_) => Method::Brute,
+            MethodOptions::Hierarchy { .. } => Method::Hierarchy,
+            MethodOptions::Rays => Method::Rays,
+            MethodOptions::PointBased { .. } => Method::PointBased,
+        }
+    }
+
+    /// The disk knobs, for the disk methods.
+    pub fn disk(&self) -> Option<&DiskKnobs> {
+        match self {
+            MethodOptions::Octree(d) | MethodOptions::Brute(d) => Some(d),
+            MethodOptions::Hierarchy { disk, .. } => Some(disk),
+            MethodOptions::Rays | MethodOptions::PointBased { .. } => None,
+        }
+    }
+
+    /// The disk knobs to change, for the disk methods.
+    pub fn disk_mut(&mut self) -> Option<&mut DiskKnobs> {
+        match self {
+            MethodOptions::Octree(d) | MethodOptions::Brute(d) => Some(d),
+            MethodOptions::Hierarchy { disk, .. } => Some(disk),
+            MethodOptions::Rays | MethodOptions::PointBased { .. } => None,
+        }
+    }
+
+    /// The hierarchy's θ, when it is the hierarchy.
+    pub fn theta(&self) -> Option<f32> {
+        match self {
+            MethodOptions::Hierarchy { theta, .. } => Some(*theta),
+            _ => None,
+        }
+    }
+
+    /// Point-based's splat angle, when it is point-based.
+    pub fn splat(&self) -> Option<f32> {
+        match self {
+            MethodOptions::PointBased { splat } => Some(*splat),
+            _ => None,
+        }
+    }
+
+    /// Another method: the disk knobs carried over between the disk methods (with the new
+    /// method's measured grouping), the defaults where this method had none.
+    pub fn with_method(self, method: Method) -> MethodOptions {
+        let mut disk = self
+            .disk()
+            .copied()
+            .unwrap_or(DiskKnobs::default_for(method));
+        disk.grouping = Grouping::default_for(method);
+        match method {
+            Method::Octree => MethodOptions::Octree(disk),
+            Method::Brute => MethodOptions::Brute(disk),
+            Method::Hierarchy => MethodOptions::Hierarchy {
+                disk,
+                theta: self.theta().unwrap_or(DEFAULT_THETA),
+            },
+            Method::Rays => MethodOptions::Rays,
+            Method::PointBased => MethodOptions::PointBased {
+                splat: self.splat().unwrap_or(crate::pointbased::DEFAULT_SPLAT),
+            },
+        }
+    }
+}
+
+/// Everything that decides a bake's result and cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeOptions {
+    pub range: Range,
+    /// The method and its own options.
+    pub method: MethodOptions,
+    /// The ray tracer's: of [`Method::Rays`], and of thickness for every method.
+    pub tracer: TracerOptions,
+}
+
+/// The paper's options, the base every preset starts from: the octree, `L/12`, leaf size 10,
+/// front faces, 1 pass (and 64 Hammersley rays for thickness or should the method be changed
+/// to rays). Not what `obscura bake` does without flags: that is
 /// [`BakeOptions::from_preset`]`(`[`Preset::default()`]`, range)`.
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
-            method: Method::Octree,
             range: Range::PAPER,
-            leaf_size: 10,
-            hemisphere_test: true,
-            grouping: Grouping::default_for(Method::Octree),
-            passes: 1,
-            combine: PassCombine::MeanOfLastTwo,
-            emitter_side: EmitterSide::Front,
-            theta: 0.4,
-            kernel: Kernel::Simd,
-            rays: 64,
-            sampler: crate::sampling::Sampler::Hammersley,
-            tolerance: None,
-            splat: crate::pointbased::DEFAULT_SPLAT,
+            method: MethodOptions::Octree(DiskKnobs::default_for(Method::Octree)),
+            tracer: TracerOptions {
+                rays: 64,
+                sampler: crate::sampling::Sampler::Hammersley,
+                tolerance: None,
+            },
         }
     }
 }
@@ -340,14 +466,20 @@ impl BakeOptions {
             Preset::Fast if unlimited => (Method::Octree, 2, EmitterSide::Back, 64, Hammersley),
             Preset::Fast => (Method::Octree, 1, EmitterSide::Front, 64, Hammersley),
         };
-        BakeOptions {
+        let mut options = BakeOptions {
             range,
-            passes,
-            emitter_side,
-            rays,
-            sampler,
+            tracer: TracerOptions {
+                rays,
+                sampler,
+                ..BakeOptions::default().tracer
+            },
             ..BakeOptions::default().with_method(method)
+        };
+        if let Some(d) = options.method.disk_mut() {
+            d.passes = passes;
+            d.emitter_side = emitter_side;
         }
+        options
     }
 
     /// The options of a front end's preset and method choices (either may be absent): the
@@ -363,40 +495,116 @@ impl BakeOptions {
         }
     }
 
-    /// These options with another method, and that method's measured default grouping.
+    /// These options with another method (see [`MethodOptions::with_method`]).
     pub fn with_method(self, method: Method) -> BakeOptions {
         BakeOptions {
-            method,
-            grouping: Grouping::default_for(method),
+            method: self.method.with_method(method),
             ..self
         }
     }
 
-    /// Checks the options the method uses (the others are ignored): leaf size, passes and θ for
-    /// the disk methods, at least one ray, a finite splat angle ≥ 0.
+    /// Which method.
+    pub fn kind(&self) -> Method {
+        self.method.method()
+    }
+
+    /// The default options (see [`Default`]) with `method` and its defaults.
+    pub fn of(method: Method) -> BakeOptions {
+        BakeOptions::default().with_method(method)
+    }
+
+    /// These options with the disk knobs changed by `f` (nothing changes for a method
+    /// without them).
+    pub fn with_disk(mut self, f: impl FnOnce(&mut DiskKnobs)) -> BakeOptions {
+        if let Some(d) = self.method.disk_mut() {
+            f(d)
+        }
+        self
+    }
+
+    /// These options with the hierarchy's θ (nothing changes for another method).
+    pub fn with_theta(mut self, theta: f32) -> BakeOptions {
+        if let MethodOptions::Hierarchy { theta: t, .. } = &mut self.method {
+            *t = theta
+        }
+        self
+    }
+
+    /// These options with point-based's splat angle (nothing changes for another method).
+    pub fn with_splat(mut self, splat: f32) -> BakeOptions {
+        if let MethodOptions::PointBased { splat: s } = &mut self.method {
+            *s = splat
+        }
+        self
+    }
+
+    /// These options with the tracer's changed by `f`.
+    pub fn with_tracer(mut self, f: impl FnOnce(&mut TracerOptions)) -> BakeOptions {
+        f(&mut self.tracer);
+        self
+    }
+
+    /// The disk knobs: the method's, or the defaults for a method without them (what reports
+    /// and part files record for it).
+    pub fn knobs(&self) -> DiskKnobs {
+        self.method
+            .disk()
+            .copied()
+            .unwrap_or(DiskKnobs::default_for(self.kind()))
+    }
+
+    /// The hierarchy's θ, or the default for another method.
+    pub fn theta(&self) -> f32 {
+        self.method.theta().unwrap_or(DEFAULT_THETA)
+    }
+
+    /// Point-based's splat angle, or the default for another method.
+    pub fn splat(&self) -> f32 {
+        self.method
+            .splat()
+            .unwrap_or(crate::pointbased::DEFAULT_SPLAT)
+    }
+
+    /// Checks the options: leaf size, passes and θ of the disk methods, the rays and the
+    /// tolerance of the tracer (used by rays and by thickness), a finite splat angle ≥ 0.
     pub fn validate(&self) -> Result<(), super::BakeError> {
         let bad = |m: &str| Err(super::BakeError::InvalidOption(m.into()));
+        let t = &self.tracer;
+        if self.kind() == Method::Rays && t.rays == 0 {
+            return bad("rays must be at least 1");
+        }
+        if t.tolerance.is_some_and(|e| !(e > 0.0 && e.is_finite())) {
+            return bad("tolerance must be a finite number > 0");
+        }
+        if let Some(d) = self.method.disk() {
+            if d.leaf_size == 0 {
+                return bad("leaf size must be at least 1");
+            }
+            if d.passes == 0 {
+                return bad("passes must be at least 1");
+            }
+        }
         match self.method {
-            Method::Rays if self.rays == 0 => bad("rays must be at least 1"),
-            Method::Rays if self.tolerance.is_some_and(|e| !(e > 0.0 && e.is_finite())) => {
-                bad("tolerance must be a finite number > 0")
-            }
-            Method::PointBased if !(self.splat >= 0.0 && self.splat.is_finite()) => {
-                bad("splat must be a finite number ≥ 0")
-            }
-            Method::Rays | Method::PointBased => Ok(()),
-            _ if self.leaf_size == 0 => bad("leaf size must be at least 1"),
-            _ if self.passes == 0 => bad("passes must be at least 1"),
-            _ if !(self.theta >= 0.0 && self.theta.is_finite()) => {
+            MethodOptions::Hierarchy { theta, .. } if !(theta >= 0.0 && theta.is_finite()) => {
                 bad("theta must be a finite number ≥ 0")
+            }
+            MethodOptions::PointBased { splat } if !(splat >= 0.0 && splat.is_finite()) => {
+                bad("splat must be a finite number ≥ 0")
             }
             _ => Ok(()),
         }
     }
 
-    /// The disk-sum options for `sum`, with the cutoff `range` in mesh units.
+    /// The disk-sum options for `sum`, with the cutoff `range` in mesh units (the defaults of
+    /// the disk knobs for a method without them).
     pub(crate) fn disk(&self, sum: Sum, range: Option<f64>) -> DiskOptions {
-        disk_knobs!(DiskOptions { sum, range, theta: self.theta, kernel: self.kernel, } knobs of self)
+        let knobs = self
+            .method
+            .disk()
+            .copied()
+            .unwrap_or(DiskKnobs::default_for(self.kind()));
+        let theta = self.method.theta().unwrap_or(DEFAULT_THETA);
+        disk_knobs!(DiskOptions { sum, range, theta, kernel: knobs.kernel, } knobs of knobs)
     }
 }
 
@@ -430,8 +638,8 @@ mod tests {
                 let o = BakeOptions::from_preset(preset, range);
                 assert_eq!(o.range, range);
                 assert_eq!(
-                    o.grouping,
-                    Grouping::default_for(o.method),
+                    o.knobs().grouping,
+                    Grouping::default_for(o.kind()),
                     "{preset} {range}"
                 );
                 o.validate()
@@ -488,7 +696,12 @@ mod tests {
     fn presets_pick_the_documented_methods() {
         let pick = |p, r| {
             let o = BakeOptions::from_preset(p, r);
-            (o.method, o.passes, o.emitter_side, o.rays)
+            (
+                o.kind(),
+                o.knobs().passes,
+                o.knobs().emitter_side,
+                o.tracer.rays,
+            )
         };
         let (inf, l12) = (Range::Infinite, Range::PAPER);
         use EmitterSide::{Back, Front};
@@ -504,45 +717,54 @@ mod tests {
         );
         // An explicit method takes its own measured grouping.
         let o = BakeOptions::from_preset(Preset::Paper, l12).with_method(Method::Hierarchy);
-        assert_eq!(o.grouping, Grouping::PerNode(256));
+        assert_eq!(o.knobs().grouping, Grouping::PerNode(256));
     }
 
     #[test]
     fn invalid_options_are_refused_for_the_methods_that_use_them() {
         let base = BakeOptions::default();
         let bad = |o: BakeOptions| o.validate().is_err();
-        assert!(bad(BakeOptions {
-            leaf_size: 0,
-            ..base
-        }));
-        assert!(bad(BakeOptions { passes: 0, ..base }));
-        assert!(bad(BakeOptions {
-            theta: f32::NAN,
-            ..base
-        }));
-        assert!(bad(BakeOptions {
-            rays: 0,
-            ..base.with_method(Method::Rays)
-        }));
+        assert!(bad(base.with_disk(|k| k.leaf_size = 0)));
+        assert!(bad(base.with_disk(|k| k.passes = 0)));
+        assert!(bad(base
+            .with_method(Method::Hierarchy)
+            .with_theta(f32::NAN)));
+        let rays = base.with_method(Method::Rays);
+        assert!(bad(rays.with_tracer(|t| t.rays = 0)));
         for e in [0.0, -0.01, f64::NAN, f64::INFINITY] {
-            assert!(bad(BakeOptions {
-                tolerance: Some(e),
-                ..base.with_method(Method::Rays)
-            }));
+            // The tracer's tolerance is checked for every method (thickness uses it).
+            assert!(bad(rays.with_tracer(|t| t.tolerance = Some(e))));
+            assert!(bad(base.with_tracer(|t| t.tolerance = Some(e))));
         }
-        assert!(!bad(BakeOptions {
-            tolerance: Some(0.01),
-            ..base.with_method(Method::Rays)
-        }));
-        assert!(bad(BakeOptions {
-            splat: -1.0,
-            ..base.with_method(Method::PointBased)
-        }));
-        // What a method does not use is not checked.
-        assert!(!bad(BakeOptions { rays: 0, ..base }));
-        assert!(!bad(BakeOptions {
-            leaf_size: 0,
-            ..base.with_method(Method::Rays)
-        }));
+        assert!(!bad(rays.with_tracer(|t| t.tolerance = Some(0.01))));
+        assert!(bad(base.with_method(Method::PointBased).with_splat(-1.0)));
+        // What a method does not use is not checked: rays of a disk method, and what it has
+        // not cannot even be set.
+        assert!(!bad(base.with_tracer(|t| t.rays = 0)));
+        assert_eq!(rays.with_disk(|k| k.leaf_size = 0), rays);
+        assert_eq!(base.with_theta(f32::NAN), base);
+    }
+
+    #[test]
+    fn a_method_change_keeps_the_disk_knobs_between_disk_methods_and_defaults_them_otherwise() {
+        let two = BakeOptions::default().with_disk(|k| {
+            k.passes = 2;
+            k.emitter_side = EmitterSide::Back;
+        });
+        let h = two.with_method(Method::Hierarchy);
+        assert_eq!(h.knobs().passes, 2);
+        assert_eq!(h.knobs().grouping, Grouping::default_for(Method::Hierarchy));
+        assert_eq!(h.theta(), DEFAULT_THETA);
+        let back = two.with_method(Method::Rays).with_method(Method::Octree);
+        assert_eq!(back.knobs(), DiskKnobs::default_for(Method::Octree));
+        assert_eq!(
+            BakeOptions::of(Method::PointBased).splat(),
+            crate::pointbased::DEFAULT_SPLAT
+        );
+        assert!(MethodOptions::Rays == Method::Rays && MethodOptions::Rays.disk().is_none());
+        assert_eq!(
+            MethodOptions::default_for(Method::Brute).to_string(),
+            "brute"
+        );
     }
 }

@@ -7,7 +7,7 @@
 //! 2011): per-vertex AO is seen through interpolation, so it is judged over the surface, not
 //! at the vertices it was computed at.
 
-use super::{bake_receivers_on_mesh, BakeError, BakeOptions, Method, Quantity, Sampler};
+use super::{bake_receivers_on_mesh, BakeError, BakeOptions, Quantity, Sampler};
 use crate::bake::compare::{compare, Comparison};
 use crate::element::{Elements, Job};
 use crate::math::{cross, length, sub};
@@ -139,11 +139,13 @@ pub fn reference_at(
     progress: Progress<'_>,
 ) -> Result<Vec<f32>, BakeError> {
     let options = BakeOptions {
-        method: Method::Rays,
-        rays,
-        sampler: Sampler::Hammersley,
+        method: super::MethodOptions::Rays,
+        tracer: super::TracerOptions {
+            rays,
+            sampler: Sampler::Hammersley,
+            tolerance: None,
+        },
         range,
-        ..BakeOptions::default()
     };
     let elements = Elements::from_mesh(mesh);
     let (p, n) = points.positions_and_normals(mesh);

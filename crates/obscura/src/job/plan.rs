@@ -5,7 +5,7 @@
 use super::request::{BakeRequest, Choices, Products};
 use super::warning::{AppliesTo, Warning};
 use super::JobError;
-use crate::bake::{BakeOptions, Grouping, Method, Preset, VertexFit};
+use crate::bake::{BakeOptions, Grouping, Method, MethodOptions, Preset, VertexFit};
 
 /// A request that can be run: its options resolved and checked, and what they say before
 /// anything is read (options the method does not use).
@@ -144,32 +144,38 @@ fn check_products(p: &Products) -> Result<(), JobError> {
 /// named option replacing the preset's value.
 fn resolve(c: &Choices) -> BakeOptions {
     let mut o = BakeOptions::for_choice(c.preset, c.method, c.range);
-    if let Some(g) = c.grouping {
-        o.grouping = g;
+    if let Some(d) = o.method.disk_mut() {
+        if let Some(g) = c.grouping {
+            d.grouping = g;
+        }
+        d.leaf_size = c.leaf_size as usize;
+        d.hemisphere_test = c.hemisphere_test;
+        d.passes = c.passes.unwrap_or(d.passes);
+        d.combine = c.combine;
+        d.emitter_side = c.emitter_side.unwrap_or(d.emitter_side);
     }
-    o.leaf_size = c.leaf_size as usize;
-    o.hemisphere_test = c.hemisphere_test;
-    o.passes = c.passes.unwrap_or(o.passes);
-    o.combine = c.combine;
-    o.emitter_side = c.emitter_side.unwrap_or(o.emitter_side);
-    o.theta = c.theta;
-    o.rays = c.rays.unwrap_or(o.rays);
-    o.sampler = c.sampler.unwrap_or(o.sampler);
-    o.tolerance = c.tolerance.or(o.tolerance);
-    o.splat = c.splat;
+    match &mut o.method {
+        MethodOptions::Hierarchy { theta, .. } => *theta = c.theta,
+        MethodOptions::PointBased { splat } => *splat = c.splat,
+        _ => {}
+    }
+    let t = &mut o.tracer;
+    t.rays = c.rays.unwrap_or(t.rays);
+    t.sampler = c.sampler.unwrap_or(t.sampler);
+    t.tolerance = c.tolerance.or(t.tolerance);
     o
 }
 
 /// Options named that the chosen method does not use (said, not refused: a preset or a script
 /// may pass them for every method).
 fn ignored(c: &Choices, p: &Products, options: &BakeOptions) -> Vec<Warning> {
-    let m = options.method;
+    let m = options.kind();
     let visibility = matches!(m, Method::Rays | Method::PointBased);
     let mut out = Vec::new();
     if p.thickness && m != Method::Rays {
         out.push(Warning::ThicknessRayTraced {
             method: m,
-            rays: options.rays.max(1),
+            rays: options.tracer.rays.max(1),
         });
     }
     if p.bent_normals && m.sum().is_some() {

@@ -71,15 +71,15 @@ pub struct Choices {
 
 impl Default for Choices {
     fn default() -> Self {
-        let o = crate::bake::BakeOptions::default();
+        let o = crate::bake::DiskKnobs::default_for(Method::Octree);
         Choices {
             preset: None,
             method: None,
-            range: o.range,
+            range: Range::PAPER,
             rays: None,
             sampler: None,
             tolerance: None,
-            theta: o.theta,
+            theta: crate::bake::DEFAULT_THETA,
             splat: DEFAULT_SPLAT,
             leaf_size: o.leaf_size as u32,
             hemisphere_test: o.hemisphere_test,

@@ -48,7 +48,7 @@ pub(super) fn bake(
             Some(corner_tangents(texels.mesh, texels).ok_or(TextureError::NoTangents)?)
         }
     };
-    let emitter_work = super::emitter_work(&texels.elements, bake.passes);
+    let emitter_work = super::emitter_work(&texels.elements, bake.knobs().passes);
     let (channels, stats, counts) =
         texels.bake::<3>(options, emitter_work, progress, None, |s| {
             let chunk = s.texels;
@@ -166,11 +166,10 @@ mod tests {
 
     fn opts(method: Method) -> BakeOptions {
         BakeOptions {
-            method,
             range: Range::Infinite,
-            rays: 16,
-            ..BakeOptions::default()
+            ..BakeOptions::of(method)
         }
+        .with_tracer(|t| t.rays = 16)
     }
 
     #[test]

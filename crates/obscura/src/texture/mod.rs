@@ -245,14 +245,14 @@ impl Refine {
     /// every texel is traced.
     pub fn schedule(self, bake: &BakeOptions) -> Option<(u32, f32)> {
         let agree = |a: Option<f32>| {
-            a.or(bake.tolerance.map(|t| t as f32))
+            a.or(bake.tracer.tolerance.map(|t| t as f32))
                 .unwrap_or(Refine::DEFAULT_AGREE)
         };
         match self {
             Refine::Every => None,
             Refine::Coarse { step, agree: a } => Some((step, agree(a))),
             Refine::Auto => {
-                (bake.method == bake::Method::Rays).then(|| (Refine::DEFAULT_STEP, agree(None)))
+                (bake.kind() == bake::Method::Rays).then(|| (Refine::DEFAULT_STEP, agree(None)))
             }
         }
     }
@@ -770,7 +770,7 @@ fn transfer_texels(
     progress: Progress<'_>,
 ) -> Result<(TextureBake, crate::bake::transfer::TransferCounts), TextureError> {
     let mut counts = crate::bake::transfer::TransferCounts::default();
-    let emitter_work = emitter_work(&transfer.elements, bake.passes);
+    let emitter_work = emitter_work(&transfer.elements, bake.knobs().passes);
     let schedule = options.refine.schedule(bake);
     // HIGH's, built once for every chunk and level.
     let bvh = std::sync::OnceLock::new();
@@ -1044,7 +1044,7 @@ impl<'m> Texels<'m> {
         let passes = if quantity == Quantity::Thickness {
             1
         } else {
-            bake.passes
+            bake.knobs().passes
         };
         let work = emitter_work(&self.elements, passes);
         let schedule = match quantity {
@@ -1329,10 +1329,10 @@ mod tests {
     fn texels_equal_free_receivers_at_their_surface_points() {
         let m = floor_and_wall([[0.5, 1.0], [1.0, 1.0], [1.0, 0.0], [0.5, 0.0]]);
         let o = BakeOptions {
-            method: Method::Brute,
             range: Range::Infinite,
             ..BakeOptions::default()
-        };
+        }
+        .with_method(Method::Brute);
         let tex = TextureOptions {
             width: 16,
             height: 8,
@@ -1414,10 +1414,10 @@ mod tests {
     #[test]
     fn a_bake_of_some_faces_is_occluded_by_all_of_them() {
         let o = BakeOptions {
-            method: Method::Brute,
             range: Range::Infinite,
             ..BakeOptions::default()
-        };
+        }
+        .with_method(Method::Brute);
         let tex = TextureOptions {
             width: 16,
             height: 8,
@@ -1655,10 +1655,10 @@ mod tests {
         let m = stacked_squares();
         let none = &|_: u64, _: u64| {};
         let bake = BakeOptions {
-            method: Method::Brute,
             range: Range::Infinite,
             ..BakeOptions::default()
-        };
+        }
+        .with_method(Method::Brute);
         let with = |overlap| TextureOptions {
             width: 8,
             height: 8,

@@ -79,7 +79,8 @@ pub(super) fn needs_whole_mesh(options: &BakeOptions) -> TileError {
         "--method {} at range {} loads the whole mesh in every tile (see the docs: only rays \
          at a finite range have a smaller halo), so chunks would each copy it; bake tiles from \
          the input with `obscura bake INPUT --tile K/N` instead",
-        options.method, options.range
+        options.kind(),
+        options.range
     ))
 }
 

@@ -39,7 +39,7 @@ pub enum Scope {
 
 /// The scope of tile tasks with these options on a scene of length `scene_length`.
 pub fn scope(options: &BakeOptions, scene_length: f64) -> Scope {
-    match (options.method, options.range.distance(scene_length)) {
+    match (options.kind(), options.range.distance(scene_length)) {
         (Method::Rays, Some(r)) if r.is_finite() && r > 0.0 => {
             Scope::Halo(r + MARGIN * scene_length)
         }

@@ -5,7 +5,9 @@
 //! written as their bit patterns, so that a part decodes to exactly the options it was baked
 //! with (JSON numbers would round-trip through decimal text).
 
-use crate::bake::{BakeOptions, Kernel, Method, Range, Sampler};
+use crate::bake::{
+    BakeOptions, DiskKnobs, Kernel, Method, MethodOptions, Range, Sampler, TracerOptions,
+};
 use crate::solver::disk_knobs;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -106,22 +108,23 @@ impl OptionsRecord {
             Range::Relative(f) => ("relative", f.to_bits()),
             Range::Absolute(d) => ("absolute", d.to_bits()),
         };
+        let k = o.knobs();
         disk_knobs!(OptionsRecord {
-            method: o.method,
+            method: o.kind(),
             range: range.to_string(),
             range_bits,
-            theta_bits: o.theta.to_bits(),
-            rays: o.rays,
-            sampler: o.sampler,
-            tolerance_bits: o.tolerance.map(f64::to_bits),
-            splat_bits: o.splat.to_bits(),
-            kernel: o.kernel,
-        } knobs of o)
+            theta_bits: o.theta().to_bits(),
+            rays: o.tracer.rays,
+            sampler: o.tracer.sampler,
+            tolerance_bits: o.tracer.tolerance.map(f64::to_bits),
+            splat_bits: o.splat().to_bits(),
+            kernel: k.kernel,
+        } knobs of k)
     }
 
-    /// The options back; an error names a range kind that is not one of ours. Every field of
-    /// [`BakeOptions`] is named here (a literal), so a field added to it fails to compile
-    /// until it is recorded.
+    /// The options back (the fields the method does not have are not read); an error names a
+    /// range kind that is not one of ours. Every field of [`BakeOptions`] is named here (a
+    /// literal), so a field added to it fails to compile until it is recorded.
     pub fn options(&self) -> Result<BakeOptions, String> {
         let range = match self.range.as_str() {
             "inf" => Range::Infinite,
@@ -129,16 +132,28 @@ impl OptionsRecord {
             "absolute" => Range::Absolute(f64::from_bits(self.range_bits)),
             other => return Err(format!("unknown range kind {other:?}")),
         };
-        Ok(disk_knobs!(BakeOptions {
-            method: self.method,
+        let disk = disk_knobs!(DiskKnobs { kernel: self.kernel, } knobs of self);
+        let method = match self.method {
+            Method::Octree => MethodOptions::Octree(disk),
+            Method::Brute => MethodOptions::Brute(disk),
+            Method::Hierarchy => MethodOptions::Hierarchy {
+                disk,
+                theta: f32::from_bits(self.theta_bits),
+            },
+            Method::Rays => MethodOptions::Rays,
+            Method::PointBased => MethodOptions::PointBased {
+                splat: f32::from_bits(self.splat_bits),
+            },
+        };
+        Ok(BakeOptions {
             range,
-            theta: f32::from_bits(self.theta_bits),
-            rays: self.rays,
-            sampler: self.sampler,
-            tolerance: self.tolerance_bits.map(f64::from_bits),
-            splat: f32::from_bits(self.splat_bits),
-            kernel: self.kernel,
-        } knobs of self))
+            method,
+            tracer: TracerOptions {
+                rays: self.rays,
+                sampler: self.sampler,
+                tolerance: self.tolerance_bits.map(f64::from_bits),
+            },
+        })
     }
 }
 
@@ -156,11 +171,14 @@ mod tests {
             Preset::Accurate,
         ] {
             for range in [Range::Infinite, Range::PAPER, Range::Absolute(0.1 + 0.2)] {
-                let mut o = BakeOptions::from_preset(preset, range);
-                o.theta = 0.1 + 0.2;
-                let json = serde_json::to_string(&OptionsRecord::of(&o)).unwrap();
-                let back: OptionsRecord = serde_json::from_str(&json).unwrap();
-                assert_eq!(back.options().unwrap(), o);
+                let o = BakeOptions::from_preset(preset, range);
+                let hierarchy = o.with_method(Method::Hierarchy).with_theta(0.1 + 0.2);
+                let splat = o.with_method(Method::PointBased).with_splat(0.1 + 0.2);
+                for o in [o, hierarchy, splat] {
+                    let json = serde_json::to_string(&OptionsRecord::of(&o)).unwrap();
+                    let back: OptionsRecord = serde_json::from_str(&json).unwrap();
+                    assert_eq!(back.options().unwrap(), o);
+                }
             }
         }
     }

@@ -123,7 +123,7 @@ fn summed(parts: &[Part], options: &BakeOptions) -> BakeStats {
         vertices_skipped_open += q.vertices_skipped_open;
         max_rays = max_rays.max(q.max_rays_per_receiver.unwrap_or(0));
     }
-    if options.method == Method::Rays {
+    if options.kind() == Method::Rays {
         // A ray bake's build and solve are the BVH's build and the trace.
         s.rays = Some(crate::rays::RayStats {
             rays_traced,
@@ -136,7 +136,7 @@ fn summed(parts: &[Part], options: &BakeOptions) -> BakeStats {
             ..Default::default()
         });
     }
-    if options.method == Method::PointBased {
+    if options.kind() == Method::PointBased {
         s.point_based = Some(crate::pointbased::PointStats::default());
     }
     s

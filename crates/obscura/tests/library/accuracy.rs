@@ -9,11 +9,11 @@ use obscura::testing::{reference, shared_mesh};
 /// the test stays fast; `obscura-eval accuracy` covers all eight.
 #[test]
 fn rays_match_the_reference_within_its_own_noise() {
-    let o = BakeOptions {
-        method: Method::Rays,
-        rays: 64,
-        ..BakeOptions::default()
-    };
+    let o = BakeOptions::default()
+        .with_method(Method::Rays)
+        .with_tracer(|t| {
+            t.rays = 64;
+        });
     assert_small_meshes_within(&o, 0.0150 * 1.1);
 }
 
@@ -43,11 +43,13 @@ fn rays_converge_with_more_rays() {
     let truth = reference("cow", "inf");
     let run = |rays| {
         let o = BakeOptions {
-            method: Method::Rays,
             range: Range::Infinite,
-            rays,
             ..BakeOptions::default()
-        };
+        }
+        .with_method(Method::Rays)
+        .with_tracer(|t| {
+            t.rays = rays;
+        });
         compare(&truth, &bake(&mesh, &o).unwrap().accessibility)
             .unwrap()
             .rmse
@@ -81,10 +83,7 @@ fn nan_vertices_match_the_reference() {
 /// the reference's NaN pattern. `obscura-eval visibility` covers all eight, with times.
 #[test]
 fn point_based_meets_the_reference_within_the_issue_bar() {
-    let o = BakeOptions {
-        method: Method::PointBased,
-        ..BakeOptions::default()
-    };
+    let o = BakeOptions::default().with_method(Method::PointBased);
     assert_small_meshes_within(&o, 0.010);
 }
 
@@ -96,10 +95,10 @@ fn point_based_beats_the_disk_sums_where_visibility_matters() {
     let truth = reference("suzanne", "inf");
     let rmse = |method| {
         let o = BakeOptions {
-            method,
             range: Range::Infinite,
             ..BakeOptions::default()
-        };
+        }
+        .with_method(method);
         compare(&truth, &bake(&mesh, &o).unwrap().accessibility)
             .unwrap()
             .rmse

@@ -15,11 +15,10 @@ const ALL: [Method; 5] = [
 
 fn options(method: Method, range: Range, rays: u32) -> BakeOptions {
     BakeOptions {
-        method,
         range,
-        rays,
-        ..BakeOptions::default()
+        ..BakeOptions::of(method)
     }
+    .with_tracer(|t| t.rays = rays)
 }
 
 fn angle_deg(a: [f32; 3], b: [f64; 3]) -> f64 {
@@ -193,8 +192,7 @@ fn at_the_bottom_of_an_inner_corner_the_bent_normal_tilts_toward_the_opening() {
 
     // Point-based (256 directions, exact triangles at splat 0): the same within its coarser
     // sampling (256 directions: ~1° per component).
-    let mut o = options(Method::PointBased, Range::Infinite, 64);
-    o.splat = 0.0;
+    let o = options(Method::PointBased, Range::Infinite, 64).with_splat(0.0);
     let (_, b) = bake_with_bent_normals(&mesh, &o, &|_, _| {}).unwrap();
     let p = b.directions[floor_point as usize];
     let tilt = angle_deg(p, [0.0, 0.0, 1.0]);

@@ -81,10 +81,11 @@ fn ray_options() -> Vec<BakeOptions> {
     for range in [Range::PAPER, Range::Infinite] {
         v.push(BakeOptions::from_preset(Preset::Default, range));
         v.push(BakeOptions::from_preset(Preset::Balanced, range));
-        v.push(BakeOptions {
-            tolerance: Some(0.02),
-            ..BakeOptions::from_preset(Preset::Default, range)
-        });
+        v.push(
+            BakeOptions::from_preset(Preset::Default, range).with_tracer(|t| {
+                t.tolerance = Some(0.02);
+            }),
+        );
     }
     v
 }
@@ -98,7 +99,10 @@ fn shuffled_vertices_bake_to_the_same_values_at_the_same_points() {
         for o in ray_options() {
             let a = obscura::bake(&mesh, &o).unwrap().accessibility;
             let b = obscura::bake(&other, &o).unwrap().accessibility;
-            let what = format!("{name} {} {:?} {:?}", o.range, o.sampler, o.tolerance);
+            let what = format!(
+                "{name} {} {:?} {:?}",
+                o.range, o.tracer.sampler, o.tracer.tolerance
+            );
             same_at_the_same_points(&what, &a, &b, &new, f32_bits);
         }
     }
@@ -142,7 +146,10 @@ fn bent_normals_and_thickness_follow_the_points_too() {
     let new = shuffled(mesh.positions.len(), 11);
     let other = renumbered(&mesh, &new);
     for o in ray_options() {
-        let what = format!("teapot {} {:?} {:?}", o.range, o.sampler, o.tolerance);
+        let what = format!(
+            "teapot {} {:?} {:?}",
+            o.range, o.tracer.sampler, o.tracer.tolerance
+        );
         let (ra, ba) = bake_with_bent_normals(&mesh, &o, &|_, _| {}).unwrap();
         let (rb, bb) = bake_with_bent_normals(&other, &o, &|_, _| {}).unwrap();
         same_at_the_same_points(&what, &ra.accessibility, &rb.accessibility, &new, f32_bits);

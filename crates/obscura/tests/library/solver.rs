@@ -7,11 +7,10 @@ use obscura::testing::{bits, merge, on_threads, plane, random_soup, shared_mesh,
 
 fn opts(method: Method, range: Range, hemisphere_test: bool) -> BakeOptions {
     BakeOptions {
-        method,
         range,
-        hemisphere_test,
-        ..BakeOptions::default()
+        ..BakeOptions::of(method)
     }
+    .with_disk(|k| k.hemisphere_test = hemisphere_test)
 }
 
 fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
@@ -73,11 +72,10 @@ fn octree_equals_brute_on_random_scenes() {
                     Grouping::PerNode(32),
                 ] {
                     for leaf_size in [1, 3, 10, 64] {
-                        let o = BakeOptions {
-                            grouping,
-                            leaf_size,
-                            ..opts(Method::Octree, range, hemi)
-                        };
+                        let o = opts(Method::Octree, range, hemi).with_disk(|k| {
+                            k.grouping = grouping;
+                            k.leaf_size = leaf_size;
+                        });
                         let oct = bake(&mesh, &o).unwrap();
                         let d = max_abs_diff(&brute.accessibility, &oct.accessibility);
                         assert!(
@@ -188,21 +186,13 @@ fn passes_and_emitter_sides_equal_brute_force() {
             (3, PassCombine::MeanOfLastTwo),
         ] {
             for range in [Range::Infinite, Range::PAPER] {
-                let o = BakeOptions {
-                    passes,
-                    combine,
-                    emitter_side: side,
-                    ..opts(Method::Brute, range, true)
-                };
+                let o = opts(Method::Brute, range, true).with_disk(|k| {
+                    k.passes = passes;
+                    k.combine = combine;
+                    k.emitter_side = side;
+                });
                 let brute = bake(&mesh, &o).unwrap();
-                let oct = bake(
-                    &mesh,
-                    &BakeOptions {
-                        method: Method::Octree,
-                        ..o
-                    },
-                )
-                .unwrap();
+                let oct = bake(&mesh, &(o.with_method(Method::Octree))).unwrap();
                 let d = max_abs_diff(&brute.accessibility, &oct.accessibility);
                 assert!(d <= 1e-5, "{side} passes {passes} {range}: {d}");
             }
@@ -222,10 +212,9 @@ fn emitter_side_conventions_on_facing_squares() {
     let run = |side| {
         bake(
             &mesh,
-            &BakeOptions {
-                emitter_side: side,
-                ..opts(Method::Brute, Range::Infinite, true)
-            },
+            &(opts(Method::Brute, Range::Infinite, true).with_disk(|k| {
+                k.emitter_side = side;
+            })),
         )
         .unwrap()
         .accessibility
@@ -254,20 +243,18 @@ fn a_second_pass_lightens() {
         .accessibility;
     let two = bake(
         &mesh,
-        &BakeOptions {
-            passes: 2,
-            combine: PassCombine::Last,
-            ..opts(Method::Octree, Range::Infinite, true)
-        },
+        &(opts(Method::Octree, Range::Infinite, true).with_disk(|k| {
+            k.passes = 2;
+            k.combine = PassCombine::Last;
+        })),
     )
     .unwrap()
     .accessibility;
     let mean = bake(
         &mesh,
-        &BakeOptions {
-            passes: 2,
-            ..opts(Method::Octree, Range::Infinite, true)
-        },
+        &(opts(Method::Octree, Range::Infinite, true).with_disk(|k| {
+            k.passes = 2;
+        })),
     )
     .unwrap()
     .accessibility;
@@ -292,10 +279,7 @@ fn hierarchy_with_theta_zero_equals_brute() {
         let brute = bake(&mesh, &opts(Method::Brute, range, true)).unwrap();
         let h = bake(
             &mesh,
-            &BakeOptions {
-                theta: 0.0,
-                ..opts(Method::Hierarchy, range, true)
-            },
+            &(opts(Method::Hierarchy, range, true).with_theta(0.0)),
         )
         .unwrap();
         assert_eq!(h.stats.traversal.nodes_aggregated, 0);
@@ -312,12 +296,10 @@ fn hierarchy_error_shrinks_with_theta_and_work_drops() {
     for theta in [0.6f32, 0.3, 0.1] {
         let h = bake(
             &mesh,
-            &BakeOptions {
-                theta,
-                // Small groups, so that small θ is not made conservative by a large group box.
-                grouping: Grouping::PerNode(32),
-                ..opts(Method::Hierarchy, Range::Infinite, true)
-            },
+            // Small groups, so that small θ is not made conservative by a large group box.
+            &opts(Method::Hierarchy, Range::Infinite, true)
+                .with_theta(theta)
+                .with_disk(|k| k.grouping = Grouping::PerNode(32)),
         )
         .unwrap();
         let c = obscura::bake::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
@@ -353,10 +335,9 @@ fn receivers_at_the_vertices_equal_the_vertex_bake() {
     let receivers = e.receivers_at(&points, &normals);
     for method in [Method::Brute, Method::Octree, Method::Hierarchy] {
         for passes in [1, 2] {
-            let o = BakeOptions {
-                passes,
-                ..opts(method, Range::PAPER, true)
-            };
+            let o = opts(method, Range::PAPER, true).with_disk(|k| {
+                k.passes = passes;
+            });
             let vertex = bake(&mesh, &o).unwrap().accessibility;
             let (free, _) = bake_receivers(&e, &receivers, &o, &|_, _| {}).unwrap();
             let by_vertex: Vec<f32> = e.vertex.iter().map(|&v| vertex[v as usize]).collect();
@@ -380,11 +361,11 @@ fn receivers_at_the_vertices_equal_the_vertex_bake() {
 fn hierarchy_meets_its_accuracy_target_on_nefertiti() {
     let mesh = shared_mesh("nefertiti");
     let brute = bake(&mesh, &opts(Method::Brute, Range::Infinite, true)).unwrap();
-    let o = BakeOptions {
-        theta: 0.4,
-        grouping: Grouping::PerNode(256),
-        ..opts(Method::Hierarchy, Range::Infinite, true)
-    };
+    let o = opts(Method::Hierarchy, Range::Infinite, true)
+        .with_disk(|k| {
+            k.grouping = Grouping::PerNode(256);
+        })
+        .with_theta(0.4);
     let h = bake(&mesh, &o).unwrap();
     let c = obscura::bake::compare::compare(&brute.accessibility, &h.accessibility).unwrap();
     assert!(c.rmse <= 0.005, "rmse {}", c.rmse);

@@ -69,11 +69,9 @@ fn spot_texture_agrees_with_the_vertex_bake_at_the_vertices() {
 fn spot_texture_agrees_with_the_vertex_bake_for_rays_and_point_based() {
     use obscura::bake::Method;
     for method in [Method::PointBased, Method::Rays] {
-        let o = BakeOptions {
-            method,
-            rays: 256,
-            ..BakeOptions::default()
-        };
+        let o = BakeOptions::default().with_method(method).with_tracer(|t| {
+            t.rays = 256;
+        });
         let (rmse, corners) = texture_vs_vertex_rmse_with(256, &o);
         eprintln!("spot 256² texture vs vertex bake ({method} L/12): RMSE {rmse:.5}");
         assert!(corners > 2900, "{corners}");
@@ -244,9 +242,9 @@ fn a_texture_bake_reports_its_work_to_exactly_its_total() {
     };
     for (method, passes) in [(Method::Octree, 1), (Method::Octree, 2), (Method::Rays, 1)] {
         let mut o = BakeOptions::default().with_method(method);
-        o.passes = passes;
-        o.combine = PassCombine::MeanOfLastTwo;
-        o.rays = 16;
+        o.knobs().passes = passes;
+        o.knobs().combine = PassCombine::MeanOfLastTwo;
+        o.tracer.rays = 16;
         let seen = Mutex::new(Vec::new());
         bake_texture(&mesh, &o, &size, &|d: u64, t: u64| {
             seen.lock().unwrap().push((d, t))

@@ -79,7 +79,7 @@ fn check(options: BakeOptions, meshes: &[&str]) {
                 0,
                 "{name}, {} {} range {}, {n} tiles: {differ} of {} vertices differ",
                 options.method,
-                options.passes,
+                options.knobs().passes,
                 options.range,
                 whole.len()
             );
@@ -128,9 +128,9 @@ fn hierarchy_tiles_are_bit_identical() {
         paper(Range::PAPER).with_method(Method::Hierarchy),
         &SHARED_MESHES,
     );
-    let mut two = paper(Range::Infinite).with_method(Method::Hierarchy);
-    two.passes = 2;
-    two.emitter_side = obscura::bake::EmitterSide::Back;
+    let two = paper(Range::Infinite).with_method(Method::Hierarchy);
+    two.knobs().passes = 2;
+    two.knobs().emitter_side = obscura::bake::EmitterSide::Back;
     check(two, &SHARED_MESHES);
 }
 
@@ -155,10 +155,9 @@ fn ray_tiles_with_a_tolerance_are_bit_identical() {
     // Each receiver's rounds follow its position and normal, which a tile computes in the
     // whole mesh's frame; the options (the tolerance among them) travel in the parts.
     for range in [Range::PAPER, Range::Infinite] {
-        let o = BakeOptions {
-            tolerance: Some(0.02),
-            ..BakeOptions::from_preset(Preset::Default, range)
-        };
+        let o = BakeOptions::from_preset(Preset::Default, range).with_tracer(|t| {
+            t.tolerance = Some(0.02);
+        });
         check(o, &["teapot", "suzanne", "cow"]);
     }
     check(
