@@ -4,17 +4,13 @@ use crate::cli::{BakeArgs, TextureFormat};
 use crate::failure::Failure;
 use crate::request;
 use crate::summary::summarize;
-use crate::texture::{
-    atlas_for_texture, bake_extra_textures, bake_textures, dilate, plan_maps, texture_path,
-    ExtraTextures, MapPlan, NewAtlas,
-};
-use obscura::bake::transfer;
+use crate::texture::{map_paths, texture_path};
 use obscura::job::{self, Loaded};
 use obscura::mesh;
 use obscura::output::{self, OutputError, OutputFormat, Transaction};
 use obscura::report::{Report, TextureMapReport, TextureReport};
 use obscura::texture::{PngDepth, TextureBake};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// `obscura bake INPUT`: the checks that can refuse it, the load, the bake, the outputs (all
@@ -50,9 +46,10 @@ pub fn run(args: BakeArgs) -> Result<(), Failure> {
     outputs.commit();
     if !args.quiet {
         let maps: Vec<_> = baked
-            .textures
+            .maps
+            .maps
             .iter()
-            .zip(prep.plans.iter().map(|p| p.path.as_path()))
+            .zip(prep.paths.iter().map(PathBuf::as_path))
             .collect();
         summarize(&args, &report, &maps);
     }
@@ -64,74 +61,31 @@ struct Prepared {
     /// The input read and oriented by the job (with HIGH).
     loaded: Loaded,
     gltf_input: bool,
-    /// The new UV atlas (`--atlas`), if one was made.
-    atlas: Option<NewAtlas>,
-    /// The `--texture` maps (none without --texture).
-    plans: Vec<MapPlan>,
+    /// The `--texture` maps (none without --texture) and the new UV atlas, if one was made.
+    maps: job::Maps,
+    /// Each map's file.
+    paths: Vec<PathBuf>,
 }
 
-impl Prepared {
-    /// Whether the mesh was given a new atlas over all of it (not kept in a glTF scene).
-    fn whole_atlas(&self) -> bool {
-        self.atlas.is_some_and(|a| !a.in_scene)
-    }
-
-    /// The map baked over a new atlas of some primitives of a kept glTF scene, if any: the
-    /// plan of the `atlas` texture set, or the one plan when all were laid out.
-    fn scene_atlas_map(&self) -> Option<usize> {
-        if !self.atlas.is_some_and(|a| a.in_scene) {
-            return None;
-        }
-        match self.plans.as_slice() {
-            [_] => Some(0),
-            plans => plans
-                .iter()
-                .position(|p| p.set.as_ref().is_some_and(|s| s.new_atlas)),
-        }
-    }
-}
-
-/// Loads and orients INPUT (and HIGH) by `plan`, makes the atlas and plans the maps, and runs
-/// every check that can still refuse the bake: all before a ray is traced.
+/// Loads and orients INPUT (and HIGH) by `plan`, makes the atlas and plans the maps with the
+/// job, which runs every check that can still refuse the bake: all before a ray is traced.
 fn prepare(
     args: &BakeArgs,
     plan: job::Plan,
     gltf_input: bool,
     texture_path: Option<&Path>,
 ) -> Result<Prepared, Failure> {
-    let gltf_output = args.output.is_some()
-        && args
-            .output
-            .as_deref()
-            .and_then(output::gltf::Container::from_path)
-            .is_some();
     let mut loaded = plan.load().map_err(request::failure)?;
     request::print_warnings(loaded.warnings(), args.quiet);
-    let Loaded {
-        mesh, gltf_source, ..
-    } = &mut loaded;
-    let atlas = atlas_for_texture(args, mesh, gltf_source.as_mut())?;
-    // A new atlas over the whole mesh is ours: clamped, whatever the input's samplers say; one
-    // for some primitives of a kept scene is a texture set of its own.
-    let whole_atlas = atlas.is_some_and(|a| !a.in_scene);
-    let source_layout = gltf_source.as_ref().filter(|_| !whole_atlas);
-    let plans = match texture_path {
-        Some(path) => plan_maps(args, mesh, source_layout, whole_atlas, path)?,
-        None => Vec::new(),
-    };
-    let preserve_planned = gltf_output && !whole_atlas && args.bent_normals.is_none();
-    check_before_baking(
-        args,
-        mesh,
-        &plans,
-        gltf_output && !preserve_planned,
-        gltf_source.as_ref().filter(|_| preserve_planned),
-    )?;
+    let maps = loaded
+        .plan_maps(&request::BarWatch::new(args.quiet))
+        .map_err(request::failure)?;
+    let paths = map_paths(texture_path, &maps.plans);
     Ok(Prepared {
         loaded,
         gltf_input,
-        atlas,
-        plans,
+        maps,
+        paths,
     })
 }
 
@@ -155,39 +109,20 @@ fn gltf_input_without_wrap(args: &BakeArgs) -> Result<bool, Failure> {
 struct Baked<'h> {
     /// The job's per-vertex bake (and bent normals, thickness, the transfer from HIGH).
     job: job::Baked<'h>,
-    textures: Vec<TextureBake>,
-    /// How the texels found HIGH (a transfer bake).
-    texel_transfer: Option<transfer::TransferCounts>,
-    extra_textures: ExtraTextures,
+    /// The job's maps.
+    maps: job::BakedMaps,
 }
 
-/// Bakes what the flags ask for: the job's per-vertex bake (AO, bent normals, thickness), the
-/// texture maps and the extra maps over the one map's layout.
+/// Bakes what the flags ask for: the job's per-vertex bake (AO, bent normals, thickness), then
+/// its texture maps and the extra maps over the one map's layout.
 fn bake_all<'h>(args: &BakeArgs, prep: &'h Prepared) -> Result<Baked<'h>, Failure> {
-    let loaded = &prep.loaded;
-    let (mesh, options, pool) = (&loaded.mesh, loaded.plan().options(), loaded.pool());
-    let job = loaded
-        .bake(&request::BarWatch::new(args.quiet))
+    let watch = request::BarWatch::new(args.quiet);
+    let job = prep.loaded.bake(&watch).map_err(request::failure)?;
+    let maps = prep
+        .loaded
+        .bake_maps(&prep.maps, job.transfer.as_ref(), &watch)
         .map_err(request::failure)?;
-    let (textures, texel_transfer) = bake_textures(
-        mesh,
-        options,
-        &prep.plans,
-        args,
-        job.transfer.as_ref(),
-        pool,
-    )?;
-    let extra_textures = match prep.plans.as_slice() {
-        // The one map's options, for the extra maps over the same layout.
-        [one] => bake_extra_textures(mesh, options, &one.options, args, pool)?,
-        _ => ExtraTextures::default(),
-    };
-    Ok(Baked {
-        job,
-        textures,
-        texel_transfer,
-        extra_textures,
-    })
+    Ok(Baked { job, maps })
 }
 
 /// The outputs written so far, not yet committed, and how long writing them took.
@@ -212,7 +147,7 @@ impl Finished<'_> {
         let t = Instant::now();
         let values = &baked.job.result.accessibility;
         let mut outputs = Transaction::default();
-        let pngs = write_texture_files(&mut outputs, args, &baked.textures, &prep.plans)?;
+        let pngs = write_texture_files(&mut outputs, args, &baked.maps.maps, &prep.paths)?;
         if let Some(path) = &args.output {
             let written = self.write_mesh_output(&pngs, path)?;
             outputs.record(path, written).map_err(output_failure)?;
@@ -222,12 +157,14 @@ impl Finished<'_> {
                 .write(path, |w| output::write_raw(w, values))
                 .map_err(output_failure)?;
         }
-        let extra = &baked.extra_textures;
-        if let (Some(path), Some(bytes)) = (&args.bent_normals_texture, &extra.bent) {
-            outputs.write_bytes(path, bytes).map_err(output_failure)?;
+        if let (Some(path), Some(b)) = (&args.bent_normals_texture, &baked.maps.bent) {
+            let png = obscura::texture::Texture::encode_rgb_png(&b.channels)
+                .ok_or_else(|| Failure::runtime("the bent-normal texture could not be encoded"))?;
+            outputs.write_bytes(path, &png).map_err(output_failure)?;
         }
-        if let (Some(path), Some(bytes)) = (&args.thickness_texture, &extra.thickness) {
-            outputs.write_bytes(path, bytes).map_err(output_failure)?;
+        if let (Some(path), Some(b)) = (&args.thickness_texture, &baked.maps.thickness) {
+            let png = b.texture().encode_png(PngDepth::Eight);
+            outputs.write_bytes(path, &png).map_err(output_failure)?;
         }
         if let (Some(path), Some(b)) = (&args.bent_normals, &baked.job.bent) {
             let flat: Vec<f32> = b.directions.iter().flatten().copied().collect();
@@ -262,7 +199,8 @@ impl Finished<'_> {
         // Each map into its materials (the one map into all of them), its image named after its
         // set when there are several.
         let packers: Vec<Box<output::gltf::PackIntoRed<'_>>> = baked
-            .textures
+            .maps
+            .maps
             .iter()
             .map(|b| {
                 Box::new(move |mr: &[u8]| b.texture().pack_into_red(mr))
@@ -270,11 +208,13 @@ impl Finished<'_> {
             })
             .collect();
         let image_names: Vec<Option<String>> = prep
+            .maps
             .plans
             .iter()
             .map(|p| p.set.as_ref().map(|s| format!("{}_ao", s.name)))
             .collect();
         let maps: Vec<output::gltf::OcclusionMap<'_>> = prep
+            .maps
             .plans
             .iter()
             .enumerate()
@@ -297,6 +237,7 @@ impl Finished<'_> {
                 crate::cli::AoIntoArg::Orm => output::gltf::AoInto::Orm,
             },
             atlas: prep
+                .maps
                 .scene_atlas_map()
                 .map(|map| output::gltf::NewAtlas { mesh, map }),
         });
@@ -304,7 +245,7 @@ impl Finished<'_> {
         let bent = &baked.job.bent;
         // The preserving writer keeps each node's own frame, and the bent normals are in the
         // baked (world) frame: with them, a glTF input is written as our one-node file.
-        let preserved = if gltf && bent.is_none() && !prep.whole_atlas() {
+        let preserved = if gltf && bent.is_none() && !prep.maps.whole_atlas() {
             let source = prep.loaded.gltf_source.as_ref();
             preserve_gltf(args, source, path, values, occlusion.as_ref())?
         } else {
@@ -317,7 +258,7 @@ impl Finished<'_> {
             output::write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
         } else if gltf {
             self.write_single_node_gltf(pngs, path)
-        } else if prep.atlas.is_some() {
+        } else if prep.maps.atlas.is_some() {
             output::write_mesh_file_with_uvs(path, mesh, values)
         } else {
             output::write_mesh_file_with(path, mesh, values, &extras)
@@ -329,7 +270,7 @@ impl Finished<'_> {
     fn output_notes(&self, path: &Path, gltf: bool) {
         let Finished { args, prep, baked } = *self;
         let bent = baked.job.bent.is_some();
-        let atlas = prep.atlas.is_some();
+        let atlas = prep.maps.atlas.is_some();
         let bent_path = args.bent_normals.as_deref().unwrap_or(path);
         if bent && !gltf && OutputFormat::from_path(path) == Some(OutputFormat::Obj) {
             note(
@@ -351,7 +292,7 @@ impl Finished<'_> {
                 ),
             );
         }
-        if gltf && prep.whole_atlas() && prep.loaded.gltf_source.is_some() {
+        if gltf && prep.maps.whole_atlas() && prep.loaded.gltf_source.is_some() {
             note(
                 args,
                 format!(
@@ -377,7 +318,7 @@ impl Finished<'_> {
     /// most one AO map embedded.
     fn write_single_node_gltf(&self, pngs: &[Vec<u8>], path: &Path) -> std::io::Result<()> {
         let Finished { args, prep, baked } = *self;
-        let textures = &baked.textures;
+        let textures = &baked.maps.maps;
         if textures.len() > 1 {
             note(
                 args,
@@ -390,7 +331,7 @@ impl Finished<'_> {
             );
         }
         // One map over the whole mesh: what the single-node writer can take.
-        let (png, layout) = match (pngs, prep.plans.as_slice()) {
+        let (png, layout) = match (pngs, prep.maps.plans.as_slice()) {
             ([png], [plan]) => (Some(png.as_slice()), Some(plan.options.layout)),
             _ => (None, None),
         };
@@ -416,10 +357,10 @@ impl Finished<'_> {
         let mut report = prep.loaded.report(&baked.job);
         report.seconds.write = written.seconds;
         report.seconds.total = t_total.elapsed().as_secs_f64();
-        report.texture = texture_report(args, &baked.textures, &prep.plans);
-        report.atlas = prep.atlas.map(|a| a.stats);
+        report.texture = texture_report(args, &baked.maps.maps, &prep.maps.plans, &prep.paths);
+        report.atlas = prep.maps.atlas.map(|a| a.stats);
         if let Some(t) = &mut report.transfer {
-            t.texels = baked.texel_transfer;
+            t.texels = baked.maps.transfer;
         }
         report.written = written
             .outputs
@@ -438,10 +379,10 @@ fn write_texture_files(
     outputs: &mut Transaction,
     args: &BakeArgs,
     textures: &[TextureBake],
-    plans: &[MapPlan],
+    paths: &[PathBuf],
 ) -> Result<Vec<Vec<u8>>, Failure> {
     let mut pngs = Vec::with_capacity(textures.len());
-    for (bake, plan) in textures.iter().zip(plans) {
+    for (bake, path) in textures.iter().zip(paths) {
         let bytes = bake.texture().encode_png(PngDepth::Eight);
         let file = match args.texture_format {
             TextureFormat::Png8 => None,
@@ -449,7 +390,7 @@ fn write_texture_files(
             TextureFormat::Exr => Some(bake.texture().encode_exr()),
         };
         outputs
-            .write_bytes(&plan.path, file.as_deref().unwrap_or(&bytes))
+            .write_bytes(path, file.as_deref().unwrap_or(&bytes))
             .map_err(output_failure)?;
         pngs.push(bytes);
     }
@@ -461,9 +402,10 @@ fn write_texture_files(
 fn texture_report(
     args: &BakeArgs,
     textures: &[TextureBake],
-    plans: &[MapPlan],
+    plans: &[job::MapPlan],
+    paths: &[PathBuf],
 ) -> Option<TextureReport> {
-    let (first, plan) = (textures.first()?, plans.first()?);
+    let (first, path) = (textures.first()?, paths.first()?);
     let mut counts = obscura::texture::TextureCounts::default();
     for b in textures {
         counts += b.counts;
@@ -471,11 +413,11 @@ fn texture_report(
     let maps = if textures.len() > 1 {
         textures
             .iter()
-            .zip(plans)
-            .map(|(b, p)| TextureMapReport {
+            .zip(plans.iter().zip(paths))
+            .map(|(b, (p, path))| TextureMapReport {
                 name: p.set.as_ref().map_or(String::new(), |s| s.name.clone()),
                 materials: p.set.as_ref().map_or(Vec::new(), |s| s.materials.clone()),
-                png: p.path.display().to_string(),
+                png: path.display().to_string(),
                 width: b.texture().width(),
                 height: b.texture().height(),
                 counts: b.counts,
@@ -487,7 +429,7 @@ fn texture_report(
         Vec::new()
     };
     Some(TextureReport {
-        png: plan.path.display().to_string(),
+        png: path.display().to_string(),
         format: match args.texture_format {
             TextureFormat::Png8 => "png8",
             TextureFormat::Png16 => "png16",
@@ -495,7 +437,7 @@ fn texture_report(
         },
         width: first.texture().width(),
         height: first.texture().height(),
-        dilate: dilate(args),
+        dilate: plans.first()?.options.dilate,
         counts,
         pairs_evaluated: textures
             .iter()
@@ -567,56 +509,6 @@ fn preserve_gltf(
             None
         }
     })
-}
-
-/// What would refuse the bake, found before a ray is traced: the texture's layout (size, UVs,
-/// overlaps under --overlap refuse, a layout no texel lies on) and, with --ao-into orm into a
-/// preserved glTF (`source`), extensions that cannot be kept and metallic-roughness images
-/// that cannot take the AO (JPEG, another texture space).
-fn check_before_baking(
-    args: &BakeArgs,
-    mesh: &obscura::mesh::Mesh,
-    plans: &[MapPlan],
-    single_node_gltf: bool,
-    source: Option<&mesh::gltf::GltfSource>,
-) -> Result<(), Failure> {
-    let failure = |e: String| Failure::input(format!("{}: {e}", args.input.display()));
-    // Every map's layout, before any map is baked.
-    let sets: Vec<_> = plans.iter().map(MapPlan::face_set).collect();
-    obscura::texture::check_texture_sets(mesh, &sets).map_err(|e| {
-        Failure::input(format!(
-            "{}{}: {}",
-            args.input.display(),
-            plans[e.set].label(),
-            e.error
-        ))
-    })?;
-    if plans.len() > 1 {
-        if args.bent_normals_texture.is_some() || args.thickness_texture.is_some() {
-            return Err(failure(format!(
-                "--bent-normals-texture and --thickness-texture write one map, and this asset \
-                 has {} texture sets (one AO map each); bake them per set is not supported yet",
-                plans.len()
-            )));
-        }
-        if single_node_gltf {
-            return Err(failure(format!(
-                "this asset has {} texture sets (one AO map each), and the glTF output is \
-                 written as one node with one material (--bent-normals), which holds one map: \
-                 leave out --bent-normals, or write the texture without a glTF output",
-                plans.len()
-            )));
-        }
-    }
-    if let (Some(source), true) = (
-        source,
-        args.texture.is_some() && args.ao_into == crate::cli::AoIntoArg::Orm,
-    ) {
-        output::gltf::check_preservable(source)
-            .map_err(|e| failure(format!("--ao-into orm: {e}")))?;
-        output::gltf::check_occlusion(source, output::gltf::AoInto::Orm).map_err(failure)?;
-    }
-    Ok(())
 }
 
 /// Output paths must have a known extension, must not be the input, must differ, and each

@@ -524,28 +524,9 @@ fn parse_positive(s: &str) -> Result<f64, String> {
 }
 
 /// `--texture-format`.
-/// `--texture`: one size for every map, or each map at its materials' own texture size.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TextureSize {
-    Side(u32),
-    Match,
-}
-
-impl TextureSize {
-    /// The side of a `match` map whose materials reference no image (and of the UV atlas
-    /// made for a `match` bake).
-    pub const MATCH_DEFAULT: u32 = 1024;
-    /// The largest side of a `match` map (that of `--texture SIZE`).
-    pub const MATCH_MOST: u32 = 8192;
-
-    /// The side given, or [`TextureSize::MATCH_DEFAULT`] for `match`.
-    pub fn side_or_default(self) -> u32 {
-        match self {
-            TextureSize::Side(n) => n,
-            TextureSize::Match => Self::MATCH_DEFAULT,
-        }
-    }
-}
+/// `--texture`: one size for every map, or each map at its materials' own texture size (the
+/// job's).
+pub use obscura::job::MapSize as TextureSize;
 
 fn parse_texture_size(s: &str) -> Result<TextureSize, String> {
     if s == "match" {

@@ -6,7 +6,7 @@
 //! stage's own units of work, hidden until a second has passed and 2% is done.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use obscura::job::{eta, Monitor, Progress};
+use obscura::job::{eta, Monitor};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
@@ -60,22 +60,6 @@ impl Bar {
 
     pub fn finish(&self) {
         self.bar.finish_and_clear();
-    }
-
-    /// Runs `work` on `pool` with a bar labelled `label` as its progress, cleared when the
-    /// work succeeds (after an error the bar stays, beside the error's message).
-    pub fn run<T: Send, E: Send>(
-        label: &str,
-        quiet: bool,
-        pool: &rayon::ThreadPool,
-        work: impl FnOnce(Progress<'_>) -> Result<T, E> + Send,
-    ) -> Result<T, E> {
-        let bar = Bar::new(label, quiet);
-        let result = pool.install(|| work(&|d, n| bar.update(d, n)));
-        if result.is_ok() {
-            bar.finish();
-        }
-        result
     }
 }
 

@@ -56,7 +56,7 @@ pub fn of_bake(args: &BakeArgs, input: &Path, keep_gltf_source: bool) -> BakeReq
     p.thickness_map = args.thickness_texture.is_some();
     p.vertex_fit = args.vertex_fit;
     p.samples_per_area = args.samples_per_area;
-    p.textures = args.texture.is_some();
+    p.texture = crate::texture::request(args);
     p.from = args.from.as_ref().map(|high| FromHigh {
         input: Input::Path(high.clone()),
         cage: args.cage.unwrap_or_default(),
@@ -129,7 +129,7 @@ impl BarWatch {
 }
 
 impl job::Watch for BarWatch {
-    fn stage(&self, name: &'static str) {
+    fn stage(&self, name: &str) {
         let mut bar = self.bar.write().unwrap_or_else(|e| e.into_inner());
         *bar = Some(Bar::new(name, self.quiet));
     }
@@ -143,5 +143,8 @@ impl job::Watch for BarWatch {
         if let Some(bar) = bar.take() {
             bar.finish()
         }
+    }
+    fn warning(&self, warning: &Warning) {
+        print_warnings(std::slice::from_ref(warning), self.quiet)
     }
 }

@@ -25,11 +25,13 @@
 mod plan;
 mod request;
 mod run;
+mod texture;
 mod warning;
 
 pub use plan::{out_of_range, Plan, LIMITS, MAX_THREADS};
 pub use request::{BakeRequest, Choices, FromHigh, Input, Orientation, Products};
 pub use run::{read, Baked, Loaded};
+pub use texture::{AtlasPolicy, BakedMaps, MapPlan, MapSize, Maps, NewAtlas, TextureRequest};
 pub use warning::{AppliesTo, Level, Notice, Spelling, Warning};
 // What a front end's progress display needs of the stages beneath.
 pub use crate::progress::{eta, Monitor, Progress};
@@ -66,16 +68,20 @@ impl JobError {
     }
 }
 
-/// What watches a job: each stage's start and end (`baking`, `thickness`), its progress in
+/// What watches a job: each stage's start and end (`atlas`, `baking`, `thickness`, `texture`,
+/// …), its progress in
 /// even units of work (see [`crate::progress::Monitor`]), and whether to stop (polled between
 /// chunks of work; the job then returns [`JobError::Cancelled`]).
 pub trait Watch: Sync {
-    fn stage(&self, _name: &'static str) {}
+    fn stage(&self, _name: &str) {}
     fn progress(&self, _done: u64, _total: u64) {}
     fn finished(&self) {}
     fn cancelled(&self) -> bool {
         false
     }
+    /// Something a stage says as it goes (the layout's and the maps' notes); the warnings
+    /// known before any work are [`Loaded::warnings`].
+    fn warning(&self, _warning: &Warning) {}
 }
 
 /// A watcher that shows nothing and never cancels.

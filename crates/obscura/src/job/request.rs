@@ -116,9 +116,9 @@ pub struct Products {
     pub samples_per_area: Option<f64>,
     /// A transfer bake from another mesh.
     pub from: Option<FromHigh>,
-    /// Texture maps are baked too (by the front end, over the loaded mesh): only changes
-    /// which options count as used.
-    pub textures: bool,
+    /// AO texture maps ([`Loaded::plan_maps`](super::Loaded::plan_maps),
+    /// [`Loaded::bake_maps`](super::Loaded::bake_maps)).
+    pub texture: Option<super::TextureRequest>,
 }
 
 /// One bake as a front end asks for it; [`super::Plan::try_from`] checks it.

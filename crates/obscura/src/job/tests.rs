@@ -210,7 +210,7 @@ fn the_stages_are_heard_in_order_and_thickness_is_one_of_them() {
     #[derive(Default)]
     struct Log(Mutex<Vec<String>>);
     impl Watch for Log {
-        fn stage(&self, name: &'static str) {
+        fn stage(&self, name: &str) {
             self.0.lock().unwrap().push(name.into())
         }
         fn finished(&self) {

@@ -39,6 +39,21 @@ pub enum Warning {
     BentNormalsOfDisks { method: Method },
     /// Rays per receiver were given with a tolerance, which decides them.
     RaysWithTolerance,
+    /// The UVs of `instances` primitive instances of a kept glTF scene share texels with other
+    /// surfaces, so they get a new atlas.
+    OverlapLaidOut { input: String, instances: usize },
+    /// What a map's bake said (`map`: its name in messages, empty for the one map).
+    Map {
+        input: String,
+        map: String,
+        warning: crate::texture::TextureWarning,
+    },
+    /// `corners` triangle corners have UVs outside [0, 1] under a clamped sampler.
+    CornersOutsideClamped {
+        input: String,
+        map: String,
+        corners: usize,
+    },
 }
 
 impl Warning {
@@ -46,6 +61,7 @@ impl Warning {
     pub fn level(&self) -> Level {
         match self {
             Warning::Mesh { notice, .. } => notice.level(),
+            Warning::Map { .. } => Level::Warning,
             _ => Level::Note,
         }
     }
@@ -96,6 +112,28 @@ impl Warning {
                 spelling.option("bent-normals", None),
                 method(m),
                 spelling.option("method", Some("rays")),
+            ),
+            Warning::OverlapLaidOut { input, instances } => format!(
+                "{input}: the UVs of {instances} primitive instances share texels with other \
+                 surfaces (tiled, reused or mirrored shells, or one mesh placed by several \
+                 nodes), so one map could hold only a mean there; they get a new UV atlas, each \
+                 surface its own AO ({} keeps their UVs)",
+                spelling.option("overlap", Some("mean"))
+            ),
+            Warning::Map {
+                input,
+                map,
+                warning,
+            } => format!("{input}{map}: {warning}"),
+            Warning::CornersOutsideClamped {
+                input,
+                map,
+                corners,
+            } => format!(
+                "{input}{map}: {corners} triangle corners have texture coordinates outside \
+                 [0, 1]; the parts of the layout outside the texture are not baked (its edge \
+                 texels stand in there; {} bakes a tiled layout of an OBJ, PLY or STL input)",
+                spelling.option("wrap", Some("repeat"))
             ),
             Warning::RaysWithTolerance => format!(
                 "{} has no effect with {} (rays come in rounds of 32, up to 4096)",
