@@ -13,7 +13,7 @@
 //!   `p − 1e-4·L·n` into the hemisphere about `−n`, with the bake's range, ray count and
 //!   sampler ([`bake_thickness`]). Always ray traced: the disk sums and the
 //!   point-based hierarchy assume receivers outside the surface, so whatever the bake's method,
-//!   thickness uses rays with [`BakeOptions::rays`].
+//!   thickness uses rays with [`TracerOptions::rays`](super::TracerOptions::rays).
 //!
 //! Neither changes the AO: the bake with bent normals returns bit-identical accessibility
 //! (tests check), and the AO-only paths do not run the bent code (const generics in the
@@ -109,7 +109,7 @@ pub struct ThicknessStats {
     /// Always `rays` (see the module docs).
     #[serde(serialize_with = "as_text")]
     pub method: Method,
-    /// Rays per vertex ([`BakeOptions::rays`]).
+    /// Rays per vertex ([`TracerOptions::rays`](super::TracerOptions::rays)).
     pub rays: u32,
     /// The cutoff in mesh units, or `None` for none (the bake's range).
     pub range: Option<f64>,
@@ -127,8 +127,8 @@ pub struct Thickness {
 }
 
 /// Per-vertex thickness of `mesh`: the accessibility of the surface with normals inverted,
-/// ray traced whatever `options.kind()` is, with its range, [`BakeOptions::rays`] and
-/// [`BakeOptions::sampler`] (see the module docs). Errors as a bake's (no elements, a bad
+/// ray traced whatever `options.method` is, with its range, [`TracerOptions::rays`](super::TracerOptions::rays) and
+/// [`TracerOptions::sampler`](super::TracerOptions::sampler) (see the module docs). Errors as a bake's (no elements, a bad
 /// range, zero rays).
 pub fn bake_thickness(
     mesh: &Mesh,

@@ -40,7 +40,7 @@ pub enum Method {
     /// The paper's octree with range and hemisphere tests.
     Octree,
     /// The octree with a representative disk in every node, used instead of opening the node
-    /// when it is small as seen from the receivers (see [`BakeOptions::theta`]): O(n log n)
+    /// when it is small as seen from the receivers (see [`MethodOptions::Hierarchy`]): O(n log n)
     /// at unlimited range, approximate.
     Hierarchy,
     /// Ray-traced: the fraction of cosine-weighted rays that hit nothing within the range
@@ -48,7 +48,7 @@ pub enum Method {
     Rays,
     /// Point-based: per receiver, the triangle hierarchy drawn into a 256-direction buffer
     /// (`crate::pointbased`); visibility-correct, far geometry as disks (see
-    /// [`BakeOptions::splat`]).
+    /// [`MethodOptions::PointBased`]).
     #[serde(rename = "point-based")]
     #[cfg_attr(feature = "clap", value(alias = "pointbased", alias = "point"))]
     PointBased,

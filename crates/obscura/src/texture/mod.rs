@@ -208,7 +208,7 @@ impl Default for TextureOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Refine {
     /// [`Refine::Coarse`] with [`Refine::DEFAULT_STEP`] and an agreement of the bake's
-    /// tolerance (`BakeOptions::tolerance`), else [`Refine::DEFAULT_AGREE`], when the bake
+    /// tolerance (`TracerOptions::tolerance`), else [`Refine::DEFAULT_AGREE`], when the bake
     /// ray traces (`Method::Rays`, the default); every texel with the disk and point-based
     /// methods (whose maps stay those of a bake of every texel).
     #[default]
