@@ -359,16 +359,50 @@ fn assert_single_node_fallback(b: &Baked) {
     assert_eq!(read_ao(&b.out).unwrap().len(), b.raw.len());
 }
 
+/// Sparse accessors (Blender's exporter writes morph targets so) are copied dense: the same
+/// values, the scene kept.
 #[test]
-fn sparse_attribute_falls_back_to_the_single_node_file() {
+fn sparse_accessors_are_written_dense_and_the_scene_is_kept() {
     let dir = tempfile::tempdir().unwrap();
+    // Vertex 0's normal replaced by the (unit) normal stored at byte 48 … the same value, so
+    // the substitution is checked by the morph target below; its displacement: vertex 0 by
+    // (0, 0, 1), the others none (no bufferView: zeros).
+    let sparse = |values_offset: u64| {
+        json!({"count": 1, "indices": {"bufferView": 1, "componentType": 5123},
+               "values": {"bufferView": 0, "byteOffset": values_offset}})
+    };
     let mut normal = normal_accessor();
-    normal["sparse"] = json!({"count": 1, "indices": {"bufferView": 1, "componentType": 5123},
-                              "values": {"bufferView": 0}});
-    let input = scene(dir.path(), normal);
+    normal["sparse"] = sparse(48);
+    let mut input = scene(dir.path(), normal);
+    input["accessors"].as_array_mut().unwrap().push(json!({
+        "componentType": 5126, "type": "VEC3", "count": 4,
+        "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 1.0], "sparse": sparse(48)
+    }));
+    for p in 0..2 {
+        input["meshes"][0]["primitives"][p]["targets"] = json!([{"POSITION": 4}]);
+    }
+    input["meshes"][0]["weights"] = json!([0.5]);
     let b = bake_in(dir, input, "out.glb");
-    assert_single_node_fallback(&b);
-    assert!(b.stderr.contains("sparse"), "{}", b.stderr);
+    assert!(!b.stderr.contains("not preserved"), "{}", b.stderr);
+    assert_eq!(gltf::validate(&b.out), Ok(()));
+    let (doc, bin) = split(&b.out);
+    assert_eq!(
+        doc["nodes"].as_array().unwrap().len(),
+        4,
+        "the scene is kept"
+    );
+    let primitive = &doc["meshes"][0]["primitives"][0];
+    let target = primitive["targets"][0]["POSITION"].as_u64().unwrap();
+    assert!(doc["accessors"][target as usize].get("sparse").is_none());
+    let mut expected = vec![[0.0f32; 3]; 4];
+    expected[0] = [0.0, 0.0, 1.0];
+    assert_eq!(elements(&doc, &bin, target), encode::floats(&expected));
+    let normal = primitive["attributes"]["NORMAL"].as_u64().unwrap();
+    assert_eq!(
+        elements(&doc, &bin, normal),
+        encode::floats(&[[0.0f32, 0.0, 1.0]; 4])
+    );
+    assert_eq!(doc["meshes"][0]["weights"], json!([0.5]));
 }
 
 #[test]

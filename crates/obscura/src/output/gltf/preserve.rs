@@ -445,16 +445,13 @@ impl Rebuild<'_> {
         Ok(index)
     }
 
-    /// Input accessor `i` (its JSON), the size of one of its elements, and its elements back
-    /// to back.
+    /// Input accessor `i` (its JSON, without `sparse`), the size of one of its elements, and
+    /// its elements back to back: a sparse accessor's made dense (its base, or zeros without a
+    /// bufferView, with its substitutions applied), so that the copy reads the same values.
     fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
         let a = array(&self.source.document, "accessors")
             .get(i)
             .ok_or(format!("accessor {i} does not exist"))?;
-        if a.get("sparse").is_some() {
-            return Err(format!("accessor {i} is sparse"));
-        }
-        let v = index(a, "bufferView").ok_or(format!("accessor {i} has no bufferView"))?;
         let ct = a.get("componentType").and_then(Value::as_u64).unwrap_or(0);
         let kind = a.get("type").and_then(Value::as_str).unwrap_or_default();
         let (Some(size), Some(components)) = (component_size(ct), component_count(kind)) else {
@@ -462,6 +459,33 @@ impl Rebuild<'_> {
         };
         let element = size * components;
         let count = index(a, "count").ok_or(format!("accessor {i} has no count"))?;
+        let sparse = a.get("sparse");
+        let mut bytes = match (index(a, "bufferView"), sparse) {
+            (Some(v), _) => self.dense_elements(i, a, v, element, count)?,
+            // A sparse accessor without a bufferView: zeros but for its substitutions.
+            (None, Some(_)) => vec![0; count.saturating_mul(element)],
+            (None, None) => return Err(format!("accessor {i} has no bufferView")),
+        };
+        if let Some(s) = sparse {
+            self.substitute(i, s, element, &mut bytes)?;
+        }
+        let mut out = a.clone();
+        if let Some(map) = out.as_object_mut() {
+            map.remove("sparse");
+        }
+        Ok((out, element, bytes))
+    }
+
+    /// The `count` elements (`element` bytes each) of accessor `i` (JSON `a`) in bufferView
+    /// `v`, back to back.
+    fn dense_elements(
+        &self,
+        i: usize,
+        a: &Value,
+        v: usize,
+        element: usize,
+        count: usize,
+    ) -> Result<Vec<u8>, String> {
         let offset = a
             .get("byteOffset")
             .map_or(Some(0), Value::as_u64)
@@ -482,7 +506,53 @@ impl Rebuild<'_> {
         for k in 0..count {
             bytes.extend_from_slice(elements.element(k).ok_or_else(past_view)?);
         }
-        Ok((a.clone(), element, bytes))
+        Ok(bytes)
+    }
+
+    /// Applies accessor `i`'s sparse substitutions `s` (glTF 2.0 §3.6.2.3: `count` indices of
+    /// an unsigned integer type and as many values, both tightly packed) to its dense
+    /// `elements`.
+    fn substitute(
+        &self,
+        i: usize,
+        s: &Value,
+        element: usize,
+        elements: &mut [u8],
+    ) -> Result<(), String> {
+        let bad = |what: &str| format!("accessor {i}'s sparse {what} is invalid");
+        let n = index(s, "count").ok_or_else(|| bad("count"))?;
+        let part = |key: &str| -> Result<&[u8], String> {
+            let p = s.get(key).ok_or_else(|| bad(key))?;
+            let v = index(p, "bufferView").ok_or_else(|| bad(key))?;
+            let offset = p.get("byteOffset").map_or(Some(0), Value::as_u64);
+            let (data, _) = self.view_bytes(v)?;
+            offset
+                .and_then(|o| data.get(o as usize..))
+                .ok_or_else(|| bad(key))
+        };
+        let (indices, values) = (part("indices")?, part("values")?);
+        let index_size = match s["indices"].get("componentType").and_then(Value::as_u64) {
+            Some(5121) => 1,
+            Some(5123) => 2,
+            Some(5125) => 4,
+            _ => return Err(bad("indices' componentType")),
+        };
+        for j in 0..n {
+            let at = indices
+                .get(j * index_size..(j + 1) * index_size)
+                .ok_or_else(|| bad("indices"))?;
+            let mut le = [0u8; 4];
+            le[..index_size].copy_from_slice(at);
+            let k = u32::from_le_bytes(le) as usize;
+            let value = values
+                .get(j * element..(j + 1) * element)
+                .ok_or_else(|| bad("values"))?;
+            elements
+                .get_mut(k * element..(k + 1) * element)
+                .ok_or_else(|| bad("indices (past the accessor's count)"))?
+                .copy_from_slice(value);
+        }
+        Ok(())
     }
 
     /// Appends accessor `a` (an input accessor's JSON) with the elements `bytes` (`element`
