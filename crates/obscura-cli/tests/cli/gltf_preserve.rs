@@ -359,8 +359,8 @@ fn assert_single_node_fallback(b: &Baked) {
     assert_eq!(read_ao(&b.out).unwrap().len(), b.raw.len());
 }
 
-/// Sparse accessors (Blender's exporter writes morph targets so) are copied dense: the same
-/// values, the scene kept.
+/// Sparse accessors (Blender's exporter writes morph targets so) and accessors without a
+/// bufferView are copied dense: the same values, the scene kept.
 #[test]
 fn sparse_accessors_are_written_dense_and_the_scene_is_kept() {
     let dir = tempfile::tempdir().unwrap();
@@ -378,10 +378,15 @@ fn sparse_accessors_are_written_dense_and_the_scene_is_kept() {
         "componentType": 5126, "type": "VEC3", "count": 4,
         "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 1.0], "sparse": sparse(48)
     }));
+    // A second target without a bufferView or substitutions: zeros.
+    input["accessors"].as_array_mut().unwrap().push(json!({
+        "componentType": 5126, "type": "VEC3", "count": 4,
+        "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0]
+    }));
     for p in 0..2 {
-        input["meshes"][0]["primitives"][p]["targets"] = json!([{"POSITION": 4}]);
+        input["meshes"][0]["primitives"][p]["targets"] = json!([{"POSITION": 4}, {"POSITION": 5}]);
     }
-    input["meshes"][0]["weights"] = json!([0.5]);
+    input["meshes"][0]["weights"] = json!([0.5, 0.25]);
     let b = bake_in(dir, input, "out.glb");
     assert!(!b.stderr.contains("not preserved"), "{}", b.stderr);
     assert_eq!(gltf::validate(&b.out), Ok(()));
@@ -402,7 +407,12 @@ fn sparse_accessors_are_written_dense_and_the_scene_is_kept() {
         elements(&doc, &bin, normal),
         encode::floats(&[[0.0f32, 0.0, 1.0]; 4])
     );
-    assert_eq!(doc["meshes"][0]["weights"], json!([0.5]));
+    let zeros = primitive["targets"][1]["POSITION"].as_u64().unwrap();
+    assert_eq!(
+        elements(&doc, &bin, zeros),
+        encode::floats(&[[0.0f32; 3]; 4])
+    );
+    assert_eq!(doc["meshes"][0]["weights"], json!([0.5, 0.25]));
 }
 
 #[test]

@@ -446,8 +446,8 @@ impl Rebuild<'_> {
     }
 
     /// Input accessor `i` (its JSON, without `sparse`), the size of one of its elements, and
-    /// its elements back to back: a sparse accessor's made dense (its base, or zeros without a
-    /// bufferView, with its substitutions applied), so that the copy reads the same values.
+    /// its elements back to back: one without a bufferView as its zeros, a sparse one made
+    /// dense (its base with its substitutions applied), so that the copy reads the same values.
     fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
         let a = array(&self.source.document, "accessors")
             .get(i)
@@ -460,11 +460,11 @@ impl Rebuild<'_> {
         let element = size * components;
         let count = index(a, "count").ok_or(format!("accessor {i} has no count"))?;
         let sparse = a.get("sparse");
-        let mut bytes = match (index(a, "bufferView"), sparse) {
-            (Some(v), _) => self.dense_elements(i, a, v, element, count)?,
-            // A sparse accessor without a bufferView: zeros but for its substitutions.
-            (None, Some(_)) => vec![0; count.saturating_mul(element)],
-            (None, None) => return Err(format!("accessor {i} has no bufferView")),
+        let mut bytes = match index(a, "bufferView") {
+            Some(v) => self.dense_elements(i, a, v, element, count)?,
+            // Without a bufferView an accessor is zeros (glTF 2.0 §5.1.1), but for the
+            // substitutions of a sparse one.
+            None => vec![0; count.saturating_mul(element)],
         };
         if let Some(s) = sparse {
             self.substitute(i, s, element, &mut bytes)?;
