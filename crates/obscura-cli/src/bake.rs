@@ -502,8 +502,11 @@ fn preserve_gltf(
             if !args.quiet {
                 eprintln!(
                     "obscura: warning: {}: the input's glTF scene is not preserved ({why}); \
-                     writing one node with one mesh instead",
-                    path.display()
+                     writing one node with one mesh instead, with the same AO (to keep the \
+                     scene, mend what is named in {}, or write the AO alone with --raw or a \
+                     .ply/.obj -o)",
+                    path.display(),
+                    args.input.display()
                 );
             }
             None
