@@ -1,18 +1,24 @@
 //! UV atlas generation: texture coordinates for a mesh that has none, so that it can be baked
 //! into a texture (`--atlas auto|new`).
 //!
-//! This work is based on xatlas (Jonathan Young, <https://github.com/jpcy/xatlas>, MIT), itself
-//! derived from NVIDIA's Texture Tools and thekla_atlas (Ignacio Castaño): charts grown from
-//! seed faces by a proxy-fit/roundness/straightness cost (Sander, Wood, Gortler, Snyder, Hoppe,
-//! "Multi-Chart Geometry Images", SGP 2003), each flattened by least squares conformal maps
-//! (Lévy, Petitjean, Ray, Maillot, "Least Squares Conformal Maps for Automatic Texture Atlas
-//! Generation", SIGGRAPH 2002), then packed into one square texture by rasterized placement.
+//! The unwrapper is the pure-Rust `uvunwrap` crate (0.3, MIT licence, compatible with this
+//! project's MIT OR Apache-2.0; `#![forbid(unsafe_code)]`), which follows xatlas (Jonathan
+//! Young, <https://github.com/jpcy/xatlas>, MIT), itself derived from NVIDIA's Texture Tools and
+//! thekla_atlas (Ignacio Castaño): charts grown from the largest planar regions within a normal
+//! cone (Sander, Wood, Gortler, Snyder, Hoppe, "Multi-Chart Geometry Images", SGP 2003), each
+//! flattened by least squares conformal maps (Lévy, Petitjean, Ray, Maillot, "Least Squares
+//! Conformal Maps for Automatic Texture Atlas Generation", SIGGRAPH 2002) refined by
+//! as-rigid-as-possible iterations (Liu, Zhang, Xu, Gotsman, Gortler, "A Local/Global Approach
+//! to Mesh Parameterization", SGP 2008), charts that fold, overlap or stretch too much split
+//! and flattened again, then packed into one square texture by their rasterized shapes (into
+//! each other's concavities, with quarter turns), at the highest density that fits.
 //!
-//! The C++ library comes compiled by the `xatlas-rs` crate (0.1.3, which vendors the xatlas of
-//! 2019). That crate's own Rust bindings name the functions by their MSVC-mangled symbols
-//! (`?Create@xatlas@@…`) and so do not link on Linux or macOS; the functions used here are
-//! declared below with both manglings (Itanium for GCC/Clang, MSVC for Windows), over the
-//! layouts of the vendored `xatlas.h`.
+//! It is built without its `direct-solver` feature (faer, whose SIMD kernels are chosen at run
+//! time): its iterative solver uses IEEE arithmetic only, so a layout is the same on every CPU
+//! and for every thread count. The mesh is handed over centred, scaled to a unit box and
+//! rounded to a grid of 2⁻²⁰ of it, so that the layout depends on the mesh's shape only: not
+//! on its units (a 0.1-unit scan and the same × 100 get the same charts) nor on where it sits
+//! (a translated copy gives bit-identical input, hence the same UVs).
 //!
 //! What [`unwrap`] returns: the same mesh, positions, vertex order and [`Mesh::triangles`]
 //! untouched (so per-vertex results are unchanged), with its faces replaced by their fan
@@ -21,8 +27,6 @@
 //! a vertex at each seam; see [`crate::output`].
 
 use super::Mesh;
-#[cfg(feature = "atlas")]
-use std::os::raw::{c_char, c_int, c_void};
 
 /// How the atlas is laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,7 +34,8 @@ pub struct AtlasOptions {
     /// The side of the square texture the layout is packed into, in texels.
     pub resolution: u32,
     /// Empty texels kept around every chart (the texture bake's dilation, `--dilate`, grows
-    /// each island this far without reaching its neighbours).
+    /// each island this far without reaching its neighbours): charts are at least twice this
+    /// far apart, and this far from the texture's edges.
     pub padding: u32,
 }
 
@@ -43,12 +48,14 @@ pub struct AtlasStats {
     pub uv_vertices: u32,
     /// Texels per mesh unit the charts were scaled to.
     pub texels_per_unit: f32,
-    /// Packing tries: the density is lowered by 15 % a try until every chart fits the one
-    /// texture (16 tries per padding).
+    /// Layouts made: one per padding tried (each finds the highest density at which the
+    /// charts fit the one texture).
     pub attempts: u32,
     /// The padding the charts were packed with: [`AtlasOptions::padding`], or half of it (and
     /// so on, down to 1) when the charts did not fit with it.
     pub padding: u32,
+    /// The share of the texture's texels that the charts cover (0..1).
+    pub utilization: f32,
     pub seconds: f64,
 }
 
@@ -71,23 +78,30 @@ pub enum AtlasError {
     Flat { flat: usize, triangles: usize },
     #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture, with {padding} texels of padding or down to 1; use a larger --texture")]
     DoesNotFit { resolution: u32, padding: u32 },
+    #[error("the atlas generator refused the mesh: {0}")]
+    Generator(String),
+    #[error("the atlas generation was cancelled")]
+    Cancelled,
 }
 
 /// Lays out `mesh`'s triangles in a new UV atlas (see the module docs for what changes).
 ///
-/// Deterministic: the same mesh and options give the same UVs (xatlas's packer draws from a
-/// fixed-seed generator, and its threads split work without changing results; tests check
-/// this). Zero-area triangles are given the UV of one chart corner (they cover no texel).
-/// xatlas's charts can overlap at a few texels (a chart that folds over itself in its
-/// flattening: 30 texels of 1024² on cow); a texture bake over a generated atlas should bake
-/// those texels from one chart ([`crate::texture::Overlap::Nearest`]), as the command line does.
-/// Errors: no triangles, too large, or charts that cannot be packed into one texture.
+/// Deterministic: the same mesh and options give the same UVs, whatever the thread count, the
+/// CPU, or where the mesh sits (tests check this). Zero-area triangles are given the UV of one
+/// chart corner (they cover no texel). Charts do not overlap; a texture bake over a generated
+/// atlas still bakes a texel claimed by two triangles from one of them
+/// ([`crate::texture::Overlap::Nearest`]), as the command line does.
+/// Errors: no triangles, too large, charts that cannot be packed into one texture, or a mesh
+/// the generator refuses (non-finite positions); a panic inside the generator is caught and
+/// returned as [`AtlasError::Generator`].
 pub fn unwrap(mesh: &Mesh, options: &AtlasOptions) -> Result<(Mesh, AtlasStats), AtlasError> {
     unwrap_with_progress(mesh, options, &|_, _| {})
 }
 
-/// [`unwrap`], reporting to `progress` as xatlas does (out of 400: a hundred each for growing
-/// the charts, flattening them, packing them and writing the layout; it cannot be cancelled).
+/// [`unwrap`], reporting to `progress` out of 400: a hundred each for growing the charts,
+/// flattening them, packing them and writing the layout, never going back (packing may run
+/// again with less padding). When the monitor cancels, the generator stops and
+/// [`AtlasError::Cancelled`] is returned.
 pub fn unwrap_with_progress(
     mesh: &Mesh,
     options: &AtlasOptions,
@@ -102,30 +116,43 @@ pub fn unwrap_with_progress(
     generate(mesh, options, progress)
 }
 
-/// What xatlas's progress callback reports to (through its `userData` pointer).
+/// What the generator's progress callback reports to.
 #[cfg(feature = "atlas")]
 struct Reporter<'a> {
     progress: crate::progress::Progress<'a>,
     done: std::sync::atomic::AtomicU64,
 }
 
-/// xatlas's progress callback: `category` (0 charts, 1 flattening, 2 packing, 3 the output)
-/// and its percentage, as work done out of 400, never going back (packing may run several
-/// times). Called under xatlas's own lock, possibly from its worker threads.
-///
-/// # Safety
-/// `user` points to a live [`Reporter`].
 #[cfg(feature = "atlas")]
-unsafe extern "C" fn report(category: c_int, percent: c_int, user: *mut c_void) {
-    use std::sync::atomic::Ordering;
-    // SAFETY: the caller's contract.
-    let r = unsafe { &*(user as *const Reporter<'_>) };
-    let done = category.clamp(0, 3) as u64 * 100 + percent.clamp(0, 100) as u64;
-    if r.done.fetch_max(done, Ordering::Relaxed) < done {
-        // No unwinding into C++.
-        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            r.progress.progress(done, 400)
-        }));
+impl Reporter<'_> {
+    /// Reports `done` of 400 if it is more than reported so far.
+    fn report(&self, done: u64) {
+        use std::sync::atomic::Ordering;
+        let done = done.min(400);
+        if self.done.fetch_max(done, Ordering::Relaxed) < done {
+            self.progress.progress(done, 400);
+        }
+    }
+
+    /// uvunwrap's callback: its stage and count as work done out of 400 (segmenting, counted
+    /// in meshes, 0–100; flattening, counted in faces, 100–200; packing, counted in trials of
+    /// unknown number, about 30 for one texture, 200–300; the output, in meshes, 300–400),
+    /// then whether to go on.
+    fn uvunwrap(&self, p: uvunwrap::Progress) -> bool {
+        use uvunwrap::Stage;
+        let part = |base: u64| {
+            let total = p.total.unwrap_or(0).max(1) as u64;
+            base + 100 * (p.done as u64).min(total) / total
+        };
+        let done = match p.stage {
+            Stage::Segmenting => part(0),
+            Stage::Parameterizing => part(100),
+            Stage::Packing => 200 + 99 * (p.done as u64).min(32) / 32,
+            Stage::Output => part(300),
+            _ => 0,
+        };
+        self.report(done);
+        !self.progress.cancelled()
     }
 }
 
@@ -142,9 +169,9 @@ fn triangle_areas(mesh: &Mesh) -> Vec<f64> {
         .collect()
 }
 
-/// [`unwrap_with_progress`] with the generator: the input checked and scaled, charts grown
-/// and flattened once, then packed (at lower densities and paddings until they fit) and read
-/// back as the mesh's corner UVs.
+/// [`unwrap_with_progress`] with the generator: the input checked and normalized, laid out
+/// (again with less padding while the charts do not fit one texture) and read back as the
+/// mesh's corner UVs.
 #[cfg(feature = "atlas")]
 fn generate(
     mesh: &Mesh,
@@ -153,97 +180,66 @@ fn generate(
 ) -> Result<(Mesh, AtlasStats), AtlasError> {
     let t0 = std::time::Instant::now();
     let input = Input::new(mesh, options)?;
-    silence();
-
-    let atlas = Atlas::new();
-    input.add_to(&atlas, mesh)?;
     let reporter = Reporter {
         progress,
         done: std::sync::atomic::AtomicU64::new(0),
     };
-    let user = &reporter as *const Reporter<'_> as *mut c_void;
-    // SAFETY: a live atlas with one mesh; the progress callback gets `user`, which points to
-    // `reporter`, alive until the end of this function (after the last xatlas call). Charts
-    // are computed and flattened once; only the packing is repeated below.
-    unsafe {
-        ffi::ComputeCharts(atlas.0, ffi::ChartOptions::default(), Some(report), user);
-        ffi::ParameterizeCharts(atlas.0, None, Some(report), user);
-    }
 
-    // xatlas picks the density for the resolution by an estimate of 75 % use; when its charts
-    // then need a second texture, pack again at a lower density (each try 15 % fewer texels
-    // per unit) until they fit one. Padding does not shrink with the density: many small
-    // charts with wide margins never fit, however small the charts become, so after 16 tries
-    // (a fourteenth of the first density) the padding is halved and the tries begin again,
-    // down to 1 texel; only then is the layout given up.
+    // uvunwrap finds the highest density at which the charts fit one texture; when even the
+    // lowest does not (many small charts, whose padding does not shrink with the density), it
+    // spreads them over several pages. Then lay out again with half the padding, down to 1
+    // texel; only then is the layout given up.
     let mut paddings = vec![options.padding];
     while let Some(&p) = paddings.last().filter(|&&p| p > 1) {
         paddings.push(p / 2);
     }
-    // A padding at which the charts cannot fit at any density is skipped rather than tried 16
-    // times (each try packs every chart): every chart covers a texel, and charts at least
-    // `padding` apart claim disjoint squares of side 1 + padding, which can stick out of the
-    // texture by half a padding. So n charts need n·(1 + p)² ≤ (resolution + p)² texels.
-    // Only hopeless paddings are skipped, so the layout is the same; the last one (1) is
-    // always tried.
-    // SAFETY: a live atlas whose charts are computed and parameterized.
-    let charts = u64::from(unsafe { (*atlas.0).chart_count });
-    let fits = |p: u32| {
-        let (p, side) = (u64::from(p), u64::from(options.resolution));
-        charts * (1 + p) * (1 + p) <= (side + p) * (side + p)
-    };
     let last = paddings.len() - 1;
-    let paddings: Vec<u32> = (paddings.iter().enumerate())
-        .filter(|&(k, &p)| k == last || fits(p))
-        .map(|(_, &p)| p)
-        .collect();
+    // A padding at which the charts cannot fit at any density is skipped rather than tried
+    // (each try segments, flattens and packs again): every chart covers a texel, and its
+    // texels grown by the padding (charts are twice the padding apart, the padding from the
+    // edges) are disjoint squares of side 1 + 2·padding inside the texture, so n charts need
+    // n·(1 + 2p)² ≤ resolution² texels. Only hopeless paddings are skipped, so the layout is
+    // the same; the last one is always tried. uvunwrap also needs a texture wider than twice
+    // the padding.
+    let side = u64::from(options.resolution);
+    let fits = |charts: u64, p: u32| {
+        let p = u64::from(p);
+        charts * (1 + 2 * p) * (1 + 2 * p) <= side * side
+    };
+    let mut charts = None;
     let mut attempts = 0;
-    for padding in paddings {
-        let mut texels_per_unit = 0.0f32;
-        for _ in 1..=16 {
-            attempts += 1;
-            let pack = ffi::PackOptions {
-                attempts: 4096,
-                texels_per_unit,
-                resolution: options.resolution,
-                max_chart_size: options.resolution,
-                block_align: false,
-                conservative: padding > 0,
-                padding,
-            };
-            // SAFETY: a live atlas whose charts are parameterized; `user` as above.
-            unsafe { ffi::PackCharts(atlas.0, pack, Some(report), user) };
-            // SAFETY: after packing the atlas holds `meshCount` meshes with the arrays it owns.
-            let a = unsafe { &*atlas.0 };
-            if a.atlas_count > 1 || a.mesh_count != 1 {
-                texels_per_unit = 0.85 * a.texels_per_unit;
-                if texels_per_unit.is_nan() || texels_per_unit <= 0.0 {
-                    break;
-                }
-                continue;
-            }
-            // SAFETY: `meshCount == 1`: `meshes` points to one mesh, whose arrays hold the counts
-            // it states; all live until the atlas is destroyed (after their last use below).
-            let out = unsafe { &*a.meshes };
-            // SAFETY: as above.
-            let Some(uvs) = (unsafe { layout_uvs(a, out, &input.indices) }) else {
-                break;
-            };
-            input.check_flat(&uvs)?;
-            let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
-            result.info = mesh.info.clone();
-            result.corner_uvs = Some(uvs);
-            debug_assert_eq!(result.triangles, mesh.triangles);
-            let stats = AtlasStats {
-                charts: a.chart_count,
-                uv_vertices: out.vertex_count,
-                texels_per_unit: (a.texels_per_unit as f64 * input.scale) as f32,
-                attempts,
-                padding,
-                seconds: t0.elapsed().as_secs_f64(),
-            };
-            return Ok((result, stats));
+    for (k, &padding) in paddings.iter().enumerate() {
+        if side <= 2 * u64::from(padding)
+            || (k != last && charts.is_some_and(|n| !fits(n, padding)))
+        {
+            continue;
         }
+        attempts += 1;
+        let atlas = input.lay_out(padding, &reporter)?;
+        charts = Some(u64::from(atlas.chart_count));
+        if atlas.page_count != 1 || atlas.meshes.len() != 1 {
+            continue;
+        }
+        let uvs = layout_uvs(&atlas, &input.indices, options.resolution)?;
+        input.check_flat(&uvs)?;
+        let mut result = Mesh::from_polygons(mesh.positions.clone(), mesh.triangles.iter());
+        result.info = mesh.info.clone();
+        result.corner_uvs = Some(uvs);
+        debug_assert_eq!(result.triangles, mesh.triangles);
+        // The page may be cropped to the rows used: utilization over the whole texture.
+        let page = f64::from(atlas.width) * f64::from(atlas.height);
+        let texture = (side * side) as f64;
+        let stats = AtlasStats {
+            charts: atlas.chart_count,
+            uv_vertices: atlas.meshes[0].vertices.len() as u32,
+            texels_per_unit: (f64::from(atlas.texels_per_unit) / input.scale) as f32,
+            attempts,
+            padding,
+            utilization: (f64::from(atlas.utilization) * page / texture) as f32,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        reporter.report(400);
+        return Ok((result, stats));
     }
     Err(AtlasError::DoesNotFit {
         resolution: options.resolution,
@@ -251,7 +247,7 @@ fn generate(
     })
 }
 
-/// The mesh as xatlas is given it, with what judging its layout needs.
+/// The mesh as the generator is given it, with what judging its layout needs.
 #[cfg(feature = "atlas")]
 struct Input {
     /// The triangles' vertex indices, three a triangle.
@@ -260,16 +256,19 @@ struct Input {
     areas: Vec<f64>,
     /// Their sum.
     total: f64,
-    /// The factor the positions were scaled by (mean triangle area 1).
+    /// The length of one unit of the normalized positions in mesh units (half the largest
+    /// side of the bounding box).
     scale: f64,
-    /// Positions relative to the bounding-box centre, scaled, as f32, three a vertex.
-    positions: Vec<f32>,
+    /// Positions relative to the bounding-box centre, over `scale`, on a grid of 2⁻²⁰.
+    positions: Vec<[f32; 3]>,
+    /// The page side.
+    resolution: u32,
 }
 
 #[cfg(feature = "atlas")]
 impl Input {
     /// Checks the options and the mesh (a valid size, triangles, indices that fit u32), then
-    /// makes xatlas's input.
+    /// makes the generator's input.
     fn new(mesh: &Mesh, options: &AtlasOptions) -> Result<Input, AtlasError> {
         if !(1..=16_384).contains(&options.resolution) {
             return Err(AtlasError::InvalidSize(options.resolution));
@@ -281,22 +280,30 @@ impl Input {
         if mesh.positions.len() >= u32::MAX as usize || indices.len() >= u32::MAX as usize {
             return Err(AtlasError::TooLarge);
         }
-        // Positions relative to the bounding-box centre, as f32 (xatlas's input type), scaled
-        // so that the mean triangle has area 1: the layout depends on shapes, not on where the
-        // mesh sits or on its units. xatlas tests areas against FLT_EPSILON, so a small scan
-        // (0.1 units across, 269k triangles: areas near 4e-8) came out with almost every
-        // triangle flat at UV (0, 0).
         let areas = triangle_areas(mesh);
         let total: f64 = areas.iter().sum();
-        let scale = if total > 0.0 && total.is_finite() {
-            (areas.len() as f64 / total).sqrt()
+        // Centred on the bounding box and scaled to [-1, 1]: the layout depends on shapes, not
+        // on units (uvunwrap's thresholds are absolute: a 0.1-unit scan would otherwise be
+        // drawn differently from the same scan in millimetres). Then rounded to a grid of
+        // 2⁻²⁰, exact in f32: a translated or rescaled copy of the mesh differs from it after
+        // centring by rounding errors near 1e-16 of its size, which the grid absorbs, so the
+        // generator gets bit-identical input (it welds bit-identical positions only; vertices
+        // closer than a millionth of the mesh's size are welded by the grid too).
+        let (lo, hi) = mesh.bounds();
+        let centre: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+        let half = (0..3).map(|a| 0.5 * (hi[a] - lo[a])).fold(0.0, f64::max);
+        let scale = if half > 0.0 && half.is_finite() {
+            half
         } else {
             1.0
         };
-        let positions: Vec<f32> = mesh
-            .centred_f32()
+        const GRID: f64 = (1u64 << 20) as f64;
+        let positions = mesh
+            .positions
             .iter()
-            .map(|&c| (c as f64 * scale) as f32)
+            .map(|p| {
+                std::array::from_fn(|a| (((p[a] - centre[a]) / scale * GRID).round() / GRID) as f32)
+            })
             .collect();
         Ok(Input {
             indices,
@@ -304,31 +311,39 @@ impl Input {
             total,
             scale,
             positions,
+            resolution: options.resolution,
         })
     }
 
-    /// Adds the mesh (`mesh`'s vertex count, this input's positions and indices) to `atlas`.
-    fn add_to(&self, atlas: &Atlas, mesh: &Mesh) -> Result<(), AtlasError> {
-        let decl = ffi::MeshDecl {
-            vertex_count: mesh.positions.len() as u32,
-            vertex_position_data: self.positions.as_ptr() as *const c_void,
-            vertex_position_stride: 12,
-            vertex_normal_data: std::ptr::null(),
-            vertex_normal_stride: 0,
-            vertex_uv_data: std::ptr::null(),
-            vertex_uv_stride: 0,
-            index_count: self.indices.len() as u32,
-            index_data: self.indices.as_ptr() as *const c_void,
-            index_offset: 0,
-            index_format: ffi::INDEX_UINT32,
-            face_ignore_data: std::ptr::null(),
+    /// One layout at `padding`, the highest density that fits one page (several pages when
+    /// none does). A panic in the generator is an error, not the end of the process.
+    fn lay_out(
+        &self,
+        padding: u32,
+        reporter: &Reporter<'_>,
+    ) -> Result<uvunwrap::Atlas, AtlasError> {
+        let mesh = uvunwrap::MeshInput::new(&self.positions, &self.indices);
+        let options = uvunwrap::Options {
+            padding,
+            density: uvunwrap::Density::Auto {
+                page_size: self.resolution,
+            },
+            ..uvunwrap::Options::default()
         };
-        // SAFETY: `decl` points into `positions` and `indices`, alive for the call (xatlas
-        // copies them); every index is below `vertex_count` (a `Mesh` invariant).
-        if unsafe { ffi::AddMesh(atlas.0, &decl) } != 0 {
-            return Err(AtlasError::TooLarge);
+        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            uvunwrap::generate_with_progress(&[mesh], &options, |p| reporter.uvunwrap(p))
+        }));
+        match run {
+            Ok(Ok(atlas)) => Ok(atlas),
+            Ok(Err(uvunwrap::Error::Cancelled)) => Err(AtlasError::Cancelled),
+            Ok(Err(e)) => Err(AtlasError::Generator(e.to_string())),
+            Err(panic) => {
+                let message = (panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                Err(AtlasError::Generator(format!("it failed ({message})")))
+            }
         }
-        Ok(())
     }
 
     /// Never a broken layout reported as a success: triangles with area in the mesh (above a
@@ -354,224 +369,39 @@ impl Input {
     }
 }
 
-/// The corner UVs of a packed layout, in the unit square: output triangle k is input
-/// triangle k (xatlas keeps the order) and its corners are output vertices whose `xref` is
-/// the input vertex (`indices`). `None` when the layout has another number of corners.
-///
-/// # Safety
-/// `out` is `a`'s one mesh, whose arrays hold the counts it states.
+/// The corner UVs of a one-page layout, in the unit square of the `resolution`² texture:
+/// output triangle k is input triangle k (uvunwrap keeps the order) and its corners are
+/// output vertices whose `xref` is the input vertex (`indices`). The page is `resolution`
+/// wide and may be cropped in height, so its coordinates are scaled to the whole texture.
 #[cfg(feature = "atlas")]
-unsafe fn layout_uvs(a: &ffi::Atlas, out: &ffi::Mesh, indices: &[u32]) -> Option<Vec<[f32; 2]>> {
-    // SAFETY: the caller's contract.
-    let vertices = unsafe { slice(out.vertex_array, out.vertex_count) };
-    // SAFETY: as above.
-    let out_indices = unsafe { slice(out.index_array, out.index_count) };
-    if out_indices.len() != indices.len() {
-        return None;
+fn layout_uvs(
+    atlas: &uvunwrap::Atlas,
+    indices: &[u32],
+    resolution: u32,
+) -> Result<Vec<[f32; 2]>, AtlasError> {
+    let out = &atlas.meshes[0];
+    if out.indices.len() != indices.len() {
+        return Err(AtlasError::Mismatch);
     }
-    let size = [a.width.max(1) as f32, a.height.max(1) as f32];
-    let mut uvs = Vec::with_capacity(indices.len());
-    for (k, &o) in out_indices.iter().enumerate() {
-        let v = vertices.get(o as usize);
-        debug_assert!(v.is_none_or(|v| v.xref == indices[k]));
-        let uv = v.map_or([0.0; 2], |v| {
-            if v.atlas_index < 0 {
-                [0.0; 2]
-            } else {
-                [v.uv[0] / size[0], v.uv[1] / size[1]]
+    let size = [atlas.width, atlas.height].map(|s| s as f32 / resolution.max(1) as f32);
+    out.indices
+        .iter()
+        .zip(indices)
+        .map(|(&o, &i)| {
+            let v = out.vertices.get(o as usize).ok_or(AtlasError::Mismatch)?;
+            if v.xref != i {
+                return Err(AtlasError::Mismatch);
             }
-        });
-        uvs.push(uv.map(|c| if c.is_finite() { c } else { 0.0 }));
-    }
-    Some(uvs)
-}
-
-#[cfg(feature = "atlas")]
-/// # Safety
-/// `ptr` points to `len` initialized items (or `len` is 0).
-unsafe fn slice<'a, T>(ptr: *const T, len: u32) -> &'a [T] {
-    if len == 0 || ptr.is_null() {
-        &[]
-    } else {
-        // SAFETY: the caller's promise.
-        unsafe { std::slice::from_raw_parts(ptr, len as usize) }
-    }
-}
-
-#[cfg(feature = "atlas")]
-/// xatlas prints its warnings with `printf` (onto our stdout); turn its printing off, once.
-fn silence() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    // SAFETY: a null print function is xatlas's documented "no printing".
-    ONCE.call_once(|| unsafe { ffi::SetPrint(None, false) });
-}
-
-#[cfg(feature = "atlas")]
-/// An `xatlas::Atlas`, destroyed on drop.
-struct Atlas(*mut ffi::Atlas);
-
-#[cfg(feature = "atlas")]
-impl Atlas {
-    fn new() -> Atlas {
-        // SAFETY: Create has no preconditions.
-        Atlas(unsafe { ffi::Create() })
-    }
-}
-
-#[cfg(feature = "atlas")]
-impl Drop for Atlas {
-    fn drop(&mut self) {
-        // SAFETY: created by Create, destroyed once.
-        unsafe { ffi::Destroy(self.0) }
-    }
-}
-
-#[cfg(feature = "atlas")]
-/// The C++ API of the vendored `xatlas.h` (xatlas-rs 0.1.3), as far as it is used.
-#[allow(non_snake_case)]
-mod ffi {
-    use super::*;
-
-    pub const INDEX_UINT32: c_int = 1;
-
-    #[repr(C)]
-    pub struct Vertex {
-        pub atlas_index: i32,
-        pub uv: [f32; 2],
-        pub xref: u32,
-    }
-
-    #[repr(C)]
-    pub struct Mesh {
-        pub chart_array: *mut c_void,
-        pub chart_count: u32,
-        pub index_array: *mut u32,
-        pub index_count: u32,
-        pub vertex_array: *mut Vertex,
-        pub vertex_count: u32,
-    }
-
-    #[repr(C)]
-    pub struct Atlas {
-        pub width: u32,
-        pub height: u32,
-        pub atlas_count: u32,
-        pub chart_count: u32,
-        pub mesh_count: u32,
-        pub meshes: *mut Mesh,
-        pub utilization: *mut f32,
-        pub texels_per_unit: f32,
-    }
-
-    #[repr(C)]
-    pub struct MeshDecl {
-        pub vertex_count: u32,
-        pub vertex_position_data: *const c_void,
-        pub vertex_position_stride: u32,
-        pub vertex_normal_data: *const c_void,
-        pub vertex_normal_stride: u32,
-        pub vertex_uv_data: *const c_void,
-        pub vertex_uv_stride: u32,
-        pub index_count: u32,
-        pub index_data: *const c_void,
-        pub index_offset: i32,
-        pub index_format: c_int,
-        pub face_ignore_data: *const bool,
-    }
-
-    /// xatlas's defaults (`xatlas.h`).
-    #[repr(C)]
-    pub struct ChartOptions {
-        pub max_chart_area: f32,
-        pub max_boundary_length: f32,
-        pub proxy_fit_metric_weight: f32,
-        pub roundness_metric_weight: f32,
-        pub straightness_metric_weight: f32,
-        pub normal_seam_metric_weight: f32,
-        pub texture_seam_metric_weight: f32,
-        pub max_threshold: f32,
-        pub grow_face_count: u32,
-        pub max_iterations: u32,
-    }
-
-    impl Default for ChartOptions {
-        fn default() -> Self {
-            ChartOptions {
-                max_chart_area: 0.0,
-                max_boundary_length: 0.0,
-                proxy_fit_metric_weight: 2.0,
-                roundness_metric_weight: 0.01,
-                straightness_metric_weight: 6.0,
-                normal_seam_metric_weight: 4.0,
-                texture_seam_metric_weight: 0.5,
-                max_threshold: 2.0,
-                grow_face_count: 32,
-                max_iterations: 1,
-            }
-        }
-    }
-
-    #[repr(C)]
-    pub struct PackOptions {
-        pub attempts: c_int,
-        pub texels_per_unit: f32,
-        pub resolution: u32,
-        pub max_chart_size: u32,
-        pub block_align: bool,
-        pub conservative: bool,
-        pub padding: u32,
-    }
-
-    pub type ParameterizeFunc =
-        Option<unsafe extern "C" fn(*const f32, *mut f32, u32, *const u32, u32, bool)>;
-    pub type ProgressFunc = Option<unsafe extern "C" fn(c_int, c_int, *mut c_void)>;
-    pub type PrintFunc = Option<unsafe extern "C" fn(*const c_char, ...) -> c_int>;
-
-    // Resolved from the static library that xatlas-rs's build script compiles and bundles into
-    // its rlib (linked because of the `use` below).
-    use xatlas_rs as _;
-    /// Declares xatlas's functions, each by its mangled names: Itanium (GCC, Clang), then MSVC.
-    macro_rules! xatlas {
-        ($($itanium:literal $msvc:literal fn $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)?;)*) => {
-            unsafe extern "C" {
-                $(
-                    #[cfg_attr(not(target_env = "msvc"), link_name = $itanium)]
-                    #[cfg_attr(target_env = "msvc", link_name = $msvc)]
-                    pub fn $name($($arg: $ty),*) $(-> $ret)?;
-                )*
-            }
-        };
-    }
-
-    xatlas! {
-        "_ZN6xatlas6CreateEv"
-        "\u{1}?Create@xatlas@@YAPEAUAtlas@1@XZ"
-        fn Create() -> *mut Atlas;
-
-        "_ZN6xatlas7DestroyEPNS_5AtlasE"
-        "\u{1}?Destroy@xatlas@@YAXPEAUAtlas@1@@Z"
-        fn Destroy(atlas: *mut Atlas);
-
-        "_ZN6xatlas7AddMeshEPNS_5AtlasERKNS_8MeshDeclE"
-        "\u{1}?AddMesh@xatlas@@YA?AW4Enum@AddMeshError@1@PEAUAtlas@1@AEBUMeshDecl@1@@Z"
-        fn AddMesh(atlas: *mut Atlas, decl: *const MeshDecl) -> c_int;
-
-        "_ZN6xatlas13ComputeChartsEPNS_5AtlasENS_12ChartOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
-        "\u{1}?ComputeCharts@xatlas@@YAXPEAUAtlas@1@UChartOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
-        fn ComputeCharts(atlas: *mut Atlas, chart: ChartOptions, progress: ProgressFunc, user: *mut c_void);
-
-        "_ZN6xatlas18ParameterizeChartsEPNS_5AtlasEPFvPKfPfjPKjjbEPFvNS_16ProgressCategory4EnumEiPvESB_"
-        "\u{1}?ParameterizeCharts@xatlas@@YAXPEAUAtlas@1@P6AXPEBMPEAMIPEBII_N@ZP6AXW4Enum@ProgressCategory@1@HPEAX@Z7@Z"
-        fn ParameterizeCharts(atlas: *mut Atlas, parameterize: ParameterizeFunc, progress: ProgressFunc, user: *mut c_void);
-
-        "_ZN6xatlas10PackChartsEPNS_5AtlasENS_11PackOptionsEPFvNS_16ProgressCategory4EnumEiPvES5_"
-        "\u{1}?PackCharts@xatlas@@YAXPEAUAtlas@1@UPackOptions@1@P6AXW4Enum@ProgressCategory@1@HPEAX@Z3@Z"
-        fn PackCharts(atlas: *mut Atlas, pack: PackOptions, progress: ProgressFunc, user: *mut c_void);
-
-        "_ZN6xatlas8SetPrintEPFiPKczEb"
-        "\u{1}?SetPrint@xatlas@@YAXP6AHPEBDZZ_N@Z"
-        fn SetPrint(print: PrintFunc, verbose: bool);
-    }
+            let uv = [v.uv[0] * size[0], v.uv[1] * size[1]];
+            Ok(uv.map(|c| {
+                if c.is_finite() {
+                    c.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }))
+        })
+        .collect()
 }
 
 #[cfg(all(test, feature = "atlas"))]
@@ -625,10 +455,10 @@ mod tests {
 
     #[test]
     fn tiny_and_huge_meshes_get_a_layout_as_a_unit_sized_one_does() {
-        // Radius 1e-4 with 992 triangles: each about 1e-10 in area, below xatlas's own area
-        // epsilon (FLT_EPSILON), which would leave them without UV area.
+        // Radius 1e-4 with 992 triangles: each about 1e-10 in area, which an unwrapper with
+        // absolute thresholds (xatlas's FLT_EPSILON) would leave without UV area.
         let unit = crate::testing::uv_sphere(1.0, 16, 32, false);
-        let (_, unit_stats) = unwrap(&unit, &options()).unwrap();
+        let (u, unit_stats) = unwrap(&unit, &options()).unwrap();
         for r in [1e-4, 1e4] {
             let m = crate::testing::uv_sphere(r, 16, 32, false);
             let (a, stats) = unwrap(&m, &options()).unwrap();
@@ -640,6 +470,8 @@ mod tests {
                 t.len()
             );
             assert_eq!(stats.charts, unit_stats.charts, "radius {r}");
+            // The mesh is normalized before it is laid out: the very same layout.
+            assert_eq!(a.corner_uvs, u.corner_uvs, "radius {r}");
             // Texels per mesh unit follow the mesh's size.
             let ratio = stats.texels_per_unit as f64 * r / unit_stats.texels_per_unit as f64;
             assert!((ratio - 1.0).abs() < 0.01, "radius {r}: {ratio}");
@@ -652,19 +484,40 @@ mod tests {
         let (a, _) = unwrap(&m, &options()).unwrap();
         let (b, _) = unwrap(&m, &options()).unwrap();
         assert_eq!(a.corner_uvs, b.corner_uvs);
-        let mut moved = m.clone();
-        for p in &mut moved.positions {
-            *p = [p[0] + 0.5, p[1] - 2.0, p[2] + 4.0];
+        // Translations whose sums round the positions differently from the original ones.
+        for t in [[0.5, -2.0, 4.0], [0.1, 0.2, 0.3], [-1234.567, 89.01, 3e3]] {
+            let mut moved = m.clone();
+            for p in &mut moved.positions {
+                *p = [p[0] + t[0], p[1] + t[1], p[2] + t[2]];
+            }
+            // Centred in f64 and rounded to f32 (as xatlas was given them), they differ.
+            let centred = |m: &Mesh| {
+                let (lo, hi) = m.bounds();
+                (m.positions.iter())
+                    .flat_map(|p| [0, 1, 2].map(|a| (p[a] - 0.5 * (lo[a] + hi[a])) as f32))
+                    .collect::<Vec<f32>>()
+            };
+            assert_ne!(centred(&moved), centred(&m), "{t:?}");
+            let (c, _) = unwrap(&moved, &options()).unwrap();
+            assert_eq!(a.corner_uvs, c.corner_uvs, "{t:?}");
         }
-        let (c, _) = unwrap(&moved, &options()).unwrap();
-        assert_eq!(a.corner_uvs, c.corner_uvs);
+    }
+
+    #[test]
+    fn the_layout_does_not_depend_on_the_thread_count() {
+        let m = crate::testing::uv_sphere(1.0, 24, 48, false);
+        let one = crate::testing::on_threads(1, || unwrap(&m, &options()).unwrap());
+        let four = crate::testing::on_threads(4, || unwrap(&m, &options()).unwrap());
+        assert_eq!(one.0.corner_uvs, four.0.corner_uvs);
+        assert_eq!(one.1.charts, four.1.charts);
     }
 
     #[test]
     fn charts_that_do_not_fit_with_their_padding_are_packed_with_less() {
-        // 400 separate triangles, 400 charts: with 4 texels of padding around each they do
-        // not fit one 128² texture however small they are drawn (xatlas gives up after 16
-        // tries), with less they do.
+        // 400 separate triangles, 400 charts: with 4 texels of padding around each (each
+        // chart's texels grown by 4 claim at least 9² = 81 texels of their own) they do not fit
+        // one 128² texture however small they are drawn (uvunwrap spreads them over several
+        // pages), with 2 (5² = 25 texels each, 10 000 of 16 384) they do.
         let positions: Vec<[f64; 3]> = (0..400)
             .flat_map(|k| {
                 let (x, y) = ((k % 20) as f64 * 2.0, (k / 20) as f64 * 2.0);
@@ -679,8 +532,13 @@ mod tests {
         };
         let (a, stats) = unwrap(&m, &o).unwrap();
         assert_eq!(stats.charts, 400);
-        assert!(stats.padding < 4 && stats.padding >= 1, "{stats:?}");
-        assert!(stats.attempts > 16, "{stats:?}");
+        assert_eq!(stats.padding, 2, "{stats:?}");
+        // A layout at padding 4 that did not fit, then one at 2.
+        assert_eq!(stats.attempts, 2, "{stats:?}");
+        assert!(
+            stats.utilization > 0.0 && stats.utilization <= 1.0,
+            "{stats:?}"
+        );
         let t = uv_triangles(&a).unwrap();
         assert_eq!(flat_uv_triangles(&t), 0);
     }
@@ -697,7 +555,7 @@ mod tests {
         assert!(seen.len() > 3, "{seen:?}");
         assert!(seen.iter().all(|&(_, n)| n == 400));
         assert!(seen.windows(2).all(|w| w[0].0 < w[1].0), "{seen:?}");
-        assert!(seen.last().unwrap().0 >= 300, "{seen:?}");
+        assert_eq!(seen.last().unwrap().0, 400, "{seen:?}");
     }
 
     #[test]
@@ -721,6 +579,32 @@ mod tests {
         assert_eq!(
             unwrap(&Mesh::default(), &options()).unwrap_err(),
             AtlasError::NoTriangles
+        );
+    }
+
+    #[test]
+    fn a_non_finite_position_is_an_error_not_a_crash() {
+        let mut m = crate::testing::plane(3, 0.0);
+        m.positions[0][1] = f64::NAN;
+        assert!(matches!(
+            unwrap(&m, &options()).unwrap_err(),
+            AtlasError::Generator(_)
+        ));
+    }
+
+    #[test]
+    fn a_monitor_that_cancels_stops_the_layout() {
+        struct Stop;
+        impl crate::progress::Monitor for Stop {
+            fn progress(&self, _: u64, _: u64) {}
+            fn cancelled(&self) -> bool {
+                true
+            }
+        }
+        let m = crate::testing::uv_sphere(1.0, 10, 20, false);
+        assert_eq!(
+            unwrap_with_progress(&m, &options(), &Stop).unwrap_err(),
+            AtlasError::Cancelled
         );
     }
 }

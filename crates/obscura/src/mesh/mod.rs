@@ -439,9 +439,9 @@ impl Mesh {
     }
 
     /// Every vertex relative to the bounding-box centre, as f32 `x y z` in a row: the input of
-    /// the C libraries (xatlas, meshoptimizer), whose results then depend on shapes, not on
-    /// where the mesh sits, with the precision f32 keeps near the origin.
-    #[cfg(any(feature = "atlas", feature = "compressed-gltf"))]
+    /// the C++ meshoptimizer, whose results then depend on shapes, not on where the mesh sits,
+    /// with the precision f32 keeps near the origin.
+    #[cfg(feature = "compressed-gltf")]
     pub(crate) fn centred_f32(&self) -> Vec<f32> {
         let (lo, hi) = self.bounds();
         let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
