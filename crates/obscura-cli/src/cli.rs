@@ -286,8 +286,8 @@ pub struct BakeArgs {
     pub texel_agree: Option<f32>,
 
     /// With --texture: the UV layout. `auto` (default): the mesh's own texture coordinates, or
-    /// a new atlas (xatlas: charts flattened and packed into the SIZE × SIZE texture, each
-    /// padded by --dilate texels, at most SIZE/32) when it has none; `keep`: only the mesh's own (a mesh
+    /// a new atlas (uvunwrap: charts flattened and packed into the SIZE × SIZE texture, each
+    /// padded by --dilate texels, at most SIZE/256 or 1) when it has none; `keep`: only the mesh's own (a mesh
     /// without them is refused, exit 2); `new`: always a new atlas, replacing the mesh's own.
     /// A glTF scene keeps its own UVs: only its primitives whose UVs cannot hold their AO
     /// (`new`: all of them) are laid out, as their own texture set and map: those without

@@ -30,9 +30,16 @@ pub(crate) fn summarize(
     );
     if let Some(a) = &report.atlas {
         eprintln!(
-            "obscura: atlas: {} charts, {} texels per unit, {} texels of padding, {} vertices \
-             with one UV each (glTF/PLY; the input has {}), {:.3} s",
-            a.charts, a.texels_per_unit, a.padding, a.uv_vertices, report.vertices, a.seconds
+            "obscura: atlas: {} charts covering {:.1} % of the texture, {} texels per unit, {} \
+             texels of padding, {} vertices with one UV each (glTF/PLY; the input has {}), \
+             {:.3} s",
+            a.charts,
+            100.0 * a.utilization,
+            a.texels_per_unit,
+            a.padding,
+            a.uv_vertices,
+            report.vertices,
+            a.seconds
         );
     }
     if let Some(t) = &report.transfer {

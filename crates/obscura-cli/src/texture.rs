@@ -15,7 +15,7 @@ use std::path::PathBuf;
 /// How the one texture over the whole mesh meets the UV layout: a glTF input's materials
 /// decide the wrap modes (an error when they disagree; a bake per texture set follows each
 /// set's own), other inputs follow --wrap (default repeat), a new atlas is clamped; shared texels per --overlap (--allow-overlap: nearest; over a new atlas the
-/// default is nearest, since xatlas's charts overlap at a few texels by accident).
+/// default is nearest: a texel on the border of two charts' triangles takes the nearer).
 fn texture_layout(
     args: &BakeArgs,
     source: Option<&mesh::gltf::GltfSource>,
@@ -297,12 +297,15 @@ pub(crate) fn atlas_for_texture(
             args.input.display()
         )));
     }
-    // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each of
-    // a hundred charts leave no room for them in a 128-texel texture. Dilation only fills
-    // empty texels, so margins that meet between charts never overwrite baked texels.
+    // Charts padded by the dilation, but never by more than SIZE/256 (4 texels at 1024², at
+    // least 1): the padding does not shrink with the charts, and 16 texels around each of
+    // nefertiti's 458 charts left them 8.5 % of a 1024² texture (44 % on the bunny's 53), 4
+    // texels 56 % (docs/atlas-transfer.md). Dilation only fills empty texels, so margins that
+    // meet between charts never overwrite baked texels; 2 × SIZE/256 texels between charts
+    // keep them apart in the mipmaps down to 128².
     let options = AtlasOptions {
         resolution: size,
-        padding: dilate(args).min(size / 32),
+        padding: dilate(args).min((size / 256).max(1)),
     };
     let failure = |e| Failure::input(format!("{}: --atlas: {e}", args.input.display()));
     let bar = Bar::new("atlas", args.quiet);
