@@ -29,7 +29,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// This process's user + system CPU seconds (Linux `/proc/self/stat`, 100 ticks a second;
-/// `None` elsewhere): xatlas runs its own threads, so wall time alone says little.
+/// `None` elsewhere): the unwrapper runs on rayon's threads, so wall time alone says little.
 fn cpu_seconds() -> Option<f64> {
     let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
     let rest = &stat[stat.rfind(')')? + 2..];

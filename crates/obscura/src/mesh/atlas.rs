@@ -1,17 +1,18 @@
 //! UV atlas generation: texture coordinates for a mesh that has none, so that it can be baked
 //! into a texture (`--atlas auto|new`).
 //!
-//! The unwrapper is the pure-Rust `uvunwrap` crate (0.3, MIT licence, compatible with this
-//! project's MIT OR Apache-2.0; `#![forbid(unsafe_code)]`), which follows xatlas (Jonathan
-//! Young, <https://github.com/jpcy/xatlas>, MIT), itself derived from NVIDIA's Texture Tools and
-//! thekla_atlas (Ignacio Castaño): charts grown from the largest planar regions within a normal
-//! cone (Sander, Wood, Gortler, Snyder, Hoppe, "Multi-Chart Geometry Images", SGP 2003), each
+//! The unwrapper is the pure-Rust `uvunwrap` crate (0.3, <https://github.com/archonic/uvunwrap>,
+//! MIT licence, which this project's MIT OR Apache-2.0 may include; `#![forbid(unsafe_code)]`).
+//! It follows xatlas (Jonathan Young, <https://github.com/jpcy/xatlas>, MIT, our unwrapper
+//! before), itself derived from NVIDIA's Texture Tools and thekla_atlas (Ignacio Castaño):
+//! charts grown from the largest planar regions within a normal cone, as xatlas grows them
+//! (after Sander, Wood, Gortler, Snyder, Hoppe, "Multi-Chart Geometry Images", SGP 2003), each
 //! flattened by least squares conformal maps (Lévy, Petitjean, Ray, Maillot, "Least Squares
 //! Conformal Maps for Automatic Texture Atlas Generation", SIGGRAPH 2002) refined by
 //! as-rigid-as-possible iterations (Liu, Zhang, Xu, Gotsman, Gortler, "A Local/Global Approach
-//! to Mesh Parameterization", SGP 2008), charts that fold, overlap or stretch too much split
-//! and flattened again, then packed into one square texture by their rasterized shapes (into
-//! each other's concavities, with quarter turns), at the highest density that fits.
+//! to Mesh Parameterization", SGP 2008); charts that fold, overlap or stretch too much are split
+//! and flattened again; then all are packed into one square texture by their rasterized shapes
+//! (into each other's concavities, with quarter turns), at the highest density that fits.
 //!
 //! It is built without its `direct-solver` feature (faer, whose SIMD kernels are chosen at run
 //! time): its iterative solver uses IEEE arithmetic only, so a layout is the same on every CPU
@@ -286,9 +287,12 @@ impl Input {
         // on units (uvunwrap's thresholds are absolute: a 0.1-unit scan would otherwise be
         // drawn differently from the same scan in millimetres). Then rounded to a grid of
         // 2⁻²⁰, exact in f32: a translated or rescaled copy of the mesh differs from it after
-        // centring by rounding errors near 1e-16 of its size, which the grid absorbs, so the
-        // generator gets bit-identical input (it welds bit-identical positions only; vertices
-        // closer than a millionth of the mesh's size are welded by the grid too).
+        // centring by rounding errors near 1e-16 of its size and offset, which the grid
+        // absorbs (but for a coordinate within such an error of a rounding boundary: a chance
+        // near 5·10⁻¹⁰ per coordinate and per half-size of offset), so the generator gets
+        // bit-identical input. uvunwrap welds bit-identical positions only; the grid also
+        // welds vertices closer than a millionth of the half-size (16 times f32's spacing at
+        // the box's edge).
         let (lo, hi) = mesh.bounds();
         let centre: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
         let half = (0..3).map(|a| 0.5 * (hi[a] - lo[a])).fold(0.0, f64::max);
