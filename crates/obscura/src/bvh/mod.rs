@@ -28,6 +28,7 @@
 
 pub(crate) mod build;
 pub(crate) mod collapse;
+pub(crate) mod near;
 pub(crate) mod nearest;
 pub(crate) mod packet;
 pub(crate) mod traverse;

@@ -24,6 +24,7 @@
 //! and [`Avx2`](crate::cpu::Avx2), 16 for [`Avx512`](crate::cpu::Avx512). All three give the same bits per lane (no fused
 //! multiply-add); a value of the SIMD types proves the CPU has the instructions.
 
+use super::near::{Near, NoSkip, Skip, TOP};
 use super::{Bvh, WideNode, EMPTY, WIDTH};
 use crate::math::{cross, dot, sub};
 
@@ -337,6 +338,18 @@ pub struct PacketCounts {
     pub single_triangles: u64,
     /// Boxes and triangles skipped because they lie below the packet's floor.
     pub below: u64,
+    /// Shared descent ([`super::near`]): groups of receivers, the nodes visited to collect
+    /// their near sets and the triangles in them (once per group); ray–triangle tests of near
+    /// triangles, slab tests of the boxes above a near triangle a ray hits, and child boxes
+    /// the far half skipped as inside the group's ball (once per packet).
+    pub groups: u64,
+    pub group_nodes: u64,
+    pub group_triangles: u64,
+    pub near_triangles: u64,
+    pub near_checks: u64,
+    pub near_skipped: u64,
+    /// Ray–box tests of boxes farther from the origin than the range (counted in tests only).
+    pub beyond_range: u64,
 }
 
 crate::counts::add_fields!(PacketCounts {
@@ -346,7 +359,14 @@ crate::counts::add_fields!(PacketCounts {
     single,
     single_nodes,
     single_triangles,
-    below
+    below,
+    groups,
+    group_nodes,
+    group_triangles,
+    near_triangles,
+    near_checks,
+    near_skipped,
+    beyond_range
 });
 
 /// Whether the rays of `mask` should go on alone ([`Bvh::occluded_from`]) rather than as a
@@ -380,6 +400,74 @@ impl Bvh {
         active: u64,
         counts: &mut PacketCounts,
     ) -> u64 {
+        self.occluded_packet_skipping(lanes, p, active, NoSkip, counts)
+    }
+
+    /// [`Bvh::occluded_packet`] with a shared descent ([`super::near`]): the rays of `active`
+    /// first test the triangles of `near` directly (a hit counted once the ray passes the slab
+    /// tests of the boxes above the triangle), then the rest traverse the tree skipping the
+    /// boxes inside `near`'s ball. The same answer per ray as [`Bvh::occluded_packet`].
+    #[inline(always)]
+    pub fn occluded_packet_near<L: PacketLanes>(
+        &self,
+        lanes: L,
+        p: &Packet,
+        active: u64,
+        near: &Near,
+        counts: &mut PacketCounts,
+    ) -> u64 {
+        let active = active & p.all();
+        if active == 0 {
+            return 0;
+        }
+        let mut hit = 0u64;
+        for t in &near.triangles {
+            let m = active & !hit;
+            if m == 0 {
+                return hit;
+            }
+            let tri = self.blocks[t.block as usize].lane(t.lane as usize);
+            if let Some((n, h)) = p.floor {
+                let [a, b, c] = tri.corners();
+                if dot(n, a) < h && dot(n, b) < h && dot(n, c) < h {
+                    counts.below += 1;
+                    continue;
+                }
+            }
+            let terms = TriangleTerms::new(p.o, tri.v0, tri.e1, tri.e2);
+            counts.near_triangles += m.count_ones() as u64;
+            let mut found = lanes.triangle(p, m, &terms);
+            // The boxes above the triangle, up to the root: a ray that a traversal from the
+            // root would have culled on the way does not count the hit.
+            let mut s = t.slot;
+            while found != 0 && s != TOP {
+                let slot = near.slots[s as usize];
+                let (lo, hi) = self.nodes[slot.node as usize].child_box(slot.child as usize);
+                if !holds(lo, hi, p.o) {
+                    counts.near_checks += found.count_ones() as u64;
+                    found = lanes.slab(p, found, lo, hi);
+                }
+                s = slot.parent;
+            }
+            hit |= found;
+        }
+        if hit == active {
+            return hit;
+        }
+        hit | self.occluded_packet_skipping(lanes, p, active & !hit, &near.ball, counts)
+    }
+
+    /// [`Bvh::occluded_packet`], skipping the child boxes `skip` names (and the triangles
+    /// under them).
+    #[inline(always)]
+    fn occluded_packet_skipping<L: PacketLanes, S: Skip>(
+        &self,
+        lanes: L,
+        p: &Packet,
+        active: u64,
+        skip: S,
+        counts: &mut PacketCounts,
+    ) -> u64 {
         let active = active & p.all();
         if self.nodes.is_empty() || active == 0 {
             return 0;
@@ -409,7 +497,7 @@ impl Bvh {
                         tmax: p.tmax,
                     };
                     let mut single = super::traverse::SingleCounts::default();
-                    if self.occluded_from(&ray, i, &mut single) {
+                    if self.occluded_from(&ray, i, skip, &mut single) {
                         hit |= 1 << l;
                     }
                     counts.single_nodes += single.nodes;
@@ -434,6 +522,10 @@ impl Bvh {
                     break;
                 }
                 let (lo, hi) = node.child_box(j);
+                if skip.skips(lo, hi) {
+                    counts.near_skipped += 1;
+                    continue;
+                }
                 if p.floor.is_some_and(|(n, h)| box_below(lo, hi, n, h)) {
                     counts.below += 1;
                     continue;
@@ -441,6 +533,14 @@ impl Bvh {
                 let reached = if holds(lo, hi, p.o) {
                     m
                 } else {
+                    if cfg!(test) && p.tmax.is_finite() {
+                        // What a test of the box's distance against the range, once per
+                        // packet, would spare (measured in tests only).
+                        let reach = p.tmax * (1.0 + 1e-5) + 1e-6;
+                        if crate::math::box_distance2(lo, hi, p.o, p.o) > reach * reach {
+                            counts.beyond_range += m.count_ones() as u64;
+                        }
+                    }
                     counts.ray_boxes += m.count_ones() as u64;
                     lanes.slab(p, m, lo, hi)
                 };

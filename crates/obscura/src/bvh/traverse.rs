@@ -18,6 +18,9 @@
 //!   vertex can hit anything within the range.
 
 use super::build::MAX_DEPTH;
+#[cfg(test)]
+use super::near::NoSkip;
+use super::near::Skip;
 use super::{Bvh, Triangle, TriangleBlock, WideNode, BLOCK, EMPTY, WIDTH};
 #[cfg(test)]
 use crate::math::{cross, dot, sub};
@@ -225,11 +228,11 @@ impl Bvh {
         // the full bound.
         let mut small = [0u32; SMALL_STACK];
         let mut counts = SingleCounts::default();
-        if let Some(hit) = self.any_hit(&r, 0, &mut small, &mut counts) {
+        if let Some(hit) = self.any_hit(&r, 0, NoSkip, &mut small, &mut counts) {
             return hit;
         }
         let mut large = vec![0u32; STACK];
-        match self.any_hit(&r, 0, &mut large, &mut counts) {
+        match self.any_hit(&r, 0, NoSkip, &mut large, &mut counts) {
             Some(hit) => hit,
             None => self.occluded_brute(ray), // only a hand-made tree deeper than any build
         }
@@ -238,24 +241,31 @@ impl Bvh {
     /// Whether the ray hits a triangle under node `start` (the subtree's part of
     /// [`Bvh::occluded`]); the packets hand rays over to it once few are left.
     #[inline(always)]
-    pub(super) fn occluded_from(&self, ray: &Ray, start: u32, counts: &mut SingleCounts) -> bool {
+    pub(super) fn occluded_from<S: Skip>(
+        &self,
+        ray: &Ray,
+        start: u32,
+        skip: S,
+        counts: &mut SingleCounts,
+    ) -> bool {
         let r = Prepared::new(ray);
         let mut small = [0u32; SMALL_STACK];
-        if let Some(hit) = self.any_hit(&r, start, &mut small, counts) {
+        if let Some(hit) = self.any_hit(&r, start, skip, &mut small, counts) {
             return hit;
         }
         let mut large = vec![0u32; STACK];
-        self.any_hit(&r, start, &mut large, counts)
+        self.any_hit(&r, start, skip, &mut large, counts)
             .expect("a full-size stack holds any valid tree")
     }
 
     /// The traversal of [`Bvh::occluded`] from node `start` on a given stack; `None` if the
     /// stack was too small.
     #[inline(always)]
-    fn any_hit(
+    fn any_hit<S: Skip>(
         &self,
         r: &Prepared,
         start: u32,
+        skip: S,
         stack: &mut [u32],
         counts: &mut SingleCounts,
     ) -> Option<bool> {
@@ -271,6 +281,10 @@ impl Bvh {
             let mut len = 0;
             for (j, &tj) in t.iter().enumerate() {
                 if tj == f32::INFINITY || node.child[j] == EMPTY {
+                    continue;
+                }
+                let (lo, hi) = node.child_box(j);
+                if skip.skips(lo, hi) {
                     continue;
                 }
                 if node.count[j] > 0 {

@@ -39,11 +39,13 @@ pub use crate::bvh::packet::PacketCounts;
 #[cfg(any(test, feature = "internals"))]
 pub use crate::sampling::Sampler;
 
+use crate::bvh::near::{Ball, Near};
 use crate::bvh::{BuildOptions, Bvh};
-use crate::element::{Baked, Job};
+use crate::element::{Baked, Elements, Job};
+use crate::sampling::OFFSET;
 // The per-vertex entry point (the benchmarks', the evaluation's and the tests').
 #[cfg(any(test, feature = "internals"))]
-use crate::{element::Elements, mesh::Mesh, progress::Progress};
+use crate::{mesh::Mesh, progress::Progress};
 use std::time::Instant;
 pub(crate) use trace::unit_or;
 use trace::Tracer;
@@ -205,6 +207,24 @@ pub(crate) fn bake_rays_at_with(
     }
 }
 
+/// How receivers share the descent from the root ([`crate::bvh::near`]): runs of `group`
+/// consecutive receivers (within a chunk) share one near set, that of the ball about their ray
+/// origins with its radius raised by `reach` mean edge lengths. It changes no value, only the
+/// work (tests compare bit for bit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Shared {
+    pub group: usize,
+    pub reach: f32,
+}
+
+/// The shared descent of the ray bakes: off (`None`: every packet from the root). Measured on
+/// the shared meshes, every grouping tried did more work than packets from the root: a ray
+/// tests every near triangle, whose number grows with the ball's area, while the box tests it
+/// spares grow only with the number of tree levels inside the ball (docs/shared-descent.md).
+/// Kept, and tested bit for bit, so that the measurement can be rerun
+/// (`measure_shared_descent`).
+pub(crate) const SHARED: Option<Shared> = None;
+
 /// What one chunk of receivers traced, and its direction buffer.
 #[derive(Default)]
 struct TraceChunk {
@@ -214,6 +234,8 @@ struct TraceChunk {
     skipped: u64,
     packets: PacketCounts,
     dirs: Vec<[f32; 3]>,
+    /// The current group's end (receiver index) and near set, with [`Shared`].
+    group: Option<(usize, Near)>,
 }
 
 impl TraceChunk {
@@ -233,6 +255,17 @@ fn trace<const BENT: bool>(
     opts: &RayOptions,
     open_test: OpenTest,
     cache: Option<&std::sync::OnceLock<Bvh>>,
+) -> Baked<RayStats> {
+    trace_shared::<BENT>(job, opts, open_test, cache, SHARED)
+}
+
+/// [`trace`] with the shared descent chosen.
+fn trace_shared<const BENT: bool>(
+    job: Job<'_>,
+    opts: &RayOptions,
+    open_test: OpenTest,
+    cache: Option<&std::sync::OnceLock<Bvh>>,
+    shared: Option<Shared>,
 ) -> Baked<RayStats> {
     let Job { mesh, frame, .. } = job;
     // With a tolerance the first round stops an open receiver: no proof is tried.
@@ -275,14 +308,36 @@ fn trace<const BENT: bool>(
     };
 
     let t = Instant::now();
+    let chunk_len = shared.map_or(CHUNK, |sh| CHUNK.max(sh.group));
+    let edge = if shared.is_some() { mean_edge(bvh) } else { 0.0 };
+    let receivers = job.receivers;
     let (values, bent, chunk) = crate::element::per_receiver::<TraceChunk, BENT>(
         job,
-        CHUNK,
-        |s, _, e| {
+        chunk_len,
+        |s, k, e| {
+            let TraceChunk {
+                group,
+                dirs,
+                packets,
+                ..
+            } = s;
+            if let Some(sh) = shared {
+                if group.as_ref().is_none_or(|g| k >= g.0) {
+                    let end = (k + sh.group.max(1))
+                        .min((k / chunk_len + 1) * chunk_len)
+                        .min(receivers.len());
+                    let near = bvh.near(group_ball(receivers, k..end, sh.reach * edge));
+                    packets.groups += 1;
+                    packets.group_nodes += near.nodes_visited;
+                    packets.group_triangles += near.len() as u64;
+                    *group = Some((end, near));
+                }
+            }
+            let near = group.as_ref().map(|g| &g.1);
             let (r, b) = if BENT {
-                tracer.bent_vertex(e.position, e.normal, &mut s.dirs, &mut s.packets)
+                tracer.bent_vertex(e.position, e.normal, near, dirs, packets)
             } else {
-                let r = tracer.vertex(e.position, e.normal, &mut s.dirs, &mut s.packets);
+                let r = tracer.vertex(e.position, e.normal, near, dirs, packets);
                 (r, [0.0; 3])
             };
             s.rays += r.rays_traced as u64;
@@ -304,6 +359,61 @@ fn trace<const BENT: bool>(
         values,
         bent,
         stats,
+    }
+}
+
+/// The mean edge length of the tree's triangles (normalized frame).
+fn mean_edge(bvh: &Bvh) -> f32 {
+    let (mut sum, mut n) = (0.0f64, 0u64);
+    for (b, block) in bvh.blocks.iter().enumerate() {
+        for k in 0..crate::bvh::BLOCK {
+            if bvh.order.get(crate::bvh::BLOCK * b + k) == Some(&crate::bvh::EMPTY) {
+                continue;
+            }
+            let t = block.lane(k);
+            let len = |e: [f32; 3]| (e.map(|c| c as f64 * c as f64).iter().sum::<f64>()).sqrt();
+            let e3 = [0, 1, 2].map(|a| t.e2[a] - t.e1[a]);
+            sum += len(t.e1) + len(t.e2) + len(e3);
+            n += 3;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (sum / n as f64) as f32
+    }
+}
+
+/// The ball about the ray origins of `receivers` in `range` (those with a normal), its radius
+/// raised by `reach`: the box's centre, and the farthest origin's distance from it.
+fn group_ball(receivers: &Elements, range: std::ops::Range<usize>, reach: f32) -> Ball {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    let origins: Vec<[f64; 3]> = range
+        .map(|k| receivers.get(k))
+        .filter(|e| e.normal != [0.0; 3])
+        .map(|e| std::array::from_fn(|a| (e.position[a] + OFFSET * e.normal[a]) as f64))
+        .collect();
+    for o in &origins {
+        for a in 0..3 {
+            lo[a] = lo[a].min(o[a]);
+            hi[a] = hi[a].max(o[a]);
+        }
+    }
+    let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+    let r2 = origins
+        .iter()
+        .map(|o| (0..3).map(|a| (o[a] - center[a]).powi(2)).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    let radius = r2.sqrt() + reach as f64;
+    if origins.is_empty() {
+        return Ball {
+            center: [0.0; 3],
+            r2: 0.0,
+        };
+    }
+    Ball {
+        center,
+        r2: radius * radius,
     }
 }
 
@@ -333,7 +443,9 @@ pub(crate) fn bake_rays_seeded_by_index(mesh: &Mesh, opts: &RayOptions) -> Vec<f
             let shift = crate::sampling::vertex_shift(opts.seed, elements.vertex[k]);
             let lanes = crate::bvh::packet::Portable;
             let w =
-                tracer.walk::<_, false>(lanes, shift, e.position, e.normal, &mut dirs, &mut counts);
+                tracer.walk::<_, false>(
+                lanes, shift, e.position, e.normal, None, &mut dirs, &mut counts,
+            );
             w.result.accessibility
         })
         .collect();
@@ -591,11 +703,11 @@ mod tests {
                 let mut c = PacketCounts::default();
                 let (p, n) = (e.position, e.normal);
                 let want = trace::bent(
-                    tracer.receive::<_, true>(packet::Portable, p, n, &mut dirs, &mut c),
+                    tracer.receive::<_, true>(packet::Portable, p, n, None, &mut dirs, &mut c),
                     n,
                 );
                 // The AO is the AO-only walk's.
-                let ao = tracer.receive::<_, false>(packet::Portable, p, n, &mut dirs, &mut c);
+                let ao = tracer.receive::<_, false>(packet::Portable, p, n, None, &mut dirs, &mut c);
                 assert_eq!(want.0, ao.0);
                 occluded += (want.0.accessibility < 1.0) as u32;
                 open += want.0.proved_open as u32;
@@ -611,21 +723,21 @@ mod tests {
                 {
                     if let Some(l) = crate::cpu::Avx2::detect() {
                         same(trace::bent(
-                            tracer.receive::<_, true>(l, p, n, &mut dirs, &mut c),
+                            tracer.receive::<_, true>(l, p, n, None, &mut dirs, &mut c),
                             n,
                         ));
                         compared += 1;
                     }
                     if let Some(l) = crate::cpu::Avx512::detect() {
                         same(trace::bent(
-                            tracer.receive::<_, true>(l, p, n, &mut dirs, &mut c),
+                            tracer.receive::<_, true>(l, p, n, None, &mut dirs, &mut c),
                             n,
                         ));
                         compared += 1;
                     }
                 }
                 // The dispatching entry equals one of them.
-                same(tracer.bent_vertex(p, n, &mut dirs, &mut c));
+                same(tracer.bent_vertex(p, n, None, &mut dirs, &mut c));
             }
             assert!(occluded > 10, "{rays}: only {occluded} occluded vertices");
             assert!(
@@ -890,5 +1002,220 @@ mod shared_mesh_tests {
     #[ignore = "slow: every shared mesh without the open test (~30 s)"]
     fn open_test_never_changes_results_on_every_shared_mesh() {
         check_open_test(&SHARED_MESHES);
+    }
+}
+
+#[cfg(test)]
+mod shared_descent_tests {
+    use super::*;
+    use crate::testing::{bits, on_threads, random_scene, shared_mesh};
+
+    /// A per-vertex bake with the shared descent chosen: values (and bent normals with
+    /// `BENT`) in input-vertex order, and stats.
+    fn bake_shared<const BENT: bool>(
+        mesh: &Mesh,
+        opts: &RayOptions,
+        open_test: OpenTest,
+        shared: Option<Shared>,
+    ) -> Baked<RayStats> {
+        Elements::per_vertex(mesh, &|_, _| {}, |job| {
+            trace_shared::<BENT>(job, opts, open_test, None, shared)
+        })
+    }
+
+    /// Values, bent normals and rays traced of the bake with each grouping against the bake
+    /// without, bit for bit; the near sets must not be vacuous.
+    fn check(mesh: &Mesh, name: &str, rays: u32, range: Option<f64>, open_test: OpenTest) {
+        let opts = RayOptions {
+            rays,
+            range,
+            sampler: Sampler::Spiral,
+            ..RayOptions::default()
+        };
+        let want = bake_shared::<true>(mesh, &opts, open_test, None);
+        let flat = |v: &[[f32; 3]]| v.iter().flatten().map(|c| c.to_bits()).collect::<Vec<_>>();
+        for (threads, group, reach) in [(1, 1, 0.0), (2, 4, 1.0), (1, 8, 3.0), (2, 32, 2.0)] {
+            let sh = Some(Shared { group, reach });
+            let got = on_threads(threads, || bake_shared::<true>(mesh, &opts, open_test, sh));
+            let what = format!("{name} {range:?} group {group} reach {reach} threads {threads}");
+            assert_eq!(bits(&got.values), bits(&want.values), "{what}");
+            assert_eq!(flat(&got.bent), flat(&want.bent), "{what}");
+            assert_eq!(got.stats.rays_traced, want.stats.rays_traced, "{what}");
+            let (g, w) = (got.stats, want.stats);
+            assert_eq!(g.vertices_skipped_open, w.vertices_skipped_open, "{what}");
+            if reach > 0.0 {
+                assert!(g.packets.group_triangles > 0, "{what}: no near triangles");
+                assert!(g.packets.near_skipped > 0, "{what}: nothing skipped");
+            }
+            // The AO-only walk gives the same values.
+            let ao = on_threads(threads, || bake_shared::<false>(mesh, &opts, open_test, sh));
+            assert_eq!(bits(&ao.values), bits(&want.values), "{what}, AO only");
+        }
+    }
+
+    #[test]
+    fn shared_descent_never_changes_results_on_a_random_scene() {
+        let mesh = random_scene();
+        for range in [None, Some(0.2), Some(0.05)] {
+            check(&mesh, "random", 64, range, OpenTest::Off);
+            check(&mesh, "random", 37, range, OpenTest::Always);
+        }
+    }
+
+    #[test]
+    fn shared_descent_gives_a_facing_disk_its_analytic_fraction() {
+        // An on-axis disk of radius R at height h blocks R²/(h² + R²) of the cosine hemisphere.
+        let (r, h) = (1.0, 1.0);
+        let mut mesh = crate::testing::disk(r, h, 512, 1);
+        let v0 = crate::testing::receiver(&mut mesh) as usize;
+        let opts = RayOptions {
+            rays: 4096,
+            ..RayOptions::default()
+        };
+        let sh = Some(Shared {
+            group: 8,
+            reach: 2.0,
+        });
+        let got = bake_shared::<false>(&mesh, &opts, OpenTest::Off, sh);
+        let want = bake_shared::<false>(&mesh, &opts, OpenTest::Off, None);
+        assert_eq!(bits(&got.values), bits(&want.values));
+        let he = h - 1e-4 * mesh.scene_length();
+        let fraction = 1.0 - r * r / (he * he + r * r);
+        assert!((got.values[v0] as f64 - fraction).abs() < 4e-3);
+        assert!(got.stats.packets.near_triangles > 0);
+    }
+
+    #[test]
+    fn shared_descent_never_changes_results_on_small_shared_meshes() {
+        for name in ["suzanne", "teapot", "cow"] {
+            let mesh = shared_mesh(name);
+            let l = mesh.scene_length();
+            for range in [None, Some(l / 12.0)] {
+                check(&mesh, name, 128, range, OpenTest::Auto);
+            }
+        }
+    }
+
+    #[test]
+    #[ignore = "slow: the larger shared meshes (~1 min in release)"]
+    fn shared_descent_never_changes_results_on_large_shared_meshes() {
+        for name in ["nefertiti", "stanford-bunny", "rocker-arm", "spot", "fandisk"] {
+            let mesh = shared_mesh(name);
+            let l = mesh.scene_length();
+            for range in [None, Some(l / 12.0)] {
+                check(&mesh, name, 128, range, OpenTest::Auto);
+            }
+        }
+    }
+
+    /// `mesh` with its vertices in Morton order of their positions (so that consecutive
+    /// receivers lie close together); the same faces.
+    fn morton_ordered(mesh: &Mesh) -> Mesh {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in &mesh.positions {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let code = |p: &[f64; 3]| {
+            let mut c = 0u64;
+            let q: [u64; 3] = std::array::from_fn(|a| {
+                ((p[a] - lo[a]) / (hi[a] - lo[a]).max(1e-300) * 1048575.0) as u64
+            });
+            for bit in (0..20).rev() {
+                for qa in q {
+                    c = c << 1 | (qa >> bit & 1);
+                }
+            }
+            c
+        };
+        let mut order: Vec<usize> = (0..mesh.positions.len()).collect();
+        order.sort_by_key(|&i| code(&mesh.positions[i]));
+        let mut new_index = vec![0u32; order.len()];
+        for (n, &i) in order.iter().enumerate() {
+            new_index[i] = n as u32;
+        }
+        let positions = order.iter().map(|&i| mesh.positions[i]).collect();
+        let starts = &mesh.polygon_starts;
+        let polygons: Vec<Vec<u32>> = starts
+            .windows(2)
+            .map(|w| {
+                mesh.polygons[w[0] as usize..w[1] as usize]
+                    .iter()
+                    .map(|&v| new_index[v as usize])
+                    .collect()
+            })
+            .collect();
+        Mesh::from_polygons(positions, polygons)
+    }
+
+    /// Counts per ray and interleaved timings of the bake with and without the shared descent
+    /// (`OBSCURA_MEASURE_MESHES`: comma-separated shared meshes; `OBSCURA_MEASURE_SHARED`:
+    /// comma-separated `group:reach`; `OBSCURA_MEASURE_REPS`), printed: the numbers behind the
+    /// choice of [`SHARED`] (docs/shared-descent.md).
+    #[test]
+    #[ignore = "a measurement, not a test: run in release with --nocapture"]
+    fn measure_shared_descent() {
+        let var = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+        let meshes = var("OBSCURA_MEASURE_MESHES", "teapot,cow");
+        let configs: Vec<Option<Shared>> = std::iter::once(None)
+            .chain(var("OBSCURA_MEASURE_SHARED", "8:2").split(',').map(|c| {
+                let (g, r) = c.split_once(':').expect("group:reach");
+                Some(Shared {
+                    group: g.parse().expect("group"),
+                    reach: r.parse().expect("reach"),
+                })
+            }))
+            .collect();
+        let reps: usize = var("OBSCURA_MEASURE_REPS", "3").parse().expect("reps");
+        let morton = std::env::var("OBSCURA_MEASURE_MORTON").is_ok();
+        for name in meshes.split(',') {
+            let mesh = shared_mesh(name);
+            let mesh = if morton { morton_ordered(&mesh) } else { mesh };
+            let l = mesh.scene_length();
+            for (rname, range) in [("inf", None), ("L/12", Some(l / 12.0))] {
+                let opts = RayOptions {
+                    rays: 128,
+                    range,
+                    sampler: Sampler::Spiral,
+                    ..RayOptions::default()
+                };
+                let mut secs = vec![0.0f64; configs.len()];
+                let mut base: Option<Vec<u32>> = None;
+                let mut stats = vec![RayStats::default(); configs.len()];
+                for _ in 0..reps {
+                    for (c, &sh) in configs.iter().enumerate() {
+                        let b = bake_shared::<false>(&mesh, &opts, OpenTest::Auto, sh);
+                        secs[c] += b.stats.trace_seconds;
+                        let v = bits(&b.values);
+                        assert_eq!(*base.get_or_insert_with(|| v.clone()), v, "{name} {sh:?}");
+                        stats[c] = b.stats;
+                    }
+                }
+                for (c, sh) in configs.iter().enumerate() {
+                    let s = &stats[c];
+                    let p = &s.packets;
+                    let per = |x: u64| x as f64 / s.rays_traced as f64;
+                    let boxes = p.ray_boxes + 4 * p.single_nodes + p.near_checks;
+                    let tris = p.ray_triangles + p.single_triangles + p.near_triangles;
+                    println!(
+                        "{name:15} {rname:5} {:>6} boxes/ray {:6.2} tris/ray {:6.2} \
+                         (near {:5.2}, checks {:4.2}) nodes/ray {:5.3} near set {:6.1} \
+                         group nodes {:6.1} beyond range {:5.2} time ratio {:5.3}",
+                        sh.map_or("root".to_string(), |s| format!("{}:{}", s.group, s.reach)),
+                        per(boxes),
+                        per(tris),
+                        per(p.near_triangles),
+                        per(p.near_checks),
+                        per(p.nodes + p.single_nodes),
+                        p.group_triangles as f64 / p.groups.max(1) as f64,
+                        p.group_nodes as f64 / p.groups.max(1) as f64,
+                        per(p.beyond_range),
+                        secs[c] / secs[0],
+                    );
+                }
+            }
+        }
     }
 }

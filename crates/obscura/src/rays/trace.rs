@@ -20,6 +20,7 @@
 //! abandoned past a work budget proportional to the rays it would save. When the test runs at
 //! all is decided per bake: see [`super::bake_rays`].
 
+use crate::bvh::near::Near;
 use crate::bvh::packet::{self, Packet, PacketCounts, PacketLanes, PACKET};
 use crate::bvh::{Bvh, Hemisphere};
 use crate::sampling::{receiver_key, round_shift, HammersleySet, VertexSampler, OFFSET};
@@ -122,8 +123,9 @@ impl Tracer<'_> {
         /// ([`crate::bvh::packet`]) on the best lanes of this CPU; the answer does not depend
         /// on which.
         pub fn vertex / vertex_avx512 / vertex_avx2 (&self, position: [f32; 3],
-            normal: [f32; 3], dirs: &mut Vec<[f32; 3]>, counts: &mut PacketCounts) -> VertexResult
-            = |lanes| self.receive::<_, false>(lanes, position, normal, dirs, counts).0;
+            normal: [f32; 3], near: Option<&Near>, dirs: &mut Vec<[f32; 3]>,
+            counts: &mut PacketCounts) -> VertexResult
+            = |lanes| self.receive::<_, false>(lanes, position, normal, near, dirs, counts).0;
         portable = packet::Portable
     }
 
@@ -136,9 +138,10 @@ impl Tracer<'_> {
         /// bit-identical to [`Tracer::vertex`]'s: the bent sum is a separate pass over the same
         /// hit masks, compiled only into this entry (a const generic of the walk).
         pub fn bent_vertex / bent_vertex_avx512 / bent_vertex_avx2 (&self,
-            position: [f32; 3], normal: [f32; 3], dirs: &mut Vec<[f32; 3]>,
+            position: [f32; 3], normal: [f32; 3], near: Option<&Near>, dirs: &mut Vec<[f32; 3]>,
             counts: &mut PacketCounts) -> (VertexResult, [f32; 3])
-            = |lanes| bent(self.receive::<_, true>(lanes, position, normal, dirs, counts), normal);
+            = |lanes| bent(self.receive::<_, true>(lanes, position, normal, near, dirs, counts),
+                normal);
         portable = packet::Portable
     }
 
@@ -163,6 +166,7 @@ impl Tracer<'_> {
         lanes: L,
         position: [f32; 3],
         normal: [f32; 3],
+        near: Option<&Near>,
         dirs: &mut Vec<[f32; 3]>,
         counts: &mut PacketCounts,
     ) -> (VertexResult, [f64; 3]) {
@@ -175,6 +179,7 @@ impl Tracer<'_> {
             round_shift(key, 0, log2),
             position,
             normal,
+            near,
             dirs,
             counts,
         );
@@ -198,6 +203,7 @@ impl Tracer<'_> {
                 round_shift(key, round, log2),
                 position,
                 normal,
+                near,
                 dirs,
                 counts,
             );
@@ -230,6 +236,7 @@ impl Tracer<'_> {
         shift: [u32; 2],
         position: [f32; 3],
         normal: [f32; 3],
+        near: Option<&Near>,
         dirs: &mut Vec<[f32; 3]>,
         counts: &mut PacketCounts,
     ) -> Walked {
@@ -259,7 +266,7 @@ impl Tracer<'_> {
             let ks = first..(first + PACKET).min(probes);
             let chosen: Vec<[f32; 3]> = ks.clone().map(|k| dirs[probe_index(k)]).collect();
             let p = Packet::new(origin, &chosen, self.tmax).above(normal, floor);
-            let m = self.bvh.occluded_packet(lanes, &p, p.all(), counts);
+            let m = self.occluded(lanes, &p, p.all(), near, counts);
             hit += m.count_ones();
             for (j, k) in ks.enumerate() {
                 let i = probe_index(k);
@@ -304,7 +311,7 @@ impl Tracer<'_> {
                     done |= 1 << (i - first);
                 }
             }
-            let m = self.bvh.occluded_packet(lanes, &p, p.all() & !done, counts);
+            let m = self.occluded(lanes, &p, p.all() & !done, near, counts);
             hit += m.count_ones();
             hit_masks[first / PACKET] |= m;
         }
@@ -334,6 +341,23 @@ impl Tracer<'_> {
             total,
             squares,
             bent: open_sum::<BENT>(dirs, &weights, &hit_masks),
+        }
+    }
+
+    /// Which rays of `active` in `p` hit: with a near set, by the shared descent
+    /// ([`crate::bvh::near`]), else by a plain packet traversal; the same answer either way.
+    #[inline(always)]
+    fn occluded<L: PacketLanes>(
+        &self,
+        lanes: L,
+        p: &Packet,
+        active: u64,
+        near: Option<&Near>,
+        counts: &mut PacketCounts,
+    ) -> u64 {
+        match near {
+            Some(near) => self.bvh.occluded_packet_near(lanes, p, active, near, counts),
+            None => self.bvh.occluded_packet(lanes, p, active, counts),
         }
     }
 
