@@ -216,7 +216,7 @@ mod tests {
                 };
                 let shift = [0.0, 0.02, 0.3][k % 3];
                 let center = [0, 1, 2].map(|a| (origin[a] + shift * (rng.next() - 0.5)) as f64);
-                let radius = [0.0, 0.01, 0.05, 0.2, 2.0][k % 5] as f64;
+                let radius: f64 = [0.0, 0.01, 0.05, 0.2, 2.0][k % 5];
                 let near = bvh.near(Ball {
                     center,
                     r2: radius * radius,
@@ -302,8 +302,9 @@ mod tests {
                         continue;
                     }
                     let first = node.child[j] as usize;
-                    for s in BLOCK * first..BLOCK * (first + node.count[j] as usize) {
-                        seen[s] += (bvh.order[s] != EMPTY) as u32;
+                    let slots = BLOCK * first..BLOCK * (first + node.count[j] as usize);
+                    for (n, &t) in seen[slots.clone()].iter_mut().zip(&bvh.order[slots]) {
+                        *n += (t != EMPTY) as u32;
                     }
                 }
             }

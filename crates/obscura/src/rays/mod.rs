@@ -1096,11 +1096,13 @@ mod shared_descent_tests {
         }
     }
 
+    /// The larger meshes in Morton order (in their own order a group's ball spans much of the
+    /// mesh, and the bake with groups is many times slower).
     #[test]
-    #[ignore = "slow: the larger shared meshes (~1 min in release)"]
+    #[ignore = "slow: the larger shared meshes (~2.5 min in release)"]
     fn shared_descent_never_changes_results_on_large_shared_meshes() {
         for name in ["nefertiti", "stanford-bunny", "rocker-arm", "spot", "fandisk"] {
-            let mesh = shared_mesh(name);
+            let mesh = morton_ordered(&shared_mesh(name));
             let l = mesh.scene_length();
             for range in [None, Some(l / 12.0)] {
                 check(&mesh, name, 128, range, OpenTest::Auto);

@@ -230,6 +230,7 @@ impl Tracer<'_> {
 
     /// One walk of the set shifted by `shift` on the given lanes (see [`Walked`]).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the receiver, its group's near set, the scratch
     pub(crate) fn walk<L: PacketLanes, const BENT: bool>(
         &self,
         lanes: L,
