@@ -238,12 +238,15 @@ impl Loaded {
                  use --ao-into occlusion)"
             )));
         }
-        // Charts padded by the dilation, but never by more than SIZE/32: 16 texels around each
-        // of a hundred charts leave no room for them in a 128-texel texture. Dilation only
-        // fills empty texels, so margins that meet between charts never overwrite baked texels.
+        // Charts padded by the dilation, but never by more than SIZE/256 (4 texels at 1024², at
+        // least 1): the padding does not shrink with the charts, and 16 texels around each of
+        // nefertiti's 458 charts left them 8.5 % of a 1024² texture (44 % on the bunny's 53), 4
+        // texels 56 % (docs/atlas-transfer.md). Dilation only fills empty texels, so margins
+        // that meet between charts never overwrite baked texels; 2 × SIZE/256 texels between
+        // charts keep them apart in the mipmaps down to 128².
         let options = AtlasOptions {
             resolution: size,
-            padding: t.dilate().min(size / 32),
+            padding: t.dilate().min((size / 256).max(1)),
         };
         let failure = |e| JobError::Input(format!("{input}: --atlas: {e}"));
         watch.stage("atlas");
@@ -501,8 +504,8 @@ fn instances_to_lay_out(
 /// How the one texture over the whole mesh meets the UV layout: a glTF input's materials decide
 /// the wrap modes (an error when they disagree; a bake per texture set follows each set's own),
 /// other inputs follow the request's wrap (default repeat), a new atlas is clamped; shared
-/// texels by the request's rule (over a new atlas nearest by default: a generated atlas's
-/// charts can overlap at a few texels by accident).
+/// texels by the request's rule (over a new atlas nearest by default: a texel on the border of
+/// two charts' triangles takes the nearer).
 fn layout(
     t: &TextureRequest,
     input: &str,

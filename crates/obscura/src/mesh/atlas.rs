@@ -388,6 +388,12 @@ fn layout_uvs(
         return Err(AtlasError::Mismatch);
     }
     let size = [atlas.width, atlas.height].map(|s| s as f32 / resolution.max(1) as f32);
+    // uvunwrap places charts on the texel grid's corners; half a texel over (right, and down
+    // in the image: our v points up) puts them on texel centres, as xatlas did: a chart corner
+    // then lies on the centre of the texel that holds it, which is baked at that corner
+    // (a quad's corner vertex read from a texel half a texel off its corner reads the AO
+    // beside it, or a neighbour's dilation). Charts stay inside their padding (≥ 1 texel).
+    let half = 0.5 / resolution.max(1) as f32;
     out.indices
         .iter()
         .zip(indices)
@@ -396,7 +402,7 @@ fn layout_uvs(
             if v.xref != i {
                 return Err(AtlasError::Mismatch);
             }
-            let uv = [v.uv[0] * size[0], v.uv[1] * size[1]];
+            let uv = [v.uv[0] * size[0] + half, v.uv[1] * size[1] - half];
             Ok(uv.map(|c| {
                 if c.is_finite() {
                     c.clamp(0.0, 1.0)
