@@ -16,11 +16,8 @@ pub fn wanted(args: &BakeArgs) -> bool {
     args.tile.part.is_some() || args.tile.tile.is_some()
 }
 
-/// Whether `input` names a generated scene (`synthetic:N`, `terrain:N`) rather than a file.
-pub fn is_generated(input: &Path) -> bool {
-    let text = input.to_string_lossy();
-    text.starts_with("synthetic:") || text.starts_with("terrain:")
-}
+/// Whether `input` names a generated scene rather than a file (the job's list of them).
+pub use obscura::job::is_generated;
 
 /// The hash recorded for an input: of its bytes, or of its name for a generated scene.
 pub fn input_hash(input: &Path) -> Result<String, Failure> {

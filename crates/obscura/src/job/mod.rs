@@ -30,7 +30,7 @@ mod warning;
 
 pub use plan::{out_of_range, Plan, LIMITS, MAX_THREADS};
 pub use request::{BakeRequest, Choices, FromHigh, Input, Orientation, Products};
-pub use run::{read, Baked, Loaded};
+pub use run::{is_generated, read, Baked, Loaded};
 pub use texture::{AtlasPolicy, BakedMaps, MapPlan, MapSize, Maps, NewAtlas, TextureRequest};
 pub use warning::{AppliesTo, Level, Notice, Spelling, Warning};
 // What a front end's progress display needs of the stages beneath.

@@ -15,8 +15,6 @@ pub struct Plan {
     options: BakeOptions,
     preset: Preset,
     pub(super) warnings: Vec<Warning>,
-    /// HIGH's name, once it is read (its input is then taken).
-    pub(super) high_name: Option<String>,
 }
 
 /// The most worker threads a bake starts.
@@ -40,7 +38,6 @@ impl TryFrom<BakeRequest> for Plan {
             options,
             preset,
             warnings,
-            high_name: None,
         })
     }
 }

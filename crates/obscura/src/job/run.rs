@@ -29,8 +29,8 @@ pub struct Loaded {
     pub gltf_source: Option<GltfSource>,
     /// What the orientation step found and did.
     pub oriented: Oriented,
-    /// `--from HIGH`, read and oriented by the same policy.
-    pub high: Option<Mesh>,
+    /// `--from HIGH` (its name and mesh), read and oriented by the same policy.
+    pub high: Option<(String, Mesh)>,
     /// Seconds to read and orient the input.
     pub load_seconds: f64,
     warnings: Vec<Warning>,
@@ -71,33 +71,25 @@ impl Plan {
         let pool = self.thread_pool()?;
         let mut plan = self;
         let request = &mut plan.request;
+        let (load, o) = (request.load, request.orientation);
         let input = std::mem::replace(&mut request.input, Input::Path(Default::default()));
-        let name = input.name();
-        let (mut mesh, gltf_source) = read(input, &request.load, request.keep_gltf_source)?;
-        let o = request.orientation;
-        let (oriented, notices) = notice::orient(&mut mesh, o.flip_normals, o.policy);
+        let ReadMesh {
+            name,
+            mesh,
+            source: gltf_source,
+            oriented,
+            warnings: notices,
+        } = read_oriented(input, &load, request.keep_gltf_source, o)?;
         let load_seconds = t.elapsed().as_secs_f64();
         let mut warnings = plan.warnings.clone();
-        let mesh_warning = |input: &str| {
-            let input = input.to_string();
-            move |notice| Warning::Mesh {
-                input: input.clone(),
-                notice,
-            }
-        };
-        warnings.extend(notices.into_iter().map(mesh_warning(&name)));
-        let high = match plan.request.products.from.take() {
+        warnings.extend(notices);
+        // HIGH's input is taken too; its cage stays in the plan.
+        let high = match &mut plan.request.products.from {
             Some(from) => {
-                let high_name = from.input.name();
-                let (mut high, _) = read(from.input, &plan.request.load, false)?;
-                let (_, notices) = notice::orient(&mut high, o.flip_normals, o.policy);
-                warnings.extend(notices.into_iter().map(mesh_warning(&high_name)));
-                plan.request.products.from = Some(super::FromHigh {
-                    input: Input::Path(Default::default()),
-                    ..from
-                });
-                plan.high_name = Some(high_name);
-                Some(high)
+                let input = std::mem::replace(&mut from.input, Input::Path(Default::default()));
+                let high = read_oriented(input, &load, false, o)?;
+                warnings.extend(high.warnings);
+                Some((high.name, high.mesh))
             }
             None => None,
         };
@@ -115,6 +107,57 @@ impl Plan {
     }
 }
 
+/// What makes a generated scene of about N vertices.
+type MakeScene = fn(usize) -> Mesh;
+
+/// The generated scenes an input path can name, by prefix, and what makes them.
+const GENERATED: [(&str, MakeScene); 2] = [
+    ("synthetic:", mesh::synthetic::spheres),
+    ("terrain:", mesh::synthetic::terrain),
+];
+
+/// Whether `path` names a generated scene (`synthetic:N`, `terrain:N`) rather than a file.
+pub fn is_generated(path: &std::path::Path) -> bool {
+    let text = path.to_string_lossy();
+    GENERATED.iter().any(|(prefix, _)| text.starts_with(prefix))
+}
+
+/// Reads and orients `input`: its name, the mesh, its glTF source (with `keep_gltf_source`),
+/// what orientation did and the warnings about it.
+fn read_oriented(
+    input: Input,
+    load: &LoadOptions,
+    keep_gltf_source: bool,
+    o: super::Orientation,
+) -> Result<ReadMesh, JobError> {
+    let name = input.name();
+    let (mut mesh, source) = read(input, load, keep_gltf_source)?;
+    let (oriented, notices) = notice::orient(&mut mesh, o.flip_normals, o.policy);
+    let warnings = notices
+        .into_iter()
+        .map(|notice| Warning::Mesh {
+            input: name.clone(),
+            notice,
+        })
+        .collect();
+    Ok(ReadMesh {
+        name,
+        mesh,
+        source,
+        oriented,
+        warnings,
+    })
+}
+
+/// A mesh read and oriented ([`read_oriented`]).
+struct ReadMesh {
+    name: String,
+    mesh: Mesh,
+    source: Option<GltfSource>,
+    oriented: Oriented,
+    warnings: Vec<Warning>,
+}
+
 /// Reads an input: a mesh file, a generated scene (`synthetic:N`, `terrain:N`) or the mesh
 /// given; with `keep_gltf_source`, a glTF file's source comes with it. (Not oriented: the
 /// front ends' other commands, `compare` and `merge`, read meshes through it too.)
@@ -128,13 +171,9 @@ pub fn read(
         Input::Path(path) => path,
     };
     let text = path.to_str().unwrap_or("");
-    type Make = fn(usize) -> Mesh;
-    let generated = [
-        ("synthetic:", mesh::synthetic::spheres as Make),
-        ("terrain:", mesh::synthetic::terrain as Make),
-    ]
-    .into_iter()
-    .find_map(|(prefix, make)| text.strip_prefix(prefix).map(|n| (prefix, n, make)));
+    let generated = GENERATED
+        .into_iter()
+        .find_map(|(prefix, make)| text.strip_prefix(prefix).map(|n| (prefix, n, make)));
     if let Some((prefix, n, make)) = generated {
         let n: usize = n
             .parse()
@@ -216,10 +255,11 @@ impl Loaded {
 
     /// The transfer from HIGH within the cage, when there is one.
     fn transfer(&self) -> Result<Option<Transfer<'_>>, JobError> {
-        let (Some(high), Some(from)) = (&self.high, &self.plan.request().products.from) else {
+        let (Some((high_name, high)), Some(from)) =
+            (&self.high, &self.plan.request().products.from)
+        else {
             return Ok(None);
         };
-        let high_name = self.plan.high_name.as_deref().unwrap_or("HIGH");
         let cage = from.cage.distance(self.mesh.scene_length());
         Transfer::new(high, cage).map(Some).map_err(|e| match e {
             BakeError::NoElements => bake_error(high_name, high, e),
@@ -248,7 +288,7 @@ impl Loaded {
         report.thickness = baked.thickness.as_ref().map(|t| t.stats);
         if let (Some(t), Some(from)) = (&baked.transfer, &self.plan.request().products.from) {
             report.transfer = Some(TransferReport {
-                high: self.plan.high_name.clone().unwrap_or_default(),
+                high: self.high.as_ref().map_or_else(String::new, |h| h.0.clone()),
                 cage: t.cage,
                 cage_spec: match from.cage {
                     transfer::Cage::Auto => "auto".to_string(),
