@@ -348,7 +348,7 @@ impl Loaded {
         Ok(out)
     }
 
-    /// The AO maps: one set, every set under one stage, or from HIGH one after another.
+    /// The AO maps: every set under one stage, or from HIGH one after another.
     fn bake_ao_maps(
         &self,
         plans: &[MapPlan],
@@ -361,17 +361,7 @@ impl Loaded {
         let mut bakes = Vec::with_capacity(plans.len());
         let mut counts: Option<TransferCounts> = None;
         match transfer {
-            // One map, checked before the bake began.
-            None if plans.len() == 1 => {
-                let set = plans[0].face_set();
-                watch.stage("texture");
-                let b = self
-                    .pool()
-                    .install(|| tx::bake_face_set(mesh, &set, options, TextureMap::Ao, &progress))
-                    .map_err(|e| failure(&plans[0], e))?;
-                bakes.push(b);
-            }
-            // Every set checked before the bake began.
+            // Every map (one or one per set) checked before the bake began.
             None => {
                 let sets: Vec<FaceSet<'_>> = plans.iter().map(MapPlan::face_set).collect();
                 watch.stage("texture");
@@ -387,6 +377,7 @@ impl Loaded {
                         )
                     })
                     .map_err(|e| failure(&plans[e.set], e.error))?;
+                watch.finished();
             }
             // From HIGH: one map after another.
             Some(t) => {
@@ -410,9 +401,6 @@ impl Loaded {
                     watch.finished();
                 }
             }
-        }
-        if transfer.is_none() {
-            watch.finished();
         }
         Ok((bakes, counts))
     }
