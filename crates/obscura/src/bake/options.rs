@@ -335,11 +335,6 @@ impl PartialEq<Method> for MethodOptions {
 pub const DEFAULT_THETA: f32 = 0.4;
 
 impl MethodOptions {
-    /// `method` with its defaults (the paper's disk knobs, θ 0.4, the default splat).
-    pub fn default_for(method: Method) -> MethodOptions {
-        MethodOptions::Octree(DiskKnobs::default_for(Method::Octree)).with_method(method)
-    }
-
     /// Which method.
     pub fn method(&self) -> Method {
         match self {
@@ -598,12 +593,7 @@ impl BakeOptions {
     /// The disk-sum options for `sum`, with the cutoff `range` in mesh units (the defaults of
     /// the disk knobs for a method without them).
     pub(crate) fn disk(&self, sum: Sum, range: Option<f64>) -> DiskOptions {
-        let knobs = self
-            .method
-            .disk()
-            .copied()
-            .unwrap_or(DiskKnobs::default_for(self.kind()));
-        let theta = self.method.theta().unwrap_or(DEFAULT_THETA);
+        let (knobs, theta) = (self.knobs(), self.theta());
         disk_knobs!(DiskOptions { sum, range, theta, kernel: knobs.kernel, } knobs of knobs)
     }
 }
@@ -762,9 +752,6 @@ mod tests {
             crate::pointbased::DEFAULT_SPLAT
         );
         assert!(MethodOptions::Rays == Method::Rays && MethodOptions::Rays.disk().is_none());
-        assert_eq!(
-            MethodOptions::default_for(Method::Brute).to_string(),
-            "brute"
-        );
+        assert_eq!(BakeOptions::of(Method::Brute).method.to_string(), "brute");
     }
 }

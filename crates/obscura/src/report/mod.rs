@@ -302,6 +302,8 @@ impl Report {
             .filter(|v| v.is_finite())
             .fold((0.0f64, 0usize), |(s, n), &v| (s + v as f64, n + 1));
         let s = &result.stats;
+        // The method's disk knobs, or their defaults for a method without them.
+        let knobs = options.knobs();
         Report {
             input: input.to_string(),
             format: mesh.info.format.clone(),
@@ -315,9 +317,9 @@ impl Report {
             range_spec: options.range.to_string(),
             range: s.range,
             scene_length: s.scene_length,
-            leaf_size: options.knobs().leaf_size,
-            hemisphere_test: options.knobs().hemisphere_test,
-            passes: options.knobs().passes,
+            leaf_size: knobs.leaf_size,
+            hemisphere_test: knobs.hemisphere_test,
+            passes: knobs.passes,
             threads: rayon::current_num_threads(),
             pairs_evaluated: s.traversal.pairs_evaluated,
             nodes_visited: s.traversal.nodes_visited,
@@ -331,7 +333,7 @@ impl Report {
                 ..Seconds::default()
             },
             preset: String::new(),
-            emitter_side: options.knobs().emitter_side,
+            emitter_side: knobs.emitter_side,
             simd: crate::cpu::simd_level(),
             orientation: None,
             flipped: false,
