@@ -191,7 +191,7 @@ mod tests {
     use super::*;
     use crate::bvh::packet::{Packet, PacketCounts, PacketLanes, Portable};
     use crate::bvh::traverse::tests::{soup, Rng};
-    use crate::bvh::{BuildOptions, Ray};
+    use crate::bvh::BuildOptions;
 
     /// Random packets from points on triangles and anywhere, each with a random ball (about the
     /// origin, beside it, or not holding it; small to large), against [`Bvh::occluded`] ray by
@@ -233,16 +233,11 @@ mod tests {
                 let mut counts = PacketCounts::default();
                 let got = bvh.occluded_packet_near(lanes, &p, active, &near, &mut counts);
                 near_tests += counts.near_triangles;
-                assert_eq!(got & !active, 0, "inactive rays reported");
-                for (l, &dir) in dirs.iter().enumerate() {
-                    if active >> l & 1 == 0 {
-                        continue;
-                    }
-                    let want = bvh.occluded(&Ray { origin, dir, tmax });
-                    assert_eq!(got >> l & 1 == 1, want, "leaf {leaf}, packet {k}, ray {l}");
-                    hits += want as u32;
-                    rays += 1;
-                }
+                let (h, r) = crate::bvh::packet::tests::against_single_rays(
+                    &bvh, origin, &dirs, tmax, active, got, leaf, k,
+                );
+                hits += h;
+                rays += r;
             }
         }
         (hits, rays, near_tests)

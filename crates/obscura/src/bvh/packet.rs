@@ -625,7 +625,7 @@ fn holds(lo: [f32; 3], hi: [f32; 3], o: [f32; 3]) -> bool {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::bvh::traverse::tests::{soup, Rng};
     use crate::bvh::{BuildOptions, Ray};
@@ -666,17 +666,37 @@ mod tests {
                     p.all() & 0x5555_5555_5555_5555
                 };
                 let got = bvh.occluded_packet(lanes, &p, active, &mut PacketCounts::default());
-                assert_eq!(got & !active, 0, "inactive rays reported");
-                for (l, &dir) in dirs.iter().enumerate() {
-                    if active >> l & 1 == 0 {
-                        continue;
-                    }
-                    let want = bvh.occluded(&Ray { origin, dir, tmax });
-                    assert_eq!(got >> l & 1 == 1, want, "leaf {leaf}, packet {k}, ray {l}");
-                    hits += want as u32;
-                    rays += 1;
-                }
+                let (h, r) = against_single_rays(&bvh, origin, &dirs, tmax, active, got, leaf, k);
+                hits += h;
+                rays += r;
             }
+        }
+        (hits, rays)
+    }
+
+    /// Checks a packet's answer `got` over `active` ray by ray against single-ray traversal
+    /// (and that no inactive ray is reported); returns the hits and the rays checked.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn against_single_rays(
+        bvh: &Bvh,
+        origin: [f32; 3],
+        dirs: &[[f32; 3]],
+        tmax: f32,
+        active: u64,
+        got: u64,
+        leaf: usize,
+        k: usize,
+    ) -> (u32, u32) {
+        assert_eq!(got & !active, 0, "inactive rays reported");
+        let (mut hits, mut rays) = (0, 0);
+        for (l, &dir) in dirs.iter().enumerate() {
+            if active >> l & 1 == 0 {
+                continue;
+            }
+            let want = bvh.occluded(&Ray { origin, dir, tmax });
+            assert_eq!(got >> l & 1 == 1, want, "leaf {leaf}, packet {k}, ray {l}");
+            hits += want as u32;
+            rays += 1;
         }
         (hits, rays)
     }
