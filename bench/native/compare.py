@@ -12,9 +12,10 @@ values can be compared bit for bit (the `same bits` column).
 Times: native = `trace_s` of embree_ao (steady_clock around its trace loop, ray generation
 inside); obscura = `seconds.solve` of its report (its per-receiver trace loop, direction
 generation inside, BVH build outside). Rays per second = (vertices traced) x N / trace seconds for
-both, i.e. the rays the bake asks for: obscura's fully-open test (on at L/12 with >= 128 rays)
-traces fewer (`ray_counts.rays_traced` in its report, kept in the JSON), and counting only those
-would hide what the test saves. Ratio = obscura rays/s / native rays/s (> 1: obscura is faster).
+both, i.e. the rays the bake asks for. obscura's fully-open test would trace fewer
+(`ray_counts.rays_traced` in its report, kept in the JSON), and counting only those would hide
+what the test saves; but it runs only with a finite range and at least 512 rays
+(`OPEN_TEST_MIN_RAYS`), so at 64 and 128 rays the two counts are equal. Ratio = obscura rays/s / native rays/s (> 1: obscura is faster).
 RMSE against the 4096-ray reference via bench/metrics.py.
 
 Before timing, `--check` (default cow) bakes native Embree with the reference's own shift
@@ -206,6 +207,31 @@ def main():
             f"| {nn['seconds']:.4f} | {oo['seconds']:.4f} | {nn['rmse']:.4f} | {oo['rmse']:.4f} "
             f"| {r['same_bits']}/{r['vertices']} |")
     if results:
+        # The same rows side by side: one line per mesh, range and N, Mrays/s of every variant.
+        keys = []
+        for r in results:
+            if (r["query"], r["scene"]) not in keys:
+                keys.append((r["query"], r["scene"]))
+        short = {"rtcOccluded1": "1", "rtcOccluded1M": "1M", "rtcOccluded16": "16"}
+        lines += ["", "Mrays/s side by side (native columns: query, scene; ratio: obscura / the "
+                  "fastest native variant):", "",
+                  "| mesh | range | N | obscura | " + " | ".join(f"{short[q]} {s}" for q, s in keys)
+                  + " | ratio to fastest | RMSE native / obscura | same bits (min) |",
+                  "|---|---|---:|---:|" + "---:|" * len(keys) + "---:|---|---:|"]
+        points = []
+        for r in results:
+            if (r["mesh"], r["range"], r["rays"]) not in points:
+                points.append((r["mesh"], r["range"], r["rays"]))
+        for p in points:
+            rs = {(r["query"], r["scene"]): r for r in results if (r["mesh"], r["range"], r["rays"]) == p}
+            oo = next(iter(rs.values()))["obscura"]
+            best = max(r["native"]["rays_per_s"] for r in rs.values())
+            rmses = sorted({f"{r['native']['rmse']:.4f}" for r in rs.values()})
+            lines.append(
+                f"| {p[0]} | {p[1]} | {p[2]} | {oo['rays_per_s'] / 1e6:.2f} | "
+                + " | ".join(f"{rs[k]['native']['rays_per_s'] / 1e6:.2f}" if k in rs else "" for k in keys)
+                + f" | {oo['rays_per_s'] / best:.2f} | {'/'.join(rmses)} / {oo['rmse']:.4f} "
+                f"| {min(r['same_bits'] for r in rs.values())}/{next(iter(rs.values()))['vertices']} |")
         lines.append("")
         for q, s in variants:
             rs = [r["ratio"] for r in results if (r["query"], r["scene"]) ==
