@@ -14,10 +14,14 @@
 //! and flattened again; then all are packed into one square texture by their rasterized shapes
 //! (into each other's concavities, with quarter turns), at the highest density that fits.
 //!
-//! It is built without its `direct-solver` feature (faer, whose SIMD kernels are chosen at run
-//! time): its iterative solver uses IEEE arithmetic only, so a layout is the same on every CPU
-//! and for every thread count. The mesh is handed over centred, scaled to a unit box and
-//! rounded to a grid of 2⁻²⁰ of it, so that the layout depends on the mesh's shape only: not
+//! It is built with its `direct-solver` feature (faer's sparse Cholesky factorization of the
+//! least-squares systems; without it an iterative solver took about nine tenths of the atlas's
+//! time on a 70k-triangle mesh): faer chooses its SIMD kernels at run time, yet the layouts were
+//! bit-identical on AVX-512 and on AVX2 + FMA (whole bakes under an emulated CPU,
+//! docs/atlas-transfer.md "The direct solver"); only a CPU without AVX2 moved a few UVs by one
+//! f32 ulp. A layout is the same for every thread count. The mesh is handed over centred,
+//! scaled to a unit box and rounded to a grid of 2⁻²⁰ of it, so that the layout depends on the
+//! mesh's shape only: not
 //! on its units (a 0.1-unit scan and the same × 100 get the same charts) nor on where it sits
 //! (a translated copy gives bit-identical input, hence the same UVs).
 //!
@@ -79,7 +83,7 @@ pub enum AtlasError {
     Flat { flat: usize, triangles: usize },
     #[error("the atlas generator could not fit the mesh's charts into one {resolution} × {resolution} texture, with {padding} texels of padding or down to 1; use a larger --texture")]
     DoesNotFit { resolution: u32, padding: u32 },
-    #[error("the atlas generator refused the mesh: {0}")]
+    #[error("the atlas generator refused the mesh: {0} (give the mesh UVs of its own, e.g. from Blender's Smart UV Project, and bake them with --atlas keep; or bake per vertex, without --texture)")]
     Generator(String),
     #[error("the atlas generation was cancelled")]
     Cancelled,
@@ -87,8 +91,9 @@ pub enum AtlasError {
 
 /// Lays out `mesh`'s triangles in a new UV atlas (see the module docs for what changes).
 ///
-/// Deterministic: the same mesh and options give the same UVs, whatever the thread count, the
-/// CPU, or where the mesh sits (tests check this). Zero-area triangles are given the UV of one
+/// Deterministic: the same mesh and options give the same UVs, whatever the thread count or
+/// where the mesh sits (tests check this), and on every CPU with AVX2 + FMA (checked by
+/// `bench/cpu-identity.sh`; see the module docs). Zero-area triangles are given the UV of one
 /// chart corner (they cover no texel). Charts do not overlap; a texture bake over a generated
 /// atlas still bakes a texel claimed by two triangles from one of them
 /// ([`crate::texture::Overlap::Nearest`]), as the command line does.
