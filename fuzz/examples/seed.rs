@@ -102,7 +102,8 @@ fn main() {
 
     // glTF shapes the scene encoder does not make: an external buffer (the fuzz target's folder
     // holds the reference scene's buffer as `buffer.bin` and `sub/buffer.bin`), strips and
-    // fans, a strided view, quantized positions, and a node hierarchy with transforms.
+    // fans, a strided view, quantized positions, sparse accessors, and a node hierarchy with
+    // transforms.
     let r = encode::reference();
     let (doc, bin) = encode::gltf(&r);
     for uri in ["buffer.bin", "sub/buffer.bin", "sub%2Fbuffer.bin"] {
@@ -134,6 +135,46 @@ fn main() {
         .as_object_mut()
         .map(|p| p.remove("indices"));
     put("gltf", "strided-no-indices.gltf", &encode::gltf_text(&d));
+    // Sparse positions over their view (the first vertex's put right), and sparse indices
+    // over zeros (no bufferView), each in views of their own after the scene's.
+    let mut d = embedded.clone();
+    let mut bin = bin.clone();
+    let mut view = |bin: &mut Vec<u8>, bytes: &[u8]| {
+        bin.resize(bin.len().next_multiple_of(4), 0);
+        let views = d["bufferViews"].as_array_mut().expect("views");
+        views.push(json!({ "buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len() }));
+        bin.extend_from_slice(bytes);
+        views.len() - 1
+    };
+    let first: Vec<u8> = r.positions[0]
+        .iter()
+        .flat_map(|&c| (c as f32).to_le_bytes())
+        .collect();
+    let (i0, v0) = (view(&mut bin, &[0]), view(&mut bin, &first));
+    let corners: Vec<u8> = r
+        .triangles
+        .iter()
+        .flatten()
+        .flat_map(|&i| (i as u16).to_le_bytes())
+        .collect();
+    let every: Vec<u8> = (0..r.triangles.len() as u16 * 3)
+        .flat_map(u16::to_le_bytes)
+        .collect();
+    let (i1, v1) = (view(&mut bin, &every), view(&mut bin, &corners));
+    d["accessors"][0]["sparse"] = json!({ "count": 1,
+        "indices": { "bufferView": i0, "componentType": 5121 }, "values": { "bufferView": v0 } });
+    let n = r.triangles.len() * 3;
+    let indices = d["accessors"].as_array().expect("accessors").len();
+    d["accessors"]
+        .as_array_mut()
+        .expect("accessors")
+        .push(json!({
+        "componentType": 5123, "type": "SCALAR", "count": n,
+        "sparse": { "count": n, "indices": { "bufferView": i1, "componentType": 5123 },
+                    "values": { "bufferView": v1 } } }));
+    d["meshes"][0]["primitives"][0]["indices"] = json!(indices);
+    d["buffers"][0] = json!({ "byteLength": bin.len(), "uri": encode::data_uri(&bin) });
+    put("gltf", "sparse.gltf", &encode::gltf_text(&d));
     let quantized = quantized_gltf(&r);
     put("gltf", "quantized.gltf", &quantized);
     put(

@@ -6,13 +6,16 @@
 //! `byteLength`, `byteStride`), accessors (§3.6.2: component types, element types, element
 //! layout) and the normalized-integer rules (§3.11). [`view_bytes`] and [`elements`] are the one
 //! place that turns offsets, strides and counts into byte ranges; the loader, the preserving
-//! writer and the strict checker each word their own errors around them.
+//! writer and the strict checker each word their own errors around them. Sparse accessors and
+//! accessors without a buffer view (§3.6.2.3) are read dense through `super::sparse`.
 
 use super::buffers::Buffers;
-use super::document::{Accessor, Primitive, Root};
+use super::document::{Accessor, BufferView, Primitive, Root};
+use super::sparse::{self, Sparse, SparseError};
 use super::{at, error, syntax};
 use crate::mesh::ply::{Role, Sink};
-use crate::mesh::{LoadError, LoadErrorKind};
+use crate::mesh::{LoadError, LoadErrorKind, Location};
+use std::ops::Range;
 use std::path::Path;
 
 pub(crate) const BYTE: u32 = 5120;
@@ -146,23 +149,33 @@ pub(crate) fn span(
     Ok((end, stride))
 }
 
-/// Where a checked accessor's elements lie in its buffer: element `k` starts at
-/// `start + k * stride`.
+/// A checked accessor: how many elements of how many bytes, and where they lie.
 pub(super) struct Layout {
-    buffer: usize,
-    start: u64,
-    stride: u64,
+    /// The accessor's index.
+    accessor: usize,
+    /// Where its elements lie in a buffer; `None` for a sparse accessor or one without a
+    /// buffer view, whose elements are made dense first ([`sparse::dense`]).
+    place: Option<Place>,
     pub(super) count: usize,
     /// Bytes of one element.
     pub(super) size: usize,
 }
 
-impl Layout {
-    /// Bytes from the first element's start to the end of element `n − 1`.
-    fn span(&self, n: usize) -> u64 {
+/// Where an accessor's elements lie in its buffer: element `k` starts at `start + k * stride`
+/// of buffer `buffer`.
+#[derive(Clone, Copy)]
+struct Place {
+    buffer: usize,
+    start: u64,
+    stride: u64,
+}
+
+impl Place {
+    /// Bytes from the first element's start to the end of element `n − 1`, of `size` bytes.
+    fn span(&self, n: usize, size: usize) -> u64 {
         match n {
             0 => 0,
-            n => (n as u64 - 1) * self.stride + self.size as u64,
+            n => (n as u64 - 1) * self.stride + size as u64,
         }
     }
 }
@@ -217,35 +230,33 @@ impl<'a> Accessors<'a> {
         })
     }
 
-    /// Checks accessor `i`'s whole byte range against its buffer view and buffer, and returns
-    /// the bytes it covers.
-    pub(super) fn elements(&mut self, i: usize) -> Result<Elements<'_>, LoadError> {
-        let l = self.layout(i)?;
-        let data = self.buffers.range(l.buffer, l.start, l.span(l.count))?;
-        Ok(Elements {
-            data,
-            stride: l.stride as usize,
-            count: l.count,
-            size: l.size,
-        })
-    }
-
-    /// Calls `f` with each element's bytes of the checked accessor `l`, in order, reading its
-    /// buffer a block ([`Buffers::block`] bytes, or one element if that is longer) at a time.
+    /// Calls `f` with each element's bytes of the checked accessor `l`, in order. Elements in
+    /// a buffer are read a block ([`Buffers::block`] bytes, or one element if that is longer)
+    /// at a time; those of a sparse accessor or one without a buffer view are made dense first
+    /// ([`Accessors::dense`]).
     pub(super) fn for_each_element(
         &mut self,
         l: &Layout,
         mut f: impl FnMut(&[u8]) -> Result<(), LoadError>,
     ) -> Result<(), LoadError> {
-        let per_block = (self.buffers.block / l.stride.max(1)).max(1) as usize;
+        let Some(place) = l.place else {
+            let dense = self.dense(l.accessor)?;
+            for e in dense.chunks_exact(l.size.max(1)).take(l.count) {
+                f(e)?;
+            }
+            return Ok(());
+        };
+        let per_block = (self.buffers.block / place.stride.max(1)).max(1) as usize;
         let mut k = 0;
         while k < l.count {
             let n = per_block.min(l.count - k);
-            let start = l.start + k as u64 * l.stride;
-            let data = self.buffers.range(l.buffer, start, l.span(n))?;
+            let start = place.start + k as u64 * place.stride;
+            let data = self
+                .buffers
+                .range(place.buffer, start, place.span(n, l.size))?;
             let block = Elements {
                 data,
-                stride: l.stride as usize,
+                stride: place.stride as usize,
                 count: n,
                 size: l.size,
             };
@@ -261,29 +272,28 @@ impl<'a> Accessors<'a> {
         Ok(())
     }
 
-    /// Checks accessor `i`'s whole byte range against its buffer view and buffer, and returns
-    /// where its elements lie.
+    /// Checks accessor `i`: its types, its whole byte range against its buffer view and
+    /// buffer, and the fields of its `sparse` object; returns where its elements lie.
     pub(super) fn layout(&mut self, i: usize) -> Result<Layout, LoadError> {
+        let (base, sparse, count, size) = self.parts(i)?;
+        Ok(Layout {
+            accessor: i,
+            place: base.filter(|_| sparse.is_none()),
+            count,
+            size,
+        })
+    }
+
+    /// The checks of [`Accessors::layout`]: where the base elements of accessor `i` lie
+    /// (`None`: it has no buffer view, its base is zeros), its `sparse` object, its count and
+    /// its element size.
+    fn parts(
+        &mut self,
+        i: usize,
+    ) -> Result<(Option<Place>, Option<Sparse>, usize, usize), LoadError> {
         let path = self.path;
-        let doc = self.doc;
         let accessor = self.accessor(i)?;
         let here = at("accessor", i);
-        if accessor.sparse.is_some() {
-            return Err(error(
-                path,
-                here,
-                LoadErrorKind::Other("sparse accessors are not supported".into()),
-            ));
-        }
-        let Some(v) = accessor.buffer_view else {
-            return Err(error(
-                path,
-                here,
-                LoadErrorKind::Other(
-                    "accessors without a bufferView (all zeros) are not supported".into(),
-                ),
-            ));
-        };
         let (Some(component), Some(components)) = (
             component_size(accessor.component_type),
             component_count(&accessor.kind),
@@ -298,13 +308,36 @@ impl<'a> Accessors<'a> {
             ));
         };
         let size = component * components;
-        let Some(view) = doc.buffer_views.get(v) else {
+        let sparse = accessor
+            .sparse
+            .as_ref()
+            .map(|s| Sparse::parse(s, accessor.count))
+            .transpose()
+            .map_err(|e| syntax(path, here, e.message(i)))?;
+        let base = match accessor.buffer_view {
+            Some(v) => Some(self.base(i, v, size)?),
+            None => None,
+        };
+        Ok((base, sparse, accessor.count as usize, size))
+    }
+
+    /// Buffer view `v`, checked against its buffer; `user` says which accessor uses it and how
+    /// (the error when it does not exist, placed at `here`).
+    fn view(
+        &mut self,
+        v: usize,
+        here: Option<Location>,
+        user: impl FnOnce() -> String,
+    ) -> Result<&'a BufferView, LoadError> {
+        let path = self.path;
+        let Some(view) = self.doc.buffer_views.get(v) else {
             return Err(syntax(
                 path,
                 here,
                 format!(
-                    "accessor {i} uses bufferView {v}, which does not exist (the file has {})",
-                    doc.buffer_views.len()
+                    "{} bufferView {v}, which does not exist (the file has {})",
+                    user(),
+                    self.doc.buffer_views.len()
                 ),
             ));
         };
@@ -320,6 +353,16 @@ impl<'a> Accessors<'a> {
                 ),
             ));
         }
+        Ok(view)
+    }
+
+    /// Where the elements of accessor `i` (of `size` bytes) lie in its buffer view `v`, checked
+    /// against the view and its buffer.
+    fn base(&mut self, i: usize, v: usize, size: usize) -> Result<Place, LoadError> {
+        let path = self.path;
+        let accessor = self.accessor(i)?;
+        let here = at("accessor", i);
+        let view = self.view(v, here.clone(), || format!("accessor {i} uses"))?;
         let (_, stride) = span(
             view.byte_length,
             accessor.byte_offset,
@@ -343,13 +386,54 @@ impl<'a> Accessors<'a> {
                 ),
             ),
         })?;
-        Ok(Layout {
+        Ok(Place {
             buffer: view.buffer,
             start: view.byte_offset + accessor.byte_offset,
             stride,
-            count: accessor.count as usize,
-            size,
         })
+    }
+
+    /// The elements of accessor `i`, back to back, as the specification defines them for a
+    /// sparse accessor or one without a buffer view ([`sparse::dense`]): its base (or zeros)
+    /// with its substitutions applied. Errors name the accessor (or the buffer view at fault).
+    fn dense(&mut self, i: usize) -> Result<Vec<u8>, LoadError> {
+        let path = self.path;
+        let here = at("accessor", i);
+        let (base, sparse, count, size) = self.parts(i)?;
+        let sparse_error = |e: SparseError| syntax(path, here.clone(), e.message(i));
+        // The indices and values are copied out (they are few), so that the base can be read
+        // from the same buffers after them.
+        let mut arrays = None;
+        if let Some(s) = &sparse {
+            let uses = |part: &str| format!("accessor {i}'s sparse {part} use");
+            let indices_view = self.view(s.indices_view, here.clone(), || uses("indices"))?;
+            let values_view = self.view(s.values_view, here.clone(), || uses("values"))?;
+            let (ir, vr) = s
+                .ranges(size, indices_view.byte_length, values_view.byte_length)
+                .map_err(sparse_error)?;
+            // Both ranges lie inside their views, which lie inside their buffers.
+            let mut read = |view: &BufferView, r: Range<u64>| {
+                let start = view.byte_offset + r.start;
+                self.buffers
+                    .range(view.buffer, start, r.end - r.start)
+                    .map(<[u8]>::to_vec)
+            };
+            arrays = Some((read(indices_view, ir)?, read(values_view, vr)?));
+        }
+        let elements = match base {
+            Some(p) => Some(Elements {
+                data: self.buffers.range(p.buffer, p.start, p.span(count, size))?,
+                stride: p.stride as usize,
+                count,
+                size,
+            }),
+            None => None,
+        };
+        let substitutions = sparse
+            .as_ref()
+            .zip(arrays.as_ref())
+            .map(|(s, (indices, values))| (s, indices.as_slice(), values.as_slice()));
+        sparse::dense(count as u64, size, elements.as_ref(), substitutions).map_err(sparse_error)
     }
 
     /// Reads accessor `i`'s positions, mapped by `transform` (into world space), into `sink`
@@ -425,22 +509,24 @@ impl<'a> Accessors<'a> {
             return None;
         }
         let (component_type, normalized) = (accessor.component_type, accessor.normalized);
-        let elements = self.elements(i).ok()?;
-        let component = elements.size / 2;
-        out.reserve(elements.count);
-        for k in 0..elements.count {
-            let e = elements.element(k)?;
+        let layout = self.layout(i).ok()?;
+        let component = layout.size / 2;
+        out.reserve(layout.count);
+        let path = self.path;
+        self.for_each_element(&layout, |e| {
             let c = |axis: usize| {
                 let b = e.get(axis * component..).unwrap_or_default();
                 read_component(b, component_type, normalized) as f32
             };
             let uv = [c(0), c(1)];
             if !uv.iter().all(|x| x.is_finite()) {
-                return None;
+                // Stops the read; the caller only sees that there are no UVs.
+                return Err(error(path, at("accessor", i), LoadErrorKind::NonFinite));
             }
             out.push(uv);
-        }
-        Some(())
+            Ok(())
+        })
+        .ok()
     }
 
     /// Checks index accessor `i` (its type and byte range) and returns where its indices lie,
@@ -501,16 +587,30 @@ impl<'a> Accessors<'a> {
     }
 
     /// The float `SCALAR` values of accessor `i`, as stored (for `_AO` and the like); `what`
-    /// names the attribute in the error when the accessor is not of that type.
+    /// names the attribute in the error when the accessor is not of that type. An accessor
+    /// without a buffer view, whose count no bytes in the file bound, may have at most `max`
+    /// elements (its zeros are made in memory).
     pub(super) fn read_float_scalars(
         &mut self,
         i: usize,
         what: &str,
+        max: usize,
     ) -> Result<Vec<f32>, LoadError> {
         let path = self.path;
         let accessor = self.accessor(i)?;
         let float_scalar = accessor.kind == "SCALAR" && accessor.component_type == FLOAT;
-        let elements = self.elements(i)?;
+        if accessor.buffer_view.is_none() && accessor.count > max as u64 {
+            return Err(error(
+                path,
+                at("accessor", i),
+                LoadErrorKind::TooLarge {
+                    what: "values",
+                    count: accessor.count,
+                    limit: max as u64,
+                },
+            ));
+        }
+        let layout = self.layout(i)?;
         if !float_scalar {
             return Err(error(
                 path,
@@ -518,9 +618,11 @@ impl<'a> Accessors<'a> {
                 LoadErrorKind::Other(format!("{what} is not a float SCALAR")),
             ));
         }
-        Ok((0..elements.count)
-            .filter_map(|k| elements.element(k))
-            .map(|e| f32::from_le_bytes([e[0], e[1], e[2], e[3]]))
-            .collect())
+        let mut values = Vec::with_capacity(layout.count);
+        self.for_each_element(&layout, |e| {
+            values.push(f32::from_le_bytes([e[0], e[1], e[2], e[3]]));
+            Ok(())
+        })?;
+        Ok(values)
     }
 }

@@ -45,11 +45,18 @@
 //! mesh's). Otherwise, or when one cannot be read, `corner_uvs` is `None`; this never fails a
 //! load, since vertex AO does not need them.
 //!
+//! Every accessor the loader reads (positions, indices, texture coordinates, `_AO`) may be
+//! sparse or have no buffer view (all zeros, but for a sparse accessor's substitutions): it is
+//! read as the dense values the specification defines (§3.6.2.3, `sparse`), made dense in
+//! memory first (also by the streaming reader); invalid sparse data (indices out of range or
+//! not strictly increasing, `sparse.count` over the accessor's `count`, an index type that is
+//! not unsigned, indices or values past their buffer view) is a syntax error naming the
+//! accessor.
+//!
 //! Refused: buffer URIs that could leave the input's folder (absolute paths, `..`, any scheme
 //! but `data:`, drive letters, backslashes, and, after resolving symbolic links, anything not
-//! under the folder); sparse accessors and accessors without a buffer view; a node hierarchy
-//! that is not a forest of trees (a cycle, a node with two parents, a root listed twice);
-//! files that require GPU instancing. Compressed geometry (`EXT_meshopt_compression`,
+//! under the folder); a node hierarchy that is not a forest of trees (a cycle, a node with two
+//! parents, a root listed twice); files that require GPU instancing. Compressed geometry (`EXT_meshopt_compression`,
 //! `KHR_meshopt_compression`, `KHR_draco_mesh_compression`) is decoded first, with the
 //! `compressed-gltf` feature (on by default; see `decompress`). Ignored: morph targets,
 //! skins (the bind pose is read), and every other extension.
@@ -69,6 +76,8 @@
 //!   (§3.6.1, §2.8);
 //! - `accessors`: buffer views and accessors as checked byte ranges, and their values
 //!   (§3.6.2, §3.11);
+//! - `sparse`: the elements of a sparse accessor or one without a buffer view as dense bytes
+//!   (§3.6.2.3), for the loader and the preserving writer;
 //! - `scene`: the node walk with world matrices, and the triangle primitives appended to the
 //!   [`Mesh`] (§3.5, §3.7.2).
 //!
@@ -92,6 +101,7 @@ mod layout;
 pub mod material;
 mod scene;
 mod sets;
+pub(crate) mod sparse;
 pub(crate) mod stream;
 #[cfg(test)]
 mod tests;
@@ -342,8 +352,10 @@ pub fn read_float_attribute(
     let Some(&i) = attribute else {
         return Ok(None);
     };
+    // No options here: an accessor without a buffer view gets the default vertex limit.
+    let max = LoadOptions::default().max_vertices;
     accessors::Accessors::new(path, &doc, bin)
-        .read_float_scalars(i, semantic)
+        .read_float_scalars(i, semantic, max)
         .map(Some)
 }
 
@@ -396,7 +408,8 @@ pub fn read_vertex_floats(
                     )),
                 ));
             };
-            let values = geometry.accessors.read_float_scalars(a, semantic)?;
+            let max = instance.vertex_count;
+            let values = geometry.accessors.read_float_scalars(a, semantic, max)?;
             if values.len() != instance.vertex_count {
                 return Err(error(
                     path,

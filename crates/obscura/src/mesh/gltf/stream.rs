@@ -8,9 +8,11 @@
 //! to a [`Sink`] instead of a [`crate::mesh::Mesh`]. Only where the bytes come from differs:
 //! the BIN chunk and external `.bin` files stay on disk, and each accessor is read from them
 //! 1 MiB at a time ([`super::buffers::Buffers::in_files`]); `data:` URIs are decoded into
-//! memory (they are part of the JSON text, which is held). So the vertices, their order and
-//! positions (bit for bit), the triangles, the dropped degenerate ones and the errors are a
-//! load's, in the same order: a file a load refuses is refused with the load's error.
+//! memory (they are part of the JSON text, which is held), and so are the elements of a sparse
+//! accessor or one without a buffer view, made dense first (`super::sparse`). So the vertices,
+//! their order and positions (bit for bit), the triangles, the dropped degenerate ones and the
+//! errors are a load's, in the same order: a file a load refuses is refused with the load's
+//! error.
 //!
 //! Not streamed: files whose geometry is compressed (`EXT_meshopt_compression`,
 //! `KHR_meshopt_compression`, `KHR_draco_mesh_compression`), which are decoded in memory by

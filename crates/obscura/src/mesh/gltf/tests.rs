@@ -773,17 +773,6 @@ fn malformed_compressed_geometry_is_refused_naming_the_element() {
 }
 
 #[test]
-fn sparse_accessor_is_refused_clearly() {
-    let d = quad_doc();
-    let mut json = d.json(None);
-    json["accessors"][0]["sparse"] = json!({"count": 1});
-    match kind(parse_glb(&encode::glb(&json, &d.buf.bin))) {
-        LoadErrorKind::Other(m) => assert!(m.contains("sparse accessors are not supported")),
-        k => panic!("expected Other, got {k:?}"),
-    }
-}
-
-#[test]
 fn wrong_accessor_types_are_refused() {
     let d = quad_doc();
     let mut json = d.json(None);
@@ -808,18 +797,518 @@ fn wrong_accessor_types_are_refused() {
     assert_eq!(e.location, Some(Location::Element("accessor", 99)));
 }
 
+// -----------------------------------------------------------------------------------------
+// Sparse accessors and accessors without a buffer view (glTF 2.0 §3.6.2.3).
+
+/// An open box (floor and four walls, no lid) from the origin to (1, 1, 1): its corners and
+/// triangles, so that a bake has occlusion to find.
+const BOX: [[f32; 3]; 8] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 0.0, 1.0],
+    [1.0, 1.0, 1.0],
+    [0.0, 1.0, 1.0],
+];
+const BOX_TRIANGLES: [u32; 30] = [
+    0, 1, 2, 0, 2, 3, // floor (z = 0), facing in
+    0, 4, 5, 0, 5, 1, // y = 0
+    1, 5, 6, 1, 6, 2, // x = 1
+    2, 6, 7, 2, 7, 3, // y = 1
+    3, 7, 4, 3, 4, 0, // x = 0
+];
+
+/// `is` as tightly packed indices of `component_type`.
+fn index_bytes(is: &[u32], component_type: u32) -> Vec<u8> {
+    match component_type {
+        UNSIGNED_BYTE => is.iter().map(|&i| i as u8).collect(),
+        UNSIGNED_SHORT => is.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(),
+        _ => is.iter().flat_map(|&i| i.to_le_bytes()).collect(),
+    }
+}
+
+/// A `sparse` object replacing elements `is` (indices of `index_type`) with `values` (their
+/// bytes, tightly packed), each in a buffer view of its own appended to `d`.
+fn sparse_json(d: &mut Doc, is: &[u32], index_type: u32, values: &[u8]) -> Value {
+    let iv = d.view(&index_bytes(is, index_type), None);
+    let vv = d.view(values, None);
+    json!({
+        "count": is.len(),
+        "indices": {"bufferView": iv, "componentType": index_type},
+        "values": {"bufferView": vv}
+    })
+}
+
+/// The box in one node; its positions accessor is 0, its index accessor 1.
+fn box_doc(positions: &[[f32; 3]]) -> Doc {
+    box_doc_of(positions, &BOX_TRIANGLES)
+}
+
+/// One mesh in one node, of `positions` (accessor 0) and 16-bit `indices` (accessor 1).
+fn box_doc_of(positions: &[[f32; 3]], indices: &[u32]) -> Doc {
+    let mut d = Doc::default();
+    let m = d.indexed_mesh(positions, indices, 4);
+    let n = d.node(json!({"mesh": m}));
+    d.scenes.push(json!({"nodes": [n]}));
+    d
+}
+
+/// The box with vertices 1, 4 and 7 wrong in its `POSITION` view and put right by a sparse
+/// accessor whose indices are of `index_type`.
+fn sparse_box(index_type: u32) -> Doc {
+    let mut base = BOX;
+    for k in [1, 4, 7] {
+        base[k] = [9.0, -9.0, 9.0];
+    }
+    let mut d = box_doc(&base);
+    let values = encode::floats(&[BOX[1], BOX[4], BOX[7]]);
+    d.buf.accessors[0]["sparse"] = sparse_json(&mut d, &[1, 4, 7], index_type, &values);
+    d
+}
+
+fn position_bits(m: &Mesh) -> Vec<[u64; 3]> {
+    m.positions.iter().map(|p| p.map(f64::to_bits)).collect()
+}
+
+/// The reference scene (`encode::reference`: a ground with a box and a low roof) in one node,
+/// `positions` as its `POSITION`.
+fn reference_doc(positions: &[[f32; 3]]) -> Doc {
+    let scene = encode::reference();
+    let triangles: Vec<u32> = scene.triangles.iter().flatten().copied().collect();
+    box_doc_of(positions, &triangles)
+}
+
+/// The reference scene with sparse accessors of every kind the loader reads: its positions
+/// every third one wrong in their view and put right by `UNSIGNED_SHORT` sparse indices, its
+/// indices with two wrong (one out of range) and put right by `UNSIGNED_BYTE` ones, and a
+/// `TEXCOORD_0` without a buffer view, all zeros but for two substituted. Loads to the
+/// reference scene.
+fn sparse_reference_doc() -> Doc {
+    let scene = encode::reference();
+    let exact: Vec<[f32; 3]> = scene
+        .positions
+        .iter()
+        .map(|p| p.map(|c| c as f32))
+        .collect();
+    let mut base = exact.clone();
+    let replaced: Vec<u32> = (0..exact.len() as u32).step_by(3).collect();
+    for &k in &replaced {
+        base[k as usize] = [9.0, -9.0, 9.0];
+    }
+    let mut triangles: Vec<u32> = scene.triangles.iter().flatten().copied().collect();
+    let fixed = [(4usize, triangles[4]), (40, triangles[40])];
+    triangles[4] = 999;
+    triangles[40] = 0;
+    let mut d = box_doc_of(&base, &triangles);
+    let values: Vec<[f32; 3]> = replaced.iter().map(|&k| exact[k as usize]).collect();
+    let values = encode::floats(&values);
+    d.buf.accessors[0]["sparse"] = sparse_json(&mut d, &replaced, UNSIGNED_SHORT, &values);
+    let is: Vec<u32> = fixed.iter().map(|&(at, _)| at as u32).collect();
+    let values = index_bytes(&fixed.map(|(_, i)| i), UNSIGNED_SHORT);
+    d.buf.accessors[1]["sparse"] = sparse_json(&mut d, &is, UNSIGNED_BYTE, &values);
+    let uv: Vec<u8> = [0.5f32, 0.25, 1.0, 0.75]
+        .iter()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let sparse = sparse_json(&mut d, &[1, 7], UNSIGNED_INT, &uv);
+    let t = d.buf.accessors.len();
+    d.buf.accessors.push(json!({
+        "componentType": FLOAT, "type": "VEC2", "count": exact.len(), "sparse": sparse
+    }));
+    d.meshes[0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(t);
+    d
+}
+
 #[test]
-fn accessor_without_buffer_view_is_refused() {
-    let d = quad_doc();
-    let mut json = d.json(None);
-    json["accessors"][0]
+fn a_file_of_sparse_accessors_of_every_kind_loads_to_its_dense_equivalent() {
+    let scene = encode::reference();
+    let mesh = parse_doc(&sparse_reference_doc()).unwrap();
+    assert_eq!(mesh.positions, scene.positions);
+    assert_eq!(mesh.triangles, scene.triangles);
+    let uvs = mesh.corner_uvs.expect("corner uvs");
+    let corners = scene.triangles.iter().flatten();
+    for (&v, uv) in corners.zip(&uvs) {
+        let expected = match v {
+            1 => [0.5, 0.25],
+            7 => [1.0, 0.75],
+            _ => [0.0, 0.0],
+        };
+        assert_eq!(*uv, expected, "vertex {v}");
+    }
+}
+
+#[test]
+fn sparse_positions_over_a_buffer_view_load_as_their_dense_equivalent() {
+    let scene = encode::reference();
+    let exact: Vec<[f32; 3]> = scene
+        .positions
+        .iter()
+        .map(|p| p.map(|c| c as f32))
+        .collect();
+    let dense = parse_doc(&reference_doc(&exact)).unwrap();
+    assert_eq!(dense.positions, scene.positions);
+    let baked = |m: &Mesh| {
+        let options = crate::bake::BakeOptions {
+            range: crate::bake::Range::Infinite,
+            ..crate::bake::BakeOptions::default()
+        };
+        let values = crate::bake::bake(m, &options).unwrap().accessibility;
+        values.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    };
+    let dense_bake = baked(&dense);
+    // The roof occludes the ground under it: the bake has something to get right.
+    assert!(dense_bake.iter().any(|&b| f32::from_bits(b) < 0.5));
+    // Every third vertex wrong in the view, put right by the substitutions.
+    let replaced: Vec<u32> = (0..exact.len() as u32).step_by(3).collect();
+    for index_type in [UNSIGNED_BYTE, UNSIGNED_SHORT, UNSIGNED_INT] {
+        let mut base = exact.clone();
+        for &k in &replaced {
+            base[k as usize] = [9.0, -9.0, 9.0];
+        }
+        let mut d = reference_doc(&base);
+        let values: Vec<[f32; 3]> = replaced.iter().map(|&k| exact[k as usize]).collect();
+        let values = encode::floats(&values);
+        d.buf.accessors[0]["sparse"] = sparse_json(&mut d, &replaced, index_type, &values);
+        let sparse = parse_doc(&d).unwrap();
+        assert_eq!(
+            position_bits(&sparse),
+            position_bits(&dense),
+            "{index_type}"
+        );
+        assert_eq!(sparse.triangles, dense.triangles, "{index_type}");
+        assert_eq!(baked(&sparse), dense_bake, "{index_type}");
+        // Without the substitutions the base's wrong vertices are read.
+        d.buf.accessors[0].as_object_mut().unwrap().remove("sparse");
+        assert_eq!(parse_doc(&d).unwrap().positions[3], [9.0, -9.0, 9.0]);
+    }
+    // The box of the other tests too, for the one that reads every index type.
+    for index_type in [UNSIGNED_BYTE, UNSIGNED_SHORT, UNSIGNED_INT] {
+        let sparse = parse_doc(&sparse_box(index_type)).unwrap();
+        let expected: Vec<[f64; 3]> = BOX.iter().map(|p| p.map(f64::from)).collect();
+        assert_eq!(sparse.positions, expected, "{index_type}");
+    }
+}
+
+#[test]
+fn sparse_accessors_without_a_buffer_view_substitute_into_zeros() {
+    // Every vertex but 0 (the origin, a zero) substituted.
+    let mut d = box_doc(&BOX);
+    let values = encode::floats(&BOX[1..]);
+    let all_but_0: Vec<u32> = (1..8).collect();
+    let sparse = sparse_json(&mut d, &all_but_0, UNSIGNED_SHORT, &values);
+    let a = &mut d.buf.accessors[0];
+    a.as_object_mut().unwrap().remove("bufferView");
+    a["sparse"] = sparse;
+    let mesh = parse_doc(&d).unwrap();
+    let expected: Vec<[f64; 3]> = BOX.iter().map(|p| p.map(f64::from)).collect();
+    assert_eq!(mesh.positions, expected);
+    // Without substitutions, all zeros (the triangles have no area but distinct indices, so
+    // they are kept).
+    let mut d = quad_doc();
+    d.buf.accessors[0]
         .as_object_mut()
         .unwrap()
         .remove("bufferView");
-    assert!(matches!(
-        kind(parse_glb(&encode::glb(&json, &d.buf.bin))),
-        LoadErrorKind::Other(_)
-    ));
+    assert_eq!(parse_doc(&d).unwrap().positions, vec![[0.0; 3]; 4]);
+}
+
+#[test]
+fn sparse_index_accessors_read_their_substituted_indices() {
+    let quad = parse_doc(&quad_doc()).unwrap();
+    for index_type in [UNSIGNED_BYTE, UNSIGNED_SHORT, UNSIGNED_INT] {
+        // Over a base whose last two indices are wrong (one out of range): put right.
+        let mut d = Doc::default();
+        let p = d.positions(&QUAD);
+        let i = d.indices(&[0, 1, 2, 0, 99, 1], index_type);
+        let sparse = sparse_json(
+            &mut d,
+            &[4, 5],
+            UNSIGNED_BYTE,
+            &index_bytes(&[2, 3], index_type),
+        );
+        d.buf.accessors[i]["sparse"] = sparse;
+        d.mesh(json!([{"attributes": {"POSITION": p}, "indices": i}]));
+        let n = d.node(json!({"mesh": 0}));
+        d.scenes.push(json!({"nodes": [n]}));
+        let mesh = parse_doc(&d).unwrap();
+        assert_eq!(mesh.triangles, quad.triangles, "{index_type}");
+        assert_eq!(mesh.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+
+        // Over zeros: indices 0 and 3 are the zeros.
+        let i = d.buf.accessors.len();
+        let sparse = sparse_json(
+            &mut d,
+            &[1, 2, 4, 5],
+            index_type,
+            &index_bytes(&[1, 2, 2, 3], index_type),
+        );
+        d.buf.accessors.push(json!({
+            "componentType": index_type, "type": "SCALAR", "count": 6, "sparse": sparse
+        }));
+        d.meshes[0]["primitives"][0]["indices"] = json!(i);
+        let mesh = parse_doc(&d).unwrap();
+        assert_eq!(mesh.triangles, vec![[0, 1, 2], [0, 2, 3]], "{index_type}");
+    }
+    // A substituted index is checked against the vertices like any other.
+    let mut d = quad_doc();
+    let sparse = sparse_json(
+        &mut d,
+        &[2],
+        UNSIGNED_BYTE,
+        &index_bytes(&[4], UNSIGNED_SHORT),
+    );
+    d.buf.accessors[1]["sparse"] = sparse;
+    let e = parse_doc(&d).unwrap_err();
+    assert_eq!(
+        e.kind,
+        LoadErrorKind::IndexOutOfRange {
+            index: 4,
+            vertices: 4
+        }
+    );
+    assert_eq!(e.location, Some(Location::Element("accessor", 1)));
+}
+
+#[test]
+fn sparse_texcoords_become_corner_uvs() {
+    // Float: vertex 2's UV (1, 0.5) replaced by (0.75, 0.125).
+    let mut d = quad_with_uvs(FLOAT, false);
+    let values: Vec<u8> = [0.75f32, 0.125]
+        .iter()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    d.buf.accessors[0]["sparse"] = sparse_json(&mut d, &[2], UNSIGNED_INT, &values);
+    let uvs = parse_doc(&d).unwrap().corner_uvs.expect("corner uvs");
+    let expected = [
+        [0.0f32, 0.0],
+        [1.0, 0.0],
+        [0.75, 0.125],
+        [0.0, 0.0],
+        [0.75, 0.125],
+        [0.0, 0.25],
+    ];
+    assert_eq!(uvs, expected);
+    // Normalized unsigned shorts: the values are of the accessor's type and normalized.
+    let mut d = quad_with_uvs(UNSIGNED_SHORT, true);
+    let values: Vec<u8> = [32768u16, 65535, 0, 65535]
+        .iter()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    d.buf.accessors[0]["sparse"] = sparse_json(&mut d, &[1, 3], UNSIGNED_BYTE, &values);
+    let uvs = parse_doc(&d).unwrap().corner_uvs.expect("corner uvs");
+    let tol = 1e-4;
+    let expected = [
+        [0.0f32, 0.0],
+        [0.5, 1.0],
+        [1.0, 0.5],
+        [0.0, 0.0],
+        [1.0, 0.5],
+        [0.0, 1.0],
+    ];
+    for (a, b) in uvs.iter().zip(expected) {
+        assert!(
+            (a[0] - b[0]).abs() <= tol && (a[1] - b[1]).abs() <= tol,
+            "{a:?} vs {b:?}"
+        );
+    }
+    // A TEXCOORD_0 without a buffer view is zeros.
+    let mut d = quad_with_uvs(FLOAT, false);
+    d.buf.accessors[0]
+        .as_object_mut()
+        .unwrap()
+        .remove("bufferView");
+    let uvs = parse_doc(&d).unwrap().corner_uvs.expect("corner uvs");
+    assert_eq!(uvs, vec![[0.0f32; 2]; 6]);
+}
+
+#[test]
+fn sparse_float_attributes_read_back_dense() {
+    // `_AO` as a sparse accessor over zeros: read_vertex_floats reads its dense values.
+    let mut d = quad_doc();
+    let values = [0.25f32, 0.5];
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let sparse = sparse_json(&mut d, &[0, 3], UNSIGNED_SHORT, &bytes);
+    let a = d.buf.accessors.len();
+    d.buf.accessors.push(json!({
+        "componentType": FLOAT, "type": "SCALAR", "count": 4, "sparse": sparse
+    }));
+    d.meshes[0]["primitives"][0]["attributes"]["_AO"] = json!(a);
+    let read = read_vertex_floats(
+        &d.glb(),
+        Path::new("mem.glb"),
+        "_AO",
+        &LoadOptions::default(),
+    )
+    .unwrap()
+    .unwrap();
+    assert_eq!(read, vec![0.25, 0.0, 0.0, 0.5]);
+    // Zeros whose count no bytes bound are not made beyond the vertices they are for.
+    d.buf.accessors[a]["count"] = json!(1u64 << 40);
+    let e = read_vertex_floats(
+        &d.glb(),
+        Path::new("mem.glb"),
+        "_AO",
+        &LoadOptions::default(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.kind,
+        LoadErrorKind::TooLarge {
+            what: "values",
+            count: 1 << 40,
+            limit: 4
+        }
+    );
+    assert_eq!(e.location, Some(Location::Element("accessor", a)));
+}
+
+/// `edit` applied to the JSON of [`sparse_box`] (`UNSIGNED_SHORT` indices: views 2 and 3
+/// hold the sparse indices and values), loaded: the error, which must be a syntax error.
+fn sparse_error(edit: impl FnOnce(&mut Value)) -> LoadError {
+    let d = sparse_box(UNSIGNED_SHORT);
+    let mut json = d.json(None);
+    edit(&mut json);
+    let e = parse_glb(&encode::glb(&json, &d.buf.bin)).unwrap_err();
+    assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{e}");
+    e
+}
+
+#[test]
+fn invalid_sparse_accessors_are_syntax_errors_naming_the_accessor() {
+    let accessor_0 = Some(Location::Element("accessor", 0));
+    type Edit = Box<dyn FnOnce(&mut Value)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        (
+            "accessor 0 has sparse.count 9, more than its count 8",
+            Box::new(|j| j["accessors"][0]["sparse"]["count"] = json!(9)),
+        ),
+        (
+            "accessor 0 has sparse.indices.componentType 5126; expected UNSIGNED_BYTE",
+            Box::new(|j| j["accessors"][0]["sparse"]["indices"]["componentType"] = json!(5126)),
+        ),
+        (
+            "accessor 0 has sparse.indices.componentType 5122;",
+            Box::new(|j| j["accessors"][0]["sparse"]["indices"]["componentType"] = json!(5122)),
+        ),
+        (
+            "accessor 0 is sparse without a valid sparse.count",
+            Box::new(|j| j["accessors"][0]["sparse"]["count"] = json!(-1)),
+        ),
+        (
+            "accessor 0 is sparse without a valid sparse.indices.bufferView",
+            Box::new(|j| {
+                j["accessors"][0]["sparse"]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("indices");
+            }),
+        ),
+        (
+            "accessor 0 is sparse without a valid sparse.values.byteOffset",
+            Box::new(|j| j["accessors"][0]["sparse"]["values"]["byteOffset"] = json!("0")),
+        ),
+        (
+            "accessor 0's sparse indices use bufferView 99, which does not exist",
+            Box::new(|j| j["accessors"][0]["sparse"]["indices"]["bufferView"] = json!(99)),
+        ),
+        (
+            // Three u16 indices are 6 bytes; the view holds 6.
+            "accessor 0's sparse indices (6 bytes, offset 2) run past the end of bufferView 2 \
+             (6 bytes)",
+            Box::new(|j| j["accessors"][0]["sparse"]["indices"]["byteOffset"] = json!(2)),
+        ),
+        (
+            "accessor 0 has sparse.count 18446744073709551615, more than its count 8",
+            Box::new(|j| j["accessors"][0]["sparse"]["count"] = json!(u64::MAX)),
+        ),
+        (
+            "accessor 0's sparse values (36 bytes, offset 4) run past the end of bufferView 3 \
+             (36 bytes)",
+            Box::new(|j| j["accessors"][0]["sparse"]["values"]["byteOffset"] = json!(4)),
+        ),
+        (
+            "accessor 0's sparse values (36 bytes, offset 18446744073709551615) run past",
+            Box::new(|j| j["accessors"][0]["sparse"]["values"]["byteOffset"] = json!(u64::MAX)),
+        ),
+    ];
+    for (message, edit) in cases {
+        let e = sparse_error(edit);
+        assert!(
+            e.to_string().contains(message),
+            "expected {message:?}, got: {e}"
+        );
+        assert_eq!(e.location, accessor_0, "{e}");
+    }
+
+    // Indices out of range or not strictly increasing: the view's bytes rewritten.
+    for (indices, message) in [
+        (
+            [1u16, 4, 8],
+            "accessor 0's sparse index 2 is 8, not below its count 8",
+        ),
+        (
+            [4, 1, 7],
+            "accessor 0's sparse indices do not strictly increase: index 1 is 1, after 4",
+        ),
+        (
+            [1, 4, 4],
+            "accessor 0's sparse indices do not strictly increase: index 2 is 4, after 4",
+        ),
+    ] {
+        let mut d = sparse_box(UNSIGNED_SHORT);
+        let start = d.buf.views[2]["byteOffset"].as_u64().unwrap() as usize;
+        let bytes = index_bytes(&indices.map(u32::from), UNSIGNED_SHORT);
+        d.buf.bin[start..start + 6].copy_from_slice(&bytes);
+        let e = parse_doc(&d).unwrap_err();
+        let m = e.to_string();
+        assert!(matches!(e.kind, LoadErrorKind::Syntax(_)), "{m}");
+        assert!(m.contains(message), "{m}");
+        assert_eq!(e.location, accessor_0);
+    }
+
+    // A sparse view past the end of its buffer is the view's error.
+    let e = sparse_error(|j| j["bufferViews"][3]["byteLength"] = json!(37));
+    assert!(e.to_string().contains("bufferView 3 (offset"), "{e}");
+    assert!(
+        e.to_string().contains("runs past the end of buffer 0"),
+        "{e}"
+    );
+    assert_eq!(e.location, Some(Location::Element("bufferView", 3)));
+
+    // The base is checked as any accessor's is.
+    let e = sparse_error(|j| j["accessors"][0]["count"] = json!(9));
+    assert!(
+        e.to_string().contains("runs past the end of bufferView 0"),
+        "{e}"
+    );
+    assert_eq!(e.location, accessor_0);
+}
+
+#[test]
+fn sparse_files_preserved_read_back_dense() {
+    // The preserving writer copies the sparse positions through the loader's `sparse::dense`:
+    // the rebuilt file, without `sparse`, loads to the same positions.
+    let mut d = sparse_box(UNSIGNED_BYTE);
+    // POSITION's bounds (glTF requires them), those of the dense values.
+    d.buf.accessors[0]["min"] = json!([0.0, 0.0, 0.0]);
+    d.buf.accessors[0]["max"] = json!([1.0, 1.0, 1.0]);
+    let (mesh, source) = source_of(&d);
+    let values = vec![0.5f32; mesh.positions.len()];
+    let out = crate::output::gltf::encode_preserving(
+        &source,
+        &values,
+        crate::output::gltf::Container::Glb,
+    )
+    .unwrap();
+    let (doc, _) = encode::split_glb(&out.bytes);
+    let accessors = doc["accessors"].as_array().unwrap();
+    assert!(accessors.iter().all(|a| a.get("sparse").is_none()));
+    let again = parse_glb(&out.bytes).unwrap();
+    assert_eq!(position_bits(&again), position_bits(&mesh));
+    let dense = parse_doc(&box_doc(&BOX)).unwrap();
+    assert_eq!(position_bits(&again), position_bits(&dense));
 }
 
 // -----------------------------------------------------------------------------------------
@@ -1391,6 +1880,15 @@ fn the_streaming_reader_reads_what_a_load_reads() {
     let path = dir.path().join("sphere.glb");
     std::fs::write(&path, encode::glb(&doc, &bin)).unwrap();
     files.push(path);
+    // Sparse accessors, in the BIN chunk and in an external buffer file.
+    let sparse = sparse_reference_doc();
+    let path = dir.path().join("sparse.glb");
+    std::fs::write(&path, sparse.glb()).unwrap();
+    files.push(path);
+    std::fs::write(dir.path().join("sparse.bin"), &sparse.buf.bin).unwrap();
+    let path = dir.path().join("sparse.gltf");
+    std::fs::write(&path, encode::gltf_text(&sparse.json(Some("sparse.bin")))).unwrap();
+    files.push(path);
     let options = LoadOptions::default();
     for path in &files {
         let loaded = load(path, &options).unwrap();
@@ -1428,7 +1926,11 @@ fn the_streaming_reader_reads_what_a_load_reads() {
 /// (block `block`): both read the same mesh, or both refuse it with the same message.
 fn stream_agrees_with_load(edits: &[(usize, u8)], keep: usize, block: u64) {
     let (doc, bin) = encode::gltf_zoo();
-    let mut bytes = encode::glb(&doc, &bin);
+    stream_agrees_with_load_of(encode::glb(&doc, &bin), edits, keep, block);
+}
+
+/// [`stream_agrees_with_load`] of the GLB `bytes`.
+fn stream_agrees_with_load_of(mut bytes: Vec<u8>, edits: &[(usize, u8)], keep: usize, block: u64) {
     for &(at, b) in edits {
         let at = at % bytes.len();
         bytes[at] = b;
@@ -1468,6 +1970,17 @@ proptest! {
         block in 1u64..64,
     ) {
         stream_agrees_with_load(&edits, keep, block);
+    }
+
+    /// The same over a file of sparse accessors ([`sparse_reference_doc`]), damaged in its
+    /// JSON or in the sparse indices and values: never a panic, and the same result either way.
+    #[test]
+    fn the_streaming_reader_refuses_damaged_sparse_accessors_as_a_load_does(
+        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..4),
+        keep in 0usize..4_000,
+        block in 1u64..64,
+    ) {
+        stream_agrees_with_load_of(sparse_reference_doc().glb(), &edits, keep, block);
     }
 }
 

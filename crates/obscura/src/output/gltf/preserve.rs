@@ -19,6 +19,7 @@ use super::{
 use crate::mesh::gltf::accessors::{self, component_count, LayoutError};
 use crate::mesh::gltf::buffers::has_prefix_ignore_case;
 use crate::mesh::gltf::document::{array, as_index, index};
+use crate::mesh::gltf::sparse::{self, Sparse};
 use crate::mesh::gltf::{GltfSource, PrimitiveInstance};
 use base64::engine::general_purpose::STANDARD as BASE64;
 use base64::Engine as _;
@@ -64,9 +65,8 @@ pub struct Preserved {
 /// `extensionsRequired`.
 ///
 /// Errors (the caller falls back to [`encode`](super::encode)): a file that requires an extension
-/// the writer does not keep, a file
-/// without nodes, sparse accessors or accessors without a buffer view, buffers or images that
-/// cannot be read, data out of range, values of the wrong length, or a result that fails
+/// the writer does not keep, a file without nodes, invalid sparse accessors, buffers or images
+/// that cannot be read, data out of range, values of the wrong length, or a result that fails
 /// [`validate()`] (the message lists the first problems).
 pub fn encode_preserving(
     source: &GltfSource,
@@ -448,6 +448,7 @@ impl Rebuild<'_> {
     /// Input accessor `i` (its JSON, without `sparse`), the size of one of its elements, and
     /// its elements back to back: one without a bufferView as its zeros, a sparse one made
     /// dense (its base with its substitutions applied), so that the copy reads the same values.
+    /// The loader's [`sparse::dense`] makes them so (glTF 2.0 §3.6.2.3).
     fn elements(&self, i: usize) -> Result<(Value, usize, Vec<u8>), String> {
         let a = array(&self.source.document, "accessors")
             .get(i)
@@ -459,16 +460,32 @@ impl Rebuild<'_> {
         };
         let element = size * components;
         let count = index(a, "count").ok_or(format!("accessor {i} has no count"))?;
-        let sparse = a.get("sparse");
-        let mut bytes = match index(a, "bufferView") {
-            Some(v) => self.dense_elements(i, a, v, element, count)?,
-            // Without a bufferView an accessor is zeros (glTF 2.0 §5.1.1), but for the
-            // substitutions of a sparse one.
-            None => vec![0; count.saturating_mul(element)],
+        let sparse = a
+            .get("sparse")
+            .map(|s| Sparse::parse(s, count as u64))
+            .transpose()
+            .map_err(|e| e.message(i))?;
+        let base = match index(a, "bufferView") {
+            Some(v) => Some(self.base_elements(i, a, v, element, count)?),
+            None => None,
         };
-        if let Some(s) = sparse {
-            self.substitute(i, s, element, &mut bytes)?;
-        }
+        let arrays = match &sparse {
+            Some(s) => {
+                let (indices, _) = self.view_bytes(s.indices_view)?;
+                let (values, _) = self.view_bytes(s.values_view)?;
+                Some(
+                    s.parts(element, indices, values)
+                        .map_err(|e| e.message(i))?,
+                )
+            }
+            None => None,
+        };
+        let substitutions = sparse
+            .as_ref()
+            .zip(arrays)
+            .map(|(s, (indices, values))| (s, indices, values));
+        let bytes = sparse::dense(count as u64, element, base.as_ref(), substitutions)
+            .map_err(|e| e.message(i))?;
         let mut out = a.clone();
         if let Some(map) = out.as_object_mut() {
             map.remove("sparse");
@@ -477,82 +494,31 @@ impl Rebuild<'_> {
     }
 
     /// The `count` elements (`element` bytes each) of accessor `i` (JSON `a`) in bufferView
-    /// `v`, back to back.
-    fn dense_elements(
+    /// `v`, checked against the view.
+    fn base_elements(
         &self,
         i: usize,
         a: &Value,
         v: usize,
         element: usize,
         count: usize,
-    ) -> Result<Vec<u8>, String> {
+    ) -> Result<accessors::Elements<'_>, String> {
         let offset = a
             .get("byteOffset")
             .map_or(Some(0), Value::as_u64)
             .ok_or(format!("accessor {i} has an invalid byteOffset"))?;
         let (data, view) = self.view_bytes(v)?;
         let invalid_stride = || format!("bufferView {v} has an invalid byteStride");
-        let past_view = || format!("accessor {i} runs past bufferView {v}");
         let stride = view
             .get("byteStride")
             .map_or(Some(element as u64), Value::as_u64)
             .ok_or_else(invalid_stride)?;
-        let elements = accessors::elements(data, offset, count as u64, element, Some(stride))
-            .map_err(|e| match e {
+        accessors::elements(data, offset, count as u64, element, Some(stride)).map_err(
+            |e| match e {
                 LayoutError::StrideTooSmall(_) => invalid_stride(),
-                LayoutError::PastView { .. } => past_view(),
-            })?;
-        let mut bytes = Vec::with_capacity(count.saturating_mul(element).min(data.len() + 4));
-        for k in 0..count {
-            bytes.extend_from_slice(elements.element(k).ok_or_else(past_view)?);
-        }
-        Ok(bytes)
-    }
-
-    /// Applies accessor `i`'s sparse substitutions `s` (glTF 2.0 §3.6.2.3: `count` indices of
-    /// an unsigned integer type and as many values, both tightly packed) to its dense
-    /// `elements`.
-    fn substitute(
-        &self,
-        i: usize,
-        s: &Value,
-        element: usize,
-        elements: &mut [u8],
-    ) -> Result<(), String> {
-        let bad = |what: &str| format!("accessor {i}'s sparse {what} is invalid");
-        let n = index(s, "count").ok_or_else(|| bad("count"))?;
-        let part = |key: &str| -> Result<&[u8], String> {
-            let p = s.get(key).ok_or_else(|| bad(key))?;
-            let v = index(p, "bufferView").ok_or_else(|| bad(key))?;
-            let offset = p.get("byteOffset").map_or(Some(0), Value::as_u64);
-            let (data, _) = self.view_bytes(v)?;
-            offset
-                .and_then(|o| data.get(o as usize..))
-                .ok_or_else(|| bad(key))
-        };
-        let (indices, values) = (part("indices")?, part("values")?);
-        let index_size = match s["indices"].get("componentType").and_then(Value::as_u64) {
-            Some(5121) => 1,
-            Some(5123) => 2,
-            Some(5125) => 4,
-            _ => return Err(bad("indices' componentType")),
-        };
-        for j in 0..n {
-            let at = indices
-                .get(j * index_size..(j + 1) * index_size)
-                .ok_or_else(|| bad("indices"))?;
-            let mut le = [0u8; 4];
-            le[..index_size].copy_from_slice(at);
-            let k = u32::from_le_bytes(le) as usize;
-            let value = values
-                .get(j * element..(j + 1) * element)
-                .ok_or_else(|| bad("values"))?;
-            elements
-                .get_mut(k * element..(k + 1) * element)
-                .ok_or_else(|| bad("indices (past the accessor's count)"))?
-                .copy_from_slice(value);
-        }
-        Ok(())
+                LayoutError::PastView { .. } => format!("accessor {i} runs past bufferView {v}"),
+            },
+        )
     }
 
     /// Appends accessor `a` (an input accessor's JSON) with the elements `bytes` (`element`
