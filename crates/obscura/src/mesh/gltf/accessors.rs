@@ -18,12 +18,7 @@ use crate::mesh::{LoadError, LoadErrorKind, Location};
 use std::ops::Range;
 use std::path::Path;
 
-pub(crate) const BYTE: u32 = 5120;
-pub(crate) const UNSIGNED_BYTE: u32 = 5121;
-pub(crate) const SHORT: u32 = 5122;
-pub(crate) const UNSIGNED_SHORT: u32 = 5123;
-pub(crate) const UNSIGNED_INT: u32 = 5125;
-pub(crate) const FLOAT: u32 = 5126;
+pub(crate) use super::document::{BYTE, FLOAT, SHORT, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
 
 /// Bytes of one component of a glTF `componentType`.
 pub(crate) fn component_size(component_type: u32) -> Option<usize> {
@@ -433,7 +428,14 @@ impl<'a> Accessors<'a> {
             .as_ref()
             .zip(arrays.as_ref())
             .map(|(s, (indices, values))| (s, indices.as_slice(), values.as_slice()));
-        sparse::dense(count as u64, size, elements.as_ref(), substitutions).map_err(sparse_error)
+        let base = elements.as_ref().map(|e| move |k| e.element(k));
+        sparse::dense(
+            count as u64,
+            size,
+            base.as_ref().map(|f| f as _),
+            substitutions,
+        )
+        .map_err(sparse_error)
     }
 
     /// Reads accessor `i`'s positions, mapped by `transform` (into world space), into `sink`

@@ -9,6 +9,14 @@
 //! empty list or `None`, and unknown fields are ignored.
 
 use super::{error, syntax};
+
+// `componentType` values (§3.6.2.2), shared by the accessor readers and the sparse arrays.
+pub(crate) const BYTE: u32 = 5120;
+pub(crate) const UNSIGNED_BYTE: u32 = 5121;
+pub(crate) const SHORT: u32 = 5122;
+pub(crate) const UNSIGNED_SHORT: u32 = 5123;
+pub(crate) const UNSIGNED_INT: u32 = 5125;
+pub(crate) const FLOAT: u32 = 5126;
 use crate::mesh::{LoadError, LoadErrorKind, Location};
 use serde::Deserialize;
 use std::collections::BTreeMap;

@@ -13,8 +13,7 @@
 //! views in its own buffers and words a [`SparseError`] with [`SparseError::message`], which
 //! names the accessor.
 
-use super::accessors::{Elements, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
-use super::document::index;
+use super::document::{index, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
 use serde_json::Value;
 use std::ops::Range;
 
@@ -237,6 +236,11 @@ impl Sparse {
 /// (exactly the ranges [`Sparse::ranges`] gives).
 pub(crate) type Substitutions<'s> = (&'s Sparse, &'s [u8], &'s [u8]);
 
+/// Element `k`'s bytes in an accessor's buffer view (the accessor readers' checked elements),
+/// `None` past them. A function rather than their type, so that this file depends on the
+/// document alone and the readers on it.
+pub(crate) type Base<'e> = &'e dyn Fn(usize) -> Option<&'e [u8]>;
+
 /// The `count` elements (`size` bytes each) of an accessor, back to back: `base`'s (the
 /// elements in its buffer view, `count` of them), or zeros without one, with the substitutions
 /// of a sparse accessor applied. Every sparse index is checked (below `count`, strictly
@@ -244,7 +248,7 @@ pub(crate) type Substitutions<'s> = (&'s Sparse, &'s [u8], &'s [u8]);
 pub(crate) fn dense(
     count: u64,
     size: usize,
-    base: Option<&Elements<'_>>,
+    base: Option<Base<'_>>,
     sparse: Option<Substitutions<'_>>,
 ) -> Result<Vec<u8>, SparseError> {
     let index = |bytes: &[u8]| match *bytes {
@@ -307,15 +311,10 @@ pub(crate) fn dense(
     out.try_reserve_exact(total)
         .map_err(|_| too_large.clone())?;
     match base {
-        Some(elements) => {
-            debug_assert_eq!(
-                elements.count as u64, count,
-                "the base has the accessor's count"
-            );
+        Some(element) => {
             for k in 0..count as usize {
                 // Both callers check the base's layout for `count` elements first.
-                let element = elements.element(k);
-                out.extend_from_slice(element.ok_or(SparseError::Field("bufferView"))?);
+                out.extend_from_slice(element(k).ok_or(SparseError::Field("bufferView"))?);
             }
         }
         None => out.resize(total, 0),
