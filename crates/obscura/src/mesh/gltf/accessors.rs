@@ -144,13 +144,16 @@ pub(crate) fn span(
     Ok((end, stride))
 }
 
-/// A checked accessor: how many elements of how many bytes, and where they lie.
+/// A checked accessor: how many elements of how many bytes, and where they lie. A sparse
+/// accessor or one without a buffer view has its elements made dense first
+/// ([`sparse::dense`]); the others are read where they lie.
 pub(super) struct Layout {
     /// The accessor's index.
     accessor: usize,
-    /// Where its elements lie in a buffer; `None` for a sparse accessor or one without a
-    /// buffer view, whose elements are made dense first ([`sparse::dense`]).
-    place: Option<Place>,
+    /// Where its (base) elements lie in a buffer; `None` without a buffer view (zeros).
+    base: Option<Place>,
+    /// Its `sparse` object, checked.
+    sparse: Option<Sparse>,
     pub(super) count: usize,
     /// Bytes of one element.
     pub(super) size: usize,
@@ -234,8 +237,8 @@ impl<'a> Accessors<'a> {
         l: &Layout,
         mut f: impl FnMut(&[u8]) -> Result<(), LoadError>,
     ) -> Result<(), LoadError> {
-        let Some(place) = l.place else {
-            let dense = self.dense(l.accessor)?;
+        let (Some(place), None) = (l.base, l.sparse) else {
+            let dense = self.dense(l)?;
             for e in dense.chunks_exact(l.size.max(1)).take(l.count) {
                 f(e)?;
             }
@@ -270,22 +273,6 @@ impl<'a> Accessors<'a> {
     /// Checks accessor `i`: its types, its whole byte range against its buffer view and
     /// buffer, and the fields of its `sparse` object; returns where its elements lie.
     pub(super) fn layout(&mut self, i: usize) -> Result<Layout, LoadError> {
-        let (base, sparse, count, size) = self.parts(i)?;
-        Ok(Layout {
-            accessor: i,
-            place: base.filter(|_| sparse.is_none()),
-            count,
-            size,
-        })
-    }
-
-    /// The checks of [`Accessors::layout`]: where the base elements of accessor `i` lie
-    /// (`None`: it has no buffer view, its base is zeros), its `sparse` object, its count and
-    /// its element size.
-    fn parts(
-        &mut self,
-        i: usize,
-    ) -> Result<(Option<Place>, Option<Sparse>, usize, usize), LoadError> {
         let path = self.path;
         let accessor = self.accessor(i)?;
         let here = at("accessor", i);
@@ -313,7 +300,13 @@ impl<'a> Accessors<'a> {
             Some(v) => Some(self.base(i, v, size)?),
             None => None,
         };
-        Ok((base, sparse, accessor.count as usize, size))
+        Ok(Layout {
+            accessor: i,
+            base,
+            sparse,
+            count: accessor.count as usize,
+            size,
+        })
     }
 
     /// Buffer view `v`, checked against its buffer; `user` says which accessor uses it and how
@@ -388,13 +381,20 @@ impl<'a> Accessors<'a> {
         })
     }
 
-    /// The elements of accessor `i`, back to back, as the specification defines them for a
-    /// sparse accessor or one without a buffer view ([`sparse::dense`]): its base (or zeros)
-    /// with its substitutions applied. Errors name the accessor (or the buffer view at fault).
-    fn dense(&mut self, i: usize) -> Result<Vec<u8>, LoadError> {
+    /// The elements of the checked accessor `l`, back to back, as the specification defines
+    /// them for a sparse accessor or one without a buffer view ([`sparse::dense`]): its base
+    /// (or zeros) with its substitutions applied. Errors name the accessor (or the buffer view
+    /// at fault).
+    fn dense(&mut self, l: &Layout) -> Result<Vec<u8>, LoadError> {
         let path = self.path;
+        let Layout {
+            accessor: i,
+            base,
+            sparse,
+            count,
+            size,
+        } = *l;
         let here = at("accessor", i);
-        let (base, sparse, count, size) = self.parts(i)?;
         let sparse_error = |e: SparseError| syntax(path, here.clone(), e.message(i));
         // The indices and values are copied out (they are few), so that the base can be read
         // from the same buffers after them.
@@ -429,13 +429,7 @@ impl<'a> Accessors<'a> {
             .zip(arrays.as_ref())
             .map(|(s, (indices, values))| (s, indices.as_slice(), values.as_slice()));
         let base = elements.as_ref().map(|e| move |k| e.element(k));
-        sparse::dense(
-            count as u64,
-            size,
-            base.as_ref().map(|f| f as _),
-            substitutions,
-        )
-        .map_err(sparse_error)
+        sparse::dense(count as u64, size, base, substitutions).map_err(sparse_error)
     }
 
     /// Reads accessor `i`'s positions, mapped by `transform` (into world space), into `sink`

@@ -236,19 +236,15 @@ impl Sparse {
 /// (exactly the ranges [`Sparse::ranges`] gives).
 pub(crate) type Substitutions<'s> = (&'s Sparse, &'s [u8], &'s [u8]);
 
-/// Element `k`'s bytes in an accessor's buffer view (the accessor readers' checked elements),
-/// `None` past them. A function rather than their type, so that this file depends on the
-/// document alone and the readers on it.
-pub(crate) type Base<'e> = &'e dyn Fn(usize) -> Option<&'e [u8]>;
-
-/// The `count` elements (`size` bytes each) of an accessor, back to back: `base`'s (the
-/// elements in its buffer view, `count` of them), or zeros without one, with the substitutions
-/// of a sparse accessor applied. Every sparse index is checked (below `count`, strictly
-/// increasing) before the elements are allocated.
-pub(crate) fn dense(
+/// The `count` elements (`size` bytes each) of an accessor, back to back: `base`'s (element
+/// `k`'s bytes in its buffer view, `count` of them: the readers' checked elements, passed as a
+/// function so that this file depends on the document alone), or zeros without one, with the
+/// substitutions of a sparse accessor applied. Every sparse index is checked (below `count`,
+/// strictly increasing) before the elements are allocated.
+pub(crate) fn dense<'e>(
     count: u64,
     size: usize,
-    base: Option<Base<'_>>,
+    base: Option<impl Fn(usize) -> Option<&'e [u8]>>,
     sparse: Option<Substitutions<'_>>,
 ) -> Result<Vec<u8>, SparseError> {
     let index = |bytes: &[u8]| match *bytes {

@@ -485,13 +485,8 @@ impl Rebuild<'_> {
             .zip(arrays)
             .map(|(s, (indices, values))| (s, indices, values));
         let base = base.as_ref().map(|e| move |k| e.element(k));
-        let bytes = sparse::dense(
-            count as u64,
-            element,
-            base.as_ref().map(|f| f as _),
-            substitutions,
-        )
-        .map_err(|e| e.message(i))?;
+        let bytes =
+            sparse::dense(count as u64, element, base, substitutions).map_err(|e| e.message(i))?;
         let mut out = a.clone();
         if let Some(map) = out.as_object_mut() {
             map.remove("sparse");
