@@ -34,7 +34,7 @@ try:
     from embree_ao import RANGES, REFERENCE_SEED, EmbreeBaker, load_obj
 except ImportError:  # pragma: no cover - the bench script installs it
     sys.exit("embree_compare: embreex is not installed (run bench/run_embree.sh)")
-from metrics import cpu_model, errors, time_at_rmse
+from metrics import cpu_model, errors, time_at_rmse, write_json
 
 CLI_RANGE = {"inf": "inf", "r12": "L/12"}
 
@@ -198,10 +198,7 @@ def main():
         header["geometric_mean_ratio_equal_rmse"] = geo
     print("\n".join(lines))
 
-    os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-    with open(args.json, "w") as f:
-        json.dump({**header, "results": results, "table_markdown": "\n".join(lines)}, f, indent=1)
-    print(f"\nwrote {args.json}", file=sys.stderr)
+    write_json(args.json, {**header, "results": results, "table_markdown": "\n".join(lines)})
 
 
 if __name__ == "__main__":

@@ -69,3 +69,16 @@ def cpu_flags(wanted=("avx512f", "avx2")):
     except OSError:
         pass
     return {w: None for w in wanted}
+
+
+def write_json(path, record):
+    """Writes a benchmark's `record` (its header, results and Markdown report) to `path`,
+    making its folder, and says so on stderr: the last step of every bench script."""
+    import json
+    import os
+    import sys
+
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(record, f, indent=1)
+    print(f"\nwrote {path}", file=sys.stderr)

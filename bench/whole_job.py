@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from metrics import cpu_flags, cpu_model, errors, time_at_rmse
+from metrics import cpu_flags, cpu_model, errors, time_at_rmse, write_json
 
 BENCH = os.path.dirname(os.path.abspath(__file__))
 RANGES = {"inf": "inf", "r12": "L/12"}  # our name -> obscura's --range
@@ -355,11 +355,8 @@ def main():
     header["load_average_after"] = os.getloadavg()
     text = report(header, results, args)
     print(text)
-    os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-    with open(args.json, "w") as f:
-        json.dump({**header, "configs": [{"name": n, "flags": fl} for n, fl in configs],
-                   "results": results, "report_markdown": text}, f, indent=1)
-    print(f"\nwrote {args.json}", file=sys.stderr)
+    write_json(args.json, {**header, "configs": [{"name": n, "flags": fl} for n, fl in configs],
+                           "results": results, "report_markdown": text})
 
 
 if __name__ == "__main__":

@@ -36,7 +36,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))  # bench/, for metrics.py
-from metrics import cpu_flags, cpu_model, errors  # noqa: E402
+from metrics import cpu_flags, cpu_model, errors, write_json  # noqa: E402
 
 RANGES = {"inf": "inf", "r12": "L/12"}
 
@@ -242,10 +242,7 @@ def main():
                 lines.append(f"- geometric mean ratio against {q}:{s}: {geo:.2f}")
     print("\n".join(lines))
 
-    os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-    with open(args.json, "w") as f:
-        json.dump({**header, "results": results, "table_markdown": "\n".join(lines)}, f, indent=1)
-    print(f"\nwrote {args.json}", file=sys.stderr)
+    write_json(args.json, {**header, "results": results, "table_markdown": "\n".join(lines)})
 
 
 if __name__ == "__main__":

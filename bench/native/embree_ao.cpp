@@ -568,6 +568,19 @@ Options parse(int argc, char** argv) {
 
 // Traces receivers [k0, k1) with `dirs` per receiver (generated here unless pregenerated) and
 // writes their values. Returns nothing; values go to out[vertex].
+// One occlusion ray from `org` along `dir` (3 floats), tnear 0, up to `tfar`: the fields
+// rtcOccluded1 and rtcOccluded1M read.
+inline void set_ray(RTCRay& ray, const float* org, const float* dir, float tfar, uint32_t id) {
+    ray.org_x = org[0], ray.org_y = org[1], ray.org_z = org[2];
+    ray.tnear = 0.0f;
+    ray.dir_x = dir[0], ray.dir_y = dir[1], ray.dir_z = dir[2];
+    ray.time = 0.0f;
+    ray.tfar = tfar;
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = id;
+    ray.flags = 0;
+}
+
 struct Tracer {
     RTCScene scene;
     const Receivers& r;
@@ -596,30 +609,13 @@ struct Tracer {
             case Query::One:
                 for (uint32_t i = 0; i < N; i++) {
                     RTCRay ray;
-                    ray.org_x = org[0], ray.org_y = org[1], ray.org_z = org[2];
-                    ray.tnear = 0.0f;
-                    ray.dir_x = dir[3 * i], ray.dir_y = dir[3 * i + 1], ray.dir_z = dir[3 * i + 2];
-                    ray.time = 0.0f;
-                    ray.tfar = r.tfar;
-                    ray.mask = 0xFFFFFFFFu;
-                    ray.id = i;
-                    ray.flags = 0;
+                    set_ray(ray, org, &dir[3 * i], r.tfar, i);
                     rtcOccluded1(scene, &ctx, &ray);
                     hits += ray.tfar < 0.0f;  // -inf when occluded
                 }
                 break;
             case Query::Stream:
-                for (uint32_t i = 0; i < N; i++) {
-                    RTCRay& ray = rays[i];
-                    ray.org_x = org[0], ray.org_y = org[1], ray.org_z = org[2];
-                    ray.tnear = 0.0f;
-                    ray.dir_x = dir[3 * i], ray.dir_y = dir[3 * i + 1], ray.dir_z = dir[3 * i + 2];
-                    ray.time = 0.0f;
-                    ray.tfar = r.tfar;
-                    ray.mask = 0xFFFFFFFFu;
-                    ray.id = i;
-                    ray.flags = 0;
-                }
+                for (uint32_t i = 0; i < N; i++) set_ray(rays[i], org, &dir[3 * i], r.tfar, i);
                 rtcOccluded1M(scene, &ctx, rays.data(), N, sizeof(RTCRay));
                 for (uint32_t i = 0; i < N; i++) hits += rays[i].tfar < 0.0f;
                 break;

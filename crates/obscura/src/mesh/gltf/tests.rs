@@ -868,6 +868,11 @@ fn sparse_box(index_type: u32) -> Doc {
     d
 }
 
+/// `positions` rounded to f32, as a glTF `POSITION` holds them.
+fn f32_positions(positions: &[[f64; 3]]) -> Vec<[f32; 3]> {
+    positions.iter().map(|p| p.map(|c| c as f32)).collect()
+}
+
 fn position_bits(m: &Mesh) -> Vec<[u64; 3]> {
     m.positions.iter().map(|p| p.map(f64::to_bits)).collect()
 }
@@ -887,11 +892,7 @@ fn reference_doc(positions: &[[f32; 3]]) -> Doc {
 /// reference scene.
 fn sparse_reference_doc() -> Doc {
     let scene = encode::reference();
-    let exact: Vec<[f32; 3]> = scene
-        .positions
-        .iter()
-        .map(|p| p.map(|c| c as f32))
-        .collect();
+    let exact = f32_positions(&scene.positions);
     let mut base = exact.clone();
     let replaced: Vec<u32> = (0..exact.len() as u32).step_by(3).collect();
     for &k in &replaced {
@@ -942,11 +943,7 @@ fn a_file_of_sparse_accessors_of_every_kind_loads_to_its_dense_equivalent() {
 #[test]
 fn sparse_positions_over_a_buffer_view_load_as_their_dense_equivalent() {
     let scene = encode::reference();
-    let exact: Vec<[f32; 3]> = scene
-        .positions
-        .iter()
-        .map(|p| p.map(|c| c as f32))
-        .collect();
+    let exact = f32_positions(&scene.positions);
     let dense = parse_doc(&reference_doc(&exact)).unwrap();
     assert_eq!(dense.positions, scene.positions);
     let baked = |m: &Mesh| {
@@ -1821,7 +1818,7 @@ fn teapot_round_trips_through_glb() {
     let obj = crate::testing::shared_mesh("teapot");
     assert_eq!(obj.positions.len(), 3644);
     let mut d = Doc::default();
-    let ps: Vec<[f32; 3]> = obj.positions.iter().map(|p| p.map(|c| c as f32)).collect();
+    let ps = f32_positions(&obj.positions);
     let is: Vec<u32> = obj.triangles.iter().flatten().copied().collect();
     let p = d.positions(&ps);
     let i = d.indices(&is, UNSIGNED_INT);
