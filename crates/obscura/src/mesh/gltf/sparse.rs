@@ -264,12 +264,8 @@ pub(crate) fn dense<'e>(
             length: s.count.checked_mul(each as u64),
             view_len: bytes.len() as u64,
         };
-        if s.count > count {
-            return Err(SparseError::CountOverAccessor {
-                sparse: s.count,
-                accessor: count,
-            });
-        }
+        // `Sparse::parse` refused a sparse count over the accessor's.
+        debug_assert!(s.count <= count, "sparse.count was checked against the accessor's");
         // The callers pass exactly the ranges of `Sparse::ranges`; checked again so that
         // every index and value below is there.
         if (indices.len() as u64) < s.count.saturating_mul(s.index_size as u64) {
